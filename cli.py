@@ -1,0 +1,197 @@
+"""roombactl: declarative FSMs and behavior trees for mobile robots, run on a Roomba simulator.
+
+Exit codes: 0 success, 1 invalid behavior file or failed run, 2 usage error.
+Heavy modules are imported inside the commands so that start-up stays small.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import click
+
+from engine import __version__
+
+EXAMPLES = {
+    "validate": "roombactl validate behaviors/fsm.yaml behaviors/bt.yaml",
+    "run": "roombactl run behaviors/fsm.yaml --duration 600 --seed 3 --set FORWARD_SPEED=0.4",
+    "trace": "roombactl trace behaviors/fsm.yaml --duration 10 --format csv -o run.csv",
+}
+
+
+def _example(name: str) -> str:
+    return f"\n\n\b\nExample:\n  {EXAMPLES[name]}"
+
+
+def _fail_files(diagnostics) -> None:
+    for d in diagnostics:
+        click.echo(d.render(), err=True)
+    sys.exit(1)
+
+
+def _console(stderr: bool = False):
+    from rich.console import Console
+
+    return Console(stderr=stderr, highlight=False)
+
+
+def _run_options(f):
+    options = [
+        click.option("--duration", type=float, help="Simulated seconds (default: the file's sim.duration, else 60)."),
+        click.option("--seed", type=int, help="Seed of the run's random numbers (default: the file's sim.seed, else 0)."),
+        click.option("--set", "overrides", multiple=True, metavar="NAME=VALUE", help="Override a constant; repeatable."),
+        click.option("--world", metavar="NAME|FILE", help="World to run in (default: the file's, else lab)."),
+    ]  # fmt: skip
+    for option in reversed(options):
+        f = option(f)
+    return f
+
+
+def _prepare(path: str, overrides, world):
+    from engine.errors import BehaviorFileError, UsageError
+    from engine.validate import parse_overrides
+    from sim.api import prepare
+
+    try:
+        return prepare(path, overrides=parse_overrides(overrides), world=world)
+    except UsageError as exc:
+        raise click.UsageError(str(exc)) from None
+    except BehaviorFileError as exc:
+        _fail_files(exc.diagnostics)
+
+
+def _check_duration(duration):
+    if duration is not None and not (duration > 0 and duration < 1e9):
+        raise click.BadParameter("must be a positive number of seconds", param_hint="--duration")
+
+
+def _simulate(prepared, **kwargs):
+    from engine.errors import SimulationError
+    from sim.api import run
+
+    try:
+        return run(prepared, **kwargs)
+    except SimulationError as exc:
+        click.echo(f"error: {exc}", err=True)
+        sys.exit(1)
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="roombactl")
+def main() -> None:
+    """Validate, run and trace robot behaviors declared in YAML.
+
+    \b
+    Quick start:
+      roombactl validate behaviors/fsm.yaml
+      roombactl run behaviors/fsm.yaml --duration 120 --seed 1
+      roombactl trace behaviors/bt.yaml --duration 10
+    """
+
+
+@main.command(help="Check behavior files and report every mistake, located." + _example("validate"))
+@click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@click.option("--json", "as_json", is_flag=True, help="Print diagnostics as JSON.")
+def validate(files, as_json) -> None:
+    from sim.api import validate as check
+
+    diagnostics = check(files)
+    if as_json:
+        import json
+
+        click.echo(json.dumps([d.to_json() for d in diagnostics], indent=2))
+    else:
+        for d in diagnostics:
+            click.echo(d.render(), err=True)
+    errors = [d for d in diagnostics if d.severity == "error"]
+    if not as_json:
+        bad = {d.file for d in errors}
+        for f in files:
+            if f not in bad:
+                click.echo(f"{f}: ok")
+    sys.exit(1 if errors else 0)
+
+
+@main.command(help="Run a behavior in the simulator and print a summary." + _example("run"))
+@click.argument("file", type=click.Path(dir_okay=False))
+@_run_options
+@click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
+@click.option("--trace-out", type=click.Path(dir_okay=False, writable=True), help="Also write every step as JSONL to this file.")  # fmt: skip
+def run(file, duration, seed, overrides, world, as_json, trace_out) -> None:
+    from sim.observe.summary import render_summary, summarize
+
+    _check_duration(duration)
+    prepared = _prepare(file, overrides, world)
+    sinks, stream = [], None
+    if trace_out:
+        from sim.observe.files import JsonlSink
+
+        stream = open(trace_out, "w", encoding="utf-8")  # noqa: SIM115
+        sinks.append(JsonlSink(stream))
+    try:
+        result = _simulate(prepared, duration=duration, seed=seed, sinks=sinks)
+    finally:
+        if stream:
+            stream.close()
+    summary = summarize(result)
+    if as_json:
+        import json
+
+        click.echo(json.dumps(summary, indent=2))
+    else:
+        _console().print(render_summary(summary))
+
+
+@main.command(help="Show what happened, step by step: a table of events, or every step "
+              "as CSV/JSONL. FILE may also be a JSONL trace written by 'run --trace-out'."
+              + _example("trace"))  # fmt: skip
+@click.argument("file", type=click.Path(dir_okay=False))
+@_run_options
+@click.option("--format", "fmt", type=click.Choice(["table", "csv", "jsonl"]), default="table", show_default=True)  # fmt: skip
+@click.option("--every", type=float, metavar="S", help="Table: one row every S seconds instead of one per event.")  # fmt: skip
+@click.option("-o", "--output", type=click.Path(dir_okay=False, writable=True), help="Write to this file instead of standard output.")  # fmt: skip
+def trace(file, duration, seed, overrides, world, fmt, every, output) -> None:
+    from sim.observe.files import CsvSink, JsonlSink
+    from sim.observe.table import TableSink
+
+    _check_duration(duration)
+    if every is not None and not every > 0:
+        raise click.BadParameter("must be positive", param_hint="--every")
+    stream = open(output, "w", encoding="utf-8", newline="") if output else sys.stdout  # noqa: SIM115
+    try:
+        sink = {"csv": CsvSink, "jsonl": JsonlSink}.get(fmt)
+        sink = sink(stream) if sink else TableSink(every)
+        if file.endswith(".jsonl"):
+            _replay(file, sink)
+            title = file
+        else:
+            prepared = _prepare(file, overrides, world)
+            result = _simulate(prepared, duration=duration, seed=seed, sinks=[sink])
+            title = f"{result.behavior} · seed {result.seed} · {result.sim_time:g} s"
+        if isinstance(sink, TableSink):
+            from rich.console import Console
+
+            console = Console(file=stream, highlight=False, width=None if output is None else 140)
+            console.print(sink.render(title))
+    finally:
+        if output:
+            stream.close()
+
+
+def _replay(path: str, sink) -> None:
+    from sim.observe.files import read_jsonl
+    from sim.observe.table import replay_jsonl
+
+    try:
+        header, rows = read_jsonl(path)
+        replay_jsonl(header, rows, sink)
+    except OSError as exc:
+        click.echo(f"{path}:0:0: cannot read file: {exc.strerror or exc}", err=True)
+        sys.exit(1)
+    except (ValueError, KeyError, TypeError) as exc:
+        click.echo(str(exc) if str(exc).startswith(path) else f"{path}:1:1: {exc}", err=True)
+        sys.exit(1)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,120 @@
+"""What every compiled behavior provides, and the small helpers both code generators use."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from .. import ir
+from ..expressions import function_local
+from ..library import FUNCTIONS
+
+RUNNING, SUCCESS, FAILURE = 0, 1, 2
+STATUS_NAMES = ("RUNNING", "SUCCESS", "FAILURE")
+
+
+@dataclass
+class CompiledBehavior:
+    """The tick as source lines plus what a runner needs to host it.
+
+    Contract with the host: before ``init`` it defines the sensor locals, ``v = w = 0.0``,
+    ``entries = [0] * len(names)`` and ``nev = 0``; the ``fn_*`` functions are bound
+    (``bind_functions``). ``tick`` reads sensors and writes ``v``, ``w`` and the local named
+    ``active_local``. Each fired transition / finished leaf adds 1 to ``nev``; with events
+    on, its code is appended to the list ``EV`` (labels in ``event_labels``).
+    """
+
+    kind: str
+    name: str
+    names: list[str]  # by active code: state names, or tree paths by node index
+    is_leaf: list[bool]  # which names can be active (states; BT leaves)
+    init: list[str]
+    tick: list[str]
+    active_local: str
+    status_local: str | None  # BT: the root's status after the tick (0 running)
+    event_labels: list[str]
+    functions: frozenset[str]
+    draws: frozenset[str]  # random.Random methods the behavior calls
+    reads_time: bool
+    sensors_read: frozenset[str]
+    initial_active: int  # active code before the first tick (-1: nothing yet)
+    behavior: ir.Behavior = field(repr=False)
+
+    def source(self, indent: int = 0) -> str:
+        pad = " " * indent
+        return "\n".join(pad + line for line in self.tick)
+
+
+def bind_functions(compiled: CompiledBehavior, rng) -> dict[str, object]:
+    """The globals the generated code needs: library functions, draws bound to ``rng``."""
+    out: dict[str, object] = {}
+    for name in compiled.functions:
+        fn = FUNCTIONS[name]
+        out[function_local(name)] = getattr(rng, fn.draw) if fn.draw else fn.impl
+    return out
+
+
+def used_functions(exprs) -> tuple[frozenset[str], frozenset[str]]:
+    import ast
+
+    names: set[str] = set()
+    for expr in exprs:
+        if expr is None:
+            continue
+        for node in ast.walk(expr.tree):
+            if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
+                names.add(node.func.id)
+    draws = {FUNCTIONS[n].draw for n in names if FUNCTIONS[n].draw}
+    return frozenset(names), frozenset(draws)
+
+
+class Writer:
+    """Indented source lines."""
+
+    def __init__(self) -> None:
+        self.lines: list[str] = []
+        self.depth = 0
+
+    def __call__(self, line: str) -> None:
+        self.lines.append("    " * self.depth + line)
+
+    def block(self, header: str):
+        writer = self
+
+        class _Block:
+            def __enter__(self):
+                writer(header)
+                writer.depth += 1
+
+            def __exit__(self, *exc):
+                if writer.lines[-1].rstrip().endswith(":"):
+                    writer("pass")
+                writer.depth -= 1
+
+        return _Block()
+
+
+def emit_assigns(out: Writer, assigns: list[ir.Assign]) -> None:
+    for a in assigns:
+        out(f"{a.local} = {a.expr.source}")
+
+
+def emit_drive(out: Writer, drive: ir.Drive | None) -> None:
+    if drive is not None:
+        out(f"v = {drive.linear.source}")
+        out(f"w = {drive.angular.source}")
+
+
+def behavior_exprs(behavior: ir.Behavior):
+    """Every compiled expression of a behavior (for function and draw discovery)."""
+    yield from (a.expr for a in behavior.variables)
+    if behavior.fsm:
+        for s in behavior.fsm.states:
+            yield from (a.expr for a in s.on_enter)
+            if s.drive:
+                yield from (s.drive.linear, s.drive.angular)
+            yield from (t.condition for t in s.transitions)
+    for n in behavior.nodes():
+        yield from (a.expr for a in n.on_enter)
+        if n.drive:
+            yield from (n.drive.linear, n.drive.angular)
+        yield from (e for e in (n.failure, n.success, n.when) if e is not None)

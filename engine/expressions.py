@@ -1,0 +1,434 @@
+"""Expressions: parsed once from a whitelisted Python AST, constant-folded, and turned into
+Python source for the code generator. A behavior file can never run anything else.
+
+Every number is a float, so ``9 ** 9 ** 9`` overflows at once instead of hanging on a
+huge integer. Only subtrees made purely of constants are folded, which keeps the folded
+code bit-identical to evaluating the expression as written.
+"""
+
+from __future__ import annotations
+
+import ast
+import copy
+import difflib
+import math
+from dataclasses import dataclass, field
+
+from .library import BOOL, BOOL_SENSORS, CONSTANTS, FUNCTIONS, NUMBER, SIM_TIME, TIMER
+
+MAX_LENGTH = 2000
+MAX_NODES = 500
+
+_BINOPS = (ast.Add, ast.Sub, ast.Mult, ast.Div, ast.Mod, ast.Pow, ast.FloorDiv)
+_CMPOPS = (ast.Lt, ast.LtE, ast.Gt, ast.GtE, ast.Eq, ast.NotEq)
+_OP_TEXT = {
+    ast.Attribute: "attribute access",
+    ast.Subscript: "subscripts",
+    ast.Lambda: "lambdas",
+    ast.ListComp: "comprehensions",
+    ast.SetComp: "comprehensions",
+    ast.DictComp: "comprehensions",
+    ast.GeneratorExp: "comprehensions",
+    ast.List: "lists",
+    ast.Tuple: "tuples",
+    ast.Dict: "dicts",
+    ast.Set: "sets",
+    ast.NamedExpr: "assignments",
+    ast.Starred: "starred arguments",
+    ast.JoinedStr: "strings",
+    ast.Await: "await",
+    ast.Yield: "yield",
+    ast.YieldFrom: "yield",
+}
+
+
+class ExpressionError(ValueError):
+    """An expression is malformed or uses something outside the whitelist."""
+
+
+@dataclass
+class Scope:
+    """What an expression may name, and the Python local each name compiles to."""
+
+    constants: dict[str, float] = field(default_factory=dict)
+    sensors: dict[str, str] = field(default_factory=dict)  # sensor -> local name
+    variables: dict[str, str] = field(default_factory=dict)  # user variable -> local name
+    timer: str | None = None  # local holding `t`; None where `t` means nothing
+    sim_time: str | None = None  # local holding `time`
+    allow_draws: bool = True
+    where: str = "here"  # for messages: "in constants", "in on_enter", ...
+
+    def known_names(self) -> list[str]:
+        names = [*self.constants, *self.sensors, *self.variables, *CONSTANTS, *FUNCTIONS]
+        if self.timer:
+            names.append(TIMER)
+        if self.sim_time:
+            names.append(SIM_TIME)
+        return names
+
+
+@dataclass
+class Expr:
+    """A compiled expression."""
+
+    text: str  # as the user wrote it
+    source: str  # Python source over local names, constants folded
+    kind: str  # NUMBER or BOOL
+    tree: ast.expr  # folded AST over the user's names (for static analysis)
+    names: frozenset[str]  # user-level names read (constants excluded after folding)
+    constants_used: frozenset[str]
+    draws: bool  # calls uniform()/normal()
+
+    @property
+    def constant(self) -> float | bool | None:
+        """The value, when the whole expression folded to a constant."""
+        if isinstance(self.tree, ast.Constant):
+            return self.tree.value
+        return None
+
+
+def suggest(name: str, candidates) -> str:
+    close = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.6)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def _to_text(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int | float):
+        return repr(float(value)) if isinstance(value, int) else repr(value)
+    return str(value)
+
+
+def parse(text: str | float | bool) -> ast.expr:
+    """Parse and whitelist-check; returns the expression AST with all numbers as floats."""
+    if isinstance(text, bool):
+        return ast.Constant(text)
+    if isinstance(text, int | float):
+        value = float(text)
+        if math.isnan(value):
+            raise ExpressionError("not a number (nan)")
+        return ast.Constant(value)
+    if not isinstance(text, str):
+        raise ExpressionError(f"expected a number or an expression, got {type(text).__name__}")
+    if not text.strip():
+        raise ExpressionError("empty expression")
+    if len(text) > MAX_LENGTH:
+        raise ExpressionError(f"expression is longer than {MAX_LENGTH} characters")
+    try:
+        tree = ast.parse(text.strip(), mode="eval").body
+    except SyntaxError as exc:
+        where = f" at column {exc.offset}" if exc.offset else ""
+        raise ExpressionError(f"invalid expression{where}: {exc.msg}") from None
+    except (RecursionError, MemoryError, ValueError):
+        raise ExpressionError("expression is nested too deeply") from None
+    count = 0
+    for node in ast.walk(tree):
+        count += 1
+        if count > MAX_NODES:
+            raise ExpressionError(f"expression has more than {MAX_NODES} parts")
+        _check_node(node)
+    return _Floatify().visit(tree)
+
+
+def _check_node(node: ast.AST) -> None:
+    ok = (
+        ast.BinOp, ast.UnaryOp, ast.BoolOp, ast.Compare, ast.Call, ast.Name, ast.Constant,
+        ast.IfExp, ast.Load, ast.And, ast.Or, ast.Not, ast.USub, ast.UAdd, *_BINOPS, *_CMPOPS,
+    )  # fmt: skip
+    if not isinstance(node, ok):
+        what = _OP_TEXT.get(type(node), type(node).__name__)
+        if isinstance(node, ast.BitAnd | ast.BitOr | ast.BitXor | ast.Invert):
+            what = "bitwise operators (use and/or/not)"
+        elif isinstance(node, ast.In | ast.NotIn | ast.Is | ast.IsNot):
+            what = "'in' and 'is' (use == and !=)"
+        elif isinstance(node, ast.MatMult | ast.LShift | ast.RShift):
+            what = "this operator"
+        raise ExpressionError(f"{what} not allowed in expressions")
+    if isinstance(node, ast.Constant) and (
+        not isinstance(node.value, int | float) or isinstance(node.value, complex)
+    ):
+        raise ExpressionError(f"only numbers and true/false are allowed, not {node.value!r}")
+    if isinstance(node, ast.Call):
+        if not isinstance(node.func, ast.Name):
+            raise ExpressionError("only the library's functions can be called")
+        if node.func.id not in FUNCTIONS:
+            raise ExpressionError(
+                f"unknown function {node.func.id!r}{suggest(node.func.id, FUNCTIONS)}; "
+                f"available: {', '.join(sorted(FUNCTIONS))}"
+            )
+        if node.keywords:
+            raise ExpressionError(f"{node.func.id}() takes no keyword arguments")
+
+
+class _Floatify(ast.NodeTransformer):
+    """Numbers become floats; `true`/`false` (YAML spellings) become booleans."""
+
+    def visit_Constant(self, node: ast.Constant) -> ast.Constant:
+        if isinstance(node.value, bool):
+            return node
+        try:
+            return ast.copy_location(ast.Constant(float(node.value)), node)
+        except OverflowError:
+            raise ExpressionError(f"number {node.value} is too large") from None
+
+    def visit_Name(self, node: ast.Name) -> ast.AST:
+        if node.id in ("true", "True"):
+            return ast.copy_location(ast.Constant(True), node)
+        if node.id in ("false", "False"):
+            return ast.copy_location(ast.Constant(False), node)
+        return node
+
+
+def compile_expr(text: str | float | bool, scope: Scope, *, expect: str | None = None) -> Expr:
+    """Compile one expression against a scope. Raises ExpressionError with a clear message."""
+    tree = parse(text)
+    checker = _Checker(scope)
+    kind = checker.visit(tree)
+    if expect and kind != expect:
+        if expect == BOOL:
+            raise ExpressionError("expected a condition (true/false), got a number")
+        raise ExpressionError("expected a number, got a condition (true/false)")
+    folded = _Folder(scope.constants).visit(tree)
+    source = ast.unparse(_Renamer(scope).visit(_copy(folded)))
+    return Expr(
+        text=_to_text(text),
+        source=source,
+        kind=kind,
+        tree=folded,
+        names=frozenset(checker.names),
+        constants_used=frozenset(checker.constants_used),
+        draws=checker.draws,
+    )
+
+
+def _copy(tree: ast.expr) -> ast.expr:
+    return copy.deepcopy(tree)
+
+
+class _Checker(ast.NodeVisitor):
+    """Resolves names, checks arity and infers NUMBER/BOOL for every node."""
+
+    def __init__(self, scope: Scope) -> None:
+        self.scope = scope
+        self.names: set[str] = set()
+        self.constants_used: set[str] = set()
+        self.draws = False
+
+    def visit_Constant(self, node: ast.Constant) -> str:
+        return BOOL if isinstance(node.value, bool) else NUMBER
+
+    def visit_Name(self, node: ast.Name) -> str:
+        name, scope = node.id, self.scope
+        if name in scope.constants:
+            self.constants_used.add(name)
+            return NUMBER
+        if name in CONSTANTS:
+            return NUMBER
+        if name in scope.variables:
+            self.names.add(name)
+            return NUMBER
+        if name in scope.sensors:
+            self.names.add(name)
+            return BOOL if name in BOOL_SENSORS else NUMBER
+        if name == TIMER and scope.timer:
+            self.names.add(name)
+            return NUMBER
+        if name == SIM_TIME and scope.sim_time:
+            self.names.add(name)
+            return NUMBER
+        if name in FUNCTIONS:
+            raise ExpressionError(f"{name} is a function: call it as {name}(...)")
+        if name in (TIMER, SIM_TIME):
+            raise ExpressionError(f"{name!r} is not available {scope.where}")
+        raise ExpressionError(f"unknown name {name!r}{suggest(name, scope.known_names())}")
+
+    def visit_Call(self, node: ast.Call) -> str:
+        assert isinstance(node.func, ast.Name)
+        name = node.func.id
+        fn = FUNCTIONS.get(name)
+        if fn is None:
+            raise ExpressionError(
+                f"unknown function {name!r}{suggest(name, FUNCTIONS)}; "
+                f"available: {', '.join(sorted(FUNCTIONS))}"
+            )
+        n = len(node.args)
+        if n < fn.min_args or (fn.max_args is not None and n > fn.max_args):
+            raise ExpressionError(f"{name}() takes {fn.arity_text()} arguments, got {n}")
+        if fn.draw:
+            if not self.scope.allow_draws:
+                raise ExpressionError(f"random draws like {name}() are not allowed {self.scope.where}")
+            self.draws = True
+        for arg in node.args:
+            self._number(arg, f"argument of {name}()")
+        return NUMBER
+
+    def _number(self, node: ast.AST, what: str) -> None:
+        if self.visit(node) != NUMBER:
+            raise ExpressionError(f"{what} must be a number, not a condition")
+
+    def _bool(self, node: ast.AST, what: str) -> None:
+        if self.visit(node) != BOOL:
+            raise ExpressionError(f"{what} must be a condition, not a number")
+
+    def visit_BinOp(self, node: ast.BinOp) -> str:
+        self._number(node.left, "operand of arithmetic")
+        self._number(node.right, "operand of arithmetic")
+        return NUMBER
+
+    def visit_UnaryOp(self, node: ast.UnaryOp) -> str:
+        if isinstance(node.op, ast.Not):
+            self._bool(node.operand, "operand of 'not'")
+            return BOOL
+        self._number(node.operand, "operand of a sign")
+        return NUMBER
+
+    def visit_BoolOp(self, node: ast.BoolOp) -> str:
+        op = "and" if isinstance(node.op, ast.And) else "or"
+        for value in node.values:
+            self._bool(value, f"operand of '{op}'")
+        return BOOL
+
+    def visit_Compare(self, node: ast.Compare) -> str:
+        kinds = {self.visit(node.left), *(self.visit(c) for c in node.comparators)}
+        if len(kinds) > 1:
+            raise ExpressionError("cannot compare a number with a condition")
+        if BOOL in kinds and any(not isinstance(op, ast.Eq | ast.NotEq) for op in node.ops):
+            raise ExpressionError("conditions can only be compared with == and !=")
+        return BOOL
+
+    def visit_IfExp(self, node: ast.IfExp) -> str:
+        self._bool(node.test, "the test of 'if ... else'")
+        a, b = self.visit(node.body), self.visit(node.orelse)
+        if a != b:
+            raise ExpressionError("both branches of 'if ... else' must have the same type")
+        return a
+
+
+_SAFE_FUNCS = {name: fn.impl for name, fn in FUNCTIONS.items() if fn.impl is not None}
+
+
+class _Folder(ast.NodeTransformer):
+    """Replace constant names by values and fold subtrees that are pure constants."""
+
+    def __init__(self, constants: dict[str, float]) -> None:
+        self.constants = {**CONSTANTS, **constants}
+
+    def visit_Name(self, node: ast.Name) -> ast.AST:
+        if node.id in self.constants:
+            return ast.copy_location(ast.Constant(self.constants[node.id]), node)
+        return node
+
+    def generic_visit(self, node: ast.AST) -> ast.AST:
+        node = super().generic_visit(node)
+        if isinstance(node, ast.Constant | ast.Name) or not isinstance(node, ast.expr):
+            return node
+        if isinstance(node, ast.Call) and FUNCTIONS[node.func.id].draw:  # type: ignore[attr-defined]
+            return node
+        children = [c for c in ast.iter_child_nodes(node) if isinstance(c, ast.expr)]
+        if isinstance(node, ast.Call):
+            children = list(node.args)
+        if not all(isinstance(c, ast.Constant) for c in children):
+            return node
+        try:
+            code = compile(ast.fix_missing_locations(ast.Expression(node)), "<fold>", "eval")
+            value = eval(code, {"__builtins__": {}}, dict(_SAFE_FUNCS))  # whitelisted AST only
+        except ZeroDivisionError:
+            raise ExpressionError("division by zero") from None
+        except OverflowError:
+            raise ExpressionError("number too large (overflow)") from None
+        except (ValueError, TypeError) as exc:
+            raise ExpressionError(f"cannot be evaluated: {exc}") from None
+        if isinstance(value, float) and math.isnan(value):
+            raise ExpressionError("evaluates to nan (not a number)")
+        if isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        return ast.copy_location(ast.Constant(value), node)
+
+
+class _Renamer(ast.NodeTransformer):
+    """User names to the generated code's locals; functions to their bound names."""
+
+    def __init__(self, scope: Scope) -> None:
+        self.scope = scope
+
+    def visit_Name(self, node: ast.Name) -> ast.AST:
+        scope, name = self.scope, node.id
+        local = (
+            scope.variables.get(name)
+            or scope.sensors.get(name)
+            or (scope.timer if name == TIMER else None)
+            or (scope.sim_time if name == SIM_TIME else None)
+        )
+        return ast.copy_location(ast.Name(local or name, ast.Load()), node)
+
+    def visit_Constant(self, node: ast.Constant) -> ast.AST:
+        # ast.unparse writes Constant(-2.0) bare, so `(-2) ** x` would become `-2.0 ** x`.
+        if isinstance(node.value, float) and (node.value < 0 or math.copysign(1, node.value) < 0):
+            return ast.UnaryOp(ast.USub(), ast.Constant(-node.value))
+        return node
+
+    def visit_Call(self, node: ast.Call) -> ast.AST:
+        self.generic_visit(node)
+        node.func = ast.Name(function_local(node.func.id), ast.Load())  # type: ignore[attr-defined]
+        return node
+
+
+def function_local(name: str) -> str:
+    """The local name a library function is bound to inside generated code."""
+    return f"fn_{name}"
+
+
+def evaluate_constants(
+    raw: dict[str, object],
+) -> tuple[dict[str, float], dict[str, str]]:
+    """Resolve the constants section in dependency order.
+
+    Returns (values, errors by constant name). Cycles and unknown names are errors.
+    """
+    values: dict[str, float] = {}
+    errors: dict[str, str] = {}
+    trees: dict[str, ast.expr] = {}
+    for name, text in raw.items():
+        try:
+            trees[name] = parse(text)  # type: ignore[arg-type]
+        except ExpressionError as exc:
+            errors[name] = str(exc)
+    deps = {
+        name: {n.id for n in ast.walk(tree) if isinstance(n, ast.Name) and n.id in raw}
+        for name, tree in trees.items()
+    }
+    state: dict[str, int] = {}  # 1 visiting, 2 done
+
+    def resolve(name: str, chain: list[str]) -> None:
+        if state.get(name) == 2:
+            return
+        if state.get(name) == 1:
+            cycle = chain[chain.index(name) :] + [name]
+            errors.setdefault(name, "constants form a cycle: " + " -> ".join(cycle))
+            return
+        state[name] = 1
+        for dep in sorted(deps.get(name, ())):
+            if dep in trees:
+                resolve(dep, [*chain, name])
+        state[name] = 2
+        if name in errors:
+            return
+        bad = [d for d in deps.get(name, ()) if d in errors]
+        if bad:
+            errors[name] = f"depends on constant {bad[0]!r}, which is invalid"
+            return
+        scope = Scope(constants=dict(values), allow_draws=False, where="in constants")
+        try:
+            expr = compile_expr(raw[name], scope, expect=NUMBER)  # type: ignore[arg-type]
+        except ExpressionError as exc:
+            errors[name] = str(exc)
+            return
+        if expr.constant is None:
+            errors[name] = "a constant must not depend on sensors, time or draws"
+            return
+        values[name] = float(expr.constant)
+
+    for name in trees:
+        resolve(name, [])
+    return values, errors

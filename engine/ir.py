@@ -1,0 +1,145 @@
+"""The checked behavior: what validation hands to the compiler and the static analysis.
+
+Plain dataclasses with every name resolved, every constant folded and every expression
+compiled to Python source over the generated code's locals. Nothing here is pydantic.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from .expressions import Expr
+from .loader import PathKey, SourceMap
+
+
+@dataclass
+class Assign:
+    name: str
+    local: str  # the generated code's variable
+    expr: Expr
+    path: PathKey
+
+
+@dataclass
+class Drive:
+    linear: Expr
+    angular: Expr
+    path: PathKey
+
+
+@dataclass
+class Transition:
+    index: int  # global index over the machine, used as the event code
+    owner: int  # source state index
+    condition: Expr
+    target: int
+    target_name: str
+    path: PathKey
+
+    @property
+    def label(self) -> str:
+        return f"{self.condition.text} → {self.target_name}"
+
+
+@dataclass
+class State:
+    index: int
+    name: str
+    on_enter: list[Assign]
+    drive: Drive | None
+    transitions: list[Transition]
+    final: bool
+    path: PathKey
+
+
+@dataclass
+class Fsm:
+    states: list[State]
+    initial: int
+
+
+@dataclass
+class Node:
+    """A behavior-tree node. Leaves (action, condition) and inner nodes share one shape."""
+
+    index: int
+    type: str  # action, condition, sequence, selector, reactive_sequence, ..., timeout
+    name: str
+    path: str  # tree path, e.g. "root/node1/MoveForward"
+    yaml_path: PathKey  # where the node sits in the file
+    children: list[Node] = field(default_factory=list)
+    # leaves
+    on_enter: list[Assign] = field(default_factory=list)
+    drive: Drive | None = None
+    failure: Expr | None = None
+    success: Expr | None = None
+    when: Expr | None = None  # condition leaves
+    definition: str | None = None  # the `leaves:` entry it instantiates, if any
+    definition_path: PathKey = ()
+    # decorators
+    n: int = 0  # repeat / retry count, -1 forever
+    seconds: float = 0.0  # timeout
+
+    @property
+    def is_leaf(self) -> bool:
+        return self.type in ("action", "condition")
+
+    @property
+    def base_type(self) -> str:
+        """Type without the reactive_ prefix and with aliases folded (fallback -> selector)."""
+        kind = self.type.removeprefix("reactive_")
+        return "selector" if kind == "fallback" else kind
+
+    @property
+    def reactive(self) -> bool:
+        return self.type.startswith("reactive_")
+
+    def walk(self):
+        yield self
+        for child in self.children:
+            yield from child.walk()
+
+
+@dataclass
+class RobotParams:
+    radius: float
+    max_linear_speed: float
+    max_angular_speed: float
+    sensors: tuple[str, ...]  # optional sensors the robot has (bumper, wall_distance, ...)
+    start: tuple[float, float, float] | str  # pose, or a world start-pose name
+
+
+@dataclass
+class Behavior:
+    kind: str  # "fsm" or "bt"
+    name: str
+    file: str
+    source: SourceMap
+    constants: dict[str, float]
+    constant_paths: dict[str, PathKey]
+    variables: list[Assign]  # behavior-wide variables and their initial values
+    locals: list[str]  # every local variable the generated code must initialise
+    robot: RobotParams
+    dt: float
+    duration: float
+    seed: int
+    world: Any  # world name, file path or inline mapping: the simulator resolves it
+    ignore: dict[str, str]
+    sensors_read: frozenset[str]  # sensors any expression reads
+    reads_time: bool  # any expression reads `time`
+    fsm: Fsm | None = None
+    tree: Node | None = None
+    leaf_definitions: dict[str, PathKey] = field(default_factory=dict)
+
+    def active_names(self) -> list[str]:
+        """Names indexed by the runtime's `active` code: states, or tree paths by node index."""
+        if self.fsm is not None:
+            return [s.name for s in self.fsm.states]
+        return [n.path for n in self.nodes()]
+
+    def leaves(self) -> list[Node]:
+        return [n for n in self.tree.walk() if n.is_leaf] if self.tree else []
+
+    def nodes(self) -> list[Node]:
+        return list(self.tree.walk()) if self.tree else []

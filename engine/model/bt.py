@@ -1,0 +1,145 @@
+"""The behavior-tree file format: named leaf definitions plus a tree of nodes."""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+from pydantic import Discriminator, Field, Tag
+
+from .common import Assignments, BehaviorBase, Drive, Expression, Name, Spec
+
+COMPOSITES = ("sequence", "selector", "fallback", "reactive_sequence", "reactive_selector",
+              "reactive_fallback")  # fmt: skip
+DECORATORS = ("inverter", "force_success", "force_failure", "repeat", "retry", "timeout")
+
+
+class ActionLeaf(Spec):
+    """Each tick: failure holds -> FAILURE; else success holds -> SUCCESS; else drive,
+    t += dt, RUNNING. on_enter runs when the leaf is entered (t = 0)."""
+
+    type: Literal["action"] = "action"
+    name: Name | None = None
+    description: str = ""
+    on_enter: Assignments = Field(default_factory=dict)
+    drive: Drive | None = None
+    failure: Expression | None = Field(None, description="Checked first; FAILURE when true.")
+    success: Expression | None = Field(None, description="Checked second; SUCCESS when true.")
+
+
+class ConditionLeaf(Spec):
+    """SUCCESS when the condition holds, FAILURE otherwise; never RUNNING, no action."""
+
+    type: Literal["condition"]
+    name: Name | None = None
+    description: str = ""
+    when: Expression
+
+
+def _leaf_tag(value: Any) -> str | None:
+    if isinstance(value, dict):
+        return value.get("type", "action")
+    return getattr(value, "type", None)
+
+
+LeafDef = Annotated[
+    Annotated[ActionLeaf, Tag("action")] | Annotated[ConditionLeaf, Tag("condition")],
+    Discriminator(
+        _leaf_tag,
+        custom_error_type="leaf_type",
+        custom_error_message="a leaf is a mapping with type 'action' (default) or 'condition'",
+    ),
+]
+
+
+class Composite(Spec):
+    """sequence / selector (alias fallback) resume their running child; reactive_* restart
+    from the first child every tick and halt a running child they switch away from."""
+
+    type: Literal[COMPOSITES]  # type: ignore[valid-type]
+    name: Name | None = None
+    children: list[Node] = Field(min_length=1)
+
+
+class Decorator(Spec):
+    """inverter, force_success, force_failure: transform the child's result."""
+
+    type: Literal["inverter", "force_success", "force_failure"]
+    name: Name | None = None
+    child: Node
+
+
+class Repeat(Spec):
+    """Tick the child until it has succeeded n times (RUNNING between runs); FAILURE stops."""
+
+    type: Literal["repeat", "retry"]
+    name: Name | None = None
+    n: int = Field(ge=-1, description="How many times; -1 means forever.")
+    child: Node
+
+
+class Timeout(Spec):
+    """FAILURE (and halt the child) once the child has run for `seconds`."""
+
+    type: Literal["timeout"]
+    name: Name | None = None
+    seconds: Expression
+    child: Node
+
+
+class InlineAction(ActionLeaf):
+    type: Literal["action"]  # type: ignore[assignment]
+    name: Name
+
+
+class InlineCondition(ConditionLeaf):
+    name: Name
+
+
+def _node_tag(value: Any) -> str | None:
+    if isinstance(value, str):
+        return "ref"
+    if isinstance(value, dict):
+        kind = value.get("type")
+    else:
+        kind = getattr(value, "type", None)
+    if kind in COMPOSITES:
+        return "composite"
+    if kind in ("repeat", "retry"):
+        return "repeat"
+    return kind if isinstance(kind, str) else None
+
+
+Node = Annotated[
+    Annotated[str, Tag("ref")]
+    | Annotated[Composite, Tag("composite")]
+    | Annotated[Decorator, Tag("inverter")]
+    | Annotated[Decorator, Tag("force_success")]
+    | Annotated[Decorator, Tag("force_failure")]
+    | Annotated[Repeat, Tag("repeat")]
+    | Annotated[Timeout, Tag("timeout")]
+    | Annotated[InlineAction, Tag("action")]
+    | Annotated[InlineCondition, Tag("condition")],
+    Discriminator(
+        _node_tag,
+        custom_error_type="node_type",
+        custom_error_message="a tree node is a leaf name or a mapping whose type is one of: "
+        + ", ".join((*COMPOSITES, *DECORATORS, "action", "condition")),
+    ),
+]
+
+
+class BtSpec(BehaviorBase):
+    """kind: bt. The root is ticked once per simulation step."""
+
+    kind: Literal["bt"]
+    leaves: dict[Name, LeafDef] = Field(
+        default_factory=dict, description="Leaves defined once by name, referenced from the tree."
+    )
+    tree: Node = Field(description="The root node.")
+
+
+Composite.model_rebuild()
+Decorator.model_rebuild()
+Repeat.model_rebuild()
+Timeout.model_rebuild()
+BtSpec.model_rebuild()

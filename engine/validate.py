@@ -1,0 +1,538 @@
+"""Validate stage: loaded data -> checked Behavior, or every error at once, each located.
+
+Pydantic checks the shape. When the shape is wrong somewhere, the pieces that are right
+are still salvaged so that the cross-checks (names, targets, expressions) report on
+them too: a user fixes a file in one round, not one error per round.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Any, get_args, get_origin
+
+from pydantic import BaseModel, Discriminator, Tag, TypeAdapter, ValidationError
+
+from . import ir
+from .errors import BehaviorFileError, Diagnostic, UsageError
+from .expressions import ExpressionError, Scope, compile_expr, evaluate_constants, suggest
+from .library import (
+    BOOL,
+    CONSTANTS,
+    FUNCTIONS,
+    NUMBER,
+    ODOMETRY,
+    OPTIONAL_SENSORS,
+    SENSORS,
+    SIM_TIME,
+    SIM_TIME_LOCAL,
+    TIMER,
+)
+from .loader import Loaded, PathKey, SourceMap, format_path, load_file, load_text
+from .model import MODELS
+from .model import bt as btm
+
+MAX_TREE_DEPTH = 24
+
+
+def _spec_models() -> list[type[BaseModel]]:
+    from . import model
+    from .model import common
+
+    found = [*vars(model).values(), *vars(btm).values(), *vars(common).values()]
+    return [m for m in found if isinstance(m, type) and issubclass(m, BaseModel)]
+
+RESERVED = {TIMER, SIM_TIME, *CONSTANTS, *FUNCTIONS, *SENSORS, "v", "w", "true", "false"}
+_KNOWN_KEYS = sorted(
+    {name for model in _spec_models() for name in model.model_fields}
+)
+
+
+def parse_overrides(pairs: list[str] | tuple[str, ...]) -> dict[str, str]:
+    """`NAME=VALUE` strings (as given to --set) to a mapping; malformed ones are usage errors."""
+    out: dict[str, str] = {}
+    for pair in pairs:
+        name, sep, value = pair.partition("=")
+        if not sep or not name.strip() or not value.strip():
+            raise UsageError(f"--set expects NAME=VALUE, got {pair!r}")
+        out[name.strip()] = value.strip()
+    return out
+
+
+def validate_file(path: str, overrides: dict[str, str] | None = None) -> ir.Behavior:
+    return validate_loaded(load_file(path), overrides)
+
+
+def validate_text(text: str, file: str = "<string>", overrides=None) -> ir.Behavior:
+    return validate_loaded(load_text(text, file), overrides)
+
+
+def validate_loaded(loaded: Loaded, overrides: dict[str, str] | None = None) -> ir.Behavior:
+    """Check a loaded document. Raises BehaviorFileError with every diagnostic found."""
+    source, data = loaded.source, loaded.data
+    if not isinstance(data, dict):
+        got = "a list" if isinstance(data, list) else f"a single value ({data!r:.40})"
+        raise BehaviorFileError(
+            [source.diagnostic((), f"a behavior file is a mapping with a 'kind' key, got {got}")]
+        )
+    kind = data.get("kind")
+    if kind not in MODELS:
+        message = (
+            "missing required key 'kind' (fsm or bt)"
+            if "kind" not in data
+            else f"kind must be 'fsm' or 'bt', got {kind!r}"
+        )
+        raise BehaviorFileError([source.diagnostic(("kind",), message)])
+    checker = _Checker(source, data, MODELS[kind])
+    behavior = checker.run(overrides or {})
+    if checker.errors or behavior is None:
+        raise BehaviorFileError(sorted(set(checker.errors)))
+    return behavior
+
+
+def pydantic_diagnostics(exc: ValidationError, data: Any, source: SourceMap,
+                         prefix: PathKey = ()) -> list[Diagnostic]:  # fmt: skip
+    """Pydantic errors to located diagnostics: union tags dropped, messages made plain."""
+    out = []
+    for err in exc.errors(include_url=False):
+        path, node = list(prefix), data
+        loc = list(err["loc"])
+        for i, part in enumerate(loc):
+            if (isinstance(node, dict) and part in node) or (isinstance(node, list) and isinstance(part, int) and part < len(node)):
+                node = node[part]
+                path.append(part)
+            elif err["type"] in ("missing", "extra_forbidden") and i == len(loc) - 1:
+                path.append(part)
+        out.append(_plain(err, tuple(path), node, source))
+    return out
+
+
+def _plain(err: dict, path: PathKey, node: Any, source: SourceMap) -> Diagnostic:
+    kind, field = err["type"], str(path[-1]) if path else ""
+    if kind == "missing":
+        line, col = source.locate(path[:-1])
+        return Diagnostic(source.file, line, col, format_path(path), f"missing required key {field!r}")
+    if kind == "extra_forbidden":
+        return source.diagnostic(path, f"unknown key {field!r}{suggest(field, _KNOWN_KEYS)}",
+                                 key=True)  # fmt: skip
+    message = err["msg"]
+    if kind == "string_pattern_mismatch":
+        message = f"{node!r} is not a valid name (letters, digits and _, not starting with a digit)"
+    elif kind == "dict_type":
+        message = f"expected a mapping, got {_describe(node)}"
+    elif kind == "list_type":
+        message = f"expected a list, got {_describe(node)}"
+    elif kind.startswith("literal_error"):
+        message = f"{message[0].lower()}{message[1:]}, got {node!r}"
+    elif kind == "value_error":
+        message = message.removeprefix("Value error, ")
+    else:
+        message = f"{message[0].lower()}{message[1:]}" if message else kind
+        if not isinstance(node, dict | list):
+            message += f", got {node!r}"
+    return source.diagnostic(path, message)
+
+
+def _describe(value: Any) -> str:
+    if isinstance(value, dict):
+        return "a mapping"
+    if isinstance(value, list):
+        return "a list"
+    return repr(value)
+
+
+def _salvage_fields(model: type[BaseModel], data: dict) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for name, info in model.model_fields.items():
+        if name in data:
+            value, ok = _salvage(info.annotation, data[name])
+            if ok:
+                out[name] = value
+        elif not info.is_required():
+            out[name] = info.get_default(call_default_factory=True)
+    return out
+
+
+def _salvage(annotation: Any, value: Any) -> tuple[Any, bool]:
+    """The valid part of ``value``: bad list items become None, bad dict entries are dropped,
+    bad optional fields take their defaults. Used only to cross-check a file that has
+    shape errors, so that its other mistakes are reported in the same round."""
+    try:
+        return TypeAdapter(annotation).validate_python(value), True
+    except ValidationError:
+        pass
+    origin, args = get_origin(annotation), get_args(annotation)
+    if origin is Annotated:
+        inner, *meta = args
+        chooser = next((m for m in meta if isinstance(m, Discriminator)), None)
+        if chooser is not None and callable(chooser.discriminator):
+            tag = chooser.discriminator(value)
+            for member in get_args(inner):
+                if any(isinstance(m, Tag) and m.tag == tag for m in get_args(member)[1:]):
+                    return _salvage(get_args(member)[0], value)
+            return None, False
+        return _salvage(inner, value)
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        if not isinstance(value, dict):
+            return None, False
+        fields = _salvage_fields(annotation, value)
+        required = [n for n, f in annotation.model_fields.items() if f.is_required()]
+        if any(n not in fields for n in required):
+            return None, False
+        return annotation.model_construct(**fields), True
+    if origin is dict and isinstance(value, dict):
+        entries = {k: _salvage(args[1], v) for k, v in value.items()}
+        return {k: v for k, (v, ok) in entries.items() if ok}, True
+    if origin is list and isinstance(value, list):
+        return [v if ok else None for v, ok in (_salvage(args[0], v) for v in value)], True
+    return None, False
+
+
+class _Checker:
+    """One validation pass over one document, collecting every error."""
+
+    def __init__(self, source: SourceMap, data: dict, model: type[BaseModel]) -> None:
+        self.source, self.data, self.model = source, data, model
+        self.errors: list[Diagnostic] = []
+        self.sensor_names: dict[str, str] = {}
+        self.robot_sensors: tuple[str, ...] = ("bumper",)
+        self.sensors_read: set[str] = set()
+        self.reads_time = False
+        self.locals: list[str] = []
+
+    def error(self, path: PathKey, message: str, *, key: bool = False) -> None:
+        self.errors.append(self.source.diagnostic(path, message, key=key))
+
+    # -- shape ---------------------------------------------------------------------------
+    def shape(self) -> dict[str, Any]:
+        """Validate with pydantic; on failure, salvage the fields (and entries) that pass."""
+        try:
+            spec = self.model.model_validate(self.data)
+            return {name: getattr(spec, name) for name in self.model.model_fields}
+        except ValidationError as exc:
+            self.errors.extend(pydantic_diagnostics(exc, self.data, self.source))
+        return _salvage_fields(self.model, self.data)
+
+    # -- whole document ------------------------------------------------------------------
+    def run(self, overrides: dict[str, str]) -> ir.Behavior | None:
+        fields = self.shape()
+        constants = self.constants(fields.get("constants", {}), overrides)
+        robot = self.robot(fields.get("robot"), constants)
+        self.sensor_names = {name: name for name in SENSORS}
+        sim = fields.get("sim")
+        dt = self.positive(sim.dt if sim else 1 / 60, ("sim", "dt"), constants)
+        duration = self.positive(sim.duration if sim else 60.0, ("sim", "duration"), constants)
+        variables = self.variables(fields.get("variables", {}), constants)
+        name = fields.get("name") or "behavior"
+        behavior = ir.Behavior(
+            kind=self.data["kind"],
+            name=str(name),
+            file=self.source.file,
+            source=self.source,
+            constants=constants,
+            constant_paths={k: ("constants", k) for k in constants},
+            variables=variables,
+            locals=self.locals,
+            robot=robot,
+            dt=dt,
+            duration=duration,
+            seed=sim.seed if sim else 0,
+            world=fields.get("world"),
+            ignore=dict(fields.get("ignore", {})),
+            sensors_read=frozenset(),
+            reads_time=False,
+        )
+        globals_ = {a.name: a.local for a in variables}
+        if behavior.kind == "fsm":
+            behavior.fsm = self.fsm(fields, constants, globals_)
+        else:
+            behavior.tree, behavior.leaf_definitions = self.bt(fields, constants, globals_)
+        behavior.sensors_read = frozenset(self.sensors_read)
+        behavior.reads_time = self.reads_time
+        if behavior.kind == "fsm" and behavior.fsm is None:
+            return None
+        if behavior.kind == "bt" and behavior.tree is None:
+            return None
+        return behavior
+
+    def constants(self, raw: dict[str, Any], overrides: dict[str, str]) -> dict[str, float]:
+        raw = dict(raw)
+        for name, value in overrides.items():
+            if name not in raw:
+                known = suggest(name, raw) or (
+                    f" (constants: {', '.join(raw)})" if raw else " (this file has no constants)"
+                )
+                raise UsageError(f"--set {name}: unknown constant{known}")
+            raw[name] = value
+        for name in raw:
+            if name in RESERVED:
+                self.error(("constants", name), f"{name!r} is a reserved name", key=True)
+        values, errors = evaluate_constants(raw)
+        for name, message in errors.items():
+            where = f"--set {name}={overrides[name]}: " if name in overrides else ""
+            self.error(("constants", name), where + message)
+        for name, value in values.items():
+            if not math.isfinite(value):
+                self.error(("constants", name), f"must be a finite number, got {value}")
+        return values
+
+    def number(self, value: Any, path: PathKey, constants: dict[str, float]) -> float | None:
+        try:
+            expr = compile_expr(value, Scope(constants=constants, allow_draws=False,
+                                             where="here"), expect=NUMBER)  # fmt: skip
+        except ExpressionError as exc:
+            self.error(path, str(exc))
+            return None
+        if expr.constant is None or not math.isfinite(expr.constant):
+            self.error(path, f"must be a finite number, got {expr.text}")
+            return None
+        return float(expr.constant)
+
+    def positive(self, value: Any, path: PathKey, constants: dict[str, float]) -> float:
+        number = self.number(value, path, constants)
+        if number is not None and number <= 0:
+            self.error(path, f"must be greater than 0, got {number}")
+        return number if number is not None and number > 0 else 1.0
+
+    def robot(self, robot: Any, constants: dict[str, float]) -> ir.RobotParams:
+        from .model import Robot
+
+        robot = robot or Robot()
+        base = ("robot",)
+        radius = self.positive(robot.radius, (*base, "radius"), constants)
+        vmax = self.positive(robot.max_linear_speed, (*base, "max_linear_speed"), constants)
+        wmax = self.positive(robot.max_angular_speed, (*base, "max_angular_speed"), constants)
+        sensors = []
+        for i, name in enumerate(robot.sensors):
+            if name in ODOMETRY:
+                continue  # odometry is always there; listing it is harmless
+            if name not in OPTIONAL_SENSORS:
+                self.error((*base, "sensors", i),
+                           f"unknown sensor {name!r}{suggest(name, OPTIONAL_SENSORS)}; "
+                           f"available: {', '.join(OPTIONAL_SENSORS)}")  # fmt: skip
+            elif name not in sensors:
+                sensors.append(name)
+        self.robot_sensors = tuple(sensors)
+        if isinstance(robot.start, str):
+            start: tuple[float, float, float] | str = robot.start
+        else:
+            coords = [
+                self.number(getattr(robot.start, axis), (*base, "start", axis), constants)
+                for axis in ("x", "y", "theta")
+            ]
+            start = tuple(c if c is not None else 0.0 for c in coords)  # type: ignore[assignment]
+        return ir.RobotParams(radius, vmax, wmax, self.robot_sensors, start)
+
+    def variables(self, raw: dict[str, Any], constants: dict[str, float]) -> list[ir.Assign]:
+        out = []
+        for name, value in raw.items():
+            path = ("variables", name)
+            if name in RESERVED or name in constants:
+                self.error(path, f"{name!r} is already a constant or reserved name", key=True)
+                continue
+            scope = Scope(constants=constants, allow_draws=False, where="in variables")
+            expr = self.expr(value, path, scope, NUMBER)
+            if expr is not None:
+                out.append(self.new_local(name, f"V_{name}", expr, path))
+        return out
+
+    def new_local(self, name: str, local: str, expr, path: PathKey) -> ir.Assign:
+        if local not in self.locals:
+            self.locals.append(local)
+        return ir.Assign(name, local, expr, path)
+
+    def expr(self, value: Any, path: PathKey, scope: Scope, expect: str):
+        try:
+            expr = compile_expr(value, scope, expect=expect)
+        except ExpressionError as exc:
+            self.error(path, str(exc))
+            return None
+        missing = [n for n in expr.names if n in OPTIONAL_SENSORS and n not in self.robot_sensors]
+        for name in missing:
+            self.error(path, f"the robot has no sensor {name!r}: add it to robot.sensors")
+        self.sensors_read |= {n for n in expr.names if n in SENSORS}
+        self.reads_time |= SIM_TIME in expr.names
+        if expect == NUMBER and expr.constant is not None and not math.isfinite(expr.constant):
+            self.error(path, f"must be a finite number, got {expr.constant}")
+        return expr
+
+    def owner_scope(self, constants, globals_, owner_locals, timer: str) -> Scope:
+        return Scope(
+            constants=constants,
+            sensors=self.sensor_names,
+            variables={**globals_, **owner_locals},
+            timer=timer,
+            sim_time=SIM_TIME_LOCAL,
+        )
+
+    def on_enter(self, raw: dict[str, Any], path: PathKey, constants, globals_,
+                 owner: int, timer: str) -> tuple[list[ir.Assign], dict[str, str]]:  # fmt: skip
+        """Compile on_enter assignments; returns them and the owner's local variables."""
+        assigns: list[ir.Assign] = []
+        owner_locals: dict[str, str] = {}
+        for name, value in raw.items():
+            here = (*path, name)
+            if name in RESERVED or name in constants:
+                self.error(here, f"cannot assign {name!r}: it is a constant or reserved name",
+                           key=True)  # fmt: skip
+                continue
+            scope = self.owner_scope(constants, globals_, owner_locals, timer)
+            scope.where = "in on_enter"
+            expr = self.expr(value, here, scope, NUMBER)
+            local = globals_.get(name) or f"L{owner}_{name}"
+            if name not in globals_:
+                owner_locals[name] = local
+            if expr is not None:
+                assigns.append(self.new_local(name, local, expr, here))
+        return assigns, owner_locals
+
+    def drive(self, drive, path: PathKey, scope: Scope) -> ir.Drive | None:
+        if drive is None:
+            return None
+        linear = self.expr(drive.linear, (*path, "linear"), scope, NUMBER)
+        angular = self.expr(drive.angular, (*path, "angular"), scope, NUMBER)
+        if linear is None or angular is None:
+            return None
+        return ir.Drive(linear, angular, path)
+
+    # -- FSM -----------------------------------------------------------------------------
+    def fsm(self, fields: dict, constants, globals_) -> ir.Fsm | None:
+        states_spec = fields.get("states") or {}
+        names = list(states_spec)
+        for name in names:
+            if name in RESERVED:
+                self.error(("states", name), f"{name!r} is a reserved name", key=True)
+        initial = fields.get("initial")
+        initial_index = None
+        if initial is not None:
+            if initial in states_spec:
+                initial_index = names.index(initial)
+            elif "states" in self.data and isinstance(self.data["states"], dict) and (
+                initial in self.data["states"]
+            ):
+                pass  # the state exists but is malformed; its own error says why
+            else:
+                raw = self.data.get("states")
+                known = list(raw) if isinstance(raw, dict) else names
+                self.error(("initial",), f"unknown state {initial!r}{suggest(initial, known)}")
+        states, transition_index = [], 0
+        for index, (name, spec) in enumerate(states_spec.items()):
+            path = ("states", name)
+            on_enter, owner_locals = self.on_enter(spec.on_enter, (*path, "on_enter"),
+                                                   constants, globals_, index, "T")  # fmt: skip
+            scope = self.owner_scope(constants, globals_, owner_locals, "T")
+            drive = self.drive(spec.drive, (*path, "drive"), scope)
+            transitions = []
+            for i, tr in enumerate(spec.transitions):
+                if tr is None:
+                    continue
+                tpath = (*path, "transitions", i)
+                cond = self.expr(tr.when, (*tpath, "when"), scope, BOOL)
+                if tr.to not in states_spec:
+                    raw_states = self.data.get("states")
+                    if not (isinstance(raw_states, dict) and tr.to in raw_states):
+                        known = list(raw_states) if isinstance(raw_states, dict) else names
+                        self.error((*tpath, "to"),
+                                   f"unknown state {tr.to!r}{suggest(tr.to, known)}")  # fmt: skip
+                    continue
+                if cond is not None:
+                    transitions.append(ir.Transition(transition_index, index, cond,
+                                                     names.index(tr.to), tr.to, tpath))  # fmt: skip
+                    transition_index += 1
+            states.append(ir.State(index, name, on_enter, drive, transitions, spec.final, path))
+        if initial_index is None or not states:
+            return None
+        return ir.Fsm(states, initial_index)
+
+    # -- BT ------------------------------------------------------------------------------
+    def bt(self, fields: dict, constants, globals_):
+        leaves = fields.get("leaves") or {}
+        definitions = {name: ("leaves", name) for name in leaves}
+        tree = fields.get("tree")
+        if tree is None:
+            return None, definitions
+        builder = _TreeBuilder(self, leaves, constants, globals_)
+        root = builder.build(tree, ("tree",), "", 0)
+        return root, definitions
+
+
+class _TreeBuilder:
+    def __init__(self, checker: _Checker, leaves: dict, constants, globals_) -> None:
+        self.checker, self.leaves, self.constants, self.globals = checker, leaves, constants, globals_
+        self.count = 0
+        self.names: dict[str, PathKey] = {}
+        raw_leaves = checker.data.get("leaves")
+        self.raw_leaf_names = list(raw_leaves) if isinstance(raw_leaves, dict) else []
+
+    def claim(self, name: str, path: PathKey) -> None:
+        if name in self.names:
+            self.checker.error(path, f"name {name!r} is used twice in the tree "
+                                     f"(also at {self.checker.source.locate(self.names[name])[0]}:"
+                                     f"{self.checker.source.locate(self.names[name])[1]})")  # fmt: skip
+        elif name in self.leaves and path[:1] != ("leaves",):
+            self.checker.error(path, f"name {name!r} is already a leaf definition")
+        self.names.setdefault(name, path)
+
+    def build(self, spec, path: PathKey, parent: str, depth: int) -> ir.Node | None:
+        checker = self.checker
+        if depth > MAX_TREE_DEPTH:
+            checker.error(path, f"the tree is deeper than {MAX_TREE_DEPTH} levels")
+            return None
+        index = self.count
+        self.count += 1
+        if spec is None:
+            return None
+        if isinstance(spec, str):
+            if spec not in self.leaves:
+                if spec not in self.raw_leaf_names:
+                    hint = suggest(spec, self.raw_leaf_names)
+                    checker.error(path, f"unknown leaf {spec!r}{hint}")
+                return None
+            node = self.leaf(self.leaves[spec], spec, path, parent, index, ("leaves", spec))
+            node.definition = spec
+            return node
+        if isinstance(spec, btm.ActionLeaf | btm.ConditionLeaf):
+            self.claim(spec.name, (*path, "name"))
+            return self.leaf(spec, spec.name, path, parent, index, path)
+        kind = spec.type
+        name = spec.name or f"{kind}{index}"
+        if spec.name:
+            self.claim(spec.name, (*path, "name"))
+        tree_path = f"{parent}/{name}" if parent else name
+        node = ir.Node(index, kind, name, tree_path, path)
+        if isinstance(spec, btm.Composite):
+            for i, child in enumerate(spec.children):
+                built = self.build(child, (*path, "children", i), tree_path, depth + 1)
+                if built is not None:
+                    node.children.append(built)
+        else:
+            built = self.build(spec.child, (*path, "child"), tree_path, depth + 1)
+            if built is not None:
+                node.children.append(built)
+        if isinstance(spec, btm.Repeat):
+            if spec.n == 0:
+                checker.error((*path, "n"), "must be at least 1 (or -1 for forever)")
+            node.n = spec.n
+        if isinstance(spec, btm.Timeout):
+            node.seconds = checker.positive(spec.seconds, (*path, "seconds"), self.constants)
+        return node
+
+    def leaf(self, spec, name: str, path: PathKey, parent: str, index: int,
+             def_path: PathKey) -> ir.Node:  # fmt: skip
+        checker = self.checker
+        tree_path = f"{parent}/{name}" if parent else name
+        node = ir.Node(index, spec.type, name, tree_path, path, definition_path=def_path)
+        timer = f"T{index}"
+        if isinstance(spec, btm.ConditionLeaf):
+            scope = checker.owner_scope(self.constants, self.globals, {}, timer)
+            node.when = checker.expr(spec.when, (*def_path, "when"), scope, BOOL)
+            return node
+        node.on_enter, owner_locals = checker.on_enter(spec.on_enter, (*def_path, "on_enter"),
+                                                       self.constants, self.globals, index,
+                                                       timer)  # fmt: skip
+        scope = checker.owner_scope(self.constants, self.globals, owner_locals, timer)
+        node.drive = checker.drive(spec.drive, (*def_path, "drive"), scope)
+        if spec.failure is not None:
+            node.failure = checker.expr(spec.failure, (*def_path, "failure"), scope, BOOL)
+        if spec.success is not None:
+            node.success = checker.expr(spec.success, (*def_path, "success"), scope, BOOL)
+        return node

@@ -1,0 +1,1 @@
+"""The kinematic Roomba simulator and the run/observe stages built on it."""

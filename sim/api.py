@@ -1,0 +1,104 @@
+"""The Python API, mirroring the CLI: validate, run, trace.
+
+    >>> from sim.api import run
+    >>> result = run("behaviors/fsm.yaml", seed=1, duration=60)
+    >>> result.bumps
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from engine import ir
+from engine.compile import CompiledBehavior, compile_behavior
+from engine.errors import BehaviorFileError, Diagnostic
+from engine.validate import validate_file
+
+from .observe.records import Sink, TraceInfo, fan_out
+from .runner import BlockHook, RunResult, simulate, steps_for
+from .world import World, load_world
+
+
+@dataclass
+class Prepared:
+    """A validated behavior together with the world it will run in."""
+
+    behavior: ir.Behavior
+    world: World
+
+    def steps(self, duration: float | None) -> int:
+        return steps_for(duration if duration is not None else self.behavior.duration,
+                         self.behavior.dt)  # fmt: skip
+
+
+def prepare(path: str, *, overrides: dict[str, str] | None = None,
+            world: str | None = None) -> Prepared:  # fmt: skip
+    """Load, validate and resolve the world. Raises BehaviorFileError with every problem."""
+    behavior = validate_file(path, overrides)
+    try:
+        resolved = load_world(world if world is not None else behavior.world)
+    except (ValueError, KeyError, TypeError) as exc:
+        raise BehaviorFileError([Diagnostic(path, 1, 1, "world", str(exc))]) from None
+    return Prepared(behavior, resolved)
+
+
+def validate(paths: Sequence[str]) -> list[Diagnostic]:
+    """Every diagnostic of every file (empty: all valid)."""
+    found: list[Diagnostic] = []
+    for path in paths:
+        try:
+            prepare(path)
+        except BehaviorFileError as exc:
+            found.extend(exc.diagnostics)
+    return found
+
+
+def run(
+    path: str | Prepared,
+    *,
+    duration: float | None = None,
+    seed: int | None = None,
+    overrides: dict[str, str] | None = None,
+    world: str | None = None,
+    sinks: Sequence[Sink] = (),
+    hook: BlockHook | None = None,
+) -> RunResult:
+    """Run a behavior file in the simulator; ``sinks`` receive every step if given."""
+    prepared = path if isinstance(path, Prepared) else prepare(
+        path, overrides=overrides, world=world
+    )
+    behavior = prepared.behavior
+    compiled: CompiledBehavior = compile_behavior(behavior, events=bool(sinks))
+    seed = behavior.seed if seed is None else seed
+    steps = prepared.steps(duration)
+    info = TraceInfo(behavior.name, behavior.kind, behavior.file, prepared.world.name, seed,
+                     behavior.dt, steps, compiled.names, compiled.event_labels)  # fmt: skip
+    for sink in sinks:
+        sink.start(info)
+    result = simulate(compiled, prepared.world, behavior.robot, steps=steps, seed=seed,
+                      sink=fan_out(list(sinks)) if sinks else None, hook=hook)  # fmt: skip
+    for sink in sinks:
+        sink.finish()
+    return result
+
+
+def trace_records(path: str, **options) -> list[tuple]:
+    """Every step as a tuple (step, t, x, y, theta, v, w, bumper, active): for tests and
+    notebooks; the CLI streams instead of collecting."""
+    collector = _Collector()
+    run(path, sinks=[collector], **options)
+    return collector.rows
+
+
+class _Collector(Sink):
+    def __init__(self) -> None:
+        self.rows: list[tuple] = []
+
+    def start(self, info: TraceInfo) -> None:
+        super().start(info)
+        self.names, self.dt = info.names, info.dt
+
+    def step(self, k, x, y, theta, v, w, bumper, active, events) -> None:
+        self.rows.append((k, k * self.dt, x, y, theta, v, w, bool(bumper),
+                          self.names[active] if active >= 0 else ""))  # fmt: skip

@@ -1,0 +1,62 @@
+"""One trace record per simulation step, and the fan-out that feeds several sinks."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+COLUMNS = ("step", "t", "x", "y", "theta", "v", "w", "bumper", "active")
+
+
+@dataclass(frozen=True)
+class TraceInfo:
+    """What sinks need to know about the run besides the records themselves."""
+
+    behavior: str
+    kind: str
+    file: str
+    world: str
+    seed: int
+    dt: float
+    steps: int
+    names: list[str]
+    event_labels: list[str]
+
+    def header(self) -> dict:
+        return {
+            "roombactl_trace": 1,
+            "behavior": self.behavior,
+            "kind": self.kind,
+            "file": self.file,
+            "world": self.world,
+            "seed": self.seed,
+            "dt": self.dt,
+            "steps": self.steps,
+            "names": self.names,
+            "event_labels": self.event_labels,
+        }
+
+
+class Sink:
+    """Receives ``step(k, x, y, theta, v, w, bumper, active, events)`` for every step."""
+
+    def start(self, info: TraceInfo) -> None:
+        self.info = info
+
+    def step(self, k, x, y, theta, v, w, bumper, active, events) -> None:  # pragma: no cover
+        raise NotImplementedError
+
+    def finish(self) -> None:
+        pass
+
+
+def fan_out(sinks: list[Sink]):
+    """One callable for the loop, whatever the number of sinks."""
+    if len(sinks) == 1:
+        return sinks[0].step
+    steps = [s.step for s in sinks]
+
+    def emit(*record) -> None:
+        for step in steps:
+            step(*record)
+
+    return emit

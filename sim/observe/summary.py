@@ -1,0 +1,92 @@
+"""The run summary: one dict for --json and scripts, and its rich rendering."""
+
+from __future__ import annotations
+
+import math
+
+from ..runner import RunResult
+
+
+def summarize(result: RunResult) -> dict:
+    total = max(result.steps, 1)
+    per = [
+        {
+            "name": name,
+            "entries": result.entries[i],
+            "time": round(result.occupancy[i] * result.dt, 6),
+            "share": round(result.occupancy[i] / total, 6),
+        }
+        for i, name in enumerate(result.names)
+        if result.is_leaf[i]
+    ]
+    x, y, theta = result.final_pose
+    return {
+        "behavior": result.behavior,
+        "kind": result.kind,
+        "file": result.file,
+        "world": result.world,
+        "seed": result.seed,
+        "dt": result.dt,
+        "steps": result.steps,
+        "sim_time": round(result.sim_time, 6),
+        "wall_time": round(result.wall_time, 6),
+        "real_time_factor": round(result.real_time_factor, 1)
+        if math.isfinite(result.real_time_factor)
+        else None,
+        "steps_per_second": round(result.steps / result.wall_time) if result.wall_time else None,
+        "transitions": result.transitions,
+        "bumps": result.bumps,
+        "distance": round(result.distance, 6),
+        "final_pose": {"x": x, "y": y, "theta": theta},
+        "interrupted": result.interrupted,
+        "states" if result.kind == "fsm" else "leaves": per,
+        **result.extras,
+    }
+
+
+def render_summary(summary: dict):
+    """A rich renderable: headline figures, then time and entries per state or leaf."""
+    from rich import box
+    from rich.console import Group
+    from rich.table import Table
+
+    head = Table.grid(padding=(0, 2))
+    head.add_column(style="bold cyan", justify="right")
+    head.add_column()
+    rtf = summary["real_time_factor"]
+    pose = summary["final_pose"]
+    rows = [
+        ("behavior", f"{summary['behavior']} ({summary['kind']}, {summary['file']})"),
+        ("world", f"{summary['world']}, seed {summary['seed']}"),
+        ("simulated", f"{summary['sim_time']:.2f} s in {summary['steps']} steps"
+                      f" (dt = {summary['dt']:.6g} s)"),
+        ("wall time", f"{summary['wall_time']:.3f} s"
+                      + (f", {rtf:,.0f}× real time" if rtf else "")),
+        ("transitions", str(summary["transitions"])),
+        ("bumps", str(summary["bumps"])),
+        ("distance", f"{summary['distance']:.2f} m"),
+        ("final pose", f"x = {pose['x']:.3f}, y = {pose['y']:.3f}, θ = {pose['theta']:.3f}"),
+    ]  # fmt: skip
+    if "coverage" in summary:
+        rows.append(("coverage", f"{summary['coverage']['percent']:.1f} %"))
+    if summary["interrupted"]:
+        rows.append(("interrupted", "yes: summary so far"))
+    for key, value in rows:
+        head.add_row(key, value)
+    key = "states" if summary["kind"] == "fsm" else "leaves"
+    table = Table(box=box.SIMPLE_HEAD, header_style="bold")
+    table.add_column("state" if key == "states" else "leaf")
+    table.add_column("entries", justify="right")
+    table.add_column("time (s)", justify="right")
+    table.add_column("share", justify="right")
+    for item in summary[key]:
+        table.add_row(item["name"], str(item["entries"]), f"{item['time']:.2f}",
+                      f"{100 * item['share']:.1f} %")  # fmt: skip
+    parts = [head, table]
+    diagnostics = summary.get("diagnostics")
+    if diagnostics:
+        from rich.text import Text
+
+        for d in diagnostics:
+            parts.append(Text(f"⚠ {d['message']}", style="yellow"))
+    return Group(*parts)

@@ -1,0 +1,97 @@
+"""The trace table: one row per event (each transition or change of leaf, plus the first
+and last step), or one row every ``every`` seconds. Rendered with rich."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .records import Sink, TraceInfo
+
+
+@dataclass
+class Row:
+    step: int
+    t: float
+    active: str
+    event: str
+    x: float
+    y: float
+    theta: float
+    v: float
+    w: float
+    bumper: bool
+
+
+class TableSink(Sink):
+    def __init__(self, every: float | None = None) -> None:
+        self.every = every
+        self.rows: list[Row] = []
+        self.last: Row | None = None
+        self.previous = -2
+
+    def start(self, info: TraceInfo) -> None:
+        super().start(info)
+        self.names, self.labels, self.dt = info.names, info.event_labels, info.dt
+        self.stride = max(1, round(self.every / info.dt)) if self.every else 0
+
+    def step(self, k, x, y, theta, v, w, bumper, active, events) -> None:
+        name = self.names[active] if active >= 0 else ""
+        if self.stride:
+            keep = k % self.stride == 0
+            event = "; ".join(self.labels[e] for e in events)
+        else:
+            keep = bool(events) or active != self.previous or k == 0
+            event = "; ".join(self.labels[e] for e in events)
+            if not event and k > 0 and active != self.previous:
+                event = f"→ {name}"
+            if k == 0 and not event:
+                event = "start"
+        row = Row(k, k * self.dt, name, event, x, y, theta, v, w, bool(bumper))
+        if keep:
+            self.rows.append(row)
+        self.last = row
+        self.previous = active
+
+    def finish(self) -> None:
+        if self.last is not None and (not self.rows or self.rows[-1].step != self.last.step):
+            last = self.last
+            if not self.stride:
+                last.event = last.event or "end"
+            self.rows.append(last)
+
+    def render(self, title: str = ""):
+        from rich import box
+        from rich.table import Table
+
+        kind = "leaf" if self.info.kind == "bt" else "state"
+        table = Table(title=title or None, box=box.SIMPLE_HEAD, header_style="bold")
+        table.add_column("time", justify="right")
+        table.add_column(kind)
+        table.add_column("event")
+        for col in ("x", "y", "θ", "v", "w"):
+            table.add_column(col, justify="right")
+        table.add_column("bumper", justify="center")
+        for r in self.rows:
+            table.add_row(
+                f"{r.t:.3f}", r.active, r.event, f"{r.x:.3f}", f"{r.y:.3f}", f"{r.theta:.3f}",
+                f"{r.v:.3f}", f"{r.w:.3f}", "●" if r.bumper else "·",
+            )  # fmt: skip
+        return table
+
+
+def replay_jsonl(header: dict, rows, sink: Sink) -> None:
+    """Feed a JSONL trace read back from disk into a sink, as if it were running."""
+    names = list(header["names"])
+    index = {name: i for i, name in enumerate(names)}
+    info = TraceInfo(
+        behavior=header.get("behavior", "?"), kind=header.get("kind", "fsm"),
+        file=header.get("file", ""), world=header.get("world", ""), seed=header.get("seed", 0),
+        dt=float(header.get("dt", 1 / 60)), steps=int(header.get("steps", 0)), names=names,
+        event_labels=[],
+    )  # fmt: skip
+    sink.start(info)
+    for row in rows:
+        active = index.get(row["active"], -1)
+        sink.step(row["step"], row["x"], row["y"], row["theta"], row["v"], row["w"],
+                  row["bumper"], active, ())  # fmt: skip
+    sink.finish()

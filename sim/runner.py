@@ -1,0 +1,208 @@
+"""Run stage: the one place where a compiled behavior and the simulator are composed.
+
+The behavior's tick and the simulator's step are pasted into a single generated loop
+over local variables, compiled once per run. Observation is opt-in: without a trace
+sink the loop keeps no per-step history, so memory stays flat however long the run.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+import time as _time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from engine.compile import CompiledBehavior
+from engine.compile.base import bind_functions
+from engine.errors import SimulationError
+from engine.ir import RobotParams
+
+from .kernel import clamp_lines, move_lines
+from .world import World
+
+# Steps per block: the loop yields to observers (progress, diagnostics) between blocks.
+BLOCK_SECONDS = 0.25
+
+StepSink = Callable[..., None]  # emit(k, x, y, theta, v, w, bumper, active, events)
+BlockHook = Callable[..., bool | None]  # hook(steps_done, x, y, theta, nev, bumps) -> stop?
+
+
+@dataclass
+class RunResult:
+    """What a run did. Counts are indexed like ``names``."""
+
+    behavior: str
+    kind: str
+    file: str
+    world: str
+    seed: int
+    dt: float
+    steps: int
+    names: list[str]
+    is_leaf: list[bool]
+    entries: list[int]
+    occupancy: list[int]  # steps each name was active
+    transitions: int  # FSM: transitions fired; BT: changes of the active leaf
+    events: int  # transitions fired / leaves finished
+    bumps: int  # rising edges of the bumper
+    distance: float
+    final_pose: tuple[float, float, float]
+    final_command: tuple[float, float]
+    wall_time: float
+    interrupted: bool = False
+    extras: dict = field(default_factory=dict)  # filled by observers (coverage, diagnostics)
+
+    @property
+    def sim_time(self) -> float:
+        return self.steps * self.dt
+
+    @property
+    def real_time_factor(self) -> float:
+        return self.sim_time / self.wall_time if self.wall_time > 0 else math.inf
+
+
+def steps_for(duration: float, dt: float) -> int:
+    return round(duration / dt)
+
+
+def resolve_start(robot: RobotParams, world: World) -> tuple[float, float, float]:
+    if isinstance(robot.start, str):
+        return world.start_poses[robot.start]
+    return robot.start
+
+
+def build_loop(compiled: CompiledBehavior, world: World, robot: RobotParams, *,
+               trace: bool, block: int) -> str:  # fmt: skip
+    """Generate the source of ``run(steps, emit, hook)`` for this behavior and world."""
+    n = len(compiled.names)
+    dt = compiled.behavior.dt
+    active = compiled.active_local
+    body: list[str] = []
+    if compiled.reads_time:
+        body.append(f"time_ = k * {dt!r}")
+    body += compiled.tick
+    body += clamp_lines(robot.max_linear_speed, robot.max_angular_speed)
+    if trace:
+        body += [f"emit(k, x, y, theta, vc, wc, bumper, {active}, EV)", "if EV:", "    EV = []"]
+    body += ["px = x", "py = y"]
+    body += move_lines(dt)
+    on_hit = [
+        "if not bumper:",
+        "    bumps += 1",
+        "    bumper = True",
+        "dist += fn_hypot(x - px, y - py)",
+    ]
+    on_free = ["bumper = False", "free += abs(vc)"]  # times dt once, at the end
+    body += world.contact_code(robot.radius, on_hit, on_free, compiled.sensors_read)
+    body += world.sensor_code(robot.radius, compiled.sensors_read)
+    body += [
+        f"if {active} != pa:",
+        "    occ[pa] += k - since",
+        "    since = k",
+        f"    pa = {active}",
+        "    changes += 1",
+    ]
+    x0, y0, th0 = resolve_start(robot, world)
+    init_active = compiled.initial_active if compiled.initial_active >= 0 else n
+    lines = [
+        f"DT = {dt!r}",
+        "def run(steps, emit, hook):",
+        f"    x = {float(x0)!r}; y = {float(y0)!r}; theta = {float(th0)!r}",
+        "    bumper = False; bumper_left = False; bumper_right = False",
+        "    wall_distance = fn_inf",
+        "    v = 0.0; w = 0.0; vc = 0.0; wc = 0.0",
+        f"    entries = [0] * {n}; occ = [0] * {n + 1}",
+        "    nev = 0; bumps = 0; dist = 0.0; free = 0.0; changes = 0; since = 0; EV = []",
+        "    k = 0; done = 0; stopped = False",
+    ]
+    lines += ["    " + line for line in compiled.init]
+    if compiled.kind == "fsm":
+        lines.append("    active = s")
+    lines.append(f"    pa = {init_active}")
+    lines += [
+        "    try:",
+        f"        for b0 in range(0, steps, {block}):",
+        f"            for k in range(b0, min(b0 + {block}, steps)):",
+    ]
+    lines += ["                " + line for line in body]
+    lines += [
+        "            done = k + 1",
+        "            if hook is not None and hook(done, x, y, theta, nev, bumps):",
+        "                stopped = True",
+        "                break",
+        "    except KeyboardInterrupt:",
+        "        stopped = True",
+        "        done = k",
+        "    except (ArithmeticError, ValueError) as exc:",
+        f"        return ('error', k, {active}, exc)",
+        "    occ[pa] += done - since",
+        "    return ('ok', done, stopped, x, y, theta, vc, wc, entries, occ, nev, bumps,"
+        " dist + free * DT, changes)",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def simulate(
+    compiled: CompiledBehavior,
+    world: World,
+    robot: RobotParams,
+    *,
+    steps: int,
+    seed: int,
+    sink: StepSink | None = None,
+    hook: BlockHook | None = None,
+) -> RunResult:
+    """Run ``steps`` steps. ``sink`` receives every step (pose at the step's start, the
+    clamped command applied during it, the bumper reading the behavior saw, what was
+    active); ``hook`` is called between blocks and may stop the run by returning True."""
+    dt = compiled.behavior.dt
+    block = max(1, round(BLOCK_SECONDS / dt))
+    source = build_loop(compiled, world, robot, trace=sink is not None, block=block)
+    rng = random.Random(seed)
+    namespace: dict[str, object] = {
+        "fn_cos": math.cos,
+        "fn_sin": math.sin,
+        "fn_hypot": math.hypot,
+        "fn_inf": math.inf,
+        **bind_functions(compiled, rng),
+        **world.bindings(robot.radius),
+    }
+    code = compile(source, f"<roombactl:{compiled.name}>", "exec")
+    exec(code, namespace)  # generated from a validated spec; expressions are whitelisted
+    loop = namespace["run"]
+    started = _time.perf_counter()
+    outcome = loop(steps, sink, hook)  # type: ignore[operator]
+    wall = _time.perf_counter() - started
+    if outcome[0] == "error":
+        _, k, active, exc = outcome
+        names = compiled.names
+        where = names[active] if 0 <= active < len(names) else "start"
+        message = str(exc) or type(exc).__name__
+        raise SimulationError(
+            f"{compiled.behavior.file}: at t = {k * dt:.3f} s (step {k}), in {where}: {message}"
+        )
+    _, done, stopped, x, y, theta, vc, wc, entries, occ, nev, bumps, dist, changes = outcome
+    if compiled.initial_active < 0 and done > 0:
+        changes -= 1  # the first leaf becoming active is not a change
+    return RunResult(
+        behavior=compiled.name,
+        kind=compiled.kind,
+        file=compiled.behavior.file,
+        world=world.name,
+        seed=seed,
+        dt=dt,
+        steps=done,
+        names=compiled.names,
+        is_leaf=compiled.is_leaf,
+        entries=entries,
+        occupancy=occ[: len(compiled.names)],
+        transitions=nev if compiled.kind == "fsm" else changes,
+        events=nev,
+        bumps=bumps,
+        distance=dist,
+        final_pose=(x, y, theta),
+        final_command=(vc, wc),
+        wall_time=wall,
+        interrupted=stopped and done < steps,
+    )
