@@ -37,11 +37,27 @@ def _console(stderr: bool = False):
 
 def _run_options(f):
     options = [
-        click.option("--duration", type=float, help="Simulated seconds (default: the file's sim.duration, else 60)."),
-        click.option("--seed", type=int, help="Seed of the run's random numbers (default: the file's sim.seed, else 0)."),
-        click.option("--set", "overrides", multiple=True, metavar="NAME=VALUE", help="Override a constant; repeatable."),
-        click.option("--world", metavar="NAME|FILE", help="World to run in (default: the file's, else lab)."),
-    ]  # fmt: skip
+        click.option(
+            "--duration",
+            type=float,
+            help="Simulated seconds (default: the file's sim.duration, else 60).",
+        ),
+        click.option(
+            "--seed",
+            type=int,
+            help="Seed of the run's random numbers (default: the file's sim.seed, else 0).",
+        ),
+        click.option(
+            "--set",
+            "overrides",
+            multiple=True,
+            metavar="NAME=VALUE",
+            help="Override a constant; repeatable.",
+        ),
+        click.option(
+            "--world", metavar="NAME|FILE", help="World to run in (default: the file's, else lab)."
+        ),
+    ]
     for option in reversed(options):
         f = option(f)
     return f
@@ -116,7 +132,11 @@ def validate(files, as_json) -> None:
 @click.argument("file", type=click.Path(dir_okay=False))
 @_run_options
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
-@click.option("--trace-out", type=click.Path(dir_okay=False, writable=True), help="Also write every step as JSONL to this file.")  # fmt: skip
+@click.option(
+    "--trace-out",
+    type=click.Path(dir_okay=False, writable=True),
+    help="Also write every step as JSONL to this file.",
+)
 def run(file, duration, seed, overrides, world, as_json, trace_out) -> None:
     from sim.observe.summary import render_summary, summarize
 
@@ -142,14 +162,31 @@ def run(file, duration, seed, overrides, world, as_json, trace_out) -> None:
         _console().print(render_summary(summary))
 
 
-@main.command(help="Show what happened, step by step: a table of events, or every step "
-              "as CSV/JSONL. FILE may also be a JSONL trace written by 'run --trace-out'."
-              + _example("trace"))  # fmt: skip
+@main.command(
+    help="Show what happened, step by step: a table of events, or every step "
+    "as CSV/JSONL. FILE may also be a JSONL trace written by 'run --trace-out'." + _example("trace")
+)
 @click.argument("file", type=click.Path(dir_okay=False))
 @_run_options
-@click.option("--format", "fmt", type=click.Choice(["table", "csv", "jsonl"]), default="table", show_default=True)  # fmt: skip
-@click.option("--every", type=float, metavar="S", help="Table: one row every S seconds instead of one per event.")  # fmt: skip
-@click.option("-o", "--output", type=click.Path(dir_okay=False, writable=True), help="Write to this file instead of standard output.")  # fmt: skip
+@click.option(
+    "--format",
+    "fmt",
+    type=click.Choice(["table", "csv", "jsonl"]),
+    default="table",
+    show_default=True,
+)
+@click.option(
+    "--every",
+    type=float,
+    metavar="S",
+    help="Table: one row every S seconds instead of one per event.",
+)
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(dir_okay=False, writable=True),
+    help="Write to this file instead of standard output.",
+)
 def trace(file, duration, seed, overrides, world, fmt, every, output) -> None:
     from sim.observe.files import CsvSink, JsonlSink
     from sim.observe.table import TableSink

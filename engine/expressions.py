@@ -133,9 +133,23 @@ def parse(text: str | float | bool) -> ast.expr:
 
 def _check_node(node: ast.AST) -> None:
     ok = (
-        ast.BinOp, ast.UnaryOp, ast.BoolOp, ast.Compare, ast.Call, ast.Name, ast.Constant,
-        ast.IfExp, ast.Load, ast.And, ast.Or, ast.Not, ast.USub, ast.UAdd, *_BINOPS, *_CMPOPS,
-    )  # fmt: skip
+        ast.BinOp,
+        ast.UnaryOp,
+        ast.BoolOp,
+        ast.Compare,
+        ast.Call,
+        ast.Name,
+        ast.Constant,
+        ast.IfExp,
+        ast.Load,
+        ast.And,
+        ast.Or,
+        ast.Not,
+        ast.USub,
+        ast.UAdd,
+        *_BINOPS,
+        *_CMPOPS,
+    )
     if not isinstance(node, ok):
         what = _OP_TEXT.get(type(node), type(node).__name__)
         if isinstance(node, ast.BitAnd | ast.BitOr | ast.BitXor | ast.Invert):
@@ -257,7 +271,9 @@ class _Checker(ast.NodeVisitor):
             raise ExpressionError(f"{name}() takes {fn.arity_text()} arguments, got {n}")
         if fn.draw:
             if not self.scope.allow_draws:
-                raise ExpressionError(f"random draws like {name}() are not allowed {self.scope.where}")
+                raise ExpressionError(
+                    f"random draws like {name}() are not allowed {self.scope.where}"
+                )
             self.draws = True
         for arg in node.args:
             self._number(arg, f"argument of {name}()")
@@ -404,7 +420,7 @@ def evaluate_constants(
         if state.get(name) == 2:
             return
         if state.get(name) == 1:
-            cycle = chain[chain.index(name) :] + [name]
+            cycle = [*chain[chain.index(name):], name]
             errors.setdefault(name, "constants form a cycle: " + " -> ".join(cycle))
             return
         state[name] = 1

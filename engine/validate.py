@@ -41,10 +41,9 @@ def _spec_models() -> list[type[BaseModel]]:
     found = [*vars(model).values(), *vars(btm).values(), *vars(common).values()]
     return [m for m in found if isinstance(m, type) and issubclass(m, BaseModel)]
 
+
 RESERVED = {TIMER, SIM_TIME, *CONSTANTS, *FUNCTIONS, *SENSORS, "v", "w", "true", "false"}
-_KNOWN_KEYS = sorted(
-    {name for model in _spec_models() for name in model.model_fields}
-)
+_KNOWN_KEYS = sorted({name for model in _spec_models() for name in model.model_fields})
 
 
 def parse_overrides(pairs: list[str] | tuple[str, ...]) -> dict[str, str]:
@@ -89,15 +88,18 @@ def validate_loaded(loaded: Loaded, overrides: dict[str, str] | None = None) -> 
     return behavior
 
 
-def pydantic_diagnostics(exc: ValidationError, data: Any, source: SourceMap,
-                         prefix: PathKey = ()) -> list[Diagnostic]:  # fmt: skip
+def pydantic_diagnostics(
+    exc: ValidationError, data: Any, source: SourceMap, prefix: PathKey = ()
+) -> list[Diagnostic]:
     """Pydantic errors to located diagnostics: union tags dropped, messages made plain."""
     out = []
     for err in exc.errors(include_url=False):
         path, node = list(prefix), data
         loc = list(err["loc"])
         for i, part in enumerate(loc):
-            if (isinstance(node, dict) and part in node) or (isinstance(node, list) and isinstance(part, int) and part < len(node)):
+            if (isinstance(node, dict) and part in node) or (
+                isinstance(node, list) and isinstance(part, int) and part < len(node)
+            ):
                 node = node[part]
                 path.append(part)
             elif err["type"] in ("missing", "extra_forbidden") and i == len(loc) - 1:
@@ -110,10 +112,13 @@ def _plain(err: dict, path: PathKey, node: Any, source: SourceMap) -> Diagnostic
     kind, field = err["type"], str(path[-1]) if path else ""
     if kind == "missing":
         line, col = source.locate(path[:-1])
-        return Diagnostic(source.file, line, col, format_path(path), f"missing required key {field!r}")
+        return Diagnostic(
+            source.file, line, col, format_path(path), f"missing required key {field!r}"
+        )
     if kind == "extra_forbidden":
-        return source.diagnostic(path, f"unknown key {field!r}{suggest(field, _KNOWN_KEYS)}",
-                                 key=True)  # fmt: skip
+        return source.diagnostic(
+            path, f"unknown key {field!r}{suggest(field, _KNOWN_KEYS)}", key=True
+        )
     message = err["msg"]
     if kind == "string_pattern_mismatch":
         message = f"{node!r} is not a valid name (letters, digits and _, not starting with a digit)"
@@ -277,8 +282,9 @@ class _Checker:
 
     def number(self, value: Any, path: PathKey, constants: dict[str, float]) -> float | None:
         try:
-            expr = compile_expr(value, Scope(constants=constants, allow_draws=False,
-                                             where="here"), expect=NUMBER)  # fmt: skip
+            expr = compile_expr(
+                value, Scope(constants=constants, allow_draws=False, where="here"), expect=NUMBER
+            )
         except ExpressionError as exc:
             self.error(path, str(exc))
             return None
@@ -306,9 +312,11 @@ class _Checker:
             if name in ODOMETRY:
                 continue  # odometry is always there; listing it is harmless
             if name not in OPTIONAL_SENSORS:
-                self.error((*base, "sensors", i),
-                           f"unknown sensor {name!r}{suggest(name, OPTIONAL_SENSORS)}; "
-                           f"available: {', '.join(OPTIONAL_SENSORS)}")  # fmt: skip
+                self.error(
+                    (*base, "sensors", i),
+                    f"unknown sensor {name!r}{suggest(name, OPTIONAL_SENSORS)}; "
+                    f"available: {', '.join(OPTIONAL_SENSORS)}",
+                )
             elif name not in sensors:
                 sensors.append(name)
         self.robot_sensors = tuple(sensors)
@@ -364,16 +372,18 @@ class _Checker:
             sim_time=SIM_TIME_LOCAL,
         )
 
-    def on_enter(self, raw: dict[str, Any], path: PathKey, constants, globals_,
-                 owner: int, timer: str) -> tuple[list[ir.Assign], dict[str, str]]:  # fmt: skip
+    def on_enter(
+        self, raw: dict[str, Any], path: PathKey, constants, globals_, owner: int, timer: str
+    ) -> tuple[list[ir.Assign], dict[str, str]]:
         """Compile on_enter assignments; returns them and the owner's local variables."""
         assigns: list[ir.Assign] = []
         owner_locals: dict[str, str] = {}
         for name, value in raw.items():
             here = (*path, name)
             if name in RESERVED or name in constants:
-                self.error(here, f"cannot assign {name!r}: it is a constant or reserved name",
-                           key=True)  # fmt: skip
+                self.error(
+                    here, f"cannot assign {name!r}: it is a constant or reserved name", key=True
+                )
                 continue
             scope = self.owner_scope(constants, globals_, owner_locals, timer)
             scope.where = "in on_enter"
@@ -406,8 +416,10 @@ class _Checker:
         if initial is not None:
             if initial in states_spec:
                 initial_index = names.index(initial)
-            elif "states" in self.data and isinstance(self.data["states"], dict) and (
-                initial in self.data["states"]
+            elif (
+                "states" in self.data
+                and isinstance(self.data["states"], dict)
+                and (initial in self.data["states"])
             ):
                 pass  # the state exists but is malformed; its own error says why
             else:
@@ -417,8 +429,9 @@ class _Checker:
         states, transition_index = [], 0
         for index, (name, spec) in enumerate(states_spec.items()):
             path = ("states", name)
-            on_enter, owner_locals = self.on_enter(spec.on_enter, (*path, "on_enter"),
-                                                   constants, globals_, index, "T")  # fmt: skip
+            on_enter, owner_locals = self.on_enter(
+                spec.on_enter, (*path, "on_enter"), constants, globals_, index, "T"
+            )
             scope = self.owner_scope(constants, globals_, owner_locals, "T")
             drive = self.drive(spec.drive, (*path, "drive"), scope)
             transitions = []
@@ -431,12 +444,16 @@ class _Checker:
                     raw_states = self.data.get("states")
                     if not (isinstance(raw_states, dict) and tr.to in raw_states):
                         known = list(raw_states) if isinstance(raw_states, dict) else names
-                        self.error((*tpath, "to"),
-                                   f"unknown state {tr.to!r}{suggest(tr.to, known)}")  # fmt: skip
+                        self.error(
+                            (*tpath, "to"), f"unknown state {tr.to!r}{suggest(tr.to, known)}"
+                        )
                     continue
                 if cond is not None:
-                    transitions.append(ir.Transition(transition_index, index, cond,
-                                                     names.index(tr.to), tr.to, tpath))  # fmt: skip
+                    transitions.append(
+                        ir.Transition(
+                            transition_index, index, cond, names.index(tr.to), tr.to, tpath
+                        )
+                    )
                     transition_index += 1
             states.append(ir.State(index, name, on_enter, drive, transitions, spec.final, path))
         if initial_index is None or not states:
@@ -457,7 +474,12 @@ class _Checker:
 
 class _TreeBuilder:
     def __init__(self, checker: _Checker, leaves: dict, constants, globals_) -> None:
-        self.checker, self.leaves, self.constants, self.globals = checker, leaves, constants, globals_
+        self.checker, self.leaves, self.constants, self.globals = (
+            checker,
+            leaves,
+            constants,
+            globals_,
+        )
         self.count = 0
         self.names: dict[str, PathKey] = {}
         raw_leaves = checker.data.get("leaves")
@@ -465,9 +487,12 @@ class _TreeBuilder:
 
     def claim(self, name: str, path: PathKey) -> None:
         if name in self.names:
-            self.checker.error(path, f"name {name!r} is used twice in the tree "
-                                     f"(also at {self.checker.source.locate(self.names[name])[0]}:"
-                                     f"{self.checker.source.locate(self.names[name])[1]})")  # fmt: skip
+            self.checker.error(
+                path,
+                f"name {name!r} is used twice in the tree "
+                f"(also at {self.checker.source.locate(self.names[name])[0]}:"
+                f"{self.checker.source.locate(self.names[name])[1]})",
+            )
         elif name in self.leaves and path[:1] != ("leaves",):
             self.checker.error(path, f"name {name!r} is already a leaf definition")
         self.names.setdefault(name, path)
@@ -516,8 +541,9 @@ class _TreeBuilder:
             node.seconds = checker.positive(spec.seconds, (*path, "seconds"), self.constants)
         return node
 
-    def leaf(self, spec, name: str, path: PathKey, parent: str, index: int,
-             def_path: PathKey) -> ir.Node:  # fmt: skip
+    def leaf(
+        self, spec, name: str, path: PathKey, parent: str, index: int, def_path: PathKey
+    ) -> ir.Node:
         checker = self.checker
         tree_path = f"{parent}/{name}" if parent else name
         node = ir.Node(index, spec.type, name, tree_path, path, definition_path=def_path)
@@ -526,9 +552,9 @@ class _TreeBuilder:
             scope = checker.owner_scope(self.constants, self.globals, {}, timer)
             node.when = checker.expr(spec.when, (*def_path, "when"), scope, BOOL)
             return node
-        node.on_enter, owner_locals = checker.on_enter(spec.on_enter, (*def_path, "on_enter"),
-                                                       self.constants, self.globals, index,
-                                                       timer)  # fmt: skip
+        node.on_enter, owner_locals = checker.on_enter(
+            spec.on_enter, (*def_path, "on_enter"), self.constants, self.globals, index, timer
+        )
         scope = checker.owner_scope(self.constants, self.globals, owner_locals, timer)
         node.drive = checker.drive(spec.drive, (*def_path, "drive"), scope)
         if spec.failure is not None:

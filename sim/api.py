@@ -1,8 +1,8 @@
 """The Python API, mirroring the CLI: validate, run, trace.
 
-    >>> from sim.api import run
-    >>> result = run("behaviors/fsm.yaml", seed=1, duration=60)
-    >>> result.bumps
+>>> from sim.api import run
+>>> result = run("behaviors/fsm.yaml", seed=1, duration=60)
+>>> result.bumps
 """
 
 from __future__ import annotations
@@ -28,12 +28,14 @@ class Prepared:
     world: World
 
     def steps(self, duration: float | None) -> int:
-        return steps_for(duration if duration is not None else self.behavior.duration,
-                         self.behavior.dt)  # fmt: skip
+        return steps_for(
+            duration if duration is not None else self.behavior.duration, self.behavior.dt
+        )
 
 
-def prepare(path: str, *, overrides: dict[str, str] | None = None,
-            world: str | None = None) -> Prepared:  # fmt: skip
+def prepare(
+    path: str, *, overrides: dict[str, str] | None = None, world: str | None = None
+) -> Prepared:
     """Load, validate and resolve the world. Raises BehaviorFileError with every problem."""
     behavior = validate_file(path, overrides)
     try:
@@ -65,19 +67,35 @@ def run(
     hook: BlockHook | None = None,
 ) -> RunResult:
     """Run a behavior file in the simulator; ``sinks`` receive every step if given."""
-    prepared = path if isinstance(path, Prepared) else prepare(
-        path, overrides=overrides, world=world
+    prepared = (
+        path if isinstance(path, Prepared) else prepare(path, overrides=overrides, world=world)
     )
     behavior = prepared.behavior
     compiled: CompiledBehavior = compile_behavior(behavior, events=bool(sinks))
     seed = behavior.seed if seed is None else seed
     steps = prepared.steps(duration)
-    info = TraceInfo(behavior.name, behavior.kind, behavior.file, prepared.world.name, seed,
-                     behavior.dt, steps, compiled.names, compiled.event_labels)  # fmt: skip
+    info = TraceInfo(
+        behavior.name,
+        behavior.kind,
+        behavior.file,
+        prepared.world.name,
+        seed,
+        behavior.dt,
+        steps,
+        compiled.names,
+        compiled.event_labels,
+    )
     for sink in sinks:
         sink.start(info)
-    result = simulate(compiled, prepared.world, behavior.robot, steps=steps, seed=seed,
-                      sink=fan_out(list(sinks)) if sinks else None, hook=hook)  # fmt: skip
+    result = simulate(
+        compiled,
+        prepared.world,
+        behavior.robot,
+        steps=steps,
+        seed=seed,
+        sink=fan_out(list(sinks)) if sinks else None,
+        hook=hook,
+    )
     for sink in sinks:
         sink.finish()
     return result
@@ -100,5 +118,16 @@ class _Collector(Sink):
         self.names, self.dt = info.names, info.dt
 
     def step(self, k, x, y, theta, v, w, bumper, active, events) -> None:
-        self.rows.append((k, k * self.dt, x, y, theta, v, w, bool(bumper),
-                          self.names[active] if active >= 0 else ""))  # fmt: skip
+        self.rows.append(
+            (
+                k,
+                k * self.dt,
+                x,
+                y,
+                theta,
+                v,
+                w,
+                bool(bumper),
+                self.names[active] if active >= 0 else "",
+            )
+        )

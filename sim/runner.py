@@ -72,8 +72,9 @@ def resolve_start(robot: RobotParams, world: World) -> tuple[float, float, float
     return robot.start
 
 
-def build_loop(compiled: CompiledBehavior, world: World, robot: RobotParams, *,
-               trace: bool, block: int) -> str:  # fmt: skip
+def build_loop(
+    compiled: CompiledBehavior, world: World, robot: RobotParams, *, trace: bool, block: int
+) -> str:
     """Generate the source of ``run(steps, emit, hook)`` for this behavior and world."""
     n = len(compiled.names)
     dt = compiled.behavior.dt

@@ -19,8 +19,9 @@ class World:
         """True when the lab's wall rule is all the collision there is."""
         return True
 
-    def contact_code(self, radius: float, on_hit: list[str], on_free: list[str],
-                     sensors: frozenset[str]) -> list[str]:  # fmt: skip
+    def contact_code(
+        self, radius: float, on_hit: list[str], on_free: list[str], sensors: frozenset[str]
+    ) -> list[str]:
         """Source lines run after each move: push the robot out of walls, then run
         ``on_hit`` (the bumper is pressed) or ``on_free``. The lab's rule: each wall the
         bounding circle touches or crosses clamps the position onto it."""
@@ -59,6 +60,9 @@ def load_world(ref, base_dir: str | None = None) -> World:
     if ref is None or ref == "lab":
         return LAB
     if isinstance(ref, dict):
-        return World(name=str(ref.get("name", "inline")), width=float(ref["width"]),
-                     height=float(ref["height"]))  # fmt: skip
+        return World(
+            name=str(ref.get("name", "inline")),
+            width=float(ref["width"]),
+            height=float(ref["height"]),
+        )
     raise ValueError(f"unknown world {ref!r}")

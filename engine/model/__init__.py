@@ -18,7 +18,22 @@ BehaviorSpec = FsmSpec | BtSpec
 MODELS = {"fsm": FsmSpec, "bt": BtSpec}
 
 __all__ = [
-    "MODELS", "ActionLeaf", "BehaviorSpec", "BtSpec", "Composite", "ConditionLeaf", "Decorator",
-    "Drive", "FsmSpec", "InlineAction", "InlineCondition", "Repeat", "Robot", "Sim", "StartPose",
-    "State", "Timeout", "Transition",
-]  # fmt: skip
+    "MODELS",
+    "ActionLeaf",
+    "BehaviorSpec",
+    "BtSpec",
+    "Composite",
+    "ConditionLeaf",
+    "Decorator",
+    "Drive",
+    "FsmSpec",
+    "InlineAction",
+    "InlineCondition",
+    "Repeat",
+    "Robot",
+    "Sim",
+    "StartPose",
+    "State",
+    "Timeout",
+    "Transition",
+]

@@ -8,8 +8,14 @@ from pydantic import Discriminator, Field, Tag
 
 from .common import Assignments, BehaviorBase, Drive, Expression, Name, Spec
 
-COMPOSITES = ("sequence", "selector", "fallback", "reactive_sequence", "reactive_selector",
-              "reactive_fallback")  # fmt: skip
+COMPOSITES = (
+    "sequence",
+    "selector",
+    "fallback",
+    "reactive_sequence",
+    "reactive_selector",
+    "reactive_fallback",
+)
 DECORATORS = ("inverter", "force_success", "force_failure", "repeat", "retry", "timeout")
 
 
@@ -98,10 +104,7 @@ class InlineCondition(ConditionLeaf):
 def _node_tag(value: Any) -> str | None:
     if isinstance(value, str):
         return "ref"
-    if isinstance(value, dict):
-        kind = value.get("type")
-    else:
-        kind = getattr(value, "type", None)
+    kind = value.get("type") if isinstance(value, dict) else getattr(value, "type", None)
     if kind in COMPOSITES:
         return "composite"
     if kind in ("repeat", "retry"):

@@ -10,7 +10,9 @@ from .common import Assignments, BehaviorBase, Drive, Expression, Name, Spec
 
 
 class Transition(Spec):
-    when: Expression = Field(description="Condition; the first transition whose condition holds fires.")
+    when: Expression = Field(
+        description="Condition; the first transition whose condition holds fires."
+    )
     to: Name = Field(description="Target state.")
 
 

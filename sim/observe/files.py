@@ -26,9 +26,18 @@ class CsvSink(Sink):
 
     def step(self, k, x, y, theta, v, w, bumper, active, events) -> None:
         self.writer.writerow(
-            (k, repr(k * self.dt), repr(x), repr(y), repr(theta), repr(v), repr(w),
-             "true" if bumper else "false", self.names[active] if active >= 0 else "")
-        )  # fmt: skip
+            (
+                k,
+                repr(k * self.dt),
+                repr(x),
+                repr(y),
+                repr(theta),
+                repr(v),
+                repr(w),
+                "true" if bumper else "false",
+                self.names[active] if active >= 0 else "",
+            )
+        )
 
 
 class JsonlSink(Sink):

@@ -58,15 +58,19 @@ def render_summary(summary: dict):
     rows = [
         ("behavior", f"{summary['behavior']} ({summary['kind']}, {summary['file']})"),
         ("world", f"{summary['world']}, seed {summary['seed']}"),
-        ("simulated", f"{summary['sim_time']:.2f} s in {summary['steps']} steps"
-                      f" (dt = {summary['dt']:.6g} s)"),
-        ("wall time", f"{summary['wall_time']:.3f} s"
-                      + (f", {rtf:,.0f}× real time" if rtf else "")),
+        (
+            "simulated",
+            f"{summary['sim_time']:.2f} s in {summary['steps']} steps (dt = {summary['dt']:.6g} s)",
+        ),
+        (
+            "wall time",
+            f"{summary['wall_time']:.3f} s" + (f", {rtf:,.0f}× real time" if rtf else ""),
+        ),
         ("transitions", str(summary["transitions"])),
         ("bumps", str(summary["bumps"])),
         ("distance", f"{summary['distance']:.2f} m"),
         ("final pose", f"x = {pose['x']:.3f}, y = {pose['y']:.3f}, θ = {pose['theta']:.3f}"),
-    ]  # fmt: skip
+    ]
     if "coverage" in summary:
         rows.append(("coverage", f"{summary['coverage']['percent']:.1f} %"))
     if summary["interrupted"]:
@@ -80,8 +84,12 @@ def render_summary(summary: dict):
     table.add_column("time (s)", justify="right")
     table.add_column("share", justify="right")
     for item in summary[key]:
-        table.add_row(item["name"], str(item["entries"]), f"{item['time']:.2f}",
-                      f"{100 * item['share']:.1f} %")  # fmt: skip
+        table.add_row(
+            item["name"],
+            str(item["entries"]),
+            f"{item['time']:.2f}",
+            f"{100 * item['share']:.1f} %",
+        )
     parts = [head, table]
     diagnostics = summary.get("diagnostics")
     if diagnostics:

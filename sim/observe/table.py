@@ -73,9 +73,16 @@ class TableSink(Sink):
         table.add_column("bumper", justify="center")
         for r in self.rows:
             table.add_row(
-                f"{r.t:.3f}", r.active, r.event, f"{r.x:.3f}", f"{r.y:.3f}", f"{r.theta:.3f}",
-                f"{r.v:.3f}", f"{r.w:.3f}", "●" if r.bumper else "·",
-            )  # fmt: skip
+                f"{r.t:.3f}",
+                r.active,
+                r.event,
+                f"{r.x:.3f}",
+                f"{r.y:.3f}",
+                f"{r.theta:.3f}",
+                f"{r.v:.3f}",
+                f"{r.w:.3f}",
+                "●" if r.bumper else "·",
+            )
         return table
 
 
@@ -84,14 +91,28 @@ def replay_jsonl(header: dict, rows, sink: Sink) -> None:
     names = list(header["names"])
     index = {name: i for i, name in enumerate(names)}
     info = TraceInfo(
-        behavior=header.get("behavior", "?"), kind=header.get("kind", "fsm"),
-        file=header.get("file", ""), world=header.get("world", ""), seed=header.get("seed", 0),
-        dt=float(header.get("dt", 1 / 60)), steps=int(header.get("steps", 0)), names=names,
+        behavior=header.get("behavior", "?"),
+        kind=header.get("kind", "fsm"),
+        file=header.get("file", ""),
+        world=header.get("world", ""),
+        seed=header.get("seed", 0),
+        dt=float(header.get("dt", 1 / 60)),
+        steps=int(header.get("steps", 0)),
+        names=names,
         event_labels=[],
-    )  # fmt: skip
+    )
     sink.start(info)
     for row in rows:
         active = index.get(row["active"], -1)
-        sink.step(row["step"], row["x"], row["y"], row["theta"], row["v"], row["w"],
-                  row["bumper"], active, ())  # fmt: skip
+        sink.step(
+            row["step"],
+            row["x"],
+            row["y"],
+            row["theta"],
+            row["v"],
+            row["w"],
+            row["bumper"],
+            active,
+            (),
+        )
     sink.finish()
