@@ -122,9 +122,7 @@ def parse(text: str | float | bool) -> ast.expr:
         raise ExpressionError(f"invalid expression{where}: {exc.msg}") from None
     except (RecursionError, MemoryError, ValueError):
         raise ExpressionError("expression is nested too deeply") from None
-    count = 0
-    for node in ast.walk(tree):
-        count += 1
+    for count, node in enumerate(ast.walk(tree), start=1):
         if count > MAX_NODES:
             raise ExpressionError(f"expression has more than {MAX_NODES} parts")
         _check_node(node)
