@@ -418,7 +418,7 @@ def evaluate_constants(
         if state.get(name) == 2:
             return
         if state.get(name) == 1:
-            cycle = [*chain[chain.index(name):], name]
+            cycle = [*chain[chain.index(name) :], name]
             errors.setdefault(name, "constants form a cycle: " + " -> ".join(cycle))
             return
         state[name] = 1

@@ -65,6 +65,7 @@ def run(
     world: str | None = None,
     sinks: Sequence[Sink] = (),
     hook: BlockHook | None = None,
+    record_poses: bool = False,
 ) -> RunResult:
     """Run a behavior file in the simulator; ``sinks`` receive every step if given."""
     prepared = (

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import random
 import time as _time
+from array import array
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -25,7 +26,31 @@ from .world import World
 BLOCK_SECONDS = 0.25
 
 StepSink = Callable[..., None]  # emit(k, x, y, theta, v, w, bumper, active, events)
-BlockHook = Callable[..., bool | None]  # hook(steps_done, x, y, theta, nev, bumps) -> stop?
+
+
+@dataclass
+class BlockState:
+    """What block hooks see between blocks of steps. ``px``/``py`` hold the pose at the
+    start of every step of the block (only when the run records poses); hooks must not
+    keep them: they are cleared after the hooks ran."""
+
+    done: int = 0  # steps completed
+    x: float = 0.0
+    y: float = 0.0
+    theta: float = 0.0
+    bumper: bool = False
+    press_start: int = 0  # step at which the current (or last) bumper press began
+    events: int = 0  # transitions fired / leaves finished so far
+    bumps: int = 0
+    root_finished: int = 0  # BT: ticks on which the root returned SUCCESS or FAILURE
+    active: int = -1
+    v: float = 0.0  # clamped command of the last step
+    w: float = 0.0
+    px: object = None
+    py: object = None
+
+
+BlockHook = Callable[[BlockState], bool | None]  # called between blocks; True stops the run
 
 
 @dataclass
@@ -73,7 +98,13 @@ def resolve_start(robot: RobotParams, world: World) -> tuple[float, float, float
 
 
 def build_loop(
-    compiled: CompiledBehavior, world: World, robot: RobotParams, *, trace: bool, block: int
+    compiled: CompiledBehavior,
+    world: World,
+    robot: RobotParams,
+    *,
+    trace: bool,
+    block: int,
+    record_poses: bool = False,
 ) -> str:
     """Generate the source of ``run(steps, emit, hook)`` for this behavior and world."""
     n = len(compiled.names)
@@ -88,9 +119,14 @@ def build_loop(
         body += [f"emit(k, x, y, theta, vc, wc, bumper, {active}, EV)", "if EV:", "    EV = []"]
     body += ["px = x", "py = y"]
     body += move_lines(dt)
+    if record_poses:
+        body = ["PXa(x)", "PYa(y)", *body]
+    if compiled.status_local:
+        body += [f"if {compiled.status_local}:", "    rootfin += 1"]
     on_hit = [
         "if not bumper:",
         "    bumps += 1",
+        "    bsince = k + 1",
         "    bumper = True",
         "dist += fn_hypot(x - px, y - py)",
     ]
@@ -115,7 +151,9 @@ def build_loop(
         "    v = 0.0; w = 0.0; vc = 0.0; wc = 0.0",
         f"    entries = [0] * {n}; occ = [0] * {n + 1}",
         "    nev = 0; bumps = 0; dist = 0.0; free = 0.0; changes = 0; since = 0; EV = []",
-        "    k = 0; done = 0; stopped = False",
+        "    k = 0; done = 0; stopped = False; rootfin = 0; bsince = 0",
+        "    PX = array('d'); PY = array('d'); PXa = PX.append; PYa = PY.append",
+        "    state = BlockState(px=PX, py=PY)",
     ]
     lines += ["    " + line for line in compiled.init]
     if compiled.kind == "fsm":
@@ -129,9 +167,15 @@ def build_loop(
     lines += ["                " + line for line in body]
     lines += [
         "            done = k + 1",
-        "            if hook is not None and hook(done, x, y, theta, nev, bumps):",
-        "                stopped = True",
-        "                break",
+        "            if hook is not None:",
+        "                state.done = done; state.x = x; state.y = y; state.theta = theta",
+        "                state.bumper = bumper; state.press_start = bsince; state.events = nev",
+        "                state.bumps = bumps; state.root_finished = rootfin",
+        f"                state.active = {active}; state.v = vc; state.w = wc",
+        "                if hook(state):",
+        "                    stopped = True",
+        "                    break",
+        "                del PX[:]; del PY[:]",
         "    except KeyboardInterrupt:",
         "        stopped = True",
         "        done = k",
@@ -153,15 +197,25 @@ def simulate(
     seed: int,
     sink: StepSink | None = None,
     hook: BlockHook | None = None,
+    record_poses: bool = False,
 ) -> RunResult:
     """Run ``steps`` steps. ``sink`` receives every step (pose at the step's start, the
     clamped command applied during it, the bumper reading the behavior saw, what was
     active); ``hook`` is called between blocks and may stop the run by returning True."""
     dt = compiled.behavior.dt
     block = max(1, round(BLOCK_SECONDS / dt))
-    source = build_loop(compiled, world, robot, trace=sink is not None, block=block)
+    source = build_loop(
+        compiled,
+        world,
+        robot,
+        trace=sink is not None,
+        block=block,
+        record_poses=record_poses and hook is not None,
+    )
     rng = random.Random(seed)
     namespace: dict[str, object] = {
+        "array": array,
+        "BlockState": BlockState,
         "fn_cos": math.cos,
         "fn_sin": math.sin,
         "fn_hypot": math.hypot,
