@@ -96,6 +96,7 @@ def run(
         seed=seed,
         sink=fan_out(list(sinks)) if sinks else None,
         hook=hook,
+        record_poses=record_poses,
     )
     for sink in sinks:
         sink.finish()
