@@ -149,7 +149,11 @@ def _salvage_fields(model: type[BaseModel], data: dict) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for name, info in model.model_fields.items():
         if name in data:
-            value, ok = _salvage(info.annotation, data[name])
+            # pydantic moves a field's Annotated metadata (the discriminator) to .metadata
+            annotation = (
+                Annotated[info.annotation, *info.metadata] if info.metadata else (info.annotation)
+            )
+            value, ok = _salvage(annotation, data[name])
             if ok:
                 out[name] = value
         elif not info.is_required():
@@ -203,6 +207,7 @@ class _Checker:
         self.sensors_read: set[str] = set()
         self.reads_time = False
         self.locals: list[str] = []
+        self.bad_constants: set[str] = set()  # reported once, where they are defined
 
     def error(self, path: PathKey, message: str, *, key: bool = False) -> None:
         self.errors.append(self.source.diagnostic(path, message, key=key))
@@ -278,6 +283,7 @@ class _Checker:
         for name, value in values.items():
             if not math.isfinite(value):
                 self.error(("constants", name), f"must be a finite number, got {value}")
+                self.bad_constants.add(name)
         return values
 
     def number(self, value: Any, path: PathKey, constants: dict[str, float]) -> float | None:
@@ -359,7 +365,12 @@ class _Checker:
             self.error(path, f"the robot has no sensor {name!r}: add it to robot.sensors")
         self.sensors_read |= {n for n in expr.names if n in SENSORS}
         self.reads_time |= SIM_TIME in expr.names
-        if expect == NUMBER and expr.constant is not None and not math.isfinite(expr.constant):
+        if (
+            expect == NUMBER
+            and expr.constant is not None
+            and not math.isfinite(expr.constant)
+            and not expr.constants_used & self.bad_constants
+        ):
             self.error(path, f"must be a finite number, got {expr.constant}")
         return expr
 
@@ -413,7 +424,7 @@ class _Checker:
                 self.error(("states", name), f"{name!r} is a reserved name", key=True)
         initial = fields.get("initial")
         initial_index = None
-        if initial is not None:
+        if initial is not None and isinstance(self.data.get("states"), dict):
             if initial in states_spec:
                 initial_index = names.index(initial)
             elif (

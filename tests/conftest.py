@@ -1,0 +1,21 @@
+from __future__ import annotations
+
+import textwrap
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture
+def write(tmp_path):
+    """Write a behavior (dedented YAML) to a temp file and return its path as str."""
+    counter = iter(range(10_000))
+
+    def _write(text: str, name: str | None = None) -> str:
+        path = tmp_path / (name or f"b{next(counter)}.yaml")
+        path.write_text(textwrap.dedent(text), encoding="utf-8")
+        return str(path)
+
+    return _write

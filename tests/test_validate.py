@@ -1,0 +1,197 @@
+"""The validate stage: every mistake reported at once, each located, with did-you-mean."""
+
+from __future__ import annotations
+
+import pytest
+
+from engine.errors import BehaviorFileError, UsageError
+from engine.validate import validate_file
+
+FSM = """\
+kind: fsm
+name: t
+constants:
+  SPEED: 0.5
+initial: A
+states:
+  A:
+    drive: {linear: SPEED, angular: 0}
+    transitions:
+      - {when: t > 1, to: B}
+  B:
+    drive: {linear: 0, angular: 1}
+    transitions:
+      - {when: bumper, to: A}
+"""
+
+
+def errors(path: str) -> list[str]:
+    with pytest.raises(BehaviorFileError) as info:
+        validate_file(path)
+    return [d.render() for d in info.value.diagnostics]
+
+
+def one(path: str) -> str:
+    found = errors(path)
+    assert len(found) == 1, found
+    return found[0]
+
+
+def test_valid_file_passes(write):
+    behavior = validate_file(write(FSM))
+    assert [s.name for s in behavior.fsm.states] == ["A", "B"]
+
+
+def test_unknown_key_with_suggestion_points_at_key(write):
+    path = write(FSM.replace("    drive: {linear: SPEED, angular: 0}", "    drve: {linear: SPEED}"))
+    assert one(path) == f"{path}:8:5: states.A.drve: unknown key 'drve' (did you mean 'drive'?)"
+
+
+def test_missing_required_key(write):
+    path = write(FSM.replace("initial: A\n", ""))
+    assert one(path).endswith("initial: missing required key 'initial'")
+
+
+def test_wrong_type(write):
+    path = write(FSM.replace("transitions:\n      - {when: t > 1, to: B}", "transitions: 5"))
+    assert "states.A.transitions: expected a list" in one(path)
+
+
+def test_list_where_mapping_belongs(write):
+    assert "a behavior file is a mapping" in one(write("- kind: fsm\n"))
+    assert "states: expected a mapping" in one(write(FSM.split("states:")[0] + "states: [A]\n"))
+
+
+def test_bad_kind(write):
+    assert "kind must be 'fsm' or 'bt'" in one(write("kind: hsm\nname: x\n"))
+    assert "missing required key 'kind'" in one(write("name: x\n"))
+
+
+def test_unknown_target_and_initial_with_suggestion(write):
+    path = write(FSM.replace("to: B}", "to: Bb}").replace("initial: A", "initial: AA"))
+    found = errors(path)
+    assert f"{path}:5:10: initial: unknown state 'AA' (did you mean 'A'?)" in found
+    assert (
+        f"{path}:10:27: states.A.transitions[0].to: unknown state 'Bb' (did you mean 'B'?)" in found
+    )
+
+
+def test_unknown_constant_in_expression(write):
+    path = write(FSM.replace("linear: SPEED,", "linear: SPED,"))
+    assert one(path).endswith("states.A.drive.linear: unknown name 'SPED' (did you mean 'SPEED'?)")
+
+
+def test_constant_cycle(write):
+    path = write(FSM.replace("  SPEED: 0.5\n", "  SPEED: LOOP\n  LOOP: SPEED * 2\n"))
+    assert any("constants form a cycle: SPEED -> LOOP -> SPEED" in e for e in errors(path))
+
+
+def test_constants_may_use_later_constants(write):
+    path = write(FSM.replace("  SPEED: 0.5\n", "  SPEED: HALF * 2\n  HALF: 0.25\n"))
+    assert validate_file(path).constants["SPEED"] == 0.5
+
+
+def test_non_finite_numbers_rejected(write):
+    base = FSM + "sim: {duration: inf, dt: 0}\n"
+    found = errors(write(base))
+    assert any("sim.duration: must be a finite number" in e for e in found)
+    assert any("sim.dt: must be greater than 0" in e for e in found)
+    assert "must be a finite number" in one(write(FSM.replace("SPEED: 0.5", "SPEED: 1e400")))
+
+
+def test_unknown_sensor_and_missing_sensor(write):
+    path = write(FSM + "robot: {sensors: [bumper, bumpr]}\n")
+    assert "unknown sensor 'bumpr' (did you mean 'bumper'?)" in one(path)
+    path = write(FSM.replace("when: bumper", "when: bumper_left"))
+    assert "the robot has no sensor 'bumper_left'" in one(path)
+    ok = write(
+        FSM.replace("when: bumper", "when: bumper_left") + "robot: {sensors: [bumper_left]}\n"
+    )
+    assert "bumper_left" in validate_file(ok).sensors_read
+
+
+def test_condition_and_number_types(write):
+    assert "expected a condition" in one(write(FSM.replace("when: bumper", "when: x + 1")))
+    assert "expected a number" in one(write(FSM.replace("linear: 0,", "linear: bumper,")))
+
+
+def test_reserved_names(write):
+    path = write(FSM.replace("  SPEED: 0.5\n", "  SPEED: 0.5\n  pi: 3\n"))
+    assert "'pi' is a reserved name" in one(path)
+    path = write(FSM.replace("  B:\n", "  B:\n    on_enter: {bumper: 1}\n"))
+    assert "cannot assign 'bumper'" in one(path)
+
+
+def test_every_error_reported_at_once(write):
+    text = (
+        FSM.replace("initial: A", "initial: Z")
+        .replace("linear: SPEED,", "linear: SPD,")
+        .replace("to: B}", "to: C}")
+        .replace("    drive: {linear: 0, angular: 1}", "    drive: {linear: 0, angula: 1}")
+        .replace("when: bumper", "when: bumper.real")
+    )
+    found = errors(write(text))
+    assert len(found) == 5, found
+    lines = [int(e.split(":")[1]) for e in found]
+    assert lines == sorted(lines)
+
+
+BT = """\
+kind: bt
+name: t
+leaves:
+  Go: {drive: {linear: 0.5}, failure: bumper, success: t > 1}
+  Back: {drive: {linear: -0.1}, success: t > 0.5}
+tree:
+  type: selector
+  name: root
+  children:
+    - Go
+    - {type: sequence, name: s, children: [Back, Go]}
+"""
+
+
+def test_bt_valid_and_paths(write):
+    behavior = validate_file(write(BT))
+    assert [n.path for n in behavior.nodes()] == [
+        "root",
+        "root/Go",
+        "root/s",
+        "root/s/Back",
+        "root/s/Go",
+    ]
+
+
+def test_bt_unknown_leaf_with_suggestion(write):
+    assert "unknown leaf 'Bak' (did you mean 'Back'?)" in one(write(BT.replace("[Back,", "[Bak,")))
+
+
+def test_bt_bad_node_type_and_duplicate_names(write):
+    assert "a tree node is a leaf name or a mapping whose type is one of" in one(
+        write(BT.replace("type: sequence", "type: sequense"))
+    )
+    assert "name 'root' is used twice" in one(write(BT.replace("name: s,", "name: root,")))
+    assert "already a leaf definition" in one(write(BT.replace("name: s,", "name: Go,")))
+
+
+def test_bt_decorator_parameters(write):
+    text = BT.replace("    - Go\n", "    - {type: repeat, n: 0, child: Go}\n")
+    assert "must be at least 1" in one(write(text))
+    text = BT.replace("    - Go\n", "    - {type: timeout, seconds: -1, child: Go}\n")
+    assert "must be greater than 0" in one(write(text))
+
+
+def test_errors_inside_a_broken_tree_still_checked(write):
+    text = BT.replace("    - Go\n", "    - {type: inverter, chld: Go}\n    - Goo\n")
+    found = errors(write(text))
+    assert any("unknown key 'chld'" in e for e in found)
+    assert any("unknown leaf 'Goo'" in e for e in found)
+
+
+def test_set_overrides(write):
+    path = write(FSM)
+    assert validate_file(path, {"SPEED": "0.25"}).constants["SPEED"] == 0.25
+    with pytest.raises(UsageError, match="did you mean 'SPEED'"):
+        validate_file(path, {"SPEEED": "1"})
+    with pytest.raises(BehaviorFileError, match="--set SPEED=nope"):
+        validate_file(path, {"SPEED": "nope"})
