@@ -119,7 +119,10 @@ def parse(text: str | float | bool) -> ast.expr:
         tree = ast.parse(text.strip(), mode="eval").body
     except SyntaxError as exc:
         where = f" at column {exc.offset}" if exc.offset else ""
-        raise ExpressionError(f"invalid expression{where}: {exc.msg}") from None
+        hint = ""
+        if "never closed" in (exc.msg or ""):
+            hint = " (inside a YAML {...} or [...] a comma ends the value: quote the expression)"
+        raise ExpressionError(f"invalid expression{where}: {exc.msg}{hint}") from None
     except (RecursionError, MemoryError, ValueError):
         raise ExpressionError("expression is nested too deeply") from None
     for count, node in enumerate(ast.walk(tree), start=1):

@@ -1,0 +1,122 @@
+"""Expressions: whitelisted, typed, folded without changing a single bit."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from engine.expressions import ExpressionError, Scope, compile_expr, evaluate_constants
+from engine.library import FUNCTIONS
+
+SCOPE = Scope(
+    constants={"A": 0.5, "B": 0.2, "C": 0.05},
+    sensors={"bumper": "bumper", "x": "x", "theta": "theta"},
+    variables={"turn": "V_turn"},
+    timer="T",
+    sim_time="time_",
+)
+
+HOSTILE = [
+    "__import__('os').system('echo pwned')",
+    "().__class__.__bases__[0].__subclasses__()",
+    "x.real",
+    "open('/etc/passwd')",
+    "eval('1')",
+    "exec('1')",
+    "globals()",
+    "[c for c in ()]",
+    "lambda: 0",
+    "(y := 1)",
+    "{'a': 1}",
+    "x[0]",
+    "'text'",
+    "b'bytes'",
+    "f'{x}'",
+    "x if bumper",
+    "import os",
+    "x; y",
+    "sqrt(x=1)",
+    "sqrt(*[1])",
+    "x @ x",
+    "x | 1",
+    "x in (1, 2)",
+    "x is None",
+    "9 ** 9 ** 9 ** 9",
+    "(" * 300 + "1" + ")" * 300,
+    "1 +" * 2000,
+]
+
+
+@pytest.mark.parametrize("text", HOSTILE)
+def test_sandbox_escapes_rejected(text):
+    with pytest.raises(ExpressionError):
+        compile_expr(text, SCOPE)
+
+
+def test_names_are_resolved_and_folded():
+    expr = compile_expr("A / (B + C * t)", SCOPE)
+    assert expr.source == "0.5 / (0.2 + 0.05 * T)"
+    assert expr.names == {"t"} and expr.constants_used == {"A", "B", "C"}
+    assert compile_expr("turn + theta", SCOPE).source == "V_turn + theta"
+    assert compile_expr("time", SCOPE).source == "time_"
+
+
+def test_folding_is_bit_identical():
+    """Only pure-constant subtrees fold, so evaluation order (and rounding) is unchanged."""
+    scope = Scope(constants={"A": 0.1, "B": 0.2, "C": 0.3}, sensors={"x": "x"})
+    for text in ["A + B + C + x", "x + A + B + C", "x * A / B - C", "(A + B) * x", "-A ** x"]:
+        expr = compile_expr(text, scope)
+        python = eval(text, {"A": 0.1, "B": 0.2, "C": 0.3, "x": 0.7})
+        assert eval(expr.source, {"x": 0.7}) == python, text
+
+
+def test_negative_constants_keep_their_parentheses():
+    expr = compile_expr("(-2) ** x", SCOPE)
+    assert eval(expr.source, {"x": 2.0}) == 4.0
+
+
+def test_types_are_checked():
+    assert compile_expr("bumper and x > 1", SCOPE).kind == "bool"
+    assert compile_expr("x * 2", SCOPE).kind == "number"
+    for bad in ["bumper + 1", "x and bumper", "not x", "bumper < 1", "sqrt(bumper)"]:
+        with pytest.raises(ExpressionError):
+            compile_expr(bad, SCOPE)
+
+
+def test_unknown_names_suggest():
+    with pytest.raises(ExpressionError, match=r"did you mean 'turn'"):
+        compile_expr("trun > 1", SCOPE)
+    with pytest.raises(ExpressionError, match=r"unknown function 'sqr'.*did you mean 'sqrt'"):
+        compile_expr("sqr(2)", SCOPE)
+    with pytest.raises(ExpressionError, match="takes 2 arguments"):
+        compile_expr("atan2(1)", SCOPE)
+
+
+def test_constant_errors():
+    with pytest.raises(ExpressionError, match="division by zero"):
+        compile_expr("A / (B - B)", SCOPE)
+    with pytest.raises(ExpressionError, match="math domain"):
+        compile_expr("sqrt(-A)", SCOPE)
+
+
+def test_draws_are_not_folded_and_flagged():
+    expr = compile_expr("uniform(-pi / A, pi / A)", SCOPE)
+    assert expr.draws and expr.source == f"fn_uniform(-{2 * math.pi!r}, {2 * math.pi!r})"
+    with pytest.raises(ExpressionError, match="not allowed"):
+        compile_expr("uniform(0, 1)", Scope(allow_draws=False, where="in constants"))
+
+
+def test_true_false_spellings():
+    assert compile_expr("true", SCOPE).constant is True
+    assert compile_expr("not false", SCOPE).constant is True
+
+
+def test_constants_resolve_in_dependency_order():
+    values, errors = evaluate_constants({"A": "B * 2", "B": 3, "C": "t", "D": "E", "E": "D"})
+    assert values == {"A": 6.0, "B": 3.0}
+    assert "not available" in errors["C"] and "cycle" in errors["D"]
+
+
+def test_library_is_documented():
+    assert all(fn.doc for fn in FUNCTIONS.values())
