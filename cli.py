@@ -208,7 +208,9 @@ def trace(file, duration, seed, overrides, world, fmt, every, output) -> None:
         if isinstance(sink, TableSink):
             from rich.console import Console
 
-            console = Console(file=stream, highlight=False, width=None if output is None else 140)
+            console = Console(file=stream, highlight=False)
+            if not console.is_terminal:
+                console.width = 160  # a file or a pipe: never wrap rows
             console.print(sink.render(title))
     finally:
         if output:

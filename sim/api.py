@@ -85,6 +85,7 @@ def run(
         steps,
         compiled.names,
         compiled.event_labels,
+        compiled.event_edges,
     )
     for sink in sinks:
         sink.start(info)

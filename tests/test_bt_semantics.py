@@ -116,7 +116,9 @@ def test_reactive_selector_preempts_lower_priority_child(write):
   type: reactive_selector
   name: r
   children:
-    - {type: sequence, name: urgent, children: [{type: condition, name: Late, when: time > 0.05}, Short]}
+    - type: sequence
+      name: urgent
+      children: [{type: condition, name: Late, when: time > 0.05}, Short]
     - Long
 """
     path = write(bt(tree, LEAVES))
@@ -153,7 +155,8 @@ def test_retry_retries_failures(write):
 
 
 def test_timeout_fails_and_halts_child(write):
-    tree = "  {type: selector, name: s, children: [{type: timeout, seconds: 0.05, child: Long}, Short]}\n"
+    timeout = "{type: timeout, seconds: 0.05, child: Long}"
+    tree = f"  {{type: selector, name: s, children: [{timeout}, Short]}}\n"
     path = write(bt(tree, LEAVES))
     rows = trace_records(path, duration=8 * DT)
     assert names(rows)[:3] == ["Long"] * 3

@@ -38,6 +38,9 @@ class CompiledBehavior:
     sensors_read: frozenset[str]
     initial_active: int  # active code before the first tick (-1: nothing yet)
     behavior: ir.Behavior = field(repr=False)
+    # FSM: (source, target) names of each event label, so a saved trace's state changes
+    # can be explained again when it is replayed.
+    event_edges: list[tuple[str, str]] = field(default_factory=list)
 
     def source(self, indent: int = 0) -> str:
         pad = " " * indent

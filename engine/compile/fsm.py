@@ -81,4 +81,5 @@ def compile_fsm(behavior: ir.Behavior, *, events: bool = False) -> CompiledBehav
         sensors_read=behavior.sensors_read,
         initial_active=fsm.initial,
         behavior=behavior,
+        event_edges=[(s.name, t.target_name) for s in states for t in s.transitions],
     )

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 COLUMNS = ("step", "t", "x", "y", "theta", "v", "w", "bumper", "active")
 
@@ -20,6 +20,7 @@ class TraceInfo:
     steps: int
     names: list[str]
     event_labels: list[str]
+    event_edges: list[tuple[str, str]] = field(default_factory=list)
 
     def header(self) -> dict:
         return {
@@ -33,6 +34,7 @@ class TraceInfo:
             "steps": self.steps,
             "names": self.names,
             "event_labels": self.event_labels,
+            "event_edges": [list(edge) for edge in self.event_edges],
         }
 
 

@@ -65,11 +65,11 @@ class TableSink(Sink):
 
         kind = "leaf" if self.info.kind == "bt" else "state"
         table = Table(title=title or None, box=box.SIMPLE_HEAD, header_style="bold")
-        table.add_column("time", justify="right")
-        table.add_column(kind)
-        table.add_column("event")
+        table.add_column("time", justify="right", no_wrap=True)
+        table.add_column(kind, no_wrap=True, style="bold")
+        table.add_column("event", no_wrap=True)
         for col in ("x", "y", "θ", "v", "w"):
-            table.add_column(col, justify="right")
+            table.add_column(col, justify="right", no_wrap=True)
         table.add_column("bumper", justify="center")
         for r in self.rows:
             table.add_row(
@@ -90,6 +90,12 @@ def replay_jsonl(header: dict, rows, sink: Sink) -> None:
     """Feed a JSONL trace read back from disk into a sink, as if it were running."""
     names = list(header["names"])
     index = {name: i for i, name in enumerate(names)}
+    labels = list(header.get("event_labels", []))
+    # A state change with exactly one transition between the two states is explained
+    # by that transition; anything else is shown as a bare change.
+    by_edge: dict[tuple[str, str], list[int]] = {}
+    for i, edge in enumerate(header.get("event_edges", [])):
+        by_edge.setdefault((edge[0], edge[1]), []).append(i)
     info = TraceInfo(
         behavior=header.get("behavior", "?"),
         kind=header.get("kind", "fsm"),
@@ -99,20 +105,17 @@ def replay_jsonl(header: dict, rows, sink: Sink) -> None:
         dt=float(header.get("dt", 1 / 60)),
         steps=int(header.get("steps", 0)),
         names=names,
-        event_labels=[],
+        event_labels=labels,
     )
     sink.start(info)
+    previous = None
     for row in rows:
-        active = index.get(row["active"], -1)
-        sink.step(
-            row["step"],
-            row["x"],
-            row["y"],
-            row["theta"],
-            row["v"],
-            row["w"],
-            row["bumper"],
-            active,
-            (),
-        )
+        name = row["active"]
+        events: tuple[int, ...] = ()
+        if previous is not None and name != previous:
+            candidates = by_edge.get((previous, name), [])
+            events = tuple(candidates) if len(candidates) == 1 else ()
+        previous = name
+        sink.step(row["step"], row["x"], row["y"], row["theta"], row["v"], row["w"],
+                  row["bumper"], index.get(name, -1), events)  # fmt: skip
     sink.finish()

@@ -1,0 +1,89 @@
+"""Simulator rules: exact arc integration, command clamping, the lab wall rule, step order,
+step count and reproducibility."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+from sim.api import run, trace_records
+
+DT = 1 / 60
+
+
+def drive(write, linear, angular, extra=""):
+    return write(
+        f"kind: fsm\nname: d\ninitial: S\n{extra}"
+        f"states:\n  S: {{drive: {{linear: {linear}, angular: {angular}}}}}\n"
+    )
+
+
+def test_straight_motion_formula(write):
+    rows = trace_records(drive(write, 0.5, 0.0005), duration=2 * DT)
+    (_, _, x0, y0, th0, v, w, _, _), (_, _, x1, y1, th1, *_) = rows
+    assert x1 == x0 + v * DT * math.cos(th0 + w * DT / 2)
+    assert y1 == y0 + v * DT * math.sin(th0 + w * DT / 2)
+    assert th1 == th0 + w * DT
+
+
+def test_arc_motion_formula(write):
+    rows = trace_records(drive(write, 0.5, 1.5), duration=3 * DT)
+    for (_, _, x0, y0, th0, v, w, _, _), (_, _, x1, y1, th1, *_) in itertools.pairwise(rows):
+        assert x1 == x0 + (2 * v / w) * math.cos(th0 + w * DT / 2) * math.sin(w * DT / 2)
+        assert y1 == y0 + (2 * v / w) * math.sin(th0 + w * DT / 2) * math.sin(w * DT / 2)
+        assert th1 == th0 + w * DT
+
+
+def test_commands_are_clamped(write):
+    rows = trace_records(drive(write, 5, -9), duration=DT)
+    assert rows[0][5:7] == (1.0, -2.0)
+    limits = "robot: {max_linear_speed: 0.3, max_angular_speed: 0.7}\n"
+    rows = trace_records(drive(write, 5, 9, limits), duration=DT)
+    assert rows[0][5:7] == (0.3, 0.7)
+
+
+def test_wall_clamps_position_sets_bumper_keeps_heading(write):
+    path = drive(write, 1.0, 0, "robot: {start: {x: 6.2, y: 2.4, theta: 0}}\n")
+    rows = trace_records(path, duration=30 * DT)
+    assert rows[0][7] is False  # bumper is false at step 0
+    first_bump = next(i for i, r in enumerate(rows) if r[7])
+    # Step before: the move crossed x + r >= 6.4, so the position was clamped to 6.4 - r.
+    assert rows[first_bump][2] == 6.4 - 0.17
+    assert all(r[4] == 0.0 for r in rows)  # heading unchanged
+    assert all(r[7] for r in rows[first_bump:])  # pinned: the bumper stays pressed
+    assert run(path, duration=30 * DT).bumps == 1  # one rising edge
+
+
+def test_corner_clamps_both_axes(write):
+    path = drive(write, 1.0, 0, "robot: {start: {x: 0.3, y: 0.3, theta: -2.356194490192345}}\n")
+    rows = trace_records(path, duration=20 * DT)
+    assert (rows[-1][2], rows[-1][3]) == (0.17, 0.17)
+
+
+def test_number_of_steps_is_rounded_duration_over_dt(write):
+    path = drive(write, 0.1, 0)
+    assert len(trace_records(path, duration=1.0)) == 60
+    assert len(trace_records(path, duration=0.99)) == round(0.99 / DT)
+    assert run(path).steps == 3600  # default duration: 60 s
+    assert run(drive(write, 0.1, 0, "sim: {duration: 2, dt: 0.1}\n")).steps == 20
+
+
+def test_same_seed_same_trace_other_seed_differs():
+    a = trace_records("behaviors/fsm.yaml", duration=120, seed=5)
+    b = trace_records("behaviors/fsm.yaml", duration=120, seed=5)
+    c = trace_records("behaviors/fsm.yaml", duration=120, seed=6)
+    assert a == b
+    assert a != c
+
+
+def test_runtime_error_is_reported_with_time_and_state(write):
+    import pytest
+
+    from engine.errors import SimulationError
+
+    path = write(
+        "kind: fsm\nname: z\ninitial: S\nstates:\n"
+        "  S: {drive: {linear: 1 / (t - 0.05), angular: 0}}\n"
+    )
+    with pytest.raises(SimulationError, match=r"in S: float division by zero"):
+        run(path, duration=1)
