@@ -1,0 +1,186 @@
+"""The command line: exit codes 0/1/2, located errors and never a traceback, help with
+examples, JSON/CSV/JSONL for scripts, byte-identical traces for the same seed."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import subprocess
+import sys
+
+import pytest
+from click.testing import CliRunner
+
+from cli import main
+
+
+def invoke(*args: str):
+    return CliRunner().invoke(main, list(args), catch_exceptions=False)
+
+
+def test_version_and_help_with_examples():
+    assert invoke("--version").output.startswith("roombactl, version ")
+    for command in ["validate", "run", "trace"]:
+        result = invoke(command, "--help")
+        assert result.exit_code == 0
+        assert "Example:" in result.output and f"roombactl {command}" in result.output
+
+
+def test_validate_exit_codes(write):
+    assert invoke("validate", "behaviors/fsm.yaml", "behaviors/bt.yaml").exit_code == 0
+    bad = write(
+        "kind: fsm\nname: x\ninitial: A\nstates: {A: {transitions: [{when: t >, to: A}]}}\n"
+    )
+    result = invoke("validate", bad)
+    assert result.exit_code == 1
+    assert f"{bad}:4:" in result.output and "invalid expression" in result.output
+    assert invoke("validate").exit_code == 2  # no file: usage error
+    assert invoke("run", "behaviors/fsm.yaml", "--bogus").exit_code == 2
+
+
+HOSTILE_FILES = {
+    "empty.yaml": b"",
+    "garbage.yaml": bytes(range(256)) * 4,
+    "list.yaml": b"- 1\n- 2\n",
+    "scalar.yaml": b"42\n",
+    "tabs.yaml": b"kind: fsm\n\tname: x\n",
+    "unclosed.yaml": b"kind: fsm\nstates: {A: [\n",
+    "bomb.yaml": b"a: &a [x,x,x,x,x,x,x,x,x]\nb: &b [*a,*a,*a,*a,*a,*a,*a,*a,*a]\n"
+    b"c: &c [*b,*b,*b,*b,*b,*b,*b,*b,*b]\nd: &d [*c,*c,*c,*c,*c,*c,*c,*c,*c]\n"
+    b"e: &e [*d,*d,*d,*d,*d,*d,*d,*d,*d]\nf: &f [*e,*e,*e,*e,*e,*e,*e,*e,*e]\n"
+    b"g: [*f,*f,*f,*f,*f,*f,*f,*f,*f]\n",
+    "evil.yaml": b"kind: fsm\nname: e\ninitial: A\nstates:\n  A:\n    drive:\n"
+    b"      linear: \"__import__('os').system('touch /tmp/pwned')\"\n",
+}
+
+
+@pytest.mark.parametrize("name", sorted(HOSTILE_FILES))
+def test_hostile_files_get_located_errors_not_tracebacks(tmp_path, name):
+    path = tmp_path / name
+    path.write_bytes(HOSTILE_FILES[name])
+    for command in (["validate"], ["run"], ["trace"]):
+        proc = subprocess.run(
+            [sys.executable, "-m", "cli", *command, str(path)],
+            capture_output=True, text=True, timeout=30,
+        )  # fmt: skip
+        assert proc.returncode == 1, (command, proc.stderr)
+        assert "Traceback" not in proc.stderr
+        first = proc.stderr.splitlines()[0]
+        file, line, col, _ = first.split(":", 3)
+        assert file == str(path) and line.isdigit() and col.isdigit()
+
+
+def test_unknown_set_is_a_usage_error():
+    result = invoke("run", "behaviors/fsm.yaml", "--set", "FORWARD_SPED=1")
+    assert result.exit_code == 2 and "did you mean 'FORWARD_SPEED'" in result.output
+    result = invoke("run", "behaviors/fsm.yaml", "--set", "novalue")
+    assert result.exit_code == 2
+
+
+def test_run_json_summary():
+    result = invoke("run", "behaviors/fsm.yaml", "--duration", "30", "--seed", "2", "--json")
+    summary = json.loads(result.output)
+    assert summary["steps"] == 1800 and summary["seed"] == 2
+    assert {s["name"] for s in summary["states"]} == {
+        "MoveForward",
+        "MoveInSpiral",
+        "GoBack",
+        "Rotate",
+    }
+    assert sum(s["time"] for s in summary["states"]) == pytest.approx(30)
+    for key in ["transitions", "bumps", "distance", "final_pose", "wall_time", "real_time_factor"]:
+        assert key in summary
+
+
+def test_set_changes_the_run():
+    base = json.loads(invoke("run", "behaviors/fsm.yaml", "--duration", "2", "--json").output)
+    slow = json.loads(
+        invoke(
+            "run", "behaviors/fsm.yaml", "--duration", "2", "--json", "--set", "FORWARD_SPEED=0.25"
+        ).output
+    )
+    assert slow["distance"] == pytest.approx(base["distance"] / 2)
+
+
+def test_trace_csv_columns_and_rows():
+    result = invoke("trace", "behaviors/fsm.yaml", "--duration", "1", "--format", "csv")
+    rows = list(csv.reader(io.StringIO(result.output)))
+    assert rows[0] == ["step", "t", "x", "y", "theta", "v", "w", "bumper", "active"]
+    assert len(rows) == 61
+    assert rows[1][:3] == ["0", "0.0", "3.2"] and rows[1][-1] == "MoveForward"
+
+
+def test_trace_jsonl_then_replay(tmp_path):
+    out = tmp_path / "t.jsonl"
+    assert (
+        invoke(
+            "trace", "behaviors/bt.yaml", "--duration", "40", "--format", "jsonl", "-o", str(out)
+        ).exit_code
+        == 0
+    )
+    lines = out.read_text().splitlines()
+    assert json.loads(lines[0])["roombactl_trace"] == 1
+    step = json.loads(lines[1])
+    assert list(step) == ["step", "t", "x", "y", "theta", "v", "w", "bumper", "active"]
+    assert len(lines) == 1 + 2400
+    table = invoke("trace", str(out))
+    assert table.exit_code == 0 and "GoBack" in table.output
+
+
+def test_run_trace_out_matches_trace_jsonl(tmp_path):
+    a, b = tmp_path / "a.jsonl", tmp_path / "b.jsonl"
+    invoke("run", "behaviors/fsm.yaml", "--duration", "60", "--seed", "4", "--trace-out", str(a))
+    invoke(
+        "trace",
+        "behaviors/fsm.yaml",
+        "--duration",
+        "60",
+        "--seed",
+        "4",
+        "--format",
+        "jsonl",
+        "-o",
+        str(b),
+    )
+    assert a.read_bytes() == b.read_bytes()
+
+
+def test_traces_are_byte_identical_for_the_same_seed(tmp_path):
+    outputs = []
+    for name in ["1.csv", "2.csv"]:
+        path = tmp_path / name
+        invoke(
+            "trace",
+            "behaviors/bt.yaml",
+            "--duration",
+            "120",
+            "--seed",
+            "9",
+            "--format",
+            "csv",
+            "-o",
+            str(path),
+        )
+        outputs.append(path.read_bytes())
+    assert outputs[0] == outputs[1]
+
+
+def test_trace_table_shows_events():
+    result = invoke("trace", "behaviors/fsm.yaml", "--duration", "40")
+    assert "t > MOVE_FORWARD_TIME → MoveInSpiral" in result.output
+    assert "bumper → GoBack" in result.output
+    sampled = invoke("trace", "behaviors/fsm.yaml", "--duration", "10", "--every", "2")
+    assert sampled.output.count("MoveInSpiral") >= 3
+
+
+def test_bad_jsonl_trace(tmp_path):
+    bad = tmp_path / "x.jsonl"
+    bad.write_text("not json\n")
+    result = invoke("trace", str(bad))
+    assert result.exit_code == 1 and result.output.startswith(f"{bad}:1:")
+
+
+def test_bad_duration():
+    assert invoke("run", "behaviors/fsm.yaml", "--duration", "-1").exit_code == 2
+    assert invoke("run", "behaviors/fsm.yaml", "--duration", "nan").exit_code == 2
