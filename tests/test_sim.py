@@ -87,3 +87,34 @@ def test_runtime_error_is_reported_with_time_and_state(write):
     )
     with pytest.raises(SimulationError, match=r"in S: float division by zero"):
         run(path, duration=1)
+
+
+def test_memory_stays_flat_without_a_trace():
+    import tracemalloc
+
+    def peak(duration: float) -> int:
+        run("behaviors/fsm.yaml", duration=1)  # warm caches outside the measurement
+        tracemalloc.start()
+        run("behaviors/fsm.yaml", duration=duration)
+        _, high = tracemalloc.get_traced_memory()
+        tracemalloc.stop()
+        return high
+
+    short, long = peak(10), peak(2000)  # 600 vs 120,000 steps
+    assert long < short + 64_000, (short, long)
+
+
+def test_controller_runs_a_behavior_against_any_robot():
+    from engine.runtime import Controller
+    from engine.validate import validate_file
+
+    class Robot:
+        bumper, x, y, theta = False, 0.0, 0.0, 0.0
+
+        def set_velocity(self, linear, angular):
+            self.command = (linear, angular)
+
+    robot, controller = Robot(), Controller(validate_file("behaviors/fsm.yaml"))
+    assert controller.tick(robot) == "MoveForward" and robot.command == (0.5, 0.0)
+    robot.bumper = True
+    assert controller.tick(robot) == "GoBack" and robot.command == (-0.1, 0.0)
