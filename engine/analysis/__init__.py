@@ -1,0 +1,95 @@
+"""Static analysis of a checked behavior: warnings about states, transitions and tree
+branches that can never matter, before anything runs.
+
+>>> from engine.validate import validate_file
+>>> from engine.analysis import analyze
+>>> [d.render() for d in analyze(validate_file("behaviors/fsm.yaml"))]
+[]
+
+Every finding is a ``Diagnostic`` with ``severity="warning"`` and the check's name. A
+behavior silences a check with ``ignore: {check-name: reason}``; callers can silence more
+with ``ignore=``. Names in the file's ``ignore`` that are not checks are errors.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from typing import Any
+
+from .. import ir
+from ..errors import Diagnostic, UsageError
+from ..expressions import suggest
+from .base import CHECKS, Findings
+from .bt_checks import check_bt
+from .fsm_checks import check_fsm
+from .usage import check_usage
+
+__all__ = ["CHECKS", "analyze", "check_names"]
+
+_UNREAD = object()
+
+
+def analyze(
+    behavior: ir.Behavior, *, data: Any = _UNREAD, ignore: Iterable[str] = ()
+) -> list[Diagnostic]:
+    """Warnings for ``behavior`` (sorted, without the silenced checks), plus an error for
+    each unknown or unexplained name in the file's own ``ignore``.
+
+    ``data`` is the loaded document (for constant uses folded away before the IR); by
+    default the file is read again, and the unused-constant check is skipped when it
+    cannot be."""
+    if data is _UNREAD:
+        data = _reload(behavior.file)
+    found = Findings(behavior)
+    if behavior.fsm is not None:
+        check_fsm(behavior, found)
+    if behavior.tree is not None:
+        check_bt(behavior, found)
+    check_usage(behavior, data, found)
+    silenced = set(ignore) | set(behavior.ignore)
+    out = [d for d in found.items if d.check not in silenced]
+    out += _ignore_errors(behavior)
+    return sorted(set(out))
+
+
+def check_names(names: Iterable[str]) -> list[str]:
+    """Validate check names given on the command line; raises UsageError with a hint."""
+    names = list(names)
+    for name in names:
+        if name not in CHECKS:
+            raise UsageError(
+                f"--ignore {name}: unknown check{suggest(name, CHECKS)}; "
+                f"checks: {', '.join(CHECKS)}"
+            )
+    return names
+
+
+def _ignore_errors(behavior: ir.Behavior) -> list[Diagnostic]:
+    out = []
+    for name, reason in behavior.ignore.items():
+        path = ("ignore", name)
+        if name not in CHECKS:
+            out.append(
+                behavior.source.diagnostic(
+                    path,
+                    f"unknown check {name!r}{suggest(name, CHECKS)}; checks: {', '.join(CHECKS)}",
+                    key=True,
+                )
+            )
+        elif not str(reason).strip():
+            out.append(
+                behavior.source.diagnostic(
+                    path, f"say why {name} is silenced: {{{name}: <reason>}}", key=True
+                )
+            )
+    return out
+
+
+def _reload(path: str) -> Any:
+    from ..errors import BehaviorFileError
+    from ..loader import load_file
+
+    try:
+        return load_file(path).data
+    except BehaviorFileError:
+        return None

@@ -1,0 +1,184 @@
+"""Behavior-tree checks, driven by the outcome inference of outcomes.py."""
+
+from __future__ import annotations
+
+from .. import ir
+from . import intervals
+from .base import Findings, quote
+from .outcomes import FAILURE, RUNNING, SUCCESS, Inference, blocking_child, infer
+
+
+def check_bt(behavior: ir.Behavior, out: Findings) -> None:
+    tree = behavior.tree
+    assert tree is not None
+    result = infer(tree, behavior.dt, out.dnf)
+    why = _Why(result, behavior.dt, out)
+    _never_true(behavior, out)
+    _unreachable_children(tree, result, why, out)
+    if SUCCESS not in result.outcomes[tree.index] and FAILURE not in result.outcomes[tree.index]:
+        out.warn(
+            "never-finishes",
+            tree.yaml_path,
+            f"the tree never finishes: its root {tree.name} can only return "
+            f"{result.text(tree)} ({why.no_finish(tree)}); if that is intended, say so with "
+            "`ignore: {never-finishes: <reason>}`",
+        )
+    for node in tree.walk():
+        if node.type in ("repeat", "retry") and node.index in result.reachable:
+            child = node.children[0]
+            if not result.can(child, SUCCESS):
+                done = "complete" if node.type == "repeat" else "succeed"
+                out.warn(
+                    "repeat-never-done",
+                    node.yaml_path,
+                    f"{node.type} {node.name} can never {done}: its child {child.name} can "
+                    f"never succeed ({why.no(child, SUCCESS)})",
+                )
+    _unused_leaves(behavior, out)
+    _unhandled_failures(tree, result, out)
+
+
+class _Why:
+    """Short explanations of why a node can never return an outcome."""
+
+    def __init__(self, result: Inference, dt: float, out: Findings) -> None:
+        self.result, self.dt, self.out = result, dt, out
+
+    def no(self, node: ir.Node, outcome: str) -> str:
+        word = {SUCCESS: "succeed", FAILURE: "fail", RUNNING: "run"}[outcome]
+        if node.type == "action":
+            cond = node.success if outcome == SUCCESS else node.failure
+            if outcome == RUNNING:
+                return "it finishes on the tick it is entered"
+            if cond is None:
+                return f"it has no {outcome.lower()} condition"
+            if intervals.never_true(self.out.dnf(cond)):
+                return f"{quote(cond)} is never true"
+            if outcome == SUCCESS and node.failure is not None:
+                return f"its failure condition {quote(node.failure)} always holds first"
+        if node.type == "condition" and node.when is not None:
+            return f"{quote(node.when)} is {'never' if outcome == SUCCESS else 'always'} true"
+        if node.base_type in ("sequence", "selector"):
+            go_on = SUCCESS if node.base_type == "sequence" else FAILURE
+            for child in node.children:
+                if not self.result.can(child, go_on):
+                    if outcome == go_on:
+                        return f"its child {child.name} can never {_word(go_on)}"
+                    break
+            if outcome != go_on:
+                return f"no child it can reach can {word}"
+        if node.children and node.type in ("inverter", "force_success", "force_failure"):
+            return f"its child {node.children[0].name} can only return " + self.result.text(
+                node.children[0]
+            )
+        return f"it can only return {self.result.text(node)}"
+
+    def no_finish(self, node: ir.Node) -> str:
+        if node.base_type in ("sequence", "selector", "inverter", "force_success", "timeout"):
+            return self.no(node, SUCCESS) if node.children else "it has no children"
+        if node.type in ("repeat", "retry") and node.n < 0:
+            return f"it is a {node.type} with n = -1 whose child never stops it"
+        return self.no(node, SUCCESS)
+
+
+def _word(outcome: str) -> str:
+    return "succeed" if outcome == SUCCESS else "fail"
+
+
+def _never_true(behavior: ir.Behavior, out: Findings) -> None:
+    seen = set()
+    for node in behavior.leaves():
+        checks = [
+            ("failure", node.failure, "never fails"),
+            ("success", node.success, "never succeeds"),
+            ("when", node.when, "always fails"),
+        ]
+        for key, cond, effect in checks:
+            where = (*node.definition_path, key)
+            if cond is None or where in seen:
+                continue
+            seen.add(where)
+            if intervals.never_true(out.dnf(cond)):
+                out.warn(
+                    "never-true",
+                    where,
+                    f"{quote(cond)} can never be true, so {node.name} {effect}",
+                )
+
+
+def _unreachable_children(node: ir.Node, result: Inference, why: _Why, out: Findings) -> None:
+    if node.index not in result.reachable:
+        return  # its parent's warning covers the whole subtree
+    blocked = blocking_child(node, result)
+    if blocked is not None:
+        blocker, rest = blocked
+        go_on = SUCCESS if node.base_type == "sequence" else FAILURE
+        kind = "sequence" if go_on == SUCCESS else "selector"
+        for child in rest:
+            out.warn(
+                "unreachable-child",
+                child.yaml_path,
+                f"{child.name} is never ticked: in {kind} {node.name}, {blocker.name} before "
+                f"it can never {_word(go_on)} ({why.no(blocker, go_on)})",
+            )
+    for child in node.children:
+        _unreachable_children(child, result, why, out)
+
+
+def _unused_leaves(behavior: ir.Behavior, out: Findings) -> None:
+    used = {n.definition for n in behavior.nodes() if n.definition}
+    for name, path in behavior.leaf_definitions.items():
+        if name not in used:
+            out.warn(
+                "unused-leaf",
+                path,
+                f"leaf {name} is defined but the tree never uses it",
+                key=True,
+            )
+
+
+def _unhandled_failures(tree: ir.Node, result: Inference, out: Findings) -> None:
+    """A leaf failure nothing recovers from restarts the tree. When the failure does not
+    depend on the leaf's timer (a sensor, say), the restarted tree meets the same leaf
+    and fails again at once, every tick, while no leaf drives: the robot keeps its last
+    command. That is the lab report's all-sequence tree pinned against a wall."""
+    parents: dict[int, ir.Node] = {}
+    for node in tree.walk():
+        for child in node.children:
+            parents[child.index] = node
+    for leaf in tree.walk():
+        if (
+            leaf.type != "action"
+            or leaf.failure is None
+            or leaf.index not in result.reachable
+            or not result.can(leaf, FAILURE)
+            or intervals.uses_timer(leaf.failure.tree)
+        ):
+            continue
+        chain, node = [leaf.name], leaf
+        while node.index in parents:
+            parent = parents[node.index]
+            if not _passes_failure(parent, node):
+                break
+            chain.append(parent.name)
+            node = parent
+        else:
+            out.warn(
+                "unhandled-failure",
+                (*leaf.definition_path, "failure"),
+                f"when {quote(leaf.failure)} holds, {leaf.name} fails and the failure "
+                f"reaches the root ({' → '.join(chain)}) with nothing to recover from it: the "
+                "tree restarts and fails again every tick while it holds, no leaf drives, "
+                "and the robot keeps its last command (a selector above it would run a "
+                "recovery branch)",
+            )
+
+
+def _passes_failure(parent: ir.Node, child: ir.Node) -> bool:
+    """Does a FAILURE of ``child`` make ``parent`` fail too?"""
+    kind = parent.base_type
+    if kind == "sequence" or parent.type in ("force_failure", "repeat", "timeout"):
+        return True
+    if kind == "selector":
+        return parent.children[-1] is child  # otherwise the next child gets its turn
+    return False  # inverter, force_success, retry: handled

@@ -1,0 +1,309 @@
+"""A small interval analysis of conditions over the timer ``t`` and constant comparisons.
+
+A condition (its constant-folded AST) becomes a disjunction of conjuncts. Each conjunct
+holds one interval of ``t`` (the time spent in the current state or leaf, never negative)
+and a set of opaque literals: boolean sensors, comparisons that are not linear in ``t``,
+anything else, each with a polarity. That is enough to decide, soundly but not
+completely, three things the checks need:
+
+- a condition can never be true (every conjunct is contradictory);
+- a condition implies another (each conjunct lies inside a conjunct of the other);
+- a pure-timer condition is certain to fire once the timer reaches its lower end, which
+  pre-empts every later transition that could only fire after that.
+
+Anything the analysis cannot model is an opaque literal, so it only ever stays silent.
+"""
+
+from __future__ import annotations
+
+import ast
+import math
+from dataclasses import dataclass
+
+from ..library import TIMER
+
+MAX_CONJUNCTS = 64  # beyond this the condition is "unknown": no finding is drawn from it
+
+_CMP_TEXT = {ast.Lt: "<", ast.LtE: "<=", ast.Gt: ">", ast.GtE: ">=", ast.Eq: "==", ast.NotEq: "!="}
+_NEGATED = {"<": ">=", "<=": ">", ">": "<=", ">=": "<", "==": "!=", "!=": "=="}
+_FLIPPED = {"<": ">", "<=": ">=", ">": "<", ">=": "<=", "==": "==", "!=": "!="}
+
+
+@dataclass(frozen=True)
+class Interval:
+    """A set of reals between ``lo`` and ``hi``; each end open or closed."""
+
+    lo: float = 0.0
+    hi: float = math.inf
+    lo_open: bool = False
+    hi_open: bool = True
+
+    @property
+    def empty(self) -> bool:
+        if self.lo > self.hi:
+            return True
+        return self.lo == self.hi and (self.lo_open or self.hi_open or math.isinf(self.lo))
+
+    def intersect(self, other: Interval) -> Interval:
+        if self.lo > other.lo or (self.lo == other.lo and self.lo_open):
+            lo, lo_open = self.lo, self.lo_open
+        else:
+            lo, lo_open = other.lo, other.lo_open
+        if self.hi < other.hi or (self.hi == other.hi and self.hi_open):
+            hi, hi_open = self.hi, self.hi_open
+        else:
+            hi, hi_open = other.hi, other.hi_open
+        return Interval(lo, hi, lo_open, hi_open)
+
+    def within(self, other: Interval) -> bool:
+        """True when every point of self is in other (an empty self is within anything)."""
+        if self.empty:
+            return True
+        lo_ok = other.lo < self.lo or (other.lo == self.lo and (not other.lo_open or self.lo_open))
+        hi_ok = other.hi > self.hi or (other.hi == self.hi and (not other.hi_open or self.hi_open))
+        return lo_ok and hi_ok
+
+    def contains(self, value: float) -> bool:
+        return Interval(value, value, False, False).within(self)
+
+    def text(self) -> str:
+        lo = "(" if self.lo_open else "["
+        hi = ")" if self.hi_open or math.isinf(self.hi) else "]"
+        return f"{lo}{self.lo:g}, {self.hi:g}{hi}"
+
+
+TIME_DOMAIN = Interval()  # t >= 0: the timer starts at 0 and only grows
+
+
+@dataclass(frozen=True)
+class Conjunct:
+    """t in ``t`` and every literal (text, polarity) holds."""
+
+    t: Interval = TIME_DOMAIN
+    literals: frozenset[tuple[str, bool]] = frozenset()
+
+    @property
+    def satisfiable(self) -> bool:
+        if self.t.empty:
+            return False
+        return not any((text, not pol) in self.literals for text, pol in self.literals)
+
+    @property
+    def pure_timer(self) -> bool:
+        """Depends on nothing but the timer."""
+        return not self.literals
+
+    def both(self, other: Conjunct) -> Conjunct:
+        return Conjunct(self.t.intersect(other.t), self.literals | other.literals)
+
+    def within(self, other: Conjunct) -> bool:
+        """self implies other."""
+        return other.literals <= self.literals and self.t.within(other.t)
+
+
+Dnf = list[Conjunct] | None  # None: too complex to model
+
+
+def dnf(tree: ast.expr) -> Dnf:
+    """The satisfiable conjuncts of a boolean expression over t >= 0 (None if unknown)."""
+    out = _dnf(tree, True)
+    if out is None:
+        return None
+    return [c for c in out if c.satisfiable]
+
+
+def _true() -> list[Conjunct]:
+    return [Conjunct()]
+
+
+def _dnf(node: ast.expr, positive: bool) -> Dnf:
+    if isinstance(node, ast.Constant) and isinstance(node.value, bool):
+        return _true() if node.value == positive else []
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.Not):
+        return _dnf(node.operand, not positive)
+    if isinstance(node, ast.BoolOp):
+        parts = [_dnf(v, positive) for v in node.values]
+        if any(p is None for p in parts):
+            return None
+        conjunctive = isinstance(node.op, ast.And) == positive  # De Morgan
+        return _all(parts) if conjunctive else _any(parts)  # type: ignore[arg-type]
+    if isinstance(node, ast.Compare):
+        pairs = []
+        left = node.left
+        for op, right in zip(node.ops, node.comparators, strict=True):
+            text = _CMP_TEXT[type(op)]
+            pairs.append(_compare(left, text if positive else _NEGATED[text], right))
+            left = right
+        if any(p is None for p in pairs):
+            return None
+        # a < b < c is a conjunction; its negation a disjunction of the negated pairs.
+        return _all(pairs) if positive else _any(pairs)  # type: ignore[arg-type]
+    return [Conjunct(literals=frozenset({(ast.unparse(node), positive)}))]
+
+
+def _all(parts: list[list[Conjunct]]) -> Dnf:
+    acc = _true()
+    for part in parts:
+        acc = [a.both(b) for a in acc for b in part]
+        acc = [c for c in acc if c.satisfiable]
+        if len(acc) > MAX_CONJUNCTS:
+            return None
+    return acc
+
+
+def _any(parts: list[list[Conjunct]]) -> Dnf:
+    out = [c for part in parts for c in part]
+    return out if len(out) <= MAX_CONJUNCTS else None
+
+
+def _compare(left: ast.expr, op: str, right: ast.expr) -> list[Conjunct]:
+    """One comparison `left op right`: an interval of t when linear in t, else a literal."""
+    a, b = _linear(left), _linear(right)
+    if a is not None and b is not None:
+        coef, const = a[0] - b[0], a[1] - b[1]  # coef * t + const  op  0
+        if coef == 0:
+            return _true() if _holds(const, op, 0.0) else []
+        if math.isfinite(coef) and math.isfinite(const):
+            bound = -const / coef
+            if coef < 0:
+                op = _FLIPPED[op]
+            return [Conjunct(t=i.intersect(TIME_DOMAIN)) for i in _bound(op, bound)]
+    return [_opaque(left, op, right)]
+
+
+def _holds(value: float, op: str, other: float) -> bool:
+    return {
+        "<": value < other,
+        "<=": value <= other,
+        ">": value > other,
+        ">=": value >= other,
+        "==": value == other,
+        "!=": value != other,
+    }[op]
+
+
+def _bound(op: str, c: float) -> list[Interval]:
+    """The t-intervals where `t op c`."""
+    inf = math.inf
+    return {
+        ">": [Interval(c, inf, True, True)],
+        ">=": [Interval(c, inf, False, True)],
+        "<": [Interval(-inf, c, True, True)],
+        "<=": [Interval(-inf, c, True, False)],
+        "==": [Interval(c, c, False, False)],
+        "!=": [Interval(-inf, c, True, True), Interval(c, inf, True, True)],
+    }[op]
+
+
+def _opaque(left: ast.expr, op: str, right: ast.expr) -> Conjunct:
+    """A comparison we do not model, in a canonical form so `a <= b` is `not (a > b)`."""
+    lt, rt = ast.unparse(left), ast.unparse(right)
+    form = {
+        ">": (f"{lt} > {rt}", True),
+        "<": (f"{rt} > {lt}", True),
+        "<=": (f"{lt} > {rt}", False),
+        ">=": (f"{rt} > {lt}", False),
+        "==": (f"{lt} == {rt}", True),
+        "!=": (f"{lt} == {rt}", False),
+    }[op]
+    return Conjunct(literals=frozenset({form}))
+
+
+def _linear(node: ast.expr) -> tuple[float, float] | None:
+    """(a, b) with node == a * t + b, or None when node is not linear in t over constants."""
+    if isinstance(node, ast.Constant) and not isinstance(node.value, bool):
+        return (0.0, float(node.value))
+    if isinstance(node, ast.Name):
+        return (1.0, 0.0) if node.id == TIMER else None
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub | ast.UAdd):
+        inner = _linear(node.operand)
+        if inner is None:
+            return None
+        sign = -1.0 if isinstance(node.op, ast.USub) else 1.0
+        return (sign * inner[0], sign * inner[1])
+    if isinstance(node, ast.BinOp):
+        a, b = _linear(node.left), _linear(node.right)
+        if a is None or b is None:
+            return None
+        if isinstance(node.op, ast.Add):
+            return (a[0] + b[0], a[1] + b[1])
+        if isinstance(node.op, ast.Sub):
+            return (a[0] - b[0], a[1] - b[1])
+        if isinstance(node.op, ast.Mult):
+            if a[0] == 0:
+                return (a[1] * b[0], a[1] * b[1])
+            if b[0] == 0:
+                return (b[1] * a[0], b[1] * a[1])
+            return None
+        if isinstance(node.op, ast.Div) and b[0] == 0 and b[1] != 0:
+            return (a[0] / b[1], a[1] / b[1])
+    return None
+
+
+# -- questions the checks ask ---------------------------------------------------------------
+
+
+def never_true(d: Dnf) -> bool:
+    return d is not None and not d
+
+
+def always_true(d: Dnf) -> bool:
+    """True at every t >= 0, whatever the sensors say."""
+    return d is not None and any(c.pure_timer and TIME_DOMAIN.within(c.t) for c in d)
+
+
+def true_at_entry(d: Dnf) -> bool:
+    """Certainly true at t = 0, whatever the sensors say."""
+    return d is not None and any(c.pure_timer and c.t.contains(0.0) for c in d)
+
+
+@dataclass(frozen=True)
+class Deadline:
+    """A pure-timer conjunct that is certain to hold at the first tick with t past ``at``
+    (its interval is wider than a time step, so the discrete timer cannot skip it)."""
+
+    at: float
+    open: bool  # the conjunct needs t > at (True) or t >= at (False)
+
+
+def deadlines(d: Dnf, dt: float) -> list[Deadline]:
+    if d is None:
+        return []
+    out = []
+    for c in d:
+        if c.pure_timer and not c.t.empty and (c.t.hi - c.t.lo) > dt * (1 + 1e-6):
+            out.append(Deadline(c.t.lo, c.t.lo_open))
+    return out
+
+
+def after_deadline(c: Conjunct, deadline: Deadline) -> bool:
+    """Every t where ``c`` holds is at or past the deadline, so the earlier condition has
+    already fired (and the state or leaf been left) before ``c`` could."""
+    lo, lo_open = c.t.lo, c.t.lo_open
+    if lo > deadline.at:
+        return True
+    return lo == deadline.at and (not deadline.open or lo_open)
+
+
+def pre_empted(later: Dnf, earlier: list[Dnf], dt: float) -> int | None:
+    """Index of the first earlier condition that makes ``later`` unable to ever win when
+    it is checked after all of ``earlier``; None when ``later`` can still fire."""
+    if not later:  # unknown or never true: other checks speak for it
+        return None
+    culprit: int | None = None
+    for c in later:
+        killer = None
+        for i, d in enumerate(earlier):
+            if d is None:
+                continue
+            if any(c.within(e) for e in d) or any(after_deadline(c, dl) for dl in deadlines(d, dt)):
+                killer = i
+                break
+        if killer is None:
+            return None
+        culprit = killer if culprit is None else min(culprit, killer)
+    return culprit
+
+
+def uses_timer(tree: ast.expr) -> bool:
+    return any(isinstance(n, ast.Name) and n.id == TIMER for n in ast.walk(tree))
