@@ -1,0 +1,219 @@
+"""Hand-written baselines for the benchmark: the lab's FSM and its behavior tree as plain
+Python loops over local variables, on the same simulator (clamp, exact arc, lab walls),
+the way a careful programmer would write them without any framework.
+
+They import nothing from the project, so that run as a script they measure a bare Python
+process. Each returns ``(x, y, theta, bumps)`` after ``steps`` steps, which the benchmark
+compares with the engine's final pose to show that both computed the same trajectory.
+
+    python benchmarks/handwritten.py fsm 1200000 [--seed N]
+"""
+
+from __future__ import annotations
+
+import math
+import random
+import sys
+
+DT = 1.0 / 60.0
+WIDTH, HEIGHT, RADIUS = 6.4, 4.8, 0.17
+VMAX, WMAX = 1.0, 2.0
+
+MOVE_FORWARD_TIME = 3.0
+MOVE_IN_SPIRAL_TIME = 20.0
+GO_BACK_TIME = 0.5
+FORWARD_SPEED = 0.5
+BACKWARD_SPEED = -0.1
+INITIAL_RADIUS_SPIRAL = 0.2
+SPIRAL_FACTOR = 0.05
+ANGULAR_SPEED = 0.5
+
+FORWARD, SPIRAL, BACK, ROTATE = 0, 1, 2, 3
+
+# Each baseline below inlines the simulator step in its loop, as the engine's generated
+# loop does: a function call per step would slow the baseline and flatter the engine.
+# ``sim_step`` is the same step as a function, for twins whose own cost dwarfs one call.
+
+
+def sim_step(x: float, y: float, theta: float, v: float, w: float):
+    """Clamp, move by dt (exact arc), walls: the new ``(x, y, theta, bumper)``."""
+    v = min(max(v, -VMAX), VMAX)
+    w = min(max(w, -WMAX), WMAX)
+    half = w * DT / 2
+    if -0.001 < w < 0.001:
+        x += v * DT * math.cos(theta + half)
+        y += v * DT * math.sin(theta + half)
+    else:
+        chord = 2 * v / w
+        s = math.sin(half)
+        x += chord * math.cos(theta + half) * s
+        y += chord * math.sin(theta + half) * s
+    theta += w * DT
+    hit = False
+    if x - RADIUS <= 0.0:
+        x, hit = RADIUS, True
+    elif x + RADIUS >= WIDTH:
+        x, hit = WIDTH - RADIUS, True
+    if y - RADIUS <= 0.0:
+        y, hit = RADIUS, True
+    elif y + RADIUS >= HEIGHT:
+        y, hit = HEIGHT - RADIUS, True
+    return x, y, theta, hit
+
+
+def run_fsm(steps: int, seed: int = 0) -> tuple[float, float, float, int]:
+    """The FSM: transitions in order (first true fires, target entered), drive, t += dt."""
+    uniform = random.Random(seed).uniform
+    cos, sin = math.cos, math.sin
+    turn_limit = math.pi / ANGULAR_SPEED
+    x, y, theta = 3.2, 2.4, 0.0
+    v = w = 0.0
+    bumper = False
+    bumps = 0
+    state, t, turn_time = FORWARD, 0.0, 0.0
+    for _ in range(steps):
+        # Behavior: transitions, then the current state's drive, then its timer.
+        if state == FORWARD:
+            if bumper:
+                state, t = BACK, 0.0
+            elif t > MOVE_FORWARD_TIME:
+                state, t = SPIRAL, 0.0
+        elif state == SPIRAL:
+            if bumper:
+                state, t = BACK, 0.0
+            elif t > MOVE_IN_SPIRAL_TIME:
+                state, t = FORWARD, 0.0
+        elif state == BACK:
+            if t > GO_BACK_TIME:
+                state, t = ROTATE, 0.0
+                turn_time = uniform(-turn_limit, turn_limit)
+        elif t > turn_time:
+            state, t = FORWARD, 0.0
+        if state == FORWARD:
+            v, w = FORWARD_SPEED, 0.0
+        elif state == SPIRAL:
+            v, w = FORWARD_SPEED, FORWARD_SPEED / (INITIAL_RADIUS_SPIRAL + SPIRAL_FACTOR * t)
+        elif state == BACK:
+            v, w = BACKWARD_SPEED, 0.0
+        else:
+            v, w = 0.0, ANGULAR_SPEED
+        t += DT
+        # Simulator: clamp, move, walls.
+        v = min(max(v, -VMAX), VMAX)
+        w = min(max(w, -WMAX), WMAX)
+        half = w * DT / 2
+        if -0.001 < w < 0.001:
+            x += v * DT * cos(theta + half)
+            y += v * DT * sin(theta + half)
+        else:
+            chord = 2 * v / w
+            s = sin(half)
+            x += chord * cos(theta + half) * s
+            y += chord * sin(theta + half) * s
+        theta += w * DT
+        hit = False
+        if x - RADIUS <= 0.0:
+            x, hit = RADIUS, True
+        elif x + RADIUS >= WIDTH:
+            x, hit = WIDTH - RADIUS, True
+        if y - RADIUS <= 0.0:
+            y, hit = RADIUS, True
+        elif y + RADIUS >= HEIGHT:
+            y, hit = HEIGHT - RADIUS, True
+        if hit and not bumper:
+            bumps += 1
+        bumper = hit
+    return x, y, theta, bumps
+
+
+def run_bt(steps: int, seed: int = 0) -> tuple[float, float, float, int]:
+    """The tree selector root -> sequence node1 [MoveForward, MoveInSpiral], sequence node2
+    [GoBack, Rotate] with memory composites, written out by hand: ``leaf`` is the running
+    leaf (one at a time in this tree), ``fresh`` says it must be entered first. A finished
+    leaf hands over within the tick; when the root finishes, no leaf drives this tick (the
+    command stays) and the next tick restarts at MoveForward."""
+    uniform = random.Random(seed).uniform
+    cos, sin = math.cos, math.sin
+    turn_limit = math.pi / ANGULAR_SPEED
+    x, y, theta = 3.2, 2.4, 0.0
+    v = w = 0.0
+    bumper = False
+    bumps = 0
+    leaf, fresh, t, turn_time = FORWARD, True, 0.0, 0.0
+    for _ in range(steps):
+        while True:
+            if fresh:
+                fresh, t = False, 0.0
+                if leaf == ROTATE:
+                    turn_time = uniform(-turn_limit, turn_limit)
+            if leaf == FORWARD:
+                if bumper:  # FAILURE: node1 fails, the selector tries node2
+                    leaf, fresh = BACK, True
+                    continue
+                if t > MOVE_FORWARD_TIME:  # SUCCESS: on to MoveInSpiral
+                    leaf, fresh = SPIRAL, True
+                    continue
+                v, w = FORWARD_SPEED, 0.0
+            elif leaf == SPIRAL:
+                if bumper:
+                    leaf, fresh = BACK, True
+                    continue
+                if t > MOVE_IN_SPIRAL_TIME:  # node1 and the root succeed
+                    leaf, fresh = FORWARD, True
+                    break
+                v, w = FORWARD_SPEED, FORWARD_SPEED / (INITIAL_RADIUS_SPIRAL + SPIRAL_FACTOR * t)
+            elif leaf == BACK:
+                if t > GO_BACK_TIME:
+                    leaf, fresh = ROTATE, True
+                    continue
+                v, w = BACKWARD_SPEED, 0.0
+            else:
+                if t > turn_time:  # node2 and the root succeed
+                    leaf, fresh = FORWARD, True
+                    break
+                v, w = 0.0, ANGULAR_SPEED
+            t += DT
+            break
+        v = min(max(v, -VMAX), VMAX)
+        w = min(max(w, -WMAX), WMAX)
+        half = w * DT / 2
+        if -0.001 < w < 0.001:
+            x += v * DT * cos(theta + half)
+            y += v * DT * sin(theta + half)
+        else:
+            chord = 2 * v / w
+            s = sin(half)
+            x += chord * cos(theta + half) * s
+            y += chord * sin(theta + half) * s
+        theta += w * DT
+        hit = False
+        if x - RADIUS <= 0.0:
+            x, hit = RADIUS, True
+        elif x + RADIUS >= WIDTH:
+            x, hit = WIDTH - RADIUS, True
+        if y - RADIUS <= 0.0:
+            y, hit = RADIUS, True
+        elif y + RADIUS >= HEIGHT:
+            y, hit = HEIGHT - RADIUS, True
+        if hit and not bumper:
+            bumps += 1
+        bumper = hit
+    return x, y, theta, bumps
+
+
+LOOPS = {"fsm": run_fsm, "bt": run_bt}
+
+
+def main(argv: list[str]) -> int:
+    usage = "usage: handwritten.py fsm|bt STEPS [--seed N]"
+    if len(argv) not in (2, 4) or argv[0] not in LOOPS or (len(argv) == 4 and argv[2] != "--seed"):
+        print(usage, file=sys.stderr)
+        return 2
+    seed = int(argv[3]) if len(argv) == 4 else 0
+    x, y, theta, bumps = LOOPS[argv[0]](int(argv[1]), seed)
+    print(f"final pose {x!r} {y!r} {theta!r}, {bumps} bumps")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
