@@ -43,6 +43,7 @@ class BlockState:
     events: int = 0  # transitions fired / leaves finished so far
     bumps: int = 0
     root_finished: int = 0  # BT: ticks on which the root returned SUCCESS or FAILURE
+    changes: int = 0  # changes of the active state or leaf so far
     active: int = -1
     v: float = 0.0  # clamped command of the last step
     w: float = 0.0
@@ -171,6 +172,7 @@ def build_loop(
         "                state.done = done; state.x = x; state.y = y; state.theta = theta",
         "                state.bumper = bumper; state.press_start = bsince; state.events = nev",
         "                state.bumps = bumps; state.root_finished = rootfin",
+        "                state.changes = changes",
         f"                state.active = {active}; state.v = vc; state.w = wc",
         "                if hook(state):",
         "                    stopped = True",
