@@ -15,6 +15,7 @@ from engine.compile import CompiledBehavior, compile_behavior
 from engine.errors import BehaviorFileError, Diagnostic
 from engine.validate import validate_file
 
+from .diagnostics import RunDiagnostics, Thresholds, chain_hooks
 from .observe.records import Sink, TraceInfo, fan_out
 from .runner import BlockHook, RunResult, simulate, steps_for
 from .world import World, load_world
@@ -45,15 +46,40 @@ def prepare(
     return Prepared(behavior, resolved)
 
 
-def validate(paths: Sequence[str]) -> list[Diagnostic]:
-    """Every diagnostic of every file (empty: all valid)."""
+def validate(
+    paths: Sequence[str],
+    *,
+    warnings: bool = True,
+    strict: bool = False,
+    ignore: Sequence[str] = (),
+) -> list[Diagnostic]:
+    """Every diagnostic of every file: errors, then (for valid files) the static-analysis
+    warnings unless ``warnings=False``; ``strict`` makes the warnings errors."""
     found: list[Diagnostic] = []
     for path in paths:
         try:
-            prepare(path)
+            prepared = prepare(path)
         except BehaviorFileError as exc:
             found.extend(exc.diagnostics)
+            continue
+        if warnings:
+            found.extend(analyze(prepared, ignore=ignore, strict=strict))
     return found
+
+
+def analyze(
+    path: str | Prepared, *, ignore: Sequence[str] = (), strict: bool = False
+) -> list[Diagnostic]:
+    """The static checks' warnings for one behavior (see engine.analysis)."""
+    from dataclasses import replace
+
+    from engine.analysis import analyze as static_checks
+    from engine.analysis import check_names
+
+    check_names(ignore)
+    behavior = path.behavior if isinstance(path, Prepared) else prepare(path).behavior
+    found = static_checks(behavior, ignore=ignore)
+    return [replace(d, severity="error") for d in found] if strict else found
 
 
 def run(
@@ -66,8 +92,11 @@ def run(
     sinks: Sequence[Sink] = (),
     hook: BlockHook | None = None,
     record_poses: bool = False,
+    diagnostics: bool | Thresholds = False,
 ) -> RunResult:
-    """Run a behavior file in the simulator; ``sinks`` receive every step if given."""
+    """Run a behavior file in the simulator; ``sinks`` receive every step if given.
+    With ``diagnostics`` (True or a Thresholds), run faults (stuck, chattering, restart
+    loop, never entered) land in ``result.extras["diagnostics"]``."""
     prepared = (
         path if isinstance(path, Prepared) else prepare(path, overrides=overrides, world=world)
     )
@@ -89,6 +118,13 @@ def run(
     )
     for sink in sinks:
         sink.start(info)
+    detector = None
+    if diagnostics:
+        thresholds = diagnostics if isinstance(diagnostics, Thresholds) else None
+        detector = RunDiagnostics(
+            kind=behavior.kind, names=compiled.names, dt=behavior.dt, thresholds=thresholds
+        )
+        hook = chain_hooks(hook, detector)
     result = simulate(
         compiled,
         prepared.world,
@@ -101,6 +137,8 @@ def run(
     )
     for sink in sinks:
         sink.finish()
+    if detector is not None:
+        result.extras["diagnostics"] = detector.finish(result)
     return result
 
 

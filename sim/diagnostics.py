@@ -1,0 +1,269 @@
+"""Run diagnostics: behavior faults seen while a simulation runs, each with its time window.
+
+- stuck: the bumper stays pressed for 2 s or more, or the robot stays within 1 cm for
+  5 s while it is commanded to move;
+- chattering: 5 or more transitions per simulated second, sustained for a second;
+- restart-loop: a BT root that finishes on every tick for 1 s or more;
+- never-entered: states or leaves the run never entered.
+
+They cost nothing per step: the detector is a block hook (called every 0.25 s of
+simulated time with the loop's counters) plus the entry counts the run keeps anyway.
+Window ends are therefore known to the block (0.25 s); press starts are exact.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, fields
+
+from .runner import BlockState, RunResult
+
+
+@dataclass(frozen=True)
+class Thresholds:
+    """Every threshold, in seconds, metres and metres per second."""
+
+    stuck_press: float = 2.0  # bumper held at least this long
+    stuck_window: float = 5.0  # ... or moved less than stuck_distance in this long
+    stuck_distance: float = 0.01
+    min_command: float = 1e-3  # |v| above this is "commanded to move"
+    chatter_rate: float = 5.0  # transitions per second ...
+    chatter_window: float = 1.0  # ... measured over this window ...
+    chatter_sustain: float = 1.0  # ... and holding for this long
+    restart_loop: float = 1.0  # root finished on every tick for this long
+
+    @classmethod
+    def parse(cls, pairs) -> Thresholds:
+        """From ``NAME=VALUE`` strings (``--threshold stuck_press=3``)."""
+        known = {f.name for f in fields(cls)}
+        values = {}
+        for pair in pairs:
+            name, _, value = pair.partition("=")
+            name = name.strip().replace("-", "_")
+            if name not in known:
+                raise ValueError(f"unknown threshold {name!r}; known: {', '.join(sorted(known))}")
+            try:
+                number = float(value)
+            except ValueError:
+                raise ValueError(f"threshold {name} needs a number, got {value!r}") from None
+            if not (number >= 0 and math.isfinite(number)):
+                raise ValueError(f"threshold {name} must be a finite number >= 0")
+            values[name] = number
+        return cls(**values)
+
+
+@dataclass
+class _Window:
+    check: str
+    start: float
+    end: float
+    where: str
+    detail: dict
+
+
+class RunDiagnostics:
+    """Block hook collecting run diagnostics; ``finish(result)`` returns them as dicts
+    ``{check, message, start, end}`` (times in simulated seconds)."""
+
+    def __init__(
+        self,
+        *,
+        kind: str,
+        names: list[str],
+        dt: float,
+        thresholds: Thresholds | None = None,
+    ) -> None:
+        self.kind, self.names, self.dt = kind, names, dt
+        self.th = thresholds or Thresholds()
+        self.found: list[_Window] = []
+        self.prev_done = 0
+        # stuck: bumper
+        self.press: _Window | None = None
+        self.press_at = -1
+        # stuck: no motion
+        self.samples: deque[tuple[int, float, float, bool]] = deque()
+        self.still: _Window | None = None
+        # chattering
+        self.counts: deque[tuple[int, int]] = deque([(0, 0)])
+        self.hot: _Window | None = None
+        # restart loop
+        self.loop: _Window | None = None
+        self.loop_start: int | None = None
+        self.prev_finished = 0
+
+    def where(self, active: int) -> str:
+        return self.names[active] if 0 <= active < len(self.names) else ""
+
+    def __call__(self, s: BlockState) -> None:
+        done, dt = s.done, self.dt
+        now = done * dt
+        self._bumper(s, now)
+        self._motion(s, now)
+        self._chatter(s, now)
+        if self.kind == "bt":
+            self._restart(s, now)
+        self.prev_done = done
+        return None
+
+    # -- stuck ---------------------------------------------------------------------------
+    def _bumper(self, s: BlockState, now: float) -> None:
+        if self.press is not None and (not s.bumper or s.press_start != self.press_at):
+            self.found.append(self.press)
+            self.press = None
+        if s.bumper and (s.done - s.press_start) * self.dt >= self.th.stuck_press:
+            if self.press is None:
+                self.press_at = s.press_start
+                self.press = _Window(
+                    "stuck", s.press_start * self.dt, now, self.where(s.active), {"press": True}
+                )
+            self.press.end = now
+
+    def _motion(self, s: BlockState, now: float) -> None:
+        commanded = abs(s.v) > self.th.min_command
+        samples = self.samples
+        samples.append((s.done, s.x, s.y, commanded))
+        span = round(self.th.stuck_window / self.dt)
+        while len(samples) > 1 and samples[1][0] <= s.done - span:
+            samples.popleft()
+        first = samples[0]
+        still = (
+            first[0] <= s.done - span
+            and all(c for _, _, _, c in list(samples)[1:])
+            and all(
+                math.hypot(x - first[1], y - first[2]) < self.th.stuck_distance
+                for _, x, y, _ in samples
+            )
+        )
+        if still:
+            if self.still is None:
+                self.still = _Window(
+                    "stuck", first[0] * self.dt, now, self.where(s.active), {"press": False}
+                )
+            self.still.end = now
+        elif self.still is not None:
+            self.found.append(self.still)
+            self.still = None
+
+    # -- chattering ------------------------------------------------------------------------
+    def _chatter(self, s: BlockState, now: float) -> None:
+        # FSM: transitions fired; BT: changes of the running leaf (a leaf that fails on
+        # every tick without handing over is a restart loop, not chattering).
+        count = s.events if self.kind == "fsm" else s.changes
+        counts = self.counts
+        counts.append((s.done, count))
+        span = round(self.th.chatter_window / self.dt)
+        while len(counts) > 1 and counts[1][0] <= s.done - span:
+            counts.popleft()
+        then, before = counts[0]
+        window = (s.done - then) * self.dt
+        rate = (count - before) / window if window > 0 else 0.0
+        hot = then <= s.done - span and rate >= self.th.chatter_rate
+        if hot:
+            if self.hot is None:
+                self.hot = _Window(
+                    "chattering", then * self.dt, now, self.where(s.active), {"peak": rate}
+                )
+            self.hot.end = now
+            self.hot.detail["peak"] = max(self.hot.detail["peak"], rate)
+        elif self.hot is not None:
+            self._close_chatter()
+
+    def _close_chatter(self) -> None:
+        hot = self.hot
+        assert hot is not None
+        # Hot since its first full window: sustained once it stayed hot that much longer.
+        if hot.end - (hot.start + self.th.chatter_window) >= self.th.chatter_sustain - 1e-9:
+            self.found.append(hot)
+        self.hot = None
+
+    # -- restart loop --------------------------------------------------------------------
+    def _restart(self, s: BlockState, now: float) -> None:
+        steps = s.done - self.prev_done
+        full = steps > 0 and s.root_finished - self.prev_finished == steps
+        self.prev_finished = s.root_finished
+        if full:
+            if self.loop is None:
+                self.loop = _Window(
+                    "restart-loop", self.prev_done * self.dt, now, self.where(s.active), {}
+                )
+            self.loop.end = now
+        elif self.loop is not None:
+            self._close_loop()
+
+    def _close_loop(self) -> None:
+        loop = self.loop
+        assert loop is not None
+        if loop.end - loop.start >= self.th.restart_loop - 1e-9:
+            self.found.append(loop)
+        self.loop = None
+
+    # -- report ----------------------------------------------------------------------------
+    def finish(self, result: RunResult) -> list[dict]:
+        for open_window in (self.press, self.still):
+            if open_window is not None:
+                open_window.detail["open"] = True
+                self.found.append(open_window)
+        self.press = self.still = None
+        if self.hot is not None:
+            self._close_chatter()
+        if self.loop is not None:
+            self._close_loop()
+        out = [self._render(w) for w in sorted(self.found, key=lambda w: (w.start, w.check))]
+        end = round(result.sim_time, 6)
+        kind = "state" if result.kind == "fsm" else "leaf"
+        for i, name in enumerate(result.names):
+            if result.is_leaf[i] and result.entries[i] == 0:
+                out.append(
+                    {
+                        "check": "never-entered",
+                        "message": f"never entered: {kind} {name} (in {end:g} s)",
+                        "start": 0.0,
+                        "end": end,
+                    }
+                )
+        return out
+
+    def _render(self, w: _Window) -> dict:
+        th, span = self.th, f"t = {w.start:.2f}–{w.end:.2f} s"
+        where = f" in {w.where}" if w.where else ""
+        still = " (still at the end of the run)" if w.detail.get("open") else ""
+        if w.check == "stuck" and w.detail["press"]:
+            text = f"stuck{where}: bumper pressed for {w.end - w.start:.2f} s{still}"
+        elif w.check == "stuck":
+            text = (
+                f"stuck{where}: moved less than {100 * th.stuck_distance:g} cm in "
+                f"{th.stuck_window:g} s while commanded to move, for {w.end - w.start:.2f} s"
+                f"{still}"
+            )
+        elif w.check == "chattering":
+            text = (
+                f"chattering{where}: {th.chatter_rate:g} or more transitions per second "
+                f"(up to {w.detail['peak']:.1f}/s) for {w.end - w.start:.2f} s"
+            )
+        else:
+            span_s = w.end - w.start
+            text = f"restart loop{where}: the root finished on every tick for {span_s:.2f} s"
+        return {
+            "check": w.check,
+            "message": f"{text}, {span}",
+            "start": round(w.start, 6),
+            "end": round(w.end, 6),
+        }
+
+
+def chain_hooks(*hooks):
+    """One block hook calling several; stops the run if any asks to."""
+    live = [h for h in hooks if h is not None]
+    if not live:
+        return None
+    if len(live) == 1:
+        return live[0]
+
+    def hook(state: BlockState) -> bool:
+        stop = False
+        for h in live:
+            stop = bool(h(state)) or stop
+        return stop
+
+    return hook
