@@ -16,6 +16,8 @@ EXAMPLES = {
     "validate": "roombactl validate behaviors/fsm.yaml behaviors/bt.yaml",
     "run": "roombactl run behaviors/fsm.yaml --duration 600 --seed 3 --set FORWARD_SPEED=0.4",
     "trace": "roombactl trace behaviors/fsm.yaml --duration 10 --format csv -o run.csv",
+    "graph": "roombactl graph behaviors/bt.yaml --format mermaid -o bt.mmd",
+    "schema": "roombactl schema --kind fsm > docs/schema/fsm.schema.json",
 }
 
 
@@ -81,6 +83,26 @@ def _check_duration(duration):
         raise click.BadParameter("must be a positive number of seconds", param_hint="--duration")
 
 
+def _threshold_option(f):
+    return click.option(
+        "--threshold",
+        "thresholds",
+        multiple=True,
+        metavar="NAME=VALUE",
+        help="Tune a run diagnostic, e.g. --threshold stuck_press=3 (see docs/checks.md); "
+        "repeatable.",
+    )(f)
+
+
+def _thresholds(pairs):
+    from sim.diagnostics import Thresholds
+
+    try:
+        return Thresholds.parse(pairs)
+    except ValueError as exc:
+        raise click.BadParameter(str(exc), param_hint="--threshold") from None
+
+
 def _simulate(prepared, **kwargs):
     from engine.errors import SimulationError
     from sim.api import run
@@ -108,10 +130,22 @@ def main() -> None:
 @main.command(help="Check behavior files and report every mistake, located." + _example("validate"))
 @click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=False))
 @click.option("--json", "as_json", is_flag=True, help="Print diagnostics as JSON.")
-def validate(files, as_json) -> None:
+@click.option("--strict", is_flag=True, help="Treat static-analysis warnings as errors (exit 1).")
+@click.option(
+    "--ignore",
+    "ignored",
+    multiple=True,
+    metavar="CHECK",
+    help="Silence a static check, e.g. --ignore unused-constant; repeatable.",
+)
+def validate(files, as_json, strict, ignored) -> None:
+    from engine.errors import UsageError
     from sim.api import validate as check
 
-    diagnostics = check(files)
+    try:
+        diagnostics = check(files, strict=strict, ignore=ignored)
+    except UsageError as exc:
+        raise click.UsageError(str(exc)) from None
     if as_json:
         import json
 
@@ -124,7 +158,8 @@ def validate(files, as_json) -> None:
         bad = {d.file for d in errors}
         for f in files:
             if f not in bad:
-                click.echo(f"{f}: ok")
+                n = sum(1 for d in diagnostics if d.file == f and d.severity == "warning")
+                click.echo(f"{f}: ok" + (f" ({n} warning{'s' * (n > 1)})" if n else ""))
     sys.exit(1 if errors else 0)
 
 
@@ -137,7 +172,8 @@ def validate(files, as_json) -> None:
     type=click.Path(dir_okay=False, writable=True),
     help="Also write every step as JSONL to this file.",
 )
-def run(file, duration, seed, overrides, world, as_json, trace_out) -> None:
+@_threshold_option
+def run(file, duration, seed, overrides, world, as_json, trace_out, thresholds) -> None:
     from sim.observe.summary import render_summary, summarize
 
     _check_duration(duration)
@@ -149,7 +185,13 @@ def run(file, duration, seed, overrides, world, as_json, trace_out) -> None:
         stream = open(trace_out, "w", encoding="utf-8")  # noqa: SIM115
         sinks.append(JsonlSink(stream))
     try:
-        result = _simulate(prepared, duration=duration, seed=seed, sinks=sinks)
+        result = _simulate(
+            prepared,
+            duration=duration,
+            seed=seed,
+            sinks=sinks,
+            diagnostics=_thresholds(thresholds),
+        )
     finally:
         if stream:
             stream.close()
@@ -187,7 +229,8 @@ def run(file, duration, seed, overrides, world, as_json, trace_out) -> None:
     type=click.Path(dir_okay=False, writable=True),
     help="Write to this file instead of standard output.",
 )
-def trace(file, duration, seed, overrides, world, fmt, every, output) -> None:
+@_threshold_option
+def trace(file, duration, seed, overrides, world, fmt, every, output, thresholds) -> None:
     from sim.observe.files import CsvSink, JsonlSink
     from sim.observe.table import TableSink
 
@@ -200,11 +243,18 @@ def trace(file, duration, seed, overrides, world, fmt, every, output) -> None:
         sink = sink(stream) if sink else TableSink(every)
         if file.endswith(".jsonl"):
             _replay(file, sink)
-            title = file
+            title, found = file, []
         else:
             prepared = _prepare(file, overrides, world)
-            result = _simulate(prepared, duration=duration, seed=seed, sinks=[sink])
+            result = _simulate(
+                prepared,
+                duration=duration,
+                seed=seed,
+                sinks=[sink],
+                diagnostics=_thresholds(thresholds),
+            )
             title = f"{result.behavior} · seed {result.seed} · {result.sim_time:g} s"
+            found = result.extras.get("diagnostics", [])
         if isinstance(sink, TableSink):
             from rich.console import Console
 
@@ -212,6 +262,11 @@ def trace(file, duration, seed, overrides, world, fmt, every, output) -> None:
             if not console.is_terminal:
                 console.width = 160  # a file or a pipe: never wrap rows
             console.print(sink.render(title))
+            for d in found:
+                console.print(f"⚠ {d['message']}", style="yellow", markup=False)
+        else:
+            for d in found:
+                click.echo(f"warning: {d['message']} [{d['check']}]", err=True)
     finally:
         if output:
             stream.close()

@@ -166,11 +166,10 @@ def _unhandled_failures(tree: ir.Node, result: Inference, out: Findings) -> None
             out.warn(
                 "unhandled-failure",
                 (*leaf.definition_path, "failure"),
-                f"when {quote(leaf.failure)} holds, {leaf.name} fails and the failure "
-                f"reaches the root ({' → '.join(chain)}) with nothing to recover from it: the "
-                "tree restarts and fails again every tick while it holds, no leaf drives, "
-                "and the robot keeps its last command (a selector above it would run a "
-                "recovery branch)",
+                f"when {quote(leaf.failure)} holds, {leaf.name} fails and nothing recovers: "
+                f"the failure reaches the root ({' → '.join(chain)}), the tree restarts and "
+                "fails again on every tick while it holds, and no leaf drives, so the robot "
+                "keeps its last command; a selector above it could run a recovery branch",
             )
 
 
