@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 from engine import ir
 from engine.compile import CompiledBehavior, compile_behavior
@@ -18,7 +19,7 @@ from engine.validate import validate_file
 from .diagnostics import RunDiagnostics, Thresholds, chain_hooks
 from .observe.records import Sink, TraceInfo, fan_out
 from .runner import BlockHook, RunResult, simulate, steps_for
-from .world import World, load_world
+from .world import World, check_start, load_world
 
 
 @dataclass
@@ -39,10 +40,16 @@ def prepare(
 ) -> Prepared:
     """Load, validate and resolve the world. Raises BehaviorFileError with every problem."""
     behavior = validate_file(path, overrides)
-    try:
-        resolved = load_world(world if world is not None else behavior.world)
-    except (ValueError, KeyError, TypeError) as exc:
-        raise BehaviorFileError([Diagnostic(path, 1, 1, "world", str(exc))]) from None
+    resolved = load_world(
+        world if world is not None else behavior.world,
+        base_dir=Path(path).parent,
+        radius=behavior.robot.radius,
+        source=behavior.source,
+        from_option=world is not None,
+    )
+    if ("robot", "start") not in behavior.source.values and "default" in resolved.start_poses:
+        behavior.robot.start = "default"  # no start given: the world's own default pose
+    check_start(resolved, behavior.robot, behavior.source)
     return Prepared(behavior, resolved)
 
 

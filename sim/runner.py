@@ -132,7 +132,8 @@ def build_loop(
         "dist += fn_hypot(x - px, y - py)",
     ]
     on_free = ["bumper = False", "free += abs(vc)"]  # times dt once, at the end
-    body += world.contact_code(robot.radius, on_hit, on_free, compiled.sensors_read)
+    step = robot.max_linear_speed * dt  # the longest move of one step
+    body += world.contact_code(robot.radius, on_hit, on_free, compiled.sensors_read, step=step)
     body += world.sensor_code(robot.radius, compiled.sensors_read)
     body += [
         f"if {active} != pa:",
@@ -223,7 +224,7 @@ def simulate(
         "fn_hypot": math.hypot,
         "fn_inf": math.inf,
         **bind_functions(compiled, rng),
-        **world.bindings(robot.radius),
+        **world.bindings(robot.radius, robot.max_linear_speed * dt),
     }
     code = compile(source, f"<roombactl:{compiled.name}>", "exec")
     exec(code, namespace)  # generated from a validated spec; expressions are whitelisted

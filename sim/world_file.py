@@ -1,0 +1,202 @@
+"""World files: loaded and located like behavior files, shape-checked by the pydantic
+models of ``world_model``, then checked geometrically. Every problem is reported at
+once as ``FILE:LINE:COL: path: message``."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+from pydantic import ValidationError
+
+from engine.errors import BehaviorFileError, Diagnostic
+from engine.expressions import ExpressionError, Scope, compile_expr
+from engine.library import NUMBER
+from engine.loader import PathKey, SourceMap, load_file
+from engine.validate import pydantic_diagnostics
+
+from . import geometry as geo
+from .world import World, start_problem
+from .world_model import (
+    CircleObstacle,
+    PolygonObstacle,
+    PolygonRoom,
+    RectangleObstacle,
+    WorldSpec,
+)
+
+DEFAULT_RADIUS = 0.17  # start poses are checked for the lab's robot; prepare re-checks
+TOLERANCE = 1e-9
+
+
+def load_world_file(path: str | Path) -> World:
+    loaded = load_file(path)
+    return build_world(loaded.data, loaded.source)
+
+
+def build_world(data: Any, source: SourceMap, prefix: PathKey = ()) -> World:
+    """Check one world document (or the inline mapping at ``prefix`` of a behavior file)."""
+    if not isinstance(data, dict):
+        got = "a list" if isinstance(data, list) else f"a single value ({data!r:.40})"
+        raise BehaviorFileError([source.diagnostic(prefix, f"a world is a mapping, got {got}")])
+    try:
+        spec = WorldSpec.model_validate(data)
+    except ValidationError as exc:
+        raise BehaviorFileError(
+            sorted(set(pydantic_diagnostics(exc, data, source, prefix)))
+        ) from None
+    checker = _Checker(source, prefix)
+    world = checker.world(spec)
+    if checker.errors or world is None:
+        raise BehaviorFileError(sorted(set(checker.errors)))
+    return world
+
+
+class _Checker:
+    def __init__(self, source: SourceMap, prefix: PathKey) -> None:
+        self.source, self.prefix = source, prefix
+        self.errors: list[Diagnostic] = []
+
+    def error(self, path: PathKey, message: str) -> None:
+        self.errors.append(self.source.diagnostic((*self.prefix, *path), message))
+
+    def number(self, value: Any, path: PathKey, *, positive: bool = False) -> float | None:
+        try:
+            expr = compile_expr(
+                value, Scope(allow_draws=False, where="in a world file"), expect=NUMBER
+            )
+        except ExpressionError as exc:
+            self.error(path, str(exc))
+            return None
+        if expr.constant is None or not math.isfinite(expr.constant):
+            self.error(path, f"must be a finite number, got {expr.text}")
+            return None
+        if positive and expr.constant <= 0:
+            self.error(path, f"must be greater than 0, got {expr.constant:g}")
+            return None
+        return float(expr.constant)
+
+    def points(self, raw, path: PathKey) -> list[geo.Point] | None:
+        out = []
+        for i, (x, y) in enumerate(raw):
+            px, py = self.number(x, (*path, i, 0)), self.number(y, (*path, i, 1))
+            if px is None or py is None:
+                return None
+            out.append((px, py))
+        return out
+
+    def polygon(self, raw, path: PathKey, what: str) -> list[geo.Point] | None:
+        pts = self.points(raw, path)
+        if pts is None:
+            return None
+        if len(pts) < 3:
+            self.error(path, f"{what} needs at least 3 points, got {len(pts)}")
+            return None
+        crossing = geo.self_crossing(pts)
+        if crossing is not None:
+            i, j = crossing
+            message = (
+                f"{what} repeats point {i}"
+                if i == j
+                else f"{what} crosses itself: edge {i} (points {i}-{(i + 1) % len(pts)}) "
+                f"meets edge {j} (points {j}-{(j + 1) % len(pts)})"
+            )
+            self.error((*path, j), message)
+            return None
+        if abs(geo.signed_area(pts)) < 1e-12:
+            self.error(path, f"{what} has no area")
+            return None
+        return geo.ccw(pts)
+
+    def world(self, spec: WorldSpec) -> World | None:
+        room = self.room(spec.room)
+        obstacles = []
+        for i, raw in enumerate(spec.obstacles):
+            shape = self.obstacle(raw, ("obstacles", i))
+            if shape is None:
+                continue
+            if room is not None:
+                self.inside(room, shape, ("obstacles", i))
+            obstacles.append(shape)
+        if room is None:
+            return None
+        xs, ys = [p[0] for p in room], [p[1] for p in room]
+        starts: dict[str, tuple[float, float, float]] = {}
+        for name, pose in spec.starts.items():
+            path = ("starts", name)
+            x, y = self.number(pose.x, (*path, "x")), self.number(pose.y, (*path, "y"))
+            theta = self.number(pose.theta, (*path, "theta"))
+            if x is None or y is None or theta is None:
+                continue
+            starts[name] = (x, y, theta)
+        world = World(
+            name=str(spec.name),
+            width=max(xs),
+            height=max(ys),
+            start_poses=starts,
+            outline=tuple(room),
+            obstacles=tuple(obstacles),
+            description=spec.description,
+            file=self.source.file,
+        )
+        for name, (x, y, _) in starts.items():
+            problem = start_problem(world, x, y, DEFAULT_RADIUS)
+            if problem:
+                self.error(("starts", name), problem)
+        return world
+
+    def room(self, spec) -> list[geo.Point] | None:
+        if isinstance(spec, PolygonRoom):
+            return self.polygon(spec.points, ("room", "points"), "the room")
+        w = self.number(spec.width, ("room", "width"), positive=True)
+        h = self.number(spec.height, ("room", "height"), positive=True)
+        if w is None or h is None:
+            return None
+        return [(0.0, 0.0), (w, 0.0), (w, h), (0.0, h)]
+
+    def obstacle(self, spec, path: PathKey) -> geo.Shape | None:
+        name = spec.name
+        if isinstance(spec, CircleObstacle):
+            cx, cy = (self.number(v, (*path, "center", i)) for i, v in enumerate(spec.center))
+            radius = self.number(spec.radius, (*path, "radius"), positive=True)
+            if cx is None or cy is None or radius is None:
+                return None
+            return geo.Circle(cx, cy, radius, name)
+        if isinstance(spec, RectangleObstacle):
+            cx, cy = (self.number(v, (*path, "center", i)) for i, v in enumerate(spec.center))
+            w, h = (
+                self.number(v, (*path, "size", i), positive=True) for i, v in enumerate(spec.size)
+            )
+            angle = self.number(spec.angle, (*path, "angle"))
+            if None in (cx, cy, w, h, angle):
+                return None
+            corners = geo.rectangle(cx, cy, w, h, angle)  # type: ignore[arg-type]
+            return geo.Polygon(tuple(corners), name, "rectangle")
+        assert isinstance(spec, PolygonObstacle)
+        pts = self.polygon(spec.points, (*path, "points"), f"obstacle {name or path[-1]!r}")
+        return geo.Polygon(tuple(pts), name) if pts is not None else None
+
+    def inside(self, room: list[geo.Point], shape: geo.Shape, path: PathKey) -> None:
+        """An obstacle may touch the walls but must not reach outside them."""
+        label = f"obstacle {shape.name!r}" if shape.name else "this obstacle"
+        if isinstance(shape, geo.Circle):
+            inside = geo.point_in_polygon(room, shape.x, shape.y)
+            reach = geo.distance_to_boundary(room, shape.x, shape.y)
+            if not inside or reach < shape.radius - TOLERANCE:
+                self.error(path, f"{label} reaches outside the room's walls")
+            return
+        pts = shape.points
+        for x, y in pts:
+            on_wall = geo.distance_to_boundary(room, x, y) <= TOLERANCE
+            if not on_wall and not geo.point_in_polygon(room, x, y):
+                self.error(path, f"{label} reaches outside the room's walls (corner {x:g}, {y:g})")
+                return
+        n, m = len(pts), len(room)
+        for i in range(n):
+            for j in range(m):
+                if geo.segments_intersect(
+                    pts[i], pts[(i + 1) % n], room[j], room[(j + 1) % m], proper=True
+                ):
+                    self.error(path, f"{label} crosses the room's walls")
+                    return
