@@ -1,0 +1,286 @@
+"""The benchmark: how fast the engine runs the shipped behaviors, next to the same behaviors
+written by hand and built with py_trees, in one process, plus whole-process timings of the
+CLI against the 1.5x target and CLI start-up.
+
+    python benchmarks/bench.py [--steps N] [--repeat R] [--process-steps N] [--no-process]
+
+Every figure is the best of R runs. Ratios are time ratios per step against the row named
+in "vs": 1.5x means 1.5 times as long as that baseline. "same" checks that a row and its
+baseline end on the bit-identical pose (so the comparison is between equal work).
+
+Adding rows: write a function ``(Options) -> list[Case]`` in its own module under
+benchmarks/ (``Case`` and helpers are in harness.py) and list it in ``CASE_PROVIDERS``
+below. A case may name any other row as its baseline by label (the ``*_LABEL`` constants).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import shutil
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+import handwritten
+import pytrees_twin
+from harness import ROOT, Case, Measured, Options, measure, process, roombactl, shell
+
+FSM_FILE = "behaviors/fsm.yaml"
+BT_FILE = "behaviors/bt.yaml"
+DT = 1.0 / 60.0
+TARGET_STEPS = 1_200_000  # the 1.5x whole-process target is set for runs of this length
+
+# Row labels (unique: a case names its baseline by label).
+HAND_FSM_LABEL = "hand-written FSM loop"
+ENGINE_FSM_LABEL = "engine: fsm.yaml"
+HAND_BT_LABEL = "hand-written BT twin"
+ENGINE_BT_LABEL = "engine: bt.yaml"
+PYTREES_LABEL = "py_trees BT (memory=True)"
+PROCESS_HAND_LABEL = "handwritten.py {kind}"
+PROCESS_ENGINE_LABEL = "roombactl run {kind}.yaml"
+PYTHON_LABEL = "python -c pass"
+VALIDATE_LABEL = "roombactl validate fsm.yaml"
+
+
+# -- the cases -------------------------------------------------------------------------------
+def in_process_cases(opts: Options) -> list[Case]:
+    import inspect
+
+    from sim.api import prepare, run
+
+    steps, seed = opts.steps, opts.seed
+    # The CLI's run also watches for run faults (a block hook); time that path too.
+    no_diagnostics = (
+        None if "diagnostics" in inspect.signature(run).parameters else "no run diagnostics"
+    )
+
+    def engine(path: str, **options) -> Callable[[], object]:
+        prepared = prepare(str(ROOT / path))  # validation is not part of the measurement
+        duration = steps * prepared.behavior.dt
+        run(prepared, duration=prepared.behavior.dt, seed=seed, **options)  # lazy imports
+
+        def go() -> object:
+            result = run(prepared, duration=duration, seed=seed, **options)  # compiles, runs
+            assert result.steps == steps
+            return result.final_pose
+
+        return go
+
+    def hand(loop) -> Callable[[], object]:
+        return lambda: loop(steps, seed)[:3]
+
+    def engine_pair(path: str, label: str, baseline: str) -> list[Case]:
+        return [
+            Case(section, label, engine(path), steps, baseline),
+            Case(
+                section,
+                f"{label} + diagnostics",
+                engine(path, diagnostics=True) if no_diagnostics is None else lambda: None,
+                steps,
+                baseline,
+                skip=no_diagnostics,
+            ),
+        ]
+
+    section = "in one process"
+    return [
+        Case(section, HAND_FSM_LABEL, hand(handwritten.run_fsm), steps),
+        *engine_pair(FSM_FILE, ENGINE_FSM_LABEL, HAND_FSM_LABEL),
+        Case(section, HAND_BT_LABEL, hand(handwritten.run_bt), steps),
+        *engine_pair(BT_FILE, ENGINE_BT_LABEL, HAND_BT_LABEL),
+        Case(
+            section,
+            PYTREES_LABEL,
+            hand(pytrees_twin.run_bt),
+            steps,
+            HAND_BT_LABEL,
+            skip=pytrees_twin.available(),
+        ),
+    ]
+
+
+def whole_process_cases(opts: Options) -> list[Case]:
+    if not opts.process:
+        return []
+    steps = opts.process_steps
+    duration = f"{steps * DT:g}"
+    section = f"whole process ({steps:,} steps)"
+    hand_script = str(Path(__file__).with_name("handwritten.py"))
+    cases = []
+    for kind, path in (("fsm", FSM_FILE), ("bt", BT_FILE)):
+        hand = [sys.executable, hand_script, kind, str(steps)]
+        engine = [*roombactl(), "run", path, "--duration", duration]
+        hand_label = PROCESS_HAND_LABEL.format(kind=kind)
+        cases += [
+            Case(section, hand_label, process(hand), steps, command=shell(hand)),
+            Case(
+                section,
+                PROCESS_ENGINE_LABEL.format(kind=kind),
+                process(engine),
+                steps,
+                hand_label,
+                ratio_target=1.5 if steps == TARGET_STEPS else None,
+                command=shell(engine),
+            ),
+        ]
+    return cases
+
+
+def startup_cases(opts: Options) -> list[Case]:
+    section = "start-up"
+    python = [sys.executable, "-c", "pass"]
+    validate = [*roombactl(), "validate", FSM_FILE]
+    return [
+        Case(section, PYTHON_LABEL, process(python), command=shell(python)),
+        Case(
+            section,
+            VALIDATE_LABEL,
+            process(validate),
+            baseline=PYTHON_LABEL,
+            seconds_target=0.5,
+            command=shell(validate),
+        ),
+    ]
+
+
+# Row providers, in table order. Other benchmarks append theirs here.
+CASE_PROVIDERS: list[Callable[[Options], list[Case]]] = [
+    in_process_cases,
+    whole_process_cases,
+    startup_cases,
+]
+
+
+# -- measuring and reporting -----------------------------------------------------------------
+def _per_step(m: Measured) -> float:
+    return m.seconds / m.case.steps if m.case.steps else m.seconds
+
+
+def render(measured: list[Measured], opts: Options):
+    from rich import box
+    from rich.table import Table
+
+    number = {m.case.label: i for i, m in enumerate(measured, 1)}
+    by_label = {m.case.label: m for m in measured}
+    table = Table(
+        title=f"roombactl benchmark: best of {opts.repeat}, seed {opts.seed}",
+        box=box.SIMPLE_HEAD,
+        title_justify="left",
+    )
+    for name, justify in [
+        ("#", "right"),
+        ("case", "left"),
+        ("time", "right"),
+        ("steps/s", "right"),
+        ("ratio", "right"),
+        ("vs", "right"),
+        ("target", "left"),
+        ("same", "left"),
+    ]:
+        table.add_column(name, justify=justify)
+    section = None
+    for i, m in enumerate(measured, 1):
+        case = m.case
+        if case.section != section:
+            if section is not None:
+                table.add_section()
+            table.add_row("", f"[bold]{case.section}[/bold]")
+            section = case.section
+        if case.skip or m.error:
+            why = f"skipped: {case.skip}" if case.skip else f"[red]failed: {m.error}[/red]"
+            table.add_row(str(i), case.label, why)
+            continue
+        base = by_label.get(case.baseline) if case.baseline else None
+        if base is not None and (base.case.skip or base.error):
+            base = None
+        ratio = _per_step(m) / _per_step(base) if base else None
+        target = ""
+        if case.ratio_target is not None and ratio is not None:
+            met = ratio <= case.ratio_target
+            target = f"≤ {case.ratio_target:g}x " + ("ok" if met else "[red]MISSED[/red]")
+        if case.seconds_target is not None:
+            met = m.seconds < case.seconds_target
+            target = f"< {case.seconds_target:g} s " + ("ok" if met else "[red]MISSED[/red]")
+        same = ""
+        if base is not None and m.result is not None and base.result is not None:
+            same = "yes" if m.result == base.result else "[red]NO[/red]"
+        table.add_row(
+            str(i),
+            case.label,
+            f"{m.seconds:.3f} s",
+            f"{case.steps / m.seconds:,.0f}" if case.steps else "",
+            f"{ratio:.2f}x" if ratio is not None else "",
+            f"#{number[base.case.label]}" if base else "",
+            target,
+            same,
+        )
+    return table
+
+
+def _footnotes(measured: list[Measured]) -> list[str]:
+    notes = [
+        "ratio: time per step against row 'vs' (lower is faster). same: both rows ended on the "
+        "bit-identical pose, i.e. they did the same work.",
+        "engine rows time sim.api.run on a validated file (compilation included, no trace); "
+        "'+ diagnostics' adds the run-fault watch that roombactl run turns on.",
+        "whole-process rows time the command from process start to exit; the 1.5x target "
+        f"applies to {TARGET_STEPS:,}-step runs (the default --process-steps).",
+    ]
+    notes += [f"#{i}: {m.case.command}" for i, m in enumerate(measured, 1) if m.case.command]
+    return notes
+
+
+def _environment() -> str:
+    from importlib import metadata
+
+    try:
+        trees = f"py_trees {metadata.version('py_trees')}"
+    except metadata.PackageNotFoundError:
+        trees = "py_trees not installed"
+    return (
+        f"Python {platform.python_version()} ({platform.python_implementation()}), "
+        f"{platform.system()} {platform.machine()}, {os.cpu_count()} CPUs, {trees}"
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        description="Steps per second of the engine, hand-written loops and py_trees, "
+        "side by side; whole-process CLI timings against the 1.5x target; CLI start-up."
+    )
+    parser.add_argument("--steps", type=int, default=200_000, help="steps per in-process run")
+    parser.add_argument("--repeat", type=int, default=3, help="runs per case; the best counts")
+    parser.add_argument(
+        "--process-steps",
+        type=int,
+        default=TARGET_STEPS,
+        help="steps per whole-process run (default 1.2 M = roombactl run --duration 20000)",
+    )
+    parser.add_argument("--no-process", action="store_true", help="skip whole-process rows")
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args(argv)
+    if args.steps < 1 or args.repeat < 1 or args.process_steps < 1:
+        parser.error("--steps, --repeat and --process-steps must be positive")
+    opts = Options(args.steps, args.repeat, args.process_steps, not args.no_process, args.seed)
+
+    from rich.console import Console
+
+    # Wide enough for the table even when the output goes to a file or a pipe.
+    console = Console(highlight=False, width=max(100, shutil.get_terminal_size().columns))
+    console.print(_environment())
+    cases = [case for provider in CASE_PROVIDERS for case in provider(opts)]
+    measured = []
+    with console.status("measuring") as status:
+        for case in cases:
+            status.update(f"measuring {case.label}")
+            measured.append(Measured(case) if case.skip else measure(case, opts.repeat))
+    console.print(render(measured, opts))
+    for note in _footnotes(measured):
+        console.print(note, soft_wrap=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,103 @@
+"""What benchmark rows are made of, shared by bench.py and any module that adds rows:
+``Case`` (one row), ``Options`` (the command line), ``measure`` (best of R runs), and
+``process`` / ``shell`` / ``roombactl`` for rows that time a whole command.
+
+A row provider is a function ``(Options) -> list[Case]``; list it in
+``bench.CASE_PROVIDERS``. Example::
+
+    from harness import Case, Options
+
+    def my_cases(opts: Options) -> list[Case]:
+        return [Case("my section", "my row", lambda: run_something(opts.steps), opts.steps,
+                     baseline="engine: fsm.yaml")]
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@dataclass
+class Options:
+    steps: int  # per in-process run
+    repeat: int
+    process_steps: int  # per whole-process run
+    process: bool
+    seed: int
+
+
+@dataclass
+class Case:
+    """One row. ``run`` does one timed run and returns what it computed (a final pose, or
+    None); ``steps`` is what one run simulates (None: not a stepping case)."""
+
+    section: str
+    label: str
+    run: Callable[[], object]
+    steps: int | None = None
+    baseline: str | None = None  # label of the row this one is compared with
+    ratio_target: float | None = None  # must stay at most this many times the baseline
+    seconds_target: float | None = None  # must take less than this
+    skip: str | None = None  # why the case cannot run here (shown instead of figures)
+    command: str | None = None  # the shell command a process case runs (printed below)
+
+
+@dataclass
+class Measured:
+    case: Case
+    seconds: float = 0.0
+    result: object = None
+    error: str | None = None
+
+
+def measure(case: Case, repeat: int) -> Measured:
+    best, result = float("inf"), None
+    for _ in range(repeat):
+        started = time.perf_counter()
+        try:
+            result = case.run()
+        except Exception as exc:  # one broken case must not hide the other rows
+            return Measured(case, error=f"{type(exc).__name__}: {exc}")
+        best = min(best, time.perf_counter() - started)
+    return Measured(case, best, result)
+
+
+def roombactl() -> list[str]:
+    script = Path(sys.executable).with_name("roombactl")
+    if script.exists():
+        return [str(script)]
+    found = shutil.which("roombactl")
+    return [found] if found else [sys.executable, "-c", "import cli; cli.main()"]
+
+
+def process(argv: list[str]) -> Callable[[], object]:
+    def go() -> object:
+        done = subprocess.run(argv, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        if done.returncode != 0:
+            raise RuntimeError(f"{' '.join(argv)} failed: {done.stderr.decode()[-400:]}")
+        return None
+
+    return go
+
+
+def shell(argv: list[str]) -> str:
+    """The command as a reader would type it (paths relative to the repository)."""
+    shown = []
+    for arg in argv:
+        path = Path(arg)
+        if path.is_absolute() and path.is_relative_to(ROOT):
+            arg = str(path.relative_to(ROOT))
+        elif arg == sys.executable:
+            arg = "python"
+        elif path.name == "roombactl":
+            arg = "roombactl"
+        shown.append(arg)
+    return " ".join(shown)
