@@ -23,11 +23,15 @@ class ActionLeaf(Spec):
     """Each tick: failure holds -> FAILURE; else success holds -> SUCCESS; else drive,
     t += dt, RUNNING. on_enter runs when the leaf is entered (t = 0)."""
 
-    type: Literal["action"] = "action"
-    name: Name | None = None
-    description: str = ""
+    type: Literal["action"] = Field(
+        "action", description="action (the default): a leaf that drives."
+    )
+    name: Name | None = Field(None, description="The leaf's name (inline leaves need one).")
+    description: str = Field("", description="Free text about the leaf.")
     on_enter: Assignments = Field(default_factory=dict)
-    drive: Drive | None = None
+    drive: Drive | None = Field(
+        None, description="Command applied on every tick the leaf runs; omitted: kept as is."
+    )
     failure: Expression | None = Field(None, description="Checked first; FAILURE when true.")
     success: Expression | None = Field(None, description="Checked second; SUCCESS when true.")
 
@@ -35,9 +39,9 @@ class ActionLeaf(Spec):
 class ConditionLeaf(Spec):
     """SUCCESS when the condition holds, FAILURE otherwise; never RUNNING, no action."""
 
-    type: Literal["condition"]
-    name: Name | None = None
-    description: str = ""
+    type: Literal["condition"] = Field(description="condition: SUCCESS when `when` holds.")
+    name: Name | None = Field(None, description="The leaf's name (inline leaves need one).")
+    description: str = Field("", description="Free text about the leaf.")
     when: Expression
 
 
@@ -61,44 +65,56 @@ class Composite(Spec):
     """sequence / selector (alias fallback) resume their running child; reactive_* restart
     from the first child every tick and halt a running child they switch away from."""
 
-    type: Literal[COMPOSITES]  # type: ignore[valid-type]
-    name: Name | None = None
-    children: list[Node] = Field(min_length=1)
+    type: Literal[COMPOSITES] = Field(  # type: ignore[valid-type]
+        description="sequence, selector (fallback), or their reactive_ variants."
+    )
+    name: Name | None = Field(None, description="Optional name, shown in tree paths.")
+    children: list[Node] = Field(
+        min_length=1, description="Ticked in order: leaf names or inline nodes."
+    )
 
 
 class Decorator(Spec):
     """inverter, force_success, force_failure: transform the child's result."""
 
-    type: Literal["inverter", "force_success", "force_failure"]
-    name: Name | None = None
-    child: Node
+    type: Literal["inverter", "force_success", "force_failure"] = Field(
+        description="inverter swaps SUCCESS and FAILURE; force_* turn both into one."
+    )
+    name: Name | None = Field(None, description="Optional name, shown in tree paths.")
+    child: Node = Field(description="The decorated node.")
 
 
 class Repeat(Spec):
     """Tick the child until it has succeeded n times (RUNNING between runs); FAILURE stops."""
 
-    type: Literal["repeat", "retry"]
-    name: Name | None = None
+    type: Literal["repeat", "retry"] = Field(
+        description="repeat counts the child's successes, retry its failures."
+    )
+    name: Name | None = Field(None, description="Optional name, shown in tree paths.")
     n: int = Field(ge=-1, description="How many times; -1 means forever.")
-    child: Node
+    child: Node = Field(description="The repeated node.")
 
 
 class Timeout(Spec):
     """FAILURE (and halt the child) once the child has run for `seconds`."""
 
-    type: Literal["timeout"]
-    name: Name | None = None
+    type: Literal["timeout"] = Field(description="timeout: FAILURE after `seconds` running.")
+    name: Name | None = Field(None, description="Optional name, shown in tree paths.")
     seconds: Expression
-    child: Node
+    child: Node = Field(description="The node under the time limit.")
 
 
 class InlineAction(ActionLeaf):
-    type: Literal["action"]  # type: ignore[assignment]
-    name: Name
+    """An action leaf written inside the tree: type and name are required."""
+
+    type: Literal["action"] = Field(description="action: a leaf that drives.")  # type: ignore[assignment]
+    name: Name = Field(description="The leaf's name.")
 
 
 class InlineCondition(ConditionLeaf):
-    name: Name
+    """A condition leaf written inside the tree: the name is required."""
+
+    name: Name = Field(description="The leaf's name.")
 
 
 def _node_tag(value: Any) -> str | None:
@@ -134,7 +150,7 @@ Node = Annotated[
 class BtSpec(BehaviorBase):
     """kind: bt. The root is ticked once per simulation step."""
 
-    kind: Literal["bt"]
+    kind: Literal["bt"] = Field(description="bt: a behavior tree.")
     leaves: dict[Name, LeafDef] = Field(
         default_factory=dict, description="Leaves defined once by name, referenced from the tree."
     )

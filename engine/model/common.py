@@ -103,11 +103,17 @@ class BehaviorBase(Spec):
         description="Behavior-wide variables with their initial values. Any on_enter may "
         "assign them; variables assigned only in one on_enter are local to it.",
     )
-    robot: Robot = Field(default_factory=Robot)
+    robot: Robot = Field(
+        default_factory=Robot,
+        description="The simulated robot: radius, speed limits, sensors, start pose "
+        "(defaults: the lab's Roomba).",
+    )
     world: Name | str | dict[str, Any] | None = Field(
         None, description="A shipped world's name, a world file path, or an inline world."
     )
-    sim: Sim = Field(default_factory=Sim)
+    sim: Sim = Field(
+        default_factory=Sim, description="Simulation settings: time step, duration, seed."
+    )
     ignore: dict[str, str] = Field(
         default_factory=dict,
         description="Static checks to silence, each with the reason: {trap-state: 'why'}.",

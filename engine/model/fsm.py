@@ -17,7 +17,9 @@ class Transition(Spec):
 
 
 class State(Spec):
-    description: str = ""
+    """One state: what it drives, and the transitions out of it."""
+
+    description: str = Field("", description="Free text about the state.")
     on_enter: Assignments = Field(default_factory=dict)
     drive: Drive | None = Field(
         None, description="Command applied every tick; omitted: the previous command is kept."
@@ -32,6 +34,8 @@ class FsmSpec(BehaviorBase):
     """kind: fsm. Each tick: first firing transition (enter target: t = 0, on_enter), then
     the current state's drive, then t += dt."""
 
-    kind: Literal["fsm"]
+    kind: Literal["fsm"] = Field(description="fsm: a finite state machine.")
     initial: Name = Field(description="The state the machine starts in.")
-    states: dict[Name, State] = Field(min_length=1)
+    states: dict[Name, State] = Field(
+        min_length=1, description="The states by name, each with its drive and transitions."
+    )

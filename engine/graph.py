@@ -1,0 +1,204 @@
+"""Diagrams of a checked behavior: Mermaid, Graphviz DOT, or a terminal tree.
+
+Display only: it reads the IR and writes text, it never decides anything about what a
+behavior does. Conditions are shown as the user wrote them, transitions in declared
+order (numbered), tree children in order.
+"""
+
+from __future__ import annotations
+
+from . import ir
+
+FORMATS = ("mermaid", "dot", "text")
+
+# BehaviorTree.CPP / Groot style: -> sequence, ? fallback; decorators by name.
+_SYMBOL = {
+    "sequence": "→",
+    "selector": "?",
+    "fallback": "?",
+    "reactive_sequence": "⇉",
+    "reactive_selector": "⁇",
+    "reactive_fallback": "⁇",
+}
+
+
+def render(behavior: ir.Behavior, fmt: str = "mermaid") -> str:
+    if fmt not in FORMATS:
+        raise ValueError(f"unknown format {fmt!r}; use one of {', '.join(FORMATS)}")
+    if behavior.fsm is not None:
+        return {"mermaid": fsm_mermaid, "dot": fsm_dot, "text": fsm_text}[fmt](behavior)
+    return {"mermaid": bt_mermaid, "dot": bt_dot, "text": bt_text}[fmt](behavior)
+
+
+# -- labels -----------------------------------------------------------------------------------
+
+
+def node_title(node: ir.Node) -> str:
+    """The headline of a tree node: symbol and name, decorators with their parameter."""
+    if node.type in _SYMBOL:
+        return f"{_SYMBOL[node.type]} {node.name}"
+    if node.type in ("repeat", "retry"):
+        times = "forever" if node.n < 0 else f"×{node.n}"
+        return f"{node.type} {times} {node.name}"
+    if node.type == "timeout":
+        return f"timeout {node.seconds:g} s {node.name}"
+    if node.type in ("inverter", "force_success", "force_failure"):
+        return f"{node.type} {node.name}"
+    if node.type == "condition":
+        return f"◇ {node.name}"
+    return node.name
+
+
+def leaf_lines(node: ir.Node) -> list[str]:
+    """What a leaf does, one fact a line: on enter, fail/succeed conditions, drive."""
+    lines = []
+    if node.on_enter:
+        lines.append("on enter: " + "; ".join(f"{a.name} = {a.expr.text}" for a in node.on_enter))
+    if node.when is not None:
+        lines.append(f"when: {node.when.text}")
+    if node.failure is not None:
+        lines.append(f"fail: {node.failure.text}")
+    if node.success is not None:
+        lines.append(f"succeed: {node.success.text}")
+    if node.drive is not None:
+        lines.append(f"drive: ({node.drive.linear.text}, {node.drive.angular.text})")
+    return lines
+
+
+def _mermaid_text(text: str) -> str:
+    """Mermaid entity codes for the characters that would end or confuse a label."""
+    out = text.replace("#", "#35;").replace('"', "#quot;")
+    return out.replace("<", "#lt;").replace(">", "#gt;").replace("|", "#124;")
+
+
+def _dot_text(text: str) -> str:
+    return text.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n")
+
+
+# -- FSM --------------------------------------------------------------------------------------
+
+
+def fsm_mermaid(behavior: ir.Behavior) -> str:
+    fsm = behavior.fsm
+    assert fsm is not None
+    lines = ["stateDiagram-v2"]
+    for s in fsm.states:
+        lines.append(f'    state "{_mermaid_text(s.name)}" as s{s.index}')
+    lines.append(f"    [*] --> s{fsm.initial}")
+    for s in fsm.states:
+        for k, tr in enumerate(s.transitions, start=1):
+            label = _mermaid_text(f"{k}. {tr.condition.text}").replace(":", "#58;")
+            lines.append(f"    s{s.index} --> s{tr.target}: {label}")
+        if s.final:
+            lines.append(f"    s{s.index} --> [*]")
+    return "\n".join(lines) + "\n"
+
+
+def fsm_dot(behavior: ir.Behavior) -> str:
+    fsm = behavior.fsm
+    assert fsm is not None
+    lines = [
+        f'digraph "{_dot_text(behavior.name)}" {{',
+        "    rankdir=LR;",
+        '    node [shape=box, style=rounded, fontname="Helvetica"];',
+        '    edge [fontname="Helvetica", fontsize=10];',
+        '    __start [shape=point, label=""];',
+    ]
+    for s in fsm.states:
+        extra = ", peripheries=2" if s.final else ""
+        lines.append(f'    s{s.index} [label="{_dot_text(s.name)}"{extra}];')
+    lines.append(f"    __start -> s{fsm.initial};")
+    for s in fsm.states:
+        for k, tr in enumerate(s.transitions, start=1):
+            label = _dot_text(f"{k}. {tr.condition.text}")
+            lines.append(f'    s{s.index} -> s{tr.target} [label="{label}"];')
+    lines.append("}")
+    return "\n".join(lines) + "\n"
+
+
+def fsm_text(behavior: ir.Behavior) -> str:
+    fsm = behavior.fsm
+    assert fsm is not None
+    lines = [f"{behavior.name} (fsm)"]
+    for s in fsm.states:
+        marks = [m for m, on in (("initial", s.index == fsm.initial), ("final", s.final)) if on]
+        head = ("▶ " if s.index == fsm.initial else "  ") + s.name
+        lines.append(head + (f"  ({', '.join(marks)})" if marks else ""))
+        if s.on_enter:
+            text = "; ".join(f"{a.name} = {a.expr.text}" for a in s.on_enter)
+            lines.append(f"      on enter: {text}")
+        if s.drive is not None:
+            lines.append(f"      drive: ({s.drive.linear.text}, {s.drive.angular.text})")
+        for k, tr in enumerate(s.transitions, start=1):
+            lines.append(f"      {k}. {tr.condition.text} → {tr.target_name}")
+    return "\n".join(lines) + "\n"
+
+
+# -- BT ---------------------------------------------------------------------------------------
+
+
+def bt_mermaid(behavior: ir.Behavior) -> str:
+    tree = behavior.tree
+    assert tree is not None
+    lines = ["flowchart TD"]
+    edges = []
+    for node in tree.walk():
+        text = "<br/>".join(_mermaid_text(t) for t in [node_title(node), *leaf_lines(node)])
+        if node.type == "action":
+            shape = f'("{text}")'
+        elif node.type == "condition":
+            shape = f'(["{text}"])'
+        elif node.children and not node.type.endswith(("sequence", "selector", "fallback")):
+            shape = '{{"' + text + '"}}'
+        else:
+            shape = f'["{text}"]'
+        lines.append(f"    n{node.index}{shape}")
+        for child in node.children:
+            edges.append(f"    n{node.index} --> n{child.index}")
+    return "\n".join(lines + edges) + "\n"
+
+
+def bt_dot(behavior: ir.Behavior) -> str:
+    tree = behavior.tree
+    assert tree is not None
+    lines = [
+        f'digraph "{_dot_text(behavior.name)}" {{',
+        "    ordering=out;",
+        '    node [fontname="Helvetica"];',
+    ]
+    edges = []
+    for node in tree.walk():
+        label = _dot_text("\n".join([node_title(node), *leaf_lines(node)]))
+        if node.type == "action":
+            attrs = "shape=box, style=rounded"
+        elif node.type == "condition":
+            attrs = "shape=ellipse"
+        elif node.type in _SYMBOL:
+            attrs = "shape=box"
+        else:
+            attrs = "shape=hexagon"
+        lines.append(f'    n{node.index} [{attrs}, label="{label}"];')
+        for child in node.children:
+            edges.append(f"    n{node.index} -> n{child.index};")
+    return "\n".join([*lines, *edges, "}"]) + "\n"
+
+
+def bt_text(behavior: ir.Behavior) -> str:
+    """A unicode tree in the manner of py_trees' ``unicode_tree``."""
+    tree = behavior.tree
+    assert tree is not None
+    lines = [f"{behavior.name} (bt)"]
+
+    def walk(node: ir.Node, prefix: str, last: bool, top: bool) -> None:
+        branch = "" if top else ("└── " if last else "├── ")
+        facts = leaf_lines(node)
+        lines.append(prefix + branch + node_title(node))
+        inner = prefix + ("" if top else ("    " if last else "│   "))
+        detail = inner + ("│   " if node.children else "")
+        for fact in facts:
+            lines.append(detail + fact)
+        for k, child in enumerate(node.children):
+            walk(child, inner, k == len(node.children) - 1, False)
+
+    walk(tree, "", True, True)
+    return "\n".join(lines) + "\n"
