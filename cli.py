@@ -287,5 +287,57 @@ def _replay(path: str, sink) -> None:
         sys.exit(1)
 
 
+@main.command(
+    help="Draw a behavior: an FSM's states and numbered transitions, or a tree with its "
+    "leaves' conditions, as Mermaid, Graphviz DOT or a terminal tree." + _example("graph")
+)
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.option(
+    "--format",
+    "fmt",
+    type=click.Choice(["mermaid", "dot", "text"]),
+    default="mermaid",
+    show_default=True,
+)
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(dir_okay=False, writable=True),
+    help="Write to this file instead of standard output.",
+)
+def graph(file, fmt, output) -> None:
+    from engine.errors import BehaviorFileError
+    from engine.graph import render
+    from engine.validate import validate_file
+
+    try:
+        behavior = validate_file(file)
+    except BehaviorFileError as exc:
+        _fail_files(exc.diagnostics)
+    text = render(behavior, fmt)
+    if output:
+        with open(output, "w", encoding="utf-8") as stream:
+            stream.write(text)
+    else:
+        click.echo(text, nl=False)
+
+
+@main.command(
+    help="Print the JSON Schema of behavior files (for editors such as yaml-language-server; "
+    "see the README)." + _example("schema")
+)
+@click.option(
+    "--kind",
+    type=click.Choice(["fsm", "bt"]),
+    default="fsm",
+    show_default=True,
+    help="Which kind of behavior file.",
+)
+def schema(kind) -> None:
+    from engine.schema import schema_text
+
+    click.echo(schema_text(kind), nl=False)
+
+
 if __name__ == "__main__":
     main()
