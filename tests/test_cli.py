@@ -80,7 +80,7 @@ def test_unknown_set_is_a_usage_error():
 
 def test_run_json_summary():
     result = invoke("run", "behaviors/fsm.yaml", "--duration", "30", "--seed", "2", "--json")
-    summary = json.loads(result.output)
+    summary = json.loads(result.stdout)
     assert summary["steps"] == 1800 and summary["seed"] == 2
     assert {s["name"] for s in summary["states"]} == {
         "MoveForward",
@@ -94,7 +94,7 @@ def test_run_json_summary():
 
 
 def test_set_changes_the_run():
-    base = json.loads(invoke("run", "behaviors/fsm.yaml", "--duration", "2", "--json").output)
+    base = json.loads(invoke("run", "behaviors/fsm.yaml", "--duration", "2", "--json").stdout)
     slow = json.loads(
         invoke(
             "run", "behaviors/fsm.yaml", "--duration", "2", "--json", "--set", "FORWARD_SPEED=0.25"
@@ -105,7 +105,7 @@ def test_set_changes_the_run():
 
 def test_trace_csv_columns_and_rows():
     result = invoke("trace", "behaviors/fsm.yaml", "--duration", "1", "--format", "csv")
-    rows = list(csv.reader(io.StringIO(result.output)))
+    rows = list(csv.reader(io.StringIO(result.stdout)))
     assert rows[0] == ["step", "t", "x", "y", "theta", "v", "w", "bumper", "active"]
     assert len(rows) == 61
     assert rows[1][:3] == ["0", "0.0", "3.2"] and rows[1][-1] == "MoveForward"
