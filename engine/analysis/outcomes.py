@@ -84,13 +84,13 @@ class _Infer:
             return {FAILURE if o == SUCCESS else o for o in child}
         if kind in ("repeat", "retry"):
             again = SUCCESS if kind == "repeat" else FAILURE
-            out = child - {again}
+            out = set(child) - {again}
             if again in child:
                 if node.n != 1:
                     out.add(RUNNING)  # between runs, and forever when n = -1
                 if node.n > 0:
                     out.add(again)
-            return set(out)
+            return out
         if kind == "timeout":
             return set(child) | ({FAILURE} if RUNNING in child else set())
         return {SUCCESS, FAILURE, RUNNING}  # unknown node type: assume anything
