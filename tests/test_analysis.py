@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import ast
 import glob
+import re
 from pathlib import Path
 
 import pytest
@@ -457,3 +458,18 @@ def test_cli_validate_warnings_strict_and_ignore(write):
 def test_cli_strict_fails_the_all_sequence_tree():
     result = CliRunner().invoke(main, ["validate", "--strict", ALL_SEQUENCES])
     assert result.exit_code == 1 and "[unhandled-failure]" in result.output
+
+
+def doc_examples() -> list[tuple[str, str]]:
+    doc = (ROOT / "docs" / "checks.md").read_text(encoding="utf-8")
+    blocks = re.findall(r"```yaml\n(.*?)```", doc, flags=re.S)
+    return [(b.split("\n", 1)[0].removeprefix("# fires: ").strip(), b) for b in blocks]
+
+
+def test_every_check_has_a_doc_example():
+    assert sorted(check for check, _ in doc_examples()) == sorted(CHECKS)
+
+
+@pytest.mark.parametrize("check, text", doc_examples(), ids=[c for c, _ in doc_examples()])
+def test_doc_example_fires_its_check(write, check, text):
+    assert check in names(write, text)
