@@ -18,6 +18,8 @@ EXAMPLES = {
     "trace": "roombactl trace behaviors/fsm.yaml --duration 10 --format csv -o run.csv",
     "graph": "roombactl graph behaviors/bt.yaml --format mermaid -o bt.mmd",
     "schema": "roombactl schema --kind fsm > docs/schema/fsm.schema.json",
+    "plot": "roombactl plot behaviors/fsm.yaml --duration 120 --window 0:25 -o path.png",
+    "compare": "roombactl compare behaviors/fsm.yaml behaviors/bt.yaml --seeds 0-9 --plot cmp.png",
 }
 
 
@@ -103,6 +105,31 @@ def _thresholds(pairs):
         raise click.BadParameter(str(exc), param_hint="--threshold") from None
 
 
+def _coverage_options(f):
+    """--cell and --coverage-at (run, plot, compare)."""
+    f = click.option(
+        "--coverage-at",
+        metavar="S,S,...",
+        help="Also report coverage at these times in seconds, e.g. 60,300,600.",
+    )(f)
+    return click.option(
+        "--cell",
+        type=click.FloatRange(min=0.001, max=1.0),
+        default=0.01,
+        show_default=True,
+        help="Side of a floor-coverage cell, in metres.",
+    )(f)
+
+
+def _checkpoints(text):
+    from sim.coverage import parse_checkpoints
+
+    try:
+        return parse_checkpoints(text)
+    except ValueError as exc:
+        raise click.BadParameter(str(exc), param_hint="--coverage-at") from None
+
+
 def _simulate(prepared, **kwargs):
     from engine.errors import SimulationError
     from sim.api import run
@@ -173,28 +200,70 @@ def validate(files, as_json, strict, ignored) -> None:
     help="Also write every step as JSONL to this file.",
 )
 @_threshold_option
-def run(file, duration, seed, overrides, world, as_json, trace_out, thresholds) -> None:
+@_coverage_options
+@click.option("--coverage/--no-coverage", default=True, help="Measure floor coverage (default on).")
+@click.option("--live", is_flag=True, help="Animate the run in the terminal (Ctrl-C stops it).")
+@click.option(
+    "--speed",
+    type=click.FloatRange(min=0.01, max=1e6),
+    default=1.0,
+    show_default=True,
+    help="With --live: times real time.",
+)
+def run(
+    file,
+    duration,
+    seed,
+    overrides,
+    world,
+    as_json,
+    trace_out,
+    thresholds,
+    cell,
+    coverage_at,
+    coverage,
+    live,
+    speed,
+) -> None:
     from sim.observe.summary import render_summary, summarize
+    from sim.observe.watch import Watch
 
     _check_duration(duration)
+    checkpoints = _checkpoints(coverage_at)
+    if live and not sys.stdout.isatty():
+        click.echo("warning: --live needs a terminal; running without it", err=True)
+        live = False
     prepared = _prepare(file, overrides, world)
-    sinks, stream = [], None
+    watch = Watch(
+        prepared,
+        steps=prepared.steps(duration),
+        cell=cell,
+        checkpoints=checkpoints,
+        coverage=coverage,
+        live=live,
+        speed=speed,
+    )
+    sinks, stream = list(watch.sinks), None
     if trace_out:
         from sim.observe.files import JsonlSink
 
         stream = open(trace_out, "w", encoding="utf-8")  # noqa: SIM115
         sinks.append(JsonlSink(stream))
     try:
-        result = _simulate(
-            prepared,
-            duration=duration,
-            seed=seed,
-            sinks=sinks,
-            diagnostics=_thresholds(thresholds),
-        )
+        with watch:
+            result = _simulate(
+                prepared,
+                duration=duration,
+                seed=seed,
+                sinks=sinks,
+                diagnostics=_thresholds(thresholds),
+                hook=watch.hook,
+                record_poses=watch.record_poses,
+            )
     finally:
         if stream:
             stream.close()
+    watch.finish(result)
     summary = summarize(result)
     if as_json:
         import json

@@ -1,0 +1,39 @@
+"""Colours: one colourblind-safe palette (Okabe & Ito) shared by every picture and the live
+view, so that a state or leaf has the same colour everywhere."""
+
+from __future__ import annotations
+
+# Okabe-Ito, reordered so that the first four (the lab's four states) contrast best on
+# white and on a dark terminal; yellow comes late because it is faint on white.
+OKABE_ITO = (
+    "#0072B2",  # blue
+    "#E69F00",  # orange
+    "#D55E00",  # vermillion
+    "#009E73",  # bluish green
+    "#CC79A7",  # reddish purple
+    "#56B4E9",  # sky blue
+    "#F0E442",  # yellow
+    "#000000",  # black
+)
+BUMP_COLOR = "#D55E00"
+NEUTRAL = "#999999"
+
+
+def short_name(name: str) -> str:
+    """A leaf's own name without its tree path: ``root/node1/MoveForward`` -> ``MoveForward``.
+    Colours are keyed by it, so an FSM state and the BT leaf of the same name match."""
+    return name.rsplit("/", 1)[-1]
+
+
+def state_colors(names, is_leaf=None) -> dict[str, str]:
+    """Colour of every name that can be active (full names as keys), by order of first
+    appearance of its short name."""
+    order: dict[str, int] = {}
+    out: dict[str, str] = {}
+    for i, name in enumerate(names):
+        if is_leaf is not None and not is_leaf[i]:
+            continue
+        key = short_name(name)
+        index = order.setdefault(key, len(order))
+        out[name] = OKABE_ITO[index % len(OKABE_ITO)]
+    return out
