@@ -37,13 +37,15 @@ def node_title(node: ir.Node) -> str:
     """The headline of a tree node: symbol and name, decorators with their parameter."""
     if node.type in _SYMBOL:
         return f"{_SYMBOL[node.type]} {node.name}"
+    # A decorator's generated name (e.g. timeout3) says nothing its type does not.
+    name = "" if node.name == f"{node.type}{node.index}" else f" {node.name}"
     if node.type in ("repeat", "retry"):
         times = "forever" if node.n < 0 else f"×{node.n}"
-        return f"{node.type} {times} {node.name}"
+        return f"{node.type} {times}{name}"
     if node.type == "timeout":
-        return f"timeout {node.seconds:g} s {node.name}"
+        return f"timeout {node.seconds:g} s{name}"
     if node.type in ("inverter", "force_success", "force_failure"):
-        return f"{node.type} {node.name}"
+        return f"{node.type}{name}"
     if node.type == "condition":
         return f"◇ {node.name}"
     return node.name

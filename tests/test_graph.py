@@ -1,0 +1,221 @@
+"""Diagrams: Mermaid structure (every line a known statement, every id declared, labels
+escaped), DOT accepted by Graphviz when it is installed, the terminal tree, the CLI."""
+
+from __future__ import annotations
+
+import glob
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from cli import main
+from engine.graph import render
+from engine.validate import validate_file
+
+ROOT = Path(__file__).resolve().parent.parent
+SHIPPED = sorted(glob.glob(str(ROOT / "behaviors" / "*.yaml")))
+FIXTURES = [*SHIPPED, str(ROOT / "tests" / "fixtures" / "bt_all_sequences.yaml")]
+
+TRICKY_FSM = """\
+kind: fsm
+name: 'tricky "name" <x>'
+initial: A
+states:
+  A:
+    drive: {linear: 0.5}
+    transitions:
+      - {when: 'bumper or (t >= 1 and x <= 2)', to: B}
+      - {when: 'not bumper and t != 3 and y < 1', to: A}
+  B:
+    on_enter: {k: 'uniform(0, 1)'}
+    drive: {linear: -0.1}
+    transitions:
+      - {when: 't > k', to: End}
+  End:
+    final: true
+"""
+
+TRICKY_BT = """\
+kind: bt
+name: tricky
+leaves:
+  Go: {drive: {linear: 0.5}, failure: bumper, success: 't >= 3 and x < 1'}
+  Near: {type: condition, when: 'x > 5'}
+tree:
+  type: reactive_selector
+  name: root
+  children:
+    - {type: inverter, name: inv, child: Near}
+    - {type: timeout, seconds: 2, child: {type: retry, n: 3, child: Go}}
+    - {type: repeat, n: -1, child: {type: force_success, child: Go}}
+    - {type: action, name: Idle, drive: {angular: 1}, success: 't > 1'}
+"""
+
+_ENTITIES = {"#lt;": "<", "#gt;": ">", "#quot;": '"', "#35;": "#", "#58;": ":", "#124;": "|"}
+
+
+def decode(label: str) -> str:
+    return re.sub(r"#(lt|gt|quot|35|58|124);", lambda m: _ENTITIES[m.group(0)], label)
+
+
+def check_state_diagram(text: str) -> dict:
+    lines = text.splitlines()
+    assert lines[0] == "stateDiagram-v2"
+    declared, edges, initial = {}, [], []
+    for line in lines[1:]:
+        if m := re.fullmatch(r'    state "([^"<>]*)" as (s\d+)', line):
+            declared[m.group(2)] = m.group(1)
+        elif m := re.fullmatch(r"    \[\*\] --> (s\d+)", line):
+            initial.append(m.group(1))
+        elif m := re.fullmatch(r"    (s\d+) --> (s\d+): ([^:<>\"]+)", line):
+            edges.append((m.group(1), m.group(2), decode(m.group(3))))
+        elif m := re.fullmatch(r"    (s\d+) --> \[\*\]", line):
+            edges.append((m.group(1), "[*]", ""))
+        else:
+            raise AssertionError(f"not a stateDiagram statement: {line!r}")
+    assert len(initial) == 1 and initial[0] in declared
+    for a, b, _ in edges:
+        assert a in declared and (b in declared or b == "[*]")
+    return {"states": declared, "edges": edges, "initial": initial[0]}
+
+
+_SHAPES = [r'\("([^"]*)"\)', r'\(\["([^"]*)"\]\)', r'\{\{"([^"]*)"\}\}', r'\["([^"]*)"\]']
+
+
+def check_flowchart(text: str) -> dict:
+    lines = text.splitlines()
+    assert lines[0] == "flowchart TD"
+    nodes, edges = {}, []
+    for line in lines[1:]:
+        if m := re.fullmatch(r"    (n\d+) --> (n\d+)", line):
+            edges.append((m.group(1), m.group(2)))
+            continue
+        for shape in _SHAPES:
+            if m := re.fullmatch(r"    (n\d+)" + shape, line):
+                label = m.group(2)
+                assert "<" not in label.replace("<br/>", "") and ">" not in label.replace(
+                    "<br/>", ""
+                )
+                nodes[m.group(1)] = decode(label).split("<br/>")
+                break
+        else:
+            raise AssertionError(f"not a flowchart statement: {line!r}")
+    for a, b in edges:
+        assert a in nodes and b in nodes
+    children = [b for _, b in edges]
+    assert len(children) == len(set(children)) == len(nodes) - 1  # a tree
+    return {"nodes": nodes, "edges": edges}
+
+
+@pytest.mark.parametrize("path", FIXTURES, ids=[Path(p).name for p in FIXTURES])
+def test_mermaid_of_every_shipped_behavior_is_well_formed(path):
+    behavior = validate_file(path)
+    text = render(behavior, "mermaid")
+    if behavior.kind == "fsm":
+        check_state_diagram(text)
+    else:
+        check_flowchart(text)
+
+
+def test_fsm_mermaid_content(write):
+    behavior = validate_file(str(ROOT / "behaviors" / "fsm.yaml"))
+    got = check_state_diagram(render(behavior, "mermaid"))
+    assert got["states"][got["initial"]] == "MoveForward"
+    labels = [(got["states"][a], got["states"][b], label) for a, b, label in got["edges"]]
+    assert labels[:2] == [
+        ("MoveForward", "GoBack", "1. bumper"),
+        ("MoveForward", "MoveInSpiral", "2. t > MOVE_FORWARD_TIME"),
+    ]
+    assert ("Rotate", "MoveForward", "1. t > turn_time") in labels
+    tricky = check_state_diagram(render(validate_file(write(TRICKY_FSM)), "mermaid"))
+    texts = [label for _, _, label in tricky["edges"]]
+    assert "1. bumper or (t >= 1 and x <= 2)" in texts
+    assert "2. not bumper and t != 3 and y < 1" in texts
+    assert ("s2", "[*]", "") in tricky["edges"]  # the final state
+
+
+def test_bt_mermaid_content(write):
+    got = check_flowchart(render(validate_file(str(ROOT / "behaviors" / "bt.yaml")), "mermaid"))
+    titles = [lines[0] for lines in got["nodes"].values()]
+    assert titles == ["? root", "→ node1", "MoveForward", "MoveInSpiral", "→ node2", "GoBack",
+                      "Rotate"]  # fmt: skip
+    assert got["nodes"]["n2"][1:3] == ["fail: bumper", "succeed: t > MOVE_FORWARD_TIME"]
+    assert got["edges"][:2] == [("n0", "n1"), ("n0", "n4")]  # children in order
+    tricky = check_flowchart(render(validate_file(write(TRICKY_BT)), "mermaid"))
+    titles = [lines[0] for lines in tricky["nodes"].values()]
+    assert titles[0] == "⁇ root" and "inverter inv" in titles and "◇ Near" in titles
+    assert any(t.startswith("timeout 2 s") for t in titles)
+    assert any(t.startswith("retry ×3") for t in titles)
+    assert any(t.startswith("repeat forever") for t in titles)
+    assert ["Go", "fail: bumper", "succeed: t >= 3 and x < 1", "drive: (0.5, 0.0)"] in list(
+        tricky["nodes"].values()
+    )
+
+
+def check_dot_structure(text: str) -> None:
+    assert text.startswith("digraph ") and text.rstrip().endswith("}")
+    declared = set(re.findall(r"^    (\w+) \[", text, flags=re.M))
+    for a, b in re.findall(r"^    (\w+) -> (\w+)", text, flags=re.M):
+        assert a in declared and b in declared
+    body = re.sub(r'"(?:[^"\\]|\\.)*"', '""', text)  # strings may hold anything
+    assert body.count("{") == body.count("}") == 1
+
+
+def all_graph_inputs(write) -> list[str]:
+    return [*FIXTURES, write(TRICKY_FSM), write(TRICKY_BT)]
+
+
+def test_dot_structure(write):
+    for path in all_graph_inputs(write):
+        check_dot_structure(render(validate_file(path), "dot"))
+
+
+@pytest.mark.skipif(shutil.which("dot") is None, reason="Graphviz `dot` is not installed")
+def test_dot_is_accepted_by_graphviz(write):
+    for path in all_graph_inputs(write):
+        text = render(validate_file(path), "dot")
+        done = subprocess.run(
+            ["dot", "-Tsvg"], input=text.encode(), capture_output=True, timeout=60, check=False
+        )
+        assert done.returncode == 0, (path, done.stderr.decode())
+        assert b"<svg" in done.stdout
+
+
+def test_text_tree():
+    text = render(validate_file(str(ROOT / "behaviors" / "bt.yaml")), "text")
+    lines = text.splitlines()
+    assert lines[:4] == ["roomba-lab-bt (bt)", "? root", "├── → node1", "│   ├── MoveForward"]
+    assert "│   │   fail: bumper" in lines and "└── → node2" in lines
+    assert "    └── Rotate" in lines
+    fsm = render(validate_file(str(ROOT / "behaviors" / "fsm.yaml")), "text").splitlines()
+    assert fsm[1] == "▶ MoveForward  (initial)"
+    assert fsm.index("      1. bumper → GoBack") < fsm.index(
+        "      2. t > MOVE_FORWARD_TIME → MoveInSpiral"
+    )
+
+
+def test_unknown_format():
+    with pytest.raises(ValueError):
+        render(validate_file(str(ROOT / "behaviors" / "fsm.yaml")), "svg")
+
+
+def test_cli_graph(tmp_path, write):
+    runner = CliRunner()
+    fsm = str(ROOT / "behaviors" / "fsm.yaml")
+    default = runner.invoke(main, ["graph", fsm])
+    assert default.exit_code == 0 and default.output.startswith("stateDiagram-v2")
+    out = tmp_path / "bt.dot"
+    done = runner.invoke(main, ["graph", str(ROOT / "behaviors" / "bt.yaml"), "--format", "dot",
+                                "-o", str(out)])  # fmt: skip
+    assert done.exit_code == 0 and out.read_text().startswith('digraph "roomba-lab-bt"')
+    text = runner.invoke(main, ["graph", fsm, "--format", "text"])
+    assert "▶ MoveForward" in text.output
+    assert runner.invoke(main, ["graph", fsm, "--format", "svg"]).exit_code == 2
+    bad = runner.invoke(main, ["graph", write("kind: fsm\nname: x\n")])
+    assert bad.exit_code == 1 and "missing required key 'initial'" in bad.output
+    helped = runner.invoke(main, ["graph", "--help"])
+    assert "Example:" in helped.output and "roombactl graph" in helped.output
