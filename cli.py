@@ -408,5 +408,58 @@ def schema(kind) -> None:
     click.echo(schema_text(kind), nl=False)
 
 
+@main.command(
+    help="Draw a run: its path coloured by state or leaf (default), the coverage heat map "
+    "and curve, or a timeline of the active state or leaf. Writes PNG or SVG." + _example("plot")
+)
+@click.argument("file", type=click.Path(dir_okay=False))
+@_run_options
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(dir_okay=False, writable=True),
+    help="Picture to write, .png or .svg (default: FILE's name, -KIND.png, here).",
+)
+@click.option(
+    "--kind",
+    type=click.Choice(["path", "coverage", "timeline"]),
+    default="path",
+    show_default=True,
+)
+@click.option("--window", metavar="START:END", help="Draw only this time span, in seconds.")
+@_coverage_options
+def plot(file, duration, seed, overrides, world, output, kind, window, cell, coverage_at) -> None:
+    from pathlib import Path
+
+    from sim.observe import plot as plotting
+
+    _check_duration(duration)
+    checkpoints = _checkpoints(coverage_at)
+    try:
+        span = plotting.parse_window(window)
+    except ValueError as exc:
+        raise click.BadParameter(str(exc), param_hint="--window") from None
+    output = output or f"{Path(file).stem}-{kind}.png"
+    if not output.lower().endswith(plotting.FORMATS):
+        raise click.BadParameter("must end in .png or .svg", param_hint="--output")
+    prepared = _prepare(file, overrides, world)
+    data = plotting.record(
+        prepared,
+        simulate=_simulate,
+        duration=duration,
+        seed=seed,
+        cell=cell,
+        checkpoints=checkpoints,
+        window=span,
+        track_first=kind == "coverage",
+    )
+    try:
+        plotting.draw(kind, data, output)
+    except OSError as exc:
+        click.echo(f"{output}: cannot write: {exc.strerror or exc}", err=True)
+        sys.exit(1)
+    click.echo(output)
+
+
 if __name__ == "__main__":
     main()

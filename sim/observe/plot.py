@@ -1,0 +1,419 @@
+"""Pictures of a run: the path coloured by state or leaf, the coverage heat map and curve,
+and a Gantt-style timeline. matplotlib is imported only here, and only when drawing
+(Agg backend: no display needed).
+
+``PathRecorder`` is the sink that keeps what the pictures need (every step's pose, active
+name and bumper); ``draw(kind, data, output)`` writes one picture to a PNG or SVG file.
+"""
+
+from __future__ import annotations
+
+import math
+from array import array
+from dataclasses import dataclass
+
+import numpy as np
+
+from .palette import NEUTRAL, OKABE_ITO, short_name, state_colors
+from .records import Sink, TraceInfo
+
+KINDS = ("path", "coverage", "timeline")
+FORMATS = (".png", ".svg")
+DPI = 150
+STILL = 0.01  # metres: a stretch of one state that travels less is drawn as a marker
+
+
+class PathRecorder(Sink):
+    """Keeps every step's start pose, active code and bumper reading (compact arrays)."""
+
+    def start(self, info: TraceInfo) -> None:
+        super().start(info)
+        self.x, self.y, self.theta = array("d"), array("d"), array("d")
+        self.active, self.bumper = array("i"), array("b")
+
+    def step(self, k, x, y, theta, v, w, bumper, active, events) -> None:
+        self.x.append(x)
+        self.y.append(y)
+        self.theta.append(theta)
+        self.active.append(active)
+        self.bumper.append(1 if bumper else 0)
+
+
+@dataclass
+class PlotData:
+    """One run, ready to draw."""
+
+    behavior: str
+    seed: int
+    dt: float
+    names: list[str]
+    is_leaf: list[bool]
+    world: object
+    radius: float
+    x: np.ndarray  # start pose of every step, plus the final pose at the end
+    y: np.ndarray
+    theta: np.ndarray
+    active: np.ndarray  # per step
+    bumper: np.ndarray  # per step: what the behavior saw
+    duration: float
+    coverage: dict | None = None  # result.extras["coverage"]
+    first: np.ndarray | None = None  # coverage grid: second first swept, -1 never
+    floor: np.ndarray | None = None
+    cell: float = 0.01
+    window: tuple[float, float] | None = None
+
+    @classmethod
+    def from_run(cls, result, recorder: PathRecorder, world, radius, tracker=None, window=None):
+        fx, fy, ft = result.final_pose
+        n = result.steps
+        grid = tracker.grid if tracker is not None else None
+        return cls(
+            behavior=result.behavior,
+            seed=result.seed,
+            dt=result.dt,
+            names=list(result.names),
+            is_leaf=list(result.is_leaf),
+            world=world,
+            radius=radius,
+            x=np.append(np.frombuffer(recorder.x, dtype=float)[:n], fx),
+            y=np.append(np.frombuffer(recorder.y, dtype=float)[:n], fy),
+            theta=np.append(np.frombuffer(recorder.theta, dtype=float)[:n], ft),
+            active=np.frombuffer(recorder.active, dtype=np.int32)[:n].copy(),
+            bumper=np.frombuffer(recorder.bumper, dtype=np.int8)[:n].astype(bool),
+            duration=result.sim_time,
+            coverage=result.extras.get("coverage"),
+            first=None if grid is None or grid.first is None else grid.first.copy(),
+            floor=None if grid is None else grid.floor,
+            cell=grid.cell if grid is not None else 0.01,
+            window=window,
+        )
+
+    def span(self) -> tuple[int, int]:
+        """Steps [k0, k1] of the window (k1 may be the final pose's index)."""
+        n = len(self.active)
+        if self.window is None:
+            return 0, n
+        t0, t1 = self.window
+        k0 = max(0, min(n, math.ceil(t0 / self.dt - 1e-9)))
+        k1 = max(k0, min(n, math.floor(t1 / self.dt + 1e-9)))
+        return k0, k1
+
+    def colors(self) -> dict[str, str]:
+        return state_colors(self.names, self.is_leaf)
+
+    def title(self, what: str = "") -> str:
+        parts = [self.behavior, f"seed {self.seed}", f"{self.duration:g} s"]
+        if self.coverage is not None:
+            parts.append(f"coverage {self.coverage['percent']:.1f} %")
+        head = " · ".join(parts)
+        if self.window is not None:
+            k0, k1 = self.span()
+            head += f"\nwindow {k0 * self.dt:g}–{k1 * self.dt:g} s"
+        return f"{what}: {head}" if what else head
+
+
+def parse_window(text: str | None) -> tuple[float, float] | None:
+    """``"3:25"`` -> (3.0, 25.0); either side may be empty. Raises ValueError."""
+    if not text:
+        return None
+    start, sep, end = text.partition(":")
+    if not sep:
+        raise ValueError("expected START:END in seconds, e.g. 3:25")
+    t0 = float(start) if start.strip() else 0.0
+    t1 = float(end) if end.strip() else math.inf
+    if not (t0 >= 0 and t1 > t0 and not math.isnan(t1)):
+        raise ValueError("the window needs 0 <= START < END")
+    return t0, t1
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _room(ax, world) -> None:
+    """Floor, walls and obstacles, to scale."""
+    from matplotlib.patches import Polygon
+
+    outline = list(getattr(world, "outline", ()) or ())
+    if not outline:
+        w, h = float(world.width), float(world.height)
+        outline = [(0.0, 0.0), (w, 0.0), (w, h), (0.0, h)]
+    ax.add_patch(Polygon(outline, closed=True, facecolor="#f7f7f7", edgecolor="none", zorder=0))
+    ax.add_patch(Polygon(outline, closed=True, fill=False, edgecolor="#222222", lw=2.5, zorder=3))
+    for shape in getattr(world, "obstacles", ()) or ():
+        style = {"facecolor": "#c8c8c8", "edgecolor": "#555555", "lw": 1.0, "zorder": 2}
+        patch = getattr(shape, "patch", None)
+        if callable(patch):
+            ax.add_patch(patch(**style))
+        elif hasattr(shape, "boundary"):
+            ax.add_patch(Polygon(shape.boundary(), closed=True, **style))
+    xs = [p[0] for p in outline]
+    ys = [p[1] for p in outline]
+    pad = 0.05 * max(max(xs) - min(xs), max(ys) - min(ys))
+    ax.set_xlim(min(xs) - pad, max(xs) + pad)
+    ax.set_ylim(min(ys) - pad, max(ys) + pad)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+
+
+def _runs(active: np.ndarray):
+    """(start, end, code) of each run of equal values, end exclusive."""
+    if len(active) == 0:
+        return []
+    cuts = np.flatnonzero(np.diff(active)) + 1
+    starts = np.concatenate([[0], cuts])
+    ends = np.concatenate([cuts, [len(active)]])
+    return [(int(s), int(e), int(active[s])) for s, e in zip(starts, ends, strict=True)]
+
+
+def _robot(ax, x, y, theta, r, color="#000000", ls="-", lw=1.6, z=6) -> None:
+    from matplotlib.patches import Circle
+
+    ax.add_patch(Circle((x, y), r, fill=False, edgecolor=color, lw=lw, ls=ls, zorder=z))
+    ax.plot(
+        [x, x + r * math.cos(theta)], [y, y + r * math.sin(theta)], color=color, lw=lw, zorder=z
+    )
+
+
+def draw_path(data: PlotData, fig) -> None:
+    from matplotlib.collections import LineCollection
+    from matplotlib.lines import Line2D
+
+    ax = fig.add_subplot(1, 1, 1)
+    _room(ax, data.world)
+    colors = data.colors()
+    k0, k1 = data.span()
+    xs, ys = data.x, data.y
+    active = data.active[k0:k1]
+    seen: list[str] = []
+    still_names: set[str] = set()
+    for s, e, code in _runs(active):
+        name = data.names[code] if 0 <= code < len(data.names) else ""
+        color = colors.get(name, NEUTRAL)
+        a, b = k0 + s, k0 + e  # steps a..b-1 move from pose a to pose b
+        px, py = xs[a : b + 1], ys[a : b + 1]
+        if name not in seen:
+            seen.append(name)
+        if np.hypot(np.diff(px), np.diff(py)).sum() < STILL:
+            # Turning on the spot draws no line: mark where it happened.
+            ax.scatter(px[0], py[0], s=70, facecolors="none", edgecolors=color, lw=1.8, zorder=5)
+            still_names.add(name)
+            continue
+        segs = np.stack([np.column_stack([px[:-1], py[:-1]]), np.column_stack([px[1:], py[1:]])], 1)
+        ax.add_collection(LineCollection(segs, colors=color, lw=1.8, zorder=4, capstyle="round"))
+    # Bumps: rising edges of the bumper as the behavior saw it.
+    bump = data.bumper[k0:k1]
+    prev = np.concatenate([[data.bumper[k0 - 1] if k0 > 0 else False], bump[:-1]])
+    hits = k0 + np.flatnonzero(bump & ~prev)
+    if len(hits):
+        ax.scatter(xs[hits], ys[hits], marker="X", s=70, color="#000000", zorder=7, lw=0.5)
+    # Start and end poses.
+    _robot(ax, xs[k0], ys[k0], data.theta[k0], data.radius, color="#777777", ls="--", lw=1.2)
+    ax.scatter([xs[k0]], [ys[k0]], marker="s", s=30, color="#777777", zorder=7)
+    _robot(ax, xs[k1], ys[k1], data.theta[k1], data.radius)
+    ax.scatter([xs[k1]], [ys[k1]], marker="o", s=25, color="#000000", zorder=7)
+    handles = []
+    order = [n for n in data.names if n in seen]
+    for name in order:
+        label = short_name(name)
+        if name in still_names:
+            label += " (on the spot: ○)"
+        handles.append(Line2D([], [], color=colors.get(name, NEUTRAL), lw=2.5, label=label))
+    handles += [
+        Line2D([], [], color="#777777", marker="s", ls="--", lw=1.2, label="start"),
+        Line2D([], [], color="#000000", marker="o", lw=1.6, label="end (robot, heading)"),
+    ]
+    if len(hits):
+        handles.append(
+            Line2D(
+                [], [], color="#000000", marker="X", ls="none", ms=8, label=f"bump ({len(hits)})"
+            )
+        )
+    fig.legend(handles=handles, loc="outside right upper", frameon=False)
+    ax.set_title(data.title(), fontsize=11)
+    ax.grid(True, color="#dddddd", lw=0.5, zorder=1)
+
+
+def draw_coverage(data: PlotData, fig) -> None:
+    import matplotlib as mpl
+
+    if data.first is None or data.coverage is None:
+        raise ValueError("this run has no coverage grid")
+    ax, curve = fig.subplots(1, 2, width_ratios=[1.45, 1])
+    _room(ax, data.world)
+    first = data.first.astype(float)
+    shown = np.where(first >= 0, first, np.nan)
+    cmap = mpl.colormaps["viridis"].copy()
+    x0, y0 = 0.0, 0.0
+    ny, nx = first.shape
+    extent = (x0, x0 + nx * data.cell, y0, y0 + ny * data.cell)
+    # Floor never swept in light grey, non-floor (obstacles, outside) left as drawn.
+    unswept = np.where((first < 0) & data.floor, 1.0, np.nan)
+    ax.imshow(
+        unswept,
+        origin="lower",
+        extent=extent,
+        cmap=mpl.colors.ListedColormap(["#e4e4e4"]),
+        interpolation="nearest",
+        zorder=1,
+    )
+    image = ax.imshow(
+        shown,
+        origin="lower",
+        extent=extent,
+        cmap=cmap,
+        interpolation="nearest",
+        zorder=1.5,
+        vmin=0,
+        vmax=max(1.0, data.duration),
+    )
+    bar = fig.colorbar(image, ax=ax, shrink=0.8, pad=0.02)
+    bar.set_label("first swept at (s)")
+    ax.set_title(f"swept floor: {data.coverage['percent']:.1f} %", fontsize=11)
+    over = data.coverage.get("over_time") or []
+    ts = np.arange(len(over))
+    curve.plot(ts, over, color=OKABE_ITO[0], lw=2)
+    for key, value in (data.coverage.get("checkpoints") or {}).items():
+        if value is not None:
+            curve.scatter([float(key)], [value], color=OKABE_ITO[2], zorder=5, s=25)
+            curve.annotate(
+                f"{value:.1f} % at {key} s",
+                (float(key), value),
+                textcoords="offset points",
+                xytext=(-6, 8),
+                ha="right",
+                fontsize=9,
+            )
+    curve.set_xlabel("time (s)")
+    curve.set_ylabel("coverage (%)")
+    curve.set_ylim(0, 100)
+    curve.set_xlim(0, max(1, data.duration))
+    curve.grid(True, color="#dddddd", lw=0.5)
+    curve.set_title("coverage over time", fontsize=11)
+    fig.suptitle(data.title(), fontsize=12)
+
+
+def draw_timeline(data: PlotData, fig) -> None:
+    ax = fig.add_subplot(1, 1, 1)
+    colors = data.colors()
+    leaves = [n for n, leaf in zip(data.names, data.is_leaf, strict=True) if leaf]
+    row = {name: i for i, name in enumerate(leaves)}
+    k0, k1 = data.span()
+    dt = data.dt
+    bars: dict[str, list[tuple[float, float]]] = {n: [] for n in leaves}
+    for s, e, code in _runs(data.active[k0:k1]):
+        name = data.names[code] if 0 <= code < len(data.names) else ""
+        if name in bars:
+            bars[name].append(((k0 + s) * dt, (e - s) * dt))
+    for name, spans in bars.items():
+        if spans:
+            ax.broken_barh(
+                spans, (row[name] - 0.4, 0.8), facecolors=colors.get(name, NEUTRAL), lw=0
+            )
+    bump = data.bumper[k0:k1]
+    prev = np.concatenate([[data.bumper[k0 - 1] if k0 > 0 else False], bump[:-1]])
+    hits = (k0 + np.flatnonzero(bump & ~prev)) * dt
+    bump_row = len(leaves)
+    if len(hits):
+        ax.vlines(hits, bump_row - 0.35, bump_row + 0.35, color="#000000", lw=1.2)
+    ax.set_yticks(
+        range(len(leaves) + 1), [short_name(n) for n in leaves] + [f"bumps ({len(hits)})"]
+    )
+    ax.set_ylim(len(leaves) + 0.6, -0.6)
+    ax.set_xlim(k0 * dt, max(k1, k0 + 1) * dt)
+    ax.set_xlabel("time (s)")
+    ax.grid(True, axis="x", color="#dddddd", lw=0.5)
+    ax.set_axisbelow(True)
+    ax.set_title(data.title("active " + ("state" if data.names == leaves else "leaf")), fontsize=11)
+
+
+SIZES = {"path": (9.0, 6.0), "coverage": (12.0, 5.0), "timeline": (10.0, 3.2)}
+
+
+def figure_size(kind: str, data: PlotData | None = None) -> tuple[float, float]:
+    """Inches. The timeline grows with the number of states or leaves."""
+    w, h = SIZES[kind]
+    if kind == "timeline" and data is not None:
+        h = 1.6 + 0.45 * (sum(data.is_leaf) + 1)
+    return w, h
+
+
+def draw(kind: str, data: PlotData, output: str) -> str:
+    """Write the picture to ``output`` (.png or .svg); return the path."""
+    if kind not in KINDS:
+        raise ValueError(f"unknown kind {kind!r}; choose from {', '.join(KINDS)}")
+    if not output.lower().endswith(FORMATS):
+        raise ValueError("the output file must end in .png or .svg")
+    plt = _pyplot()
+    fig = plt.figure(figsize=figure_size(kind, data), dpi=DPI, layout="constrained")
+    try:
+        {"path": draw_path, "coverage": draw_coverage, "timeline": draw_timeline}[kind](data, fig)
+        fig.savefig(output, dpi=DPI)
+    finally:
+        plt.close(fig)
+    return output
+
+
+def draw_compare(curves: dict[str, np.ndarray], output: str, title: str = "") -> str:
+    """Coverage over time of several behaviors: mean with a min-max band. ``curves`` maps a
+    behavior's label to an array (runs x seconds) of percentages."""
+    if not output.lower().endswith(FORMATS):
+        raise ValueError("the output file must end in .png or .svg")
+    plt = _pyplot()
+    fig = plt.figure(figsize=(9.0, 5.0), dpi=DPI, layout="constrained")
+    try:
+        ax = fig.add_subplot(1, 1, 1)
+        for i, (label, runs) in enumerate(curves.items()):
+            runs = np.asarray(runs, dtype=float)
+            if runs.size == 0:
+                continue
+            ts = np.arange(runs.shape[1])
+            color = OKABE_ITO[i % len(OKABE_ITO)]
+            ax.fill_between(ts, runs.min(axis=0), runs.max(axis=0), color=color, alpha=0.2, lw=0)
+            n = runs.shape[0]
+            ax.plot(ts, runs.mean(axis=0), color=color, lw=2, label=f"{label} (mean of {n})")
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("coverage (%)")
+        ax.set_ylim(0, 100)
+        ax.set_xlim(left=0)
+        ax.grid(True, color="#dddddd", lw=0.5)
+        ax.legend(loc="upper left", frameon=False)
+        ax.set_title(title or "coverage over time (band: min–max over seeds)", fontsize=11)
+        fig.savefig(output, dpi=DPI)
+    finally:
+        plt.close(fig)
+    return output
+
+
+def record(
+    prepared,
+    *,
+    simulate,
+    duration: float | None = None,
+    seed: int | None = None,
+    cell: float = 0.01,
+    checkpoints=(),
+    window: tuple[float, float] | None = None,
+    track_first: bool = True,
+) -> PlotData:
+    """Run a prepared behavior keeping what the pictures need. ``simulate`` is
+    ``sim.api.run`` or a wrapper of it. Without a duration, a window that ends after the
+    file's duration lengthens the run to reach it."""
+    from ..coverage import tracker_for
+
+    if duration is None and window is not None and math.isfinite(window[1]):
+        duration = max(prepared.behavior.duration, window[1])
+    recorder = PathRecorder()
+    tracker = tracker_for(prepared, cell=cell, checkpoints=checkpoints, track_first=track_first)
+    result = simulate(
+        prepared, duration=duration, seed=seed, sinks=[recorder], hook=tracker, record_poses=True
+    )
+    tracker.attach(result)
+    radius = prepared.behavior.robot.radius
+    return PlotData.from_run(result, recorder, prepared.world, radius, tracker, window)
