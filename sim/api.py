@@ -19,7 +19,7 @@ from engine.validate import validate_file
 from .diagnostics import RunDiagnostics, Thresholds, chain_hooks
 from .observe.records import Sink, TraceInfo, fan_out
 from .runner import BlockHook, RunResult, simulate, steps_for
-from .world import World, check_start, load_world
+from .world import World, check_start, is_world_file, load_world, world_file_diagnostics
 
 
 @dataclass
@@ -64,6 +64,9 @@ def validate(
     warnings unless ``warnings=False``; ``strict`` makes the warnings errors."""
     found: list[Diagnostic] = []
     for path in paths:
+        if is_world_file(path):  # `kind: world`: checked as a world, no behavior to analyse
+            found.extend(world_file_diagnostics(path))
+            continue
         try:
             prepared = prepare(path)
         except BehaviorFileError as exc:

@@ -308,11 +308,11 @@ def _resolve_once(
             c, lo, hi, side = p[1], p[2], p[3], p[4]
             if lo <= y <= hi:
                 if side > 0:
-                    if x - r <= c and x + r > c:
+                    if x - r <= c and x > c:
                         deep |= c + r - x > PENETRATION_TOL
                         x = c + r
                         bits |= _side_bits(-1.0, 0.0, theta)
-                elif x + r >= c and x - r < c:
+                elif x + r >= c and x < c:
                     deep |= x - (c - r) > PENETRATION_TOL
                     x = c - r
                     bits |= _side_bits(1.0, 0.0, theta)
@@ -320,39 +320,34 @@ def _resolve_once(
             c, lo, hi, side = p[1], p[2], p[3], p[4]
             if lo <= x <= hi:
                 if side > 0:
-                    if y - r <= c and y + r > c:
+                    if y - r <= c and y > c:
                         deep |= c + r - y > PENETRATION_TOL
                         y = c + r
                         bits |= _side_bits(0.0, -1.0, theta)
-                elif y + r >= c and y - r < c:
+                elif y + r >= c and y < c:
                     deep |= y - (c - r) > PENETRATION_TOL
                     y = c - r
                     bits |= _side_bits(0.0, 1.0, theta)
         elif kind == SEGMENT:
             ax, ay, bx, by, nx, ny = p[1], p[2], p[3], p[4], p[5], p[6]
             s = (x - ax) * nx + (y - ay) * ny  # signed distance on the free side
-            if s > r or s <= -r:
+            # Behind the edge means beyond the opposite face of a thin wall: that face
+            # applies. (Sub-steps keep the centre out of every shape.)
+            if s > r or s < 0.0:
                 continue
             ex, ey = bx - ax, by - ay
             u = ((x - ax) * ex + (y - ay) * ey) / (ex * ex + ey * ey)
-            if s >= 0.0:
-                u = 0.0 if u < 0.0 else 1.0 if u > 1.0 else u
-                qx, qy = ax + u * ex, ay + u * ey
-                dx, dy = x - qx, y - qy
-                d = math.hypot(dx, dy)
-                if d > r:
-                    continue
-                if d == 0.0:
-                    dx, dy, d = nx, ny, 1.0
-                deep |= r - d > PENETRATION_TOL
-                x, y = qx + dx * (r / d), qy + dy * (r / d)
-                bits |= _side_bits(-dx, -dy, theta)
-            elif 0.0 <= u <= 1.0:
-                # The centre crossed the edge's line: back out along the normal. Sub-steps
-                # keep this shallow; a vertex (u outside) is left to the neighbouring edge.
-                deep = True
-                x, y = x + (r - s) * nx, y + (r - s) * ny
-                bits |= _side_bits(-nx, -ny, theta)
+            u = 0.0 if u < 0.0 else 1.0 if u > 1.0 else u
+            qx, qy = ax + u * ex, ay + u * ey
+            dx, dy = x - qx, y - qy
+            d = math.hypot(dx, dy)
+            if d > r:
+                continue
+            if d == 0.0:
+                dx, dy, d = nx, ny, 1.0
+            deep |= r - d > PENETRATION_TOL
+            x, y = qx + dx * (r / d), qy + dy * (r / d)
+            bits |= _side_bits(-dx, -dy, theta)
         else:
             cx, cy, rad = p[1], p[2], p[3]
             reach = r + rad

@@ -286,6 +286,29 @@ def load_world(
     raise BehaviorFileError([source.diagnostic(("world",), problem)])
 
 
+def is_world_file(path: str | Path) -> bool:
+    """Whether a file declares ``kind: world`` (cheap: a text scan, no YAML parse)."""
+    try:
+        with open(path, encoding="utf-8", errors="replace") as f:
+            head = f.read(65536)
+    except OSError:
+        return False
+    return any(line.split("#")[0].strip() == "kind: world" for line in head.splitlines())
+
+
+def world_file_diagnostics(path: str | Path) -> list:
+    """Every problem of a world file (empty: it is valid)."""
+    from engine.errors import BehaviorFileError
+
+    from .world_file import load_world_file
+
+    try:
+        load_world_file(path)
+    except BehaviorFileError as exc:
+        return list(exc.diagnostics)
+    return []
+
+
 _FILES: dict[tuple[str, float], World] = {}
 
 
