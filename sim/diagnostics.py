@@ -75,43 +75,67 @@ class RunDiagnostics:
         thresholds: Thresholds | None = None,
     ) -> None:
         self.kind, self.names, self.dt = kind, names, dt
-        self.th = thresholds or Thresholds()
+        th = self.th = thresholds or Thresholds()
         self.found: list[_Window] = []
         self.prev_done = 0
         # stuck: bumper
         self.press: _Window | None = None
         self.press_at = -1
-        # stuck: no motion
-        self.samples: deque[tuple[int, float, float, bool]] = deque()
+        self.press_steps = th.stuck_press / dt
+        # stuck: no motion, the net displacement over the last stuck_window, from poses
+        # sampled at block ends, while commanded on every sample since
+        self.poses: deque[tuple[int, float, float]] = deque()
+        self.idle_at = 0  # last block end at which the robot was not commanded to move
+        self.still_steps = round(th.stuck_window / dt)
+        self.near2 = th.stuck_distance**2
+        self.min_command = th.min_command
         self.still: _Window | None = None
-        # chattering
+        # chattering: the count at every block where it changed, over one rate window
+        self.is_bt = kind == "bt"
+        self.last_count = 0
         self.counts: deque[tuple[int, int]] = deque([(0, 0)])
+        self.rate_steps = round(th.chatter_window / dt)
         self.hot: _Window | None = None
         # restart loop
         self.loop: _Window | None = None
-        self.loop_start: int | None = None
         self.prev_finished = 0
 
     def where(self, active: int) -> str:
         return self.names[active] if 0 <= active < len(self.names) else ""
 
     def __call__(self, s: BlockState) -> None:
-        done, dt = s.done, self.dt
-        now = done * dt
-        self._bumper(s, now)
-        self._motion(s, now)
-        self._chatter(s, now)
-        if self.kind == "bt":
-            self._restart(s, now)
+        # Called every 0.25 s of simulated time: the common case (no press, moving, no
+        # new transition) touches a handful of attributes and returns.
+        done, x, y = s.done, s.x, s.y
+        if s.bumper or self.press is not None:
+            self._bumper(s)
+        poses = self.poses
+        poses.append((done, x, y))
+        start = done - self.still_steps
+        if poses[0][0] < start and poses[1][0] <= start:
+            poses.popleft()
+        if not abs(s.v) > self.min_command:
+            self.idle_at = done
+        then, x0, y0 = poses[0]
+        if then <= start and then >= self.idle_at and (x - x0) ** 2 + (y - y0) ** 2 < self.near2:
+            self._stuck_still(s, then)
+        elif self.still is not None:
+            self._close_still()
+        count = s.changes if self.is_bt else s.events
+        if count != self.last_count or self.hot is not None:
+            self._chatter(s, count)
+        if self.is_bt:
+            self._restart(s)
         self.prev_done = done
         return None
 
     # -- stuck ---------------------------------------------------------------------------
-    def _bumper(self, s: BlockState, now: float) -> None:
+    def _bumper(self, s: BlockState) -> None:
         if self.press is not None and (not s.bumper or s.press_start != self.press_at):
             self.found.append(self.press)
             self.press = None
-        if s.bumper and (s.done - s.press_start) * self.dt >= self.th.stuck_press:
+        if s.bumper and s.done - s.press_start >= self.press_steps - 1e-9:
+            now = s.done * self.dt
             if self.press is None:
                 self.press_at = s.press_start
                 self.press = _Window(
@@ -119,51 +143,38 @@ class RunDiagnostics:
                 )
             self.press.end = now
 
-    def _motion(self, s: BlockState, now: float) -> None:
-        commanded = abs(s.v) > self.th.min_command
-        samples = self.samples
-        samples.append((s.done, s.x, s.y, commanded))
-        span = round(self.th.stuck_window / self.dt)
-        while len(samples) > 1 and samples[1][0] <= s.done - span:
-            samples.popleft()
-        first = samples[0]
-        still = (
-            first[0] <= s.done - span
-            and all(c for _, _, _, c in list(samples)[1:])
-            and all(
-                math.hypot(x - first[1], y - first[2]) < self.th.stuck_distance
-                for _, x, y, _ in samples
+    def _stuck_still(self, s: BlockState, since: int) -> None:
+        now = s.done * self.dt
+        if self.still is None:
+            self.still = _Window(
+                "stuck", since * self.dt, now, self.where(s.active), {"press": False}
             )
-        )
-        if still:
-            if self.still is None:
-                self.still = _Window(
-                    "stuck", first[0] * self.dt, now, self.where(s.active), {"press": False}
-                )
-            self.still.end = now
-        elif self.still is not None:
-            self.found.append(self.still)
-            self.still = None
+        self.still.end = now
+
+    def _close_still(self) -> None:
+        assert self.still is not None
+        self.found.append(self.still)
+        self.still = None
 
     # -- chattering ------------------------------------------------------------------------
-    def _chatter(self, s: BlockState, now: float) -> None:
+    def _chatter(self, s: BlockState, count: int) -> None:
         # FSM: transitions fired; BT: changes of the running leaf (a leaf that fails on
         # every tick without handing over is a restart loop, not chattering).
-        count = s.events if self.kind == "fsm" else s.changes
-        counts = self.counts
-        counts.append((s.done, count))
-        span = round(self.th.chatter_window / self.dt)
-        while len(counts) > 1 and counts[1][0] <= s.done - span:
+        done, counts = s.done, self.counts
+        if count != self.last_count:
+            counts.append((done, count))
+            self.last_count = count
+        while len(counts) > 1 and counts[1][0] <= done - self.rate_steps:
             counts.popleft()
-        then, before = counts[0]
-        window = (s.done - then) * self.dt
-        rate = (count - before) / window if window > 0 else 0.0
-        hot = then <= s.done - span and rate >= self.th.chatter_rate
+        before = counts[0][1] if counts[0][0] <= done - self.rate_steps else 0
+        window = self.rate_steps * self.dt
+        rate = (count - before) / window
+        hot = done >= self.rate_steps and rate >= self.th.chatter_rate
         if hot:
+            now = done * self.dt
             if self.hot is None:
-                self.hot = _Window(
-                    "chattering", then * self.dt, now, self.where(s.active), {"peak": rate}
-                )
+                start = (done - self.rate_steps) * self.dt
+                self.hot = _Window("chattering", start, now, self.where(s.active), {"peak": rate})
             self.hot.end = now
             self.hot.detail["peak"] = max(self.hot.detail["peak"], rate)
         elif self.hot is not None:
@@ -178,11 +189,12 @@ class RunDiagnostics:
         self.hot = None
 
     # -- restart loop --------------------------------------------------------------------
-    def _restart(self, s: BlockState, now: float) -> None:
+    def _restart(self, s: BlockState) -> None:
         steps = s.done - self.prev_done
         full = steps > 0 and s.root_finished - self.prev_finished == steps
         self.prev_finished = s.root_finished
         if full:
+            now = s.done * self.dt
             if self.loop is None:
                 self.loop = _Window(
                     "restart-loop", self.prev_done * self.dt, now, self.where(s.active), {}
