@@ -461,5 +461,125 @@ def plot(file, duration, seed, overrides, world, output, kind, window, cell, cov
     click.echo(output)
 
 
+@main.command(
+    help="Compare behaviors over many seeds: every FILE on every seed, in parallel, "
+    "summarised in one table (coverage at checkpoints, bumps, distance, time share, "
+    "diagnostics). The output is the same whatever --jobs is." + _example("compare")
+)
+@click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@click.option("--seeds", default="0-9", show_default=True, metavar="RANGE", help="e.g. 0-9, 0,3,7.")
+@click.option("--duration", type=float, default=600.0, show_default=True, help="Seconds per run.")
+@click.option(
+    "--set",
+    "overrides",
+    multiple=True,
+    metavar="NAME=VALUE",
+    help="Override a constant in every file; repeatable.",
+)
+@click.option("--world", metavar="NAME|FILE", help="World to run in (default: each file's).")
+@click.option("-j", "--jobs", type=click.IntRange(min=1), help="Processes (default: all cores).")
+@click.option("--json", "as_json", is_flag=True, help="Print every figure as JSON.")
+@click.option("--csv", "as_csv", is_flag=True, help="Print one CSV line per run.")
+@click.option(
+    "--plot",
+    "plot_path",
+    type=click.Path(dir_okay=False, writable=True),
+    help="Also draw the coverage curves (mean, min-max band) to this .png or .svg.",
+)
+@_coverage_options
+def compare(
+    files, seeds, duration, overrides, world, jobs, as_json, as_csv, plot_path, cell, coverage_at
+) -> None:
+    from engine.errors import BehaviorFileError, SimulationError, UsageError
+    from engine.validate import parse_overrides
+    from sim import compare as cmp
+    from sim.api import prepare
+
+    _check_duration(duration)
+    if as_json and as_csv:
+        raise click.UsageError("choose one of --json and --csv")
+    try:
+        seed_list = cmp.parse_seeds(seeds)
+    except ValueError as exc:
+        raise click.BadParameter(str(exc), param_hint="--seeds") from None
+    if plot_path and not plot_path.lower().endswith((".png", ".svg")):
+        raise click.BadParameter("must end in .png or .svg", param_hint="--plot")
+    checkpoints = cmp.default_checkpoints(duration, _checkpoints(coverage_at))
+    try:
+        parsed = parse_overrides(overrides)
+    except UsageError as exc:
+        raise click.UsageError(str(exc)) from None
+    problems = []
+    for f in files:  # every problem of every file before any run starts
+        try:
+            prepare(f, overrides=parsed, world=world)
+        except BehaviorFileError as exc:
+            problems += exc.diagnostics
+    if problems:
+        _fail_files(problems)
+    settings = cmp.Settings(duration, tuple(sorted(parsed.items())), world, cell, checkpoints)
+    bar = _CompareProgress(len(files) * len(seed_list))
+    try:
+        results = cmp.run_all(files, seed_list, settings, jobs=jobs, progress=bar)
+    except SimulationError as exc:
+        click.echo(f"error: {exc}", err=True)
+        sys.exit(1)
+    except KeyboardInterrupt:
+        click.echo("interrupted", err=True)
+        sys.exit(130)
+    finally:
+        bar.close()
+    rows = cmp.aggregate(files, results)
+    if plot_path:
+        from sim.observe.plot import draw_compare
+
+        draw_compare(cmp.curves(rows), plot_path)
+    if as_json:
+        import json
+
+        payload = {
+            "seeds": seed_list,
+            "duration": duration,
+            "cell": cell,
+            "checkpoints": [f"{c:g}" for c in checkpoints],
+            "behaviors": [row.to_json() for row in rows],
+        }
+        click.echo(json.dumps(payload, indent=2))
+    elif as_csv:
+        cmp.write_csv(sys.stdout, rows)
+    else:
+        title = f"{len(seed_list)} seeds ({seeds}) · {duration:g} s each"
+        console = _console()
+        if not console.is_terminal:
+            console.width = 140  # a file or a pipe: never squeeze the table
+        console.print(cmp.render_table(rows, title))
+    if plot_path:
+        click.echo(f"wrote {plot_path}", err=True)
+
+
+class _CompareProgress:
+    """A progress bar over the runs, on a terminal only."""
+
+    def __init__(self, total: int) -> None:
+        from sim.observe.progress import on_terminal
+
+        self.total, self.enabled, self.bar = total, on_terminal(), None
+
+    def __call__(self, done: int, total: int) -> None:
+        if not self.enabled:
+            return
+        if self.bar is None:
+            from sim.observe.progress import make_progress
+
+            self.bar = make_progress()
+            self.bar.start()
+            self.task = self.bar.add_task("runs", total=total)
+        self.bar.update(self.task, completed=done)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.stop()
+
+
 if __name__ == "__main__":
     main()
