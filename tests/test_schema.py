@@ -70,14 +70,16 @@ def test_shipped_behaviors_match_their_schema(path):
     assert errors(data["kind"], data) == []
 
 
-@pytest.mark.parametrize("name", ["fsm.yaml", "bt.yaml"])
-def test_shipped_behaviors_carry_the_modeline(name):
-    path = ROOT / "behaviors" / name
-    first = path.read_text(encoding="utf-8").splitlines()[0]
-    m = re.fullmatch(r"# yaml-language-server: \$schema=(\S+)", first)
-    assert m, first
-    target = (path.parent / m.group(1)).resolve()
-    assert target == (SCHEMAS / f"{name.removesuffix('.yaml')}.schema.json").resolve()
+@pytest.mark.parametrize("path", BEHAVIORS[:-1], ids=[Path(p).name for p in BEHAVIORS[:-1]])
+def test_modelines_point_at_the_schema_of_their_kind(path):
+    path = Path(path)
+    text = path.read_text(encoding="utf-8")
+    kind = yaml.safe_load(text).get("kind")
+    found = re.findall(r"^# yaml-language-server: \$schema=(\S+)$", text, flags=re.M)
+    if path.name in ("fsm.yaml", "bt.yaml"):
+        assert text.splitlines()[0].startswith("# yaml-language-server: $schema=")
+    for target in found:
+        assert (path.parent / target).resolve() == (SCHEMAS / f"{kind}.schema.json").resolve()
 
 
 FSM = """\
