@@ -342,6 +342,8 @@ def check_start(world: World, robot, source) -> None:
             )
         return
     problem = start_problem(world, robot.start[0], robot.start[1], robot.radius)
+    if problem and path not in source.values:
+        problem += " (the default start: set robot.start, or give the world a 'default' start)"
     if problem:
         raise BehaviorFileError([source.diagnostic(path, f"in world {world.name!r}: {problem}")])
 
