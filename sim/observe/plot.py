@@ -344,19 +344,29 @@ def figure_size(kind: str, data: PlotData | None = None) -> tuple[float, float]:
     return w, h
 
 
-def draw(kind: str, data: PlotData, output: str) -> str:
-    """Write the picture to ``output`` (.png or .svg); return the path."""
+def render(kind: str, data: PlotData):
+    """The matplotlib figure of one picture (close it with ``plt.close(fig)``)."""
     if kind not in KINDS:
         raise ValueError(f"unknown kind {kind!r}; choose from {', '.join(KINDS)}")
-    if not output.lower().endswith(FORMATS):
-        raise ValueError("the output file must end in .png or .svg")
     plt = _pyplot()
     fig = plt.figure(figsize=figure_size(kind, data), dpi=DPI, layout="constrained")
     try:
         {"path": draw_path, "coverage": draw_coverage, "timeline": draw_timeline}[kind](data, fig)
+    except BaseException:
+        plt.close(fig)
+        raise
+    return fig
+
+
+def draw(kind: str, data: PlotData, output: str) -> str:
+    """Write the picture to ``output`` (.png or .svg); return the path."""
+    if not output.lower().endswith(FORMATS):
+        raise ValueError("the output file must end in .png or .svg")
+    fig = render(kind, data)
+    try:
         fig.savefig(output, dpi=DPI)
     finally:
-        plt.close(fig)
+        _pyplot().close(fig)
     return output
 
 
