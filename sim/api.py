@@ -10,16 +10,19 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from engine import ir
 from engine.compile import CompiledBehavior, compile_behavior
 from engine.errors import BehaviorFileError, Diagnostic
 from engine.validate import validate_file
 
-from .diagnostics import RunDiagnostics, Thresholds, chain_hooks
 from .observe.records import Sink, TraceInfo, fan_out
 from .runner import BlockHook, RunResult, simulate, steps_for
 from .world import World, check_start, is_world_file, load_world, world_file_diagnostics
+
+if TYPE_CHECKING:
+    from .diagnostics import Thresholds
 
 
 @dataclass
@@ -130,6 +133,8 @@ def run(
         sink.start(info)
     detector = None
     if diagnostics:
+        from .diagnostics import RunDiagnostics, Thresholds, chain_hooks
+
         thresholds = diagnostics if isinstance(diagnostics, Thresholds) else None
         detector = RunDiagnostics(
             kind=behavior.kind, names=compiled.names, dt=behavior.dt, thresholds=thresholds

@@ -16,8 +16,10 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass, fields
+from typing import TYPE_CHECKING
 
-from .runner import BlockState, RunResult
+if TYPE_CHECKING:
+    from .runner import BlockState, RunResult
 
 
 @dataclass(frozen=True)
