@@ -20,7 +20,8 @@ from .records import Sink, TraceInfo
 KINDS = ("path", "coverage", "timeline")
 FORMATS = (".png", ".svg")
 DPI = 150
-STILL = 0.01  # metres: a stretch of one state that travels less is drawn as a marker
+STILL = 0.01  # metres: a stretch of one state that travels less ...
+STILL_TIME = 0.2  # seconds: ... while lasting longer is drawn as a marker (turning on the spot)
 
 
 class PathRecorder(Sink):
@@ -200,7 +201,7 @@ def draw_path(data: PlotData, fig) -> None:
         px, py = xs[a : b + 1], ys[a : b + 1]
         if name not in seen:
             seen.append(name)
-        if np.hypot(np.diff(px), np.diff(py)).sum() < STILL:
+        if (e - s) * data.dt >= STILL_TIME and np.hypot(np.diff(px), np.diff(py)).sum() < STILL:
             # Turning on the spot draws no line: mark where it happened.
             ax.scatter(px[0], py[0], s=70, facecolors="none", edgecolors=color, lw=1.8, zorder=5)
             still_names.add(name)
@@ -340,7 +341,7 @@ def figure_size(kind: str, data: PlotData | None = None) -> tuple[float, float]:
     """Inches. The timeline grows with the number of states or leaves."""
     w, h = SIZES[kind]
     if kind == "timeline" and data is not None:
-        h = 1.6 + 0.45 * (sum(data.is_leaf) + 1)
+        h = 1.6 + 0.4 * (sum(data.is_leaf) + 1)  # whole pixels at DPI
     return w, h
 
 

@@ -1,0 +1,184 @@
+"""Pictures: files written with the right type and size, and a path picture of a known
+run has trajectory pixels where the robot went (and none where it did not)."""
+
+from __future__ import annotations
+
+import struct
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from cli import main
+from sim.api import prepare, run
+from sim.observe import plot as plotting
+from sim.observe.palette import OKABE_ITO, state_colors
+
+
+def invoke(*args):
+    return CliRunner().invoke(main, list(args), catch_exceptions=False)
+
+
+def png_size(path) -> tuple[int, int]:
+    with open(path, "rb") as f:
+        head = f.read(24)
+    assert head[:8] == b"\x89PNG\r\n\x1a\n", "not a PNG file"
+    return struct.unpack(">II", head[16:24])
+
+
+def hex_rgb(color: str) -> np.ndarray:
+    return np.array([int(color[i : i + 2], 16) for i in (1, 3, 5)], dtype=float) / 255
+
+
+def known_run(duration=3.0, window=None, kind="path"):
+    prepared = prepare("behaviors/fsm.yaml")
+    return plotting.record(
+        prepared,
+        simulate=run,
+        duration=duration,
+        seed=0,
+        window=window,
+        track_first=kind == "coverage",
+    )
+
+
+@pytest.mark.parametrize("kind", plotting.KINDS)
+def test_cli_writes_pngs_of_the_documented_size(tmp_path, kind):
+    out = tmp_path / f"{kind}.png"
+    result = invoke(
+        "plot", "behaviors/fsm.yaml", "--duration", "30", "--kind", kind, "-o", str(out)
+    )
+    assert result.exit_code == 0, result.output
+    assert result.output.strip() == str(out)
+    width, height = png_size(out)
+    data = known_run(30, kind=kind)
+    w_in, h_in = plotting.figure_size(kind, data)
+    assert (width, height) == (round(w_in * plotting.DPI), round(h_in * plotting.DPI))
+
+
+def test_svg_output(tmp_path):
+    out = tmp_path / "run.svg"
+    result = invoke("plot", "behaviors/bt.yaml", "--duration", "10", "-o", str(out))
+    assert result.exit_code == 0
+    text = out.read_text(encoding="utf-8")
+    assert "<svg" in text[:1000] and "</svg>" in text[-100:]
+
+
+def test_path_picture_has_trajectory_pixels_where_the_robot_went(tmp_path):
+    # The first 3 s of the lab FSM: MoveForward from (3.2, 2.4) along +x at 0.5 m/s.
+    data = known_run(3.0)
+    assert data.names[data.active[0]] == "MoveForward"
+    fig = plotting.render("path", data)
+    out = tmp_path / "path.png"
+    fig.savefig(out, dpi=plotting.DPI)
+    ax = fig.axes[0]
+    import matplotlib.image as mpimg
+    import matplotlib.pyplot as plt
+
+    pixels = mpimg.imread(out)[:, :, :3]
+    height = pixels.shape[0]
+
+    def colour_at(x, y):
+        px, py = ax.transData.transform((x, y))
+        return pixels[round(height - py), round(px)]
+
+    blue = hex_rgb(state_colors(data.names)["MoveForward"])
+    assert blue.tolist() == hex_rgb(OKABE_ITO[0]).tolist()
+    for x in (3.6, 3.9, 4.2):  # on the way (clear of the start and end robot outlines)
+        assert np.abs(colour_at(x, 2.4) - blue).max() < 0.1, x
+    for x, y in ((1.25, 1.35), (3.9, 3.55), (5.55, 1.2)):  # where it never went: bare floor
+        assert np.abs(colour_at(x, y) - blue).max() > 0.3
+        assert np.abs(colour_at(x, y) - hex_rgb("#f7f7f7")).max() < 0.05
+    plt.close(fig)
+
+
+def test_window_draws_only_that_span(tmp_path):
+    data = known_run(30.0, window=(3.1, 20.0))
+    k0, k1 = data.span()
+    assert (k0, k1) == (186, 1200)
+    assert {data.names[a] for a in data.active[k0:k1]} == {"MoveInSpiral"}
+    fig = plotting.render("path", data)
+    fig.savefig(tmp_path / "w.png", dpi=plotting.DPI)
+    legend = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert legend[0] == "MoveInSpiral"  # MoveForward ends at 3 s: outside the window
+    assert not any(t.startswith("MoveForward") for t in legend)
+    assert "window 3.1–20 s" in fig.axes[0].get_title()
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+
+
+def test_window_past_the_duration_lengthens_the_run(tmp_path):
+    out = tmp_path / "late.png"
+    result = invoke("plot", "behaviors/fsm.yaml", "--window", "70:80", "-o", str(out))
+    assert result.exit_code == 0
+    assert png_size(out)[0] > 0
+
+
+def test_world_with_obstacles_and_bumps_are_drawn(tmp_path):
+    prepared = prepare("behaviors/fsm.yaml", world="furnished-lab")
+    data = plotting.record(prepared, simulate=run, duration=60, seed=1)
+    fig = plotting.render("path", data)
+    ax = fig.axes[0]
+    # the room outline, its floor and one patch per obstacle
+    assert len(ax.patches) >= len(prepared.world.obstacles) + 2
+    legend = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert any(t.startswith("bump (") for t in legend)
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+
+
+def test_same_state_same_colour_in_fsm_and_bt_pictures():
+    fsm = state_colors(known_run(1.0).names)
+    bt = known_bt_colors()
+    assert fsm["MoveInSpiral"] == bt["root/node1/MoveInSpiral"]
+    assert fsm["GoBack"] == bt["root/node2/GoBack"]
+
+
+def known_bt_colors():
+    data = plotting.record(prepare("behaviors/bt.yaml"), simulate=run, duration=1, seed=0)
+    return state_colors(data.names, data.is_leaf)
+
+
+def test_coverage_and_timeline_figures(tmp_path):
+    data = known_run(40.0, kind="coverage")
+    assert data.first is not None and (data.first >= 0).any()
+    fig = plotting.render("coverage", data)
+    assert len(fig.axes) >= 2  # heat map (+ colour bar) and the curve
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    timeline = plotting.render("timeline", known_run(40.0))
+    labels = [t.get_text() for t in timeline.axes[0].get_yticklabels()]
+    assert labels[:4] == ["MoveForward", "MoveInSpiral", "GoBack", "Rotate"]
+    assert labels[-1].startswith("bumps (")
+    plt.close(timeline)
+
+
+def test_plot_usage_errors(tmp_path):
+    for args in (
+        ["--window", "5"],
+        ["--window", "9:3"],
+        ["--window", "a:b"],
+        ["-o", str(tmp_path / "x.jpg")],
+        ["--kind", "pie"],
+    ):
+        result = invoke("plot", "behaviors/fsm.yaml", "--duration", "5", *args)
+        assert result.exit_code == 2, args
+        assert "Traceback" not in result.output
+
+
+def test_plot_of_a_bad_file_is_located(write, tmp_path):
+    bad = write("kind: fsm\nname: x\ninitial: A\nstates: {A: {drive: {linear: 1 +}}}\n")
+    result = invoke("plot", bad, "-o", str(tmp_path / "x.png"))
+    assert result.exit_code == 1
+    assert f"{bad}:4:" in result.output
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_compare_plot(tmp_path):
+    out = tmp_path / "cmp.png"
+    curves = {"a": [[0, 10, 20], [0, 12, 25]], "b": [[0, 5, 9]]}
+    plotting.draw_compare(curves, str(out))
+    assert png_size(out) == (9 * plotting.DPI, 5 * plotting.DPI)
