@@ -326,8 +326,11 @@ def test_never_true_leaf_conditions(write):
 def test_success_pre_empted_by_failure_cannot_succeed(write):
     leaves = "  Go: {failure: t > 1, success: t > 2}\n  Back: {success: t > 1}\n"
     found = findings(write, bt("{type: sequence, name: root, children: [Go, Back]}", leaves))
-    assert [d.check for d in found] == ["unreachable-child"]
-    assert "failure condition `t > 1` always holds first" in found[0].message
+    assert [d.check for d in found] == ["shadowed-transition", "unreachable-child"]
+    assert found[0].path == "leaves.Go.success" and "never succeeds" in found[0].message
+    assert "failure condition `t > 1` always holds first" in found[1].message
+    fine = "  Go: {failure: t > 2, success: t > 1}\n  Back: {success: t > 1}\n"
+    assert names(write, bt("{type: sequence, name: root, children: [Go, Back]}", fine)) == []
 
 
 def test_unhandled_failure(write):

@@ -14,7 +14,7 @@ from . import intervals
 CHECKS: dict[str, str] = {
     "unreachable-state": "FSM: no path of transitions from the initial state reaches the state",
     "trap-state": "FSM: a state with no way out that is not declared final",
-    "shadowed-transition": "FSM: an earlier transition always fires first",
+    "shadowed-transition": "an earlier transition (or a leaf's failure) always fires first",
     "never-true": "a condition that can never hold",
     "unused-constant": "a constant no expression uses",
     "unused-variable": "an on_enter or behavior-wide variable nothing reads",

@@ -104,6 +104,18 @@ def _never_true(behavior: ir.Behavior, out: Findings) -> None:
                     where,
                     f"{quote(cond)} can never be true, so {node.name} {effect}",
                 )
+            elif (
+                key == "success"
+                and node.failure is not None
+                and intervals.pre_empted(out.dnf(cond), [out.dnf(node.failure)], behavior.dt)
+                is not None
+            ):
+                out.warn(
+                    "shadowed-transition",
+                    where,
+                    f"{quote(cond)} never decides: the failure condition {quote(node.failure)} "
+                    f"is checked first and always holds by then, so {node.name} never succeeds",
+                )
 
 
 def _unreachable_children(node: ir.Node, result: Inference, why: _Why, out: Findings) -> None:
