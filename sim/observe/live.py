@@ -310,6 +310,7 @@ class LiveView(Sink):
         self._next_frame = 0.0
         self._wall0: float | None = None
         self.frames = 0
+        self.interrupted = False
         self.last: tuple | None = None
 
     # -- sink ------------------------------------------------------------------------------
@@ -356,7 +357,7 @@ class LiveView(Sink):
         if self._live is not None:
             self._flush_block()
             if self.last is not None:
-                self._draw(self.last, interrupted=exc[0] is KeyboardInterrupt)
+                self._draw(self.last, interrupted=self.interrupted or exc[0] is KeyboardInterrupt)
             self._live.stop()
             self._live = None
 
@@ -369,6 +370,14 @@ class LiveView(Sink):
         if not block:
             return
         t_end = (block[-1][0] + 1) * self.dt  # simulated time at the end of the block
+        try:
+            self._play(block, t_end)
+        except KeyboardInterrupt:
+            self.interrupted = True  # the run loop stops and reports the summary so far
+            raise
+        self._flush_block()
+
+    def _play(self, block: list[tuple], t_end: float) -> None:
         while True:
             now = time.perf_counter()
             shown = (now - self._wall0) * self.speed  # simulated time the clock asks for
@@ -382,7 +391,6 @@ class LiveView(Sink):
                 self._draw_upto(i, now)
             wake = min(self._next_frame, self._wall0 + t_end / self.speed)
             time.sleep(max(0.0, wake - time.perf_counter()))
-        self._flush_block()
 
     def _counts_upto(self, i: int) -> tuple[int, int]:
         tr, bu = self._transitions, self._bumps

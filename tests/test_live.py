@@ -1,0 +1,162 @@
+"""The live view's frames, rendered to strings without a terminal, and the progress bars'
+silence off a terminal."""
+
+from __future__ import annotations
+
+import io
+
+import numpy as np
+from click.testing import CliRunner
+from rich.console import Console
+
+from cli import main
+from sim.api import prepare, run
+from sim.observe.live import FrameState, LiveView, render_frame
+from sim.observe.progress import RunProgress, on_terminal
+from sim.runner import BlockState
+from sim.world import load_world
+
+BRAILLE = range(0x2801, 0x2900)  # any braille pattern with at least one dot
+
+
+def text_of(renderable, width=80, height=24) -> list[str]:
+    out = io.StringIO()
+    Console(file=out, width=width, height=height, color_system=None).print(renderable)
+    return out.getvalue().splitlines()
+
+
+def frame(**kw) -> FrameState:
+    base = dict(
+        world=load_world("lab"),
+        radius=0.17,
+        x=3.2,
+        y=2.4,
+        theta=0.0,
+        t=12.5,
+        duration=600,
+        active="MoveInSpiral",
+        v=0.5,
+        w=1.25,
+        bumper=False,
+        bumps=3,
+        transitions=7,
+        coverage=18.25,
+        speed=2,
+        title="roomba-lab-fsm · seed 0",
+        recent=["  3.00 t > MOVE_FORWARD_TIME → MoveInSpiral"],
+    )
+    base.update(kw)
+    return FrameState(**base)
+
+
+def map_dots(lines: list[str]) -> list[tuple[int, int]]:
+    """(row, column) of every braille character inside the map panel, walls excluded."""
+    inner = [line[1 : line.index("│", 1)] for line in lines[1:] if line.startswith("│")]
+    inner = inner[1:-1]  # the top and bottom walls
+    return [
+        (r, c)
+        for r, line in enumerate(inner)
+        for c, ch in enumerate(line[1:-1])  # the left and right walls
+        if ord(ch) in BRAILLE
+    ]
+
+
+def test_frame_fits_80x24_and_shows_the_panel():
+    lines = text_of(render_frame(frame(), 80, 24))
+    assert len(lines) <= 23  # never scrolls the terminal
+    assert max(len(line) for line in lines) <= 80
+    text = "\n".join(lines)
+    for shown in ("roomba-lab-fsm · seed 0", "12.50 / 600 s", "×2", "MoveInSpiral", "+0.50 m/s",
+                  "+1.25 rad/s", "free", "18.2 %", "transitions", "7", "MOVE_FORWARD_T"):  # fmt: skip
+        assert shown in text, shown
+    assert any(ord(ch) in BRAILLE for ch in text)
+    pressed = "\n".join(text_of(render_frame(frame(bumper=True), 80, 24)))
+    assert "PRESSED" in pressed
+
+
+def test_robot_is_drawn_where_it_is():
+    left = map_dots(text_of(render_frame(frame(x=0.6, y=0.6), 80, 24)))
+    right = map_dots(text_of(render_frame(frame(x=5.8, y=4.2), 80, 24)))
+    assert left and right
+    # map rows grow downwards: y = 0.6 is near the bottom, x = 0.6 near the left
+    assert min(r for r, _ in left) > 10 and max(c for _, c in left) < 10
+    assert max(r for r, _ in right) < 6 and min(c for _, c in right) > 35
+
+
+def test_trail_and_heading():
+    xs = np.linspace(0.5, 5.9, 300)
+    trail = frame(
+        x=5.9, y=2.4, trail_x=xs, trail_y=np.full(300, 2.4), trail_age=np.linspace(30, 0, 300),
+        trail_active=["MoveForward"] * 300, colors={"MoveForward": "#0072B2"},
+    )  # fmt: skip
+    dots = map_dots(text_of(render_frame(trail, 80, 24)))
+    columns = {c for _, c in dots}
+    assert len(columns) > 35  # the trail spans the room
+    # heading: the robot facing up has dots above its centre row, facing down below
+    up = map_dots(text_of(render_frame(frame(x=3.2, y=2.4, theta=np.pi / 2), 80, 24)))
+    down = map_dots(text_of(render_frame(frame(x=3.2, y=2.4, theta=-np.pi / 2), 80, 24)))
+    assert sum(r for r, _ in up) / len(up) < sum(r for r, _ in down) / len(down)
+
+
+def test_frame_scales_with_the_terminal():
+    small = text_of(render_frame(frame(), 80, 24), 80, 24)
+    big = text_of(render_frame(frame(), 160, 50), 160, 50)
+    assert len(big) > len(small) and len(big) <= 49
+    assert max(len(line) for line in big) > 120
+
+
+def test_obstacles_are_drawn():
+    furnished = load_world("furnished-lab")
+    empty = map_dots(text_of(render_frame(frame(), 80, 24)))
+    full = map_dots(text_of(render_frame(frame(world=furnished), 80, 24)))
+    assert len(full) > len(empty) + 10
+
+
+def test_live_view_runs_a_simulation_without_a_tty():
+    prepared = prepare("behaviors/fsm.yaml")
+    out = io.StringIO()
+    console = Console(file=out, width=80, height=24, force_terminal=True, color_system="truecolor")
+    view = LiveView(prepared.world, 0.17, speed=1e5, duration=5, console=console)
+    with view:
+        result = run(prepared, duration=5, seed=0, sinks=[view], hook=view.hook, record_poses=True)
+    assert result.steps == 300
+    assert view.frames >= 1
+    assert "roomba-lab-fsm" in out.getvalue()
+
+
+def test_run_live_off_a_terminal_falls_back_to_the_summary():
+    result = CliRunner().invoke(main, ["run", "behaviors/fsm.yaml", "--duration", "2", "--live"])
+    assert result.exit_code == 0
+    assert "--live needs a terminal" in result.stderr
+    assert "coverage" in result.stdout
+
+
+class FakeTTY(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_progress_bar_is_silent_off_a_terminal():
+    stream = io.StringIO()
+    assert not on_terminal(stream)
+    bar = RunProgress(3600, delay=0.0, stream=stream)
+    for done in range(0, 3601, 15):
+        bar(BlockState(done=done))
+    bar.close()
+    assert stream.getvalue() == ""
+    tty = FakeTTY()
+    bar = RunProgress(3600, delay=0.0, stream=tty)
+    for done in range(0, 3601, 15):
+        bar(BlockState(done=done))
+    bar.close()
+    assert tty.getvalue() != ""
+
+
+def test_cli_prints_no_progress_off_a_terminal():
+    result = CliRunner().invoke(
+        main, ["compare", "behaviors/fsm.yaml", "--seeds", "0-1", "--duration", "5", "--jobs", "1"]
+    )
+    assert result.exit_code == 0
+    assert result.stderr == ""
+    result = CliRunner().invoke(main, ["run", "behaviors/fsm.yaml", "--duration", "5"])
+    assert result.stderr == ""
