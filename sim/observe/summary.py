@@ -72,7 +72,16 @@ def render_summary(summary: dict):
         ("final pose", f"x = {pose['x']:.3f}, y = {pose['y']:.3f}, θ = {pose['theta']:.3f}"),
     ]
     if "coverage" in summary:
-        rows.append(("coverage", f"{summary['coverage']['percent']:.1f} %"))
+        cov = summary["coverage"]
+        at = [
+            f"{v:.1f} % at {k} s"
+            for k, v in (cov.get("checkpoints") or {}).items()
+            if v is not None
+        ]
+        cell = f"{100 * cov['cell']:g} cm cells" if "cell" in cov else ""
+        rows.append(("coverage", f"{cov['percent']:.1f} %" + (f" ({cell})" if cell else "")))
+        if at:
+            rows.append(("", ", ".join(at)))
     if summary["interrupted"]:
         rows.append(("interrupted", "yes: summary so far"))
     for key, value in rows:
