@@ -11,17 +11,20 @@ constants:
   SPEED: 0.5                # forward speed, m/s
   TURN_SPEED: 2.0           # rad/s, the robot's maximum
   BACK_SPEED: -0.2
-  BACK_TIME: 0.25
-  DEPART_TIME: 0.2
+  BACK_TIME: 0.3
+  DEPART_TIME: 0.3
   SPIRAL_TIME: 30.0         # the first spiral, s
   SPIRAL_R0: 0.15           # initial spiral radius, m
   SPIRAL_PITCH: 0.3         # m the radius grows per turn: a little under the robot's width
-  CYCLE: 100.0              # s: one round of wall following then criss-crossing
-  FOLLOW_TIME: 25.0         # s of wall following at the start of each round
+  CYCLE: 60.0               # s: one round of wall following then criss-crossing
+  FOLLOW_TIME: 15.0         # s of wall following at the start of each round
+  BOUNCE_MIN: 0.5           # rad: the random turn after a bump while criss-crossing ...
+  BOUNCE_MAX: pi            # ... is drawn from [BOUNCE_MIN, BOUNCE_MAX]
   WALL_TARGET: 0.03         # m, distance kept between the right side and the wall
   WALL_GAIN: 6.0            # rad/s per metre of distance error
   CORNER_TURN: 1.6          # rad/s: arc to the right where the wall ends (around corners)
   CORNER_TIME: 3.0          # s of arcing before giving up and searching straight ahead
+  MIN_STINT: 0.4            # s: shortest follow or arc
 
 variables:
   turn_dir: 1.0             # +1 turn left (counter-clockwise), -1 turn right
@@ -41,7 +44,8 @@ leaves:
         1.0 if time % CYCLE < FOLLOW_TIME else (-1.0 if bumper_left and not bumper_right else
         (1.0 if bumper_right and not bumper_left else sign(uniform(-1, 1))))
       turn_time: >-
-        uniform(0.6, 1.2) / TURN_SPEED if time % CYCLE < FOLLOW_TIME else uniform(0.5, pi) / TURN_SPEED
+        uniform(0.6, 1.2) / TURN_SPEED if time % CYCLE < FOLLOW_TIME
+        else uniform(BOUNCE_MIN, BOUNCE_MAX) / TURN_SPEED
     drive: {linear: BACK_SPEED, angular: 0}
     # Still pressed after backing a little: the contact is behind, so stop backing.
     success: t >= BACK_TIME or (t >= 0.1 and bumper)
@@ -69,10 +73,11 @@ leaves:
     drive:
       linear: SPEED
       angular: clamp(WALL_GAIN * (WALL_TARGET - wall_distance), -CORNER_TURN, TURN_SPEED)
-    failure: wall_distance > 1
+    # Each of these runs a little while at least: thin legs flicker in and out of sight.
+    failure: t > MIN_STINT and wall_distance > 1
   ArcRight:
     drive: {linear: SPEED, angular: -CORNER_TURN}
-    success: wall_distance < 1
+    success: t > MIN_STINT and wall_distance < 1
     failure: t > CORNER_TIME
   SeekWall:
     drive: {linear: SPEED, angular: 0}

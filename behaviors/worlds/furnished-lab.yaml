@@ -2,7 +2,7 @@
 # robot drives under the table top and between the legs where they are far enough
 # apart), the sofa, bookshelf and armchair are rectangles (the armchair at an angle), and
 # the corner shelf is a polygon. Gaps are either wide open, closed, or (between chair
-# legs, and between the chairs and the wall) just wider than the robot.
+# legs) just wider than the robot.
 kind: world
 name: furnished-lab
 description: The lab's 6.4 m x 4.8 m room with a sofa, an armchair, a table and two chairs, shelves and clutter.
@@ -22,11 +22,12 @@ obstacles:
   - {type: circle, name: chair-1-leg-2, center: [4.79, 2.36], radius: 0.015}
   - {type: circle, name: chair-1-leg-3, center: [4.41, 2.74], radius: 0.015}
   - {type: circle, name: chair-1-leg-4, center: [4.79, 2.74], radius: 0.015}
-  - {type: circle, name: chair-2-leg-1, center: [4.41, 4.06], radius: 0.015}
-  - {type: circle, name: chair-2-leg-2, center: [4.79, 4.06], radius: 0.015}
-  - {type: circle, name: chair-2-leg-3, center: [4.41, 4.44], radius: 0.015}
-  - {type: circle, name: chair-2-leg-4, center: [4.79, 4.44], radius: 0.015}
-  - {type: circle, name: bin, center: [2.2, 0.5], radius: 0.15}
+  - {type: circle, name: chair-2-leg-1, center: [4.41, 3.96], radius: 0.015}
+  - {type: circle, name: chair-2-leg-2, center: [4.79, 3.96], radius: 0.015}
+  - {type: circle, name: chair-2-leg-3, center: [4.41, 4.34], radius: 0.015}
+  - {type: circle, name: chair-2-leg-4, center: [4.79, 4.34], radius: 0.015}
+  # against the walls
+  - {type: circle, name: bin, center: [2.2, 0.3], radius: 0.15}
   - {type: circle, name: plant, center: [6.1, 4.5], radius: 0.22}
   - {type: circle, name: floor-lamp, center: [2.9, 4.55], radius: 0.12}
   - {type: circle, name: stool, center: [2.6, 2.0], radius: 0.18}
