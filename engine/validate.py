@@ -374,7 +374,7 @@ class _Checker:
             self.error(path, f"must be a finite number, got {expr.constant}")
         return expr
 
-    def owner_scope(self, constants, globals_, owner_locals, timer: str) -> Scope:
+    def owner_scope(self, constants, globals_, owner_locals, timer: str | None) -> Scope:
         return Scope(
             constants=constants,
             sensors=self.sensor_names,
@@ -560,7 +560,9 @@ class _TreeBuilder:
         node = ir.Node(index, spec.type, name, tree_path, path, definition_path=def_path)
         timer = f"T{index}"
         if isinstance(spec, btm.ConditionLeaf):
-            scope = checker.owner_scope(self.constants, self.globals, {}, timer)
+            # A condition finishes on every tick, so it has no time of its own.
+            scope = checker.owner_scope(self.constants, self.globals, {}, None)
+            scope.where = "in a condition leaf (it finishes every tick; use time)"
             node.when = checker.expr(spec.when, (*def_path, "when"), scope, BOOL)
             return node
         node.on_enter, owner_locals = checker.on_enter(

@@ -195,3 +195,8 @@ def test_set_overrides(write):
         validate_file(path, {"SPEEED": "1"})
     with pytest.raises(BehaviorFileError, match="--set SPEED=nope"):
         validate_file(path, {"SPEED": "nope"})
+
+
+def test_condition_leaf_has_no_timer(write):
+    text = BT.replace("    - Go\n", "    - {type: condition, name: C, when: t > 1}\n    - Go\n")
+    assert "'t' is not available in a condition leaf" in one(write(text))
