@@ -1,8 +1,11 @@
 # Lane-by-lane (boustrophedon) cleaning with odometry: drive a straight lane holding the
 # heading until the bumper, back off, turn towards the next lane, shift one lane width,
-# turn back and drive the next lane the other way. When the shift itself is blocked the
-# sweep is over: the robot wanders off in a random direction to the next obstacle and
-# starts a new sweep there, so later sweeps reach the floor behind furniture.
+# turn back and drive the next lane the other way. A shift blocked by something small
+# (a leg) is retried once a little further back along the lane. When a shift stays
+# blocked, that side of the sweep is done: the robot crosses back over the sweep to where
+# it began and sweeps the other side. With both sides done it wanders off in a random
+# direction to the next obstacle and starts a new sweep there, along the room's axes, so
+# later sweeps reach the floor that furniture hid from earlier ones.
 kind: fsm
 name: boustrophedon
 description: Systematic lane-by-lane cleaning using odometry, with random relocation between sweeps.
@@ -17,6 +20,7 @@ constants:
   BACK_SPEED: -0.2
   BACK_TIME: 0.25
   LANE_TIMEOUT: 30.0        # s: a lane longer than this (never bumping) ends anyway
+  SIDESTEP: 0.25            # m to step back along the lane before retrying a shift
 
 variables:
   heading: 0.0              # heading of the current lane
@@ -27,6 +31,7 @@ variables:
   sweep_x: 0.0              # where the current sweep began
   sweep_y: 0.0
   flipped: 0.0              # 1 once the sweep has turned back to do its other side
+  retried: 0.0              # 1 once this shift has side-stepped an obstacle
 
 initial: NewSweep
 
@@ -57,7 +62,7 @@ states:
       - {when: (x - sx) * cos(shift) + (y - sy) * sin(shift) >= LANE, to: TurnToLane}
 
   TurnToLane:
-    on_enter: {heading: wrap_angle(heading + pi)}
+    on_enter: {heading: wrap_angle(heading + pi), retried: 0}
     drive:
       linear: 0
       angular: clamp(TURN_GAIN * wrap_angle(heading - theta), -TURN_SPEED, TURN_SPEED)
@@ -67,8 +72,24 @@ states:
   BackFromShift:
     drive: {linear: BACK_SPEED, angular: 0}
     transitions:
+      - {when: t >= BACK_TIME and retried < 0.5, to: TurnToSidestep}
       - {when: t >= BACK_TIME and flipped < 0.5, to: TurnToReturn}
       - {when: t >= BACK_TIME, to: WanderTurn}
+
+  # Something small (a leg, a stool) may block the shift: step back along the lane and
+  # try once more beside it.
+  TurnToSidestep:
+    drive:
+      linear: 0
+      angular: clamp(TURN_GAIN * wrap_angle(heading + pi - theta), -TURN_SPEED, TURN_SPEED)
+    transitions:
+      - {when: abs(wrap_angle(heading + pi - theta)) < ALIGNED, to: Sidestep}
+
+  Sidestep:
+    on_enter: {retried: 1}
+    drive: {linear: SPEED, angular: HEADING_GAIN * wrap_angle(heading + pi - theta)}
+    transitions:
+      - {when: bumper or t * SPEED >= SIDESTEP, to: TurnToShift}
 
   # One side of the sweep is done: cross back over it to where the sweep began and
   # sweep the other side.
