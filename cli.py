@@ -427,8 +427,15 @@ def schema(kind) -> None:
     show_default=True,
 )
 @click.option("--window", metavar="START:END", help="Draw only this time span, in seconds.")
+@click.option(
+    "--zoom/--no-zoom",
+    default=None,
+    help="Path: frame the drawn path instead of the whole room (default: with --window).",
+)
 @_coverage_options
-def plot(file, duration, seed, overrides, world, output, kind, window, cell, coverage_at) -> None:
+def plot(
+    file, duration, seed, overrides, world, output, kind, window, zoom, cell, coverage_at
+) -> None:
     from pathlib import Path
 
     from sim.observe import plot as plotting
@@ -452,6 +459,7 @@ def plot(file, duration, seed, overrides, world, output, kind, window, cell, cov
         checkpoints=checkpoints,
         window=span,
         track_first=kind == "coverage",
+        zoom=zoom,
     )
     try:
         plotting.draw(kind, data, output)

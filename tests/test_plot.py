@@ -99,7 +99,7 @@ def test_window_draws_only_that_span(tmp_path):
     assert {data.names[a] for a in data.active[k0:k1]} == {"MoveInSpiral"}
     fig = plotting.render("path", data)
     fig.savefig(tmp_path / "w.png", dpi=plotting.DPI)
-    legend = [t.get_text() for t in fig.legends[0].get_texts()]
+    legend = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
     assert legend[0] == "MoveInSpiral"  # MoveForward ends at 3 s: outside the window
     assert not any(t.startswith("MoveForward") for t in legend)
     assert "window 3.1–20 s" in fig.axes[0].get_title()
@@ -122,7 +122,7 @@ def test_world_with_obstacles_and_bumps_are_drawn(tmp_path):
     ax = fig.axes[0]
     # the room outline, its floor and one patch per obstacle
     assert len(ax.patches) >= len(prepared.world.obstacles) + 2
-    legend = [t.get_text() for t in fig.legends[0].get_texts()]
+    legend = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
     assert any(t.startswith("bump (") for t in legend)
     import matplotlib.pyplot as plt
 

@@ -62,6 +62,7 @@ class PlotData:
     floor: np.ndarray | None = None
     cell: float = 0.01
     window: tuple[float, float] | None = None
+    zoom: bool | None = None  # path: frame the window's path, not the room (None: if window)
 
     @classmethod
     def from_run(cls, result, recorder: PathRecorder, world, radius, tracker=None, window=None):
@@ -173,13 +174,44 @@ def _runs(active: np.ndarray):
     return [(int(s), int(e), int(active[s])) for s, e in zip(starts, ends, strict=True)]
 
 
-def _robot(ax, x, y, theta, r, color="#000000", ls="-", lw=1.6, z=6) -> None:
+def _robot(ax, x, y, theta, r, color="#000000", ls="-", lw=1.6, z=3.5) -> None:
     from matplotlib.patches import Circle
 
     ax.add_patch(Circle((x, y), r, fill=False, edgecolor=color, lw=lw, ls=ls, zorder=z))
     ax.plot(
         [x, x + r * math.cos(theta)], [y, y + r * math.sin(theta)], color=color, lw=lw, zorder=z
     )
+
+
+def _frame(ax, xs, ys, radius: float, least: float = 0.5) -> None:
+    """Zoom onto a stretch of path (same scale both ways), never past the room's frame."""
+    x0, x1, y0, y1 = xs.min(), xs.max(), ys.min(), ys.max()
+    pad = 1.6 * radius
+    cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+    half = max((x1 - x0) / 2 + pad, (y1 - y0) / 2 + pad, least / 2)
+    (lx0, lx1), (ly0, ly1) = ax.get_xlim(), ax.get_ylim()
+    hx = min(half * 1.25, (lx1 - lx0) / 2)  # a little wider than tall, like the room
+    hy = min(half, (ly1 - ly0) / 2)
+    cx = min(max(cx, lx0 + hx), lx1 - hx)
+    cy = min(max(cy, ly0 + hy), ly1 - hy)
+    ax.set_xlim(cx - hx, cx + hx)
+    ax.set_ylim(cy - hy, cy + hy)
+
+
+def _turn(ax, x, y, start, end, rho, color) -> None:
+    """An arc from heading ``start`` to ``end`` (at most one turn shown), arrow at the end."""
+    sweep = max(-2 * math.pi * 0.97, min(2 * math.pi * 0.97, end - start))
+    a = np.linspace(start, start + sweep, 60)
+    ax.plot(x + rho * np.cos(a), y + rho * np.sin(a), color=color, lw=1.8, zorder=5)
+    ax.scatter([x], [y], s=12, color=color, zorder=5)
+    if abs(sweep) > 1e-3:
+        ax.annotate(
+            "",
+            xy=(x + rho * math.cos(a[-1]), y + rho * math.sin(a[-1])),
+            xytext=(x + rho * math.cos(a[-4]), y + rho * math.sin(a[-4])),
+            arrowprops={"arrowstyle": "-|>", "color": color, "lw": 1.5, "mutation_scale": 14},
+            zorder=5,
+        )
 
 
 def draw_path(data: PlotData, fig) -> None:
@@ -202,8 +234,8 @@ def draw_path(data: PlotData, fig) -> None:
         if name not in seen:
             seen.append(name)
         if (e - s) * data.dt >= STILL_TIME and np.hypot(np.diff(px), np.diff(py)).sum() < STILL:
-            # Turning on the spot draws no line: mark where it happened.
-            ax.scatter(px[0], py[0], s=70, facecolors="none", edgecolors=color, lw=1.8, zorder=5)
+            # Turning on the spot draws no line: an arc arrow shows the turn instead.
+            _turn(ax, px[0], py[0], data.theta[a], data.theta[b], 0.75 * data.radius, color)
             still_names.add(name)
             continue
         segs = np.stack([np.column_stack([px[:-1], py[:-1]]), np.column_stack([px[1:], py[1:]])], 1)
@@ -213,7 +245,7 @@ def draw_path(data: PlotData, fig) -> None:
     prev = np.concatenate([[data.bumper[k0 - 1] if k0 > 0 else False], bump[:-1]])
     hits = k0 + np.flatnonzero(bump & ~prev)
     if len(hits):
-        ax.scatter(xs[hits], ys[hits], marker="X", s=70, color="#000000", zorder=7, lw=0.5)
+        ax.scatter(xs[hits], ys[hits], marker="X", s=45, color="#000000", zorder=7, lw=0.5)
     # Start and end poses.
     _robot(ax, xs[k0], ys[k0], data.theta[k0], data.radius, color="#777777", ls="--", lw=1.2)
     ax.scatter([xs[k0]], [ys[k0]], marker="s", s=30, color="#777777", zorder=7)
@@ -224,7 +256,7 @@ def draw_path(data: PlotData, fig) -> None:
     for name in order:
         label = short_name(name)
         if name in still_names:
-            label += " (on the spot: ○)"
+            label += " (turning on the spot: arc)"
         handles.append(Line2D([], [], color=colors.get(name, NEUTRAL), lw=2.5, label=label))
     handles += [
         Line2D([], [], color="#777777", marker="s", ls="--", lw=1.2, label="start"),
@@ -236,7 +268,15 @@ def draw_path(data: PlotData, fig) -> None:
                 [], [], color="#000000", marker="X", ls="none", ms=8, label=f"bump ({len(hits)})"
             )
         )
-    fig.legend(handles=handles, loc="outside right upper", frameon=False)
+    ax.legend(
+        handles=handles,
+        loc="upper left",
+        bbox_to_anchor=(1.02, 1.0),
+        borderaxespad=0,
+        frameon=False,
+    )
+    if data.zoom if data.zoom is not None else data.window is not None:
+        _frame(ax, xs[k0 : k1 + 1], ys[k0 : k1 + 1], data.radius)
     ax.set_title(data.title(), fontsize=11)
     ax.grid(True, color="#dddddd", lw=0.5, zorder=1)
 
@@ -350,7 +390,8 @@ def render(kind: str, data: PlotData):
     if kind not in KINDS:
         raise ValueError(f"unknown kind {kind!r}; choose from {', '.join(KINDS)}")
     plt = _pyplot()
-    fig = plt.figure(figsize=figure_size(kind, data), dpi=DPI, layout="constrained")
+    layout = "compressed" if kind == "path" else "constrained"  # fixed aspect: compressed
+    fig = plt.figure(figsize=figure_size(kind, data), dpi=DPI, layout=layout)
     try:
         {"path": draw_path, "coverage": draw_coverage, "timeline": draw_timeline}[kind](data, fig)
     except BaseException:
@@ -412,14 +453,14 @@ def record(
     checkpoints=(),
     window: tuple[float, float] | None = None,
     track_first: bool = True,
+    zoom: bool | None = None,
 ) -> PlotData:
     """Run a prepared behavior keeping what the pictures need. ``simulate`` is
-    ``sim.api.run`` or a wrapper of it. Without a duration, a window that ends after the
-    file's duration lengthens the run to reach it."""
+    ``sim.api.run`` or a wrapper of it. Without a duration, a window's end is the run's."""
     from ..coverage import tracker_for
 
     if duration is None and window is not None and math.isfinite(window[1]):
-        duration = max(prepared.behavior.duration, window[1])
+        duration = window[1]  # the run ends with the window: the title's figures are its own
     recorder = PathRecorder()
     tracker = tracker_for(prepared, cell=cell, checkpoints=checkpoints, track_first=track_first)
     result = simulate(
@@ -427,4 +468,6 @@ def record(
     )
     tracker.attach(result)
     radius = prepared.behavior.robot.radius
-    return PlotData.from_run(result, recorder, prepared.world, radius, tracker, window)
+    data = PlotData.from_run(result, recorder, prepared.world, radius, tracker, window)
+    data.zoom = zoom
+    return data
