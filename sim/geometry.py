@@ -466,15 +466,24 @@ class Grid:
         # A primitive belongs to a cell when it is within reach of the cell's centre plus
         # half the cell's diagonal: conservative, so no contact is ever missed.
         limit = reach + cell * math.sqrt(0.5) + 1e-9
-        cx = x0 + (np.arange(nx) + 0.5) * cell
-        cy = y0 + (np.arange(ny) + 0.5) * cell
-        gx, gy = np.meshgrid(cx, cy, indexing="ij")
-        members: list[list[tuple]] = [[] for _ in range(nx * ny)]
+        members: dict[int, list[tuple]] = {}
         for p in prims:
-            near = np.flatnonzero(_distances(p, gx, gy).ravel() <= limit)
-            for index in near:
-                members[index].append(p)
-        return cls(x0, y0, 1.0 / cell, ny, [tuple(m) for m in members])
+            # Only the cells around the primitive's bounding box can be near it.
+            bx0, by0, bx1, by1 = _prim_bbox(p)
+            i0 = max(0, int((bx0 - limit - x0) / cell))
+            i1 = min(nx, int((bx1 + limit - x0) / cell) + 1)
+            j0 = max(0, int((by0 - limit - y0) / cell))
+            j1 = min(ny, int((by1 + limit - y0) / cell) + 1)
+            cx = x0 + (np.arange(i0, i1) + 0.5) * cell
+            cy = y0 + (np.arange(j0, j1) + 0.5) * cell
+            gx, gy = np.meshgrid(cx, cy, indexing="ij")
+            ii, jj = np.nonzero(_distances(p, gx, gy) <= limit)
+            for index in ((ii + i0) * ny + (jj + j0)).tolist():
+                members.setdefault(index, []).append(p)
+        cells: list[tuple] = [()] * (nx * ny)
+        for index, near in members.items():
+            cells[index] = tuple(near)
+        return cls(x0, y0, 1.0 / cell, ny, cells)
 
     def index(self, x: float, y: float) -> int:
         return int((x - self.x0) * self.inv) * self.ny + int((y - self.y0) * self.inv)
@@ -482,6 +491,17 @@ class Grid:
     def occupancy(self) -> float:
         """Fraction of cells with something near (how often the loop calls the narrow phase)."""
         return sum(1 for c in self.cells if c) / len(self.cells)
+
+
+def _prim_bbox(p: tuple) -> tuple[float, float, float, float]:
+    kind = p[0]
+    if kind == EDGE_X:
+        return (p[1], p[2], p[1], p[3])
+    if kind == EDGE_Y:
+        return (p[2], p[1], p[3], p[1])
+    if kind == SEGMENT:
+        return (min(p[1], p[3]), min(p[2], p[4]), max(p[1], p[3]), max(p[2], p[4]))
+    return (p[1] - p[3], p[2] - p[3], p[1] + p[3], p[2] + p[3])
 
 
 def _distances(p: tuple, gx: np.ndarray, gy: np.ndarray) -> np.ndarray:

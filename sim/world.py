@@ -18,7 +18,8 @@ import numpy as np
 from . import geometry as geo
 
 WALL_SENSOR_RANGE = 0.3  # metres, from the robot's right side
-GRID_CELL = 0.04  # metres; fine enough that most of a furnished floor is near nothing
+GRID_CELL = 0.02  # metres: the contact broad phase overshoots its range by at most a cell
+SENSE_CELL = 0.05  # the wall sensor's reach is 0.47 m: coarser cells do
 SIDE_SENSORS = frozenset({"bumper_left", "bumper_right", "wall_distance"})
 WORLDS_DIR = Path(__file__).resolve().parent.parent / "behaviors" / "worlds"
 LAB_START = (3.2, 2.4, 0.0)
@@ -114,7 +115,7 @@ class World:
             lines = ["x, y, hit = W_resolve(x, y, theta, px, py, W_R, W_PRIMS, W_STEP)"]
         else:
             lines = [
-                f"cand = W_GRID[{self._cell_index()}]",
+                f"cand = W_GRID[{self._cell_index(GRID_CELL)}]",
                 "if cand:",
                 "    x, y, hit = W_resolve(x, y, theta, px, py, W_R, cand, W_STEP)",
                 "else:",
@@ -152,7 +153,7 @@ class World:
         if "wall_distance" not in sensors:
             return []
         return [
-            f"cand = W_SENSE[{self._cell_index()}]",
+            f"cand = W_SENSE[{self._cell_index(SENSE_CELL)}]",
             "wall_distance = W_wall(x, y, theta, cand) if cand else fn_inf",
         ]
 
@@ -164,14 +165,13 @@ class World:
             prims = self.primitives()
             move = step if step is not None and step <= radius / 2 else radius / 2
             contact = geo.Grid.build(prims, self.bounds, GRID_CELL, radius + move)
-            sense = geo.Grid.build(prims, self.bounds, GRID_CELL, radius + WALL_SENSOR_RANGE)
+            sense = geo.Grid.build(prims, self.bounds, SENSE_CELL, radius + WALL_SENSOR_RANGE)
             self._cache[key] = (contact, sense)
         return self._cache[key]
 
-    def _cell_index(self) -> str:
-        """The grid cell of (x, y) as an inline expression, grid constants as literals
-        (both grids share one layout)."""
-        x0, y0, inv, _, ny = geo.Grid.layout(self.bounds, GRID_CELL)
+    def _cell_index(self, cell: float) -> str:
+        """The grid cell of (x, y) as an inline expression, grid constants as literals."""
+        x0, y0, inv, _, ny = geo.Grid.layout(self.bounds, cell)
         return f"int((x - {x0!r}) * {inv!r}) * {ny!r} + int((y - {y0!r}) * {inv!r})"
 
     def bindings(self, radius: float, step: float | None = None) -> dict[str, object]:

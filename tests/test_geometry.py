@@ -10,7 +10,7 @@ import pytest
 
 from sim import geometry as geo
 from sim.api import run, trace_records
-from sim.world import World
+from sim.world import GRID_CELL, World
 
 R = 0.17
 
@@ -145,7 +145,7 @@ def test_grid_candidates_give_the_same_answer_as_every_primitive(name):
     w = load_world(name)
     b = w.bindings(R, 1 / 60)
     grid, prims = b["W_GRID"], w.primitives()
-    x0, y0, inv, _, ny = geo.Grid.layout(w.bounds, 0.04)
+    x0, y0, inv, _, ny = geo.Grid.layout(w.bounds, GRID_CELL)
     rng = random.Random(7)
     x_lo, y_lo, x_hi, y_hi = w.bounds
     checked = 0
