@@ -23,6 +23,7 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
+import coverage_cases
 import handwritten
 import pytrees_twin
 from harness import ROOT, Case, Measured, Options, measure, process, roombactl, shell
@@ -148,7 +149,9 @@ def startup_cases(opts: Options) -> list[Case]:
 # Row providers, in table order. Other benchmarks append theirs here.
 CASE_PROVIDERS: list[Callable[[Options], list[Case]]] = [
     in_process_cases,
+    coverage_cases.in_process,
     whole_process_cases,
+    coverage_cases.whole_process,
     startup_cases,
 ]
 

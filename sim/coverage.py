@@ -73,6 +73,23 @@ class CoverageGrid:
         self._done = np.ones((self.ny + 2 * m, self.nx + 2 * m), dtype=bool)
         self._done[m : m + self.ny, m : m + self.nx] = ~self.floor
         self.count = 0
+        # For the test that skips a batch only: floor cells that no robot centre inside
+        # [r, W - r] x [r, H - r] can reach (the room's corners) count as done, so that
+        # re-sweeping along a wall is recognised as sweeping nothing new.
+        self._idle = self._done.copy()
+        self._box = (math.inf, -math.inf, math.inf, -math.inf)  # padded units; empty: off
+        if width > 2 * radius and height > 2 * radius:
+            gx = np.maximum(np.maximum(radius - xs, xs - (width - radius)), 0.0)
+            gy = np.maximum(np.maximum(radius - ys, ys - (height - radius)), 0.0)
+            far = gx * gx + gy * gy > (radius * (1 + 1e-9) + 1e-12) ** 2
+            self._idle[m : m + self.ny, m : m + self.nx] |= far
+            lo, hi, tol = r + m - 0.5, m - 0.5, 1e-9
+            self._box = (
+                lo - tol,
+                (width - radius) / cell + hi + tol,
+                lo - tol,
+                (height - radius) / cell + hi + tol,
+            )
         # Second index at which each cell was first cleaned (-1: never), for heat maps.
         self._first = np.full(self._done.shape, -1, dtype=np.int32) if track_first else None
         self._m, self._r, self._r2 = m, r, r * r
@@ -145,17 +162,20 @@ class CoverageGrid:
         if vmin < va or vmax > vb:
             np.clip(uv[1], va, vb, out=uv[1])
             vmin, vmax = min(max(vmin, va), vb), min(max(vmax, va), vb)
-        if umin == umax and vmin == vmax:
-            uv = uv[:, :1]  # turning on the spot: one disc is all the batch sweeps
-        u, v = uv[0], uv[1]
         r, rows = self._r, self._rows  # rows: column vector of row offsets 0..K-1
         j0 = math.ceil(vmin - r)
         height = math.ceil(vmax - r) + len(rows) - j0
         i0 = math.floor(umin - r) - 1  # a spare column each side keeps indices in range
         width = math.floor(umax + r) + 3 - i0
         window = self._done[j0 : j0 + height, i0 : i0 + width]
-        if window[:, 1:-1].all():
+        bu0, bu1, bv0, bv1 = self._box
+        inside = bu0 <= umin and umax <= bu1 and bv0 <= vmin and vmax <= bv1
+        idle = self._idle[j0 : j0 + height, i0 : i0 + width] if inside else window
+        if idle[:, 1:-1].all():
             return 0  # re-sweeping: everything the batch can reach is done already
+        if umin == umax and vmin == vmax:
+            uv = uv[:, :1]  # turning on the spot: one disc is all the batch sweeps
+        u, v = uv[0], uv[1]
         # Each disc is a stack of K row intervals [lo, hi] from its lowest row jb up (arrays
         # are row offset x pose). Only the last offset can lie past the disc's top: "void".
         jb = v - r
@@ -187,6 +207,7 @@ class CoverageGrid:
         count = int(np.count_nonzero(new))
         if count:
             window |= new
+            self._idle[j0 : j0 + height, i0 : i0 + width] |= new
             self.count += count
             if self._first is not None:
                 self._first[j0 : j0 + height, i0 : i0 + width][new] = stamp

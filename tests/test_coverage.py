@@ -97,6 +97,28 @@ def test_marking_is_exact_cell_by_cell(trial):
     assert grid.count == np.count_nonzero(expected)
 
 
+def test_sweeping_along_walls_and_into_corners_matches_brute_force():
+    # Robot centres held at the walls (as the wall rule clamps them), corner to corner,
+    # round after round: from the second round on, batches find nothing new and are
+    # skipped; the corner cells that no disc can reach must not confuse that test.
+    r, w, h = 0.17, 1.2, 0.9
+    t = np.linspace(0, 1, 90)
+    along = r + t * (w - 2 * r), r + t * (h - 2 * r)
+    walls = [
+        (along[0], np.full(90, r)),
+        (np.full(90, w - r), along[1]),
+        (along[0][::-1], np.full(90, h - r)),
+        (np.full(90, r), along[1][::-1]),
+    ]
+    xs = np.concatenate([x for x, _ in walls] * 3)
+    ys = np.concatenate([y for _, y in walls] * 3)
+    grid = CoverageGrid(w, h, r, 0.01)
+    new = [grid.mark(xs[i : i + 15], ys[i : i + 15]) for i in range(0, len(xs), 15)]
+    assert sum(new) > 0 and not any(new[len(new) // 3 + 1 :])
+    assert np.array_equal(grid.cleaned, brute_cleaned(w, h, r, 0.01, xs, ys))
+    assert grid.percent < 100  # the corners stay unswept
+
+
 def test_initial_pose_counts():
     result = engine_coverage("behaviors/fsm.yaml", 0, 1 / 60)  # one step
     disc = brute_cleaned(6.4, 4.8, 0.17, 0.01, [3.2], [2.4])
