@@ -26,6 +26,7 @@ from pathlib import Path
 import coverage_cases
 import handwritten
 import pytrees_twin
+import world_cases
 from harness import ROOT, Case, Measured, Options, measure, process, roombactl, shell
 
 FSM_FILE = "behaviors/fsm.yaml"
@@ -150,6 +151,7 @@ def startup_cases(opts: Options) -> list[Case]:
 CASE_PROVIDERS: list[Callable[[Options], list[Case]]] = [
     in_process_cases,
     coverage_cases.in_process,
+    world_cases.in_process,
     whole_process_cases,
     coverage_cases.whole_process,
     startup_cases,

@@ -25,7 +25,7 @@ def _engine(path: str, world: str, opts: Options) -> Callable[[], object]:
     def go() -> object:
         result = run(prepared, duration=duration, seed=opts.seed)
         assert result.steps == opts.steps
-        return result.final_pose
+        return None  # another world is other work: no "same pose" check against the lab
 
     return go
 
