@@ -221,3 +221,38 @@ def test_points_in_polygon_is_vectorised():
     xs = np.array([0.5, 1.5, 1.5, 3.0])
     ys = np.array([1.5, 0.5, 1.5, 0.5])
     assert geo.points_in_polygon(pts, xs, ys).tolist() == [True, True, False, False]
+
+
+@pytest.mark.parametrize("path", ["behaviors/fsm.yaml", "behaviors/bt.yaml"])
+def test_generic_path_in_the_lab_is_bit_identical_to_the_inline_rule(path):
+    """A behavior reading the side sensors takes the generic collision path even in the
+    lab's box; its positions must not differ in the last bit."""
+    import dataclasses
+
+    from engine.compile import compile_behavior
+    from sim.api import prepare
+    from sim.runner import simulate
+
+    prepared = prepare(path)
+    compiled = compile_behavior(prepared.behavior)
+    generic = dataclasses.replace(
+        compiled, sensors_read=compiled.sensors_read | {"bumper_left", "wall_distance"}
+    )
+    assert prepared.world.contact_code(0.17, [], [], compiled.sensors_read, step=1 / 60) != (
+        prepared.world.contact_code(0.17, [], [], generic.sensors_read, step=1 / 60)
+    )
+    for seed in (0, 1):
+        rows = []
+        for c in (compiled, generic):
+            out: list[tuple] = []
+            simulate(
+                c,
+                prepared.world,
+                prepared.behavior.robot,
+                steps=7200,
+                seed=seed,
+                sink=lambda *a, out=out: out.append(a[:7]),
+            )
+            rows.append(out)
+        assert rows[0] == rows[1]
+        assert any(row[6] for row in rows[0])  # the walls were hit
