@@ -106,10 +106,14 @@ def run(
     hook: BlockHook | None = None,
     record_poses: bool = False,
     diagnostics: bool | Thresholds = False,
+    coverage: bool | float = False,
+    checkpoints: Sequence[float] = (),
 ) -> RunResult:
     """Run a behavior file in the simulator; ``sinks`` receive every step if given.
     With ``diagnostics`` (True or a Thresholds), run faults (stuck, chattering, restart
-    loop, never entered) land in ``result.extras["diagnostics"]``."""
+    loop, never entered) land in ``result.extras["diagnostics"]``. With ``coverage``
+    (True: 1 cm cells, or the cell size in metres), floor coverage, also at
+    ``checkpoints`` (seconds), lands in ``result.extras["coverage"]``."""
     prepared = (
         path if isinstance(path, Prepared) else prepare(path, overrides=overrides, world=world)
     )
@@ -140,6 +144,14 @@ def run(
             kind=behavior.kind, names=compiled.names, dt=behavior.dt, thresholds=thresholds
         )
         hook = chain_hooks(hook, detector)
+    tracker = None
+    if coverage:
+        from .coverage import DEFAULT_CELL, tracker_for
+        from .diagnostics import chain_hooks
+
+        cell = DEFAULT_CELL if coverage is True else float(coverage)
+        tracker = tracker_for(prepared, cell=cell, checkpoints=checkpoints)
+        hook, record_poses = chain_hooks(tracker, hook), True
     result = simulate(
         compiled,
         prepared.world,
@@ -154,6 +166,8 @@ def run(
         sink.finish()
     if detector is not None:
         result.extras["diagnostics"] = detector.finish(result)
+    if tracker is not None:
+        tracker.attach(result)
     return result
 
 

@@ -73,20 +73,17 @@ def _prepare(path: str, settings: Settings):
 def run_one(path: str, seed: int, settings: Settings) -> dict:
     """One run, reduced to the figures a comparison needs (plain data)."""
     from .api import run
-    from .coverage import tracker_for
     from .observe.palette import short_name
 
-    prepared = _prepare(path, settings)
-    tracker = tracker_for(prepared, cell=settings.cell, checkpoints=settings.checkpoints)
     result = run(
-        prepared,
+        _prepare(path, settings),
         duration=settings.duration,
         seed=seed,
-        hook=tracker,
-        record_poses=True,
         diagnostics=True,
+        coverage=settings.cell,
+        checkpoints=settings.checkpoints,
     )
-    coverage = tracker.attach(result)
+    coverage = result.extras["coverage"]
     total = max(result.steps, 1)
     shares = {
         short_name(name): round(result.occupancy[i] / total, 6)

@@ -266,3 +266,13 @@ def test_run_coverage_option_errors_are_usage_errors():
         result = invoke("run", "behaviors/fsm.yaml", "--duration", "1", *args)
         assert result.exit_code == 2, args
         assert "Traceback" not in result.output
+
+
+def test_python_api_reports_coverage():
+    via_api = run("behaviors/fsm.yaml", duration=30, seed=2, coverage=True, checkpoints=[10])
+    assert via_api.extras["coverage"] == engine_coverage(
+        "behaviors/fsm.yaml", 2, 30, checkpoints=[10]
+    )
+    coarse = run("behaviors/fsm.yaml", duration=30, seed=2, coverage=0.05)
+    assert coarse.extras["coverage"]["cell"] == 0.05
+    assert "coverage" not in run("behaviors/fsm.yaml", duration=1).extras
