@@ -157,6 +157,8 @@ def build_loop(
         "    PX = array('d'); PY = array('d'); PXa = PX.append; PYa = PY.append",
         "    state = BlockState(px=PX, py=PY)",
     ]
+    # Range sensors read the start pose before the first tick (the bumper starts false).
+    lines += ["    " + line for line in world.sensor_code(robot.radius, compiled.sensors_read)]
     lines += ["    " + line for line in compiled.init]
     if compiled.kind == "fsm":
         lines.append("    active = s")
