@@ -18,7 +18,7 @@ EXAMPLES = {
     "trace": "roombactl trace behaviors/fsm.yaml --duration 10 --format csv -o run.csv",
     "graph": "roombactl graph behaviors/bt.yaml --format mermaid -o bt.mmd",
     "schema": "roombactl schema --kind fsm > docs/schema/fsm.schema.json",
-    "plot": "roombactl plot behaviors/fsm.yaml --duration 120 --window 0:25 -o path.png",
+    "plot": "roombactl plot behaviors/fsm.yaml --seed 0 --window 0:23 -o path.png",
     "compare": "roombactl compare behaviors/fsm.yaml behaviors/bt.yaml --seeds 0-9 --plot cmp.png",
 }
 
@@ -418,7 +418,8 @@ def schema(kind) -> None:
     "-o",
     "--output",
     type=click.Path(dir_okay=False, writable=True),
-    help="Picture to write, .png or .svg (default: FILE's name, -KIND.png, here).",
+    help="Picture to write, .png or .svg (default: STEM-KIND.png here, STEM being FILE's "
+    "name without its extension).",
 )
 @click.option(
     "--kind",
