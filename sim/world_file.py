@@ -187,12 +187,19 @@ class _Checker:
                 self.error(path, f"{label} reaches outside the room's walls")
             return
         pts = shape.points
-        for x, y in pts:
+        n = len(pts)
+        # Vertices and edge midpoints: an edge between two wall points may still run
+        # outside (across the notch of an L-shaped room).
+        middles = [
+            ((pts[i][0] + pts[(i + 1) % n][0]) / 2, (pts[i][1] + pts[(i + 1) % n][1]) / 2)
+            for i in range(n)
+        ]
+        for x, y in [*pts, *middles]:
             on_wall = geo.distance_to_boundary(room, x, y) <= TOLERANCE
             if not on_wall and not geo.point_in_polygon(room, x, y):
-                self.error(path, f"{label} reaches outside the room's walls (corner {x:g}, {y:g})")
+                self.error(path, f"{label} reaches outside the room's walls (at {x:g}, {y:g})")
                 return
-        n, m = len(pts), len(room)
+        m = len(room)
         for i in range(n):
             for j in range(m):
                 if geo.segments_intersect(

@@ -268,3 +268,15 @@ def test_run_in_every_shipped_world_from_the_cli():
             main, ["run", "behaviors/fsm.yaml", "--world", name, "--duration", "5", "--json"]
         )
         assert result.exit_code == 0, result.output
+
+
+def test_obstacle_across_the_notch_of_an_l_shaped_room(world_file):
+    text = """\
+    kind: world
+    name: notch
+    room: {points: [[0, 0], [8, 0], [8, 4.5], [5, 4.5], [5, 6], [0, 6]]}
+    obstacles:
+      - {type: polygon, name: wedge, points: [[5, 4.5], [8, 4.5], [5, 6]]}
+    """
+    (message,) = errors(world_file(text))
+    assert ":5:5: obstacles[0]: obstacle 'wedge' reaches outside the room's walls" in message
