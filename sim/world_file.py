@@ -5,18 +5,21 @@ once as ``FILE:LINE:COL: path: message``."""
 from __future__ import annotations
 
 import math
+import re
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from pydantic import ValidationError
+from pydantic import BaseModel, ValidationError
 
 from engine.errors import BehaviorFileError, Diagnostic
-from engine.expressions import ExpressionError, Scope, compile_expr
+from engine.expressions import ExpressionError, Scope, compile_expr, suggest
 from engine.library import NUMBER
 from engine.loader import PathKey, SourceMap, load_file
 from engine.validate import pydantic_diagnostics
 
 from . import geometry as geo
+from . import world_model
 from .world import World, start_problem
 from .world_model import (
     CircleObstacle,
@@ -43,14 +46,33 @@ def build_world(data: Any, source: SourceMap, prefix: PathKey = ()) -> World:
     try:
         spec = WorldSpec.model_validate(data)
     except ValidationError as exc:
-        raise BehaviorFileError(
-            sorted(set(pydantic_diagnostics(exc, data, source, prefix)))
-        ) from None
+        found = [_world_hint(d) for d in pydantic_diagnostics(exc, data, source, prefix)]
+        raise BehaviorFileError(sorted(set(found))) from None
     checker = _Checker(source, prefix)
     world = checker.world(spec)
     if checker.errors or world is None:
         raise BehaviorFileError(sorted(set(checker.errors)))
     return world
+
+
+_WORLD_KEYS = sorted(
+    {
+        name
+        for model in vars(world_model).values()
+        if isinstance(model, type) and issubclass(model, BaseModel)
+        for name in model.model_fields
+    }
+)
+_UNKNOWN = re.compile(r"^unknown key '([^']*)'")
+
+
+def _world_hint(d: Diagnostic) -> Diagnostic:
+    """Did-you-mean for a misspelt key, from the world file's own keys."""
+    match = _UNKNOWN.match(d.message)
+    if not match:
+        return d
+    key = match.group(1)
+    return replace(d, message=f"unknown key {key!r}{suggest(key, _WORLD_KEYS)}")
 
 
 class _Checker:

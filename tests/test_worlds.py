@@ -280,3 +280,10 @@ def test_obstacle_across_the_notch_of_an_l_shaped_room(world_file):
     """
     (message,) = errors(world_file(text))
     assert ":5:5: obstacles[0]: obstacle 'wedge' reaches outside the room's walls" in message
+
+
+def test_misspelt_keys_suggest_world_keys(world_file):
+    text = GOOD.replace("starts:", "start:").replace("obstacles:", "obstacle:")
+    found = errors(world_file(text))
+    assert any("unknown key 'start' (did you mean 'starts'?)" in m for m in found)
+    assert any("unknown key 'obstacle' (did you mean 'obstacles'?)" in m for m in found)
