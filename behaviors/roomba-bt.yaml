@@ -1,8 +1,9 @@
-# A Roomba-style cleaner as a behavior tree: it spirals out from the start, then cycles
-# between wall following (with the right-side wall sensor) and criss-crossing the room
-# in straight lines. On a bump it backs off and turns away from the side it bumped, by a
-# random angle while criss-crossing, to the left while following a wall (so that the wall
-# ends up on its right).
+# A Roomba-style cleaner as a behavior tree. It spirals out from the start until its
+# first bump, then works in rounds (CYCLE s): wall following with the right-side wall
+# sensor (FOLLOW_TIME s), then criss-crossing the room in straight lines. On a bump it
+# backs off and turns away from the side it bumped: by a random angle while
+# criss-crossing, to the left while following a wall (so that the wall ends up on its
+# right). The reactive root gives the bump handler priority over every mode.
 kind: bt
 name: roomba-bt
 description: Spiral, wall following and random bounce, switching modes over time.
