@@ -274,8 +274,8 @@ def load_world(
         )
     else:
         path = Path(ref)
-        if not path.is_absolute() and base_dir is not None:
-            path = Path(base_dir) / path
+        if not path.is_absolute() and base_dir is not None and not from_option:
+            path = Path(base_dir) / path  # the behavior's world: key; --world is from here
         if path.is_file():
             return _cached_file(path)
         problem = f"world file {ref!r} not found" + (

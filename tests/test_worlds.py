@@ -287,3 +287,15 @@ def test_misspelt_keys_suggest_world_keys(world_file):
     found = errors(world_file(text))
     assert any("unknown key 'start' (did you mean 'starts'?)" in m for m in found)
     assert any("unknown key 'obstacle' (did you mean 'obstacles'?)" in m for m in found)
+
+
+def test_world_option_path_is_relative_to_the_working_directory(write, tmp_path, monkeypatch):
+    (tmp_path / "here.yaml").write_text(GOOD)
+    path = behavior(write)
+    monkeypatch.chdir(tmp_path)
+    assert prepare(path, world="here.yaml").world.name == "test-room"
+    sub = tmp_path / "sub"
+    sub.mkdir()
+    monkeypatch.chdir(sub)
+    with pytest.raises(UsageError, match="not found"):
+        prepare(path, world="here.yaml")
