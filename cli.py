@@ -121,6 +121,16 @@ def _coverage_options(f):
     )(f)
 
 
+def _check_cell(prepared, cell) -> None:
+    from sim.coverage import check_size
+
+    world = prepared.world
+    try:
+        check_size(world.width, world.height, prepared.behavior.robot.radius, cell)
+    except ValueError as exc:
+        raise click.BadParameter(str(exc), param_hint="--cell") from None
+
+
 def _checkpoints(text):
     from sim.coverage import parse_checkpoints
 
@@ -234,6 +244,8 @@ def run(
         click.echo("warning: --live needs a terminal; running without it", err=True)
         live = False
     prepared = _prepare(file, overrides, world)
+    if coverage:
+        _check_cell(prepared, cell)
     watch = Watch(
         prepared,
         steps=prepared.steps(duration),
@@ -451,6 +463,7 @@ def plot(
     if not output.lower().endswith(plotting.FORMATS):
         raise click.BadParameter("must end in .png or .svg", param_hint="--output")
     prepared = _prepare(file, overrides, world)
+    _check_cell(prepared, cell)
     data = plotting.record(
         prepared,
         simulate=_simulate,
@@ -518,14 +531,16 @@ def compare(
         parsed = parse_overrides(overrides)
     except UsageError as exc:
         raise click.UsageError(str(exc)) from None
-    problems = []
+    problems, prepared = [], []
     for f in files:  # every problem of every file before any run starts
         try:
-            prepare(f, overrides=parsed, world=world)
+            prepared.append(prepare(f, overrides=parsed, world=world))
         except BehaviorFileError as exc:
             problems += exc.diagnostics
     if problems:
         _fail_files(problems)
+    for p in prepared:
+        _check_cell(p, cell)
     settings = cmp.Settings(duration, tuple(sorted(parsed.items())), world, cell, checkpoints)
     bar = _CompareProgress(len(files) * len(seed_list))
     try:

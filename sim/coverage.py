@@ -28,6 +28,21 @@ DEFAULT_CELL = 0.01
 FloorMask = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 
+MAX_CELLS = 50_000_000  # with its margin; about 150 MB of masks
+
+
+def check_size(width: float, height: float, radius: float, cell: float) -> None:
+    """Raise ValueError (saying what to do) if the grid would be too large to keep."""
+    nx = math.ceil(width / cell - 0.5 - 1e-9)
+    ny = math.ceil(height / cell - 0.5 - 1e-9)
+    m = math.ceil(2 * radius / cell) + 3
+    if (nx + 2 * m) * (ny + 2 * m) > MAX_CELLS:
+        raise ValueError(
+            f"a {width:g} m x {height:g} m room in {cell:g} m cells is {nx} x {ny} cells, "
+            "too many to keep: choose a larger cell size"
+        )
+
+
 class CoverageGrid:
     """The floor grid and the set of cleaned cells.
 
@@ -59,8 +74,7 @@ class CoverageGrid:
         r = radius / cell  # disc radius in cells: cell (i, j) has its centre at (i, j)
         # A margin of non-floor cells around the grid spares bounds checks per interval.
         m = math.ceil(2 * r) + 3
-        if (self.nx + 2 * m) * (self.ny + 2 * m) > 50_000_000:
-            raise ValueError(f"{self.nx} x {self.ny} cells: choose a larger cell size")
+        check_size(width, height, radius, cell)
         xs, ys = self.centres()
         floor = (xs <= width) & (ys <= height)
         if floor_mask is not None:

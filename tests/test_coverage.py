@@ -276,3 +276,16 @@ def test_python_api_reports_coverage():
     coarse = run("behaviors/fsm.yaml", duration=30, seed=2, coverage=0.05)
     assert coarse.extras["coverage"]["cell"] == 0.05
     assert "coverage" not in run("behaviors/fsm.yaml", duration=1).extras
+
+
+def test_a_grid_too_large_is_a_usage_error(tmp_path):
+    world = tmp_path / "hall.yaml"
+    world.write_text("kind: world\nname: hall\nroom: {width: 100, height: 100}\n", encoding="utf-8")
+    for command in (["run"], ["plot", "-o", str(tmp_path / "x.png")], ["compare", "--seeds", "0"]):
+        result = invoke(*command, "behaviors/fsm.yaml", "--world", str(world), "--duration", "1")
+        assert result.exit_code == 2, command
+        assert "choose a larger cell size" in result.output
+    ok = invoke(
+        "run", "behaviors/fsm.yaml", "--world", str(world), "--duration", "1", "--cell", "0.05"
+    )
+    assert ok.exit_code == 0
