@@ -422,7 +422,8 @@ def schema(kind) -> None:
 
 @main.command(
     help="Draw a run: its path coloured by state or leaf (default), the coverage heat map "
-    "and curve, or a timeline of the active state or leaf. Writes PNG or SVG." + _example("plot")
+    "and curve, or a timeline of the active state or leaf. Writes PNG or SVG. FILE may also "
+    "be a JSONL trace written by 'run --trace-out'." + _example("plot")
 )
 @click.argument("file", type=click.Path(dir_okay=False))
 @_run_options
@@ -462,19 +463,37 @@ def plot(
     output = output or f"{Path(file).stem}-{kind}.png"
     if not output.lower().endswith(plotting.FORMATS):
         raise click.BadParameter("must end in .png or .svg", param_hint="--output")
-    prepared = _prepare(file, overrides, world)
-    _check_cell(prepared, cell)
-    data = plotting.record(
-        prepared,
-        simulate=_simulate,
-        duration=duration,
-        seed=seed,
-        cell=cell,
-        checkpoints=checkpoints,
-        window=span,
-        track_first=kind == "coverage",
-        zoom=zoom,
-    )
+    if file.endswith(".jsonl"):  # a trace written by 'run --trace-out'
+        try:
+            data = plotting.from_trace(
+                file,
+                world=world,
+                cell=cell,
+                checkpoints=checkpoints,
+                window=span,
+                track_first=kind == "coverage",
+                zoom=zoom,
+            )
+        except OSError as exc:
+            click.echo(f"{file}:0:0: cannot read file: {exc.strerror or exc}", err=True)
+            sys.exit(1)
+        except (ValueError, KeyError, TypeError) as exc:
+            click.echo(str(exc) if str(exc).startswith(file) else f"{file}:1:1: {exc}", err=True)
+            sys.exit(1)
+    else:
+        prepared = _prepare(file, overrides, world)
+        _check_cell(prepared, cell)
+        data = plotting.record(
+            prepared,
+            simulate=_simulate,
+            duration=duration,
+            seed=seed,
+            cell=cell,
+            checkpoints=checkpoints,
+            window=span,
+            track_first=kind == "coverage",
+            zoom=zoom,
+        )
     try:
         plotting.draw(kind, data, output)
     except OSError as exc:

@@ -182,3 +182,25 @@ def test_compare_plot(tmp_path):
     curves = {"a": [[0, 10, 20], [0, 12, 25]], "b": [[0, 5, 9]]}
     plotting.draw_compare(curves, str(out))
     assert png_size(out) == (9 * plotting.DPI, 5 * plotting.DPI)
+
+
+def test_plot_a_jsonl_trace(tmp_path):
+    trace = tmp_path / "run.jsonl"
+    ran = invoke("run", "behaviors/bt.yaml", "--duration", "20", "--seed", "1", "--json",
+                 "--trace-out", str(trace))  # fmt: skip
+    import json
+
+    expected = json.loads(ran.stdout)["coverage"]["percent"]
+    data = plotting.from_trace(str(trace))
+    assert data.coverage["percent"] == expected  # the same poses, the same cells
+    assert data.names[data.active[0]] == "root/node1/MoveForward"
+    for kind in plotting.KINDS:
+        out = tmp_path / f"{kind}.png"
+        result = invoke("plot", str(trace), "--kind", kind, "-o", str(out))
+        assert result.exit_code == 0, result.output
+        assert png_size(out)[0] > 0
+    bad = tmp_path / "bad.jsonl"
+    bad.write_text('{"x": 1}\n', encoding="utf-8")
+    result = invoke("plot", str(bad), "-o", str(tmp_path / "x.png"))
+    assert result.exit_code == 1
+    assert f"{bad}:1:1: not a roombactl JSONL trace" in result.output

@@ -471,3 +471,71 @@ def record(
     data = PlotData.from_run(result, recorder, prepared.world, radius, tracker, window)
     data.zoom = zoom
     return data
+
+
+def from_trace(
+    path: str,
+    *,
+    world=None,
+    radius: float = 0.17,
+    cell: float = 0.01,
+    checkpoints=(),
+    window: tuple[float, float] | None = None,
+    track_first: bool = True,
+    zoom: bool | None = None,
+) -> PlotData:
+    """A JSONL trace written by ``run --trace-out``, ready to draw. The trace names its
+    world but not the robot's radius: ``radius`` is the lab's unless given. Raises
+    ValueError (located) for a file that is not a trace."""
+    from engine.errors import BehaviorFileError, UsageError
+
+    from ..coverage import CoverageGrid, CoverageTracker
+    from ..world import load_world
+    from .files import read_jsonl
+    from .table import replay_jsonl
+
+    header, rows = read_jsonl(path)
+    recorder = PathRecorder()
+    replay_jsonl(header, rows, recorder)
+    ref = world if world is not None else header.get("world") or None
+    try:
+        room = load_world(ref, radius=radius, from_option=world is not None)
+    except (BehaviorFileError, UsageError) as exc:
+        raise ValueError(
+            f"{path}:1:1: cannot find the trace's world {ref!r} ({exc}); give it with --world"
+        ) from None
+    n = len(recorder.x)
+    if n == 0:
+        raise ValueError(f"{path}:2:1: the trace has no steps")
+    dt = float(header.get("dt", 1 / 60))
+    names = list(header["names"])
+    seen = set(np.frombuffer(recorder.active, dtype=np.int32).tolist())
+    is_leaf = [header.get("kind") == "fsm" or i in seen for i in range(len(names))]
+    grid = CoverageGrid.for_world(room, radius, cell, track_first=track_first)
+    tracker = CoverageTracker(grid, dt, checkpoints)
+    tracker.feed(recorder.x, recorder.y)
+    coverage = tracker.finish(n)
+    pose = np.frombuffer(recorder.x, dtype=float), np.frombuffer(recorder.y, dtype=float)
+    theta = np.frombuffer(recorder.theta, dtype=float)
+    return PlotData(
+        behavior=str(header.get("behavior", path)),
+        seed=int(header.get("seed", 0)),
+        dt=dt,
+        names=names,
+        is_leaf=is_leaf,
+        world=room,
+        radius=radius,
+        # the trace holds start-of-step poses only: the last one stands for the end
+        x=np.append(pose[0], pose[0][-1]),
+        y=np.append(pose[1], pose[1][-1]),
+        theta=np.append(theta, theta[-1]),
+        active=np.frombuffer(recorder.active, dtype=np.int32).copy(),
+        bumper=np.frombuffer(recorder.bumper, dtype=np.int8).astype(bool),
+        duration=n * dt,
+        coverage=coverage,
+        first=None if grid.first is None else grid.first.copy(),
+        floor=grid.floor,
+        cell=cell,
+        window=window,
+        zoom=zoom,
+    )
