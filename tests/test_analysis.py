@@ -372,7 +372,7 @@ def test_outcome_inference_rules(write):
     - {type: repeat, name: rep, n: -1, child: Back}
     - {type: retry, name: ret, n: 2, child: Go}
     - {type: reactive_sequence, name: rs, children: [Back, Spin]}
-    - {type: condition, name: always, when: 't >= 0'}
+    - {type: condition, name: always, when: true}
 """,
     )
     assert got["Go"] == {S, F, R} and got["Back"] == {S, R} and got["Spin"] == {R}
