@@ -160,3 +160,17 @@ def test_cli_prints_no_progress_off_a_terminal():
     assert result.stderr == ""
     result = CliRunner().invoke(main, ["run", "behaviors/fsm.yaml", "--duration", "5"])
     assert result.stderr == ""
+
+
+def test_live_view_colours_and_counts_match_the_summary():
+    from sim.observe.palette import OKABE_ITO
+
+    prepared = prepare("behaviors/bt.yaml")
+    console = Console(file=io.StringIO(), width=80, height=24, force_terminal=True)
+    view = LiveView(prepared.world, 0.17, speed=1e6, duration=30, console=console)
+    with view:
+        result = run(prepared, duration=30, seed=1, sinks=[view], hook=view.hook, record_poses=True)
+    assert view.colors["root/node1/MoveForward"] == OKABE_ITO[0]  # as in the pictures
+    assert "root" not in view.colors  # composites are never active
+    assert view._transitions == result.transitions
+    assert view._bumps == result.bumps

@@ -307,6 +307,7 @@ class LiveView(Sink):
         self._transitions = 0
         self._bumps = 0
         self._prev_bumper = False
+        self._prev_active = -1
         self._next_frame = 0.0
         self._wall0: float | None = None
         self.frames = 0
@@ -326,11 +327,14 @@ class LiveView(Sink):
         self._cap, self._n = cap, 0  # ring buffer of trail points, _n written so far
 
     def step(self, k, x, y, theta, v, w, bumper, active, events) -> None:
-        n_events = 0
         for e in events:
-            label = self.labels[e]
-            self._recent.append((k, f"{k * self.dt:6.2f} {label}"))
-            n_events += 1
+            self._recent.append((k, f"{k * self.dt:6.2f} {self.labels[e]}"))
+        # Counted as the run summary counts them: FSM transitions fired, BT leaf changes.
+        if self.info.kind == "fsm":
+            n_events = len(events)
+        else:
+            n_events = int(k > 0 and active != self._prev_active)
+        self._prev_active = active
         rising = bool(bumper) and not self._prev_bumper
         self._prev_bumper = bool(bumper)
         self._block.append((k, x, y, theta, v, w, bool(bumper), active, n_events, rising))

@@ -25,13 +25,23 @@ def short_name(name: str) -> str:
     return name.rsplit("/", 1)[-1]
 
 
+def leaves(names) -> list[bool]:
+    """Which names can be active: for a BT, the tree paths that no other path extends
+    (composites are never active); every FSM state."""
+    prefixes = {name.rsplit("/", 1)[0] for name in names if "/" in name}
+    return [name not in prefixes for name in names]
+
+
 def state_colors(names, is_leaf=None) -> dict[str, str]:
     """Colour of every name that can be active (full names as keys), by order of first
     appearance of its short name."""
+    names = list(names)
+    if is_leaf is None:
+        is_leaf = leaves(names)
     order: dict[str, int] = {}
     out: dict[str, str] = {}
     for i, name in enumerate(names):
-        if is_leaf is not None and not is_leaf[i]:
+        if not is_leaf[i]:
             continue
         key = short_name(name)
         index = order.setdefault(key, len(order))
