@@ -21,7 +21,7 @@ WALL_SENSOR_RANGE = 0.3  # metres, from the robot's right side
 GRID_CELL = 0.02  # metres: the contact broad phase overshoots its range by at most a cell
 SENSE_CELL = 0.05  # the wall sensor's reach is 0.47 m: coarser cells do
 SIDE_SENSORS = frozenset({"bumper_left", "bumper_right", "wall_distance"})
-WORLDS_DIR = Path(__file__).resolve().parent.parent / "behaviors" / "worlds"
+WORLDS_DIR = Path(__file__).resolve().parent / "worlds"  # package data: works installed
 LAB_START = (3.2, 2.4, 0.0)
 
 
