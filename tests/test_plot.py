@@ -108,11 +108,14 @@ def test_window_draws_only_that_span(tmp_path):
     plt.close(fig)
 
 
-def test_window_past_the_duration_lengthens_the_run(tmp_path):
+def test_without_a_duration_the_run_ends_with_the_window(tmp_path):
     out = tmp_path / "late.png"
     result = invoke("plot", "behaviors/fsm.yaml", "--window", "70:80", "-o", str(out))
     assert result.exit_code == 0
     assert png_size(out)[0] > 0
+    data = plotting.record(prepare("behaviors/fsm.yaml"), simulate=run, window=(70.0, 80.0))
+    assert data.duration == 80.0  # past the file's 60 s, and the title's figures are at 80 s
+    assert data.span() == (4200, 4800)
 
 
 def test_world_with_obstacles_and_bumps_are_drawn(tmp_path):
