@@ -207,3 +207,10 @@ def test_plot_a_jsonl_trace(tmp_path):
     result = invoke("plot", str(bad), "-o", str(tmp_path / "x.png"))
     assert result.exit_code == 1
     assert f"{bad}:1:1: not a roombactl JSONL trace" in result.output
+
+
+def test_many_states_get_distinct_colours():
+    names = [f"S{i}" for i in range(14)]
+    colors = state_colors(names)
+    assert len(set(colors.values())) == 14
+    assert "#000000" not in colors.values()  # black is the robot's and the bumps'

@@ -4,7 +4,9 @@ view, so that a state or leaf has the same colour everywhere."""
 from __future__ import annotations
 
 # Okabe-Ito, reordered so that the first four (the lab's four states) contrast best on
-# white and on a dark terminal; yellow comes late because it is faint on white.
+# white and on a dark terminal; yellow comes late because it is faint on white. Black is
+# left out: the pictures use it for the robot and the bumps. Behaviors with more than
+# seven states or leaves go on with Paul Tol's "muted" scheme, also colourblind-safe.
 OKABE_ITO = (
     "#0072B2",  # blue
     "#E69F00",  # orange
@@ -13,8 +15,9 @@ OKABE_ITO = (
     "#CC79A7",  # reddish purple
     "#56B4E9",  # sky blue
     "#F0E442",  # yellow
-    "#000000",  # black
 )
+TOL_MUTED = ("#332288", "#882255", "#999933", "#44AA99", "#CC6677", "#DDCC77", "#117733")
+PALETTE = OKABE_ITO + TOL_MUTED
 BUMP_COLOR = "#D55E00"
 NEUTRAL = "#999999"
 
@@ -45,5 +48,5 @@ def state_colors(names, is_leaf=None) -> dict[str, str]:
             continue
         key = short_name(name)
         index = order.setdefault(key, len(order))
-        out[name] = OKABE_ITO[index % len(OKABE_ITO)]
+        out[name] = PALETTE[index % len(PALETTE)]
     return out

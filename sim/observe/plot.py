@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .palette import NEUTRAL, OKABE_ITO, short_name, state_colors
+from .palette import NEUTRAL, PALETTE, short_name, state_colors
 from .records import Sink, TraceInfo
 
 KINDS = ("path", "coverage", "timeline")
@@ -209,7 +209,7 @@ def _turn(ax, x, y, start, end, rho, color) -> None:
             "",
             xy=(x + rho * math.cos(a[-1]), y + rho * math.sin(a[-1])),
             xytext=(x + rho * math.cos(a[-4]), y + rho * math.sin(a[-4])),
-            arrowprops={"arrowstyle": "-|>", "color": color, "lw": 1.5, "mutation_scale": 14},
+            arrowprops={"arrowstyle": "-|>", "color": color, "lw": 1.5, "mutation_scale": 10},
             zorder=5,
         )
 
@@ -235,7 +235,7 @@ def draw_path(data: PlotData, fig) -> None:
             seen.append(name)
         if (e - s) * data.dt >= STILL_TIME and np.hypot(np.diff(px), np.diff(py)).sum() < STILL:
             # Turning on the spot draws no line: an arc arrow shows the turn instead.
-            _turn(ax, px[0], py[0], data.theta[a], data.theta[b], 0.75 * data.radius, color)
+            _turn(ax, px[0], py[0], data.theta[a], data.theta[b], 0.6 * data.radius, color)
             still_names.add(name)
             continue
         segs = np.stack([np.column_stack([px[:-1], py[:-1]]), np.column_stack([px[1:], py[1:]])], 1)
@@ -319,10 +319,10 @@ def draw_coverage(data: PlotData, fig) -> None:
     ax.set_title(f"swept floor: {data.coverage['percent']:.1f} %", fontsize=11)
     over = data.coverage.get("over_time") or []
     ts = np.arange(len(over))
-    curve.plot(ts, over, color=OKABE_ITO[0], lw=2)
+    curve.plot(ts, over, color=PALETTE[0], lw=2)
     for key, value in (data.coverage.get("checkpoints") or {}).items():
         if value is not None:
-            curve.scatter([float(key)], [value], color=OKABE_ITO[2], zorder=5, s=25)
+            curve.scatter([float(key)], [value], color=PALETTE[2], zorder=5, s=25)
             curve.annotate(
                 f"{value:.1f} % at {key} s",
                 (float(key), value),
@@ -426,7 +426,7 @@ def draw_compare(curves: dict[str, np.ndarray], output: str, title: str = "") ->
             if runs.size == 0:
                 continue
             ts = np.arange(runs.shape[1])
-            color = OKABE_ITO[i % len(OKABE_ITO)]
+            color = PALETTE[i % len(PALETTE)]
             ax.fill_between(ts, runs.min(axis=0), runs.max(axis=0), color=color, alpha=0.2, lw=0)
             n = runs.shape[0]
             ax.plot(ts, runs.mean(axis=0), color=color, lw=2, label=f"{label} (mean of {n})")
