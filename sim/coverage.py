@@ -9,8 +9,9 @@ obstacles or a non-rectangular room says so through ``world.floor_mask(xs, ys)``
 Cost: poses are buffered and marked once per simulated second (and at checkpoints), a
 whole batch at a time. Each pose's disc is a set of row intervals; all intervals of a batch
 go into one difference array over the batch's bounding window, and one cumulative sum
-turns it into the swept cells. That is a dozen numpy calls per second of simulated time
-instead of one window per step.
+turns it into the swept cells. That is a few dozen numpy calls per second of simulated
+time instead of one window per step, and fewer for a batch whose reach is all swept already
+(most of them late in a run), which stops after one look at its bounding window.
 """
 
 from __future__ import annotations
@@ -237,7 +238,10 @@ def parse_checkpoints(text: str | None) -> list[float]:
         part = part.strip()
         if not part:
             continue
-        value = float(part)
+        try:
+            value = float(part)
+        except ValueError:
+            raise ValueError(f"checkpoint {part!r} is not a number of seconds") from None
         if not (value >= 0 and math.isfinite(value)):
             raise ValueError(f"checkpoint {part!r} must be a non-negative number of seconds")
         out.append(value)
