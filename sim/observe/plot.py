@@ -21,7 +21,7 @@ KINDS = ("path", "coverage", "timeline")
 FORMATS = (".png", ".svg")
 DPI = 150
 STILL = 0.01  # metres: a stretch of one state that travels less ...
-STILL_TIME = 0.2  # seconds: ... while lasting longer is drawn as a marker (turning on the spot)
+STILL_TIME = 0.2  # seconds: ... while lasting longer is drawn as a turn on the spot (an arc)
 
 
 class PathRecorder(Sink):
