@@ -289,3 +289,20 @@ def test_a_grid_too_large_is_a_usage_error(tmp_path):
         "run", "behaviors/fsm.yaml", "--world", str(world), "--duration", "1", "--cell", "0.05"
     )
     assert ok.exit_code == 0
+
+
+def test_background_worker_gives_the_in_process_figures():
+    from sim.api import prepare, run
+    from sim.coverage import tracker_for
+    from sim.coverage_worker import BackgroundCoverage
+
+    prepared = prepare("behaviors/fsm.yaml")
+    summaries = []
+    for tracker in (
+        tracker_for(prepared, cell=0.01, checkpoints=[30, 90]),
+        BackgroundCoverage(prepared, cell=0.01, checkpoints=[30, 90]),
+    ):
+        result = run(prepared, duration=120, seed=3, hook=tracker, record_poses=True)
+        summaries.append(tracker.attach(result))
+    assert summaries[0] == summaries[1]
+    assert summaries[0]["checkpoints"]["30"] < summaries[0]["percent"]

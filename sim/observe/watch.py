@@ -11,7 +11,8 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from ..coverage import DEFAULT_CELL, tracker_for
+from ..coverage import DEFAULT_CELL
+from ..coverage_worker import coverage_hook
 from ..diagnostics import chain_hooks as chain
 from .progress import RunProgress, on_terminal
 
@@ -30,8 +31,14 @@ class Watch:
         progress: bool = True,
         console=None,
     ) -> None:
+        # The live view draws the swept floor from the tracker's grid, so it needs the
+        # tracker here; otherwise coverage can be measured on a spare core.
         self.coverage = (
-            tracker_for(prepared, cell=cell, checkpoints=checkpoints) if coverage else None
+            coverage_hook(
+                prepared, cell=cell, checkpoints=checkpoints, background=False if live else None
+            )
+            if coverage
+            else None
         )
         self.view = None
         self.progress = None

@@ -1,0 +1,95 @@
+"""Floor coverage on the second core: the simulation loop only ships its poses.
+
+Coverage costs about as much per step as the simulation itself (it marks a robot-sized
+disc of 1 cm cells per step). On a machine with a spare core, a forked worker process runs
+the very same CoverageTracker while the loop goes on; the result is identical, the loop
+pays only for buffering poses and one pipe write every few simulated seconds.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import signal
+from array import array
+from collections.abc import Sequence
+
+from .coverage import CoverageTracker, tracker_for
+
+BATCH_STEPS = 1200  # poses per message: 20 s of simulated time at the lab's dt
+
+
+def background_available() -> bool:
+    """A spare core and fork() (which shares the prepared run without pickling it)."""
+    return (os.cpu_count() or 1) > 1 and "fork" in multiprocessing.get_all_start_methods()
+
+
+def _serve(conn, prepared, cell: float, checkpoints: Sequence[float]) -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+    tracker = tracker_for(prepared, cell=cell, checkpoints=checkpoints)
+    while True:
+        xs = conn.recv_bytes()
+        if not xs:
+            break
+        ys = conn.recv_bytes()
+        a, b = array("d"), array("d")
+        a.frombytes(xs)
+        b.frombytes(ys)
+        tracker.feed(a, b)
+    steps = conn.recv()
+    conn.send(tracker.finish(steps))
+    conn.close()
+
+
+class BackgroundCoverage:
+    """Drop-in for CoverageTracker as a block hook (``__call__``, ``finish``, ``attach``)."""
+
+    def __init__(self, prepared, *, cell: float, checkpoints: Sequence[float] = ()) -> None:
+        context = multiprocessing.get_context("fork")
+        self._conn, child = context.Pipe()
+        self._process = context.Process(
+            target=_serve, args=(child, prepared, cell, list(checkpoints)), daemon=True
+        )
+        self._process.start()
+        child.close()
+        self._xs, self._ys = array("d"), array("d")
+        self._summary: dict | None = None
+
+    def __call__(self, state) -> None:
+        self._xs.extend(state.px)
+        self._ys.extend(state.py)
+        if len(self._xs) >= BATCH_STEPS:
+            self._ship()
+
+    def _ship(self) -> None:
+        if self._xs:
+            self._conn.send_bytes(self._xs.tobytes())
+            self._conn.send_bytes(self._ys.tobytes())
+            self._xs, self._ys = array("d"), array("d")
+
+    def finish(self, steps: int | None = None) -> dict:
+        if self._summary is None:
+            self._ship()
+            self._conn.send_bytes(b"")
+            self._conn.send(steps)
+            self._summary = self._conn.recv()
+            self._conn.close()
+            self._process.join()
+        return self._summary
+
+    def attach(self, result) -> dict:
+        summary = self.finish(result.steps)
+        result.extras["coverage"] = summary
+        return summary
+
+
+def coverage_hook(
+    prepared, *, cell: float, checkpoints: Sequence[float] = (), background: bool | None = None
+) -> CoverageTracker | BackgroundCoverage:
+    """The coverage hook for a run: in a worker process when one can help (``None``: when
+    there is a spare core), else in the simulation's own process."""
+    if background is None:
+        background = background_available()
+    if background:
+        return BackgroundCoverage(prepared, cell=cell, checkpoints=checkpoints)
+    return tracker_for(prepared, cell=cell, checkpoints=checkpoints)
