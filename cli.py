@@ -122,7 +122,7 @@ def _coverage_options(f):
 
 
 def _check_cell(prepared, cell) -> None:
-    from sim.coverage import check_size
+    from sim.coverage_options import check_size
 
     world = prepared.world
     try:
@@ -132,7 +132,7 @@ def _check_cell(prepared, cell) -> None:
 
 
 def _checkpoints(text):
-    from sim.coverage import parse_checkpoints
+    from sim.coverage_options import parse_checkpoints
 
     try:
         return parse_checkpoints(text)

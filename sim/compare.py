@@ -14,7 +14,7 @@ import signal
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
-from .coverage import DEFAULT_CELL
+from .coverage_options import DEFAULT_CELL
 
 
 def parse_seeds(text: str) -> list[int]:

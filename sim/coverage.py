@@ -22,26 +22,11 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-DEFAULT_CELL = 0.01
+from .coverage_options import DEFAULT_CELL, check_size
 
 # floor_mask(xs, ys) -> bool array, True where the point is free floor. xs and ys are
 # broadcastable arrays of cell centres (xs of shape (1, nx), ys of shape (ny, 1)).
 FloorMask = Callable[[np.ndarray, np.ndarray], np.ndarray]
-
-
-MAX_CELLS = 50_000_000  # with its margin; about 150 MB of masks
-
-
-def check_size(width: float, height: float, radius: float, cell: float) -> None:
-    """Raise ValueError (saying what to do) if the grid would be too large to keep."""
-    nx = math.ceil(width / cell - 0.5 - 1e-9)
-    ny = math.ceil(height / cell - 0.5 - 1e-9)
-    m = math.ceil(2 * radius / cell) + 3
-    if (nx + 2 * m) * (ny + 2 * m) > MAX_CELLS:
-        raise ValueError(
-            f"a {width:g} m x {height:g} m room in {cell:g} m cells is {nx} x {ny} cells, "
-            "too many to keep: choose a larger cell size"
-        )
 
 
 class CoverageGrid:
@@ -227,25 +212,6 @@ class CoverageGrid:
             if self._first is not None:
                 self._first[j0 : j0 + height, i0 : i0 + width][new] = stamp
         return count
-
-
-def parse_checkpoints(text: str | None) -> list[float]:
-    """``"60,300,600"`` -> [60.0, 300.0, 600.0]; raises ValueError on anything else."""
-    if not text:
-        return []
-    out: list[float] = []
-    for part in text.split(","):
-        part = part.strip()
-        if not part:
-            continue
-        try:
-            value = float(part)
-        except ValueError:
-            raise ValueError(f"checkpoint {part!r} is not a number of seconds") from None
-        if not (value >= 0 and math.isfinite(value)):
-            raise ValueError(f"checkpoint {part!r} must be a non-negative number of seconds")
-        out.append(value)
-    return sorted(set(out))
 
 
 def _key(seconds: float) -> str:

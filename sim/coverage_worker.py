@@ -13,8 +13,10 @@ import os
 import signal
 from array import array
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
-from .coverage import CoverageTracker, tracker_for
+if TYPE_CHECKING:
+    from .coverage import CoverageTracker
 
 BATCH_STEPS = 1200  # poses per message: 20 s of simulated time at the lab's dt
 
@@ -26,6 +28,8 @@ def background_available() -> bool:
 
 def _serve(conn, prepared, cell: float, checkpoints: Sequence[float]) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+    from .coverage import tracker_for  # numpy: imported here, in the worker only
+
     tracker = tracker_for(prepared, cell=cell, checkpoints=checkpoints)
     while True:
         xs = conn.recv_bytes()
@@ -92,4 +96,6 @@ def coverage_hook(
         background = background_available()
     if background:
         return BackgroundCoverage(prepared, cell=cell, checkpoints=checkpoints)
+    from .coverage import tracker_for
+
     return tracker_for(prepared, cell=cell, checkpoints=checkpoints)

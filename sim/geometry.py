@@ -22,8 +22,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import numpy as np
+if TYPE_CHECKING:
+    import numpy as np
+
 
 EDGE_X, EDGE_Y, SEGMENT, DISC = 0, 1, 2, 3
 
@@ -64,6 +67,8 @@ class Circle:
 
     def contains(self, xs, ys) -> np.ndarray:
         """Vectorised: True where a point lies inside (or on) the circle."""
+        import numpy as np
+
         return (np.asarray(xs) - self.x) ** 2 + (np.asarray(ys) - self.y) ** 2 <= self.radius**2
 
     def bbox(self) -> tuple[float, float, float, float]:
@@ -184,6 +189,8 @@ def self_crossing(points) -> tuple[int, int] | None:
 
 def points_in_polygon(points, xs, ys) -> np.ndarray:
     """Vectorised even-odd test; points on an edge may fall either way."""
+    import numpy as np
+
     xs = np.asarray(xs, dtype=float)
     ys = np.asarray(ys, dtype=float)
     inside = np.zeros(np.broadcast(xs, ys).shape, dtype=bool)
@@ -200,6 +207,8 @@ def points_in_polygon(points, xs, ys) -> np.ndarray:
 
 
 def point_in_polygon(points, x: float, y: float) -> bool:
+    import numpy as np
+
     return bool(points_in_polygon(points, np.array([x]), np.array([y]))[0])
 
 
@@ -462,6 +471,8 @@ class Grid:
 
     @classmethod
     def build(cls, prims, bounds, cell: float, reach: float) -> Grid:
+        import numpy as np
+
         x0, y0, _, nx, ny = cls.layout(bounds, cell)
         # A primitive belongs to a cell when it is within reach of the cell's centre plus
         # half the cell's diagonal: conservative, so no contact is ever missed.
@@ -506,6 +517,8 @@ def _prim_bbox(p: tuple) -> tuple[float, float, float, float]:
 
 def _distances(p: tuple, gx: np.ndarray, gy: np.ndarray) -> np.ndarray:
     """Vectorised ``primitive_distance`` over arrays of points."""
+    import numpy as np
+
     kind = p[0]
     if kind == DISC:
         return np.maximum(0.0, np.hypot(gx - p[1], gy - p[2]) - p[3])

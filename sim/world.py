@@ -11,11 +11,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
-
-import numpy as np
+from typing import TYPE_CHECKING, Any
 
 from . import geometry as geo
+
+if TYPE_CHECKING:
+    import numpy as np
 
 WALL_SENSOR_RANGE = 0.3  # metres, from the robot's right side
 GRID_CELL = 0.02  # metres: the contact broad phase overshoots its range by at most a cell
@@ -62,6 +63,8 @@ class World:
     def floor_mask(self, xs, ys) -> np.ndarray:
         """Vectorised: True where (xs, ys) is free floor, inside the room and outside
         every obstacle."""
+        import numpy as np
+
         xs = np.asarray(xs, dtype=float)
         ys = np.asarray(ys, dtype=float)
         mask = geo.points_in_polygon(self.outline, xs, ys)
@@ -70,6 +73,8 @@ class World:
         return mask
 
     def floor_area(self, cell: float = 0.01) -> float:
+        import numpy as np
+
         x0, y0, x1, y1 = self.bounds
         xs = np.arange(x0 + cell / 2, x1, cell)
         ys = np.arange(y0 + cell / 2, y1, cell)

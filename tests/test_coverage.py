@@ -17,7 +17,8 @@ from click.testing import CliRunner
 
 from cli import main
 from sim.api import prepare, run
-from sim.coverage import CoverageGrid, CoverageTracker, parse_checkpoints, tracker_for
+from sim.coverage import CoverageGrid, CoverageTracker, tracker_for
+from sim.coverage_options import parse_checkpoints
 
 
 def brute_cleaned(width, height, radius, cell, xs, ys):

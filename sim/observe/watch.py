@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from ..coverage import DEFAULT_CELL
+from ..coverage_options import DEFAULT_CELL
 from ..coverage_worker import coverage_hook
 from ..diagnostics import chain_hooks as chain
 from .progress import RunProgress, on_terminal
