@@ -391,6 +391,18 @@ class _Renamer(ast.NodeTransformer):
         return node
 
 
+def constant_number(
+    value: str | float | bool, constants: dict[str, float] | None = None, where: str = "here"
+) -> float:
+    """A finite number from a number or an expression over constants (no sensors, no time,
+    no draws): the form every robot, sim and world setting takes."""
+    scope = Scope(constants=constants or {}, allow_draws=False, where=where)
+    expr = compile_expr(value, scope, expect=NUMBER)
+    if expr.constant is None or not math.isfinite(expr.constant):
+        raise ExpressionError(f"must be a finite number, got {expr.text}")
+    return float(expr.constant)
+
+
 def function_local(name: str) -> str:
     """The local name a library function is bound to inside generated code."""
     return f"fn_{name}"

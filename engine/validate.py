@@ -14,7 +14,14 @@ from pydantic import BaseModel, Discriminator, Tag, TypeAdapter, ValidationError
 
 from . import ir
 from .errors import BehaviorFileError, Diagnostic, UsageError
-from .expressions import ExpressionError, Scope, compile_expr, evaluate_constants, suggest
+from .expressions import (
+    ExpressionError,
+    Scope,
+    compile_expr,
+    constant_number,
+    evaluate_constants,
+    suggest,
+)
 from .library import (
     BOOL,
     CONSTANTS,
@@ -288,16 +295,10 @@ class _Checker:
 
     def number(self, value: Any, path: PathKey, constants: dict[str, float]) -> float | None:
         try:
-            expr = compile_expr(
-                value, Scope(constants=constants, allow_draws=False, where="here"), expect=NUMBER
-            )
+            return constant_number(value, constants)
         except ExpressionError as exc:
             self.error(path, str(exc))
             return None
-        if expr.constant is None or not math.isfinite(expr.constant):
-            self.error(path, f"must be a finite number, got {expr.text}")
-            return None
-        return float(expr.constant)
 
     def positive(self, value: Any, path: PathKey, constants: dict[str, float]) -> float:
         number = self.number(value, path, constants)

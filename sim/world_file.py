@@ -4,7 +4,6 @@ once as ``FILE:LINE:COL: path: message``."""
 
 from __future__ import annotations
 
-import math
 import re
 from dataclasses import replace
 from pathlib import Path
@@ -13,8 +12,7 @@ from typing import Any
 from pydantic import BaseModel, ValidationError
 
 from engine.errors import BehaviorFileError, Diagnostic
-from engine.expressions import ExpressionError, Scope, compile_expr, suggest
-from engine.library import NUMBER
+from engine.expressions import ExpressionError, constant_number, suggest
 from engine.loader import PathKey, SourceMap, load_file
 from engine.validate import pydantic_diagnostics
 
@@ -85,19 +83,14 @@ class _Checker:
 
     def number(self, value: Any, path: PathKey, *, positive: bool = False) -> float | None:
         try:
-            expr = compile_expr(
-                value, Scope(allow_draws=False, where="in a world file"), expect=NUMBER
-            )
+            number = constant_number(value, where="in a world file")
         except ExpressionError as exc:
             self.error(path, str(exc))
             return None
-        if expr.constant is None or not math.isfinite(expr.constant):
-            self.error(path, f"must be a finite number, got {expr.text}")
+        if positive and number <= 0:
+            self.error(path, f"must be greater than 0, got {number:g}")
             return None
-        if positive and expr.constant <= 0:
-            self.error(path, f"must be greater than 0, got {expr.constant:g}")
-            return None
-        return float(expr.constant)
+        return number
 
     def points(self, raw, path: PathKey) -> list[geo.Point] | None:
         out = []
