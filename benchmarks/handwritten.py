@@ -5,6 +5,8 @@ the way a careful programmer would write them without any framework.
 They import nothing from the project, so that run as a script they measure a bare Python
 process. Each returns ``(x, y, theta, bumps)`` after ``steps`` steps, which the benchmark
 compares with the engine's final pose to show that both computed the same trajectory.
+The simulator step is written out inside each loop on purpose: a hand-written baseline
+calls no helper per step, so sharing that code would make the baseline slower.
 
     python benchmarks/handwritten.py fsm 1200000 [--seed N]
 """
