@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../docs/schema/fsm.schema.json
 # Lane-by-lane (boustrophedon) cleaning with odometry: drive a straight lane holding the
 # heading until the bumper, back off, turn towards the next lane, shift one lane width,
 # turn back and drive the next lane the other way. A shift blocked by something small

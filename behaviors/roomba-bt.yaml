@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../docs/schema/bt.schema.json
 # A Roomba-style cleaner as a behavior tree. It spirals out from the start until its
 # first bump, then works in rounds (CYCLE s): wall following with the right-side wall
 # sensor (FOLLOW_TIME s), then criss-crossing the room in straight lines. On a bump it

@@ -70,14 +70,17 @@ def test_shipped_behaviors_match_their_schema(path):
     assert errors(data["kind"], data) == []
 
 
-@pytest.mark.parametrize("path", BEHAVIORS[:-1], ids=[Path(p).name for p in BEHAVIORS[:-1]])
+SHIPPED = BEHAVIORS[:-1]
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=[Path(p).name for p in SHIPPED])
 def test_modelines_point_at_the_schema_of_their_kind(path):
     path = Path(path)
     text = path.read_text(encoding="utf-8")
     kind = yaml.safe_load(text).get("kind")
     found = re.findall(r"^# yaml-language-server: \$schema=(\S+)$", text, flags=re.M)
-    if path.name in ("fsm.yaml", "bt.yaml"):
-        assert text.splitlines()[0].startswith("# yaml-language-server: $schema=")
+    assert text.splitlines()[0].startswith("# yaml-language-server: $schema=")
+    assert len(found) == 1
     for target in found:
         assert (path.parent / target).resolve() == (SCHEMAS / f"{kind}.schema.json").resolve()
 
