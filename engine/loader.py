@@ -72,6 +72,7 @@ class _Builder:
         self.source = source
         self.count = 0
         self.scalars = yaml.constructor.SafeConstructor()
+        self.merged: dict[int, list[tuple[yaml.Node, yaml.Node]]] = {}  # by id(node)
 
     def fail(self, node: yaml.Node | None, message: str) -> BehaviorFileError:
         line, col = _mark(node) if node is not None else (1, 1)
@@ -113,7 +114,25 @@ class _Builder:
         return out
 
     def _merged_pairs(self, node: yaml.MappingNode) -> list[tuple[yaml.Node, yaml.Node]]:
-        """Expand ``<<: *anchor`` merge keys; explicit keys win over merged ones."""
+        """Expand ``<<: *anchor`` merge keys; explicit keys win over merged ones.
+
+        Memoised per node and charged to the node budget: shared anchors merged into each
+        other would otherwise expand exponentially (a merge-key alias bomb)."""
+        known = self.merged.get(id(node))
+        if known is not None:
+            return known
+        pairs = self._expand_merges(node)
+        self.count += len(pairs)
+        if self.count > MAX_NODES:
+            raise self.fail(
+                node,
+                f"document expands to more than {MAX_NODES} values "
+                "(an alias bomb?); refusing to load it",
+            )
+        self.merged[id(node)] = pairs
+        return pairs
+
+    def _expand_merges(self, node: yaml.MappingNode) -> list[tuple[yaml.Node, yaml.Node]]:
         own, merged = [], []
         for key_node, value_node in node.value:
             if key_node.tag == "tag:yaml.org,2002:merge":

@@ -49,6 +49,16 @@ def test_alias_bomb_is_refused():
     assert "alias bomb" in message
 
 
+def test_merge_key_bomb_stays_small():
+    """Shared anchors merged into each other are expanded once each, not exponentially."""
+    lines = ["a0: &a0 {k: 1}"]
+    for i in range(1, 30):
+        refs = ", ".join([f"*a{i - 1}"] * 10)
+        lines.append(f"a{i}: &a{i} {{<<: [{refs}]}}")
+    data = load_text("\n".join(lines) + "\n").data
+    assert data["a29"] == {"k": 1}
+
+
 @pytest.mark.parametrize("depth", [200, 20_000])
 def test_deep_nesting_is_refused(depth):
     message = only_error("a: " + "[" * depth + "]" * depth + "\n")
