@@ -159,12 +159,12 @@ def build_loop(
     ]
     # Range sensors read the start pose before the first tick (the bumper starts false).
     lines += ["    " + line for line in world.sensor_code(robot.radius, compiled.sensors_read)]
-    lines += ["    " + line for line in compiled.init]
+    # The initial state's on_enter may read `time` or fail like any tick: inside the try.
+    lines += [f"    {active} = -1", "    time_ = 0.0", f"    pa = {init_active}", "    try:"]
+    lines += ["        " + line for line in compiled.init]
     if compiled.kind == "fsm":
-        lines.append("    active = s")
-    lines.append(f"    pa = {init_active}")
+        lines.append("        active = s")
     lines += [
-        "    try:",
         f"        for b0 in range(0, steps, {block}):",
         f"            for k in range(b0, min(b0 + {block}, steps)):",
     ]

@@ -171,3 +171,25 @@ def test_condition_leaf(write):
     assert names(rows) == ["Long", "Long", "C", "C"]  # C fails, then succeeds from t = 0.033
     rows = trace_records(write(bt(tree % "selector", LEAVES)), duration=4 * DT)
     assert names(rows) == ["Long"] * 4  # a memory selector never looks back at C
+
+
+def test_timeout_counts_whole_ticks(write):
+    # 0.1 s at dt = 1/60 is 6 ticks; a float sum of dt would only cross 0.1 after 7.
+    tree = "  {type: selector, name: s, children: [{type: timeout, seconds: 0.1, child: Long}, Short]}\n"
+    rows = trace_records(write(bt(tree, LEAVES)), duration=12 * DT)
+    assert names(rows)[:7] == ["Long"] * 6 + ["Short"]  # 7th tick: timeout, selector goes on
+    assert names(rows)[7:10] == ["Short", "Short", "Long"]  # Short done: the tree restarts
+    result = run(write(bt(tree, LEAVES)), duration=12 * DT)
+    assert entries(result, "/Long") == 2  # halted by the timeout, entered afresh after
+
+
+def test_reactive_halt_reenters_with_fresh_timer_and_on_enter(write):
+    leaves = LEAVES + "  Counted: {on_enter: {speed: 'uniform(0, 1)'}, drive: {linear: speed}, success: t > 100}\n"
+    path = write(bt(REACTIVE.format(kind="reactive_sequence").replace("Long", "Counted"), leaves))
+    rows = trace_records(path, duration=12 * DT, seed=4)
+    import random
+
+    rng = random.Random(4)
+    first, second = rng.uniform(0, 1), rng.uniform(0, 1)
+    speeds = [r[5] for r in rows if r[8].endswith("Counted")]
+    assert speeds[0] == first and speeds[-1] == second  # halted, then entered afresh

@@ -118,3 +118,21 @@ def test_controller_runs_a_behavior_against_any_robot():
     assert controller.tick(robot) == "MoveForward" and robot.command == (0.5, 0.0)
     robot.bumper = True
     assert controller.tick(robot) == "GoBack" and robot.command == (-0.1, 0.0)
+
+
+def test_initial_on_enter_may_read_time_and_its_errors_are_reported(write):
+    import pytest
+
+    from engine.errors import SimulationError
+
+    reads_time = write(
+        "kind: fsm\nname: a\ninitial: A\nstates:\n  A:\n    on_enter: {t0: time}\n"
+        "    drive: {linear: t0, angular: 0}\n    transitions: [{when: time - t0 > 0.5, to: A}]\n"
+    )
+    result = run(reads_time, duration=2)
+    assert result.entries[0] == 4  # entered at the start, then every 0.5 s
+    fails = write(
+        "kind: fsm\nname: b\ninitial: A\nstates:\n  A:\n    on_enter: {k: sqrt(x - 10)}\n"
+    )
+    with pytest.raises(SimulationError, match=r"step 0\), in A: math domain error"):
+        run(fails, duration=1)

@@ -8,6 +8,8 @@ Flat `if` chains (never one nesting level per child) keep wide trees compilable.
 
 from __future__ import annotations
 
+import math
+
 from .. import ir
 from .base import (
     FAILURE,
@@ -51,7 +53,7 @@ class _TreeCompiler:
             elif n.type in ("repeat", "retry"):
                 out(f"n{n.index} = 0")
             elif n.type == "timeout":
-                out(f"d{n.index} = 0.0")
+                out(f"d{n.index} = 0")
 
     # -- leaves ----------------------------------------------------------------------------
     def _action(self, out: Writer, node: ir.Node) -> None:
@@ -179,18 +181,21 @@ class _TreeCompiler:
             out(f"{n} = 0")
 
     def _timeout(self, out: Writer, node: ir.Node) -> None:
-        d = self.var(f"d{node.index}", "0.0")
-        with out.block(f"if {d} >= {node.seconds!r}:"):
+        """The child may stay RUNNING for ``seconds``, counted in whole ticks (a float sum
+        of dt would make 0.1 s last 7 ticks at dt = 1/60 instead of 6)."""
+        d = self.var(f"d{node.index}", "0")
+        ticks = max(1, math.ceil(node.seconds / self.behavior.dt - 1e-9))
+        with out.block(f"if {d} >= {ticks}:"):
             self.halt(out, node.children[0])
-            out(f"{d} = 0.0")
+            out(f"{d} = 0")
             out("st = 2")
             self.event(out, f"{node.name}: FAILURE (timeout {node.seconds:g} s)")
         with out.block("else:"):
             self.node(out, node.children[0])
             with out.block("if st:"):
-                out(f"{d} = 0.0")
+                out(f"{d} = 0")
             with out.block("else:"):
-                out(f"{d} += {self.dt}")
+                out(f"{d} += 1")
 
 
 def compile_bt(behavior: ir.Behavior, *, events: bool = False) -> CompiledBehavior:
