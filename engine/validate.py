@@ -494,8 +494,19 @@ class _TreeBuilder:
         )
         self.count = 0
         self.names: dict[str, PathKey] = {}
+        self.paths: set[str] = set()
         raw_leaves = checker.data.get("leaves")
         self.raw_leaf_names = list(raw_leaves) if isinstance(raw_leaves, dict) else []
+
+    def unique_path(self, path: str) -> str:
+        """Tree paths name what is active in traces, so a leaf used twice under one parent
+        gets ``Name#2`` for its second use."""
+        candidate, n = path, 1
+        while candidate in self.paths:
+            n += 1
+            candidate = f"{path}#{n}"
+        self.paths.add(candidate)
+        return candidate
 
     def claim(self, name: str, path: PathKey) -> None:
         if name in self.names:
@@ -534,7 +545,7 @@ class _TreeBuilder:
         name = spec.name or f"{kind}{index}"
         if spec.name:
             self.claim(spec.name, (*path, "name"))
-        tree_path = f"{parent}/{name}" if parent else name
+        tree_path = self.unique_path(f"{parent}/{name}" if parent else name)
         node = ir.Node(index, kind, name, tree_path, path)
         if isinstance(spec, btm.Composite):
             for i, child in enumerate(spec.children):
@@ -557,7 +568,7 @@ class _TreeBuilder:
         self, spec, name: str, path: PathKey, parent: str, index: int, def_path: PathKey
     ) -> ir.Node:
         checker = self.checker
-        tree_path = f"{parent}/{name}" if parent else name
+        tree_path = self.unique_path(f"{parent}/{name}" if parent else name)
         node = ir.Node(index, spec.type, name, tree_path, path, definition_path=def_path)
         timer = f"T{index}"
         if isinstance(spec, btm.ConditionLeaf):

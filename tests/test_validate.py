@@ -200,3 +200,9 @@ def test_set_overrides(write):
 def test_condition_leaf_has_no_timer(write):
     text = BT.replace("    - Go\n", "    - {type: condition, name: C, when: t > 1}\n    - Go\n")
     assert "'t' is not available in a condition leaf" in one(write(text))
+
+
+def test_a_leaf_used_twice_under_one_parent_gets_distinct_paths(write):
+    text = BT.replace("children: [Back, Go]", "children: [Back, Go, Back]")
+    paths = [n.path for n in validate_file(write(text)).nodes()]
+    assert paths == ["root", "root/Go", "root/s", "root/s/Back", "root/s/Go", "root/s/Back#2"]
