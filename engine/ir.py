@@ -132,12 +132,6 @@ class Behavior:
     tree: Node | None = None
     leaf_definitions: dict[str, PathKey] = field(default_factory=dict)
 
-    def active_names(self) -> list[str]:
-        """Names indexed by the runtime's `active` code: states, or tree paths by node index."""
-        if self.fsm is not None:
-            return [s.name for s in self.fsm.states]
-        return [n.path for n in self.nodes()]
-
     def leaves(self) -> list[Node]:
         return [n for n in self.tree.walk() if n.is_leaf] if self.tree else []
 

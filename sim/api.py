@@ -8,7 +8,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -51,7 +51,8 @@ def prepare(
         from_option=world is not None,
     )
     if ("robot", "start") not in behavior.source.values and "default" in resolved.start_poses:
-        behavior.robot.start = "default"  # no start given: the world's own default pose
+        # No start given: the world's own default pose (a copy: the checked IR stays as is).
+        behavior = replace(behavior, robot=replace(behavior.robot, start="default"))
     check_start(resolved, behavior.robot, behavior.source)
     return Prepared(behavior, resolved)
 

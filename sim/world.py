@@ -72,15 +72,6 @@ class World:
             mask &= ~shape.contains(xs, ys)
         return mask
 
-    def floor_area(self, cell: float = 0.01) -> float:
-        import numpy as np
-
-        x0, y0, x1, y1 = self.bounds
-        xs = np.arange(x0 + cell / 2, x1, cell)
-        ys = np.arange(y0 + cell / 2, y1, cell)
-        gx, gy = np.meshgrid(xs, ys, indexing="ij")
-        return float(self.floor_mask(gx, gy).sum()) * cell * cell
-
     # -- what the simulation loop needs ---------------------------------------------------
     def primitives(self) -> list[tuple]:
         prims = geo.room_primitives(self.outline)

@@ -184,7 +184,10 @@ def test_timeout_counts_whole_ticks(write):
 
 
 def test_reactive_halt_reenters_with_fresh_timer_and_on_enter(write):
-    leaves = LEAVES + "  Counted: {on_enter: {speed: 'uniform(0, 1)'}, drive: {linear: speed}, success: t > 100}\n"
+    leaves = (
+        LEAVES
+        + "  Counted: {on_enter: {speed: 'uniform(0, 1)'}, drive: {linear: speed}, success: t > 100}\n"
+    )
     path = write(bt(REACTIVE.format(kind="reactive_sequence").replace("Long", "Counted"), leaves))
     rows = trace_records(path, duration=12 * DT, seed=4)
     import random

@@ -42,10 +42,6 @@ class CompiledBehavior:
     # can be explained again when it is replayed.
     event_edges: list[tuple[str, str]] = field(default_factory=list)
 
-    def source(self, indent: int = 0) -> str:
-        pad = " " * indent
-        return "\n".join(pad + line for line in self.tick)
-
 
 def bind_functions(compiled: CompiledBehavior, rng) -> dict[str, object]:
     """The globals the generated code needs: library functions, draws bound to ``rng``."""
