@@ -450,6 +450,9 @@ def ray_distance(ox: float, oy: float, dx: float, dy: float, prims, max_range: f
 # -- the broad phase --------------------------------------------------------------------
 
 
+MAX_GRID_CELLS = 2_000_000
+
+
 @dataclass
 class Grid:
     """A uniform grid over the room's bounding box: cell -> primitives within ``reach``
@@ -470,9 +473,18 @@ class Grid:
         return (xmin - cell, ymin - cell, 1.0 / cell, nx, ny)
 
     @classmethod
+    def cell_size(cls, bounds, cell: float) -> float:
+        """``cell``, doubled until the grid has at most MAX_GRID_CELLS cells: a huge room
+        would need billions (lookups stay exact, each cell just lists more primitives)."""
+        while math.prod(cls.layout(bounds, cell)[3:]) > MAX_GRID_CELLS:
+            cell *= 2
+        return cell
+
+    @classmethod
     def build(cls, prims, bounds, cell: float, reach: float) -> Grid:
         import numpy as np
 
+        cell = cls.cell_size(bounds, cell)
         x0, y0, _, nx, ny = cls.layout(bounds, cell)
         # A primitive belongs to a cell when it is within reach of the cell's centre plus
         # half the cell's diagonal: conservative, so no contact is ever missed.

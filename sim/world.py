@@ -167,7 +167,7 @@ class World:
 
     def _cell_index(self, cell: float) -> str:
         """The grid cell of (x, y) as an inline expression, grid constants as literals."""
-        x0, y0, inv, _, ny = geo.Grid.layout(self.bounds, cell)
+        x0, y0, inv, _, ny = geo.Grid.layout(self.bounds, geo.Grid.cell_size(self.bounds, cell))
         return f"int((x - {x0!r}) * {inv!r}) * {ny!r} + int((y - {y0!r}) * {inv!r})"
 
     def bindings(self, radius: float, step: float | None = None) -> dict[str, object]:

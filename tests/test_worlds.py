@@ -299,3 +299,18 @@ def test_world_option_path_is_relative_to_the_working_directory(write, tmp_path,
     monkeypatch.chdir(sub)
     with pytest.raises(UsageError, match="not found"):
         prepare(path, world="here.yaml")
+
+
+def test_a_huge_room_keeps_its_broad_phase_small(tmp_path):
+    from sim import geometry as geo
+    from sim.api import run
+
+    world = tmp_path / "big.yaml"
+    world.write_text(
+        "kind: world\nname: big\nroom: {width: 2000, height: 2000}\n"
+        "obstacles:\n  - {type: circle, name: c, center: [10, 10], radius: 0.5}\n"
+        "starts:\n  default: {x: 3.2, y: 2.4, theta: 0}\n"
+    )
+    assert geo.Grid.cell_size((0, 0, 2000, 2000), 0.02) > 0.02
+    result = run("behaviors/fsm.yaml", world=str(world), duration=5)
+    assert result.steps == 300 and result.world == "big"
