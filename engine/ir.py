@@ -131,9 +131,29 @@ class Behavior:
     fsm: Fsm | None = None
     tree: Node | None = None
     leaf_definitions: dict[str, PathKey] = field(default_factory=dict)
+    # Constants named anywhere but in other constants (folded numbers included), and
+    # which constants each constant's own expression names: for unused-constant.
+    constants_used: frozenset[str] = frozenset()
+    constant_deps: dict[str, frozenset[str]] = field(default_factory=dict)
 
     def leaves(self) -> list[Node]:
         return [n for n in self.tree.walk() if n.is_leaf] if self.tree else []
 
     def nodes(self) -> list[Node]:
         return list(self.tree.walk()) if self.tree else []
+
+
+def behavior_exprs(behavior: Behavior):
+    """Every compiled expression of a behavior (for function and draw discovery)."""
+    yield from (a.expr for a in behavior.variables)
+    if behavior.fsm:
+        for s in behavior.fsm.states:
+            yield from (a.expr for a in s.on_enter)
+            if s.drive:
+                yield from (s.drive.linear, s.drive.angular)
+            yield from (t.condition for t in s.transitions)
+    for n in behavior.nodes():
+        yield from (a.expr for a in n.on_enter)
+        if n.drive:
+            yield from (n.drive.linear, n.drive.angular)
+        yield from (e for e in (n.failure, n.success, n.when) if e is not None)

@@ -20,6 +20,7 @@ from .expressions import (
     compile_expr,
     constant_number,
     evaluate_constants,
+    parse,
     suggest,
 )
 from .library import (
@@ -152,6 +153,17 @@ def _describe(value: Any) -> str:
     return repr(value)
 
 
+def _names_in(value: Any) -> set[str]:
+    """The names an expression mentions (none if it does not parse: reported elsewhere)."""
+    import ast
+
+    try:
+        tree = parse(value)
+    except ExpressionError:
+        return set()
+    return {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)}
+
+
 def _salvage_fields(model: type[BaseModel], data: dict) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for name, info in model.model_fields.items():
@@ -215,6 +227,8 @@ class _Checker:
         self.reads_time = False
         self.locals: list[str] = []
         self.bad_constants: set[str] = set()  # reported once, where they are defined
+        self.constants_used: set[str] = set()  # by anything but other constants
+        self.constant_deps: dict[str, frozenset[str]] = {}
 
     def error(self, path: PathKey, message: str, *, key: bool = False) -> None:
         self.errors.append(self.source.diagnostic(path, message, key=key))
@@ -264,6 +278,8 @@ class _Checker:
         else:
             behavior.tree, behavior.leaf_definitions = self.bt(fields, constants, globals_)
         behavior.sensors_read = frozenset(self.sensors_read)
+        behavior.constants_used = frozenset(self.constants_used)
+        behavior.constant_deps = self.constant_deps
         behavior.reads_time = self.reads_time
         if behavior.kind == "fsm" and behavior.fsm is None:
             return None
@@ -283,6 +299,9 @@ class _Checker:
         for name in raw:
             if name in RESERVED:
                 self.error(("constants", name), f"{name!r} is a reserved name", key=True)
+        self.constant_deps = {
+            name: frozenset(_names_in(value) & set(raw)) for name, value in raw.items()
+        }
         values, errors = evaluate_constants(raw)
         for name, message in errors.items():
             where = f"--set {name}={overrides[name]}: " if name in overrides else ""
@@ -294,6 +313,7 @@ class _Checker:
         return values
 
     def number(self, value: Any, path: PathKey, constants: dict[str, float]) -> float | None:
+        self.constants_used |= _names_in(value) & set(constants)
         try:
             return constant_number(value, constants)
         except ExpressionError as exc:
@@ -365,6 +385,7 @@ class _Checker:
         for name in missing:
             self.error(path, f"the robot has no sensor {name!r}: add it to robot.sensors")
         self.sensors_read |= {n for n in expr.names if n in SENSORS}
+        self.constants_used |= expr.constants_used
         self.reads_time |= SIM_TIME in expr.names
         if (
             expect == NUMBER
@@ -481,6 +502,7 @@ class _Checker:
             return None, definitions
         builder = _TreeBuilder(self, leaves, constants, globals_)
         root = builder.build(tree, ("tree",), "", 0)
+        builder.check_unused()
         return root, definitions
 
 
@@ -495,8 +517,21 @@ class _TreeBuilder:
         self.count = 0
         self.names: dict[str, PathKey] = {}
         self.paths: set[str] = set()
+        self.referenced: set[str] = set()
         raw_leaves = checker.data.get("leaves")
         self.raw_leaf_names = list(raw_leaves) if isinstance(raw_leaves, dict) else []
+
+    def check_unused(self) -> None:
+        """Compile the leaf definitions the tree never uses, for their errors only: what
+        they read must not make the run compute sensors, nor add locals to its code."""
+        checker = self.checker
+        kept = (len(checker.locals), set(checker.sensors_read), checker.reads_time)
+        for name, spec in self.leaves.items():
+            if name not in self.referenced:
+                self.leaf(spec, name, ("leaves", name), "", self.count, ("leaves", name))
+                self.count += 1
+        del checker.locals[kept[0] :]
+        checker.sensors_read, checker.reads_time = kept[1], kept[2]
 
     def unique_path(self, path: str) -> str:
         """Tree paths name what is active in traces, so a leaf used twice under one parent
@@ -537,6 +572,7 @@ class _TreeBuilder:
                 return None
             node = self.leaf(self.leaves[spec], spec, path, parent, index, ("leaves", spec))
             node.definition = spec
+            self.referenced.add(spec)
             return node
         if isinstance(spec, btm.ActionLeaf | btm.ConditionLeaf):
             self.claim(spec.name, (*path, "name"))

@@ -153,9 +153,7 @@ def test_broken_files_are_rejected(kind, text, why):
         behavior = validate_text(text)
         from engine.analysis import analyze
 
-        problems = [
-            d for d in analyze(behavior, data=yaml.safe_load(text)) if d.severity == "error"
-        ]
+        problems = [d for d in analyze(behavior) if d.severity == "error"]
         if problems:
             raise BehaviorFileError(problems)
 

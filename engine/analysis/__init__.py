@@ -14,7 +14,6 @@ with ``ignore=``. Names in the file's ``ignore`` that are not checks are errors.
 from __future__ import annotations
 
 from collections.abc import Iterable
-from typing import Any
 
 from .. import ir
 from ..errors import Diagnostic, UsageError
@@ -26,26 +25,16 @@ from .usage import check_usage
 
 __all__ = ["CHECKS", "analyze", "check_names"]
 
-_UNREAD = object()
 
-
-def analyze(
-    behavior: ir.Behavior, *, data: Any = _UNREAD, ignore: Iterable[str] = ()
-) -> list[Diagnostic]:
+def analyze(behavior: ir.Behavior, *, ignore: Iterable[str] = ()) -> list[Diagnostic]:
     """Warnings for ``behavior`` (sorted, without the silenced checks), plus an error for
-    each unknown or unexplained name in the file's own ``ignore``.
-
-    ``data`` is the loaded document (for constant uses folded away before the IR); by
-    default the file is read again, and the unused-constant check is skipped when it
-    cannot be."""
-    if data is _UNREAD:
-        data = _reload(behavior.file)
+    each unknown or unexplained name in the file's own ``ignore``."""
     found = Findings(behavior)
     if behavior.fsm is not None:
         check_fsm(behavior, found)
     if behavior.tree is not None:
         check_bt(behavior, found)
-    check_usage(behavior, data, found)
+    check_usage(behavior, found)
     silenced = set(ignore) | set(behavior.ignore)
     out = [d for d in found.items if d.check not in silenced]
     out += _ignore_errors(behavior)
@@ -83,13 +72,3 @@ def _ignore_errors(behavior: ir.Behavior) -> list[Diagnostic]:
                 )
             )
     return out
-
-
-def _reload(path: str) -> Any:
-    from ..errors import BehaviorFileError
-    from ..loader import load_file
-
-    try:
-        return load_file(path).data
-    except BehaviorFileError:
-        return None

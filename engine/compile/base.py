@@ -101,19 +101,3 @@ def emit_drive(out: Writer, drive: ir.Drive | None) -> None:
     if drive is not None:
         out(f"v = {drive.linear.source}")
         out(f"w = {drive.angular.source}")
-
-
-def behavior_exprs(behavior: ir.Behavior):
-    """Every compiled expression of a behavior (for function and draw discovery)."""
-    yield from (a.expr for a in behavior.variables)
-    if behavior.fsm:
-        for s in behavior.fsm.states:
-            yield from (a.expr for a in s.on_enter)
-            if s.drive:
-                yield from (s.drive.linear, s.drive.angular)
-            yield from (t.condition for t in s.transitions)
-    for n in behavior.nodes():
-        yield from (a.expr for a in n.on_enter)
-        if n.drive:
-            yield from (n.drive.linear, n.drive.angular)
-        yield from (e for e in (n.failure, n.success, n.when) if e is not None)

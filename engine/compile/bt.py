@@ -11,12 +11,12 @@ from __future__ import annotations
 import math
 
 from .. import ir
+from ..ir import behavior_exprs
 from .base import (
     FAILURE,
     SUCCESS,
     CompiledBehavior,
     Writer,
-    behavior_exprs,
     emit_assigns,
     emit_drive,
     used_functions,

@@ -5,10 +5,10 @@ then t += dt. One timer suffices because entering a state always resets it."""
 from __future__ import annotations
 
 from .. import ir
+from ..ir import behavior_exprs
 from .base import (
     CompiledBehavior,
     Writer,
-    behavior_exprs,
     emit_assigns,
     emit_drive,
     used_functions,
