@@ -206,3 +206,15 @@ def test_a_leaf_used_twice_under_one_parent_gets_distinct_paths(write):
     text = BT.replace("children: [Back, Go]", "children: [Back, Go, Back]")
     paths = [n.path for n in validate_file(write(text)).nodes()]
     assert paths == ["root", "root/Go", "root/s", "root/s/Back", "root/s/Go", "root/s/Back#2"]
+
+
+def test_unused_leaf_definitions_are_checked_too(write):
+    text = BT.replace("  Back:", "  Spare: {drive: {linear: SPED}}\n  Back:")
+    assert "leaves.Spare.drive.linear: unknown name 'SPED'" in one(write(text))
+
+
+def test_constant_uses_are_recorded_for_the_analysis(write):
+    text = FSM.replace("  SPEED: 0.5\n", "  SPEED: BASE * 2\n  BASE: 0.25\n  R: 0.2\n  LONG: 60\n")
+    behavior = validate_file(write(text + "robot: {radius: R}\nsim: {duration: LONG}\n"))
+    assert behavior.constants_used == {"SPEED", "R", "LONG"}
+    assert behavior.constant_deps["SPEED"] == {"BASE"}
