@@ -101,3 +101,13 @@ def emit_drive(out: Writer, drive: ir.Drive | None) -> None:
     if drive is not None:
         out(f"v = {drive.linear.source}")
         out(f"w = {drive.angular.source}")
+
+
+def variables_init(behavior: ir.Behavior) -> Writer:
+    """The start of every behavior's init: all its variables, locals at 0, then the
+    behavior-wide ones at their initial values."""
+    init = Writer()
+    for local in behavior.locals:
+        init(f"{local} = 0.0")
+    emit_assigns(init, behavior.variables)
+    return init

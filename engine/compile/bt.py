@@ -20,6 +20,7 @@ from .base import (
     emit_assigns,
     emit_drive,
     used_functions,
+    variables_init,
 )
 
 
@@ -203,10 +204,7 @@ def compile_bt(behavior: ir.Behavior, *, events: bool = False) -> CompiledBehavi
     compiler = _TreeCompiler(behavior, events)
     tick = Writer()
     compiler.node(tick, behavior.tree)
-    init = Writer()
-    for local in behavior.locals:
-        init(f"{local} = 0.0")
-    emit_assigns(init, behavior.variables)
+    init = variables_init(behavior)
     for line in compiler.state_vars:
         init(line)
     init("active = -1")

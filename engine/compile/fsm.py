@@ -12,6 +12,7 @@ from .base import (
     emit_assigns,
     emit_drive,
     used_functions,
+    variables_init,
 )
 
 
@@ -38,10 +39,7 @@ def compile_fsm(behavior: ir.Behavior, *, events: bool = False) -> CompiledBehav
     fsm = behavior.fsm
     assert fsm is not None
     states = fsm.states
-    init = Writer()
-    for local in behavior.locals:
-        init(f"{local} = 0.0")
-    emit_assigns(init, behavior.variables)
+    init = variables_init(behavior)
     _enter(init, states[fsm.initial], None, events)
 
     tick = Writer()
