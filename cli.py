@@ -452,6 +452,8 @@ def plot(
 ) -> None:
     from pathlib import Path
 
+    from engine.errors import SimulationError
+    from sim import api
     from sim.observe import plot as plotting
 
     _check_duration(duration)
@@ -465,7 +467,7 @@ def plot(
         raise click.BadParameter("must end in .png or .svg", param_hint="--output")
     if file.endswith(".jsonl"):  # a trace written by 'run --trace-out'
         try:
-            data = plotting.from_trace(
+            data = api.plot_data_from_trace(
                 file,
                 world=world,
                 cell=cell,
@@ -483,17 +485,20 @@ def plot(
     else:
         prepared = _prepare(file, overrides, world)
         _check_cell(prepared, cell)
-        data = plotting.record(
-            prepared,
-            simulate=_simulate,
-            duration=duration,
-            seed=seed,
-            cell=cell,
-            checkpoints=checkpoints,
-            window=span,
-            track_first=kind == "coverage",
-            zoom=zoom,
-        )
+        try:
+            data = api.plot_data(
+                prepared,
+                duration=duration,
+                seed=seed,
+                cell=cell,
+                checkpoints=checkpoints,
+                window=span,
+                track_first=kind == "coverage",
+                zoom=zoom,
+            )
+        except SimulationError as exc:
+            click.echo(f"error: {exc}", err=True)
+            sys.exit(1)
     try:
         plotting.draw(kind, data, output)
     except OSError as exc:

@@ -7,6 +7,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -23,6 +24,7 @@ from .world import World, check_start, is_world_file, load_world, world_file_dia
 
 if TYPE_CHECKING:
     from .diagnostics import Thresholds
+    from .observe.plot import PlotData
 
 
 @dataclass
@@ -133,6 +135,7 @@ def run(
         compiled.names,
         compiled.event_labels,
         compiled.event_edges,
+        behavior.robot.radius,
     )
     for sink in sinks:
         sink.start(info)
@@ -202,3 +205,105 @@ class _Collector(Sink):
                 self.names[active] if active >= 0 else "",
             )
         )
+
+
+def plot_data(
+    prepared: Prepared,
+    *,
+    duration: float | None = None,
+    seed: int | None = None,
+    cell: float = 0.01,
+    checkpoints=(),
+    window: tuple[float, float] | None = None,
+    track_first: bool = True,
+    zoom: bool | None = None,
+) -> PlotData:
+    """Run a prepared behavior keeping what ``roombactl plot`` draws (a PlotData).
+    Without a duration, a window's end is the run's."""
+    from .coverage import tracker_for
+    from .observe.plot import PathRecorder, PlotData
+
+    if duration is None and window is not None and math.isfinite(window[1]):
+        duration = window[1]  # the run ends with the window: the title's figures are its own
+    recorder = PathRecorder()
+    tracker = tracker_for(prepared, cell=cell, checkpoints=checkpoints, track_first=track_first)
+    result = run(
+        prepared, duration=duration, seed=seed, sinks=[recorder], hook=tracker, record_poses=True
+    )
+    tracker.attach(result)
+    radius = prepared.behavior.robot.radius
+    data = PlotData.from_run(result, recorder, prepared.world, radius, tracker, window)
+    data.zoom = zoom
+    return data
+
+
+def plot_data_from_trace(
+    path: str,
+    *,
+    world=None,
+    radius: float | None = None,
+    cell: float = 0.01,
+    checkpoints=(),
+    window: tuple[float, float] | None = None,
+    track_first: bool = True,
+    zoom: bool | None = None,
+) -> PlotData:
+    """A JSONL trace written by ``run --trace-out``, ready to draw, in the world and with
+    the robot radius its header names (``world``, ``radius`` override them). Raises
+    ValueError (located) for a file that is not a trace."""
+    import numpy as np
+
+    from engine.errors import UsageError
+
+    from .coverage import CoverageGrid, CoverageTracker
+    from .observe.files import read_jsonl
+    from .observe.plot import PathRecorder, PlotData
+    from .observe.table import replay_jsonl
+
+    header, rows = read_jsonl(path)
+    if radius is None:
+        radius = float(header.get("radius", 0.17))  # traces before 0.1 did not say
+    recorder = PathRecorder()
+    replay_jsonl(header, rows, recorder)
+    ref = world if world is not None else header.get("world") or None
+    try:
+        room = load_world(ref, radius=radius, from_option=world is not None)
+    except (BehaviorFileError, UsageError) as exc:
+        raise ValueError(
+            f"{path}:1:1: cannot find the trace's world {ref!r} ({exc}); give it with --world"
+        ) from None
+    n = len(recorder.x)
+    if n == 0:
+        raise ValueError(f"{path}:2:1: the trace has no steps")
+    dt = float(header.get("dt", 1 / 60))
+    names = list(header["names"])
+    seen = set(np.frombuffer(recorder.active, dtype=np.int32).tolist())
+    is_leaf = [header.get("kind") == "fsm" or i in seen for i in range(len(names))]
+    grid = CoverageGrid.for_world(room, radius, cell, track_first=track_first)
+    tracker = CoverageTracker(grid, dt, checkpoints)
+    tracker.feed(recorder.x, recorder.y)
+    coverage = tracker.finish(n)
+    pose = np.frombuffer(recorder.x, dtype=float), np.frombuffer(recorder.y, dtype=float)
+    theta = np.frombuffer(recorder.theta, dtype=float)
+    return PlotData(
+        behavior=str(header.get("behavior", path)),
+        seed=int(header.get("seed", 0)),
+        dt=dt,
+        names=names,
+        is_leaf=is_leaf,
+        world=room,
+        radius=radius,
+        # the trace holds start-of-step poses only: the last one stands for the end
+        x=np.append(pose[0], pose[0][-1]),
+        y=np.append(pose[1], pose[1][-1]),
+        theta=np.append(theta, theta[-1]),
+        active=np.frombuffer(recorder.active, dtype=np.int32).copy(),
+        bumper=np.frombuffer(recorder.bumper, dtype=np.int8).astype(bool),
+        duration=n * dt,
+        coverage=coverage,
+        first=None if grid.first is None else grid.first.copy(),
+        floor=grid.floor,
+        cell=cell,
+        window=window,
+        zoom=zoom,
+    )

@@ -10,7 +10,7 @@ import pytest
 from click.testing import CliRunner
 
 from cli import main
-from sim.api import prepare, run
+from sim.api import plot_data, plot_data_from_trace, prepare
 from sim.observe import plot as plotting
 from sim.observe.palette import OKABE_ITO, state_colors
 
@@ -32,9 +32,8 @@ def hex_rgb(color: str) -> np.ndarray:
 
 def known_run(duration=3.0, window=None, kind="path"):
     prepared = prepare("behaviors/fsm.yaml")
-    return plotting.record(
+    return plot_data(
         prepared,
-        simulate=run,
         duration=duration,
         seed=0,
         window=window,
@@ -113,14 +112,14 @@ def test_without_a_duration_the_run_ends_with_the_window(tmp_path):
     result = invoke("plot", "behaviors/fsm.yaml", "--window", "70:80", "-o", str(out))
     assert result.exit_code == 0
     assert png_size(out)[0] > 0
-    data = plotting.record(prepare("behaviors/fsm.yaml"), simulate=run, window=(70.0, 80.0))
+    data = plot_data(prepare("behaviors/fsm.yaml"), window=(70.0, 80.0))
     assert data.duration == 80.0  # past the file's 60 s, and the title's figures are at 80 s
     assert data.span() == (4200, 4800)
 
 
 def test_world_with_obstacles_and_bumps_are_drawn(tmp_path):
     prepared = prepare("behaviors/fsm.yaml", world="furnished-lab")
-    data = plotting.record(prepared, simulate=run, duration=60, seed=1)
+    data = plot_data(prepared, duration=60, seed=1)
     fig = plotting.render("path", data)
     ax = fig.axes[0]
     # the room outline, its floor and one patch per obstacle
@@ -140,7 +139,7 @@ def test_same_state_same_colour_in_fsm_and_bt_pictures():
 
 
 def known_bt_colors():
-    data = plotting.record(prepare("behaviors/bt.yaml"), simulate=run, duration=1, seed=0)
+    data = plot_data(prepare("behaviors/bt.yaml"), duration=1, seed=0)
     return state_colors(data.names, data.is_leaf)
 
 
@@ -194,7 +193,7 @@ def test_plot_a_jsonl_trace(tmp_path):
     import json
 
     expected = json.loads(ran.stdout)["coverage"]["percent"]
-    data = plotting.from_trace(str(trace))
+    data = plot_data_from_trace(str(trace))
     assert data.coverage["percent"] == expected  # the same poses, the same cells
     assert data.names[data.active[0]] == "root/node1/MoveForward"
     for kind in plotting.KINDS:

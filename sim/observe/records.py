@@ -21,6 +21,7 @@ class TraceInfo:
     names: list[str]
     event_labels: list[str]
     event_edges: list[tuple[str, str]] = field(default_factory=list)
+    radius: float = 0.17  # the robot's, so that a saved trace can be drawn to scale
 
     def header(self) -> dict:
         return {
@@ -31,6 +32,7 @@ class TraceInfo:
             "world": self.world,
             "seed": self.seed,
             "dt": self.dt,
+            "radius": self.radius,
             "steps": self.steps,
             "names": self.names,
             "event_labels": self.event_labels,
