@@ -33,6 +33,24 @@ def _fail_files(diagnostics) -> None:
     sys.exit(1)
 
 
+def _open_output(path: str, hint: str, *, newline: str | None = None):
+    """Open an output file, or stop with a usage error that says why it cannot be."""
+    try:
+        return open(path, "w", encoding="utf-8", newline=newline)
+    except OSError as exc:
+        raise click.BadParameter(
+            f"cannot write {path}: {exc.strerror or exc}", param_hint=hint
+        ) from None
+
+
+def _check_output_dir(path: str | None, hint: str) -> None:
+    """Fail before a long run, not after it, when the output's folder does not exist."""
+    from pathlib import Path
+
+    if path and not Path(path).resolve().parent.is_dir():
+        raise click.BadParameter(f"cannot write {path}: no such folder", param_hint=hint)
+
+
 def _console(stderr: bool = False):
     from rich.console import Console
 
@@ -82,7 +100,9 @@ def _prepare(path: str, overrides, world):
 
 def _check_duration(duration):
     if duration is not None and not (duration > 0 and duration < 1e9):
-        raise click.BadParameter("must be a positive number of seconds", param_hint="--duration")
+        raise click.BadParameter(
+            "must be a positive number of seconds, below 1e9", param_hint="--duration"
+        )
 
 
 def _threshold_option(f):
@@ -259,7 +279,9 @@ def run(
     if trace_out:
         from sim.observe.files import JsonlSink
 
-        stream = open(trace_out, "w", encoding="utf-8")  # noqa: SIM115
+        if not trace_out.endswith(".jsonl"):
+            raise click.BadParameter("writes JSONL: name it *.jsonl", param_hint="--trace-out")
+        stream = _open_output(trace_out, "--trace-out")
         sinks.append(JsonlSink(stream))
     try:
         with watch:
@@ -283,6 +305,8 @@ def run(
         click.echo(json.dumps(summary, indent=2))
     else:
         _console().print(render_summary(summary))
+    if result.interrupted:
+        sys.exit(130)  # Ctrl-C: the summary so far, and the shell's usual code
 
 
 @main.command(
@@ -318,11 +342,16 @@ def trace(file, duration, seed, overrides, world, fmt, every, output, thresholds
     _check_duration(duration)
     if every is not None and not every > 0:
         raise click.BadParameter("must be positive", param_hint="--every")
-    stream = open(output, "w", encoding="utf-8", newline="") if output else sys.stdout  # noqa: SIM115
+    stream = _open_output(output, "--output", newline="") if output else sys.stdout
     try:
         sink = {"csv": CsvSink, "jsonl": JsonlSink}.get(fmt)
         sink = sink(stream) if sink else TableSink(every)
         if file.endswith(".jsonl"):
+            if duration is not None or seed is not None or overrides or world:
+                raise click.UsageError(
+                    "a saved trace is replayed as it was: --duration, --seed, --set and "
+                    "--world apply to behavior files only"
+                )
             _replay(file, sink)
             title, found = file, []
         else:
@@ -397,7 +426,7 @@ def graph(file, fmt, output) -> None:
         _fail_files(exc.diagnostics)
     text = render(behavior, fmt)
     if output:
-        with open(output, "w", encoding="utf-8") as stream:
+        with _open_output(output, "--output") as stream:
             stream.write(text)
     else:
         click.echo(text, nl=False)
@@ -550,6 +579,7 @@ def compare(
         raise click.BadParameter(str(exc), param_hint="--seeds") from None
     if plot_path and not plot_path.lower().endswith((".png", ".svg")):
         raise click.BadParameter("must end in .png or .svg", param_hint="--plot")
+    _check_output_dir(plot_path, "--plot")
     checkpoints = cmp.default_checkpoints(duration, _checkpoints(coverage_at))
     try:
         parsed = parse_overrides(overrides)
@@ -561,6 +591,8 @@ def compare(
             prepared.append(prepare(f, overrides=parsed, world=world))
         except BehaviorFileError as exc:
             problems += exc.diagnostics
+        except UsageError as exc:  # --set applies to every file; --world to every run
+            raise click.UsageError(f"{f}: {exc}") from None
     if problems:
         _fail_files(problems)
     for p in prepared:
@@ -629,5 +661,15 @@ class _CompareProgress:
             self.bar.stop()
 
 
-if __name__ == "__main__":
+def entry() -> None:
+    """The console script. Like other Unix tools, end quietly when the reader of a pipe
+    stops reading (`roombactl trace ... | head`)."""
+    import signal
+
+    if hasattr(signal, "SIGPIPE"):
+        signal.signal(signal.SIGPIPE, signal.SIG_DFL)
     main()
+
+
+if __name__ == "__main__":
+    entry()

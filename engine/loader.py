@@ -203,7 +203,13 @@ def load_file(path: str | Path) -> Loaded:
     """Read and parse a file; unreadable, oversized or non-UTF-8 files get located errors."""
     name = str(path)
     try:
-        raw = Path(path).read_bytes()
+        # Read at most one byte past the limit: /dev/zero or a pipe never ends.
+        with open(path, "rb") as stream:
+            raw = stream.read(MAX_BYTES + 1)
+    except IsADirectoryError:
+        raise BehaviorFileError(
+            [Diagnostic(name, 0, 0, "", "is a directory, not a file")]
+        ) from None
     except OSError as exc:
         raise BehaviorFileError(
             [Diagnostic(name, 0, 0, "", f"cannot read file: {exc.strerror or exc}")]

@@ -97,7 +97,7 @@ class PlotData:
             return 0, n
         t0, t1 = self.window
         k0 = max(0, min(n, math.ceil(t0 / self.dt - 1e-9)))
-        k1 = max(k0, min(n, math.floor(t1 / self.dt + 1e-9)))
+        k1 = n if math.isinf(t1) else max(k0, min(n, math.floor(t1 / self.dt + 1e-9)))
         return k0, k1
 
     def colors(self) -> dict[str, str]:
