@@ -167,7 +167,7 @@ def _simulate(prepared, **kwargs):
     try:
         return run(prepared, **kwargs)
     except SimulationError as exc:
-        click.echo(f"error: {exc}", err=True)
+        click.echo(str(exc), err=True)  # already FILE:LINE:COL: ...
         sys.exit(1)
 
 
@@ -526,7 +526,7 @@ def plot(
                 zoom=zoom,
             )
         except SimulationError as exc:
-            click.echo(f"error: {exc}", err=True)
+            click.echo(str(exc), err=True)  # already FILE:LINE:COL: ...
             sys.exit(1)
     try:
         plotting.draw(kind, data, output)
@@ -602,7 +602,7 @@ def compare(
     try:
         results = cmp.run_all(files, seed_list, settings, jobs=jobs, progress=bar)
     except SimulationError as exc:
-        click.echo(f"error: {exc}", err=True)
+        click.echo(str(exc), err=True)  # already FILE:LINE:COL: ...
         sys.exit(1)
     except KeyboardInterrupt:
         click.echo("interrupted", err=True)

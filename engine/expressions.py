@@ -46,11 +46,16 @@ class ExpressionError(ValueError):
     """An expression is malformed or uses something outside the whitelist."""
 
 
+class InvalidConstantError(ExpressionError):
+    """The expression names a constant whose own definition is in error (reported there)."""
+
+
 @dataclass
 class Scope:
     """What an expression may name, and the Python local each name compiles to."""
 
     constants: dict[str, float] = field(default_factory=dict)
+    invalid: frozenset[str] = frozenset()  # constants whose own definition is an error
     sensors: dict[str, str] = field(default_factory=dict)  # sensor -> local name
     variables: dict[str, str] = field(default_factory=dict)  # user variable -> local name
     timer: str | None = None  # local holding `t`; None where `t` means nothing
@@ -235,6 +240,8 @@ class _Checker(ast.NodeVisitor):
 
     def visit_Name(self, node: ast.Name) -> str:
         name, scope = node.id, self.scope
+        if name in scope.invalid:
+            raise InvalidConstantError(f"depends on constant {name!r}, which is invalid")
         if name in scope.constants:
             self.constants_used.add(name)
             return NUMBER
@@ -340,6 +347,13 @@ class _Folder(ast.NodeTransformer):
         node = super().generic_visit(node)
         if isinstance(node, ast.Constant | ast.Name) or not isinstance(node, ast.expr):
             return node
+        if (
+            isinstance(node, ast.BinOp)
+            and isinstance(node.op, ast.Div | ast.Mod | ast.FloorDiv)
+            and isinstance(node.right, ast.Constant)
+            and node.right.value == 0
+        ):
+            raise ExpressionError("division by zero")  # would fail on the first tick
         if isinstance(node, ast.Call) and FUNCTIONS[node.func.id].draw:  # type: ignore[attr-defined]
             return node
         children = [c for c in ast.iter_child_nodes(node) if isinstance(c, ast.expr)]

@@ -16,6 +16,7 @@ from . import ir
 from .errors import BehaviorFileError, Diagnostic, UsageError
 from .expressions import (
     ExpressionError,
+    InvalidConstantError,
     Scope,
     compile_expr,
     constant_number,
@@ -303,13 +304,15 @@ class _Checker:
             name: frozenset(_names_in(value) & set(raw)) for name, value in raw.items()
         }
         values, errors = evaluate_constants(raw)
-        for name, message in errors.items():
-            where = f"--set {name}={overrides[name]}: " if name in overrides else ""
-            self.error(("constants", name), where + message)
         for name, value in values.items():
             if not math.isfinite(value):
-                self.error(("constants", name), f"must be a finite number, got {value}")
-                self.bad_constants.add(name)
+                errors[name] = f"must be a finite number, got {value}"
+        for name, message in errors.items():
+            if name in overrides:  # the option is wrong, not the file
+                raise UsageError(f"--set {name}={overrides[name]}: {message}")
+            self.error(("constants", name), message)
+        # Reported once where they are defined; their uses say so instead of "unknown name".
+        self.bad_constants |= set(errors)
         return values
 
     def number(self, value: Any, path: PathKey, constants: dict[str, float]) -> float | None:
@@ -378,6 +381,8 @@ class _Checker:
     def expr(self, value: Any, path: PathKey, scope: Scope, expect: str):
         try:
             expr = compile_expr(value, scope, expect=expect)
+        except InvalidConstantError:
+            return None  # the constant's own error says it all
         except ExpressionError as exc:
             self.error(path, str(exc))
             return None
@@ -399,6 +404,7 @@ class _Checker:
     def owner_scope(self, constants, globals_, owner_locals, timer: str | None) -> Scope:
         return Scope(
             constants=constants,
+            invalid=frozenset(self.bad_constants),
             sensors=self.sensor_names,
             variables={**globals_, **owner_locals},
             timer=timer,

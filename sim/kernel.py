@@ -6,11 +6,21 @@ from __future__ import annotations
 
 def clamp_lines(vmax: float, wmax: float) -> list[str]:
     """Commands are clamped to +-max speeds (the command itself is kept as is)."""
-    v, w = repr(vmax), repr(wmax)
-    return [
-        f"vc = v if -{v} <= v <= {v} else ({v} if v > {v} else -{v})",
-        f"wc = w if -{w} <= w <= {w} else ({w} if w > {w} else -{w})",
-    ]
+    return [_clamp("vc", "v", vmax, "linear"), _clamp("wc", "w", wmax, "angular")]
+
+
+def _clamp(out: str, name: str, limit: float, which: str) -> str:
+    m = repr(limit)
+    # nan fails every comparison: it lands in the last branch, which reports it.
+    return (
+        f"{out} = {name} if -{m} <= {name} <= {m} else ({m} if {name} > {m} else "
+        f"(-{m} if {name} < -{m} else fn_nan({which!r})))"
+    )
+
+
+def not_a_number(which: str) -> float:
+    """Bound as ``fn_nan``: a command that is not a number stops the run, located."""
+    raise ValueError(f"the {which} speed command is not a number (nan)")
 
 
 def move_lines(dt: float) -> list[str]:

@@ -16,10 +16,10 @@ from dataclasses import dataclass, field
 
 from engine.compile import CompiledBehavior
 from engine.compile.base import bind_functions
-from engine.errors import SimulationError
+from engine.errors import Diagnostic, SimulationError
 from engine.ir import RobotParams
 
-from .kernel import clamp_lines, move_lines
+from .kernel import clamp_lines, move_lines, not_a_number
 from .world import World
 
 # Steps per block: the loop yields to observers (progress, diagnostics) between blocks.
@@ -193,6 +193,23 @@ def build_loop(
     return "\n".join(lines) + "\n"
 
 
+def runtime_error(compiled: CompiledBehavior, k: int, active: int, exc: Exception) -> Diagnostic:
+    """A failure inside the loop, located at the state or leaf that was running."""
+    behavior, names = compiled.behavior, compiled.names
+    path: tuple = ()
+    if 0 <= active < len(names):
+        if behavior.fsm is not None:
+            path = behavior.fsm.states[active].path
+        else:
+            node = behavior.nodes()[active]
+            path = node.definition_path or node.yaml_path
+    where = names[active] if 0 <= active < len(names) else "the start"
+    message = str(exc) or type(exc).__name__
+    return behavior.source.diagnostic(
+        path, f"at t = {k * behavior.dt:.3f} s (step {k}), in {where}: {message}"
+    )
+
+
 def simulate(
     compiled: CompiledBehavior,
     world: World,
@@ -225,6 +242,7 @@ def simulate(
         "fn_sin": math.sin,
         "fn_hypot": math.hypot,
         "fn_inf": math.inf,
+        "fn_nan": not_a_number,
         **bind_functions(compiled, rng),
         **world.bindings(robot.radius, robot.max_linear_speed * dt),
     }
@@ -236,12 +254,7 @@ def simulate(
     wall = _time.perf_counter() - started
     if outcome[0] == "error":
         _, k, active, exc = outcome
-        names = compiled.names
-        where = names[active] if 0 <= active < len(names) else "start"
-        message = str(exc) or type(exc).__name__
-        raise SimulationError(
-            f"{compiled.behavior.file}: at t = {k * dt:.3f} s (step {k}), in {where}: {message}"
-        )
+        raise SimulationError(runtime_error(compiled, k, active, exc).render())
     _, done, stopped, x, y, theta, vc, wc, entries, occ, nev, bumps, dist, changes = outcome
     if compiled.initial_active < 0 and done > 0:
         changes -= 1  # the first leaf becoming active is not a change

@@ -93,6 +93,12 @@ def test_unknown_names_suggest():
         compile_expr("atan2(1)", SCOPE)
 
 
+def test_division_by_a_literal_zero_is_caught_before_running():
+    for text in ["x / 0", "x % (A - A)", "t // 0"]:
+        with pytest.raises(ExpressionError, match="division by zero"):
+            compile_expr(text, SCOPE)
+
+
 def test_constant_errors():
     with pytest.raises(ExpressionError, match="division by zero"):
         compile_expr("A / (B - B)", SCOPE)

@@ -85,7 +85,18 @@ def test_runtime_error_is_reported_with_time_and_state(write):
         "kind: fsm\nname: z\ninitial: S\nstates:\n"
         "  S: {drive: {linear: 1 / (t - 0.05), angular: 0}}\n"
     )
-    with pytest.raises(SimulationError, match=r"in S: float division by zero"):
+    with pytest.raises(SimulationError, match=r"in S: float division by zero") as info:
+        run(path, duration=1)
+    assert str(info.value).startswith(f"{path}:5:3: states.S: at t = ")
+
+
+def test_a_command_that_is_not_a_number_stops_the_run(write):
+    import pytest
+
+    from engine.errors import SimulationError
+
+    path = write("kind: fsm\nname: n\ninitial: S\nstates:\n  S: {drive: {linear: time * inf}}\n")
+    with pytest.raises(SimulationError, match="linear speed command is not a number"):
         run(path, duration=1)
 
 

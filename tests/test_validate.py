@@ -193,8 +193,16 @@ def test_set_overrides(write):
     assert validate_file(path, {"SPEED": "0.25"}).constants["SPEED"] == 0.25
     with pytest.raises(UsageError, match="did you mean 'SPEED'"):
         validate_file(path, {"SPEEED": "1"})
-    with pytest.raises(BehaviorFileError, match="--set SPEED=nope"):
+    with pytest.raises(UsageError, match="--set SPEED=nope: unknown name 'nope'"):
         validate_file(path, {"SPEED": "nope"})
+    with pytest.raises(UsageError, match="--set SPEED=1e400: must be a finite number"):
+        validate_file(path, {"SPEED": "1e400"})
+
+
+def test_an_invalid_constant_is_reported_once(write):
+    path = write(FSM.replace("SPEED: 0.5", "SPEED: '\"hello\"'"))
+    found = errors(path)
+    assert len(found) == 1 and "constants.SPEED" in found[0]
 
 
 def test_condition_leaf_has_no_timer(write):
