@@ -87,7 +87,7 @@ def test_runtime_error_is_reported_with_time_and_state(write):
     )
     with pytest.raises(SimulationError, match=r"in S: float division by zero") as info:
         run(path, duration=1)
-    assert str(info.value).startswith(f"{path}:5:3: states.S: at t = ")
+    assert str(info.value).startswith(f"{path}:5:6: states.S: at t = ")
 
 
 def test_a_command_that_is_not_a_number_stops_the_run(write):
