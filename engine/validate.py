@@ -8,6 +8,7 @@ them too: a user fixes a file in one round, not one error per round.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Annotated, Any, get_args, get_origin
 
 from pydantic import BaseModel, Discriminator, Tag, TypeAdapter, ValidationError
@@ -98,9 +99,14 @@ def validate_loaded(loaded: Loaded, overrides: dict[str, str] | None = None) -> 
 
 
 def pydantic_diagnostics(
-    exc: ValidationError, data: Any, source: SourceMap, prefix: PathKey = ()
+    exc: ValidationError,
+    data: Any,
+    source: SourceMap,
+    prefix: PathKey = (),
+    known_keys: Sequence[str] | None = None,
 ) -> list[Diagnostic]:
-    """Pydantic errors to located diagnostics: union tags dropped, messages made plain."""
+    """Pydantic errors to located diagnostics: union tags dropped, messages made plain.
+    ``known_keys`` are the keys a misspelt one is matched against (default: a behavior's)."""
     out = []
     for err in exc.errors(include_url=False):
         path, node = list(prefix), data
@@ -113,11 +119,13 @@ def pydantic_diagnostics(
                 path.append(part)
             elif err["type"] in ("missing", "extra_forbidden") and i == len(loc) - 1:
                 path.append(part)
-        out.append(_plain(err, tuple(path), node, source))
+        out.append(_plain(err, tuple(path), node, source, known_keys or _KNOWN_KEYS))
     return out
 
 
-def _plain(err: dict, path: PathKey, node: Any, source: SourceMap) -> Diagnostic:
+def _plain(
+    err: dict, path: PathKey, node: Any, source: SourceMap, known: Sequence[str]
+) -> Diagnostic:
     kind, field = err["type"], str(path[-1]) if path else ""
     if kind == "missing":
         line, col = source.locate(path[:-1])
@@ -125,10 +133,20 @@ def _plain(err: dict, path: PathKey, node: Any, source: SourceMap) -> Diagnostic
             source.file, line, col, format_path(path), f"missing required key {field!r}"
         )
     if kind == "extra_forbidden":
-        return source.diagnostic(
-            path, f"unknown key {field!r}{suggest(field, _KNOWN_KEYS)}", key=True
-        )
+        if field in known:  # a real key, in the wrong place: no self-suggestion
+            return source.diagnostic(path, f"key {field!r} does not belong here", key=True)
+        return source.diagnostic(path, f"unknown key {field!r}{suggest(field, known)}", key=True)
     message = err["msg"]
+    if kind in ("node_type", "leaf_type") and isinstance(node, dict) and "type" in node:
+        got = node["type"]
+        choices = (*btm.COMPOSITES, *btm.DECORATORS, "action", "condition")
+        hint = suggest(str(got), choices if kind == "node_type" else ("action", "condition"))
+        return source.diagnostic(
+            (*path, "type"),
+            f"unknown node type {got!r}{hint}; types: {', '.join(choices)}"
+            if kind == "node_type"
+            else f"a leaf's type is 'action' (default) or 'condition', got {got!r}{hint}",
+        )
     if kind == "string_pattern_mismatch":
         message = f"{node!r} is not a valid name (letters, digits and _, not starting with a digit)"
     elif kind == "dict_type":
@@ -139,6 +157,12 @@ def _plain(err: dict, path: PathKey, node: Any, source: SourceMap) -> Diagnostic
         message = f"{message[0].lower()}{message[1:]}, got {node!r}"
     elif kind == "value_error":
         message = message.removeprefix("Value error, ")
+    elif kind == "model_type":
+        message = f"expected a mapping, got {_describe(node)}"
+    elif kind == "too_short":
+        message = "needs at least one item"
+    elif kind in ("int_from_float", "int_parsing", "int_type"):
+        message = f"must be a whole number, got {node!r}"
     else:
         message = f"{message[0].lower()}{message[1:]}" if message else kind
         if not isinstance(node, dict | list):

@@ -4,15 +4,13 @@ once as ``FILE:LINE:COL: path: message``."""
 
 from __future__ import annotations
 
-import re
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 from pydantic import BaseModel, ValidationError
 
 from engine.errors import BehaviorFileError, Diagnostic
-from engine.expressions import ExpressionError, constant_number, suggest
+from engine.expressions import ExpressionError, constant_number
 from engine.loader import PathKey, SourceMap, load_file
 from engine.validate import pydantic_diagnostics
 
@@ -44,7 +42,7 @@ def build_world(data: Any, source: SourceMap, prefix: PathKey = ()) -> World:
     try:
         spec = WorldSpec.model_validate(data)
     except ValidationError as exc:
-        found = [_world_hint(d) for d in pydantic_diagnostics(exc, data, source, prefix)]
+        found = pydantic_diagnostics(exc, data, source, prefix, known_keys=_WORLD_KEYS)
         raise BehaviorFileError(sorted(set(found))) from None
     checker = _Checker(source, prefix)
     world = checker.world(spec)
@@ -61,16 +59,6 @@ _WORLD_KEYS = sorted(
         for name in model.model_fields
     }
 )
-_UNKNOWN = re.compile(r"^unknown key '([^']*)'")
-
-
-def _world_hint(d: Diagnostic) -> Diagnostic:
-    """Did-you-mean for a misspelt key, from the world file's own keys."""
-    match = _UNKNOWN.match(d.message)
-    if not match:
-        return d
-    key = match.group(1)
-    return replace(d, message=f"unknown key {key!r}{suggest(key, _WORLD_KEYS)}")
 
 
 class _Checker:

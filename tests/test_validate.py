@@ -167,7 +167,7 @@ def test_bt_unknown_leaf_with_suggestion(write):
 
 
 def test_bt_bad_node_type_and_duplicate_names(write):
-    assert "a tree node is a leaf name or a mapping whose type is one of" in one(
+    assert "tree.children[1].type: unknown node type 'sequense' (did you mean 'sequence'?)" in one(
         write(BT.replace("type: sequence", "type: sequense"))
     )
     assert "name 'root' is used twice" in one(write(BT.replace("name: s,", "name: root,")))
@@ -226,3 +226,12 @@ def test_constant_uses_are_recorded_for_the_analysis(write):
     behavior = validate_file(write(text + "robot: {radius: R}\nsim: {duration: LONG}\n"))
     assert behavior.constants_used == {"SPEED", "R", "LONG"}
     assert behavior.constant_deps["SPEED"] == {"BASE"}
+
+
+def test_plain_messages_for_common_shape_errors(write):
+    text = BT.replace("    - Go\n", "    - {type: repeat, n: true, child: Go}\n") + "sim: {seed: 1.5}\n"
+    found = errors(write(text))
+    assert any("children[0].n: must be a whole number, got True" in e for e in found)
+    assert any("sim.seed: must be a whole number, got 1.5" in e for e in found)
+    assert "needs at least one item" in one(write(BT.replace("children: [Back, Go]", "children: []")))
+    assert "key 'initial' does not belong here" in one(write(BT + "initial: A\n"))

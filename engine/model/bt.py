@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import Discriminator, Field, Tag
+from pydantic import Discriminator, Field, StrictInt, Tag
 
 from .common import Assignments, BehaviorBase, Drive, Expression, Name, Spec
 
@@ -91,7 +91,7 @@ class Repeat(Spec):
         description="repeat counts the child's successes, retry its failures."
     )
     name: Name | None = Field(None, description="Optional name, shown in tree paths.")
-    n: int = Field(ge=-1, description="How many times; -1 means forever.")
+    n: StrictInt = Field(ge=-1, description="How many times; -1 means forever.")
     child: Node = Field(description="The repeated node.")
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from pydantic import BaseModel, ConfigDict, Field, PlainValidator, WithJsonSchema
+from pydantic import BaseModel, ConfigDict, Field, PlainValidator, StrictInt, WithJsonSchema
 
 
 def _expression(value: Any) -> float | bool | str:
@@ -87,7 +87,7 @@ class Robot(Spec):
 class Sim(Spec):
     dt: Expression = Field(1 / 60, description="Time step in seconds (the lab uses 1/60).")
     duration: Expression = Field(60.0, description="Default run length in seconds.")
-    seed: int = Field(0, description="Default seed of the run's random number generator.")
+    seed: StrictInt = Field(0, description="Default seed of the run's random number generator.")
 
 
 class BehaviorBase(Spec):
