@@ -229,9 +229,14 @@ def test_constant_uses_are_recorded_for_the_analysis(write):
 
 
 def test_plain_messages_for_common_shape_errors(write):
-    text = BT.replace("    - Go\n", "    - {type: repeat, n: true, child: Go}\n") + "sim: {seed: 1.5}\n"
+    text = (
+        BT.replace("    - Go\n", "    - {type: repeat, n: true, child: Go}\n")
+        + "sim: {seed: 1.5}\n"
+    )
     found = errors(write(text))
     assert any("children[0].n: must be a whole number, got True" in e for e in found)
     assert any("sim.seed: must be a whole number, got 1.5" in e for e in found)
-    assert "needs at least one item" in one(write(BT.replace("children: [Back, Go]", "children: []")))
+    assert "needs at least one item" in one(
+        write(BT.replace("children: [Back, Go]", "children: []"))
+    )
     assert "key 'initial' does not belong here" in one(write(BT + "initial: A\n"))
