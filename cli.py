@@ -54,7 +54,10 @@ def _check_output_dir(path: str | None, hint: str) -> None:
 def _console(stderr: bool = False):
     from rich.console import Console
 
-    return Console(stderr=stderr, highlight=False)
+    console = Console(stderr=stderr, highlight=False)
+    if not console.is_terminal:
+        console.width = 120  # a file or a pipe: rich would wrap at 80 columns
+    return console
 
 
 def _run_options(f):
