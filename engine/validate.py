@@ -119,6 +119,8 @@ def pydantic_diagnostics(
                 path.append(part)
             elif err["type"] in ("missing", "extra_forbidden") and i == len(loc) - 1:
                 path.append(part)
+            elif part == "[key]" and path:  # the mapping key itself is wrong, not its value
+                node, err = path[-1], {**err, "on_key": True}
         out.append(_plain(err, tuple(path), node, source, known_keys or _KNOWN_KEYS))
     return out
 
@@ -149,6 +151,8 @@ def _plain(
         )
     if kind == "string_pattern_mismatch":
         message = f"{node!r} is not a valid name (letters, digits and _, not starting with a digit)"
+        if err.get("on_key"):
+            return source.diagnostic(path, message, key=True)
     elif kind == "dict_type":
         message = f"expected a mapping, got {_describe(node)}"
     elif kind == "list_type":

@@ -283,7 +283,10 @@ def load_world(
 
 
 def is_world_file(path: str | Path) -> bool:
-    """Whether a file declares ``kind: world`` (cheap: a text scan, no YAML parse)."""
+    """Whether a file declares ``kind: world`` (cheap: a text scan, no YAML parse). Only
+    regular files are peeked at: reading a pipe here would leave nothing to validate."""
+    if not Path(path).is_file():
+        return False
     try:
         with open(path, encoding="utf-8", errors="replace") as f:
             head = f.read(65536)
