@@ -9,8 +9,7 @@ from __future__ import annotations
 import sys
 
 import click
-
-from engine import __version__
+from roombactl import __version__
 
 EXAMPLES = {
     "validate": "roombactl validate behaviors/fsm.yaml behaviors/bt.yaml",
@@ -89,9 +88,9 @@ def _run_options(f):
 
 
 def _prepare(path: str, overrides, world):
-    from engine.errors import BehaviorFileError, UsageError
-    from engine.validate import parse_overrides
-    from sim.api import prepare
+    from roombactl.engine.errors import BehaviorFileError, UsageError
+    from roombactl.engine.validate import parse_overrides
+    from roombactl.sim.api import prepare
 
     try:
         return prepare(path, overrides=parse_overrides(overrides), world=world)
@@ -120,7 +119,7 @@ def _threshold_option(f):
 
 
 def _thresholds(pairs):
-    from sim.diagnostics import Thresholds
+    from roombactl.sim.diagnostics import Thresholds
 
     try:
         return Thresholds.parse(pairs)
@@ -145,7 +144,7 @@ def _coverage_options(f):
 
 
 def _check_cell(prepared, cell) -> None:
-    from sim.coverage_options import check_size
+    from roombactl.sim.coverage_options import check_size
 
     world = prepared.world
     try:
@@ -155,7 +154,7 @@ def _check_cell(prepared, cell) -> None:
 
 
 def _checkpoints(text):
-    from sim.coverage_options import parse_checkpoints
+    from roombactl.sim.coverage_options import parse_checkpoints
 
     try:
         return parse_checkpoints(text)
@@ -164,8 +163,8 @@ def _checkpoints(text):
 
 
 def _simulate(prepared, **kwargs):
-    from engine.errors import SimulationError
-    from sim.api import run
+    from roombactl.engine.errors import SimulationError
+    from roombactl.sim.api import run
 
     try:
         return run(prepared, **kwargs)
@@ -199,8 +198,8 @@ def main() -> None:
     help="Silence a static check, e.g. --ignore unused-constant; repeatable.",
 )
 def validate(files, as_json, strict, ignored) -> None:
-    from engine.errors import UsageError
-    from sim.api import validate as check
+    from roombactl.engine.errors import UsageError
+    from roombactl.sim.api import validate as check
 
     try:
         diagnostics = check(files, strict=strict, ignore=ignored)
@@ -258,8 +257,8 @@ def run(
     live,
     speed,
 ) -> None:
-    from sim.observe.summary import render_summary, summarize
-    from sim.observe.watch import Watch
+    from roombactl.sim.observe.summary import render_summary, summarize
+    from roombactl.sim.observe.watch import Watch
 
     _check_duration(duration)
     checkpoints = _checkpoints(coverage_at)
@@ -280,7 +279,7 @@ def run(
     )
     sinks, stream = list(watch.sinks), None
     if trace_out:
-        from sim.observe.files import JsonlSink
+        from roombactl.sim.observe.files import JsonlSink
 
         if not trace_out.endswith(".jsonl"):
             raise click.BadParameter("writes JSONL: name it *.jsonl", param_hint="--trace-out")
@@ -339,8 +338,8 @@ def run(
 )
 @_threshold_option
 def trace(file, duration, seed, overrides, world, fmt, every, output, thresholds) -> None:
-    from sim.observe.files import CsvSink, JsonlSink
-    from sim.observe.table import TableSink
+    from roombactl.sim.observe.files import CsvSink, JsonlSink
+    from roombactl.sim.observe.table import TableSink
 
     _check_duration(duration)
     if every is not None and not every > 0:
@@ -386,8 +385,8 @@ def trace(file, duration, seed, overrides, world, fmt, every, output, thresholds
 
 
 def _replay(path: str, sink) -> None:
-    from sim.observe.files import read_jsonl
-    from sim.observe.table import replay_jsonl
+    from roombactl.sim.observe.files import read_jsonl
+    from roombactl.sim.observe.table import replay_jsonl
 
     try:
         header, rows = read_jsonl(path)
@@ -419,9 +418,9 @@ def _replay(path: str, sink) -> None:
     help="Write to this file instead of standard output.",
 )
 def graph(file, fmt, output) -> None:
-    from engine.errors import BehaviorFileError
-    from engine.graph import render
-    from engine.validate import validate_file
+    from roombactl.engine.errors import BehaviorFileError
+    from roombactl.engine.graph import render
+    from roombactl.engine.validate import validate_file
 
     try:
         behavior = validate_file(file)
@@ -447,7 +446,7 @@ def graph(file, fmt, output) -> None:
     help="Which kind of behavior file.",
 )
 def schema(kind) -> None:
-    from engine.schema import schema_text
+    from roombactl.engine.schema import schema_text
 
     click.echo(schema_text(kind), nl=False)
 
@@ -484,9 +483,9 @@ def plot(
 ) -> None:
     from pathlib import Path
 
-    from engine.errors import SimulationError
-    from sim import api
-    from sim.observe import plot as plotting
+    from roombactl.engine.errors import SimulationError
+    from roombactl.sim import api
+    from roombactl.sim.observe import plot as plotting
 
     _check_duration(duration)
     checkpoints = _checkpoints(coverage_at)
@@ -568,10 +567,10 @@ def plot(
 def compare(
     files, seeds, duration, overrides, world, jobs, as_json, as_csv, plot_path, cell, coverage_at
 ) -> None:
-    from engine.errors import BehaviorFileError, SimulationError, UsageError
-    from engine.validate import parse_overrides
-    from sim import compare as cmp
-    from sim.api import prepare
+    from roombactl.engine.errors import BehaviorFileError, SimulationError, UsageError
+    from roombactl.engine.validate import parse_overrides
+    from roombactl.sim import compare as cmp
+    from roombactl.sim.api import prepare
 
     _check_duration(duration)
     if as_json and as_csv:
@@ -614,7 +613,7 @@ def compare(
         bar.close()
     rows = cmp.aggregate(files, results)
     if plot_path:
-        from sim.observe.plot import draw_compare
+        from roombactl.sim.observe.plot import draw_compare
 
         draw_compare(cmp.curves(rows), plot_path)
     if as_json:
@@ -644,7 +643,7 @@ class _CompareProgress:
     """A progress bar over the runs, on a terminal only."""
 
     def __init__(self, total: int) -> None:
-        from sim.observe.progress import on_terminal
+        from roombactl.sim.observe.progress import on_terminal
 
         self.total, self.enabled, self.bar = total, on_terminal(), None
 
@@ -652,7 +651,7 @@ class _CompareProgress:
         if not self.enabled:
             return
         if self.bar is None:
-            from sim.observe.progress import make_progress
+            from roombactl.sim.observe.progress import make_progress
 
             self.bar = make_progress()
             self.bar.start()

@@ -50,7 +50,7 @@ VALIDATE_LABEL = "roombactl validate fsm.yaml"
 def in_process_cases(opts: Options) -> list[Case]:
     import inspect
 
-    from sim.api import prepare, run
+    from roombactl.sim.api import prepare, run
 
     steps, seed = opts.steps, opts.seed
     # The CLI's run also watches for run faults (a block hook); time that path too.

@@ -17,8 +17,8 @@ COVERAGE_LABEL = "engine: fsm.yaml + coverage (1 cm cells)"
 
 
 def in_process(opts: Options) -> list[Case]:
-    from sim.api import prepare, run
-    from sim.coverage import tracker_for
+    from roombactl.sim.api import prepare, run
+    from roombactl.sim.coverage import tracker_for
 
     prepared = prepare(str(ROOT / FSM_FILE))
     duration = opts.steps * prepared.behavior.dt

@@ -16,7 +16,7 @@ ROOMBA_LAB_LABEL = "engine: roomba-bt.yaml (lab)"
 
 
 def _engine(path: str, world: str, opts: Options) -> Callable[[], object]:
-    from sim.api import prepare, run
+    from roombactl.sim.api import prepare, run
 
     prepared = prepare(str(ROOT / path), world=world)  # validation and the grid: not timed
     duration = opts.steps * prepared.behavior.dt

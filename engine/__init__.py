@@ -3,5 +3,3 @@
 The engine knows nothing of the simulator: compiled behaviors read sensors from locals
 and write a velocity command (see ``engine.library``), and ``sim`` composes the two.
 """
-
-__version__ = "0.1.0"

@@ -13,10 +13,10 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from engine import ir
-from engine.compile import CompiledBehavior, compile_behavior
-from engine.errors import BehaviorFileError, Diagnostic
-from engine.validate import validate_file
+from roombactl.engine import ir
+from roombactl.engine.compile import CompiledBehavior, compile_behavior
+from roombactl.engine.errors import BehaviorFileError, Diagnostic
+from roombactl.engine.validate import validate_file
 
 from .observe.records import Sink, TraceInfo, fan_out
 from .runner import BlockHook, RunResult, simulate, steps_for
@@ -89,8 +89,8 @@ def analyze(
     """The static checks' warnings for one behavior (see engine.analysis)."""
     from dataclasses import replace
 
-    from engine.analysis import analyze as static_checks
-    from engine.analysis import check_names
+    from roombactl.engine.analysis import analyze as static_checks
+    from roombactl.engine.analysis import check_names
 
     check_names(ignore)
     behavior = path.behavior if isinstance(path, Prepared) else prepare(path).behavior
@@ -252,8 +252,7 @@ def plot_data_from_trace(
     the robot radius its header names (``world``, ``radius`` override them). Raises
     ValueError (located) for a file that is not a trace."""
     import numpy as np
-
-    from engine.errors import UsageError
+    from roombactl.engine.errors import UsageError
 
     from .coverage import CoverageGrid, CoverageTracker
     from .observe.files import read_jsonl

@@ -14,10 +14,10 @@ from array import array
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from engine.compile import CompiledBehavior
-from engine.compile.base import bind_functions
-from engine.errors import Diagnostic, SimulationError
-from engine.ir import RobotParams
+from roombactl.engine.compile import CompiledBehavior
+from roombactl.engine.compile.base import bind_functions
+from roombactl.engine.errors import Diagnostic, SimulationError
+from roombactl.engine.ir import RobotParams
 
 from .kernel import clamp_lines, move_lines, not_a_number
 from .world import World

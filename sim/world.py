@@ -247,8 +247,8 @@ def load_world(
     ``base_dir``), or an inline mapping (located in ``source``, the behavior's SourceMap,
     under ``world``). Raises BehaviorFileError (located) or, for a ``--world`` that names
     nothing, UsageError."""
-    from engine.errors import BehaviorFileError, UsageError
-    from engine.expressions import suggest
+    from roombactl.engine.errors import BehaviorFileError, UsageError
+    from roombactl.engine.expressions import suggest
 
     from .world_file import build_world
 
@@ -256,7 +256,7 @@ def load_world(
         return LAB
     if isinstance(ref, dict):
         if source is None:
-            from engine.loader import SourceMap
+            from roombactl.engine.loader import SourceMap
 
             source = SourceMap("<world>")
         return build_world(ref, source, prefix=("world",) if source.file != "<world>" else ())
@@ -297,7 +297,7 @@ def is_world_file(path: str | Path) -> bool:
 
 def world_file_diagnostics(path: str | Path) -> list:
     """Every problem of a world file (empty: it is valid)."""
-    from engine.errors import BehaviorFileError
+    from roombactl.engine.errors import BehaviorFileError
 
     from .world_file import load_world_file
 
@@ -323,8 +323,8 @@ def _cached_file(path: Path) -> World:
 
 def check_start(world: World, robot, source) -> None:
     """Reject a behavior whose start pose (or start name) does not fit this world."""
-    from engine.errors import BehaviorFileError
-    from engine.expressions import suggest
+    from roombactl.engine.errors import BehaviorFileError
+    from roombactl.engine.expressions import suggest
 
     path = ("robot", "start")
     if isinstance(robot.start, str):

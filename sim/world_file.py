@@ -8,11 +8,10 @@ from pathlib import Path
 from typing import Any
 
 from pydantic import BaseModel, ValidationError
-
-from engine.errors import BehaviorFileError, Diagnostic
-from engine.expressions import ExpressionError, constant_number
-from engine.loader import PathKey, SourceMap, load_file
-from engine.validate import pydantic_diagnostics
+from roombactl.engine.errors import BehaviorFileError, Diagnostic
+from roombactl.engine.expressions import ExpressionError, constant_number
+from roombactl.engine.loader import PathKey, SourceMap, load_file
+from roombactl.engine.validate import pydantic_diagnostics
 
 from . import geometry as geo
 from . import world_model

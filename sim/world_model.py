@@ -11,8 +11,7 @@ from __future__ import annotations
 from typing import Annotated, Any, Literal
 
 from pydantic import Discriminator, Field, Tag
-
-from engine.model.common import Expression, Name, Spec
+from roombactl.engine.model.common import Expression, Name, Spec
 
 XY = tuple[Expression, Expression]
 

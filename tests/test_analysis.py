@@ -10,11 +10,10 @@ from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
-
-from cli import main
-from engine.analysis import CHECKS, analyze, intervals
-from engine.analysis.outcomes import FAILURE, RUNNING, SUCCESS, infer
-from engine.validate import validate_file
+from roombactl.cli import main
+from roombactl.engine.analysis import CHECKS, analyze, intervals
+from roombactl.engine.analysis.outcomes import FAILURE, RUNNING, SUCCESS, infer
+from roombactl.engine.validate import validate_file
 
 ROOT = Path(__file__).resolve().parent.parent
 ALL_SEQUENCES = str(ROOT / "tests" / "fixtures" / "bt_all_sequences.yaml")
@@ -351,7 +350,7 @@ def test_unhandled_failure(write):
 
 def outcomes_of(write, tree: str, leaves: str = LEAVES) -> dict[str, frozenset]:
     behavior = validate_file(write(bt(tree, leaves)))
-    from engine.analysis.base import Findings
+    from roombactl.engine.analysis.base import Findings
 
     result = infer(behavior.tree, behavior.dt, Findings(behavior).dnf)
     return {n.name: result.outcomes[n.index] for n in behavior.nodes()}

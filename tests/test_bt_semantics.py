@@ -4,7 +4,7 @@ they switch away from; decorators transform outcomes."""
 
 from __future__ import annotations
 
-from sim.api import run, trace_records
+from roombactl.sim.api import run, trace_records
 
 DT = 1 / 60
 

@@ -11,8 +11,7 @@ import sys
 
 import pytest
 from click.testing import CliRunner
-
-from cli import main
+from roombactl.cli import main
 
 
 def invoke(*args: str):
@@ -61,7 +60,7 @@ def test_hostile_files_get_located_errors_not_tracebacks(tmp_path, name):
     path.write_bytes(HOSTILE_FILES[name])
     for command in (["validate"], ["run"], ["trace"]):
         proc = subprocess.run(
-            [sys.executable, "-m", "cli", *command, str(path)],
+            [sys.executable, "-m", "roombactl", *command, str(path)],
             capture_output=True, text=True, timeout=30,
         )  # fmt: skip
         assert proc.returncode == 1, (command, proc.stderr)

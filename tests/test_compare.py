@@ -9,9 +9,15 @@ import json
 
 import pytest
 from click.testing import CliRunner
-
-from cli import main
-from sim.compare import Settings, aggregate, default_checkpoints, parse_seeds, run_all, run_one
+from roombactl.cli import main
+from roombactl.sim.compare import (
+    Settings,
+    aggregate,
+    default_checkpoints,
+    parse_seeds,
+    run_all,
+    run_one,
+)
 
 FILES = ["behaviors/fsm.yaml", "behaviors/bt.yaml"]
 

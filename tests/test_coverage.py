@@ -14,11 +14,10 @@ import numpy as np
 import pytest
 import reference
 from click.testing import CliRunner
-
-from cli import main
-from sim.api import prepare, run
-from sim.coverage import CoverageGrid, CoverageTracker, tracker_for
-from sim.coverage_options import parse_checkpoints
+from roombactl.cli import main
+from roombactl.sim.api import prepare, run
+from roombactl.sim.coverage import CoverageGrid, CoverageTracker, tracker_for
+from roombactl.sim.coverage_options import parse_checkpoints
 
 
 def brute_cleaned(width, height, radius, cell, xs, ys):
@@ -293,9 +292,9 @@ def test_a_grid_too_large_is_a_usage_error(tmp_path):
 
 
 def test_background_worker_gives_the_in_process_figures():
-    from sim.api import prepare, run
-    from sim.coverage import tracker_for
-    from sim.coverage_worker import BackgroundCoverage
+    from roombactl.sim.api import prepare, run
+    from roombactl.sim.coverage import tracker_for
+    from roombactl.sim.coverage_worker import BackgroundCoverage
 
     prepared = prepare("behaviors/fsm.yaml")
     summaries = []

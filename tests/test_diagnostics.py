@@ -10,10 +10,9 @@ from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
-
-from cli import main
-from sim.api import run
-from sim.diagnostics import Thresholds
+from roombactl.cli import main
+from roombactl.sim.api import run
+from roombactl.sim.diagnostics import Thresholds
 
 ROOT = Path(__file__).resolve().parent.parent
 ALL_SEQUENCES = str(ROOT / "tests" / "fixtures" / "bt_all_sequences.yaml")

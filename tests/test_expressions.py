@@ -5,9 +5,8 @@ from __future__ import annotations
 import math
 
 import pytest
-
-from engine.expressions import ExpressionError, Scope, compile_expr, evaluate_constants
-from engine.library import FUNCTIONS
+from roombactl.engine.expressions import ExpressionError, Scope, compile_expr, evaluate_constants
+from roombactl.engine.library import FUNCTIONS
 
 SCOPE = Scope(
     constants={"A": 0.5, "B": 0.2, "C": 0.05},

@@ -3,7 +3,7 @@ reset on entry, the entered state's drive runs in the same tick, then t += dt.""
 
 from __future__ import annotations
 
-from sim.api import run, trace_records
+from roombactl.sim.api import run, trace_records
 
 DT = 1 / 60
 

@@ -7,10 +7,9 @@ import math
 import random
 
 import pytest
-
-from sim import geometry as geo
-from sim.api import run, trace_records
-from sim.world import GRID_CELL, World
+from roombactl.sim import geometry as geo
+from roombactl.sim.api import run, trace_records
+from roombactl.sim.world import GRID_CELL, World
 
 R = 0.17
 
@@ -140,7 +139,7 @@ def test_box_walls_clamp_like_the_lab_rule():
 
 @pytest.mark.parametrize("name", ["furnished-lab", "apartment"])
 def test_grid_candidates_give_the_same_answer_as_every_primitive(name):
-    from sim.world import load_world
+    from roombactl.sim.world import load_world
 
     w = load_world(name)
     b = w.bindings(R, 1 / 60)
@@ -162,7 +161,7 @@ def test_grid_candidates_give_the_same_answer_as_every_primitive(name):
 
 
 def test_most_of_a_furnished_floor_is_near_nothing():
-    from sim.world import load_world
+    from roombactl.sim.world import load_world
 
     cells = load_world("furnished-lab").bindings(R, 1 / 60)["W_GRID"]
     assert sum(1 for c in cells if not c) > 0.5 * len(cells)
@@ -229,9 +228,9 @@ def test_generic_path_in_the_lab_is_bit_identical_to_the_inline_rule(path):
     lab's box; its positions must not differ in the last bit."""
     import dataclasses
 
-    from engine.compile import compile_behavior
-    from sim.api import prepare
-    from sim.runner import simulate
+    from roombactl.engine.compile import compile_behavior
+    from roombactl.sim.api import prepare
+    from roombactl.sim.runner import simulate
 
     prepared = prepare(path)
     compiled = compile_behavior(prepared.behavior)

@@ -11,8 +11,7 @@ from pathlib import Path
 
 import pytest
 import reference as ref  # tests/ is on sys.path: pytest's default (prepend) import mode
-
-from sim.api import trace_records
+from roombactl.sim.api import trace_records
 
 ROOT = Path(__file__).resolve().parent.parent
 FSM = str(ROOT / "behaviors" / "fsm.yaml")

@@ -11,10 +11,9 @@ from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
-
-from cli import main
-from engine.graph import render
-from engine.validate import validate_file
+from roombactl.cli import main
+from roombactl.engine.graph import render
+from roombactl.engine.validate import validate_file
 
 ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = sorted(glob.glob(str(ROOT / "behaviors" / "*.yaml")))

@@ -8,13 +8,12 @@ import io
 import numpy as np
 from click.testing import CliRunner
 from rich.console import Console
-
-from cli import main
-from sim.api import prepare, run
-from sim.observe.live import FrameState, LiveView, render_frame
-from sim.observe.progress import RunProgress, on_terminal
-from sim.runner import BlockState
-from sim.world import load_world
+from roombactl.cli import main
+from roombactl.sim.api import prepare, run
+from roombactl.sim.observe.live import FrameState, LiveView, render_frame
+from roombactl.sim.observe.progress import RunProgress, on_terminal
+from roombactl.sim.runner import BlockState
+from roombactl.sim.world import load_world
 
 BRAILLE = range(0x2801, 0x2900)  # any braille pattern with at least one dot
 
@@ -163,7 +162,7 @@ def test_cli_prints_no_progress_off_a_terminal():
 
 
 def test_live_view_colours_and_counts_match_the_summary():
-    from sim.observe.palette import OKABE_ITO
+    from roombactl.sim.observe.palette import OKABE_ITO
 
     prepared = prepare("behaviors/bt.yaml")
     console = Console(file=io.StringIO(), width=80, height=24, force_terminal=True)

@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import pytest
-
-from engine.errors import BehaviorFileError
-from engine.loader import load_file, load_text
+from roombactl.engine.errors import BehaviorFileError
+from roombactl.engine.loader import load_file, load_text
 
 
 def only_error(text: str) -> str:

@@ -7,9 +7,8 @@ from array import array
 
 import numpy as np
 import pytest
-
-from sim.api import prepare, run
-from sim.world import shipped_worlds
+from roombactl.sim.api import prepare, run
+from roombactl.sim.world import shipped_worlds
 
 BEHAVIORS = [
     "behaviors/roomba-bt.yaml",

@@ -8,11 +8,10 @@ import struct
 import numpy as np
 import pytest
 from click.testing import CliRunner
-
-from cli import main
-from sim.api import plot_data, plot_data_from_trace, prepare
-from sim.observe import plot as plotting
-from sim.observe.palette import OKABE_ITO, state_colors
+from roombactl.cli import main
+from roombactl.sim.api import plot_data, plot_data_from_trace, prepare
+from roombactl.sim.observe import plot as plotting
+from roombactl.sim.observe.palette import OKABE_ITO, state_colors
 
 
 def invoke(*args):

@@ -12,11 +12,10 @@ import jsonschema
 import pytest
 import yaml
 from click.testing import CliRunner
-
-from cli import main
-from engine.errors import BehaviorFileError
-from engine.schema import schema, schema_text
-from engine.validate import validate_text
+from roombactl.cli import main
+from roombactl.engine.errors import BehaviorFileError
+from roombactl.engine.schema import schema, schema_text
+from roombactl.engine.validate import validate_text
 
 ROOT = Path(__file__).resolve().parent.parent
 SCHEMAS = ROOT / "docs" / "schema"
@@ -151,7 +150,7 @@ def test_broken_files_are_rejected(kind, text, why):
     assert errors(kind, yaml.safe_load(text)), why
     with pytest.raises(BehaviorFileError):  # and validation agrees
         behavior = validate_text(text)
-        from engine.analysis import analyze
+        from roombactl.engine.analysis import analyze
 
         problems = [d for d in analyze(behavior) if d.severity == "error"]
         if problems:

@@ -6,10 +6,9 @@ from __future__ import annotations
 import math
 
 import pytest
-
-from sim import geometry as geo
-from sim.api import trace_records
-from sim.world import LAB, World
+from roombactl.sim import geometry as geo
+from roombactl.sim.api import trace_records
+from roombactl.sim.world import LAB, World
 
 R = 0.17
 BOTH, LEFT, RIGHT = geo.BUMP_BOTH, geo.BUMP_LEFT, geo.BUMP_RIGHT

@@ -6,7 +6,7 @@ from __future__ import annotations
 import itertools
 import math
 
-from sim.api import run, trace_records
+from roombactl.sim.api import run, trace_records
 
 DT = 1 / 60
 
@@ -78,8 +78,7 @@ def test_same_seed_same_trace_other_seed_differs():
 
 def test_runtime_error_is_reported_with_time_and_state(write):
     import pytest
-
-    from engine.errors import SimulationError
+    from roombactl.engine.errors import SimulationError
 
     path = write(
         "kind: fsm\nname: z\ninitial: S\nstates:\n"
@@ -92,8 +91,7 @@ def test_runtime_error_is_reported_with_time_and_state(write):
 
 def test_a_command_that_is_not_a_number_stops_the_run(write):
     import pytest
-
-    from engine.errors import SimulationError
+    from roombactl.engine.errors import SimulationError
 
     path = write("kind: fsm\nname: n\ninitial: S\nstates:\n  S: {drive: {linear: time * inf}}\n")
     with pytest.raises(SimulationError, match="linear speed command is not a number"):
@@ -116,8 +114,8 @@ def test_memory_stays_flat_without_a_trace():
 
 
 def test_controller_runs_a_behavior_against_any_robot():
-    from engine.runtime import Controller
-    from engine.validate import validate_file
+    from roombactl.engine.runtime import Controller
+    from roombactl.engine.validate import validate_file
 
     class Robot:
         bumper, x, y, theta = False, 0.0, 0.0, 0.0
@@ -133,8 +131,7 @@ def test_controller_runs_a_behavior_against_any_robot():
 
 def test_initial_on_enter_may_read_time_and_its_errors_are_reported(write):
     import pytest
-
-    from engine.errors import SimulationError
+    from roombactl.engine.errors import SimulationError
 
     reads_time = write(
         "kind: fsm\nname: a\ninitial: A\nstates:\n  A:\n    on_enter: {t0: time}\n"

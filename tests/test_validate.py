@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import pytest
-
-from engine.errors import BehaviorFileError, UsageError
-from engine.validate import validate_file
+from roombactl.engine.errors import BehaviorFileError, UsageError
+from roombactl.engine.validate import validate_file
 
 FSM = """\
 kind: fsm

@@ -8,12 +8,11 @@ import textwrap
 import numpy as np
 import pytest
 from click.testing import CliRunner
-
-from cli import main
-from engine.errors import BehaviorFileError, UsageError
-from sim.api import prepare, run
-from sim.world import LAB, load_world, shipped_worlds
-from sim.world_file import load_world_file
+from roombactl.cli import main
+from roombactl.engine.errors import BehaviorFileError, UsageError
+from roombactl.sim.api import prepare, run
+from roombactl.sim.world import LAB, load_world, shipped_worlds
+from roombactl.sim.world_file import load_world_file
 
 GOOD = """\
 kind: world
@@ -302,8 +301,8 @@ def test_world_option_path_is_relative_to_the_working_directory(write, tmp_path,
 
 
 def test_a_huge_room_keeps_its_broad_phase_small(tmp_path):
-    from sim import geometry as geo
-    from sim.api import run
+    from roombactl.sim import geometry as geo
+    from roombactl.sim.api import run
 
     world = tmp_path / "big.yaml"
     world.write_text(
