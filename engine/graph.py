@@ -11,17 +11,6 @@ from . import ir
 
 FORMATS = ("mermaid", "dot", "text")
 
-# BehaviorTree.CPP / Groot style: -> sequence, ? fallback; decorators by name.
-_SYMBOL = {
-    "sequence": "→",
-    "selector": "?",
-    "fallback": "?",
-    "reactive_sequence": "⇉",
-    "reactive_selector": "⁇",
-    "reactive_fallback": "⁇",
-}
-
-
 def render(behavior: ir.Behavior, fmt: str = "mermaid") -> str:
     if fmt not in FORMATS:
         raise ValueError(f"unknown format {fmt!r}; use one of {', '.join(FORMATS)}")
@@ -34,36 +23,37 @@ def render(behavior: ir.Behavior, fmt: str = "mermaid") -> str:
 
 
 def node_title(node: ir.Node) -> str:
-    """The headline of a tree node: symbol and name, decorators with their parameter."""
-    if node.type in _SYMBOL:
-        return f"{_SYMBOL[node.type]} {node.name}"
-    # A decorator's generated name (e.g. timeout3) says nothing its type does not.
-    name = "" if node.name == f"{node.type}{node.index}" else f" {node.name}"
-    if node.type in ("repeat", "retry"):
-        times = "forever" if node.n < 0 else f"×{node.n}"
-        return f"{node.type} {times}{name}"
-    if node.type == "timeout":
-        return f"timeout {node.seconds:g} s{name}"
-    if node.type in ("inverter", "force_success", "force_failure"):
-        return f"{node.type}{name}"
-    if node.type == "condition":
-        return f"◇ {node.name}"
-    return node.name
+    """The headline of a tree node, as its kind writes it (``engine.nodes``): composites
+    by symbol and name (BehaviorTree.CPP / Groot style), decorators by type and parameter."""
+    return node.kind.title(node)
+
+
+def _hook_text(hook: ir.Hook) -> str:
+    parts = [f"{a.name} = {a.expr.text}" for a in hook.assigns]
+    if hook.drive is not None:
+        parts.append(f"drive ({hook.drive.linear.text}, {hook.drive.angular.text})")
+    return "; ".join(parts)
 
 
 def leaf_lines(node: ir.Node) -> list[str]:
-    """What a leaf does, one fact a line: on enter, fail/succeed conditions, drive."""
+    """What a leaf does, one fact a line: on enter, fail/succeed conditions, drive, hooks."""
     lines = []
     if node.on_enter:
-        lines.append("on enter: " + "; ".join(f"{a.name} = {a.expr.text}" for a in node.on_enter))
+        lines.append("on enter: " + _hook_text(node.on_enter))
     if node.when is not None:
         lines.append(f"when: {node.when.text}")
     if node.failure is not None:
         lines.append(f"fail: {node.failure.text}")
     if node.success is not None:
         lines.append(f"succeed: {node.success.text}")
+    if node.each_tick:
+        lines.append("each tick: " + "; ".join(f"{a.name} = {a.expr.text}" for a in node.each_tick))
     if node.drive is not None:
         lines.append(f"drive: ({node.drive.linear.text}, {node.drive.angular.text})")
+    if node.on_exit:
+        lines.append("on exit: " + _hook_text(node.on_exit))
+    if node.on_halt:
+        lines.append("on halt: " + _hook_text(node.on_halt))
     return lines
 
 
@@ -127,8 +117,7 @@ def fsm_text(behavior: ir.Behavior) -> str:
         head = ("▶ " if s.index == fsm.initial else "  ") + s.name
         lines.append(head + (f"  ({', '.join(marks)})" if marks else ""))
         if s.on_enter:
-            text = "; ".join(f"{a.name} = {a.expr.text}" for a in s.on_enter)
-            lines.append(f"      on enter: {text}")
+            lines.append(f"      on enter: {_hook_text(s.on_enter)}")
         if s.drive is not None:
             lines.append(f"      drive: ({s.drive.linear.text}, {s.drive.angular.text})")
         for k, tr in enumerate(s.transitions, start=1):
@@ -150,7 +139,7 @@ def bt_mermaid(behavior: ir.Behavior) -> str:
             shape = f'("{text}")'
         elif node.type == "condition":
             shape = f'(["{text}"])'
-        elif node.children and not node.type.endswith(("sequence", "selector", "fallback")):
+        elif node.kind.category == "decorator":
             shape = '{{"' + text + '"}}'
         else:
             shape = f'["{text}"]'
@@ -175,7 +164,7 @@ def bt_dot(behavior: ir.Behavior) -> str:
             attrs = "shape=box, style=rounded"
         elif node.type == "condition":
             attrs = "shape=ellipse"
-        elif node.type in _SYMBOL:
+        elif node.kind.category == "composite":
             attrs = "shape=box"
         else:
             attrs = "shape=hexagon"

@@ -29,6 +29,23 @@ class Drive:
 
 
 @dataclass
+class Hook:
+    """What runs at one moment of a state's or leaf's life (on_enter): the assignments in
+    order, then the drive, if any."""
+
+    assigns: list[Assign] = field(default_factory=list)
+    drive: Drive | None = None
+
+    def __bool__(self) -> bool:
+        return bool(self.assigns) or self.drive is not None
+
+    def exprs(self):
+        yield from (a.expr for a in self.assigns)
+        if self.drive is not None:
+            yield from (self.drive.linear, self.drive.angular)
+
+
+@dataclass
 class Transition:
     index: int  # global index over the machine, used as the event code
     owner: int  # source state index
@@ -46,7 +63,7 @@ class Transition:
 class State:
     index: int
     name: str
-    on_enter: list[Assign]
+    on_enter: Hook
     drive: Drive | None
     transitions: list[Transition]
     final: bool
@@ -61,39 +78,56 @@ class Fsm:
 
 @dataclass
 class Node:
-    """A behavior-tree node. Leaves (action, condition) and inner nodes share one shape."""
+    """A behavior-tree node. Leaves (action, condition) and inner nodes share one shape;
+    what each kind means is in its unit of ``engine.nodes``."""
 
     index: int
-    type: str  # action, condition, sequence, selector, reactive_sequence, ..., timeout
+    type: str  # a catalogue type as written: action, condition, sequence, fallback, ...
     name: str
     path: str  # tree path, e.g. "root/node1/MoveForward"
     yaml_path: PathKey  # where the node sits in the file
     children: list[Node] = field(default_factory=list)
     # leaves
-    on_enter: list[Assign] = field(default_factory=list)
+    on_enter: Hook = field(default_factory=Hook)
+    each_tick: list[Assign] = field(default_factory=list)
     drive: Drive | None = None
     failure: Expr | None = None
     success: Expr | None = None
+    on_exit: Hook = field(default_factory=Hook)
+    on_halt: Hook = field(default_factory=Hook)
     when: Expr | None = None  # condition leaves
+    timer: str = ""  # the local holding an action leaf's `t`
     definition: str | None = None  # the `leaves:` entry it instantiates, if any
     definition_path: PathKey = ()
-    # decorators
-    n: int = 0  # repeat / retry count, -1 forever
-    seconds: float = 0.0  # timeout
+    # inner nodes: their checked parameters, by name (repeat's n, timeout's seconds, ...)
+    params: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def kind(self):
+        """The node's unit in the catalogue (``engine.nodes``)."""
+        from .nodes import kind_of
+
+        return kind_of(self.type)
 
     @property
     def is_leaf(self) -> bool:
-        return self.type in ("action", "condition")
+        return self.kind.category == "leaf"
 
     @property
     def base_type(self) -> str:
-        """Type without the reactive_ prefix and with aliases folded (fallback -> selector)."""
-        kind = self.type.removeprefix("reactive_")
-        return "selector" if kind == "fallback" else kind
+        """The catalogue's own name for the type, aliases folded (fallback -> selector)."""
+        return self.kind.type
 
     @property
-    def reactive(self) -> bool:
-        return self.type.startswith("reactive_")
+    def n(self) -> int:  # repeat / retry count, -1 forever
+        return self.params.get("n", 0)
+
+    @property
+    def seconds(self) -> float:  # timeout, delay, cooldown
+        return self.params.get("seconds", 0.0)
+
+    def hooks(self) -> list[Hook]:
+        return [self.on_enter, self.on_exit, self.on_halt]
 
     def walk(self):
         yield self
@@ -148,12 +182,14 @@ def behavior_exprs(behavior: Behavior):
     yield from (a.expr for a in behavior.variables)
     if behavior.fsm:
         for s in behavior.fsm.states:
-            yield from (a.expr for a in s.on_enter)
+            yield from s.on_enter.exprs()
             if s.drive:
                 yield from (s.drive.linear, s.drive.angular)
             yield from (t.condition for t in s.transitions)
     for n in behavior.nodes():
-        yield from (a.expr for a in n.on_enter)
+        for hook in n.hooks():
+            yield from hook.exprs()
+        yield from (a.expr for a in n.each_tick)
         if n.drive:
             yield from (n.drive.linear, n.drive.angular)
         yield from (e for e in (n.failure, n.success, n.when) if e is not None)

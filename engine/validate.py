@@ -39,7 +39,8 @@ from .library import (
 )
 from .loader import Loaded, PathKey, SourceMap, format_path, load_file, load_text
 from .model import MODELS
-from .model import bt as btm
+from . import nodes as catalogue
+from .model.common import HOOK_DRIVE, Hook
 
 MAX_TREE_DEPTH = 24
 
@@ -48,12 +49,19 @@ def _spec_models() -> list[type[BaseModel]]:
     from . import model
     from .model import common
 
-    found = [*vars(model).values(), *vars(btm).values(), *vars(common).values()]
+    found = [*vars(model).values(), *vars(common).values(), *catalogue.models()]
     return [m for m in found if isinstance(m, type) and issubclass(m, BaseModel)]
 
 
 RESERVED = {TIMER, SIM_TIME, *CONSTANTS, *FUNCTIONS, *SENSORS, "v", "w", "true", "false"}
-_KNOWN_KEYS = sorted({name for model in _spec_models() for name in model.model_fields})
+_KNOWN_KEYS = sorted(
+    {
+        name
+        for model in _spec_models()
+        for name in model.model_fields
+        if name not in getattr(model, "INTERNAL_KEYS", ())
+    }
+)
 
 
 def parse_overrides(pairs: list[str] | tuple[str, ...]) -> dict[str, str]:
@@ -141,8 +149,8 @@ def _plain(
     message = err["msg"]
     if kind in ("node_type", "leaf_type") and isinstance(node, dict) and "type" in node:
         got = node["type"]
-        choices = (*btm.COMPOSITES, *btm.DECORATORS, "action", "condition")
-        hint = suggest(str(got), choices if kind == "node_type" else ("action", "condition"))
+        choices = catalogue.NODE_TYPES
+        hint = suggest(str(got), choices if kind == "node_type" else catalogue.LEAF_TYPES)
         return source.diagnostic(
             (*path, "type"),
             f"unknown node type {got!r}{hint}; types: {', '.join(choices)}"
@@ -196,12 +204,13 @@ def _names_in(value: Any) -> set[str]:
 def _salvage_fields(model: type[BaseModel], data: dict) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for name, info in model.model_fields.items():
-        if name in data:
+        key = info.alias or name
+        if key in data:
             # pydantic moves a field's Annotated metadata (the discriminator) to .metadata
             annotation = (
                 Annotated[info.annotation, *info.metadata] if info.metadata else (info.annotation)
             )
-            value, ok = _salvage(annotation, data[name])
+            value, ok = _salvage(annotation, data[key])
             if ok:
                 out[name] = value
         elif not info.is_required():
@@ -229,6 +238,9 @@ def _salvage(annotation: Any, value: Any) -> tuple[Any, bool]:
             return None, False
         return _salvage(inner, value)
     if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        split = getattr(annotation, "split_input", None)  # a hook: written as one mapping
+        if split is not None:
+            value = split(value)
         if not isinstance(value, dict):
             return None, False
         fields = _salvage_fields(annotation, value)
@@ -305,7 +317,7 @@ class _Checker:
         if behavior.kind == "fsm":
             behavior.fsm = self.fsm(fields, constants, globals_)
         else:
-            behavior.tree, behavior.leaf_definitions = self.bt(fields, constants, globals_)
+            behavior.tree, behavior.leaf_definitions = self.bt(fields, constants, globals_, dt)
         behavior.sensors_read = frozenset(self.sensors_read)
         behavior.constants_used = frozenset(self.constants_used)
         behavior.constant_deps = self.constant_deps
@@ -392,6 +404,9 @@ class _Checker:
         out = []
         for name, value in raw.items():
             path = ("variables", name)
+            if name == HOOK_DRIVE:
+                self.error(path, f"{name!r} is reserved: in on_enter it sets the command", key=True)
+                continue
             if name in RESERVED or name in constants:
                 self.error(path, f"{name!r} is already a constant or reserved name", key=True)
                 continue
@@ -439,13 +454,22 @@ class _Checker:
             sim_time=SIM_TIME_LOCAL,
         )
 
-    def on_enter(
-        self, raw: dict[str, Any], path: PathKey, constants, globals_, owner: int, timer: str
-    ) -> tuple[list[ir.Assign], dict[str, str]]:
-        """Compile on_enter assignments; returns them and the owner's local variables."""
+    def hook(
+        self,
+        spec,
+        path: PathKey,
+        constants,
+        globals_,
+        owner: int,
+        timer: str,
+        owner_locals: dict[str, str],
+    ) -> ir.Hook:
+        """Compile a lifecycle hook (``on_enter``): its assignments in order, then its drive,
+        which may read them. Variables it assigns that are not behavior-wide become the
+        owner's locals (added to ``owner_locals``)."""
+        hook_name = path[-1]
         assigns: list[ir.Assign] = []
-        owner_locals: dict[str, str] = {}
-        for name, value in raw.items():
+        for name, value in spec.assignments.items():
             here = (*path, name)
             if name in RESERVED or name in constants:
                 self.error(
@@ -453,14 +477,16 @@ class _Checker:
                 )
                 continue
             scope = self.owner_scope(constants, globals_, owner_locals, timer)
-            scope.where = "in on_enter"
+            scope.where = f"in {hook_name}"
             expr = self.expr(value, here, scope, NUMBER)
             local = globals_.get(name) or f"L{owner}_{name}"
             if name not in globals_:
                 owner_locals[name] = local
             if expr is not None:
                 assigns.append(self.new_local(name, local, expr, here))
-        return assigns, owner_locals
+        scope = self.owner_scope(constants, globals_, owner_locals, timer)
+        drive = self.drive(spec.drive, (*path, HOOK_DRIVE), scope)
+        return ir.Hook(assigns, drive)
 
     def drive(self, drive, path: PathKey, scope: Scope) -> ir.Drive | None:
         if drive is None:
@@ -496,11 +522,20 @@ class _Checker:
         states, transition_index = [], 0
         for index, (name, spec) in enumerate(states_spec.items()):
             path = ("states", name)
-            on_enter, owner_locals = self.on_enter(
-                spec.on_enter, (*path, "on_enter"), constants, globals_, index, "T"
+            owner_locals: dict[str, str] = {}
+            on_enter = self.hook(
+                spec.on_enter, (*path, "on_enter"), constants, globals_, index, "T", owner_locals
             )
             scope = self.owner_scope(constants, globals_, owner_locals, "T")
             drive = self.drive(spec.drive, (*path, "drive"), scope)
+            if spec.drive is not None and spec.on_enter.drive is not None:
+                # The state's drive runs on the tick the state is entered, after on_enter.
+                self.error(
+                    (*path, "on_enter", HOOK_DRIVE),
+                    "never takes effect: the state's own drive runs on the tick it is "
+                    "entered and replaces it; keep one of the two",
+                    key=True,
+                )
             transitions = []
             for i, tr in enumerate(spec.transitions):
                 if tr is None:
@@ -528,32 +563,46 @@ class _Checker:
         return ir.Fsm(states, initial_index)
 
     # -- BT ------------------------------------------------------------------------------
-    def bt(self, fields: dict, constants, globals_):
+    def bt(self, fields: dict, constants, globals_, dt: float):
         leaves = fields.get("leaves") or {}
         definitions = {name: ("leaves", name) for name in leaves}
         tree = fields.get("tree")
         if tree is None:
             return None, definitions
-        builder = _TreeBuilder(self, leaves, constants, globals_)
+        builder = _TreeBuilder(self, leaves, constants, globals_, dt)
         root = builder.build(tree, ("tree",), "", 0)
         builder.check_unused()
         return root, definitions
 
 
 class _TreeBuilder:
-    def __init__(self, checker: _Checker, leaves: dict, constants, globals_) -> None:
+    """Builds the IR tree; each node kind checks its own parameters (``engine.nodes``)."""
+
+    def __init__(self, checker: _Checker, leaves: dict, constants, globals_, dt: float) -> None:
         self.checker, self.leaves, self.constants, self.globals = (
             checker,
             leaves,
             constants,
             globals_,
         )
+        self.dt = dt
         self.count = 0
         self.names: dict[str, PathKey] = {}
         self.paths: set[str] = set()
         self.referenced: set[str] = set()
+        self.timers: set[str] = set()
         raw_leaves = checker.data.get("leaves")
         self.raw_leaf_names = list(raw_leaves) if isinstance(raw_leaves, dict) else []
+
+    # What a node kind may ask for while it checks its parameters (nodes.base.TreeBuilder).
+    def error(self, path: PathKey, message: str) -> None:
+        self.checker.error(path, message)
+
+    def positive(self, value: Any, path: PathKey) -> float:
+        return self.checker.positive(value, path, self.constants)
+
+    def uses_time(self) -> None:
+        self.checker.reads_time = True
 
     def check_unused(self) -> None:
         """Compile the leaf definitions the tree never uses, for their errors only: what
@@ -608,7 +657,7 @@ class _TreeBuilder:
             node.definition = spec
             self.referenced.add(spec)
             return node
-        if isinstance(spec, btm.ActionLeaf | btm.ConditionLeaf):
+        if getattr(spec, "type", None) in catalogue.LEAF_TYPES:
             self.claim(spec.name, (*path, "name"))
             return self.leaf(spec, spec.name, path, parent, index, path)
         kind = spec.type
@@ -617,21 +666,19 @@ class _TreeBuilder:
             self.claim(spec.name, (*path, "name"))
         tree_path = self.unique_path(f"{parent}/{name}" if parent else name)
         node = ir.Node(index, kind, name, tree_path, path)
-        if isinstance(spec, btm.Composite):
-            for i, child in enumerate(spec.children):
-                built = self.build(child, (*path, "children", i), tree_path, depth + 1)
-                if built is not None:
-                    node.children.append(built)
-        else:
-            built = self.build(spec.child, (*path, "child"), tree_path, depth + 1)
+        children = getattr(spec, "children", None)
+        pairs = (
+            [((*path, "children", i), c) for i, c in enumerate(children)]
+            if children is not None
+            else [((*path, "child"), spec.child)]
+        )
+        for child_path, child in pairs:
+            built = self.build(child, child_path, tree_path, depth + 1)
             if built is not None:
                 node.children.append(built)
-        if isinstance(spec, btm.Repeat):
-            if spec.n == 0:
-                checker.error((*path, "n"), "must be at least 1 (or -1 for forever)")
-            node.n = spec.n
-        if isinstance(spec, btm.Timeout):
-            node.seconds = checker.positive(spec.seconds, (*path, "seconds"), self.constants)
+        node.kind.build(self, spec, node, path)
+        if len(node.children) == len(pairs):  # a broken child reports itself
+            node.kind.check(self, node, path)
         return node
 
     def leaf(
@@ -640,20 +687,44 @@ class _TreeBuilder:
         checker = self.checker
         tree_path = self.unique_path(f"{parent}/{name}" if parent else name)
         node = ir.Node(index, spec.type, name, tree_path, path, definition_path=def_path)
-        timer = f"T{index}"
-        if isinstance(spec, btm.ConditionLeaf):
+        if spec.type == "condition":
             # A condition finishes on every tick, so it has no time of its own.
             scope = checker.owner_scope(self.constants, self.globals, {}, None)
             scope.where = "in a condition leaf (it finishes every tick; use time)"
             node.when = checker.expr(spec.when, (*def_path, "when"), scope, BOOL)
             return node
-        node.on_enter, owner_locals = checker.on_enter(
-            spec.on_enter, (*def_path, "on_enter"), self.constants, self.globals, index, timer
-        )
+        timer = node.timer = self.timer_local(name)
+        checker.locals.append(timer)
+        owner_locals: dict[str, str] = {}
+
+        def hook(key: str, hook_spec) -> ir.Hook:
+            return checker.hook(
+                hook_spec,
+                (*def_path, key),
+                self.constants,
+                self.globals,
+                index,
+                timer,
+                owner_locals,
+            )
+
+        node.on_enter = hook("on_enter", spec.on_enter)
+        node.each_tick = hook("each_tick", Hook.model_construct(assignments=spec.each_tick)).assigns
         scope = checker.owner_scope(self.constants, self.globals, owner_locals, timer)
         node.drive = checker.drive(spec.drive, (*def_path, "drive"), scope)
         if spec.failure is not None:
             node.failure = checker.expr(spec.failure, (*def_path, "failure"), scope, BOOL)
         if spec.success is not None:
             node.success = checker.expr(spec.success, (*def_path, "success"), scope, BOOL)
+        node.on_exit = hook("on_exit", spec.on_exit)
+        node.on_halt = hook("on_halt", spec.on_halt)
         return node
+
+    def timer_local(self, name: str) -> str:
+        """A leaf's timer local: ``t_Name``, numbered when a leaf is used more than once."""
+        local, n = f"t_{name}", 1
+        while local in self.timers:
+            n += 1
+            local = f"t_{name}_{n}"
+        self.timers.add(local)
+        return local

@@ -5,7 +5,7 @@ from __future__ import annotations
 from .. import ir
 from . import intervals
 from .base import Findings, quote
-from .outcomes import FAILURE, RUNNING, SUCCESS, Inference, blocking_child, infer
+from .outcomes import FAILURE, RUNNING, SUCCESS, Inference, infer
 
 
 def check_bt(behavior: ir.Behavior, out: Findings) -> None:
@@ -24,61 +24,32 @@ def check_bt(behavior: ir.Behavior, out: Findings) -> None:
             "`ignore: {never-finishes: <reason>}`",
         )
     for node in tree.walk():
-        if node.type in ("repeat", "retry") and node.index in result.reachable:
-            child = node.children[0]
-            if not result.can(child, SUCCESS):
-                done = "complete" if node.type == "repeat" else "succeed"
-                out.warn(
-                    "repeat-never-done",
-                    node.yaml_path,
-                    f"{node.type} {node.name} can never {done}: its child {child.name} can "
-                    f"never succeed ({why.no(child, SUCCESS)})",
-                )
+        if node.index in result.reachable:
+            node.kind.findings(node, why, out.warn)
     _unused_leaves(behavior, out)
     _unhandled_failures(tree, result, out)
 
 
 class _Why:
-    """Short explanations of why a node can never return an outcome."""
+    """Short explanations of why a node can never return an outcome; each kind refines
+    them for itself (``NodeKind.why_not``)."""
 
     def __init__(self, result: Inference, dt: float, out: Findings) -> None:
         self.result, self.dt, self.out = result, dt, out
+        self.dnf = out.dnf
+
+    def can(self, node: ir.Node, outcome: str) -> bool:
+        return self.result.can(node, outcome)
+
+    def text(self, node: ir.Node) -> str:
+        return self.result.text(node)
 
     def no(self, node: ir.Node, outcome: str) -> str:
-        word = {SUCCESS: "succeed", FAILURE: "fail", RUNNING: "run"}[outcome]
-        if node.type == "action":
-            cond = node.success if outcome == SUCCESS else node.failure
-            if outcome == RUNNING:
-                return "it finishes on the tick it is entered"
-            if cond is None:
-                return f"it has no {outcome.lower()} condition"
-            if intervals.never_true(self.out.dnf(cond)):
-                return f"{quote(cond)} is never true"
-            if outcome == SUCCESS and node.failure is not None:
-                return f"its failure condition {quote(node.failure)} always holds first"
-        if node.type == "condition" and node.when is not None:
-            return f"{quote(node.when)} is {'never' if outcome == SUCCESS else 'always'} true"
-        if node.base_type in ("sequence", "selector"):
-            go_on = SUCCESS if node.base_type == "sequence" else FAILURE
-            for child in node.children:
-                if not self.result.can(child, go_on):
-                    if outcome == go_on:
-                        return f"its child {child.name} can never {_word(go_on)}"
-                    break
-            if outcome != go_on:
-                return f"no child it can reach can {word}"
-        if node.children and node.type in ("inverter", "force_success", "force_failure"):
-            return f"its child {node.children[0].name} can only return " + self.result.text(
-                node.children[0]
-            )
-        return f"it can only return {self.result.text(node)}"
+        found = node.kind.why_not(node, outcome, self)
+        return found if found is not None else f"it can only return {self.result.text(node)}"
 
     def no_finish(self, node: ir.Node) -> str:
-        if node.base_type in ("sequence", "selector", "inverter", "force_success", "timeout"):
-            return self.no(node, SUCCESS) if node.children else "it has no children"
-        if node.type in ("repeat", "retry") and node.n < 0:
-            return f"it is a {node.type} with n = -1 whose child never stops it"
-        return self.no(node, SUCCESS)
+        return node.kind.why_never_finishes(node, self)
 
 
 def _word(outcome: str) -> str:
@@ -121,17 +92,17 @@ def _never_true(behavior: ir.Behavior, out: Findings) -> None:
 def _unreachable_children(node: ir.Node, result: Inference, why: _Why, out: Findings) -> None:
     if node.index not in result.reachable:
         return  # its parent's warning covers the whole subtree
-    blocked = blocking_child(node, result)
+    blocked = node.kind.blocking(node, result.kids(node))
     if blocked is not None:
-        blocker, rest = blocked
-        go_on = SUCCESS if node.base_type == "sequence" else FAILURE
-        kind = "sequence" if go_on == SUCCESS else "selector"
+        blocker, needed = blocked
+        rest = node.children[node.children.index(blocker) + 1 :]
+        noun = getattr(node.kind, "noun", node.base_type)
         for child in rest:
             out.warn(
                 "unreachable-child",
                 child.yaml_path,
-                f"{child.name} is never ticked: in {kind} {node.name}, {blocker.name} before "
-                f"it can never {_word(go_on)} ({why.no(blocker, go_on)})",
+                f"{child.name} is never ticked: in {noun} {node.name}, {blocker.name} before "
+                f"it can never {_word(needed)} ({why.no(blocker, needed)})",
             )
     for child in node.children:
         _unreachable_children(child, result, why, out)
@@ -170,7 +141,7 @@ def _unhandled_failures(tree: ir.Node, result: Inference, out: Findings) -> None
         chain, node = [leaf.name], leaf
         while node.index in parents:
             parent = parents[node.index]
-            if not _passes_failure(parent, node):
+            if not parent.kind.passes_failure(parent, node):
                 break
             chain.append(parent.name)
             node = parent
@@ -183,13 +154,3 @@ def _unhandled_failures(tree: ir.Node, result: Inference, out: Findings) -> None
                 "fails again on every tick while it holds, and no leaf drives, so the robot "
                 "keeps its last command; a selector above it could run a recovery branch",
             )
-
-
-def _passes_failure(parent: ir.Node, child: ir.Node) -> bool:
-    """Does a FAILURE of ``child`` make ``parent`` fail too?"""
-    kind = parent.base_type
-    if kind == "sequence" or parent.type in ("force_failure", "repeat", "timeout"):
-        return True
-    if kind == "selector":
-        return parent.children[-1] is child  # otherwise the next child gets its turn
-    return False  # inverter, force_success, retry: handled

@@ -9,8 +9,8 @@ from ..ir import behavior_exprs
 from .base import (
     CompiledBehavior,
     Writer,
-    emit_assigns,
     emit_drive,
+    emit_hook,
     used_functions,
     variables_init,
 )
@@ -29,7 +29,7 @@ def _enter(out: Writer, state: ir.State, transition: ir.Transition | None, event
         out("nev += 1")
         if events:
             out(f"EV.append({transition.index})")
-    emit_assigns(out, state.on_enter)
+    emit_hook(out, state.on_enter)
     if _constant_drive(state):
         # The command persists, so a constant drive needs setting only on entry.
         emit_drive(out, state.drive)

@@ -1,17 +1,11 @@
-"""Pure data: the pydantic models of behavior files. No behavior lives here."""
+"""Pure data: the pydantic models of behavior files. No behavior lives here.
 
-from .bt import (
-    ActionLeaf,
-    BtSpec,
-    Composite,
-    ConditionLeaf,
-    Decorator,
-    InlineAction,
-    InlineCondition,
-    Repeat,
-    Timeout,
-)
-from .common import Drive, Robot, Sim, StartPose
+The tree nodes' models belong to their kinds in ``engine.nodes``, imported last so that
+``BtSpec`` is complete whoever imports first.
+"""
+
+from .bt import BtSpec
+from .common import Drive, Hook, Robot, Sim, StartPose
 from .fsm import FsmSpec, State, Transition
 
 BehaviorSpec = FsmSpec | BtSpec
@@ -19,21 +13,16 @@ MODELS = {"fsm": FsmSpec, "bt": BtSpec}
 
 __all__ = [
     "MODELS",
-    "ActionLeaf",
     "BehaviorSpec",
     "BtSpec",
-    "Composite",
-    "ConditionLeaf",
-    "Decorator",
     "Drive",
     "FsmSpec",
-    "InlineAction",
-    "InlineCondition",
-    "Repeat",
+    "Hook",
     "Robot",
     "Sim",
     "StartPose",
     "State",
-    "Timeout",
     "Transition",
 ]
+
+from .. import nodes as _nodes  # noqa: E402, F401 - completes BtSpec (see engine.nodes)

@@ -1,0 +1,138 @@
+"""The node catalogue: every behavior-tree node kind, one unit each, registered once.
+
+Each module of this package holds one kind or a small family of them (``KINDS`` lists
+its instances; see ``base.NodeKind`` for what a kind owns). The modules are found by
+walking the package, so adding a kind is adding a module: validation, code generation,
+the static analysis, ``graph``, the JSON Schema and docs/nodes.md all read this
+catalogue. ``tests/test_nodes_catalogue.py`` fails for a kind that lacks a piece.
+
+The models of the tree's nodes refer to one another through ``Node`` (a child is any
+node); that union is assembled here from the kinds' models and handed back to them.
+"""
+
+from __future__ import annotations
+
+import importlib
+import pkgutil
+from typing import Annotated, Any, Union
+
+from pydantic import Discriminator, Tag
+
+from .base import CATEGORIES, NodeKind
+
+__all__ = ["CATALOGUE", "NODE_TYPES", "NodeKind", "catalogue_table", "kind_of"]
+
+
+def _discover() -> list[NodeKind]:
+    found: list[NodeKind] = []
+    for info in sorted(pkgutil.iter_modules(__path__), key=lambda i: i.name):
+        if info.name == "base":
+            continue
+        module = importlib.import_module(f"{__name__}.{info.name}")
+        found.extend(getattr(module, "KINDS", ()))
+    return sorted(found, key=lambda k: k.order)
+
+
+CATALOGUE: list[NodeKind] = _discover()
+_BY_TYPE: dict[str, NodeKind] = {t: kind for kind in CATALOGUE for t in kind.types}
+NODE_TYPES: tuple[str, ...] = tuple(_BY_TYPE)  # every type a file may write, aliases too
+LEAF_TYPES: tuple[str, ...] = tuple(k.type for k in CATALOGUE if k.category == "leaf")
+
+
+def kind_of(node_type: str) -> NodeKind:
+    return _BY_TYPE[node_type]
+
+
+def _node_tag(value: Any) -> str | None:
+    if isinstance(value, str):
+        return "ref"
+    kind = value.get("type") if isinstance(value, dict) else getattr(value, "type", None)
+    return kind if isinstance(kind, str) and kind in _BY_TYPE else None
+
+
+def _leaf_tag(value: Any) -> str | None:
+    if isinstance(value, dict):
+        return value.get("type", "action")
+    return getattr(value, "type", None)
+
+
+Node = Annotated[
+    Union[  # noqa: UP007 - built from a tuple
+        tuple(
+            [Annotated[str, Tag("ref")]]
+            + [Annotated[kind.model, Tag(t)] for kind in CATALOGUE for t in kind.types]
+        )
+    ],
+    Discriminator(
+        _node_tag,
+        custom_error_type="node_type",
+        custom_error_message="a tree node is a leaf name or a mapping whose type is one of: "
+        + ", ".join(NODE_TYPES),
+    ),
+]
+
+LeafDef = Annotated[
+    Union[  # noqa: UP007
+        tuple(Annotated[k.definition, Tag(k.type)] for k in CATALOGUE if k.category == "leaf")
+    ],
+    Discriminator(
+        _leaf_tag,
+        custom_error_type="leaf_type",
+        custom_error_message="a leaf is a mapping with type "
+        + " or ".join(f"'{t}'" + (" (default)" if t == "action" else "") for t in LEAF_TYPES),
+    ),
+]
+
+
+def models() -> list[type]:
+    """Every pydantic model the catalogue defines (for key suggestions)."""
+    out: list[type] = []
+    for kind in CATALOGUE:
+        for model in (kind.model, getattr(kind, "definition", None)):
+            if model is not None and model not in out:
+                out.append(model)
+    return out
+
+
+def _rebuild() -> None:
+    from ..model import bt
+
+    namespace = {"Node": Node, "LeafDef": LeafDef}
+    for model in models():
+        model.model_rebuild(force=True, _types_namespace=namespace)
+    bt.BtSpec.model_rebuild(force=True, _types_namespace=namespace)
+
+
+_rebuild()
+
+
+# -- docs -------------------------------------------------------------------------------------
+
+TABLE_START = "<!-- catalogue: generated from engine/nodes; test_nodes_catalogue checks it -->"
+TABLE_END = "<!-- end of catalogue -->"
+
+
+def _cell(text: str) -> str:
+    return text.replace("|", "\\|")
+
+
+def catalogue_table() -> str:
+    """docs/nodes.md's table, from the kinds' docstrings and equivalents."""
+    lines = [
+        "| node | category | semantics | py_trees | BehaviorTree.CPP |",
+        "|---|---|---|---|---|",
+    ]
+    for kind in CATALOGUE:
+        names = f"`{kind.type}`"
+        if kind.aliases:
+            names += " (alias " + ", ".join(f"`{a}`" for a in kind.aliases) + ")"
+        if kind.params:
+            names += f" ({kind.params})"
+        lines.append(
+            f"| {names} | {kind.category} | {_cell(kind.semantics())} | "
+            f"{_cell(kind.py_trees)} | {_cell(kind.btcpp)} |"
+        )
+    return "\n".join([TABLE_START, *lines, TABLE_END]) + "\n"
+
+
+assert all(k.category in CATEGORIES for k in CATALOGUE)
