@@ -112,7 +112,7 @@ BROKEN = [
     ("fsm", FSM.replace("drive: {linear: 0.5}", "drive: {linear: 0.5, speed: 1}"), "drive key"),
     ("fsm", FSM + "ignore: {trap-sate: typo}\n", "unknown check in ignore"),
     ("fsm", FSM.replace("kind: fsm", "kind: bt"), "wrong kind"),
-    ("bt", BT.replace("type: selector", "type: parallel"), "unknown node type"),
+    ("bt", BT.replace("type: selector", "type: whileloop"), "unknown node type"),
     ("bt", BT.replace("children: [Go]", "children: []"), "no children"),
     (
         "bt",
