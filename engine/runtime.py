@@ -2,15 +2,18 @@
 
 The robot is anything with the sensor attributes the behavior reads (``bumper``, ``x``,
 ``y``, ``theta``, ...) and one actuator, ``set_velocity(linear, angular)``. The tick is
-hosted in a generator, so the behavior's state lives in fast locals between ticks.
+hosted in a generator, so the behavior's state lives in fast locals between ticks; what
+it reads and writes is ``compile.contract``'s, as in the simulator's loop.
 """
 
 from __future__ import annotations
 
+import math
 import random
 from typing import Protocol
 
 from .compile import CompiledBehavior, compile_behavior
+from .compile import contract
 from .compile.base import bind_functions
 from .ir import Behavior
 from .library import SENSORS
@@ -22,11 +25,15 @@ class Robot(Protocol):
     def set_velocity(self, linear: float, angular: float) -> None: ...
 
 
+STATUS_NAMES = ("RUNNING", "SUCCESS", "FAILURE")
+
+
 class Controller:
     """Tick a behavior against a robot: ``controller.tick(robot, time)`` once per step.
 
     >>> controller = Controller(behavior, seed=0)
     >>> active_name = controller.tick(robot, sim_time)
+    >>> controller.status  # a tree's root status after that tick: RUNNING, SUCCESS, ...
     """
 
     def __init__(self, behavior: Behavior | CompiledBehavior, seed: int = 0) -> None:
@@ -35,19 +42,21 @@ class Controller:
         )
         self.compiled = compiled
         self.names = compiled.names
+        self.status = "RUNNING"
         reads = [s for s in SENSORS if s in compiled.sensors_read]
-        lines = ["def controller(robot_box):", "    v = 0.0; w = 0.0; nev = 0; EV = []"]
-        lines.append(f"    entries = [0] * {len(compiled.names)}")
-        lines.append("    bumper = False; bumper_left = False; bumper_right = False")
-        lines.append("    x = y = theta = time_ = 0.0; wall_distance = float('inf')")
-        lines += ["    " + line for line in compiled.init]
-        if compiled.kind == "fsm":
-            lines.append("    active = s")
-        lines += ["    while True:", "        robot, time_ = robot_box"]
+        active, status = contract.outputs(compiled)
+        lines = ["def controller(robot_box):"]
+        lines += [f"    {name} = {value}" for name, value in contract.SENSOR_DEFAULTS.items()]
+        lines += ["    " + line for line in contract.setup_lines(compiled)]
+        lines += ["    while True:", f"        robot, {contract.TIME} = robot_box"]
         lines += [f"        {name} = robot.{name}" for name in reads]
         lines += ["        " + line for line in compiled.tick]
-        lines += ["        robot.set_velocity(v, w)", f"        yield {compiled.active_local}"]
+        lines += [
+            f"        robot.set_velocity({contract.COMMAND[0]}, {contract.COMMAND[1]})",
+            f"        yield {active}, {status}",
+        ]
         namespace: dict[str, object] = bind_functions(compiled, random.Random(seed))
+        namespace["fn_inf"] = math.inf
         exec(compile("\n".join(lines), f"<controller:{compiled.name}>", "exec"), namespace)
         self._box: list = [None, 0.0]
         self._gen = namespace["controller"](self._box)  # type: ignore[operator]
@@ -55,5 +64,6 @@ class Controller:
     def tick(self, robot: Robot, time: float = 0.0) -> str:
         """Read the robot's sensors, run one tick, command the robot; returns what is active."""
         self._box[0], self._box[1] = robot, time
-        active = next(self._gen)
+        active, status = next(self._gen)
+        self.status = STATUS_NAMES[status]
         return self.names[active] if active >= 0 else ""

@@ -15,6 +15,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from roombactl.engine.compile import CompiledBehavior
+from roombactl.engine.compile import contract
 from roombactl.engine.compile.base import bind_functions
 from roombactl.engine.errors import Diagnostic, SimulationError
 from roombactl.engine.ir import RobotParams
@@ -150,9 +151,9 @@ def build_loop(
         f"    x = {float(x0)!r}; y = {float(y0)!r}; theta = {float(th0)!r}",
         "    bumper = False; bumper_left = False; bumper_right = False",
         "    wall_distance = fn_inf",
-        "    v = 0.0; w = 0.0; vc = 0.0; wc = 0.0",
-        f"    entries = [0] * {n}; occ = [0] * {n + 1}",
-        "    nev = 0; bumps = 0; dist = 0.0; free = 0.0; changes = 0; since = 0; EV = []",
+        "    vc = 0.0; wc = 0.0",
+        f"    occ = [0] * {n + 1}",
+        "    bumps = 0; dist = 0.0; free = 0.0; changes = 0; since = 0",
         "    k = 0; done = 0; stopped = False; rootfin = 0; bsince = 0",
         "    PX = array('d'); PY = array('d'); PXa = PX.append; PYa = PY.append",
         "    state = BlockState(px=PX, py=PY)",
@@ -160,10 +161,8 @@ def build_loop(
     # Range sensors read the start pose before the first tick (the bumper starts false).
     lines += ["    " + line for line in world.sensor_code(robot.radius, compiled.sensors_read)]
     # The initial state's on_enter may read `time` or fail like any tick: inside the try.
-    lines += [f"    {active} = -1", "    time_ = 0.0", f"    pa = {init_active}", "    try:"]
-    lines += ["        " + line for line in compiled.init]
-    if compiled.kind == "fsm":
-        lines.append("        active = s")
+    lines += [f"    pa = {init_active}", "    try:"]
+    lines += ["        " + line for line in contract.setup_lines(compiled)]
     lines += [
         f"        for b0 in range(0, steps, {block}):",
         f"            for k in range(b0, min(b0 + {block}, steps)):",

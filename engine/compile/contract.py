@@ -1,0 +1,70 @@
+"""The one contract between a compiled tick and the two hosts that run it: the simulator's
+fused loop (``sim.runner``) and the generic ``engine.runtime.Controller``.
+
+A host pastes ``CompiledBehavior.init`` and ``.tick`` into one function of its own and
+keeps every name below a local of that function:
+
+=============  =====  =========================================================
+name           dir    meaning
+=============  =====  =========================================================
+sensors        in     one local per sensor of ``library.SENSORS`` (``bumper``, ``x``, ...),
+                      set before every tick (the ones the behavior reads, at least)
+``time_``      in     simulated time in seconds, set before every tick when
+                      ``reads_time`` (cooldown nodes and `time` in expressions)
+``v``, ``w``   out    the velocity command after the tick (kept when nothing drives)
+active         out    ``compiled.active_local``: index into ``names`` of what ran last
+status         out    ``compiled.status_local`` (BT: the root's 0 RUNNING, 1 SUCCESS,
+                      2 FAILURE; an FSM has none)
+``entries``    out    list, entries by name index (the host creates it)
+``nev``        out    count of transitions fired / leaves finished
+``EV``         out    list of event codes of this tick, with ``events=True`` (the host
+                      empties it when it has read it)
+``fn_*``       in     the library functions, bound by ``bind_functions`` as globals
+=============  =====  =========================================================
+
+``setup_lines`` writes the part of the set-up both hosts share; each host adds its own
+sensor values first.
+"""
+
+from __future__ import annotations
+
+from ..library import SENSORS, SIM_TIME_LOCAL
+from .base import CompiledBehavior
+
+COMMAND = ("v", "w")
+TIME = SIM_TIME_LOCAL
+ENTRIES, EVENTS, EVENT_LIST = "entries", "nev", "EV"
+
+# Values of the sensor locals before a host has read anything.
+SENSOR_DEFAULTS: dict[str, str] = {
+    "x": "0.0",
+    "y": "0.0",
+    "theta": "0.0",
+    "bumper": "False",
+    "bumper_left": "False",
+    "bumper_right": "False",
+    "wall_distance": "fn_inf",
+}
+assert set(SENSOR_DEFAULTS) == set(SENSORS)
+
+
+def setup_lines(compiled: CompiledBehavior) -> list[str]:
+    """Command, counters, time and outputs at their start values, then the behavior's init
+    (which may read sensors and ``time_``, and may fail like any tick)."""
+    lines = [
+        f"{COMMAND[0]} = 0.0",
+        f"{COMMAND[1]} = 0.0",
+        f"{EVENTS} = 0",
+        f"{EVENT_LIST} = []",
+        f"{ENTRIES} = [0] * {len(compiled.names)}",
+        f"{TIME} = 0.0",
+        f"{compiled.active_local} = -1",
+    ]
+    lines += compiled.init
+    return lines
+
+
+def outputs(compiled: CompiledBehavior) -> tuple[str, str]:
+    """The locals a host reads after a tick: what is active, and the status (``0`` for
+    an FSM, which has none)."""
+    return compiled.active_local, compiled.status_local or "0"
