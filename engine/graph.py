@@ -11,6 +11,7 @@ from . import ir
 
 FORMATS = ("mermaid", "dot", "text")
 
+
 def render(behavior: ir.Behavior, fmt: str = "mermaid") -> str:
     if fmt not in FORMATS:
         raise ValueError(f"unknown format {fmt!r}; use one of {', '.join(FORMATS)}")

@@ -12,8 +12,7 @@ import math
 import random
 from typing import Protocol
 
-from .compile import CompiledBehavior, compile_behavior
-from .compile import contract
+from .compile import CompiledBehavior, compile_behavior, contract
 from .compile.base import bind_functions
 from .ir import Behavior
 from .library import SENSORS

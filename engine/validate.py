@@ -14,6 +14,7 @@ from typing import Annotated, Any, get_args, get_origin
 from pydantic import BaseModel, Discriminator, Tag, TypeAdapter, ValidationError
 
 from . import ir
+from . import nodes as catalogue
 from .errors import BehaviorFileError, Diagnostic, UsageError
 from .expressions import (
     ExpressionError,
@@ -39,7 +40,6 @@ from .library import (
 )
 from .loader import Loaded, PathKey, SourceMap, format_path, load_file, load_text
 from .model import MODELS
-from . import nodes as catalogue
 from .model.common import HOOK_DRIVE, Hook
 
 MAX_TREE_DEPTH = 24

@@ -14,8 +14,7 @@ from array import array
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from roombactl.engine.compile import CompiledBehavior
-from roombactl.engine.compile import contract
+from roombactl.engine.compile import CompiledBehavior, contract
 from roombactl.engine.compile.base import bind_functions
 from roombactl.engine.errors import Diagnostic, SimulationError
 from roombactl.engine.ir import RobotParams

@@ -10,6 +10,7 @@ when it finishes, ``halt_drive`` when halted. Nothing here is shared with the en
 from __future__ import annotations
 
 import math
+from typing import ClassVar
 
 RUNNING, SUCCESS, FAILURE = "RUNNING", "SUCCESS", "FAILURE"
 
@@ -27,7 +28,7 @@ class World:
 
 class Node:
     name = ""
-    children: list[Node] = []
+    children: list[Node]
 
     def tick(self, world: World) -> str:
         raise NotImplementedError
@@ -159,7 +160,7 @@ class Parallel(Node):
 
 
 class Inverter(Node):
-    swap = {SUCCESS: FAILURE, FAILURE: SUCCESS, RUNNING: RUNNING}
+    swap: ClassVar[dict[str, str]] = {SUCCESS: FAILURE, FAILURE: SUCCESS, RUNNING: RUNNING}
 
     def __init__(self, child):
         self.name, self.children = "inverter", [child]
@@ -169,11 +170,11 @@ class Inverter(Node):
 
 
 class ForceSuccess(Inverter):
-    swap = {SUCCESS: SUCCESS, FAILURE: SUCCESS, RUNNING: RUNNING}
+    swap: ClassVar[dict[str, str]] = {SUCCESS: SUCCESS, FAILURE: SUCCESS, RUNNING: RUNNING}
 
 
 class ForceFailure(Inverter):
-    swap = {SUCCESS: FAILURE, FAILURE: FAILURE, RUNNING: RUNNING}
+    swap: ClassVar[dict[str, str]] = {SUCCESS: FAILURE, FAILURE: FAILURE, RUNNING: RUNNING}
 
 
 class Repeat(Node):

@@ -6,10 +6,9 @@ from __future__ import annotations
 
 import random
 
+import bt_reference as ref
 import pytest
 import yaml
-
-import bt_reference as ref
 from roombactl.engine.errors import BehaviorFileError
 from roombactl.engine.runtime import Controller
 from roombactl.engine.validate import validate_text
@@ -138,9 +137,7 @@ def test_parallel_first_failure_halts_the_running_children_the_same_tick():
 
 
 def test_parallel_one_succeeds_at_the_first_success():
-    pair = composite(
-        "parallel", "p", [action("A", 4, S, drive=2), action("B", 1, S)], policy="one"
-    )
+    pair = composite("parallel", "p", [action("A", 4, S, drive=2), action("B", 1, S)], policy="one")
     assert [g[0] for g in same(pair, 4)] == [R, S, R, S]
 
 
@@ -164,7 +161,10 @@ def test_parallel_allows_one_driver_only():
         "children": [
             {"type": "action", "name": "A", "drive": {"linear": 1}},
             {"type": "condition", "name": "C", "when": "bumper"},
-            {"type": "sequence", "children": [{"type": "action", "name": "B", "on_exit": {"drive": {"angular": 1}}}]},
+            {
+                "type": "sequence",
+                "children": [{"type": "action", "name": "B", "on_exit": {"drive": {"angular": 1}}}],
+            },
         ],
     }
     doc = {"kind": "bt", "name": "t", "tree": tree}
@@ -201,7 +201,11 @@ def test_delay_runs_for_whole_ticks_then_ticks_its_child_and_starts_again():
 
 
 def test_delay_in_a_sequence_hands_over_when_its_child_succeeds_at_once():
-    pair = composite("sequence", "s", [decorator("delay", action("A", 0, S), seconds=0.1), action("B", 1, S, drive=4)])
+    pair = composite(
+        "sequence",
+        "s",
+        [decorator("delay", action("A", 0, S), seconds=0.1), action("B", 1, S, drive=4)],
+    )
     got = same(pair, 4)
     # Tick 1: the wait is over, A succeeds at once and B is entered and drives, same tick.
     assert got == [(R, "", 0.0), (R, "B", 4), (S, "B", 4), (R, "B", 4)]
@@ -256,7 +260,10 @@ def test_run_once_halted_while_running_starts_its_child_again():
     pair = composite(
         "reactive_sequence",
         "r",
-        [condition("C", {0, 1, 3, 4, 5, 6, 7}), decorator("run_once", action("A", 3, S, drive=1, halt_drive=9))],
+        [
+            condition("C", {0, 1, 3, 4, 5, 6, 7}),
+            decorator("run_once", action("A", 3, S, drive=1, halt_drive=9)),
+        ],
     )
     got = same(pair, 9)
     assert got[2][2] == 9  # halted at tick 2 (C false)
@@ -339,9 +346,7 @@ class _Gen:
             driver = rng.randrange(n) if drives else -1
             kids = [self.node(depth - 1, k == driver) for k in range(n)]
             policy = rng.choice(["all", "one", {"successes": rng.randint(1, n)}])
-            return composite(
-                kind, self.name("P"), kids, policy=policy, failures=rng.randint(1, n)
-            )
+            return composite(kind, self.name("P"), kids, policy=policy, failures=rng.randint(1, n))
         if kind.endswith(("sequence", "selector")):
             kids = [self.node(depth - 1, drives) for _ in range(rng.randint(1, 3))]
             return composite(kind, self.name("N"), kids)
@@ -357,3 +362,112 @@ class _Gen:
 def test_random_trees_match_the_reference_tick_for_tick(seed):
     rng = random.Random(seed)
     same(_Gen(rng).node(4, True), 40)
+
+
+# -- outcome rules, failure pass-through and graph titles -------------------------------------
+
+LEAVES = {
+    "Go": {"drive": {"linear": 0.5}, "failure": "bumper", "success": "t > 3"},
+    "Back": {"drive": {"linear": -0.1}, "success": "t > 1"},
+    "Spin": {"drive": {"angular": 1}},
+    "Hit": {"type": "condition", "when": "bumper"},
+    "Wait": {"each_tick": {"waited": "t"}},  # never finishes, does not drive
+    "Done": {"success": "t > 1"},  # does not drive
+}
+
+
+def checked(tree, leaves=LEAVES):
+    doc = {"kind": "bt", "name": "t", "leaves": leaves, "tree": tree}
+    return validate_text(yaml.safe_dump(doc, sort_keys=False), "t.yaml")
+
+
+def outcomes(tree):
+    from roombactl.engine.analysis.base import Findings
+    from roombactl.engine.analysis.outcomes import infer
+
+    behavior = checked(tree)
+    result = infer(behavior.tree, behavior.dt, Findings(behavior).dnf)
+    return {n.name: result.outcomes[n.index] for n in behavior.nodes()}
+
+
+def test_outcome_rules_of_the_new_kinds():
+    got = outcomes(
+        {
+            "type": "selector",
+            "name": "root",
+            "children": [
+                {"type": "delay", "name": "d", "seconds": 1, "child": "Back"},
+                {"type": "cooldown", "name": "c", "seconds": 1, "child": "Back"},
+                {"type": "cooldown", "name": "c2", "seconds": 1, "child": "Spin"},
+                {"type": "run_once", "name": "o", "child": "Go"},
+                {"type": "parallel", "name": "all", "children": ["Hit", "Back"]},
+                {"type": "parallel", "name": "one", "policy": "one", "children": ["Spin", "Done"]},
+                {
+                    "type": "parallel",
+                    "name": "two",
+                    "policy": {"successes": 2},
+                    "failures": 2,
+                    "children": ["Spin", "Done", "Hit"],
+                },
+            ],
+        }
+    )
+    assert got["Back"] == {S, R} and got["Spin"] == {R} and got["Hit"] == {S, F}
+    assert got["d"] == {S, R}
+    assert got["c"] == {S, F, R}  # FAILURE while cooling down
+    assert got["c2"] == {R}  # the child never finishes, so it never cools down
+    assert got["o"] == {S, F, R}
+    assert got["all"] == {S, F, R}
+    assert got["one"] == {S, R}  # neither child can fail
+    assert got["two"] == {S, R}  # Spin never finishes: 2 failures are impossible
+
+
+def test_unhandled_failure_passes_through_the_new_decorators():
+    from roombactl.engine.analysis import analyze
+
+    for kind, extra in [("delay", {"seconds": 1}), ("cooldown", {"seconds": 1}), ("run_once", {})]:
+        tree = {"type": "sequence", "children": [{"type": kind, "child": "Go", **extra}, "Back"]}
+        found = [d.check for d in analyze(checked(tree))]
+        assert "unhandled-failure" in found, kind
+    # A parallel that fails at 2 failures does not pass one child's failure on.
+    tree = {"type": "parallel", "failures": 2, "policy": "one", "children": ["Go", "Hit"]}
+    assert "unhandled-failure" not in [d.check for d in analyze(checked(tree))]
+
+
+def test_never_finishes_explains_a_parallel():
+    from roombactl.engine.analysis import analyze
+
+    tree = {"type": "parallel", "name": "p", "children": ["Spin", "Hit"]}
+    (found,) = [d for d in analyze(checked(tree)) if d.check == "never-finishes"] or [None]
+    assert found is None  # Hit can fail, so the parallel can finish
+    tree = {"type": "parallel", "name": "p", "policy": "one", "children": ["Spin", "Done"]}
+    assert [d.check for d in analyze(checked(tree)) if d.check != "unused-leaf"] == []
+    tree = {"type": "parallel", "name": "p", "children": ["Spin", "Done"]}
+    (found,) = [d for d in analyze(checked(tree)) if d.check == "never-finishes"]
+    assert "fewer than 2 of its children can succeed" in found.message
+
+
+def test_graph_titles_of_the_new_kinds():
+    from roombactl.engine import graph
+
+    tree = {
+        "type": "parallel",
+        "name": "Watch",
+        "policy": "one",
+        "children": [
+            {"type": "delay", "seconds": 2, "child": "Back"},
+            {"type": "cooldown", "seconds": 60, "child": {"type": "run_once", "child": "Hit"}},
+        ],
+    }
+    text = graph.render(checked(tree), "text")
+    assert text.splitlines()[1:] == [
+        "⇶ Watch (one)",
+        "├── delay 2 s",
+        "│   └── Back",
+        "│       succeed: t > 1",
+        "│       drive: (-0.1, 0.0)",
+        "└── cooldown 60 s",
+        "    └── run_once",
+        "        └── ◇ Hit",
+        "            when: bumper",
+    ]

@@ -9,7 +9,6 @@ import random
 
 import pytest
 import yaml
-
 from roombactl.engine.runtime import Controller
 from roombactl.engine.validate import validate_text
 
@@ -63,7 +62,8 @@ class _Gen:
         if rng.random() < 0.3:
             true_at = {k for k in range(STEPS) if rng.random() < 0.5}
             text = " or ".join(
-                f"(time > {(k - 0.5) * DT!r} and time < {(k + 0.5) * DT!r})" for k in sorted(true_at)
+                f"(time > {(k - 0.5) * DT!r} and time < {(k + 0.5) * DT!r})"
+                for k in sorted(true_at)
             )
             spec = {"type": "condition", "name": name, "when": text or "false"}
             return spec, ScriptedCondition(name, self.clock, true_at)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from .. import ir
 from . import intervals
 from .base import Findings, quote
-from .outcomes import FAILURE, RUNNING, SUCCESS, Inference, infer
+from .outcomes import FAILURE, SUCCESS, Inference, infer
 
 
 def check_bt(behavior: ir.Behavior, out: Findings) -> None:

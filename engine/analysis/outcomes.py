@@ -49,9 +49,7 @@ def infer(tree: ir.Node, dt: float, dnf: Callable[[Expr | None], intervals.Dnf])
     def visit(node: ir.Node) -> None:
         for child in node.children:
             visit(child)
-        result.outcomes[node.index] = frozenset(
-            node.kind.outcomes(node, result.kids(node), ctx)
-        )
+        result.outcomes[node.index] = frozenset(node.kind.outcomes(node, result.kids(node), ctx))
 
     visit(tree)
     _mark_reachable(tree, result)

@@ -146,7 +146,10 @@ class _Reactive(_Composite):
 
 
 class Sequence(_Memory):
-    """Ticks its children in order, **resuming the child that was RUNNING** last tick. A child's SUCCESS hands control to the next child *within the same tick*; RUNNING returns RUNNING; FAILURE returns FAILURE. SUCCESS once the last child succeeds. Finished, it forgets its position; halted, likewise. (The lab's semantics; the default.)"""
+    """Ticks its children in order, **resuming the child that was RUNNING** last tick. A child's
+    SUCCESS hands control to the next child *within the same tick*; RUNNING returns RUNNING;
+    FAILURE returns FAILURE. SUCCESS once the last child succeeds. Finished, it forgets its
+    position; halted, likewise. (The lab's semantics; the default.)"""
 
     type = "sequence"
     order = 10
@@ -162,7 +165,9 @@ class Sequence(_Memory):
 
 
 class Selector(_Memory):
-    """Like `sequence` with SUCCESS and FAILURE swapped: a child's FAILURE hands over to the next child in the same tick, SUCCESS returns SUCCESS, FAILURE once every child has failed. Resumes the RUNNING child; finished or halted, it starts from its first child again."""
+    """Like `sequence` with SUCCESS and FAILURE swapped: a child's FAILURE hands over to the next
+    child in the same tick, SUCCESS returns SUCCESS, FAILURE once every child has failed.
+    Resumes the RUNNING child; finished or halted, it starts from its first child again."""
 
     type = "selector"
     aliases = ("fallback",)
@@ -176,7 +181,9 @@ class Selector(_Memory):
 
 
 class ReactiveSequence(_Reactive):
-    """Starts from the **first child every tick**, so earlier children (typically conditions) are re-checked each tick. If it stops at a child before the one that was RUNNING last tick, that child is halted."""
+    """Starts from the **first child every tick**, so earlier children (typically conditions) are
+    re-checked each tick. If it stops at a child before the one that was RUNNING last tick, that
+    child is halted."""
 
     type = "reactive_sequence"
     order = 12
@@ -189,7 +196,8 @@ class ReactiveSequence(_Reactive):
 
 
 class ReactiveSelector(_Reactive):
-    """Starts from the first child every tick; a higher-priority child that now succeeds or runs pre-empts (halts) the lower-priority RUNNING child."""
+    """Starts from the first child every tick; a higher-priority child that now succeeds or runs
+    pre-empts (halts) the lower-priority RUNNING child."""
 
     type = "reactive_selector"
     aliases = ("reactive_fallback",)

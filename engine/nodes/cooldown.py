@@ -22,7 +22,11 @@ class CooldownSpec(DecoratorSpec):
 
 
 class Cooldown(NodeKind):
-    """Ticks its child and returns what it returns, until the child finishes (SUCCESS or FAILURE); then, on every tick less than `seconds` of simulated time after that one, it returns FAILURE without ticking the child. The first tick at least `seconds` later ticks the child again (entered afresh). The clock is the run's time, so it keeps counting while the cooldown is not ticked, and neither halting nor finishing resets it."""
+    """Ticks its child and returns what it returns, until the child finishes (SUCCESS or FAILURE);
+    then, on every tick less than `seconds` of simulated time after that one, it returns FAILURE
+    without ticking the child. The first tick at least `seconds` later ticks the child again
+    (entered afresh). The clock is the run's time, so it keeps counting while the cooldown is
+    not ticked, and neither halting nor finishing resets it."""
 
     type = "cooldown"
     category = "decorator"

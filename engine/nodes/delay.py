@@ -16,7 +16,10 @@ class DelaySpec(DecoratorSpec):
 
 
 class Delay(NodeKind):
-    """Entered, it returns RUNNING without ticking its child for ⌈`seconds`/`dt`⌉ ticks; from the next tick on it ticks the child and returns what the child returns. No leaf runs while it waits, so the robot keeps its last command. When the child finishes, or the delay is halted, the wait starts afresh on its next tick."""
+    """Entered, it returns RUNNING without ticking its child for ⌈`seconds`/`dt`⌉ ticks; from the
+    next tick on it ticks the child and returns what the child returns. No leaf runs while it
+    waits, so the robot keeps its last command. When the child finishes, or the delay is halted,
+    the wait starts afresh on its next tick."""
 
     type = "delay"
     category = "decorator"

@@ -44,8 +44,7 @@ class ActionLeaf(NodeSpec):
     )
     drive: Drive | None = Field(
         None,
-        description="Command applied on every tick the leaf returns RUNNING; omitted: kept "
-        "as is.",
+        description="Command applied on every tick the leaf returns RUNNING; omitted: kept as is.",
     )
     failure: Expression | None = Field(None, description="Checked first; FAILURE when true.")
     success: Expression | None = Field(None, description="Checked second; SUCCESS when true.")
@@ -84,7 +83,11 @@ class InlineCondition(ConditionLeaf):
 
 
 class Action(NodeKind):
-    """A leaf with optional `on_enter`, `each_tick`, `drive`, `failure`, `success`, `on_exit`, `on_halt`. Entering it (t = 0) runs `on_enter`. Each tick: `failure` holds → `on_exit`, FAILURE; else `success` holds → `on_exit`, SUCCESS; else `each_tick`, `drive`, `t += dt`, RUNNING. A leaf without `success` never succeeds; without `failure` it never fails. Halted while RUNNING, it runs `on_halt`; its next tick enters it afresh.
+    """A leaf with optional `on_enter`, `each_tick`, `drive`, `failure`, `success`, `on_exit`,
+    `on_halt`. Entering it (t = 0) runs `on_enter`. Each tick: `failure` holds → `on_exit`,
+    FAILURE; else `success` holds → `on_exit`, SUCCESS; else `each_tick`, `drive`, `t += dt`,
+    RUNNING. A leaf without `success` never succeeds; without `failure` it never fails. Halted
+    while RUNNING, it runs `on_halt`; its next tick enters it afresh.
 
     The checks run before the drive, so a leaf that finishes on a tick does not drive on
     it; the command it set last (or its on_exit drive) stays.
@@ -185,7 +188,8 @@ class Action(NodeKind):
 
 
 class Condition(NodeKind):
-    """SUCCESS when `when` holds, FAILURE otherwise; never RUNNING, no action, no time of its own (`t` is not available; use `time`)."""
+    """SUCCESS when `when` holds, FAILURE otherwise; never RUNNING, no action, no time of its own
+    (`t` is not available; use `time`)."""
 
     type = "condition"
     category = "leaf"

@@ -35,7 +35,13 @@ def _drives(node) -> bool:
 
 
 class Parallel(NodeKind):
-    """Ticks every child that has not finished, every tick, in order from left to right, then decides: FAILURE once `failures` children have failed (default 1) or too few are left to reach the success threshold; else SUCCESS once `policy` is met (`all`: every child succeeded, the default; `one`: any child; `{successes: N}`: N children); else RUNNING. With memory: a child that finished is not ticked again until the parallel finishes. Finishing, or being halted, it halts the children still RUNNING and forgets which had finished. Only one child may drive (the robot has one command); the others check conditions or set variables."""
+    """Ticks every child that has not finished, every tick, in order from left to right, then
+    decides: FAILURE once `failures` children have failed (default 1) or too few are left to
+    reach the success threshold; else SUCCESS once `policy` is met (`all`: every child
+    succeeded, the default; `one`: any child; `{successes: N}`: N children); else RUNNING. With
+    memory: a child that finished is not ticked again until the parallel finishes. Finishing, or
+    being halted, it halts the children still RUNNING and forgets which had finished. Only one
+    child may drive (the robot has one command); the others check conditions or set variables."""
 
     type = "parallel"
     category = "composite"

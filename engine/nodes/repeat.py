@@ -90,7 +90,9 @@ class _Counted(NodeKind):
 
 
 class Repeat(_Counted):
-    """Ticks the child; each SUCCESS counts; returns RUNNING until `n` successes, then SUCCESS. The child is entered afresh for each run, on the next tick. FAILURE returns FAILURE at once (and clears the count). `n: -1` repeats forever. Halting clears the count."""
+    """Ticks the child; each SUCCESS counts; returns RUNNING until `n` successes, then SUCCESS. The
+    child is entered afresh for each run, on the next tick. FAILURE returns FAILURE at once (and
+    clears the count). `n: -1` repeats forever. Halting clears the count."""
 
     type = "repeat"
     order = 40
@@ -101,7 +103,9 @@ class Repeat(_Counted):
 
 
 class Retry(_Counted):
-    """Ticks the child; each FAILURE counts; returns RUNNING until `n` failures, then FAILURE. SUCCESS returns SUCCESS at once (and clears the count). `n: -1` retries forever. Halting clears the count."""
+    """Ticks the child; each FAILURE counts; returns RUNNING until `n` failures, then FAILURE.
+    SUCCESS returns SUCCESS at once (and clears the count). `n: -1` retries forever. Halting
+    clears the count."""
 
     type = "retry"
     order = 41

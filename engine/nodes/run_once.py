@@ -16,7 +16,10 @@ class RunOnceSpec(DecoratorSpec):
 
 
 class RunOnce(NodeKind):
-    """Ticks its child until the child finishes, returning RUNNING meanwhile; from then on it returns the child's final outcome on every tick without ticking it again, for the rest of the run. Halting it while the child runs halts the child (whose next tick starts afresh); halting or finishing never clears the kept outcome."""
+    """Ticks its child until the child finishes, returning RUNNING meanwhile; from then on it
+    returns the child's final outcome on every tick without ticking it again, for the rest of
+    the run. Halting it while the child runs halts the child (whose next tick starts afresh);
+    halting or finishing never clears the kept outcome."""
 
     type = "run_once"
     category = "decorator"

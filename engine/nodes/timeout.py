@@ -16,7 +16,10 @@ class TimeoutSpec(DecoratorSpec):
 
 
 class Timeout(NodeKind):
-    """Ticks the child while it has been running for fewer than ⌈`seconds`/`dt`⌉ ticks (whole ticks: 0.1 s at dt = 1/60 is 6 ticks); on the next tick it halts the child and returns FAILURE without ticking it. The count starts afresh whenever the child finishes or the timeout is halted."""
+    """Ticks the child while it has been running for fewer than ⌈`seconds`/`dt`⌉ ticks (whole
+    ticks: 0.1 s at dt = 1/60 is 6 ticks); on the next tick it halts the child and returns
+    FAILURE without ticking it. The count starts afresh whenever the child finishes or the
+    timeout is halted."""
 
     type = "timeout"
     category = "decorator"

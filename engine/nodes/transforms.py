@@ -54,7 +54,7 @@ class Inverter(_Transform):
     type = "inverter"
     order = 30
     model = InverterSpec
-    mapping = {SUCCESS: FAILURE, FAILURE: SUCCESS}
+    mapping: ClassVar[dict[str, str]] = {SUCCESS: FAILURE, FAILURE: SUCCESS}
     test = "st"
     rewrite = "3 - st"
     py_trees = "`Inverter`"
@@ -67,7 +67,7 @@ class ForceSuccess(_Transform):
     type = "force_success"
     order = 31
     model = ForceSuccessSpec
-    mapping = {FAILURE: SUCCESS}
+    mapping: ClassVar[dict[str, str]] = {FAILURE: SUCCESS}
     test = "st == 2"
     rewrite = "1"
     py_trees = "`FailureIsSuccess`"
@@ -80,7 +80,7 @@ class ForceFailure(_Transform):
     type = "force_failure"
     order = 32
     model = ForceFailureSpec
-    mapping = {SUCCESS: FAILURE}
+    mapping: ClassVar[dict[str, str]] = {SUCCESS: FAILURE}
     test = "st == 1"
     rewrite = "2"
     py_trees = "`SuccessIsFailure`"
