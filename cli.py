@@ -336,8 +336,16 @@ def run(
     type=click.Path(dir_okay=False, writable=True),
     help="Write to this file instead of standard output.",
 )
+@click.option(
+    "--vars",
+    "variables",
+    metavar="NAME,...",
+    help="Add these behavior-wide variables as columns after the nine.",
+)
 @_threshold_option
-def trace(file, duration, seed, overrides, world, fmt, every, output, thresholds) -> None:
+def trace(
+    file, duration, seed, overrides, world, fmt, every, output, variables, thresholds
+) -> None:
     from roombactl.sim.observe.files import CsvSink, JsonlSink
     from roombactl.sim.observe.table import TableSink
 
@@ -349,21 +357,23 @@ def trace(file, duration, seed, overrides, world, fmt, every, output, thresholds
         sink = {"csv": CsvSink, "jsonl": JsonlSink}.get(fmt)
         sink = sink(stream) if sink else TableSink(every)
         if file.endswith(".jsonl"):
-            if duration is not None or seed is not None or overrides or world:
+            if duration is not None or seed is not None or overrides or world or variables:
                 raise click.UsageError(
-                    "a saved trace is replayed as it was: --duration, --seed, --set and "
-                    "--world apply to behavior files only"
+                    "a saved trace is replayed as it was: --duration, --seed, --set, "
+                    "--world and --vars apply to behavior files only"
                 )
             _replay(file, sink)
             title, found = file, []
         else:
             prepared = _prepare(file, overrides, world)
+            watched = _watched(prepared, variables)
             result = _simulate(
                 prepared,
                 duration=duration,
                 seed=seed,
                 sinks=[sink],
                 diagnostics=_thresholds(thresholds),
+                variables=watched,
             )
             title = f"{result.behavior} · seed {result.seed} · {result.sim_time:g} s"
             found = result.extras.get("diagnostics", [])
@@ -382,6 +392,19 @@ def trace(file, duration, seed, overrides, world, fmt, every, output, thresholds
     finally:
         if output:
             stream.close()
+
+
+def _watched(prepared, variables: str | None) -> list[str]:
+    """--vars NAME,...: behavior-wide variables only; anything else is a usage error."""
+    from roombactl.engine.errors import UsageError
+    from roombactl.sim.api import watched_locals
+
+    names = [v.strip() for v in (variables or "").split(",") if v.strip()]
+    try:
+        watched_locals(prepared.behavior, names)
+    except UsageError as exc:
+        raise click.UsageError(str(exc)) from None
+    return names
 
 
 def _replay(path: str, sink) -> None:

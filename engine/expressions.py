@@ -58,6 +58,10 @@ class Scope:
     invalid: frozenset[str] = frozenset()  # constants whose own definition is an error
     sensors: dict[str, str] = field(default_factory=dict)  # sensor -> local name
     variables: dict[str, str] = field(default_factory=dict)  # user variable -> local name
+    kinds: dict[str, str] = field(default_factory=dict)  # user variable -> BOOL (else NUMBER)
+    # Variables other states or leaves assign but that are not behavior-wide, and who
+    # assigns them: reading one here is an error that says to declare it.
+    elsewhere: dict[str, str] = field(default_factory=dict)
     timer: str | None = None  # local holding `t`; None where `t` means nothing
     sim_time: str | None = None  # local holding `time`
     allow_draws: bool = True
@@ -249,7 +253,7 @@ class _Checker(ast.NodeVisitor):
             return NUMBER
         if name in scope.variables:
             self.names.add(name)
-            return NUMBER
+            return scope.kinds.get(name, NUMBER)
         if name in scope.sensors:
             self.names.add(name)
             return BOOL if name in BOOL_SENSORS else NUMBER
@@ -263,6 +267,12 @@ class _Checker(ast.NodeVisitor):
             raise ExpressionError(f"{name} is a function: call it as {name}(...)")
         if name in (TIMER, SIM_TIME):
             raise ExpressionError(f"{name!r} is not available {scope.where}")
+        if name in scope.elsewhere:
+            raise ExpressionError(
+                f"{name!r} is not declared under `variables:`, so it is local to "
+                f"{scope.elsewhere[name]}, which sets it: a variable that one state or leaf "
+                f"sets and another reads must be declared (e.g. variables: {{{name}: 0}})"
+            )
         raise ExpressionError(f"unknown name {name!r}{suggest(name, scope.known_names())}")
 
     def visit_Call(self, node: ast.Call) -> str:

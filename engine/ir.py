@@ -53,6 +53,7 @@ class Transition:
     target: int
     target_name: str
     path: PathKey
+    do: list[Assign] = field(default_factory=list)  # run when it fires
 
     @property
     def label(self) -> str:
@@ -68,6 +69,7 @@ class State:
     transitions: list[Transition]
     final: bool
     path: PathKey
+    on_exit: Hook = field(default_factory=Hook)
 
 
 @dataclass
@@ -154,6 +156,7 @@ class Behavior:
     constant_paths: dict[str, PathKey]
     variables: list[Assign]  # behavior-wide variables and their initial values
     locals: list[str]  # every local variable the generated code must initialise
+    local_kinds: dict[str, str]  # their types: "number" or "bool"
     robot: RobotParams
     dt: float
     duration: float
@@ -183,6 +186,8 @@ def behavior_exprs(behavior: Behavior):
     if behavior.fsm:
         for s in behavior.fsm.states:
             yield from s.on_enter.exprs()
+            yield from s.on_exit.exprs()
+            yield from (a.expr for t in s.transitions for a in t.do)
             if s.drive:
                 yield from (s.drive.linear, s.drive.angular)
             yield from (t.condition for t in s.transitions)

@@ -267,6 +267,8 @@ class _Checker:
         self.sensors_read: set[str] = set()
         self.reads_time = False
         self.locals: list[str] = []
+        self.local_kinds: dict[str, str] = {}  # local -> NUMBER or BOOL
+        self.assigned_by = self.assigners()
         self.bad_constants: set[str] = set()  # reported once, where they are defined
         self.constants_used: set[str] = set()  # by anything but other constants
         self.constant_deps: dict[str, frozenset[str]] = {}
@@ -304,6 +306,7 @@ class _Checker:
             constant_paths={k: ("constants", k) for k in constants},
             variables=variables,
             locals=self.locals,
+            local_kinds=self.local_kinds,
             robot=robot,
             dt=dt,
             duration=duration,
@@ -411,15 +414,53 @@ class _Checker:
                 self.error(path, f"{name!r} is already a constant or reserved name", key=True)
                 continue
             scope = Scope(constants=constants, allow_draws=False, where="in variables")
-            expr = self.expr(value, path, scope, NUMBER)
+            # The type (number or true/false) is the initial value's, for good.
+            expr = self.expr(value, path, scope, None)
             if expr is not None:
-                out.append(self.new_local(name, f"V_{name}", expr, path))
+                out.append(self.new_local(name, f"var_{name}", expr, path))
         return out
 
     def new_local(self, name: str, local: str, expr, path: PathKey) -> ir.Assign:
         if local not in self.locals:
             self.locals.append(local)
+        self.local_kinds.setdefault(local, expr.kind)
         return ir.Assign(name, local, expr, path)
+
+    def assigners(self) -> dict[str, str]:
+        """Which state or leaf assigns each variable (the first one found), read from the
+        raw document before anything is compiled: for the "declare it" error."""
+        out: dict[str, str] = {}
+        data = self.data
+
+        def hooks_of(owner: str, spec: Any) -> None:
+            if not isinstance(spec, dict):
+                return
+            for key in ("on_enter", "each_tick", "on_exit", "on_halt"):
+                hook = spec.get(key)
+                if isinstance(hook, dict):
+                    for name in hook:
+                        if name != HOOK_DRIVE:
+                            out.setdefault(str(name), owner)
+            transitions = spec.get("transitions")
+            for tr in transitions if isinstance(transitions, list) else []:
+                if isinstance(tr, dict) and isinstance(tr.get("do"), dict):
+                    for name in tr["do"]:
+                        out.setdefault(str(name), owner)
+
+        def tree(spec: Any, depth: int) -> None:
+            if isinstance(spec, dict) and depth <= MAX_TREE_DEPTH:
+                if spec.get("type") == "action" and isinstance(spec.get("name"), str):
+                    hooks_of(spec["name"], spec)
+                children = spec.get("children")
+                for child in [spec.get("child"), *(children if isinstance(children, list) else [])]:
+                    tree(child, depth + 1)
+
+        for key in ("states", "leaves"):
+            if isinstance(data.get(key), dict):
+                for owner, spec in data[key].items():
+                    hooks_of(str(owner), spec)
+        tree(data.get("tree"), 0)
+        return out
 
     def expr(self, value: Any, path: PathKey, scope: Scope, expect: str):
         try:
@@ -436,7 +477,7 @@ class _Checker:
         self.constants_used |= expr.constants_used
         self.reads_time |= SIM_TIME in expr.names
         if (
-            expect == NUMBER
+            expr.kind == NUMBER
             and expr.constant is not None
             and not math.isfinite(expr.constant)
             and not expr.constants_used & self.bad_constants
@@ -445,11 +486,14 @@ class _Checker:
         return expr
 
     def owner_scope(self, constants, globals_, owner_locals, timer: str | None) -> Scope:
+        variables = {**globals_, **owner_locals}
         return Scope(
             constants=constants,
             invalid=frozenset(self.bad_constants),
             sensors=self.sensor_names,
-            variables={**globals_, **owner_locals},
+            variables=variables,
+            kinds={name: self.local_kinds.get(local, NUMBER) for name, local in variables.items()},
+            elsewhere={n: o for n, o in self.assigned_by.items() if n not in variables},
             timer=timer,
             sim_time=SIM_TIME_LOCAL,
         )
@@ -460,7 +504,7 @@ class _Checker:
         path: PathKey,
         constants,
         globals_,
-        owner: int,
+        owner: str,
         timer: str,
         owner_locals: dict[str, str],
     ) -> ir.Hook:
@@ -478,8 +522,8 @@ class _Checker:
                 continue
             scope = self.owner_scope(constants, globals_, owner_locals, timer)
             scope.where = f"in {hook_name}"
-            expr = self.expr(value, here, scope, NUMBER)
-            local = globals_.get(name) or f"L{owner}_{name}"
+            local = globals_.get(name) or owner_locals.get(name) or f"var_{name}_{owner}"
+            expr = self.expr(value, here, scope, self.local_kinds.get(local))
             if name not in globals_:
                 owner_locals[name] = local
             if expr is not None:
@@ -524,7 +568,7 @@ class _Checker:
             path = ("states", name)
             owner_locals: dict[str, str] = {}
             on_enter = self.hook(
-                spec.on_enter, (*path, "on_enter"), constants, globals_, index, "T", owner_locals
+                spec.on_enter, (*path, "on_enter"), constants, globals_, name, "T", owner_locals
             )
             scope = self.owner_scope(constants, globals_, owner_locals, "T")
             drive = self.drive(spec.drive, (*path, "drive"), scope)
@@ -536,12 +580,25 @@ class _Checker:
                     "entered and replaces it; keep one of the two",
                     key=True,
                 )
+            on_exit = self.hook(
+                spec.on_exit, (*path, "on_exit"), constants, globals_, name, "T", owner_locals
+            )
+            scope = self.owner_scope(constants, globals_, owner_locals, "T")
             transitions = []
             for i, tr in enumerate(spec.transitions):
                 if tr is None:
                     continue
                 tpath = (*path, "transitions", i)
                 cond = self.expr(tr.when, (*tpath, "when"), scope, BOOL)
+                do = self.hook(
+                    Hook.model_construct(assignments=tr.do),
+                    (*tpath, "do"),
+                    constants,
+                    globals_,
+                    name,
+                    "T",
+                    owner_locals,
+                ).assigns
                 if tr.to not in states_spec:
                     raw_states = self.data.get("states")
                     if not (isinstance(raw_states, dict) and tr.to in raw_states):
@@ -553,11 +610,13 @@ class _Checker:
                 if cond is not None:
                     transitions.append(
                         ir.Transition(
-                            transition_index, index, cond, names.index(tr.to), tr.to, tpath
+                            transition_index, index, cond, names.index(tr.to), tr.to, tpath, do
                         )
                     )
                     transition_index += 1
-            states.append(ir.State(index, name, on_enter, drive, transitions, spec.final, path))
+            states.append(
+                ir.State(index, name, on_enter, drive, transitions, spec.final, path, on_exit)
+            )
         if initial_index is None or not states:
             return None
         return ir.Fsm(states, initial_index)
@@ -703,7 +762,7 @@ class _TreeBuilder:
                 (*def_path, key),
                 self.constants,
                 self.globals,
-                index,
+                timer.removeprefix("t_"),
                 timer,
                 owner_locals,
             )

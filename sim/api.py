@@ -111,12 +111,14 @@ def run(
     diagnostics: bool | Thresholds = False,
     coverage: bool | float = False,
     checkpoints: Sequence[float] = (),
+    variables: Sequence[str] = (),
 ) -> RunResult:
     """Run a behavior file in the simulator; ``sinks`` receive every step if given.
     With ``diagnostics`` (True or a Thresholds), run faults (stuck, chattering, restart
     loop, never entered) land in ``result.extras["diagnostics"]``. With ``coverage``
     (True: 1 cm cells, or the cell size in metres), floor coverage, also at
-    ``checkpoints`` (seconds), lands in ``result.extras["coverage"]``."""
+    ``checkpoints`` (seconds), lands in ``result.extras["coverage"]``. ``variables``
+    names behavior-wide variables whose values the sinks receive after the nine columns."""
     prepared = (
         path if isinstance(path, Prepared) else prepare(path, overrides=overrides, world=world)
     )
@@ -136,7 +138,10 @@ def run(
         compiled.event_labels,
         compiled.event_edges,
         behavior.robot.radius,
+        variables=tuple(variables),
+        values=[0.0] * len(variables),
     )
+    watch = watched_locals(behavior, variables)
     for sink in sinks:
         sink.start(info)
     detector = None
@@ -165,6 +170,8 @@ def run(
         sink=fan_out(list(sinks)) if sinks else None,
         hook=hook,
         record_poses=record_poses,
+        watch=watch,
+        values=info.values,
     )
     for sink in sinks:
         sink.finish()
@@ -175,9 +182,26 @@ def run(
     return result
 
 
+def watched_locals(behavior: ir.Behavior, names: Sequence[str]) -> tuple[str, ...]:
+    """The generated locals of behavior-wide variables, for --vars; unknown names are
+    usage errors."""
+    known = {a.name: a.local for a in behavior.variables}
+    for name in names:
+        if name not in known:
+            from roombactl.engine.errors import UsageError
+            from roombactl.engine.expressions import suggest
+
+            listed = f"; variables: {', '.join(known)}" if known else "; it declares none"
+            raise UsageError(
+                f"--vars {name}: {behavior.file} declares no variable {name!r}"
+                f"{suggest(name, known)}{listed} (only variables: entries can be traced)"
+            )
+    return tuple(known[name] for name in names)
+
+
 def trace_records(path: str, **options) -> list[tuple]:
-    """Every step as a tuple (step, t, x, y, theta, v, w, bumper, active): for tests and
-    notebooks; the CLI streams instead of collecting."""
+    """Every step as a tuple (step, t, x, y, theta, v, w, bumper, active, *variables): for
+    tests and notebooks; the CLI streams instead of collecting."""
     collector = _Collector()
     run(path, sinks=[collector], **options)
     return collector.rows
@@ -189,22 +213,18 @@ class _Collector(Sink):
 
     def start(self, info: TraceInfo) -> None:
         super().start(info)
-        self.names, self.dt = info.names, info.dt
+        self.names, self.dt, self.values = info.names, info.dt, info.values
 
     def step(self, k, x, y, theta, v, w, bumper, active, events) -> None:
         self.rows.append(
-            (
-                k,
-                k * self.dt,
-                x,
-                y,
-                theta,
-                v,
-                w,
-                bool(bumper),
-                self.names[active] if active >= 0 else "",
-            )
+            (*self._nine(k, x, y, theta, v, w, bumper, active), *self.values)
+            if self.values
+            else self._nine(k, x, y, theta, v, w, bumper, active)
         )
+
+    def _nine(self, k, x, y, theta, v, w, bumper, active) -> tuple:
+        name = self.names[active] if active >= 0 else ""
+        return (k, k * self.dt, x, y, theta, v, w, bool(bumper), name)
 
 
 def plot_data(

@@ -106,8 +106,10 @@ def build_loop(
     trace: bool,
     block: int,
     record_poses: bool = False,
+    watch: tuple[str, ...] = (),
 ) -> str:
-    """Generate the source of ``run(steps, emit, hook)`` for this behavior and world."""
+    """Generate the source of ``run(steps, emit, hook)`` for this behavior and world.
+    ``watch`` names the locals copied into the list ``VV`` before every emitted step."""
     n = len(compiled.names)
     dt = compiled.behavior.dt
     active = compiled.active_local
@@ -117,6 +119,7 @@ def build_loop(
     body += compiled.tick
     body += clamp_lines(robot.max_linear_speed, robot.max_angular_speed)
     if trace:
+        body += [f"VV[{i}] = {local}" for i, local in enumerate(watch)]
         body += [f"emit(k, x, y, theta, vc, wc, bumper, {active}, EV)", "if EV:", "    EV = []"]
     body += ["px = x", "py = y"]
     body += move_lines(dt)
@@ -218,6 +221,8 @@ def simulate(
     sink: StepSink | None = None,
     hook: BlockHook | None = None,
     record_poses: bool = False,
+    watch: tuple[str, ...] = (),
+    values: list | None = None,
 ) -> RunResult:
     """Run ``steps`` steps. ``sink`` receives every step (pose at the step's start, the
     clamped command applied during it, the bumper reading the behavior saw, what was
@@ -231,6 +236,7 @@ def simulate(
         trace=sink is not None,
         block=block,
         record_poses=record_poses and hook is not None,
+        watch=watch if sink is not None else (),
     )
     rng = random.Random(seed)
     namespace: dict[str, object] = {
@@ -241,6 +247,7 @@ def simulate(
         "fn_hypot": math.hypot,
         "fn_inf": math.inf,
         "fn_nan": not_a_number,
+        "VV": values if values is not None else [],
         **bind_functions(compiled, rng),
         **world.bindings(robot.radius, robot.max_linear_speed * dt),
     }

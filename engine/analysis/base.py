@@ -17,7 +17,7 @@ CHECKS: dict[str, str] = {
     "shadowed-transition": "an earlier transition (or a leaf's failure) always fires first",
     "never-true": "a condition that can never hold",
     "unused-constant": "a constant no expression uses",
-    "unused-variable": "an on_enter or behavior-wide variable nothing reads",
+    "unused-variable": "a variable (behavior-wide, or set by a hook or transition) nothing reads",
     "unreachable-child": "BT: a child its composite can never tick",
     "never-finishes": "BT: the root can never return SUCCESS or FAILURE",
     "repeat-never-done": "BT: a repeat/retry whose child can never succeed",

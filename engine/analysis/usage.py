@@ -52,7 +52,8 @@ def _variables(behavior: ir.Behavior, exprs, out: Findings) -> None:
     assigns: list[ir.Assign] = []
     if behavior.fsm is not None:
         for state in behavior.fsm.states:
-            assigns += state.on_enter.assigns
+            assigns += state.on_enter.assigns + state.on_exit.assigns
+            assigns += [a for t in state.transitions for a in t.do]
     for node in behavior.nodes():
         for hook in node.hooks():
             assigns += hook.assigns
@@ -63,6 +64,6 @@ def _variables(behavior: ir.Behavior, exprs, out: Findings) -> None:
         out.warn(
             "unused-variable",
             assign.path,
-            f"{assign.name} is set on entry but never read",
+            f"{assign.name} is set but never read",
             key=True,
         )

@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 from .. import ir
 from ..expressions import function_local
-from ..library import FUNCTIONS
+from ..library import BOOL, FUNCTIONS
 
 RUNNING, SUCCESS, FAILURE = 0, 1, 2
 STATUS_NAMES = ("RUNNING", "SUCCESS", "FAILURE")
@@ -114,6 +114,6 @@ def variables_init(behavior: ir.Behavior) -> Writer:
     behavior-wide ones at their initial values."""
     init = Writer()
     for local in behavior.locals:
-        init(f"{local} = 0.0")
+        init(f"{local} = {'False' if behavior.local_kinds.get(local) == BOOL else '0.0'}")
     emit_assigns(init, behavior.variables)
     return init

@@ -9,6 +9,7 @@ from ..ir import behavior_exprs
 from .base import (
     CompiledBehavior,
     Writer,
+    emit_assigns,
     emit_drive,
     emit_hook,
     used_functions,
@@ -50,6 +51,8 @@ def compile_fsm(behavior: ir.Behavior, *, events: bool = False) -> CompiledBehav
             for tr in state.transitions:
                 with tick.block(f"{'if' if first else 'elif'} {tr.condition.source}:"):
                     target = states[tr.target]
+                    emit_hook(tick, state.on_exit)  # leaving: on_exit, the transition's do,
+                    emit_assigns(tick, tr.do)  # then the target's entry
                     _enter(tick, target, tr, events)
                     if not _constant_drive(target):
                         emit_drive(tick, target.drive)

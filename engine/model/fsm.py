@@ -14,6 +14,11 @@ class Transition(Spec):
         description="Condition; the first transition whose condition holds fires."
     )
     to: Name = Field(description="Target state.")
+    do: dict[Name, Expression] = Field(
+        default_factory=dict,
+        description="Assignments evaluated in order when the transition fires: after the "
+        "state's on_exit, before the target's on_enter.",
+    )
 
 
 class State(Spec):
@@ -30,6 +35,11 @@ class State(Spec):
     )
     transitions: list[Transition] = Field(
         default_factory=list, description="Checked in order, at most one fires per tick."
+    )
+    on_exit: Hook = Field(
+        default_factory=Hook,
+        description="Runs when a transition leaves the state (a transition to itself "
+        "included), before the transition's do: assignments, then an optional drive.",
     )
     final: bool = Field(False, description="A state meant to have no way out.")
 

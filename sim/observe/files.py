@@ -11,7 +11,7 @@ import csv
 import json
 from typing import IO
 
-from .records import COLUMNS, Sink, TraceInfo
+from .records import COLUMNS, Sink, TraceInfo, value_text
 
 
 class CsvSink(Sink):
@@ -21,8 +21,8 @@ class CsvSink(Sink):
     def start(self, info: TraceInfo) -> None:
         super().start(info)
         self.writer = csv.writer(self.stream, lineterminator="\n")
-        self.writer.writerow(COLUMNS)
-        self.names, self.dt = info.names, info.dt
+        self.writer.writerow((*COLUMNS, *info.variables))
+        self.names, self.dt, self.values = info.names, info.dt, info.values
 
     def step(self, k, x, y, theta, v, w, bumper, active, events) -> None:
         self.writer.writerow(
@@ -36,6 +36,7 @@ class CsvSink(Sink):
                 repr(w),
                 "true" if bumper else "false",
                 self.names[active] if active >= 0 else "",
+                *(value_text(value) for value in self.values),
             )
         )
 
@@ -48,13 +49,21 @@ class JsonlSink(Sink):
         super().start(info)
         self.stream.write(json.dumps(info.header()) + "\n")
         self.names, self.dt, self.write = info.names, info.dt, self.stream.write
+        self.keys = [json.dumps(name) for name in info.variables]
+        self.values = info.values
 
     def step(self, k, x, y, theta, v, w, bumper, active, events) -> None:
         name = json.dumps(self.names[active] if active >= 0 else "")
         self.write(
             f'{{"step": {k}, "t": {k * self.dt!r}, "x": {x!r}, "y": {y!r}, "theta": {theta!r}, '
             f'"v": {v!r}, "w": {w!r}, "bumper": {"true" if bumper else "false"}, '
-            f'"active": {name}}}\n'
+            f'"active": {name}{self._variables()}}}\n'
+        )
+
+    def _variables(self) -> str:
+        return "".join(
+            f", {key}: {json.dumps(value)}"
+            for key, value in zip(self.keys, self.values, strict=True)
         )
 
 
@@ -71,6 +80,9 @@ def read_jsonl(path: str):
         stream.close()
         raise ValueError(f"{path}:1:1: not a roombactl JSONL trace (no header line)")
 
+    variables = header.get("variables", [])
+    keys = {*COLUMNS, *(variables if isinstance(variables, list) else [])}
+
     def rows():
         with stream:
             for number, line in enumerate(stream, start=2):
@@ -80,8 +92,8 @@ def read_jsonl(path: str):
                     row = json.loads(line)
                 except json.JSONDecodeError as exc:
                     raise ValueError(f"{path}:{number}:{exc.colno}: bad JSON: {exc.msg}") from None
-                if not isinstance(row, dict) or set(row) != set(COLUMNS):
-                    raise ValueError(f"{path}:{number}:1: expected keys {', '.join(COLUMNS)}")
+                if not isinstance(row, dict) or set(row) != keys:
+                    raise ValueError(f"{path}:{number}:1: expected keys {', '.join(keys)}")
                 yield row
 
     return header, rows()

@@ -22,6 +22,10 @@ class TraceInfo:
     event_labels: list[str]
     event_edges: list[tuple[str, str]] = field(default_factory=list)
     radius: float = 0.17  # the robot's, so that a saved trace can be drawn to scale
+    # Behavior variables shown after the nine columns (--vars), and their values at the
+    # step being emitted: the loop refreshes this list before every step it emits.
+    variables: tuple[str, ...] = ()
+    values: list = field(default_factory=list)
 
     def header(self) -> dict:
         return {
@@ -37,7 +41,15 @@ class TraceInfo:
             "names": self.names,
             "event_labels": self.event_labels,
             "event_edges": [list(edge) for edge in self.event_edges],
+            "variables": list(self.variables),
         }
+
+
+def value_text(value) -> str:
+    """A variable's value in CSV and tables: true/false, or the number's repr."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return repr(value)
 
 
 class Sink:

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .records import Sink, TraceInfo
+from .records import Sink, TraceInfo, value_text
 
 
 @dataclass
@@ -20,6 +20,7 @@ class Row:
     v: float
     w: float
     bumper: bool
+    values: tuple = ()  # the --vars variables, in order
 
 
 class TableSink(Sink):
@@ -32,6 +33,7 @@ class TableSink(Sink):
     def start(self, info: TraceInfo) -> None:
         super().start(info)
         self.names, self.labels, self.dt = info.names, info.event_labels, info.dt
+        self.values = info.values
         self.stride = max(1, round(self.every / info.dt)) if self.every else 0
 
     def step(self, k, x, y, theta, v, w, bumper, active, events) -> None:
@@ -46,7 +48,7 @@ class TableSink(Sink):
                 event = f"→ {name}"
             if k == 0 and not event:
                 event = "start"
-        row = Row(k, k * self.dt, name, event, x, y, theta, v, w, bool(bumper))
+        row = Row(k, k * self.dt, name, event, x, y, theta, v, w, bool(bumper), tuple(self.values))
         if keep:
             self.rows.append(row)
         self.last = row
@@ -71,6 +73,8 @@ class TableSink(Sink):
         for col in ("x", "y", "θ", "v", "w"):
             table.add_column(col, justify="right", no_wrap=True)
         table.add_column("bumper", justify="center")
+        for name in self.info.variables:
+            table.add_column(name, justify="right", no_wrap=True)
         for r in self.rows:
             table.add_row(
                 f"{r.t:.3f}",
@@ -82,6 +86,7 @@ class TableSink(Sink):
                 f"{r.v:.3f}",
                 f"{r.w:.3f}",
                 "●" if r.bumper else "·",
+                *(_short(value) for value in r.values),
             )
         return table
 
@@ -106,6 +111,7 @@ def replay_jsonl(header: dict, rows, sink: Sink) -> None:
         steps=int(header.get("steps", 0)),
         names=names,
         event_labels=labels,
+        variables=tuple(header.get("variables", [])),
     )
     sink.start(info)
     previous = None
@@ -116,6 +122,11 @@ def replay_jsonl(header: dict, rows, sink: Sink) -> None:
             candidates = by_edge.get((previous, name), [])
             events = tuple(candidates) if len(candidates) == 1 else ()
         previous = name
+        info.values[:] = [row[v] for v in info.variables]
         sink.step(row["step"], row["x"], row["y"], row["theta"], row["v"], row["w"],
                   row["bumper"], index.get(name, -1), events)  # fmt: skip
     sink.finish()
+
+
+def _short(value) -> str:
+    return value_text(value) if isinstance(value, bool) else f"{value:.3f}"

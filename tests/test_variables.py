@@ -1,0 +1,125 @@
+"""Variables: typed by their initial value, set by hooks (on_enter, each_tick, on_exit,
+on_halt), by FSM transitions' `do:`, shared only when declared, and shown in traces with
+--vars."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from click.testing import CliRunner
+from roombactl.cli import main
+from roombactl.engine.errors import BehaviorFileError
+from roombactl.engine.validate import validate_text
+from roombactl.sim.api import trace_records
+
+DT = 1 / 60
+
+COUNTER = """\
+kind: fsm
+name: counter
+variables: {bumps: 0, on_wall: false, left: 0}
+initial: Go
+states:
+  Go:
+    drive: {linear: 1}
+    on_exit: {left: t}
+    transitions:
+      - {when: t > 0.04, to: Back, do: {bumps: bumps + 1, on_wall: true}}
+  Back:
+    on_enter: {drive: {linear: -1}}
+    on_exit: {on_wall: false}
+    transitions:
+      - {when: "t > 0.02 and on_wall", to: Go, do: {bumps: bumps + 10}}
+"""
+
+
+def test_fsm_on_exit_then_do_then_on_enter_and_bools(write):
+    rows = trace_records(write(COUNTER), duration=12 * DT, variables=["bumps", "on_wall", "left"])
+    got = [(r[8], r[9], r[10]) for r in rows]
+    # Go runs until t > 0.04 (its 3rd check after entry); the transition adds 1 and sets
+    # on_wall; Back leaves after t > 0.02, its on_exit clears on_wall, then do adds 10.
+    fired = [i for i in range(1, len(got)) if got[i][0] != got[i - 1][0]]
+    assert fired, got
+    first = fired[0]
+    assert got[first] == ("Back", 1.0, True)
+    assert rows[first][11] > 0.04  # left: Go's timer when it was left
+    back_to_go = fired[1]
+    assert got[back_to_go] == ("Go", 11.0, False)
+    assert all(isinstance(r[10], bool) for r in rows)
+
+
+def test_boolean_variables_are_checked_in_every_expression():
+    bad = COUNTER.replace("drive: {linear: 1}", "drive: {linear: on_wall}")
+    with pytest.raises(BehaviorFileError) as exc:
+        validate_text(bad, "c.yaml")
+    assert "states.Go.drive.linear: expected a number, got a condition" in str(exc.value)
+    bad = COUNTER.replace("do: {bumps: bumps + 10}", "do: {on_wall: 3}")
+    with pytest.raises(BehaviorFileError) as exc:
+        validate_text(bad, "c.yaml")
+    assert "transitions[0].do.on_wall: expected a condition (true/false), got a number" in str(
+        exc.value
+    )
+
+
+def test_a_variable_set_in_one_state_and_read_in_another_must_be_declared():
+    text = """\
+kind: fsm
+name: s
+initial: A
+states:
+  A:
+    on_enter: {turn: 2}
+    transitions: [{when: t > turn, to: B}]
+  B:
+    transitions: [{when: t > turn, to: A}]
+"""
+    with pytest.raises(BehaviorFileError) as exc:
+        validate_text(text, "s.yaml")
+    (diag,) = exc.value.diagnostics
+    assert diag.path == "states.B.transitions[0].when"
+    assert "'turn' is not declared under `variables:`, so it is local to A" in diag.message
+
+
+def test_locals_have_readable_names():
+    from roombactl.engine.compile import compile_behavior
+
+    compiled = compile_behavior(
+        validate_text(
+            """\
+kind: bt
+name: r
+variables: {turns: 0}
+leaves:
+  Rotate: {on_enter: {turn_time: 1, turns: turns + 1}, drive: {angular: 1}, success: t > turn_time}
+tree: {type: sequence, name: Main, children: [Rotate]}
+"""
+        )
+    )
+    code = "\n".join(compiled.init + compiled.tick)
+    for local in ("t_Rotate", "var_turns", "var_turn_time_Rotate", "pos_Main", "in_Rotate"):
+        assert local in code
+
+
+def test_vars_columns_in_csv_jsonl_and_table(write, tmp_path):
+    path = write(COUNTER)
+    runner = CliRunner()
+    csv = runner.invoke(
+        main, ["trace", path, "--vars", "bumps,on_wall", "--format", "csv", "--duration", "0.1"]
+    )
+    assert csv.exit_code == 0, csv.output
+    lines = csv.output.splitlines()
+    assert lines[0] == "step,t,x,y,theta,v,w,bumper,active,bumps,on_wall"
+    assert lines[1].endswith(",Go,0.0,false")
+    saved = tmp_path / "t.jsonl"
+    out = runner.invoke(
+        main,
+        ["trace", path, "--vars", "on_wall", "--format", "jsonl", "-o", str(saved)],
+    )
+    assert out.exit_code == 0, out.output
+    header, first = (json.loads(x) for x in saved.read_text().splitlines()[:2])
+    assert header["variables"] == ["on_wall"] and first["on_wall"] is False
+    table = runner.invoke(main, ["trace", str(saved)])
+    assert table.exit_code == 0 and "on_wall" in table.output and "true" in table.output
+    bad = runner.invoke(main, ["trace", path, "--vars", "bump"])
+    assert bad.exit_code == 2 and "did you mean 'bumps'?" in bad.output
