@@ -12,6 +12,7 @@ import ast
 import copy
 import difflib
 import math
+from collections.abc import Callable, Collection
 from dataclasses import dataclass, field
 
 from .library import BOOL, BOOL_SENSORS, CONSTANTS, FUNCTIONS, NUMBER, SIM_TIME, TIMER
@@ -50,6 +51,20 @@ class InvalidConstantError(ExpressionError):
     """The expression names a constant whose own definition is in error (reported there)."""
 
 
+@dataclass(frozen=True)
+class NameFunction:
+    """A host's function of one quoted name, e.g. ``in_state('Rotate')`` in a spec.
+
+    It is not a library function: it exists only in scopes that list it, its argument must
+    be a string literal, and the call compiles to the Python source ``inline(name)``
+    returns (which raises ExpressionError for a name it does not know)."""
+
+    name: str
+    kind: str  # NUMBER or BOOL
+    inline: Callable[[str], str]
+    doc: str = ""
+
+
 @dataclass
 class Scope:
     """What an expression may name, and the Python local each name compiles to."""
@@ -62,9 +77,11 @@ class Scope:
     sim_time: str | None = None  # local holding `time`
     allow_draws: bool = True
     where: str = "here"  # for messages: "in constants", "in on_enter", ...
+    name_functions: dict[str, NameFunction] = field(default_factory=dict)  # host extensions
 
     def known_names(self) -> list[str]:
         names = [*self.constants, *self.sensors, *self.variables, *CONSTANTS, *FUNCTIONS]
+        names += list(self.name_functions)
         if self.timer:
             names.append(TIMER)
         if self.sim_time:
@@ -105,8 +122,9 @@ def _to_text(value) -> str:
     return str(value)
 
 
-def parse(text: str | float | bool) -> ast.expr:
-    """Parse and whitelist-check; returns the expression AST with all numbers as floats."""
+def parse(text: str | float | bool, name_functions: Collection[str] = ()) -> ast.expr:
+    """Parse and whitelist-check; returns the expression AST with all numbers as floats.
+    ``name_functions`` may also be called, each with one string literal (see NameFunction)."""
     if isinstance(text, bool):
         return ast.Constant(text)
     if isinstance(text, int | float):
@@ -130,11 +148,32 @@ def parse(text: str | float | bool) -> ast.expr:
         raise ExpressionError(f"invalid expression{where}: {exc.msg}{hint}") from None
     except (RecursionError, MemoryError, ValueError):
         raise ExpressionError("expression is nested too deeply") from None
+    quoted: set[int] = set()  # ids of the string literals that are name-function arguments
     for count, node in enumerate(ast.walk(tree), start=1):
         if count > MAX_NODES:
             raise ExpressionError(f"expression has more than {MAX_NODES} parts")
-        _check_node(node)
+        if (
+            isinstance(node, ast.Call)
+            and isinstance(node.func, ast.Name)
+            and node.func.id in name_functions
+        ):
+            _check_name_call(node)
+            quoted.add(id(node.args[0]))
+            continue
+        if id(node) not in quoted:
+            _check_node(node)
     return _Floatify().visit(tree)
+
+
+def _check_name_call(node: ast.Call) -> None:
+    name = node.func.id  # type: ignore[attr-defined]
+    if (
+        node.keywords
+        or len(node.args) != 1
+        or not isinstance(node.args[0], ast.Constant)
+        or not isinstance(node.args[0].value, str)
+    ):
+        raise ExpressionError(f"{name}() takes one quoted name, e.g. {name}('Rotate')")
 
 
 def _check_node(node: ast.AST) -> None:
@@ -185,7 +224,7 @@ class _Floatify(ast.NodeTransformer):
     """Numbers become floats; `true`/`false` (YAML spellings) become booleans."""
 
     def visit_Constant(self, node: ast.Constant) -> ast.Constant:
-        if isinstance(node.value, bool):
+        if isinstance(node.value, bool | str):  # str: a name function's quoted name
             return node
         try:
             return ast.copy_location(ast.Constant(float(node.value)), node)
@@ -202,7 +241,7 @@ class _Floatify(ast.NodeTransformer):
 
 def compile_expr(text: str | float | bool, scope: Scope, *, expect: str | None = None) -> Expr:
     """Compile one expression against a scope. Raises ExpressionError with a clear message."""
-    tree = parse(text)
+    tree = parse(text, scope.name_functions)
     checker = _Checker(scope)
     kind = checker.visit(tree)
     if expect and kind != expect:
@@ -268,6 +307,11 @@ class _Checker(ast.NodeVisitor):
     def visit_Call(self, node: ast.Call) -> str:
         assert isinstance(node.func, ast.Name)
         name = node.func.id
+        host = self.scope.name_functions.get(name)
+        if host is not None:
+            host.inline(node.args[0].value)  # type: ignore[attr-defined]  # checks the name
+            self.names.add(name)
+            return host.kind
         fn = FUNCTIONS.get(name)
         if fn is None:
             raise ExpressionError(
@@ -354,7 +398,10 @@ class _Folder(ast.NodeTransformer):
             and node.right.value == 0
         ):
             raise ExpressionError("division by zero")  # would fail on the first tick
-        if isinstance(node, ast.Call) and FUNCTIONS[node.func.id].draw:  # type: ignore[attr-defined]
+        if isinstance(node, ast.Call) and (
+            node.func.id not in FUNCTIONS  # type: ignore[attr-defined]  # a name function
+            or FUNCTIONS[node.func.id].draw  # type: ignore[attr-defined]
+        ):
             return node
         children = [c for c in ast.iter_child_nodes(node) if isinstance(c, ast.expr)]
         if isinstance(node, ast.Call):
@@ -400,6 +447,10 @@ class _Renamer(ast.NodeTransformer):
         return node
 
     def visit_Call(self, node: ast.Call) -> ast.AST:
+        host = self.scope.name_functions.get(node.func.id)  # type: ignore[attr-defined]
+        if host is not None:
+            inline = host.inline(node.args[0].value)  # type: ignore[attr-defined]
+            return ast.copy_location(ast.parse(inline, mode="eval").body, node)
         self.generic_visit(node)
         node.func = ast.Name(function_local(node.func.id), ast.Load())  # type: ignore[attr-defined]
         return node

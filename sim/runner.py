@@ -55,6 +55,24 @@ BlockHook = Callable[[BlockState], bool | None]  # called between blocks; True s
 
 
 @dataclass
+class LoopChecks:
+    """Extra generated lines pasted into the loop by a checker (roombactl test's specs).
+
+    ``row`` lines run every step where a trace row is emitted: the pose at the step's
+    start, the clamped command ``vc``/``wc``, the bumper the behavior saw, the active
+    code, and ``pa`` (the previous step's active code) are the loop's locals. ``end``
+    lines run after the step's move, ``block`` lines after every block (before the hook).
+    ``namespace`` adds the globals they need. Lines must stay cheap: they run per step.
+    """
+
+    init: list[str] = field(default_factory=list)
+    row: list[str] = field(default_factory=list)
+    end: list[str] = field(default_factory=list)
+    block: list[str] = field(default_factory=list)
+    namespace: dict[str, object] = field(default_factory=dict)
+
+
+@dataclass
 class RunResult:
     """What a run did. Counts are indexed like ``names``."""
 
@@ -106,6 +124,7 @@ def build_loop(
     trace: bool,
     block: int,
     record_poses: bool = False,
+    checks: LoopChecks | None = None,
 ) -> str:
     """Generate the source of ``run(steps, emit, hook)`` for this behavior and world."""
     n = len(compiled.names)
@@ -118,6 +137,8 @@ def build_loop(
     body += clamp_lines(robot.max_linear_speed, robot.max_angular_speed)
     if trace:
         body += [f"emit(k, x, y, theta, vc, wc, bumper, {active}, EV)", "if EV:", "    EV = []"]
+    if checks is not None:
+        body += checks.row
     body += ["px = x", "py = y"]
     body += move_lines(dt)
     if record_poses:
@@ -142,6 +163,8 @@ def build_loop(
         f"    pa = {active}",
         "    changes += 1",
     ]
+    if checks is not None:
+        body += checks.end
     x0, y0, th0 = resolve_start(robot, world)
     init_active = compiled.initial_active if compiled.initial_active >= 0 else n
     lines = [
@@ -160,7 +183,10 @@ def build_loop(
     # Range sensors read the start pose before the first tick (the bumper starts false).
     lines += ["    " + line for line in world.sensor_code(robot.radius, compiled.sensors_read)]
     # The initial state's on_enter may read `time` or fail like any tick: inside the try.
-    lines += [f"    {active} = -1", "    time_ = 0.0", f"    pa = {init_active}", "    try:"]
+    lines += [f"    {active} = -1", "    time_ = 0.0", f"    pa = {init_active}"]
+    if checks is not None:
+        lines += ["    " + line for line in checks.init]
+    lines += ["    try:"]
     lines += ["        " + line for line in compiled.init]
     if compiled.kind == "fsm":
         lines.append("        active = s")
@@ -171,6 +197,7 @@ def build_loop(
     lines += ["                " + line for line in body]
     lines += [
         "            done = k + 1",
+        *["            " + line for line in (checks.block if checks is not None else [])],
         "            if hook is not None:",
         "                state.done = done; state.x = x; state.y = y; state.theta = theta",
         "                state.bumper = bumper; state.press_start = bsince; state.events = nev",
@@ -220,6 +247,7 @@ def simulate(
     sink: StepSink | None = None,
     hook: BlockHook | None = None,
     record_poses: bool = False,
+    checks: LoopChecks | None = None,
 ) -> RunResult:
     """Run ``steps`` steps. ``sink`` receives every step (pose at the step's start, the
     clamped command applied during it, the bumper reading the behavior saw, what was
@@ -233,6 +261,7 @@ def simulate(
         trace=sink is not None,
         block=block,
         record_poses=record_poses and hook is not None,
+        checks=checks,
     )
     rng = random.Random(seed)
     namespace: dict[str, object] = {
@@ -245,6 +274,7 @@ def simulate(
         "fn_nan": not_a_number,
         **bind_functions(compiled, rng),
         **world.bindings(robot.radius, robot.max_linear_speed * dt),
+        **(checks.namespace if checks is not None else {}),
     }
     code = compile(source, f"<roombactl:{compiled.name}>", "exec")
     exec(code, namespace)  # generated from a validated spec; expressions are whitelisted

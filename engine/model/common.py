@@ -118,3 +118,8 @@ class BehaviorBase(Spec):
         default_factory=dict,
         description="Static checks to silence, each with the reason: {trap-state: 'why'}.",
     )
+    expect: list[dict[str, Any]] | None = Field(
+        None,
+        description="Expectations about the behavior's runs, checked by `roombactl test` "
+        "(see docs/testing.md); validate and run ignore them.",
+    )
