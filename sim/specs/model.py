@@ -1,0 +1,72 @@
+"""Checked specifications: plain data handed from validation to the runner and the report.
+
+A spec names a behavior file and lists expectations. Each expectation has one temporal
+form, the settings its runs use (seeds, world, duration, constant overrides) and how its
+per-run outcomes combine over the seeds (``for: all | {fraction: F} | mean``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from roombactl.engine.expressions import Expr
+from roombactl.engine.loader import PathKey
+
+# The temporal forms, in the order a spec lists its keys (the catalogue: temporal.FORMS).
+FORMS = ("always", "never", "eventually", "after", "at", "no_faults")
+FAULTS = ("stuck", "chattering", "restart-loop", "never-entered")
+
+
+@dataclass(frozen=True)
+class RunSettings:
+    """What one simulator run needs besides its seed; expectations that share these (and a
+    seed) share one run."""
+
+    world: str | None  # None: the behavior's own world
+    duration: float
+    overrides: tuple[tuple[str, str], ...] = ()
+
+    def world_label(self, default: str) -> str:
+        return self.world if self.world is not None else default
+
+
+@dataclass
+class Comparison:
+    """``LHS op number``: what ``for: mean`` averages (and what the report shows)."""
+
+    lhs: Expr
+    op: str  # one of < <= > >= == !=
+    rhs: float
+    lhs_first: bool = True  # False: written `number op LHS` (op already flipped)
+
+
+@dataclass
+class Expectation:
+    index: int  # position in its spec
+    name: str
+    form: str  # one of FORMS
+    text: str  # the expectation as written, one line
+    path: PathKey  # where it sits in the spec file
+    line: int
+    settings: RunSettings
+    seeds: tuple[int, ...]
+    quantifier: str = "all"  # all, fraction, mean
+    fraction: float = 1.0
+    condition: Expr | None = None  # always/never/eventually; `after:` of a response
+    then: Expr | None = None  # response
+    within: float | None = None  # seconds (eventually, response)
+    at: float | None = None
+    expect: Expr | None = None  # at: the condition
+    comparison: Comparison | None = None  # at: when `expect` is `LHS op number`
+    faults: tuple[str, ...] = ()
+    reads_coverage: bool = False
+
+
+@dataclass
+class Spec:
+    file: str  # the spec file (or the behavior file holding the expect: block)
+    behavior_file: str
+    behavior_name: str
+    kind: str  # fsm or bt
+    default_world: str  # the behavior's own world, for labels
+    expectations: list[Expectation] = field(default_factory=list)

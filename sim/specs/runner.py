@@ -1,0 +1,375 @@
+"""Run specs: one simulator run per (behavior, settings, seed), serving every expectation
+that shares them, with the expectations checked inside the run loop as it goes.
+
+Each run's monitors (temporal.py) are pasted into the generated loop as LoopChecks; a
+block hook stops the run as soon as every expectation it serves is decided (a failed
+``always``, a held ``eventually``...) unless ``full``. Runs go to worker processes; each
+returns plain data, gathered in a fixed order, so results never depend on the job count.
+"""
+
+from __future__ import annotations
+
+import ast
+import math
+import os
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+from roombactl.engine.library import FUNCTIONS
+
+from .model import Expectation, RunSettings, Spec
+from .names import COVERAGE, DISTANCE, DISTANCE_SOURCE
+from .temporal import (
+    AfterRun,
+    Always,
+    At,
+    Eventually,
+    Monitor,
+    Never,
+    Outcome,
+    Response,
+    window_steps,
+)
+
+
+@dataclass(frozen=True)
+class RunTask:
+    """One run (picklable: sent to a worker, which loads the spec again)."""
+
+    spec_file: str
+    settings: RunSettings
+    seed: int
+    indices: tuple[int, ...]  # the spec's expectations this run serves
+    full: bool = False
+    behavior_coverage: bool = False
+
+
+@dataclass
+class SeedOutcome:
+    seed: int
+    held: bool
+    step: int | None = None  # first failing row (or the instant of an at:)
+    until: int | None = None  # a failed response's last allowed row
+    value: float | None = None  # at: the compared figure
+    detail: str = ""
+    steps: int = 0  # rows the run made
+    stopped_early: bool = False
+
+
+@dataclass
+class RunRecord:
+    task: RunTask
+    steps: int
+    stopped_early: bool
+    outcomes: dict[int, SeedOutcome]
+    names: list[str]
+    is_leaf: list[bool]
+    entries: list[int]
+    events: list[int] = field(default_factory=list)  # fired count by event code
+    event_labels: list[str] = field(default_factory=list)
+    event_edges: list[tuple[str, str]] = field(default_factory=list)
+    wall_time: float = 0.0
+
+
+_specs: dict[str, Spec] = {}
+_prepared: dict[tuple, object] = {}
+
+
+def cached_spec(path: str) -> Spec:
+    from .validate import load_spec
+
+    if path not in _specs:
+        _specs[path] = load_spec(path)
+    return _specs[path]
+
+
+def _prepare(behavior_file: str, settings: RunSettings):
+    from roombactl.sim.api import prepare
+
+    key = (behavior_file, settings.overrides, settings.world)
+    if key not in _prepared:
+        _prepared[key] = prepare(
+            behavior_file, overrides=dict(settings.overrides), world=settings.world
+        )
+    return _prepared[key]
+
+
+def _reads(source: str) -> set[str]:
+    return {n.id for n in ast.walk(ast.parse(source, mode="eval")) if isinstance(n, ast.Name)}
+
+
+# What a value read at an instant (at: T, after step K-1) is, when it is not a plain local.
+_AT_VALUES = {"time_": "(k + 1) * DT", DISTANCE: DISTANCE_SOURCE}
+
+
+def monitor_for(exp: Expectation, slot: int, dt: float) -> Monitor:
+    prefix = f"q{slot}_"
+    if exp.form == "always":
+        return Always(prefix, exp.condition.source)
+    if exp.form == "never":
+        return Never(prefix, exp.condition.source)
+    if exp.form == "eventually":
+        limit = None if exp.within is None else window_steps(exp.within, dt)
+        return Eventually(prefix, exp.condition.source, limit)
+    if exp.form == "after":
+        return Response(
+            prefix, exp.condition.source, exp.then.source, window_steps(exp.within, dt)
+        )
+    if exp.form == "at":
+        names = sorted(_at_names(exp))
+        return At(prefix, round(exp.at / dt), [_AT_VALUES.get(n, n) for n in names])
+    return AfterRun(prefix)
+
+
+def _at_names(exp: Expectation) -> set[str]:
+    sources = [exp.expect.source]
+    if exp.comparison is not None:
+        sources.append(exp.comparison.lhs.source)
+    names = set().union(*(_reads(s) for s in sources))
+    return {n for n in names if not n.startswith("fn_") and n != COVERAGE}
+
+
+def run_task(task: RunTask) -> RunRecord:
+    """One run with its monitors in the loop; outcomes by expectation index."""
+    from roombactl.engine.compile import compile_behavior
+    from roombactl.sim.diagnostics import RunDiagnostics, chain_hooks
+    from roombactl.sim.runner import LoopChecks, simulate
+
+    spec = cached_spec(task.spec_file)
+    exps = [spec.expectations[i] for i in task.indices]
+    prepared = _prepare(spec.behavior_file, task.settings)
+    behavior = prepared.behavior
+    dt = behavior.dt
+    compiled = compile_behavior(behavior, events=task.behavior_coverage)
+    monitors = [monitor_for(e, slot, dt) for slot, e in enumerate(exps)]
+    checks = LoopChecks()
+    row_reads: set[str] = set()
+    for x in exps:
+        for e in (x.condition, x.then):
+            if e is not None:
+                row_reads |= _reads(e.source)
+    if "time_" in row_reads:
+        checks.row.append("time_ = k * DT")
+    if DISTANCE in row_reads:
+        checks.row.append(f"{DISTANCE} = {DISTANCE_SOURCE}")
+    for m in monitors:
+        checks.init += m.init()
+        checks.row += m.row()
+        checks.end += m.end()
+    state = [name for m in monitors for name in m.state]
+    exported: list = [None] * len(state)
+    if state:
+        checks.block.append("CKS[:] = (" + "".join(f"{n}, " for n in state) + ")")
+    events = [0] * len(compiled.event_labels)
+    if task.behavior_coverage:
+        checks.row += ["if EV:", "    for e_ in EV:", "        EVC[e_] += 1", "    del EV[:]"]
+    called = {n for x in exps for n in _called(x)}
+    checks.namespace = {
+        "CKS": exported,
+        "EVC": events,
+        **{f"fn_{n}": FUNCTIONS[n].impl for n in called},
+    }
+    slices, i = [], 0
+    for m in monitors:
+        slices.append(slice(i, i + len(m.state)))
+        i += len(m.state)
+
+    stopper = _Stopper(monitors, slices, exported)
+    hook = None if task.full else stopper
+    detector = None
+    if any(e.form == "no_faults" for e in exps):
+        detector = RunDiagnostics(kind=behavior.kind, names=compiled.names, dt=dt)
+        hook = chain_hooks(hook, detector)
+    tracker = None
+    coverage_at = sorted({e.at for e in exps if e.reads_coverage})
+    if coverage_at:
+        from roombactl.sim.coverage import tracker_for
+
+        tracker = tracker_for(prepared, checkpoints=coverage_at)
+        hook = chain_hooks(tracker, hook)
+    steps = round(task.settings.duration / dt)
+    result = simulate(
+        compiled,
+        prepared.world,
+        behavior.robot,
+        steps=steps,
+        seed=task.seed,
+        hook=hook,
+        record_poses=tracker is not None,
+        checks=checks,
+    )
+    if result.interrupted and not stopper.stopped:
+        raise KeyboardInterrupt
+    coverage = tracker.attach(result) if tracker is not None else None
+    faults = detector.finish(result) if detector is not None else []
+    outcomes = {}
+    for exp, m, sl in zip(exps, monitors, slices, strict=True):
+        raw = m.outcome(exported[sl], result.steps)
+        outcomes[exp.index] = _finish(exp, raw, task.seed, result.steps, dt, coverage, faults)
+        outcomes[exp.index].stopped_early = result.interrupted
+    return RunRecord(
+        task=task,
+        steps=result.steps,
+        stopped_early=result.interrupted,
+        outcomes=outcomes,
+        names=list(result.names),
+        is_leaf=list(result.is_leaf),
+        entries=list(result.entries),
+        events=events,
+        event_labels=list(compiled.event_labels),
+        event_edges=list(compiled.event_edges),
+        wall_time=result.wall_time,
+    )
+
+
+def _called(exp: Expectation) -> set[str]:
+    out = set()
+    for e in (exp.condition, exp.then, exp.expect, exp.comparison and exp.comparison.lhs):
+        if e is not None:
+            out |= {n[3:] for n in _reads(e.source) if n.startswith("fn_")}
+    return {n for n in out if n in FUNCTIONS}
+
+
+class _Stopper:
+    """Block hook: stop the run once every expectation it serves is decided."""
+
+    def __init__(self, monitors, slices, exported) -> None:
+        self.monitors, self.slices, self.exported = monitors, slices, exported
+        self.stopped = False
+
+    def __call__(self, state) -> bool:
+        values = self.exported
+        if all(m.decided(values[s], state.done) for m, s in zip(self.monitors, self.slices)):
+            self.stopped = True
+        return self.stopped
+
+
+def _finish(exp, raw: Outcome, seed, steps, dt, coverage, faults) -> SeedOutcome:
+    if exp.form == "no_faults":
+        found = [f for f in faults if f["check"] in exp.faults]
+        if not found:
+            return SeedOutcome(seed, True, steps=steps)
+        first = found[0]
+        return SeedOutcome(
+            seed, False, step=min(round(first["start"] / dt), max(steps - 1, 0)),
+            detail=first["message"], steps=steps,
+        )
+    if exp.form != "at":
+        return SeedOutcome(seed, bool(raw.held), raw.step, raw.until, steps=steps)
+    if raw.snapshot is None:  # the run ended before T (it cannot: at <= duration)
+        return SeedOutcome(seed, False, raw.step, detail="the run ended before", steps=steps)
+    names = sorted(_at_names(exp))
+    values = dict(zip(names, raw.snapshot, strict=True))
+    if exp.reads_coverage:
+        from roombactl.sim.coverage import _key
+
+        percent = coverage["checkpoints"].get(_key(exp.at))
+        values[COVERAGE] = (percent or 0.0) / 100.0
+    glob = {"__builtins__": {}, **{f"fn_{n}": FUNCTIONS[n].impl for n in _called(exp)}}
+    held = bool(eval(exp.expect.source, glob, values))  # compiled from a whitelisted AST
+    value = None
+    if exp.comparison is not None:
+        value = float(eval(exp.comparison.lhs.source, glob, values))
+    return SeedOutcome(seed, held, raw.step, value=value, steps=steps)
+
+
+def plan(specs: Sequence[Spec], *, full: bool = False, behavior_coverage: bool = False):
+    """The runs: one per (spec, settings, seed), each serving all its expectations."""
+    tasks: list[RunTask] = []
+    for spec in specs:
+        groups: dict[tuple, list[int]] = {}
+        for exp in spec.expectations:
+            for seed in exp.seeds:
+                groups.setdefault((exp.settings, seed), []).append(exp.index)
+        for (settings, seed), indices in groups.items():
+            tasks.append(RunTask(spec.file, settings, seed, tuple(indices), full, behavior_coverage))
+    return tasks
+
+
+def run_tasks(
+    tasks: Sequence[RunTask],
+    *,
+    jobs: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[RunRecord]:
+    """Every task, in parallel processes; records in task order whatever ``jobs`` is."""
+    jobs = max(1, jobs or os.cpu_count() or 1)
+    if jobs == 1 or len(tasks) <= 1:
+        out = []
+        for i, task in enumerate(tasks):
+            out.append(run_task(task))
+            if progress:
+                progress(i + 1, len(tasks))
+        return out
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    from roombactl.sim.compare import _ignore_sigint
+
+    methods = multiprocessing.get_all_start_methods()
+    context = multiprocessing.get_context("fork" if "fork" in methods else None)
+    results: list[RunRecord | None] = [None] * len(tasks)
+    pool = ProcessPoolExecutor(
+        max_workers=min(jobs, len(tasks)), mp_context=context, initializer=_ignore_sigint
+    )
+    try:
+        futures = {pool.submit(run_task, task): i for i, task in enumerate(tasks)}
+        for done, future in enumerate(as_completed(futures), start=1):
+            results[futures[future]] = future.result()
+            if progress:
+                progress(done, len(tasks))
+    except BaseException:
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown()
+    return results  # type: ignore[return-value]
+
+
+def _ok(value: float, op: str, rhs: float) -> bool:
+    return {
+        "<": value < rhs,
+        "<=": value <= rhs,
+        ">": value > rhs,
+        ">=": value >= rhs,
+        "==": value == rhs,
+        "!=": value != rhs,
+    }[op]
+
+
+@dataclass
+class Verdict:
+    """An expectation over its seeds."""
+
+    spec: Spec
+    exp: Expectation
+    passed: bool
+    outcomes: list[SeedOutcome]
+    mean: float | None = None
+
+    @property
+    def failures(self) -> list[SeedOutcome]:
+        return [o for o in self.outcomes if not o.held]
+
+
+def verdicts(specs: Sequence[Spec], records: Sequence[RunRecord]) -> list[Verdict]:
+    by_exp: dict[tuple[str, int], list[SeedOutcome]] = {}
+    for record in records:
+        for index, outcome in record.outcomes.items():
+            by_exp.setdefault((record.task.spec_file, index), []).append(outcome)
+    out = []
+    for spec in specs:
+        for exp in spec.expectations:
+            outcomes = sorted(by_exp.get((spec.file, exp.index), []), key=lambda o: o.seed)
+            held = sum(o.held for o in outcomes)
+            mean = None
+            values = [o.value for o in outcomes if o.value is not None]
+            if values:
+                mean = math.fsum(values) / len(values)
+            if exp.quantifier == "mean":
+                passed = mean is not None and _ok(mean, exp.comparison.op, exp.comparison.rhs)
+            elif exp.quantifier == "fraction":
+                passed = bool(outcomes) and held >= exp.fraction * len(outcomes) - 1e-9
+            else:
+                passed = held == len(outcomes)
+            out.append(Verdict(spec, exp, passed, outcomes, mean))
+    return out

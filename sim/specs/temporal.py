@@ -1,0 +1,208 @@
+"""Temporal forms as monitors: a few generated lines per step, run inside the run loop.
+
+Each monitor turns one expectation into source lines over the loop's locals (see
+LoopChecks in sim.runner) and reads its result back from the few locals it keeps. The
+forms, over the rows k = 0 .. n-1 of a run (row k: the pose at t = k·dt, the command of
+step k, the bumper the behavior saw, the state that ran):
+
+- ``always P``: P holds on every row; fails at the first row where it does not.
+- ``never P``: ``always not P``.
+- ``eventually P``: P holds on some row; ``within S``: on some row with k·dt <= S.
+- ``after P then Q within S``: every row k where P holds is followed by a row j with
+  k <= j and (j - k)·dt <= S where Q holds. A trigger whose window runs past the end of
+  the run and has not been answered yet is not a failure (the run cannot refute it).
+- ``at T``: the expression is read at the instant T, after round(T/dt) steps.
+
+Windows are whole steps: ``within S`` allows floor(S/dt + 1e-9) steps, so a response at
+exactly its limit holds. Per step a monitor costs its conditions and one integer test.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+
+def window_steps(seconds: float, dt: float) -> int:
+    """Whole steps in ``seconds`` (a limit that is a whole number of steps counts fully)."""
+    return math.floor(seconds / dt + 1e-9)
+
+
+@dataclass
+class Outcome:
+    """One expectation on one run. ``step`` is the row where it failed (or first held,
+    for eventually); ``until`` the last row of a failed response's window."""
+
+    held: bool | None  # None: not known yet (at: evaluated by the runner)
+    step: int | None = None
+    until: int | None = None
+    snapshot: tuple | None = None
+
+
+class Monitor:
+    """Source lines for one expectation; the locals in ``state`` are what it remembers."""
+
+    state: tuple[str, ...] = ()
+
+    def __init__(self, prefix: str) -> None:
+        self.p = prefix
+
+    def init(self) -> list[str]:
+        return []
+
+    def row(self) -> list[str]:
+        return []
+
+    def end(self) -> list[str]:
+        return []
+
+    def decided(self, values: Sequence, done: int) -> bool:
+        """Whether the rest of the run can no longer change the outcome."""
+        return False
+
+    def outcome(self, values: Sequence, steps: int) -> Outcome:
+        raise NotImplementedError
+
+
+class Always(Monitor):
+    def __init__(self, prefix: str, condition: str) -> None:
+        super().__init__(prefix)
+        self.condition = condition
+        self.state = (f"{prefix}f",)
+
+    def init(self) -> list[str]:
+        return [f"{self.p}f = -1"]
+
+    def row(self) -> list[str]:
+        return [f"if not ({self.condition}):", f"    if {self.p}f < 0:", f"        {self.p}f = k"]
+
+    def decided(self, values, done):
+        return values[0] >= 0
+
+    def outcome(self, values, steps):
+        failed = values[0]
+        return Outcome(failed < 0, failed if failed >= 0 else None)
+
+
+class Never(Always):
+    def __init__(self, prefix: str, condition: str) -> None:
+        super().__init__(prefix, f"not ({condition})")
+
+
+class Eventually(Monitor):
+    def __init__(self, prefix: str, condition: str, limit: int | None = None) -> None:
+        super().__init__(prefix)
+        self.condition, self.limit = condition, limit
+        self.state = (f"{prefix}h",)
+
+    def init(self) -> list[str]:
+        return [f"{self.p}h = -1"]
+
+    def row(self) -> list[str]:
+        bound = "" if self.limit is None else f" and k <= {self.limit}"
+        return [f"if {self.p}h < 0{bound} and ({self.condition}):", f"    {self.p}h = k"]
+
+    def decided(self, values, done):
+        return values[0] >= 0 or (self.limit is not None and done > self.limit)
+
+    def outcome(self, values, steps):
+        if values[0] >= 0:
+            return Outcome(True, values[0])
+        last = steps - 1 if self.limit is None else min(self.limit, steps - 1)
+        return Outcome(False, max(last, 0))
+
+
+class Response(Monitor):
+    """``after P then Q within N steps``. Only the oldest open trigger matters: a row
+    where Q holds answers every open trigger, and the oldest one's window ends first."""
+
+    def __init__(self, prefix: str, trigger: str, response: str, limit: int) -> None:
+        super().__init__(prefix)
+        self.trigger, self.response, self.limit = trigger, response, limit
+        self.state = (f"{prefix}o", f"{prefix}d", f"{prefix}f", f"{prefix}u")
+
+    def init(self) -> list[str]:
+        p = self.p
+        return [f"{p}o = -1; {p}d = 0; {p}f = -1; {p}u = -1"]
+
+    def row(self) -> list[str]:
+        p, q = self.p, self.response
+        return [
+            f"if {p}o >= 0:",
+            f"    if {q}:",
+            f"        {p}o = -1",
+            f"    elif k > {p}d:",
+            f"        if {p}f < 0:",
+            f"            {p}f = {p}o; {p}u = {p}d",
+            f"        {p}o = -1",
+            f"if {p}o < 0 and ({self.trigger}) and not ({q}):",
+            f"    {p}o = k; {p}d = k + {self.limit}",
+        ]
+
+    def decided(self, values, done):
+        return values[2] >= 0
+
+    def outcome(self, values, steps):
+        opened, deadline, failed, until = values
+        if failed >= 0:
+            return Outcome(False, failed, until)
+        if opened >= 0 and deadline <= steps - 1:  # its whole window ran, unanswered
+            return Outcome(False, opened, deadline)
+        return Outcome(True)
+
+
+class At(Monitor):
+    """Keeps the values an ``at: T`` expression reads, at the instant T: after the move
+    of step K-1, i.e. when K = round(T/dt) steps are done."""
+
+    def __init__(self, prefix: str, steps: int, values: Sequence[str]) -> None:
+        super().__init__(prefix)
+        self.steps, self.values = steps, list(values)
+        self.state = (f"{prefix}s",)
+
+    def init(self) -> list[str]:
+        return [f"{self.p}s = None"]
+
+    def end(self) -> list[str]:
+        inside = "".join(f"{value}, " for value in self.values)
+        return [f"if k == {self.steps - 1}:", f"    {self.p}s = ({inside})"]
+
+    def decided(self, values, done):
+        return values[0] is not None
+
+    def outcome(self, values, steps):
+        return Outcome(None, self.steps, snapshot=values[0])
+
+
+class AfterRun(Monitor):
+    """Forms decided from the run's summary (no_faults): no per-step code."""
+
+    def outcome(self, values, steps):
+        return Outcome(None)
+
+
+def run_on_trace(monitors: Sequence[Monitor], columns: dict[str, Sequence]) -> list[Outcome]:
+    """Run monitors over a hand-made trace (each column one local, one value per row):
+    the same generated lines the simulator runs, without a simulator. For tests."""
+    n = len(next(iter(columns.values()))) if columns else 0
+    lines = ["def run(C, n):"]
+    for m in monitors:
+        lines += ["    " + line for line in m.init()]
+    lines.append("    for k in range(n):")
+    lines += [f"        {name} = C[{name!r}][k]" for name in columns]
+    for m in monitors:
+        lines += ["        " + line for line in m.row()]
+    for m in monitors:
+        lines += ["        " + line for line in m.end()]
+    lines.append("        pass")
+    every = [name for m in monitors for name in m.state]
+    lines.append("    return (" + "".join(f"{name}, " for name in every) + ")")
+    namespace: dict = {}
+    exec(compile("\n".join(lines) + "\n", "<trace-monitors>", "exec"), namespace)
+    values = namespace["run"](columns, n)
+    out, i = [], 0
+    for m in monitors:
+        out.append(m.outcome(values[i : i + len(m.state)], n))
+        i += len(m.state)
+    return out

@@ -1,0 +1,449 @@
+"""Load and check specs: ``*.spec.yaml`` files and ``expect:`` blocks in behavior files.
+
+Specs are checked like behavior files: every mistake at once, each located as
+``FILE:LINE:COL: path: message`` with a did-you-mean where one fits; expressions compile
+against the behavior they are about (names.spec_scope), so a state, a variable or a
+constant that does not exist there is an error here, before anything runs.
+"""
+
+from __future__ import annotations
+
+import ast
+import math
+import os
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+from roombactl.engine.errors import BehaviorFileError, Diagnostic, UsageError
+from roombactl.engine.expressions import (
+    ExpressionError,
+    Expr,
+    compile_expr,
+    constant_number,
+    suggest,
+)
+from roombactl.engine.library import BOOL, NUMBER
+from roombactl.engine.loader import PathKey, SourceMap, load_file
+
+from .model import FAULTS, FORMS, Comparison, Expectation, RunSettings, Spec
+from .names import spec_scope
+
+SPEC_SUFFIX = ".spec.yaml"
+SPEC_KEYS = ("behavior", "name", "description", "seeds", "duration", "world", "set", "expect")
+SETTING_KEYS = ("seeds", "duration", "world", "set")
+EXPECTATION_KEYS = (
+    "name",
+    "description",
+    *FORMS,
+    "within",
+    "then",
+    "expect",
+    "for",
+    *SETTING_KEYS,
+)
+MAX_DURATION = 86_400.0  # a day of simulated time per run
+MAX_SEEDS = 10_000
+_FLIP = {"<": ">", "<=": ">=", ">": "<", ">=": "<=", "==": "==", "!=": "!="}
+_OPS = {ast.Lt: "<", ast.LtE: "<=", ast.Gt: ">", ast.GtE: ">=", ast.Eq: "==", ast.NotEq: "!="}
+
+
+def discover(paths: Iterable[str]) -> tuple[list[str], list[str]]:
+    """Spec files under the given files and folders: ``*.spec.yaml`` and behavior files
+    with an ``expect:`` block. Returns (files, paths that do not exist)."""
+    found: list[str] = []
+    missing: list[str] = []
+    for path in paths:
+        p = Path(path)
+        if p.is_dir():
+            for f in sorted(p.rglob("*.y*ml")):
+                parts = f.relative_to(p).parts
+                if any(part.startswith(".") or part == "node_modules" for part in parts[:-1]):
+                    continue
+                if f.name.endswith(SPEC_SUFFIX) or _has_expect_block(f):
+                    found.append(str(f))
+        elif p.exists():
+            found.append(str(p))
+        else:
+            missing.append(path)
+    return list(dict.fromkeys(found)), missing
+
+
+def _has_expect_block(path: Path) -> bool:
+    """A cheap text scan: a top-level ``expect:`` key in a YAML file."""
+    try:
+        with open(path, encoding="utf-8", errors="replace") as f:
+            head = f.read(2_000_000)
+    except OSError:
+        return False
+    return any(line.startswith("expect:") for line in head.splitlines())
+
+
+class _Checker:
+    def __init__(self, source: SourceMap) -> None:
+        self.source = source
+        self.errors: list[Diagnostic] = []
+        self.prepared: dict[tuple, Any] = {}
+
+    def error(self, path: PathKey, message: str, *, key: bool = False) -> None:
+        self.errors.append(self.source.diagnostic(path, message, key=key))
+
+    def keys(self, data: dict, known: tuple[str, ...], path: PathKey) -> None:
+        for name in data:
+            if name not in known:
+                self.error((*path, name), f"unknown key {name!r}{suggest(name, known)}", key=True)
+
+    def prepare(self, behavior_file: str, settings: RunSettings, path: PathKey, spec_path):
+        """The behavior as these settings run it (cached); None, with errors, if it fails."""
+        from roombactl.sim.api import prepare
+
+        key = (behavior_file, settings.overrides, settings.world)
+        if key in self.prepared:
+            return self.prepared[key]
+        result = None
+        try:
+            result = prepare(behavior_file, overrides=dict(settings.overrides), world=settings.world)
+        except BehaviorFileError as exc:
+            own = [d for d in exc.diagnostics if d.file == behavior_file]
+            self.errors.extend(own)
+            if len(own) < len(exc.diagnostics) or not own:
+                self.errors.extend(d for d in exc.diagnostics if d.file != behavior_file)
+            if behavior_file != self.source.file:
+                self.error(spec_path, f"the behavior file {behavior_file} is invalid (see above)")
+        except UsageError as exc:
+            self.error(path, str(exc).replace("--set ", "set: ").replace("--world ", "world: "))
+        self.prepared[key] = result
+        return result
+
+    # -- values -----------------------------------------------------------------------------
+    def number(
+        self, value: Any, path: PathKey, constants: dict[str, float], *, low: float, high: float
+    ) -> float | None:
+        try:
+            number = constant_number(value, constants, where="here")
+        except ExpressionError as exc:
+            self.error(path, str(exc))
+            return None
+        if not (low <= number <= high):
+            self.error(path, f"must be between {low:g} and {high:g}, got {number:g}")
+            return None
+        return number
+
+    def seeds(self, value: Any, path: PathKey) -> tuple[int, ...] | None:
+        from roombactl.sim.compare import parse_seeds
+
+        if isinstance(value, bool):
+            self.error(path, "seeds: expected a seed, a range like 0-19, or a list of seeds")
+            return None
+        if isinstance(value, int):
+            value = [value]
+        if isinstance(value, list):
+            if not value or not all(isinstance(s, int) and not isinstance(s, bool) for s in value):
+                self.error(path, "seeds: expected a list of whole numbers >= 0")
+                return None
+            if any(s < 0 for s in value):
+                self.error(path, "seeds must be >= 0")
+                return None
+            seeds = sorted(set(value))
+        elif isinstance(value, str):
+            try:
+                seeds = parse_seeds(value)
+            except ValueError as exc:
+                self.error(path, str(exc))
+                return None
+        else:
+            self.error(path, "seeds: expected a seed, a range like 0-19, or a list of seeds")
+            return None
+        if len(seeds) > MAX_SEEDS:
+            self.error(path, f"at most {MAX_SEEDS} seeds")
+            return None
+        return tuple(seeds)
+
+    def worlds(self, value: Any, path: PathKey) -> list[str] | None:
+        items = value if isinstance(value, list) else [value]
+        if not items or not all(isinstance(w, str) and w.strip() for w in items):
+            self.error(path, "world: expected a world name or file, or a list of them")
+            return None
+        base = Path(self.source.file).parent
+        out = []
+        for w in items:
+            if w.endswith((".yaml", ".yml")) and not os.path.isabs(w):
+                w = os.path.relpath(base / w)  # relative to the spec, as the CLI sees it
+            out.append(w)
+        return out
+
+    def overrides(self, value: Any, path: PathKey) -> tuple[tuple[str, str], ...] | None:
+        if not isinstance(value, dict):
+            self.error(path, "set: expected a mapping of constant names to values")
+            return None
+        out = []
+        for name, v in value.items():
+            if isinstance(v, bool) or not isinstance(v, int | float | str):
+                self.error((*path, name), "expected a number or an expression over constants")
+                return None
+            out.append((name, repr(float(v)) if isinstance(v, int | float) else v))
+        return tuple(sorted(out))
+
+    def expr(self, value: Any, path: PathKey, scope, expect: str) -> Expr | None:
+        try:
+            return compile_expr(value, scope, expect=expect)
+        except ExpressionError as exc:
+            self.error(path, str(exc))
+            return None
+
+
+def load_spec(path: str) -> Spec:
+    """One spec file, or one behavior file's expect: block. Raises BehaviorFileError."""
+    loaded = load_file(path)
+    source, data = loaded.source, loaded.data
+    checker = _Checker(source)
+    if not isinstance(data, dict):
+        raise BehaviorFileError(
+            [source.diagnostic((), "a spec is a mapping with 'behavior' and 'expect' keys")]
+        )
+    inline = data.get("kind") in ("fsm", "bt")
+    if inline:
+        behavior_file, defaults_data, entries_path = path, {}, ("expect",)
+    else:
+        checker.keys(data, SPEC_KEYS, ())
+        ref = data.get("behavior")
+        if not isinstance(ref, str) or not ref.strip():
+            message = (
+                "missing required key 'behavior' (the behavior file this spec is about)"
+                if "behavior" not in data
+                else "behavior: expected the path of a behavior file"
+            )
+            raise BehaviorFileError([*checker.errors, source.diagnostic(("behavior",), message)])
+        behavior_file = os.path.relpath(Path(path).parent / ref)
+        if not Path(behavior_file).is_file():
+            raise BehaviorFileError(
+                [
+                    *checker.errors,
+                    source.diagnostic(("behavior",), f"no such behavior file: {behavior_file}"),
+                ]
+            )
+        defaults_data, entries_path = data, ("expect",)
+    entries = data.get("expect")
+    if not isinstance(entries, list) or not entries:
+        message = (
+            "missing required key 'expect' (a list of expectations)"
+            if "expect" not in data
+            else "expect: expected a non-empty list of expectations"
+        )
+        raise BehaviorFileError([*checker.errors, source.diagnostic(entries_path, message)])
+    base = checker.prepare(behavior_file, RunSettings(None, 1.0), ("behavior",), ("behavior",))
+    if base is None:
+        raise BehaviorFileError(sorted(set(checker.errors)))
+    behavior = base.behavior
+    defaults = _settings(checker, defaults_data, (), behavior, None)
+    spec = Spec(
+        file=path,
+        behavior_file=behavior_file,
+        behavior_name=behavior.name,
+        kind=behavior.kind,
+        default_world=base.world.name,
+    )
+    for i, entry in enumerate(entries):
+        spec.expectations.extend(_expectation(checker, entry, (*entries_path, i), behavior_file, behavior, defaults, len(spec.expectations)))
+    if checker.errors:
+        raise BehaviorFileError(sorted(set(checker.errors)))
+    return spec
+
+
+def _settings(checker: _Checker, data: dict, path: PathKey, behavior, parent):
+    """(seeds, worlds, duration, overrides) from ``data``, falling back to ``parent``."""
+    seeds, worlds, duration, overrides = parent or (
+        (behavior.seed,),
+        [None],
+        behavior.duration,
+        (),
+    )
+    if "seeds" in data:
+        seeds = checker.seeds(data["seeds"], (*path, "seeds")) or seeds
+    if "world" in data:
+        worlds = checker.worlds(data["world"], (*path, "world")) or worlds
+    if "set" in data:
+        got = checker.overrides(data["set"], (*path, "set"))
+        overrides = got if got is not None else overrides
+    if "duration" in data:
+        number = checker.number(
+            data["duration"], (*path, "duration"), behavior.constants, low=1e-3, high=MAX_DURATION
+        )
+        duration = number if number is not None else duration
+    return seeds, worlds, duration, overrides
+
+
+def _expectation(checker, entry, path, behavior_file, behavior, defaults, first_index):
+    source = checker.source
+    if not isinstance(entry, dict):
+        checker.error(path, "an expectation is a mapping, e.g. {always: not bumper}")
+        return []
+    checker.keys(entry, EXPECTATION_KEYS, path)
+    forms = [f for f in FORMS if f in entry]
+    if not forms:
+        checker.error(
+            path, "an expectation needs one of: " + ", ".join(FORMS) + " (e.g. always: ...)"
+        )
+        return []
+    if len(forms) > 1:
+        checker.error((*path, forms[1]), f"one form per expectation: {forms[0]} and {forms[1]}", key=True)
+        return []
+    form = forms[0]
+    for key, owners in (("then", ("after",)), ("within", ("eventually", "after")), ("expect", ("at",))):
+        if key in entry and form not in owners:
+            checker.error((*path, key), f"{key!r} belongs with {' or '.join(owners)}, not {form}", key=True)
+    for key, owner in (("then", "after"), ("within", "after"), ("expect", "at")):
+        if form == owner and key not in entry:
+            line, col = source.locate(path)
+            checker.errors.append(
+                Diagnostic(source.file, line, col, source_path(path, key), f"missing required key {key!r} for {owner}")
+            )
+    seeds, worlds, duration, overrides = _settings(checker, entry, path, behavior, defaults)
+    out = []
+    for world in worlds:
+        settings = RunSettings(world, float(duration), tuple(overrides))
+        prepared = checker.prepare(behavior_file, settings, (*path, "set") if "set" in entry else (*path, "world"), ("behavior",))
+        if prepared is None:
+            continue
+        b = prepared.behavior
+        exp = _form(checker, entry, path, form, b, settings)
+        if exp is None:
+            continue
+        exp.index = first_index + len(out)
+        exp.seeds = tuple(seeds)
+        exp.line = source.locate(path)[0]
+        exp.path = path
+        name = entry.get("name")
+        if name is not None and not isinstance(name, str):
+            checker.error((*path, "name"), "name: expected text")
+            name = None
+        exp.name = name or exp.text
+        if len(worlds) > 1:
+            exp.name += f" [{world}]"
+        _quantifier(checker, entry, path, exp)
+        out.append(exp)
+    return out
+
+
+def source_path(path: PathKey, key: str) -> str:
+    from roombactl.engine.loader import format_path
+
+    return format_path((*path, key))
+
+
+def _form(checker, entry, path, form, behavior, settings) -> Expectation | None:
+    scope = spec_scope(behavior)
+    dt = behavior.dt
+    constants = {"dt": dt, **behavior.constants}
+    exp = Expectation(
+        index=0, name="", form=form, text="", path=path, line=0, settings=settings, seeds=()
+    )
+    value = entry[form]
+    if form in ("always", "never", "eventually"):
+        exp.condition = checker.expr(value, (*path, form), scope, BOOL)
+        exp.text = f"{form} {_text(value)}"
+        if "within" in entry and form == "eventually":
+            exp.within = checker.number(entry["within"], (*path, "within"), constants, low=0, high=settings.duration)
+            exp.text += f" within {_text(entry['within'])} s"
+        ok = exp.condition is not None and ("within" not in entry or exp.within is not None)
+    elif form == "after":
+        exp.condition = checker.expr(value, (*path, "after"), scope, BOOL)
+        exp.then = checker.expr(entry.get("then", True), (*path, "then"), scope, BOOL)
+        exp.within = checker.number(entry.get("within", 0), (*path, "within"), constants, low=0, high=settings.duration)
+        exp.text = f"after {_text(value)}, {_text(entry.get('then'))} within {_text(entry.get('within'))} s"
+        ok = None not in (exp.condition, exp.then, exp.within)
+    elif form == "at":
+        exp.at = checker.number(value, (*path, "at"), constants, low=dt, high=settings.duration)
+        at_scope = spec_scope(behavior, at=True)
+        exp.expect = checker.expr(entry.get("expect", True), (*path, "expect"), at_scope, BOOL)
+        exp.text = f"at {_text(value)} s: {_text(entry.get('expect'))}"
+        if exp.expect is not None:
+            exp.comparison = _comparison(exp.expect, at_scope)
+            exp.reads_coverage = "coverage" in exp.expect.names
+        ok = exp.at is not None and exp.expect is not None
+    else:  # no_faults
+        faults = value if isinstance(value, list) else [value]
+        ok = bool(faults)
+        for i, fault in enumerate(faults):
+            where = (*path, "no_faults", i) if isinstance(value, list) else (*path, "no_faults")
+            if fault not in FAULTS:
+                checker.error(where, f"unknown fault {fault!r}{suggest(str(fault), FAULTS)}; known: {', '.join(FAULTS)}")
+                ok = False
+        if not faults:
+            checker.error((*path, "no_faults"), "no_faults: expected a list of faults: " + ", ".join(FAULTS))
+        exp.faults = tuple(str(f) for f in faults)
+        exp.text = "no " + ", ".join(exp.faults)
+    for expr in (exp.condition, exp.then):
+        if expr is not None and "coverage" in expr.names:  # pragma: no cover - scope lacks it
+            checker.error((*path, form), "coverage is known at checkpoints only: use at: T with expect:")
+    return exp if ok else None
+
+
+def _comparison(expr: Expr, scope) -> Comparison | None:
+    """``LHS op number`` (or ``number op LHS``): the figure a report shows, the value
+    ``for: mean`` averages."""
+    tree = expr.tree
+    if not (isinstance(tree, ast.Compare) and len(tree.ops) == 1):
+        return None
+    op = _OPS[type(tree.ops[0])]
+    left, right = tree.left, tree.comparators[0]
+    if isinstance(right, ast.Constant) and not isinstance(right.value, bool | str):
+        side, number, first = left, right.value, True
+    elif isinstance(left, ast.Constant) and not isinstance(left.value, bool | str):
+        side, number, first, op = right, left.value, False, _FLIP[op]
+    else:
+        return None
+    try:
+        lhs = compile_expr(ast.unparse(side), scope, expect=NUMBER)
+    except ExpressionError:
+        return None
+    return Comparison(lhs, op, float(number), first)
+
+
+def _quantifier(checker, entry, path, exp: Expectation) -> None:
+    if "for" not in entry:
+        return
+    value, where = entry["for"], (*path, "for")
+    if value == "all":
+        return
+    if value == "mean":
+        if exp.form != "at" or exp.comparison is None:
+            checker.error(where, "for: mean needs at: T with expect: <number> <op> <number>, e.g. coverage >= 0.6")
+            return
+        exp.quantifier = "mean"
+        return
+    if isinstance(value, dict) and set(value) == {"fraction"}:
+        f = value["fraction"]
+        if isinstance(f, int | float) and not isinstance(f, bool) and 0 < f <= 1 and math.isfinite(f):
+            exp.quantifier, exp.fraction = "fraction", float(f)
+            return
+        checker.error((*where, "fraction"), "fraction must be a number in (0, 1]")
+        return
+    if isinstance(value, dict):
+        for key in value:
+            if key != "fraction":
+                checker.error((*where, key), f"unknown key {key!r}{suggest(str(key), ['fraction'])}", key=True)
+        return
+    checker.error(where, f"for: expected all, mean or {{fraction: F}}, got {value!r:.40}{suggest(str(value), ['all', 'mean'])}")
+
+
+def _text(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return " ".join(str(value).split())
+
+
+def load_specs(paths: Iterable[str]) -> tuple[list[Spec], list[Diagnostic]]:
+    """Every spec under ``paths`` and every diagnostic of the ones that are invalid."""
+    files, missing = discover(paths)
+    specs: list[Spec] = []
+    errors = [Diagnostic(p, 0, 0, "", "no such file or folder") for p in missing]
+    for f in files:
+        try:
+            specs.append(load_spec(f))
+        except BehaviorFileError as exc:
+            errors.extend(exc.diagnostics)
+    return specs, errors
+
+
+__all__ = ["discover", "load_spec", "load_specs"]
