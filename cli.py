@@ -19,6 +19,7 @@ EXAMPLES = {
     "schema": "roombactl schema --kind fsm > docs/schema/fsm.schema.json",
     "plot": "roombactl plot behaviors/fsm.yaml --seed 0 --window 0:23 -o path.png",
     "compare": "roombactl compare behaviors/fsm.yaml behaviors/bt.yaml --seeds 0-9 --plot cmp.png",
+    "test": "roombactl test behaviors/ --junit report.xml",
 }
 
 
@@ -661,6 +662,48 @@ class _CompareProgress:
     def close(self) -> None:
         if self.bar is not None:
             self.bar.stop()
+
+
+# -- roombactl test (logic in sim/specs) -------------------------------------------------------
+@main.command(
+    "test",
+    help="Check behavior specifications: every *.spec.yaml file and every behavior file "
+    "with an expect: block under PATHs (default: the current folder), over their seeds, in "
+    "parallel. Prints one line per expectation (✔/✘ and its figure) and, for each failure, "
+    "a counterexample with the command that replays it. Exit code 0 all hold, 1 some fail, "
+    "2 usage error or invalid spec (see docs/testing.md)." + _example("test"),
+)
+@click.argument("paths", nargs=-1, type=click.Path())
+@click.option("--full", is_flag=True, help="Run every run to its end, even once it has failed.")
+@click.option("-j", "--jobs", type=click.IntRange(min=1), help="Processes (default: all cores).")
+@click.option(
+    "--junit", type=click.Path(dir_okay=False), metavar="FILE", help="Also write JUnit XML."
+)
+@click.option("--json", "as_json", is_flag=True, help="Print the results as JSON.")
+@click.option(
+    "--coverage",
+    is_flag=True,
+    help="Also report behavior coverage: states, transitions, leaves and leaf outcomes "
+    "the runs exercised, and those they never did.",
+)
+def test_cmd(paths, full, jobs, junit, as_json, coverage) -> None:
+    from roombactl.sim.specs.command import test_command
+
+    bar = _CompareProgress(0)
+    try:
+        code = test_command(
+            paths,
+            jobs=jobs,
+            full=full,
+            junit=junit,
+            as_json=as_json,
+            coverage=coverage,
+            console=_console(),
+            progress=bar,
+        )
+    finally:
+        bar.close()
+    sys.exit(code)
 
 
 def entry() -> None:

@@ -1,0 +1,97 @@
+"""Behavior coverage (``roombactl test --coverage``): which states, transitions, leaves and
+leaf outcomes the specs' runs exercised, and which they never did. Code coverage, for
+behaviors: a spec suite that never makes a transition fire says nothing about it."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+from .runner import RunRecord
+
+
+@dataclass
+class Item:
+    kind: str  # state, transition, leaf, outcome
+    name: str
+    count: int
+
+
+@dataclass
+class BehaviorCoverage:
+    behavior_file: str
+    runs: int = 0
+    items: list[Item] = field(default_factory=list)
+
+    @property
+    def exercised(self) -> int:
+        return sum(1 for i in self.items if i.count)
+
+    def to_json(self) -> dict:
+        return {
+            "behavior": self.behavior_file,
+            "runs": self.runs,
+            "exercised": self.exercised,
+            "total": len(self.items),
+            "items": [{"kind": i.kind, "name": i.name, "count": i.count} for i in self.items],
+        }
+
+
+def behavior_coverage(records: Sequence[RunRecord], behavior_of) -> list[BehaviorCoverage]:
+    """Sum entries and fired events over the runs, per behavior file (``behavior_of`` maps
+    a spec file to its behavior file)."""
+    out: dict[str, BehaviorCoverage] = {}
+    sums: dict[str, tuple[list[int], list[int], RunRecord]] = {}
+    for r in records:
+        key = behavior_of(r.task.spec_file)
+        if key not in sums:
+            sums[key] = ([0] * len(r.entries), [0] * len(r.events), r)
+            out[key] = BehaviorCoverage(key)
+        entries, events, _ = sums[key]
+        if len(entries) != len(r.entries) or len(events) != len(r.events):
+            continue  # an override changed the behavior's shape: not comparable
+        for i, n in enumerate(r.entries):
+            entries[i] += n
+        for i, n in enumerate(r.events):
+            events[i] += n
+        out[key].runs += 1
+    for key, (entries, events, first) in sums.items():
+        fsm = all(first.is_leaf)
+        items = out[key].items
+        for i, name in enumerate(first.names):
+            if first.is_leaf[i]:
+                items.append(Item("state" if fsm else "leaf", name, entries[i]))
+        for code, label in enumerate(first.event_labels):
+            if fsm and code < len(first.event_edges):
+                source, target = first.event_edges[code]
+                condition = label.rsplit(" → ", 1)[0]
+                items.append(Item("transition", f"{source} → {target} ({condition})", events[code]))
+            else:
+                items.append(Item("outcome", label, events[code]))
+    return list(out.values())
+
+
+def render(coverages: Sequence[BehaviorCoverage]) -> list:
+    from rich.table import Table
+    from rich.text import Text
+
+    tables: list = []
+    for c in coverages:
+        tables.append(
+            Text(
+                f"behavior coverage · {c.behavior_file} · {c.exercised}/{len(c.items)} "
+                f"exercised over {c.runs} runs",
+                style="bold",
+            )
+        )
+        table = Table(box=None, padding=(0, 1))
+        table.add_column("kind")
+        table.add_column("name")
+        table.add_column("exercised", justify="right")
+        for i in c.items:
+            verb = "entered" if i.kind in ("state", "leaf") else "fired"
+            count = f"{verb} {i.count:,} times" if i.count else "never"
+            style = "" if i.count else "yellow"
+            table.add_row(i.kind, i.name, count, style=style)
+        tables.append(table)
+    return tables

@@ -1,0 +1,250 @@
+"""What ``roombactl test`` prints: one line per expectation with ✔/✘ and its figure, then
+a counterexample for each failure (seed, first failing time, the active state, the trace
+rows around it, and the commands that replay it), and the same results as JSON."""
+
+from __future__ import annotations
+
+import math
+import shlex
+from dataclasses import dataclass
+
+from .model import Expectation
+from .runner import SeedOutcome, Verdict
+
+_SYMBOL = {"<": "<", "<=": "≤", ">": ">", ">=": "≥", "==": "=", "!=": "≠"}
+CONTEXT_ROWS = 3  # trace rows shown before and after the failing one
+
+
+def _fmt(exp: Expectation, value: float) -> str:
+    if exp.comparison is not None and exp.comparison.lhs.text.strip() == "coverage":
+        return f"{100 * value:.1f} %"
+    return f"{value:.4g}"
+
+
+def _seconds(value: float) -> str:
+    text = f"{value:.6f}".rstrip("0").rstrip(".")
+    return text or "0"
+
+
+def figure(v: Verdict) -> str:
+    """The one-line figure of a verdict, e.g. 'mean 62.6 % ≥ 60.0 % over 10 seeds'."""
+    exp, outcomes = v.exp, v.outcomes
+    n, held = len(outcomes), sum(o.held for o in outcomes)
+    comparison = exp.comparison
+    if comparison is not None and v.mean is not None:
+        values = [o.value for o in outcomes if o.value is not None]
+        need = f"{_SYMBOL[comparison.op]} {_fmt(exp, comparison.rhs)}"
+        if exp.quantifier == "mean":
+            return f"mean {_fmt(exp, v.mean)} (need {need}) over {n} seeds"
+        spread = f"min {_fmt(exp, min(values))}, mean {_fmt(exp, v.mean)}, max {_fmt(exp, max(values))}"
+        return f"{spread} (need {need}); held on {held}/{n} seeds" + _need(exp, n)
+    text = f"held on {held}/{n} seeds" + _need(exp, n)
+    failed = [o for o in outcomes if not o.held]
+    if failed and failed[0].step is not None:
+        first = failed[0]
+        text += f" (first failure: seed {first.seed} at t = {first.step * _dt(v):.3f} s)"
+    if exp.form == "eventually" and held:
+        latest = max(o.step for o in outcomes if o.held and o.step is not None)
+        text += f" (latest first at t = {_seconds(latest * _dt(v))} s)"
+    return text
+
+
+def _need(exp: Expectation, n: int) -> str:
+    if exp.quantifier == "fraction":
+        return f" (need {math.ceil(exp.fraction * n - 1e-9)}, {100 * exp.fraction:g} %)"
+    return ""
+
+
+def _dt(v: Verdict) -> float:
+    from .runner import _prepare
+
+    return _prepare(v.spec.behavior_file, v.exp.settings).behavior.dt
+
+
+@dataclass
+class Counterexample:
+    seed: int
+    step: int
+    time: float
+    active: str
+    message: str
+    rows: list[tuple]
+    trace_command: str
+    plot_command: str
+
+    def to_json(self) -> dict:
+        return {
+            "seed": self.seed,
+            "step": self.step,
+            "time": self.time,
+            "active": self.active,
+            "message": self.message,
+            "rows": [list(r) for r in self.rows],
+            "replay": self.trace_command,
+            "plot": self.plot_command,
+        }
+
+
+def _options(v: Verdict, seed: int) -> str:
+    settings = v.exp.settings
+    parts = [f"--seed {seed}"]
+    if settings.world is not None:
+        parts.append(f"--world {shlex.quote(settings.world)}")
+    parts += [f"--set {shlex.quote(f'{k}={val}')}" for k, val in settings.overrides]
+    return " ".join(parts)
+
+
+def counterexample(v: Verdict, outcome: SeedOutcome) -> Counterexample:
+    """Replay the failing seed up to just past the failure and describe it."""
+    from roombactl.sim.api import trace_records
+
+    from .runner import _prepare
+
+    exp = v.exp
+    prepared = _prepare(v.spec.behavior_file, exp.settings)
+    dt = prepared.behavior.dt
+    step = outcome.step if outcome.step is not None else max(outcome.steps - 1, 0)
+    last = max(step, outcome.until if outcome.until is not None else step) + CONTEXT_ROWS
+    last = min(last, round(exp.settings.duration / dt) - 1)
+    duration = (last + 1) * dt
+    rows = trace_records(prepared, duration=duration, seed=outcome.seed)  # type: ignore[arg-type]
+    shown = [r for r in rows if step - CONTEXT_ROWS <= r[0] <= last]
+    active = next((r[8] for r in rows if r[0] == step), "")
+    file = shlex.quote(v.spec.behavior_file)
+    options = _options(v, outcome.seed)
+    trace = f"roombactl trace {file} {options} --duration {_seconds(duration)}"
+    t = step * dt
+    lo, hi = max(0.0, t - 2.0), min(exp.settings.duration, t + 2.0)
+    plot = (
+        f"roombactl plot {file} {options} --window {_seconds(round(lo, 2))}:"
+        f"{_seconds(round(hi, 2))} -o counterexample.png"
+    )
+    return Counterexample(
+        outcome.seed, step, t, active, _message(exp, outcome, dt, active), shown, trace, plot
+    )
+
+
+def _message(exp: Expectation, o: SeedOutcome, dt: float, active: str) -> str:
+    t = f"{(o.step or 0) * dt:.3f}"
+    where = f" in {active}" if active else ""
+    if exp.form == "always":
+        return f"`{exp.condition.text}` is false at t = {t} s (step {o.step}){where}"
+    if exp.form == "never":
+        return f"`{exp.condition.text}` holds at t = {t} s (step {o.step}){where}"
+    if exp.form == "eventually":
+        span = f"within {_seconds(exp.within)} s" if exp.within is not None else "in the run"
+        return f"`{exp.condition.text}` never held {span} (checked up to t = {t} s)"
+    if exp.form == "after":
+        until = f"{(o.until or 0) * dt:.3f}"
+        return (
+            f"`{exp.condition.text}` at t = {t} s (step {o.step}){where}, and "
+            f"`{exp.then.text}` did not follow by t = {until} s (step {o.until})"
+        )
+    if exp.form == "at":
+        value = "" if o.value is None else f" ({exp.comparison.lhs.text} = {_fmt(exp, o.value)})"
+        return f"at t = {t} s: `{exp.expect.text}` is false{value}"
+    return o.detail
+
+
+def render(verdicts: list[Verdict], *, counterexamples: dict, coverage=None):
+    """The report as rich renderables."""
+    from rich.table import Table
+    from rich.text import Text
+
+    out: list = []
+    by_spec: dict[str, list[Verdict]] = {}
+    for v in verdicts:
+        by_spec.setdefault(v.spec.file, []).append(v)
+    for file, group in by_spec.items():
+        spec = group[0].spec
+        head = Text(f"{file}", style="bold")
+        head.append(f" · {spec.behavior_name} ({spec.behavior_file})", style="dim")
+        out.append(head)
+        for v in group:
+            line = Text("  ")
+            line.append("✔ " if v.passed else "✘ ", style="green" if v.passed else "red bold")
+            line.append(v.exp.name)
+            line.append(f": {figure(v)}", style="dim" if v.passed else "")
+            out.append(line)
+        out.append(Text(""))
+    for v in verdicts:
+        for cx in counterexamples.get(id(v), []):
+            out.append(Text(f"✘ {v.exp.name} · {v.spec.file} · seed {cx.seed}", style="red bold"))
+            out.append(Text(f"  {cx.message}"))
+            table = Table(box=None, pad_edge=False, padding=(0, 1))
+            for col in ("step", "time", "x", "y", "θ", "v", "w", "bumper", "active"):
+                table.add_column(col, justify="left" if col == "active" else "right")
+            for r in cx.rows:
+                mark = "bold" if r[0] == cx.step else ""
+                table.add_row(
+                    str(r[0]),
+                    f"{r[1]:.3f}",
+                    f"{r[2]:.3f}",
+                    f"{r[3]:.3f}",
+                    f"{r[4]:.3f}",
+                    f"{r[5]:.3f}",
+                    f"{r[6]:.3f}",
+                    "●" if r[7] else "·",
+                    r[8],
+                    style=mark,
+                )
+            out.append(_indent(table))
+            out.append(Text(f"  replay: {cx.trace_command}"))
+            out.append(Text(f"  see it: {cx.plot_command}"))
+            out.append(Text(""))
+    passed = sum(v.passed for v in verdicts)
+    failed = len(verdicts) - passed
+    summary = Text(f"{passed} passed", style="green")
+    if failed:
+        summary.append(", ")
+        summary.append(f"{failed} failed", style="red bold")
+    out.append(summary)
+    if coverage is not None:
+        out.append(Text(""))
+        out.extend(coverage)
+    return out
+
+
+def _indent(renderable):
+    from rich.padding import Padding
+
+    return Padding(renderable, (0, 0, 0, 2), expand=False)
+
+
+def to_json(verdicts: list[Verdict], counterexamples: dict) -> dict:
+    items = []
+    for v in verdicts:
+        exp = v.exp
+        items.append(
+            {
+                "spec": v.spec.file,
+                "behavior": v.spec.behavior_file,
+                "name": exp.name,
+                "form": exp.form,
+                "text": exp.text,
+                "line": exp.line,
+                "passed": v.passed,
+                "figure": figure(v),
+                "for": exp.quantifier if exp.quantifier != "fraction" else {"fraction": exp.fraction},
+                "mean": v.mean,
+                "settings": {
+                    "world": exp.settings.world,
+                    "duration": exp.settings.duration,
+                    "set": dict(exp.settings.overrides),
+                },
+                "seeds": [
+                    {
+                        "seed": o.seed,
+                        "held": o.held,
+                        "step": o.step,
+                        "value": o.value,
+                        "steps": o.steps,
+                        "stopped_early": o.stopped_early,
+                    }
+                    for o in v.outcomes
+                ],
+                "counterexamples": [cx.to_json() for cx in counterexamples.get(id(v), [])],
+            }
+        )
+    passed = sum(v.passed for v in verdicts)
+    return {"passed": passed, "failed": len(verdicts) - passed, "expectations": items}

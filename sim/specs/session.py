@@ -1,0 +1,58 @@
+"""One ``roombactl test`` session: load specs, plan and run, judge, explain failures."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+from roombactl.engine.errors import Diagnostic
+
+from .model import Spec
+from .runner import RunRecord, Verdict, plan, run_tasks, verdicts
+from .validate import load_specs
+
+
+@dataclass
+class Session:
+    specs: list[Spec]
+    errors: list[Diagnostic]
+    verdicts: list[Verdict] = field(default_factory=list)
+    records: list[RunRecord] = field(default_factory=list)
+    counterexamples: dict = field(default_factory=dict)  # id(verdict) -> [Counterexample]
+
+    @property
+    def passed(self) -> bool:
+        return not self.errors and all(v.passed for v in self.verdicts)
+
+
+def run_session(
+    paths: Sequence[str],
+    *,
+    jobs: int | None = None,
+    full: bool = False,
+    behavior_coverage: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+) -> Session:
+    """Every spec under ``paths``; stops before running anything if one is invalid."""
+    specs, errors = load_specs(paths)
+    session = Session(specs, errors)
+    if errors:
+        return session
+    return run_specs(
+        session, jobs=jobs, full=full, behavior_coverage=behavior_coverage, progress=progress
+    )
+
+
+def run_specs(session: Session, *, jobs=None, full=False, behavior_coverage=False, progress=None):
+    from .report import counterexample
+
+    tasks = plan(session.specs, full=full, behavior_coverage=behavior_coverage)
+    session.records = run_tasks(tasks, jobs=jobs, progress=progress)
+    session.verdicts = verdicts(session.specs, session.records)
+    for v in session.verdicts:
+        if v.passed:
+            continue
+        failures = [o for o in v.outcomes if not o.held]
+        if failures:  # the first failing seed explains it; a mean has none of its own
+            session.counterexamples[id(v)] = [counterexample(v, failures[0])]
+    return session
