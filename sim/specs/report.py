@@ -45,7 +45,7 @@ def figure(v: Verdict) -> str:
         text += f" (first failure: seed {first.seed} at t = {first.step * _dt(v):.3f} s)"
     if exp.form == "eventually" and held:
         latest = max(o.step for o in outcomes if o.held and o.step is not None)
-        text += f" (latest first at t = {_seconds(latest * _dt(v))} s)"
+        text += f" (latest first at t = {latest * _dt(v):.3f} s)"
     return text
 
 

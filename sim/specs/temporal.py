@@ -130,11 +130,11 @@ class Response(Monitor):
         p, q = self.p, self.response
         return [
             f"if {p}o >= 0:",
-            f"    if {q}:",
-            f"        {p}o = -1",
-            f"    elif k > {p}d:",
+            f"    if k > {p}d:",
             f"        if {p}f < 0:",
             f"            {p}f = {p}o; {p}u = {p}d",
+            f"        {p}o = -1",
+            f"    elif {q}:",
             f"        {p}o = -1",
             f"if {p}o < 0 and ({self.trigger}) and not ({q}):",
             f"    {p}o = k; {p}d = k + {self.limit}",

@@ -1,0 +1,42 @@
+# What the lab's state machine (fsm.yaml) promises: its rules, and the figures the README
+# documents (coverage after 600 s over seeds 0-9: 62.6 % mean in `lab`, 43-78 %; 52.8 %
+# in `furnished-lab`, 1 stuck run in 10). Thresholds keep a few points of margin.
+behavior: fsm.yaml
+seeds: 0-9
+duration: 600
+expect:
+  - name: GoBack follows every bump within one tick
+    after: bumper
+    then: in_state('GoBack')
+    within: dt
+  - name: Rotate always ends within pi / ANGULAR_SPEED
+    after: entered('Rotate')
+    then: left('Rotate')
+    within: pi / ANGULAR_SPEED + 2 * dt
+  - name: GoBack backs off for GO_BACK_TIME, then rotates
+    after: left('GoBack')
+    then: in_state('Rotate')
+    within: 0
+  - name: it only ever drives backwards in GoBack
+    always: v >= 0 or in_state('GoBack')
+  - name: it starts moving forward, then spirals
+    eventually: in_state('MoveInSpiral')
+    within: MOVE_FORWARD_TIME + 2 * dt
+  - name: lab coverage after 600 s (README 62.6 %)
+    at: 600
+    expect: coverage >= 0.58
+    for: mean
+  - name: every lab run covers 40 % in 600 s
+    at: 600
+    expect: coverage >= 0.40
+  - name: never stuck or chattering in the lab
+    no_faults: [stuck, chattering]
+  - name: furnished-lab coverage after 600 s (README 52.8 %)
+    world: furnished-lab
+    at: 600
+    expect: coverage >= 0.48
+    for: mean
+  - name: most furnished-lab runs never get stuck (README 1 in 10)
+    world: furnished-lab
+    no_faults: [stuck]
+    for: {fraction: 0.8}
