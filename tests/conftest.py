@@ -7,6 +7,10 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 
+# Fixtures include a spec that fails on purpose: with roombactl installed, its pytest
+# plugin would collect it (tests/test_specs.py checks it fails as it should).
+collect_ignore_glob = ["fixtures/*"]
+
 
 @pytest.fixture
 def write(tmp_path):

@@ -104,11 +104,17 @@ def counterexample(v: Verdict, outcome: SeedOutcome) -> Counterexample:
     prepared = _prepare(v.spec.behavior_file, exp.settings)
     dt = prepared.behavior.dt
     step = outcome.step if outcome.step is not None else max(outcome.steps - 1, 0)
+    # The replay runs a little past the failure (past a fault's detection, for no_faults).
     last = max(step, outcome.until if outcome.until is not None else step) + CONTEXT_ROWS
     last = min(last, round(exp.settings.duration / dt) - 1)
     duration = (last + 1) * dt
     rows = trace_records(prepared, duration=duration, seed=outcome.seed)  # type: ignore[arg-type]
-    shown = [r for r in rows if step - CONTEXT_ROWS <= r[0] <= last]
+    until = outcome.until
+    shown = [
+        r
+        for r in rows
+        if abs(r[0] - step) <= CONTEXT_ROWS or (until is not None and abs(r[0] - until) <= 1)
+    ]
     active = next((r[8] for r in rows if r[0] == step), "")
     file = shlex.quote(v.spec.behavior_file)
     options = _options(v, outcome.seed)

@@ -32,6 +32,9 @@ from .temporal import (
 )
 
 
+FAULT_SHOWN = 6.0  # s: longer than any detector's window (stuck: 5 s without moving)
+
+
 @dataclass(frozen=True)
 class RunTask:
     """One run (picklable: sent to a worker, which loads the spec again)."""
@@ -249,10 +252,16 @@ def _finish(exp, raw: Outcome, seed, steps, dt, coverage, faults) -> SeedOutcome
         found = [f for f in faults if f["check"] in exp.faults]
         if not found:
             return SeedOutcome(seed, True, steps=steps)
-        first = found[0]
+        first, last = found[0], max(steps - 1, 0)
+        # Replaying up to FAULT_SHOWN s into the fault is enough for the detector to see it.
+        end = min(first["end"], first["start"] + FAULT_SHOWN)
         return SeedOutcome(
-            seed, False, step=min(round(first["start"] / dt), max(steps - 1, 0)),
-            detail=first["message"], steps=steps,
+            seed,
+            False,
+            step=min(round(first["start"] / dt), last),
+            until=min(round(end / dt), last),
+            detail=first["message"],
+            steps=steps,
         )
     if exp.form != "at":
         return SeedOutcome(seed, bool(raw.held), raw.step, raw.until, steps=steps)

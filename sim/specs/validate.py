@@ -23,7 +23,7 @@ from roombactl.engine.expressions import (
     constant_number,
     suggest,
 )
-from roombactl.engine.library import BOOL, NUMBER
+from roombactl.engine.library import BOOL, NUMBER, OPTIONAL_SENSORS
 from roombactl.engine.loader import PathKey, SourceMap, load_file
 
 from .model import FAULTS, FORMS, Comparison, Expectation, RunSettings, Spec
@@ -188,7 +188,18 @@ class _Checker:
         try:
             return compile_expr(value, scope, expect=expect)
         except ExpressionError as exc:
-            self.error(path, str(exc))
+            message = str(exc)
+            unknown = message.removeprefix("unknown name ").split(" ")[0].strip("'")
+            if not message.startswith("unknown name "):
+                pass
+            elif unknown == "coverage":
+                message = "coverage is known at an instant only: use at: T with expect: coverage >= F"
+            elif unknown in OPTIONAL_SENSORS:
+                message = (
+                    f"the behavior never reads {unknown}, so its runs do not compute it; "
+                    "a spec can read the sensors its behavior reads"
+                )
+            self.error(path, message)
             return None
 
 

@@ -1,0 +1,457 @@
+"""roombactl test: spec validation, runs, quantifiers, reports, exit codes, JUnit, JSON,
+early stop, counterexamples that replay exactly, behavior coverage, the pytest plugin."""
+
+from __future__ import annotations
+
+import json
+import os
+import textwrap
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+from roombactl.cli import main
+from roombactl.engine.errors import BehaviorFileError
+from roombactl.engine.expressions import ExpressionError, Scope, compile_expr
+from roombactl.engine.validate import validate_text
+from roombactl.sim.api import run, trace_records
+from roombactl.sim.specs.runner import RunRecord, RunTask, SeedOutcome, plan, run_tasks, verdicts
+from roombactl.sim.specs.session import run_session
+from roombactl.sim.specs.validate import discover, load_spec
+
+pytest_plugins = ["pytester"]
+
+ROOT = Path(__file__).resolve().parent.parent
+FSM = str(ROOT / "behaviors" / "fsm.yaml")
+BROKEN = str(ROOT / "tests" / "fixtures" / "bt_all_sequences.spec.yaml")
+
+
+@pytest.fixture
+def spec(tmp_path):
+    """Write a spec about the lab FSM (dedented YAML body after `behavior:`)."""
+
+    def _spec(body: str, name: str = "x.spec.yaml", behavior: str = FSM) -> str:
+        path = tmp_path / name
+        path.write_text(f"behavior: {behavior}\n" + textwrap.dedent(body), encoding="utf-8")
+        return str(path)
+
+    return _spec
+
+
+def errors_of(path: str) -> list[str]:
+    with pytest.raises(BehaviorFileError) as info:
+        load_spec(path)
+    return [d.render() for d in info.value.diagnostics]
+
+
+# -- validation ---------------------------------------------------------------------------------
+def test_every_mistake_is_located_with_did_you_mean(spec):
+    path = spec(
+        """\
+        seeds: 0-1
+        expect:
+          - always: in_state('Rotat')
+          - nevr: bumper
+          - eventually: turn_tme > 0
+          - after: bumper
+            then: in_state('GoBack')
+          - at: 10
+            expect: coverage >= 0.5
+            for: meen
+          - no_faults: [stuk]
+          - always: coverage > 0.1
+          - always: wall_distance > 0.1
+        """
+    )
+    got = errors_of(path)
+    assert f"{path}:4:13: expect[0].always: unknown state 'Rotat' (did you mean 'Rotate'?)" in got
+    assert any(
+        e.startswith(f"{path}:5:5: expect[1].nevr: unknown key 'nevr' (did you mean 'never'?)")
+        for e in got
+    )
+    assert (
+        f"{path}:6:17: expect[2].eventually: unknown name 'turn_tme' (did you mean 'turn_time'?)"
+        in got
+    )
+    assert f"{path}:7:5: expect[3].within: missing required key 'within' for after" in got
+    assert any(e.startswith(f"{path}:11:10: expect[4].for: for: expected all, mean") for e in got)
+    assert any("(did you mean 'mean'?)" in e for e in got)
+    assert any(
+        e.startswith(f"{path}:12:17: expect[5].no_faults[0]: unknown fault 'stuk' (did you mean 'stuck'?)")
+        for e in got
+    )
+    assert f"{path}:13:13: expect[6].always: coverage is known at an instant only: use at: T with expect: coverage >= F" in got
+    assert f"{path}:14:13: expect[7].always: the behavior never reads wall_distance, so its runs do not compute it; a spec can read the sensors its behavior reads" in got
+
+
+def test_forms_and_their_keys_are_checked(spec):
+    got = errors_of(
+        spec(
+            """\
+            expect:
+              - always: bumper
+                never: bumper
+              - always: bumper
+                within: 3
+              - at: 1000
+                expect: x > 0
+              - at: 10
+                expect: x > 0 and y > 0
+                for: mean
+              - at: 10
+                expect: x
+              - eventually: true
+                for: {fraction: 1.5}
+              - {}
+            """
+        )
+    )
+    text = "\n".join(got)
+    assert "one form per expectation: always and never" in text
+    assert "'within' belongs with eventually or after, not always" in text
+    assert "expect[2].at: must be between" in text  # beyond the duration (60 s)
+    assert "for: mean needs at: T with expect: <number> <op> <number>" in text
+    assert "expect[4].expect: expected a condition (true/false), got a number" in text
+    assert "fraction must be a number in (0, 1]" in text
+    assert "an expectation needs one of: always, never, eventually, after, at, no_faults" in text
+
+
+def test_spec_file_keys_and_behavior_are_checked(spec, tmp_path):
+    path = tmp_path / "a.spec.yaml"
+    path.write_text("behaviour: x.yaml\nexpect: []\n", encoding="utf-8")
+    got = errors_of(str(path))
+    assert f"{path}:1:1: behaviour: unknown key 'behaviour' (did you mean 'behavior'?)" in got
+    assert any("missing required key 'behavior'" in e for e in got)
+    path.write_text("behavior: nowhere.yaml\nexpect: [{always: true}]\n", encoding="utf-8")
+    assert any("no such behavior file" in e for e in errors_of(str(path)))
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("kind: fsm\nname: b\ninitial: A\nstates: {A: {drve: {}}}\n", encoding="utf-8")
+    path.write_text("behavior: bad.yaml\nexpect: [{always: true}]\n", encoding="utf-8")
+    got = errors_of(str(path))
+    assert any("unknown key 'drve'" in e and "bad.yaml" in e for e in got)
+    assert any(e.startswith(f"{path}:1:11: behavior: the behavior file") for e in got)
+
+
+def test_set_overrides_are_checked_against_the_behavior(spec):
+    got = errors_of(spec("set: {MOVE_FORWRD_TIME: 2}\nexpect: [{always: true}]\n"))
+    assert any("set: MOVE_FORWRD_TIME: unknown constant (did you mean 'MOVE_FORWARD_TIME'?)" in e for e in got)
+
+
+def test_name_functions_exist_only_in_specs():
+    # A behavior file cannot call in_state: it is not a library function.
+    with pytest.raises(BehaviorFileError, match="unknown function 'in_state'"):
+        validate_text(
+            "kind: fsm\nname: a\ninitial: A\nstates:\n  A:\n    transitions: [{when: \"in_state('A')\", to: A}]\n"
+        )
+    with pytest.raises(ExpressionError, match="only numbers and true/false"):
+        compile_expr("'A' == 'A'", Scope())
+
+
+def test_name_functions_compile_inline(spec):
+    s = load_spec(spec("expect:\n  - always: in_state('Rotate') or not entered('GoBack')\n"))
+    source = s.expectations[0].condition.source
+    assert "fn_" not in source  # no call per step: a comparison of the active code
+    assert "s == 3" in source and "pa == 2" in source
+
+
+# -- discovery ----------------------------------------------------------------------------------
+def test_discovery_finds_spec_files_and_expect_blocks(tmp_path):
+    (tmp_path / "a.spec.yaml").write_text("x", encoding="utf-8")
+    (tmp_path / "b.yaml").write_text("kind: fsm\nexpect: []\n", encoding="utf-8")
+    (tmp_path / "c.yaml").write_text("kind: fsm\n", encoding="utf-8")
+    (tmp_path / ".hidden").mkdir()
+    (tmp_path / ".hidden" / "d.spec.yaml").write_text("x", encoding="utf-8")
+    found, missing = discover([str(tmp_path), str(tmp_path / "nope")])
+    assert [Path(f).name for f in found] == ["a.spec.yaml", "b.yaml"]
+    assert missing == [str(tmp_path / "nope")]
+
+
+def test_inline_expect_block_in_a_behavior_file(tmp_path):
+    text = (ROOT / "behaviors" / "fsm.yaml").read_text(encoding="utf-8")
+    path = tmp_path / "fsm.yaml"
+    path.write_text(
+        text + "\nexpect:\n  - name: spirals within 4 s\n    eventually: in_state('MoveInSpiral')\n"
+        "    within: 4\n    duration: 10\n    seeds: [0, 1]\n",
+        encoding="utf-8",
+    )
+    session = run_session([str(tmp_path)], jobs=1)
+    assert not session.errors
+    (v,) = session.verdicts
+    assert v.passed and [o.seed for o in v.outcomes] == [0, 1]
+    assert v.outcomes[0].step == 181  # t > 3 s holds on the 181st tick
+
+
+# -- runs ---------------------------------------------------------------------------------------
+def test_one_run_serves_every_expectation_sharing_its_settings(spec):
+    s = load_spec(
+        spec(
+            """\
+            seeds: 0-2
+            duration: 20
+            expect:
+              - always: true
+              - never: false
+              - always: true
+                duration: 10
+              - always: true
+                seeds: 5
+            """
+        )
+    )
+    tasks = plan([s])
+    assert len(tasks) == 3 + 3 + 1
+    shared = [t for t in tasks if t.settings.duration == 20 and t.seed in (0, 1, 2)]
+    assert all(t.indices == (0, 1) for t in shared)
+
+
+def test_at_reads_the_instant_T(spec):
+    s = load_spec(spec("duration: 10\nexpect:\n  - at: 5\n    expect: x >= 0 and bumps >= 0\n  - at: 5\n    expect: x > 0\n"))
+    (record,) = run_tasks(plan([s]), jobs=1)
+    rows = trace_records(FSM, duration=10, seed=0)
+    k = round(5 / rows[1][1])  # the pose at t = 5 s is the start of row K
+    assert record.outcomes[1].value == pytest.approx(rows[k][2], abs=0)
+
+
+def test_early_stop_of_a_failed_always_and_full(spec):
+    path = spec("duration: 60\nexpect:\n  - always: time < 2\n")
+    (stopped,) = run_tasks(plan([load_spec(path)]), jobs=1)
+    assert stopped.stopped_early and stopped.steps < 3600
+    assert stopped.outcomes[0].step == 120  # t = 2.0 s: the first row where time < 2 fails
+    (full,) = run_tasks(plan([load_spec(path)], full=True), jobs=1)
+    assert not full.stopped_early and full.steps == 3600
+    assert full.outcomes[0].step == 120
+    # An expectation still undecided keeps the run going.
+    path = spec("duration: 60\nexpect:\n  - always: time < 2\n  - eventually: time > 59\n", "y.spec.yaml")
+    (both,) = run_tasks(plan([load_spec(path)]), jobs=1)
+    assert both.outcomes[1].held and both.outcomes[1].step == 3541
+    assert both.steps == 3555  # the end of the block (15 steps) in which both were decided
+
+
+def _record(outcomes: dict[int, SeedOutcome], seed: int, spec_file: str) -> RunRecord:
+    return RunRecord(RunTask(spec_file, None, seed, tuple(outcomes)), 1, False, outcomes, [], [], [])
+
+
+def test_quantifiers_over_seeds(spec):
+    s = load_spec(
+        spec(
+            """\
+            seeds: 0-3
+            expect:
+              - always: true
+              - always: true
+                for: {fraction: 0.75}
+              - always: true
+                for: {fraction: 0.8}
+              - at: 1
+                expect: x >= 0.5
+                for: mean
+              - at: 1
+                expect: x >= 0.6
+                for: mean
+            """
+        )
+    )
+    held = [True, True, False, True]  # 3 of 4 seeds
+    xs = [0.2, 0.4, 0.6, 0.8]  # mean 0.5
+    records = [
+        _record(
+            {
+                0: SeedOutcome(seed, held[seed]),
+                1: SeedOutcome(seed, held[seed]),
+                2: SeedOutcome(seed, held[seed]),
+                3: SeedOutcome(seed, xs[seed] >= 0.5, value=xs[seed]),
+                4: SeedOutcome(seed, xs[seed] >= 0.6, value=xs[seed]),
+            },
+            seed,
+            s.file,
+        )
+        for seed in range(4)
+    ]
+    got = [v.passed for v in verdicts([s], records)]
+    assert got == [False, True, False, True, False]
+
+
+def test_results_do_not_depend_on_the_job_count(spec):
+    path = spec("seeds: 0-3\nduration: 30\nexpect:\n  - at: 30\n    expect: coverage >= 0.1\n  - always: bumps < 2\n")
+    one = CliRunner().invoke(main, ["test", path, "--json", "-j", "1"])
+    two = CliRunner().invoke(main, ["test", path, "--json", "-j", "2"])
+    assert one.output == two.output
+
+
+# -- the broken tree: counterexamples that replay exactly ---------------------------------------
+@pytest.fixture(scope="module")
+def broken():
+    return run_session([BROKEN], jobs=1)
+
+
+def test_the_all_sequence_tree_fails_both_expectations(broken):
+    names = {v.exp.name: v.passed for v in broken.verdicts}
+    assert names == {"GoBack follows every bump": False, "never stuck against a wall": False}
+
+
+def test_counterexample_replay_command_reproduces_it(broken):
+    for v in broken.verdicts:
+        (cx,) = broken.counterexamples[id(v)]
+        args = cx.trace_command.split()[1:]
+        assert args[:2] == ["trace", "tests/fixtures/bt_all_sequences.yaml"] or args[1].endswith(
+            "bt_all_sequences.yaml"
+        )
+        out = CliRunner().invoke(main, [*args, "--format", "csv"])
+        assert out.exit_code == 0, out.output
+        lines = [line for line in out.output.splitlines() if line[:1].isdigit()]
+        by_step = {int(line.split(",")[0]): line.split(",") for line in lines}
+        assert cx.step in by_step
+        for row in cx.rows:
+            replayed = by_step[row[0]]
+            assert float(replayed[2]) == row[2] and float(replayed[3]) == row[3]
+            assert replayed[7] == ("true" if row[7] else "false") and replayed[8] == row[8]
+        assert by_step[cx.step][8] == cx.active
+    response = next(v for v in broken.verdicts if v.exp.form == "after")
+    (cx,) = broken.counterexamples[id(response)]
+    at = {r[0]: r for r in cx.rows}
+    assert at[cx.step][7] is True  # bumper seen ...
+    assert "GoBack" not in at[cx.step + 1][8]  # ... and no GoBack on the next tick
+
+
+def test_stuck_counterexample_replay_shows_the_fault(broken):
+    v = next(v for v in broken.verdicts if v.exp.form == "no_faults")
+    (cx,) = broken.counterexamples[id(v)]
+    out = CliRunner().invoke(main, cx.trace_command.split()[1:])
+    assert out.exit_code == 0
+    assert "⚠ stuck in root/node1/MoveForward: bumper pressed" in out.output
+
+
+# -- the command ---------------------------------------------------------------------------------
+def test_exit_codes(spec, tmp_path):
+    ok = spec("duration: 5\nexpect:\n  - always: true\n", "ok.spec.yaml")
+    bad = spec("duration: 5\nexpect:\n  - always: false\n", "bad.spec.yaml")
+    invalid = spec("expect:\n  - always: nope\n", "invalid.spec.yaml")
+    runner = CliRunner()
+    assert runner.invoke(main, ["test", ok]).exit_code == 0
+    result = runner.invoke(main, ["test", ok, bad])
+    assert result.exit_code == 1
+    assert "✔ always true" in result.output and "✘ always false" in result.output
+    assert "1 passed, 1 failed" in result.output
+    result = runner.invoke(main, ["test", invalid])
+    assert result.exit_code == 2
+    assert f"{invalid}:3:13: expect[0].always: unknown name 'nope'" in result.output
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    assert runner.invoke(main, ["test", str(empty)]).exit_code == 2
+    assert runner.invoke(main, ["test", str(tmp_path / "missing")]).exit_code == 2
+    assert runner.invoke(main, ["test", ok, "--junit", str(tmp_path / "no/dir/r.xml")]).exit_code == 2
+
+
+def test_report_line_and_counterexample_text(spec):
+    path = spec("duration: 60\nexpect:\n  - name: fast enough\n    always: time < 2\n")
+    result = CliRunner().invoke(main, ["test", path])
+    assert result.exit_code == 1
+    assert "✘ fast enough: held on 0/1 seeds (first failure: seed 0 at t = 2.000 s)" in result.output
+    assert "`time < 2` is false at t = 2.000 s (step 120) in MoveInSpiral" not in result.output
+    assert "`time < 2` is false at t = 2.000 s (step 120) in MoveForward" in result.output
+    fsm = os.path.relpath(FSM)
+    assert f"replay: roombactl trace {fsm} --seed 0 --duration 2.066667" in result.output
+    assert f"roombactl plot {fsm} --seed 0 --window 0:4 -o counterexample.png" in result.output
+
+
+def test_junit_xml(spec, tmp_path):
+    ok = spec("duration: 5\nexpect:\n  - always: true\n", "ok.spec.yaml")
+    bad = spec("duration: 5\nexpect:\n  - name: never\n    always: false\n", "bad.spec.yaml")
+    report = tmp_path / "report.xml"
+    result = CliRunner().invoke(main, ["test", ok, bad, "--junit", str(report)])
+    assert result.exit_code == 1
+    root = ET.parse(report).getroot()
+    assert (root.tag, root.get("tests"), root.get("failures")) == ("testsuites", "2", "1")
+    suites = {s.get("name"): s for s in root.iter("testsuite")}
+    assert suites[bad].get("failures") == "1" and suites[ok].get("failures") == "0"
+    (case,) = suites[bad].iter("testcase")
+    failure = case.find("failure")
+    assert case.get("name") == "never" and failure is not None
+    assert "replay: roombactl trace" in failure.text
+    assert suites[ok].find("testcase").find("failure") is None
+
+
+def test_json_results(spec):
+    path = spec("seeds: 0-1\nduration: 30\nexpect:\n  - at: 30\n    expect: coverage >= 0.05\n    for: mean\n")
+    result = CliRunner().invoke(main, ["test", path, "--json"])
+    data = json.loads(result.output)
+    (item,) = data["expectations"]
+    assert (data["passed"], data["failed"], item["passed"], item["for"]) == (1, 0, True, "mean")
+    reference = [
+        run(FSM, duration=30, seed=s, coverage=True, checkpoints=[30]).extras["coverage"]["percent"] / 100
+        for s in (0, 1)
+    ]
+    assert [s["value"] for s in item["seeds"]] == reference
+    assert item["mean"] == pytest.approx(sum(reference) / 2)
+
+
+def test_behavior_coverage_counts_against_plain_runs(spec):
+    path = spec("seeds: 0-1\nduration: 120\nexpect:\n  - always: true\n")
+    result = CliRunner().invoke(main, ["test", path, "--json", "--coverage"])
+    (cov,) = json.loads(result.output)["coverage"]
+    counts = {(i["kind"], i["name"]): i["count"] for i in cov["items"]}
+    entries = [0, 0, 0, 0]
+    edges: dict[tuple[str, str], int] = {}
+    for seed in (0, 1):
+        plain = run(FSM, duration=120, seed=seed)
+        entries = [a + b for a, b in zip(entries, plain.entries, strict=True)]
+        rows = trace_records(FSM, duration=120, seed=seed)
+        for a, b in zip(rows, rows[1:], strict=False):
+            if a[8] != b[8]:
+                edges[(a[8], b[8])] = edges.get((a[8], b[8]), 0) + 1
+    for name, n in zip(["MoveForward", "MoveInSpiral", "GoBack", "Rotate"], entries, strict=True):
+        assert counts[("state", name)] == n
+    assert counts[("transition", "Rotate → MoveForward (t > turn_time)")] == edges[("Rotate", "MoveForward")]
+    assert counts[("transition", "MoveForward → GoBack (bumper)")] == edges[("MoveForward", "GoBack")]
+    table = CliRunner().invoke(main, ["test", path, "--coverage"]).output
+    assert "behavior coverage" in table and "transition" in table
+
+
+def test_behavior_coverage_reports_what_never_ran(spec):
+    path = spec("duration: 2\nexpect:\n  - always: true\n")
+    result = CliRunner().invoke(main, ["test", path, "--coverage"])
+    assert "GoBack → Rotate (t > GO_BACK_TIME)" in result.output
+    assert "never" in result.output
+
+
+# -- the pytest plugin ---------------------------------------------------------------------------
+def test_pytest_plugin_collects_one_item_per_expectation(pytester):
+    behavior = pytester.path / "fsm.yaml"
+    behavior.write_text(Path(FSM).read_text(encoding="utf-8"), encoding="utf-8")
+    pytester.makefile(
+        ".spec.yaml",
+        lab="behavior: fsm.yaml\nduration: 10\nexpect:\n  - name: spirals\n    eventually: in_state('MoveInSpiral')\n"
+        "  - name: never backs up\n    never: v < 0\n",
+    )
+    result = pytester.runpytest("-p", "roombactl.sim.specs.pytest_plugin", "-v")
+    result.assert_outcomes(passed=2)
+    result.stdout.fnmatch_lines(["*lab.spec.yaml::spirals PASSED*", "*lab.spec.yaml::never backs up PASSED*"])
+
+
+def test_pytest_plugin_reports_a_failure_with_its_replay(pytester):
+    behavior = pytester.path / "fsm.yaml"
+    behavior.write_text(Path(FSM).read_text(encoding="utf-8"), encoding="utf-8")
+    pytester.makefile(
+        ".spec.yaml", lab="behavior: fsm.yaml\nduration: 10\nexpect:\n  - name: early\n    always: time < 1\n"
+    )
+    pytester.makefile(".spec.yaml", invalid="behavior: fsm.yaml\nexpect:\n  - always: nope\n")
+    result = pytester.runpytest(
+        "-p", "roombactl.sim.specs.pytest_plugin", "--continue-on-collection-errors"
+    )
+    result.assert_outcomes(failed=1, errors=1)
+    result.stdout.fnmatch_lines(
+        [
+            "*invalid.spec.yaml:3:13: expect?0?.always: unknown name 'nope'*",
+            "*early: held on 0/1 seeds*",
+            "*replay: roombactl trace fsm.yaml --seed 0 --duration 1.066667*",
+        ]
+    )
+
+
+def test_shipped_behaviors_each_have_a_spec():
+    behaviors = sorted(p.stem for p in (ROOT / "behaviors").glob("*.yaml") if not p.name.endswith(".spec.yaml"))
+    specs = sorted(p.name.removesuffix(".spec.yaml") for p in (ROOT / "behaviors").glob("*.spec.yaml"))
+    assert specs == behaviors
+    for path in (ROOT / "behaviors").glob("*.spec.yaml"):
+        load_spec(str(path))  # valid
