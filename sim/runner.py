@@ -106,6 +106,11 @@ class RunResult:
         return self.sim_time / self.wall_time if self.wall_time > 0 else math.inf
 
 
+def block_steps(dt: float) -> int:
+    """Steps per block: block lines and hooks run after every this many steps."""
+    return max(1, round(BLOCK_SECONDS / dt))
+
+
 def steps_for(duration: float, dt: float) -> int:
     return round(duration / dt)
 
@@ -253,7 +258,7 @@ def simulate(
     clamped command applied during it, the bumper reading the behavior saw, what was
     active); ``hook`` is called between blocks and may stop the run by returning True."""
     dt = compiled.behavior.dt
-    block = max(1, round(BLOCK_SECONDS / dt))
+    block = block_steps(dt)
     source = build_loop(
         compiled,
         world,

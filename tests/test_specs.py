@@ -205,12 +205,14 @@ def test_one_run_serves_every_expectation_sharing_its_settings(spec):
     assert all(t.indices == (0, 1) for t in shared)
 
 
-def test_at_reads_the_instant_T(spec):
-    s = load_spec(spec("duration: 10\nexpect:\n  - at: 5\n    expect: x >= 0 and bumps >= 0\n  - at: 5\n    expect: x > 0\n"))
+@pytest.mark.parametrize("at", [5, 5.05, 10], ids=["block-end", "mid-block", "run-end"])
+def test_at_reads_the_instant_T(spec, at):
+    s = load_spec(spec(f"duration: 10\nexpect:\n  - at: {at}\n    expect: x > 0\n  - at: {at}\n    expect: time >= 0\n"))
     (record,) = run_tasks(plan([s]), jobs=1)
-    rows = trace_records(FSM, duration=10, seed=0)
-    k = round(5 / rows[1][1])  # the pose at t = 5 s is the start of row K
-    assert record.outcomes[1].value == pytest.approx(rows[k][2], abs=0)
+    rows = trace_records(FSM, duration=10.1, seed=0)
+    k = round(at * 60)  # the pose at t = T is the start of row K
+    assert record.outcomes[0].value == rows[k][2]
+    assert record.outcomes[1].value == rows[k][1]
 
 
 def test_early_stop_of_a_failed_always_and_full(spec):

@@ -10,6 +10,7 @@ returns plain data, gathered in a fixed order, so results never depend on the jo
 from __future__ import annotations
 
 import ast
+import functools
 import math
 import os
 from collections.abc import Callable, Sequence
@@ -97,8 +98,11 @@ def _prepare(behavior_file: str, settings: RunSettings):
     return _prepared[key]
 
 
-def _reads(source: str) -> set[str]:
-    return {n.id for n in ast.walk(ast.parse(source, mode="eval")) if isinstance(n, ast.Name)}
+@functools.lru_cache(maxsize=4096)
+def _reads(source: str) -> frozenset[str]:
+    """The names a compiled expression's source reads (parsed once per source)."""
+    tree = ast.parse(source, mode="eval")
+    return frozenset(n.id for n in ast.walk(tree) if isinstance(n, ast.Name))
 
 
 # What a value read at an instant (at: T, after step K-1) is, when it is not a plain local.
@@ -120,7 +124,10 @@ def monitor_for(exp: Expectation, slot: int, dt: float) -> Monitor:
         )
     if exp.form == "at":
         names = sorted(_at_names(exp))
-        return At(prefix, round(exp.at / dt), [_AT_VALUES.get(n, n) for n in names])
+        from roombactl.sim.runner import block_steps
+
+        values = [_AT_VALUES.get(n, n) for n in names]
+        return At(prefix, round(exp.at / dt), values, block_steps(dt))
     return AfterRun(prefix)
 
 
@@ -159,6 +166,8 @@ def run_task(task: RunTask) -> RunRecord:
         checks.init += m.init()
         checks.row += m.row()
         checks.end += m.end()
+    for m in monitors:  # before the export: a snapshot taken at a block's end goes out
+        checks.block += m.block()
     state = [name for m in monitors for name in m.state]
     exported: list = [None] * len(state)
     if state:
@@ -275,11 +284,16 @@ def _finish(exp, raw: Outcome, seed, steps, dt, coverage, faults) -> SeedOutcome
         percent = coverage["checkpoints"].get(_key(exp.at))
         values[COVERAGE] = (percent or 0.0) / 100.0
     glob = {"__builtins__": {}, **{f"fn_{n}": FUNCTIONS[n].impl for n in _called(exp)}}
-    held = bool(eval(exp.expect.source, glob, values))  # compiled from a whitelisted AST
+    held = bool(eval(_code(exp.expect.source), glob, values))  # from a whitelisted AST
     value = None
     if exp.comparison is not None:
-        value = float(eval(exp.comparison.lhs.source, glob, values))
+        value = float(eval(_code(exp.comparison.lhs.source), glob, values))
     return SeedOutcome(seed, held, raw.step, value=value, steps=steps)
+
+
+@functools.lru_cache(maxsize=1024)
+def _code(source: str):
+    return compile(source, "<spec>", "eval")
 
 
 def plan(specs: Sequence[Spec], *, full: bool = False, behavior_coverage: bool = False):

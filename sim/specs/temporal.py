@@ -57,6 +57,10 @@ class Monitor:
     def end(self) -> list[str]:
         return []
 
+    def block(self) -> list[str]:
+        """Lines run after every block of steps (``done`` steps done), before the hook."""
+        return []
+
     def decided(self, values: Sequence, done: int) -> bool:
         """Whether the rest of the run can no longer change the outcome."""
         return False
@@ -86,8 +90,8 @@ class Always(Monitor):
 
 
 class Never(Always):
-    def __init__(self, prefix: str, condition: str) -> None:
-        super().__init__(prefix, f"not ({condition})")
+    def row(self) -> list[str]:
+        return [f"if {self.condition}:", f"    if {self.p}f < 0:", f"        {self.p}f = k"]
 
 
 class Eventually(Monitor):
@@ -136,7 +140,9 @@ class Response(Monitor):
             f"        {p}o = -1",
             f"    elif {q}:",
             f"        {p}o = -1",
-            f"if {p}o < 0 and ({self.trigger}) and not ({q}):",
+            # With a trigger open, a new one changes nothing: the open one's window ends
+            # first, and an answer answers both. Once it failed, the outcome is known.
+            f"elif ({self.trigger}) and not ({q}):",
             f"    {p}o = k; {p}d = k + {self.limit}",
         ]
 
@@ -156,17 +162,26 @@ class At(Monitor):
     """Keeps the values an ``at: T`` expression reads, at the instant T: after the move
     of step K-1, i.e. when K = round(T/dt) steps are done."""
 
-    def __init__(self, prefix: str, steps: int, values: Sequence[str]) -> None:
+    def __init__(self, prefix: str, steps: int, values: Sequence[str], block: int = 0) -> None:
         super().__init__(prefix)
         self.steps, self.values = steps, list(values)
         self.state = (f"{prefix}s",)
+        # When K ends a block of the run loop, the block's end is the instant T: the
+        # snapshot then costs nothing per step.
+        self.per_block = block > 0 and steps % block == 0
 
     def init(self) -> list[str]:
         return [f"{self.p}s = None"]
 
-    def end(self) -> list[str]:
+    def _take(self, test: str) -> list[str]:
         inside = "".join(f"{value}, " for value in self.values)
-        return [f"if k == {self.steps - 1}:", f"    {self.p}s = ({inside})"]
+        return [f"if {test}:", f"    {self.p}s = ({inside})"]
+
+    def end(self) -> list[str]:
+        return [] if self.per_block else self._take(f"k == {self.steps - 1}")
+
+    def block(self) -> list[str]:
+        return self._take(f"done == {self.steps}") if self.per_block else []
 
     def decided(self, values, done):
         return values[0] is not None
