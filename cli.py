@@ -9,6 +9,7 @@ from __future__ import annotations
 import sys
 
 import click
+
 from roombactl import __version__
 
 EXAMPLES = {

@@ -17,7 +17,6 @@ from __future__ import annotations
 import sys
 import tempfile
 import time
-import textwrap
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent

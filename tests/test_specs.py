@@ -3,6 +3,7 @@ early stop, counterexamples that replay exactly, behavior coverage, the pytest p
 
 from __future__ import annotations
 
+import itertools
 import json
 import os
 import textwrap
@@ -78,11 +79,19 @@ def test_every_mistake_is_located_with_did_you_mean(spec):
     assert any(e.startswith(f"{path}:11:10: expect[4].for: for: expected all, mean") for e in got)
     assert any("(did you mean 'mean'?)" in e for e in got)
     assert any(
-        e.startswith(f"{path}:12:17: expect[5].no_faults[0]: unknown fault 'stuk' (did you mean 'stuck'?)")
+        e.startswith(
+            f"{path}:12:17: expect[5].no_faults[0]: unknown fault 'stuk' (did you mean 'stuck'?)"
+        )
         for e in got
     )
-    assert f"{path}:13:13: expect[6].always: coverage is known at an instant only: use at: T with expect: coverage >= F" in got
-    assert f"{path}:14:13: expect[7].always: the behavior never reads wall_distance, so its runs do not compute it; a spec can read the sensors its behavior reads" in got
+    assert (
+        f"{path}:13:13: expect[6].always: coverage is known at an instant only: use at: T with expect: coverage >= F"
+        in got
+    )
+    assert (
+        f"{path}:14:13: expect[7].always: the behavior never reads wall_distance, so its runs do not compute it; a spec can read the sensors its behavior reads"
+        in got
+    )
 
 
 def test_forms_and_their_keys_are_checked(spec):
@@ -135,7 +144,10 @@ def test_spec_file_keys_and_behavior_are_checked(spec, tmp_path):
 
 def test_set_overrides_are_checked_against_the_behavior(spec):
     got = errors_of(spec("set: {MOVE_FORWRD_TIME: 2}\nexpect: [{always: true}]\n"))
-    assert any("set: MOVE_FORWRD_TIME: unknown constant (did you mean 'MOVE_FORWARD_TIME'?)" in e for e in got)
+    assert any(
+        "set: MOVE_FORWRD_TIME: unknown constant (did you mean 'MOVE_FORWARD_TIME'?)" in e
+        for e in got
+    )
 
 
 def test_name_functions_exist_only_in_specs():
@@ -207,7 +219,11 @@ def test_one_run_serves_every_expectation_sharing_its_settings(spec):
 
 @pytest.mark.parametrize("at", [5, 5.05, 10], ids=["block-end", "mid-block", "run-end"])
 def test_at_reads_the_instant_T(spec, at):
-    s = load_spec(spec(f"duration: 10\nexpect:\n  - at: {at}\n    expect: x > 0\n  - at: {at}\n    expect: time >= 0\n"))
+    s = load_spec(
+        spec(
+            f"duration: 10\nexpect:\n  - at: {at}\n    expect: x > 0\n  - at: {at}\n    expect: time >= 0\n"
+        )
+    )
     (record,) = run_tasks(plan([s]), jobs=1)
     rows = trace_records(FSM, duration=10.1, seed=0)
     k = round(at * 60)  # the pose at t = T is the start of row K
@@ -224,14 +240,18 @@ def test_early_stop_of_a_failed_always_and_full(spec):
     assert not full.stopped_early and full.steps == 3600
     assert full.outcomes[0].step == 120
     # An expectation still undecided keeps the run going.
-    path = spec("duration: 60\nexpect:\n  - always: time < 2\n  - eventually: time > 59\n", "y.spec.yaml")
+    path = spec(
+        "duration: 60\nexpect:\n  - always: time < 2\n  - eventually: time > 59\n", "y.spec.yaml"
+    )
     (both,) = run_tasks(plan([load_spec(path)]), jobs=1)
     assert both.outcomes[1].held and both.outcomes[1].step == 3541
     assert both.steps == 3555  # the end of the block (15 steps) in which both were decided
 
 
 def _record(outcomes: dict[int, SeedOutcome], seed: int, spec_file: str) -> RunRecord:
-    return RunRecord(RunTask(spec_file, None, seed, tuple(outcomes)), 1, False, outcomes, [], [], [])
+    return RunRecord(
+        RunTask(spec_file, None, seed, tuple(outcomes)), 1, False, outcomes, [], [], []
+    )
 
 
 def test_quantifiers_over_seeds(spec):
@@ -275,7 +295,9 @@ def test_quantifiers_over_seeds(spec):
 
 
 def test_results_do_not_depend_on_the_job_count(spec):
-    path = spec("seeds: 0-3\nduration: 30\nexpect:\n  - at: 30\n    expect: coverage >= 0.1\n  - always: bumps < 2\n")
+    path = spec(
+        "seeds: 0-3\nduration: 30\nexpect:\n  - at: 30\n    expect: coverage >= 0.1\n  - always: bumps < 2\n"
+    )
     one = CliRunner().invoke(main, ["test", path, "--json", "-j", "1"])
     two = CliRunner().invoke(main, ["test", path, "--json", "-j", "2"])
     assert one.output == two.output
@@ -342,14 +364,18 @@ def test_exit_codes(spec, tmp_path):
     empty.mkdir()
     assert runner.invoke(main, ["test", str(empty)]).exit_code == 2
     assert runner.invoke(main, ["test", str(tmp_path / "missing")]).exit_code == 2
-    assert runner.invoke(main, ["test", ok, "--junit", str(tmp_path / "no/dir/r.xml")]).exit_code == 2
+    assert (
+        runner.invoke(main, ["test", ok, "--junit", str(tmp_path / "no/dir/r.xml")]).exit_code == 2
+    )
 
 
 def test_report_line_and_counterexample_text(spec):
     path = spec("duration: 60\nexpect:\n  - name: fast enough\n    always: time < 2\n")
     result = CliRunner().invoke(main, ["test", path])
     assert result.exit_code == 1
-    assert "✘ fast enough: held on 0/1 seeds (first failure: seed 0 at t = 2.000 s)" in result.output
+    assert (
+        "✘ fast enough: held on 0/1 seeds (first failure: seed 0 at t = 2.000 s)" in result.output
+    )
     assert "`time < 2` is false at t = 2.000 s (step 120) in MoveInSpiral" not in result.output
     assert "`time < 2` is false at t = 2.000 s (step 120) in MoveForward" in result.output
     fsm = os.path.relpath(FSM)
@@ -375,13 +401,16 @@ def test_junit_xml(spec, tmp_path):
 
 
 def test_json_results(spec):
-    path = spec("seeds: 0-1\nduration: 30\nexpect:\n  - at: 30\n    expect: coverage >= 0.05\n    for: mean\n")
+    path = spec(
+        "seeds: 0-1\nduration: 30\nexpect:\n  - at: 30\n    expect: coverage >= 0.05\n    for: mean\n"
+    )
     result = CliRunner().invoke(main, ["test", path, "--json"])
     data = json.loads(result.output)
     (item,) = data["expectations"]
     assert (data["passed"], data["failed"], item["passed"], item["for"]) == (1, 0, True, "mean")
     reference = [
-        run(FSM, duration=30, seed=s, coverage=True, checkpoints=[30]).extras["coverage"]["percent"] / 100
+        run(FSM, duration=30, seed=s, coverage=True, checkpoints=[30]).extras["coverage"]["percent"]
+        / 100
         for s in (0, 1)
     ]
     assert [s["value"] for s in item["seeds"]] == reference
@@ -399,13 +428,18 @@ def test_behavior_coverage_counts_against_plain_runs(spec):
         plain = run(FSM, duration=120, seed=seed)
         entries = [a + b for a, b in zip(entries, plain.entries, strict=True)]
         rows = trace_records(FSM, duration=120, seed=seed)
-        for a, b in zip(rows, rows[1:], strict=False):
+        for a, b in itertools.pairwise(rows):
             if a[8] != b[8]:
                 edges[(a[8], b[8])] = edges.get((a[8], b[8]), 0) + 1
     for name, n in zip(["MoveForward", "MoveInSpiral", "GoBack", "Rotate"], entries, strict=True):
         assert counts[("state", name)] == n
-    assert counts[("transition", "Rotate → MoveForward (t > turn_time)")] == edges[("Rotate", "MoveForward")]
-    assert counts[("transition", "MoveForward → GoBack (bumper)")] == edges[("MoveForward", "GoBack")]
+    assert (
+        counts[("transition", "Rotate → MoveForward (t > turn_time)")]
+        == edges[("Rotate", "MoveForward")]
+    )
+    assert (
+        counts[("transition", "MoveForward → GoBack (bumper)")] == edges[("MoveForward", "GoBack")]
+    )
     table = CliRunner().invoke(main, ["test", path, "--coverage"]).output
     assert "behavior coverage" in table and "transition" in table
 
@@ -428,14 +462,17 @@ def test_pytest_plugin_collects_one_item_per_expectation(pytester):
     )
     result = pytester.runpytest("-p", "roombactl.sim.specs.pytest_plugin", "-v")
     result.assert_outcomes(passed=2)
-    result.stdout.fnmatch_lines(["*lab.spec.yaml::spirals PASSED*", "*lab.spec.yaml::never backs up PASSED*"])
+    result.stdout.fnmatch_lines(
+        ["*lab.spec.yaml::spirals PASSED*", "*lab.spec.yaml::never backs up PASSED*"]
+    )
 
 
 def test_pytest_plugin_reports_a_failure_with_its_replay(pytester):
     behavior = pytester.path / "fsm.yaml"
     behavior.write_text(Path(FSM).read_text(encoding="utf-8"), encoding="utf-8")
     pytester.makefile(
-        ".spec.yaml", lab="behavior: fsm.yaml\nduration: 10\nexpect:\n  - name: early\n    always: time < 1\n"
+        ".spec.yaml",
+        lab="behavior: fsm.yaml\nduration: 10\nexpect:\n  - name: early\n    always: time < 1\n",
     )
     pytester.makefile(".spec.yaml", invalid="behavior: fsm.yaml\nexpect:\n  - always: nope\n")
     result = pytester.runpytest(
@@ -452,8 +489,12 @@ def test_pytest_plugin_reports_a_failure_with_its_replay(pytester):
 
 
 def test_shipped_behaviors_each_have_a_spec():
-    behaviors = sorted(p.stem for p in (ROOT / "behaviors").glob("*.yaml") if not p.name.endswith(".spec.yaml"))
-    specs = sorted(p.name.removesuffix(".spec.yaml") for p in (ROOT / "behaviors").glob("*.spec.yaml"))
+    behaviors = sorted(
+        p.stem for p in (ROOT / "behaviors").glob("*.yaml") if not p.name.endswith(".spec.yaml")
+    )
+    specs = sorted(
+        p.name.removesuffix(".spec.yaml") for p in (ROOT / "behaviors").glob("*.spec.yaml")
+    )
     assert specs == behaviors
     for path in (ROOT / "behaviors").glob("*.spec.yaml"):
         load_spec(str(path))  # valid

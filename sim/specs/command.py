@@ -43,8 +43,10 @@ def test_command(
     from .session import run_session
 
     if junit and not os.path.isdir(os.path.dirname(os.path.abspath(junit))):
-        print(f"Error: Invalid value for '--junit': cannot write {junit}: no such folder",
-              file=sys.stderr)
+        print(
+            f"Error: Invalid value for '--junit': cannot write {junit}: no such folder",
+            file=sys.stderr,
+        )
         return EXIT_USAGE
     targets = list(paths) or ["."]
     try:

@@ -36,7 +36,9 @@ def figure(v: Verdict) -> str:
         need = f"{_SYMBOL[comparison.op]} {_fmt(exp, comparison.rhs)}"
         if exp.quantifier == "mean":
             return f"mean {_fmt(exp, v.mean)} (need {need}) over {n} seeds"
-        spread = f"min {_fmt(exp, min(values))}, mean {_fmt(exp, v.mean)}, max {_fmt(exp, max(values))}"
+        spread = (
+            f"min {_fmt(exp, min(values))}, mean {_fmt(exp, v.mean)}, max {_fmt(exp, max(values))}"
+        )
         return f"{spread} (need {need}); held on {held}/{n} seeds" + _need(exp, n)
     text = f"held on {held}/{n} seeds" + _need(exp, n)
     failed = [o for o in outcomes if not o.held]
@@ -231,7 +233,9 @@ def to_json(verdicts: list[Verdict], counterexamples: dict) -> dict:
                 "line": exp.line,
                 "passed": v.passed,
                 "figure": figure(v),
-                "for": exp.quantifier if exp.quantifier != "fraction" else {"fraction": exp.fraction},
+                "for": exp.quantifier
+                if exp.quantifier != "fraction"
+                else {"fraction": exp.fraction},
                 "mean": v.mean,
                 "settings": {
                     "world": exp.settings.world,

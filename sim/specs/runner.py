@@ -32,7 +32,6 @@ from .temporal import (
     window_steps,
 )
 
-
 FAULT_SHOWN = 6.0  # s: longer than any detector's window (stuck: 5 s without moving)
 
 
@@ -119,9 +118,7 @@ def monitor_for(exp: Expectation, slot: int, dt: float) -> Monitor:
         limit = None if exp.within is None else window_steps(exp.within, dt)
         return Eventually(prefix, exp.condition.source, limit)
     if exp.form == "after":
-        return Response(
-            prefix, exp.condition.source, exp.then.source, window_steps(exp.within, dt)
-        )
+        return Response(prefix, exp.condition.source, exp.then.source, window_steps(exp.within, dt))
     if exp.form == "at":
         names = sorted(_at_names(exp))
         from roombactl.sim.runner import block_steps
@@ -251,7 +248,10 @@ class _Stopper:
 
     def __call__(self, state) -> bool:
         values = self.exported
-        if all(m.decided(values[s], state.done) for m, s in zip(self.monitors, self.slices)):
+        if all(
+            m.decided(values[s], state.done)
+            for m, s in zip(self.monitors, self.slices, strict=True)
+        ):
             self.stopped = True
         return self.stopped
 
@@ -305,7 +305,9 @@ def plan(specs: Sequence[Spec], *, full: bool = False, behavior_coverage: bool =
             for seed in exp.seeds:
                 groups.setdefault((exp.settings, seed), []).append(exp.index)
         for (settings, seed), indices in groups.items():
-            tasks.append(RunTask(spec.file, settings, seed, tuple(indices), full, behavior_coverage))
+            tasks.append(
+                RunTask(spec.file, settings, seed, tuple(indices), full, behavior_coverage)
+            )
     return tasks
 
 

@@ -17,8 +17,8 @@ from typing import Any
 
 from roombactl.engine.errors import BehaviorFileError, Diagnostic, UsageError
 from roombactl.engine.expressions import (
-    ExpressionError,
     Expr,
+    ExpressionError,
     compile_expr,
     constant_number,
     suggest,
@@ -102,7 +102,9 @@ class _Checker:
             return self.prepared[key]
         result = None
         try:
-            result = prepare(behavior_file, overrides=dict(settings.overrides), world=settings.world)
+            result = prepare(
+                behavior_file, overrides=dict(settings.overrides), world=settings.world
+            )
         except BehaviorFileError as exc:
             own = [d for d in exc.diagnostics if d.file == behavior_file]
             self.errors.extend(own)
@@ -193,7 +195,11 @@ class _Checker:
             if not message.startswith("unknown name "):
                 pass
             elif unknown == "coverage":
-                message = "coverage is known at an instant only: use at: T with expect: coverage >= F"
+                message = (
+                    "coverage is known at an instant only: use at: T with expect: coverage >= F"
+                )
+            elif "did you mean" not in message and suggest(unknown, ["coverage"]):
+                message += " (did you mean 'coverage'? it is known at an instant only: at: T)"
             elif unknown in OPTIONAL_SENSORS:
                 message = (
                     f"the behavior never reads {unknown}, so its runs do not compute it; "
@@ -255,7 +261,17 @@ def load_spec(path: str) -> Spec:
         default_world=base.world.name,
     )
     for i, entry in enumerate(entries):
-        spec.expectations.extend(_expectation(checker, entry, (*entries_path, i), behavior_file, behavior, defaults, len(spec.expectations)))
+        spec.expectations.extend(
+            _expectation(
+                checker,
+                entry,
+                (*entries_path, i),
+                behavior_file,
+                behavior,
+                defaults,
+                len(spec.expectations),
+            )
+        )
     if checker.errors:
         raise BehaviorFileError(sorted(set(checker.errors)))
     return spec
@@ -297,23 +313,42 @@ def _expectation(checker, entry, path, behavior_file, behavior, defaults, first_
         )
         return []
     if len(forms) > 1:
-        checker.error((*path, forms[1]), f"one form per expectation: {forms[0]} and {forms[1]}", key=True)
+        checker.error(
+            (*path, forms[1]), f"one form per expectation: {forms[0]} and {forms[1]}", key=True
+        )
         return []
     form = forms[0]
-    for key, owners in (("then", ("after",)), ("within", ("eventually", "after")), ("expect", ("at",))):
+    for key, owners in (
+        ("then", ("after",)),
+        ("within", ("eventually", "after")),
+        ("expect", ("at",)),
+    ):
         if key in entry and form not in owners:
-            checker.error((*path, key), f"{key!r} belongs with {' or '.join(owners)}, not {form}", key=True)
+            checker.error(
+                (*path, key), f"{key!r} belongs with {' or '.join(owners)}, not {form}", key=True
+            )
     for key, owner in (("then", "after"), ("within", "after"), ("expect", "at")):
         if form == owner and key not in entry:
             line, col = source.locate(path)
             checker.errors.append(
-                Diagnostic(source.file, line, col, source_path(path, key), f"missing required key {key!r} for {owner}")
+                Diagnostic(
+                    source.file,
+                    line,
+                    col,
+                    source_path(path, key),
+                    f"missing required key {key!r} for {owner}",
+                )
             )
     seeds, worlds, duration, overrides = _settings(checker, entry, path, behavior, defaults)
     out = []
     for world in worlds:
         settings = RunSettings(world, float(duration), tuple(overrides))
-        prepared = checker.prepare(behavior_file, settings, (*path, "set") if "set" in entry else (*path, "world"), ("behavior",))
+        prepared = checker.prepare(
+            behavior_file,
+            settings,
+            (*path, "set") if "set" in entry else (*path, "world"),
+            ("behavior",),
+        )
         if prepared is None:
             continue
         b = prepared.behavior
@@ -354,14 +389,19 @@ def _form(checker, entry, path, form, behavior, settings) -> Expectation | None:
         exp.condition = checker.expr(value, (*path, form), scope, BOOL)
         exp.text = f"{form} {_text(value)}"
         if "within" in entry and form == "eventually":
-            exp.within = checker.number(entry["within"], (*path, "within"), constants, low=0, high=settings.duration)
+            exp.within = checker.number(
+                entry["within"], (*path, "within"), constants, low=0, high=settings.duration
+            )
             exp.text += f" within {_text(entry['within'])} s"
         ok = exp.condition is not None and ("within" not in entry or exp.within is not None)
     elif form == "after":
         exp.condition = checker.expr(value, (*path, "after"), scope, BOOL)
         exp.then = checker.expr(entry.get("then", True), (*path, "then"), scope, BOOL)
-        exp.within = checker.number(entry.get("within", 0), (*path, "within"), constants, low=0, high=settings.duration)
-        exp.text = f"after {_text(value)}, {_text(entry.get('then'))} within {_text(entry.get('within'))} s"
+        exp.within = checker.number(
+            entry.get("within", 0), (*path, "within"), constants, low=0, high=settings.duration
+        )
+        then, within = _text(entry.get("then")), _text(entry.get("within"))
+        exp.text = f"after {_text(value)}, {then} within {within} s"
         ok = None not in (exp.condition, exp.then, exp.within)
     elif form == "at":
         exp.at = checker.number(value, (*path, "at"), constants, low=dt, high=settings.duration)
@@ -378,15 +418,23 @@ def _form(checker, entry, path, form, behavior, settings) -> Expectation | None:
         for i, fault in enumerate(faults):
             where = (*path, "no_faults", i) if isinstance(value, list) else (*path, "no_faults")
             if fault not in FAULTS:
-                checker.error(where, f"unknown fault {fault!r}{suggest(str(fault), FAULTS)}; known: {', '.join(FAULTS)}")
+                checker.error(
+                    where,
+                    f"unknown fault {fault!r}{suggest(str(fault), FAULTS)}; "
+                    f"known: {', '.join(FAULTS)}",
+                )
                 ok = False
         if not faults:
-            checker.error((*path, "no_faults"), "no_faults: expected a list of faults: " + ", ".join(FAULTS))
+            checker.error(
+                (*path, "no_faults"), "no_faults: expected a list of faults: " + ", ".join(FAULTS)
+            )
         exp.faults = tuple(str(f) for f in faults)
         exp.text = "no " + ", ".join(exp.faults)
     for expr in (exp.condition, exp.then):
         if expr is not None and "coverage" in expr.names:  # pragma: no cover - scope lacks it
-            checker.error((*path, form), "coverage is known at checkpoints only: use at: T with expect:")
+            checker.error(
+                (*path, form), "coverage is known at checkpoints only: use at: T with expect:"
+            )
     return exp if ok else None
 
 
@@ -419,13 +467,21 @@ def _quantifier(checker, entry, path, exp: Expectation) -> None:
         return
     if value == "mean":
         if exp.form != "at" or exp.comparison is None:
-            checker.error(where, "for: mean needs at: T with expect: <number> <op> <number>, e.g. coverage >= 0.6")
+            checker.error(
+                where,
+                "for: mean needs at: T with expect: <number> <op> <number>, e.g. coverage >= 0.6",
+            )
             return
         exp.quantifier = "mean"
         return
     if isinstance(value, dict) and set(value) == {"fraction"}:
         f = value["fraction"]
-        if isinstance(f, int | float) and not isinstance(f, bool) and 0 < f <= 1 and math.isfinite(f):
+        if (
+            isinstance(f, int | float)
+            and not isinstance(f, bool)
+            and 0 < f <= 1
+            and math.isfinite(f)
+        ):
             exp.quantifier, exp.fraction = "fraction", float(f)
             return
         checker.error((*where, "fraction"), "fraction must be a number in (0, 1]")
@@ -433,9 +489,15 @@ def _quantifier(checker, entry, path, exp: Expectation) -> None:
     if isinstance(value, dict):
         for key in value:
             if key != "fraction":
-                checker.error((*where, key), f"unknown key {key!r}{suggest(str(key), ['fraction'])}", key=True)
+                checker.error(
+                    (*where, key), f"unknown key {key!r}{suggest(str(key), ['fraction'])}", key=True
+                )
         return
-    checker.error(where, f"for: expected all, mean or {{fraction: F}}, got {value!r:.40}{suggest(str(value), ['all', 'mean'])}")
+    checker.error(
+        where,
+        f"for: expected all, mean or {{fraction: F}}, got {value!r:.40}"
+        f"{suggest(str(value), ['all', 'mean'])}",
+    )
 
 
 def _text(value: Any) -> str:
