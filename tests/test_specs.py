@@ -489,12 +489,9 @@ def test_pytest_plugin_reports_a_failure_with_its_replay(pytester):
 
 
 def test_shipped_behaviors_each_have_a_spec():
-    behaviors = sorted(
-        p.stem for p in (ROOT / "behaviors").glob("*.yaml") if not p.name.endswith(".spec.yaml")
-    )
-    specs = sorted(
-        p.name.removesuffix(".spec.yaml") for p in (ROOT / "behaviors").glob("*.spec.yaml")
-    )
+    behaviors = sorted(p.stem for p in (ROOT / "behaviors").glob("*.yaml"))
+    folder = ROOT / "behaviors" / "specs"
+    specs = sorted(p.name.removesuffix(".spec.yaml") for p in folder.glob("*.spec.yaml"))
     assert specs == behaviors
-    for path in (ROOT / "behaviors").glob("*.spec.yaml"):
+    for path in folder.glob("*.spec.yaml"):
         load_spec(str(path))  # valid

@@ -1,7 +1,7 @@
 # boustrophedon.yaml: lane-by-lane cleaning from odometry. Its targets (README): >= 90 %
 # coverage in `lab` after 600 s (97.4 % mean, 97-98 %), >= 80 % in `furnished-lab`
 # (84.5 %, 77-89 %), never stuck.
-behavior: boustrophedon.yaml
+behavior: ../boustrophedon.yaml
 seeds: 0-9
 duration: 600
 expect:

@@ -1,7 +1,7 @@
 # fsm-signed-turn.yaml: the lab's machine, but Rotate turns towards the sign of an angle
 # drawn in [-pi, pi). README figures (600 s, seeds 0-9): 65.6 % mean coverage in `lab`
 # (44-83 %), 55.8 % in `furnished-lab`, no stuck runs.
-behavior: fsm-signed-turn.yaml
+behavior: ../fsm-signed-turn.yaml
 seeds: 0-9
 duration: 600
 expect:

@@ -1,7 +1,7 @@
 # What the lab's behavior tree (bt.yaml, selector root) promises: the same rules as the
 # state machine, and the README's figures (coverage after 600 s over seeds 0-9: 67.9 %
 # mean in `lab`, 43-87 %; 50.3 % in `furnished-lab`, 2 stuck runs in 10).
-behavior: bt.yaml
+behavior: ../bt.yaml
 seeds: 0-9
 duration: 600
 expect:

@@ -1,7 +1,7 @@
 # What the lab's state machine (fsm.yaml) promises: its rules, and the figures the README
 # documents (coverage after 600 s over seeds 0-9: 62.6 % mean in `lab`, 43-78 %; 52.8 %
 # in `furnished-lab`, 1 stuck run in 10). Thresholds keep a few points of margin.
-behavior: fsm.yaml
+behavior: ../fsm.yaml
 seeds: 0-9
 duration: 600
 expect:

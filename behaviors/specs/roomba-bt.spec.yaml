@@ -1,7 +1,7 @@
 # roomba-bt.yaml: spiral, wall following, criss-cross bounces. Its targets (README):
 # >= 90 % coverage in `lab` after 600 s (92.8 % mean, 91-95 %), >= 80 % in
 # `furnished-lab` (84.7 %, 79-88 %), never stuck.
-behavior: roomba-bt.yaml
+behavior: ../roomba-bt.yaml
 seeds: 0-9
 duration: 600
 expect:
