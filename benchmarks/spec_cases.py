@@ -3,8 +3,9 @@
 
 The same run of the lab FSM (1 min of simulated time per 3,600 steps), once bare (compile
 and the runner's loop, no checks) and once with the ten expectations below compiled into the
-loop by the spec runner (early stop off, so both runs make every step). Neither reads
-coverage or faults: those cost what `run` costs with them, whoever asks.
+loop by the spec runner (early stop off, so both runs make every step); then both again
+with floor coverage on, as a default `roombactl run` has it (the tenth expectation reads
+coverage at 1 s instead of the distance).
 
 Wire into bench.py with ``spec_cases.in_process(opts)`` next to ``coverage_cases``; or
 run alone: ``PYTHONPATH=.. python benchmarks/spec_cases.py [--steps N] [--repeat R]``
@@ -41,33 +42,49 @@ expect:
 """
 
 
-def _spec_file(steps: int) -> str:
+def _spec_file(steps: int, coverage: bool = False) -> str:
     folder = Path(tempfile.mkdtemp(prefix="roombactl-bench-"))
     path = folder / "bench.spec.yaml"
     duration = steps / 60
+    ten = TEN.replace("expect: distance >= 0", "expect: coverage >= 0") if coverage else TEN
     path.write_text(
-        f"behavior: {ROOT / FSM_FILE}\nduration: {duration!r}\n" + TEN, encoding="utf-8"
+        f"behavior: {ROOT / FSM_FILE}\nduration: {duration!r}\n" + ten, encoding="utf-8"
     )
     return str(path)
 
 
-def runs(steps: int, seed: int = 0):
-    """(bare, checked): callables doing one timed run each; both return the final steps."""
+def runs(steps: int, seed: int = 0, coverage: bool = False):
+    """(bare, checked): callables doing one timed run each (CPU seconds of the thread).
+    With ``coverage``, both track floor coverage (1 cm cells) as a default `run` does,
+    and the tenth expectation reads it."""
     from roombactl.engine.compile import compile_behavior
     from roombactl.sim.api import prepare
+    from roombactl.sim.coverage import tracker_for
     from roombactl.sim.runner import simulate
     from roombactl.sim.specs.runner import plan, run_task
     from roombactl.sim.specs.validate import load_spec
 
     prepared = prepare(str(ROOT / FSM_FILE))
-    spec = load_spec(_spec_file(steps))
+    spec = load_spec(_spec_file(steps, coverage))
     assert len(spec.expectations) == 10
     (task,) = plan([spec], full=True)
 
     def bare() -> float:
         started = time.thread_time()
         compiled = compile_behavior(prepared.behavior)  # as every run does (api.run too)
-        simulate(compiled, prepared.world, prepared.behavior.robot, steps=steps, seed=seed)
+        tracker = tracker_for(prepared) if coverage else None
+        behavior = prepared.behavior
+        result = simulate(
+            compiled,
+            prepared.world,
+            behavior.robot,
+            steps=steps,
+            seed=seed,
+            hook=tracker,
+            record_poses=coverage,
+        )
+        if tracker is not None:
+            tracker.attach(result)
         return time.thread_time() - started
 
     def checked() -> float:
@@ -82,18 +99,22 @@ def runs(steps: int, seed: int = 0):
 def in_process(opts) -> list:
     from harness import Case
 
-    bare, checked = runs(opts.steps, opts.seed)
-    return [
-        Case("in one process", BARE_LABEL, bare, opts.steps),
-        Case(
-            "in one process",
-            CHECKED_LABEL,
-            checked,
-            opts.steps,
-            BARE_LABEL,
-            ratio_target=RATIO_TARGET,
-        ),
-    ]
+    cases = []
+    for coverage in (False, True):
+        bare, checked = runs(opts.steps, opts.seed, coverage)
+        suffix = " + coverage" if coverage else ""
+        cases += [
+            Case("in one process", BARE_LABEL + suffix, bare, opts.steps),
+            Case(
+                "in one process",
+                CHECKED_LABEL + suffix,
+                checked,
+                opts.steps,
+                BARE_LABEL + suffix,
+                ratio_target=RATIO_TARGET,
+            ),
+        ]
+    return cases
 
 
 def main(argv: list[str]) -> int:
@@ -104,23 +125,27 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--steps", type=int, default=36_000)
     parser.add_argument("--repeat", type=int, default=15)
     args = parser.parse_args(argv)
-    bare, checked = runs(args.steps)
-    bare(), checked()  # warm up
-    times: dict[str, list[float]] = {"bare": [], "checked": []}
-    for _ in range(args.repeat):  # interleaved: a noisy neighbour hits both alike
-        times["bare"].append(bare())
-        times["checked"].append(checked())
-    b, c = statistics.median(times["bare"]), statistics.median(times["checked"])
-    for name, values in times.items():
+    for coverage in (False, True):
+        bare, checked = runs(args.steps, coverage=coverage)
+        bare(), checked()  # warm up
+        times: dict[str, list[float]] = {"bare": [], "checked": []}
+        for _ in range(args.repeat):  # interleaved: a noisy neighbour hits both alike
+            times["bare"].append(bare())
+            times["checked"].append(checked())
+        print("with coverage (1 cm cells), as `roombactl run` does" if coverage else "no coverage")
+        for name, values in times.items():
+            per = [1e6 * v / args.steps for v in values]
+            quartiles = statistics.quantiles(per, n=4)
+            print(
+                f"  {name:8} median {statistics.median(per):.3f} µs/step "
+                f"(quartiles {quartiles[0]:.3f}-{quartiles[2]:.3f}, min {min(per):.3f})"
+            )
+        b, c = statistics.median(times["bare"]), statistics.median(times["checked"])
+        best = min(times["checked"]) / min(times["bare"])
         print(
-            f"{name:8} median {1e6 * statistics.median(values) / args.steps:.3f} µs/step "
-            f"(min {1e6 * min(values) / args.steps:.3f}, max {1e6 * max(values) / args.steps:.3f})"
+            f"  checked / bare = {c / b:.3f} by medians, {best:.3f} by minima "
+            f"(target <= {RATIO_TARGET}), {args.steps:,} steps"
         )
-    best = min(times["checked"]) / min(times["bare"])
-    print(
-        f"checked / bare = {c / b:.3f} by medians, {best:.3f} by minima "
-        f"(target <= {RATIO_TARGET}), {args.steps:,} steps"
-    )
     return 0
 
 

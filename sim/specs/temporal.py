@@ -101,11 +101,12 @@ class Eventually(Monitor):
         self.state = (f"{prefix}h",)
 
     def init(self) -> list[str]:
-        return [f"{self.p}h = -1"]
+        return [f"{self.p}h = -1; {self.p}w = True"]  # w: still waiting (a bool: cheapest test)
 
     def row(self) -> list[str]:
         bound = "" if self.limit is None else f" and k <= {self.limit}"
-        return [f"if {self.p}h < 0{bound} and ({self.condition}):", f"    {self.p}h = k"]
+        p = self.p
+        return [f"if {p}w{bound} and ({self.condition}):", f"    {p}h = k; {p}w = False"]
 
     def decided(self, values, done):
         return values[0] >= 0 or (self.limit is not None and done > self.limit)
@@ -124,33 +125,37 @@ class Response(Monitor):
     def __init__(self, prefix: str, trigger: str, response: str, limit: int) -> None:
         super().__init__(prefix)
         self.trigger, self.response, self.limit = trigger, response, limit
-        self.state = (f"{prefix}o", f"{prefix}d", f"{prefix}f", f"{prefix}u")
+        self.state = (f"{prefix}w", f"{prefix}o", f"{prefix}d", f"{prefix}f", f"{prefix}u")
 
     def init(self) -> list[str]:
         p = self.p
-        return [f"{p}o = -1; {p}d = 0; {p}f = -1; {p}u = -1"]
+        # w: a trigger is open (a bool: the cheapest test per step), o its row, d its
+        # window's last row; f, u: the first failed trigger and its window's last row.
+        return [f"{p}w = False; {p}o = -1; {p}d = 0; {p}f = -1; {p}u = -1"]
 
     def row(self) -> list[str]:
         p, q = self.p, self.response
         return [
-            f"if {p}o >= 0:",
+            f"if {p}w:",
             f"    if k > {p}d:",
             f"        if {p}f < 0:",
             f"            {p}f = {p}o; {p}u = {p}d",
-            f"        {p}o = -1",
+            f"        {p}w = False",
             f"    elif {q}:",
-            f"        {p}o = -1",
+            f"        {p}w = False",
             # With a trigger open, a new one changes nothing: the open one's window ends
             # first, and an answer answers both. Once it failed, the outcome is known.
             f"elif ({self.trigger}) and not ({q}):",
-            f"    {p}o = k; {p}d = k + {self.limit}",
+            f"    {p}w = True; {p}o = k; {p}d = k + {self.limit}",
         ]
 
     def decided(self, values, done):
-        return values[2] >= 0
+        return values[3] >= 0
 
     def outcome(self, values, steps):
-        opened, deadline, failed, until = values
+        is_open, opened, deadline, failed, until = values
+        if not is_open:
+            opened = -1
         if failed >= 0:
             return Outcome(False, failed, until)
         if opened >= 0 and deadline <= steps - 1:  # its whole window ran, unanswered
