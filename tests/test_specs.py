@@ -495,3 +495,30 @@ def test_shipped_behaviors_each_have_a_spec():
     assert specs == behaviors
     for path in folder.glob("*.spec.yaml"):
         load_spec(str(path))  # valid
+
+
+def test_worlds_and_overrides_reach_the_replay_command(spec):
+    path = spec(
+        "duration: 20\nset: {FORWARD_SPEED: 0.4}\nexpect:\n  - name: early\n"
+        "    world: [lab, furnished-lab]\n    always: time < 1.5\n"
+    )
+    session = run_session([path], jobs=1)
+    assert [v.exp.name for v in session.verdicts] == ["early [lab]", "early [furnished-lab]"]
+    v = session.verdicts[1]
+    (cx,) = session.counterexamples[id(v)]
+    assert "--world furnished-lab --set FORWARD_SPEED=0.4" in cx.trace_command
+    out = CliRunner().invoke(main, [*cx.trace_command.split()[1:], "--format", "csv"])
+    rows = {int(r.split(",")[0]): r.split(",") for r in out.output.splitlines() if r[:1].isdigit()}
+    assert float(rows[cx.step][5]) == 0.4 == cx.rows[3][5]  # the overridden speed, replayed
+    assert float(rows[cx.step][2]) == cx.rows[3][2]
+
+
+def test_full_runs_every_run_to_its_end(spec):
+    path = spec("duration: 30\nexpect:\n  - always: time < 1\n")
+    early = json.loads(CliRunner().invoke(main, ["test", path, "--json"]).output)
+    full = json.loads(CliRunner().invoke(main, ["test", path, "--json", "--full"]).output)
+    (e,) = early["expectations"][0]["seeds"]
+    (f,) = full["expectations"][0]["seeds"]
+    assert e["stopped_early"] and e["steps"] < 1800
+    assert not f["stopped_early"] and f["steps"] == 1800
+    assert e["step"] == f["step"] == 60
