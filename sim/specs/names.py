@@ -93,6 +93,7 @@ def spec_scope(behavior: ir.Behavior, *, at: bool = False) -> Scope:
         constants=constants,
         sensors=sensors,
         variables=variables,
+        kinds={n: behavior.local_kinds.get(local, "number") for n, local in variables.items()},
         sim_time=SIM_TIME_LOCAL,
         allow_draws=False,
         where="in a spec",
@@ -107,8 +108,10 @@ def _behavior_variables(behavior: ir.Behavior) -> dict[str, str]:
     owned: dict[str, set[str]] = {}
     owners = behavior.fsm.states if behavior.fsm is not None else behavior.leaves()
     for owner in owners:
-        for a in owner.on_enter:
-            owned.setdefault(a.name, set()).add(a.local)
+        hooks = [owner.on_enter, getattr(owner, "on_exit", None), getattr(owner, "on_halt", None)]
+        for hook in hooks:
+            for a in hook.assigns if hook is not None else ():
+                owned.setdefault(a.name, set()).add(a.local)
     for name, locals_ in owned.items():
         if name not in out and len(locals_) == 1:
             out[name] = next(iter(locals_))
