@@ -21,6 +21,7 @@ EXAMPLES = {
     "plot": "roombactl plot behaviors/fsm.yaml --seed 0 --window 0:23 -o path.png",
     "compare": "roombactl compare behaviors/fsm.yaml behaviors/bt.yaml --seeds 0-9 --plot cmp.png",
     "test": "roombactl test behaviors/ --junit report.xml",
+    "compile": "roombactl compile behaviors/bt.yaml --world apartment -o loop.py",
 }
 
 
@@ -728,6 +729,32 @@ def test_cmd(paths, full, jobs, junit, as_json, coverage) -> None:
     finally:
         bar.close()
     sys.exit(code)
+
+
+@main.command(
+    "compile",
+    help="Print the Python loop a behavior compiles to in a world (the tick fused with the "
+    "simulator's step), with a '# yaml LINE:COL path' comment at every state, leaf and "
+    "expression." + _example("compile"),
+)
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.option("--world", metavar="NAME|FILE", help="World to compile for (default: the file's).")
+@click.option("--set", "overrides", multiple=True, metavar="NAME=VALUE", help="Override a constant.")
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(dir_okay=False, writable=True),
+    help="Write to this file instead of standard output.",
+)
+def compile_cmd(file, world, overrides, output) -> None:
+    from roombactl.sim.api import generated_loop
+
+    source = generated_loop(_prepare(file, overrides, world))
+    if output:
+        with _open_output(output, "--output") as stream:
+            stream.write(source)
+    else:
+        click.echo(source, nl=False)
 
 
 def entry() -> None:

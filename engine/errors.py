@@ -58,4 +58,21 @@ class UsageError(RoombactlError):
 
 
 class SimulationError(RoombactlError):
-    """The behavior failed while running, e.g. a division by zero in an expression."""
+    """The behavior failed while running, e.g. a division by zero in an expression.
+
+    As data: ``diagnostic`` (file, line, column, path and message of the expression that
+    failed), ``time`` (simulated seconds) and ``active`` (the running state or leaf)."""
+
+    def __init__(
+        self, diagnostic: Diagnostic | str, *, time: float | None = None, active: str = ""
+    ) -> None:
+        if isinstance(diagnostic, str):
+            diagnostic = Diagnostic("", 0, 0, "", diagnostic)
+        self.diagnostic, self.time, self.active = diagnostic, time, active
+        super().__init__(diagnostic.render())
+
+    def __str__(self) -> str:
+        return self.diagnostic.render()
+
+    def to_json(self) -> dict:
+        return {**self.diagnostic.to_json(), "time": self.time, "active": self.active}

@@ -56,13 +56,23 @@ class Controller:
         ]
         namespace: dict[str, object] = bind_functions(compiled, random.Random(seed))
         namespace["fn_inf"] = math.inf
-        exec(compile("\n".join(lines), f"<controller:{compiled.name}>", "exec"), namespace)
+        self._filename = f"<controller:{compiled.name}>"
+        source = "\n".join(lines) + "\n"
+        contract.register_source(self._filename, source)
+        exec(compile(source, self._filename, "exec"), namespace)
         self._box: list = [None, 0.0]
+        self._active = compiled.initial_active
         self._gen = namespace["controller"](self._box)  # type: ignore[operator]
 
     def tick(self, robot: Robot, time: float = 0.0) -> str:
         """Read the robot's sensors, run one tick, command the robot; returns what is active."""
         self._box[0], self._box[1] = robot, time
-        active, status = next(self._gen)
+        try:
+            active, status = next(self._gen)
+        except (ArithmeticError, ValueError) as exc:
+            raise contract.runtime_error(
+                self.compiled, self._filename, time, self._active, exc
+            ) from None
+        self._active = active
         self.status = STATUS_NAMES[status]
         return self.names[active] if active >= 0 else ""

@@ -16,7 +16,6 @@ from dataclasses import dataclass, field
 
 from roombactl.engine.compile import CompiledBehavior, contract
 from roombactl.engine.compile.base import bind_functions
-from roombactl.engine.errors import Diagnostic, SimulationError
 from roombactl.engine.ir import RobotParams
 
 from .kernel import clamp_lines, move_lines, not_a_number
@@ -226,23 +225,6 @@ def build_loop(
     return "\n".join(lines) + "\n"
 
 
-def runtime_error(compiled: CompiledBehavior, k: int, active: int, exc: Exception) -> Diagnostic:
-    """A failure inside the loop, located at the state or leaf that was running."""
-    behavior, names = compiled.behavior, compiled.names
-    path: tuple = ()
-    if 0 <= active < len(names):
-        if behavior.fsm is not None:
-            path = behavior.fsm.states[active].path
-        else:
-            node = behavior.nodes()[active]
-            path = node.definition_path or node.yaml_path
-    where = names[active] if 0 <= active < len(names) else "the start"
-    message = str(exc) or type(exc).__name__
-    return behavior.source.diagnostic(
-        path, f"at t = {k * behavior.dt:.3f} s (step {k}), in {where}: {message}"
-    )
-
-
 def simulate(
     compiled: CompiledBehavior,
     world: World,
@@ -286,7 +268,9 @@ def simulate(
         **world.bindings(robot.radius, robot.max_linear_speed * dt),
         **(checks.namespace if checks is not None else {}),
     }
-    code = compile(source, f"<roombactl:{compiled.name}>", "exec")
+    filename = f"<roombactl:{compiled.name}>"
+    contract.register_source(filename, source)
+    code = compile(source, filename, "exec")
     exec(code, namespace)  # generated from a validated spec; expressions are whitelisted
     loop = namespace["run"]
     started = _time.perf_counter()
@@ -294,7 +278,7 @@ def simulate(
     wall = _time.perf_counter() - started
     if outcome[0] == "error":
         _, k, active, exc = outcome
-        raise SimulationError(runtime_error(compiled, k, active, exc).render())
+        raise contract.runtime_error(compiled, filename, k * dt, active, exc, step=k)
     _, done, stopped, x, y, theta, vc, wc, entries, occ, nev, bumps, dist, changes = outcome
     if compiled.initial_active < 0 and done > 0:
         changes -= 1  # the first leaf becoming active is not a change

@@ -86,7 +86,41 @@ def test_runtime_error_is_reported_with_time_and_state(write):
     )
     with pytest.raises(SimulationError, match=r"in S: float division by zero") as info:
         run(path, duration=1)
-    assert str(info.value).startswith(f"{path}:5:6: states.S: at t = ")
+    # Located at the expression that raised, and carried as data.
+    assert str(info.value).startswith(f"{path}:5:23: states.S.drive.linear: at t = ")
+    error = info.value
+    assert (error.diagnostic.line, error.diagnostic.col) == (5, 23)
+    assert error.diagnostic.path == "states.S.drive.linear" and error.active == "S"
+    assert error.time == pytest.approx(0.05)
+
+
+def test_controller_errors_are_located_too_and_tracebacks_show_the_source(write):
+    import linecache
+    import traceback
+
+    import pytest
+    from roombactl.engine.errors import SimulationError
+    from roombactl.engine.runtime import Controller
+    from roombactl.engine.validate import validate_file
+
+    path = write(
+        "kind: bt\nname: z\nleaves:\n  Go: {drive: {angular: 'sqrt(t - 1)'}}\ntree: Go\n"
+    )
+
+    class Robot:
+        bumper = False
+
+        def set_velocity(self, linear, angular):
+            pass
+
+    controller = Controller(validate_file(path))
+    with pytest.raises(SimulationError) as info:
+        controller.tick(Robot(), 0.0)
+    assert info.value.diagnostic.path == "leaves.Go.drive.angular"
+    # The failing frame is the generated code's, and its line reads back from linecache.
+    frame = traceback.extract_tb(info.value.__context__.__traceback__)[-1]
+    assert frame.filename == controller._filename and "fn_sqrt(t_Go - 1.0)" in frame.line
+    assert linecache.getlines(controller._filename)
 
 
 def test_a_command_that_is_not_a_number_stops_the_run(write):

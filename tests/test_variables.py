@@ -123,3 +123,17 @@ def test_vars_columns_in_csv_jsonl_and_table(write, tmp_path):
     assert table.exit_code == 0 and "on_wall" in table.output and "true" in table.output
     bad = runner.invoke(main, ["trace", path, "--vars", "bump"])
     assert bad.exit_code == 2 and "did you mean 'bumps'?" in bad.output
+
+
+def test_compile_prints_the_loop_with_yaml_line_comments(tmp_path):
+    runner = CliRunner()
+    out = runner.invoke(main, ["compile", "behaviors/bt.yaml", "--world", "apartment"])
+    assert out.exit_code == 0, out.output
+    text = out.output
+    assert "for world 'apartment'" in text.splitlines()[0]
+    assert "# yaml 23:14 leaves.MoveForward.failure" in text
+    assert "t_MoveForward" in text and "def run(steps, emit, hook):" in text
+    compile(text, "loop.py", "exec")  # it is the real, complete source
+    target = tmp_path / "loop.py"
+    assert runner.invoke(main, ["compile", "behaviors/fsm.yaml", "-o", str(target)]).exit_code == 0
+    assert "# yaml " in target.read_text()

@@ -66,12 +66,24 @@ def used_functions(exprs) -> tuple[frozenset[str], frozenset[str]]:
     return frozenset(names), frozenset(draws)
 
 
-class Writer:
-    """Indented source lines."""
+ORIGIN = "# yaml "  # the comment that says which YAML line the code below comes from
 
-    def __init__(self) -> None:
+
+class Writer:
+    """Indented source lines. With a source map, ``where`` writes a comment giving the YAML
+    line, column and path the next lines come from (read back by ``origin_of``)."""
+
+    def __init__(self, source=None) -> None:
         self.lines: list[str] = []
         self.depth = 0
+        self.source = source
+
+    def where(self, path) -> None:
+        if self.source is not None and path:
+            from ..loader import format_path
+
+            line, col = self.source.locate(tuple(path))
+            self(f"{ORIGIN}{line}:{col} {format_path(tuple(path))}")
 
     def __call__(self, line: str) -> None:
         self.lines.append("    " * self.depth + line)
@@ -94,13 +106,28 @@ class Writer:
 
 def emit_assigns(out: Writer, assigns: list[ir.Assign]) -> None:
     for a in assigns:
+        out.where(a.path)
         out(f"{a.local} = {a.expr.source}")
 
 
 def emit_drive(out: Writer, drive: ir.Drive | None) -> None:
     if drive is not None:
+        out.where((*drive.path, "linear"))
         out(f"v = {drive.linear.source}")
+        out.where((*drive.path, "angular"))
         out(f"w = {drive.angular.source}")
+
+
+def origin_of(lines: list[str], lineno: int) -> tuple[int, int, str] | None:
+    """The YAML (line, col, path) of generated line ``lineno`` (1-based): the nearest
+    ``where`` comment above it."""
+    for text in reversed(lines[: max(0, lineno)]):
+        text = text.strip()
+        if text.startswith(ORIGIN):
+            place, _, path = text.removeprefix(ORIGIN).partition(" ")
+            line, _, col = place.partition(":")
+            return int(line), int(col), path
+    return None
 
 
 def emit_hook(out: Writer, hook: ir.Hook) -> None:

@@ -71,6 +71,8 @@ class _TreeCompiler:
         self.labels.append(label)
 
     def node(self, out: Writer, node: ir.Node) -> None:
+        if not node.is_leaf:
+            out.where(node.yaml_path)
         node.kind.emit(self, out, node)
 
     def halt(self, out: Writer, node: ir.Node) -> None:
@@ -88,13 +90,16 @@ class _TreeCompiler:
         emit_drive(out, drive)
 
     def where(self, out: Writer, node: ir.Node, what: str = "") -> None:
-        """A comment giving the YAML line the code below comes from."""
+        """A comment giving the YAML line the code below comes from: the node, or one of
+        its keys (for a leaf, in its definition)."""
+        base = node.definition_path or node.yaml_path
+        out.where((*base, what) if what else base)
 
 
 def compile_bt(behavior: ir.Behavior, *, events: bool = False) -> CompiledBehavior:
     assert behavior.tree is not None
     compiler = _TreeCompiler(behavior, events)
-    tick = Writer()
+    tick = Writer(behavior.source)
     compiler.node(tick, behavior.tree)
     init = variables_init(behavior)
     for line in compiler.state_vars:

@@ -68,3 +68,57 @@ def outputs(compiled: CompiledBehavior) -> tuple[str, str]:
     """The locals a host reads after a tick: what is active, and the status (``0`` for
     an FSM, which has none)."""
     return compiled.active_local, compiled.status_local or "0"
+
+
+# -- hosting: the source registered for tracebacks, and failures located in the YAML ------
+
+
+def register_source(filename: str, source: str) -> None:
+    """Make a traceback from inside the generated code show its lines."""
+    import linecache
+
+    linecache.cache[filename] = (len(source), None, source.splitlines(True), filename)
+
+
+def runtime_error(
+    compiled: CompiledBehavior,
+    filename: str,
+    time: float,
+    active: int,
+    exc: BaseException,
+    step: int | None = None,
+):
+    """A failure inside the tick as a SimulationError located at the expression that
+    raised it (the generated line's ``where`` comment), else at the running state or leaf."""
+    import linecache
+
+    from ..errors import Diagnostic, SimulationError
+    from ..loader import format_path
+    from .base import origin_of
+
+    behavior, names = compiled.behavior, compiled.names
+    where = names[active] if 0 <= active < len(names) else "the start"
+    message = str(exc) or type(exc).__name__
+    when = f"at t = {time:.3f} s" + (f" (step {step})" if step is not None else "")
+    text = f"{when}, in {where}: {message}"
+    lineno = None
+    tb = exc.__traceback__
+    while tb is not None:
+        if tb.tb_frame.f_code.co_filename == filename:
+            lineno = tb.tb_lineno
+        tb = tb.tb_next
+    found = origin_of(linecache.getlines(filename), lineno) if lineno else None
+    if found is not None:
+        line, col, path = found
+        diagnostic = Diagnostic(behavior.source.file, line, col, path, text)
+    else:
+        path: tuple = ()
+        if 0 <= active < len(names):
+            if behavior.fsm is not None:
+                path = behavior.fsm.states[active].path
+            else:
+                node = behavior.nodes()[active]
+                path = node.definition_path or node.yaml_path
+        line, col = behavior.source.locate(path)
+        diagnostic = Diagnostic(behavior.source.file, line, col, format_path(path), text)
+    return SimulationError(diagnostic, time=time, active=where)

@@ -43,12 +43,13 @@ def compile_fsm(behavior: ir.Behavior, *, events: bool = False) -> CompiledBehav
     init = variables_init(behavior)
     _enter(init, states[fsm.initial], None, events)
 
-    tick = Writer()
+    tick = Writer(behavior.source)
     for state in states:
         keyword = "if" if state.index == 0 else "elif"
         with tick.block(f"{keyword} s == {state.index}:"):
             first = True
             for tr in state.transitions:
+                tick.where((*tr.path, "when"))
                 with tick.block(f"{'if' if first else 'elif'} {tr.condition.source}:"):
                     target = states[tr.target]
                     emit_hook(tick, state.on_exit)  # leaving: on_exit, the transition's do,
