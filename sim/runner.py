@@ -98,6 +98,52 @@ def resolve_start(robot: RobotParams, world: World) -> tuple[float, float, float
     return robot.start
 
 
+def step_body(
+    compiled: CompiledBehavior,
+    world: World,
+    robot: RobotParams,
+    *,
+    observe: list[str],
+    arrays: bool = False,
+) -> list[str]:
+    """One step of the fused loop, shared by both engines: tick, clamp, ``observe`` (the
+    engine's trace lines: they see the step's start pose and clamped command), move,
+    contact, sensors, occupancy. ``arrays``: the world's array form (compiled engine)."""
+    dt = compiled.behavior.dt
+    active = compiled.active_local
+    body: list[str] = []
+    if compiled.reads_time:
+        body.append(f"time_ = k * {dt!r}")
+    body += compiled.tick
+    body += clamp_lines(robot.max_linear_speed, robot.max_angular_speed)
+    body += observe
+    body += ["px = x", "py = y"]
+    body += move_lines(dt)
+    if compiled.status_local:
+        body += [f"if {compiled.status_local}:", "    rootfin += 1"]
+    on_hit = [
+        "if not bumper:",
+        "    bumps += 1",
+        "    bsince = k + 1",
+        "    bumper = True",
+        "dist += fn_hypot(x - px, y - py)",
+    ]
+    on_free = ["bumper = False", "free += abs(vc)"]  # times dt once, at the end
+    step = robot.max_linear_speed * dt  # the longest move of one step
+    body += world.contact_code(
+        robot.radius, on_hit, on_free, compiled.sensors_read, step=step, arrays=arrays
+    )
+    body += world.sensor_code(robot.radius, compiled.sensors_read, arrays=arrays)
+    body += [
+        f"if {active} != pa:",
+        "    occ[pa] += k - since",
+        "    since = k",
+        f"    pa = {active}",
+        "    changes += 1",
+    ]
+    return body
+
+
 def build_loop(
     compiled: CompiledBehavior,
     world: World,
@@ -111,37 +157,12 @@ def build_loop(
     n = len(compiled.names)
     dt = compiled.behavior.dt
     active = compiled.active_local
-    body: list[str] = []
-    if compiled.reads_time:
-        body.append(f"time_ = k * {dt!r}")
-    body += compiled.tick
-    body += clamp_lines(robot.max_linear_speed, robot.max_angular_speed)
+    observe = []
     if trace:
-        body += [f"emit(k, x, y, theta, vc, wc, bumper, {active}, EV)", "if EV:", "    EV = []"]
-    body += ["px = x", "py = y"]
-    body += move_lines(dt)
+        observe = [f"emit(k, x, y, theta, vc, wc, bumper, {active}, EV)", "if EV:", "    EV = []"]
+    body = step_body(compiled, world, robot, observe=observe)
     if record_poses:
         body = ["PXa(x)", "PYa(y)", *body]
-    if compiled.status_local:
-        body += [f"if {compiled.status_local}:", "    rootfin += 1"]
-    on_hit = [
-        "if not bumper:",
-        "    bumps += 1",
-        "    bsince = k + 1",
-        "    bumper = True",
-        "dist += fn_hypot(x - px, y - py)",
-    ]
-    on_free = ["bumper = False", "free += abs(vc)"]  # times dt once, at the end
-    step = robot.max_linear_speed * dt  # the longest move of one step
-    body += world.contact_code(robot.radius, on_hit, on_free, compiled.sensors_read, step=step)
-    body += world.sensor_code(robot.radius, compiled.sensors_read)
-    body += [
-        f"if {active} != pa:",
-        "    occ[pa] += k - since",
-        "    since = k",
-        f"    pa = {active}",
-        "    changes += 1",
-    ]
     x0, y0, th0 = resolve_start(robot, world)
     init_active = compiled.initial_active if compiled.initial_active >= 0 else n
     lines = [

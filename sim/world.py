@@ -95,10 +95,13 @@ class World:
         on_free: list[str],
         sensors: frozenset[str],
         step: float | None = None,
+        *,
+        arrays: bool = False,
     ) -> list[str]:
         """Source lines run after each move: push the robot out of walls and obstacles,
         then run ``on_hit`` (the bumper is pressed) or ``on_free``. ``step`` is the longest
-        move of one step (max linear speed x dt); None means unknown (always sub-step)."""
+        move of one step (max linear speed x dt); None means unknown (always sub-step).
+        ``arrays``: the compiled loop's form, over ``array_bindings`` (same results)."""
         if not self._generic(sensors):
             return self._lab_code(radius, on_hit, on_free)
         sides = []
@@ -107,7 +110,19 @@ class World:
         if "bumper_right" in sensors:
             sides.append("bumper_right = hit != 2")
         clear = [f"{s.split(' = ')[0]} = False" for s in sides]
-        if self._fast(radius, step):
+        if arrays and self._fast(radius, step):
+            lines = ["x, y, hit = W_resolve(x, y, theta, px, py, W_R, W_P, W_ALL, 0, W_NP, W_STEP)"]
+        elif arrays:
+            lines = [
+                f"ci = {self._cell_index(GRID_CELL)}",
+                "ga = W_GS[ci]",
+                "gb = W_GS[ci + 1]",
+                "if ga < gb:",
+                "    x, y, hit = W_resolve(x, y, theta, px, py, W_R, W_P, W_GI, ga, gb, W_STEP)",
+                "else:",
+                "    hit = 0",
+            ]
+        elif self._fast(radius, step):
             lines = ["x, y, hit = W_resolve(x, y, theta, px, py, W_R, W_PRIMS, W_STEP)"]
         else:
             lines = [
@@ -144,10 +159,20 @@ class World:
         lines += ["    " + line for line in on_free] or ["    pass"]
         return lines
 
-    def sensor_code(self, radius: float, sensors: frozenset[str]) -> list[str]:
+    def sensor_code(
+        self, radius: float, sensors: frozenset[str], *, arrays: bool = False
+    ) -> list[str]:
         """Source lines that update range sensors after contact: ``wall_distance``."""
         if "wall_distance" not in sensors:
             return []
+        if arrays:
+            return [
+                f"ci = {self._cell_index(SENSE_CELL)}",
+                "sa = W_SS[ci]",
+                "sb = W_SS[ci + 1]",
+                "wall_distance = W_wall(x, y, theta, W_R, W_P, W_SI, sa, sb, W_RANGE) if sa < sb"
+                " else fn_inf",
+            ]
         return [
             f"cand = W_SENSE[{self._cell_index(SENSE_CELL)}]",
             "wall_distance = W_wall(x, y, theta, cand) if cand else fn_inf",
@@ -197,6 +222,46 @@ class World:
             "W_GRID": contact.cells,
             "W_SENSE": sense.cells,
         }
+
+    def array_bindings(self, radius: float, step: float | None = None) -> dict[str, object]:
+        """What ``contact_code(arrays=True)`` and ``sensor_code(arrays=True)`` read: the
+        primitives as rows of one float array ``W_P`` (kind, then the tuple's fields) and
+        each grid in compressed form (cell c lists ``W_GI[W_GS[c]:W_GS[c + 1]]``, rows of
+        ``W_P`` in the tuple grid's order). Cached per radius and step."""
+        import numpy as np
+
+        key = ("arrays", radius, step)
+        if key not in self._cache:
+            prims = self.primitives()
+            table = np.zeros((max(1, len(prims)), 7))
+            row: dict[tuple, int] = {}
+            for i, p in enumerate(prims):
+                table[i, : len(p)] = p
+                row.setdefault(p, i)
+            contact, sense = self._grids(radius, step)
+
+            def compressed(cells) -> tuple[np.ndarray, np.ndarray]:
+                sizes = np.fromiter((len(c) for c in cells), dtype=np.int64, count=len(cells))
+                starts = np.zeros(len(cells) + 1, dtype=np.int64)
+                np.cumsum(sizes, out=starts[1:])
+                members = [row[p] for c in cells for p in c]
+                return starts, np.array(members, dtype=np.int64)
+
+            gs, gi = compressed(contact.cells)
+            ss, si = compressed(sense.cells)
+            self._cache[key] = {
+                "W_P": table,
+                "W_ALL": np.arange(len(prims), dtype=np.int64),
+                "W_GS": gs,
+                "W_GI": gi,
+                "W_SS": ss,
+                "W_SI": si,
+                "W_NP": len(prims),
+                "W_R": radius,
+                "W_STEP": radius / 2,
+                "W_RANGE": WALL_SENSOR_RANGE,
+            }
+        return self._cache[key]
 
     # -- direct queries (tests, plots, validation) -----------------------------------------
     def clearance(self, x: float, y: float) -> tuple[float, str]:

@@ -1,0 +1,68 @@
+"""The compiled fast path: the fused loop the runner generates, compiled by numba.
+
+``--engine python`` runs the generated loop on CPython (``sim.runner``); ``--engine fast``
+hands the same generated step (``runner.step_body``, with the world in array form) to
+numba, with coverage marked inside the loop; ``--engine auto`` picks ``fast`` when numba
+is installed and the work is long enough to pay for compiling it (or it is compiled
+already: compiled loops are cached on disk, keyed by their source). Results are
+bit-identical: same traces, summaries and coverage.
+
+numba is optional (``pip install 'roombactl[fast]'``); without it everything runs on
+CPython, and this package's ``available()`` says False.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+
+ENGINES = ("python", "fast", "auto")
+# auto: below this many steps (all seeds together) compiling would cost more than it saves
+AUTO_STEPS = 300_000
+INSTALL_HINT = (
+    "note: the compiled fast path would make this much faster: pip install 'roombactl[fast]'"
+    " (numba)"
+)
+
+_available: bool | None = None
+
+
+def available() -> bool:
+    """Whether numba can be imported (checked once, without importing it)."""
+    global _available
+    if _available is None:
+        if os.environ.get("ROOMBACTL_NO_NUMBA"):
+            _available = False
+        else:
+            _available = importlib.util.find_spec("numba") is not None
+    return _available
+
+
+class Unsupported(Exception):
+    """This behavior, world or observer cannot run on the fast path (the message says why)."""
+
+
+def choose(engine: str, total_steps: int) -> str:
+    """``python`` or ``fast`` for an ``--engine`` choice and the work's size. ``fast``
+    without numba is a usage error (raised as engine.errors.UsageError)."""
+    if engine not in ENGINES:
+        raise ValueError(f"unknown engine {engine!r}; choose from {', '.join(ENGINES)}")
+    if engine == "python":
+        return "python"
+    if engine == "fast":
+        if not available():
+            from roombactl.engine.errors import UsageError
+
+            raise UsageError(
+                "--engine fast needs numba: pip install 'roombactl[fast]' (or use --engine python)"
+            )
+        return "fast"
+    return "fast" if available() and total_steps >= AUTO_STEPS else "python"
+
+
+def hint(total_steps: int) -> str | None:
+    """The one line a long sweep prints when numba is missing, else None."""
+    return INSTALL_HINT if not available() and total_steps >= AUTO_STEPS else None
+
+
+__all__ = ["AUTO_STEPS", "ENGINES", "Unsupported", "available", "choose", "hint"]

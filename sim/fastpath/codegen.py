@@ -1,0 +1,249 @@
+"""Generate the compiled loop's source from the same pieces as the CPython loop, and load
+it through the on-disk cache.
+
+The step is ``runner.step_body`` (the behavior's tick from engine/compile, the kinematics,
+the world's contact and sensor code in array form). The scaffolding around it keeps what
+hooks and sinks would have seen in arrays (per step for traces, per block for block
+hooks) and marks coverage in the loop. A handful of rewrites, done on the syntax tree so
+that they follow whatever the compilers generate, make the code numba's:
+
+- a draw ``fn_uniform(a, b)`` gets the run's generator state: ``fn_uniform(mt, gs, a, b)``;
+- ``fn_min(a, b, c)`` folds to ``fn_min(fn_min(a, b), c)`` (CPython's order);
+- ``a ** b`` becomes ``fn_pow(a, b)`` (CPython's errors);
+- the event list ``EV`` becomes one list for the whole run, ``EVL``.
+
+The module is written to a cache directory under a name made of the hash of its source
+(and of this package's and numba's versions), and imported from there: numba's own cache
+sits next to it, so a second run of the same behavior loads machine code, no compile.
+"""
+
+from __future__ import annotations
+
+import ast
+import hashlib
+import importlib.util
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+from roombactl.engine.compile import CompiledBehavior
+from roombactl.engine.expressions import function_local
+from roombactl.engine.ir import RobotParams
+
+from ..runner import BLOCK_SECONDS, resolve_start, step_body
+from ..world import World
+from . import Unsupported
+
+LIB_FILE = Path(__file__).with_name("lib.py")
+# Names the loop may call besides the library's fn_* (bound in lib.py).
+_SCAFFOLD_NAMES = {"fn_inf", "fn_nan", "fn_hypot", "fn_cos", "fn_sin", "fn_pow"}
+
+TRACE_FLOATS = 5  # x, y, theta, vc, wc at the step's start
+TRACE_INTS = 3  # bumper, active, events fired so far
+BLOCK_FLOATS = 5  # x, y, theta, vc, wc at the block's end
+BLOCK_INTS = 8  # done, bumper, press start, events, bumps, root finished, changes, active
+
+
+def block_steps(dt: float) -> int:
+    return max(1, round(BLOCK_SECONDS / dt))
+
+
+def loop_source(
+    compiled: CompiledBehavior,
+    world: World,
+    robot: RobotParams,
+    *,
+    trace: bool,
+    coverage: bool,
+) -> str:
+    """The module source of the compiled ``run``; raises Unsupported."""
+    n = len(compiled.names)
+    dt = compiled.behavior.dt
+    active = compiled.active_local
+    observe: list[str] = []
+    if trace:
+        observe = [
+            "TR_F[k, 0] = x",
+            "TR_F[k, 1] = y",
+            "TR_F[k, 2] = theta",
+            "TR_F[k, 3] = vc",
+            "TR_F[k, 4] = wc",
+            "TR_I[k, 0] = bumper",
+            f"TR_I[k, 1] = {active}",
+            "TR_I[k, 2] = len(EVL)" if "EV" in _names(compiled.tick) else "TR_I[k, 2] = 0",
+        ]
+    body = step_body(compiled, world, robot, observe=observe, arrays=True)
+    if coverage:
+        body = [
+            "ccount += cov_mark(CV_D, CV_LO, CV_HI, CV_FULL, CV_RE, k, x, y, CV_PAR)",
+            "if CV_B[cb] == k + 1:",
+            "    CV_REC[cb] = ccount",
+            "    cb += 1",
+            *body,
+        ]
+    block = block_steps(dt)
+    x0, y0, th0 = resolve_start(robot, world)
+    init_active = compiled.initial_active if compiled.initial_active >= 0 else n
+    bind = world.array_bindings(robot.radius, robot.max_linear_speed * dt)
+    lines = [
+        f"# roombactl compiled loop: {compiled.name!r} in world {world.name!r}",
+        "import math",
+        "import numpy as np",
+        "from numba import njit",
+        "from roombactl.sim.fastpath.lib import *",
+        f"DT = {dt!r}",
+        "fn_inf = math.inf",
+        *(f"{name} = {bind[name]!r}" for name in ("W_NP", "W_R", "W_STEP", "W_RANGE")),
+        "",
+        "@njit(cache=True, nogil=True)",
+        "def run(steps, mt, gs, W_P, W_ALL, W_GS, W_GI, W_SS, W_SI, CV_D, CV_LO, CV_HI,"
+        " CV_FULL, CV_RE, CV_PAR, CV_B, CV_REC, TR_F, TR_I, BK_F, BK_I):",
+        f"    x = {float(x0)!r}; y = {float(y0)!r}; theta = {float(th0)!r}",
+        "    bumper = False; bumper_left = False; bumper_right = False",
+        "    wall_distance = fn_inf",
+        "    v = 0.0; w = 0.0; vc = 0.0; wc = 0.0",
+        f"    entries = np.zeros({n}, np.int64); occ = np.zeros({n + 1}, np.int64)",
+        "    nev = 0; bumps = 0; dist = 0.0; free = 0.0; changes = 0; since = 0",
+        "    k = 0; done = 0; rootfin = 0; bsince = 0; nb = 0; ccount = 0; cb = 0",
+        "    EVL = [0]",
+        "    EVL.pop()",
+    ]
+    lines += ["    " + line for line in world.sensor_code(robot.radius, compiled.sensors_read, arrays=True)]
+    lines += [f"    {active} = -1", "    time_ = 0.0", f"    pa = {init_active}"]
+    lines += ["    " + line for line in compiled.init]
+    if compiled.kind == "fsm":
+        lines.append("    active = s")
+    lines += [
+        f"    for b0 in range(0, steps, {block}):",
+        f"        for k in range(b0, min(b0 + {block}, steps)):",
+    ]
+    lines += ["            " + line for line in body]
+    lines += [
+        "        done = k + 1",
+        "        BK_F[nb, 0] = x; BK_F[nb, 1] = y; BK_F[nb, 2] = theta",
+        "        BK_F[nb, 3] = vc; BK_F[nb, 4] = wc",
+        "        BK_I[nb, 0] = done; BK_I[nb, 1] = bumper; BK_I[nb, 2] = bsince",
+        "        BK_I[nb, 3] = nev; BK_I[nb, 4] = bumps; BK_I[nb, 5] = rootfin",
+        f"        BK_I[nb, 6] = changes; BK_I[nb, 7] = {active}",
+        "        nb += 1",
+        "    occ[pa] += done - since",
+        "    events = np.empty(len(EVL), np.int64)",
+        "    for i in range(len(EVL)):",
+        "        events[i] = EVL[i]",
+        "    return (done, x, y, theta, vc, wc, entries, occ, nev, bumps, dist + free * DT,"
+        " changes, ccount, events)",
+    ]
+    return _numba_form("\n".join(lines) + "\n", compiled)
+
+
+def _names(lines: list[str]) -> set[str]:
+    tree = ast.parse("\n".join(_dedent(lines)))
+    return {node.id for node in ast.walk(tree) if isinstance(node, ast.Name)}
+
+
+def _dedent(lines: list[str]) -> list[str]:
+    import textwrap
+
+    return textwrap.dedent("\n".join(lines)).splitlines()
+
+
+class _Numba(ast.NodeTransformer):
+    def __init__(self) -> None:
+        from . import lib
+
+        self.draws = {function_local(n) for n in lib.DRAWS}
+        self.variadic = {function_local(n) for n in lib.VARIADIC}
+        self.known = {function_local(n) for n in lib.FUNCTIONS} | _SCAFFOLD_NAMES
+        self.unknown: set[str] = set()
+
+    def visit_Call(self, node: ast.Call) -> ast.AST:
+        self.generic_visit(node)
+        if not isinstance(node.func, ast.Name):
+            return node
+        name = node.func.id
+        if name.startswith("fn_") and name not in self.known:
+            self.unknown.add(name)
+        if name in self.draws:
+            node.args = [ast.Name("mt", ast.Load()), ast.Name("gs", ast.Load()), *node.args]
+        elif name in self.variadic and len(node.args) > 2:
+            folded: ast.expr = node.args[0]
+            for arg in node.args[1:]:
+                folded = ast.Call(ast.Name(name, ast.Load()), [folded, arg], [])
+            return folded
+        return node
+
+    def visit_BinOp(self, node: ast.BinOp) -> ast.AST:
+        self.generic_visit(node)
+        if isinstance(node.op, ast.Pow):
+            return ast.Call(ast.Name("fn_pow", ast.Load()), [node.left, node.right], [])
+        return node
+
+    def visit_Name(self, node: ast.Name) -> ast.AST:
+        if node.id == "EV":
+            return ast.copy_location(ast.Name("EVL", node.ctx), node)
+        if node.id.startswith("fn_") and node.id not in self.known:
+            self.unknown.add(node.id)
+        return node
+
+
+def _numba_form(source: str, compiled: CompiledBehavior) -> str:
+    tree = ast.parse(source)
+    rewrite = _Numba()
+    tree = ast.fix_missing_locations(rewrite.visit(tree))
+    if rewrite.unknown:
+        names = ", ".join(sorted(n.removeprefix("fn_") for n in rewrite.unknown))
+        raise Unsupported(f"{compiled.name}: no compiled form of {names}")
+    return ast.unparse(tree) + "\n"
+
+
+# -- the on-disk cache -------------------------------------------------------------------------
+def cache_dir() -> Path:
+    """$ROOMBACTL_CACHE_DIR, else $XDG_CACHE_HOME/roombactl/fast, else ~/.cache/..."""
+    given = os.environ.get("ROOMBACTL_CACHE_DIR")
+    if given:
+        return Path(given)
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "roombactl" / "fast"
+
+
+def source_key(source: str) -> str:
+    import numba
+
+    h = hashlib.sha256()
+    for part in (source, LIB_FILE.read_text(encoding="utf-8"), numba.__version__, sys.version):
+        h.update(part.encode())
+        h.update(b"\0")
+    return h.hexdigest()[:24]
+
+
+_loaded: dict[str, object] = {}
+
+
+def is_cached(source: str) -> bool:
+    """Whether this source has been compiled (numba's index sits beside the module)."""
+    key = source_key(source)
+    return key in _loaded or any((cache_dir() / "__pycache__").glob(f"loop_{key}.*.nbi"))
+
+
+def load(source: str):
+    """The compiled ``run`` of a loop source: from memory, the disk cache, or compiled."""
+    key = source_key(source)
+    if key in _loaded:
+        return _loaded[key]
+    folder = cache_dir()
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"loop_{key}.py"
+    if not path.is_file() or path.read_text(encoding="utf-8") != source:
+        fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(source)
+        os.replace(tmp, path)  # atomic: a concurrent run never imports half a file
+    name = f"roombactl_fast_loop_{key}"
+    spec = importlib.util.spec_from_file_location(name, path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    _loaded[key] = module.run
+    return module.run

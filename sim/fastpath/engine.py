@@ -1,0 +1,337 @@
+"""Run a behavior on the compiled loop: the same RunResult (and coverage summary) as
+``sim.runner.simulate`` with a CoverageTracker, bit for bit.
+
+Observers see what they would have seen on CPython, after the loop: sinks get every step,
+block hooks every block (with the block's poses when asked), replayed from the arrays the
+loop filled. They cannot stop a compiled run early (the live view needs ``--engine
+python``). A run that fails (a math error, a nan command) is run again on CPython, which
+reports it located at the state or leaf that was running.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+import time as _time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from roombactl.engine.compile import CompiledBehavior
+from roombactl.engine.ir import RobotParams
+
+from ..coverage import CoverageGrid
+from ..runner import BlockHook, BlockState, RunResult, StepSink
+from ..world import World
+from . import codegen, lib
+
+
+@dataclass
+class _Floor:
+    """A coverage grid's starting state, shared by every run on the same floor."""
+
+    done: np.ndarray  # bool (ny, nx): True where not floor
+    floor_cells: int
+    par: np.ndarray
+
+
+_floors: dict[tuple, _Floor] = {}
+
+
+def _floor(world: World, radius: float, cell: float) -> _Floor:
+    key = (id(world), world.name, radius, cell)
+    if key not in _floors:
+        grid = CoverageGrid.for_world(world, radius, cell)
+        done = np.ascontiguousarray(~grid.floor)
+        # Slack of the "everything near is done" test: far above rounding, far below a cell.
+        par = np.array([cell, radius, radius * radius, 1.0 / cell, 1e-6 * cell])
+        _floors[key] = _Floor(done, grid.floor_cells, par)
+    return _floors[key]
+
+
+def _boundary(seconds: float, dt: float) -> int:
+    return max(1, round(seconds / dt))  # as CoverageTracker._boundary
+
+
+def _key(seconds: float) -> str:
+    return f"{seconds:g}"
+
+
+def _percent(count: int, floor_cells: int) -> float:
+    return round(100.0 * count / floor_cells if floor_cells else 0.0, 4)
+
+
+_EMPTY_F2 = np.zeros((0, 0))
+_EMPTY_I2 = np.zeros((0, 0), dtype=np.int64)
+_EMPTY_B2 = np.zeros((0, 0), dtype=np.bool_)
+_EMPTY_I1 = np.zeros(1, dtype=np.int64)
+_EMPTY_F1 = np.zeros(5)
+
+
+class Loop:
+    """One behavior's compiled loop in one world, for any number of runs."""
+
+    def __init__(
+        self,
+        compiled: CompiledBehavior,
+        world: World,
+        robot: RobotParams,
+        *,
+        trace: bool = False,
+        coverage: bool = False,
+    ) -> None:
+        self.compiled, self.world, self.robot = compiled, world, robot
+        self.trace, self.coverage = trace, coverage
+        self.dt = compiled.behavior.dt
+        self.block = codegen.block_steps(self.dt)
+        self.source = codegen.loop_source(compiled, world, robot, trace=trace, coverage=coverage)
+        self.bind = world.array_bindings(robot.radius, robot.max_linear_speed * self.dt)
+        self._run = None
+
+    @property
+    def run_function(self):
+        if self._run is None:
+            self._run = codegen.load(self.source)
+        return self._run
+
+    def run(
+        self,
+        *,
+        steps: int,
+        seed: int,
+        cell: float | None = None,
+        checkpoints: Sequence[float] = (),
+    ) -> tuple[tuple, dict | None, float]:
+        """(the loop's raw outcome, the coverage summary or None, wall time)."""
+        mt, gs = lib.rng_state(random.Random(seed))
+        b = self.bind
+        nblocks = -(-steps // self.block)
+        bk_f = np.empty((max(nblocks, 1), codegen.BLOCK_FLOATS))
+        bk_i = np.empty((max(nblocks, 1), codegen.BLOCK_INTS), dtype=np.int64)
+        if self.trace:
+            tr_f = np.empty((max(steps, 1), codegen.TRACE_FLOATS))
+            tr_i = np.empty((max(steps, 1), codegen.TRACE_INTS), dtype=np.int64)
+        else:
+            tr_f, tr_i = _EMPTY_F2, _EMPTY_I2
+        if self.coverage:
+            assert cell is not None
+            floor = _floor(self.world, self.robot.radius, cell)
+            done = floor.done.copy()
+            ny, nx = done.shape
+            lo = np.ones(ny, dtype=np.int64)
+            hi = np.zeros(ny, dtype=np.int64)
+            full = np.zeros((ny, nx), dtype=np.bool_)
+            recheck = np.zeros((ny, nx), dtype=np.int64)
+            par = floor.par
+            seconds = []
+            s = 0
+            while _boundary(s, self.dt) <= steps:
+                seconds.append(_boundary(s, self.dt))
+                s += 1
+            marks = {_boundary(c, self.dt) for c in checkpoints} | set(seconds)
+            bounds = np.array(sorted(m for m in marks if m <= steps) + [-1], dtype=np.int64)
+            rec = np.zeros(len(bounds), dtype=np.int64)
+        else:
+            done, full = _EMPTY_B2, _EMPTY_B2
+            lo = hi = bounds = rec = _EMPTY_I1
+            recheck, par = _EMPTY_I2, _EMPTY_F1
+        run = self.run_function
+        started = _time.perf_counter()
+        out = run(
+            steps, mt, gs, b["W_P"], b["W_ALL"], b["W_GS"], b["W_GI"], b["W_SS"], b["W_SI"],
+            done, lo, hi, full, recheck, par, bounds, rec, tr_f, tr_i, bk_f, bk_i,
+        )  # fmt: skip
+        wall = _time.perf_counter() - started
+        self._last = (tr_f, tr_i, bk_f, bk_i, nblocks)
+        summary = None
+        if self.coverage:
+            at = dict(zip(bounds[:-1].tolist(), rec[:-1].tolist(), strict=True))
+            fc = floor.floor_cells
+            cps = sorted(set(checkpoints))
+            summary = {
+                "percent": _percent(int(out[12]), fc),
+                "cell": cell,
+                "floor_cells": fc,
+                "cleaned_cells": int(out[12]),
+                "checkpoints": {
+                    _key(c): (
+                        _percent(at[_boundary(c, self.dt)], fc)
+                        if _boundary(c, self.dt) <= steps
+                        else None
+                    )
+                    for c in cps
+                },
+                "over_time": [_percent(at[m], fc) for m in seconds],
+            }
+        return out, summary, wall
+
+    def result(self, out: tuple, seed: int, wall: float) -> RunResult:
+        compiled = self.compiled
+        done, x, y, theta, vc, wc, entries, occ, nev, bumps, dist, changes = out[:12]
+        if compiled.initial_active < 0 and done > 0:
+            changes -= 1  # the first leaf becoming active is not a change
+        return RunResult(
+            behavior=compiled.name,
+            kind=compiled.kind,
+            file=compiled.behavior.file,
+            world=self.world.name,
+            seed=seed,
+            dt=self.dt,
+            steps=int(done),
+            names=compiled.names,
+            is_leaf=compiled.is_leaf,
+            entries=entries.tolist(),
+            occupancy=occ[: len(compiled.names)].tolist(),
+            transitions=int(nev) if compiled.kind == "fsm" else int(changes),
+            events=int(nev),
+            bumps=int(bumps),
+            distance=float(dist),
+            final_pose=(float(x), float(y), float(theta)),
+            final_command=(float(vc), float(wc)),
+            wall_time=wall,
+            interrupted=False,
+        )
+
+    def replay(self, out: tuple, sink: StepSink | None, hook: BlockHook | None, poses: bool):
+        """Feed the sink every step and the hook every block, as the CPython loop does."""
+        tr_f, tr_i, bk_f, bk_i, nblocks = self._last
+        done = int(out[0])
+        if sink is not None:
+            events = out[13].tolist()
+            fl, il = tr_f[:done].tolist(), tr_i[:done].tolist()
+            last = 0
+            none: list[int] = []
+            for k in range(done):
+                x, y, theta, vc, wc = fl[k]
+                bumper, active, upto = il[k]
+                ev = events[last:upto] if upto > last else none
+                last = upto
+                sink(k, x, y, theta, vc, wc, bool(bumper), active, ev)
+        if hook is not None:
+            state = BlockState()
+            bf, bi = bk_f[:nblocks].tolist(), bk_i[:nblocks].tolist()
+            start = 0
+            for n in range(nblocks):
+                state.x, state.y, state.theta, state.v, state.w = bf[n]
+                d, bumper, bsince, nev, bumps, rootfin, changes, active = bi[n]
+                state.done, state.bumper, state.press_start = d, bool(bumper), bsince
+                state.events, state.bumps, state.root_finished = nev, bumps, rootfin
+                state.changes, state.active = changes, active
+                if poses:
+                    state.px = tr_f[start:d, 0].tolist()
+                    state.py = tr_f[start:d, 1].tolist()
+                start = d
+                hook(state)
+
+
+def simulate(
+    compiled: CompiledBehavior,
+    world: World,
+    robot: RobotParams,
+    *,
+    steps: int,
+    seed: int,
+    sink: StepSink | None = None,
+    hook: BlockHook | None = None,
+    record_poses: bool = False,
+    coverage: float | None = None,
+    checkpoints: Sequence[float] = (),
+) -> RunResult:
+    """``runner.simulate`` on the compiled loop. With ``coverage`` (the cell size), the
+    coverage summary lands in ``result.extras["coverage"]``. Raises Unsupported for what
+    the fast path cannot run, SimulationError (from the CPython re-run) for a failing run."""
+    poses = hook is not None and record_poses
+    loop = Loop(
+        compiled, world, robot, trace=sink is not None or poses, coverage=coverage is not None
+    )
+    try:
+        out, summary, wall = loop.run(
+            steps=steps, seed=seed, cell=coverage, checkpoints=checkpoints
+        )
+    except (ArithmeticError, ValueError):
+        return _on_cpython(compiled, world, robot, steps, seed, sink, hook, record_poses, coverage, checkpoints)  # fmt: skip
+    loop.replay(out, sink, hook, poses)
+    result = loop.result(out, seed, wall)
+    if summary is not None:
+        result.extras["coverage"] = summary
+    return result
+
+
+def _on_cpython(compiled, world, robot, steps, seed, sink, hook, record_poses, cell, checkpoints):
+    """The failing run again on CPython: it raises the located SimulationError (or, should
+    the engines ever disagree, returns CPython's result)."""
+    from ..coverage import CoverageTracker
+    from ..diagnostics import chain_hooks
+    from ..runner import simulate as simulate_cpython
+
+    tracker = None
+    if cell is not None:
+        grid = CoverageGrid.for_world(world, robot.radius, cell)
+        tracker = CoverageTracker(grid, compiled.behavior.dt, checkpoints)
+        hook, record_poses = chain_hooks(tracker, hook), True
+    result = simulate_cpython(
+        compiled, world, robot, steps=steps, seed=seed, sink=sink, hook=hook,
+        record_poses=record_poses,
+    )  # fmt: skip
+    if tracker is not None:
+        tracker.attach(result)
+    return result
+
+
+def run_chunk(
+    prepared,
+    seeds: Sequence[int],
+    *,
+    duration: float | None = None,
+    cell: float | None = None,
+    checkpoints: Sequence[float] = (),
+    diagnostics=False,
+) -> list[RunResult]:
+    """Many seeds of one prepared behavior (sim.api.Prepared) on one compiled loop: what
+    ``sim.api.run(prepared, seed=s, coverage=cell, checkpoints=..., diagnostics=...)``
+    returns for each seed, in order, bit for bit. Compiles (or loads) the loop once."""
+    from roombactl.engine.compile import compile_behavior
+
+    behavior = prepared.behavior
+    compiled = compile_behavior(behavior)
+    steps = prepared.steps(duration)
+    loop = Loop(compiled, prepared.world, behavior.robot, coverage=cell is not None)
+    results = []
+    for seed in seeds:
+        detector = _detector(compiled, behavior, diagnostics)
+        try:
+            out, summary, wall = loop.run(
+                steps=steps, seed=seed, cell=cell, checkpoints=checkpoints
+            )
+        except (ArithmeticError, ValueError):
+            from ..api import run
+
+            results.append(
+                run(prepared, duration=duration, seed=seed, diagnostics=diagnostics,
+                    coverage=cell if cell is not None else False, checkpoints=checkpoints)
+            )  # fmt: skip
+            continue
+        result = loop.result(out, seed, wall)
+        if detector is not None:
+            loop.replay(out, None, detector, False)
+            result.extras["diagnostics"] = detector.finish(result)
+        if summary is not None:
+            result.extras["coverage"] = summary
+        results.append(result)
+    return results
+
+
+def _detector(compiled, behavior, diagnostics):
+    if not diagnostics:
+        return None
+    from ..diagnostics import RunDiagnostics, Thresholds
+
+    thresholds = diagnostics if isinstance(diagnostics, Thresholds) else None
+    return RunDiagnostics(
+        kind=behavior.kind, names=compiled.names, dt=behavior.dt, thresholds=thresholds
+    )
+
+
+def nan_free(x: float) -> bool:
+    return not math.isnan(x)

@@ -1,0 +1,610 @@
+"""What the compiled (numba) loop calls: the expression library, CPython's random draws,
+CPython's ``math.hypot``, the world's collision and wall-sensor queries on arrays, and
+in-loop coverage marking.
+
+Everything here reproduces the CPython engine bit for bit:
+
+- draws run CPython's own MT19937 (``random.Random``), seeded from the run's
+  ``random.Random(seed).getstate()``: ``random()`` is ``genrand_res53``,
+  ``uniform(a, b) = a + (b - a) * random()`` and ``gauss`` is CPython's Box-Muller with its
+  cached second value;
+- ``hypot`` is CPython 3.11's ``vector_norm`` for two coordinates (not libm's hypot);
+- geometry mirrors ``sim.geometry`` line for line, primitives as rows of one float array;
+- every library function raises where CPython's ``math`` raises (domain errors,
+  overflow), so that a run that fails on CPython fails here too: the engine then re-runs
+  it on CPython for the located message.
+
+This module imports numba: import it only through ``sim.fastpath``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+JIT = {"cache": True, "nogil": True}
+
+# -- CPython's Mersenne Twister (Modules/_randommodule.c) ---------------------------------
+MT_N, MT_M = 624, 397
+
+
+@njit(**JIT)
+def _mt_twist(mt):
+    for kk in range(MT_N - MT_M):
+        y = (mt[kk] & 0x80000000) | (mt[kk + 1] & 0x7FFFFFFF)
+        mt[kk] = mt[kk + MT_M] ^ (y >> 1) ^ (0x9908B0DF if y & 1 else 0)
+    for kk in range(MT_N - MT_M, MT_N - 1):
+        y = (mt[kk] & 0x80000000) | (mt[kk + 1] & 0x7FFFFFFF)
+        mt[kk] = mt[kk + (MT_M - MT_N)] ^ (y >> 1) ^ (0x9908B0DF if y & 1 else 0)
+    y = (mt[MT_N - 1] & 0x80000000) | (mt[0] & 0x7FFFFFFF)
+    mt[MT_N - 1] = mt[MT_M - 1] ^ (y >> 1) ^ (0x9908B0DF if y & 1 else 0)
+
+
+@njit(**JIT)
+def _mt_word(mt):
+    """genrand_uint32: ``mt`` holds the 624 words then the position (int64 each)."""
+    i = mt[MT_N]
+    if i >= MT_N:
+        _mt_twist(mt)
+        i = 0
+    y = mt[i]
+    mt[MT_N] = i + 1
+    y ^= y >> 11
+    y ^= (y << 7) & 0x9D2C5680
+    y ^= (y << 15) & 0xEFC60000
+    y ^= y >> 18
+    return y
+
+
+@njit(**JIT)
+def mt_random(mt):
+    """random.Random.random: genrand_res53."""
+    a = _mt_word(mt) >> 5
+    b = _mt_word(mt) >> 6
+    return (a * 67108864.0 + b) * (1.0 / 9007199254740992.0)
+
+
+@njit(**JIT)
+def fn_uniform(mt, gs, a, b):
+    return a + (b - a) * mt_random(mt)
+
+
+@njit(**JIT)
+def fn_normal(mt, gs, mu, sigma):
+    """random.Random.gauss; ``gs`` = [has a cached value, the cached value]."""
+    if gs[0] != 0.0:
+        gs[0] = 0.0
+        z = gs[1]
+    else:
+        x2pi = mt_random(mt) * (2.0 * math.pi)
+        g2rad = math.sqrt(-2.0 * math.log(1.0 - mt_random(mt)))
+        z = math.cos(x2pi) * g2rad
+        gs[0] = 1.0
+        gs[1] = math.sin(x2pi) * g2rad
+    return mu + z * sigma
+
+
+def rng_state(rng) -> tuple[np.ndarray, np.ndarray]:
+    """The arrays the compiled draws use, from a random.Random (which is left as is)."""
+    _, words, gauss_next = rng.getstate()
+    mt = np.array(words, dtype=np.int64)
+    gs = np.array([0.0, 0.0] if gauss_next is None else [1.0, gauss_next])
+    return mt, gs
+
+
+# -- CPython 3.11's math.hypot for two coordinates (Modules/mathmodule.c, vector_norm) ----
+@njit(**JIT)
+def _two_product(a, b):
+    """(fl(a*b), exact error): Veltkamp-Dekker; exact like CPython's dl_mul."""
+    p = a * b
+    c = 134217729.0 * a
+    ah = c - (c - a)
+    al = a - ah
+    c = 134217729.0 * b
+    bh = c - (c - b)
+    bl = b - bh
+    return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
+
+
+@njit(**JIT)
+def fn_hypot(x, y):
+    x = abs(x)
+    y = abs(y)
+    if math.isinf(x) or math.isinf(y):
+        return math.inf
+    if math.isnan(x) or math.isnan(y):
+        return math.nan
+    mx = x if x > y else y
+    if mx == 0.0:
+        return mx
+    max_e = math.frexp(mx)[1]
+    if max_e < -1023:
+        tiny = 2.2250738585072014e-308
+        return tiny * fn_hypot(x / tiny, y / tiny)
+    scale = math.ldexp(1.0, -max_e)
+    csum = 1.0
+    frac1 = 0.0
+    frac2 = 0.0
+    for v in (x, y):
+        v *= scale
+        hi, lo = _two_product(v, v)
+        s = csum + hi
+        frac2 += (csum - s) + hi
+        csum = s
+        frac1 += lo
+    h = math.sqrt(csum - 1.0 + (frac1 + frac2))
+    hi, lo = _two_product(-h, h)
+    s = csum + hi
+    frac2 += (csum - s) + hi
+    csum = s
+    frac1 += lo
+    v = csum - 1.0 + (frac1 + frac2)
+    h += v / (2.0 * h)
+    return h / scale
+
+
+# -- the expression library, raising where CPython's math raises --------------------------
+@njit(**JIT)
+def fn_nan(which):
+    if len(which) >= 0:
+        raise ValueError("the speed command is not a number (nan)")
+    return 0.0
+
+
+@njit(**JIT)
+def fn_min(a, b):
+    return b if b < a else a  # min(): the first smallest
+
+
+@njit(**JIT)
+def fn_max(a, b):
+    return b if b > a else a
+
+
+@njit(**JIT)
+def fn_abs(a):
+    return abs(a)
+
+
+@njit(**JIT)
+def fn_sqrt(a):
+    if a < 0.0:
+        raise ValueError("math domain error")
+    return math.sqrt(a)
+
+
+@njit(**JIT)
+def _finite_arg(a):
+    if math.isinf(a):
+        raise ValueError("math domain error")
+
+
+@njit(**JIT)
+def fn_sin(a):
+    _finite_arg(a)
+    return math.sin(a)
+
+
+@njit(**JIT)
+def fn_cos(a):
+    _finite_arg(a)
+    return math.cos(a)
+
+
+@njit(**JIT)
+def fn_tan(a):
+    _finite_arg(a)
+    return math.tan(a)
+
+
+@njit(**JIT)
+def fn_asin(a):
+    if a < -1.0 or a > 1.0:
+        raise ValueError("math domain error")
+    return math.asin(a)
+
+
+@njit(**JIT)
+def fn_acos(a):
+    if a < -1.0 or a > 1.0:
+        raise ValueError("math domain error")
+    return math.acos(a)
+
+
+@njit(**JIT)
+def fn_atan(a):
+    return math.atan(a)
+
+
+@njit(**JIT)
+def fn_atan2(a, b):
+    return math.atan2(a, b)
+
+
+@njit(**JIT)
+def fn_exp(a):
+    r = math.exp(a)
+    if math.isinf(r) and not math.isinf(a):
+        raise OverflowError("math range error")
+    return r
+
+
+@njit(**JIT)
+def _log(a):
+    if a <= 0.0:
+        raise ValueError("math domain error")
+    return math.log(a)
+
+
+@njit(**JIT)
+def fn_log(a, base=math.e):
+    if base == math.e:
+        return _log(a)
+    num = _log(a)
+    den = _log(base)
+    if den == 0.0:
+        raise ZeroDivisionError("float division by zero")
+    return num / den
+
+
+@njit(**JIT)
+def _integral(a):
+    if math.isnan(a):
+        raise ValueError("cannot convert float NaN to integer")
+    if math.isinf(a):
+        raise OverflowError("cannot convert float infinity to integer")
+
+
+@njit(**JIT)
+def fn_floor(a):
+    _integral(a)
+    return np.floor(a)
+
+
+@njit(**JIT)
+def fn_ceil(a):
+    _integral(a)
+    return np.ceil(a)
+
+
+@njit(**JIT)
+def fn_clamp(value, low, high):
+    return low if value < low else high if value > high else value
+
+
+@njit(**JIT)
+def fn_sign(value):
+    return 1.0 if value > 0 else -1.0 if value < 0 else 0.0
+
+
+@njit(**JIT)
+def fn_wrap_angle(angle):
+    return (angle + math.pi) % math.tau - math.pi
+
+
+@njit(**JIT)
+def fn_lerp(a, b, fraction):
+    return a + (b - a) * fraction
+
+
+@njit(**JIT)
+def fn_pow(a, b):
+    """``a ** b`` as CPython's float power: errors where it raises (or goes complex)."""
+    a = float(a)
+    b = float(b)
+    if a == 0.0 and b < 0.0:
+        raise ZeroDivisionError("0.0 cannot be raised to a negative power")
+    if a < 0.0 and math.isfinite(b) and b != np.floor(b):
+        raise ValueError("negative number to a fractional power")
+    r = a**b
+    if math.isinf(r) and math.isfinite(a) and math.isfinite(b):
+        raise OverflowError("Numerical result out of range")
+    return r
+
+
+# Library name -> compiled function: a behavior using a function missing here runs on
+# CPython only (the engine says so). Variadic ones are folded pairwise by the code
+# generator (min(a, b, c) == min(min(a, b), c), CPython's order of comparisons).
+FUNCTIONS = {
+    "min": fn_min,
+    "max": fn_max,
+    "abs": fn_abs,
+    "sqrt": fn_sqrt,
+    "hypot": fn_hypot,
+    "sin": fn_sin,
+    "cos": fn_cos,
+    "tan": fn_tan,
+    "asin": fn_asin,
+    "acos": fn_acos,
+    "atan": fn_atan,
+    "atan2": fn_atan2,
+    "exp": fn_exp,
+    "log": fn_log,
+    "floor": fn_floor,
+    "ceil": fn_ceil,
+    "clamp": fn_clamp,
+    "sign": fn_sign,
+    "wrap_angle": fn_wrap_angle,
+    "lerp": fn_lerp,
+    "uniform": fn_uniform,
+    "normal": fn_normal,
+}
+VARIADIC = frozenset({"min", "max"})
+DRAWS = frozenset({"uniform", "normal"})
+
+
+# -- world geometry on arrays (mirrors sim.geometry) ---------------------------------------
+EDGE_X, EDGE_Y, SEGMENT, DISC = 0, 1, 2, 3
+COS_FRONT = math.cos(math.radians(20.0))
+MAX_PASSES = 4
+PENETRATION_TOL = 1e-9
+
+
+@njit(**JIT)
+def _side_bits(ux, uy, theta):
+    norm = fn_hypot(ux, uy)
+    if norm == 0.0:
+        return 3
+    hx = math.cos(theta)
+    hy = math.sin(theta)
+    if ux * hx + uy * hy >= COS_FRONT * norm:
+        return 3
+    return 2 if hx * uy - hy * ux > 0 else 1
+
+
+@njit(**JIT)
+def _resolve_once(x, y, theta, r, P, idx, a, b):
+    bits = 0
+    deep = False
+    for n in range(a, b):
+        p = P[idx[n]]
+        kind = int(p[0])
+        if kind == EDGE_X:
+            c, lo, hi, side = p[1], p[2], p[3], p[4]
+            if lo <= y <= hi:
+                if side > 0:
+                    if x - r <= c and x > c:
+                        deep |= c + r - x > PENETRATION_TOL
+                        x = c + r
+                        bits |= _side_bits(-1.0, 0.0, theta)
+                elif x + r >= c and x < c:
+                    deep |= x - (c - r) > PENETRATION_TOL
+                    x = c - r
+                    bits |= _side_bits(1.0, 0.0, theta)
+        elif kind == EDGE_Y:
+            c, lo, hi, side = p[1], p[2], p[3], p[4]
+            if lo <= x <= hi:
+                if side > 0:
+                    if y - r <= c and y > c:
+                        deep |= c + r - y > PENETRATION_TOL
+                        y = c + r
+                        bits |= _side_bits(0.0, -1.0, theta)
+                elif y + r >= c and y < c:
+                    deep |= y - (c - r) > PENETRATION_TOL
+                    y = c - r
+                    bits |= _side_bits(0.0, 1.0, theta)
+        elif kind == SEGMENT:
+            ax, ay, bx, by, nx, ny = p[1], p[2], p[3], p[4], p[5], p[6]
+            s = (x - ax) * nx + (y - ay) * ny
+            if s > r or s < 0.0:
+                continue
+            ex, ey = bx - ax, by - ay
+            u = ((x - ax) * ex + (y - ay) * ey) / (ex * ex + ey * ey)
+            u = 0.0 if u < 0.0 else 1.0 if u > 1.0 else u
+            qx, qy = ax + u * ex, ay + u * ey
+            dx, dy = x - qx, y - qy
+            d = fn_hypot(dx, dy)
+            if d > r:
+                continue
+            if d == 0.0:
+                dx, dy, d = nx, ny, 1.0
+            deep |= r - d > PENETRATION_TOL
+            x, y = qx + dx * (r / d), qy + dy * (r / d)
+            bits |= _side_bits(-dx, -dy, theta)
+        else:
+            cx, cy, rad = p[1], p[2], p[3]
+            reach = r + rad
+            dx, dy = x - cx, y - cy
+            if -reach <= dx <= reach and -reach <= dy <= reach:
+                d = fn_hypot(dx, dy)
+                if d <= reach:
+                    if d == 0.0:
+                        dx, dy, d = 1.0, 0.0, 1.0
+                    deep |= reach - d > PENETRATION_TOL
+                    x, y = cx + dx * (reach / d), cy + dy * (reach / d)
+                    bits |= _side_bits(-dx, -dy, theta)
+    return x, y, bits, deep
+
+
+@njit(**JIT)
+def W_resolve(x, y, theta, px, py, r, P, idx, a, b, max_step):
+    """sim.geometry.resolve over the primitives P[idx[a:b]]."""
+    dx, dy = x - px, y - py
+    length = fn_hypot(dx, dy)
+    n = 1 if length <= max_step else math.ceil(length / max_step)
+    bits = 0
+    if n == 1:
+        cx, cy = x, y
+    else:
+        cx, cy = px, py
+    for _ in range(n):
+        lx, ly = cx, cy
+        if n > 1:
+            cx, cy = cx + dx / n, cy + dy / n
+        wedged = True
+        for _ in range(MAX_PASSES):
+            cx, cy, hit, deep = _resolve_once(cx, cy, theta, r, P, idx, a, b)
+            bits |= hit
+            if not deep:
+                wedged = False
+                break
+        if wedged:
+            if n == 1:
+                return px, py, bits
+            return lx, ly, bits
+    return cx, cy, bits
+
+
+@njit(**JIT)
+def _ray_distance(ox, oy, dx, dy, P, idx, a, b, max_range):
+    best = math.inf
+    for n in range(a, b):
+        p = P[idx[n]]
+        kind = int(p[0])
+        t = math.inf
+        if kind == EDGE_X:
+            if dx != 0.0:
+                t = (p[1] - ox) / dx
+                if not p[2] <= oy + t * dy <= p[3]:
+                    t = math.inf
+        elif kind == EDGE_Y:
+            if dy != 0.0:
+                t = (p[1] - oy) / dy
+                if not p[2] <= ox + t * dx <= p[3]:
+                    t = math.inf
+        elif kind == SEGMENT:
+            ax, ay = p[1], p[2]
+            ex, ey = p[3] - ax, p[4] - ay
+            denom = dx * ey - dy * ex
+            if denom != 0.0:
+                wx, wy = ax - ox, ay - oy
+                u = (wx * dy - wy * dx) / denom
+                if -1e-12 <= u <= 1.0 + 1e-12:
+                    t = (wx * ey - wy * ex) / denom
+        elif p[3] > 0.0:
+            fx, fy = ox - p[1], oy - p[2]
+            bb = fx * dx + fy * dy
+            c = fx * fx + fy * fy - p[3] * p[3]
+            disc = bb * bb - c
+            if disc >= 0.0:
+                root = math.sqrt(disc)
+                t = -bb - root
+                if t < -1e-9:
+                    t = -bb + root if c > 0.0 else 0.0
+                if c <= 0.0:
+                    t = 0.0
+        if -1e-9 <= t < best:
+            best = t
+    if best > max_range:
+        return math.inf
+    return best if best > 0.0 else 0.0
+
+
+@njit(**JIT)
+def W_wall(x, y, theta, radius, P, idx, a, b, max_range):
+    """The wall sensor (World._build_bindings' ``wall``) over P[idx[a:b]]."""
+    dx, dy = math.sin(theta), -math.cos(theta)
+    return _ray_distance(x + radius * dx, y + radius * dy, dx, dy, P, idx, a, b, max_range)
+
+
+# -- in-loop coverage ------------------------------------------------------------------------
+# The exact definition (sim.coverage): floor cell (i, j) is cleaned once
+# ((i + 0.5) * cell - x) ** 2 + ((j + 0.5) * cell - y) ** 2 <= radius * radius for the start
+# pose (x, y) of some step. Per step, each row of the disc is one interval of cells. Every
+# cell of the last interval marked on a row is done, so only the part of the new interval
+# outside it is looked at: a moving robot writes a cell or two per row, one standing still
+# nothing. A pose whose whole neighbourhood is done (``full``) skips even that.
+# CV_PAR: cell, radius, radius * radius, 1 / cell, slack of the neighbourhood test
+
+
+@njit(**JIT)
+def _covers(i, j, x, y, cell, r2):
+    a = (i + 0.5) * cell - x
+    b = (j + 0.5) * cell - y
+    return a * a + b * b <= r2
+
+
+@njit(**JIT)
+def _mark(done, plo, phi, x, y, cell, radius, r2, inv):
+    ny, nx = done.shape
+    new = 0
+    j0 = int(math.floor((y - radius) * inv - 0.5)) - 1
+    j1 = int(math.ceil((y + radius) * inv - 0.5)) + 1
+    if j0 < 0:
+        j0 = 0
+    if j1 > ny - 1:
+        j1 = ny - 1
+    for j in range(j0, j1 + 1):
+        b = (j + 0.5) * cell - y
+        rem = r2 - b * b
+        if rem < 0.0:
+            continue
+        h = math.sqrt(rem)
+        lo = int(math.ceil((x - h) * inv - 0.5))
+        hi = int(math.floor((x + h) * inv - 0.5))
+        # The candidate interval from sqrt, settled with the exact test.
+        while _covers(lo - 1, j, x, y, cell, r2):
+            lo -= 1
+        while lo <= hi and not _covers(lo, j, x, y, cell, r2):
+            lo += 1
+        while _covers(hi + 1, j, x, y, cell, r2):
+            hi += 1
+        while hi >= lo and not _covers(hi, j, x, y, cell, r2):
+            hi -= 1
+        if lo < 0:
+            lo = 0
+        if hi > nx - 1:
+            hi = nx - 1
+        if lo > hi:
+            continue
+        a0 = plo[j]
+        a1 = phi[j]
+        if a1 < a0 or hi < a0 or lo > a1:
+            for i in range(lo, hi + 1):
+                if not done[j, i]:
+                    done[j, i] = True
+                    new += 1
+        else:
+            for i in range(lo, a0):
+                if not done[j, i]:
+                    done[j, i] = True
+                    new += 1
+            for i in range(a1 + 1, hi + 1):
+                if not done[j, i]:
+                    done[j, i] = True
+                    new += 1
+        plo[j] = lo
+        phi[j] = hi
+    return new
+
+
+@njit(**JIT)
+def _all_done_near(done, ci, cj, reach, cell):
+    """Whether every cell whose centre lies within ``reach`` of the centre of cell
+    (ci, cj) is done."""
+    ny, nx = done.shape
+    k = int(math.ceil(reach / cell)) + 1
+    cx = (ci + 0.5) * cell
+    cy = (cj + 0.5) * cell
+    r2 = reach * reach
+    for j in range(max(0, cj - k), min(ny, cj + k + 1)):
+        b = (j + 0.5) * cell - cy
+        for i in range(max(0, ci - k), min(nx, ci + k + 1)):
+            if not done[j, i]:
+                a = (i + 0.5) * cell - cx
+                if a * a + b * b <= r2:
+                    return False
+    return True
+
+
+@njit(**JIT)
+def cov_mark(done, plo, phi, full, recheck, k, x, y, par):
+    """Mark the disc of the pose at the start of step ``k``; the number of new cells."""
+    cell, radius, r2, inv = par[0], par[1], par[2], par[3]
+    ny, nx = done.shape
+    ci = int(math.floor(x * inv))
+    cj = int(math.floor(y * inv))
+    inside = 0 <= ci < nx and 0 <= cj < ny
+    if inside and full[cj, ci]:
+        return 0
+    new = _mark(done, plo, phi, x, y, cell, radius, r2, inv)
+    if new == 0 and inside and k >= recheck[cj, ci]:
+        # Sweeping nothing new here: is everything any pose in this cell could reach done?
+        # (The reach is the radius plus the cell's half diagonal, with slack for rounding.)
+        if _all_done_near(done, ci, cj, radius + cell * 0.7072 + par[4], cell):
+            full[cj, ci] = True
+        else:
+            recheck[cj, ci] = k + 64
+    return new
