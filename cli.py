@@ -118,6 +118,30 @@ def _threshold_option(f):
     )(f)
 
 
+def _engine_option(f):
+    return click.option(
+        "--engine",
+        type=click.Choice(["python", "fast", "auto"]),
+        default="auto",
+        show_default=True,
+        help="python: CPython; fast: compiled with numba (pip install 'roombactl[fast]'), "
+        "same results; auto: fast when numba is installed and the run is long.",
+    )(f)
+
+
+def _engine(engine: str, steps: int, *, live: bool = False) -> str:
+    """The engine a command runs on: python or fast (a usage error if fast cannot be)."""
+    from roombactl.engine.errors import UsageError
+    from roombactl.sim import fastpath
+
+    if live and engine == "fast":
+        raise click.UsageError("--live animates the run as it goes: use --engine python")
+    try:
+        return "python" if live else fastpath.choose(engine, steps)
+    except UsageError as exc:
+        raise click.UsageError(str(exc)) from None
+
+
 def _thresholds(pairs):
     from roombactl.sim.diagnostics import Thresholds
 
@@ -163,11 +187,13 @@ def _checkpoints(text):
 
 
 def _simulate(prepared, **kwargs):
-    from roombactl.engine.errors import SimulationError
+    from roombactl.engine.errors import SimulationError, UsageError
     from roombactl.sim.api import run
 
     try:
         return run(prepared, **kwargs)
+    except UsageError as exc:  # --engine fast for what only CPython runs
+        raise click.UsageError(str(exc)) from None
     except SimulationError as exc:
         click.echo(str(exc), err=True)  # already FILE:LINE:COL: ...
         sys.exit(1)
@@ -242,6 +268,7 @@ def validate(files, as_json, strict, ignored) -> None:
     show_default=True,
     help="With --live: times real time.",
 )
+@_engine_option
 def run(
     file,
     duration,
@@ -256,6 +283,7 @@ def run(
     coverage,
     live,
     speed,
+    engine,
 ) -> None:
     from roombactl.sim.observe.summary import render_summary, summarize
     from roombactl.sim.observe.watch import Watch
@@ -268,14 +296,17 @@ def run(
     prepared = _prepare(file, overrides, world)
     if coverage:
         _check_cell(prepared, cell)
+    engine = _engine(engine, prepared.steps(duration), live=live)
+    fast = engine == "fast"
     watch = Watch(
         prepared,
         steps=prepared.steps(duration),
         cell=cell,
         checkpoints=checkpoints,
-        coverage=coverage,
+        coverage=coverage and not fast,  # the compiled loop marks coverage itself
         live=live,
         speed=speed,
+        progress=not fast,
     )
     sinks, stream = list(watch.sinks), None
     if trace_out:
@@ -295,6 +326,7 @@ def run(
                 diagnostics=_thresholds(thresholds),
                 hook=watch.hook,
                 record_poses=watch.record_poses,
+                **({"engine": "fast", "coverage": cell, "checkpoints": checkpoints} if fast else {}),
             )
     finally:
         if stream:
@@ -337,7 +369,8 @@ def run(
     help="Write to this file instead of standard output.",
 )
 @_threshold_option
-def trace(file, duration, seed, overrides, world, fmt, every, output, thresholds) -> None:
+@_engine_option
+def trace(file, duration, seed, overrides, world, fmt, every, output, thresholds, engine) -> None:
     from roombactl.sim.observe.files import CsvSink, JsonlSink
     from roombactl.sim.observe.table import TableSink
 
@@ -364,6 +397,7 @@ def trace(file, duration, seed, overrides, world, fmt, every, output, thresholds
                 seed=seed,
                 sinks=[sink],
                 diagnostics=_thresholds(thresholds),
+                engine=_engine(engine, prepared.steps(duration)),
             )
             title = f"{result.behavior} · seed {result.seed} · {result.sim_time:g} s"
             found = result.extras.get("diagnostics", [])
@@ -564,8 +598,20 @@ def plot(
     help="Also draw the coverage curves (mean, min-max band) to this .png or .svg.",
 )
 @_coverage_options
+@_engine_option
 def compare(
-    files, seeds, duration, overrides, world, jobs, as_json, as_csv, plot_path, cell, coverage_at
+    files,
+    seeds,
+    duration,
+    overrides,
+    world,
+    jobs,
+    as_json,
+    as_csv,
+    plot_path,
+    cell,
+    coverage_at,
+    engine,
 ) -> None:
     from roombactl.engine.errors import BehaviorFileError, SimulationError, UsageError
     from roombactl.engine.validate import parse_overrides
@@ -599,7 +645,15 @@ def compare(
         _fail_files(problems)
     for p in prepared:
         _check_cell(p, cell)
-    settings = cmp.Settings(duration, tuple(sorted(parsed.items())), world, cell, checkpoints)
+    total_steps = sum(p.steps(duration) for p in prepared) * len(seed_list)
+    engine = _engine(engine, total_steps)
+    from roombactl.sim import fastpath
+
+    if fastpath.hint(total_steps):
+        click.echo(fastpath.hint(total_steps), err=True)
+    settings = cmp.Settings(
+        duration, tuple(sorted(parsed.items())), world, cell, checkpoints, engine=engine
+    )
     bar = _CompareProgress(len(files) * len(seed_list))
     try:
         results = cmp.run_all(files, seed_list, settings, jobs=jobs, progress=bar)

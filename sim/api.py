@@ -111,12 +111,15 @@ def run(
     diagnostics: bool | Thresholds = False,
     coverage: bool | float = False,
     checkpoints: Sequence[float] = (),
+    engine: str = "python",
 ) -> RunResult:
     """Run a behavior file in the simulator; ``sinks`` receive every step if given.
     With ``diagnostics`` (True or a Thresholds), run faults (stuck, chattering, restart
     loop, never entered) land in ``result.extras["diagnostics"]``. With ``coverage``
     (True: 1 cm cells, or the cell size in metres), floor coverage, also at
-    ``checkpoints`` (seconds), lands in ``result.extras["coverage"]``."""
+    ``checkpoints`` (seconds), lands in ``result.extras["coverage"]``. ``engine``:
+    ``python``, ``fast`` (compiled with numba: same results; hooks and sinks see the run
+    after it, and cannot stop it) or ``auto`` (fast for long runs when numba is there)."""
     prepared = (
         path if isinstance(path, Prepared) else prepare(path, overrides=overrides, world=world)
     )
@@ -124,6 +127,20 @@ def run(
     compiled: CompiledBehavior = compile_behavior(behavior, events=bool(sinks))
     seed = behavior.seed if seed is None else seed
     steps = prepared.steps(duration)
+    fast = None
+    if engine != "python":
+        from . import fastpath
+
+        if fastpath.choose(engine, steps) == "fast":
+            from .fastpath import engine as fast
+
+            reason = fast.unsupported(compiled, prepared.world, behavior.robot)
+            if reason and engine == "fast":
+                from roombactl.engine.errors import UsageError
+
+                raise UsageError(f"--engine fast: {reason} (use --engine python)")
+            if reason:
+                fast = None
     info = TraceInfo(
         behavior.name,
         behavior.kind,
@@ -149,29 +166,47 @@ def run(
         )
         hook = chain_hooks(hook, detector)
     tracker = None
+    cell = None
     if coverage:
         from .coverage import DEFAULT_CELL, tracker_for
         from .diagnostics import chain_hooks
 
         cell = DEFAULT_CELL if coverage is True else float(coverage)
-        tracker = tracker_for(prepared, cell=cell, checkpoints=checkpoints)
-        hook, record_poses = chain_hooks(tracker, hook), True
-    result = simulate(
-        compiled,
-        prepared.world,
-        behavior.robot,
-        steps=steps,
-        seed=seed,
-        sink=fan_out(list(sinks)) if sinks else None,
-        hook=hook,
-        record_poses=record_poses,
-    )
+        if fast is None:  # the compiled loop marks coverage itself
+            tracker = tracker_for(prepared, cell=cell, checkpoints=checkpoints)
+            hook, record_poses = chain_hooks(tracker, hook), True
+    if fast is not None:
+        result = fast.simulate(
+            compiled,
+            prepared.world,
+            behavior.robot,
+            steps=steps,
+            seed=seed,
+            sink=fan_out(list(sinks)) if sinks else None,
+            hook=hook,
+            record_poses=record_poses,
+            coverage=cell,
+            checkpoints=checkpoints,
+        )
+    else:
+        result = simulate(
+            compiled,
+            prepared.world,
+            behavior.robot,
+            steps=steps,
+            seed=seed,
+            sink=fan_out(list(sinks)) if sinks else None,
+            hook=hook,
+            record_poses=record_poses,
+        )
     for sink in sinks:
         sink.finish()
     if detector is not None:
         result.extras["diagnostics"] = detector.finish(result)
     if tracker is not None:
         tracker.attach(result)
+    elif "coverage" in result.extras:  # the compiled loop's: same place as a tracker's
+        result.extras["coverage"] = result.extras.pop("coverage")
     return result
 
 

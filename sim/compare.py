@@ -12,7 +12,7 @@ import math
 import os
 import signal
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from .coverage_options import DEFAULT_CELL
 
@@ -49,6 +49,7 @@ class Settings:
     world: str | None = None
     cell: float = DEFAULT_CELL
     checkpoints: tuple[float, ...] = (60.0, 300.0, 600.0)
+    engine: str = "python"  # python | fast | auto (sim.fastpath)
 
 
 def default_checkpoints(duration: float, given: Sequence[float] = ()) -> tuple[float, ...]:
@@ -73,7 +74,6 @@ def _prepare(path: str, settings: Settings):
 def run_one(path: str, seed: int, settings: Settings) -> dict:
     """One run, reduced to the figures a comparison needs (plain data)."""
     from .api import run
-    from .observe.palette import short_name
 
     result = run(
         _prepare(path, settings),
@@ -83,6 +83,36 @@ def run_one(path: str, seed: int, settings: Settings) -> dict:
         coverage=settings.cell,
         checkpoints=settings.checkpoints,
     )
+    return reduce_run(path, seed, result)
+
+
+def run_seeds(path: str, seeds: Sequence[int], settings: Settings) -> list[dict]:
+    """Several seeds of one file, reduced like run_one. On the fast engine the behavior is
+    compiled (or loaded from the cache) once for the whole chunk."""
+    from . import fastpath
+
+    prepared = _prepare(path, settings)
+    total = prepared.steps(settings.duration) * len(seeds)
+    if fastpath.choose(settings.engine, total) == "fast":
+        from .fastpath import engine as fast
+
+        if not fast.unsupported_prepared(prepared):
+            results = fast.run_chunk(
+                prepared,
+                seeds,
+                duration=settings.duration,
+                cell=settings.cell,
+                checkpoints=settings.checkpoints,
+                diagnostics=True,
+            )
+            return [reduce_run(path, s, r) for s, r in zip(seeds, results, strict=True)]
+    return [run_one(path, s, settings) for s in seeds]
+
+
+def reduce_run(path: str, seed: int, result) -> dict:
+    """A RunResult reduced to the figures a comparison needs (plain data)."""
+    from .observe.palette import short_name
+
     coverage = result.extras["coverage"]
     total = max(result.steps, 1)
     shares = {
@@ -110,6 +140,26 @@ def _run_task(task: tuple[str, int, Settings]) -> dict:
     return run_one(*task)
 
 
+def _run_chunk_task(task: tuple[str, list[int], Settings]) -> list[dict]:
+    return run_seeds(*task)
+
+
+def _fast_chunks(
+    files: Sequence[str], seeds: Sequence[int], settings: Settings, jobs: int
+) -> list[tuple[str, list[int], Settings]] | None:
+    """Chunks of seeds per file when the comparison runs on the fast engine, else None.
+    A few chunks per process: each compiles (or loads) the behavior once."""
+    from . import fastpath
+
+    steps = round(settings.duration * 60) * len(files) * len(seeds)  # dt-free estimate
+    if settings.engine == "python" or fastpath.choose(settings.engine, steps) != "fast":
+        return None
+    size = max(1, -(-len(seeds) // (jobs * 4)))
+    return [
+        (f, list(seeds[i : i + size]), settings) for f in files for i in range(0, len(seeds), size)
+    ]
+
+
 def _ignore_sigint() -> None:
     # Ctrl-C is the parent's to handle: a worker that caught it would return a run cut
     # short as if it were complete.
@@ -126,8 +176,11 @@ def run_all(
 ) -> list[dict]:
     """Every file on every seed; results in (file, seed) order whatever ``jobs`` is.
     ``progress(done, total)`` is called as runs complete."""
-    tasks = [(f, s, settings) for f in files for s in seeds]
     jobs = max(1, jobs or os.cpu_count() or 1)
+    chunks = _fast_chunks(files, seeds, settings, jobs)
+    if chunks is not None:
+        return _run_chunks(chunks, jobs, progress)
+    tasks = [(f, s, settings) for f in files for s in seeds]
     results: list[dict | None] = [None] * len(tasks)
     if jobs == 1 or len(tasks) == 1:
         for i, task in enumerate(tasks):
@@ -154,6 +207,45 @@ def run_all(
         raise
     pool.shutdown()
     return results  # type: ignore[return-value]
+
+
+def _run_chunks(chunks, jobs: int, progress) -> list[dict]:
+    """Chunks in processes; results in (file, seed) order, as run_all promises."""
+    total = sum(len(c[1]) for c in chunks)
+    for path in dict.fromkeys(c[0] for c in chunks):
+        # Compile (or load) each loop here, once: forked workers inherit it.
+        run_seeds(path, [0], replace(chunks[0][2], duration=1e-9, engine="fast"))
+    out: list[list[dict] | None] = [None] * len(chunks)
+    if jobs == 1 or len(chunks) == 1:
+        done = 0
+        for i, chunk in enumerate(chunks):
+            out[i] = _run_chunk_task(chunk)
+            done += len(chunk[1])
+            if progress:
+                progress(done, total)
+    else:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        methods = multiprocessing.get_all_start_methods()
+        context = multiprocessing.get_context("fork" if "fork" in methods else None)
+        pool = ProcessPoolExecutor(
+            max_workers=min(jobs, len(chunks)), mp_context=context, initializer=_ignore_sigint
+        )
+        try:
+            futures = {pool.submit(_run_chunk_task, c): i for i, c in enumerate(chunks)}
+            done = 0
+            for future in as_completed(futures):
+                i = futures[future]
+                out[i] = future.result()
+                done += len(chunks[i][1])
+                if progress:
+                    progress(done, total)
+        except BaseException:
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+        pool.shutdown()
+    return [r for part in out for r in part]  # type: ignore[union-attr]
 
 
 @dataclass

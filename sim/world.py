@@ -223,13 +223,26 @@ class World:
             "W_SENSE": sense.cells,
         }
 
-    def array_bindings(self, radius: float, step: float | None = None) -> dict[str, object]:
+    def array_bindings(
+        self, radius: float, step: float | None, sensors: frozenset[str]
+    ) -> dict[str, object]:
         """What ``contact_code(arrays=True)`` and ``sensor_code(arrays=True)`` read: the
         primitives as rows of one float array ``W_P`` (kind, then the tuple's fields) and
         each grid in compressed form (cell c lists ``W_GI[W_GS[c]:W_GS[c + 1]]``, rows of
-        ``W_P`` in the tuple grid's order). Cached per radius and step."""
+        ``W_P`` in the tuple grid's order). Cached per radius and step; the grids are only
+        built when the code reads them (else they are empty)."""
         import numpy as np
 
+        if not self._generic(sensors):
+            empty = np.zeros(1, dtype=np.int64)
+            return {
+                "W_P": np.zeros((1, 7)),
+                **dict.fromkeys(("W_ALL", "W_GS", "W_GI", "W_SS", "W_SI"), empty),
+                "W_NP": 0,
+                "W_R": radius,
+                "W_STEP": radius / 2,
+                "W_RANGE": WALL_SENSOR_RANGE,
+            }
         key = ("arrays", radius, step)
         if key not in self._cache:
             prims = self.primitives()

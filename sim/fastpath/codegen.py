@@ -49,43 +49,40 @@ def block_steps(dt: float) -> int:
     return max(1, round(BLOCK_SECONDS / dt))
 
 
-def loop_source(
-    compiled: CompiledBehavior,
-    world: World,
-    robot: RobotParams,
-    *,
-    trace: bool,
-    coverage: bool,
-) -> str:
-    """The module source of the compiled ``run``; raises Unsupported."""
+def loop_source(compiled: CompiledBehavior, world: World, robot: RobotParams) -> str:
+    """The module source of the compiled ``run``; raises Unsupported. One loop serves
+    every run of the behavior in the world: tracing and coverage are switched per run
+    (``TRACE``, ``COVER``), so they never cost a compile of their own. ``compiled`` must
+    have events on (``EV``), which traces need."""
     n = len(compiled.names)
     dt = compiled.behavior.dt
     active = compiled.active_local
-    observe: list[str] = []
-    if trace:
-        observe = [
-            "TR_F[k, 0] = x",
-            "TR_F[k, 1] = y",
-            "TR_F[k, 2] = theta",
-            "TR_F[k, 3] = vc",
-            "TR_F[k, 4] = wc",
-            "TR_I[k, 0] = bumper",
-            f"TR_I[k, 1] = {active}",
-            "TR_I[k, 2] = len(EVL)" if "EV" in _names(compiled.tick) else "TR_I[k, 2] = 0",
-        ]
+    observe = [
+        "if TRACE:",
+        "    TR_F[k, 0] = x",
+        "    TR_F[k, 1] = y",
+        "    TR_F[k, 2] = theta",
+        "    TR_F[k, 3] = vc",
+        "    TR_F[k, 4] = wc",
+        "    TR_I[k, 0] = bumper",
+        f"    TR_I[k, 1] = {active}",
+        "    TR_I[k, 2] = len(EVL)",
+    ]
     body = step_body(compiled, world, robot, observe=observe, arrays=True)
-    if coverage:
-        body = [
-            "ccount += cov_mark(CV_D, CV_LO, CV_HI, CV_FULL, CV_RE, k, x, y, CV_PAR)",
-            "if CV_B[cb] == k + 1:",
-            "    CV_REC[cb] = ccount",
-            "    cb += 1",
-            *body,
-        ]
+    body = [
+        "if COVER:",
+        "    ccount += cov_mark(CV_D, CV_LO, CV_HI, CV_FULL, CV_TILES, k, x, y, CV_PAR)",
+        "    if CV_B[cb] == k + 1:",
+        "        CV_REC[cb] = ccount",
+        "        cb += 1",
+        *body,
+    ]
     block = block_steps(dt)
     x0, y0, th0 = resolve_start(robot, world)
     init_active = compiled.initial_active if compiled.initial_active >= 0 else n
-    bind = world.array_bindings(robot.radius, robot.max_linear_speed * dt)
+    bind = world.array_bindings(
+        robot.radius, robot.max_linear_speed * dt, compiled.sensors_read
+    )
     lines = [
         f"# roombactl compiled loop: {compiled.name!r} in world {world.name!r}",
         "import math",
@@ -97,8 +94,8 @@ def loop_source(
         *(f"{name} = {bind[name]!r}" for name in ("W_NP", "W_R", "W_STEP", "W_RANGE")),
         "",
         "@njit(cache=True, nogil=True)",
-        "def run(steps, mt, gs, W_P, W_ALL, W_GS, W_GI, W_SS, W_SI, CV_D, CV_LO, CV_HI,"
-        " CV_FULL, CV_RE, CV_PAR, CV_B, CV_REC, TR_F, TR_I, BK_F, BK_I):",
+        "def run(steps, TRACE, COVER, mt, gs, W_P, W_ALL, W_GS, W_GI, W_SS, W_SI, CV_D, CV_LO, CV_HI,"
+        " CV_FULL, CV_TILES, CV_PAR, CV_B, CV_REC, TR_F, TR_I, BK_F, BK_I):",
         f"    x = {float(x0)!r}; y = {float(y0)!r}; theta = {float(th0)!r}",
         "    bumper = False; bumper_left = False; bumper_right = False",
         "    wall_distance = fn_inf",
@@ -135,17 +132,6 @@ def loop_source(
         " changes, ccount, events)",
     ]
     return _numba_form("\n".join(lines) + "\n", compiled)
-
-
-def _names(lines: list[str]) -> set[str]:
-    tree = ast.parse("\n".join(_dedent(lines)))
-    return {node.id for node in ast.walk(tree) if isinstance(node, ast.Name)}
-
-
-def _dedent(lines: list[str]) -> list[str]:
-    import textwrap
-
-    return textwrap.dedent("\n".join(lines)).splitlines()
 
 
 class _Numba(ast.NodeTransformer):

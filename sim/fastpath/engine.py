@@ -10,7 +10,6 @@ reports it located at the state or leaf that was running.
 
 from __future__ import annotations
 
-import math
 import random
 import time as _time
 from collections.abc import Sequence
@@ -27,26 +26,52 @@ from ..world import World
 from . import codegen, lib
 
 
+_sources: dict[tuple, tuple] = {}
+
+
+def _source(compiled: CompiledBehavior, world: World, robot: RobotParams) -> str:
+    """The loop's source, generated once per behavior, world and robot in a process."""
+    key = (compiled.behavior.file, compiled.name, id(compiled.behavior), id(world), id(robot))
+    if key not in _sources:
+        if "EV" not in "\n".join(compiled.tick) and compiled.event_labels:
+            from roombactl.engine.compile import compile_behavior
+
+            compiled = compile_behavior(compiled.behavior, events=True)
+        # The objects stay referenced, so that their ids cannot be reused by others.
+        source = codegen.loop_source(compiled, world, robot)
+        _sources[key] = (compiled.behavior, world, robot, source)
+    return _sources[key][3]
+
+
 @dataclass
 class _Floor:
     """A coverage grid's starting state, shared by every run on the same floor."""
 
     done: np.ndarray  # bool (ny, nx): True where not floor
+    tiles: np.ndarray  # int64: floor cells of each TILE x TILE tile
     floor_cells: int
     par: np.ndarray
+    world: object  # referenced, so that its id (the cache key) cannot be reused
 
 
 _floors: dict[tuple, _Floor] = {}
 
 
 def _floor(world: World, radius: float, cell: float) -> _Floor:
-    key = (id(world), world.name, radius, cell)
+    key = (id(world), radius, cell)
     if key not in _floors:
         grid = CoverageGrid.for_world(world, radius, cell)
         done = np.ascontiguousarray(~grid.floor)
         # Slack of the "everything near is done" test: far above rounding, far below a cell.
         par = np.array([cell, radius, radius * radius, 1.0 / cell, 1e-6 * cell])
-        _floors[key] = _Floor(done, grid.floor_cells, par)
+        t = lib.TILE
+        ny, nx = done.shape
+        padded = np.zeros((-(-ny // t) * t, -(-nx // t) * t), dtype=np.int64)
+        padded[:ny, :nx] = ~done
+        tiles = padded.reshape(padded.shape[0] // t, t, -1, t).sum(axis=(1, 3))
+        _floors[key] = _Floor(
+            done, np.ascontiguousarray(tiles), grid.floor_cells, par, world
+        )
     return _floors[key]
 
 
@@ -85,9 +110,12 @@ class Loop:
         self.trace, self.coverage = trace, coverage
         self.dt = compiled.behavior.dt
         self.block = codegen.block_steps(self.dt)
-        self.source = codegen.loop_source(compiled, world, robot, trace=trace, coverage=coverage)
-        self.bind = world.array_bindings(robot.radius, robot.max_linear_speed * self.dt)
+        self.source = _source(compiled, world, robot)
+        self.bind = world.array_bindings(
+            robot.radius, robot.max_linear_speed * self.dt, compiled.sensors_read
+        )
         self._run = None
+        self._warm = False
 
     @property
     def run_function(self):
@@ -122,7 +150,7 @@ class Loop:
             lo = np.ones(ny, dtype=np.int64)
             hi = np.zeros(ny, dtype=np.int64)
             full = np.zeros((ny, nx), dtype=np.bool_)
-            recheck = np.zeros((ny, nx), dtype=np.int64)
+            tiles = floor.tiles.copy()
             par = floor.par
             seconds = []
             s = 0
@@ -135,13 +163,19 @@ class Loop:
         else:
             done, full = _EMPTY_B2, _EMPTY_B2
             lo = hi = bounds = rec = _EMPTY_I1
-            recheck, par = _EMPTY_I2, _EMPTY_F1
+            tiles, par = _EMPTY_I2, _EMPTY_F1
         run = self.run_function
-        started = _time.perf_counter()
-        out = run(
-            steps, mt, gs, b["W_P"], b["W_ALL"], b["W_GS"], b["W_GI"], b["W_SS"], b["W_SI"],
-            done, lo, hi, full, recheck, par, bounds, rec, tr_f, tr_i, bk_f, bk_i,
+        args = (
+            b["W_P"], b["W_ALL"], b["W_GS"], b["W_GI"], b["W_SS"], b["W_SI"],
+            done, lo, hi, full, tiles, par, bounds, rec, tr_f, tr_i, bk_f, bk_i,
         )  # fmt: skip
+        if not self._warm:
+            # Compile (or load) outside the timed run: zero steps on copies of the state.
+            copies = (a.copy() if hasattr(a, "copy") else a for a in args)
+            run(0, self.trace, self.coverage, mt.copy(), gs.copy(), *copies)
+            self._warm = True
+        started = _time.perf_counter()
+        out = run(steps, self.trace, self.coverage, mt, gs, *args)
         wall = _time.perf_counter() - started
         self._last = (tr_f, tr_i, bk_f, bk_i, nblocks)
         summary = None
@@ -294,7 +328,7 @@ def run_chunk(
     from roombactl.engine.compile import compile_behavior
 
     behavior = prepared.behavior
-    compiled = compile_behavior(behavior)
+    compiled = compile_behavior(behavior, events=True)
     steps = prepared.steps(duration)
     loop = Loop(compiled, prepared.world, behavior.robot, coverage=cell is not None)
     results = []
@@ -333,5 +367,19 @@ def _detector(compiled, behavior, diagnostics):
     )
 
 
-def nan_free(x: float) -> bool:
-    return not math.isnan(x)
+def unsupported_prepared(prepared) -> str | None:
+    from roombactl.engine.compile import compile_behavior
+
+    behavior = prepared.behavior
+    return unsupported(compile_behavior(behavior), prepared.world, behavior.robot)
+
+
+def unsupported(compiled: CompiledBehavior, world: World, robot: RobotParams) -> str | None:
+    """Why this behavior cannot run compiled (a library function with no compiled form),
+    or None when it can."""
+    from . import COMPILED_FUNCTIONS
+
+    missing = sorted(set(compiled.functions) - COMPILED_FUNCTIONS)
+    if missing:
+        return f"{compiled.name}: no compiled form of {', '.join(missing)}"
+    return None

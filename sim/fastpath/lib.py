@@ -516,8 +516,20 @@ def _covers(i, j, x, y, cell, r2):
     return a * a + b * b <= r2
 
 
+TILE = 8  # cells per side of the tiles that count cells still to clean
+
+
 @njit(**JIT)
-def _mark(done, plo, phi, x, y, cell, radius, r2, inv):
+def _take(done, tiles, j, i):
+    if done[j, i]:
+        return 0
+    done[j, i] = True
+    tiles[j // TILE, i // TILE] -= 1
+    return 1
+
+
+@njit(**JIT)
+def _mark(done, tiles, plo, phi, x, y, cell, radius, r2, inv):
     ny, nx = done.shape
     new = 0
     j0 = int(math.floor((y - radius) * inv - 0.5)) - 1
@@ -553,58 +565,55 @@ def _mark(done, plo, phi, x, y, cell, radius, r2, inv):
         a1 = phi[j]
         if a1 < a0 or hi < a0 or lo > a1:
             for i in range(lo, hi + 1):
-                if not done[j, i]:
-                    done[j, i] = True
-                    new += 1
+                new += _take(done, tiles, j, i)
         else:
             for i in range(lo, a0):
-                if not done[j, i]:
-                    done[j, i] = True
-                    new += 1
+                new += _take(done, tiles, j, i)
             for i in range(a1 + 1, hi + 1):
-                if not done[j, i]:
-                    done[j, i] = True
-                    new += 1
+                new += _take(done, tiles, j, i)
         plo[j] = lo
         phi[j] = hi
     return new
 
 
 @njit(**JIT)
-def _all_done_near(done, ci, cj, reach, cell):
-    """Whether every cell whose centre lies within ``reach`` of the centre of cell
-    (ci, cj) is done."""
-    ny, nx = done.shape
-    k = int(math.ceil(reach / cell)) + 1
-    cx = (ci + 0.5) * cell
-    cy = (cj + 0.5) * cell
+def _tiles_done_near(tiles, x, y, reach, cell):
+    """Whether every tile that holds a cell centre within ``reach`` of (x, y) is done."""
+    nty, ntx = tiles.shape
+    span = TILE * cell
+    tj0 = max(0, int(math.floor((y - reach) / span)))
+    tj1 = min(nty - 1, int(math.floor((y + reach) / span)))
+    ti0 = max(0, int(math.floor((x - reach) / span)))
+    ti1 = min(ntx - 1, int(math.floor((x + reach) / span)))
     r2 = reach * reach
-    for j in range(max(0, cj - k), min(ny, cj + k + 1)):
-        b = (j + 0.5) * cell - cy
-        for i in range(max(0, ci - k), min(nx, ci + k + 1)):
-            if not done[j, i]:
-                a = (i + 0.5) * cell - cx
-                if a * a + b * b <= r2:
+    for tj in range(tj0, tj1 + 1):
+        ylo = tj * span
+        dy = ylo - y if y < ylo else (y - ylo - span if y > ylo + span else 0.0)
+        for ti in range(ti0, ti1 + 1):
+            if tiles[tj, ti] > 0:
+                xlo = ti * span
+                dx = xlo - x if x < xlo else (x - xlo - span if x > xlo + span else 0.0)
+                if dx * dx + dy * dy <= r2:
                     return False
     return True
 
 
 @njit(**JIT)
-def cov_mark(done, plo, phi, full, recheck, k, x, y, par):
+def cov_mark(done, plo, phi, full, tiles, k, x, y, par):
     """Mark the disc of the pose at the start of step ``k``; the number of new cells."""
     cell, radius, r2, inv = par[0], par[1], par[2], par[3]
     ny, nx = done.shape
     ci = int(math.floor(x * inv))
     cj = int(math.floor(y * inv))
     inside = 0 <= ci < nx and 0 <= cj < ny
-    if inside and full[cj, ci]:
-        return 0
-    new = _mark(done, plo, phi, x, y, cell, radius, r2, inv)
-    if new == 0 and inside and k >= recheck[cj, ci]:
-        # Sweeping nothing new here: is everything any pose in this cell could reach done?
-        # (The reach is the radius plus the cell's half diagonal, with slack for rounding.)
-        if _all_done_near(done, ci, cj, radius + cell * 0.7072 + par[4], cell):
+    if inside:
+        if full[cj, ci]:
+            return 0
+        # Everything any pose in this cell could reach is done (tiles are conservative:
+        # whole tiles, the radius plus the cell's half diagonal, slack for rounding)?
+        cx = (ci + 0.5) * cell
+        cy = (cj + 0.5) * cell
+        if _tiles_done_near(tiles, cx, cy, radius + cell * 0.7072 + par[4], cell):
             full[cj, ci] = True
-        else:
-            recheck[cj, ci] = k + 64
-    return new
+            return 0
+    return _mark(done, tiles, plo, phi, x, y, cell, radius, r2, inv)

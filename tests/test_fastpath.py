@@ -1,0 +1,304 @@
+"""The compiled fast path gives the CPython engine's results exactly.
+
+Pinned for every shipped behavior in every shipped world, on several seeds: step by step
+(every traced step and event) on short runs, and the whole summary (final pose, counts,
+distance, coverage at checkpoints and per second, run diagnostics) on 600 s runs. The
+pieces are pinned too: draws against random.Random, hypot against math.hypot, geometry
+against sim.geometry, coverage marking against brute force.
+
+Skipped when numba is not installed. Compiled loops are cached on disk (the user's cache
+directory, as the CLI uses it), so only a first session pays for compiling them.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import random
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+numba = pytest.importorskip("numba")
+
+from click.testing import CliRunner  # noqa: E402
+from roombactl.cli import main  # noqa: E402
+from roombactl.engine.errors import SimulationError, UsageError  # noqa: E402
+from roombactl.sim import fastpath  # noqa: E402
+from roombactl.sim import geometry as geo  # noqa: E402
+from roombactl.sim.api import prepare, run  # noqa: E402
+from roombactl.sim.coverage import CoverageGrid  # noqa: E402
+from roombactl.sim.fastpath import lib  # noqa: E402
+from roombactl.sim.observe.records import Sink  # noqa: E402
+from roombactl.sim.world import shipped_worlds  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+BEHAVIORS = sorted(str(p.relative_to(ROOT)) for p in (ROOT / "behaviors").glob("*.yaml"))
+WORLDS = shipped_worlds()
+CASES = [(b, w) for b in BEHAVIORS for w in WORLDS]
+
+
+class Steps(Sink):
+    """Every step exactly as the loop emits it, events included."""
+
+    def __init__(self) -> None:
+        self.rows: list[tuple] = []
+
+    def step(self, k, x, y, theta, v, w, bumper, active, events) -> None:
+        self.rows.append((k, x, y, theta, v, w, bumper, active, tuple(events)))
+
+
+def _both(path, world, **kw):
+    prepared = prepare(path, world=world)
+    out = []
+    for engine in ("python", "fast"):
+        sink = Steps()
+        result = run(prepared, sinks=[sink], engine=engine, **kw)
+        out.append((result, sink.rows))
+    return out
+
+
+def _same_result(a, b) -> None:
+    fields = (
+        "steps names entries occupancy transitions events bumps distance final_pose "
+        "final_command interrupted extras"
+    ).split()
+    for name in fields:
+        assert getattr(a, name) == getattr(b, name), name
+
+
+# -- whole runs --------------------------------------------------------------------------
+@pytest.mark.parametrize(("path", "world"), CASES)
+def test_short_runs_are_identical_step_by_step(path, world):
+    for seed in (0, 1, 2):
+        (a, rows_a), (b, rows_b) = _both(path, world, seed=seed, duration=20, diagnostics=True)
+        assert rows_a == rows_b and len(rows_a) == 1200
+        assert all(type(r[6]) is bool for r in rows_b)  # the bumper stays a bool
+        _same_result(a, b)
+
+
+@pytest.mark.parametrize(("path", "world"), CASES)
+def test_600_s_runs_end_identical_with_coverage_and_diagnostics(path, world):
+    prepared = prepare(path, world=world)
+    for seed in (0, 7):
+        kw = dict(
+            seed=seed, duration=600, diagnostics=True, coverage=True, checkpoints=(60, 300, 600)
+        )
+        a = run(prepared, engine="python", **kw)
+        b = run(prepared, engine="fast", **kw)
+        _same_result(a, b)
+        assert list(b.extras) == list(a.extras)  # same order in --json
+        assert len(b.extras["coverage"]["over_time"]) == 601
+
+
+def test_run_chunk_equals_one_run_per_seed():
+    from roombactl.sim.fastpath.engine import run_chunk
+
+    prepared = prepare("behaviors/roomba-bt.yaml", world="furnished-lab")
+    seeds = [3, 0, 11]
+    chunk = run_chunk(prepared, seeds, duration=90, cell=0.02, checkpoints=(30, 90), diagnostics=True)
+    for seed, got in zip(seeds, chunk, strict=True):
+        want = run(prepared, seed=seed, duration=90, coverage=0.02, checkpoints=(30, 90), diagnostics=True)
+        _same_result(want, got)
+
+
+def test_every_library_function_and_operator_compiles_identically(write):
+    path = write(
+        """
+        kind: fsm
+        name: lib
+        initial: A
+        states:
+          A:
+            on_enter:
+              a: uniform(-1, 1) + normal(0, 0.3) + normal(1, 2)
+              b: min(a, 0.2, -0.1 * t) + max(a, t, 0.5) + abs(a) + sqrt(abs(a) + 1)
+              c: hypot(a, b) + sin(a) * cos(b) + tan(0.3) + asin(0.2) + acos(-0.3) + atan(a)
+              d: atan2(a, b) + exp(a / 4) + log(2 + abs(a)) + log(3 + abs(b), 2) + floor(b) + ceil(a)
+              g: clamp(a * 3, -1, 1) + sign(b) + wrap_angle(a * 9) + lerp(a, b, 0.25)
+              f: (1.5 + abs(a)) ** 1.7 + b % 0.7 + b // 0.3 + 2 ** -a
+            drive:
+              linear: clamp(g / 4 + 0.2, -0.5, 0.5)
+              angular: clamp(f - d, -2, 2) * sign(c + 9)
+            transitions:
+              - {when: t > 0.4 + abs(a), to: B}
+              - {when: bumper, to: B}
+          B:
+            drive:
+              linear: -0.1
+              angular: normal(0.5, 0.2)
+            transitions:
+              - {when: "t > uniform(0.1, 0.6)", to: A}
+        """
+    )
+    for world in ("lab", "apartment"):
+        for seed in (0, 5):
+            (a, rows_a), (b, rows_b) = _both(path, world, seed=seed, duration=60)
+            assert rows_a == rows_b
+            _same_result(a, b)
+
+
+def test_a_failing_run_fails_the_same_way(write):
+    path = write(
+        "kind: fsm\nname: z\ninitial: S\nstates:\n"
+        "  S: {drive: {linear: 1 / (t - 0.05), angular: sqrt(t - 0.5)}}\n"
+    )
+    messages = []
+    for engine in ("python", "fast"):
+        with pytest.raises(SimulationError) as info:
+            run(path, duration=1, engine=engine)
+        messages.append(str(info.value))
+    assert messages[0] == messages[1] and "float division by zero" in messages[0]
+    nan = write("kind: fsm\nname: n\ninitial: S\nstates:\n  S: {drive: {linear: time * inf}}\n")
+    with pytest.raises(SimulationError, match="linear speed command is not a number"):
+        run(nan, duration=1, engine="fast")
+
+
+def test_auto_runs_short_work_on_cpython_and_long_work_compiled():
+    assert fastpath.choose("auto", fastpath.AUTO_STEPS - 1) == "python"
+    assert fastpath.choose("auto", fastpath.AUTO_STEPS) == "fast"
+    assert fastpath.choose("python", 10**9) == "python"
+    with pytest.raises(ValueError):
+        fastpath.choose("jit", 1)
+
+
+def test_a_function_without_compiled_form_runs_on_cpython(monkeypatch):
+    monkeypatch.setattr(fastpath, "COMPILED_FUNCTIONS", fastpath.COMPILED_FUNCTIONS - {"uniform"})
+    prepared = prepare("behaviors/fsm.yaml")
+    with pytest.raises(UsageError, match="no compiled form of uniform"):
+        run(prepared, duration=1, engine="fast")
+    a = run(prepared, duration=30, engine="python")
+    b = run(prepared, duration=30 * 1000, engine="auto")  # long: would pick fast
+    assert b.steps == 1_800_000 and a.steps == 1800
+
+
+def test_the_compiled_library_covers_the_expression_library():
+    from roombactl.engine.library import FUNCTIONS
+
+    assert set(lib.FUNCTIONS) == fastpath.COMPILED_FUNCTIONS
+    assert fastpath.COMPILED_FUNCTIONS <= set(FUNCTIONS)
+    assert {n for n, f in FUNCTIONS.items() if f.draw} == set(lib.DRAWS)
+
+
+def test_without_numba_fast_is_a_usage_error_and_auto_is_cpython(monkeypatch):
+    monkeypatch.setattr(fastpath, "_available", False)
+    assert fastpath.choose("auto", 10**9) == "python"
+    assert fastpath.hint(10**9) == fastpath.INSTALL_HINT
+    assert fastpath.hint(10) is None
+    res = CliRunner().invoke(main, ["run", "behaviors/fsm.yaml", "--duration", "1", "--engine", "fast"])
+    assert res.exit_code == 2 and "pip install 'roombactl[fast]'" in res.output
+    res = CliRunner().invoke(
+        main, ["compare", "behaviors/fsm.yaml", "--seeds", "0-9", "--duration", "600", "--cell", "0.2", "-j", "1"]
+    )
+    assert res.exit_code == 0
+    assert res.stderr.count("roombactl[fast]") == 1
+
+
+# -- the CLI -----------------------------------------------------------------------------
+def _cli(*args):
+    res = CliRunner().invoke(main, list(args))
+    assert res.exit_code == 0, res.output
+    return res.stdout
+
+
+def test_cli_run_trace_and_compare_print_the_same_on_both_engines():
+    def without_wall(text):
+        data = json.loads(text)
+        for key in ("wall_time", "real_time_factor", "steps_per_second"):
+            data.pop(key, None)
+        return data
+
+    args = ["run", "behaviors/roomba-bt.yaml", "--world", "apartment", "--duration", "120", "--seed", "4", "--json", "--coverage-at", "30,60"]
+    assert without_wall(_cli(*args, "--engine", "python")) == without_wall(_cli(*args, "--engine", "fast"))
+    args = ["trace", "behaviors/fsm.yaml", "--duration", "30", "--seed", "1", "--format", "jsonl"]
+    assert _cli(*args, "--engine", "python") == _cli(*args, "--engine", "fast")
+    args = ["trace", "behaviors/bt.yaml", "--duration", "30"]
+    assert _cli(*args, "--engine", "python") == _cli(*args, "--engine", "fast")
+    args = ["compare", "behaviors/fsm.yaml", "behaviors/bt.yaml", "--seeds", "0-5", "--duration", "60", "--json", "-j", "2"]
+    assert _cli(*args, "--engine", "python") == _cli(*args, "--engine", "fast")
+
+
+def test_live_needs_the_python_engine():
+    res = CliRunner().invoke(main, ["run", "behaviors/fsm.yaml", "--live", "--engine", "fast"])
+    assert res.exit_code == 2
+
+
+# -- the pieces --------------------------------------------------------------------------
+def test_draws_are_cpythons():
+    for seed in (0, 1, 12345, 2**40 + 3):
+        rng = random.Random(seed)
+        mt, gs = lib.rng_state(random.Random(seed))
+        for i in range(2000):  # past one twist of the 624-word state
+            if i % 3 == 0:
+                assert lib.fn_normal(mt, gs, 0.5, 2.0) == rng.gauss(0.5, 2.0)
+            else:
+                assert lib.fn_uniform(mt, gs, -3.0, 7.5) == rng.uniform(-3.0, 7.5)
+
+
+def test_hypot_is_cpythons():
+    rng = np.random.default_rng(0)
+    values = np.concatenate(
+        [
+            rng.normal(0, 1, 20000),
+            rng.normal(0, 1e-3, 20000),
+            10.0 ** rng.uniform(-310, 308, 20000),
+            [0.0, -0.0, 5e-324, 1e308, -1e308, math.inf, -math.inf, 3.0, 4.0],
+        ]
+    )
+    pairs = zip(values, np.roll(values, 7), strict=True)
+    assert all(lib.fn_hypot(a, b) == math.hypot(a, b) for a, b in pairs)
+    assert math.isnan(lib.fn_hypot(math.nan, 1.0))
+
+
+@pytest.mark.parametrize("world_name", WORLDS)
+def test_geometry_on_arrays_is_the_tuples_geometry(world_name):
+    from roombactl.sim.world import load_world
+
+    world = load_world(world_name)
+    b = world.array_bindings(0.17, 0.5 / 60, frozenset({"wall_distance"}))
+    prims = world.primitives()
+    xmin, ymin, xmax, ymax = world.bounds
+    rng = random.Random(1)
+    for _ in range(3000):
+        x, y = rng.uniform(xmin, xmax), rng.uniform(ymin, ymax)
+        theta = rng.uniform(-7, 7)
+        px, py = x + rng.uniform(-0.2, 0.2), y + rng.uniform(-0.2, 0.2)
+        want = geo.resolve(x, y, theta, px, py, 0.17, prims, 0.085)
+        got = lib.W_resolve(x, y, theta, px, py, 0.17, b["W_P"], b["W_ALL"], 0, b["W_NP"], 0.085)
+        assert got == want
+        ray = world.sense(x, y, theta)
+        assert lib.W_wall(x, y, theta, 0.17, b["W_P"], b["W_ALL"], 0, b["W_NP"], 0.3) == ray
+
+
+@pytest.mark.parametrize("trial", range(12))
+def test_in_loop_marking_is_exact_cell_by_cell(trial):
+    from roombactl.sim.fastpath.engine import _floor
+
+    rng = np.random.default_rng(trial)
+    cell = float(rng.choice([0.01, 0.013, 0.02, 0.05]))
+    radius = float(rng.uniform(0.02, 0.4))
+
+    class Room:
+        width, height = (float(v) for v in rng.uniform(0.6, 3.0, 2))
+
+        def floor_mask(self, xs, ys):
+            return ~((xs - 0.3) ** 2 + (ys - 0.3) ** 2 <= 0.1**2)
+
+    room = Room()
+    n = 3000
+    xs = room.width / 2 + np.cumsum(rng.normal(0, 0.006, n))
+    ys = room.height / 2 + np.cumsum(rng.normal(0, 0.006, n))
+    if trial % 3 == 0:  # on cell centres: the disc's boundary cases
+        xs = (np.floor(xs / cell) + 0.5) * cell
+    floor = _floor(room, radius, cell)
+    done = floor.done.copy()
+    ny, nx = done.shape
+    lo, hi = np.ones(ny, dtype=np.int64), np.zeros(ny, dtype=np.int64)
+    full, tiles = np.zeros((ny, nx), dtype=np.bool_), floor.tiles.copy()
+    new = sum(lib.cov_mark(done, lo, hi, full, tiles, k, xs[k], ys[k], floor.par) for k in range(n))
+    grid = CoverageGrid.for_world(room, radius, cell)
+    grid.mark(xs, ys)
+    assert new == grid.count
+    assert np.array_equal(done & grid.floor, grid.cleaned)
+    assert (tiles >= 0).all()
