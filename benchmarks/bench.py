@@ -1,16 +1,20 @@
 """The benchmark: how fast the engine runs the shipped behaviors, next to the same behaviors
 written by hand and built with py_trees, in one process, plus whole-process timings of the
-CLI against the 1.5x target and CLI start-up.
+CLI against its targets, the compiled fast path, compare and sweep, and CLI start-up.
 
     python benchmarks/bench.py [--steps N] [--repeat R] [--process-steps N] [--no-process]
 
-Every figure is the best of R runs. Ratios are time ratios per step against the row named
-in "vs": 1.5x means 1.5 times as long as that baseline. "same" checks that a row and its
-baseline end on the bit-identical pose (so the comparison is between equal work).
+Every case runs once untimed (imports, caches), then R times, interleaved with the other
+cases (A B C A B C ...); the figure is the median, with the spread (fastest-slowest) next
+to it. Ratios are median time ratios per step against the row named in "vs": 1.5x means
+1.5 times as long as that baseline, 0.05x twenty times faster. "same" checks that a row
+and its baseline end on the bit-identical pose (so the comparison is between equal work).
 
 Adding rows: write a function ``(Options) -> list[Case]`` in its own module under
 benchmarks/ (``Case`` and helpers are in harness.py) and list it in ``CASE_PROVIDERS``
-below. A case may name any other row as its baseline by label (the ``*_LABEL`` constants).
+below, or name the module ``*_cases.py`` / ``big_*.py`` and call the function ``cases``:
+such modules are found on their own (``optional_providers``). A case may name any other
+row as its baseline by label (the ``*_LABEL`` constants).
 """
 
 from __future__ import annotations
@@ -24,10 +28,11 @@ from collections.abc import Callable
 from pathlib import Path
 
 import coverage_cases
+import fast_cases
 import handwritten
 import pytrees_twin
 import world_cases
-from harness import ROOT, Case, Measured, Options, measure, process, roombactl, shell
+from harness import ROOT, Case, Measured, Options, measure_all, process, roombactl, shell
 
 FSM_FILE = "behaviors/fsm.yaml"
 BT_FILE = "behaviors/bt.yaml"
@@ -36,11 +41,13 @@ TARGET_STEPS = 1_200_000  # the 1.5x whole-process target is set for runs of thi
 
 # Row labels (unique: a case names its baseline by label).
 HAND_FSM_LABEL = "hand-written FSM loop"
+TUNED_FSM_LABEL = "tuned hand-written FSM loop"
 ENGINE_FSM_LABEL = "engine: fsm.yaml"
 HAND_BT_LABEL = "hand-written BT twin"
 ENGINE_BT_LABEL = "engine: bt.yaml"
 PYTREES_LABEL = "py_trees BT (memory=True)"
 PROCESS_HAND_LABEL = "handwritten.py {kind}"
+PROCESS_TUNED_LABEL = "handwritten.py fsm-tuned"
 PROCESS_ENGINE_LABEL = "roombactl run {kind}.yaml"
 PYTHON_LABEL = "python -c pass"
 VALIDATE_LABEL = "roombactl validate fsm.yaml"
@@ -88,8 +95,9 @@ def in_process_cases(opts: Options) -> list[Case]:
 
     section = "in one process"
     return [
-        Case(section, HAND_FSM_LABEL, hand(handwritten.run_fsm), steps),
-        *engine_pair(FSM_FILE, ENGINE_FSM_LABEL, HAND_FSM_LABEL),
+        Case(section, TUNED_FSM_LABEL, hand(handwritten.run_fsm_tuned), steps),
+        Case(section, HAND_FSM_LABEL, hand(handwritten.run_fsm), steps, TUNED_FSM_LABEL),
+        *engine_pair(FSM_FILE, ENGINE_FSM_LABEL, TUNED_FSM_LABEL),
         Case(section, HAND_BT_LABEL, hand(handwritten.run_bt), steps),
         *engine_pair(BT_FILE, ENGINE_BT_LABEL, HAND_BT_LABEL),
         Case(
@@ -110,11 +118,15 @@ def whole_process_cases(opts: Options) -> list[Case]:
     duration = f"{steps * DT:g}"
     section = f"whole process ({steps:,} steps)"
     hand_script = str(Path(__file__).with_name("handwritten.py"))
-    cases = []
+    tuned = [sys.executable, hand_script, "fsm-tuned", str(steps)]
+    cases = [Case(section, PROCESS_TUNED_LABEL, process(tuned), steps, command=shell(tuned))]
     for kind, path in (("fsm", FSM_FILE), ("bt", BT_FILE)):
         hand = [sys.executable, hand_script, kind, str(steps)]
         engine = [*roombactl(), "run", path, "--duration", duration]
         hand_label = PROCESS_HAND_LABEL.format(kind=kind)
+        # The FSM (compiled: --engine auto) against the tuned loop, the issue-12 target;
+        # the BT against its hand-written twin, the earlier 1.5x target.
+        base, target = (PROCESS_TUNED_LABEL, 1.0) if kind == "fsm" else (hand_label, 1.5)
         cases += [
             Case(section, hand_label, process(hand), steps, command=shell(hand)),
             Case(
@@ -122,11 +134,22 @@ def whole_process_cases(opts: Options) -> list[Case]:
                 PROCESS_ENGINE_LABEL.format(kind=kind),
                 process(engine),
                 steps,
-                hand_label,
-                ratio_target=1.5 if steps == TARGET_STEPS else None,
+                base,
+                ratio_target=target if steps == TARGET_STEPS else None,
                 command=shell(engine),
             ),
         ]
+    python = [*roombactl(), "run", FSM_FILE, "--duration", duration, "--engine", "python"]
+    cases.append(
+        Case(
+            section,
+            "roombactl run fsm.yaml --engine python",
+            process(python),
+            steps,
+            PROCESS_TUNED_LABEL,
+            command=shell(python),
+        )
+    )
     return cases
 
 
@@ -152,10 +175,29 @@ CASE_PROVIDERS: list[Callable[[Options], list[Case]]] = [
     in_process_cases,
     coverage_cases.in_process,
     world_cases.in_process,
+    fast_cases.in_process,
     whole_process_cases,
     coverage_cases.whole_process,
+    fast_cases.whole_process,
     startup_cases,
 ]
+
+
+def optional_providers() -> list[Callable[[Options], list[Case]]]:
+    """``cases(opts)`` of every benchmarks/*_cases.py and big_*.py module not listed above
+    (rows other features add, e.g. big_fsm.py's 5,000-state FSM), in name order."""
+    import importlib
+
+    listed = {p.__module__ for p in CASE_PROVIDERS}
+    here = Path(__file__).parent
+    found = []
+    for path in sorted([*here.glob("*_cases.py"), *here.glob("big_*.py")]):
+        if path.stem in listed:
+            continue
+        module = importlib.import_module(path.stem)
+        if callable(getattr(module, "cases", None)):
+            found.append(module.cases)
+    return found
 
 
 # -- measuring and reporting -----------------------------------------------------------------
@@ -170,7 +212,7 @@ def render(measured: list[Measured], opts: Options):
     number = {m.case.label: i for i, m in enumerate(measured, 1)}
     by_label = {m.case.label: m for m in measured}
     table = Table(
-        title=f"roombactl benchmark: best of {opts.repeat}, seed {opts.seed}",
+        title=f"roombactl benchmark: medians of {opts.repeat} interleaved runs, seed {opts.seed}",
         box=box.SIMPLE_HEAD,
         title_justify="left",
     )
@@ -178,6 +220,7 @@ def render(measured: list[Measured], opts: Options):
         ("#", "right"),
         ("case", "left"),
         ("time", "right"),
+        ("spread", "right"),
         ("steps/s", "right"),
         ("ratio", "right"),
         ("vs", "right"),
@@ -205,9 +248,14 @@ def render(measured: list[Measured], opts: Options):
         if case.ratio_target is not None and ratio is not None:
             met = ratio <= case.ratio_target
             target = f"≤ {case.ratio_target:g}x " + ("ok" if met else "[red]MISSED[/red]")
+        if case.speedup_target is not None and ratio is not None:
+            met = ratio > 0 and 1 / ratio >= case.speedup_target
+            target = f"≥ {case.speedup_target:g}x faster ({1 / ratio:.1f}x) " + (
+                "ok" if met else "[red]MISSED[/red]"
+            )
         if case.seconds_target is not None:
-            met = m.seconds < case.seconds_target
-            target = f"< {case.seconds_target:g} s " + ("ok" if met else "[red]MISSED[/red]")
+            met = m.seconds <= case.seconds_target
+            target = f"≤ {case.seconds_target:g} s " + ("ok" if met else "[red]MISSED[/red]")
         same = ""
         if base is not None and m.result is not None and base.result is not None:
             same = "yes" if m.result == base.result else "[red]NO[/red]"
@@ -215,6 +263,7 @@ def render(measured: list[Measured], opts: Options):
             str(i),
             case.label,
             f"{m.seconds:.3f} s",
+            f"{m.spread[0]:.3f}–{m.spread[1]:.3f}",
             f"{case.steps / m.seconds:,.0f}" if case.steps else "",
             f"{ratio:.2f}x" if ratio is not None else "",
             f"#{number[base.case.label]}" if base else "",
@@ -226,8 +275,10 @@ def render(measured: list[Measured], opts: Options):
 
 def _footnotes(measured: list[Measured]) -> list[str]:
     notes = [
-        "ratio: time per step against row 'vs' (lower is faster). same: both rows ended on the "
-        "bit-identical pose, i.e. they did the same work.",
+        "time: median of the timed runs; spread: fastest–slowest. ratio: median time per step "
+        "against row 'vs' (lower is faster). same: both rows ended on the bit-identical pose, "
+        "i.e. they did the same work. Cases are interleaved round by round after one untimed "
+        "warm-up each, so every timed run of a compiled loop loads it from the disk cache.",
         "engine rows time sim.api.run on a validated file (compilation included, no trace); "
         "'+ diagnostics' adds the run-fault watch that roombactl run turns on.",
         "whole-process rows time the command from process start to exit; the 1.5x target "
@@ -256,7 +307,9 @@ def main(argv: list[str] | None = None) -> int:
         "side by side; whole-process CLI timings against the 1.5x target; CLI start-up."
     )
     parser.add_argument("--steps", type=int, default=200_000, help="steps per in-process run")
-    parser.add_argument("--repeat", type=int, default=3, help="runs per case; the best counts")
+    parser.add_argument(
+        "--repeat", type=int, default=5, help="timed runs per case; the median counts"
+    )
     parser.add_argument(
         "--process-steps",
         type=int,
@@ -275,12 +328,10 @@ def main(argv: list[str] | None = None) -> int:
     # Wide enough for the table even when the output goes to a file or a pipe.
     console = Console(highlight=False, width=max(100, shutil.get_terminal_size().columns))
     console.print(_environment())
-    cases = [case for provider in CASE_PROVIDERS for case in provider(opts)]
-    measured = []
+    providers = [*CASE_PROVIDERS, *optional_providers()]
+    cases = [case for provider in providers for case in provider(opts)]
     with console.status("measuring") as status:
-        for case in cases:
-            status.update(f"measuring {case.label}")
-            measured.append(Measured(case) if case.skip else measure(case, opts.repeat))
+        measured = measure_all(cases, opts.repeat, status)
     console.print(render(measured, opts))
     for note in _footnotes(measured):
         console.print(note, soft_wrap=True)

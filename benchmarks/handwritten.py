@@ -203,11 +203,76 @@ def run_bt(steps: int, seed: int = 0) -> tuple[float, float, float, int]:
     return x, y, theta, bumps
 
 
-LOOPS = {"fsm": run_fsm, "bt": run_bt}
+def run_fsm_tuned(steps: int, seed: int = 0) -> tuple[float, float, float, int]:
+    """The FSM as fast as plain CPython goes: everything a local, clamps and walls as
+    inline comparisons (no min/max calls), constants folded by hand, the state's drive
+    set where the state is entered. The same arithmetic as ``run_fsm`` in the same order,
+    so the final pose is bit-identical: the practical limit of a Python loop."""
+    uniform = random.Random(seed).uniform
+    cos, sin = math.cos, math.sin
+    dt = DT
+    turn_limit = math.pi / ANGULAR_SPEED
+    lo_x, hi_x, lo_y, hi_y = RADIUS, WIDTH - RADIUS, RADIUS, HEIGHT - RADIUS
+    x, y, theta = 3.2, 2.4, 0.0
+    bumper = False
+    bumps = 0
+    state, t, turn_time = 0, 0.0, 0.0
+    v, w = FORWARD_SPEED, 0.0
+    for _ in range(steps):
+        if state == 0:
+            if bumper:
+                state, t, v, w = 2, 0.0, BACKWARD_SPEED, 0.0
+            elif t > 3.0:
+                state, t, v = 1, 0.0, FORWARD_SPEED
+                w = 0.5 / (0.2 + 0.05 * t)
+        elif state == 1:
+            if bumper:
+                state, t, v, w = 2, 0.0, BACKWARD_SPEED, 0.0
+            elif t > 20.0:
+                state, t, v, w = 0, 0.0, FORWARD_SPEED, 0.0
+            else:
+                w = 0.5 / (0.2 + 0.05 * t)
+        elif state == 2:
+            if t > 0.5:
+                state, t, v, w = 3, 0.0, 0.0, ANGULAR_SPEED
+                turn_time = uniform(-turn_limit, turn_limit)
+        elif t > turn_time:
+            state, t, v, w = 0, 0.0, FORWARD_SPEED, 0.0
+        t += dt
+        vc = v if -1.0 <= v <= 1.0 else (1.0 if v > 1.0 else -1.0)
+        wc = w if -2.0 <= w <= 2.0 else (2.0 if w > 2.0 else -2.0)
+        half = wc * dt / 2
+        if -0.001 < wc < 0.001:
+            x += vc * dt * cos(theta + half)
+            y += vc * dt * sin(theta + half)
+        else:
+            s = sin(half)
+            chord = 2 * vc / wc
+            x += chord * cos(theta + half) * s
+            y += chord * sin(theta + half) * s
+        theta += wc * dt
+        if x - 0.17 <= 0.0 or x + 0.17 >= 6.4 or y - 0.17 <= 0.0 or y + 0.17 >= 4.8:
+            if x - 0.17 <= 0.0:
+                x = lo_x
+            elif x + 0.17 >= 6.4:
+                x = hi_x
+            if y - 0.17 <= 0.0:
+                y = lo_y
+            elif y + 0.17 >= 4.8:
+                y = hi_y
+            if not bumper:
+                bumps += 1
+            bumper = True
+        else:
+            bumper = False
+    return x, y, theta, bumps
+
+
+LOOPS = {"fsm": run_fsm, "bt": run_bt, "fsm-tuned": run_fsm_tuned}
 
 
 def main(argv: list[str]) -> int:
-    usage = "usage: handwritten.py fsm|bt STEPS [--seed N]"
+    usage = "usage: handwritten.py fsm|fsm-tuned|bt STEPS [--seed N]"
     if len(argv) not in (2, 4) or argv[0] not in LOOPS or (len(argv) == 4 and argv[2] != "--seed"):
         print(usage, file=sys.stderr)
         return 2

@@ -1,9 +1,12 @@
 """What benchmark rows are made of, shared by bench.py and any module that adds rows:
-``Case`` (one row), ``Options`` (the command line), ``measure`` (best of R runs), and
-``process`` / ``shell`` / ``roombactl`` for rows that time a whole command.
+``Case`` (one row), ``Options`` (the command line), ``measure_all`` (every case R times,
+interleaved, after one untimed warm-up run each; medians and spread), and ``process`` /
+``shell`` / ``roombactl`` for rows that time a whole command.
 
 A row provider is a function ``(Options) -> list[Case]``; list it in
-``bench.CASE_PROVIDERS``. Example::
+``bench.CASE_PROVIDERS``, or put it in a module of its own named ``*_cases.py`` or
+``big_*.py`` under benchmarks/ as a function ``cases(opts)``: bench.py finds those.
+Example::
 
     from harness import Case, Options
 
@@ -15,11 +18,12 @@ A row provider is a function ``(Options) -> list[Case]``; list it in
 from __future__ import annotations
 
 import shutil
+import statistics
 import subprocess
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -48,26 +52,48 @@ class Case:
     seconds_target: float | None = None  # must take less than this
     skip: str | None = None  # why the case cannot run here (shown instead of figures)
     command: str | None = None  # the shell command a process case runs (printed below)
+    speedup_target: float | None = None  # must be at least this many times faster
 
 
 @dataclass
 class Measured:
     case: Case
-    seconds: float = 0.0
+    times: list[float] = field(default_factory=list)
     result: object = None
     error: str | None = None
 
+    @property
+    def seconds(self) -> float:
+        """The median run (what ratios use)."""
+        return statistics.median(self.times) if self.times else 0.0
 
-def measure(case: Case, repeat: int) -> Measured:
-    best, result = float("inf"), None
-    for _ in range(repeat):
-        started = time.perf_counter()
-        try:
-            result = case.run()
-        except Exception as exc:  # one broken case must not hide the other rows
-            return Measured(case, error=f"{type(exc).__name__}: {exc}")
-        best = min(best, time.perf_counter() - started)
-    return Measured(case, best, result)
+    @property
+    def spread(self) -> tuple[float, float]:
+        return (min(self.times), max(self.times)) if self.times else (0.0, 0.0)
+
+
+def measure_all(cases: list[Case], repeat: int, status=None) -> list[Measured]:
+    """Every case once untimed (imports, compile caches: every timed run is a second
+    run), then ``repeat`` rounds of every case in turn (A B C A B C ...), so that a
+    machine getting busier or quieter shifts every row alike instead of a few."""
+    measured = [Measured(c) for c in cases]
+    live = [m for m in measured if not m.case.skip]
+    for round_ in range(repeat + 1):
+        for m in live:
+            if m.error:
+                continue
+            if status is not None:
+                what = "warming up" if round_ == 0 else f"round {round_}/{repeat}"
+                status.update(f"{what}: {m.case.label}")
+            started = time.perf_counter()
+            try:
+                m.result = m.case.run()
+            except Exception as exc:  # one broken case must not hide the other rows
+                m.error = f"{type(exc).__name__}: {exc}"
+                continue
+            if round_ > 0:
+                m.times.append(time.perf_counter() - started)
+    return measured
 
 
 def roombactl() -> list[str]:
@@ -75,7 +101,7 @@ def roombactl() -> list[str]:
     if script.exists():
         return [str(script)]
     found = shutil.which("roombactl")
-    return [found] if found else [sys.executable, "-c", "import cli; cli.main()"]
+    return [found] if found else [sys.executable, "-m", "roombactl"]
 
 
 def process(argv: list[str]) -> Callable[[], object]:

@@ -277,7 +277,7 @@ def test_in_loop_marking_is_exact_cell_by_cell(trial):
 
     rng = np.random.default_rng(trial)
     cell = float(rng.choice([0.01, 0.013, 0.02, 0.05]))
-    radius = float(rng.uniform(0.02, 0.4))
+    radius = float(rng.uniform(0.02, 0.4)) if trial % 6 else 3 * cell  # 6k: centres on the rim
 
     class Room:
         width, height = (float(v) for v in rng.uniform(0.6, 3.0, 2))
@@ -291,12 +291,15 @@ def test_in_loop_marking_is_exact_cell_by_cell(trial):
     ys = room.height / 2 + np.cumsum(rng.normal(0, 0.006, n))
     if trial % 3 == 0:  # on cell centres: the disc's boundary cases
         xs = (np.floor(xs / cell) + 0.5) * cell
+    if trial % 4 == 1:  # standing still now and then
+        xs[100:200], ys[100:200] = xs[100], ys[100]
     floor = _floor(room, radius, cell)
     done = floor.done.copy()
     ny, nx = done.shape
     lo, hi = np.ones(ny, dtype=np.int64), np.zeros(ny, dtype=np.int64)
     full, tiles = np.zeros((ny, nx), dtype=np.bool_), floor.tiles.copy()
-    new = sum(lib.cov_mark(done, lo, hi, full, tiles, k, xs[k], ys[k], floor.par) for k in range(n))
+    par = floor.par.copy()
+    new = sum(lib.cov_mark(done, lo, hi, full, tiles, k, xs[k], ys[k], par) for k in range(n))
     grid = CoverageGrid.for_world(room, radius, cell)
     grid.mark(xs, ys)
     assert new == grid.count

@@ -63,7 +63,8 @@ def _floor(world: World, radius: float, cell: float) -> _Floor:
         grid = CoverageGrid.for_world(world, radius, cell)
         done = np.ascontiguousarray(~grid.floor)
         # Slack of the "everything near is done" test: far above rounding, far below a cell.
-        par = np.array([cell, radius, radius * radius, 1.0 / cell, 1e-6 * cell])
+        nan = float("nan")
+        par = np.array([cell, radius, radius * radius, 1.0 / cell, 1e-6 * cell, nan, nan])
         t = lib.TILE
         ny, nx = done.shape
         padded = np.zeros((-(-ny // t) * t, -(-nx // t) * t), dtype=np.int64)
@@ -91,7 +92,7 @@ _EMPTY_F2 = np.zeros((0, 0))
 _EMPTY_I2 = np.zeros((0, 0), dtype=np.int64)
 _EMPTY_B2 = np.zeros((0, 0), dtype=np.bool_)
 _EMPTY_I1 = np.zeros(1, dtype=np.int64)
-_EMPTY_F1 = np.zeros(5)
+_EMPTY_F1 = np.zeros(7)
 
 
 class Loop:
@@ -151,7 +152,7 @@ class Loop:
             hi = np.zeros(ny, dtype=np.int64)
             full = np.zeros((ny, nx), dtype=np.bool_)
             tiles = floor.tiles.copy()
-            par = floor.par
+            par = floor.par.copy()  # the run's own: it keeps the last pose marked
             seconds = []
             s = 0
             while _boundary(s, self.dt) <= steps:

@@ -506,7 +506,8 @@ def W_wall(x, y, theta, radius, P, idx, a, b, max_range):
 # cell of the last interval marked on a row is done, so only the part of the new interval
 # outside it is looked at: a moving robot writes a cell or two per row, one standing still
 # nothing. A pose whose whole neighbourhood is done (``full``) skips even that.
-# CV_PAR: cell, radius, radius * radius, 1 / cell, slack of the neighbourhood test
+# CV_PAR: cell, radius, radius * radius, 1 / cell, slack of the neighbourhood test, and
+# the last pose marked (x, y; nan at first), per run
 
 
 @njit(**JIT)
@@ -544,17 +545,23 @@ def _mark(done, tiles, plo, phi, x, y, cell, radius, r2, inv):
         if rem < 0.0:
             continue
         h = math.sqrt(rem)
-        lo = int(math.ceil((x - h) * inv - 0.5))
-        hi = int(math.floor((x + h) * inv - 0.5))
-        # The candidate interval from sqrt, settled with the exact test.
-        while _covers(lo - 1, j, x, y, cell, r2):
-            lo -= 1
-        while lo <= hi and not _covers(lo, j, x, y, cell, r2):
-            lo += 1
-        while _covers(hi + 1, j, x, y, cell, r2):
-            hi += 1
-        while hi >= lo and not _covers(hi, j, x, y, cell, r2):
-            hi -= 1
+        ta = (x - h) * inv - 0.5
+        tb = (x + h) * inv - 0.5
+        lo = int(math.ceil(ta))
+        hi = int(math.floor(tb))
+        # The interval from sqrt is the exact test's unless an end lies within rounding
+        # of a cell centre (or the row barely touches the disc): then settle it exactly.
+        fa = ta - math.floor(ta)
+        fb = tb - math.floor(tb)
+        if h * inv < 1e-2 or fa < 1e-6 or fa > 1.0 - 1e-6 or fb < 1e-6 or fb > 1.0 - 1e-6:
+            while _covers(lo - 1, j, x, y, cell, r2):
+                lo -= 1
+            while lo <= hi and not _covers(lo, j, x, y, cell, r2):
+                lo += 1
+            while _covers(hi + 1, j, x, y, cell, r2):
+                hi += 1
+            while hi >= lo and not _covers(hi, j, x, y, cell, r2):
+                hi -= 1
         if lo < 0:
             lo = 0
         if hi > nx - 1:
@@ -602,6 +609,10 @@ def _tiles_done_near(tiles, x, y, reach, cell):
 def cov_mark(done, plo, phi, full, tiles, k, x, y, par):
     """Mark the disc of the pose at the start of step ``k``; the number of new cells."""
     cell, radius, r2, inv = par[0], par[1], par[2], par[3]
+    if x == par[5] and y == par[6]:
+        return 0  # standing still (turning on the spot): the same disc again
+    par[5] = x
+    par[6] = y
     ny, nx = done.shape
     ci = int(math.floor(x * inv))
     cj = int(math.floor(y * inv))
