@@ -326,7 +326,9 @@ def run(
                 diagnostics=_thresholds(thresholds),
                 hook=watch.hook,
                 record_poses=watch.record_poses,
-                **({"engine": "fast", "coverage": cell, "checkpoints": checkpoints} if fast else {}),
+                **(
+                    {"engine": "fast", "coverage": cell, "checkpoints": checkpoints} if fast else {}
+                ),
             )
     finally:
         if stream:

@@ -68,7 +68,9 @@ def in_process(opts: Options) -> list[Case]:
             ratio_target=1.3,
             skip=skip,
         ),
-        Case(section, PY_ROOMBA_LABEL, _engine(roomba, "furnished-lab", "python", opts), opts.steps),
+        Case(
+            section, PY_ROOMBA_LABEL, _engine(roomba, "furnished-lab", "python", opts), opts.steps
+        ),
         Case(
             section,
             FAST_ROOMBA_LABEL,

@@ -60,10 +60,20 @@ def _both(path, world, **kw):
 
 
 def _same_result(a, b) -> None:
-    fields = (
-        "steps names entries occupancy transitions events bumps distance final_pose "
-        "final_command interrupted extras"
-    ).split()
+    fields = [
+        "steps",
+        "names",
+        "entries",
+        "occupancy",
+        "transitions",
+        "events",
+        "bumps",
+        "distance",
+        "final_pose",
+        "final_command",
+        "interrupted",
+        "extras",
+    ]
     for name in fields:
         assert getattr(a, name) == getattr(b, name), name
 
@@ -97,9 +107,13 @@ def test_run_chunk_equals_one_run_per_seed():
 
     prepared = prepare("behaviors/roomba-bt.yaml", world="furnished-lab")
     seeds = [3, 0, 11]
-    chunk = run_chunk(prepared, seeds, duration=90, cell=0.02, checkpoints=(30, 90), diagnostics=True)
+    chunk = run_chunk(
+        prepared, seeds, duration=90, cell=0.02, checkpoints=(30, 90), diagnostics=True
+    )
     for seed, got in zip(seeds, chunk, strict=True):
-        want = run(prepared, seed=seed, duration=90, coverage=0.02, checkpoints=(30, 90), diagnostics=True)
+        want = run(
+            prepared, seed=seed, duration=90, coverage=0.02, checkpoints=(30, 90), diagnostics=True
+        )
         _same_result(want, got)
 
 
@@ -177,7 +191,7 @@ def test_the_compiled_library_covers_the_expression_library():
     from roombactl.engine.library import FUNCTIONS
 
     assert set(lib.FUNCTIONS) == fastpath.COMPILED_FUNCTIONS
-    assert fastpath.COMPILED_FUNCTIONS <= set(FUNCTIONS)
+    assert set(FUNCTIONS) >= fastpath.COMPILED_FUNCTIONS
     assert {n for n, f in FUNCTIONS.items() if f.draw} == set(lib.DRAWS)
 
 
@@ -186,10 +200,24 @@ def test_without_numba_fast_is_a_usage_error_and_auto_is_cpython(monkeypatch):
     assert fastpath.choose("auto", 10**9) == "python"
     assert fastpath.hint(10**9) == fastpath.INSTALL_HINT
     assert fastpath.hint(10) is None
-    res = CliRunner().invoke(main, ["run", "behaviors/fsm.yaml", "--duration", "1", "--engine", "fast"])
+    res = CliRunner().invoke(
+        main, ["run", "behaviors/fsm.yaml", "--duration", "1", "--engine", "fast"]
+    )
     assert res.exit_code == 2 and "pip install 'roombactl[fast]'" in res.output
     res = CliRunner().invoke(
-        main, ["compare", "behaviors/fsm.yaml", "--seeds", "0-9", "--duration", "600", "--cell", "0.2", "-j", "1"]
+        main,
+        [
+            "compare",
+            "behaviors/fsm.yaml",
+            "--seeds",
+            "0-9",
+            "--duration",
+            "600",
+            "--cell",
+            "0.2",
+            "-j",
+            "1",
+        ],
     )
     assert res.exit_code == 0
     assert res.stderr.count("roombactl[fast]") == 1
@@ -209,13 +237,38 @@ def test_cli_run_trace_and_compare_print_the_same_on_both_engines():
             data.pop(key, None)
         return data
 
-    args = ["run", "behaviors/roomba-bt.yaml", "--world", "apartment", "--duration", "120", "--seed", "4", "--json", "--coverage-at", "30,60"]
-    assert without_wall(_cli(*args, "--engine", "python")) == without_wall(_cli(*args, "--engine", "fast"))
+    args = [
+        "run",
+        "behaviors/roomba-bt.yaml",
+        "--world",
+        "apartment",
+        "--duration",
+        "120",
+        "--seed",
+        "4",
+        "--json",
+        "--coverage-at",
+        "30,60",
+    ]
+    assert without_wall(_cli(*args, "--engine", "python")) == without_wall(
+        _cli(*args, "--engine", "fast")
+    )
     args = ["trace", "behaviors/fsm.yaml", "--duration", "30", "--seed", "1", "--format", "jsonl"]
     assert _cli(*args, "--engine", "python") == _cli(*args, "--engine", "fast")
     args = ["trace", "behaviors/bt.yaml", "--duration", "30"]
     assert _cli(*args, "--engine", "python") == _cli(*args, "--engine", "fast")
-    args = ["compare", "behaviors/fsm.yaml", "behaviors/bt.yaml", "--seeds", "0-5", "--duration", "60", "--json", "-j", "2"]
+    args = [
+        "compare",
+        "behaviors/fsm.yaml",
+        "behaviors/bt.yaml",
+        "--seeds",
+        "0-5",
+        "--duration",
+        "60",
+        "--json",
+        "-j",
+        "2",
+    ]
     assert _cli(*args, "--engine", "python") == _cli(*args, "--engine", "fast")
 
 

@@ -27,8 +27,30 @@ INSTALL_HINT = (
 # The library functions lib.py compiles (kept here so that asking costs no numba import;
 # tests/test_fastpath.py checks the two lists agree).
 COMPILED_FUNCTIONS = frozenset(
-    "min max abs sqrt hypot sin cos tan asin acos atan atan2 exp log floor ceil clamp sign"
-    " wrap_angle lerp uniform normal".split()
+    [
+        "min",
+        "max",
+        "abs",
+        "sqrt",
+        "hypot",
+        "sin",
+        "cos",
+        "tan",
+        "asin",
+        "acos",
+        "atan",
+        "atan2",
+        "exp",
+        "log",
+        "floor",
+        "ceil",
+        "clamp",
+        "sign",
+        "wrap_angle",
+        "lerp",
+        "uniform",
+        "normal",
+    ]
 )
 
 _available: bool | None = None

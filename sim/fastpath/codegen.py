@@ -80,9 +80,7 @@ def loop_source(compiled: CompiledBehavior, world: World, robot: RobotParams) ->
     block = block_steps(dt)
     x0, y0, th0 = resolve_start(robot, world)
     init_active = compiled.initial_active if compiled.initial_active >= 0 else n
-    bind = world.array_bindings(
-        robot.radius, robot.max_linear_speed * dt, compiled.sensors_read
-    )
+    bind = world.array_bindings(robot.radius, robot.max_linear_speed * dt, compiled.sensors_read)
     lines = [
         f"# roombactl compiled loop: {compiled.name!r} in world {world.name!r}",
         "import math",
@@ -94,8 +92,8 @@ def loop_source(compiled: CompiledBehavior, world: World, robot: RobotParams) ->
         *(f"{name} = {bind[name]!r}" for name in ("W_NP", "W_R", "W_STEP", "W_RANGE")),
         "",
         "@njit(cache=True, nogil=True)",
-        "def run(steps, TRACE, COVER, mt, gs, W_P, W_ALL, W_GS, W_GI, W_SS, W_SI, CV_D, CV_LO, CV_HI,"
-        " CV_FULL, CV_TILES, CV_PAR, CV_B, CV_REC, TR_F, TR_I, BK_F, BK_I):",
+        "def run(steps, TRACE, COVER, mt, gs, W_P, W_ALL, W_GS, W_GI, W_SS, W_SI,"
+        " CV_D, CV_LO, CV_HI, CV_FULL, CV_TILES, CV_PAR, CV_B, CV_REC, TR_F, TR_I, BK_F, BK_I):",
         f"    x = {float(x0)!r}; y = {float(y0)!r}; theta = {float(th0)!r}",
         "    bumper = False; bumper_left = False; bumper_right = False",
         "    wall_distance = fn_inf",
@@ -106,7 +104,8 @@ def loop_source(compiled: CompiledBehavior, world: World, robot: RobotParams) ->
         "    EVL = [0]",
         "    EVL.pop()",
     ]
-    lines += ["    " + line for line in world.sensor_code(robot.radius, compiled.sensors_read, arrays=True)]
+    sense = world.sensor_code(robot.radius, compiled.sensors_read, arrays=True)
+    lines += ["    " + line for line in sense]
     lines += [f"    {active} = -1", "    time_ = 0.0", f"    pa = {init_active}"]
     lines += ["    " + line for line in compiled.init]
     if compiled.kind == "fsm":

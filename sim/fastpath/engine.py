@@ -25,7 +25,6 @@ from ..runner import BlockHook, BlockState, RunResult, StepSink
 from ..world import World
 from . import codegen, lib
 
-
 _sources: dict[tuple, tuple] = {}
 
 
@@ -70,9 +69,7 @@ def _floor(world: World, radius: float, cell: float) -> _Floor:
         padded = np.zeros((-(-ny // t) * t, -(-nx // t) * t), dtype=np.int64)
         padded[:ny, :nx] = ~done
         tiles = padded.reshape(padded.shape[0] // t, t, -1, t).sum(axis=(1, 3))
-        _floors[key] = _Floor(
-            done, np.ascontiguousarray(tiles), grid.floor_cells, par, world
-        )
+        _floors[key] = _Floor(done, np.ascontiguousarray(tiles), grid.floor_cells, par, world)
     return _floors[key]
 
 
@@ -159,7 +156,7 @@ class Loop:
                 seconds.append(_boundary(s, self.dt))
                 s += 1
             marks = {_boundary(c, self.dt) for c in checkpoints} | set(seconds)
-            bounds = np.array(sorted(m for m in marks if m <= steps) + [-1], dtype=np.int64)
+            bounds = np.array([*sorted(m for m in marks if m <= steps), -1], dtype=np.int64)
             rec = np.zeros(len(bounds), dtype=np.int64)
         else:
             done, full = _EMPTY_B2, _EMPTY_B2
@@ -285,7 +282,9 @@ def simulate(
             steps=steps, seed=seed, cell=coverage, checkpoints=checkpoints
         )
     except (ArithmeticError, ValueError):
-        return _on_cpython(compiled, world, robot, steps, seed, sink, hook, record_poses, coverage, checkpoints)  # fmt: skip
+        return _on_cpython(
+            compiled, world, robot, steps, seed, sink, hook, record_poses, coverage, checkpoints
+        )
     loop.replay(out, sink, hook, poses)
     result = loop.result(out, seed, wall)
     if summary is not None:

@@ -521,20 +521,11 @@ TILE = 8  # cells per side of the tiles that count cells still to clean
 
 
 @njit(**JIT)
-def _take(done, tiles, j, i):
-    if done[j, i]:
-        return 0
-    done[j, i] = True
-    tiles[j // TILE, i // TILE] -= 1
-    return 1
-
-
-@njit(**JIT)
 def _mark(done, tiles, plo, phi, x, y, cell, radius, r2, inv):
     ny, nx = done.shape
     new = 0
-    j0 = int(math.floor((y - radius) * inv - 0.5)) - 1
-    j1 = int(math.ceil((y + radius) * inv - 0.5)) + 1
+    j0 = math.floor((y - radius) * inv - 0.5) - 1
+    j1 = math.ceil((y + radius) * inv - 0.5) + 1
     if j0 < 0:
         j0 = 0
     if j1 > ny - 1:
@@ -547,8 +538,8 @@ def _mark(done, tiles, plo, phi, x, y, cell, radius, r2, inv):
         h = math.sqrt(rem)
         ta = (x - h) * inv - 0.5
         tb = (x + h) * inv - 0.5
-        lo = int(math.ceil(ta))
-        hi = int(math.floor(tb))
+        lo = math.ceil(ta)
+        hi = math.floor(tb)
         # The interval from sqrt is the exact test's unless an end lies within rounding
         # of a cell centre (or the row barely touches the disc): then settle it exactly.
         fa = ta - math.floor(ta)
@@ -570,16 +561,24 @@ def _mark(done, tiles, plo, phi, x, y, cell, radius, r2, inv):
             continue
         a0 = plo[j]
         a1 = phi[j]
-        if a1 < a0 or hi < a0 or lo > a1:
-            for i in range(lo, hi + 1):
-                new += _take(done, tiles, j, i)
-        else:
-            for i in range(lo, a0):
-                new += _take(done, tiles, j, i)
-            for i in range(a1 + 1, hi + 1):
-                new += _take(done, tiles, j, i)
         plo[j] = lo
         phi[j] = hi
+        if a1 < a0 or hi < a0 or lo > a1:
+            a0 = hi + 1  # nothing of the row is known done: look at all of it
+            a1 = hi
+        # [lo, a0) and (a1, hi]: the part of the new interval outside the last one
+        row = done[j]
+        trow = tiles[j // TILE]
+        for i in range(lo, min(a0, hi + 1)):
+            if not row[i]:
+                row[i] = True
+                trow[i // TILE] -= 1
+                new += 1
+        for i in range(max(a1 + 1, lo), hi + 1):
+            if not row[i]:
+                row[i] = True
+                trow[i // TILE] -= 1
+                new += 1
     return new
 
 
@@ -588,10 +587,10 @@ def _tiles_done_near(tiles, x, y, reach, cell):
     """Whether every tile that holds a cell centre within ``reach`` of (x, y) is done."""
     nty, ntx = tiles.shape
     span = TILE * cell
-    tj0 = max(0, int(math.floor((y - reach) / span)))
-    tj1 = min(nty - 1, int(math.floor((y + reach) / span)))
-    ti0 = max(0, int(math.floor((x - reach) / span)))
-    ti1 = min(ntx - 1, int(math.floor((x + reach) / span)))
+    tj0 = max(0, math.floor((y - reach) / span))
+    tj1 = min(nty - 1, math.floor((y + reach) / span))
+    ti0 = max(0, math.floor((x - reach) / span))
+    ti1 = min(ntx - 1, math.floor((x + reach) / span))
     r2 = reach * reach
     for tj in range(tj0, tj1 + 1):
         ylo = tj * span
@@ -614,8 +613,8 @@ def cov_mark(done, plo, phi, full, tiles, k, x, y, par):
     par[5] = x
     par[6] = y
     ny, nx = done.shape
-    ci = int(math.floor(x * inv))
-    cj = int(math.floor(y * inv))
+    ci = math.floor(x * inv)
+    cj = math.floor(y * inv)
     inside = 0 <= ci < nx and 0 <= cj < ny
     if inside:
         if full[cj, ci]:
