@@ -318,10 +318,23 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--no-process", action="store_true", help="skip whole-process rows")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--compare-seeds",
+        type=int,
+        default=1000,
+        help="seeds per compare row (the 5 s / 15 s targets are set for 1,000); sweep: a fifth",
+    )
     args = parser.parse_args(argv)
-    if args.steps < 1 or args.repeat < 1 or args.process_steps < 1:
-        parser.error("--steps, --repeat and --process-steps must be positive")
-    opts = Options(args.steps, args.repeat, args.process_steps, not args.no_process, args.seed)
+    if min(args.steps, args.repeat, args.process_steps, args.compare_seeds) < 1:
+        parser.error("--steps, --repeat, --process-steps and --compare-seeds must be positive")
+    opts = Options(
+        args.steps,
+        args.repeat,
+        args.process_steps,
+        not args.no_process,
+        args.seed,
+        args.compare_seeds,
+    )
 
     from rich.console import Console
 

@@ -1,7 +1,8 @@
 """Rows of the compiled fast path (``--engine fast``, numba): against the CPython engine
 in one process (target: at least 15x, lab FSM and roomba-bt in furnished-lab), coverage
 on and off (target: coverage adds at most 30 %), and whole commands: compare over 1,000
-seeds x 600 s (targets 5 s and 15 s) and sweep. Rows skip themselves without numba.
+seeds x 600 s (targets 5 s and 15 s; ``--compare-seeds`` changes the count, and drops
+the targets) and sweep. Rows skip themselves without numba.
 
 Every timed run is a second run: bench.py runs each case once untimed first, which also
 fills the on-disk cache of compiled loops.
@@ -20,7 +21,6 @@ FAST_FSM_LABEL = "fast: fsm.yaml"
 PY_ROOMBA_LABEL = "engine: roomba-bt.yaml (furnished-lab)"
 FAST_ROOMBA_LABEL = "fast: roomba-bt.yaml (furnished-lab)"
 FAST_COVERAGE_LABEL = "fast: fsm.yaml + coverage (1 cm cells)"
-COMPARE_SEEDS = 1000
 
 
 def _no_numba() -> str | None:
@@ -94,8 +94,9 @@ def whole_process(opts: Options) -> list[Case]:
     if not opts.process:
         return []
     skip = _no_numba()
-    seeds = f"0-{COMPARE_SEEDS - 1}"
-    section = f"compare and sweep, whole command ({COMPARE_SEEDS:,} seeds x 600 s)"
+    n = opts.compare_seeds
+    seeds = f"0-{n - 1}"
+    section = f"compare and sweep, whole command ({n:,} seeds x 600 s)"
     rows = [
         ("compare fsm.yaml", ["compare", "behaviors/fsm.yaml"], 5.0),
         (
@@ -112,7 +113,7 @@ def whole_process(opts: Options) -> list[Case]:
                 section,
                 label,
                 process(argv),
-                seconds_target=target,
+                seconds_target=target if n == 1000 else None,
                 skip=skip,
                 command=shell(argv),
             )
@@ -124,7 +125,7 @@ def whole_process(opts: Options) -> list[Case]:
         "--vary",
         "FORWARD_SPEED=0.3:0.5:5",
         "--seeds",
-        "0-199",
+        f"0-{max(1, n // 5) - 1}",
         "--duration",
         "600",
     ]
@@ -132,7 +133,7 @@ def whole_process(opts: Options) -> list[Case]:
     cases.append(
         Case(
             section,
-            "sweep fsm.yaml (5 values x 200 seeds)",
+            f"sweep fsm.yaml (5 values x {max(1, n // 5)} seeds)",
             process(sweep),
             skip=no_sweep or skip,
             command=shell(sweep),

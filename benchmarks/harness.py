@@ -36,6 +36,7 @@ class Options:
     process_steps: int  # per whole-process run
     process: bool
     seed: int
+    compare_seeds: int = 1000  # seeds per compare / sweep row
 
 
 @dataclass

@@ -156,7 +156,7 @@ def test_every_library_function_and_operator_compiles_identically(write):
 def test_a_failing_run_fails_the_same_way(write):
     path = write(
         "kind: fsm\nname: z\ninitial: S\nstates:\n"
-        "  S: {drive: {linear: 1 / (t - 0.05), angular: sqrt(t - 0.5)}}\n"
+        "  S: {drive: {linear: 1 / (t - 0.05), angular: sqrt(1.5 - t)}}\n"
     )
     messages = []
     for engine in ("python", "fast"):
