@@ -273,8 +273,12 @@ def test_cli_run_trace_and_compare_print_the_same_on_both_engines():
 
 
 def test_live_needs_the_python_engine():
-    res = CliRunner().invoke(main, ["run", "behaviors/fsm.yaml", "--live", "--engine", "fast"])
-    assert res.exit_code == 2
+    import click
+    from roombactl import cli
+
+    with pytest.raises(click.UsageError, match="--engine python"):
+        cli._engine("fast", 10, live=True)
+    assert cli._engine("auto", 10**9, live=True) == "python"
 
 
 # -- the pieces --------------------------------------------------------------------------
