@@ -184,8 +184,9 @@ CASE_PROVIDERS: list[Callable[[Options], list[Case]]] = [
 
 
 def optional_providers() -> list[Callable[[Options], list[Case]]]:
-    """``cases(opts)`` of every benchmarks/*_cases.py and big_*.py module not listed above
-    (rows other features add, e.g. big_fsm.py's 5,000-state FSM), in name order."""
+    """``cases(opts)``, ``in_process(opts)`` and ``whole_process(opts)`` of every
+    benchmarks/*_cases.py and big_*.py module not listed above (rows other features add:
+    spec_cases.py's expectations, big_fsm.py's 5,000-state FSM), in name order."""
     import importlib
 
     listed = {p.__module__ for p in CASE_PROVIDERS}
@@ -195,8 +196,9 @@ def optional_providers() -> list[Callable[[Options], list[Case]]]:
         if path.stem in listed:
             continue
         module = importlib.import_module(path.stem)
-        if callable(getattr(module, "cases", None)):
-            found.append(module.cases)
+        for name in ("cases", "in_process", "whole_process"):
+            if callable(getattr(module, name, None)):
+                found.append(getattr(module, name))
     return found
 
 
