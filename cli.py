@@ -649,12 +649,13 @@ def compare(
         _fail_files(problems)
     for p in prepared:
         _check_cell(p, cell)
-    total_steps = sum(p.steps(duration) for p in prepared) * len(seed_list)
-    engine = _engine(engine, total_steps)
     from roombactl.sim import fastpath
 
-    if fastpath.hint(total_steps):
-        click.echo(fastpath.hint(total_steps), err=True)
+    total_steps = sum(p.steps(duration) for p in prepared) * len(seed_list)
+    hint = fastpath.hint(total_steps) if engine == "auto" else None
+    engine = _engine(engine, total_steps)
+    if hint:
+        click.echo(hint, err=True)
     settings = cmp.Settings(
         duration, tuple(sorted(parsed.items())), world, cell, checkpoints, engine=engine
     )

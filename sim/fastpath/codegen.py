@@ -217,7 +217,11 @@ def load(source: str):
     if key in _loaded:
         return _loaded[key]
     folder = cache_dir()
-    folder.mkdir(parents=True, exist_ok=True)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError:  # no writable cache (a read-only home): compile into a temporary one
+        folder = Path(tempfile.gettempdir()) / f"roombactl-fast-{os.getuid()}"
+        folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"loop_{key}.py"
     if not path.is_file() or path.read_text(encoding="utf-8") != source:
         fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
