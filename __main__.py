@@ -1,6 +1,20 @@
-"""``python -m roombactl``: the same command line as the ``roombactl`` script."""
+"""``python -m roombactl`` and the ``roombactl`` script: the command line.
 
-from roombactl.cli import entry
+Ctrl-C is handled from the first line that runs here (see roombactl.sim.interrupts): even
+while the command line is still being imported, it exits 130 without a traceback.
+"""
+
+from __future__ import annotations
+
+
+def run() -> None:
+    try:
+        from roombactl.cli import entry
+
+        entry()
+    except KeyboardInterrupt:  # before entry() installed its own policy
+        raise SystemExit(130) from None
+
 
 if __name__ == "__main__":
-    entry()
+    run()

@@ -32,31 +32,88 @@ def _fail_files(diagnostics) -> None:
     sys.exit(1)
 
 
-def _open_output(path: str, hint: str, *, newline: str | None = None):
-    """Open an output file, or stop with a usage error that says why it cannot be."""
-    try:
-        return open(path, "w", encoding="utf-8", newline=newline)
-    except OSError as exc:
-        raise click.BadParameter(
-            f"cannot write {path}: {exc.strerror or exc}", param_hint=hint
-        ) from None
-
-
 def _check_output_dir(path: str | None, hint: str) -> None:
-    """Fail before a long run, not after it, when the output's folder does not exist."""
-    from pathlib import Path
+    """Fail before a long run, not after it, when an output cannot be written."""
+    from roombactl.sim.outputs import OutputError, check_writable
 
-    if path and not Path(path).resolve().parent.is_dir():
-        raise click.BadParameter(f"cannot write {path}: no such folder", param_hint=hint)
+    if path:
+        try:
+            check_writable(path)
+        except OutputError as exc:
+            raise click.BadParameter(str(exc), param_hint=hint) from None
 
 
-def _console(stderr: bool = False):
-    from rich.console import Console
+def _print_rich(renderable, file=None) -> None:
+    from roombactl.sim.observe.terminal import print_rich
 
-    console = Console(stderr=stderr, highlight=False)
-    if not console.is_terminal:
-        console.width = 120  # a file or a pipe: rich would wrap at 80 columns
-    return console
+    print_rich(renderable, file)
+
+
+class _Main(click.Group):
+    """The command group, with one policy for what ends every command (see entry()):
+    Ctrl-C at any moment exits 130 without a traceback or click's "Aborted!", and an output
+    that cannot be written (a full disk, standard output on /dev/full) is one clean line."""
+
+    def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
+        if not standalone_mode:
+            return super().main(args, prog_name, complete_var, False, **extra)
+        from roombactl.sim.interrupts import EXIT_INTERRUPTED, caused_by_interrupt, finishing
+
+        try:
+            code = _run_command(super().main, args, prog_name, complete_var, extra)
+        except KeyboardInterrupt:
+            code = EXIT_INTERRUPTED
+        except click.exceptions.Abort as exc:
+            code = EXIT_INTERRUPTED if caused_by_interrupt(exc) else 1
+        if code == EXIT_INTERRUPTED:
+            finishing(code)
+        sys.exit(code)
+
+
+def _run_command(call, args, prog_name, complete_var, extra) -> int:
+    from roombactl.sim.outputs import WRITE_ERRNOS, OutputError, flush_stdout
+
+    try:
+        try:
+            returned = call(args, prog_name, complete_var, False, **extra)
+            code = returned if isinstance(returned, int) else 0
+        except SystemExit as exc:
+            code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+        except click.ClickException as exc:
+            exc.show()
+            code = exc.exit_code
+        flush_stdout()
+    except OutputError as exc:
+        click.echo(str(exc), err=True)
+        code = 1
+    except OSError as exc:
+        if exc.errno not in WRITE_ERRNOS:
+            raise
+        # Raised by a write to standard output (rich and click flush as they go).
+        from roombactl.sim.outputs import STDOUT, _silence_stdout
+
+        _silence_stdout()
+        click.echo(str(OutputError(exc.filename or STDOUT, exc.strerror or str(exc))), err=True)
+        code = 1
+    return code
+
+
+def _complete_yaml(ctx, param, incomplete):
+    """Shell completion of behavior, world and trace files (and folders to go into)."""
+    from roombactl.sim.completion import complete_files
+
+    return complete_files(incomplete, (".yaml", ".yml", ".jsonl"))
+
+
+def _complete_world(ctx, param, incomplete):
+    """Shell completion of --world: shipped world names, then world files."""
+    from roombactl.sim.completion import complete_worlds
+
+    return complete_worlds(incomplete)
+
+
+# An input file: a missing one is a usage error (exit 2), like a folder.
+_INPUT = click.Path(exists=True, dir_okay=False)
 
 
 def _run_options(f):
@@ -79,7 +136,10 @@ def _run_options(f):
             help="Override a constant; repeatable.",
         ),
         click.option(
-            "--world", metavar="NAME|FILE", help="World to run in (default: the file's, else lab)."
+            "--world",
+            metavar="NAME|FILE",
+            help="World to run in (default: the file's, else lab).",
+            shell_complete=_complete_world,
         ),
     ]
     for option in reversed(options):
@@ -173,7 +233,7 @@ def _simulate(prepared, **kwargs):
         sys.exit(1)
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.group(cls=_Main, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="roombactl")
 def main() -> None:
     """Validate, run and trace robot behaviors declared in YAML.
@@ -186,8 +246,17 @@ def main() -> None:
     """
 
 
-@main.command(help="Check behavior files and report every mistake, located." + _example("validate"))
-@click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@main.command(
+    help="Check behavior files and report every mistake, located. FILE may be - for "
+    "standard input." + _example("validate")
+)
+@click.argument(
+    "files",
+    nargs=-1,
+    required=True,
+    type=click.Path(exists=True, dir_okay=False, allow_dash=True),
+    shell_complete=_complete_yaml,
+)
 @click.option("--json", "as_json", is_flag=True, help="Print diagnostics as JSON.")
 @click.option("--strict", is_flag=True, help="Treat static-analysis warnings as errors (exit 1).")
 @click.option(
@@ -199,36 +268,42 @@ def main() -> None:
 )
 def validate(files, as_json, strict, ignored) -> None:
     from roombactl.engine.errors import UsageError
+    from roombactl.sim.api import STDIN, STDIN_NAME
     from roombactl.sim.api import validate as check
 
-    try:
-        diagnostics = check(files, strict=strict, ignore=ignored)
-    except UsageError as exc:
-        raise click.UsageError(str(exc)) from None
+    if list(files).count(STDIN) > 1:
+        raise click.BadParameter("standard input (-) can be read only once", param_hint="FILES")
+    found, failed = [], False
+    for f in files:
+        try:
+            diagnostics = check([f], strict=strict, ignore=ignored)
+        except UsageError as exc:
+            raise click.UsageError(str(exc)) from None
+        found += diagnostics
+        errors = [d for d in diagnostics if d.severity == "error"]
+        failed = failed or bool(errors)
+        if as_json:
+            continue
+        for d in diagnostics:
+            click.echo(d.render(), err=True)
+        if not errors:  # errors in a file it uses (its world file) count as its own
+            n = sum(1 for d in diagnostics if d.severity == "warning")
+            name = STDIN_NAME if f == STDIN else f
+            click.echo(f"{name}: ok" + (f" ({n} warning{'s' * (n > 1)})" if n else ""))
     if as_json:
         import json
 
-        click.echo(json.dumps([d.to_json() for d in diagnostics], indent=2))
-    else:
-        for d in diagnostics:
-            click.echo(d.render(), err=True)
-    errors = [d for d in diagnostics if d.severity == "error"]
-    if not as_json:
-        bad = {d.file for d in errors}
-        for f in files:
-            if f not in bad:
-                n = sum(1 for d in diagnostics if d.file == f and d.severity == "warning")
-                click.echo(f"{f}: ok" + (f" ({n} warning{'s' * (n > 1)})" if n else ""))
-    sys.exit(1 if errors else 0)
+        click.echo(json.dumps([d.to_json() for d in found], indent=2))
+    sys.exit(1 if failed else 0)
 
 
 @main.command(help="Run a behavior in the simulator and print a summary." + _example("run"))
-@click.argument("file", type=click.Path(dir_okay=False))
+@click.argument("file", type=_INPUT, shell_complete=_complete_yaml)
 @_run_options
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
 @click.option(
     "--trace-out",
-    type=click.Path(dir_okay=False, writable=True),
+    type=click.Path(dir_okay=False),
     help="Also write every step as JSONL to this file.",
 )
 @_threshold_option
@@ -257,15 +332,24 @@ def run(
     live,
     speed,
 ) -> None:
+    import contextlib
+
     from roombactl.sim.observe.summary import render_summary, summarize
     from roombactl.sim.observe.watch import Watch
+    from roombactl.sim.outputs import atomic_output
 
     _check_duration(duration)
     checkpoints = _checkpoints(coverage_at)
+    if trace_out and not trace_out.endswith(".jsonl"):
+        raise click.BadParameter("writes JSONL: name it *.jsonl", param_hint="--trace-out")
+    _check_output_dir(trace_out, "--trace-out")
+    if not live and _given("speed"):
+        click.echo("warning: --speed applies to --live only; ignored", err=True)
     if live and not sys.stdout.isatty():
         click.echo("warning: --live needs a terminal; running without it", err=True)
         live = False
     prepared = _prepare(file, overrides, world)
+    _check_steps(prepared, duration)
     if coverage:
         _check_cell(prepared, cell)
     watch = Watch(
@@ -277,15 +361,12 @@ def run(
         live=live,
         speed=speed,
     )
-    sinks, stream = list(watch.sinks), None
-    if trace_out:
-        from roombactl.sim.observe.files import JsonlSink
+    sinks = list(watch.sinks)
+    with contextlib.ExitStack() as outputs:
+        if trace_out:
+            from roombactl.sim.observe.files import JsonlSink
 
-        if not trace_out.endswith(".jsonl"):
-            raise click.BadParameter("writes JSONL: name it *.jsonl", param_hint="--trace-out")
-        stream = _open_output(trace_out, "--trace-out")
-        sinks.append(JsonlSink(stream))
-    try:
+            sinks.append(JsonlSink(outputs.enter_context(atomic_output(trace_out))))
         with watch:
             result = _simulate(
                 prepared,
@@ -296,26 +377,59 @@ def run(
                 hook=watch.hook,
                 record_poses=watch.record_poses,
             )
-    finally:
-        if stream:
-            stream.close()
     watch.finish(result)
     summary = summarize(result)
+    if trace_out:
+        summary["trace_out"] = {"path": trace_out, "complete": not result.interrupted}
     if as_json:
         import json
 
         click.echo(json.dumps(summary, indent=2))
     else:
-        _console().print(render_summary(summary))
+        _print_rich(render_summary(summary))
     if result.interrupted:
+        if trace_out:
+            _say_partial(trace_out, result.steps, "JSONL, its last line marks it partial")
         sys.exit(130)  # Ctrl-C: the summary so far, and the shell's usual code
+
+
+def _given(name: str) -> bool:
+    """Whether an option was given on the command line (not left to its default)."""
+    from click.core import ParameterSource
+
+    source = click.get_current_context().get_parameter_source(name)
+    return source not in (None, ParameterSource.DEFAULT)
+
+
+def _check_steps(prepared, duration) -> None:
+    """A run of zero steps says nothing: refuse it (the duration is shorter than dt)."""
+    if prepared.steps(duration) >= 1:
+        return
+    dt = prepared.behavior.dt
+    if duration is not None:
+        raise click.BadParameter(
+            f"{duration:g} s is shorter than one step (dt = {dt:g} s)", param_hint="--duration"
+        )
+    behavior = prepared.behavior
+    where = ("sim", "duration") if ("sim", "duration") in behavior.source.values else ("sim",)
+    message = f"the run is shorter than one step ({behavior.duration:g} s, dt = {dt:g} s)"
+    _fail_files([behavior.source.diagnostic(where, message)])
+
+
+def _say_partial(path: str, steps: int, what: str) -> None:
+    from roombactl.sim.outputs import display_name
+
+    click.echo(
+        f"interrupted: {display_name(path)} holds the {steps} steps run so far ({what})",
+        err=True,
+    )
 
 
 @main.command(
     help="Show what happened, step by step: a table of events, or every step "
     "as CSV/JSONL. FILE may also be a JSONL trace written by 'run --trace-out'." + _example("trace")
 )
-@click.argument("file", type=click.Path(dir_okay=False))
+@click.argument("file", type=_INPUT, shell_complete=_complete_yaml)
 @_run_options
 @click.option(
     "--format",
@@ -333,31 +447,41 @@ def run(
 @click.option(
     "-o",
     "--output",
-    type=click.Path(dir_okay=False, writable=True),
-    help="Write to this file instead of standard output.",
+    type=click.Path(dir_okay=False, allow_dash=True),
+    help="Write to this file instead of standard output (- is standard output).",
 )
 @_threshold_option
 def trace(file, duration, seed, overrides, world, fmt, every, output, thresholds) -> None:
     from roombactl.sim.observe.files import CsvSink, JsonlSink
     from roombactl.sim.observe.table import TableSink
+    from roombactl.sim.outputs import STDOUT, atomic_output
 
     _check_duration(duration)
-    if every is not None and not every > 0:
-        raise click.BadParameter("must be positive", param_hint="--every")
-    stream = _open_output(output, "--output", newline="") if output else sys.stdout
-    try:
+    if every is not None and not (every > 0 and every < 1e9):
+        raise click.BadParameter("must be a positive number of seconds", param_hint="--every")
+    output = output or STDOUT
+    _check_output_dir(output, "--output")
+    replay = file.endswith(".jsonl")
+    if replay:
+        if duration is not None or seed is not None or overrides or world:
+            raise click.UsageError(
+                "a saved trace is replayed as it was: --duration, --seed, --set and "
+                "--world apply to behavior files only"
+            )
+        header, rows = _read_trace(file)
+    else:
+        prepared = _prepare(file, overrides, world)
+        _check_steps(prepared, duration)
+    result = None
+    with atomic_output(output, newline="") as stream:
         sink = {"csv": CsvSink, "jsonl": JsonlSink}.get(fmt)
         sink = sink(stream) if sink else TableSink(every)
-        if file.endswith(".jsonl"):
-            if duration is not None or seed is not None or overrides or world:
-                raise click.UsageError(
-                    "a saved trace is replayed as it was: --duration, --seed, --set and "
-                    "--world apply to behavior files only"
-                )
-            _replay(file, sink)
+        if replay:
+            _replay(file, header, rows, sink)
             title, found = file, []
+            if header.get("interrupted"):
+                title += " · interrupted: partial"
         else:
-            prepared = _prepare(file, overrides, world)
             result = _simulate(
                 prepared,
                 duration=duration,
@@ -366,36 +490,44 @@ def trace(file, duration, seed, overrides, world, fmt, every, output, thresholds
                 diagnostics=_thresholds(thresholds),
             )
             title = f"{result.behavior} · seed {result.seed} · {result.sim_time:g} s"
+            if result.interrupted:
+                title += " · interrupted: partial"
             found = result.extras.get("diagnostics", [])
         if isinstance(sink, TableSink):
-            from rich.console import Console
+            from rich.text import Text
 
-            console = Console(file=stream, highlight=False)
-            if not console.is_terminal:
-                console.width = 160  # a file or a pipe: never wrap rows
-            console.print(sink.render(title))
+            _print_rich(sink.render(title), stream)
             for d in found:
-                console.print(f"⚠ {d['message']}", style="yellow", markup=False)
+                _print_rich(Text(f"⚠ {d['message']}", style="yellow"), stream)
         else:
             for d in found:
                 click.echo(f"warning: {d['message']} [{d['check']}]", err=True)
-    finally:
-        if output:
-            stream.close()
+    if result is not None and result.interrupted:
+        if fmt != "table":
+            extra = ", its last line marks it partial" if fmt == "jsonl" else ""
+            _say_partial(output, result.steps, f"valid {fmt.upper()}{extra}")
+        sys.exit(130)
 
 
-def _replay(path: str, sink) -> None:
-    from roombactl.sim.observe.files import read_jsonl
+def _read_trace(path: str):
+    """A JSONL trace's header and (lazily checked) rows, or exit 1 with a located error."""
+    from roombactl.sim.observe.files import TraceError, read_jsonl
+
+    try:
+        return read_jsonl(path)
+    except TraceError as exc:
+        click.echo(str(exc), err=True)
+        sys.exit(1)
+
+
+def _replay(path: str, header, rows, sink) -> None:
+    from roombactl.sim.observe.files import TraceError
     from roombactl.sim.observe.table import replay_jsonl
 
     try:
-        header, rows = read_jsonl(path)
         replay_jsonl(header, rows, sink)
-    except OSError as exc:
-        click.echo(f"{path}:0:0: cannot read file: {exc.strerror or exc}", err=True)
-        sys.exit(1)
-    except (ValueError, KeyError, TypeError) as exc:
-        click.echo(str(exc) if str(exc).startswith(path) else f"{path}:1:1: {exc}", err=True)
+    except TraceError as exc:
+        click.echo(str(exc), err=True)
         sys.exit(1)
 
 
@@ -403,7 +535,7 @@ def _replay(path: str, sink) -> None:
     help="Draw a behavior: an FSM's states and numbered transitions, or a tree with its "
     "leaves' conditions, as Mermaid, Graphviz DOT or a terminal tree." + _example("graph")
 )
-@click.argument("file", type=click.Path(dir_okay=False))
+@click.argument("file", type=_INPUT, shell_complete=_complete_yaml)
 @click.option(
     "--format",
     "fmt",
@@ -414,8 +546,8 @@ def _replay(path: str, sink) -> None:
 @click.option(
     "-o",
     "--output",
-    type=click.Path(dir_okay=False, writable=True),
-    help="Write to this file instead of standard output.",
+    type=click.Path(dir_okay=False, allow_dash=True),
+    help="Write to this file instead of standard output (- is standard output).",
 )
 def graph(file, fmt, output) -> None:
     from roombactl.engine.errors import BehaviorFileError
@@ -427,11 +559,11 @@ def graph(file, fmt, output) -> None:
     except BehaviorFileError as exc:
         _fail_files(exc.diagnostics)
     text = render(behavior, fmt)
-    if output:
-        with _open_output(output, "--output") as stream:
-            stream.write(text)
-    else:
-        click.echo(text, nl=False)
+    from roombactl.sim.outputs import STDOUT, atomic_output
+
+    _check_output_dir(output, "--output")
+    with atomic_output(output or STDOUT) as stream:
+        stream.write(text)
 
 
 @main.command(
@@ -456,12 +588,12 @@ def schema(kind) -> None:
     "and curve, or a timeline of the active state or leaf. Writes PNG or SVG. FILE may also "
     "be a JSONL trace written by 'run --trace-out'." + _example("plot")
 )
-@click.argument("file", type=click.Path(dir_okay=False))
+@click.argument("file", type=_INPUT, shell_complete=_complete_yaml)
 @_run_options
 @click.option(
     "-o",
     "--output",
-    type=click.Path(dir_okay=False, writable=True),
+    type=click.Path(dir_okay=False),
     help="Picture to write, .png or .svg (default: STEM-KIND.png here, STEM being FILE's "
     "name without its extension).",
 )
@@ -481,11 +613,13 @@ def schema(kind) -> None:
 def plot(
     file, duration, seed, overrides, world, output, kind, window, zoom, cell, coverage_at
 ) -> None:
+    import math
     from pathlib import Path
 
     from roombactl.engine.errors import SimulationError
     from roombactl.sim import api
     from roombactl.sim.observe import plot as plotting
+    from roombactl.sim.observe.files import TraceError
 
     _check_duration(duration)
     checkpoints = _checkpoints(coverage_at)
@@ -493,10 +627,19 @@ def plot(
         span = plotting.parse_window(window)
     except ValueError as exc:
         raise click.BadParameter(str(exc), param_hint="--window") from None
+    if span and duration is None and math.isfinite(span[1]) and not span[1] < 1e9:
+        # without --duration the window's end is the run's: the same cap applies
+        raise click.BadParameter("END must be below 1e9 seconds", param_hint="--window")
     output = output or f"{Path(file).stem}-{kind}.png"
     if not output.lower().endswith(plotting.FORMATS):
         raise click.BadParameter("must end in .png or .svg", param_hint="--output")
+    _check_output_dir(output, "--output")
     if file.endswith(".jsonl"):  # a trace written by 'run --trace-out'
+        if duration is not None or seed is not None or overrides:
+            raise click.UsageError(
+                "a saved trace is drawn as it was: --duration, --seed and --set apply to "
+                "behavior files only"
+            )
         try:
             data = api.plot_data_from_trace(
                 file,
@@ -507,15 +650,14 @@ def plot(
                 track_first=kind == "coverage",
                 zoom=zoom,
             )
-        except OSError as exc:
-            click.echo(f"{file}:0:0: cannot read file: {exc.strerror or exc}", err=True)
-            sys.exit(1)
-        except (ValueError, KeyError, TypeError) as exc:
-            click.echo(str(exc) if str(exc).startswith(file) else f"{file}:1:1: {exc}", err=True)
+        except TraceError as exc:
+            click.echo(str(exc), err=True)
             sys.exit(1)
     else:
         prepared = _prepare(file, overrides, world)
         _check_cell(prepared, cell)
+        if span is None or duration is not None or not math.isfinite(span[1]):
+            _check_steps(prepared, duration)
         try:
             data = api.plot_data(
                 prepared,
@@ -530,11 +672,12 @@ def plot(
         except SimulationError as exc:
             click.echo(str(exc), err=True)  # already FILE:LINE:COL: ...
             sys.exit(1)
-    try:
-        plotting.draw(kind, data, output)
-    except OSError as exc:
-        click.echo(f"{output}: cannot write: {exc.strerror or exc}", err=True)
-        sys.exit(1)
+    if span is not None and span[0] >= data.duration:
+        raise click.BadParameter(
+            f"starts at {span[0]:g} s, after the run's end ({data.duration:g} s)",
+            param_hint="--window",
+        )
+    plotting.draw(kind, data, output)  # atomic: a picture is never left half-written
     click.echo(output)
 
 
@@ -543,7 +686,7 @@ def plot(
     "summarised in one table (coverage at checkpoints, bumps, distance, time share, "
     "diagnostics). The output is the same whatever --jobs is." + _example("compare")
 )
-@click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@click.argument("files", nargs=-1, required=True, type=_INPUT, shell_complete=_complete_yaml)
 @click.option("--seeds", default="0-9", show_default=True, metavar="RANGE", help="e.g. 0-9, 0,3,7.")
 @click.option("--duration", type=float, default=600.0, show_default=True, help="Seconds per run.")
 @click.option(
@@ -615,7 +758,7 @@ def compare(
     if plot_path:
         from roombactl.sim.observe.plot import draw_compare
 
-        draw_compare(cmp.curves(rows), plot_path)
+        draw_compare(cmp.curves(rows), plot_path)  # atomic (sim.outputs)
     if as_json:
         import json
 
@@ -631,10 +774,7 @@ def compare(
         cmp.write_csv(sys.stdout, rows)
     else:
         title = f"{len(seed_list)} seeds ({seeds}) · {duration:g} s each"
-        console = _console()
-        if not console.is_terminal:
-            console.width = 140  # a file or a pipe: never squeeze the table
-        console.print(cmp.render_table(rows, title))
+        _print_rich(cmp.render_table(rows, title))
     if plot_path:
         click.echo(f"wrote {plot_path}", err=True)
 
@@ -664,10 +804,14 @@ class _CompareProgress:
 
 
 def entry() -> None:
-    """The console script. Like other Unix tools, end quietly when the reader of a pipe
-    stops reading (`roombactl trace ... | head`)."""
+    """The console script. Ctrl-C exits 130 at any moment (a second one at once, see
+    sim.interrupts); like other Unix tools, end quietly when the reader of a pipe stops
+    reading (`roombactl trace ... | head`)."""
     import signal
 
+    from roombactl.sim.interrupts import install
+
+    install()
     if hasattr(signal, "SIGPIPE"):
         signal.signal(signal.SIGPIPE, signal.SIG_DFL)
     main()

@@ -199,9 +199,10 @@ def load_text(text: str, file: str = "<string>") -> Loaded:
     return Loaded(data, source)
 
 
-def load_file(path: str | Path) -> Loaded:
-    """Read and parse a file; unreadable, oversized or non-UTF-8 files get located errors."""
-    name = str(path)
+def load_file(path: str | Path, name: str | None = None) -> Loaded:
+    """Read and parse a file; unreadable, oversized or non-UTF-8 files get located errors.
+    ``name`` is what diagnostics call it (default: the path; ``<stdin>`` for a pipe)."""
+    name = str(path) if name is None else name
     try:
         # Read at most one byte past the limit: /dev/zero or a pipe never ends.
         with open(path, "rb") as stream:

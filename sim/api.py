@@ -27,6 +27,10 @@ if TYPE_CHECKING:
     from .observe.plot import PlotData
 
 
+STDIN = "-"  # a behavior read from standard input ...
+STDIN_NAME = "<stdin>"  # ... is called this in diagnostics
+
+
 @dataclass
 class Prepared:
     """A validated behavior together with the world it will run in."""
@@ -43,11 +47,20 @@ class Prepared:
 def prepare(
     path: str, *, overrides: dict[str, str] | None = None, world: str | None = None
 ) -> Prepared:
-    """Load, validate and resolve the world. Raises BehaviorFileError with every problem."""
-    behavior = validate_file(path, overrides)
+    """Load, validate and resolve the world. Raises BehaviorFileError with every problem.
+    ``path`` ``-`` reads standard input (its world file, if any, is relative to here)."""
+    if path == STDIN:
+        from roombactl.engine.loader import load_file
+        from roombactl.engine.validate import validate_loaded
+
+        behavior = validate_loaded(load_file(_stdin_path(), name=STDIN_NAME), overrides)
+        base = Path(".")
+    else:
+        behavior = validate_file(path, overrides)
+        base = Path(path).parent
     resolved = load_world(
         world if world is not None else behavior.world,
-        base_dir=Path(path).parent,
+        base_dir=base,
         radius=behavior.robot.radius,
         source=behavior.source,
         from_option=world is not None,
@@ -57,6 +70,12 @@ def prepare(
         behavior = replace(behavior, robot=replace(behavior.robot, start="default"))
     check_start(resolved, behavior.robot, behavior.source)
     return Prepared(behavior, resolved)
+
+
+def _stdin_path() -> str:
+    import os
+
+    return "/dev/stdin" if os.path.exists("/dev/stdin") else "/proc/self/fd/0"
 
 
 def validate(
@@ -136,6 +155,7 @@ def run(
         compiled.event_labels,
         compiled.event_edges,
         behavior.robot.radius,
+        world_reference(prepared),
     )
     for sink in sinks:
         sink.start(info)
@@ -173,6 +193,22 @@ def run(
     if tracker is not None:
         tracker.attach(result)
     return result
+
+
+def world_reference(prepared: Prepared):
+    """What loads the run's world again (for a trace's header): a shipped world's name, a
+    world file's absolute path, or the behavior's inline world mapping."""
+    from .world import WORLDS_DIR
+
+    world, behavior = prepared.world, prepared.behavior
+    if not world.file:
+        return world.name
+    path = Path(world.file)
+    if path.parent.resolve() == WORLDS_DIR.resolve():
+        return world.name
+    if world.file == behavior.file and isinstance(behavior.world, dict):
+        return behavior.world
+    return str(path.resolve())
 
 
 def trace_records(path: str, **options) -> list[tuple]:
@@ -230,10 +266,14 @@ def plot_data(
     result = run(
         prepared, duration=duration, seed=seed, sinks=[recorder], hook=tracker, record_poses=True
     )
+    if result.interrupted:  # Ctrl-C: a run cut short is never drawn as if it were whole
+        raise KeyboardInterrupt
     tracker.attach(result)
     radius = prepared.behavior.robot.radius
     data = PlotData.from_run(result, recorder, prepared.world, radius, tracker, window)
     data.zoom = zoom
+    if window is not None and track_first:
+        data.window_coverage(checkpoints)  # swept from the window's start, not the run's
     return data
 
 
@@ -250,12 +290,12 @@ def plot_data_from_trace(
 ) -> PlotData:
     """A JSONL trace written by ``run --trace-out``, ready to draw, in the world and with
     the robot radius its header names (``world``, ``radius`` override them). Raises
-    ValueError (located) for a file that is not a trace."""
+    TraceError (a located ValueError) for a file that is not a valid trace."""
     import numpy as np
     from roombactl.engine.errors import UsageError
 
     from .coverage import CoverageGrid, CoverageTracker
-    from .observe.files import read_jsonl
+    from .observe.files import TraceError, read_jsonl
     from .observe.plot import PathRecorder, PlotData
     from .observe.table import replay_jsonl
 
@@ -264,16 +304,18 @@ def plot_data_from_trace(
         radius = float(header.get("radius", 0.17))  # traces before 0.1 did not say
     recorder = PathRecorder()
     replay_jsonl(header, rows, recorder)
-    ref = world if world is not None else header.get("world") or None
+    ref = world if world is not None else header.get("world_ref", header.get("world")) or None
     try:
         room = load_world(ref, radius=radius, from_option=world is not None)
     except (BehaviorFileError, UsageError) as exc:
-        raise ValueError(
-            f"{path}:1:1: cannot find the trace's world {ref!r} ({exc}); give it with --world"
+        name = ref.get("name", "inline") if isinstance(ref, dict) else ref
+        problem = exc.diagnostics[0].message if isinstance(exc, BehaviorFileError) else str(exc)
+        raise TraceError(
+            path, 1, 1, f"cannot load the trace's world {name!r} ({problem}); give it with --world"
         ) from None
     n = len(recorder.x)
     if n == 0:
-        raise ValueError(f"{path}:2:1: the trace has no steps")
+        raise TraceError(path, 2, 1, "the trace has no steps")
     dt = float(header.get("dt", 1 / 60))
     names = list(header["names"])
     seen = set(np.frombuffer(recorder.active, dtype=np.int32).tolist())
@@ -284,7 +326,7 @@ def plot_data_from_trace(
     coverage = tracker.finish(n)
     pose = np.frombuffer(recorder.x, dtype=float), np.frombuffer(recorder.y, dtype=float)
     theta = np.frombuffer(recorder.theta, dtype=float)
-    return PlotData(
+    data = PlotData(
         behavior=str(header.get("behavior", path)),
         seed=int(header.get("seed", 0)),
         dt=dt,
@@ -306,3 +348,6 @@ def plot_data_from_trace(
         window=window,
         zoom=zoom,
     )
+    if window is not None and track_first:
+        data.window_coverage(checkpoints)  # swept from the window's start, not the trace's
+    return data

@@ -41,6 +41,7 @@ class World:
     obstacles: tuple[geo.Shape, ...] = ()
     description: str = ""
     file: str = ""
+    labels: tuple[tuple[str, float, float], ...] = ()  # (text, x, y) drawn in pictures
     _cache: dict = field(default_factory=dict, compare=False, repr=False, hash=False)
 
     def __post_init__(self) -> None:

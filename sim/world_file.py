@@ -132,6 +132,11 @@ class _Checker:
             if x is None or y is None or theta is None:
                 continue
             starts[name] = (x, y, theta)
+        labels = []
+        for i, label in enumerate(spec.labels):
+            at = [self.number(v, ("labels", i, "at", j)) for j, v in enumerate(label.at)]
+            if None not in at:
+                labels.append((label.text, float(at[0]), float(at[1])))  # type: ignore[arg-type]
         world = World(
             name=str(spec.name),
             width=max(xs),
@@ -141,6 +146,7 @@ class _Checker:
             obstacles=tuple(obstacles),
             description=spec.description,
             file=self.source.file,
+            labels=tuple(labels),
         )
         for name, (x, y, _) in starts.items():
             problem = start_problem(world, x, y, DEFAULT_RADIUS)

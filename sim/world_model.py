@@ -77,6 +77,13 @@ class StartPoseSpec(Spec):
     theta: Expression = 0.0
 
 
+class LabelSpec(Spec):
+    """Text drawn on the floor plan in pictures (e.g. "table" in the middle of its legs)."""
+
+    text: str = Field(max_length=40)
+    at: XY = Field(description="[x, y] in metres: the middle of the text.")
+
+
 class WorldSpec(Spec):
     """A world file. `kind: world` lets `roombactl validate` tell it from a behavior."""
 
@@ -85,6 +92,9 @@ class WorldSpec(Spec):
     description: str = ""
     room: Room
     obstacles: list[Obstacle] = Field(default_factory=list)
+    labels: list[LabelSpec] = Field(
+        default_factory=list, description="Optional text drawn on the room in pictures."
+    )
     starts: dict[Name, StartPoseSpec] = Field(
         default_factory=dict,
         description="Named start poses (robot.start: NAME); 'default' is used when a "

@@ -1,17 +1,32 @@
 """CSV and JSONL sinks: every step, streamed to a file as it happens.
 
 Columns are exactly ``step,t,x,y,theta,v,w,bumper,active``. A JSONL trace starts with one
-header line (behavior, seed, dt, names, event labels) so that ``roombactl trace run.jsonl``
-can render it later; every other line is one step with exactly those keys.
+header line (behavior, seed, dt, names, event labels, robot radius, world) so that
+``roombactl trace run.jsonl`` and ``roombactl plot run.jsonl`` can use it later; every other
+line is one step with exactly those keys. A run cut short (Ctrl-C) ends its trace with one
+trailer line, ``{"roombactl_trace_end": 1, "interrupted": true, "steps": N}``; a complete
+trace has no trailer and exactly the header's ``steps`` rows.
+
+A trace read back is input like any other: ``read_jsonl`` checks the header and every row
+and reports the first problem as ``FILE:LINE:COL: message`` (TraceError).
 """
 
 from __future__ import annotations
 
 import csv
 import json
-from typing import IO
+import math
+from typing import IO, Any
 
 from .records import COLUMNS, Sink, TraceInfo
+
+TRAILER_KEY = "roombactl_trace_end"
+# Ranges a trace's numbers must lie in (wider than any behavior file allows).
+DT_RANGE = (1e-6, 10.0)  # seconds
+RADIUS_RANGE = (1e-4, 10.0)  # metres
+MAX_COORD = 1e6  # metres: |x|, |y|; and m/s, rad/s for |v|, |w|
+MAX_THETA = 1e12  # radians (headings are not wrapped)
+MAX_STEPS = 10**12
 
 
 class CsvSink(Sink):
@@ -43,13 +58,21 @@ class CsvSink(Sink):
 class JsonlSink(Sink):
     def __init__(self, stream: IO[str]) -> None:
         self.stream = stream
+        self.written = 0
 
     def start(self, info: TraceInfo) -> None:
         super().start(info)
         self.stream.write(json.dumps(info.header()) + "\n")
         self.names, self.dt, self.write = info.names, info.dt, self.stream.write
+        self.written = 0
+
+    def finish(self) -> None:
+        if self.written < self.info.steps:  # cut short: say so, so no reader takes it whole
+            trailer = {TRAILER_KEY: 1, "interrupted": True, "steps": self.written}
+            self.stream.write(json.dumps(trailer) + "\n")
 
     def step(self, k, x, y, theta, v, w, bumper, active, events) -> None:
+        self.written = k + 1
         name = json.dumps(self.names[active] if active >= 0 else "")
         self.write(
             f'{{"step": {k}, "t": {k * self.dt!r}, "x": {x!r}, "y": {y!r}, "theta": {theta!r}, '
@@ -58,30 +81,142 @@ class JsonlSink(Sink):
         )
 
 
+class TraceError(ValueError):
+    """A JSONL trace that cannot be read back; ``str()`` is ``FILE:LINE:COL: message``."""
+
+    def __init__(self, path: str, line: int, col: int, message: str) -> None:
+        from roombactl.engine.errors import Diagnostic
+
+        super().__init__(Diagnostic(path, line, col, "", message).render())
+
+
+def _number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _strings(value: Any) -> bool:
+    return isinstance(value, list) and all(isinstance(v, str) for v in value)
+
+
+def _header_problem(header: dict) -> tuple[str, str] | None:
+    """(key, problem) of the first thing wrong with a trace header, or None."""
+    dt, radius, steps = header.get("dt"), header.get("radius", 0.17), header.get("steps")
+    names = header.get("names")
+    checks = [
+        ("behavior", isinstance(header.get("behavior"), str), "must be a string"),
+        ("kind", header.get("kind") in ("fsm", "bt"), "must be fsm or bt"),
+        ("seed", isinstance(header.get("seed"), int) and not isinstance(header.get("seed"), bool)
+         and header.get("seed") >= 0, "must be a whole number >= 0"),
+        ("dt", _number(dt) and DT_RANGE[0] <= dt <= DT_RANGE[1],
+         f"must be a number of seconds in [{DT_RANGE[0]:g}, {DT_RANGE[1]:g}]"),
+        ("radius", _number(radius) and RADIUS_RANGE[0] <= radius <= RADIUS_RANGE[1],
+         f"must be a number of metres in [{RADIUS_RANGE[0]:g}, {RADIUS_RANGE[1]:g}]"),
+        ("steps", isinstance(steps, int) and not isinstance(steps, bool)
+         and 0 <= steps <= MAX_STEPS, "must be a whole number >= 0"),
+        ("names", _strings(names) and len(names) > 0, "must be a non-empty list of strings"),
+        ("event_labels", _strings(header.get("event_labels", [])), "must be a list of strings"),
+        ("world", isinstance(header.get("world", ""), str), "must be a string"),
+        ("world_ref", header.get("world_ref") is None
+         or isinstance(header.get("world_ref"), str | dict), "must name a world"),
+    ]  # fmt: skip
+    for key, ok, problem in checks:
+        if not ok:
+            return key, problem
+    edges = header.get("event_edges", [])
+    good = isinstance(edges, list) and all(
+        isinstance(e, list) and len(e) == 2 and all(isinstance(n, str) for n in e) for e in edges
+    )
+    if not good:
+        return "event_edges", "must be a list of [from, to] pairs of names"
+    return None
+
+
+def _row_problem(row: dict, expected: int, names: set[str]) -> tuple[str, str] | None:
+    if row.get("step") != expected or isinstance(row.get("step"), bool):
+        return "step", f"expected step {expected} (steps are numbered 0, 1, 2, ... in order)"
+    for key, bound in (("t", math.inf), ("x", MAX_COORD), ("y", MAX_COORD),
+                       ("theta", MAX_THETA), ("v", MAX_COORD), ("w", MAX_COORD)):  # fmt: skip
+        value = row.get(key)
+        if not (_number(value) and abs(value) <= bound):
+            return key, "must be a finite number" + (f" within ±{bound:g}" if bound < 1e300 else "")
+    if not isinstance(row.get("bumper"), bool):
+        return "bumper", "must be true or false"
+    if row.get("active") != "" and row.get("active") not in names:
+        return "active", "must be one of the header's names (or empty)"
+    return None
+
+
+def _column(line: str, key: str) -> int:
+    found = line.find(f'"{key}"')
+    return found + 1 if found >= 0 else 1
+
+
 def read_jsonl(path: str):
-    """Read a JSONL trace back: (header, iterator of step dicts). Raises ValueError."""
-    stream = open(path, encoding="utf-8")  # noqa: SIM115 - closed by the generator
-    first = stream.readline()
+    """Read a JSONL trace back: (header, iterator of step dicts), each checked as it is
+    read. Raises TraceError (located). A trailer (an interrupted run) sets
+    ``header["interrupted"] = True`` once the rows have been read."""
+    try:
+        stream = open(path, encoding="utf-8", errors="strict")  # noqa: SIM115 - closed below
+    except OSError as exc:
+        raise TraceError(path, 0, 0, f"cannot read file: {exc.strerror or exc}") from None
+    try:
+        first = stream.readline(1_000_000)
+    except (OSError, UnicodeDecodeError) as exc:
+        stream.close()
+        raise TraceError(path, 1, 1, f"cannot read the trace: {exc}") from None
     try:
         header = json.loads(first)
     except json.JSONDecodeError as exc:
         stream.close()
-        raise ValueError(f"{path}:1:{exc.colno}: not a roombactl JSONL trace: {exc.msg}") from None
+        raise TraceError(path, 1, exc.colno, f"not a roombactl JSONL trace: {exc.msg}") from None
     if not isinstance(header, dict) or header.get("roombactl_trace") != 1:
         stream.close()
-        raise ValueError(f"{path}:1:1: not a roombactl JSONL trace (no header line)")
+        raise TraceError(path, 1, 1, "not a roombactl JSONL trace (no header line)")
+    problem = _header_problem(header)
+    if problem:
+        stream.close()
+        key, message = problem
+        raise TraceError(path, 1, _column(first, key), f"header: {key}: {message}")
+    names = set(header["names"])
+    header.pop("interrupted", None)
 
     def rows():
+        expected, ended = 0, False
+        number = 1
         with stream:
-            for number, line in enumerate(stream, start=2):
-                if not line.strip():
-                    continue
-                try:
-                    row = json.loads(line)
-                except json.JSONDecodeError as exc:
-                    raise ValueError(f"{path}:{number}:{exc.colno}: bad JSON: {exc.msg}") from None
-                if not isinstance(row, dict) or set(row) != set(COLUMNS):
-                    raise ValueError(f"{path}:{number}:1: expected keys {', '.join(COLUMNS)}")
-                yield row
+            try:
+                for number, line in enumerate(stream, start=2):
+                    if not line.strip():
+                        continue
+                    if ended:
+                        raise TraceError(path, number, 1, "lines after the trailer")
+                    try:
+                        row = json.loads(line)
+                    except json.JSONDecodeError as exc:
+                        raise TraceError(path, number, exc.colno, f"bad JSON: {exc.msg}") from None
+                    if isinstance(row, dict) and TRAILER_KEY in row:
+                        if row.get("steps") != expected:
+                            raise TraceError(path, number, _column(line, "steps"),
+                                             f"trailer: steps: expected {expected}, the rows "
+                                             "read")  # fmt: skip
+                        header["interrupted"] = bool(row.get("interrupted", True))
+                        ended = True
+                        continue
+                    if not isinstance(row, dict) or set(row) != set(COLUMNS):
+                        raise TraceError(path, number, 1, f"expected keys {', '.join(COLUMNS)}")
+                    problem = _row_problem(row, expected, names)
+                    if problem:
+                        key, message = problem
+                        raise TraceError(path, number, _column(line, key), f"{key}: {message}")
+                    expected += 1
+                    yield row
+            except UnicodeDecodeError as exc:
+                raise TraceError(path, number + 1, 1, f"not UTF-8 text: {exc.reason}") from None
+        if not ended and expected != header["steps"]:
+            raise TraceError(
+                path, number, 1,
+                f"the trace ends after {expected} of its {header['steps']} steps, with no "
+                "trailer: the file was cut short",
+            )  # fmt: skip
 
     return header, rows()

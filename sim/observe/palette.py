@@ -4,9 +4,11 @@ view, so that a state or leaf has the same colour everywhere."""
 from __future__ import annotations
 
 # Okabe-Ito, reordered so that the first four (the lab's four states) contrast best on
-# white and on a dark terminal; yellow comes late because it is faint on white. Black is
-# left out: the pictures use it for the robot and the bumps. Behaviors with more than
-# seven states or leaves go on with Paul Tol's "muted" scheme, also colourblind-safe.
+# white and on a dark terminal. Its yellow is left out: on the light grey floor it can
+# hardly be seen (contrast 1.2:1; tests/test_plot.py asks every colour for 2:1). Black is
+# left out too: the pictures use it for the robot and the bumps. Behaviors with more than
+# six states or leaves go on with Paul Tol's "muted" scheme, also colourblind-safe, less
+# its faint sand and pale cyan.
 OKABE_ITO = (
     "#0072B2",  # blue
     "#E69F00",  # orange
@@ -14,12 +16,13 @@ OKABE_ITO = (
     "#009E73",  # bluish green
     "#CC79A7",  # reddish purple
     "#56B4E9",  # sky blue
-    "#F0E442",  # yellow
 )
-TOL_MUTED = ("#332288", "#882255", "#999933", "#44AA99", "#CC6677", "#DDCC77", "#117733")
+TOL_MUTED = ("#332288", "#882255", "#999933", "#44AA99", "#CC6677", "#117733", "#AA4499")
 PALETTE = OKABE_ITO + TOL_MUTED
 BUMP_COLOR = "#D55E00"
 NEUTRAL = "#999999"
+FLOOR = "#f7f7f7"  # the room's floor in pictures
+UNSWEPT = "#e4e4e4"  # coverage: floor never swept
 
 
 def short_name(name: str) -> str:

@@ -1,6 +1,8 @@
 """Pictures of a run: the path coloured by state or leaf, the coverage heat map and curve,
-and a Gantt-style timeline. matplotlib is imported only here, and only when drawing
-(Agg backend: no display needed).
+and a Gantt-style timeline. matplotlib is imported only here, and only when drawing.
+Figures are matplotlib's object-oriented ``Figure``, never pyplot's: drawing switches no
+global backend, so a notebook's own plots and ``plt.show()`` are untouched. Pictures are
+written through ``sim.outputs.atomic_output``: never half a file.
 
 ``PathRecorder`` is the sink that keeps what the pictures need (every step's pose, active
 name and bumper); ``draw(kind, data, output)`` writes one picture to a PNG or SVG file.
@@ -14,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .palette import NEUTRAL, PALETTE, short_name, state_colors
+from .palette import FLOOR, NEUTRAL, PALETTE, UNSWEPT, short_name, state_colors
 from .records import Sink, TraceInfo
 
 KINDS = ("path", "coverage", "timeline")
@@ -63,6 +65,7 @@ class PlotData:
     cell: float = 0.01
     window: tuple[float, float] | None = None
     zoom: bool | None = None  # path: frame the window's path, not the room (None: if window)
+    origin: float = 0.0  # coverage: the time it was measured from (a window's start)
 
     @classmethod
     def from_run(cls, result, recorder: PathRecorder, world, radius, tracker=None, window=None):
@@ -100,6 +103,26 @@ class PlotData:
         k1 = n if math.isinf(t1) else max(k0, min(n, math.floor(t1 / self.dt + 1e-9)))
         return k0, k1
 
+    def window_coverage(self, checkpoints=()) -> None:
+        """Coverage of the window only: the floor swept from the window's start (what was
+        swept before it does not count), in ``coverage``, ``first`` and ``origin``."""
+        from ..coverage import CoverageGrid, CoverageTracker, _key
+
+        if self.window is None:
+            return
+        k0, k1 = self.span()
+        k1 = max(k1, k0 + 1)
+        t0 = k0 * self.dt
+        inside = [c for c in checkpoints if t0 <= c]
+        grid = CoverageGrid.for_world(self.world, self.radius, self.cell, track_first=True)
+        tracker = CoverageTracker(grid, self.dt, [c - t0 for c in inside])
+        tracker.feed(self.x[k0:k1].tolist(), self.y[k0:k1].tolist())
+        coverage = tracker.finish(k1 - k0)
+        shifted = coverage["checkpoints"]
+        coverage["checkpoints"] = {_key(c): shifted.get(_key(c - t0)) for c in inside}
+        self.coverage, self.first, self.floor = coverage, grid.first.copy(), grid.floor
+        self.origin = t0
+
     def colors(self) -> dict[str, str]:
         return state_colors(self.names, self.is_leaf)
 
@@ -128,13 +151,25 @@ def parse_window(text: str | None) -> tuple[float, float] | None:
     return t0, t1
 
 
-def _pyplot():
-    import matplotlib
+def _figure(size: tuple[float, float], layout: str):
+    """A figure of its own (no pyplot, no global backend): see the module doc."""
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    return Figure(figsize=size, dpi=DPI, layout=layout)
 
-    return plt
+
+def save(fig, output: str) -> str:
+    """Write a figure to ``output`` (.png or .svg) atomically; raises OutputError."""
+    from ..outputs import atomic_output
+
+    if not output.lower().endswith(FORMATS):
+        raise ValueError("the output file must end in .png or .svg")
+    with atomic_output(output, binary=True) as stream:
+        fig.savefig(stream, format=output.rsplit(".", 1)[-1].lower(), dpi=DPI)
+    return output
+
+
+LABEL_STYLE = {"fontsize": 7, "color": "#333333", "ha": "center", "va": "center", "zorder": 2.5}
 
 
 def _room(ax, world) -> None:
@@ -145,7 +180,7 @@ def _room(ax, world) -> None:
     if not outline:
         w, h = float(world.width), float(world.height)
         outline = [(0.0, 0.0), (w, 0.0), (w, h), (0.0, h)]
-    ax.add_patch(Polygon(outline, closed=True, facecolor="#f7f7f7", edgecolor="none", zorder=0))
+    ax.add_patch(Polygon(outline, closed=True, facecolor=FLOOR, edgecolor="none", zorder=0))
     ax.add_patch(Polygon(outline, closed=True, fill=False, edgecolor="#222222", lw=2.5, zorder=3))
     for shape in getattr(world, "obstacles", ()) or ():
         style = {"facecolor": "#c8c8c8", "edgecolor": "#555555", "lw": 1.0, "zorder": 2}
@@ -154,6 +189,8 @@ def _room(ax, world) -> None:
             ax.add_patch(patch(**style))
         elif hasattr(shape, "boundary"):
             ax.add_patch(Polygon(shape.boundary(), closed=True, **style))
+    for text, x, y in getattr(world, "labels", ()) or ():
+        ax.text(x, y, text, clip_on=True, **LABEL_STYLE)
     xs = [p[0] for p in outline]
     ys = [p[1] for p in outline]
     pad = 0.05 * max(max(xs) - min(xs), max(ys) - min(ys))
@@ -259,7 +296,15 @@ def draw_path(data: PlotData, fig) -> None:
             label += " (turning on the spot: arc)"
         handles.append(Line2D([], [], color=colors.get(name, NEUTRAL), lw=2.5, label=label))
     handles += [
-        Line2D([], [], color="#777777", marker="s", ls="--", lw=1.2, label="start"),
+        Line2D(
+            [],
+            [],
+            color="#777777",
+            marker="s",
+            ls="--",
+            lw=1.2,
+            label="start of window" if data.window is not None else "start",
+        ),
         Line2D([], [], color="#000000", marker="o", lw=1.6, label="end (robot, heading)"),
     ]
     if len(hits):
@@ -300,25 +345,37 @@ def draw_coverage(data: PlotData, fig) -> None:
         unswept,
         origin="lower",
         extent=extent,
-        cmap=mpl.colors.ListedColormap(["#e4e4e4"]),
+        cmap=mpl.colors.ListedColormap([UNSWEPT]),
         interpolation="nearest",
         zorder=1,
     )
+    t0 = data.origin  # stamps are seconds since it (a window's start)
+    t1 = data.span()[1] * data.dt if data.window is not None else data.duration
     image = ax.imshow(
-        shown,
+        shown + t0,
         origin="lower",
         extent=extent,
         cmap=cmap,
         interpolation="nearest",
         zorder=1.5,
-        vmin=0,
-        vmax=max(1.0, data.duration),
+        vmin=t0,
+        vmax=max(t0 + 1.0, t1),
     )
     bar = fig.colorbar(image, ax=ax, shrink=0.8, pad=0.02)
     bar.set_label("first swept at (s)")
+    from matplotlib.patches import Patch
+
+    ax.legend(
+        handles=[Patch(facecolor=UNSWEPT, edgecolor="#999999", lw=0.5, label="never swept")],
+        loc="upper left",
+        bbox_to_anchor=(0.0, -0.12),
+        borderaxespad=0,
+        frameon=False,
+        fontsize=9,
+    )
     ax.set_title(f"swept floor: {data.coverage['percent']:.1f} %", fontsize=11)
     over = data.coverage.get("over_time") or []
-    ts = np.arange(len(over))
+    ts = t0 + np.arange(len(over))
     curve.plot(ts, over, color=PALETTE[0], lw=2)
     for key, value in (data.coverage.get("checkpoints") or {}).items():
         if value is not None:
@@ -334,7 +391,7 @@ def draw_coverage(data: PlotData, fig) -> None:
     curve.set_xlabel("time (s)")
     curve.set_ylabel("coverage (%)")
     curve.set_ylim(0, 100)
-    curve.set_xlim(0, max(1, data.duration))
+    curve.set_xlim(t0, max(t0 + 1, t1))
     curve.grid(True, color="#dddddd", lw=0.5)
     curve.set_title("coverage over time", fontsize=11)
     fig.suptitle(data.title(), fontsize=12)
@@ -386,30 +443,21 @@ def figure_size(kind: str, data: PlotData | None = None) -> tuple[float, float]:
 
 
 def render(kind: str, data: PlotData):
-    """The matplotlib figure of one picture (close it with ``plt.close(fig)``)."""
+    """The matplotlib ``Figure`` of one picture (a figure of its own: nothing to close;
+    in a notebook, display it as the cell's value)."""
     if kind not in KINDS:
         raise ValueError(f"unknown kind {kind!r}; choose from {', '.join(KINDS)}")
-    plt = _pyplot()
     layout = "compressed" if kind == "path" else "constrained"  # fixed aspect: compressed
-    fig = plt.figure(figsize=figure_size(kind, data), dpi=DPI, layout=layout)
-    try:
-        {"path": draw_path, "coverage": draw_coverage, "timeline": draw_timeline}[kind](data, fig)
-    except BaseException:
-        plt.close(fig)
-        raise
+    fig = _figure(figure_size(kind, data), layout)
+    {"path": draw_path, "coverage": draw_coverage, "timeline": draw_timeline}[kind](data, fig)
     return fig
 
 
 def draw(kind: str, data: PlotData, output: str) -> str:
-    """Write the picture to ``output`` (.png or .svg); return the path."""
+    """Write the picture to ``output`` (.png or .svg) atomically; return the path."""
     if not output.lower().endswith(FORMATS):
         raise ValueError("the output file must end in .png or .svg")
-    fig = render(kind, data)
-    try:
-        fig.savefig(output, dpi=DPI)
-    finally:
-        _pyplot().close(fig)
-    return output
+    return save(render(kind, data), output)
 
 
 def draw_compare(curves: dict[str, np.ndarray], output: str, title: str = "") -> str:
@@ -417,27 +465,22 @@ def draw_compare(curves: dict[str, np.ndarray], output: str, title: str = "") ->
     behavior's label to an array (runs x seconds) of percentages."""
     if not output.lower().endswith(FORMATS):
         raise ValueError("the output file must end in .png or .svg")
-    plt = _pyplot()
-    fig = plt.figure(figsize=(9.0, 5.0), dpi=DPI, layout="constrained")
-    try:
-        ax = fig.add_subplot(1, 1, 1)
-        for i, (label, runs) in enumerate(curves.items()):
-            runs = np.asarray(runs, dtype=float)
-            if runs.size == 0:
-                continue
-            ts = np.arange(runs.shape[1])
-            color = PALETTE[i % len(PALETTE)]
-            ax.fill_between(ts, runs.min(axis=0), runs.max(axis=0), color=color, alpha=0.2, lw=0)
-            n = runs.shape[0]
-            ax.plot(ts, runs.mean(axis=0), color=color, lw=2, label=f"{label} (mean of {n})")
-        ax.set_xlabel("time (s)")
-        ax.set_ylabel("coverage (%)")
-        ax.set_ylim(0, 100)
-        ax.set_xlim(left=0)
-        ax.grid(True, color="#dddddd", lw=0.5)
-        ax.legend(loc="upper left", frameon=False)
-        ax.set_title(title or "coverage over time (band: min–max over seeds)", fontsize=11)
-        fig.savefig(output, dpi=DPI)
-    finally:
-        plt.close(fig)
-    return output
+    fig = _figure((9.0, 5.0), "constrained")
+    ax = fig.add_subplot(1, 1, 1)
+    for i, (label, runs) in enumerate(curves.items()):
+        runs = np.asarray(runs, dtype=float)
+        if runs.size == 0:
+            continue
+        ts = np.arange(runs.shape[1])
+        color = PALETTE[i % len(PALETTE)]
+        ax.fill_between(ts, runs.min(axis=0), runs.max(axis=0), color=color, alpha=0.2, lw=0)
+        n = runs.shape[0]
+        ax.plot(ts, runs.mean(axis=0), color=color, lw=2, label=f"{label} (mean of {n})")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("coverage (%)")
+    ax.set_ylim(0, 100)
+    ax.set_xlim(left=0)
+    ax.grid(True, color="#dddddd", lw=0.5)
+    ax.legend(loc="upper left", frameon=False)
+    ax.set_title(title or "coverage over time (band: min–max over seeds)", fontsize=11)
+    return save(fig, output)

@@ -22,6 +22,9 @@ class TraceInfo:
     event_labels: list[str]
     event_edges: list[tuple[str, str]] = field(default_factory=list)
     radius: float = 0.17  # the robot's, so that a saved trace can be drawn to scale
+    # How to load the world again: a shipped name, a world file's path, or the behavior's
+    # inline world mapping (so that a trace of any run can be re-plotted).
+    world_ref: object = None
 
     def header(self) -> dict:
         return {
@@ -37,6 +40,7 @@ class TraceInfo:
             "names": self.names,
             "event_labels": self.event_labels,
             "event_edges": [list(edge) for edge in self.event_edges],
+            **({"world_ref": self.world_ref} if self.world_ref is not None else {}),
         }
 
 

@@ -31,6 +31,12 @@ obstacles:
   - {type: circle, name: plant, center: [6.1, 4.5], radius: 0.22}
   - {type: circle, name: floor-lamp, center: [2.9, 4.55], radius: 0.12}
   - {type: circle, name: stool, center: [2.6, 2.0], radius: 0.18}
+labels:  # drawn in pictures
+  - {text: sofa, at: [1.1, 4.35]}
+  - {text: table, at: [4.6, 3.4]}
+  - {text: chair, at: [4.6, 2.55]}
+  - {text: chair, at: [4.6, 4.15]}
+  - {text: armchair, at: [5.4, 1.1]}
 starts:
   default: {x: 3.2, y: 2.4, theta: 0}
   by_the_sofa: {x: 3.0, y: 3.6, theta: pi}

@@ -1,0 +1,84 @@
+"""Ctrl-C, the same way for every command and engine: exit code 130, never a traceback.
+
+The command line calls ``install()`` first thing. The first Ctrl-C raises KeyboardInterrupt
+as usual, so that code can stop cleanly (a run keeps its summary so far, an output file is
+discarded or kept when it is a valid stream). A second Ctrl-C means "stop now": the process
+removes the temporary files it registered and exits 130 at once, whatever it was doing
+(cleanup code, a pool shutting down, interpreter exit), so it can never hang or print a
+traceback from a half-finished cleanup.
+
+Long-running engines (``compare``, ``sweep``) use ``register_cleanup`` for what must not be
+left behind, and ``EXIT_INTERRUPTED`` as their exit code.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import itertools
+import os
+import signal
+import sys
+from collections.abc import Callable
+
+EXIT_INTERRUPTED = 130  # the shell's code for SIGINT (128 + 2)
+
+_cleanups: dict[int, Callable[[], None]] = {}
+_tokens = itertools.count()
+
+
+def install() -> None:
+    """First Ctrl-C: KeyboardInterrupt; any later one: exit 130 at once (see module doc)."""
+    if hasattr(signal, "SIGINT"):
+        signal.signal(signal.SIGINT, _first_interrupt)
+
+
+def _first_interrupt(signum, frame) -> None:
+    signal.signal(signal.SIGINT, _hard_interrupt)
+    raise KeyboardInterrupt
+
+
+def _hard_interrupt(signum, frame) -> None:
+    hard_exit(EXIT_INTERRUPTED)
+
+
+def finishing(code: int) -> None:
+    """The exit code is decided: from now on Ctrl-C only makes the exit quicker (no
+    KeyboardInterrupt inside interpreter shutdown, where it would print a traceback)."""
+    if hasattr(signal, "SIGINT") and signal.getsignal(signal.SIGINT) in (
+        _first_interrupt,
+        _hard_interrupt,
+    ):
+        signal.signal(signal.SIGINT, _hard_interrupt)
+
+
+def hard_exit(code: int) -> None:
+    """Remove registered temporary files and leave now, flushing nothing more."""
+    for cleanup in list(_cleanups.values()):
+        with contextlib.suppress(Exception):
+            cleanup()
+    with contextlib.suppress(Exception):
+        sys.stderr.flush()
+    os._exit(code)
+
+
+def register_cleanup(cleanup: Callable[[], None]) -> int:
+    """Run ``cleanup`` if the process is forced out; returns a token for ``unregister``."""
+    token = next(_tokens)
+    _cleanups[token] = cleanup
+    return token
+
+
+def unregister(token: int) -> None:
+    _cleanups.pop(token, None)
+
+
+def caused_by_interrupt(exc: BaseException | None) -> bool:
+    """Whether an exception is, or was raised while handling, a KeyboardInterrupt (click
+    turns Ctrl-C into ``Abort``)."""
+    seen = 0
+    while exc is not None and seen < 20:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        exc = exc.__cause__ or exc.__context__
+        seen += 1
+    return False
