@@ -9,12 +9,20 @@ import package: ``roombactl.engine`` (load, validate, compile; never imports the
 
 from __future__ import annotations
 
-from importlib import metadata as _metadata
-
-try:
-    # The version lives in pyproject.toml only; an installed package reads it back.
-    __version__: str = _metadata.version("roombactl")
-except _metadata.PackageNotFoundError:  # running from a source tree that is not installed
-    __version__ = "0+source"
-
 __all__ = ["__version__"]
+
+
+def __getattr__(name: str):
+    # The version lives in pyproject.toml only; an installed package reads it back, on
+    # first use: importlib.metadata costs about 0.1-0.3 s, which every command would pay
+    # at start-up (and a Ctrl-C there would be Python's, with a traceback).
+    if name == "__version__":
+        from importlib import metadata
+
+        try:
+            version = metadata.version("roombactl")
+        except metadata.PackageNotFoundError:  # a source tree that is not installed
+            version = "0+source"
+        globals()["__version__"] = version
+        return version
+    raise AttributeError(f"module 'roombactl' has no attribute {name!r}")

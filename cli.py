@@ -9,7 +9,6 @@ from __future__ import annotations
 import sys
 
 import click
-from roombactl import __version__
 
 EXAMPLES = {
     "validate": "roombactl validate behaviors/fsm.yaml behaviors/bt.yaml",
@@ -47,6 +46,14 @@ def _print_rich(renderable, file=None) -> None:
     from roombactl.sim.observe.terminal import print_rich
 
     print_rich(renderable, file)
+
+
+def _print_version(ctx, value) -> None:
+    if value and not ctx.resilient_parsing:
+        import roombactl
+
+        click.echo(f"roombactl, version {roombactl.__version__}")
+        ctx.exit()
 
 
 class _Main(click.Group):
@@ -234,7 +241,14 @@ def _simulate(prepared, **kwargs):
 
 
 @click.group(cls=_Main, context_settings={"help_option_names": ["-h", "--help"]})
-@click.version_option(__version__, prog_name="roombactl")
+@click.option(
+    "--version",
+    is_flag=True,
+    expose_value=False,
+    is_eager=True,
+    callback=lambda ctx, param, value: _print_version(ctx, value),
+    help="Show the version and exit.",
+)
 def main() -> None:
     """Validate, run and trace robot behaviors declared in YAML.
 
@@ -807,14 +821,25 @@ def entry() -> None:
     """The console script. Ctrl-C exits 130 at any moment (a second one at once, see
     sim.interrupts); like other Unix tools, end quietly when the reader of a pipe stops
     reading (`roombactl trace ... | head`)."""
+    import contextlib
     import signal
 
-    from roombactl.sim.interrupts import install
+    from roombactl.sim.interrupts import EXIT_INTERRUPTED, hard_exit, install
 
     install()
     if hasattr(signal, "SIGPIPE"):
         signal.signal(signal.SIGPIPE, signal.SIG_DFL)
-    main()
+    try:
+        main()
+    except SystemExit as exc:
+        if exc.code == EXIT_INTERRUPTED:
+            # Leave with exactly 130: once a KeyboardInterrupt has passed through some C
+            # code, CPython's own exit would re-raise SIGINT on itself at the very end.
+            for stream in (sys.stdout, sys.stderr):
+                with contextlib.suppress(Exception):
+                    stream.flush()
+            hard_exit(EXIT_INTERRUPTED)
+        raise
 
 
 if __name__ == "__main__":

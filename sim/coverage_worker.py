@@ -11,6 +11,7 @@ from __future__ import annotations
 import multiprocessing
 import os
 import signal
+import sys
 from array import array
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
@@ -26,23 +27,48 @@ def background_available() -> bool:
     return (os.cpu_count() or 1) > 1 and "fork" in multiprocessing.get_all_start_methods()
 
 
-def _serve(conn, prepared, cell: float, checkpoints: Sequence[float]) -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
-    from .coverage import tracker_for  # numpy: imported here, in the worker only
+def die_with_parent(parent: int) -> None:
+    """Linux: have the kernel kill this process when its parent dies, however it dies
+    (even SIGKILL), so that a worker never outlives the run it serves and never holds the
+    run's output pipes open. Elsewhere the pipe's end of file does it (see ``_serve``)."""
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        import ctypes
 
-    tracker = tracker_for(prepared, cell=cell, checkpoints=checkpoints)
-    while True:
-        xs = conn.recv_bytes()
-        if not xs:
-            break
-        ys = conn.recv_bytes()
-        a, b = array("d"), array("d")
-        a.frombytes(xs)
-        b.frombytes(ys)
-        tracker.feed(a, b)
-    steps = conn.recv()
-    conn.send(tracker.finish(steps))
-    conn.close()
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    except (OSError, AttributeError):
+        return
+    if os.getppid() != parent:  # the parent died before the request was made
+        os._exit(0)
+
+
+PR_SET_PDEATHSIG = 1  # from <sys/prctl.h>
+
+
+def _serve(conn, prepared, cell: float, checkpoints: Sequence[float], parent: int) -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+    die_with_parent(parent)
+    try:
+        from .coverage import tracker_for  # numpy: imported here, in the worker only
+
+        tracker = tracker_for(prepared, cell=cell, checkpoints=checkpoints)
+        while True:
+            xs = conn.recv_bytes()
+            if not xs:
+                break
+            ys = conn.recv_bytes()
+            a, b = array("d"), array("d")
+            a.frombytes(xs)
+            b.frombytes(ys)
+            tracker.feed(a, b)
+        steps = conn.recv()
+        conn.send(tracker.finish(steps))
+        conn.close()
+    except (EOFError, OSError):
+        # The parent is gone (its end of the pipe closed): leave quietly, at once.
+        os._exit(0)
 
 
 class BackgroundCoverage:
@@ -52,7 +78,9 @@ class BackgroundCoverage:
         context = multiprocessing.get_context("fork")
         self._conn, child = context.Pipe()
         self._process = context.Process(
-            target=_serve, args=(child, prepared, cell, list(checkpoints)), daemon=True
+            target=_serve,
+            args=(child, prepared, cell, list(checkpoints), os.getpid()),
+            daemon=True,
         )
         self._process.start()
         child.close()

@@ -18,7 +18,9 @@ OKABE_ITO = (
     "#56B4E9",  # sky blue
 )
 TOL_MUTED = ("#332288", "#882255", "#999933", "#44AA99", "#CC6677", "#117733", "#AA4499")
-PALETTE = OKABE_ITO + TOL_MUTED
+# ... and, fourteenth, the dark yellow of Tol's medium-contrast scheme.
+TOL_EXTRA = ("#997700",)
+PALETTE = OKABE_ITO + TOL_MUTED + TOL_EXTRA
 BUMP_COLOR = "#D55E00"
 NEUTRAL = "#999999"
 FLOOR = "#f7f7f7"  # the room's floor in pictures

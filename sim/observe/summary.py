@@ -37,11 +37,27 @@ def summarize(result: RunResult) -> dict:
         "transitions": result.transitions,
         "bumps": result.bumps,
         "distance": round(result.distance, 6),
-        "final_pose": {"x": x, "y": y, "theta": theta},
+        "final_pose": {"x": x, "y": y, "theta": theta, "heading_deg": heading_degrees(theta)},
         "interrupted": result.interrupted,
         "states" if result.kind == "fsm" else "leaves": per,
         **result.extras,
     }
+
+
+def heading_degrees(theta: float) -> float:
+    """A heading in radians (unwrapped: it counts every turn) as degrees in (-180, 180]."""
+    degrees = math.degrees(math.remainder(theta, math.tau))
+    return 180.0 if degrees == -180.0 else degrees
+
+
+def format_pose(x: float, y: float, theta: float) -> str:
+    """``x = 3.170, y = 2.054, θ = -114.7° (net +7.68 turns)``: the heading wrapped, in
+    degrees; the turns (counter-clockwise positive) said apart when there are any."""
+    text = f"x = {x:.3f}, y = {y:.3f}, θ = {heading_degrees(theta):.1f}°"
+    turns = theta / math.tau
+    if abs(turns) >= 0.995:  # a whole turn or more: where it points hides how it got there
+        text += f" (net {turns:+.2f} turns)"
+    return text
 
 
 def render_summary(summary: dict):
@@ -49,6 +65,7 @@ def render_summary(summary: dict):
     from rich import box
     from rich.console import Group
     from rich.table import Table
+    from rich.text import Text
 
     head = Table.grid(padding=(0, 2))
     head.add_column(style="bold cyan", justify="right")
@@ -69,7 +86,7 @@ def render_summary(summary: dict):
         ("transitions", str(summary["transitions"])),
         ("bumps", str(summary["bumps"])),
         ("distance", f"{summary['distance']:.2f} m"),
-        ("final pose", f"x = {pose['x']:.3f}, y = {pose['y']:.3f}, θ = {pose['theta']:.3f}"),
+        ("final pose", format_pose(pose["x"], pose["y"], pose["theta"])),
     ]
     if "coverage" in summary:
         cov = summary["coverage"]
@@ -85,7 +102,7 @@ def render_summary(summary: dict):
     if summary["interrupted"]:
         rows.append(("interrupted", "yes: summary so far"))
     for key, value in rows:
-        head.add_row(key, value)
+        head.add_row(key, Text(value))  # names from files are text, never markup
     key = "states" if summary["kind"] == "fsm" else "leaves"
     table = Table(box=box.SIMPLE_HEAD, header_style="bold")
     table.add_column("state" if key == "states" else "leaf")
@@ -94,7 +111,7 @@ def render_summary(summary: dict):
     table.add_column("share", justify="right")
     for item in summary[key]:
         table.add_row(
-            item["name"],
+            Text(item["name"]),
             str(item["entries"]),
             f"{item['time']:.2f}",
             f"{100 * item['share']:.1f} %",
@@ -102,8 +119,6 @@ def render_summary(summary: dict):
     parts = [head, table]
     diagnostics = summary.get("diagnostics")
     if diagnostics:
-        from rich.text import Text
-
         for d in diagnostics:
             parts.append(Text(f"⚠ {d['message']}", style="yellow"))
     return Group(*parts)

@@ -62,9 +62,12 @@ class TableSink(Sink):
     def render(self, title: str = ""):
         from rich import box
         from rich.table import Table
+        from rich.text import Text
 
         kind = "leaf" if self.info.kind == "bt" else "state"
-        table = Table(title=title or None, box=box.SIMPLE_HEAD, header_style="bold")
+        table = Table(
+            title=Text(title) if title else None, box=box.SIMPLE_HEAD, header_style="bold"
+        )
         table.add_column("time", justify="right", no_wrap=True)
         table.add_column(kind, no_wrap=True, style="bold")
         table.add_column("event", no_wrap=True)
@@ -74,8 +77,8 @@ class TableSink(Sink):
         for r in self.rows:
             table.add_row(
                 f"{r.t:.3f}",
-                r.active,
-                r.event,
+                Text(r.active),  # names and labels from files are text, never markup
+                Text(r.event),
                 f"{r.x:.3f}",
                 f"{r.y:.3f}",
                 f"{r.theta:.3f}",
