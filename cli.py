@@ -62,6 +62,7 @@ class _Main(click.Group):
     that cannot be written (a full disk, standard output on /dev/full) is one clean line."""
 
     def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
+        prog_name = prog_name or "roombactl"  # also for `python -m roombactl`: one name
         if not standalone_mode:
             return super().main(args, prog_name, complete_var, False, **extra)
         from roombactl.sim.interrupts import EXIT_INTERRUPTED, caused_by_interrupt, finishing
@@ -230,11 +231,17 @@ def _checkpoints(text):
 
 
 def _simulate(prepared, **kwargs):
+    """Run; Ctrl-C stops the run between two blocks of steps, so that a streamed trace
+    holds whole rows only (sim.interrupts.deferred), and the result says so."""
     from roombactl.engine.errors import SimulationError
     from roombactl.sim.api import run
+    from roombactl.sim.diagnostics import chain_hooks
+    from roombactl.sim.interrupts import deferred, stop_hook
 
+    kwargs["hook"] = chain_hooks(kwargs.get("hook"), stop_hook)
     try:
-        return run(prepared, **kwargs)
+        with deferred():
+            return run(prepared, **kwargs)
     except SimulationError as exc:
         click.echo(str(exc), err=True)  # already FILE:LINE:COL: ...
         sys.exit(1)
@@ -375,12 +382,13 @@ def run(
         live=live,
         speed=speed,
     )
-    sinks = list(watch.sinks)
+    sinks, jsonl = list(watch.sinks), None
     with contextlib.ExitStack() as outputs:
         if trace_out:
             from roombactl.sim.observe.files import JsonlSink
 
-            sinks.append(JsonlSink(outputs.enter_context(atomic_output(trace_out))))
+            jsonl = JsonlSink(outputs.enter_context(atomic_output(trace_out)))
+            sinks.append(jsonl)
         with watch:
             result = _simulate(
                 prepared,
@@ -393,8 +401,9 @@ def run(
             )
     watch.finish(result)
     summary = summarize(result)
-    if trace_out:
-        summary["trace_out"] = {"path": trace_out, "complete": not result.interrupted}
+    if jsonl is not None:
+        done = not result.interrupted
+        summary["trace_out"] = {"path": trace_out, "complete": done, "steps": jsonl.written}
     if as_json:
         import json
 
@@ -402,8 +411,8 @@ def run(
     else:
         _print_rich(render_summary(summary))
     if result.interrupted:
-        if trace_out:
-            _say_partial(trace_out, result.steps, "JSONL, its last line marks it partial")
+        if jsonl is not None:
+            _say_partial(trace_out, jsonl.written, "valid JSONL, its last line marks it partial")
         sys.exit(130)  # Ctrl-C: the summary so far, and the shell's usual code
 
 
@@ -519,7 +528,7 @@ def trace(file, duration, seed, overrides, world, fmt, every, output, thresholds
     if result is not None and result.interrupted:
         if fmt != "table":
             extra = ", its last line marks it partial" if fmt == "jsonl" else ""
-            _say_partial(output, result.steps, f"valid {fmt.upper()}{extra}")
+            _say_partial(output, sink.written, f"valid {fmt.upper()}{extra}")
         sys.exit(130)
 
 

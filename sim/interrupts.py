@@ -7,8 +7,15 @@ removes the temporary files it registered and exits 130 at once, whatever it was
 (cleanup code, a pool shutting down, interpreter exit), so it can never hang or print a
 traceback from a half-finished cleanup.
 
+While a simulation streams rows to a file, an exception raised in the middle of a write
+could leave half a row. So the CLI runs simulations inside ``deferred()``: there the first
+Ctrl-C only sets a flag, and ``stop_hook`` (a block hook) stops the run between two blocks
+of steps, every row whole. Outside ``deferred()``, and when ``install()`` was never called
+(the Python API, a notebook), Ctrl-C raises KeyboardInterrupt as usual.
+
 Long-running engines (``compare``, ``sweep``) use ``register_cleanup`` for what must not be
-left behind, and ``EXIT_INTERRUPTED`` as their exit code.
+left behind, ``deferred``/``requested`` to stop between tasks, and ``EXIT_INTERRUPTED`` as
+their exit code.
 """
 
 from __future__ import annotations
@@ -24,6 +31,8 @@ EXIT_INTERRUPTED = 130  # the shell's code for SIGINT (128 + 2)
 
 _cleanups: dict[int, Callable[[], None]] = {}
 _tokens = itertools.count()
+_deferring = 0  # depth of deferred() blocks
+_requested = False  # a Ctrl-C arrived inside one
 
 
 def install() -> None:
@@ -33,8 +42,33 @@ def install() -> None:
 
 
 def _first_interrupt(signum, frame) -> None:
+    global _requested
     signal.signal(signal.SIGINT, _hard_interrupt)
+    if _deferring:
+        _requested = True
+        return
     raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def deferred():
+    """Within the block, the first Ctrl-C sets ``requested()`` instead of raising."""
+    global _deferring
+    _deferring += 1
+    try:
+        yield
+    finally:
+        _deferring -= 1
+
+
+def requested() -> bool:
+    """Whether a Ctrl-C arrived inside ``deferred()``."""
+    return _requested
+
+
+def stop_hook(state=None) -> bool:
+    """A block hook: stop the run once Ctrl-C was pressed (see ``deferred``)."""
+    return _requested
 
 
 def _hard_interrupt(signum, frame) -> None:

@@ -32,6 +32,7 @@ MAX_STEPS = 10**12
 class CsvSink(Sink):
     def __init__(self, stream: IO[str]) -> None:
         self.stream = stream
+        self.written = 0  # rows written so far (a run cut short says how many)
 
     def start(self, info: TraceInfo) -> None:
         super().start(info)
@@ -40,19 +41,19 @@ class CsvSink(Sink):
         self.names, self.dt = info.names, info.dt
 
     def step(self, k, x, y, theta, v, w, bumper, active, events) -> None:
-        self.writer.writerow(
-            (
-                k,
-                repr(k * self.dt),
-                repr(x),
-                repr(y),
-                repr(theta),
-                repr(v),
-                repr(w),
-                "true" if bumper else "false",
-                self.names[active] if active >= 0 else "",
-            )
+        row = (
+            k,
+            repr(k * self.dt),
+            repr(x),
+            repr(y),
+            repr(theta),
+            repr(v),
+            repr(w),
+            "true" if bumper else "false",
+            self.names[active] if active >= 0 else "",
         )
+        self.writer.writerow(row)
+        self.written = k + 1
 
 
 class JsonlSink(Sink):
@@ -72,8 +73,8 @@ class JsonlSink(Sink):
             self.stream.write(json.dumps(trailer) + "\n")
 
     def step(self, k, x, y, theta, v, w, bumper, active, events) -> None:
-        self.written = k + 1
         name = json.dumps(self.names[active] if active >= 0 else "")
+        self.written = k + 1
         self.write(
             f'{{"step": {k}, "t": {k * self.dt!r}, "x": {x!r}, "y": {y!r}, "theta": {theta!r}, '
             f'"v": {v!r}, "w": {w!r}, "bumper": {"true" if bumper else "false"}, '

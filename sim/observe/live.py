@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..interrupts import requested
 from .palette import NEUTRAL, state_colors
 from .records import Sink, TraceInfo
 
@@ -374,6 +375,9 @@ class LiveView(Sink):
         if not block:
             return
         t_end = (block[-1][0] + 1) * self.dt  # simulated time at the end of the block
+        if requested():  # Ctrl-C under the CLI (sim.interrupts.deferred): the run stops
+            self.interrupted = True
+            return
         try:
             self._play(block, t_end)
         except KeyboardInterrupt:
@@ -382,7 +386,7 @@ class LiveView(Sink):
         self._flush_block()
 
     def _play(self, block: list[tuple], t_end: float) -> None:
-        while True:
+        while not requested():
             now = time.perf_counter()
             shown = (now - self._wall0) * self.speed  # simulated time the clock asks for
             if shown >= t_end:
