@@ -1,6 +1,6 @@
 # yaml-language-server: $schema=../docs/schema/bt.schema.json
 # A Roomba-style cleaner as a behavior tree. It spirals out from the start until its
-# first bump, then works in rounds (CYCLE s): wall following with the right-side wall
+# first bump or SPIRAL_TIME, whichever comes first, then works in rounds (CYCLE s): wall following with the right-side wall
 # sensor (FOLLOW_TIME s), then criss-crossing the room in straight lines. On a bump it
 # backs off and turns away from the side it bumped: by a random angle while
 # criss-crossing, to the left while following a wall (so that the wall ends up on its

@@ -275,15 +275,37 @@ def test_ctrl_c_in_run_marks_the_jsonl_trace_and_the_json_summary_partial(tmp_pa
     assert replay.exit_code == 0 and "interrupted: partial" in replay.output
 
 
+class ImportWatch:
+    """Reads a ``python -X importtime`` process's stderr in a thread, so that a test can
+    wait until a module has been imported, then interrupt the process there."""
+
+    def __init__(self, proc: subprocess.Popen) -> None:
+        import threading
+
+        self.proc, self.lines = proc, []
+        self.thread = threading.Thread(target=self._read, daemon=True)
+        self.thread.start()
+
+    def _read(self) -> None:
+        for line in self.proc.stderr:
+            self.lines.append(line)
+
+    def imported(self, module: str) -> bool:
+        return any(line.split("|")[-1].strip() == module for line in list(self.lines))
+
+    def interrupt_after(self, module: str) -> tuple[int, str]:
+        wait_for(lambda: self.imported(module), f"import of {module}")
+        self.proc.send_signal(signal.SIGINT)
+        code = self.proc.wait(timeout=120)
+        self.thread.join(timeout=60)
+        err = "".join(line for line in self.lines if not line.startswith("import time"))
+        return code, err
+
+
 def test_ctrl_c_in_plot_draws_nothing(tmp_path):
     out = tmp_path / "p.png"
     proc = start("plot", FSM, "--duration", LONG, "-o", str(out), python=["-X", "importtime"])
-    # Wait until the simulation's module is imported: the run is starting or running.
-    lines = []
-    wait_for(lambda: "roombactl.sim.runner" in (lines.append(proc.stderr.readline()) or lines[-1]),
-             "the run to start")  # fmt: skip
-    time.sleep(0.5)  # not an assertion: lets the run get going on most machines
-    code, _, err = interrupt(proc)
+    code, err = ImportWatch(proc).interrupt_after("roombactl.sim.runner")  # the run starts
     assert code == 130
     assert_clean(err)
     assert not out.exists() and part_files(tmp_path) == []
@@ -304,31 +326,22 @@ STARTUP_POINTS = [  # modules imported in this order by `roombactl trace`
 def test_ctrl_c_during_start_up_exits_130_quietly(tmp_path, point):
     """Interrupt just after ``point`` was imported (python -X importtime says when)."""
     out = tmp_path / "t.csv"
+    out.write_text("old\n")
     proc = start(
         "trace", FSM, "--duration", LONG, "--format", "csv", "-o", str(out),
         python=["-X", "importtime"],
     )  # fmt: skip
-    seen: list[str] = []
-
-    def reached() -> bool:
-        line = proc.stderr.readline()
-        seen.append(line)
-        return line.rstrip().endswith(f"| {point}") or line.rstrip().endswith(f"|   {point}") \
-            or line.split("|")[-1].strip() == point or line == ""  # fmt: skip
-
-    wait_for(reached, f"import of {point}")
-    code, _, err = interrupt(proc)
-    err = "".join(line for line in err.splitlines(True) if not line.startswith("import time"))
+    code, err = ImportWatch(proc).interrupt_after(point)
     assert code == 130, err
     assert_clean(err)
+    assert part_files(tmp_path) == []
 
 
-def test_ctrl_c_in_validate_exits_130_quietly(tmp_path):
+def test_ctrl_c_in_validate_exits_130_quietly():
     proc = start("validate", *[FSM] * 2000, python=["-X", "importtime"])
-    wait_for(lambda: "roombactl.sim.api" in proc.stderr.readline(), "validation to start")
-    code, out, err = interrupt(proc)
-    err = "".join(line for line in err.splitlines(True) if not line.startswith("import time"))
-    assert code == 130 and "Traceback" not in err and "Aborted!" not in err
+    code, err = ImportWatch(proc).interrupt_after("roombactl.sim.api")
+    assert code == 130
+    assert_clean(err)
 
 
 # -- the forked coverage worker dies with its parent -------------------------------------
@@ -560,9 +573,11 @@ def test_the_summary_gives_the_heading_in_degrees_wrapped():
 
 
 def test_validate_reads_standard_input():
-    ok = cli("validate", "-", stdin=open(FSM))
+    with open(FSM) as stdin:
+        ok = cli("validate", "-", stdin=stdin)
     assert ok.returncode == 0 and ok.stdout == "<stdin>: ok\n"
-    bad = cli("validate", "-", stdin=io.open(os.devnull))
+    with open(os.devnull) as stdin:
+        bad = cli("validate", "-", stdin=stdin)
     assert bad.returncode == 1 and bad.stderr.startswith("<stdin>:1:1: ")
 
 
