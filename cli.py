@@ -65,7 +65,7 @@ class _Main(click.Group):
         prog_name = prog_name or "roombactl"  # also for `python -m roombactl`: one name
         if not standalone_mode:
             return super().main(args, prog_name, complete_var, False, **extra)
-        from roombactl.sim.interrupts import EXIT_INTERRUPTED, caused_by_interrupt, finishing
+        from roombactl.sim.interrupts import EXIT_INTERRUPTED, caused_by_interrupt
 
         try:
             code = _run_command(super().main, args, prog_name, complete_var, extra)
@@ -73,8 +73,6 @@ class _Main(click.Group):
             code = EXIT_INTERRUPTED
         except click.exceptions.Abort as exc:
             code = EXIT_INTERRUPTED if caused_by_interrupt(exc) else 1
-        if code == EXIT_INTERRUPTED:
-            finishing(code)
         sys.exit(code)
 
 
@@ -86,6 +84,8 @@ def _run_command(call, args, prog_name, complete_var, extra) -> int:
             returned = call(args, prog_name, complete_var, False, **extra)
             code = returned if isinstance(returned, int) else 0
         except SystemExit as exc:
+            if isinstance(exc.code, str):
+                click.echo(exc.code, err=True)
             code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
         except click.ClickException as exc:
             exc.show()
@@ -98,9 +98,9 @@ def _run_command(call, args, prog_name, complete_var, extra) -> int:
         if exc.errno not in WRITE_ERRNOS:
             raise
         # Raised by a write to standard output (rich and click flush as they go).
-        from roombactl.sim.outputs import STDOUT, _silence_stdout
+        from roombactl.sim.outputs import STDOUT, silence_stdout
 
-        _silence_stdout()
+        silence_stdout()
         click.echo(str(OutputError(exc.filename or STDOUT, exc.strerror or str(exc))), err=True)
         code = 1
     return code
@@ -833,7 +833,7 @@ def entry() -> None:
     import contextlib
     import signal
 
-    from roombactl.sim.interrupts import EXIT_INTERRUPTED, hard_exit, install
+    from roombactl.sim.interrupts import EXIT_INTERRUPTED, finishing, hard_exit, install
 
     install()
     if hasattr(signal, "SIGPIPE"):
@@ -841,6 +841,7 @@ def entry() -> None:
     try:
         main()
     except SystemExit as exc:
+        finishing()  # the code is decided: a Ctrl-C from here on only hurries the exit
         if exc.code == EXIT_INTERRUPTED:
             # Leave with exactly 130: once a KeyboardInterrupt has passed through some C
             # code, CPython's own exit would re-raise SIGINT on itself at the very end.

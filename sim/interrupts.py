@@ -75,7 +75,7 @@ def _hard_interrupt(signum, frame) -> None:
     hard_exit(EXIT_INTERRUPTED)
 
 
-def finishing(code: int) -> None:
+def finishing() -> None:
     """The exit code is decided: from now on Ctrl-C only makes the exit quicker (no
     KeyboardInterrupt inside interpreter shutdown, where it would print a traceback)."""
     if hasattr(signal, "SIGINT") and signal.getsignal(signal.SIGINT) in (

@@ -159,11 +159,12 @@ def flush_stdout() -> None:
     try:
         sys.stdout.flush()
     except OSError as exc:
-        _silence_stdout()
+        silence_stdout()
         raise OutputError(STDOUT, _reason(exc)) from None
 
 
-def _silence_stdout() -> None:
+def silence_stdout() -> None:
+    """Point standard output at /dev/null (after a failed write: see flush_stdout)."""
     with contextlib.suppress(OSError, ValueError, AttributeError):
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())

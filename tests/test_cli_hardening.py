@@ -10,7 +10,6 @@ a module was imported), never for a time, and assert outcomes only, never durati
 from __future__ import annotations
 
 import csv
-import io
 import json
 import math
 import os

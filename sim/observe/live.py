@@ -345,7 +345,7 @@ class LiveView(Sink):
         from rich.console import Console
         from rich.live import Live
 
-        console = self.console or Console(highlight=False)
+        console = self.console or Console(highlight=False, markup=False, emoji=False)
         self.console = console
         self._live = Live(
             console=console,

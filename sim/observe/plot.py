@@ -169,7 +169,15 @@ def save(fig, output: str) -> str:
     return output
 
 
-LABEL_STYLE = {"fontsize": 7, "color": "#333333", "ha": "center", "va": "center", "zorder": 2.5}
+# World labels: small, on a translucent box so that they read over a path or a heat map.
+LABEL_STYLE = {
+    "fontsize": 7,
+    "color": "#222222",
+    "ha": "center",
+    "va": "center",
+    "zorder": 6,
+    "bbox": {"boxstyle": "round,pad=0.15", "facecolor": "white", "edgecolor": "none", "alpha": 0.6},
+}
 
 
 def _room(ax, world) -> None:
