@@ -645,3 +645,25 @@ print("ok")
 """
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert proc.stdout == "ok\n", proc.stderr
+
+
+def test_a_deferred_ctrl_c_only_asks_the_run_to_stop(monkeypatch):
+    """Inside deferred() the first Ctrl-C sets a flag (the run stops between blocks, rows
+    whole); outside it raises KeyboardInterrupt; the handler is the CLI's only."""
+    from roombactl.sim import interrupts
+
+    previous = signal.getsignal(signal.SIGINT)
+    monkeypatch.setattr(interrupts, "_requested", False)
+    try:
+        interrupts.install()
+        with interrupts.deferred():
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.01)  # let the handler run (it runs between bytecodes)
+            assert interrupts.requested() and interrupts.stop_hook()
+        monkeypatch.setattr(interrupts, "_requested", False)
+        interrupts.install()
+        with pytest.raises(KeyboardInterrupt):
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(1)
+    finally:
+        signal.signal(signal.SIGINT, previous)
