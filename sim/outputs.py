@@ -76,9 +76,8 @@ def check_writable(path: str) -> None:
         raise OutputError(path, "no such folder")
     if not os.access(folder, os.W_OK):
         try:
-            os.statvfs(folder)
             read_only = bool(os.statvfs(folder).f_flag & os.ST_RDONLY)
-        except OSError:
+        except (OSError, AttributeError):  # no statvfs (Windows)
             read_only = False
         raise OutputError(path, "read-only file system" if read_only else "permission denied")
 
