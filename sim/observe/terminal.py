@@ -50,3 +50,13 @@ def print_rich(renderable: Any, file: IO[str] | None = None) -> None:
     text = buffer.getvalue()
     file.write("\n".join(line.rstrip() for line in text.split("\n")))
     file.flush()
+
+
+class Printer:
+    """``print(renderable)`` through ``print_rich``: for code that takes a console."""
+
+    def __init__(self, file: IO[str] | None = None) -> None:
+        self.file = file
+
+    def print(self, renderable: Any = "") -> None:
+        print_rich(renderable, self.file)
