@@ -432,6 +432,14 @@ def test_a_bad_trace_is_a_located_error(tmp_path, case, command):
     assert not (tmp_path / "p.png").exists()
 
 
+def test_a_trace_replayed_as_jsonl_is_the_same_trace(tmp_path):
+    out = tmp_path / "t.jsonl"
+    assert invoke("run", FSM, "--duration", "3", "--trace-out", str(out)).exit_code == 0
+    before = out.read_bytes()
+    assert invoke("trace", str(out), "--format", "jsonl", "-o", str(out)).exit_code == 0
+    assert out.read_bytes() == before and part_files(tmp_path) == []
+
+
 def test_a_trace_of_an_inline_world_can_be_plotted_again(write, tmp_path):
     path = write(
         """\

@@ -109,7 +109,10 @@ def replay_jsonl(header: dict, rows, sink: Sink) -> None:
         steps=int(header.get("steps", 0)),
         names=names,
         event_labels=labels,
-    )
+        event_edges=[(edge[0], edge[1]) for edge in header.get("event_edges", [])],
+        radius=float(header.get("radius", 0.17)),
+        world_ref=header.get("world_ref"),
+    )  # everything the header holds: a replay written as JSONL keeps it
     sink.start(info)
     previous = None
     for row in rows:
