@@ -17,9 +17,12 @@ constants:
   SPIRAL_FACTOR: 0.05
   ANGULAR_SPEED: 0.5
 
+# As in the report (sections 2.1-2.4): MoveForward, GoBack and Rotate set their command
+# once, when they are entered; only MoveInSpiral drives on every tick it runs.
 leaves:
   MoveForward:
-    drive: {linear: FORWARD_SPEED, angular: 0}
+    on_enter:
+      drive: {linear: FORWARD_SPEED, angular: 0}
     failure: bumper
     success: t > MOVE_FORWARD_TIME
   MoveInSpiral:
@@ -29,12 +32,13 @@ leaves:
     failure: bumper
     success: t > MOVE_IN_SPIRAL_TIME
   GoBack:
-    drive: {linear: BACKWARD_SPEED, angular: 0}
+    on_enter:
+      drive: {linear: BACKWARD_SPEED, angular: 0}
     success: t > GO_BACK_TIME
   Rotate:
     on_enter:
       turn_time: uniform(-pi / ANGULAR_SPEED, pi / ANGULAR_SPEED)
-    drive: {linear: 0, angular: ANGULAR_SPEED}
+      drive: {linear: 0, angular: ANGULAR_SPEED}
     success: t > turn_time
 
 tree:

@@ -29,6 +29,23 @@ class Drive:
 
 
 @dataclass
+class Hook:
+    """What runs at one moment of a state's or leaf's life (on_enter): the assignments in
+    order, then the drive, if any."""
+
+    assigns: list[Assign] = field(default_factory=list)
+    drive: Drive | None = None
+
+    def __bool__(self) -> bool:
+        return bool(self.assigns) or self.drive is not None
+
+    def exprs(self):
+        yield from (a.expr for a in self.assigns)
+        if self.drive is not None:
+            yield from (self.drive.linear, self.drive.angular)
+
+
+@dataclass
 class Transition:
     index: int  # global index over the machine, used as the event code
     owner: int  # source state index
@@ -46,7 +63,7 @@ class Transition:
 class State:
     index: int
     name: str
-    on_enter: list[Assign]
+    on_enter: Hook
     drive: Drive | None
     transitions: list[Transition]
     final: bool
@@ -70,7 +87,7 @@ class Node:
     yaml_path: PathKey  # where the node sits in the file
     children: list[Node] = field(default_factory=list)
     # leaves
-    on_enter: list[Assign] = field(default_factory=list)
+    on_enter: Hook = field(default_factory=Hook)
     drive: Drive | None = None
     failure: Expr | None = None
     success: Expr | None = None
@@ -148,12 +165,12 @@ def behavior_exprs(behavior: Behavior):
     yield from (a.expr for a in behavior.variables)
     if behavior.fsm:
         for s in behavior.fsm.states:
-            yield from (a.expr for a in s.on_enter)
+            yield from s.on_enter.exprs()
             if s.drive:
                 yield from (s.drive.linear, s.drive.angular)
             yield from (t.condition for t in s.transitions)
     for n in behavior.nodes():
-        yield from (a.expr for a in n.on_enter)
+        yield from n.on_enter.exprs()
         if n.drive:
             yield from (n.drive.linear, n.drive.angular)
         yield from (e for e in (n.failure, n.success, n.when) if e is not None)

@@ -40,6 +40,7 @@ from .library import (
 from .loader import Loaded, PathKey, SourceMap, format_path, load_file, load_text
 from .model import MODELS
 from .model import bt as btm
+from .model.common import HOOK_DRIVE
 
 MAX_TREE_DEPTH = 24
 
@@ -53,7 +54,14 @@ def _spec_models() -> list[type[BaseModel]]:
 
 
 RESERVED = {TIMER, SIM_TIME, *CONSTANTS, *FUNCTIONS, *SENSORS, "v", "w", "true", "false"}
-_KNOWN_KEYS = sorted({name for model in _spec_models() for name in model.model_fields})
+_KNOWN_KEYS = sorted(
+    {
+        name
+        for model in _spec_models()
+        for name in model.model_fields
+        if name not in getattr(model, "INTERNAL_KEYS", ())
+    }
+)
 
 
 def parse_overrides(pairs: list[str] | tuple[str, ...]) -> dict[str, str]:
@@ -196,12 +204,13 @@ def _names_in(value: Any) -> set[str]:
 def _salvage_fields(model: type[BaseModel], data: dict) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for name, info in model.model_fields.items():
-        if name in data:
+        key = info.alias or name
+        if key in data:
             # pydantic moves a field's Annotated metadata (the discriminator) to .metadata
             annotation = (
                 Annotated[info.annotation, *info.metadata] if info.metadata else (info.annotation)
             )
-            value, ok = _salvage(annotation, data[name])
+            value, ok = _salvage(annotation, data[key])
             if ok:
                 out[name] = value
         elif not info.is_required():
@@ -229,6 +238,9 @@ def _salvage(annotation: Any, value: Any) -> tuple[Any, bool]:
             return None, False
         return _salvage(inner, value)
     if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        split = getattr(annotation, "split_input", None)  # a hook: written as one mapping
+        if split is not None:
+            value = split(value)
         if not isinstance(value, dict):
             return None, False
         fields = _salvage_fields(annotation, value)
@@ -392,6 +404,9 @@ class _Checker:
         out = []
         for name, value in raw.items():
             path = ("variables", name)
+            if name == HOOK_DRIVE:
+                self.error(path, f"{name!r} is reserved: in on_enter it sets the command", key=True)
+                continue
             if name in RESERVED or name in constants:
                 self.error(path, f"{name!r} is already a constant or reserved name", key=True)
                 continue
@@ -439,13 +454,22 @@ class _Checker:
             sim_time=SIM_TIME_LOCAL,
         )
 
-    def on_enter(
-        self, raw: dict[str, Any], path: PathKey, constants, globals_, owner: int, timer: str
-    ) -> tuple[list[ir.Assign], dict[str, str]]:
-        """Compile on_enter assignments; returns them and the owner's local variables."""
+    def hook(
+        self,
+        spec,
+        path: PathKey,
+        constants,
+        globals_,
+        owner: int,
+        timer: str,
+        owner_locals: dict[str, str],
+    ) -> ir.Hook:
+        """Compile a lifecycle hook (``on_enter``): its assignments in order, then its drive,
+        which may read them. Variables it assigns that are not behavior-wide become the
+        owner's locals (added to ``owner_locals``)."""
+        hook_name = path[-1]
         assigns: list[ir.Assign] = []
-        owner_locals: dict[str, str] = {}
-        for name, value in raw.items():
+        for name, value in spec.assignments.items():
             here = (*path, name)
             if name in RESERVED or name in constants:
                 self.error(
@@ -453,14 +477,16 @@ class _Checker:
                 )
                 continue
             scope = self.owner_scope(constants, globals_, owner_locals, timer)
-            scope.where = "in on_enter"
+            scope.where = f"in {hook_name}"
             expr = self.expr(value, here, scope, NUMBER)
             local = globals_.get(name) or f"L{owner}_{name}"
             if name not in globals_:
                 owner_locals[name] = local
             if expr is not None:
                 assigns.append(self.new_local(name, local, expr, here))
-        return assigns, owner_locals
+        scope = self.owner_scope(constants, globals_, owner_locals, timer)
+        drive = self.drive(spec.drive, (*path, HOOK_DRIVE), scope)
+        return ir.Hook(assigns, drive)
 
     def drive(self, drive, path: PathKey, scope: Scope) -> ir.Drive | None:
         if drive is None:
@@ -496,11 +522,20 @@ class _Checker:
         states, transition_index = [], 0
         for index, (name, spec) in enumerate(states_spec.items()):
             path = ("states", name)
-            on_enter, owner_locals = self.on_enter(
-                spec.on_enter, (*path, "on_enter"), constants, globals_, index, "T"
+            owner_locals: dict[str, str] = {}
+            on_enter = self.hook(
+                spec.on_enter, (*path, "on_enter"), constants, globals_, index, "T", owner_locals
             )
             scope = self.owner_scope(constants, globals_, owner_locals, "T")
             drive = self.drive(spec.drive, (*path, "drive"), scope)
+            if spec.drive is not None and spec.on_enter.drive is not None:
+                # The state's drive runs on the tick the state is entered, after on_enter.
+                self.error(
+                    (*path, "on_enter", HOOK_DRIVE),
+                    "never takes effect: the state's own drive runs on the tick it is "
+                    "entered and replaces it; keep one of the two",
+                    key=True,
+                )
             transitions = []
             for i, tr in enumerate(spec.transitions):
                 if tr is None:
@@ -647,8 +682,15 @@ class _TreeBuilder:
             scope.where = "in a condition leaf (it finishes every tick; use time)"
             node.when = checker.expr(spec.when, (*def_path, "when"), scope, BOOL)
             return node
-        node.on_enter, owner_locals = checker.on_enter(
-            spec.on_enter, (*def_path, "on_enter"), self.constants, self.globals, index, timer
+        owner_locals: dict[str, str] = {}
+        node.on_enter = checker.hook(
+            spec.on_enter,
+            (*def_path, "on_enter"),
+            self.constants,
+            self.globals,
+            index,
+            timer,
+            owner_locals,
         )
         scope = checker.owner_scope(self.constants, self.globals, owner_locals, timer)
         node.drive = checker.drive(spec.drive, (*def_path, "drive"), scope)

@@ -103,6 +103,12 @@ def emit_drive(out: Writer, drive: ir.Drive | None) -> None:
         out(f"w = {drive.angular.source}")
 
 
+def emit_hook(out: Writer, hook: ir.Hook) -> None:
+    """A lifecycle hook: its assignments in order, then its drive (which may read them)."""
+    emit_assigns(out, hook.assigns)
+    emit_drive(out, hook.drive)
+
+
 def variables_init(behavior: ir.Behavior) -> Writer:
     """The start of every behavior's init: all its variables, locals at 0, then the
     behavior-wide ones at their initial values."""

@@ -17,8 +17,8 @@ from .base import (
     SUCCESS,
     CompiledBehavior,
     Writer,
-    emit_assigns,
     emit_drive,
+    emit_hook,
     used_functions,
     variables_init,
 )
@@ -65,7 +65,7 @@ class _TreeCompiler:
             out(f"e{i} = True")
             out(f"T{i} = 0.0")
             out(f"entries[{i}] += 1")
-            emit_assigns(out, node.on_enter)
+            emit_hook(out, node.on_enter)
         out(f"active = {i}")
         checks = [(node.failure, FAILURE, "FAILURE"), (node.success, SUCCESS, "SUCCESS")]
         first = True

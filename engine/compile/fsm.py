@@ -1,6 +1,13 @@
-"""FSM code generation. Per tick: the current state's transitions in declared order, the
-first that holds fires (enter target: t = 0, on_enter); then the current state's drive;
-then t += dt. One timer suffices because entering a state always resets it."""
+"""FSM code generation. Per tick: the current state's transitions in declared order; the
+first that holds fires and enters its target (t = 0, on_enter) without advancing the
+target's timer on that tick; if none fires, t += dt. Then the current state's drive runs.
+
+So a state's checks see t = 0, dt, 2dt, ... on the ticks after its entry tick, and its
+drive sees 0 on the entry tick: the lab's state objects, whose ``check_transition``
+advances the timer of the state it was called on, which a transition has just replaced.
+The initial state is entered before the first tick (its first drive sees t = dt). One
+timer suffices because entering a state always resets it.
+"""
 
 from __future__ import annotations
 
@@ -9,8 +16,8 @@ from ..ir import behavior_exprs
 from .base import (
     CompiledBehavior,
     Writer,
-    emit_assigns,
     emit_drive,
+    emit_hook,
     used_functions,
     variables_init,
 )
@@ -29,9 +36,15 @@ def _enter(out: Writer, state: ir.State, transition: ir.Transition | None, event
         out("nev += 1")
         if events:
             out(f"EV.append({transition.index})")
-    emit_assigns(out, state.on_enter)
+    emit_hook(out, state.on_enter)
     if _constant_drive(state):
         # The command persists, so a constant drive needs setting only on entry.
+        emit_drive(out, state.drive)
+
+
+def _stay(out: Writer, state: ir.State, dt: float) -> None:
+    out(f"T += {dt!r}")
+    if not _constant_drive(state):
         emit_drive(out, state.drive)
 
 
@@ -54,13 +67,12 @@ def compile_fsm(behavior: ir.Behavior, *, events: bool = False) -> CompiledBehav
                     if not _constant_drive(target):
                         emit_drive(tick, target.drive)
                 first = False
-            if not _constant_drive(state) and state.drive is not None:
-                if state.transitions:
-                    with tick.block("else:"):
-                        emit_drive(tick, state.drive)
-                else:
-                    emit_drive(tick, state.drive)
-    tick(f"T += {behavior.dt!r}")
+            # No transition fired: the state stays, its timer advances, then it drives.
+            if state.transitions:
+                with tick.block("else:"):
+                    _stay(tick, state, behavior.dt)
+            else:
+                _stay(tick, state, behavior.dt)
     functions, draws = used_functions(behavior_exprs(behavior))
     labels = [t.label for s in states for t in s.transitions]
     return CompiledBehavior(

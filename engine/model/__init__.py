@@ -11,7 +11,7 @@ from .bt import (
     Repeat,
     Timeout,
 )
-from .common import Drive, Robot, Sim, StartPose
+from .common import Drive, Hook, Robot, Sim, StartPose
 from .fsm import FsmSpec, State, Transition
 
 BehaviorSpec = FsmSpec | BtSpec
@@ -26,6 +26,7 @@ __all__ = [
     "ConditionLeaf",
     "Decorator",
     "Drive",
+    "Hook",
     "FsmSpec",
     "InlineAction",
     "InlineCondition",

@@ -6,7 +6,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Discriminator, Field, StrictInt, Tag
 
-from .common import Assignments, BehaviorBase, Drive, Expression, Name, Spec
+from .common import BehaviorBase, Drive, Expression, Hook, Name, Spec
 
 COMPOSITES = (
     "sequence",
@@ -21,16 +21,23 @@ DECORATORS = ("inverter", "force_success", "force_failure", "repeat", "retry", "
 
 class ActionLeaf(Spec):
     """Each tick: failure holds -> FAILURE; else success holds -> SUCCESS; else drive,
-    t += dt, RUNNING. on_enter runs when the leaf is entered (t = 0)."""
+    t += dt, RUNNING. on_enter runs when the leaf is entered (t = 0), before the checks,
+    so its drive commands the robot even if the leaf finishes on that tick."""
 
     type: Literal["action"] = Field(
         "action", description="action (the default): a leaf that drives."
     )
     name: Name | None = Field(None, description="The leaf's name (inline leaves need one).")
     description: str = Field("", description="Free text about the leaf.")
-    on_enter: Assignments = Field(default_factory=dict)
+    on_enter: Hook = Field(
+        default_factory=Hook,
+        description="Runs when the leaf is entered (t = 0), before its checks: "
+        "assignments, then an optional drive.",
+    )
     drive: Drive | None = Field(
-        None, description="Command applied on every tick the leaf runs; omitted: kept as is."
+        None,
+        description="Command applied on every tick the leaf returns RUNNING; omitted: kept "
+        "as is.",
     )
     failure: Expression | None = Field(None, description="Checked first; FAILURE when true.")
     success: Expression | None = Field(None, description="Checked second; SUCCESS when true.")

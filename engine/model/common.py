@@ -2,9 +2,17 @@
 
 from __future__ import annotations
 
-from typing import Annotated, Any
+from typing import Annotated, Any, ClassVar
 
-from pydantic import BaseModel, ConfigDict, Field, PlainValidator, StrictInt, WithJsonSchema
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    PlainValidator,
+    StrictInt,
+    WithJsonSchema,
+    model_validator,
+)
 
 
 def _expression(value: Any) -> float | bool | str:
@@ -52,13 +60,57 @@ class Drive(Spec):
     )
 
 
-Assignments = Annotated[
-    dict[Name, Expression],
-    Field(
-        description="Variables evaluated in order when the state or leaf is entered, "
-        "e.g. {turn_time: 'uniform(-pi / ANGULAR_SPEED, pi / ANGULAR_SPEED)'}."
-    ),
-]
+HOOK_DRIVE = "drive"  # the one key of a hook that is not a variable
+_ASSIGNMENTS = "(assignments)"  # internal key: never a valid name, so never a user's key
+
+
+def _hook_schema(schema: dict[str, Any], _model: type) -> None:
+    """The JSON Schema shows a hook as the user writes it: one mapping of variables,
+    plus the optional `drive` command."""
+    assignments = schema["properties"].pop(_ASSIGNMENTS)
+    ((pattern, value),) = assignments["patternProperties"].items()
+    # `drive` matches the name pattern too, and JSON Schema would check it against both.
+    schema["patternProperties"] = {f"^(?!{HOOK_DRIVE}$){pattern.lstrip('^')}": value}
+    schema["description"] = " ".join(Hook.__doc__.split())
+
+
+class Hook(Spec):
+    """A lifecycle hook of a state or leaf (`on_enter`): variable assignments, evaluated
+    in order, then the optional `drive` command, which can read them.
+
+    Written as one mapping, {turn_time: 'uniform(0, 3)', drive: {angular: 0.5}}: the key
+    `drive` is the command, every other key a variable."""
+
+    model_config = ConfigDict(json_schema_extra=_hook_schema)
+    INTERNAL_KEYS: ClassVar[frozenset[str]] = frozenset({"assignments"})
+
+    assignments: dict[Name, Expression] = Field(
+        default_factory=dict,
+        alias=_ASSIGNMENTS,
+        description="Variables evaluated in order, e.g. "
+        "{turn_time: 'uniform(-pi / ANGULAR_SPEED, pi / ANGULAR_SPEED)'}.",
+    )
+    drive: Drive | None = Field(
+        None,
+        description="Command set once, after the assignments; it stays until something "
+        "else drives.",
+    )
+
+    @classmethod
+    def split_input(cls, value: Any) -> Any:
+        """{name: expr, ..., drive: {...}} -> the model's two fields."""
+        if not isinstance(value, dict) or _ASSIGNMENTS in value:
+            return value
+        out: dict[str, Any] = {_ASSIGNMENTS: {k: v for k, v in value.items() if k != HOOK_DRIVE}}
+        if HOOK_DRIVE in value:
+            out[HOOK_DRIVE] = value[HOOK_DRIVE]
+        return out
+
+    @model_validator(mode="before")
+    @classmethod
+    def _split(cls, value: Any) -> Any:
+        return cls.split_input(value)
+
 
 
 class StartPose(Spec):

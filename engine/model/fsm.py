@@ -6,7 +6,7 @@ from typing import Literal
 
 from pydantic import Field
 
-from .common import Assignments, BehaviorBase, Drive, Expression, Name, Spec
+from .common import BehaviorBase, Drive, Expression, Hook, Name, Spec
 
 
 class Transition(Spec):
@@ -20,7 +20,11 @@ class State(Spec):
     """One state: what it drives, and the transitions out of it."""
 
     description: str = Field("", description="Free text about the state.")
-    on_enter: Assignments = Field(default_factory=dict)
+    on_enter: Hook = Field(
+        default_factory=Hook,
+        description="Runs when the state is entered (t = 0): assignments, then an optional "
+        "drive (only in a state without its own drive, which would replace it at once).",
+    )
     drive: Drive | None = Field(
         None, description="Command applied every tick; omitted: the previous command is kept."
     )
@@ -31,8 +35,9 @@ class State(Spec):
 
 
 class FsmSpec(BehaviorBase):
-    """kind: fsm. Each tick: first firing transition (enter target: t = 0, on_enter), then
-    the current state's drive, then t += dt."""
+    """kind: fsm. Each tick: the first firing transition enters its target (t = 0,
+    on_enter; the timer does not advance on that tick); otherwise t += dt. Then the
+    current state's drive runs."""
 
     kind: Literal["fsm"] = Field(description="fsm: a finite state machine.")
     initial: Name = Field(description="The state the machine starts in.")
