@@ -51,11 +51,23 @@ def node_title(node: ir.Node) -> str:
     return node.name
 
 
+def drive_text(drive: ir.Drive) -> str:
+    return f"drive: ({drive.linear.text}, {drive.angular.text})"
+
+
+def hook_text(hook: ir.Hook) -> str:
+    """A lifecycle hook on one line: its assignments in order, then its drive."""
+    parts = [f"{a.name} = {a.expr.text}" for a in hook.assigns]
+    if hook.drive is not None:
+        parts.append(f"drive ({hook.drive.linear.text}, {hook.drive.angular.text})")
+    return "; ".join(parts)
+
+
 def leaf_lines(node: ir.Node) -> list[str]:
     """What a leaf does, one fact a line: on enter, fail/succeed conditions, drive."""
     lines = []
     if node.on_enter:
-        lines.append("on enter: " + "; ".join(f"{a.name} = {a.expr.text}" for a in node.on_enter))
+        lines.append("on enter: " + hook_text(node.on_enter))
     if node.when is not None:
         lines.append(f"when: {node.when.text}")
     if node.failure is not None:
@@ -63,7 +75,7 @@ def leaf_lines(node: ir.Node) -> list[str]:
     if node.success is not None:
         lines.append(f"succeed: {node.success.text}")
     if node.drive is not None:
-        lines.append(f"drive: ({node.drive.linear.text}, {node.drive.angular.text})")
+        lines.append(drive_text(node.drive))
     return lines
 
 
@@ -127,10 +139,9 @@ def fsm_text(behavior: ir.Behavior) -> str:
         head = ("▶ " if s.index == fsm.initial else "  ") + s.name
         lines.append(head + (f"  ({', '.join(marks)})" if marks else ""))
         if s.on_enter:
-            text = "; ".join(f"{a.name} = {a.expr.text}" for a in s.on_enter)
-            lines.append(f"      on enter: {text}")
+            lines.append(f"      on enter: {hook_text(s.on_enter)}")
         if s.drive is not None:
-            lines.append(f"      drive: ({s.drive.linear.text}, {s.drive.angular.text})")
+            lines.append(f"      {drive_text(s.drive)}")
         for k, tr in enumerate(s.transitions, start=1):
             lines.append(f"      {k}. {tr.condition.text} → {tr.target_name}")
     return "\n".join(lines) + "\n"

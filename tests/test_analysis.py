@@ -77,6 +77,10 @@ def test_all_sequence_tree_is_flagged():
     flagged = {d.path for d in found if d.check == "unhandled-failure"}
     assert flagged == {"leaves.MoveForward.failure", "leaves.MoveInSpiral.failure"}
     assert all(d.severity == "warning" and d.line > 0 for d in found)
+    # The report's MoveForward commands on entry: every restart re-commands forward.
+    for d in found:
+        assert "each restart enters MoveForward, whose on_enter drive commands " in d.message
+        assert "(FORWARD_SPEED, 0.0) on every tick" in d.message
 
 
 def test_a_clean_behavior_stays_silent(write):
@@ -136,6 +140,10 @@ def test_state_whose_only_transition_never_fires_is_a_trap(write):
         ("not (t <= 3)", "3 < t - 1"),
         ("x > 1 and bumper", "bumper and 1 < x and y > 2"),
         ("x <= 1", "not (x > 1) and t > 1"),
+        # Narrower than a step, but the first check after entry sees t = 0 exactly.
+        ("t < 0.01", "bumper"),
+        ("t == 0", "t > 1"),
+        ("t <= 0 or t > 5", "bumper"),
     ],
 )
 def test_shadowed_transition(write, first, second):
@@ -161,6 +169,7 @@ def test_shadowed_transition(write, first, second):
         ("x > 1", "x > 2"),  # not modelled: no finding
         ("t > 1", "t < 0.5"),
         ("t == 3", "t > 3"),
+        ("t > 0 and t < 0.01", "bumper"),  # misses t = 0, then skipped by the first step
     ],
 )
 def test_not_shadowed(write, first, second):
@@ -168,6 +177,27 @@ def test_not_shadowed(write, first, second):
         state("A", f"{{when: '{first}', to: A}}", f"{{when: '{second}', to: A}}"),
     )
     assert "shadowed-transition" not in names(write, text)
+
+
+def test_a_condition_true_at_t_zero_fires_at_the_first_check(write):
+    """Static and dynamic agree: B is entered by a transition; its first check sees t = 0,
+    so `t < 0.01` always fires there and `bumper` never does, even against a wall."""
+    text = fsm(
+        state("A", "{when: bumper, to: B}", drive="{linear: 1}"),
+        state("B", "{when: t < 0.01, to: A}", "{when: bumper, to: C}", drive="{linear: 1}"),
+        state("C", "{when: t > 1, to: A}"),
+    )
+    path = write(text)
+    found = analyze(validate_file(path))
+    assert {d.check for d in found} == {"shadowed-transition", "unreachable-state"}
+    shadow = next(d for d in found if d.check == "shadowed-transition")
+    assert "holds at t = 0, so it fires at the first check" in shadow.message
+    from sim.api import trace_records
+
+    rows = trace_records(path, duration=10)
+    assert sum(1 for r in rows if r[8] == "B") > 50  # B is entered, on every bump
+    assert all(r[7] for r in rows if r[8] == "B")  # ...with the bumper pressed
+    assert "C" not in {r[8] for r in rows}
 
 
 def test_shadowing_uses_constants_after_folding(write):
@@ -336,6 +366,8 @@ def test_success_pre_empted_by_failure_cannot_succeed(write):
 def test_unhandled_failure(write):
     root_sequence = bt("{type: sequence, name: root, children: [Go, Back]}", LEAVES)
     assert "unhandled-failure" in names(write, root_sequence)
+    (found,) = findings(write, root_sequence)
+    assert "no leaf drives, so the robot keeps its last command" in found.message
     handled = bt("{type: selector, name: root, children: [Go, Back]}", LEAVES)
     assert "unhandled-failure" not in names(write, handled)
     inverted = bt(

@@ -196,3 +196,52 @@ def test_reactive_halt_reenters_with_fresh_timer_and_on_enter(write):
     first, second = rng.uniform(0, 1), rng.uniform(0, 1)
     speeds = [r[5] for r in rows if r[8].endswith("Counted")]
     assert speeds[0] == first and speeds[-1] == second  # halted, then entered afresh
+
+
+def test_on_enter_drive_commands_even_when_the_leaf_finishes_at_once(write):
+    # Turn's on_enter drive runs before its checks: it succeeds on its entry tick, yet the
+    # robot turns for that tick (the report's Rotate with a negative turn time).
+    leaves = (
+        "  Back: {on_enter: {drive: {linear: -0.1}}, success: t > 0.02}\n"
+        "  Turn: {on_enter: {drive: {angular: 0.5}}, success: true}\n"
+    )
+    path = write(bt("  {type: sequence, name: s, children: [Back, Turn]}\n", leaves))
+    rows = trace_records(path, duration=5 * DT)
+    # Back: entered tick 0 (checks see 0, dt, 2dt > 0.02 on tick 2), then Turn on tick 2;
+    # tick 3 restarts the sequence: Back is entered again and re-commands.
+    assert names(rows) == ["Back", "Back", "Turn", "Back", "Back"]
+    assert [(r[5], r[6]) for r in rows] == [(-0.1, 0.0)] * 2 + [(0.0, 0.5)] + [(-0.1, 0.0)] * 2
+
+
+def test_on_enter_drive_runs_before_the_per_tick_drive(write):
+    # Same tick: on_enter's command first, then, if the leaf runs, its drive replaces it.
+    leaves = "  Ramp: {on_enter: {drive: {linear: 9}}, drive: {linear: t}, success: t > 100}\n"
+    rows = trace_records(write(bt("  Ramp\n", leaves)), duration=3 * DT)
+    assert [r[5] for r in rows] == [0.0, DT, DT + DT]
+
+
+def test_on_enter_drive_of_a_failing_leaf_is_applied_every_restart(write):
+    # The report's all-sequence tree in small: a leaf that fails at once is entered again
+    # on every tick the tree restarts, and its on_enter drive re-commands each time.
+    # Its command reads `time`, so each entry leaves its mark.
+    leaves = (
+        "  Push: {on_enter: {drive: {linear: time}}, failure: time > 0.02}\n"
+        "  Other: {drive: {linear: 0.2}, success: t > 100}\n"
+    )
+    tree = "  {type: sequence, name: s, children: [{type: sequence, children: [Push]}, Other]}\n"
+    path = write(bt(tree, leaves))
+    result = run(path, duration=6 * DT)
+    rows = trace_records(path, duration=6 * DT)
+    assert names(rows) == ["Push"] * 6
+    # Entered on tick 0, runs on tick 1, fails on tick 2 (the same entry), then the tree
+    # restarts and Push is entered again, and fails, on ticks 3, 4 and 5.
+    assert [r[5] for r in rows] == [0.0, 0.0, 0.0, 3 * DT, 4 * DT, 5 * DT]
+    assert entries(result, "/Push") == 1 + 3
+
+
+def test_on_enter_assignments_come_before_its_drive(write):
+    leaves = "  Go: {on_enter: {drive: {linear: speed}, speed: 'uniform(0, 1)'}, success: t > 100}\n"
+    rows = trace_records(write(bt("  Go\n", leaves)), duration=2 * DT, seed=5)
+    import random
+
+    assert {r[5] for r in rows} == {random.Random(5).uniform(0, 1)}

@@ -132,6 +132,9 @@ BROKEN = [
         "n below -1",
     ),
     ("bt", BT.replace("success: t > 3}", "success: t > 3, colour: red}"), "leaf key"),
+    ("bt", BT.replace("{drive:", "{on_enter: {drive: 3}, drive:"), "on_enter drive a number"),
+    ("bt", BT.replace("{drive:", "{on_enter: {drive: {lin: 1}}, drive:"), "on_enter drive key"),
+    ("bt", BT.replace("{drive:", "{on_enter: {k: [1]}, drive:"), "on_enter value a list"),
     ("bt", BT.replace("tree: {type: selector, name: root, children: [Go]}", ""), "no tree"),
     (
         "bt",
@@ -144,6 +147,9 @@ BROKEN = [
 def test_the_good_examples_pass():
     assert errors("fsm", yaml.safe_load(FSM)) == []
     assert errors("bt", yaml.safe_load(BT)) == []
+    # A hook is one mapping: variables, and `drive` as the command.
+    hooked = BT.replace("{drive:", "{on_enter: {k: 1, drive: {linear: k}}, drive:")
+    assert errors("bt", yaml.safe_load(hooked)) == []
 
 
 @pytest.mark.parametrize("kind, text, why", BROKEN, ids=[why for _, _, why in BROKEN])

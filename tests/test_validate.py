@@ -240,3 +240,59 @@ def test_plain_messages_for_common_shape_errors(write):
         write(BT.replace("children: [Back, Go]", "children: []"))
     )
     assert "key 'initial' does not belong here" in one(write(BT + "initial: A\n"))
+
+
+# -- on_enter hooks: assignments plus an optional drive ----------------------------------------
+HOOK_FSM = FSM.replace("  B:\n    drive: {linear: 0, angular: 1}\n", "  B:\n    on_enter: HOOK\n")
+
+
+def hook(write, text: str, fsm: str = HOOK_FSM) -> str:
+    return write(fsm.replace("on_enter: HOOK", f"on_enter: {text}"))
+
+
+def test_on_enter_drive_is_valid_and_compiled(write):
+    behavior = validate_file(hook(write, "{k: 'uniform(0, 1)', drive: {linear: k}}"))
+    state = behavior.fsm.states[1]
+    assert [a.name for a in state.on_enter.assigns] == ["k"]
+    assert state.on_enter.drive.linear.text == "k" and state.drive is None
+    # The drive may be written before the assignments it reads: it runs after them all.
+    assert validate_file(hook(write, "{drive: {linear: k}, k: 1}")).fsm.states[1].on_enter.drive
+
+
+def test_on_enter_drive_errors_are_located(write):
+    path = hook(write, "{drive: {lienar: 1}}")
+    assert one(path) == (
+        f"{path}:12:24: states.B.on_enter.drive.lienar: unknown key 'lienar' "
+        "(did you mean 'linear'?)"
+    )
+    path = hook(write, "{drive: 3}")
+    assert one(path) == f"{path}:12:23: states.B.on_enter.drive: expected a mapping, got 3"
+    path = hook(write, "{drive: {linear: SPED}}")
+    assert one(path) == (
+        f"{path}:12:32: states.B.on_enter.drive.linear: unknown name 'SPED' "
+        "(did you mean 'SPEED'?)"
+    )
+    path = hook(write, "{drive: {linear: bumper}}")
+    assert "states.B.on_enter.drive.linear: expected a number" in one(path)
+
+
+def test_other_errors_still_reported_next_to_a_bad_on_enter_drive(write):
+    # A shape error in the hook's drive keeps its assignments: their uses still resolve.
+    text = HOOK_FSM.replace("when: bumper", "when: t > k or bumpr")
+    found = errors(hook(write, "{k: 1, drive: {lienar: 1}}", text))
+    assert len(found) == 2, found
+    assert "unknown key 'lienar'" in found[0] and "unknown name 'bumpr'" in found[1]
+
+
+def test_fsm_state_with_drive_and_on_enter_drive_is_an_error(write):
+    text = FSM.replace("  B:\n", "  B:\n    on_enter: {drive: {linear: 1}}\n")
+    path = write(text)
+    assert one(path) == (
+        f"{path}:12:16: states.B.on_enter.drive: never takes effect: the state's own drive "
+        "runs on the tick it is entered and replaces it; keep one of the two"
+    )
+
+
+def test_drive_is_not_a_variable_name(write):
+    path = write(FSM + "variables: {drive: 0}\n")
+    assert one(path).endswith("variables.drive: 'drive' is reserved: in on_enter it sets the command")

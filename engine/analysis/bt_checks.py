@@ -152,12 +152,24 @@ def _unused_leaves(behavior: ir.Behavior, out: Findings) -> None:
 def _unhandled_failures(tree: ir.Node, result: Inference, out: Findings) -> None:
     """A leaf failure nothing recovers from restarts the tree. When the failure does not
     depend on the leaf's timer (a sensor, say), the restarted tree meets the same leaf
-    and fails again at once, every tick, while no leaf drives: the robot keeps its last
-    command. That is the lab report's all-sequence tree pinned against a wall."""
+    and fails again at once, every tick. No leaf's per-tick drive runs then; only the
+    leaf each restart enters first may command the robot, through its on_enter drive.
+    That is the lab report's all-sequence tree, pinned against a wall."""
     parents: dict[int, ir.Node] = {}
     for node in tree.walk():
         for child in node.children:
             parents[child.index] = node
+    first = tree
+    while first.children:  # what a restarted tree enters first
+        first = first.children[0]
+    entry_drive = first.on_enter.drive if first.type == "action" else None
+    if entry_drive is None:
+        command = "and no leaf drives, so the robot keeps its last command"
+    else:
+        command = (
+            f"and each restart enters {first.name}, whose on_enter drive commands "
+            f"({entry_drive.linear.text}, {entry_drive.angular.text}) on every tick"
+        )
     for leaf in tree.walk():
         if (
             leaf.type != "action"
@@ -180,8 +192,8 @@ def _unhandled_failures(tree: ir.Node, result: Inference, out: Findings) -> None
                 (*leaf.definition_path, "failure"),
                 f"when {quote(leaf.failure)} holds, {leaf.name} fails and nothing recovers: "
                 f"the failure reaches the root ({' → '.join(chain)}), the tree restarts and "
-                "fails again on every tick while it holds, and no leaf drives, so the robot "
-                "keeps its last command; a selector above it could run a recovery branch",
+                f"fails again on every tick while it holds, {command}; a selector above it "
+                "could run a recovery branch",
             )
 
 

@@ -37,11 +37,13 @@ def _transitions(state: ir.State, dt: float, out: Findings) -> list[ir.Transitio
                 alive.append(tr)
             else:
                 first = earlier[culprit]
-                why = (
-                    "is always true"
-                    if intervals.always_true(out.dnf(first.condition))
-                    else "always fires first"
-                )
+                first_dnf = out.dnf(first.condition)
+                if intervals.always_true(first_dnf):
+                    why = "is always true"
+                elif intervals.true_at_entry(first_dnf):
+                    why = "holds at t = 0, so it fires at the first check after entry"
+                else:
+                    why = "always fires first"
                 out.warn(
                     "shadowed-transition",
                     where,

@@ -1,7 +1,7 @@
 """A small interval analysis of conditions over the timer ``t`` and constant comparisons.
 
 A condition (its constant-folded AST) becomes a disjunction of conjuncts. Each conjunct
-holds one interval of ``t`` (the time spent in the current state or leaf, never negative)
+holds one interval of ``t`` (the current state's or leaf's timer, never negative)
 and a set of opaque literals: boolean sensors, comparisons that are not linear in ``t``,
 anything else, each with a polarity. That is enough to decide, soundly but not
 completely, three things the checks need:
@@ -10,6 +10,10 @@ completely, three things the checks need:
 - a condition implies another (each conjunct lies inside a conjunct of the other);
 - a pure-timer condition is certain to fire once the timer reaches its lower end, which
   pre-empts every later transition that could only fire after that.
+
+The timer a condition sees takes the values 0, dt, 2dt, ... (summed in floating point):
+exactly 0 at the first check after entry (an FSM state's timer does not advance on its
+entry tick; a leaf checks on its entry tick), then one step more per tick.
 
 Anything the analysis cannot model is an opaque literal, so it only ever stays silent.
 """
@@ -259,8 +263,9 @@ def true_at_entry(d: Dnf) -> bool:
 
 @dataclass(frozen=True)
 class Deadline:
-    """A pure-timer conjunct that is certain to hold at the first tick with t past ``at``
-    (its interval is wider than a time step, so the discrete timer cannot skip it)."""
+    """A pure-timer conjunct that is certain to hold at the first check with t past ``at``:
+    it holds at t = 0, which the first check after entry sees exactly, or its interval is
+    wider than a time step, so the discrete timer cannot skip it."""
 
     at: float
     open: bool  # the conjunct needs t > at (True) or t >= at (False)
@@ -271,7 +276,11 @@ def deadlines(d: Dnf, dt: float) -> list[Deadline]:
         return []
     out = []
     for c in d:
-        if c.pure_timer and not c.t.empty and (c.t.hi - c.t.lo) > dt * (1 + 1e-6):
+        if not c.pure_timer or c.t.empty:
+            continue
+        if c.t.contains(0.0):
+            out.append(Deadline(0.0, False))  # fires at the first check, whatever follows
+        elif (c.t.hi - c.t.lo) > dt * (1 + 1e-6):
             out.append(Deadline(c.t.lo, c.t.lo_open))
     return out
 

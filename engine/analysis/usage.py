@@ -52,9 +52,9 @@ def _variables(behavior: ir.Behavior, exprs, out: Findings) -> None:
     assigns: list[ir.Assign] = []
     if behavior.fsm is not None:
         for state in behavior.fsm.states:
-            assigns += state.on_enter
+            assigns += state.on_enter.assigns
     for node in behavior.nodes():
-        assigns += node.on_enter
+        assigns += node.on_enter.assigns
     for assign in assigns:
         if assign.local in shared or assign.local in read:
             continue
