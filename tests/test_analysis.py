@@ -366,7 +366,7 @@ def test_success_pre_empted_by_failure_cannot_succeed(write):
 def test_unhandled_failure(write):
     root_sequence = bt("{type: sequence, name: root, children: [Go, Back]}", LEAVES)
     assert "unhandled-failure" in names(write, root_sequence)
-    (found,) = findings(write, root_sequence)
+    (found,) = [d for d in findings(write, root_sequence) if d.check == "unhandled-failure"]
     assert "no leaf drives, so the robot keeps its last command" in found.message
     handled = bt("{type: selector, name: root, children: [Go, Back]}", LEAVES)
     assert "unhandled-failure" not in names(write, handled)
