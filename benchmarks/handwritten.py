@@ -64,7 +64,8 @@ def sim_step(x: float, y: float, theta: float, v: float, w: float):
 
 
 def run_fsm(steps: int, seed: int = 0) -> tuple[float, float, float, int]:
-    """The FSM: transitions in order (first true fires, target entered), drive, t += dt."""
+    """The FSM: transitions in order; the first true one enters its target (t = 0, not
+    advanced on that tick), otherwise t += dt; then the current state's drive."""
     uniform = random.Random(seed).uniform
     cos, sin = math.cos, math.sin
     turn_limit = math.pi / ANGULAR_SPEED
@@ -74,23 +75,32 @@ def run_fsm(steps: int, seed: int = 0) -> tuple[float, float, float, int]:
     bumps = 0
     state, t, turn_time = FORWARD, 0.0, 0.0
     for _ in range(steps):
-        # Behavior: transitions, then the current state's drive, then its timer.
+        # Behavior: transitions (an entered state keeps t = 0 this tick, otherwise the
+        # timer advances), then the current state's drive.
         if state == FORWARD:
             if bumper:
                 state, t = BACK, 0.0
             elif t > MOVE_FORWARD_TIME:
                 state, t = SPIRAL, 0.0
+            else:
+                t += DT
         elif state == SPIRAL:
             if bumper:
                 state, t = BACK, 0.0
             elif t > MOVE_IN_SPIRAL_TIME:
                 state, t = FORWARD, 0.0
+            else:
+                t += DT
         elif state == BACK:
             if t > GO_BACK_TIME:
                 state, t = ROTATE, 0.0
                 turn_time = uniform(-turn_limit, turn_limit)
+            else:
+                t += DT
         elif t > turn_time:
             state, t = FORWARD, 0.0
+        else:
+            t += DT
         if state == FORWARD:
             v, w = FORWARD_SPEED, 0.0
         elif state == SPIRAL:
@@ -99,7 +109,6 @@ def run_fsm(steps: int, seed: int = 0) -> tuple[float, float, float, int]:
             v, w = BACKWARD_SPEED, 0.0
         else:
             v, w = 0.0, ANGULAR_SPEED
-        t += DT
         # Simulator: clamp, move, walls.
         v = min(max(v, -VMAX), VMAX)
         w = min(max(w, -WMAX), WMAX)
@@ -131,9 +140,10 @@ def run_fsm(steps: int, seed: int = 0) -> tuple[float, float, float, int]:
 def run_bt(steps: int, seed: int = 0) -> tuple[float, float, float, int]:
     """The tree selector root -> sequence node1 [MoveForward, MoveInSpiral], sequence node2
     [GoBack, Rotate] with memory composites, written out by hand: ``leaf`` is the running
-    leaf (one at a time in this tree), ``fresh`` says it must be entered first. A finished
-    leaf hands over within the tick; when the root finishes, no leaf drives this tick (the
-    command stays) and the next tick restarts at MoveForward."""
+    leaf (one at a time in this tree), ``fresh`` says it must be entered first. As in the
+    lab report, MoveForward, GoBack and Rotate set their command when entered; only
+    MoveInSpiral drives while it runs. A finished leaf hands over within the tick; the
+    next tick after the root finishes restarts at MoveForward."""
     uniform = random.Random(seed).uniform
     cos, sin = math.cos, math.sin
     turn_limit = math.pi / ANGULAR_SPEED
@@ -146,8 +156,13 @@ def run_bt(steps: int, seed: int = 0) -> tuple[float, float, float, int]:
         while True:
             if fresh:
                 fresh, t = False, 0.0
-                if leaf == ROTATE:
+                if leaf == FORWARD:
+                    v, w = FORWARD_SPEED, 0.0
+                elif leaf == BACK:
+                    v, w = BACKWARD_SPEED, 0.0
+                elif leaf == ROTATE:
                     turn_time = uniform(-turn_limit, turn_limit)
+                    v, w = 0.0, ANGULAR_SPEED
             if leaf == FORWARD:
                 if bumper:  # FAILURE: node1 fails, the selector tries node2
                     leaf, fresh = BACK, True
@@ -155,7 +170,6 @@ def run_bt(steps: int, seed: int = 0) -> tuple[float, float, float, int]:
                 if t > MOVE_FORWARD_TIME:  # SUCCESS: on to MoveInSpiral
                     leaf, fresh = SPIRAL, True
                     continue
-                v, w = FORWARD_SPEED, 0.0
             elif leaf == SPIRAL:
                 if bumper:
                     leaf, fresh = BACK, True
@@ -168,12 +182,9 @@ def run_bt(steps: int, seed: int = 0) -> tuple[float, float, float, int]:
                 if t > GO_BACK_TIME:
                     leaf, fresh = ROTATE, True
                     continue
-                v, w = BACKWARD_SPEED, 0.0
-            else:
-                if t > turn_time:  # node2 and the root succeed
-                    leaf, fresh = FORWARD, True
-                    break
-                v, w = 0.0, ANGULAR_SPEED
+            elif t > turn_time:  # node2 and the root succeed
+                leaf, fresh = FORWARD, True
+                break
             t += DT
             break
         v = min(max(v, -VMAX), VMAX)

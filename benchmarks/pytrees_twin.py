@@ -51,10 +51,15 @@ def build_tree(robot: Robot):
     running, success, failure = Status.RUNNING, Status.SUCCESS, Status.FAILURE
 
     class Leaf(Behaviour):
-        """failure condition, success condition, else drive, t += dt, RUNNING."""
+        """On entry: t = 0 and the entry command, if any. Each tick: failure condition,
+        success condition, else drive (if it drives while running), t += dt, RUNNING."""
 
         def initialise(self) -> None:
             self.t = 0.0
+            self.enter()
+
+        def enter(self) -> None:
+            pass
 
         def failed(self) -> bool:
             return False
@@ -63,7 +68,7 @@ def build_tree(robot: Robot):
             return False
 
         def drive(self) -> None:
-            raise NotImplementedError
+            pass
 
         def update(self) -> Status:
             if self.failed():
@@ -81,7 +86,7 @@ def build_tree(robot: Robot):
         def succeeded(self):
             return self.t > MOVE_FORWARD_TIME
 
-        def drive(self):
+        def enter(self):
             robot.v, robot.w = FORWARD_SPEED, 0.0
 
     class MoveInSpiral(Leaf):
@@ -99,20 +104,17 @@ def build_tree(robot: Robot):
         def succeeded(self):
             return self.t > GO_BACK_TIME
 
-        def drive(self):
+        def enter(self):
             robot.v, robot.w = BACKWARD_SPEED, 0.0
 
     class Rotate(Leaf):
-        def initialise(self):
-            self.t = 0.0
+        def enter(self):
             limit = math.pi / ANGULAR_SPEED
             self.turn_time = robot.rng.uniform(-limit, limit)
+            robot.v, robot.w = 0.0, ANGULAR_SPEED
 
         def succeeded(self):
             return self.t > self.turn_time
-
-        def drive(self):
-            robot.v, robot.w = 0.0, ANGULAR_SPEED
 
     node1 = Sequence(
         "node1", memory=True, children=[MoveForward("MoveForward"), MoveInSpiral("MoveInSpiral")]

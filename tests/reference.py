@@ -1,17 +1,29 @@
 """An independent reference of the CT-213 Lab 1 Roomba, for the golden tests.
 
-Written the way the lab's own Python framework is: a ``Roomba`` agent with
-``set_velocity`` / ``get_bumper_state``, a ``Simulation`` that moves it and applies the
-walls, one ``State`` class per FSM state with ``check_transition`` / ``execute``, and
-behavior-tree node classes with ``enter`` / ``execute``. It uses nothing from ``engine/``
-or ``sim/``: the semantics come straight from issue 2, and the arithmetic is written in
-the literal order the issue states, so that the engine must match it bit for bit.
+Written the way the lab's own Python framework is organised, so that the tick rules come
+from that structure instead of being restated:
+
+* a ``Roomba`` agent with ``set_velocity`` (clamped) / ``get_bumper_state`` and ``move``;
+* a ``Simulation`` whose ``update`` checks the walls (setting the bumper), then lets the
+  robot update its behavior and move, once per step;
+* one state object per FSM state, with ``check_transition(agent, fsm)``, which may switch
+  the machine to a *new* state object and then advances the timer of the state it was
+  called on, and ``execute(agent)``, which drives. Because the switch replaces the state
+  object, the increment lands on the state being left: the entered state's first own
+  check sees ``time = 0``;
+* behavior-tree nodes with ``enter`` / ``execute``; memory composites that remember their
+  running child; leaves whose ``enter`` resets the timer and, for MoveForward, GoBack and
+  Rotate, sets the command, as the lab report describes them.
+
+It uses nothing from ``engine/`` or ``sim/``, and writes the arithmetic in the literal
+order of the lab's formulas, so that the engine must match it bit for bit. Draws come
+from the agent's ``random.Random(seed)``, one ``uniform`` per Rotate entry.
 
 ``fsm_rows(seed, steps)`` and ``bt_rows(seed, steps, root=...)`` return one row per step,
 ``(step, t, x, y, theta, v, w, bumper, active)`` with the meaning of
-``sim.api.trace_records``: t = k*dt, the pose at the start of step k, the clamped command
-applied during step k, the bumper the behavior saw, and the state (FSM) or the tree path
-of the leaf ticked last (BT).
+``sim.api.trace_records``: t = k*dt, the pose at the start of step k (after the wall
+check), the clamped command applied during step k, the bumper the behavior saw, and the
+state (FSM) or the tree path of the leaf ticked last (BT).
 """
 
 from __future__ import annotations
@@ -20,7 +32,7 @@ import math
 import random
 from enum import Enum
 
-# Simulation parameters of the lab (issue 2, "Robot, world and sim sections").
+# Simulation parameters of the lab.
 SAMPLE_TIME = 1.0 / 60.0
 ROOM_WIDTH = 6.4
 ROOM_HEIGHT = 4.8
@@ -44,15 +56,25 @@ def clamp(value: float, low: float, high: float) -> float:
     return min(max(value, low), high)
 
 
+def spiral_speed(time: float) -> float:
+    """The spiral's angular speed after ``time`` seconds in it."""
+    return FORWARD_SPEED / (INITIAL_RADIUS_SPIRAL + SPIRAL_FACTOR * time)
+
+
+def draw_turn_time(agent: Roomba) -> float:
+    return agent.rng.uniform(-math.pi / ANGULAR_SPEED, math.pi / ANGULAR_SPEED)
+
+
 # -- the simulator ---------------------------------------------------------------------------
 class Roomba:
-    """The agent: a pose, a velocity command (clamped when set) and a bumper."""
+    """The agent: a pose, a velocity command (clamped when set), a bumper, a behavior."""
 
-    def __init__(self, rng: random.Random) -> None:
+    def __init__(self, behavior, rng: random.Random) -> None:
         self.x, self.y, self.theta = START
         self.linear_speed = 0.0
         self.angular_speed = 0.0
-        self.bumper_state = False  # false until the first wall contact
+        self.bumper_state = False
+        self.behavior = behavior
         self.rng = rng  # the run's one random source; behaviors draw from it
 
     def set_velocity(self, linear_speed: float, angular_speed: float) -> None:
@@ -63,7 +85,7 @@ class Roomba:
         return self.bumper_state
 
     def move(self) -> None:
-        """Unicycle kinematics, exact arc integration, literally as issue 2 writes it."""
+        """Unicycle kinematics with exact arc integration (straight line when w is tiny)."""
         v, w, dt = self.linear_speed, self.angular_speed, SAMPLE_TIME
         if abs(w) < 1e-3:
             self.x += v * dt * math.cos(self.theta + w * dt / 2)
@@ -73,18 +95,20 @@ class Roomba:
             self.y += (2 * v / w) * math.sin(self.theta + w * dt / 2) * math.sin(w * dt / 2)
         self.theta += w * dt
 
+    def update(self) -> None:
+        self.behavior.update(self)
+        self.move()
+
 
 class Simulation:
-    """Step k: the behavior ticks (reading the bumper of step k-1), the robot moves by dt,
-    then the walls clamp the position and set the bumper."""
+    """One ``update`` per step: the walls are checked (clamping the position and setting the
+    bumper), then the robot updates its behavior and moves by dt."""
 
     def __init__(self, behavior, seed: int) -> None:
-        self.roomba = Roomba(random.Random(seed))
-        self.behavior = behavior
-        self.behavior.start(self.roomba)
+        self.roomba = Roomba(behavior, random.Random(seed))
         self.rows: list[tuple] = []
 
-    def check_collision(self) -> None:
+    def check_collision(self) -> bool:
         """Each wall the bounding circle touches or crosses clamps the position onto it;
         any of them presses the bumper. Heading and command are left alone."""
         roomba, r = self.roomba, ROOMBA_RADIUS
@@ -101,128 +125,109 @@ class Simulation:
         if roomba.y + r >= ROOM_HEIGHT:
             roomba.y = ROOM_HEIGHT - r
             bumper = True
-        roomba.bumper_state = bumper
+        return bumper
 
-    def step(self, k: int) -> None:
+    def update(self, k: int) -> None:
         roomba = self.roomba
-        x, y, theta = roomba.x, roomba.y, roomba.theta
-        bumper = roomba.get_bumper_state()
-        self.behavior.update(roomba)
-        active = self.behavior.active_name()
-        v, w = roomba.linear_speed, roomba.angular_speed
-        self.rows.append((k, k * SAMPLE_TIME, x, y, theta, v, w, bumper, active))
+        roomba.bumper_state = self.check_collision()
+        pose = (roomba.x, roomba.y, roomba.theta)
+        roomba.behavior.update(roomba)
+        command = (roomba.linear_speed, roomba.angular_speed)
+        active = roomba.behavior.active_name()
+        self.rows.append((k, k * SAMPLE_TIME, *pose, *command, roomba.bumper_state, active))
         roomba.move()
-        self.check_collision()
 
     def run(self, steps: int) -> list[tuple]:
         for k in range(steps):
-            self.step(k)
+            self.update(k)
         return self.rows
 
 
 # -- the finite state machine ----------------------------------------------------------------
+class FiniteStateMachine:
+    def __init__(self, state: State) -> None:
+        self.state = state
+
+    def change_state(self, new_state: State) -> None:
+        self.state = new_state
+
+    def update(self, agent: Roomba) -> None:
+        self.state.check_transition(agent, self)
+        self.state.execute(agent)  # the new state's, if the check switched
+
+    def active_name(self) -> str:
+        return self.state.name
+
+
 class State:
-    """A state: ``enter`` resets its timer (and draws what it needs), ``check_transition``
-    returns the state to change to (or None), ``execute`` drives and advances the timer."""
+    """A state object lives from its entry to its exit; its timer starts at 0."""
 
     name = ""
 
     def __init__(self) -> None:
         self.time = 0.0
 
-    def enter(self, agent: Roomba) -> None:
-        self.time = 0.0
-
-    def check_transition(self, agent: Roomba) -> State | None:
-        return None
+    def check_transition(self, agent: Roomba, fsm: FiniteStateMachine) -> None:
+        raise NotImplementedError
 
     def execute(self, agent: Roomba) -> None:
-        self.time += SAMPLE_TIME
+        raise NotImplementedError
 
 
 class MoveForwardState(State):
     name = "MoveForward"
 
-    def check_transition(self, agent):
+    def check_transition(self, agent, fsm):
         if agent.get_bumper_state():
-            return GoBackState()
-        if self.time > MOVE_FORWARD_TIME:
-            return MoveInSpiralState()
-        return None
+            fsm.change_state(GoBackState())
+        elif self.time > MOVE_FORWARD_TIME:
+            fsm.change_state(MoveInSpiralState())
+        self.time += SAMPLE_TIME
 
     def execute(self, agent):
         agent.set_velocity(FORWARD_SPEED, 0.0)
-        self.time += SAMPLE_TIME
 
 
 class MoveInSpiralState(State):
     name = "MoveInSpiral"
 
-    def check_transition(self, agent):
+    def check_transition(self, agent, fsm):
         if agent.get_bumper_state():
-            return GoBackState()
-        if self.time > MOVE_IN_SPIRAL_TIME:
-            return MoveForwardState()
-        return None
+            fsm.change_state(GoBackState())
+        elif self.time > MOVE_IN_SPIRAL_TIME:
+            fsm.change_state(MoveForwardState())
+        self.time += SAMPLE_TIME
 
     def execute(self, agent):
-        angular = FORWARD_SPEED / (INITIAL_RADIUS_SPIRAL + SPIRAL_FACTOR * self.time)
-        agent.set_velocity(FORWARD_SPEED, angular)
-        self.time += SAMPLE_TIME
+        agent.set_velocity(FORWARD_SPEED, spiral_speed(self.time))
 
 
 class GoBackState(State):
     name = "GoBack"
 
-    def check_transition(self, agent):
+    def check_transition(self, agent, fsm):
         if self.time > GO_BACK_TIME:
-            return RotateState()
-        return None
+            fsm.change_state(RotateState(agent))
+        self.time += SAMPLE_TIME
 
     def execute(self, agent):
         agent.set_velocity(BACKWARD_SPEED, 0.0)
-        self.time += SAMPLE_TIME
 
 
 class RotateState(State):
     name = "Rotate"
 
-    def enter(self, agent):
-        self.time = 0.0
-        self.turn_time = agent.rng.uniform(-math.pi / ANGULAR_SPEED, math.pi / ANGULAR_SPEED)
+    def __init__(self, agent: Roomba) -> None:
+        super().__init__()
+        self.turn_time = draw_turn_time(agent)  # drawn when the state is entered
 
-    def check_transition(self, agent):
+    def check_transition(self, agent, fsm):
         if self.time > self.turn_time:
-            return MoveForwardState()
-        return None
+            fsm.change_state(MoveForwardState())
+        self.time += SAMPLE_TIME
 
     def execute(self, agent):
         agent.set_velocity(0.0, ANGULAR_SPEED)
-        self.time += SAMPLE_TIME
-
-
-class FiniteStateMachine:
-    """Per tick: the first transition that holds fires (the target is entered), then the
-    current state executes. At most one transition per tick."""
-
-    def __init__(self, state: State) -> None:
-        self.state = state
-
-    def start(self, agent: Roomba) -> None:
-        self.state.enter(agent)
-
-    def change_state(self, state: State, agent: Roomba) -> None:
-        self.state = state
-        state.enter(agent)
-
-    def update(self, agent: Roomba) -> None:
-        target = self.state.check_transition(agent)
-        if target is not None:
-            self.change_state(target, agent)
-        self.state.execute(agent)
-
-    def active_name(self) -> str:
-        return self.state.name
 
 
 # -- the behavior tree -----------------------------------------------------------------------
@@ -244,7 +249,7 @@ class TreeNode:
         return f"{self.parent.path}/{self.node_name}"
 
     def enter(self, agent: Roomba) -> None:
-        pass
+        raise NotImplementedError
 
     def execute(self, agent: Roomba) -> ExecutionStatus:
         raise NotImplementedError
@@ -252,7 +257,8 @@ class TreeNode:
 
 class CompositeNode(TreeNode):
     """Resumes its running child; a child that finishes with ``go_on`` hands over to the
-    next child within the same tick; a finished composite forgets its position."""
+    next child within the same tick (entering it); a finished composite forgets its
+    position, so its next tick starts again at the first child."""
 
     go_on = ExecutionStatus.SUCCESS
 
@@ -295,78 +301,72 @@ class SelectorNode(CompositeNode):
 
 
 class LeafNode(TreeNode):
-    """A leaf's tick: failure condition, then success condition; otherwise drive, advance
-    the timer, RUNNING. It reports itself to the tree as the leaf ticked last."""
+    """A leaf reports itself to the tree as the leaf ticked last, whenever it executes."""
 
     def __init__(self, node_name: str, tree: BehaviorTree) -> None:
         super().__init__(node_name)
         self.tree = tree
         self.time = 0.0
 
-    def enter(self, agent):
-        self.time = 0.0
-
-    def failed(self, agent: Roomba) -> bool:
-        return False
-
-    def succeeded(self, agent: Roomba) -> bool:
-        return False
-
-    def drive(self, agent: Roomba) -> None:
-        raise NotImplementedError
-
     def execute(self, agent):
         self.tree.last_leaf = self
-        if self.failed(agent):
+        return self.tick(agent)
+
+    def tick(self, agent: Roomba) -> ExecutionStatus:
+        raise NotImplementedError
+
+
+class MoveForwardNode(LeafNode):
+    def enter(self, agent):
+        self.time = 0.0
+        agent.set_velocity(FORWARD_SPEED, 0.0)
+
+    def tick(self, agent):
+        if agent.get_bumper_state():
             return ExecutionStatus.FAILURE
-        if self.succeeded(agent):
+        if self.time > MOVE_FORWARD_TIME:
             return ExecutionStatus.SUCCESS
-        self.drive(agent)
         self.time += SAMPLE_TIME
         return ExecutionStatus.RUNNING
 
 
-class MoveForwardNode(LeafNode):
-    def failed(self, agent):
-        return agent.get_bumper_state()
-
-    def succeeded(self, agent):
-        return self.time > MOVE_FORWARD_TIME
-
-    def drive(self, agent):
-        agent.set_velocity(FORWARD_SPEED, 0.0)
-
-
 class MoveInSpiralNode(LeafNode):
-    def failed(self, agent):
-        return agent.get_bumper_state()
+    def enter(self, agent):
+        self.time = 0.0
 
-    def succeeded(self, agent):
-        return self.time > MOVE_IN_SPIRAL_TIME
-
-    def drive(self, agent):
-        angular = FORWARD_SPEED / (INITIAL_RADIUS_SPIRAL + SPIRAL_FACTOR * self.time)
-        agent.set_velocity(FORWARD_SPEED, angular)
+    def tick(self, agent):
+        if agent.get_bumper_state():
+            return ExecutionStatus.FAILURE
+        if self.time > MOVE_IN_SPIRAL_TIME:
+            return ExecutionStatus.SUCCESS
+        agent.set_velocity(FORWARD_SPEED, spiral_speed(self.time))
+        self.time += SAMPLE_TIME
+        return ExecutionStatus.RUNNING
 
 
 class GoBackNode(LeafNode):
-    def succeeded(self, agent):
-        return self.time > GO_BACK_TIME
-
-    def drive(self, agent):
+    def enter(self, agent):
+        self.time = 0.0
         agent.set_velocity(BACKWARD_SPEED, 0.0)
+
+    def tick(self, agent):
+        if self.time > GO_BACK_TIME:
+            return ExecutionStatus.SUCCESS
+        self.time += SAMPLE_TIME
+        return ExecutionStatus.RUNNING
 
 
 class RotateNode(LeafNode):
     def enter(self, agent):
         self.time = 0.0
-        self.turn_time = agent.rng.uniform(-math.pi / ANGULAR_SPEED, math.pi / ANGULAR_SPEED)
-
-    def succeeded(self, agent):
-        return self.time > self.turn_time
-
-    def drive(self, agent):
+        self.turn_time = draw_turn_time(agent)
         agent.set_velocity(0.0, ANGULAR_SPEED)
+
+    def tick(self, agent):
+        if self.time > self.turn_time:
+            return ExecutionStatus.SUCCESS
+        self.time += SAMPLE_TIME
+        return ExecutionStatus.RUNNING
 
 
 class BehaviorTree:
@@ -385,9 +385,6 @@ class BehaviorTree:
         node1.add_child(MoveInSpiralNode("MoveInSpiral", self))
         node2.add_child(GoBackNode("GoBack", self))
         node2.add_child(RotateNode("Rotate", self))
-
-    def start(self, agent: Roomba) -> None:
-        self.root.enter(agent)
 
     def update(self, agent: Roomba) -> ExecutionStatus:
         # A finished root has already forgotten its position: the tree restarts by itself.

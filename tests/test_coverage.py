@@ -207,10 +207,11 @@ def test_finish_drops_poses_past_the_steps_run():
 
 
 def test_reference_figures_of_the_lab_fsm():
-    # Issue 4: the shipped FSM at 600 s, 1 cm cells, seeds 0-4: roughly 43-72 %, ~61 %.
+    # The shipped FSM at 600 s, 1 cm cells, seeds 0-4: 50-85 %, mean 63.5 % with the lab's
+    # timer (issue 8; issue 4 measured 43-72 %, ~61 % under the earlier timer rule).
     figures = [engine_coverage("behaviors/fsm.yaml", s, 600)["percent"] for s in range(5)]
-    assert min(figures) > 40 and max(figures) < 76
-    assert 57 < sum(figures) / 5 < 65
+    assert min(figures) > 45 and max(figures) < 90
+    assert 58 < sum(figures) / 5 < 69
 
 
 def test_parse_checkpoints():

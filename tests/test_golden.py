@@ -1,6 +1,9 @@
 """Golden tests: the engine's traces of the shipped FSM and BT, step by step and bit for bit,
 against the independent plain-Python reference in tests/reference.py (never against saved
-engine output)."""
+engine output). The reference is organised like the lab's code (state objects whose
+check_transition advances their own timer; leaves with enter and execute), so the tick
+rules come from that structure. (The comparison with the report author's own published
+code is a separate harness, outside the repository: see the README.)"""
 
 from __future__ import annotations
 
@@ -87,11 +90,11 @@ def test_all_sequence_tree_matches_reference_and_stays_pinned(seed):
     after_first_bump = reference[bumped[0] :]
     assert not any(row[8].endswith("/GoBack") for row in after_first_bump)
     assert not any(row[8].endswith("/Rotate") for row in after_first_bump)
-    # A bump while driving straight (MoveForward's command) pins the robot for good: the
-    # bumper stays pressed, MoveForward fails every tick, and the command never changes.
-    # (After a bump in MoveInSpiral the kept command still turns, so the robot may slide off.)
+    # After a bump the tree restarts every tick: MoveForward is entered, commands forward
+    # (its entry command, as in the report) and fails at once. So from the tick after the
+    # first bump the robot pushes straight ahead for good, the bumper pressed throughout.
     straight = (ref.FORWARD_SPEED, 0.0)
-    pin = next(k for k in bumped if reference[k][5:7] == straight)
+    pin = bumped[0] + 1
     pinned = reference[pin:]
     assert len(pinned) > STEPS // 4
     assert all(row[7] for row in pinned)
