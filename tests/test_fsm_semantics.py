@@ -4,7 +4,7 @@ t += dt; then the current state's drive runs (the just-entered state's, if one f
 
 from __future__ import annotations
 
-from sim.api import run, trace_records
+from roombactl.sim.api import run, trace_records
 
 DT = 1 / 60
 
