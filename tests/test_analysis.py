@@ -191,7 +191,7 @@ def test_a_condition_true_at_t_zero_fires_at_the_first_check(write):
     assert {d.check for d in found} == {"shadowed-transition", "unreachable-state"}
     shadow = next(d for d in found if d.check == "shadowed-transition")
     assert "holds at t = 0, so it fires at the first check" in shadow.message
-    from sim.api import trace_records
+    from roombactl.sim.api import trace_records
 
     rows = trace_records(path, duration=10)
     assert sum(1 for r in rows if r[8] == "B") > 50  # B is entered, on every bump
