@@ -240,7 +240,9 @@ def test_on_enter_drive_of_a_failing_leaf_is_applied_every_restart(write):
 
 
 def test_on_enter_assignments_come_before_its_drive(write):
-    leaves = "  Go: {on_enter: {drive: {linear: speed}, speed: 'uniform(0, 1)'}, success: t > 100}\n"
+    leaves = (
+        "  Go: {on_enter: {drive: {linear: speed}, speed: 'uniform(0, 1)'}, success: t > 100}\n"
+    )
     rows = trace_records(write(bt("  Go\n", leaves)), duration=2 * DT, seed=5)
     import random
 

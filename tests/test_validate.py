@@ -268,8 +268,7 @@ def test_on_enter_drive_errors_are_located(write):
     assert one(path) == f"{path}:12:23: states.B.on_enter.drive: expected a mapping, got 3"
     path = hook(write, "{drive: {linear: SPED}}")
     assert one(path) == (
-        f"{path}:12:32: states.B.on_enter.drive.linear: unknown name 'SPED' "
-        "(did you mean 'SPEED'?)"
+        f"{path}:12:32: states.B.on_enter.drive.linear: unknown name 'SPED' (did you mean 'SPEED'?)"
     )
     path = hook(write, "{drive: {linear: bumper}}")
     assert "states.B.on_enter.drive.linear: expected a number" in one(path)
@@ -294,4 +293,6 @@ def test_fsm_state_with_drive_and_on_enter_drive_is_an_error(write):
 
 def test_drive_is_not_a_variable_name(write):
     path = write(FSM + "variables: {drive: 0}\n")
-    assert one(path).endswith("variables.drive: 'drive' is reserved: in on_enter it sets the command")
+    assert one(path).endswith(
+        "variables.drive: 'drive' is reserved: in on_enter it sets the command"
+    )

@@ -36,8 +36,7 @@ class ActionLeaf(Spec):
     )
     drive: Drive | None = Field(
         None,
-        description="Command applied on every tick the leaf returns RUNNING; omitted: kept "
-        "as is.",
+        description="Command applied on every tick the leaf returns RUNNING; omitted: kept as is.",
     )
     failure: Expression | None = Field(None, description="Checked first; FAILURE when true.")
     success: Expression | None = Field(None, description="Checked second; SUCCESS when true.")

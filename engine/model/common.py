@@ -112,7 +112,6 @@ class Hook(Spec):
         return cls.split_input(value)
 
 
-
 class StartPose(Spec):
     x: Expression = Field(3.2, description="Start x in metres.")
     y: Expression = Field(2.4, description="Start y in metres.")
