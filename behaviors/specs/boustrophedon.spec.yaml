@@ -1,6 +1,6 @@
 # boustrophedon.yaml: lane-by-lane cleaning from odometry. Its targets (README): >= 90 %
 # coverage in `lab` after 600 s (97.4 % mean, 97-98 %), >= 80 % in `furnished-lab`
-# (84.5 %, 77-89 %), never stuck.
+# (84.2 %, 69-89 %), never stuck.
 behavior: ../boustrophedon.yaml
 seeds: 0-9
 duration: 600
@@ -20,7 +20,7 @@ expect:
     within: 10
   - name: never stuck or chattering
     no_faults: [stuck, chattering]
-  - name: furnished-lab coverage after 600 s is at least 80 % (README 84.5 %)
+  - name: furnished-lab coverage after 600 s is at least 80 % (README 84.2 %)
     world: furnished-lab
     at: 600
     expect: coverage >= 0.80

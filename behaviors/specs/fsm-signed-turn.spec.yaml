@@ -1,6 +1,6 @@
 # fsm-signed-turn.yaml: the lab's machine, but Rotate turns towards the sign of an angle
 # drawn in [-pi, pi). README figures (600 s, seeds 0-9): 65.6 % mean coverage in `lab`
-# (44-83 %), 55.8 % in `furnished-lab`, no stuck runs.
+# (43-85 %), 58.3 % in `furnished-lab`, no stuck runs.
 behavior: ../fsm-signed-turn.yaml
 seeds: 0-9
 duration: 600
@@ -23,7 +23,7 @@ expect:
     for: mean
   - name: never stuck or chattering
     no_faults: [stuck, chattering]
-  - name: furnished-lab coverage after 600 s (README 55.8 %)
+  - name: furnished-lab coverage after 600 s (README 58.3 %)
     world: furnished-lab
     at: 600
     expect: coverage >= 0.50

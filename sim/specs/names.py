@@ -107,7 +107,7 @@ def _behavior_variables(behavior: ir.Behavior) -> dict[str, str]:
     owned: dict[str, set[str]] = {}
     owners = behavior.fsm.states if behavior.fsm is not None else behavior.leaves()
     for owner in owners:
-        for a in owner.on_enter:
+        for a in owner.on_enter.assigns:
             owned.setdefault(a.name, set()).add(a.local)
     for name, locals_ in owned.items():
         if name not in out and len(locals_) == 1:
