@@ -11,7 +11,7 @@ from .bt import (
     Repeat,
     Timeout,
 )
-from .common import Drive, Robot, Sim, StartPose
+from .common import Drive, Hook, Robot, Sim, StartPose
 from .fsm import FsmSpec, State, Transition
 
 BehaviorSpec = FsmSpec | BtSpec
@@ -27,6 +27,7 @@ __all__ = [
     "Decorator",
     "Drive",
     "FsmSpec",
+    "Hook",
     "InlineAction",
     "InlineCondition",
     "Repeat",

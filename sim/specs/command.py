@@ -5,24 +5,18 @@ from __future__ import annotations
 import json
 import os
 import sys
-import tempfile
 from collections.abc import Sequence
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 
 
 def write_atomic(path: str, text: str) -> None:
-    """Write through a temporary file in the same folder: a reader never sees half."""
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".roombactl-", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    """Write through a temporary file in the same folder: a reader never sees half (the
+    CLI's one helper, sim.outputs.atomic_output; a full disk is an OutputError)."""
+    from ..outputs import atomic_output
+
+    with atomic_output(path) as stream:
+        stream.write(text)
 
 
 def test_command(
