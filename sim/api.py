@@ -27,6 +27,10 @@ if TYPE_CHECKING:
     from .observe.plot import PlotData
 
 
+STDIN = "-"  # a behavior read from standard input ...
+STDIN_NAME = "<stdin>"  # ... is called this in diagnostics
+
+
 @dataclass
 class Prepared:
     """A validated behavior together with the world it will run in."""
@@ -43,11 +47,20 @@ class Prepared:
 def prepare(
     path: str, *, overrides: dict[str, str] | None = None, world: str | None = None
 ) -> Prepared:
-    """Load, validate and resolve the world. Raises BehaviorFileError with every problem."""
-    behavior = validate_file(path, overrides)
+    """Load, validate and resolve the world. Raises BehaviorFileError with every problem.
+    ``path`` ``-`` reads standard input (its world file, if any, is relative to here)."""
+    if path == STDIN:
+        from roombactl.engine.loader import load_file
+        from roombactl.engine.validate import validate_loaded
+
+        behavior = validate_loaded(load_file(_stdin_path(), name=STDIN_NAME), overrides)
+        base = Path(".")
+    else:
+        behavior = validate_file(path, overrides)
+        base = Path(path).parent
     resolved = load_world(
         world if world is not None else behavior.world,
-        base_dir=Path(path).parent,
+        base_dir=base,
         radius=behavior.robot.radius,
         source=behavior.source,
         from_option=world is not None,
@@ -57,6 +70,12 @@ def prepare(
         behavior = replace(behavior, robot=replace(behavior.robot, start="default"))
     check_start(resolved, behavior.robot, behavior.source)
     return Prepared(behavior, resolved)
+
+
+def _stdin_path() -> str:
+    import os
+
+    return "/dev/stdin" if os.path.exists("/dev/stdin") else "/proc/self/fd/0"
 
 
 def validate(
@@ -111,14 +130,16 @@ def run(
     diagnostics: bool | Thresholds = False,
     coverage: bool | float = False,
     checkpoints: Sequence[float] = (),
+    engine: str = "python",
     variables: Sequence[str] = (),
 ) -> RunResult:
     """Run a behavior file in the simulator; ``sinks`` receive every step if given.
     With ``diagnostics`` (True or a Thresholds), run faults (stuck, chattering, restart
     loop, never entered) land in ``result.extras["diagnostics"]``. With ``coverage``
     (True: 1 cm cells, or the cell size in metres), floor coverage, also at
-    ``checkpoints`` (seconds), lands in ``result.extras["coverage"]``. ``variables``
-    names behavior-wide variables whose values the sinks receive after the nine columns."""
+    ``checkpoints`` (seconds), lands in ``result.extras["coverage"]``. ``engine``:
+    ``python``, ``fast`` (compiled with numba: same results; hooks and sinks see the run
+    after it, and cannot stop it) or ``auto`` (fast for long runs when numba is there)."""
     prepared = (
         path if isinstance(path, Prepared) else prepare(path, overrides=overrides, world=world)
     )
@@ -126,6 +147,22 @@ def run(
     compiled: CompiledBehavior = compile_behavior(behavior, events=bool(sinks))
     seed = behavior.seed if seed is None else seed
     steps = prepared.steps(duration)
+    fast = None
+    if engine != "python":
+        from . import fastpath
+
+        if fastpath.choose(engine, steps) == "fast":
+            from .fastpath import engine as fast
+
+            reason = fast.unsupported(compiled, prepared.world, behavior.robot)
+            if variables and not reason:
+                reason = "--vars needs the Python engine"
+            if reason and engine == "fast":
+                from roombactl.engine.errors import UsageError
+
+                raise UsageError(f"--engine fast: {reason} (use --engine python)")
+            if reason:
+                fast = None
     info = TraceInfo(
         behavior.name,
         behavior.kind,
@@ -138,6 +175,7 @@ def run(
         compiled.event_labels,
         compiled.event_edges,
         behavior.robot.radius,
+        world_reference(prepared),
         variables=tuple(variables),
         values=[0.0] * len(variables),
     )
@@ -154,32 +192,66 @@ def run(
         )
         hook = chain_hooks(hook, detector)
     tracker = None
+    cell = None
     if coverage:
         from .coverage import DEFAULT_CELL, tracker_for
         from .diagnostics import chain_hooks
 
         cell = DEFAULT_CELL if coverage is True else float(coverage)
-        tracker = tracker_for(prepared, cell=cell, checkpoints=checkpoints)
-        hook, record_poses = chain_hooks(tracker, hook), True
-    result = simulate(
-        compiled,
-        prepared.world,
-        behavior.robot,
-        steps=steps,
-        seed=seed,
-        sink=fan_out(list(sinks)) if sinks else None,
-        hook=hook,
-        record_poses=record_poses,
-        watch=watch,
-        values=info.values,
-    )
+        if fast is None:  # the compiled loop marks coverage itself
+            tracker = tracker_for(prepared, cell=cell, checkpoints=checkpoints)
+            hook, record_poses = chain_hooks(tracker, hook), True
+    if fast is not None:
+        result = fast.simulate(
+            compiled,
+            prepared.world,
+            behavior.robot,
+            steps=steps,
+            seed=seed,
+            sink=fan_out(list(sinks)) if sinks else None,
+            hook=hook,
+            record_poses=record_poses,
+            coverage=cell,
+            checkpoints=checkpoints,
+        )
+    else:
+        result = simulate(
+            compiled,
+            prepared.world,
+            behavior.robot,
+            steps=steps,
+            seed=seed,
+            sink=fan_out(list(sinks)) if sinks else None,
+            hook=hook,
+            record_poses=record_poses,
+            watch=watch,
+            values=info.values,
+        )
     for sink in sinks:
         sink.finish()
     if detector is not None:
         result.extras["diagnostics"] = detector.finish(result)
     if tracker is not None:
         tracker.attach(result)
+    elif "coverage" in result.extras:  # the compiled loop's: same place as a tracker's
+        result.extras["coverage"] = result.extras.pop("coverage")
     return result
+
+
+def world_reference(prepared: Prepared):
+    """What loads the run's world again (for a trace's header): a shipped world's name, a
+    world file's absolute path, or the behavior's inline world mapping."""
+    from .world import WORLDS_DIR
+
+    world, behavior = prepared.world, prepared.behavior
+    if not world.file:
+        return world.name
+    path = Path(world.file)
+    if path.parent.resolve() == WORLDS_DIR.resolve():
+        return world.name
+    if world.file == behavior.file and isinstance(behavior.world, dict):
+        return behavior.world
+    return str(path.resolve())
 
 
 def generated_loop(prepared: Prepared) -> str:
@@ -269,10 +341,14 @@ def plot_data(
     result = run(
         prepared, duration=duration, seed=seed, sinks=[recorder], hook=tracker, record_poses=True
     )
+    if result.interrupted:  # Ctrl-C: a run cut short is never drawn as if it were whole
+        raise KeyboardInterrupt
     tracker.attach(result)
     radius = prepared.behavior.robot.radius
     data = PlotData.from_run(result, recorder, prepared.world, radius, tracker, window)
     data.zoom = zoom
+    if window is not None and track_first:
+        data.window_coverage(checkpoints)  # swept from the window's start, not the run's
     return data
 
 
@@ -289,12 +365,12 @@ def plot_data_from_trace(
 ) -> PlotData:
     """A JSONL trace written by ``run --trace-out``, ready to draw, in the world and with
     the robot radius its header names (``world``, ``radius`` override them). Raises
-    ValueError (located) for a file that is not a trace."""
+    TraceError (a located ValueError) for a file that is not a valid trace."""
     import numpy as np
     from roombactl.engine.errors import UsageError
 
     from .coverage import CoverageGrid, CoverageTracker
-    from .observe.files import read_jsonl
+    from .observe.files import TraceError, read_jsonl
     from .observe.plot import PathRecorder, PlotData
     from .observe.table import replay_jsonl
 
@@ -303,16 +379,18 @@ def plot_data_from_trace(
         radius = float(header.get("radius", 0.17))  # traces before 0.1 did not say
     recorder = PathRecorder()
     replay_jsonl(header, rows, recorder)
-    ref = world if world is not None else header.get("world") or None
+    ref = world if world is not None else header.get("world_ref", header.get("world")) or None
     try:
         room = load_world(ref, radius=radius, from_option=world is not None)
     except (BehaviorFileError, UsageError) as exc:
-        raise ValueError(
-            f"{path}:1:1: cannot find the trace's world {ref!r} ({exc}); give it with --world"
+        name = ref.get("name", "inline") if isinstance(ref, dict) else ref
+        problem = exc.diagnostics[0].message if isinstance(exc, BehaviorFileError) else str(exc)
+        raise TraceError(
+            path, 1, 1, f"cannot load the trace's world {name!r} ({problem}); give it with --world"
         ) from None
     n = len(recorder.x)
     if n == 0:
-        raise ValueError(f"{path}:2:1: the trace has no steps")
+        raise TraceError(path, 2, 1, "the trace has no steps")
     dt = float(header.get("dt", 1 / 60))
     names = list(header["names"])
     seen = set(np.frombuffer(recorder.active, dtype=np.int32).tolist())
@@ -323,7 +401,7 @@ def plot_data_from_trace(
     coverage = tracker.finish(n)
     pose = np.frombuffer(recorder.x, dtype=float), np.frombuffer(recorder.y, dtype=float)
     theta = np.frombuffer(recorder.theta, dtype=float)
-    return PlotData(
+    data = PlotData(
         behavior=str(header.get("behavior", path)),
         seed=int(header.get("seed", 0)),
         dt=dt,
@@ -345,3 +423,6 @@ def plot_data_from_trace(
         window=window,
         zoom=zoom,
     )
+    if window is not None and track_first:
+        data.window_coverage(checkpoints)  # swept from the window's start, not the trace's
+    return data

@@ -18,7 +18,6 @@ from ..ir import behavior_exprs
 from .base import (
     CompiledBehavior,
     Writer,
-    emit_assigns,
     emit_drive,
     emit_hook,
     used_functions,

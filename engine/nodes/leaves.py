@@ -84,7 +84,8 @@ class InlineCondition(ConditionLeaf):
 
 class Action(NodeKind):
     """A leaf with optional `on_enter`, `each_tick`, `drive`, `failure`, `success`, `on_exit`,
-    `on_halt`. Entering it (t = 0) runs `on_enter`. Each tick: `failure` holds → `on_exit`,
+    `on_halt`. On the tick it is entered, first `t = 0` and `on_enter`: its assignments, then its
+    `drive`, if any, which sets the command once. Each tick: `failure` holds → `on_exit`,
     FAILURE; else `success` holds → `on_exit`, SUCCESS; else `each_tick`, `drive`, `t += dt`,
     RUNNING. A leaf without `success` never succeeds; without `failure` it never fails. Halted
     while RUNNING, it runs `on_halt`; its next tick enters it afresh.
@@ -98,8 +99,8 @@ class Action(NodeKind):
     order = 90
     model = InlineAction
     definition = ActionLeaf
-    py_trees = "a `Behaviour` subclass"
-    btcpp = "`StatefulActionNode` (`onStart`, `onRunning`, `onHalted`)"
+    py_trees = "a `Behaviour` subclass (`on_enter` is `initialise`, `on_halt` `terminate`)"
+    btcpp = "`StatefulActionNode` (`on_enter` is `onStart`, `on_halt` `onHalted`)"
 
     def emit(self, c, out, node):
         entered = c.state(node, "in", "False")

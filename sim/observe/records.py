@@ -26,6 +26,9 @@ class TraceInfo:
     # step being emitted: the loop refreshes this list before every step it emits.
     variables: tuple[str, ...] = ()
     values: list = field(default_factory=list)
+    # How to load the world again: a shipped name, a world file's path, or the behavior's
+    # inline world mapping (so that a trace of any run can be re-plotted).
+    world_ref: object = None
 
     def header(self) -> dict:
         return {
@@ -41,7 +44,8 @@ class TraceInfo:
             "names": self.names,
             "event_labels": self.event_labels,
             "event_edges": [list(edge) for edge in self.event_edges],
-            "variables": list(self.variables),
+            **({"variables": list(self.variables)} if self.variables else {}),
+            **({"world_ref": self.world_ref} if self.world_ref is not None else {}),
         }
 
 
