@@ -966,7 +966,9 @@ def _watched(prepared, variables: str | None) -> list[str]:
 )
 @click.argument("file", type=click.Path(dir_okay=False))
 @click.option("--world", metavar="NAME|FILE", help="World to compile for (default: the file's).")
-@click.option("--set", "overrides", multiple=True, metavar="NAME=VALUE", help="Override a constant.")
+@click.option(
+    "--set", "overrides", multiple=True, metavar="NAME=VALUE", help="Override a constant."
+)
 @click.option(
     "-o",
     "--output",

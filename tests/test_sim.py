@@ -91,7 +91,7 @@ def test_runtime_error_is_reported_with_time_and_state(write):
     error = info.value
     assert (error.diagnostic.line, error.diagnostic.col) == (5, 23)
     assert error.diagnostic.path == "states.S.drive.linear" and error.active == "S"
-    assert error.time == pytest.approx(0.05)
+    assert error.time == pytest.approx(2 / 60)  # the drive sees t = dt on the first tick
 
 
 def test_controller_errors_are_located_too_and_tracebacks_show_the_source(write):

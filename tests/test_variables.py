@@ -131,7 +131,7 @@ def test_compile_prints_the_loop_with_yaml_line_comments(tmp_path):
     assert out.exit_code == 0, out.output
     text = out.output
     assert "for world 'apartment'" in text.splitlines()[0]
-    assert "# yaml 23:14 leaves.MoveForward.failure" in text
+    assert "# yaml 26:14 leaves.MoveForward.failure" in text
     assert "t_MoveForward" in text and "def run(steps, emit, hook):" in text
     compile(text, "loop.py", "exec")  # it is the real, complete source
     target = tmp_path / "loop.py"

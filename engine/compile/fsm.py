@@ -16,6 +16,7 @@ from ..ir import behavior_exprs
 from .base import (
     CompiledBehavior,
     Writer,
+    emit_assigns,
     emit_drive,
     emit_hook,
     used_functions,

@@ -22,13 +22,13 @@ class TraceInfo:
     event_labels: list[str]
     event_edges: list[tuple[str, str]] = field(default_factory=list)
     radius: float = 0.17  # the robot's, so that a saved trace can be drawn to scale
+    # How to load the world again: a shipped name, a world file's path, or the behavior's
+    # inline world mapping (so that a trace of any run can be re-plotted).
+    world_ref: object = None
     # Behavior variables shown after the nine columns (--vars), and their values at the
     # step being emitted: the loop refreshes this list before every step it emits.
     variables: tuple[str, ...] = ()
     values: list = field(default_factory=list)
-    # How to load the world again: a shipped name, a world file's path, or the behavior's
-    # inline world mapping (so that a trace of any run can be re-plotted).
-    world_ref: object = None
 
     def header(self) -> dict:
         return {
