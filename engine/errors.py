@@ -5,11 +5,32 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 
+def printable(text: str) -> str:
+    """``text`` with every non-printable character escaped (``\\n``, ``\\x1b``, ``\\u202e``):
+    text from a file or a path is data, so it can neither break a diagnostic into
+    several lines nor send escape sequences to a terminal. Idempotent."""
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else _escape(c) for c in text)
+
+
+def _escape(char: str) -> str:
+    named = {"\n": "\\n", "\r": "\\r", "\t": "\\t"}.get(char)
+    if named:
+        return named
+    code = ord(char)
+    if code < 0x100:
+        return f"\\x{code:02x}"
+    return f"\\u{code:04x}" if code < 0x10000 else f"\\U{code:08x}"
+
+
 @dataclass(frozen=True, order=True)
 class Diagnostic:
     """One finding about a behavior or world file, rendered as ``FILE:LINE:COL: path: message``.
 
     ``line`` and ``col`` are 1-based; 0 means "the whole file" (e.g. it could not be read).
+    Every text field is made printable on construction (see ``printable``), so whatever
+    renders a diagnostic, it is one line with no control characters.
     """
 
     file: str
@@ -19,6 +40,13 @@ class Diagnostic:
     message: str
     severity: str = "error"  # "error" or "warning"
     check: str = ""  # the static check's name for warnings, e.g. "unreachable-state"
+
+    def __post_init__(self) -> None:
+        for name in ("file", "path", "message", "check"):
+            value = getattr(self, name)
+            clean = printable(str(value))
+            if clean is not value:
+                object.__setattr__(self, name, clean)
 
     def render(self) -> str:
         where = f"{self.file}:{self.line}:{self.col}"
@@ -43,6 +71,13 @@ class RoombactlError(Exception):
     """Base class of every error roombactl raises on purpose."""
 
 
+class _TextError(RoombactlError):
+    """An error whose message (often quoting the user's input) is made printable."""
+
+    def __init__(self, message: str = "") -> None:
+        super().__init__(printable(str(message)))
+
+
 @dataclass
 class BehaviorFileError(RoombactlError):
     """A file failed loading or validation; carries every diagnostic found, not just the first."""
@@ -53,9 +88,9 @@ class BehaviorFileError(RoombactlError):
         return "\n".join(d.render() for d in self.diagnostics)
 
 
-class UsageError(RoombactlError):
+class UsageError(_TextError):
     """A bad option value (e.g. ``--set`` of an unknown constant); the CLI exits with 2."""
 
 
-class SimulationError(RoombactlError):
+class SimulationError(_TextError):
     """The behavior failed while running, e.g. a division by zero in an expression."""

@@ -9,7 +9,6 @@ code bit-identical to evaluating the expression as written.
 from __future__ import annotations
 
 import ast
-import copy
 import difflib
 import math
 from dataclasses import dataclass, field
@@ -210,7 +209,7 @@ def compile_expr(text: str | float | bool, scope: Scope, *, expect: str | None =
             raise ExpressionError("expected a condition (true/false), got a number")
         raise ExpressionError("expected a number, got a condition (true/false)")
     folded = _Folder(scope.constants).visit(tree)
-    source = ast.unparse(_Renamer(scope).visit(_copy(folded)))
+    source = ast.unparse(_renamed(folded, scope))
     return Expr(
         text=_to_text(text),
         source=source,
@@ -220,10 +219,6 @@ def compile_expr(text: str | float | bool, scope: Scope, *, expect: str | None =
         constants_used=frozenset(checker.constants_used),
         draws=checker.draws,
     )
-
-
-def _copy(tree: ast.expr) -> ast.expr:
-    return copy.deepcopy(tree)
 
 
 class _Checker(ast.NodeVisitor):
@@ -377,32 +372,36 @@ class _Folder(ast.NodeTransformer):
         return ast.copy_location(ast.Constant(value), node)
 
 
-class _Renamer(ast.NodeTransformer):
-    """User names to the generated code's locals; functions to their bound names."""
-
-    def __init__(self, scope: Scope) -> None:
-        self.scope = scope
-
-    def visit_Name(self, node: ast.Name) -> ast.AST:
-        scope, name = self.scope, node.id
+def _renamed(node: ast.AST, scope: Scope) -> ast.AST:
+    """A copy of the folded tree over the generated code's locals: user names to locals,
+    functions to their bound names. Builds new nodes (the folded tree is kept for the
+    static analysis), without copy.deepcopy's generic, slow machinery."""
+    if isinstance(node, ast.Name):
+        name = node.id
         local = (
             scope.variables.get(name)
             or scope.sensors.get(name)
             or (scope.timer if name == TIMER else None)
             or (scope.sim_time if name == SIM_TIME else None)
         )
-        return ast.copy_location(ast.Name(local or name, ast.Load()), node)
-
-    def visit_Constant(self, node: ast.Constant) -> ast.AST:
+        return ast.Name(local or name, ast.Load())
+    if isinstance(node, ast.Constant):
         # ast.unparse writes Constant(-2.0) bare, so `(-2) ** x` would become `-2.0 ** x`.
         if isinstance(node.value, float) and (node.value < 0 or math.copysign(1, node.value) < 0):
             return ast.UnaryOp(ast.USub(), ast.Constant(-node.value))
-        return node
-
-    def visit_Call(self, node: ast.Call) -> ast.AST:
-        self.generic_visit(node)
-        node.func = ast.Name(function_local(node.func.id), ast.Load())  # type: ignore[attr-defined]
-        return node
+        return ast.Constant(node.value)
+    if isinstance(node, ast.Call):
+        func = ast.Name(function_local(node.func.id), ast.Load())  # type: ignore[attr-defined]
+        return ast.Call(func, [_renamed(a, scope) for a in node.args], [])
+    fields = {}
+    for name, value in ast.iter_fields(node):
+        if isinstance(value, list):
+            fields[name] = [_renamed(v, scope) if isinstance(v, ast.AST) else v for v in value]
+        elif isinstance(value, ast.AST):
+            fields[name] = _renamed(value, scope)
+        else:
+            fields[name] = value
+    return type(node)(**fields)
 
 
 def constant_number(

@@ -4,6 +4,9 @@ PyYAML's own constructor forgets where values came from and happily expands alia
 bombs, so we compose the node graph (linear in the text, aliases stay shared) and
 build the data ourselves: counting every node we materialise, refusing duplicate
 keys, and remembering the mark of every key and value by its path.
+
+Composition uses libyaml (PyYAML's C parser) when PyYAML was built with it: the same
+nodes and marks, about 15x faster than the pure-Python parser, which stays the fallback.
 """
 
 from __future__ import annotations
@@ -16,10 +19,37 @@ import yaml
 
 from .errors import BehaviorFileError, Diagnostic
 
-# A behavior file has a few hundred nodes; these bounds only stop hostile input.
-MAX_NODES = 50_000
+# A behavior file has a few hundred nodes; these bounds only stop hostile input. Plain
+# nodes are bounded by the file's size (a 5,000-state FSM is ~100,000 nodes, 0.7 MB);
+# values reached through aliases and merge keys are counted apart: only they can grow
+# exponentially in the size of the text (an alias bomb).
+MAX_NODES = 400_000
+MAX_ALIAS_VALUES = 50_000
 MAX_DEPTH = 64
 MAX_BYTES = 2_000_000
+
+_BASE_LOADER: Any = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+_STR_TAG = "tag:yaml.org,2002:str"
+_MERGE_TAG = "tag:yaml.org,2002:merge"
+
+
+class _Loader(_BASE_LOADER):  # type: ignore[misc, valid-type]
+    """The safe loader with its implicit-tag resolution memoised per document: the
+    resolver runs up to a dozen regular expressions per scalar, and big files repeat
+    their scalars (``bumper``, ``t > STEP``) thousands of times."""
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        self._resolved: dict[tuple, str] = {}
+
+    def resolve(self, kind, value, implicit):  # noqa: ANN001, ANN201 - PyYAML's signature
+        key = (kind, value, implicit) if kind is yaml.ScalarNode else None
+        if key is None:
+            return super().resolve(kind, value, implicit)
+        tag = self._resolved.get(key)
+        if tag is None:
+            tag = self._resolved[key] = super().resolve(kind, value, implicit)
+        return tag
 
 PathKey = tuple[str | int, ...]
 
@@ -70,7 +100,9 @@ class Loaded:
 class _Builder:
     def __init__(self, source: SourceMap) -> None:
         self.source = source
-        self.count = 0
+        self.count = 0  # values built from the text's own nodes
+        self.aliased = 0  # values built again through an alias or a merge key
+        self.seen: set[int] = set()  # id() of every node built once already
         self.scalars = yaml.constructor.SafeConstructor()
         self.merged: dict[int, list[tuple[yaml.Node, yaml.Node]]] = {}  # by id(node)
 
@@ -78,29 +110,52 @@ class _Builder:
         line, col = _mark(node) if node is not None else (1, 1)
         return BehaviorFileError([Diagnostic(self.source.file, line, col, "", message)])
 
-    def build(self, node: yaml.Node, path: PathKey, depth: int) -> Any:
-        self.count += 1
-        if self.count > MAX_NODES:
-            raise self.fail(
-                node,
-                f"document expands to more than {MAX_NODES} values "
-                "(an alias bomb?); refusing to load it",
-            )
+    def charge(self, node: yaml.Node, n: int, aliased: bool) -> None:
+        if aliased:
+            self.aliased += n
+            if self.aliased > MAX_ALIAS_VALUES:
+                raise self.fail(
+                    node,
+                    f"aliases and merge keys expand to more than {MAX_ALIAS_VALUES} values "
+                    "(an alias bomb?); refusing to load it",
+                )
+        else:
+            self.count += n
+            if self.count > MAX_NODES:
+                raise self.fail(
+                    node, f"document has more than {MAX_NODES} values; refusing to load it"
+                )
+
+    def build(self, node: yaml.Node, path: PathKey, depth: int, aliased: bool = False) -> Any:
+        # The composer hands out the anchored node itself for every alias: a node met a
+        # second time, and everything under it, is an alias expansion.
+        aliased = aliased or id(node) in self.seen
+        self.seen.add(id(node))
+        self.charge(node, 1, aliased)
         if depth > MAX_DEPTH:
             raise self.fail(node, f"document nests deeper than {MAX_DEPTH} levels")
         self.source.values[path] = _mark(node)
         if isinstance(node, yaml.MappingNode):
-            return self._mapping(node, path, depth)
+            return self._mapping(node, path, depth, aliased)
         if isinstance(node, yaml.SequenceNode):
-            return [self.build(item, (*path, i), depth + 1) for i, item in enumerate(node.value)]
+            return [
+                self.build(item, (*path, i), depth + 1, aliased)
+                for i, item in enumerate(node.value)
+            ]
+        if node.tag == _STR_TAG:
+            return node.value  # the common case, without the constructor's bookkeeping
         try:
             return self.scalars.construct_object(node)
+        except yaml.MarkedYAMLError as exc:  # e.g. an unknown tag such as `!foo`
+            raise self.fail(node, f"bad value: {exc.problem or exc.context}") from None
         except yaml.YAMLError as exc:
-            raise self.fail(node, f"bad scalar: {exc}") from None
+            raise self.fail(node, f"bad value: {_one_line(str(exc))}") from None
         except (ValueError, OverflowError) as exc:  # e.g. a timestamp out of range
-            raise self.fail(node, f"bad scalar {node.value!r}: {exc}") from None
+            raise self.fail(node, f"bad value {node.value!r}: {_one_line(str(exc))}") from None
 
-    def _mapping(self, node: yaml.MappingNode, path: PathKey, depth: int) -> dict[str, Any]:
+    def _mapping(
+        self, node: yaml.MappingNode, path: PathKey, depth: int, aliased: bool
+    ) -> dict[str, Any]:
         out: dict[str, Any] = {}
         for key_node, value_node in self._merged_pairs(node):
             if not isinstance(key_node, yaml.ScalarNode):
@@ -110,7 +165,7 @@ class _Builder:
             if key in out:
                 raise self.fail(key_node, f"duplicate key {key!r}")
             self.source.keys[(*path, key)] = _mark(key_node)
-            out[key] = self.build(value_node, (*path, key), depth + 1)
+            out[key] = self.build(value_node, (*path, key), depth + 1, aliased)
         return out
 
     def _merged_pairs(self, node: yaml.MappingNode) -> list[tuple[yaml.Node, yaml.Node]]:
@@ -118,24 +173,21 @@ class _Builder:
 
         Memoised per node and charged to the node budget: shared anchors merged into each
         other would otherwise expand exponentially (a merge-key alias bomb)."""
+        if not any(key.tag == _MERGE_TAG for key, _ in node.value):
+            return node.value  # no merge key: nothing to expand (nearly every mapping)
         known = self.merged.get(id(node))
         if known is not None:
             return known
         pairs = self._expand_merges(node)
-        self.count += len(pairs)
-        if self.count > MAX_NODES:
-            raise self.fail(
-                node,
-                f"document expands to more than {MAX_NODES} values "
-                "(an alias bomb?); refusing to load it",
-            )
+        if len(pairs) != len(node.value):
+            self.charge(node, len(pairs), aliased=True)
         self.merged[id(node)] = pairs
         return pairs
 
     def _expand_merges(self, node: yaml.MappingNode) -> list[tuple[yaml.Node, yaml.Node]]:
         own, merged = [], []
         for key_node, value_node in node.value:
-            if key_node.tag == "tag:yaml.org,2002:merge":
+            if key_node.tag == _MERGE_TAG:
                 sources = (
                     value_node.value if isinstance(value_node, yaml.SequenceNode) else [value_node]
                 )
@@ -162,11 +214,23 @@ def _mark(node: yaml.Node) -> tuple[int, int]:
     return (mark.line + 1, mark.column + 1)
 
 
+def _one_line(text: str) -> str:
+    """PyYAML's messages span lines ("in <unicode string>, line 3 ..."): keep the first."""
+    return text.strip().splitlines()[0] if text.strip() else "invalid"
+
+
+def _position(text: str, offset: int) -> tuple[int, int]:
+    """1-based (line, column) of a character offset."""
+    offset = max(0, min(offset, len(text)))
+    line = text.count("\n", 0, offset) + 1
+    return line, offset - (text.rfind("\n", 0, offset) + 1) + 1
+
+
 def load_text(text: str, file: str = "<string>") -> Loaded:
     """Parse one YAML document, keeping marks. Raises BehaviorFileError, never anything else."""
     source = SourceMap(file)
     try:
-        nodes = list(yaml.compose_all(text, Loader=yaml.SafeLoader))
+        nodes = list(yaml.compose_all(text, Loader=_Loader))
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
@@ -175,8 +239,18 @@ def load_text(text: str, file: str = "<string>") -> Loaded:
         raise BehaviorFileError(
             [Diagnostic(file, line, col, "", f"invalid YAML: {problem}{context}")]
         ) from None
+    except yaml.reader.ReaderError as exc:  # a control character: located, not at 1:1
+        char = chr(exc.character) if isinstance(exc.character, int) else str(exc.character)
+        # libyaml counts bytes of UTF-8, PyYAML characters: the reader stops at the first
+        # such character, so find it in the text instead.
+        found = text.find(char) if char else -1
+        line, col = _position(text, found if found >= 0 else exc.position)
+        raise BehaviorFileError(
+            [Diagnostic(file, line, col, "", f"invalid YAML: character {char!r} is not allowed")]
+        ) from None
     except yaml.YAMLError as exc:
-        raise BehaviorFileError([Diagnostic(file, 1, 1, "", f"invalid YAML: {exc}")]) from None
+        message = f"invalid YAML: {_one_line(str(exc))}"
+        raise BehaviorFileError([Diagnostic(file, 1, 1, "", message)]) from None
     except RecursionError:
         raise BehaviorFileError(
             [Diagnostic(file, 1, 1, "", "invalid YAML: nesting is too deep")]

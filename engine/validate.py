@@ -258,6 +258,7 @@ class _Checker:
         self.bad_constants: set[str] = set()  # reported once, where they are defined
         self.constants_used: set[str] = set()  # by anything but other constants
         self.constant_deps: dict[str, frozenset[str]] = {}
+        self.compiled: dict[tuple, Any] = {}  # expression cache (see expr)
 
     def error(self, path: PathKey, message: str, *, key: bool = False) -> None:
         self.errors.append(self.source.diagnostic(path, message, key=key))
@@ -407,13 +408,35 @@ class _Checker:
         return ir.Assign(name, local, expr, path)
 
     def expr(self, value: Any, path: PathKey, scope: Scope, expect: str):
-        try:
-            expr = compile_expr(value, scope, expect=expect)
-        except InvalidConstantError:
+        # Big machines repeat their expressions (`bumper`, `t > STEP`) in thousands of
+        # states: compile each text once per scope. Expr is never mutated once built.
+        key = (
+            type(value),
+            value,
+            expect,
+            tuple(scope.variables.items()),
+            scope.timer,
+            scope.sim_time,
+            scope.allow_draws,
+            scope.where,
+            id(scope.constants),
+            scope.invalid,
+        )
+        cached = self.compiled.get(key)
+        if cached is None:
+            try:
+                cached = compile_expr(value, scope, expect=expect)
+            except InvalidConstantError as exc:
+                cached = exc
+            except ExpressionError as exc:
+                cached = exc
+            self.compiled[key] = cached
+        if isinstance(cached, InvalidConstantError):
             return None  # the constant's own error says it all
-        except ExpressionError as exc:
-            self.error(path, str(exc))
+        if isinstance(cached, ExpressionError):
+            self.error(path, str(cached))
             return None
+        expr = cached
         missing = [n for n in expr.names if n in OPTIONAL_SENSORS and n not in self.robot_sensors]
         for name in missing:
             self.error(path, f"the robot has no sensor {name!r}: add it to robot.sensors")
@@ -475,6 +498,7 @@ class _Checker:
     def fsm(self, fields: dict, constants, globals_) -> ir.Fsm | None:
         states_spec = fields.get("states") or {}
         names = list(states_spec)
+        index_of = {name: i for i, name in enumerate(names)}  # not names.index: quadratic
         for name in names:
             if name in RESERVED:
                 self.error(("states", name), f"{name!r} is a reserved name", key=True)
@@ -482,7 +506,7 @@ class _Checker:
         initial_index = None
         if initial is not None and isinstance(self.data.get("states"), dict):
             if initial in states_spec:
-                initial_index = names.index(initial)
+                initial_index = index_of[initial]
             elif (
                 "states" in self.data
                 and isinstance(self.data["states"], dict)
@@ -518,7 +542,7 @@ class _Checker:
                 if cond is not None:
                     transitions.append(
                         ir.Transition(
-                            transition_index, index, cond, names.index(tr.to), tr.to, tpath
+                            transition_index, index, cond, index_of[tr.to], tr.to, tpath
                         )
                     )
                     transition_index += 1

@@ -61,7 +61,7 @@ def test_merge_key_bomb_stays_small():
 @pytest.mark.parametrize("depth", [200, 20_000])
 def test_deep_nesting_is_refused(depth):
     message = only_error("a: " + "[" * depth + "]" * depth + "\n")
-    assert "deeper" in message or "too deep" in message
+    assert "deeper" in message or "too deep" in message or "nesting depth" in message
 
 
 def test_merge_keys_and_names_stay_strings():

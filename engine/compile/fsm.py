@@ -1,6 +1,13 @@
 """FSM code generation. Per tick: the current state's transitions in declared order, the
 first that holds fires (enter target: t = 0, on_enter); then the current state's drive;
-then t += dt. One timer suffices because entering a state always resets it."""
+then t += dt. One timer suffices because entering a state always resets it.
+
+Dispatch on the current state ``s`` is an ``if/elif`` chain for small machines (the
+cheapest for a handful of states) and a binary tree of ``s < k`` tests over short chains
+for big ones: O(log N) per tick, and the code nests only log2(N) deep, where one long
+``elif`` chain would nest N deep and overflow the compiler's stack. A state with very
+many transitions is likewise tested in flat chunks, not one endless ``elif``.
+"""
 
 from __future__ import annotations
 
@@ -35,6 +42,59 @@ def _enter(out: Writer, state: ir.State, transition: ir.Transition | None, event
         emit_drive(out, state.drive)
 
 
+CHAIN_STATES = 8  # up to this many states, one if/elif chain (today's fastest for few)
+BUCKET_STATES = 4  # the binary tree's leaves: chains of at most this many states
+CHUNK_TRANSITIONS = 64  # one state's transitions are tested in elif chains this long
+
+
+def _state_body(out: Writer, state: ir.State, states: list[ir.State], events: bool) -> None:
+    """One state's tick: its transitions in order (the first that holds fires), else its
+    own drive. Past CHUNK_TRANSITIONS, the chain is split; the local ``nf`` says that no
+    transition of the chunks so far fired."""
+    own_drive = not _constant_drive(state) and state.drive is not None
+    transitions = state.transitions
+    chunks = [
+        transitions[i : i + CHUNK_TRANSITIONS] for i in range(0, len(transitions), CHUNK_TRANSITIONS)
+    ]
+    for n, chunk in enumerate(chunks):
+        last = n == len(chunks) - 1
+        if n:
+            out("if nf:")
+            out.depth += 1
+        if not last:
+            out("nf = False")
+        for i, tr in enumerate(chunk):
+            with out.block(f"{'elif' if i else 'if'} {tr.condition.source}:"):
+                target = states[tr.target]
+                _enter(out, target, tr, events)
+                if not _constant_drive(target):
+                    emit_drive(out, target.drive)
+        if not last:
+            with out.block("else:"):
+                out("nf = True")
+        elif own_drive:
+            with out.block("else:"):
+                emit_drive(out, state.drive)
+        if n:
+            out.depth -= 1
+    if not chunks and own_drive:
+        emit_drive(out, state.drive)
+
+
+def _dispatch(out: Writer, states: list[ir.State], lo: int, hi: int, events: bool) -> None:
+    """Code running the tick of whichever state ``s`` holds, for states lo..hi-1."""
+    if hi - lo <= (CHAIN_STATES if (lo, hi) == (0, len(states)) else BUCKET_STATES):
+        for i in range(lo, hi):
+            with out.block(f"{'elif' if i > lo else 'if'} s == {i}:"):
+                _state_body(out, states[i], states, events)
+        return
+    mid = (lo + hi) // 2
+    with out.block(f"if s < {mid}:"):
+        _dispatch(out, states, lo, mid, events)
+    with out.block("else:"):
+        _dispatch(out, states, mid, hi, events)
+
+
 def compile_fsm(behavior: ir.Behavior, *, events: bool = False) -> CompiledBehavior:
     fsm = behavior.fsm
     assert fsm is not None
@@ -43,23 +103,7 @@ def compile_fsm(behavior: ir.Behavior, *, events: bool = False) -> CompiledBehav
     _enter(init, states[fsm.initial], None, events)
 
     tick = Writer()
-    for state in states:
-        keyword = "if" if state.index == 0 else "elif"
-        with tick.block(f"{keyword} s == {state.index}:"):
-            first = True
-            for tr in state.transitions:
-                with tick.block(f"{'if' if first else 'elif'} {tr.condition.source}:"):
-                    target = states[tr.target]
-                    _enter(tick, target, tr, events)
-                    if not _constant_drive(target):
-                        emit_drive(tick, target.drive)
-                first = False
-            if not _constant_drive(state) and state.drive is not None:
-                if state.transitions:
-                    with tick.block("else:"):
-                        emit_drive(tick, state.drive)
-                else:
-                    emit_drive(tick, state.drive)
+    _dispatch(tick, states, 0, len(states), events)
     tick(f"T += {behavior.dt!r}")
     functions, draws = used_functions(behavior_exprs(behavior))
     labels = [t.label for s in states for t in s.transitions]

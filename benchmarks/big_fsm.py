@@ -1,0 +1,94 @@
+"""Generate (and time) a big FSM: N states in a ring, each with a bumper transition and a
+timer transition, so that every state is reachable and the run visits many of them.
+
+    python -m roombactl.benchmarks.big_fsm 5000 > /tmp/big.yaml    # write the file
+    python -m roombactl.benchmarks.big_fsm 5000 --time             # validate/compile/tick
+
+The timings are wall clock on whatever machine runs it: noisy on a shared machine, so
+they are reported as the median of several repeats.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+
+
+def big_fsm_text(states: int, transitions: int = 2) -> str:
+    """A valid FSM of ``states`` states; state i goes to i+1 after 0.05 s (a ring), and
+    to a pseudo-random state on a bump. ``transitions`` >= 2 adds never-true ones."""
+    lines = [
+        "kind: fsm",
+        f"name: big-fsm-{states}",
+        "constants:",
+        "  STEP: 0.05",
+        "  SPEED: 0.3",
+        "initial: S0",
+        "states:",
+    ]
+    for i in range(states):
+        lines.append(f"  S{i}:")
+        lines.append(f"    drive: {{linear: SPEED, angular: {(i % 7) / 10}}}")
+        lines.append("    transitions:")
+        lines.append(f"      - {{when: bumper, to: S{(i * 7919 + 13) % states}}}")
+        for extra in range(transitions - 2):
+            lines.append(f"      - {{when: t > 1000 + {extra}, to: S{(i + extra) % states}}}")
+        lines.append(f"      - {{when: t > STEP, to: S{(i + 1) % states}}}")
+    return "\n".join(lines) + "\n"
+
+
+def _median(fn, repeats: int) -> tuple[float, float, float]:
+    times = []
+    for _ in range(repeats):
+        started = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - started)
+    return statistics.median(times), min(times), max(times)
+
+
+def per_tick_seconds(behavior, steps: int = 20_000, repeats: int = 5) -> float:
+    """Median seconds per tick of the behavior's whole simulated step in the lab."""
+    from roombactl.engine.compile import compile_behavior
+    from roombactl.sim.runner import simulate
+    from roombactl.sim.world import LAB
+
+    compiled = compile_behavior(behavior)
+    walls = [
+        simulate(compiled, LAB, behavior.robot, steps=steps, seed=0).wall_time
+        for _ in range(repeats)
+    ]
+    return statistics.median(walls) / steps
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("states", type=int, nargs="?", default=5000)
+    parser.add_argument("--transitions", type=int, default=2)
+    parser.add_argument("--time", action="store_true", help="time validate, compile, tick")
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args(argv)
+    text = big_fsm_text(args.states, args.transitions)
+    if not args.time:
+        sys.stdout.write(text)
+        return 0
+    from roombactl.engine.compile import compile_behavior
+    from roombactl.engine.validate import validate_text
+
+    behavior = validate_text(text, "big.yaml")
+    med, lo, hi = _median(lambda: validate_text(text, "big.yaml"), args.repeats)
+    print(f"validate {args.states} states: median {med:.3f} s (min {lo:.3f}, max {hi:.3f})")
+    med, lo, hi = _median(lambda: compile_behavior(behavior), args.repeats)
+    print(f"compile: median {med:.3f} s (min {lo:.3f}, max {hi:.3f})")
+    lab = validate_text(big_fsm_text(4), "four.yaml")
+    big_tick, small_tick = per_tick_seconds(behavior), per_tick_seconds(lab)
+    print(
+        f"per tick: {args.states} states {big_tick * 1e9:.0f} ns, 4 states "
+        f"{small_tick * 1e9:.0f} ns, ratio {big_tick / small_tick:.2f}"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
