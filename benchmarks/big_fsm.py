@@ -39,13 +39,16 @@ def big_fsm_text(states: int, transitions: int = 2) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _median(fn, repeats: int) -> tuple[float, float, float]:
-    times = []
+def _median(fn, repeats: int) -> tuple[float, float, float, float]:
+    """(median wall s, min wall, max wall, median CPU s): on a shared machine the CPU time
+    of this process is the steadier figure."""
+    walls, cpus = [], []
     for _ in range(repeats):
-        started = time.perf_counter()
+        started, cpu = time.perf_counter(), time.process_time()
         fn()
-        times.append(time.perf_counter() - started)
-    return statistics.median(times), min(times), max(times)
+        walls.append(time.perf_counter() - started)
+        cpus.append(time.process_time() - cpu)
+    return statistics.median(walls), min(walls), max(walls), statistics.median(cpus)
 
 
 def per_tick_seconds(behavior, steps: int = 20_000, repeats: int = 5) -> float:
@@ -77,10 +80,13 @@ def main(argv: list[str] | None = None) -> int:
     from roombactl.engine.validate import validate_text
 
     behavior = validate_text(text, "big.yaml")
-    med, lo, hi = _median(lambda: validate_text(text, "big.yaml"), args.repeats)
-    print(f"validate {args.states} states: median {med:.3f} s (min {lo:.3f}, max {hi:.3f})")
-    med, lo, hi = _median(lambda: compile_behavior(behavior), args.repeats)
-    print(f"compile: median {med:.3f} s (min {lo:.3f}, max {hi:.3f})")
+    med, lo, hi, cpu = _median(lambda: validate_text(text, "big.yaml"), args.repeats)
+    print(
+        f"validate {args.states} states: median {med:.3f} s "
+        f"(min {lo:.3f}, max {hi:.3f}; CPU {cpu:.3f} s)"
+    )
+    med, lo, hi, cpu = _median(lambda: compile_behavior(behavior), args.repeats)
+    print(f"compile: median {med:.3f} s (min {lo:.3f}, max {hi:.3f}; CPU {cpu:.3f} s)")
     lab = validate_text(big_fsm_text(4), "four.yaml")
     big_tick, small_tick = per_tick_seconds(behavior), per_tick_seconds(lab)
     print(

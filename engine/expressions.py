@@ -11,6 +11,7 @@ from __future__ import annotations
 import ast
 import difflib
 import math
+import re
 from dataclasses import dataclass, field
 
 from .library import BOOL, BOOL_SENSORS, CONSTANTS, FUNCTIONS, NUMBER, SIM_TIME, TIMER
@@ -104,12 +105,22 @@ def _to_text(value) -> str:
     return str(value)
 
 
+def _digits(value: object) -> str:
+    """A huge number for a message: its first digits and how many there are. (Integers
+    longer than Python's 4300-digit limit never get here: YAML and ast reject them.)"""
+    text = str(value)
+    return text if len(text) <= 20 else f"{text[:10]}... ({len(text)} digits)"
+
+
 def parse(text: str | float | bool) -> ast.expr:
     """Parse and whitelist-check; returns the expression AST with all numbers as floats."""
     if isinstance(text, bool):
         return ast.Constant(text)
     if isinstance(text, int | float):
-        value = float(text)
+        try:
+            value = float(text)
+        except OverflowError:  # a 400-digit integer
+            raise ExpressionError(f"number {_digits(text)} is too large") from None
         if math.isnan(value):
             raise ExpressionError("not a number (nan)")
         return ast.Constant(value)
@@ -119,21 +130,48 @@ def parse(text: str | float | bool) -> ast.expr:
         raise ExpressionError("empty expression")
     if len(text) > MAX_LENGTH:
         raise ExpressionError(f"expression is longer than {MAX_LENGTH} characters")
+    source = text.strip()
     try:
-        tree = ast.parse(text.strip(), mode="eval").body
+        tree = ast.parse(source, mode="eval").body
     except SyntaxError as exc:
         where = f" at column {exc.offset}" if exc.offset else ""
         hint = ""
         if "never closed" in (exc.msg or ""):
             hint = " (inside a YAML {...} or [...] a comma ends the value: quote the expression)"
         raise ExpressionError(f"invalid expression{where}: {exc.msg}{hint}") from None
-    except (RecursionError, MemoryError, ValueError):
+    except (RecursionError, MemoryError):
         raise ExpressionError("expression is nested too deeply") from None
+    except ValueError as exc:  # e.g. an integer literal past Python's 4300-digit limit
+        raise ExpressionError(f"invalid expression: {exc}") from None
     for count, node in enumerate(ast.walk(tree), start=1):
         if count > MAX_NODES:
             raise ExpressionError(f"expression has more than {MAX_NODES} parts")
         _check_node(node)
+        if isinstance(node, ast.Name | ast.Constant):
+            _check_spelling(node, source)
     return _Floatify().visit(tree)
+
+
+# The number syntax of expressions, of --set and of YAML numbers alike: plain decimal.
+DECIMAL = re.compile(r"[0-9]+(\.[0-9]*)?([eE][-+]?[0-9]+)?|\.[0-9]+([eE][-+]?[0-9]+)?")
+
+
+def _check_spelling(node: ast.Name | ast.Constant, source: str) -> None:
+    """Python reads more than the documented syntax: hex, octal and binary numbers, digits
+    grouped with `_`, and names in any Unicode lookalike it NFKC-normalises (`ｂｕｍｐｅｒ`
+    reads as `bumper`). Expressions accept decimal numbers and ASCII names only."""
+    written = ast.get_source_segment(source, node)
+    if written is None:
+        return
+    if isinstance(node, ast.Name):
+        if not written.isascii():
+            raise ExpressionError(
+                f"name {written!r} is not plain ASCII (it would read as {node.id!r}): "
+                "names are letters A-Z, a-z, digits and _"
+            )
+    elif isinstance(node.value, int | float) and not isinstance(node.value, bool):
+        if not DECIMAL.fullmatch(written):
+            raise ExpressionError(f"write numbers in decimal, like 16 or 0.5e-3, not {written!r}")
 
 
 def _check_node(node: ast.AST) -> None:
@@ -189,7 +227,7 @@ class _Floatify(ast.NodeTransformer):
         try:
             return ast.copy_location(ast.Constant(float(node.value)), node)
         except OverflowError:
-            raise ExpressionError(f"number {node.value} is too large") from None
+            raise ExpressionError(f"number {_digits(node.value)} is too large") from None
 
     def visit_Name(self, node: ast.Name) -> ast.AST:
         if node.id in ("true", "True"):
@@ -365,6 +403,13 @@ class _Folder(ast.NodeTransformer):
             raise ExpressionError("number too large (overflow)") from None
         except (ValueError, TypeError) as exc:
             raise ExpressionError(f"cannot be evaluated: {exc}") from None
+        if isinstance(value, complex):  # `(-8) ** 0.5`: a negative base, fractional power
+            what = "the result"
+            if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Pow):
+                what = f"({node.left.value!r}) ** {node.right.value!r}"  # type: ignore[attr-defined]
+            raise ExpressionError(
+                f"{what} is not a real number (a negative base to a fractional power)"
+            )
         if isinstance(value, float) and math.isnan(value):
             raise ExpressionError("evaluates to nan (not a number)")
         if isinstance(value, int) and not isinstance(value, bool):
@@ -393,6 +438,10 @@ def _renamed(node: ast.AST, scope: Scope) -> ast.AST:
     if isinstance(node, ast.Call):
         func = ast.Name(function_local(node.func.id), ast.Load())  # type: ignore[attr-defined]
         return ast.Call(func, [_renamed(a, scope) for a in node.args], [])
+    if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Pow):
+        # `**` may give a complex number: the bound real_pow turns that into an error.
+        func = ast.Name(function_local("pow"), ast.Load())
+        return ast.Call(func, [_renamed(node.left, scope), _renamed(node.right, scope)], [])
     fields = {}
     for name, value in ast.iter_fields(node):
         if isinstance(value, list):

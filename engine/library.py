@@ -31,6 +31,21 @@ def lerp(a: float, b: float, fraction: float) -> float:
     return a + (b - a) * fraction
 
 
+def real_pow(base: float, exponent: float) -> float:
+    """``base ** exponent`` for the generated code (bound as ``fn_pow``): Python gives a
+    complex number for a negative base and a fractional exponent, which would flow on
+    silently (``c == 0`` is just false); this makes it a run-time error, located like a
+    division by zero. Otherwise exactly ``**``, so results stay bit-identical."""
+    result = base**exponent
+    if type(result) is complex:
+        raise ValueError(f"({base!r}) ** {exponent!r} is not a real number")
+    return result
+
+
+# Operators the generated code calls as functions (bound like the library's functions).
+OPERATOR_FUNCTIONS: dict[str, Callable] = {"pow": real_pow}
+
+
 @dataclass(frozen=True)
 class Function:
     name: str

@@ -42,7 +42,7 @@ class _Loader(_BASE_LOADER):  # type: ignore[misc, valid-type]
         super().__init__(stream)
         self._resolved: dict[tuple, str] = {}
 
-    def resolve(self, kind, value, implicit):  # noqa: ANN001, ANN201 - PyYAML's signature
+    def resolve(self, kind, value, implicit):
         key = (kind, value, implicit) if kind is yaml.ScalarNode else None
         if key is None:
             return super().resolve(kind, value, implicit)
@@ -50,6 +50,7 @@ class _Loader(_BASE_LOADER):  # type: ignore[misc, valid-type]
         if tag is None:
             tag = self._resolved[key] = super().resolve(kind, value, implicit)
         return tag
+
 
 PathKey = tuple[str | int, ...]
 

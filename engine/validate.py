@@ -541,9 +541,7 @@ class _Checker:
                     continue
                 if cond is not None:
                     transitions.append(
-                        ir.Transition(
-                            transition_index, index, cond, index_of[tr.to], tr.to, tpath
-                        )
+                        ir.Transition(transition_index, index, cond, index_of[tr.to], tr.to, tpath)
                     )
                     transition_index += 1
             states.append(ir.State(index, name, on_enter, drive, transitions, spec.final, path))

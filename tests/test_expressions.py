@@ -6,7 +6,7 @@ import math
 
 import pytest
 from roombactl.engine.expressions import ExpressionError, Scope, compile_expr, evaluate_constants
-from roombactl.engine.library import FUNCTIONS
+from roombactl.engine.library import FUNCTIONS, real_pow
 
 SCOPE = Scope(
     constants={"A": 0.5, "B": 0.2, "C": 0.05},
@@ -67,12 +67,12 @@ def test_folding_is_bit_identical():
     for text in ["A + B + C + x", "x + A + B + C", "x * A / B - C", "(A + B) * x", "-A ** x"]:
         expr = compile_expr(text, scope)
         python = eval(text, {"A": 0.1, "B": 0.2, "C": 0.3, "x": 0.7})
-        assert eval(expr.source, {"x": 0.7}) == python, text
+        assert eval(expr.source, {"x": 0.7, "fn_pow": real_pow}) == python, text
 
 
 def test_negative_constants_keep_their_parentheses():
     expr = compile_expr("(-2) ** x", SCOPE)
-    assert eval(expr.source, {"x": 2.0}) == 4.0
+    assert eval(expr.source, {"x": 2.0, "fn_pow": real_pow}) == 4.0
 
 
 def test_types_are_checked():

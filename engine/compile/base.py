@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 from .. import ir
 from ..expressions import function_local
-from ..library import FUNCTIONS
+from ..library import FUNCTIONS, OPERATOR_FUNCTIONS
 
 RUNNING, SUCCESS, FAILURE = 0, 1, 2
 STATUS_NAMES = ("RUNNING", "SUCCESS", "FAILURE")
@@ -45,7 +45,7 @@ class CompiledBehavior:
 
 def bind_functions(compiled: CompiledBehavior, rng) -> dict[str, object]:
     """The globals the generated code needs: library functions, draws bound to ``rng``."""
-    out: dict[str, object] = {}
+    out: dict[str, object] = {function_local(name): fn for name, fn in OPERATOR_FUNCTIONS.items()}
     for name in compiled.functions:
         fn = FUNCTIONS[name]
         out[function_local(name)] = getattr(rng, fn.draw) if fn.draw else fn.impl
@@ -76,20 +76,28 @@ class Writer:
     def __call__(self, line: str) -> None:
         self.lines.append("    " * self.depth + line)
 
-    def block(self, header: str):
-        writer = self
+    def block(self, header: str) -> _Block:
+        return _Block(self, header)
 
-        class _Block:
-            def __enter__(self):
-                writer(header)
-                writer.depth += 1
 
-            def __exit__(self, *exc):
-                if writer.lines[-1].rstrip().endswith(":"):
-                    writer("pass")
-                writer.depth -= 1
+class _Block:
+    """``with writer.block("if x:"):`` writes the header and indents its body (one class,
+    not one per block: big machines write tens of thousands of blocks)."""
 
-        return _Block()
+    __slots__ = ("header", "writer")
+
+    def __init__(self, writer: Writer, header: str) -> None:
+        self.writer, self.header = writer, header
+
+    def __enter__(self) -> None:
+        self.writer(self.header)
+        self.writer.depth += 1
+
+    def __exit__(self, *exc: object) -> None:
+        writer = self.writer
+        if writer.lines[-1].rstrip().endswith(":"):
+            writer("pass")
+        writer.depth -= 1
 
 
 def emit_assigns(out: Writer, assigns: list[ir.Assign]) -> None:

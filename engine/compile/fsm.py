@@ -54,7 +54,8 @@ def _state_body(out: Writer, state: ir.State, states: list[ir.State], events: bo
     own_drive = not _constant_drive(state) and state.drive is not None
     transitions = state.transitions
     chunks = [
-        transitions[i : i + CHUNK_TRANSITIONS] for i in range(0, len(transitions), CHUNK_TRANSITIONS)
+        transitions[i : i + CHUNK_TRANSITIONS]
+        for i in range(0, len(transitions), CHUNK_TRANSITIONS)
     ]
     for n, chunk in enumerate(chunks):
         last = n == len(chunks) - 1
