@@ -11,6 +11,7 @@ nodes and marks, about 15x faster than the pure-Python parser, which stays the f
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -31,6 +32,8 @@ MAX_BYTES = 2_000_000
 _BASE_LOADER: Any = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 _STR_TAG = "tag:yaml.org,2002:str"
 _MERGE_TAG = "tag:yaml.org,2002:merge"
+_NUMBER_TAGS = frozenset({"tag:yaml.org,2002:int", "tag:yaml.org,2002:float"})
+_DECIMAL = re.compile(r"[-+]?((0|[1-9][0-9]*)|[0-9]+\.[0-9]*|\.[0-9]+)([eE][-+]?[0-9]+)?")
 
 
 class _Loader(_BASE_LOADER):  # type: ignore[misc, valid-type]
@@ -145,6 +148,11 @@ class _Builder:
             ]
         if node.tag == _STR_TAG:
             return node.value  # the common case, without the constructor's bookkeeping
+        if node.tag in _NUMBER_TAGS and not _DECIMAL.fullmatch(node.value):
+            # YAML 1.1 also reads 0x10, 0o17, 017, 1_000 and 1:30 as numbers; behaviors
+            # take decimal numbers only (as expressions and --set do): kept as the text,
+            # it is reported where a number is expected.
+            return node.value
         try:
             return self.scalars.construct_object(node)
         except yaml.MarkedYAMLError as exc:  # e.g. an unknown tag such as `!foo`

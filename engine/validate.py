@@ -13,7 +13,7 @@ from typing import Annotated, Any, get_args, get_origin
 
 from pydantic import BaseModel, Discriminator, Tag, TypeAdapter, ValidationError
 
-from . import ir
+from . import ir, limits
 from .errors import BehaviorFileError, Diagnostic, UsageError
 from .expressions import (
     ExpressionError,
@@ -39,9 +39,11 @@ from .library import (
 )
 from .loader import Loaded, PathKey, SourceMap, format_path, load_file, load_text
 from .model import MODELS
+from .model.common import Sim
 from .model import bt as btm
 
 MAX_TREE_DEPTH = 24
+DEFAULT_ROBOT = ir.RobotParams(0.17, 1.0, 2.0, ("bumper",), (3.2, 2.4, 0.0))
 
 
 def _spec_models() -> list[type[BaseModel]]:
@@ -84,7 +86,7 @@ def validate_loaded(loaded: Loaded, overrides: dict[str, str] | None = None) -> 
             [source.diagnostic((), f"a behavior file is a mapping with a 'kind' key, got {got}")]
         )
     kind = data.get("kind")
-    if kind not in MODELS:
+    if not isinstance(kind, str) or kind not in MODELS:  # `kind: [fsm]` is not hashable
         message = (
             "missing required key 'kind' (fsm or bt)"
             if "kind" not in data
@@ -279,9 +281,7 @@ class _Checker:
         constants = self.constants(fields.get("constants", {}), overrides)
         robot = self.robot(fields.get("robot"), constants)
         self.sensor_names = {name: name for name in SENSORS}
-        sim = fields.get("sim")
-        dt = self.positive(sim.dt if sim else 1 / 60, ("sim", "dt"), constants)
-        duration = self.positive(sim.duration if sim else 60.0, ("sim", "duration"), constants)
+        dt, duration, seed = self.sim(fields.get("sim"), constants, robot)
         variables = self.variables(fields.get("variables", {}), constants)
         name = fields.get("name") or "behavior"
         behavior = ir.Behavior(
@@ -296,7 +296,7 @@ class _Checker:
             robot=robot,
             dt=dt,
             duration=duration,
-            seed=sim.seed if sim else 0,
+            seed=seed,
             world=fields.get("world"),
             ignore=dict(fields.get("ignore", {})),
             sensors_read=frozenset(),
@@ -352,22 +352,82 @@ class _Checker:
             self.error(path, str(exc))
             return None
 
-    def positive(self, value: Any, path: PathKey, constants: dict[str, float]) -> float:
+    def ranged(
+        self, value: Any, path: PathKey, constants: dict[str, float], field: str, fallback: float
+    ) -> tuple[float, bool]:
+        """The number at ``path`` checked against ``limits.BEHAVIOR[field]``: (value, True),
+        or (``fallback``, False) after reporting why not."""
         number = self.number(value, path, constants)
-        if number is not None and number <= 0:
-            self.error(path, f"must be greater than 0, got {number}")
-        return number if number is not None and number > 0 else 1.0
+        if number is None:
+            return fallback, False
+        problem = limits.BEHAVIOR[field].problem(number)
+        if problem:
+            self.error(path, problem)
+            return fallback, False
+        return number, True
+
+    def sim(self, sim: Any, constants: dict[str, float], robot: ir.RobotParams) -> tuple:
+        """(dt, duration, seed), each in range, and together a run of at least one and at
+        most MAX_STEPS steps, whose moves the contact code sub-steps a bounded number of
+        times."""
+        sim = sim or Sim()
+        dt, dt_ok = self.ranged(sim.dt, ("sim", "dt"), constants, "sim.dt", 1 / 60)
+        duration, duration_ok = self.ranged(
+            sim.duration, ("sim", "duration"), constants, "sim.duration", 60.0
+        )
+        seed = sim.seed
+        problem = limits.BEHAVIOR["sim.seed"].problem(seed)
+        if problem:
+            self.error(("sim", "seed"), problem)
+            seed = 0
+        if dt_ok and duration_ok:
+            if round(duration / dt) < 1:
+                self.error(
+                    ("sim", "dt"),
+                    f"is longer than sim.duration ({duration:g} s): the run would have no step",
+                )
+            elif duration / dt > limits.MAX_STEPS:
+                self.error(
+                    ("sim", "duration"),
+                    f"{duration:g} s at dt = {dt:g} s is {duration / dt:.3g} steps, more than "
+                    f"{limits.MAX_STEPS:,}: shorten the run or lengthen sim.dt",
+                )
+        step = robot.max_linear_speed * dt
+        if dt_ok and step > limits.MAX_STEP_RADII * robot.radius:
+            self.error(
+                ("robot", "max_linear_speed"),
+                f"the robot could move {step:g} m in one step (max_linear_speed x sim.dt), "
+                f"more than {limits.MAX_STEP_RADII} times its radius ({robot.radius:g} m): "
+                "lower the speed or sim.dt",
+            )
+        return dt, duration, seed
 
     def robot(self, robot: Any, constants: dict[str, float]) -> ir.RobotParams:
         from .model import Robot
 
         robot = robot or Robot()
         base = ("robot",)
-        radius = self.positive(robot.radius, (*base, "radius"), constants)
-        vmax = self.positive(robot.max_linear_speed, (*base, "max_linear_speed"), constants)
-        wmax = self.positive(robot.max_angular_speed, (*base, "max_angular_speed"), constants)
+        radius, _ = self.ranged(
+            robot.radius, (*base, "radius"), constants, "robot.radius", DEFAULT_ROBOT.radius
+        )
+        vmax, _ = self.ranged(
+            robot.max_linear_speed,
+            (*base, "max_linear_speed"),
+            constants,
+            "robot.max_linear_speed",
+            DEFAULT_ROBOT.max_linear_speed,
+        )
+        wmax, _ = self.ranged(
+            robot.max_angular_speed,
+            (*base, "max_angular_speed"),
+            constants,
+            "robot.max_angular_speed",
+            DEFAULT_ROBOT.max_angular_speed,
+        )
         sensors = []
         for i, name in enumerate(robot.sensors):
+            if not isinstance(name, str):
+                continue  # a malformed item (`5`): its shape error is reported already
             if name in ODOMETRY:
                 continue  # odometry is always there; listing it is harmless
             if name not in OPTIONAL_SENSORS:
@@ -383,10 +443,16 @@ class _Checker:
             start: tuple[float, float, float] | str = robot.start
         else:
             coords = [
-                self.number(getattr(robot.start, axis), (*base, "start", axis), constants)
+                self.ranged(
+                    getattr(robot.start, axis),
+                    (*base, "start", axis),
+                    constants,
+                    f"robot.start.{axis}",
+                    0.0,
+                )[0]
                 for axis in ("x", "y", "theta")
             ]
-            start = tuple(c if c is not None else 0.0 for c in coords)  # type: ignore[assignment]
+            start = tuple(coords)  # type: ignore[assignment]
         return ir.RobotParams(radius, vmax, wmax, self.robot_sensors, start)
 
     def variables(self, raw: dict[str, Any], constants: dict[str, float]) -> list[ir.Assign]:
@@ -649,11 +715,14 @@ class _TreeBuilder:
             if built is not None:
                 node.children.append(built)
         if isinstance(spec, btm.Repeat):
-            if spec.n == 0:
-                checker.error((*path, "n"), "must be at least 1 (or -1 for forever)")
-            node.n = spec.n
+            problem = limits.BEHAVIOR["repeat.n"].problem(spec.n)
+            if spec.n == 0 or problem:
+                checker.error((*path, "n"), problem or "must be at least 1 (or -1 for forever)")
+            node.n = spec.n if not problem else 1
         if isinstance(spec, btm.Timeout):
-            node.seconds = checker.positive(spec.seconds, (*path, "seconds"), self.constants)
+            node.seconds, _ = checker.ranged(
+                spec.seconds, (*path, "seconds"), self.constants, "timeout.seconds", 1.0
+            )
         return node
 
     def leaf(

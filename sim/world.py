@@ -339,6 +339,18 @@ def check_start(world: World, robot, source) -> None:
                     )
                 ]
             )
+        # The world checked its poses for the lab's robot: this one may be bigger.
+        x, y, _ = world.start_poses[robot.start]
+        problem = start_problem(world, x, y, robot.radius)
+        if problem:
+            where = ("robot", "radius") if ("robot", "radius") in source.values else path
+            raise BehaviorFileError(
+                [
+                    source.diagnostic(
+                        where, f"in world {world.name!r}, start {robot.start!r}: {problem}"
+                    )
+                ]
+            )
         return
     problem = start_problem(world, robot.start[0], robot.start[1], robot.radius)
     if problem and path not in source.values:

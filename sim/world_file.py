@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from pydantic import BaseModel, ValidationError
+from roombactl.engine import limits
 from roombactl.engine.errors import BehaviorFileError, Diagnostic
 from roombactl.engine.expressions import ExpressionError, constant_number
 from roombactl.engine.loader import PathKey, SourceMap, load_file
@@ -68,28 +69,30 @@ class _Checker:
     def error(self, path: PathKey, message: str) -> None:
         self.errors.append(self.source.diagnostic((*self.prefix, *path), message))
 
-    def number(self, value: Any, path: PathKey, *, positive: bool = False) -> float | None:
+    def number(self, value: Any, path: PathKey, field: str) -> float | None:
+        """A number in the range ``limits.WORLD[field]`` (else reported, and None)."""
         try:
             number = constant_number(value, where="in a world file")
         except ExpressionError as exc:
             self.error(path, str(exc))
             return None
-        if positive and number <= 0:
-            self.error(path, f"must be greater than 0, got {number:g}")
+        problem = limits.WORLD[field].problem(number)
+        if problem:
+            self.error(path, problem)
             return None
         return number
 
-    def points(self, raw, path: PathKey) -> list[geo.Point] | None:
+    def points(self, raw, path: PathKey, field: str) -> list[geo.Point] | None:
         out = []
         for i, (x, y) in enumerate(raw):
-            px, py = self.number(x, (*path, i, 0)), self.number(y, (*path, i, 1))
+            px, py = self.number(x, (*path, i, 0), field), self.number(y, (*path, i, 1), field)
             if px is None or py is None:
                 return None
             out.append((px, py))
         return out
 
-    def polygon(self, raw, path: PathKey, what: str) -> list[geo.Point] | None:
-        pts = self.points(raw, path)
+    def polygon(self, raw, path: PathKey, what: str, field: str) -> list[geo.Point] | None:
+        pts = self.points(raw, path, field)
         if pts is None:
             return None
         if len(pts) < 3:
@@ -127,8 +130,9 @@ class _Checker:
         starts: dict[str, tuple[float, float, float]] = {}
         for name, pose in spec.starts.items():
             path = ("starts", name)
-            x, y = self.number(pose.x, (*path, "x")), self.number(pose.y, (*path, "y"))
-            theta = self.number(pose.theta, (*path, "theta"))
+            x = self.number(pose.x, (*path, "x"), "starts.x")
+            y = self.number(pose.y, (*path, "y"), "starts.y")
+            theta = self.number(pose.theta, (*path, "theta"), "starts.theta")
             if x is None or y is None or theta is None:
                 continue
             starts[name] = (x, y, theta)
@@ -150,9 +154,9 @@ class _Checker:
 
     def room(self, spec) -> list[geo.Point] | None:
         if isinstance(spec, PolygonRoom):
-            return self.polygon(spec.points, ("room", "points"), "the room")
-        w = self.number(spec.width, ("room", "width"), positive=True)
-        h = self.number(spec.height, ("room", "height"), positive=True)
+            return self.polygon(spec.points, ("room", "points"), "the room", "room.points")
+        w = self.number(spec.width, ("room", "width"), "room.width")
+        h = self.number(spec.height, ("room", "height"), "room.height")
         if w is None or h is None:
             return None
         return [(0.0, 0.0), (w, 0.0), (w, h), (0.0, h)]
@@ -160,23 +164,32 @@ class _Checker:
     def obstacle(self, spec, path: PathKey) -> geo.Shape | None:
         name = spec.name
         if isinstance(spec, CircleObstacle):
-            cx, cy = (self.number(v, (*path, "center", i)) for i, v in enumerate(spec.center))
-            radius = self.number(spec.radius, (*path, "radius"), positive=True)
+            cx, cy = (
+                self.number(v, (*path, "center", i), "obstacles.center")
+                for i, v in enumerate(spec.center)
+            )
+            radius = self.number(spec.radius, (*path, "radius"), "obstacles.radius")
             if cx is None or cy is None or radius is None:
                 return None
             return geo.Circle(cx, cy, radius, name)
         if isinstance(spec, RectangleObstacle):
-            cx, cy = (self.number(v, (*path, "center", i)) for i, v in enumerate(spec.center))
-            w, h = (
-                self.number(v, (*path, "size", i), positive=True) for i, v in enumerate(spec.size)
+            cx, cy = (
+                self.number(v, (*path, "center", i), "obstacles.center")
+                for i, v in enumerate(spec.center)
             )
-            angle = self.number(spec.angle, (*path, "angle"))
+            w, h = (
+                self.number(v, (*path, "size", i), "obstacles.size")
+                for i, v in enumerate(spec.size)
+            )
+            angle = self.number(spec.angle, (*path, "angle"), "obstacles.angle")
             if None in (cx, cy, w, h, angle):
                 return None
             corners = geo.rectangle(cx, cy, w, h, angle)  # type: ignore[arg-type]
             return geo.Polygon(tuple(corners), name, "rectangle")
         assert isinstance(spec, PolygonObstacle)
-        pts = self.polygon(spec.points, (*path, "points"), f"obstacle {name or path[-1]!r}")
+        pts = self.polygon(
+            spec.points, (*path, "points"), f"obstacle {name or path[-1]!r}", "obstacles.points"
+        )
         return geo.Polygon(tuple(pts), name) if pts is not None else None
 
     def inside(self, room: list[geo.Point], shape: geo.Shape, path: PathKey) -> None:

@@ -94,7 +94,7 @@ def test_non_finite_numbers_rejected(write):
     base = FSM + "sim: {duration: inf, dt: 0}\n"
     found = errors(write(base))
     assert any("sim.duration: must be a finite number" in e for e in found)
-    assert any("sim.dt: must be greater than 0" in e for e in found)
+    assert any("sim.dt: must be from 0.0001 to 1 s, got 0" in e for e in found)
     assert "must be a finite number" in one(write(FSM.replace("SPEED: 0.5", "SPEED: 1e400")))
 
 

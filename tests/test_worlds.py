@@ -157,7 +157,7 @@ def test_shape_errors_are_all_reported_at_once(world_file):
 def test_bad_numbers_are_located(world_file):
     text = GOOD.replace("radius: 0.05", "radius: -0.05").replace("angle: pi / 6", "angle: foo")
     found = errors(world_file(text))
-    assert any("obstacles[0].radius: must be greater than 0" in m for m in found)
+    assert any("obstacles[0].radius: must be from 0.001 to" in m for m in found)
     assert any("obstacles[1].angle: unknown name 'foo'" in m for m in found)
 
 

@@ -1,0 +1,86 @@
+"""The one catalogue of number ranges: every number a behavior or world file sets has a
+physically meaningful range, documented in docs/format.md and docs/worlds.md (a test
+keeps the tables equal to this catalogue), and a located error outside it.
+
+The ranges are chosen so that no combination inside them can hang or crash a run: the
+contact sub-steps per step are bounded (see ``MAX_STEP_RADII``), and so are the steps of
+a run (``MAX_STEPS``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Range:
+    """``low <= value <= high`` (``low < value`` when ``open_low``), in ``unit``."""
+
+    low: float
+    high: float
+    unit: str
+    open_low: bool = False
+    whole: bool = False  # an integer (seeds, counts)
+
+    def problem(self, value: float) -> str:
+        """Why ``value`` is out of range, or ''."""
+        below = value <= self.low if self.open_low else value < self.low
+        if below or value > self.high or (self.whole and value != int(value)):
+            return f"must be {self.text()}, got {_number(value)}"
+        return ""
+
+    def text(self) -> str:
+        unit = f" {self.unit}" if self.unit else ""
+        low = "greater than" if self.open_low else "from"
+        if self.open_low:
+            return f"{low} {_number(self.low)} and at most {_number(self.high)}{unit}"
+        return f"{low} {_number(self.low)} to {_number(self.high)}{unit}"
+
+
+def _number(value: float) -> str:
+    if isinstance(value, int):  # exact, and no float overflow for a 400-digit seed
+        text = str(abs(value))
+        sign = "-" if value < 0 else ""
+        return sign + (text if len(text) <= 16 else f"{text[0]}.{text[1:4]}e+{len(text) - 1}")
+    return f"{value:g}"
+
+
+# The contact code sub-steps a move so that no step jumps more than half the robot's
+# radius (no tunnelling through a thin wall). A step may move at most this many radii
+# (max_linear_speed x dt), so a step has at most 2 x MAX_STEP_RADII sub-steps.
+MAX_STEP_RADII = 16
+# duration / dt: about seven minutes of CPU at the engine's ~4 us per step.
+MAX_STEPS = 100_000_000
+
+COORDINATE = Range(-10_000.0, 10_000.0, "m")
+ANGLE = Range(-1000.0, 1000.0, "rad")
+
+# Behavior files, by the field's path (list items as [i]).
+BEHAVIOR: dict[str, Range] = {
+    "robot.radius": Range(0.01, 1.0, "m"),
+    "robot.max_linear_speed": Range(0.0, 10.0, "m/s", open_low=True),
+    "robot.max_angular_speed": Range(0.0, 50.0, "rad/s", open_low=True),
+    "robot.start.x": COORDINATE,
+    "robot.start.y": COORDINATE,
+    "robot.start.theta": ANGLE,
+    "sim.dt": Range(1e-4, 1.0, "s"),
+    "sim.duration": Range(0.0, 1e6, "s", open_low=True),
+    "sim.seed": Range(0, 2**63 - 1, "", whole=True),
+    "timeout.seconds": Range(0.0, 1e6, "s", open_low=True),
+    "repeat.n": Range(-1, 1_000_000, "(-1: forever; not 0)", whole=True),
+}
+
+# World files.
+WORLD: dict[str, Range] = {
+    "room.width": Range(0.1, 10_000.0, "m"),
+    "room.height": Range(0.1, 10_000.0, "m"),
+    "room.points": COORDINATE,
+    "obstacles.center": COORDINATE,
+    "obstacles.radius": Range(0.001, 10_000.0, "m"),
+    "obstacles.size": Range(0.001, 10_000.0, "m"),
+    "obstacles.angle": ANGLE,
+    "obstacles.points": COORDINATE,
+    "starts.x": COORDINATE,
+    "starts.y": COORDINATE,
+    "starts.theta": ANGLE,
+}
