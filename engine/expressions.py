@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import ast
 import difflib
+import functools
 import math
 import re
 from dataclasses import dataclass, field
@@ -169,9 +170,12 @@ def _check_spelling(node: ast.Name | ast.Constant, source: str) -> None:
                 f"name {written!r} is not plain ASCII (it would read as {node.id!r}): "
                 "names are letters A-Z, a-z, digits and _"
             )
-    elif isinstance(node.value, int | float) and not isinstance(node.value, bool):
-        if not DECIMAL.fullmatch(written):
-            raise ExpressionError(f"write numbers in decimal, like 16 or 0.5e-3, not {written!r}")
+    elif (
+        isinstance(node.value, int | float)
+        and not isinstance(node.value, bool)
+        and not DECIMAL.fullmatch(written)
+    ):
+        raise ExpressionError(f"write numbers in decimal, like 16 or 0.5e-3, not {written!r}")
 
 
 def _check_node(node: ast.AST) -> None:
@@ -239,7 +243,7 @@ class _Floatify(ast.NodeTransformer):
 
 def compile_expr(text: str | float | bool, scope: Scope, *, expect: str | None = None) -> Expr:
     """Compile one expression against a scope. Raises ExpressionError with a clear message."""
-    tree = parse(text)
+    tree = _clone(_parsed(type(text), text))  # folding rewrites the tree: a fresh copy
     checker = _Checker(scope)
     kind = checker.visit(tree)
     if expect and kind != expect:
@@ -415,6 +419,27 @@ class _Folder(ast.NodeTransformer):
         if isinstance(value, int) and not isinstance(value, bool):
             value = float(value)
         return ast.copy_location(ast.Constant(value), node)
+
+
+@functools.lru_cache(maxsize=4096)
+def _parsed(kind: type, text: str | float | bool) -> ast.expr:
+    """``parse``, once per text: a leaf used ten thousand times in a tree compiles its
+    expressions ten thousand times (each use has its own timer). ``kind`` keeps 1, 1.0
+    and True apart."""
+    return parse(text)
+
+
+def _clone(node: ast.AST) -> ast.AST:
+    """A copy of an expression tree (much faster than copy.deepcopy)."""
+    fields = {}
+    for name, value in ast.iter_fields(node):
+        if isinstance(value, list):
+            fields[name] = [_clone(v) if isinstance(v, ast.AST) else v for v in value]
+        elif isinstance(value, ast.AST):
+            fields[name] = _clone(value)
+        else:
+            fields[name] = value
+    return type(node)(**fields)
 
 
 def _renamed(node: ast.AST, scope: Scope) -> ast.AST:

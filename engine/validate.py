@@ -39,8 +39,8 @@ from .library import (
 )
 from .loader import Loaded, PathKey, SourceMap, format_path, load_file, load_text
 from .model import MODELS
-from .model.common import Sim
 from .model import bt as btm
+from .model.common import Sim
 
 MAX_TREE_DEPTH = 24
 DEFAULT_ROBOT = ir.RobotParams(0.17, 1.0, 2.0, ("bumper",), (3.2, 2.4, 0.0))
@@ -639,6 +639,7 @@ class _TreeBuilder:
         self.count = 0
         self.names: dict[str, PathKey] = {}
         self.paths: set[str] = set()
+        self.uses: dict[str, int] = {}  # tree path -> last #n given to it
         self.referenced: set[str] = set()
         raw_leaves = checker.data.get("leaves")
         self.raw_leaf_names = list(raw_leaves) if isinstance(raw_leaves, dict) else []
@@ -658,10 +659,13 @@ class _TreeBuilder:
     def unique_path(self, path: str) -> str:
         """Tree paths name what is active in traces, so a leaf used twice under one parent
         gets ``Name#2`` for its second use."""
-        candidate, n = path, 1
+        # The next free number per path, not a scan from 2: ten thousand uses of one
+        # leaf would take quadratic time.
+        candidate, n = path, self.uses.get(path, 1)
         while candidate in self.paths:
             n += 1
             candidate = f"{path}#{n}"
+        self.uses[path] = n
         self.paths.add(candidate)
         return candidate
 

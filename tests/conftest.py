@@ -19,3 +19,12 @@ def write(tmp_path):
         return str(path)
 
     return _write
+
+
+def pytest_addoption(parser):
+    parser.addoption(
+        "--slow",
+        action="store_true",
+        default=False,
+        help="run the long variants: 10,000 fuzzed files instead of a few hundred",
+    )
