@@ -41,7 +41,7 @@ def _number(value: float) -> str:
     if isinstance(value, int):  # exact, and no float overflow for a 400-digit seed
         text = str(abs(value))
         sign = "-" if value < 0 else ""
-        return sign + (text if len(text) <= 16 else f"{text[0]}.{text[1:4]}e+{len(text) - 1}")
+        return sign + (text if len(text) <= 19 else f"{text[0]}.{text[1:4]}e+{len(text) - 1}")
     return f"{value:g}"
 
 

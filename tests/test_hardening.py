@@ -1,0 +1,256 @@
+"""Regression tests for hostile input (issue 14, engine side): one minimal case per family.
+Every input that validates also runs; everything else is one located, printable line."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+from roombactl.engine import limits
+from roombactl.engine.errors import BehaviorFileError, Diagnostic, SimulationError, UsageError
+from roombactl.engine.loader import load_text
+from roombactl.engine.validate import parse_overrides, validate_file, validate_text
+from roombactl.sim import api
+
+ROOT = Path(__file__).resolve().parent.parent
+LOCATED = re.compile(r"^[^\n]+:\d+:\d+: [^\n]+$")
+
+FSM = """\
+kind: fsm
+name: x
+initial: A
+states:
+  A:
+    drive: {linear: LINEAR, angular: 0}
+    transitions:
+      - {when: bumper, to: A}
+"""
+
+
+def fsm(linear="0.3", extra=""):
+    return FSM.replace("LINEAR", linear) + extra
+
+
+def errors(text: str, file: str = "f.yaml") -> list[str]:
+    with pytest.raises(BehaviorFileError) as info:
+        validate_text(text, file)
+    rendered = [d.render() for d in info.value.diagnostics]
+    for line in rendered:
+        assert LOCATED.match(line) and line.isprintable(), repr(line)
+    return rendered
+
+
+def only(text: str) -> str:
+    found = errors(text)
+    assert len(found) == 1, found
+    return found[0]
+
+
+# -- 1. numbers that validate, then crash or hang ----------------------------------------
+
+
+def test_a_constant_complex_power_is_a_located_validation_error():
+    assert only(fsm('"(-8) ** 0.5"')).startswith(
+        "f.yaml:6:21: states.A.drive.linear: (-8.0) ** 0.5 is not a real number"
+    )
+
+
+def test_a_complex_power_at_run_time_is_a_located_runtime_error(write):
+    path = write(fsm('"(time - 10) ** 0.5"'))
+    with pytest.raises(SimulationError) as info:
+        api.run(path, duration=1)
+    message = str(info.value)
+    assert LOCATED.match(message)
+    assert "in A: (-10.0) ** 0.5 is not a real number" in message
+
+
+def test_real_powers_run_unchanged(write):
+    path = write(fsm('"(time + 1) ** 0.5 / 10"'))
+    assert api.run(path, duration=1).steps == 60
+
+
+def test_a_400_digit_integer_is_located():
+    assert "(400 digits) is too large" in only(fsm("9" * 400))
+    assert "(400 digits) is too large" in only(fsm(f'"{"9" * 400} * 2"'))
+
+
+@pytest.mark.parametrize("dt", ["1e-300", "5e-324", "1e6", "0", "-1", "nan"])
+def test_extreme_dt_is_out_of_range(dt):
+    message = only(fsm(extra=f"sim: {{dt: {dt}}}\n"))
+    assert "sim.dt" in message
+
+
+def test_a_step_longer_than_the_run_is_an_error():
+    assert "the run would have no step" in only(fsm(extra="sim: {dt: 0.5, duration: 0.2}\n"))
+
+
+@pytest.mark.parametrize("duration", ["1e300", "inf", "0"])
+def test_the_files_duration_is_capped(duration):
+    assert "sim.duration" in only(fsm(extra=f"sim: {{duration: {duration}}}\n"))
+
+
+def test_the_number_of_steps_is_bounded():
+    message = only(fsm(extra="sim: {dt: 0.0001, duration: 100000}\n"))
+    assert "more than 100,000,000" in message
+
+
+def test_timeout_seconds_has_a_range():
+    text = """\
+kind: bt
+name: b
+leaves:
+  L: {drive: {linear: 0.2}, success: t > 1}
+tree: {type: timeout, seconds: 1e307, child: L}
+"""
+    assert "tree.seconds: must be greater than 0 and at most 1e+06 s" in only(text)
+
+
+def test_a_huge_room_is_out_of_range(write):
+    path = write(fsm(extra="world: {name: w, room: {width: 1e307, height: 4}}\n"))
+    with pytest.raises(BehaviorFileError) as info:
+        api.prepare(path)
+    message = info.value.diagnostics[0].render()
+    assert "9:32: world.room.width: must be from 0.1 to 10000 m, got 1e+307" in message
+    world = write("kind: world\nname: w\nroom: {width: 4, height: 1e307}\n")
+    assert "3:26: room.height: must be from 0.1 to 10000 m" in api.validate([world])[0].render()
+
+
+@pytest.mark.parametrize(
+    "robot", ["{radius: 1e-9}", "{radius: 3}", "{max_linear_speed: 1e300}", "{max_angular_speed: 0}"]
+)
+def test_robot_numbers_have_ranges(robot):
+    assert "robot." in only(fsm(extra=f"robot: {robot}\nworld: furnished-lab\n"))
+
+
+def test_a_fast_small_robot_is_refused_rather_than_sub_stepped_forever():
+    message = only(fsm(extra="robot: {radius: 0.01, max_linear_speed: 10}\nsim: {dt: 0.1}\n"))
+    assert "more than 16 times its radius" in message
+
+
+def test_the_extreme_corner_of_the_ranges_runs_to_the_end(write):
+    # The smallest robot at the largest step the ranges allow, among furniture.
+    path = write(
+        fsm("10", "robot: {radius: 0.01, max_linear_speed: 10}\n")
+        + "sim: {dt: 0.016}\nworld: furnished-lab\n"
+    )
+    result = api.run(path, duration=2)
+    assert result.steps == 125
+
+
+def test_an_oversized_robot_is_checked_against_the_world_without_robot_start(write):
+    path = write(
+        fsm(extra="robot: {radius: 0.9}\n")
+        + "world: {name: w, room: {width: 2, height: 1.5}, starts: {default: {x: 1, y: 0.75}}}\n"
+    )
+    with pytest.raises(BehaviorFileError) as info:
+        api.prepare(path)
+    message = info.value.diagnostics[0].render()
+    assert f"{path}:9:17: robot.radius: in world 'w', start 'default': the robot" in message
+
+
+def test_every_range_is_documented():
+    """The tables of docs/format.md and docs/worlds.md list exactly the catalogue."""
+    for doc, table in (("format.md", limits.BEHAVIOR), ("worlds.md", limits.WORLD)):
+        text = (ROOT / "docs" / doc).read_text(encoding="utf-8")
+        for field, rng in table.items():
+            row = f"| `{field}` | {rng.text()} |"
+            assert row in text, f"{doc} lacks the row {row}"
+
+
+# -- 2. text from a file is data -------------------------------------------------------
+
+
+def test_a_key_with_a_newline_or_escape_sequence_stays_one_escaped_line():
+    text = fsm().replace("    drive", '    "dr\\nive\\e[31m": 1\n    drive')
+    message = only(text)
+    assert "\x1b" not in message and "\n" not in message
+    assert "dr\\nive\\x1b[31m" in message
+
+
+def test_a_control_character_is_located_where_it_is():
+    message = only(fsm().replace("name: x", "name: x\x07"))
+    assert message == "f.yaml:2:8: invalid YAML: character '\\x07' is not allowed"
+
+
+def test_an_unknown_tag_is_one_line():
+    message = only(fsm().replace("name: x", "name: !foo x"))
+    assert message == "f.yaml:2:7: bad value: could not determine a constructor for the tag '!foo'"
+
+
+def test_diagnostics_escape_whatever_they_are_given():
+    d = Diagnostic("a\nb.yaml", 1, 2, "k\x1b[2J", "bad\u202e\r\nthing")
+    assert d.render() == "a\\nb.yaml:1:2: k\\x1b[2J: bad\\u202e\\r\\nthing"
+    assert Diagnostic(d.file, 1, 2, d.path, d.message) == d  # idempotent
+    assert str(UsageError("--set x\ny")) == "--set x\\ny"
+
+
+@pytest.mark.parametrize(
+    ("text", "where"),
+    [
+        ("kind: [fsm]\n", "1:7: kind: kind must be 'fsm' or 'bt', got ['fsm']"),
+        (fsm(extra="robot: {sensors: [bumper, 5]}\n"), "9:27: robot.sensors[1]:"),
+        (fsm(extra="sim: {seed: 1.5}\n"), "9:13: sim.seed: must be a whole number"),
+    ],
+)
+def test_odd_shapes_are_reported_not_crashed_on(text, where):
+    assert where in only(text)
+
+
+def test_unicode_lookalike_names_are_rejected():
+    message = only(fsm().replace("when: bumper", "when: ｂｕｍｐｅｒ"))
+    assert "states.A.transitions[0].when: name 'ｂｕｍｐｅｒ' is not plain ASCII" in message
+
+
+@pytest.mark.parametrize("value", ["0x10", "1_0", "0o17", "0b1", "017"])
+def test_only_decimal_numbers_in_files_and_set(write, value):
+    assert "C" in only(fsm(extra=f"constants: {{C: {value}}}\n"))
+    path = write(fsm(extra="constants: {C: 1}\n"))
+    with pytest.raises(UsageError, match="--set C="):
+        validate_file(path, parse_overrides([f"C={value}"]))
+
+
+def test_decimal_numbers_are_accepted_everywhere(write):
+    path = write(fsm("C", "constants: {C: 0.5}\n"))
+    for value in ["16", "0.5", "-2.5e-1", ".5", "1e3"]:
+        validate_file(path, parse_overrides([f"C={value}"]))
+    assert load_text("a: -1.5e+3\nb: 10\n").data == {"a": -1500.0, "b": 10}
+
+
+# -- 3. recursion and quadratic time ----------------------------------------------------
+
+
+def _big_fsm_text(states: int, transitions: int) -> str:
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("big_fsm", ROOT / "benchmarks" / "big_fsm.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.big_fsm_text(states, transitions)
+
+
+def test_thousands_of_states_and_transitions_compile_and_run(write):
+    path = write(_big_fsm_text(3000, transitions=3))
+    assert api.run(path, duration=1).steps == 60
+
+
+def test_thousands_of_references_to_one_leaf_validate():
+    children = ", ".join(["L"] * 10_000)
+    text = (
+        "kind: bt\nname: b\nleaves:\n  L: {drive: {linear: 0.2}, success: t > 1}\n"
+        f"tree: {{type: sequence, children: [{children}]}}\n"
+    )
+    behavior = validate_text(text)
+    assert behavior.leaves()[-1].path == "sequence0/L#10000"
+
+
+def test_plain_nodes_and_alias_expansions_have_separate_limits():
+    from roombactl.engine.loader import MAX_ALIAS_VALUES
+
+    many = "items:\n" + "".join(f"  - {{a: {i}, b: {i}}}\n" for i in range(30_000))
+    assert len(load_text(many).data["items"]) == 30_000  # 150,000 values, no alias
+    bomb = "a: &a [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]\n" + "".join(
+        f"b{i}: *a\n" for i in range(MAX_ALIAS_VALUES // 10 + 1)
+    )
+    with pytest.raises(BehaviorFileError, match="alias bomb"):
+        load_text(bomb)
