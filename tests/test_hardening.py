@@ -117,7 +117,8 @@ def test_a_huge_room_is_out_of_range(write):
 
 
 @pytest.mark.parametrize(
-    "robot", ["{radius: 1e-9}", "{radius: 3}", "{max_linear_speed: 1e300}", "{max_angular_speed: 0}"]
+    "robot",
+    ["{radius: 1e-9}", "{radius: 3}", "{max_linear_speed: 1e300}", "{max_angular_speed: 0}"],
 )
 def test_robot_numbers_have_ranges(robot):
     assert "robot." in only(fsm(extra=f"robot: {robot}\nworld: furnished-lab\n"))
@@ -254,3 +255,62 @@ def test_plain_nodes_and_alias_expansions_have_separate_limits():
     )
     with pytest.raises(BehaviorFileError, match="alias bomb"):
         load_text(bomb)
+
+
+# -- big machines: tree dispatch and chunked transitions, against a plain interpreter ---
+
+
+class _Robot:
+    def __init__(self) -> None:
+        self.bumper, self.x, self.y, self.theta = False, 0.0, 0.0, 0.0
+        self.commands: list[tuple[float, float]] = []
+
+    def set_velocity(self, linear: float, angular: float) -> None:
+        self.commands.append((linear, angular))
+
+
+def _reference(states, transitions, drives, ticks, bumps, dt):
+    """The FSM rule, written plainly: first holding transition fires, enter the target
+    (t = 0), the current state's drive, t += dt. ``transitions[s]`` is a list of
+    (kind, threshold, target) with kind 'bump' or 'after'."""
+    s, t, out = 0, 0.0, []
+    for k in range(ticks):
+        bumper = k in bumps
+        for kind, threshold, target in transitions[s]:
+            if (kind == "bump" and bumper) or (kind == "after" and t > threshold):
+                s, t = target, 0.0
+                break
+        out.append((s, drives[s]))
+        t += dt
+    return out
+
+
+@pytest.mark.parametrize(("n_states", "n_transitions"), [(3, 2), (9, 2), (37, 3), (5, 150)])
+def test_dispatch_matches_a_plain_interpreter(n_states, n_transitions):
+    from roombactl.engine.runtime import Controller
+
+    dt, ticks, bumps = 0.05, 400, {7, 8, 50, 51, 52, 201}
+    transitions, lines = [], ["kind: fsm", "name: big", "initial: S0", "states:"]
+    drives = [(0.1 + i / 1000, (i % 5) / 10) for i in range(n_states)]
+    for i in range(n_states):
+        own = [("bump", 0.0, (i * 7 + 3) % n_states)]
+        # never-true transitions pad the chain past the chunk boundary (64) ...
+        own += [("after", 1e6 + j, (i + j) % n_states) for j in range(n_transitions - 2)]
+        own.append(("after", 0.12 + (i % 4) * 0.05, (i + 1) % n_states))  # ... then this
+        transitions.append(own)
+        lines += [
+            f"  S{i}:",
+            f"    drive: {{linear: {drives[i][0]}, angular: {drives[i][1]}}}",
+            "    transitions:",
+        ]
+        for kind, threshold, target in own:
+            when = "bumper" if kind == "bump" else f"t > {threshold!r}"
+            lines.append(f"      - {{when: '{when}', to: S{target}}}")
+    lines.append(f"sim: {{dt: {dt}}}")
+    controller = Controller(validate_text("\n".join(lines) + "\n"))
+    robot, got = _Robot(), []
+    for k in range(ticks):
+        robot.bumper = k in bumps
+        active = controller.tick(robot)
+        got.append((int(active[1:]), robot.commands[-1]))
+    assert got == _reference(n_states, transitions, drives, ticks, bumps, dt)
