@@ -24,6 +24,7 @@ from hypothesis import strategies as st
 from roombactl.cli import main
 from roombactl.engine.errors import BehaviorFileError, SimulationError
 from roombactl.sim import api
+from roombactl.sim import world as world_module
 
 ROOT = Path(__file__).resolve().parent.parent
 SOURCES = sorted([*(ROOT / "behaviors").glob("*.yaml"), *(ROOT / "sim" / "worlds").glob("*.yaml")])
@@ -192,6 +193,8 @@ def test_fuzzed_shipped_files(tmp_path, request):
         finally:
             signal.alarm(0)
             signal.signal(signal.SIGALRM, previous)
+            world_module._FILES.clear()  # every case is a new world file: keep memory flat
+            path.unlink()
 
     fuzz()
 
