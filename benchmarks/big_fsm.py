@@ -65,6 +65,20 @@ def per_tick_seconds(behavior, steps: int = 20_000, repeats: int = 5) -> float:
     return statistics.median(walls) / steps
 
 
+def cases(opts) -> list:
+    """Rows for benchmarks/bench.py (list ``big_fsm.cases`` in its CASE_PROVIDERS): validate
+    a 5,000-state FSM (target <= 2 s). The per-step row needs the loop's own time without
+    code generation and compile (``RunResult.wall_time``): see ``per_tick_seconds``."""
+    from harness import Case
+    from roombactl.engine.validate import validate_text
+
+    big = big_fsm_text(5000)
+    section = "big behaviors (benchmarks/big_fsm.py)"
+    return [
+        Case(section, "5,000-state FSM: validate", lambda: validate_text(big), seconds_target=2.0)
+    ]
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("states", type=int, nargs="?", default=5000)

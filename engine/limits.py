@@ -58,8 +58,8 @@ ANGLE = Range(-1000.0, 1000.0, "rad")
 # Behavior files, by the field's path (list items as [i]).
 BEHAVIOR: dict[str, Range] = {
     "robot.radius": Range(0.01, 1.0, "m"),
-    "robot.max_linear_speed": Range(0.0, 10.0, "m/s", open_low=True),
-    "robot.max_angular_speed": Range(0.0, 50.0, "rad/s", open_low=True),
+    "robot.max_linear_speed": Range(0.0, 100.0, "m/s", open_low=True),
+    "robot.max_angular_speed": Range(0.0, 100.0, "rad/s", open_low=True),
     "robot.start.x": COORDINATE,
     "robot.start.y": COORDINATE,
     "robot.start.theta": ANGLE,
