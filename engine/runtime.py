@@ -11,7 +11,7 @@ import random
 from typing import Protocol
 
 from .compile import CompiledBehavior, compile_behavior
-from .compile.base import bind_functions
+from .compile.base import bind_functions, compile_source
 from .ir import Behavior
 from .library import SENSORS
 
@@ -48,7 +48,8 @@ class Controller:
         lines += ["        " + line for line in compiled.tick]
         lines += ["        robot.set_velocity(v, w)", f"        yield {compiled.active_local}"]
         namespace: dict[str, object] = bind_functions(compiled, random.Random(seed))
-        exec(compile("\n".join(lines), f"<controller:{compiled.name}>", "exec"), namespace)
+        code = compile_source("\n".join(lines), f"<controller:{compiled.name}>", compiled.behavior)
+        exec(code, namespace)
         self._box: list = [None, 0.0]
         self._gen = namespace["controller"](self._box)  # type: ignore[operator]
 

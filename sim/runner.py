@@ -15,7 +15,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from roombactl.engine.compile import CompiledBehavior
-from roombactl.engine.compile.base import bind_functions
+from roombactl.engine.compile.base import bind_functions, compile_source
 from roombactl.engine.errors import Diagnostic, SimulationError
 from roombactl.engine.ir import RobotParams
 
@@ -246,7 +246,7 @@ def simulate(
         **bind_functions(compiled, rng),
         **world.bindings(robot.radius, robot.max_linear_speed * dt),
     }
-    code = compile(source, f"<roombactl:{compiled.name}>", "exec")
+    code = compile_source(source, f"<roombactl:{compiled.name}>", compiled.behavior)
     exec(code, namespace)  # generated from a validated spec; expressions are whitelisted
     loop = namespace["run"]
     started = _time.perf_counter()

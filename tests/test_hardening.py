@@ -314,3 +314,27 @@ def test_dispatch_matches_a_plain_interpreter(n_states, n_transitions):
         active = controller.tick(robot)
         got.append((int(active[1:]), robot.commands[-1]))
     assert got == _reference(n_states, transitions, drives, ticks, bumps, dt)
+
+
+def test_one_state_with_thousands_of_transitions_compiles_and_runs(write):
+    path = write(_big_fsm_text(2, transitions=3000))
+    assert api.run(path, duration=1).steps == 60
+
+
+def test_code_too_big_for_python_is_a_located_error(monkeypatch, write):
+    import builtins
+
+    from roombactl.engine.compile import base
+
+    def refuse(*args, **kwargs):
+        raise RecursionError("maximum recursion depth exceeded during compilation")
+
+    path = write(fsm())
+    monkeypatch.setattr(base, "compile", refuse, raising=False)
+    with pytest.raises(SimulationError) as info:
+        api.run(path, duration=1)
+    assert str(info.value) == (
+        f"{path}:1:1: the behavior is too big to compile (maximum recursion depth exceeded "
+        "during compilation): split it into smaller ones"
+    )
+    assert builtins.compile is not refuse

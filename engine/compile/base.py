@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from .. import ir
+from ..errors import SimulationError
 from ..expressions import function_local
 from ..library import FUNCTIONS, OPERATOR_FUNCTIONS
 
@@ -41,6 +42,19 @@ class CompiledBehavior:
     # FSM: (source, target) names of each event label, so a saved trace's state changes
     # can be explained again when it is replayed.
     event_edges: list[tuple[str, str]] = field(default_factory=list)
+
+
+def compile_source(source: str, filename: str, behavior: ir.Behavior):
+    """``compile(source)`` for a host of generated code. Anything too big for Python's
+    compiler (it recurses per nesting level) is a located error, never a traceback."""
+    try:
+        return compile(source, filename, "exec")
+    except (RecursionError, MemoryError, SyntaxError, ValueError) as exc:
+        reason = getattr(exc, "msg", None) or str(exc) or type(exc).__name__
+        diagnostic = behavior.source.diagnostic(
+            (), f"the behavior is too big to compile ({reason}): split it into smaller ones"
+        )
+        raise SimulationError(diagnostic.render()) from None
 
 
 def bind_functions(compiled: CompiledBehavior, rng) -> dict[str, object]:
