@@ -13,6 +13,7 @@ import difflib
 import functools
 import math
 import re
+from collections.abc import Callable, Collection
 from dataclasses import dataclass, field
 
 from .library import BOOL, BOOL_SENSORS, CONSTANTS, FUNCTIONS, NUMBER, SIM_TIME, TIMER
@@ -51,6 +52,20 @@ class InvalidConstantError(ExpressionError):
     """The expression names a constant whose own definition is in error (reported there)."""
 
 
+@dataclass(frozen=True)
+class NameFunction:
+    """A host's function of one quoted name, e.g. ``in_state('Rotate')`` in a spec.
+
+    It is not a library function: it exists only in scopes that list it, its argument must
+    be a string literal, and the call compiles to the Python source ``inline(name)``
+    returns (which raises ExpressionError for a name it does not know)."""
+
+    name: str
+    kind: str  # NUMBER or BOOL
+    inline: Callable[[str], str]
+    doc: str = ""
+
+
 @dataclass
 class Scope:
     """What an expression may name, and the Python local each name compiles to."""
@@ -63,9 +78,11 @@ class Scope:
     sim_time: str | None = None  # local holding `time`
     allow_draws: bool = True
     where: str = "here"  # for messages: "in constants", "in on_enter", ...
+    name_functions: dict[str, NameFunction] = field(default_factory=dict)  # host extensions
 
     def known_names(self) -> list[str]:
         names = [*self.constants, *self.sensors, *self.variables, *CONSTANTS, *FUNCTIONS]
+        names += list(self.name_functions)
         if self.timer:
             names.append(TIMER)
         if self.sim_time:
@@ -113,8 +130,9 @@ def _digits(value: object) -> str:
     return text if len(text) <= 20 else f"{text[:10]}... ({len(text)} digits)"
 
 
-def parse(text: str | float | bool) -> ast.expr:
-    """Parse and whitelist-check; returns the expression AST with all numbers as floats."""
+def parse(text: str | float | bool, name_functions: Collection[str] = ()) -> ast.expr:
+    """Parse and whitelist-check; returns the expression AST with all numbers as floats.
+    ``name_functions`` may also be called, each with one string literal (see NameFunction)."""
     if isinstance(text, bool):
         return ast.Constant(text)
     if isinstance(text, int | float):
@@ -144,13 +162,34 @@ def parse(text: str | float | bool) -> ast.expr:
         raise ExpressionError("expression is nested too deeply") from None
     except ValueError as exc:  # e.g. an integer literal past Python's 4300-digit limit
         raise ExpressionError(f"invalid expression: {exc}") from None
+    quoted: set[int] = set()  # ids of the string literals that are name-function arguments
     for count, node in enumerate(ast.walk(tree), start=1):
         if count > MAX_NODES:
             raise ExpressionError(f"expression has more than {MAX_NODES} parts")
-        _check_node(node)
-        if isinstance(node, ast.Name | ast.Constant):
-            _check_spelling(node, source)
+        if (
+            isinstance(node, ast.Call)
+            and isinstance(node.func, ast.Name)
+            and node.func.id in name_functions
+        ):
+            _check_name_call(node)
+            quoted.add(id(node.args[0]))
+            continue
+        if id(node) not in quoted:
+            _check_node(node)
+            if isinstance(node, ast.Name | ast.Constant):
+                _check_spelling(node, source)
     return _Floatify().visit(tree)
+
+
+def _check_name_call(node: ast.Call) -> None:
+    name = node.func.id  # type: ignore[attr-defined]
+    if (
+        node.keywords
+        or len(node.args) != 1
+        or not isinstance(node.args[0], ast.Constant)
+        or not isinstance(node.args[0].value, str)
+    ):
+        raise ExpressionError(f"{name}() takes one quoted name, e.g. {name}('Rotate')")
 
 
 # The number syntax of expressions, of --set and of YAML numbers alike: plain decimal.
@@ -226,7 +265,7 @@ class _Floatify(ast.NodeTransformer):
     """Numbers become floats; `true`/`false` (YAML spellings) become booleans."""
 
     def visit_Constant(self, node: ast.Constant) -> ast.Constant:
-        if isinstance(node.value, bool):
+        if isinstance(node.value, bool | str):  # str: a name function's quoted name
             return node
         try:
             return ast.copy_location(ast.Constant(float(node.value)), node)
@@ -243,7 +282,8 @@ class _Floatify(ast.NodeTransformer):
 
 def compile_expr(text: str | float | bool, scope: Scope, *, expect: str | None = None) -> Expr:
     """Compile one expression against a scope. Raises ExpressionError with a clear message."""
-    tree = _clone(_parsed(type(text), text))  # folding rewrites the tree: a fresh copy
+    # Folding rewrites the tree: a fresh copy of the parse, made once per text.
+    tree = _clone(_parsed(type(text), text, frozenset(scope.name_functions)))
     checker = _Checker(scope)
     kind = checker.visit(tree)
     if expect and kind != expect:
@@ -305,6 +345,11 @@ class _Checker(ast.NodeVisitor):
     def visit_Call(self, node: ast.Call) -> str:
         assert isinstance(node.func, ast.Name)
         name = node.func.id
+        host = self.scope.name_functions.get(name)
+        if host is not None:
+            host.inline(node.args[0].value)  # type: ignore[attr-defined]  # checks the name
+            self.names.add(name)
+            return host.kind
         fn = FUNCTIONS.get(name)
         if fn is None:
             raise ExpressionError(
@@ -391,7 +436,10 @@ class _Folder(ast.NodeTransformer):
             and node.right.value == 0
         ):
             raise ExpressionError("division by zero")  # would fail on the first tick
-        if isinstance(node, ast.Call) and FUNCTIONS[node.func.id].draw:  # type: ignore[attr-defined]
+        if isinstance(node, ast.Call) and (
+            node.func.id not in FUNCTIONS  # type: ignore[attr-defined]  # a name function
+            or FUNCTIONS[node.func.id].draw  # type: ignore[attr-defined]
+        ):
             return node
         children = [c for c in ast.iter_child_nodes(node) if isinstance(c, ast.expr)]
         if isinstance(node, ast.Call):
@@ -422,11 +470,11 @@ class _Folder(ast.NodeTransformer):
 
 
 @functools.lru_cache(maxsize=4096)
-def _parsed(kind: type, text: str | float | bool) -> ast.expr:
+def _parsed(kind: type, text: str | float | bool, name_functions: frozenset[str]) -> ast.expr:
     """``parse``, once per text: a leaf used ten thousand times in a tree compiles its
     expressions ten thousand times (each use has its own timer). ``kind`` keeps 1, 1.0
     and True apart."""
-    return parse(text)
+    return parse(text, name_functions)
 
 
 def _clone(node: ast.AST) -> ast.AST:
@@ -461,6 +509,9 @@ def _renamed(node: ast.AST, scope: Scope) -> ast.AST:
             return ast.UnaryOp(ast.USub(), ast.Constant(-node.value))
         return ast.Constant(node.value)
     if isinstance(node, ast.Call):
+        host = scope.name_functions.get(node.func.id)  # type: ignore[attr-defined]
+        if host is not None:
+            return ast.parse(host.inline(node.args[0].value), mode="eval").body  # type: ignore[attr-defined]
         func = ast.Name(function_local(node.func.id), ast.Load())  # type: ignore[attr-defined]
         return ast.Call(func, [_renamed(a, scope) for a in node.args], [])
     if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Pow):

@@ -487,6 +487,7 @@ class _Checker:
             scope.where,
             id(scope.constants),
             scope.invalid,
+            tuple(scope.name_functions),
         )
         cached = self.compiled.get(key)
         if cached is None:
