@@ -48,7 +48,7 @@ def _number(value: float) -> str:
 # The contact code sub-steps a move so that no step jumps more than half the robot's
 # radius (no tunnelling through a thin wall). A step may move at most this many radii
 # (max_linear_speed x dt), so a step has at most 2 x MAX_STEP_RADII sub-steps.
-MAX_STEP_RADII = 16
+MAX_STEP_RADII = 32
 # duration / dt: about seven minutes of CPU at the engine's ~4 us per step.
 MAX_STEPS = 100_000_000
 
@@ -58,7 +58,7 @@ ANGLE = Range(-1000.0, 1000.0, "rad")
 # Behavior files, by the field's path (list items as [i]).
 BEHAVIOR: dict[str, Range] = {
     "robot.radius": Range(0.01, 1.0, "m"),
-    "robot.max_linear_speed": Range(0.0, 100.0, "m/s", open_low=True),
+    "robot.max_linear_speed": Range(0.0, 250.0, "m/s", open_low=True),
     "robot.max_angular_speed": Range(0.0, 100.0, "rad/s", open_low=True),
     "robot.start.x": COORDINATE,
     "robot.start.y": COORDINATE,

@@ -126,17 +126,17 @@ def test_robot_numbers_have_ranges(robot):
 
 def test_a_fast_small_robot_is_refused_rather_than_sub_stepped_forever():
     message = only(fsm(extra="robot: {radius: 0.01, max_linear_speed: 10}\nsim: {dt: 0.1}\n"))
-    assert "more than 16 times its radius" in message
+    assert "more than 32 times its radius" in message
 
 
 def test_the_extreme_corner_of_the_ranges_runs_to_the_end(write):
     # The smallest robot at the largest step the ranges allow, among furniture.
     path = write(
         fsm("10", "robot: {radius: 0.01, max_linear_speed: 10}\n")
-        + "sim: {dt: 0.016}\nworld: furnished-lab\n"
+        + "sim: {dt: 0.032}\nworld: furnished-lab\n"
     )
-    result = api.run(path, duration=2)
-    assert result.steps == 125
+    result = api.run(path, duration=2.048)
+    assert result.steps == 64
 
 
 def test_an_oversized_robot_is_checked_against_the_world_without_robot_start(write):
