@@ -270,9 +270,9 @@ class _Robot:
 
 
 def _reference(states, transitions, drives, ticks, bumps, dt):
-    """The FSM rule, written plainly: first holding transition fires, enter the target
-    (t = 0), the current state's drive, t += dt. ``transitions[s]`` is a list of
-    (kind, threshold, target) with kind 'bump' or 'after'."""
+    """The FSM rule, written plainly: the first holding transition fires and enters its
+    target (t = 0); if none fires, t += dt; then the current state's drive.
+    ``transitions[s]`` is a list of (kind, threshold, target), kind 'bump' or 'after'."""
     s, t, out = 0, 0.0, []
     for k in range(ticks):
         bumper = k in bumps
@@ -280,8 +280,9 @@ def _reference(states, transitions, drives, ticks, bumps, dt):
             if (kind == "bump" and bumper) or (kind == "after" and t > threshold):
                 s, t = target, 0.0
                 break
+        else:
+            t += dt
         out.append((s, drives[s]))
-        t += dt
     return out
 
 

@@ -62,9 +62,12 @@ class TableSink(Sink):
     def render(self, title: str = ""):
         from rich import box
         from rich.table import Table
+        from rich.text import Text
 
         kind = "leaf" if self.info.kind == "bt" else "state"
-        table = Table(title=title or None, box=box.SIMPLE_HEAD, header_style="bold")
+        table = Table(
+            title=Text(title) if title else None, box=box.SIMPLE_HEAD, header_style="bold"
+        )
         table.add_column("time", justify="right", no_wrap=True)
         table.add_column(kind, no_wrap=True, style="bold")
         table.add_column("event", no_wrap=True)
@@ -74,8 +77,8 @@ class TableSink(Sink):
         for r in self.rows:
             table.add_row(
                 f"{r.t:.3f}",
-                r.active,
-                r.event,
+                Text(r.active),  # names and labels from files are text, never markup
+                Text(r.event),
                 f"{r.x:.3f}",
                 f"{r.y:.3f}",
                 f"{r.theta:.3f}",
@@ -106,7 +109,10 @@ def replay_jsonl(header: dict, rows, sink: Sink) -> None:
         steps=int(header.get("steps", 0)),
         names=names,
         event_labels=labels,
-    )
+        event_edges=[(edge[0], edge[1]) for edge in header.get("event_edges", [])],
+        radius=float(header.get("radius", 0.17)),
+        world_ref=header.get("world_ref"),
+    )  # everything the header holds: a replay written as JSONL keeps it
     sink.start(info)
     previous = None
     for row in rows:
