@@ -83,4 +83,5 @@ WORLD: dict[str, Range] = {
     "starts.x": COORDINATE,
     "starts.y": COORDINATE,
     "starts.theta": ANGLE,
+    "labels.at": COORDINATE,
 }

@@ -138,7 +138,9 @@ class _Checker:
             starts[name] = (x, y, theta)
         labels = []
         for i, label in enumerate(spec.labels):
-            at = [self.number(v, ("labels", i, "at", j)) for j, v in enumerate(label.at)]
+            at = [
+                self.number(v, ("labels", i, "at", j), "labels.at") for j, v in enumerate(label.at)
+            ]
             if None not in at:
                 labels.append((label.text, float(at[0]), float(at[1])))  # type: ignore[arg-type]
         world = World(
