@@ -538,10 +538,131 @@ def plot(
     click.echo(output)
 
 
+def _executor_options(f):
+    """--jobs, --executor, --address, --chunk (compare, sweep)."""
+    options = [
+        click.option(
+            "-j",
+            "--jobs",
+            type=click.IntRange(min=1),
+            help="Worker processes (default: all cores).",
+        ),
+        click.option(
+            "--executor",
+            type=click.Choice(["local", "dask"]),
+            default="local",
+            show_default=True,
+            help="Where runs go: local processes, or a Dask cluster (pip install "
+            "'roombactl[dask]'; see docs/cluster.md).",
+        ),
+        click.option(
+            "--address",
+            metavar="tcp://HOST:PORT",
+            help="With --executor dask: the scheduler to use (default: start a local cluster "
+            "of --jobs workers).",
+        ),
+        click.option(
+            "--chunk",
+            type=click.IntRange(min=1, max=100_000),
+            help="Seeds per task (default: automatic). The results do not depend on it.",
+        ),
+        click.option(
+            "--out",
+            "out_path",
+            type=click.Path(dir_okay=False, writable=True),
+            help="Also write one JSON line per run to this .jsonl file.",
+        ),
+    ]
+    for option in reversed(options):
+        f = option(f)
+    return f
+
+
+def _seed_list(text):
+    from roombactl.sim.compare import parse_seeds
+
+    try:
+        return parse_seeds(text)
+    except ValueError as exc:
+        raise click.BadParameter(str(exc), param_hint="--seeds") from None
+
+
+def _check_outputs(as_json, as_csv, plot_path, out_path) -> None:
+    if as_json and as_csv:
+        raise click.UsageError("choose one of --json and --csv")
+    if plot_path and not plot_path.lower().endswith((".png", ".svg")):
+        raise click.BadParameter("must end in .png or .svg", param_hint="--plot")
+    if out_path and not out_path.endswith(".jsonl"):
+        raise click.BadParameter("writes JSONL: name it *.jsonl", param_hint="--out")
+    _check_output_dir(plot_path, "--plot")
+    _check_output_dir(out_path, "--out")
+
+
+def _prepare_variants(variants, settings):
+    """Every variant prepared, every problem of every file reported before any run."""
+    from roombactl.engine.errors import BehaviorFileError, UsageError
+    from roombactl.sim.compare import prepare_variant
+
+    problems, prepared, seen = [], [], set()
+    for v in variants:
+        try:
+            prepared.append(prepare_variant(v, settings))
+        except BehaviorFileError as exc:
+            new = [d for d in exc.diagnostics if d.render() not in seen]
+            seen.update(d.render() for d in new)
+            problems += new
+        except UsageError as exc:  # --set applies to every file; --world to every run
+            raise click.UsageError(f"{v.file}: {exc}") from None
+    if problems:
+        _fail_files(problems)
+    if settings.cell is not None:
+        for p in prepared:
+            _check_cell(p, settings.cell)
+    return prepared
+
+
+def _run_variants(variants, prepared, seed_list, settings, *, jobs, executor, address, chunk,
+                  sinks):  # fmt: skip
+    """Run them all on the chosen executor; stop cleanly on a failing run."""
+    from roombactl.engine.errors import SimulationError, UsageError
+    from roombactl.sim import compare as cmp
+    from roombactl.sim.executors import make_executor
+
+    try:
+        chosen = make_executor(executor, jobs=jobs, address=address)
+    except UsageError as exc:
+        raise click.UsageError(str(exc)) from None
+    bar = _CompareProgress(len(variants) * len(seed_list))
+    try:
+        return cmp.run_variants(
+            variants, prepared, seed_list, settings, chosen, chunk=chunk, sinks=sinks,
+            progress=bar,
+        )  # fmt: skip
+    except UsageError as exc:  # e.g. an unreachable --address
+        raise click.UsageError(str(exc)) from None
+    except SimulationError as exc:
+        click.echo(str(exc), err=True)  # already FILE:LINE:COL: ...
+        sys.exit(1)
+    finally:
+        bar.close()
+
+
+def _finish_outputs(outcome, runs_file) -> None:
+    if runs_file is not None:
+        runs_file.finish(outcome)
+    if outcome.interrupted:
+        kept = f"; {runs_file.output.path} holds the runs so far" if runs_file else ""
+        click.echo(
+            f"interrupted: {outcome.done} of {outcome.total} runs done, figures are partial{kept}",
+            err=True,
+        )
+
+
 @main.command(
     help="Compare behaviors over many seeds: every FILE on every seed, in parallel, "
     "summarised in one table (coverage at checkpoints, bumps, distance, time share, "
-    "diagnostics). The output is the same whatever --jobs is." + _example("compare")
+    "faults). The output is the same whatever --jobs, --executor and --chunk are."
+    + _example("compare")
 )
 @click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=False))
 @click.option("--seeds", default="0-9", show_default=True, metavar="RANGE", help="e.g. 0-9, 0,3,7.")
@@ -554,7 +675,7 @@ def plot(
     help="Override a constant in every file; repeatable.",
 )
 @click.option("--world", metavar="NAME|FILE", help="World to run in (default: each file's).")
-@click.option("-j", "--jobs", type=click.IntRange(min=1), help="Processes (default: all cores).")
+@_executor_options
 @click.option("--json", "as_json", is_flag=True, help="Print every figure as JSON.")
 @click.option("--csv", "as_csv", is_flag=True, help="Print one CSV line per run.")
 @click.option(
@@ -564,79 +685,82 @@ def plot(
     help="Also draw the coverage curves (mean, min-max band) to this .png or .svg.",
 )
 @_coverage_options
+@click.option(
+    "--coverage/--no-coverage",
+    default=True,
+    help="Measure floor coverage (default on; off is much faster).",
+)
 def compare(
-    files, seeds, duration, overrides, world, jobs, as_json, as_csv, plot_path, cell, coverage_at
-) -> None:
-    from roombactl.engine.errors import BehaviorFileError, SimulationError, UsageError
+    files, seeds, duration, overrides, world, jobs, executor, address, chunk, out_path,
+    as_json, as_csv, plot_path, cell, coverage_at, coverage,
+) -> None:  # fmt: skip
+    from roombactl.engine.errors import UsageError
     from roombactl.engine.validate import parse_overrides
     from roombactl.sim import compare as cmp
-    from roombactl.sim.api import prepare
 
     _check_duration(duration)
-    if as_json and as_csv:
-        raise click.UsageError("choose one of --json and --csv")
-    try:
-        seed_list = cmp.parse_seeds(seeds)
-    except ValueError as exc:
-        raise click.BadParameter(str(exc), param_hint="--seeds") from None
-    if plot_path and not plot_path.lower().endswith((".png", ".svg")):
-        raise click.BadParameter("must end in .png or .svg", param_hint="--plot")
-    _check_output_dir(plot_path, "--plot")
+    seed_list = _seed_list(seeds)
+    _check_outputs(as_json, as_csv, plot_path, out_path)
+    if plot_path and not coverage:
+        raise click.UsageError("--plot draws coverage curves: it needs coverage on")
     checkpoints = cmp.default_checkpoints(duration, _checkpoints(coverage_at))
     try:
         parsed = parse_overrides(overrides)
     except UsageError as exc:
         raise click.UsageError(str(exc)) from None
-    problems, prepared = [], []
-    for f in files:  # every problem of every file before any run starts
-        try:
-            prepared.append(prepare(f, overrides=parsed, world=world))
-        except BehaviorFileError as exc:
-            problems += exc.diagnostics
-        except UsageError as exc:  # --set applies to every file; --world to every run
-            raise click.UsageError(f"{f}: {exc}") from None
-    if problems:
-        _fail_files(problems)
-    for p in prepared:
-        _check_cell(p, cell)
-    settings = cmp.Settings(duration, tuple(sorted(parsed.items())), world, cell, checkpoints)
-    bar = _CompareProgress(len(files) * len(seed_list))
+    settings = cmp.Settings(duration, world, cell if coverage else None, checkpoints)
+    variants = [cmp.Variant(f, tuple(sorted(parsed.items()))) for f in files]
+    prepared = _prepare_variants(variants, settings)
+    sinks, runs_file = [], None
+    if as_csv:
+        sinks.append(cmp.CsvRuns(sys.stdout, settings, cmp.leaf_names(prepared)))
+    if out_path:
+        runs_file = cmp.JsonlRuns(out_path, variants)
+        sinks.append(runs_file)
     try:
-        results = cmp.run_all(files, seed_list, settings, jobs=jobs, progress=bar)
-    except SimulationError as exc:
-        click.echo(str(exc), err=True)  # already FILE:LINE:COL: ...
-        sys.exit(1)
-    except KeyboardInterrupt:
-        click.echo("interrupted", err=True)
-        sys.exit(130)
-    finally:
-        bar.close()
-    rows = cmp.aggregate(files, results)
-    if plot_path:
+        outcome = _run_variants(
+            variants, prepared, seed_list, settings, jobs=jobs, executor=executor,
+            address=address, chunk=chunk, sinks=sinks,
+        )  # fmt: skip
+    except BaseException:
+        if runs_file is not None:
+            runs_file.discard()
+        raise
+    _finish_outputs(outcome, runs_file)
+    rows = outcome.aggregates
+    title = cmp.title_text(seed_list, duration, rows)
+    if plot_path and outcome.done:
         from roombactl.sim.observe.plot import draw_compare
 
-        draw_compare(cmp.curves(rows), plot_path)
+        draw_compare(cmp.curves(rows), plot_path, title=f"coverage over time · {title}")
     if as_json:
         import json
 
+        worlds = list(dict.fromkeys(r.world for r in rows if r.world))
         payload = {
-            "seeds": seed_list,
+            **outcome.status(),
+            "seeds": cmp.seeds_text(seed_list),
+            "seed_count": len(seed_list),
             "duration": duration,
-            "cell": cell,
-            "checkpoints": [f"{c:g}" for c in checkpoints],
+            "world": world if world is not None else (worlds[0] if len(worlds) == 1 else None),
+            "coverage": coverage,
+            "cell": cell if coverage else None,
+            "checkpoints": [f"{c:g}" for c in checkpoints] if coverage else [],
             "behaviors": [row.to_json() for row in rows],
         }
         click.echo(json.dumps(payload, indent=2))
-    elif as_csv:
-        cmp.write_csv(sys.stdout, rows)
-    else:
-        title = f"{len(seed_list)} seeds ({seeds}) · {duration:g} s each"
+    elif not as_csv:
         console = _console()
         if not console.is_terminal:
             console.width = 140  # a file or a pipe: never squeeze the table
-        console.print(cmp.render_table(rows, title))
-    if plot_path:
+        caption = ""
+        if outcome.interrupted:
+            caption = f"interrupted: {outcome.done} of {outcome.total} runs; mean, min–max so far"
+        console.print(cmp.render_table(rows, title, caption))
+    if plot_path and outcome.done:
         click.echo(f"wrote {plot_path}", err=True)
+    if outcome.interrupted:
+        sys.exit(130)
 
 
 class _CompareProgress:

@@ -1,20 +1,32 @@
-"""Compare behaviors over many seeds: every behavior on every seed, in parallel processes,
-summarised in one table (coverage at checkpoints, bumps, distance, time share per state
-or leaf, run diagnostics).
+"""Compare behaviors over many seeds: every variant on every seed, in chunks of seeds on an
+executor (this process, local processes or a Dask cluster), summarised in one table
+(coverage at checkpoints, bumps, distance, time share per state or leaf, run faults).
 
-Each run is deterministic and results are gathered in (behavior, seed) order, so the output
-is the same whatever the number of processes. Nothing here depends on wall time.
+A variant is a behavior file with constant overrides: ``compare`` has one per file,
+``sweep`` one per grid point of a single file. Results are taken back in (variant, seed)
+order whatever order chunks finish in, and fold into running aggregates: nothing keeps
+every run, so memory is flat in the number of seeds, and the output is the same byte for
+byte whatever the executor, the number of workers and the chunk size. Nothing here depends
+on wall time.
+
+The one function a worker runs is ``run_chunk(prepared, seeds, settings) -> rows``: a
+batched engine can replace its body without touching anything around it.
 """
 
 from __future__ import annotations
 
 import math
-import os
-import signal
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 from .coverage_options import DEFAULT_CELL
+
+if TYPE_CHECKING:
+    from .api import Prepared
+    from .executors import Executor
+
+MAX_CHUNK = 50  # seeds per chunk at most: progress and Ctrl-C stay responsive
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -32,23 +44,44 @@ def parse_seeds(text: str) -> list[int]:
             raise ValueError(f"bad seed range {part!r}: use e.g. 0-9 or 0,3,7") from None
         if a < 0 or b < a:
             raise ValueError(f"bad seed range {part!r}: need 0 <= first <= last")
-        if b - a > 100_000:
-            raise ValueError(f"seed range {part!r} is too long")
+        if b - a > 1_000_000:
+            raise ValueError(f"seed range {part!r} is too long (at most 1,000,001 seeds)")
         seeds.update(range(a, b + 1))
     if not seeds:
         raise ValueError("no seeds given")
     return sorted(seeds)
 
 
+def seeds_text(seeds: Sequence[int]) -> str:
+    """Sorted seeds back to the shortest range text: [0, 1, 2, 5] -> ``"0-2,5"``."""
+    parts: list[str] = []
+    i = 0
+    while i < len(seeds):
+        j = i
+        while j + 1 < len(seeds) and seeds[j + 1] == seeds[j] + 1:
+            j += 1
+        parts.append(str(seeds[i]) if i == j else f"{seeds[i]}-{seeds[j]}")
+        i = j + 1
+    return ",".join(parts)
+
+
 @dataclass(frozen=True)
 class Settings:
-    """What every run of a comparison shares (picklable: sent to worker processes)."""
+    """What every run of a comparison shares (picklable: sent to workers once).
+    ``cell`` None: no coverage."""
 
     duration: float = 600.0
-    overrides: tuple[tuple[str, str], ...] = ()
     world: str | None = None
-    cell: float = DEFAULT_CELL
+    cell: float | None = DEFAULT_CELL
     checkpoints: tuple[float, ...] = (60.0, 300.0, 600.0)
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One row of a comparison: a file and the constants it runs with."""
+
+    file: str
+    overrides: tuple[tuple[str, str], ...] = ()
 
 
 def default_checkpoints(duration: float, given: Sequence[float] = ()) -> tuple[float, ...]:
@@ -58,62 +91,310 @@ def default_checkpoints(duration: float, given: Sequence[float] = ()) -> tuple[f
     return tuple(sorted({c for c in base if c <= duration} | {duration}))
 
 
-_prepared: dict[tuple, object] = {}
-
-
-def _prepare(path: str, settings: Settings):
+def prepare_variant(variant: Variant, settings: Settings) -> Prepared:
+    """Raises BehaviorFileError (every problem) or UsageError (a bad override or world)."""
     from .api import prepare
 
-    key = (path, settings.overrides, settings.world)
-    if key not in _prepared:
-        _prepared[key] = prepare(path, overrides=dict(settings.overrides), world=settings.world)
-    return _prepared[key]
+    return prepare(variant.file, overrides=dict(variant.overrides), world=settings.world)
 
 
-def run_one(path: str, seed: int, settings: Settings) -> dict:
-    """One run, reduced to the figures a comparison needs (plain data)."""
+# -- the worker side ---------------------------------------------------------------------
+
+
+def run_one(prepared: Prepared, seed: int, settings: Settings) -> dict:
+    """One run, reduced to the figures a comparison needs (plain data). Raises
+    KeyboardInterrupt if the run was cut short, so that it is never taken for whole."""
     from .api import run
     from .observe.palette import short_name
 
+    covered = settings.cell is not None
     result = run(
-        _prepare(path, settings),
+        prepared,
         duration=settings.duration,
         seed=seed,
         diagnostics=True,
-        coverage=settings.cell,
-        checkpoints=settings.checkpoints,
+        coverage=settings.cell if covered else False,
+        checkpoints=settings.checkpoints if covered else (),
     )
-    coverage = result.extras["coverage"]
+    if result.interrupted:
+        raise KeyboardInterrupt
+    coverage = result.extras.get("coverage") or {}
     total = max(result.steps, 1)
     shares = {
         short_name(name): round(result.occupancy[i] / total, 6)
         for i, name in enumerate(result.names)
         if result.is_leaf[i]
     }
+    found = result.extras.get("diagnostics", [])
     return {
-        "file": path,
+        "file": prepared.behavior.file,
         "behavior": result.behavior,
+        "world": result.world,
         "seed": seed,
         "steps": result.steps,
-        "coverage": coverage["percent"],
-        "checkpoints": coverage["checkpoints"],
-        "over_time": coverage["over_time"],
+        "coverage": coverage.get("percent"),
+        "checkpoints": coverage.get("checkpoints", {}),
+        "over_time": coverage.get("over_time", []),
         "bumps": result.bumps,
         "distance": round(result.distance, 6),
         "transitions": result.transitions,
         "time_share": shares,
-        "diagnostics": [d["check"] for d in result.extras.get("diagnostics", [])],
+        "diagnostics": [d["check"] for d in found],
+        "never_entered": [
+            short_name(name)
+            for i, name in enumerate(result.names)
+            if result.is_leaf[i] and result.entries[i] == 0
+        ],
     }
 
 
-def _run_task(task: tuple[str, int, Settings]) -> dict:
-    return run_one(*task)
+def run_chunk(prepared: Prepared, seeds: Sequence[int], settings: Settings) -> list[dict]:
+    """Every seed of a chunk, in order: the unit of work an executor ships."""
+    return [run_one(prepared, seed, settings) for seed in seeds]
 
 
-def _ignore_sigint() -> None:
-    # Ctrl-C is the parent's to handle: a worker that caught it would return a run cut
-    # short as if it were complete.
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+# -- running aggregates ------------------------------------------------------------------
+
+
+class _Sum:
+    """An exact running sum (Shewchuk's partials, as math.fsum keeps them), so that a mean
+    is the correctly rounded one however many values went in."""
+
+    __slots__ = ("partials",)
+
+    def __init__(self) -> None:
+        self.partials: list[float] = []
+
+    def add(self, x: float) -> None:
+        partials, i = self.partials, 0
+        for y in partials:
+            if abs(x) < abs(y):
+                x, y = y, x
+            hi = x + y
+            lo = y - (hi - x)
+            if lo:
+                partials[i] = lo
+                i += 1
+            x = hi
+        partials[i:] = [x]
+
+    def value(self) -> float:
+        return math.fsum(self.partials)
+
+
+class Stat:
+    """Mean, min and max of a stream of numbers (None values are skipped)."""
+
+    __slots__ = ("max", "min", "n", "total")
+
+    def __init__(self) -> None:
+        self.total, self.n = _Sum(), 0
+        self.min = self.max = math.nan
+
+    def add(self, x: float | None) -> None:
+        if x is None:
+            return
+        self.total.add(x)
+        self.min = x if self.n == 0 else min(self.min, x)
+        self.max = x if self.n == 0 else max(self.max, x)
+        self.n += 1
+
+    def to_json(self) -> dict:
+        if not self.n:
+            return {"mean": None, "min": None, "max": None}
+        return {
+            "mean": round(self.total.value() / self.n, 4),
+            "min": round(self.min, 4),
+            "max": round(self.max, 4),
+        }
+
+
+class Curve:
+    """Mean, min and max coverage over time, second by second, trimmed to the shortest
+    run (an interrupted or shorter run ends its curve early)."""
+
+    def __init__(self) -> None:
+        self.n = 0
+        self.total: list[float] = []
+        self.lo: list[float] = []
+        self.hi: list[float] = []
+
+    def add(self, series: Sequence[float]) -> None:
+        if not series:
+            return
+        if self.n == 0:
+            self.total, self.lo, self.hi = list(series), list(series), list(series)
+        else:
+            m = min(len(self.total), len(series))
+            del self.total[m:], self.lo[m:], self.hi[m:]
+            for i in range(m):
+                v = series[i]
+                self.total[i] += v
+                if v < self.lo[i]:
+                    self.lo[i] = v
+                if v > self.hi[i]:
+                    self.hi[i] = v
+        self.n += 1
+
+    def to_json(self) -> dict:
+        return {
+            "runs": self.n,
+            "mean": [round(t / self.n, 4) for t in self.total] if self.n else [],
+            "min": list(self.lo),
+            "max": list(self.hi),
+        }
+
+
+@dataclass
+class Aggregate:
+    """One variant's figures over its seeds, folded in as runs arrive (in seed order)."""
+
+    variant: Variant
+    behavior: str = ""
+    world: str = ""
+    runs: int = 0
+    checkpoints: dict[str, Stat] = field(default_factory=dict)
+    bumps: Stat = field(default_factory=Stat)
+    distance: Stat = field(default_factory=Stat)
+    shares: dict[str, _Sum] = field(default_factory=dict)
+    diagnostics: dict[str, int] = field(default_factory=dict)
+    never_entered: dict[str, int] = field(default_factory=dict)
+    curve: Curve = field(default_factory=Curve)
+
+    @property
+    def file(self) -> str:
+        return self.variant.file
+
+    def add(self, run: dict) -> None:
+        if not self.runs:
+            self.behavior, self.world = run["behavior"], run["world"]
+        self.runs += 1
+        for key, value in run["checkpoints"].items():
+            self.checkpoints.setdefault(key, Stat()).add(value)
+        self.bumps.add(run["bumps"])
+        self.distance.add(run["distance"])
+        for name, share in run["time_share"].items():
+            self.shares.setdefault(name, _Sum()).add(share)
+        for check in dict.fromkeys(run["diagnostics"]):  # once per run
+            self.diagnostics[check] = self.diagnostics.get(check, 0) + 1
+        for name in run["never_entered"]:
+            self.never_entered[name] = self.never_entered.get(name, 0) + 1
+        self.curve.add(run["over_time"])
+
+    @property
+    def time_share(self) -> dict[str, float]:
+        n = max(self.runs, 1)
+        return {name: round(s.value() / n, 6) for name, s in self.shares.items()}
+
+    def coverage(self) -> dict[str, dict]:
+        return {key: stat.to_json() for key, stat in self.checkpoints.items()}
+
+    def to_json(self) -> dict:
+        return {
+            "file": self.file,
+            "behavior": self.behavior,
+            "world": self.world,
+            "set": dict(self.variant.overrides),
+            "runs": self.runs,
+            "coverage": self.coverage(),
+            "bumps": self.bumps.to_json(),
+            "distance": self.distance.to_json(),
+            "time_share": self.time_share,
+            "diagnostics": self.diagnostics,
+            "never_entered": self.never_entered,
+            "over_time": self.curve.to_json(),
+        }
+
+
+# -- the driver --------------------------------------------------------------------------
+
+
+RunSink = Callable[[int, dict], None]  # (variant index, run row), in (variant, seed) order
+
+
+@dataclass
+class Outcome:
+    aggregates: list[Aggregate]
+    total: int  # runs asked for
+    done: int = 0  # runs folded in
+    interrupted: bool = False
+
+    @property
+    def complete(self) -> bool:
+        return self.done == self.total and not self.interrupted
+
+    def status(self) -> dict:
+        """The fields that say whether the figures cover every run (for --json)."""
+        return {"complete": self.complete, "runs_done": self.done, "runs_total": self.total}
+
+
+def chunk_size(seeds: int, slots: int, given: int | None = None) -> int:
+    """Seeds per chunk: the given size, else about four chunks per slot, at most
+    MAX_CHUNK. The results do not depend on it."""
+    if given:
+        return given
+    return max(1, min(MAX_CHUNK, math.ceil(seeds / max(1, 2 * slots))))
+
+
+def _chunks(variants: int, seeds: Sequence[int], size: int) -> Iterator[tuple[int, list[int]]]:
+    for v in range(variants):
+        for i in range(0, len(seeds), size):
+            yield v, list(seeds[i : i + size])
+
+
+def run_variants(
+    variants: Sequence[Variant],
+    prepared: Sequence[Prepared],
+    seeds: Sequence[int],
+    settings: Settings,
+    executor: Executor,
+    *,
+    chunk: int | None = None,
+    sinks: Sequence[RunSink] = (),
+    progress: Callable[[int, int], None] | None = None,
+) -> Outcome:
+    """Every variant on every seed. Chunks go out at most ``executor.slots`` ahead of the
+    first unfinished one; finished chunks are put back in order and each run is passed
+    to ``sinks`` then folded into its variant's aggregate. Ctrl-C stops the executor and
+    returns what was folded in so far (``interrupted``); a failing run (SimulationError)
+    stops everything and raises."""
+    outcome = Outcome([Aggregate(v) for v in variants], len(variants) * len(seeds))
+    executor.start(run_chunk, prepared, settings)
+    abort = True
+    try:
+        size = chunk_size(len(seeds), executor.slots, chunk)
+        todo = _chunks(len(variants), seeds, size)
+        owner: dict[int, int] = {}  # chunk index -> variant, for chunks not yet folded in
+        ready: dict[int, list[dict]] = {}
+        submitted = folded = 0
+        while True:
+            while submitted - folded < executor.slots:
+                job = next(todo, None)
+                if job is None:
+                    break
+                owner[submitted] = job[0]
+                executor.submit(submitted, *job)
+                submitted += 1
+            if folded == submitted:
+                break
+            index, rows = executor.next_done()
+            ready[index] = rows
+            while folded in ready:
+                which = owner.pop(folded)
+                for row in ready.pop(folded):
+                    for sink in sinks:
+                        sink(which, row)
+                    outcome.aggregates[which].add(row)
+                    outcome.done += 1
+                folded += 1
+                if progress:
+                    progress(outcome.done, outcome.total)
+        abort = False
+    except KeyboardInterrupt:
+        outcome.interrupted = True
+    finally:
+        executor.close(abort=abort)
+    return outcome
 
 
 def run_all(
@@ -121,105 +402,52 @@ def run_all(
     seeds: Sequence[int],
     settings: Settings,
     *,
+    overrides: dict[str, str] | None = None,
     jobs: int | None = None,
+    executor: Executor | None = None,
+    chunk: int | None = None,
     progress: Callable[[int, int], None] | None = None,
-) -> list[dict]:
-    """Every file on every seed; results in (file, seed) order whatever ``jobs`` is.
-    ``progress(done, total)`` is called as runs complete."""
-    tasks = [(f, s, settings) for f in files for s in seeds]
-    jobs = max(1, jobs or os.cpu_count() or 1)
-    results: list[dict | None] = [None] * len(tasks)
-    if jobs == 1 or len(tasks) == 1:
-        for i, task in enumerate(tasks):
-            results[i] = _run_task(task)
-            if progress:
-                progress(i + 1, len(tasks))
-        return results  # type: ignore[return-value]
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+) -> Outcome:
+    """Every file on every seed (the API behind ``roombactl compare``)."""
+    from .executors import make_executor
 
-    methods = multiprocessing.get_all_start_methods()
-    context = multiprocessing.get_context("fork" if "fork" in methods else None)
-    pool = ProcessPoolExecutor(
-        max_workers=min(jobs, len(tasks)), mp_context=context, initializer=_ignore_sigint
+    fixed = tuple(sorted((overrides or {}).items()))
+    variants = [Variant(f, fixed) for f in files]
+    prepared = [prepare_variant(v, settings) for v in variants]
+    executor = executor or make_executor("local", jobs=jobs)
+    return run_variants(
+        variants, prepared, seeds, settings, executor, chunk=chunk, progress=progress
     )
-    try:
-        futures = {pool.submit(_run_task, task): i for i, task in enumerate(tasks)}
-        for done, future in enumerate(as_completed(futures), start=1):
-            results[futures[future]] = future.result()
-            if progress:
-                progress(done, len(tasks))
-    except BaseException:
-        pool.shutdown(wait=False, cancel_futures=True)
-        raise
-    pool.shutdown()
-    return results  # type: ignore[return-value]
 
 
-@dataclass
-class Row:
-    """One behavior's aggregate over its seeds."""
-
-    file: str
-    behavior: str
-    runs: list[dict]
-    checkpoints: dict[str, dict] = field(default_factory=dict)
-    bumps: dict = field(default_factory=dict)
-    distance: dict = field(default_factory=dict)
-    time_share: dict[str, float] = field(default_factory=dict)
-    diagnostics: dict[str, int] = field(default_factory=dict)
-
-    def to_json(self) -> dict:
-        return {
-            "file": self.file,
-            "behavior": self.behavior,
-            "seeds": [r["seed"] for r in self.runs],
-            "coverage": self.checkpoints,
-            "bumps": self.bumps,
-            "distance": self.distance,
-            "time_share": self.time_share,
-            "diagnostics": self.diagnostics,
-            "runs": self.runs,
-        }
+# -- output ------------------------------------------------------------------------------
 
 
-def _stats(values: Sequence[float]) -> dict:
-    vals = [v for v in values if v is not None]
-    if not vals:
-        return {"mean": None, "min": None, "max": None}
-    return {
-        "mean": round(math.fsum(vals) / len(vals), 4),
-        "min": round(min(vals), 4),
-        "max": round(max(vals), 4),
-    }
+def faults_text(agg: Aggregate):
+    """The faults cell: each check with the share of runs that showed it, and for
+    never-entered, which states or leaves (and in how many runs)."""
+    from rich.text import Text
+
+    if not agg.diagnostics:
+        return Text("none", style="green")
+    out = Text()
+    for i, (check, count) in enumerate(agg.diagnostics.items()):
+        if i:
+            out.append("\n")
+        out.append(f"{check} {count}/{agg.runs}", style="yellow")
+        if check == "never-entered" and agg.never_entered:
+            ranked = sorted(agg.never_entered.items(), key=lambda item: -item[1])
+            out.append(": " + ", ".join(f"{name} {n}" for name, n in ranked), style="yellow")
+    return out
 
 
-def aggregate(files: Sequence[str], results: Sequence[dict]) -> list[Row]:
-    rows: list[Row] = []
-    for path in files:
-        runs = [r for r in results if r["file"] == path]
-        row = Row(path, runs[0]["behavior"] if runs else path, runs)
-        keys = list(runs[0]["checkpoints"]) if runs else []
-        row.checkpoints = {k: _stats([r["checkpoints"].get(k) for r in runs]) for k in keys}
-        row.bumps = _stats([r["bumps"] for r in runs])
-        row.distance = _stats([r["distance"] for r in runs])
-        names: list[str] = []
-        for r in runs:
-            names += [n for n in r["time_share"] if n not in names]
-        row.time_share = {
-            n: round(math.fsum(r["time_share"].get(n, 0.0) for r in runs) / len(runs), 6)
-            for n in names
-        }
-        counts: dict[str, int] = {}
-        for r in runs:
-            for check in dict.fromkeys(r["diagnostics"]):  # once per run
-                counts[check] = counts.get(check, 0) + 1
-        row.diagnostics = counts
-        rows.append(row)
-    return rows
+def title_text(seeds: Sequence[int], duration: float, aggregates: Sequence[Aggregate]) -> str:
+    worlds = list(dict.fromkeys(a.world for a in aggregates if a.world))
+    where = f" · world {worlds[0]}" if len(worlds) == 1 else ""
+    return f"{len(seeds)} seeds ({seeds_text(seeds)}) · {duration:g} s each{where}"
 
 
-def render_table(rows: Sequence[Row], title: str = ""):
+def render_table(rows: Sequence[Aggregate], title: str = "", caption: str = ""):
     """One rich table, a row per behavior: each figure as its mean over the seeds, with
     the min–max range under it."""
     from rich import box
@@ -236,7 +464,7 @@ def render_table(rows: Sequence[Row], title: str = ""):
         padding=(0, 1),
         collapse_padding=True,
         pad_edge=False,
-        caption="mean, and min–max over the seeds",
+        caption=caption or "mean, and min–max over the seeds",
         caption_style="dim",
     )
     table.add_column("behavior", overflow="fold", max_width=24)
@@ -246,16 +474,18 @@ def render_table(rows: Sequence[Row], title: str = ""):
     table.add_column("bumps", justify="right", no_wrap=True)
     table.add_column("dist\n(m)", justify="right", no_wrap=True)
     table.add_column("time share\n(%)", no_wrap=True)
-    table.add_column("faults", overflow="fold")
+    table.add_column("faults", overflow="fold", max_width=36)
     names = [r.behavior for r in rows]
+    worlds = {r.world for r in rows}
     for row in rows:
-        n = len(row.runs)
         label = Text(row.behavior, style="bold")
         if names.count(row.behavior) > 1:
             label.append(f"\n{row.file}", style="dim")
+        if len(worlds) > 1:
+            label.append(f"\nin {row.world}", style="dim")
         cells = [label]
         for key in keys:
-            s = row.checkpoints[key]
+            s = row.checkpoints[key].to_json()
             if s["mean"] is None:
                 cells.append(Text("—", style="dim"))
             else:
@@ -266,67 +496,131 @@ def render_table(rows: Sequence[Row], title: str = ""):
                         (f"{s['min']:.0f}–{s['max']:.0f}", "dim"),
                     )
                 )
-        b, d = row.bumps, row.distance
-        cells.append(Text.assemble(f"{b['mean']:.1f}", "\n", (f"{b['min']:g}–{b['max']:g}", "dim")))
-        cells.append(
-            Text.assemble(f"{d['mean']:.1f}", "\n", (f"{d['min']:.0f}–{d['max']:.0f}", "dim"))
-        )
-        colors = state_colors(list(row.time_share))
+        b, d = row.bumps.to_json(), row.distance.to_json()
+        if b["mean"] is None:
+            cells += [Text("—", style="dim"), Text("—", style="dim")]
+        else:
+            cells.append(
+                Text.assemble(f"{b['mean']:.1f}", "\n", (f"{b['min']:g}–{b['max']:g}", "dim"))
+            )
+            cells.append(
+                Text.assemble(f"{d['mean']:.1f}", "\n", (f"{d['min']:.0f}–{d['max']:.0f}", "dim"))
+            )
+        shares = row.time_share
+        colors = state_colors(list(shares))
         share = Text()
-        for i, (name, value) in enumerate(row.time_share.items()):
+        for i, (name, value) in enumerate(shares.items()):
             if i:
                 share.append("\n")
             share.append(name, style=colors.get(name, ""))
             share.append(f" {100 * value:.1f}")
         cells.append(share)
-        diag = Text()
-        for i, (check, count) in enumerate(row.diagnostics.items()):
-            if i:
-                diag.append("\n")
-            diag.append(f"{check} {count}/{n}", style="yellow")
-        cells.append(diag if row.diagnostics else Text("none", style="green"))
+        cells.append(faults_text(row))
         table.add_row(*cells)
     return table
 
 
-CSV_FIXED = ("file", "behavior", "seed", "steps", "coverage", "bumps", "distance", "transitions")
+CSV_FIXED = (
+    "file",
+    "behavior",
+    "world",
+    "seed",
+    "steps",
+    "coverage",
+    "bumps",
+    "distance",
+    "transitions",
+)
 
 
-def write_csv(stream, rows: Sequence[Row]) -> None:
-    """One line per run."""
-    import csv
+class CsvRuns:
+    """One CSV line per run, written as runs arrive (a stream: valid so far if cut short).
+    The columns are known before the first run: checkpoints from the settings, time-share
+    columns from the behaviors' states and leaves."""
 
-    keys = list(rows[0].checkpoints) if rows else []
+    def __init__(self, stream, settings: Settings, leaf_names: Sequence[str]) -> None:
+        import csv
+
+        self.keys = [] if settings.cell is None else [_key(c) for c in settings.checkpoints]
+        self.names = list(dict.fromkeys(leaf_names))
+        self.writer = csv.writer(stream, lineterminator="\n")
+        self.writer.writerow(
+            [
+                *CSV_FIXED,
+                *(f"coverage_at_{k}" for k in self.keys),
+                *(f"share_{n}" for n in self.names),
+                "diagnostics",
+                "never_entered",
+            ]
+        )
+
+    def __call__(self, which: int, r: dict) -> None:
+        self.writer.writerow(
+            [r[c] for c in CSV_FIXED]
+            + [r["checkpoints"].get(k) for k in self.keys]
+            + [r["time_share"].get(n, 0.0) for n in self.names]
+            + [";".join(r["diagnostics"]), ";".join(r["never_entered"])]
+        )
+
+
+def _key(seconds: float) -> str:
+    from .coverage import _key as coverage_key
+
+    return coverage_key(seconds)
+
+
+def leaf_names(prepared: Sequence[Prepared]) -> list[str]:
+    """The short names of every state or leaf that can be active, in order."""
+    from roombactl.engine.compile import compile_behavior
+
+    from .observe.palette import short_name
+
     names: list[str] = []
-    for row in rows:
-        names += [n for n in row.time_share if n not in names]
-    writer = csv.writer(stream, lineterminator="\n")
-    writer.writerow(
-        [
-            *CSV_FIXED,
-            *(f"coverage_at_{k}" for k in keys),
-            *(f"share_{n}" for n in names),
-            "diagnostics",
+    for p in prepared:
+        compiled = compile_behavior(p.behavior, events=False)
+        names += [
+            short_name(n) for n, leaf in zip(compiled.names, compiled.is_leaf, strict=True) if leaf
         ]
-    )
-    for row in rows:
-        for r in row.runs:
-            writer.writerow(
-                [r[c] for c in CSV_FIXED]
-                + [r["checkpoints"].get(k) for k in keys]
-                + [r["time_share"].get(n, 0.0) for n in names]
-                + [";".join(r["diagnostics"])]
-            )
+    return list(dict.fromkeys(names))
 
 
-def curves(rows: Sequence[Row]) -> dict[str, list[list[float]]]:
-    """Coverage over time per behavior (runs x seconds), trimmed to the shortest run."""
-    out: dict[str, list[list[float]]] = {}
+class JsonlRuns:
+    """``--out runs.jsonl``: one JSON object per run, in (variant, seed) order, with the
+    variant's overrides as ``set``. Written to a temporary file and renamed into place at
+    the end; an interrupted comparison keeps the runs so far and ends with a trailer line
+    ``{"partial": true, ...}``."""
+
+    def __init__(self, path: str, variants: Sequence[Variant]) -> None:
+        from .atomic_output import AtomicOutput
+
+        self.output = AtomicOutput(path)
+        self.sets = [dict(v.overrides) for v in variants]
+
+    def __call__(self, which: int, row: dict) -> None:
+        import json
+
+        line = {"set": self.sets[which], **row}
+        self.output.stream.write(json.dumps(line, separators=(",", ":")) + "\n")
+
+    def finish(self, outcome: Outcome) -> None:
+        import json
+
+        if not outcome.complete:
+            trailer = {"partial": True, **outcome.status()}
+            self.output.stream.write(json.dumps(trailer, separators=(",", ":")) + "\n")
+        self.output.commit()
+
+    def discard(self) -> None:
+        self.output.discard()
+
+
+def curves(rows: Sequence[Aggregate]) -> dict[str, dict]:
+    """Coverage over time per behavior (mean, min, max lists, and the number of runs)."""
+    out: dict[str, dict] = {}
     for row in rows:
-        series = [r["over_time"] for r in row.runs if r["over_time"]]
-        if not series:
+        curve = row.curve.to_json()
+        if not curve["runs"]:
             continue
-        n = min(len(s) for s in series)
         label = row.behavior if row.behavior not in out else f"{row.behavior} ({row.file})"
-        out[label] = [s[:n] for s in series]
+        out[label] = curve
     return out

@@ -180,7 +180,10 @@ def test_plot_of_a_bad_file_is_located(write, tmp_path):
 
 def test_compare_plot(tmp_path):
     out = tmp_path / "cmp.png"
-    curves = {"a": [[0, 10, 20], [0, 12, 25]], "b": [[0, 5, 9]]}
+    curves = {
+        "a": {"runs": 2, "mean": [0, 11, 22.5], "min": [0, 10, 20], "max": [0, 12, 25]},
+        "b": {"runs": 1, "mean": [0, 5, 9], "min": [0, 5, 9], "max": [0, 5, 9]},
+    }
     plotting.draw_compare(curves, str(out))
     assert png_size(out) == (9 * plotting.DPI, 5 * plotting.DPI)
 

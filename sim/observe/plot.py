@@ -412,24 +412,25 @@ def draw(kind: str, data: PlotData, output: str) -> str:
     return output
 
 
-def draw_compare(curves: dict[str, np.ndarray], output: str, title: str = "") -> str:
+def draw_compare(curves: dict[str, dict], output: str, title: str = "") -> str:
     """Coverage over time of several behaviors: mean with a min-max band. ``curves`` maps a
-    behavior's label to an array (runs x seconds) of percentages."""
+    behavior's label to its curve (``mean``, ``min``, ``max``: percentages second by
+    second; ``runs``: how many runs they sum up), as sim.compare.curves gives them."""
     if not output.lower().endswith(FORMATS):
         raise ValueError("the output file must end in .png or .svg")
     plt = _pyplot()
     fig = plt.figure(figsize=(9.0, 5.0), dpi=DPI, layout="constrained")
     try:
         ax = fig.add_subplot(1, 1, 1)
-        for i, (label, runs) in enumerate(curves.items()):
-            runs = np.asarray(runs, dtype=float)
-            if runs.size == 0:
+        for i, (label, curve) in enumerate(curves.items()):
+            mean = np.asarray(curve["mean"], dtype=float)
+            if mean.size == 0:
                 continue
-            ts = np.arange(runs.shape[1])
+            ts = np.arange(mean.size)
             color = PALETTE[i % len(PALETTE)]
-            ax.fill_between(ts, runs.min(axis=0), runs.max(axis=0), color=color, alpha=0.2, lw=0)
-            n = runs.shape[0]
-            ax.plot(ts, runs.mean(axis=0), color=color, lw=2, label=f"{label} (mean of {n})")
+            ax.fill_between(ts, curve["min"], curve["max"], color=color, alpha=0.2, lw=0)
+            n = curve["runs"]
+            ax.plot(ts, mean, color=color, lw=2, label=f"{label} (mean of {n})")
         ax.set_xlabel("time (s)")
         ax.set_ylabel("coverage (%)")
         ax.set_ylim(0, 100)

@@ -1,0 +1,232 @@
+"""Where the chunks of a comparison run: in this process, in local worker processes, or on
+a Dask cluster.
+
+Every executor runs the same chunk function, ``fn(shared[which], seeds, settings) -> rows``
+(sim.compare.run_chunk), on objects sent to its workers once (``start``): worker
+processes inherit them, a Dask cluster gets them scattered to every worker. The caller
+submits chunks, at most ``slots`` of them unfinished at a time, and takes them back as they
+complete (``next_done``) in any order; putting them back in order is its business, so no
+executor can change a result.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+from abc import ABC, abstractmethod
+from collections import deque
+from collections.abc import Callable, Sequence
+
+from roombactl.engine.errors import UsageError
+
+ChunkFn = Callable[[object, Sequence[int], object], list]
+
+EXECUTORS = ("local", "dask")
+DASK_MISSING = (
+    "--executor dask needs dask.distributed, which is not installed: pip install 'roombactl[dask]'"
+)
+CONNECT_TIMEOUT = 20.0  # seconds to reach a scheduler given with --address
+
+
+class Executor(ABC):
+    """Runs chunks; ``slots`` is how many it can usefully hold at once."""
+
+    slots: int = 1
+
+    @abstractmethod
+    def start(self, fn: ChunkFn, shared: Sequence[object], settings: object) -> None: ...
+
+    @abstractmethod
+    def submit(self, index: int, which: int, seeds: Sequence[int]) -> None: ...
+
+    @abstractmethod
+    def next_done(self) -> tuple[int, list]:
+        """A finished chunk as ``(index, rows)``; raises what the chunk raised."""
+
+    @abstractmethod
+    def close(self, *, abort: bool = False) -> None:
+        """Release the workers; ``abort`` stops running chunks instead of waiting."""
+
+
+class InProcess(Executor):
+    """Each chunk runs as it is submitted, here (``--jobs 1``)."""
+
+    def start(self, fn, shared, settings) -> None:
+        self._fn, self._shared, self._settings = fn, list(shared), settings
+        self._done: deque[tuple[int, list]] = deque()
+
+    def submit(self, index, which, seeds) -> None:
+        self._done.append((index, self._fn(self._shared[which], seeds, self._settings)))
+
+    def next_done(self) -> tuple[int, list]:
+        return self._done.popleft()
+
+    def close(self, *, abort: bool = False) -> None:
+        self._done.clear()
+
+
+_worker: tuple = ()  # (fn, shared, settings) in a worker process, set once at its start
+
+
+def _init_worker(fn, shared, settings) -> None:
+    global _worker
+    # Ctrl-C is the parent's to handle: a worker that caught it would return a run cut
+    # short as if it were complete.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _worker = (fn, shared, settings)
+
+
+def _pool_task(index: int, which: int, seeds: Sequence[int]) -> tuple[int, list]:
+    fn, shared, settings = _worker
+    return index, fn(shared[which], seeds, settings)
+
+
+class LocalProcesses(Executor):
+    """``jobs`` worker processes on this machine (forked where the system can, so that the
+    shared objects are inherited rather than pickled)."""
+
+    def __init__(self, jobs: int) -> None:
+        self.jobs = jobs
+        self.slots = 2 * jobs  # one running and one queued per worker
+
+    def start(self, fn, shared, settings) -> None:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        methods = multiprocessing.get_all_start_methods()
+        context = multiprocessing.get_context("fork" if "fork" in methods else None)
+        # Workers are born ignoring SIGINT (the initializer says so again for spawn): a
+        # Ctrl-C between fork and initializer would otherwise kill one with a traceback.
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+        try:
+            self._pool = ProcessPoolExecutor(
+                max_workers=self.jobs,
+                mp_context=context,
+                initializer=_init_worker,
+                initargs=(fn, list(shared), settings),
+            )
+            self._pool.submit(int).result()  # start the workers now, still ignoring SIGINT
+        finally:
+            signal.signal(signal.SIGINT, previous)
+        self._pending: set = set()
+
+    def submit(self, index, which, seeds) -> None:
+        self._pending.add(self._pool.submit(_pool_task, index, which, tuple(seeds)))
+
+    def next_done(self) -> tuple[int, list]:
+        from concurrent.futures import FIRST_COMPLETED, wait
+
+        done, _ = wait(self._pending, return_when=FIRST_COMPLETED)
+        future = next(iter(done))
+        self._pending.discard(future)
+        return future.result()
+
+    def close(self, *, abort: bool = False) -> None:
+        pool = getattr(self, "_pool", None)
+        if pool is None:
+            return
+        if abort:
+            # A chunk can take minutes: stop the workers rather than wait for them (the
+            # executor would otherwise join them at exit, which looks like a hang).
+            terminate = getattr(pool, "terminate_workers", None)  # Python 3.14+
+            if terminate is not None:
+                terminate()
+            else:
+                for process in list(getattr(pool, "_processes", {}).values()):
+                    process.terminate()
+            pool.shutdown(wait=True, cancel_futures=True)
+        else:
+            pool.shutdown(wait=True)
+        self._pool = None
+
+
+def _dask_task(index: int, shared: object, seeds: Sequence[int], settings: object, fn) -> tuple:
+    return index, fn(shared, seeds, settings)
+
+
+class Dask(Executor):
+    """A Dask cluster: the one at ``address`` (``tcp://HOST:PORT``), else a LocalCluster of
+    ``jobs`` single-threaded worker processes started for this command. The shared objects
+    are scattered to every worker once; chunks refer to them by future."""
+
+    def __init__(self, address: str | None, jobs: int) -> None:
+        try:
+            import distributed  # noqa: F401
+        except ImportError:
+            raise UsageError(DASK_MISSING) from None
+        self.address, self.jobs = address, jobs
+        self._client = self._cluster = None
+
+    def start(self, fn, shared, settings) -> None:
+        from distributed import Client, LocalCluster, as_completed
+
+        if self.address:
+            try:
+                self._client = Client(self.address, timeout=CONNECT_TIMEOUT)
+            except (OSError, TimeoutError) as exc:
+                raise UsageError(
+                    f"--address {self.address}: cannot reach a scheduler: {exc}"
+                ) from None
+        else:
+            previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # workers inherit it
+            try:
+                self._cluster = LocalCluster(
+                    n_workers=self.jobs,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=None,
+                    silence_logs=50,  # logging.CRITICAL: the command's output stays its own
+                )
+                self._client = Client(self._cluster)
+            finally:
+                signal.signal(signal.SIGINT, previous)
+        workers = len(self._client.scheduler_info().get("workers", {})) or 1
+        self.slots = 2 * workers
+        self._fn, self._settings = fn, settings
+        self._shared = self._client.scatter(list(shared), broadcast=True)
+        self._completed = as_completed()
+        self._futures: set = set()
+
+    def submit(self, index, which, seeds) -> None:
+        future = self._client.submit(
+            _dask_task,
+            index,
+            self._shared[which],
+            tuple(seeds),
+            self._settings,
+            self._fn,
+            pure=False,
+        )
+        self._futures.add(future)
+        self._completed.add(future)
+
+    def next_done(self) -> tuple[int, list]:
+        future = next(self._completed)
+        self._futures.discard(future)
+        return future.result()
+
+    def close(self, *, abort: bool = False) -> None:
+        client, cluster = self._client, self._cluster
+        self._client = self._cluster = None
+        if client is not None:
+            if abort and self._futures:
+                client.cancel(list(self._futures))
+            if self.address and getattr(self, "_shared", None):
+                client.cancel(self._shared)  # a shared cluster: leave nothing behind
+            client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def make_executor(name: str, *, jobs: int | None = None, address: str | None = None) -> Executor:
+    """The executor an option names. ``jobs``: worker processes (default: all cores)."""
+    if name not in EXECUTORS:
+        raise UsageError(f"--executor must be one of {', '.join(EXECUTORS)}, got {name!r}")
+    if address and name != "dask":
+        raise UsageError("--address is for --executor dask")
+    if address and not address.startswith(("tcp://", "tls://", "inproc://", "ucx://")):
+        raise UsageError(f"--address must look like tcp://HOST:PORT, got {address!r}")
+    jobs = max(1, jobs or os.cpu_count() or 1)
+    if name == "dask":
+        return Dask(address, jobs)
+    return InProcess() if jobs == 1 else LocalProcesses(jobs)
