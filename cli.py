@@ -19,6 +19,7 @@ EXAMPLES = {
     "schema": "roombactl schema --kind fsm > docs/schema/fsm.schema.json",
     "plot": "roombactl plot behaviors/fsm.yaml --seed 0 --window 0:23 -o path.png",
     "compare": "roombactl compare behaviors/fsm.yaml behaviors/bt.yaml --seeds 0-9 --plot cmp.png",
+    "sweep": "roombactl sweep behaviors/fsm.yaml --vary MOVE_FORWARD_TIME=1:5:5 --seeds 0-19",
 }
 
 
@@ -757,6 +758,144 @@ def compare(
         if outcome.interrupted:
             caption = f"interrupted: {outcome.done} of {outcome.total} runs; mean, min–max so far"
         console.print(cmp.render_table(rows, title, caption))
+    if plot_path and outcome.done:
+        click.echo(f"wrote {plot_path}", err=True)
+    if outcome.interrupted:
+        sys.exit(130)
+
+
+@main.command(
+    help="Sweep constants: run FILE on every point of a grid of constant values times "
+    "every seed, and tabulate coverage, bumps, distance and faults per point, the best point "
+    "marked. --vary NAME=FIRST:LAST:COUNT gives COUNT evenly spaced values, "
+    "--vary NAME=V1,V2,... a list; repeat --vary for a grid." + _example("sweep")
+)
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.option(
+    "--vary",
+    "varies",
+    multiple=True,
+    required=True,
+    metavar="NAME=A:B:N|NAME=V1,V2",
+    help="A constant and its values; repeatable (the first changes slowest).",
+)
+@click.option(
+    "--seeds", default="0-9", show_default=True, metavar="RANGE", help="e.g. 0-99, 0,3,7."
+)
+@click.option("--duration", type=float, default=600.0, show_default=True, help="Seconds per run.")
+@click.option(
+    "--set",
+    "overrides",
+    multiple=True,
+    metavar="NAME=VALUE",
+    help="Fix another constant at every point; repeatable.",
+)
+@click.option("--world", metavar="NAME|FILE", help="World to run in (default: the file's).")
+@_executor_options
+@click.option("--json", "as_json", is_flag=True, help="Print every grid point's figures as JSON.")
+@click.option("--csv", "as_csv", is_flag=True, help="Print one CSV line per grid point.")
+@click.option(
+    "--plot",
+    "plot_path",
+    type=click.Path(dir_okay=False, writable=True),
+    help="Also draw mean coverage against the varied constant (a line for one, a heat map "
+    "for two) to this .png or .svg.",
+)
+@_coverage_options
+def sweep(
+    file, varies, seeds, duration, overrides, world, jobs, executor, address, chunk, out_path,
+    as_json, as_csv, plot_path, cell, coverage_at,
+) -> None:  # fmt: skip
+    from roombactl.engine.errors import UsageError
+    from roombactl.engine.validate import parse_overrides
+    from roombactl.sim import compare as cmp
+    from roombactl.sim import sweep as sw
+
+    _check_duration(duration)
+    seed_list = _seed_list(seeds)
+    _check_outputs(as_json, as_csv, plot_path, out_path)
+    try:
+        parsed_varies = [sw.parse_vary(v) for v in varies]
+    except ValueError as exc:
+        raise click.BadParameter(str(exc), param_hint="--vary") from None
+    if plot_path and len(parsed_varies) > 2:
+        raise click.UsageError("--plot draws one or two varied constants, not more")
+    checkpoints = cmp.default_checkpoints(duration, _checkpoints(coverage_at))
+    try:
+        fixed = parse_overrides(overrides)
+    except UsageError as exc:
+        raise click.UsageError(str(exc)) from None
+    settings = cmp.Settings(duration, world, cell, checkpoints)
+    (base,) = _prepare_variants([cmp.Variant(file, tuple(sorted(fixed.items())))], settings)
+    try:
+        sw.check_names(parsed_varies, base, fixed)
+    except UsageError as exc:
+        raise click.UsageError(str(exc)) from None
+    variants = sw.grid(file, parsed_varies, fixed)
+    prepared = _prepare_variants(variants, settings)
+    runs_file = cmp.JsonlRuns(out_path, variants) if out_path else None
+    try:
+        outcome = _run_variants(
+            variants, prepared, seed_list, settings, jobs=jobs, executor=executor,
+            address=address, chunk=chunk, sinks=[runs_file] if runs_file else [],
+        )  # fmt: skip
+    except BaseException:
+        if runs_file is not None:
+            runs_file.discard()
+        raise
+    _finish_outputs(outcome, runs_file)
+    aggs = outcome.aggregates
+    key = sw.score_key(duration)
+    best = sw.best_point(aggs, key) if outcome.done else None
+    numbers = [sw.point_values(p, parsed_varies) for p in prepared]
+    names = [v.name for v in parsed_varies]
+    where = f" · world {aggs[0].world}" if aggs and aggs[0].world else ""
+    title = (
+        f"{base.behavior.name} · {len(variants)} points × {len(seed_list)} seeds "
+        f"({cmp.seeds_text(seed_list)}) · {duration:g} s each{where}"
+    )
+    if plot_path and outcome.done:
+        from roombactl.sim.observe.sweep_plot import draw_sweep
+
+        stats = [a.checkpoints[key].to_json() if key in a.checkpoints else
+                 {"mean": None, "min": None, "max": None} for a in aggs]  # fmt: skip
+        draw_sweep(names, numbers, stats, plot_path, best=best,
+                   title=f"coverage at {key} s · {title}")  # fmt: skip
+    keys = [f"{c:g}" for c in checkpoints]
+    if as_json:
+        import json
+
+        payload = {
+            **outcome.status(),
+            "file": file,
+            "behavior": base.behavior.name,
+            "world": aggs[0].world if aggs and aggs[0].world else base.world.name,
+            "seeds": cmp.seeds_text(seed_list),
+            "seed_count": len(seed_list),
+            "duration": duration,
+            "cell": cell,
+            "checkpoints": keys,
+            "set": fixed,
+            "vary": {v.name: list(v.values) for v in parsed_varies},
+            "ranked_by": f"coverage at {key} s, mean",
+            "best": best,
+            "points": [
+                sw.point_json(a, n, i == best)
+                for i, (a, n) in enumerate(zip(aggs, numbers, strict=True))
+            ],
+        }
+        click.echo(json.dumps(payload, indent=2))
+    elif as_csv:
+        sw.write_csv(sys.stdout, aggs, numbers, keys, best)
+    else:
+        labels = [{n: dict(v.overrides)[n] for n in names} for v in variants]
+        caption = ""
+        if outcome.interrupted:
+            caption = f"interrupted: {outcome.done} of {outcome.total} runs; figures so far"
+        console = _console()
+        if not console.is_terminal:
+            console.width = 140
+        console.print(sw.render_table(aggs, labels, key, best, title, caption))
     if plot_path and outcome.done:
         click.echo(f"wrote {plot_path}", err=True)
     if outcome.interrupted:
