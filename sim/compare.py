@@ -474,7 +474,7 @@ def render_table(rows: Sequence[Aggregate], title: str = "", caption: str = ""):
     table.add_column("bumps", justify="right", no_wrap=True)
     table.add_column("dist\n(m)", justify="right", no_wrap=True)
     table.add_column("time share\n(%)", no_wrap=True)
-    table.add_column("faults", overflow="fold", max_width=36)
+    table.add_column("faults", overflow="fold")
     names = [r.behavior for r in rows]
     worlds = {r.world for r in rows}
     for row in rows:

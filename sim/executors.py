@@ -11,6 +11,7 @@ executor can change a result.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 from abc import ABC, abstractmethod
@@ -63,6 +64,18 @@ class InProcess(Executor):
 
     def close(self, *, abort: bool = False) -> None:
         self._done.clear()
+
+
+@contextlib.contextmanager
+def _sigpipe_ignored():
+    """Writes to a pipe whose reader died raise (EPIPE) instead of killing the process."""
+    sigpipe = getattr(signal, "SIGPIPE", None)
+    previous = signal.signal(sigpipe, signal.SIG_IGN) if sigpipe else None
+    try:
+        yield
+    finally:
+        if sigpipe:
+            signal.signal(sigpipe, previous)
 
 
 _worker: tuple = ()  # (fn, shared, settings) in a worker process, set once at its start
@@ -127,14 +140,17 @@ class LocalProcesses(Executor):
             return
         if abort:
             # A chunk can take minutes: stop the workers rather than wait for them (the
-            # executor would otherwise join them at exit, which looks like a hang).
-            terminate = getattr(pool, "terminate_workers", None)  # Python 3.14+
-            if terminate is not None:
-                terminate()
-            else:
-                for process in list(getattr(pool, "_processes", {}).values()):
-                    process.terminate()
-            pool.shutdown(wait=True, cancel_futures=True)
+            # executor would otherwise join them at exit, which looks like a hang). The
+            # pool's threads may still write to a dead worker's pipe: with SIGPIPE at its
+            # default (the CLI sets it so, for `| head`), that would kill this process.
+            with _sigpipe_ignored():
+                terminate = getattr(pool, "terminate_workers", None)  # Python 3.14+
+                if terminate is not None:
+                    terminate()
+                else:
+                    for process in list(getattr(pool, "_processes", {}).values()):
+                        process.terminate()
+                pool.shutdown(wait=True, cancel_futures=True)
         else:
             pool.shutdown(wait=True)
         self._pool = None
@@ -208,6 +224,10 @@ class Dask(Executor):
     def close(self, *, abort: bool = False) -> None:
         client, cluster = self._client, self._cluster
         self._client = self._cluster = None
+        with _sigpipe_ignored():
+            self._release(client, cluster, abort)
+
+    def _release(self, client, cluster, abort: bool) -> None:
         if client is not None:
             if abort and self._futures:
                 client.cancel(list(self._futures))

@@ -6,18 +6,26 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
+import sys
+from fractions import Fraction
+from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
 from roombactl.cli import main
+from roombactl.sim.api import prepare
 from roombactl.sim.compare import (
     Settings,
-    aggregate,
+    Stat,
     default_checkpoints,
     parse_seeds,
     run_all,
+    run_chunk,
     run_one,
+    seeds_text,
 )
+from roombactl.sim.executors import make_executor
 
 FILES = ["behaviors/fsm.yaml", "behaviors/bt.yaml"]
 
@@ -34,39 +42,72 @@ def test_parse_seeds():
             parse_seeds(bad)
 
 
+def test_seeds_text_is_the_shortest_range():
+    assert seeds_text([0, 1, 2, 5]) == "0-2,5"
+    assert seeds_text([7]) == "7"
+    assert seeds_text(list(range(100))) == "0-99"
+    assert parse_seeds(seeds_text([1, 3, 4, 5, 9])) == [1, 3, 4, 5, 9]
+
+
 def test_default_checkpoints():
     assert default_checkpoints(600) == (60.0, 300.0, 600.0)
     assert default_checkpoints(100) == (60.0, 100.0)
     assert default_checkpoints(100, [10, 500]) == (10.0, 100.0)
 
 
-def test_same_output_whatever_the_number_of_processes():
-    args = ["compare", *FILES, "--seeds", "0-3", "--duration", "40", "--json"]
-    outputs = [invoke(*args, "--jobs", str(j)).stdout for j in (1, 2, 3)]
-    assert outputs[0] == outputs[1] == outputs[2]
+def test_same_output_whatever_the_processes_and_the_chunks():
+    args = ["compare", *FILES, "--seeds", "0-4", "--duration", "40", "--json"]
+    runs = [("--jobs", "1"), ("--jobs", "2"), ("--jobs", "3"), ("-j", "2", "--chunk", "1"),
+            ("-j", "1", "--chunk", "3"), ("-j", "2", "--chunk", "100")]  # fmt: skip
+    outputs = [invoke(*args, *extra).stdout for extra in runs]
+    assert all(out == outputs[0] for out in outputs)
     data = json.loads(outputs[0])
+    assert data["complete"] is True and data["runs_done"] == data["runs_total"] == 10
     assert [b["behavior"] for b in data["behaviors"]] == ["roomba-lab-fsm", "roomba-lab-bt"]
-    assert [r["seed"] for r in data["behaviors"][0]["runs"]] == [0, 1, 2, 3]
+    assert [b["runs"] for b in data["behaviors"]] == [5, 5]
+    assert data["seeds"] == "0-4" and data["seed_count"] == 5
 
 
 def test_runs_in_parallel_equal_single_runs():
     settings = Settings(duration=30, checkpoints=(10.0, 30.0))
-    results = run_all(FILES, [0, 5], settings, jobs=2)
-    assert [(r["file"], r["seed"]) for r in results] == [(f, s) for f in FILES for s in (0, 5)]
-    assert results[1] == run_one("behaviors/fsm.yaml", 5, settings)
-    assert results[1]["checkpoints"]["30"] == results[1]["coverage"]
+    outcome = run_all(FILES, [0, 5], settings, jobs=2)
+    assert outcome.complete and outcome.done == 4
+    fsm = prepare("behaviors/fsm.yaml")
+    single = run_one(fsm, 5, settings)
+    assert run_chunk(fsm, [0, 5], settings)[1] == single
+    assert single["checkpoints"]["30"] == single["coverage"]
+    row = outcome.aggregates[0]
+    assert row.checkpoints["30"].max == max(
+        single["coverage"], run_one(fsm, 0, settings)["coverage"]
+    )
 
 
-def test_aggregate_over_seeds():
+def test_aggregates_against_a_plain_reference():
     settings = Settings(duration=20, checkpoints=(20.0,))
-    results = run_all(["behaviors/fsm.yaml"], [0, 1, 2], settings, jobs=1)
-    (row,) = aggregate(["behaviors/fsm.yaml"], results)
-    values = [r["coverage"] for r in results]
-    assert row.checkpoints["20"]["min"] == min(values)
-    assert row.checkpoints["20"]["max"] == max(values)
-    assert row.checkpoints["20"]["mean"] == pytest.approx(sum(values) / 3, abs=1e-4)
+    fsm = prepare("behaviors/fsm.yaml")
+    runs = run_chunk(fsm, [0, 1, 2], settings)
+    (row,) = run_all(["behaviors/fsm.yaml"], [0, 1, 2], settings, jobs=1).aggregates
+    values = [r["coverage"] for r in runs]
+    stats = row.checkpoints["20"].to_json()
+    assert stats["min"] == round(min(values), 4)
+    assert stats["max"] == round(max(values), 4)
+    assert stats["mean"] == round(math.fsum(values) / 3, 4)
     assert sum(row.time_share.values()) == pytest.approx(1.0, abs=1e-5)
-    assert row.bumps["max"] == max(r["bumps"] for r in results)
+    assert row.bumps.max == max(r["bumps"] for r in runs)
+    assert row.runs == 3
+
+
+def test_running_mean_is_exact_in_any_order():
+    values = [1e16, 1.0, -1e16, 0.1, 0.2, 0.3] * 50
+    forward, backward = Stat(), Stat()
+    for v in values:
+        forward.add(v)
+    for v in reversed(values):
+        backward.add(v)
+    exact = float(sum(Fraction(v) for v in values) / len(values))
+    assert forward.to_json() == backward.to_json()
+    assert forward.to_json()["mean"] == round(exact, 4)
+    assert (forward.min, forward.max) == (min(values), max(values))
 
 
 def test_table_has_a_row_per_behavior():
@@ -143,3 +184,155 @@ def test_help_has_an_example():
         result = invoke(command, "--help")
         assert result.exit_code == 0
         assert "Example:" in result.output and f"roombactl {command}" in result.output
+
+
+def test_no_coverage_keeps_every_other_figure():
+    args = ["compare", "behaviors/fsm.yaml", "--seeds", "0-2", "--duration", "30", "--json"]
+    with_cov = json.loads(invoke(*args).stdout)["behaviors"][0]
+    data = json.loads(invoke(*args, "--no-coverage").stdout)
+    without = data["behaviors"][0]
+    assert data["coverage"] is False and data["cell"] is None and data["checkpoints"] == []
+    assert without["coverage"] == {} and without["over_time"]["runs"] == 0
+    for key in ("bumps", "distance", "time_share", "diagnostics", "never_entered", "runs"):
+        assert without[key] == with_cov[key], key
+    table = invoke(*args[:-1], "--no-coverage").stdout
+    assert "cov %" not in table and "roomba-lab-fsm" in table
+    result = invoke(*args[:-1], "--no-coverage", "--plot", "x.png")
+    assert result.exit_code == 2 and "needs coverage" in result.stderr
+
+
+def test_the_world_is_recorded_everywhere(monkeypatch, tmp_path):
+    import roombactl.sim.observe.plot as plotting
+
+    base = ["compare", "behaviors/fsm.yaml", "--seeds", "0-1", "--duration", "10"]
+    base += ["--world", "furnished-lab"]
+    data = json.loads(invoke(*base, "--json").stdout)
+    assert data["world"] == "furnished-lab"
+    assert data["behaviors"][0]["world"] == "furnished-lab"
+    rows = list(csv.DictReader(io.StringIO(invoke(*base, "--csv").stdout)))
+    assert {r["world"] for r in rows} == {"furnished-lab"}
+    assert "world furnished-lab" in invoke(*base).stdout
+    titles = []
+    monkeypatch.setattr(plotting, "draw_compare", lambda c, out, title="": titles.append(title))
+    assert invoke(*base, "--plot", str(tmp_path / "c.png")).exit_code == 0
+    assert "furnished-lab" in titles[0]
+    lab = json.loads(invoke(*base[:-2], "--json").stdout)
+    assert lab["world"] == "lab"
+
+
+def test_the_fault_column_names_the_states_never_entered():
+    # 10 s of the lab FSM: no bump on seeds 0-1, so GoBack and Rotate never run.
+    args = ["compare", "behaviors/fsm.yaml", "--seeds", "0-1", "--duration", "10"]
+    data = json.loads(invoke(*args, "--json").stdout)["behaviors"][0]
+    assert data["diagnostics"] == {"never-entered": 2}
+    assert data["never_entered"] == {"GoBack": 2, "Rotate": 2}
+    assert "never-entered 2/2: GoBack 2, Rotate 2" in invoke(*args).stdout
+    rows = list(csv.DictReader(io.StringIO(invoke(*args, "--csv").stdout)))
+    assert rows[0]["never_entered"] == "GoBack;Rotate"
+
+
+def test_out_writes_a_line_per_run_in_order(tmp_path):
+    out = tmp_path / "runs.jsonl"
+    args = ["compare", *FILES, "--seeds", "0-2", "--duration", "10", "--set", "FORWARD_SPEED=0.3"]
+    result = invoke(*args, "-j", "2", "--chunk", "1", "--out", str(out), "--csv")
+    lines = [json.loads(line) for line in out.read_text().splitlines()]
+    assert [(r["file"], r["seed"]) for r in lines] == [(f, s) for f in FILES for s in (0, 1, 2)]
+    assert all(r["set"] == {"FORWARD_SPEED": "0.3"} for r in lines)
+    rows = list(csv.DictReader(io.StringIO(result.stdout)))
+    assert [float(r["distance"]) for r in rows] == [r["distance"] for r in lines]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["runs.jsonl"]  # no temp file left
+    again = tmp_path / "again.jsonl"
+    invoke(*args, "-j", "1", "--out", str(again))
+    assert again.read_bytes() == out.read_bytes()
+
+
+def test_a_failing_run_leaves_no_output(write, tmp_path):
+    # Divides by zero once the timer passes 1 s: valid, then fails at run time.
+    bad = write(
+        """
+        kind: fsm
+        name: fails
+        initial: A
+        states:
+          A:
+            drive: {linear: 0.2, angular: 1 / (1 - min(t, 1))}
+        """
+    )
+    (tmp_path / "out").mkdir()
+    out = tmp_path / "out" / "runs.jsonl"
+    result = CliRunner().invoke(
+        main, ["compare", bad, "--seeds", "0-1", "--duration", "5", "--out", str(out)]
+    )
+    assert result.exit_code == 1
+    assert f"{bad}:" in result.stderr and "Traceback" not in result.output
+    assert list((tmp_path / "out").iterdir()) == []
+
+
+def test_out_must_be_jsonl():
+    result = invoke("compare", "behaviors/fsm.yaml", "--out", "runs.csv")
+    assert result.exit_code == 2 and "--out" in result.stderr
+
+
+def test_executor_options_are_checked(monkeypatch):
+    result = invoke("compare", "behaviors/fsm.yaml", "--address", "tcp://127.0.0.1:1")
+    assert result.exit_code == 2 and "--executor dask" in result.stderr
+    monkeypatch.setitem(sys.modules, "distributed", None)  # as if not installed
+    result = invoke("compare", "behaviors/fsm.yaml", "--seeds", "0", "--executor", "dask")
+    assert result.exit_code == 2
+    assert "pip install 'roombactl[dask]'" in result.stderr
+    with pytest.raises(Exception, match="tcp://HOST:PORT"):
+        make_executor("dask", address="127.0.0.1:8786")
+
+
+def _interrupt(args, out, tmp_path):
+    """Start a long compare, wait until its first runs are written, then Ctrl-C it the
+    way a terminal does: SIGINT to the whole process group."""
+    import os
+    import signal
+    import subprocess
+    import time
+
+    package_parent = str(Path(__file__).resolve().parent.parent.parent)  # holds roombactl/
+    env = {**os.environ, "PYTHONPATH": package_parent}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "roombactl", "compare", *args, "--out", str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        start_new_session=True,
+        env=env,
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and proc.poll() is None:
+            temps = [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
+            if temps and temps[0].read_text().count("\n") >= 1:
+                break
+            time.sleep(0.1)
+        os.killpg(proc.pid, signal.SIGINT)
+        stdout, stderr = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    return proc.returncode, stdout.decode(), stderr.decode()
+
+
+@pytest.mark.parametrize("jobs", ["1", "2"])
+def test_ctrl_c_exits_130_with_partial_figures_marked(jobs, tmp_path):
+    out = tmp_path / "runs.jsonl"
+    args = ["behaviors/fsm.yaml", "--seeds", "0-99999", "--duration", "300", "--json"]
+    code, stdout, stderr = _interrupt([*args, "-j", jobs, "--chunk", "1"], out, tmp_path)
+    assert code == 130
+    assert "Traceback" not in stderr and "KeyboardInterrupt" not in stderr
+    assert "interrupted" in stderr
+    data = json.loads(stdout)
+    assert data["complete"] is False and data["runs_total"] == 100_000
+    assert 1 <= data["runs_done"] < 100_000
+    assert data["behaviors"][0]["runs"] == data["runs_done"]
+    lines = [json.loads(line) for line in out.read_text().splitlines()]
+    assert lines[-1] == {"partial": True, "complete": False, "runs_done": data["runs_done"],
+                         "runs_total": 100_000}  # fmt: skip
+    runs = lines[:-1]
+    assert [r["seed"] for r in runs] == list(range(len(runs)))
+    assert len(runs) == data["runs_done"]
+    assert all(r["steps"] == 18000 for r in runs)  # no run cut short is counted
