@@ -1,0 +1,153 @@
+"""Executors: a real Dask scheduler and two real `dask worker` processes on localhost give
+the very same compare and sweep output as local processes, byte for byte."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+from roombactl.cli import main
+from roombactl.sim.api import prepare
+from roombactl.sim.compare import Settings, Variant, run_chunk, run_variants
+from roombactl.sim.executors import Dask, InProcess, LocalProcesses
+
+FILES = ["behaviors/fsm.yaml", "behaviors/bt.yaml"]
+PACKAGE_PARENT = str(Path(__file__).resolve().parent.parent.parent)  # holds roombactl/
+START_TIMEOUT = 120  # seconds for the scheduler and both workers to come up (a busy machine)
+
+
+def invoke(*args):
+    return CliRunner().invoke(main, list(args), catch_exceptions=False)
+
+
+def _stop(processes) -> None:
+    for proc in processes:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGTERM)
+    for proc in processes:
+        try:
+            proc.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+
+
+@pytest.fixture(scope="module")
+def scheduler(tmp_path_factory):
+    """`dask scheduler` and two `dask worker`s on 127.0.0.1, on free ports the scheduler
+    picks itself (port 0; its address read from the scheduler file). Always stopped."""
+    distributed = pytest.importorskip("distributed")
+    folder = tmp_path_factory.mktemp("dask")
+    info = folder / "scheduler.json"
+    env = {**os.environ, "PYTHONPATH": PACKAGE_PARENT}
+    dask = [sys.executable, "-m", "dask"]
+    common = {"env": env, "cwd": folder, "start_new_session": True,
+              "stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}  # fmt: skip
+    processes = [
+        subprocess.Popen(
+            [
+                *dask,
+                "scheduler",
+                "--host",
+                "127.0.0.1",
+                "--port",
+                "0",
+                "--no-dashboard",
+                "--scheduler-file",
+                str(info),
+            ],
+            **common,
+        )
+    ]
+    try:
+        deadline = time.monotonic() + START_TIMEOUT
+        address = None
+        while address is None:
+            if time.monotonic() > deadline or processes[0].poll() is not None:
+                pytest.fail("the dask scheduler did not start")
+            time.sleep(0.2)
+            try:
+                address = json.loads(info.read_text())["address"]
+            except (OSError, ValueError, KeyError):
+                continue  # not written yet, or half written
+        for n in range(2):
+            processes.append(
+                subprocess.Popen(
+                    [
+                        *dask,
+                        "worker",
+                        "--scheduler-file",
+                        str(info),
+                        "--host",
+                        "127.0.0.1",
+                        "--nthreads",
+                        "1",
+                        "--no-dashboard",
+                        "--name",
+                        f"w{n}",
+                        "--local-directory",
+                        str(folder / f"w{n}"),
+                        "--death-timeout",
+                        "60",
+                    ],
+                    **common,
+                )
+            )
+        with distributed.Client(address, timeout=START_TIMEOUT) as client:
+            client.wait_for_workers(2, timeout=START_TIMEOUT)
+        yield address
+    finally:
+        _stop(processes)
+
+
+def test_compare_on_a_real_cluster_equals_local(scheduler):
+    args = ["compare", *FILES, "--seeds", "0-5", "--duration", "30", "--json"]
+    local = invoke(*args, "-j", "2")
+    remote = invoke(*args, "--executor", "dask", "--address", scheduler, "--chunk", "2")
+    assert remote.exit_code == 0, remote.output
+    assert remote.stdout == local.stdout
+    assert json.loads(remote.stdout)["complete"] is True
+
+
+def test_sweep_on_a_real_cluster_equals_local(scheduler, tmp_path):
+    args = ["sweep", FILES[0], "--vary", "GO_BACK_TIME=0.3,0.8", "--seeds", "0-3"]
+    args += ["--duration", "20", "--json"]
+    local = invoke(*args, "-j", "1", "--out", str(tmp_path / "local.jsonl"))
+    remote = invoke(*args, "--executor", "dask", "--address", scheduler, "--chunk", "1",
+                    "--out", str(tmp_path / "remote.jsonl"))  # fmt: skip
+    assert remote.exit_code == 0, remote.output
+    assert remote.stdout == local.stdout
+    assert (tmp_path / "remote.jsonl").read_bytes() == (tmp_path / "local.jsonl").read_bytes()
+
+
+def test_every_executor_folds_the_same_runs(scheduler):
+    settings = Settings(duration=15, checkpoints=(5.0, 15.0))
+    variants = [Variant(f) for f in FILES]
+    prepared = [prepare(f) for f in FILES]
+    seeds = [0, 1, 2, 3, 4]
+    expected = [row for p in prepared for row in run_chunk(p, seeds, settings)]
+    for executor in (InProcess(), LocalProcesses(2), Dask(scheduler, 2)):
+        rows: list[dict] = []
+        outcome = run_variants(variants, prepared, seeds, settings, executor, chunk=2,
+                               sinks=[lambda which, row, keep=rows.append: keep(row)])  # fmt: skip
+        assert outcome.complete
+        assert rows == expected, type(executor).__name__
+
+
+def test_an_unreachable_scheduler_is_a_usage_error(monkeypatch):
+    pytest.importorskip("distributed")
+    import roombactl.sim.executors as executors
+
+    monkeypatch.setattr(executors, "CONNECT_TIMEOUT", 2.0)
+    # Port 9 (discard) on localhost: nothing listens there.
+    result = invoke("compare", FILES[0], "--seeds", "0", "--duration", "1", "--executor", "dask",
+                    "--address", "tcp://127.0.0.1:9")  # fmt: skip
+    assert result.exit_code == 2
+    assert "cannot reach a scheduler" in result.stderr and "Traceback" not in result.output
