@@ -359,9 +359,9 @@ def run_variants(
     returns what was folded in so far (``interrupted``); a failing run (SimulationError)
     stops everything and raises."""
     outcome = Outcome([Aggregate(v) for v in variants], len(variants) * len(seeds))
-    executor.start(run_chunk, prepared, settings)
     abort = True
     try:
+        executor.start(run_chunk, prepared, settings)
         size = chunk_size(len(seeds), executor.slots, chunk)
         todo = _chunks(len(variants), seeds, size)
         owner: dict[int, int] = {}  # chunk index -> variant, for chunks not yet folded in

@@ -11,9 +11,11 @@ executor can change a result.
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import os
 import signal
+import sys
 from abc import ABC, abstractmethod
 from collections import deque
 from collections.abc import Callable, Sequence
@@ -78,6 +80,35 @@ def _sigpipe_ignored():
             signal.signal(sigpipe, previous)
 
 
+@contextlib.contextmanager
+def _sigint_held():
+    """Hold Ctrl-C back while workers are born: they inherit the blocked signal (a worker
+    unblocks it only once it ignores it, or never), so a Ctrl-C cannot kill one half-started
+    with a traceback; the command itself gets it as soon as the block ends."""
+    if not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+
+
+@contextlib.contextmanager
+def _quiet_children():
+    """Processes started inside this block write their standard error to /dev/null."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "wb") as null:
+            os.dup2(null.fileno(), 2)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
 _worker: tuple = ()  # (fn, shared, settings) in a worker process, set once at its start
 
 
@@ -86,6 +117,8 @@ def _init_worker(fn, shared, settings) -> None:
     # Ctrl-C is the parent's to handle: a worker that caught it would return a run cut
     # short as if it were complete.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # see _sigint_held
     _worker = (fn, shared, settings)
 
 
@@ -108,19 +141,14 @@ class LocalProcesses(Executor):
 
         methods = multiprocessing.get_all_start_methods()
         context = multiprocessing.get_context("fork" if "fork" in methods else None)
-        # Workers are born ignoring SIGINT (the initializer says so again for spawn): a
-        # Ctrl-C between fork and initializer would otherwise kill one with a traceback.
-        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
-        try:
+        with _sigint_held():
             self._pool = ProcessPoolExecutor(
                 max_workers=self.jobs,
                 mp_context=context,
                 initializer=_init_worker,
                 initargs=(fn, list(shared), settings),
             )
-            self._pool.submit(int).result()  # start the workers now, still ignoring SIGINT
-        finally:
-            signal.signal(signal.SIGINT, previous)
+            self._pool.submit(int).result()  # start the workers now, inside the hold
         self._pending: set = set()
 
     def submit(self, index, which, seeds) -> None:
@@ -172,6 +200,8 @@ class Dask(Executor):
             raise UsageError(DASK_MISSING) from None
         self.address, self.jobs = address, jobs
         self._client = self._cluster = None
+        self._futures: set = set()
+        self._started = False
 
     def start(self, fn, shared, settings) -> None:
         from distributed import Client, LocalCluster, as_completed
@@ -184,8 +214,12 @@ class Dask(Executor):
                     f"--address {self.address}: cannot reach a scheduler: {exc}"
                 ) from None
         else:
-            previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # workers inherit it
-            try:
+            # Its processes are spawned (fork + exec), so they cannot inherit a blocked or
+            # ignored SIGINT without this command losing a Ctrl-C pressed while they start.
+            # They get the terminal's Ctrl-C too, and stop; they are given a standard
+            # error of their own, so that their KeyboardInterrupt tracebacks and logs never
+            # reach the command's.
+            with _quiet_children():
                 self._cluster = LocalCluster(
                     n_workers=self.jobs,
                     threads_per_worker=1,
@@ -194,14 +228,12 @@ class Dask(Executor):
                     silence_logs=50,  # logging.CRITICAL: the command's output stays its own
                 )
                 self._client = Client(self._cluster)
-            finally:
-                signal.signal(signal.SIGINT, previous)
         workers = len(self._client.scheduler_info().get("workers", {})) or 1
         self.slots = 2 * workers
         self._fn, self._settings = fn, settings
         self._shared = self._client.scatter(list(shared), broadcast=True)
         self._completed = as_completed()
-        self._futures: set = set()
+        self._started = True
 
     def submit(self, index, which, seeds) -> None:
         future = self._client.submit(
@@ -224,8 +256,16 @@ class Dask(Executor):
     def close(self, *, abort: bool = False) -> None:
         client, cluster = self._client, self._cluster
         self._client = self._cluster = None
+        if not self._started:
+            # Interrupted while the cluster was starting: its half-made parts complain at
+            # exit (unretrieved task errors, atexit hooks) about what can no longer matter.
+            atexit.register(_mute_stderr)
         with _sigpipe_ignored():
-            self._release(client, cluster, abort)
+            try:
+                self._release(client, cluster, abort)
+            except Exception:
+                if not abort:
+                    raise  # tearing down after Ctrl-C: what is left is the cluster's
 
     def _release(self, client, cluster, abort: bool) -> None:
         if client is not None:
@@ -236,6 +276,12 @@ class Dask(Executor):
             client.close()
         if cluster is not None:
             cluster.close()
+
+
+def _mute_stderr() -> None:
+    sys.stderr.flush()
+    with open(os.devnull, "wb") as null:
+        os.dup2(null.fileno(), 2)
 
 
 def make_executor(name: str, *, jobs: int | None = None, address: str | None = None) -> Executor:
