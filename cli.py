@@ -623,10 +623,15 @@ def _prepare_variants(variants, settings):
 
 
 def _run_variants(variants, prepared, seed_list, settings, *, jobs, executor, address, chunk,
-                  sinks):  # fmt: skip
-    """Run them all on the chosen executor; stop cleanly on a failing run."""
+                  sinks, out_path):  # fmt: skip
+    """Run them all on the chosen executor, ``--out`` written as runs arrive (atomically:
+    a failing run leaves no file, Ctrl-C keeps the runs so far, marked partial); stop
+    cleanly on a failing run."""
+    import contextlib
+
     from roombactl.engine.errors import SimulationError, UsageError
     from roombactl.sim import compare as cmp
+    from roombactl.sim.atomic_output import atomic_output
     from roombactl.sim.executors import make_executor
 
     try:
@@ -634,29 +639,32 @@ def _run_variants(variants, prepared, seed_list, settings, *, jobs, executor, ad
     except UsageError as exc:
         raise click.UsageError(str(exc)) from None
     bar = _CompareProgress(len(variants) * len(seed_list))
-    try:
-        return cmp.run_variants(
-            variants, prepared, seed_list, settings, chosen, chunk=chunk, sinks=sinks,
-            progress=bar,
-        )  # fmt: skip
-    except UsageError as exc:  # e.g. an unreachable --address
-        raise click.UsageError(str(exc)) from None
-    except SimulationError as exc:
-        click.echo(str(exc), err=True)  # already FILE:LINE:COL: ...
-        sys.exit(1)
-    finally:
-        bar.close()
-
-
-def _finish_outputs(outcome, runs_file) -> None:
-    if runs_file is not None:
-        runs_file.finish(outcome)
+    with contextlib.ExitStack() as stack:
+        runs_file = None
+        if out_path:
+            runs_file = cmp.JsonlRuns(stack.enter_context(atomic_output(out_path)), variants)
+            sinks = [*sinks, runs_file]
+        try:
+            outcome = cmp.run_variants(
+                variants, prepared, seed_list, settings, chosen, chunk=chunk, sinks=sinks,
+                progress=bar,
+            )  # fmt: skip
+        except UsageError as exc:  # e.g. an unreachable --address
+            raise click.UsageError(str(exc)) from None
+        except SimulationError as exc:
+            click.echo(str(exc), err=True)  # already FILE:LINE:COL: ...
+            sys.exit(1)
+        finally:
+            bar.close()
+        if runs_file is not None:
+            runs_file.finish(outcome)
     if outcome.interrupted:
-        kept = f"; {runs_file.output.path} holds the runs so far" if runs_file else ""
+        kept = f"; {out_path} holds the runs so far" if out_path else ""
         click.echo(
             f"interrupted: {outcome.done} of {outcome.total} runs done, figures are partial{kept}",
             err=True,
         )
+    return outcome
 
 
 @main.command(
@@ -712,22 +720,13 @@ def compare(
     settings = cmp.Settings(duration, world, cell if coverage else None, checkpoints)
     variants = [cmp.Variant(f, tuple(sorted(parsed.items()))) for f in files]
     prepared = _prepare_variants(variants, settings)
-    sinks, runs_file = [], None
+    sinks = []
     if as_csv:
         sinks.append(cmp.CsvRuns(sys.stdout, settings, cmp.leaf_names(prepared)))
-    if out_path:
-        runs_file = cmp.JsonlRuns(out_path, variants)
-        sinks.append(runs_file)
-    try:
-        outcome = _run_variants(
-            variants, prepared, seed_list, settings, jobs=jobs, executor=executor,
-            address=address, chunk=chunk, sinks=sinks,
-        )  # fmt: skip
-    except BaseException:
-        if runs_file is not None:
-            runs_file.discard()
-        raise
-    _finish_outputs(outcome, runs_file)
+    outcome = _run_variants(
+        variants, prepared, seed_list, settings, jobs=jobs, executor=executor,
+        address=address, chunk=chunk, sinks=sinks, out_path=out_path,
+    )  # fmt: skip
     rows = outcome.aggregates
     title = cmp.title_text(seed_list, duration, rows)
     if plot_path and outcome.done:
@@ -833,17 +832,10 @@ def sweep(
         raise click.UsageError(str(exc)) from None
     variants = sw.grid(file, parsed_varies, fixed)
     prepared = _prepare_variants(variants, settings)
-    runs_file = cmp.JsonlRuns(out_path, variants) if out_path else None
-    try:
-        outcome = _run_variants(
-            variants, prepared, seed_list, settings, jobs=jobs, executor=executor,
-            address=address, chunk=chunk, sinks=[runs_file] if runs_file else [],
-        )  # fmt: skip
-    except BaseException:
-        if runs_file is not None:
-            runs_file.discard()
-        raise
-    _finish_outputs(outcome, runs_file)
+    outcome = _run_variants(
+        variants, prepared, seed_list, settings, jobs=jobs, executor=executor,
+        address=address, chunk=chunk, sinks=[], out_path=out_path,
+    )  # fmt: skip
     aggs = outcome.aggregates
     key = sw.score_key(duration)
     best = sw.best_point(aggs, key) if outcome.done else None

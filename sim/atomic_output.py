@@ -1,66 +1,50 @@
-"""Outputs that are never half-written: write to a temporary file in the target's folder,
-rename it into place only when the writer says the content is whole (or, for a stream
-format such as JSONL, valid so far)."""
+"""Outputs that are never half-written (compare/sweep ``--out``, sweep pictures).
+
+    with atomic_output("runs.jsonl") as stream:
+        ...  # an exception (a failing run, a full disk) leaves runs.jsonl as it was
+
+The data goes to a temporary file in the target's folder, renamed over the target only when
+the block ends normally. A comparison stopped by Ctrl-C ends the block normally: JSONL is a
+stream, valid so far, and the writer marks it partial itself.
+
+The same interface as the shared helper of the CLI hardening work (``sim.outputs``,
+``atomic_output(path, binary=, newline=)``); once that is on main this module can go.
+"""
 
 from __future__ import annotations
 
 import contextlib
 import os
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
-from typing import IO
+from typing import IO, Any
 
 
-class AtomicOutput:
-    """``with AtomicOutput(path) as out: out.stream.write(...)``: renamed into place when
-    the block ends normally, removed when it raises. ``commit()`` and ``discard()`` do the
-    same by hand (a Ctrl-C handler keeps a valid stream written so far with ``commit``)."""
-
-    def __init__(self, path: str, *, newline: str | None = None) -> None:
-        self.path = path
-        target = Path(path)
-        fd, self._tmp = tempfile.mkstemp(
-            dir=target.resolve().parent, prefix=f".{target.name}.", suffix=".tmp"
-        )
-        self.stream: IO[str] = os.fdopen(fd, "w", encoding="utf-8", newline=newline)
-        self._done = False
-
-    def commit(self) -> None:
-        if self._done:
-            return
-        self._done = True
-        try:
-            self.stream.flush()
-            os.fsync(self.stream.fileno())
-            self.stream.close()
-            os.chmod(self._tmp, 0o666 & ~_umask())  # mkstemp makes it private; outputs are not
-            os.replace(self._tmp, self.path)
-        except BaseException:
-            self._remove()
-            raise
-
-    def discard(self) -> None:
-        if not self._done:
-            self._done = True
-            self._remove()
-
-    def _remove(self) -> None:
-        with contextlib.suppress(OSError):
-            self.stream.close()
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(self._tmp)
-
-    def __enter__(self) -> AtomicOutput:
-        return self
-
-    def __exit__(self, kind, value, tb) -> None:
-        if kind is None:
-            self.commit()
-        else:
-            self.discard()
+@contextlib.contextmanager
+def atomic_output(
+    path: str, *, binary: bool = False, newline: str | None = None
+) -> Iterator[IO[Any]]:
+    target = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".part", dir=target.parent)
+    committed = False
+    try:
+        os.fchmod(fd, _new_file_mode(target))  # mkstemp's file is private; outputs are not
+        text = {} if binary else {"encoding": "utf-8", "newline": newline}
+        with os.fdopen(fd, "wb" if binary else "w", **text) as stream:
+            yield stream
+        os.replace(tmp, target)
+        committed = True
+    finally:
+        if not committed:
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(tmp)
 
 
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
+def _new_file_mode(target: Path) -> int:
+    """The mode ``open()`` would give: the existing file's, else 0o666 minus the umask."""
+    with contextlib.suppress(OSError):
+        return target.stat().st_mode & 0o777
+    umask = os.umask(0)
+    os.umask(umask)
+    return 0o666 & ~umask

@@ -105,7 +105,6 @@ def run_one(prepared: Prepared, seed: int, settings: Settings) -> dict:
     """One run, reduced to the figures a comparison needs (plain data). Raises
     KeyboardInterrupt if the run was cut short, so that it is never taken for whole."""
     from .api import run
-    from .observe.palette import short_name
 
     covered = settings.cell is not None
     result = run(
@@ -118,6 +117,13 @@ def run_one(prepared: Prepared, seed: int, settings: Settings) -> dict:
     )
     if result.interrupted:
         raise KeyboardInterrupt
+    return reduce_run(prepared.behavior.file, seed, result)
+
+
+def reduce_run(path: str, seed: int, result) -> dict:
+    """A RunResult reduced to the figures a comparison needs (plain data)."""
+    from .observe.palette import short_name
+
     coverage = result.extras.get("coverage") or {}
     total = max(result.steps, 1)
     shares = {
@@ -127,7 +133,7 @@ def run_one(prepared: Prepared, seed: int, settings: Settings) -> dict:
     }
     found = result.extras.get("diagnostics", [])
     return {
-        "file": prepared.behavior.file,
+        "file": path,
         "behavior": result.behavior,
         "world": result.world,
         "seed": seed,
@@ -586,32 +592,25 @@ def leaf_names(prepared: Sequence[Prepared]) -> list[str]:
 
 class JsonlRuns:
     """``--out runs.jsonl``: one JSON object per run, in (variant, seed) order, with the
-    variant's overrides as ``set``. Written to a temporary file and renamed into place at
-    the end; an interrupted comparison keeps the runs so far and ends with a trailer line
-    ``{"partial": true, ...}``."""
+    variant's overrides as ``set``, written to ``stream`` as runs arrive. ``finish`` ends
+    an interrupted comparison's file with a trailer line ``{"partial": true, ...}``."""
 
-    def __init__(self, path: str, variants: Sequence[Variant]) -> None:
-        from .atomic_output import AtomicOutput
-
-        self.output = AtomicOutput(path)
+    def __init__(self, stream, variants: Sequence[Variant]) -> None:
+        self.stream = stream
         self.sets = [dict(v.overrides) for v in variants]
 
     def __call__(self, which: int, row: dict) -> None:
         import json
 
         line = {"set": self.sets[which], **row}
-        self.output.stream.write(json.dumps(line, separators=(",", ":")) + "\n")
+        self.stream.write(json.dumps(line, separators=(",", ":")) + "\n")
 
     def finish(self, outcome: Outcome) -> None:
         import json
 
         if not outcome.complete:
             trailer = {"partial": True, **outcome.status()}
-            self.output.stream.write(json.dumps(trailer, separators=(",", ":")) + "\n")
-        self.output.commit()
-
-    def discard(self) -> None:
-        self.output.discard()
+            self.stream.write(json.dumps(trailer, separators=(",", ":")) + "\n")
 
 
 def curves(rows: Sequence[Aggregate]) -> dict[str, dict]:

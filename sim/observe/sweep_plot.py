@@ -7,8 +7,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .plot import DPI, FORMATS, _pyplot
 from .palette import PALETTE
+from .plot import DPI, FORMATS
 
 
 def draw_sweep(
@@ -27,19 +27,21 @@ def draw_sweep(
         raise ValueError("the output file must end in .png or .svg")
     if len(names) not in (1, 2):
         raise ValueError("a sweep plot shows one or two varied constants")
-    plt = _pyplot()
-    fig = plt.figure(figsize=(8.0, 5.0), dpi=DPI, layout="constrained")
-    try:
-        ax = fig.add_subplot(1, 1, 1)
-        mean = np.array([np.nan if s["mean"] is None else s["mean"] for s in stats], dtype=float)
-        if len(names) == 1:
-            _line(ax, names[0], values, stats, mean, best, ylabel)
-        else:
-            _heat(fig, ax, names, values, mean, best, ylabel)
-        ax.set_title(title, fontsize=11)
-        fig.savefig(output, dpi=DPI)
-    finally:
-        plt.close(fig)
+    from matplotlib.figure import Figure
+
+    from ..atomic_output import atomic_output
+
+    # A Figure of its own (no pyplot state), written whole or not at all.
+    fig = Figure(figsize=(8.0, 5.0), dpi=DPI, layout="constrained")
+    ax = fig.add_subplot(1, 1, 1)
+    mean = np.array([np.nan if s["mean"] is None else s["mean"] for s in stats], dtype=float)
+    if len(names) == 1:
+        _line(ax, names[0], values, stats, mean, best, ylabel)
+    else:
+        _heat(fig, ax, names, values, mean, best, ylabel)
+    ax.set_title(title, fontsize=11)
+    with atomic_output(output, binary=True) as stream:
+        fig.savefig(stream, dpi=DPI, format=output.rsplit(".", 1)[-1].lower())
     return output
 
 
