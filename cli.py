@@ -841,10 +841,10 @@ def sweep(
     best = sw.best_point(aggs, key) if outcome.done else None
     numbers = [sw.point_values(p, parsed_varies) for p in prepared]
     names = [v.name for v in parsed_varies]
-    where = f" · world {aggs[0].world}" if aggs and aggs[0].world else ""
+    where = f" in {aggs[0].world}" if aggs and aggs[0].world else ""
     title = (
-        f"{base.behavior.name} · {len(variants)} points × {len(seed_list)} seeds "
-        f"({cmp.seeds_text(seed_list)}) · {duration:g} s each{where}"
+        f"{base.behavior.name}{where}\n{len(variants)} points × {len(seed_list)} seeds "
+        f"({cmp.seeds_text(seed_list)}) · {duration:g} s each"
     )
     if plot_path and outcome.done:
         from roombactl.sim.observe.sweep_plot import draw_sweep

@@ -146,7 +146,7 @@ def test_world_in_title_and_json():
     args = ["sweep", FSM, "--vary", "GO_BACK_TIME=0.5", "--seeds", "0", "--duration", "5"]
     args += ["--world", "furnished-lab"]
     assert json.loads(invoke(*args, "--json").stdout)["world"] == "furnished-lab"
-    assert "world furnished-lab" in invoke(*args).stdout
+    assert "roomba-lab-fsm in furnished-lab" in invoke(*args).stdout
 
 
 def test_help_has_an_example():
