@@ -112,13 +112,17 @@ def _quiet_children():
 _worker: tuple = ()  # (fn, shared, settings) in a worker process, set once at its start
 
 
-def _init_worker(fn, shared, settings) -> None:
-    global _worker
-    # Ctrl-C is the parent's to handle: a worker that caught it would return a run cut
-    # short as if it were complete.
+def ignore_sigint() -> None:
+    """A worker process's initializer: Ctrl-C is the parent's to handle (a worker that
+    caught it would return a run cut short as if it were complete)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     if hasattr(signal, "pthread_sigmask"):
         signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # see _sigint_held
+
+
+def _init_worker(fn, shared, settings) -> None:
+    global _worker
+    ignore_sigint()
     _worker = (fn, shared, settings)
 
 
