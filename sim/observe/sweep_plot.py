@@ -8,7 +8,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from .palette import PALETTE
-from .plot import DPI, FORMATS
+from .plot import DPI, FORMATS, save
 
 
 def draw_sweep(
@@ -29,8 +29,6 @@ def draw_sweep(
         raise ValueError("a sweep plot shows one or two varied constants")
     from matplotlib.figure import Figure
 
-    from ..atomic_output import atomic_output
-
     # A Figure of its own (no pyplot state), written whole or not at all.
     fig = Figure(figsize=(8.0, 5.0), dpi=DPI, layout="constrained")
     ax = fig.add_subplot(1, 1, 1)
@@ -40,9 +38,7 @@ def draw_sweep(
     else:
         _heat(fig, ax, names, values, mean, best, ylabel)
     ax.set_title(title, fontsize=11)
-    with atomic_output(output, binary=True) as stream:
-        fig.savefig(stream, dpi=DPI, format=output.rsplit(".", 1)[-1].lower())
-    return output
+    return save(fig, output)  # atomic: never half a picture
 
 
 def _line(ax, name, values, stats, mean, best, ylabel) -> None:
