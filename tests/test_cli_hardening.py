@@ -646,7 +646,11 @@ from roombactl.sim.observe import plot as plotting
 data = plot_data(prepare({FSM!r}), duration=3, seed=0, track_first=True)
 for kind in plotting.KINDS:
     plotting.draw(kind, data, {str(tmp_path)!r} + "/" + kind + ".png")
-plotting.draw_compare({{"a": [[0, 1, 2]]}}, {str(tmp_path)!r} + "/c.svg")
+plotting.draw_compare({{"a": {{"runs": 1, "mean": [0, 1, 2], "min": [0, 1, 2], "max": [0, 1, 2]}}}},
+                      {str(tmp_path)!r} + "/c.svg")
+from roombactl.sim.observe.sweep_plot import draw_sweep
+draw_sweep(["A"], [{{"A": 1.0}}, {{"A": 2.0}}], [{{"mean": 1, "min": 0, "max": 2}}] * 2,
+           {str(tmp_path)!r} + "/s.png", best=0)
 assert matplotlib.get_backend() == before, matplotlib.get_backend()
 assert "matplotlib.pyplot" not in sys.modules
 print("ok")
