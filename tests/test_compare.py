@@ -292,7 +292,10 @@ def _interrupt(args, out, tmp_path):
     import subprocess
     import time
 
-    package_parent = str(Path(__file__).resolve().parent.parent.parent)  # holds roombactl/
+    import roombactl
+
+    # The folder that holds the roombactl package under test (installed or a source tree).
+    package_parent = str(Path(roombactl.__file__).resolve().parent.parent)
     env = {**os.environ, "PYTHONPATH": package_parent}
     proc = subprocess.Popen(
         [sys.executable, "-m", "roombactl", "compare", *args, "--out", str(out)],

@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 import pytest
+import roombactl
 from click.testing import CliRunner
 from roombactl.cli import main
 from roombactl.sim.api import prepare
@@ -19,7 +20,8 @@ from roombactl.sim.compare import Settings, Variant, run_chunk, run_variants
 from roombactl.sim.executors import Dask, InProcess, LocalProcesses
 
 FILES = ["behaviors/fsm.yaml", "behaviors/bt.yaml"]
-PACKAGE_PARENT = str(Path(__file__).resolve().parent.parent.parent)  # holds roombactl/
+# The folder that holds the roombactl package under test (installed or a source tree).
+PACKAGE_PARENT = str(Path(roombactl.__file__).resolve().parent.parent)
 START_TIMEOUT = 120  # seconds for the scheduler and both workers to come up (a busy machine)
 
 
