@@ -207,13 +207,18 @@ def _engine_option(f):
     )(f)
 
 
-def _engine(engine: str, steps: int, *, live: bool = False) -> str:
-    """The engine a command runs on: python or fast (a usage error if fast cannot be)."""
+def _engine(engine: str, steps: int, *, live: bool = False, streams: bool = False) -> str:
+    """The engine a command runs on: python or fast (a usage error if fast cannot be).
+    A compiled run hands its steps over only when it ends and cannot be stopped half-way,
+    so ``auto`` keeps runs that stream rows as they go (a trace, --trace-out) on CPython,
+    where Ctrl-C stops them between two blocks with every row so far written."""
     from roombactl.engine.errors import UsageError
     from roombactl.sim import fastpath
 
     if live and engine == "fast":
         raise click.UsageError("--live animates the run as it goes: use --engine python")
+    if streams and engine == "auto":
+        return "python"
     try:
         return "python" if live else fastpath.choose(engine, steps)
     except UsageError as exc:
@@ -425,7 +430,7 @@ def run(
     _check_steps(prepared, duration)
     if coverage:
         _check_cell(prepared, cell)
-    engine = _engine(engine, prepared.steps(duration), live=live)
+    engine = _engine(engine, prepared.steps(duration), live=live, streams=bool(trace_out))
     fast = engine == "fast"
     watch = Watch(
         prepared,
@@ -570,7 +575,7 @@ def trace(file, duration, seed, overrides, world, fmt, every, output, thresholds
                 seed=seed,
                 sinks=[sink],
                 diagnostics=_thresholds(thresholds),
-                engine=_engine(engine, prepared.steps(duration)),
+                engine=_engine(engine, prepared.steps(duration), streams=True),
             )
             title = f"{result.behavior} · seed {result.seed} · {result.sim_time:g} s"
             if result.interrupted:

@@ -359,7 +359,7 @@ def _children(pid: int) -> list[int]:
     reason="Linux with a spare core (where coverage runs in a worker)",
 )
 def test_the_coverage_worker_dies_with_its_parent():
-    proc = start("run", FSM, "--duration", LONG)
+    proc = start("run", FSM, "--duration", LONG, "--engine", "python")  # the CPython worker
     wait_for(lambda: _children(proc.pid), "the coverage worker")
     (worker,) = _children(proc.pid)
     proc.kill()  # SIGKILL: the parent gets no chance to clean up

@@ -197,6 +197,7 @@ def test_the_compiled_library_covers_the_expression_library():
 
 def test_without_numba_fast_is_a_usage_error_and_auto_is_cpython(monkeypatch):
     monkeypatch.setattr(fastpath, "_available", False)
+    monkeypatch.setattr(fastpath, "AUTO_STEPS", 300_000)  # so that 10 seeds x 600 s is long
     assert fastpath.choose("auto", 10**9) == "python"
     assert fastpath.hint(10**9) == fastpath.INSTALL_HINT
     assert fastpath.hint(10) is None

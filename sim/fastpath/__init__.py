@@ -17,8 +17,11 @@ import importlib.util
 import os
 
 ENGINES = ("python", "fast", "auto")
-# auto: below this many steps (all seeds together) compiling would cost more than it saves
-AUTO_STEPS = 300_000
+# auto: below this many steps (all seeds together) loading numba and the compiled loop (or
+# compiling it, 10-30 s, once per behavior and world) costs more than it saves: CPython
+# runs about a million steps a second, so a 600 s run (36,000 steps) or one 1.2 M-step run
+# stays on CPython, and a compare over hundreds of seeds goes fast.
+AUTO_STEPS = 5_000_000
 INSTALL_HINT = (
     "note: the compiled fast path would make this much faster: pip install 'roombactl[fast]'"
     " (numba)"
