@@ -5,11 +5,27 @@ and run on a built-in kinematic Roomba simulator. The repository's folders map o
 import package: ``roombactl.engine`` (load, validate, compile; never imports the simulator),
 ``roombactl.sim`` (the simulator, the runner that composes the two, and observers) and
 ``roombactl.cli`` (the command line).
+
+The API mirrors the command line::
+
+    import roombactl
+
+    roombactl.validate(["behaviors/fsm.yaml"])         # -> list of Diagnostic (empty: ok)
+    result = roombactl.run("behaviors/fsm.yaml", seed=1, duration=600, coverage=True)
+    rows = roombactl.trace("behaviors/fsm.yaml", duration=10)
+    table = roombactl.compare(["behaviors/fsm.yaml", "behaviors/bt.yaml"], seeds="0-3")
+    figure = roombactl.plot("behaviors/fsm.yaml", kind="coverage")
+    controller = roombactl.Controller.from_file("behaviors/fsm.yaml")  # a real robot
+
+Names are imported on first use, so ``import roombactl`` (and the command line's start-up)
+stays cheap.
 """
 
 from __future__ import annotations
 
+from importlib import import_module
 from importlib import metadata as _metadata
+from typing import TYPE_CHECKING, Any
 
 try:
     # The version lives in pyproject.toml only; an installed package reads it back.
@@ -17,4 +33,56 @@ try:
 except _metadata.PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0+source"
 
-__all__ = ["__version__"]
+if TYPE_CHECKING:
+    from roombactl.engine.errors import (
+        BehaviorFileError,
+        Diagnostic,
+        RoombactlError,
+        SimulationError,
+        UsageError,
+    )
+    from roombactl.engine.library import ExtensionError, Function, Sensor
+    from roombactl.engine.runtime import Controller, Robot
+    from roombactl.sim.api import (
+        Comparison,
+        Prepared,
+        RunResult,
+        TraceRow,
+        analyze,
+        compare,
+        plot,
+        prepare,
+        run,
+        trace,
+        validate,
+    )
+
+# name -> module that defines it (imported when the name is first used)
+_LAZY = {
+    **dict.fromkeys(
+        ["validate", "prepare", "run", "trace", "compare", "plot", "analyze"],
+        "roombactl.sim.api",
+    ),
+    **dict.fromkeys(["Comparison", "Prepared", "RunResult", "TraceRow"], "roombactl.sim.api"),
+    **dict.fromkeys(["Controller", "Robot"], "roombactl.engine.runtime"),
+    **dict.fromkeys(["ExtensionError", "Function", "Sensor"], "roombactl.engine.library"),
+    **dict.fromkeys(
+        ["BehaviorFileError", "Diagnostic", "RoombactlError", "SimulationError", "UsageError"],
+        "roombactl.engine.errors",
+    ),
+}
+
+__all__ = ["__version__", *_LAZY]
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'roombactl' has no attribute {name!r}")
+    value = getattr(import_module(module), name)
+    globals()[name] = value  # later lookups skip this function
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))

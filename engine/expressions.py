@@ -14,7 +14,16 @@ import difflib
 import math
 from dataclasses import dataclass, field
 
-from .library import BOOL, BOOL_SENSORS, CONSTANTS, FUNCTIONS, NUMBER, SIM_TIME, TIMER
+from .library import (
+    BOOL,
+    BOOL_SENSORS,
+    CONSTANTS,
+    FUNCTIONS,
+    NUMBER,
+    SIM_TIME,
+    TIMER,
+    safe_functions,
+)
 
 MAX_LENGTH = 2000
 MAX_NODES = 500
@@ -329,9 +338,6 @@ class _Checker(ast.NodeVisitor):
         return a
 
 
-_SAFE_FUNCS = {name: fn.impl for name, fn in FUNCTIONS.items() if fn.impl is not None}
-
-
 class _Folder(ast.NodeTransformer):
     """Replace constant names by values and fold subtrees that are pure constants."""
 
@@ -363,13 +369,15 @@ class _Folder(ast.NodeTransformer):
             return node
         try:
             code = compile(ast.fix_missing_locations(ast.Expression(node)), "<fold>", "eval")
-            value = eval(code, {"__builtins__": {}}, dict(_SAFE_FUNCS))  # whitelisted AST only
+            value = eval(code, {"__builtins__": {}}, safe_functions())  # whitelisted AST only
         except ZeroDivisionError:
             raise ExpressionError("division by zero") from None
         except OverflowError:
             raise ExpressionError("number too large (overflow)") from None
         except (ValueError, TypeError) as exc:
             raise ExpressionError(f"cannot be evaluated: {exc}") from None
+        if not isinstance(value, int | float):  # an extension function returning junk
+            raise ExpressionError(f"evaluates to {type(value).__name__}, not a number")
         if isinstance(value, float) and math.isnan(value):
             raise ExpressionError("evaluates to nan (not a number)")
         if isinstance(value, int) and not isinstance(value, bool):

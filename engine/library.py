@@ -2,13 +2,35 @@
 
 Each function has an arity, a result type and the Python callable the compiled code
 binds it to. Draw functions take their numbers from the run's single ``random.Random``.
+
+Installed packages extend the library through two entry point groups (see
+docs/extensions.md): ``roombactl.functions`` (each entry point names a :class:`Function`)
+and ``roombactl.sensors`` (each names a :class:`Sensor`). They are loaded once, on first
+use of ``FUNCTIONS`` or the sensor tables, and checked like the built-ins: a bad
+registration is an :class:`ExtensionError` naming the distribution and the entry point.
+A behavior file can only name what is registered; it never imports anything itself.
 """
 
 from __future__ import annotations
 
+import keyword
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
+from typing import Any, Generic, TypeVar
+
+from .errors import RoombactlError
+
+__all__ = [
+    "BOOL",
+    "FUNCTIONS",
+    "NUMBER",
+    "SENSORS",
+    "ExtensionError",
+    "Function",
+    "Sensor",
+    "reload_extensions",
+]
 
 NUMBER = "number"
 BOOL = "bool"
@@ -33,6 +55,10 @@ def lerp(a: float, b: float, fraction: float) -> float:
 
 @dataclass(frozen=True)
 class Function:
+    """A function of the expression language. Extensions register instances of it: a
+    pure function of numbers returning a number, with its arity (``max_args`` None: at
+    least ``min_args``)."""
+
     name: str
     min_args: int
     max_args: int | None  # None: variadic
@@ -48,7 +74,7 @@ class Function:
         return f"{self.min_args} to {self.max_args}"
 
 
-FUNCTIONS: dict[str, Function] = {
+BUILTIN_FUNCTIONS: dict[str, Function] = {
     f.name: f
     for f in [
         Function("min", 2, None, "smallest argument", min),
@@ -78,19 +104,227 @@ FUNCTIONS: dict[str, Function] = {
 
 CONSTANTS: dict[str, float] = {"pi": math.pi, "tau": math.tau, "e": math.e, "inf": math.inf}
 
+
+@dataclass(frozen=True)
+class Sensor:
+    """A sensor a behavior can read by name once ``robot.sensors`` lists it.
+
+    ``type`` is ``"bool"`` (a condition) or ``"number"``. ``simulate(world, radius)`` says
+    how the simulator computes it: called once per run with the ``roombactl.sim.world.World``
+    and the robot's radius, it returns a function of the pose ``(x, y, theta)`` that the
+    simulation loop calls after every move. Under ``Controller`` the sensor is read as the
+    attribute of the same name of the user's robot object instead.
+    """
+
+    name: str
+    type: str
+    doc: str
+    simulate: Callable[[Any, float], Callable[[float, float, float], Any]] | None = None
+
+
 # The robot interface, as compiled code sees it: each sensor is read from a local of the
 # same name, and the behavior writes its command to the locals `v` and `w`.
 ODOMETRY: tuple[str, ...] = ("x", "y", "theta")
-OPTIONAL_SENSORS: dict[str, str] = {
-    "bumper": "true while the front bumper is pressed (set by the last move)",
-    "bumper_left": "true while the left half of the bumper is pressed",
-    "bumper_right": "true while the right half of the bumper is pressed",
-    "wall_distance": "distance from the right side to the nearest wall or obstacle, "
-    "up to 0.3 m; inf when nothing is in range",
+BUILTIN_SENSORS: dict[str, Sensor] = {
+    s.name: s
+    for s in [
+        Sensor("x", NUMBER, "odometry: x in metres"),
+        Sensor("y", NUMBER, "odometry: y in metres"),
+        Sensor("theta", NUMBER, "odometry: heading in radians"),
+        Sensor("bumper", BOOL, "true while the front bumper is pressed (set by the last move)"),
+        Sensor("bumper_left", BOOL, "true while the left half of the bumper is pressed"),
+        Sensor("bumper_right", BOOL, "true while the right half of the bumper is pressed"),
+        Sensor(
+            "wall_distance",
+            NUMBER,
+            "distance from the right side to the nearest wall or obstacle, "
+            "up to 0.3 m; inf when nothing is in range",
+        ),
+    ]
 }
-SENSORS: tuple[str, ...] = (*ODOMETRY, *OPTIONAL_SENSORS)
-BOOL_SENSORS: frozenset[str] = frozenset({"bumper", "bumper_left", "bumper_right"})
 SIM_TIME_LOCAL = "time_"
 
 TIMER = "t"  # time in the current state or leaf
 SIM_TIME = "time"  # simulated time since the start of the run
+# Names an expression means something else by: never a function, sensor or variable.
+_KEYWORDS = frozenset({TIMER, SIM_TIME, SIM_TIME_LOCAL, "v", "w", "true", "false"})
+
+
+# -- extensions ---------------------------------------------------------------------------
+
+FUNCTION_GROUP = "roombactl.functions"
+SENSOR_GROUP = "roombactl.sensors"
+
+
+class ExtensionError(RoombactlError):
+    """An installed package registered a function or sensor roombactl cannot use. The
+    message names the distribution and the entry point (one line); the CLI exits 2."""
+
+
+@dataclass
+class _Extensions:
+    functions: dict[str, Function]
+    sensors: dict[str, Sensor]
+
+
+_loaded: _Extensions | None = None
+
+
+def _entry_points(group: str) -> list[Any]:
+    """The installed entry points of a group, in a stable order (tests replace this)."""
+    from importlib.metadata import entry_points
+
+    return sorted(entry_points(group=group), key=lambda ep: (ep.name, ep.value))
+
+
+def _where(ep: Any, group: str) -> str:
+    dist = getattr(ep, "dist", None)
+    owner = f"{dist.name} {dist.version}" if dist is not None else "an installed package"
+    return f"{owner}: entry point {group}: {ep.name} = {ep.value}"
+
+
+def _check_name(name: str, taken: Mapping[str, str]) -> str:
+    if not name.isidentifier() or keyword.iskeyword(name) or not name.isascii():
+        return f"{name!r} is not a valid name (letters, digits and _, not a Python keyword)"
+    if name.startswith("_"):
+        return f"{name!r} starts with '_': such names are reserved"
+    if name in _KEYWORDS or name in CONSTANTS:
+        return f"{name!r} is a reserved name of the expression language"
+    if name in taken:
+        return f"{name!r} is already {taken[name]}"
+    return ""
+
+
+def _check_function(fn: Any) -> str:
+    if not isinstance(fn, Function):
+        return f"must name a roombactl Function, not {type(fn).__name__}"
+    if fn.draw:
+        return "extension functions must be pure: random draws cannot be registered"
+    if not callable(fn.impl):
+        return "its impl is not callable"
+    if isinstance(fn.min_args, bool) or not isinstance(fn.min_args, int) or fn.min_args < 0:
+        return f"min_args must be a whole number >= 0, got {fn.min_args!r}"
+    if fn.max_args is not None and (
+        isinstance(fn.max_args, bool)
+        or not isinstance(fn.max_args, int)
+        or fn.max_args < fn.min_args
+    ):
+        return f"max_args must be None or a whole number >= min_args, got {fn.max_args!r}"
+    return ""
+
+
+def _check_sensor(sensor: Any) -> str:
+    if not isinstance(sensor, Sensor):
+        return f"must name a roombactl Sensor, not {type(sensor).__name__}"
+    if sensor.type not in (BOOL, NUMBER):
+        return f"type must be {BOOL!r} or {NUMBER!r}, got {sensor.type!r}"
+    if not callable(sensor.simulate):
+        return "simulate must be a function (world, radius) -> (x, y, theta) -> value"
+    return ""
+
+
+def _load() -> _Extensions:
+    """Load and check every registered extension (once per process)."""
+    global _loaded
+    if _loaded is not None:
+        return _loaded
+    taken: dict[str, str] = {n: "a built-in function" for n in BUILTIN_FUNCTIONS}
+    taken |= {n: "a built-in sensor" for n in BUILTIN_SENSORS}
+    found = _Extensions({}, {})
+    for group, check, into in (
+        (FUNCTION_GROUP, _check_function, found.functions),
+        (SENSOR_GROUP, _check_sensor, found.sensors),
+    ):
+        for ep in _entry_points(group):
+            where = _where(ep, group)
+            problem = _check_name(ep.name, taken)
+            if problem:
+                raise ExtensionError(f"{where}: {problem}")
+            try:
+                obj = ep.load()
+            except Exception as exc:  # an extension that fails to import is reported, located
+                text = " ".join(str(exc).split()) or type(exc).__name__
+                raise ExtensionError(f"{where}: cannot load it: {text}") from None
+            problem = check(obj)
+            if not problem and obj.name != ep.name:
+                problem = f"the entry point's name differs from the object's ({obj.name!r})"
+            if problem:
+                raise ExtensionError(f"{where}: {problem}")
+            into[ep.name] = obj
+            taken[ep.name] = f"registered by {where.split(':')[0]}"
+    _loaded = found
+    return found
+
+
+def reload_extensions() -> None:
+    """Forget the loaded extensions: the next use loads them again (for tests)."""
+    global _loaded
+    _loaded = None
+
+
+V = TypeVar("V")
+
+
+class _LazyTable(Mapping[str, V], Generic[V]):
+    """A read-only table whose contents are built on first use (so that importing the
+    engine does not scan the installed packages) and rebuilt after reload_extensions()."""
+
+    def __init__(self, build: Callable[[_Extensions], Mapping[str, V]]) -> None:
+        self._build = build
+        self._for: _Extensions | None = None
+        self._data: Mapping[str, V] = {}
+
+    def _table(self) -> Mapping[str, V]:
+        ext = _load()
+        if self._for is not ext:
+            self._data, self._for = dict(self._build(ext)), ext
+        return self._data
+
+    def __getitem__(self, key: str) -> V:
+        return self._table()[key]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._table())
+
+    def __len__(self) -> int:
+        return len(self._table())
+
+    def __contains__(self, key: object) -> bool:
+        return key in self._table()
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({dict(self._table())!r})"
+
+
+# The tables the engine reads: built-ins first, then registered extensions.
+FUNCTIONS: Mapping[str, Function] = _LazyTable(lambda ext: {**BUILTIN_FUNCTIONS, **ext.functions})
+SENSORS: Mapping[str, Sensor] = _LazyTable(lambda ext: {**BUILTIN_SENSORS, **ext.sensors})
+# Sensors a robot must declare in robot.sensors before a behavior reads them (name -> doc).
+OPTIONAL_SENSORS: Mapping[str, str] = _LazyTable(
+    lambda ext: {
+        n: s.doc for n, s in {**BUILTIN_SENSORS, **ext.sensors}.items() if n not in ODOMETRY
+    }
+)
+BOOL_SENSORS: Mapping[str, Sensor] = _LazyTable(
+    lambda ext: {n: s for n, s in {**BUILTIN_SENSORS, **ext.sensors}.items() if s.type == BOOL}
+)
+EXTENSION_SENSORS: Mapping[str, Sensor] = _LazyTable(lambda ext: ext.sensors)
+# Every name a user may not give a constant or variable.
+RESERVED: Mapping[str, str] = _LazyTable(
+    lambda ext: dict.fromkeys(
+        [
+            *(TIMER, SIM_TIME, "v", "w", "true", "false"),
+            *CONSTANTS,
+            *BUILTIN_FUNCTIONS,
+            *ext.functions,
+            *BUILTIN_SENSORS,
+            *ext.sensors,
+        ],
+        "reserved",
+    )
+)
+
+
+def safe_functions() -> dict[str, Callable]:
+    """The pure functions constant folding may call (no draws)."""
+    return {name: fn.impl for name, fn in FUNCTIONS.items() if fn.impl is not None}

@@ -1,19 +1,23 @@
 """Run a compiled behavior against any robot, not just the simulator.
 
 The robot is anything with the sensor attributes the behavior reads (``bumper``, ``x``,
-``y``, ``theta``, ...) and one actuator, ``set_velocity(linear, angular)``. The tick is
-hosted in a generator, so the behavior's state lives in fast locals between ticks.
+``y``, ``theta``, ..., and any sensor an installed extension registered) and one
+actuator, ``set_velocity(linear, angular)``. The tick is hosted in a generator, so the
+behavior's state lives in fast locals between ticks.
 """
 
 from __future__ import annotations
 
 import random
+from collections.abc import Mapping
 from typing import Protocol
 
 from .compile import CompiledBehavior, compile_behavior
 from .compile.base import bind_functions
 from .ir import Behavior
-from .library import SENSORS
+from .library import EXTENSION_SENSORS, SENSORS
+
+__all__ = ["Controller", "Robot"]
 
 
 class Robot(Protocol):
@@ -25,8 +29,12 @@ class Robot(Protocol):
 class Controller:
     """Tick a behavior against a robot: ``controller.tick(robot, time)`` once per step.
 
-    >>> controller = Controller(behavior, seed=0)
+    >>> controller = Controller.from_file("behaviors/fsm.yaml", seed=0)
     >>> active_name = controller.tick(robot, sim_time)
+
+    Each tick reads the sensors the behavior uses from the robot's attributes, runs the
+    behavior once (timers advance by the file's ``sim.dt`` per tick) and calls
+    ``robot.set_velocity(linear, angular)`` with the unclamped command.
     """
 
     def __init__(self, behavior: Behavior | CompiledBehavior, seed: int = 0) -> None:
@@ -34,23 +42,46 @@ class Controller:
             behavior if isinstance(behavior, CompiledBehavior) else compile_behavior(behavior)
         )
         self.compiled = compiled
-        self.names = compiled.names
-        reads = [s for s in SENSORS if s in compiled.sensors_read]
+        self.names: list[str] = compiled.names
+        # The robot attributes each tick reads.
+        self.sensors: tuple[str, ...] = tuple(s for s in SENSORS if s in compiled.sensors_read)
+        extension = [s for s in self.sensors if s in EXTENSION_SENSORS]
         lines = ["def controller(robot_box):", "    v = 0.0; w = 0.0; nev = 0; EV = []"]
         lines.append(f"    entries = [0] * {len(compiled.names)}")
         lines.append("    bumper = False; bumper_left = False; bumper_right = False")
         lines.append("    x = y = theta = time_ = 0.0; wall_distance = float('inf')")
+        # Extension sensors have no neutral value: the first tick's reading is read before
+        # the initial state's on_enter, which may use it.
+        lines += ["    robot, time_ = robot_box"] if extension else []
+        lines += [f"    {name} = robot.{name}" for name in extension]
         lines += ["    " + line for line in compiled.init]
         if compiled.kind == "fsm":
             lines.append("    active = s")
         lines += ["    while True:", "        robot, time_ = robot_box"]
-        lines += [f"        {name} = robot.{name}" for name in reads]
+        lines += [f"        {name} = robot.{name}" for name in self.sensors]
         lines += ["        " + line for line in compiled.tick]
         lines += ["        robot.set_velocity(v, w)", f"        yield {compiled.active_local}"]
         namespace: dict[str, object] = bind_functions(compiled, random.Random(seed))
         exec(compile("\n".join(lines), f"<controller:{compiled.name}>", "exec"), namespace)
         self._box: list = [None, 0.0]
         self._gen = namespace["controller"](self._box)  # type: ignore[operator]
+
+    @classmethod
+    def from_file(
+        cls,
+        path: str,
+        *,
+        overrides: Mapping[str, str | float] | None = None,
+        seed: int | None = None,
+    ) -> Controller:
+        """Load, validate and compile a behavior file for a real robot. ``overrides``
+        replaces constants like ``--set NAME=VALUE``; ``seed`` defaults to the file's
+        ``sim.seed``. Raises ``BehaviorFileError`` with every problem, located."""
+        from .validate import validate_file
+
+        texts = {name: str(value) for name, value in (overrides or {}).items()}
+        behavior = validate_file(path, texts or None)
+        return cls(behavior, seed=behavior.seed if seed is None else seed)
 
     def tick(self, robot: Robot, time: float = 0.0) -> str:
         """Read the robot's sensors, run one tick, command the robot; returns what is active."""

@@ -27,15 +27,13 @@ from .expressions import (
 )
 from .library import (
     BOOL,
-    CONSTANTS,
-    FUNCTIONS,
     NUMBER,
     ODOMETRY,
     OPTIONAL_SENSORS,
+    RESERVED,
     SENSORS,
     SIM_TIME,
     SIM_TIME_LOCAL,
-    TIMER,
 )
 from .loader import Loaded, PathKey, SourceMap, format_path, load_file, load_text
 from .model import MODELS
@@ -52,7 +50,6 @@ def _spec_models() -> list[type[BaseModel]]:
     return [m for m in found if isinstance(m, type) and issubclass(m, BaseModel)]
 
 
-RESERVED = {TIMER, SIM_TIME, *CONSTANTS, *FUNCTIONS, *SENSORS, "v", "w", "true", "false"}
 _KNOWN_KEYS = sorted({name for model in _spec_models() for name in model.model_fields})
 
 

@@ -1,17 +1,20 @@
-"""The Python API, mirroring the CLI: validate, run, trace.
+"""The Python API, mirroring the CLI: validate, prepare, run, trace, compare, plot.
 
->>> from sim.api import run
->>> result = run("behaviors/fsm.yaml", seed=1, duration=60)
+``import roombactl`` gives these functions directly:
+
+>>> import roombactl
+>>> result = roombactl.run("behaviors/fsm.yaml", seed=1, duration=60)
 >>> result.bumps
+1
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 from roombactl.engine import ir
 from roombactl.engine.compile import CompiledBehavior, compile_behavior
@@ -23,8 +26,28 @@ from .runner import BlockHook, RunResult, simulate, steps_for
 from .world import World, check_start, is_world_file, load_world, world_file_diagnostics
 
 if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from .compare import Row
     from .diagnostics import Thresholds
     from .observe.plot import PlotData
+
+__all__ = [
+    "Comparison",
+    "Prepared",
+    "RunResult",
+    "TraceRow",
+    "analyze",
+    "compare",
+    "plot",
+    "plot_data",
+    "plot_data_from_trace",
+    "prepare",
+    "run",
+    "trace",
+    "trace_records",
+    "validate",
+]
 
 
 @dataclass
@@ -175,17 +198,156 @@ def run(
     return result
 
 
-def trace_records(path: str, **options) -> list[tuple]:
-    """Every step as a tuple (step, t, x, y, theta, v, w, bumper, active): for tests and
-    notebooks; the CLI streams instead of collecting."""
+class TraceRow(NamedTuple):
+    """One step of a trace: the columns of ``roombactl trace --format csv``."""
+
+    step: int
+    t: float
+    x: float
+    y: float
+    theta: float
+    v: float
+    w: float
+    bumper: bool
+    active: str
+
+
+def trace(
+    path: str | Prepared,
+    *,
+    duration: float | None = None,
+    seed: int | None = None,
+    overrides: dict[str, str] | None = None,
+    world: str | None = None,
+) -> list[TraceRow]:
+    """Every step of a run, as ``roombactl trace --format csv`` writes it: row k has
+    t = k*dt, the pose at the start of step k, the clamped command applied during it,
+    the bumper reading the behavior saw and the state or leaf whose action ran. Collects
+    in memory (the CLI streams instead)."""
     collector = _Collector()
-    run(path, sinks=[collector], **options)
+    run(path, sinks=[collector], duration=duration, seed=seed, overrides=overrides, world=world)
     return collector.rows
+
+
+def trace_records(path: str | Prepared, **options: Any) -> list[TraceRow]:
+    """``trace`` under its older name."""
+    return trace(path, **options)
+
+
+@dataclass
+class Comparison:
+    """What ``compare`` found: one Row per behavior, aggregated over the seeds."""
+
+    rows: list[Row]
+    seeds: list[int]
+    duration: float
+
+    def to_json(self) -> dict:
+        """The figures ``roombactl compare --json`` prints, per behavior."""
+        return {
+            "seeds": self.seeds,
+            "duration": self.duration,
+            "behaviors": [row.to_json() for row in self.rows],
+        }
+
+    def table(self) -> Any:
+        """The rich table ``roombactl compare`` prints."""
+        from .compare import render_table
+
+        title = f"{len(self.seeds)} seeds · {self.duration:g} s each"
+        return render_table(self.rows, title)
+
+    def __repr__(self) -> str:
+        names = ", ".join(row.behavior for row in self.rows)
+        return f"<Comparison of {names} over {len(self.seeds)} seeds, {self.duration:g} s each>"
+
+    def _repr_html_(self) -> str:
+        from .observe.notebook import rich_html
+
+        return rich_html(self.table(), width=140)
+
+
+def compare(
+    paths: Sequence[str],
+    *,
+    seeds: Iterable[int] | str = range(10),
+    duration: float = 600.0,
+    overrides: Mapping[str, str] | None = None,
+    world: str | None = None,
+    jobs: int | None = 1,
+    cell: float | None = None,
+    checkpoints: Sequence[float] = (),
+) -> Comparison:
+    """Every behavior on every seed (``"0-9"`` or any iterable of seeds), like
+    ``roombactl compare``: coverage at the checkpoints (default 60 s, 300 s and the end),
+    bumps, distance, time shares and run faults. ``jobs`` processes (None: all cores);
+    the figures are the same whatever it is."""
+    from . import compare as cmp
+    from .coverage_options import DEFAULT_CELL
+
+    seed_list = cmp.parse_seeds(seeds) if isinstance(seeds, str) else sorted(set(seeds))
+    files = [str(p) for p in paths]
+    for f in files:  # every file checked before any run: raises BehaviorFileError
+        prepare(f, overrides=dict(overrides or {}), world=world)
+    settings = cmp.Settings(
+        duration,
+        tuple(sorted((overrides or {}).items())),
+        world,
+        DEFAULT_CELL if cell is None else cell,
+        cmp.default_checkpoints(duration, tuple(checkpoints)),
+    )
+    results = cmp.run_all(files, seed_list, settings, jobs=jobs)
+    return Comparison(cmp.aggregate(files, results), seed_list, duration)
+
+
+def plot(
+    path: str | Prepared,
+    *,
+    kind: str = "path",
+    output: str | None = None,
+    duration: float | None = None,
+    seed: int | None = None,
+    overrides: dict[str, str] | None = None,
+    world: str | None = None,
+    window: tuple[float, float] | None = None,
+    cell: float = 0.01,
+) -> Figure:
+    """Draw a run like ``roombactl plot``: ``kind`` is path, coverage or timeline. Returns
+    the matplotlib Figure (a notebook shows it); with ``output`` (.png or .svg) it is also
+    written there. A path ending in .jsonl is a trace written by ``run --trace-out``."""
+    from .observe import plot as plotting
+
+    if isinstance(path, str) and path.endswith(".jsonl"):
+        data = plot_data_from_trace(
+            path, world=world, cell=cell, window=window, track_first=kind == "coverage"
+        )
+    else:
+        prepared = (
+            path if isinstance(path, Prepared) else prepare(path, overrides=overrides, world=world)
+        )
+        data = plot_data(
+            prepared,
+            duration=duration,
+            seed=seed,
+            cell=cell,
+            window=window,
+            track_first=kind == "coverage",
+        )
+    if output is not None and not output.lower().endswith(plotting.FORMATS):
+        raise ValueError(f"{output}: the output file must end in .png or .svg")
+    fig = plotting.render(kind, data)
+    import sys
+
+    if "matplotlib.pyplot" in sys.modules:  # hand the figure over: pyplot must not keep it
+        sys.modules["matplotlib.pyplot"].close(fig)
+    if output is not None:
+        fig.savefig(output, dpi=plotting.DPI)
+    return fig
 
 
 class _Collector(Sink):
     def __init__(self) -> None:
-        self.rows: list[tuple] = []
+        self.rows: list[TraceRow] = []
 
     def start(self, info: TraceInfo) -> None:
         super().start(info)
@@ -193,7 +355,7 @@ class _Collector(Sink):
 
     def step(self, k, x, y, theta, v, w, bumper, active, events) -> None:
         self.rows.append(
-            (
+            TraceRow(
                 k,
                 k * self.dt,
                 x,

@@ -19,6 +19,7 @@ from roombactl.engine.compile.base import bind_functions
 from roombactl.engine.errors import Diagnostic, SimulationError
 from roombactl.engine.ir import RobotParams
 
+from . import extension_sensors
 from .kernel import clamp_lines, move_lines, not_a_number
 from .world import World
 
@@ -87,6 +88,17 @@ class RunResult:
     def real_time_factor(self) -> float:
         return self.sim_time / self.wall_time if self.wall_time > 0 else math.inf
 
+    def __repr__(self) -> str:  # short: the per-step curves in extras stay out of it
+        from .observe.notebook import run_repr
+
+        return run_repr(self)
+
+    def _repr_html_(self) -> str:
+        """Notebooks show the summary table ``roombactl run`` prints."""
+        from .observe.notebook import run_html
+
+        return run_html(self)
+
 
 def steps_for(duration: float, dt: float) -> int:
     return round(duration / dt)
@@ -135,6 +147,7 @@ def build_loop(
     step = robot.max_linear_speed * dt  # the longest move of one step
     body += world.contact_code(robot.radius, on_hit, on_free, compiled.sensors_read, step=step)
     body += world.sensor_code(robot.radius, compiled.sensors_read)
+    body += extension_sensors.sensor_lines(compiled.sensors_read)
     body += [
         f"if {active} != pa:",
         "    occ[pa] += k - since",
@@ -159,6 +172,7 @@ def build_loop(
     ]
     # Range sensors read the start pose before the first tick (the bumper starts false).
     lines += ["    " + line for line in world.sensor_code(robot.radius, compiled.sensors_read)]
+    lines += ["    " + line for line in extension_sensors.sensor_lines(compiled.sensors_read)]
     # The initial state's on_enter may read `time` or fail like any tick: inside the try.
     lines += [f"    {active} = -1", "    time_ = 0.0", f"    pa = {init_active}", "    try:"]
     lines += ["        " + line for line in compiled.init]
@@ -245,6 +259,7 @@ def simulate(
         "fn_nan": not_a_number,
         **bind_functions(compiled, rng),
         **world.bindings(robot.radius, robot.max_linear_speed * dt),
+        **extension_sensors.bindings(world, robot.radius, compiled.sensors_read),
     }
     code = compile(source, f"<roombactl:{compiled.name}>", "exec")
     exec(code, namespace)  # generated from a validated spec; expressions are whitelisted

@@ -1,0 +1,88 @@
+"""What notebooks show of results: short reprs and HTML tables (``_repr_html_``)."""
+
+from __future__ import annotations
+
+import html
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from ..runner import RunResult
+
+__all__ = ["rich_html", "run_repr", "run_html"]
+
+
+def run_repr(result: RunResult) -> str:
+    """One line: what ran, where, for how long, and the headline figures."""
+    parts = [
+        f"{result.behavior} ({result.kind})",
+        f"world {result.world}",
+        f"seed {result.seed}",
+        f"{result.sim_time:g} s",
+        f"{result.bumps} bumps",
+        f"{result.distance:.2f} m",
+    ]
+    coverage = result.extras.get("coverage")
+    if coverage:
+        parts.append(f"coverage {coverage['percent']:.1f} %")
+    faults = result.extras.get("diagnostics")
+    if faults:
+        parts.append(f"{len(faults)} faults")
+    if result.interrupted:
+        parts.append("interrupted")
+    return f"<RunResult {', '.join(parts)}>"
+
+
+def run_html(result: RunResult) -> str:
+    """The summary ``roombactl run`` prints, as an HTML table."""
+    from .summary import summarize
+
+    s = summarize(result)
+    esc = html.escape
+    x, y, theta = result.final_pose
+    head = [
+        ("behavior", f"{s['behavior']} ({s['kind']}, {s['file']})"),
+        ("world", f"{s['world']}, seed {s['seed']}"),
+        ("simulated", f"{s['sim_time']:.2f} s in {s['steps']} steps (dt = {s['dt']:.6g} s)"),
+        ("transitions", str(s["transitions"])),
+        ("bumps", str(s["bumps"])),
+        ("distance", f"{s['distance']:.2f} m"),
+        ("final pose", f"x = {x:.3f}, y = {y:.3f}, θ = {theta:.3f}"),
+    ]
+    if "coverage" in s:
+        head.append(("coverage", f"{s['coverage']['percent']:.1f} %"))
+    out = ['<table class="roombactl-summary">']
+    out += [f"<tr><th style='text-align:right'>{esc(k)}</th><td>{esc(v)}</td></tr>" for k, v in head]
+    out.append("</table>")
+    key = "states" if s["kind"] == "fsm" else "leaves"
+    out.append('<table class="roombactl-shares">')
+    out.append(
+        f"<tr><th>{'state' if key == 'states' else 'leaf'}</th><th>entries</th>"
+        "<th>time (s)</th><th>share</th></tr>"
+    )
+    for item in s[key]:
+        out.append(
+            f"<tr><td>{esc(item['name'])}</td><td style='text-align:right'>{item['entries']}</td>"
+            f"<td style='text-align:right'>{item['time']:.2f}</td>"
+            f"<td style='text-align:right'>{100 * item['share']:.1f} %</td></tr>"
+        )
+    out.append("</table>")
+    for d in s.get("diagnostics") or []:
+        out.append(f"<p>⚠ {esc(d['message'])}</p>")
+    return "\n".join(out)
+
+
+def rich_html(renderable: Any, width: int = 120) -> str:
+    """A rich renderable (a table) as self-contained HTML."""
+    from rich.console import Console
+
+    console = Console(record=True, width=width, file=_Null(), force_terminal=False)
+    console.print(renderable)
+    return console.export_html(inline_styles=True, code_format="<pre>{code}</pre>")
+
+
+class _Null:
+    def write(self, text: str) -> int:
+        return len(text)
+
+    def flush(self) -> None:
+        pass
