@@ -72,7 +72,30 @@ _LAZY = {
     ),
 }
 
-__all__ = ["__version__", *_LAZY]
+__all__ = [  # the public API: tests/test_api.py checks it matches _LAZY
+    "BehaviorFileError",
+    "Comparison",
+    "Controller",
+    "Diagnostic",
+    "ExtensionError",
+    "Function",
+    "Prepared",
+    "Robot",
+    "RoombactlError",
+    "RunResult",
+    "Sensor",
+    "SimulationError",
+    "TraceRow",
+    "UsageError",
+    "__version__",
+    "analyze",
+    "compare",
+    "plot",
+    "prepare",
+    "run",
+    "trace",
+    "validate",
+]
 
 
 def __getattr__(name: str) -> Any:

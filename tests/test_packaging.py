@@ -139,10 +139,10 @@ def test_installed_beside_generic_top_level_modules_it_still_works(built, tmp_pa
     (Path(site) / "zz_test_deps.pth").write_text(sysconfig.get_path("purelib") + "\n")
     clash = _handmade_wheel(tmp_path)
     env = _clean_env()
+    pip = [sys.executable, "-m", "pip", "--python", str(python), "install", "-q", "--no-deps"]
     for to_install in (clash, wheel):
         proc = subprocess.run(
-            [sys.executable, "-m", "pip", "--python", str(python), "install", "-q"]
-            + ["--no-deps", "--no-index", str(to_install)],
+            [*pip, "--no-index", str(to_install)],
             capture_output=True,
             text=True,
             env=env,

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from ..runner import RunResult
 
-__all__ = ["rich_html", "run_repr", "run_html"]
+__all__ = ["rich_html", "run_html", "run_repr"]
 
 
 def run_repr(result: RunResult) -> str:
@@ -51,7 +51,8 @@ def run_html(result: RunResult) -> str:
     if "coverage" in s:
         head.append(("coverage", f"{s['coverage']['percent']:.1f} %"))
     out = ['<table class="roombactl-summary">']
-    out += [f"<tr><th style='text-align:right'>{esc(k)}</th><td>{esc(v)}</td></tr>" for k, v in head]
+    row = "<tr><th style='text-align:right'>{}</th><td>{}</td></tr>"
+    out += [row.format(esc(k), esc(v)) for k, v in head]
     out.append("</table>")
     key = "states" if s["kind"] == "fsm" else "leaves"
     out.append('<table class="roombactl-shares">')
