@@ -353,7 +353,18 @@ class _Collector(Sink):
         super().start(info)
         self.names, self.dt = info.names, info.dt
 
-    def step(self, k, x, y, theta, v, w, bumper, active, events) -> None:
+    def step(
+        self,
+        k: int,
+        x: float,
+        y: float,
+        theta: float,
+        v: float,
+        w: float,
+        bumper: bool,
+        active: int,
+        events: object,
+    ) -> None:
         self.rows.append(
             TraceRow(
                 k,
@@ -375,7 +386,7 @@ def plot_data(
     duration: float | None = None,
     seed: int | None = None,
     cell: float = 0.01,
-    checkpoints=(),
+    checkpoints: Sequence[float] = (),
     window: tuple[float, float] | None = None,
     track_first: bool = True,
     zoom: bool | None = None,
@@ -402,10 +413,10 @@ def plot_data(
 def plot_data_from_trace(
     path: str,
     *,
-    world=None,
+    world: str | None = None,
     radius: float | None = None,
     cell: float = 0.01,
-    checkpoints=(),
+    checkpoints: Sequence[float] = (),
     window: tuple[float, float] | None = None,
     track_first: bool = True,
     zoom: bool | None = None,

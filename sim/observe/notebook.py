@@ -74,16 +74,10 @@ def run_html(result: RunResult) -> str:
 
 def rich_html(renderable: Any, width: int = 120) -> str:
     """A rich renderable (a table) as self-contained HTML."""
+    import io
+
     from rich.console import Console
 
-    console = Console(record=True, width=width, file=_Null(), force_terminal=False)
+    console = Console(record=True, width=width, file=io.StringIO(), force_terminal=False)
     console.print(renderable)
     return console.export_html(inline_styles=True, code_format="<pre>{code}</pre>")
-
-
-class _Null:
-    def write(self, text: str) -> int:
-        return len(text)
-
-    def flush(self) -> None:
-        pass
