@@ -670,7 +670,13 @@ def entry() -> None:
 
     if hasattr(signal, "SIGPIPE"):
         signal.signal(signal.SIGPIPE, signal.SIG_DFL)
-    main()
+    from roombactl.engine.library import ExtensionError
+
+    try:
+        main()
+    except ExtensionError as exc:  # an installed extension is broken: say which, exit 2
+        click.echo(f"roombactl: {exc}", err=True)
+        sys.exit(2)
 
 
 if __name__ == "__main__":

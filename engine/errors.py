@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+__all__ = ["BehaviorFileError", "Diagnostic", "RoombactlError", "SimulationError", "UsageError"]
+
 
 @dataclass(frozen=True, order=True)
 class Diagnostic:

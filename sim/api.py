@@ -342,6 +342,9 @@ def plot(
         sys.modules["matplotlib.pyplot"].close(fig)
     if output is not None:
         fig.savefig(output, dpi=plotting.DPI)
+    from .observe.notebook import show_figures_inline
+
+    show_figures_inline()
     return fig
 
 

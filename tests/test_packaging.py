@@ -4,8 +4,8 @@ Builds the real wheel once (hatchling, through pip) from a copy of the repositor
 which a stale ``build/`` folder and stray root files were dropped, checks its file list,
 then installs it into one fresh virtual environment beside a throwaway distribution that
 ships top-level ``cli``, ``engine`` and ``sim`` modules, and runs the installed command.
-Slow (a wheel build, a venv): marked ``packaging`` so `pytest -m "not packaging"` can
-skip it while editing; CI runs it.
+Slow (a wheel build, a venv): marked ``slow`` so `pytest -m "not slow"` can skip it
+while editing; CI runs it.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ PACKAGES = ["engine", "sim"]
 VERSION = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["version"]
 SKIP_DIRS = {".git", "__pycache__", "build", "dist", ".pytest_cache", ".mypy_cache", ".ruff_cache"}
 
-pytestmark = pytest.mark.packaging
+pytestmark = pytest.mark.slow
 
 
 def _copy_repo(dest: Path) -> None:

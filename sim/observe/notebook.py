@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from ..runner import RunResult
 
-__all__ = ["rich_html", "run_html", "run_repr"]
+__all__ = ["rich_html", "run_html", "run_repr", "show_figures_inline"]
 
 
 def run_repr(result: RunResult) -> str:
@@ -78,6 +78,36 @@ def rich_html(renderable: Any, width: int = 120) -> str:
 
     from rich.console import Console
 
-    console = Console(record=True, width=width, file=io.StringIO(), force_terminal=False)
+    console = Console(
+        record=True, width=width, file=io.StringIO(), force_terminal=False, force_jupyter=False
+    )
     console.print(renderable)
     return console.export_html(inline_styles=True, code_format="<pre>{code}</pre>")
+
+
+def show_figures_inline() -> None:
+    """Inside IPython or Jupyter, make matplotlib Figures display as PNG when they are a
+    cell's value, whatever the backend (roombactl draws without pyplot's help)."""
+    import sys
+
+    if "IPython" not in sys.modules:
+        return
+    from IPython import get_ipython
+
+    shell = get_ipython()
+    formatters = getattr(getattr(shell, "display_formatter", None), "formatters", None)
+    if not formatters or "image/png" not in formatters:
+        return
+    from matplotlib.figure import Figure
+
+    png = formatters["image/png"]
+    if Figure not in png.type_printers:  # matplotlib's inline backend may have one already
+        png.for_type(Figure, _figure_png)
+
+
+def _figure_png(fig: Any) -> bytes:
+    import io
+
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", bbox_inches="tight")
+    return buffer.getvalue()

@@ -1,0 +1,166 @@
+"""The top-level API: ``import roombactl`` mirrors the command line."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import pytest
+import roombactl
+from click.testing import CliRunner
+from roombactl.cli import main
+
+FSM = "behaviors/fsm.yaml"
+BT = "behaviors/bt.yaml"
+
+
+def test_the_public_names_are_declared_and_all_resolve():
+    assert sorted(roombactl.__all__) == sorted(["__version__", *roombactl._LAZY])
+    for name in roombactl.__all__:
+        assert getattr(roombactl, name) is not None
+    assert callable(roombactl.Controller.from_file)
+    with pytest.raises(AttributeError, match="no attribute 'nothing_here'"):
+        _ = roombactl.nothing_here  # type: ignore[attr-defined]
+
+
+@pytest.mark.parametrize(
+    "module",
+    [
+        "roombactl.sim.api",
+        "roombactl.engine.runtime",
+        "roombactl.engine.library",
+        "roombactl.engine.errors",
+        "roombactl.sim.extension_sensors",
+        "roombactl.sim.observe.notebook",
+    ],
+)
+def test_public_modules_declare_all(module):
+    import importlib
+
+    mod = importlib.import_module(module)
+    assert mod.__all__ and all(hasattr(mod, name) for name in mod.__all__)
+
+
+def test_importing_roombactl_loads_nothing_heavy():
+    code = (
+        "import sys, roombactl; "
+        "print(sorted(m for m in ('pydantic', 'numpy', 'rich', 'click', 'roombactl.sim.api') "
+        "if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
+
+
+def test_validate_returns_every_diagnostic():
+    found = roombactl.validate(["tests/fixtures/broken_fsm.yaml", FSM])
+    assert found and all(d.file == "tests/fixtures/broken_fsm.yaml" for d in found)
+    assert found[0].render() == (
+        "tests/fixtures/broken_fsm.yaml:5:6: constants.B: constants form a cycle: B -> C -> B"
+    )
+    with pytest.raises(roombactl.BehaviorFileError):
+        roombactl.prepare("tests/fixtures/broken_fsm.yaml")
+
+
+def test_trace_rows_are_the_csv_trace():
+    rows = roombactl.trace(FSM, duration=2, seed=3)
+    csv = CliRunner().invoke(
+        main, ["trace", FSM, "--duration", "2", "--seed", "3", "--format", "csv"]
+    )
+    lines = csv.stdout.splitlines()
+    assert lines[0].split(",") == list(roombactl.TraceRow._fields)
+    assert len(lines) - 1 == len(rows)
+    for line, row in zip(lines[1:], rows, strict=True):
+        cells = line.split(",")
+        assert int(cells[0]) == row.step and cells[8] == row.active
+        assert [float(c) for c in cells[1:7]] == [row.t, row.x, row.y, row.theta, row.v, row.w]
+        assert (cells[7] == "true") == row.bumper
+
+
+def test_run_result_repr_is_one_short_line_and_html_is_the_summary():
+    result = roombactl.run(FSM, seed=1, duration=600, coverage=True, diagnostics=True)
+    text = repr(result)
+    assert text == (
+        f"<RunResult roomba-lab-fsm (fsm), world lab, seed 1, 600 s, {result.bumps} bumps, "
+        f"{result.distance:.2f} m, coverage {result.extras['coverage']['percent']:.1f} %>"
+    )
+    html = result._repr_html_()
+    total = result.steps
+    for i, name in enumerate(result.names):
+        share = f"{100 * result.occupancy[i] / total:.1f} %"
+        assert f"<tr><td>{name}</td><td style='text-align:right'>{result.entries[i]}</td>" in html
+        assert share in html
+    assert f"<td>{result.bumps}</td>" in html
+
+
+def test_compare_gives_the_figures_of_the_cli():
+    got = roombactl.compare([FSM, BT], seeds="0-1", duration=30)
+    args = ["compare", FSM, BT, "--seeds", "0-1", "--duration", "30", "--json", "-j", "1"]
+    cli = CliRunner().invoke(main, args)
+    assert cli.exit_code == 0, cli.output
+    want = json.loads(cli.stdout)["behaviors"]
+    assert [row.to_json() for row in got.rows] == want
+    assert repr(got) == "<Comparison of roomba-lab-fsm, roomba-lab-bt over 2 seeds, 30 s each>"
+    assert "roomba-lab-bt" in got._repr_html_()
+    with pytest.raises(roombactl.BehaviorFileError):
+        roombactl.compare(["tests/fixtures/broken_fsm.yaml"], seeds=[0])
+
+
+def test_plot_returns_a_figure_that_pyplot_does_not_keep(tmp_path):
+    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
+
+    before = plt.get_fignums()
+    out = tmp_path / "p.png"
+    fig = roombactl.plot(FSM, kind="timeline", duration=20, output=str(out))
+    assert isinstance(fig, Figure) and plt.get_fignums() == before
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    with pytest.raises(ValueError, match=r"must end in \.png or \.svg"):
+        roombactl.plot(FSM, duration=1, output=str(tmp_path / "p.jpg"))
+
+
+class MyRobot:
+    """A robot of one's own: sensors as attributes, a velocity actuator."""
+
+    def __init__(self) -> None:
+        self.x = self.y = self.theta = 0.0
+        self.bumper = False
+        self.commands: list[tuple[float, float]] = []
+
+    def set_velocity(self, linear: float, angular: float) -> None:
+        self.commands.append((linear, angular))
+
+
+def test_controller_from_file_with_overrides_drives_a_robot():
+    robot = MyRobot()
+    controller = roombactl.Controller.from_file(FSM, overrides={"MOVE_FORWARD_TIME": 1.0})
+    assert controller.sensors == ("bumper",)
+    active = [controller.tick(robot, k / 60) for k in range(120)]
+    assert robot.commands[0] == (0.5, 0.0)
+    switch = active.index("MoveInSpiral")
+    assert active[:switch] == ["MoveForward"] * switch
+    assert math.isclose(switch / 60, 1.0, abs_tol=2 / 60)  # t > MOVE_FORWARD_TIME, ~1 s
+    robot.bumper = True
+    assert controller.tick(robot, 2.0) == "GoBack" and robot.commands[-1] == (-0.1, 0.0)
+
+
+def test_controller_from_file_reports_bad_files_and_overrides(write):
+    with pytest.raises(roombactl.BehaviorFileError, match="unknown state 'MoveForwrd'"):
+        roombactl.Controller.from_file("tests/fixtures/broken_fsm.yaml")
+    with pytest.raises(roombactl.UsageError, match="NO_SUCH"):
+        roombactl.Controller.from_file(FSM, overrides={"NO_SUCH": 1})
+
+
+def test_controller_seed_drives_the_draws():
+    def turn_times(seed: int) -> list[str]:
+        robot, controller = MyRobot(), roombactl.Controller.from_file(FSM, seed=seed)
+        robot.bumper = True
+        seen = []
+        for k in range(400):
+            seen.append(controller.tick(robot, k / 60))
+            robot.bumper = False
+        return seen
+
+    assert turn_times(1) == turn_times(1)
+    assert turn_times(1) != turn_times(2)
