@@ -15,7 +15,8 @@ EXAMPLES = {
     "validate": "roombactl validate behaviors/fsm.yaml behaviors/bt.yaml",
     "run": "roombactl run behaviors/fsm.yaml --duration 600 --seed 3 --set FORWARD_SPEED=0.4",
     "trace": "roombactl trace behaviors/fsm.yaml --duration 10 --format csv -o run.csv",
-    "graph": "roombactl graph behaviors/bt.yaml --format mermaid -o bt.mmd",
+    "graph": "roombactl graph behaviors/bt.yaml --format mermaid -o bt.mmd\n"
+    "  roombactl graph behaviors/bt.yaml --format btcpp -o bt.xml   # for Groot2",
     "schema": "roombactl schema --kind fsm > docs/schema/fsm.schema.json",
     "plot": "roombactl plot behaviors/fsm.yaml --seed 0 --window 0:23 -o path.png",
     "compare": "roombactl compare behaviors/fsm.yaml behaviors/bt.yaml --seeds 0-9 --plot cmp.png",
@@ -407,9 +408,10 @@ def _replay(path: str, sink) -> None:
 @click.option(
     "--format",
     "fmt",
-    type=click.Choice(["mermaid", "dot", "text"]),
+    type=click.Choice(["mermaid", "dot", "text", "btcpp"]),
     default="mermaid",
     show_default=True,
+    help="btcpp: BehaviorTree.CPP v4 XML, which Groot2 opens (behavior trees only).",
 )
 @click.option(
     "-o",
@@ -426,7 +428,10 @@ def graph(file, fmt, output) -> None:
         behavior = validate_file(file)
     except BehaviorFileError as exc:
         _fail_files(exc.diagnostics)
-    text = render(behavior, fmt)
+    try:
+        text = render(behavior, fmt)
+    except ValueError as exc:  # a format that needs a tree, given an FSM
+        raise click.BadParameter(str(exc), param_hint="--format") from None
     if output:
         with _open_output(output, "--output") as stream:
             stream.write(text)

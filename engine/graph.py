@@ -1,4 +1,5 @@
-"""Diagrams of a checked behavior: Mermaid, Graphviz DOT, or a terminal tree.
+"""Diagrams of a checked behavior: Mermaid, Graphviz DOT, a terminal tree, or (trees only)
+BehaviorTree.CPP v4 XML that Groot2 displays.
 
 Display only: it reads the IR and writes text, it never decides anything about what a
 behavior does. Conditions are shown as the user wrote them, transitions in declared
@@ -7,9 +8,14 @@ order (numbered), tree children in order.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from . import ir
 
-FORMATS = ("mermaid", "dot", "text")
+__all__ = ["BTCPP_NODES", "FORMATS", "TREE_ONLY_FORMATS", "bt_btcpp", "render"]
+
+FORMATS = ("mermaid", "dot", "text", "btcpp")
+TREE_ONLY_FORMATS = frozenset({"btcpp"})
 
 # BehaviorTree.CPP / Groot style: -> sequence, ? fallback; decorators by name.
 _SYMBOL = {
@@ -26,8 +32,13 @@ def render(behavior: ir.Behavior, fmt: str = "mermaid") -> str:
     if fmt not in FORMATS:
         raise ValueError(f"unknown format {fmt!r}; use one of {', '.join(FORMATS)}")
     if behavior.fsm is not None:
+        if fmt in TREE_ONLY_FORMATS:
+            raise ValueError(
+                f"--format {fmt} writes behavior trees (kind: bt); {behavior.file} is an fsm"
+            )
         return {"mermaid": fsm_mermaid, "dot": fsm_dot, "text": fsm_text}[fmt](behavior)
-    return {"mermaid": bt_mermaid, "dot": bt_dot, "text": bt_text}[fmt](behavior)
+    writers = {"mermaid": bt_mermaid, "dot": bt_dot, "text": bt_text, "btcpp": bt_btcpp}
+    return writers[fmt](behavior)
 
 
 # -- labels -----------------------------------------------------------------------------------
@@ -204,3 +215,119 @@ def bt_text(behavior: ir.Behavior) -> str:
 
     walk(tree, "", True, True)
     return "\n".join(lines) + "\n"
+
+
+# -- BehaviorTree.CPP v4 XML ----------------------------------------------------------------
+#
+# One entry per node kind (docs/nodes.md gives the mapping and where the semantics differ):
+# the element name and the node's own ports. A leaf is written as Groot2 writes it, an
+# element named by its ID with a port per parameter (<MoveForward failure="bumper" .../>),
+# and declared once as <Action ID=...> or <Condition ID=...> in <TreeNodesModel>, which
+# tells BehaviorTree.CPP and Groot2 its kind and ports. (The explicit form, <Action ID=...>
+# inside the tree, is refused by BehaviorTree.CPP 4 under reactive nodes.) Expressions are
+# written as the user wrote them.
+
+
+def _no_ports(node: ir.Node) -> dict[str, str]:
+    return {}
+
+
+def _leaf_ports(node: ir.Node) -> dict[str, str]:
+    ports = {}
+    if node.on_enter:
+        ports["on_enter"] = "; ".join(f"{a.name} = {a.expr.text}" for a in node.on_enter)
+    if node.when is not None:
+        ports["when"] = node.when.text
+    if node.failure is not None:
+        ports["failure"] = node.failure.text
+    if node.success is not None:
+        ports["success"] = node.success.text
+    if node.drive is not None:
+        ports["linear"] = node.drive.linear.text
+        ports["angular"] = node.drive.angular.text
+    return ports
+
+
+BTCPP_NODES: dict[str, tuple[str, Callable[[ir.Node], dict[str, str]]]] = {
+    "sequence": ("Sequence", _no_ports),
+    "selector": ("Fallback", _no_ports),
+    "fallback": ("Fallback", _no_ports),
+    "reactive_sequence": ("ReactiveSequence", _no_ports),
+    "reactive_selector": ("ReactiveFallback", _no_ports),
+    "reactive_fallback": ("ReactiveFallback", _no_ports),
+    "inverter": ("Inverter", _no_ports),
+    "force_success": ("ForceSuccess", _no_ports),
+    "force_failure": ("ForceFailure", _no_ports),
+    "repeat": ("Repeat", lambda node: {"num_cycles": str(node.n)}),  # -1: forever, as ours
+    "retry": ("RetryUntilSuccessful", lambda node: {"num_attempts": str(node.n)}),
+    "timeout": ("Timeout", lambda node: {"msec": str(round(node.seconds * 1000))}),
+    "condition": ("Condition", _leaf_ports),  # the leaf's model entry; its element: its ID
+    "action": ("Action", _leaf_ports),
+}
+
+# Node IDs BehaviorTree.CPP 4 builds in: a leaf named like one is written in the explicit
+# form (<Action ID="Sleep" .../>), so that it is not taken for the built-in.
+_BTCPP_BUILTINS = frozenset(
+    {tag for tag, _ in BTCPP_NODES.values()}
+    | {
+        "Action", "AlwaysFailure", "AlwaysSuccess", "BehaviorTree", "Condition", "Control",
+        "Decorator", "Delay", "IfThenElse", "KeepRunningUntilFailure", "LoopBool",
+        "LoopDouble", "LoopInt", "LoopString", "Parallel", "ParallelAll", "Precondition",
+        "ReactiveSequence", "RunOnce", "Script", "ScriptCondition", "SequenceWithMemory",
+        "SetBlackboard", "SkipUnlessUpdated", "Sleep", "SubTree", "Switch2", "Switch3",
+        "Switch4", "Switch5", "Switch6", "TreeNodesModel", "UnsetBlackboard",
+        "WaitValueUpdate", "WasEntryUpdated", "WhileDoElse",
+    }
+)  # fmt: skip
+
+# What each leaf port means, for Groot2's node palette.
+_PORT_DOCS = {
+    "on_enter": "assignments evaluated when the leaf is entered",
+    "when": "SUCCESS while this holds, FAILURE otherwise",
+    "failure": "FAILURE as soon as this holds",
+    "success": "SUCCESS as soon as this holds",
+    "linear": "linear speed command (m/s) while RUNNING",
+    "angular": "angular speed command (rad/s) while RUNNING",
+}
+
+
+def _leaf_id(node: ir.Node) -> str:
+    return node.definition or node.name
+
+
+def bt_btcpp(behavior: ir.Behavior) -> str:
+    """The tree as BehaviorTree.CPP v4 XML (``BTCPP_format="4"``), with a TreeNodesModel
+    declaring every leaf ID, its kind and its ports."""
+    import xml.etree.ElementTree as ET
+
+    tree = behavior.tree
+    assert tree is not None
+    root = ET.Element("root", BTCPP_format="4", main_tree_to_execute=behavior.name)
+    body = ET.SubElement(root, "BehaviorTree", ID=behavior.name)
+    models: dict[str, tuple[str, list[str]]] = {}
+
+    def add(node: ir.Node, parent: ET.Element) -> None:
+        tag, ports_of = BTCPP_NODES[node.type]
+        ports = ports_of(node)
+        if not node.is_leaf:
+            element = ET.SubElement(parent, tag, {"name": node.name, **ports})
+        else:
+            leaf_id = _leaf_id(node)
+            known = models.setdefault(leaf_id, (tag, []))[1]
+            known += [p for p in ports if p not in known]
+            if leaf_id in _BTCPP_BUILTINS:
+                element = ET.SubElement(parent, tag, {"ID": leaf_id, "name": node.name, **ports})
+            else:
+                element = ET.SubElement(parent, leaf_id, {"name": node.name, **ports})
+        for child in node.children:
+            add(child, element)
+
+    add(tree, body)
+    model = ET.SubElement(root, "TreeNodesModel")
+    for leaf_id, (tag, ports) in models.items():
+        entry = ET.SubElement(model, tag, ID=leaf_id)
+        for port in ports:
+            doc = _PORT_DOCS[port]
+            ET.SubElement(entry, "input_port", name=port, type="std::string").text = doc
+    ET.indent(root, space="  ")
+    return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, "unicode") + "\n"

@@ -1,0 +1,263 @@
+"""``roombactl graph --format btcpp``: BehaviorTree.CPP v4 XML that Groot2 displays.
+
+The structure is checked against expectations written here from docs/nodes.md's mapping;
+when the BehaviorTree.CPP Python bindings (behaviortreepy) are installed, BehaviorTree.CPP
+itself parses and builds every exported tree.
+"""
+
+from __future__ import annotations
+
+import glob
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+from roombactl.cli import main
+from roombactl.engine.graph import render
+from roombactl.engine.validate import validate_file
+
+ROOT = Path(__file__).resolve().parent.parent
+FILES = [
+    *sorted(glob.glob(str(ROOT / "behaviors" / "*.yaml"))),
+    str(ROOT / "tests/fixtures/bt_all_sequences.yaml"),
+]
+TREES = [p for p in FILES if "kind: bt" in Path(p).read_text()]
+CONTROLS = {"Sequence", "Fallback", "ReactiveSequence", "ReactiveFallback"}
+DECORATORS = {"Inverter", "ForceSuccess", "ForceFailure", "Repeat", "RetryUntilSuccessful"}
+DECORATORS |= {"Timeout"}
+
+EVERY_KIND = """\
+kind: bt
+name: every-kind
+leaves:
+  Go: {drive: {linear: 0.5}, failure: bumper, success: 't >= 3 and x < 1'}
+  Near: {type: condition, when: 'x > 5 and y <= 1'}
+tree:
+  type: reactive_selector
+  name: root
+  children:
+    - {type: inverter, name: inv, child: Near}
+    - {type: timeout, seconds: 2.5, child: {type: retry, n: 3, child: Go}}
+    - {type: repeat, n: -1, child: {type: force_success, child: Go}}
+    - type: reactive_sequence
+      name: guard
+      children: [Near, {type: force_failure, child: Go}]
+    - type: fallback
+      name: alt
+      children:
+        - {type: sequence, name: seq, children: [Go, {type: selector, name: sel, children: [Go]}]}
+    - {type: action, name: Idle, on_enter: {k: 'uniform(0, 1)'}, drive: {angular: 1}, success: 't > k'}
+"""
+
+
+def export(path: str) -> ET.Element:
+    return ET.fromstring(render(validate_file(path), "btcpp"))
+
+
+def shape(element: ET.Element) -> tuple:
+    """(tag, name, ports, children) of a tree element, recursively."""
+    ports = {k: v for k, v in element.attrib.items() if k != "name"}
+    return (element.tag, element.get("name"), ports, [shape(c) for c in element])
+
+
+def test_the_lab_tree_is_exported_node_for_node():
+    xml = export(str(ROOT / "behaviors" / "bt.yaml"))
+    assert xml.tag == "root"
+    assert xml.attrib == {"BTCPP_format": "4", "main_tree_to_execute": "roomba-lab-bt"}
+    (body,) = xml.findall("BehaviorTree")
+    assert body.get("ID") == "roomba-lab-bt"
+    (tree,) = list(body)
+    stop = {"failure": "bumper", "linear": "FORWARD_SPEED", "angular": "0.0"}
+    assert shape(tree) == (
+        "Fallback",
+        "root",
+        {},
+        [
+            (
+                "Sequence",
+                "node1",
+                {},
+                [
+                    (
+                        "MoveForward",
+                        "MoveForward",
+                        {**stop, "success": "t > MOVE_FORWARD_TIME"},
+                        [],
+                    ),
+                    (
+                        "MoveInSpiral",
+                        "MoveInSpiral",
+                        {
+                            "failure": "bumper",
+                            "success": "t > MOVE_IN_SPIRAL_TIME",
+                            "linear": "FORWARD_SPEED",
+                            "angular": "FORWARD_SPEED / (INITIAL_RADIUS_SPIRAL + SPIRAL_FACTOR * t)",
+                        },
+                        [],
+                    ),
+                ],
+            ),
+            (
+                "Sequence",
+                "node2",
+                {},
+                [
+                    (
+                        "GoBack",
+                        "GoBack",
+                        {
+                            "success": "t > GO_BACK_TIME",
+                            "linear": "BACKWARD_SPEED",
+                            "angular": "0.0",
+                        },
+                        [],
+                    ),
+                    (
+                        "Rotate",
+                        "Rotate",
+                        {
+                            "on_enter": "turn_time = uniform(-pi / ANGULAR_SPEED, pi / ANGULAR_SPEED)",
+                            "success": "t > turn_time",
+                            "linear": "0.0",
+                            "angular": "ANGULAR_SPEED",
+                        },
+                        [],
+                    ),
+                ],
+            ),
+        ],
+    )
+    model = {e.get("ID"): e for e in xml.find("TreeNodesModel")}
+    assert list(model) == ["MoveForward", "MoveInSpiral", "GoBack", "Rotate"]
+    assert {e.tag for e in model.values()} == {"Action"}
+    ports = [p.get("name") for p in model["Rotate"]]
+    assert ports == ["on_enter", "success", "linear", "angular"]
+    assert all(p.tag == "input_port" and p.get("type") == "std::string" for p in model["Rotate"])
+
+
+def test_every_node_kind_maps_as_docs_nodes_md_says(write):
+    xml = export(write(EVERY_KIND))
+    (tree,) = list(xml.find("BehaviorTree"))
+    got = shape(tree)
+    go = {"failure": "bumper", "success": "t >= 3 and x < 1", "linear": "0.5", "angular": "0.0"}
+    near = {"when": "x > 5 and y <= 1"}
+    assert got[:3] == ("ReactiveFallback", "root", {})
+    inv, timeout, repeat, guard, alt, idle = got[3]
+    assert inv == ("Inverter", "inv", {}, [("Near", "Near", near, [])])
+    assert timeout[0] == "Timeout" and timeout[2] == {"msec": "2500"}
+    assert timeout[3] == [("RetryUntilSuccessful", timeout[3][0][1], {"num_attempts": "3"},
+                           [("Go", "Go", go, [])])]  # fmt: skip
+    assert repeat[0] == "Repeat" and repeat[2] == {"num_cycles": "-1"}
+    assert [c[0] for c in repeat[3]] == ["ForceSuccess"]
+    assert guard[:3] == ("ReactiveSequence", "guard", {})
+    assert [c[0] for c in guard[3]] == ["Near", "ForceFailure"]
+    assert alt[:2] == ("Fallback", "alt")
+    assert [c[0] for c in alt[3][0][3]] == ["Go", "Fallback"]  # sequence, then a selector
+    assert alt[3][0][:2] == ("Sequence", "seq")
+    assert idle == (
+        "Idle",
+        "Idle",
+        {"on_enter": "k = uniform(0, 1)", "success": "t > k", "linear": "0.0", "angular": "1.0"},
+        [],
+    )
+    model = {e.get("ID"): e for e in xml.find("TreeNodesModel")}
+    assert {i: e.tag for i, e in model.items()} == {
+        "Near": "Condition",
+        "Go": "Action",
+        "Idle": "Action",
+    }
+    assert [p.get("name") for p in model["Near"]] == ["when"]
+
+
+@pytest.mark.parametrize("path", TREES, ids=[Path(p).name for p in TREES])
+def test_every_shipped_tree_is_well_formed(path):
+    xml = export(path)
+    model = {e.get("ID"): e for e in xml.find("TreeNodesModel")}
+    assert all(e.tag in ("Action", "Condition") for e in model.values())
+    (tree,) = list(xml.find("BehaviorTree"))
+    leaves = 0
+    for element in tree.iter():
+        if element.tag in CONTROLS:
+            assert len(element) >= 1
+        elif element.tag in DECORATORS:
+            assert len(element) == 1
+        else:  # a leaf: declared in the model, every parameter a declared port
+            leaves += 1
+            assert element.tag in model and len(element) == 0
+            declared = {p.get("name") for p in model[element.tag]}
+            assert set(element.attrib) - {"name"} <= declared
+    assert leaves == sum(1 for n in validate_file(path).tree.walk() if n.is_leaf)
+
+
+def test_expressions_survive_xml_escaping(write):
+    path = write(
+        "kind: bt\nname: esc\ntree:\n  type: action\n  name: A\n"
+        "  success: 'x < 1 and y > 2 or not (bumper != false)'\n"
+    )
+    (tree,) = list(export(path).find("BehaviorTree"))
+    assert tree.get("success") == "x < 1 and y > 2 or not (bumper != false)"
+
+
+def test_a_leaf_named_like_a_built_in_uses_the_explicit_form(write):
+    path = write("kind: bt\nname: s\ntree: {type: action, name: Sleep, success: 't > 1'}\n")
+    (tree,) = list(export(path).find("BehaviorTree"))
+    assert (tree.tag, tree.get("ID"), tree.get("success")) == ("Action", "Sleep", "t > 1")
+
+
+def test_cli_writes_btcpp_and_refuses_an_fsm(tmp_path):
+    bt = str(ROOT / "behaviors" / "bt.yaml")
+    out = tmp_path / "bt.xml"
+    result = CliRunner().invoke(main, ["graph", bt, "--format", "btcpp", "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    assert out.read_text() == render(validate_file(bt), "btcpp")
+    assert out.read_text().startswith(
+        '<?xml version="1.0" encoding="UTF-8"?>\n<root BTCPP_format="4"'
+    )
+    fsm = CliRunner().invoke(main, ["graph", str(ROOT / "behaviors/fsm.yaml"), "--format", "btcpp"])
+    assert fsm.exit_code == 2
+    assert "--format btcpp writes behavior trees (kind: bt)" in fsm.output
+
+
+@pytest.mark.parametrize(
+    "path", [*TREES, "every-kind"], ids=[Path(p).name for p in TREES] + ["every-kind"]
+)
+def test_behaviortree_cpp_loads_the_export(path, write):
+    """BehaviorTree.CPP parses and verifies the XML (every ID registered), then builds it
+    (with stub leaves: its Python bindings cannot declare a leaf's ports, so the leaves'
+    parameters are dropped for that step; the built-in nodes keep theirs) and ticks it."""
+    btcpp = pytest.importorskip("behaviortreepy")
+    every_kind = path == "every-kind"
+    if every_kind:
+        path = write(EVERY_KIND)
+    text = render(validate_file(path), "btcpp")
+    xml = ET.fromstring(text)
+    started: list[str] = []
+
+    def factory():
+        f = btcpp.BehaviorTreeFactory()
+        for entry in xml.find("TreeNodesModel"):
+            leaf = entry.get("ID")
+            if entry.tag == "Action":
+                f.register_simple_stateful_action(
+                    leaf,
+                    lambda node, leaf=leaf: started.append(leaf) or btcpp.NodeStatus.RUNNING,
+                    lambda node: btcpp.NodeStatus.RUNNING,
+                )
+            else:
+                f.register_simple_condition(leaf, lambda node: btcpp.NodeStatus.FAILURE)
+        return f
+
+    verifying = factory()
+    verifying.register_behavior_tree_from_text(text)
+    assert verifying.registered_behavior_trees() == [xml.get("main_tree_to_execute")]
+    model = {e.get("ID") for e in xml.find("TreeNodesModel")}
+    for element in xml.find("BehaviorTree").iter():
+        if element.tag in model:
+            element.attrib = {"name": element.get("name")}
+    tree = factory().create_tree_from_text(ET.tostring(xml, "unicode"))
+    status = tree.tick_once()
+    if every_kind:  # conditions fail: the root's first child, inverter(Near), succeeds
+        assert (status, started) == (btcpp.NodeStatus.SUCCESS, [])
+    else:  # the stub actions run forever: one leaf starts, as one tick of ours starts one
+        assert status == btcpp.NodeStatus.RUNNING and len(started) == 1
