@@ -179,14 +179,18 @@ def test_extension_sensors_are_computed_by_the_simulator(example, write):
     for r in cruise:  # the sensor saw the pose at the start of the step
         expected = 0.1 + 0.4 * smoothstep(0.05, 0.6, min(_front_distance(r.x, r.y, r.theta), 1))
         assert math.isclose(r.v, expected, rel_tol=1e-9, abs_tol=1e-12)
-    # It turned when the point 3 cm beyond its front left the floor, before bumping.
+    # It turned when one of the three cliff sensors (ahead, and 60 degrees to either
+    # side, 3 cm beyond the body) left the floor, and not a step before.
+    def off_floor(r) -> bool:
+        reach = 0.17 + 0.03
+        for a in (0.0, math.radians(60), -math.radians(60)):
+            fx, fy = r.x + reach * math.cos(r.theta + a), r.y + reach * math.sin(r.theta + a)
+            if not (0 < fx < 6.4 and 0 < fy < 4.8):
+                return True
+        return False
+
     first = turn[0]
-    reach = 0.17 + 0.03
-    fx, fy = first.x + reach * math.cos(first.theta), first.y + reach * math.sin(first.theta)
-    assert not (0 < fx < 6.4 and 0 < fy < 4.8)
-    before = rows[first.step - 1]
-    bx, by = before.x + reach * math.cos(before.theta), before.y + reach * math.sin(before.theta)
-    assert 0 < bx < 6.4 and 0 < by < 4.8
+    assert off_floor(first) and not off_floor(rows[first.step - 1])
     assert not any(r.bumper for r in rows[: first.step + 1])
     assert run(path, duration=20).bumps == 0
 

@@ -4,7 +4,9 @@
   (a pure function of numbers: roombactl checks its arity like a built-in's).
 * ``cliff`` (bool): true when the floor ends just ahead of the robot, as a Roomba's
   downward-looking cliff sensors see a stair edge. In the simulator the room's outline is
-  the edge of the floor: the sensor looks ``CLIFF_LOOKAHEAD`` beyond the front of the body.
+  the edge of the floor: three sensors (straight ahead and ``CLIFF_SPREAD`` to either
+  side) look ``CLIFF_LOOKAHEAD`` beyond the body's edge; any of them off the floor is a
+  cliff.
 * ``front_distance`` (number): distance from the front of the body to the nearest wall
   or obstacle straight ahead, up to ``FRONT_RANGE`` (inf beyond).
 
@@ -19,7 +21,8 @@ import math
 from roombactl import Function, Sensor
 from roombactl.sim import geometry
 
-CLIFF_LOOKAHEAD = 0.03  # metres beyond the front of the body
+CLIFF_LOOKAHEAD = 0.03  # metres beyond the body's edge
+CLIFF_SPREAD = math.radians(60)  # the side sensors' angle from straight ahead
 FRONT_RANGE = 1.0  # metres
 
 
@@ -33,13 +36,29 @@ def _smoothstep(edge0: float, edge1: float, x: float) -> float:
 smoothstep = Function("smoothstep", 3, 3, "smoothstep(edge0, edge1, x): smooth 0 -> 1", _smoothstep)
 
 
+def _inside(outline: tuple, x: float, y: float) -> bool:
+    """Even-odd test, in plain Python: it runs once per sensor per step."""
+    inside = False
+    x1, y1 = outline[-1]
+    for x2, y2 in outline:
+        if (y1 > y) != (y2 > y) and x < x1 + (y - y1) * (x2 - x1) / (y2 - y1):
+            inside = not inside
+        x1, y1 = x2, y2
+    return inside
+
+
 def _simulate_cliff(world, radius: float):
-    outline = world.outline
+    outline = tuple(world.outline)
     reach = radius + CLIFF_LOOKAHEAD
+    angles = (0.0, CLIFF_SPREAD, -CLIFF_SPREAD)
 
     def cliff(x: float, y: float, theta: float) -> bool:
-        px, py = x + reach * math.cos(theta), y + reach * math.sin(theta)
-        return not geometry.point_in_polygon(outline, px, py)
+        for a in angles:
+            if not _inside(
+                outline, x + reach * math.cos(theta + a), y + reach * math.sin(theta + a)
+            ):
+                return True
+        return False
 
     return cliff
 
