@@ -170,11 +170,17 @@ class _Extensions:
 _loaded: _Extensions | None = None
 
 
+_scanned: Any = None  # every installed entry point, read once per load (one metadata scan)
+
+
 def _entry_points(group: str) -> list[Any]:
     """The installed entry points of a group, in a stable order (tests replace this)."""
-    from importlib.metadata import entry_points
+    global _scanned
+    if _scanned is None:
+        from importlib.metadata import entry_points
 
-    return sorted(entry_points(group=group), key=lambda ep: (ep.name, ep.value))
+        _scanned = entry_points()
+    return sorted(_scanned.select(group=group), key=lambda ep: (ep.name, ep.value))
 
 
 def _where(ep: Any, group: str) -> str:
@@ -225,7 +231,7 @@ def _check_sensor(sensor: Any) -> str:
 
 def _load() -> _Extensions:
     """Load and check every registered extension (once per process)."""
-    global _loaded
+    global _loaded, _scanned
     if _loaded is not None:
         return _loaded
     taken: dict[str, str] = {n: "a built-in function" for n in BUILTIN_FUNCTIONS}
@@ -253,13 +259,14 @@ def _load() -> _Extensions:
             into[ep.name] = obj
             taken[ep.name] = f"registered by {where.split(':')[0]}"
     _loaded = found
+    _scanned = None  # the tables hold what they need
     return found
 
 
 def reload_extensions() -> None:
     """Forget the loaded extensions: the next use loads them again (for tests)."""
-    global _loaded
-    _loaded = None
+    global _loaded, _scanned
+    _loaded = _scanned = None
 
 
 V = TypeVar("V")
