@@ -374,7 +374,7 @@ class _Folder(ast.NodeTransformer):
             raise ExpressionError("division by zero") from None
         except OverflowError:
             raise ExpressionError("number too large (overflow)") from None
-        except (ValueError, TypeError) as exc:
+        except Exception as exc:  # ValueError, TypeError; anything an extension raises
             raise ExpressionError(f"cannot be evaluated: {exc}") from None
         if not isinstance(value, int | float):  # an extension function returning junk
             raise ExpressionError(f"evaluates to {type(value).__name__}, not a number")

@@ -38,6 +38,13 @@ NO_SIMULATE = Sensor("lidar", "number", "the simulator cannot compute it")
 RETURNS_TEXT = Function("text", 1, 1, "returns a string", lambda v: "seven")
 
 
+def _boom(v: float) -> float:
+    raise RuntimeError("the extension broke")
+
+
+RAISES = Function("boom", 1, 1, "raises", _boom)
+
+
 def ep(name: str, value: str, group: str) -> EntryPoint:
     return EntryPoint(name, value, group)
 
@@ -274,6 +281,13 @@ def test_a_function_returning_junk_is_an_expression_error(registered, write):
     registered({F: [ep("text", "test_extensions:RETURNS_TEXT", F)]})
     path = write(FSM.format(sensors="bumper", linear="text(1)", when="bumper"))
     with pytest.raises(BehaviorFileError, match="evaluates to str, not a number"):
+        validate_file(path)
+
+
+def test_a_function_raising_while_folded_is_an_expression_error(registered, write):
+    registered({F: [ep("boom", "test_extensions:RAISES", F)]})
+    path = write(FSM.format(sensors="bumper", linear="boom(1)", when="bumper"))
+    with pytest.raises(BehaviorFileError, match="cannot be evaluated: the extension broke"):
         validate_file(path)
 
 
