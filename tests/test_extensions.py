@@ -186,6 +186,7 @@ def test_extension_sensors_are_computed_by_the_simulator(example, write):
     for r in cruise:  # the sensor saw the pose at the start of the step
         expected = 0.1 + 0.4 * smoothstep(0.05, 0.6, min(_front_distance(r.x, r.y, r.theta), 1))
         assert math.isclose(r.v, expected, rel_tol=1e-9, abs_tol=1e-12)
+
     # It turned when one of the three cliff sensors (ahead, and 60 degrees to either
     # side, 3 cm beyond the body) left the floor, and not a step before.
     def off_floor(r) -> bool:
