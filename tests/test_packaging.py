@@ -128,15 +128,6 @@ def test_installed_beside_generic_top_level_modules_it_still_works(built, tmp_pa
     subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True)
     bindir = venv / ("Scripts" if os.name == "nt" else "bin")
     python = bindir / ("python.exe" if os.name == "nt" else "python")
-    # The dependencies come from the environment running the tests (a .pth file): the
-    # install itself is offline (--no-deps, --no-index), from the wheel just built.
-    site = subprocess.run(
-        [str(python), "-c", "import sysconfig; print(sysconfig.get_path('purelib'))"],
-        capture_output=True,
-        text=True,
-        check=True,
-    ).stdout.strip()
-    (Path(site) / "zz_test_deps.pth").write_text(sysconfig.get_path("purelib") + "\n")
     clash = _handmade_wheel(tmp_path)
     env = _clean_env()
     pip = [sys.executable, "-m", "pip", "--python", str(python), "install", "-q", "--no-deps"]
@@ -148,6 +139,16 @@ def test_installed_beside_generic_top_level_modules_it_still_works(built, tmp_pa
             env=env,
         )
         assert proc.returncode == 0, proc.stderr
+    # The dependencies come from the environment running the tests, through a .pth file
+    # written after the install (so that pip does not find roombactl there already, when
+    # that environment has it): the install itself is offline, from the wheel just built.
+    site = subprocess.run(
+        [str(python), "-c", "import sysconfig; print(sysconfig.get_path('purelib'))"],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.strip()
+    (Path(site) / "zz_test_deps.pth").write_text(sysconfig.get_path("purelib") + "\n")
     # The clashing modules really are importable by their generic names ...
     who = subprocess.run(
         [str(python), "-c", "import engine, sim; print(engine.WHO, '/', sim.WHO)"],
