@@ -9,7 +9,6 @@ from __future__ import annotations
 import sys
 
 import click
-
 from roombactl import __version__
 
 EXAMPLES = {

@@ -5,7 +5,6 @@ serve all its items; a failing item shows the counterexample and its replay comm
 from __future__ import annotations
 
 import pytest
-
 from roombactl.engine.errors import BehaviorFileError
 
 
