@@ -24,14 +24,7 @@ stays cheap.
 from __future__ import annotations
 
 from importlib import import_module
-from importlib import metadata as _metadata
 from typing import TYPE_CHECKING, Any
-
-try:
-    # The version lives in pyproject.toml only; an installed package reads it back.
-    __version__: str = _metadata.version("roombactl")
-except _metadata.PackageNotFoundError:  # running from a source tree that is not installed
-    __version__ = "0+source"
 
 if TYPE_CHECKING:
     from roombactl.engine.errors import (
@@ -98,7 +91,22 @@ __all__ = [  # the public API: tests/test_api.py checks it matches _LAZY
 ]
 
 
+def _version() -> str:
+    # The version lives in pyproject.toml only; an installed package reads it back, on
+    # first use: importlib.metadata costs about 0.1-0.3 s, which every command would pay
+    # at start-up (and a Ctrl-C there would be Python's, with a traceback).
+    from importlib import metadata
+
+    try:
+        return metadata.version("roombactl")
+    except metadata.PackageNotFoundError:  # a source tree that is not installed
+        return "0+source"
+
+
 def __getattr__(name: str) -> Any:
+    if name == "__version__":
+        globals()["__version__"] = version = _version()
+        return version
     module = _LAZY.get(name)
     if module is None:
         raise AttributeError(f"module 'roombactl' has no attribute {name!r}")
@@ -108,4 +116,4 @@ def __getattr__(name: str) -> Any:
 
 
 def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_LAZY))
+    return sorted(set(globals()) | set(_LAZY) | {"__version__"})
