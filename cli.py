@@ -9,10 +9,6 @@ from __future__ import annotations
 import sys
 
 import click
-<<<<<<< HEAD
-from roombactl import __version__
-=======
->>>>>>> main
 
 EXAMPLES = {
     "validate": "roombactl validate behaviors/fsm.yaml behaviors/bt.yaml",
@@ -596,24 +592,15 @@ def graph(file, fmt, output) -> None:
         behavior = validate_file(file)
     except BehaviorFileError as exc:
         _fail_files(exc.diagnostics)
-<<<<<<< HEAD
     try:
         text = render(behavior, fmt)
     except ValueError as exc:  # a format that needs a tree, given an FSM
         raise click.BadParameter(str(exc), param_hint="--format") from None
-    if output:
-        with _open_output(output, "--output") as stream:
-            stream.write(text)
-    else:
-        click.echo(text, nl=False)
-=======
-    text = render(behavior, fmt)
     from roombactl.sim.outputs import STDOUT, atomic_output
 
     _check_output_dir(output, "--output")
     with atomic_output(output or STDOUT) as stream:
         stream.write(text)
->>>>>>> main
 
 
 @main.command(
@@ -907,7 +894,6 @@ def entry() -> None:
     install()
     if hasattr(signal, "SIGPIPE"):
         signal.signal(signal.SIGPIPE, signal.SIG_DFL)
-<<<<<<< HEAD
     from roombactl.engine.library import ExtensionError
 
     try:
@@ -915,9 +901,6 @@ def entry() -> None:
     except ExtensionError as exc:  # an installed extension is broken: say which, exit 2
         click.echo(f"roombactl: {exc}", err=True)
         sys.exit(2)
-=======
-    try:
-        main()
     except SystemExit as exc:
         finishing()  # the code is decided: a Ctrl-C from here on only hurries the exit
         if exc.code == EXIT_INTERRUPTED:
@@ -928,7 +911,6 @@ def entry() -> None:
                     stream.flush()
             hard_exit(EXIT_INTERRUPTED)
         raise
->>>>>>> main
 
 
 if __name__ == "__main__":

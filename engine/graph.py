@@ -246,7 +246,7 @@ def _no_ports(node: ir.Node) -> dict[str, str]:
 def _leaf_ports(node: ir.Node) -> dict[str, str]:
     ports = {}
     if node.on_enter:
-        ports["on_enter"] = "; ".join(f"{a.name} = {a.expr.text}" for a in node.on_enter)
+        ports["on_enter"] = hook_text(node.on_enter)
     if node.when is not None:
         ports["when"] = node.when.text
     if node.failure is not None:
@@ -293,7 +293,7 @@ _BTCPP_BUILTINS = frozenset(
 
 # What each leaf port means, for Groot2's node palette.
 _PORT_DOCS = {
-    "on_enter": "assignments evaluated when the leaf is entered",
+    "on_enter": "assignments (and a drive) applied once, when the leaf is entered",
     "when": "SUCCESS while this holds, FAILURE otherwise",
     "failure": "FAILURE as soon as this holds",
     "success": "SUCCESS as soon as this holds",

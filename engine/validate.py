@@ -51,10 +51,6 @@ def _spec_models() -> list[type[BaseModel]]:
     return [m for m in found if isinstance(m, type) and issubclass(m, BaseModel)]
 
 
-<<<<<<< HEAD
-_KNOWN_KEYS = sorted({name for model in _spec_models() for name in model.model_fields})
-=======
-RESERVED = {TIMER, SIM_TIME, *CONSTANTS, *FUNCTIONS, *SENSORS, "v", "w", "true", "false"}
 _KNOWN_KEYS = sorted(
     {
         name
@@ -63,7 +59,6 @@ _KNOWN_KEYS = sorted(
         if name not in getattr(model, "INTERNAL_KEYS", ())
     }
 )
->>>>>>> main
 
 
 def parse_overrides(pairs: list[str] | tuple[str, ...]) -> dict[str, str]:

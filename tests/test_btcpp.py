@@ -68,7 +68,24 @@ def test_the_lab_tree_is_exported_node_for_node():
     (body,) = xml.findall("BehaviorTree")
     assert body.get("ID") == "roomba-lab-bt"
     (tree,) = list(body)
-    stop = {"failure": "bumper", "linear": "FORWARD_SPEED", "angular": "0.0"}
+    # The file's leaves, as written: a drive under on_enter is set once, on entry.
+    forward = {
+        "on_enter": "drive (FORWARD_SPEED, 0.0)",
+        "failure": "bumper",
+        "success": "t > MOVE_FORWARD_TIME",
+    }
+    spiral = {
+        "failure": "bumper",
+        "success": "t > MOVE_IN_SPIRAL_TIME",
+        "linear": "FORWARD_SPEED",
+        "angular": "FORWARD_SPEED / (INITIAL_RADIUS_SPIRAL + SPIRAL_FACTOR * t)",
+    }
+    back = {"on_enter": "drive (BACKWARD_SPEED, 0.0)", "success": "t > GO_BACK_TIME"}
+    rotate = {
+        "on_enter": "turn_time = uniform(-pi / ANGULAR_SPEED, pi / ANGULAR_SPEED); "
+        "drive (0.0, ANGULAR_SPEED)",
+        "success": "t > turn_time",
+    }
     assert shape(tree) == (
         "Fallback",
         "root",
@@ -79,52 +96,15 @@ def test_the_lab_tree_is_exported_node_for_node():
                 "node1",
                 {},
                 [
-                    (
-                        "MoveForward",
-                        "MoveForward",
-                        {**stop, "success": "t > MOVE_FORWARD_TIME"},
-                        [],
-                    ),
-                    (
-                        "MoveInSpiral",
-                        "MoveInSpiral",
-                        {
-                            "failure": "bumper",
-                            "success": "t > MOVE_IN_SPIRAL_TIME",
-                            "linear": "FORWARD_SPEED",
-                            "angular": "FORWARD_SPEED / (INITIAL_RADIUS_SPIRAL + SPIRAL_FACTOR * t)",
-                        },
-                        [],
-                    ),
+                    ("MoveForward", "MoveForward", forward, []),
+                    ("MoveInSpiral", "MoveInSpiral", spiral, []),
                 ],
             ),
             (
                 "Sequence",
                 "node2",
                 {},
-                [
-                    (
-                        "GoBack",
-                        "GoBack",
-                        {
-                            "success": "t > GO_BACK_TIME",
-                            "linear": "BACKWARD_SPEED",
-                            "angular": "0.0",
-                        },
-                        [],
-                    ),
-                    (
-                        "Rotate",
-                        "Rotate",
-                        {
-                            "on_enter": "turn_time = uniform(-pi / ANGULAR_SPEED, pi / ANGULAR_SPEED)",
-                            "success": "t > turn_time",
-                            "linear": "0.0",
-                            "angular": "ANGULAR_SPEED",
-                        },
-                        [],
-                    ),
-                ],
+                [("GoBack", "GoBack", back, []), ("Rotate", "Rotate", rotate, [])],
             ),
         ],
     )
@@ -132,7 +112,7 @@ def test_the_lab_tree_is_exported_node_for_node():
     assert list(model) == ["MoveForward", "MoveInSpiral", "GoBack", "Rotate"]
     assert {e.tag for e in model.values()} == {"Action"}
     ports = [p.get("name") for p in model["Rotate"]]
-    assert ports == ["on_enter", "success", "linear", "angular"]
+    assert ports == ["on_enter", "success"]
     assert all(p.tag == "input_port" and p.get("type") == "std::string" for p in model["Rotate"])
 
 
