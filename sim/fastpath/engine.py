@@ -16,7 +16,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-
 from roombactl.engine.compile import CompiledBehavior
 from roombactl.engine.ir import RobotParams
 
