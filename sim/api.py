@@ -169,7 +169,7 @@ def run(
     compiled: CompiledBehavior = compile_behavior(behavior, events=bool(sinks))
     seed = behavior.seed if seed is None else seed
     steps = prepared.steps(duration)
-    fast = None
+    fast: Any = None  # the fast engine module, when it runs this
     if engine != "python":
         from . import fastpath
 

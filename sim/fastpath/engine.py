@@ -381,4 +381,9 @@ def unsupported(compiled: CompiledBehavior, world: World, robot: RobotParams) ->
     missing = sorted(set(compiled.functions) - COMPILED_FUNCTIONS)
     if missing:
         return f"{compiled.name}: no compiled form of {', '.join(missing)}"
+    from roombactl.engine.library import EXTENSION_SENSORS
+
+    extension = sorted(s for s in compiled.sensors_read if s in EXTENSION_SENSORS)
+    if extension:  # their simulate() gives Python callables
+        return f"{compiled.name}: extension sensors run in Python only ({', '.join(extension)})"
     return None
