@@ -119,7 +119,9 @@ def test_the_wheel_ships_only_the_roombactl_package(built):
     assert "roombactl/sim/worlds/lab.yaml" in shipped  # package data ships
     assert "roombactl/py.typed" in shipped
     entry_points = next(n for n in dist_info if n.endswith("entry_points.txt"))
-    assert "roombactl = roombactl.cli:entry" in zipfile.ZipFile(wheel).read(entry_points).decode()
+    script = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["scripts"]
+    listed = zipfile.ZipFile(wheel).read(entry_points).decode()
+    assert f"roombactl = {script['roombactl']}" in listed
 
 
 def test_installed_beside_generic_top_level_modules_it_still_works(built, tmp_path):
