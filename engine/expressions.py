@@ -9,9 +9,10 @@ code bit-identical to evaluating the expression as written.
 from __future__ import annotations
 
 import ast
-import copy
 import difflib
+import functools
 import math
+import re
 from collections.abc import Callable, Collection
 from dataclasses import dataclass, field
 
@@ -131,13 +132,23 @@ def _to_text(value) -> str:
     return str(value)
 
 
+def _digits(value: object) -> str:
+    """A huge number for a message: its first digits and how many there are. (Integers
+    longer than Python's 4300-digit limit never get here: YAML and ast reject them.)"""
+    text = str(value)
+    return text if len(text) <= 20 else f"{text[:10]}... ({len(text)} digits)"
+
+
 def parse(text: str | float | bool, name_functions: Collection[str] = ()) -> ast.expr:
     """Parse and whitelist-check; returns the expression AST with all numbers as floats.
     ``name_functions`` may also be called, each with one string literal (see NameFunction)."""
     if isinstance(text, bool):
         return ast.Constant(text)
     if isinstance(text, int | float):
-        value = float(text)
+        try:
+            value = float(text)
+        except OverflowError:  # a 400-digit integer
+            raise ExpressionError(f"number {_digits(text)} is too large") from None
         if math.isnan(value):
             raise ExpressionError("not a number (nan)")
         return ast.Constant(value)
@@ -147,16 +158,19 @@ def parse(text: str | float | bool, name_functions: Collection[str] = ()) -> ast
         raise ExpressionError("empty expression")
     if len(text) > MAX_LENGTH:
         raise ExpressionError(f"expression is longer than {MAX_LENGTH} characters")
+    source = text.strip()
     try:
-        tree = ast.parse(text.strip(), mode="eval").body
+        tree = ast.parse(source, mode="eval").body
     except SyntaxError as exc:
         where = f" at column {exc.offset}" if exc.offset else ""
         hint = ""
         if "never closed" in (exc.msg or ""):
             hint = " (inside a YAML {...} or [...] a comma ends the value: quote the expression)"
         raise ExpressionError(f"invalid expression{where}: {exc.msg}{hint}") from None
-    except (RecursionError, MemoryError, ValueError):
+    except (RecursionError, MemoryError):
         raise ExpressionError("expression is nested too deeply") from None
+    except ValueError as exc:  # e.g. an integer literal past Python's 4300-digit limit
+        raise ExpressionError(f"invalid expression: {exc}") from None
     quoted: set[int] = set()  # ids of the string literals that are name-function arguments
     for count, node in enumerate(ast.walk(tree), start=1):
         if count > MAX_NODES:
@@ -171,6 +185,8 @@ def parse(text: str | float | bool, name_functions: Collection[str] = ()) -> ast
             continue
         if id(node) not in quoted:
             _check_node(node)
+            if isinstance(node, ast.Name | ast.Constant):
+                _check_spelling(node, source)
     return _Floatify().visit(tree)
 
 
@@ -183,6 +199,31 @@ def _check_name_call(node: ast.Call) -> None:
         or not isinstance(node.args[0].value, str)
     ):
         raise ExpressionError(f"{name}() takes one quoted name, e.g. {name}('Rotate')")
+
+
+# The number syntax of expressions, of --set and of YAML numbers alike: plain decimal.
+DECIMAL = re.compile(r"[0-9]+(\.[0-9]*)?([eE][-+]?[0-9]+)?|\.[0-9]+([eE][-+]?[0-9]+)?")
+
+
+def _check_spelling(node: ast.Name | ast.Constant, source: str) -> None:
+    """Python reads more than the documented syntax: hex, octal and binary numbers, digits
+    grouped with `_`, and names in any Unicode lookalike it NFKC-normalises (`ｂｕｍｐｅｒ`
+    reads as `bumper`). Expressions accept decimal numbers and ASCII names only."""
+    written = ast.get_source_segment(source, node)
+    if written is None:
+        return
+    if isinstance(node, ast.Name):
+        if not written.isascii():
+            raise ExpressionError(
+                f"name {written!r} is not plain ASCII (it would read as {node.id!r}): "
+                "names are letters A-Z, a-z, digits and _"
+            )
+    elif (
+        isinstance(node.value, int | float)
+        and not isinstance(node.value, bool)
+        and not DECIMAL.fullmatch(written)
+    ):
+        raise ExpressionError(f"write numbers in decimal, like 16 or 0.5e-3, not {written!r}")
 
 
 def _check_node(node: ast.AST) -> None:
@@ -238,7 +279,7 @@ class _Floatify(ast.NodeTransformer):
         try:
             return ast.copy_location(ast.Constant(float(node.value)), node)
         except OverflowError:
-            raise ExpressionError(f"number {node.value} is too large") from None
+            raise ExpressionError(f"number {_digits(node.value)} is too large") from None
 
     def visit_Name(self, node: ast.Name) -> ast.AST:
         if node.id in ("true", "True"):
@@ -250,7 +291,8 @@ class _Floatify(ast.NodeTransformer):
 
 def compile_expr(text: str | float | bool, scope: Scope, *, expect: str | None = None) -> Expr:
     """Compile one expression against a scope. Raises ExpressionError with a clear message."""
-    tree = parse(text, scope.name_functions)
+    # Folding rewrites the tree: a fresh copy of the parse, made once per text.
+    tree = _clone(_parsed(type(text), text, frozenset(scope.name_functions)))
     checker = _Checker(scope)
     kind = checker.visit(tree)
     if expect and kind != expect:
@@ -258,7 +300,7 @@ def compile_expr(text: str | float | bool, scope: Scope, *, expect: str | None =
             raise ExpressionError("expected a condition (true/false), got a number")
         raise ExpressionError("expected a number, got a condition (true/false)")
     folded = _Folder(scope.constants).visit(tree)
-    source = ast.unparse(_Renamer(scope).visit(_copy(folded)))
+    source = ast.unparse(_renamed(folded, scope))
     return Expr(
         text=_to_text(text),
         source=source,
@@ -268,10 +310,6 @@ def compile_expr(text: str | float | bool, scope: Scope, *, expect: str | None =
         constants_used=frozenset(checker.constants_used),
         draws=checker.draws,
     )
-
-
-def _copy(tree: ast.expr) -> ast.expr:
-    return copy.deepcopy(tree)
 
 
 class _Checker(ast.NodeVisitor):
@@ -423,6 +461,13 @@ class _Folder(ast.NodeTransformer):
             raise ExpressionError("number too large (overflow)") from None
         except Exception as exc:  # ValueError, TypeError; anything an extension raises
             raise ExpressionError(f"cannot be evaluated: {exc}") from None
+        if isinstance(value, complex):  # `(-8) ** 0.5`: a negative base, fractional power
+            what = "the result"
+            if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Pow):
+                what = f"({node.left.value!r}) ** {node.right.value!r}"  # type: ignore[attr-defined]
+            raise ExpressionError(
+                f"{what} is not a real number (a negative base to a fractional power)"
+            )
         if not isinstance(value, int | float):  # an extension function returning junk
             raise ExpressionError(f"evaluates to {type(value).__name__}, not a number")
         if isinstance(value, float) and math.isnan(value):
@@ -432,36 +477,64 @@ class _Folder(ast.NodeTransformer):
         return ast.copy_location(ast.Constant(value), node)
 
 
-class _Renamer(ast.NodeTransformer):
-    """User names to the generated code's locals; functions to their bound names."""
+@functools.lru_cache(maxsize=4096)
+def _parsed(kind: type, text: str | float | bool, name_functions: frozenset[str]) -> ast.expr:
+    """``parse``, once per text: a leaf used ten thousand times in a tree compiles its
+    expressions ten thousand times (each use has its own timer). ``kind`` keeps 1, 1.0
+    and True apart."""
+    return parse(text, name_functions)
 
-    def __init__(self, scope: Scope) -> None:
-        self.scope = scope
 
-    def visit_Name(self, node: ast.Name) -> ast.AST:
-        scope, name = self.scope, node.id
+def _clone(node: ast.AST) -> ast.AST:
+    """A copy of an expression tree (much faster than copy.deepcopy)."""
+    fields = {}
+    for name, value in ast.iter_fields(node):
+        if isinstance(value, list):
+            fields[name] = [_clone(v) if isinstance(v, ast.AST) else v for v in value]
+        elif isinstance(value, ast.AST):
+            fields[name] = _clone(value)
+        else:
+            fields[name] = value
+    return type(node)(**fields)
+
+
+def _renamed(node: ast.AST, scope: Scope) -> ast.AST:
+    """A copy of the folded tree over the generated code's locals: user names to locals,
+    functions to their bound names. Builds new nodes (the folded tree is kept for the
+    static analysis), without copy.deepcopy's generic, slow machinery."""
+    if isinstance(node, ast.Name):
+        name = node.id
         local = (
             scope.variables.get(name)
             or scope.sensors.get(name)
             or (scope.timer if name == TIMER else None)
             or (scope.sim_time if name == SIM_TIME else None)
         )
-        return ast.copy_location(ast.Name(local or name, ast.Load()), node)
-
-    def visit_Constant(self, node: ast.Constant) -> ast.AST:
+        return ast.Name(local or name, ast.Load())
+    if isinstance(node, ast.Constant):
         # ast.unparse writes Constant(-2.0) bare, so `(-2) ** x` would become `-2.0 ** x`.
         if isinstance(node.value, float) and (node.value < 0 or math.copysign(1, node.value) < 0):
             return ast.UnaryOp(ast.USub(), ast.Constant(-node.value))
-        return node
-
-    def visit_Call(self, node: ast.Call) -> ast.AST:
-        host = self.scope.name_functions.get(node.func.id)  # type: ignore[attr-defined]
+        return ast.Constant(node.value)
+    if isinstance(node, ast.Call):
+        host = scope.name_functions.get(node.func.id)  # type: ignore[attr-defined]
         if host is not None:
-            inline = host.inline(node.args[0].value)  # type: ignore[attr-defined]
-            return ast.copy_location(ast.parse(inline, mode="eval").body, node)
-        self.generic_visit(node)
-        node.func = ast.Name(function_local(node.func.id), ast.Load())  # type: ignore[attr-defined]
-        return node
+            return ast.parse(host.inline(node.args[0].value), mode="eval").body  # type: ignore[attr-defined]
+        func = ast.Name(function_local(node.func.id), ast.Load())  # type: ignore[attr-defined]
+        return ast.Call(func, [_renamed(a, scope) for a in node.args], [])
+    if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Pow):
+        # `**` may give a complex number: the bound real_pow turns that into an error.
+        func = ast.Name(function_local("pow"), ast.Load())
+        return ast.Call(func, [_renamed(node.left, scope), _renamed(node.right, scope)], [])
+    fields = {}
+    for name, value in ast.iter_fields(node):
+        if isinstance(value, list):
+            fields[name] = [_renamed(v, scope) if isinstance(v, ast.AST) else v for v in value]
+        elif isinstance(value, ast.AST):
+            fields[name] = _renamed(value, scope)
+        else:
+            fields[name] = value
+    return type(node)(**fields)
 
 
 def constant_number(

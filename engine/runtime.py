@@ -13,7 +13,7 @@ from collections.abc import Mapping
 from typing import Protocol
 
 from .compile import CompiledBehavior, compile_behavior
-from .compile.base import bind_functions
+from .compile.base import bind_functions, compile_source
 from .ir import Behavior
 from .library import EXTENSION_SENSORS, SENSORS
 
@@ -62,7 +62,8 @@ class Controller:
         lines += ["        " + line for line in compiled.tick]
         lines += ["        robot.set_velocity(v, w)", f"        yield {compiled.active_local}"]
         namespace: dict[str, object] = bind_functions(compiled, random.Random(seed))
-        exec(compile("\n".join(lines), f"<controller:{compiled.name}>", "exec"), namespace)
+        code = compile_source("\n".join(lines), f"<controller:{compiled.name}>", compiled.behavior)
+        exec(code, namespace)
         self._box: list = [None, 0.0]
         self._gen = namespace["controller"](self._box)  # type: ignore[operator]
 

@@ -5,8 +5,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from .. import ir
+from ..errors import SimulationError
 from ..expressions import function_local
-from ..library import FUNCTIONS
+from ..library import FUNCTIONS, OPERATOR_FUNCTIONS
 
 RUNNING, SUCCESS, FAILURE = 0, 1, 2
 STATUS_NAMES = ("RUNNING", "SUCCESS", "FAILURE")
@@ -43,9 +44,22 @@ class CompiledBehavior:
     event_edges: list[tuple[str, str]] = field(default_factory=list)
 
 
+def compile_source(source: str, filename: str, behavior: ir.Behavior):
+    """``compile(source)`` for a host of generated code. Anything too big for Python's
+    compiler (it recurses per nesting level) is a located error, never a traceback."""
+    try:
+        return compile(source, filename, "exec")
+    except (RecursionError, MemoryError, SyntaxError, ValueError) as exc:
+        reason = getattr(exc, "msg", None) or str(exc) or type(exc).__name__
+        diagnostic = behavior.source.diagnostic(
+            (), f"the behavior is too big to compile ({reason}): split it into smaller ones"
+        )
+        raise SimulationError(diagnostic.render()) from None
+
+
 def bind_functions(compiled: CompiledBehavior, rng) -> dict[str, object]:
     """The globals the generated code needs: library functions, draws bound to ``rng``."""
-    out: dict[str, object] = {}
+    out: dict[str, object] = {function_local(name): fn for name, fn in OPERATOR_FUNCTIONS.items()}
     for name in compiled.functions:
         fn = FUNCTIONS[name]
         out[function_local(name)] = getattr(rng, fn.draw) if fn.draw else fn.impl
@@ -76,20 +90,28 @@ class Writer:
     def __call__(self, line: str) -> None:
         self.lines.append("    " * self.depth + line)
 
-    def block(self, header: str):
-        writer = self
+    def block(self, header: str) -> _Block:
+        return _Block(self, header)
 
-        class _Block:
-            def __enter__(self):
-                writer(header)
-                writer.depth += 1
 
-            def __exit__(self, *exc):
-                if writer.lines[-1].rstrip().endswith(":"):
-                    writer("pass")
-                writer.depth -= 1
+class _Block:
+    """``with writer.block("if x:"):`` writes the header and indents its body (one class,
+    not one per block: big machines write tens of thousands of blocks)."""
 
-        return _Block()
+    __slots__ = ("header", "writer")
+
+    def __init__(self, writer: Writer, header: str) -> None:
+        self.writer, self.header = writer, header
+
+    def __enter__(self) -> None:
+        self.writer(self.header)
+        self.writer.depth += 1
+
+    def __exit__(self, *exc: object) -> None:
+        writer = self.writer
+        if writer.lines[-1].rstrip().endswith(":"):
+            writer("pass")
+        writer.depth -= 1
 
 
 def emit_assigns(out: Writer, assigns: list[ir.Assign]) -> None:
