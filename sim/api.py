@@ -28,7 +28,7 @@ from .world import World, check_start, is_world_file, load_world, world_file_dia
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-    from .compare import Row
+    from .compare import Aggregate
     from .diagnostics import Thresholds
     from .observe.plot import PlotData
 
@@ -307,26 +307,27 @@ def trace_records(path: str | Prepared, **options: Any) -> list[TraceRow]:
 
 @dataclass
 class Comparison:
-    """What ``compare`` found: one Row per behavior, aggregated over the seeds."""
+    """What ``compare`` found: one Aggregate per behavior, over the seeds."""
 
-    rows: list[Row]
+    rows: list[Aggregate]
     seeds: list[int]
     duration: float
 
     def to_json(self) -> dict:
         """The figures ``roombactl compare --json`` prints, per behavior."""
+        from .compare import seeds_text
+
         return {
-            "seeds": self.seeds,
+            "seeds": seeds_text(self.seeds),
             "duration": self.duration,
             "behaviors": [row.to_json() for row in self.rows],
         }
 
     def table(self) -> Any:
         """The rich table ``roombactl compare`` prints."""
-        from .compare import render_table
+        from .compare import render_table, title_text
 
-        title = f"{len(self.seeds)} seeds · {self.duration:g} s each"
-        return render_table(self.rows, title)
+        return render_table(self.rows, title_text(self.seeds, self.duration, self.rows))
 
     def __repr__(self) -> str:
         names = ", ".join(row.behavior for row in self.rows)
@@ -352,23 +353,21 @@ def compare(
     """Every behavior on every seed (``"0-9"`` or any iterable of seeds), like
     ``roombactl compare``: coverage at the checkpoints (default 60 s, 300 s and the end),
     bumps, distance, time shares and run faults. ``jobs`` processes (None: all cores);
-    the figures are the same whatever it is."""
+    the figures are the same whatever it is. Raises BehaviorFileError for a bad file."""
     from . import compare as cmp
     from .coverage_options import DEFAULT_CELL
 
     seed_list = cmp.parse_seeds(seeds) if isinstance(seeds, str) else sorted(set(seeds))
-    files = [str(p) for p in paths]
-    for f in files:  # every file checked before any run: raises BehaviorFileError
-        prepare(f, overrides=dict(overrides or {}), world=world)
     settings = cmp.Settings(
         duration,
-        tuple(sorted((overrides or {}).items())),
         world,
         DEFAULT_CELL if cell is None else cell,
         cmp.default_checkpoints(duration, tuple(checkpoints)),
     )
-    results = cmp.run_all(files, seed_list, settings, jobs=jobs)
-    return Comparison(cmp.aggregate(files, results), seed_list, duration)
+    outcome = cmp.run_all(
+        [str(p) for p in paths], seed_list, settings, overrides=dict(overrides or {}), jobs=jobs
+    )
+    return Comparison(list(outcome.aggregates), seed_list, duration)
 
 
 def plot(
