@@ -14,7 +14,8 @@ EXAMPLES = {
     "validate": "roombactl validate behaviors/fsm.yaml behaviors/bt.yaml",
     "run": "roombactl run behaviors/fsm.yaml --duration 600 --seed 3 --set FORWARD_SPEED=0.4",
     "trace": "roombactl trace behaviors/fsm.yaml --duration 10 --format csv -o run.csv",
-    "graph": "roombactl graph behaviors/bt.yaml --format mermaid -o bt.mmd",
+    "graph": "roombactl graph behaviors/bt.yaml --format mermaid -o bt.mmd\n"
+    "  roombactl graph behaviors/bt.yaml --format btcpp -o bt.xml   # for Groot2",
     "schema": "roombactl schema --kind fsm > docs/schema/fsm.schema.json",
     "plot": "roombactl plot behaviors/fsm.yaml --seed 0 --window 0:23 -o path.png",
     "compare": "roombactl compare behaviors/fsm.yaml behaviors/bt.yaml --seeds 0-9 --plot cmp.png",
@@ -627,9 +628,10 @@ def _replay(path: str, header, rows, sink) -> None:
 @click.option(
     "--format",
     "fmt",
-    type=click.Choice(["mermaid", "dot", "text"]),
+    type=click.Choice(["mermaid", "dot", "text", "btcpp"]),
     default="mermaid",
     show_default=True,
+    help="btcpp: BehaviorTree.CPP v4 XML, which Groot2 opens (behavior trees only).",
 )
 @click.option(
     "-o",
@@ -646,7 +648,10 @@ def graph(file, fmt, output) -> None:
         behavior = validate_file(file)
     except BehaviorFileError as exc:
         _fail_files(exc.diagnostics)
-    text = render(behavior, fmt)
+    try:
+        text = render(behavior, fmt)
+    except ValueError as exc:  # a format that needs a tree, given an FSM
+        raise click.BadParameter(str(exc), param_hint="--format") from None
     from roombactl.sim.outputs import STDOUT, atomic_output
 
     _check_output_dir(output, "--output")
@@ -1200,8 +1205,13 @@ def entry() -> None:
     install()
     if hasattr(signal, "SIGPIPE"):
         signal.signal(signal.SIGPIPE, signal.SIG_DFL)
+    from roombactl.engine.library import ExtensionError
+
     try:
         main()
+    except ExtensionError as exc:  # an installed extension is broken: say which, exit 2
+        click.echo(f"roombactl: {exc}", err=True)
+        sys.exit(2)
     except SystemExit as exc:
         finishing()  # the code is decided: a Ctrl-C from here on only hurries the exit
         if exc.code == EXIT_INTERRUPTED:

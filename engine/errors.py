@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+__all__ = ["BehaviorFileError", "Diagnostic", "RoombactlError", "SimulationError", "UsageError"]
+
 
 def printable(text: str) -> str:
     """``text`` with every non-printable character escaped (``\\n``, ``\\x1b``, ``\\u202e``):
