@@ -14,10 +14,12 @@ EXAMPLES = {
     "validate": "roombactl validate behaviors/fsm.yaml behaviors/bt.yaml",
     "run": "roombactl run behaviors/fsm.yaml --duration 600 --seed 3 --set FORWARD_SPEED=0.4",
     "trace": "roombactl trace behaviors/fsm.yaml --duration 10 --format csv -o run.csv",
-    "graph": "roombactl graph behaviors/bt.yaml --format mermaid -o bt.mmd",
+    "graph": "roombactl graph behaviors/bt.yaml --format mermaid -o bt.mmd\n"
+    "  roombactl graph behaviors/bt.yaml --format btcpp -o bt.xml   # for Groot2",
     "schema": "roombactl schema --kind fsm > docs/schema/fsm.schema.json",
     "plot": "roombactl plot behaviors/fsm.yaml --seed 0 --window 0:23 -o path.png",
     "compare": "roombactl compare behaviors/fsm.yaml behaviors/bt.yaml --seeds 0-9 --plot cmp.png",
+    "sweep": "roombactl sweep behaviors/fsm.yaml --vary MOVE_FORWARD_TIME=1:5:5 --seeds 0-19",
     "test": "roombactl test behaviors/ --junit report.xml",
     "compile": "roombactl compile behaviors/bt.yaml --world apartment -o loop.py",
 }
@@ -207,17 +209,36 @@ def _engine_option(f):
     )(f)
 
 
-def _engine(engine: str, steps: int, *, live: bool = False) -> str:
-    """The engine a command runs on: python or fast (a usage error if fast cannot be)."""
+def _engine(engine: str, steps: int, *, live: bool = False, streams: bool = False) -> str:
+    """The engine a command runs on: python or fast (a usage error if fast cannot be).
+    A compiled run hands its steps over only when it ends and cannot be stopped half-way,
+    so ``auto`` keeps runs that stream rows as they go (a trace, --trace-out) on CPython,
+    where Ctrl-C stops them between two blocks with every row so far written."""
     from roombactl.engine.errors import UsageError
     from roombactl.sim import fastpath
 
     if live and engine == "fast":
         raise click.UsageError("--live animates the run as it goes: use --engine python")
+    if streams and engine == "auto":
+        return "python"
     try:
         return "python" if live else fastpath.choose(engine, steps)
     except UsageError as exc:
         raise click.UsageError(str(exc)) from None
+
+
+def _resolve_engine(settings, engine: str, prepared, seed_count: int):
+    """compare/sweep settings with --engine resolved over all their runs (the install hint
+    printed once when a long --engine auto sweep has no numba)."""
+    import dataclasses
+
+    from roombactl.sim import fastpath
+
+    total_steps = sum(p.steps(settings.duration) for p in prepared) * seed_count
+    hint = fastpath.hint(total_steps) if engine == "auto" else None
+    if hint:
+        click.echo(hint, err=True)
+    return dataclasses.replace(settings, engine=_engine(engine, total_steps))
 
 
 def _thresholds(pairs):
@@ -411,7 +432,7 @@ def run(
     _check_steps(prepared, duration)
     if coverage:
         _check_cell(prepared, cell)
-    engine = _engine(engine, prepared.steps(duration), live=live)
+    engine = _engine(engine, prepared.steps(duration), live=live, streams=bool(trace_out))
     fast = engine == "fast"
     watch = Watch(
         prepared,
@@ -565,7 +586,7 @@ def trace(
                 seed=seed,
                 sinks=[sink],
                 diagnostics=_thresholds(thresholds),
-                engine=_engine(engine, prepared.steps(duration)),
+                engine=_engine(engine, prepared.steps(duration), streams=True),
                 variables=watched,
             )
             title = f"{result.behavior} · seed {result.seed} · {result.sim_time:g} s"
@@ -618,9 +639,10 @@ def _replay(path: str, header, rows, sink) -> None:
 @click.option(
     "--format",
     "fmt",
-    type=click.Choice(["mermaid", "dot", "text"]),
+    type=click.Choice(["mermaid", "dot", "text", "btcpp"]),
     default="mermaid",
     show_default=True,
+    help="btcpp: BehaviorTree.CPP v4 XML, which Groot2 opens (behavior trees only).",
 )
 @click.option(
     "-o",
@@ -637,7 +659,10 @@ def graph(file, fmt, output) -> None:
         behavior = validate_file(file)
     except BehaviorFileError as exc:
         _fail_files(exc.diagnostics)
-    text = render(behavior, fmt)
+    try:
+        text = render(behavior, fmt)
+    except ValueError as exc:  # a format that needs a tree, given an FSM
+        raise click.BadParameter(str(exc), param_hint="--format") from None
     from roombactl.sim.outputs import STDOUT, atomic_output
 
     _check_output_dir(output, "--output")
@@ -760,10 +785,139 @@ def plot(
     click.echo(output)
 
 
+def _executor_options(f):
+    """--jobs, --executor, --address, --chunk (compare, sweep)."""
+    options = [
+        click.option(
+            "-j",
+            "--jobs",
+            type=click.IntRange(min=1),
+            help="Worker processes (default: all cores).",
+        ),
+        click.option(
+            "--executor",
+            type=click.Choice(["local", "dask"]),
+            default="local",
+            show_default=True,
+            help="Where runs go: local processes, or a Dask cluster (pip install "
+            "'roombactl[dask]'; see docs/cluster.md).",
+        ),
+        click.option(
+            "--address",
+            metavar="tcp://HOST:PORT",
+            help="With --executor dask: the scheduler to use (default: start a local cluster "
+            "of --jobs workers).",
+        ),
+        click.option(
+            "--chunk",
+            type=click.IntRange(min=1, max=100_000),
+            help="Seeds per task (default: automatic). The results do not depend on it.",
+        ),
+        click.option(
+            "--out",
+            "out_path",
+            type=click.Path(dir_okay=False, writable=True),
+            help="Also write one JSON line per run to this .jsonl file.",
+        ),
+    ]
+    for option in reversed(options):
+        f = option(f)
+    return f
+
+
+def _seed_list(text):
+    from roombactl.sim.compare import parse_seeds
+
+    try:
+        return parse_seeds(text)
+    except ValueError as exc:
+        raise click.BadParameter(str(exc), param_hint="--seeds") from None
+
+
+def _check_outputs(as_json, as_csv, plot_path, out_path) -> None:
+    if as_json and as_csv:
+        raise click.UsageError("choose one of --json and --csv")
+    if plot_path and not plot_path.lower().endswith((".png", ".svg")):
+        raise click.BadParameter("must end in .png or .svg", param_hint="--plot")
+    if out_path and not out_path.endswith(".jsonl"):
+        raise click.BadParameter("writes JSONL: name it *.jsonl", param_hint="--out")
+    _check_output_dir(plot_path, "--plot")
+    _check_output_dir(out_path, "--out")
+
+
+def _prepare_variants(variants, settings):
+    """Every variant prepared, every problem of every file reported before any run."""
+    from roombactl.engine.errors import BehaviorFileError, UsageError
+    from roombactl.sim.compare import prepare_variant
+
+    problems, prepared, seen = [], [], set()
+    for v in variants:
+        try:
+            prepared.append(prepare_variant(v, settings))
+        except BehaviorFileError as exc:
+            new = [d for d in exc.diagnostics if d.render() not in seen]
+            seen.update(d.render() for d in new)
+            problems += new
+        except UsageError as exc:  # --set applies to every file; --world to every run
+            raise click.UsageError(f"{v.file}: {exc}") from None
+    if problems:
+        _fail_files(problems)
+    if settings.cell is not None:
+        for p in prepared:
+            _check_cell(p, settings.cell)
+    return prepared
+
+
+def _run_variants(variants, prepared, seed_list, settings, *, jobs, executor, address, chunk,
+                  sinks, out_path):  # fmt: skip
+    """Run them all on the chosen executor, ``--out`` written as runs arrive (atomically:
+    a failing run leaves no file, Ctrl-C keeps the runs so far, marked partial); stop
+    cleanly on a failing run."""
+    import contextlib
+
+    from roombactl.engine.errors import SimulationError, UsageError
+    from roombactl.sim import compare as cmp
+    from roombactl.sim.executors import make_executor
+    from roombactl.sim.outputs import atomic_output
+
+    try:
+        chosen = make_executor(executor, jobs=jobs, address=address)
+    except UsageError as exc:
+        raise click.UsageError(str(exc)) from None
+    bar = _CompareProgress(len(variants) * len(seed_list))
+    with contextlib.ExitStack() as stack:
+        runs_file = None
+        if out_path:
+            runs_file = cmp.JsonlRuns(stack.enter_context(atomic_output(out_path)), variants)
+            sinks = [*sinks, runs_file]
+        try:
+            outcome = cmp.run_variants(
+                variants, prepared, seed_list, settings, chosen, chunk=chunk, sinks=sinks,
+                progress=bar,
+            )  # fmt: skip
+        except UsageError as exc:  # e.g. an unreachable --address
+            raise click.UsageError(str(exc)) from None
+        except SimulationError as exc:
+            click.echo(str(exc), err=True)  # already FILE:LINE:COL: ...
+            sys.exit(1)
+        finally:
+            bar.close()
+        if runs_file is not None:
+            runs_file.finish(outcome)
+    if outcome.interrupted:
+        kept = f"; {out_path} holds the runs so far" if out_path else ""
+        click.echo(
+            f"interrupted: {outcome.done} of {outcome.total} runs done, figures are partial{kept}",
+            err=True,
+        )
+    return outcome
+
+
 @main.command(
     help="Compare behaviors over many seeds: every FILE on every seed, in parallel, "
     "summarised in one table (coverage at checkpoints, bumps, distance, time share, "
-    "diagnostics). The output is the same whatever --jobs is." + _example("compare")
+    "faults). The output is the same whatever --jobs, --executor and --chunk are."
+    + _example("compare")
 )
 @click.argument("files", nargs=-1, required=True, type=_INPUT, shell_complete=_complete_yaml)
 @click.option("--seeds", default="0-9", show_default=True, metavar="RANGE", help="e.g. 0-9, 0,3,7.")
@@ -776,7 +930,7 @@ def plot(
     help="Override a constant in every file; repeatable.",
 )
 @click.option("--world", metavar="NAME|FILE", help="World to run in (default: each file's).")
-@click.option("-j", "--jobs", type=click.IntRange(min=1), help="Processes (default: all cores).")
+@_executor_options
 @click.option("--json", "as_json", is_flag=True, help="Print every figure as JSON.")
 @click.option("--csv", "as_csv", is_flag=True, help="Print one CSV line per run.")
 @click.option(
@@ -786,97 +940,202 @@ def plot(
     help="Also draw the coverage curves (mean, min-max band) to this .png or .svg.",
 )
 @_coverage_options
+@click.option(
+    "--coverage/--no-coverage",
+    default=True,
+    help="Measure floor coverage (default on; off is much faster).",
+)
 @_engine_option
 def compare(
-    files,
-    seeds,
-    duration,
-    overrides,
-    world,
-    jobs,
-    as_json,
-    as_csv,
-    plot_path,
-    cell,
-    coverage_at,
-    engine,
-) -> None:
-    from roombactl.engine.errors import BehaviorFileError, SimulationError, UsageError
+    files, seeds, duration, overrides, world, jobs, executor, address, chunk, out_path,
+    as_json, as_csv, plot_path, cell, coverage_at, coverage, engine,
+) -> None:  # fmt: skip
+    from roombactl.engine.errors import UsageError
     from roombactl.engine.validate import parse_overrides
     from roombactl.sim import compare as cmp
-    from roombactl.sim.api import prepare
 
     _check_duration(duration)
-    if as_json and as_csv:
-        raise click.UsageError("choose one of --json and --csv")
-    try:
-        seed_list = cmp.parse_seeds(seeds)
-    except ValueError as exc:
-        raise click.BadParameter(str(exc), param_hint="--seeds") from None
-    if plot_path and not plot_path.lower().endswith((".png", ".svg")):
-        raise click.BadParameter("must end in .png or .svg", param_hint="--plot")
-    _check_output_dir(plot_path, "--plot")
+    seed_list = _seed_list(seeds)
+    _check_outputs(as_json, as_csv, plot_path, out_path)
+    if plot_path and not coverage:
+        raise click.UsageError("--plot draws coverage curves: it needs coverage on")
     checkpoints = cmp.default_checkpoints(duration, _checkpoints(coverage_at))
     try:
         parsed = parse_overrides(overrides)
     except UsageError as exc:
         raise click.UsageError(str(exc)) from None
-    problems, prepared = [], []
-    for f in files:  # every problem of every file before any run starts
-        try:
-            prepared.append(prepare(f, overrides=parsed, world=world))
-        except BehaviorFileError as exc:
-            problems += exc.diagnostics
-        except UsageError as exc:  # --set applies to every file; --world to every run
-            raise click.UsageError(f"{f}: {exc}") from None
-    if problems:
-        _fail_files(problems)
-    for p in prepared:
-        _check_cell(p, cell)
-    from roombactl.sim import fastpath
-
-    total_steps = sum(p.steps(duration) for p in prepared) * len(seed_list)
-    hint = fastpath.hint(total_steps) if engine == "auto" else None
-    engine = _engine(engine, total_steps)
-    if hint:
-        click.echo(hint, err=True)
-    settings = cmp.Settings(
-        duration, tuple(sorted(parsed.items())), world, cell, checkpoints, engine=engine
-    )
-    bar = _CompareProgress(len(files) * len(seed_list))
-    try:
-        results = cmp.run_all(files, seed_list, settings, jobs=jobs, progress=bar)
-    except SimulationError as exc:
-        click.echo(str(exc), err=True)  # already FILE:LINE:COL: ...
-        sys.exit(1)
-    except KeyboardInterrupt:
-        click.echo("interrupted", err=True)
-        sys.exit(130)
-    finally:
-        bar.close()
-    rows = cmp.aggregate(files, results)
-    if plot_path:
+    settings = cmp.Settings(duration, world, cell if coverage else None, checkpoints)
+    variants = [cmp.Variant(f, tuple(sorted(parsed.items()))) for f in files]
+    prepared = _prepare_variants(variants, settings)
+    settings = _resolve_engine(settings, engine, prepared, len(seed_list))
+    sinks = []
+    if as_csv:
+        sinks.append(cmp.CsvRuns(sys.stdout, settings, cmp.leaf_names(prepared)))
+    outcome = _run_variants(
+        variants, prepared, seed_list, settings, jobs=jobs, executor=executor,
+        address=address, chunk=chunk, sinks=sinks, out_path=out_path,
+    )  # fmt: skip
+    rows = outcome.aggregates
+    title = cmp.title_text(seed_list, duration, rows)
+    if plot_path and outcome.done:
         from roombactl.sim.observe.plot import draw_compare
 
-        draw_compare(cmp.curves(rows), plot_path)  # atomic (sim.outputs)
+        draw_compare(cmp.curves(rows), plot_path, title=f"coverage over time · {title}")
+    if as_json:
+        import json
+
+        worlds = list(dict.fromkeys(r.world for r in rows if r.world))
+        payload = {
+            **outcome.status(),
+            "seeds": cmp.seeds_text(seed_list),
+            "seed_count": len(seed_list),
+            "duration": duration,
+            "world": world if world is not None else (worlds[0] if len(worlds) == 1 else None),
+            "coverage": coverage,
+            "cell": cell if coverage else None,
+            "checkpoints": [f"{c:g}" for c in checkpoints] if coverage else [],
+            "behaviors": [row.to_json() for row in rows],
+        }
+        click.echo(json.dumps(payload, indent=2))
+    elif not as_csv:
+        caption = ""
+        if outcome.interrupted:
+            caption = f"interrupted: {outcome.done} of {outcome.total} runs; mean, min–max so far"
+        _print_rich(cmp.render_table(rows, title, caption))
+    if plot_path and outcome.done:
+        click.echo(f"wrote {plot_path}", err=True)
+    if outcome.interrupted:
+        sys.exit(130)
+
+
+@main.command(
+    help="Sweep constants: run FILE on every point of a grid of constant values times "
+    "every seed, and tabulate coverage, bumps, distance and faults per point, the best point "
+    "marked. --vary NAME=FIRST:LAST:COUNT gives COUNT evenly spaced values, "
+    "--vary NAME=V1,V2,... a list; repeat --vary for a grid." + _example("sweep")
+)
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.option(
+    "--vary",
+    "varies",
+    multiple=True,
+    required=True,
+    metavar="NAME=A:B:N|NAME=V1,V2",
+    help="A constant and its values; repeatable (the first changes slowest).",
+)
+@click.option(
+    "--seeds", default="0-9", show_default=True, metavar="RANGE", help="e.g. 0-99, 0,3,7."
+)
+@click.option("--duration", type=float, default=600.0, show_default=True, help="Seconds per run.")
+@click.option(
+    "--set",
+    "overrides",
+    multiple=True,
+    metavar="NAME=VALUE",
+    help="Fix another constant at every point; repeatable.",
+)
+@click.option("--world", metavar="NAME|FILE", help="World to run in (default: the file's).")
+@_executor_options
+@click.option("--json", "as_json", is_flag=True, help="Print every grid point's figures as JSON.")
+@click.option("--csv", "as_csv", is_flag=True, help="Print one CSV line per grid point.")
+@click.option(
+    "--plot",
+    "plot_path",
+    type=click.Path(dir_okay=False, writable=True),
+    help="Also draw mean coverage against the varied constant (a line for one, a heat map "
+    "for two) to this .png or .svg.",
+)
+@_coverage_options
+@_engine_option
+def sweep(
+    file, varies, seeds, duration, overrides, world, jobs, executor, address, chunk, out_path,
+    as_json, as_csv, plot_path, cell, coverage_at, engine,
+) -> None:  # fmt: skip
+    from roombactl.engine.errors import UsageError
+    from roombactl.engine.validate import parse_overrides
+    from roombactl.sim import compare as cmp
+    from roombactl.sim import sweep as sw
+
+    _check_duration(duration)
+    seed_list = _seed_list(seeds)
+    _check_outputs(as_json, as_csv, plot_path, out_path)
+    try:
+        parsed_varies = [sw.parse_vary(v) for v in varies]
+    except ValueError as exc:
+        raise click.BadParameter(str(exc), param_hint="--vary") from None
+    if plot_path and len(parsed_varies) > 2:
+        raise click.UsageError("--plot draws one or two varied constants, not more")
+    checkpoints = cmp.default_checkpoints(duration, _checkpoints(coverage_at))
+    try:
+        fixed = parse_overrides(overrides)
+    except UsageError as exc:
+        raise click.UsageError(str(exc)) from None
+    settings = cmp.Settings(duration, world, cell, checkpoints)
+    (base,) = _prepare_variants([cmp.Variant(file, tuple(sorted(fixed.items())))], settings)
+    try:
+        sw.check_names(parsed_varies, base, fixed)
+    except UsageError as exc:
+        raise click.UsageError(str(exc)) from None
+    variants = sw.grid(file, parsed_varies, fixed)
+    prepared = _prepare_variants(variants, settings)
+    settings = _resolve_engine(settings, engine, prepared, len(seed_list))
+    outcome = _run_variants(
+        variants, prepared, seed_list, settings, jobs=jobs, executor=executor,
+        address=address, chunk=chunk, sinks=[], out_path=out_path,
+    )  # fmt: skip
+    aggs = outcome.aggregates
+    key = sw.score_key(duration)
+    best = sw.best_point(aggs, key) if outcome.done else None
+    numbers = [sw.point_values(p, parsed_varies) for p in prepared]
+    names = [v.name for v in parsed_varies]
+    where = f" in {aggs[0].world}" if aggs and aggs[0].world else ""
+    title = (
+        f"{base.behavior.name}{where}\n{len(variants)} points × {len(seed_list)} seeds "
+        f"({cmp.seeds_text(seed_list)}) · {duration:g} s each"
+    )
+    if plot_path and outcome.done:
+        from roombactl.sim.observe.sweep_plot import draw_sweep
+
+        stats = [a.checkpoints[key].to_json() if key in a.checkpoints else
+                 {"mean": None, "min": None, "max": None} for a in aggs]  # fmt: skip
+        draw_sweep(names, numbers, stats, plot_path, best=best,
+                   title=f"coverage at {key} s · {title}")  # fmt: skip
+    keys = [f"{c:g}" for c in checkpoints]
     if as_json:
         import json
 
         payload = {
-            "seeds": seed_list,
+            **outcome.status(),
+            "file": file,
+            "behavior": base.behavior.name,
+            "world": aggs[0].world if aggs and aggs[0].world else base.world.name,
+            "seeds": cmp.seeds_text(seed_list),
+            "seed_count": len(seed_list),
             "duration": duration,
             "cell": cell,
-            "checkpoints": [f"{c:g}" for c in checkpoints],
-            "behaviors": [row.to_json() for row in rows],
+            "checkpoints": keys,
+            "set": fixed,
+            "vary": {v.name: list(v.values) for v in parsed_varies},
+            "ranked_by": f"coverage at {key} s, mean",
+            "best": best,
+            "points": [
+                sw.point_json(a, n, i == best)
+                for i, (a, n) in enumerate(zip(aggs, numbers, strict=True))
+            ],
         }
         click.echo(json.dumps(payload, indent=2))
     elif as_csv:
-        cmp.write_csv(sys.stdout, rows)
+        sw.write_csv(sys.stdout, aggs, numbers, keys, best)
     else:
-        title = f"{len(seed_list)} seeds ({seeds}) · {duration:g} s each"
-        _print_rich(cmp.render_table(rows, title))
-    if plot_path:
+        labels = [{n: dict(v.overrides)[n] for n in names} for v in variants]
+        caption = ""
+        if outcome.interrupted:
+            caption = f"interrupted: {outcome.done} of {outcome.total} runs; figures so far"
+        _print_rich(sw.render_table(aggs, labels, key, best, title, caption))
+    if plot_path and outcome.done:
         click.echo(f"wrote {plot_path}", err=True)
+    if outcome.interrupted:
+        sys.exit(130)
 
 
 class _CompareProgress:
@@ -998,8 +1257,13 @@ def entry() -> None:
     install()
     if hasattr(signal, "SIGPIPE"):
         signal.signal(signal.SIGPIPE, signal.SIG_DFL)
+    from roombactl.engine.library import ExtensionError
+
     try:
         main()
+    except ExtensionError as exc:  # an installed extension is broken: say which, exit 2
+        click.echo(f"roombactl: {exc}", err=True)
+        sys.exit(2)
     except SystemExit as exc:
         finishing()  # the code is decided: a Ctrl-C from here on only hurries the exit
         if exc.code == EXIT_INTERRUPTED:

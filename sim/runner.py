@@ -15,9 +15,10 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from roombactl.engine.compile import CompiledBehavior, contract
-from roombactl.engine.compile.base import bind_functions
+from roombactl.engine.compile.base import bind_functions, compile_source
 from roombactl.engine.ir import RobotParams
 
+from . import extension_sensors
 from .kernel import clamp_lines, move_lines, not_a_number
 from .world import World
 
@@ -104,6 +105,17 @@ class RunResult:
     def real_time_factor(self) -> float:
         return self.sim_time / self.wall_time if self.wall_time > 0 else math.inf
 
+    def __repr__(self) -> str:  # short: the per-step curves in extras stay out of it
+        from .observe.notebook import run_repr
+
+        return run_repr(self)
+
+    def _repr_html_(self) -> str:
+        """Notebooks show the summary table ``roombactl run`` prints."""
+        from .observe.notebook import run_html
+
+        return run_html(self)
+
 
 def block_steps(dt: float) -> int:
     """Steps per block: block lines and hooks run after every this many steps."""
@@ -156,6 +168,7 @@ def step_body(
         robot.radius, on_hit, on_free, compiled.sensors_read, step=step, arrays=arrays
     )
     body += world.sensor_code(robot.radius, compiled.sensors_read, arrays=arrays)
+    body += extension_sensors.sensor_lines(compiled.sensors_read)  # Python callables
     body += [
         f"if {active} != pa:",
         "    occ[pa] += k - since",
@@ -210,6 +223,7 @@ def build_loop(
     ]
     # Range sensors read the start pose before the first tick (the bumper starts false).
     lines += ["    " + line for line in world.sensor_code(robot.radius, compiled.sensors_read)]
+    lines += ["    " + line for line in extension_sensors.sensor_lines(compiled.sensors_read)]
     # The initial state's on_enter may read `time` or fail like any tick: inside the try.
     lines += [f"    pa = {init_active}", f"    {active} = -1", "    time_ = 0.0"]
     if checks is not None:
@@ -287,11 +301,12 @@ def simulate(
         "VV": values if values is not None else [],
         **bind_functions(compiled, rng),
         **world.bindings(robot.radius, robot.max_linear_speed * dt),
+        **extension_sensors.bindings(world, robot.radius, compiled.sensors_read),
         **(checks.namespace if checks is not None else {}),
     }
     filename = f"<roombactl:{compiled.name}>"
     contract.register_source(filename, source)
-    code = compile(source, filename, "exec")
+    code = compile_source(source, filename, compiled.behavior)
     exec(code, namespace)  # generated from a validated spec; expressions are whitelisted
     loop = namespace["run"]
     started = _time.perf_counter()

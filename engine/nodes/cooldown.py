@@ -37,7 +37,7 @@ class Cooldown(NodeKind):
     btcpp = "none (Nav2's `RateController` is the nearest)"
 
     def build(self, b, spec, node, path):
-        node.params["seconds"] = b.positive(spec.seconds, (*path, "seconds"))
+        node.params["seconds"] = b.ranged(spec.seconds, (*path, "seconds"), "timeout.seconds", 1.0)
         b.uses_time()
 
     def reads_time(self, node):

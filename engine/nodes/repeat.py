@@ -32,9 +32,10 @@ class _Counted(NodeKind):
         return SUCCESS_CODE if self.again == SUCCESS else FAILURE_CODE
 
     def build(self, b, spec, node, path):
-        if spec.n == 0:
-            b.error((*path, "n"), "must be at least 1 (or -1 for forever)")
-        node.params["n"] = spec.n
+        problem = b.whole_problem(spec.n, "repeat.n")
+        if spec.n == 0 or problem:
+            b.error((*path, "n"), problem or "must be at least 1 (or -1 for forever)")
+        node.params["n"] = spec.n if not problem else 1
 
     def emit(self, c, out, node):
         count = c.state(node, "count", "0")

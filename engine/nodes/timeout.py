@@ -30,7 +30,7 @@ class Timeout(NodeKind):
     btcpp = "`Timeout(msec=...)`"
 
     def build(self, b, spec, node, path):
-        node.params["seconds"] = b.positive(spec.seconds, (*path, "seconds"))
+        node.params["seconds"] = b.ranged(spec.seconds, (*path, "seconds"), "timeout.seconds", 1.0)
         node.params["ticks"] = whole_ticks(node.params["seconds"], b.dt)
 
     def emit(self, c, out, node):
