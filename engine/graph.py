@@ -258,6 +258,17 @@ BTCPP_NODES: dict[str, tuple[str, Callable[[ir.Node], dict[str, str]]]] = {
     "repeat": ("Repeat", lambda node: {"num_cycles": str(node.n)}),  # -1: forever, as ours
     "retry": ("RetryUntilSuccessful", lambda node: {"num_attempts": str(node.n)}),
     "timeout": ("Timeout", lambda node: {"msec": str(round(node.seconds * 1000))}),
+    "parallel": (
+        "Parallel",
+        lambda node: {
+            "success_count": str(node.params["successes"]),
+            "failure_count": str(node.params["failures"]),
+        },
+    ),
+    "delay": ("Delay", lambda node: {"delay_msec": str(round(node.seconds * 1000))}),
+    "run_once": ("RunOnce", lambda node: {"then_skip": "false"}),
+    # No BehaviorTree.CPP built-in: written as a custom decorator of that name.
+    "cooldown": ("Cooldown", lambda node: {"msec": str(round(node.seconds * 1000))}),
     "condition": ("Condition", _leaf_ports),  # the leaf's model entry; its element: its ID
     "action": ("Action", _leaf_ports),
 }

@@ -83,7 +83,9 @@ def test_kind_validates_compiles_runs_analyses_and_renders(kind):
     title = graph.node_title(behavior.tree)
     assert kind.type in title or (kind.symbol and kind.symbol in title) or "Root" in title
     for fmt in graph.FORMATS:
-        assert title.split()[0] in graph.render(behavior, fmt)
+        text = graph.render(behavior, fmt)
+        if fmt not in graph.TREE_ONLY_FORMATS:  # btcpp: BehaviorTree.CPP's XML
+            assert title.split()[0] in text
 
 
 @pytest.mark.parametrize("kind", KINDS, ids=ids)
