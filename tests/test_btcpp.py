@@ -23,9 +23,9 @@ FILES = [
     str(ROOT / "tests/fixtures/bt_all_sequences.yaml"),
 ]
 TREES = [p for p in FILES if "kind: bt" in Path(p).read_text()]
-CONTROLS = {"Sequence", "Fallback", "ReactiveSequence", "ReactiveFallback"}
+CONTROLS = {"Sequence", "Fallback", "ReactiveSequence", "ReactiveFallback", "Parallel"}
 DECORATORS = {"Inverter", "ForceSuccess", "ForceFailure", "Repeat", "RetryUntilSuccessful"}
-DECORATORS |= {"Timeout"}
+DECORATORS |= {"Timeout", "Delay", "RunOnce", "Cooldown"}
 
 EVERY_KIND = """\
 kind: bt
