@@ -19,7 +19,6 @@ from roombactl.engine.compile.base import bind_functions, compile_source
 from roombactl.engine.ir import RobotParams
 
 from . import extension_sensors
-from . import extension_sensors
 from .kernel import clamp_lines, move_lines, not_a_number
 from .world import World
 
