@@ -75,7 +75,6 @@ class Settings:
     cell: float | None = DEFAULT_CELL
     checkpoints: tuple[float, ...] = (60.0, 300.0, 600.0)
     engine: str = "python"  # python | fast: resolved from --engine before runs start
-    engine: str = "python"  # python | fast | auto (sim.fastpath)
 
 
 @dataclass(frozen=True)

@@ -295,7 +295,7 @@ def _interrupt(args, out, tmp_path):
     import roombactl
 
     # The folder that holds the roombactl package under test (installed or a source tree).
-    package_parent = str(Path(roombactl.__file__).resolve().parent.parent)
+    package_parent = str(Path(roombactl.__file__).absolute().parent.parent)
     env = {**os.environ, "PYTHONPATH": package_parent}
     proc = subprocess.Popen(
         [sys.executable, "-m", "roombactl", "compare", *args, "--out", str(out)],

@@ -21,7 +21,7 @@ from roombactl.sim.executors import Dask, InProcess, LocalProcesses
 
 FILES = ["behaviors/fsm.yaml", "behaviors/bt.yaml"]
 # The folder that holds the roombactl package under test (installed or a source tree).
-PACKAGE_PARENT = str(Path(roombactl.__file__).resolve().parent.parent)
+PACKAGE_PARENT = str(Path(roombactl.__file__).absolute().parent.parent)
 START_TIMEOUT = 120  # seconds for the scheduler and both workers to come up (a busy machine)
 
 

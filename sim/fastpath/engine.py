@@ -172,7 +172,14 @@ class Loop:
             run(0, self.trace, self.coverage, mt.copy(), gs.copy(), *copies)
             self._warm = True
         started = _time.perf_counter()
-        out = run(steps, self.trace, self.coverage, mt, gs, *args)
+        try:
+            out = run(steps, self.trace, self.coverage, mt, gs, *args)
+        except SystemError as exc:
+            # A Ctrl-C that lands inside compiled code surfaces as numba's SystemError
+            # ("returned a result with an exception set") around the KeyboardInterrupt.
+            if isinstance(exc.__context__, KeyboardInterrupt) or "exception set" in str(exc):
+                raise KeyboardInterrupt from None
+            raise
         wall = _time.perf_counter() - started
         self._last = (tr_f, tr_i, bk_f, bk_i, nblocks)
         summary = None
