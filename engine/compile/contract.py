@@ -28,14 +28,15 @@ sensor values first.
 
 from __future__ import annotations
 
-from ..library import SENSORS, SIM_TIME_LOCAL
+from ..library import BUILTIN_SENSORS, SIM_TIME_LOCAL
 from .base import CompiledBehavior
 
 COMMAND = ("v", "w")
 TIME = SIM_TIME_LOCAL
 ENTRIES, EVENTS, EVENT_LIST = "entries", "nev", "EV"
 
-# Values of the sensor locals before a host has read anything.
+# Values of the built-in sensor locals before a host has read anything. Extension
+# sensors have no neutral value: each host reads them before the behavior's init.
 SENSOR_DEFAULTS: dict[str, str] = {
     "x": "0.0",
     "y": "0.0",
@@ -45,7 +46,7 @@ SENSOR_DEFAULTS: dict[str, str] = {
     "bumper_right": "False",
     "wall_distance": "fn_inf",
 }
-assert set(SENSOR_DEFAULTS) == set(SENSORS)
+assert set(SENSOR_DEFAULTS) == set(BUILTIN_SENSORS)
 
 
 def setup_lines(compiled: CompiledBehavior) -> list[str]:
