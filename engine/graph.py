@@ -8,11 +8,10 @@ order (numbered), tree children in order.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 from . import ir
+from .nodes import CATALOGUE
 
-__all__ = ["BTCPP_NODES", "FORMATS", "TREE_ONLY_FORMATS", "bt_btcpp", "render"]
+__all__ = ["FORMATS", "TREE_ONLY_FORMATS", "bt_btcpp", "render"]
 
 FORMATS = ("mermaid", "dot", "text", "btcpp")
 TREE_ONLY_FORMATS = frozenset({"btcpp"})
@@ -44,19 +43,11 @@ def drive_text(drive: ir.Drive) -> str:
     return f"drive: ({drive.linear.text}, {drive.angular.text})"
 
 
-def hook_text(hook: ir.Hook) -> str:
-    """A lifecycle hook on one line: its assignments in order, then its drive."""
-    parts = [f"{a.name} = {a.expr.text}" for a in hook.assigns]
-    if hook.drive is not None:
-        parts.append(f"drive ({hook.drive.linear.text}, {hook.drive.angular.text})")
-    return "; ".join(parts)
-
-
 def leaf_lines(node: ir.Node) -> list[str]:
     """What a leaf does, one fact a line: on enter, fail/succeed conditions, drive, hooks."""
     lines = []
     if node.on_enter:
-        lines.append("on enter: " + hook_text(node.on_enter))
+        lines.append("on enter: " + node.on_enter.text)
     if node.when is not None:
         lines.append(f"when: {node.when.text}")
     if node.failure is not None:
@@ -68,9 +59,9 @@ def leaf_lines(node: ir.Node) -> list[str]:
     if node.drive is not None:
         lines.append(drive_text(node.drive))
     if node.on_exit:
-        lines.append("on exit: " + hook_text(node.on_exit))
+        lines.append("on exit: " + node.on_exit.text)
     if node.on_halt:
-        lines.append("on halt: " + hook_text(node.on_halt))
+        lines.append("on halt: " + node.on_halt.text)
     return lines
 
 
@@ -134,9 +125,9 @@ def fsm_text(behavior: ir.Behavior) -> str:
         head = ("▶ " if s.index == fsm.initial else "  ") + s.name
         lines.append(head + (f"  ({', '.join(marks)})" if marks else ""))
         if s.on_enter:
-            lines.append(f"      on enter: {hook_text(s.on_enter)}")
+            lines.append(f"      on enter: {s.on_enter.text}")
         if s.on_exit:
-            lines.append(f"      on exit: {hook_text(s.on_exit)}")
+            lines.append(f"      on exit: {s.on_exit.text}")
         if s.drive is not None:
             lines.append(f"      {drive_text(s.drive)}")
         for k, tr in enumerate(s.transitions, start=1):
@@ -216,67 +207,20 @@ def bt_text(behavior: ir.Behavior) -> str:
 
 # -- BehaviorTree.CPP v4 XML ----------------------------------------------------------------
 #
-# One entry per node kind (docs/nodes.md gives the mapping and where the semantics differ):
-# the element name and the node's own ports. A leaf is written as Groot2 writes it, an
-# element named by its ID with a port per parameter (<MoveForward failure="bumper" .../>),
+# Each kind names its element and its ports (``NodeKind.btcpp_element``, ``btcpp_ports``;
+# docs/nodes.md gives the mapping and where the semantics differ). A leaf is written as
+# Groot2 writes it, an element named by its ID with a port per parameter
+# (<MoveForward failure="bumper" .../>),
 # and declared once as <Action ID=...> or <Condition ID=...> in <TreeNodesModel>, which
 # tells BehaviorTree.CPP and Groot2 its kind and ports. (The explicit form, <Action ID=...>
 # inside the tree, is refused by BehaviorTree.CPP 4 under reactive nodes.) Expressions are
 # written as the user wrote them.
 
 
-def _no_ports(node: ir.Node) -> dict[str, str]:
-    return {}
-
-
-def _leaf_ports(node: ir.Node) -> dict[str, str]:
-    ports = {}
-    if node.on_enter:
-        ports["on_enter"] = hook_text(node.on_enter)
-    if node.when is not None:
-        ports["when"] = node.when.text
-    if node.failure is not None:
-        ports["failure"] = node.failure.text
-    if node.success is not None:
-        ports["success"] = node.success.text
-    if node.drive is not None:
-        ports["linear"] = node.drive.linear.text
-        ports["angular"] = node.drive.angular.text
-    return ports
-
-
-BTCPP_NODES: dict[str, tuple[str, Callable[[ir.Node], dict[str, str]]]] = {
-    "sequence": ("Sequence", _no_ports),
-    "selector": ("Fallback", _no_ports),
-    "fallback": ("Fallback", _no_ports),
-    "reactive_sequence": ("ReactiveSequence", _no_ports),
-    "reactive_selector": ("ReactiveFallback", _no_ports),
-    "reactive_fallback": ("ReactiveFallback", _no_ports),
-    "inverter": ("Inverter", _no_ports),
-    "force_success": ("ForceSuccess", _no_ports),
-    "force_failure": ("ForceFailure", _no_ports),
-    "repeat": ("Repeat", lambda node: {"num_cycles": str(node.n)}),  # -1: forever, as ours
-    "retry": ("RetryUntilSuccessful", lambda node: {"num_attempts": str(node.n)}),
-    "timeout": ("Timeout", lambda node: {"msec": str(round(node.seconds * 1000))}),
-    "parallel": (
-        "Parallel",
-        lambda node: {
-            "success_count": str(node.params["successes"]),
-            "failure_count": str(node.params["failures"]),
-        },
-    ),
-    "delay": ("Delay", lambda node: {"delay_msec": str(round(node.seconds * 1000))}),
-    "run_once": ("RunOnce", lambda node: {"then_skip": "false"}),
-    # No BehaviorTree.CPP built-in: written as a custom decorator of that name.
-    "cooldown": ("Cooldown", lambda node: {"msec": str(round(node.seconds * 1000))}),
-    "condition": ("Condition", _leaf_ports),  # the leaf's model entry; its element: its ID
-    "action": ("Action", _leaf_ports),
-}
-
 # Node IDs BehaviorTree.CPP 4 builds in: a leaf named like one is written in the explicit
 # form (<Action ID="Sleep" .../>), so that it is not taken for the built-in.
 _BTCPP_BUILTINS = frozenset(
-    {tag for tag, _ in BTCPP_NODES.values()}
+    {kind.btcpp_element for kind in CATALOGUE if not kind.btcpp_custom}
     | {
         "Action", "AlwaysFailure", "AlwaysSuccess", "BehaviorTree", "Condition", "Control",
         "Decorator", "Delay", "IfThenElse", "KeepRunningUntilFailure", "LoopBool",
@@ -299,13 +243,19 @@ _PORT_DOCS = {
 }
 
 
+_CUSTOM_PORT_DOCS = {
+    port: doc for kind in CATALOGUE for port, doc in kind.btcpp_port_docs.items()
+}
+
+
 def _leaf_id(node: ir.Node) -> str:
     return node.definition or node.name
 
 
 def bt_btcpp(behavior: ir.Behavior) -> str:
     """The tree as BehaviorTree.CPP v4 XML (``BTCPP_format="4"``), with a TreeNodesModel
-    declaring every leaf ID, its kind and its ports."""
+    declaring every leaf ID, its kind and its ports, and every node kind BehaviorTree.CPP
+    does not build in (cooldown), which a C++ user registers under that ID."""
     import xml.etree.ElementTree as ET
 
     tree = behavior.tree
@@ -315,10 +265,11 @@ def bt_btcpp(behavior: ir.Behavior) -> str:
     models: dict[str, tuple[str, list[str]]] = {}
 
     def add(node: ir.Node, parent: ET.Element) -> None:
-        tag, ports_of = BTCPP_NODES[node.type]
-        ports = ports_of(node)
+        tag, ports = node.kind.btcpp_element, node.kind.btcpp_ports(node)
         if not node.is_leaf:
             element = ET.SubElement(parent, tag, {"name": node.name, **ports})
+            if node.kind.btcpp_custom:  # not built in: declared, so Groot2 knows its ports
+                models.setdefault(tag, (node.kind.btcpp_custom, list(ports)))
         else:
             leaf_id = _leaf_id(node)
             known = models.setdefault(leaf_id, (tag, []))[1]
@@ -335,7 +286,7 @@ def bt_btcpp(behavior: ir.Behavior) -> str:
     for leaf_id, (tag, ports) in models.items():
         entry = ET.SubElement(model, tag, ID=leaf_id)
         for port in ports:
-            doc = _PORT_DOCS[port]
+            doc = _PORT_DOCS.get(port) or _CUSTOM_PORT_DOCS[port]
             ET.SubElement(entry, "input_port", name=port, type="std::string").text = doc
     ET.indent(root, space="  ")
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, "unicode") + "\n"

@@ -44,6 +44,14 @@ class Hook:
         if self.drive is not None:
             yield from (self.drive.linear, self.drive.angular)
 
+    @property
+    def text(self) -> str:
+        """The hook on one line, as written: its assignments in order, then its drive."""
+        parts = [f"{a.name} = {a.expr.text}" for a in self.assigns]
+        if self.drive is not None:
+            parts.append(f"drive ({self.drive.linear.text}, {self.drive.angular.text})")
+        return "; ".join(parts)
+
 
 @dataclass
 class Transition:

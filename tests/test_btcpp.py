@@ -154,8 +154,10 @@ def test_every_node_kind_maps_as_docs_nodes_md_says(write):
 def test_every_shipped_tree_is_well_formed(path):
     xml = export(path)
     model = {e.get("ID"): e for e in xml.find("TreeNodesModel")}
-    assert all(e.tag in ("Action", "Condition") for e in model.values())
+    assert all(e.tag in ("Action", "Condition", "Decorator") for e in model.values())
     (tree,) = list(xml.find("BehaviorTree"))
+    customs = {e.get("ID") for e in model.values() if e.tag == "Decorator"}
+    assert customs == {"Cooldown"} & {e.tag for e in tree.iter()}  # ours BT.CPP lacks
     leaves = 0
     for element in tree.iter():
         if element.tag in CONTROLS:
@@ -224,6 +226,8 @@ def test_behaviortree_cpp_loads_the_export(path, write):
                     lambda node, leaf=leaf: started.append(leaf) or btcpp.NodeStatus.RUNNING,
                     lambda node: btcpp.NodeStatus.RUNNING,
                 )
+            elif entry.tag == "Decorator":  # a kind of ours BehaviorTree.CPP lacks: its stub
+                f.register_simple_decorator(leaf, lambda status, node: status)
             else:
                 f.register_simple_condition(leaf, lambda node: btcpp.NodeStatus.FAILURE)
         return f
@@ -233,11 +237,16 @@ def test_behaviortree_cpp_loads_the_export(path, write):
     assert verifying.registered_behavior_trees() == [xml.get("main_tree_to_execute")]
     model = {e.get("ID") for e in xml.find("TreeNodesModel")}
     for element in xml.find("BehaviorTree").iter():
-        if element.tag in model:
+        if element.tag in model:  # the stubs have no ports
             element.attrib = {"name": element.get("name")}
     tree = factory().create_tree_from_text(ET.tostring(xml, "unicode"))
     status = tree.tick_once()
     if every_kind:  # conditions fail: the root's first child, inverter(Near), succeeds
         assert (status, started) == (btcpp.NodeStatus.SUCCESS, [])
-    else:  # the stub actions run forever: one leaf starts, as one tick of ours starts one
-        assert status == btcpp.NodeStatus.RUNNING and len(started) == 1
+    else:  # the stub actions run forever: the first tick starts the first leaf down each
+        # branch (every child of a parallel, the first child of anything else), as ours does
+        # (conditions fail, so which branch starts is BT.CPP's business; only a parallel
+        # starts more than one)
+        assert status == btcpp.NodeStatus.RUNNING and len(set(started)) == len(started) >= 1
+        if not any(n.type == "parallel" for n in validate_file(path).tree.walk()):
+            assert len(started) == 1

@@ -61,6 +61,7 @@ def test_kind_has_its_declarations(kind):
     assert kind.category in ("leaf", "composite", "decorator")
     assert kind.semantics(), "the class docstring's first paragraph is the docs row"
     assert kind.py_trees and kind.btcpp, "py_trees and BehaviorTree.CPP equivalents"
+    assert kind.btcpp_element, "graph --format btcpp's element"
     literal = kind.model.model_fields["type"].annotation
     assert set(kind.types) <= set(getattr(literal, "__args__", ())), "model's type literal"
     for method in ("emit", "outcomes", "passes_failure"):

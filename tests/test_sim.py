@@ -103,9 +103,7 @@ def test_controller_errors_are_located_too_and_tracebacks_show_the_source(write)
     from roombactl.engine.runtime import Controller
     from roombactl.engine.validate import validate_file
 
-    path = write(
-        "kind: bt\nname: z\nleaves:\n  Go: {drive: {angular: 'sqrt(t - 1)'}}\ntree: Go\n"
-    )
+    path = write("kind: bt\nname: z\nleaves:\n  Go: {drive: {angular: 'sqrt(t - 1)'}}\ntree: Go\n")
 
     class Robot:
         bumper = False

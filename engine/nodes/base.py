@@ -118,6 +118,13 @@ class NodeKind:
     py_trees: ClassVar[str]
     btcpp: ClassVar[str]
     symbol: ClassVar[str] = ""  # graph: BehaviorTree.CPP / Groot style glyph
+    # graph --format btcpp: the BehaviorTree.CPP v4 element (a leaf: its TreeNodesModel
+    # kind; the leaf itself is written as an element named by its ID).
+    btcpp_element: ClassVar[str]
+    # "Decorator" or "Control" for a kind BehaviorTree.CPP does not build in: the export
+    # declares it in its TreeNodesModel, with these port docs, for the user to register.
+    btcpp_custom: ClassVar[str] = ""
+    btcpp_port_docs: ClassVar[dict[str, str]] = {}
 
     @property
     def types(self) -> tuple[str, ...]:
@@ -183,3 +190,7 @@ class NodeKind:
     def detail(self, node: ir.Node) -> str:
         """The parameter shown in the title, e.g. "2 s"."""
         return ""
+
+    def btcpp_ports(self, node: ir.Node) -> dict[str, str]:
+        """The node's own ports in BehaviorTree.CPP XML, as attribute texts."""
+        return {}

@@ -152,6 +152,7 @@ class Sequence(_Memory):
     position; halted, likewise. (The lab's semantics; the default.)"""
 
     type = "sequence"
+    btcpp_element = "Sequence"
     order = 10
     model = SequenceSpec
     go_on = SUCCESS
@@ -170,6 +171,7 @@ class Selector(_Memory):
     Resumes the RUNNING child; finished or halted, it starts from its first child again."""
 
     type = "selector"
+    btcpp_element = "Fallback"
     aliases = ("fallback",)
     order = 11
     model = SelectorSpec
@@ -186,6 +188,7 @@ class ReactiveSequence(_Reactive):
     child is halted."""
 
     type = "reactive_sequence"
+    btcpp_element = "ReactiveSequence"
     order = 12
     model = ReactiveSequenceSpec
     go_on = SUCCESS
@@ -200,6 +203,7 @@ class ReactiveSelector(_Reactive):
     pre-empts (halts) the lower-priority RUNNING child."""
 
     type = "reactive_selector"
+    btcpp_element = "ReactiveFallback"
     aliases = ("reactive_fallback",)
     order = 13
     model = ReactiveSelectorSpec

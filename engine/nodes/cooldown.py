@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import ClassVar, Literal
 
 from pydantic import Field
 
@@ -29,6 +29,11 @@ class Cooldown(NodeKind):
     not ticked, and neither halting nor finishing resets it."""
 
     type = "cooldown"
+    btcpp_element = "Cooldown"
+    btcpp_custom = "Decorator"  # no BehaviorTree.CPP built-in: a custom decorator
+    btcpp_port_docs: ClassVar[dict[str, str]] = {
+        "msec": "after the child finishes, FAILURE for this long (ms)"
+    }
     category = "decorator"
     order = 61
     model = CooldownSpec
@@ -61,6 +66,9 @@ class Cooldown(NodeKind):
 
     def detail(self, node):
         return f"{node.params['seconds']:g} s"
+
+    def btcpp_ports(self, node):
+        return {"msec": str(round(node.seconds * 1000))}
 
 
 KINDS = [Cooldown()]

@@ -22,6 +22,7 @@ class Delay(NodeKind):
     the wait starts afresh on its next tick."""
 
     type = "delay"
+    btcpp_element = "Delay"
     category = "decorator"
     order = 60
     model = DelaySpec
@@ -54,6 +55,9 @@ class Delay(NodeKind):
 
     def detail(self, node):
         return f"{node.params['seconds']:g} s"
+
+    def btcpp_ports(self, node):
+        return {"delay_msec": str(round(node.seconds * 1000))}
 
 
 KINDS = [Delay()]

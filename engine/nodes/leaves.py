@@ -82,6 +82,23 @@ class InlineCondition(ConditionLeaf):
     name: Name = Field(description="The leaf's name.")
 
 
+def _btcpp_leaf_ports(node) -> dict[str, str]:
+    """A leaf's parameters as BehaviorTree.CPP ports, the expressions as written."""
+    ports = {}
+    if node.on_enter:
+        ports["on_enter"] = node.on_enter.text
+    if node.when is not None:
+        ports["when"] = node.when.text
+    if node.failure is not None:
+        ports["failure"] = node.failure.text
+    if node.success is not None:
+        ports["success"] = node.success.text
+    if node.drive is not None:
+        ports["linear"] = node.drive.linear.text
+        ports["angular"] = node.drive.angular.text
+    return ports
+
+
 class Action(NodeKind):
     """A leaf with optional `on_enter`, `each_tick`, `drive`, `failure`, `success`, `on_exit`,
     `on_halt`. On the tick it is entered, first `t = 0` and `on_enter`: its assignments, then its
@@ -95,6 +112,7 @@ class Action(NodeKind):
     """
 
     type = "action"
+    btcpp_element = "Action"
     category = "leaf"
     order = 90
     model = InlineAction
@@ -187,12 +205,16 @@ class Action(NodeKind):
     def title(self, node):
         return node.name
 
+    def btcpp_ports(self, node):
+        return _btcpp_leaf_ports(node)
+
 
 class Condition(NodeKind):
     """SUCCESS when `when` holds, FAILURE otherwise; never RUNNING, no action, no time of its own
     (`t` is not available; use `time`)."""
 
     type = "condition"
+    btcpp_element = "Condition"
     category = "leaf"
     order = 91
     model = InlineCondition
@@ -231,6 +253,9 @@ class Condition(NodeKind):
 
     def title(self, node):
         return f"◇ {node.name}"
+
+    def btcpp_ports(self, node):
+        return _btcpp_leaf_ports(node)
 
 
 KINDS = [Action(), Condition()]

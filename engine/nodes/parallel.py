@@ -44,6 +44,7 @@ class Parallel(NodeKind):
     child may drive (the robot has one command); the others check conditions or set variables."""
 
     type = "parallel"
+    btcpp_element = "Parallel"
     category = "composite"
     order = 20
     model = ParallelSpec
@@ -151,6 +152,12 @@ class Parallel(NodeKind):
     def title(self, node):
         extra = f", fail at {node.params['failures']}" if node.params["failures"] > 1 else ""
         return f"{self.symbol} {node.name} ({node.params['policy']}{extra})"
+
+    def btcpp_ports(self, node):
+        return {
+            "success_count": str(node.params["successes"]),
+            "failure_count": str(node.params["failures"]),
+        }
 
 
 KINDS = [Parallel()]

@@ -96,11 +96,15 @@ class Repeat(_Counted):
     clears the count). `n: -1` repeats forever. Halting clears the count."""
 
     type = "repeat"
+    btcpp_element = "Repeat"
     order = 40
     model = RepeatSpec
     again = SUCCESS
     py_trees = "`Repeat(num_success=n)`"
     btcpp = "`Repeat(num_cycles=n)`"
+
+    def btcpp_ports(self, node):
+        return {"num_cycles": str(node.n)}  # -1: forever, as ours
 
 
 class Retry(_Counted):
@@ -109,11 +113,15 @@ class Retry(_Counted):
     clears the count."""
 
     type = "retry"
+    btcpp_element = "RetryUntilSuccessful"
     order = 41
     model = RetrySpec
     again = FAILURE
     py_trees = "`Retry(num_failures=n)`"
     btcpp = "`RetryUntilSuccessful(num_attempts=n)`"
+
+    def btcpp_ports(self, node):
+        return {"num_attempts": str(node.n)}
 
 
 KINDS = [Repeat(), Retry()]

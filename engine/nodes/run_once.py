@@ -22,6 +22,7 @@ class RunOnce(NodeKind):
     halting or finishing never clears the kept outcome."""
 
     type = "run_once"
+    btcpp_element = "RunOnce"
     category = "decorator"
     order = 62
     model = RunOnceSpec
@@ -41,6 +42,9 @@ class RunOnce(NodeKind):
 
     def passes_failure(self, node, child):
         return True
+
+    def btcpp_ports(self, node):
+        return {"then_skip": "false"}
 
 
 KINDS = [RunOnce()]

@@ -22,6 +22,7 @@ class Timeout(NodeKind):
     timeout is halted."""
 
     type = "timeout"
+    btcpp_element = "Timeout"
     category = "decorator"
     order = 50
     model = TimeoutSpec
@@ -59,6 +60,9 @@ class Timeout(NodeKind):
 
     def detail(self, node):
         return f"{node.params['seconds']:g} s"
+
+    def btcpp_ports(self, node):
+        return {"msec": str(round(node.seconds * 1000))}
 
 
 KINDS = [Timeout()]

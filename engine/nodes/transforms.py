@@ -52,6 +52,7 @@ class Inverter(_Transform):
     """SUCCESS ↔ FAILURE; RUNNING unchanged."""
 
     type = "inverter"
+    btcpp_element = "Inverter"
     order = 30
     model = InverterSpec
     mapping: ClassVar[dict[str, str]] = {SUCCESS: FAILURE, FAILURE: SUCCESS}
@@ -65,6 +66,7 @@ class ForceSuccess(_Transform):
     """FAILURE → SUCCESS."""
 
     type = "force_success"
+    btcpp_element = "ForceSuccess"
     order = 31
     model = ForceSuccessSpec
     mapping: ClassVar[dict[str, str]] = {FAILURE: SUCCESS}
@@ -78,6 +80,7 @@ class ForceFailure(_Transform):
     """SUCCESS → FAILURE."""
 
     type = "force_failure"
+    btcpp_element = "ForceFailure"
     order = 32
     model = ForceFailureSpec
     mapping: ClassVar[dict[str, str]] = {SUCCESS: FAILURE}
