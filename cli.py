@@ -395,6 +395,12 @@ def validate(files, as_json, strict, ignored) -> None:
     show_default=True,
     help="With --live: times real time.",
 )
+@click.option(
+    "--vars",
+    "variables",
+    metavar="NAME,...",
+    help="Show these behavior-wide variables in the --live side panel and --trace-out.",
+)
 @_engine_option
 def run(
     file,
@@ -410,6 +416,7 @@ def run(
     coverage,
     live,
     speed,
+    variables,
     engine,
 ) -> None:
     import contextlib
@@ -432,6 +439,9 @@ def run(
     _check_steps(prepared, duration)
     if coverage:
         _check_cell(prepared, cell)
+    watched = _watched(prepared, variables)
+    if watched and not (live or trace_out):
+        click.echo("warning: --vars shows in --live and --trace-out only; ignored", err=True)
     engine = _engine(engine, prepared.steps(duration), live=live, streams=bool(trace_out))
     fast = engine == "fast"
     watch = Watch(
@@ -460,6 +470,7 @@ def run(
                 diagnostics=_thresholds(thresholds),
                 hook=watch.hook,
                 record_poses=watch.record_poses,
+                **({"variables": watched} if watched and (live or trace_out) else {}),
                 **(
                     {"engine": "fast", "coverage": cell, "checkpoints": checkpoints} if fast else {}
                 ),

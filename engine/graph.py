@@ -243,9 +243,7 @@ _PORT_DOCS = {
 }
 
 
-_CUSTOM_PORT_DOCS = {
-    port: doc for kind in CATALOGUE for port, doc in kind.btcpp_port_docs.items()
-}
+_CUSTOM_PORT_DOCS = {port: doc for kind in CATALOGUE for port, doc in kind.btcpp_port_docs.items()}
 
 
 def _leaf_id(node: ir.Node) -> str:

@@ -492,9 +492,7 @@ class _Collector(Sink):
         active: int,
         events: object,
     ) -> None:
-        self.rows.append(
-            self._nine(k, x, y, theta, v, w, bumper, active)
-        )
+        self.rows.append(self._nine(k, x, y, theta, v, w, bumper, active))
 
     def _nine(self, k, x, y, theta, v, w, bumper, active) -> tuple:
         name = self.names[active] if active >= 0 else ""

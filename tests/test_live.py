@@ -4,12 +4,13 @@ silence off a terminal."""
 from __future__ import annotations
 
 import io
+import json
 
 import numpy as np
 from click.testing import CliRunner
 from rich.console import Console
 from roombactl.cli import main
-from roombactl.sim.api import prepare, run
+from roombactl.sim.api import prepare, run, trace_records
 from roombactl.sim.observe.live import FrameState, LiveView, render_frame
 from roombactl.sim.observe.progress import RunProgress, on_terminal
 from roombactl.sim.runner import BlockState
@@ -173,3 +174,52 @@ def test_live_view_colours_and_counts_match_the_summary():
     assert "root" not in view.colors  # composites are never active
     assert view._transitions == result.transitions
     assert view._bumps == result.bumps
+
+
+def test_side_panel_shows_the_watched_variables():
+    lines = "\n".join(text_of(render_frame(frame(variables=[("turns", "4"), ("on_wall", "true")]))))
+    assert "turns" in lines and "on_wall" in lines and "true" in lines
+    assert "on_wall" not in "\n".join(text_of(render_frame(frame())))
+
+
+def test_live_view_reads_the_values_of_each_step(tmp_path):
+    """`run --live --vars`: the panel shows a variable's value at the step it draws."""
+    path = tmp_path / "count.yaml"
+    path.write_text(COUNT)
+    prepared = prepare(str(path))
+    out = io.StringIO()
+    console = Console(file=out, width=80, height=24, force_terminal=True, color_system=None)
+    view = LiveView(prepared.world, 0.17, speed=1e5, duration=1, console=console)
+    with view:
+        run(prepared, duration=1, seed=0, sinks=[view], hook=view.hook, variables=["n"])
+    panel = [line.split("│") for line in out.getvalue().splitlines()]
+    shown = [cells[-2].split() for cells in panel if len(cells) > 2]
+    shown = [cells[1] for cells in shown if cells[:1] == ["n"]]
+    last = trace_records(str(path), duration=1, variables=["n"])[-1][9]
+    assert last > 2 and shown[-1] == repr(last)  # the last frame: the last step's value
+    assert len(set(shown)) > 1  # earlier frames showed earlier values
+
+
+COUNT = (
+    "kind: fsm\nname: count\nvariables: {n: 0}\ninitial: A\nstates:\n"
+    "  A: {drive: {linear: 0.1}, transitions: [{when: t >= 0.05, to: B, do: {n: n + 1}}]}\n"
+    "  B: {transitions: [{when: t >= 0.05, to: A}]}\n"
+)
+
+
+def test_run_vars_reach_the_trace_out_file(tmp_path):
+    path, saved = tmp_path / "count.yaml", tmp_path / "run.jsonl"
+    path.write_text(COUNT)
+    runner = CliRunner()
+    args = ["run", str(path), "--duration", "1", "--trace-out", str(saved), "--vars", "n"]
+    assert runner.invoke(main, args).exit_code == 0
+    rows = [json.loads(line) for line in saved.read_text().splitlines()]
+    assert rows[0]["variables"] == ["n"]
+    expected = trace_records(str(path), duration=1, variables=["n"])
+    assert [r["n"] for r in rows[1:]] == [r[9] for r in expected]
+    bad = runner.invoke(main, [*args[:-1], "nn"])
+    assert bad.exit_code == 2 and "did you mean 'n'?" in bad.output
+    ignored = runner.invoke(main, ["run", str(path), "--duration", "1", "--vars", "n"])
+    assert (
+        ignored.exit_code == 0 and "--vars shows in --live and --trace-out only" in ignored.stderr
+    )

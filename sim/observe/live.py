@@ -19,7 +19,7 @@ import numpy as np
 
 from ..interrupts import requested
 from .palette import NEUTRAL, state_colors
-from .records import Sink, TraceInfo
+from .records import Sink, TraceInfo, value_text
 
 SIDE_WIDTH = 30  # columns of the side panel
 FPS = 20.0
@@ -58,6 +58,7 @@ class FrameState:
     trail_active: list[str] | None = None  # active name per trail point (colour)
     recent: list[str] = field(default_factory=list)  # last transitions, oldest first
     cleaned: np.ndarray | None = None  # coverage grid (ny, nx), row 0 at y = 0
+    variables: list[tuple[str, str]] = field(default_factory=list)  # --vars: name, value
     cell: float = 0.01
     interrupted: bool = False
 
@@ -252,6 +253,8 @@ def _side(frame: FrameState):
     if frame.coverage is not None:
         grid.add_row("coverage", f"{frame.coverage:.1f} %")
     grid.add_row("transitions", str(frame.transitions))
+    for name, value in frame.variables:
+        grid.add_row(Text(name, style="bold magenta"), value)
     parts = [grid]
     if frame.recent:
         parts.append(Text("recent", style="bold cyan"))
@@ -338,7 +341,8 @@ class LiveView(Sink):
         self._prev_active = active
         rising = bool(bumper) and not self._prev_bumper
         self._prev_bumper = bool(bumper)
-        self._block.append((k, x, y, theta, v, w, bool(bumper), active, n_events, rising))
+        values = tuple(self.info.values)  # --vars: the loop refreshes them before each step
+        self._block.append((k, x, y, theta, v, w, bool(bumper), active, n_events, rising, values))
 
     # -- hook ------------------------------------------------------------------------------
     def __enter__(self) -> LiveView:
@@ -447,7 +451,7 @@ class LiveView(Sink):
     def _draw(self, rec, *, upto=None, transitions=None, bumps=None, interrupted=False) -> None:
         if self._live is None:
             return
-        k, x, y, theta, v, w, bumper, active, _, _ = rec
+        k, x, y, theta, v, w, bumper, active, _, _, values = rec
         extra = self._block[: upto + 1] if upto is not None else []
         tx, ty, age, tact = self._trail(extra, k)
         cov = self.coverage
@@ -477,6 +481,9 @@ class LiveView(Sink):
             cleaned=cov.grid.cleaned if cov is not None else None,
             cell=cov.grid.cell if cov is not None else 0.01,
             interrupted=interrupted,
+            variables=[
+                (n, value_text(val)) for n, val in zip(self.info.variables, values, strict=True)
+            ],
         )
         size = self.console.size
         self._live.update(render_frame(frame, size.width, size.height), refresh=True)
