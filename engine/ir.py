@@ -75,15 +75,48 @@ class State:
     on_enter: Hook
     drive: Drive | None
     transitions: list[Transition]
-    final: bool
+    final: bool  # final: true (no way out), or a final state (outcome set)
     path: PathKey
     on_exit: Hook = field(default_factory=Hook)
+    # Hierarchy (engine.hierarchy): states are listed parents first (pre-order).
+    parent: int | None = None  # the enclosing compound state; None at the top
+    children: list[int] = field(default_factory=list)  # a compound state's, in order
+    initial: int | None = None  # a compound state's initial child
+    history: bool = False  # re-entered: enter the child active when it was left
+    outcome: str | None = None  # a final state's: "success" or "failure"
+    depth: int = 0  # 0 at the top; each level has its own timer
+    qualified: str = ""  # the path shown in traces and summaries: Clean/Spiral
+
+    @property
+    def compound(self) -> bool:
+        return bool(self.children)
+
+    @property
+    def display(self) -> str:
+        return self.qualified or self.name
 
 
 @dataclass
 class Fsm:
     states: list[State]
     initial: int
+
+    @property
+    def nested(self) -> bool:
+        """Whether any state is compound (a flat machine compiles as it always has)."""
+        return any(s.children for s in self.states)
+
+    def chain(self, index: int) -> list[State]:
+        """The state and its ancestors, outermost first."""
+        out = []
+        at: int | None = index
+        while at is not None:
+            out.append(self.states[at])
+            at = self.states[at].parent
+        return out[::-1]
+
+    def top(self) -> list[State]:
+        return [s for s in self.states if s.parent is None]
 
 
 @dataclass

@@ -13,7 +13,7 @@ from typing import Annotated, Any, get_args, get_origin
 
 from pydantic import BaseModel, Discriminator, Tag, TypeAdapter, ValidationError
 
-from . import ir, limits
+from . import hierarchy, ir, limits
 from . import nodes as catalogue
 from .errors import BehaviorFileError, Diagnostic, UsageError
 from .expressions import (
@@ -271,6 +271,7 @@ class _Checker:
         self.constants_used: set[str] = set()  # by anything but other constants
         self.constant_deps: dict[str, frozenset[str]] = {}
         self.compiled: dict[tuple, Any] = {}  # expression cache (see expr)
+        self.compound_constants: dict[str, float] | None = None  # constants + outcomes
 
     def error(self, path: PathKey, message: str, *, key: bool = False) -> None:
         self.errors.append(self.source.diagnostic(path, message, key=key))
@@ -629,48 +630,57 @@ class _Checker:
 
     # -- FSM -----------------------------------------------------------------------------
     def fsm(self, fields: dict, constants, globals_) -> ir.Fsm | None:
-        states_spec = fields.get("states") or {}
-        names = list(states_spec)
-        index_of = {name: i for i, name in enumerate(names)}  # not names.index: quadratic
-        for name in names:
-            if name in RESERVED:
-                self.error(("states", name), f"{name!r} is a reserved name", key=True)
-        initial = fields.get("initial")
-        initial_index = None
-        if initial is not None and isinstance(self.data.get("states"), dict):
-            if initial in states_spec:
-                initial_index = index_of[initial]
-            elif (
-                "states" in self.data
-                and isinstance(self.data["states"], dict)
-                and (initial in self.data["states"])
-            ):
-                pass  # the state exists but is malformed; its own error says why
-            else:
-                raw = self.data.get("states")
-                known = list(raw) if isinstance(raw, dict) else names
-                self.error(("initial",), f"unknown state {initial!r}{suggest(initial, known)}")
+        """The machine, its compound states flattened parents first (``engine.hierarchy``):
+        names unique across it, transitions naming any state."""
+        raw_names = hierarchy.raw_state_names(self.data.get("states"))
+        specs: list[tuple[str, Any, PathKey, int | None, int]] = []  # name, spec, path, parent
+        seen: dict[str, PathKey] = {}
+
+        def collect(states: dict, base: PathKey, parent: int | None, depth: int) -> None:
+            for name, spec in states.items():
+                path = (*base, name)
+                if name in RESERVED:
+                    self.error(path, f"{name!r} is a reserved name", key=True)
+                if name in seen:
+                    line, col = self.source.locate(seen[name], key=True)
+                    self.error(
+                        path,
+                        f"state name {name!r} is used twice in the machine (also at "
+                        f"{line}:{col}): names are unique, so a transition can name any state",
+                        key=True,
+                    )
+                    continue
+                seen[name] = path
+                specs.append((name, spec, path, parent, depth))
+                if spec.states:
+                    collect(spec.states, (*path, "states"), len(specs) - 1, depth + 1)
+
+        collect(fields.get("states") or {}, ("states",), None, 0)
+        index_of = {name: i for i, (name, *_rest) in enumerate(specs)}
+        compound = any(spec.states for _n, spec, *_r in specs)
+        if compound:
+            self.hierarchy_names(constants, globals_)
+        initial_index = self.initial_state(
+            fields.get("initial"), ("initial",), index_of, raw_names, None, specs
+        )
         states, transition_index = [], 0
-        for index, (name, spec) in enumerate(states_spec.items()):
-            path = ("states", name)
+        for index, (name, spec, path, parent, depth) in enumerate(specs):
+            timer = hierarchy.timer_local(depth)
             owner_locals: dict[str, str] = {}
             on_enter = self.hook(
-                spec.on_enter, (*path, "on_enter"), constants, globals_, name, "T", owner_locals
+                spec.on_enter, (*path, "on_enter"), constants, globals_, name, timer, owner_locals
             )
-            scope = self.owner_scope(constants, globals_, owner_locals, "T")
+            scope = self.owner_scope(constants, globals_, owner_locals, timer)
             drive = self.drive(spec.drive, (*path, "drive"), scope)
-            if spec.drive is not None and spec.on_enter.drive is not None:
-                # The state's drive runs on the tick the state is entered, after on_enter.
-                self.error(
-                    (*path, "on_enter", HOOK_DRIVE),
-                    "never takes effect: the state's own drive runs on the tick it is "
-                    "entered and replaces it; keep one of the two",
-                    key=True,
-                )
+            if spec.on_enter.drive is not None:
+                self.hook_drive_check(spec, path, parent, specs)
             on_exit = self.hook(
-                spec.on_exit, (*path, "on_exit"), constants, globals_, name, "T", owner_locals
+                spec.on_exit, (*path, "on_exit"), constants, globals_, name, timer, owner_locals
             )
-            scope = self.owner_scope(constants, globals_, owner_locals, "T")
+            scope = self.owner_scope(constants, globals_, owner_locals, timer)
+            if spec.states:
+                scope = self.compound_scope(scope, index)
+            self.final_checks(spec, path, parent)
             transitions = []
             for i, tr in enumerate(spec.transitions):
                 if tr is None:
@@ -683,15 +693,13 @@ class _Checker:
                     constants,
                     globals_,
                     name,
-                    "T",
+                    timer,
                     owner_locals,
                 ).assigns
-                if tr.to not in states_spec:
-                    raw_states = self.data.get("states")
-                    if not (isinstance(raw_states, dict) and tr.to in raw_states):
-                        known = list(raw_states) if isinstance(raw_states, dict) else names
+                if tr.to not in index_of:
+                    if tr.to not in raw_names:  # else malformed: its own error says why
                         self.error(
-                            (*tpath, "to"), f"unknown state {tr.to!r}{suggest(tr.to, known)}"
+                            (*tpath, "to"), f"unknown state {tr.to!r}{suggest(tr.to, raw_names)}"
                         )
                     continue
                 if cond is not None:
@@ -701,12 +709,128 @@ class _Checker:
                         )
                     )
                     transition_index += 1
-            states.append(
-                ir.State(index, name, on_enter, drive, transitions, spec.final, path, on_exit)
+            final = spec.final
+            state = ir.State(
+                index, name, on_enter, drive, transitions, final is not False, path, on_exit
+            )
+            state.parent, state.depth, state.history = parent, depth, spec.history
+            state.outcome = final if isinstance(final, str) else None
+            if parent is not None:
+                state.qualified = f"{states[parent].display}/{name}"
+                states[parent].children.append(index)
+            if spec.states:
+                state.initial = self.initial_state(
+                    spec.initial, (*path, "initial"), index_of, raw_names, index, specs
+                )
+            elif spec.initial is not None or spec.history:
+                key = "initial" if spec.initial is not None else "history"
+                self.error(
+                    (*path, key), f"only a compound state (one with states:) has {key}", key=True
+                )
+            states.append(state)
+        if initial_index is not None and states and states[initial_index].outcome:
+            self.error(
+                ("initial",),
+                "the initial state is a final state: the run would end before its first step",
             )
         if initial_index is None or not states:
             return None
+        if any(s.children and s.initial is None for s in states):
+            return None
         return ir.Fsm(states, initial_index)
+
+    def initial_state(self, initial, path: PathKey, index_of, raw_names, parent, specs):
+        """The index of ``initial``, which must be one of ``parent``'s own children (the
+        top-level states for None); None after reporting why not."""
+        if initial is None:
+            if parent is not None:
+                self.error(
+                    path[:-1],
+                    f"compound state {specs[parent][0]!r} needs an initial: one of its states",
+                )
+            return None
+        kids = [n for n, _s, _p, par, _d in specs if par == parent]
+        raw = self.raw_at((*path[:-1], "states")) if parent is not None else self.data.get("states")
+        raw_kids = list(raw) if isinstance(raw, dict) else kids
+        if initial in kids:
+            return index_of[initial]
+        if initial in raw_kids:
+            return None  # the state exists but is malformed; its own error says why
+        if not isinstance(self.data.get("states"), dict):
+            return None
+        where = "a top-level state" if parent is None else f"one of {specs[parent][0]}'s states"
+        if initial in index_of:
+            self.error(path, f"initial must be {where} ({', '.join(raw_kids)}), got {initial!r}")
+        else:
+            self.error(path, f"unknown state {initial!r}{suggest(initial, raw_kids)}")
+        return None
+
+    def raw_at(self, path: PathKey) -> Any:
+        node: Any = self.data
+        for part in path:
+            node = node.get(part) if isinstance(node, dict) else None
+        return node
+
+    def hook_drive_check(self, spec, path: PathKey, parent, specs) -> None:
+        """An on_enter drive never takes effect when a drive of the state, or of an
+        enclosing state, runs on the very tick it is entered."""
+        owner = None if spec.drive is None else "the state's own drive"
+        at = parent
+        while owner is None and at is not None and not spec.states:
+            if specs[at][1].drive is not None:
+                owner = f"the drive of its enclosing state {specs[at][0]}"
+            at = specs[at][3]
+        if owner is not None:
+            self.error(
+                (*path, "on_enter", HOOK_DRIVE),
+                f"never takes effect: {owner} runs on the tick it is entered and replaces "
+                "it; keep one of the two",
+                key=True,
+            )
+
+    def final_checks(self, spec, path: PathKey, parent) -> None:
+        """A final state (success or failure) ends its enclosing state: it has nothing to
+        do or leave by."""
+        if not isinstance(spec.final, str):
+            return
+        for key in ("transitions", "drive", "states"):
+            if getattr(spec, key):
+                self.error(
+                    (*path, key),
+                    f"a final state ({spec.final}) has no {key}: it ends "
+                    + ("the run" if parent is None else "its enclosing state"),
+                    key=True,
+                )
+
+    def hierarchy_names(self, constants, globals_) -> None:
+        """done, outcome, success and failure mean a compound state's progress in its
+        transitions: a constant or variable of that name would be hidden there."""
+        for name in hierarchy.NAMES:
+            for key, table in (("constants", constants), ("variables", globals_)):
+                if name in table:
+                    self.error(
+                        (key, name),
+                        f"{name!r} is taken in a machine with compound states: its "
+                        "transitions read done, outcome, success and failure; rename it",
+                        key=True,
+                    )
+
+    def compound_scope(self, scope: Scope, index: int) -> Scope:
+        done, outcome = f"d_{index}", f"o_{index}"
+        self.local_kinds[done], self.local_kinds[outcome] = BOOL, NUMBER
+        variables = {**scope.variables, hierarchy.DONE: done, hierarchy.OUTCOME: outcome}
+        if self.compound_constants is None:
+            self.compound_constants = {**scope.constants, **hierarchy.OUTCOMES}
+        return Scope(
+            constants=self.compound_constants,
+            invalid=scope.invalid,
+            sensors=scope.sensors,
+            variables=variables,
+            kinds={**scope.kinds, hierarchy.DONE: BOOL, hierarchy.OUTCOME: NUMBER},
+            elsewhere=scope.elsewhere,
+            timer=scope.timer,
+            sim_time=scope.sim_time,
+        )
 
     # -- BT ------------------------------------------------------------------------------
     def bt(self, fields: dict, constants, globals_, dt: float):

@@ -95,11 +95,20 @@ class RunResult:
     final_command: tuple[float, float]
     wall_time: float
     interrupted: bool = False
+    # FSM: the top-level final state that ended the run, and its outcome (None: it ran
+    # its whole duration). It was entered on the run's last step.
+    finished: str | None = None
+    outcome: str | None = None
     extras: dict = field(default_factory=dict)  # filled by observers (coverage, diagnostics)
 
     @property
     def sim_time(self) -> float:
         return self.steps * self.dt
+
+    @property
+    def finished_time(self) -> float | None:
+        """When the final state was entered: the last step's time."""
+        return (self.steps - 1) * self.dt if self.finished is not None else None
 
     @property
     def real_time_factor(self) -> float:
@@ -179,6 +188,21 @@ def step_body(
     return body
 
 
+def finish_lines(compiled: CompiledBehavior) -> list[str]:
+    """Ends a loop (inner, then outer) after the step on which a top-level final state
+    was entered: both engines paste it, so a finished run has the same steps in each."""
+    if compiled.finished_local is None:
+        return []
+    return [f"if {compiled.finished_local}:", "    break"]
+
+
+def finish_of(compiled: CompiledBehavior, code: int, active: int) -> tuple[str | None, str | None]:
+    """(final state, outcome) from a loop's finish code and last active state."""
+    if not code:
+        return None, None
+    return compiled.names[active], ("success", "failure")[int(code) - 1]
+
+
 def build_loop(
     compiled: CompiledBehavior,
     world: World,
@@ -206,6 +230,7 @@ def build_loop(
         body = ["PXa(x)", "PYa(y)", *body]
     if checks is not None:
         body += checks.end
+    body += finish_lines(compiled)
     x0, y0, th0 = resolve_start(robot, world)
     init_active = compiled.initial_active if compiled.initial_active >= 0 else n
     lines = [
@@ -248,6 +273,7 @@ def build_loop(
         "                    stopped = True",
         "                    break",
         "                del PX[:]; del PY[:]",
+        *["            " + line for line in finish_lines(compiled)],
         "    except KeyboardInterrupt:",
         "        stopped = True",
         "        done = k",
@@ -255,7 +281,7 @@ def build_loop(
         f"        return ('error', k, {active}, exc)",
         "    occ[pa] += done - since",
         "    return ('ok', done, stopped, x, y, theta, vc, wc, entries, occ, nev, bumps,"
-        " dist + free * DT, changes)",
+        f" dist + free * DT, changes, {compiled.finished_local or '0'}, {active})",
     ]
     return "\n".join(lines) + "\n"
 
@@ -315,7 +341,8 @@ def simulate(
     if outcome[0] == "error":
         _, k, active, exc = outcome
         raise contract.runtime_error(compiled, filename, k * dt, active, exc, step=k)
-    _, done, stopped, x, y, theta, vc, wc, entries, occ, nev, bumps, dist, changes = outcome
+    _, done, stopped, x, y, theta, vc, wc, entries, occ, nev, bumps, dist, changes = outcome[:14]
+    finished, outcome_name = finish_of(compiled, outcome[14], outcome[15])
     if compiled.initial_active < 0 and done > 0:
         changes -= 1  # the first leaf becoming active is not a change
     return RunResult(
@@ -337,5 +364,7 @@ def simulate(
         final_pose=(x, y, theta),
         final_command=(vc, wc),
         wall_time=wall,
-        interrupted=stopped and done < steps,
+        interrupted=stopped and done < steps and finished is None,
+        finished=finished,
+        outcome=outcome_name,
     )

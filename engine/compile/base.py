@@ -42,6 +42,9 @@ class CompiledBehavior:
     # FSM: (source, target) names of each event label, so a saved trace's state changes
     # can be explained again when it is replayed.
     event_edges: list[tuple[str, str]] = field(default_factory=list)
+    # FSM with top-level final states: the local that is 1 (success) or 2 (failure) once
+    # one is entered, which ends the run after that step; None: the run has no end.
+    finished_local: str | None = None
 
 
 def compile_source(source: str, filename: str, behavior: ir.Behavior):

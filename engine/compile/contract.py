@@ -66,9 +66,9 @@ def setup_lines(compiled: CompiledBehavior) -> list[str]:
 
 
 def outputs(compiled: CompiledBehavior) -> tuple[str, str]:
-    """The locals a host reads after a tick: what is active, and the status (``0`` for
-    an FSM, which has none)."""
-    return compiled.active_local, compiled.status_local or "0"
+    """The locals a host reads after a tick: what is active, and the status (an FSM's
+    is its top-level final state's outcome once it has entered one, else ``0``)."""
+    return compiled.active_local, compiled.status_local or compiled.finished_local or "0"
 
 
 # -- hosting: the source registered for tracebacks, and failures located in the YAML ------

@@ -17,7 +17,7 @@ many transitions is likewise tested in flat chunks, not one endless ``elif``.
 
 from __future__ import annotations
 
-from .. import ir
+from .. import hierarchy, ir
 from ..ir import behavior_exprs
 from .base import (
     CompiledBehavior,
@@ -30,106 +30,199 @@ from .base import (
 )
 
 
-def _constant_drive(state: ir.State) -> bool:
-    d = state.drive
-    return d is not None and d.linear.constant is not None and d.angular.constant is not None
+def _constant(drive: ir.Drive | None) -> bool:
+    return (
+        drive is not None
+        and drive.linear.constant is not None
+        and (drive.angular.constant is not None)
+    )
 
 
-def _enter(out: Writer, state: ir.State, transition: ir.Transition | None, events: bool) -> None:
-    out(f"s = {state.index}")
-    out("T = 0.0")
-    out(f"entries[{state.index}] += 1")
-    if transition is not None:
-        out("nev += 1")
-        if events:
-            out(f"EV.append({transition.index})")
-    emit_hook(out, state.on_enter)
-    if _constant_drive(state):
-        # The command persists, so a constant drive needs setting only on entry.
-        emit_drive(out, state.drive)
+class _Machine:
+    """Code generation for one machine: the transitions of a leaf's whole chain, checked
+    outermost first in one ``if/elif`` chain; leaving and entering along the chains
+    (``engine.hierarchy``). A flat machine generates exactly the code it always had."""
 
+    def __init__(self, fsm: ir.Fsm, events: bool, dt: float) -> None:
+        self.fsm, self.states, self.events, self.dt = fsm, fsm.states, events, dt
 
-def _stay(out: Writer, state: ir.State, dt: float) -> None:
-    out(f"T += {dt!r}")
-    if not _constant_drive(state):
-        emit_drive(out, state.drive)
+    def drive_of(self, leaf: ir.State) -> ir.Drive | None:
+        return hierarchy.effective_drive(self.fsm, leaf)
+
+    # -- entering --------------------------------------------------------------------------
+    def enter(self, out: Writer, path: list[ir.State], transition: ir.Transition | None) -> None:
+        """Enter the states of ``path`` (outermost first), then the target's default
+        descent: its initial child, or with history the child last active, down to a leaf.
+        Ends with the leaf's constant drive (the command persists)."""
+        for n, state in enumerate(path):
+            if not state.children:
+                out(f"s = {state.index}")
+            out(f"{hierarchy.timer_local(state.depth)} = 0.0")
+            out(f"entries[{state.index}] += 1")
+            if n == 0 and transition is not None:
+                out("nev += 1")
+                if self.events:
+                    out(f"EV.append({transition.index})")
+            if state.children and any(self.states[k].outcome for k in state.children):
+                out(f"{hierarchy.done_local(state)} = False")
+                out(f"{hierarchy.outcome_local(state)} = 0.0")
+            emit_hook(out, state.on_enter)
+            if state.outcome:
+                self.finish(out, state)
+        self.descend(out, path[-1])
+
+    def finish(self, out: Writer, final: ir.State) -> None:
+        """A final state's outcome: its enclosing state is done (at the top, the run)."""
+        code = hierarchy.OUTCOMES[final.outcome or ""]
+        if final.parent is None:
+            out(f"{FINISHED} = {int(code)}")
+        else:
+            parent = self.states[final.parent]
+            out(f"{hierarchy.done_local(parent)} = True")
+            out(f"{hierarchy.outcome_local(parent)} = {code!r}")
+
+    def descend(self, out: Writer, state: ir.State) -> None:
+        if not state.children:
+            if _constant(self.drive_of(state)):
+                emit_drive(out, self.drive_of(state))
+            return
+        if not state.history:
+            assert state.initial is not None
+            self.enter(out, [self.states[state.initial]], None)
+            return
+        for n, k in enumerate(state.children):  # the child it was in when it was left
+            with out.block(f"{'elif' if n else 'if'} {hierarchy.history_local(state)} == {k}:"):
+                self.enter(out, [self.states[k]], None)
+
+    # -- one leaf's tick -------------------------------------------------------------------
+    def fire(self, out: Writer, leaf: ir.State, tr: ir.Transition) -> None:
+        """A transition of ``leaf``'s chain fires: leave the chain below the domain,
+        innermost first (on_exit; a compound with history remembers its child), the
+        transition's do, then enter the target's chain below the domain."""
+        chain = self.fsm.chain(leaf.index)
+        source, target = self.states[tr.owner], self.states[tr.target]
+        top = hierarchy.domain(self.fsm, source, target)
+        keep = 0 if top is None else self.states[top].depth + 1  # levels that stay active
+        leaving = chain[keep:]
+        for i in range(len(leaving) - 1, -1, -1):
+            state = leaving[i]
+            emit_hook(out, state.on_exit)
+            if state.history:
+                out(f"{hierarchy.history_local(state)} = {leaving[i + 1].index}")
+        emit_assigns(out, tr.do)
+        self.enter(out, self.fsm.chain(target.index)[keep:], tr)
+        for depth in range(keep):  # the levels that stay active: their time goes on
+            out(f"{hierarchy.timer_local(depth)} += {self.dt!r}")
+        self.drive_after(out, self.states[tr.target])
+
+    def drive_after(self, out: Writer, target: ir.State) -> None:
+        """The non-constant drive of the leaf a transition ends in (per leaf, when entering
+        with history can end in several)."""
+        ends = hierarchy.default_leaves(self.fsm, target)
+        drives = {id(self.drive_of(leaf)) for leaf in ends}
+        if len(drives) == 1:
+            drive = self.drive_of(ends[0])
+            if not _constant(drive):
+                emit_drive(out, drive)
+            return
+        for n, leaf in enumerate(ends):
+            drive = self.drive_of(leaf)
+            if not _constant(drive) and drive is not None:
+                with out.block(f"{'elif' if n else 'if'} s == {leaf.index}:"):
+                    emit_drive(out, drive)
+
+    def stay(self, out: Writer, leaf: ir.State) -> None:
+        for depth in range(leaf.depth + 1):
+            out(f"{hierarchy.timer_local(depth)} += {self.dt!r}")
+        if not _constant(self.drive_of(leaf)):
+            emit_drive(out, self.drive_of(leaf))
+
+    def body(self, out: Writer, leaf: ir.State) -> None:
+        """One leaf's tick: the transitions of its chain, outermost state first, in
+        declared order (the first that holds fires), else it stays. Past
+        CHUNK_TRANSITIONS, the chain is split; the local ``nf`` says that no transition of
+        the chunks so far fired."""
+        transitions = [t for s in self.fsm.chain(leaf.index) for t in s.transitions]
+        chunks = [
+            transitions[i : i + CHUNK_TRANSITIONS]
+            for i in range(0, len(transitions), CHUNK_TRANSITIONS)
+        ]
+        if not chunks:
+            self.stay(out, leaf)
+        for n, chunk in enumerate(chunks):
+            last = n == len(chunks) - 1
+            if n:
+                out("if nf:")
+                out.depth += 1
+            if not last:
+                out("nf = False")
+            for i, tr in enumerate(chunk):
+                out.where((*tr.path, "when"))
+                with out.block(f"{'elif' if i else 'if'} {tr.condition.source}:"):
+                    self.fire(out, leaf, tr)
+            with out.block("else:"):
+                if last:  # nothing fired: every level stays, its timer advances; it drives
+                    self.stay(out, leaf)
+                else:
+                    out("nf = True")
+            if n:
+                out.depth -= 1
+
+    def dispatch(self, out: Writer, leaves: list[ir.State], lo: int, hi: int) -> None:
+        """Code running the tick of whichever leaf ``s`` holds, for leaves[lo:hi]."""
+        if hi - lo <= (CHAIN_STATES if (lo, hi) == (0, len(leaves)) else BUCKET_STATES):
+            for i in range(lo, hi):
+                with out.block(f"{'elif' if i > lo else 'if'} s == {leaves[i].index}:"):
+                    self.body(out, leaves[i])
+            return
+        mid = (lo + hi) // 2
+        with out.block(f"if s < {leaves[mid].index}:"):
+            self.dispatch(out, leaves, lo, mid)
+        with out.block("else:"):
+            self.dispatch(out, leaves, mid, hi)
+
+    def init_locals(self, out: Writer) -> None:
+        """Deeper timers, done/outcome and history: defined before the first entry."""
+        depth = max(s.depth for s in self.states)
+        for level in range(1, depth + 1):
+            out(f"{hierarchy.timer_local(level)} = 0.0")
+        for s in self.states:
+            if s.children:
+                out(f"{hierarchy.done_local(s)} = False")
+                out(f"{hierarchy.outcome_local(s)} = 0.0")
+            if s.history:
+                out(f"{hierarchy.history_local(s)} = {s.initial}")
+        if any(s.outcome and s.parent is None for s in self.states):
+            out(f"{FINISHED} = 0")
 
 
 CHAIN_STATES = 8  # up to this many states, one if/elif chain (today's fastest for few)
 BUCKET_STATES = 4  # the binary tree's leaves: chains of at most this many states
 CHUNK_TRANSITIONS = 64  # one state's transitions are tested in elif chains this long
-
-
-def _state_body(
-    out: Writer, state: ir.State, states: list[ir.State], events: bool, dt: float
-) -> None:
-    """One state's tick: its transitions in order (the first that holds fires), else it
-    stays. Past CHUNK_TRANSITIONS, the chain is split; the local ``nf`` says that no
-    transition of the chunks so far fired."""
-    transitions = state.transitions
-    chunks = [
-        transitions[i : i + CHUNK_TRANSITIONS]
-        for i in range(0, len(transitions), CHUNK_TRANSITIONS)
-    ]
-    if not chunks:
-        _stay(out, state, dt)
-    for n, chunk in enumerate(chunks):
-        last = n == len(chunks) - 1
-        if n:
-            out("if nf:")
-            out.depth += 1
-        if not last:
-            out("nf = False")
-        for i, tr in enumerate(chunk):
-            out.where((*tr.path, "when"))
-            with out.block(f"{'elif' if i else 'if'} {tr.condition.source}:"):
-                target = states[tr.target]
-                emit_hook(out, state.on_exit)  # leaving: on_exit, the transition's do,
-                emit_assigns(out, tr.do)  # then the target's entry
-                _enter(out, target, tr, events)
-                if not _constant_drive(target):
-                    emit_drive(out, target.drive)
-        with out.block("else:"):
-            if last:  # no transition fired: the state stays, its timer advances, it drives
-                _stay(out, state, dt)
-            else:
-                out("nf = True")
-        if n:
-            out.depth -= 1
-
-
-def _dispatch(
-    out: Writer, states: list[ir.State], lo: int, hi: int, events: bool, dt: float
-) -> None:
-    """Code running the tick of whichever state ``s`` holds, for states lo..hi-1."""
-    if hi - lo <= (CHAIN_STATES if (lo, hi) == (0, len(states)) else BUCKET_STATES):
-        for i in range(lo, hi):
-            with out.block(f"{'elif' if i > lo else 'if'} s == {i}:"):
-                _state_body(out, states[i], states, events, dt)
-        return
-    mid = (lo + hi) // 2
-    with out.block(f"if s < {mid}:"):
-        _dispatch(out, states, lo, mid, events, dt)
-    with out.block("else:"):
-        _dispatch(out, states, mid, hi, events, dt)
+FINISHED = "fin"  # the local a top-level final state sets: 1 success, 2 failure
 
 
 def compile_fsm(behavior: ir.Behavior, *, events: bool = False) -> CompiledBehavior:
     fsm = behavior.fsm
     assert fsm is not None
     states = fsm.states
+    machine = _Machine(fsm, events, behavior.dt)
     init = variables_init(behavior)
-    _enter(init, states[fsm.initial], None, events)
+    machine.init_locals(init)
+    machine.enter(init, [states[fsm.initial]], None)
 
     tick = Writer(behavior.source)
-    _dispatch(tick, states, 0, len(states), events, behavior.dt)
+    leaves = hierarchy.leaves(fsm)
+    machine.dispatch(tick, leaves, 0, len(leaves))
     functions, draws = used_functions(behavior_exprs(behavior))
     labels = [t.label for s in states for t in s.transitions]
+    first = hierarchy.default_leaves(fsm, states[fsm.initial])[0]
+    finals = any(s.outcome and s.parent is None for s in states)
     return CompiledBehavior(
         kind="fsm",
         name=behavior.name,
-        names=[s.name for s in states],
-        is_leaf=[True] * len(states),
+        names=[s.display for s in states],
+        is_leaf=[not s.children for s in states],
         init=init.lines,
         tick=tick.lines,
         active_local="s",
@@ -139,7 +232,8 @@ def compile_fsm(behavior: ir.Behavior, *, events: bool = False) -> CompiledBehav
         draws=draws,
         reads_time=behavior.reads_time,
         sensors_read=behavior.sensors_read,
-        initial_active=fsm.initial,
+        initial_active=first.index,
         behavior=behavior,
-        event_edges=[(s.name, t.target_name) for s in states for t in s.transitions],
+        event_edges=[(s.display, states[t.target].display) for s in states for t in s.transitions],
+        finished_local=FINISHED if finals else None,
     )

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field
+from pydantic import Field, StrictBool
 
 from .common import BehaviorBase, Drive, Expression, Hook, Name, Spec
 
@@ -13,7 +13,10 @@ class Transition(Spec):
     when: Expression = Field(
         description="Condition; the first transition whose condition holds fires."
     )
-    to: Name = Field(description="Target state.")
+    to: Name = Field(
+        description="Target state, any state of the machine by its (unique) name: a compound "
+        "state enters its initial (or history) child, a nested state the chain down to it."
+    )
     do: dict[Name, Expression] = Field(
         default_factory=dict,
         description="Assignments evaluated in order when the transition fires: after the "
@@ -41,13 +44,32 @@ class State(Spec):
         description="Runs when a transition leaves the state (a transition to itself "
         "included), before the transition's do: assignments, then an optional drive.",
     )
-    final: bool = Field(False, description="A state meant to have no way out.")
+    final: StrictBool | Literal["success", "failure"] = Field(
+        False,
+        description="true: a state meant to have no way out. success or failure: a final "
+        "state, which ends its enclosing compound state with that outcome (at the top, the "
+        "run); it has no transitions, drive or states of its own.",
+    )
+    initial: Name | None = Field(
+        None, description="A compound state's child entered when it is entered."
+    )
+    states: dict[Name, State] | None = Field(
+        None,
+        min_length=1,
+        description="Child states: this state is a compound state. Its transitions are "
+        "checked before its active child's on every tick; names are unique in the machine.",
+    )
+    history: bool = Field(
+        False,
+        description="A compound state re-entered enters the child that was active when it "
+        "was left, instead of its initial one.",
+    )
 
 
 class FsmSpec(BehaviorBase):
-    """kind: fsm. Each tick: the first firing transition enters its target (t = 0,
-    on_enter; the timer does not advance on that tick); otherwise t += dt. Then the
-    current state's drive runs."""
+    """kind: fsm. Each tick: the first firing transition, outermost state first, enters
+    its target (t = 0, on_enter; the timer does not advance on that tick); every level
+    still active advances its own t += dt. Then the innermost drive runs."""
 
     kind: Literal["fsm"] = Field(description="fsm: a finite state machine.")
     initial: Name = Field(description="The state the machine starts in.")

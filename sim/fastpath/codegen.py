@@ -31,7 +31,7 @@ from roombactl.engine.compile import CompiledBehavior
 from roombactl.engine.expressions import function_local
 from roombactl.engine.ir import RobotParams
 
-from ..runner import BLOCK_SECONDS, resolve_start, step_body
+from ..runner import BLOCK_SECONDS, finish_lines, resolve_start, step_body
 from ..world import World
 from . import Unsupported
 
@@ -69,6 +69,7 @@ def loop_source(compiled: CompiledBehavior, world: World, robot: RobotParams) ->
         "    TR_I[k, 2] = len(EVL)",
     ]
     body = step_body(compiled, world, robot, observe=observe, arrays=True)
+    body += finish_lines(compiled)
     body = [
         "if COVER:",
         "    ccount += cov_mark(CV_D, CV_LO, CV_HI, CV_FULL, CV_TILES, k, x, y, CV_PAR)",
@@ -123,12 +124,13 @@ def loop_source(compiled: CompiledBehavior, world: World, robot: RobotParams) ->
         "        BK_I[nb, 3] = nev; BK_I[nb, 4] = bumps; BK_I[nb, 5] = rootfin",
         f"        BK_I[nb, 6] = changes; BK_I[nb, 7] = {active}",
         "        nb += 1",
+        *["        " + line for line in finish_lines(compiled)],
         "    occ[pa] += done - since",
         "    events = np.empty(len(EVL), np.int64)",
         "    for i in range(len(EVL)):",
         "        events[i] = EVL[i]",
         "    return (done, x, y, theta, vc, wc, entries, occ, nev, bumps, dist + free * DT,"
-        " changes, ccount, events)",
+        f" changes, ccount, events, {compiled.finished_local or '0'}, {active})",
     ]
     return _numba_form("\n".join(lines) + "\n", compiled)
 

@@ -20,7 +20,7 @@ from roombactl.engine.compile import CompiledBehavior
 from roombactl.engine.ir import RobotParams
 
 from ..coverage import CoverageGrid
-from ..runner import BlockHook, BlockState, RunResult, StepSink
+from ..runner import BlockHook, BlockState, RunResult, StepSink, finish_of
 from ..world import World
 from . import codegen, lib
 
@@ -184,6 +184,7 @@ class Loop:
         self._last = (tr_f, tr_i, bk_f, bk_i, nblocks)
         summary = None
         if self.coverage:
+            ran = int(out[0])  # a finished run ends before `steps`
             at = dict(zip(bounds[:-1].tolist(), rec[:-1].tolist(), strict=True))
             fc = floor.floor_cells
             cps = sorted(set(checkpoints))
@@ -195,18 +196,19 @@ class Loop:
                 "checkpoints": {
                     _key(c): (
                         _percent(at[_boundary(c, self.dt)], fc)
-                        if _boundary(c, self.dt) <= steps
+                        if _boundary(c, self.dt) <= ran
                         else None
                     )
                     for c in cps
                 },
-                "over_time": [_percent(at[m], fc) for m in seconds],
+                "over_time": [_percent(at[m], fc) for m in seconds if m <= ran],
             }
         return out, summary, wall
 
     def result(self, out: tuple, seed: int, wall: float) -> RunResult:
         compiled = self.compiled
         done, x, y, theta, vc, wc, entries, occ, nev, bumps, dist, changes = out[:12]
+        finished, outcome = finish_of(compiled, int(out[14]), int(out[15]))
         if compiled.initial_active < 0 and done > 0:
             changes -= 1  # the first leaf becoming active is not a change
         return RunResult(
@@ -229,12 +231,15 @@ class Loop:
             final_command=(float(vc), float(wc)),
             wall_time=wall,
             interrupted=False,
+            finished=finished,
+            outcome=outcome,
         )
 
     def replay(self, out: tuple, sink: StepSink | None, hook: BlockHook | None, poses: bool):
         """Feed the sink every step and the hook every block, as the CPython loop does."""
-        tr_f, tr_i, bk_f, bk_i, nblocks = self._last
+        tr_f, tr_i, bk_f, bk_i, _ = self._last
         done = int(out[0])
+        nblocks = -(-done // self.block)  # a finished run ends early
         if sink is not None:
             events = out[13].tolist()
             fl, il = tr_f[:done].tolist(), tr_i[:done].tolist()

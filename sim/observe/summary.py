@@ -39,6 +39,17 @@ def summarize(result: RunResult) -> dict:
         "distance": round(result.distance, 6),
         "final_pose": {"x": x, "y": y, "theta": theta, "heading_deg": heading_degrees(theta)},
         "interrupted": result.interrupted,
+        **(
+            {
+                "finished": {
+                    "state": result.finished,
+                    "outcome": result.outcome,
+                    "time": round(result.finished_time or 0.0, 6),
+                }
+            }
+            if result.finished is not None
+            else {}
+        ),
         "states" if result.kind == "fsm" else "leaves": per,
         **result.extras,
     }
@@ -58,6 +69,12 @@ def format_pose(x: float, y: float, theta: float) -> str:
     if abs(turns) >= 0.995:  # a whole turn or more: where it points hides how it got there
         text += f" (net {turns:+.2f} turns)"
     return text
+
+
+def finished_row(finished: dict) -> tuple[str, str]:
+    """``finished  in Dock at t = 312.42 s (success)``: the run ended in a final state."""
+    state, outcome, time = finished["state"], finished["outcome"], finished["time"]
+    return "finished", f"in {state} at t = {time:.2f} s ({outcome})"
 
 
 def render_summary(summary: dict):
@@ -99,6 +116,9 @@ def render_summary(summary: dict):
         rows.append(("coverage", f"{cov['percent']:.1f} %" + (f" ({cell})" if cell else "")))
         if at:
             rows.append(("", ", ".join(at)))
+    finished = summary.get("finished")
+    if finished:
+        rows.append(finished_row(finished))
     if summary["interrupted"]:
         rows.append(("interrupted", "yes: summary so far"))
     for key, value in rows:
