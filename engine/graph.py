@@ -8,7 +8,7 @@ order (numbered), tree children in order.
 
 from __future__ import annotations
 
-from . import ir
+from . import hierarchy, ir
 from .nodes import CATALOGUE
 
 __all__ = ["FORMATS", "TREE_ONLY_FORMATS", "bt_btcpp", "render"]
@@ -78,60 +78,149 @@ def _dot_text(text: str) -> str:
 # -- FSM --------------------------------------------------------------------------------------
 
 
+def _levels(fsm: ir.Fsm) -> dict[int | None, list[ir.State]]:
+    """The states of each compound state (None: the top), in order."""
+    out: dict[int | None, list[ir.State]] = {None: fsm.top()}
+    for s in fsm.states:
+        if s.children:
+            out[s.index] = [fsm.states[k] for k in s.children]
+    return out
+
+
+def _edges_by_level(fsm: ir.Fsm) -> dict[int | None, set[int]]:
+    """Where each state's transitions are drawn: inside the deepest compound state that
+    holds both ends (None: at the top)."""
+    out: dict[int | None, set[int]] = {}
+    for s in fsm.states:
+        for tr in s.transitions:
+            out.setdefault(hierarchy.domain(fsm, s, fsm.states[tr.target]), set()).add(s.index)
+    return out
+
+
+def _marks(fsm: ir.Fsm, s: ir.State) -> list[str]:
+    marks = []
+    if s.index == fsm.initial or (s.parent is not None and fsm.states[s.parent].initial == s.index):
+        marks.append("initial")
+    if s.outcome:
+        marks.append(f"final: {s.outcome}")
+    elif s.final:
+        marks.append("final")
+    if s.history:
+        marks.append("history")
+    return marks
+
+
 def fsm_mermaid(behavior: ir.Behavior) -> str:
+    """A stateDiagram-v2; compound states are composite states (``state s0 { ... }``),
+    each transition drawn inside the deepest one that holds both its ends."""
     fsm = behavior.fsm
     assert fsm is not None
+    levels, edges = _levels(fsm), _edges_by_level(fsm)
     lines = ["stateDiagram-v2"]
-    for s in fsm.states:
-        lines.append(f'    state "{_mermaid_text(s.name)}" as s{s.index}')
-    lines.append(f"    [*] --> s{fsm.initial}")
-    for s in fsm.states:
-        for k, tr in enumerate(s.transitions, start=1):
-            label = _mermaid_text(f"{k}. {tr.condition.text}").replace(":", "#58;")
-            lines.append(f"    s{s.index} --> s{tr.target}: {label}")
-        if s.final:
-            lines.append(f"    s{s.index} --> [*]")
+
+    def level(owner: int | None, indent: str) -> None:
+        states = levels[owner]
+        for s in states:
+            lines.append(f'{indent}state "{_mermaid_text(s.name)}" as s{s.index}')
+        first = fsm.initial if owner is None else fsm.states[owner].initial
+        lines.append(f"{indent}[*] --> s{first}")
+        for s in states:
+            if s.children:
+                lines.append(f"{indent}state s{s.index} {{")
+                level(s.index, indent + "    ")
+                lines.append(f"{indent}}}")
+        drawn = edges.get(owner, set()) | {x.index for x in states if x.final}
+        for s in (fsm.states[i] for i in sorted(drawn)):
+            for k, tr in enumerate(s.transitions, start=1):
+                if hierarchy.domain(fsm, s, fsm.states[tr.target]) != owner:
+                    continue
+                label = _mermaid_text(f"{k}. {tr.condition.text}").replace(":", "#58;")
+                lines.append(f"{indent}s{s.index} --> s{tr.target}: {label}")
+            if s.final and s.parent == owner:
+                lines.append(f"{indent}s{s.index} --> [*]")
+
+    level(None, "    ")
     return "\n".join(lines) + "\n"
 
 
 def fsm_dot(behavior: ir.Behavior) -> str:
+    """Compound states are clusters; an edge to or from one ends at the leaf it enters
+    first, clipped at the cluster (``lhead``/``ltail``)."""
     fsm = behavior.fsm
     assert fsm is not None
+    levels = _levels(fsm)
+    nested = fsm.nested
     lines = [
         f'digraph "{_dot_text(behavior.name)}" {{',
         "    rankdir=LR;",
+        *(["    compound=true;"] if nested else []),
         '    node [shape=box, style=rounded, fontname="Helvetica"];',
         '    edge [fontname="Helvetica", fontsize=10];',
         '    __start [shape=point, label=""];',
     ]
-    for s in fsm.states:
-        extra = ", peripheries=2" if s.final else ""
-        lines.append(f'    s{s.index} [label="{_dot_text(s.name)}"{extra}];')
-    lines.append(f"    __start -> s{fsm.initial};")
+
+    def anchor(s: ir.State) -> str:
+        return f"s{hierarchy.default_leaves(fsm, s)[0].index}"
+
+    def level(owner: int | None, indent: str) -> None:
+        for s in levels[owner]:
+            if s.children:
+                lines.append(f"{indent}subgraph cluster_s{s.index} {{")
+                history = " (history)" if s.history else ""
+                lines.append(f'{indent}    label="{_dot_text(s.name + history)}";')
+                lines.append(f"{indent}    style=rounded;")
+                lines.append(f'{indent}    __start_s{s.index} [shape=point, label=""];')
+                level(s.index, indent + "    ")
+                initial = fsm.states[s.initial] if s.initial is not None else s
+                lines.append(f"{indent}    __start_s{s.index} -> {anchor(initial)};")
+                lines.append(f"{indent}}}")
+                continue
+            extra = ", peripheries=2" if s.final else ""
+            lines.append(f'{indent}s{s.index} [label="{_dot_text(s.name)}"{extra}];')
+
+    level(None, "    ")
+    start = fsm.states[fsm.initial]
+    lines.append(f"    __start -> {anchor(start)}{_clip('lhead', start)};")
     for s in fsm.states:
         for k, tr in enumerate(s.transitions, start=1):
+            target = fsm.states[tr.target]
             label = _dot_text(f"{k}. {tr.condition.text}")
-            lines.append(f'    s{s.index} -> s{tr.target} [label="{label}"];')
+            clip = _clip("ltail", s) + _clip("lhead", target)
+            attrs = f'label="{label}"' + (clip.replace(" [", ", ").rstrip("]") if clip else "")
+            lines.append(f"    {anchor(s)} -> {anchor(target)} [{attrs}];")
     lines.append("}")
     return "\n".join(lines) + "\n"
 
 
+def _clip(key: str, s: ir.State) -> str:
+    return f" [{key}=cluster_s{s.index}]" if s.children else ""
+
+
 def fsm_text(behavior: ir.Behavior) -> str:
+    """One state a line, children indented under their compound state."""
     fsm = behavior.fsm
     assert fsm is not None
+    levels = _levels(fsm)
     lines = [f"{behavior.name} (fsm)"]
-    for s in fsm.states:
-        marks = [m for m, on in (("initial", s.index == fsm.initial), ("final", s.final)) if on]
-        head = ("▶ " if s.index == fsm.initial else "  ") + s.name
-        lines.append(head + (f"  ({', '.join(marks)})" if marks else ""))
-        if s.on_enter:
-            lines.append(f"      on enter: {s.on_enter.text}")
-        if s.on_exit:
-            lines.append(f"      on exit: {s.on_exit.text}")
-        if s.drive is not None:
-            lines.append(f"      {drive_text(s.drive)}")
-        for k, tr in enumerate(s.transitions, start=1):
-            lines.append(f"      {k}. {tr.condition.text} → {tr.target_name}")
+
+    def level(owner: int | None, indent: str) -> None:
+        for s in levels[owner]:
+            marks = _marks(fsm, s)
+            head = indent + ("▶ " if "initial" in marks else "  ") + s.name
+            lines.append(head + (f"  ({', '.join(marks)})" if marks else ""))
+            detail = indent + "      "
+            if s.on_enter:
+                lines.append(f"{detail}on enter: {s.on_enter.text}")
+            if s.on_exit:
+                lines.append(f"{detail}on exit: {s.on_exit.text}")
+            if s.drive is not None:
+                lines.append(f"{detail}{drive_text(s.drive)}")
+            for k, tr in enumerate(s.transitions, start=1):
+                lines.append(f"{detail}{k}. {tr.condition.text} → {tr.target_name}")
+            if s.children:
+                level(s.index, indent + "    ")
+
+    level(None, "")
     return "\n".join(lines) + "\n"
 
 

@@ -8,10 +8,9 @@ import random
 
 import pytest
 import yaml
+from hfsm_reference import Machine  # tests/ is on sys.path (as for reference.py)
 from roombactl.engine.runtime import Controller
 from roombactl.engine.validate import validate_text
-
-from hfsm_reference import Machine  # tests/ is on sys.path (as for reference.py)
 
 
 class Robot:
@@ -102,14 +101,19 @@ def _random_machine(rng: random.Random) -> str:
             names.append(name)
             out[name] = spec = {}
             ident = len(names)
-            if i > 0 and rng.random() < 0.25 and not top or (top and i == n - 1 and rng.random() < 0.5):
+            if (i > 0 and rng.random() < 0.25 and not top) or (
+                top and i == n - 1 and rng.random() < 0.5
+            ):
                 spec["final"] = rng.choice(["success", "failure"])
                 if rng.random() < 0.5:
                     spec["on_enter"] = {"trail": f"(trail * 10 + {ident % 9 + 1}) % 1000003"}
                 continue
             if depth < 3 and rng.random() < 0.4:
                 spec["states"] = states(depth + 1, False)
-                spec["initial"] = rng.choice([k for k, v in spec["states"].items() if "final" not in v] or list(spec["states"]))
+                spec["initial"] = rng.choice(
+                    [k for k, v in spec["states"].items() if "final" not in v]
+                    or list(spec["states"])
+                )
                 spec["history"] = rng.random() < 0.4
             if rng.random() < 0.7:
                 spec["drive"] = {"linear": f"{ident} + t", "angular": "trail"}

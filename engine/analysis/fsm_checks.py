@@ -1,9 +1,15 @@
 """FSM checks: never-true and shadowed transitions, then reachability and trap states
-over the transitions that can actually fire."""
+over the transitions that can actually fire, inside compound states too.
+
+In a compound state's transitions, ``done`` and ``outcome == success`` / ``failure`` are
+known: a compound state without a final child is never done, and an outcome no final
+child gives never comes (``engine.hierarchy``)."""
 
 from __future__ import annotations
 
-from .. import ir
+import re
+
+from .. import hierarchy, ir
 from . import intervals
 from .base import Findings, quote
 
@@ -13,16 +19,47 @@ def check_fsm(behavior: ir.Behavior, out: Findings) -> None:
     assert fsm is not None
     live: dict[int, list[ir.Transition]] = {}
     for state in fsm.states:
-        live[state.index] = _transitions(state, behavior.dt, out)
+        live[state.index] = _transitions(fsm, state, behavior.dt, out)
     _reachability(fsm, live, out)
     _traps(fsm, live, out)
 
 
-def _transitions(state: ir.State, dt: float, out: Findings) -> list[ir.Transition]:
+_OUTCOME = re.compile(rf"^(?:{hierarchy.OUTCOME} == (\S+)|(\S+) == {hierarchy.OUTCOME})$")
+
+
+def _impossible(literal: tuple[str, bool], outcomes: set[float]) -> bool:
+    """Whether a literal of a compound state's condition can never hold, given the
+    outcomes its final children can give."""
+    text, positive = literal
+    if text == hierarchy.DONE:
+        return positive and not outcomes
+    found = _OUTCOME.match(text)
+    if found is None or not positive:
+        return False
+    try:
+        value = float(found.group(1) or found.group(2))
+    except ValueError:
+        return False
+    return value not in outcomes
+
+
+def _dnf(fsm: ir.Fsm, state: ir.State, tr: ir.Transition, out: Findings) -> intervals.Dnf:
+    d = out.dnf(tr.condition)
+    if not state.children or d is None:
+        return d
+    outcomes = {
+        hierarchy.OUTCOMES[fsm.states[k].outcome or ""]
+        for k in state.children
+        if fsm.states[k].outcome
+    }
+    return [c for c in d if not any(_impossible(lit, outcomes) for lit in c.literals)]
+
+
+def _transitions(fsm: ir.Fsm, state: ir.State, dt: float, out: Findings) -> list[ir.Transition]:
     """Warn about the state's dead transitions; return those that can fire."""
     alive, earlier = [], []
     for position, tr in enumerate(state.transitions):
-        d = out.dnf(tr.condition)
+        d = _dnf(fsm, state, tr, out)
         where = (*tr.path, "when")
         if intervals.never_true(d):
             out.warn(
@@ -32,12 +69,12 @@ def _transitions(state: ir.State, dt: float, out: Findings) -> list[ir.Transitio
                 f"{tr.target_name} never fires",
             )
         else:
-            culprit = intervals.pre_empted(d, [out.dnf(t.condition) for t in earlier], dt)
+            culprit = intervals.pre_empted(d, [_dnf(fsm, state, t, out) for t in earlier], dt)
             if culprit is None:
                 alive.append(tr)
             else:
                 first = earlier[culprit]
-                first_dnf = out.dnf(first.condition)
+                first_dnf = _dnf(fsm, state, first, out)
                 if intervals.always_true(first_dnf):
                     why = "is always true"
                 elif intervals.true_at_entry(first_dnf):
@@ -57,17 +94,33 @@ def _transitions(state: ir.State, dt: float, out: Findings) -> list[ir.Transitio
 
 def _reachability(fsm: ir.Fsm, live: dict[int, list[ir.Transition]], out: Findings) -> None:
     def reach(edges: dict[int, list[ir.Transition]]) -> set[int]:
-        seen, todo = {fsm.initial}, [fsm.initial]
+        """Entering a state enters its ancestors and its initial child (down to a leaf);
+        a state once entered can take any of its transitions, whichever child is active.
+        (A history child was entered before, so it is reached already.)"""
+        seen: set[int] = set()
+        todo: list[int] = []
+
+        def enter(index: int) -> None:
+            for s in fsm.chain(index):
+                if s.index not in seen:
+                    seen.add(s.index)
+                    todo.append(s.index)
+            state = fsm.states[index]
+            while state.initial is not None:
+                state = fsm.states[state.initial]
+                if state.index not in seen:
+                    seen.add(state.index)
+                    todo.append(state.index)
+
+        enter(fsm.initial)
         while todo:
             for tr in edges[todo.pop()]:
-                if tr.target not in seen:
-                    seen.add(tr.target)
-                    todo.append(tr.target)
+                enter(tr.target)
         return seen
 
     reached = reach(live)
     declared = reach({s.index: s.transitions for s in fsm.states})
-    initial = fsm.states[fsm.initial].name
+    initial = fsm.states[fsm.initial].display
     for state in fsm.states:
         if state.index in reached:
             continue
@@ -76,21 +129,46 @@ def _reachability(fsm: ir.Fsm, live: dict[int, list[ir.Transition]], out: Findin
             if state.index in declared
             else f"by no path of transitions from the initial state {initial}"
         )
-        out.warn("unreachable-state", state.path, f"state {state.name} is reached {how}", key=True)
+        out.warn(
+            "unreachable-state", state.path, f"state {state.display} is reached {how}", key=True
+        )
+
+
+def _inside(fsm: ir.Fsm, index: int, ancestor: int) -> bool:
+    return any(s.index == ancestor for s in fsm.chain(index))
+
+
+def _leaves_it(fsm: ir.Fsm, state: ir.State, live: dict[int, list[ir.Transition]]) -> bool:
+    """Whether a transition that can fire leaves ``state`` once entered: one of its own or
+    an enclosing state's, or one inside it to a state outside it."""
+    if any(live[s.index] for s in fsm.chain(state.index)):
+        return True
+    inside = [
+        s for s in fsm.states if s.index != state.index and _inside(fsm, s.index, state.index)
+    ]
+    return any(not _inside(fsm, tr.target, state.index) for s in inside for tr in live[s.index])
 
 
 def _traps(fsm: ir.Fsm, live: dict[int, list[ir.Transition]], out: Findings) -> None:
     for state in fsm.states:
-        if state.final or live[state.index]:
+        if state.final or _leaves_it(fsm, state, live):
             continue
-        if state.transitions:
+        if any(s.final for s in fsm.chain(state.index)):
+            continue  # inside a state declared to have no way out
+        kind = "compound state" if state.children else "state"
+        if state.children:
             message = (
-                f"state {state.name} has no transition that can fire: once entered it is "
+                f"{kind} {state.display}: no transition that can fire leads out of it: once "
+                "entered it is never left (mark it `final: true` if that is intended)"
+            )
+        elif any(s.transitions for s in fsm.chain(state.index)):
+            message = (
+                f"state {state.display} has no transition that can fire: once entered it is "
                 "never left (mark it `final: true` if that is intended)"
             )
         else:
             message = (
-                f"state {state.name} has no outgoing transition: once entered it is never "
+                f"state {state.display} has no outgoing transition: once entered it is never "
                 "left (mark it `final: true` if that is intended)"
             )
         out.warn("trap-state", state.path, message, key=True)
