@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Annotated, Any, get_args, get_origin
+from types import UnionType
+from typing import Annotated, Any, Union, get_args, get_origin
 
 from pydantic import BaseModel, Discriminator, Tag, TypeAdapter, ValidationError
 
@@ -246,6 +247,11 @@ def _salvage(annotation: Any, value: Any) -> tuple[Any, bool]:
         if any(n not in fields for n in required):
             return None, False
         return annotation.model_construct(**fields), True
+    if origin in (Union, UnionType) and value is not None:  # `states: ... | None`
+        for member in args:
+            if member is not type(None) and get_origin(member) is dict:
+                return _salvage(member, value)
+        return None, False
     if origin is dict and isinstance(value, dict):
         entries = {k: _salvage(args[1], v) for k, v in value.items()}
         return {k: v for k, (v, ok) in entries.items() if ok}, True
@@ -747,6 +753,7 @@ class _Checker:
                 self.error(
                     path[:-1],
                     f"compound state {specs[parent][0]!r} needs an initial: one of its states",
+                    key=True,
                 )
             return None
         kids = [n for n, _s, _p, par, _d in specs if par == parent]
