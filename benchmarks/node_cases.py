@@ -3,7 +3,7 @@ children, beside the same driving leaf alone. The parallel's three other childre
 what a parallel is for: two watch sensors (conditions that never finish the parallel),
 one only counts time (an action that sets a variable). All run in the empty lab room.
 
-Wire in with ``node_cases.in_process`` in bench.py's list of in-process sections."""
+bench.py finds this module by its name (``*_cases.py``) and calls ``in_process``."""
 
 from __future__ import annotations
 
