@@ -52,15 +52,18 @@ def _variables(behavior: ir.Behavior, exprs, out: Findings) -> None:
     assigns: list[ir.Assign] = []
     if behavior.fsm is not None:
         for state in behavior.fsm.states:
-            assigns += state.on_enter.assigns
+            assigns += state.on_enter.assigns + state.on_exit.assigns
+            assigns += [a for t in state.transitions for a in t.do]
     for node in behavior.nodes():
-        assigns += node.on_enter.assigns
+        for hook in node.hooks():
+            assigns += hook.assigns
+        assigns += node.each_tick
     for assign in assigns:
         if assign.local in shared or assign.local in read:
             continue
         out.warn(
             "unused-variable",
             assign.path,
-            f"{assign.name} is set on entry but never read",
+            f"{assign.name} is set but never read",
             key=True,
         )

@@ -22,6 +22,7 @@ from ..ir import behavior_exprs
 from .base import (
     CompiledBehavior,
     Writer,
+    emit_assigns,
     emit_drive,
     emit_hook,
     used_functions,
@@ -80,8 +81,11 @@ def _state_body(
         if not last:
             out("nf = False")
         for i, tr in enumerate(chunk):
+            out.where((*tr.path, "when"))
             with out.block(f"{'elif' if i else 'if'} {tr.condition.source}:"):
                 target = states[tr.target]
+                emit_hook(out, state.on_exit)  # leaving: on_exit, the transition's do,
+                emit_assigns(out, tr.do)  # then the target's entry
                 _enter(out, target, tr, events)
                 if not _constant_drive(target):
                     emit_drive(out, target.drive)
@@ -117,7 +121,7 @@ def compile_fsm(behavior: ir.Behavior, *, events: bool = False) -> CompiledBehav
     init = variables_init(behavior)
     _enter(init, states[fsm.initial], None, events)
 
-    tick = Writer()
+    tick = Writer(behavior.source)
     _dispatch(tick, states, 0, len(states), events, behavior.dt)
     functions, draws = used_functions(behavior_exprs(behavior))
     labels = [t.label for s in states for t in s.transitions]

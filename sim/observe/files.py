@@ -18,7 +18,7 @@ import json
 import math
 from typing import IO, Any
 
-from .records import COLUMNS, Sink, TraceInfo
+from .records import COLUMNS, Sink, TraceInfo, value_text
 
 TRAILER_KEY = "roombactl_trace_end"
 # Ranges a trace's numbers must lie in (wider than any behavior file allows).
@@ -37,8 +37,8 @@ class CsvSink(Sink):
     def start(self, info: TraceInfo) -> None:
         super().start(info)
         self.writer = csv.writer(self.stream, lineterminator="\n")
-        self.writer.writerow(COLUMNS)
-        self.names, self.dt = info.names, info.dt
+        self.writer.writerow((*COLUMNS, *info.variables))
+        self.names, self.dt, self.values = info.names, info.dt, info.values
 
     def step(self, k, x, y, theta, v, w, bumper, active, events) -> None:
         row = (
@@ -51,6 +51,7 @@ class CsvSink(Sink):
             repr(w),
             "true" if bumper else "false",
             self.names[active] if active >= 0 else "",
+            *(value_text(value) for value in self.values),
         )
         self.writer.writerow(row)
         self.written = k + 1
@@ -66,6 +67,8 @@ class JsonlSink(Sink):
         self.stream.write(json.dumps(info.header()) + "\n")
         self.names, self.dt, self.write = info.names, info.dt, self.stream.write
         self.written = 0
+        self.keys = [json.dumps(name) for name in info.variables]
+        self.values = info.values
 
     def finish(self) -> None:
         if self.written < self.info.steps:  # cut short: say so, so no reader takes it whole
@@ -78,8 +81,13 @@ class JsonlSink(Sink):
         self.write(
             f'{{"step": {k}, "t": {k * self.dt!r}, "x": {x!r}, "y": {y!r}, "theta": {theta!r}, '
             f'"v": {v!r}, "w": {w!r}, "bumper": {"true" if bumper else "false"}, '
-            f'"active": {name}}}\n'
+            f'"active": {name}{self._variables()}}}\n'
         )
+
+    def _variables(self) -> str:
+        """--vars: the variables' values after the nine keys."""
+        pairs = zip(self.keys, self.values, strict=True)
+        return "".join(f", {key}: {json.dumps(value)}" for key, value in pairs)
 
 
 class TraceError(ValueError):
@@ -179,6 +187,8 @@ def read_jsonl(path: str):
         key, message = problem
         raise TraceError(path, 1, _column(first, key), f"header: {key}: {message}")
     names = set(header["names"])
+    variables = header.get("variables", [])
+    keys = {*COLUMNS, *(variables if _strings(variables) else [])}
     header.pop("interrupted", None)
 
     def rows():
@@ -203,8 +213,8 @@ def read_jsonl(path: str):
                         header["interrupted"] = bool(row.get("interrupted", True))
                         ended = True
                         continue
-                    if not isinstance(row, dict) or set(row) != set(COLUMNS):
-                        raise TraceError(path, number, 1, f"expected keys {', '.join(COLUMNS)}")
+                    if not isinstance(row, dict) or set(row) != keys:
+                        raise TraceError(path, number, 1, f"expected keys {', '.join(keys)}")
                     problem = _row_problem(row, expected, names)
                     if problem:
                         key, message = problem
