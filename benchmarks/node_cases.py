@@ -1,7 +1,8 @@
 """Benchmark rows for the node catalogue (issue 9): the per-tick cost of a `parallel` of 4
 children, beside the same driving leaf alone. The parallel's three other children are
-what a parallel is for: two watch sensors (conditions that never finish the parallel),
-one only counts time (an action that sets a variable). All run in the empty lab room.
+what a parallel is for, and all four run on every tick: two watchdogs (actions that fail
+the parallel when a sensor condition holds, which never happens here) and one that counts
+ticks (an action that sets a variable). All run in the empty lab room.
 
 bench.py finds this module by its name (``*_cases.py``) and calls ``in_process``."""
 
@@ -18,15 +19,15 @@ ALONE_LABEL = "engine: one leaf (lab)"
 _LEAVES = """\
 leaves:
   Drive: {drive: {linear: 0.3, angular: "0.5 if bumper else 0.0"}}
-  Watch: {type: condition, when: "time < 1e9"}
+  Watch: {failure: "time > 1e9"}
   Count: {each_tick: {ticks: ticks + 1}, success: "time > 1e9"}
-  Near: {type: condition, when: "x > -100"}
+  Near: {failure: "x < -100"}
 """
 
 ALONE = "kind: bt\nname: alone\nvariables: {ticks: 0}\n" + _LEAVES + "tree: Drive\n"
 PARALLEL = (
     "kind: bt\nname: parallel4\nvariables: {ticks: 0}\n" + _LEAVES + "tree:\n"
-    "  {type: parallel, policy: one, failures: 4, children: [Drive, Count, Watch, Near]}\n"
+    "  {type: parallel, policy: one, children: [Drive, Count, Watch, Near]}\n"
 )
 
 
