@@ -194,3 +194,26 @@ class NodeKind:
     def btcpp_ports(self, node: ir.Node) -> dict[str, str]:
         """The node's own ports in BehaviorTree.CPP XML, as attribute texts."""
         return {}
+
+
+class TimedDecorator(NodeKind):
+    """What the decorators with a `seconds` parameter share (timeout, delay, cooldown): the
+    range check, the duration in whole ticks, failure passing through, the title's "2 s"
+    and the BehaviorTree.CPP port in milliseconds."""
+
+    category = "decorator"
+    params = "`seconds`"
+    btcpp_msec_port: ClassVar[str] = "msec"
+
+    def build(self, b: TreeBuilder, spec: Any, node: ir.Node, path: PathKey) -> None:
+        node.params["seconds"] = b.ranged(spec.seconds, (*path, "seconds"), "timeout.seconds", 1.0)
+        node.params["ticks"] = whole_ticks(node.params["seconds"], b.dt)
+
+    def passes_failure(self, node: ir.Node, child: ir.Node) -> bool:
+        return True
+
+    def detail(self, node: ir.Node) -> str:
+        return f"{node.params['seconds']:g} s"
+
+    def btcpp_ports(self, node: ir.Node) -> dict[str, str]:
+        return {self.btcpp_msec_port: str(round(node.seconds * 1000))}

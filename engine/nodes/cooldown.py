@@ -7,7 +7,7 @@ from typing import ClassVar, Literal
 from pydantic import Field
 
 from ..model.common import Expression
-from .base import FAILURE, SUCCESS, DecoratorSpec, NodeKind
+from .base import FAILURE, SUCCESS, DecoratorSpec, TimedDecorator
 
 # Simulated time is k * dt: a tick exactly `seconds` after the finish must count as
 # "after", whatever the rounding of the two products.
@@ -21,7 +21,7 @@ class CooldownSpec(DecoratorSpec):
     seconds: Expression = Field(description="How long the child rests, in seconds (> 0).")
 
 
-class Cooldown(NodeKind):
+class Cooldown(TimedDecorator):
     """Ticks its child and returns what it returns, until the child finishes (SUCCESS or FAILURE);
     then, on every tick less than `seconds` of simulated time after that one, it returns FAILURE
     without ticking the child. The first tick at least `seconds` later ticks the child again
@@ -34,15 +34,13 @@ class Cooldown(NodeKind):
     btcpp_port_docs: ClassVar[dict[str, str]] = {
         "msec": "after the child finishes, FAILURE for this long (ms)"
     }
-    category = "decorator"
     order = 61
     model = CooldownSpec
-    params = "`seconds`"
     py_trees = "none (a custom decorator over a clock)"
     btcpp = "none (Nav2's `RateController` is the nearest)"
 
     def build(self, b, spec, node, path):
-        node.params["seconds"] = b.ranged(spec.seconds, (*path, "seconds"), "timeout.seconds", 1.0)
+        super().build(b, spec, node, path)
         b.uses_time()
 
     def reads_time(self, node):
@@ -60,15 +58,6 @@ class Cooldown(NodeKind):
     def outcomes(self, node, kids, ctx):
         child = set(kids[0] if kids else ())
         return child | ({FAILURE} if child & {SUCCESS, FAILURE} else set())
-
-    def passes_failure(self, node, child):
-        return True
-
-    def detail(self, node):
-        return f"{node.params['seconds']:g} s"
-
-    def btcpp_ports(self, node):
-        return {"msec": str(round(node.seconds * 1000))}
 
 
 KINDS = [Cooldown()]

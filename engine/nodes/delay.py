@@ -7,7 +7,7 @@ from typing import Literal
 from pydantic import Field
 
 from ..model.common import Expression
-from .base import RUNNING, DecoratorSpec, NodeKind, whole_ticks
+from .base import RUNNING, DecoratorSpec, TimedDecorator
 
 
 class DelaySpec(DecoratorSpec):
@@ -15,7 +15,7 @@ class DelaySpec(DecoratorSpec):
     seconds: Expression = Field(description="How long to wait after entry, in seconds (> 0).")
 
 
-class Delay(NodeKind):
+class Delay(TimedDecorator):
     """Entered, it returns RUNNING without ticking its child for ⌈`seconds`/`dt`⌉ ticks; from the
     next tick on it ticks the child and returns what the child returns. No leaf runs while it
     waits, so the robot keeps its last command. When the child finishes, or the delay is halted,
@@ -23,16 +23,11 @@ class Delay(NodeKind):
 
     type = "delay"
     btcpp_element = "Delay"
-    category = "decorator"
+    btcpp_msec_port = "delay_msec"
     order = 60
     model = DelaySpec
-    params = "`seconds`"
     py_trees = "none (a `Sequence` of a timer and the child)"
     btcpp = "`Delay(delay_msec=...)`"
-
-    def build(self, b, spec, node, path):
-        node.params["seconds"] = b.ranged(spec.seconds, (*path, "seconds"), "timeout.seconds", 1.0)
-        node.params["ticks"] = whole_ticks(node.params["seconds"], b.dt)
 
     def emit(self, c, out, node):
         waited = c.state(node, "waited", "0")
@@ -49,15 +44,6 @@ class Delay(NodeKind):
 
     def outcomes(self, node, kids, ctx):
         return set(kids[0] if kids else ()) | {RUNNING}
-
-    def passes_failure(self, node, child):
-        return True
-
-    def detail(self, node):
-        return f"{node.params['seconds']:g} s"
-
-    def btcpp_ports(self, node):
-        return {"delay_msec": str(round(node.seconds * 1000))}
 
 
 KINDS = [Delay()]

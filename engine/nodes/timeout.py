@@ -7,7 +7,7 @@ from typing import Literal
 from pydantic import Field
 
 from ..model.common import Expression
-from .base import FAILURE, RUNNING, DecoratorSpec, NodeKind, whole_ticks
+from .base import FAILURE, RUNNING, DecoratorSpec, TimedDecorator
 
 
 class TimeoutSpec(DecoratorSpec):
@@ -15,7 +15,7 @@ class TimeoutSpec(DecoratorSpec):
     seconds: Expression = Field(description="How long the child may run, in seconds (> 0).")
 
 
-class Timeout(NodeKind):
+class Timeout(TimedDecorator):
     """Ticks the child while it has been running for fewer than ⌈`seconds`/`dt`⌉ ticks (whole
     ticks: 0.1 s at dt = 1/60 is 6 ticks); on the next tick it halts the child and returns
     FAILURE without ticking it. The count starts afresh whenever the child finishes or the
@@ -23,16 +23,10 @@ class Timeout(NodeKind):
 
     type = "timeout"
     btcpp_element = "Timeout"
-    category = "decorator"
     order = 50
     model = TimeoutSpec
-    params = "`seconds`"
     py_trees = "`Timeout(duration=...)`"
     btcpp = "`Timeout(msec=...)`"
-
-    def build(self, b, spec, node, path):
-        node.params["seconds"] = b.ranged(spec.seconds, (*path, "seconds"), "timeout.seconds", 1.0)
-        node.params["ticks"] = whole_ticks(node.params["seconds"], b.dt)
 
     def emit(self, c, out, node):
         ran = c.state(node, "ran", "0")
@@ -54,15 +48,6 @@ class Timeout(NodeKind):
     def outcomes(self, node, kids, ctx):
         child = kids[0] if kids else frozenset({RUNNING})
         return set(child) | ({FAILURE} if RUNNING in child else set())
-
-    def passes_failure(self, node, child):
-        return True
-
-    def detail(self, node):
-        return f"{node.params['seconds']:g} s"
-
-    def btcpp_ports(self, node):
-        return {"msec": str(round(node.seconds * 1000))}
 
 
 KINDS = [Timeout()]
