@@ -370,3 +370,42 @@ def test_graph_draws_compound_states():
     text = render(behavior, "text").splitlines()
     assert text[1] == "▶ Clean  (initial)" and "    ▶ MoveForward  (initial)" in text
     assert "  Dock  (final: success)" in text
+
+
+# -- docs/format.md, "Hierarchical states": its examples run as shown --------------------
+SECTION = (ROOT / "docs" / "format.md").read_text(encoding="utf-8")
+SECTION = SECTION[SECTION.index("## Hierarchical states") : SECTION.index("## `kind: bt`")]
+DOC_FILES = re.findall(r"<!-- file: (\S+) -->\n```yaml\n(.*?)```", SECTION, re.S)
+DOC_COMMANDS = re.findall(r"```console\n\$ (.*?)\n(.*?)```", SECTION, re.S)
+
+
+@pytest.fixture
+def doc_folder(tmp_path, monkeypatch):
+    for name, text in DOC_FILES:
+        (tmp_path / name).write_text(text, encoding="utf-8")
+    monkeypatch.chdir(tmp_path)
+    return tmp_path
+
+
+def test_the_section_has_examples():
+    assert len(DOC_FILES) >= 1 and len(DOC_COMMANDS) >= 2
+
+
+@pytest.mark.parametrize(("command", "expected"), DOC_COMMANDS, ids=[c for c, _ in DOC_COMMANDS])
+def test_doc_example(doc_folder, command, expected):
+    import shlex
+
+    argv = shlex.split(command)
+    assert argv[0] == "roombactl"
+    result = CliRunner().invoke(main, argv[1:])
+    got = "\n".join(line.rstrip() for line in result.stdout.rstrip("\n").splitlines())
+    assert (result.exit_code, got) == (0, expected.rstrip("\n"))
+
+
+def test_doc_summary_lines(doc_folder):
+    name = DOC_FILES[0][0]
+    line = re.search(r"```text\n(.*?)\n```", SECTION, re.S).group(1).strip()
+    assert line in CliRunner().invoke(main, ["run", name]).stdout
+    claimed = re.search(r'`"finished": (\{.*?\})`', SECTION).group(1)
+    summary = json.loads(CliRunner().invoke(main, ["run", name, "--json"]).stdout)
+    assert summary["finished"] == json.loads(claimed)
