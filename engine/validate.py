@@ -728,7 +728,9 @@ class _Checker:
                 state.initial = self.initial_state(
                     spec.initial, (*path, "initial"), index_of, raw_names, index, specs
                 )
-            elif spec.initial is not None or spec.history:
+            elif (spec.initial is not None or spec.history) and "states" not in (
+                self.raw_at(path) or {}  # states: written but malformed says so itself
+            ):
                 key = "initial" if spec.initial is not None else "history"
                 self.error(
                     (*path, key), f"only a compound state (one with states:) has {key}", key=True
