@@ -84,6 +84,10 @@ class _Main(click.Group):
             code = EXIT_INTERRUPTED
         except click.exceptions.Abort as exc:
             code = EXIT_INTERRUPTED if caused_by_interrupt(exc) else 1
+        except Exception as exc:  # e.g. a RuntimeError CPython made of a KeyboardInterrupt
+            if not caused_by_interrupt(exc):
+                raise
+            code = EXIT_INTERRUPTED
         sys.exit(code)
 
 
@@ -1200,27 +1204,41 @@ def entry() -> None:
     import contextlib
     import signal
 
-    from roombactl.sim.interrupts import EXIT_INTERRUPTED, finishing, hard_exit, install
+    from roombactl.engine.library import ExtensionError
+    from roombactl.sim.interrupts import (
+        EXIT_INTERRUPTED,
+        caused_by_interrupt,
+        finishing,
+        hard_exit,
+        install,
+    )
 
-    install()
+    def leave_interrupted():
+        # Leave with exactly 130: once a KeyboardInterrupt has passed through some C code
+        # (exec of a string), CPython's own exit would re-raise SIGINT on itself at the end.
+        finishing()  # the code is decided: a Ctrl-C from here on only hurries the exit
+        for stream in (sys.stdout, sys.stderr):
+            with contextlib.suppress(Exception):
+                stream.flush()
+        hard_exit(EXIT_INTERRUPTED)
+
+    # Imported first, installed second: until install(), Ctrl-C exits 130 at once.
     if hasattr(signal, "SIGPIPE"):
         signal.signal(signal.SIGPIPE, signal.SIG_DFL)
-    from roombactl.engine.library import ExtensionError
-
     try:
+        install()
         main()
     except ExtensionError as exc:  # an installed extension is broken: say which, exit 2
         click.echo(f"roombactl: {exc}", err=True)
         sys.exit(2)
     except SystemExit as exc:
-        finishing()  # the code is decided: a Ctrl-C from here on only hurries the exit
         if exc.code == EXIT_INTERRUPTED:
-            # Leave with exactly 130: once a KeyboardInterrupt has passed through some C
-            # code, CPython's own exit would re-raise SIGINT on itself at the very end.
-            for stream in (sys.stdout, sys.stderr):
-                with contextlib.suppress(Exception):
-                    stream.flush()
-            hard_exit(EXIT_INTERRUPTED)
+            leave_interrupted()
+        finishing()
+        raise
+    except BaseException as exc:
+        if caused_by_interrupt(exc):  # before main() took it, or wrapped by C code
+            leave_interrupted()
         raise
 
 

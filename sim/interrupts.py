@@ -1,8 +1,18 @@
 """Ctrl-C, the same way for every command and engine: exit code 130, never a traceback.
 
-The command line calls ``install()`` first thing. The first Ctrl-C raises KeyboardInterrupt
-as usual, so that code can stop cleanly (a run keeps its summary so far, an output file is
-discarded or kept when it is a valid stream). A second Ctrl-C means "stop now": the process
+While the command line starts (``starting()``, called by ``python -m roombactl`` and the
+``roombactl`` script before anything else is imported), a Ctrl-C exits 130 at once: nothing
+has been written yet, and a KeyboardInterrupt raised inside the import machinery is not
+reliably a KeyboardInterrupt by the time it reaches us (CPython 3.11 turns one raised inside
+a descriptor's ``__set_name__`` into a RuntimeError; one raised inside ``exec`` of a string,
+as dataclasses and namedtuples do, makes the interpreter kill itself by SIGINT at exit
+whatever exit code was chosen).
+
+Once everything it needs is imported, the command line calls ``install()``. From then on
+the first Ctrl-C raises KeyboardInterrupt as usual, so that code can stop cleanly (a run
+keeps its summary so far, an output file is discarded or kept when it is a valid stream);
+the command line takes any exception ``caused_by_interrupt`` for one, and leaves through
+``hard_exit`` so that the code is exactly 130. A second Ctrl-C means "stop now": the process
 removes the temporary files it registered and exits 130 at once, whatever it was doing
 (cleanup code, a pool shutting down, interpreter exit), so it can never hang or print a
 traceback from a half-finished cleanup.
@@ -33,6 +43,12 @@ _cleanups: dict[int, Callable[[], None]] = {}
 _tokens = itertools.count()
 _deferring = 0  # depth of deferred() blocks
 _requested = False  # a Ctrl-C arrived inside one
+
+
+def starting() -> None:
+    """Until ``install()``: a Ctrl-C exits 130 at once (see module doc)."""
+    if hasattr(signal, "SIGINT"):
+        signal.signal(signal.SIGINT, _hard_interrupt)
 
 
 def install() -> None:
@@ -86,7 +102,8 @@ def finishing() -> None:
 
 
 def hard_exit(code: int) -> None:
-    """Remove registered temporary files and leave now, flushing nothing more."""
+    """Remove registered temporary files and leave now, flushing nothing more. (Also how
+    an interrupted command leaves with exactly 130: see ``starting``, the exec case.)"""
     for cleanup in list(_cleanups.values()):
         with contextlib.suppress(Exception):
             cleanup()
