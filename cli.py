@@ -76,7 +76,7 @@ class _Main(click.Group):
         prog_name = prog_name or "roombactl"  # also for `python -m roombactl`: one name
         if not standalone_mode:
             return super().main(args, prog_name, complete_var, False, **extra)
-        from roombactl.sim.interrupts import EXIT_INTERRUPTED, caused_by_interrupt
+        from roombactl.sim.interrupts import EXIT_INTERRUPTED, caused_by_interrupt, requested
 
         try:
             code = _run_command(super().main, args, prog_name, complete_var, extra)
@@ -87,6 +87,8 @@ class _Main(click.Group):
         except Exception as exc:  # e.g. a RuntimeError CPython made of a KeyboardInterrupt
             if not caused_by_interrupt(exc):
                 raise
+            code = EXIT_INTERRUPTED
+        if requested():  # a Ctrl-C whose KeyboardInterrupt Python lost (sim.interrupts)
             code = EXIT_INTERRUPTED
         sys.exit(code)
 

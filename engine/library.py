@@ -9,6 +9,13 @@ and ``roombactl.sensors`` (each names a :class:`Sensor`). They are loaded once, 
 use of ``FUNCTIONS`` or the sensor tables, and checked like the built-ins: a bad
 registration is an :class:`ExtensionError` naming the distribution and the entry point.
 A behavior file can only name what is registered; it never imports anything itself.
+
+Extension code also fails at run time like a built-in, never with a traceback: each
+registered function is bound through ``_guarded`` (and each sensor's per-run reader
+through the same rules, in roombactl.sim.extension_sensors), so that whatever it raises,
+or a result that is not a number, becomes an :class:`ExtensionFailure` naming the
+extension and its package: a ValueError, which a run reports located at the state or leaf
+that called it, like ``sqrt(-1)``.
 """
 
 from __future__ import annotations
@@ -16,7 +23,7 @@ from __future__ import annotations
 import keyword
 import math
 from collections.abc import Callable, Iterator, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from typing import Any, Generic, TypeVar
 
 from .errors import RoombactlError
@@ -27,6 +34,7 @@ __all__ = [
     "NUMBER",
     "SENSORS",
     "ExtensionError",
+    "ExtensionFailure",
     "Function",
     "Sensor",
     "reload_extensions",
@@ -176,10 +184,49 @@ class ExtensionError(RoombactlError):
     message names the distribution and the entry point (one line); the CLI exits 2."""
 
 
+class ExtensionFailure(ValueError):
+    """Extension code failed while used (raised, or returned what its declaration
+    forbids). A ValueError, so that a run reports it located like a built-in's failure
+    (exit 1); the message names the extension and its package (one line)."""
+
+
+def describe_failure(exc: BaseException) -> str:
+    """``RuntimeError: message`` on one line (the message's whitespace collapsed)."""
+    text = " ".join(str(exc).split())
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+def _guarded(fn: Function, owner: str) -> Function:
+    """``fn`` with its impl wrapped (see module doc). Extensions only: built-ins stay
+    bare, so a behavior that uses no extension pays nothing."""
+    impl = fn.impl
+    label = f"extension function {fn.name}() from {owner}"
+
+    def call(*args):
+        try:
+            value = impl(*args)  # type: ignore[misc]
+        except Exception as exc:
+            raise ExtensionFailure(f"{label} raised {describe_failure(exc)}") from exc
+        if type(value) is float or type(value) is int:  # the usual case, checked first
+            return value
+        if isinstance(value, int | float):  # bool, numpy.float64 (subclasses)
+            return value
+        import numbers
+
+        if isinstance(value, numbers.Real):  # e.g. numpy.int64
+            return float(value)
+        raise ExtensionFailure(f"{label} returned {type(value).__name__}, not a number")
+
+    call.__name__ = call.__qualname__ = fn.name
+    call.__doc__ = fn.doc
+    return replace(fn, impl=call)
+
+
 @dataclass
 class _Extensions:
     functions: dict[str, Function]
     sensors: dict[str, Sensor]
+    owners: dict[str, str] = field(default_factory=dict)  # name -> "package version"
 
 
 _loaded: _Extensions | None = None
@@ -266,13 +313,15 @@ def _load() -> _Extensions:
             except Exception as exc:  # an extension that fails to import is reported, located
                 text = " ".join(str(exc).split()) or type(exc).__name__
                 raise ExtensionError(f"{where}: cannot load it: {text}") from None
+            owner = where.split(":")[0]
             problem = check(obj)
             if not problem and obj.name != ep.name:
                 problem = f"the entry point's name differs from the object's ({obj.name!r})"
             if problem:
                 raise ExtensionError(f"{where}: {problem}")
-            into[ep.name] = obj
-            taken[ep.name] = f"registered by {where.split(':')[0]}"
+            into[ep.name] = _guarded(obj, owner) if group == FUNCTION_GROUP else obj
+            found.owners[ep.name] = owner
+            taken[ep.name] = f"registered by {owner}"
     _loaded = found
     _scanned = None  # the tables hold what they need
     return found
@@ -331,6 +380,8 @@ BOOL_SENSORS: Mapping[str, Sensor] = _LazyTable(
     lambda ext: {n: s for n, s in {**BUILTIN_SENSORS, **ext.sensors}.items() if s.type == BOOL}
 )
 EXTENSION_SENSORS: Mapping[str, Sensor] = _LazyTable(lambda ext: ext.sensors)
+# The package ("name version") that registered each extension function and sensor.
+EXTENSION_OWNERS: Mapping[str, str] = _LazyTable(lambda ext: ext.owners)
 # Every name a user may not give a constant or variable.
 RESERVED: Mapping[str, str] = _LazyTable(
     lambda ext: dict.fromkeys(

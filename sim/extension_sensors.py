@@ -6,13 +6,29 @@ before the first tick, at the start pose): ``name = S_name(x, y, theta)``, where
 ``S_name`` is what the sensor's ``simulate(world, radius)`` returned for this run. The
 value is coerced to the sensor's declared type, so traces and conditions see a bool or a
 float whatever the extension returns.
+
+The reader is called through a guard (``_guarded``): anything it raises, or a value that is
+not of the declared type (a number for a ``number`` sensor; a bool or a number for a
+``bool`` one), is an ExtensionFailure naming the sensor and its package, which the run
+reports located at the state or leaf that was running (exit 1). The readings at the start
+pose are inside the loop's ``try`` for the same reason. A ``simulate`` that fails or gives
+something that is not a function stops before the run starts, with an ExtensionError
+(exit 2: the extension cannot be used in that world at all).
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+import numbers
+from collections.abc import Callable, Iterable
 
-from roombactl.engine.library import BOOL, EXTENSION_SENSORS, ExtensionError
+from roombactl.engine.library import (
+    BOOL,
+    EXTENSION_OWNERS,
+    EXTENSION_SENSORS,
+    ExtensionError,
+    ExtensionFailure,
+    describe_failure,
+)
 
 from .world import World
 
@@ -39,18 +55,38 @@ def bindings(world: World, radius: float, sensors_read: Iterable[str]) -> dict[s
     for name in _read(sensors_read):
         sensor = EXTENSION_SENSORS[name]
         assert sensor.simulate is not None  # checked when the extension was loaded
+        owner = EXTENSION_OWNERS.get(name, "an installed package")
         try:
             reader = sensor.simulate(world, radius)
         except Exception as exc:  # the extension's own failure, named as such
-            text = " ".join(str(exc).split()) or type(exc).__name__
             raise ExtensionError(
-                f"sensor {name!r}: its simulate(world, radius) failed in world "
-                f"{world.name!r}: {text}"
+                f"sensor {name!r} from {owner}: its simulate(world, radius) failed in "
+                f"world {world.name!r}: {describe_failure(exc)}"
             ) from None
         if not callable(reader):
             raise ExtensionError(
-                f"sensor {name!r}: simulate(world, radius) must return a function of "
-                f"(x, y, theta), not {type(reader).__name__}"
+                f"sensor {name!r} from {owner}: simulate(world, radius) must return a "
+                f"function of (x, y, theta), not {type(reader).__name__}"
             )
-        out[f"S_{name}"] = reader
+        out[f"S_{name}"] = _guarded(reader, f"extension sensor {name!r} from {owner}", sensor.type)
     return out
+
+
+def _guarded(reader: Callable, label: str, kind: str) -> Callable[[float, float, float], object]:
+    """``reader`` with the rules of the module doc; the usual values pass at once."""
+    allowed: tuple[type, ...] = (bool, numbers.Number) if kind == BOOL else (numbers.Real,)
+    wanted = "a bool or a number" if kind == BOOL else "a number"
+
+    def read(x: float, y: float, theta: float) -> object:
+        try:
+            value = reader(x, y, theta)
+        except Exception as exc:
+            raise ExtensionFailure(f"{label} raised {describe_failure(exc)}") from exc
+        kind_of = type(value)
+        if kind_of is bool or kind_of is float or kind_of is int:
+            return value
+        if not isinstance(value, allowed) or isinstance(value, complex):
+            raise ExtensionFailure(f"{label} returned {kind_of.__name__}, not {wanted}")
+        return value
+
+    return read

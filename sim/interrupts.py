@@ -42,7 +42,7 @@ EXIT_INTERRUPTED = 130  # the shell's code for SIGINT (128 + 2)
 _cleanups: dict[int, Callable[[], None]] = {}
 _tokens = itertools.count()
 _deferring = 0  # depth of deferred() blocks
-_requested = False  # a Ctrl-C arrived inside one
+_requested = False  # the first Ctrl-C arrived (install()ed policy)
 
 
 def starting() -> None:
@@ -55,15 +55,33 @@ def install() -> None:
     """First Ctrl-C: KeyboardInterrupt; any later one: exit 130 at once (see module doc)."""
     if hasattr(signal, "SIGINT"):
         signal.signal(signal.SIGINT, _first_interrupt)
+        if sys.unraisablehook is not _unraisable:
+            global _previous_unraisable
+            _previous_unraisable = sys.unraisablehook
+            sys.unraisablehook = _unraisable
 
 
 def _first_interrupt(signum, frame) -> None:
     global _requested
     signal.signal(signal.SIGINT, _hard_interrupt)
+    # Recorded even when it raises: a KeyboardInterrupt raised where Python cannot
+    # propagate it (a weakref callback such as the import system's, a __del__) is only
+    # reported as "Exception ignored" and lost. The flag still stops the next run between
+    # two blocks (stop_hook), and the command line exits 130 when it sees it.
+    _requested = True
     if _deferring:
-        _requested = True
         return
     raise KeyboardInterrupt
+
+
+_previous_unraisable = sys.unraisablehook
+
+
+def _unraisable(info) -> None:
+    """A lost KeyboardInterrupt is recorded in ``requested()``: print nothing about it."""
+    if isinstance(info.exc_value, KeyboardInterrupt):
+        return
+    _previous_unraisable(info)
 
 
 @contextlib.contextmanager
@@ -78,7 +96,7 @@ def deferred():
 
 
 def requested() -> bool:
-    """Whether a Ctrl-C arrived inside ``deferred()``."""
+    """Whether a Ctrl-C arrived since ``install()`` (inside ``deferred()`` or not)."""
     return _requested
 
 

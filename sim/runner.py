@@ -221,12 +221,13 @@ def build_loop(
     ]
     # Range sensors read the start pose before the first tick (the bumper starts false).
     lines += ["    " + line for line in world.sensor_code(robot.radius, compiled.sensors_read)]
-    lines += ["    " + line for line in extension_sensors.sensor_lines(compiled.sensors_read)]
-    # The initial state's on_enter may read `time` or fail like any tick: inside the try.
+    # The initial state's on_enter may read `time` or fail like any tick: inside the try;
+    # so is the start pose's reading of extension sensors (their code may fail too).
     lines += [f"    {active} = -1", "    time_ = 0.0", f"    pa = {init_active}"]
     if checks is not None:
         lines += ["    " + line for line in checks.init]
     lines += ["    try:"]
+    lines += ["        " + line for line in extension_sensors.sensor_lines(compiled.sensors_read)]
     lines += ["        " + line for line in compiled.init]
     if compiled.kind == "fsm":
         lines.append("        active = s")

@@ -15,7 +15,9 @@ from pathlib import Path
 
 import pytest
 from roombactl.engine import library
-from roombactl.engine.errors import BehaviorFileError
+from click.testing import CliRunner
+from roombactl.cli import main
+from roombactl.engine.errors import BehaviorFileError, SimulationError
 from roombactl.engine.library import ExtensionError, Function, Sensor
 from roombactl.engine.runtime import Controller
 from roombactl.engine.validate import validate_file
@@ -43,6 +45,36 @@ def _boom(v: float) -> float:
 
 
 RAISES = Function("boom", 1, 1, "raises", _boom)
+
+
+def _reader_failing_at(reading: int, value=False, error=None):
+    """simulate() for a sensor whose reader gives ``value`` until its ``reading``-th call
+    (1: the start pose), where it raises ``error``."""
+
+    def simulate(world, radius):
+        calls = [0]
+
+        def read(x, y, theta):
+            calls[0] += 1
+            if error is not None and calls[0] >= reading:
+                raise error
+            return value
+
+        return read
+
+    return simulate
+
+
+def _simulate_fails(world, radius):
+    raise LookupError(f"no floor map for {world.name}")
+
+
+# Readings 1, 2, ...: the start pose, then after each move (step k's move is reading k + 2).
+FLAKY = Sensor("flaky", "bool", "fails at its 31st reading", _reader_failing_at(31, error=KeyError("floor map")))
+AT_START = Sensor("at_start", "bool", "fails at once", _reader_failing_at(1, error=TypeError("bad")))
+WORDY = Sensor("wordy", "number", "a word, not a number", _reader_failing_at(0, value="far"))
+MAYBE = Sensor("maybe", "bool", "neither a bool nor a number", _reader_failing_at(0, value=None))
+NO_MAP = Sensor("no_map", "bool", "cannot be simulated", _simulate_fails)
 
 
 def ep(name: str, value: str, group: str) -> EntryPoint:
@@ -281,14 +313,20 @@ def test_two_packages_cannot_register_one_name(registered):
 def test_a_function_returning_junk_is_an_expression_error(registered, write):
     registered({F: [ep("text", "test_extensions:RETURNS_TEXT", F)]})
     path = write(FSM.format(sensors="bumper", linear="text(1)", when="bumper"))
-    with pytest.raises(BehaviorFileError, match="evaluates to str, not a number"):
+    with pytest.raises(BehaviorFileError, match="text\\(\\) from an installed package returned str, not"):
         validate_file(path)
 
 
 def test_a_function_raising_while_folded_is_an_expression_error(registered, write):
     registered({F: [ep("boom", "test_extensions:RAISES", F)]})
     path = write(FSM.format(sensors="bumper", linear="boom(1)", when="bumper"))
-    with pytest.raises(BehaviorFileError, match="cannot be evaluated: the extension broke"):
+    with pytest.raises(BehaviorFileError) as err:
+        validate_file(path)
+    assert str(err.value).endswith(
+        "states.A.drive.linear: cannot be evaluated: extension function boom() from an "
+        "installed package raised RuntimeError: the extension broke"
+    )
+    with pytest.raises(BehaviorFileError, match="RuntimeError: the extension broke"):
         validate_file(path)
 
 
@@ -321,3 +359,89 @@ def test_extensions_are_loaded_once_and_only_when_used(registered, monkeypatch):
         library.BUILTIN_FUNCTIONS
     )
     assert calls == [F, S]
+
+
+# -- extension code failing during a run: located, one line, never a traceback -----------
+
+
+@pytest.mark.parametrize(
+    ("eps", "linear", "when", "where", "message"),
+    [
+        (
+            {F: [ep("boom", "test_extensions:RAISES", F)]},
+            "boom(time)", "bumper", "7:5: states.A: at t = 0.000 s (step 0), in A",
+            "extension function boom() from an installed package raised RuntimeError: "
+            "the extension broke",
+        ),
+        (
+            {F: [ep("text", "test_extensions:RETURNS_TEXT", F)]},
+            "text(time)", "bumper", "7:5: states.A: at t = 0.000 s (step 0), in A",
+            "extension function text() from an installed package returned str, not a number",
+        ),
+        (
+            {S: [ep("flaky", "test_extensions:FLAKY", S)]},
+            "0.1", "flaky", "7:5: states.A: at t = 0.483 s (step 29), in A",
+            "extension sensor 'flaky' from an installed package raised KeyError: 'floor map'",
+        ),
+        (
+            {S: [ep("at_start", "test_extensions:AT_START", S)]},
+            "0.1", "at_start", "1:1: at t = 0.000 s (step 0), in the start",
+            "extension sensor 'at_start' from an installed package raised TypeError: bad",
+        ),
+        (
+            {S: [ep("wordy", "test_extensions:WORDY", S)]},
+            "0.1", "wordy > 1", "1:1: at t = 0.000 s (step 0), in the start",
+            "extension sensor 'wordy' from an installed package returned str, not a number",
+        ),
+        (
+            {S: [ep("maybe", "test_extensions:MAYBE", S)]},
+            "0.1", "maybe", "1:1: at t = 0.000 s (step 0), in the start",
+            "extension sensor 'maybe' from an installed package returned NoneType, not a bool "
+            "or a number",
+        ),
+    ],
+)  # fmt: skip
+def test_extension_code_failing_in_a_run_is_a_located_error(
+    registered, write, eps, linear, when, where, message
+):
+    registered(eps)
+    sensor = next((e.name for e in eps.get(S, [])), "bumper")
+    path = write(FSM.format(sensors=sensor, linear=linear, when=when))
+    with pytest.raises(SimulationError) as err:
+        run(path, duration=2)
+    assert str(err.value) == f"{path}:{where}: {message}"
+    # The command line: that one line on stderr, exit 1, for every command that runs.
+    for command in (["run"], ["trace"], ["compare", "-j", "1", "--seeds", "0-1"]):
+        result = CliRunner().invoke(main, [*command, path, "--duration", "2"])
+        assert result.exit_code == 1, (command, result.output)
+        assert result.stderr == f"{path}:{where}: {message}\n", command
+        assert result.exception is None or isinstance(result.exception, SystemExit)
+
+
+def test_an_extension_failing_in_an_at_check_is_a_located_error(registered, tmp_path):
+    registered({F: [ep("boom", "test_extensions:RAISES", F)]})
+    behavior = tmp_path / "b.yaml"
+    behavior.write_text(FSM.format(sensors="bumper", linear="0.1", when="bumper"))
+    spec = tmp_path / "b.spec.yaml"
+    spec.write_text(
+        "behavior: b.yaml\nduration: 2\nexpect:\n"
+        "  - name: never negative\n    at: 1\n    expect: boom(x) > 0\n"
+    )
+    result = CliRunner().invoke(main, ["test", str(spec), "-j", "1"])
+    assert result.exit_code == 1, result.output
+    assert result.stderr == (
+        f"{spec}:4:1: expect[0]: expectation 'never negative', seed 0, at t = 1.0: extension "
+        "function boom() from an installed package raised RuntimeError: the extension broke\n"
+    )
+
+
+def test_a_sensor_that_cannot_be_simulated_stops_the_command_exit_2(registered, write, capsys):
+    registered({S: [ep("no_map", "test_extensions:NO_MAP", S)]})
+    path = write(FSM.format(sensors="no_map", linear="0.1", when="no_map"))
+    assert validate_file(path)  # the registration is fine; the world is what it cannot use
+    with pytest.raises(ExtensionError) as err:
+        run(path, duration=2)
+    assert str(err.value) == (
+        "sensor 'no_map' from an installed package: its simulate(world, radius) failed in "
+        "world 'lab': LookupError: no floor map for lab"
+    )

@@ -16,7 +16,8 @@ import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
-from roombactl.engine.library import FUNCTIONS
+from roombactl.engine.errors import SimulationError
+from roombactl.engine.library import FUNCTIONS, ExtensionFailure
 
 from .model import Expectation, RunSettings, Spec
 from .names import COVERAGE, DISTANCE, DISTANCE_SOURCE
@@ -214,7 +215,11 @@ def run_task(task: RunTask) -> RunRecord:
     outcomes = {}
     for exp, m, sl in zip(exps, monitors, slices, strict=True):
         raw = m.outcome(exported[sl], result.steps)
-        outcomes[exp.index] = _finish(exp, raw, task.seed, result.steps, dt, coverage, faults)
+        try:
+            outcome = _finish(exp, raw, task.seed, result.steps, dt, coverage, faults)
+        except ExtensionFailure as exc:  # an extension function the `at:` check calls
+            raise SimulationError(_failed_check(spec.file, exp, task.seed, exc)) from None
+        outcomes[exp.index] = outcome
         outcomes[exp.index].stopped_early = result.interrupted
     return RunRecord(
         task=task,
@@ -254,6 +259,14 @@ class _Stopper:
         ):
             self.stopped = True
         return self.stopped
+
+
+def _failed_check(file: str, exp: Expectation, seed: int, exc: Exception) -> str:
+    from roombactl.engine.errors import Diagnostic
+    from roombactl.engine.loader import format_path
+
+    where = f"expectation {exp.name!r}, seed {seed}, at t = {exp.at}"
+    return Diagnostic(file, exp.line, 1, format_path(exp.path), f"{where}: {exc}").render()
 
 
 def _finish(exp, raw: Outcome, seed, steps, dt, coverage, faults) -> SeedOutcome:
