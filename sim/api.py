@@ -109,11 +109,18 @@ def validate(
     ignore: Sequence[str] = (),
 ) -> list[Diagnostic]:
     """Every diagnostic of every file: errors, then (for valid files) the static-analysis
-    warnings unless ``warnings=False``; ``strict`` makes the warnings errors."""
+    warnings unless ``warnings=False``; ``strict`` makes the warnings errors. A behavior's
+    ``expect:`` block and a ``*.spec.yaml`` file are checked as ``roombactl test`` checks
+    them (sim.specs), without running anything."""
+    from .specs.validate import check_spec, is_spec_file
+
     found: list[Diagnostic] = []
     for path in paths:
         if is_world_file(path):  # `kind: world`: checked as a world, no behavior to analyse
             found.extend(world_file_diagnostics(path))
+            continue
+        if path != STDIN and is_spec_file(path):
+            found.extend(check_spec(path))
             continue
         try:
             prepared = prepare(path)
@@ -122,6 +129,9 @@ def validate(
             continue
         if warnings:
             found.extend(analyze(prepared, ignore=ignore, strict=strict))
+        # (Standard input was read once, by prepare(): its expect: block goes unchecked.)
+        if path != STDIN and ("expect",) in prepared.behavior.source.keys:
+            found.extend(check_spec(path, prepared))
     return found
 
 

@@ -14,9 +14,9 @@ from importlib.metadata import EntryPoint
 from pathlib import Path
 
 import pytest
-from roombactl.engine import library
 from click.testing import CliRunner
 from roombactl.cli import main
+from roombactl.engine import library
 from roombactl.engine.errors import BehaviorFileError, SimulationError
 from roombactl.engine.library import ExtensionError, Function, Sensor
 from roombactl.engine.runtime import Controller
@@ -70,8 +70,15 @@ def _simulate_fails(world, radius):
 
 
 # Readings 1, 2, ...: the start pose, then after each move (step k's move is reading k + 2).
-FLAKY = Sensor("flaky", "bool", "fails at its 31st reading", _reader_failing_at(31, error=KeyError("floor map")))
-AT_START = Sensor("at_start", "bool", "fails at once", _reader_failing_at(1, error=TypeError("bad")))
+FLAKY = Sensor(
+    "flaky",
+    "bool",
+    "fails at its 31st reading",
+    _reader_failing_at(31, error=KeyError("floor map")),
+)
+AT_START = Sensor(
+    "at_start", "bool", "fails at once", _reader_failing_at(1, error=TypeError("bad"))
+)
 WORDY = Sensor("wordy", "number", "a word, not a number", _reader_failing_at(0, value="far"))
 MAYBE = Sensor("maybe", "bool", "neither a bool nor a number", _reader_failing_at(0, value=None))
 NO_MAP = Sensor("no_map", "bool", "cannot be simulated", _simulate_fails)
@@ -313,7 +320,9 @@ def test_two_packages_cannot_register_one_name(registered):
 def test_a_function_returning_junk_is_an_expression_error(registered, write):
     registered({F: [ep("text", "test_extensions:RETURNS_TEXT", F)]})
     path = write(FSM.format(sensors="bumper", linear="text(1)", when="bumper"))
-    with pytest.raises(BehaviorFileError, match="text\\(\\) from an installed package returned str, not"):
+    with pytest.raises(
+        BehaviorFileError, match="text\\(\\) from an installed package returned str, not"
+    ):
         validate_file(path)
 
 

@@ -209,11 +209,30 @@ class _Checker:
             return None
 
 
-def load_spec(path: str) -> Spec:
-    """One spec file, or one behavior file's expect: block. Raises BehaviorFileError."""
+def is_spec_file(path: str) -> bool:
+    """Whether ``path`` is named like a spec file (``*.spec.yaml``)."""
+    return Path(path).name.endswith(SPEC_SUFFIX)
+
+
+def check_spec(path: str, prepared: Any = None) -> list[Diagnostic]:
+    """Every mistake in a spec file, or in a behavior file's ``expect:`` block, located;
+    nothing runs. ``prepared``: the behavior file already prepared with its own settings
+    (sim.api.Prepared), so that it is not validated twice."""
+    try:
+        load_spec(path, prepared=prepared)
+    except BehaviorFileError as exc:
+        return list(exc.diagnostics)
+    return []
+
+
+def load_spec(path: str, *, prepared: Any = None) -> Spec:
+    """One spec file, or one behavior file's expect: block. Raises BehaviorFileError.
+    ``prepared``: see ``check_spec``."""
     loaded = load_file(path)
     source, data = loaded.source, loaded.data
     checker = _Checker(source)
+    if prepared is not None:  # the behavior is this file, as its own settings run it
+        checker.prepared[(path, (), None)] = prepared
     if not isinstance(data, dict):
         raise BehaviorFileError(
             [source.diagnostic((), "a spec is a mapping with 'behavior' and 'expect' keys")]
@@ -519,4 +538,4 @@ def load_specs(paths: Iterable[str]) -> tuple[list[Spec], list[Diagnostic]]:
     return specs, errors
 
 
-__all__ = ["discover", "load_spec", "load_specs"]
+__all__ = ["check_spec", "discover", "is_spec_file", "load_spec", "load_specs"]

@@ -1,0 +1,124 @@
+"""`roombactl validate` checks `expect:` blocks and spec files as `roombactl test` does,
+located, one line each, and without running anything (issue 11's leftover).
+
+docs/testing.md's `validate typos.spec.yaml` example is checked by test_docs_testing.py.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+from roombactl.cli import main
+from roombactl.sim import api, runner
+
+ROOT = Path(__file__).resolve().parent.parent
+
+SQUARE = """\
+kind: fsm
+name: square
+initial: Forward
+states:
+  Forward:
+    drive: {linear: 0.3}
+    transitions: [{when: t > 2, to: Turn}]
+  Turn:
+    drive: {angular: 1.0}
+    transitions: [{when: t > pi / 2, to: Forward}]
+expect:
+  - name: it turns left, never right
+    never: w < 0
+  - name: each side takes 2 s
+    after: entered('Forward')
+    then: left('Forward')
+    within: 2 + 2 * dt
+"""
+# The same file with three mistakes in its expect: block, and none in the behavior.
+TYPOS = (
+    SQUARE.replace("never: w < 0", "never: w < O")
+    .replace("then: left('Forward')", "then: left('Foward')")
+    .replace("within: 2 + 2 * dt", "within: -1")
+)
+
+
+@pytest.fixture(autouse=True)
+def nothing_runs(monkeypatch):
+    """Validation must not simulate: any run fails the test."""
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("validate ran a simulation")
+
+    monkeypatch.setattr(runner, "simulate", refuse)
+    monkeypatch.setattr(api, "simulate", refuse)
+
+
+def validate(*args: str):
+    return CliRunner().invoke(main, ["validate", *args])
+
+
+def test_an_expect_block_with_mistakes_fails_validation_located(tmp_path):
+    path = tmp_path / "square.yaml"
+    path.write_text(TYPOS)
+    result = validate(str(path))
+    assert result.exit_code == 1
+    assert result.stderr.splitlines() == [
+        f"{path}:13:12: expect[0].never: unknown name 'O'",
+        f"{path}:16:11: expect[1].then: unknown state 'Foward' (did you mean 'Forward'?)",
+        f"{path}:17:13: expect[1].within: must be between 0 and 60, got -1",
+    ]
+    assert result.stdout == ""  # no "ok"
+
+
+def test_a_good_expect_block_validates(tmp_path):
+    path = tmp_path / "square.yaml"
+    path.write_text(SQUARE)
+    result = validate(str(path))
+    assert (result.exit_code, result.stdout, result.stderr) == (0, f"{path}: ok\n", "")
+
+
+def test_the_api_and_json_report_the_same_diagnostics(tmp_path):
+    path = tmp_path / "square.yaml"
+    path.write_text(TYPOS)
+    found = api.validate([str(path)])
+    assert [(d.line, d.col, d.path) for d in found] == [
+        (13, 12, "expect[0].never"),
+        (16, 11, "expect[1].then"),
+        (17, 13, "expect[1].within"),
+    ]
+    result = validate("--json", str(path))
+    assert result.exit_code == 1
+    assert [d["path"] for d in json.loads(result.stdout)] == [d.path for d in found]
+
+
+def test_a_behavior_error_is_reported_once_not_again_for_its_expect_block(tmp_path):
+    path = tmp_path / "square.yaml"
+    path.write_text(TYPOS.replace("to: Turn", "to: Tunr"))
+    result = validate(str(path))
+    assert result.exit_code == 1
+    lines = result.stderr.splitlines()
+    assert len(lines) == 1 and "unknown state 'Tunr'" in lines[0]  # the file's own error
+
+
+def test_spec_files_are_validated_as_specs(tmp_path):
+    spec = tmp_path / "fsm.spec.yaml"
+    spec.write_text(f"behavior: {ROOT / 'behaviors' / 'fsm.yaml'}\nexpect:\n  - never: bumpr\n")
+    result = validate(str(spec))
+    assert result.exit_code == 1
+    assert result.stderr == (
+        f"{spec}:3:12: expect[0].never: unknown name 'bumpr' (did you mean 'bumper'?)\n"
+    )
+    shipped = sorted(str(p) for p in (ROOT / "behaviors" / "specs").glob("*.spec.yaml"))
+    result = validate(*shipped)
+    assert result.exit_code == 0, result.output
+    assert result.stdout.splitlines() == [f"{p}: ok" for p in shipped]
+
+
+def test_a_spec_about_a_missing_behavior_is_located(tmp_path):
+    spec = tmp_path / "gone.spec.yaml"
+    spec.write_text("behavior: nowhere.yaml\nexpect:\n  - never: bumper\n")
+    result = validate(str(spec))
+    assert result.exit_code == 1
+    (line,) = result.stderr.splitlines()
+    assert line.startswith(f"{spec}:1:11: behavior: no such behavior file: ")
