@@ -322,13 +322,12 @@ STARTUP_POINTS = [  # modules imported in this order by `roombactl trace`
 
 
 @pytest.mark.parametrize("point", STARTUP_POINTS)
-@pytest.mark.xfail(
-    strict=False,
-    reason="known race: a Ctrl-C landing right after roombactl.cli is imported can end the "
-    "process by SIGINT (-2) instead of 130; open, see the closing note",
-)
 def test_ctrl_c_during_start_up_exits_130_quietly(tmp_path, point):
-    """Interrupt just after ``point`` was imported (python -X importtime says when)."""
+    """Interrupt just after ``point`` was imported (python -X importtime says when). It used
+    to race: a KeyboardInterrupt raised inside ``exec`` of a string (a dataclass being
+    made) made CPython kill itself by SIGINT at exit (-2), one raised in a descriptor's
+    ``__set_name__`` became a RuntimeError, and one raised in the import system's weakref
+    callback was lost (the run went on). See sim.interrupts."""
     out = tmp_path / "t.csv"
     out.write_text("old\n")
     proc = start(
@@ -339,6 +338,74 @@ def test_ctrl_c_during_start_up_exits_130_quietly(tmp_path, point):
     assert code == 130, err
     assert_clean(err)
     assert part_files(tmp_path) == []
+
+
+def test_a_ctrl_c_passing_through_exec_still_exits_130(tmp_path):
+    """Once a KeyboardInterrupt has left an ``exec`` of a string, CPython run with ``-m``
+    kills itself by SIGINT at exit (-2), whatever exit code was chosen; the command line
+    leaves with os._exit. Here the interrupt hits while roombactl.cli is being imported
+    (as when a dataclass is being made)."""
+    (tmp_path / "start_roombactl.py").write_text(
+        f"""
+import sys, types
+sys.argv = ["roombactl", "validate", {FSM!r}]
+fake = types.ModuleType("roombactl.cli")
+fake.__getattr__ = lambda name: exec("raise KeyboardInterrupt")
+sys.modules["roombactl.cli"] = fake
+from roombactl.__main__ import run
+run()
+"""
+    )
+    path = os.pathsep.join(filter(None, [str(tmp_path), os.environ.get("PYTHONPATH")]))
+    proc = subprocess.run(
+        [sys.executable, "-m", "start_roombactl"],
+        capture_output=True, text=True, timeout=120, env={**os.environ, "PYTHONPATH": path},
+    )  # fmt: skip
+    assert (proc.returncode, proc.stderr) == (130, "")
+
+
+def test_a_ctrl_c_that_cpython_wrapped_exits_130(monkeypatch):
+    """A KeyboardInterrupt raised in a descriptor's __set_name__ (during an import) reaches
+    the command as a RuntimeError (CPython 3.11); it is still an interrupt."""
+    from roombactl.sim import api
+
+    class Interrupted:
+        def __set_name__(self, owner, name):
+            raise KeyboardInterrupt
+
+    def validate(*args, **kwargs):
+        type("Made", (), {"field": Interrupted()})
+        return []
+
+    monkeypatch.setattr(api, "validate", validate)
+    result = CliRunner().invoke(main, ["validate", FSM])
+    assert result.exit_code == 130 and "Traceback" not in result.output
+
+
+def test_a_ctrl_c_that_python_lost_still_exits_130_quietly(monkeypatch, capfd):
+    """Raised inside a weakref callback or a __del__ (the import system has one), a
+    KeyboardInterrupt is only "ignored"; the flag keeps it: nothing is printed, a run
+    would stop between blocks, and the command exits 130."""
+    from roombactl.sim import interrupts
+
+    previous = signal.getsignal(signal.SIGINT), sys.unraisablehook
+    monkeypatch.setattr(interrupts, "_requested", False)
+
+    class Finalized:
+        def __del__(self):
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(1)  # the handler runs here, inside __del__
+
+    try:
+        interrupts.install()
+        Finalized()  # dropped at once: __del__ runs, its KeyboardInterrupt is lost
+        assert interrupts.requested() and interrupts.stop_hook()
+        assert "KeyboardInterrupt" not in capfd.readouterr().err
+        result = CliRunner().invoke(main, ["validate", FSM])
+        assert result.exit_code == 130
+    finally:
+        signal.signal(signal.SIGINT, previous[0])
+        sys.unraisablehook = previous[1]
 
 
 def test_ctrl_c_in_validate_exits_130_quietly():
