@@ -187,7 +187,12 @@ class ExtensionError(RoombactlError):
 class ExtensionFailure(ValueError):
     """Extension code failed while used (raised, or returned what its declaration
     forbids). A ValueError, so that a run reports it located like a built-in's failure
-    (exit 1); the message names the extension and its package (one line)."""
+    (exit 1); the message names the extension and its package (one line). ``sensor``: the
+    extension sensor whose reader failed, if that is what failed."""
+
+    def __init__(self, message: str, sensor: str = "") -> None:
+        super().__init__(message)
+        self.sensor = sensor
 
 
 def describe_failure(exc: BaseException) -> str:

@@ -112,7 +112,7 @@ def validate(
     warnings unless ``warnings=False``; ``strict`` makes the warnings errors. A behavior's
     ``expect:`` block and a ``*.spec.yaml`` file are checked as ``roombactl test`` checks
     them (sim.specs), without running anything."""
-    from .specs.validate import check_spec, is_spec_file
+    from .specs import is_spec_file
 
     found: list[Diagnostic] = []
     for path in paths:
@@ -120,6 +120,8 @@ def validate(
             found.extend(world_file_diagnostics(path))
             continue
         if path != STDIN and is_spec_file(path):
+            from .specs.validate import check_spec
+
             found.extend(check_spec(path))
             continue
         try:
@@ -131,6 +133,8 @@ def validate(
             found.extend(analyze(prepared, ignore=ignore, strict=strict))
         # (Standard input was read once, by prepare(): its expect: block goes unchecked.)
         if path != STDIN and ("expect",) in prepared.behavior.source.keys:
+            from .specs.validate import check_spec
+
             found.extend(check_spec(path, prepared))
     return found
 

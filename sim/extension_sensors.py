@@ -68,25 +68,28 @@ def bindings(world: World, radius: float, sensors_read: Iterable[str]) -> dict[s
                 f"sensor {name!r} from {owner}: simulate(world, radius) must return a "
                 f"function of (x, y, theta), not {type(reader).__name__}"
             )
-        out[f"S_{name}"] = _guarded(reader, f"extension sensor {name!r} from {owner}", sensor.type)
+        out[f"S_{name}"] = _guarded(reader, name, owner, sensor.type)
     return out
 
 
-def _guarded(reader: Callable, label: str, kind: str) -> Callable[[float, float, float], object]:
+def _guarded(
+    reader: Callable, name: str, owner: str, kind: str
+) -> Callable[[float, float, float], object]:
     """``reader`` with the rules of the module doc; the usual values pass at once."""
     allowed: tuple[type, ...] = (bool, numbers.Number) if kind == BOOL else (numbers.Real,)
     wanted = "a bool or a number" if kind == BOOL else "a number"
+    label = f"extension sensor {name!r} from {owner}"
 
     def read(x: float, y: float, theta: float) -> object:
         try:
             value = reader(x, y, theta)
         except Exception as exc:
-            raise ExtensionFailure(f"{label} raised {describe_failure(exc)}") from exc
+            raise ExtensionFailure(f"{label} raised {describe_failure(exc)}", name) from exc
         kind_of = type(value)
         if kind_of is bool or kind_of is float or kind_of is int:
             return value
         if not isinstance(value, allowed) or isinstance(value, complex):
-            raise ExtensionFailure(f"{label} returned {kind_of.__name__}, not {wanted}")
+            raise ExtensionFailure(f"{label} returned {kind_of.__name__}, not {wanted}", name)
         return value
 
     return read

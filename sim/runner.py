@@ -271,6 +271,9 @@ def runtime_error(compiled: CompiledBehavior, k: int, active: int, exc: Exceptio
         else:
             node = behavior.nodes()[active]
             path = node.definition_path or node.yaml_path
+    sensor = getattr(exc, "sensor", "")  # an extension sensor's reader (ExtensionFailure)
+    if active < 0 and sensor in behavior.robot.sensors:  # its reading at the start pose
+        path = ("robot", "sensors", behavior.robot.sensors.index(sensor))
     where = names[active] if 0 <= active < len(names) else "the start"
     message = str(exc) or type(exc).__name__
     return behavior.source.diagnostic(

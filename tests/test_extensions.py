@@ -394,17 +394,17 @@ def test_extensions_are_loaded_once_and_only_when_used(registered, monkeypatch):
         ),
         (
             {S: [ep("at_start", "test_extensions:AT_START", S)]},
-            "0.1", "at_start", "1:1: at t = 0.000 s (step 0), in the start",
+            "0.1", "at_start", "3:19: robot.sensors[0]: at t = 0.000 s (step 0), in the start",
             "extension sensor 'at_start' from an installed package raised TypeError: bad",
         ),
         (
             {S: [ep("wordy", "test_extensions:WORDY", S)]},
-            "0.1", "wordy > 1", "1:1: at t = 0.000 s (step 0), in the start",
+            "0.1", "wordy > 1", "3:19: robot.sensors[0]: at t = 0.000 s (step 0), in the start",
             "extension sensor 'wordy' from an installed package returned str, not a number",
         ),
         (
             {S: [ep("maybe", "test_extensions:MAYBE", S)]},
-            "0.1", "maybe", "1:1: at t = 0.000 s (step 0), in the start",
+            "0.1", "maybe", "3:19: robot.sensors[0]: at t = 0.000 s (step 0), in the start",
             "extension sensor 'maybe' from an installed package returned NoneType, not a bool "
             "or a number",
         ),

@@ -26,10 +26,10 @@ from roombactl.engine.expressions import (
 from roombactl.engine.library import BOOL, NUMBER, OPTIONAL_SENSORS
 from roombactl.engine.loader import PathKey, SourceMap, load_file
 
+from . import SPEC_SUFFIX
 from .model import FAULTS, FORMS, Comparison, Expectation, RunSettings, Spec
 from .names import spec_scope
 
-SPEC_SUFFIX = ".spec.yaml"
 SPEC_KEYS = ("behavior", "name", "description", "seeds", "duration", "world", "set", "expect")
 SETTING_KEYS = ("seeds", "duration", "world", "set")
 EXPECTATION_KEYS = (
@@ -207,11 +207,6 @@ class _Checker:
                 )
             self.error(path, message)
             return None
-
-
-def is_spec_file(path: str) -> bool:
-    """Whether ``path`` is named like a spec file (``*.spec.yaml``)."""
-    return Path(path).name.endswith(SPEC_SUFFIX)
 
 
 def check_spec(path: str, prepared: Any = None) -> list[Diagnostic]:
@@ -538,4 +533,4 @@ def load_specs(paths: Iterable[str]) -> tuple[list[Spec], list[Diagnostic]]:
     return specs, errors
 
 
-__all__ = ["check_spec", "discover", "is_spec_file", "load_spec", "load_specs"]
+__all__ = ["check_spec", "discover", "load_spec", "load_specs"]
