@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import keyword
 import math
+import numbers
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any, Generic, TypeVar
@@ -216,8 +217,6 @@ def _guarded(fn: Function, owner: str) -> Function:
             return value
         if isinstance(value, int | float):  # bool, numpy.float64 (subclasses)
             return value
-        import numbers
-
         if isinstance(value, numbers.Real):  # e.g. numpy.int64
             return float(value)
         raise ExtensionFailure(f"{label} returned {type(value).__name__}, not a number")

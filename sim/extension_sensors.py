@@ -88,8 +88,19 @@ def _guarded(
         kind_of = type(value)
         if kind_of is bool or kind_of is float or kind_of is int:
             return value
-        if not isinstance(value, allowed) or isinstance(value, complex):
+        if isinstance(value, complex) or not (
+            isinstance(value, allowed) or _numpy_scalar(value, kind)
+        ):
             raise ExtensionFailure(f"{label} returned {kind_of.__name__}, not {wanted}", name)
         return value
 
     return read
+
+
+def _numpy_scalar(value: object, kind: str) -> bool:
+    """numpy.bool_ for a bool sensor (numpy's numbers are numbers.Real already)."""
+    if kind != BOOL or type(value).__module__ != "numpy":
+        return False
+    import numpy
+
+    return isinstance(value, numpy.bool_)

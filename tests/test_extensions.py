@@ -13,6 +13,7 @@ import sys
 from importlib.metadata import EntryPoint
 from pathlib import Path
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 from roombactl.cli import main
@@ -81,6 +82,11 @@ AT_START = Sensor(
 )
 WORDY = Sensor("wordy", "number", "a word, not a number", _reader_failing_at(0, value="far"))
 MAYBE = Sensor("maybe", "bool", "neither a bool nor a number", _reader_failing_at(0, value=None))
+NP_BOOL = Sensor("np_flag", "bool", "numpy's bool", _reader_failing_at(0, value=np.bool_(True)))
+NP_NUMBER = Sensor(
+    "np_range", "number", "numpy's float32", _reader_failing_at(0, value=np.float32(2))
+)
+NP_INT = Function("np_int", 1, 1, "numpy's int64", lambda v: np.int64(3))
 NO_MAP = Sensor("no_map", "bool", "cannot be simulated", _simulate_fails)
 
 
@@ -444,13 +450,45 @@ def test_an_extension_failing_in_an_at_check_is_a_located_error(registered, tmp_
     )
 
 
-def test_a_sensor_that_cannot_be_simulated_stops_the_command_exit_2(registered, write, capsys):
+def test_a_sensor_that_cannot_be_simulated_stops_the_command_exit_2(
+    registered, write, monkeypatch, capsys
+):
+    from roombactl.cli import entry
+
     registered({S: [ep("no_map", "test_extensions:NO_MAP", S)]})
     path = write(FSM.format(sensors="no_map", linear="0.1", when="no_map"))
     assert validate_file(path)  # the registration is fine; the world is what it cannot use
-    with pytest.raises(ExtensionError) as err:
-        run(path, duration=2)
-    assert str(err.value) == (
+    message = (
         "sensor 'no_map' from an installed package: its simulate(world, radius) failed in "
         "world 'lab': LookupError: no floor map for lab"
     )
+    with pytest.raises(ExtensionError) as err:
+        run(path, duration=2)
+    assert str(err.value) == message
+    monkeypatch.setattr(sys, "argv", ["roombactl", "run", path, "--duration", "2"])
+    with pytest.raises(SystemExit) as exit_info:
+        entry()
+    assert exit_info.value.code == 2
+    assert capsys.readouterr().err == f"roombactl: {message}\n"
+
+
+def test_numpy_scalars_are_numbers_and_bools(registered, write):
+    registered(
+        {
+            F: [ep("np_int", "test_extensions:NP_INT", F)],
+            S: [
+                ep("np_flag", "test_extensions:NP_BOOL", S),
+                ep("np_range", "test_extensions:NP_NUMBER", S),
+            ],
+        }
+    )
+    path = write(
+        FSM.format(
+            sensors="np_flag, np_range",
+            linear="np_int(time) / 10",
+            when="np_flag and np_range > 1 and time > 0.5",
+        )
+    )
+    rows = trace(path, duration=1)
+    first_b = next(r for r in rows if r.active == "B")
+    assert rows[0].v == 0.3 and rows[0].active == "A" and 0.5 < first_b.t < 0.55
