@@ -208,7 +208,7 @@ def _guarded(fn: Function, owner: str) -> Function:
     impl = fn.impl
     label = f"extension function {fn.name}() from {owner}"
 
-    def call(*args):
+    def call(*args: float) -> float:
         try:
             value = impl(*args)  # type: ignore[misc]
         except Exception as exc:
@@ -323,7 +323,8 @@ def _load() -> _Extensions:
                 problem = f"the entry point's name differs from the object's ({obj.name!r})"
             if problem:
                 raise ExtensionError(f"{where}: {problem}")
-            into[ep.name] = _guarded(obj, owner) if group == FUNCTION_GROUP else obj
+            entry: Any = _guarded(obj, owner) if group == FUNCTION_GROUP else obj
+            into[ep.name] = entry
             found.owners[ep.name] = owner
             taken[ep.name] = f"registered by {owner}"
     _loaded = found
