@@ -44,6 +44,14 @@ class Hook:
         if self.drive is not None:
             yield from (self.drive.linear, self.drive.angular)
 
+    @property
+    def text(self) -> str:
+        """The hook on one line, as written: its assignments in order, then its drive."""
+        parts = [f"{a.name} = {a.expr.text}" for a in self.assigns]
+        if self.drive is not None:
+            parts.append(f"drive ({self.drive.linear.text}, {self.drive.angular.text})")
+        return "; ".join(parts)
+
 
 @dataclass
 class Transition:
@@ -53,6 +61,7 @@ class Transition:
     target: int
     target_name: str
     path: PathKey
+    do: list[Assign] = field(default_factory=list)  # run when it fires
 
     @property
     def label(self) -> str:
@@ -68,6 +77,7 @@ class State:
     transitions: list[Transition]
     final: bool
     path: PathKey
+    on_exit: Hook = field(default_factory=Hook)
 
 
 @dataclass
@@ -78,39 +88,56 @@ class Fsm:
 
 @dataclass
 class Node:
-    """A behavior-tree node. Leaves (action, condition) and inner nodes share one shape."""
+    """A behavior-tree node. Leaves (action, condition) and inner nodes share one shape;
+    what each kind means is in its unit of ``engine.nodes``."""
 
     index: int
-    type: str  # action, condition, sequence, selector, reactive_sequence, ..., timeout
+    type: str  # a catalogue type as written: action, condition, sequence, fallback, ...
     name: str
     path: str  # tree path, e.g. "root/node1/MoveForward"
     yaml_path: PathKey  # where the node sits in the file
     children: list[Node] = field(default_factory=list)
     # leaves
     on_enter: Hook = field(default_factory=Hook)
+    each_tick: list[Assign] = field(default_factory=list)
     drive: Drive | None = None
     failure: Expr | None = None
     success: Expr | None = None
+    on_exit: Hook = field(default_factory=Hook)
+    on_halt: Hook = field(default_factory=Hook)
     when: Expr | None = None  # condition leaves
+    timer: str = ""  # the local holding an action leaf's `t`
     definition: str | None = None  # the `leaves:` entry it instantiates, if any
     definition_path: PathKey = ()
-    # decorators
-    n: int = 0  # repeat / retry count, -1 forever
-    seconds: float = 0.0  # timeout
+    # inner nodes: their checked parameters, by name (repeat's n, timeout's seconds, ...)
+    params: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def kind(self):
+        """The node's unit in the catalogue (``engine.nodes``)."""
+        from .nodes import kind_of
+
+        return kind_of(self.type)
 
     @property
     def is_leaf(self) -> bool:
-        return self.type in ("action", "condition")
+        return self.kind.category == "leaf"
 
     @property
     def base_type(self) -> str:
-        """Type without the reactive_ prefix and with aliases folded (fallback -> selector)."""
-        kind = self.type.removeprefix("reactive_")
-        return "selector" if kind == "fallback" else kind
+        """The catalogue's own name for the type, aliases folded (fallback -> selector)."""
+        return self.kind.type
 
     @property
-    def reactive(self) -> bool:
-        return self.type.startswith("reactive_")
+    def n(self) -> int:  # repeat / retry count, -1 forever
+        return self.params.get("n", 0)
+
+    @property
+    def seconds(self) -> float:  # timeout, delay, cooldown
+        return self.params.get("seconds", 0.0)
+
+    def hooks(self) -> list[Hook]:
+        return [self.on_enter, self.on_exit, self.on_halt]
 
     def walk(self):
         yield self
@@ -137,6 +164,7 @@ class Behavior:
     constant_paths: dict[str, PathKey]
     variables: list[Assign]  # behavior-wide variables and their initial values
     locals: list[str]  # every local variable the generated code must initialise
+    local_kinds: dict[str, str]  # their types: "number" or "bool"
     robot: RobotParams
     dt: float
     duration: float
@@ -166,11 +194,15 @@ def behavior_exprs(behavior: Behavior):
     if behavior.fsm:
         for s in behavior.fsm.states:
             yield from s.on_enter.exprs()
+            yield from s.on_exit.exprs()
+            yield from (a.expr for t in s.transitions for a in t.do)
             if s.drive:
                 yield from (s.drive.linear, s.drive.angular)
             yield from (t.condition for t in s.transitions)
     for n in behavior.nodes():
-        yield from n.on_enter.exprs()
+        for hook in n.hooks():
+            yield from hook.exprs()
+        yield from (a.expr for a in n.each_tick)
         if n.drive:
             yield from (n.drive.linear, n.drive.angular)
         yield from (e for e in (n.failure, n.success, n.when) if e is not None)

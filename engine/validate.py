@@ -14,6 +14,7 @@ from typing import Annotated, Any, get_args, get_origin
 from pydantic import BaseModel, Discriminator, Tag, TypeAdapter, ValidationError
 
 from . import ir, limits
+from . import nodes as catalogue
 from .errors import BehaviorFileError, Diagnostic, UsageError
 from .expressions import (
     ExpressionError,
@@ -37,8 +38,7 @@ from .library import (
 )
 from .loader import Loaded, PathKey, SourceMap, format_path, load_file, load_text
 from .model import MODELS
-from .model import bt as btm
-from .model.common import HOOK_DRIVE, Sim
+from .model.common import HOOK_DRIVE, Hook, Sim
 
 MAX_TREE_DEPTH = 24
 DEFAULT_ROBOT = ir.RobotParams(0.17, 1.0, 2.0, ("bumper",), (3.2, 2.4, 0.0))
@@ -48,7 +48,7 @@ def _spec_models() -> list[type[BaseModel]]:
     from . import model
     from .model import common
 
-    found = [*vars(model).values(), *vars(btm).values(), *vars(common).values()]
+    found = [*vars(model).values(), *vars(common).values(), *catalogue.models()]
     return [m for m in found if isinstance(m, type) and issubclass(m, BaseModel)]
 
 
@@ -147,8 +147,8 @@ def _plain(
     message = err["msg"]
     if kind in ("node_type", "leaf_type") and isinstance(node, dict) and "type" in node:
         got = node["type"]
-        choices = (*btm.COMPOSITES, *btm.DECORATORS, "action", "condition")
-        hint = suggest(str(got), choices if kind == "node_type" else ("action", "condition"))
+        choices = catalogue.NODE_TYPES
+        hint = suggest(str(got), choices if kind == "node_type" else catalogue.LEAF_TYPES)
         return source.diagnostic(
             (*path, "type"),
             f"unknown node type {got!r}{hint}; types: {', '.join(choices)}"
@@ -265,6 +265,8 @@ class _Checker:
         self.sensors_read: set[str] = set()
         self.reads_time = False
         self.locals: list[str] = []
+        self.local_kinds: dict[str, str] = {}  # local -> NUMBER or BOOL
+        self.assigned_by = self.assigners()
         self.bad_constants: set[str] = set()  # reported once, where they are defined
         self.constants_used: set[str] = set()  # by anything but other constants
         self.constant_deps: dict[str, frozenset[str]] = {}
@@ -301,6 +303,7 @@ class _Checker:
             constant_paths={k: ("constants", k) for k in constants},
             variables=variables,
             locals=self.locals,
+            local_kinds=self.local_kinds,
             robot=robot,
             dt=dt,
             duration=duration,
@@ -314,7 +317,7 @@ class _Checker:
         if behavior.kind == "fsm":
             behavior.fsm = self.fsm(fields, constants, globals_)
         else:
-            behavior.tree, behavior.leaf_definitions = self.bt(fields, constants, globals_)
+            behavior.tree, behavior.leaf_definitions = self.bt(fields, constants, globals_, dt)
         behavior.sensors_read = frozenset(self.sensors_read)
         behavior.constants_used = frozenset(self.constants_used)
         behavior.constant_deps = self.constant_deps
@@ -474,15 +477,53 @@ class _Checker:
                 self.error(path, f"{name!r} is already a constant or reserved name", key=True)
                 continue
             scope = Scope(constants=constants, allow_draws=False, where="in variables")
-            expr = self.expr(value, path, scope, NUMBER)
+            # The type (number or true/false) is the initial value's, for good.
+            expr = self.expr(value, path, scope, None)
             if expr is not None:
-                out.append(self.new_local(name, f"V_{name}", expr, path))
+                out.append(self.new_local(name, f"var_{name}", expr, path))
         return out
 
     def new_local(self, name: str, local: str, expr, path: PathKey) -> ir.Assign:
         if local not in self.locals:
             self.locals.append(local)
+        self.local_kinds.setdefault(local, expr.kind)
         return ir.Assign(name, local, expr, path)
+
+    def assigners(self) -> dict[str, str]:
+        """Which state or leaf assigns each variable (the first one found), read from the
+        raw document before anything is compiled: for the "declare it" error."""
+        out: dict[str, str] = {}
+        data = self.data
+
+        def hooks_of(owner: str, spec: Any) -> None:
+            if not isinstance(spec, dict):
+                return
+            for key in ("on_enter", "each_tick", "on_exit", "on_halt"):
+                hook = spec.get(key)
+                if isinstance(hook, dict):
+                    for name in hook:
+                        if name != HOOK_DRIVE:
+                            out.setdefault(str(name), owner)
+            transitions = spec.get("transitions")
+            for tr in transitions if isinstance(transitions, list) else []:
+                if isinstance(tr, dict) and isinstance(tr.get("do"), dict):
+                    for name in tr["do"]:
+                        out.setdefault(str(name), owner)
+
+        def tree(spec: Any, depth: int) -> None:
+            if isinstance(spec, dict) and depth <= MAX_TREE_DEPTH:
+                if spec.get("type") == "action" and isinstance(spec.get("name"), str):
+                    hooks_of(spec["name"], spec)
+                children = spec.get("children")
+                for child in [spec.get("child"), *(children if isinstance(children, list) else [])]:
+                    tree(child, depth + 1)
+
+        for key in ("states", "leaves"):
+            if isinstance(data.get(key), dict):
+                for owner, spec in data[key].items():
+                    hooks_of(str(owner), spec)
+        tree(data.get("tree"), 0)
+        return out
 
     def expr(self, value: Any, path: PathKey, scope: Scope, expect: str):
         # Big machines repeat their expressions (`bumper`, `t > STEP`) in thousands of
@@ -522,7 +563,7 @@ class _Checker:
         self.constants_used |= expr.constants_used
         self.reads_time |= SIM_TIME in expr.names
         if (
-            expect == NUMBER
+            expr.kind == NUMBER
             and expr.constant is not None
             and not math.isfinite(expr.constant)
             and not expr.constants_used & self.bad_constants
@@ -531,11 +572,14 @@ class _Checker:
         return expr
 
     def owner_scope(self, constants, globals_, owner_locals, timer: str | None) -> Scope:
+        variables = {**globals_, **owner_locals}
         return Scope(
             constants=constants,
             invalid=frozenset(self.bad_constants),
             sensors=self.sensor_names,
-            variables={**globals_, **owner_locals},
+            variables=variables,
+            kinds={name: self.local_kinds.get(local, NUMBER) for name, local in variables.items()},
+            elsewhere={n: o for n, o in self.assigned_by.items() if n not in variables},
             timer=timer,
             sim_time=SIM_TIME_LOCAL,
         )
@@ -546,7 +590,7 @@ class _Checker:
         path: PathKey,
         constants,
         globals_,
-        owner: int,
+        owner: str,
         timer: str,
         owner_locals: dict[str, str],
     ) -> ir.Hook:
@@ -564,8 +608,8 @@ class _Checker:
                 continue
             scope = self.owner_scope(constants, globals_, owner_locals, timer)
             scope.where = f"in {hook_name}"
-            expr = self.expr(value, here, scope, NUMBER)
-            local = globals_.get(name) or f"L{owner}_{name}"
+            local = globals_.get(name) or owner_locals.get(name) or f"var_{name}_{owner}"
+            expr = self.expr(value, here, scope, self.local_kinds.get(local))
             if name not in globals_:
                 owner_locals[name] = local
             if expr is not None:
@@ -611,7 +655,7 @@ class _Checker:
             path = ("states", name)
             owner_locals: dict[str, str] = {}
             on_enter = self.hook(
-                spec.on_enter, (*path, "on_enter"), constants, globals_, index, "T", owner_locals
+                spec.on_enter, (*path, "on_enter"), constants, globals_, name, "T", owner_locals
             )
             scope = self.owner_scope(constants, globals_, owner_locals, "T")
             drive = self.drive(spec.drive, (*path, "drive"), scope)
@@ -623,12 +667,25 @@ class _Checker:
                     "entered and replaces it; keep one of the two",
                     key=True,
                 )
+            on_exit = self.hook(
+                spec.on_exit, (*path, "on_exit"), constants, globals_, name, "T", owner_locals
+            )
+            scope = self.owner_scope(constants, globals_, owner_locals, "T")
             transitions = []
             for i, tr in enumerate(spec.transitions):
                 if tr is None:
                     continue
                 tpath = (*path, "transitions", i)
                 cond = self.expr(tr.when, (*tpath, "when"), scope, BOOL)
+                do = self.hook(
+                    Hook.model_construct(assignments=tr.do),
+                    (*tpath, "do"),
+                    constants,
+                    globals_,
+                    name,
+                    "T",
+                    owner_locals,
+                ).assigns
                 if tr.to not in states_spec:
                     raw_states = self.data.get("states")
                     if not (isinstance(raw_states, dict) and tr.to in raw_states):
@@ -639,42 +696,67 @@ class _Checker:
                     continue
                 if cond is not None:
                     transitions.append(
-                        ir.Transition(transition_index, index, cond, index_of[tr.to], tr.to, tpath)
+                        ir.Transition(
+                            transition_index, index, cond, index_of[tr.to], tr.to, tpath, do
+                        )
                     )
                     transition_index += 1
-            states.append(ir.State(index, name, on_enter, drive, transitions, spec.final, path))
+            states.append(
+                ir.State(index, name, on_enter, drive, transitions, spec.final, path, on_exit)
+            )
         if initial_index is None or not states:
             return None
         return ir.Fsm(states, initial_index)
 
     # -- BT ------------------------------------------------------------------------------
-    def bt(self, fields: dict, constants, globals_):
+    def bt(self, fields: dict, constants, globals_, dt: float):
         leaves = fields.get("leaves") or {}
         definitions = {name: ("leaves", name) for name in leaves}
         tree = fields.get("tree")
         if tree is None:
             return None, definitions
-        builder = _TreeBuilder(self, leaves, constants, globals_)
+        builder = _TreeBuilder(self, leaves, constants, globals_, dt)
         root = builder.build(tree, ("tree",), "", 0)
         builder.check_unused()
         return root, definitions
 
 
 class _TreeBuilder:
-    def __init__(self, checker: _Checker, leaves: dict, constants, globals_) -> None:
+    """Builds the IR tree; each node kind checks its own parameters (``engine.nodes``)."""
+
+    def __init__(self, checker: _Checker, leaves: dict, constants, globals_, dt: float) -> None:
         self.checker, self.leaves, self.constants, self.globals = (
             checker,
             leaves,
             constants,
             globals_,
         )
+        self.dt = dt
         self.count = 0
         self.names: dict[str, PathKey] = {}
         self.paths: set[str] = set()
         self.uses: dict[str, int] = {}  # tree path -> last #n given to it
         self.referenced: set[str] = set()
+        self.timers: set[str] = set()
         raw_leaves = checker.data.get("leaves")
         self.raw_leaf_names = list(raw_leaves) if isinstance(raw_leaves, dict) else []
+
+    # What a node kind may ask for while it checks its parameters (nodes.base.TreeBuilder).
+    def error(self, path: PathKey, message: str) -> None:
+        self.checker.error(path, message)
+
+    def positive(self, value: Any, path: PathKey) -> float:
+        return self.checker.positive(value, path, self.constants)
+
+    def ranged(self, value: Any, path: PathKey, field: str, fallback: float) -> float:
+        """A number checked against ``limits.BEHAVIOR[field]`` (``fallback`` if wrong)."""
+        return self.checker.ranged(value, path, self.constants, field, fallback)[0]
+
+    def whole_problem(self, value: int, field: str) -> str | None:
+        return limits.BEHAVIOR[field].problem(value)
+
+    def uses_time(self) -> None:
+        self.checker.reads_time = True
 
     def check_unused(self) -> None:
         """Compile the leaf definitions the tree never uses, for their errors only: what
@@ -732,7 +814,7 @@ class _TreeBuilder:
             node.definition = spec
             self.referenced.add(spec)
             return node
-        if isinstance(spec, btm.ActionLeaf | btm.ConditionLeaf):
+        if getattr(spec, "type", None) in catalogue.LEAF_TYPES:
             self.claim(spec.name, (*path, "name"))
             return self.leaf(spec, spec.name, path, parent, index, path)
         kind = spec.type
@@ -741,24 +823,19 @@ class _TreeBuilder:
             self.claim(spec.name, (*path, "name"))
         tree_path = self.unique_path(f"{parent}/{name}" if parent else name)
         node = ir.Node(index, kind, name, tree_path, path)
-        if isinstance(spec, btm.Composite):
-            for i, child in enumerate(spec.children):
-                built = self.build(child, (*path, "children", i), tree_path, depth + 1)
-                if built is not None:
-                    node.children.append(built)
-        else:
-            built = self.build(spec.child, (*path, "child"), tree_path, depth + 1)
+        children = getattr(spec, "children", None)
+        pairs = (
+            [((*path, "children", i), c) for i, c in enumerate(children)]
+            if children is not None
+            else [((*path, "child"), spec.child)]
+        )
+        for child_path, child in pairs:
+            built = self.build(child, child_path, tree_path, depth + 1)
             if built is not None:
                 node.children.append(built)
-        if isinstance(spec, btm.Repeat):
-            problem = limits.BEHAVIOR["repeat.n"].problem(spec.n)
-            if spec.n == 0 or problem:
-                checker.error((*path, "n"), problem or "must be at least 1 (or -1 for forever)")
-            node.n = spec.n if not problem else 1
-        if isinstance(spec, btm.Timeout):
-            node.seconds, _ = checker.ranged(
-                spec.seconds, (*path, "seconds"), self.constants, "timeout.seconds", 1.0
-            )
+        node.kind.build(self, spec, node, path)
+        if len(node.children) == len(pairs):  # a broken child reports itself
+            node.kind.check(self, node, path)
         return node
 
     def leaf(
@@ -767,27 +844,44 @@ class _TreeBuilder:
         checker = self.checker
         tree_path = self.unique_path(f"{parent}/{name}" if parent else name)
         node = ir.Node(index, spec.type, name, tree_path, path, definition_path=def_path)
-        timer = f"T{index}"
-        if isinstance(spec, btm.ConditionLeaf):
+        if spec.type == "condition":
             # A condition finishes on every tick, so it has no time of its own.
             scope = checker.owner_scope(self.constants, self.globals, {}, None)
             scope.where = "in a condition leaf (it finishes every tick; use time)"
             node.when = checker.expr(spec.when, (*def_path, "when"), scope, BOOL)
             return node
+        timer = node.timer = self.timer_local(name)
+        checker.locals.append(timer)
         owner_locals: dict[str, str] = {}
-        node.on_enter = checker.hook(
-            spec.on_enter,
-            (*def_path, "on_enter"),
-            self.constants,
-            self.globals,
-            index,
-            timer,
-            owner_locals,
-        )
+
+        def hook(key: str, hook_spec) -> ir.Hook:
+            return checker.hook(
+                hook_spec,
+                (*def_path, key),
+                self.constants,
+                self.globals,
+                timer.removeprefix("t_"),
+                timer,
+                owner_locals,
+            )
+
+        node.on_enter = hook("on_enter", spec.on_enter)
+        node.each_tick = hook("each_tick", Hook.model_construct(assignments=spec.each_tick)).assigns
         scope = checker.owner_scope(self.constants, self.globals, owner_locals, timer)
         node.drive = checker.drive(spec.drive, (*def_path, "drive"), scope)
         if spec.failure is not None:
             node.failure = checker.expr(spec.failure, (*def_path, "failure"), scope, BOOL)
         if spec.success is not None:
             node.success = checker.expr(spec.success, (*def_path, "success"), scope, BOOL)
+        node.on_exit = hook("on_exit", spec.on_exit)
+        node.on_halt = hook("on_halt", spec.on_halt)
         return node
+
+    def timer_local(self, name: str) -> str:
+        """A leaf's timer local: ``t_Name``, numbered when a leaf is used more than once."""
+        local, n = f"t_{name}", 1
+        while local in self.timers:
+            n += 1
+            local = f"t_{name}_{n}"
+        self.timers.add(local)
+        return local

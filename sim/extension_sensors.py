@@ -21,6 +21,8 @@ from __future__ import annotations
 import numbers
 from collections.abc import Callable, Iterable
 
+from roombactl.engine import ir
+from roombactl.engine.compile.base import Writer
 from roombactl.engine.library import (
     BOOL,
     EXTENSION_OWNERS,
@@ -40,13 +42,18 @@ def _read(sensors_read: Iterable[str]) -> list[str]:
     return [name for name in EXTENSION_SENSORS if name in wanted]
 
 
-def sensor_lines(sensors_read: Iterable[str]) -> list[str]:
-    """Source lines computing every extension sensor the behavior reads."""
-    lines = []
+def sensor_lines(sensors_read: Iterable[str], behavior: ir.Behavior | None = None) -> list[str]:
+    """Source lines computing every extension sensor the behavior reads; with the
+    behavior, each under a ``# yaml`` comment that locates a failure of its reader at its
+    ``robot.sensors`` entry (engine.compile.base.origin_of)."""
+    out = Writer(behavior.source if behavior is not None else None)
+    declared = behavior.robot.sensors if behavior is not None else ()
     for name in _read(sensors_read):
+        if name in declared:
+            out.where(("robot", "sensors", declared.index(name)))
         cast = "bool" if EXTENSION_SENSORS[name].type == BOOL else "float"
-        lines.append(f"{name} = {cast}(S_{name}(x, y, theta))")
-    return lines
+        out(f"{name} = {cast}(S_{name}(x, y, theta))")
+    return out.lines
 
 
 def bindings(world: World, radius: float, sensors_read: Iterable[str]) -> dict[str, object]:

@@ -384,18 +384,18 @@ def test_extensions_are_loaded_once_and_only_when_used(registered, monkeypatch):
     [
         (
             {F: [ep("boom", "test_extensions:RAISES", F)]},
-            "boom(time)", "bumper", "7:5: states.A: at t = 0.000 s (step 0), in A",
+            "boom(time)", "bumper", "8:15: states.A.drive.linear: at t = 0.000 s (step 0), in A",
             "extension function boom() from an installed package raised RuntimeError: "
             "the extension broke",
         ),
         (
             {F: [ep("text", "test_extensions:RETURNS_TEXT", F)]},
-            "text(time)", "bumper", "7:5: states.A: at t = 0.000 s (step 0), in A",
+            "text(time)", "bumper", "8:15: states.A.drive.linear: at t = 0.000 s (step 0), in A",
             "extension function text() from an installed package returned str, not a number",
         ),
         (
             {S: [ep("flaky", "test_extensions:FLAKY", S)]},
-            "0.1", "flaky", "7:5: states.A: at t = 0.483 s (step 29), in A",
+            "0.1", "flaky", "3:19: robot.sensors[0]: at t = 0.483 s (step 29), in A",
             "extension sensor 'flaky' from an installed package raised KeyError: 'floor map'",
         ),
         (

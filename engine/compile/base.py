@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 from .. import ir
 from ..errors import SimulationError
 from ..expressions import function_local
-from ..library import FUNCTIONS, OPERATOR_FUNCTIONS
+from ..library import BOOL, FUNCTIONS, OPERATOR_FUNCTIONS
 
 RUNNING, SUCCESS, FAILURE = 0, 1, 2
 STATUS_NAMES = ("RUNNING", "SUCCESS", "FAILURE")
@@ -54,7 +54,7 @@ def compile_source(source: str, filename: str, behavior: ir.Behavior):
         diagnostic = behavior.source.diagnostic(
             (), f"the behavior is too big to compile ({reason}): split it into smaller ones"
         )
-        raise SimulationError(diagnostic.render()) from None
+        raise SimulationError(diagnostic) from None
 
 
 def bind_functions(compiled: CompiledBehavior, rng) -> dict[str, object]:
@@ -80,12 +80,24 @@ def used_functions(exprs) -> tuple[frozenset[str], frozenset[str]]:
     return frozenset(names), frozenset(draws)
 
 
-class Writer:
-    """Indented source lines."""
+ORIGIN = "# yaml "  # the comment that says which YAML line the code below comes from
 
-    def __init__(self) -> None:
+
+class Writer:
+    """Indented source lines. With a source map, ``where`` writes a comment giving the YAML
+    line, column and path the next lines come from (read back by ``origin_of``)."""
+
+    def __init__(self, source=None) -> None:
         self.lines: list[str] = []
         self.depth = 0
+        self.source = source
+
+    def where(self, path) -> None:
+        if self.source is not None and path:
+            from ..loader import format_path
+
+            line, col = self.source.locate(tuple(path))
+            self(f"{ORIGIN}{line}:{col} {format_path(tuple(path))}")
 
     def __call__(self, line: str) -> None:
         self.lines.append("    " * self.depth + line)
@@ -116,13 +128,28 @@ class _Block:
 
 def emit_assigns(out: Writer, assigns: list[ir.Assign]) -> None:
     for a in assigns:
+        out.where(a.path)
         out(f"{a.local} = {a.expr.source}")
 
 
 def emit_drive(out: Writer, drive: ir.Drive | None) -> None:
     if drive is not None:
+        out.where((*drive.path, "linear"))
         out(f"v = {drive.linear.source}")
+        out.where((*drive.path, "angular"))
         out(f"w = {drive.angular.source}")
+
+
+def origin_of(lines: list[str], lineno: int) -> tuple[int, int, str] | None:
+    """The YAML (line, col, path) of generated line ``lineno`` (1-based): the nearest
+    ``where`` comment above it."""
+    for text in reversed(lines[: max(0, lineno)]):
+        text = text.strip()
+        if text.startswith(ORIGIN):
+            place, _, path = text.removeprefix(ORIGIN).partition(" ")
+            line, _, col = place.partition(":")
+            return int(line), int(col), path
+    return None
 
 
 def emit_hook(out: Writer, hook: ir.Hook) -> None:
@@ -136,6 +163,6 @@ def variables_init(behavior: ir.Behavior) -> Writer:
     behavior-wide ones at their initial values."""
     init = Writer()
     for local in behavior.locals:
-        init(f"{local} = 0.0")
+        init(f"{local} = {'False' if behavior.local_kinds.get(local) == BOOL else '0.0'}")
     emit_assigns(init, behavior.variables)
     return init

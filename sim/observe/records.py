@@ -25,6 +25,10 @@ class TraceInfo:
     # How to load the world again: a shipped name, a world file's path, or the behavior's
     # inline world mapping (so that a trace of any run can be re-plotted).
     world_ref: object = None
+    # Behavior variables shown after the nine columns (--vars), and their values at the
+    # step being emitted: the loop refreshes this list before every step it emits.
+    variables: tuple[str, ...] = ()
+    values: list = field(default_factory=list)
 
     def header(self) -> dict:
         return {
@@ -40,8 +44,16 @@ class TraceInfo:
             "names": self.names,
             "event_labels": self.event_labels,
             "event_edges": [list(edge) for edge in self.event_edges],
+            **({"variables": list(self.variables)} if self.variables else {}),
             **({"world_ref": self.world_ref} if self.world_ref is not None else {}),
         }
+
+
+def value_text(value) -> str:
+    """A variable's value in CSV and tables: true/false, or the number's repr."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return repr(value)
 
 
 class Sink:

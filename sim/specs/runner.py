@@ -218,7 +218,7 @@ def run_task(task: RunTask) -> RunRecord:
         try:
             outcome = _finish(exp, raw, task.seed, result.steps, dt, coverage, faults)
         except ExtensionFailure as exc:  # an extension function the `at:` check calls
-            raise SimulationError(_failed_check(spec.file, exp, task.seed, exc)) from None
+            raise _failed_check(spec.file, exp, task.seed, exc) from None
         outcomes[exp.index] = outcome
         outcomes[exp.index].stopped_early = result.interrupted
     return RunRecord(
@@ -261,12 +261,14 @@ class _Stopper:
         return self.stopped
 
 
-def _failed_check(file: str, exp: Expectation, seed: int, exc: Exception) -> str:
+def _failed_check(file: str, exp: Expectation, seed: int, exc: Exception) -> SimulationError:
+    """An extension function failing in an ``at:`` check, located at the expectation."""
     from roombactl.engine.errors import Diagnostic
     from roombactl.engine.loader import format_path
 
     where = f"expectation {exp.name!r}, seed {seed}, at t = {exp.at}"
-    return Diagnostic(file, exp.line, 1, format_path(exp.path), f"{where}: {exc}").render()
+    diagnostic = Diagnostic(file, exp.line, 1, format_path(exp.path), f"{where}: {exc}")
+    return SimulationError(diagnostic, time=exp.at)
 
 
 def _finish(exp, raw: Outcome, seed, steps, dt, coverage, faults) -> SeedOutcome:

@@ -1,0 +1,125 @@
+"""The one contract between a compiled tick and the two hosts that run it: the simulator's
+fused loop (``sim.runner``) and the generic ``engine.runtime.Controller``.
+
+A host pastes ``CompiledBehavior.init`` and ``.tick`` into one function of its own and
+keeps every name below a local of that function:
+
+=============  =====  =========================================================
+name           dir    meaning
+=============  =====  =========================================================
+sensors        in     one local per sensor of ``library.SENSORS`` (``bumper``, ``x``, ...),
+                      set before every tick (the ones the behavior reads, at least)
+``time_``      in     simulated time in seconds, set before every tick when
+                      ``reads_time`` (cooldown nodes and `time` in expressions)
+``v``, ``w``   out    the velocity command after the tick (kept when nothing drives)
+active         out    ``compiled.active_local``: index into ``names`` of what ran last
+status         out    ``compiled.status_local`` (BT: the root's 0 RUNNING, 1 SUCCESS,
+                      2 FAILURE; an FSM has none)
+``entries``    out    list, entries by name index (the host creates it)
+``nev``        out    count of transitions fired / leaves finished
+``EV``         out    list of event codes of this tick, with ``events=True`` (the host
+                      empties it when it has read it)
+``fn_*``       in     the library functions, bound by ``bind_functions`` as globals
+=============  =====  =========================================================
+
+``setup_lines`` writes the part of the set-up both hosts share; each host adds its own
+sensor values first.
+"""
+
+from __future__ import annotations
+
+from ..library import BUILTIN_SENSORS, SIM_TIME_LOCAL
+from .base import CompiledBehavior
+
+COMMAND = ("v", "w")
+TIME = SIM_TIME_LOCAL
+ENTRIES, EVENTS, EVENT_LIST = "entries", "nev", "EV"
+
+# Values of the built-in sensor locals before a host has read anything. Extension
+# sensors have no neutral value: each host reads them before the behavior's init.
+SENSOR_DEFAULTS: dict[str, str] = {
+    "x": "0.0",
+    "y": "0.0",
+    "theta": "0.0",
+    "bumper": "False",
+    "bumper_left": "False",
+    "bumper_right": "False",
+    "wall_distance": "fn_inf",
+}
+assert set(SENSOR_DEFAULTS) == set(BUILTIN_SENSORS)
+
+
+def setup_lines(compiled: CompiledBehavior) -> list[str]:
+    """Command, counters, time and outputs at their start values, then the behavior's init
+    (which may read sensors and ``time_``, and may fail like any tick)."""
+    lines = [
+        f"{COMMAND[0]} = 0.0",
+        f"{COMMAND[1]} = 0.0",
+        f"{EVENTS} = 0",
+        f"{EVENT_LIST} = []",
+        f"{ENTRIES} = [0] * {len(compiled.names)}",
+        f"{TIME} = 0.0",
+        f"{compiled.active_local} = -1",
+    ]
+    lines += compiled.init
+    return lines
+
+
+def outputs(compiled: CompiledBehavior) -> tuple[str, str]:
+    """The locals a host reads after a tick: what is active, and the status (``0`` for
+    an FSM, which has none)."""
+    return compiled.active_local, compiled.status_local or "0"
+
+
+# -- hosting: the source registered for tracebacks, and failures located in the YAML ------
+
+
+def register_source(filename: str, source: str) -> None:
+    """Make a traceback from inside the generated code show its lines."""
+    import linecache
+
+    linecache.cache[filename] = (len(source), None, source.splitlines(True), filename)
+
+
+def runtime_error(
+    compiled: CompiledBehavior,
+    filename: str,
+    time: float,
+    active: int,
+    exc: BaseException,
+    step: int | None = None,
+):
+    """A failure inside the tick as a SimulationError located at the expression that
+    raised it (the generated line's ``where`` comment), else at the running state or leaf."""
+    import linecache
+
+    from ..errors import Diagnostic, SimulationError
+    from ..loader import format_path
+    from .base import origin_of
+
+    behavior, names = compiled.behavior, compiled.names
+    where = names[active] if 0 <= active < len(names) else "the start"
+    message = str(exc) or type(exc).__name__
+    when = f"at t = {time:.3f} s" + (f" (step {step})" if step is not None else "")
+    text = f"{when}, in {where}: {message}"
+    lineno = None
+    tb = exc.__traceback__
+    while tb is not None:
+        if tb.tb_frame.f_code.co_filename == filename:
+            lineno = tb.tb_lineno
+        tb = tb.tb_next
+    found = origin_of(linecache.getlines(filename), lineno) if lineno else None
+    if found is not None:
+        line, col, path = found
+        diagnostic = Diagnostic(behavior.source.file, line, col, path, text)
+    else:
+        path: tuple = ()
+        if 0 <= active < len(names):
+            if behavior.fsm is not None:
+                path = behavior.fsm.states[active].path
+            else:
+                node = behavior.nodes()[active]
+                path = node.definition_path or node.yaml_path
+        line, col = behavior.source.locate(path)
+        diagnostic = Diagnostic(behavior.source.file, line, col, format_path(path), text)
+    return SimulationError(diagnostic, time=time, active=where)
