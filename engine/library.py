@@ -14,7 +14,7 @@ Extension code also fails at run time like a built-in, never with a traceback: e
 registered function is bound through ``_guarded`` (and each sensor's per-run reader
 through the same rules, in roombactl.sim.extension_sensors), so that whatever it raises,
 or a result that is not a number, becomes an :class:`ExtensionFailure` naming the
-extension and its package: a ValueError, which a run reports located at the state or leaf
+extension and its package: a ValueError, which a run reports located at the expression
 that called it, like ``sqrt(-1)``.
 """
 
@@ -188,12 +188,7 @@ class ExtensionError(RoombactlError):
 class ExtensionFailure(ValueError):
     """Extension code failed while used (raised, or returned what its declaration
     forbids). A ValueError, so that a run reports it located like a built-in's failure
-    (exit 1); the message names the extension and its package (one line). ``sensor``: the
-    extension sensor whose reader failed, if that is what failed."""
-
-    def __init__(self, message: str, sensor: str = "") -> None:
-        super().__init__(message)
-        self.sensor = sensor
+    (exit 1); the message names the extension and its package (one line)."""
 
 
 def describe_failure(exc: BaseException) -> str:

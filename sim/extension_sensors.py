@@ -10,7 +10,8 @@ float whatever the extension returns.
 The reader is called through a guard (``_guarded``): anything it raises, or a value that is
 not of the declared type (a number for a ``number`` sensor; a bool or a number for a
 ``bool`` one), is an ExtensionFailure naming the sensor and its package, which the run
-reports located at the state or leaf that was running (exit 1). The readings at the start
+reports located at the sensor's ``robot.sensors`` entry (the ``# yaml`` comment above each
+reading), naming the state or leaf that was running (exit 1). The readings at the start
 pose are inside the loop's ``try`` for the same reason. A ``simulate`` that fails or gives
 something that is not a function stops before the run starts, with an ExtensionError
 (exit 2: the extension cannot be used in that world at all).
@@ -91,14 +92,14 @@ def _guarded(
         try:
             value = reader(x, y, theta)
         except Exception as exc:
-            raise ExtensionFailure(f"{label} raised {describe_failure(exc)}", name) from exc
+            raise ExtensionFailure(f"{label} raised {describe_failure(exc)}") from exc
         kind_of = type(value)
         if kind_of is bool or kind_of is float or kind_of is int:
             return value
         if isinstance(value, complex) or not (
             isinstance(value, allowed) or _numpy_scalar(value, kind)
         ):
-            raise ExtensionFailure(f"{label} returned {kind_of.__name__}, not {wanted}", name)
+            raise ExtensionFailure(f"{label} returned {kind_of.__name__}, not {wanted}")
         return value
 
     return read

@@ -134,6 +134,9 @@ class _Hang(Exception):
 
 
 def _alarm(signum, frame):
+    # Raised inside a gc or weakref callback (hypothesis times garbage collection with
+    # one), the exception is only "ignored": ask again in a second, until it lands.
+    signal.alarm(1)
     raise _Hang("the case did not finish: a hang")
 
 

@@ -172,5 +172,5 @@ class BehaviorBase(Spec):
     expect: list[dict[str, Any]] | None = Field(
         None,
         description="Expectations about the behavior's runs, checked by `roombactl test` "
-        "(see docs/testing.md); validate and run ignore them.",
+        "(see docs/testing.md) and by `roombactl validate` (without running); run ignores them.",
     )
