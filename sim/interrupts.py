@@ -1,8 +1,18 @@
 """Ctrl-C, the same way for every command and engine: exit code 130, never a traceback.
 
-The command line calls ``install()`` first thing. The first Ctrl-C raises KeyboardInterrupt
-as usual, so that code can stop cleanly (a run keeps its summary so far, an output file is
-discarded or kept when it is a valid stream). A second Ctrl-C means "stop now": the process
+While the command line starts (``starting()``, called by ``python -m roombactl`` and the
+``roombactl`` script before anything else is imported), a Ctrl-C exits 130 at once: nothing
+has been written yet, and a KeyboardInterrupt raised inside the import machinery is not
+reliably a KeyboardInterrupt by the time it reaches us (CPython 3.11 turns one raised inside
+a descriptor's ``__set_name__`` into a RuntimeError; one raised inside ``exec`` of a string,
+as dataclasses and namedtuples do, makes the interpreter kill itself by SIGINT at exit
+whatever exit code was chosen).
+
+Once everything it needs is imported, the command line calls ``install()``. From then on
+the first Ctrl-C raises KeyboardInterrupt as usual, so that code can stop cleanly (a run
+keeps its summary so far, an output file is discarded or kept when it is a valid stream);
+the command line takes any exception ``caused_by_interrupt`` for one, and leaves through
+``hard_exit`` so that the code is exactly 130. A second Ctrl-C means "stop now": the process
 removes the temporary files it registered and exits 130 at once, whatever it was doing
 (cleanup code, a pool shutting down, interpreter exit), so it can never hang or print a
 traceback from a half-finished cleanup.
@@ -32,22 +42,46 @@ EXIT_INTERRUPTED = 130  # the shell's code for SIGINT (128 + 2)
 _cleanups: dict[int, Callable[[], None]] = {}
 _tokens = itertools.count()
 _deferring = 0  # depth of deferred() blocks
-_requested = False  # a Ctrl-C arrived inside one
+_requested = False  # the first Ctrl-C arrived (install()ed policy)
+
+
+def starting() -> None:
+    """Until ``install()``: a Ctrl-C exits 130 at once (see module doc)."""
+    if hasattr(signal, "SIGINT"):
+        signal.signal(signal.SIGINT, _hard_interrupt)
 
 
 def install() -> None:
     """First Ctrl-C: KeyboardInterrupt; any later one: exit 130 at once (see module doc)."""
     if hasattr(signal, "SIGINT"):
         signal.signal(signal.SIGINT, _first_interrupt)
+        if sys.unraisablehook is not _unraisable:
+            global _previous_unraisable
+            _previous_unraisable = sys.unraisablehook
+            sys.unraisablehook = _unraisable
 
 
 def _first_interrupt(signum, frame) -> None:
     global _requested
     signal.signal(signal.SIGINT, _hard_interrupt)
+    # Recorded even when it raises: a KeyboardInterrupt raised where Python cannot
+    # propagate it (a weakref callback such as the import system's, a __del__) is only
+    # reported as "Exception ignored" and lost. The flag still stops the next run between
+    # two blocks (stop_hook), and the command line exits 130 when it sees it.
+    _requested = True
     if _deferring:
-        _requested = True
         return
     raise KeyboardInterrupt
+
+
+_previous_unraisable = sys.unraisablehook
+
+
+def _unraisable(info) -> None:
+    """A lost KeyboardInterrupt is recorded in ``requested()``: print nothing about it."""
+    if isinstance(info.exc_value, KeyboardInterrupt):
+        return
+    _previous_unraisable(info)
 
 
 @contextlib.contextmanager
@@ -62,7 +96,7 @@ def deferred():
 
 
 def requested() -> bool:
-    """Whether a Ctrl-C arrived inside ``deferred()``."""
+    """Whether a Ctrl-C arrived since ``install()`` (inside ``deferred()`` or not)."""
     return _requested
 
 
@@ -86,7 +120,8 @@ def finishing() -> None:
 
 
 def hard_exit(code: int) -> None:
-    """Remove registered temporary files and leave now, flushing nothing more."""
+    """Remove registered temporary files and leave now, flushing nothing more. (Also how
+    an interrupted command leaves with exactly 130: see ``starting``, the exec case.)"""
     for cleanup in list(_cleanups.values()):
         with contextlib.suppress(Exception):
             cleanup()
