@@ -488,7 +488,8 @@ def plot(
 
 class _Collector(Sink):
     def __init__(self) -> None:
-        self.rows: list[TraceRow] = []
+        # TraceRows; plain tuples with the variables' values after the nine with --vars.
+        self.rows: list[Any] = []
 
     def start(self, info: TraceInfo) -> None:
         super().start(info)
@@ -508,9 +509,11 @@ class _Collector(Sink):
     ) -> None:
         self.rows.append(self._nine(k, x, y, theta, v, w, bumper, active))
 
-    def _nine(self, k, x, y, theta, v, w, bumper, active) -> tuple:
+    def _nine(
+        self, k: int, x: float, y: float, th: float, v: float, w: float, bumper: bool, active: int
+    ) -> tuple[Any, ...]:
         name = self.names[active] if active >= 0 else ""
-        row = TraceRow(k, k * self.dt, x, y, theta, v, w, bool(bumper), name)
+        row = TraceRow(k, k * self.dt, x, y, th, v, w, bool(bumper), name)
         return (*row, *self.values) if self.values else row
 
 
