@@ -42,6 +42,9 @@ class Diagnostic:
     message: str
     severity: str = "error"  # "error" or "warning"
     check: str = ""  # the static check's name for warnings, e.g. "unreachable-state"
+    # Where the file was included from, innermost first: ("main.yaml:12:7", ...). Shown
+    # at the end of the same line, so that a diagnostic stays one line.
+    chain: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         for name in ("file", "path", "message", "check"):
@@ -49,13 +52,29 @@ class Diagnostic:
             clean = printable(str(value))
             if clean is not value:
                 object.__setattr__(self, name, clean)
+        if any(not c.isprintable() for c in self.chain):
+            object.__setattr__(self, "chain", tuple(printable(c) for c in self.chain))
+
+    def included_from(self, where: str) -> Diagnostic:
+        """This diagnostic, found in a file included at ``where`` (FILE:LINE:COL)."""
+        return Diagnostic(
+            self.file,
+            self.line,
+            self.col,
+            self.path,
+            self.message,
+            self.severity,
+            self.check,
+            (*self.chain, where),
+        )
 
     def render(self) -> str:
         where = f"{self.file}:{self.line}:{self.col}"
         what = f"{self.path}: {self.message}" if self.path else self.message
         tag = f" [{self.check}]" if self.check else ""
         prefix = "warning: " if self.severity == "warning" else ""
-        return f"{where}: {prefix}{what}{tag}"
+        chain = "".join(f" (included from {c})" for c in self.chain)
+        return f"{where}: {prefix}{what}{tag}{chain}"
 
     def to_json(self) -> dict:
         return {
@@ -66,6 +85,7 @@ class Diagnostic:
             "message": self.message,
             "severity": self.severity,
             "check": self.check,
+            **({"included_from": list(self.chain)} if self.chain else {}),
         }
 
 

@@ -206,3 +206,6 @@ def behavior_exprs(behavior: Behavior):
         if n.drive:
             yield from (n.drive.linear, n.drive.angular)
         yield from (e for e in (n.failure, n.success, n.when) if e is not None)
+        machine = n.params.get("machine")
+        if machine is not None:  # a state machine as a leaf (engine.nodes.machine)
+            yield from behavior_exprs(machine)

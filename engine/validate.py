@@ -13,7 +13,7 @@ from typing import Annotated, Any, get_args, get_origin
 
 from pydantic import BaseModel, Discriminator, Tag, TypeAdapter, ValidationError
 
-from . import ir, limits
+from . import compose, ir, limits
 from . import nodes as catalogue
 from .errors import BehaviorFileError, Diagnostic, UsageError
 from .expressions import (
@@ -39,6 +39,7 @@ from .library import (
 from .loader import Loaded, PathKey, SourceMap, format_path, load_file, load_text
 from .model import MODELS
 from .model.common import HOOK_DRIVE, Hook, Sim
+from .model.compose import Included, IncludeRef, SubtreeRef
 
 MAX_TREE_DEPTH = 24
 DEFAULT_ROBOT = ir.RobotParams(0.17, 1.0, 2.0, ("bumper",), (3.2, 2.4, 0.0))
@@ -81,9 +82,18 @@ def validate_text(text: str, file: str = "<string>", overrides=None) -> ir.Behav
     return validate_loaded(load_text(text, file), overrides)
 
 
-def validate_loaded(loaded: Loaded, overrides: dict[str, str] | None = None) -> ir.Behavior:
-    """Check a loaded document. Raises BehaviorFileError with every diagnostic found."""
-    source, data = loaded.source, loaded.data
+def validate_loaded(
+    loaded: Loaded,
+    overrides: dict[str, str] | None = None,
+    *,
+    part: _Part | None = None,
+) -> ir.Behavior:
+    """Check a loaded document. Raises BehaviorFileError with every diagnostic found.
+    ``part``: the document is included by another one (see ``_Checker.included``)."""
+    data = loaded.data
+    source = loaded.source
+    if not isinstance(source, compose.ComposedSource | compose.ShiftedSource):
+        source = compose.ComposedSource(source.file, source.values, source.keys)
     if not isinstance(data, dict):
         got = "a list" if isinstance(data, list) else f"a single value ({data!r:.40})"
         raise BehaviorFileError(
@@ -98,6 +108,11 @@ def validate_loaded(loaded: Loaded, overrides: dict[str, str] | None = None) -> 
         )
         raise BehaviorFileError([source.diagnostic(("kind",), message)])
     checker = _Checker(source, data, MODELS[kind])
+    if part is not None:
+        checker.includes, checker.forced_dt = part.includes, part.dt
+        checker.override_error = part.override_error
+    else:
+        checker.includes = compose.start(source.file)
     behavior = checker.run(overrides or {})
     if checker.errors or behavior is None:
         raise BehaviorFileError(sorted(set(checker.errors)))
@@ -254,6 +269,13 @@ def _salvage(annotation: Any, value: Any) -> tuple[Any, bool]:
     return None, False
 
 
+class _Part:
+    """What an including file hands the validation of a file it includes."""
+
+    def __init__(self, includes: compose.Includes, dt: float, override_error) -> None:
+        self.includes, self.dt, self.override_error = includes, dt, override_error
+
+
 class _Checker:
     """One validation pass over one document, collecting every error."""
 
@@ -271,6 +293,12 @@ class _Checker:
         self.constants_used: set[str] = set()  # by anything but other constants
         self.constant_deps: dict[str, frozenset[str]] = {}
         self.compiled: dict[tuple, Any] = {}  # expression cache (see expr)
+        # Composition (engine.compose): shared with the files this one includes.
+        self.includes: compose.Includes | None = None
+        self.forced_dt: float | None = None  # an included file runs at its includer's dt
+        self.override_error = None  # (name, message) -> None: `with:` errors, located
+        self.extra_variables: list[ir.Assign] = []  # included instances' own variables
+        self.raw_constants: dict[str, Any] = {}
 
     def error(self, path: PathKey, message: str, *, key: bool = False) -> None:
         self.errors.append(self.source.diagnostic(path, message, key=key))
@@ -292,6 +320,8 @@ class _Checker:
         robot = self.robot(fields.get("robot"), constants)
         self.sensor_names = {name: name for name in SENSORS}
         dt, duration, seed = self.sim(fields.get("sim"), constants, robot)
+        if self.forced_dt is not None:
+            dt = self.forced_dt
         variables = self.variables(fields.get("variables", {}), constants)
         name = fields.get("name") or "behavior"
         behavior = ir.Behavior(
@@ -318,6 +348,7 @@ class _Checker:
             behavior.fsm = self.fsm(fields, constants, globals_)
         else:
             behavior.tree, behavior.leaf_definitions = self.bt(fields, constants, globals_, dt)
+        behavior.variables.extend(self.extra_variables)
         behavior.sensors_read = frozenset(self.sensors_read)
         behavior.constants_used = frozenset(self.constants_used)
         behavior.constant_deps = self.constant_deps
@@ -330,13 +361,17 @@ class _Checker:
 
     def constants(self, raw: dict[str, Any], overrides: dict[str, str]) -> dict[str, float]:
         raw = dict(raw)
-        for name, value in overrides.items():
+        for name, value in list(overrides.items()):
             if name not in raw:
                 known = suggest(name, raw) or (
                     f" (constants: {', '.join(raw)})" if raw else " (this file has no constants)"
                 )
+                if self.override_error is not None:
+                    self.override_error(name, f"unknown constant{known}")
+                    continue
                 raise UsageError(f"--set {name}: unknown constant{known}")
             raw[name] = value
+        self.raw_constants = raw
         for name in raw:
             if name in RESERVED:
                 self.error(("constants", name), f"{name!r} is a reserved name", key=True)
@@ -348,6 +383,9 @@ class _Checker:
             if not math.isfinite(value):
                 errors[name] = f"must be a finite number, got {value}"
         for name, message in errors.items():
+            if name in overrides and self.override_error is not None:
+                self.override_error(name, message)
+                continue
             if name in overrides:  # the option is wrong, not the file
                 raise UsageError(f"--set {name}={overrides[name]}: {message}")
             self.error(("constants", name), message)
@@ -716,9 +754,155 @@ class _Checker:
         if tree is None:
             return None, definitions
         builder = _TreeBuilder(self, leaves, constants, globals_, dt)
+        builder.subtrees = fields.get("subtrees") or {}
         root = builder.build(tree, ("tree",), "", 0)
         builder.check_unused()
+        if root is not None:  # subtrees and includes came in: number the nodes afresh
+            for i, node in enumerate(root.walk()):
+                node.index = i
         return root, definitions
+
+    # -- composition (engine.compose) ----------------------------------------------------
+    def included(
+        self, spec: Included, path: PathKey, kind: str, constants, globals_, dt: float
+    ) -> tuple[ir.Behavior, compose.Instance, str] | None:
+        """Check the behavior an include (``include:`` or ``fsm:``) names, as a part of
+        this one: a separate instance whose locals are its own, bar those ``remap:``
+        binds to this file's variables. Its errors join this file's, located in its own
+        file and followed by where it was included from."""
+        includes = self.includes
+        assert includes is not None
+        key = "include" if isinstance(spec, IncludeRef) else "fsm"
+        target = getattr(spec, key)
+        here = (*path, key)
+        overrides: dict[str, Any] = {}
+        for name, value in spec.with_.items():
+            number = self.number(value, (*path, "with", name), constants)
+            if number is not None:
+                overrides[name] = number
+
+        def override_error(name: str, message: str) -> None:
+            self.error((*path, "with", name), message, key=message.startswith("unknown"))
+
+        part = _Part(includes, dt, override_error)
+        chain: str | None = None
+        remap = dict(spec.remap)
+        if isinstance(target, dict):  # an inline machine: this file's constants, variables
+            data = {"kind": "fsm", "name": str(spec.name or "fsm"), **target}
+            if data["kind"] != "fsm":
+                self.error((*here, "kind"), "an inline machine is a kind: fsm")
+                return None
+            data["constants"] = {**constants, **(target.get("constants") or {})}
+            own = target.get("variables") if isinstance(target.get("variables"), dict) else {}
+            shared = {n: local for n, local in globals_.items() if n not in own}
+            # Its own copy of each of this file's variables, bound to it by remap: the
+            # initial value only gives the type.
+            data["variables"] = {
+                **{n: self.local_kinds.get(loc) == BOOL and False for n, loc in shared.items()},
+                **own,
+            }
+            for n, loc in shared.items():
+                if self.local_kinds.get(loc) != BOOL:
+                    data["variables"][n] = 0.0
+            remap = {**{n: n for n in shared}, **remap}
+            data.setdefault("robot", {"sensors": list(self.robot_sensors)})
+            source = compose.ShiftedSource(self.source.file, base=self.source, prefix=here)
+            shown = self.source.file
+            loaded = Loaded(data, source)
+        else:
+            found, why = compose.resolve(includes, self.source.file, target)
+            if found is None:
+                self.error(here, why)
+                return None
+            shown = compose.shown_name(self.source.file, target)
+            cycle = compose.cycle_message(includes, found, shown)
+            if cycle:
+                self.error(here, cycle)
+                return None
+            chain = compose.where_text(self.source, here)
+            try:
+                loaded = load_file(found, shown)
+            except BehaviorFileError as exc:
+                self.include_errors(exc.diagnostics, chain)
+                return None
+            got = loaded.data.get("kind") if isinstance(loaded.data, dict) else None
+            if got in MODELS and got != kind:
+                use = "{fsm: FILE}" if got == "fsm" else "{include: FILE}"
+                self.error(
+                    here,
+                    f"{shown} is a {'state machine' if got == 'fsm' else 'tree'} "
+                    f"(kind: {got}): use {use}",
+                )
+                return None
+        includes.stack.append((str(shown), shown) if chain is None else (str(found), shown))
+        try:
+            behavior = validate_loaded(loaded, overrides, part=part)
+        except BehaviorFileError as exc:
+            self.include_errors(exc.diagnostics, chain)
+            return None
+        finally:
+            includes.stack.pop()
+        index = None
+        if chain is not None and isinstance(self.source, compose.ComposedSource):
+            index = self.source.add(behavior.source, chain)
+        return behavior, self.instance(behavior, spec, path, remap, globals_, index, shown), shown
+
+    def include_errors(self, found: list[Diagnostic], chain: str | None) -> None:
+        assert self.includes is not None
+        for d in found:
+            d = d.included_from(chain) if chain is not None else d
+            if chain is None or self.includes.first_time(d):
+                self.errors.append(d)
+
+    def instance(
+        self, behavior: ir.Behavior, spec: Included, path: PathKey, remap, globals_, index, shown
+    ) -> compose.Instance:
+        """The instance's renaming: a fresh prefix on every local, bar the variables
+        ``remap`` binds to this file's; its variables and locals join this file's."""
+        assert self.includes is not None
+        prefix = self.includes.next_prefix()
+        mapping = {local: prefix + local for local in behavior.locals}
+        declared = {a.name: a.local for a in behavior.variables}
+        bound: set[str] = set()
+        for theirs, mine in remap.items():
+            at = (*path, "remap", theirs)
+            if theirs not in declared:
+                hint = suggest(theirs, declared) or (
+                    f" (its variables: {', '.join(declared)})" if declared else ""
+                )
+                self.error(at, f"{theirs!r} is not a variable of {shown}{hint}", key=True)
+            elif mine not in globals_:
+                self.error(
+                    at,
+                    f"{mine!r} is not a variable of this file{suggest(mine, globals_)}: "
+                    "declare it under variables:",
+                )
+            elif behavior.local_kinds.get(declared[theirs]) != self.local_kinds.get(globals_[mine]):
+                self.error(at, f"{theirs!r} and {mine!r} have different types")
+            else:
+                mapping[declared[theirs]] = globals_[mine]
+                bound.add(declared[theirs])
+        instance = compose.Instance(mapping, index)
+        self.extra_variables.extend(
+            instance.assigns([a for a in behavior.variables if a.local not in bound])
+        )
+        for local in behavior.locals:
+            if local not in bound:
+                self.locals.append(mapping[local])
+                self.local_kinds[mapping[local]] = behavior.local_kinds.get(local, NUMBER)
+        missing = [
+            n
+            for n in sorted(behavior.sensors_read)
+            if n in OPTIONAL_SENSORS and n not in self.robot_sensors
+        ]
+        for name in missing:
+            key = "include" if isinstance(spec, IncludeRef) else "fsm"
+            self.error((*path, key), f"reads sensor {name!r}: add it to this file's robot.sensors")
+        self.sensors_read |= behavior.sensors_read
+        self.reads_time |= behavior.reads_time
+        if index is None:  # inline: it named this file's constants
+            self.constants_used |= behavior.constants_used
+        return instance
 
 
 class _TreeBuilder:
@@ -740,6 +924,8 @@ class _TreeBuilder:
         self.timers: set[str] = set()
         raw_leaves = checker.data.get("leaves")
         self.raw_leaf_names = list(raw_leaves) if isinstance(raw_leaves, dict) else []
+        self.subtrees: dict[str, Any] = {}
+        self.stack: list[str] = []  # the subtrees being built, innermost last (cycles)
 
     # What a node kind may ask for while it checks its parameters (nodes.base.TreeBuilder).
     def error(self, path: PathKey, message: str) -> None:
@@ -763,11 +949,13 @@ class _TreeBuilder:
         they read must not make the run compute sensors, nor add locals to its code."""
         checker = self.checker
         kept = (len(checker.locals), set(checker.sensors_read), checker.reads_time)
+        extra = len(checker.extra_variables)
         for name, spec in self.leaves.items():
             if name not in self.referenced:
                 self.leaf(spec, name, ("leaves", name), "", self.count, ("leaves", name))
                 self.count += 1
         del checker.locals[kept[0] :]
+        del checker.extra_variables[extra:]
         checker.sensors_read, checker.reads_time = kept[1], kept[2]
 
     def unique_path(self, path: str) -> str:
@@ -814,6 +1002,15 @@ class _TreeBuilder:
             node.definition = spec
             self.referenced.add(spec)
             return node
+        if isinstance(spec, SubtreeRef):
+            return self.subtree(spec, path, parent, depth)
+        if isinstance(spec, IncludeRef):
+            return self.include(spec, path, parent)
+        if getattr(spec, "type", None) == "fsm":
+            name = spec.name or self.instance_name(spec.fsm, index)
+            if spec.name:
+                self.claim(spec.name, (*path, "name"))
+            return self.machine(spec, name, path, parent, index, path)
         if getattr(spec, "type", None) in catalogue.LEAF_TYPES:
             self.claim(spec.name, (*path, "name"))
             return self.leaf(spec, spec.name, path, parent, index, path)
@@ -838,10 +1035,71 @@ class _TreeBuilder:
             node.kind.check(self, node, path)
         return node
 
+    # -- composition ---------------------------------------------------------------------
+    def instance_name(self, target: Any, index: int) -> str:
+        return compose.stem_name(target) if isinstance(target, str) else f"fsm{index}"
+
+    def subtree(self, spec: SubtreeRef, path: PathKey, parent: str, depth: int):
+        """A separate instance of a subtree of this file: its nodes keep their own state
+        and its leaves their own timers and locals; its root takes the instance's name."""
+        name = spec.subtree
+        if name not in self.subtrees:
+            raw = self.checker.data.get("subtrees")
+            known = list(raw) if isinstance(raw, dict) else []
+            if name not in known:  # else it is malformed, and its own error says why
+                self.error((*path, "subtree"), f"unknown subtree {name!r}{suggest(name, known)}")
+            return None
+        if name in self.stack:
+            cycle = " -> ".join([*self.stack[self.stack.index(name) :], name])
+            self.error((*path, "subtree"), f"subtree cycle: {cycle}")
+            return None
+        instance = spec.name or name
+        if spec.name:
+            self.claim(spec.name, (*path, "name"))
+        tree_path = self.unique_path(f"{parent}/{instance}" if parent else instance)
+        self.stack.append(name)
+        names, self.names = self.names, {}  # names are unique within an instance
+        try:
+            root = self.build(self.subtrees[name], ("subtrees", name), tree_path, depth + 1)
+        finally:
+            self.stack.pop()
+            self.names = names
+        if root is not None:
+            compose.Instance({}).graft(root, tree_path, None if root.is_leaf else instance)
+        return root
+
+    def include(self, spec: IncludeRef, path: PathKey, parent: str):
+        """An instance of another file's tree, its root named after the file."""
+        found = self.checker.included(spec, path, "bt", self.constants, self.globals, self.dt)
+        if found is None or found[0].tree is None:
+            return None
+        behavior, instance, _ = found
+        name = spec.name or compose.stem_name(spec.include)
+        if spec.name:
+            self.claim(spec.name, (*path, "name"))
+        tree_path = self.unique_path(f"{parent}/{name}" if parent else name)
+        root = behavior.tree
+        instance.graft(root, tree_path, None if root.is_leaf else name)
+        return root
+
+    def machine(self, spec, name: str, path: PathKey, parent: str, index: int, def_path):
+        """A state machine as a leaf (``engine.nodes.machine``)."""
+        tree_path = self.unique_path(f"{parent}/{name}" if parent else name)
+        node = ir.Node(index, "fsm", name, tree_path, path, definition_path=def_path)
+        found = self.checker.included(spec, def_path, "fsm", self.constants, self.globals, self.dt)
+        if found is None or found[0].fsm is None:
+            node.params["machine"] = None
+            return None
+        node.params["machine"], instance, _ = found
+        node.params["rename"] = instance.mapping
+        return node
+
     def leaf(
         self, spec, name: str, path: PathKey, parent: str, index: int, def_path: PathKey
     ) -> ir.Node:
         checker = self.checker
+        if spec.type == "fsm":  # a machine defined under leaves:
+            return self.machine(spec, name, path, parent, index, def_path)
         tree_path = self.unique_path(f"{parent}/{name}" if parent else name)
         node = ir.Node(index, spec.type, name, tree_path, path, definition_path=def_path)
         if spec.type == "condition":

@@ -81,6 +81,7 @@ def used_functions(exprs) -> tuple[frozenset[str], frozenset[str]]:
 
 
 ORIGIN = "# yaml "  # the comment that says which YAML line the code below comes from
+ORIGIN_FILE = "\t@"  # ...followed by this and the file, for a line of an included file
 
 
 class Writer:
@@ -96,6 +97,12 @@ class Writer:
         if self.source is not None and path:
             from ..loader import format_path
 
+            origin = getattr(self.source, "origin", None)  # a composed behavior's map
+            if origin is not None:
+                file, line, col, text = origin(tuple(path))
+                if file != self.source.file:  # in an included file: say which
+                    self(f"{ORIGIN}{line}:{col} {text}{ORIGIN_FILE}{file}")
+                    return
             line, col = self.source.locate(tuple(path))
             self(f"{ORIGIN}{line}:{col} {format_path(tuple(path))}")
 
@@ -142,13 +149,20 @@ def emit_drive(out: Writer, drive: ir.Drive | None) -> None:
 
 def origin_of(lines: list[str], lineno: int) -> tuple[int, int, str] | None:
     """The YAML (line, col, path) of generated line ``lineno`` (1-based): the nearest
-    ``where`` comment above it."""
+    ``where`` comment above it. (``origin_in`` also says which file.)"""
+    found = origin_in(lines, lineno)
+    return found[:3] if found else None
+
+
+def origin_in(lines: list[str], lineno: int) -> tuple[int, int, str, str] | None:
+    """(line, col, path, file) of generated line ``lineno``; file is "" for the top file."""
     for text in reversed(lines[: max(0, lineno)]):
         text = text.strip()
         if text.startswith(ORIGIN):
+            text, _, file = text.partition(ORIGIN_FILE)
             place, _, path = text.removeprefix(ORIGIN).partition(" ")
             line, _, col = place.partition(":")
-            return int(line), int(col), path
+            return int(line), int(col), path.strip(), file
     return None
 
 

@@ -38,6 +38,9 @@ class _TreeCompiler:
         self.state_vars: list[str] = []
         self._names: dict[tuple[int, str], str] = {}
         self._taken: set[str] = set(behavior.locals)
+        # Names a node adds after the tree's own (a machine leaf's states), by the node.
+        self.extras: list[str] = []
+        self.extra_owners: set[int] = set()
 
     def _local(self, node: ir.Node, role: str) -> str:
         key = (node.index, role)
@@ -69,6 +72,20 @@ class _TreeCompiler:
         if self.events:
             out(f"EV.append({len(self.labels)})")
         self.labels.append(label)
+
+    def extra_names(self, node: ir.Node, names: list[str]) -> int:
+        """Add names that can be active (a machine leaf's states) after the tree's own;
+        returns the active code of the first."""
+        first = len(self.behavior.nodes()) + len(self.extras)
+        self.extras.extend(names)
+        self.extra_owners.add(node.index)
+        return first
+
+    def extra_labels(self, labels: list[str]) -> int:
+        """Add a block of event labels (a machine's transitions); returns the first code."""
+        first = len(self.labels)
+        self.labels.extend(labels)
+        return first
 
     def node(self, out: Writer, node: ir.Node) -> None:
         if not node.is_leaf:
@@ -111,8 +128,9 @@ def compile_bt(behavior: ir.Behavior, *, events: bool = False) -> CompiledBehavi
     return CompiledBehavior(
         kind="bt",
         name=behavior.name,
-        names=[n.path for n in nodes],
-        is_leaf=[n.is_leaf for n in nodes],
+        names=[n.path for n in nodes] + compiler.extras,
+        is_leaf=[n.is_leaf and n.index not in compiler.extra_owners for n in nodes]
+        + [True] * len(compiler.extras),
         init=init.lines,
         tick=tick.lines,
         active_local="active",

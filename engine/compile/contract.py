@@ -94,8 +94,7 @@ def runtime_error(
     import linecache
 
     from ..errors import Diagnostic, SimulationError
-    from ..loader import format_path
-    from .base import origin_of
+    from .base import origin_in
 
     behavior, names = compiled.behavior, compiled.names
     where = names[active] if 0 <= active < len(names) else "the start"
@@ -108,18 +107,17 @@ def runtime_error(
         if tb.tb_frame.f_code.co_filename == filename:
             lineno = tb.tb_lineno
         tb = tb.tb_next
-    found = origin_of(linecache.getlines(filename), lineno) if lineno else None
+    found = origin_in(linecache.getlines(filename), lineno) if lineno else None
     if found is not None:
-        line, col, path = found
-        diagnostic = Diagnostic(behavior.source.file, line, col, path, text)
+        line, col, path, file = found
+        diagnostic = Diagnostic(file or behavior.source.file, line, col, path, text)
     else:
         path: tuple = ()
         if 0 <= active < len(names):
             if behavior.fsm is not None:
                 path = behavior.fsm.states[active].path
-            else:
+            elif active < len(behavior.nodes()):  # past them: a machine leaf's states
                 node = behavior.nodes()[active]
                 path = node.definition_path or node.yaml_path
-        line, col = behavior.source.locate(path)
-        diagnostic = Diagnostic(behavior.source.file, line, col, format_path(path), text)
+        diagnostic = behavior.source.diagnostic(path, text)
     return SimulationError(diagnostic, time=time, active=where)

@@ -21,4 +21,9 @@ class BtSpec(BehaviorBase):
     leaves: dict[Name, LeafDef] = Field(  # noqa: F821 - supplied by engine.nodes
         default_factory=dict, description="Leaves defined once by name, referenced from the tree."
     )
+    subtrees: dict[Name, Node] = Field(  # noqa: F821
+        default_factory=dict,
+        description="Named subtrees, each used anywhere in the tree as {subtree: NAME}; "
+        "every use is a separate instance.",
+    )
     tree: Node = Field(description="The root node.")  # noqa: F821

@@ -18,6 +18,7 @@ from typing import Annotated, Any, Union
 
 from pydantic import Discriminator, Tag
 
+from ..model.compose import IncludeRef, SubtreeRef
 from .base import CATEGORIES, NodeKind
 
 __all__ = ["CATALOGUE", "NODE_TYPES", "NodeKind", "catalogue_table", "kind_of"]
@@ -43,9 +44,21 @@ def kind_of(node_type: str) -> NodeKind:
     return _BY_TYPE[node_type]
 
 
+# Nodes written by a key instead of a type: `{subtree: Escape}`, `{include: escape.yaml}`
+# (replaced at validation by an instance of that tree), `{fsm: lab.yaml}` (a kind).
+_KEYED = {"subtree": SubtreeRef, "include": IncludeRef, "fsm": None}
+
+
 def _node_tag(value: Any) -> str | None:
     if isinstance(value, str):
         return "ref"
+    if isinstance(value, dict) and "type" not in value:
+        for key in _KEYED:
+            if key in value:
+                return key
+    for key, model in _KEYED.items():
+        if model is not None and isinstance(value, model):
+            return key
     kind = value.get("type") if isinstance(value, dict) else getattr(value, "type", None)
     return kind if isinstance(kind, str) and kind in _BY_TYPE else None
 
@@ -60,14 +73,15 @@ Node = Annotated[
     Union[  # noqa: UP007 - built from a tuple
         tuple(
             [Annotated[str, Tag("ref")]]
+            + [Annotated[SubtreeRef, Tag("subtree")], Annotated[IncludeRef, Tag("include")]]
             + [Annotated[kind.model, Tag(t)] for kind in CATALOGUE for t in kind.types]
         )
     ],
     Discriminator(
         _node_tag,
         custom_error_type="node_type",
-        custom_error_message="a tree node is a leaf name or a mapping whose type is one of: "
-        + ", ".join(NODE_TYPES),
+        custom_error_message="a tree node is a leaf name, {subtree: NAME}, {include: FILE}, "
+        "{fsm: FILE}, or a mapping whose type is one of: " + ", ".join(NODE_TYPES),
     ),
 ]
 
@@ -98,7 +112,7 @@ def _rebuild() -> None:
     from ..model import bt
 
     namespace = {"Node": Node, "LeafDef": LeafDef}
-    for model in models():
+    for model in [*models(), SubtreeRef, IncludeRef]:
         model.model_rebuild(force=True, _types_namespace=namespace)
     bt.BtSpec.model_rebuild(force=True, _types_namespace=namespace)
 

@@ -1,0 +1,185 @@
+"""fsm: a whole state machine as one leaf of a tree, inline or from another file.
+
+Validation checks the machine as a behavior of its own (``engine.compose``) and keeps
+it in ``node.params["machine"]``, with the map from its locals to the instance's own
+(``node.params["rename"]``). Code generation compiles the machine with the FSM code
+generator, unchanged, and splices its code into the tree's tick with its locals renamed
+apart: one flat loop, no call per tick.
+"""
+
+from __future__ import annotations
+
+import re
+from typing import Any, Literal
+
+from pydantic import Field
+
+from ..model.compose import Included
+from .base import FAILURE, RUNNING, SUCCESS, NodeKind
+
+OUTCOMES = {"success": SUCCESS, "failure": FAILURE}
+
+
+class MachineLeaf(Included):
+    """A state machine run as a leaf: `{fsm: lab-fsm.yaml}` or `{fsm: {initial: ..., states:
+    ...}}`."""
+
+    type: Literal["fsm"] = Field("fsm", description="fsm: a state machine as a leaf.")
+    fsm: str | dict[str, Any] = Field(
+        description="The machine: a behavior file (kind: fsm) relative to this one, or the "
+        "machine itself ({initial: ..., states: ...}, seeing this file's constants and "
+        "variables)."
+    )
+    description: str = Field("", description="Free text about the leaf.")
+
+
+def state_outcome(state: Any) -> str | None:
+    """SUCCESS or FAILURE for a final state that says which (``final: success``)."""
+    for value in (getattr(state, "outcome", None), getattr(state, "final", None)):
+        if isinstance(value, str) and value in OUTCOMES:
+            return OUTCOMES[value]
+    return None
+
+
+def final_states(machine) -> dict[str, list[int]]:
+    """Indices of the top-level states that end the machine, by outcome."""
+    out: dict[str, list[int]] = {SUCCESS: [], FAILURE: []}
+    for state in machine.fsm.states:
+        outcome = state_outcome(state)
+        if outcome is not None and getattr(state, "parent", None) is None:
+            out[outcome].append(state.index)
+    return out
+
+
+# The names a spliced machine shares with the tree around it: the host's contract,
+# the library's functions, Python's constants. Every other name it assigns is its own.
+_SHARED = frozenset({"v", "w", "st", "active", "entries", "nev", "EV", "time_"})
+_NAME = re.compile(r"(?<![\w.])([A-Za-z_]\w*)")
+_ASSIGNED = re.compile(r"^\s*([A-Za-z_]\w*)\s*(?:\+|-|\*|/)?=(?!=)\s*(.*)$")
+_ENTRIES = re.compile(r"\bentries\[(\d+)\]")
+_EVENT = re.compile(r"\bEV\.append\((\d+)\)")
+
+
+def _zero(value: str) -> str:
+    """The start value of a machine's own bookkeeping local, of the type it is given."""
+    value = value.strip()
+    if value in ("True", "False") or value.startswith("not "):
+        return "False"
+    return "0" if re.fullmatch(r"-?\d+", value) else "0.0"
+
+
+class Machine(NodeKind):
+    """Runs a whole state machine (`fsm:`, a file or inline). Entering the leaf enters the
+    machine (its initial state, `t = 0`, `on_enter`); each tick the leaf runs ticks the machine
+    once and returns RUNNING, or SUCCESS/FAILURE on the tick it reaches a top-level final state
+    with that outcome (`final: success` / `final: failure`), which finishes the leaf. Halted,
+    the machine stops where it is, without `on_exit`; the next tick enters it afresh."""
+
+    type = "fsm"
+    btcpp_element = "Action"
+    category = "leaf"
+    order = 92
+    model = MachineLeaf
+    definition = MachineLeaf
+    py_trees = "no equivalent (a `Behaviour` that steps its own state machine)"
+    btcpp = "no built-in equivalent (a `StatefulActionNode` stepping a state machine)"
+    symbol = "⊞"
+
+    @staticmethod
+    def sample() -> dict:
+        """The smallest valid node of this kind (for the catalogue's test)."""
+        return {
+            "type": "fsm",
+            "name": "Root",
+            "fsm": {
+                "initial": "Go",
+                "states": {"Go": {"drive": {"linear": 0.2}}},
+            },
+        }
+
+    def emit(self, c, out, node):
+        from ..compile.base import variables_init
+        from ..compile.fsm import compile_fsm
+
+        machine = node.params["machine"]
+        compiled = compile_fsm(machine, events=c.events)
+        own = len(variables_init(machine).lines)  # its variables live in the tree's init
+        entry, tick = compiled.init[own:], compiled.tick
+        rename = dict(node.params["rename"])
+        for line in entry + tick:
+            found = _ASSIGNED.match(line)
+            if found and found[1] not in rename and found[1] not in _SHARED:
+                rename[found[1]] = c.state(node, found[1], _zero(found[2]))
+        first_name = c.extra_names(node, [f"{node.path}/{s}" for s in compiled.names])
+        first_label = c.extra_labels(compiled.event_labels)
+        file = machine.source.file
+
+        def splice(lines: list[str]) -> None:
+            for line in lines:
+                out(_rewrite(line, rename, first_name, first_label, file))
+
+        entered = c.state(node, "in", "False")
+        c.where(out, node)
+        with out.block(f"if not {entered}:"):
+            out(f"{entered} = True")
+            out(f"entries[{node.index}] += 1")
+            splice(entry)
+        splice(tick)
+        state = rename.get(compiled.active_local, compiled.active_local)
+        out(f"active = {first_name} + {state}")
+        finals = final_states(machine)
+        if not finals[SUCCESS] and not finals[FAILURE]:
+            out("st = 0")
+            return
+        out("st = 0")
+        for outcome, code in ((SUCCESS, 1), (FAILURE, 2)):
+            if finals[outcome]:
+                test = " or ".join(f"{state} == {i}" for i in finals[outcome])
+                with out.block(f"if {test}:"):
+                    out(f"st = {code}")
+                    out(f"{entered} = False")
+                    c.event(out, f"{node.name}: {outcome} (final state)")
+
+    def halt(self, c, out, node):
+        out(f"{c.state(node, 'in', 'False')} = False")
+
+    def outcomes(self, node, kids, ctx):
+        machine = node.params.get("machine")
+        out = {RUNNING}
+        if machine is not None:
+            out |= {o for o, states in final_states(machine).items() if states}
+        return out
+
+    def passes_failure(self, node, child):
+        return False  # a leaf has no children
+
+    def why_not(self, node, outcome, why):
+        if outcome in (SUCCESS, FAILURE):
+            return f"its machine has no final state with `final: {outcome.lower()}`"
+        return None
+
+    def title(self, node):
+        return f"{self.symbol} {node.name}"
+
+    def detail(self, node):
+        machine = node.params.get("machine")
+        return machine.name if machine is not None else ""
+
+    def btcpp_ports(self, node):
+        machine = node.params.get("machine")
+        return {"fsm": machine.file} if machine is not None else {}
+
+
+def _rewrite(line: str, rename: dict[str, str], first_name: int, first_label: int, file: str):
+    """One line of the machine's generated code, as a line of the tree's."""
+    stripped = line.lstrip()
+    if stripped.startswith("#"):
+        if stripped.startswith("# yaml ") and "\t@" not in stripped:
+            return f"{line}\t@{file}"  # the origin comment names the machine's file
+        return line
+    line = _ENTRIES.sub(lambda m: f"entries[{first_name + int(m[1])}]", line)
+    line = _EVENT.sub(lambda m: f"EV.append({first_label + int(m[1])})", line)
+    return _NAME.sub(lambda m: rename.get(m[1], m[1]), line)
+
+
+KINDS = [Machine()]
