@@ -73,7 +73,7 @@ class Diagnostic:
         what = f"{self.path}: {self.message}" if self.path else self.message
         tag = f" [{self.check}]" if self.check else ""
         prefix = "warning: " if self.severity == "warning" else ""
-        chain = "".join(f" (included from {c})" for c in self.chain)
+        chain = f" (included from {', from '.join(self.chain)})" if self.chain else ""
         return f"{where}: {prefix}{what}{tag}{chain}"
 
     def to_json(self) -> dict:

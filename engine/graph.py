@@ -142,9 +142,34 @@ def bt_mermaid(behavior: ir.Behavior) -> str:
     tree = behavior.tree
     assert tree is not None
     lines = ["flowchart TD"]
-    edges = []
+    edges: list[str] = []
+    ends: list[tuple[ir.Node, str]] = []  # (last node of a cluster, the indent it opened)
+
     for node in tree.walk():
+        while ends and not _inside(node, ends[-1][0]):
+            lines.append(ends.pop()[1] + "end")
         text = "<br/>".join(_mermaid_text(t) for t in [node_title(node), *leaf_lines(node)])
+        included = node.params.get("included")
+        if included:  # a subtree from another file: a cluster named after it
+            indent = "    " * (len(ends) + 1)
+            lines.append(f'{indent}subgraph c{node.index}["{_mermaid_text(included)}"]')
+            ends.append((node, indent))
+        pad = "    " * (len(ends) + 1)
+        machine = node.params.get("machine")
+        if machine is not None:  # a state machine as a leaf: a composite of its states
+            lines.append(f'{pad}subgraph n{node.index}["{_mermaid_text(node_title(node))}"]')
+            lines.append(f"{pad}    direction LR")
+            for st in machine.fsm.states:
+                lines.append(f'{pad}    n{node.index}s{st.index}(["{_mermaid_text(st.name)}"])')
+            lines.append(f"{pad}end")
+            lines.append(f"{pad}n{node.index}i(( )) --> n{node.index}s{machine.fsm.initial}")
+            for st in machine.fsm.states:
+                for k, tr in enumerate(st.transitions, start=1):
+                    label = _mermaid_text(f"{k}. {tr.condition.text}")
+                    edges.append(
+                        f'    n{node.index}s{st.index} -->|"{label}"| n{node.index}s{tr.target}'
+                    )
+            continue
         if node.type == "action":
             shape = f'("{text}")'
         elif node.type == "condition":
@@ -153,10 +178,17 @@ def bt_mermaid(behavior: ir.Behavior) -> str:
             shape = '{{"' + text + '"}}'
         else:
             shape = f'["{text}"]'
-        lines.append(f"    n{node.index}{shape}")
+        lines.append(f"{pad}n{node.index}{shape}")
         for child in node.children:
             edges.append(f"    n{node.index} --> n{child.index}")
+    while ends:
+        lines.append(ends.pop()[1] + "end")
     return "\n".join(lines + edges) + "\n"
+
+
+def _inside(node: ir.Node, root: ir.Node) -> bool:
+    """Is ``node`` in ``root``'s subtree? (Tree paths nest: root/a/b is in root/a.)"""
+    return node is root or node.path.startswith(root.path + "/")
 
 
 def bt_dot(behavior: ir.Behavior) -> str:
@@ -167,8 +199,40 @@ def bt_dot(behavior: ir.Behavior) -> str:
         "    ordering=out;",
         '    node [fontname="Helvetica"];',
     ]
-    edges = []
+    edges: list[str] = []
+    ends: list[ir.Node] = []  # the roots of the clusters open around the current node
     for node in tree.walk():
+        while ends and not _inside(node, ends[-1]):
+            ends.pop()
+            lines.append("    " * (len(ends) + 1) + "}")
+        pad = "    " * (len(ends) + 1)
+        included = node.params.get("included")
+        if included:
+            lines.append(f"{pad}subgraph cluster_c{node.index} {{")
+            lines.append(f'{pad}    label="{_dot_text(included)}"; style=dashed;')
+            ends.append(node)
+            pad += "    "
+        machine = node.params.get("machine")
+        if machine is not None:  # a state machine as a leaf: a cluster of its states
+            lines.append(f"{pad}subgraph cluster_n{node.index} {{")
+            lines.append(f'{pad}    label="{_dot_text(node_title(node))}"; style=rounded;')
+            lines.append(f'{pad}    n{node.index} [shape=point, label=""];')
+            for st in machine.fsm.states:
+                state_label = _dot_text(st.name)
+                lines.append(
+                    f"{pad}    n{node.index}s{st.index} [shape=box, style=rounded, "
+                    f'label="{state_label}"];'
+                )
+            lines.append(f"{pad}}}")
+            edges.append(f"    n{node.index} -> n{node.index}s{machine.fsm.initial};")
+            for st in machine.fsm.states:
+                for k, tr in enumerate(st.transitions, start=1):
+                    label = _dot_text(f"{k}. {tr.condition.text}")
+                    edges.append(
+                        f"    n{node.index}s{st.index} -> n{node.index}s{tr.target} "
+                        f'[label="{label}", constraint=false];'
+                    )
+            continue
         label = _dot_text("\n".join([node_title(node), *leaf_lines(node)]))
         if node.type == "action":
             attrs = "shape=box, style=rounded"
@@ -178,9 +242,12 @@ def bt_dot(behavior: ir.Behavior) -> str:
             attrs = "shape=box"
         else:
             attrs = "shape=hexagon"
-        lines.append(f'    n{node.index} [{attrs}, label="{label}"];')
+        lines.append(f'{pad}n{node.index} [{attrs}, label="{label}"];')
         for child in node.children:
             edges.append(f"    n{node.index} -> n{child.index};")
+    while ends:
+        ends.pop()
+        lines.append("    " * (len(ends) + 1) + "}")
     return "\n".join([*lines, *edges, "}"]) + "\n"
 
 
@@ -198,6 +265,9 @@ def bt_text(behavior: ir.Behavior) -> str:
         detail = inner + ("│   " if node.children else "")
         for fact in facts:
             lines.append(detail + fact)
+        machine = node.params.get("machine")
+        if machine is not None:  # the machine's states, as `graph` draws an FSM
+            lines.extend(inner + "  " + line for line in fsm_text(machine).splitlines()[1:])
         for k, child in enumerate(node.children):
             walk(child, inner, k == len(node.children) - 1, False)
 

@@ -110,7 +110,7 @@ def validate_loaded(
     checker = _Checker(source, data, MODELS[kind])
     if part is not None:
         checker.includes, checker.forced_dt = part.includes, part.dt
-        checker.override_error = part.override_error
+        checker.override_error, checker.part = part.override_error, part
     else:
         checker.includes = compose.start(source.file)
     behavior = checker.run(overrides or {})
@@ -295,6 +295,7 @@ class _Checker:
         self.compiled: dict[tuple, Any] = {}  # expression cache (see expr)
         # Composition (engine.compose): shared with the files this one includes.
         self.includes: compose.Includes | None = None
+        self.part: _Part | None = None  # set when this file is included by another
         self.forced_dt: float | None = None  # an included file runs at its includer's dt
         self.override_error = None  # (name, message) -> None: `with:` errors, located
         self.extra_variables: list[ir.Assign] = []  # included instances' own variables
@@ -851,7 +852,9 @@ class _Checker:
         assert self.includes is not None
         for d in found:
             d = d.included_from(chain) if chain is not None else d
-            if chain is None or self.includes.first_time(d):
+            # A file included several times is reported once: by the top file, which
+            # sees every error of every file it includes.
+            if chain is None or self.part is not None or self.includes.first_time(d):
                 self.errors.append(d)
 
     def instance(
@@ -1073,13 +1076,14 @@ class _TreeBuilder:
         found = self.checker.included(spec, path, "bt", self.constants, self.globals, self.dt)
         if found is None or found[0].tree is None:
             return None
-        behavior, instance, _ = found
+        behavior, instance, shown = found
         name = spec.name or compose.stem_name(spec.include)
         if spec.name:
             self.claim(spec.name, (*path, "name"))
         tree_path = self.unique_path(f"{parent}/{name}" if parent else name)
         root = behavior.tree
         instance.graft(root, tree_path, None if root.is_leaf else name)
+        root.params["included"] = shown  # graph draws the instance as a cluster
         return root
 
     def machine(self, spec, name: str, path: PathKey, parent: str, index: int, def_path):

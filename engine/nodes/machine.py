@@ -10,7 +10,7 @@ apart: one flat loop, no call per tick.
 from __future__ import annotations
 
 import re
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 from pydantic import Field
 
@@ -84,6 +84,9 @@ class Machine(NodeKind):
     py_trees = "no equivalent (a `Behaviour` that steps its own state machine)"
     btcpp = "no built-in equivalent (a `StatefulActionNode` stepping a state machine)"
     symbol = "⊞"
+    btcpp_port_docs: ClassVar[dict[str, str]] = {
+        "fsm": "the state machine it runs (a behavior file, or inline)"
+    }
 
     @staticmethod
     def sample() -> dict:
@@ -124,8 +127,9 @@ class Machine(NodeKind):
             out(f"{entered} = True")
             out(f"entries[{node.index}] += 1")
             splice(entry)
-        splice(tick)
         state = rename.get(compiled.active_local, compiled.active_local)
+        out(f"active = {first_name} + {state}")  # a failing tick names the state it is in
+        splice(tick)
         out(f"active = {first_name} + {state}")
         finals = final_states(machine)
         if not finals[SUCCESS] and not finals[FAILURE]:
@@ -167,7 +171,7 @@ class Machine(NodeKind):
 
     def btcpp_ports(self, node):
         machine = node.params.get("machine")
-        return {"fsm": machine.file} if machine is not None else {}
+        return {"fsm": machine.file if machine is not None else ""}
 
 
 def _rewrite(line: str, rename: dict[str, str], first_name: int, first_label: int, file: str):
