@@ -1,0 +1,486 @@
+"""Composition (issue 10): subtrees, included files with `with:` and `remap:`, a state
+machine as a tree leaf. Each rule is pinned against a reference written out by hand: the
+same behavior without composition (the subtree copied in, the constant edited), whose
+trace must be the composed one's apart from the names."""
+
+from __future__ import annotations
+
+import shutil
+import textwrap
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+from roombactl.cli import main
+from roombactl.engine.errors import BehaviorFileError
+from roombactl.engine.validate import validate_file
+from roombactl.sim.api import trace
+
+ROOT = Path(__file__).resolve().parent.parent
+LAB_FSM = ROOT / "behaviors" / "fsm.yaml"
+
+
+def write(folder: Path, name: str, text: str) -> Path:
+    path = folder / name
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(textwrap.dedent(text), encoding="utf-8")
+    return path
+
+
+def errors(path: Path) -> list[str]:
+    with pytest.raises(BehaviorFileError) as exc:
+        validate_file(str(path))
+    return [d.render() for d in exc.value.diagnostics]
+
+
+def steps(path: Path, **options) -> list[tuple]:
+    """The trace's numbers, without the active column."""
+    return [tuple(row)[:8] for row in trace(str(path), **options)]
+
+
+def actives(path: Path, **options) -> list[str]:
+    return [row.active for row in trace(str(path), **options)]
+
+
+def segments(names: list[str]) -> list[tuple[str, int]]:
+    """Runs of the same active name: (name, ticks)."""
+    out: list[tuple[str, int]] = []
+    for name in names:
+        if out and out[-1][0] == name:
+            out[-1] = (name, out[-1][1] + 1)
+        else:
+            out.append((name, 1))
+    return out
+
+
+ESCAPE = """\
+    kind: bt
+    name: escape
+    constants:
+      BACK_TIME: 0.5
+      TURN_SPEED: 0.5
+    variables:
+      turn_time: 0.0
+      escapes: 0
+    leaves:
+      GoBack:
+        on_enter: {escapes: escapes + 1, drive: {linear: -0.1, angular: 0}}
+        success: t > BACK_TIME
+      Rotate:
+        on_enter:
+          turn_time: uniform(0, pi / TURN_SPEED)
+          drive: {linear: 0, angular: TURN_SPEED}
+        success: t > turn_time
+    tree:
+      type: sequence
+      name: escape
+      children: [GoBack, Rotate]
+"""
+
+
+# -- subtrees -----------------------------------------------------------------------------------
+
+
+def test_subtree_instances_have_separate_state_and_path_names(tmp_path):
+    composed = write(
+        tmp_path,
+        "composed.yaml",
+        """\
+        kind: bt
+        name: composed
+        subtrees:
+          Two:
+            type: sequence
+            children:
+              - {type: action, name: A, drive: {linear: 0.2}, success: t > 0.2}
+              - {type: action, name: B, drive: {angular: 0.5}, success: t > 0.3}
+        tree:
+          type: sequence
+          name: root
+          children: [{subtree: Two}, {subtree: Two, name: again}]
+        """,
+    )
+    # The reference: the same tree with the subtree copied in twice by hand.
+    by_hand = write(
+        tmp_path,
+        "by_hand.yaml",
+        """\
+        kind: bt
+        name: by-hand
+        tree:
+          type: sequence
+          name: root
+          children:
+            - type: sequence
+              name: Two
+              children:
+                - {type: action, name: A, drive: {linear: 0.2}, success: t > 0.2}
+                - {type: action, name: B, drive: {angular: 0.5}, success: t > 0.3}
+            - type: sequence
+              name: again
+              children:
+                - {type: action, name: A2, drive: {linear: 0.2}, success: t > 0.2}
+                - {type: action, name: B2, drive: {angular: 0.5}, success: t > 0.3}
+        """,
+    )
+    assert steps(composed, duration=3) == steps(by_hand, duration=3)
+    got = [name for name, _ in segments(actives(composed, duration=1.2))]
+    assert got == ["root/Two/A", "root/Two/B", "root/again/A", "root/again/B", "root/Two/A"]
+
+
+def test_unknown_subtree_and_subtree_cycle(tmp_path):
+    path = write(
+        tmp_path,
+        "bad.yaml",
+        """\
+        kind: bt
+        name: bad
+        subtrees:
+          Loop:
+            type: sequence
+            children: [{subtree: Loop}]
+        tree:
+          type: sequence
+          children: [{subtree: Lop}, {subtree: Loop}]
+        """,
+    )
+    found = errors(path)
+    assert (
+        f"{path}:9:24: tree.children[0].subtree: unknown subtree 'Lop' (did you mean 'Loop'?)"
+        in found
+    )
+    assert any("subtree cycle: Loop -> Loop" in line for line in found)
+
+
+# -- included files -------------------------------------------------------------------------
+
+
+def test_with_overrides_a_constant_like_editing_it(tmp_path):
+    write(tmp_path, "escape.yaml", ESCAPE)
+    write(tmp_path, "edited/escape.yaml", ESCAPE.replace("BACK_TIME: 0.5", "BACK_TIME: 0.8"))
+    main_text = """\
+        kind: bt
+        name: main
+        constants: {LONGER: 0.4}
+        leaves:
+          Forward: {drive: {linear: 0.5}, failure: bumper}
+        tree:
+          type: selector
+          name: root
+          children: [Forward, {include: INCLUDED}]
+        """
+    composed = write(
+        tmp_path,
+        "composed.yaml",
+        main_text.replace(
+            "{include: INCLUDED}", "{include: escape.yaml, with: {BACK_TIME: LONGER * 2}}"
+        ),
+    )
+    edited = write(tmp_path, "edited.yaml", main_text.replace("INCLUDED", "edited/escape.yaml"))
+    assert steps(composed, duration=20) == steps(edited, duration=20)
+    back = [n for n in segments(actives(composed, duration=20)) if n[0] == "root/escape/GoBack"]
+    plain = write(tmp_path, "plain.yaml", main_text.replace("INCLUDED", "escape.yaml"))
+    short = [n for n in segments(actives(plain, duration=20)) if n[0] == "root/escape/GoBack"]
+    assert back and short and back[0][1] > short[0][1] + 15  # 0.8 s against 0.5 s
+
+
+def test_with_is_checked_like_set(tmp_path):
+    write(tmp_path, "escape.yaml", ESCAPE)
+    path = write(
+        tmp_path,
+        "main.yaml",
+        """\
+        kind: bt
+        name: main
+        tree: {include: escape.yaml, with: {BAKC_TIME: 0.8, TURN_SPEED: nope}}
+        """,
+    )
+    assert errors(path) == [
+        f"{path}:3:37: tree.with.BAKC_TIME: unknown constant (did you mean 'BACK_TIME'?)",
+        f"{path}:3:65: tree.with.TURN_SPEED: unknown name 'nope'",
+    ]
+
+
+REMAPPED = """\
+    kind: bt
+    name: main
+    variables: {first: 0, second: 0}
+    tree:
+      type: sequence
+      name: root
+      children:
+        - {include: escape.yaml, remap: {escapes: first}}
+        - {include: escape.yaml}
+        - {include: escape.yaml, remap: {escapes: second}}
+"""
+
+
+def test_remap_binds_variables_and_unmapped_ones_stay_private(tmp_path):
+    write(tmp_path, "escape.yaml", ESCAPE)
+    path = write(tmp_path, "main.yaml", REMAPPED)
+    rows = trace(str(path), duration=60, variables=["first", "second"])
+    by_leaf: dict[str, set] = {}
+    for row in rows:
+        by_leaf.setdefault(row[8], set()).add((row[9], row[10]))
+    # Each bound instance counts its own escapes; the private one touches neither.
+    assert min(by_leaf["root/escape/GoBack"]) == (1.0, 0.0)
+    assert min(by_leaf["root/escape#2/GoBack"]) == (1.0, 0.0)
+    assert min(by_leaf["root/escape#3/GoBack"]) == (1.0, 1.0)
+    assert max(v for v, _ in by_leaf["root/escape#3/Rotate"]) >= 1.0
+
+
+def test_remap_errors(tmp_path):
+    write(tmp_path, "escape.yaml", ESCAPE)
+    path = write(
+        tmp_path,
+        "main.yaml",
+        """\
+        kind: bt
+        name: main
+        variables: {flag: false, count: 0}
+        tree:
+          type: sequence
+          children:
+            - {include: escape.yaml, remap: {escape: count}}
+            - {include: escape.yaml, remap: {escapes: cnt}}
+            - {include: escape.yaml, remap: {escapes: flag}}
+        """,
+    )
+    shown = tmp_path / "escape.yaml"
+    assert errors(path) == [
+        f"{path}:7:38: tree.children[0].remap.escape: 'escape' is not a variable of {shown} "
+        "(did you mean 'escapes'?)",
+        f"{path}:8:47: tree.children[1].remap.escapes: 'cnt' is not a variable of this file "
+        "(did you mean 'count'?): declare it under variables:",
+        f"{path}:9:47: tree.children[2].remap.escapes: 'escapes' and 'flag' have different types",
+    ]
+
+
+def test_errors_in_included_files_are_located_there_with_the_chain(tmp_path):
+    write(
+        tmp_path,
+        "lib/inner.yaml",
+        """\
+        kind: bt
+        name: inner
+        constants: {SPEED: 0.5}
+        tree: {type: action, name: Go, drive: {linear: SPED}}
+        """,
+    )
+    write(
+        tmp_path,
+        "lib/outer.yaml",
+        """\
+        kind: bt
+        name: outer
+        tree:
+          type: sequence
+          children: [{include: inner.yaml}]
+        """,
+    )
+    path = write(
+        tmp_path,
+        "main.yaml",
+        """\
+        kind: bt
+        name: main
+        tree:
+          type: sequence
+          children:
+            - {include: lib/outer.yaml}
+            - {include: lib/inner.yaml}
+        """,
+    )
+    inner, outer = tmp_path / "lib" / "inner.yaml", tmp_path / "lib" / "outer.yaml"
+    # Reported once, though included twice: at the first place that includes it.
+    assert errors(path) == [
+        f"{inner}:4:48: tree.drive.linear: unknown name 'SPED' (did you mean 'SPEED'?) "
+        f"(included from {outer}:5:24, from {path}:6:17)"
+    ]
+
+
+def test_validate_reports_included_errors_one_line_each(tmp_path, monkeypatch):
+    write(
+        tmp_path,
+        "bad.yaml",
+        "kind: bt\nname: bad\ntree: {type: action, name: Go, drive: {linear: nope}}\n",
+    )
+    write(tmp_path, "main.yaml", "kind: bt\nname: main\ntree: {include: bad.yaml}\n")
+    monkeypatch.chdir(tmp_path)
+    result = CliRunner().invoke(main, ["validate", "main.yaml"])
+    assert result.exit_code == 1
+    assert result.output.splitlines() == [
+        "bad.yaml:3:48: tree.drive.linear: unknown name 'nope' (included from main.yaml:3:17)"
+    ]
+
+
+def test_include_cycles_are_errors_naming_the_cycle(tmp_path, monkeypatch):
+    write(tmp_path, "a.yaml", "kind: bt\nname: a\ntree: {include: b.yaml}\n")
+    write(tmp_path, "b.yaml", "kind: bt\nname: b\ntree: {include: a.yaml}\n")
+    write(tmp_path, "self.yaml", "kind: bt\nname: s\ntree: {include: self.yaml}\n")
+    monkeypatch.chdir(tmp_path)
+    result = CliRunner().invoke(main, ["validate", "a.yaml", "self.yaml"])
+    assert result.exit_code == 1
+    assert result.output.splitlines() == [
+        "b.yaml:3:17: tree.include: include cycle: a.yaml -> b.yaml -> a.yaml "
+        "(included from a.yaml:3:17)",
+        "self.yaml:3:17: tree.include: include cycle: self.yaml -> self.yaml",
+    ]
+
+
+@pytest.mark.parametrize(
+    ("target", "message"),
+    [
+        (
+            "/etc/passwd.yaml",
+            "'/etc/passwd.yaml' is an absolute path: include files relative to this one",
+        ),
+        ("~/x.yaml", "'~/x.yaml' is an absolute path: include files relative to this one"),
+        ("../outside.yaml", "'../outside.yaml' lies outside the behavior's folder"),
+        ("missing.yaml", "no such file 'missing.yaml'"),
+        ("folder.yaml", "'folder.yaml' is a directory, not a file"),
+        ("script.py", "'script.py' is not a YAML file (.yaml or .yml)"),
+        ("fsm.yaml", "fsm.yaml is a state machine (kind: fsm): use {fsm: FILE}"),
+    ],
+)
+def test_hostile_include_paths_get_located_errors(tmp_path, monkeypatch, target, message):
+    top = tmp_path / "top"
+    (top / "folder.yaml").mkdir(parents=True)
+    write(tmp_path, "outside.yaml", ESCAPE)
+    write(top, "script.py", "import os\n")
+    shutil.copy(LAB_FSM, top / "fsm.yaml")
+    write(top, "main.yaml", f'kind: bt\nname: main\ntree: {{include: "{target}"}}\n')
+    monkeypatch.chdir(top)
+    result = CliRunner().invoke(main, ["validate", "main.yaml"])
+    assert result.exit_code == 1 and len(result.output.splitlines()) == 1
+    assert result.output.startswith("main.yaml:3:17: tree.include: ")
+    assert message in result.output
+
+
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [
+        (b"foo: [\n", "notyaml.yaml:2:1: invalid YAML"),
+        (b"\x00\x01binary", "notyaml.yaml:1:1: file contains NUL bytes"),
+        (b"- a list\n", "notyaml.yaml:1:1: a behavior file is a mapping"),
+    ],
+)
+def test_included_files_that_are_not_behaviors(tmp_path, monkeypatch, content, message):
+    (tmp_path / "notyaml.yaml").write_bytes(content)
+    write(tmp_path, "main.yaml", "kind: bt\nname: main\ntree: {include: notyaml.yaml}\n")
+    monkeypatch.chdir(tmp_path)
+    result = CliRunner().invoke(main, ["validate", "main.yaml"])
+    assert result.exit_code == 1
+    assert result.output.startswith(message)
+    assert result.output.rstrip().endswith("(included from main.yaml:3:17)")
+    assert len(result.output.splitlines()) == 1
+
+
+def test_run_time_errors_are_located_in_the_included_file(tmp_path, monkeypatch):
+    write(
+        tmp_path,
+        "div.yaml",
+        "kind: bt\nname: d\ntree: {type: action, name: Go, drive: {linear: 1 / (t - t)}}\n",
+    )
+    write(tmp_path, "main.yaml", "kind: bt\nname: main\ntree: {include: div.yaml}\n")
+    monkeypatch.chdir(tmp_path)
+    result = CliRunner().invoke(main, ["run", "main.yaml", "--duration", "1"])
+    assert result.exit_code == 1
+    assert result.output.startswith("div.yaml:3:48: tree.drive.linear: at t = 0.000 s")
+
+
+def test_a_file_is_standalone_and_includable(tmp_path):
+    path = write(tmp_path, "escape.yaml", ESCAPE)
+    assert validate_file(str(path)).tree.name == "escape"
+
+
+# -- a state machine as a leaf ----------------------------------------------------------------
+
+
+@pytest.fixture
+def lab_leaf(tmp_path):
+    shutil.copy(LAB_FSM, tmp_path / "fsm.yaml")
+    return write(tmp_path, "leaf.yaml", "kind: bt\nname: leaf\ntree: {fsm: fsm.yaml, name: lab}\n")
+
+
+@pytest.mark.parametrize("seed", [0, 1, 5])
+def test_lab_fsm_as_the_only_leaf_gives_the_fsm_trace(lab_leaf, seed):
+    direct = trace(str(LAB_FSM), duration=120, seed=seed)
+    leaf = trace(str(lab_leaf), duration=120, seed=seed)
+    assert [r[:8] for r in leaf] == [r[:8] for r in direct]
+    assert [r.active for r in leaf] == ["lab/" + r.active for r in direct]
+    assert len({r.active for r in direct}) == 4  # every state ran: a real comparison
+
+
+@pytest.mark.parametrize("engine", ["python", "fast"])
+def test_lab_fsm_as_a_leaf_csv_is_the_fsm_csv(lab_leaf, tmp_path, monkeypatch, engine):
+    if engine == "fast":
+        pytest.importorskip("numba")
+    monkeypatch.chdir(tmp_path)
+    out = {}
+    for name, file in (("direct", str(LAB_FSM)), ("leaf", "leaf.yaml")):
+        argv = ["trace", file, "--duration", "90", "--seed", "3", "--format", "csv"]
+        result = CliRunner().invoke(main, [*argv, "--engine", engine, "-o", f"{name}.csv"])
+        assert result.exit_code == 0, result.output
+        out[name] = (tmp_path / f"{name}.csv").read_text().splitlines()
+    assert [line.replace(",lab/", ",") for line in out["leaf"]] == out["direct"]
+
+
+def test_inline_machine_sees_the_files_constants_and_variables(tmp_path):
+    path = write(
+        tmp_path,
+        "inline.yaml",
+        """\
+        kind: bt
+        name: inline
+        constants: {SPEED: 0.3}
+        variables: {turns: 0}
+        tree:
+          fsm:
+            initial: Go
+            states:
+              Go:
+                drive: {linear: SPEED}
+                transitions: [{when: t > 0.5, to: Turn, do: {turns: turns + 1}}]
+              Turn:
+                drive: {angular: 1}
+                transitions: [{when: t > 0.5, to: Go}]
+        """,
+    )
+    rows = trace(str(path), duration=2.2, variables=["turns"])
+    assert rows[1][5] == 0.3
+    assert [name for name, _ in segments([r[8] for r in rows])] == [
+        "fsm0/Go",
+        "fsm0/Turn",
+        "fsm0/Go",
+        "fsm0/Turn",
+        "fsm0/Go",
+    ]
+    assert rows[-1][9] == 2.0
+
+
+def test_machine_leaf_errors_are_located_in_its_file(tmp_path):
+    write(
+        tmp_path,
+        "m.yaml",
+        "kind: fsm\nname: m\ninitial: A\nstates:\n  A: {transitions: [{when: t > 1, to: B}]}\n",
+    )
+    path = write(tmp_path, "main.yaml", "kind: bt\nname: main\ntree: {fsm: m.yaml}\n")
+    assert errors(path) == [
+        f"{tmp_path / 'm.yaml'}:5:39: states.A.transitions[0].to: unknown state 'B' "
+        f"(included from {path}:3:13)"
+    ]
+
+
+def test_graph_draws_a_machine_leaf_as_a_composite(lab_leaf):
+    from roombactl.engine import graph
+
+    behavior = validate_file(str(lab_leaf))
+    mermaid = graph.render(behavior, "mermaid")
+    assert 'subgraph n0["⊞ lab"]' in mermaid and 'n0s3(["Rotate"])' in mermaid
+    assert 'n0s2 -->|"1. t #gt; GO_BACK_TIME"| n0s3' in mermaid
+    dot = graph.render(behavior, "dot")
+    assert (
+        "subgraph cluster_n0 {" in dot
+        and 'n0s0 [shape=box, style=rounded, label="MoveForward"];' in dot
+    )
