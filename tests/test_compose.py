@@ -484,3 +484,51 @@ def test_graph_draws_a_machine_leaf_as_a_composite(lab_leaf):
         "subgraph cluster_n0 {" in dot
         and 'n0s0 [shape=box, style=rounded, label="MoveForward"];' in dot
     )
+
+
+# -- the JSON Schema knows composition --------------------------------------------------------
+
+COMPOSED = """\
+kind: bt
+name: composed
+variables: {mine: 0.0}
+subtrees:
+  Escape: {type: sequence, children: [{type: action, name: Back, success: t > 1}]}
+tree:
+  type: sequence
+  children:
+    - {subtree: Escape}
+    - {include: escape.yaml, with: {BACK_TIME: 0.8}, remap: {turn_time: mine}, name: esc}
+    - {fsm: lab.yaml, name: lab}
+    - fsm: {initial: A, states: {A: {drive: {linear: 0.5}}}}
+"""
+
+
+def _schema_errors(data) -> list[str]:
+    import json
+
+    import jsonschema
+
+    document = json.loads((ROOT / "docs" / "schema" / "bt.schema.json").read_text("utf-8"))
+    return [e.message for e in jsonschema.Draft202012Validator(document).iter_errors(data)]
+
+
+def test_the_schema_accepts_composed_trees():
+    import yaml
+
+    assert _schema_errors(yaml.safe_load(COMPOSED)) == []
+
+
+@pytest.mark.parametrize(
+    ("old", "new"),
+    [
+        ("{subtree: Escape}", "{subtree: 5}"),
+        ("remap: {turn_time: mine}", "remap: {turn_time: [mine]}"),
+        ("{fsm: lab.yaml, name: lab}", "{fsm: lab.yaml, name: lab, colour: red}"),
+        ("with: {BACK_TIME: 0.8}", "with: [0.8]"),
+    ],
+)
+def test_the_schema_rejects_broken_composition(old, new):
+    import yaml
+
+    assert _schema_errors(yaml.safe_load(COMPOSED.replace(old, new)))

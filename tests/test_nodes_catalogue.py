@@ -28,10 +28,12 @@ def _sample_value(info) -> object:
 
 
 def sample(kind: NodeKind) -> dict:
-    """The smallest tree whose root is this kind."""
-    spec: dict = {"type": kind.type, "name": "Root"}
+    """The smallest tree whose root is this kind (a kind whose parameters are more than
+    numbers says so itself: ``sample()``)."""
+    own_sample = getattr(kind, "sample", None)
+    spec: dict = own_sample() if own_sample else {"type": kind.type, "name": "Root"}
     for field, info in kind.model.model_fields.items():
-        if field in ("type", "name") or not info.is_required():
+        if field in spec or not info.is_required():
             continue
         if field == "children":
             spec[field] = ["Go", "Check"]
