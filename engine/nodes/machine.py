@@ -131,17 +131,16 @@ class Machine(NodeKind):
         out(f"active = {first_name} + {state}")  # a failing tick names the state it is in
         splice(tick)
         out(f"active = {first_name} + {state}")
-        finals = final_states(machine)
-        if not finals[SUCCESS] and not finals[FAILURE]:
+        finished = compiled.finished_local  # 1 or 2 once a top-level final state is in
+        if finished is None:
             out("st = 0")
             return
-        out("st = 0")
+        out(f"st = {rename.get(finished, finished)}")
+        with out.block("if st:"):
+            out(f"{entered} = False")  # finished: the next tick enters it afresh
         for outcome, code in ((SUCCESS, 1), (FAILURE, 2)):
-            if finals[outcome]:
-                test = " or ".join(f"{state} == {i}" for i in finals[outcome])
-                with out.block(f"if {test}:"):
-                    out(f"st = {code}")
-                    out(f"{entered} = False")
+            if final_states(machine)[outcome]:
+                with out.block(f"if st == {code}:"):
                     c.event(out, f"{node.name}: {outcome} (final state)")
 
     def halt(self, c, out, node):
