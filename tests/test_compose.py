@@ -532,3 +532,110 @@ def test_the_schema_rejects_broken_composition(old, new):
     import yaml
 
     assert _schema_errors(yaml.safe_load(COMPOSED.replace(old, new)))
+
+
+# -- outcomes crossing from the machine to the tree -------------------------------------------
+
+FINALS = """\
+kind: fsm
+name: finals
+initial: Go
+states:
+  Go:
+    drive: {linear: 0.3}
+    transitions:
+      - {when: t > GO_TIME, to: Done}
+  Done: {final: success}
+  Failed: {final: failure}
+constants: {GO_TIME: 1}
+"""
+
+
+def test_a_final_success_finishes_the_leaf_and_the_sequence_goes_on(tmp_path):
+    write(tmp_path, "finals.yaml", FINALS)
+    path = write(
+        tmp_path,
+        "tree.yaml",
+        """\
+        kind: bt
+        name: tree
+        tree:
+          type: sequence
+          name: root
+          children:
+            - {fsm: finals.yaml, name: m}
+            - {type: action, name: Turn, drive: {angular: 1}, success: t > 0.5}
+        """,
+    )
+    got = segments(actives(path, duration=3.5))
+    # Go's check sees t > 1 on its 61st tick, which enters Done: the leaf succeeds on that
+    # tick and Turn runs at once; Turn's 31st tick succeeds, and the machine starts again.
+    assert got[:3] == [("root/m/Go", 60), ("root/Turn", 32), ("root/m/Go", 60)]
+    assert "root/m/Done" not in {name for name, _ in got}  # a final state has no tick
+
+
+def test_a_final_failure_makes_the_selector_try_the_next_child(tmp_path):
+    write(tmp_path, "finals.yaml", FINALS.replace("to: Done", "to: Failed"))
+    path = write(
+        tmp_path,
+        "tree.yaml",
+        """\
+        kind: bt
+        name: tree
+        tree:
+          type: selector
+          name: root
+          children:
+            - {fsm: finals.yaml, name: m}
+            - {type: action, name: Recover, drive: {angular: -1}, success: t > 0.5}
+        """,
+    )
+    assert segments(actives(path, duration=2))[:2] == [("root/m/Go", 60), ("root/Recover", 32)]
+
+
+def test_halting_the_leaf_halts_the_machine_and_it_starts_afresh(tmp_path):
+    write(tmp_path, "finals.yaml", FINALS.replace("GO_TIME: 1", "GO_TIME: 100"))
+    path = write(
+        tmp_path,
+        "tree.yaml",
+        """\
+        kind: bt
+        name: tree
+        tree:
+          type: reactive_selector
+          name: root
+          children:
+            - {type: condition, name: Late, when: time > 1 and time < 1.5}
+            - {fsm: finals.yaml, name: m}
+        """,
+    )
+    rows = trace(str(path), duration=3)
+    names = segments([r.active for r in rows])
+    assert [n for n, _ in names] == ["root/m/Go", "root/Late", "root/m/Go"]
+    # Re-entered, the machine's timer starts from 0 again: GO's drive is its entry drive.
+    restart = sum(k for _, k in names[:2])
+    assert rows[restart].v == 0.3
+
+
+def test_the_analysis_infers_a_machine_leafs_outcomes_from_its_final_states(tmp_path):
+    from roombactl.engine.analysis import analyze
+
+    shutil.copy(LAB_FSM, tmp_path / "lab.yaml")
+    write(tmp_path, "finals.yaml", FINALS)
+    tree = """\
+        kind: bt
+        name: tree
+        tree:
+          type: sequence
+          name: root
+          children:
+            - {fsm: MACHINE, name: m}
+            - {type: action, name: Turn, drive: {angular: 1}, success: t > 0.5}
+        """
+    never = analyze(validate_file(str(write(tmp_path, "a.yaml", tree.replace("MACHINE", "lab.yaml")))))
+    assert any(
+        d.check == "unreachable-child" and "its machine has no final state" in d.message
+        for d in never
+    ), [d.render() for d in never]
+    ends = analyze(validate_file(str(write(tmp_path, "b.yaml", tree.replace("MACHINE", "finals.yaml")))))
+    assert not [d for d in ends if d.check == "unreachable-child"]
