@@ -145,7 +145,7 @@ def resolve(includes: Includes, includer: str, text: Any) -> tuple[Path | None, 
     target = Path(os.path.realpath(base / text))
     if not target.is_relative_to(includes.root):
         return None, (
-            f"{text!r} lies outside the behavior's folder ({includes.root}): "
+            f"{text!r} lies outside the top behavior file's folder: "
             "included files must be in it or below it"
         )
     if target.is_dir():

@@ -336,7 +336,7 @@ def test_include_cycles_are_errors_naming_the_cycle(tmp_path, monkeypatch):
             "'/etc/passwd.yaml' is an absolute path: include files relative to this one",
         ),
         ("~/x.yaml", "'~/x.yaml' is an absolute path: include files relative to this one"),
-        ("../outside.yaml", "'../outside.yaml' lies outside the behavior's folder"),
+        ("../outside.yaml", "'../outside.yaml' lies outside the top behavior file's folder"),
         ("missing.yaml", "no such file 'missing.yaml'"),
         ("folder.yaml", "'folder.yaml' is a directory, not a file"),
         ("script.py", "'script.py' is not a YAML file (.yaml or .yml)"),
@@ -632,10 +632,14 @@ def test_the_analysis_infers_a_machine_leafs_outcomes_from_its_final_states(tmp_
             - {fsm: MACHINE, name: m}
             - {type: action, name: Turn, drive: {angular: 1}, success: t > 0.5}
         """
-    never = analyze(validate_file(str(write(tmp_path, "a.yaml", tree.replace("MACHINE", "lab.yaml")))))
+    never = analyze(
+        validate_file(str(write(tmp_path, "a.yaml", tree.replace("MACHINE", "lab.yaml"))))
+    )
     assert any(
         d.check == "unreachable-child" and "its machine has no final state" in d.message
         for d in never
     ), [d.render() for d in never]
-    ends = analyze(validate_file(str(write(tmp_path, "b.yaml", tree.replace("MACHINE", "finals.yaml")))))
+    ends = analyze(
+        validate_file(str(write(tmp_path, "b.yaml", tree.replace("MACHINE", "finals.yaml"))))
+    )
     assert not [d for d in ends if d.check == "unreachable-child"]
