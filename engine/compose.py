@@ -259,19 +259,29 @@ class ShiftedSource(SourceMap):
     base: SourceMap | None = None
     prefix: PathKey = ()
 
+    def full(self, path: PathKey) -> PathKey:
+        """The path in the base map (a file this part includes is the base's part)."""
+        if path and path[0] == INCLUDE_MARK:
+            return tuple(path)
+        return (*self.prefix, *path)
+
+    def add(self, source: SourceMap, where: str) -> int:
+        assert isinstance(self.base, ComposedSource | ShiftedSource)
+        return self.base.add(source, where)
+
     def locate(self, path: PathKey, *, key: bool = False) -> tuple[int, int]:
         assert self.base is not None
-        return self.base.locate((*self.prefix, *path), key=key)
+        return self.base.locate(self.full(path), key=key)
 
     def diagnostic(
         self, path: PathKey, message: str, *, key: bool = False, **extra: Any
     ) -> Diagnostic:
         assert self.base is not None
-        return self.base.diagnostic((*self.prefix, *path), message, key=key, **extra)
+        return self.base.diagnostic(self.full(path), message, key=key, **extra)
 
     def origin(self, path: PathKey) -> tuple[str, int, int, str]:
         assert self.base is not None
-        full = (*self.prefix, *path)
+        full = self.full(path)
         origin = getattr(self.base, "origin", None)
         if origin is not None:
             return origin(full)

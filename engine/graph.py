@@ -84,6 +84,8 @@ def fsm_mermaid(behavior: ir.Behavior) -> str:
     lines = ["stateDiagram-v2"]
     for s in fsm.states:
         lines.append(f'    state "{_mermaid_text(s.name)}" as s{s.index}')
+        if s.tree is not None and s.tree.tree is not None:  # the tree it runs, inside it
+            lines.extend(_tree_in_state_mermaid(s))
     lines.append(f"    [*] --> s{fsm.initial}")
     for s in fsm.states:
         for k, tr in enumerate(s.transitions, start=1):
@@ -107,6 +109,8 @@ def fsm_dot(behavior: ir.Behavior) -> str:
     for s in fsm.states:
         extra = ", peripheries=2" if s.final else ""
         lines.append(f'    s{s.index} [label="{_dot_text(s.name)}"{extra}];')
+        if s.tree is not None and s.tree.tree is not None:  # the tree it runs, beside it
+            lines.extend(_tree_in_state_dot(s))
     lines.append(f"    __start -> s{fsm.initial};")
     for s in fsm.states:
         for k, tr in enumerate(s.transitions, start=1):
@@ -130,9 +134,46 @@ def fsm_text(behavior: ir.Behavior) -> str:
             lines.append(f"      on exit: {s.on_exit.text}")
         if s.drive is not None:
             lines.append(f"      {drive_text(s.drive)}")
+        if s.tree is not None and s.tree.tree is not None:
+            lines.append("      runs:")
+            lines.extend("        " + line for line in bt_text(s.tree).splitlines()[1:])
         for k, tr in enumerate(s.transitions, start=1):
             lines.append(f"      {k}. {tr.condition.text} → {tr.target_name}")
     return "\n".join(lines) + "\n"
+
+
+def _tree_in_state_mermaid(state: ir.State) -> list[str]:
+    """A tree state as a Mermaid composite state holding its tree's nodes."""
+    assert state.tree is not None and state.tree.tree is not None
+    nodes = list(state.tree.tree.walk())
+    out = [f"    state s{state.index} {{"]
+    for node in nodes:
+        title = _mermaid_text(node_title(node)).replace(":", "#58;")
+        out.append(f"        s{state.index}n{node.index}: {title}")
+    out.append(f"        [*] --> s{state.index}n{nodes[0].index}")
+    for node in nodes:
+        for child in node.children:
+            out.append(f"        s{state.index}n{node.index} --> s{state.index}n{child.index}")
+    out.append("    }")
+    return out
+
+
+def _tree_in_state_dot(state: ir.State) -> list[str]:
+    """A tree state's tree as a DOT cluster named after the state."""
+    assert state.tree is not None and state.tree.tree is not None
+    out = [
+        f"    subgraph cluster_s{state.index} {{",
+        f'        label="{_dot_text(state.name)} runs"; style=dashed;',
+    ]
+    for node in state.tree.tree.walk():
+        label = _dot_text(node_title(node))
+        out.append(f'        s{state.index}n{node.index} [shape=box, label="{label}"];')
+        for child in node.children:
+            out.append(f"        s{state.index}n{node.index} -> s{state.index}n{child.index};")
+    out.append("    }")
+    root = state.tree.tree.index
+    out.append(f"    s{state.index} -> s{state.index}n{root} [style=dotted, arrowhead=none];")
+    return out
 
 
 # -- BT ---------------------------------------------------------------------------------------

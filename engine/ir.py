@@ -86,6 +86,10 @@ class State:
     outcome: str | None = None  # a final state's: "success" or "failure"
     depth: int = 0  # 0 at the top; each level has its own timer
     qualified: str = ""  # the path shown in traces and summaries: Clean/Spiral
+    # A state that runs a tree (its `tree:`): the checked tree, as a behavior of its own
+    # whose locals are this machine's (engine.compose), and the local of tree_status.
+    tree: Behavior | None = None
+    tree_status: str = ""
 
     @property
     def compound(self) -> bool:
@@ -232,6 +236,8 @@ def behavior_exprs(behavior: Behavior):
             if s.drive:
                 yield from (s.drive.linear, s.drive.angular)
             yield from (t.condition for t in s.transitions)
+            if s.tree is not None:
+                yield from behavior_exprs(s.tree)
     for n in behavior.nodes():
         for hook in n.hooks():
             yield from hook.exprs()

@@ -39,9 +39,10 @@ from .library import (
 from .loader import Loaded, PathKey, SourceMap, format_path, load_file, load_text
 from .model import MODELS
 from .model.common import HOOK_DRIVE, Hook, Sim
-from .model.compose import Included, IncludeRef, SubtreeRef
+from .model.compose import Included, IncludeRef, StateTree, SubtreeRef
 
 MAX_TREE_DEPTH = 24
+TREE_STATUS = "tree_status"  # in a tree state's transitions: its tree's last status
 DEFAULT_ROBOT = ir.RobotParams(0.17, 1.0, 2.0, ("bumper",), (3.2, 2.4, 0.0))
 
 
@@ -300,6 +301,7 @@ class _Checker:
         self.override_error = None  # (name, message) -> None: `with:` errors, located
         self.extra_variables: list[ir.Assign] = []  # included instances' own variables
         self.raw_constants: dict[str, Any] = {}
+        self.state_dt = 1 / 60
         self.compound_constants: dict[str, float] | None = None  # constants + outcomes
 
     def error(self, path: PathKey, message: str, *, key: bool = False) -> None:
@@ -347,6 +349,7 @@ class _Checker:
         )
         globals_ = {a.name: a.local for a in variables}
         if behavior.kind == "fsm":
+            self.state_dt = dt  # a state's tree runs at the machine's dt
             behavior.fsm = self.fsm(fields, constants, globals_)
         else:
             behavior.tree, behavior.leaf_definitions = self.bt(fields, constants, globals_, dt)
@@ -719,6 +722,10 @@ class _Checker:
             scope = self.owner_scope(constants, globals_, owner_locals, timer)
             if spec.states:
                 scope = self.compound_scope(scope, index)
+            state_tree = None
+            if spec.tree is not None:
+                state_tree = self.state_tree(spec, path, name, constants, globals_)
+                scope = self.tree_scope(scope, index)
             self.final_checks(spec, path, parent)
             transitions = []
             for i, tr in enumerate(spec.transitions):
@@ -753,6 +760,8 @@ class _Checker:
                 index, name, on_enter, drive, transitions, final is not False, path, on_exit
             )
             state.parent, state.depth, state.history = parent, depth, spec.history
+            if state_tree is not None:
+                state.tree, state.tree_status = state_tree, f"ts_{index}"
             state.outcome = final if isinstance(final, str) else None
             if parent is not None:
                 state.qualified = f"{states[parent].display}/{name}"
@@ -854,6 +863,43 @@ class _Checker:
                         key=True,
                     )
 
+    def state_tree(self, spec, path: PathKey, name: str, constants, globals_):
+        """The tree a state runs (``tree:``), checked as a part of this machine: its
+        leaves' locals renamed apart, this file's constants and variables in sight."""
+        for key in ("drive", "states"):
+            if getattr(spec, key):
+                self.error(
+                    (*path, key),
+                    f"a state that runs a tree has no {key}: its tree drives",
+                    key=True,
+                )
+        part = StateTree.model_construct(with_={}, remap={}, name=name, tree=spec.tree)
+        dt = self.forced_dt if self.forced_dt is not None else self.state_dt
+        found = self.included(part, path, "bt", constants, globals_, dt)
+        if found is None or found[0].tree is None:
+            return None
+        behavior, instance, _ = found
+        instance.graft(behavior.tree, behavior.tree.path, None)
+        return behavior
+
+    def tree_scope(self, scope: Scope, index: int) -> Scope:
+        """A tree state's transitions also read tree_status (0 while its tree runs, then
+        success or failure)."""
+        local = f"ts_{index}"
+        if local not in self.locals:
+            self.locals.append(local)
+        self.local_kinds[local] = NUMBER
+        return Scope(
+            constants={**scope.constants, **hierarchy.OUTCOMES},
+            invalid=scope.invalid,
+            sensors=scope.sensors,
+            variables={**scope.variables, TREE_STATUS: local},
+            kinds={**scope.kinds, TREE_STATUS: NUMBER},
+            elsewhere=scope.elsewhere,
+            timer=scope.timer,
+            sim_time=scope.sim_time,
+        )
+
     def compound_scope(self, scope: Scope, index: int) -> Scope:
         done, outcome = f"d_{index}", f"o_{index}"
         self.local_kinds[done], self.local_kinds[outcome] = BOOL, NUMBER
@@ -897,7 +943,7 @@ class _Checker:
         file and followed by where it was included from."""
         includes = self.includes
         assert includes is not None
-        key = "include" if isinstance(spec, IncludeRef) else "fsm"
+        key = {IncludeRef: "include", StateTree: "tree"}.get(type(spec), "fsm")
         target = getattr(spec, key)
         here = (*path, key)
         overrides: dict[str, Any] = {}
@@ -912,13 +958,20 @@ class _Checker:
         part = _Part(includes, dt, override_error)
         chain: str | None = None
         remap = dict(spec.remap)
-        if isinstance(target, dict):  # an inline machine: this file's constants, variables
-            data = {"kind": "fsm", "name": str(spec.name or "fsm"), **target}
-            if data["kind"] != "fsm":
+        if isinstance(target, dict):  # inline: this file's constants and variables
+            if key == "tree":  # a state's tree
+                data = {"kind": "bt", "name": str(spec.name or "tree"), "tree": target}
+            else:
+                data = {"kind": "fsm", "name": str(spec.name or "fsm"), **target}
+            if data["kind"] != ("bt" if key == "tree" else "fsm"):
                 self.error((*here, "kind"), "an inline machine is a kind: fsm")
                 return None
-            data["constants"] = {**constants, **(target.get("constants") or {})}
-            own = target.get("variables") if isinstance(target.get("variables"), dict) else {}
+            data["constants"] = {
+                **constants,
+                **((key != "tree" and target.get("constants")) or {}),
+            }
+            raw_own = target.get("variables") if key != "tree" else None
+            own = raw_own if isinstance(raw_own, dict) else {}
             shared = {n: local for n, local in globals_.items() if n not in own}
             # Its own copy of each of this file's variables, bound to it by remap: the
             # initial value only gives the type.
@@ -968,7 +1021,9 @@ class _Checker:
         finally:
             includes.stack.pop()
         index = None
-        if chain is not None and isinstance(self.source, compose.ComposedSource):
+        if chain is not None and isinstance(
+            self.source, compose.ComposedSource | compose.ShiftedSource
+        ):
             index = self.source.add(behavior.source, chain)
         return behavior, self.instance(behavior, spec, path, remap, globals_, index, shown), shown
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from .. import hierarchy, ir
 from ..ir import behavior_exprs
+from . import state_tree
 from .base import (
     CompiledBehavior,
     Writer,
@@ -45,6 +46,8 @@ class _Machine:
 
     def __init__(self, fsm: ir.Fsm, events: bool, dt: float) -> None:
         self.fsm, self.states, self.events, self.dt = fsm, fsm.states, events, dt
+        labels = sum(len(s.transitions) for s in fsm.states)
+        self.trees = state_tree.prepare(fsm, events, len(fsm.states), labels)
 
     def drive_of(self, leaf: ir.State) -> ir.Drive | None:
         return hierarchy.effective_drive(self.fsm, leaf)
@@ -67,6 +70,7 @@ class _Machine:
                 out(f"{hierarchy.done_local(state)} = False")
                 out(f"{hierarchy.outcome_local(state)} = 0.0")
             emit_hook(out, state.on_enter)
+            self.trees.enter(out, state)
             if state.outcome:
                 self.finish(out, state)
         self.descend(out, path[-1])
@@ -106,6 +110,7 @@ class _Machine:
         leaving = chain[keep:]
         for i in range(len(leaving) - 1, -1, -1):
             state = leaving[i]
+            self.trees.halt(out, state)  # a state's tree is inside it: halted first
             emit_hook(out, state.on_exit)
             if state.history:
                 out(f"{hierarchy.history_local(state)} = {leaving[i + 1].index}")
@@ -119,6 +124,9 @@ class _Machine:
         """The non-constant drive of the leaf a transition ends in (per leaf, when entering
         with history can end in several)."""
         ends = hierarchy.default_leaves(self.fsm, target)
+        for n, leaf in enumerate(e for e in ends if e.tree is not None):
+            with out.block(f"{'elif' if n else 'if'} s == {leaf.index}:"):
+                self.trees.tick(out, leaf)  # a tree state runs its tree on its entry tick
         drives = {id(self.drive_of(leaf)) for leaf in ends}
         if len(drives) == 1:
             drive = self.drive_of(ends[0])
@@ -136,6 +144,7 @@ class _Machine:
             out(f"{hierarchy.timer_local(depth)} += {self.dt!r}")
         if not _constant(self.drive_of(leaf)):
             emit_drive(out, self.drive_of(leaf))
+        self.trees.tick(out, leaf)
 
     def body(self, out: Writer, leaf: ir.State) -> None:
         """One leaf's tick: the transitions of its chain, outermost state first, in
@@ -194,6 +203,9 @@ class _Machine:
                 out(f"{hierarchy.history_local(s)} = {s.initial}")
         if any(s.outcome and s.parent is None for s in self.states):
             out(f"{FINISHED} = 0")
+        for tree in self.trees.by_state.values():
+            for line in tree.init:
+                out(line)
 
 
 CHAIN_STATES = 8  # up to this many states, one if/elif chain (today's fastest for few)
@@ -214,18 +226,26 @@ def compile_fsm(behavior: ir.Behavior, *, events: bool = False) -> CompiledBehav
     tick = Writer(behavior.source)
     leaves = hierarchy.leaves(fsm)
     machine.dispatch(tick, leaves, 0, len(leaves))
+    trees = machine.trees
+    active = "s"
+    if trees.by_state:  # what is active is a tree's leaf while a tree state runs
+        active = "active"
+        tests = " or ".join(f"s == {k}" for k in trees.by_state)
+        with tick.block(f"if not ({tests}):"):
+            tick("active = s")
+        init("active = s")
     functions, draws = used_functions(behavior_exprs(behavior))
-    labels = [t.label for s in states for t in s.transitions]
+    labels = [t.label for s in states for t in s.transitions] + trees.labels
     first = hierarchy.default_leaves(fsm, states[fsm.initial])[0]
     finals = any(s.outcome and s.parent is None for s in states)
     return CompiledBehavior(
         kind="fsm",
         name=behavior.name,
-        names=[s.display for s in states],
-        is_leaf=[not s.children for s in states],
+        names=[s.display for s in states] + trees.names,
+        is_leaf=[not s.children and s.tree is None for s in states] + trees.is_leaf,
         init=init.lines,
         tick=tick.lines,
-        active_local="s",
+        active_local=active,
         status_local=None,
         event_labels=labels,
         functions=functions,

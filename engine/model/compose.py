@@ -7,6 +7,8 @@ an instance of that tree, so neither is a node kind of its own in the catalogue.
 
 from __future__ import annotations
 
+from typing import Any
+
 from pydantic import Field
 
 from .common import Expression, Name, Spec
@@ -44,3 +46,9 @@ class IncludeRef(Included):
     """A tree read from another behavior file (kind: bt), as a separate instance."""
 
     include: str = Field(description="The file, relative to this one (.yaml or .yml).")
+
+
+class StateTree(Included):
+    """The tree an FSM state runs (its `tree:`), checked as a part of the machine."""
+
+    tree: dict[str, Any]

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, Literal
 
 from pydantic import Field, StrictBool
 
@@ -43,6 +43,12 @@ class State(Spec):
         default_factory=Hook,
         description="Runs when a transition leaves the state (a transition to itself "
         "included), before the transition's do: assignments, then an optional drive.",
+    )
+    tree: dict[str, Any] | None = Field(
+        None,
+        description="A behavior tree the state runs instead of a drive: ticked once per tick "
+        "while the state is active; its transitions can test tree_status == success or "
+        "failure. A tree node: inline, or {include: FILE}.",
     )
     final: StrictBool | Literal["success", "failure"] = Field(
         False,
