@@ -643,3 +643,132 @@ def test_the_analysis_infers_a_machine_leafs_outcomes_from_its_final_states(tmp_
         validate_file(str(write(tmp_path, "b.yaml", tree.replace("MACHINE", "finals.yaml"))))
     )
     assert not [d for d in ends if d.check == "unreachable-child"]
+
+
+# -- a tree inside a state, and back ---------------------------------------------------------
+
+TREE_STATE = """\
+kind: fsm
+name: tree-state
+initial: Explore
+states:
+  Explore:
+    drive: {linear: 0.4}
+    transitions: [{when: bumper, to: Escape}]
+  Escape:
+    tree: TREE
+    transitions:
+      - {when: tree_status == success, to: Explore}
+      - {when: tree_status == failure, to: Stuck}
+  Stuck: {drive: {linear: 0, angular: 0}}
+"""
+
+# The same machine with the tree's two steps written as states by hand.
+BY_HAND = """\
+kind: fsm
+name: by-hand
+initial: Explore
+states:
+  Explore:
+    drive: {linear: 0.4}
+    transitions: [{when: bumper, to: Back}]
+  Back:
+    on_enter: {drive: {linear: -0.1, angular: 0}}
+    transitions: [{when: t > 0.5, to: Turn}]
+  Turn:
+    on_enter: {drive: {linear: 0, angular: 0.5}}
+    transitions: [{when: t > 2, to: Explore}]
+  Stuck: {drive: {linear: 0, angular: 0}}
+"""
+
+SEQUENCE = """{type: sequence, name: escape, children: [
+      {type: action, name: Back, on_enter: {drive: {linear: -0.1, angular: 0}}, success: t > 0.5},
+      {type: action, name: Turn, on_enter: {drive: {linear: 0, angular: 0.5}}, success: t > 2}]}"""
+
+
+def test_a_state_runs_its_tree_and_its_transitions_read_tree_status(tmp_path):
+    composed = write(tmp_path, "composed.yaml", TREE_STATE.replace("TREE", SEQUENCE))
+    by_hand = write(tmp_path, "by_hand.yaml", BY_HAND)
+    got, want = trace(str(composed), duration=40), trace(str(by_hand), duration=40)
+    # A tree leaf finishes on the tick its condition holds, and the state's transition
+    # fires on the next tick: the tree takes one tick more per step than states would.
+    # So compare the sequence of what ran, and the first escape's start, not tick by tick.
+    names = [n for n, _ in segments([r.active for r in got])]
+    assert names[:4] == ["Explore", "Escape/escape/Back", "Escape/escape/Turn", "Explore"]
+    assert [n for n, _ in segments([r.active for r in want])][:4] == [
+        "Explore",
+        "Back",
+        "Turn",
+        "Explore",
+    ]
+    first = next(i for i, r in enumerate(got) if r.active != "Explore")
+    assert first == next(i for i, r in enumerate(want) if r.active != "Explore")
+    assert [r[:8] for r in got[: first + 1]] == [r[:8] for r in want[: first + 1]]
+
+
+def test_a_state_tree_from_a_file_and_its_failure(tmp_path):
+    write(
+        tmp_path,
+        "fails.yaml",
+        """\
+        kind: bt
+        name: fails
+        tree: {type: action, name: Try, drive: {angular: 1}, failure: t > 0.5}
+        """,
+    )
+    path = write(tmp_path, "m.yaml", TREE_STATE.replace("TREE", "{include: fails.yaml}"))
+    names = [n for n, _ in segments(actives(path, duration=20))]
+    assert names[:3] == ["Explore", "Escape/fails", "Stuck"]  # the instance, named after its file
+
+
+def test_tree_status_is_only_for_tree_states(tmp_path):
+    path = write(
+        tmp_path,
+        "m.yaml",
+        "kind: fsm\nname: m\ninitial: A\nstates:\n  A: {transitions: [{when: tree_status == success, to: A}]}\n",
+    )
+    assert any("unknown name 'tree_status'" in line for line in errors(path))
+
+
+def test_a_tree_state_has_no_drive(tmp_path):
+    path = write(
+        tmp_path,
+        "m.yaml",
+        TREE_STATE.replace("    tree: TREE", f"    drive: {{linear: 1}}\n    tree: {SEQUENCE}"),
+    )
+    assert any("a state that runs a tree has no drive" in line for line in errors(path))
+
+
+def test_outcomes_cross_from_a_tree_to_a_machine_to_a_tree(tmp_path):
+    """tree -> machine leaf -> state tree: the inner tree's SUCCESS moves the machine to
+    its final state, which finishes the leaf, which lets the outer sequence go on."""
+    write(
+        tmp_path,
+        "machine.yaml",
+        """\
+        kind: fsm
+        name: machine
+        initial: Work
+        states:
+          Work:
+            tree: {type: action, name: Step, drive: {linear: 0.2}, success: t > 0.5}
+            transitions: [{when: tree_status == success, to: Done}]
+          Done: {final: success}
+        """,
+    )
+    path = write(
+        tmp_path,
+        "outer.yaml",
+        """\
+        kind: bt
+        name: outer
+        tree:
+          type: sequence
+          name: root
+          children:
+            - {fsm: machine.yaml, name: m}
+            - {type: action, name: After, drive: {angular: 1}, success: t > 0.5}
+        """,
+    )
+    names = [n for n, _ in segments(actives(path, duration=3))]
+    assert names[:3] == ["root/m/Work/Step", "root/After", "root/m/Work/Step"]
