@@ -1108,6 +1108,7 @@ class _TreeBuilder:
         self.raw_leaf_names = list(raw_leaves) if isinstance(raw_leaves, dict) else []
         self.subtrees: dict[str, Any] = {}
         self.stack: list[str] = []  # the subtrees being built, innermost last (cycles)
+        self.used_subtrees: set[str] = set()
 
     # What a node kind may ask for while it checks its parameters (nodes.base.TreeBuilder).
     def error(self, path: PathKey, message: str) -> None:
@@ -1136,6 +1137,13 @@ class _TreeBuilder:
             if name not in self.referenced:
                 self.leaf(spec, name, ("leaves", name), "", self.count, ("leaves", name))
                 self.count += 1
+        for name, spec in self.subtrees.items():  # an unused subtree: for its errors
+            if name not in self.used_subtrees:
+                self.stack.append(name)
+                names, self.names = self.names, {}
+                self.build(spec, ("subtrees", name), f"({name})", 1)
+                self.stack.pop()
+                self.names = names
         del checker.locals[kept[0] :]
         del checker.extra_variables[extra:]
         checker.sensors_read, checker.reads_time = kept[1], kept[2]
@@ -1236,6 +1244,7 @@ class _TreeBuilder:
             self.error((*path, "subtree"), f"subtree cycle: {cycle}")
             return None
         instance = spec.name or name
+        self.used_subtrees.add(name)
         if spec.name:
             self.claim(spec.name, (*path, "name"))
         tree_path = self.unique_path(f"{parent}/{instance}" if parent else instance)

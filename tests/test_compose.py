@@ -772,3 +772,46 @@ def test_outcomes_cross_from_a_tree_to_a_machine_to_a_tree(tmp_path):
     )
     names = [n for n, _ in segments(actives(path, duration=3))]
     assert names[:3] == ["root/m/Work/Step", "root/After", "root/m/Work/Step"]
+
+
+def test_an_unused_subtree_is_checked_too(tmp_path):
+    path = write(
+        tmp_path,
+        "u.yaml",
+        """\
+        kind: bt
+        name: u
+        subtrees:
+          Spare: {type: action, name: Go, drive: {linear: SPED}}
+        tree: {type: action, name: Go, drive: {linear: 0.1}}
+        """,
+    )
+    assert errors(path) == [f"{path}:4:51: subtrees.Spare.drive.linear: unknown name 'SPED'"]
+
+
+def test_a_tree_state_inside_a_compound_state_is_halted_by_its_transition(tmp_path):
+    write(tmp_path, "escape.yaml", ESCAPE.replace("BACK_TIME: 0.5", "BACK_TIME: 100"))
+    path = write(
+        tmp_path,
+        "m.yaml",
+        """\
+        kind: fsm
+        name: compound
+        initial: Work
+        states:
+          Work:
+            initial: Explore
+            transitions: [{when: time > 10, to: Home}]
+            states:
+              Explore:
+                drive: {linear: 0.4}
+                transitions: [{when: bumper, to: Escape}]
+              Escape:
+                tree: {include: escape.yaml}
+                transitions: [{when: tree_status == success, to: Explore}]
+          Home: {drive: {linear: 0, angular: 0}}
+        """,
+    )
+    names = [n for n, _ in segments(actives(path, duration=12))]
+    # The outer transition leaves the escape's GoBack (100 s long) while it runs.
+    assert names == ["Work/Explore", "Work/Escape/escape/GoBack", "Home"]

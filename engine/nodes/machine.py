@@ -127,8 +127,12 @@ class Machine(NodeKind):
             out(f"{entered} = True")
             out(f"entries[{node.index}] += 1")
             splice(entry)
+        # What is active: the machine's state (a private local once renamed), or, for a
+        # machine whose states run trees, the shared `active`, which its code sets in its
+        # own numbering: either way, moved past the tree's names after its tick.
         state = rename.get(compiled.active_local, compiled.active_local)
-        out(f"active = {first_name} + {state}")  # a failing tick names the state it is in
+        if state != "active":
+            out(f"active = {first_name} + {state}")  # a failing tick names its state
         splice(tick)
         out(f"active = {first_name} + {state}")
         finished = compiled.finished_local  # 1 or 2 once a top-level final state is in
