@@ -109,11 +109,20 @@ def validate(
     ignore: Sequence[str] = (),
 ) -> list[Diagnostic]:
     """Every diagnostic of every file: errors, then (for valid files) the static-analysis
-    warnings unless ``warnings=False``; ``strict`` makes the warnings errors."""
+    warnings unless ``warnings=False``; ``strict`` makes the warnings errors. A behavior's
+    ``expect:`` block and a ``*.spec.yaml`` file are checked as ``roombactl test`` checks
+    them (sim.specs), without running anything."""
+    from .specs import is_spec_file
+
     found: list[Diagnostic] = []
     for path in paths:
         if is_world_file(path):  # `kind: world`: checked as a world, no behavior to analyse
             found.extend(world_file_diagnostics(path))
+            continue
+        if path != STDIN and is_spec_file(path):
+            from .specs.validate import check_spec
+
+            found.extend(check_spec(path))
             continue
         try:
             prepared = prepare(path)
@@ -122,6 +131,11 @@ def validate(
             continue
         if warnings:
             found.extend(analyze(prepared, ignore=ignore, strict=strict))
+        # (Standard input was read once, by prepare(): its expect: block goes unchecked.)
+        if path != STDIN and ("expect",) in prepared.behavior.source.keys:
+            from .specs.validate import check_spec
+
+            found.extend(check_spec(path, prepared))
     return found
 
 
@@ -474,7 +488,8 @@ def plot(
 
 class _Collector(Sink):
     def __init__(self) -> None:
-        self.rows: list[TraceRow] = []
+        # TraceRows; plain tuples with the variables' values after the nine with --vars.
+        self.rows: list[Any] = []
 
     def start(self, info: TraceInfo) -> None:
         super().start(info)
@@ -494,9 +509,11 @@ class _Collector(Sink):
     ) -> None:
         self.rows.append(self._nine(k, x, y, theta, v, w, bumper, active))
 
-    def _nine(self, k, x, y, theta, v, w, bumper, active) -> tuple:
+    def _nine(
+        self, k: int, x: float, y: float, th: float, v: float, w: float, bumper: bool, active: int
+    ) -> tuple[Any, ...]:
         name = self.names[active] if active >= 0 else ""
-        row = TraceRow(k, k * self.dt, x, y, theta, v, w, bool(bumper), name)
+        row = TraceRow(k, k * self.dt, x, y, th, v, w, bool(bumper), name)
         return (*row, *self.values) if self.values else row
 
 
