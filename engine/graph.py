@@ -122,6 +122,8 @@ def fsm_mermaid(behavior: ir.Behavior) -> str:
         states = levels[owner]
         for s in states:
             lines.append(f'{indent}state "{_mermaid_text(s.name)}" as s{s.index}')
+            if s.tree is not None and s.tree.tree is not None:  # the tree it runs, inside it
+                lines.extend(_tree_in_state_mermaid(s, indent))
         first = fsm.initial if owner is None else fsm.states[owner].initial
         lines.append(f"{indent}[*] --> s{first}")
         for s in states:
@@ -177,6 +179,8 @@ def fsm_dot(behavior: ir.Behavior) -> str:
                 continue
             extra = ", peripheries=2" if s.final else ""
             lines.append(f'{indent}s{s.index} [label="{_dot_text(s.name)}"{extra}];')
+            if s.tree is not None and s.tree.tree is not None:  # the tree it runs, beside it
+                lines.extend(_tree_in_state_dot(s, indent))
 
     level(None, "    ")
     start = fsm.states[fsm.initial]
@@ -215,6 +219,9 @@ def fsm_text(behavior: ir.Behavior) -> str:
                 lines.append(f"{detail}on exit: {s.on_exit.text}")
             if s.drive is not None:
                 lines.append(f"{detail}{drive_text(s.drive)}")
+            if s.tree is not None and s.tree.tree is not None:
+                lines.append(f"{detail}runs:")
+                lines.extend(f"{detail}  " + line for line in bt_text(s.tree).splitlines()[1:])
             for k, tr in enumerate(s.transitions, start=1):
                 lines.append(f"{detail}{k}. {tr.condition.text} → {tr.target_name}")
             if s.children:
@@ -224,6 +231,43 @@ def fsm_text(behavior: ir.Behavior) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _tree_in_state_mermaid(state: ir.State, indent: str = "    ") -> list[str]:
+    """A tree state as a Mermaid composite state holding its tree's nodes."""
+    assert state.tree is not None and state.tree.tree is not None
+    nodes = list(state.tree.tree.walk())
+    inner = indent + "    "
+    out = [f"{indent}state s{state.index} {{"]
+    for node in nodes:
+        title = _mermaid_text(node_title(node)).replace(":", "#58;")
+        out.append(f"{inner}s{state.index}n{node.index}: {title}")
+    out.append(f"{inner}[*] --> s{state.index}n{nodes[0].index}")
+    for node in nodes:
+        for child in node.children:
+            out.append(f"{inner}s{state.index}n{node.index} --> s{state.index}n{child.index}")
+    out.append(f"{indent}}}")
+    return out
+
+
+def _tree_in_state_dot(state: ir.State, indent: str = "    ") -> list[str]:
+    """A tree state's tree as a DOT cluster named after the state."""
+    assert state.tree is not None and state.tree.tree is not None
+    inner = indent + "    "
+    # Cluster names are global in DOT: "runs" keeps it apart from a compound state's.
+    out = [
+        f"{indent}subgraph cluster_s{state.index}_runs {{",
+        f'{inner}label="{_dot_text(state.name)} runs"; style=dashed;',
+    ]
+    for node in state.tree.tree.walk():
+        label = _dot_text(node_title(node))
+        out.append(f'{inner}s{state.index}n{node.index} [shape=box, label="{label}"];')
+        for child in node.children:
+            out.append(f"{inner}s{state.index}n{node.index} -> s{state.index}n{child.index};")
+    out.append(f"{indent}}}")
+    root = state.tree.tree.index
+    out.append(f"{indent}s{state.index} -> s{state.index}n{root} [style=dotted, arrowhead=none];")
+    return out
+
+
 # -- BT ---------------------------------------------------------------------------------------
 
 
@@ -231,9 +275,34 @@ def bt_mermaid(behavior: ir.Behavior) -> str:
     tree = behavior.tree
     assert tree is not None
     lines = ["flowchart TD"]
-    edges = []
+    edges: list[str] = []
+    ends: list[tuple[ir.Node, str]] = []  # (last node of a cluster, the indent it opened)
+
     for node in tree.walk():
+        while ends and not _inside(node, ends[-1][0]):
+            lines.append(ends.pop()[1] + "end")
         text = "<br/>".join(_mermaid_text(t) for t in [node_title(node), *leaf_lines(node)])
+        included = node.params.get("included")
+        if included:  # a subtree from another file: a cluster named after it
+            indent = "    " * (len(ends) + 1)
+            lines.append(f'{indent}subgraph c{node.index}["{_mermaid_text(included)}"]')
+            ends.append((node, indent))
+        pad = "    " * (len(ends) + 1)
+        machine = node.params.get("machine")
+        if machine is not None:  # a state machine as a leaf: a composite of its states
+            lines.append(f'{pad}subgraph n{node.index}["{_mermaid_text(node_title(node))}"]')
+            lines.append(f"{pad}    direction LR")
+            for st in machine.fsm.states:
+                lines.append(f'{pad}    n{node.index}s{st.index}(["{_mermaid_text(st.name)}"])')
+            lines.append(f"{pad}end")
+            lines.append(f"{pad}n{node.index}i(( )) --> n{node.index}s{machine.fsm.initial}")
+            for st in machine.fsm.states:
+                for k, tr in enumerate(st.transitions, start=1):
+                    label = _mermaid_text(f"{k}. {tr.condition.text}")
+                    edges.append(
+                        f'    n{node.index}s{st.index} -->|"{label}"| n{node.index}s{tr.target}'
+                    )
+            continue
         if node.type == "action":
             shape = f'("{text}")'
         elif node.type == "condition":
@@ -242,10 +311,17 @@ def bt_mermaid(behavior: ir.Behavior) -> str:
             shape = '{{"' + text + '"}}'
         else:
             shape = f'["{text}"]'
-        lines.append(f"    n{node.index}{shape}")
+        lines.append(f"{pad}n{node.index}{shape}")
         for child in node.children:
             edges.append(f"    n{node.index} --> n{child.index}")
+    while ends:
+        lines.append(ends.pop()[1] + "end")
     return "\n".join(lines + edges) + "\n"
+
+
+def _inside(node: ir.Node, root: ir.Node) -> bool:
+    """Is ``node`` in ``root``'s subtree? (Tree paths nest: root/a/b is in root/a.)"""
+    return node is root or node.path.startswith(root.path + "/")
 
 
 def bt_dot(behavior: ir.Behavior) -> str:
@@ -256,8 +332,40 @@ def bt_dot(behavior: ir.Behavior) -> str:
         "    ordering=out;",
         '    node [fontname="Helvetica"];',
     ]
-    edges = []
+    edges: list[str] = []
+    ends: list[ir.Node] = []  # the roots of the clusters open around the current node
     for node in tree.walk():
+        while ends and not _inside(node, ends[-1]):
+            ends.pop()
+            lines.append("    " * (len(ends) + 1) + "}")
+        pad = "    " * (len(ends) + 1)
+        included = node.params.get("included")
+        if included:
+            lines.append(f"{pad}subgraph cluster_c{node.index} {{")
+            lines.append(f'{pad}    label="{_dot_text(included)}"; style=dashed;')
+            ends.append(node)
+            pad += "    "
+        machine = node.params.get("machine")
+        if machine is not None:  # a state machine as a leaf: a cluster of its states
+            lines.append(f"{pad}subgraph cluster_n{node.index} {{")
+            lines.append(f'{pad}    label="{_dot_text(node_title(node))}"; style=rounded;')
+            lines.append(f'{pad}    n{node.index} [shape=point, label=""];')
+            for st in machine.fsm.states:
+                state_label = _dot_text(st.name)
+                lines.append(
+                    f"{pad}    n{node.index}s{st.index} [shape=box, style=rounded, "
+                    f'label="{state_label}"];'
+                )
+            lines.append(f"{pad}}}")
+            edges.append(f"    n{node.index} -> n{node.index}s{machine.fsm.initial};")
+            for st in machine.fsm.states:
+                for k, tr in enumerate(st.transitions, start=1):
+                    label = _dot_text(f"{k}. {tr.condition.text}")
+                    edges.append(
+                        f"    n{node.index}s{st.index} -> n{node.index}s{tr.target} "
+                        f'[label="{label}", constraint=false];'
+                    )
+            continue
         label = _dot_text("\n".join([node_title(node), *leaf_lines(node)]))
         if node.type == "action":
             attrs = "shape=box, style=rounded"
@@ -267,9 +375,12 @@ def bt_dot(behavior: ir.Behavior) -> str:
             attrs = "shape=box"
         else:
             attrs = "shape=hexagon"
-        lines.append(f'    n{node.index} [{attrs}, label="{label}"];')
+        lines.append(f'{pad}n{node.index} [{attrs}, label="{label}"];')
         for child in node.children:
             edges.append(f"    n{node.index} -> n{child.index};")
+    while ends:
+        ends.pop()
+        lines.append("    " * (len(ends) + 1) + "}")
     return "\n".join([*lines, *edges, "}"]) + "\n"
 
 
@@ -287,6 +398,9 @@ def bt_text(behavior: ir.Behavior) -> str:
         detail = inner + ("│   " if node.children else "")
         for fact in facts:
             lines.append(detail + fact)
+        machine = node.params.get("machine")
+        if machine is not None:  # the machine's states, as `graph` draws an FSM
+            lines.extend(inner + "  " + line for line in fsm_text(machine).splitlines()[1:])
         for k, child in enumerate(node.children):
             walk(child, inner, k == len(node.children) - 1, False)
 
