@@ -207,7 +207,8 @@ def run(
         detector = RunDiagnostics(
             kind=behavior.kind, names=compiled.names, dt=behavior.dt, thresholds=thresholds
         )
-        hook = chain_hooks(hook, detector)
+        if fast is None:  # the compiled loop's blocks go to the detector in one pass
+            hook = chain_hooks(hook, detector)
     tracker = None
     cell = None
     if coverage:
@@ -230,6 +231,7 @@ def run(
             record_poses=record_poses,
             coverage=cell,
             checkpoints=checkpoints,
+            detector=detector,
         )
     else:
         result = simulate(

@@ -355,11 +355,100 @@ def test_in_loop_marking_is_exact_cell_by_cell(trial):
     done = floor.done.copy()
     ny, nx = done.shape
     lo, hi = np.ones(ny, dtype=np.int64), np.zeros(ny, dtype=np.int64)
-    full, tiles = np.zeros((ny, nx), dtype=np.bool_), floor.tiles.copy()
-    par = floor.par.copy()
-    new = sum(lib.cov_mark(done, lo, hi, full, tiles, k, xs[k], ys[k], par) for k in range(n))
+    full, tiles = np.zeros((ny, 8 * nx), dtype=np.bool_), floor.tiles.copy()
+    par, scratch = floor.par.copy(), lib.scratch(radius, cell)
     grid = CoverageGrid.for_world(room, radius, cell)
-    grid.mark(xs, ys)
-    assert new == grid.count
-    assert np.array_equal(done & grid.floor, grid.cleaned)
+    # Flushed at uneven boundaries: the count is exact at each of them.
+    bounds = sorted({int(b) for b in rng.integers(1, n, 9)} | {n})
+    new, start = 0, 0
+    for end in bounds:
+        for k in range(start, end):
+            new += lib.cov_add(done, lo, hi, full, tiles, scratch, xs[k], ys[k], par)
+        new += lib.cov_flush(done, lo, hi, tiles, scratch)
+        grid.mark(xs[start:end], ys[start:end])
+        assert new == grid.count
+        start = end
+    assert np.array_equal(lib.done_cells(done, grid.nx) & grid.floor, grid.cleaned)
     assert (tiles >= 0).all()
+
+
+def test_a_row_whose_union_would_have_a_gap_is_written_out_at_once():
+    """Two poses far apart between two flushes: each row's union cannot be one interval,
+    so the first pose's cells are written out when the second comes, and none is lost."""
+    from roombactl.sim.fastpath.engine import _floor
+
+    class Room:
+        width, height = 2.0, 1.0
+
+    cell, radius = 0.01, 0.1
+    floor = _floor(Room(), radius, cell)
+    done = floor.done.copy()
+    ny, nx = done.shape
+    lo, hi = np.ones(ny, dtype=np.int64), np.zeros(ny, dtype=np.int64)
+    full, tiles = np.zeros((ny, 8 * nx), dtype=np.bool_), floor.tiles.copy()
+    par, scratch = floor.par.copy(), lib.scratch(radius, cell)
+    first = lib.cov_add(done, lo, hi, full, tiles, scratch, 0.5, 0.5, par)
+    written = lib.cov_add(done, lo, hi, full, tiles, scratch, 1.5, 0.5, par)
+    assert first == 0 and written > 0  # the first disc, written out by the gap
+    total = written + lib.cov_flush(done, lo, hi, tiles, scratch)
+    grid = CoverageGrid.for_world(Room(), radius, cell)
+    grid.mark([0.5, 1.5], [0.5, 0.5])
+    assert total == grid.count == 2 * written
+
+
+THRESHOLDS = [
+    None,
+    # tight enough that every check fires, and windows open and close many times
+    dict(stuck_press=0.2, stuck_window=0.5, stuck_distance=0.2, chatter_rate=0.5,
+         chatter_window=2.0, chatter_sustain=0.5, restart_loop=0.25),  # fmt: skip
+    dict(stuck_press=0.0, stuck_window=0.0, stuck_distance=1.0, min_command=0.2,
+         chatter_rate=1.0, chatter_window=0.25, chatter_sustain=0.0, restart_loop=0.0),  # fmt: skip
+]
+
+
+FLAKY_ROOT = """\
+kind: bt
+name: flaky
+leaves:
+  Once: {drive: {linear: 0.2, angular: 1}, success: 'uniform(0, 1) < 0.995 - 0.002 * t'}
+tree: Once
+"""
+
+
+@pytest.mark.parametrize("thresholds", THRESHOLDS)
+@pytest.mark.parametrize("path", [*BEHAVIORS, "flaky-root"])
+def test_compiled_diagnostics_find_what_the_block_hook_finds(path, thresholds, write):
+    """sim.fastpath.faults.scan against RunDiagnostics fed block by block, on windows
+    that open, close and stay open at the end (every check, with tight thresholds; the
+    flaky root's restart loops come and go)."""
+    flaky = path == "flaky-root"
+    if flaky:
+        path = write(FLAKY_ROOT)
+    from roombactl.engine.compile import compile_behavior
+    from roombactl.sim.diagnostics import RunDiagnostics, Thresholds
+    from roombactl.sim.fastpath.engine import Loop
+    from roombactl.sim.fastpath.faults import detector_after
+
+    th = Thresholds(**thresholds) if thresholds else None
+    prepared = prepare(path, world="furnished-lab")
+    compiled = compile_behavior(prepared.behavior, events=True)
+    loop = Loop(compiled, prepared.world, prepared.behavior.robot)
+    checks = set()
+    for seed in (0, 3):
+        out, _, wall = loop.run(steps=prepared.steps(300), seed=seed)
+        result = loop.result(out, seed, wall)
+
+        def fresh():
+            return RunDiagnostics(
+                kind=compiled.kind, names=compiled.names, dt=loop.dt, thresholds=th
+            )
+
+        want = fresh()
+        loop.replay(out, None, want, False)
+        _, _, bk_f, bk_i, nblocks = loop._last
+        got = detector_after(fresh(), bk_f, bk_i, nblocks)
+        found = got.finish(result)
+        assert found == want.finish(result)
+        checks |= {d["check"] for d in found}
+    if thresholds:
+        assert checks >= ({"restart-loop"} if flaky else {"stuck", "chattering"})

@@ -71,8 +71,9 @@ def loop_source(compiled: CompiledBehavior, world: World, robot: RobotParams) ->
     body = step_body(compiled, world, robot, observe=observe, arrays=True)
     body = [
         "if COVER:",
-        "    ccount += cov_mark(CV_D, CV_LO, CV_HI, CV_FULL, CV_TILES, k, x, y, CV_PAR)",
+        "    ccount += cov_add(CV_D, CV_LO, CV_HI, CV_FULL, CV_TILES, CV_S, x, y, CV_PAR)",
         "    if CV_B[cb] == k + 1:",
+        "        ccount += cov_flush(CV_D, CV_LO, CV_HI, CV_TILES, CV_S)",
         "        CV_REC[cb] = ccount",
         "        cb += 1",
         *body,
@@ -93,7 +94,8 @@ def loop_source(compiled: CompiledBehavior, world: World, robot: RobotParams) ->
         "",
         "@njit(cache=True, nogil=True)",
         "def run(steps, TRACE, COVER, mt, gs, W_P, W_ALL, W_GS, W_GI, W_SS, W_SI,"
-        " CV_D, CV_LO, CV_HI, CV_FULL, CV_TILES, CV_PAR, CV_B, CV_REC, TR_F, TR_I, BK_F, BK_I):",
+        " CV_D, CV_LO, CV_HI, CV_FULL, CV_TILES, CV_S, CV_PAR, CV_B, CV_REC, TR_F, TR_I, BK_F,"
+        " BK_I):",
         f"    x = {float(x0)!r}; y = {float(y0)!r}; theta = {float(th0)!r}",
         "    bumper = False; bumper_left = False; bumper_right = False",
         "    wall_distance = fn_inf",
@@ -123,6 +125,8 @@ def loop_source(compiled: CompiledBehavior, world: World, robot: RobotParams) ->
         "        BK_I[nb, 3] = nev; BK_I[nb, 4] = bumps; BK_I[nb, 5] = rootfin",
         f"        BK_I[nb, 6] = changes; BK_I[nb, 7] = {active}",
         "        nb += 1",
+        "    if COVER:",
+        "        ccount += cov_flush(CV_D, CV_LO, CV_HI, CV_TILES, CV_S)",
         "    occ[pa] += done - since",
         "    events = np.empty(len(EVL), np.int64)",
         "    for i in range(len(EVL)):",

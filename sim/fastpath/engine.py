@@ -20,6 +20,7 @@ from roombactl.engine.compile import CompiledBehavior
 from roombactl.engine.ir import RobotParams
 
 from ..coverage import CoverageGrid
+from ..diagnostics import RunDiagnostics
 from ..runner import BlockHook, BlockState, RunResult, StepSink
 from ..world import World
 from . import codegen, lib
@@ -45,7 +46,7 @@ def _source(compiled: CompiledBehavior, world: World, robot: RobotParams) -> str
 class _Floor:
     """A coverage grid's starting state, shared by every run on the same floor."""
 
-    done: np.ndarray  # bool (ny, nx): True where not floor
+    done: np.ndarray  # int64 (ny, words): 8 cells a word, a byte each, 1 where not floor
     tiles: np.ndarray  # int64: floor cells of each TILE x TILE tile
     floor_cells: int
     par: np.ndarray
@@ -59,16 +60,17 @@ def _floor(world: World, radius: float, cell: float) -> _Floor:
     key = (id(world), radius, cell)
     if key not in _floors:
         grid = CoverageGrid.for_world(world, radius, cell)
-        done = np.ascontiguousarray(~grid.floor)
         # Slack of the "everything near is done" test: far above rounding, far below a cell.
         nan = float("nan")
         par = np.array([cell, radius, radius * radius, 1.0 / cell, 1e-6 * cell, nan, nan])
         t = lib.TILE
-        ny, nx = done.shape
+        ny, nx = grid.floor.shape
         padded = np.zeros((-(-ny // t) * t, -(-nx // t) * t), dtype=np.int64)
-        padded[:ny, :nx] = ~done
+        padded[:ny, :nx] = grid.floor
         tiles = padded.reshape(padded.shape[0] // t, t, -1, t).sum(axis=(1, 3))
-        _floors[key] = _Floor(done, np.ascontiguousarray(tiles), grid.floor_cells, par, world)
+        _floors[key] = _Floor(
+            lib.done_words(grid.floor), np.ascontiguousarray(tiles), grid.floor_cells, par, world
+        )
     return _floors[key]
 
 
@@ -89,6 +91,7 @@ _EMPTY_I2 = np.zeros((0, 0), dtype=np.int64)
 _EMPTY_B2 = np.zeros((0, 0), dtype=np.bool_)
 _EMPTY_I1 = np.zeros(1, dtype=np.int64)
 _EMPTY_F1 = np.zeros(7)
+_EMPTY_S = np.zeros((4, 1), dtype=np.int64)
 
 
 class Loop:
@@ -143,11 +146,12 @@ class Loop:
             assert cell is not None
             floor = _floor(self.world, self.robot.radius, cell)
             done = floor.done.copy()
-            ny, nx = done.shape
+            ny = done.shape[0]
             lo = np.ones(ny, dtype=np.int64)
             hi = np.zeros(ny, dtype=np.int64)
-            full = np.zeros((ny, nx), dtype=np.bool_)
+            full = np.zeros((ny, done.shape[1] * lib.TILE), dtype=np.bool_)
             tiles = floor.tiles.copy()
+            cs = lib.scratch(self.robot.radius, cell)
             par = floor.par.copy()  # the run's own: it keeps the last pose marked
             seconds = []
             s = 0
@@ -158,13 +162,13 @@ class Loop:
             bounds = np.array([*sorted(m for m in marks if m <= steps), -1], dtype=np.int64)
             rec = np.zeros(len(bounds), dtype=np.int64)
         else:
-            done, full = _EMPTY_B2, _EMPTY_B2
+            done, full = _EMPTY_I2, _EMPTY_B2
             lo = hi = bounds = rec = _EMPTY_I1
-            tiles, par = _EMPTY_I2, _EMPTY_F1
+            tiles, cs, par = _EMPTY_I2, _EMPTY_S, _EMPTY_F1
         run = self.run_function
         args = (
             b["W_P"], b["W_ALL"], b["W_GS"], b["W_GI"], b["W_SS"], b["W_SI"],
-            done, lo, hi, full, tiles, par, bounds, rec, tr_f, tr_i, bk_f, bk_i,
+            done, lo, hi, full, tiles, cs, par, bounds, rec, tr_f, tr_i, bk_f, bk_i,
         )  # fmt: skip
         if not self._warm:
             # Compile (or load) outside the timed run: zero steps on copies of the state.
@@ -275,10 +279,13 @@ def simulate(
     record_poses: bool = False,
     coverage: float | None = None,
     checkpoints: Sequence[float] = (),
+    detector: RunDiagnostics | None = None,
 ) -> RunResult:
     """``runner.simulate`` on the compiled loop. With ``coverage`` (the cell size), the
-    coverage summary lands in ``result.extras["coverage"]``. Raises Unsupported for what
-    the fast path cannot run, SimulationError (from the CPython re-run) for a failing run."""
+    coverage summary lands in ``result.extras["coverage"]``. ``detector`` (a fresh
+    RunDiagnostics) is given every block of the run, as a hook would be, in one compiled
+    pass. Raises Unsupported for what the fast path cannot run, SimulationError (from the
+    CPython re-run) for a failing run."""
     poses = hook is not None and record_poses
     loop = Loop(
         compiled, world, robot, trace=sink is not None or poses, coverage=coverage is not None
@@ -288,10 +295,19 @@ def simulate(
             steps=steps, seed=seed, cell=coverage, checkpoints=checkpoints
         )
     except (ArithmeticError, ValueError):
+        if detector is not None:
+            from ..diagnostics import chain_hooks
+
+            hook = chain_hooks(hook, detector)
         return _on_cpython(
             compiled, world, robot, steps, seed, sink, hook, record_poses, coverage, checkpoints
         )
     loop.replay(out, sink, hook, poses)
+    if detector is not None:
+        from .faults import detector_after
+
+        _, _, bk_f, bk_i, nblocks = loop._last
+        detector_after(detector, bk_f, bk_i, nblocks)
     result = loop.result(out, seed, wall)
     if summary is not None:
         result.extras["coverage"] = summary
@@ -354,7 +370,10 @@ def run_chunk(
             continue
         result = loop.result(out, seed, wall)
         if detector is not None:
-            loop.replay(out, None, detector, False)
+            from .faults import detector_after
+
+            _, _, bk_f, bk_i, nblocks = loop._last
+            detector_after(detector, bk_f, bk_i, nblocks)
             result.extras["diagnostics"] = detector.finish(result)
         if summary is not None:
             result.extras["coverage"] = summary

@@ -502,12 +502,22 @@ def W_wall(x, y, theta, radius, P, idx, a, b, max_range):
 # -- in-loop coverage ------------------------------------------------------------------------
 # The exact definition (sim.coverage): floor cell (i, j) is cleaned once
 # ((i + 0.5) * cell - x) ** 2 + ((j + 0.5) * cell - y) ** 2 <= radius * radius for the start
-# pose (x, y) of some step. Per step, each row of the disc is one interval of cells. Every
-# cell of the last interval marked on a row is done, so only the part of the new interval
-# outside it is looked at: a moving robot writes a cell or two per row, one standing still
-# nothing. A pose whose whole neighbourhood is done (``full``) skips even that.
+# pose (x, y) of some step.
+#
+# Per step, each row of the disc is one interval of cells. Writing cells per step is what
+# costs (a branch per cell, mispredicted), so a step only widens, row by row, the union of
+# the intervals the poses since the last flush gave that row (``CV_LO``, ``CV_HI``): the
+# robot moves less than a cell per step, so one row's intervals overlap and their union is
+# one interval. A row whose new interval would leave a gap in its union is written out at
+# once. ``cov_flush`` (at every whole second and checkpoint, and at the end) writes each
+# pending row's union into the grid in one pass over contiguous cells and returns the number
+# of new cells: the count is exact at every boundary. A pose standing still adds nothing; a
+# pose whose whole neighbourhood is done (``full``, tiles) is skipped.
+#
 # CV_PAR: cell, radius, radius * radius, 1 / cell, slack of the neighbourhood test, and
-# the last pose marked (x, y; nan at first), per run
+# the last pose added (x, y; nan at first), per run. CV_S (int64, 4 x rows of a disc + 8):
+# rows 0-2 scratch (each disc row's lo, hi, whether it needs the exact test), row 3 the
+# range of pending rows [S[3, 0], S[3, 1]] (empty: S[3, 0] > S[3, 1]).
 
 
 @njit(**JIT)
@@ -520,65 +530,191 @@ def _covers(i, j, x, y, cell, r2):
 TILE = 8  # cells per side of the tiles that count cells still to clean
 
 
+def scratch(radius: float, cell: float) -> np.ndarray:
+    """A run's CV_S, with no rows pending."""
+    s = np.zeros((4, math.ceil(2.0 * radius / cell) + 8), dtype=np.int64)
+    s[3, 0], s[3, 1] = 1, 0
+    return s
+
+
 @njit(**JIT)
-def _mark(done, tiles, plo, phi, x, y, cell, radius, r2, inv):
-    ny, nx = done.shape
+def _settle(lo, hi, j, x, y, cell, r2):
+    """The exact test's interval of row j near the sqrt estimate [lo, hi]."""
+    while _covers(lo - 1, j, x, y, cell, r2):
+        lo -= 1
+    while lo <= hi and not _covers(lo, j, x, y, cell, r2):
+        lo += 1
+    while _covers(hi + 1, j, x, y, cell, r2):
+        hi += 1
+    while hi >= lo and not _covers(hi, j, x, y, cell, r2):
+        hi -= 1
+    return lo, hi
+
+
+def done_words(floor: np.ndarray) -> np.ndarray:
+    """The grid of done cells as the loop keeps it: row j, word t holds cells 8t..8t+7,
+    one byte each (1: done or not floor); cells past the room's last column are done.
+    A word is one tile's share of a row (TILE = 8), so that a fill is a few word operations
+    per tile."""
+    ny, nx = floor.shape
+    words = -(-nx // TILE)
+    cells = np.ones((ny, words * TILE), dtype=np.uint8)
+    cells[:, :nx] = ~floor
+    return np.ascontiguousarray(cells).view(np.int64)
+
+
+def done_cells(words: np.ndarray, nx: int) -> np.ndarray:
+    """done_words back to bool (ny, nx)."""
+    return words.view(np.uint8)[:, :nx].astype(bool)
+
+
+BYTES_1 = 0x0101010101010101  # a 1 in every byte of a word
+
+
+@njit(**JIT)
+def _fill(done, tiles, j, lo, hi):
+    """Mark cells lo..hi of row j (in the grid); the number of them that were new. A word
+    (a tile's 8 cells) at a time: the cells' bytes are 0 or 1, summed by folding the word
+    (no carries)."""
     new = 0
+    tj = j // TILE
+    for t in range(lo // TILE, hi // TILE + 1):
+        p = lo - t * TILE if lo > t * TILE else 0
+        q = hi - t * TILE if hi < t * TILE + TILE - 1 else TILE - 1
+        ones = (BYTES_1 >> (8 * (TILE - 1 - (q - p)))) << (8 * p)
+        word = done[j, t]
+        c = word & ones
+        c += c >> 32
+        c += c >> 16
+        c += c >> 8
+        n = (q - p + 1) - (c & 0xFF)
+        if n:
+            done[j, t] = word | ones
+            tiles[tj, t] -= n
+            new += n
+    return new
+
+
+@njit(**JIT)
+def cov_flush(done, ulo, uhi, tiles, S):
+    """Write every pending row's union into the grid; the number of new cells."""
+    new = 0
+    for j in range(S[3, 0], S[3, 1] + 1):
+        if ulo[j] <= uhi[j]:
+            new += _fill(done, tiles, j, ulo[j], uhi[j])
+            ulo[j] = 1
+            uhi[j] = 0
+    S[3, 0] = 1
+    S[3, 1] = 0
+    return new
+
+
+@njit(**JIT)
+def _row_interval(j, x, y, cell, r2, inv):
+    """Row j's interval of the disc, exactly as the cell test says (empty: lo > hi)."""
+    b = (j + 0.5) * cell - y
+    rem = r2 - b * b
+    if rem < 0.0:
+        return 1, 0
+    h = math.sqrt(rem)
+    ta = (x - h) * inv - 0.5
+    tb = (x + h) * inv - 0.5
+    lo = math.ceil(ta)
+    hi = math.floor(tb)
+    # The interval from sqrt is the exact test's unless an end lies within rounding of a
+    # cell centre (or the row barely touches the disc): then settle it exactly.
+    fa = ta - math.floor(ta)
+    fb = tb - math.floor(tb)
+    if h * inv < 1e-2 or fa < 1e-6 or fa > 1.0 - 1e-6 or fb < 1e-6 or fb > 1.0 - 1e-6:
+        lo, hi = _settle(lo, hi, j, x, y, cell, r2)
+    return lo, hi
+
+
+@njit(**JIT)
+def _add(done, ulo, uhi, tiles, x, y, cell, radius, r2, inv, S):
+    """Merge the disc of (x, y) into the pending unions; the cells written out at once
+    (rows whose union would have had a gap). ``done``: done_words.
+
+    A row whose union holds the cell under the robot, covered by the disc, grows by the
+    cells the disc covers just past the union's ends: the robot moves less than a cell a
+    step, so that is checked with the exact cell test on the next two cells each side,
+    branch-free, for every row at once. Other rows (a union still empty, growth of two
+    cells or more, the robot left the union) take the slow way: the row's interval."""
+    ny = done.shape[0]
+    nx = done.shape[1] * TILE
     j0 = math.floor((y - radius) * inv - 0.5) - 1
     j1 = math.ceil((y + radius) * inv - 0.5) + 1
     if j0 < 0:
         j0 = 0
     if j1 > ny - 1:
         j1 = ny - 1
-    for j in range(j0, j1 + 1):
-        b = (j + 0.5) * cell - y
-        rem = r2 - b * b
-        if rem < 0.0:
-            continue
-        h = math.sqrt(rem)
-        ta = (x - h) * inv - 0.5
-        tb = (x + h) * inv - 0.5
-        lo = math.ceil(ta)
-        hi = math.floor(tb)
-        # The interval from sqrt is the exact test's unless an end lies within rounding
-        # of a cell centre (or the row barely touches the disc): then settle it exactly.
-        fa = ta - math.floor(ta)
-        fb = tb - math.floor(tb)
-        if h * inv < 1e-2 or fa < 1e-6 or fa > 1.0 - 1e-6 or fb < 1e-6 or fb > 1.0 - 1e-6:
-            while _covers(lo - 1, j, x, y, cell, r2):
-                lo -= 1
-            while lo <= hi and not _covers(lo, j, x, y, cell, r2):
-                lo += 1
-            while _covers(hi + 1, j, x, y, cell, r2):
-                hi += 1
-            while hi >= lo and not _covers(hi, j, x, y, cell, r2):
-                hi -= 1
-        if lo < 0:
-            lo = 0
-        if hi > nx - 1:
-            hi = nx - 1
-        if lo > hi:
-            continue
-        a0 = plo[j]
-        a1 = phi[j]
-        plo[j] = lo
-        phi[j] = hi
-        if a1 < a0 or hi < a0 or lo > a1:
-            a0 = hi + 1  # nothing of the row is known done: look at all of it
-            a1 = hi
-        # [lo, a0) and (a1, hi]: the part of the new interval outside the last one
-        row = done[j]
-        trow = tiles[j // TILE]
-        for i in range(lo, min(a0, hi + 1)):
-            if not row[i]:
-                row[i] = True
-                trow[i // TILE] -= 1
-                new += 1
-        for i in range(max(a1 + 1, lo), hi + 1):
-            if not row[i]:
-                row[i] = True
-                trow[i // TILE] -= 1
-                new += 1
+    n = j1 + 1 - j0
+    if n <= 0:
+        return 0
+    m = math.floor(x * inv)  # the column nearest the robot's centre
+    cm = (m + 0.5) * cell - x
+    cm2 = cm * cm
+    # Views indexed by the loop counter: no negative-index fix-ups, so the loop vectorizes.
+    ul = ulo[j0 : j1 + 1]
+    uh = uhi[j0 : j1 + 1]
+    flag = S[2, :n]
+    slow = 0
+    for r in range(n):
+        a0 = ul[r]
+        a1 = uh[r]
+        b = (j0 + r + 0.5) * cell - y
+        bb = b * b
+        # the exact test (_covers) of cells m, a1 + 1, a1 + 2, a0 - 1, a0 - 2
+        u1 = (a1 + 1.5) * cell - x
+        u2 = (a1 + 2.5) * cell - x
+        d1 = (a0 - 0.5) * cell - x
+        d2 = (a0 - 1.5) * cell - x
+        # (bitwise, not ``and``/``or``: no branches)
+        anchored = (a0 <= m) & (m <= a1) & (cm2 + bb <= r2)
+        g1 = (a1 + 1 <= nx - 1) & (u1 * u1 + bb <= r2)
+        g2 = (a1 + 2 <= nx - 1) & (u2 * u2 + bb <= r2)
+        e1 = (a0 - 1 >= 0) & (d1 * d1 + bb <= r2)
+        e2 = (a0 - 2 >= 0) & (d2 * d2 + bb <= r2)
+        miss = bb > r2  # the row misses the disc: nothing to add
+        bad = np.int64((not miss) & ((not anchored) | (g1 & g2) | (e1 & e2)))
+        flag[r] = bad
+        slow += bad
+        keep = np.int64(not miss) * (1 - bad)
+        uh[r] = a1 + keep * np.int64(g1)
+        ul[r] = a0 - keep * np.int64(e1)
+    new = 0
+    if slow:
+        for r in range(n):
+            if not S[2, r]:
+                continue
+            j = j0 + r
+            lo, hi = _row_interval(j, x, y, cell, r2, inv)
+            if lo < 0:
+                lo = 0
+            if hi > nx - 1:
+                hi = nx - 1
+            if lo > hi:
+                continue
+            a0 = ulo[j]
+            a1 = uhi[j]
+            if a0 > a1:  # nothing pending on this row
+                ulo[j] = lo
+                uhi[j] = hi
+            elif lo <= a1 + 1 and hi >= a0 - 1:  # overlaps or touches: still one interval
+                ulo[j] = min(lo, a0)
+                uhi[j] = max(hi, a1)
+            else:  # a gap: write the union so far out, start anew
+                new += _fill(done, tiles, j, a0, a1)
+                ulo[j] = lo
+                uhi[j] = hi
+    if S[3, 0] > S[3, 1]:
+        S[3, 0] = j0
+        S[3, 1] = j1
+    else:
+        if j0 < S[3, 0]:
+            S[3, 0] = j0
+        if j1 > S[3, 1]:
+            S[3, 1] = j1
     return new
 
 
@@ -605,25 +741,27 @@ def _tiles_done_near(tiles, x, y, reach, cell):
 
 
 @njit(**JIT)
-def cov_mark(done, plo, phi, full, tiles, k, x, y, par):
-    """Mark the disc of the pose at the start of step ``k``; the number of new cells."""
+def cov_add(done, ulo, uhi, full, tiles, S, x, y, par):
+    """Add the disc of the pose at the start of a step; the number of new cells written
+    out at once (the rest are counted by the next ``cov_flush``)."""
     cell, radius, r2, inv = par[0], par[1], par[2], par[3]
     if x == par[5] and y == par[6]:
         return 0  # standing still (turning on the spot): the same disc again
     par[5] = x
     par[6] = y
-    ny, nx = done.shape
+    ny = done.shape[0]
+    nx = done.shape[1] * TILE
     ci = math.floor(x * inv)
     cj = math.floor(y * inv)
-    inside = 0 <= ci < nx and 0 <= cj < ny
-    if inside:
+    if 0 <= ci < nx and 0 <= cj < ny:
         if full[cj, ci]:
             return 0
         # Everything any pose in this cell could reach is done (tiles are conservative:
         # whole tiles, the radius plus the cell's half diagonal, slack for rounding)?
+        # Tiles count what has been written out, so pending rows only make this rarer.
         cx = (ci + 0.5) * cell
         cy = (cj + 0.5) * cell
         if _tiles_done_near(tiles, cx, cy, radius + cell * 0.7072 + par[4], cell):
             full[cj, ci] = True
             return 0
-    return _mark(done, tiles, plo, phi, x, y, cell, radius, r2, inv)
+    return _add(done, ulo, uhi, tiles, x, y, cell, radius, r2, inv, S)
