@@ -208,7 +208,9 @@ def _engine_option(f):
     )(f)
 
 
-def _engine(engine: str, steps: int, *, live: bool = False, streams: bool = False) -> str:
+def _engine(
+    engine: str, steps: int, *, live: bool = False, streams: bool = False, batch: bool = False
+) -> str:
     """The engine a command runs on: python or fast (a usage error if fast cannot be).
     A compiled run hands its steps over only when it ends and cannot be stopped half-way,
     so ``auto`` keeps runs that stream rows as they go (a trace, --trace-out) on CPython,
@@ -221,7 +223,7 @@ def _engine(engine: str, steps: int, *, live: bool = False, streams: bool = Fals
     if streams and engine == "auto":
         return "python"
     try:
-        return "python" if live else fastpath.choose(engine, steps)
+        return "python" if live else fastpath.choose(engine, steps, batch=batch)
     except UsageError as exc:
         raise click.UsageError(str(exc)) from None
 
@@ -234,10 +236,10 @@ def _resolve_engine(settings, engine: str, prepared, seed_count: int):
     from roombactl.sim import fastpath
 
     total_steps = sum(p.steps(settings.duration) for p in prepared) * seed_count
-    hint = fastpath.hint(total_steps) if engine == "auto" else None
+    hint = fastpath.hint(total_steps, batch=True) if engine == "auto" else None
     if hint:
         click.echo(hint, err=True)
-    return dataclasses.replace(settings, engine=_engine(engine, total_steps))
+    return dataclasses.replace(settings, engine=_engine(engine, total_steps, batch=True))
 
 
 def _thresholds(pairs):
@@ -292,7 +294,8 @@ def _simulate(prepared, **kwargs):
     from roombactl.sim.diagnostics import chain_hooks
     from roombactl.sim.interrupts import deferred, stop_hook
 
-    kwargs["hook"] = chain_hooks(kwargs.get("hook"), stop_hook)
+    if kwargs.get("engine") != "fast":  # a compiled run cannot be stopped half-way
+        kwargs["hook"] = chain_hooks(kwargs.get("hook"), stop_hook)
     try:
         with deferred():
             return run(prepared, **kwargs)

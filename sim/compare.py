@@ -107,13 +107,14 @@ def run_one(prepared: Prepared, seed: int, settings: Settings) -> dict:
     KeyboardInterrupt if the run was cut short, so that it is never taken for whole."""
     from .api import run
 
-    covered = settings.cell is not None
+    cell = settings.cell
+    covered = cell is not None
     result = run(
         prepared,
         duration=settings.duration,
         seed=seed,
         diagnostics=True,
-        coverage=settings.cell if covered else False,
+        coverage=cell if cell is not None else False,
         checkpoints=settings.checkpoints if covered else (),
     )
     if result.interrupted:
@@ -177,6 +178,19 @@ def run_chunk(prepared: Prepared, seeds: Sequence[int], settings: Settings) -> l
                 for s, r in zip(seeds, results, strict=True)
             ]
     return [run_one(prepared, seed, settings) for seed in seeds]
+
+
+def warm_up(prepared: Sequence[Prepared], settings: Settings) -> None:
+    """On the fast engine, load every compiled loop here, once, before worker processes
+    fork from this one: they inherit the machine code instead of each loading it (about a
+    second of numba's start-up per process)."""
+    if settings.engine != "fast":
+        return
+    from .fastpath import engine as fast
+
+    for p in prepared:
+        if not fast.unsupported_prepared(p):
+            fast.warm(p, settings.cell)
 
 
 # -- running aggregates ------------------------------------------------------------------
@@ -387,6 +401,8 @@ def run_variants(
     outcome = Outcome([Aggregate(v) for v in variants], len(variants) * len(seeds))
     abort = True
     try:
+        if executor.inherits:
+            warm_up(prepared, settings)
         executor.start(run_chunk, prepared, settings)
         size = chunk_size(len(seeds), executor.slots, chunk)
         todo = _chunks(len(variants), seeds, size)

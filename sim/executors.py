@@ -19,10 +19,11 @@ import sys
 from abc import ABC, abstractmethod
 from collections import deque
 from collections.abc import Callable, Sequence
+from typing import Any
 
 from roombactl.engine.errors import UsageError
 
-ChunkFn = Callable[[object, Sequence[int], object], list]
+ChunkFn = Callable[[Any, Sequence[int], Any], list]
 
 EXECUTORS = ("local", "dask")
 DASK_MISSING = (
@@ -32,9 +33,12 @@ CONNECT_TIMEOUT = 20.0  # seconds to reach a scheduler given with --address
 
 
 class Executor(ABC):
-    """Runs chunks; ``slots`` is how many it can usefully hold at once."""
+    """Runs chunks; ``slots`` is how many it can usefully hold at once. ``inherits``: its
+    workers start as copies of this process (what is loaded here before ``start`` is
+    loaded there)."""
 
     slots: int = 1
+    inherits: bool = True
 
     @abstractmethod
     def start(self, fn: ChunkFn, shared: Sequence[object], settings: object) -> None: ...
@@ -138,6 +142,7 @@ class LocalProcesses(Executor):
     def __init__(self, jobs: int) -> None:
         self.jobs = jobs
         self.slots = 2 * jobs  # one running and one queued per worker
+        self._pool: Any = None  # a ProcessPoolExecutor once started
 
     def start(self, fn, shared, settings) -> None:
         import multiprocessing
@@ -197,13 +202,16 @@ class Dask(Executor):
     ``jobs`` single-threaded worker processes started for this command. The shared objects
     are scattered to every worker once; chunks refer to them by future."""
 
+    inherits = False
+
     def __init__(self, address: str | None, jobs: int) -> None:
         try:
             import distributed  # noqa: F401
         except ImportError:
             raise UsageError(DASK_MISSING) from None
         self.address, self.jobs = address, jobs
-        self._client = self._cluster = None
+        self._client: Any = None  # distributed.Client, LocalCluster once started
+        self._cluster: Any = None
         self._futures: set = set()
         self._started = False
 

@@ -177,6 +177,17 @@ def test_auto_runs_short_work_on_cpython_and_long_work_compiled():
         fastpath.choose("jit", 1)
 
 
+def test_auto_compiles_a_comparison_sooner_than_a_single_run():
+    """A comparison's runs mark coverage and watch faults in process (a single run marks
+    coverage on a spare core), so compiling pays from fewer steps over all its runs."""
+    batch = fastpath.AUTO_BATCH_STEPS
+    assert batch < fastpath.AUTO_STEPS
+    assert fastpath.choose("auto", batch, batch=True) == "fast"
+    assert fastpath.choose("auto", batch - 1, batch=True) == "python"
+    assert fastpath.choose("auto", batch) == "python"  # one run of that length
+    assert fastpath.hint(batch, batch=True) is None  # numba is installed here
+
+
 def test_a_function_without_compiled_form_runs_on_cpython(monkeypatch):
     monkeypatch.setattr(fastpath, "COMPILED_FUNCTIONS", fastpath.COMPILED_FUNCTIONS - {"uniform"})
     prepared = prepare("behaviors/fsm.yaml")
@@ -197,7 +208,8 @@ def test_the_compiled_library_covers_the_expression_library():
 
 def test_without_numba_fast_is_a_usage_error_and_auto_is_cpython(monkeypatch):
     monkeypatch.setattr(fastpath, "_available", False)
-    monkeypatch.setattr(fastpath, "AUTO_STEPS", 300_000)  # so that 10 seeds x 600 s is long
+    monkeypatch.setattr(fastpath, "AUTO_STEPS", 300_000)
+    monkeypatch.setattr(fastpath, "AUTO_BATCH_STEPS", 300_000)  # 10 seeds x 600 s is long
     assert fastpath.choose("auto", 10**9) == "python"
     assert fastpath.hint(10**9) == fastpath.INSTALL_HINT
     assert fastpath.hint(10) is None
@@ -452,3 +464,22 @@ def test_compiled_diagnostics_find_what_the_block_hook_finds(path, thresholds, w
         checks |= {d["check"] for d in found}
     if thresholds:
         assert checks >= ({"restart-loop"} if flaky else {"stuck", "chattering"})
+
+
+def test_a_comparison_loads_its_compiled_loops_before_its_workers_fork():
+    from roombactl.engine.compile import compile_behavior
+    from roombactl.sim.compare import Settings, warm_up
+    from roombactl.sim.executors import make_executor
+    from roombactl.sim.fastpath import engine as fast
+
+    prepared = prepare("behaviors/fsm.yaml")
+    settings = Settings(duration=5, cell=0.05, engine="fast")
+    assert make_executor("local", jobs=2).inherits  # forked workers see what is loaded here
+    warm_up([prepared], settings)
+    loop = fast.chunk_loop(prepared, compile_behavior(prepared.behavior, events=True), 0.05)
+    assert loop._warm and loop._run is not None  # machine code in this process already
+    # and the chunk runs on that very loop, with the results of a fresh one
+    got = fast.run_chunk(prepared, [4], duration=5, cell=0.05, diagnostics=True)
+    assert fast.chunk_loop(prepared, compile_behavior(prepared.behavior), 0.05) is loop
+    want = run(prepared, seed=4, duration=5, coverage=0.05, diagnostics=True)
+    _same_result(want, got[0])

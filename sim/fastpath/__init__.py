@@ -17,11 +17,19 @@ import importlib.util
 import os
 
 ENGINES = ("python", "fast", "auto")
-# auto: below this many steps (all seeds together) loading numba and the compiled loop (or
-# compiling it, 10-30 s, once per behavior and world) costs more than it saves: CPython
-# runs about a million steps a second, so a 600 s run (36,000 steps) or one 1.2 M-step run
-# stays on CPython, and a compare over hundreds of seeds goes fast.
+# auto: below this many steps loading numba and the compiled loop (about 2-3 s of CPU
+# per process: numba's import and target set-up dominate; compiling, 10-30 s, happens
+# once per behavior and world, then loops load from the disk cache) costs more than it
+# saves.
+# - A single run (``run``) keeps coverage on a spare core on CPython, about a million
+#   steps a second, while the compiled loop spends most of its time marking coverage: it
+#   pays from a few million steps on, so a 1.2 M-step run stays on CPython.
 AUTO_STEPS = 5_000_000
+# - A comparison or sweep marks coverage and watches for faults inside every run, which
+#   costs CPython about 0.3 s of CPU per 600 s run against a few hundredths compiled:
+#   the fast engine pays from about a million steps over all runs (measured: 10 runs of
+#   600 s, CPython ahead; 30 runs, compiled about 3x ahead).
+AUTO_BATCH_STEPS = 1_000_000
 INSTALL_HINT = (
     "note: the compiled fast path would make this much faster: pip install 'roombactl[fast]'"
     " (numba)"
@@ -74,9 +82,16 @@ class Unsupported(Exception):
     """This behavior, world or observer cannot run on the fast path (the message says why)."""
 
 
-def choose(engine: str, total_steps: int) -> str:
-    """``python`` or ``fast`` for an ``--engine`` choice and the work's size. ``fast``
-    without numba is a usage error (raised as engine.errors.UsageError)."""
+def threshold(batch: bool = False) -> int:
+    """The steps from which ``auto`` compiles: for one run, or (``batch``) for all the
+    runs of a comparison or sweep together."""
+    return AUTO_BATCH_STEPS if batch else AUTO_STEPS
+
+
+def choose(engine: str, total_steps: int, *, batch: bool = False) -> str:
+    """``python`` or ``fast`` for an ``--engine`` choice and the work's size (``batch``:
+    all the runs of a comparison or sweep). ``fast`` without numba is a usage error
+    (raised as engine.errors.UsageError)."""
     if engine not in ENGINES:
         raise ValueError(f"unknown engine {engine!r}; choose from {', '.join(ENGINES)}")
     if engine == "python":
@@ -89,12 +104,21 @@ def choose(engine: str, total_steps: int) -> str:
                 "--engine fast needs numba: pip install 'roombactl[fast]' (or use --engine python)"
             )
         return "fast"
-    return "fast" if available() and total_steps >= AUTO_STEPS else "python"
+    return "fast" if available() and total_steps >= threshold(batch) else "python"
 
 
-def hint(total_steps: int) -> str | None:
+def hint(total_steps: int, *, batch: bool = False) -> str | None:
     """The one line a long sweep prints when numba is missing, else None."""
-    return INSTALL_HINT if not available() and total_steps >= AUTO_STEPS else None
+    return INSTALL_HINT if not available() and total_steps >= threshold(batch) else None
 
 
-__all__ = ["AUTO_STEPS", "ENGINES", "Unsupported", "available", "choose", "hint"]
+__all__ = [
+    "AUTO_BATCH_STEPS",
+    "AUTO_STEPS",
+    "ENGINES",
+    "Unsupported",
+    "available",
+    "choose",
+    "hint",
+    "threshold",
+]

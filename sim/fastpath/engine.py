@@ -116,6 +116,22 @@ class Loop:
         )
         self._run = None
         self._warm = False
+        self._samples: dict[tuple, tuple[list[int], np.ndarray]] = {}
+
+    def _bounds(self, steps: int, checkpoints: tuple) -> tuple[list[int], np.ndarray]:
+        """The step counts of every whole second, and the loop's sample points (every
+        second and checkpoint, then -1), worked out once per run length."""
+        key = (steps, checkpoints)
+        if key not in self._samples:
+            seconds = []
+            s = 0
+            while _boundary(s, self.dt) <= steps:
+                seconds.append(_boundary(s, self.dt))
+                s += 1
+            marks = {_boundary(c, self.dt) for c in checkpoints} | set(seconds)
+            bounds = np.array([*sorted(m for m in marks if m <= steps), -1], dtype=np.int64)
+            self._samples[key] = (seconds, bounds)
+        return self._samples[key]
 
     @property
     def run_function(self):
@@ -153,13 +169,7 @@ class Loop:
             tiles = floor.tiles.copy()
             cs = lib.scratch(self.robot.radius, cell)
             par = floor.par.copy()  # the run's own: it keeps the last pose marked
-            seconds = []
-            s = 0
-            while _boundary(s, self.dt) <= steps:
-                seconds.append(_boundary(s, self.dt))
-                s += 1
-            marks = {_boundary(c, self.dt) for c in checkpoints} | set(seconds)
-            bounds = np.array([*sorted(m for m in marks if m <= steps), -1], dtype=np.int64)
+            seconds, bounds = self._bounds(steps, tuple(checkpoints))
             rec = np.zeros(len(bounds), dtype=np.int64)
         else:
             done, full = _EMPTY_I2, _EMPTY_B2
@@ -352,7 +362,7 @@ def run_chunk(
     behavior = prepared.behavior
     compiled = compile_behavior(behavior, events=True)
     steps = prepared.steps(duration)
-    loop = Loop(compiled, prepared.world, behavior.robot, coverage=cell is not None)
+    loop = chunk_loop(prepared, compiled, cell)
     results = []
     for seed in seeds:
         detector = _detector(compiled, behavior, diagnostics)
@@ -379,6 +389,29 @@ def run_chunk(
             result.extras["coverage"] = summary
         results.append(result)
     return results
+
+
+_chunk_loops: dict[tuple, tuple[object, Loop]] = {}
+
+
+def chunk_loop(prepared, compiled: CompiledBehavior, cell: float | None) -> Loop:
+    """The loop that runs a prepared behavior's chunks, made (and its machine code loaded)
+    once per process; ``warm`` makes it before worker processes fork, so that they inherit
+    it ready to run."""
+    key = (id(prepared), cell)
+    if key not in _chunk_loops:
+        behavior = prepared.behavior
+        loop = Loop(compiled, prepared.world, behavior.robot, coverage=cell is not None)
+        _chunk_loops[key] = (prepared, loop)  # the prepared run stays referenced: its id
+    return _chunk_loops[key][1]
+
+
+def warm(prepared, cell: float | None) -> None:
+    """Load (or compile) the chunk loop of a prepared behavior now, in this process."""
+    from roombactl.engine.compile import compile_behavior
+
+    loop = chunk_loop(prepared, compile_behavior(prepared.behavior, events=True), cell)
+    loop.run(steps=1, seed=0, cell=cell)
 
 
 def _detector(compiled, behavior, diagnostics):

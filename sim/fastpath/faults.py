@@ -13,6 +13,7 @@ This module imports numba: import it only through ``sim.fastpath``.
 from __future__ import annotations
 
 import sys
+from typing import Any
 
 import numpy as np
 from numba import njit, types
@@ -22,7 +23,7 @@ from ..diagnostics import RunDiagnostics, _Window
 # CPython's ``d ** 2`` is libm's pow(d, 2.0), which is not always d * d (it can be off by
 # an ulp); LLVM turns a call named ``pow`` with a constant 2 into d * d. glibc's alias
 # ``powf64`` is the same function under a name LLVM does not know, so it is called as is.
-_pow = types.ExternalFunction(
+_pow: Any = types.ExternalFunction(
     "powf64" if sys.platform.startswith("linux") else "pow",
     types.float64(types.float64, types.float64),
 )
