@@ -139,17 +139,20 @@ def whole_process_cases(opts: Options) -> list[Case]:
                 command=shell(engine),
             ),
         ]
-    python = [*roombactl(), "run", FSM_FILE, "--duration", duration, "--engine", "python"]
-    cases.append(
-        Case(
-            section,
-            "roombactl run fsm.yaml --engine python",
-            process(python),
-            steps,
-            PROCESS_TUNED_LABEL,
-            command=shell(python),
+    for engine in ("python", "fast"):
+        argv = [*roombactl(), "run", FSM_FILE, "--duration", duration, "--engine", engine]
+        cases.append(
+            Case(
+                section,
+                f"roombactl run fsm.yaml --engine {engine}",
+                process(argv),
+                steps,
+                PROCESS_TUNED_LABEL,
+                ratio_target=1.0 if engine == "fast" and steps == TARGET_STEPS else None,
+                skip=fast_cases._no_numba() if engine == "fast" else None,
+                command=shell(argv),
+            )
         )
-    )
     return cases
 
 

@@ -21,6 +21,7 @@ FAST_FSM_LABEL = "fast: fsm.yaml"
 PY_ROOMBA_LABEL = "engine: roomba-bt.yaml (furnished-lab)"
 FAST_ROOMBA_LABEL = "fast: roomba-bt.yaml (furnished-lab)"
 FAST_COVERAGE_LABEL = "fast: fsm.yaml + coverage (1 cm cells)"
+FAST_ROOMBA_COVERAGE_LABEL = "fast: roomba-bt.yaml (furnished-lab) + coverage"
 
 
 def _no_numba() -> str | None:
@@ -80,6 +81,15 @@ def in_process(opts: Options) -> list[Case]:
             skip=skip,
             speedup_target=15,
         ),
+        Case(
+            section,
+            FAST_ROOMBA_COVERAGE_LABEL,
+            fast(roomba, "furnished-lab", coverage=True),
+            opts.steps,
+            FAST_ROOMBA_LABEL,
+            ratio_target=1.3,
+            skip=skip,
+        ),
     ]
 
 
@@ -97,6 +107,7 @@ def whole_process(opts: Options) -> list[Case]:
     n = opts.compare_seeds
     seeds = f"0-{n - 1}"
     section = f"compare and sweep, whole command ({n:,} seeds x 600 s)"
+    # As a user types them: --engine auto (the default) picks the compiled loop here.
     rows = [
         ("compare fsm.yaml", ["compare", "behaviors/fsm.yaml"], 5.0),
         (
@@ -104,16 +115,21 @@ def whole_process(opts: Options) -> list[Case]:
             ["compare", "behaviors/roomba-bt.yaml", "--world", "furnished-lab"],
             15.0,
         ),
+        (
+            "compare fsm.yaml --no-coverage",
+            ["compare", "behaviors/fsm.yaml", "--no-coverage"],
+            None,
+        ),
     ]
     cases = []
     for label, args, target in rows:
-        argv = [*roombactl(), *args, "--seeds", seeds, "--duration", "600", "--engine", "fast"]
+        argv = [*roombactl(), *args, "--seeds", seeds, "--duration", "600"]
         cases.append(
             Case(
                 section,
                 label,
                 process(argv),
-                seconds_target=target if n == 1000 else None,
+                seconds_target=target if n == 1000 and target else None,
                 skip=skip,
                 command=shell(argv),
             )

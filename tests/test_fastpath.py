@@ -411,10 +411,10 @@ def test_a_row_whose_union_would_have_a_gap_is_written_out_at_once():
 THRESHOLDS = [
     None,
     # tight enough that every check fires, and windows open and close many times
-    dict(stuck_press=0.2, stuck_window=0.5, stuck_distance=0.2, chatter_rate=0.5,
-         chatter_window=2.0, chatter_sustain=0.5, restart_loop=0.25),  # fmt: skip
-    dict(stuck_press=0.0, stuck_window=0.0, stuck_distance=1.0, min_command=0.2,
-         chatter_rate=1.0, chatter_window=0.25, chatter_sustain=0.0, restart_loop=0.0),  # fmt: skip
+    "stuck_press=0.2 stuck_window=0.5 stuck_distance=0.2 chatter_rate=0.5 chatter_window=2"
+    " chatter_sustain=0.5 restart_loop=0.25",
+    "stuck_press=0 stuck_window=0 stuck_distance=1 min_command=0.2 chatter_rate=1"
+    " chatter_window=0.25 chatter_sustain=0 restart_loop=0",
 ]
 
 
@@ -441,7 +441,7 @@ def test_compiled_diagnostics_find_what_the_block_hook_finds(path, thresholds, w
     from roombactl.sim.fastpath.engine import Loop
     from roombactl.sim.fastpath.faults import detector_after
 
-    th = Thresholds(**thresholds) if thresholds else None
+    th = Thresholds.parse(thresholds.split()) if thresholds else None
     prepared = prepare(path, world="furnished-lab")
     compiled = compile_behavior(prepared.behavior, events=True)
     loop = Loop(compiled, prepared.world, prepared.behavior.robot)

@@ -198,7 +198,7 @@ def detector_after(detector: RunDiagnostics, bk_f, bk_i, nblocks: int) -> RunDia
     )  # fmt: skip
     for kind, start, end, active, peak, is_open in rows.tolist():
         where = d.where(int(active))
-        if kind == PRESS or kind == STILL:
+        if kind in (PRESS, STILL):
             window = _Window("stuck", start, end, where, {"press": kind == PRESS})
         elif kind == CHATTER:
             window = _Window("chattering", start, end, where, {"peak": peak})
