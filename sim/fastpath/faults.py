@@ -20,13 +20,24 @@ from numba import njit, types
 
 from ..diagnostics import RunDiagnostics, _Window
 
-# CPython's ``d ** 2`` is libm's pow(d, 2.0), which is not always d * d (it can be off by
-# an ulp); LLVM turns a call named ``pow`` with a constant 2 into d * d. glibc's alias
-# ``powf64`` is the same function under a name LLVM does not know, so it is called as is.
-_pow: Any = types.ExternalFunction(
-    "powf64" if sys.platform.startswith("linux") else "pow",
-    types.float64(types.float64, types.float64),
-)
+
+def _pow_symbol() -> str:
+    """CPython's ``d ** 2`` is libm's pow(d, 2.0), which is not always d * d (it can be
+    off by an ulp), and LLVM turns a call named ``pow`` with a constant 2 into d * d.
+    glibc's alias ``powf64`` is the same function under a name LLVM does not know, so it
+    is called as is. Without it (not glibc), ``pow``: d * d, which can differ from CPython
+    only for a displacement within an ulp of the stuck threshold."""
+    import ctypes
+    import ctypes.util
+
+    try:
+        libm = ctypes.CDLL(ctypes.util.find_library("m") or "libm.so.6")
+        return "powf64" if hasattr(libm, "powf64") and sys.platform != "darwin" else "pow"
+    except OSError:
+        return "pow"
+
+
+_pow: Any = types.ExternalFunction(_pow_symbol(), types.float64(types.float64, types.float64))
 
 # Window kinds (column 0 of a row of ``scan``'s output)
 PRESS, STILL, CHATTER, LOOP = 0, 1, 2, 3
