@@ -21,6 +21,7 @@ EXAMPLES = {
     "compare": "roombactl compare behaviors/fsm.yaml behaviors/bt.yaml --seeds 0-9 --plot cmp.png",
     "sweep": "roombactl sweep behaviors/fsm.yaml --vary MOVE_FORWARD_TIME=1:5:5 --seeds 0-19",
     "test": "roombactl test behaviors/ --junit report.xml",
+    "compile": "roombactl compile behaviors/bt.yaml --world apartment -o loop.py",
 }
 
 
@@ -397,6 +398,12 @@ def validate(files, as_json, strict, ignored) -> None:
     show_default=True,
     help="With --live: times real time.",
 )
+@click.option(
+    "--vars",
+    "variables",
+    metavar="NAME,...",
+    help="Show these behavior-wide variables in the --live side panel and --trace-out.",
+)
 @_engine_option
 def run(
     file,
@@ -412,6 +419,7 @@ def run(
     coverage,
     live,
     speed,
+    variables,
     engine,
 ) -> None:
     import contextlib
@@ -434,6 +442,9 @@ def run(
     _check_steps(prepared, duration)
     if coverage:
         _check_cell(prepared, cell)
+    watched = _watched(prepared, variables)
+    if watched and not (live or trace_out):
+        click.echo("warning: --vars shows in --live and --trace-out only; ignored", err=True)
     engine = _engine(engine, prepared.steps(duration), live=live, streams=bool(trace_out))
     fast = engine == "fast"
     watch = Watch(
@@ -462,6 +473,7 @@ def run(
                 diagnostics=_thresholds(thresholds),
                 hook=watch.hook,
                 record_poses=watch.record_poses,
+                **({"variables": watched} if watched and (live or trace_out) else {}),
                 **(
                     {"engine": "fast", "coverage": cell, "checkpoints": checkpoints} if fast else {}
                 ),
@@ -540,9 +552,17 @@ def _say_partial(path: str, steps: int, what: str) -> None:
     type=click.Path(dir_okay=False, allow_dash=True),
     help="Write to this file instead of standard output (- is standard output).",
 )
+@click.option(
+    "--vars",
+    "variables",
+    metavar="NAME,...",
+    help="Add these behavior-wide variables as columns after the nine.",
+)
 @_threshold_option
 @_engine_option
-def trace(file, duration, seed, overrides, world, fmt, every, output, thresholds, engine) -> None:
+def trace(
+    file, duration, seed, overrides, world, fmt, every, output, variables, thresholds, engine
+) -> None:
     from roombactl.sim.observe.files import CsvSink, JsonlSink
     from roombactl.sim.observe.table import TableSink
     from roombactl.sim.outputs import STDOUT, atomic_output
@@ -554,15 +574,16 @@ def trace(file, duration, seed, overrides, world, fmt, every, output, thresholds
     _check_output_dir(output, "--output")
     replay = file.endswith(".jsonl")
     if replay:
-        if duration is not None or seed is not None or overrides or world:
+        if duration is not None or seed is not None or overrides or world or variables:
             raise click.UsageError(
-                "a saved trace is replayed as it was: --duration, --seed, --set and "
-                "--world apply to behavior files only"
+                "a saved trace is replayed as it was: --duration, --seed, --set, --world "
+                "and --vars apply to behavior files only"
             )
         header, rows = _read_trace(file)
     else:
         prepared = _prepare(file, overrides, world)
         _check_steps(prepared, duration)
+        watched = _watched(prepared, variables)
     result = None
     with atomic_output(output, newline="") as stream:
         sink = {"csv": CsvSink, "jsonl": JsonlSink}.get(fmt)
@@ -580,6 +601,7 @@ def trace(file, duration, seed, overrides, world, fmt, every, output, thresholds
                 sinks=[sink],
                 diagnostics=_thresholds(thresholds),
                 engine=_engine(engine, prepared.steps(duration), streams=True),
+                variables=watched,
             )
             title = f"{result.behavior} · seed {result.seed} · {result.sim_time:g} s"
             if result.interrupted:
@@ -1194,6 +1216,47 @@ def test_cmd(paths, full, jobs, junit, as_json, coverage) -> None:
     finally:
         bar.close()
     sys.exit(code)
+
+
+def _watched(prepared, variables: str | None) -> list[str]:
+    """--vars NAME,...: behavior-wide variables only; anything else is a usage error."""
+    from roombactl.engine.errors import UsageError
+    from roombactl.sim.api import watched_locals
+
+    names = [v.strip() for v in (variables or "").split(",") if v.strip()]
+    try:
+        watched_locals(prepared.behavior, names)
+    except UsageError as exc:
+        raise click.UsageError(str(exc)) from None
+    return names
+
+
+@main.command(
+    "compile",
+    help="Print the Python loop a behavior compiles to in a world (the tick fused with the "
+    "simulator's step), with a '# yaml LINE:COL path' comment at every state, leaf and "
+    "expression." + _example("compile"),
+)
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.option("--world", metavar="NAME|FILE", help="World to compile for (default: the file's).")
+@click.option(
+    "--set", "overrides", multiple=True, metavar="NAME=VALUE", help="Override a constant."
+)
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(dir_okay=False, allow_dash=True),
+    help="Write to this file instead of standard output (- is standard output).",
+)
+def compile_cmd(file, world, overrides, output) -> None:
+    from roombactl.sim.api import generated_loop
+    from roombactl.sim.outputs import STDOUT, atomic_output
+
+    output = output or STDOUT
+    _check_output_dir(output, "--output")
+    source = generated_loop(_prepare(file, overrides, world))
+    with atomic_output(output) as stream:
+        stream.write(source)
 
 
 def entry() -> None:

@@ -8,24 +8,13 @@ order (numbered), tree children in order.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 from . import ir
+from .nodes import CATALOGUE
 
-__all__ = ["BTCPP_NODES", "FORMATS", "TREE_ONLY_FORMATS", "bt_btcpp", "render"]
+__all__ = ["FORMATS", "TREE_ONLY_FORMATS", "bt_btcpp", "render"]
 
 FORMATS = ("mermaid", "dot", "text", "btcpp")
 TREE_ONLY_FORMATS = frozenset({"btcpp"})
-
-# BehaviorTree.CPP / Groot style: -> sequence, ? fallback; decorators by name.
-_SYMBOL = {
-    "sequence": "→",
-    "selector": "?",
-    "fallback": "?",
-    "reactive_sequence": "⇉",
-    "reactive_selector": "⁇",
-    "reactive_fallback": "⁇",
-}
 
 
 def render(behavior: ir.Behavior, fmt: str = "mermaid") -> str:
@@ -45,48 +34,34 @@ def render(behavior: ir.Behavior, fmt: str = "mermaid") -> str:
 
 
 def node_title(node: ir.Node) -> str:
-    """The headline of a tree node: symbol and name, decorators with their parameter."""
-    if node.type in _SYMBOL:
-        return f"{_SYMBOL[node.type]} {node.name}"
-    # A decorator's generated name (e.g. timeout3) says nothing its type does not.
-    name = "" if node.name == f"{node.type}{node.index}" else f" {node.name}"
-    if node.type in ("repeat", "retry"):
-        times = "forever" if node.n < 0 else f"×{node.n}"
-        return f"{node.type} {times}{name}"
-    if node.type == "timeout":
-        return f"timeout {node.seconds:g} s{name}"
-    if node.type in ("inverter", "force_success", "force_failure"):
-        return f"{node.type}{name}"
-    if node.type == "condition":
-        return f"◇ {node.name}"
-    return node.name
+    """The headline of a tree node, as its kind writes it (``engine.nodes``): composites
+    by symbol and name (BehaviorTree.CPP / Groot style), decorators by type and parameter."""
+    return node.kind.title(node)
 
 
 def drive_text(drive: ir.Drive) -> str:
     return f"drive: ({drive.linear.text}, {drive.angular.text})"
 
 
-def hook_text(hook: ir.Hook) -> str:
-    """A lifecycle hook on one line: its assignments in order, then its drive."""
-    parts = [f"{a.name} = {a.expr.text}" for a in hook.assigns]
-    if hook.drive is not None:
-        parts.append(f"drive ({hook.drive.linear.text}, {hook.drive.angular.text})")
-    return "; ".join(parts)
-
-
 def leaf_lines(node: ir.Node) -> list[str]:
-    """What a leaf does, one fact a line: on enter, fail/succeed conditions, drive."""
+    """What a leaf does, one fact a line: on enter, fail/succeed conditions, drive, hooks."""
     lines = []
     if node.on_enter:
-        lines.append("on enter: " + hook_text(node.on_enter))
+        lines.append("on enter: " + node.on_enter.text)
     if node.when is not None:
         lines.append(f"when: {node.when.text}")
     if node.failure is not None:
         lines.append(f"fail: {node.failure.text}")
     if node.success is not None:
         lines.append(f"succeed: {node.success.text}")
+    if node.each_tick:
+        lines.append("each tick: " + "; ".join(f"{a.name} = {a.expr.text}" for a in node.each_tick))
     if node.drive is not None:
         lines.append(drive_text(node.drive))
+    if node.on_exit:
+        lines.append("on exit: " + node.on_exit.text)
+    if node.on_halt:
+        lines.append("on halt: " + node.on_halt.text)
     return lines
 
 
@@ -150,7 +125,9 @@ def fsm_text(behavior: ir.Behavior) -> str:
         head = ("▶ " if s.index == fsm.initial else "  ") + s.name
         lines.append(head + (f"  ({', '.join(marks)})" if marks else ""))
         if s.on_enter:
-            lines.append(f"      on enter: {hook_text(s.on_enter)}")
+            lines.append(f"      on enter: {s.on_enter.text}")
+        if s.on_exit:
+            lines.append(f"      on exit: {s.on_exit.text}")
         if s.drive is not None:
             lines.append(f"      {drive_text(s.drive)}")
         for k, tr in enumerate(s.transitions, start=1):
@@ -172,7 +149,7 @@ def bt_mermaid(behavior: ir.Behavior) -> str:
             shape = f'("{text}")'
         elif node.type == "condition":
             shape = f'(["{text}"])'
-        elif node.children and not node.type.endswith(("sequence", "selector", "fallback")):
+        elif node.kind.category == "decorator":
             shape = '{{"' + text + '"}}'
         else:
             shape = f'["{text}"]'
@@ -197,7 +174,7 @@ def bt_dot(behavior: ir.Behavior) -> str:
             attrs = "shape=box, style=rounded"
         elif node.type == "condition":
             attrs = "shape=ellipse"
-        elif node.type in _SYMBOL:
+        elif node.kind.category == "composite":
             attrs = "shape=box"
         else:
             attrs = "shape=hexagon"
@@ -230,56 +207,20 @@ def bt_text(behavior: ir.Behavior) -> str:
 
 # -- BehaviorTree.CPP v4 XML ----------------------------------------------------------------
 #
-# One entry per node kind (docs/nodes.md gives the mapping and where the semantics differ):
-# the element name and the node's own ports. A leaf is written as Groot2 writes it, an
-# element named by its ID with a port per parameter (<MoveForward failure="bumper" .../>),
+# Each kind names its element and its ports (``NodeKind.btcpp_element``, ``btcpp_ports``;
+# docs/nodes.md gives the mapping and where the semantics differ). A leaf is written as
+# Groot2 writes it, an element named by its ID with a port per parameter
+# (<MoveForward failure="bumper" .../>),
 # and declared once as <Action ID=...> or <Condition ID=...> in <TreeNodesModel>, which
 # tells BehaviorTree.CPP and Groot2 its kind and ports. (The explicit form, <Action ID=...>
 # inside the tree, is refused by BehaviorTree.CPP 4 under reactive nodes.) Expressions are
 # written as the user wrote them.
 
 
-def _no_ports(node: ir.Node) -> dict[str, str]:
-    return {}
-
-
-def _leaf_ports(node: ir.Node) -> dict[str, str]:
-    ports = {}
-    if node.on_enter:
-        ports["on_enter"] = hook_text(node.on_enter)
-    if node.when is not None:
-        ports["when"] = node.when.text
-    if node.failure is not None:
-        ports["failure"] = node.failure.text
-    if node.success is not None:
-        ports["success"] = node.success.text
-    if node.drive is not None:
-        ports["linear"] = node.drive.linear.text
-        ports["angular"] = node.drive.angular.text
-    return ports
-
-
-BTCPP_NODES: dict[str, tuple[str, Callable[[ir.Node], dict[str, str]]]] = {
-    "sequence": ("Sequence", _no_ports),
-    "selector": ("Fallback", _no_ports),
-    "fallback": ("Fallback", _no_ports),
-    "reactive_sequence": ("ReactiveSequence", _no_ports),
-    "reactive_selector": ("ReactiveFallback", _no_ports),
-    "reactive_fallback": ("ReactiveFallback", _no_ports),
-    "inverter": ("Inverter", _no_ports),
-    "force_success": ("ForceSuccess", _no_ports),
-    "force_failure": ("ForceFailure", _no_ports),
-    "repeat": ("Repeat", lambda node: {"num_cycles": str(node.n)}),  # -1: forever, as ours
-    "retry": ("RetryUntilSuccessful", lambda node: {"num_attempts": str(node.n)}),
-    "timeout": ("Timeout", lambda node: {"msec": str(round(node.seconds * 1000))}),
-    "condition": ("Condition", _leaf_ports),  # the leaf's model entry; its element: its ID
-    "action": ("Action", _leaf_ports),
-}
-
 # Node IDs BehaviorTree.CPP 4 builds in: a leaf named like one is written in the explicit
 # form (<Action ID="Sleep" .../>), so that it is not taken for the built-in.
 _BTCPP_BUILTINS = frozenset(
-    {tag for tag, _ in BTCPP_NODES.values()}
+    {kind.btcpp_element for kind in CATALOGUE if not kind.btcpp_custom}
     | {
         "Action", "AlwaysFailure", "AlwaysSuccess", "BehaviorTree", "Condition", "Control",
         "Decorator", "Delay", "IfThenElse", "KeepRunningUntilFailure", "LoopBool",
@@ -302,13 +243,17 @@ _PORT_DOCS = {
 }
 
 
+_CUSTOM_PORT_DOCS = {port: doc for kind in CATALOGUE for port, doc in kind.btcpp_port_docs.items()}
+
+
 def _leaf_id(node: ir.Node) -> str:
     return node.definition or node.name
 
 
 def bt_btcpp(behavior: ir.Behavior) -> str:
     """The tree as BehaviorTree.CPP v4 XML (``BTCPP_format="4"``), with a TreeNodesModel
-    declaring every leaf ID, its kind and its ports."""
+    declaring every leaf ID, its kind and its ports, and every node kind BehaviorTree.CPP
+    does not build in (cooldown), which a C++ user registers under that ID."""
     import xml.etree.ElementTree as ET
 
     tree = behavior.tree
@@ -318,10 +263,11 @@ def bt_btcpp(behavior: ir.Behavior) -> str:
     models: dict[str, tuple[str, list[str]]] = {}
 
     def add(node: ir.Node, parent: ET.Element) -> None:
-        tag, ports_of = BTCPP_NODES[node.type]
-        ports = ports_of(node)
+        tag, ports = node.kind.btcpp_element, node.kind.btcpp_ports(node)
         if not node.is_leaf:
             element = ET.SubElement(parent, tag, {"name": node.name, **ports})
+            if node.kind.btcpp_custom:  # not built in: declared, so Groot2 knows its ports
+                models.setdefault(tag, (node.kind.btcpp_custom, list(ports)))
         else:
             leaf_id = _leaf_id(node)
             known = models.setdefault(leaf_id, (tag, []))[1]
@@ -338,7 +284,7 @@ def bt_btcpp(behavior: ir.Behavior) -> str:
     for leaf_id, (tag, ports) in models.items():
         entry = ET.SubElement(model, tag, ID=leaf_id)
         for port in ports:
-            doc = _PORT_DOCS[port]
+            doc = _PORT_DOCS.get(port) or _CUSTOM_PORT_DOCS[port]
             ET.SubElement(entry, "input_port", name=port, type="std::string").text = doc
     ET.indent(root, space="  ")
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, "unicode") + "\n"

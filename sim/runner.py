@@ -14,9 +14,8 @@ from array import array
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from roombactl.engine.compile import CompiledBehavior
+from roombactl.engine.compile import CompiledBehavior, contract
 from roombactl.engine.compile.base import bind_functions, compile_source
-from roombactl.engine.errors import Diagnostic, SimulationError
 from roombactl.engine.ir import RobotParams
 
 from . import extension_sensors
@@ -188,15 +187,18 @@ def build_loop(
     trace: bool,
     block: int,
     record_poses: bool = False,
+    watch: tuple[str, ...] = (),
     checks: LoopChecks | None = None,
 ) -> str:
-    """Generate the source of ``run(steps, emit, hook)`` for this behavior and world."""
+    """Generate the source of ``run(steps, emit, hook)`` for this behavior and world.
+    ``watch`` names the locals copied into the list ``VV`` before every emitted step."""
     n = len(compiled.names)
     dt = compiled.behavior.dt
     active = compiled.active_local
     observe = []
     if trace:
-        observe = [f"emit(k, x, y, theta, vc, wc, bumper, {active}, EV)", "if EV:", "    EV = []"]
+        observe = [f"VV[{i}] = {local}" for i, local in enumerate(watch)]
+        observe += [f"emit(k, x, y, theta, vc, wc, bumper, {active}, EV)", "if EV:", "    EV = []"]
     if checks is not None:
         observe += checks.row
     body = step_body(compiled, world, robot, observe=observe)
@@ -212,9 +214,9 @@ def build_loop(
         f"    x = {float(x0)!r}; y = {float(y0)!r}; theta = {float(th0)!r}",
         "    bumper = False; bumper_left = False; bumper_right = False",
         "    wall_distance = fn_inf",
-        "    v = 0.0; w = 0.0; vc = 0.0; wc = 0.0",
-        f"    entries = [0] * {n}; occ = [0] * {n + 1}",
-        "    nev = 0; bumps = 0; dist = 0.0; free = 0.0; changes = 0; since = 0; EV = []",
+        "    vc = 0.0; wc = 0.0",
+        f"    occ = [0] * {n + 1}",
+        "    bumps = 0; dist = 0.0; free = 0.0; changes = 0; since = 0",
         "    k = 0; done = 0; stopped = False; rootfin = 0; bsince = 0",
         "    PX = array('d'); PY = array('d'); PXa = PX.append; PYa = PY.append",
         "    state = BlockState(px=PX, py=PY)",
@@ -223,13 +225,11 @@ def build_loop(
     lines += ["    " + line for line in world.sensor_code(robot.radius, compiled.sensors_read)]
     lines += ["    " + line for line in extension_sensors.sensor_lines(compiled.sensors_read)]
     # The initial state's on_enter may read `time` or fail like any tick: inside the try.
-    lines += [f"    {active} = -1", "    time_ = 0.0", f"    pa = {init_active}"]
+    lines += [f"    pa = {init_active}", f"    {active} = -1", "    time_ = 0.0"]
     if checks is not None:
         lines += ["    " + line for line in checks.init]
     lines += ["    try:"]
-    lines += ["        " + line for line in compiled.init]
-    if compiled.kind == "fsm":
-        lines.append("        active = s")
+    lines += ["        " + line for line in contract.setup_lines(compiled)]
     lines += [
         f"        for b0 in range(0, steps, {block}):",
         f"            for k in range(b0, min(b0 + {block}, steps)):",
@@ -260,23 +260,6 @@ def build_loop(
     return "\n".join(lines) + "\n"
 
 
-def runtime_error(compiled: CompiledBehavior, k: int, active: int, exc: Exception) -> Diagnostic:
-    """A failure inside the loop, located at the state or leaf that was running."""
-    behavior, names = compiled.behavior, compiled.names
-    path: tuple = ()
-    if 0 <= active < len(names):
-        if behavior.fsm is not None:
-            path = behavior.fsm.states[active].path
-        else:
-            node = behavior.nodes()[active]
-            path = node.definition_path or node.yaml_path
-    where = names[active] if 0 <= active < len(names) else "the start"
-    message = str(exc) or type(exc).__name__
-    return behavior.source.diagnostic(
-        path, f"at t = {k * behavior.dt:.3f} s (step {k}), in {where}: {message}"
-    )
-
-
 def simulate(
     compiled: CompiledBehavior,
     world: World,
@@ -287,6 +270,8 @@ def simulate(
     sink: StepSink | None = None,
     hook: BlockHook | None = None,
     record_poses: bool = False,
+    watch: tuple[str, ...] = (),
+    values: list | None = None,
     checks: LoopChecks | None = None,
 ) -> RunResult:
     """Run ``steps`` steps. ``sink`` receives every step (pose at the step's start, the
@@ -301,6 +286,7 @@ def simulate(
         trace=sink is not None,
         block=block,
         record_poses=record_poses and hook is not None,
+        watch=watch if sink is not None else (),
         checks=checks,
     )
     rng = random.Random(seed)
@@ -312,12 +298,15 @@ def simulate(
         "fn_hypot": math.hypot,
         "fn_inf": math.inf,
         "fn_nan": not_a_number,
+        "VV": values if values is not None else [],
         **bind_functions(compiled, rng),
         **world.bindings(robot.radius, robot.max_linear_speed * dt),
         **extension_sensors.bindings(world, robot.radius, compiled.sensors_read),
         **(checks.namespace if checks is not None else {}),
     }
-    code = compile_source(source, f"<roombactl:{compiled.name}>", compiled.behavior)
+    filename = f"<roombactl:{compiled.name}>"
+    contract.register_source(filename, source)
+    code = compile_source(source, filename, compiled.behavior)
     exec(code, namespace)  # generated from a validated spec; expressions are whitelisted
     loop = namespace["run"]
     started = _time.perf_counter()
@@ -325,7 +314,7 @@ def simulate(
     wall = _time.perf_counter() - started
     if outcome[0] == "error":
         _, k, active, exc = outcome
-        raise SimulationError(runtime_error(compiled, k, active, exc).render())
+        raise contract.runtime_error(compiled, filename, k * dt, active, exc, step=k)
     _, done, stopped, x, y, theta, vc, wc, entries, occ, nev, bumps, dist, changes = outcome
     if compiled.initial_active < 0 and done > 0:
         changes -= 1  # the first leaf becoming active is not a change
