@@ -508,16 +508,17 @@ def W_wall(x, y, theta, radius, P, idx, a, b, max_range):
 # costs (a branch per cell, mispredicted), so a step only widens, row by row, the union of
 # the intervals the poses since the last flush gave that row (``CV_LO``, ``CV_HI``): the
 # robot moves less than a cell per step, so one row's intervals overlap and their union is
-# one interval. A row whose new interval would leave a gap in its union is written out at
-# once. ``cov_flush`` (at every whole second and checkpoint, and at the end) writes each
-# pending row's union into the grid in one pass over contiguous cells and returns the number
-# of new cells: the count is exact at every boundary. A pose standing still adds nothing; a
-# pose whose whole neighbourhood is done (``full``, tiles) is skipped.
+# one interval, which grows by a cell or so per step (see ``_add``). A row whose new
+# interval would leave a gap in its union is written out at once. ``cov_flush`` (at every
+# whole second and checkpoint, and at the end) writes each pending row's union into the
+# grid, eight cells per word operation, and returns the number of new cells: the count is
+# exact at every boundary, and nothing ever rescans the grid. A pose standing still adds
+# nothing; a pose whose whole neighbourhood is done (``full``, tiles) is skipped.
 #
 # CV_PAR: cell, radius, radius * radius, 1 / cell, slack of the neighbourhood test, and
 # the last pose added (x, y; nan at first), per run. CV_S (int64, 4 x rows of a disc + 8):
-# rows 0-2 scratch (each disc row's lo, hi, whether it needs the exact test), row 3 the
-# range of pending rows [S[3, 0], S[3, 1]] (empty: S[3, 0] > S[3, 1]).
+# row 2 scratch (which disc rows take the slow way), row 3 the range of pending rows
+# [S[3, 0], S[3, 1]] (empty: S[3, 0] > S[3, 1]); rows 0-1 are spare.
 
 
 @njit(**JIT)
