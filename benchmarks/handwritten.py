@@ -230,26 +230,33 @@ def run_fsm_tuned(steps: int, seed: int = 0) -> tuple[float, float, float, int]:
     state, t, turn_time = 0, 0.0, 0.0
     v, w = FORWARD_SPEED, 0.0
     for _ in range(steps):
+        # An entered state keeps t = 0 this tick; otherwise the timer advances.
         if state == 0:
             if bumper:
                 state, t, v, w = 2, 0.0, BACKWARD_SPEED, 0.0
             elif t > 3.0:
                 state, t, v = 1, 0.0, FORWARD_SPEED
                 w = 0.5 / (0.2 + 0.05 * t)
+            else:
+                t += dt
         elif state == 1:
             if bumper:
                 state, t, v, w = 2, 0.0, BACKWARD_SPEED, 0.0
             elif t > 20.0:
                 state, t, v, w = 0, 0.0, FORWARD_SPEED, 0.0
             else:
+                t += dt
                 w = 0.5 / (0.2 + 0.05 * t)
         elif state == 2:
             if t > 0.5:
                 state, t, v, w = 3, 0.0, 0.0, ANGULAR_SPEED
                 turn_time = uniform(-turn_limit, turn_limit)
+            else:
+                t += dt
         elif t > turn_time:
             state, t, v, w = 0, 0.0, FORWARD_SPEED, 0.0
-        t += dt
+        else:
+            t += dt
         vc = v if -1.0 <= v <= 1.0 else (1.0 if v > 1.0 else -1.0)
         wc = w if -2.0 <= w <= 2.0 else (2.0 if w > 2.0 else -2.0)
         half = wc * dt / 2

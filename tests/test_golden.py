@@ -128,6 +128,7 @@ def test_benchmark_baselines_compute_the_same_trajectory():
         fsm_end = _final_pose(ref.fsm_rows(s, steps + 1))
         bt_end = _final_pose(ref.bt_rows(s, steps + 1))
         assert handwritten.run_fsm(steps, s)[:3] == fsm_end
+        assert handwritten.run_fsm_tuned(steps, s)[:3] == fsm_end  # the tuned baseline too
         assert handwritten.run_bt(steps, s)[:3] == bt_end
         if pytrees_twin.available() is None:
             assert pytrees_twin.run_bt(steps, s)[:3] == bt_end
