@@ -496,7 +496,17 @@ class _Collector(Sink):
     ) -> None:
         self.rows.append(self._nine(k, x, y, theta, v, w, bumper, active))
 
-    def _nine(self, k, x, y, theta, v, w, bumper, active) -> tuple:
+    def _nine(
+        self,
+        k: int,
+        x: float,
+        y: float,
+        theta: float,
+        v: float,
+        w: float,
+        bumper: bool,
+        active: int,
+    ) -> Any:  # a TraceRow, or a longer tuple with the watched variables' values
         name = self.names[active] if active >= 0 else ""
         row = TraceRow(k, k * self.dt, x, y, theta, v, w, bool(bumper), name)
         return (*row, *self.values) if self.values else row
