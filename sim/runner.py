@@ -168,7 +168,8 @@ def step_body(
         robot.radius, on_hit, on_free, compiled.sensors_read, step=step, arrays=arrays
     )
     body += world.sensor_code(robot.radius, compiled.sensors_read, arrays=arrays)
-    body += extension_sensors.sensor_lines(compiled.sensors_read)  # Python callables
+    # Python callables, each failure located at the sensor's robot.sensors entry.
+    body += extension_sensors.sensor_lines(compiled.sensors_read, compiled.behavior)
     body += [
         f"if {active} != pa:",
         "    occ[pa] += k - since",
@@ -223,12 +224,14 @@ def build_loop(
     ]
     # Range sensors read the start pose before the first tick (the bumper starts false).
     lines += ["    " + line for line in world.sensor_code(robot.radius, compiled.sensors_read)]
-    lines += ["    " + line for line in extension_sensors.sensor_lines(compiled.sensors_read)]
-    # The initial state's on_enter may read `time` or fail like any tick: inside the try.
+    # The initial state's on_enter may read `time` or fail like any tick: inside the try;
+    # so is the start pose's reading of extension sensors (their code may fail too).
     lines += [f"    pa = {init_active}", f"    {active} = -1", "    time_ = 0.0"]
     if checks is not None:
         lines += ["    " + line for line in checks.init]
     lines += ["    try:"]
+    readings = extension_sensors.sensor_lines(compiled.sensors_read, compiled.behavior)
+    lines += ["        " + line for line in readings]
     lines += ["        " + line for line in contract.setup_lines(compiled)]
     lines += [
         f"        for b0 in range(0, steps, {block}):",
