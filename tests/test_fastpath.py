@@ -177,6 +177,17 @@ def test_auto_runs_short_work_on_cpython_and_long_work_compiled():
         fastpath.choose("jit", 1)
 
 
+def test_auto_compiles_a_comparison_sooner_than_a_single_run():
+    """A comparison's runs mark coverage and watch faults in process (a single run marks
+    coverage on a spare core), so compiling pays from fewer steps over all its runs."""
+    batch = fastpath.AUTO_BATCH_STEPS
+    assert batch < fastpath.AUTO_STEPS
+    assert fastpath.choose("auto", batch, batch=True) == "fast"
+    assert fastpath.choose("auto", batch - 1, batch=True) == "python"
+    assert fastpath.choose("auto", batch) == "python"  # one run of that length
+    assert fastpath.hint(batch, batch=True) is None  # numba is installed here
+
+
 def test_a_function_without_compiled_form_runs_on_cpython(monkeypatch):
     monkeypatch.setattr(fastpath, "COMPILED_FUNCTIONS", fastpath.COMPILED_FUNCTIONS - {"uniform"})
     prepared = prepare("behaviors/fsm.yaml")
@@ -197,7 +208,8 @@ def test_the_compiled_library_covers_the_expression_library():
 
 def test_without_numba_fast_is_a_usage_error_and_auto_is_cpython(monkeypatch):
     monkeypatch.setattr(fastpath, "_available", False)
-    monkeypatch.setattr(fastpath, "AUTO_STEPS", 300_000)  # so that 10 seeds x 600 s is long
+    monkeypatch.setattr(fastpath, "AUTO_STEPS", 300_000)
+    monkeypatch.setattr(fastpath, "AUTO_BATCH_STEPS", 300_000)  # 10 seeds x 600 s is long
     assert fastpath.choose("auto", 10**9) == "python"
     assert fastpath.hint(10**9) == fastpath.INSTALL_HINT
     assert fastpath.hint(10) is None
@@ -355,11 +367,119 @@ def test_in_loop_marking_is_exact_cell_by_cell(trial):
     done = floor.done.copy()
     ny, nx = done.shape
     lo, hi = np.ones(ny, dtype=np.int64), np.zeros(ny, dtype=np.int64)
-    full, tiles = np.zeros((ny, nx), dtype=np.bool_), floor.tiles.copy()
-    par = floor.par.copy()
-    new = sum(lib.cov_mark(done, lo, hi, full, tiles, k, xs[k], ys[k], par) for k in range(n))
+    full, tiles = np.zeros((ny, 8 * nx), dtype=np.bool_), floor.tiles.copy()
+    par, scratch = floor.par.copy(), lib.scratch(radius, cell)
     grid = CoverageGrid.for_world(room, radius, cell)
-    grid.mark(xs, ys)
-    assert new == grid.count
-    assert np.array_equal(done & grid.floor, grid.cleaned)
+    # Flushed at uneven boundaries: the count is exact at each of them.
+    bounds = sorted({int(b) for b in rng.integers(1, n, 9)} | {n})
+    new, start = 0, 0
+    for end in bounds:
+        for k in range(start, end):
+            new += lib.cov_add(done, lo, hi, full, tiles, scratch, xs[k], ys[k], par)
+        new += lib.cov_flush(done, lo, hi, tiles, scratch)
+        grid.mark(xs[start:end], ys[start:end])
+        assert new == grid.count
+        start = end
+    assert np.array_equal(lib.done_cells(done, grid.nx) & grid.floor, grid.cleaned)
     assert (tiles >= 0).all()
+
+
+def test_a_row_whose_union_would_have_a_gap_is_written_out_at_once():
+    """Two poses far apart between two flushes: each row's union cannot be one interval,
+    so the first pose's cells are written out when the second comes, and none is lost."""
+    from roombactl.sim.fastpath.engine import _floor
+
+    class Room:
+        width, height = 2.0, 1.0
+
+    cell, radius = 0.01, 0.1
+    floor = _floor(Room(), radius, cell)
+    done = floor.done.copy()
+    ny, nx = done.shape
+    lo, hi = np.ones(ny, dtype=np.int64), np.zeros(ny, dtype=np.int64)
+    full, tiles = np.zeros((ny, 8 * nx), dtype=np.bool_), floor.tiles.copy()
+    par, scratch = floor.par.copy(), lib.scratch(radius, cell)
+    first = lib.cov_add(done, lo, hi, full, tiles, scratch, 0.5, 0.5, par)
+    written = lib.cov_add(done, lo, hi, full, tiles, scratch, 1.5, 0.5, par)
+    assert first == 0 and written > 0  # the first disc, written out by the gap
+    total = written + lib.cov_flush(done, lo, hi, tiles, scratch)
+    grid = CoverageGrid.for_world(Room(), radius, cell)
+    grid.mark([0.5, 1.5], [0.5, 0.5])
+    assert total == grid.count == 2 * written
+
+
+THRESHOLDS = [
+    None,
+    # tight enough that every check fires, and windows open and close many times
+    "stuck_press=0.2 stuck_window=0.5 stuck_distance=0.2 chatter_rate=0.5 chatter_window=2"
+    " chatter_sustain=0.5 restart_loop=0.25",
+    "stuck_press=0 stuck_window=0 stuck_distance=1 min_command=0.2 chatter_rate=1"
+    " chatter_window=0.25 chatter_sustain=0 restart_loop=0",
+]
+
+
+FLAKY_ROOT = """\
+kind: bt
+name: flaky
+leaves:
+  Once: {drive: {linear: 0.2, angular: 1}, success: 'uniform(0, 1) < 0.995 - 0.002 * t'}
+tree: Once
+"""
+
+
+@pytest.mark.parametrize("thresholds", THRESHOLDS)
+@pytest.mark.parametrize("path", [*BEHAVIORS, "flaky-root"])
+def test_compiled_diagnostics_find_what_the_block_hook_finds(path, thresholds, write):
+    """sim.fastpath.faults.scan against RunDiagnostics fed block by block, on windows
+    that open, close and stay open at the end (every check, with tight thresholds; the
+    flaky root's restart loops come and go)."""
+    flaky = path == "flaky-root"
+    if flaky:
+        path = write(FLAKY_ROOT)
+    from roombactl.engine.compile import compile_behavior
+    from roombactl.sim.diagnostics import RunDiagnostics, Thresholds
+    from roombactl.sim.fastpath.engine import Loop
+    from roombactl.sim.fastpath.faults import detector_after
+
+    th = Thresholds.parse(thresholds.split()) if thresholds else None
+    prepared = prepare(path, world="furnished-lab")
+    compiled = compile_behavior(prepared.behavior, events=True)
+    loop = Loop(compiled, prepared.world, prepared.behavior.robot)
+    checks = set()
+    for seed in (0, 3):
+        out, _, wall = loop.run(steps=prepared.steps(300), seed=seed)
+        result = loop.result(out, seed, wall)
+
+        def fresh():
+            return RunDiagnostics(
+                kind=compiled.kind, names=compiled.names, dt=loop.dt, thresholds=th
+            )
+
+        want = fresh()
+        loop.replay(out, None, want, False)
+        _, _, bk_f, bk_i, nblocks = loop._last
+        got = detector_after(fresh(), bk_f, bk_i, nblocks)
+        found = got.finish(result)
+        assert found == want.finish(result)
+        checks |= {d["check"] for d in found}
+    if thresholds:
+        assert checks >= ({"restart-loop"} if flaky else {"stuck", "chattering"})
+
+
+def test_a_comparison_loads_its_compiled_loops_before_its_workers_fork():
+    from roombactl.engine.compile import compile_behavior
+    from roombactl.sim.compare import Settings, warm_up
+    from roombactl.sim.executors import make_executor
+    from roombactl.sim.fastpath import engine as fast
+
+    prepared = prepare("behaviors/fsm.yaml")
+    settings = Settings(duration=5, cell=0.05, engine="fast")
+    assert make_executor("local", jobs=2).inherits  # forked workers see what is loaded here
+    warm_up([prepared], settings)
+    loop = fast.chunk_loop(prepared, compile_behavior(prepared.behavior, events=True), 0.05)
+    assert loop._warm and loop._run is not None  # machine code in this process already
+    # and the chunk runs on that very loop, with the results of a fresh one
+    got = fast.run_chunk(prepared, [4], duration=5, cell=0.05, diagnostics=True)
+    assert fast.chunk_loop(prepared, compile_behavior(prepared.behavior), 0.05) is loop
+    want = run(prepared, seed=4, duration=5, coverage=0.05, diagnostics=True)
+    _same_result(want, got[0])

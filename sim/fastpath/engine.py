@@ -20,6 +20,7 @@ from roombactl.engine.compile import CompiledBehavior
 from roombactl.engine.ir import RobotParams
 
 from ..coverage import CoverageGrid
+from ..diagnostics import RunDiagnostics
 from ..runner import BlockHook, BlockState, RunResult, StepSink, finish_of
 from ..world import World
 from . import codegen, lib
@@ -45,7 +46,7 @@ def _source(compiled: CompiledBehavior, world: World, robot: RobotParams) -> str
 class _Floor:
     """A coverage grid's starting state, shared by every run on the same floor."""
 
-    done: np.ndarray  # bool (ny, nx): True where not floor
+    done: np.ndarray  # int64 (ny, words): 8 cells a word, a byte each, 1 where not floor
     tiles: np.ndarray  # int64: floor cells of each TILE x TILE tile
     floor_cells: int
     par: np.ndarray
@@ -59,16 +60,17 @@ def _floor(world: World, radius: float, cell: float) -> _Floor:
     key = (id(world), radius, cell)
     if key not in _floors:
         grid = CoverageGrid.for_world(world, radius, cell)
-        done = np.ascontiguousarray(~grid.floor)
         # Slack of the "everything near is done" test: far above rounding, far below a cell.
         nan = float("nan")
         par = np.array([cell, radius, radius * radius, 1.0 / cell, 1e-6 * cell, nan, nan])
         t = lib.TILE
-        ny, nx = done.shape
+        ny, nx = grid.floor.shape
         padded = np.zeros((-(-ny // t) * t, -(-nx // t) * t), dtype=np.int64)
-        padded[:ny, :nx] = ~done
+        padded[:ny, :nx] = grid.floor
         tiles = padded.reshape(padded.shape[0] // t, t, -1, t).sum(axis=(1, 3))
-        _floors[key] = _Floor(done, np.ascontiguousarray(tiles), grid.floor_cells, par, world)
+        _floors[key] = _Floor(
+            lib.done_words(grid.floor), np.ascontiguousarray(tiles), grid.floor_cells, par, world
+        )
     return _floors[key]
 
 
@@ -89,6 +91,7 @@ _EMPTY_I2 = np.zeros((0, 0), dtype=np.int64)
 _EMPTY_B2 = np.zeros((0, 0), dtype=np.bool_)
 _EMPTY_I1 = np.zeros(1, dtype=np.int64)
 _EMPTY_F1 = np.zeros(7)
+_EMPTY_S = np.zeros((4, 1), dtype=np.int64)
 
 
 class Loop:
@@ -113,6 +116,22 @@ class Loop:
         )
         self._run = None
         self._warm = False
+        self._samples: dict[tuple, tuple[list[int], np.ndarray]] = {}
+
+    def _bounds(self, steps: int, checkpoints: tuple) -> tuple[list[int], np.ndarray]:
+        """The step counts of every whole second, and the loop's sample points (every
+        second and checkpoint, then -1), worked out once per run length."""
+        key = (steps, checkpoints)
+        if key not in self._samples:
+            seconds = []
+            s = 0
+            while _boundary(s, self.dt) <= steps:
+                seconds.append(_boundary(s, self.dt))
+                s += 1
+            marks = {_boundary(c, self.dt) for c in checkpoints} | set(seconds)
+            bounds = np.array([*sorted(m for m in marks if m <= steps), -1], dtype=np.int64)
+            self._samples[key] = (seconds, bounds)
+        return self._samples[key]
 
     @property
     def run_function(self):
@@ -143,28 +162,23 @@ class Loop:
             assert cell is not None
             floor = _floor(self.world, self.robot.radius, cell)
             done = floor.done.copy()
-            ny, nx = done.shape
+            ny = done.shape[0]
             lo = np.ones(ny, dtype=np.int64)
             hi = np.zeros(ny, dtype=np.int64)
-            full = np.zeros((ny, nx), dtype=np.bool_)
+            full = np.zeros((ny, done.shape[1] * lib.TILE), dtype=np.bool_)
             tiles = floor.tiles.copy()
+            cs = lib.scratch(self.robot.radius, cell)
             par = floor.par.copy()  # the run's own: it keeps the last pose marked
-            seconds = []
-            s = 0
-            while _boundary(s, self.dt) <= steps:
-                seconds.append(_boundary(s, self.dt))
-                s += 1
-            marks = {_boundary(c, self.dt) for c in checkpoints} | set(seconds)
-            bounds = np.array([*sorted(m for m in marks if m <= steps), -1], dtype=np.int64)
+            seconds, bounds = self._bounds(steps, tuple(checkpoints))
             rec = np.zeros(len(bounds), dtype=np.int64)
         else:
-            done, full = _EMPTY_B2, _EMPTY_B2
+            done, full = _EMPTY_I2, _EMPTY_B2
             lo = hi = bounds = rec = _EMPTY_I1
-            tiles, par = _EMPTY_I2, _EMPTY_F1
+            tiles, cs, par = _EMPTY_I2, _EMPTY_S, _EMPTY_F1
         run = self.run_function
         args = (
             b["W_P"], b["W_ALL"], b["W_GS"], b["W_GI"], b["W_SS"], b["W_SI"],
-            done, lo, hi, full, tiles, par, bounds, rec, tr_f, tr_i, bk_f, bk_i,
+            done, lo, hi, full, tiles, cs, par, bounds, rec, tr_f, tr_i, bk_f, bk_i,
         )  # fmt: skip
         if not self._warm:
             # Compile (or load) outside the timed run: zero steps on copies of the state.
@@ -181,7 +195,9 @@ class Loop:
                 raise KeyboardInterrupt from None
             raise
         wall = _time.perf_counter() - started
-        self._last = (tr_f, tr_i, bk_f, bk_i, nblocks)
+        # A run that reached a top-level final state ended early: only its blocks count.
+        ran = min(nblocks, -(-int(out[0]) // self.block))
+        self._last = (tr_f, tr_i, bk_f, bk_i, ran)
         summary = None
         if self.coverage:
             ran = int(out[0])  # a finished run ends before `steps`
@@ -280,10 +296,13 @@ def simulate(
     record_poses: bool = False,
     coverage: float | None = None,
     checkpoints: Sequence[float] = (),
+    detector: RunDiagnostics | None = None,
 ) -> RunResult:
     """``runner.simulate`` on the compiled loop. With ``coverage`` (the cell size), the
-    coverage summary lands in ``result.extras["coverage"]``. Raises Unsupported for what
-    the fast path cannot run, SimulationError (from the CPython re-run) for a failing run."""
+    coverage summary lands in ``result.extras["coverage"]``. ``detector`` (a fresh
+    RunDiagnostics) is given every block of the run, as a hook would be, in one compiled
+    pass. Raises Unsupported for what the fast path cannot run, SimulationError (from the
+    CPython re-run) for a failing run."""
     poses = hook is not None and record_poses
     loop = Loop(
         compiled, world, robot, trace=sink is not None or poses, coverage=coverage is not None
@@ -293,10 +312,19 @@ def simulate(
             steps=steps, seed=seed, cell=coverage, checkpoints=checkpoints
         )
     except (ArithmeticError, ValueError):
+        if detector is not None:
+            from ..diagnostics import chain_hooks
+
+            hook = chain_hooks(hook, detector)
         return _on_cpython(
             compiled, world, robot, steps, seed, sink, hook, record_poses, coverage, checkpoints
         )
     loop.replay(out, sink, hook, poses)
+    if detector is not None:
+        from .faults import detector_after
+
+        _, _, bk_f, bk_i, nblocks = loop._last
+        detector_after(detector, bk_f, bk_i, nblocks)
     result = loop.result(out, seed, wall)
     if summary is not None:
         result.extras["coverage"] = summary
@@ -341,7 +369,7 @@ def run_chunk(
     behavior = prepared.behavior
     compiled = compile_behavior(behavior, events=True)
     steps = prepared.steps(duration)
-    loop = Loop(compiled, prepared.world, behavior.robot, coverage=cell is not None)
+    loop = chunk_loop(prepared, compiled, cell)
     results = []
     for seed in seeds:
         detector = _detector(compiled, behavior, diagnostics)
@@ -359,12 +387,38 @@ def run_chunk(
             continue
         result = loop.result(out, seed, wall)
         if detector is not None:
-            loop.replay(out, None, detector, False)
+            from .faults import detector_after
+
+            _, _, bk_f, bk_i, nblocks = loop._last
+            detector_after(detector, bk_f, bk_i, nblocks)
             result.extras["diagnostics"] = detector.finish(result)
         if summary is not None:
             result.extras["coverage"] = summary
         results.append(result)
     return results
+
+
+_chunk_loops: dict[tuple, tuple[object, Loop]] = {}
+
+
+def chunk_loop(prepared, compiled: CompiledBehavior, cell: float | None) -> Loop:
+    """The loop that runs a prepared behavior's chunks, made (and its machine code loaded)
+    once per process; ``warm`` makes it before worker processes fork, so that they inherit
+    it ready to run."""
+    key = (id(prepared), cell)
+    if key not in _chunk_loops:
+        behavior = prepared.behavior
+        loop = Loop(compiled, prepared.world, behavior.robot, coverage=cell is not None)
+        _chunk_loops[key] = (prepared, loop)  # the prepared run stays referenced: its id
+    return _chunk_loops[key][1]
+
+
+def warm(prepared, cell: float | None) -> None:
+    """Load (or compile) the chunk loop of a prepared behavior now, in this process."""
+    from roombactl.engine.compile import compile_behavior
+
+    loop = chunk_loop(prepared, compile_behavior(prepared.behavior, events=True), cell)
+    loop.run(steps=1, seed=0, cell=cell)
 
 
 def _detector(compiled, behavior, diagnostics):
