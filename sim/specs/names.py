@@ -33,9 +33,7 @@ def state_ranges(behavior: ir.Behavior) -> dict[str, list[tuple[int, int]]]:
     a tree node covers the leaves under it, which are numbered consecutively."""
     out: dict[str, list[tuple[int, int]]] = {}
     if behavior.fsm is not None:
-        for state in behavior.fsm.states:
-            out[state.name] = [(state.index, state.index)]
-        return out
+        return _path_ranges(_compiled_names(behavior))
     for node in behavior.nodes():
         last = max(n.index for n in node.walk())
         span = (node.index, last)
@@ -43,6 +41,40 @@ def state_ranges(behavior: ir.Behavior) -> dict[str, list[tuple[int, int]]]:
         if node.name != node.path:
             out.setdefault(node.name, []).append(span)
     return out
+
+
+def _compiled_names(behavior: ir.Behavior) -> list[str]:
+    from roombactl.engine.compile import compile_behavior
+
+    return compile_behavior(behavior).names
+
+
+def _path_ranges(names: list[str]) -> dict[str, list[tuple[int, int]]]:
+    """A machine's active names are paths (``GoHome/Face``, a tree run by a state:
+    ``Work/Clean/cleaning/clean/MoveForward``): a name covers every active code at or
+    below it, and a last component that only one path ends with names that path too."""
+    codes: dict[str, list[int]] = {}
+    for code, name in enumerate(names):
+        parts = name.split("/")
+        for depth in range(1, len(parts) + 1):
+            codes.setdefault("/".join(parts[:depth]), []).append(code)
+    ends: dict[str, list[str]] = {}
+    for name in names:
+        ends.setdefault(name.rsplit("/", 1)[-1], []).append(name)
+    for short, paths in ends.items():
+        if len(paths) == 1 and short not in codes:
+            codes[short] = codes[paths[0]]
+    return {name: _runs(sorted(found)) for name, found in codes.items()}
+
+
+def _runs(codes: list[int]) -> list[tuple[int, int]]:
+    runs: list[tuple[int, int]] = []
+    for code in codes:
+        if runs and runs[-1][1] == code - 1:
+            runs[-1] = (runs[-1][0], code)
+        else:
+            runs.append((code, code))
+    return runs
 
 
 def _inside(ranges: list[tuple[int, int]], local: str) -> str:
