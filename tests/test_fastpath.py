@@ -99,7 +99,10 @@ def test_600_s_runs_end_identical_with_coverage_and_diagnostics(path, world):
         b = run(prepared, engine="fast", **kw)
         _same_result(a, b)
         assert list(b.extras) == list(a.extras)  # same order in --json
-        assert len(b.extras["coverage"]["over_time"]) == 601
+        # One figure a second, 0 to the end: 600 s, or the second it docked in (a run
+        # that enters a top-level final state ends there).
+        seconds = 600 if b.finished is None else math.floor(b.steps * prepared.behavior.dt)
+        assert len(b.extras["coverage"]["over_time"]) == seconds + 1
 
 
 def test_run_chunk_equals_one_run_per_seed():

@@ -62,24 +62,39 @@ def decode(label: str) -> str:
 
 
 def check_state_diagram(text: str) -> dict:
+    """Every line a stateDiagram-v2 statement; composite states (``state sN {`` ... ``}``,
+    a compound state's children or the tree a state runs) nest, each with its own
+    ``[*] -->``; the top level has exactly one."""
     lines = text.splitlines()
     assert lines[0] == "stateDiagram-v2"
-    declared, edges, initial = {}, [], []
+    declared, edges, initial, depth = {}, [], [], 0
+    node = r"(s\d+(?:n\d+)?)"
     for line in lines[1:]:
-        if m := re.fullmatch(r'    state "([^"<>]*)" as (s\d+)', line):
+        ind = " {" + str(4 * (depth + 1)) + "}"
+        if m := re.fullmatch(ind + r'state "([^"<>]*)" as (s\d+)', line):
             declared[m.group(2)] = m.group(1)
-        elif m := re.fullmatch(r"    \[\*\] --> (s\d+)", line):
-            initial.append(m.group(1))
-        elif m := re.fullmatch(r"    (s\d+) --> (s\d+): ([^:<>\"]+)", line):
-            edges.append((m.group(1), m.group(2), decode(m.group(3))))
-        elif m := re.fullmatch(r"    (s\d+) --> \[\*\]", line):
+        elif m := re.fullmatch(ind + r"state (s\d+) \{", line):
+            assert m.group(1) in declared  # a composite of a declared state
+            depth += 1
+        elif depth and re.fullmatch(" {" + str(4 * depth) + r"}\}", line):
+            depth -= 1
+        elif m := re.fullmatch(ind + node + r": ([^<>\"]+)", line):
+            declared[m.group(1)] = decode(m.group(2))  # a node of a state's tree
+        elif m := re.fullmatch(ind + r"\[\*\] --> " + node, line):
+            initial.append((depth, m.group(1)))
+        elif m := re.fullmatch(ind + node + r" --> " + node + r"(?:: ([^:<>\"]+))?", line):
+            edges.append((m.group(1), m.group(2), decode(m.group(3) or "")))
+        elif m := re.fullmatch(ind + node + r" --> \[\*\]", line):
             edges.append((m.group(1), "[*]", ""))
         else:
             raise AssertionError(f"not a stateDiagram statement: {line!r}")
-    assert len(initial) == 1 and initial[0] in declared
+    assert depth == 0, "every composite state is closed"
+    top = [s for d, s in initial if d == 0]
+    assert len(top) == 1 and top[0] in declared
+    assert all(s in declared for _, s in initial)
     for a, b, _ in edges:
         assert a in declared and (b in declared or b == "[*]")
-    return {"states": declared, "edges": edges, "initial": initial[0]}
+    return {"states": declared, "edges": edges, "initial": top[0]}
 
 
 _SHAPES = [r'\("([^"]*)"\)', r'\(\["([^"]*)"\]\)', r'\{\{"([^"]*)"\}\}', r'\["([^"]*)"\]']
@@ -165,11 +180,13 @@ def test_bt_mermaid_content(write):
 
 def check_dot_structure(text: str) -> None:
     assert text.startswith("digraph ") and text.rstrip().endswith("}")
-    declared = set(re.findall(r"^    (\w+) \[", text, flags=re.M))
-    for a, b in re.findall(r"^    (\w+) -> (\w+)", text, flags=re.M):
+    # Nodes and edges at any depth: compound states and a state's tree are clusters.
+    declared = set(re.findall(r"^ +(\w+) \[", text, flags=re.M))
+    for a, b in re.findall(r"^ +(\w+) -> (\w+)", text, flags=re.M):
         assert a in declared and b in declared
     body = re.sub(r'"(?:[^"\\]|\\.)*"', '""', text)  # strings may hold anything
-    assert body.count("{") == body.count("}") == 1
+    opened = body.count("{")
+    assert opened == body.count("}") == 1 + body.count("subgraph cluster_")
 
 
 def all_graph_inputs(write) -> list[str]:
