@@ -3,6 +3,7 @@ reference interpreter where a whole run is compared (tests/test_hfsm_reference.p
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import re
 from pathlib import Path
@@ -175,11 +176,13 @@ def test_a_final_child_ends_its_compound_state_with_its_outcome():
 def test_a_top_level_final_state_ends_the_run_in_both_engines():
     prepared = prepare(DOCK)
     a = run(prepared, duration=300, coverage=True, diagnostics=True)
-    b = run(prepared, duration=300, coverage=True, diagnostics=True, engine="fast")
-    assert (a.finished, a.outcome) == (b.finished, b.outcome) == ("Dock", "success")
-    assert a.steps == b.steps < 300 * 60 and not a.interrupted
-    for name in ("entries", "occupancy", "final_pose", "distance", "extras", "bumps"):
-        assert getattr(a, name) == getattr(b, name), name
+    assert (a.finished, a.outcome) == ("Dock", "success")
+    assert a.steps < 300 * 60 and not a.interrupted
+    if importlib.util.find_spec("numba") is not None:  # the fast engine (the [fast] extra)
+        b = run(prepared, duration=300, coverage=True, diagnostics=True, engine="fast")
+        assert (b.finished, b.outcome, b.steps) == (a.finished, a.outcome, a.steps)
+        for name in ("entries", "occupancy", "final_pose", "distance", "extras", "bumps"):
+            assert getattr(a, name) == getattr(b, name), name
     rows = trace(DOCK, duration=300)
     assert len(rows) == a.steps and rows[-1].active == "Dock" and rows[-2].active != "Dock"
     assert a.finished_time == pytest.approx(rows[-1].t)
