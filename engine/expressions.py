@@ -87,6 +87,9 @@ class Scope:
     # Variables other states or leaves assign but that are not behavior-wide, and who
     # assigns them: reading one here is an error that says to declare it.
     elsewhere: dict[str, str] = field(default_factory=dict)
+    # Names that mean something in other places only, and where: used here, an error that
+    # says so instead of "unknown name".
+    hints: dict[str, str] = field(default_factory=dict)
     timer: str | None = None  # local holding `t`; None where `t` means nothing
     sim_time: str | None = None  # local holding `time`
     allow_draws: bool = True
@@ -359,6 +362,8 @@ class _Checker(ast.NodeVisitor):
                 f"{scope.elsewhere[name]}, which sets it: a variable that one state or leaf "
                 f"sets and another reads must be declared (e.g. variables: {{{name}: 0}})"
             )
+        if name in scope.hints:
+            raise ExpressionError(f"{name!r} {scope.hints[name]}")
         raise ExpressionError(f"unknown name {name!r}{suggest(name, scope.known_names())}")
 
     def visit_Call(self, node: ast.Call) -> str:

@@ -23,6 +23,13 @@ from . import ir
 DONE, OUTCOME = "done", "outcome"
 OUTCOMES = {"success": 1.0, "failure": 2.0}  # the values of `outcome`; 0: not done
 NAMES = (DONE, OUTCOME, *OUTCOMES)  # defined in compound states' transitions
+# What an expression elsewhere is told when it names `done` or `outcome`.
+HINTS = {
+    name: "exists only in the transitions of a compound state (one with `states:`), where "
+    "it says whether a final child was entered"
+    + ("" if name == DONE else " and which: outcome == success or outcome == failure")
+    for name in (DONE, OUTCOME)
+}
 
 
 def timer_local(depth: int) -> str:

@@ -629,6 +629,7 @@ class _Checker:
             variables=variables,
             kinds={name: self.local_kinds.get(local, NUMBER) for name, local in variables.items()},
             elsewhere={n: o for n, o in self.assigned_by.items() if n not in variables},
+            hints=hierarchy.HINTS,
             timer=timer,
             sim_time=SIM_TIME_LOCAL,
         )
@@ -905,6 +906,7 @@ class _Checker:
             variables={**scope.variables, TREE_STATUS: local},
             kinds={**scope.kinds, TREE_STATUS: NUMBER},
             elsewhere=scope.elsewhere,
+            hints=scope.hints,
             timer=scope.timer,
             sim_time=scope.sim_time,
         )
@@ -922,6 +924,7 @@ class _Checker:
             variables=variables,
             kinds={**scope.kinds, hierarchy.DONE: BOOL, hierarchy.OUTCOME: NUMBER},
             elsewhere=scope.elsewhere,
+            hints=scope.hints,
             timer=scope.timer,
             sim_time=scope.sim_time,
         )

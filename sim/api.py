@@ -95,10 +95,44 @@ def prepare(
     return Prepared(behavior, resolved)
 
 
+_stdin_copy: str | None = None
+
+
 def _stdin_path() -> str:
+    """Standard input, read once into a private temporary file: every later read in this
+    process (validate's check of an ``expect:`` block, a spec's runs under other settings)
+    sees the same text. If it cannot be read, the device itself, for load_file's located
+    error."""
+    global _stdin_copy
     import os
 
-    return "/dev/stdin" if os.path.exists("/dev/stdin") else "/proc/self/fd/0"
+    device = "/dev/stdin" if os.path.exists("/dev/stdin") else "/proc/self/fd/0"
+    if _stdin_copy is None:
+        import atexit
+        import tempfile
+
+        from roombactl.engine.loader import MAX_BYTES
+
+        try:
+            with open(device, "rb") as stream:
+                data = stream.read(MAX_BYTES + 1)  # load_file then says "larger than"
+        except OSError:
+            return device
+        fd, name = tempfile.mkstemp(prefix="roombactl-stdin-", suffix=".yaml")
+        with os.fdopen(fd, "wb") as out:
+            out.write(data)
+        atexit.register(_remove_quietly, name)
+        _stdin_copy = name
+    return _stdin_copy
+
+
+def _remove_quietly(path: str) -> None:
+    import os
+
+    try:
+        os.unlink(path)
+    except OSError:
+        pass
 
 
 def validate(
@@ -131,8 +165,7 @@ def validate(
             continue
         if warnings:
             found.extend(analyze(prepared, ignore=ignore, strict=strict))
-        # (Standard input was read once, by prepare(): its expect: block goes unchecked.)
-        if path != STDIN and ("expect",) in prepared.behavior.source.keys:
+        if ("expect",) in prepared.behavior.source.keys:
             from .specs.validate import check_spec
 
             found.extend(check_spec(path, prepared))

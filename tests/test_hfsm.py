@@ -297,6 +297,36 @@ states:
     )
 
 
+def test_done_and_outcome_outside_a_compound_state_say_where_they_exist(write):
+    """Not "unknown name": `done` and `outcome` exist in compound states' transitions only,
+    and the error says so, in a flat machine and in a compound state's child alike."""
+    got = errors(
+        write,
+        """kind: fsm
+name: flat
+initial: A
+states:
+  A:
+    transitions: [{when: done, to: B}]
+  B:
+    transitions: [{when: outcome == success, to: A}]
+  C:
+    initial: In
+    states:
+      In: {transitions: [{when: done, to: Out}]}
+      Out: {final: success}
+    transitions: [{when: done and outcome == success, to: A}]
+""",
+    )
+    where = "exists only in the transitions of a compound state (one with `states:`)"
+    assert got[0].startswith("6:26: states.A.transitions[0].when: 'done' " + where)
+    assert got[1].startswith("8:26: states.B.transitions[0].when: 'outcome' " + where)
+    assert "outcome == success or outcome == failure" in got[1]
+    assert got[2].startswith("12:33: states.C.states.In.transitions[0].when: 'done' " + where)
+    assert len(got) == 3  # C's own transition reads both: no error
+    assert not any("unknown name" in line for line in got)
+
+
 def test_a_childs_on_enter_drive_under_a_driving_parent_is_an_error(write):
     text = "\n".join(
         errors(

@@ -122,3 +122,34 @@ def test_a_spec_about_a_missing_behavior_is_located(tmp_path):
     assert result.exit_code == 1
     (line,) = result.stderr.splitlines()
     assert line.startswith(f"{spec}:1:11: behavior: no such behavior file: ")
+
+
+def test_an_expect_block_read_from_standard_input_is_checked_too(tmp_path):
+    """`validate -` reads the pipe once, and checks the expect: block of what it read,
+    located at <stdin>, as for a file (a subprocess: the real standard input)."""
+    import os
+    import subprocess
+    import sys
+
+    path = tmp_path / "typos.yaml"
+    path.write_text(TYPOS)
+    with open(path) as stdin:
+        piped = subprocess.run(
+            [sys.executable, "-m", "roombactl", "validate", "-"],
+            stdin=stdin,
+            capture_output=True,
+            text=True,
+            timeout=120,
+            env=os.environ,
+        )
+    from_file = validate(str(path))
+    assert piped.returncode == from_file.exit_code == 1
+    piped_lines = piped.stderr.splitlines()
+    file_lines = [line for line in from_file.output.splitlines() if line.startswith(str(path))]
+    assert len(piped_lines) == len(file_lines) == 3
+    assert piped_lines == [line.replace(str(path), "<stdin>", 1) for line in file_lines]
+    assert [line.split(": ")[1] for line in piped_lines] == [
+        "expect[0].never",
+        "expect[1].then",
+        "expect[1].within",
+    ]

@@ -106,11 +106,14 @@ class _Checker:
                 behavior_file, overrides=dict(settings.overrides), world=settings.world
             )
         except BehaviorFileError as exc:
-            own = [d for d in exc.diagnostics if d.file == behavior_file]
+            from roombactl.sim.api import STDIN, STDIN_NAME
+
+            name = STDIN_NAME if behavior_file == STDIN else behavior_file
+            own = [d for d in exc.diagnostics if d.file == name]
             self.errors.extend(own)
             if len(own) < len(exc.diagnostics) or not own:
-                self.errors.extend(d for d in exc.diagnostics if d.file != behavior_file)
-            if behavior_file != self.source.file:
+                self.errors.extend(d for d in exc.diagnostics if d.file != name)
+            if name != self.source.file:
                 self.error(spec_path, f"the behavior file {behavior_file} is invalid (see above)")
         except UsageError as exc:
             self.error(path, str(exc).replace("--set ", "set: ").replace("--world ", "world: "))
@@ -223,7 +226,9 @@ def check_spec(path: str, prepared: Any = None) -> list[Diagnostic]:
 def load_spec(path: str, *, prepared: Any = None) -> Spec:
     """One spec file, or one behavior file's expect: block. Raises BehaviorFileError.
     ``prepared``: see ``check_spec``."""
-    loaded = load_file(path)
+    from roombactl.sim.api import STDIN, STDIN_NAME, _stdin_path
+
+    loaded = load_file(_stdin_path(), name=STDIN_NAME) if path == STDIN else load_file(path)
     source, data = loaded.source, loaded.data
     checker = _Checker(source)
     if prepared is not None:  # the behavior is this file, as its own settings run it
