@@ -127,12 +127,11 @@ def _stdin_path() -> str:
 
 
 def _remove_quietly(path: str) -> None:
+    import contextlib
     import os
 
-    try:
+    with contextlib.suppress(OSError):
         os.unlink(path)
-    except OSError:
-        pass
 
 
 def validate(
