@@ -845,6 +845,27 @@ def _executor_options(f):
     return f
 
 
+def _batch_options(*, seeds_example: str, set_help: str, world_help: str):
+    """--seeds, --duration, --set, --world (compare, sweep), with each command's wording."""
+    options = [
+        click.option(
+            "--seeds", default="0-9", show_default=True, metavar="RANGE", help=seeds_example
+        ),
+        click.option(
+            "--duration", type=float, default=600.0, show_default=True, help="Seconds per run."
+        ),
+        click.option("--set", "overrides", multiple=True, metavar="NAME=VALUE", help=set_help),
+        click.option("--world", metavar="NAME|FILE", help=world_help),
+    ]
+
+    def decorate(f):
+        for option in reversed(options):
+            f = option(f)
+        return f
+
+    return decorate
+
+
 def _seed_list(text):
     from roombactl.sim.compare import parse_seeds
 
@@ -940,16 +961,11 @@ def _run_variants(variants, prepared, seed_list, settings, *, jobs, executor, ad
     + _example("compare")
 )
 @click.argument("files", nargs=-1, required=True, type=_INPUT, shell_complete=_complete_yaml)
-@click.option("--seeds", default="0-9", show_default=True, metavar="RANGE", help="e.g. 0-9, 0,3,7.")
-@click.option("--duration", type=float, default=600.0, show_default=True, help="Seconds per run.")
-@click.option(
-    "--set",
-    "overrides",
-    multiple=True,
-    metavar="NAME=VALUE",
-    help="Override a constant in every file; repeatable.",
+@_batch_options(
+    seeds_example="e.g. 0-9, 0,3,7.",
+    set_help="Override a constant in every file; repeatable.",
+    world_help="World to run in (default: each file's).",
 )
-@click.option("--world", metavar="NAME|FILE", help="World to run in (default: each file's).")
 @_executor_options
 @click.option("--json", "as_json", is_flag=True, help="Print every figure as JSON.")
 @click.option("--csv", "as_csv", is_flag=True, help="Print one CSV line per run.")
@@ -1043,18 +1059,11 @@ def compare(
     metavar="NAME=A:B:N|NAME=V1,V2",
     help="A constant and its values; repeatable (the first changes slowest).",
 )
-@click.option(
-    "--seeds", default="0-9", show_default=True, metavar="RANGE", help="e.g. 0-99, 0,3,7."
+@_batch_options(
+    seeds_example="e.g. 0-99, 0,3,7.",
+    set_help="Fix another constant at every point; repeatable.",
+    world_help="World to run in (default: the file's).",
 )
-@click.option("--duration", type=float, default=600.0, show_default=True, help="Seconds per run.")
-@click.option(
-    "--set",
-    "overrides",
-    multiple=True,
-    metavar="NAME=VALUE",
-    help="Fix another constant at every point; repeatable.",
-)
-@click.option("--world", metavar="NAME|FILE", help="World to run in (default: the file's).")
 @_executor_options
 @click.option("--json", "as_json", is_flag=True, help="Print every grid point's figures as JSON.")
 @click.option("--csv", "as_csv", is_flag=True, help="Print one CSV line per grid point.")
