@@ -368,18 +368,18 @@ def test_in_loop_marking_is_exact_cell_by_cell(trial):
         xs[100:200], ys[100:200] = xs[100], ys[100]
     floor = _floor(room, radius, cell)
     done = floor.done.copy()
-    ny, nx = done.shape
-    lo, hi = np.ones(ny, dtype=np.int64), np.zeros(ny, dtype=np.int64)
-    full, tiles = np.zeros((ny, 8 * nx), dtype=np.bool_), floor.tiles.copy()
-    par, scratch = floor.par.copy(), lib.scratch(radius, cell)
+    lo, hi = lib.unions(done.shape[0])
+    tiles, par, scratch = floor.tiles.copy(), floor.par, lib.scratch(radius, cell)
     grid = CoverageGrid.for_world(room, radius, cell)
     # Flushed at uneven boundaries: the count is exact at each of them.
     bounds = sorted({int(b) for b in rng.integers(1, n, 9)} | {n})
-    new, start = 0, 0
+    new, start, state = 0, 0, lib.START
     for end in bounds:
         for k in range(start, end):
-            new += lib.cov_add(done, lo, hi, full, tiles, scratch, xs[k], ys[k], par)
-        new += lib.cov_flush(done, lo, hi, tiles, scratch)
+            got, state = lib.cov_add(done, lo, hi, tiles, scratch, xs[k], ys[k], par, state)
+            new += got
+        got, state = lib.cov_flush(done, lo, hi, tiles, par, state)
+        new += got
         grid.mark(xs[start:end], ys[start:end])
         assert new == grid.count
         start = end
@@ -398,14 +398,13 @@ def test_a_row_whose_union_would_have_a_gap_is_written_out_at_once():
     cell, radius = 0.01, 0.1
     floor = _floor(Room(), radius, cell)
     done = floor.done.copy()
-    ny, nx = done.shape
-    lo, hi = np.ones(ny, dtype=np.int64), np.zeros(ny, dtype=np.int64)
-    full, tiles = np.zeros((ny, 8 * nx), dtype=np.bool_), floor.tiles.copy()
-    par, scratch = floor.par.copy(), lib.scratch(radius, cell)
-    first = lib.cov_add(done, lo, hi, full, tiles, scratch, 0.5, 0.5, par)
-    written = lib.cov_add(done, lo, hi, full, tiles, scratch, 1.5, 0.5, par)
+    lo, hi = lib.unions(done.shape[0])
+    tiles, par, scratch = floor.tiles.copy(), floor.par, lib.scratch(radius, cell)
+    first, state = lib.cov_add(done, lo, hi, tiles, scratch, 0.5, 0.5, par, lib.START)
+    written, state = lib.cov_add(done, lo, hi, tiles, scratch, 1.5, 0.5, par, state)
     assert first == 0 and written > 0  # the first disc, written out by the gap
-    total = written + lib.cov_flush(done, lo, hi, tiles, scratch)
+    flushed, state = lib.cov_flush(done, lo, hi, tiles, par, state)
+    total = written + flushed
     grid = CoverageGrid.for_world(Room(), radius, cell)
     grid.mark([0.5, 1.5], [0.5, 0.5])
     assert total == grid.count == 2 * written

@@ -72,9 +72,11 @@ def loop_source(compiled: CompiledBehavior, world: World, robot: RobotParams) ->
     body += finish_lines(compiled)
     body = [
         "if COVER:",
-        "    ccount += cov_add(CV_D, CV_LO, CV_HI, CV_FULL, CV_TILES, CV_S, x, y, CV_PAR)",
+        "    cnew, cst = cov_add(CV_D, CV_LO, CV_HI, CV_TILES, CV_S, x, y, CV_PAR, cst)",
+        "    ccount += cnew",
         "    if CV_B[cb] == k + 1:",
-        "        ccount += cov_flush(CV_D, CV_LO, CV_HI, CV_TILES, CV_S)",
+        "        cnew, cst = cov_flush(CV_D, CV_LO, CV_HI, CV_TILES, CV_PAR, cst)",
+        "        ccount += cnew",
         "        CV_REC[cb] = ccount",
         "        cb += 1",
         *body,
@@ -95,7 +97,7 @@ def loop_source(compiled: CompiledBehavior, world: World, robot: RobotParams) ->
         "",
         "@njit(cache=True, nogil=True)",
         "def run(steps, TRACE, COVER, mt, gs, W_P, W_ALL, W_GS, W_GI, W_SS, W_SI,"
-        " CV_D, CV_LO, CV_HI, CV_FULL, CV_TILES, CV_S, CV_PAR, CV_B, CV_REC, TR_F, TR_I, BK_F,"
+        " CV_D, CV_LO, CV_HI, CV_TILES, CV_S, CV_PAR, CV_B, CV_REC, TR_F, TR_I, BK_F,"
         " BK_I):",
         f"    x = {float(x0)!r}; y = {float(y0)!r}; theta = {float(th0)!r}",
         "    bumper = False; bumper_left = False; bumper_right = False",
@@ -104,6 +106,7 @@ def loop_source(compiled: CompiledBehavior, world: World, robot: RobotParams) ->
         f"    entries = np.zeros({n}, np.int64); occ = np.zeros({n + 1}, np.int64)",
         "    nev = 0; bumps = 0; dist = 0.0; free = 0.0; changes = 0; since = 0",
         "    k = 0; done = 0; rootfin = 0; bsince = 0; nb = 0; ccount = 0; cb = 0",
+        "    cst = START",
         "    EVL = [0]",
         "    EVL.pop()",
     ]
@@ -128,7 +131,8 @@ def loop_source(compiled: CompiledBehavior, world: World, robot: RobotParams) ->
         "        nb += 1",
         *["        " + line for line in finish_lines(compiled)],
         "    if COVER:",
-        "        ccount += cov_flush(CV_D, CV_LO, CV_HI, CV_TILES, CV_S)",
+        "        cnew, cst = cov_flush(CV_D, CV_LO, CV_HI, CV_TILES, CV_PAR, cst)",
+        "        ccount += cnew",
         "    occ[pa] += done - since",
         "    events = np.empty(len(EVL), np.int64)",
         "    for i in range(len(EVL)):",

@@ -61,8 +61,7 @@ def _floor(world: World, radius: float, cell: float) -> _Floor:
     if key not in _floors:
         grid = CoverageGrid.for_world(world, radius, cell)
         # Slack of the "everything near is done" test: far above rounding, far below a cell.
-        nan = float("nan")
-        par = np.array([cell, radius, radius * radius, 1.0 / cell, 1e-6 * cell, nan, nan])
+        par = np.array([cell, radius, radius * radius, 1.0 / cell, 1e-6 * cell])
         t = lib.TILE
         ny, nx = grid.floor.shape
         padded = np.zeros((-(-ny // t) * t, -(-nx // t) * t), dtype=np.int64)
@@ -88,10 +87,8 @@ def _percent(count: int, floor_cells: int) -> float:
 
 _EMPTY_F2 = np.zeros((0, 0))
 _EMPTY_I2 = np.zeros((0, 0), dtype=np.int64)
-_EMPTY_B2 = np.zeros((0, 0), dtype=np.bool_)
 _EMPTY_I1 = np.zeros(1, dtype=np.int64)
 _EMPTY_F1 = np.zeros(7)
-_EMPTY_S = np.zeros((4, 1), dtype=np.int64)
 
 
 class Loop:
@@ -162,23 +159,21 @@ class Loop:
             assert cell is not None
             floor = _floor(self.world, self.robot.radius, cell)
             done = floor.done.copy()
-            ny = done.shape[0]
-            lo = np.ones(ny, dtype=np.int64)
-            hi = np.zeros(ny, dtype=np.int64)
-            full = np.zeros((ny, done.shape[1] * lib.TILE), dtype=np.bool_)
+            lo, hi = lib.unions(done.shape[0])
             tiles = floor.tiles.copy()
             cs = lib.scratch(self.robot.radius, cell)
-            par = floor.par.copy()  # the run's own: it keeps the last pose marked
+            par = floor.par
             seconds, bounds = self._bounds(steps, tuple(checkpoints))
             rec = np.zeros(len(bounds), dtype=np.int64)
         else:
-            done, full = _EMPTY_I2, _EMPTY_B2
-            lo = hi = bounds = rec = _EMPTY_I1
-            tiles, cs, par = _EMPTY_I2, _EMPTY_S, _EMPTY_F1
+            done = _EMPTY_I2
+            lo = hi = _EMPTY_F1
+            bounds = rec = _EMPTY_I1
+            tiles, cs, par = _EMPTY_I2, _EMPTY_F1, _EMPTY_F1
         run = self.run_function
         args = (
             b["W_P"], b["W_ALL"], b["W_GS"], b["W_GI"], b["W_SS"], b["W_SI"],
-            done, lo, hi, full, tiles, cs, par, bounds, rec, tr_f, tr_i, bk_f, bk_i,
+            done, lo, hi, tiles, cs, par, bounds, rec, tr_f, tr_i, bk_f, bk_i,
         )  # fmt: skip
         if not self._warm:
             # Compile (or load) outside the timed run: zero steps on copies of the state.

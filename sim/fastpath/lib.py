@@ -504,21 +504,35 @@ def W_wall(x, y, theta, radius, P, idx, a, b, max_range):
 # ((i + 0.5) * cell - x) ** 2 + ((j + 0.5) * cell - y) ** 2 <= radius * radius for the start
 # pose (x, y) of some step.
 #
-# Per step, each row of the disc is one interval of cells. Writing cells per step is what
-# costs (a branch per cell, mispredicted), so a step only widens, row by row, the union of
-# the intervals the poses since the last flush gave that row (``CV_LO``, ``CV_HI``): the
-# robot moves less than a cell per step, so one row's intervals overlap and their union is
-# one interval, which grows by a cell or so per step (see ``_add``). A row whose new
-# interval would leave a gap in its union is written out at once. ``cov_flush`` (at every
-# whole second and checkpoint, and at the end) writes each pending row's union into the
-# grid, eight cells per word operation, and returns the number of new cells: the count is
-# exact at every boundary, and nothing ever rescans the grid. A pose standing still adds
-# nothing; a pose whose whole neighbourhood is done (``full``, tiles) is skipped.
+# Per step, each row of the disc is one interval of cells, its chord. Writing cells per step
+# is what costs, so a step only widens, row by row, the union of the chords of the poses
+# since that row's cells were last written (``UL``, ``UH``, float64 cell indices; empty:
+# +inf, -inf): the robot moves less than a cell per step, so one row's chords overlap and
+# their union is one interval. The chords of all the disc's rows come from one branch-free
+# pass (``_grow``: sqrt, floor, a merge; vectorized); a row whose chord ends lie within
+# rounding of a cell centre, or whose chord would leave a gap in its union, takes the exact
+# way (``_exact_rows``: the cell test itself; a gap writes the union out at once).
+# ``cov_flush`` (at every whole second and checkpoint, and at the end) writes the unions of
+# the rows touched since the last flush into the grid, eight cells per word operation, and
+# returns the number of new cells: the count is exact at every boundary, and nothing ever
+# rescans the grid. A union then shrinks to the cells near the last pose (any part of a
+# union may go: it is written), so that a row keeps growing from where it is without the
+# next flush rewriting its past.
 #
-# CV_PAR: cell, radius, radius * radius, 1 / cell, slack of the neighbourhood test, and
-# the last pose added (x, y; nan at first), per run. CV_S (int64, 4 x rows of a disc + 8):
-# row 2 scratch (which disc rows take the slow way), row 3 the range of pending rows
-# [S[3, 0], S[3, 1]] (empty: S[3, 0] > S[3, 1]); rows 0-1 are spare.
+# A pose standing still adds nothing. A pose in a BLOCK x BLOCK square of cells around
+# which every tile within reach is done adds nothing either; that verdict is kept until
+# the pose leaves the square or the grid is next written (tiles count what is written).
+#
+# The scalar state travels in a tuple the loop keeps in locals (``START``): the last pose
+# added, the rows touched since the last flush, the square and its verdict, and a count of
+# writes (part of the verdict's key).
+#
+# CV_PAR: cell, radius, radius * radius, 1 / cell, slack of the neighbourhood test.
+# CV_S: the row flags (``scratch``).
+
+TILE = 8  # cells per side of the tiles that count cells still to clean
+BLOCK = 4  # cells per side of the squares whose "everything near is done" verdict is kept
+START = (math.nan, math.nan, 1, 0, -1, False, 0)
 
 
 @njit(**JIT)
@@ -526,16 +540,6 @@ def _covers(i, j, x, y, cell, r2):
     a = (i + 0.5) * cell - x
     b = (j + 0.5) * cell - y
     return a * a + b * b <= r2
-
-
-TILE = 8  # cells per side of the tiles that count cells still to clean
-
-
-def scratch(radius: float, cell: float) -> np.ndarray:
-    """A run's CV_S, with no rows pending."""
-    s = np.zeros((4, math.ceil(2.0 * radius / cell) + 8), dtype=np.int64)
-    s[3, 0], s[3, 1] = 1, 0
-    return s
 
 
 @njit(**JIT)
@@ -597,20 +601,6 @@ def _fill(done, tiles, j, lo, hi):
 
 
 @njit(**JIT)
-def cov_flush(done, ulo, uhi, tiles, S):
-    """Write every pending row's union into the grid; the number of new cells."""
-    new = 0
-    for j in range(S[3, 0], S[3, 1] + 1):
-        if ulo[j] <= uhi[j]:
-            new += _fill(done, tiles, j, ulo[j], uhi[j])
-            ulo[j] = 1
-            uhi[j] = 0
-    S[3, 0] = 1
-    S[3, 1] = 0
-    return new
-
-
-@njit(**JIT)
 def _row_interval(j, x, y, cell, r2, inv):
     """Row j's interval of the disc, exactly as the cell test says (empty: lo > hi)."""
     b = (j + 0.5) * cell - y
@@ -629,94 +619,6 @@ def _row_interval(j, x, y, cell, r2, inv):
     if h * inv < 1e-2 or fa < 1e-6 or fa > 1.0 - 1e-6 or fb < 1e-6 or fb > 1.0 - 1e-6:
         lo, hi = _settle(lo, hi, j, x, y, cell, r2)
     return lo, hi
-
-
-@njit(**JIT)
-def _add(done, ulo, uhi, tiles, x, y, cell, radius, r2, inv, S):
-    """Merge the disc of (x, y) into the pending unions; the cells written out at once
-    (rows whose union would have had a gap). ``done``: done_words.
-
-    A row whose union holds the cell under the robot, covered by the disc, grows by the
-    cells the disc covers just past the union's ends: the robot moves less than a cell a
-    step, so that is checked with the exact cell test on the next two cells each side,
-    branch-free, for every row at once. Other rows (a union still empty, growth of two
-    cells or more, the robot left the union) take the slow way: the row's interval."""
-    ny = done.shape[0]
-    nx = done.shape[1] * TILE
-    j0 = math.floor((y - radius) * inv - 0.5) - 1
-    j1 = math.ceil((y + radius) * inv - 0.5) + 1
-    if j0 < 0:
-        j0 = 0
-    if j1 > ny - 1:
-        j1 = ny - 1
-    n = j1 + 1 - j0
-    if n <= 0:
-        return 0
-    m = math.floor(x * inv)  # the column nearest the robot's centre
-    cm = (m + 0.5) * cell - x
-    cm2 = cm * cm
-    # Views indexed by the loop counter: no negative-index fix-ups, so the loop vectorizes.
-    ul = ulo[j0 : j1 + 1]
-    uh = uhi[j0 : j1 + 1]
-    flag = S[2, :n]
-    slow = 0
-    for r in range(n):
-        a0 = ul[r]
-        a1 = uh[r]
-        b = (j0 + r + 0.5) * cell - y
-        bb = b * b
-        # the exact test (_covers) of cells m, a1 + 1, a1 + 2, a0 - 1, a0 - 2
-        u1 = (a1 + 1.5) * cell - x
-        u2 = (a1 + 2.5) * cell - x
-        d1 = (a0 - 0.5) * cell - x
-        d2 = (a0 - 1.5) * cell - x
-        # (bitwise, not ``and``/``or``: no branches)
-        anchored = (a0 <= m) & (m <= a1) & (cm2 + bb <= r2)
-        g1 = (a1 + 1 <= nx - 1) & (u1 * u1 + bb <= r2)
-        g2 = (a1 + 2 <= nx - 1) & (u2 * u2 + bb <= r2)
-        e1 = (a0 - 1 >= 0) & (d1 * d1 + bb <= r2)
-        e2 = (a0 - 2 >= 0) & (d2 * d2 + bb <= r2)
-        miss = bb > r2  # the row misses the disc: nothing to add
-        bad = np.int64((not miss) & ((not anchored) | (g1 & g2) | (e1 & e2)))
-        flag[r] = bad
-        slow += bad
-        keep = np.int64(not miss) * (1 - bad)
-        uh[r] = a1 + keep * np.int64(g1)
-        ul[r] = a0 - keep * np.int64(e1)
-    new = 0
-    if slow:
-        for r in range(n):
-            if not S[2, r]:
-                continue
-            j = j0 + r
-            lo, hi = _row_interval(j, x, y, cell, r2, inv)
-            if lo < 0:
-                lo = 0
-            if hi > nx - 1:
-                hi = nx - 1
-            if lo > hi:
-                continue
-            a0 = ulo[j]
-            a1 = uhi[j]
-            if a0 > a1:  # nothing pending on this row
-                ulo[j] = lo
-                uhi[j] = hi
-            elif lo <= a1 + 1 and hi >= a0 - 1:  # overlaps or touches: still one interval
-                ulo[j] = min(lo, a0)
-                uhi[j] = max(hi, a1)
-            else:  # a gap: write the union so far out, start anew
-                new += _fill(done, tiles, j, a0, a1)
-                ulo[j] = lo
-                uhi[j] = hi
-    if S[3, 0] > S[3, 1]:
-        S[3, 0] = j0
-        S[3, 1] = j1
-    else:
-        if j0 < S[3, 0]:
-            S[3, 0] = j0
-        if j1 > S[3, 1]:
-            S[3, 1] = j1
-    return new
 
 
 @njit(**JIT)
@@ -741,28 +643,161 @@ def _tiles_done_near(tiles, x, y, reach, cell):
     return True
 
 
+def scratch(radius: float, cell: float) -> np.ndarray:
+    """A run's row flags (float64, one per row a disc can span)."""
+    return np.zeros(math.ceil(2.0 * radius / cell) + 8)
+
+
+def unions(ny: int) -> tuple[np.ndarray, np.ndarray]:
+    """A run's empty row unions (UL, UH)."""
+    return np.full(ny, math.inf), np.full(ny, -math.inf)
+
+
 @njit(**JIT)
-def cov_add(done, ulo, uhi, full, tiles, S, x, y, par):
-    """Add the disc of the pose at the start of a step; the number of new cells written
-    out at once (the rest are counted by the next ``cov_flush``)."""
+def _grow(UL, UH, flag, j0, n, x, y, cell, r2, inv, nxm1):
+    """The branch-free pass over rows j0 .. j0 + n - 1: each row's chord from sqrt, merged
+    into the row's union; a row whose chord ends lie within rounding of a cell centre (or
+    that barely touches the disc), or whose chord would leave a gap in its union, is
+    flagged (1.0) and left as it is. Returns the number of flagged rows."""
+    # Views indexed by the loop counter: no negative-index fix-ups, so the loop vectorizes.
+    ul = UL[j0 : j0 + n]
+    uh = UH[j0 : j0 + n]
+    fl = flag[:n]
+    for q in range(n):
+        b = (j0 + q + 0.5) * cell - y
+        rem = r2 - b * b
+        h = np.sqrt(rem if rem > 0.0 else 0.0)
+        ta = (x - h) * inv - 0.5
+        tb = (x + h) * inv - 0.5
+        fa = np.floor(ta)
+        fb = np.floor(tb)
+        lo = fa + 1.0
+        hi = fb
+        lo = 0.0 if lo < 0.0 else lo
+        hi = nxm1 if hi > nxm1 else hi
+        da = ta - fa
+        db = tb - fb
+        # (bitwise, not ``and``/``or``: no branches)
+        amb = (da < 1e-6) | (da > 1.0 - 1e-6) | (db < 1e-6) | (db > 1.0 - 1e-6) | (h * inv < 1e-2)
+        a0 = ul[q]
+        a1 = uh[q]
+        hit = rem >= 0.0
+        gap = (a0 <= a1) & ((lo > a1 + 1.0) | (hi < a0 - 1.0))
+        bad = hit & (amb | gap)
+        ok = hit & (lo <= hi) & (not bad)
+        ul[q] = (lo if lo < a0 else a0) if ok else a0
+        uh[q] = (hi if hi > a1 else a1) if ok else a1
+        fl[q] = 1.0 if bad else 0.0
+    slow = 0
+    for q in range(n):
+        if fl[q] != 0.0:
+            slow += 1
+    return slow
+
+
+@njit(**JIT)
+def _exact_rows(done, UL, UH, tiles, flag, j0, n, x, y, cell, r2, inv, nx):
+    """The flagged rows the exact way: the chord from the cell test, merged into the row's
+    union, or (a gap) the union written out and the chord starting a new one. Returns the
+    number of new cells written."""
+    new = 0
+    for q in range(n):
+        if flag[q] == 0.0:
+            continue
+        j = j0 + q
+        lo, hi = _row_interval(j, x, y, cell, r2, inv)
+        if lo < 0:
+            lo = 0
+        if hi > nx - 1:
+            hi = nx - 1
+        if lo > hi:
+            continue
+        a0 = UL[j]
+        a1 = UH[j]
+        if a0 > a1:  # nothing pending on this row
+            UL[j] = lo
+            UH[j] = hi
+        elif lo <= a1 + 1.0 and hi >= a0 - 1.0:  # overlaps or touches: still one interval
+            UL[j] = min(float(lo), a0)
+            UH[j] = max(float(hi), a1)
+        else:  # a gap: write the union so far out, start anew
+            new += _fill(done, tiles, j, int(a0), int(a1))
+            UL[j] = lo
+            UH[j] = hi
+    return new
+
+
+@njit(**JIT)
+def cov_add(done, UL, UH, tiles, flag, x, y, par, state):
+    """Add the disc of the pose at the start of a step: (the number of new cells written
+    out at once, the new state). The rest are counted by the next ``cov_flush``."""
+    px, py, r0, r1, key, verdict, writes = state
+    if x == px and y == py:
+        return 0, state  # standing still (turning on the spot): the same disc again
     cell, radius, r2, inv = par[0], par[1], par[2], par[3]
-    if x == par[5] and y == par[6]:
-        return 0  # standing still (turning on the spot): the same disc again
-    par[5] = x
-    par[6] = y
     ny = done.shape[0]
     nx = done.shape[1] * TILE
-    ci = math.floor(x * inv)
-    cj = math.floor(y * inv)
-    if 0 <= ci < nx and 0 <= cj < ny:
-        if full[cj, ci]:
-            return 0
-        # Everything any pose in this cell could reach is done (tiles are conservative:
-        # whole tiles, the radius plus the cell's half diagonal, slack for rounding)?
-        # Tiles count what has been written out, so pending rows only make this rarer.
-        cx = (ci + 0.5) * cell
-        cy = (cj + 0.5) * cell
-        if _tiles_done_near(tiles, cx, cy, radius + cell * 0.7072 + par[4], cell):
-            full[cj, ci] = True
-            return 0
-    return _add(done, ulo, uhi, tiles, x, y, cell, radius, r2, inv, S)
+    bi = math.floor(x * inv / BLOCK)
+    bj = math.floor(y * inv / BLOCK)
+    square = (bj * (nx // BLOCK + 3) + bi) * 64 + (writes & 63)
+    if square != key:
+        # Everything any pose in this square could reach is done (tiles are conservative:
+        # whole tiles, the radius plus the square's half diagonal, slack for rounding)?
+        # Tiles count what has been written, so pending unions only make this rarer.
+        key = square
+        span = BLOCK * cell
+        reach = radius + span * 0.7072 + par[4]
+        verdict = _tiles_done_near(tiles, (bi + 0.5) * span, (bj + 0.5) * span, reach, cell)
+    if verdict:
+        return 0, (x, y, r0, r1, key, verdict, writes)
+    j0 = math.floor((y - radius) * inv - 0.5) - 1
+    j1 = math.ceil((y + radius) * inv - 0.5) + 1
+    if j0 < 0:
+        j0 = 0
+    if j1 > ny - 1:
+        j1 = ny - 1
+    n = j1 + 1 - j0
+    new = 0
+    if n > 0:
+        if _grow(UL, UH, flag, j0, n, x, y, cell, r2, inv, float(nx - 1)):
+            new = _exact_rows(done, UL, UH, tiles, flag, j0, n, x, y, cell, r2, inv, nx)
+            if new:
+                writes += 1
+        if r0 > r1:
+            r0, r1 = j0, j1
+        else:
+            r0 = min(r0, j0)
+            r1 = max(r1, j1)
+    return new, (x, y, r0, r1, key, verdict, writes)
+
+
+@njit(**JIT)
+def cov_flush(done, UL, UH, tiles, par, state):
+    """Write the unions of the rows touched since the last flush into the grid: (the
+    number of new cells, the new state). Each union then shrinks to the cells within the
+    radius (and two cells) of the last pose's column; rows the last disc does not reach
+    start empty."""
+    px, py, r0, r1, key, verdict, writes = state
+    radius, inv = par[1], par[3]
+    reach = math.ceil(radius * inv) + 2.0
+    posed = px == px  # a pose was added (not nan)
+    m = math.floor(px * inv) if posed else 0.0
+    jl = math.floor((py - radius) * inv - 0.5) - 1 if posed else 1
+    jh = math.ceil((py + radius) * inv - 0.5) + 1 if posed else 0
+    new = 0
+    for j in range(r0, r1 + 1):
+        a0 = UL[j]
+        a1 = UH[j]
+        if a0 <= a1:
+            new += _fill(done, tiles, j, int(a0), int(a1))
+            b0 = max(a0, m - reach)
+            b1 = min(a1, m + reach)
+            if jl <= j <= jh and b0 <= b1:
+                UL[j] = b0
+                UH[j] = b1
+            else:
+                UL[j] = math.inf
+                UH[j] = -math.inf
+    if new:
+        writes += 1
+    return new, (px, py, 1, 0, key, verdict, writes)
