@@ -211,12 +211,19 @@ def _engine_option(f):
         default="auto",
         show_default=True,
         help="python: CPython; fast: compiled with numba (pip install 'roombactl[fast]'), "
-        "same results; auto: fast when numba is installed and the run is long.",
+        "same results; auto: fast when numba is installed and the run is long (from 200,000 "
+        "steps once its loop is compiled).",
     )(f)
 
 
 def _engine(
-    engine: str, steps: int, *, live: bool = False, streams: bool = False, batch: bool = False
+    engine: str,
+    steps: int,
+    *,
+    live: bool = False,
+    streams: bool = False,
+    batch: bool = False,
+    prepared=None,
 ) -> str:
     """The engine a command runs on: python or fast (a usage error if fast cannot be).
     A compiled run hands its steps over only when it ends and cannot be stopped half-way,
@@ -230,7 +237,11 @@ def _engine(
     if streams and engine == "auto":
         return "python"
     try:
-        return "python" if live else fastpath.choose(engine, steps, batch=batch)
+        several = prepared if isinstance(prepared, list | tuple) else [prepared]
+        compiled = (
+            None if prepared is None else lambda: all(fastpath.compiled_already(p) for p in several)
+        )
+        return "python" if live else fastpath.choose(engine, steps, batch=batch, compiled=compiled)
     except UsageError as exc:
         raise click.UsageError(str(exc)) from None
 
@@ -246,7 +257,8 @@ def _resolve_engine(settings, engine: str, prepared, seed_count: int):
     hint = fastpath.hint(total_steps, batch=True) if engine == "auto" else None
     if hint:
         click.echo(hint, err=True)
-    return dataclasses.replace(settings, engine=_engine(engine, total_steps, batch=True))
+    chosen = _engine(engine, total_steps, batch=True, prepared=prepared)
+    return dataclasses.replace(settings, engine=chosen)
 
 
 def _thresholds(pairs):
@@ -451,7 +463,9 @@ def run(
     watched = _watched(prepared, variables)
     if watched and not (live or trace_out):
         click.echo("warning: --vars shows in --live and --trace-out only; ignored", err=True)
-    engine = _engine(engine, prepared.steps(duration), live=live, streams=bool(trace_out))
+    engine = _engine(
+        engine, prepared.steps(duration), live=live, streams=bool(trace_out), prepared=prepared
+    )
     fast = engine == "fast"
     watch = Watch(
         prepared,

@@ -220,7 +220,10 @@ def run(
     if engine != "python":
         from . import fastpath
 
-        if fastpath.choose(engine, steps) == "fast":
+        if (
+            fastpath.choose(engine, steps, compiled=lambda: fastpath.compiled_already(prepared))
+            == "fast"
+        ):
             from .fastpath import engine as fast
 
             reason = fast.unsupported(compiled, prepared.world, behavior.robot)

@@ -14,7 +14,10 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import random
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -178,6 +181,48 @@ def test_auto_runs_short_work_on_cpython_and_long_work_compiled():
     assert fastpath.choose("python", 10**9) == "python"
     with pytest.raises(ValueError):
         fastpath.choose("jit", 1)
+
+
+def test_auto_runs_compiled_from_fewer_steps_once_the_loop_is_compiled():
+    """A loop in the disk cache costs only its load: auto takes it from AUTO_CACHED_STEPS,
+    for a run or a comparison; a loop not compiled yet waits for AUTO_STEPS."""
+    cached = fastpath.AUTO_CACHED_STEPS
+    assert cached < fastpath.AUTO_BATCH_STEPS < fastpath.AUTO_STEPS
+    for batch in (False, True):
+        assert fastpath.choose("auto", cached, batch=batch, compiled=lambda: True) == "fast"
+        assert fastpath.choose("auto", cached - 1, batch=batch, compiled=lambda: True) == "python"
+        assert fastpath.choose("auto", cached, batch=batch, compiled=lambda: False) == "python"
+    asked = []
+    assert fastpath.choose("auto", cached - 1, compiled=lambda: asked.append(1)) == "python"
+    assert not asked  # too short: the cache is not even looked at
+
+
+def test_the_cache_check_finds_a_compiled_loop_without_importing_numba(tmp_path, monkeypatch):
+    # A behavior of this test's own: no earlier test has loaded its loop in this process.
+    text = Path("behaviors/fsm.yaml").read_text().replace("0.5", "0.4375", 1)
+    assert text != Path("behaviors/fsm.yaml").read_text()
+    mine = tmp_path / "mine.yaml"
+    mine.write_text(text)
+    monkeypatch.setenv("ROOMBACTL_CACHE_DIR", str(tmp_path / "cache"))
+    prepared = prepare(str(mine))
+    assert not fastpath.compiled_already(prepared)
+    run(prepared, duration=1, engine="fast")  # compiles into the empty cache
+    assert fastpath.compiled_already(prepared)
+    code = (
+        "import sys; from roombactl.sim.api import prepare; from roombactl.sim import fastpath;"
+        f" found = fastpath.compiled_already(prepare({str(mine)!r}));"
+        " print(found, 'numba' in sys.modules)"
+    )
+    env = {**os.environ, "ROOMBACTL_CACHE_DIR": str(tmp_path / "cache")}
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120
+    )
+    assert out.stdout.split() == ["True", "False"], out.stderr
+    env["ROOMBACTL_CACHE_DIR"] = str(tmp_path / "other")
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120
+    )
+    assert out.stdout.split() == ["False", "False"], out.stderr
 
 
 def test_auto_compiles_a_comparison_sooner_than_a_single_run():

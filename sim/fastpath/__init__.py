@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import importlib.util
 import os
+from collections.abc import Callable
 
 ENGINES = ("python", "fast", "auto")
 # auto: below this many steps loading numba and the compiled loop (about 2-3 s of CPU
@@ -30,6 +31,12 @@ AUTO_STEPS = 5_000_000
 #   the fast engine pays from about a million steps over all runs (measured: 10 runs of
 #   600 s, CPython ahead; 30 runs, compiled about 3x ahead).
 AUTO_BATCH_STEPS = 1_000_000
+# - A loop compiled already (in the on-disk cache: an earlier fast run, comparison or sweep
+#   of the same behavior in the same world compiled it) costs only numba's import and the
+#   load, about 1.5 s, against about 7 us a step for a CPython run with coverage: it pays
+#   from a few hundred thousand steps (measured, 1.2 M steps: 3.3 s compiled, 6-10 s on
+#   CPython; 36,000 steps: CPython ahead).
+AUTO_CACHED_STEPS = 200_000
 INSTALL_HINT = (
     "note: the compiled fast path would make this much faster: pip install 'roombactl[fast]'"
     " (numba)"
@@ -64,6 +71,11 @@ COMPILED_FUNCTIONS = frozenset(
     ]
 )
 
+# Of those, the random draws (which take the run's generator state) and the variadic ones
+# (folded pairwise by the code generator).
+DRAW_FUNCTIONS = frozenset(["uniform", "normal"])
+VARIADIC_FUNCTIONS = frozenset(["min", "max"])
+
 _available: bool | None = None
 
 
@@ -88,10 +100,17 @@ def threshold(batch: bool = False) -> int:
     return AUTO_BATCH_STEPS if batch else AUTO_STEPS
 
 
-def choose(engine: str, total_steps: int, *, batch: bool = False) -> str:
+def choose(
+    engine: str,
+    total_steps: int,
+    *,
+    batch: bool = False,
+    compiled: Callable[[], bool] | None = None,
+) -> str:
     """``python`` or ``fast`` for an ``--engine`` choice and the work's size (``batch``:
-    all the runs of a comparison or sweep). ``fast`` without numba is a usage error
-    (raised as engine.errors.UsageError)."""
+    all the runs of a comparison or sweep). ``compiled`` says (when asked) whether the
+    loop is compiled already: then ``auto`` goes fast from AUTO_CACHED_STEPS. ``fast``
+    without numba is a usage error (raised as engine.errors.UsageError)."""
     if engine not in ENGINES:
         raise ValueError(f"unknown engine {engine!r}; choose from {', '.join(ENGINES)}")
     if engine == "python":
@@ -104,7 +123,28 @@ def choose(engine: str, total_steps: int, *, batch: bool = False) -> str:
                 "--engine fast needs numba: pip install 'roombactl[fast]' (or use --engine python)"
             )
         return "fast"
-    return "fast" if available() and total_steps >= threshold(batch) else "python"
+    if not available():
+        return "python"
+    if total_steps >= threshold(batch):
+        return "fast"
+    cached = total_steps >= AUTO_CACHED_STEPS and compiled is not None and compiled()
+    return "fast" if cached else "python"
+
+
+def compiled_already(prepared) -> bool:
+    """Whether the compiled loop of a prepared behavior (sim.api.Prepared) is in the disk
+    cache, found without importing numba."""
+    from roombactl.engine.compile import compile_behavior
+
+    from . import codegen
+
+    behavior = prepared.behavior
+    try:
+        compiled = compile_behavior(behavior, events=True)
+        source = codegen.loop_source(compiled, prepared.world, behavior.robot)
+    except Unsupported:
+        return False
+    return codegen.is_cached(source)
 
 
 def hint(total_steps: int, *, batch: bool = False) -> str | None:
@@ -114,11 +154,13 @@ def hint(total_steps: int, *, batch: bool = False) -> str | None:
 
 __all__ = [
     "AUTO_BATCH_STEPS",
+    "AUTO_CACHED_STEPS",
     "AUTO_STEPS",
     "ENGINES",
     "Unsupported",
     "available",
     "choose",
+    "compiled_already",
     "hint",
     "threshold",
 ]

@@ -145,11 +145,12 @@ def loop_source(compiled: CompiledBehavior, world: World, robot: RobotParams) ->
 
 class _Numba(ast.NodeTransformer):
     def __init__(self) -> None:
-        from . import lib
+        # The package's name lists, not lib's: generating a loop imports no numba.
+        from . import COMPILED_FUNCTIONS, DRAW_FUNCTIONS, VARIADIC_FUNCTIONS
 
-        self.draws = {function_local(n) for n in lib.DRAWS}
-        self.variadic = {function_local(n) for n in lib.VARIADIC}
-        self.known = {function_local(n) for n in lib.FUNCTIONS} | _SCAFFOLD_NAMES
+        self.draws = {function_local(n) for n in DRAW_FUNCTIONS}
+        self.variadic = {function_local(n) for n in VARIADIC_FUNCTIONS}
+        self.known = {function_local(n) for n in COMPILED_FUNCTIONS} | _SCAFFOLD_NAMES
         self.unknown: set[str] = set()
 
     def visit_Call(self, node: ast.Call) -> ast.AST:
@@ -203,10 +204,10 @@ def cache_dir() -> Path:
 
 
 def source_key(source: str) -> str:
-    import numba
+    from importlib.metadata import version
 
-    h = hashlib.sha256()
-    for part in (source, LIB_FILE.read_text(encoding="utf-8"), numba.__version__, sys.version):
+    h = hashlib.sha256()  # numba's version from its metadata: asking costs no numba import
+    for part in (source, LIB_FILE.read_text(encoding="utf-8"), version("numba"), sys.version):
         h.update(part.encode())
         h.update(b"\0")
     return h.hexdigest()[:24]

@@ -24,6 +24,8 @@ import math
 import numpy as np
 from numba import njit
 
+from . import DRAW_FUNCTIONS, VARIADIC_FUNCTIONS
+
 JIT = {"cache": True, "nogil": True}
 
 # -- CPython's Mersenne Twister (Modules/_randommodule.c) ---------------------------------
@@ -331,8 +333,8 @@ FUNCTIONS = {
     "uniform": fn_uniform,
     "normal": fn_normal,
 }
-VARIADIC = frozenset({"min", "max"})
-DRAWS = frozenset({"uniform", "normal"})
+VARIADIC = VARIADIC_FUNCTIONS
+DRAWS = DRAW_FUNCTIONS
 
 
 # -- world geometry on arrays (mirrors sim.geometry) ---------------------------------------
