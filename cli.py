@@ -86,7 +86,9 @@ class _Main(click.Group):
         except click.exceptions.Abort as exc:
             code = EXIT_INTERRUPTED if caused_by_interrupt(exc) else 1
         except Exception as exc:  # e.g. a RuntimeError CPython made of a KeyboardInterrupt
-            if not caused_by_interrupt(exc):
+            # or that a library raised while a Ctrl-C unwound it (numba, interrupted while
+            # caching a compiled loop: "no compiled object yet")
+            if not (caused_by_interrupt(exc) or requested()):
                 raise
             code = EXIT_INTERRUPTED
         if requested():  # a Ctrl-C whose KeyboardInterrupt Python lost (sim.interrupts)

@@ -434,6 +434,14 @@ def run_variants(
         abort = False
     except KeyboardInterrupt:
         outcome.interrupted = True
+    except Exception:
+        # A library interrupted by Ctrl-C half-way may raise an error of its own instead of
+        # the KeyboardInterrupt (numba, caching a loop it was compiling): still a Ctrl-C.
+        from .interrupts import requested
+
+        if not requested():
+            raise
+        outcome.interrupted = True
     finally:
         executor.close(abort=abort)
     return outcome

@@ -69,7 +69,8 @@ class InProcess(Executor):
         return self._done.popleft()
 
     def close(self, *, abort: bool = False) -> None:
-        self._done.clear()
+        if hasattr(self, "_done"):  # started (a Ctrl-C may come before)
+            self._done.clear()
 
 
 @contextlib.contextmanager

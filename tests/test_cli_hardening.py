@@ -382,6 +382,25 @@ def test_a_ctrl_c_that_cpython_wrapped_exits_130(monkeypatch):
     assert result.exit_code == 130 and "Traceback" not in result.output
 
 
+def test_any_error_raised_after_a_ctrl_c_exits_130(monkeypatch):
+    """A library a Ctrl-C interrupted may raise an error of its own instead of the
+    KeyboardInterrupt (numba while caching a loop); once a Ctrl-C was requested, the
+    command exits 130 without a traceback. Without one, the error is a bug: it is raised."""
+    from roombactl.sim import api, interrupts
+
+    def interrupted(*args, **kwargs):
+        monkeypatch.setattr(interrupts, "_requested", True)
+        raise RuntimeError("no compiled object yet")
+
+    monkeypatch.setattr(api, "validate", interrupted)
+    result = CliRunner().invoke(main, ["validate", FSM])
+    assert result.exit_code == 130 and "Traceback" not in result.output
+    monkeypatch.setattr(interrupts, "_requested", False)
+    monkeypatch.setattr(api, "validate", lambda *a, **k: (_ for _ in ()).throw(RuntimeError()))
+    result = CliRunner().invoke(main, ["validate", FSM])
+    assert isinstance(result.exception, RuntimeError)
+
+
 def test_a_ctrl_c_that_python_lost_still_exits_130_quietly(monkeypatch, capfd):
     """Raised inside a weakref callback or a __del__ (the import system has one), a
     KeyboardInterrupt is only "ignored"; the flag keeps it: nothing is printed, a run

@@ -339,3 +339,33 @@ def test_ctrl_c_exits_130_with_partial_figures_marked(jobs, tmp_path):
     assert [r["seed"] for r in runs] == list(range(len(runs)))
     assert len(runs) == data["runs_done"]
     assert all(r["steps"] == 18000 for r in runs)  # no run cut short is counted
+
+
+@pytest.mark.parametrize("command", ["compare", "sweep"])
+def test_an_error_a_ctrl_c_caused_is_still_an_interrupt(command, tmp_path, monkeypatch):
+    """A library that a Ctrl-C interrupts half-way may raise its own error instead of the
+    KeyboardInterrupt (numba, caching a loop it was compiling: "no compiled object yet").
+    Once a Ctrl-C was requested, that is an interrupt: exit 130, figures marked partial,
+    the --out file ended with its partial trailer, no traceback. Without a Ctrl-C the same
+    error is an error."""
+    from roombactl.sim import compare, interrupts
+
+    def interrupted_compile(prepared, settings):
+        monkeypatch.setattr(interrupts, "_requested", True)
+        raise RuntimeError("no compiled object yet for <Library 'run'>")
+
+    monkeypatch.setattr(compare, "warm_up", interrupted_compile)
+    out = tmp_path / "runs.jsonl"
+    target = ["--vary", "FORWARD_SPEED=0.3,0.4"] if command == "sweep" else []
+    args = [command, "behaviors/fsm.yaml", *target, "--seeds", "0-3", "--duration", "5"]
+    result = CliRunner().invoke(main, [*args, "--json", "--out", str(out), "-j", "1"])
+    assert result.exit_code == 130, result.output
+    assert "Traceback" not in result.output and "RuntimeError" not in result.output
+    data = json.loads(result.stdout)
+    assert data["complete"] is False and data["runs_done"] == 0
+    assert json.loads(out.read_text().splitlines()[-1])["partial"] is True
+
+    monkeypatch.setattr(interrupts, "_requested", False)
+    monkeypatch.setattr(compare, "warm_up", lambda p, s: (_ for _ in ()).throw(RuntimeError("x")))
+    result = CliRunner().invoke(main, [*args, "--json", "-j", "1"])
+    assert result.exit_code != 130 and isinstance(result.exception, RuntimeError)
