@@ -11,7 +11,10 @@ nodes and marks, about 15x faster than the pure-Python parser, which stays the f
 
 from __future__ import annotations
 
+import gc
 import re
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -39,20 +42,49 @@ _DECIMAL = re.compile(r"[-+]?((0|[1-9][0-9]*)|[0-9]+\.[0-9]*|\.[0-9]+)([eE][-+]?
 class _Loader(_BASE_LOADER):  # type: ignore[misc, valid-type]
     """The safe loader with its implicit-tag resolution memoised per document: the
     resolver runs up to a dozen regular expressions per scalar, and big files repeat
-    their scalars (``bumper``, ``t > STEP``) thousands of times."""
+    their scalars (``bumper``, ``t > STEP``) thousands of times. It also notes whether
+    the document has a merge key at all (nearly none has), so that the builder need not
+    look for one in every mapping."""
 
     def __init__(self, stream: str) -> None:
         super().__init__(stream)
         self._resolved: dict[tuple, str] = {}
+        self.merges = False
 
     def resolve(self, kind, value, implicit):
-        key = (kind, value, implicit) if kind is yaml.ScalarNode else None
-        if key is None:
-            return super().resolve(kind, value, implicit)
+        # No path resolvers are registered (yaml.add_path_resolver): the tag depends on
+        # the kind, the value and the implicit flags only, mappings and lists included.
+        key = (kind, value, implicit)
         tag = self._resolved.get(key)
         if tag is None:
             tag = self._resolved[key] = super().resolve(kind, value, implicit)
+            self.merges = self.merges or tag == _MERGE_TAG
         return tag
+
+    # Path resolvers again: none, so the composer's per-node bookkeeping of the path is
+    # skipped (the base methods return at once too, after a lookup).
+    def descend_resolver(self, current_node, current_index):
+        pass
+
+    def ascend_resolver(self):
+        pass
+
+
+@contextmanager
+def paused_gc() -> Iterator[None]:
+    """Run a block with the cyclic garbage collector paused (reference counting still
+    frees everything acyclic at once). Loading and validating a big file allocates
+    hundreds of thousands of containers that all stay alive, and the collector would
+    rescan them again and again: a third of a 5,000-state file's validation time.
+    Nested blocks and a collector already off are left as they were."""
+    if not gc.isenabled():
+        yield
+        return
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.enable()
 
 
 PathKey = tuple[str | int, ...]
@@ -102,13 +134,14 @@ class Loaded:
 
 
 class _Builder:
-    def __init__(self, source: SourceMap) -> None:
+    def __init__(self, source: SourceMap, merges: bool = True) -> None:
         self.source = source
         self.count = 0  # values built from the text's own nodes
         self.aliased = 0  # values built again through an alias or a merge key
         self.seen: set[int] = set()  # id() of every node built once already
         self.scalars = yaml.constructor.SafeConstructor()
         self.merged: dict[int, list[tuple[yaml.Node, yaml.Node]]] = {}  # by id(node)
+        self.merges = merges  # False: the document has no merge key (see _Loader)
 
     def fail(self, node: yaml.Node | None, message: str) -> BehaviorFileError:
         line, col = _mark(node) if node is not None else (1, 1)
@@ -126,19 +159,24 @@ class _Builder:
         else:
             self.count += n
             if self.count > MAX_NODES:
-                raise self.fail(
-                    node, f"document has more than {MAX_NODES} values; refusing to load it"
-                )
+                raise self.too_many(node)
+
+    def too_many(self, node: yaml.Node) -> BehaviorFileError:
+        return self.fail(node, f"document has more than {MAX_NODES} values; refusing to load it")
 
     def build(self, node: yaml.Node, path: PathKey, depth: int, aliased: bool = False) -> Any:
         # The composer hands out the anchored node itself for every alias: a node met a
         # second time, and everything under it, is an alias expansion.
-        aliased = aliased or id(node) in self.seen
-        self.seen.add(id(node))
+        seen = self.seen
+        if id(node) in seen:
+            aliased = True
+        else:
+            seen.add(id(node))
         self.charge(node, 1, aliased)
         if depth > MAX_DEPTH:
             raise self.fail(node, f"document nests deeper than {MAX_DEPTH} levels")
-        self.source.values[path] = _mark(node)
+        mark = node.start_mark
+        self.source.values[path] = (mark.line + 1, mark.column + 1)
         if isinstance(node, yaml.MappingNode):
             return self._mapping(node, path, depth, aliased)
         if isinstance(node, yaml.SequenceNode):
@@ -146,6 +184,9 @@ class _Builder:
                 self.build(item, (*path, i), depth + 1, aliased)
                 for i, item in enumerate(node.value)
             ]
+        return self._scalar(node)
+
+    def _scalar(self, node: yaml.Node) -> Any:
         if node.tag == _STR_TAG:
             return node.value  # the common case, without the constructor's bookkeeping
         if node.tag in _NUMBER_TAGS and not _DECIMAL.fullmatch(node.value):
@@ -166,15 +207,33 @@ class _Builder:
         self, node: yaml.MappingNode, path: PathKey, depth: int, aliased: bool
     ) -> dict[str, Any]:
         out: dict[str, Any] = {}
-        for key_node, value_node in self._merged_pairs(node):
+        keys, values, seen = self.source.keys, self.source.values, self.seen
+        # A plain (unaliased) scalar value is built right here, exactly as build() would
+        # build it: most values of a behavior file are, and a call per value is most of
+        # the time of loading a big file.
+        inline = not aliased and depth + 1 <= MAX_DEPTH
+        for key_node, value_node in self._merged_pairs(node) if self.merges else node.value:
             if not isinstance(key_node, yaml.ScalarNode):
                 raise self.fail(key_node, "mapping keys must be plain names, not collections")
             # Keys are names: `On`, `yes` or `1` must stay the string the user typed.
             key = str(key_node.value)
             if key in out:
                 raise self.fail(key_node, f"duplicate key {key!r}")
-            self.source.keys[(*path, key)] = _mark(key_node)
-            out[key] = self.build(value_node, (*path, key), depth + 1, aliased)
+            here = (*path, key)
+            mark = key_node.start_mark
+            keys[here] = (mark.line + 1, mark.column + 1)
+            if inline and type(value_node) is yaml.ScalarNode and id(value_node) not in seen:
+                seen.add(id(value_node))
+                self.count += 1
+                if self.count > MAX_NODES:
+                    raise self.too_many(value_node)
+                mark = value_node.start_mark
+                values[here] = (mark.line + 1, mark.column + 1)
+                out[key] = (
+                    value_node.value if value_node.tag == _STR_TAG else self._scalar(value_node)
+                )
+            else:
+                out[key] = self.build(value_node, here, depth + 1, aliased)
         return out
 
     def _merged_pairs(self, node: yaml.MappingNode) -> list[tuple[yaml.Node, yaml.Node]]:
@@ -237,9 +296,21 @@ def _position(text: str, offset: int) -> tuple[int, int]:
 
 def load_text(text: str, file: str = "<string>") -> Loaded:
     """Parse one YAML document, keeping marks. Raises BehaviorFileError, never anything else."""
+    with paused_gc():
+        return _load_text(text, file)
+
+
+def _load_text(text: str, file: str) -> Loaded:
     source = SourceMap(file)
+    loader = None
     try:
-        nodes = list(yaml.compose_all(text, Loader=_Loader))
+        loader = _Loader(text)
+        nodes = []
+        while loader.check_node():  # as yaml.compose_all, keeping the loader
+            nodes.append(loader.get_node())
+        # An explicit tag (`!!merge`, or spelled `!<tag:yaml.org,2002:%6derge>`) is not
+        # resolved, so it is looked for in the text.
+        merges = loader.merges or ("!" in text and ("merge" in text or "%" in text))
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
@@ -264,6 +335,9 @@ def load_text(text: str, file: str = "<string>") -> Loaded:
         raise BehaviorFileError(
             [Diagnostic(file, 1, 1, "", "invalid YAML: nesting is too deep")]
         ) from None
+    finally:
+        if loader is not None:
+            loader.dispose()
     nodes = [n for n in nodes if n is not None]
     if not nodes:
         raise BehaviorFileError([Diagnostic(file, 1, 1, "", "the file is empty")])
@@ -272,7 +346,7 @@ def load_text(text: str, file: str = "<string>") -> Loaded:
         raise BehaviorFileError(
             [Diagnostic(file, line, col, "", "expected one YAML document, found several")]
         )
-    builder = _Builder(source)
+    builder = _Builder(source, merges)
     try:
         data = builder.build(nodes[0], (), 0)
     except RecursionError:

@@ -37,9 +37,9 @@ from .library import (
     SIM_TIME,
     SIM_TIME_LOCAL,
 )
-from .loader import Loaded, PathKey, SourceMap, format_path, load_file, load_text
+from .loader import Loaded, PathKey, SourceMap, format_path, load_file, load_text, paused_gc
 from .model import MODELS
-from .model.common import HOOK_DRIVE, Hook, Sim
+from .model.common import HOOK_DRIVE, Sim
 from .model.compose import Included, IncludeRef, StateTree, SubtreeRef
 
 MAX_TREE_DEPTH = 24
@@ -92,6 +92,11 @@ def validate_loaded(
 ) -> ir.Behavior:
     """Check a loaded document. Raises BehaviorFileError with every diagnostic found.
     ``part``: the document is included by another one (see ``_Checker.included``)."""
+    with paused_gc():  # see loader.paused_gc: a big file's checks allocate a lot
+        return _validate_loaded(loaded, overrides, part)
+
+
+def _validate_loaded(loaded: Loaded, overrides: dict[str, str] | None, part: _Part | None):
     data = loaded.data
     source = loaded.source
     if not isinstance(source, compose.ComposedSource | compose.ShiftedSource):
@@ -276,6 +281,37 @@ def _salvage(annotation: Any, value: Any) -> tuple[Any, bool]:
     return None, False
 
 
+def _scope_key(scope: Scope) -> tuple:
+    """What an expression's compiled form depends on in its scope (see _Checker.expr)."""
+    return (
+        tuple(scope.variables.items()),
+        scope.timer,
+        scope.sim_time,
+        scope.allow_draws,
+        scope.where,
+        id(scope.constants),
+        scope.invalid,
+        tuple(scope.name_functions),
+    )
+
+
+class _ExprUse:
+    """What each use of a compiled expression adds to the checker, worked out once per
+    expression: the optional sensors it reads that the robot lacks, the sensors it reads,
+    whether it reads time, and whether it folded to a number that is not finite."""
+
+    __slots__ = ("missing", "non_finite", "reads_time", "sensors")
+
+    def __init__(self, expr, robot_sensors: tuple[str, ...]) -> None:
+        names = expr.names
+        self.missing = [n for n in names if n in OPTIONAL_SENSORS and n not in robot_sensors]
+        self.sensors = frozenset(n for n in names if n in SENSORS)
+        self.reads_time = SIM_TIME in names
+        self.non_finite = (
+            expr.kind == NUMBER and expr.constant is not None and not math.isfinite(expr.constant)
+        )
+
+
 class _Part:
     """What an including file hands the validation of a file it includes."""
 
@@ -299,7 +335,9 @@ class _Checker:
         self.bad_constants: set[str] = set()  # reported once, where they are defined
         self.constants_used: set[str] = set()  # by anything but other constants
         self.constant_deps: dict[str, frozenset[str]] = {}
-        self.compiled: dict[tuple, Any] = {}  # expression cache (see expr)
+        self.compiled: dict[tuple, tuple] = {}  # expression cache (see expr)
+        self.scopes: dict[tuple, Scope] = {}  # see owner_scope
+        self.scope_keys: dict[int, tuple] = {}  # id(a cached scope) -> _scope_key(it)
         # Composition (engine.compose): shared with the files this one includes.
         self.includes: compose.Includes | None = None
         self.part: _Part | None = None  # set when this file is included by another
@@ -559,79 +597,88 @@ class _Checker:
                     for name in tr["do"]:
                         out.setdefault(str(name), owner)
 
-        def tree(spec: Any, depth: int) -> None:
-            if isinstance(spec, dict) and depth <= MAX_TREE_DEPTH:
-                if spec.get("type") == "action" and isinstance(spec.get("name"), str):
-                    hooks_of(spec["name"], spec)
-                children = spec.get("children")
-                for child in [spec.get("child"), *(children if isinstance(children, list) else [])]:
-                    tree(child, depth + 1)
-
         for key in ("states", "leaves"):
             if isinstance(data.get(key), dict):
                 for owner, spec in data[key].items():
                     hooks_of(str(owner), spec)
-        tree(data.get("tree"), 0)
+        # The tree, depth first in document order (a stack, not a recursive closure: a
+        # closure that calls itself is a reference cycle, freed only by the collector).
+        stack: list[tuple[Any, int]] = [(data.get("tree"), 0)]
+        while stack:
+            spec, depth = stack.pop()
+            if isinstance(spec, dict) and depth <= MAX_TREE_DEPTH:
+                if spec.get("type") == "action" and isinstance(spec.get("name"), str):
+                    hooks_of(spec["name"], spec)
+                children = spec.get("children")
+                below = [spec.get("child"), *(children if isinstance(children, list) else [])]
+                stack.extend((child, depth + 1) for child in reversed(below))
         return out
 
     def expr(self, value: Any, path: PathKey, scope: Scope, expect: str):
         # Big machines repeat their expressions (`bumper`, `t > STEP`) in thousands of
         # states: compile each text once per scope. Expr is never mutated once built.
-        key = (
-            type(value),
-            value,
-            expect,
-            tuple(scope.variables.items()),
-            scope.timer,
-            scope.sim_time,
-            scope.allow_draws,
-            scope.where,
-            id(scope.constants),
-            scope.invalid,
-            tuple(scope.name_functions),
-        )
-        cached = self.compiled.get(key)
-        if cached is None:
+        part = self.scope_keys.get(id(scope))
+        key = (type(value), value, expect, part if part is not None else _scope_key(scope))
+        entry = self.compiled.get(key)
+        if entry is None:
             try:
-                cached = compile_expr(value, scope, expect=expect)
+                compiled = compile_expr(value, scope, expect=expect)
             except InvalidConstantError as exc:
-                cached = exc
+                entry = (exc, None)
             except ExpressionError as exc:
-                cached = exc
-            self.compiled[key] = cached
-        if isinstance(cached, InvalidConstantError):
-            return None  # the constant's own error says it all
-        if isinstance(cached, ExpressionError):
-            self.error(path, str(cached))
+                entry = (exc, None)
+            else:
+                entry = (compiled, _ExprUse(compiled, self.robot_sensors))
+            self.compiled[key] = entry
+        cached, use = entry
+        if use is None:
+            if not isinstance(cached, InvalidConstantError):  # else its own error says it
+                self.error(path, str(cached))
             return None
-        expr = cached
-        missing = [n for n in expr.names if n in OPTIONAL_SENSORS and n not in self.robot_sensors]
-        for name in missing:
+        for name in use.missing:
             self.error(path, f"the robot has no sensor {name!r}: add it to robot.sensors")
-        self.sensors_read |= {n for n in expr.names if n in SENSORS}
-        self.constants_used |= expr.constants_used
-        self.reads_time |= SIM_TIME in expr.names
-        if (
-            expr.kind == NUMBER
-            and expr.constant is not None
-            and not math.isfinite(expr.constant)
-            and not expr.constants_used & self.bad_constants
-        ):
-            self.error(path, f"must be a finite number, got {expr.constant}")
-        return expr
+        if use.sensors:
+            self.sensors_read |= use.sensors
+        if cached.constants_used:
+            self.constants_used |= cached.constants_used
+        self.reads_time = self.reads_time or use.reads_time
+        if use.non_finite and not cached.constants_used & self.bad_constants:
+            self.error(path, f"must be a finite number, got {cached.constant}")
+        return cached
 
-    def owner_scope(self, constants, globals_, owner_locals, timer: str | None) -> Scope:
+    def owner_scope(
+        self, constants, globals_, owner_locals, timer: str | None, where: str = "here"
+    ) -> Scope:
+        """The scope of a state's or leaf's expressions. Scopes are shared, so never
+        changed once made: a big machine's thousands of states mostly see the same one."""
         variables = {**globals_, **owner_locals}
-        return Scope(
-            constants=constants,
-            invalid=frozenset(self.bad_constants),
-            sensors=self.sensor_names,
-            variables=variables,
-            kinds={name: self.local_kinds.get(local, NUMBER) for name, local in variables.items()},
-            elsewhere={n: o for n, o in self.assigned_by.items() if n not in variables},
-            timer=timer,
-            sim_time=SIM_TIME_LOCAL,
+        kinds = {name: self.local_kinds.get(local, NUMBER) for name, local in variables.items()}
+        key = (
+            id(constants),  # constants and sensor_names: held by the cached scope
+            id(self.sensor_names),
+            len(self.bad_constants),  # it only grows
+            timer,
+            where,
+            tuple(variables.items()),
+            tuple(kinds.values()),
         )
+        scope = self.scopes.get(key)
+        if scope is None:
+            scope = self.scopes[key] = Scope(
+                constants=constants,
+                invalid=frozenset(self.bad_constants),
+                sensors=self.sensor_names,
+                variables=variables,
+                kinds=kinds,
+                # Names assigned elsewhere: unfiltered, since an expression's name is
+                # looked up among its variables first (expressions._Checker.visit_Name).
+                elsewhere=self.assigned_by,
+                timer=timer,
+                sim_time=SIM_TIME_LOCAL,
+                where=where,
+            )
+            self.scope_keys[id(scope)] = _scope_key(scope)
+        return scope
 
     def hook(
         self,
@@ -646,26 +693,44 @@ class _Checker:
         """Compile a lifecycle hook (``on_enter``): its assignments in order, then its drive,
         which may read them. Variables it assigns that are not behavior-wide become the
         owner's locals (added to ``owner_locals``)."""
-        hook_name = path[-1]
+        assigns = self.assignments(
+            spec.assignments, path, constants, globals_, owner, timer, owner_locals
+        )
+        if spec.drive is None:
+            return ir.Hook(assigns, None)
+        scope = self.owner_scope(constants, globals_, owner_locals, timer)
+        return ir.Hook(assigns, self.drive(spec.drive, (*path, HOOK_DRIVE), scope))
+
+    def assignments(
+        self,
+        assignments: dict[str, Any],
+        path: PathKey,
+        constants,
+        globals_,
+        owner: str,
+        timer: str,
+        owner_locals: dict[str, str],
+    ) -> list[ir.Assign]:
+        """A hook's assignments (or a transition's ``do:``), in order: see ``hook``."""
         assigns: list[ir.Assign] = []
-        for name, value in spec.assignments.items():
+        if not assignments:
+            return assigns
+        where = f"in {path[-1]}"
+        for name, value in assignments.items():
             here = (*path, name)
             if name in RESERVED or name in constants:
                 self.error(
                     here, f"cannot assign {name!r}: it is a constant or reserved name", key=True
                 )
                 continue
-            scope = self.owner_scope(constants, globals_, owner_locals, timer)
-            scope.where = f"in {hook_name}"
+            scope = self.owner_scope(constants, globals_, owner_locals, timer, where)
             local = globals_.get(name) or owner_locals.get(name) or f"var_{name}_{owner}"
             expr = self.expr(value, here, scope, self.local_kinds.get(local))
             if name not in globals_:
                 owner_locals[name] = local
             if expr is not None:
                 assigns.append(self.new_local(name, local, expr, here))
-        scope = self.owner_scope(constants, globals_, owner_locals, timer)
-        drive = self.drive(spec.drive, (*path, HOOK_DRIVE), scope)
-        return ir.Hook(assigns, drive)
+        return assigns
 
     def drive(self, drive, path: PathKey, scope: Scope) -> ir.Drive | None:
         if drive is None:
@@ -682,28 +747,7 @@ class _Checker:
         names unique across it, transitions naming any state."""
         raw_names = hierarchy.raw_state_names(self.data.get("states"))
         specs: list[tuple[str, Any, PathKey, int | None, int]] = []  # name, spec, path, parent
-        seen: dict[str, PathKey] = {}
-
-        def collect(states: dict, base: PathKey, parent: int | None, depth: int) -> None:
-            for name, spec in states.items():
-                path = (*base, name)
-                if name in RESERVED:
-                    self.error(path, f"{name!r} is a reserved name", key=True)
-                if name in seen:
-                    line, col = self.source.locate(seen[name], key=True)
-                    self.error(
-                        path,
-                        f"state name {name!r} is used twice in the machine (also at "
-                        f"{line}:{col}): names are unique, so a transition can name any state",
-                        key=True,
-                    )
-                    continue
-                seen[name] = path
-                specs.append((name, spec, path, parent, depth))
-                if spec.states:
-                    collect(spec.states, (*path, "states"), len(specs) - 1, depth + 1)
-
-        collect(fields.get("states") or {}, ("states",), None, 0)
+        self.collect_states(fields.get("states") or {}, ("states",), None, 0, specs, {})
         index_of = {name: i for i, (name, *_rest) in enumerate(specs)}
         compound = any(spec.states for _n, spec, *_r in specs)
         if compound:
@@ -739,15 +783,9 @@ class _Checker:
                     continue
                 tpath = (*path, "transitions", i)
                 cond = self.expr(tr.when, (*tpath, "when"), scope, BOOL)
-                do = self.hook(
-                    Hook.model_construct(assignments=tr.do),
-                    (*tpath, "do"),
-                    constants,
-                    globals_,
-                    name,
-                    timer,
-                    owner_locals,
-                ).assigns
+                do = self.assignments(
+                    tr.do, (*tpath, "do"), constants, globals_, name, timer, owner_locals
+                )
                 if tr.to not in index_of:
                     if tr.to not in raw_names:  # else malformed: its own error says why
                         self.error(
@@ -794,6 +832,32 @@ class _Checker:
         if any(s.children and s.initial is None for s in states):
             return None
         return ir.Fsm(states, initial_index)
+
+    def collect_states(
+        self, states: dict, base: PathKey, parent: int | None, depth: int, specs: list, seen: dict
+    ) -> None:
+        """Append (name, spec, path, parent index, depth) of ``states`` and, after each
+        compound state, of its own states to ``specs``; names must be unique machine-wide
+        (``seen``: name -> its path)."""
+        for name, spec in states.items():
+            path = (*base, name)
+            if name in RESERVED:
+                self.error(path, f"{name!r} is a reserved name", key=True)
+            if name in seen:
+                line, col = self.source.locate(seen[name], key=True)
+                self.error(
+                    path,
+                    f"state name {name!r} is used twice in the machine (also at "
+                    f"{line}:{col}): names are unique, so a transition can name any state",
+                    key=True,
+                )
+                continue
+            seen[name] = path
+            specs.append((name, spec, path, parent, depth))
+            if spec.states:
+                self.collect_states(
+                    spec.states, (*path, "states"), len(specs) - 1, depth + 1, specs, seen
+                )
 
     def initial_state(self, initial, path: PathKey, index_of, raw_names, parent, specs):
         """The index of ``initial``, which must be one of ``parent``'s own children (the
@@ -1305,8 +1369,8 @@ class _TreeBuilder:
         node = ir.Node(index, spec.type, name, tree_path, path, definition_path=def_path)
         if spec.type == "condition":
             # A condition finishes on every tick, so it has no time of its own.
-            scope = checker.owner_scope(self.constants, self.globals, {}, None)
-            scope.where = "in a condition leaf (it finishes every tick; use time)"
+            where = "in a condition leaf (it finishes every tick; use time)"
+            scope = checker.owner_scope(self.constants, self.globals, {}, None, where)
             node.when = checker.expr(spec.when, (*def_path, "when"), scope, BOOL)
             return node
         timer = node.timer = self.timer_local(name)
@@ -1325,7 +1389,15 @@ class _TreeBuilder:
             )
 
         node.on_enter = hook("on_enter", spec.on_enter)
-        node.each_tick = hook("each_tick", Hook.model_construct(assignments=spec.each_tick)).assigns
+        node.each_tick = checker.assignments(
+            spec.each_tick,
+            (*def_path, "each_tick"),
+            self.constants,
+            self.globals,
+            timer.removeprefix("t_"),
+            timer,
+            owner_locals,
+        )
         scope = checker.owner_scope(self.constants, self.globals, owner_locals, timer)
         node.drive = checker.drive(spec.drive, (*def_path, "drive"), scope)
         if spec.failure is not None:
