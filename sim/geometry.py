@@ -207,9 +207,20 @@ def points_in_polygon(points, xs, ys) -> np.ndarray:
 
 
 def point_in_polygon(points, x: float, y: float) -> bool:
-    import numpy as np
-
-    return bool(points_in_polygon(points, np.array([x]), np.array([y]))[0])
+    """``points_in_polygon`` for one point, in plain floats: the same operations in the
+    same order, so the same answer, without importing numpy (``validate`` checks the
+    start pose with it)."""
+    x, y = float(x), float(y)  # as numpy's float arrays
+    inside = False
+    n = len(points)
+    for i in range(n):
+        x1, y1 = points[i]
+        x2, y2 = points[(i + 1) % n]
+        if y1 == y2:
+            continue
+        if (y1 > y) != (y2 > y) and x < x1 + (y - y1) * (x2 - x1) / (y2 - y1):
+            inside = not inside
+    return inside
 
 
 def distance_to_segment(px: float, py: float, a: Point, b: Point) -> float:

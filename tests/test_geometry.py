@@ -3,6 +3,7 @@ direction, polygon vertex corner cases, the broad phase, and no tunnelling."""
 
 from __future__ import annotations
 
+import itertools
 import math
 import random
 
@@ -220,6 +221,26 @@ def test_points_in_polygon_is_vectorised():
     xs = np.array([0.5, 1.5, 1.5, 3.0])
     ys = np.array([1.5, 0.5, 1.5, 0.5])
     assert geo.points_in_polygon(pts, xs, ys).tolist() == [True, True, False, False]
+
+
+def test_one_point_in_polygon_answers_as_the_vectorised_test():
+    """point_in_polygon is plain floats (validate does not import numpy): on vertices,
+    edges, horizontal edges and random points it answers as points_in_polygon does."""
+    import numpy as np
+
+    rng = random.Random(3)
+    shapes = [
+        [(0, 0), (2, 0), (2, 1), (1, 1), (1, 2), (0, 2)],  # an L, integer corners
+        [(0.1, 0.2), (3.7, 0.2), (2.2, 2.9), (1.1, 1.3)],
+        [(rng.uniform(-5, 5), rng.uniform(-5, 5)) for _ in range(9)],  # may cross itself
+    ]
+    for pts in shapes:
+        probes = list(pts)  # the vertices, the edges' midpoints, random points
+        probes += [((a[0] + b[0]) / 2, (a[1] + b[1]) / 2) for a, b in itertools.pairwise(pts)]
+        probes += [(rng.uniform(-6, 6), rng.uniform(-6, 6)) for _ in range(500)]
+        xs, ys = np.array([p[0] for p in probes]), np.array([p[1] for p in probes])
+        expected = geo.points_in_polygon(pts, xs, ys).tolist()
+        assert [geo.point_in_polygon(pts, x, y) for x, y in probes] == expected
 
 
 @pytest.mark.parametrize("path", ["behaviors/fsm.yaml", "behaviors/bt.yaml"])
