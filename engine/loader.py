@@ -11,7 +11,9 @@ nodes and marks, about 15x faster than the pure-Python parser, which stays the f
 
 from __future__ import annotations
 
+import functools
 import gc
+import operator
 import re
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -40,34 +42,24 @@ _DECIMAL = re.compile(r"[-+]?((0|[1-9][0-9]*)|[0-9]+\.[0-9]*|\.[0-9]+)([eE][-+]?
 
 
 class _Loader(_BASE_LOADER):  # type: ignore[misc, valid-type]
-    """The safe loader with its implicit-tag resolution memoised per document: the
-    resolver runs up to a dozen regular expressions per scalar, and big files repeat
-    their scalars (``bumper``, ``t > STEP``) thousands of times. It also notes whether
-    the document has a merge key at all (nearly none has), so that the builder need not
-    look for one in every mapping."""
+    """The safe loader, with the three methods its composer calls for every node made
+    cheap. The resolver runs up to a dozen regular expressions per scalar, and big files
+    repeat their scalars (``bumper``, ``t > STEP``) thousands of times: its answers are
+    memoised per document. The other two keep track of the path for path resolvers
+    (yaml.add_path_resolver): with none registered, the tag depends on the kind, value
+    and implicit flags alone, and the bookkeeping is skipped by C no-ops (not Python
+    methods, which cost a call per node)."""
 
     def __init__(self, stream: str) -> None:
         super().__init__(stream)
-        self._resolved: dict[tuple, str] = {}
-        self.merges = False
+        if not self.yaml_path_resolvers:
+            self.resolve = functools.lru_cache(maxsize=None)(super().resolve)
+            self.descend_resolver = operator.is_  # (parent, index): ignored
+            self.ascend_resolver = tuple  # (): ignored
 
-    def resolve(self, kind, value, implicit):
-        # No path resolvers are registered (yaml.add_path_resolver): the tag depends on
-        # the kind, the value and the implicit flags only, mappings and lists included.
-        key = (kind, value, implicit)
-        tag = self._resolved.get(key)
-        if tag is None:
-            tag = self._resolved[key] = super().resolve(kind, value, implicit)
-            self.merges = self.merges or tag == _MERGE_TAG
-        return tag
-
-    # Path resolvers again: none, so the composer's per-node bookkeeping of the path is
-    # skipped (the base methods return at once too, after a lookup).
-    def descend_resolver(self, current_node, current_index):
-        pass
-
-    def ascend_resolver(self):
-        pass
+    def dispose(self) -> None:
+        super().dispose()
+        self.__dict__.pop("resolve", None)  # the memo holds a bound method: a cycle
 
 
 @contextmanager
@@ -141,7 +133,7 @@ class _Builder:
         self.seen: set[int] = set()  # id() of every node built once already
         self.scalars = yaml.constructor.SafeConstructor()
         self.merged: dict[int, list[tuple[yaml.Node, yaml.Node]]] = {}  # by id(node)
-        self.merges = merges  # False: the document has no merge key (see _Loader)
+        self.merges = merges  # False: the document has no merge key (see _load_text)
 
     def fail(self, node: yaml.Node | None, message: str) -> BehaviorFileError:
         line, col = _mark(node) if node is not None else (1, 1)
@@ -308,9 +300,9 @@ def _load_text(text: str, file: str) -> Loaded:
         nodes = []
         while loader.check_node():  # as yaml.compose_all, keeping the loader
             nodes.append(loader.get_node())
-        # An explicit tag (`!!merge`, or spelled `!<tag:yaml.org,2002:%6derge>`) is not
-        # resolved, so it is looked for in the text.
-        merges = loader.merges or ("!" in text and ("merge" in text or "%" in text))
+        # Whether a mapping may have a merge key, so the builder looks for them: `<<`,
+        # or an explicit tag (`!!merge`, also spelled `!<tag:yaml.org,2002:%6derge>`).
+        merges = "<<" in text or ("!" in text and ("merge" in text or "%" in text))
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
