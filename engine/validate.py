@@ -769,7 +769,8 @@ class _Checker:
             on_exit = self.hook(
                 spec.on_exit, (*path, "on_exit"), constants, globals_, name, timer, owner_locals
             )
-            scope = self.owner_scope(constants, globals_, owner_locals, timer)
+            if spec.on_exit.assignments:  # (else the same scope: nothing new to see)
+                scope = self.owner_scope(constants, globals_, owner_locals, timer)
             if spec.states:
                 scope = self.compound_scope(scope, index)
             state_tree = None

@@ -18,6 +18,7 @@ from collections.abc import Iterable
 from .. import ir
 from ..errors import Diagnostic, UsageError
 from ..expressions import suggest
+from ..loader import paused_gc
 from .base import CHECKS, Findings
 from .bt_checks import check_bt
 from .fsm_checks import check_fsm
@@ -29,6 +30,11 @@ __all__ = ["CHECKS", "analyze", "check_names"]
 def analyze(behavior: ir.Behavior, *, ignore: Iterable[str] = ()) -> list[Diagnostic]:
     """Warnings for ``behavior`` (sorted, without the silenced checks), plus an error for
     each unknown or unexplained name in the file's own ``ignore``."""
+    with paused_gc():  # a big machine's checks allocate a lot (see loader.paused_gc)
+        return _analyze(behavior, ignore)
+
+
+def _analyze(behavior: ir.Behavior, ignore: Iterable[str]) -> list[Diagnostic]:
     found = Findings(behavior)
     if behavior.fsm is not None:
         check_fsm(behavior, found)
