@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import functools
 import gc
+import itertools
 import operator
 import re
 from collections.abc import Iterator
@@ -269,6 +270,57 @@ class _Builder:
         return result + own
 
 
+class _PlainBuilder(_Builder):
+    """The builder for a document without anchors and merge keys (nearly every behavior
+    file), which builds each node exactly once, at a path of its own: nothing to track,
+    and the node budget is the number of marks recorded, in build order. ``check`` runs
+    when the build ends or fails, and reports what the plain builder would have reported
+    first: the value past the budget, before any later error."""
+
+    def check(self) -> None:
+        values = self.source.values
+        if len(values) > MAX_NODES:
+            line, col = next(itertools.islice(values.values(), MAX_NODES, None))
+            message = f"document has more than {MAX_NODES} values; refusing to load it"
+            raise BehaviorFileError([Diagnostic(self.source.file, line, col, "", message)])
+
+    def build(self, node: yaml.Node, path: PathKey, depth: int, aliased: bool = False) -> Any:
+        mark = node.start_mark
+        self.source.values[path] = (mark.line + 1, mark.column + 1)  # counted (see check)
+        if depth > MAX_DEPTH:
+            raise self.fail(node, f"document nests deeper than {MAX_DEPTH} levels")
+        if isinstance(node, yaml.MappingNode):
+            return self._mapping(node, path, depth, False)
+        if isinstance(node, yaml.SequenceNode):
+            return [self.build(item, (*path, i), depth + 1) for i, item in enumerate(node.value)]
+        return self._scalar(node)
+
+    def _mapping(
+        self, node: yaml.MappingNode, path: PathKey, depth: int, aliased: bool
+    ) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        keys, values = self.source.keys, self.source.values
+        inline = depth + 1 <= MAX_DEPTH  # a scalar value is built here (see _Builder)
+        for key_node, value_node in node.value:
+            if not isinstance(key_node, yaml.ScalarNode):
+                raise self.fail(key_node, "mapping keys must be plain names, not collections")
+            key = str(key_node.value)
+            if key in out:
+                raise self.fail(key_node, f"duplicate key {key!r}")
+            here = (*path, key)
+            mark = key_node.start_mark
+            keys[here] = (mark.line + 1, mark.column + 1)
+            if inline and type(value_node) is yaml.ScalarNode:
+                mark = value_node.start_mark
+                values[here] = (mark.line + 1, mark.column + 1)
+                out[key] = (
+                    value_node.value if value_node.tag == _STR_TAG else self._scalar(value_node)
+                )
+            else:
+                out[key] = self.build(value_node, here, depth + 1)
+        return out
+
+
 def _mark(node: yaml.Node) -> tuple[int, int]:
     mark = node.start_mark
     return (mark.line + 1, mark.column + 1)
@@ -338,13 +390,21 @@ def _load_text(text: str, file: str) -> Loaded:
         raise BehaviorFileError(
             [Diagnostic(file, line, col, "", "expected one YAML document, found several")]
         )
-    builder = _Builder(source, merges)
+    # No anchor (`&name`), so no alias, and no merge key: each node is built once.
+    plain = not merges and "&" not in text
+    builder = _PlainBuilder(source, merges) if plain else _Builder(source, merges)
     try:
         data = builder.build(nodes[0], (), 0)
+    except BehaviorFileError:
+        if isinstance(builder, _PlainBuilder):
+            builder.check()  # the budget was passed before this error: that one first
+        raise
     except RecursionError:
         raise BehaviorFileError(
             [Diagnostic(file, 1, 1, "", "invalid YAML: nesting is too deep")]
         ) from None
+    if isinstance(builder, _PlainBuilder):
+        builder.check()
     return Loaded(data, source)
 
 

@@ -87,3 +87,71 @@ def test_missing_file(tmp_path):
     with pytest.raises(BehaviorFileError) as info:
         load_file(tmp_path / "nope.yaml")
     assert "cannot read" in info.value.diagnostics[0].message
+
+
+# -- the builder for plain documents (no anchor, no merge key) ----------------------------
+
+# Each is loaded as written (the plain builder) and with an anchor nobody uses (the
+# general one, which tracks aliases): both must give the same data, marks and errors.
+_PLAIN_CASES = [
+    "kind: fsm\nstates:\n  A: {drive: {linear: 0.2}, transitions: [{when: t > 1, to: A}]}\n",
+    "a: [1, 2.5, -3e2, 0x10, 017, 1_000, yes, On, null, ~, '5', \"q\", 2020-01-01]\nb: {}\n",
+    "On: 1\nyes: 2\n1: 3\n",
+    "a: [[[[1]]], {b: [{c: d}]}]\n",
+    "a: 1\nb: 2\na: 3\n",  # duplicate key
+    "a: {[1]: 2}\n",  # a collection as a key
+    "a: !foo 5\n",  # an unknown tag
+    "a: " + "[" * 64 + "]" * 64 + "\n",  # as deep as allowed
+    "a: " + "[" * 65 + "]" * 65 + "\n",  # one level deeper
+    "a: " + "{b: " * 64 + "1" + "}" * 64 + "\n",  # a scalar one level too deep
+]
+
+
+def _outcome(text: str):
+    try:
+        loaded = load_text(text, "f.yaml")
+    except BehaviorFileError as exc:
+        return [d.render() for d in exc.diagnostics]
+    return loaded.data, loaded.source.values, loaded.source.keys
+
+
+@pytest.mark.parametrize("text", _PLAIN_CASES)
+def test_plain_documents_load_as_with_the_alias_tracking_builder(text):
+    tracked = "_anchor: &unused 0\n" + text  # an anchor: the general builder
+    got, expected = _outcome(text), _outcome(tracked)
+    if isinstance(expected, list):  # an error: the same one, a line further down
+        assert [e.replace("f.yaml:", "") for e in got] == [
+            _shift_line(e.replace("f.yaml:", "")) for e in expected
+        ]
+    else:
+        data, values, keys = expected
+        data.pop("_anchor")
+        shifted = {k: (line - 1, col) for k, (line, col) in values.items() if k[:1] != ("_anchor",)}
+        shifted[()] = got[1][()]  # the document itself starts at the top either way
+        assert got == (
+            data,
+            shifted,
+            {k: (line - 1, col) for k, (line, col) in keys.items() if k != ("_anchor",)},
+        )
+
+
+def _shift_line(rendered: str) -> str:
+    line, rest = rendered.split(":", 1)
+    return f"{int(line) - 1}:{rest}"
+
+
+@pytest.mark.parametrize("anchor", ["", "_anchor: &unused 0\n"])
+def test_the_node_budget_is_reported_before_a_later_error(monkeypatch, anchor):
+    """Past the budget, the value that passed it is reported, not a later mistake; with
+    or without anchors (the two builders)."""
+    from roombactl.engine import loader
+
+    monkeypatch.setattr(loader, "MAX_NODES", 8)
+    text = anchor + "a: [1, 2, 3, 4, 5, 6, 7, 8, 9]\na: 2\n"
+    first = 1 + bool(anchor)  # the line of `a: [...]`
+    # The root, (the anchor's value), `a`'s list and its items: value 9 is `7`, or `6`.
+    col = 23 if not anchor else 20
+    assert only_error(text) == (
+        f"f.yaml:{first}:{col}: document has more than 8 values; refusing to load it"
+    )
+    assert only_error(anchor + "a: [1, 2]\na: 2\n") == f"f.yaml:{first + 1}:1: duplicate key 'a'"
