@@ -354,6 +354,8 @@ class _Checker:
     # -- shape ---------------------------------------------------------------------------
     def shape(self) -> dict[str, Any]:
         """Validate with pydantic; on failure, salvage the fields (and entries) that pass."""
+        if self.model is not MODELS["fsm"]:
+            catalogue.complete()  # (a machine's models need none of the tree's)
         try:
             spec = self.model.model_validate(self.data)
             return {name: getattr(spec, name) for name in self.model.model_fields}

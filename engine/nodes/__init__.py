@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import importlib
 import pkgutil
+import sys
 from typing import Annotated, Any, Union
 
 from pydantic import Discriminator, Tag
@@ -21,7 +22,7 @@ from pydantic import Discriminator, Tag
 from ..model.compose import IncludeRef, SubtreeRef
 from .base import CATEGORIES, NodeKind
 
-__all__ = ["CATALOGUE", "NODE_TYPES", "NodeKind", "catalogue_table", "kind_of"]
+__all__ = ["CATALOGUE", "NODE_TYPES", "NodeKind", "catalogue_table", "complete", "kind_of"]
 
 
 def _discover() -> list[NodeKind]:
@@ -108,16 +109,38 @@ def models() -> list[type]:
     return out
 
 
-def _rebuild() -> None:
+# The tree models refer to ``Node`` and ``LeafDef`` before they exist. Building their
+# validators takes a tenth of a second at start-up, which a state machine never needs:
+# the names are put where the models are defined, so pydantic completes a model on its
+# first use (validation, JSON Schema), and ``complete()`` builds them all at once for
+# the code that reads their fields' types (validate's salvage of a broken tree).
+_complete = False
+
+
+def _provide_names() -> None:
+    from ..model import bt
+
+    modules = {sys.modules[m.__module__] for m in [*models(), SubtreeRef, IncludeRef, bt.BtSpec]}
+    for module in modules | {sys.modules[f"{__name__}.base"]}:
+        module.Node = Node  # type: ignore[attr-defined]
+        module.LeafDef = LeafDef  # type: ignore[attr-defined]
+
+
+def complete() -> None:
+    """Build every tree model now (once): before validating a tree."""
+    global _complete
+    if _complete:
+        return
     from ..model import bt
 
     namespace = {"Node": Node, "LeafDef": LeafDef}
     for model in [*models(), SubtreeRef, IncludeRef]:
         model.model_rebuild(force=True, _types_namespace=namespace)
     bt.BtSpec.model_rebuild(force=True, _types_namespace=namespace)
+    _complete = True
 
 
-_rebuild()
+_provide_names()
 
 
 # -- docs -------------------------------------------------------------------------------------
