@@ -3,6 +3,7 @@ timer transition, so that every state is reachable and the run visits many of th
 
     python -m roombactl.benchmarks.big_fsm 5000 > /tmp/big.yaml    # write the file
     python -m roombactl.benchmarks.big_fsm 5000 --time             # validate/compile/tick
+    python -m roombactl.benchmarks.big_fsm 5000 --process          # `roombactl validate`
 
 The timings are wall clock on whatever machine runs it: noisy on a shared machine, so
 they are reported as the median of several repeats.
@@ -79,14 +80,43 @@ def cases(opts) -> list:
     ]
 
 
+def process_seconds(text: str, repeats: int) -> list[float]:
+    """Wall seconds of whole `roombactl validate FILE` processes, as a user runs it: with
+    bytecode caches (PYTHONDONTWRITEBYTECODE unset; one warm-up run writes them)."""
+    import os
+    import subprocess
+    import tempfile
+    from pathlib import Path
+
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "big.yaml"
+        path.write_text(text, encoding="utf-8")
+        command = [sys.executable, "-m", "roombactl", "validate", str(path)]
+        walls = []
+        for _ in range(repeats + 1):
+            started = time.perf_counter()
+            subprocess.run(command, env=env, check=True, capture_output=True)
+            walls.append(time.perf_counter() - started)
+    return walls[1:]
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("states", type=int, nargs="?", default=5000)
     parser.add_argument("--transitions", type=int, default=2)
     parser.add_argument("--time", action="store_true", help="time validate, compile, tick")
+    parser.add_argument("--process", action="store_true", help="time `roombactl validate`")
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args(argv)
     text = big_fsm_text(args.states, args.transitions)
+    if args.process:
+        walls = process_seconds(text, args.repeats)
+        print(
+            f"roombactl validate, {args.states} states, whole process: median "
+            f"{statistics.median(walls):.3f} s (min {min(walls):.3f}, max {max(walls):.3f})"
+        )
+        return 0
     if not args.time:
         sys.stdout.write(text)
         return 0
