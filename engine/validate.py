@@ -675,6 +675,7 @@ class _Checker:
                 # Names assigned elsewhere: unfiltered, since an expression's name is
                 # looked up among its variables first (expressions._Checker.visit_Name).
                 elsewhere=self.assigned_by,
+                hints=hierarchy.HINTS,
                 timer=timer,
                 sim_time=SIM_TIME_LOCAL,
                 where=where,
@@ -972,6 +973,7 @@ class _Checker:
             variables={**scope.variables, TREE_STATUS: local},
             kinds={**scope.kinds, TREE_STATUS: NUMBER},
             elsewhere=scope.elsewhere,
+            hints=scope.hints,
             timer=scope.timer,
             sim_time=scope.sim_time,
         )
@@ -989,6 +991,7 @@ class _Checker:
             variables=variables,
             kinds={**scope.kinds, hierarchy.DONE: BOOL, hierarchy.OUTCOME: NUMBER},
             elsewhere=scope.elsewhere,
+            hints=scope.hints,
             timer=scope.timer,
             sim_time=scope.sim_time,
         )
