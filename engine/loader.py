@@ -11,7 +11,13 @@ nodes and marks, about 15x faster than the pure-Python parser, which stays the f
 
 from __future__ import annotations
 
+import functools
+import gc
+import itertools
+import operator
 import re
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -37,22 +43,41 @@ _DECIMAL = re.compile(r"[-+]?((0|[1-9][0-9]*)|[0-9]+\.[0-9]*|\.[0-9]+)([eE][-+]?
 
 
 class _Loader(_BASE_LOADER):  # type: ignore[misc, valid-type]
-    """The safe loader with its implicit-tag resolution memoised per document: the
-    resolver runs up to a dozen regular expressions per scalar, and big files repeat
-    their scalars (``bumper``, ``t > STEP``) thousands of times."""
+    """The safe loader, with the three methods its composer calls for every node made
+    cheap. The resolver runs up to a dozen regular expressions per scalar, and big files
+    repeat their scalars (``bumper``, ``t > STEP``) thousands of times: its answers are
+    memoised per document. The other two keep track of the path for path resolvers
+    (yaml.add_path_resolver): with none registered, the tag depends on the kind, value
+    and implicit flags alone, and the bookkeeping is skipped by C no-ops (not Python
+    methods, which cost a call per node)."""
 
     def __init__(self, stream: str) -> None:
         super().__init__(stream)
-        self._resolved: dict[tuple, str] = {}
+        if not self.yaml_path_resolvers:
+            self.resolve = functools.lru_cache(maxsize=None)(super().resolve)
+            self.descend_resolver = operator.is_  # (parent, index): ignored
+            self.ascend_resolver = tuple  # (): ignored
 
-    def resolve(self, kind, value, implicit):
-        key = (kind, value, implicit) if kind is yaml.ScalarNode else None
-        if key is None:
-            return super().resolve(kind, value, implicit)
-        tag = self._resolved.get(key)
-        if tag is None:
-            tag = self._resolved[key] = super().resolve(kind, value, implicit)
-        return tag
+    def dispose(self) -> None:
+        super().dispose()
+        self.__dict__.pop("resolve", None)  # the memo holds a bound method: a cycle
+
+
+@contextmanager
+def paused_gc() -> Iterator[None]:
+    """Run a block with the cyclic garbage collector paused (reference counting still
+    frees everything acyclic at once). Loading and validating a big file allocates
+    hundreds of thousands of containers that all stay alive, and the collector would
+    rescan them again and again: a third of a 5,000-state file's validation time.
+    Nested blocks and a collector already off are left as they were."""
+    if not gc.isenabled():
+        yield
+        return
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.enable()
 
 
 PathKey = tuple[str | int, ...]
@@ -102,13 +127,14 @@ class Loaded:
 
 
 class _Builder:
-    def __init__(self, source: SourceMap) -> None:
+    def __init__(self, source: SourceMap, merges: bool = True) -> None:
         self.source = source
         self.count = 0  # values built from the text's own nodes
         self.aliased = 0  # values built again through an alias or a merge key
         self.seen: set[int] = set()  # id() of every node built once already
         self.scalars = yaml.constructor.SafeConstructor()
         self.merged: dict[int, list[tuple[yaml.Node, yaml.Node]]] = {}  # by id(node)
+        self.merges = merges  # False: the document has no merge key (see _load_text)
 
     def fail(self, node: yaml.Node | None, message: str) -> BehaviorFileError:
         line, col = _mark(node) if node is not None else (1, 1)
@@ -126,19 +152,24 @@ class _Builder:
         else:
             self.count += n
             if self.count > MAX_NODES:
-                raise self.fail(
-                    node, f"document has more than {MAX_NODES} values; refusing to load it"
-                )
+                raise self.too_many(node)
+
+    def too_many(self, node: yaml.Node) -> BehaviorFileError:
+        return self.fail(node, f"document has more than {MAX_NODES} values; refusing to load it")
 
     def build(self, node: yaml.Node, path: PathKey, depth: int, aliased: bool = False) -> Any:
         # The composer hands out the anchored node itself for every alias: a node met a
         # second time, and everything under it, is an alias expansion.
-        aliased = aliased or id(node) in self.seen
-        self.seen.add(id(node))
+        seen = self.seen
+        if id(node) in seen:
+            aliased = True
+        else:
+            seen.add(id(node))
         self.charge(node, 1, aliased)
         if depth > MAX_DEPTH:
             raise self.fail(node, f"document nests deeper than {MAX_DEPTH} levels")
-        self.source.values[path] = _mark(node)
+        mark = node.start_mark
+        self.source.values[path] = (mark.line + 1, mark.column + 1)
         if isinstance(node, yaml.MappingNode):
             return self._mapping(node, path, depth, aliased)
         if isinstance(node, yaml.SequenceNode):
@@ -146,6 +177,9 @@ class _Builder:
                 self.build(item, (*path, i), depth + 1, aliased)
                 for i, item in enumerate(node.value)
             ]
+        return self._scalar(node)
+
+    def _scalar(self, node: yaml.Node) -> Any:
         if node.tag == _STR_TAG:
             return node.value  # the common case, without the constructor's bookkeeping
         if node.tag in _NUMBER_TAGS and not _DECIMAL.fullmatch(node.value):
@@ -166,15 +200,33 @@ class _Builder:
         self, node: yaml.MappingNode, path: PathKey, depth: int, aliased: bool
     ) -> dict[str, Any]:
         out: dict[str, Any] = {}
-        for key_node, value_node in self._merged_pairs(node):
+        keys, values, seen = self.source.keys, self.source.values, self.seen
+        # A plain (unaliased) scalar value is built right here, exactly as build() would
+        # build it: most values of a behavior file are, and a call per value is most of
+        # the time of loading a big file.
+        inline = not aliased and depth + 1 <= MAX_DEPTH
+        for key_node, value_node in self._merged_pairs(node) if self.merges else node.value:
             if not isinstance(key_node, yaml.ScalarNode):
                 raise self.fail(key_node, "mapping keys must be plain names, not collections")
             # Keys are names: `On`, `yes` or `1` must stay the string the user typed.
             key = str(key_node.value)
             if key in out:
                 raise self.fail(key_node, f"duplicate key {key!r}")
-            self.source.keys[(*path, key)] = _mark(key_node)
-            out[key] = self.build(value_node, (*path, key), depth + 1, aliased)
+            here = (*path, key)
+            mark = key_node.start_mark
+            keys[here] = (mark.line + 1, mark.column + 1)
+            if inline and type(value_node) is yaml.ScalarNode and id(value_node) not in seen:
+                seen.add(id(value_node))
+                self.count += 1
+                if self.count > MAX_NODES:
+                    raise self.too_many(value_node)
+                mark = value_node.start_mark
+                values[here] = (mark.line + 1, mark.column + 1)
+                out[key] = (
+                    value_node.value if value_node.tag == _STR_TAG else self._scalar(value_node)
+                )
+            else:
+                out[key] = self.build(value_node, here, depth + 1, aliased)
         return out
 
     def _merged_pairs(self, node: yaml.MappingNode) -> list[tuple[yaml.Node, yaml.Node]]:
@@ -218,6 +270,57 @@ class _Builder:
         return result + own
 
 
+class _PlainBuilder(_Builder):
+    """The builder for a document without anchors and merge keys (nearly every behavior
+    file), which builds each node exactly once, at a path of its own: nothing to track,
+    and the node budget is the number of marks recorded, in build order. ``check`` runs
+    when the build ends or fails, and reports what the plain builder would have reported
+    first: the value past the budget, before any later error."""
+
+    def check(self) -> None:
+        values = self.source.values
+        if len(values) > MAX_NODES:
+            line, col = next(itertools.islice(values.values(), MAX_NODES, None))
+            message = f"document has more than {MAX_NODES} values; refusing to load it"
+            raise BehaviorFileError([Diagnostic(self.source.file, line, col, "", message)])
+
+    def build(self, node: yaml.Node, path: PathKey, depth: int, aliased: bool = False) -> Any:
+        mark = node.start_mark
+        self.source.values[path] = (mark.line + 1, mark.column + 1)  # counted (see check)
+        if depth > MAX_DEPTH:
+            raise self.fail(node, f"document nests deeper than {MAX_DEPTH} levels")
+        if isinstance(node, yaml.MappingNode):
+            return self._mapping(node, path, depth, False)
+        if isinstance(node, yaml.SequenceNode):
+            return [self.build(item, (*path, i), depth + 1) for i, item in enumerate(node.value)]
+        return self._scalar(node)
+
+    def _mapping(
+        self, node: yaml.MappingNode, path: PathKey, depth: int, aliased: bool
+    ) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        keys, values = self.source.keys, self.source.values
+        inline = depth + 1 <= MAX_DEPTH  # a scalar value is built here (see _Builder)
+        for key_node, value_node in node.value:
+            if not isinstance(key_node, yaml.ScalarNode):
+                raise self.fail(key_node, "mapping keys must be plain names, not collections")
+            key = str(key_node.value)
+            if key in out:
+                raise self.fail(key_node, f"duplicate key {key!r}")
+            here = (*path, key)
+            mark = key_node.start_mark
+            keys[here] = (mark.line + 1, mark.column + 1)
+            if inline and type(value_node) is yaml.ScalarNode:
+                mark = value_node.start_mark
+                values[here] = (mark.line + 1, mark.column + 1)
+                out[key] = (
+                    value_node.value if value_node.tag == _STR_TAG else self._scalar(value_node)
+                )
+            else:
+                out[key] = self.build(value_node, here, depth + 1)
+        return out
+
+
 def _mark(node: yaml.Node) -> tuple[int, int]:
     mark = node.start_mark
     return (mark.line + 1, mark.column + 1)
@@ -237,9 +340,21 @@ def _position(text: str, offset: int) -> tuple[int, int]:
 
 def load_text(text: str, file: str = "<string>") -> Loaded:
     """Parse one YAML document, keeping marks. Raises BehaviorFileError, never anything else."""
+    with paused_gc():
+        return _load_text(text, file)
+
+
+def _load_text(text: str, file: str) -> Loaded:
     source = SourceMap(file)
+    loader = None
     try:
-        nodes = list(yaml.compose_all(text, Loader=_Loader))
+        loader = _Loader(text)
+        nodes = []
+        while loader.check_node():  # as yaml.compose_all, keeping the loader
+            nodes.append(loader.get_node())
+        # Whether a mapping may have a merge key, so the builder looks for them: `<<`,
+        # or an explicit tag (`!!merge`, also spelled `!<tag:yaml.org,2002:%6derge>`).
+        merges = "<<" in text or ("!" in text and ("merge" in text or "%" in text))
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
@@ -264,6 +379,9 @@ def load_text(text: str, file: str = "<string>") -> Loaded:
         raise BehaviorFileError(
             [Diagnostic(file, 1, 1, "", "invalid YAML: nesting is too deep")]
         ) from None
+    finally:
+        if loader is not None:
+            loader.dispose()
     nodes = [n for n in nodes if n is not None]
     if not nodes:
         raise BehaviorFileError([Diagnostic(file, 1, 1, "", "the file is empty")])
@@ -272,13 +390,21 @@ def load_text(text: str, file: str = "<string>") -> Loaded:
         raise BehaviorFileError(
             [Diagnostic(file, line, col, "", "expected one YAML document, found several")]
         )
-    builder = _Builder(source)
+    # No anchor (`&name`), so no alias, and no merge key: each node is built once.
+    plain = not merges and "&" not in text
+    builder = _PlainBuilder(source, merges) if plain else _Builder(source, merges)
     try:
         data = builder.build(nodes[0], (), 0)
+    except BehaviorFileError:
+        if isinstance(builder, _PlainBuilder):
+            builder.check()  # the budget was passed before this error: that one first
+        raise
     except RecursionError:
         raise BehaviorFileError(
             [Diagnostic(file, 1, 1, "", "invalid YAML: nesting is too deep")]
         ) from None
+    if isinstance(builder, _PlainBuilder):
+        builder.check()
     return Loaded(data, source)
 
 
