@@ -11,7 +11,7 @@ from __future__ import annotations
 from typing import Annotated, Any, Literal
 
 from pydantic import Discriminator, Field, Tag
-from roombactl.engine.model.common import Expression, Name, Spec
+from roombactl.engine.model.common import Expression, Name, ShownName, Spec
 
 XY = tuple[Expression, Expression]
 
@@ -88,7 +88,7 @@ class WorldSpec(Spec):
     """A world file. `kind: world` lets `roombactl validate` tell it from a behavior."""
 
     kind: Literal["world"] = "world"
-    name: Name | str
+    name: ShownName
     description: str = ""
     room: Room
     obstacles: list[Obstacle] = Field(default_factory=list)

@@ -296,3 +296,21 @@ def test_drive_is_not_a_variable_name(write):
     assert one(path).endswith(
         "variables.drive: 'drive' is reserved: in on_enter it sets the command"
     )
+
+
+@pytest.mark.parametrize(
+    "name, shown",
+    [("x\x1b[2Jy", "\\x1b"), ("bell\x07", "\\x07"), ("rtl \u202e", "\\u202e"), ("a\tb", "\\t")],
+)
+def test_a_name_with_control_or_invisible_characters_is_refused_located(write, name, shown):
+    """Names are printed as they are in tables, summaries and graphs: an escape sequence
+    there could clear or recolour the terminal. Printable text (markup-looking included:
+    it is never rendered as markup) stays allowed."""
+    import json
+
+    path = write(FSM.replace("name: ", f"name: {json.dumps(name)}  # ", 1))
+    message = one(path)
+    assert message.startswith(f"{path}:2:7: name: a name is printed as it is")
+    assert message.endswith(f"(found {shown})") and message.isprintable()
+    fine = validate_file(write(FSM.replace("name: ", 'name: "[red]x[/red] — ok"  # ', 1)))
+    assert fine.name == "[red]x[/red] — ok"

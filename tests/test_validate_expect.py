@@ -153,3 +153,22 @@ def test_an_expect_block_read_from_standard_input_is_checked_too(tmp_path):
         "expect[1].then",
         "expect[1].within",
     ]
+
+
+def test_an_expectation_name_with_control_characters_is_refused_located(tmp_path):
+    """`test` prints expectation names as they are: no escape sequences in them."""
+    path = tmp_path / "named.yaml"
+    path.write_text(SQUARE.replace("it turns left, never right", '"left\\x1b[2J"'))
+    result = validate(str(path))
+    assert result.exit_code == 1
+    line = next(x for x in result.output.splitlines() if "expect[0].name" in x)
+    assert line.startswith(f"{path}:12:11: expect[0].name: a name is printed as it is")
+    assert line.endswith("(found \\x1b)")
+
+
+def test_a_world_name_with_control_characters_is_refused_located(tmp_path):
+    world = tmp_path / "w.yaml"
+    world.write_text('kind: world\nname: "room\\x07"\nroom: {width: 3, height: 3}\n')
+    result = validate(str(world))
+    assert result.exit_code == 1
+    assert f"{world}:2:7: name: a name is printed as it is" in result.output

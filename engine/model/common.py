@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Annotated, Any, ClassVar
 
 from pydantic import (
+    AfterValidator,
     BaseModel,
     ConfigDict,
     Field,
@@ -43,6 +44,24 @@ Name = Annotated[
     str,
     Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]*$", description="An identifier: letters, digits, _."),
 ]
+
+
+def shown_text(value: str) -> str:
+    """A name that tables, summaries and plots print as it is: no control or invisible
+    characters (an escape sequence could clear or recolour the terminal)."""
+    from roombactl.engine.errors import printable
+
+    bad = next((c for c in value if not c.isprintable() and c != " "), None)
+    if bad is not None:
+        raise ValueError(
+            "a name is printed as it is in tables and summaries: it cannot hold control or "
+            f"invisible characters (found {printable(bad)})"
+        )
+    return value
+
+
+# A free-text name (a behavior's, a world's): any printable text, or an identifier.
+ShownName = Annotated[Name | str, AfterValidator(shown_text)]
 
 
 class Spec(BaseModel):
@@ -142,7 +161,7 @@ class Sim(Spec):
 
 
 class BehaviorBase(Spec):
-    name: Name | str = Field(description="The behavior's name, shown in summaries and plots.")
+    name: ShownName = Field(description="The behavior's name, shown in summaries and plots.")
     description: str = Field("", description="Free text.")
     constants: dict[Name, Expression] = Field(
         default_factory=dict,

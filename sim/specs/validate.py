@@ -25,6 +25,7 @@ from roombactl.engine.expressions import (
 )
 from roombactl.engine.library import BOOL, NUMBER, OPTIONAL_SENSORS
 from roombactl.engine.loader import PathKey, SourceMap, load_file
+from roombactl.engine.model.common import shown_text
 
 from . import SPEC_SUFFIX
 from .model import FAULTS, FORMS, Comparison, Expectation, RunSettings, Spec
@@ -382,6 +383,12 @@ def _expectation(checker, entry, path, behavior_file, behavior, defaults, first_
         if name is not None and not isinstance(name, str):
             checker.error((*path, "name"), "name: expected text")
             name = None
+        if name is not None:
+            try:
+                shown_text(name)
+            except ValueError as exc:
+                checker.error((*path, "name"), str(exc))
+                name = None
         exp.name = name or exp.text
         if len(worlds) > 1:
             exp.name += f" [{world}]"
