@@ -313,13 +313,19 @@ def _simulate(prepared, **kwargs):
     from roombactl.engine.errors import SimulationError, UsageError
     from roombactl.sim.api import run
     from roombactl.sim.diagnostics import chain_hooks
-    from roombactl.sim.interrupts import deferred, stop_hook
+    from roombactl.sim.interrupts import deferred, requested, stop_hook
 
-    if kwargs.get("engine") != "fast":  # a compiled run cannot be stopped half-way
+    compiled = kwargs.get("engine") == "fast"
+    if not compiled:  # a compiled run cannot be stopped half-way
         kwargs["hook"] = chain_hooks(kwargs.get("hook"), stop_hook)
     try:
         with deferred():
-            return run(prepared, **kwargs)
+            result = run(prepared, **kwargs)
+        if compiled and requested():
+            # Ctrl-C came while the compiled loop ran, which looks at no signal: it takes
+            # effect now, before anything is shown (not a whole run next to exit code 130).
+            raise KeyboardInterrupt
+        return result
     except UsageError as exc:  # --engine fast for what only CPython runs
         raise click.UsageError(str(exc)) from None
     except SimulationError as exc:

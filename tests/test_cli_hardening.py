@@ -10,6 +10,7 @@ a module was imported), never for a time, and assert outcomes only, never durati
 from __future__ import annotations
 
 import csv
+import importlib.util
 import json
 import math
 import os
@@ -362,6 +363,29 @@ run()
         capture_output=True, text=True, timeout=120, env={**os.environ, "PYTHONPATH": path},
     )  # fmt: skip
     assert (proc.returncode, proc.stderr) == (130, "")
+
+
+@pytest.mark.skipif(not importlib.util.find_spec("numba"), reason="needs the [fast] extra")
+def test_a_ctrl_c_during_a_compiled_run_shows_nothing_and_exits_130(monkeypatch):
+    """The compiled loop looks at no signal: a Ctrl-C pressed while it runs takes effect
+    when it returns, before the summary, rather than a whole run shown with code 130."""
+    from roombactl.sim import api, interrupts
+
+    real = api.run
+
+    def pressed_meanwhile(*args, **kwargs):
+        result = real(*args, **kwargs)
+        monkeypatch.setattr(interrupts, "_requested", True)
+        return result
+
+    monkeypatch.setattr(interrupts, "_requested", False)
+    monkeypatch.setattr(api, "run", pressed_meanwhile)
+    result = CliRunner().invoke(main, ["run", FSM, "--duration", "5", "--engine", "fast", "--json"])
+    assert result.exit_code == 130 and result.stdout == ""
+    monkeypatch.setattr(interrupts, "_requested", False)
+    monkeypatch.setattr(api, "run", real)
+    result = CliRunner().invoke(main, ["run", FSM, "--duration", "5", "--engine", "fast", "--json"])
+    assert result.exit_code == 0 and '"steps": 300' in result.stdout
 
 
 def test_a_ctrl_c_that_cpython_wrapped_exits_130(monkeypatch):
