@@ -404,7 +404,7 @@ def run_variants(
         if executor.inherits:
             warm_up(prepared, settings)
         executor.start(run_chunk, prepared, settings)
-        size = chunk_size(len(seeds), executor.slots, chunk)
+        size = chunk_size(len(seeds), executor.slots, chunk or executor.chunk)
         todo = _chunks(len(variants), seeds, size)
         owner: dict[int, int] = {}  # chunk index -> variant, for chunks not yet folded in
         ready: dict[int, list[dict]] = {}

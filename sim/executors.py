@@ -38,6 +38,7 @@ class Executor(ABC):
     loaded there)."""
 
     slots: int = 1
+    chunk: int | None = None  # seeds per chunk when --chunk is not given (None: automatic)
     inherits: bool = True
 
     @abstractmethod
@@ -57,6 +58,10 @@ class Executor(ABC):
 
 class InProcess(Executor):
     """Each chunk runs as it is submitted, here (``--jobs 1``)."""
+
+    # Nothing is shipped, so small chunks cost little (a compile of the behavior, a few
+    # ms) and a Ctrl-C drops at most the three runs of the chunk it cuts short.
+    chunk = 4
 
     def start(self, fn, shared, settings) -> None:
         self._fn, self._shared, self._settings = fn, list(shared), settings

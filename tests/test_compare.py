@@ -18,6 +18,7 @@ from roombactl.sim.api import prepare
 from roombactl.sim.compare import (
     Settings,
     Stat,
+    Variant,
     default_checkpoints,
     parse_seeds,
     run_all,
@@ -369,3 +370,29 @@ def test_an_error_a_ctrl_c_caused_is_still_an_interrupt(command, tmp_path, monke
     monkeypatch.setattr(compare, "warm_up", lambda p, s: (_ for _ in ()).throw(RuntimeError("x")))
     result = CliRunner().invoke(main, [*args, "--json", "-j", "1"])
     assert result.exit_code != 130 and isinstance(result.exception, RuntimeError)
+
+
+def test_a_ctrl_c_with_one_job_loses_at_most_the_chunk_it_cuts_short(monkeypatch):
+    """In process (-j 1) a chunk is 4 seeds: a Ctrl-C in the middle of seed 6 keeps the
+    finished chunk of seeds 0-3, folded and written, not 0 of a 50-seed chunk."""
+    from roombactl.sim import compare
+
+    real = compare.run_one
+
+    def interrupted_at_six(prepared, seed, settings):
+        if seed == 6:
+            raise KeyboardInterrupt
+        return real(prepared, seed, settings)
+
+    monkeypatch.setattr(compare, "run_one", interrupted_at_six)
+    executor = make_executor("local", jobs=1)
+    assert executor.chunk == 4
+    file = "behaviors/fsm.yaml"
+    variants = [Variant(file, ())]
+    settings = Settings(duration=2.0, cell=None, checkpoints=(), engine="python")
+    rows = []
+    outcome = compare.run_variants(
+        variants, [prepare(file)], list(range(200)), settings, executor,
+        sinks=[lambda which, row: rows.append(row["seed"])],
+    )  # fmt: skip
+    assert outcome.interrupted and outcome.done == 4 and rows == [0, 1, 2, 3]
