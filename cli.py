@@ -218,6 +218,9 @@ def _engine_option(f):
     )(f)
 
 
+_LIVE_NEEDS_PYTHON = "--live animates the run as it goes: use --engine python"
+
+
 def _engine(
     engine: str,
     steps: int,
@@ -235,7 +238,7 @@ def _engine(
     from roombactl.sim import fastpath
 
     if live and engine == "fast":
-        raise click.UsageError("--live animates the run as it goes: use --engine python")
+        raise click.UsageError(_LIVE_NEEDS_PYTHON)
     if streams and engine == "auto":
         return "python"
     try:
@@ -461,6 +464,8 @@ def run(
     _check_output_dir(trace_out, "--trace-out")
     if not live and _given("speed"):
         click.echo("warning: --speed applies to --live only; ignored", err=True)
+    if live and engine == "fast":  # a usage error, terminal or not
+        raise click.UsageError(_LIVE_NEEDS_PYTHON)
     if live and not sys.stdout.isatty():
         click.echo("warning: --live needs a terminal; running without it", err=True)
         live = False

@@ -794,3 +794,9 @@ def test_a_deferred_ctrl_c_only_asks_the_run_to_stop(monkeypatch):
             time.sleep(1)
     finally:
         signal.signal(signal.SIGINT, previous)
+
+
+def test_live_with_the_fast_engine_is_a_usage_error_even_without_a_terminal():
+    result = invoke("run", FSM, "--live", "--engine", "fast")
+    assert result.exit_code == 2
+    assert "--live animates the run as it goes: use --engine python" in result.output
