@@ -1146,8 +1146,8 @@ def sweep(
     names = [v.name for v in parsed_varies]
     where = f" in {aggs[0].world}" if aggs and aggs[0].world else ""
     title = (
-        f"{base.behavior.name}{where}\n{len(variants)} points × {len(seed_list)} seeds "
-        f"({cmp.seeds_text(seed_list)}) · {duration:g} s each"
+        f"{base.behavior.name}{where}\n{cmp.counted(len(variants), 'point')} × "
+        f"{cmp.counted(len(seed_list), 'seed')} ({cmp.seeds_text(seed_list)}) · {duration:g} s each"
     )
     if plot_path and outcome.done:
         from roombactl.sim.observe.sweep_plot import draw_sweep

@@ -368,6 +368,11 @@ class Outcome:
         return {"complete": self.complete, "runs_done": self.done, "runs_total": self.total}
 
 
+def counted(n: int, noun: str) -> str:
+    """``1 seed``, ``2 seeds``."""
+    return f"{n} {noun}{'' if n == 1 else 's'}"
+
+
 def chunk_size(seeds: int, slots: int, given: int | None = None) -> int:
     """Seeds per chunk: the given size, else about four chunks per slot, at most
     MAX_CHUNK. The results do not depend on it."""
@@ -494,7 +499,7 @@ def faults_text(agg: Aggregate):
 def title_text(seeds: Sequence[int], duration: float, aggregates: Sequence[Aggregate]) -> str:
     worlds = list(dict.fromkeys(a.world for a in aggregates if a.world))
     where = f" · world {worlds[0]}" if len(worlds) == 1 else ""
-    return f"{len(seeds)} seeds ({seeds_text(seeds)}) · {duration:g} s each{where}"
+    return f"{counted(len(seeds), 'seed')} ({seeds_text(seeds)}) · {duration:g} s each{where}"
 
 
 def render_table(rows: Sequence[Aggregate], title: str = "", caption: str = ""):

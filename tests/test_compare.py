@@ -396,3 +396,20 @@ def test_a_ctrl_c_with_one_job_loses_at_most_the_chunk_it_cuts_short(monkeypatch
         sinks=[lambda which, row: rows.append(row["seed"])],
     )  # fmt: skip
     assert outcome.interrupted and outcome.done == 4 and rows == [0, 1, 2, 3]
+
+
+def test_titles_count_in_the_singular_for_one():
+    from roombactl.sim.compare import counted
+
+    assert [counted(n, "seed") for n in (0, 1, 2, 1000)] == [
+        "0 seeds", "1 seed", "2 seeds", "1000 seeds"
+    ]  # fmt: skip
+    one = CliRunner().invoke(
+        main, ["compare", "behaviors/fsm.yaml", "--seeds", "3", "--duration", "2"]
+    )
+    assert "1 seed (3) · 2 s each" in one.output
+    sweep = CliRunner().invoke(
+        main, ["sweep", "behaviors/fsm.yaml", "--vary", "FORWARD_SPEED=0.3", "--seeds", "3",
+               "--duration", "2"],
+    )  # fmt: skip
+    assert "1 point × 1 seed (3) · 2 s each" in sweep.output
