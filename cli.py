@@ -1243,6 +1243,11 @@ class _CompareProgress:
 def test_cmd(paths, full, jobs, junit, as_json, coverage) -> None:
     from roombactl.sim.specs.command import test_command
 
+    if "-" in paths:  # a spec names its behavior file by path, and runs it many times
+        raise click.BadParameter(
+            "test reads spec and behavior files, not standard input: give a path",
+            param_hint="PATHS",
+        )
     bar = _CompareProgress(0)
     try:
         code = test_command(

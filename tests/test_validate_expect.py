@@ -172,3 +172,10 @@ def test_a_world_name_with_control_characters_is_refused_located(tmp_path):
     result = validate(str(world))
     assert result.exit_code == 1
     assert f"{world}:2:7: name: a name is printed as it is" in result.output
+
+
+def test_roombactl_test_says_standard_input_is_not_for_it():
+    result = CliRunner().invoke(main, ["test", "-"])
+    assert result.exit_code == 2
+    assert "test reads spec and behavior files, not standard input: give a path" in result.output
+    assert "-:0:0" not in result.output
