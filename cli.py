@@ -301,6 +301,18 @@ def _check_cell(prepared, cell) -> None:
         raise click.BadParameter(str(exc), param_hint="--cell") from None
 
 
+def _warn_late_checkpoints(checkpoints, seconds: float) -> None:
+    """Say so when --coverage-at asks for a time the run does not reach (it has no figure:
+    null in --json)."""
+    late = [c for c in checkpoints if c > seconds + 1e-9]
+    if late:
+        listed = ", ".join(f"{c:g}" for c in late)
+        click.echo(
+            f"warning: --coverage-at {listed}: after the run's end ({seconds:g} s), no figure",
+            err=True,
+        )
+
+
 def _checkpoints(text):
     from roombactl.sim.coverage_options import parse_checkpoints
 
@@ -473,6 +485,7 @@ def run(
     _check_steps(prepared, duration)
     if coverage:
         _check_cell(prepared, cell)
+        _warn_late_checkpoints(checkpoints, prepared.steps(duration) * prepared.behavior.dt)
     watched = _watched(prepared, variables)
     if watched and not (live or trace_out):
         click.echo("warning: --vars shows in --live and --trace-out only; ignored", err=True)
@@ -1022,7 +1035,9 @@ def compare(
     _check_outputs(as_json, as_csv, plot_path, out_path)
     if plot_path and not coverage:
         raise click.UsageError("--plot draws coverage curves: it needs coverage on")
-    checkpoints = cmp.default_checkpoints(duration, _checkpoints(coverage_at))
+    given = _checkpoints(coverage_at)
+    _warn_late_checkpoints(given, duration)
+    checkpoints = cmp.default_checkpoints(duration, given)
     try:
         parsed = parse_overrides(overrides)
     except UsageError as exc:
@@ -1121,7 +1136,9 @@ def sweep(
         raise click.BadParameter(str(exc), param_hint="--vary") from None
     if plot_path and len(parsed_varies) > 2:
         raise click.UsageError("--plot draws one or two varied constants, not more")
-    checkpoints = cmp.default_checkpoints(duration, _checkpoints(coverage_at))
+    given = _checkpoints(coverage_at)
+    _warn_late_checkpoints(given, duration)
+    checkpoints = cmp.default_checkpoints(duration, given)
     try:
         fixed = parse_overrides(overrides)
     except UsageError as exc:

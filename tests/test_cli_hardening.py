@@ -800,3 +800,18 @@ def test_live_with_the_fast_engine_is_a_usage_error_even_without_a_terminal():
     result = invoke("run", FSM, "--live", "--engine", "fast")
     assert result.exit_code == 2
     assert "--live animates the run as it goes: use --engine python" in result.output
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["run", FSM, "--duration", "10", "--coverage-at", "5,30"],
+        ["compare", FSM, "--seeds", "0", "--duration", "10", "--coverage-at", "5,30"],
+    ],
+)
+def test_a_coverage_checkpoint_after_the_run_says_it_has_no_figure(args):
+    result = CliRunner().invoke(main, args)
+    assert result.exit_code == 0
+    assert "warning: --coverage-at 30: after the run's end (10 s), no figure" in result.stderr
+    fine = CliRunner().invoke(main, [*args[:-1], "5"])
+    assert "--coverage-at" not in fine.stderr
