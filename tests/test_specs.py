@@ -76,7 +76,7 @@ def test_every_mistake_is_located_with_did_you_mean(spec):
         in got
     )
     assert f"{path}:7:5: expect[3].within: missing required key 'within' for after" in got
-    assert any(e.startswith(f"{path}:11:10: expect[4].for: for: expected all, mean") for e in got)
+    assert any(e.startswith(f"{path}:11:10: expect[4].for: expected all, mean") for e in got)
     assert any("(did you mean 'mean'?)" in e for e in got)
     assert any(
         e.startswith(

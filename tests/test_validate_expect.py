@@ -179,3 +179,20 @@ def test_roombactl_test_says_standard_input_is_not_for_it():
     assert result.exit_code == 2
     assert "test reads spec and behavior files, not standard input: give a path" in result.output
     assert "-:0:0" not in result.output
+
+
+def test_a_bad_form_does_not_hide_the_same_expectations_other_mistakes(tmp_path):
+    """`at` past the run and a misspelt `for` in one expectation: both reported, and the
+    message does not repeat its key (`expect[0].for: expected ...`)."""
+    path = tmp_path / "two.yaml"
+    path.write_text(
+        SQUARE.split("expect:")[0]
+        + "expect:\n  - at: 300\n    expect: coverage >= 0.1\n    for: median\n    name: 5\n"
+    )
+    lines = [x for x in validate(str(path)).output.splitlines() if x.startswith(str(path))]
+    assert [line.split(": ")[1] for line in lines] == [
+        "expect[0].at", "expect[0].for", "expect[0].name"
+    ]  # fmt: skip
+    assert lines[1].endswith("expect[0].for: expected all, mean or {fraction: F}, got 'median'"
+                             " (did you mean 'mean'?)")  # fmt: skip
+    assert lines[2].endswith("expect[0].name: expected text")

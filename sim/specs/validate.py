@@ -360,7 +360,18 @@ def _expectation(checker, entry, path, behavior_file, behavior, defaults, first_
                 )
             )
     seeds, worlds, duration, overrides = _settings(checker, entry, path, behavior, defaults)
+    name = entry.get("name")
+    if name is not None and not isinstance(name, str):
+        checker.error((*path, "name"), "expected text")
+        name = None
+    if name is not None:
+        try:
+            shown_text(name)
+        except ValueError as exc:
+            checker.error((*path, "name"), str(exc))
+            name = None
     out = []
+    formed = False  # some world gave the form: its quantifier is checked with it
     for world in worlds:
         settings = RunSettings(world, float(duration), tuple(overrides))
         prepared = checker.prepare(
@@ -379,21 +390,17 @@ def _expectation(checker, entry, path, behavior_file, behavior, defaults, first_
         exp.seeds = tuple(seeds)
         exp.line = source.locate(path)[0]
         exp.path = path
-        name = entry.get("name")
-        if name is not None and not isinstance(name, str):
-            checker.error((*path, "name"), "name: expected text")
-            name = None
-        if name is not None:
-            try:
-                shown_text(name)
-            except ValueError as exc:
-                checker.error((*path, "name"), str(exc))
-                name = None
         exp.name = name or exp.text
         if len(worlds) > 1:
             exp.name += f" [{world}]"
-        _quantifier(checker, entry, path, exp)
+        if not formed:  # once: its errors would be the same for every world
+            _quantifier(checker, entry, path, exp)
+            formed = True
+        else:
+            exp.quantifier, exp.fraction = out[0].quantifier, out[0].fraction
         out.append(exp)
+    if not formed:  # the form has errors: its quantifier's own mistakes are reported too
+        _quantifier(checker, entry, path, None)
     return out
 
 
@@ -485,17 +492,21 @@ def _comparison(expr: Expr, scope) -> Comparison | None:
     return Comparison(lhs, op, float(number), first)
 
 
-def _quantifier(checker, entry, path, exp: Expectation) -> None:
+def _quantifier(checker, entry, path, exp: Expectation | None) -> None:
+    """The ``for:`` of an expectation, set on ``exp``; with None (its form had errors),
+    only the value's own mistakes are reported."""
     if "for" not in entry:
         return
     value, where = entry["for"], (*path, "for")
     if value == "all":
         return
     if value == "mean":
+        if exp is None:
+            return
         if exp.form != "at" or exp.comparison is None:
             checker.error(
                 where,
-                "for: mean needs at: T with expect: <number> <op> <number>, e.g. coverage >= 0.6",
+                "mean needs at: T with expect: <number> <op> <number>, e.g. coverage >= 0.6",
             )
             return
         exp.quantifier = "mean"
@@ -508,7 +519,8 @@ def _quantifier(checker, entry, path, exp: Expectation) -> None:
             and 0 < f <= 1
             and math.isfinite(f)
         ):
-            exp.quantifier, exp.fraction = "fraction", float(f)
+            if exp is not None:
+                exp.quantifier, exp.fraction = "fraction", float(f)
             return
         checker.error((*where, "fraction"), "fraction must be a number in (0, 1]")
         return
@@ -521,7 +533,7 @@ def _quantifier(checker, entry, path, exp: Expectation) -> None:
         return
     checker.error(
         where,
-        f"for: expected all, mean or {{fraction: F}}, got {value!r:.40}"
+        f"expected all, mean or {{fraction: F}}, got {value!r:.40}"
         f"{suggest(str(value), ['all', 'mean'])}",
     )
 
