@@ -173,6 +173,8 @@ def parse(text: str | float | bool, name_functions: Collection[str] = ()) -> ast
         hint = ""
         if "never closed" in (exc.msg or ""):
             hint = " (inside a YAML {...} or [...] a comma ends the value: quote the expression)"
+        elif source.lower().lstrip("+-") in (".nan", ".inf"):
+            hint = " (YAML's .nan and .inf are not numbers here: a value must be finite)"
         raise ExpressionError(f"invalid expression{where}: {exc.msg}{hint}") from None
     except (RecursionError, MemoryError):
         raise ExpressionError("expression is nested too deeply") from None
@@ -364,6 +366,8 @@ class _Checker(ast.NodeVisitor):
             )
         if name in scope.hints:
             raise ExpressionError(f"{name!r} {scope.hints[name]}")
+        if name.lower() == "nan":
+            raise ExpressionError("nan is not a number: a value must be finite")
         raise ExpressionError(f"unknown name {name!r}{suggest(name, scope.known_names())}")
 
     def visit_Call(self, node: ast.Call) -> str:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import pytest
 from roombactl.engine.expressions import ExpressionError, Scope, compile_expr, evaluate_constants
@@ -125,3 +126,17 @@ def test_constants_resolve_in_dependency_order():
 
 def test_library_is_documented():
     assert all(fn.doc for fn in FUNCTIONS.values())
+
+
+def test_nan_and_yaml_special_floats_say_a_value_must_be_finite():
+    from roombactl.engine.expressions import constant_number
+
+    for text, message in [
+        ("nan", "nan is not a number: a value must be finite"),
+        ("NaN * 2", "nan is not a number: a value must be finite"),
+        (".nan", "YAML's .nan and .inf are not numbers here: a value must be finite"),
+        ("-.inf", "YAML's .nan and .inf are not numbers here: a value must be finite"),
+    ]:
+        with pytest.raises(ExpressionError, match=re.escape(message)):
+            constant_number(text)
+    assert Scope().known_names()  # the names a did-you-mean may offer are still there
