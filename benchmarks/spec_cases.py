@@ -54,7 +54,8 @@ def _spec_file(steps: int, coverage: bool = False) -> str:
 
 
 def runs(steps: int, seed: int = 0, coverage: bool = False):
-    """(bare, checked): callables doing one timed run each (CPU seconds of the thread).
+    """(bare, checked): callables doing one timed run each: (CPU seconds of the thread,
+    what the run did: its steps and state entries, equal for both when they did the same work).
     With ``coverage``, both track floor coverage (1 cm cells) as a default `run` does,
     and the tenth expectation reads it."""
     from roombactl.engine.compile import compile_behavior
@@ -85,13 +86,13 @@ def runs(steps: int, seed: int = 0, coverage: bool = False):
         )
         if tracker is not None:
             tracker.attach(result)
-        return time.thread_time() - started
+        return time.thread_time() - started, (result.steps, tuple(result.entries))
 
     def checked() -> float:
         started = time.thread_time()
         record = run_task(task)  # validation is cached: this is compile + run + outcomes
         assert record.steps == steps
-        return time.thread_time() - started
+        return time.thread_time() - started, (record.steps, tuple(record.entries))
 
     return bare, checked
 
@@ -104,11 +105,11 @@ def in_process(opts) -> list:
         bare, checked = runs(opts.steps, opts.seed, coverage)
         suffix = " + coverage" if coverage else ""
         cases += [
-            Case("in one process", BARE_LABEL + suffix, bare, opts.steps),
+            Case("in one process", BARE_LABEL + suffix, lambda b=bare: b()[1], opts.steps),
             Case(
                 "in one process",
                 CHECKED_LABEL + suffix,
-                checked,
+                lambda c=checked: c()[1],
                 opts.steps,
                 BARE_LABEL + suffix,
                 ratio_target=RATIO_TARGET,
@@ -130,8 +131,8 @@ def main(argv: list[str]) -> int:
         bare(), checked()  # warm up
         times: dict[str, list[float]] = {"bare": [], "checked": []}
         for _ in range(args.repeat):  # interleaved: a noisy neighbour hits both alike
-            times["bare"].append(bare())
-            times["checked"].append(checked())
+            times["bare"].append(bare()[0])
+            times["checked"].append(checked()[0])
         print("with coverage (1 cm cells), as `roombactl run` does" if coverage else "no coverage")
         for name, values in times.items():
             per = [1e6 * v / args.steps for v in values]
