@@ -129,9 +129,19 @@ def test_hostile_names_are_located_errors(make, name):
 
 def test_a_behavior_name_with_code_is_only_text(tmp_path, monkeypatch):
     """The behavior's name is free text; it reaches the generated code's file name only,
-    never its source: the run does what the file says and nothing else."""
+    never its source: the run does what the file says and nothing else. (A name with a
+    newline, or any other control character, is refused outright.)"""
     monkeypatch.chdir(tmp_path)
-    hostile = "x>\\n'''); import os; open('pwned', 'w'); (''' \\\\\" # "
+    with_newline = "x>\\n'''); import os; open('pwned', 'w'); (''' \\\\\" # "
+    broken = tmp_path / "n.yaml"
+    broken.write_text(
+        f'kind: fsm\nname: "{with_newline}"\ninitial: A\nstates:\n  A: {{drive: {{linear: 0.1}}}}\n',
+        encoding="utf-8",
+    )
+    with pytest.raises(BehaviorFileError, match="cannot hold control or invisible characters"):
+        api.run(str(broken), duration=1)
+    assert not (tmp_path / "pwned").exists()
+    hostile = "x> '''); import os; open('pwned', 'w'); (''' \\\\\" # "
     path = tmp_path / "b.yaml"
     path.write_text(
         f'kind: fsm\nname: "{hostile}"\ninitial: A\nstates:\n  A: {{drive: {{linear: 0.1}}}}\n',
