@@ -22,6 +22,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 numba = pytest.importorskip("numba")
 
@@ -415,13 +417,14 @@ def test_in_loop_marking_is_exact_cell_by_cell(trial):
     done = floor.done.copy()
     lo, hi = lib.unions(done.shape[0])
     tiles, par, scratch = floor.tiles.copy(), floor.par, lib.scratch(radius, cell)
+    rows = floor.rows
     grid = CoverageGrid.for_world(room, radius, cell)
     # Flushed at uneven boundaries: the count is exact at each of them.
     bounds = sorted({int(b) for b in rng.integers(1, n, 9)} | {n})
     new, start, state = 0, 0, lib.START
     for end in bounds:
         for k in range(start, end):
-            got, state = lib.cov_add(done, lo, hi, tiles, scratch, xs[k], ys[k], par, state)
+            got, state = lib.cov_add(done, lo, hi, tiles, scratch, rows, xs[k], ys[k], par, state)
             new += got
         got, state = lib.cov_flush(done, lo, hi, tiles, par, state)
         new += got
@@ -430,6 +433,68 @@ def test_in_loop_marking_is_exact_cell_by_cell(trial):
         start = end
     assert np.array_equal(lib.done_cells(done, grid.nx) & grid.floor, grid.cleaned)
     assert (tiles >= 0).all()
+
+
+def _mark_in_loop(room, radius, cell, xs, ys, flush_every):
+    """What the compiled loop's marking gives for these poses: (cells counted, done grid)."""
+    from roombactl.sim.fastpath.engine import _floor
+
+    floor = _floor(room, radius, cell)
+    done, tiles = floor.done.copy(), floor.tiles.copy()
+    lo, hi = lib.unions(done.shape[0])
+    scratch = lib.scratch(radius, cell)
+    new, state = 0, lib.START
+    for k in range(len(xs)):
+        got, state = lib.cov_add(
+            done, lo, hi, tiles, scratch, floor.rows, xs[k], ys[k], floor.par, state
+        )
+        new += got
+        if (k + 1) % flush_every == 0:
+            got, state = lib.cov_flush(done, lo, hi, tiles, floor.par, state)
+            new += got
+    got, state = lib.cov_flush(done, lo, hi, tiles, floor.par, state)
+    return new + got, done
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    cell=st.sampled_from([0.005, 0.01, 0.013, 0.02]),
+    radius_cells=st.floats(1.0, 40.0),
+    speed_cells=st.floats(0.0, 2.5),  # per step: the band's one- and two-cell growth, and past
+    turn=st.floats(-0.6, 0.6),
+    flush_every=st.integers(1, 90),
+    seed=st.integers(0, 2**16),
+)
+def test_band_rows_grow_exactly_whatever_the_speed_and_heading(
+    cell, radius_cells, speed_cells, turn, flush_every, seed
+):
+    """Rows inside both discs grow by the cell test on their next one or two cells, the
+    rest by the square root: in every case the cells are the exact definition's."""
+    rng = np.random.default_rng(seed)
+
+    class Room:
+        width, height = 1.7, 1.3
+
+    radius = radius_cells * cell
+    n = 400
+    heading = np.cumsum(turn * rng.standard_normal(n)) + rng.uniform(-math.pi, math.pi)
+    step = speed_cells * cell * rng.uniform(0.5, 1.0, n)
+    step[rng.random(n) < 0.05] = 0.0  # turning on the spot now and then
+    x0, y0 = rng.uniform(0.6, 1.1), rng.uniform(0.4, 0.9)  # off the lattice of centres
+    xs = np.clip(x0 + np.cumsum(step * np.cos(heading)), 0.0, Room.width)
+    ys = np.clip(y0 + np.cumsum(step * np.sin(heading)), 0.0, Room.height)
+    count, done = _mark_in_loop(Room(), radius, cell, xs, ys, flush_every)
+    grid = CoverageGrid.for_world(Room(), radius, cell)
+    # The definition itself, cell by cell: a plain reference, independent of both engines.
+    cx = (np.arange(grid.nx) + 0.5) * cell
+    cy = (np.arange(grid.ny) + 0.5) * cell
+    want = np.zeros((grid.ny, grid.nx), dtype=bool)
+    for x, y in zip(xs.tolist(), ys.tolist(), strict=True):
+        want |= ((cx[None, :] - x) ** 2 + (cy[:, None] - y) ** 2) <= radius * radius
+    assert np.array_equal(lib.done_cells(done, grid.nx), want)
+    assert count == int(want.sum())
+    grid.mark(xs, ys)  # and the CPython engine's marking agrees
+    assert count == grid.count
 
 
 def test_a_row_whose_union_would_have_a_gap_is_written_out_at_once():
@@ -445,8 +510,9 @@ def test_a_row_whose_union_would_have_a_gap_is_written_out_at_once():
     done = floor.done.copy()
     lo, hi = lib.unions(done.shape[0])
     tiles, par, scratch = floor.tiles.copy(), floor.par, lib.scratch(radius, cell)
-    first, state = lib.cov_add(done, lo, hi, tiles, scratch, 0.5, 0.5, par, lib.START)
-    written, state = lib.cov_add(done, lo, hi, tiles, scratch, 1.5, 0.5, par, state)
+    rows = floor.rows
+    first, state = lib.cov_add(done, lo, hi, tiles, scratch, rows, 0.5, 0.5, par, lib.START)
+    written, state = lib.cov_add(done, lo, hi, tiles, scratch, rows, 1.5, 0.5, par, state)
     assert first == 0 and written > 0  # the first disc, written out by the gap
     flushed, state = lib.cov_flush(done, lo, hi, tiles, par, state)
     total = written + flushed

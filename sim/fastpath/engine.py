@@ -50,6 +50,7 @@ class _Floor:
     tiles: np.ndarray  # int64: floor cells of each TILE x TILE tile
     floor_cells: int
     par: np.ndarray
+    rows: np.ndarray  # the y of each row's cell centres
     world: object  # referenced, so that its id (the cache key) cannot be reused
 
 
@@ -60,15 +61,19 @@ def _floor(world: World, radius: float, cell: float) -> _Floor:
     key = (id(world), radius, cell)
     if key not in _floors:
         grid = CoverageGrid.for_world(world, radius, cell)
-        # Slack of the "everything near is done" test: far above rounding, far below a cell.
-        par = np.array([cell, radius, radius * radius, 1.0 / cell, 1e-6 * cell])
+        par = lib.params(cell, radius)
         t = lib.TILE
         ny, nx = grid.floor.shape
         padded = np.zeros((-(-ny // t) * t, -(-nx // t) * t), dtype=np.int64)
         padded[:ny, :nx] = grid.floor
         tiles = padded.reshape(padded.shape[0] // t, t, -1, t).sum(axis=(1, 3))
         _floors[key] = _Floor(
-            lib.done_words(grid.floor), np.ascontiguousarray(tiles), grid.floor_cells, par, world
+            lib.done_words(grid.floor),
+            np.ascontiguousarray(tiles),
+            grid.floor_cells,
+            par,
+            lib.row_centres(ny, cell),
+            world,
         )
     return _floors[key]
 
@@ -162,18 +167,18 @@ class Loop:
             lo, hi = lib.unions(done.shape[0])
             tiles = floor.tiles.copy()
             cs = lib.scratch(self.robot.radius, cell)
-            par = floor.par
+            par, rows = floor.par, floor.rows
             seconds, bounds = self._bounds(steps, tuple(checkpoints))
             rec = np.zeros(len(bounds), dtype=np.int64)
         else:
             done = _EMPTY_I2
             lo = hi = _EMPTY_F1
             bounds = rec = _EMPTY_I1
-            tiles, cs, par = _EMPTY_I2, _EMPTY_F1, _EMPTY_F1
+            tiles, cs, par, rows = _EMPTY_I2, _EMPTY_F1, _EMPTY_F1, _EMPTY_F1
         run = self.run_function
         args = (
             b["W_P"], b["W_ALL"], b["W_GS"], b["W_GI"], b["W_SS"], b["W_SI"],
-            done, lo, hi, tiles, cs, par, bounds, rec, tr_f, tr_i, bk_f, bk_i,
+            done, lo, hi, tiles, cs, rows, par, bounds, rec, tr_f, tr_i, bk_f, bk_i,
         )  # fmt: skip
         if not self._warm:
             # Compile (or load) outside the timed run: zero steps on copies of the state.

@@ -22,11 +22,14 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, uint64
 
 from . import DRAW_FUNCTIONS, VARIADIC_FUNCTIONS
 
-JIT = {"cache": True, "nogil": True}
+# Every function here takes arrays but never allocates one, so none needs numba's reference
+# counting, which would otherwise cost two atomic operations per array argument per call
+# (a third of the time of coverage marking, a fifth of a run in a world with obstacles).
+JIT = {"cache": True, "nogil": True, "_nrt": False}
 
 # -- CPython's Mersenne Twister (Modules/_randommodule.c) ---------------------------------
 MT_N, MT_M = 624, 397
@@ -509,32 +512,50 @@ def W_wall(x, y, theta, radius, P, idx, a, b, max_range):
 # Per step, each row of the disc is one interval of cells, its chord. Writing cells per step
 # is what costs, so a step only widens, row by row, the union of the chords of the poses
 # since that row's cells were last written (``UL``, ``UH``, float64 cell indices; empty:
-# +inf, -inf): the robot moves less than a cell per step, so one row's chords overlap and
-# their union is one interval. The chords of all the disc's rows come from one branch-free
-# pass (``_grow``: sqrt, floor, a merge; vectorized); a row whose chord ends lie within
+# +inf, -inf): the robot moves less than a cell or two per step, so one row's chords
+# overlap and their union is one interval. ``cov_flush`` (at every whole second and
+# checkpoint, and at the end) writes the unions of the rows touched since the last flush
+# into the grid, eight cells per word operation, and returns the number of new cells: the
+# count is exact at every boundary, and nothing ever rescans the grid. A union then shrinks
+# to the cells near the last pose added, so that a row keeps growing from where it is
+# without the next flush rewriting its past.
+#
+# Each row's union holds the chord of the last pose added (Q). For the next pose P, most
+# rows (the band: rows far enough inside both discs) need no square root:
+# - their chords are long, so P's chord overlaps Q's and the union stays one interval;
+# - each chord end moves less than two cells from Q to P (|du| plus |dw| times the largest
+#   slope |b| / h of the chord end inside the band), so an end grows by at most two cells,
+#   and the exact cell test on those two cells says by how many (``_ends``).
+# The band comes from a table (``params``): half-heights B with the shortest chord
+# half-length H inside them and the slope bound B / H; a step takes the widest band whose
+# bound holds. The rows outside it (near the top and bottom of the discs) take the square
+# root (``_grow``: sqrt, floor, a merge; vectorized), and a row whose chord ends lie within
 # rounding of a cell centre, or whose chord would leave a gap in its union, takes the exact
 # way (``_exact_rows``: the cell test itself; a gap writes the union out at once).
-# ``cov_flush`` (at every whole second and checkpoint, and at the end) writes the unions of
-# the rows touched since the last flush into the grid, eight cells per word operation, and
-# returns the number of new cells: the count is exact at every boundary, and nothing ever
-# rescans the grid. A union then shrinks to the cells near the last pose (any part of a
-# union may go: it is written), so that a row keeps growing from where it is without the
-# next flush rewriting its past.
 #
 # A pose standing still adds nothing. A pose in a BLOCK x BLOCK square of cells around
 # which every tile within reach is done adds nothing either; that verdict is kept until
 # the pose leaves the square or the grid is next written (tiles count what is written).
 #
 # The scalar state travels in a tuple the loop keeps in locals (``START``): the last pose
-# added, the rows touched since the last flush, the square and its verdict, and a count of
-# writes (part of the verdict's key).
+# added (Q), the rows touched since the last flush, the square and its verdict, and a count
+# of writes (part of the verdict's key).
 #
-# CV_PAR: cell, radius, radius * radius, 1 / cell, slack of the neighbourhood test.
-# CV_S: the row flags (``scratch``).
+# Loops index with unsigned integers, so that no negative-index fix-up stops them from
+# vectorizing, and read row centres from a table rather than convert integers.
+#
+# CV_PAR (``params``): cell, radius, radius * radius, 1 / cell, slack of the neighbourhood
+# test, then the band table. CV_S: the row flags (``scratch``). CV_Y: the y of each row's
+# cell centres (``row_centres``).
 
 TILE = 8  # cells per side of the tiles that count cells still to clean
 BLOCK = 4  # cells per side of the squares whose "everything near is done" verdict is kept
 START = (math.nan, math.nan, 1, 0, -1, False, 0)
+# Bands as fractions of the disc's radius, widest first; EPS: far above rounding, far below
+# a cell (in cells).
+BANDS = (0.999, 0.99, 0.97, 0.94, 0.9, 0.85, 0.75, 0.6)
+P_BAND = 5  # where the band table starts in CV_PAR: B, H, B / H per band
+EPS = 1e-6
 
 
 @njit(**JIT)
@@ -582,7 +603,12 @@ BYTES_1 = 0x0101010101010101  # a 1 in every byte of a word
 def _fill(done, tiles, j, lo, hi):
     """Mark cells lo..hi of row j (in the grid); the number of them that were new. A word
     (a tile's 8 cells) at a time: the cells' bytes are 0 or 1, summed by folding the word
-    (no carries)."""
+    (no carries). A union may run past the grid's columns: only the grid's part counts."""
+    if lo < 0:
+        lo = 0
+    last = done.shape[1] * TILE - 1
+    if hi > last:
+        hi = last
     new = 0
     tj = j // TILE
     for t in range(lo // TILE, hi // TILE + 1):
@@ -645,6 +671,25 @@ def _tiles_done_near(tiles, x, y, reach, cell):
     return True
 
 
+def params(cell: float, radius: float) -> np.ndarray:
+    """A grid's CV_PAR: the scalars the marking needs, then the band table (in cells)."""
+    r = radius / cell
+    band: list[float] = []
+    for f in BANDS:
+        # B a little less and H a little less than exact: the bound B / H only grows.
+        half = r * f - EPS
+        chord = math.sqrt(max(r * r - (r * f) ** 2, 0.0)) - EPS
+        band += [half, chord, (half + EPS) / chord if chord > 0.0 else math.inf]
+    # Slack of the "everything near is done" test: far above rounding, far below a cell.
+    return np.array([cell, radius, radius * radius, 1.0 / cell, 1e-6 * cell, *band])
+
+
+def row_centres(ny: int, cell: float) -> np.ndarray:
+    """CV_Y: the y of row j's cell centres, (j + 0.5) * cell exactly as the cell test has it
+    (a table: a vectorized loop converts no integers)."""
+    return (np.arange(ny, dtype=np.float64) + 0.5) * cell
+
+
 def scratch(radius: float, cell: float) -> np.ndarray:
     """A run's row flags (float64, one per row a disc can span)."""
     return np.zeros(math.ceil(2.0 * radius / cell) + 8)
@@ -656,17 +701,15 @@ def unions(ny: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 @njit(**JIT)
-def _grow(UL, UH, flag, j0, n, x, y, cell, r2, inv, nxm1):
-    """The branch-free pass over rows j0 .. j0 + n - 1: each row's chord from sqrt, merged
-    into the row's union; a row whose chord ends lie within rounding of a cell centre (or
-    that barely touches the disc), or whose chord would leave a gap in its union, is
-    flagged (1.0) and left as it is. Returns the number of flagged rows."""
-    # Views indexed by the loop counter: no negative-index fix-ups, so the loop vectorizes.
-    ul = UL[j0 : j0 + n]
-    uh = UH[j0 : j0 + n]
-    fl = flag[:n]
-    for q in range(n):
-        b = (j0 + q + 0.5) * cell - y
+def _grow(UL, UH, flag, Y, j0, j1, x, y, r2, inv):
+    """The branch-free pass over rows j0 .. j1: each row's chord from sqrt, merged into the
+    row's union; a row whose chord ends lie within rounding of a cell centre (or that barely
+    touches the disc), or whose chord would leave a gap in its union, is flagged (1.0) and
+    left as it is. Returns the number of flagged rows."""
+    slow = 0.0
+    for q in range(j1 + 1 - j0):
+        j = uint64(j0 + q)
+        b = Y[j] - y
         rem = r2 - b * b
         h = np.sqrt(rem if rem > 0.0 else 0.0)
         ta = (x - h) * inv - 0.5
@@ -675,43 +718,35 @@ def _grow(UL, UH, flag, j0, n, x, y, cell, r2, inv, nxm1):
         fb = np.floor(tb)
         lo = fa + 1.0
         hi = fb
-        lo = 0.0 if lo < 0.0 else lo
-        hi = nxm1 if hi > nxm1 else hi
         da = ta - fa
         db = tb - fb
         # (bitwise, not ``and``/``or``: no branches)
         amb = (da < 1e-6) | (da > 1.0 - 1e-6) | (db < 1e-6) | (db > 1.0 - 1e-6) | (h * inv < 1e-2)
-        a0 = ul[q]
-        a1 = uh[q]
+        a0 = UL[j]
+        a1 = UH[j]
         hit = rem >= 0.0
         gap = (a0 <= a1) & ((lo > a1 + 1.0) | (hi < a0 - 1.0))
         bad = hit & (amb | gap)
         ok = hit & (lo <= hi) & (not bad)
-        ul[q] = (lo if lo < a0 else a0) if ok else a0
-        uh[q] = (hi if hi > a1 else a1) if ok else a1
-        fl[q] = 1.0 if bad else 0.0
-    slow = 0
-    for q in range(n):
-        if fl[q] != 0.0:
-            slow += 1
+        UL[j] = (lo if lo < a0 else a0) if ok else a0
+        UH[j] = (hi if hi > a1 else a1) if ok else a1
+        f = 1.0 if bad else 0.0
+        flag[uint64(q)] = f
+        slow += f
     return slow
 
 
 @njit(**JIT)
-def _exact_rows(done, UL, UH, tiles, flag, j0, n, x, y, cell, r2, inv, nx):
+def _exact_rows(done, UL, UH, tiles, flag, j0, j1, x, y, cell, r2, inv):
     """The flagged rows the exact way: the chord from the cell test, merged into the row's
     union, or (a gap) the union written out and the chord starting a new one. Returns the
     number of new cells written."""
     new = 0
-    for q in range(n):
+    for q in range(j1 + 1 - j0):
         if flag[q] == 0.0:
             continue
         j = j0 + q
         lo, hi = _row_interval(j, x, y, cell, r2, inv)
-        if lo < 0:
-            lo = 0
-        if hi > nx - 1:
-            hi = nx - 1
         if lo > hi:
             continue
         a0 = UL[j]
@@ -730,7 +765,41 @@ def _exact_rows(done, UL, UH, tiles, flag, j0, n, x, y, cell, r2, inv, nx):
 
 
 @njit(**JIT)
-def cov_add(done, UL, UH, tiles, flag, x, y, par, state):
+def _rows(done, UL, UH, tiles, flag, Y, j0, j1, x, y, cell, r2, inv):
+    """Rows j0 .. j1 the square-root way (none if j1 < j0): the number of new cells written."""
+    if j1 >= j0 and _grow(UL, UH, flag, Y, j0, j1, x, y, r2, inv) > 0.0:
+        return _exact_rows(done, UL, UH, tiles, flag, j0, j1, x, y, cell, r2, inv)
+    return 0
+
+
+@njit(**JIT)
+def _ends(Y, U, j0, j1, x, y, cell, r2, s, two):
+    """Band rows j0 .. j1: grow one end of each union (s = 1.0: the right, UH; s = -1.0:
+    the left, UL) by the next cell, or by the next two (``two``), where the cell test says
+    the pose covers them. (A cell beyond a covered one is covered only if the nearer one
+    is: the chord is one interval, and it overlaps the union.)"""
+    if two:
+        for q in range(j1 + 1 - j0):
+            j = uint64(j0 + q)
+            b = Y[j] - y
+            b2 = b * b
+            e = U[j]
+            a = (e + (0.5 + s)) * cell - x
+            c = 1.0 if a * a + b2 <= r2 else 0.0
+            a = (e + (0.5 + 2.0 * s)) * cell - x
+            c += 1.0 if a * a + b2 <= r2 else 0.0
+            U[j] = e + s * c
+    else:
+        for q in range(j1 + 1 - j0):
+            j = uint64(j0 + q)
+            b = Y[j] - y
+            e = U[j]
+            a = (e + (0.5 + s)) * cell - x
+            U[j] = e + (s if a * a + b * b <= r2 else 0.0)
+
+
+@njit(**JIT)
+def cov_add(done, UL, UH, tiles, flag, Y, x, y, par, state):
     """Add the disc of the pose at the start of a step: (the number of new cells written
     out at once, the new state). The rest are counted by the next ``cov_flush``."""
     px, py, r0, r1, key, verdict, writes = state
@@ -739,8 +808,8 @@ def cov_add(done, UL, UH, tiles, flag, x, y, par, state):
     cell, radius, r2, inv = par[0], par[1], par[2], par[3]
     ny = done.shape[0]
     nx = done.shape[1] * TILE
-    bi = math.floor(x * inv / BLOCK)
-    bj = math.floor(y * inv / BLOCK)
+    bi = math.floor(x * inv * (1.0 / BLOCK))
+    bj = math.floor(y * inv * (1.0 / BLOCK))
     square = (bj * (nx // BLOCK + 3) + bi) * 64 + (writes & 63)
     if square != key:
         # Everything any pose in this square could reach is done (tiles are conservative:
@@ -751,25 +820,47 @@ def cov_add(done, UL, UH, tiles, flag, x, y, par, state):
         reach = radius + span * 0.7072 + par[4]
         verdict = _tiles_done_near(tiles, (bi + 0.5) * span, (bj + 0.5) * span, reach, cell)
     if verdict:
-        return 0, (x, y, r0, r1, key, verdict, writes)
+        return 0, (px, py, r0, r1, key, verdict, writes)  # Q stays the last pose added
     j0 = math.floor((y - radius) * inv - 0.5) - 1
     j1 = math.ceil((y + radius) * inv - 0.5) + 1
     if j0 < 0:
         j0 = 0
     if j1 > ny - 1:
         j1 = ny - 1
-    n = j1 + 1 - j0
+    # The band: rows b0 .. b1, and how far (at most) their right and left ends grow.
+    du = (x - px) * inv
+    dw = abs(y - py) * inv
+    ad = abs(du)
+    b0, b1, gr, gl = 1, 0, 0.0, 0.0
+    if ad + dw < 2.0:  # False when nothing was added yet (px is nan)
+        for i in range(len(BANDS)):
+            half = par[P_BAND + 3 * i]
+            g = dw * par[P_BAND + 2 + 3 * i]
+            if ad + g < 2.0 - EPS and par[P_BAND + 1 + 3 * i] > (1.0 + ad) * 0.5 + EPS:
+                wp = y * inv - 0.5
+                wq = py * inv - 0.5
+                b0 = max(math.ceil(max(wp, wq) - half), j0)
+                b1 = min(math.floor(min(wp, wq) + half), j1)
+                gr = du + g
+                gl = g - du
+                break
     new = 0
-    if n > 0:
-        if _grow(UL, UH, flag, j0, n, x, y, cell, r2, inv, float(nx - 1)):
-            new = _exact_rows(done, UL, UH, tiles, flag, j0, n, x, y, cell, r2, inv, nx)
-            if new:
-                writes += 1
-        if r0 > r1:
-            r0, r1 = j0, j1
-        else:
-            r0 = min(r0, j0)
-            r1 = max(r1, j1)
+    if b0 <= b1:
+        new += _rows(done, UL, UH, tiles, flag, Y, j0, b0 - 1, x, y, cell, r2, inv)
+        if gr > -EPS:
+            _ends(Y, UH, b0, b1, x, y, cell, r2, 1.0, gr > 1.0 - EPS)
+        if gl > -EPS:
+            _ends(Y, UL, b0, b1, x, y, cell, r2, -1.0, gl > 1.0 - EPS)
+        new += _rows(done, UL, UH, tiles, flag, Y, b1 + 1, j1, x, y, cell, r2, inv)
+    else:
+        new += _rows(done, UL, UH, tiles, flag, Y, j0, j1, x, y, cell, r2, inv)
+    if new:
+        writes += 1
+    if r0 > r1:
+        r0, r1 = j0, j1
+    else:
+        r0 = min(r0, j0)
+        r1 = max(r1, j1)
     return new, (x, y, r0, r1, key, verdict, writes)
 
 
@@ -777,8 +868,8 @@ def cov_add(done, UL, UH, tiles, flag, x, y, par, state):
 def cov_flush(done, UL, UH, tiles, par, state):
     """Write the unions of the rows touched since the last flush into the grid: (the
     number of new cells, the new state). Each union then shrinks to the cells within the
-    radius (and two cells) of the last pose's column; rows the last disc does not reach
-    start empty."""
+    radius (and two cells) of the column of the last pose added (so that it still holds
+    that pose's chord); rows that pose's disc does not reach start empty."""
     px, py, r0, r1, key, verdict, writes = state
     radius, inv = par[1], par[3]
     reach = math.ceil(radius * inv) + 2.0
