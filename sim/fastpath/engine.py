@@ -10,6 +10,7 @@ reports it located at the state or leaf that was running.
 
 from __future__ import annotations
 
+import bisect
 import random
 import time as _time
 from collections.abc import Sequence
@@ -118,11 +119,12 @@ class Loop:
         )
         self._run = None
         self._warm = False
-        self._samples: dict[tuple, tuple[list[int], np.ndarray]] = {}
+        self._samples: dict[tuple, tuple[list[int], np.ndarray, list]] = {}
 
-    def _bounds(self, steps: int, checkpoints: tuple) -> tuple[list[int], np.ndarray]:
-        """The step counts of every whole second, and the loop's sample points (every
-        second and checkpoint, then -1), worked out once per run length."""
+    def _bounds(self, steps: int, checkpoints: tuple) -> tuple[list[int], np.ndarray, list]:
+        """The step counts of every whole second, the loop's sample points (every second
+        and checkpoint, then -1), and where each second's sample lands among them: worked
+        out once per run length."""
         key = (steps, checkpoints)
         if key not in self._samples:
             seconds = []
@@ -132,7 +134,8 @@ class Loop:
                 s += 1
             marks = {_boundary(c, self.dt) for c in checkpoints} | set(seconds)
             bounds = np.array([*sorted(m for m in marks if m <= steps), -1], dtype=np.int64)
-            self._samples[key] = (seconds, bounds)
+            where = np.searchsorted(bounds[:-1], seconds).tolist()
+            self._samples[key] = (seconds, bounds, where)
         return self._samples[key]
 
     @property
@@ -168,7 +171,7 @@ class Loop:
             tiles = floor.tiles.copy()
             cs = lib.scratch(self.robot.radius, cell)
             par, rows = floor.par, floor.rows
-            seconds, bounds = self._bounds(steps, tuple(checkpoints))
+            seconds, bounds, where = self._bounds(steps, tuple(checkpoints))
             rec = np.zeros(len(bounds), dtype=np.int64)
         else:
             done = _EMPTY_I2
@@ -217,7 +220,11 @@ class Loop:
                     )
                     for c in cps
                 },
-                "over_time": [_percent(at[m], fc) for m in seconds if m <= ran],
+                # (each second's sample, as _percent has it: inline, 600 of them a run)
+                "over_time": [
+                    round(100.0 * c / fc, 4) if fc else 0.0
+                    for c in rec[where[: bisect.bisect_right(seconds, ran)]].tolist()
+                ],
             }
         return out, summary, wall
 

@@ -821,8 +821,9 @@ def cov_add(done, UL, UH, tiles, flag, Y, x, y, par, state):
         verdict = _tiles_done_near(tiles, (bi + 0.5) * span, (bj + 0.5) * span, reach, cell)
     if verdict:
         return 0, (px, py, r0, r1, key, verdict, writes)  # Q stays the last pose added
-    j0 = math.floor((y - radius) * inv - 0.5) - 1
-    j1 = math.ceil((y + radius) * inv - 0.5) + 1
+    # The disc's rows, and one more each side for rounding.
+    j0 = math.ceil((y - radius) * inv - 0.5) - 1
+    j1 = math.floor((y + radius) * inv - 0.5) + 1
     if j0 < 0:
         j0 = 0
     if j1 > ny - 1:
