@@ -528,10 +528,12 @@ def W_wall(x, y, theta, radius, P, idx, a, b, max_range):
 #   and the exact cell test on those two cells says by how many (``_ends``).
 # The band comes from a table (``params``): half-heights B with the shortest chord
 # half-length H inside them and the slope bound B / H; a step takes the widest band whose
-# bound holds. The rows outside it (near the top and bottom of the discs) take the square
-# root (``_grow``: sqrt, floor, a merge; vectorized), and a row whose chord ends lie within
-# rounding of a cell centre, or whose chord would leave a gap in its union, takes the exact
-# way (``_exact_rows``: the cell test itself; a gap writes the union out at once).
+# bound holds. The few rows outside it (near the top and bottom of the discs) take the
+# exact way one by one (``_exact_rows``: sqrt, then the cell test itself where an end lies
+# within rounding of a cell centre; a chord that would leave a gap in its union writes the
+# union out at once). A step with no band (the first pose, a jump) takes one vectorized
+# pass over all its rows (``_grow``: sqrt, floor, a merge), and the exact way for the rows
+# it flags.
 #
 # A pose standing still adds nothing. A pose in a BLOCK x BLOCK square of cells around
 # which every tile within reach is done adds nothing either; that verdict is kept until
@@ -737,13 +739,13 @@ def _grow(UL, UH, flag, Y, j0, j1, x, y, r2, inv):
 
 
 @njit(**JIT)
-def _exact_rows(done, UL, UH, tiles, flag, j0, j1, x, y, cell, r2, inv):
-    """The flagged rows the exact way: the chord from the cell test, merged into the row's
-    union, or (a gap) the union written out and the chord starting a new one. Returns the
-    number of new cells written."""
+def _exact_rows(done, UL, UH, tiles, flag, j0, j1, x, y, cell, r2, inv, every):
+    """The flagged rows of j0 .. j1 (``every``: all of them) the exact way: the chord from
+    the cell test, merged into the row's union, or (a gap) the union written out and the
+    chord starting a new one. Returns the number of new cells written."""
     new = 0
     for q in range(j1 + 1 - j0):
-        if flag[q] == 0.0:
+        if not every and flag[q] == 0.0:
             continue
         j = j0 + q
         lo, hi = _row_interval(j, x, y, cell, r2, inv)
@@ -768,7 +770,7 @@ def _exact_rows(done, UL, UH, tiles, flag, j0, j1, x, y, cell, r2, inv):
 def _rows(done, UL, UH, tiles, flag, Y, j0, j1, x, y, cell, r2, inv):
     """Rows j0 .. j1 the square-root way (none if j1 < j0): the number of new cells written."""
     if j1 >= j0 and _grow(UL, UH, flag, Y, j0, j1, x, y, r2, inv) > 0.0:
-        return _exact_rows(done, UL, UH, tiles, flag, j0, j1, x, y, cell, r2, inv)
+        return _exact_rows(done, UL, UH, tiles, flag, j0, j1, x, y, cell, r2, inv, False)
     return 0
 
 
@@ -847,12 +849,14 @@ def cov_add(done, UL, UH, tiles, flag, Y, x, y, par, state):
                 break
     new = 0
     if b0 <= b1:
-        new += _rows(done, UL, UH, tiles, flag, Y, j0, b0 - 1, x, y, cell, r2, inv)
+        # The few rows above and below the band (often outside the disc: the margins) are
+        # cheaper one by one, the exact way, than through a vectorized pass.
+        new += _exact_rows(done, UL, UH, tiles, flag, j0, b0 - 1, x, y, cell, r2, inv, True)
         if gr > -EPS:
             _ends(Y, UH, b0, b1, x, y, cell, r2, 1.0, gr > 1.0 - EPS)
         if gl > -EPS:
             _ends(Y, UL, b0, b1, x, y, cell, r2, -1.0, gl > 1.0 - EPS)
-        new += _rows(done, UL, UH, tiles, flag, Y, b1 + 1, j1, x, y, cell, r2, inv)
+        new += _exact_rows(done, UL, UH, tiles, flag, b1 + 1, j1, x, y, cell, r2, inv, True)
     else:
         new += _rows(done, UL, UH, tiles, flag, Y, j0, j1, x, y, cell, r2, inv)
     if new:
