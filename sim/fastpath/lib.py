@@ -801,6 +801,28 @@ def _ends(Y, U, j0, j1, x, y, cell, r2, s, two):
 
 
 @njit(**JIT)
+def _both_ends(Y, UL, UH, j0, j1, x, y, cell, r2, right2, left2):
+    """``_ends`` on both ends of band rows j0 .. j1 in one pass: each end by the next cell,
+    and by the one after where ``right2`` / ``left2`` (1.0) allow two."""
+    for q in range(j1 + 1 - j0):
+        j = uint64(j0 + q)
+        b = Y[j] - y
+        b2 = b * b
+        e = UH[j]
+        a = (e + 1.5) * cell - x
+        c = 1.0 if a * a + b2 <= r2 else 0.0
+        a = (e + 2.5) * cell - x
+        c += right2 if a * a + b2 <= r2 else 0.0
+        UH[j] = e + c
+        e = UL[j]
+        a = (e - 0.5) * cell - x
+        c = 1.0 if a * a + b2 <= r2 else 0.0
+        a = (e - 1.5) * cell - x
+        c += left2 if a * a + b2 <= r2 else 0.0
+        UL[j] = e - c
+
+
+@njit(**JIT)
 def cov_add(done, UL, UH, tiles, flag, Y, x, y, par, state):
     """Add the disc of the pose at the start of a step: (the number of new cells written
     out at once, the new state). The rest are counted by the next ``cov_flush``."""
@@ -852,9 +874,13 @@ def cov_add(done, UL, UH, tiles, flag, Y, x, y, par, state):
         # The few rows above and below the band (often outside the disc: the margins) are
         # cheaper one by one, the exact way, than through a vectorized pass.
         new += _exact_rows(done, UL, UH, tiles, flag, j0, b0 - 1, x, y, cell, r2, inv, True)
-        if gr > -EPS:
+        if gr > -EPS and gl > -EPS:
+            r2nd = 1.0 if gr > 1.0 - EPS else 0.0
+            l2nd = 1.0 if gl > 1.0 - EPS else 0.0
+            _both_ends(Y, UL, UH, b0, b1, x, y, cell, r2, r2nd, l2nd)
+        elif gr > -EPS:
             _ends(Y, UH, b0, b1, x, y, cell, r2, 1.0, gr > 1.0 - EPS)
-        if gl > -EPS:
+        elif gl > -EPS:
             _ends(Y, UL, b0, b1, x, y, cell, r2, -1.0, gl > 1.0 - EPS)
         new += _exact_rows(done, UL, UH, tiles, flag, b1 + 1, j1, x, y, cell, r2, inv, True)
     else:
