@@ -7,6 +7,7 @@ them too: a user fixes a file in one round, not one error per round.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from types import UnionType
@@ -966,16 +967,12 @@ class _Checker:
         if local not in self.locals:
             self.locals.append(local)
         self.local_kinds[local] = NUMBER
-        return Scope(
+        # (replace: every other field, host extensions' names included, stays the state's)
+        return dataclasses.replace(
+            scope,
             constants={**scope.constants, **hierarchy.OUTCOMES},
-            invalid=scope.invalid,
-            sensors=scope.sensors,
             variables={**scope.variables, TREE_STATUS: local},
             kinds={**scope.kinds, TREE_STATUS: NUMBER},
-            elsewhere=scope.elsewhere,
-            hints=scope.hints,
-            timer=scope.timer,
-            sim_time=scope.sim_time,
         )
 
     def compound_scope(self, scope: Scope, index: int) -> Scope:
@@ -984,16 +981,11 @@ class _Checker:
         variables = {**scope.variables, hierarchy.DONE: done, hierarchy.OUTCOME: outcome}
         if self.compound_constants is None:
             self.compound_constants = {**scope.constants, **hierarchy.OUTCOMES}
-        return Scope(
+        return dataclasses.replace(
+            scope,
             constants=self.compound_constants,
-            invalid=scope.invalid,
-            sensors=scope.sensors,
             variables=variables,
             kinds={**scope.kinds, hierarchy.DONE: BOOL, hierarchy.OUTCOME: NUMBER},
-            elsewhere=scope.elsewhere,
-            hints=scope.hints,
-            timer=scope.timer,
-            sim_time=scope.sim_time,
         )
 
     # -- BT ------------------------------------------------------------------------------

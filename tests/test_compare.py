@@ -308,7 +308,9 @@ def _interrupt(args, out, tmp_path):
     try:
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline and proc.poll() is None:
-            temps = [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
+            # (the --out file is written to a hidden ".runs.jsonl.*.part" beside it, then
+            # renamed: sim.outputs)
+            temps = [p for p in tmp_path.iterdir() if p.name.endswith(".part")]
             if temps and temps[0].read_text().count("\n") >= 1:
                 break
             time.sleep(0.1)

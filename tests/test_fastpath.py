@@ -415,7 +415,7 @@ def test_in_loop_marking_is_exact_cell_by_cell(trial):
         xs[100:200], ys[100:200] = xs[100], ys[100]
     floor = _floor(room, radius, cell)
     done = floor.done.copy()
-    lo, hi = lib.unions(done.shape[0])
+    lo, hi, written = lib.unions(done.shape[0])
     tiles, par, scratch = floor.tiles.copy(), floor.par, lib.scratch(radius, cell)
     rows = floor.rows
     grid = CoverageGrid.for_world(room, radius, cell)
@@ -426,7 +426,7 @@ def test_in_loop_marking_is_exact_cell_by_cell(trial):
         for k in range(start, end):
             got, state = lib.cov_add(done, lo, hi, tiles, scratch, rows, xs[k], ys[k], par, state)
             new += got
-        got, state = lib.cov_flush(done, lo, hi, tiles, par, state)
+        got, state = lib.cov_flush(done, lo, hi, written, tiles, par, state)
         new += got
         grid.mark(xs[start:end], ys[start:end])
         assert new == grid.count
@@ -441,7 +441,7 @@ def _mark_in_loop(room, radius, cell, xs, ys, flush_every):
 
     floor = _floor(room, radius, cell)
     done, tiles = floor.done.copy(), floor.tiles.copy()
-    lo, hi = lib.unions(done.shape[0])
+    lo, hi, written = lib.unions(done.shape[0])
     scratch = lib.scratch(radius, cell)
     new, state = 0, lib.START
     for k in range(len(xs)):
@@ -450,9 +450,9 @@ def _mark_in_loop(room, radius, cell, xs, ys, flush_every):
         )
         new += got
         if (k + 1) % flush_every == 0:
-            got, state = lib.cov_flush(done, lo, hi, tiles, floor.par, state)
+            got, state = lib.cov_flush(done, lo, hi, written, tiles, floor.par, state)
             new += got
-    got, state = lib.cov_flush(done, lo, hi, tiles, floor.par, state)
+    got, state = lib.cov_flush(done, lo, hi, written, tiles, floor.par, state)
     return new + got, done
 
 
@@ -508,13 +508,13 @@ def test_a_row_whose_union_would_have_a_gap_is_written_out_at_once():
     cell, radius = 0.01, 0.1
     floor = _floor(Room(), radius, cell)
     done = floor.done.copy()
-    lo, hi = lib.unions(done.shape[0])
+    lo, hi, past = lib.unions(done.shape[0])
     tiles, par, scratch = floor.tiles.copy(), floor.par, lib.scratch(radius, cell)
     rows = floor.rows
     first, state = lib.cov_add(done, lo, hi, tiles, scratch, rows, 0.5, 0.5, par, lib.START)
     written, state = lib.cov_add(done, lo, hi, tiles, scratch, rows, 1.5, 0.5, par, state)
     assert first == 0 and written > 0  # the first disc, written out by the gap
-    flushed, state = lib.cov_flush(done, lo, hi, tiles, par, state)
+    flushed, state = lib.cov_flush(done, lo, hi, past, tiles, par, state)
     total = written + flushed
     grid = CoverageGrid.for_world(Room(), radius, cell)
     grid.mark([0.5, 1.5], [0.5, 0.5])

@@ -75,7 +75,7 @@ def loop_source(compiled: CompiledBehavior, world: World, robot: RobotParams) ->
         "    cnew, cst = cov_add(CV_D, CV_LO, CV_HI, CV_TILES, CV_S, CV_Y, x, y, CV_PAR, cst)",
         "    ccount += cnew",
         "    if CV_B[cb] == k + 1:",
-        "        cnew, cst = cov_flush(CV_D, CV_LO, CV_HI, CV_TILES, CV_PAR, cst)",
+        "        cnew, cst = cov_flush(CV_D, CV_LO, CV_HI, CV_W, CV_TILES, CV_PAR, cst)",
         "        ccount += cnew",
         "        CV_REC[cb] = ccount",
         "        cb += 1",
@@ -97,8 +97,8 @@ def loop_source(compiled: CompiledBehavior, world: World, robot: RobotParams) ->
         "",
         "@njit(cache=True, nogil=True)",
         "def run(steps, TRACE, COVER, mt, gs, W_P, W_ALL, W_GS, W_GI, W_SS, W_SI,"
-        " CV_D, CV_LO, CV_HI, CV_TILES, CV_S, CV_Y, CV_PAR, CV_B, CV_REC, TR_F, TR_I, BK_F,"
-        " BK_I):",
+        " CV_D, CV_LO, CV_HI, CV_W, CV_TILES, CV_S, CV_Y, CV_PAR, CV_B, CV_REC, TR_F, TR_I,"
+        " BK_F, BK_I):",
         f"    x = {float(x0)!r}; y = {float(y0)!r}; theta = {float(th0)!r}",
         "    bumper = False; bumper_left = False; bumper_right = False",
         "    wall_distance = fn_inf",
@@ -131,7 +131,7 @@ def loop_source(compiled: CompiledBehavior, world: World, robot: RobotParams) ->
         "        nb += 1",
         *["        " + line for line in finish_lines(compiled)],
         "    if COVER:",
-        "        cnew, cst = cov_flush(CV_D, CV_LO, CV_HI, CV_TILES, CV_PAR, cst)",
+        "        cnew, cst = cov_flush(CV_D, CV_LO, CV_HI, CV_W, CV_TILES, CV_PAR, cst)",
         "        ccount += cnew",
         "    occ[pa] += done - since",
         "    events = np.empty(len(EVL), np.int64)",

@@ -167,7 +167,7 @@ class Loop:
             assert cell is not None
             floor = _floor(self.world, self.robot.radius, cell)
             done = floor.done.copy()
-            lo, hi = lib.unions(done.shape[0])
+            lo, hi, written = lib.unions(done.shape[0])
             tiles = floor.tiles.copy()
             cs = lib.scratch(self.robot.radius, cell)
             par, rows = floor.par, floor.rows
@@ -176,12 +176,13 @@ class Loop:
         else:
             done = _EMPTY_I2
             lo = hi = _EMPTY_F1
+            written = _EMPTY_F2
             bounds = rec = _EMPTY_I1
             tiles, cs, par, rows = _EMPTY_I2, _EMPTY_F1, _EMPTY_F1, _EMPTY_F1
         run = self.run_function
         args = (
             b["W_P"], b["W_ALL"], b["W_GS"], b["W_GI"], b["W_SS"], b["W_SI"],
-            done, lo, hi, tiles, cs, rows, par, bounds, rec, tr_f, tr_i, bk_f, bk_i,
+            done, lo, hi, written, tiles, cs, rows, par, bounds, rec, tr_f, tr_i, bk_f, bk_i,
         )  # fmt: skip
         if not self._warm:
             # Compile (or load) outside the timed run: zero steps on copies of the state.

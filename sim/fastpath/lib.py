@@ -697,9 +697,12 @@ def scratch(radius: float, cell: float) -> np.ndarray:
     return np.zeros(math.ceil(2.0 * radius / cell) + 8)
 
 
-def unions(ny: int) -> tuple[np.ndarray, np.ndarray]:
-    """A run's empty row unions (UL, UH)."""
-    return np.full(ny, math.inf), np.full(ny, -math.inf)
+def unions(ny: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A run's empty row unions (UL, UH), and the empty record of their written parts
+    (W: lows, then highs)."""
+    written = np.empty((2, ny))
+    written[0], written[1] = math.inf, -math.inf
+    return np.full(ny, math.inf), np.full(ny, -math.inf), written
 
 
 @njit(**JIT)
@@ -896,11 +899,13 @@ def cov_add(done, UL, UH, tiles, flag, Y, x, y, par, state):
 
 
 @njit(**JIT)
-def cov_flush(done, UL, UH, tiles, par, state):
+def cov_flush(done, UL, UH, W, tiles, par, state):
     """Write the unions of the rows touched since the last flush into the grid: (the
     number of new cells, the new state). Each union then shrinks to the cells within the
     radius (and two cells) of the column of the last pose added (so that it still holds
-    that pose's chord); rows that pose's disc does not reach start empty."""
+    that pose's chord); rows that pose's disc does not reach start empty. ``W`` (2, ny)
+    keeps each row's shrunk union, cells written already: the next flush writes only what
+    lies outside it."""
     px, py, r0, r1, key, verdict, writes = state
     radius, inv = par[1], par[3]
     reach = math.ceil(radius * inv) + 2.0
@@ -913,15 +918,23 @@ def cov_flush(done, UL, UH, tiles, par, state):
         a0 = UL[j]
         a1 = UH[j]
         if a0 <= a1:
-            new += _fill(done, tiles, j, int(a0), int(a1))
+            w0 = W[0, j]
+            w1 = W[1, j]
+            if w0 > a1 or w1 < a0:  # nothing of it written yet (or W empty)
+                new += _fill(done, tiles, j, int(a0), int(a1))
+            else:
+                if a0 < w0:
+                    new += _fill(done, tiles, j, int(a0), int(w0) - 1)
+                if a1 > w1:
+                    new += _fill(done, tiles, j, int(w1) + 1, int(a1))
             b0 = max(a0, m - reach)
             b1 = min(a1, m + reach)
             if jl <= j <= jh and b0 <= b1:
-                UL[j] = b0
-                UH[j] = b1
+                UL[j] = W[0, j] = b0
+                UH[j] = W[1, j] = b1
             else:
-                UL[j] = math.inf
-                UH[j] = -math.inf
+                UL[j] = W[0, j] = math.inf
+                UH[j] = W[1, j] = -math.inf
     if new:
         writes += 1
     return new, (px, py, 1, 0, key, verdict, writes)
