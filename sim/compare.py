@@ -251,37 +251,39 @@ class Stat:
 
 class Curve:
     """Mean, min and max coverage over time, second by second, trimmed to the shortest
-    run (an interrupted or shorter run ends its curve early)."""
+    run (an interrupted or shorter run ends its curve early). Kept as arrays: a run's 600
+    seconds fold in with three array operations, each element the same IEEE operation in
+    the same (seed) order as a loop would do it."""
 
     def __init__(self) -> None:
+        import numpy as np
+
         self.n = 0
-        self.total: list[float] = []
-        self.lo: list[float] = []
-        self.hi: list[float] = []
+        self.total = self.lo = self.hi = np.zeros(0)
 
     def add(self, series: Sequence[float]) -> None:
+        import numpy as np
+
         if not series:
             return
+        values = np.array(series, dtype=np.float64)
         if self.n == 0:
-            self.total, self.lo, self.hi = list(series), list(series), list(series)
+            self.total, self.lo, self.hi = values, values.copy(), values.copy()
         else:
-            m = min(len(self.total), len(series))
-            del self.total[m:], self.lo[m:], self.hi[m:]
-            for i in range(m):
-                v = series[i]
-                self.total[i] += v
-                if v < self.lo[i]:
-                    self.lo[i] = v
-                if v > self.hi[i]:
-                    self.hi[i] = v
+            m = min(len(self.total), len(values))
+            self.total, self.lo, self.hi = self.total[:m], self.lo[:m], self.hi[:m]
+            values = values[:m]
+            self.total += values
+            np.minimum(self.lo, values, out=self.lo)
+            np.maximum(self.hi, values, out=self.hi)
         self.n += 1
 
     def to_json(self) -> dict:
         return {
             "runs": self.n,
-            "mean": [round(t / self.n, 4) for t in self.total] if self.n else [],
-            "min": list(self.lo),
-            "max": list(self.hi),
+            "mean": [round(t / self.n, 4) for t in self.total.tolist()] if self.n else [],
+            "min": self.lo.tolist(),
+            "max": self.hi.tolist(),
         }
 
 

@@ -2,14 +2,18 @@
 
 The floor is a grid of square cells (1 cm by default) over the room's extent
 ``[0, width] x [0, height]``. A cell is cleaned once its centre lies within the robot
-radius of the robot's centre at the start of some step; the initial pose counts. Cells
+radius of the robot's centre at the start of some step; the initial pose counts. Exactly:
+cell (i, j) is cleaned by pose (x, y) iff ``((i + 0.5) * cell - x) ** 2 + ((j + 0.5) *
+cell - y) ** 2 <= radius * radius`` in floating point, the compiled loop's test too. Cells
 whose centre is outside the room or inside an obstacle are not floor: a world that has
 obstacles or a non-rectangular room says so through ``world.floor_mask(xs, ys)``.
 
 Cost: poses are buffered and marked once per simulated second (and at checkpoints), a
 whole batch at a time. Each pose's disc is a set of row intervals; all intervals of a batch
 go into one difference array over the batch's bounding window, and one cumulative sum
-turns it into the swept cells. That is a few dozen numpy calls per second of simulated
+turns it into the swept cells. A row's interval ends come from a square root, except
+where an end lies within rounding of a cell centre (a centre at exactly the radius, say):
+there the cell test itself decides. That is a few dozen numpy calls per second of simulated
 time instead of one window per step, and fewer for a batch whose reach is all swept already
 (most of them late in a run), which stops after one look at its bounding window.
 """
@@ -181,11 +185,10 @@ class CoverageGrid:
         jb = v - r
         np.ceil(jb, out=jb)
         d0 = jb - v  # in [-r, 1 - r)
-        half = rows + d0
-        half *= half
-        np.subtract(self._r2, half, out=half)
-        np.maximum(half, 0.0, out=half)
-        np.sqrt(half, out=half)
+        rem = rows + d0
+        rem *= rem
+        np.subtract(self._r2, rem, out=rem)
+        half = np.sqrt(np.maximum(rem, 0.0))
         # Difference array over the batch's bounding window: +1 at lo, -1 just past hi.
         # Every interval starts and ends in its own row of the window, so each row sums
         # to zero and a flat cumulative sum is the per-row one.
@@ -194,12 +197,24 @@ class CoverageGrid:
         col += u
         col -= j0 * width + i0
         base = rows * width + col
-        lo = base - half
-        np.ceil(lo, out=lo)
-        lo = lo.astype(np.intp)
-        base += half
-        hi = base.astype(np.intp)  # floor: every column is non-negative
+        lo_f = base - half
+        base += half  # the high ends, unrounded
+        lo_c = np.ceil(lo_f)
+        hi_c = np.floor(base)
+        lo = lo_c.astype(np.intp)
+        hi = hi_c.astype(np.intp)
         np.copyto(hi[-1], lo[-1] - 1, where=d0 > self._top)  # void: an empty interval
+        # Where an end lies within rounding of a cell centre (or the row barely touches
+        # the disc), sqrt cannot tell: those intervals come from the cell test itself.
+        lo_c -= lo_f  # in [0, 1): within 1e-6 of 0 or 1 is within rounding of a centre
+        base -= hi_c
+        lo_c -= 0.5
+        base -= 0.5
+        amb = np.abs(lo_c) > 0.5 - 1e-6
+        amb |= np.abs(base) > 0.5 - 1e-6
+        amb |= (half < 1e-2) & (rem > -1e-6)
+        if amb.any():
+            self._settle(lo, hi, amb, jb, j0, i0, width, xs, ys)
         diff = np.bincount(lo.ravel(), minlength=size)
         diff[1:] -= np.bincount(hi.ravel(), minlength=size)[:-1]
         swept = (diff.cumsum() > 0).reshape(height, width)
@@ -212,6 +227,44 @@ class CoverageGrid:
             if self._first is not None:
                 self._first[j0 : j0 + height, i0 : i0 + width][new] = stamp
         return count
+
+    def _settle(self, lo, hi, amb, jb, j0, i0, width, xs, ys) -> None:
+        """Set the flagged intervals (row offset k, pose p) of a batch to the exact cell
+        test's: cell (i, j) is cleaned iff ((i + 0.5) * cell - x) ** 2 + ((j + 0.5) * cell
+        - y) ** 2 <= radius * radius, in metres, as the definition (and the compiled loop)
+        has it. Rare: ties are cell centres at exactly the radius."""
+        cell, r2, m = self.cell, self.radius * self.radius, self._m
+        single = lo.shape[1] == 1  # turning on the spot: the batch's first pose
+        for k, q in zip(*np.nonzero(amb), strict=True):
+            x, y = float(xs[0 if single else q]), float(ys[0 if single else q])
+            row = int(jb[q]) + int(k) - j0  # the window's row
+            b = (row + j0 - m + 0.5) * cell - y  # this row's centres, less the pose's y
+            shift = row * width + m - i0  # flat window index = grid column + shift
+            a0, a1 = int(lo[k, q]) - shift, int(hi[k, q]) - shift
+            if a0 > a1:  # empty by sqrt: the exact test may still hold at the centre column
+                a0 = a1 = round(x / cell - 0.5)
+            a0, a1 = _settled(a0, a1, b, x, cell, r2)
+            lo[k, q], hi[k, q] = (a0 + shift, a1 + shift) if a0 <= a1 else (1, 0)
+
+
+def _covers(i: int, b: float, x: float, cell: float, r2: float) -> bool:
+    """The definition for cell column i of a row whose centres lie ``b`` from the pose."""
+    a = (i + 0.5) * cell - x
+    return a * a + b * b <= r2
+
+
+def _settled(lo: int, hi: int, b: float, x: float, cell: float, r2: float) -> tuple[int, int]:
+    """The row's exact interval of cells near the estimate [lo, hi] (empty: lo > hi). The
+    cells the definition covers in a row are one interval, so walking its ends finds it."""
+    while _covers(lo - 1, b, x, cell, r2):
+        lo -= 1
+    while lo <= hi and not _covers(lo, b, x, cell, r2):
+        lo += 1
+    while _covers(hi + 1, b, x, cell, r2):
+        hi += 1
+    while hi >= lo and not _covers(hi, b, x, cell, r2):
+        hi -= 1
+    return lo, hi
 
 
 def _key(seconds: float) -> str:

@@ -97,6 +97,25 @@ def test_marking_is_exact_cell_by_cell(trial):
     assert grid.count == np.count_nonzero(expected)
 
 
+@pytest.mark.parametrize("cell", [0.01, 0.013, 0.02, 0.05])
+@pytest.mark.parametrize("k", [1, 3, 5, 17])
+def test_cell_centres_at_exactly_the_radius_follow_the_definition(cell, k):
+    """Poses on cell centres with a radius of k cells: a ring of centres lies at exactly
+    the radius (5² = 3² + 4², 17² = 8² + 15²...), where a square root cannot tell in or out.
+    The marking then asks the cell test itself, as the definition (and the compiled loop)
+    has it."""
+    rng = np.random.default_rng(k)
+    size = 1.0 if cell < 0.02 else 4.0
+    xs = (rng.integers(20, 60, 30) + 0.5) * cell
+    ys = (rng.integers(20, 60, 30) + 0.5) * cell
+    grid = CoverageGrid(size, size, k * cell, cell)
+    grid.mark(xs[:12], ys[:12])
+    grid.mark(xs[12:], ys[12:])
+    expected = brute_cleaned(size, size, k * cell, cell, xs, ys)
+    assert np.array_equal(grid.cleaned, expected)
+    assert grid.count == np.count_nonzero(expected)
+
+
 def test_sweeping_along_walls_and_into_corners_matches_brute_force():
     # Robot centres held at the walls (as the wall rule clamps them), corner to corner,
     # round after round: from the second round on, batches find nothing new and are

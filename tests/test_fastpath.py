@@ -497,6 +497,25 @@ def test_band_rows_grow_exactly_whatever_the_speed_and_heading(
     assert count == grid.count
 
 
+@pytest.mark.parametrize("k", [1, 3, 5, 17])
+def test_cell_centres_at_exactly_the_radius_are_marked_alike(k):
+    """Poses on cell centres, a radius of k cells: centres at exactly the radius. The
+    compiled marking, the CPython marking and the definition agree."""
+
+    class Room:
+        width, height = 1.0, 1.0
+
+    cell = 0.01
+    rng = np.random.default_rng(k)
+    xs = (rng.integers(20, 80, 60) + 0.5) * cell
+    ys = (rng.integers(20, 80, 60) + 0.5) * cell
+    count, done = _mark_in_loop(Room(), k * cell, cell, xs, ys, 7)
+    grid = CoverageGrid.for_world(Room(), k * cell, cell)
+    grid.mark(xs, ys)
+    assert np.array_equal(lib.done_cells(done, grid.nx), grid.cleaned)
+    assert count == grid.count
+
+
 def test_a_row_whose_union_would_have_a_gap_is_written_out_at_once():
     """Two poses far apart between two flushes: each row's union cannot be one interval,
     so the first pose's cells are written out when the second comes, and none is lost."""

@@ -91,6 +91,19 @@ def _percent(count: int, floor_cells: int) -> float:
     return round(100.0 * count / floor_cells if floor_cells else 0.0, 4)
 
 
+def _curve(counts: np.ndarray, floor_cells: int) -> list[float]:
+    """Each second's sample as _percent has it. Inline, and computed once for a run of
+    seconds with the same count (about half of them): 600 a run, in every run."""
+    out: list[float] = []
+    last, pct = -1, 0.0
+    for c in counts.tolist():
+        if c != last:
+            last = c
+            pct = round(100.0 * c / floor_cells, 4) if floor_cells else 0.0
+        out.append(pct)
+    return out
+
+
 _EMPTY_F2 = np.zeros((0, 0))
 _EMPTY_I2 = np.zeros((0, 0), dtype=np.int64)
 _EMPTY_I1 = np.zeros(1, dtype=np.int64)
@@ -221,11 +234,7 @@ class Loop:
                     )
                     for c in cps
                 },
-                # (each second's sample, as _percent has it: inline, 600 of them a run)
-                "over_time": [
-                    round(100.0 * c / fc, 4) if fc else 0.0
-                    for c in rec[where[: bisect.bisect_right(seconds, ran)]].tolist()
-                ],
+                "over_time": _curve(rec[where[: bisect.bisect_right(seconds, ran)]], fc),
             }
         return out, summary, wall
 
