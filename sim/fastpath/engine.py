@@ -92,14 +92,14 @@ def _percent(count: int, floor_cells: int) -> float:
 
 
 def _curve(counts: np.ndarray, floor_cells: int) -> list[float]:
-    """Each second's sample as _percent has it. Inline, and computed once for a run of
-    seconds with the same count (about half of them): 600 a run, in every run."""
+    """Each second's sample (_percent), computed once for a run of seconds with the same
+    count (about half of them)."""
     out: list[float] = []
     last, pct = -1, 0.0
     for c in counts.tolist():
         if c != last:
             last = c
-            pct = round(100.0 * c / floor_cells, 4) if floor_cells else 0.0
+            pct = _percent(c, floor_cells)
         out.append(pct)
     return out
 

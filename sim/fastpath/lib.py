@@ -778,50 +778,29 @@ def _rows(done, UL, UH, tiles, flag, Y, j0, j1, x, y, cell, r2, inv):
 
 
 @njit(**JIT)
-def _ends(Y, U, j0, j1, x, y, cell, r2, s, two):
-    """Band rows j0 .. j1: grow one end of each union (s = 1.0: the right, UH; s = -1.0:
-    the left, UL) by the next cell, or by the next two (``two``), where the cell test says
-    the pose covers them. (A cell beyond a covered one is covered only if the nearer one
-    is: the chord is one interval, and it overlaps the union.)"""
-    if two:
-        for q in range(j1 + 1 - j0):
-            j = uint64(j0 + q)
-            b = Y[j] - y
-            b2 = b * b
-            e = U[j]
-            a = (e + (0.5 + s)) * cell - x
-            c = 1.0 if a * a + b2 <= r2 else 0.0
-            a = (e + (0.5 + 2.0 * s)) * cell - x
-            c += 1.0 if a * a + b2 <= r2 else 0.0
-            U[j] = e + s * c
-    else:
-        for q in range(j1 + 1 - j0):
-            j = uint64(j0 + q)
-            b = Y[j] - y
-            e = U[j]
-            a = (e + (0.5 + s)) * cell - x
-            U[j] = e + (s if a * a + b * b <= r2 else 0.0)
-
-
-@njit(**JIT)
-def _both_ends(Y, UL, UH, j0, j1, x, y, cell, r2, right2, left2):
-    """``_ends`` on both ends of band rows j0 .. j1 in one pass: each end by the next cell,
-    and by the one after where ``right2`` / ``left2`` (1.0) allow two."""
+def _ends(Y, UL, UH, j0, j1, x, y, cell, r2, right, left):
+    """Band rows j0 .. j1: grow each end of each union by the next cell, and by the one
+    after, where the cell test says the pose covers them. ``right`` and ``left`` are how
+    many cells that end may grow (0.0, 1.0 or 2.0): a test past them counts nothing. (A cell
+    beyond a covered one is covered only if the nearer one is: the chord is one interval,
+    and it overlaps the union.)"""
+    r1, r2nd = min(right, 1.0), max(right - 1.0, 0.0)
+    l1, l2nd = min(left, 1.0), max(left - 1.0, 0.0)
     for q in range(j1 + 1 - j0):
         j = uint64(j0 + q)
         b = Y[j] - y
         b2 = b * b
         e = UH[j]
         a = (e + 1.5) * cell - x
-        c = 1.0 if a * a + b2 <= r2 else 0.0
+        c = r1 if a * a + b2 <= r2 else 0.0
         a = (e + 2.5) * cell - x
-        c += right2 if a * a + b2 <= r2 else 0.0
+        c += r2nd if a * a + b2 <= r2 else 0.0
         UH[j] = e + c
         e = UL[j]
         a = (e - 0.5) * cell - x
-        c = 1.0 if a * a + b2 <= r2 else 0.0
+        c = l1 if a * a + b2 <= r2 else 0.0
         a = (e - 1.5) * cell - x
-        c += left2 if a * a + b2 <= r2 else 0.0
+        c += l2nd if a * a + b2 <= r2 else 0.0
         UL[j] = e - c
 
 
@@ -877,14 +856,9 @@ def cov_add(done, UL, UH, tiles, flag, Y, x, y, par, state):
         # The few rows above and below the band (often outside the disc: the margins) are
         # cheaper one by one, the exact way, than through a vectorized pass.
         new += _exact_rows(done, UL, UH, tiles, flag, j0, b0 - 1, x, y, cell, r2, inv, True)
-        if gr > -EPS and gl > -EPS:
-            r2nd = 1.0 if gr > 1.0 - EPS else 0.0
-            l2nd = 1.0 if gl > 1.0 - EPS else 0.0
-            _both_ends(Y, UL, UH, b0, b1, x, y, cell, r2, r2nd, l2nd)
-        elif gr > -EPS:
-            _ends(Y, UH, b0, b1, x, y, cell, r2, 1.0, gr > 1.0 - EPS)
-        elif gl > -EPS:
-            _ends(Y, UL, b0, b1, x, y, cell, r2, -1.0, gl > 1.0 - EPS)
+        right = 0.0 if gr <= -EPS else (1.0 if gr <= 1.0 - EPS else 2.0)
+        left = 0.0 if gl <= -EPS else (1.0 if gl <= 1.0 - EPS else 2.0)
+        _ends(Y, UL, UH, b0, b1, x, y, cell, r2, right, left)
         new += _exact_rows(done, UL, UH, tiles, flag, b1 + 1, j1, x, y, cell, r2, inv, True)
     else:
         new += _rows(done, UL, UH, tiles, flag, Y, j0, j1, x, y, cell, r2, inv)
