@@ -243,9 +243,7 @@ def _engine(
         return "python"
     try:
         several = prepared if isinstance(prepared, list | tuple) else [prepared]
-        compiled = (
-            None if prepared is None else lambda: all(fastpath.compiled_already(p) for p in several)
-        )
+        compiled = None if prepared is None else lambda: fastpath.compiled_all(several)
         return "python" if live else fastpath.choose(engine, steps, batch=batch, compiled=compiled)
     except UsageError as exc:
         raise click.UsageError(str(exc)) from None

@@ -186,16 +186,31 @@ def test_auto_runs_short_work_on_cpython_and_long_work_compiled():
 
 
 def test_auto_runs_compiled_from_fewer_steps_once_the_loop_is_compiled():
-    """A loop in the disk cache costs only its load: auto takes it from AUTO_CACHED_STEPS,
-    for a run or a comparison; a loop not compiled yet waits for AUTO_STEPS."""
+    """A loop in the disk cache costs only its load: auto takes it from AUTO_BUILT_STEPS
+    when built ahead of time, from AUTO_CACHED_STEPS in numba's cache, for a run or a
+    comparison; a loop not compiled yet waits for AUTO_STEPS."""
     cached = fastpath.AUTO_CACHED_STEPS
     assert cached < fastpath.AUTO_BATCH_STEPS < fastpath.AUTO_STEPS
     for batch in (False, True):
         assert fastpath.choose("auto", cached, batch=batch, compiled=lambda: True) == "fast"
         assert fastpath.choose("auto", cached - 1, batch=batch, compiled=lambda: True) == "python"
         assert fastpath.choose("auto", cached, batch=batch, compiled=lambda: False) == "python"
+    built = fastpath.AUTO_BUILT_STEPS
+    assert built < cached
+
+    def ext():
+        return fastpath.EXTENSION
+
+    def num():
+        return fastpath.NUMBA
+
+    for batch in (False, True):  # an extension loads in milliseconds: far sooner
+        assert fastpath.choose("auto", built, batch=batch, compiled=ext) == "fast"
+        assert fastpath.choose("auto", built - 1, batch=batch, compiled=ext) == "python"
+        assert fastpath.choose("auto", built, batch=batch, compiled=num) == "python"
+        assert fastpath.choose("auto", cached, batch=batch, compiled=num) == "fast"
     asked = []
-    assert fastpath.choose("auto", cached - 1, compiled=lambda: asked.append(1)) == "python"
+    assert fastpath.choose("auto", built - 1, compiled=lambda: asked.append(1)) == "python"
     assert not asked  # too short: the cache is not even looked at
 
 
@@ -213,18 +228,23 @@ def test_the_cache_check_finds_a_compiled_loop_without_importing_numba(tmp_path,
     code = (
         "import sys; from roombactl.sim.api import prepare; from roombactl.sim import fastpath;"
         f" found = fastpath.compiled_already(prepare({str(mine)!r}));"
-        " print(found, 'numba' in sys.modules)"
+        " print(repr(found), 'numba' in sys.modules)"
     )
     env = {**os.environ, "ROOMBACTL_CACHE_DIR": str(tmp_path / "cache")}
     out = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120
     )
-    assert out.stdout.split() == ["True", "False"], out.stderr
+    assert out.stdout.split() == ["'extension'", "False"], out.stderr
+    env["ROOMBACTL_NO_AOT"] = "1"  # numba's cache only (none here: the extension was built)
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120
+    )
+    assert out.stdout.split() == ["''", "False"], out.stderr
     env["ROOMBACTL_CACHE_DIR"] = str(tmp_path / "other")
     out = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120
     )
-    assert out.stdout.split() == ["False", "False"], out.stderr
+    assert out.stdout.split() == ["''", "False"], out.stderr
 
 
 def test_auto_compiles_a_comparison_sooner_than_a_single_run():
@@ -590,7 +610,7 @@ def test_compiled_diagnostics_find_what_the_block_hook_finds(path, thresholds, w
         want = fresh()
         loop.replay(out, None, want, False)
         _, _, bk_f, bk_i, nblocks = loop._last
-        got = detector_after(fresh(), bk_f, bk_i, nblocks)
+        got = detector_after(fresh(), loop.functions.scan, bk_f, bk_i, nblocks)
         found = got.finish(result)
         assert found == want.finish(result)
         checks |= {d["check"] for d in found}
@@ -609,7 +629,7 @@ def test_a_comparison_loads_its_compiled_loops_before_its_workers_fork():
     assert make_executor("local", jobs=2).inherits  # forked workers see what is loaded here
     warm_up([prepared], settings)
     loop = fast.chunk_loop(prepared, compile_behavior(prepared.behavior, events=True), 0.05)
-    assert loop._warm and loop._run is not None  # machine code in this process already
+    assert loop._warm and loop._functions is not None  # machine code in this process already
     # and the chunk runs on that very loop, with the results of a fresh one
     got = fast.run_chunk(prepared, [4], duration=5, cell=0.05, diagnostics=True)
     assert fast.chunk_loop(prepared, compile_behavior(prepared.behavior), 0.05) is loop

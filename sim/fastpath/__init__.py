@@ -32,10 +32,15 @@ AUTO_STEPS = 5_000_000
 #   600 s, CPython ahead; 30 runs, compiled about 3x ahead).
 AUTO_BATCH_STEPS = 1_000_000
 # - A loop compiled already (in the on-disk cache: an earlier fast run, comparison or sweep
-#   of the same behavior in the same world compiled it) costs only numba's import and the
-#   load, about 1.5 s, against about 7 us a step for a CPython run with coverage: it pays
-#   from a few hundred thousand steps (measured, 1.2 M steps: 3.3 s compiled, 6-10 s on
-#   CPython; 36,000 steps: CPython ahead).
+#   of the same behavior in the same world compiled it) costs only its load. Built ahead of
+#   time (sim.fastpath.aot, the usual case) that is a few milliseconds, no numba import: it
+#   pays from a few thousand steps (measured, whole `run` process: 300 s, 0.50 s against
+#   0.62 s on CPython; 20,000 s, 0.61 s against 1.8 s).
+AUTO_BUILT_STEPS = 10_000
+#   Compiled by numba in the process (no C compiler, $ROOMBACTL_NO_AOT), it costs numba's
+#   import and the load, about 0.7 s, against about 1.5 us a step for a CPython run: it
+#   pays from a few hundred thousand steps (measured, 1.2 M steps: 1.2 s compiled, 1.8 s
+#   on CPython; 36,000 steps: CPython ahead).
 AUTO_CACHED_STEPS = 200_000
 INSTALL_HINT = (
     "note: the compiled fast path would make this much faster: pip install 'roombactl[fast]'"
@@ -105,12 +110,13 @@ def choose(
     total_steps: int,
     *,
     batch: bool = False,
-    compiled: Callable[[], bool] | None = None,
+    compiled: Callable[[], str | bool] | None = None,
 ) -> str:
     """``python`` or ``fast`` for an ``--engine`` choice and the work's size (``batch``:
     all the runs of a comparison or sweep). ``compiled`` says (when asked) whether the
-    loop is compiled already: then ``auto`` goes fast from AUTO_CACHED_STEPS. ``fast``
-    without numba is a usage error (raised as engine.errors.UsageError)."""
+    loop is compiled already, as ``compiled_already``: then ``auto`` goes fast from
+    AUTO_BUILT_STEPS (an extension) or AUTO_CACHED_STEPS (numba's cache; True means that
+    too). ``fast`` without numba is a usage error (raised as engine.errors.UsageError)."""
     if engine not in ENGINES:
         raise ValueError(f"unknown engine {engine!r}; choose from {', '.join(ENGINES)}")
     if engine == "python":
@@ -127,13 +133,21 @@ def choose(
         return "python"
     if total_steps >= threshold(batch):
         return "fast"
-    cached = total_steps >= AUTO_CACHED_STEPS and compiled is not None and compiled()
-    return "fast" if cached else "python"
+    if compiled is None or total_steps < AUTO_BUILT_STEPS:
+        return "python"  # too short to be worth even looking at the cache
+    kind = compiled()
+    if kind == EXTENSION or (kind and total_steps >= AUTO_CACHED_STEPS):
+        return "fast"
+    return "python"
 
 
-def compiled_already(prepared) -> bool:
-    """Whether the compiled loop of a prepared behavior (sim.api.Prepared) is in the disk
-    cache, found without importing numba."""
+EXTENSION, NUMBA = "extension", "numba"
+
+
+def compiled_already(prepared) -> str:
+    """How the compiled loop of a prepared behavior (sim.api.Prepared) is in the disk
+    cache: EXTENSION (built ahead of time), NUMBA (numba's cache), or "" (not at all);
+    found without importing numba."""
     from roombactl.engine.compile import compile_behavior
 
     from . import codegen
@@ -143,8 +157,16 @@ def compiled_already(prepared) -> bool:
         compiled = compile_behavior(behavior, events=True)
         source = codegen.loop_source(compiled, prepared.world, behavior.robot)
     except Unsupported:
-        return False
-    return codegen.is_cached(source)
+        return ""
+    return codegen.cached_as(source)
+
+
+def compiled_all(several) -> str:
+    """compiled_already for several prepared behaviors: the least of theirs."""
+    kinds = [compiled_already(p) for p in several]
+    if not all(kinds):
+        return ""
+    return EXTENSION if all(k == EXTENSION for k in kinds) else NUMBA
 
 
 def hint(total_steps: int, *, batch: bool = False) -> str | None:
@@ -154,12 +176,14 @@ def hint(total_steps: int, *, batch: bool = False) -> str | None:
 
 __all__ = [
     "AUTO_BATCH_STEPS",
+    "AUTO_BUILT_STEPS",
     "AUTO_CACHED_STEPS",
     "AUTO_STEPS",
     "ENGINES",
     "Unsupported",
     "available",
     "choose",
+    "compiled_all",
     "compiled_already",
     "hint",
     "threshold",

@@ -25,7 +25,9 @@ import importlib.util
 import os
 import sys
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
+from typing import NamedTuple
 
 from roombactl.engine.compile import CompiledBehavior
 from roombactl.engine.expressions import function_local
@@ -35,7 +37,10 @@ from ..runner import BLOCK_SECONDS, finish_lines, resolve_start, step_body
 from ..world import World
 from . import Unsupported
 
-LIB_FILE = Path(__file__).with_name("lib.py")
+# The compiled code besides the loop's own source: part of its cache key.
+KERNEL_FILES = tuple(
+    Path(__file__).with_name(f) for f in ("lib.py", "layout.py", "scan.py", "aot.py")
+)
 # Names the loop may call besides the library's fn_* (bound in lib.py).
 _SCAFFOLD_NAMES = {"fn_inf", "fn_nan", "fn_hypot", "fn_cos", "fn_sin", "fn_pow"}
 
@@ -91,6 +96,7 @@ def loop_source(compiled: CompiledBehavior, world: World, robot: RobotParams) ->
         "import numpy as np",
         "from numba import njit",
         "from roombactl.sim.fastpath.lib import *",
+        "from roombactl.sim.fastpath.scan import scan",
         f"DT = {dt!r}",
         "fn_inf = math.inf",
         *(f"{name} = {bind[name]!r}" for name in ("W_NP", "W_R", "W_STEP", "W_RANGE")),
@@ -137,8 +143,11 @@ def loop_source(compiled: CompiledBehavior, world: World, robot: RobotParams) ->
         "    events = np.empty(len(EVL), np.int64)",
         "    for i in range(len(EVL)):",
         "        events[i] = EVL[i]",
-        "    return (done, x, y, theta, vc, wc, entries, occ, nev, bumps, dist + free * DT,"
-        f" changes, ccount, events, {compiled.finished_local or '0'}, {active})",
+        # Typed exactly as aot.RUN_RETURNS, whatever the behavior's locals hold.
+        "    return (np.int64(done), float(x), float(y), float(theta), float(vc), float(wc),"
+        " entries, occ, np.int64(nev), np.int64(bumps), float(dist + free * DT),"
+        f" np.int64(changes), np.int64(ccount), events,"
+        f" np.int64({compiled.finished_local or '0'}), np.int64({active}))",
     ]
     return _numba_form("\n".join(lines) + "\n", compiled)
 
@@ -206,44 +215,112 @@ def cache_dir() -> Path:
 def source_key(source: str) -> str:
     from importlib.metadata import version
 
+    from . import aot
+
     h = hashlib.sha256()  # numba's version from its metadata: asking costs no numba import
-    for part in (source, LIB_FILE.read_text(encoding="utf-8"), version("numba"), sys.version):
+    parts = [source, *(f.read_text(encoding="utf-8") for f in KERNEL_FILES)]
+    for part in (*parts, version("numba"), sys.version, aot.host_id()):
         h.update(part.encode())
         h.update(b"\0")
     return h.hexdigest()[:24]
 
 
-_loaded: dict[str, object] = {}
+class Functions(NamedTuple):
+    """A loop module's compiled functions: the loop, and the fault scan (sim.fastpath.scan)
+    compiled with it."""
+
+    run: Callable
+    scan: Callable
+    ahead_of_time: bool  # an extension module (aot), not numba's in-process dispatchers
+
+
+_loaded: dict[str, Functions] = {}
+
+
+def cached_as(source: str) -> str:
+    """How this source is compiled already: "extension" (built ahead of time), "numba"
+    (numba's index sits beside the module), or "" (not yet)."""
+    from . import EXTENSION, NUMBA, aot
+
+    key = source_key(source)
+    folder = cache_dir()
+    if key in _loaded:
+        return EXTENSION if _loaded[key].ahead_of_time else NUMBA
+    if aot.extension_path(folder, key).is_file() and not aot.disabled():
+        return EXTENSION
+    return NUMBA if any((folder / "__pycache__").glob(f"loop_{key}.*.nbi")) else ""
 
 
 def is_cached(source: str) -> bool:
-    """Whether this source has been compiled (numba's index sits beside the module)."""
-    key = source_key(source)
-    return key in _loaded or any((cache_dir() / "__pycache__").glob(f"loop_{key}.*.nbi"))
+    """Whether this source has been compiled, either way."""
+    return bool(cached_as(source))
 
 
-def load(source: str):
-    """The compiled ``run`` of a loop source: from memory, the disk cache, or compiled."""
-    key = source_key(source)
-    if key in _loaded:
-        return _loaded[key]
+def _folder() -> Path:
     folder = cache_dir()
     try:
         folder.mkdir(parents=True, exist_ok=True)
-    except OSError:  # no writable cache (a read-only home): compile into a temporary one
-        folder = Path(tempfile.gettempdir()) / f"roombactl-fast-{os.getuid()}"
-        folder.mkdir(parents=True, exist_ok=True)
+        if os.access(folder, os.W_OK):
+            return folder
+    except OSError:
+        pass
+    # no writable cache (a read-only home): compile into a temporary one
+    folder = Path(tempfile.gettempdir()) / f"roombactl-fast-{os.getuid()}"
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder
+
+
+def load(source: str) -> Functions:
+    """The compiled functions of a loop source: from memory; from the extension module
+    built ahead of time (built now when missing: no numba import in later processes); or,
+    when that cannot be built (no C compiler, $ROOMBACTL_NO_AOT), from numba, through its
+    own disk cache."""
+    from . import aot
+
+    key = source_key(source)
+    if key in _loaded:
+        return _loaded[key]
+    folder = _folder()
+    built = aot.extension_path(folder, key)
+    if not built.is_file():
+        built = aot.extension_path(cache_dir(), key)  # a read-only cache that has it
+    if built.is_file() and not aot.disabled():
+        functions = _import_extension(aot.module_name(key), built)
+        if functions is not None:
+            _loaded[key] = functions
+            return functions
     path = folder / f"loop_{key}.py"
     if not path.is_file() or path.read_text(encoding="utf-8") != source:
         fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
         with os.fdopen(fd, "w", encoding="utf-8") as f:
             f.write(source)
         os.replace(tmp, path)  # atomic: a concurrent run never imports half a file
+    if not aot.disabled():
+        built_now = aot.build(path, key, folder)
+        if built_now is not None:
+            functions = _import_extension(aot.module_name(key), built_now)
+            if functions is not None:
+                _loaded[key] = functions
+                return functions
     name = f"roombactl_fast_loop_{key}"
     spec = importlib.util.spec_from_file_location(name, path)
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module
     spec.loader.exec_module(module)
-    _loaded[key] = module.run
-    return module.run
+    _loaded[key] = Functions(module.run, module.scan, False)
+    return _loaded[key]
+
+
+def _import_extension(name: str, path: Path) -> Functions | None:
+    """The functions of a built extension, or None should it not load (a damaged file:
+    numba compiles the loop instead)."""
+    spec = importlib.util.spec_from_file_location(name, path)
+    if spec is None or spec.loader is None:
+        return None
+    try:
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+    except ImportError:
+        return None
+    return Functions(module.run, module.scan, True)

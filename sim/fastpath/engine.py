@@ -24,7 +24,7 @@ from ..coverage import CoverageGrid
 from ..diagnostics import RunDiagnostics
 from ..runner import BlockHook, BlockState, RunResult, StepSink, finish_of
 from ..world import World
-from . import codegen, lib
+from . import aot, codegen, layout
 
 _sources: dict[tuple, tuple] = {}
 
@@ -62,18 +62,18 @@ def _floor(world: World, radius: float, cell: float) -> _Floor:
     key = (id(world), radius, cell)
     if key not in _floors:
         grid = CoverageGrid.for_world(world, radius, cell)
-        par = lib.params(cell, radius)
-        t = lib.TILE
+        par = layout.params(cell, radius)
+        t = layout.TILE
         ny, nx = grid.floor.shape
         padded = np.zeros((-(-ny // t) * t, -(-nx // t) * t), dtype=np.int64)
         padded[:ny, :nx] = grid.floor
         tiles = padded.reshape(padded.shape[0] // t, t, -1, t).sum(axis=(1, 3))
         _floors[key] = _Floor(
-            lib.done_words(grid.floor),
+            layout.done_words(grid.floor),
             np.ascontiguousarray(tiles),
             grid.floor_cells,
             par,
-            lib.row_centres(ny, cell),
+            layout.row_centres(ny, cell),
             world,
         )
     return _floors[key]
@@ -130,7 +130,7 @@ class Loop:
         self.bind = world.array_bindings(
             robot.radius, robot.max_linear_speed * self.dt, compiled.sensors_read
         )
-        self._run = None
+        self._functions: codegen.Functions | None = None
         self._warm = False
         self._samples: dict[tuple, tuple[list[int], np.ndarray, list]] = {}
 
@@ -152,10 +152,11 @@ class Loop:
         return self._samples[key]
 
     @property
-    def run_function(self):
-        if self._run is None:
-            self._run = codegen.load(self.source)
-        return self._run
+    def functions(self) -> codegen.Functions:
+        """The compiled run and scan (loaded, or compiled, on first use)."""
+        if self._functions is None:
+            self._functions = codegen.load(self.source)
+        return self._functions
 
     def run(
         self,
@@ -166,7 +167,7 @@ class Loop:
         checkpoints: Sequence[float] = (),
     ) -> tuple[tuple, dict | None, float]:
         """(the loop's raw outcome, the coverage summary or None, wall time)."""
-        mt, gs = lib.rng_state(random.Random(seed))
+        mt, gs = layout.rng_state(random.Random(seed))
         b = self.bind
         nblocks = -(-steps // self.block)
         bk_f = np.empty((max(nblocks, 1), codegen.BLOCK_FLOATS))
@@ -180,9 +181,9 @@ class Loop:
             assert cell is not None
             floor = _floor(self.world, self.robot.radius, cell)
             done = floor.done.copy()
-            lo, hi, written = lib.unions(done.shape[0])
+            lo, hi, written = layout.unions(done.shape[0])
             tiles = floor.tiles.copy()
-            cs = lib.scratch(self.robot.radius, cell)
+            cs = layout.scratch(self.robot.radius, cell)
             par, rows = floor.par, floor.rows
             seconds, bounds, where = self._bounds(steps, tuple(checkpoints))
             rec = np.zeros(len(bounds), dtype=np.int64)
@@ -192,11 +193,14 @@ class Loop:
             written = _EMPTY_F2
             bounds = rec = _EMPTY_I1
             tiles, cs, par, rows = _EMPTY_I2, _EMPTY_F1, _EMPTY_F1, _EMPTY_F1
-        run = self.run_function
+        functions = self.functions
+        run = functions.run
         args = (
             b["W_P"], b["W_ALL"], b["W_GS"], b["W_GI"], b["W_SS"], b["W_SI"],
             done, lo, hi, written, tiles, cs, rows, par, bounds, rec, tr_f, tr_i, bk_f, bk_i,
         )  # fmt: skip
+        if functions.ahead_of_time:
+            aot.check(aot.RUN_ARGS, (steps, self.trace, self.coverage, mt, gs, *args))
         if not self._warm:
             # Compile (or load) outside the timed run: zero steps on copies of the state.
             copies = (a.copy() if hasattr(a, "copy") else a for a in args)
@@ -341,7 +345,7 @@ def simulate(
         from .faults import detector_after
 
         _, _, bk_f, bk_i, nblocks = loop._last
-        detector_after(detector, bk_f, bk_i, nblocks)
+        detector_after(detector, loop.functions.scan, bk_f, bk_i, nblocks)
     result = loop.result(out, seed, wall)
     if summary is not None:
         result.extras["coverage"] = summary
@@ -407,7 +411,7 @@ def run_chunk(
             from .faults import detector_after
 
             _, _, bk_f, bk_i, nblocks = loop._last
-            detector_after(detector, bk_f, bk_i, nblocks)
+            detector_after(detector, loop.functions.scan, bk_f, bk_i, nblocks)
             result.extras["diagnostics"] = detector.finish(result)
         if summary is not None:
             result.extras["coverage"] = summary

@@ -26,6 +26,24 @@ from numba import njit, uint64
 
 from . import DRAW_FUNCTIONS, VARIADIC_FUNCTIONS
 
+# The layout's constants are globals of the compiled code; its helpers stay reachable as
+# lib.* (the host side, tests).
+from .layout import (  # noqa: F401
+    BANDS,
+    BLOCK,
+    EPS,
+    P_BAND,
+    START,
+    TILE,
+    done_cells,
+    done_words,
+    params,
+    rng_state,
+    row_centres,
+    scratch,
+    unions,
+)
+
 # Every function here takes arrays but never allocates one, so none needs numba's reference
 # counting, which would otherwise cost two atomic operations per array argument per call
 # (a third of the time of coverage marking, a fifth of a run in a world with obstacles).
@@ -89,14 +107,6 @@ def fn_normal(mt, gs, mu, sigma):
         gs[0] = 1.0
         gs[1] = math.sin(x2pi) * g2rad
     return mu + z * sigma
-
-
-def rng_state(rng) -> tuple[np.ndarray, np.ndarray]:
-    """The arrays the compiled draws use, from a random.Random (which is left as is)."""
-    _, words, gauss_next = rng.getstate()
-    mt = np.array(words, dtype=np.int64)
-    gs = np.array([0.0, 0.0] if gauss_next is None else [1.0, gauss_next])
-    return mt, gs
 
 
 # -- CPython 3.11's math.hypot for two coordinates (Modules/mathmodule.c, vector_norm) ----
@@ -550,15 +560,6 @@ def W_wall(x, y, theta, radius, P, idx, a, b, max_range):
 # test, then the band table. CV_S: the row flags (``scratch``). CV_Y: the y of each row's
 # cell centres (``row_centres``).
 
-TILE = 8  # cells per side of the tiles that count cells still to clean
-BLOCK = 4  # cells per side of the squares whose "everything near is done" verdict is kept
-START = (math.nan, math.nan, 1, 0, -1, False, 0)
-# Bands as fractions of the disc's radius, widest first; EPS: far above rounding, far below
-# a cell (in cells).
-BANDS = (0.999, 0.99, 0.97, 0.94, 0.9, 0.85, 0.75, 0.6)
-P_BAND = 5  # where the band table starts in CV_PAR: B, H, B / H per band
-EPS = 1e-6
-
 
 @njit(**JIT)
 def _covers(i, j, x, y, cell, r2):
@@ -579,23 +580,6 @@ def _settle(lo, hi, j, x, y, cell, r2):
     while hi >= lo and not _covers(hi, j, x, y, cell, r2):
         hi -= 1
     return lo, hi
-
-
-def done_words(floor: np.ndarray) -> np.ndarray:
-    """The grid of done cells as the loop keeps it: row j, word t holds cells 8t..8t+7,
-    one byte each (1: done or not floor); cells past the room's last column are done.
-    A word is one tile's share of a row (TILE = 8), so that a fill is a few word operations
-    per tile."""
-    ny, nx = floor.shape
-    words = -(-nx // TILE)
-    cells = np.ones((ny, words * TILE), dtype=np.uint8)
-    cells[:, :nx] = ~floor
-    return np.ascontiguousarray(cells).view(np.int64)
-
-
-def done_cells(words: np.ndarray, nx: int) -> np.ndarray:
-    """done_words back to bool (ny, nx)."""
-    return words.view(np.uint8)[:, :nx].astype(bool)
 
 
 BYTES_1 = 0x0101010101010101  # a 1 in every byte of a word
@@ -671,38 +655,6 @@ def _tiles_done_near(tiles, x, y, reach, cell):
                 if dx * dx + dy * dy <= r2:
                     return False
     return True
-
-
-def params(cell: float, radius: float) -> np.ndarray:
-    """A grid's CV_PAR: the scalars the marking needs, then the band table (in cells)."""
-    r = radius / cell
-    band: list[float] = []
-    for f in BANDS:
-        # B a little less and H a little less than exact: the bound B / H only grows.
-        half = r * f - EPS
-        chord = math.sqrt(max(r * r - (r * f) ** 2, 0.0)) - EPS
-        band += [half, chord, (half + EPS) / chord if chord > 0.0 else math.inf]
-    # Slack of the "everything near is done" test: far above rounding, far below a cell.
-    return np.array([cell, radius, radius * radius, 1.0 / cell, 1e-6 * cell, *band])
-
-
-def row_centres(ny: int, cell: float) -> np.ndarray:
-    """CV_Y: the y of row j's cell centres, (j + 0.5) * cell exactly as the cell test has it
-    (a table: a vectorized loop converts no integers)."""
-    return (np.arange(ny, dtype=np.float64) + 0.5) * cell
-
-
-def scratch(radius: float, cell: float) -> np.ndarray:
-    """A run's row flags (float64, one per row a disc can span)."""
-    return np.zeros(math.ceil(2.0 * radius / cell) + 8)
-
-
-def unions(ny: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """A run's empty row unions (UL, UH), and the empty record of their written parts
-    (W: lows, then highs)."""
-    written = np.empty((2, ny))
-    written[0], written[1] = math.inf, -math.inf
-    return np.full(ny, math.inf), np.full(ny, -math.inf), written
 
 
 @njit(**JIT)

@@ -1,0 +1,183 @@
+"""Compile a loop module ahead of time: numba's ``pycc`` turns the loop's ``run`` and the
+fault ``scan`` into a C extension that loads without importing numba.
+
+Loading numba and setting up its cached machine code costs about 0.7 s a process: more
+than a 20,000 s run itself takes compiled (0.14 s), and as much as a tuned hand-written
+CPython loop takes for the whole run. An extension module loads in milliseconds, so a
+behavior run a second time pays neither.
+
+The build runs in a child process (``python -m roombactl.sim.fastpath.aot``), so that
+the compiler's output never reaches the run's own stdout and stderr, and so that the
+parent never imports numba. It needs a C compiler; without one (or should the build fail
+for any other reason) the loop is compiled by numba in the process, as before, and a
+note beside the module says why.
+
+The exported signatures are fixed here. A compiled extension does not check its
+arguments' element types, only their number of dimensions, so the engine builds every
+array with the dtype written here (tests/test_fastpath.py checks that what it passes
+types exactly as these say).
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import subprocess
+import sys
+import sysconfig
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+
+def _specs(text: str) -> tuple[str, ...]:
+    return tuple(text.split())
+
+
+# Arguments of the loop's run (codegen.loop_source), in order: "i8"/"f8" for int64 and
+# float64 scalars, "b" for booleans, "i8[:]", "f8[:,:]"... for C-contiguous arrays.
+RUN_ARGS = _specs(
+    "i8 b b i8[:] f8[:] "  # steps, TRACE, COVER, mt, gs
+    "f8[:,:] i8[:] i8[:] i8[:] i8[:] i8[:] "  # W_P, W_ALL, W_GS, W_GI, W_SS, W_SI
+    "i8[:,:] f8[:] f8[:] f8[:,:] i8[:,:] f8[:] f8[:] f8[:] i8[:] i8[:] "  # CV_*
+    "f8[:,:] i8[:,:] f8[:,:] i8[:,:]"  # TR_F, TR_I, BK_F, BK_I
+)
+# done, x, y, theta, vc, wc, entries, occupancy, events, bumps, distance, changes,
+# cleaned cells, event list, finished, active
+RUN_RETURNS = _specs("i8 f8 f8 f8 f8 f8 i8[:] i8[:] i8 i8 f8 i8 i8 i8[:] i8 i8")
+# faults.detector_after's call of scan.scan
+SCAN_ARGS = _specs("f8[:,:] i8[:,:] i8 f8 b f8 i8 f8 f8 i8 f8 f8 f8 f8")
+SCAN_RETURNS = "f8[:,:]"
+
+SUFFIX = sysconfig.get_config_var("EXT_SUFFIX") or ".so"
+_DTYPES = {"i8": "int64", "f8": "float64"}
+_SCALARS = {"b": (bool, np.bool_), "i8": (int, np.integer), "f8": (float, np.floating)}
+
+
+def check(specs: tuple[str, ...], values: tuple) -> None:
+    """Raise TypeError unless ``values`` type as ``specs`` say (an extension would read an
+    int64 array as float64 without a word). Python ints, floats and bools pass as scalars."""
+    for n, (spec, value) in enumerate(zip(specs, values, strict=True)):
+        if "[" in spec:
+            dims, dtype = spec.count(":"), _DTYPES[spec.split("[")[0]]
+            ok = (
+                getattr(value, "ndim", None) == dims
+                and value.dtype.name == dtype
+                and value.flags.c_contiguous
+            )
+        else:
+            ok = isinstance(value, _SCALARS[spec])
+        if not ok:
+            shown = getattr(value, "dtype", type(value).__name__)
+            raise TypeError(f"argument {n} of a compiled loop: {shown} where {spec} is due")
+
+
+def host_id() -> str:
+    """What the machine code depends on besides its source: the CPU it is tuned for (a
+    cache shared by machines, a cluster's home directory, never loads another's)."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as f:
+            lines = [ln for ln in f if ln.startswith(("model name", "flags", "Features"))]
+        return "".join(sorted(set(lines)))
+    except OSError:
+        return f"{platform.machine()} {platform.processor()}"
+
+
+def module_name(key: str) -> str:
+    return f"roombactl_fast_loop_{key}"
+
+
+def extension_path(folder: Path, key: str) -> Path:
+    return folder / f"loop_{key}{SUFFIX}"
+
+
+def failure_path(folder: Path, key: str) -> Path:
+    """Where a failed build leaves its reason, so that later runs go straight to numba."""
+    return folder / f"loop_{key}.aot-failed"
+
+
+def disabled() -> bool:
+    """$ROOMBACTL_NO_AOT (set: compile with numba in the process, never ahead of time)."""
+    return bool(os.environ.get("ROOMBACTL_NO_AOT"))
+
+
+def build(source_path: Path, key: str, folder: Path) -> Path | None:
+    """Build the extension of the loop module at ``source_path`` (in a child process); its
+    path, or None when it cannot be built (the reason is left in failure_path)."""
+    target = extension_path(folder, key)
+    failed = failure_path(folder, key)
+    if failed.exists():
+        return None
+    with tempfile.TemporaryDirectory(dir=folder, prefix=".aot-") as tmp:
+        command = [sys.executable, "-m", "roombactl.sim.fastpath.aot", str(source_path), key, tmp]
+        try:
+            done = subprocess.run(
+                command, capture_output=True, text=True, errors="replace", check=False,
+                stdin=subprocess.DEVNULL,
+            )  # fmt: skip
+        except OSError as exc:
+            done = subprocess.CompletedProcess(command, 1, "", str(exc))
+        built = Path(tmp) / target.name
+        if done.returncode != 0 or not built.is_file():
+            if done.returncode < 0 or done.returncode == 130:
+                raise KeyboardInterrupt  # the build was interrupted, not failed
+            _write(failed, f"{' '.join(command)}\nexit {done.returncode}\n{done.stderr[-4000:]}")
+            return None
+        os.replace(built, target)  # atomic: a concurrent run never loads half a file
+    return target
+
+
+def _write(path: Path, text: str) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+    with os.fdopen(fd, "w", encoding="utf-8") as f:
+        f.write(text)
+    os.replace(tmp, path)
+
+
+def _types(spec: str):
+    from numba import types
+
+    scalar = {"i8": types.int64, "f8": types.float64, "b": types.boolean}
+    if "[" not in spec:
+        return scalar[spec]
+    return types.Array(scalar[spec.split("[")[0]], spec.count(":"), "C")
+
+
+def signatures():
+    """The numba signatures of run and scan."""
+    from numba import types
+
+    run = types.Tuple(tuple(_types(t) for t in RUN_RETURNS))(*(_types(t) for t in RUN_ARGS))
+    scan = _types(SCAN_RETURNS)(*(_types(t) for t in SCAN_ARGS))
+    return run, scan
+
+
+def _main(source_path: str, key: str, out: str) -> None:
+    """The child: import the loop module (numba's njit, not compiled) and export it."""
+    import importlib.util
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # pycc is marked for deprecation
+        from numba.pycc import CC
+
+    spec = importlib.util.spec_from_file_location(f"roombactl_aot_source_{key}", source_path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    run_sig, scan_sig = signatures()
+    cc = CC(module_name(key))
+    cc.output_dir = out
+    cc.output_file = extension_path(Path(out), key).name
+    cc.target_cpu = "host"  # host_id() is part of the cache key
+    cc.verbose = False
+    cc.export("run", run_sig)(module.run.py_func)
+    cc.export("scan", scan_sig)(module.scan.py_func)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        cc.compile()
+
+
+if __name__ == "__main__":
+    _main(*sys.argv[1:4])

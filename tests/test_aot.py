@@ -1,0 +1,158 @@
+"""Loops compiled ahead of time (sim.fastpath.aot): a C extension built once per behavior
+and world, that later processes load without importing numba, giving numba's results
+exactly; and numba in the process whenever the extension cannot be built.
+
+Each test compiles into a cache of its own (a first build: 5-15 s).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("numba")
+
+from roombactl.sim.api import prepare, run
+from roombactl.sim.fastpath import aot, codegen
+
+ROOT = Path(__file__).resolve().parent.parent
+
+# A run's figures, printed as JSON by a child process (with whether it imported numba).
+CHILD = """
+import json, sys
+from roombactl.sim.api import prepare, run
+p = prepare(sys.argv[1], world=sys.argv[2] or None)
+r = run(p, duration=float(sys.argv[3]), seed=int(sys.argv[4]), engine=sys.argv[5],
+        coverage=True, checkpoints=(60, 300), diagnostics=True)
+print(json.dumps({
+    "pose": r.final_pose, "steps": r.steps, "bumps": r.bumps, "distance": r.distance,
+    "entries": r.entries, "occupancy": r.occupancy, "events": r.events,
+    "coverage": r.extras["coverage"], "diagnostics": repr(r.extras["diagnostics"]),
+    "wall": r.wall_time, "numba": "numba" in sys.modules,
+}))
+"""
+
+
+def _child(cache: Path, path: str, world: str = "", *, engine="fast", seed=3, duration=600,
+           **env_extra) -> dict:  # fmt: skip
+    env = {**os.environ, "ROOMBACTL_CACHE_DIR": str(cache), **env_extra}
+    out = subprocess.run(
+        [sys.executable, "-c", CHILD, path, world, str(duration), str(seed), engine],
+        capture_output=True, text=True, env=env, timeout=600, cwd=ROOT,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    figures = json.loads(out.stdout)
+    figures.pop("wall")
+    return figures
+
+
+@pytest.mark.parametrize(
+    ("path", "world"), [("behaviors/fsm.yaml", ""), ("behaviors/roomba-bt.yaml", "furnished-lab")]
+)
+def test_a_second_process_runs_the_extension_without_numba_and_as_numba_does(tmp_path, path, world):
+    cache = tmp_path / "cache"
+    first = _child(cache, path, world)  # builds the extension
+    assert list(cache.glob(f"loop_*{aot.SUFFIX}")), "no extension was built"
+    second = _child(cache, path, world)
+    assert second.pop("numba") is False  # loaded without importing numba
+    first.pop("numba")
+    by_numba = _child(tmp_path / "jit", path, world, ROOMBACTL_NO_AOT="1")
+    assert by_numba.pop("numba") is True
+    assert not list((tmp_path / "jit").glob(f"loop_*{aot.SUFFIX}"))
+    on_cpython = _child(tmp_path / "py", path, world, engine="python")
+    on_cpython.pop("numba")
+    assert second == first == by_numba == on_cpython
+
+
+def test_a_build_that_fails_falls_back_to_numba_and_says_why_once(tmp_path):
+    """No working C compiler (CC names a missing one): numba compiles the loop in the
+    process, the same results; the reason is kept, and later runs do not try again."""
+    cache = tmp_path / "cache"
+    missing = str(tmp_path / "no-such-cc")
+    first = _child(cache, "behaviors/fsm.yaml", CC=missing, duration=60)
+    assert first.pop("numba") is True
+    assert not list(cache.glob(f"loop_*{aot.SUFFIX}"))
+    (reason,) = cache.glob("loop_*.aot-failed")
+    assert "compiler" in reason.read_text()
+    reason.write_text("kept")
+    again = _child(cache, "behaviors/fsm.yaml", duration=60)  # a compiler now, but no retry
+    assert again.pop("numba") is True and reason.read_text() == "kept"
+    assert again == first
+    on_cpython = _child(tmp_path / "py", "behaviors/fsm.yaml", engine="python", duration=60)
+    on_cpython.pop("numba")
+    assert first == on_cpython
+
+
+def test_the_build_says_nothing_on_the_run_s_own_output(tmp_path):
+    env = {**os.environ, "ROOMBACTL_CACHE_DIR": str(tmp_path / "cache")}
+    out = subprocess.run(
+        [sys.executable, "-m", "roombactl", "run", "behaviors/fsm.yaml", "--duration", "5",
+         "--engine", "fast", "--json"],
+        capture_output=True, text=True, env=env, timeout=600, cwd=ROOT,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    assert out.stderr == ""
+    json.loads(out.stdout)  # nothing but the JSON document
+    assert list((tmp_path / "cache").glob(f"loop_*{aot.SUFFIX}"))
+
+
+def test_arguments_are_checked_against_the_exported_signature():
+    """An extension reads an int64 array as float64 without a word: the engine checks."""
+    good = (np.zeros(3), np.zeros((2, 2), dtype=np.int64), 5, 1.5, True)
+    aot.check(("f8[:]", "i8[:,:]", "i8", "f8", "b"), good)
+    bad = [
+        (np.zeros(3, dtype=np.int64), "f8[:]"),
+        (np.zeros((2, 2)), "i8[:,:]"),
+        (np.zeros(3), "f8[:,:]"),
+        (np.zeros((4, 4))[:, ::2], "f8[:,:]"),  # not contiguous
+        (1.5, "i8"),
+        ("1", "f8"),
+    ]
+    for value, spec in bad:
+        with pytest.raises(TypeError, match=spec.replace("[", r"\[")):
+            aot.check((spec,), (value,))
+
+
+def test_every_shipped_world_binds_arrays_the_signature_accepts():
+    from roombactl.engine.compile import compile_behavior
+    from roombactl.sim.fastpath.engine import Loop
+    from roombactl.sim.world import shipped_worlds
+
+    for world in shipped_worlds():
+        prepared = prepare("behaviors/fsm.yaml", world=world)
+        compiled = compile_behavior(prepared.behavior, events=True)
+        loop = Loop(compiled, prepared.world, prepared.behavior.robot, coverage=True)
+        bound = tuple(loop.bind[n] for n in ("W_P", "W_ALL", "W_GS", "W_GI", "W_SS", "W_SI"))
+        aot.check(aot.RUN_ARGS[5:11], bound)
+
+
+def test_the_cache_key_follows_the_compiled_library_and_the_machine(monkeypatch):
+    source = "def run():\n    pass\n"
+    key = codegen.source_key(source)
+    monkeypatch.setattr(aot, "host_id", lambda: "another cpu")
+    assert codegen.source_key(source) != key
+    assert {f.name for f in codegen.KERNEL_FILES} >= {"lib.py", "layout.py", "scan.py"}
+
+
+def test_a_run_in_process_uses_the_extension(tmp_path, monkeypatch):
+    monkeypatch.setenv("ROOMBACTL_CACHE_DIR", str(tmp_path / "cache"))
+    # A behavior of this test's own: no other test has loaded its loop in this process.
+    text = (ROOT / "behaviors/fsm.yaml").read_text().replace("0.5", "0.46875", 1)
+    mine = tmp_path / "mine.yaml"
+    mine.write_text(text)
+    prepared = prepare(str(mine))
+    fast = run(prepared, duration=30, seed=1, engine="fast", coverage=True)
+    mine_loaded = [
+        f for k, f in codegen._loaded.items() if (tmp_path / "cache" / f"loop_{k}.py").exists()
+    ]
+    (functions,) = mine_loaded
+    assert functions.ahead_of_time
+    slow = run(prepared, duration=30, seed=1, engine="python", coverage=True)
+    assert fast.final_pose == slow.final_pose
+    assert fast.extras["coverage"] == slow.extras["coverage"]
