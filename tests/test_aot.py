@@ -156,3 +156,13 @@ def test_a_run_in_process_uses_the_extension(tmp_path, monkeypatch):
     slow = run(prepared, duration=30, seed=1, engine="python", coverage=True)
     assert fast.final_pose == slow.final_pose
     assert fast.extras["coverage"] == slow.extras["coverage"]
+
+
+def test_a_damaged_extension_is_built_again(tmp_path):
+    cache = tmp_path / "cache"
+    first = _child(cache, "behaviors/fsm.yaml", duration=60)
+    (built,) = cache.glob(f"loop_*{aot.SUFFIX}")
+    built.write_bytes(b"not a shared object")
+    again = _child(cache, "behaviors/fsm.yaml", duration=60)
+    assert built.read_bytes()[:4] == b"\x7fELF" or sys.platform != "linux"
+    assert again == first  # numba-free both times, the same figures

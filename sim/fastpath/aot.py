@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import os
 import platform
+import signal
 import subprocess
 import sys
 import sysconfig
@@ -111,17 +112,19 @@ def build(source_path: Path, key: str, folder: Path) -> Path | None:
         return None
     with tempfile.TemporaryDirectory(dir=folder, prefix=".aot-") as tmp:
         command = [sys.executable, "-m", "roombactl.sim.fastpath.aot", str(source_path), key, tmp]
+        # The child imports what this process imports, however it found the package.
+        env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}
         try:
             done = subprocess.run(
                 command, capture_output=True, text=True, errors="replace", check=False,
-                stdin=subprocess.DEVNULL,
+                stdin=subprocess.DEVNULL, env=env,
             )  # fmt: skip
         except OSError as exc:
             done = subprocess.CompletedProcess(command, 1, "", str(exc))
         built = Path(tmp) / target.name
         if done.returncode != 0 or not built.is_file():
-            if done.returncode < 0 or done.returncode == 130:
-                raise KeyboardInterrupt  # the build was interrupted, not failed
+            if done.returncode == -signal.SIGINT:
+                raise KeyboardInterrupt  # the build was interrupted (Ctrl-C), not failed
             _write(failed, f"{' '.join(command)}\nexit {done.returncode}\n{done.stderr[-4000:]}")
             return None
         os.replace(built, target)  # atomic: a concurrent run never loads half a file

@@ -219,7 +219,8 @@ def source_key(source: str) -> str:
 
     h = hashlib.sha256()  # numba's version from its metadata: asking costs no numba import
     parts = [source, *(f.read_text(encoding="utf-8") for f in KERNEL_FILES)]
-    for part in (*parts, version("numba"), sys.version, aot.host_id()):
+    # numpy's too: an extension is built against its C API.
+    for part in (*parts, version("numba"), version("numpy"), sys.version, aot.host_id()):
         h.update(part.encode())
         h.update(b"\0")
     return h.hexdigest()[:24]
@@ -321,6 +322,6 @@ def _import_extension(name: str, path: Path) -> Functions | None:
     try:
         module = importlib.util.module_from_spec(spec)
         spec.loader.exec_module(module)
-    except ImportError:
+    except (ImportError, RuntimeError):  # numpy's import_array raises either
         return None
     return Functions(module.run, module.scan, True)
