@@ -182,8 +182,10 @@ def run_chunk(prepared: Prepared, seeds: Sequence[int], settings: Settings) -> l
 
 def warm_up(prepared: Sequence[Prepared], settings: Settings) -> None:
     """On the fast engine, load every compiled loop here, once, before worker processes
-    fork from this one: they inherit the machine code instead of each loading it (about a
-    second of numba's start-up per process)."""
+    fork from this one: they inherit the machine code instead of each loading it. It is
+    built here too when it is not in the disk cache yet, so that workers on this machine
+    that do not inherit it (a LocalCluster's) load it from there instead of each building
+    it at once."""
     if settings.engine != "fast":
         return
     from .fastpath import engine as fast
@@ -408,7 +410,7 @@ def run_variants(
     outcome = Outcome([Aggregate(v) for v in variants], len(variants) * len(seeds))
     abort = True
     try:
-        if executor.inherits:
+        if executor.inherits or executor.same_machine:
             warm_up(prepared, settings)
         executor.start(run_chunk, prepared, settings)
         size = chunk_size(len(seeds), executor.slots, chunk or executor.chunk)

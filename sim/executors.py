@@ -35,11 +35,13 @@ CONNECT_TIMEOUT = 20.0  # seconds to reach a scheduler given with --address
 class Executor(ABC):
     """Runs chunks; ``slots`` is how many it can usefully hold at once. ``inherits``: its
     workers start as copies of this process (what is loaded here before ``start`` is
-    loaded there)."""
+    loaded there). ``same_machine``: its workers run here, so they read this machine's
+    disk cache of compiled loops (what is built here before ``start`` they only load)."""
 
     slots: int = 1
     chunk: int | None = None  # seeds per chunk when --chunk is not given (None: automatic)
     inherits: bool = True
+    same_machine: bool = True
 
     @abstractmethod
     def start(self, fn: ChunkFn, shared: Sequence[object], settings: object) -> None: ...
@@ -216,6 +218,7 @@ class Dask(Executor):
         except ImportError:
             raise UsageError(DASK_MISSING) from None
         self.address, self.jobs = address, jobs
+        self.same_machine = address is None  # a LocalCluster
         self._client: Any = None  # distributed.Client, LocalCluster once started
         self._cluster: Any = None
         self._futures: set = set()

@@ -153,3 +153,28 @@ def test_an_unreachable_scheduler_is_a_usage_error(monkeypatch):
                     "--address", "tcp://127.0.0.1:9")  # fmt: skip
     assert result.exit_code == 2
     assert "cannot reach a scheduler" in result.stderr and "Traceback" not in result.output
+
+
+def test_workers_on_this_machine_find_the_compiled_loops_built(monkeypatch):
+    """Workers that do not fork from the command but run on its machine (a LocalCluster)
+    read its disk cache: the command builds the loops before they start, so that they
+    only load them, instead of each building the same loop at once."""
+    import roombactl.sim.compare as compare
+
+    warmed: list[int] = []
+    monkeypatch.setattr(compare, "warm_up", lambda prepared, settings: warmed.append(1))
+
+    class Spawned(InProcess):
+        inherits = False
+
+    variants, prepared = [Variant(FILES[0])], [prepare(FILES[0])]
+    settings = Settings(duration=1)
+    assert run_variants(variants, prepared, [0], settings, Spawned()).complete
+    assert warmed == [1]
+    elsewhere = Spawned()
+    elsewhere.same_machine = False  # a cluster at --address: its machines, their caches
+    assert run_variants(variants, prepared, [0], settings, elsewhere).complete
+    assert warmed == [1]
+    pytest.importorskip("distributed")
+    assert Dask(None, 1).same_machine
+    assert not Dask("tcp://127.0.0.1:1", 1).same_machine
