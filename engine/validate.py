@@ -114,6 +114,12 @@ def _validate_loaded(loaded: Loaded, overrides: dict[str, str] | None, part: _Pa
             if "kind" not in data
             else f"kind must be 'fsm' or 'bt', got {kind!r}"
         )
+        if "kind" not in data and "behavior" in data and "expect" in data:
+            # A spec's shape: specs are told apart by their name, which stdin lacks.
+            message += (
+                "; this looks like a spec (behavior: and expect:): specs are files named"
+                " *.spec.yaml, read by name, since their behavior: path is relative to them"
+            )
         raise BehaviorFileError([source.diagnostic(("kind",), message)])
     checker = _Checker(source, data, MODELS[kind])
     if part is not None:

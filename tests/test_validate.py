@@ -64,6 +64,14 @@ def test_list_where_mapping_belongs(write):
 def test_bad_kind(write):
     assert "kind must be 'fsm' or 'bt'" in one(write("kind: hsm\nname: x\n"))
     assert "missing required key 'kind'" in one(write("name: x\n"))
+    assert "looks like a spec" not in one(write("name: x\n"))
+
+
+def test_a_spec_read_as_a_behavior_says_it_looks_like_one(write):
+    """Specs are told apart by name (``*.spec.yaml``), which stdin has not."""
+    spec = "behavior: fsm.yaml\nexpect:\n  - at: 1\n    expect: coverage >= 0\n"
+    message = one(write(spec))
+    assert "missing required key 'kind'" in message and "looks like a spec" in message
 
 
 def test_unknown_target_and_initial_with_suggestion(write):
