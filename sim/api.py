@@ -309,6 +309,11 @@ def run(
         tracker.attach(result)
     elif "coverage" in result.extras:  # the compiled loop's: same place as a tracker's
         result.extras["coverage"] = result.extras.pop("coverage")
+    if engine == "auto" and fast is None and not variables and not result.interrupted:
+        from . import fastpath
+
+        if steps >= fastpath.AUTO_CACHED_STEPS:  # long enough to go compiled once built
+            fastpath.build_later(prepared)
     return result
 
 

@@ -166,3 +166,61 @@ def test_a_damaged_extension_is_built_again(tmp_path):
     again = _child(cache, "behaviors/fsm.yaml", duration=60)
     assert built.read_bytes()[:4] == b"\x7fELF" or sys.platform != "linux"
     assert again == first  # numba-free both times, the same figures
+
+
+def _cli_run(cache: Path, path: Path, duration: float) -> dict:
+    env = {**os.environ, "ROOMBACTL_CACHE_DIR": str(cache)}
+    out = subprocess.run(
+        [sys.executable, "-m", "roombactl", "run", str(path), "--duration", str(duration),
+         "--json"],
+        capture_output=True, text=True, env=env, timeout=600, cwd=ROOT,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    figures = json.loads(out.stdout)
+    for timing in ("wall_time", "real_time_factor", "steps_per_second"):
+        figures.pop(timing)
+    return figures
+
+
+def test_a_long_run_kept_on_cpython_leaves_its_loop_building_for_the_next(tmp_path):
+    """`auto` keeps a first run of 200,000 steps on CPython (nothing is built yet, and
+    building costs more than it saves once); it leaves the loop building in a detached
+    process, so that the next run loads it. A short run leaves nothing behind."""
+    import time
+
+    from roombactl.sim import fastpath
+
+    text = (ROOT / "behaviors/fsm.yaml").read_text().replace("0.5", "0.453125", 1)
+    mine = tmp_path / "mine.yaml"
+    mine.write_text(text)
+    cache = tmp_path / "cache"
+    steps = fastpath.AUTO_CACHED_STEPS
+    _cli_run(cache, mine, (steps - 600) / 60)  # one step = 1/60 s
+    assert not list(cache.glob("loop_*"))
+    first = _cli_run(cache, mine, steps / 60)
+    deadline = time.monotonic() + 300
+    while time.monotonic() < deadline and (
+        list(cache.glob("loop_*.building")) or not list(cache.glob(f"loop_*{aot.SUFFIX}"))
+    ):
+        time.sleep(0.5)
+    assert list(cache.glob(f"loop_*{aot.SUFFIX}")) and not list(cache.glob("loop_*.building"))
+    assert not list(cache.glob(".aot-*"))  # the build's temporary folder is gone
+    code = (
+        "import sys; from roombactl.sim.api import prepare; from roombactl.sim import fastpath;"
+        f" print(fastpath.compiled_already(prepare({str(mine)!r})))"
+    )
+    env = {**os.environ, "ROOMBACTL_CACHE_DIR": str(cache)}
+    kind = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert kind.stdout.strip() == "extension", kind.stderr
+    assert _cli_run(cache, mine, steps / 60) == first  # now compiled: the same figures
+
+
+def test_only_one_detached_build_claims_a_loop(tmp_path):
+    source = tmp_path / "loop.py"
+    source.write_text("")
+    claim = aot.building_path(tmp_path, "k")
+    claim.write_text("")
+    assert aot.build_detached(source, "k", tmp_path) is False  # someone is building it
+    old = claim.stat().st_mtime - aot.BUILDING_STALE - 1
+    os.utime(claim, (old, old))  # an abandoned claim (its builder was killed)
+    assert aot.build_detached(source, "k", tmp_path) is True

@@ -161,6 +161,31 @@ def compiled_already(prepared) -> str:
     return codegen.cached_as(source)
 
 
+def build_later(prepared) -> bool:
+    """Leave the compiled loop of a prepared behavior building in a process of its own
+    (low priority, detached: it outlives this one), so that the next run of it loads it
+    (sim.fastpath.aot). For a run ``auto`` kept on CPython that the compiled loop would have
+    made faster had it been built. Whether a build was started: not when numba is missing,
+    the loop is built or being built, or it cannot be built (a failed build before,
+    $ROOMBACTL_NO_AOT, an extension sensor)."""
+    if not available():
+        return False
+    from roombactl.engine.compile import compile_behavior
+
+    from . import codegen
+    from .engine import unsupported
+
+    behavior = prepared.behavior
+    compiled = compile_behavior(behavior, events=True)
+    if unsupported(compiled, prepared.world, behavior.robot):
+        return False
+    try:
+        source = codegen.loop_source(compiled, prepared.world, behavior.robot)
+    except Unsupported:
+        return False
+    return codegen.build_detached(source)
+
+
 def compiled_all(several) -> str:
     """compiled_already for several prepared behaviors: the least of theirs."""
     kinds = [compiled_already(p) for p in several]
@@ -182,6 +207,7 @@ __all__ = [
     "ENGINES",
     "Unsupported",
     "available",
+    "build_later",
     "choose",
     "compiled_all",
     "compiled_already",

@@ -20,6 +20,7 @@ types exactly as these say).
 
 from __future__ import annotations
 
+import contextlib
 import os
 import platform
 import signal
@@ -27,6 +28,7 @@ import subprocess
 import sys
 import sysconfig
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -112,12 +114,10 @@ def build(source_path: Path, key: str, folder: Path) -> Path | None:
         return None
     with tempfile.TemporaryDirectory(dir=folder, prefix=".aot-") as tmp:
         command = [sys.executable, "-m", "roombactl.sim.fastpath.aot", str(source_path), key, tmp]
-        # The child imports what this process imports, however it found the package.
-        env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}
         try:
             done = subprocess.run(
                 command, capture_output=True, text=True, errors="replace", check=False,
-                stdin=subprocess.DEVNULL, env=env,
+                stdin=subprocess.DEVNULL, env=_child_env(),
             )  # fmt: skip
         except OSError as exc:
             done = subprocess.CompletedProcess(command, 1, "", str(exc))
@@ -129,6 +129,61 @@ def build(source_path: Path, key: str, folder: Path) -> Path | None:
             return None
         os.replace(built, target)  # atomic: a concurrent run never loads half a file
     return target
+
+
+# A build claims a behavior's loop with this file; one older than this was abandoned.
+BUILDING_STALE = 900.0
+
+
+def building_path(folder: Path, key: str) -> Path:
+    return folder / f"loop_{key}.building"
+
+
+def build_detached(source_path: Path, key: str, folder: Path) -> bool:
+    """Start ``build`` in a detached process (its own session, so that a Ctrl-C in this
+    terminal does not stop it, at low priority, all its output discarded), unless another
+    one is building this loop already. Whether one was started."""
+    claim = building_path(folder, key)
+    try:
+        fd = os.open(claim, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+    except FileExistsError:
+        try:
+            fresh = time.time() - claim.stat().st_mtime < BUILDING_STALE
+        except OSError:
+            fresh = False  # it has just finished
+        if fresh:
+            return False
+        claim.unlink(missing_ok=True)
+        return build_detached(source_path, key, folder)
+    except OSError:
+        return False
+    os.close(fd)
+    try:
+        subprocess.Popen(
+            [sys.executable, "-m", "roombactl.sim.fastpath.aot", "--detached",
+             str(source_path), key, str(folder)],
+            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+            start_new_session=True, close_fds=True, env=_child_env(),
+        )  # fmt: skip
+    except OSError:
+        claim.unlink(missing_ok=True)
+        return False
+    return True
+
+
+def _detached(source_path: str, key: str, folder: str) -> None:
+    """The detached builder: nice, build, release the claim."""
+    with contextlib.suppress(OSError):
+        os.nice(10)
+    try:
+        build(Path(source_path), key, Path(folder))
+    finally:
+        building_path(Path(folder), key).unlink(missing_ok=True)
+
+
+def _child_env() -> dict[str, str]:
+    # The child imports what this process imports, however it found the package.
+    return {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}
 
 
 def _write(path: Path, text: str) -> None:
@@ -183,4 +238,7 @@ def _main(source_path: str, key: str, out: str) -> None:
 
 
 if __name__ == "__main__":
-    _main(*sys.argv[1:4])
+    if sys.argv[1] == "--detached":
+        _detached(*sys.argv[2:5])
+    else:
+        _main(*sys.argv[1:4])

@@ -290,12 +290,7 @@ def load(source: str) -> Functions:
         if functions is not None:
             _loaded[key] = functions
             return functions
-    path = folder / f"loop_{key}.py"
-    if not path.is_file() or path.read_text(encoding="utf-8") != source:
-        fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(source)
-        os.replace(tmp, path)  # atomic: a concurrent run never imports half a file
+    path = _write_source(folder, key, source)
     if not aot.disabled():
         built_now = aot.build(path, key, folder)
         if built_now is not None:
@@ -311,6 +306,31 @@ def load(source: str) -> Functions:
     spec.loader.exec_module(module)
     _loaded[key] = Functions(module.run, module.scan, False)
     return _loaded[key]
+
+
+def _write_source(folder: Path, key: str, source: str) -> Path:
+    path = folder / f"loop_{key}.py"
+    if not path.is_file() or path.read_text(encoding="utf-8") != source:
+        fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(source)
+        os.replace(tmp, path)  # atomic: a concurrent run never imports half a file
+    return path
+
+
+def build_detached(source: str) -> bool:
+    """Start building this source's extension in a process of its own, which outlives
+    this one (aot.build_detached); False when there is nothing to start: built already,
+    failed before, being built, or not buildable here."""
+    from . import aot
+
+    if aot.disabled() or os.name != "posix":
+        return False
+    key = source_key(source)
+    folder = _folder()
+    if aot.extension_path(folder, key).is_file() or aot.failure_path(folder, key).exists():
+        return False
+    return aot.build_detached(_write_source(folder, key, source), key, folder)
 
 
 def _import_extension(name: str, path: Path) -> Functions | None:
