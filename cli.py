@@ -213,8 +213,8 @@ def _engine_option(f):
         default="auto",
         show_default=True,
         help="python: CPython; fast: compiled with numba (pip install 'roombactl[fast]'), "
-        "same results; auto: fast when numba is installed and the run is long (from 200,000 "
-        "steps once its loop is compiled).",
+        "same results; auto: fast when numba is installed and the run is long (from 10,000 "
+        "steps once its loop is built).",
     )(f)
 
 

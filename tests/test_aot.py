@@ -158,14 +158,117 @@ def test_a_run_in_process_uses_the_extension(tmp_path, monkeypatch):
     assert fast.extras["coverage"] == slow.extras["coverage"]
 
 
-def test_a_damaged_extension_is_built_again(tmp_path):
+@pytest.mark.parametrize("keep", [0, 4096, 100_000, None])
+def test_a_damaged_extension_is_built_again(tmp_path, keep):
+    """Truncated (or not an extension at all), it is never loaded: dlopen can die of a
+    truncated file (SIGBUS) instead of raising. It is removed and built again."""
     cache = tmp_path / "cache"
     first = _child(cache, "behaviors/fsm.yaml", duration=60)
     (built,) = cache.glob(f"loop_*{aot.SUFFIX}")
-    built.write_bytes(b"not a shared object")
+    whole = built.read_bytes()
+    built.write_bytes(b"not a shared object" if keep is None else whole[:keep])
     again = _child(cache, "behaviors/fsm.yaml", duration=60)
-    assert built.read_bytes()[:4] == b"\x7fELF" or sys.platform != "linux"
+    assert aot.sealed(built) and len(built.read_bytes()) > 100_000
     assert again == first  # numba-free both times, the same figures
+
+
+def test_the_seal_covers_every_byte():
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "x.so"
+        body = bytes(range(256)) * 10
+        path.write_bytes(body + aot.SEAL + __import__("hashlib").sha256(body).digest())
+        assert aot.sealed(path)
+        data = bytearray(path.read_bytes())
+        data[100] ^= 1
+        path.write_bytes(bytes(data))
+        assert not aot.sealed(path)
+        path.write_bytes(body)
+        assert not aot.sealed(path)
+
+
+def test_a_killed_build_is_no_verdict_but_a_failed_one_holds_a_day(tmp_path, monkeypatch):
+    import subprocess as sp
+    import time
+
+    source = tmp_path / "loop.py"
+    source.write_text("")
+    outcome = {"rc": -9}
+
+    def fake_run(command, **kw):
+        return sp.CompletedProcess(command, outcome["rc"], "", "the reason")
+
+    monkeypatch.setattr(aot.subprocess, "run", fake_run)
+    assert aot.build(source, "k", tmp_path) is None
+    assert not aot.failure_path(tmp_path, "k").exists()  # killed (the OOM killer): try again
+    outcome["rc"] = 1
+    assert aot.build(source, "k", tmp_path) is None
+    note = aot.failure_path(tmp_path, "k")
+    assert "the reason" in note.read_text() and aot.failed_recently(tmp_path, "k")
+    old = time.time() - aot.FAILURE_HOLDS - 1
+    os.utime(note, (old, old))
+    assert not aot.failed_recently(tmp_path, "k")  # a day on, the next run tries again
+
+
+def test_builds_killed_half_way_leave_nothing_for_long(tmp_path, monkeypatch):
+    import subprocess as sp
+    import time
+
+    stale, fresh = tmp_path / ".aot-stale", tmp_path / ".aot-fresh"
+    stale.mkdir()
+    fresh.mkdir()  # a build running right now
+    old = time.time() - aot.STALE_BUILD - 1
+    os.utime(stale, (old, old))
+    monkeypatch.setattr(aot.subprocess, "run", lambda c, **kw: sp.CompletedProcess(c, 1, "", ""))
+    aot.build(tmp_path / "loop.py", "k", tmp_path)
+    assert not stale.exists() and fresh.exists()
+
+
+def test_no_aot_takes_0_as_off(monkeypatch):
+    for value, off in (("1", True), ("yes", True), ("0", False), ("", False)):
+        monkeypatch.setenv("ROOMBACTL_NO_AOT", value)
+        assert aot.disabled() is off
+
+
+def test_a_read_only_cache_builds_into_a_private_temporary_one_that_auto_sees(
+    tmp_path, monkeypatch
+):
+    import tempfile
+
+    from roombactl.sim import fastpath
+
+    afile = tmp_path / "a-file"
+    afile.write_text("")
+    monkeypatch.setenv("ROOMBACTL_CACHE_DIR", str(afile / "cache"))  # cannot be made
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path / "tmp"))
+    (tmp_path / "tmp").mkdir()
+    text = (ROOT / "behaviors/fsm.yaml").read_text().replace("0.5", "0.4609375", 1)
+    mine = tmp_path / "mine.yaml"
+    mine.write_text(text)
+    prepared = prepare(str(mine))
+    private = tmp_path / "tmp" / f"roombactl-fast-{os.getuid()}"
+    run(prepared, duration=5, engine="fast")
+    assert list(private.glob(f"loop_*{aot.SUFFIX}"))
+    assert private.stat().st_mode & 0o077 == 0
+    codegen._loaded.clear()  # as a new process would find it
+    assert fastpath.compiled_already(prepared) == fastpath.EXTENSION
+
+
+def test_a_temporary_cache_others_can_write_is_never_loaded(tmp_path, monkeypatch):
+    import tempfile
+
+    afile = tmp_path / "a-file"
+    afile.write_text("")
+    monkeypatch.setenv("ROOMBACTL_CACHE_DIR", str(afile / "cache"))
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path / "tmp"))
+    shared = tmp_path / "tmp" / f"roombactl-fast-{os.getuid()}"
+    shared.mkdir(parents=True)
+    shared.chmod(0o777)  # anyone could have put code there
+    assert codegen._readable() == [afile / "cache"]
+    folder = codegen._folder()
+    assert folder != shared and folder.parent == tmp_path / "tmp"
+    assert folder.stat().st_mode & 0o077 == 0
 
 
 def _cli_run(cache: Path, path: Path, duration: float) -> dict:

@@ -21,8 +21,10 @@ types exactly as these say).
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import os
 import platform
+import shutil
 import signal
 import subprocess
 import sys
@@ -101,17 +103,51 @@ def failure_path(folder: Path, key: str) -> Path:
 
 
 def disabled() -> bool:
-    """$ROOMBACTL_NO_AOT (set: compile with numba in the process, never ahead of time)."""
-    return bool(os.environ.get("ROOMBACTL_NO_AOT"))
+    """$ROOMBACTL_NO_AOT (set, and not 0: compile with numba in the process, never ahead of
+    time)."""
+    return os.environ.get("ROOMBACTL_NO_AOT", "").strip() not in ("", "0")
+
+
+# A failed build's note holds for this long; then the next run tries again (a compiler
+# installed since, a build killed once).
+FAILURE_HOLDS = 86_400.0
+# A build's temporary folder older than this was left by a build that was killed.
+STALE_BUILD = 3_600.0
+# The seal appended to a built extension: a truncated or damaged file must never reach
+# dlopen, which can die of it (SIGBUS) instead of raising. The dynamic loader reads only
+# what the ELF headers point at, so trailing bytes change nothing.
+SEAL = b"roombactl-aot-sha256:"
+SEAL_SIZE = len(SEAL) + 32
+
+
+def sealed(path: Path) -> bool:
+    """Whether the extension at ``path`` is whole: it ends with the seal of its content."""
+    try:
+        data = path.read_bytes()
+    except OSError:
+        return False
+    body, seal = data[:-SEAL_SIZE], data[-SEAL_SIZE:]
+    return len(data) > SEAL_SIZE and seal == SEAL + hashlib.sha256(body).digest()
+
+
+def failed_recently(folder: Path, key: str) -> bool:
+    note = failure_path(folder, key)
+    try:
+        return time.time() - note.stat().st_mtime < FAILURE_HOLDS
+    except OSError:
+        return False
 
 
 def build(source_path: Path, key: str, folder: Path) -> Path | None:
     """Build the extension of the loop module at ``source_path`` (in a child process); its
-    path, or None when it cannot be built (the reason is left in failure_path)."""
+    path, or None when it cannot be built (the reason is left in failure_path for a day,
+    unless the child was killed by a signal: that says nothing about the next try)."""
     target = extension_path(folder, key)
-    failed = failure_path(folder, key)
-    if failed.exists():
+    if failed_recently(folder, key):
         return None
+    _sweep(folder)
+    if sys.stderr.isatty():
+        print("roombactl: compiling this behavior's loop, once (5-15 s)...", file=sys.stderr)
     with tempfile.TemporaryDirectory(dir=folder, prefix=".aot-") as tmp:
         command = [sys.executable, "-m", "roombactl.sim.fastpath.aot", str(source_path), key, tmp]
         try:
@@ -125,10 +161,25 @@ def build(source_path: Path, key: str, folder: Path) -> Path | None:
         if done.returncode != 0 or not built.is_file():
             if done.returncode == -signal.SIGINT:
                 raise KeyboardInterrupt  # the build was interrupted (Ctrl-C), not failed
-            _write(failed, f"{' '.join(command)}\nexit {done.returncode}\n{done.stderr[-4000:]}")
+            if done.returncode >= 0:
+                why = f"{' '.join(command)}\nexit {done.returncode}\n{done.stderr[-4000:]}"
+                _write(failure_path(folder, key), why)
             return None
+        body = built.read_bytes()
+        with open(built, "ab") as f:
+            f.write(SEAL + hashlib.sha256(body).digest())
         os.replace(built, target)  # atomic: a concurrent run never loads half a file
+    failure_path(folder, key).unlink(missing_ok=True)
     return target
+
+
+def _sweep(folder: Path) -> None:
+    """Remove the temporary folders of builds that were killed (SIGTERM, SIGKILL)."""
+    now = time.time()
+    for old in folder.glob(".aot-*"):
+        with contextlib.suppress(OSError):
+            if now - old.stat().st_mtime > STALE_BUILD:
+                shutil.rmtree(old, ignore_errors=True)
 
 
 # A build claims a behavior's loop with this file; one older than this was abandoned.

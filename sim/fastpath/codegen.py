@@ -20,9 +20,11 @@ sits next to it, so a second run of the same behavior loads machine code, no com
 from __future__ import annotations
 
 import ast
+import contextlib
 import hashlib
 import importlib.util
 import os
+import stat
 import sys
 import tempfile
 from collections.abc import Callable
@@ -244,12 +246,13 @@ def cached_as(source: str) -> str:
     from . import EXTENSION, NUMBA, aot
 
     key = source_key(source)
-    folder = cache_dir()
     if key in _loaded:
         return EXTENSION if _loaded[key].ahead_of_time else NUMBA
-    if aot.extension_path(folder, key).is_file() and not aot.disabled():
+    folders = _readable()
+    if not aot.disabled() and any(aot.extension_path(f, key).is_file() for f in folders):
         return EXTENSION
-    return NUMBA if any((folder / "__pycache__").glob(f"loop_{key}.*.nbi")) else ""
+    numba_index = f"loop_{key}.*.nbi"
+    return NUMBA if any(any((f / "__pycache__").glob(numba_index)) for f in folders) else ""
 
 
 def is_cached(source: str) -> bool:
@@ -257,7 +260,32 @@ def is_cached(source: str) -> bool:
     return bool(cached_as(source))
 
 
+def _private_temp(create: bool) -> Path | None:
+    """The cache used when the cache folder cannot be written: this user's own folder in
+    the temporary directory, None when it is missing (and not ``create``) or is not
+    private (another user's, or writable by others: its code would be loaded)."""
+    folder = Path(tempfile.gettempdir()) / f"roombactl-fast-{os.getuid()}"
+    try:
+        if create:
+            folder.mkdir(mode=0o700, exist_ok=True)
+        st = os.lstat(folder)
+    except OSError:
+        return None
+    if not stat.S_ISDIR(st.st_mode) or st.st_uid != os.getuid() or st.st_mode & 0o022:
+        return None
+    return folder
+
+
+def _readable() -> list[Path]:
+    """Where compiled loops are looked for: the cache folder, and the private temporary
+    one should an earlier run have found the cache folder read-only."""
+    temp = _private_temp(create=False)
+    return [cache_dir(), *([temp] if temp is not None else [])]
+
+
 def _folder() -> Path:
+    """Where a loop is compiled into: the cache folder, else (read-only) the private
+    temporary one, else a temporary folder of this process's own."""
     folder = cache_dir()
     try:
         folder.mkdir(parents=True, exist_ok=True)
@@ -265,31 +293,27 @@ def _folder() -> Path:
             return folder
     except OSError:
         pass
-    # no writable cache (a read-only home): compile into a temporary one
-    folder = Path(tempfile.gettempdir()) / f"roombactl-fast-{os.getuid()}"
-    folder.mkdir(parents=True, exist_ok=True)
-    return folder
+    temp = _private_temp(create=True)
+    return temp if temp is not None else Path(tempfile.mkdtemp(prefix="roombactl-fast-"))
 
 
 def load(source: str) -> Functions:
     """The compiled functions of a loop source: from memory; from the extension module
-    built ahead of time (built now when missing: no numba import in later processes); or,
-    when that cannot be built (no C compiler, $ROOMBACTL_NO_AOT), from numba, through its
-    own disk cache."""
+    built ahead of time (built now when missing or damaged: no numba import in later
+    processes); or, when that cannot be built (no C compiler, $ROOMBACTL_NO_AOT), from
+    numba, through its own disk cache."""
     from . import aot
 
     key = source_key(source)
     if key in _loaded:
         return _loaded[key]
+    if not aot.disabled():
+        for place in _readable():
+            functions = _import_extension(aot.module_name(key), aot.extension_path(place, key))
+            if functions is not None:
+                _loaded[key] = functions
+                return functions
     folder = _folder()
-    built = aot.extension_path(folder, key)
-    if not built.is_file():
-        built = aot.extension_path(cache_dir(), key)  # a read-only cache that has it
-    if built.is_file() and not aot.disabled():
-        functions = _import_extension(aot.module_name(key), built)
-        if functions is not None:
-            _loaded[key] = functions
-            return functions
     path = _write_source(folder, key, source)
     if not aot.disabled():
         built_now = aot.build(path, key, folder)
@@ -328,14 +352,23 @@ def build_detached(source: str) -> bool:
         return False
     key = source_key(source)
     folder = _folder()
-    if aot.extension_path(folder, key).is_file() or aot.failure_path(folder, key).exists():
+    if aot.extension_path(folder, key).is_file() or aot.failed_recently(folder, key):
         return False
     return aot.build_detached(_write_source(folder, key, source), key, folder)
 
 
 def _import_extension(name: str, path: Path) -> Functions | None:
-    """The functions of a built extension, or None should it not load (a damaged file:
-    numba compiles the loop instead)."""
+    """The functions of a built extension, or None: missing, or damaged (not whole, as its
+    seal says: loading it could kill the process; or it will not load). A damaged one is
+    removed, so that it is built again."""
+    from . import aot
+
+    if not path.is_file():
+        return None
+    if not aot.sealed(path):
+        with contextlib.suppress(OSError):
+            path.unlink()
+        return None
     spec = importlib.util.spec_from_file_location(name, path)
     if spec is None or spec.loader is None:
         return None
