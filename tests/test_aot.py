@@ -196,10 +196,10 @@ def test_a_killed_build_is_no_verdict_but_a_failed_one_holds_a_day(tmp_path, mon
     source.write_text("")
     outcome = {"rc": -9}
 
-    def fake_run(command, **kw):
+    def fake_run(command):
         return sp.CompletedProcess(command, outcome["rc"], "", "the reason")
 
-    monkeypatch.setattr(aot.subprocess, "run", fake_run)
+    monkeypatch.setattr(aot, "_run_child", fake_run)
     assert aot.build(source, "k", tmp_path) is None
     assert not aot.failure_path(tmp_path, "k").exists()  # killed (the OOM killer): try again
     outcome["rc"] = 1
@@ -220,7 +220,7 @@ def test_builds_killed_half_way_leave_nothing_for_long(tmp_path, monkeypatch):
     fresh.mkdir()  # a build running right now
     old = time.time() - aot.STALE_BUILD - 1
     os.utime(stale, (old, old))
-    monkeypatch.setattr(aot.subprocess, "run", lambda c, **kw: sp.CompletedProcess(c, 1, "", ""))
+    monkeypatch.setattr(aot, "_run_child", lambda c: sp.CompletedProcess(c, 1, "", ""))
     aot.build(tmp_path / "loop.py", "k", tmp_path)
     assert not stale.exists() and fresh.exists()
 
@@ -327,3 +327,23 @@ def test_only_one_detached_build_claims_a_loop(tmp_path):
     old = claim.stat().st_mtime - aot.BUILDING_STALE - 1
     os.utime(claim, (old, old))  # an abandoned claim (its builder was killed)
     assert aot.build_detached(source, "k", tmp_path) is True
+
+
+def test_a_deferred_ctrl_c_stops_the_build_child_at_once(monkeypatch):
+    """The command line defers a Ctrl-C during a run (sim.interrupts), and the build is one
+    long step of it: the child is stopped, and KeyboardInterrupt raised, without waiting
+    for the build to end."""
+    import time
+
+    import roombactl.sim.interrupts as interrupts
+
+    monkeypatch.setattr(interrupts, "requested", lambda: True)
+    started = time.monotonic()
+    with pytest.raises(KeyboardInterrupt):
+        aot._run_child([sys.executable, "-c", "import time; time.sleep(60)"])
+    assert time.monotonic() - started < 30
+
+
+def test_the_build_child_s_output_is_kept_for_the_note():
+    done = aot._run_child([sys.executable, "-c", "import sys; print('out'); sys.exit('why')"])
+    assert done.returncode == 1 and done.stdout == "out\n" and "why" in done.stderr

@@ -151,10 +151,7 @@ def build(source_path: Path, key: str, folder: Path) -> Path | None:
     with tempfile.TemporaryDirectory(dir=folder, prefix=".aot-") as tmp:
         command = [sys.executable, "-m", "roombactl.sim.fastpath.aot", str(source_path), key, tmp]
         try:
-            done = subprocess.run(
-                command, capture_output=True, text=True, errors="replace", check=False,
-                stdin=subprocess.DEVNULL, env=_child_env(),
-            )  # fmt: skip
+            done = _run_child(command)
         except OSError as exc:
             done = subprocess.CompletedProcess(command, 1, "", str(exc))
         built = Path(tmp) / target.name
@@ -171,6 +168,34 @@ def build(source_path: Path, key: str, folder: Path) -> Path | None:
         os.replace(built, target)  # atomic: a concurrent run never loads half a file
     failure_path(folder, key).unlink(missing_ok=True)
     return target
+
+
+def _run_child(command: list[str]) -> subprocess.CompletedProcess:
+    """Run the build child to its end, or until a Ctrl-C: one the command line deferred
+    (sim.interrupts: a run stops between blocks, and the build is one long block) stops
+    the child and raises KeyboardInterrupt, as one raised here does."""
+    from ..interrupts import requested
+
+    with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
+        child = subprocess.Popen(
+            command, stdin=subprocess.DEVNULL, stdout=out, stderr=err, env=_child_env(),
+            text=True, errors="replace",
+        )  # fmt: skip
+        try:
+            while True:
+                try:
+                    child.wait(timeout=0.1)
+                    break
+                except subprocess.TimeoutExpired:
+                    if requested():
+                        raise KeyboardInterrupt from None
+        except BaseException:
+            child.kill()
+            child.wait()
+            raise
+        out.seek(0)
+        err.seek(0)
+        return subprocess.CompletedProcess(command, child.returncode, out.read(), err.read())
 
 
 def _sweep(folder: Path) -> None:
