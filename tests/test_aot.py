@@ -196,7 +196,7 @@ def test_a_killed_build_is_no_verdict_but_a_failed_one_holds_a_day(tmp_path, mon
     source.write_text("")
     outcome = {"rc": -9}
 
-    def fake_run(command):
+    def fake_run(command, **kw):
         return sp.CompletedProcess(command, outcome["rc"], "", "the reason")
 
     monkeypatch.setattr(aot, "_run_child", fake_run)
@@ -220,7 +220,7 @@ def test_builds_killed_half_way_leave_nothing_for_long(tmp_path, monkeypatch):
     fresh.mkdir()  # a build running right now
     old = time.time() - aot.STALE_BUILD - 1
     os.utime(stale, (old, old))
-    monkeypatch.setattr(aot, "_run_child", lambda c: sp.CompletedProcess(c, 1, "", ""))
+    monkeypatch.setattr(aot, "_run_child", lambda c, **kw: sp.CompletedProcess(c, 1, "", ""))
     aot.build(tmp_path / "loop.py", "k", tmp_path)
     assert not stale.exists() and fresh.exists()
 
@@ -347,3 +347,51 @@ def test_a_deferred_ctrl_c_stops_the_build_child_at_once(monkeypatch):
 def test_the_build_child_s_output_is_kept_for_the_note():
     done = aot._run_child([sys.executable, "-c", "import sys; print('out'); sys.exit('why')"])
     assert done.returncode == 1 and done.stdout == "out\n" and "why" in done.stderr
+
+
+def test_the_build_child_imports_nothing_from_the_working_directory(tmp_path, monkeypatch):
+    """``python -m`` would put the working directory first on sys.path: a behavior's
+    folder holding a numba/ of its own must not run (nor break the build)."""
+    planted = tmp_path / "numba"
+    planted.mkdir()
+    marker = tmp_path / "ran"
+    (planted / "__init__.py").write_text(f"open({str(marker)!r}, 'w').close()\n")
+    monkeypatch.chdir(tmp_path)
+    probe = "import numba, sys; print(numba.__file__)"
+    done = aot._run_child([sys.executable, "-c", probe])
+    assert done.returncode == 0 and not marker.exists(), done.stderr
+    assert str(tmp_path) not in done.stdout
+
+
+def test_a_hung_build_is_stopped_and_counts_as_failed(tmp_path):
+    done = aot._run_child([sys.executable, "-c", "import time; time.sleep(60)"], timeout=0.5)
+    assert done.returncode == -1 and "stopped after" in done.stderr
+
+
+def test_an_extension_built_whole_that_will_not_load_is_noted_and_not_counted_on(
+    tmp_path, monkeypatch
+):
+    from roombactl.sim import fastpath
+
+    monkeypatch.setenv("ROOMBACTL_CACHE_DIR", str(tmp_path / "cache"))
+    text = (ROOT / "behaviors/fsm.yaml").read_text().replace("0.5", "0.4765625", 1)
+    mine = tmp_path / "mine.yaml"
+    mine.write_text(text)
+    prepared = prepare(str(mine))
+    monkeypatch.setattr(codegen, "_import_extension", lambda name, path: None)  # noexec /tmp
+    fast = run(prepared, duration=5, engine="fast")  # built, not loaded: numba runs it
+    (note,) = (tmp_path / "cache").glob("loop_*.aot-failed")
+    assert "does not load" in note.read_text()
+    codegen._loaded.clear()
+    assert fastpath.compiled_already(prepared) != fastpath.EXTENSION
+    assert fast.final_pose == run(prepared, duration=5, engine="python").final_pose
+
+
+def test_a_background_build_that_cannot_start_never_fails_the_run(monkeypatch):
+    from roombactl.sim import fastpath
+
+    def broken(source):
+        raise OSError("no space left on device")
+
+    monkeypatch.setattr(codegen, "build_detached", broken)
+    assert fastpath.build_later(prepare("behaviors/fsm.yaml")) is False

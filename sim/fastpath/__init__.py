@@ -176,14 +176,14 @@ def build_later(prepared) -> bool:
     from .engine import unsupported
 
     behavior = prepared.behavior
-    compiled = compile_behavior(behavior, events=True)
-    if unsupported(compiled, prepared.world, behavior.robot):
-        return False
-    try:
+    try:  # best effort: the run this follows has succeeded whatever happens here
+        compiled = compile_behavior(behavior, events=True)
+        if unsupported(compiled, prepared.world, behavior.robot):
+            return False
         source = codegen.loop_source(compiled, prepared.world, behavior.robot)
-    except Unsupported:
+        return codegen.build_detached(source)
+    except Exception:  # a full disk, numba's metadata missing, Unsupported...
         return False
-    return codegen.build_detached(source)
 
 
 def compiled_all(several) -> str:

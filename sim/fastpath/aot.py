@@ -111,6 +111,8 @@ def disabled() -> bool:
 # A failed build's note holds for this long; then the next run tries again (a compiler
 # installed since, a build killed once).
 FAILURE_HOLDS = 86_400.0
+# A build taking longer than this is stopped (a hung compiler) and counts as failed.
+BUILD_TIMEOUT = 600.0
 # A build's temporary folder older than this was left by a build that was killed.
 STALE_BUILD = 3_600.0
 # The seal appended to a built extension: a truncated or damaged file must never reach
@@ -128,6 +130,12 @@ def sealed(path: Path) -> bool:
         return False
     body, seal = data[:-SEAL_SIZE], data[-SEAL_SIZE:]
     return len(data) > SEAL_SIZE and seal == SEAL + hashlib.sha256(body).digest()
+
+
+def note_failure(folder: Path, key: str, why: str) -> None:
+    """Leave the reason a loop could not be built (or loaded) beside it, for a day."""
+    with contextlib.suppress(OSError):
+        _write(failure_path(folder, key), why)
 
 
 def failed_recently(folder: Path, key: str) -> bool:
@@ -151,16 +159,16 @@ def build(source_path: Path, key: str, folder: Path) -> Path | None:
     with tempfile.TemporaryDirectory(dir=folder, prefix=".aot-") as tmp:
         command = [sys.executable, "-m", "roombactl.sim.fastpath.aot", str(source_path), key, tmp]
         try:
-            done = _run_child(command)
+            done = _run_child(command, timeout=BUILD_TIMEOUT)
         except OSError as exc:
             done = subprocess.CompletedProcess(command, 1, "", str(exc))
         built = Path(tmp) / target.name
         if done.returncode != 0 or not built.is_file():
             if done.returncode == -signal.SIGINT:
                 raise KeyboardInterrupt  # the build was interrupted (Ctrl-C), not failed
-            if done.returncode >= 0:
+            if done.returncode >= 0 or done.returncode == -1:  # -1: stopped, hung
                 why = f"{' '.join(command)}\nexit {done.returncode}\n{done.stderr[-4000:]}"
-                _write(failure_path(folder, key), why)
+                note_failure(folder, key, why)
             return None
         body = built.read_bytes()
         with open(built, "ab") as f:
@@ -170,32 +178,52 @@ def build(source_path: Path, key: str, folder: Path) -> Path | None:
     return target
 
 
-def _run_child(command: list[str]) -> subprocess.CompletedProcess:
+def _run_child(command: list[str], timeout: float | None = None) -> subprocess.CompletedProcess:
     """Run the build child to its end, or until a Ctrl-C: one the command line deferred
     (sim.interrupts: a run stops between blocks, and the build is one long block) stops
-    the child and raises KeyboardInterrupt, as one raised here does."""
+    the child, and the C compiler it runs, and raises KeyboardInterrupt, as one raised here
+    does. Past ``timeout`` seconds (a hung compiler) it is stopped, exit code -1."""
     from ..interrupts import requested
 
+    deadline = None if timeout is None else time.monotonic() + timeout
+    hung = False
     with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
+        # A session of its own: the terminal's Ctrl-C reaches this process, which stops
+        # the whole group (pycc runs gcc as grandchildren).
         child = subprocess.Popen(
             command, stdin=subprocess.DEVNULL, stdout=out, stderr=err, env=_child_env(),
-            text=True, errors="replace",
+            text=True, errors="replace", start_new_session=True, cwd=_SAFE_CWD,
         )  # fmt: skip
         try:
             while True:
                 try:
                     child.wait(timeout=0.1)
-                    break
+                    finished = True
                 except subprocess.TimeoutExpired:
-                    if requested():
-                        raise KeyboardInterrupt from None
+                    finished = False
+                if requested():  # even when it has just ended: the run stops anyway
+                    raise KeyboardInterrupt
+                if finished:
+                    break
+                if deadline is not None and time.monotonic() > deadline:
+                    _stop(child)
+                    err.write(f"\nstopped after {timeout:g} s\n")
+                    hung = True
+                    break
         except BaseException:
-            child.kill()
-            child.wait()
+            _stop(child)
             raise
         out.seek(0)
         err.seek(0)
-        return subprocess.CompletedProcess(command, child.returncode, out.read(), err.read())
+        code = -1 if hung else child.returncode
+        return subprocess.CompletedProcess(command, code, out.read(), err.read())
+
+
+def _stop(child: subprocess.Popen) -> None:
+    with contextlib.suppress(OSError):
+        os.killpg(child.pid, signal.SIGKILL)
+    child.kill()
+    child.wait()
 
 
 def _sweep(folder: Path) -> None:
@@ -239,7 +267,7 @@ def build_detached(source_path: Path, key: str, folder: Path) -> bool:
             [sys.executable, "-m", "roombactl.sim.fastpath.aot", "--detached",
              str(source_path), key, str(folder)],
             stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-            start_new_session=True, close_fds=True, env=_child_env(),
+            start_new_session=True, close_fds=True, env=_child_env(), cwd=_SAFE_CWD,
         )  # fmt: skip
     except OSError:
         claim.unlink(missing_ok=True)
@@ -257,9 +285,17 @@ def _detached(source_path: str, key: str, folder: str) -> None:
         building_path(Path(folder), key).unlink(missing_ok=True)
 
 
+# Where build children run: ``python -m`` puts its working directory first on sys.path
+# (unless PYTHONSAFEPATH, set too), and a behavior's folder could hold a numba/ or
+# roombactl/ of its own.
+_SAFE_CWD = os.path.abspath(os.sep)
+
+
 def _child_env() -> dict[str, str]:
-    # The child imports what this process imports, however it found the package.
-    return {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}
+    """The child imports what this process imports, however it found the package, and
+    nothing from its working directory (PYTHONSAFEPATH, Python 3.11+)."""
+    path = os.pathsep.join(p for p in sys.path if p)
+    return {**os.environ, "PYTHONPATH": path, "PYTHONSAFEPATH": "1"}
 
 
 def _write(path: Path, text: str) -> None:

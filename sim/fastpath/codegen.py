@@ -41,7 +41,8 @@ from . import Unsupported
 
 # The compiled code besides the loop's own source: part of its cache key.
 KERNEL_FILES = tuple(
-    Path(__file__).with_name(f) for f in ("lib.py", "layout.py", "scan.py", "aot.py")
+    Path(__file__).with_name(f)
+    for f in ("lib.py", "layout.py", "scan.py", "faults.py", "aot.py")  # faults: scan's columns
 )
 # Names the loop may call besides the library's fn_* (bound in lib.py).
 _SCAFFOLD_NAMES = {"fn_inf", "fn_nan", "fn_hypot", "fn_cos", "fn_sin", "fn_pow"}
@@ -249,7 +250,9 @@ def cached_as(source: str) -> str:
     if key in _loaded:
         return EXTENSION if _loaded[key].ahead_of_time else NUMBA
     folders = _readable()
-    if not aot.disabled() and any(aot.extension_path(f, key).is_file() for f in folders):
+    if not aot.disabled() and any(
+        aot.extension_path(f, key).is_file() and not aot.failed_recently(f, key) for f in folders
+    ):
         return EXTENSION
     numba_index = f"loop_{key}.*.nbi"
     return NUMBA if any(any((f / "__pycache__").glob(numba_index)) for f in folders) else ""
@@ -309,6 +312,8 @@ def load(source: str) -> Functions:
         return _loaded[key]
     if not aot.disabled():
         for place in _readable():
+            if aot.failed_recently(place, key):
+                continue
             functions = _import_extension(aot.module_name(key), aot.extension_path(place, key))
             if functions is not None:
                 _loaded[key] = functions
@@ -322,6 +327,9 @@ def load(source: str) -> Functions:
             if functions is not None:
                 _loaded[key] = functions
                 return functions
+            # Built whole but it will not load (a noexec temporary folder...): say so, so
+            # that later runs neither build it again nor count on it.
+            aot.note_failure(folder, key, f"{built_now} was built but does not load")
     name = f"roombactl_fast_loop_{key}"
     spec = importlib.util.spec_from_file_location(name, path)
     assert spec is not None and spec.loader is not None
@@ -352,6 +360,8 @@ def build_detached(source: str) -> bool:
         return False
     key = source_key(source)
     folder = _folder()
+    if folder not in _readable():
+        return False  # a folder of this process's own: no later run would look in it
     if aot.extension_path(folder, key).is_file() or aot.failed_recently(folder, key):
         return False
     return aot.build_detached(_write_source(folder, key, source), key, folder)

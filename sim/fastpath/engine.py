@@ -123,7 +123,7 @@ class Loop:
         coverage: bool = False,
     ) -> None:
         self.compiled, self.world, self.robot = compiled, world, robot
-        self.trace, self.coverage = trace, coverage
+        self.trace, self.coverage = bool(trace), bool(coverage)  # typed as the loop's
         self.dt = compiled.behavior.dt
         self.block = codegen.block_steps(self.dt)
         self.source = _source(compiled, world, robot)
