@@ -635,3 +635,32 @@ def test_a_comparison_loads_its_compiled_loops_before_its_workers_fork():
     assert fast.chunk_loop(prepared, compile_behavior(prepared.behavior), 0.05) is loop
     want = run(prepared, seed=4, duration=5, coverage=0.05, diagnostics=True)
     _same_result(want, got[0])
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.integers(1, 5_000_000).flatmap(
+        lambda n: st.tuples(st.just(n), st.lists(st.integers(0, n), max_size=50))
+    )
+)
+def test_the_per_second_curve_rounds_as_python_does(case):
+    """The vectorized curve is ``round(100.0 * count / floor_cells, 4)`` for every count,
+    to the bit, as CPython's coverage has it."""
+    from roombactl.sim.fastpath.engine import _curve
+
+    floor_cells, counts = case
+    want = [round(100.0 * c / floor_cells, 4) for c in counts]
+    assert _curve(np.array(counts, dtype=np.int64), floor_cells) == want
+
+
+def test_the_per_second_curve_is_exact_for_every_count_of_the_shipped_floors():
+    from roombactl.sim.fastpath.engine import _curve, _floor
+
+    floors = {_floor(prepare("behaviors/fsm.yaml", world=w).world, 0.17, 0.01).floor_cells
+              for w in WORLDS}  # fmt: skip
+    for n in sorted(floors | {2_000_000, 160_000, 3}):  # and floors with exact halves
+        counts = np.arange(n + 1, dtype=np.int64)
+        got = _curve(counts, n)
+        want = [round(100.0 * c / n, 4) for c in range(n + 1)]
+        assert got == want, n
+    assert _curve(np.array([0, 5]), 0) == [0.0, 0.0]

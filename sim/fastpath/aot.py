@@ -64,18 +64,29 @@ def check(specs: tuple[str, ...], values: tuple) -> None:
     """Raise TypeError unless ``values`` type as ``specs`` say (an extension would read an
     int64 array as float64 without a word). Python ints, floats and bools pass as scalars."""
     for n, (spec, value) in enumerate(zip(specs, values, strict=True)):
-        if "[" in spec:
-            dims, dtype = spec.count(":"), _DTYPES[spec.split("[")[0]]
+        dims, want = _WANT[spec] if spec in _WANT else _want(spec)
+        if dims is None:
+            ok = isinstance(value, want)
+        else:
             ok = (
-                getattr(value, "ndim", None) == dims
-                and value.dtype.name == dtype
+                isinstance(value, np.ndarray)
+                and value.ndim == dims
+                and value.dtype == want
                 and value.flags.c_contiguous
             )
-        else:
-            ok = isinstance(value, _SCALARS[spec])
         if not ok:
             shown = getattr(value, "dtype", type(value).__name__)
             raise TypeError(f"argument {n} of a compiled loop: {shown} where {spec} is due")
+
+
+def _want(spec: str) -> tuple:
+    """(None, the Python types) of a scalar spec, (dimensions, dtype) of an array's."""
+    if "[" in spec:
+        return spec.count(":"), np.dtype(_DTYPES[spec.split("[")[0]])
+    return None, _SCALARS[spec]
+
+
+_WANT = {spec: _want(spec) for spec in {*RUN_ARGS, *SCAN_ARGS}}
 
 
 def host_id() -> str:

@@ -92,16 +92,20 @@ def _percent(count: int, floor_cells: int) -> float:
 
 
 def _curve(counts: np.ndarray, floor_cells: int) -> list[float]:
-    """Each second's sample (_percent), computed once for a run of seconds with the same
-    count (about half of them)."""
-    out: list[float] = []
-    last, pct = -1, 0.0
-    for c in counts.tolist():
-        if c != last:
-            last = c
-            pct = _percent(c, floor_cells)
-        out.append(pct)
-    return out
+    """Each second's sample, ``_percent`` of its count, vectorized. Python's ``round(x, 4)``
+    is the double nearest the decimal rounding of x's exact value; here ``rint(x * 1e4)``
+    is that decimal's numerator whenever x * 1e4 lies clear of a half (its rounding error
+    is below 1e-10 for x <= 100), and dividing it by 1e4 (an IEEE division: correctly
+    rounded) gives the same double. The few samples near a half take ``round`` itself."""
+    if not floor_cells:
+        return [0.0] * len(counts)
+    x = 100.0 * counts.astype(np.float64) / floor_cells  # as _percent: 100.0 * count / n
+    y = x * 1e4
+    out = np.rint(y) / 1e4
+    near = np.flatnonzero(np.abs(y - np.floor(y) - 0.5) < 1e-6)
+    for i in near.tolist():
+        out[i] = round(float(x[i]), 4)
+    return out.tolist()
 
 
 _EMPTY_F2 = np.zeros((0, 0))
