@@ -525,7 +525,9 @@ def run(
             )
     watch.finish(result)
     if asked == "auto" and not (fast or live or trace_out or result.interrupted):
-        _build_for_next_time(prepared, prepared.steps(duration))
+        from roombactl.sim import fastpath
+
+        fastpath.build_later(prepared, prepared.steps(duration))
     summary = summarize(result)
     if jsonl is not None:
         done = not result.interrupted
@@ -540,15 +542,6 @@ def run(
         if jsonl is not None:
             _say_partial(trace_out, jsonl.written, "valid JSONL, its last line marks it partial")
         sys.exit(130)  # Ctrl-C: the summary so far, and the shell's usual code
-
-
-def _build_for_next_time(prepared, steps: int) -> None:
-    """A run ``auto`` kept on CPython that the compiled loop, once built, would have made
-    faster: leave it building in the background for the next run (sim.fastpath.aot)."""
-    from roombactl.sim import fastpath
-
-    if steps >= fastpath.AUTO_CACHED_STEPS:
-        fastpath.build_later(prepared)
 
 
 def _given(name: str) -> bool:

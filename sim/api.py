@@ -312,8 +312,7 @@ def run(
     if engine == "auto" and fast is None and not variables and not result.interrupted:
         from . import fastpath
 
-        if steps >= fastpath.AUTO_CACHED_STEPS:  # long enough to go compiled once built
-            fastpath.build_later(prepared)
+        fastpath.build_later(prepared, steps)
     return result
 
 

@@ -394,4 +394,5 @@ def test_a_background_build_that_cannot_start_never_fails_the_run(monkeypatch):
         raise OSError("no space left on device")
 
     monkeypatch.setattr(codegen, "build_detached", broken)
-    assert fastpath.build_later(prepare("behaviors/fsm.yaml")) is False
+    steps = fastpath.AUTO_CACHED_STEPS  # long enough: it gets as far as starting one
+    assert fastpath.build_later(prepare("behaviors/fsm.yaml"), steps) is False

@@ -161,14 +161,14 @@ def compiled_already(prepared) -> str:
     return codegen.cached_as(source)
 
 
-def build_later(prepared) -> bool:
-    """Leave the compiled loop of a prepared behavior building in a process of its own
-    (low priority, detached: it outlives this one), so that the next run of it loads it
-    (sim.fastpath.aot). For a run ``auto`` kept on CPython that the compiled loop would have
-    made faster had it been built. Whether a build was started: not when numba is missing,
-    the loop is built or being built, or it cannot be built (a failed build before,
-    $ROOMBACTL_NO_AOT, an extension sensor)."""
-    if not available():
+def build_later(prepared, steps: int) -> bool:
+    """After a run of ``steps`` that ``auto`` kept on CPython: when the compiled loop, built,
+    would have made it faster (from AUTO_CACHED_STEPS), leave the loop building in a process
+    of its own (low priority, detached: it outlives this one), so that the next run of it
+    loads it (sim.fastpath.aot). Whether a build was started: not for a shorter run, when
+    numba is missing, the loop is built or being built, or it cannot be built (a failed
+    build before, $ROOMBACTL_NO_AOT, an extension sensor)."""
+    if steps < AUTO_CACHED_STEPS or not available():
         return False
     from roombactl.engine.compile import compile_behavior
 

@@ -14,8 +14,7 @@ note beside the module says why.
 
 The exported signatures are fixed here. A compiled extension does not check its
 arguments' element types, only their number of dimensions, so the engine builds every
-array with the dtype written here (tests/test_fastpath.py checks that what it passes
-types exactly as these say).
+array with the dtype written here, and ``check`` makes sure of it before every call.
 """
 
 from __future__ import annotations
@@ -56,37 +55,32 @@ SCAN_ARGS = _specs("f8[:,:] i8[:,:] i8 f8 b f8 i8 f8 f8 i8 f8 f8 f8 f8")
 SCAN_RETURNS = "f8[:,:]"
 
 SUFFIX = sysconfig.get_config_var("EXT_SUFFIX") or ".so"
-_DTYPES = {"i8": "int64", "f8": "float64"}
+_DTYPES = {"i8": np.dtype(np.int64), "f8": np.dtype(np.float64)}
 _SCALARS = {"b": (bool, np.bool_), "i8": (int, np.integer), "f8": (float, np.floating)}
+
+
+def _parse(spec: str) -> tuple[str, int | None]:
+    """A spec's element type ("i8", "f8", "b") and dimensions (None: a scalar)."""
+    return (spec.split("[")[0], spec.count(":")) if "[" in spec else (spec, None)
 
 
 def check(specs: tuple[str, ...], values: tuple) -> None:
     """Raise TypeError unless ``values`` type as ``specs`` say (an extension would read an
     int64 array as float64 without a word). Python ints, floats and bools pass as scalars."""
     for n, (spec, value) in enumerate(zip(specs, values, strict=True)):
-        dims, want = _WANT[spec] if spec in _WANT else _want(spec)
+        base, dims = _parse(spec)
         if dims is None:
-            ok = isinstance(value, want)
+            ok = isinstance(value, _SCALARS[base])
         else:
             ok = (
                 isinstance(value, np.ndarray)
                 and value.ndim == dims
-                and value.dtype == want
+                and value.dtype == _DTYPES[base]
                 and value.flags.c_contiguous
             )
         if not ok:
             shown = getattr(value, "dtype", type(value).__name__)
             raise TypeError(f"argument {n} of a compiled loop: {shown} where {spec} is due")
-
-
-def _want(spec: str) -> tuple:
-    """(None, the Python types) of a scalar spec, (dimensions, dtype) of an array's."""
-    if "[" in spec:
-        return spec.count(":"), np.dtype(_DTYPES[spec.split("[")[0]])
-    return None, _SCALARS[spec]
-
-
-_WANT = {spec: _want(spec) for spec in {*RUN_ARGS, *SCAN_ARGS}}
 
 
 def host_id() -> str:
@@ -145,8 +139,13 @@ def sealed(path: Path) -> bool:
 
 def note_failure(folder: Path, key: str, why: str) -> None:
     """Leave the reason a loop could not be built (or loaded) beside it, for a day."""
-    with contextlib.suppress(OSError):
-        _write(failure_path(folder, key), why)
+    from ..outputs import OutputError, atomic_output
+
+    with (
+        contextlib.suppress(OSError, OutputError),
+        atomic_output(str(failure_path(folder, key))) as f,
+    ):
+        f.write(why)
 
 
 def failed_recently(folder: Path, key: str) -> bool:
@@ -175,8 +174,6 @@ def build(source_path: Path, key: str, folder: Path) -> Path | None:
             done = subprocess.CompletedProcess(command, 1, "", str(exc))
         built = Path(tmp) / target.name
         if done.returncode != 0 or not built.is_file():
-            if done.returncode == -signal.SIGINT:
-                raise KeyboardInterrupt  # the build was interrupted (Ctrl-C), not failed
             if done.returncode >= 0 or done.returncode == -1:  # -1: stopped, hung
                 why = f"{' '.join(command)}\nexit {done.returncode}\n{done.stderr[-4000:]}"
                 note_failure(folder, key, why)
@@ -309,20 +306,12 @@ def _child_env() -> dict[str, str]:
     return {**os.environ, "PYTHONPATH": path, "PYTHONSAFEPATH": "1"}
 
 
-def _write(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-    with os.fdopen(fd, "w", encoding="utf-8") as f:
-        f.write(text)
-    os.replace(tmp, path)
-
-
 def _types(spec: str):
     from numba import types
 
     scalar = {"i8": types.int64, "f8": types.float64, "b": types.boolean}
-    if "[" not in spec:
-        return scalar[spec]
-    return types.Array(scalar[spec.split("[")[0]], spec.count(":"), "C")
+    base, dims = _parse(spec)
+    return scalar[base] if dims is None else types.Array(scalar[base], dims, "C")
 
 
 def signatures():

@@ -258,11 +258,6 @@ def cached_as(source: str) -> str:
     return NUMBA if any(any((f / "__pycache__").glob(numba_index)) for f in folders) else ""
 
 
-def is_cached(source: str) -> bool:
-    """Whether this source has been compiled, either way."""
-    return bool(cached_as(source))
-
-
 def _private_temp(create: bool) -> Path | None:
     """The cache used when the cache folder cannot be written: this user's own folder in
     the temporary directory, None when it is missing (and not ``create``) or is not
@@ -341,12 +336,12 @@ def load(source: str) -> Functions:
 
 
 def _write_source(folder: Path, key: str, source: str) -> Path:
+    from ..outputs import atomic_output
+
     path = folder / f"loop_{key}.py"
     if not path.is_file() or path.read_text(encoding="utf-8") != source:
-        fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
+        with atomic_output(str(path)) as f:  # a concurrent run never imports half a file
             f.write(source)
-        os.replace(tmp, path)  # atomic: a concurrent run never imports half a file
     return path
 
 
