@@ -437,6 +437,7 @@ def test_in_loop_marking_is_exact_cell_by_cell(trial):
     done = floor.done.copy()
     lo, hi, written = lib.unions(done.shape[0])
     tiles, par, scratch = floor.tiles.copy(), floor.par, lib.scratch(radius, cell)
+    full = floor.full.copy()
     rows = floor.rows
     grid = CoverageGrid.for_world(room, radius, cell)
     # Flushed at uneven boundaries: the count is exact at each of them.
@@ -444,9 +445,11 @@ def test_in_loop_marking_is_exact_cell_by_cell(trial):
     new, start, state = 0, 0, lib.START
     for end in bounds:
         for k in range(start, end):
-            got, state = lib.cov_add(done, lo, hi, tiles, scratch, rows, xs[k], ys[k], par, state)
+            got, state = lib.cov_add(
+                done, lo, hi, tiles, full, scratch, rows, xs[k], ys[k], par, state
+            )
             new += got
-        got, state = lib.cov_flush(done, lo, hi, written, tiles, par, state)
+        got, state = lib.cov_flush(done, lo, hi, written, tiles, full, par, state)
         new += got
         grid.mark(xs[start:end], ys[start:end])
         assert new == grid.count
@@ -460,19 +463,19 @@ def _mark_in_loop(room, radius, cell, xs, ys, flush_every):
     from roombactl.sim.fastpath.engine import _floor
 
     floor = _floor(room, radius, cell)
-    done, tiles = floor.done.copy(), floor.tiles.copy()
+    done, tiles, full = floor.done.copy(), floor.tiles.copy(), floor.full.copy()
     lo, hi, written = lib.unions(done.shape[0])
     scratch = lib.scratch(radius, cell)
     new, state = 0, lib.START
     for k in range(len(xs)):
         got, state = lib.cov_add(
-            done, lo, hi, tiles, scratch, floor.rows, xs[k], ys[k], floor.par, state
+            done, lo, hi, tiles, full, scratch, floor.rows, xs[k], ys[k], floor.par, state
         )
         new += got
         if (k + 1) % flush_every == 0:
-            got, state = lib.cov_flush(done, lo, hi, written, tiles, floor.par, state)
+            got, state = lib.cov_flush(done, lo, hi, written, tiles, full, floor.par, state)
             new += got
-    got, state = lib.cov_flush(done, lo, hi, written, tiles, floor.par, state)
+    got, state = lib.cov_flush(done, lo, hi, written, tiles, full, floor.par, state)
     return new + got, done
 
 
@@ -549,11 +552,12 @@ def test_a_row_whose_union_would_have_a_gap_is_written_out_at_once():
     done = floor.done.copy()
     lo, hi, past = lib.unions(done.shape[0])
     tiles, par, scratch = floor.tiles.copy(), floor.par, lib.scratch(radius, cell)
+    full = floor.full.copy()
     rows = floor.rows
-    first, state = lib.cov_add(done, lo, hi, tiles, scratch, rows, 0.5, 0.5, par, lib.START)
-    written, state = lib.cov_add(done, lo, hi, tiles, scratch, rows, 1.5, 0.5, par, state)
+    first, state = lib.cov_add(done, lo, hi, tiles, full, scratch, rows, 0.5, 0.5, par, lib.START)
+    written, state = lib.cov_add(done, lo, hi, tiles, full, scratch, rows, 1.5, 0.5, par, state)
     assert first == 0 and written > 0  # the first disc, written out by the gap
-    flushed, state = lib.cov_flush(done, lo, hi, past, tiles, par, state)
+    flushed, state = lib.cov_flush(done, lo, hi, past, tiles, full, par, state)
     total = written + flushed
     grid = CoverageGrid.for_world(Room(), radius, cell)
     grid.mark([0.5, 1.5], [0.5, 0.5])
@@ -664,3 +668,145 @@ def test_the_per_second_curve_is_exact_for_every_count_of_the_shipped_floors():
         want = [round(100.0 * c / n, 4) for c in range(n + 1)]
         assert got == want, n
     assert _curve(np.array([0, 5]), 0) == [0.0, 0.0]
+
+
+def _mark_in_batches(room, radius, cell, xs, ys, flush_every, *, done_before=None):
+    """What the compiled loop's marking gives when it marks its poses a second at a time
+    (segments.cov_batch, the loop's buffer of poses) and flushes: (cells counted, done
+    grid, tiles, the full-word mask). ``done_before``: cells (bool, ny x nx) done at the
+    start."""
+    from roombactl.sim.fastpath import segments
+    from roombactl.sim.fastpath.engine import _floor
+
+    floor = _floor(room, radius, cell)
+    done, tiles = floor.done.copy(), floor.tiles.copy()
+    if done_before is not None:
+        cells = done.view(np.uint8)
+        nx = done_before.shape[1]
+        newly = done_before & (cells[:, :nx] == 0)
+        cells[:, :nx] |= newly
+        ny = done.shape[0]
+        padded = np.zeros((tiles.shape[0] * lib.TILE, tiles.shape[1] * lib.TILE), dtype=np.int64)
+        padded[:ny, :nx] = newly
+        tiles -= padded.reshape(tiles.shape[0], lib.TILE, -1, lib.TILE).sum(axis=(1, 3))
+    full = lib.full_words(done, tiles)
+    lo, hi, written = lib.unions(done.shape[0])
+    scratch = lib.scratch(radius, cell)
+    px, py = lib.poses()
+    hs, hr = lib.segment_scratch(done.shape[0])
+    new, state, n = 0, lib.START, 0
+    for k in range(len(xs)):
+        n = segments.cov_push(px, py, n, xs[k], ys[k])
+        last = k + 1 == len(xs)
+        if n == len(px) or (k + 1) % flush_every == 0 or last:
+            got, state = segments.cov_batch(
+                done, lo, hi, tiles, full, scratch, floor.rows, floor.par, px, py, n, state, hs, hr
+            )
+            new += got
+            n = 0
+        if (k + 1) % flush_every == 0 or last:
+            got, state = lib.cov_flush(done, lo, hi, written, tiles, full, floor.par, state)
+            new += got
+    return new, done, tiles, full
+
+
+def _drive(rng, n, cell, speed_cells, width, height, spiral):
+    """Poses the way the simulator steps them: straight runs, turns, arcs and spirals, and
+    standing still, with the heading and speed held for a while (so that runs of poses
+    form lines and arcs), then clipped into the room (sliding along its walls)."""
+    xs, ys = np.empty(n), np.empty(n)
+    x, y = rng.uniform(0.2, 0.8) * width, rng.uniform(0.2, 0.8) * height
+    theta = rng.choice([0.0, math.pi / 2, rng.uniform(-math.pi, math.pi)])
+    k = 0
+    while k < n:
+        hold = int(rng.integers(5, 90))
+        v = speed_cells * cell * rng.choice([1.0, rng.uniform(0.1, 1.0), 0.0, -0.2])
+        kind = rng.integers(0, 3)
+        turn = 0.0 if kind == 0 else rng.uniform(-0.1, 0.1)
+        rho0 = rng.uniform(0.5, 40.0) * cell
+        for i in range(hold):
+            if k == n:
+                break
+            xs[k], ys[k] = x, y
+            w = turn if not (spiral and kind == 2) else v / (rho0 + 0.05 * cell * i)
+            x = min(max(x + v * math.cos(theta), 0.0), width)
+            y = min(max(y + v * math.sin(theta), 0.0), height)
+            theta += w
+            k += 1
+    return xs, ys
+
+
+@settings(max_examples=80, deadline=None)
+@given(
+    cell=st.sampled_from([0.005, 0.01, 0.013, 0.02]),
+    radius_cells=st.floats(1.0, 40.0),
+    speed_cells=st.floats(0.05, 2.5),
+    spiral=st.booleans(),
+    flush_every=st.sampled_from([1, 7, 60, 61, 200]),
+    half_done=st.booleans(),
+    seed=st.integers(0, 2**16),
+)
+def test_segments_mark_exactly_the_definitions_cells(
+    cell, radius_cells, speed_cells, spiral, flush_every, half_done, seed
+):
+    """Poses marked a batch at a time, as lines and arcs (segments.py) and the rest one by
+    one: the cells are the definition's, cell by cell, whatever the path, speed, radius,
+    flush period and the floor already done; the count is the new cells'; and the masks
+    of full words and done tiles are what the grid says."""
+    rng = np.random.default_rng(seed)
+
+    class Room:
+        width, height = 1.9, 1.3
+
+    radius = radius_cells * cell
+    xs, ys = _drive(rng, 500, cell, speed_cells, Room.width, Room.height, spiral)
+    grid = CoverageGrid.for_world(Room(), radius, cell)
+    cx = (np.arange(grid.nx) + 0.5) * cell
+    cy = (np.arange(grid.ny) + 0.5) * cell
+    before = np.zeros((grid.ny, grid.nx), dtype=bool)
+    if half_done:  # the floor along part of the path done already, in discs
+        for k in rng.choice(len(xs), 40):
+            before |= ((cx[None, :] - xs[k]) ** 2 + (cy[:, None] - ys[k]) ** 2) <= (
+                radius * rng.uniform(0.5, 1.5)
+            ) ** 2
+    before &= grid.floor
+    count, done, tiles, full = _mark_in_batches(
+        Room(), radius, cell, xs, ys, flush_every, done_before=before
+    )
+    want = before.copy()
+    for x, y in zip(xs.tolist(), ys.tolist(), strict=True):  # the definition, plainly
+        want |= ((cx[None, :] - x) ** 2 + (cy[:, None] - y) ** 2) <= radius * radius
+    got = lib.done_cells(done, grid.nx)
+    assert np.array_equal(got & grid.floor, want & grid.floor)
+    assert count == int((want & grid.floor).sum() - before.sum())
+    assert np.array_equal(full, lib.full_words(done, tiles))
+    assert (tiles >= 0).all()
+
+
+def test_lines_and_arcs_are_marked_as_segments():
+    """A straight run and an arc go through the segment marking (not a pose at a time),
+    and a segment over floor that is all done writes nothing."""
+    from roombactl.sim.fastpath import segments
+    from roombactl.sim.fastpath.engine import _floor
+
+    class Room:
+        width, height = 2.0, 2.0
+
+    cell, radius = 0.01, 0.17
+    floor = _floor(Room(), radius, cell)
+    hs, hr = lib.segment_scratch(floor.done.shape[0])
+    steps = np.arange(60)
+    line = (0.5 + 0.008 * steps * math.cos(0.3), 0.5 + 0.008 * steps * math.sin(0.3))
+    angle = 0.4 + 0.01 * steps
+    arc = (1.0 + 0.6 * np.cos(angle), 1.0 + 0.6 * np.sin(angle))
+    for (xs, ys), mark in ((line, segments._line), (arc, segments._arc)):
+        done, tiles = floor.done.copy(), floor.tiles.copy()
+        full = lib.full_words(done, tiles)
+        new = mark(done, tiles, full, xs, ys, 0, 60, floor.par, hs, hr)
+        grid = CoverageGrid.for_world(Room(), radius, cell)
+        grid.mark(xs, ys)
+        assert new == grid.count > 0
+        assert np.array_equal(lib.done_cells(done, grid.nx), grid.cleaned | ~grid.floor)
+        again = done.copy()
+        assert mark(done, tiles, full, xs, ys, 0, 60, floor.par, hs, hr) == 0
+        assert np.array_equal(done, again)

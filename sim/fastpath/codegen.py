@@ -42,7 +42,8 @@ from . import Unsupported
 # The compiled code besides the loop's own source: part of its cache key.
 KERNEL_FILES = tuple(
     Path(__file__).with_name(f)
-    for f in ("lib.py", "layout.py", "scan.py", "faults.py", "aot.py")  # faults: scan's columns
+    for f in ("lib.py", "layout.py", "segments.py", "scan.py", "faults.py", "aot.py")
+    # (faults: scan's columns)
 )
 # Names the loop may call besides the library's fn_* (bound in lib.py).
 _SCAFFOLD_NAMES = {"fn_inf", "fn_nan", "fn_hypot", "fn_cos", "fn_sin", "fn_pow"}
@@ -51,6 +52,15 @@ TRACE_FLOATS = 5  # x, y, theta, vc, wc at the step's start
 TRACE_INTS = 3  # bumper, active, events fired so far
 BLOCK_FLOATS = 5  # x, y, theta, vc, wc at the block's end
 BLOCK_INTS = 8  # done, bumper, press start, events, bumps, root finished, changes, active
+
+
+# Marking the buffered poses (the loop's locals: ``cn`` poses in CV_PX, CV_PY).
+_MARK = (
+    "        cnew, cst = cov_batch(CV_D, CV_LO, CV_HI, CV_TILES, CV_F, CV_S, CV_Y, CV_PAR,"
+    " CV_PX, CV_PY, cn, cst, CV_H, CV_R)",
+    "        ccount += cnew",
+    "        cn = 0",
+)
 
 
 def block_steps(dt: float) -> int:
@@ -79,11 +89,14 @@ def loop_source(compiled: CompiledBehavior, world: World, robot: RobotParams) ->
     body = step_body(compiled, world, robot, observe=observe, arrays=True)
     body += finish_lines(compiled)
     body = [
+        # The step's pose joins the buffer; the buffer is marked at each flush (and when
+        # full), so the count is exact at every boundary (segments.py).
         "if COVER:",
-        "    cnew, cst = cov_add(CV_D, CV_LO, CV_HI, CV_TILES, CV_S, CV_Y, x, y, CV_PAR, cst)",
-        "    ccount += cnew",
+        "    cn = cov_push(CV_PX, CV_PY, cn, x, y)",
+        "    if cn == CV_NP or CV_B[cb] == k + 1:",
+        *_MARK,
         "    if CV_B[cb] == k + 1:",
-        "        cnew, cst = cov_flush(CV_D, CV_LO, CV_HI, CV_W, CV_TILES, CV_PAR, cst)",
+        "        cnew, cst = cov_flush(CV_D, CV_LO, CV_HI, CV_W, CV_TILES, CV_F, CV_PAR, cst)",
         "        ccount += cnew",
         "        CV_REC[cb] = ccount",
         "        cb += 1",
@@ -99,6 +112,7 @@ def loop_source(compiled: CompiledBehavior, world: World, robot: RobotParams) ->
         "import numpy as np",
         "from numba import njit",
         "from roombactl.sim.fastpath.lib import *",
+        "from roombactl.sim.fastpath.segments import cov_batch, cov_push",
         "from roombactl.sim.fastpath.scan import scan",
         f"DT = {dt!r}",
         "fn_inf = math.inf",
@@ -106,15 +120,16 @@ def loop_source(compiled: CompiledBehavior, world: World, robot: RobotParams) ->
         "",
         "@njit(cache=True, nogil=True)",
         "def run(steps, TRACE, COVER, mt, gs, W_P, W_ALL, W_GS, W_GI, W_SS, W_SI,"
-        " CV_D, CV_LO, CV_HI, CV_W, CV_TILES, CV_S, CV_Y, CV_PAR, CV_B, CV_REC, TR_F, TR_I,"
-        " BK_F, BK_I):",
+        " CV_D, CV_LO, CV_HI, CV_W, CV_TILES, CV_S, CV_Y, CV_PAR, CV_B, CV_REC,"
+        " CV_F, CV_PX, CV_PY, CV_H, CV_R, TR_F, TR_I, BK_F, BK_I):",
         f"    x = {float(x0)!r}; y = {float(y0)!r}; theta = {float(th0)!r}",
         "    bumper = False; bumper_left = False; bumper_right = False",
         "    wall_distance = fn_inf",
         "    v = 0.0; w = 0.0; vc = 0.0; wc = 0.0",
         f"    entries = np.zeros({n}, np.int64); occ = np.zeros({n + 1}, np.int64)",
         "    nev = 0; bumps = 0; dist = 0.0; free = 0.0; changes = 0; since = 0",
-        "    k = 0; done = 0; rootfin = 0; bsince = 0; nb = 0; ccount = 0; cb = 0",
+        "    k = 0; done = 0; rootfin = 0; bsince = 0; nb = 0; ccount = 0; cb = 0; cn = 0",
+        "    CV_NP = len(CV_PX)",
         "    cst = START",
         "    EVL = [0]",
         "    EVL.pop()",
@@ -140,7 +155,8 @@ def loop_source(compiled: CompiledBehavior, world: World, robot: RobotParams) ->
         "        nb += 1",
         *["        " + line for line in finish_lines(compiled)],
         "    if COVER:",
-        "        cnew, cst = cov_flush(CV_D, CV_LO, CV_HI, CV_W, CV_TILES, CV_PAR, cst)",
+        *_MARK,
+        "        cnew, cst = cov_flush(CV_D, CV_LO, CV_HI, CV_W, CV_TILES, CV_F, CV_PAR, cst)",
         "        ccount += cnew",
         "    occ[pa] += done - since",
         "    events = np.empty(len(EVL), np.int64)",

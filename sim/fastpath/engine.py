@@ -10,7 +10,7 @@ reports it located at the state or leaf that was running.
 
 from __future__ import annotations
 
-import bisect
+import math
 import random
 import time as _time
 from collections.abc import Sequence
@@ -53,6 +53,7 @@ class _Floor:
     par: np.ndarray
     rows: np.ndarray  # the y of each row's cell centres
     world: object  # referenced, so that its id (the cache key) cannot be reused
+    full: np.ndarray  # int64: the full words' and done tiles' bits (layout.full_words)
 
 
 _floors: dict[tuple, _Floor] = {}
@@ -68,13 +69,16 @@ def _floor(world: World, radius: float, cell: float) -> _Floor:
         padded = np.zeros((-(-ny // t) * t, -(-nx // t) * t), dtype=np.int64)
         padded[:ny, :nx] = grid.floor
         tiles = padded.reshape(padded.shape[0] // t, t, -1, t).sum(axis=(1, 3))
+        tiles = np.ascontiguousarray(tiles)
+        done = layout.done_words(grid.floor)
         _floors[key] = _Floor(
-            layout.done_words(grid.floor),
-            np.ascontiguousarray(tiles),
+            done,
+            tiles,
             grid.floor_cells,
             par,
             layout.row_centres(ny, cell),
             world,
+            layout.full_words(done, tiles),
         )
     return _floors[key]
 
@@ -136,22 +140,22 @@ class Loop:
         )
         self._functions: codegen.Functions | None = None
         self._warm = False
-        self._samples: dict[tuple, tuple[list[int], np.ndarray, list]] = {}
+        self._samples: dict[tuple, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
 
-    def _bounds(self, steps: int, checkpoints: tuple) -> tuple[list[int], np.ndarray, list]:
+    def _bounds(self, steps: int, checkpoints: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The step counts of every whole second, the loop's sample points (every second
         and checkpoint, then -1), and where each second's sample lands among them: worked
-        out once per run length."""
+        out once per run length. (``_boundary`` over an array: ``rint`` rounds halves to
+        even as ``round`` does, after the same IEEE division.)"""
         key = (steps, checkpoints)
         if key not in self._samples:
-            seconds = []
-            s = 0
-            while _boundary(s, self.dt) <= steps:
-                seconds.append(_boundary(s, self.dt))
-                s += 1
-            marks = {_boundary(c, self.dt) for c in checkpoints} | set(seconds)
-            bounds = np.array([*sorted(m for m in marks if m <= steps), -1], dtype=np.int64)
-            where = np.searchsorted(bounds[:-1], seconds).tolist()
+            whole = np.arange(math.floor(steps * self.dt) + 3, dtype=np.float64)
+            seconds = np.maximum(1, np.rint(whole / self.dt)).astype(np.int64)
+            seconds = seconds[seconds <= steps]
+            marks = np.array([_boundary(c, self.dt) for c in checkpoints], dtype=np.int64)
+            marks = np.union1d(marks[marks <= steps], seconds)
+            bounds = np.append(marks, -1).astype(np.int64)
+            where = np.searchsorted(marks, seconds)
             self._samples[key] = (seconds, bounds, where)
         return self._samples[key]
 
@@ -191,17 +195,22 @@ class Loop:
             par, rows = floor.par, floor.rows
             seconds, bounds, where = self._bounds(steps, tuple(checkpoints))
             rec = np.zeros(len(bounds), dtype=np.int64)
+            full = floor.full.copy()
+            px, py = layout.poses()
+            hs, hr = layout.segment_scratch(done.shape[0])
         else:
             done = _EMPTY_I2
             lo = hi = _EMPTY_F1
             written = _EMPTY_F2
             bounds = rec = _EMPTY_I1
             tiles, cs, par, rows = _EMPTY_I2, _EMPTY_F1, _EMPTY_F1, _EMPTY_F1
+            full, px, py, hs, hr = _EMPTY_I2, _EMPTY_F1, _EMPTY_F1, _EMPTY_F2, _EMPTY_I1
         functions = self.functions
         run = functions.run
         args = (
             b["W_P"], b["W_ALL"], b["W_GS"], b["W_GI"], b["W_SS"], b["W_SI"],
-            done, lo, hi, written, tiles, cs, rows, par, bounds, rec, tr_f, tr_i, bk_f, bk_i,
+            done, lo, hi, written, tiles, cs, rows, par, bounds, rec, full, px, py, hs, hr,
+            tr_f, tr_i, bk_f, bk_i,
         )  # fmt: skip
         if functions.ahead_of_time:
             aot.check(aot.RUN_ARGS, (steps, self.trace, self.coverage, mt, gs, *args))
@@ -242,7 +251,7 @@ class Loop:
                     )
                     for c in cps
                 },
-                "over_time": _curve(rec[where[: bisect.bisect_right(seconds, ran)]], fc),
+                "over_time": _curve(rec[where[: np.searchsorted(seconds, ran, "right")]], fc),
             }
         return out, summary, wall
 

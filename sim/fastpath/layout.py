@@ -14,6 +14,8 @@ import numpy as np
 
 TILE = 8  # cells per side of the tiles that count cells still to clean
 BLOCK = 4  # cells per side of the squares whose "everything near is done" verdict is kept
+POSES = 128  # the pose buffer: poses marked together (at most a flush's worth, or this)
+BYTES_1 = 0x0101010101010101  # a 1 in every byte of a word: a full word
 START = (math.nan, math.nan, 1, 0, -1, False, 0)
 # Bands as fractions of the disc's radius, widest first; EPS: far above rounding, far below
 # a cell (in cells).
@@ -40,6 +42,20 @@ def done_words(floor: np.ndarray) -> np.ndarray:
     cells = np.ones((ny, words * TILE), dtype=np.uint8)
     cells[:, :nx] = ~floor
     return np.ascontiguousarray(cells).view(np.int64)
+
+
+def full_words(words: np.ndarray, tiles: np.ndarray) -> np.ndarray:
+    """CV_F: a bit per word of the grid, set when the word is full (row j, bit t of int64
+    t // 64), then a row per row of tiles, a bit per tile set when the tile is done. The
+    marking skips what is full without reading it, and keeps the bits as it writes."""
+    ny, nw = words.shape
+    mask = np.zeros((ny + tiles.shape[0], -(-nw // 64)), dtype=np.int64)
+    bits = np.left_shift(np.int64(1), np.arange(nw, dtype=np.int64) % 64)
+    for rows, set_ in ((slice(0, ny), words == BYTES_1), (slice(ny, None), tiles == 0)):
+        for m in range(mask.shape[1]):
+            part = slice(64 * m, 64 * m + 64)
+            mask[rows, m] = np.bitwise_or.reduce(np.where(set_[:, part], bits[part], 0), axis=1)
+    return mask
 
 
 def done_cells(words: np.ndarray, nx: int) -> np.ndarray:
@@ -69,6 +85,18 @@ def row_centres(ny: int, cell: float) -> np.ndarray:
 def scratch(radius: float, cell: float) -> np.ndarray:
     """A run's row flags (float64, one per row a disc can span)."""
     return np.zeros(math.ceil(2.0 * radius / cell) + 8)
+
+
+def poses() -> tuple[np.ndarray, np.ndarray]:
+    """A run's pose buffer (CV_PX, CV_PY): the poses since the last marking."""
+    return np.empty(POSES), np.empty(POSES)
+
+
+def segment_scratch(ny: int) -> tuple[np.ndarray, np.ndarray]:
+    """A run's scratch for marking segments of poses: CV_H (a segment's rows: its hull and
+    pieces, 16 floats per row, then one row of 16 for a row's intervals) and CV_R (the
+    rows still open)."""
+    return np.empty((17, max(ny, 16))), np.empty(ny, dtype=np.int64)
 
 
 def unions(ny: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

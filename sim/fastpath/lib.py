@@ -23,6 +23,7 @@ import math
 
 import numpy as np
 from numba import njit, uint64
+from numba.cpython.unsafe.numbers import trailing_zeros
 
 from . import DRAW_FUNCTIONS, VARIADIC_FUNCTIONS
 
@@ -31,16 +32,20 @@ from . import DRAW_FUNCTIONS, VARIADIC_FUNCTIONS
 from .layout import (  # noqa: F401
     BANDS,
     BLOCK,
+    BYTES_1,
     EPS,
     P_BAND,
     START,
     TILE,
     done_cells,
     done_words,
+    full_words,
     params,
+    poses,
     rng_state,
     row_centres,
     scratch,
+    segment_scratch,
     unions,
 )
 
@@ -582,35 +587,75 @@ def _settle(lo, hi, j, x, y, cell, r2):
     return lo, hi
 
 
-BYTES_1 = 0x0101010101010101  # a 1 in every byte of a word
+@njit(**JIT)
+def _full_bits(full, j, t0, t1, m):
+    """Word m of row j's mask (``full``: one bit per word of the grid, set once the word is
+    full; rows past the grid's hold the tiles'), words t0..t1 of it: (the set bits, all)."""
+    a = t0 - m * 64 if t0 > m * 64 else 0
+    b = t1 - m * 64 if t1 < m * 64 + 63 else 63
+    w = b - a + 1
+    span = (np.int64(-1) if w == 64 else ((np.int64(1) << w) - 1)) << a
+    return full[j, m] & span, span
 
 
 @njit(**JIT)
-def _fill(done, tiles, j, lo, hi):
-    """Mark cells lo..hi of row j (in the grid); the number of them that were new. A word
-    (a tile's 8 cells) at a time: the cells' bytes are 0 or 1, summed by folding the word
-    (no carries). A union may run past the grid's columns: only the grid's part counts."""
+def all_full(full, j, t0, t1):
+    """Whether words t0..t1 of mask row j are all full."""
+    for m in range(t0 >> 6, (t1 >> 6) + 1):
+        bits, span = _full_bits(full, j, t0, t1, m)
+        if bits != span:
+            return False
+    return True
+
+
+@njit(**JIT)
+def _filled(done, tiles, full, j, t, word, n):
+    """Word t of row j now holds ``word``, n cells more than before: the tile's count and
+    the masks follow."""
+    done[j, t] = word
+    tj = j // TILE
+    left = tiles[tj, t] - n
+    tiles[tj, t] = left
+    if word == BYTES_1:  # the word is full, and perhaps its tile
+        full[j, t >> 6] |= np.int64(1) << (t & 63)
+        if left == 0:
+            full[done.shape[0] + tj, t >> 6] |= np.int64(1) << (t & 63)
+
+
+@njit(**JIT)
+def _fill(done, tiles, full, j, lo, hi):
+    """Mark cells lo..hi of row j (in the grid); the number of them that were new. Only
+    the words not full yet (``full``'s bits) are read; a word (a tile's 8 cells) at a time:
+    the cells' bytes are 0 or 1, summed by folding the word (no carries). A union may run
+    past the grid's columns: only the grid's part counts."""
     if lo < 0:
         lo = 0
     last = done.shape[1] * TILE - 1
     if hi > last:
         hi = last
+    if lo > hi:
+        return 0
     new = 0
-    tj = j // TILE
-    for t in range(lo // TILE, hi // TILE + 1):
-        p = lo - t * TILE if lo > t * TILE else 0
-        q = hi - t * TILE if hi < t * TILE + TILE - 1 else TILE - 1
-        ones = (BYTES_1 >> (8 * (TILE - 1 - (q - p)))) << (8 * p)
-        word = done[j, t]
-        c = word & ones
-        c += c >> 32
-        c += c >> 16
-        c += c >> 8
-        n = (q - p + 1) - (c & 0xFF)
-        if n:
-            done[j, t] = word | ones
-            tiles[tj, t] -= n
-            new += n
+    t0 = lo // TILE
+    t1 = hi // TILE
+    for m in range(t0 >> 6, (t1 >> 6) + 1):
+        bits, span = _full_bits(full, j, t0, t1, m)
+        bits ^= span  # the words still to fill
+        while bits:
+            t = m * 64 + trailing_zeros(bits)
+            bits &= bits - 1
+            p = lo - t * TILE if lo > t * TILE else 0
+            q = hi - t * TILE if hi < t * TILE + TILE - 1 else TILE - 1
+            ones = (BYTES_1 >> (8 * (TILE - 1 - (q - p)))) << (8 * p)
+            word = done[j, t]
+            c = word & ones
+            c += c >> 32
+            c += c >> 16
+            c += c >> 8
+            n = (q - p + 1) - (c & 0xFF)
+            if n:
+                _filled(done, tiles, full, j, t, word | ones, n)
+                new += n
     return new
 
 
@@ -694,7 +739,7 @@ def _grow(UL, UH, flag, Y, j0, j1, x, y, r2, inv):
 
 
 @njit(**JIT)
-def _exact_rows(done, UL, UH, tiles, flag, j0, j1, x, y, cell, r2, inv, every):
+def _exact_rows(done, UL, UH, tiles, full, flag, j0, j1, x, y, cell, r2, inv, every):
     """The flagged rows of j0 .. j1 (``every``: all of them) the exact way: the chord from
     the cell test, merged into the row's union, or (a gap) the union written out and the
     chord starting a new one. Returns the number of new cells written."""
@@ -715,17 +760,17 @@ def _exact_rows(done, UL, UH, tiles, flag, j0, j1, x, y, cell, r2, inv, every):
             UL[j] = min(float(lo), a0)
             UH[j] = max(float(hi), a1)
         else:  # a gap: write the union so far out, start anew
-            new += _fill(done, tiles, j, int(a0), int(a1))
+            new += _fill(done, tiles, full, j, int(a0), int(a1))
             UL[j] = lo
             UH[j] = hi
     return new
 
 
 @njit(**JIT)
-def _rows(done, UL, UH, tiles, flag, Y, j0, j1, x, y, cell, r2, inv):
+def _rows(done, UL, UH, tiles, full, flag, Y, j0, j1, x, y, cell, r2, inv):
     """Rows j0 .. j1 the square-root way (none if j1 < j0): the number of new cells written."""
     if j1 >= j0 and _grow(UL, UH, flag, Y, j0, j1, x, y, r2, inv) > 0.0:
-        return _exact_rows(done, UL, UH, tiles, flag, j0, j1, x, y, cell, r2, inv, False)
+        return _exact_rows(done, UL, UH, tiles, full, flag, j0, j1, x, y, cell, r2, inv, False)
     return 0
 
 
@@ -757,7 +802,7 @@ def _ends(Y, UL, UH, j0, j1, x, y, cell, r2, right, left):
 
 
 @njit(**JIT)
-def cov_add(done, UL, UH, tiles, flag, Y, x, y, par, state):
+def cov_add(done, UL, UH, tiles, full, flag, Y, x, y, par, state):
     """Add the disc of the pose at the start of a step: (the number of new cells written
     out at once, the new state). The rest are counted by the next ``cov_flush``."""
     px, py, r0, r1, key, verdict, writes = state
@@ -807,13 +852,13 @@ def cov_add(done, UL, UH, tiles, flag, Y, x, y, par, state):
     if b0 <= b1:
         # The few rows above and below the band (often outside the disc: the margins) are
         # cheaper one by one, the exact way, than through a vectorized pass.
-        new += _exact_rows(done, UL, UH, tiles, flag, j0, b0 - 1, x, y, cell, r2, inv, True)
+        new += _exact_rows(done, UL, UH, tiles, full, flag, j0, b0 - 1, x, y, cell, r2, inv, True)
         right = 0.0 if gr <= -EPS else (1.0 if gr <= 1.0 - EPS else 2.0)
         left = 0.0 if gl <= -EPS else (1.0 if gl <= 1.0 - EPS else 2.0)
         _ends(Y, UL, UH, b0, b1, x, y, cell, r2, right, left)
-        new += _exact_rows(done, UL, UH, tiles, flag, b1 + 1, j1, x, y, cell, r2, inv, True)
+        new += _exact_rows(done, UL, UH, tiles, full, flag, b1 + 1, j1, x, y, cell, r2, inv, True)
     else:
-        new += _rows(done, UL, UH, tiles, flag, Y, j0, j1, x, y, cell, r2, inv)
+        new += _rows(done, UL, UH, tiles, full, flag, Y, j0, j1, x, y, cell, r2, inv)
     if new:
         writes += 1
     if r0 > r1:
@@ -825,7 +870,7 @@ def cov_add(done, UL, UH, tiles, flag, Y, x, y, par, state):
 
 
 @njit(**JIT)
-def cov_flush(done, UL, UH, W, tiles, par, state):
+def cov_flush(done, UL, UH, W, tiles, full, par, state):
     """Write the unions of the rows touched since the last flush into the grid: (the
     number of new cells, the new state). Each union then shrinks to the cells within the
     radius (and two cells) of the column of the last pose added (so that it still holds
@@ -847,12 +892,12 @@ def cov_flush(done, UL, UH, W, tiles, par, state):
             w0 = W[0, j]
             w1 = W[1, j]
             if w0 > a1 or w1 < a0:  # nothing of it written yet (or W empty)
-                new += _fill(done, tiles, j, int(a0), int(a1))
+                new += _fill(done, tiles, full, j, int(a0), int(a1))
             else:
                 if a0 < w0:
-                    new += _fill(done, tiles, j, int(a0), int(w0) - 1)
+                    new += _fill(done, tiles, full, j, int(a0), int(w0) - 1)
                 if a1 > w1:
-                    new += _fill(done, tiles, j, int(w1) + 1, int(a1))
+                    new += _fill(done, tiles, full, j, int(w1) + 1, int(a1))
             b0 = max(a0, m - reach)
             b1 = min(a1, m + reach)
             if jl <= j <= jh and b0 <= b1:

@@ -1,0 +1,491 @@
+"""Coverage marking by segments of poses: what the compiled loop calls once a second.
+
+The loop keeps the poses since its last marking (CV_PX, CV_PY, no repeats) and hands them
+here at every flush (``cov_batch``). Marking a pose at a time costs a pass over the disc's
+~36 rows per step (``lib.cov_add``); here a run of poses along a line or an arc costs one
+pass over the rows the whole run sweeps, about one row per pose, and most of those rows are
+skipped unread once the floor there is done.
+
+A run of poses is a *segment*:
+- a **line**: every step has the first step's heading (``_run_end``);
+- an **arc**: every step turns the same way (``_turn_end``), and the poses lie within
+  ``DEVMAX`` of the circle through the first, middle and last pose, their angles about its
+  centre increasing, spanning under a right angle (``_arc`` checks all of it and declines
+  otherwise, and a run it declines is halved).
+Runs shorter than ``KMIN`` poses, and the poses no segment takes, go to ``lib.cov_add``.
+
+Per row a segment gives two sets of cells, from its geometry (cell units, PAD of slack
+toward the safe side everywhere, far above rounding and far below a cell):
+- **outer**: every cell any pose covers lies in it. A line's poses lie within ``dev`` of
+  the chord between the end poses (and ``over`` past its ends), so their discs lie in the
+  chord's stadium of radius r + dev + over. An arc's poses lie within ``dev`` of the
+  circle (centre O, radius rho) at angles between the end poses', so their discs lie in
+  the annular sector rho -+ (r + dev) between the rays through the end poses, together
+  with the end poses' discs of radius r + 2 dev.
+- **certain**: every cell in it is covered. The end poses' chords (the cell test itself:
+  ``lib._row_interval``), and the inner band (line: radius sqrt(r^2 - dmax^2 / 4) - dev;
+  arc: the sector rho -+ R_in): a point of it lies within half a step (dmax / 2, along
+  the path) of some pose and within the band's radius of the path, so within r of that
+  pose (for the arc the step's chord is dmax + 2 dev, and the sector's outer side
+  stretches it by 1 + r / rho).
+A row whose outer cells are all done already is skipped (``lib.all_full``: a bit per word);
+a segment whose every tile is done, at once (the tiles' bits). Otherwise the certain cells
+are filled and the rest of the outer cells still undone take the cell test against every
+pose of the segment (``_resolve``), so the cells are exactly the definition's: the bounds
+decide only how much is tested, never what is marked.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .layout import TILE
+from .lib import JIT, _fill, _filled, _row_interval, all_full, cov_add
+
+PAD = 1e-6  # cells
+KMIN = 8  # poses: a shorter run goes a pose at a time
+DEVMAX = 0.05  # cells: an arc fitting worse is halved
+INF = math.inf
+# CV_H's rows: 0, 1 the outer hull; 2, 3 a line's certain band (an arc: 2 flags a row
+# the certain sector holds whole); 4-7 an arc's outer sector halves, 8-11 its outer end
+# discs, 12-15 its certain sector halves; 16 one row's intervals (``_settle``).
+ROW = 16
+
+
+@njit(**JIT)
+def _mark_cell(done, tiles, full, i, j):
+    """Mark cell i of row j: 1 if it was new."""
+    t = i // TILE
+    bit = np.int64(1) << (8 * (i - t * TILE))
+    word = done[j, t]
+    if word & bit:
+        return 0
+    _filled(done, tiles, full, j, t, word | bit, 1)
+    return 1
+
+
+@njit(**JIT)
+def _resolve(done, tiles, full, j, g0, g1, X, Y, a, b, cell, r2):
+    """Cells g0..g1 of row j still undone: the cell test against poses a..b-1."""
+    new = 0
+    yc = (j + 0.5) * cell
+    for i in range(max(g0, 0), min(g1, done.shape[1] * TILE - 1) + 1):
+        t = i // TILE
+        if (done[j, t] >> (8 * (i - t * TILE))) & 0xFF:
+            continue
+        xc = (i + 0.5) * cell
+        near = INF
+        for k in range(a, b):  # (no early exit: the loop vectorizes)
+            p = xc - X[k]
+            q = yc - Y[k]
+            near = min(near, p * p + q * q)
+        if near <= r2:
+            new += _mark_cell(done, tiles, full, i, j)
+    return new
+
+
+@njit(**JIT)
+def _merge(S, o, n):
+    """Intervals S[o + 2i], S[o + 2i + 1] (i < n; empty ones, lo > hi, dropped) sorted by
+    their low ends, overlapping or touching ones merged, in place: how many are left."""
+    m = 0
+    for i in range(n):
+        lo = S[o + 2 * i]
+        hi = S[o + 2 * i + 1]
+        if lo <= hi:
+            S[o + 2 * m] = lo
+            S[o + 2 * m + 1] = hi
+            m += 1
+    for i in range(1, m):  # insertion sort: at most four
+        lo = S[o + 2 * i]
+        hi = S[o + 2 * i + 1]
+        p = i - 1
+        while p >= 0 and S[o + 2 * p] > lo:
+            S[o + 2 * p + 2] = S[o + 2 * p]
+            S[o + 2 * p + 3] = S[o + 2 * p + 1]
+            p -= 1
+        S[o + 2 * p + 2] = lo
+        S[o + 2 * p + 3] = hi
+    k = 0
+    for i in range(1, m):
+        lo = S[o + 2 * i]
+        hi = S[o + 2 * i + 1]
+        if lo <= S[o + 2 * k + 1] + 1.0:
+            S[o + 2 * k + 1] = max(hi, S[o + 2 * k + 1])
+        else:
+            k += 1
+            S[o + 2 * k] = lo
+            S[o + 2 * k + 1] = hi
+    return k + 1 if m else 0
+
+
+@njit(**JIT)
+def _settle(done, tiles, full, j, S, nout, nin, X, Y, a, b, cell, r2):
+    """Row j: S[0:8] holds up to 4 outer intervals, S[8:16] up to 4 certain ones. The
+    certain cells are filled; the outer ones left take the cell test."""
+    new = 0
+    no = _merge(S, 0, nout)
+    ni = _merge(S, 8, nin)
+    for i in range(ni):
+        new += _fill(done, tiles, full, j, int(S[8 + 2 * i]), int(S[9 + 2 * i]))
+    for o in range(no):
+        cur = S[2 * o]
+        q = S[2 * o + 1]
+        for i in range(ni):
+            s = S[8 + 2 * i]
+            t = S[9 + 2 * i]
+            if t < cur:
+                continue
+            if s > q:
+                break
+            if s > cur:
+                new += _resolve(done, tiles, full, j, int(cur), int(s) - 1, X, Y, a, b, cell, r2)
+            cur = t + 1.0
+        if cur <= q:
+            new += _resolve(done, tiles, full, j, int(cur), int(q), X, Y, a, b, cell, r2)
+    return new
+
+
+@njit(**JIT)
+def _exact(S, o, j, x, y, cell, r2, inv):
+    """The pose's chord of row j, by the cell test, at S[o], S[o + 1]."""
+    lo, hi = _row_interval(j, x, y, cell, r2, inv)
+    S[o] = lo
+    S[o + 1] = hi
+
+
+@njit(**JIT)
+def _tiles_done(full, ny, nx, u0, u1, v0, v1):
+    """Whether every tile holding a cell centre in [u0, u1] x [v0, v1] is done."""
+    i0 = max(math.ceil(u0), 0)
+    i1 = min(math.floor(u1), nx - 1)
+    j0 = max(math.ceil(v0), 0)
+    j1 = min(math.floor(v1), ny - 1)
+    if i0 > i1 or j0 > j1:
+        return True
+    for tr in range(j0 // TILE, j1 // TILE + 1):
+        if not all_full(full, ny + tr, i0 // TILE, i1 // TILE):
+            return False
+    return True
+
+
+@njit(**JIT)
+def _open_rows(full, H, R, m, j0):
+    """The rows j0 .. j0 + m - 1 whose hull (H[0], H[1]) reaches a word not full: their
+    offsets, into R; how many."""
+    n = 0
+    for q in range(m):
+        lo = H[0, q]
+        hi = H[1, q]
+        if lo <= hi and not all_full(full, j0 + q, int(lo) // TILE, int(hi) // TILE):
+            R[n] = q
+            n += 1
+    return n
+
+
+@njit(**JIT)
+def _line(done, tiles, full, X, Y, a, b, par, H, R):
+    """Poses a..b-1 along a line: the number of new cells (-1: declined, nothing written)."""
+    cell, radius, r2, inv = par[0], par[1], par[2], par[3]
+    ny = done.shape[0]
+    nx = done.shape[1] * TILE
+    last = nx - 1.0
+    rc = radius * inv
+    Au = X[a] * inv - 0.5
+    Av = Y[a] * inv - 0.5
+    Bu = X[b - 1] * inv - 0.5
+    Bv = Y[b - 1] * inv - 0.5
+    Du = Bu - Au
+    Dv = Bv - Av
+    if Du == 0.0 or Dv == 0.0:  # along a row or a column: the band's bounds divide by both
+        return -1
+    L = math.sqrt(Du * Du + Dv * Dv)
+    ux = Du / L
+    uy = Dv / L
+    dev = over = st2 = 0.0
+    pu, pv = Au, Av
+    for k in range(a, b):
+        qu = X[k] * inv - 0.5
+        qv = Y[k] * inv - 0.5
+        ru = qu - Au
+        rv = qv - Av
+        tau = ux * ru + uy * rv
+        dev = max(dev, abs(ux * rv - uy * ru))
+        over = max(over, -tau, tau - L)
+        st2 = max(st2, (qu - pu) ** 2 + (qv - pv) ** 2)
+        pu, pv = qu, qv
+    dmax = math.sqrt(st2) + PAD
+    Rout = rc + dev + over + PAD
+    box = (min(Au, Bu) - Rout, max(Au, Bu) + Rout, min(Av, Bv) - Rout, max(Av, Bv) + Rout)
+    if _tiles_done(full, ny, nx, box[0], box[1], box[2], box[3]):
+        return 0
+    rin2 = rc * rc - 0.25 * dmax * dmax
+    Rin = (math.sqrt(rin2) if rin2 > 0.0 else 0.0) - dev - PAD
+    j0 = max(0, math.ceil(box[2]))
+    m = min(ny - 1, math.floor(box[3])) + 1 - j0
+    # The band's bounds are affine in the row: perpendicular |-uy X + ux V| <= R and along
+    # 0 <= ux X + uy V <= L, with X = u - Au and V = j - Av.
+    kx = ux / uy
+    ky = uy / ux
+    wo = abs(Rout / uy)
+    wi = abs(Rin / uy) if Rin > 0.0 else -INF
+    e0 = min(0.0, L / ux)
+    e1 = max(0.0, L / ux)
+    R2 = Rout * Rout
+    for q in range(m):  # vectorized: no branches
+        V = (j0 + q) - Av
+        W = (j0 + q) - Bv
+        ra = R2 - V * V
+        rb = R2 - W * W
+        sa = np.sqrt(max(ra, 0.0))
+        sb = np.sqrt(max(rb, 0.0))
+        lo = min(Au - sa if ra >= 0.0 else INF, Bu - sb if rb >= 0.0 else INF)
+        hi = max(Au + sa if ra >= 0.0 else -INF, Bu + sb if rb >= 0.0 else -INF)
+        bl = max(kx * V - wo, e0 - ky * V)
+        bh = min(kx * V + wo, e1 - ky * V)
+        lo = min(lo, Au + bl if bl <= bh else INF)
+        hi = max(hi, Au + bh if bl <= bh else -INF)
+        H[0, q] = max(np.ceil(lo - PAD), 0.0)
+        H[1, q] = min(np.floor(hi + PAD), last)
+        H[2, q] = np.ceil(Au + max(kx * V - wi, e0 - ky * V) + PAD)
+        H[3, q] = np.floor(Au + min(kx * V + wi, e1 - ky * V) - PAD)
+    n = _open_rows(full, H, R, m, j0)
+    S = H[ROW]
+    new = 0
+    for p in range(n):
+        q = R[p]
+        j = j0 + q
+        lo, hi, il, ih = H[0, q], H[1, q], H[2, q], H[3, q]
+        if il <= lo and ih >= hi:  # the certain band holds the whole row
+            new += _fill(done, tiles, full, j, int(lo), int(hi))
+            continue
+        S[0], S[1], S[8], S[9] = lo, hi, il, ih
+        _exact(S, 10, j, X[a], Y[a], cell, r2, inv)
+        _exact(S, 12, j, X[b - 1], Y[b - 1], cell, r2, inv)
+        new += _settle(done, tiles, full, j, S, 1, 3, X, Y, a, b, cell, r2)
+    return new
+
+
+@njit(**JIT)
+def _arc(done, tiles, full, X, Y, a, b, par, H, R):
+    """Poses a..b-1 along an arc: the number of new cells (-1: declined; -2: the poses
+    deviate from the circle by more than DEVMAX; nothing written either way)."""
+    cell, radius, r2, inv = par[0], par[1], par[2], par[3]
+    ny = done.shape[0]
+    nx = done.shape[1] * TILE
+    last = nx - 1.0
+    rc = radius * inv
+    mid = (a + b - 1) // 2
+    Au = X[a] * inv - 0.5
+    Av = Y[a] * inv - 0.5
+    # The circle through the first, middle and last pose (relative to the first).
+    Mu = X[mid] * inv - 0.5 - Au
+    Mv = Y[mid] * inv - 0.5 - Av
+    Cu = X[b - 1] * inv - 0.5 - Au
+    Cv = Y[b - 1] * inv - 0.5 - Av
+    d = 2.0 * (Mu * Cv - Mv * Cu)
+    if abs(d) < 1e-9:
+        return -1
+    m2 = Mu * Mu + Mv * Mv
+    c2 = Cu * Cu + Cv * Cv
+    Ou = (Cv * m2 - Mv * c2) / d
+    Ov = (Mu * c2 - Cu * m2) / d
+    sgn = 1.0 if d > 0.0 else -1.0  # +1: counter-clockwise about O
+    lo2, hi2, st2 = INF, 0.0, 0.0
+    pu, pv = -Ou, -Ov
+    umin = umax = Au
+    vmin = vmax = Av
+    for k in range(a, b):
+        u = X[k] * inv - 0.5
+        v = Y[k] * inv - 0.5
+        qu = u - Au - Ou
+        qv = v - Av - Ov
+        lo2 = min(lo2, qu * qu + qv * qv)
+        hi2 = max(hi2, qu * qu + qv * qv)
+        umin, umax = min(umin, u), max(umax, u)
+        vmin, vmax = min(vmin, v), max(vmax, v)
+        if k > a:
+            if sgn * (pu * qv - pv * qu) <= 0.0:  # the angle must keep increasing
+                return -1
+            st2 = max(st2, (qu - pu) ** 2 + (qv - pv) ** 2)
+        pu, pv = qu, qv
+    rlo = math.sqrt(lo2)
+    rhi = math.sqrt(hi2)
+    rho = 0.5 * (rlo + rhi)
+    dev = 0.5 * (rhi - rlo) + PAD
+    if dev > DEVMAX:
+        return -2
+    au, av = -Ou, -Ov  # the rays through the end poses
+    bu, bv = Cu - Ou, Cv - Ov
+    smax = math.sqrt(st2)
+    if av == 0.0 or bv == 0.0 or sgn * (au * bv - av * bu) <= 0.0 or au * bu + av * bv <= 0.0:
+        return -1  # a ray along a row, or a span of a right angle or more
+    Rout = rc + dev + PAD
+    Rend = rc + 2.0 * dev + PAD
+    cmax = smax + 2.0 * dev + PAD
+    g = cmax / (2.0 * (rho - dev))
+    if (b - a) * smax > rho or rho <= Rout + 1.0 or g >= 0.5:
+        return -1  # loops, turns tighter than the disc, or steps too long for the bound
+    if _tiles_done(full, ny, nx, umin - Rend, umax + Rend, vmin - Rend, vmax + Rend):
+        return 0
+    rin2 = (rc - dev) ** 2 - 0.25 * cmax * cmax / (1.0 - g * g) * (1.0 + rc / rho)
+    Rin = math.sqrt(rin2) - PAD if rin2 > 0.0 else -INF
+    # The wedge: sgn (a x z) >= 0 and sgn (z x b) >= 0 for z = (X, dv) about O, i.e.
+    # (-sgn av) X >= (-sgn au) dv and (sgn bv) X >= (sgn bu) dv: X >= or <= s dv per ray.
+    sa = au / av
+    sb = bu / bv
+    la = -sgn * av > 0.0
+    lb = sgn * bv > 0.0
+    Oua = Au + Ou
+    Ova = Av + Ov
+    Bu = Au + Cu
+    Bv = Av + Cv
+    j0 = max(0, math.ceil(vmin - Rend))
+    m = min(ny - 1, math.floor(vmax + Rend)) + 1 - j0
+    E2 = Rend * Rend
+    A2o, B2o = (rho + Rout) ** 2, (rho - Rout) ** 2
+    A2i, B2i = (rho + Rin) ** 2, (rho - Rin) ** 2
+    for q in range(m):  # vectorized: no branches
+        j = j0 + q
+        dv = j - Ova
+        ra = E2 - (j - Av) ** 2
+        rb = E2 - (j - Bv) ** 2
+        s1 = np.sqrt(max(ra, 0.0))
+        s2 = np.sqrt(max(rb, 0.0))
+        dal = np.ceil(Au - s1 - PAD) if ra >= 0.0 else INF
+        dah = np.floor(Au + s1 + PAD) if ra >= 0.0 else -INF
+        dbl = np.ceil(Bu - s2 - PAD) if rb >= 0.0 else INF
+        dbh = np.floor(Bu + s2 + PAD) if rb >= 0.0 else -INF
+        wl = max(sa * dv if la else -INF, sb * dv if lb else -INF)
+        wh = min(INF if la else sa * dv, INF if lb else sb * dv)
+        A2 = A2o - dv * dv
+        ao = np.sqrt(max(A2, 0.0))
+        bi = np.sqrt(max(B2o - dv * dv, 0.0))
+        o1l = np.ceil(Oua + max(-ao, wl) - PAD) if A2 >= 0.0 else INF
+        o1h = np.floor(Oua + min(-bi, wh) + PAD)
+        o2l = np.ceil(Oua + max(bi, wl) - PAD) if A2 >= 0.0 else INF
+        o2h = np.floor(Oua + min(ao, wh) + PAD)
+        A2 = A2i - dv * dv
+        ao = np.sqrt(max(A2, 0.0))
+        bi = np.sqrt(max(B2i - dv * dv, 0.0))
+        c1l = np.ceil(Oua + max(-ao, wl) + PAD) if A2 >= 0.0 else INF
+        c1h = np.floor(Oua + min(-bi, wh) - PAD)
+        c2l = np.ceil(Oua + max(bi, wl) + PAD) if A2 >= 0.0 else INF
+        c2h = np.floor(Oua + min(ao, wh) - PAD)
+        H[4, q], H[5, q], H[6, q], H[7, q] = o1l, o1h, o2l, o2h
+        H[8, q], H[9, q], H[10, q], H[11, q] = dal, dah, dbl, dbh
+        H[12, q], H[13, q], H[14, q], H[15, q] = c1l, c1h, c2l, c2h
+        lo = min(min(o1l if o1l <= o1h else INF, o2l if o2l <= o2h else INF), min(dal, dbl))
+        hi = max(max(o1h if o1l <= o1h else -INF, o2h if o2l <= o2h else -INF), max(dah, dbh))
+        lo = max(lo, 0.0)
+        hi = min(hi, last)
+        H[0, q] = lo
+        H[1, q] = hi
+        # One certain piece holding the whole hull (the sector's halves joined where they
+        # touch): the row is that interval, nothing to settle.
+        one = (c1l <= c1h) & (c2l <= c2h) & (c2l <= c1h + 1.0)
+        cl = c1l if (one | (c1l <= c1h)) else c2l
+        ch = c2h if (one | (c1l > c1h)) else c1h
+        H[2, q] = 1.0 if (cl <= lo) & (ch >= hi) else 0.0
+    n = _open_rows(full, H, R, m, j0)
+    S = H[ROW]
+    new = 0
+    for p in range(n):
+        q = R[p]
+        j = j0 + q
+        if H[2, q] != 0.0:
+            new += _fill(done, tiles, full, j, int(H[0, q]), int(H[1, q]))
+            continue
+        for i in range(12):
+            S[i] = H[4 + i, q]  # outer halves, outer end discs, certain halves
+        _exact(S, 12, j, X[a], Y[a], cell, r2, inv)
+        _exact(S, 14, j, X[b - 1], Y[b - 1], cell, r2, inv)
+        new += _settle(done, tiles, full, j, S, 4, 4, X, Y, a, b, cell, r2)
+    return new
+
+
+@njit(**JIT)
+def _run_end(X, Y, k, n):
+    """The last pose of the run of steps with pose k's heading."""
+    if k + 1 >= n:
+        return k
+    du = X[k + 1] - X[k]
+    dv = Y[k + 1] - Y[k]
+    n1 = du * du + dv * dv
+    j = k + 1
+    while j + 1 < n:
+        eu = X[j + 1] - X[j]
+        ev = Y[j + 1] - Y[j]
+        c = du * ev - dv * eu
+        if du * eu + dv * ev <= 0.0 or c * c > 1e-18 * n1 * (eu * eu + ev * ev):
+            break
+        j += 1
+    return j
+
+
+@njit(**JIT)
+def _turn_end(X, Y, k, n):
+    """The last pose of the run of steps turning the way pose k's next step turns."""
+    if k + 2 >= n:
+        return k
+    du = X[k + 1] - X[k]
+    dv = Y[k + 1] - Y[k]
+    eu = X[k + 2] - X[k + 1]
+    ev = Y[k + 2] - Y[k + 1]
+    turn = du * ev - dv * eu
+    if turn == 0.0 or du * eu + dv * ev <= 0.0:
+        return k
+    j = k + 2
+    while j + 1 < n:
+        du, dv = eu, ev
+        eu = X[j + 1] - X[j]
+        ev = Y[j + 1] - Y[j]
+        if (du * ev - dv * eu) * turn <= 0.0 or du * eu + dv * ev <= 0.0:
+            break
+        j += 1
+    return j
+
+
+@njit(**JIT)
+def cov_batch(done, UL, UH, tiles, full, flag, Yc, par, X, Y, n, state, H, R):
+    """Mark poses 0..n-1 of the buffer (X, Y): (the number of new cells written, the
+    per-pose marking's new state). Lines and arcs here, the rest through ``cov_add``,
+    whose pending unions the next ``cov_flush`` writes."""
+    new = 0
+    k = 0
+    while k < n:
+        j = _run_end(X, Y, k, n)
+        if j + 1 - k >= KMIN:
+            got = _line(done, tiles, full, X, Y, k, j + 1, par, H, R)
+            if got >= 0:
+                new += got
+                k = j + 1
+                continue
+        j = _turn_end(X, Y, k, n)
+        got = -1
+        while j + 1 - k >= KMIN:
+            got = _arc(done, tiles, full, X, Y, k, j + 1, par, H, R)
+            if got >= 0:
+                break
+            j = k + (j - k) // 2
+        if j + 1 - k >= KMIN:
+            new += got
+            k = j + 1
+            continue
+        got, state = cov_add(done, UL, UH, tiles, full, flag, Yc, X[k], Y[k], par, state)
+        new += got
+        k += 1
+    return new, state
+
+
+@njit(**JIT)
+def cov_push(X, Y, n, x, y):
+    """The buffer's length once the pose (x, y) is in (a repeat of the last one is not)."""
+    if n and X[n - 1] == x and Y[n - 1] == y:
+        return n
+    X[n] = x
+    Y[n] = y
+    return n + 1
