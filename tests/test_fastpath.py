@@ -810,3 +810,26 @@ def test_lines_and_arcs_are_marked_as_segments():
         again = done.copy()
         assert mark(done, tiles, full, xs, ys, 0, 60, floor.par, hs, hr) == 0
         assert np.array_equal(done, again)
+
+
+@pytest.mark.parametrize("dt", [1 / 60, 0.4, 0.05, 0.3, 1.0, 2.5, 0.001])
+@pytest.mark.parametrize("checkpoints", [(), (60.0, 300.0, 600.0), (0.0, 0.1, 7.25, 1e9)])
+def test_the_sample_points_are_the_trackers(dt, checkpoints):
+    """The loop's sample points (every whole second and checkpoint) and where each second
+    lands among them, worked out over arrays, are the plain loop's: CPython's ``round``
+    (halves to even) of s / dt, at least 1, while within the run."""
+    from roombactl.sim.fastpath.engine import Loop
+
+    loop = Loop.__new__(Loop)
+    loop.dt, loop._samples = dt, {}
+    for steps in (1, 2, 59, 600, 36_001):
+        seconds, bounds, where = loop._bounds(steps, checkpoints)
+        want, s = [], 0
+        while max(1, round(s / dt)) <= steps:
+            want.append(max(1, round(s / dt)))
+            s += 1
+        marks = sorted({max(1, round(c / dt)) for c in checkpoints} | set(want))
+        marks = [m for m in marks if m <= steps]
+        assert seconds.tolist() == want
+        assert bounds.tolist() == [*marks, -1]
+        assert where.tolist() == [marks.index(b) for b in want]

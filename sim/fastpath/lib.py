@@ -524,6 +524,14 @@ def W_wall(x, y, theta, radius, P, idx, a, b, max_range):
 # ((i + 0.5) * cell - x) ** 2 + ((j + 0.5) * cell - y) ** 2 <= radius * radius for the start
 # pose (x, y) of some step.
 #
+# The loop hands its poses over once a second (segments.cov_batch): runs of them along a
+# line or an arc are marked there, a segment at a time. The rest come here one by one
+# (``cov_add``), and so does every pose when the marking is driven a pose at a time.
+#
+# The grid keeps a mask of its full words, and a row of it per row of tiles with a bit per
+# done tile (CV_F, ``layout.full_words``; every write keeps it: ``_filled``). Fills read
+# only the words not full yet; segments skip rows, and whole segments, that are done.
+#
 # Per step, each row of the disc is one interval of cells, its chord. Writing cells per step
 # is what costs, so a step only widens, row by row, the union of the chords of the poses
 # since that row's cells were last written (``UL``, ``UH``, float64 cell indices; empty:
