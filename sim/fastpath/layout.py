@@ -94,9 +94,9 @@ def poses() -> tuple[np.ndarray, np.ndarray]:
 
 def segment_scratch(ny: int) -> tuple[np.ndarray, np.ndarray]:
     """A run's scratch for marking segments of poses: CV_H (a segment's rows: its hull and
-    pieces, 16 floats per row, then one row of 16 for a row's intervals) and CV_R (the
+    intervals, 18 floats per row, then one row of 16 for a row's intervals) and CV_R (the
     rows still open)."""
-    return np.empty((17, max(ny, 16))), np.empty(ny, dtype=np.int64)
+    return np.empty((19, max(ny, 16))), np.empty(ny, dtype=np.int64)
 
 
 def unions(ny: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -22,17 +22,17 @@ toward the safe side everywhere, far above rounding and far below a cell):
   circle (centre O, radius rho) at angles between the end poses', so their discs lie in
   the annular sector rho -+ (r + dev) between the rays through the end poses, together
   with the end poses' discs of radius r + 2 dev.
-- **certain**: every cell in it is covered. The end poses' chords (the cell test itself:
-  ``lib._row_interval``), and the inner band (line: radius sqrt(r^2 - dmax^2 / 4) - dev;
-  arc: the sector rho -+ R_in): a point of it lies within half a step (dmax / 2, along
-  the path) of some pose and within the band's radius of the path, so within r of that
-  pose (for the arc the step's chord is dmax + 2 dev, and the sector's outer side
-  stretches it by 1 + r / rho).
+- **certain**: every cell in it is covered. The end poses' discs of radius r - PAD, and
+  the inner band (line: radius sqrt(r^2 - dmax^2 / 4) - dev; arc: the sector rho -+ R_in):
+  a point of it lies within half a step (dmax / 2, along the path) of some pose and within
+  the band's radius of the path, so within r of that pose (for the arc the step's chord is
+  dmax + 2 dev, and the sector's outer side stretches it by 1 + r / rho).
 A row whose outer cells are all done already is skipped (``lib.all_full``: a bit per word);
 a segment whose every tile is done, at once (the tiles' bits). Otherwise the certain cells
 are filled and the rest of the outer cells still undone take the cell test against every
 pose of the segment (``_resolve``), so the cells are exactly the definition's: the bounds
-decide only how much is tested, never what is marked.
+decide only how much is tested, never what is marked. Most rows need no test: their
+certain intervals join into one that holds the whole outer hull.
 """
 
 from __future__ import annotations
@@ -43,16 +43,18 @@ import numpy as np
 from numba import njit
 
 from .layout import TILE
-from .lib import JIT, _fill, _filled, _row_interval, all_full, cov_add
+from .lib import JIT, _fill, _filled, all_full, cov_add
 
 PAD = 1e-6  # cells
 KMIN = 8  # poses: a shorter run goes a pose at a time
 DEVMAX = 0.05  # cells: an arc fitting worse is halved
 INF = math.inf
-# CV_H's rows: 0, 1 the outer hull; 2, 3 a line's certain band (an arc: 2 flags a row
-# the certain sector holds whole); 4-7 an arc's outer sector halves, 8-11 its outer end
-# discs, 12-15 its certain sector halves; 16 one row's intervals (``_settle``).
-ROW = 16
+# CV_H's rows, per row of a segment: 0, 1 the outer hull; 2-9 up to four outer intervals
+# (a line: the hull alone); 10-17 up to four certain ones; 18 one row's intervals
+# (``_settle``). Empty intervals have lo > hi.
+OUTER = 2
+CERTAIN = 10
+ROW = 18
 
 
 @njit(**JIT)
@@ -150,11 +152,23 @@ def _settle(done, tiles, full, j, S, nout, nin, X, Y, a, b, cell, r2):
 
 
 @njit(**JIT)
-def _exact(S, o, j, x, y, cell, r2, inv):
-    """The pose's chord of row j, by the cell test, at S[o], S[o + 1]."""
-    lo, hi = _row_interval(j, x, y, cell, r2, inv)
-    S[o] = lo
-    S[o + 1] = hi
+def _mark_open(done, tiles, full, H, R, n, j0, nout, X, Y, a, b, cell, r2):
+    """The open rows (R[:n], offsets from row j0): a row whose certain intervals join into
+    one holding its hull is filled at once; the others are settled (``_settle``)."""
+    S = H[ROW]
+    new = 0
+    for p in range(n):
+        q = R[p]
+        j = j0 + q
+        for i in range(8):
+            S[8 + i] = H[CERTAIN + i, q]
+        if _merge(S, 8, 4) == 1 and S[8] <= H[0, q] and S[9] >= H[1, q]:
+            new += _fill(done, tiles, full, j, int(H[0, q]), int(H[1, q]))
+            continue
+        for i in range(8):
+            S[i] = H[OUTER + i, q]
+        new += _settle(done, tiles, full, j, S, nout, 4, X, Y, a, b, cell, r2)
+    return new
 
 
 @njit(**JIT)
@@ -235,6 +249,7 @@ def _line(done, tiles, full, X, Y, a, b, par, H, R):
     e0 = min(0.0, L / ux)
     e1 = max(0.0, L / ux)
     R2 = Rout * Rout
+    C2 = (rc - PAD) ** 2  # the end poses' discs, a little smaller: certain
     for q in range(m):  # vectorized: no branches
         V = (j0 + q) - Av
         W = (j0 + q) - Bv
@@ -248,25 +263,24 @@ def _line(done, tiles, full, X, Y, a, b, par, H, R):
         bh = min(kx * V + wo, e1 - ky * V)
         lo = min(lo, Au + bl if bl <= bh else INF)
         hi = max(hi, Au + bh if bl <= bh else -INF)
-        H[0, q] = max(np.ceil(lo - PAD), 0.0)
-        H[1, q] = min(np.floor(hi + PAD), last)
-        H[2, q] = np.ceil(Au + max(kx * V - wi, e0 - ky * V) + PAD)
-        H[3, q] = np.floor(Au + min(kx * V + wi, e1 - ky * V) - PAD)
+        lo = max(np.ceil(lo - PAD), 0.0)
+        hi = min(np.floor(hi + PAD), last)
+        H[0, q] = H[OUTER, q] = lo
+        H[1, q] = H[OUTER + 1, q] = hi
+        ca = C2 - V * V
+        cb = C2 - W * W
+        sa = np.sqrt(max(ca, 0.0))
+        sb = np.sqrt(max(cb, 0.0))
+        H[CERTAIN, q] = np.ceil(Au + max(kx * V - wi, e0 - ky * V) + PAD)
+        H[CERTAIN + 1, q] = np.floor(Au + min(kx * V + wi, e1 - ky * V) - PAD)
+        H[CERTAIN + 2, q] = np.ceil(Au - sa) if ca >= 0.0 else INF
+        H[CERTAIN + 3, q] = np.floor(Au + sa)
+        H[CERTAIN + 4, q] = np.ceil(Bu - sb) if cb >= 0.0 else INF
+        H[CERTAIN + 5, q] = np.floor(Bu + sb)
+        H[CERTAIN + 6, q] = INF
+        H[CERTAIN + 7, q] = -INF
     n = _open_rows(full, H, R, m, j0)
-    S = H[ROW]
-    new = 0
-    for p in range(n):
-        q = R[p]
-        j = j0 + q
-        lo, hi, il, ih = H[0, q], H[1, q], H[2, q], H[3, q]
-        if il <= lo and ih >= hi:  # the certain band holds the whole row
-            new += _fill(done, tiles, full, j, int(lo), int(hi))
-            continue
-        S[0], S[1], S[8], S[9] = lo, hi, il, ih
-        _exact(S, 10, j, X[a], Y[a], cell, r2, inv)
-        _exact(S, 12, j, X[b - 1], Y[b - 1], cell, r2, inv)
-        new += _settle(done, tiles, full, j, S, 1, 3, X, Y, a, b, cell, r2)
-    return new
+    return _mark_open(done, tiles, full, H, R, n, j0, 1, X, Y, a, b, cell, r2)
 
 
 @njit(**JIT)
@@ -346,19 +360,26 @@ def _arc(done, tiles, full, X, Y, a, b, par, H, R):
     j0 = max(0, math.ceil(vmin - Rend))
     m = min(ny - 1, math.floor(vmax + Rend)) + 1 - j0
     E2 = Rend * Rend
+    C2 = (rc - PAD) ** 2  # the end poses' discs, a little smaller: certain
     A2o, B2o = (rho + Rout) ** 2, (rho - Rout) ** 2
     A2i, B2i = (rho + Rin) ** 2, (rho - Rin) ** 2
     for q in range(m):  # vectorized: no branches
         j = j0 + q
         dv = j - Ova
-        ra = E2 - (j - Av) ** 2
-        rb = E2 - (j - Bv) ** 2
-        s1 = np.sqrt(max(ra, 0.0))
-        s2 = np.sqrt(max(rb, 0.0))
-        dal = np.ceil(Au - s1 - PAD) if ra >= 0.0 else INF
-        dah = np.floor(Au + s1 + PAD) if ra >= 0.0 else -INF
-        dbl = np.ceil(Bu - s2 - PAD) if rb >= 0.0 else INF
-        dbh = np.floor(Bu + s2 + PAD) if rb >= 0.0 else -INF
+        ta = (j - Av) ** 2
+        tb = (j - Bv) ** 2
+        s1 = np.sqrt(max(E2 - ta, 0.0))
+        s2 = np.sqrt(max(E2 - tb, 0.0))
+        dal = np.ceil(Au - s1 - PAD) if ta <= E2 else INF
+        dah = np.floor(Au + s1 + PAD)
+        dbl = np.ceil(Bu - s2 - PAD) if tb <= E2 else INF
+        dbh = np.floor(Bu + s2 + PAD)
+        s1 = np.sqrt(max(C2 - ta, 0.0))
+        s2 = np.sqrt(max(C2 - tb, 0.0))
+        H[CERTAIN + 4, q] = np.ceil(Au - s1) if ta <= C2 else INF
+        H[CERTAIN + 5, q] = np.floor(Au + s1)
+        H[CERTAIN + 6, q] = np.ceil(Bu - s2) if tb <= C2 else INF
+        H[CERTAIN + 7, q] = np.floor(Bu + s2)
         wl = max(sa * dv if la else -INF, sb * dv if lb else -INF)
         wh = min(INF if la else sa * dv, INF if lb else sb * dv)
         A2 = A2o - dv * dv
@@ -371,40 +392,18 @@ def _arc(done, tiles, full, X, Y, a, b, par, H, R):
         A2 = A2i - dv * dv
         ao = np.sqrt(max(A2, 0.0))
         bi = np.sqrt(max(B2i - dv * dv, 0.0))
-        c1l = np.ceil(Oua + max(-ao, wl) + PAD) if A2 >= 0.0 else INF
-        c1h = np.floor(Oua + min(-bi, wh) - PAD)
-        c2l = np.ceil(Oua + max(bi, wl) + PAD) if A2 >= 0.0 else INF
-        c2h = np.floor(Oua + min(ao, wh) - PAD)
-        H[4, q], H[5, q], H[6, q], H[7, q] = o1l, o1h, o2l, o2h
-        H[8, q], H[9, q], H[10, q], H[11, q] = dal, dah, dbl, dbh
-        H[12, q], H[13, q], H[14, q], H[15, q] = c1l, c1h, c2l, c2h
+        H[CERTAIN, q] = np.ceil(Oua + max(-ao, wl) + PAD) if A2 >= 0.0 else INF
+        H[CERTAIN + 1, q] = np.floor(Oua + min(-bi, wh) - PAD)
+        H[CERTAIN + 2, q] = np.ceil(Oua + max(bi, wl) + PAD) if A2 >= 0.0 else INF
+        H[CERTAIN + 3, q] = np.floor(Oua + min(ao, wh) - PAD)
+        H[OUTER, q], H[OUTER + 1, q], H[OUTER + 2, q], H[OUTER + 3, q] = o1l, o1h, o2l, o2h
+        H[OUTER + 4, q], H[OUTER + 5, q], H[OUTER + 6, q], H[OUTER + 7, q] = dal, dah, dbl, dbh
         lo = min(min(o1l if o1l <= o1h else INF, o2l if o2l <= o2h else INF), min(dal, dbl))
         hi = max(max(o1h if o1l <= o1h else -INF, o2h if o2l <= o2h else -INF), max(dah, dbh))
-        lo = max(lo, 0.0)
-        hi = min(hi, last)
-        H[0, q] = lo
-        H[1, q] = hi
-        # One certain piece holding the whole hull (the sector's halves joined where they
-        # touch): the row is that interval, nothing to settle.
-        one = (c1l <= c1h) & (c2l <= c2h) & (c2l <= c1h + 1.0)
-        cl = c1l if (one | (c1l <= c1h)) else c2l
-        ch = c2h if (one | (c1l > c1h)) else c1h
-        H[2, q] = 1.0 if (cl <= lo) & (ch >= hi) else 0.0
+        H[0, q] = max(lo, 0.0)
+        H[1, q] = min(hi, last)
     n = _open_rows(full, H, R, m, j0)
-    S = H[ROW]
-    new = 0
-    for p in range(n):
-        q = R[p]
-        j = j0 + q
-        if H[2, q] != 0.0:
-            new += _fill(done, tiles, full, j, int(H[0, q]), int(H[1, q]))
-            continue
-        for i in range(12):
-            S[i] = H[4 + i, q]  # outer halves, outer end discs, certain halves
-        _exact(S, 12, j, X[a], Y[a], cell, r2, inv)
-        _exact(S, 14, j, X[b - 1], Y[b - 1], cell, r2, inv)
-        new += _settle(done, tiles, full, j, S, 4, 4, X, Y, a, b, cell, r2)
-    return new
+    return _mark_open(done, tiles, full, H, R, n, j0, 4, X, Y, a, b, cell, r2)
 
 
 @njit(**JIT)
