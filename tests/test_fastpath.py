@@ -833,3 +833,59 @@ def test_the_sample_points_are_the_trackers(dt, checkpoints):
         assert seconds.tolist() == want
         assert bounds.tolist() == [*marks, -1]
         assert where.tolist() == [marks.index(b) for b in want]
+
+
+def _definition(room, radius, cell, xs, ys):
+    """The covered floor cells, cell by cell, plainly."""
+    grid = CoverageGrid.for_world(room, radius, cell)
+    cx = (np.arange(grid.nx) + 0.5) * cell
+    cy = (np.arange(grid.ny) + 0.5) * cell
+    want = np.zeros((grid.ny, grid.nx), dtype=bool)
+    for x, y in zip(np.asarray(xs).tolist(), np.asarray(ys).tolist(), strict=True):
+        want |= ((cx[None, :] - x) ** 2 + (cy[:, None] - y) ** 2) <= radius * radius
+    return want & grid.floor, grid
+
+
+@pytest.mark.parametrize(
+    ("n", "width", "height", "radius", "y0", "bulge"),
+    [
+        (51, 1.5, 1.0, 0.17, 0.57501, 1.0),  # a row 0.001 cells inside: was left out
+        (101, 3.0, 1.2, 0.20257164217262, 0.24245056783202554, -1.0),  # was marked whole
+    ],
+)
+def test_a_run_along_a_row_that_bulges_by_ulps_is_not_taken_for_a_huge_circle(
+    n, width, height, radius, y0, bulge
+):
+    """Poses along a row whose first and last share their y, bulging by ulps between (found
+    by fuzzing): every step turns the same way, about a circle of 1e14 cells, whose rows
+    would be rounded by hundredths of a cell. Such circles are declined (RHOMAX), and the
+    cells are the definition's."""
+
+    class Room:
+        pass
+
+    Room.width, Room.height = width, height
+    k = np.arange(n)
+    xs = 0.305 + 0.015 * k if bulge > 0 else 0.315 + 0.015 * k
+    ys = y0 + bulge * 2.0**-53 * (k * (n - 1 - k))
+    count, done, tiles, full = _mark_in_batches(Room(), radius, 0.01, xs, ys, 1000)
+    want, grid = _definition(Room(), radius, 0.01, xs, ys)
+    assert np.array_equal(lib.done_cells(done, grid.nx) & grid.floor, want)
+    assert count == int(want.sum())
+    assert np.array_equal(full, lib.full_words(done, tiles))
+
+
+@pytest.mark.parametrize(("xs", "ys"), [((1.66, 0.5), (0.46, 0.5)), ((1.14, -0.01), (0.42, 0.46))])
+def test_a_pose_off_the_grid_leaves_no_verdict_for_another_square(xs, ys):
+    """The per-pose marking keeps an "everything near is done" verdict per 4 x 4-cell square,
+    keyed by the square's index. A pose off the grid (far right, or left of x = 0) would
+    share its key with a square of the room (found by fuzzing): it keeps no verdict, so the
+    next pose is marked in full."""
+
+    class Room:
+        width, height = 1.0, 1.0
+
+    count, done = _mark_in_loop(Room(), 0.05, 0.01, np.array(xs), np.array(ys), 1000)
+    want, grid = _definition(Room(), 0.05, 0.01, xs, ys)
+    assert count == int(want.sum()) > 0
+    assert np.array_equal(lib.done_cells(done, grid.nx) & grid.floor, want)

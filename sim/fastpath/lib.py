@@ -821,7 +821,11 @@ def cov_add(done, UL, UH, tiles, full, flag, Y, x, y, par, state):
     nx = done.shape[1] * TILE
     bi = math.floor(x * inv * (1.0 / BLOCK))
     bj = math.floor(y * inv * (1.0 / BLOCK))
-    square = (bj * (nx // BLOCK + 3) + bi) * 64 + (writes & 63)
+    wide = nx // BLOCK + 3
+    square = (bj * wide + bi) * 64 + (writes & 63)
+    if not (0 <= bi < wide and bj >= 0):
+        square = -1  # off the grid: the key would not be unique, so keep no verdict
+        key = -2
     if square != key:
         # Everything any pose in this square could reach is done (tiles are conservative:
         # whole tiles, the radius plus the square's half diagonal, slack for rounding)?

@@ -48,6 +48,10 @@ from .lib import JIT, _fill, _filled, all_full, cov_add
 PAD = 1e-6  # cells
 KMIN = 8  # poses: a shorter run goes a pose at a time
 DEVMAX = 0.05  # cells: an arc fitting worse is halved
+# cells: a circle wider is declined. Its rows are worked out about its centre, with
+# rounding of about 1e-16 rho, which must stay far below PAD (a run of poses along a row
+# bulging by ulps fits a circle of 1e14 cells: rounded by 0.016 cells, found by fuzzing).
+RHOMAX = 1e6
 INF = math.inf
 # CV_H's rows, per row of a segment: 0, 1 the outer hull; 2-9 up to four outer intervals
 # (a line: the hull alone); 10-17 up to four certain ones; 18 one row's intervals
@@ -341,8 +345,8 @@ def _arc(done, tiles, full, X, Y, a, b, par, H, R):
     Rend = rc + 2.0 * dev + PAD
     cmax = smax + 2.0 * dev + PAD
     g = cmax / (2.0 * (rho - dev))
-    if (b - a) * smax > rho or rho <= Rout + 1.0 or g >= 0.5:
-        return -1  # loops, turns tighter than the disc, or steps too long for the bound
+    if (b - a) * smax > rho or rho <= Rout + 1.0 or rho > RHOMAX or g >= 0.5:
+        return -1  # loops, turns tighter than the disc, near-straight, or steps too long
     if _tiles_done(full, ny, nx, umin - Rend, umax + Rend, vmin - Rend, vmax + Rend):
         return 0
     rin2 = (rc - dev) ** 2 - 0.25 * cmax * cmax / (1.0 - g * g) * (1.0 + rc / rho)
