@@ -797,9 +797,16 @@ def test_lines_and_arcs_are_marked_as_segments():
     hs, hr = lib.segment_scratch(floor.done.shape[0])
     steps = np.arange(60)
     line = (0.5 + 0.008 * steps * math.cos(0.3), 0.5 + 0.008 * steps * math.sin(0.3))
+    along_a_row = (0.5 + 0.008 * steps, np.full(60, 0.7))
+    along_a_column = (np.full(60, 0.7), 1.5 - 0.008 * steps)
     angle = 0.4 + 0.01 * steps
     arc = (1.0 + 0.6 * np.cos(angle), 1.0 + 0.6 * np.sin(angle))
-    for (xs, ys), mark in ((line, segments._line), (arc, segments._arc)):
+    for (xs, ys), mark in (
+        (line, segments._line),
+        (along_a_row, segments._line),
+        (along_a_column, segments._line),
+        (arc, segments._arc),
+    ):
         done, tiles = floor.done.copy(), floor.tiles.copy()
         full = lib.full_words(done, tiles)
         new = mark(done, tiles, full, xs, ys, 0, 60, floor.par, hs, hr)
@@ -812,7 +819,7 @@ def test_lines_and_arcs_are_marked_as_segments():
         assert np.array_equal(done, again)
 
 
-@pytest.mark.parametrize("dt", [1 / 60, 0.4, 0.05, 0.3, 1.0, 2.5, 0.001])
+@pytest.mark.parametrize("dt", [1 / 60, 0.4, 0.05, 0.3, 1.0, 2.5, 7.3, 10.0, 0.001])
 @pytest.mark.parametrize("checkpoints", [(), (60.0, 300.0, 600.0), (0.0, 0.1, 7.25, 1e9)])
 def test_the_sample_points_are_the_trackers(dt, checkpoints):
     """The loop's sample points (every whole second and checkpoint) and where each second
@@ -888,4 +895,29 @@ def test_a_pose_off_the_grid_leaves_no_verdict_for_another_square(xs, ys):
     count, done = _mark_in_loop(Room(), 0.05, 0.01, np.array(xs), np.array(ys), 1000)
     want, grid = _definition(Room(), 0.05, 0.01, xs, ys)
     assert count == int(want.sum()) > 0
+    assert np.array_equal(lib.done_cells(done, grid.nx) & grid.floor, want)
+
+
+def test_an_arc_whose_certain_sector_is_empty_marks_exactly():
+    """A disc of 1.2 cells and steps of 2.6 cells: the certain sector's radius is not
+    positive (found by a review: its intervals were infinite, and int(inf) is undefined in
+    compiled code). The arc is still marked exactly, by the end discs and the cell test."""
+    from roombactl.sim.fastpath import segments
+    from roombactl.sim.fastpath.engine import _floor
+
+    class Room:
+        width, height = 1.0, 1.0
+
+    cell, rc, rho = 0.01, 1.2, 30.0
+    turn = 2 * math.asin(1.3 / rho)
+    angle = math.pi + 3.5 * turn - turn * np.arange(8)  # clockwise, through the leftmost point
+    xs = (60.0 + rho * np.cos(angle) + 0.5) * cell
+    ys = (40.0 + rho * np.sin(angle) + 0.5) * cell
+    floor = _floor(Room(), rc * cell, cell)
+    done, tiles = floor.done.copy(), floor.tiles.copy()
+    full = lib.full_words(done, tiles)
+    hs, hr = lib.segment_scratch(done.shape[0])
+    new = segments._arc(done, tiles, full, xs, ys, 0, 8, floor.par, hs, hr)
+    want, grid = _definition(Room(), rc * cell, cell, xs, ys)
+    assert new == int(want.sum()) > 0
     assert np.array_equal(lib.done_cells(done, grid.nx) & grid.floor, want)

@@ -149,7 +149,7 @@ class Loop:
         even as ``round`` does, after the same IEEE division.)"""
         key = (steps, checkpoints)
         if key not in self._samples:
-            whole = np.arange(math.floor(steps * self.dt) + 3, dtype=np.float64)
+            whole = np.arange(math.floor((steps + 0.5) * self.dt) + 3, dtype=np.float64)
             seconds = np.maximum(1, np.rint(whole / self.dt)).astype(np.int64)
             seconds = seconds[seconds <= steps]
             marks = np.array([_boundary(c, self.dt) for c in checkpoints], dtype=np.int64)

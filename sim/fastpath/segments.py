@@ -33,6 +33,21 @@ are filled and the rest of the outer cells still undone take the cell test again
 pose of the segment (``_resolve``), so the cells are exactly the definition's: the bounds
 decide only how much is tested, never what is marked. Most rows need no test: their
 certain intervals join into one that holds the whole outer hull.
+
+The arc's certain radius, worked out: a point z of the sector lies at angle within half an
+angular step of some pose's (poses are within ``dev`` of the circle, at increasing angles);
+the ideal point p on the circle at that pose's angle is at most ``cmax / 2`` along the
+circle's chord from z's foot, where cmax = the longest step + 2 dev bounds a step's chord on
+the circle. Then |z - p|^2 <= e^2 + (1 + e / rho) cmax^2 / 4 / (1 - g^2) for z at e from the
+circle (g = cmax / (2 (rho - dev)): the 1 / (1 - g^2) covers cos^2 of the quarter step),
+and |z - pose| <= |z - p| + dev <= r holds for |e| <= R_in with
+R_in^2 = (r - dev)^2 - (1 + r / rho) cmax^2 / 4 / (1 - g^2).
+
+Rounding: coordinates are cell indices (up to ~1e4) and rows are worked out about the
+circle's centre, so rounding stays near 1e-16 (1e4 + rho) cells, far below PAD while
+rho <= RHOMAX. The wedge's rays carry no PAD of their own: near a ray, the end pose's disc
+(radius r + 2 dev + PAD in the outer bound, r - PAD in the certain one) reaches past the
+ray's sector segment by about sqrt(2 r PAD) sideways, which covers the rays' rounding.
 """
 
 from __future__ import annotations
@@ -52,6 +67,8 @@ DEVMAX = 0.05  # cells: an arc fitting worse is halved
 # rounding of about 1e-16 rho, which must stay far below PAD (a run of poses along a row
 # bulging by ulps fits a circle of 1e14 cells: rounded by 0.016 cells, found by fuzzing).
 RHOMAX = 1e6
+DECLINED = -1  # a kernel's answer when it does not take the run (nothing written)
+STRAIGHT = -2  # _arc's when the circle is too wide: the run is a line's
 INF = math.inf
 # CV_H's rows, per row of a segment: 0, 1 the outer hull; 2-9 up to four outer intervals
 # (a line: the hull alone); 10-17 up to four certain ones; 18 one row's intervals
@@ -129,7 +146,7 @@ def _merge(S, o, n):
 
 
 @njit(**JIT)
-def _settle(done, tiles, full, j, S, nout, nin, X, Y, a, b, cell, r2):
+def _settle_row(done, tiles, full, j, S, nout, nin, X, Y, a, b, cell, r2):
     """Row j: S[0:8] holds up to 4 outer intervals, S[8:16] up to 4 certain ones. The
     certain cells are filled; the outer ones left take the cell test."""
     new = 0
@@ -158,7 +175,7 @@ def _settle(done, tiles, full, j, S, nout, nin, X, Y, a, b, cell, r2):
 @njit(**JIT)
 def _mark_open(done, tiles, full, H, R, n, j0, nout, X, Y, a, b, cell, r2):
     """The open rows (R[:n], offsets from row j0): a row whose certain intervals join into
-    one holding its hull is filled at once; the others are settled (``_settle``)."""
+    one holding its hull is filled at once; the others are settled (``_settle_row``)."""
     S = H[ROW]
     new = 0
     for p in range(n):
@@ -166,12 +183,13 @@ def _mark_open(done, tiles, full, H, R, n, j0, nout, X, Y, a, b, cell, r2):
         j = j0 + q
         for i in range(8):
             S[8 + i] = H[CERTAIN + i, q]
-        if _merge(S, 8, 4) == 1 and S[8] <= H[0, q] and S[9] >= H[1, q]:
+        ni = _merge(S, 8, 4)
+        if ni == 1 and S[8] <= H[0, q] and S[9] >= H[1, q]:
             new += _fill(done, tiles, full, j, int(H[0, q]), int(H[1, q]))
             continue
         for i in range(8):
             S[i] = H[OUTER + i, q]
-        new += _settle(done, tiles, full, j, S, nout, 4, X, Y, a, b, cell, r2)
+        new += _settle_row(done, tiles, full, j, S, nout, ni, X, Y, a, b, cell, r2)
     return new
 
 
@@ -206,7 +224,8 @@ def _open_rows(full, H, R, m, j0):
 
 @njit(**JIT)
 def _line(done, tiles, full, X, Y, a, b, par, H, R):
-    """Poses a..b-1 along a line: the number of new cells (-1: declined, nothing written)."""
+    """Poses a..b-1 as a line (any poses: the bounds hold whatever they are, and are
+    tight when the poses lie near the chord): the number of new cells."""
     cell, radius, r2, inv = par[0], par[1], par[2], par[3]
     ny = done.shape[0]
     nx = done.shape[1] * TILE
@@ -218,8 +237,8 @@ def _line(done, tiles, full, X, Y, a, b, par, H, R):
     Bv = Y[b - 1] * inv - 0.5
     Du = Bu - Au
     Dv = Bv - Av
-    if Du == 0.0 or Dv == 0.0:  # along a row or a column: the band's bounds divide by both
-        return -1
+    if Du == 0.0 and Dv == 0.0:
+        return DECLINED
     L = math.sqrt(Du * Du + Dv * Dv)
     ux = Du / L
     uy = Dv / L
@@ -246,41 +265,49 @@ def _line(done, tiles, full, X, Y, a, b, par, H, R):
     m = min(ny - 1, math.floor(box[3])) + 1 - j0
     # The band's bounds are affine in the row: perpendicular |-uy X + ux V| <= R and along
     # 0 <= ux X + uy V <= L, with X = u - Au and V = j - Av.
-    kx = ux / uy
-    ky = uy / ux
-    wo = abs(Rout / uy)
-    wi = abs(Rin / uy) if Rin > 0.0 else -INF
-    e0 = min(0.0, L / ux)
-    e1 = max(0.0, L / ux)
+    # (Along a row, uy = 0: the perpendicular bound is |V| <= R whatever X; along a column,
+    # ux = 0: the along bound is 0 <= uy V <= L whatever X.)
+    kx = ux / uy if uy != 0.0 else 0.0
+    wo = abs(Rout / uy) if uy != 0.0 else INF
+    wi = (abs(Rin / uy) if uy != 0.0 else INF) if Rin > 0.0 else -INF
+    ky = uy / ux if ux != 0.0 else 0.0
+    e0 = min(0.0, L / ux) if ux != 0.0 else -INF
+    e1 = max(0.0, L / ux) if ux != 0.0 else INF
     R2 = Rout * Rout
+    I2 = Rin * Rin if Rin > 0.0 else -1.0
     C2 = (rc - PAD) ** 2  # the end poses' discs, a little smaller: certain
     for q in range(m):  # vectorized: no branches
         V = (j0 + q) - Av
         W = (j0 + q) - Bv
+        along = (ux != 0.0) | ((uy * V >= 0.0) & (uy * V <= L))
         ra = R2 - V * V
         rb = R2 - W * W
-        sa = np.sqrt(max(ra, 0.0))
-        sb = np.sqrt(max(rb, 0.0))
-        lo = min(Au - sa if ra >= 0.0 else INF, Bu - sb if rb >= 0.0 else INF)
-        hi = max(Au + sa if ra >= 0.0 else -INF, Bu + sb if rb >= 0.0 else -INF)
+        ha = np.sqrt(max(ra, 0.0))  # the outer end discs' half chords
+        hb = np.sqrt(max(rb, 0.0))
+        lo = min(Au - ha if ra >= 0.0 else INF, Bu - hb if rb >= 0.0 else INF)
+        hi = max(Au + ha if ra >= 0.0 else -INF, Bu + hb if rb >= 0.0 else -INF)
         bl = max(kx * V - wo, e0 - ky * V)
         bh = min(kx * V + wo, e1 - ky * V)
-        lo = min(lo, Au + bl if bl <= bh else INF)
-        hi = max(hi, Au + bh if bl <= bh else -INF)
+        ok = (bl <= bh) & along & ((uy != 0.0) | (ra >= 0.0))
+        lo = min(lo, Au + bl if ok else INF)
+        hi = max(hi, Au + bh if ok else -INF)
         lo = max(np.ceil(lo - PAD), 0.0)
         hi = min(np.floor(hi + PAD), last)
-        H[0, q] = H[OUTER, q] = lo
+        H[0, q] = H[OUTER, q] = lo  # (a line has the one outer interval: OUTER + 2.. unused)
         H[1, q] = H[OUTER + 1, q] = hi
         ca = C2 - V * V
         cb = C2 - W * W
-        sa = np.sqrt(max(ca, 0.0))
-        sb = np.sqrt(max(cb, 0.0))
-        H[CERTAIN, q] = np.ceil(Au + max(kx * V - wi, e0 - ky * V) + PAD)
-        H[CERTAIN + 1, q] = np.floor(Au + min(kx * V + wi, e1 - ky * V) - PAD)
-        H[CERTAIN + 2, q] = np.ceil(Au - sa) if ca >= 0.0 else INF
-        H[CERTAIN + 3, q] = np.floor(Au + sa)
-        H[CERTAIN + 4, q] = np.ceil(Bu - sb) if cb >= 0.0 else INF
-        H[CERTAIN + 5, q] = np.floor(Bu + sb)
+        ha = np.sqrt(max(ca, 0.0))  # the certain end discs' half chords
+        hb = np.sqrt(max(cb, 0.0))
+        il = max(kx * V - wi, e0 - ky * V)
+        ih = min(kx * V + wi, e1 - ky * V)
+        ok = (il <= ih) & along & ((uy != 0.0) | (V * V <= I2))
+        H[CERTAIN, q] = np.ceil(Au + il + PAD) if ok else INF
+        H[CERTAIN + 1, q] = np.floor(Au + ih - PAD) if ok else -INF
+        H[CERTAIN + 2, q] = np.ceil(Au - ha) if ca >= 0.0 else INF
+        H[CERTAIN + 3, q] = np.floor(Au + ha)
+        H[CERTAIN + 4, q] = np.ceil(Bu - hb) if cb >= 0.0 else INF
+        H[CERTAIN + 5, q] = np.floor(Bu + hb)
         H[CERTAIN + 6, q] = INF
         H[CERTAIN + 7, q] = -INF
     n = _open_rows(full, H, R, m, j0)
@@ -289,8 +316,8 @@ def _line(done, tiles, full, X, Y, a, b, par, H, R):
 
 @njit(**JIT)
 def _arc(done, tiles, full, X, Y, a, b, par, H, R):
-    """Poses a..b-1 along an arc: the number of new cells (-1: declined; -2: the poses
-    deviate from the circle by more than DEVMAX; nothing written either way)."""
+    """Poses a..b-1 along an arc: the number of new cells, else DECLINED, or STRAIGHT for
+    a circle wider than RHOMAX (nothing written either way)."""
     cell, radius, r2, inv = par[0], par[1], par[2], par[3]
     ny = done.shape[0]
     nx = done.shape[1] * TILE
@@ -306,7 +333,7 @@ def _arc(done, tiles, full, X, Y, a, b, par, H, R):
     Cv = Y[b - 1] * inv - 0.5 - Av
     d = 2.0 * (Mu * Cv - Mv * Cu)
     if abs(d) < 1e-9:
-        return -1
+        return STRAIGHT
     m2 = Mu * Mu + Mv * Mv
     c2 = Cu * Cu + Cv * Cv
     Ou = (Cv * m2 - Mv * c2) / d
@@ -327,26 +354,28 @@ def _arc(done, tiles, full, X, Y, a, b, par, H, R):
         vmin, vmax = min(vmin, v), max(vmax, v)
         if k > a:
             if sgn * (pu * qv - pv * qu) <= 0.0:  # the angle must keep increasing
-                return -1
+                return DECLINED
             st2 = max(st2, (qu - pu) ** 2 + (qv - pv) ** 2)
         pu, pv = qu, qv
     rlo = math.sqrt(lo2)
     rhi = math.sqrt(hi2)
     rho = 0.5 * (rlo + rhi)
     dev = 0.5 * (rhi - rlo) + PAD
+    if rho > RHOMAX:
+        return STRAIGHT
     if dev > DEVMAX:
-        return -2
+        return DECLINED
     au, av = -Ou, -Ov  # the rays through the end poses
     bu, bv = Cu - Ou, Cv - Ov
     smax = math.sqrt(st2)
     if av == 0.0 or bv == 0.0 or sgn * (au * bv - av * bu) <= 0.0 or au * bu + av * bv <= 0.0:
-        return -1  # a ray along a row, or a span of a right angle or more
+        return DECLINED  # a ray along a row, or a span of a right angle or more
     Rout = rc + dev + PAD
     Rend = rc + 2.0 * dev + PAD
     cmax = smax + 2.0 * dev + PAD
     g = cmax / (2.0 * (rho - dev))
-    if (b - a) * smax > rho or rho <= Rout + 1.0 or rho > RHOMAX or g >= 0.5:
-        return -1  # loops, turns tighter than the disc, near-straight, or steps too long
+    if (b - a) * smax > rho or rho <= Rout + 1.0 or g >= 0.5:
+        return DECLINED  # loops, turns tighter than the disc, or steps too long
     if _tiles_done(full, ny, nx, umin - Rend, umax + Rend, vmin - Rend, vmax + Rend):
         return 0
     rin2 = (rc - dev) ** 2 - 0.25 * cmax * cmax / (1.0 - g * g) * (1.0 + rc / rho)
@@ -375,9 +404,9 @@ def _arc(done, tiles, full, X, Y, a, b, par, H, R):
         s1 = np.sqrt(max(E2 - ta, 0.0))
         s2 = np.sqrt(max(E2 - tb, 0.0))
         dal = np.ceil(Au - s1 - PAD) if ta <= E2 else INF
-        dah = np.floor(Au + s1 + PAD)
+        dah = np.floor(Au + s1 + PAD) if ta <= E2 else -INF
         dbl = np.ceil(Bu - s2 - PAD) if tb <= E2 else INF
-        dbh = np.floor(Bu + s2 + PAD)
+        dbh = np.floor(Bu + s2 + PAD) if tb <= E2 else -INF
         s1 = np.sqrt(max(C2 - ta, 0.0))
         s2 = np.sqrt(max(C2 - tb, 0.0))
         H[CERTAIN + 4, q] = np.ceil(Au - s1) if ta <= C2 else INF
@@ -396,9 +425,10 @@ def _arc(done, tiles, full, X, Y, a, b, par, H, R):
         A2 = A2i - dv * dv
         ao = np.sqrt(max(A2, 0.0))
         bi = np.sqrt(max(B2i - dv * dv, 0.0))
-        H[CERTAIN, q] = np.ceil(Oua + max(-ao, wl) + PAD) if A2 >= 0.0 else INF
+        inner = (A2 >= 0.0) & (Rin > 0.0)
+        H[CERTAIN, q] = np.ceil(Oua + max(-ao, wl) + PAD) if inner else INF
         H[CERTAIN + 1, q] = np.floor(Oua + min(-bi, wh) - PAD)
-        H[CERTAIN + 2, q] = np.ceil(Oua + max(bi, wl) + PAD) if A2 >= 0.0 else INF
+        H[CERTAIN + 2, q] = np.ceil(Oua + max(bi, wl) + PAD) if inner else INF
         H[CERTAIN + 3, q] = np.floor(Oua + min(ao, wh) - PAD)
         H[OUTER, q], H[OUTER + 1, q], H[OUTER + 2, q], H[OUTER + 3, q] = o1l, o1h, o2l, o2h
         H[OUTER + 4, q], H[OUTER + 5, q], H[OUTER + 6, q], H[OUTER + 7, q] = dal, dah, dbl, dbh
@@ -463,14 +493,16 @@ def cov_batch(done, UL, UH, tiles, full, flag, Yc, par, X, Y, n, state, H, R):
         j = _run_end(X, Y, k, n)
         if j + 1 - k >= KMIN:
             got = _line(done, tiles, full, X, Y, k, j + 1, par, H, R)
-            if got >= 0:
+            if got >= 0:  # (always, but for a run standing still)
                 new += got
                 k = j + 1
                 continue
         j = _turn_end(X, Y, k, n)
-        got = -1
+        got = DECLINED
         while j + 1 - k >= KMIN:
             got = _arc(done, tiles, full, X, Y, k, j + 1, par, H, R)
+            if got == STRAIGHT:
+                got = _line(done, tiles, full, X, Y, k, j + 1, par, H, R)
             if got >= 0:
                 break
             j = k + (j - k) // 2
