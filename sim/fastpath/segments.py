@@ -181,6 +181,13 @@ def _mark_open(done, tiles, full, H, R, n, j0, nout, X, Y, a, b, cell, r2):
     for p in range(n):
         q = R[p]
         j = j0 + q
+        lo, hi = H[0, q], H[1, q]
+        one = False  # one certain interval holds the hull (most rows): no merging
+        for i in range(4):
+            one |= (H[CERTAIN + 2 * i, q] <= lo) & (H[CERTAIN + 2 * i + 1, q] >= hi)
+        if one:
+            new += _fill(done, tiles, full, j, int(lo), int(hi))
+            continue
         for i in range(8):
             S[8 + i] = H[CERTAIN + i, q]
         ni = _merge(S, 8, 4)
