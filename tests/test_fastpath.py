@@ -110,6 +110,22 @@ def test_600_s_runs_end_identical_with_coverage_and_diagnostics(path, world):
         assert len(b.extras["coverage"]["over_time"]) == seconds + 1
 
 
+@pytest.mark.parametrize("dt", [0.002, 0.3])
+def test_coverage_is_identical_whatever_the_step(tmp_path, dt):
+    """A step of 2 ms fills the compiled loop's pose buffer several times a second (it is
+    then marked before the second ends); one of 0.3 s flushes every few steps. Coverage,
+    at checkpoints and per second, is the CPython engine's either way."""
+    text = (ROOT / "behaviors/fsm.yaml").read_text(encoding="utf-8") + f"\nsim:\n  dt: {dt}\n"
+    path = tmp_path / "fsm.yaml"
+    path.write_text(text, encoding="utf-8")
+    prepared = prepare(str(path))
+    kw = dict(seed=3, duration=40, coverage=True, checkpoints=(7, 20))
+    a = run(prepared, engine="python", **kw)
+    b = run(prepared, engine="fast", **kw)
+    _same_result(a, b)
+    assert b.extras["coverage"] == a.extras["coverage"]
+
+
 def test_run_chunk_equals_one_run_per_seed():
     from roombactl.sim.fastpath.engine import run_chunk
 
