@@ -20,6 +20,7 @@ array with the dtype written here, and ``check`` makes sure of it before every c
 from __future__ import annotations
 
 import contextlib
+import functools
 import hashlib
 import os
 import platform
@@ -87,6 +88,11 @@ def check(specs: tuple[str, ...], values: tuple) -> None:
 def host_id() -> str:
     """What the machine code depends on besides its source: the CPU it is tuned for (a
     cache shared by machines, a cluster's home directory, never loads another's)."""
+    return _cpu()
+
+
+@functools.lru_cache(maxsize=1)
+def _cpu() -> str:  # (read once per process)
     try:
         with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as f:
             lines = [ln for ln in f if ln.startswith(("model name", "flags", "Features"))]

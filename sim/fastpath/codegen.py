@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import ast
 import contextlib
+import functools
 import hashlib
 import importlib.util
 import os
@@ -91,15 +92,17 @@ def loop_source(compiled: CompiledBehavior, world: World, robot: RobotParams) ->
     body = [
         # The step's pose joins the buffer; the buffer is marked at each flush (and when
         # full), so the count is exact at every boundary (segments.py).
+        # (The next sample point is a local, cnext: the buffer's stores cannot move it.)
         "if COVER:",
         "    cn = cov_push(CV_PX, CV_PY, cn, x, y)",
-        "    if cn == CV_NP or CV_B[cb] == k + 1:",
+        "    if cn == CV_NP or cnext == k + 1:",
         *_MARK,
-        "    if CV_B[cb] == k + 1:",
-        "        cnew, cst = cov_flush(CV_D, CV_LO, CV_HI, CV_W, CV_TILES, CV_F, CV_PAR, cst)",
-        "        ccount += cnew",
-        "        CV_REC[cb] = ccount",
-        "        cb += 1",
+        "        if cnext == k + 1:",
+        "            cnew, cst = cov_flush(CV_D, CV_LO, CV_HI, CV_W, CV_TILES, CV_F, CV_PAR, cst)",
+        "            ccount += cnew",
+        "            CV_REC[cb] = ccount",
+        "            cb += 1",
+        "            cnext = CV_B[cb]",
         *body,
     ]
     block = block_steps(dt)
@@ -130,6 +133,7 @@ def loop_source(compiled: CompiledBehavior, world: World, robot: RobotParams) ->
         "    nev = 0; bumps = 0; dist = 0.0; free = 0.0; changes = 0; since = 0",
         "    k = 0; done = 0; rootfin = 0; bsince = 0; nb = 0; ccount = 0; cb = 0; cn = 0",
         "    CV_NP = len(CV_PX)",
+        "    cnext = CV_B[0] if COVER else -1",
         "    cst = START",
         "    EVL = [0]",
         "    EVL.pop()",
@@ -231,15 +235,23 @@ def cache_dir() -> Path:
     return Path(base) / "roombactl" / "fast"
 
 
-def source_key(source: str) -> str:
+@functools.lru_cache(maxsize=1)
+def _kernel_parts() -> tuple[str, ...]:
+    """The kernel files' text and the versions the machine code depends on, read once per
+    process (``api.run`` asks for a key on every call; reading them cost ~2.5 ms)."""
     from importlib.metadata import version
 
+    # numba's version from its metadata: asking costs no numba import. numpy's too: an
+    # extension is built against its C API.
+    texts = (f.read_text(encoding="utf-8") for f in KERNEL_FILES)
+    return (*texts, version("numba"), version("numpy"), sys.version)
+
+
+def source_key(source: str) -> str:
     from . import aot
 
-    h = hashlib.sha256()  # numba's version from its metadata: asking costs no numba import
-    parts = [source, *(f.read_text(encoding="utf-8") for f in KERNEL_FILES)]
-    # numpy's too: an extension is built against its C API.
-    for part in (*parts, version("numba"), version("numpy"), sys.version, aot.host_id()):
+    h = hashlib.sha256()
+    for part in (source, *_kernel_parts(), aot.host_id()):
         h.update(part.encode())
         h.update(b"\0")
     return h.hexdigest()[:24]

@@ -10,6 +10,7 @@ reports it located at the state or leaf that was running.
 
 from __future__ import annotations
 
+import functools
 import math
 import random
 import time as _time
@@ -112,6 +113,28 @@ def _curve(counts: np.ndarray, floor_cells: int) -> list[float]:
     return out.tolist()
 
 
+@functools.lru_cache(maxsize=32)
+def _sample_points(
+    dt: float, steps: int, checkpoints: tuple
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The step counts of every whole second, the loop's sample points (every second and
+    checkpoint, then -1), and where each second's sample lands among them: worked out once
+    per step, run length and checkpoints, whatever loop asks (``api.run`` makes a loop per
+    call), and shared by every run of that length: the loop only reads the sample points,
+    and the rest is read-only. (``_boundary`` over an array:
+    ``rint`` rounds halves to even as ``round`` does, after the same IEEE division.)"""
+    whole = np.arange(math.floor((steps + 0.5) * dt) + 3, dtype=np.float64)
+    seconds = np.maximum(1, np.rint(whole / dt)).astype(np.int64)
+    seconds = seconds[seconds <= steps]
+    marks = np.array([_boundary(c, dt) for c in checkpoints], dtype=np.int64)
+    marks = np.union1d(marks[marks <= steps], seconds)  # (seconds 0 and 1 may both be 1)
+    bounds = np.append(marks, -1).astype(np.int64)
+    where = np.searchsorted(marks, seconds)
+    for a in (seconds, where):  # (bounds stays writable: the loop's signature wants it so)
+        a.flags.writeable = False
+    return seconds, bounds, where
+
+
 _EMPTY_F2 = np.zeros((0, 0))
 _EMPTY_I2 = np.zeros((0, 0), dtype=np.int64)
 _EMPTY_I1 = np.zeros(1, dtype=np.int64)
@@ -140,24 +163,9 @@ class Loop:
         )
         self._functions: codegen.Functions | None = None
         self._warm = False
-        self._samples: dict[tuple, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
 
     def _bounds(self, steps: int, checkpoints: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The step counts of every whole second, the loop's sample points (every second
-        and checkpoint, then -1), and where each second's sample lands among them: worked
-        out once per run length. (``_boundary`` over an array: ``rint`` rounds halves to
-        even as ``round`` does, after the same IEEE division.)"""
-        key = (steps, checkpoints)
-        if key not in self._samples:
-            whole = np.arange(math.floor((steps + 0.5) * self.dt) + 3, dtype=np.float64)
-            seconds = np.maximum(1, np.rint(whole / self.dt)).astype(np.int64)
-            seconds = seconds[seconds <= steps]
-            marks = np.array([_boundary(c, self.dt) for c in checkpoints], dtype=np.int64)
-            marks = np.union1d(marks[marks <= steps], seconds)
-            bounds = np.append(marks, -1).astype(np.int64)
-            where = np.searchsorted(marks, seconds)
-            self._samples[key] = (seconds, bounds, where)
-        return self._samples[key]
+        return _sample_points(self.dt, steps, checkpoints)
 
     @property
     def functions(self) -> codegen.Functions:
@@ -235,7 +243,11 @@ class Loop:
         summary = None
         if self.coverage:
             ran = int(out[0])  # a finished run ends before `steps`
-            at = dict(zip(bounds[:-1].tolist(), rec[:-1].tolist(), strict=True))
+            marks = bounds[:-1]
+
+            def at(b: int) -> int:  # the count recorded at sample point b
+                return int(rec[np.searchsorted(marks, b)])
+
             fc = floor.floor_cells
             cps = sorted(set(checkpoints))
             summary = {
@@ -245,7 +257,7 @@ class Loop:
                 "cleaned_cells": int(out[12]),
                 "checkpoints": {
                     _key(c): (
-                        _percent(at[_boundary(c, self.dt)], fc)
+                        _percent(at(_boundary(c, self.dt)), fc)
                         if _boundary(c, self.dt) <= ran
                         else None
                     )

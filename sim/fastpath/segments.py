@@ -173,27 +173,32 @@ def _settle_row(done, tiles, full, j, S, nout, nin, X, Y, a, b, cell, r2):
 
 
 @njit(**JIT)
-def _mark_open(done, tiles, full, H, R, n, j0, nout, X, Y, a, b, cell, r2):
-    """The open rows (R[:n], offsets from row j0): a row whose certain intervals join into
-    one holding its hull is filled at once; the others are settled (``_settle_row``)."""
+def _mark_open(done, tiles, full, H, R, n, j0, q0, nout, X, Y, a, b, cell, r2):
+    """The open rows (R[:n], offsets from row j0; row q's certain intervals in column
+    q - q0): a row whose certain intervals join into one holding its hull is filled at
+    once; the others are settled (``_settle_row``)."""
     S = H[ROW]
     new = 0
     for p in range(n):
         q = R[p]
+        c = q - q0
         j = j0 + q
         lo, hi = H[0, q], H[1, q]
         one = False  # one certain interval holds the hull (most rows): no merging
         for i in range(4):
-            one |= (H[CERTAIN + 2 * i, q] <= lo) & (H[CERTAIN + 2 * i + 1, q] >= hi)
-        if one:
+            one |= (H[CERTAIN + 2 * i, c] <= lo) & (H[CERTAIN + 2 * i + 1, c] >= hi)
+        cur = lo  # else: do they join into one holding it? (from lo, four sweeps)
+        for _ in range(0 if one else 4):
+            for i in range(4):
+                s = H[CERTAIN + 2 * i, c]
+                t = H[CERTAIN + 2 * i + 1, c]
+                cur = max(cur, t + 1.0) if (s <= cur) & (t >= cur) else cur
+        if one or cur > hi:
             new += _fill(done, tiles, full, j, int(lo), int(hi))
             continue
         for i in range(8):
-            S[8 + i] = H[CERTAIN + i, q]
+            S[8 + i] = H[CERTAIN + i, c]
         ni = _merge(S, 8, 4)
-        if ni == 1 and S[8] <= H[0, q] and S[9] >= H[1, q]:
-            new += _fill(done, tiles, full, j, int(H[0, q]), int(H[1, q]))
-            continue
         for i in range(8):
             S[i] = H[OUTER + i, q]
         new += _settle_row(done, tiles, full, j, S, nout, ni, X, Y, a, b, cell, r2)
@@ -283,7 +288,7 @@ def _line(done, tiles, full, X, Y, a, b, par, H, R):
     R2 = Rout * Rout
     I2 = Rin * Rin if Rin > 0.0 else -1.0
     C2 = (rc - PAD) ** 2  # the end poses' discs, a little smaller: certain
-    for q in range(m):  # vectorized: no branches
+    for q in range(m):  # the outer bounds: vectorized, no branches
         V = (j0 + q) - Av
         W = (j0 + q) - Bv
         along = (ux != 0.0) | ((uy * V >= 0.0) & (uy * V <= L))
@@ -302,6 +307,13 @@ def _line(done, tiles, full, X, Y, a, b, par, H, R):
         hi = min(np.floor(hi + PAD), last)
         H[0, q] = H[OUTER, q] = lo  # (a line has the one outer interval: OUTER + 2.. unused)
         H[1, q] = H[OUTER + 1, q] = hi
+    n = _open_rows(full, H, R, m, j0)
+    q0 = R[0] if n else 0  # the certain bounds of row q0 + t go in column t of H
+    for t in range((R[n - 1] + 1 - q0) if n else 0):  # (from 0: no wraparound, vectorized)
+        q = q0 + t
+        V = (j0 + q) - Av
+        W = (j0 + q) - Bv
+        along = (ux != 0.0) | ((uy * V >= 0.0) & (uy * V <= L))
         ca = C2 - V * V
         cb = C2 - W * W
         ha = np.sqrt(max(ca, 0.0))  # the certain end discs' half chords
@@ -309,16 +321,24 @@ def _line(done, tiles, full, X, Y, a, b, par, H, R):
         il = max(kx * V - wi, e0 - ky * V)
         ih = min(kx * V + wi, e1 - ky * V)
         ok = (il <= ih) & along & ((uy != 0.0) | (V * V <= I2))
-        H[CERTAIN, q] = np.ceil(Au + il + PAD) if ok else INF
-        H[CERTAIN + 1, q] = np.floor(Au + ih - PAD) if ok else -INF
-        H[CERTAIN + 2, q] = np.ceil(Au - ha) if ca >= 0.0 else INF
-        H[CERTAIN + 3, q] = np.floor(Au + ha)
-        H[CERTAIN + 4, q] = np.ceil(Bu - hb) if cb >= 0.0 else INF
-        H[CERTAIN + 5, q] = np.floor(Bu + hb)
-        H[CERTAIN + 6, q] = INF
-        H[CERTAIN + 7, q] = -INF
-    n = _open_rows(full, H, R, m, j0)
-    return _mark_open(done, tiles, full, H, R, n, j0, 1, X, Y, a, b, cell, r2)
+        H[CERTAIN, t] = np.ceil(Au + il + PAD) if ok else INF
+        H[CERTAIN + 1, t] = np.floor(Au + ih - PAD) if ok else -INF
+        H[CERTAIN + 2, t] = np.ceil(Au - ha) if ca >= 0.0 else INF
+        H[CERTAIN + 3, t] = np.floor(Au + ha)
+        H[CERTAIN + 4, t] = np.ceil(Bu - hb) if cb >= 0.0 else INF
+        H[CERTAIN + 5, t] = np.floor(Bu + hb)
+        H[CERTAIN + 6, t] = INF
+        H[CERTAIN + 7, t] = -INF
+    return _mark_open(done, tiles, full, H, R, n, j0, q0, 1, X, Y, a, b, cell, r2)
+
+
+@njit(**JIT)
+def _arc_row(j, Ova, Av, Bv, E2):
+    """Row j about an arc: its offset from the centre, its squared offsets from the end
+    poses, and the half chords there of the end discs of squared radius E2 (0 if none)."""
+    ta = (j - Av) * (j - Av)
+    tb = (j - Bv) * (j - Bv)
+    return j - Ova, ta, tb, np.sqrt(max(E2 - ta, 0.0)), np.sqrt(max(E2 - tb, 0.0))
 
 
 @njit(**JIT)
@@ -403,23 +423,15 @@ def _arc(done, tiles, full, X, Y, a, b, par, H, R):
     C2 = (rc - PAD) ** 2  # the end poses' discs, a little smaller: certain
     A2o, B2o = (rho + Rout) ** 2, (rho - Rout) ** 2
     A2i, B2i = (rho + Rin) ** 2, (rho - Rin) ** 2
-    for q in range(m):  # vectorized: no branches
-        j = j0 + q
-        dv = j - Ova
-        ta = (j - Av) ** 2
-        tb = (j - Bv) ** 2
-        s1 = np.sqrt(max(E2 - ta, 0.0))
-        s2 = np.sqrt(max(E2 - tb, 0.0))
+    # Two passes, each vectorized (one storing all 18 rows of H is not: too many streams
+    # for the vectorizer's overlap checks): the outer bounds and the hull of every row,
+    # then the certain bounds of the rows from the first open one to the last.
+    for q in range(m):
+        dv, ta, tb, s1, s2 = _arc_row(j0 + q, Ova, Av, Bv, E2)
         dal = np.ceil(Au - s1 - PAD) if ta <= E2 else INF
         dah = np.floor(Au + s1 + PAD) if ta <= E2 else -INF
         dbl = np.ceil(Bu - s2 - PAD) if tb <= E2 else INF
         dbh = np.floor(Bu + s2 + PAD) if tb <= E2 else -INF
-        s1 = np.sqrt(max(C2 - ta, 0.0))
-        s2 = np.sqrt(max(C2 - tb, 0.0))
-        H[CERTAIN + 4, q] = np.ceil(Au - s1) if ta <= C2 else INF
-        H[CERTAIN + 5, q] = np.floor(Au + s1)
-        H[CERTAIN + 6, q] = np.ceil(Bu - s2) if tb <= C2 else INF
-        H[CERTAIN + 7, q] = np.floor(Bu + s2)
         wl = max(sa * dv if la else -INF, sb * dv if lb else -INF)
         wh = min(INF if la else sa * dv, INF if lb else sb * dv)
         A2 = A2o - dv * dv
@@ -429,14 +441,6 @@ def _arc(done, tiles, full, X, Y, a, b, par, H, R):
         o1h = np.floor(Oua + min(-bi, wh) + PAD)
         o2l = np.ceil(Oua + max(bi, wl) - PAD) if A2 >= 0.0 else INF
         o2h = np.floor(Oua + min(ao, wh) + PAD)
-        A2 = A2i - dv * dv
-        ao = np.sqrt(max(A2, 0.0))
-        bi = np.sqrt(max(B2i - dv * dv, 0.0))
-        inner = (A2 >= 0.0) & (Rin > 0.0)
-        H[CERTAIN, q] = np.ceil(Oua + max(-ao, wl) + PAD) if inner else INF
-        H[CERTAIN + 1, q] = np.floor(Oua + min(-bi, wh) - PAD)
-        H[CERTAIN + 2, q] = np.ceil(Oua + max(bi, wl) + PAD) if inner else INF
-        H[CERTAIN + 3, q] = np.floor(Oua + min(ao, wh) - PAD)
         H[OUTER, q], H[OUTER + 1, q], H[OUTER + 2, q], H[OUTER + 3, q] = o1l, o1h, o2l, o2h
         H[OUTER + 4, q], H[OUTER + 5, q], H[OUTER + 6, q], H[OUTER + 7, q] = dal, dah, dbl, dbh
         lo = min(min(o1l if o1l <= o1h else INF, o2l if o2l <= o2h else INF), min(dal, dbl))
@@ -444,7 +448,24 @@ def _arc(done, tiles, full, X, Y, a, b, par, H, R):
         H[0, q] = max(lo, 0.0)
         H[1, q] = min(hi, last)
     n = _open_rows(full, H, R, m, j0)
-    return _mark_open(done, tiles, full, H, R, n, j0, 4, X, Y, a, b, cell, r2)
+    q0 = R[0] if n else 0  # the certain bounds of row q0 + t go in column t of H
+    for t in range((R[n - 1] + 1 - q0) if n else 0):  # (from 0: no wraparound, vectorized)
+        dv, ta, tb, s1, s2 = _arc_row(j0 + q0 + t, Ova, Av, Bv, C2)
+        H[CERTAIN + 4, t] = np.ceil(Au - s1) if ta <= C2 else INF
+        H[CERTAIN + 5, t] = np.floor(Au + s1)
+        H[CERTAIN + 6, t] = np.ceil(Bu - s2) if tb <= C2 else INF
+        H[CERTAIN + 7, t] = np.floor(Bu + s2)
+        wl = max(sa * dv if la else -INF, sb * dv if lb else -INF)
+        wh = min(INF if la else sa * dv, INF if lb else sb * dv)
+        A2 = A2i - dv * dv
+        ao = np.sqrt(max(A2, 0.0))
+        bi = np.sqrt(max(B2i - dv * dv, 0.0))
+        inner = (A2 >= 0.0) & (Rin > 0.0)
+        H[CERTAIN, t] = np.ceil(Oua + max(-ao, wl) + PAD) if inner else INF
+        H[CERTAIN + 1, t] = np.floor(Oua + min(-bi, wh) - PAD)
+        H[CERTAIN + 2, t] = np.ceil(Oua + max(bi, wl) + PAD) if inner else INF
+        H[CERTAIN + 3, t] = np.floor(Oua + min(ao, wh) - PAD)
+    return _mark_open(done, tiles, full, H, R, n, j0, q0, 4, X, Y, a, b, cell, r2)
 
 
 @njit(**JIT)
