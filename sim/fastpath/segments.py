@@ -61,7 +61,8 @@ from .layout import TILE
 from .lib import JIT, _fill, _filled, all_full, cov_add
 
 PAD = 1e-6  # cells
-KMIN = 8  # poses: a shorter run goes a pose at a time
+KMIN = 4  # poses: a shorter run goes a pose at a time (a run of 4 costs a pass over about
+# the disc's rows, against one a pose: 3 to 8 measured within a few per cent)
 DEVMAX = 0.05  # cells: an arc fitting worse is halved
 # cells: a circle wider is declined. Its rows are worked out about its centre, with
 # rounding of about 1e-16 rho, which must stay far below PAD (a run of poses along a row
