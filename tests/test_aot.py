@@ -140,6 +140,22 @@ def test_the_cache_key_follows_the_compiled_library_and_the_machine(monkeypatch)
     assert {f.name for f in codegen.KERNEL_FILES} >= {"lib.py", "layout.py", "scan.py"}
 
 
+def test_the_cache_key_follows_the_kernel_files_on_disk_within_a_process(tmp_path, monkeypatch):
+    """The kernel files' text is read once, not on every call, yet a file edited in a
+    process's life changes the key at once (a build child reads the files afresh)."""
+    copies = []
+    for f in codegen.KERNEL_FILES:
+        copy = tmp_path / f.name
+        copy.write_text(f.read_text(encoding="utf-8"), encoding="utf-8")
+        copies.append(copy)
+    monkeypatch.setattr(codegen, "KERNEL_FILES", tuple(copies))
+    source = "def run():\n    pass\n"
+    key = codegen.source_key(source)
+    assert codegen.source_key(source) == key
+    copies[2].write_text(copies[2].read_text(encoding="utf-8") + "# edited\n", encoding="utf-8")
+    assert codegen.source_key(source) != key
+
+
 def test_a_run_in_process_uses_the_extension(tmp_path, monkeypatch):
     monkeypatch.setenv("ROOMBACTL_CACHE_DIR", str(tmp_path / "cache"))
     # A behavior of this test's own: no other test has loaded its loop in this process.

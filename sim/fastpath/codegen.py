@@ -235,10 +235,20 @@ def cache_dir() -> Path:
     return Path(base) / "roombactl" / "fast"
 
 
-@functools.lru_cache(maxsize=1)
 def _kernel_parts() -> tuple[str, ...]:
-    """The kernel files' text and the versions the machine code depends on, read once per
-    process (``api.run`` asks for a key on every call; reading them cost ~2.5 ms)."""
+    """The kernel files' text and the versions the machine code depends on. ``api.run``
+    asks for a key on every call, and reading them cost ~2.5 ms: they are read again only
+    when a file's size or time changes (a key always follows the files on disk, as a
+    build child or another process reads them)."""
+    stats = []
+    for f in KERNEL_FILES:
+        st = f.stat()
+        stats.append((st.st_mtime_ns, st.st_size))
+    return _read_kernel(tuple(stats))
+
+
+@functools.lru_cache(maxsize=4)
+def _read_kernel(stats: tuple) -> tuple[str, ...]:
     from importlib.metadata import version
 
     # numba's version from its metadata: asking costs no numba import. numpy's too: an
