@@ -844,7 +844,7 @@ def test_the_sample_points_are_the_trackers(dt, checkpoints):
     from roombactl.sim.fastpath.engine import Loop
 
     loop = Loop.__new__(Loop)
-    loop.dt, loop._samples = dt, {}
+    loop.dt = dt
     for steps in (1, 2, 59, 600, 36_001):
         seconds, bounds, where = loop._bounds(steps, checkpoints)
         want, s = [], 0

@@ -199,10 +199,8 @@ def _mark_open(done, tiles, full, H, R, n, j0, q0, nout, X, Y, a, b, cell, r2):
             continue
         for i in range(8):
             S[8 + i] = H[CERTAIN + i, c]
-        ni = _merge(S, 8, 4)
-        for i in range(8):
             S[i] = H[OUTER + i, q]
-        new += _settle_row(done, tiles, full, j, S, nout, ni, X, Y, a, b, cell, r2)
+        new += _settle_row(done, tiles, full, j, S, nout, 4, X, Y, a, b, cell, r2)
     return new
 
 
