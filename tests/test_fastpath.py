@@ -835,6 +835,55 @@ def test_lines_and_arcs_are_marked_as_segments():
         assert np.array_equal(done, again)
 
 
+def test_a_buffer_whose_reach_is_done_is_skipped_whole():
+    """A buffer of poses whose every tile within reach is done adds nothing and leaves the
+    per-pose state as it was (no pose was added: the last one added stays the last); one
+    that reaches floor still to do marks exactly the definition's cells."""
+    from roombactl.sim.fastpath import segments
+    from roombactl.sim.fastpath.engine import _floor
+
+    class Room:
+        width, height = 2.0, 2.0
+
+    cell, radius = 0.01, 0.17
+    grid = CoverageGrid.for_world(Room(), radius, cell)
+    cx = (np.arange(grid.nx) + 0.5) * cell
+    cy = (np.arange(grid.ny) + 0.5) * cell
+    before = grid.floor.copy()
+    before[(cy[:, None] < 0.4) & (cx[None, :] < 0.4)] = False  # a corner still to do
+    k = np.arange(40)
+    # a line, then turning on the spot, then a run too short for a segment: all in the
+    # middle, over done floor (the short run would go a pose at a time, and move the
+    # per-pose marking's state)
+    xs = np.concatenate([1.0 + 0.006 * k[:30], np.full(6, 1.18), [1.18, 1.181, 1.183]])
+    ys = np.concatenate([1.0 + 0.004 * k[:30], np.full(6, 1.12), [1.12, 1.121, 1.12]])
+    floor = _floor(Room(), radius, cell)
+    _, done, tiles, full = _mark_in_batches(Room(), radius, cell, xs[:0], ys[:0],
+                                            60, done_before=before)  # fmt: skip
+    px, py = lib.poses()
+    n = 0
+    for x, y in zip(xs, ys, strict=True):
+        n = segments.cov_push(px, py, n, x, y)
+    hs, hr = lib.segment_scratch(done.shape[0])
+    lo, hi, _ = lib.unions(done.shape[0])
+    state = (1.2, 1.1, 1, 0, 7, False, 3)
+    snapshot = done.copy()
+    new, after = segments.cov_batch(done, lo, hi, tiles, full, lib.scratch(radius, cell),
+                                    floor.rows, floor.par, px, py, n, state, hs, hr)  # fmt: skip
+    assert new == 0 and after == state  # (the square key would have moved: 7 is none)
+    assert np.array_equal(done, snapshot)
+    # past the corner, near enough for the discs' edges to reach into it: its cells get
+    # marked, exactly
+    path = (np.linspace(1.0, 0.3, 300), np.full(300, 0.555))
+    count, done, tiles, full = _mark_in_batches(Room(), radius, cell, *path, 60,
+                                                done_before=before)  # fmt: skip
+    want = before.copy()
+    for x, y in zip(*path, strict=True):
+        want |= ((cx[None, :] - x) ** 2 + (cy[:, None] - y) ** 2) <= radius * radius
+    assert np.array_equal(lib.done_cells(done, grid.nx) & grid.floor, want & grid.floor)
+    assert count == int((want & grid.floor).sum() - before.sum()) > 0
+
+
 @pytest.mark.parametrize("dt", [1 / 60, 0.4, 0.05, 0.3, 1.0, 2.5, 7.3, 10.0, 0.001])
 @pytest.mark.parametrize("checkpoints", [(), (60.0, 300.0, 600.0), (0.0, 0.1, 7.25, 1e9)])
 def test_the_sample_points_are_the_trackers(dt, checkpoints):

@@ -510,10 +510,30 @@ def _turn_end(X, Y, k, n):
 
 
 @njit(**JIT)
+def _reach_done(full, ny, nx, X, Y, n, par):
+    """Whether every tile any of poses 0..n-1 reaches is done: the tiles of their bounding
+    box, widened by the radius (once the floor is mostly done, most buffers are)."""
+    inv = par[3]
+    rc = par[1] * inv + PAD
+    xlo = xhi = X[0]
+    ylo = yhi = Y[0]
+    for k in range(1, n):  # (no branches: the loop vectorizes)
+        xlo = min(xlo, X[k])
+        xhi = max(xhi, X[k])
+        ylo = min(ylo, Y[k])
+        yhi = max(yhi, Y[k])
+    u0, u1 = xlo * inv - 0.5 - rc, xhi * inv - 0.5 + rc
+    return _tiles_done(full, ny, nx, u0, u1, ylo * inv - 0.5 - rc, yhi * inv - 0.5 + rc)
+
+
+@njit(**JIT)
 def cov_batch(done, UL, UH, tiles, full, flag, Yc, par, X, Y, n, state, H, R):
     """Mark poses 0..n-1 of the buffer (X, Y): (the number of new cells written, the
     per-pose marking's new state). Lines and arcs here, the rest through ``cov_add``,
-    whose pending unions the next ``cov_flush`` writes."""
+    whose pending unions the next ``cov_flush`` writes. A buffer whose every pose's reach
+    lies in done tiles is skipped at once: no run is sought, no segment fitted."""
+    if n and _reach_done(full, done.shape[0], done.shape[1] * TILE, X, Y, n, par):
+        return 0, state  # (as cov_add's verdict: the last pose added stays the last)
     new = 0
     k = 0
     while k < n:
