@@ -452,8 +452,7 @@ def test_in_loop_marking_is_exact_cell_by_cell(trial):
     floor = _floor(room, radius, cell)
     done = floor.done.copy()
     lo, hi, written = lib.unions(done.shape[0])
-    tiles, par, scratch = floor.tiles.copy(), floor.par, lib.scratch(radius, cell)
-    full = floor.full.copy()
+    par, scratch = floor.par, lib.scratch(radius, cell)
     rows = floor.rows
     grid = CoverageGrid.for_world(room, radius, cell)
     # Flushed at uneven boundaries: the count is exact at each of them.
@@ -461,17 +460,14 @@ def test_in_loop_marking_is_exact_cell_by_cell(trial):
     new, start, state = 0, 0, lib.START
     for end in bounds:
         for k in range(start, end):
-            got, state = lib.cov_add(
-                done, lo, hi, tiles, full, scratch, rows, xs[k], ys[k], par, state
-            )
+            got, state = lib.cov_add(done, lo, hi, scratch, rows, xs[k], ys[k], par, state)
             new += got
-        got, state = lib.cov_flush(done, lo, hi, written, tiles, full, par, state)
+        got, state = lib.cov_flush(done, lo, hi, written, par, state)
         new += got
         grid.mark(xs[start:end], ys[start:end])
         assert new == grid.count
         start = end
     assert np.array_equal(lib.done_cells(done, grid.nx) & grid.floor, grid.cleaned)
-    assert (tiles >= 0).all()
 
 
 def _mark_in_loop(room, radius, cell, xs, ys, flush_every):
@@ -479,19 +475,17 @@ def _mark_in_loop(room, radius, cell, xs, ys, flush_every):
     from roombactl.sim.fastpath.engine import _floor
 
     floor = _floor(room, radius, cell)
-    done, tiles, full = floor.done.copy(), floor.tiles.copy(), floor.full.copy()
+    done = floor.done.copy()
     lo, hi, written = lib.unions(done.shape[0])
     scratch = lib.scratch(radius, cell)
     new, state = 0, lib.START
     for k in range(len(xs)):
-        got, state = lib.cov_add(
-            done, lo, hi, tiles, full, scratch, floor.rows, xs[k], ys[k], floor.par, state
-        )
+        got, state = lib.cov_add(done, lo, hi, scratch, floor.rows, xs[k], ys[k], floor.par, state)
         new += got
         if (k + 1) % flush_every == 0:
-            got, state = lib.cov_flush(done, lo, hi, written, tiles, full, floor.par, state)
+            got, state = lib.cov_flush(done, lo, hi, written, floor.par, state)
             new += got
-    got, state = lib.cov_flush(done, lo, hi, written, tiles, full, floor.par, state)
+    got, state = lib.cov_flush(done, lo, hi, written, floor.par, state)
     return new + got, done
 
 
@@ -567,13 +561,12 @@ def test_a_row_whose_union_would_have_a_gap_is_written_out_at_once():
     floor = _floor(Room(), radius, cell)
     done = floor.done.copy()
     lo, hi, past = lib.unions(done.shape[0])
-    tiles, par, scratch = floor.tiles.copy(), floor.par, lib.scratch(radius, cell)
-    full = floor.full.copy()
+    par, scratch = floor.par, lib.scratch(radius, cell)
     rows = floor.rows
-    first, state = lib.cov_add(done, lo, hi, tiles, full, scratch, rows, 0.5, 0.5, par, lib.START)
-    written, state = lib.cov_add(done, lo, hi, tiles, full, scratch, rows, 1.5, 0.5, par, state)
+    first, state = lib.cov_add(done, lo, hi, scratch, rows, 0.5, 0.5, par, lib.START)
+    written, state = lib.cov_add(done, lo, hi, scratch, rows, 1.5, 0.5, par, state)
     assert first == 0 and written > 0  # the first disc, written out by the gap
-    flushed, state = lib.cov_flush(done, lo, hi, past, tiles, full, par, state)
+    flushed, state = lib.cov_flush(done, lo, hi, past, par, state)
     total = written + flushed
     grid = CoverageGrid.for_world(Room(), radius, cell)
     grid.mark([0.5, 1.5], [0.5, 0.5])
@@ -689,23 +682,16 @@ def test_the_per_second_curve_is_exact_for_every_count_of_the_shipped_floors():
 def _mark_in_batches(room, radius, cell, xs, ys, flush_every, *, done_before=None):
     """What the compiled loop's marking gives when it marks its poses a second at a time
     (segments.cov_batch, the loop's buffer of poses) and flushes: (cells counted, done
-    grid, tiles, the full-word mask). ``done_before``: cells (bool, ny x nx) done at the
+    grid). ``done_before``: cells (bool, ny x nx) done at the
     start."""
     from roombactl.sim.fastpath import segments
     from roombactl.sim.fastpath.engine import _floor
 
     floor = _floor(room, radius, cell)
-    done, tiles = floor.done.copy(), floor.tiles.copy()
-    if done_before is not None:
-        cells = done.view(np.uint8)
+    done = floor.done.copy()
+    if done_before is not None:  # those cells as the grid keeps what is not floor: done
         nx = done_before.shape[1]
-        newly = done_before & (cells[:, :nx] == 0)
-        cells[:, :nx] |= newly
-        ny = done.shape[0]
-        padded = np.zeros((tiles.shape[0] * lib.TILE, tiles.shape[1] * lib.TILE), dtype=np.int64)
-        padded[:ny, :nx] = newly
-        tiles -= padded.reshape(tiles.shape[0], lib.TILE, -1, lib.TILE).sum(axis=(1, 3))
-    full = lib.full_words(done, tiles)
+        done = lib.done_words(~lib.done_cells(done, nx) & ~done_before)
     lo, hi, written = lib.unions(done.shape[0])
     scratch = lib.scratch(radius, cell)
     px, py = lib.poses()
@@ -716,14 +702,14 @@ def _mark_in_batches(room, radius, cell, xs, ys, flush_every, *, done_before=Non
         last = k + 1 == len(xs)
         if n == len(px) or (k + 1) % flush_every == 0 or last:
             got, state = segments.cov_batch(
-                done, lo, hi, tiles, full, scratch, floor.rows, floor.par, px, py, n, state, hs, hr
+                done, lo, hi, scratch, floor.rows, floor.par, px, py, n, state, hs, hr
             )
             new += got
             n = 0
         if (k + 1) % flush_every == 0 or last:
-            got, state = lib.cov_flush(done, lo, hi, written, tiles, full, floor.par, state)
+            got, state = lib.cov_flush(done, lo, hi, written, floor.par, state)
             new += got
-    return new, done, tiles, full
+    return new, done
 
 
 def _drive(rng, n, cell, speed_cells, width, height, spiral):
@@ -767,8 +753,7 @@ def test_segments_mark_exactly_the_definitions_cells(
 ):
     """Poses marked a batch at a time, as lines and arcs (segments.py) and the rest one by
     one: the cells are the definition's, cell by cell, whatever the path, speed, radius,
-    flush period and the floor already done; the count is the new cells'; and the masks
-    of full words and done tiles are what the grid says."""
+    flush period and the floor already done; and the count is the new cells'."""
     rng = np.random.default_rng(seed)
 
     class Room:
@@ -786,17 +771,13 @@ def test_segments_mark_exactly_the_definitions_cells(
                 radius * rng.uniform(0.5, 1.5)
             ) ** 2
     before &= grid.floor
-    count, done, tiles, full = _mark_in_batches(
-        Room(), radius, cell, xs, ys, flush_every, done_before=before
-    )
+    count, done = _mark_in_batches(Room(), radius, cell, xs, ys, flush_every, done_before=before)
     want = before.copy()
     for x, y in zip(xs.tolist(), ys.tolist(), strict=True):  # the definition, plainly
         want |= ((cx[None, :] - x) ** 2 + (cy[:, None] - y) ** 2) <= radius * radius
     got = lib.done_cells(done, grid.nx)
     assert np.array_equal(got & grid.floor, want & grid.floor)
     assert count == int((want & grid.floor).sum() - before.sum())
-    assert np.array_equal(full, lib.full_words(done, tiles))
-    assert (tiles >= 0).all()
 
 
 def test_lines_and_arcs_are_marked_as_segments():
@@ -823,16 +804,47 @@ def test_lines_and_arcs_are_marked_as_segments():
         (along_a_column, segments._line),
         (arc, segments._arc),
     ):
-        done, tiles = floor.done.copy(), floor.tiles.copy()
-        full = lib.full_words(done, tiles)
-        new = mark(done, tiles, full, xs, ys, 0, 60, floor.par, hs, hr)
+        done = floor.done.copy()
+        new = mark(done, xs, ys, 0, 60, floor.par, hs, hr)
         grid = CoverageGrid.for_world(Room(), radius, cell)
         grid.mark(xs, ys)
         assert new == grid.count > 0
         assert np.array_equal(lib.done_cells(done, grid.nx), grid.cleaned | ~grid.floor)
         again = done.copy()
-        assert mark(done, tiles, full, xs, ys, 0, 60, floor.par, hs, hr) == 0
+        assert mark(done, xs, ys, 0, 60, floor.par, hs, hr) == 0
         assert np.array_equal(done, again)
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    nx=st.integers(1, 200),
+    ny=st.integers(1, 4),
+    fills=st.lists(
+        st.tuples(st.integers(0, 3), st.integers(-70, 270), st.integers(-70, 270)), max_size=12
+    ),
+    seed=st.integers(0, 2**16),
+)
+def test_the_bit_grid_fills_and_tests_cells_as_a_plain_array_does(nx, ny, fills, seed):
+    """A bit per cell, 64 a word (layout.done_words): filling cells lo..hi of a row counts
+    the ones that were not done, and "all done?" answers as a boolean array says, across
+    word boundaries, past either end of the grid and for empty spans; the cells past the
+    room's last column are done, and the words read back as the cells."""
+    rng = np.random.default_rng(seed)
+    floor = rng.random((ny, nx)) < 0.8
+    done = lib.done_words(floor)
+    assert done.dtype == np.int64 and done.shape == (ny, -(-nx // 64))
+    plain = np.ones((ny, done.shape[1] * 64), dtype=bool)  # cells past nx: done
+    plain[:, :nx] = ~floor
+    assert np.array_equal(lib.done_cells(done, nx), plain[:, :nx])
+    for j, lo, hi in fills:
+        j %= ny
+        a, b = max(lo, 0), min(hi, plain.shape[1] - 1)
+        span = plain[j, a : b + 1] if a <= b else plain[j, :0]
+        assert lib.all_done(done, j, lo, hi) == bool(span.all())
+        assert lib._fill(done, j, lo, hi) == int((~span).sum())
+        span[:] = True
+        assert lib.all_done(done, j, lo, hi)
+        assert np.array_equal(lib.done_cells(done, plain.shape[1]), plain)
 
 
 def test_a_buffer_whose_reach_is_done_is_skipped_whole():
@@ -858,8 +870,7 @@ def test_a_buffer_whose_reach_is_done_is_skipped_whole():
     xs = np.concatenate([1.0 + 0.006 * k[:30], np.full(6, 1.18), [1.18, 1.181, 1.183]])
     ys = np.concatenate([1.0 + 0.004 * k[:30], np.full(6, 1.12), [1.12, 1.121, 1.12]])
     floor = _floor(Room(), radius, cell)
-    _, done, tiles, full = _mark_in_batches(Room(), radius, cell, xs[:0], ys[:0],
-                                            60, done_before=before)  # fmt: skip
+    _, done = _mark_in_batches(Room(), radius, cell, xs[:0], ys[:0], 60, done_before=before)
     px, py = lib.poses()
     n = 0
     for x, y in zip(xs, ys, strict=True):
@@ -868,15 +879,16 @@ def test_a_buffer_whose_reach_is_done_is_skipped_whole():
     lo, hi, _ = lib.unions(done.shape[0])
     state = (1.2, 1.1, 1, 0, 7, False, 3)
     snapshot = done.copy()
-    new, after = segments.cov_batch(done, lo, hi, tiles, full, lib.scratch(radius, cell),
-                                    floor.rows, floor.par, px, py, n, state, hs, hr)  # fmt: skip
+    scratch = lib.scratch(radius, cell)
+    new, after = segments.cov_batch(
+        done, lo, hi, scratch, floor.rows, floor.par, px, py, n, state, hs, hr
+    )
     assert new == 0 and after == state  # (the square key would have moved: 7 is none)
     assert np.array_equal(done, snapshot)
     # past the corner, near enough for the discs' edges to reach into it: its cells get
     # marked, exactly
     path = (np.linspace(1.0, 0.3, 300), np.full(300, 0.555))
-    count, done, tiles, full = _mark_in_batches(Room(), radius, cell, *path, 60,
-                                                done_before=before)  # fmt: skip
+    count, done = _mark_in_batches(Room(), radius, cell, *path, 60, done_before=before)
     want = before.copy()
     for x, y in zip(*path, strict=True):
         want |= ((cx[None, :] - x) ** 2 + (cy[:, None] - y) ** 2) <= radius * radius
@@ -940,11 +952,10 @@ def test_a_run_along_a_row_that_bulges_by_ulps_is_not_taken_for_a_huge_circle(
     k = np.arange(n)
     xs = 0.305 + 0.015 * k if bulge > 0 else 0.315 + 0.015 * k
     ys = y0 + bulge * 2.0**-53 * (k * (n - 1 - k))
-    count, done, tiles, full = _mark_in_batches(Room(), radius, 0.01, xs, ys, 1000)
+    count, done = _mark_in_batches(Room(), radius, 0.01, xs, ys, 1000)
     want, grid = _definition(Room(), radius, 0.01, xs, ys)
     assert np.array_equal(lib.done_cells(done, grid.nx) & grid.floor, want)
     assert count == int(want.sum())
-    assert np.array_equal(full, lib.full_words(done, tiles))
 
 
 @pytest.mark.parametrize(("xs", "ys"), [((1.66, 0.5), (0.46, 0.5)), ((1.14, -0.01), (0.42, 0.46))])
@@ -979,10 +990,9 @@ def test_an_arc_whose_certain_sector_is_empty_marks_exactly():
     xs = (60.0 + rho * np.cos(angle) + 0.5) * cell
     ys = (40.0 + rho * np.sin(angle) + 0.5) * cell
     floor = _floor(Room(), rc * cell, cell)
-    done, tiles = floor.done.copy(), floor.tiles.copy()
-    full = lib.full_words(done, tiles)
+    done = floor.done.copy()
     hs, hr = lib.segment_scratch(done.shape[0])
-    new = segments._arc(done, tiles, full, xs, ys, 0, 8, floor.par, hs, hr)
+    new = segments._arc(done, xs, ys, 0, 8, floor.par, hs, hr)
     want, grid = _definition(Room(), rc * cell, cell, xs, ys)
     assert new == int(want.sum()) > 0
     assert np.array_equal(lib.done_cells(done, grid.nx) & grid.floor, want)

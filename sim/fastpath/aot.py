@@ -45,8 +45,8 @@ def _specs(text: str) -> tuple[str, ...]:
 RUN_ARGS = _specs(
     "i8 b b i8[:] f8[:] "  # steps, TRACE, COVER, mt, gs
     "f8[:,:] i8[:] i8[:] i8[:] i8[:] i8[:] "  # W_P, W_ALL, W_GS, W_GI, W_SS, W_SI
-    "i8[:,:] f8[:] f8[:] f8[:,:] i8[:,:] f8[:] f8[:] f8[:] i8[:] i8[:] "  # CV_D .. CV_REC
-    "i8[:,:] f8[:] f8[:] f8[:,:] i8[:] "  # CV_F, CV_PX, CV_PY, CV_H, CV_R
+    "i8[:,:] f8[:] f8[:] f8[:,:] f8[:] f8[:] f8[:] i8[:] i8[:] "  # CV_D .. CV_REC
+    "f8[:] f8[:] f8[:,:] i8[:] "  # CV_PX, CV_PY, CV_H, CV_R
     "f8[:,:] i8[:,:] f8[:,:] i8[:,:]"  # TR_F, TR_I, BK_F, BK_I
 )
 # done, x, y, theta, vc, wc, entries, occupancy, events, bumps, distance, changes,

@@ -57,7 +57,7 @@ BLOCK_INTS = 8  # done, bumper, press start, events, bumps, root finished, chang
 
 # Marking the buffered poses (the loop's locals: ``cn`` poses in CV_PX, CV_PY).
 _MARK = (
-    "        cnew, cst = cov_batch(CV_D, CV_LO, CV_HI, CV_TILES, CV_F, CV_S, CV_Y, CV_PAR,"
+    "        cnew, cst = cov_batch(CV_D, CV_LO, CV_HI, CV_S, CV_Y, CV_PAR,"
     " CV_PX, CV_PY, cn, cst, CV_H, CV_R)",
     "        ccount += cnew",
     "        cn = 0",
@@ -98,7 +98,7 @@ def loop_source(compiled: CompiledBehavior, world: World, robot: RobotParams) ->
         "    if cn == CV_NP or cnext == k + 1:",
         *_MARK,
         "        if cnext == k + 1:",
-        "            cnew, cst = cov_flush(CV_D, CV_LO, CV_HI, CV_W, CV_TILES, CV_F, CV_PAR, cst)",
+        "            cnew, cst = cov_flush(CV_D, CV_LO, CV_HI, CV_W, CV_PAR, cst)",
         "            ccount += cnew",
         "            CV_REC[cb] = ccount",
         "            cb += 1",
@@ -123,8 +123,8 @@ def loop_source(compiled: CompiledBehavior, world: World, robot: RobotParams) ->
         "",
         "@njit(cache=True, nogil=True)",
         "def run(steps, TRACE, COVER, mt, gs, W_P, W_ALL, W_GS, W_GI, W_SS, W_SI,"
-        " CV_D, CV_LO, CV_HI, CV_W, CV_TILES, CV_S, CV_Y, CV_PAR, CV_B, CV_REC,"
-        " CV_F, CV_PX, CV_PY, CV_H, CV_R, TR_F, TR_I, BK_F, BK_I):",
+        " CV_D, CV_LO, CV_HI, CV_W, CV_S, CV_Y, CV_PAR, CV_B, CV_REC,"
+        " CV_PX, CV_PY, CV_H, CV_R, TR_F, TR_I, BK_F, BK_I):",
         f"    x = {float(x0)!r}; y = {float(y0)!r}; theta = {float(th0)!r}",
         "    bumper = False; bumper_left = False; bumper_right = False",
         "    wall_distance = fn_inf",
@@ -160,7 +160,7 @@ def loop_source(compiled: CompiledBehavior, world: World, robot: RobotParams) ->
         *["        " + line for line in finish_lines(compiled)],
         "    if COVER:",
         *_MARK,
-        "        cnew, cst = cov_flush(CV_D, CV_LO, CV_HI, CV_W, CV_TILES, CV_F, CV_PAR, cst)",
+        "        cnew, cst = cov_flush(CV_D, CV_LO, CV_HI, CV_W, CV_PAR, cst)",
         "        ccount += cnew",
         "    occ[pa] += done - since",
         "    events = np.empty(len(EVL), np.int64)",

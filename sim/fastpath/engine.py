@@ -48,13 +48,11 @@ def _source(compiled: CompiledBehavior, world: World, robot: RobotParams) -> str
 class _Floor:
     """A coverage grid's starting state, shared by every run on the same floor."""
 
-    done: np.ndarray  # int64 (ny, words): 8 cells a word, a byte each, 1 where not floor
-    tiles: np.ndarray  # int64: floor cells of each TILE x TILE tile
+    done: np.ndarray  # int64 (ny, words): 64 cells a word, a bit each, 1 where not floor
     floor_cells: int
     par: np.ndarray
     rows: np.ndarray  # the y of each row's cell centres
     world: object  # referenced, so that its id (the cache key) cannot be reused
-    full: np.ndarray  # int64: the full words' and done tiles' bits (layout.full_words)
 
 
 _floors: dict[tuple, _Floor] = {}
@@ -64,22 +62,13 @@ def _floor(world: World, radius: float, cell: float) -> _Floor:
     key = (id(world), radius, cell)
     if key not in _floors:
         grid = CoverageGrid.for_world(world, radius, cell)
-        par = layout.params(cell, radius)
-        t = layout.TILE
-        ny, nx = grid.floor.shape
-        padded = np.zeros((-(-ny // t) * t, -(-nx // t) * t), dtype=np.int64)
-        padded[:ny, :nx] = grid.floor
-        tiles = padded.reshape(padded.shape[0] // t, t, -1, t).sum(axis=(1, 3))
-        tiles = np.ascontiguousarray(tiles)
         done = layout.done_words(grid.floor)
         _floors[key] = _Floor(
             done,
-            tiles,
             grid.floor_cells,
-            par,
-            layout.row_centres(ny, cell),
+            layout.params(cell, radius),
+            layout.row_centres(grid.floor.shape[0], cell),
             world,
-            layout.full_words(done, tiles),
         )
     return _floors[key]
 
@@ -198,12 +187,10 @@ class Loop:
             floor = _floor(self.world, self.robot.radius, cell)
             done = floor.done.copy()
             lo, hi, written = layout.unions(done.shape[0])
-            tiles = floor.tiles.copy()
             cs = layout.scratch(self.robot.radius, cell)
             par, rows = floor.par, floor.rows
             seconds, bounds, where = self._bounds(steps, tuple(checkpoints))
             rec = np.zeros(len(bounds), dtype=np.int64)
-            full = floor.full.copy()
             px, py = layout.poses()
             hs, hr = layout.segment_scratch(done.shape[0])
         else:
@@ -211,13 +198,13 @@ class Loop:
             lo = hi = _EMPTY_F1
             written = _EMPTY_F2
             bounds = rec = _EMPTY_I1
-            tiles, cs, par, rows = _EMPTY_I2, _EMPTY_F1, _EMPTY_F1, _EMPTY_F1
-            full, px, py, hs, hr = _EMPTY_I2, _EMPTY_F1, _EMPTY_F1, _EMPTY_F2, _EMPTY_I1
+            cs, par, rows = _EMPTY_F1, _EMPTY_F1, _EMPTY_F1
+            px, py, hs, hr = _EMPTY_F1, _EMPTY_F1, _EMPTY_F2, _EMPTY_I1
         functions = self.functions
         run = functions.run
         args = (
             b["W_P"], b["W_ALL"], b["W_GS"], b["W_GI"], b["W_SS"], b["W_SI"],
-            done, lo, hi, written, tiles, cs, rows, par, bounds, rec, full, px, py, hs, hr,
+            done, lo, hi, written, cs, rows, par, bounds, rec, px, py, hs, hr,
             tr_f, tr_i, bk_f, bk_i,
         )  # fmt: skip
         if functions.ahead_of_time:

@@ -12,10 +12,9 @@ import math
 
 import numpy as np
 
-TILE = 8  # cells per side of the tiles that count cells still to clean
+WORD = 64  # cells per word of the grid: a bit each
 BLOCK = 4  # cells per side of the squares whose "everything near is done" verdict is kept
 POSES = 128  # the pose buffer: poses marked together (at most a flush's worth, or this)
-BYTES_1 = 0x0101010101010101  # a 1 in every byte of a word: a full word
 START = (math.nan, math.nan, 1, 0, -1, False, 0)
 # Bands as fractions of the disc's radius, widest first; EPS: far above rounding, far below
 # a cell (in cells).
@@ -33,34 +32,21 @@ def rng_state(rng) -> tuple[np.ndarray, np.ndarray]:
 
 
 def done_words(floor: np.ndarray) -> np.ndarray:
-    """The grid of done cells as the loop keeps it: row j, word t holds cells 8t..8t+7,
-    one byte each (1: done or not floor); cells past the room's last column are done.
-    A word is one tile's share of a row (TILE = 8), so that a fill is a few word operations
-    per tile."""
+    """The grid of done cells as the loop keeps it: row j, word w holds cells 64w..64w+63,
+    a bit each (1: done or not floor); cells past the room's last column are done. A row's
+    chord is a word or two: a fill is a mask, a popcount and a store per word."""
     ny, nx = floor.shape
-    words = -(-nx // TILE)
-    cells = np.ones((ny, words * TILE), dtype=np.uint8)
+    words = -(-nx // WORD)
+    cells = np.ones((ny, words * WORD), dtype=bool)
     cells[:, :nx] = ~floor
-    return np.ascontiguousarray(cells).view(np.int64)
-
-
-def full_words(words: np.ndarray, tiles: np.ndarray) -> np.ndarray:
-    """CV_F: a bit per word of the grid, set when the word is full (row j, bit t of int64
-    t // 64), then a row per row of tiles, a bit per tile set when the tile is done. The
-    marking skips what is full without reading it, and keeps the bits as it writes."""
-    ny, nw = words.shape
-    mask = np.zeros((ny + tiles.shape[0], -(-nw // 64)), dtype=np.int64)
-    bits = np.left_shift(np.int64(1), np.arange(nw, dtype=np.int64) % 64)
-    for rows, set_ in ((slice(0, ny), words == BYTES_1), (slice(ny, None), tiles == 0)):
-        for m in range(mask.shape[1]):
-            part = slice(64 * m, 64 * m + 64)
-            mask[rows, m] = np.bitwise_or.reduce(np.where(set_[:, part], bits[part], 0), axis=1)
-    return mask
+    packed = np.packbits(cells, axis=1, bitorder="little")  # byte k: cells 8k..8k+7
+    return np.ascontiguousarray(packed).view("<i8").astype(np.int64)
 
 
 def done_cells(words: np.ndarray, nx: int) -> np.ndarray:
     """done_words back to bool (ny, nx)."""
-    return words.view(np.uint8)[:, :nx].astype(bool)
+    cells = np.unpackbits(words.view(np.uint8), axis=1, bitorder="little")
+    return cells[:, :nx].astype(bool)
 
 
 def params(cell: float, radius: float) -> np.ndarray:

@@ -22,8 +22,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, uint64
-from numba.cpython.unsafe.numbers import trailing_zeros
+from numba import njit, types, uint64
+from numba.extending import intrinsic
 
 from . import DRAW_FUNCTIONS, VARIADIC_FUNCTIONS
 
@@ -32,14 +32,12 @@ from . import DRAW_FUNCTIONS, VARIADIC_FUNCTIONS
 from .layout import (  # noqa: F401
     BANDS,
     BLOCK,
-    BYTES_1,
     EPS,
     P_BAND,
     START,
-    TILE,
+    WORD,
     done_cells,
     done_words,
-    full_words,
     params,
     poses,
     rng_state,
@@ -528,9 +526,10 @@ def W_wall(x, y, theta, radius, P, idx, a, b, max_range):
 # line or an arc are marked there, a segment at a time. The rest come here one by one
 # (``cov_add``), and so does every pose when the marking is driven a pose at a time.
 #
-# The grid keeps a mask of its full words, and a row of it per row of tiles with a bit per
-# done tile (CV_F, ``layout.full_words``; every write keeps it: ``_filled``). Fills read
-# only the words not full yet; segments skip rows, and whole segments, that are done.
+# The grid holds a bit per cell, 64 to a word (``layout.done_words``), so a row's chord is a
+# word or two: a fill is a mask, a popcount and a store per word (``_fill``), and "are these
+# cells all done?" a mask and a compare (``all_done``). Nothing else is kept: segments skip
+# rows, whole segments and whole buffers whose cells are done by reading the grid itself.
 #
 # Per step, each row of the disc is one interval of cells, its chord. Writing cells per step
 # is what costs, so a step only widens, row by row, the union of the chords of the poses
@@ -559,8 +558,8 @@ def W_wall(x, y, theta, radius, P, idx, a, b, max_range):
 # it flags.
 #
 # A pose standing still adds nothing. A pose in a BLOCK x BLOCK square of cells around
-# which every tile within reach is done adds nothing either; that verdict is kept until
-# the pose leaves the square or the grid is next written (tiles count what is written).
+# which every cell within reach is done adds nothing either; that verdict is kept until
+# the pose leaves the square or the grid is next written (the grid holds what is written).
 #
 # The scalar state travels in a tuple the loop keeps in locals (``START``): the last pose
 # added (Q), the rows touched since the last flush, the square and its verdict, and a count
@@ -595,75 +594,59 @@ def _settle(lo, hi, j, x, y, cell, r2):
     return lo, hi
 
 
-@njit(**JIT)
-def _full_bits(full, j, t0, t1, m):
-    """Word m of row j's mask (``full``: one bit per word of the grid, set once the word is
-    full; rows past the grid's hold the tiles'), words t0..t1 of it: (the set bits, all)."""
-    a = t0 - m * 64 if t0 > m * 64 else 0
-    b = t1 - m * 64 if t1 < m * 64 + 63 else 63
-    w = b - a + 1
-    span = (np.int64(-1) if w == 64 else ((np.int64(1) << w) - 1)) << a
-    return full[j, m] & span, span
+@intrinsic
+def popcount(typingctx, x):
+    """The number of set bits of an int64 (LLVM's ctpop: one instruction where the CPU has
+    it)."""
+    sig = types.int64(types.int64)
+
+    def codegen(context, builder, signature, args):
+        return builder.ctpop(args[0])
+
+    return sig, codegen
 
 
 @njit(**JIT)
-def all_full(full, j, t0, t1):
-    """Whether words t0..t1 of mask row j are all full."""
-    for m in range(t0 >> 6, (t1 >> 6) + 1):
-        bits, span = _full_bits(full, j, t0, t1, m)
-        if bits != span:
+def _span(a, b):
+    """The bits a..b of a word (0 <= a <= b <= 63)."""
+    return (np.int64(-1) << a) & ((np.int64(2) << b) - 1)  # (2 << 63 wraps to 0: all)
+
+
+@njit(**JIT)
+def all_done(done, j, lo, hi):
+    """Whether cells lo..hi of row j (clipped to the grid) are all done."""
+    lo = max(lo, 0)
+    hi = min(hi, done.shape[1] * WORD - 1)
+    for w in range(lo >> 6, (hi >> 6) + 1):
+        a = lo - w * WORD if lo > w * WORD else 0
+        b = hi - w * WORD if hi < w * WORD + WORD - 1 else WORD - 1
+        span = _span(a, b)
+        if (done[j, w] & span) != span:
             return False
     return True
 
 
 @njit(**JIT)
-def _filled(done, tiles, full, j, t, word, n):
-    """Word t of row j now holds ``word``, n cells more than before: the tile's count and
-    the masks follow."""
-    done[j, t] = word
-    tj = j // TILE
-    left = tiles[tj, t] - n
-    tiles[tj, t] = left
-    if word == BYTES_1:  # the word is full, and perhaps its tile
-        full[j, t >> 6] |= np.int64(1) << (t & 63)
-        if left == 0:
-            full[done.shape[0] + tj, t >> 6] |= np.int64(1) << (t & 63)
-
-
-@njit(**JIT)
-def _fill(done, tiles, full, j, lo, hi):
-    """Mark cells lo..hi of row j (in the grid); the number of them that were new. Only
-    the words not full yet (``full``'s bits) are read; a word (a tile's 8 cells) at a time:
-    the cells' bytes are 0 or 1, summed by folding the word (no carries). A union may run
-    past the grid's columns: only the grid's part counts."""
+def _fill(done, j, lo, hi):
+    """Mark cells lo..hi of row j (in the grid); the number of them that were new: a mask,
+    a popcount and a store per word (a row's chord is a word or two). A union may run past
+    the grid's columns: only the grid's part counts."""
     if lo < 0:
         lo = 0
-    last = done.shape[1] * TILE - 1
+    last = done.shape[1] * WORD - 1
     if hi > last:
         hi = last
     if lo > hi:
         return 0
     new = 0
-    t0 = lo // TILE
-    t1 = hi // TILE
-    for m in range(t0 >> 6, (t1 >> 6) + 1):
-        bits, span = _full_bits(full, j, t0, t1, m)
-        bits ^= span  # the words still to fill
-        while bits:
-            t = m * 64 + trailing_zeros(bits)
-            bits &= bits - 1
-            p = lo - t * TILE if lo > t * TILE else 0
-            q = hi - t * TILE if hi < t * TILE + TILE - 1 else TILE - 1
-            ones = (BYTES_1 >> (8 * (TILE - 1 - (q - p)))) << (8 * p)
-            word = done[j, t]
-            c = word & ones
-            c += c >> 32
-            c += c >> 16
-            c += c >> 8
-            n = (q - p + 1) - (c & 0xFF)
-            if n:
-                _filled(done, tiles, full, j, t, word | ones, n)
-                new += n
+    for w in range(lo >> 6, (hi >> 6) + 1):
+        a = lo - w * WORD if lo > w * WORD else 0
+        b = hi - w * WORD if hi < w * WORD + WORD - 1 else WORD - 1
+        old = done[j, w]
+        add = _span(a, b) & ~old
+        if add:
+            done[j, w] = old | add
+            new += popcount(add)
     return new
 
 
@@ -689,24 +672,18 @@ def _row_interval(j, x, y, cell, r2, inv):
 
 
 @njit(**JIT)
-def _tiles_done_near(tiles, x, y, reach, cell):
-    """Whether every tile that holds a cell centre within ``reach`` of (x, y) is done."""
-    nty, ntx = tiles.shape
-    span = TILE * cell
-    tj0 = max(0, math.floor((y - reach) / span))
-    tj1 = min(nty - 1, math.floor((y + reach) / span))
-    ti0 = max(0, math.floor((x - reach) / span))
-    ti1 = min(ntx - 1, math.floor((x + reach) / span))
-    r2 = reach * reach
-    for tj in range(tj0, tj1 + 1):
-        ylo = tj * span
-        dy = ylo - y if y < ylo else (y - ylo - span if y > ylo + span else 0.0)
-        for ti in range(ti0, ti1 + 1):
-            if tiles[tj, ti] > 0:
-                xlo = ti * span
-                dx = xlo - x if x < xlo else (x - xlo - span if x > xlo + span else 0.0)
-                if dx * dx + dy * dy <= r2:
-                    return False
+def _near_done(done, x, y, reach, inv):
+    """Whether every cell whose centre lies within ``reach`` of (x, y) is done (a chord per
+    row, tested word by word)."""
+    u = x * inv - 0.5
+    v = y * inv - 0.5
+    rr = reach * inv
+    j0 = max(0, math.ceil(v - rr))
+    j1 = min(done.shape[0] - 1, math.floor(v + rr))
+    for j in range(j0, j1 + 1):
+        h = math.sqrt(max(rr * rr - (j - v) ** 2, 0.0))
+        if not all_done(done, j, math.ceil(u - h), math.floor(u + h)):
+            return False
     return True
 
 
@@ -747,7 +724,7 @@ def _grow(UL, UH, flag, Y, j0, j1, x, y, r2, inv):
 
 
 @njit(**JIT)
-def _exact_rows(done, UL, UH, tiles, full, flag, j0, j1, x, y, cell, r2, inv, every):
+def _exact_rows(done, UL, UH, flag, j0, j1, x, y, cell, r2, inv, every):
     """The flagged rows of j0 .. j1 (``every``: all of them) the exact way: the chord from
     the cell test, merged into the row's union, or (a gap) the union written out and the
     chord starting a new one. Returns the number of new cells written."""
@@ -768,17 +745,17 @@ def _exact_rows(done, UL, UH, tiles, full, flag, j0, j1, x, y, cell, r2, inv, ev
             UL[j] = min(float(lo), a0)
             UH[j] = max(float(hi), a1)
         else:  # a gap: write the union so far out, start anew
-            new += _fill(done, tiles, full, j, int(a0), int(a1))
+            new += _fill(done, j, int(a0), int(a1))
             UL[j] = lo
             UH[j] = hi
     return new
 
 
 @njit(**JIT)
-def _rows(done, UL, UH, tiles, full, flag, Y, j0, j1, x, y, cell, r2, inv):
+def _rows(done, UL, UH, flag, Y, j0, j1, x, y, cell, r2, inv):
     """Rows j0 .. j1 the square-root way (none if j1 < j0): the number of new cells written."""
     if j1 >= j0 and _grow(UL, UH, flag, Y, j0, j1, x, y, r2, inv) > 0.0:
-        return _exact_rows(done, UL, UH, tiles, full, flag, j0, j1, x, y, cell, r2, inv, False)
+        return _exact_rows(done, UL, UH, flag, j0, j1, x, y, cell, r2, inv, False)
     return 0
 
 
@@ -810,7 +787,7 @@ def _ends(Y, UL, UH, j0, j1, x, y, cell, r2, right, left):
 
 
 @njit(**JIT)
-def cov_add(done, UL, UH, tiles, full, flag, Y, x, y, par, state):
+def cov_add(done, UL, UH, flag, Y, x, y, par, state):
     """Add the disc of the pose at the start of a step: (the number of new cells written
     out at once, the new state). The rest are counted by the next ``cov_flush``."""
     px, py, r0, r1, key, verdict, writes = state
@@ -818,7 +795,7 @@ def cov_add(done, UL, UH, tiles, full, flag, Y, x, y, par, state):
         return 0, state  # standing still (turning on the spot): the same disc again
     cell, radius, r2, inv = par[0], par[1], par[2], par[3]
     ny = done.shape[0]
-    nx = done.shape[1] * TILE
+    nx = done.shape[1] * WORD
     bi = math.floor(x * inv * (1.0 / BLOCK))
     bj = math.floor(y * inv * (1.0 / BLOCK))
     wide = nx // BLOCK + 3
@@ -827,13 +804,13 @@ def cov_add(done, UL, UH, tiles, full, flag, Y, x, y, par, state):
         square = -1  # off the grid: the key would not be unique, so keep no verdict
         key = -2
     if square != key:
-        # Everything any pose in this square could reach is done (tiles are conservative:
-        # whole tiles, the radius plus the square's half diagonal, slack for rounding)?
-        # Tiles count what has been written, so pending unions only make this rarer.
+        # Everything any pose in this square could reach is done (the radius plus the
+        # square's half diagonal, slack for rounding)? The grid holds what has been
+        # written, so pending unions only make this rarer.
         key = square
         span = BLOCK * cell
         reach = radius + span * 0.7072 + par[4]
-        verdict = _tiles_done_near(tiles, (bi + 0.5) * span, (bj + 0.5) * span, reach, cell)
+        verdict = _near_done(done, (bi + 0.5) * span, (bj + 0.5) * span, reach, inv)
     if verdict:
         return 0, (px, py, r0, r1, key, verdict, writes)  # Q stays the last pose added
     # The disc's rows, and one more each side for rounding.
@@ -864,13 +841,13 @@ def cov_add(done, UL, UH, tiles, full, flag, Y, x, y, par, state):
     if b0 <= b1:
         # The few rows above and below the band (often outside the disc: the margins) are
         # cheaper one by one, the exact way, than through a vectorized pass.
-        new += _exact_rows(done, UL, UH, tiles, full, flag, j0, b0 - 1, x, y, cell, r2, inv, True)
+        new += _exact_rows(done, UL, UH, flag, j0, b0 - 1, x, y, cell, r2, inv, True)
         right = 0.0 if gr <= -EPS else (1.0 if gr <= 1.0 - EPS else 2.0)
         left = 0.0 if gl <= -EPS else (1.0 if gl <= 1.0 - EPS else 2.0)
         _ends(Y, UL, UH, b0, b1, x, y, cell, r2, right, left)
-        new += _exact_rows(done, UL, UH, tiles, full, flag, b1 + 1, j1, x, y, cell, r2, inv, True)
+        new += _exact_rows(done, UL, UH, flag, b1 + 1, j1, x, y, cell, r2, inv, True)
     else:
-        new += _rows(done, UL, UH, tiles, full, flag, Y, j0, j1, x, y, cell, r2, inv)
+        new += _rows(done, UL, UH, flag, Y, j0, j1, x, y, cell, r2, inv)
     if new:
         writes += 1
     if r0 > r1:
@@ -882,7 +859,7 @@ def cov_add(done, UL, UH, tiles, full, flag, Y, x, y, par, state):
 
 
 @njit(**JIT)
-def cov_flush(done, UL, UH, W, tiles, full, par, state):
+def cov_flush(done, UL, UH, W, par, state):
     """Write the unions of the rows touched since the last flush into the grid: (the
     number of new cells, the new state). Each union then shrinks to the cells within the
     radius (and two cells) of the column of the last pose added (so that it still holds
@@ -904,12 +881,12 @@ def cov_flush(done, UL, UH, W, tiles, full, par, state):
             w0 = W[0, j]
             w1 = W[1, j]
             if w0 > a1 or w1 < a0:  # nothing of it written yet (or W empty)
-                new += _fill(done, tiles, full, j, int(a0), int(a1))
+                new += _fill(done, j, int(a0), int(a1))
             else:
                 if a0 < w0:
-                    new += _fill(done, tiles, full, j, int(a0), int(w0) - 1)
+                    new += _fill(done, j, int(a0), int(w0) - 1)
                 if a1 > w1:
-                    new += _fill(done, tiles, full, j, int(w1) + 1, int(a1))
+                    new += _fill(done, j, int(w1) + 1, int(a1))
             b0 = max(a0, m - reach)
             b1 = min(a1, m + reach)
             if jl <= j <= jh and b0 <= b1:

@@ -27,8 +27,10 @@ toward the safe side everywhere, far above rounding and far below a cell):
   a point of it lies within half a step (dmax / 2, along the path) of some pose and within
   the band's radius of the path, so within r of that pose (for the arc the step's chord is
   dmax + 2 dev, and the sector's outer side stretches it by 1 + r / rho).
-A row whose outer cells are all done already is skipped (``lib.all_full``: a bit per word);
-a segment whose every tile is done, at once (the tiles' bits). Otherwise the certain cells
+A row whose outer cells are all done already is skipped (``lib.all_done``: the grid keeps a
+bit per cell, so a row's hull is a word or two to test); a segment whose bounding box is
+done, at once; a whole buffer whose poses' box is, before any run is sought (once the floor
+is mostly done, most buffers are). Otherwise the certain cells
 are filled and the rest of the outer cells still undone take the cell test against every
 pose of the segment (``_resolve``), so the cells are exactly the definition's: the bounds
 decide only how much is tested, never what is marked. Most rows need no test: their
@@ -57,8 +59,8 @@ import math
 import numpy as np
 from numba import njit
 
-from .layout import TILE
-from .lib import JIT, _fill, _filled, all_full, cov_add
+from .layout import WORD
+from .lib import JIT, _fill, all_done, cov_add
 
 PAD = 1e-6  # cells
 KMIN = 4  # poses: a shorter run goes a pose at a time (a run of 4 costs a pass over about
@@ -80,25 +82,12 @@ ROW = 18
 
 
 @njit(**JIT)
-def _mark_cell(done, tiles, full, i, j):
-    """Mark cell i of row j: 1 if it was new."""
-    t = i // TILE
-    bit = np.int64(1) << (8 * (i - t * TILE))
-    word = done[j, t]
-    if word & bit:
-        return 0
-    _filled(done, tiles, full, j, t, word | bit, 1)
-    return 1
-
-
-@njit(**JIT)
-def _resolve(done, tiles, full, j, g0, g1, X, Y, a, b, cell, r2):
+def _resolve(done, j, g0, g1, X, Y, a, b, cell, r2):
     """Cells g0..g1 of row j still undone: the cell test against poses a..b-1."""
     new = 0
     yc = (j + 0.5) * cell
-    for i in range(max(g0, 0), min(g1, done.shape[1] * TILE - 1) + 1):
-        t = i // TILE
-        if (done[j, t] >> (8 * (i - t * TILE))) & 0xFF:
+    for i in range(max(g0, 0), min(g1, done.shape[1] * WORD - 1) + 1):
+        if (done[j, i >> 6] >> (i & 63)) & 1:
             continue
         xc = (i + 0.5) * cell
         near = INF
@@ -107,7 +96,7 @@ def _resolve(done, tiles, full, j, g0, g1, X, Y, a, b, cell, r2):
             q = yc - Y[k]
             near = min(near, p * p + q * q)
         if near <= r2:
-            new += _mark_cell(done, tiles, full, i, j)
+            new += _fill(done, j, i, i)
     return new
 
 
@@ -147,14 +136,14 @@ def _merge(S, o, n):
 
 
 @njit(**JIT)
-def _settle_row(done, tiles, full, j, S, nout, nin, X, Y, a, b, cell, r2):
+def _settle_row(done, j, S, nout, nin, X, Y, a, b, cell, r2):
     """Row j: S[0:8] holds up to 4 outer intervals, S[8:16] up to 4 certain ones. The
     certain cells are filled; the outer ones left take the cell test."""
     new = 0
     no = _merge(S, 0, nout)
     ni = _merge(S, 8, nin)
     for i in range(ni):
-        new += _fill(done, tiles, full, j, int(S[8 + 2 * i]), int(S[9 + 2 * i]))
+        new += _fill(done, j, int(S[8 + 2 * i]), int(S[9 + 2 * i]))
     for o in range(no):
         cur = S[2 * o]
         q = S[2 * o + 1]
@@ -166,15 +155,15 @@ def _settle_row(done, tiles, full, j, S, nout, nin, X, Y, a, b, cell, r2):
             if s > q:
                 break
             if s > cur:
-                new += _resolve(done, tiles, full, j, int(cur), int(s) - 1, X, Y, a, b, cell, r2)
+                new += _resolve(done, j, int(cur), int(s) - 1, X, Y, a, b, cell, r2)
             cur = t + 1.0
         if cur <= q:
-            new += _resolve(done, tiles, full, j, int(cur), int(q), X, Y, a, b, cell, r2)
+            new += _resolve(done, j, int(cur), int(q), X, Y, a, b, cell, r2)
     return new
 
 
 @njit(**JIT)
-def _mark_open(done, tiles, full, H, R, n, j0, q0, nout, X, Y, a, b, cell, r2):
+def _mark_open(done, H, R, n, j0, q0, nout, X, Y, a, b, cell, r2):
     """The open rows (R[:n], offsets from row j0; row q's certain intervals in column
     q - q0): a row whose certain intervals join into one holding its hull is filled at
     once; the others are settled (``_settle_row``)."""
@@ -195,51 +184,49 @@ def _mark_open(done, tiles, full, H, R, n, j0, q0, nout, X, Y, a, b, cell, r2):
                 t = H[CERTAIN + 2 * i + 1, c]
                 cur = max(cur, t + 1.0) if (s <= cur) & (t >= cur) else cur
         if one or cur > hi:
-            new += _fill(done, tiles, full, j, int(lo), int(hi))
+            new += _fill(done, j, int(lo), int(hi))
             continue
         for i in range(8):
             S[8 + i] = H[CERTAIN + i, c]
             S[i] = H[OUTER + i, q]
-        new += _settle_row(done, tiles, full, j, S, nout, 4, X, Y, a, b, cell, r2)
+        new += _settle_row(done, j, S, nout, 4, X, Y, a, b, cell, r2)
     return new
 
 
 @njit(**JIT)
-def _tiles_done(full, ny, nx, u0, u1, v0, v1):
-    """Whether every tile holding a cell centre in [u0, u1] x [v0, v1] is done."""
+def _box_done(done, ny, nx, u0, u1, v0, v1):
+    """Whether every cell with its centre in [u0, u1] x [v0, v1] is done."""
     i0 = max(math.ceil(u0), 0)
     i1 = min(math.floor(u1), nx - 1)
     j0 = max(math.ceil(v0), 0)
     j1 = min(math.floor(v1), ny - 1)
-    if i0 > i1 or j0 > j1:
-        return True
-    for tr in range(j0 // TILE, j1 // TILE + 1):
-        if not all_full(full, ny + tr, i0 // TILE, i1 // TILE):
+    for j in range(j0, j1 + 1):  # noqa: SIM110 (compiled code: no generators)
+        if not all_done(done, j, i0, i1):
             return False
     return True
 
 
 @njit(**JIT)
-def _open_rows(full, H, R, m, j0):
-    """The rows j0 .. j0 + m - 1 whose hull (H[0], H[1]) reaches a word not full: their
+def _open_rows(done, H, R, m, j0):
+    """The rows j0 .. j0 + m - 1 whose hull (H[0], H[1]) holds a cell not done: their
     offsets, into R; how many."""
     n = 0
     for q in range(m):
         lo = H[0, q]
         hi = H[1, q]
-        if lo <= hi and not all_full(full, j0 + q, int(lo) // TILE, int(hi) // TILE):
+        if lo <= hi and not all_done(done, j0 + q, int(lo), int(hi)):
             R[n] = q
             n += 1
     return n
 
 
 @njit(**JIT)
-def _line(done, tiles, full, X, Y, a, b, par, H, R):
+def _line(done, X, Y, a, b, par, H, R):
     """Poses a..b-1 as a line (any poses: the bounds hold whatever they are, and are
     tight when the poses lie near the chord): the number of new cells."""
     cell, radius, r2, inv = par[0], par[1], par[2], par[3]
     ny = done.shape[0]
-    nx = done.shape[1] * TILE
+    nx = done.shape[1] * WORD
     last = nx - 1.0
     rc = radius * inv
     Au = X[a] * inv - 0.5
@@ -268,7 +255,7 @@ def _line(done, tiles, full, X, Y, a, b, par, H, R):
     dmax = math.sqrt(st2) + PAD
     Rout = rc + dev + over + PAD
     box = (min(Au, Bu) - Rout, max(Au, Bu) + Rout, min(Av, Bv) - Rout, max(Av, Bv) + Rout)
-    if _tiles_done(full, ny, nx, box[0], box[1], box[2], box[3]):
+    if _box_done(done, ny, nx, box[0], box[1], box[2], box[3]):
         return 0
     rin2 = rc * rc - 0.25 * dmax * dmax
     Rin = (math.sqrt(rin2) if rin2 > 0.0 else 0.0) - dev - PAD
@@ -306,7 +293,7 @@ def _line(done, tiles, full, X, Y, a, b, par, H, R):
         hi = min(np.floor(hi + PAD), last)
         H[0, q] = H[OUTER, q] = lo  # (a line has the one outer interval: OUTER + 2.. unused)
         H[1, q] = H[OUTER + 1, q] = hi
-    n = _open_rows(full, H, R, m, j0)
+    n = _open_rows(done, H, R, m, j0)
     q0 = R[0] if n else 0  # the certain bounds of row q0 + t go in column t of H
     for t in range((R[n - 1] + 1 - q0) if n else 0):  # (from 0: no wraparound, vectorized)
         q = q0 + t
@@ -328,7 +315,7 @@ def _line(done, tiles, full, X, Y, a, b, par, H, R):
         H[CERTAIN + 5, t] = np.floor(Bu + hb)
         H[CERTAIN + 6, t] = INF
         H[CERTAIN + 7, t] = -INF
-    return _mark_open(done, tiles, full, H, R, n, j0, q0, 1, X, Y, a, b, cell, r2)
+    return _mark_open(done, H, R, n, j0, q0, 1, X, Y, a, b, cell, r2)
 
 
 @njit(**JIT)
@@ -341,12 +328,12 @@ def _arc_row(j, Ova, Av, Bv, E2):
 
 
 @njit(**JIT)
-def _arc(done, tiles, full, X, Y, a, b, par, H, R):
+def _arc(done, X, Y, a, b, par, H, R):
     """Poses a..b-1 along an arc: the number of new cells, else DECLINED, or STRAIGHT for
     a circle wider than RHOMAX (nothing written either way)."""
     cell, radius, r2, inv = par[0], par[1], par[2], par[3]
     ny = done.shape[0]
-    nx = done.shape[1] * TILE
+    nx = done.shape[1] * WORD
     last = nx - 1.0
     rc = radius * inv
     mid = (a + b - 1) // 2
@@ -402,7 +389,7 @@ def _arc(done, tiles, full, X, Y, a, b, par, H, R):
     g = cmax / (2.0 * (rho - dev))
     if (b - a) * smax > rho or rho <= Rout + 1.0 or g >= 0.5:
         return DECLINED  # loops, turns tighter than the disc, or steps too long
-    if _tiles_done(full, ny, nx, umin - Rend, umax + Rend, vmin - Rend, vmax + Rend):
+    if _box_done(done, ny, nx, umin - Rend, umax + Rend, vmin - Rend, vmax + Rend):
         return 0
     rin2 = (rc - dev) ** 2 - 0.25 * cmax * cmax / (1.0 - g * g) * (1.0 + rc / rho)
     Rin = math.sqrt(rin2) - PAD if rin2 > 0.0 else -INF
@@ -446,7 +433,7 @@ def _arc(done, tiles, full, X, Y, a, b, par, H, R):
         hi = max(max(o1h if o1l <= o1h else -INF, o2h if o2l <= o2h else -INF), max(dah, dbh))
         H[0, q] = max(lo, 0.0)
         H[1, q] = min(hi, last)
-    n = _open_rows(full, H, R, m, j0)
+    n = _open_rows(done, H, R, m, j0)
     q0 = R[0] if n else 0  # the certain bounds of row q0 + t go in column t of H
     for t in range((R[n - 1] + 1 - q0) if n else 0):  # (from 0: no wraparound, vectorized)
         dv, ta, tb, s1, s2 = _arc_row(j0 + q0 + t, Ova, Av, Bv, C2)
@@ -464,7 +451,7 @@ def _arc(done, tiles, full, X, Y, a, b, par, H, R):
         H[CERTAIN + 1, t] = np.floor(Oua + min(-bi, wh) - PAD)
         H[CERTAIN + 2, t] = np.ceil(Oua + max(bi, wl) + PAD) if inner else INF
         H[CERTAIN + 3, t] = np.floor(Oua + min(ao, wh) - PAD)
-    return _mark_open(done, tiles, full, H, R, n, j0, q0, 4, X, Y, a, b, cell, r2)
+    return _mark_open(done, H, R, n, j0, q0, 4, X, Y, a, b, cell, r2)
 
 
 @njit(**JIT)
@@ -510,9 +497,9 @@ def _turn_end(X, Y, k, n):
 
 
 @njit(**JIT)
-def _reach_done(full, ny, nx, X, Y, n, par):
-    """Whether every tile any of poses 0..n-1 reaches is done: the tiles of their bounding
-    box, widened by the radius (once the floor is mostly done, most buffers are)."""
+def _reach_done(done, ny, nx, X, Y, n, par):
+    """Whether every cell any of poses 0..n-1 reaches is done: the cells of their bounding
+    box, widened by the radius."""
     inv = par[3]
     rc = par[1] * inv + PAD
     xlo = xhi = X[0]
@@ -523,23 +510,23 @@ def _reach_done(full, ny, nx, X, Y, n, par):
         ylo = min(ylo, Y[k])
         yhi = max(yhi, Y[k])
     u0, u1 = xlo * inv - 0.5 - rc, xhi * inv - 0.5 + rc
-    return _tiles_done(full, ny, nx, u0, u1, ylo * inv - 0.5 - rc, yhi * inv - 0.5 + rc)
+    return _box_done(done, ny, nx, u0, u1, ylo * inv - 0.5 - rc, yhi * inv - 0.5 + rc)
 
 
 @njit(**JIT)
-def cov_batch(done, UL, UH, tiles, full, flag, Yc, par, X, Y, n, state, H, R):
+def cov_batch(done, UL, UH, flag, Yc, par, X, Y, n, state, H, R):
     """Mark poses 0..n-1 of the buffer (X, Y): (the number of new cells written, the
     per-pose marking's new state). Lines and arcs here, the rest through ``cov_add``,
-    whose pending unions the next ``cov_flush`` writes. A buffer whose every pose's reach
-    lies in done tiles is skipped at once: no run is sought, no segment fitted."""
-    if n and _reach_done(full, done.shape[0], done.shape[1] * TILE, X, Y, n, par):
+    whose pending unions the next ``cov_flush`` writes. A buffer whose poses reach only
+    done cells is skipped at once: no run is sought, no segment fitted."""
+    if n and _reach_done(done, done.shape[0], done.shape[1] * WORD, X, Y, n, par):
         return 0, state  # (as cov_add's verdict: the last pose added stays the last)
     new = 0
     k = 0
     while k < n:
         j = _run_end(X, Y, k, n)
         if j + 1 - k >= KMIN:
-            got = _line(done, tiles, full, X, Y, k, j + 1, par, H, R)
+            got = _line(done, X, Y, k, j + 1, par, H, R)
             if got >= 0:  # (always, but for a run standing still)
                 new += got
                 k = j + 1
@@ -547,9 +534,9 @@ def cov_batch(done, UL, UH, tiles, full, flag, Yc, par, X, Y, n, state, H, R):
         j = _turn_end(X, Y, k, n)
         got = DECLINED
         while j + 1 - k >= KMIN:
-            got = _arc(done, tiles, full, X, Y, k, j + 1, par, H, R)
+            got = _arc(done, X, Y, k, j + 1, par, H, R)
             if got == STRAIGHT:
-                got = _line(done, tiles, full, X, Y, k, j + 1, par, H, R)
+                got = _line(done, X, Y, k, j + 1, par, H, R)
             if got >= 0:
                 break
             j = k + (j - k) // 2
@@ -557,7 +544,7 @@ def cov_batch(done, UL, UH, tiles, full, flag, Yc, par, X, Y, n, state, H, R):
             new += got
             k = j + 1
             continue
-        got, state = cov_add(done, UL, UH, tiles, full, flag, Yc, X[k], Y[k], par, state)
+        got, state = cov_add(done, UL, UH, flag, Yc, X[k], Y[k], par, state)
         new += got
         k += 1
     return new, state
