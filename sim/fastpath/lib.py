@@ -607,9 +607,10 @@ def popcount(typingctx, x):
 
 
 @njit(**JIT)
-def _span(a, b):
-    """The bits a..b of a word (0 <= a <= b <= 63)."""
-    return (np.int64(-1) << a) & ((np.int64(2) << b) - 1)  # (2 << 63 wraps to 0: all)
+def _words(lo, hi):
+    """Cells lo..hi as words: (first word, last word, the first's mask, the last's). In a
+    single word both masks apply. (2 << 63 wraps to 0: the last mask is then all ones.)"""
+    return lo >> 6, hi >> 6, np.int64(-1) << (lo & 63), (np.int64(2) << (hi & 63)) - 1
 
 
 @njit(**JIT)
@@ -617,11 +618,16 @@ def all_done(done, j, lo, hi):
     """Whether cells lo..hi of row j (clipped to the grid) are all done."""
     lo = max(lo, 0)
     hi = min(hi, done.shape[1] * WORD - 1)
-    for w in range(lo >> 6, (hi >> 6) + 1):
-        a = lo - w * WORD if lo > w * WORD else 0
-        b = hi - w * WORD if hi < w * WORD + WORD - 1 else WORD - 1
-        span = _span(a, b)
-        if (done[j, w] & span) != span:
+    if lo > hi:
+        return True
+    w0, w1, m0, m1 = _words(lo, hi)
+    if w0 == w1:
+        m0 &= m1
+        return (done[j, w0] & m0) == m0
+    if (done[j, w0] & m0) != m0 or (done[j, w1] & m1) != m1:
+        return False
+    for w in range(w0 + 1, w1):  # noqa: SIM110 (compiled code: no generators)
+        if done[j, w] != -1:
             return False
     return True
 
@@ -631,22 +637,23 @@ def _fill(done, j, lo, hi):
     """Mark cells lo..hi of row j (in the grid); the number of them that were new: a mask,
     a popcount and a store per word (a row's chord is a word or two). A union may run past
     the grid's columns: only the grid's part counts."""
-    if lo < 0:
-        lo = 0
-    last = done.shape[1] * WORD - 1
-    if hi > last:
-        hi = last
+    lo = max(lo, 0)
+    hi = min(hi, done.shape[1] * WORD - 1)
     if lo > hi:
         return 0
-    new = 0
-    for w in range(lo >> 6, (hi >> 6) + 1):
-        a = lo - w * WORD if lo > w * WORD else 0
-        b = hi - w * WORD if hi < w * WORD + WORD - 1 else WORD - 1
-        old = done[j, w]
-        add = _span(a, b) & ~old
-        if add:
-            done[j, w] = old | add
-            new += popcount(add)
+    w0, w1, m0, m1 = _words(lo, hi)
+    if w0 == w1:
+        m0 &= m1
+    old = done[j, w0]
+    done[j, w0] = old | m0
+    new = popcount(m0 & ~old)
+    if w1 > w0:
+        for w in range(w0 + 1, w1):
+            new += popcount(~done[j, w])
+            done[j, w] = -1
+        old = done[j, w1]
+        done[j, w1] = old | m1
+        new += popcount(m1 & ~old)
     return new
 
 

@@ -194,13 +194,19 @@ def _mark_open(done, H, R, n, j0, q0, nout, X, Y, a, b, cell, r2):
 
 
 @njit(**JIT)
-def _box_done(done, ny, nx, u0, u1, v0, v1):
-    """Whether every cell with its centre in [u0, u1] x [v0, v1] is done."""
+def _box_done(done, ny, nx, u0, u1, v0, v1, vf):
+    """Whether every cell with its centre in [u0, u1] x [v0, v1] is done. The rows go out
+    from row vf (the last pose's: new floor lies ahead of the robot, so a box that is not
+    done mostly shows it there, at once)."""
     i0 = max(math.ceil(u0), 0)
     i1 = min(math.floor(u1), nx - 1)
     j0 = max(math.ceil(v0), 0)
     j1 = min(math.floor(v1), ny - 1)
-    for j in range(j0, j1 + 1):  # noqa: SIM110 (compiled code: no generators)
+    jf = min(max(int(vf), j0), j1 + 1)
+    for j in range(jf, j1 + 1):
+        if not all_done(done, j, i0, i1):
+            return False
+    for j in range(jf - 1, j0 - 1, -1):  # noqa: SIM110 (compiled code: no generators)
         if not all_done(done, j, i0, i1):
             return False
     return True
@@ -255,7 +261,7 @@ def _line(done, X, Y, a, b, par, H, R):
     dmax = math.sqrt(st2) + PAD
     Rout = rc + dev + over + PAD
     box = (min(Au, Bu) - Rout, max(Au, Bu) + Rout, min(Av, Bv) - Rout, max(Av, Bv) + Rout)
-    if _box_done(done, ny, nx, box[0], box[1], box[2], box[3]):
+    if _box_done(done, ny, nx, box[0], box[1], box[2], box[3], Bv):
         return 0
     rin2 = rc * rc - 0.25 * dmax * dmax
     Rin = (math.sqrt(rin2) if rin2 > 0.0 else 0.0) - dev - PAD
@@ -389,7 +395,7 @@ def _arc(done, X, Y, a, b, par, H, R):
     g = cmax / (2.0 * (rho - dev))
     if (b - a) * smax > rho or rho <= Rout + 1.0 or g >= 0.5:
         return DECLINED  # loops, turns tighter than the disc, or steps too long
-    if _box_done(done, ny, nx, umin - Rend, umax + Rend, vmin - Rend, vmax + Rend):
+    if _box_done(done, ny, nx, umin - Rend, umax + Rend, vmin - Rend, vmax + Rend, Av + Cv):
         return 0
     rin2 = (rc - dev) ** 2 - 0.25 * cmax * cmax / (1.0 - g * g) * (1.0 + rc / rho)
     Rin = math.sqrt(rin2) - PAD if rin2 > 0.0 else -INF
@@ -510,7 +516,8 @@ def _reach_done(done, ny, nx, X, Y, n, par):
         ylo = min(ylo, Y[k])
         yhi = max(yhi, Y[k])
     u0, u1 = xlo * inv - 0.5 - rc, xhi * inv - 0.5 + rc
-    return _box_done(done, ny, nx, u0, u1, ylo * inv - 0.5 - rc, yhi * inv - 0.5 + rc)
+    v0, v1 = ylo * inv - 0.5 - rc, yhi * inv - 0.5 + rc
+    return _box_done(done, ny, nx, u0, u1, v0, v1, Y[n - 1] * inv - 0.5)
 
 
 @njit(**JIT)
