@@ -698,7 +698,8 @@ def _mark_in_batches(room, radius, cell, xs, ys, flush_every, *, done_before=Non
     hs, hr = lib.segment_scratch(done.shape[0])
     new, state, n = 0, lib.START, 0
     for k in range(len(xs)):
-        n = segments.cov_push(px, py, n, xs[k], ys[k])
+        px[n], py[n] = xs[k], ys[k]  # as the loop: every pose (cov_batch drops repeats)
+        n += 1
         last = k + 1 == len(xs)
         if n == len(px) or (k + 1) % flush_every == 0 or last:
             got, state = segments.cov_batch(
@@ -874,7 +875,8 @@ def test_a_buffer_whose_reach_is_done_is_skipped_whole():
     px, py = lib.poses()
     n = 0
     for x, y in zip(xs, ys, strict=True):
-        n = segments.cov_push(px, py, n, x, y)
+        px[n], py[n] = x, y
+        n += 1
     hs, hr = lib.segment_scratch(done.shape[0])
     lo, hi, _ = lib.unions(done.shape[0])
     state = (1.2, 1.1, 1, 0, 7, False, 3)

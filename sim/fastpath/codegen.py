@@ -90,11 +90,14 @@ def loop_source(compiled: CompiledBehavior, world: World, robot: RobotParams) ->
     body = step_body(compiled, world, robot, observe=observe, arrays=True)
     body += finish_lines(compiled)
     body = [
-        # The step's pose joins the buffer; the buffer is marked at each flush (and when
-        # full), so the count is exact at every boundary (segments.py).
+        # The step's pose joins the buffer (repeats too: cov_batch drops them, so a step
+        # pays two stores); the buffer is marked at each flush (and when full), so the
+        # count is exact at every boundary (segments.py).
         # (The next sample point is a local, cnext: the buffer's stores cannot move it.)
         "if COVER:",
-        "    cn = cov_push(CV_PX, CV_PY, cn, x, y)",
+        "    CV_PX[cn] = x",
+        "    CV_PY[cn] = y",
+        "    cn += 1",
         "    if cn == CV_NP or cnext == k + 1:",
         *_MARK,
         "        if cnext == k + 1:",
@@ -115,7 +118,7 @@ def loop_source(compiled: CompiledBehavior, world: World, robot: RobotParams) ->
         "import numpy as np",
         "from numba import njit",
         "from roombactl.sim.fastpath.lib import *",
-        "from roombactl.sim.fastpath.segments import cov_batch, cov_push",
+        "from roombactl.sim.fastpath.segments import cov_batch",
         "from roombactl.sim.fastpath.scan import scan",
         f"DT = {dt!r}",
         "fn_inf = math.inf",

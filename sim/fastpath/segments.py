@@ -521,11 +521,26 @@ def _reach_done(done, ny, nx, X, Y, n, par):
 
 
 @njit(**JIT)
+def _distinct(X, Y, n):
+    """Poses 0..n-1 with each repeat of the one before dropped, in place: how many are
+    left."""
+    m = 1 if n else 0
+    for k in range(1, n):
+        if X[k] != X[m - 1] or Y[k] != Y[m - 1]:
+            X[m] = X[k]
+            Y[m] = Y[k]
+            m += 1
+    return m
+
+
+@njit(**JIT)
 def cov_batch(done, UL, UH, flag, Yc, par, X, Y, n, state, H, R):
     """Mark poses 0..n-1 of the buffer (X, Y): (the number of new cells written, the
-    per-pose marking's new state). Lines and arcs here, the rest through ``cov_add``,
-    whose pending unions the next ``cov_flush`` writes. A buffer whose poses reach only
-    done cells is skipped at once: no run is sought, no segment fitted."""
+    per-pose marking's new state). Repeats of a pose (turning on the spot) are dropped
+    first. Lines and arcs here, the rest through ``cov_add``, whose pending unions the
+    next ``cov_flush`` writes. A buffer whose poses reach only done cells is skipped at
+    once: no run is sought, no segment fitted."""
+    n = _distinct(X, Y, n)
     if n and _reach_done(done, done.shape[0], done.shape[1] * WORD, X, Y, n, par):
         return 0, state  # (as cov_add's verdict: the last pose added stays the last)
     new = 0
@@ -555,13 +570,3 @@ def cov_batch(done, UL, UH, flag, Yc, par, X, Y, n, state, H, R):
         new += got
         k += 1
     return new, state
-
-
-@njit(**JIT)
-def cov_push(X, Y, n, x, y):
-    """The buffer's length once the pose (x, y) is in (a repeat of the last one is not)."""
-    if n and X[n - 1] == x and Y[n - 1] == y:
-        return n
-    X[n] = x
-    Y[n] = y
-    return n + 1
