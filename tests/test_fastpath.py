@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 numba = pytest.importorskip("numba")
@@ -848,8 +848,55 @@ def test_the_bit_grid_fills_and_tests_cells_as_a_plain_array_does(nx, ny, fills,
         assert np.array_equal(lib.done_cells(done, plain.shape[1]), plain)
 
 
+@settings(max_examples=400, deadline=None)
+@given(
+    radius_cells=st.sampled_from([0.5, 1.0, 2.5, 5.0, 13.0, 17.0, 24.7]),
+    block=st.tuples(st.integers(0, 30), st.integers(0, 18)),
+    at=st.tuples(*[st.sampled_from([0.0, 0.5, 1.0 - 1e-12]) | st.floats(0.0, 1.0)] * 2),
+)
+def test_a_pose_at_the_edge_of_its_square_still_marks_the_farthest_cell_it_covers(
+    radius_cells, block, at
+):
+    """The per-pose marking keeps a verdict per BLOCK x BLOCK square ("every cell within
+    reach of any pose in it is done"): with the whole floor done but the one cell the pose
+    covers farthest from it, a pose at a corner or an edge of its square, after a pose at
+    the square's centre, still marks that cell."""
+    from roombactl.sim.fastpath.engine import _floor
+
+    class Room:
+        width, height = 1.29, 0.8
+
+    cell = 0.01
+    radius = radius_cells * cell
+    floor = _floor(Room(), radius, cell)
+    ny, nx = floor.done.shape[0], 129
+    span = lib.BLOCK * cell
+    x, y = (block[0] + at[0]) * span, (block[1] + at[1]) * span
+    cx = (np.arange(nx) + 0.5) * cell
+    cy = (np.arange(ny) + 0.5) * cell
+    d2 = (cx[None, :] - x) ** 2 + (cy[:, None] - y) ** 2
+    covered = d2 <= radius * radius
+    assume(covered.any())
+    j, i = np.unravel_index(np.argmax(np.where(covered, d2, -1.0)), d2.shape)
+    before = np.ones((ny, nx), dtype=bool)
+    before[j, i] = False
+    done = lib.done_words(~before)
+    lo, hi, written = lib.unions(ny)
+    scratch = lib.scratch(radius, cell)
+    state, new = lib.START, 0
+    centre = ((block[0] + 0.5) * span, (block[1] + 0.5) * span)
+    if (cx[i] - centre[0]) ** 2 + (cy[j] - centre[1]) ** 2 > radius * radius:
+        got, state = lib.cov_add(done, lo, hi, scratch, floor.rows, *centre, floor.par, state)
+        new += got  # (its verdict, for the square, is worked out here)
+    got, state = lib.cov_add(done, lo, hi, scratch, floor.rows, x, y, floor.par, state)
+    new += got
+    got, state = lib.cov_flush(done, lo, hi, written, floor.par, state)
+    assert new + got == 1
+    assert lib.done_cells(done, nx).all()
+
+
 def test_a_buffer_whose_reach_is_done_is_skipped_whole():
-    """A buffer of poses whose every tile within reach is done adds nothing and leaves the
+    """A buffer of poses whose every cell within reach is done adds nothing and leaves the
     per-pose state as it was (no pose was added: the last one added stays the last); one
     that reaches floor still to do marks exactly the definition's cells."""
     from roombactl.sim.fastpath import segments

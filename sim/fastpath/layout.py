@@ -45,7 +45,7 @@ def done_words(floor: np.ndarray) -> np.ndarray:
 
 def done_cells(words: np.ndarray, nx: int) -> np.ndarray:
     """done_words back to bool (ny, nx)."""
-    cells = np.unpackbits(words.view(np.uint8), axis=1, bitorder="little")
+    cells = np.unpackbits(words.astype("<i8").view(np.uint8), axis=1, bitorder="little")
     return cells[:, :nx].astype(bool)
 
 

@@ -537,7 +537,7 @@ def W_wall(x, y, theta, radius, P, idx, a, b, max_range):
 # +inf, -inf): the robot moves less than a cell or two per step, so one row's chords
 # overlap and their union is one interval. ``cov_flush`` (at every whole second and
 # checkpoint, and at the end) writes the unions of the rows touched since the last flush
-# into the grid, eight cells per word operation, and returns the number of new cells: the
+# into the grid, a word of 64 cells at a time, and returns the number of new cells: the
 # count is exact at every boundary, and nothing ever rescans the grid. A union then shrinks
 # to the cells near the last pose added, so that a row keeps growing from where it is
 # without the next flush rewriting its past.
