@@ -818,6 +818,31 @@ def test_lines_and_arcs_are_marked_as_segments():
 
 @settings(max_examples=300, deadline=None)
 @given(
+    poses=st.lists(
+        st.tuples(st.sampled_from([0.0, -0.0, 1.0, 2.5]), st.sampled_from([0.0, 1.0, 7.0])),
+        max_size=40,
+    )
+)
+def test_repeats_of_a_pose_are_dropped_as_a_plain_loop_drops_them(poses):
+    """segments._distinct keeps, in order and in place, each pose that differs from the
+    one before it (turning on the spot repeats a pose; a pose seen earlier, not just
+    before, is kept), and says how many it kept."""
+    from roombactl.sim.fastpath import segments
+
+    want: list[tuple[float, float]] = []
+    for pose in poses:
+        if not want or pose != want[-1]:  # (as floats compare: -0.0 == 0.0)
+            want.append(pose)
+    xs = np.array([x for x, _ in poses] + [9.0], dtype=np.float64)
+    ys = np.array([y for _, y in poses] + [9.0], dtype=np.float64)
+    n = segments._distinct(xs, ys, len(poses))
+    assert n == len(want)
+    assert list(zip(xs[:n].tolist(), ys[:n].tolist(), strict=True)) == want
+    assert (xs[len(poses)], ys[len(poses)]) == (9.0, 9.0)  # nothing past the poses
+
+
+@settings(max_examples=300, deadline=None)
+@given(
     nx=st.integers(1, 200),
     ny=st.integers(1, 4),
     fills=st.lists(

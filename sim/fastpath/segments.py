@@ -523,26 +523,35 @@ def _reach_done(done, ny, nx, X, Y, n, par):
 @njit(**JIT)
 def _distinct(X, Y, n):
     """Poses 0..n-1 with each repeat of the one before dropped, in place: how many are
-    left."""
-    m = 1 if n else 0
+    left. (Without a branch: each pose is stored, and kept by counting it, when it differs
+    from the pose before it, which equals the last one kept.)"""
+    if n == 0:
+        return 0
+    m = 1
+    px = X[0]
+    py = Y[0]
     for k in range(1, n):
-        if X[k] != X[m - 1] or Y[k] != Y[m - 1]:
-            X[m] = X[k]
-            Y[m] = Y[k]
-            m += 1
+        x = X[k]
+        y = Y[k]
+        X[m] = x
+        Y[m] = y
+        m += (x != px) | (y != py)
+        px = x
+        py = y
     return m
 
 
 @njit(**JIT)
 def cov_batch(done, UL, UH, flag, Yc, par, X, Y, n, state, H, R):
     """Mark poses 0..n-1 of the buffer (X, Y): (the number of new cells written, the
-    per-pose marking's new state). Repeats of a pose (turning on the spot) are dropped
-    first. Lines and arcs here, the rest through ``cov_add``, whose pending unions the
-    next ``cov_flush`` writes. A buffer whose poses reach only done cells is skipped at
-    once: no run is sought, no segment fitted."""
-    n = _distinct(X, Y, n)
-    if n and _reach_done(done, done.shape[0], done.shape[1] * WORD, X, Y, n, par):
+    per-pose marking's new state). A buffer whose poses reach only done cells is skipped
+    at once (before its repeats are dropped: they change no bounding box): no run is
+    sought, no segment fitted. Otherwise the repeats of a pose (turning on the spot) are
+    dropped, and lines and arcs are marked here, the rest through ``cov_add``, whose
+    pending unions the next ``cov_flush`` writes."""
+    if n == 0 or _reach_done(done, done.shape[0], done.shape[1] * WORD, X, Y, n, par):
         return 0, state  # (as cov_add's verdict: the last pose added stays the last)
+    n = _distinct(X, Y, n)
     new = 0
     k = 0
     while k < n:
