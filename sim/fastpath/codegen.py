@@ -101,8 +101,11 @@ def loop_source(compiled: CompiledBehavior, world: World, robot: RobotParams) ->
         "    if cn == CV_NP or cnext == k + 1:",
         *_MARK,
         "        if cnext == k + 1:",
-        "            cnew, cst = cov_flush(CV_D, CV_LO, CV_HI, CV_W, CV_PAR, cst)",
-        "            ccount += cnew",
+        # (Rows pending only after poses went one at a time, cov_add: most seconds have
+        # none, and skip the call.)
+        "            if cst[2] <= cst[3]:",
+        "                cnew, cst = cov_flush(CV_D, CV_LO, CV_HI, CV_W, CV_PAR, cst)",
+        "                ccount += cnew",
         "            CV_REC[cb] = ccount",
         "            cb += 1",
         "            cnext = CV_B[cb]",
