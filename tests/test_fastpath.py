@@ -831,14 +831,48 @@ def test_repeats_of_a_pose_are_dropped_as_a_plain_loop_drops_them(poses):
 
     want: list[tuple[float, float]] = []
     for pose in poses:
-        if not want or pose != want[-1]:  # (as floats compare: -0.0 == 0.0)
+        if not want or pose != want[-1]:  # (as floats compare: -0.0 == 0.0, the first kept)
             want.append(pose)
     xs = np.array([x for x, _ in poses] + [9.0], dtype=np.float64)
     ys = np.array([y for _, y in poses] + [9.0], dtype=np.float64)
     n = segments._distinct(xs, ys, len(poses))
     assert n == len(want)
-    assert list(zip(xs[:n].tolist(), ys[:n].tolist(), strict=True)) == want
+    kept = np.array(want, dtype=np.float64).reshape(-1, 2)
+    assert xs[:n].tobytes() == kept[:, 0].tobytes()  # bit for bit: the sign of a zero too
+    assert ys[:n].tobytes() == kept[:, 1].tobytes()
     assert (xs[len(poses)], ys[len(poses)]) == (9.0, 9.0)  # nothing past the poses
+
+
+def test_a_flush_with_no_rows_pending_writes_nothing_and_keeps_the_state():
+    """The loop skips cov_flush at a sample point when no rows are pending (r0 > r1: no
+    pose went through cov_add since the last flush): that call would count nothing, write
+    nothing to the grid, the unions or their record, and keep the state but for r0, r1,
+    which stay empty either way. Shown on a grid after poses were marked and flushed."""
+    from roombactl.sim.fastpath.engine import _floor
+
+    class Room:
+        width, height = 1.5, 1.2
+
+    cell, radius = 0.01, 0.17
+    floor = _floor(Room(), radius, cell)
+    done = floor.done.copy()
+    lo, hi, written = lib.unions(done.shape[0])
+    scratch = lib.scratch(radius, cell)
+    state = lib.START
+    for k in range(30):  # a pose at a time, then flushed: the unions shrink, not empty
+        _, state = lib.cov_add(
+            done, lo, hi, scratch, floor.rows, 0.4 + 0.004 * k, 0.6, floor.par, state
+        )
+    _, state = lib.cov_flush(done, lo, hi, written, floor.par, state)
+    assert state[2] > state[3] and np.isfinite(lo).any()
+    before = [a.copy() for a in (done, lo, hi, written)]
+    for r0, r1 in ((1, 0), (500, 479)):  # (a pose off the grid leaves j0 > j1)
+        pending = (*state[:2], r0, r1, *state[4:])
+        new, after = lib.cov_flush(done, lo, hi, written, floor.par, pending)
+        assert new == 0
+        assert after[:2] == state[:2] and after[4:] == state[4:] and after[2] > after[3]
+        for a, b in zip((done, lo, hi, written), before, strict=True):
+            assert np.array_equal(a, b)
 
 
 @settings(max_examples=300, deadline=None)

@@ -1,10 +1,10 @@
 """Coverage marking by segments of poses: what the compiled loop calls once a second.
 
-The loop keeps the poses since its last marking (CV_PX, CV_PY, no repeats) and hands them
-here at every flush (``cov_batch``). Marking a pose at a time costs a pass over the disc's
-~36 rows per step (``lib.cov_add``); here a run of poses along a line or an arc costs one
-pass over the rows the whole run sweeps, about one row per pose, and most of those rows are
-skipped unread once the floor there is done.
+The loop keeps the poses since its last marking (CV_PX, CV_PY, repeats too: ``cov_batch``
+drops them) and hands them here at every flush. Marking a pose at a time costs a pass over
+the disc's ~36 rows per step (``lib.cov_add``); here a run of poses along a line or an arc
+costs one pass over the rows the whole run sweeps, about one row per pose, and most of
+those rows are skipped unread once the floor there is done.
 
 A run of poses is a *segment*:
 - a **line**: every step has the first step's heading (``_run_end``);
