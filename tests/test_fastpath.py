@@ -549,20 +549,27 @@ def test_cell_centres_at_exactly_the_radius_are_marked_alike(k):
     assert count == grid.count
 
 
+def _fresh_grid(room, radius: float, cell: float):
+    """A run's coverage state as the engine sets it up: (the floor, its done words, the
+    empty unions UL and UH and their record, the row flags)."""
+    from roombactl.sim.fastpath.engine import _floor
+
+    floor = _floor(room, radius, cell)
+    done = floor.done.copy()
+    lo, hi, written = lib.unions(done.shape[0])
+    return floor, done, lo, hi, written, lib.scratch(radius, cell)
+
+
 def test_a_row_whose_union_would_have_a_gap_is_written_out_at_once():
     """Two poses far apart between two flushes: each row's union cannot be one interval,
     so the first pose's cells are written out when the second comes, and none is lost."""
-    from roombactl.sim.fastpath.engine import _floor
 
     class Room:
         width, height = 2.0, 1.0
 
     cell, radius = 0.01, 0.1
-    floor = _floor(Room(), radius, cell)
-    done = floor.done.copy()
-    lo, hi, past = lib.unions(done.shape[0])
-    par, scratch = floor.par, lib.scratch(radius, cell)
-    rows = floor.rows
+    floor, done, lo, hi, past, scratch = _fresh_grid(Room(), radius, cell)
+    par, rows = floor.par, floor.rows
     first, state = lib.cov_add(done, lo, hi, scratch, rows, 0.5, 0.5, par, lib.START)
     written, state = lib.cov_add(done, lo, hi, scratch, rows, 1.5, 0.5, par, state)
     assert first == 0 and written > 0  # the first disc, written out by the gap
@@ -848,16 +855,11 @@ def test_a_flush_with_no_rows_pending_writes_nothing_and_keeps_the_state():
     pose went through cov_add since the last flush): that call would count nothing, write
     nothing to the grid, the unions or their record, and keep the state but for r0, r1,
     which stay empty either way. Shown on a grid after poses were marked and flushed."""
-    from roombactl.sim.fastpath.engine import _floor
 
     class Room:
         width, height = 1.5, 1.2
 
-    cell, radius = 0.01, 0.17
-    floor = _floor(Room(), radius, cell)
-    done = floor.done.copy()
-    lo, hi, written = lib.unions(done.shape[0])
-    scratch = lib.scratch(radius, cell)
+    floor, done, lo, hi, written, scratch = _fresh_grid(Room(), 0.17, 0.01)
     state = lib.START
     for k in range(30):  # a pose at a time, then flushed: the unions shrink, not empty
         _, state = lib.cov_add(
