@@ -1029,6 +1029,79 @@ def test_the_sample_points_are_the_trackers(dt, checkpoints):
         assert where.tolist() == [marks.index(b) for b in want]
 
 
+@settings(max_examples=300, deadline=None)
+@given(
+    st.lists(st.tuples(st.integers(0, 127), st.integers(0, 39)), max_size=4),
+    st.floats(-8.0, 135.0),
+    st.floats(0.0, 60.0),
+    st.floats(-8.0, 45.0),
+    st.floats(0.0, 20.0),
+    st.floats(0.3, 25.0),
+    st.floats(-10.0, 50.0),
+)
+def test_the_box_test_reads_a_box_with_rounded_corners_as_a_plain_scan_does(
+    undone, u0, du, v0, dv, rad, vf
+):
+    """segments._box_done says whether every cell within ``rad`` of a box is done: as a
+    plain scan of every cell of the grid says (cell centres at whole coordinates, rows from
+    0, a grid of 40 rows of 128 cells, all done but a few). The square box's corners do
+    not count: a test of the square box fails this."""
+    from roombactl.sim.fastpath import segments
+
+    u1, v1 = u0 + du, v0 + dv
+    cells = np.ones((40, 128), dtype=bool)
+    for i, j in undone:
+        cells[j, i] = False
+    ii = np.arange(128)[None, :]
+    jj = np.arange(40)[:, None]
+    gu = np.maximum(np.maximum(u0 - ii, ii - u1), 0.0)
+    gv = np.maximum(np.maximum(v0 - jj, jj - v1), 0.0)
+    d2 = gu * gu + gv * gv
+    assume(not np.any(np.abs(d2 - rad * rad) < 1e-6))  # (no cell within rounding of the edge)
+    want = bool(cells[d2 <= rad * rad].all())
+    got = segments._box_done(lib.done_words(~cells), u0, u1, v0, v1, rad, vf)
+    assert got == want
+
+
+def test_a_box_is_done_when_only_its_square_corners_are_not():
+    """The undone cells in a box's square corners, out of reach of any disc the box holds,
+    leave it done; one cell nearer in does not."""
+    from roombactl.sim.fastpath import segments
+
+    cells = np.ones((40, 128), dtype=bool)
+    cells[2, 42] = cells[38, 78] = False  # the corners of (50..70) x (10..30), radius 8
+    words = lib.done_words(~cells)
+    assert segments._box_done(words, 50.0, 70.0, 10.0, 30.0, 8.0, 20.0)
+    cells[5, 46] = False  # 4 columns and 5 rows out: within 8 of the box
+    words = lib.done_words(~cells)
+    assert not segments._box_done(words, 50.0, 70.0, 10.0, 30.0, 8.0, 20.0)
+
+
+def test_turning_on_the_spot_across_flushes_marks_the_definitions_cells():
+    """The robot drives, stops and turns on the spot for more than a second, then drives
+    on: a buffer of nothing but the pose where the last marking ended adds nothing, one
+    that starts there marks its other poses (short runs a pose at a time, long ones as
+    segments), and the cells are the definition's."""
+
+    class Room:
+        width, height = 1.5, 1.5
+
+    cell, radius = 0.01, 0.17
+    t = np.arange(60)
+    legs = [
+        (0.3 + 0.006 * t, np.full(60, 0.4)),  # along a row, ending where it stops
+        (np.full(130, 0.654), np.full(130, 0.4)),  # turning on the spot: two flushes' worth
+        (np.array([0.66, 0.666]), np.array([0.403, 0.406])),  # a run too short for a segment
+        (0.666 + 0.004 * t[:50], 0.406 + 0.005 * t[:50]),  # and on, diagonally
+    ]
+    xs = np.concatenate([leg[0] for leg in legs])
+    ys = np.concatenate([leg[1] for leg in legs])
+    count, done = _mark_in_batches(Room(), radius, cell, xs, ys, 60)
+    want, grid = _definition(Room(), radius, cell, xs, ys)
+    assert np.array_equal(lib.done_cells(done, grid.nx) & grid.floor, want)
+    assert count == int(want.sum()) > 0
+
+
 def _definition(room, radius, cell, xs, ys):
     """The covered floor cells, cell by cell, plainly."""
     grid = CoverageGrid.for_world(room, radius, cell)

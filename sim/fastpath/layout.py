@@ -82,7 +82,9 @@ def segment_scratch(ny: int) -> tuple[np.ndarray, np.ndarray]:
     """A run's scratch for marking segments of poses: CV_H (a segment's rows: its hull and
     intervals, 18 floats per row, then one row of 16 for a row's intervals) and CV_R (the
     rows still open)."""
-    return np.empty((19, max(ny, 16))), np.empty(ny, dtype=np.int64)
+    H = np.empty((20, max(ny, 16)))
+    H[19, :2] = math.nan  # no pose marked yet
+    return H, np.empty(ny, dtype=np.int64)
 
 
 def unions(ny: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -606,14 +606,14 @@ def popcount(typingctx, x):
     return sig, codegen
 
 
-@njit(**JIT)
+@njit(**JIT, inline="always")
 def _words(lo, hi):
     """Cells lo..hi as words: (first word, last word, the first's mask, the last's). In a
     single word both masks apply. (2 << 63 wraps to 0: the last mask is then all ones.)"""
     return lo >> 6, hi >> 6, np.int64(-1) << (lo & 63), (np.int64(2) << (hi & 63)) - 1
 
 
-@njit(**JIT)
+@njit(**JIT, inline="always")
 def all_done(done, j, lo, hi):
     """Whether cells lo..hi of row j (clipped to the grid) are all done."""
     lo = max(lo, 0)
@@ -632,7 +632,7 @@ def all_done(done, j, lo, hi):
     return True
 
 
-@njit(**JIT)
+@njit(**JIT, inline="always")
 def _fill(done, j, lo, hi):
     """Mark cells lo..hi of row j (in the grid); the number of them that were new: a mask,
     a popcount and a store per word (a row's chord is a word or two). A union may run past

@@ -28,13 +28,15 @@ toward the safe side everywhere, far above rounding and far below a cell):
   the band's radius of the path, so within r of that pose (for the arc the step's chord is
   dmax + 2 dev, and the sector's outer side stretches it by 1 + r / rho).
 A row whose outer cells are all done already is skipped (``lib.all_done``: the grid keeps a
-bit per cell, so a row's hull is a word or two to test); a segment whose bounding box is
-done, at once; a whole buffer whose poses' box is, before any run is sought (once the floor
-is mostly done, most buffers are). Otherwise the certain cells
-are filled and the rest of the outer cells still undone take the cell test against every
-pose of the segment (``_resolve``), so the cells are exactly the definition's: the bounds
-decide only how much is tested, never what is marked. Most rows need no test: their
-certain intervals join into one that holds the whole outer hull.
+bit per cell, so a row's hull is a word or two to test); a segment whose box is done, at
+once; a whole buffer whose poses' box is, before any run is sought (once the floor is
+mostly done, most buffers are). A box here has round corners: the cells within a radius of
+the poses' bounding box (``_box_done``; its square corners, which no disc reaches, are
+often floor not yet done). Otherwise the certain cells are filled and the rest of the
+outer cells still undone take the cell test against every pose of the segment
+(``_resolve``), so the cells are exactly the definition's: the bounds decide only how much
+is tested, never what is marked. Most rows need no test: their certain intervals join into
+one that holds the whole outer hull.
 
 The arc's certain radius, worked out: a point z of the sector lies at angle within half an
 angular step of some pose's (poses are within ``dev`` of the circle, at increasing angles);
@@ -79,6 +81,7 @@ INF = math.inf
 OUTER = 2
 CERTAIN = 10
 ROW = 18
+LAST = 19  # its first two: the last pose marked (``cov_batch``), NaN before any
 
 
 @njit(**JIT)
@@ -177,12 +180,14 @@ def _mark_open(done, H, R, n, j0, q0, nout, X, Y, a, b, cell, r2):
         one = False  # one certain interval holds the hull (most rows): no merging
         for i in range(4):
             one |= (H[CERTAIN + 2 * i, c] <= lo) & (H[CERTAIN + 2 * i + 1, c] >= hi)
-        cur = lo  # else: do they join into one holding it? (from lo, four sweeps)
+        cur = lo  # else: do they join into one holding it? (from lo, up to four sweeps)
         for _ in range(0 if one else 4):
             for i in range(4):
                 s = H[CERTAIN + 2 * i, c]
                 t = H[CERTAIN + 2 * i + 1, c]
                 cur = max(cur, t + 1.0) if (s <= cur) & (t >= cur) else cur
+            if cur > hi:  # (most rows join in a sweep or two)
+                break
         if one or cur > hi:
             new += _fill(done, j, int(lo), int(hi))
             continue
@@ -193,26 +198,41 @@ def _mark_open(done, H, R, n, j0, q0, nout, X, Y, a, b, cell, r2):
     return new
 
 
-@njit(**JIT)
-def _box_done(done, ny, nx, u0, u1, v0, v1, vf):
-    """Whether every cell with its centre in [u0, u1] x [v0, v1] is done. The rows go out
-    from row vf (the last pose's: new floor lies ahead of the robot, so a box that is not
-    done mostly shows it there, at once)."""
-    i0 = max(math.ceil(u0), 0)
-    i1 = min(math.floor(u1), nx - 1)
-    j0 = max(math.ceil(v0), 0)
-    j1 = min(math.floor(v1), ny - 1)
+@njit(**JIT, inline="always")
+def _box_done(done, u0, u1, v0, v1, rad, vf):
+    """Whether every cell within ``rad`` of the box [u0, u1] x [v0, v1] is done (the box
+    with rounded corners: it holds the disc of radius ``rad`` about any point of the box,
+    and its corners often hold floor not yet done that no such disc reaches). The rows go
+    out from row vf (the last pose's: new floor lies ahead of the robot, so a box that is
+    not done mostly shows it there, at once), each tested over the square box's width first
+    (its bounds are the same for every row), and past the box's rows, if that fails, over
+    the rounded box's."""
+    i0 = math.ceil(u0 - rad)
+    i1 = math.floor(u1 + rad)
+    j0 = max(math.ceil(v0 - rad), 0)
+    j1 = min(math.floor(v1 + rad), done.shape[0] - 1)
     jf = min(max(int(vf), j0), j1 + 1)
     for j in range(jf, j1 + 1):
-        if not all_done(done, j, i0, i1):
+        if not all_done(done, j, i0, i1) and not _corner_done(done, j, u0, u1, v0, v1, rad):
             return False
-    for j in range(jf - 1, j0 - 1, -1):  # noqa: SIM110 (compiled code: no generators)
-        if not all_done(done, j, i0, i1):
+    for j in range(jf - 1, j0 - 1, -1):
+        if not all_done(done, j, i0, i1) and not _corner_done(done, j, u0, u1, v0, v1, rad):
             return False
     return True
 
 
 @njit(**JIT)
+def _corner_done(done, j, u0, u1, v0, v1, rad):
+    """Whether row j's cells within ``rad`` of the box [u0, u1] x [v0, v1] are done, for a
+    row past the box's (``_box_done``; False for a row of the box: its test was the same)."""
+    dv = max(v0 - j, j - v1)
+    if dv <= 0.0:
+        return False
+    h = math.sqrt(max(rad * rad - dv * dv, 0.0))
+    return all_done(done, j, math.ceil(u0 - h), math.floor(u1 + h))
+
+
+@njit(**JIT, inline="always")
 def _open_rows(done, H, R, m, j0):
     """The rows j0 .. j0 + m - 1 whose hull (H[0], H[1]) holds a cell not done: their
     offsets, into R; how many."""
@@ -261,7 +281,7 @@ def _line(done, X, Y, a, b, par, H, R):
     dmax = math.sqrt(st2) + PAD
     Rout = rc + dev + over + PAD
     box = (min(Au, Bu) - Rout, max(Au, Bu) + Rout, min(Av, Bv) - Rout, max(Av, Bv) + Rout)
-    if _box_done(done, ny, nx, box[0], box[1], box[2], box[3], Bv):
+    if _box_done(done, min(Au, Bu), max(Au, Bu), min(Av, Bv), max(Av, Bv), Rout, Bv):
         return 0
     rin2 = rc * rc - 0.25 * dmax * dmax
     Rin = (math.sqrt(rin2) if rin2 > 0.0 else 0.0) - dev - PAD
@@ -395,7 +415,7 @@ def _arc(done, X, Y, a, b, par, H, R):
     g = cmax / (2.0 * (rho - dev))
     if (b - a) * smax > rho or rho <= Rout + 1.0 or g >= 0.5:
         return DECLINED  # loops, turns tighter than the disc, or steps too long
-    if _box_done(done, ny, nx, umin - Rend, umax + Rend, vmin - Rend, vmax + Rend, Av + Cv):
+    if _box_done(done, umin, umax, vmin, vmax, Rend, Av + Cv):
         return 0
     rin2 = (rc - dev) ** 2 - 0.25 * cmax * cmax / (1.0 - g * g) * (1.0 + rc / rho)
     Rin = math.sqrt(rin2) - PAD if rin2 > 0.0 else -INF
@@ -503,9 +523,10 @@ def _turn_end(X, Y, k, n):
 
 
 @njit(**JIT)
-def _reach_done(done, ny, nx, X, Y, n, par):
-    """Whether every cell any of poses 0..n-1 reaches is done: the cells of their bounding
-    box, widened by the radius."""
+def _reach_done(done, X, Y, n, par, last):
+    """Whether every cell any of poses 0..n-1 reaches is done: they all are the last pose
+    marked (``last``: turning on the spot), or the cells within the radius of their
+    bounding box are."""
     inv = par[3]
     rc = par[1] * inv + PAD
     xlo = xhi = X[0]
@@ -515,9 +536,11 @@ def _reach_done(done, ny, nx, X, Y, n, par):
         xhi = max(xhi, X[k])
         ylo = min(ylo, Y[k])
         yhi = max(yhi, Y[k])
-    u0, u1 = xlo * inv - 0.5 - rc, xhi * inv - 0.5 + rc
-    v0, v1 = ylo * inv - 0.5 - rc, yhi * inv - 0.5 + rc
-    return _box_done(done, ny, nx, u0, u1, v0, v1, Y[n - 1] * inv - 0.5)
+    if (xlo == xhi) & (ylo == yhi) & (xlo == last[0]) & (ylo == last[1]):
+        return True
+    u0, u1 = xlo * inv - 0.5, xhi * inv - 0.5
+    v0, v1 = ylo * inv - 0.5, yhi * inv - 0.5
+    return _box_done(done, u0, u1, v0, v1, rc, Y[n - 1] * inv - 0.5)
 
 
 @njit(**JIT)
@@ -547,13 +570,19 @@ def cov_batch(done, UL, UH, flag, Yc, par, X, Y, n, state, H, R):
     per-pose marking's new state). A buffer whose poses reach only done cells is skipped
     at once (before its repeats are dropped: they change no bounding box): no run is
     sought, no segment fitted. Otherwise the repeats of a pose (turning on the spot) are
-    dropped, and lines and arcs are marked here, the rest through ``cov_add``, whose
-    pending unions the next ``cov_flush`` writes."""
-    if n == 0 or _reach_done(done, done.shape[0], done.shape[1] * WORD, X, Y, n, par):
+    dropped, and so is the first pose if it is the last one marked before (H[LAST]: the
+    robot turned on the spot across the flush), and lines and arcs are marked here, the
+    rest through ``cov_add``, whose pending unions the next ``cov_flush`` writes."""
+    if n == 0:
+        return 0, state
+    last = H[LAST]  # the last pose marked (its disc is written, or pending in the unions)
+    if _reach_done(done, X, Y, n, par, last):
+        last[0], last[1] = X[n - 1], Y[n - 1]
         return 0, state  # (as cov_add's verdict: the last pose added stays the last)
     n = _distinct(X, Y, n)
     new = 0
-    k = 0
+    k = 1 if (X[0] == last[0]) & (Y[0] == last[1]) else 0  # (turning on the spot)
+    last[0], last[1] = X[n - 1], Y[n - 1]
     while k < n:
         j = _run_end(X, Y, k, n)
         if j + 1 - k >= KMIN:
