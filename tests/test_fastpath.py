@@ -1029,7 +1029,7 @@ def test_the_sample_points_are_the_trackers(dt, checkpoints):
         assert where.tolist() == [marks.index(b) for b in want]
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=500, deadline=None)
 @given(
     st.lists(st.tuples(st.integers(0, 127), st.integers(0, 39)), max_size=4),
     st.floats(-8.0, 135.0),
@@ -1038,26 +1038,32 @@ def test_the_sample_points_are_the_trackers(dt, checkpoints):
     st.floats(0.0, 20.0),
     st.floats(0.3, 25.0),
     st.floats(-10.0, 50.0),
+    st.data(),
 )
 def test_the_box_test_reads_a_box_with_rounded_corners_as_a_plain_scan_does(
-    undone, u0, du, v0, dv, rad, vf
+    undone, u0, du, v0, dv, rad, vf, data
 ):
     """segments._box_done says whether every cell within ``rad`` of a box is done: as a
     plain scan of every cell of the grid says (cell centres at whole coordinates, rows from
-    0, a grid of 40 rows of 128 cells, all done but a few). The square box's corners do
-    not count: a test of the square box fails this."""
+    0, a grid of 40 rows of 128 cells, all done but a few, one of them mostly drawn from
+    the cells within 1.5 of the rounded box's edge, inside or out). A test of the square
+    box fails this, and so does a rounded width half a cell too narrow or too wide."""
     from roombactl.sim.fastpath import segments
 
     u1, v1 = u0 + du, v0 + dv
-    cells = np.ones((40, 128), dtype=bool)
-    for i, j in undone:
-        cells[j, i] = False
     ii = np.arange(128)[None, :]
     jj = np.arange(40)[:, None]
     gu = np.maximum(np.maximum(u0 - ii, ii - u1), 0.0)
     gv = np.maximum(np.maximum(v0 - jj, jj - v1), 0.0)
     d2 = gu * gu + gv * gv
     assume(not np.any(np.abs(d2 - rad * rad) < 1e-6))  # (no cell within rounding of the edge)
+    cells = np.ones((40, 128), dtype=bool)
+    for i, j in undone:
+        cells[j, i] = False
+    near = np.argwhere(np.abs(np.sqrt(d2) - rad) < 1.5)
+    if len(near) and data.draw(st.integers(0, 3)):
+        j, i = near[data.draw(st.integers(0, len(near) - 1))]
+        cells[j, i] = False
     want = bool(cells[d2 <= rad * rad].all())
     got = segments._box_done(lib.done_words(~cells), u0, u1, v0, v1, rad, vf)
     assert got == want
@@ -1088,9 +1094,10 @@ def test_turning_on_the_spot_across_flushes_marks_the_definitions_cells():
 
     cell, radius = 0.01, 0.17
     t = np.arange(60)
+    drive = 0.3 + 0.006 * t  # along a row for a flush's worth of poses, then it stops
     legs = [
-        (0.3 + 0.006 * t, np.full(60, 0.4)),  # along a row, ending where it stops
-        (np.full(130, 0.654), np.full(130, 0.4)),  # turning on the spot: two flushes' worth
+        (drive, np.full(60, 0.4)),
+        (np.full(130, drive[-1]), np.full(130, 0.4)),  # turning on the spot: two flushes
         (np.array([0.66, 0.666]), np.array([0.403, 0.406])),  # a run too short for a segment
         (0.666 + 0.004 * t[:50], 0.406 + 0.005 * t[:50]),  # and on, diagonally
     ]
@@ -1100,6 +1107,35 @@ def test_turning_on_the_spot_across_flushes_marks_the_definitions_cells():
     want, grid = _definition(Room(), radius, cell, xs, ys)
     assert np.array_equal(lib.done_cells(done, grid.nx) & grid.floor, want)
     assert count == int(want.sum()) > 0
+
+
+@pytest.mark.parametrize("flush_every", [1, 7, 60, 128, 200])
+def test_turning_on_the_spot_from_the_start_then_driving_off_marks_the_definitions_cells(
+    flush_every,
+):
+    """Turning on the spot from the run's first step (no pose marked before), for more
+    than a flush, then driving off: the first pose is marked, and the cells are the
+    definition's, whatever the flushes."""
+
+    class Room:
+        width, height = 1.5, 1.5
+
+    t = np.arange(80)
+    xs = np.concatenate([np.full(130, 0.7), 0.7 + 0.006 * (t + 1)])
+    ys = np.full(210, 0.5)
+    count, done = _mark_in_batches(Room(), 0.17, 0.01, xs, ys, flush_every)
+    want, grid = _definition(Room(), 0.17, 0.01, xs, ys)
+    assert np.array_equal(lib.done_cells(done, grid.nx) & grid.floor, want)
+    assert count == int(want.sum()) > 0
+
+
+def test_a_runs_scratch_holds_no_last_pose_marked():
+    """A fresh scratch's last pose marked is NaN, which equals no pose (a zero would be a
+    robot standing at the origin, and its disc would be skipped)."""
+    from roombactl.sim.fastpath import segments
+
+    hs, _ = lib.segment_scratch(50)
+    assert np.isnan(hs[segments.LAST, :2]).all()
 
 
 def _definition(room, radius, cell, xs, ys):

@@ -61,7 +61,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .layout import WORD
+from .layout import LAST, WORD
 from .lib import JIT, _fill, all_done, cov_add
 
 PAD = 1e-6  # cells
@@ -81,7 +81,6 @@ INF = math.inf
 OUTER = 2
 CERTAIN = 10
 ROW = 18
-LAST = 19  # its first two: the last pose marked (``cov_batch``), NaN before any
 
 
 @njit(**JIT)
@@ -280,13 +279,13 @@ def _line(done, X, Y, a, b, par, H, R):
         pu, pv = qu, qv
     dmax = math.sqrt(st2) + PAD
     Rout = rc + dev + over + PAD
-    box = (min(Au, Bu) - Rout, max(Au, Bu) + Rout, min(Av, Bv) - Rout, max(Av, Bv) + Rout)
-    if _box_done(done, min(Au, Bu), max(Au, Bu), min(Av, Bv), max(Av, Bv), Rout, Bv):
+    vlo, vhi = min(Av, Bv), max(Av, Bv)
+    if _box_done(done, min(Au, Bu), max(Au, Bu), vlo, vhi, Rout, Bv):
         return 0
     rin2 = rc * rc - 0.25 * dmax * dmax
     Rin = (math.sqrt(rin2) if rin2 > 0.0 else 0.0) - dev - PAD
-    j0 = max(0, math.ceil(box[2]))
-    m = min(ny - 1, math.floor(box[3])) + 1 - j0
+    j0 = max(0, math.ceil(vlo - Rout))
+    m = min(ny - 1, math.floor(vhi + Rout)) + 1 - j0
     # The band's bounds are affine in the row: perpendicular |-uy X + ux V| <= R and along
     # 0 <= ux X + uy V <= L, with X = u - Au and V = j - Av.
     # (Along a row, uy = 0: the perpendicular bound is |V| <= R whatever X; along a column,
@@ -578,7 +577,7 @@ def cov_batch(done, UL, UH, flag, Yc, par, X, Y, n, state, H, R):
     last = H[LAST]  # the last pose marked (its disc is written, or pending in the unions)
     if _reach_done(done, X, Y, n, par, last):
         last[0], last[1] = X[n - 1], Y[n - 1]
-        return 0, state  # (as cov_add's verdict: the last pose added stays the last)
+        return 0, state  # (as cov_add's verdict: its px, py stay the last pose it added)
     n = _distinct(X, Y, n)
     new = 0
     k = 1 if (X[0] == last[0]) & (Y[0] == last[1]) else 0  # (turning on the spot)
