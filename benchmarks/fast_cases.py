@@ -1,6 +1,7 @@
 """Rows of the compiled fast path (``--engine fast``, numba): against the CPython engine
 in one process (target: at least 15x, lab FSM and roomba-bt in furnished-lab), coverage
-on and off (target: coverage adds at most 30 %), and whole commands: compare over 1,000
+on and off (target: coverage adds at most 30 %: in one long run, and in compare's unit of
+work, a chunk of 600 s runs, where it costs most), and whole commands: compare over 1,000
 seeds x 600 s (targets 5 s and 15 s; ``--compare-seeds`` changes the count, and drops
 the targets) and sweep. Rows skip themselves without numba.
 
@@ -22,6 +23,9 @@ PY_ROOMBA_LABEL = "engine: roomba-bt.yaml (furnished-lab)"
 FAST_ROOMBA_LABEL = "fast: roomba-bt.yaml (furnished-lab)"
 FAST_COVERAGE_LABEL = "fast: fsm.yaml + coverage (1 cm cells)"
 FAST_ROOMBA_COVERAGE_LABEL = "fast: roomba-bt.yaml (furnished-lab) + coverage"
+CHUNK_SEEDS = 100  # runs of 600 s in the chunk rows
+FAST_CHUNK_LABEL = f"fast: fsm.yaml, {CHUNK_SEEDS} runs of 600 s (as compare)"
+FAST_CHUNK_COVERAGE_LABEL = f"fast: fsm.yaml, {CHUNK_SEEDS} runs of 600 s + coverage"
 
 
 def _no_numba() -> str | None:
@@ -38,6 +42,25 @@ def _engine(path: str, world: str | None, engine: str, opts: Options, **kw) -> C
         result = run(prepared, duration=duration, seed=opts.seed, engine=engine, **kw)
         assert result.steps == opts.steps
         return result.final_pose
+
+    return go
+
+
+def _chunk(path: str, covered: bool) -> Callable:
+    """compare's unit of work: CHUNK_SEEDS runs of 600 s on one compiled loop, with run
+    faults, and coverage (1 cm cells, checkpoints 60, 300 and 600 s) or none. Early in a
+    run most seconds reach floor not yet done, so coverage costs more a step here than
+    in one long run."""
+    from roombactl.sim.api import prepare
+    from roombactl.sim.fastpath import engine
+
+    prepared = prepare(str(ROOT / path))
+    seeds = list(range(CHUNK_SEEDS))
+    kw = {"cell": 0.01, "checkpoints": (60.0, 300.0, 600.0)} if covered else {}
+
+    def go() -> object:
+        results = engine.run_chunk(prepared, seeds, duration=600.0, diagnostics=True, **kw)
+        return results[-1].final_pose
 
     return go
 
@@ -87,6 +110,22 @@ def in_process(opts: Options) -> list[Case]:
             fast(roomba, "furnished-lab", coverage=True),
             opts.steps,
             FAST_ROOMBA_LABEL,
+            ratio_target=1.3,
+            skip=skip,
+        ),
+        Case(
+            section,
+            FAST_CHUNK_LABEL,
+            (lambda: None) if skip else _chunk("behaviors/fsm.yaml", False),
+            CHUNK_SEEDS * 36_000,
+            skip=skip,
+        ),
+        Case(
+            section,
+            FAST_CHUNK_COVERAGE_LABEL,
+            (lambda: None) if skip else _chunk("behaviors/fsm.yaml", True),
+            CHUNK_SEEDS * 36_000,
+            FAST_CHUNK_LABEL,
             ratio_target=1.3,
             skip=skip,
         ),

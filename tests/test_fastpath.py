@@ -1215,3 +1215,64 @@ def test_an_arc_whose_certain_sector_is_empty_marks_exactly():
     want, grid = _definition(Room(), rc * cell, cell, xs, ys)
     assert new == int(want.sum()) > 0
     assert np.array_equal(lib.done_cells(done, grid.nx) & grid.floor, want)
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    lo=st.one_of(st.integers(-80, 200).map(float), st.just(-math.inf), st.just(math.inf)),
+    hi=st.one_of(st.integers(-80, 200).map(float), st.just(-math.inf), st.just(math.inf)),
+    word=st.integers(0, 2),
+)
+def test_a_spans_mask_in_a_word_holds_the_spans_cells_of_that_word(lo, hi, word):
+    """segments._span: the mask of the cells lo..hi (whole numbers, or infinite: an empty
+    interval's ends) in the word of cells 64 w .. 64 w + 63, as a plain loop builds it."""
+    from roombactl.sim.fastpath import segments
+
+    base = 64 * word
+    want = 0
+    for bit in range(64):
+        if lo <= base + bit <= hi:
+            want |= 1 << bit
+    got = int(segments._span(lo, hi, base)) & (2**64 - 1)
+    assert got == want
+
+
+def _spiral(n, t0, factor, cell):
+    """n poses of the lab's spiral (0.5 m/s, radius 0.2 + factor t m) from time t0, stepped
+    at 60 Hz as the simulator steps them."""
+    x, y, theta, t = 1.0, 1.0, 0.3, t0
+    xs, ys = np.empty(n), np.empty(n)
+    for k in range(n):
+        xs[k], ys[k] = x, y
+        x += 0.5 * math.cos(theta) / 60
+        y += 0.5 * math.sin(theta) / 60
+        theta += 0.5 / (0.2 + factor * t) / 60
+        t += 1 / 60
+    return xs, ys
+
+
+@pytest.mark.parametrize("half_done", [False, True])
+def test_a_second_of_a_tightening_spiral_is_one_arc_marked_exactly(half_done):
+    """A second of a spiral whose radius grows fast (its poses lie about 0.14 cells off
+    the circle through its ends, mid-pose and middle: past the old 0.05-cell limit,
+    within DEVMAX) is marked as one arc. The bounds then lie about 0.3 cells apart, so
+    many rows are settled a cell at a time (``_settle``): the cells are still the
+    definition's, with the floor bare or done in places already."""
+    from roombactl.sim.fastpath import segments
+    from roombactl.sim.fastpath.engine import _floor
+
+    class Room:
+        width, height = 2.0, 2.0
+
+    cell, radius = 0.01, 0.17
+    xs, ys = _spiral(60, 1.0, 0.3, cell)
+    want, grid = _definition(Room(), radius, cell, xs, ys)
+    before = np.zeros_like(want)
+    if half_done:  # every other column of the spiral's cells done already
+        before[:, ::2] = want[:, ::2]
+    floor = _floor(Room(), radius, cell)
+    done = lib.done_words(~lib.done_cells(floor.done, grid.nx) & ~before)
+    hs, hr = lib.segment_scratch(done.shape[0])
+    new = segments._arc(done, xs, ys, 0, 60, floor.par, hs, hr)
+    assert new == int((want & ~before).sum()) > 0  # (not DECLINED: one arc)
+    assert np.array_equal(lib.done_cells(done, grid.nx) & grid.floor, want | before)

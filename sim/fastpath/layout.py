@@ -15,7 +15,7 @@ import numpy as np
 WORD = 64  # cells per word of the grid: a bit each
 BLOCK = 4  # cells per side of the squares whose "everything near is done" verdict is kept
 POSES = 128  # the pose buffer: poses marked together (at most a flush's worth, or this)
-LAST = 19  # the row of the segments' scratch (CV_H) that holds the last pose marked
+LAST = 18  # the row of the segments' scratch (CV_H) that holds the last pose marked
 START = (math.nan, math.nan, 1, 0, -1, False, 0)
 # Bands as fractions of the disc's radius, widest first; EPS: far above rounding, far below
 # a cell (in cells).
@@ -81,10 +81,9 @@ def poses() -> tuple[np.ndarray, np.ndarray]:
 
 def segment_scratch(ny: int) -> tuple[np.ndarray, np.ndarray]:
     """A run's scratch for marking segments of poses: CV_H (a segment's rows: its hull and
-    intervals, 18 floats per row; then one row of 16 for a row's intervals; then row LAST,
-    whose first two hold the last pose marked: NaN, none yet) and CV_R (the rows still
-    open)."""
-    H = np.empty((LAST + 1, max(ny, 16)))
+    intervals, 18 floats per row; then row LAST, whose first two hold the last pose marked:
+    NaN, none yet) and CV_R (the rows still open)."""
+    H = np.empty((LAST + 1, max(ny, 2)))
     H[LAST, :2] = math.nan  # (NaN equals no pose: a zero would be a pose at the origin)
     return H, np.empty(ny, dtype=np.int64)
 

@@ -34,9 +34,9 @@ mostly done, most buffers are). A box here has round corners: the cells within a
 the poses' bounding box (``_box_done``; its square corners, which no disc reaches, are
 often floor not yet done). Otherwise the certain cells are filled and the rest of the
 outer cells still undone take the cell test against every pose of the segment
-(``_resolve``), so the cells are exactly the definition's: the bounds decide only how much
-is tested, never what is marked. Most rows need no test: their certain intervals join into
-one that holds the whole outer hull.
+(``_settle``: a row's sets as masks, a word at a time), so the cells are exactly the
+definition's: the bounds decide only how much is tested, never what is marked. Most rows
+need no test: their certain intervals join into one that holds the whole outer hull.
 
 The arc's certain radius, worked out: a point z of the sector lies at angle within half an
 angular step of some pose's (poses are within ``dev`` of the circle, at increasing angles);
@@ -62,12 +62,16 @@ import numpy as np
 from numba import njit
 
 from .layout import LAST, WORD
-from .lib import JIT, _fill, all_done, cov_add
+from .lib import JIT, _fill, all_done, cov_add, popcount
 
 PAD = 1e-6  # cells
 KMIN = 4  # poses: a shorter run goes a pose at a time (a run of 4 costs a pass over about
 # the disc's rows, against one a pose: 3 to 8 measured within a few per cent)
-DEVMAX = 0.05  # cells: an arc fitting worse is halved
+# cells: an arc fitting worse is halved. An arc's outer and certain bounds lie about 2 dev
+# apart: a larger DEVMAX leaves more rows to settle, and cuts a spiral into fewer, longer
+# segments (fewer rows worked out twice). 0.2 marked the bench's poses fastest of 0.05,
+# 0.1, 0.2 and 0.4.
+DEVMAX = 0.2
 # cells: a circle wider is declined. Its rows are worked out about its centre, with
 # rounding of about 1e-16 rho, which must stay far below PAD (a run of poses along a row
 # bulging by ulps fits a circle of 1e14 cells: rounded by 0.016 cells, found by fuzzing).
@@ -76,91 +80,54 @@ DECLINED = -1  # a kernel's answer when it does not take the run (nothing writte
 STRAIGHT = -2  # _arc's when the circle is too wide: the run is a line's
 INF = math.inf
 # CV_H's rows, per row of a segment: 0, 1 the outer hull; 2-9 up to four outer intervals
-# (a line: the hull alone); 10-17 up to four certain ones; 18 one row's intervals
-# (``_settle``). Empty intervals have lo > hi.
+# (a line: the hull alone); 10-17 up to four certain ones. Empty intervals have lo > hi.
 OUTER = 2
 CERTAIN = 10
-ROW = 18
+
+
+@njit(**JIT, inline="always")
+def _span(lo, hi, base):
+    """The mask of cells lo..hi (floats: an empty span has lo > hi) in the word of cells
+    base..base + 63."""
+    top = base + 63.0
+    if (lo > hi) | (hi < base) | (lo > top):
+        return np.int64(0)
+    first = int(max(lo, base)) - base
+    last = int(min(hi, top)) - base
+    return (np.int64(-1) << first) & ((np.int64(2) << last) - 1)
 
 
 @njit(**JIT)
-def _resolve(done, j, g0, g1, X, Y, a, b, cell, r2):
-    """Cells g0..g1 of row j still undone: the cell test against poses a..b-1."""
+def _settle(done, j, H, q, c, nout, X, Y, a, b, cell, r2):
+    """Row j (row q of the segment, its certain intervals in column c of H), word by word
+    over its hull: the certain cells are filled, and the outer cells neither certain nor
+    done take the cell test against poses a..b-1 (few: the gaps between the bounds are
+    narrow)."""
     new = 0
     yc = (j + 0.5) * cell
-    for i in range(max(g0, 0), min(g1, done.shape[1] * WORD - 1) + 1):
-        if (done[j, i >> 6] >> (i & 63)) & 1:
-            continue
-        xc = (i + 0.5) * cell
-        near = INF
-        for k in range(a, b):  # (no early exit: the loop vectorizes)
-            p = xc - X[k]
-            q = yc - Y[k]
-            near = min(near, p * p + q * q)
-        if near <= r2:
-            new += _fill(done, j, i, i)
-    return new
-
-
-@njit(**JIT)
-def _merge(S, o, n):
-    """Intervals S[o + 2i], S[o + 2i + 1] (i < n; empty ones, lo > hi, dropped) sorted by
-    their low ends, overlapping or touching ones merged, in place: how many are left."""
-    m = 0
-    for i in range(n):
-        lo = S[o + 2 * i]
-        hi = S[o + 2 * i + 1]
-        if lo <= hi:
-            S[o + 2 * m] = lo
-            S[o + 2 * m + 1] = hi
-            m += 1
-    for i in range(1, m):  # insertion sort: at most four
-        lo = S[o + 2 * i]
-        hi = S[o + 2 * i + 1]
-        p = i - 1
-        while p >= 0 and S[o + 2 * p] > lo:
-            S[o + 2 * p + 2] = S[o + 2 * p]
-            S[o + 2 * p + 3] = S[o + 2 * p + 1]
-            p -= 1
-        S[o + 2 * p + 2] = lo
-        S[o + 2 * p + 3] = hi
-    k = 0
-    for i in range(1, m):
-        lo = S[o + 2 * i]
-        hi = S[o + 2 * i + 1]
-        if lo <= S[o + 2 * k + 1] + 1.0:
-            S[o + 2 * k + 1] = max(hi, S[o + 2 * k + 1])
-        else:
-            k += 1
-            S[o + 2 * k] = lo
-            S[o + 2 * k + 1] = hi
-    return k + 1 if m else 0
-
-
-@njit(**JIT)
-def _settle_row(done, j, S, nout, nin, X, Y, a, b, cell, r2):
-    """Row j: S[0:8] holds up to 4 outer intervals, S[8:16] up to 4 certain ones. The
-    certain cells are filled; the outer ones left take the cell test."""
-    new = 0
-    no = _merge(S, 0, nout)
-    ni = _merge(S, 8, nin)
-    for i in range(ni):
-        new += _fill(done, j, int(S[8 + 2 * i]), int(S[9 + 2 * i]))
-    for o in range(no):
-        cur = S[2 * o]
-        q = S[2 * o + 1]
-        for i in range(ni):
-            s = S[8 + 2 * i]
-            t = S[9 + 2 * i]
-            if t < cur:
-                continue
-            if s > q:
-                break
-            if s > cur:
-                new += _resolve(done, j, int(cur), int(s) - 1, X, Y, a, b, cell, r2)
-            cur = t + 1.0
-        if cur <= q:
-            new += _resolve(done, j, int(cur), int(q), X, Y, a, b, cell, r2)
+    for w in range(int(H[0, q]) >> 6, (int(H[1, q]) >> 6) + 1):
+        base = w << 6
+        sure = np.int64(0)
+        for i in range(4):
+            sure |= _span(H[CERTAIN + 2 * i, c], H[CERTAIN + 2 * i + 1, c], base)
+        outer = np.int64(0)
+        for i in range(nout):
+            outer |= _span(H[OUTER + 2 * i, q], H[OUTER + 2 * i + 1, q], base)
+        old = done[j, w]
+        test = outer & ~sure & ~old
+        while test != 0:
+            bit = test & -test
+            xc = (base + popcount(bit - 1) + 0.5) * cell
+            near = INF
+            for k in range(a, b):  # (no early exit: the loop vectorizes)
+                u = xc - X[k]
+                v = yc - Y[k]
+                near = min(near, u * u + v * v)
+            if near <= r2:
+                sure |= bit
+            test ^= bit
+        done[j, w] = old | sure
+        new += popcount(sure & ~old)
     return new
 
 
@@ -168,8 +135,7 @@ def _settle_row(done, j, S, nout, nin, X, Y, a, b, cell, r2):
 def _mark_open(done, H, R, n, j0, q0, nout, X, Y, a, b, cell, r2):
     """The open rows (R[:n], offsets from row j0; row q's certain intervals in column
     q - q0): a row whose certain intervals join into one holding its hull is filled at
-    once; the others are settled (``_settle_row``)."""
-    S = H[ROW]
+    once; the others are settled (``_settle``)."""
     new = 0
     for p in range(n):
         q = R[p]
@@ -189,11 +155,8 @@ def _mark_open(done, H, R, n, j0, q0, nout, X, Y, a, b, cell, r2):
                 break
         if one or cur > hi:
             new += _fill(done, j, int(lo), int(hi))
-            continue
-        for i in range(8):
-            S[8 + i] = H[CERTAIN + i, c]
-            S[i] = H[OUTER + i, q]
-        new += _settle_row(done, j, S, nout, 4, X, Y, a, b, cell, r2)
+        else:
+            new += _settle(done, j, H, q, c, nout, X, Y, a, b, cell, r2)
     return new
 
 
