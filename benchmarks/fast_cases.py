@@ -113,21 +113,17 @@ def in_process(opts: Options) -> list[Case]:
             ratio_target=1.3,
             skip=skip,
         ),
-        Case(
-            section,
-            FAST_CHUNK_LABEL,
-            (lambda: None) if skip else _chunk("behaviors/fsm.yaml", False),
-            CHUNK_SEEDS * 36_000,
-            skip=skip,
-        ),
-        Case(
-            section,
-            FAST_CHUNK_COVERAGE_LABEL,
-            (lambda: None) if skip else _chunk("behaviors/fsm.yaml", True),
-            CHUNK_SEEDS * 36_000,
-            FAST_CHUNK_LABEL,
-            ratio_target=1.3,
-            skip=skip,
+        *(
+            Case(
+                section,
+                FAST_CHUNK_COVERAGE_LABEL if covered else FAST_CHUNK_LABEL,
+                (lambda: None) if skip else _chunk("behaviors/fsm.yaml", covered),
+                CHUNK_SEEDS * 36_000,
+                FAST_CHUNK_LABEL if covered else None,
+                ratio_target=1.3 if covered else None,
+                skip=skip,
+            )
+            for covered in (False, True)
         ),
     ]
 
