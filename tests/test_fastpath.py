@@ -1253,26 +1253,94 @@ def _spiral(n, t0, factor, cell):
 
 @pytest.mark.parametrize("half_done", [False, True])
 def test_a_second_of_a_tightening_spiral_is_one_arc_marked_exactly(half_done):
-    """A second of a spiral whose radius grows fast (its poses lie about 0.14 cells off
-    the circle through its ends, mid-pose and middle: past the old 0.05-cell limit,
-    within DEVMAX) is marked as one arc. The bounds then lie about 0.3 cells apart, so
+    """A second of a spiral whose radius grows fast (its poses lie up to about 0.14
+    cells off the arc's circle: past the old 0.05-cell limit, within DEVMAX) is marked as
+    one arc. The bounds then lie about 0.3 cells apart, so
     many rows are settled a cell at a time (``_settle``): the cells are still the
     definition's, with the floor bare or done in places already."""
-    from roombactl.sim.fastpath import segments
-    from roombactl.sim.fastpath.engine import _floor
 
     class Room:
         width, height = 2.0, 2.0
 
     cell, radius = 0.01, 0.17
     xs, ys = _spiral(60, 1.0, 0.3, cell)
-    want, grid = _definition(Room(), radius, cell, xs, ys)
+    want, _ = _definition(Room(), radius, cell, xs, ys)
     before = np.zeros_like(want)
     if half_done:  # every other column of the spiral's cells done already
         before[:, ::2] = want[:, ::2]
-    floor = _floor(Room(), radius, cell)
+    _assert_one_arc_marks_the_definitions_cells(Room(), radius, cell, xs, ys, before)
+
+
+def _assert_one_arc_marks_the_definitions_cells(room, radius, cell, xs, ys, before):
+    """segments._arc takes poses xs, ys as one arc (not DECLINED) over a floor whose cells
+    ``before`` (bool, ny x nx) are done: it marks the definition's cells, and counts the
+    new ones."""
+    from roombactl.sim.fastpath import segments
+    from roombactl.sim.fastpath.engine import _floor
+
+    want, grid = _definition(room, radius, cell, xs, ys)
+    floor = _floor(room, radius, cell)
     done = lib.done_words(~lib.done_cells(floor.done, grid.nx) & ~before)
     hs, hr = lib.segment_scratch(done.shape[0])
-    new = segments._arc(done, xs, ys, 0, 60, floor.par, hs, hr)
-    assert new == int((want & ~before).sum()) > 0  # (not DECLINED: one arc)
+    new = segments._arc(done, xs, ys, 0, len(xs), floor.par, hs, hr)
+    assert new == int((want & ~before).sum()) > 0
     assert np.array_equal(lib.done_cells(done, grid.nx) & grid.floor, want | before)
+
+
+@pytest.mark.parametrize(
+    ("cell", "radius", "width", "height", "xs", "ys"),
+    [
+        # cell centres exactly at the radius (found by review: a < for <= in the cell test,
+        # or a pose left out of it, went through every other test)
+        (
+            0.03125,
+            0.0625,
+            2.0,
+            3.75,
+            [0.09375, 0.0703125, 0.0390625, 0.015625],
+            [3.046875, 3.078125, 3.109375, 3.140625],
+        ),
+        # 0.135 cells off the circle, the robot's radius in 5 cm cells: the end discs'
+        # outer radius needs its 2 dev, and the cell test the end poses' outer intervals
+        (
+            0.05,
+            0.17,
+            3.25,
+            4.75,
+            [1.8669779968567832, 1.8745391688772366, 1.867467215543995, 1.8852273866298703],
+            [1.6658062647722565, 1.6752383627684677, 1.6882645482276992, 1.6898769110579335],
+        ),
+        (
+            0.0625,
+            0.625,
+            8.0,
+            2.9375,
+            [4.80078125, 4.80859375, 4.81640625, 4.8203125],
+            [2.47265625, 2.61328125, 2.66796875, 2.671875],
+        ),
+        (
+            0.0625,
+            0.8125,
+            8.0625,
+            8.0625,
+            [2.34375, 1.515625, 1.015625, 0.859375],
+            [0.34375, 2.53125, 4.8125, 7.140625],
+        ),
+    ],
+)
+def test_short_arcs_with_cells_in_their_bounds_gaps_are_marked_exactly(
+    cell, radius, width, height, xs, ys
+):
+    """Four-pose arcs whose outer and certain bounds leave cells to the cell test (some
+    exactly at the radius, some only in an end pose's outer interval): marked by
+    segments._arc, the cells and the count are the definition's."""
+
+    class Room:
+        pass
+
+    Room.width, Room.height = width, height
+    grid = CoverageGrid.for_world(Room(), radius, cell)
+    nothing = np.zeros((grid.ny, grid.nx), dtype=bool)
+    _assert_one_arc_marks_the_definitions_cells(
+        Room(), radius, cell, np.array(xs), np.array(ys), nothing
+    )

@@ -9,9 +9,10 @@ those rows are skipped unread once the floor there is done.
 A run of poses is a *segment*:
 - a **line**: every step has the first step's heading (``_run_end``);
 - an **arc**: every step turns the same way (``_turn_end``), and the poses lie within
-  ``DEVMAX`` of the circle through the first, middle and last pose, their angles about its
-  centre increasing, spanning under a right angle (``_arc`` checks all of it and declines
-  otherwise, and a run it declines is halved).
+  ``DEVMAX`` of a circle about the centre O of the one through the first, middle and last
+  pose (its radius rho halfway between the poses' nearest and farthest distances from O),
+  their angles about O increasing, spanning under a right angle (``_arc`` checks all of it
+  and declines otherwise, and a run it declines is halved).
 Runs shorter than ``KMIN`` poses, and the poses no segment takes, go to ``lib.cov_add``.
 
 Per row a segment gives two sets of cells, from its geometry (cell units, PAD of slack
