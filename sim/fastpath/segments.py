@@ -63,7 +63,7 @@ import numpy as np
 from numba import njit
 
 from .layout import LAST, WORD
-from .lib import JIT, _fill, all_done, cov_add, popcount
+from .lib import JIT, _fill, _words, all_done, cov_add, popcount
 
 PAD = 1e-6  # cells
 KMIN = 4  # poses: a shorter run goes a pose at a time (a run of 4 costs a pass over about
@@ -93,9 +93,8 @@ def _span(lo, hi, base):
     top = base + 63.0
     if (lo > hi) | (hi < base) | (lo > top):
         return np.int64(0)
-    first = int(max(lo, base)) - base
-    last = int(min(hi, top)) - base
-    return (np.int64(-1) << first) & ((np.int64(2) << last) - 1)
+    _, _, m0, m1 = _words(int(max(lo, base)) - base, int(min(hi, top)) - base)
+    return m0 & m1  # (both within the one word)
 
 
 @njit(**JIT)
