@@ -1,9 +1,9 @@
 """Generate (and time) a big FSM: N states in a ring, each with a bumper transition and a
 timer transition, so that every state is reachable and the run visits many of them.
 
-    python -m roombactl.benchmarks.big_fsm 5000 > /tmp/big.yaml    # write the file
-    python -m roombactl.benchmarks.big_fsm 5000 --time             # validate/compile/tick
-    python -m roombactl.benchmarks.big_fsm 5000 --process          # `roombactl validate`
+    python benchmarks/big_fsm.py 5000 > /tmp/big.yaml    # write the file
+    python benchmarks/big_fsm.py 5000 --time             # validate/compile/tick
+    python benchmarks/big_fsm.py 5000 --process          # `roombactl validate`
 
 The timings are wall clock on whatever machine runs it: noisy on a shared machine, so
 they are reported as the median of several repeats.

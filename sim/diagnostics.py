@@ -232,6 +232,7 @@ class RunDiagnostics:
                     {
                         "check": "never-entered",
                         "message": f"never entered: {kind} {name} (in {end:g} s)",
+                        "name": name,
                         "start": 0.0,
                         "end": end,
                     }

@@ -34,7 +34,7 @@ def run_repr(result: RunResult) -> str:
 
 def run_html(result: RunResult) -> str:
     """The summary ``roombactl run`` prints, as an HTML table."""
-    from .summary import summarize
+    from .summary import summarize, table_items, warning_lines
 
     s = summarize(result)
     esc = html.escape
@@ -60,15 +60,15 @@ def run_html(result: RunResult) -> str:
         f"<tr><th>{'state' if key == 'states' else 'leaf'}</th><th>entries</th>"
         "<th>time (s)</th><th>share</th></tr>"
     )
-    for item in s[key]:
+    for item in table_items(s[key]):
         out.append(
             f"<tr><td>{esc(item['name'])}</td><td style='text-align:right'>{item['entries']}</td>"
             f"<td style='text-align:right'>{item['time']:.2f}</td>"
             f"<td style='text-align:right'>{100 * item['share']:.1f} %</td></tr>"
         )
     out.append("</table>")
-    for d in s.get("diagnostics") or []:
-        out.append(f"<p>⚠ {esc(d['message'])}</p>")
+    for message in warning_lines(s.get("diagnostics") or [], key):
+        out.append(f"<p>⚠ {esc(message)}</p>")
     return "\n".join(out)
 
 

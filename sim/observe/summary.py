@@ -6,6 +6,11 @@ import math
 
 from ..runner import RunResult
 
+# A summary on the terminal stays readable for any size of behavior (a 5,000-state FSM once
+# printed 9,000 lines); --json keeps every state and every diagnostic.
+TABLE_ROWS = 20  # states or leaves listed, the ones with the most time first beyond that
+NAMED = 5  # never-entered names listed before "and N more"
+
 
 def summarize(result: RunResult) -> dict:
     total = max(result.steps, 1)
@@ -129,16 +134,48 @@ def render_summary(summary: dict):
     table.add_column("entries", justify="right")
     table.add_column("time (s)", justify="right")
     table.add_column("share", justify="right")
-    for item in summary[key]:
+    for item in table_items(summary[key]):
         table.add_row(
-            Text(item["name"]),
+            Text(item["name"], style="dim" if item.get("rest") else ""),
             str(item["entries"]),
             f"{item['time']:.2f}",
             f"{100 * item['share']:.1f} %",
         )
     parts = [head, table]
-    diagnostics = summary.get("diagnostics")
-    if diagnostics:
-        for d in diagnostics:
-            parts.append(Text(f"⚠ {d['message']}", style="yellow"))
+    for message in warning_lines(summary.get("diagnostics") or [], key):
+        parts.append(Text(f"⚠ {message}", style="yellow"))
     return Group(*parts)
+
+
+def table_items(items: list[dict]) -> list[dict]:
+    """The rows of a summary's table: every state or leaf, or past TABLE_ROWS the busiest
+    (in the file's order) and one row (``rest``: True) summing the others."""
+    if len(items) <= TABLE_ROWS:
+        return items
+    busiest = sorted(range(len(items)), key=lambda i: -items[i]["time"])[:TABLE_ROWS]
+    keep = set(busiest)
+    rest = [item for i, item in enumerate(items) if i not in keep]
+    return [items[i] for i in sorted(keep)] + [
+        {
+            "name": f"… {len(rest):,} more (--json lists all)",
+            "entries": sum(item["entries"] for item in rest),
+            "time": sum(item["time"] for item in rest),
+            "share": sum(item["share"] for item in rest),
+            "rest": True,
+        }
+    ]
+
+
+def warning_lines(diagnostics: list[dict], key: str) -> list[str]:
+    """The diagnostics' messages, never-entered ones folded into one line when there are
+    more than NAMED of them."""
+    never = [d for d in diagnostics if d["check"] == "never-entered"]
+    if len(never) <= NAMED:
+        return [d["message"] for d in diagnostics]
+    names = [d["name"] for d in never[:NAMED]]
+    end = never[0]["end"]
+    folded = (
+        f"never entered: {len(never):,} {key} (in {end:g} s): {', '.join(names)} "
+        f"and {len(never) - NAMED:,} more"
+    )
+    return [d["message"] for d in diagnostics if d["check"] != "never-entered"] + [folded]
