@@ -250,17 +250,21 @@ def _engine(
 
 
 def _resolve_engine(settings, engine: str, prepared, seed_count: int):
-    """compare/sweep settings with --engine resolved over all their runs (the install hint
-    printed once when a long --engine auto sweep has no numba)."""
+    """compare/sweep settings with --engine resolved (the install hint printed once when a
+    long --engine auto sweep has no numba). Every variant is a compiled loop of its own
+    (its constants are pasted into the loop's source), each paying its own build: auto
+    weighs the work of the smallest one, its runs over every seed, not all runs together
+    (which built an extension per point of a short sweep, several times slower than
+    CPython). The hint weighs the whole: what numba would save over the command."""
     import dataclasses
 
     from roombactl.sim import fastpath
 
-    total_steps = sum(p.steps(settings.duration) for p in prepared) * seed_count
-    hint = fastpath.hint(total_steps, batch=True) if engine == "auto" else None
+    per_point = [p.steps(settings.duration) * seed_count for p in prepared]
+    hint = fastpath.hint(sum(per_point), batch=True) if engine == "auto" else None
     if hint:
         click.echo(hint, err=True)
-    chosen = _engine(engine, total_steps, batch=True, prepared=prepared)
+    chosen = _engine(engine, min(per_point, default=0), batch=True, prepared=prepared)
     return dataclasses.replace(settings, engine=chosen)
 
 
@@ -552,14 +556,17 @@ def _given(name: str) -> bool:
     return source not in (None, ParameterSource.DEFAULT)
 
 
-def _check_steps(prepared, duration) -> None:
-    """A run of zero steps says nothing: refuse it (the duration is shorter than dt)."""
+def _check_steps(prepared, duration, file: str = "") -> None:
+    """A run of zero steps says nothing: refuse it (the duration is shorter than dt).
+    ``file``: which of several files (compare, sweep) the --duration is too short for."""
     if prepared.steps(duration) >= 1:
         return
     dt = prepared.behavior.dt
     if duration is not None:
+        which = f"{file}: " if file else ""
         raise click.BadParameter(
-            f"{duration:g} s is shorter than one step (dt = {dt:g} s)", param_hint="--duration"
+            f"{which}{duration:g} s is shorter than one step (dt = {dt:g} s)",
+            param_hint="--duration",
         )
     behavior = prepared.behavior
     where = ("sim", "duration") if ("sim", "duration") in behavior.source.values else ("sim",)
@@ -656,15 +663,18 @@ def trace(
             if result.interrupted:
                 title += " · interrupted: partial"
             found = result.extras.get("diagnostics", [])
+        from roombactl.sim.observe.summary import warning_lines
+
+        key = "leaves" if result is not None and result.kind != "fsm" else "states"
         if isinstance(sink, TableSink):
             from rich.text import Text
 
             _print_rich(sink.render(title), stream)
-            for d in found:
-                _print_rich(Text(f"⚠ {d['message']}", style="yellow"), stream)
+            for _, message in warning_lines(found, key):
+                _print_rich(Text(f"⚠ {message}", style="yellow"), stream)
         else:
-            for d in found:
-                click.echo(f"warning: {d['message']} [{d['check']}]", err=True)
+            for check, message in warning_lines(found, key):
+                click.echo(f"warning: {message} [{check}]", err=True)
     if result is not None and result.interrupted:
         if fmt != "table":
             extra = ", its last line marks it partial" if fmt == "jsonl" else ""
@@ -848,14 +858,19 @@ def plot(
     click.echo(output)
 
 
+# -j at most: each worker is a process with the engine loaded, so -j 100000 ran a machine
+# out of memory; this is well above the cores of one machine, the most that can help.
+MAX_JOBS = 256
+
+
 def _executor_options(f):
     """--jobs, --executor, --address, --chunk (compare, sweep)."""
     options = [
         click.option(
             "-j",
             "--jobs",
-            type=click.IntRange(min=1),
-            help="Worker processes (default: all cores).",
+            type=click.IntRange(min=1, max=MAX_JOBS),
+            help=f"Worker processes (default: all cores; at most {MAX_JOBS}).",
         ),
         click.option(
             "--executor",
@@ -879,8 +894,9 @@ def _executor_options(f):
         click.option(
             "--out",
             "out_path",
-            type=click.Path(dir_okay=False, writable=True),
-            help="Also write one JSON line per run to this .jsonl file.",
+            type=click.Path(dir_okay=False, writable=True, allow_dash=True),
+            help="Also write one JSON line per run to this .jsonl file (-: to standard "
+            "output, the table then to standard error).",
         ),
     ]
     for option in reversed(options):
@@ -919,14 +935,29 @@ def _seed_list(text):
 
 
 def _check_outputs(as_json, as_csv, plot_path, out_path) -> None:
+    from roombactl.sim.outputs import STDOUT
+
     if as_json and as_csv:
         raise click.UsageError("choose one of --json and --csv")
     if plot_path and not plot_path.lower().endswith((".png", ".svg")):
         raise click.BadParameter("must end in .png or .svg", param_hint="--plot")
-    if out_path and not out_path.endswith(".jsonl"):
+    if out_path == STDOUT and (as_json or as_csv):
+        flag = "--json" if as_json else "--csv"
+        raise click.UsageError(
+            f"--out - writes the runs to standard output, where {flag} would go too: "
+            "name a .jsonl file"
+        )
+    if out_path and out_path != STDOUT and not out_path.endswith(".jsonl"):
         raise click.BadParameter("writes JSONL: name it *.jsonl", param_hint="--out")
     _check_output_dir(plot_path, "--plot")
     _check_output_dir(out_path, "--out")
+
+
+def _table_stream(out_path: str | None):
+    """Where the table goes: standard error when --out - has standard output."""
+    from roombactl.sim.outputs import STDOUT
+
+    return sys.stderr if out_path == STDOUT else None
 
 
 def _prepare_variants(variants, settings):
@@ -946,6 +977,8 @@ def _prepare_variants(variants, settings):
             raise click.UsageError(f"{v.file}: {exc}") from None
     if problems:
         _fail_files(problems)
+    for v, p in zip(variants, prepared, strict=True):  # dt is each file's own
+        _check_steps(p, settings.duration, v.file)
     if settings.cell is not None:
         for p in prepared:
             _check_cell(p, settings.cell)
@@ -953,16 +986,16 @@ def _prepare_variants(variants, settings):
 
 
 def _run_variants(variants, prepared, seed_list, settings, *, jobs, executor, address, chunk,
-                  sinks, out_path):  # fmt: skip
+                  sinks, out_path, points=()):  # fmt: skip
     """Run them all on the chosen executor, ``--out`` written as runs arrive (atomically:
     a failing run leaves no file, Ctrl-C keeps the runs so far, marked partial); stop
-    cleanly on a failing run."""
+    cleanly on a failing run, saying which seed (and ``points[i]``: which grid point)."""
     import contextlib
 
     from roombactl.engine.errors import SimulationError, UsageError
     from roombactl.sim import compare as cmp
     from roombactl.sim.executors import make_executor
-    from roombactl.sim.outputs import atomic_output
+    from roombactl.sim.outputs import atomic_output, display_name
 
     try:
         chosen = make_executor(executor, jobs=jobs, address=address)
@@ -981,6 +1014,9 @@ def _run_variants(variants, prepared, seed_list, settings, *, jobs, executor, ad
             )  # fmt: skip
         except UsageError as exc:  # e.g. an unreachable --address
             raise click.UsageError(str(exc)) from None
+        except cmp.RunFailed as exc:
+            click.echo(exc.line(points), err=True)  # FILE:LINE:COL: ... (point K=1, seed 0)
+            sys.exit(1)
         except SimulationError as exc:
             click.echo(str(exc), err=True)  # already FILE:LINE:COL: ...
             sys.exit(1)
@@ -989,7 +1025,7 @@ def _run_variants(variants, prepared, seed_list, settings, *, jobs, executor, ad
         if runs_file is not None:
             runs_file.finish(outcome)
     if outcome.interrupted:
-        kept = f"; {out_path} holds the runs so far" if out_path else ""
+        kept = f"; {display_name(out_path)} holds the runs so far" if out_path else ""
         click.echo(
             f"interrupted: {outcome.done} of {outcome.total} runs done, figures are partial{kept}",
             err=True,
@@ -1003,7 +1039,13 @@ def _run_variants(variants, prepared, seed_list, settings, *, jobs, executor, ad
     "faults). The output is the same whatever --jobs, --executor and --chunk are."
     + _example("compare")
 )
-@click.argument("files", nargs=-1, required=True, type=_INPUT, shell_complete=_complete_yaml)
+@click.argument(
+    "files",
+    nargs=-1,
+    required=True,
+    type=click.Path(exists=True, dir_okay=False, allow_dash=True),  # -: standard input
+    shell_complete=_complete_yaml,
+)
 @_batch_options(
     seeds_example="e.g. 0-9, 0,3,7.",
     set_help="Override a constant in every file; repeatable.",
@@ -1032,12 +1074,17 @@ def compare(
     from roombactl.engine.errors import UsageError
     from roombactl.engine.validate import parse_overrides
     from roombactl.sim import compare as cmp
+    from roombactl.sim.api import STDIN
 
     _check_duration(duration)
     seed_list = _seed_list(seeds)
     _check_outputs(as_json, as_csv, plot_path, out_path)
+    if files.count(STDIN) > 1:
+        raise click.UsageError("- (standard input) can be read once only")
     if plot_path and not coverage:
         raise click.UsageError("--plot draws coverage curves: it needs coverage on")
+    if coverage_at is not None and not coverage:
+        raise click.UsageError("--coverage-at reports coverage: it needs coverage on")
     given = _checkpoints(coverage_at)
     _warn_late_checkpoints(given, duration)
     checkpoints = cmp.default_checkpoints(duration, given)
@@ -1082,7 +1129,7 @@ def compare(
         caption = ""
         if outcome.interrupted:
             caption = f"interrupted: {outcome.done} of {outcome.total} runs; mean, min–max so far"
-        _print_rich(cmp.render_table(rows, title, caption))
+        _print_rich(cmp.render_table(rows, title, caption), _table_stream(out_path))
     if plot_path and outcome.done:
         click.echo(f"wrote {plot_path}", err=True)
     if outcome.interrupted:
@@ -1150,20 +1197,22 @@ def sweep(
     (base,) = _prepare_variants([cmp.Variant(file, tuple(sorted(fixed.items())))], settings)
     try:
         sw.check_names(parsed_varies, base, fixed)
-    except UsageError as exc:
-        raise click.UsageError(str(exc)) from None
+    except UsageError as exc:  # named like --set's: the file's constants
+        raise click.UsageError(f"{file}: {exc}") from None
     variants = sw.grid(file, parsed_varies, fixed)
     prepared = _prepare_variants(variants, settings)
     settings = _resolve_engine(settings, engine, prepared, len(seed_list))
+    names = [v.name for v in parsed_varies]
+    labels = [{n: dict(v.overrides)[n] for n in names} for v in variants]
     outcome = _run_variants(
         variants, prepared, seed_list, settings, jobs=jobs, executor=executor,
         address=address, chunk=chunk, sinks=[], out_path=out_path,
+        points=[" ".join(f"{n}={point[n]}" for n in names) for point in labels],
     )  # fmt: skip
     aggs = outcome.aggregates
     key = sw.score_key(duration)
     best = sw.best_point(aggs, key) if outcome.done else None
     numbers = [sw.point_values(p, parsed_varies) for p in prepared]
-    names = [v.name for v in parsed_varies]
     where = f" in {aggs[0].world}" if aggs and aggs[0].world else ""
     title = (
         f"{base.behavior.name}{where}\n{cmp.counted(len(variants), 'point')} × "
@@ -1201,13 +1250,14 @@ def sweep(
         }
         click.echo(json.dumps(payload, indent=2))
     elif as_csv:
-        sw.write_csv(sys.stdout, aggs, numbers, keys, best)
+        sw.write_csv(sys.stdout, aggs, numbers, keys, best, cmp.leaf_names([base]))
     else:
-        labels = [{n: dict(v.overrides)[n] for n in names} for v in variants]
         caption = ""
         if outcome.interrupted:
             caption = f"interrupted: {outcome.done} of {outcome.total} runs; figures so far"
-        _print_rich(sw.render_table(aggs, labels, key, best, title, caption))
+        _print_rich(
+            sw.render_table(aggs, labels, key, best, title, caption), _table_stream(out_path)
+        )
     if plot_path and outcome.done:
         click.echo(f"wrote {plot_path}", err=True)
     if outcome.interrupted:

@@ -20,6 +20,8 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
+from roombactl.engine.errors import SimulationError
+
 from .coverage_options import DEFAULT_CELL
 
 if TYPE_CHECKING:
@@ -27,6 +29,12 @@ if TYPE_CHECKING:
     from .executors import Executor
 
 MAX_CHUNK = 50  # seeds per chunk at most: progress and Ctrl-C stay responsive
+# The table shows at most this many time shares and never-entered names per behavior (a
+# 5,000-state FSM made 5,000 lines and a line of 120,000 characters); JSON and CSV have
+# them all. As many as the largest shipped behavior has (boustrophedon: 16 leaves), so
+# that its table is whole.
+TABLE_SHARES = 16
+TABLE_NAMES = 16
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -34,8 +42,8 @@ def parse_seeds(text: str) -> list[int]:
     seeds: set[int] = set()
     for part in text.split(","):
         part = part.strip()
-        if not part:
-            continue
+        if not part:  # "0,,1" or "0-9,": a slip, refused as --vary refuses "1,,2"
+            raise ValueError(f"empty item in {text.strip()!r}: use e.g. 0-9 or 0,3,7")
         lo, sep, hi = part.partition("-")
         try:
             a = int(lo)
@@ -156,28 +164,80 @@ def reduce_run(path: str, seed: int, result) -> dict:
     }
 
 
+class RunFailed(SimulationError):
+    """A failing run of a comparison: its SimulationError, with the seed it ran and the
+    index of its variant (None until known), so that the one line naming the failure can
+    say which run it was. Pickles as a SimulationError does (its attributes with it)."""
+
+    seed: int | None = None
+    which: int | None = None
+
+    @classmethod
+    def of(cls, error: SimulationError, seed: int) -> RunFailed:
+        failed = cls(error.diagnostic, time=error.time, active=error.active)
+        failed.seed = seed
+        return failed
+
+    def line(self, points: Sequence[str] = ()) -> str:
+        """The diagnostic, then which run: ``(point K=1, seed 0)`` (``points``: each
+        variant's label; none for compare, where the file already says which)."""
+        where = [f"point {points[self.which]}"] if points and self.which is not None else []
+        where += [f"seed {self.seed}"] if self.seed is not None else []
+        return f"{self} ({', '.join(where)})" if where else str(self)
+
+
 def run_chunk(prepared: Prepared, seeds: Sequence[int], settings: Settings) -> list[dict]:
     """Every seed of a chunk, in order: the unit of work an executor ships. On the fast
     engine the chunk shares one compiled loop (compiled, or loaded from the disk cache,
-    once); its results are bit for bit the CPython engine's."""
+    once); its results are bit for bit the CPython engine's. A failing run raises
+    RunFailed (with its seed)."""
     if settings.engine == "fast":
         from .fastpath import engine as fast
 
         if not fast.unsupported_prepared(prepared):
-            covered = settings.cell is not None
-            results = fast.run_chunk(
-                prepared,
-                seeds,
-                duration=settings.duration,
-                cell=settings.cell,
-                checkpoints=settings.checkpoints if covered else (),
-                diagnostics=True,
-            )
+            results = _fast_results(prepared, seeds, settings)
             return [
                 reduce_run(prepared.behavior.file, s, r)
                 for s, r in zip(seeds, results, strict=True)
             ]
-    return [run_one(prepared, seed, settings) for seed in seeds]
+    rows = []
+    for seed in seeds:
+        try:
+            rows.append(run_one(prepared, seed, settings))
+        except SimulationError as exc:
+            raise RunFailed.of(exc, seed) from None
+    return rows
+
+
+def _fast_results(prepared: Prepared, seeds: Sequence[int], settings: Settings) -> list:
+    from .fastpath import engine as fast
+
+    covered = settings.cell is not None
+    try:
+        return fast.run_chunk(
+            prepared,
+            seeds,
+            duration=settings.duration,
+            cell=settings.cell,
+            checkpoints=settings.checkpoints if covered else (),
+            diagnostics=True,
+        )
+    except SimulationError as exc:
+        if len(seeds) == 1:
+            raise RunFailed.of(exc, seeds[0]) from None
+        # The compiled chunk does not say which seed failed: each alone, in order, until
+        # one fails (only on the way out: the comparison stops there).
+        return [r for s in seeds for r in _fast_results(prepared, [s], settings)]
+
+
+def _variant_chunk(item: tuple[int, Prepared], seeds: Sequence[int], settings: Settings):
+    """run_chunk for the variant ``item = (index, prepared)``: a failing run says which."""
+    which, prepared = item
+    try:
+        return run_chunk(prepared, seeds, settings)
+    except RunFailed as exc:
+        exc.which = which
+        raise
 
 
 def warm_up(prepared: Sequence[Prepared], settings: Settings) -> None:
@@ -305,6 +365,18 @@ class Aggregate:
     never_entered: dict[str, int] = field(default_factory=dict)
     curve: Curve = field(default_factory=Curve)
 
+    @classmethod
+    def start(cls, variant: Variant, prepared: Prepared, settings: Settings) -> Aggregate:
+        """An empty aggregate that already knows its behavior, world and coverage columns,
+        so that a comparison cut short before its first run still says what it ran."""
+        keys = () if settings.cell is None else settings.checkpoints
+        return cls(
+            variant,
+            behavior=prepared.behavior.name,
+            world=prepared.world.name,
+            checkpoints={_key(c): Stat() for c in keys},
+        )
+
     @property
     def file(self) -> str:
         return self.variant.file
@@ -406,13 +478,16 @@ def run_variants(
     first unfinished one; finished chunks are put back in order and each run is passed
     to ``sinks`` then folded into its variant's aggregate. Ctrl-C stops the executor and
     returns what was folded in so far (``interrupted``); a failing run (SimulationError)
-    stops everything and raises."""
-    outcome = Outcome([Aggregate(v) for v in variants], len(variants) * len(seeds))
+    stops everything and raises RunFailed (which says the variant and the seed)."""
+    aggregates = [Aggregate.start(v, p, settings) for v, p in zip(variants, prepared, strict=True)]
+    outcome = Outcome(aggregates, len(variants) * len(seeds))
     abort = True
     try:
         if executor.inherits or executor.same_machine:
             warm_up(prepared, settings)
-        executor.start(run_chunk, prepared, settings)
+        # No more workers than chunks (at most one a run; fewer with --chunk).
+        executor.fit(len(variants) * (math.ceil(len(seeds) / chunk) if chunk else len(seeds)))
+        executor.start(_variant_chunk, list(enumerate(prepared)), settings)
         size = chunk_size(len(seeds), executor.slots, chunk or executor.chunk)
         todo = _chunks(len(variants), seeds, size)
         owner: dict[int, int] = {}  # chunk index -> variant, for chunks not yet folded in
@@ -487,6 +562,8 @@ def faults_text(agg: Aggregate):
     never-entered, which states or leaves (and in how many runs)."""
     from rich.text import Text
 
+    if not agg.runs:
+        return Text("—", style="dim")  # no run, no finding either way
     if not agg.diagnostics:
         return Text("none", style="green")
     out = Text()
@@ -496,7 +573,10 @@ def faults_text(agg: Aggregate):
         out.append(f"{check} {count}/{agg.runs}", style="yellow")
         if check == "never-entered" and agg.never_entered:
             ranked = sorted(agg.never_entered.items(), key=lambda item: -item[1])
-            out.append(": " + ", ".join(f"{name} {n}" for name, n in ranked), style="yellow")
+            shown = [f"{name} {n}" for name, n in ranked[:TABLE_NAMES]]
+            if len(ranked) > TABLE_NAMES:  # a big FSM: the table stays readable
+                shown.append(f"and {len(ranked) - TABLE_NAMES} more")
+            out.append(": " + ", ".join(shown), style="yellow")
     return out
 
 
@@ -512,8 +592,6 @@ def render_table(rows: Sequence[Aggregate], title: str = "", caption: str = ""):
     from rich import box
     from rich.table import Table
     from rich.text import Text
-
-    from .observe.palette import state_colors
 
     table = Table(
         title=title or None,
@@ -565,18 +643,34 @@ def render_table(rows: Sequence[Aggregate], title: str = "", caption: str = ""):
             cells.append(
                 Text.assemble(f"{d['mean']:.1f}", "\n", (f"{d['min']:.0f}–{d['max']:.0f}", "dim"))
             )
-        shares = row.time_share
-        colors = state_colors(list(shares))
-        share = Text()
-        for i, (name, value) in enumerate(shares.items()):
-            if i:
-                share.append("\n")
-            share.append(name, style=colors.get(name, ""))
-            share.append(f" {100 * value:.1f}")
-        cells.append(share)
+        cells.append(share_text(row.time_share))
         cells.append(faults_text(row))
         table.add_row(*cells)
     return table
+
+
+def share_text(shares: dict[str, float]):
+    """The time-share cell: a line per state or leaf in order, or for more than
+    TABLE_SHARES of them the largest ones then how many more (JSON and CSV have all)."""
+    from rich.text import Text
+
+    from .observe.palette import state_colors
+
+    if not shares:
+        return Text("—", style="dim")
+    colors = state_colors(list(shares))
+    items = list(shares.items())
+    if len(items) > TABLE_SHARES:
+        items = sorted(items, key=lambda item: -item[1])[:TABLE_SHARES]
+    out = Text()
+    for i, (name, value) in enumerate(items):
+        if i:
+            out.append("\n")
+        out.append(name, style=colors.get(name, ""))
+        out.append(f" {100 * value:.1f}")
+    if len(shares) > len(items):
+        out.append(f"\n… {len(shares) - len(items)} more", style="dim")
+    return out
 
 
 CSV_FIXED = (
@@ -617,7 +711,7 @@ class CsvRuns:
         self.writer.writerow(
             [r[c] for c in CSV_FIXED]
             + [r["checkpoints"].get(k) for k in self.keys]
-            + [r["time_share"].get(n, 0.0) for n in self.names]
+            + [r["time_share"].get(n) for n in self.names]  # empty: not this behavior's
             + [";".join(r["diagnostics"]), ";".join(r["never_entered"])]
         )
 

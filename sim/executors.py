@@ -14,6 +14,7 @@ from __future__ import annotations
 import atexit
 import contextlib
 import os
+import re
 import signal
 import sys
 from abc import ABC, abstractmethod
@@ -30,6 +31,10 @@ DASK_MISSING = (
     "--executor dask needs dask.distributed, which is not installed: pip install 'roombactl[dask]'"
 )
 CONNECT_TIMEOUT = 20.0  # seconds to reach a scheduler given with --address
+# What --address takes: a scheduler's TCP address (TLS needs distributed's security
+# settings, docs/cluster.md). Checked here, so that a malformed one is a usage error at once
+# rather than a traceback out of distributed, or 20 s of trying to reach it.
+_ADDRESS = re.compile(r"(tcp|tls)://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9][A-Za-z0-9.\-_]*):([0-9]{1,5})")
 
 
 class Executor(ABC):
@@ -42,6 +47,11 @@ class Executor(ABC):
     chunk: int | None = None  # seeds per chunk when --chunk is not given (None: automatic)
     inherits: bool = True
     same_machine: bool = True
+
+    def fit(self, chunks: int) -> None:
+        """Before ``start``: the work is at most ``chunks`` chunks, so no more workers than
+        that are started (``-j 40`` for two runs starts two)."""
+        del chunks  # (in this process: one worker already)
 
     @abstractmethod
     def start(self, fn: ChunkFn, shared: Sequence[object], settings: object) -> None: ...
@@ -152,6 +162,10 @@ class LocalProcesses(Executor):
         self.slots = 2 * jobs  # one running and one queued per worker
         self._pool: Any = None  # a ProcessPoolExecutor once started
 
+    def fit(self, chunks: int) -> None:
+        self.jobs = max(1, min(self.jobs, chunks))
+        self.slots = 2 * self.jobs
+
     def start(self, fn, shared, settings) -> None:
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
@@ -224,15 +238,19 @@ class Dask(Executor):
         self._futures: set = set()
         self._started = False
 
+    def fit(self, chunks: int) -> None:
+        self.jobs = max(1, min(self.jobs, chunks))  # (a LocalCluster's; a cluster's is its own)
+
     def start(self, fn, shared, settings) -> None:
         from distributed import Client, LocalCluster, as_completed
 
         if self.address:
             try:
                 self._client = Client(self.address, timeout=CONNECT_TIMEOUT)
-            except (OSError, TimeoutError) as exc:
+            except Exception as exc:  # (OSError, TimeoutError; whatever distributed raises)
+                reason = " ".join(str(exc).split()) or type(exc).__name__
                 raise UsageError(
-                    f"--address {self.address}: cannot reach a scheduler: {exc}"
+                    f"--address {self.address}: cannot reach a scheduler: {reason}"
                 ) from None
         else:
             # Its processes are spawned (fork + exec), so they cannot inherit a blocked or
@@ -309,11 +327,21 @@ def make_executor(name: str, *, jobs: int | None = None, address: str | None = N
     """The executor an option names. ``jobs``: worker processes (default: all cores)."""
     if name not in EXECUTORS:
         raise UsageError(f"--executor must be one of {', '.join(EXECUTORS)}, got {name!r}")
-    if address and name != "dask":
-        raise UsageError("--address is for --executor dask")
-    if address and not address.startswith(("tcp://", "tls://", "inproc://", "ucx://")):
-        raise UsageError(f"--address must look like tcp://HOST:PORT, got {address!r}")
+    if address is not None:
+        if name != "dask":
+            raise UsageError("--address is for --executor dask")
+        check_address(address)
     jobs = max(1, jobs or os.cpu_count() or 1)
     if name == "dask":
         return Dask(address, jobs)
     return InProcess() if jobs == 1 else LocalProcesses(jobs)
+
+
+def check_address(address: str) -> None:
+    """Raise UsageError unless ``address`` is ``tcp://HOST:PORT`` (or ``tls://``), PORT in
+    1-65535."""
+    match = _ADDRESS.fullmatch(address)
+    if match is None:
+        raise UsageError(f"--address must look like tcp://HOST:PORT, got {address!r}")
+    if not 1 <= int(match[3]) <= 65535:
+        raise UsageError(f"--address {address}: the port must be 1-65535")

@@ -61,7 +61,7 @@ def parse_vary(text: str) -> Vary:
         parts = spec.split(":")
         if len(parts) != 3:
             raise ValueError(f"{name}: a range is FIRST:LAST:COUNT, got {spec!r}")
-        a, b = _number(parts[0], "first value"), _number(parts[1], "last value")
+        a, b = _number(parts[0], f"{name}: first value"), _number(parts[1], f"{name}: last value")
         try:
             n = int(parts[2])
         except ValueError:
@@ -70,33 +70,51 @@ def parse_vary(text: str) -> Vary:
             raise ValueError(f"{name}: COUNT must be between 1 and {MAX_VALUES}, got {n}")
         if n == 1:
             values = [_format(a)]
+        elif a == b:  # a grid of COUNT copies of one point: surely a slip
+            raise ValueError(f"{name}: FIRST and LAST are equal ({spec!r}): COUNT must be 1")
         else:
             values = [_format(b if i == n - 1 else a + (b - a) * i / (n - 1)) for i in range(n)]
+            if len(set(values)) < n:
+                raise ValueError(
+                    f"{name}: {n} values from {parts[0].strip()} to {parts[1].strip()} are "
+                    "too close to tell apart at 12 significant digits"
+                )
     else:
         values = [v.strip() for v in spec.split(",")]
         if not all(values):
             raise ValueError(f"{name}: empty value in {spec!r}")
+        seen: dict[float, str] = {}
         for v in values:
-            _number(v, f"{name}: value")
+            x = _number(v, f"{name}: value")
+            if x in seen:  # one point twice, run twice over for nothing (5 and 5.0 too)
+                raise ValueError(f"{name}: value {v!r} given twice in {spec!r}")
+            seen[x] = v
         if len(values) > MAX_VALUES:
             raise ValueError(f"{name}: at most {MAX_VALUES} values")
-    return Vary(name, tuple(dict.fromkeys(values)))
+    return Vary(name, tuple(values))
+
+
+def _did_you_mean(name: str, constants) -> str:
+    """What an unknown --vary name may have meant: the constant it matches but for case
+    (which edit distance ranks no closer than a typo), else the nearest, else the list."""
+    from roombactl.engine.expressions import suggest
+
+    same = [c for c in constants if c.lower() == name.lower()]
+    if same:
+        return f" (did you mean {same[0]!r}?)"
+    if not constants:
+        return " (this file has no constants)"
+    return suggest(name, constants) or f" (constants: {', '.join(constants)})"
 
 
 def check_names(varies: Sequence[Vary], prepared: Prepared, fixed: dict[str, str]) -> None:
     """Every varied name is a constant of the file (with a did-you-mean, as for --set),
     named once, and not also fixed with --set. Raises UsageError."""
-    from roombactl.engine.expressions import suggest
-
     constants = prepared.behavior.constants
     seen: set[str] = set()
     for vary in varies:
         if vary.name not in constants:
-            known = suggest(vary.name, constants) or (
-                f" (constants: {', '.join(constants)})"
-                if constants
-                else " (this file has no constants)"
-            )
+            known = _did_you_mean(vary.name, constants)
             raise UsageError(f"--vary {vary.name}: unknown constant{known}")
         if vary.name in seen:
             raise UsageError(f"--vary {vary.name}: given twice")
@@ -171,7 +189,9 @@ def render_table(
     table.add_column("max", justify="right", no_wrap=True)
     table.add_column("bumps", justify="right", no_wrap=True)
     table.add_column("dist\n(m)", justify="right", no_wrap=True)
-    table.add_column("faults", overflow="fold", max_width=40)
+    # No max_width: as compare's, the column is as wide as the line allows (COLUMNS, or
+    # unwrapped off a terminal), folded only when it must be.
+    table.add_column("faults", overflow="fold")
     dash = Text("—", style="dim")
     for i, (agg, point) in enumerate(zip(aggregates, values, strict=True)):
         cov = agg.checkpoints[key].to_json() if key in agg.checkpoints else {"mean": None}
@@ -215,8 +235,10 @@ def write_csv(
     values: Sequence[dict[str, float]],
     keys: Sequence[str],
     best: int | None,
+    leaves: Sequence[str] = (),
 ) -> None:
-    """One line per grid point, with the figures of the JSON output."""
+    """One line per grid point, with the figures of the JSON output: time shares a column
+    per state or leaf (``leaves``), empty for a point with no run."""
     import csv
 
     names = list(values[0]) if values else []
@@ -230,6 +252,7 @@ def write_csv(
             *(f"coverage_at_{k}_{s}" for k in keys for s in stats),
             *(f"bumps_{s}" for s in stats),
             *(f"distance_{s}" for s in stats),
+            *(f"share_{n}" for n in leaves),
             "diagnostics",
             "never_entered",
         ]
@@ -237,12 +260,14 @@ def write_csv(
     for i, (agg, point) in enumerate(zip(aggregates, values, strict=True)):
         coverage = agg.coverage()
         b, d = agg.bumps.to_json(), agg.distance.to_json()
+        shares = agg.time_share if agg.runs else {}
         writer.writerow(
             [point[n] for n in names]
             + [int(i == best), agg.runs]
             + [coverage.get(k, {}).get(s) for k in keys for s in stats]
             + [b[s] for s in stats]
             + [d[s] for s in stats]
+            + [shares.get(n) for n in leaves]
             + [";".join(f"{c}:{n}" for c, n in agg.diagnostics.items())]
             + [";".join(f"{c}:{n}" for c, n in agg.never_entered.items())]
         )

@@ -51,7 +51,7 @@ def never(name: str) -> dict:
 def test_a_few_never_entered_states_are_each_named_on_their_own_line():
     stuck = {"check": "stuck", "message": "stuck in A: bumper pressed for 2.00 s"}
     found = [stuck] + [never(f"S{i}") for i in range(NAMED)]
-    assert warning_lines(found, "states") == [d["message"] for d in found]
+    assert warning_lines(found, "states") == [(d["check"], d["message"]) for d in found]
 
 
 def test_many_never_entered_states_fold_into_one_line_after_the_other_faults():
@@ -59,8 +59,8 @@ def test_many_never_entered_states_fold_into_one_line_after_the_other_faults():
     found = [never(f"S{i}") for i in range(NAMED + 3)] + [stuck]
     names = ", ".join(f"S{i}" for i in range(NAMED))
     assert warning_lines(found, "states") == [
-        stuck["message"],
-        f"never entered: {NAMED + 3} states (in 9 s): {names} and 3 more",
+        ("stuck", stuck["message"]),
+        ("never-entered", f"never entered: {NAMED + 3} states (in 9 s): {names} and 3 more"),
     ]
 
 

@@ -178,3 +178,62 @@ def test_workers_on_this_machine_find_the_compiled_loops_built(monkeypatch):
     pytest.importorskip("distributed")
     assert Dask(None, 1).same_machine
     assert not Dask("tcp://127.0.0.1:1", 1).same_machine
+
+
+@pytest.mark.parametrize(
+    "address",
+    ["tcp://", "tcp://127.0.0.1:notaport", "tls://127.0.0.1:x", "tcp://[::1", "inproc://x",
+     "ucx://127.0.0.1:1", "127.0.0.1:8786", "tcp://127.0.0.1:8786/", "tcp://h:1 ", ""],
+)  # fmt: skip
+def test_a_malformed_address_is_a_one_line_usage_error_before_any_connection(address):
+    """Each of these once went to distributed, which raised a traceback (or, for an empty
+    address, silently started a local cluster)."""
+    result = invoke("compare", FILES[0], "--seeds", "0", "--duration", "1", "--executor", "dask",
+                    "--address", address)  # fmt: skip
+    assert result.exit_code == 2
+    errors = [line for line in result.stderr.splitlines() if line.startswith("Error:")]
+    assert errors == [f"Error: --address must look like tcp://HOST:PORT, got {address!r}"]
+    assert "Traceback" not in result.output
+
+
+@pytest.mark.parametrize("port", ["0", "65536", "99999"])
+def test_a_port_out_of_range_is_refused_at_once(port):
+    from roombactl.engine.errors import UsageError
+    from roombactl.sim.executors import check_address
+
+    with pytest.raises(UsageError, match="the port must be 1-65535"):
+        check_address(f"tcp://127.0.0.1:{port}")
+
+
+@pytest.mark.parametrize(
+    "address", ["tcp://127.0.0.1:8786", "tcp://[::1]:1", "tls://sched.example.org:65535",
+                "tcp://node-7.cluster_a:8786"],
+)  # fmt: skip
+def test_well_formed_addresses_pass_the_check(address):
+    from roombactl.sim.executors import check_address
+
+    check_address(address)
+
+
+def test_no_more_local_workers_start_than_there_are_chunks():
+    """`-j 40` for two runs once started 38 processes (-j 100000 ran the machine out of
+    memory): a pool is sized to the work."""
+    settings = Settings(duration=1)
+    variants, prepared = [Variant(FILES[0])], [prepare(FILES[0])]
+    executor = LocalProcesses(40)
+    started: list[int] = []
+    original = executor.start
+
+    def start(fn, shared, s):
+        started.append(executor.jobs)
+        original(fn, shared, s)
+        started.append(len(executor._pool._processes))
+
+    executor.start = start  # type: ignore[method-assign]
+    assert run_variants(variants, prepared, [0, 1], settings, executor, chunk=1).complete
+    assert started == [2, 2]
+    executor = LocalProcesses(8)
+    executor.fit(100)
+    assert (executor.jobs, executor.slots) == (8, 16)  # more work than workers: all of them
+    executor.fit(0)
+    assert executor.jobs == 1

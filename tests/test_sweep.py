@@ -25,9 +25,9 @@ def test_parse_vary_ranges_and_lists():
     assert parse_vary("A=0.1:0.3:3").values == ("0.1", "0.2", "0.3")  # not 0.30000000000000004
     assert parse_vary("A=2:2:1").values == ("2",)
     assert parse_vary(" B = 1, 2,5 ") == Vary("B", ("1", "2", "5"))
-    assert parse_vary("B=1,1,2").values == ("1", "2")
+    assert parse_vary("A=5:5:1").values == ("5",)
     for bad in ["A", "=1,2", "A=", "A=1:5", "A=1:5:0", "A=1:5:x", "A=a:5:3", "A=1,,2",
-                "A=1,x", "A=1:inf:3", "A=1:2:1001"]:  # fmt: skip
+                "A=1,x", "A=1:inf:3", "A=1:2:1001", "B=1,1,2", "A=5:5:3"]:  # fmt: skip
         with pytest.raises(ValueError):
             parse_vary(bad)
 

@@ -67,7 +67,7 @@ def run_html(result: RunResult) -> str:
             f"<td style='text-align:right'>{100 * item['share']:.1f} %</td></tr>"
         )
     out.append("</table>")
-    for message in warning_lines(s.get("diagnostics") or [], key):
+    for _, message in warning_lines(s.get("diagnostics") or [], key):
         out.append(f"<p>⚠ {esc(message)}</p>")
     return "\n".join(out)
 

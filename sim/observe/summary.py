@@ -142,7 +142,7 @@ def render_summary(summary: dict):
             f"{100 * item['share']:.1f} %",
         )
     parts = [head, table]
-    for message in warning_lines(summary.get("diagnostics") or [], key):
+    for _, message in warning_lines(summary.get("diagnostics") or [], key):
         parts.append(Text(f"⚠ {message}", style="yellow"))
     return Group(*parts)
 
@@ -166,16 +166,17 @@ def table_items(items: list[dict]) -> list[dict]:
     ]
 
 
-def warning_lines(diagnostics: list[dict], key: str) -> list[str]:
-    """The diagnostics' messages, never-entered ones folded into one line when there are
-    more than NAMED of them."""
+def warning_lines(diagnostics: list[dict], key: str) -> list[tuple[str, str]]:
+    """(check, message) of each diagnostic to show, never-entered ones folded into one line
+    when there are more than NAMED of them (``key``: "states" or "leaves")."""
     never = [d for d in diagnostics if d["check"] == "never-entered"]
     if len(never) <= NAMED:
-        return [d["message"] for d in diagnostics]
+        return [(d["check"], d["message"]) for d in diagnostics]
     names = [d["name"] for d in never[:NAMED]]
     end = never[0]["end"]
     folded = (
         f"never entered: {len(never):,} {key} (in {end:g} s): {', '.join(names)} "
         f"and {len(never) - NAMED:,} more"
     )
-    return [d["message"] for d in diagnostics if d["check"] != "never-entered"] + [folded]
+    kept = [(d["check"], d["message"]) for d in diagnostics if d["check"] != "never-entered"]
+    return [*kept, ("never-entered", folded)]

@@ -1,0 +1,293 @@
+"""compare and sweep, as a new user's trial found them: the engine auto picks for a sweep,
+the bounds of -j and --duration, a comparison cut short before its first run, standard
+input and output, the --vary and --seeds diagnostics, the CSV columns, a failing point
+named, and tables that stay readable for a big FSM or a wide COLUMNS."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import pickle
+import subprocess
+import sys
+from dataclasses import dataclass
+
+import pytest
+from click.testing import CliRunner
+from roombactl import cli
+from roombactl.cli import main
+from roombactl.engine.errors import Diagnostic, SimulationError
+from roombactl.sim import compare as cmp
+from roombactl.sim import fastpath
+from roombactl.sim.api import prepare
+from roombactl.sim.compare import RunFailed, Settings, Variant, parse_seeds
+from roombactl.sim.executors import InProcess
+
+FSM = "behaviors/fsm.yaml"
+BT = "behaviors/roomba-bt.yaml"
+QUICK = ("--duration", "2", "--seeds", "0", "--engine", "python")
+FAILING = """\
+kind: fsm
+name: fail
+constants: {K: 1}
+initial: A
+states:
+  A:
+    drive: {linear: 0.1, angular: "sqrt(K - t)"}
+"""
+
+
+def invoke(*args: str):
+    return CliRunner().invoke(main, list(args), catch_exceptions=False)
+
+
+# -- 1. --engine auto weighs the work of one compiled loop -------------------------------
+
+
+@dataclass
+class FakePrepared:
+    """As much of sim.api.Prepared as _resolve_engine asks for."""
+
+    n: int
+
+    def steps(self, duration: float | None) -> int:
+        return self.n
+
+
+def test_auto_weighs_each_points_loop_not_the_whole_sweep(monkeypatch, capsys):
+    monkeypatch.setattr(fastpath, "available", lambda: True)
+    monkeypatch.setattr(fastpath, "compiled_all", lambda several: "")  # nothing built yet
+    settings = Settings(duration=600)
+    # 50 points of 36,000 steps: 1.8 M steps in all, above the batch threshold, but each
+    # point's loop would be built for 36,000 steps: CPython.
+    points = [FakePrepared(36_000)] * 50
+    assert fastpath.threshold(batch=True) <= 50 * 36_000
+    assert cli._resolve_engine(settings, "auto", points, 1).engine == "python"
+    # One point whose runs over every seed pay for its build: compiled.
+    assert cli._resolve_engine(settings, "auto", [FakePrepared(36_000)], 30).engine == "fast"
+    # The smallest point decides: a big one does not drag the others to a build each.
+    mixed = [FakePrepared(2_000_000), FakePrepared(100)]
+    assert cli._resolve_engine(settings, "auto", mixed, 1).engine == "python"
+    assert cli._resolve_engine(settings, "fast", points, 1).engine == "fast"
+
+
+def test_the_install_hint_still_weighs_the_whole_sweep(monkeypatch, capsys):
+    monkeypatch.setattr(fastpath, "available", lambda: False)
+    chosen = cli._resolve_engine(Settings(duration=600), "auto", [FakePrepared(36_000)] * 50, 1)
+    assert chosen.engine == "python"
+    assert fastpath.INSTALL_HINT in capsys.readouterr().err
+
+
+# -- 2, 3, 7: option bounds ---------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "command", [["compare", FSM], ["sweep", FSM, "--vary", "GO_BACK_TIME=1,2"]]
+)
+def test_jobs_has_a_documented_maximum(command):
+    result = invoke(*command, "-j", "100000")
+    assert result.exit_code == 2 and "1<=x<=256" in result.stderr
+    help_text = " ".join(invoke(command[0], "--help").output.split())  # unwrapped
+    assert f"(default: all cores; at most {cli.MAX_JOBS})" in help_text
+
+
+def test_a_duration_shorter_than_one_step_is_refused_for_every_file(write):
+    coarse = write("kind: fsm\nname: coarse\ninitial: A\nsim: {dt: 0.5}\nstates: {A: {}}\n")
+    for args in (["compare", FSM, BT], ["sweep", FSM, "--vary", "GO_BACK_TIME=1,2"]):
+        result = invoke(*args, "--duration", "0.001")
+        assert result.exit_code == 2
+        assert f"{FSM}: 0.001 s is shorter than one step (dt = 0.0166667 s)" in result.stderr
+    # The first file runs 6 steps of 0.1 s; the second, with dt 0.5 s, none: refused too.
+    result = invoke("compare", FSM, coarse, "--duration", "0.1")
+    assert result.exit_code == 2
+    assert f"{coarse}: 0.1 s is shorter than one step (dt = 0.5 s)" in result.stderr
+
+
+def test_coverage_at_needs_coverage_on():
+    result = invoke("compare", FSM, "--no-coverage", "--coverage-at", "60")
+    assert result.exit_code == 2
+    assert "--coverage-at reports coverage: it needs coverage on" in result.stderr
+
+
+# -- 4. cut short before any run ----------------------------------------------------------
+
+
+class CutAtOnce(InProcess):
+    """An executor whose Ctrl-C comes before any chunk is done."""
+
+    def start(self, fn, shared, settings) -> None:
+        raise KeyboardInterrupt
+
+
+def test_an_aggregate_with_no_run_still_names_what_it_ran():
+    settings = Settings(duration=2, checkpoints=(1.0, 2.0))
+    variants = [Variant(FSM), Variant(BT)]
+    outcome = cmp.run_variants(
+        variants, [prepare(v.file) for v in variants], [0, 1], settings, CutAtOnce()
+    )
+    assert outcome.interrupted and outcome.done == 0
+    fsm = outcome.aggregates[0]
+    assert (fsm.behavior, fsm.world, fsm.runs) == ("roomba-lab-fsm", "lab", 0)
+    assert fsm.to_json()["coverage"] == {k: dict.fromkeys(["mean", "min", "max"]) for k in "12"}
+    assert cmp.faults_text(fsm).plain == "—"  # not "none": nothing was looked at
+    assert "world lab" in cmp.title_text([0, 1], 2, outcome.aggregates)
+    from rich.console import Console
+
+    console = Console(width=200, file=io.StringIO())
+    console.print(cmp.render_table(outcome.aggregates))
+    text = console.file.getvalue()
+    assert "roomba-lab-fsm" in text and "roomba-bt" in text
+    assert "@1s" in text and "@2s" in text and "none" not in text
+
+
+def test_compare_json_cut_short_before_any_run_keeps_names(monkeypatch):
+    monkeypatch.setattr("roombactl.sim.executors.make_executor", lambda *a, **k: CutAtOnce())
+    result = invoke("compare", FSM, *QUICK, "--json")
+    assert result.exit_code == 130
+    data = json.loads(result.stdout)
+    assert data["world"] == "lab" and data["runs_done"] == 0
+    assert [(b["behavior"], b["world"]) for b in data["behaviors"]] == [("roomba-lab-fsm", "lab")]
+    assert list(data["behaviors"][0]["coverage"]) == ["2"]
+
+
+# -- 5, 6: standard input and output -------------------------------------------------------
+
+
+def test_compare_reads_standard_input_once():
+    # A subprocess: "-" is read from the process's own standard input (sim.api reads the
+    # file descriptor, once), which CliRunner's input does not replace.
+    args = [sys.executable, "-m", "roombactl", "compare", "-", *QUICK, "--json"]
+    with open(FSM) as stdin:
+        result = subprocess.run(args, stdin=stdin, capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert json.loads(result.stdout)["behaviors"][0]["behavior"] == "roomba-lab-fsm"
+    twice = invoke("compare", "-", "-", *QUICK)
+    assert twice.exit_code == 2 and "standard input" in twice.stderr
+
+
+def test_out_dash_writes_the_runs_to_standard_output_and_the_table_to_standard_error():
+    result = invoke("compare", FSM, "--duration", "2", "--seeds", "0-1", "--engine", "python",
+                    "--out", "-")  # fmt: skip
+    assert result.exit_code == 0
+    runs = [json.loads(line) for line in result.stdout.splitlines()]
+    assert [r["seed"] for r in runs] == [0, 1]
+    assert "roomba-lab-fsm" in result.stderr and "time share" in result.stderr
+    for flag in ("--json", "--csv"):
+        refused = invoke("compare", FSM, "--out", "-", flag)
+        assert refused.exit_code == 2 and f"where {flag} would go too" in refused.stderr
+
+
+# -- 8, 9: --vary and --seeds diagnostics --------------------------------------------------
+
+
+def test_vary_diagnostics_name_the_file_and_the_constant():
+    case = invoke("sweep", FSM, "--vary", "move_in_spiral_time=5")
+    assert case.exit_code == 2
+    assert case.stderr.splitlines()[-1] == (
+        f"Error: {FSM}: --vary move_in_spiral_time: unknown constant "
+        "(did you mean 'MOVE_IN_SPIRAL_TIME'?)"
+    )
+    nan = invoke("sweep", FSM, "--vary", "MOVE_IN_SPIRAL_TIME=nan:40:3")
+    assert nan.exit_code == 2
+    assert "MOVE_IN_SPIRAL_TIME: first value 'nan' must be finite" in nan.stderr
+
+
+@pytest.mark.parametrize(
+    ("spec", "why"),
+    [
+        ("5,5", "value '5' given twice"),
+        ("5,5.0", "value '5.0' given twice"),
+        ("5:5:3", "FIRST and LAST are equal"),
+        ("1:1.0000000000001:3", "too close to tell apart"),
+    ],
+)
+def test_a_grid_point_given_twice_is_a_usage_error(spec, why):
+    result = invoke("sweep", FSM, "--vary", f"MOVE_IN_SPIRAL_TIME={spec}")
+    assert result.exit_code == 2 and why in result.stderr
+
+
+def test_seeds_refuse_empty_items():
+    for bad in ["0,,1", "0-9,", ",3"]:
+        with pytest.raises(ValueError, match="empty item"):
+            parse_seeds(bad)
+    result = invoke("compare", FSM, "--seeds", "0,,1")
+    assert result.exit_code == 2 and "empty item" in result.stderr
+
+
+# -- 10. CSV columns -----------------------------------------------------------------------
+
+
+def test_compare_csv_leaves_other_behaviors_shares_empty():
+    result = invoke("compare", FSM, BT, *QUICK, "--csv")
+    fsm, bt = csv.DictReader(io.StringIO(result.stdout))
+    assert fsm["share_MoveForward"] == "1.0" and fsm["share_MoveInSpiral"] == "0.0"
+    assert fsm["share_BackUp"] == "" and bt["share_MoveForward"] == ""
+    assert bt["share_BackUp"] == "0.0"
+
+
+def test_sweep_csv_has_the_time_shares_of_its_json():
+    args = ["sweep", FSM, "--vary", "MOVE_IN_SPIRAL_TIME=1,2", *QUICK]
+    rows = list(csv.DictReader(io.StringIO(invoke(*args, "--csv").stdout)))
+    points = json.loads(invoke(*args, "--json").stdout)["points"]
+    assert len(rows) == len(points) == 2
+    for row, point in zip(rows, points, strict=True):
+        assert point["time_share"]
+        assert {k: float(row[f"share_{k}"]) for k in point["time_share"]} == point["time_share"]
+
+
+# -- 11. a failing point named -------------------------------------------------------------
+
+
+ENGINES = ["python"] + (["fast"] if fastpath.available() else [])
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_a_failing_run_names_its_point_and_seed(write, engine):
+    path = write(FAILING)
+    result = invoke("sweep", path, "--vary", "K=20,1", "--duration", "2", "--seeds", "0-2",
+                    "-j", "1", "--engine", engine)  # fmt: skip
+    assert result.exit_code == 1
+    (line,) = [line for line in result.stderr.splitlines() if "math domain error" in line]
+    assert line.startswith(f"{path}:7:35: states.A.drive.angular: at t = 0.983 s")
+    assert line.endswith("math domain error (point K=1, seed 0)")
+    compared = invoke("compare", path, "--set", "K=1", "--duration", "2", "--seeds", "3-4",
+                      "-j", "1", "--engine", engine)  # fmt: skip
+    assert compared.exit_code == 1 and compared.stderr.rstrip().endswith("error (seed 3)")
+
+
+def test_a_failed_run_keeps_its_seed_and_point_across_processes():
+    error = SimulationError(Diagnostic("f.yaml", 8, 35, "states.A", "oops"), time=1.0)
+    failed = RunFailed.of(error, 4)
+    failed.which = 1
+    back = pickle.loads(pickle.dumps(failed))  # as a worker process sends it
+    assert (back.seed, back.which, back.time) == (4, 1, 1.0)
+    assert back.line(["K=1", "K=2"]) == "f.yaml:8:35: states.A: oops (point K=2, seed 4)"
+    assert back.line() == "f.yaml:8:35: states.A: oops (seed 4)"
+
+
+# -- 12, 13: table widths -------------------------------------------------------------------
+
+
+def test_columns_widens_the_sweep_table_off_a_terminal(monkeypatch):
+    monkeypatch.setenv("COLUMNS", "250")
+    result = invoke("sweep", BT, "--vary", "SPEED=1,2", *QUICK)
+    assert result.exit_code == 0
+    faults = [line for line in result.stdout.splitlines() if "never-entered" in line]
+    assert len(faults) == 2 and all(line.endswith("CrissCross 1") for line in faults), faults
+    assert max(len(line) for line in result.stdout.splitlines()) <= 250
+
+
+def test_a_big_fsms_table_is_capped_but_json_keeps_everything(tmp_path):
+    big = tmp_path / "big.yaml"
+    text = subprocess.run([sys.executable, "benchmarks/big_fsm.py", "100"], check=True,
+                          capture_output=True, text=True).stdout  # fmt: skip
+    big.write_text(text)
+    table = invoke("compare", str(big), *QUICK)
+    assert table.exit_code == 0
+    lines = table.stdout.splitlines()
+    assert len(lines) < 20 + cmp.TABLE_SHARES and max(map(len, lines)) < 600
+    assert f"… {100 - cmp.TABLE_SHARES} more" in table.stdout
+    assert "more" in next(line for line in lines if "never-entered" in line)
+    data = json.loads(invoke("compare", str(big), *QUICK, "--json").stdout)["behaviors"][0]
+    assert len(data["time_share"]) == 100 and len(data["never_entered"]) > cmp.TABLE_NAMES
