@@ -220,10 +220,9 @@ def run(
     if engine != "python":
         from . import fastpath
 
-        if (
-            fastpath.choose(engine, steps, compiled=lambda: fastpath.compiled_already(prepared))
-            == "fast"
-        ):
+        # (Asked for auto only: fast checks below, without generating the loop's source.)
+        asked = (lambda: fastpath.compiled_already(prepared)) if engine == "auto" else None
+        if fastpath.choose(engine, steps, compiled=asked) == "fast":
             from .fastpath import engine as fast
 
             reason = fast.unsupported(compiled, prepared.world, behavior.robot)
@@ -232,7 +231,7 @@ def run(
             if reason and engine == "fast":
                 from roombactl.engine.errors import UsageError
 
-                raise UsageError(f"--engine fast: {reason} (use --engine python)")
+                raise UsageError(fastpath.refusal(reason))
             if reason:
                 fast = None
     info = TraceInfo(

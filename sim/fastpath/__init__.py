@@ -42,6 +42,24 @@ AUTO_BUILT_STEPS = 10_000
 #   pays from a few hundred thousand steps (measured, 1.2 M steps: 1.2 s compiled, 1.8 s
 #   on CPython; 36,000 steps: CPython ahead).
 AUTO_CACHED_STEPS = 200_000
+# The biggest behavior the fast path compiles, in lines of its compiled step with events on
+# (the tick and its set-up, engine.compile; the generated loop is that code plus about 100
+# lines of scaffolding, and its size in lines or bytes follows the same count). numba's
+# and pycc's compile time and memory grow faster than the code: a 5,000-state FSM (129,000
+# lines) ran for 5 minutes and reached 23 GB before it was killed. Measured with
+# benchmarks/big_fsm.py (25.8 lines a state), on 2 shared cores; numba in the process and
+# the ahead-of-time child cost the same to within 10%:
+#   states   lines    peak RSS   CPU time
+#      100   2,567    0.52 GB      35 s
+#      150   3,861    0.93 GB      57 s
+#      250   6,381    2.46 GB     140 s
+#      500  12,759    > 3.7 GB    > 420 s wall: stopped, unfinished
+#    1,000  25,515    > 9.5 GB    out of a 10 GB address space after 170 s
+#    2,000  51,027    > 9.5 GB    out of a 10 GB address space after 107 s (wall)
+# 4,000 lines (about 150 states; 8 times the biggest shipped behavior, 477 lines) builds in
+# about 1 GB and a minute; past it the cost runs away. Bigger behaviors run on CPython
+# (auto), or are a usage error (--engine fast): see too_big.
+MAX_FAST_LINES = 4_000
 INSTALL_HINT = (
     "note: the compiled fast path would make this much faster: pip install 'roombactl[fast]'"
     " (numba)"
@@ -99,6 +117,42 @@ class Unsupported(Exception):
     """This behavior, world or observer cannot run on the fast path (the message says why)."""
 
 
+class TooBig(Unsupported):
+    """The behavior is too big to compile (MAX_FAST_LINES): the message gives its size."""
+
+
+def too_big(compiled) -> str | None:
+    """Why a compiled behavior (engine.compile) is too big for the fast path, or None: the
+    one check of MAX_FAST_LINES, made before any loop source is generated (``choose``
+    through ``compiled_already``, the fast engine's ``unsupported`` and ``Loop``, and
+    ``build_later``), so that no such loop is ever compiled, in this process or another.
+    It counts the code as the loop holds it, with events on (one more line per transition
+    taken, and more)."""
+    compiled = with_events(compiled)
+    lines = len(compiled.init) + len(compiled.tick)
+    if lines <= MAX_FAST_LINES:
+        return None
+    return (
+        f"{compiled.name} is too big for the fast path: {lines:,} lines of compiled code,"
+        f" over its limit of {MAX_FAST_LINES:,}"
+    )
+
+
+def with_events(compiled):
+    """The compiled behavior with its events recorded (``EV``), as the compiled loop runs
+    it: the same one when it has them, or nothing to record."""
+    if compiled.event_labels and "EV" not in "\n".join(compiled.tick):
+        from roombactl.engine.compile import compile_behavior
+
+        return compile_behavior(compiled.behavior, events=True)
+    return compiled
+
+
+def refusal(reason: str) -> str:
+    """The usage error of ``--engine fast`` for what only CPython runs."""
+    return f"--engine fast: {reason} (use --engine python)"
+
+
 def threshold(batch: bool = False) -> int:
     """The steps from which ``auto`` compiles: for one run, or (``batch``) for all the
     runs of a comparison or sweep together."""
@@ -116,27 +170,38 @@ def choose(
     all the runs of a comparison or sweep). ``compiled`` says (when asked) whether the
     loop is compiled already, as ``compiled_already``: then ``auto`` goes fast from
     AUTO_BUILT_STEPS (an extension) or AUTO_CACHED_STEPS (numba's cache; True means that
-    too). ``fast`` without numba is a usage error (raised as engine.errors.UsageError)."""
+    too). Asking it also says (raising TooBig) whether the loop is too big to compile:
+    then ``auto`` stays on CPython, however long the work. ``fast`` without numba, or for
+    a loop too big, is a usage error (raised as engine.errors.UsageError)."""
+    from roombactl.engine.errors import UsageError
+
     if engine not in ENGINES:
         raise ValueError(f"unknown engine {engine!r}; choose from {', '.join(ENGINES)}")
     if engine == "python":
         return "python"
     if engine == "fast":
         if not available():
-            from roombactl.engine.errors import UsageError
-
             raise UsageError(
                 "--engine fast needs numba: pip install 'roombactl[fast]' (or use --engine python)"
             )
+        try:
+            if compiled is not None:
+                compiled()
+        except TooBig as exc:
+            raise UsageError(refusal(str(exc))) from None
         return "fast"
     if not available():
         return "python"
-    if total_steps >= threshold(batch):
-        return "fast"
-    if compiled is None or total_steps < AUTO_BUILT_STEPS:
+    long = total_steps >= threshold(batch)
+    if compiled is None:
+        return "fast" if long else "python"
+    if not long and total_steps < AUTO_BUILT_STEPS:
         return "python"  # too short to be worth even looking at the cache
-    kind = compiled()
-    if kind == EXTENSION or (kind and total_steps >= AUTO_CACHED_STEPS):
+    try:
+        kind = compiled()
+    except TooBig:
+        return "python"
+    if long or kind == EXTENSION or (kind and total_steps >= AUTO_CACHED_STEPS):
         return "fast"
     return "python"
 
@@ -147,14 +212,17 @@ EXTENSION, NUMBA = "extension", "numba"
 def compiled_already(prepared) -> str:
     """How the compiled loop of a prepared behavior (sim.api.Prepared) is in the disk
     cache: EXTENSION (built ahead of time), NUMBA (numba's cache), or "" (not at all);
-    found without importing numba."""
+    found without importing numba. Raises TooBig for a loop too big to compile."""
     from roombactl.engine.compile import compile_behavior
 
     from . import codegen
 
     behavior = prepared.behavior
+    compiled = compile_behavior(behavior, events=True)
+    reason = too_big(compiled)
+    if reason:
+        raise TooBig(reason)
     try:
-        compiled = compile_behavior(behavior, events=True)
         source = codegen.loop_source(compiled, prepared.world, behavior.robot)
     except Unsupported:
         return ""
@@ -167,7 +235,7 @@ def build_later(prepared, steps: int) -> bool:
     of its own (low priority, detached: it outlives this one), so that the next run of it
     loads it (sim.fastpath.aot). Whether a build was started: not for a shorter run, when
     numba is missing, the loop is built or being built, or it cannot be built (a failed
-    build before, $ROOMBACTL_NO_AOT, an extension sensor)."""
+    build before, $ROOMBACTL_NO_AOT, an extension sensor, too big: ``unsupported`` says)."""
     if steps < AUTO_CACHED_STEPS or not available():
         return False
     from roombactl.engine.compile import compile_behavior
@@ -187,7 +255,8 @@ def build_later(prepared, steps: int) -> bool:
 
 
 def compiled_all(several) -> str:
-    """compiled_already for several prepared behaviors: the least of theirs."""
+    """compiled_already for several prepared behaviors: the least of theirs (TooBig when
+    one is too big)."""
     kinds = [compiled_already(p) for p in several]
     if not all(kinds):
         return ""
@@ -205,6 +274,8 @@ __all__ = [
     "AUTO_CACHED_STEPS",
     "AUTO_STEPS",
     "ENGINES",
+    "MAX_FAST_LINES",
+    "TooBig",
     "Unsupported",
     "available",
     "build_later",
@@ -213,4 +284,5 @@ __all__ = [
     "compiled_already",
     "hint",
     "threshold",
+    "too_big",
 ]

@@ -125,6 +125,13 @@ def disabled() -> bool:
 FAILURE_HOLDS = 86_400.0
 # A build taking longer than this is stopped (a hung compiler) and counts as failed.
 BUILD_TIMEOUT = 600.0
+# The address space a detached build (and the compiler it runs) may take: past it the
+# build fails (MemoryError, noted for a day) instead of taking the machine down. Loops
+# within MAX_FAST_LINES (sim.fastpath) build in at most about 1 GB of RSS (1.3 GB of
+# address space); this leaves room for a bigger machine's compiler, never a runaway one.
+DETACHED_MEMORY = 4 * 2**30
+# The build child is told its parent's process id this way, and dies when that is gone.
+PARENT_ENV = "ROOMBACTL_AOT_PARENT"
 # A build's temporary folder older than this was left by a build that was killed.
 STALE_BUILD = 3_600.0
 # The seal appended to a built extension: a truncated or damaged file must never reach
@@ -176,7 +183,7 @@ def build(source_path: Path, key: str, folder: Path) -> Path | None:
     with tempfile.TemporaryDirectory(dir=folder, prefix=".aot-") as tmp:
         command = [sys.executable, "-m", "roombactl.sim.fastpath.aot", str(source_path), key, tmp]
         try:
-            done = _run_child(command, timeout=BUILD_TIMEOUT)
+            done = _run_child(command, timeout=BUILD_TIMEOUT, env={PARENT_ENV: str(os.getpid())})
         except OSError as exc:
             done = subprocess.CompletedProcess(command, 1, "", str(exc))
         built = Path(tmp) / target.name
@@ -193,11 +200,15 @@ def build(source_path: Path, key: str, folder: Path) -> Path | None:
     return target
 
 
-def _run_child(command: list[str], timeout: float | None = None) -> subprocess.CompletedProcess:
+def _run_child(
+    command: list[str], timeout: float | None = None, env: dict[str, str] | None = None
+) -> subprocess.CompletedProcess:
     """Run the build child to its end, or until a Ctrl-C: one the command line deferred
     (sim.interrupts: a run stops between blocks, and the build is one long block) stops
     the child, and the C compiler it runs, and raises KeyboardInterrupt, as one raised here
-    does. Past ``timeout`` seconds (a hung compiler) it is stopped, exit code -1."""
+    does. Past ``timeout`` seconds (a hung compiler) it is stopped, exit code -1. (Should
+    this process die instead, SIGKILL or SIGTERM, the build child sees it: die_with_parent.)
+    ``env``: more environment variables for the child."""
     from ..interrupts import requested
 
     deadline = None if timeout is None else time.monotonic() + timeout
@@ -206,7 +217,7 @@ def _run_child(command: list[str], timeout: float | None = None) -> subprocess.C
         # A session of its own: the terminal's Ctrl-C reaches this process, which stops
         # the whole group (pycc runs gcc as grandchildren).
         child = subprocess.Popen(
-            command, stdin=subprocess.DEVNULL, stdout=out, stderr=err, env=_child_env(),
+            command, stdin=subprocess.DEVNULL, stdout=out, stderr=err, env=_child_env(env),
             text=True, errors="replace", start_new_session=True, cwd=_SAFE_CWD,
         )  # fmt: skip
         try:
@@ -291,9 +302,12 @@ def build_detached(source_path: Path, key: str, folder: Path) -> bool:
 
 
 def _detached(source_path: str, key: str, folder: str) -> None:
-    """The detached builder: nice, build, release the claim."""
+    """The detached builder: nice, bounded (DETACHED_MEMORY, which its build child and the
+    compiler inherit; BUILD_TIMEOUT in ``build``), build, release the claim. No one waits
+    for it, so that nothing it builds can take the machine down."""
     with contextlib.suppress(OSError):
         os.nice(10)
+    limit_memory(DETACHED_MEMORY)
     try:
         build(Path(source_path), key, Path(folder))
     finally:
@@ -306,11 +320,69 @@ def _detached(source_path: str, key: str, folder: str) -> None:
 _SAFE_CWD = os.path.abspath(os.sep)
 
 
-def _child_env() -> dict[str, str]:
+def _child_env(extra: dict[str, str] | None = None) -> dict[str, str]:
     """The child imports what this process imports, however it found the package, and
     nothing from its working directory (PYTHONSAFEPATH, Python 3.11+)."""
     path = os.pathsep.join(p for p in sys.path if p)
-    return {**os.environ, "PYTHONPATH": path, "PYTHONSAFEPATH": "1"}
+    env = {**os.environ, "PYTHONPATH": path, "PYTHONSAFEPATH": "1", **(extra or {})}
+    if not extra or PARENT_ENV not in extra:
+        env.pop(PARENT_ENV, None)  # (a detached builder is no one's child: never inherited)
+    return env
+
+
+def limit_memory(limit: int) -> None:
+    """Cap this process's address space (and its children's: rlimits are inherited) at
+    ``limit`` bytes, or lower (a hard limit already below it stays)."""
+    try:
+        import resource
+    except ImportError:  # not POSIX
+        return
+    soft, hard = resource.getrlimit(resource.RLIMIT_AS)
+    if hard != resource.RLIM_INFINITY:
+        limit = min(limit, hard)
+    if soft == resource.RLIM_INFINITY or soft > limit:
+        with contextlib.suppress(ValueError, OSError):
+            resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
+
+
+# Linux's prctl option: a signal for this process when its parent dies.
+_PR_SET_PDEATHSIG = 1
+
+
+def die_with_parent(parent: int) -> None:
+    """Make this build child end as soon as ``parent`` (the process that waits for it) is
+    gone, however it ended: a SIGKILL or SIGTERM (``timeout``) skips all of its clean-up,
+    and a build left running (re-parented to init) would compile for minutes and take
+    gigabytes for no one. On Linux the kernel kills it at once (PR_SET_PDEATHSIG); a
+    watching thread covers other systems, and the C compiler's processes (this child leads
+    its own process group: the whole group goes)."""
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(OSError, AttributeError):
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+
+    def gone() -> bool:  # re-parented: the parent has died (perhaps before prctl above)
+        return os.getppid() != parent
+
+    def watch() -> None:
+        while not gone():
+            time.sleep(0.5)
+        _end_group()
+
+    if gone():
+        _end_group()
+    import threading
+
+    threading.Thread(target=watch, name="die-with-parent", daemon=True).start()
+
+
+def _end_group() -> None:
+    with contextlib.suppress(OSError):
+        if os.getpgrp() == os.getpid():  # its own group (start_new_session): the compiler too
+            os.killpg(os.getpgrp(), signal.SIGKILL)
+    os._exit(1)
 
 
 def _types(spec: str):
@@ -332,6 +404,9 @@ def signatures():
 
 def _main(source_path: str, key: str, out: str) -> None:
     """The child: import the loop module (numba's njit, not compiled) and export it."""
+    parent = os.environ.get(PARENT_ENV, "")
+    if parent.isdigit():
+        die_with_parent(int(parent))
     import importlib.util
     import warnings
 

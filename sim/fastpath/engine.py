@@ -34,10 +34,12 @@ def _source(compiled: CompiledBehavior, world: World, robot: RobotParams) -> str
     """The loop's source, generated once per behavior, world and robot in a process."""
     key = (compiled.behavior.file, compiled.name, id(compiled.behavior), id(world), id(robot))
     if key not in _sources:
-        if "EV" not in "\n".join(compiled.tick) and compiled.event_labels:
-            from roombactl.engine.compile import compile_behavior
+        from . import TooBig, too_big, with_events
 
-            compiled = compile_behavior(compiled.behavior, events=True)
+        compiled = with_events(compiled)
+        reason = too_big(compiled)
+        if reason:  # (callers check first: this is the last word before numba's)
+            raise TooBig(reason)
         # The objects stay referenced, so that their ids cannot be reused by others.
         source = codegen.loop_source(compiled, world, robot)
         _sources[key] = (compiled.behavior, world, robot, source)
@@ -473,10 +475,13 @@ def unsupported_prepared(prepared) -> str | None:
 
 
 def unsupported(compiled: CompiledBehavior, world: World, robot: RobotParams) -> str | None:
-    """Why this behavior cannot run compiled (a library function with no compiled form),
-    or None when it can."""
-    from . import COMPILED_FUNCTIONS
+    """Why this behavior cannot run compiled (too big to compile, a library function with
+    no compiled form, an extension sensor), or None when it can."""
+    from . import COMPILED_FUNCTIONS, too_big
 
+    reason = too_big(compiled)
+    if reason:
+        return reason
     missing = sorted(set(compiled.functions) - COMPILED_FUNCTIONS)
     if missing:
         return f"{compiled.name}: no compiled form of {', '.join(missing)}"
