@@ -19,8 +19,8 @@ import pytest
 
 pytest.importorskip("numba")
 
+from bench_files import big_fsm_text  # tests/ is on sys.path
 from click.testing import CliRunner
-from roombactl.benchmarks.big_fsm import big_fsm_text
 from roombactl.cli import main
 from roombactl.engine.compile import compile_behavior
 from roombactl.engine.errors import UsageError

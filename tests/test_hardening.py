@@ -7,6 +7,7 @@ import re
 from pathlib import Path
 
 import pytest
+from bench_files import big_fsm_text  # tests/ is on sys.path
 from roombactl.engine import limits
 from roombactl.engine.errors import BehaviorFileError, Diagnostic, SimulationError, UsageError
 from roombactl.engine.loader import load_text
@@ -221,17 +222,8 @@ def test_decimal_numbers_are_accepted_everywhere(write):
 # -- 3. recursion and quadratic time ----------------------------------------------------
 
 
-def _big_fsm_text(states: int, transitions: int) -> str:
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("big_fsm", ROOT / "benchmarks" / "big_fsm.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module.big_fsm_text(states, transitions)
-
-
 def test_thousands_of_states_and_transitions_compile_and_run(write):
-    path = write(_big_fsm_text(3000, transitions=3))
+    path = write(big_fsm_text(3000, transitions=3))
     assert api.run(path, duration=1).steps == 60
 
 
@@ -318,7 +310,7 @@ def test_dispatch_matches_a_plain_interpreter(n_states, n_transitions):
 
 
 def test_one_state_with_thousands_of_transitions_compiles_and_runs(write):
-    path = write(_big_fsm_text(2, transitions=3000))
+    path = write(big_fsm_text(2, transitions=3000))
     assert api.run(path, duration=1).steps == 60
 
 
