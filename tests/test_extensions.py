@@ -429,7 +429,8 @@ def test_extension_code_failing_in_a_run_is_a_located_error(
     for command in (["run"], ["trace"], ["compare", "-j", "1", "--seeds", "0-1"]):
         result = CliRunner().invoke(main, [*command, path, "--duration", "2"])
         assert result.exit_code == 1, (command, result.output)
-        assert result.stderr == f"{path}:{where}: {message}\n", command
+        which = " (seed 0)" if command[0] == "compare" else ""  # compare says which run
+        assert result.stderr == f"{path}:{where}: {message}{which}\n", command
         assert result.exception is None or isinstance(result.exception, SystemExit)
 
 
