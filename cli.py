@@ -6,6 +6,7 @@ Heavy modules are imported inside the commands so that start-up stays small.
 
 from __future__ import annotations
 
+import functools
 import sys
 
 import click
@@ -243,8 +244,13 @@ def _engine(
         return "python"
     try:
         several = prepared if isinstance(prepared, list | tuple) else [prepared]
-        compiled = None if prepared is None else lambda: fastpath.compiled_all(several)
-        return "python" if live else fastpath.choose(engine, steps, batch=batch, compiled=compiled)
+        compiled = sized = None
+        if prepared is not None:
+            compiled = functools.partial(fastpath.compiled_all, several)
+            sized = functools.partial(fastpath.check_size, several)
+        if live:
+            return "python"
+        return fastpath.choose(engine, steps, batch=batch, compiled=compiled, sized=sized)
     except UsageError as exc:
         raise click.UsageError(str(exc)) from None
 
@@ -1299,7 +1305,12 @@ class _CompareProgress:
 )
 @click.argument("paths", nargs=-1, type=click.Path())
 @click.option("--full", is_flag=True, help="Run every run to its end, even once it has failed.")
-@click.option("-j", "--jobs", type=click.IntRange(min=1), help="Processes (default: all cores).")
+@click.option(
+    "-j",
+    "--jobs",
+    type=click.IntRange(min=1, max=MAX_JOBS),
+    help=f"Processes (default: all cores; at most {MAX_JOBS}).",
+)
 @click.option(
     "--junit", type=click.Path(dir_okay=False), metavar="FILE", help="Also write JUnit XML."
 )

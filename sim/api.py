@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple
 
@@ -60,6 +60,24 @@ class Prepared:
 
     behavior: ir.Behavior
     world: World
+    # compile_behavior's result per events flag, made once: runs of one Prepared over many
+    # seeds compiled it again each (2-3 ms a call, half of a 1 s run). Never pickled, and
+    # dataclasses.replace starts it empty, so a changed behavior is compiled anew.
+    _compiled: dict[bool, CompiledBehavior] = field(
+        default_factory=dict, init=False, repr=False, compare=False
+    )
+
+    def compiled(self, *, events: bool = False) -> CompiledBehavior:
+        """The behavior compiled (engine.compile_behavior), once per ``events`` flag."""
+        if events not in self._compiled:
+            self._compiled[events] = compile_behavior(self.behavior, events=events)
+        return self._compiled[events]
+
+    def __getstate__(self) -> dict:
+        return {"behavior": self.behavior, "world": self.world}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state, _compiled={})
 
     def steps(self, duration: float | None) -> int:
         return steps_for(
@@ -213,7 +231,7 @@ def run(
         path if isinstance(path, Prepared) else prepare(path, overrides=overrides, world=world)
     )
     behavior = prepared.behavior
-    compiled: CompiledBehavior = compile_behavior(behavior, events=bool(sinks))
+    compiled: CompiledBehavior = prepared.compiled(events=bool(sinks))
     seed = behavior.seed if seed is None else seed
     steps = prepared.steps(duration)
     fast: Any = None  # the fast engine module, when it runs this
@@ -338,7 +356,7 @@ def generated_loop(prepared: Prepared) -> str:
     from .runner import block_steps, build_loop
 
     behavior = prepared.behavior
-    compiled = compile_behavior(behavior)
+    compiled = prepared.compiled()
     source = build_loop(
         compiled, prepared.world, behavior.robot, trace=False, block=block_steps(behavior.dt)
     )

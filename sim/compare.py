@@ -23,18 +23,13 @@ from typing import TYPE_CHECKING
 from roombactl.engine.errors import SimulationError
 
 from .coverage_options import DEFAULT_CELL
+from .observe.caps import busiest, names_line
 
 if TYPE_CHECKING:
     from .api import Prepared
     from .executors import Executor
 
 MAX_CHUNK = 50  # seeds per chunk at most: progress and Ctrl-C stay responsive
-# The table shows at most this many time shares and never-entered names per behavior (a
-# 5,000-state FSM made 5,000 lines and a line of 120,000 characters); JSON and CSV have
-# them all. As many as the largest shipped behavior has (boustrophedon: 16 leaves), so
-# that its table is whole.
-TABLE_SHARES = 16
-TABLE_NAMES = 16
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -573,10 +568,8 @@ def faults_text(agg: Aggregate):
         out.append(f"{check} {count}/{agg.runs}", style="yellow")
         if check == "never-entered" and agg.never_entered:
             ranked = sorted(agg.never_entered.items(), key=lambda item: -item[1])
-            shown = [f"{name} {n}" for name, n in ranked[:TABLE_NAMES]]
-            if len(ranked) > TABLE_NAMES:  # a big FSM: the table stays readable
-                shown.append(f"and {len(ranked) - TABLE_NAMES} more")
-            out.append(": " + ", ".join(shown), style="yellow")
+            names = names_line([f"{name} {n}" for name, n in ranked])  # caps.NAMES of them
+            out.append(": " + names, style="yellow")
     return out
 
 
@@ -651,7 +644,7 @@ def render_table(rows: Sequence[Aggregate], title: str = "", caption: str = ""):
 
 def share_text(shares: dict[str, float]):
     """The time-share cell: a line per state or leaf in order, or for more than
-    TABLE_SHARES of them the largest ones then how many more (JSON and CSV have all)."""
+    caps.ROWS of them the largest ones then how many more (JSON and CSV have all)."""
     from rich.text import Text
 
     from .observe.palette import state_colors
@@ -659,17 +652,15 @@ def share_text(shares: dict[str, float]):
     if not shares:
         return Text("—", style="dim")
     colors = state_colors(list(shares))
-    items = list(shares.items())
-    if len(items) > TABLE_SHARES:
-        items = sorted(items, key=lambda item: -item[1])[:TABLE_SHARES]
+    items, rest = busiest(list(shares.items()), lambda item: item[1], in_order=False)
     out = Text()
     for i, (name, value) in enumerate(items):
         if i:
             out.append("\n")
         out.append(name, style=colors.get(name, ""))
         out.append(f" {100 * value:.1f}")
-    if len(shares) > len(items):
-        out.append(f"\n… {len(shares) - len(items)} more", style="dim")
+    if rest:
+        out.append(f"\n… {len(rest):,} more", style="dim")
     return out
 
 
@@ -724,13 +715,11 @@ def _key(seconds: float) -> str:
 
 def leaf_names(prepared: Sequence[Prepared]) -> list[str]:
     """The short names of every state or leaf that can be active, in order."""
-    from roombactl.engine.compile import compile_behavior
-
     from .observe.palette import short_name
 
     names: list[str] = []
     for p in prepared:
-        compiled = compile_behavior(p.behavior, events=False)
+        compiled = p.compiled()
         names += [
             short_name(n) for n, leaf in zip(compiled.names, compiled.is_leaf, strict=True) if leaf
         ]

@@ -164,3 +164,44 @@ def test_controller_seed_drives_the_draws():
 
     assert turn_times(1) == turn_times(1)
     assert turn_times(1) != turn_times(2)
+
+
+def _shipped(prepared):
+    """A Prepared as an executor ships it: cloudpickle (Dask's scatter) when installed,
+    else a copy (both go through __getstate__)."""
+    import copy
+
+    try:
+        import cloudpickle
+    except ImportError:
+        return copy.copy(prepared)
+    return cloudpickle.loads(cloudpickle.dumps(prepared))
+
+
+def test_a_prepared_behavior_is_compiled_once_per_events_flag(monkeypatch):
+    """Runs of one Prepared over many seeds compile it once (2-3 ms a call); a pickled
+    copy, or one with another behavior (dataclasses.replace), starts without it."""
+    import dataclasses
+
+    from roombactl.sim import api
+
+    calls: list[bool] = []
+    real = api.compile_behavior
+
+    def counted(behavior, *, events=False):
+        calls.append(events)
+        return real(behavior, events=events)
+
+    monkeypatch.setattr(api, "compile_behavior", counted)
+    prepared = api.prepare("behaviors/fsm.yaml")
+    first = [api.run(prepared, seed=s, duration=2, engine="python") for s in range(3)]
+    assert calls == [False]
+    assert prepared.compiled() is prepared.compiled()
+    prepared.compiled(events=True)
+    assert calls == [False, True]
+    copy = _shipped(prepared)
+    assert copy._compiled == {} and copy.behavior.name == prepared.behavior.name
+    again = [api.run(copy, seed=s, duration=2, engine="python") for s in range(3)]
+    assert [r.final_pose for r in again] == [r.final_pose for r in first]
+    other = dataclasses.replace(prepared, behavior=dataclasses.replace(prepared.behavior, dt=0.05))
+    assert other._compiled == {} and other.compiled().behavior.dt == 0.05

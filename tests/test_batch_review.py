@@ -23,6 +23,7 @@ from roombactl.sim import fastpath
 from roombactl.sim.api import prepare
 from roombactl.sim.compare import RunFailed, Settings, Variant, parse_seeds
 from roombactl.sim.executors import InProcess
+from roombactl.sim.observe import caps
 
 FSM = "behaviors/fsm.yaml"
 BT = "behaviors/roomba-bt.yaml"
@@ -58,6 +59,7 @@ class FakePrepared:
 def test_auto_weighs_each_points_loop_not_the_whole_sweep(monkeypatch, capsys):
     monkeypatch.setattr(fastpath, "available", lambda: True)
     monkeypatch.setattr(fastpath, "compiled_all", lambda several: "")  # nothing built yet
+    monkeypatch.setattr(fastpath, "check_size", lambda several: None)  # none too big
     settings = Settings(duration=600)
     # 50 points of 36,000 steps: 1.8 M steps in all, above the batch threshold, but each
     # point's loop would be built for 36,000 steps: CPython.
@@ -83,7 +85,8 @@ def test_the_install_hint_still_weighs_the_whole_sweep(monkeypatch, capsys):
 
 
 @pytest.mark.parametrize(
-    "command", [["compare", FSM], ["sweep", FSM, "--vary", "GO_BACK_TIME=1,2"]]
+    "command",
+    [["compare", FSM], ["sweep", FSM, "--vary", "GO_BACK_TIME=1,2"], ["test", "behaviors"]],
 )
 def test_jobs_has_a_documented_maximum(command):
     result = invoke(*command, "-j", "100000")
@@ -283,11 +286,13 @@ def test_a_big_fsms_table_is_capped_but_json_keeps_everything(tmp_path):
     text = subprocess.run([sys.executable, "benchmarks/big_fsm.py", "100"], check=True,
                           capture_output=True, text=True).stdout  # fmt: skip
     big.write_text(text)
+    data = json.loads(invoke("compare", str(big), *QUICK, "--json").stdout)["behaviors"][0]
+    never = data["never_entered"]
+    assert len(data["time_share"]) == 100 and len(never) > caps.NAMES
     table = invoke("compare", str(big), *QUICK)
     assert table.exit_code == 0
     lines = table.stdout.splitlines()
-    assert len(lines) < 20 + cmp.TABLE_SHARES and max(map(len, lines)) < 600
-    assert f"… {100 - cmp.TABLE_SHARES} more" in table.stdout
-    assert "more" in next(line for line in lines if "never-entered" in line)
-    data = json.loads(invoke("compare", str(big), *QUICK, "--json").stdout)["behaviors"][0]
-    assert len(data["time_share"]) == 100 and len(data["never_entered"]) > cmp.TABLE_NAMES
+    assert len(lines) < 20 + caps.ROWS and max(map(len, lines)) < 600
+    assert f"… {100 - caps.ROWS} more" in table.stdout
+    (faults,) = [line for line in lines if "never-entered" in line]
+    assert faults.endswith(f"and {len(never) - caps.NAMES} more"), faults

@@ -5,10 +5,13 @@ the busiest states and folds the never-entered warnings; --json keeps everything
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 from click.testing import CliRunner
 from roombactl.cli import main
-from roombactl.sim.observe.summary import NAMED, TABLE_ROWS, table_items, warning_lines
+from roombactl.sim.observe.caps import NAMES as NAMED
+from roombactl.sim.observe.caps import ROWS as TABLE_ROWS
+from roombactl.sim.observe.summary import table_items, warning_lines
 
 
 def ring(states: int, reached: int) -> str:
@@ -74,7 +77,9 @@ def test_run_prints_a_short_summary_of_a_big_fsm_and_json_keeps_every_state(tmp_
     assert len(lines) < TABLE_ROWS + 25
     assert "… 280 more (--json lists all)" in out.stdout
     assert [line for line in lines if "never entered" in line] == [
-        "⚠ never entered: 260 states (in 10 s): S40, S41, S42, S43, S44 and 255 more"
+        "⚠ never entered: 260 states (in 10 s): "
+        + ", ".join(f"S{i}" for i in range(40, 40 + NAMED))
+        + f" and {260 - NAMED} more"
     ]
     data = json.loads(CliRunner().invoke(main, [*args, "--json"]).stdout)
     assert len(data["states"]) == 300
@@ -82,3 +87,26 @@ def test_run_prints_a_short_summary_of_a_big_fsm_and_json_keeps_every_state(tmp_
     assert {d["name"] for d in data["diagnostics"] if d["check"] == "never-entered"} == {
         f"S{i}" for i in range(40, 300)
     }
+
+
+def test_busiest_ranks_heaviest_first_ties_to_the_earlier_and_keeps_the_rest_in_order():
+    from roombactl.sim.observe.caps import busiest, names_line
+
+    items = [("a", 1.0), ("b", 3.0), ("c", 2.0), ("d", 3.0), ("e", 0.5)]
+    weight = lambda item: item[1]  # noqa: E731
+    assert busiest(items, weight, 5) == (items, [])
+    assert busiest(items, weight, 3, in_order=False) == (
+        [("b", 3.0), ("d", 3.0), ("c", 2.0)],
+        [("a", 1.0), ("e", 0.5)],
+    )
+    assert busiest(items, weight, 3)[0] == [("b", 3.0), ("c", 2.0), ("d", 3.0)]
+    names = [f"n{i}" for i in range(NAMED + 2)]
+    assert names_line(names) == ", ".join(names[:NAMED]) + " and 2 more"
+    assert names_line(names[:NAMED]) == ", ".join(names[:NAMED])
+
+
+def test_the_docs_give_the_limits_the_code_has():
+    text = " ".join(Path("docs/checks.md").read_text(encoding="utf-8").split())
+    assert f"more than {NAMED} never-entered states or leaves fold into one line" in text
+    assert f"naming the first {NAMED}, and a summary lists at most the {TABLE_ROWS}" in text
+    assert f"at most {TABLE_ROWS} time shares and {NAMED} never-entered names" in text

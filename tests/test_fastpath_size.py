@@ -115,14 +115,32 @@ def test_auto_runs_it_on_cpython_and_starts_no_build(big, builds, monkeypatch, s
 def test_auto_chooses_python_for_it_however_long_the_work(big):
     prepared = prepare(str(big))
     several = [prepare("behaviors/fsm.yaml"), prepared]
-    for batch, asked in ((False, lambda: fastpath.compiled_already(prepared)),
-                         (True, lambda: fastpath.compiled_all(several))):  # fmt: skip
+    for batch, asked, sized in (
+        (False, lambda: fastpath.compiled_already(prepared), lambda: fastpath.check_size([prepared])),
+        (True, lambda: fastpath.compiled_all(several), lambda: fastpath.check_size(several)),
+    ):  # fmt: skip
         steps = fastpath.threshold(batch)
         assert fastpath.choose("auto", steps, batch=batch, compiled=asked) == "python"
         with pytest.raises(UsageError, match="too big for the fast path"):
-            fastpath.choose("fast", steps, batch=batch, compiled=asked)
+            fastpath.choose("fast", steps, batch=batch, compiled=asked, sized=sized)
     fastpath.MAX_FAST_LINES = 10**6  # a loop that fits goes fast (monkeypatched)
     assert fastpath.choose("auto", fastpath.AUTO_STEPS, compiled=asked) == "fast"
+
+
+def test_engine_fast_checks_only_the_size_never_the_loop_or_its_cache(monkeypatch):
+    """--engine fast needs no cache lookup: choosing it generates no loop source (which
+    cost 40-130 ms a command), while auto does, to learn whether the loop is built."""
+    from roombactl.cli import _engine
+
+    looked: list[str] = []
+    monkeypatch.setattr(codegen, "loop_source", lambda *a, **k: looked.append("source") or "")
+    monkeypatch.setattr(codegen, "cached_as", lambda source: looked.append("cache") or "")
+    several = [prepare("behaviors/fsm.yaml"), prepare("behaviors/bt.yaml")]
+    steps = fastpath.threshold(True)
+    assert _engine("fast", steps, batch=True, prepared=several) == "fast"
+    assert looked == []
+    assert _engine("auto", steps, batch=True, prepared=several) == "fast"
+    assert looked == ["source", "cache"] * 2
 
 
 def test_build_later_starts_nothing_for_it(big, builds):

@@ -165,14 +165,16 @@ def choose(
     *,
     batch: bool = False,
     compiled: Callable[[], str | bool] | None = None,
+    sized: Callable[[], None] | None = None,
 ) -> str:
     """``python`` or ``fast`` for an ``--engine`` choice and the work's size (``batch``:
     all the runs of a comparison or sweep). ``compiled`` says (when asked) whether the
     loop is compiled already, as ``compiled_already``: then ``auto`` goes fast from
     AUTO_BUILT_STEPS (an extension) or AUTO_CACHED_STEPS (numba's cache; True means that
     too). Asking it also says (raising TooBig) whether the loop is too big to compile:
-    then ``auto`` stays on CPython, however long the work. ``fast`` without numba, or for
-    a loop too big, is a usage error (raised as engine.errors.UsageError)."""
+    then ``auto`` stays on CPython, however long the work. ``sized`` is that size check
+    alone (``check_size``), all that ``fast`` asks: it never looks at the cache. ``fast``
+    without numba, or for a loop too big, is a usage error (engine.errors.UsageError)."""
     from roombactl.engine.errors import UsageError
 
     if engine not in ENGINES:
@@ -185,8 +187,8 @@ def choose(
                 "--engine fast needs numba: pip install 'roombactl[fast]' (or use --engine python)"
             )
         try:
-            if compiled is not None:
-                compiled()
+            if sized is not None:
+                sized()
         except TooBig as exc:
             raise UsageError(refusal(str(exc))) from None
         return "fast"
@@ -213,20 +215,31 @@ def compiled_already(prepared) -> str:
     """How the compiled loop of a prepared behavior (sim.api.Prepared) is in the disk
     cache: EXTENSION (built ahead of time), NUMBA (numba's cache), or "" (not at all);
     found without importing numba. Raises TooBig for a loop too big to compile."""
-    from roombactl.engine.compile import compile_behavior
-
     from . import codegen
 
-    behavior = prepared.behavior
-    compiled = compile_behavior(behavior, events=True)
-    reason = too_big(compiled)
-    if reason:
-        raise TooBig(reason)
+    compiled = _sized(prepared)
     try:
-        source = codegen.loop_source(compiled, prepared.world, behavior.robot)
+        source = codegen.loop_source(compiled, prepared.world, prepared.behavior.robot)
     except Unsupported:
         return ""
     return codegen.cached_as(source)
+
+
+def _sized(prepared):
+    """The prepared behavior compiled as the loop holds it (events on); TooBig if it is
+    too big to compile."""
+    compiled = prepared.compiled(events=True)
+    reason = too_big(compiled)
+    if reason:
+        raise TooBig(reason)
+    return compiled
+
+
+def check_size(several) -> None:
+    """Raise TooBig when one of several prepared behaviors is too big for the fast path:
+    the check of ``--engine fast``, without generating any loop source."""
+    for prepared in several:
+        _sized(prepared)
 
 
 def build_later(prepared, steps: int) -> bool:
@@ -238,14 +251,12 @@ def build_later(prepared, steps: int) -> bool:
     build before, $ROOMBACTL_NO_AOT, an extension sensor, too big: ``unsupported`` says)."""
     if steps < AUTO_CACHED_STEPS or not available():
         return False
-    from roombactl.engine.compile import compile_behavior
-
     from . import codegen
     from .engine import unsupported
 
     behavior = prepared.behavior
     try:  # best effort: the run this follows has succeeded whatever happens here
-        compiled = compile_behavior(behavior, events=True)
+        compiled = prepared.compiled(events=True)
         if unsupported(compiled, prepared.world, behavior.robot):
             return False
         source = codegen.loop_source(compiled, prepared.world, behavior.robot)
@@ -279,6 +290,7 @@ __all__ = [
     "Unsupported",
     "available",
     "build_later",
+    "check_size",
     "choose",
     "compiled_all",
     "compiled_already",

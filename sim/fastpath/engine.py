@@ -399,10 +399,8 @@ def run_chunk(
     """Many seeds of one prepared behavior (sim.api.Prepared) on one compiled loop: what
     ``sim.api.run(prepared, seed=s, coverage=cell, checkpoints=..., diagnostics=...)``
     returns for each seed, in order, bit for bit. Compiles (or loads) the loop once."""
-    from roombactl.engine.compile import compile_behavior
-
     behavior = prepared.behavior
-    compiled = compile_behavior(behavior, events=True)
+    compiled = prepared.compiled(events=True)
     steps = prepared.steps(duration)
     loop = chunk_loop(prepared, compiled, cell)
     results = []
@@ -450,9 +448,7 @@ def chunk_loop(prepared, compiled: CompiledBehavior, cell: float | None) -> Loop
 
 def warm(prepared, cell: float | None) -> None:
     """Load (or compile) the chunk loop of a prepared behavior now, in this process."""
-    from roombactl.engine.compile import compile_behavior
-
-    loop = chunk_loop(prepared, compile_behavior(prepared.behavior, events=True), cell)
+    loop = chunk_loop(prepared, prepared.compiled(events=True), cell)
     loop.run(steps=1, seed=0, cell=cell)
 
 

@@ -5,11 +5,7 @@ from __future__ import annotations
 import math
 
 from ..runner import RunResult
-
-# A summary on the terminal stays readable for any size of behavior (a 5,000-state FSM once
-# printed 9,000 lines); --json keeps every state and every diagnostic.
-TABLE_ROWS = 20  # states or leaves listed, the ones with the most time first beyond that
-NAMED = 5  # never-entered names listed before "and N more"
+from .caps import NAMES, busiest, names_line
 
 
 def summarize(result: RunResult) -> dict:
@@ -148,35 +144,30 @@ def render_summary(summary: dict):
 
 
 def table_items(items: list[dict]) -> list[dict]:
-    """The rows of a summary's table: every state or leaf, or past TABLE_ROWS the busiest
+    """The rows of a summary's table: every state or leaf, or past caps.ROWS the busiest
     (in the file's order) and one row (``rest``: True) summing the others."""
-    if len(items) <= TABLE_ROWS:
-        return items
-    busiest = sorted(range(len(items)), key=lambda i: -items[i]["time"])[:TABLE_ROWS]
-    keep = set(busiest)
-    rest = [item for i, item in enumerate(items) if i not in keep]
-    return [items[i] for i in sorted(keep)] + [
+    shown, rest = busiest(items, lambda item: item["time"])
+    if not rest:
+        return shown
+    return [
+        *shown,
         {
             "name": f"… {len(rest):,} more (--json lists all)",
             "entries": sum(item["entries"] for item in rest),
             "time": sum(item["time"] for item in rest),
             "share": sum(item["share"] for item in rest),
             "rest": True,
-        }
+        },
     ]
 
 
 def warning_lines(diagnostics: list[dict], key: str) -> list[tuple[str, str]]:
     """(check, message) of each diagnostic to show, never-entered ones folded into one line
-    when there are more than NAMED of them (``key``: "states" or "leaves")."""
+    when there are more than caps.NAMES of them (``key``: "states" or "leaves")."""
     never = [d for d in diagnostics if d["check"] == "never-entered"]
-    if len(never) <= NAMED:
+    if len(never) <= NAMES:
         return [(d["check"], d["message"]) for d in diagnostics]
-    names = [d["name"] for d in never[:NAMED]]
-    end = never[0]["end"]
-    folded = (
-        f"never entered: {len(never):,} {key} (in {end:g} s): {', '.join(names)} "
-        f"and {len(never) - NAMED:,} more"
-    )
+    names = names_line([d["name"] for d in never])
+    folded = f"never entered: {len(never):,} {key} (in {never[0]['end']:g} s): {names}"
     kept = [(d["check"], d["message"]) for d in diagnostics if d["check"] != "never-entered"]
     return [*kept, ("never-entered", folded)]
