@@ -478,6 +478,7 @@ def run(
     from roombactl.sim.outputs import atomic_output
 
     _check_duration(duration)
+    _needs_coverage(coverage)
     checkpoints = _checkpoints(coverage_at)
     if trace_out and not trace_out.endswith(".jsonl"):
         raise click.BadParameter("writes JSONL: name it *.jsonl", param_hint="--trace-out")
@@ -560,6 +561,17 @@ def _given(name: str) -> bool:
 
     source = click.get_current_context().get_parameter_source(name)
     return source not in (None, ParameterSource.DEFAULT)
+
+
+def _needs_coverage(coverage: bool) -> None:
+    """--coverage-at and --cell only say how coverage is measured: given with --no-coverage
+    they are a usage error, never silently ignored."""
+    if coverage:
+        return
+    if _given("coverage_at"):
+        raise click.UsageError("--coverage-at reports coverage: it needs coverage on")
+    if _given("cell"):
+        raise click.UsageError("--cell sizes coverage's cells: it needs coverage on")
 
 
 def _check_steps(prepared, duration, file: str = "") -> None:
@@ -966,21 +978,32 @@ def _table_stream(out_path: str | None):
     return sys.stderr if out_path == STDOUT else None
 
 
-def _prepare_variants(variants, settings):
-    """Every variant prepared, every problem of every file reported before any run."""
+def _prepare_variants(variants, settings, points=()):
+    """Every variant prepared, every problem of every file reported before any run. With
+    ``points`` (a sweep's label of each variant), a problem says at which point it arose
+    (the file itself was checked before, so each is a grid point's own): the first, and
+    how many more."""
+    import dataclasses
+
     from roombactl.engine.errors import BehaviorFileError, UsageError
     from roombactl.sim.compare import prepare_variant
 
-    problems, prepared, seen = [], [], set()
-    for v in variants:
+    found: dict[str, tuple] = {}  # rendered -> (diagnostic, labels of the points with it)
+    prepared = []
+    for i, v in enumerate(variants):
         try:
             prepared.append(prepare_variant(v, settings))
         except BehaviorFileError as exc:
-            new = [d for d in exc.diagnostics if d.render() not in seen]
-            seen.update(d.render() for d in new)
-            problems += new
+            for d in exc.diagnostics:
+                found.setdefault(d.render(), (d, []))[1].append(points[i] if points else "")
         except UsageError as exc:  # --set applies to every file; --world to every run
             raise click.UsageError(f"{v.file}: {exc}") from None
+    problems = []
+    for d, labels in found.values():
+        if points:
+            more = f", and {len(labels) - 1:,} more" if len(labels) > 1 else ""
+            d = dataclasses.replace(d, message=f"{d.message} (point {labels[0]}{more})")
+        problems.append(d)
     if problems:
         _fail_files(problems)
     for v, p in zip(variants, prepared, strict=True):  # dt is each file's own
@@ -1089,8 +1112,7 @@ def compare(
         raise click.UsageError("- (standard input) can be read once only")
     if plot_path and not coverage:
         raise click.UsageError("--plot draws coverage curves: it needs coverage on")
-    if coverage_at is not None and not coverage:
-        raise click.UsageError("--coverage-at reports coverage: it needs coverage on")
+    _needs_coverage(coverage)
     given = _checkpoints(coverage_at)
     _warn_late_checkpoints(given, duration)
     checkpoints = cmp.default_checkpoints(duration, given)
@@ -1148,7 +1170,11 @@ def compare(
     "marked. --vary NAME=FIRST:LAST:COUNT gives COUNT evenly spaced values, "
     "--vary NAME=V1,V2,... a list; repeat --vary for a grid." + _example("sweep")
 )
-@click.argument("file", type=click.Path(dir_okay=False))
+@click.argument(
+    "file",
+    type=click.Path(exists=True, dir_okay=False, allow_dash=True),  # -: standard input
+    shell_complete=_complete_yaml,
+)
 @click.option(
     "--vary",
     "varies",
@@ -1206,14 +1232,14 @@ def sweep(
     except UsageError as exc:  # named like --set's: the file's constants
         raise click.UsageError(f"{file}: {exc}") from None
     variants = sw.grid(file, parsed_varies, fixed)
-    prepared = _prepare_variants(variants, settings)
-    settings = _resolve_engine(settings, engine, prepared, len(seed_list))
     names = [v.name for v in parsed_varies]
     labels = [{n: dict(v.overrides)[n] for n in names} for v in variants]
+    points = [" ".join(f"{n}={point[n]}" for n in names) for point in labels]
+    prepared = _prepare_variants(variants, settings, points)
+    settings = _resolve_engine(settings, engine, prepared, len(seed_list))
     outcome = _run_variants(
         variants, prepared, seed_list, settings, jobs=jobs, executor=executor,
-        address=address, chunk=chunk, sinks=[], out_path=out_path,
-        points=[" ".join(f"{n}={point[n]}" for n in names) for point in labels],
+        address=address, chunk=chunk, sinks=[], out_path=out_path, points=points,
     )  # fmt: skip
     aggs = outcome.aggregates
     key = sw.score_key(duration)

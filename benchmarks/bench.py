@@ -309,7 +309,12 @@ def _environment() -> str:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         description="Steps per second of the engine, hand-written loops and py_trees, "
-        "side by side; whole-process CLI timings against the 1.5x target; CLI start-up."
+        "side by side; whole-process CLI timings against the 1.5x target; CLI start-up.",
+        epilog="examples:\n"
+        "  python benchmarks/bench.py                        # every row, 5 runs each\n"
+        "  COLUMNS=130 python benchmarks/bench.py --repeat 3 # as the README's table\n"
+        "  python benchmarks/bench.py --no-process --steps 50000  # in-process rows, quick",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--steps", type=int, default=200_000, help="steps per in-process run")
     parser.add_argument(

@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import statistics
 import sys
+import textwrap
 import time
 
 
@@ -102,13 +103,25 @@ def process_seconds(text: str, repeats: int) -> list[float]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("states", type=int, nargs="?", default=5000)
-    parser.add_argument("--transitions", type=int, default=2)
+    head, _, rest = __doc__.partition("\n\n")
+    examples, _, _ = rest.partition("\n\n")
+    parser = argparse.ArgumentParser(
+        description=textwrap.fill(" ".join(head.split()), 88),
+        epilog="examples:\n" + examples,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument(
+        "states", type=int, nargs="?", default=5000, help="states in the ring (default 5000)"
+    )
+    parser.add_argument(
+        "--transitions", type=int, default=2, help="transitions a state (at least 2; default 2)"
+    )
     parser.add_argument("--time", action="store_true", help="time validate, compile, tick")
     parser.add_argument("--process", action="store_true", help="time `roombactl validate`")
-    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--repeats", type=int, default=3, help="timed repeats (default 3)")
     args = parser.parse_args(argv)
+    if args.states < 1 or args.transitions < 2 or args.repeats < 1:
+        parser.error("states and --repeats must be at least 1, --transitions at least 2")
     text = big_fsm_text(args.states, args.transitions)
     if args.process:
         walls = process_seconds(text, args.repeats)

@@ -10,6 +10,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
@@ -239,8 +240,11 @@ def run(
         from . import fastpath
 
         # (Asked for auto only: fast checks below, without generating the loop's source.)
-        asked = (lambda: fastpath.compiled_already(prepared)) if engine == "auto" else None
-        if fastpath.choose(engine, steps, compiled=asked) == "fast":
+        asked = sized = None
+        if engine == "auto":
+            asked = functools.partial(fastpath.compiled_already, prepared)
+            sized = functools.partial(fastpath.check_size, [prepared])
+        if fastpath.choose(engine, steps, compiled=asked, sized=sized) == "fast":
             from .fastpath import engine as fast
 
             reason = fast.unsupported(compiled, prepared.world, behavior.robot)

@@ -458,6 +458,38 @@ def _chunks(variants: int, seeds: Sequence[int], size: int) -> Iterator[tuple[in
             yield v, list(seeds[i : i + size])
 
 
+class _FirstFailure:
+    """The failing run a comparison reports: that of the first chunk (in submission order:
+    variant, then seed) that fails, whichever finishes first, so that the one line names
+    the same run whatever -j, the executor or --chunk. Once one fails no chunk is
+    submitted; the chunks before it, all submitted already, still finish (and are folded
+    in), and one of them may fail first."""
+
+    def __init__(self, seeds: Sequence[int], size: int) -> None:
+        self._position = {seed: i for i, seed in enumerate(seeds)}
+        self._per_variant = math.ceil(len(seeds) / size)
+        self._size = size
+        self.error: RunFailed | None = None
+        self.chunk = 0
+
+    def __bool__(self) -> bool:
+        return self.error is not None
+
+    def add(self, error: RunFailed) -> None:
+        position = self._position.get(error.seed, 0) if error.seed is not None else 0
+        chunk = (error.which or 0) * self._per_variant + position // self._size
+        if self.error is None or chunk < self.chunk:
+            self.error, self.chunk = error, chunk
+
+    def upto(self, submitted: int) -> int:
+        """The chunks to fold in before stopping: all submitted, or those before the failure."""
+        return self.chunk if self.error is not None else submitted
+
+    def raise_it(self) -> None:
+        if self.error is not None:
+            raise self.error
+
+
 def run_variants(
     variants: Sequence[Variant],
     prepared: Sequence[Prepared],
@@ -488,19 +520,27 @@ def run_variants(
         owner: dict[int, int] = {}  # chunk index -> variant, for chunks not yet folded in
         ready: dict[int, list[dict]] = {}
         submitted = folded = 0
+        failure = _FirstFailure(seeds, size)
         while True:
-            while submitted - folded < executor.slots:
+            while submitted - folded < executor.slots and not failure:
                 job = next(todo, None)
                 if job is None:
                     break
                 owner[submitted] = job[0]
-                executor.submit(submitted, *job)
+                try:
+                    executor.submit(submitted, *job)
+                except RunFailed as exc:  # (an executor that runs the chunk right here)
+                    failure.add(exc)
                 submitted += 1
-            if folded == submitted:
+            if folded == failure.upto(submitted):
+                failure.raise_it()
                 break
-            index, rows = executor.next_done()
-            ready[index] = rows
-            while folded in ready:
+            try:
+                index, rows = executor.next_done()
+                ready[index] = rows
+            except RunFailed as exc:
+                failure.add(exc)
+            while folded in ready and folded < failure.upto(submitted):
                 which = owner.pop(folded)
                 for row in ready.pop(folded):
                     for sink in sinks:
@@ -703,7 +743,7 @@ class CsvRuns:
             [r[c] for c in CSV_FIXED]
             + [r["checkpoints"].get(k) for k in self.keys]
             + [r["time_share"].get(n) for n in self.names]  # empty: not this behavior's
-            + [";".join(r["diagnostics"]), ";".join(r["never_entered"])]
+            + [";".join(dict.fromkeys(r["diagnostics"])), ";".join(r["never_entered"])]
         )
 
 

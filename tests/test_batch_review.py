@@ -8,6 +8,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 import pickle
 import subprocess
 import sys
@@ -59,7 +60,7 @@ class FakePrepared:
 def test_auto_weighs_each_points_loop_not_the_whole_sweep(monkeypatch, capsys):
     monkeypatch.setattr(fastpath, "available", lambda: True)
     monkeypatch.setattr(fastpath, "compiled_all", lambda several: "")  # nothing built yet
-    monkeypatch.setattr(fastpath, "check_size", lambda several: None)  # none too big
+    monkeypatch.setattr(fastpath, "check_size", lambda several: 90)  # the lab FSM's lines
     settings = Settings(duration=600)
     # 50 points of 36,000 steps: 1.8 M steps in all, above the batch threshold, but each
     # point's loop would be built for 36,000 steps: CPython.
@@ -72,6 +73,31 @@ def test_auto_weighs_each_points_loop_not_the_whole_sweep(monkeypatch, capsys):
     mixed = [FakePrepared(2_000_000), FakePrepared(100)]
     assert cli._resolve_engine(settings, "auto", mixed, 1).engine == "python"
     assert cli._resolve_engine(settings, "fast", points, 1).engine == "fast"
+
+
+def test_auto_asks_a_big_loop_for_proportionally_more_steps_before_building_it(monkeypatch):
+    """A 150-state FSM (3,861 lines) builds in about a minute, against 10 s for a shipped
+    behavior, and runs about as fast a step on CPython: a first comparison of it over 30
+    runs of 600 s took 95 s built against 7 s on CPython."""
+    monkeypatch.setattr(fastpath, "available", lambda: True)
+    monkeypatch.setattr(fastpath, "compiled_all", lambda several: "")  # nothing built yet
+    lines = 3_861
+    monkeypatch.setattr(fastpath, "check_size", lambda several: lines)
+    settings = Settings(duration=600)
+    scale = lines / fastpath.SCALE_FROM_LINES
+    needed = fastpath.threshold(batch=True) * scale
+    seeds = math.ceil(needed / 36_000)
+    assert cli._resolve_engine(settings, "auto", [FakePrepared(36_000)], 30).engine == "python"
+    assert cli._resolve_engine(settings, "auto", [FakePrepared(36_000)], seeds - 1).engine == (
+        "python"
+    )
+    assert cli._resolve_engine(settings, "auto", [FakePrepared(36_000)], seeds).engine == "fast"
+    # Up to SCALE_FROM_LINES the thresholds stand as they are; --engine fast is never scaled.
+    assert fastpath.build_scale(fastpath.SCALE_FROM_LINES) == 1.0 == fastpath.build_scale(90)
+    assert cli._resolve_engine(settings, "fast", [FakePrepared(36_000)], 1).engine == "fast"
+    # A loop built already pays from AUTO_BUILT_STEPS whatever its size: no build to pay.
+    monkeypatch.setattr(fastpath, "compiled_all", lambda several: fastpath.EXTENSION)
+    assert cli._resolve_engine(settings, "auto", [FakePrepared(36_000)], 1).engine == "fast"
 
 
 def test_the_install_hint_still_weighs_the_whole_sweep(monkeypatch, capsys):
@@ -107,10 +133,24 @@ def test_a_duration_shorter_than_one_step_is_refused_for_every_file(write):
     assert f"{coarse}: 0.1 s is shorter than one step (dt = 0.5 s)" in result.stderr
 
 
-def test_coverage_at_needs_coverage_on():
-    result = invoke("compare", FSM, "--no-coverage", "--coverage-at", "60")
+@pytest.mark.parametrize("command", ["compare", "run"])
+def test_coverage_at_and_cell_need_coverage_on(command):
+    result = invoke(command, FSM, "--no-coverage", "--coverage-at", "60")
     assert result.exit_code == 2
     assert "--coverage-at reports coverage: it needs coverage on" in result.stderr
+    result = invoke(command, FSM, "--no-coverage", "--cell", "0.05")
+    assert result.exit_code == 2
+    assert "--cell sizes coverage's cells: it needs coverage on" in result.stderr
+    assert invoke(command, FSM, "--no-coverage", "--duration", "1").exit_code == 0
+
+
+def test_a_runs_csv_names_each_check_once_and_every_state_never_entered():
+    result = invoke("compare", BT, *QUICK, "--csv")
+    assert result.exit_code == 0
+    (row,) = list(csv.DictReader(io.StringIO(result.stdout)))
+    never = row["never_entered"].split(";")
+    assert len(never) > 1  # several leaves, one check
+    assert row["diagnostics"].split(";").count("never-entered") == 1
 
 
 # -- 4. cut short before any run ----------------------------------------------------------
@@ -259,6 +299,51 @@ def test_a_failing_run_names_its_point_and_seed(write, engine):
     assert compared.exit_code == 1 and compared.stderr.rstrip().endswith("error (seed 3)")
 
 
+class Backwards(InProcess):
+    """An executor whose chunks finish last submitted, first: the worst order for naming
+    the first failing run (workers finish in any order)."""
+
+    slots = 16
+
+    def start(self, fn, shared, settings) -> None:
+        super().start(fn, shared, settings)
+        self._jobs: list[tuple[int, int, list[int]]] = []
+
+    def submit(self, index, which, seeds) -> None:
+        self._jobs.append((index, which, seeds))
+
+    def next_done(self) -> tuple[int, list]:
+        index, which, seeds = self._jobs.pop()
+        return index, self._fn(self._shared[which], seeds, self._settings)
+
+
+@pytest.mark.parametrize("chunk", [1, 2])
+def test_the_failure_named_is_the_first_chunks_whatever_finishes_first(write, chunk):
+    """The ok file's three runs, then the failing one's (each of its runs fails): the
+    line names the failing file's first seed, and every run before it is folded in."""
+    failing = write(FAILING)
+    variants = [Variant(FSM), Variant(failing)]
+    prepared = [prepare(v.file) for v in variants]
+    settings = Settings(duration=2, cell=None, checkpoints=())
+    seen: list[tuple[int, int]] = []
+    with pytest.raises(RunFailed) as raised:
+        cmp.run_variants(variants, prepared, [0, 1, 2], settings, Backwards(), chunk=chunk,
+                         sinks=[lambda which, row: seen.append((which, row["seed"]))])  # fmt: skip
+    assert (raised.value.which, raised.value.seed) == (1, 0)
+    assert seen == [(0, 0), (0, 1), (0, 2)]
+
+
+def test_local_processes_name_the_same_failing_run_every_time(write):
+    failing = write(FAILING)
+    lines = set()
+    for _ in range(4):
+        result = invoke("compare", failing, "--set", "K=0", "--duration", "2", "--seeds",
+                        "0-9", "-j", "2", "--chunk", "1", "--engine", "python")  # fmt: skip
+        assert result.exit_code == 1
+        lines.add(result.stderr.strip().splitlines()[-1])
+    assert len(lines) == 1 and lines.pop().endswith("(seed 0)")
+
+
 def test_a_failed_run_keeps_its_seed_and_point_across_processes():
     error = SimulationError(Diagnostic("f.yaml", 8, 35, "states.A", "oops"), time=1.0)
     failed = RunFailed.of(error, 4)
@@ -296,3 +381,50 @@ def test_a_big_fsms_table_is_capped_but_json_keeps_everything(tmp_path):
     assert f"… {100 - caps.ROWS} more" in table.stdout
     (faults,) = [line for line in lines if "never-entered" in line]
     assert faults.endswith(f"and {len(never) - caps.NAMES} more"), faults
+
+
+# -- trial 2 (helper-27): sweep's file and its points' problems ----------------------------
+
+
+def test_sweep_refuses_a_missing_file_as_compare_does():
+    for command in (["sweep", "/no/such.yaml", "--vary", "A=1,2"], ["compare", "/no/such.yaml"]):
+        result = invoke(*command)
+        assert result.exit_code == 2
+        assert "File '/no/such.yaml' does not exist." in result.stderr
+
+
+def test_a_problem_that_only_a_sweep_point_makes_says_which_point():
+    result = invoke("sweep", "behaviors/roomba-bt.yaml", "--vary", "CYCLE=0,60", *QUICK)
+    assert result.exit_code == 1
+    lines = result.stderr.splitlines()
+    assert (
+        "behaviors/roomba-bt.yaml:72:11: leaves.InFollowRound.when: division by zero"
+        + (" (point CYCLE=0)")
+        in lines
+    )
+    assert len(lines) == 3 and all(line.endswith(" (point CYCLE=0)") for line in lines), lines
+
+
+def test_a_problem_of_several_points_is_reported_once_with_their_count(write):
+    path = write("kind: fsm\nname: k\nconstants: {K: 3}\ninitial: A\nstates:\n"
+                 "  A: {drive: {linear: 1 / (K * (K - 1))}}\n")  # fmt: skip
+    result = invoke("sweep", path, "--vary", "K=0,1,2", *QUICK)
+    assert result.exit_code == 1
+    assert result.stderr.splitlines() == [
+        f"{path}:6:23: states.A.drive.linear: division by zero (point K=0, and 1 more)"
+    ]
+
+
+@pytest.mark.parametrize("script", ["benchmarks/big_fsm.py", "benchmarks/bench.py"])
+def test_the_benchmark_scripts_help_has_examples(script):
+    shown = subprocess.run([sys.executable, script, "--help"], capture_output=True, text=True)
+    assert shown.returncode == 0 and "examples:\n  " in shown.stdout
+    assert f"python {script} " in shown.stdout
+
+
+@pytest.mark.parametrize("states", ["0", "-5"])
+def test_big_fsm_refuses_a_ring_of_no_states(states):
+    made = subprocess.run([sys.executable, "benchmarks/big_fsm.py", states],
+                          capture_output=True, text=True)  # fmt: skip
+    assert made.returncode == 2 and made.stdout == ""
+    assert "states and --repeats must be at least 1" in made.stderr

@@ -60,6 +60,12 @@ AUTO_CACHED_STEPS = 200_000
 # about 1 GB and a minute; past it the cost runs away. Bigger behaviors run on CPython
 # (auto), or are a usage error (--engine fast): see too_big.
 MAX_FAST_LINES = 4_000
+# The thresholds above are for loops of up to this many lines (the biggest shipped behavior
+# has 477): a bigger loop takes longer to build (35 s at 2,567 lines, 57 s at 3,861, above)
+# while CPython runs it about as fast a step as a small one (its dispatch is a binary
+# search), so ``auto`` asks for proportionally more steps before it builds one (a first
+# comparison of a 150-state FSM over 30 runs of 600 s took 95 s built, 7 s on CPython).
+SCALE_FROM_LINES = 500
 INSTALL_HINT = (
     "note: the compiled fast path would make this much faster: pip install 'roombactl[fast]'"
     " (numba)"
@@ -128,14 +134,25 @@ def too_big(compiled) -> str | None:
     ``build_later``), so that no such loop is ever compiled, in this process or another.
     It counts the code as the loop holds it, with events on (one more line per transition
     taken, and more)."""
-    compiled = with_events(compiled)
-    lines = len(compiled.init) + len(compiled.tick)
+    lines = loop_lines(compiled)
     if lines <= MAX_FAST_LINES:
         return None
     return (
         f"{compiled.name} is too big for the fast path: {lines:,} lines of compiled code,"
         f" over its limit of {MAX_FAST_LINES:,}"
     )
+
+
+def loop_lines(compiled) -> int:
+    """The size of a compiled behavior as the loop holds it: lines of code, events on."""
+    compiled = with_events(compiled)
+    return len(compiled.init) + len(compiled.tick)
+
+
+def build_scale(lines: int) -> float:
+    """How many times ``auto``'s build thresholds a loop of ``lines`` needs (1 up to
+    SCALE_FROM_LINES, then in proportion)."""
+    return max(1.0, lines / SCALE_FROM_LINES)
 
 
 def with_events(compiled):
@@ -165,7 +182,7 @@ def choose(
     *,
     batch: bool = False,
     compiled: Callable[[], str | bool] | None = None,
-    sized: Callable[[], None] | None = None,
+    sized: Callable[[], int] | None = None,
 ) -> str:
     """``python`` or ``fast`` for an ``--engine`` choice and the work's size (``batch``:
     all the runs of a comparison or sweep). ``compiled`` says (when asked) whether the
@@ -173,8 +190,10 @@ def choose(
     AUTO_BUILT_STEPS (an extension) or AUTO_CACHED_STEPS (numba's cache; True means that
     too). Asking it also says (raising TooBig) whether the loop is too big to compile:
     then ``auto`` stays on CPython, however long the work. ``sized`` is that size check
-    alone (``check_size``), all that ``fast`` asks: it never looks at the cache. ``fast``
-    without numba, or for a loop too big, is a usage error (engine.errors.UsageError)."""
+    alone (``check_size``: the loop's lines, or TooBig), all that ``fast`` asks: it never
+    looks at the cache; ``auto`` scales its build thresholds by it (``build_scale``).
+    ``fast`` without numba, or for a loop too big, is a usage error
+    (engine.errors.UsageError)."""
     from roombactl.engine.errors import UsageError
 
     if engine not in ENGINES:
@@ -194,7 +213,11 @@ def choose(
         return "fast"
     if not available():
         return "python"
-    long = total_steps >= threshold(batch)
+    try:
+        scale = build_scale(sized()) if sized is not None else 1.0
+    except TooBig:
+        return "python"
+    long = total_steps >= threshold(batch) * scale
     if compiled is None:
         return "fast" if long else "python"
     if not long and total_steps < AUTO_BUILT_STEPS:
@@ -235,11 +258,10 @@ def _sized(prepared):
     return compiled
 
 
-def check_size(several) -> None:
-    """Raise TooBig when one of several prepared behaviors is too big for the fast path:
-    the check of ``--engine fast``, without generating any loop source."""
-    for prepared in several:
-        _sized(prepared)
+def check_size(several) -> int:
+    """The lines of the biggest loop of several prepared behaviors (``loop_lines``); TooBig
+    when one is too big for the fast path. Generates no loop source."""
+    return max((loop_lines(_sized(prepared)) for prepared in several), default=0)
 
 
 def build_later(prepared, steps: int) -> bool:
@@ -290,11 +312,13 @@ __all__ = [
     "Unsupported",
     "available",
     "build_later",
+    "build_scale",
     "check_size",
     "choose",
     "compiled_all",
     "compiled_already",
     "hint",
+    "loop_lines",
     "threshold",
     "too_big",
 ]
