@@ -174,15 +174,22 @@ def _plain(
             return source.diagnostic(path, f"key {field!r} does not belong here", key=True)
         return source.diagnostic(path, f"unknown key {field!r}{suggest(field, known)}", key=True)
     message = err["msg"]
-    if kind in ("node_type", "leaf_type") and isinstance(node, dict) and "type" in node:
-        got = node["type"]
-        choices = catalogue.NODE_TYPES
-        hint = suggest(str(got), choices if kind == "node_type" else catalogue.LEAF_TYPES)
+    # A tagged union's unknown type: a tree node's (the catalogue's types), or one whose
+    # discriminator carries its own in the error's context (a world's obstacles).
+    ctx = {"what": "node", "types": catalogue.NODE_TYPES} if kind == "node_type" else err.get("ctx")
+    if ctx and "types" in ctx and isinstance(node, dict) and "type" in node:
+        got, types = node["type"], ctx["types"]
         return source.diagnostic(
             (*path, "type"),
-            f"unknown node type {got!r}{hint}; types: {', '.join(choices)}"
-            if kind == "node_type"
-            else f"a leaf's type is 'action' (default) or 'condition', got {got!r}{hint}",
+            f"unknown {ctx['what']} type {got!r}{suggest(str(got), types)}; "
+            f"types: {', '.join(types)}",
+        )
+    if kind == "leaf_type" and isinstance(node, dict) and "type" in node:
+        got = node["type"]
+        hint = suggest(str(got), catalogue.LEAF_TYPES)
+        return source.diagnostic(
+            (*path, "type"),
+            f"a leaf's type is 'action' (default) or 'condition', got {got!r}{hint}",
         )
     if kind == "string_pattern_mismatch":
         message = f"{node!r} is not a valid name (letters, digits and _, not starting with a digit)"
@@ -228,7 +235,8 @@ def _names_in(value: Any) -> set[str]:
     return {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)}
 
 
-def _salvage_fields(model: type[BaseModel], data: dict) -> dict[str, Any]:
+def salvage_fields(model: type[BaseModel], data: dict) -> dict[str, Any]:
+    """The fields of ``data`` that pass (see ``_salvage``); behavior and world files."""
     out: dict[str, Any] = {}
     for name, info in model.model_fields.items():
         key = info.alias or name
@@ -270,7 +278,7 @@ def _salvage(annotation: Any, value: Any) -> tuple[Any, bool]:
             value = split(value)
         if not isinstance(value, dict):
             return None, False
-        fields = _salvage_fields(annotation, value)
+        fields = salvage_fields(annotation, value)
         required = [n for n, f in annotation.model_fields.items() if f.is_required()]
         if any(n not in fields for n in required):
             return None, False
@@ -368,7 +376,7 @@ class _Checker:
             return {name: getattr(spec, name) for name in self.model.model_fields}
         except ValidationError as exc:
             self.errors.extend(pydantic_diagnostics(exc, self.data, self.source))
-        return _salvage_fields(self.model, self.data)
+        return salvage_fields(self.model, self.data)
 
     # -- whole document ------------------------------------------------------------------
     def run(self, overrides: dict[str, str]) -> ir.Behavior | None:

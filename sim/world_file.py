@@ -12,7 +12,7 @@ from roombactl.engine import limits
 from roombactl.engine.errors import BehaviorFileError, Diagnostic
 from roombactl.engine.expressions import ExpressionError, constant_number
 from roombactl.engine.loader import PathKey, SourceMap, load_file
-from roombactl.engine.validate import pydantic_diagnostics
+from roombactl.engine.validate import pydantic_diagnostics, salvage_fields
 
 from . import geometry as geo
 from . import world_model
@@ -39,13 +39,16 @@ def build_world(data: Any, source: SourceMap, prefix: PathKey = ()) -> World:
     if not isinstance(data, dict):
         got = "a list" if isinstance(data, list) else f"a single value ({data!r:.40})"
         raise BehaviorFileError([source.diagnostic(prefix, f"a world is a mapping, got {got}")])
+    checker = _Checker(source, prefix)
     try:
         spec = WorldSpec.model_validate(data)
+        fields = {name: getattr(spec, name) for name in WorldSpec.model_fields}
     except ValidationError as exc:
-        found = pydantic_diagnostics(exc, data, source, prefix, known_keys=_WORLD_KEYS)
-        raise BehaviorFileError(sorted(set(found))) from None
-    checker = _Checker(source, prefix)
-    world = checker.world(spec)
+        # The parts that pass are still checked below, so that one round of fixes mends
+        # the whole file: a bad obstacle must not hide a bad room.
+        checker.errors += pydantic_diagnostics(exc, data, source, prefix, known_keys=_WORLD_KEYS)
+        fields = salvage_fields(WorldSpec, data)
+    world = checker.world(fields)
     if checker.errors or world is None:
         raise BehaviorFileError(sorted(set(checker.errors)))
     return world
@@ -83,13 +86,19 @@ class _Checker:
         return number
 
     def points(self, raw, path: PathKey, field: str) -> list[geo.Point] | None:
-        out = []
-        for i, (x, y) in enumerate(raw):
-            px, py = self.number(x, (*path, i, 0), field), self.number(y, (*path, i, 1), field)
+        """The points, or None when any is wrong: each wrong one is reported, not the first."""
+        out: list[geo.Point] = []
+        ok = True
+        for i, point in enumerate(raw):
+            if point is None:  # salvaged (see world): pydantic has reported it
+                ok = False
+                continue
+            px, py = (self.number(v, (*path, i, j), field) for j, v in enumerate(point))
             if px is None or py is None:
-                return None
-            out.append((px, py))
-        return out
+                ok = False
+            else:
+                out.append((px, py))
+        return out if ok else None
 
     def polygon(self, raw, path: PathKey, what: str, field: str) -> list[geo.Point] | None:
         pts = self.points(raw, path, field)
@@ -114,21 +123,23 @@ class _Checker:
             return None
         return geo.ccw(pts)
 
-    def world(self, spec: WorldSpec) -> World | None:
-        room = self.room(spec.room)
+    def world(self, fields: dict[str, Any]) -> World | None:
+        """``fields``: WorldSpec's, salvaged when the shape is wrong (a field missing, None
+        for a bad list item, a bad entry dropped), so every part left is still checked."""
+        room = self.room(fields["room"]) if "room" in fields else None
         obstacles = []
-        for i, raw in enumerate(spec.obstacles):
+        for i, raw in enumerate(fields.get("obstacles", [])):
+            if raw is None:
+                continue
             shape = self.obstacle(raw, ("obstacles", i))
             if shape is None:
                 continue
             if room is not None:
                 self.inside(room, shape, ("obstacles", i))
             obstacles.append(shape)
-        if room is None:
-            return None
-        xs, ys = [p[0] for p in room], [p[1] for p in room]
+        # Start poses and labels are checked without a room too: only their fit needs one.
         starts: dict[str, tuple[float, float, float]] = {}
-        for name, pose in spec.starts.items():
+        for name, pose in fields.get("starts", {}).items():
             path = ("starts", name)
             x = self.number(pose.x, (*path, "x"), "starts.x")
             y = self.number(pose.y, (*path, "y"), "starts.y")
@@ -137,20 +148,25 @@ class _Checker:
                 continue
             starts[name] = (x, y, theta)
         labels = []
-        for i, label in enumerate(spec.labels):
+        for i, label in enumerate(fields.get("labels", [])):
+            if label is None:
+                continue
             at = [
                 self.number(v, ("labels", i, "at", j), "labels.at") for j, v in enumerate(label.at)
             ]
             if None not in at:
                 labels.append((label.text, float(at[0]), float(at[1])))  # type: ignore[arg-type]
+        if room is None:
+            return None
+        xs, ys = [p[0] for p in room], [p[1] for p in room]
         world = World(
-            name=str(spec.name),
+            name=str(fields.get("name")),
             width=max(xs),
             height=max(ys),
             start_poses=starts,
             outline=tuple(room),
             obstacles=tuple(obstacles),
-            description=spec.description,
+            description=fields.get("description", ""),
             file=self.source.file,
             labels=tuple(labels),
         )

@@ -66,8 +66,28 @@ class PolygonObstacle(Spec):
     points: list[XY]
 
 
+OBSTACLE_TYPES = ("circle", "rectangle", "polygon")
+
+
+def _obstacle_tag(value: Any) -> str | None:
+    # None (no type, an unknown one, not a mapping) is the "obstacle_type" error, which
+    # engine.validate words like a tree node's unknown type; a tag chosen by a function
+    # also lets validation salvage a known obstacle that has other mistakes.
+    kind = value.get("type") if isinstance(value, dict) else getattr(value, "type", None)
+    return kind if isinstance(kind, str) and kind in OBSTACLE_TYPES else None
+
+
 Obstacle = Annotated[
-    CircleObstacle | RectangleObstacle | PolygonObstacle, Field(discriminator="type")
+    Annotated[CircleObstacle, Tag("circle")]
+    | Annotated[RectangleObstacle, Tag("rectangle")]
+    | Annotated[PolygonObstacle, Tag("polygon")],
+    Discriminator(
+        _obstacle_tag,
+        custom_error_type="obstacle_type",
+        custom_error_message="an obstacle is a mapping whose type is one of: "
+        + ", ".join(OBSTACLE_TYPES),
+        custom_error_context={"what": "obstacle", "types": OBSTACLE_TYPES},
+    ),
 ]
 
 

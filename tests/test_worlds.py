@@ -154,6 +154,67 @@ def test_shape_errors_are_all_reported_at_once(world_file):
     assert any("obstacles[2]" in m for m in found)
 
 
+def test_an_unknown_obstacle_type_hides_no_other_mistake(world_file):
+    text = """\
+    kind: world
+    name: hex
+    room:
+      points: [[0, 0], [4, 0]]
+    obstacles:
+      - {type: circle, center: [1, 1], radius: -1}
+      - {type: hexagon}
+    """
+    assert [m.split("w.yaml:")[1] for m in errors(world_file(text))] == [
+        "4:11: room.points: the room needs at least 3 points, got 2",
+        "6:44: obstacles[0].radius: must be from 0.001 to 10000 m, got -1",
+        "7:12: obstacles[1].type: unknown obstacle type 'hexagon'; "
+        "types: circle, rectangle, polygon",
+    ]
+
+
+def test_bad_obstacles_are_each_reported_beside_the_room(world_file):
+    # A misspelt, missing or unhashable type, a non-mapping, and an unknown key (which
+    # does not hide that obstacle's own bad number), with a bad room point.
+    text = """\
+    kind: world
+    name: many
+    room: {points: [[0, 0], [4, 0], [4, x]]}
+    obstacles:
+      - {type: polgon, points: [[0, 0], [1, 0], [0, 1]]}
+      - {center: [2, 2], radius: 0.1}
+      - hexagon
+      - {type: [circle]}
+      - {type: circle, center: [1, 1], radius: -1, colour: red}
+    starts:
+      default: {x: 1e9, y: 1}
+    """
+    types = "types: circle, rectangle, polygon"
+    mapping = "an obstacle is a mapping whose type is one of: circle, rectangle, polygon"
+    assert [m.split("w.yaml:")[1] for m in errors(world_file(text))] == [
+        "3:37: room.points[2][1]: unknown name 'x'",
+        f"5:12: obstacles[0].type: unknown obstacle type 'polgon' (did you mean 'polygon'?); {types}",
+        f"6:5: obstacles[1]: {mapping}",
+        f"7:5: obstacles[2]: {mapping}, got 'hexagon'",
+        f"8:12: obstacles[3].type: unknown obstacle type ['circle'] (did you mean 'circle'?); {types}",
+        "9:44: obstacles[4].radius: must be from 0.001 to 10000 m, got -1",
+        "9:48: obstacles[4].colour: unknown key 'colour'",
+        "11:16: starts.default.x: must be from -10000 to 10000 m, got 1e+09",
+    ]
+
+
+def test_the_validate_command_prints_every_world_mistake(world_file):
+    text = GOOD.replace("radius: 0.05", "radius: -1").replace("type: polygon", "type: hexagn")
+    result = CliRunner().invoke(main, ["validate", world_file(text)])
+    assert result.exit_code == 1 and "Traceback" not in result.output
+    lines = result.output.splitlines()
+    assert len(lines) == 2
+    assert lines[0].endswith(":5:59: obstacles[0].radius: must be from 0.001 to 10000 m, got -1")
+    assert lines[1].endswith(
+        ":7:12: obstacles[2].type: unknown obstacle type 'hexagn'; "
+        "types: circle, rectangle, polygon"
+    )
+
+
 def test_bad_numbers_are_located(world_file):
     text = GOOD.replace("radius: 0.05", "radius: -0.05").replace("angle: pi / 6", "angle: foo")
     found = errors(world_file(text))
