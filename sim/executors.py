@@ -19,10 +19,11 @@ import signal
 import sys
 from abc import ABC, abstractmethod
 from collections import deque
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
-from roombactl.engine.errors import UsageError
+from roombactl.engine.errors import SimulationError, UsageError
+from roombactl.sim.lifetime import die_with_parent
 
 ChunkFn = Callable[[Any, Sequence[int], Any], list]
 
@@ -35,6 +36,19 @@ CONNECT_TIMEOUT = 20.0  # seconds to reach a scheduler given with --address
 # settings, docs/cluster.md). Checked here, so that a malformed one is a usage error at once
 # rather than a traceback out of distributed, or 20 s of trying to reach it.
 _ADDRESS = re.compile(r"(tcp|tls)://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9][A-Za-z0-9.\-_]*):([0-9]{1,5})")
+
+
+class ExecutorLost(SimulationError):
+    """The scheduler or the workers went away in the middle of the work. Not the behavior's
+    doing, but a command stops on it as on a failing run, which is what it does with a
+    SimulationError: exit code 1, this one line, no ``--out`` file."""
+
+    def __init__(self, message: str) -> None:
+        super().__init__(message)
+        self.message = message
+
+    def __str__(self) -> str:
+        return self.message  # (not located: there is no file and line to name)
 
 
 class Executor(ABC):
@@ -142,9 +156,13 @@ def ignore_sigint() -> None:
         signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # see _sigint_held
 
 
-def _init_worker(fn, shared, settings) -> None:
+def _init_worker(fn, shared, settings, parent: int) -> None:
     global _worker
     ignore_sigint()
+    # A command killed where it cannot stop its pool (SIGKILL; SIGPIPE or SIGHUP at their
+    # defaults: `compare ... | head -1`, a closed terminal) would leave its workers
+    # blocked on the pool's queue forever, re-parented to init.
+    die_with_parent(parent)
     _worker = (fn, shared, settings)
 
 
@@ -177,13 +195,14 @@ class LocalProcesses(Executor):
                 max_workers=self.jobs,
                 mp_context=context,
                 initializer=_init_worker,
-                initargs=(fn, list(shared), settings),
+                initargs=(fn, list(shared), settings, os.getpid()),
             )
             self._pool.submit(int).result()  # start the workers now, inside the hold
         self._pending: set = set()
 
     def submit(self, index, which, seeds) -> None:
-        self._pending.add(self._pool.submit(_pool_task, index, which, tuple(seeds)))
+        with _pool_lost():  # (a pool that lost a worker refuses more work)
+            self._pending.add(self._pool.submit(_pool_task, index, which, tuple(seeds)))
 
     def next_done(self) -> tuple[int, list]:
         from concurrent.futures import FIRST_COMPLETED, wait
@@ -191,7 +210,8 @@ class LocalProcesses(Executor):
         done, _ = wait(self._pending, return_when=FIRST_COMPLETED)
         future = next(iter(done))
         self._pending.discard(future)
-        return future.result()
+        with _pool_lost():
+            return future.result()
 
     def close(self, *, abort: bool = False) -> None:
         pool = getattr(self, "_pool", None)
@@ -213,6 +233,18 @@ class LocalProcesses(Executor):
         else:
             pool.shutdown(wait=True)
         self._pool = None
+
+
+@contextlib.contextmanager
+def _pool_lost() -> Iterator[None]:
+    """A worker process killed (by hand, by the out-of-memory killer) breaks the pool:
+    ExecutorLost, which says so in one line."""
+    from concurrent.futures.process import BrokenProcessPool
+
+    try:
+        yield
+    except BrokenProcessPool as exc:
+        raise ExecutorLost(f"Error: lost a local worker process: {_reason(exc)}") from None
 
 
 def _dask_task(index: int, shared: object, seeds: Sequence[int], settings: object, fn) -> tuple:
@@ -237,6 +269,7 @@ class Dask(Executor):
         self._cluster: Any = None
         self._futures: set = set()
         self._started = False
+        self._gone = False  # the scheduler or the workers were lost (ExecutorLost raised)
 
     def fit(self, chunks: int) -> None:
         self.jobs = max(1, min(self.jobs, chunks))  # (a LocalCluster's; a cluster's is its own)
@@ -246,11 +279,19 @@ class Dask(Executor):
 
         if self.address:
             try:
+                _check_scheduler(self.address)
                 self._client = Client(self.address, timeout=CONNECT_TIMEOUT)
             except Exception as exc:  # (OSError, TimeoutError; whatever distributed raises)
-                reason = " ".join(str(exc).split()) or type(exc).__name__
                 raise UsageError(
-                    f"--address {self.address}: cannot reach a scheduler: {reason}"
+                    f"--address {self.address}: cannot reach a scheduler: {_reason(exc)}"
+                ) from None
+            try:
+                # (scatter would wait as long, then raise a bare "No valid workers found")
+                self._client.wait_for_workers(1, timeout=CONNECT_TIMEOUT)
+            except TimeoutError:
+                raise UsageError(
+                    f"--address {self.address}: the scheduler has no workers"
+                    f" (none joined in {CONNECT_TIMEOUT:g} s)"
                 ) from None
         else:
             # Its processes are spawned (fork + exec), so they cannot inherit a blocked or
@@ -267,30 +308,64 @@ class Dask(Executor):
                     silence_logs=50,  # logging.CRITICAL: the command's output stays its own
                 )
                 self._client = Client(self._cluster)
-        workers = len(self._client.scheduler_info().get("workers", {})) or 1
+        with self._losing(OSError):  # (nothing of the chunks runs here: no OSError of theirs)
+            workers = len(self._client.scheduler_info().get("workers", {})) or 1
+            self._shared = self._client.scatter(list(shared), broadcast=True)
         self.slots = 2 * workers
         self._fn, self._settings = fn, settings
-        self._shared = self._client.scatter(list(shared), broadcast=True)
         self._completed = as_completed()
         self._started = True
 
     def submit(self, index, which, seeds) -> None:
-        future = self._client.submit(
-            _dask_task,
-            index,
-            self._shared[which],
-            tuple(seeds),
-            self._settings,
-            self._fn,
-            pure=False,
-        )
+        from distributed.client import ClosedClientError
+
+        with self._losing(ClosedClientError):  # (the client gave up reconnecting)
+            future = self._client.submit(
+                _dask_task,
+                index,
+                self._shared[which],
+                tuple(seeds),
+                self._settings,
+                self._fn,
+                pure=False,
+            )
         self._futures.add(future)
         self._completed.add(future)
 
     def next_done(self) -> tuple[int, list]:
+        from distributed import KilledWorker
+
         future = next(self._completed)
         self._futures.discard(future)
-        return future.result()
+        with self._losing(KilledWorker):  # (an OSError here would be a chunk's own)
+            return future.result()
+
+    @contextlib.contextmanager
+    def _losing(self, *more: type[BaseException]) -> Iterator[None]:
+        """Turn a lost scheduler or lost workers into ExecutorLost: the futures they leave
+        are cancelled, with distributed's reason; ``more``: what else means it."""
+        from concurrent.futures import CancelledError  # (distributed's FutureCancelledError)
+
+        try:
+            yield
+        except (CancelledError, *more) as exc:
+            self._gone = True
+            raise ExecutorLost(f"Error: {self._lost(exc)}") from None
+
+    def _lost(self, exc: BaseException) -> str:
+        from distributed import KilledWorker
+
+        reason = getattr(exc, "reason", None) or _reason(exc)
+        where = f"at {self.address}" if self.address else "of this command's LocalCluster"
+        client = self._client
+        if reason == "scheduler-connection-lost" or client is None or client.status != "running":
+            return f"lost the Dask scheduler {where}: {reason}"
+        if isinstance(exc, KilledWorker):  # each worker that took the chunk died running it
+            last = getattr(exc.last_worker, "address", exc.last_worker)
+            return f"lost the Dask workers {where}: each one that ran a chunk died ({last} last)"
+        # The usual case: the workers holding the scattered behaviors are gone, and with
+        # them what every chunk needs ("already forgotten").
+        return f"lost the Dask workers {where}: a chunk was cancelled ({reason})"
 
     def close(self, *, abort: bool = False) -> None:
         client, cluster = self._client, self._cluster
@@ -299,7 +374,7 @@ class Dask(Executor):
             # Interrupted while the cluster was starting: its half-made parts complain at
             # exit (unretrieved task errors, atexit hooks) about what can no longer matter.
             atexit.register(_mute_stderr)
-        with _sigpipe_ignored():
+        with _sigpipe_ignored(), _logs_muted(self._gone):
             try:
                 self._release(client, cluster, abort)
             except Exception:
@@ -315,6 +390,66 @@ class Dask(Executor):
             client.close()
         if cluster is not None:
             cluster.close()
+
+
+def _check_scheduler(address: str) -> None:
+    """Raise unless a Dask scheduler answers at ``address`` within about CONNECT_TIMEOUT
+    seconds. distributed's own timeout covers the TCP connection only: its handshake then
+    waits for ever on a port that accepts and never answers as Dask does (an HTTP server, a
+    bare listener), so the scheduler is asked who it is first, under a deadline of ours."""
+    import asyncio
+
+    from distributed.comm import connect
+    from distributed.security import Security
+
+    async def identity() -> object:
+        args = Security().get_connection_args("client")  # tls://: the configured certificates
+        comm = await connect(address, timeout=CONNECT_TIMEOUT, **args)
+        try:
+            await comm.write({"op": "identity", "reply": True})
+            return await comm.read()
+        finally:
+            comm.abort()
+
+    try:
+        # A second more than connect's own timeout, so that one never reached is still
+        # told apart (distributed's OSError) from one that accepted and said nothing.
+        answer = asyncio.run(asyncio.wait_for(identity(), CONNECT_TIMEOUT + 1))
+    except TimeoutError:
+        raise TimeoutError(
+            f"something accepted the connection but no Dask scheduler answered in"
+            f" {CONNECT_TIMEOUT:g} s"
+        ) from None
+    kind = answer.get("type") if isinstance(answer, dict) else None
+    if kind != "Scheduler":
+        raise ConnectionError(
+            f"a Dask {kind.lower()} answered, not a scheduler"
+            if isinstance(kind, str)
+            else "what answered is not a Dask scheduler"
+        )
+
+
+def _reason(exc: BaseException) -> str:
+    """An exception out of distributed as one line of text."""
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
+@contextlib.contextmanager
+def _logs_muted(muted: bool) -> Iterator[None]:
+    """When ``muted``, no logging inside the block: once the one line about a lost
+    scheduler is decided, closing the client stops its attempts to reconnect, and
+    distributed logs each one it stops with a traceback."""
+    if not muted:
+        yield
+        return
+    import logging
+
+    previous = logging.root.manager.disable
+    logging.disable(logging.CRITICAL)
+    try:
+        yield
+    finally:
+        logging.disable(previous)
 
 
 def _mute_stderr() -> None:

@@ -3,12 +3,17 @@ the very same compare and sweep output as local processes, byte for byte."""
 
 from __future__ import annotations
 
+import contextlib
+import http.server
 import json
 import os
 import signal
+import socketserver
 import subprocess
 import sys
+import threading
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -41,12 +46,12 @@ def _stop(processes) -> None:
             proc.wait()
 
 
-@pytest.fixture(scope="module")
-def scheduler(tmp_path_factory):
-    """`dask scheduler` and two `dask worker`s on 127.0.0.1, on free ports the scheduler
-    picks itself (port 0; its address read from the scheduler file). Always stopped."""
+@contextlib.contextmanager
+def _cluster(folder: Path, workers: int = 2) -> Iterator[tuple[str, list[subprocess.Popen]]]:
+    """`dask scheduler` and ``workers`` `dask worker`s on 127.0.0.1, on a free port the
+    scheduler picks itself (port 0; its address read from the scheduler file): the address
+    and the processes, each the leader of its own process group. Always stopped."""
     distributed = pytest.importorskip("distributed")
-    folder = tmp_path_factory.mktemp("dask")
     info = folder / "scheduler.json"
     env = {**os.environ, "PYTHONPATH": PACKAGE_PARENT}
     dask = [sys.executable, "-m", "dask"]
@@ -79,7 +84,7 @@ def scheduler(tmp_path_factory):
                 address = json.loads(info.read_text())["address"]
             except (OSError, ValueError, KeyError):
                 continue  # not written yet, or half written
-        for n in range(2):
+        for n in range(workers):
             processes.append(
                 subprocess.Popen(
                     [
@@ -102,11 +107,19 @@ def scheduler(tmp_path_factory):
                     **common,
                 )
             )
-        with distributed.Client(address, timeout=START_TIMEOUT) as client:
-            client.wait_for_workers(2, timeout=START_TIMEOUT)
-        yield address
+        if workers:
+            with distributed.Client(address, timeout=START_TIMEOUT) as client:
+                client.wait_for_workers(workers, timeout=START_TIMEOUT)
+        yield address, processes
     finally:
         _stop(processes)
+
+
+@pytest.fixture(scope="module")
+def scheduler(tmp_path_factory):
+    """A scheduler and two workers for the whole module (see _cluster): its address."""
+    with _cluster(tmp_path_factory.mktemp("dask")) as (address, _):
+        yield address
 
 
 def test_compare_on_a_real_cluster_equals_local(scheduler):
@@ -237,3 +250,185 @@ def test_no_more_local_workers_start_than_there_are_chunks():
     assert (executor.jobs, executor.slots) == (8, 16)  # more work than workers: all of them
     executor.fit(0)
     assert executor.jobs == 1
+
+
+# -- faults: what a command does when its workers, its scheduler or itself go away -------
+
+FSM = str(Path(roombactl.__file__).absolute().parent / "behaviors" / "fsm.yaml")
+HANG = 120  # seconds: far past any honest end of these commands; only a hang gets there
+# Compares that would keep their workers busy for hours (pure Python: no compiler on the
+# way): short runs, whose rows keep coming, or long ones, a chunk of them minutes.
+MANY = ["compare", FSM, "--seeds", "0-99999", "--duration", "30", "--engine", "python"]
+LONG = ["compare", FSM, "--seeds", "0-199", "--duration", "600", "--engine", "python"]
+
+
+def _roombactl(*args: str, connect_timeout: float | None = None, **popen) -> subprocess.Popen:
+    """``python -m roombactl ARGS`` in a process of its own; ``connect_timeout``: the
+    executors' CONNECT_TIMEOUT, set before the command runs (20 s is a long test)."""
+    setup = "import sys; sys.argv[0] = 'roombactl'"
+    if connect_timeout is not None:
+        setup += f"; import roombactl.sim.executors as e; e.CONNECT_TIMEOUT = {connect_timeout}"
+    code = f"{setup}; from roombactl.__main__ import run; run()"
+    env = {**os.environ, "PYTHONPATH": PACKAGE_PARENT}
+    return subprocess.Popen([sys.executable, "-c", code, *args], env=env, **popen)
+
+
+def _finish(proc: subprocess.Popen) -> tuple[int, list[str]]:
+    """The command's exit code and standard error lines, once it ends (a hang fails)."""
+    try:
+        _, err = proc.communicate(timeout=HANG)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.communicate()
+        pytest.fail(f"still running after {HANG} s")
+    return proc.returncode, err.decode().splitlines()
+
+
+def _one_error(lines: list[str]) -> str:
+    assert not any("Traceback" in line for line in lines), "\n".join(lines)
+    errors = [line for line in lines if line.startswith("Error:")]
+    assert len(errors) == 1, "\n".join(lines)
+    return errors[0]
+
+
+def _workers_of(proc: subprocess.Popen, count: int) -> list:
+    """The command's ``count`` worker processes, once all are running."""
+    psutil = pytest.importorskip("psutil")
+    deadline = time.monotonic() + START_TIMEOUT
+    while time.monotonic() < deadline and proc.poll() is None:
+        children = psutil.Process(proc.pid).children()
+        if len(children) >= count:
+            return children
+        time.sleep(0.2)
+    pytest.fail(f"the command's {count} workers did not start (exit code {proc.poll()})")
+
+
+def _alive(process) -> bool:
+    import psutil
+
+    try:
+        return process.status() != psutil.STATUS_ZOMBIE  # (killed, not yet reaped by init)
+    except psutil.NoSuchProcess:
+        return False
+
+
+@pytest.mark.parametrize("death", ["SIGKILL", "SIGHUP", "closed pipe"])
+def test_local_workers_end_with_their_command_however_it_dies(death):
+    """`compare ... | head -1` (SIGPIPE), a closed terminal (SIGHUP) or a SIGKILL end the
+    command where it cannot stop its pool: its workers once ran on, re-parented to init,
+    for ever."""
+    proc = _roombactl(*MANY, "-j", "2", "--csv", stdout=subprocess.PIPE,
+                      stderr=subprocess.DEVNULL)  # fmt: skip
+    try:
+        workers = _workers_of(proc, 2)
+        if death == "closed pipe":
+            proc.stdout.close()
+            signum = signal.SIGPIPE  # at its next write of rows
+        else:
+            signum = getattr(signal, death)
+            proc.send_signal(signum)
+        assert proc.wait(timeout=HANG) == -signum
+        deadline = time.monotonic() + 10  # (the kernel ends them at once on Linux)
+        while any(_alive(w) for w in workers) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert not [w.pid for w in workers if _alive(w)]
+    finally:
+        proc.kill()
+        proc.wait()
+        for w in workers if "workers" in locals() else ():
+            with contextlib.suppress(Exception):
+                w.kill()
+
+
+def test_a_local_worker_killed_is_one_line_and_exit_1():
+    proc = _roombactl(*MANY, "-j", "2", "--json", stdout=subprocess.DEVNULL,
+                      stderr=subprocess.PIPE)  # fmt: skip
+    workers = _workers_of(proc, 2)
+    workers[0].kill()
+    code, lines = _finish(proc)
+    assert code == 1
+    assert _one_error(lines).startswith("Error: lost a local worker process: ")
+
+
+class _Silent(socketserver.TCPServer):
+    """Accepts connections, and never reads or says a word."""
+
+    def process_request(self, request, client_address) -> None:
+        self.__dict__.setdefault("held", []).append(request)  # (neither answered nor closed)
+
+
+@pytest.mark.parametrize(
+    "server", [http.server.ThreadingHTTPServer, _Silent], ids=["http", "silent"]
+)
+def test_a_port_that_answers_but_is_no_scheduler_is_a_usage_error(server):
+    """`--address` at an HTTP server, or at a listener that never replies, once waited for
+    ever (distributed's timeout covers the TCP connection only, not its handshake)."""
+    pytest.importorskip("distributed")
+    with server(("127.0.0.1", 0), http.server.BaseHTTPRequestHandler) as listener:
+        threading.Thread(target=listener.serve_forever, daemon=True).start()
+        address = f"tcp://127.0.0.1:{listener.server_address[1]}"
+        proc = _roombactl("compare", FSM, "--seeds", "0-1", "--duration", "5", "--executor",
+                          "dask", "--address", address, connect_timeout=2.0,
+                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)  # fmt: skip
+        code, lines = _finish(proc)
+        listener.shutdown()
+    assert code == 2
+    assert _one_error(lines) == (
+        f"Error: --address {address}: cannot reach a scheduler: something accepted the "
+        "connection but no Dask scheduler answered in 2 s"
+    )
+
+
+def test_an_address_of_a_worker_is_not_a_scheduler(scheduler):
+    distributed = pytest.importorskip("distributed")
+    with distributed.Client(scheduler, timeout=START_TIMEOUT) as client:
+        worker = next(iter(client.scheduler_info()["workers"]))
+    result = invoke("compare", FILES[0], "--seeds", "0", "--duration", "1", "--executor", "dask",
+                    "--address", worker)  # fmt: skip
+    assert result.exit_code == 2
+    assert _one_error(result.stderr.splitlines()) == (
+        f"Error: --address {worker}: cannot reach a scheduler: a Dask worker answered, "
+        "not a scheduler"
+    )
+
+
+def test_a_scheduler_without_workers_is_a_usage_error(tmp_path):
+    """Once a traceback: scatter's "No valid workers found" (TimeoutError), after 20 s."""
+    with _cluster(tmp_path, workers=0) as (address, _):
+        proc = _roombactl("compare", FSM, "--seeds", "0-1", "--duration", "5", "--executor",
+                          "dask", "--address", address, connect_timeout=2.0,
+                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)  # fmt: skip
+        code, lines = _finish(proc)
+    assert code == 2
+    assert _one_error(lines) == (
+        f"Error: --address {address}: the scheduler has no workers (none joined in 2 s)"
+    )
+
+
+@pytest.mark.parametrize("lost", ["scheduler", "workers"])
+def test_losing_the_cluster_mid_run_is_one_line_and_exit_1(lost, tmp_path):
+    """Once some fifty lines of traceback ending in FutureCancelledError
+    (scheduler-connection-lost, or already forgotten: the workers held the behaviors)."""
+    distributed = pytest.importorskip("distributed")
+    out = tmp_path / "runs.jsonl"
+    with _cluster(tmp_path) as (address, processes):
+        proc = _roombactl(*LONG, "--executor", "dask", "--address", address, "--out", str(out),
+                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)  # fmt: skip
+        try:
+            with distributed.Client(address, timeout=START_TIMEOUT) as client:
+                deadline = time.monotonic() + START_TIMEOUT
+                while not any(client.processing().values()):  # chunks running on workers
+                    if time.monotonic() > deadline or proc.poll() is not None:
+                        pytest.fail(f"no chunk ran (exit code {proc.poll()})")
+                    time.sleep(0.2)
+            for victim in processes[:1] if lost == "scheduler" else processes[1:]:
+                os.killpg(victim.pid, signal.SIGKILL)
+            code, lines = _finish(proc)
+        finally:
+            proc.kill()
+            proc.wait()
+    assert code == 1
+    error = _one_error(lines)
+    assert error.startswith(f"Error: lost the Dask {lost} at {address}: "), error
+    assert len(lines) == 1, lines  # nothing of distributed's logging either
+    assert not out.exists()  # as with a failing run (docs/cluster.md)

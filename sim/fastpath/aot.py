@@ -35,6 +35,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..lifetime import die_with_parent
+
 
 def _specs(text: str) -> tuple[str, ...]:
     return tuple(text.split())
@@ -343,46 +345,6 @@ def limit_memory(limit: int) -> None:
     if soft == resource.RLIM_INFINITY or soft > limit:
         with contextlib.suppress(ValueError, OSError):
             resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
-
-
-# Linux's prctl option: a signal for this process when its parent dies.
-_PR_SET_PDEATHSIG = 1
-
-
-def die_with_parent(parent: int) -> None:
-    """Make this build child end as soon as ``parent`` (the process that waits for it) is
-    gone, however it ended: a SIGKILL or SIGTERM (``timeout``) skips all of its clean-up,
-    and a build left running (re-parented to init) would compile for minutes and take
-    gigabytes for no one. On Linux the kernel kills it at once (PR_SET_PDEATHSIG); a
-    watching thread covers other systems, and the C compiler's processes (this child leads
-    its own process group: the whole group goes)."""
-    if sys.platform.startswith("linux"):
-        with contextlib.suppress(OSError, AttributeError):
-            import ctypes
-
-            libc = ctypes.CDLL(None, use_errno=True)
-            libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
-
-    def gone() -> bool:  # re-parented: the parent has died (perhaps before prctl above)
-        return os.getppid() != parent
-
-    def watch() -> None:
-        while not gone():
-            time.sleep(0.5)
-        _end_group()
-
-    if gone():
-        _end_group()
-    import threading
-
-    threading.Thread(target=watch, name="die-with-parent", daemon=True).start()
-
-
-def _end_group() -> None:
-    with contextlib.suppress(OSError):
-        if os.getpgrp() == os.getpid():  # its own group (start_new_session): the compiler too
-            os.killpg(os.getpgrp(), signal.SIGKILL)
-    os._exit(1)
 
 
 def _types(spec: str):
