@@ -1021,7 +1021,7 @@ def _run_variants(variants, prepared, seed_list, settings, *, jobs, executor, ad
     cleanly on a failing run, saying which seed (and ``points[i]``: which grid point)."""
     import contextlib
 
-    from roombactl.engine.errors import SimulationError, UsageError
+    from roombactl.engine.errors import ExecutorLost, SimulationError, UsageError
     from roombactl.sim import compare as cmp
     from roombactl.sim.executors import make_executor
     from roombactl.sim.outputs import atomic_output, display_name
@@ -1045,6 +1045,9 @@ def _run_variants(variants, prepared, seed_list, settings, *, jobs, executor, ad
             raise click.UsageError(str(exc)) from None
         except cmp.RunFailed as exc:
             click.echo(exc.line(points), err=True)  # FILE:LINE:COL: ... (point K=1, seed 0)
+            sys.exit(1)
+        except ExecutorLost as exc:  # the cluster or a worker went away: not the file's fault
+            click.echo(f"Error: {exc}", err=True)
             sys.exit(1)
         except SimulationError as exc:
             click.echo(str(exc), err=True)  # already FILE:LINE:COL: ...

@@ -114,6 +114,12 @@ class UsageError(_TextError):
     """A bad option value (e.g. ``--set`` of an unknown constant); the CLI exits with 2."""
 
 
+class ExecutorLost(_TextError):
+    """The workers or the scheduler of a comparison or sweep went away in the middle of the
+    work (sim.executors): not the behavior's doing, so nothing to locate. The CLI stops on
+    it as on a failing run: exit code 1, one line, no ``--out`` file."""
+
+
 class SimulationError(RoombactlError):
     """The behavior failed while running, e.g. a division by zero in an expression.
 

@@ -11,10 +11,11 @@ from __future__ import annotations
 import multiprocessing
 import os
 import signal
-import sys
 from array import array
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
+
+from .lifetime import die_with_parent
 
 if TYPE_CHECKING:
     from .coverage import CoverageTracker
@@ -27,28 +28,10 @@ def background_available() -> bool:
     return (os.cpu_count() or 1) > 1 and "fork" in multiprocessing.get_all_start_methods()
 
 
-def die_with_parent(parent: int) -> None:
-    """Linux: have the kernel kill this process when its parent dies, however it dies
-    (even SIGKILL), so that a worker never outlives the run it serves and never holds the
-    run's output pipes open. Elsewhere the pipe's end of file does it (see ``_serve``)."""
-    if not sys.platform.startswith("linux"):
-        return
-    try:
-        import ctypes
-
-        libc = ctypes.CDLL(None, use_errno=True)
-        libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
-    except (OSError, AttributeError):
-        return
-    if os.getppid() != parent:  # the parent died before the request was made
-        os._exit(0)
-
-
-PR_SET_PDEATHSIG = 1  # from <sys/prctl.h>
-
-
 def _serve(conn, prepared, cell: float, checkpoints: Sequence[float], parent: int) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+    # Never outlive the run it serves, nor hold the run's output pipes open, however the
+    # parent dies (even SIGKILL); the pipe's end of file is the other way out (below).
     die_with_parent(parent)
     try:
         from .coverage import tracker_for  # numpy: imported here, in the worker only

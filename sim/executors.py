@@ -22,7 +22,7 @@ from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
-from roombactl.engine.errors import SimulationError, UsageError
+from roombactl.engine.errors import ExecutorLost, UsageError
 from roombactl.sim.lifetime import die_with_parent
 
 ChunkFn = Callable[[Any, Sequence[int], Any], list]
@@ -36,19 +36,6 @@ CONNECT_TIMEOUT = 20.0  # seconds to reach a scheduler given with --address
 # settings, docs/cluster.md). Checked here, so that a malformed one is a usage error at once
 # rather than a traceback out of distributed, or 20 s of trying to reach it.
 _ADDRESS = re.compile(r"(tcp|tls)://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9][A-Za-z0-9.\-_]*):([0-9]{1,5})")
-
-
-class ExecutorLost(SimulationError):
-    """The scheduler or the workers went away in the middle of the work. Not the behavior's
-    doing, but a command stops on it as on a failing run, which is what it does with a
-    SimulationError: exit code 1, this one line, no ``--out`` file."""
-
-    def __init__(self, message: str) -> None:
-        super().__init__(message)
-        self.message = message
-
-    def __str__(self) -> str:
-        return self.message  # (not located: there is no file and line to name)
 
 
 class Executor(ABC):
@@ -244,7 +231,7 @@ def _pool_lost() -> Iterator[None]:
     try:
         yield
     except BrokenProcessPool as exc:
-        raise ExecutorLost(f"Error: lost a local worker process: {_reason(exc)}") from None
+        raise ExecutorLost(f"lost a local worker process: {_reason(exc)}") from None
 
 
 def _dask_task(index: int, shared: object, seeds: Sequence[int], settings: object, fn) -> tuple:
@@ -346,11 +333,12 @@ class Dask(Executor):
         are cancelled, with distributed's reason; ``more``: what else means it."""
         from concurrent.futures import CancelledError  # (distributed's FutureCancelledError)
 
+        lost: tuple[type[BaseException], ...] = (CancelledError, *more)
         try:
             yield
-        except (CancelledError, *more) as exc:
+        except lost as exc:
             self._gone = True
-            raise ExecutorLost(f"Error: {self._lost(exc)}") from None
+            raise ExecutorLost(self._lost(exc)) from None
 
     def _lost(self, exc: BaseException) -> str:
         from distributed import KilledWorker
