@@ -4,7 +4,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-__all__ = ["BehaviorFileError", "Diagnostic", "RoombactlError", "SimulationError", "UsageError"]
+__all__ = [
+    "BehaviorFileError",
+    "Diagnostic",
+    "ExecutorLost",
+    "RoombactlError",
+    "SimulationError",
+    "UsageError",
+]
 
 
 def printable(text: str) -> str:

@@ -532,7 +532,7 @@ def run_variants(
                 except RunFailed as exc:  # (an executor that runs the chunk right here)
                     failure.add(exc)
                 submitted += 1
-            if folded == failure.upto(submitted):
+            if folded >= failure.upto(submitted):  # (>=: a failure never waits on nothing)
                 failure.raise_it()
                 break
             try:

@@ -143,13 +143,19 @@ def ignore_sigint() -> None:
         signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # see _sigint_held
 
 
+def pool_worker_start(parent: int) -> None:
+    """What every worker of a process pool does first (compare's, sweep's, test's):
+    Ctrl-C is its command's, and it ends with ``parent``. A command killed where it cannot
+    stop its pool (SIGKILL; SIGPIPE or SIGHUP at their defaults: `compare ... | head -1`,
+    a closed terminal) would leave its workers blocked on the pool's queue forever,
+    re-parented to init."""
+    ignore_sigint()
+    die_with_parent(parent)
+
+
 def _init_worker(fn, shared, settings, parent: int) -> None:
     global _worker
-    ignore_sigint()
-    # A command killed where it cannot stop its pool (SIGKILL; SIGPIPE or SIGHUP at their
-    # defaults: `compare ... | head -1`, a closed terminal) would leave its workers
-    # blocked on the pool's queue forever, re-parented to init.
-    die_with_parent(parent)
+    pool_worker_start(parent)
     _worker = (fn, shared, settings)
 
 
@@ -297,7 +303,9 @@ class Dask(Executor):
                 self._client = Client(self._cluster)
         with self._losing(OSError):  # (nothing of the chunks runs here: no OSError of theirs)
             workers = len(self._client.scheduler_info().get("workers", {})) or 1
-            self._shared = self._client.scatter(list(shared), broadcast=True)
+            # (hash=False: keys of their own, not Dask's token of every field, which took
+            # 0.24 s for a 150-state FSM, and more with its compiled code cached)
+            self._shared = self._client.scatter(list(shared), broadcast=True, hash=False)
         self.slots = 2 * workers
         self._fn, self._settings = fn, settings
         self._completed = as_completed()
@@ -409,7 +417,7 @@ def _check_scheduler(address: str) -> None:
             f" {CONNECT_TIMEOUT:g} s"
         ) from None
     kind = answer.get("type") if isinstance(answer, dict) else None
-    if kind != "Scheduler":
+    if not (isinstance(kind, str) and kind.endswith("Scheduler")):  # (or a subclass's name)
         raise ConnectionError(
             f"a Dask {kind.lower()} answered, not a scheduler"
             if isinstance(kind, str)

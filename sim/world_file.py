@@ -4,6 +4,7 @@ once as ``FILE:LINE:COL: path: message``."""
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from pathlib import Path
 from typing import Any
 
@@ -40,6 +41,7 @@ def build_world(data: Any, source: SourceMap, prefix: PathKey = ()) -> World:
         got = "a list" if isinstance(data, list) else f"a single value ({data!r:.40})"
         raise BehaviorFileError([source.diagnostic(prefix, f"a world is a mapping, got {got}")])
     checker = _Checker(source, prefix)
+    flawed: set[int] = set()
     try:
         spec = WorldSpec.model_validate(data)
         fields = {name: getattr(spec, name) for name in WorldSpec.model_fields}
@@ -48,7 +50,14 @@ def build_world(data: Any, source: SourceMap, prefix: PathKey = ()) -> World:
         # the whole file: a bad obstacle must not hide a bad room.
         checker.errors += pydantic_diagnostics(exc, data, source, prefix, known_keys=_WORLD_KEYS)
         fields = salvage_fields(WorldSpec, data)
-    world = checker.world(fields)
+        # Obstacles salvaged with a bad field left at its default (an angle, say): their
+        # numbers are still checked, but not where they stand, which the default decides.
+        flawed = {
+            loc[1]
+            for err in exc.errors()
+            if len(loc := err["loc"]) > 2 and loc[0] == "obstacles" and isinstance(loc[1], int)
+        }
+    world = checker.world(fields, flawed)
     if checker.errors or world is None:
         raise BehaviorFileError(sorted(set(checker.errors)))
     return world
@@ -123,16 +132,18 @@ class _Checker:
             return None
         return geo.ccw(pts)
 
-    def world(self, fields: dict[str, Any]) -> World | None:
+    def world(self, fields: dict[str, Any], flawed: Collection[int] = ()) -> World | None:
         """``fields``: WorldSpec's, salvaged when the shape is wrong (a field missing, None
-        for a bad list item, a bad entry dropped), so every part left is still checked."""
+        for a bad list item, a bad entry dropped), so every part left is still checked;
+        ``flawed``: the obstacles salvaged with a field at its default, checked only as
+        numbers (where they stand would be the default's doing: no false errors)."""
         room = self.room(fields["room"]) if "room" in fields else None
         obstacles = []
         for i, raw in enumerate(fields.get("obstacles", [])):
             if raw is None:
                 continue
             shape = self.obstacle(raw, ("obstacles", i))
-            if shape is None:
+            if shape is None or i in flawed:
                 continue
             if room is not None:
                 self.inside(room, shape, ("obstacles", i))

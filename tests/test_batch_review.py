@@ -333,6 +333,25 @@ def test_the_failure_named_is_the_first_chunks_whatever_finishes_first(write, ch
     assert seen == [(0, 0), (0, 1), (0, 2)]
 
 
+class FailsUnknownSeed(InProcess):
+    """An executor whose third chunk fails with a RunFailed that knows neither its seed
+    nor its variant (RunFailed allows both None)."""
+
+    def submit(self, index, which, seeds) -> None:
+        if index == 2:
+            raise RunFailed(SimulationError("boom").diagnostic)
+        super().submit(index, which, seeds)
+
+
+def test_a_failure_of_an_unknown_seed_is_raised_never_waited_on():
+    settings = Settings(duration=1, cell=None, checkpoints=())
+    variants = [Variant(FSM)]
+    with pytest.raises(RunFailed) as raised:
+        cmp.run_variants(variants, [prepare(FSM)], list(range(6)), settings,
+                         FailsUnknownSeed(), chunk=1)  # fmt: skip
+    assert raised.value.seed is None and str(raised.value).endswith("boom")
+
+
 def test_local_processes_name_the_same_failing_run_every_time(write):
     failing = write(FAILING)
     lines = set()

@@ -312,6 +312,24 @@ def _alive(process) -> bool:
         return False
 
 
+def _assert_all_end(workers: list) -> None:
+    """Every one of the worker processes ends within 10 s (the kernel ends them at once on
+    Linux: PR_SET_PDEATHSIG)."""
+    deadline = time.monotonic() + 10
+    while any(_alive(w) for w in workers) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not [w.pid for w in workers if _alive(w)]
+
+
+def _kill_all(proc: subprocess.Popen, workers) -> None:
+    """Leave nothing running, whatever the test found."""
+    proc.kill()
+    proc.wait()
+    for w in workers:
+        with contextlib.suppress(Exception):
+            w.kill()
+
+
 @pytest.mark.parametrize("death", ["SIGKILL", "SIGHUP", "closed pipe"])
 def test_local_workers_end_with_their_command_however_it_dies(death):
     """`compare ... | head -1` (SIGPIPE), a closed terminal (SIGHUP) or a SIGKILL end the
@@ -328,16 +346,23 @@ def test_local_workers_end_with_their_command_however_it_dies(death):
             signum = getattr(signal, death)
             proc.send_signal(signum)
         assert proc.wait(timeout=HANG) == -signum
-        deadline = time.monotonic() + 10  # (the kernel ends them at once on Linux)
-        while any(_alive(w) for w in workers) and time.monotonic() < deadline:
-            time.sleep(0.1)
-        assert not [w.pid for w in workers if _alive(w)]
+        _assert_all_end(workers)
     finally:
+        _kill_all(proc, locals().get("workers", ()))
+
+
+def test_the_workers_of_roombactl_test_end_with_it_too():
+    """`roombactl test -j 2` has a pool of its own (sim/specs/runner.py), started the same
+    way (pool_worker_start): killed, it once left both workers running for ever."""
+    proc = _roombactl("test", "behaviors", "-j", "2", stdout=subprocess.DEVNULL,
+                      stderr=subprocess.DEVNULL)  # fmt: skip
+    try:
+        workers = _workers_of(proc, 2)
         proc.kill()
-        proc.wait()
-        for w in workers if "workers" in locals() else ():
-            with contextlib.suppress(Exception):
-                w.kill()
+        assert proc.wait(timeout=HANG) == -signal.SIGKILL
+        _assert_all_end(workers)
+    finally:
+        _kill_all(proc, locals().get("workers", ()))
 
 
 def test_a_local_worker_killed_is_one_line_and_exit_1():

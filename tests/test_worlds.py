@@ -172,6 +172,23 @@ def test_an_unknown_obstacle_type_hides_no_other_mistake(world_file):
     ]
 
 
+def test_an_obstacle_with_a_bad_field_is_not_placed_by_that_fields_default(world_file):
+    """A bad angle is dropped when the obstacle is salvaged, and its default (0) would put
+    this rectangle across the walls: the one mistake is the angle (with angle 1.5708 the
+    file is ok)."""
+    text = """\
+    kind: world
+    name: narrow
+    room: {width: 3, height: 1}
+    obstacles:
+      - {type: rectangle, center: [1.5, 0.5], size: [0.2, 2.5], angle: [1.5708]}
+    """
+    assert [m.split("w.yaml:")[1] for m in errors(world_file(text))] == [
+        "5:68: obstacles[0].angle: expected a number or an expression, got a list"
+    ]
+    assert load_world_file(world_file(text.replace("[1.5708]", "1.5708"))).name == "narrow"
+
+
 def test_bad_obstacles_are_each_reported_beside_the_room(world_file):
     # A misspelt, missing or unhashable type, a non-mapping, and an unknown key (which
     # does not hide that obstacle's own bad number), with a bad room point.

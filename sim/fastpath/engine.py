@@ -464,10 +464,10 @@ def _detector(compiled, behavior, diagnostics):
 
 
 def unsupported_prepared(prepared) -> str | None:
-    from roombactl.engine.compile import compile_behavior
-
+    """``unsupported`` for a prepared behavior (sim.api.Prepared), compiled as the loop
+    holds it (events on), once: run_chunk asks it per chunk."""
     behavior = prepared.behavior
-    return unsupported(compile_behavior(behavior), prepared.world, behavior.robot)
+    return unsupported(prepared.compiled(events=True), prepared.world, behavior.robot)
 
 
 def unsupported(compiled: CompiledBehavior, world: World, robot: RobotParams) -> str | None:

@@ -344,13 +344,16 @@ def run_tasks(
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    from roombactl.sim.executors import ignore_sigint
+    from roombactl.sim.executors import pool_worker_start
 
     methods = multiprocessing.get_all_start_methods()
     context = multiprocessing.get_context("fork" if "fork" in methods else None)
     results: list[RunRecord | None] = [None] * len(tasks)
     pool = ProcessPoolExecutor(
-        max_workers=min(jobs, len(tasks)), mp_context=context, initializer=ignore_sigint
+        max_workers=min(jobs, len(tasks)),
+        mp_context=context,
+        initializer=pool_worker_start,
+        initargs=(os.getpid(),),
     )
     try:
         futures = {pool.submit(run_task, task): i for i, task in enumerate(tasks)}
