@@ -254,7 +254,7 @@ def test_no_more_local_workers_start_than_there_are_chunks():
 
 # -- faults: what a command does when its workers, its scheduler or itself go away -------
 
-FSM = str(Path(roombactl.__file__).absolute().parent / "behaviors" / "fsm.yaml")
+FSM = str(Path(__file__).absolute().parent.parent / "behaviors" / "fsm.yaml")  # the checkout's
 HANG = 120  # seconds: far past any honest end of these commands; only a hang gets there
 # Compares that would keep their workers busy for hours (pure Python: no compiler on the
 # way): short runs, whose rows keep coming, or long ones, a chunk of them minutes.
