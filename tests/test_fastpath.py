@@ -1026,7 +1026,8 @@ def test_the_sample_points_are_the_trackers(dt, checkpoints):
         marks = [m for m in marks if m <= steps]
         assert seconds.tolist() == want
         assert bounds.tolist() == [*marks, -1]
-        assert where.tolist() == [marks.index(b) for b in want]
+        position = {m: i for i, m in enumerate(marks)}  # (marks.index per second: minutes)
+        assert where.tolist() == [position[b] for b in want]
 
 
 @settings(max_examples=500, deadline=None)
