@@ -190,7 +190,8 @@ class LocalProcesses(Executor):
                 initializer=_init_worker,
                 initargs=(fn, list(shared), settings, os.getpid()),
             )
-            self._pool.submit(int).result()  # start the workers now, inside the hold
+            with _pool_lost():  # (a worker killed as it starts breaks the pool too)
+                self._pool.submit(int).result()  # start the workers now, inside the hold
         self._pending: set = set()
 
     def submit(self, index, which, seeds) -> None:
