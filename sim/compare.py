@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING
 from roombactl.engine.errors import SimulationError
 
 from .coverage_options import DEFAULT_CELL
+from .interrupts import whole
 from .observe.caps import busiest, names_line
 
 if TYPE_CHECKING:
@@ -541,13 +542,14 @@ def run_variants(
             except RunFailed as exc:
                 failure.add(exc)
             while folded in ready and folded < failure.upto(submitted):
-                which = owner.pop(folded)
-                for row in ready.pop(folded):
-                    for sink in sinks:
-                        sink(which, row)
-                    outcome.aggregates[which].add(row)
-                    outcome.done += 1
-                folded += 1
+                with whole():  # a Ctrl-C never splits a chunk's rows, figures and count
+                    which = owner.pop(folded)
+                    for row in ready.pop(folded):
+                        for sink in sinks:
+                            sink(which, row)
+                        outcome.aggregates[which].add(row)
+                        outcome.done += 1
+                    folded += 1
                 if progress:
                     progress(outcome.done, outcome.total)
         abort = False

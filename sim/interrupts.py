@@ -35,6 +35,7 @@ import itertools
 import os
 import signal
 import sys
+import threading
 from collections.abc import Callable
 
 EXIT_INTERRUPTED = 130  # the shell's code for SIGINT (128 + 2)
@@ -93,6 +94,37 @@ def deferred():
         yield
     finally:
         _deferring -= 1
+
+
+@contextlib.contextmanager
+def whole():
+    """A block that a Ctrl-C never cuts in two: the interrupt is held back while it runs,
+    then raised as KeyboardInterrupt once it ends (a comparison's chunk of runs is written
+    and folded in whole, so its run count always matches its figures). Under ``install()``
+    this is ``deferred()``, which keeps ``requested()`` set; with Python's own handler (the
+    API, a notebook) a handler of our own holds it back for the block. Any other handler, or
+    a thread other than the main one (where no signal arrives), is left as it is."""
+    if not hasattr(signal, "SIGINT") or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    handler = signal.getsignal(signal.SIGINT)
+    if handler is _first_interrupt:
+        with deferred():
+            yield
+        if _requested:
+            raise KeyboardInterrupt
+        return
+    if handler is not signal.default_int_handler:
+        yield
+        return
+    held: list[int] = []
+    signal.signal(signal.SIGINT, lambda signum, frame: held.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, handler)
+    if held:
+        raise KeyboardInterrupt
 
 
 def requested() -> bool:

@@ -400,6 +400,45 @@ def test_a_ctrl_c_with_one_job_loses_at_most_the_chunk_it_cuts_short(monkeypatch
     assert outcome.interrupted and outcome.done == 4 and rows == [0, 1, 2, 3]
 
 
+@pytest.mark.parametrize("policy", ["python", "installed"])
+def test_a_ctrl_c_while_a_chunk_is_folded_in_never_splits_it(policy, monkeypatch):
+    """A Ctrl-C that arrives while a chunk's rows are written and folded in is held back
+    until the chunk is whole: the runs written, the runs folded in and the count agree
+    (CI once saw 5 runs in the figures and 4 in runs_done). With Python's own handler (the
+    API) and under the command line's policy (interrupts.install) alike, the comparison
+    still stops there, marked interrupted."""
+    import signal
+
+    from roombactl.sim import compare, interrupts
+
+    previous = signal.getsignal(signal.SIGINT)
+    monkeypatch.setattr(interrupts, "_requested", False)
+    if policy == "installed":
+        interrupts.install()
+    else:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    rows = []
+
+    def sink(which, row):
+        rows.append(row["seed"])
+        if row["seed"] == 5:  # the second row of the second chunk (seeds 4-7)
+            signal.raise_signal(signal.SIGINT)
+
+    file = "behaviors/fsm.yaml"
+    settings = Settings(duration=2.0, cell=None, checkpoints=(), engine="python")
+    try:
+        outcome = compare.run_variants(
+            [Variant(file, ())], [prepare(file)], list(range(40)), settings,
+            make_executor("local", jobs=1), sinks=[sink],
+        )  # fmt: skip
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert outcome.interrupted
+    assert rows == list(range(8))
+    assert outcome.done == 8 and outcome.aggregates[0].runs == 8
+    assert interrupts.requested() is (policy == "installed")
+
+
 def test_titles_count_in_the_singular_for_one():
     from roombactl.sim.compare import counted
 
