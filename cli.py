@@ -1017,11 +1017,12 @@ def _prepare_variants(variants, settings, points=()):
 def _run_variants(variants, prepared, seed_list, settings, *, jobs, executor, address, chunk,
                   sinks, out_path, points=()):  # fmt: skip
     """Run them all on the chosen executor, ``--out`` written as runs arrive (atomically:
-    a failing run leaves no file, Ctrl-C keeps the runs so far, marked partial); stop
-    cleanly on a failing run, saying which seed (and ``points[i]``: which grid point)."""
+    a failing run leaves no file; Ctrl-C or a lost executor keeps the runs so far, marked
+    partial); stop cleanly on a failing run, saying which seed (and ``points[i]``: which
+    grid point)."""
     import contextlib
 
-    from roombactl.engine.errors import ExecutorLost, SimulationError, UsageError
+    from roombactl.engine.errors import SimulationError, UsageError
     from roombactl.sim import compare as cmp
     from roombactl.sim.executors import make_executor
     from roombactl.sim.outputs import atomic_output, display_name
@@ -1046,9 +1047,6 @@ def _run_variants(variants, prepared, seed_list, settings, *, jobs, executor, ad
         except cmp.RunFailed as exc:
             click.echo(exc.line(points), err=True)  # FILE:LINE:COL: ... (point K=1, seed 0)
             sys.exit(1)
-        except ExecutorLost as exc:  # the cluster or a worker went away: not the file's fault
-            click.echo(f"Error: {exc}", err=True)
-            sys.exit(1)
         except SimulationError as exc:
             click.echo(str(exc), err=True)  # already FILE:LINE:COL: ...
             sys.exit(1)
@@ -1056,13 +1054,22 @@ def _run_variants(variants, prepared, seed_list, settings, *, jobs, executor, ad
             bar.close()
         if runs_file is not None:
             runs_file.finish(outcome)
-    if outcome.interrupted:
+    if not outcome.complete:  # Ctrl-C, or the executor lost (the figures follow, exit 130 or 1)
         kept = f"; {display_name(out_path)} holds the runs so far" if out_path else ""
+        said = "interrupted" if outcome.lost is None else f"Error: {outcome.lost}"
         click.echo(
-            f"interrupted: {outcome.done} of {outcome.total} runs done, figures are partial{kept}",
+            f"{said}: {outcome.done} of {outcome.total} runs done, figures are partial{kept}",
             err=True,
         )
     return outcome
+
+
+def _exit_if_partial(outcome) -> None:
+    """Exit 130 after a Ctrl-C, 1 once the executor was lost, with the partial figures out."""
+    if outcome.lost is not None:
+        sys.exit(1)
+    if outcome.interrupted:
+        sys.exit(130)
 
 
 @main.command(
@@ -1157,14 +1164,11 @@ def compare(
         }
         click.echo(json.dumps(payload, indent=2))
     elif not as_csv:
-        caption = ""
-        if outcome.interrupted:
-            caption = f"interrupted: {outcome.done} of {outcome.total} runs; mean, min–max so far"
+        caption = outcome.caption("mean, min–max so far")
         _print_rich(cmp.render_table(rows, title, caption), _table_stream(out_path))
     if plot_path and outcome.done:
         click.echo(f"wrote {plot_path}", err=True)
-    if outcome.interrupted:
-        sys.exit(130)
+    _exit_if_partial(outcome)
 
 
 @main.command(
@@ -1287,16 +1291,13 @@ def sweep(
     elif as_csv:
         sw.write_csv(sys.stdout, aggs, numbers, keys, best, cmp.leaf_names([base]))
     else:
-        caption = ""
-        if outcome.interrupted:
-            caption = f"interrupted: {outcome.done} of {outcome.total} runs; figures so far"
         _print_rich(
-            sw.render_table(aggs, labels, key, best, title, caption), _table_stream(out_path)
+            sw.render_table(aggs, labels, key, best, title, outcome.caption()),
+            _table_stream(out_path),
         )
     if plot_path and outcome.done:
         click.echo(f"wrote {plot_path}", err=True)
-    if outcome.interrupted:
-        sys.exit(130)
+    _exit_if_partial(outcome)
 
 
 class _CompareProgress:

@@ -124,7 +124,9 @@ class UsageError(_TextError):
 class ExecutorLost(_TextError):
     """The workers or the scheduler of a comparison or sweep went away in the middle of the
     work (sim.executors): not the behavior's doing, so nothing to locate. The CLI stops on
-    it as on a failing run: exit code 1, one line, no ``--out`` file."""
+    it as on a Ctrl-C, with the figures of the runs folded in so far, marked partial (and
+    ``--out`` kept, ended by its partial trailer), but with exit code 1 and one line
+    ``Error: lost ...``. The Python API's ``compare`` raises it."""
 
 
 class SimulationError(RoombactlError):

@@ -20,7 +20,7 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
-from roombactl.engine.errors import SimulationError
+from roombactl.engine.errors import ExecutorLost, SimulationError
 
 from .coverage_options import DEFAULT_CELL
 from .interrupts import whole
@@ -429,11 +429,19 @@ class Outcome:
     aggregates: list[Aggregate]
     total: int  # runs asked for
     done: int = 0  # runs folded in
-    interrupted: bool = False
+    interrupted: bool = False  # by Ctrl-C
+    lost: str | None = None  # the executor went away (ExecutorLost's message)
 
     @property
     def complete(self) -> bool:
-        return self.done == self.total and not self.interrupted
+        return self.done == self.total and not self.interrupted and self.lost is None
+
+    def caption(self, figures: str = "figures so far") -> str:
+        """The table's caption when the figures do not cover every run ('' when they do)."""
+        if self.complete:
+            return ""
+        why = "interrupted" if self.lost is None else "executor lost"
+        return f"{why}: {self.done} of {self.total} runs; {figures}"
 
     def status(self) -> dict:
         """The fields that say whether the figures cover every run (for --json)."""
@@ -505,8 +513,9 @@ def run_variants(
     """Every variant on every seed. Chunks go out at most ``executor.slots`` ahead of the
     first unfinished one; finished chunks are put back in order and each run is passed
     to ``sinks`` then folded into its variant's aggregate. Ctrl-C stops the executor and
-    returns what was folded in so far (``interrupted``); a failing run (SimulationError)
-    stops everything and raises RunFailed (which says the variant and the seed)."""
+    returns what was folded in so far (``interrupted``), and so does losing the executor
+    (ExecutorLost: ``lost`` says how); a failing run (SimulationError) stops everything and
+    raises RunFailed (which says the variant and the seed)."""
     aggregates = [Aggregate.start(v, p, settings) for v, p in zip(variants, prepared, strict=True)]
     outcome = Outcome(aggregates, len(variants) * len(seeds))
     abort = True
@@ -555,6 +564,8 @@ def run_variants(
         abort = False
     except KeyboardInterrupt:
         outcome.interrupted = True
+    except ExecutorLost as exc:  # the runs folded in so far are whole: keep them
+        outcome.lost = str(exc)
     except Exception:
         # A library interrupted by Ctrl-C half-way may raise an error of its own instead of
         # the KeyboardInterrupt (numba, caching a loop it was compiling): still a Ctrl-C.
@@ -586,9 +597,12 @@ def run_all(
     variants = [Variant(f, fixed) for f in files]
     prepared = [prepare_variant(v, settings) for v in variants]
     executor = executor or make_executor("local", jobs=jobs)
-    return run_variants(
+    outcome = run_variants(
         variants, prepared, seeds, settings, executor, chunk=chunk, progress=progress
     )
+    if outcome.lost is not None:  # an API call that returns has every run (or was Ctrl-C)
+        raise ExecutorLost(outcome.lost)
+    return outcome
 
 
 # -- output ------------------------------------------------------------------------------

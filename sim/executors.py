@@ -427,8 +427,9 @@ def _check_scheduler(address: str) -> None:
 
 
 def _reason(exc: BaseException) -> str:
-    """An exception out of distributed as one line of text."""
-    return " ".join(str(exc).split()) or type(exc).__name__
+    """An exception out of distributed (or a process pool) as one line of text, without
+    its final full stop: more follows it on the line."""
+    return " ".join(str(exc).split()).rstrip(".") or type(exc).__name__
 
 
 @contextlib.contextmanager

@@ -439,6 +439,78 @@ def test_a_ctrl_c_while_a_chunk_is_folded_in_never_splits_it(policy, monkeypatch
     assert interrupts.requested() is (policy == "installed")
 
 
+def test_a_lost_executor_keeps_the_runs_folded_in_and_the_api_raises(monkeypatch):
+    """Losing the executor ends a comparison as a Ctrl-C does: the chunks folded in are
+    kept, the outcome says it is not complete and why (the CLI prints those figures,
+    marked partial, and exits 1); the Python API's run_all raises ExecutorLost instead of
+    returning figures that look whole."""
+    from roombactl.engine.errors import ExecutorLost
+    from roombactl.sim import compare
+    from roombactl.sim.executors import InProcess
+
+    class LosesItsWorkers(InProcess):
+        def next_done(self):
+            if self.handed:
+                raise ExecutorLost("lost the Dask workers at tcp://x:1: gone")
+            self.handed += 1
+            return super().next_done()
+
+    def executor():
+        made = LosesItsWorkers()
+        made.handed = 0
+        return made
+
+    file = "behaviors/fsm.yaml"
+    settings = Settings(duration=2.0, cell=None, checkpoints=(), engine="python")
+    rows = []
+    outcome = compare.run_variants(
+        [Variant(file, ())], [prepare(file)], list(range(12)), settings, executor(),
+        sinks=[lambda which, row: rows.append(row["seed"])],
+    )  # fmt: skip
+    assert outcome.lost == "lost the Dask workers at tcp://x:1: gone"
+    assert not outcome.complete and not outcome.interrupted
+    assert rows == [0, 1, 2, 3] and outcome.done == 4 and outcome.aggregates[0].runs == 4
+    assert outcome.status() == {"complete": False, "runs_done": 4, "runs_total": 12}
+    assert outcome.caption() == "executor lost: 4 of 12 runs; figures so far"
+    with pytest.raises(ExecutorLost, match="lost the Dask workers"):
+        compare.run_all([file], list(range(12)), settings, executor=executor())
+
+
+@pytest.mark.parametrize("command", ["compare", "sweep"])
+def test_a_lost_executor_prints_the_partial_figures_and_exits_1(command, tmp_path, monkeypatch):
+    from roombactl.engine.errors import ExecutorLost
+    from roombactl.sim.executors import InProcess
+
+    real, handed = InProcess.next_done, []
+
+    def loses_its_workers(self):
+        if handed:
+            raise ExecutorLost("lost the Dask workers at tcp://x:1: gone")
+        handed.append(1)
+        return real(self)
+
+    monkeypatch.setattr(InProcess, "next_done", loses_its_workers)
+    out = tmp_path / "runs.jsonl"
+    target = ["--vary", "FORWARD_SPEED=0.3,0.4"] if command == "sweep" else []
+    total = 20 if command == "sweep" else 10
+    args = [command, "behaviors/fsm.yaml", *target, "--seeds", "0-9", "--duration", "2",
+            "-j", "1", "--out", str(out)]  # fmt: skip
+    result = CliRunner().invoke(main, [*args, "--json"])
+    assert result.exit_code == 1, result.output
+    assert result.stderr.splitlines() == [
+        f"Error: lost the Dask workers at tcp://x:1: gone: 4 of {total} runs done, figures are "
+        f"partial; {out} holds the runs so far"
+    ]
+    data = json.loads(result.stdout)
+    assert (data["complete"], data["runs_done"], data["runs_total"]) == (False, 4, total)
+    lines = out.read_text().splitlines()
+    assert len(lines) == 5 and json.loads(lines[-1])["partial"] is True
+    handed.clear()
+    table = CliRunner().invoke(main, args)
+    assert table.exit_code == 1
+    assert f"executor lost: 4 of {total} runs;" in table.stdout
+
+
 def test_titles_count_in_the_singular_for_one():
     from roombactl.sim.compare import counted
 

@@ -365,14 +365,42 @@ def test_the_workers_of_roombactl_test_end_with_it_too():
         _kill_all(proc, locals().get("workers", ()))
 
 
-def test_a_local_worker_killed_is_one_line_and_exit_1():
-    proc = _roombactl(*MANY, "-j", "2", "--json", stdout=subprocess.DEVNULL,
-                      stderr=subprocess.PIPE)  # fmt: skip
+def _kept(out: Path, total: int) -> int:
+    """The runs an --out file kept, checked whole and ended by its partial trailer."""
+    rows = [json.loads(line) for line in out.read_text().splitlines()]
+    trailer = rows.pop()
+    assert trailer == {"partial": True, "complete": False, "runs_done": len(rows),
+                       "runs_total": total}  # fmt: skip
+    assert [row["seed"] for row in rows] == list(range(len(rows)))
+    return len(rows)
+
+
+def test_a_local_worker_killed_is_one_line_and_exit_1_and_keeps_the_runs_so_far(tmp_path):
+    """Losing the executor keeps what was done, as a Ctrl-C does (it once threw away every
+    run of a long sweep): the partial figures, --out with its trailer, and exit code 1."""
+    out = tmp_path / "runs.jsonl"
+    proc = _roombactl(*MANY, "-j", "2", "--chunk", "50", "--json", "--out", str(out),
+                      stdout=subprocess.PIPE, stderr=subprocess.PIPE)  # fmt: skip
     workers = _workers_of(proc, 2)
+    deadline = time.monotonic() + START_TIMEOUT
+    while not any(part.stat().st_size for part in tmp_path.glob(".runs.jsonl.*.part")):
+        assert time.monotonic() < deadline and proc.poll() is None, "no run was written"
+        time.sleep(0.1)  # (until a chunk is folded in: --out is written as runs arrive)
     workers[0].kill()
-    code, lines = _finish(proc)
-    assert code == 1
-    assert _one_error(lines).startswith("Error: lost a local worker process: ")
+    try:
+        stdout, stderr = proc.communicate(timeout=HANG)
+    finally:
+        proc.kill()
+    assert proc.returncode == 1
+    error = _one_error(stderr.decode().splitlines())
+    assert error.startswith("Error: lost a local worker process: ")
+    kept = _kept(out, 100_000)
+    assert kept >= 50
+    assert error.endswith(f": {kept} of 100000 runs done, figures are partial; {out} holds "
+                          "the runs so far")  # fmt: skip
+    data = json.loads(stdout)
+    assert data["complete"] is False and data["runs_done"] == kept
+    assert data["behaviors"][0]["runs"] == kept
 
 
 class _Silent(socketserver.TCPServer):
@@ -456,4 +484,6 @@ def test_losing_the_cluster_mid_run_is_one_line_and_exit_1(lost, tmp_path):
     error = _one_error(lines)
     assert error.startswith(f"Error: lost the Dask {lost} at {address}: "), error
     assert len(lines) == 1, lines  # nothing of distributed's logging either
-    assert not out.exists()  # as with a failing run (docs/cluster.md)
+    kept = _kept(out, 200)  # the runs folded in so far are kept (docs/cluster.md)
+    assert error.endswith(f": {kept} of 200 runs done, figures are partial; {out} holds the "
+                          "runs so far")  # fmt: skip
