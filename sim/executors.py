@@ -411,7 +411,9 @@ def _check_scheduler(address: str) -> None:
     try:
         # A second more than connect's own timeout, so that one never reached is still
         # told apart (distributed's OSError) from one that accepted and said nothing.
-        answer = asyncio.run(asyncio.wait_for(identity(), CONNECT_TIMEOUT + 1))
+        answer = _in_a_thread(
+            lambda: asyncio.run(asyncio.wait_for(identity(), CONNECT_TIMEOUT + 1))
+        )
     except TimeoutError:
         raise TimeoutError(
             f"something accepted the connection but no Dask scheduler answered in"
@@ -424,6 +426,32 @@ def _check_scheduler(address: str) -> None:
             if isinstance(kind, str)
             else "what answered is not a Dask scheduler"
         )
+
+
+def _in_a_thread(work: Callable[[], Any]) -> Any:
+    """``work()``'s result (or exception), computed in a thread of its own while this one
+    waits. A Ctrl-C then lands here, in the waiting thread, and never inside a task of
+    ``work``'s event loop: there asyncio logged it as "Task exception was never retrieved",
+    a traceback, and could go on waiting out its timeout. The thread is a daemon: left
+    behind by a Ctrl-C, it ends at its own deadline, or with the process."""
+    import threading
+
+    done: list[tuple[bool, Any]] = []
+
+    def run() -> None:
+        try:
+            done.append((True, work()))
+        except BaseException as exc:  # (handed to the waiting thread, which raises it)
+            done.append((False, exc))
+
+    thread = threading.Thread(target=run, name="roombactl-probe", daemon=True)
+    thread.start()
+    while thread.is_alive():
+        thread.join(0.1)
+    ok, value = done[0]
+    if not ok:
+        raise value
+    return value
 
 
 def _reason(exc: BaseException) -> str:

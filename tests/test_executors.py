@@ -432,6 +432,43 @@ def test_a_port_that_answers_but_is_no_scheduler_is_a_usage_error(server):
     )
 
 
+def test_a_ctrl_c_while_the_scheduler_is_asked_who_it_is_stops_it_without_a_log(
+    monkeypatch, caplog, capfd
+):
+    """A Ctrl-C that landed inside a task of the identity check's event loop was logged by
+    asyncio ("Task exception was never retrieved", a 30-line traceback) and could wait out
+    its 20 s timeout. The check now waits for its loop in another thread: the interrupt
+    lands in the waiting thread, at once."""
+    import asyncio
+    import gc
+
+    pytest.importorskip("distributed")
+    import distributed.comm
+    from roombactl.sim import executors
+
+    async def interrupted_connect(*args, **kwargs):
+        signal.raise_signal(signal.SIGINT)  # Ctrl-C, while the task runs
+        await asyncio.sleep(2)
+        raise OSError("not reached before the Ctrl-C")
+
+    monkeypatch.setattr(distributed.comm, "connect", interrupted_connect)
+
+    def raising(signum, frame):  # as the command line's (asyncio leaves Python's own to us)
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGINT, raising)
+    interrupted = False
+    try:
+        executors._check_scheduler("tcp://127.0.0.1:9")
+    except KeyboardInterrupt:  # (not pytest.raises: its traceback would keep the task alive)
+        interrupted = True
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert interrupted
+    gc.collect()  # (asyncio logs an exception never retrieved when its task is collected)
+    assert "never retrieved" not in caplog.text + capfd.readouterr().err
+
+
 def test_an_address_of_a_worker_is_not_a_scheduler(scheduler):
     distributed = pytest.importorskip("distributed")
     with distributed.Client(scheduler, timeout=START_TIMEOUT) as client:
