@@ -155,6 +155,7 @@ def _run_options(f):
         click.option(
             "--seed",
             type=int,
+            callback=_seed_in_range,
             help="Seed of the run's random numbers (default: the file's sim.seed, else 0).",
         ),
         click.option(
@@ -190,10 +191,21 @@ def _prepare(path: str, overrides, world):
 
 
 def _check_duration(duration):
-    if duration is not None and not (duration > 0 and duration < 1e9):
-        raise click.BadParameter(
-            "must be a positive number of seconds, below 1e9", param_hint="--duration"
-        )
+    """--duration in the range of a file's sim.duration (engine.limits), before any file
+    is read; its steps are checked once the file's dt is known (_check_steps)."""
+    from roombactl.engine.limits import run_length_problem
+
+    problem = run_length_problem(duration) if duration is not None else ""
+    if problem:
+        raise click.BadParameter(problem, param_hint="--duration")
+
+
+def _seed_in_range(ctx, param, seed):
+    from roombactl.engine.limits import seed_problem
+
+    if seed is not None and seed_problem(seed):
+        raise click.BadParameter(seed_problem(seed))
+    return seed
 
 
 def _threshold_option(f):
@@ -575,17 +587,20 @@ def _needs_coverage(coverage: bool) -> None:
 
 
 def _check_steps(prepared, duration, file: str = "") -> None:
-    """A run of zero steps says nothing: refuse it (the duration is shorter than dt).
-    ``file``: which of several files (compare, sweep) the --duration is too short for."""
-    if prepared.steps(duration) >= 1:
-        return
+    """A run of zero steps says nothing, and one of more than MAX_STEPS may not end in the
+    day: refuse them, as for a file's sim.duration. ``file``: which of several files
+    (compare, sweep) the --duration does not fit."""
+    from roombactl.engine.limits import run_length_problem
+
     dt = prepared.behavior.dt
     if duration is not None:
-        which = f"{file}: " if file else ""
-        raise click.BadParameter(
-            f"{which}{duration:g} s is shorter than one step (dt = {dt:g} s)",
-            param_hint="--duration",
-        )
+        problem = run_length_problem(duration, dt)  # (a step at least, MAX_STEPS at most)
+        if problem:
+            which = f"{file}: " if file else ""
+            raise click.BadParameter(f"{which}{problem}", param_hint="--duration")
+        return
+    if prepared.steps(duration) >= 1:
+        return
     behavior = prepared.behavior
     where = ("sim", "duration") if ("sim", "duration") in behavior.source.values else ("sim",)
     message = f"the run is shorter than one step ({behavior.duration:g} s, dt = {dt:g} s)"
@@ -822,9 +837,12 @@ def plot(
         span = plotting.parse_window(window)
     except ValueError as exc:
         raise click.BadParameter(str(exc), param_hint="--window") from None
-    if span and duration is None and math.isfinite(span[1]) and not span[1] < 1e9:
-        # without --duration the window's end is the run's: the same cap applies
-        raise click.BadParameter("END must be below 1e9 seconds", param_hint="--window")
+    if span and duration is None and math.isfinite(span[1]):
+        # without --duration the window's end is the run's: the same range applies
+        from roombactl.engine.limits import run_length_problem
+
+        if span[1] > 0 and run_length_problem(span[1]):
+            raise click.BadParameter(f"END {run_length_problem(span[1])}", param_hint="--window")
     output = output or f"{Path(file).stem}-{kind}.png"
     if not output.lower().endswith(plotting.FORMATS):
         raise click.BadParameter("must end in .png or .svg", param_hint="--output")

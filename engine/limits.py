@@ -9,6 +9,7 @@ a run (``MAX_STEPS``).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 
@@ -51,6 +52,30 @@ def _number(value: float) -> str:
 MAX_STEP_RADII = 32
 # duration / dt: about seven minutes of CPU at the engine's ~4 us per step.
 MAX_STEPS = 100_000_000
+
+
+def run_length_problem(duration: float, dt: float | None = None) -> str:
+    """Why a run of ``duration`` seconds asked for outside a file (``--duration``, the
+    API's ``duration=``) is refused, or '': the range of a file's sim.duration, and with
+    the behavior's ``dt`` known, at least one step and at most MAX_STEPS, as for a file."""
+    if not math.isfinite(duration):
+        return f"must be a finite number of seconds, got {duration:g}"
+    problem = BEHAVIOR["sim.duration"].problem(duration)
+    if problem or dt is None:
+        return problem
+    if round(duration / dt) < 1:
+        return f"{duration:g} s is shorter than one step (dt = {dt:g} s)"
+    if duration / dt > MAX_STEPS:
+        return (
+            f"{duration:g} s at dt = {dt:g} s is {duration / dt:.3g} steps, more than {MAX_STEPS:,}"
+        )
+    return ""
+
+
+def seed_problem(seed: int) -> str:
+    """Why a seed asked for outside a file is refused, or '': sim.seed's range."""
+    return BEHAVIOR["sim.seed"].problem(seed)
+
 
 COORDINATE = Range(-10_000.0, 10_000.0, "m")
 ANGLE = Range(-1000.0, 1000.0, "rad")

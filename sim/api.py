@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import functools
 import math
+import os
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -52,6 +53,41 @@ __all__ = [
 
 
 STDIN = "-"  # a behavior read from standard input ...
+# A behavior file: a path as text or a path object (pathlib.Path).
+PathArg = str | os.PathLike[str]
+# Constants to override: their values as text (as --set NAME=VALUE) or as numbers.
+Overrides = Mapping[str, str | float]
+
+
+def _override_texts(overrides: Overrides | None) -> dict[str, str] | None:
+    """Numbers as the text ``--set`` would give (repr: a float round-trips exactly)."""
+    if overrides is None:
+        return None
+    return {
+        name: value if isinstance(value, str) else repr(value) for name, value in overrides.items()
+    }
+
+
+def _paths(paths: PathArg | Sequence[PathArg]) -> list[str]:
+    """One path is one file: a string is a sequence too, of one-letter "files"."""
+    many: Sequence[PathArg] = [paths] if isinstance(paths, str | os.PathLike) else paths
+    return [os.fspath(path) for path in many]
+
+
+def _checked_run(duration: float | None, seed: int | None, dt: float | None) -> None:
+    """The API refuses what ``--duration`` and ``--seed`` refuse (engine.limits), in its
+    own words: a negative duration once ran 0 s, and NaN raised a bare ValueError."""
+    from roombactl.engine.errors import UsageError
+    from roombactl.engine.limits import run_length_problem, seed_problem
+
+    if duration is not None and run_length_problem(duration, dt):
+        raise UsageError(f"duration={duration!r}: {run_length_problem(duration, dt)}")
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int)):
+        raise UsageError(f"seed={seed!r}: must be a whole number")
+    if seed is not None and seed_problem(seed):
+        raise UsageError(f"seed={seed!r}: {seed_problem(seed)}")
+
+
 STDIN_NAME = "<stdin>"  # ... is called this in diagnostics
 
 
@@ -87,10 +123,11 @@ class Prepared:
 
 
 def prepare(
-    path: str, *, overrides: dict[str, str] | None = None, world: str | None = None
+    path: PathArg, *, overrides: Overrides | None = None, world: str | None = None
 ) -> Prepared:
     """Load, validate and resolve the world. Raises BehaviorFileError with every problem.
     ``path`` ``-`` reads standard input (its world file, if any, is relative to here)."""
+    path, overrides = os.fspath(path), _override_texts(overrides)
     if path == STDIN:
         from roombactl.engine.loader import load_file
         from roombactl.engine.validate import validate_loaded
@@ -154,7 +191,7 @@ def _remove_quietly(path: str) -> None:
 
 
 def validate(
-    paths: Sequence[str],
+    paths: PathArg | Sequence[PathArg],
     *,
     warnings: bool = True,
     strict: bool = False,
@@ -163,11 +200,11 @@ def validate(
     """Every diagnostic of every file: errors, then (for valid files) the static-analysis
     warnings unless ``warnings=False``; ``strict`` makes the warnings errors. A behavior's
     ``expect:`` block and a ``*.spec.yaml`` file are checked as ``roombactl test`` checks
-    them (sim.specs), without running anything."""
+    them (sim.specs), without running anything. ``paths``: one file, or several."""
     from .specs import is_spec_file
 
     found: list[Diagnostic] = []
-    for path in paths:
+    for path in _paths(paths):
         if is_world_file(path):  # `kind: world`: checked as a world, no behavior to analyse
             found.extend(world_file_diagnostics(path))
             continue
@@ -191,7 +228,7 @@ def validate(
 
 
 def analyze(
-    path: str | Prepared, *, ignore: Sequence[str] = (), strict: bool = False
+    path: PathArg | Prepared, *, ignore: Sequence[str] = (), strict: bool = False
 ) -> list[Diagnostic]:
     """The static checks' warnings for one behavior (see engine.analysis)."""
     from dataclasses import replace
@@ -206,11 +243,11 @@ def analyze(
 
 
 def run(
-    path: str | Prepared,
+    path: PathArg | Prepared,
     *,
     duration: float | None = None,
     seed: int | None = None,
-    overrides: dict[str, str] | None = None,
+    overrides: Overrides | None = None,
     world: str | None = None,
     sinks: Sequence[Sink] = (),
     hook: BlockHook | None = None,
@@ -232,6 +269,7 @@ def run(
         path if isinstance(path, Prepared) else prepare(path, overrides=overrides, world=world)
     )
     behavior = prepared.behavior
+    _checked_run(duration, seed, behavior.dt)
     compiled: CompiledBehavior = prepared.compiled(events=bool(sinks))
     seed = behavior.seed if seed is None else seed
     steps = prepared.steps(duration)
@@ -404,11 +442,11 @@ class TraceRow(NamedTuple):
 
 
 def trace(
-    path: str | Prepared,
+    path: PathArg | Prepared,
     *,
     duration: float | None = None,
     seed: int | None = None,
-    overrides: dict[str, str] | None = None,
+    overrides: Overrides | None = None,
     world: str | None = None,
     variables: Sequence[str] = (),
 ) -> list[TraceRow]:
@@ -430,7 +468,7 @@ def trace(
     return collector.rows
 
 
-def trace_records(path: str | Prepared, **options: Any) -> list[TraceRow]:
+def trace_records(path: PathArg | Prepared, **options: Any) -> list[TraceRow]:
     """``trace`` under its older name."""
     return trace(path, **options)
 
@@ -470,11 +508,11 @@ class Comparison:
 
 
 def compare(
-    paths: Sequence[str],
+    paths: PathArg | Sequence[PathArg],
     *,
     seeds: Iterable[int] | str = range(10),
     duration: float = 600.0,
-    overrides: Mapping[str, str] | None = None,
+    overrides: Overrides | None = None,
     world: str | None = None,
     jobs: int | None = 1,
     cell: float | None = None,
@@ -488,6 +526,9 @@ def compare(
     from .coverage_options import DEFAULT_CELL
 
     seed_list = cmp.parse_seeds(seeds) if isinstance(seeds, str) else sorted(set(seeds))
+    files = _paths(paths)
+    for seed in {seed_list[0], seed_list[-1]} if seed_list else ():
+        _checked_run(duration, seed, dt=None)  # (the range only: each file has its dt)
     settings = cmp.Settings(
         duration,
         world,
@@ -495,19 +536,19 @@ def compare(
         cmp.default_checkpoints(duration, tuple(checkpoints)),
     )
     outcome = cmp.run_all(
-        [str(p) for p in paths], seed_list, settings, overrides=dict(overrides or {}), jobs=jobs
+        files, seed_list, settings, overrides=_override_texts(overrides), jobs=jobs
     )
     return Comparison(list(outcome.aggregates), seed_list, duration)
 
 
 def plot(
-    path: str | Prepared,
+    path: PathArg | Prepared,
     *,
     kind: str = "path",
     output: str | None = None,
     duration: float | None = None,
     seed: int | None = None,
-    overrides: dict[str, str] | None = None,
+    overrides: Overrides | None = None,
     world: str | None = None,
     window: tuple[float, float] | None = None,
     cell: float = 0.01,

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 from roombactl.engine.errors import ExecutorLost, SimulationError
+from roombactl.engine.limits import BEHAVIOR, seed_problem
 
 from .coverage_options import DEFAULT_CELL
 from .interrupts import whole
@@ -48,6 +49,8 @@ def parse_seeds(text: str) -> list[int]:
             raise ValueError(f"bad seed range {part!r}: use e.g. 0-9 or 0,3,7") from None
         if a < 0 or b < a:
             raise ValueError(f"bad seed range {part!r}: need 0 <= first <= last")
+        if seed_problem(b):
+            raise ValueError(f"bad seed {b}: seeds go {BEHAVIOR['sim.seed'].text()}")
         if b - a > 1_000_000:
             raise ValueError(f"seed range {part!r} is too long (at most 1,000,001 seeds)")
         seeds.update(range(a, b + 1))

@@ -63,6 +63,56 @@ def test_validate_returns_every_diagnostic():
         roombactl.prepare("tests/fixtures/broken_fsm.yaml")
 
 
+def test_one_path_is_one_file_as_text_or_a_path_object():
+    """validate("a.yaml") once checked "a", ".", "y", ... one letter at a time."""
+    from pathlib import Path
+
+    broken = "tests/fixtures/broken_fsm.yaml"
+    listed = roombactl.validate([broken])
+    assert roombactl.validate(broken) == listed == roombactl.validate(Path(broken))
+    assert roombactl.validate([Path(broken), FSM]) == listed
+    by_path = roombactl.run(Path(FSM), duration=2)
+    assert by_path.final_pose == roombactl.run(FSM, duration=2).final_pose
+    one = roombactl.compare(FSM, seeds="0-1", duration=2)
+    assert one.to_json() == roombactl.compare([Path(FSM)], seeds="0-1", duration=2).to_json()
+
+
+def test_overrides_may_be_numbers():
+    as_text = roombactl.run(FSM, duration=5, overrides={"FORWARD_SPEED": "0.3"})
+    as_number = roombactl.run(FSM, duration=5, overrides={"FORWARD_SPEED": 0.3})
+    assert as_number.final_pose == as_text.final_pose
+    assert as_number.final_pose != roombactl.run(FSM, duration=5).final_pose
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        ({"duration": -5}, "duration=-5: must be greater than 0 and at most 1e+06 s, got -5"),
+        ({"duration": 0}, "duration=0: must be greater than 0 and at most 1e+06 s, got 0"),
+        ({"duration": math.nan}, "duration=nan: must be a finite number of seconds, got nan"),
+        ({"duration": 2e6}, "duration=2000000.0: must be greater than 0 and at most 1e+06 s, "
+                            "got 2e+06"),
+        ({"duration": 0.001}, "duration=0.001: 0.001 s is shorter than one step "
+                              "(dt = 0.0166667 s)"),
+        ({"seed": -1}, "seed=-1: must be from 0 to 9223372036854775807, got -1"),
+        ({"seed": 2**63}, "seed=9223372036854775808: must be from 0 to 9223372036854775807, "
+                          "got 9223372036854775808"),
+        ({"seed": 1.5}, "seed=1.5: must be a whole number"),
+    ],
+)  # fmt: skip
+@pytest.mark.parametrize("call", ["run", "trace", "compare"])
+def test_the_api_refuses_the_durations_and_seeds_the_cli_refuses(call, options, message):
+    """A negative duration once ran for 0 s, NaN raised a bare ValueError, seed -1 ran."""
+    if call == "compare":
+        if "seed" in options:
+            options = {"seeds": [options["seed"]]}
+        elif options["duration"] == 0.001:
+            pytest.skip("compare checks each file's dt as it runs it")
+    with pytest.raises(roombactl.UsageError) as raised:
+        getattr(roombactl, call)(FSM if call != "compare" else [FSM], **options)
+    assert str(raised.value) == message
+
+
 def test_trace_rows_are_the_csv_trace():
     rows = roombactl.trace(FSM, duration=2, seed=3)
     csv = CliRunner().invoke(

@@ -8,6 +8,7 @@ import io
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
@@ -183,3 +184,42 @@ def test_bad_jsonl_trace(tmp_path):
 def test_bad_duration():
     assert invoke("run", "behaviors/fsm.yaml", "--duration", "-1").exit_code == 2
     assert invoke("run", "behaviors/fsm.yaml", "--duration", "nan").exit_code == 2
+
+
+@pytest.mark.parametrize("command", ["run", "trace", "plot", "compare", "sweep"])
+@pytest.mark.parametrize(
+    ("value", "message"),
+    [
+        ("5e8", "must be greater than 0 and at most 1e+06 s, got 5e+08"),
+        ("inf", "must be a finite number of seconds, got inf"),
+        ("2e5", "200000 s at dt = 0.0001 s is 2e+09 steps, more than 100,000,000"),
+    ],
+)
+def test_duration_has_the_range_of_a_files_sim_duration(command, value, message, write):
+    """--duration once took up to 1e9 s, 3e10 steps at dt = 1/60 s, a run that ran on and
+    on, when a file's sim.duration stops at 1e6 s and 100,000,000 steps (engine.limits)."""
+    fine = write("kind: fsm\nname: fine\nsim: {dt: 0.0001}\nrobot: {max_linear_speed: 0.3}\n"
+                 "initial: A\nstates: {A: {drive: {linear: 0.1}}}\n")  # fmt: skip
+    extra = {"sweep": ["--vary", "K=1,2"], "plot": ["-o", "x.png"]}.get(command, [])
+    if command == "sweep":
+        fine = write(Path(fine).read_text().replace("sim:", "constants: {K: 1}\nsim:"))
+    result = invoke(command, fine, *extra, "--duration", value)
+    assert result.exit_code == 2, result.output
+    where = f"{fine}: " if command in ("compare", "sweep") and value == "2e5" else ""
+    assert f"Invalid value for --duration: {where}{message}" in result.output
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["run", "--seed", "-1"], "Invalid value for '--seed': must be from 0 to "
+                                  "9223372036854775807, got -1"),
+        (["trace", "--seed", str(2**63)], "Invalid value for '--seed': must be from 0 to "
+                                          "9223372036854775807, got 9223372036854775808"),
+        (["compare", "--seeds", f"0,{2**63}"], "Invalid value for --seeds: bad seed "
+         "9223372036854775808: seeds go from 0 to 9223372036854775807"),
+    ],
+)  # fmt: skip
+def test_seeds_have_the_range_of_a_files_sim_seed(args, message):
+    result = invoke(args[0], "behaviors/fsm.yaml", *args[1:], "--duration", "1")
+    assert result.exit_code == 2 and message in result.output, result.output

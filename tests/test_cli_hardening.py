@@ -530,7 +530,32 @@ BAD_TRACES = {
         "after the trailer",
     ),
     "bad json": (lambda ls: [*ls[:9], "{nope", *ls[10:]], 10, "bad JSON"),
-}
+    "extra key": (lambda ls: _row_edit(ls, 3, extra=1), 4,
+                  "unknown key 'extra' (a row has step, t, x, y, theta, v, w, bumper, active)"),
+    "missing key": (lambda ls: [*ls[:3], ls[3].replace(', "bumper": false', ""), *ls[4:]], 4,
+                    "missing key 'bumper' (a row has step, t, x, y, theta, v, w, bumper, active)"),
+}  # fmt: skip
+
+
+def test_a_trace_names_the_key_it_does_not_expect_at_its_column(tmp_path):
+    """Once `expected keys ...` in a set's order (another on every run), at column 1."""
+    lines = _row_edit(_trace(tmp_path), 3, extra=1)
+    path = tmp_path / "bad.jsonl"
+    path.write_text("\n".join(lines) + "\n")
+    column = lines[3].index('"extra"') + 1
+    first = invoke("trace", str(path)).output.splitlines()[0]
+    assert first == (f"{path}:4:{column}: unknown key 'extra' (a row has step, t, x, y, theta, "
+                     "v, w, bumper, active)")  # fmt: skip
+
+
+def test_a_byte_that_is_not_utf8_is_located_on_its_own_line(tmp_path):
+    """A text stream decodes ahead by blocks: a bad byte on line 4 was put on line 1."""
+    lines = _trace(tmp_path)
+    path = tmp_path / "bad.jsonl"
+    data = "\n".join(lines[:3]).encode() + b'\n{"st\xe9p": 2\xff}\n'
+    path.write_bytes(data)
+    first = invoke("trace", str(path)).output.splitlines()[0]
+    assert first == f"{path}:4:5: not UTF-8 text: invalid continuation byte"  # (the \xe9)
 
 
 @pytest.mark.parametrize("case", sorted(BAD_TRACES))

@@ -160,19 +160,44 @@ def _column(line: str, key: str) -> int:
     return found + 1 if found >= 0 else 1
 
 
+def _decoded(path: str, number: int, raw: bytes) -> str:
+    """Line ``number`` as text, or a TraceError at its first byte that is not UTF-8."""
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        col = len(raw[: exc.start].decode("utf-8")) + 1
+        raise TraceError(path, number, col, f"not UTF-8 text: {exc.reason}") from None
+
+
+def _keys_problem(row: dict, keys: list[str]) -> tuple[str, str] | None:
+    """(key, message) for the first key a row lacks or has too many, in the file's order."""
+    for key in keys:
+        if key not in row:
+            return "", f"missing key {key!r} (a row has {', '.join(keys)})"
+    for key in row:
+        if key not in keys:
+            return key, f"unknown key {key!r} (a row has {', '.join(keys)})"
+    return None
+
+
 def read_jsonl(path: str):
     """Read a JSONL trace back: (header, iterator of step dicts), each checked as it is
     read. Raises TraceError (located). A trailer (an interrupted run) sets
     ``header["interrupted"] = True`` once the rows have been read."""
     try:
-        stream = open(path, encoding="utf-8", errors="strict")  # noqa: SIM115 - closed below
+        # Bytes, decoded line by line: a text stream decodes ahead by blocks, so a bad
+        # byte on line 4 was reported on line 1.
+        stream = open(path, "rb")  # noqa: SIM115 - closed below
     except OSError as exc:
         raise TraceError(path, 0, 0, f"cannot read file: {exc.strerror or exc}") from None
     try:
-        first = stream.readline(1_000_000)
-    except (OSError, UnicodeDecodeError) as exc:
+        first = _decoded(path, 1, stream.readline(1_000_000))
+    except OSError as exc:
         stream.close()
-        raise TraceError(path, 1, 1, f"cannot read the trace: {exc}") from None
+        raise TraceError(path, 1, 1, f"cannot read the trace: {exc.strerror or exc}") from None
+    except TraceError:
+        stream.close()
+        raise
     try:
         header = json.loads(first)
     except json.JSONDecodeError as exc:
@@ -188,7 +213,7 @@ def read_jsonl(path: str):
         raise TraceError(path, 1, _column(first, key), f"header: {key}: {message}")
     names = set(header["names"])
     variables = header.get("variables", [])
-    keys = {*COLUMNS, *(variables if _strings(variables) else [])}
+    keys = [*COLUMNS, *(variables if _strings(variables) else [])]  # (in the file's order)
     header.pop("interrupted", None)
 
     def rows():
@@ -196,7 +221,8 @@ def read_jsonl(path: str):
         number = 1
         with stream:
             try:
-                for number, line in enumerate(stream, start=2):
+                for number, raw in enumerate(stream, start=2):
+                    line = _decoded(path, number, raw)
                     if not line.strip():
                         continue
                     if ended:
@@ -213,16 +239,24 @@ def read_jsonl(path: str):
                         header["interrupted"] = bool(row.get("interrupted", True))
                         ended = True
                         continue
-                    if not isinstance(row, dict) or set(row) != keys:
-                        raise TraceError(path, number, 1, f"expected keys {', '.join(keys)}")
+                    if not isinstance(row, dict):
+                        raise TraceError(
+                            path, number, 1, f"expected an object of {', '.join(keys)}"
+                        )
+                    key_problem = _keys_problem(row, keys)
+                    if key_problem:
+                        key, message = key_problem
+                        raise TraceError(path, number, _column(line, key) if key else 1, message)
                     problem = _row_problem(row, expected, names)
                     if problem:
                         key, message = problem
                         raise TraceError(path, number, _column(line, key), f"{key}: {message}")
                     expected += 1
                     yield row
-            except UnicodeDecodeError as exc:
-                raise TraceError(path, number + 1, 1, f"not UTF-8 text: {exc.reason}") from None
+            except OSError as exc:
+                raise TraceError(
+                    path, number + 1, 1, f"cannot read the trace: {exc.strerror or exc}"
+                ) from None
         if not ended and expected != header["steps"]:
             raise TraceError(
                 path, number, 1,
