@@ -141,8 +141,8 @@ def _complete_world(ctx, param, incomplete):
     return complete_worlds(incomplete)
 
 
-# An input file: a missing one is a usage error (exit 2), like a folder.
-_INPUT = click.Path(exists=True, dir_okay=False)
+# An input file: a missing one is a usage error (exit 2), like a folder; - reads standard input.
+_INPUT = click.Path(exists=True, dir_okay=False, allow_dash=True)  # -: standard input
 
 
 def _run_options(f):
@@ -759,10 +759,10 @@ def _replay(path: str, header, rows, sink) -> None:
 def graph(file, fmt, output) -> None:
     from roombactl.engine.errors import BehaviorFileError
     from roombactl.engine.graph import render
-    from roombactl.engine.validate import validate_file
+    from roombactl.sim.api import validated
 
     try:
-        behavior = validate_file(file)
+        behavior = validated(file)
     except BehaviorFileError as exc:
         _fail_files(exc.diagnostics)
     try:
@@ -843,7 +843,7 @@ def plot(
 
         if span[1] > 0 and run_length_problem(span[1]):
             raise click.BadParameter(f"END {run_length_problem(span[1])}", param_hint="--window")
-    output = output or f"{Path(file).stem}-{kind}.png"
+    output = output or f"{'stdin' if file == '-' else Path(file).stem}-{kind}.png"
     if not output.lower().endswith(plotting.FORMATS):
         raise click.BadParameter("must end in .png or .svg", param_hint="--output")
     _check_output_dir(output, "--output")

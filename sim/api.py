@@ -127,16 +127,9 @@ def prepare(
 ) -> Prepared:
     """Load, validate and resolve the world. Raises BehaviorFileError with every problem.
     ``path`` ``-`` reads standard input (its world file, if any, is relative to here)."""
-    path, overrides = os.fspath(path), _override_texts(overrides)
-    if path == STDIN:
-        from roombactl.engine.loader import load_file
-        from roombactl.engine.validate import validate_loaded
-
-        behavior = validate_loaded(load_file(_stdin_path(), name=STDIN_NAME), overrides)
-        base = Path(".")
-    else:
-        behavior = validate_file(path, overrides)
-        base = Path(path).parent
+    path = os.fspath(path)
+    behavior = validated(path, overrides)
+    base = Path(".") if path == STDIN else Path(path).parent
     resolved = load_world(
         world if world is not None else behavior.world,
         base_dir=base,
@@ -149,6 +142,18 @@ def prepare(
         behavior = replace(behavior, robot=replace(behavior.robot, start="default"))
     check_start(resolved, behavior.robot, behavior.source)
     return Prepared(behavior, resolved)
+
+
+def validated(path: PathArg, overrides: Overrides | None = None) -> ir.Behavior:
+    """Load and validate a behavior file, without its world (``-``: standard input).
+    Raises BehaviorFileError with every problem."""
+    path, texts = os.fspath(path), _override_texts(overrides)
+    if path == STDIN:
+        from roombactl.engine.loader import load_file
+        from roombactl.engine.validate import validate_loaded
+
+        return validate_loaded(load_file(_stdin_path(), name=STDIN_NAME), texts)
+    return validate_file(path, texts)
 
 
 _stdin_copy: str | None = None

@@ -728,6 +728,25 @@ def test_validate_reads_standard_input():
     assert bad.returncode == 1 and bad.stderr.startswith("<stdin>:1:1: ")
 
 
+def test_every_command_that_reads_a_behavior_reads_standard_input(tmp_path):
+    """run, trace, graph and plot once answered `File '-' does not exist`."""
+
+    def piped(*args):
+        with open(FSM) as stdin:
+            return cli(*args, stdin=stdin)
+
+    trace = piped("trace", "-", "--duration", "2", "--format", "csv")
+    assert trace.returncode == 0
+    assert trace.stdout == cli("trace", FSM, "--duration", "2", "--format", "csv").stdout
+    run = piped("run", "-", "--duration", "2", "--json")
+    assert run.returncode == 0 and json.loads(run.stdout)["file"] == "<stdin>"
+    graph = piped("graph", "-")
+    assert graph.returncode == 0 and graph.stdout == cli("graph", FSM).stdout
+    out = tmp_path / "p.png"
+    plot = piped("plot", "-", "--duration", "2", "-o", str(out))
+    assert plot.returncode == 0 and out.read_bytes().startswith(b"\x89PNG")
+
+
 def test_dash_writes_standard_output(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     root = Path(__file__).resolve().parent.parent
