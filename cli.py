@@ -1351,7 +1351,7 @@ class _CompareProgress:
     "a counterexample with the command that replays it. Exit code 0 all hold, 1 some fail, "
     "2 usage error or invalid spec (see docs/testing.md)." + _example("test"),
 )
-@click.argument("paths", nargs=-1, type=click.Path())
+@click.argument("paths", nargs=-1, type=click.Path(exists=True, allow_dash=True))
 @click.option("--full", is_flag=True, help="Run every run to its end, even once it has failed.")
 @click.option(
     "-j",

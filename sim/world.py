@@ -13,6 +13,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from roombactl.engine.errors import UsageError
+
 from . import geometry as geo
 
 if TYPE_CHECKING:
@@ -310,6 +312,19 @@ LAB = World(start_poses={"default": LAB_START})
 # -- resolution: --world NAME|FILE, or the behavior file's world: key ---------------------
 
 
+class WorldNotFound(UsageError):
+    """A world given by name from outside the behavior (``--world``, a spec's ``world:``)
+    that names nothing. ``problem``: the message without the option's name, for a spec to
+    locate at its own key."""
+
+    def __init__(self, problem: str) -> None:
+        super().__init__(f"--world: {problem}")
+        self.problem = problem
+
+    def __reduce__(self):
+        return (type(self), (self.problem,))
+
+
 def shipped_worlds() -> list[str]:
     return sorted(p.stem for p in WORLDS_DIR.glob("*.yaml")) if WORLDS_DIR.is_dir() else ["lab"]
 
@@ -326,7 +341,7 @@ def load_world(
     ``base_dir``), or an inline mapping (located in ``source``, the behavior's SourceMap,
     under ``world``). Raises BehaviorFileError (located) or, for a ``--world`` that names
     nothing, UsageError."""
-    from roombactl.engine.errors import BehaviorFileError, UsageError
+    from roombactl.engine.errors import BehaviorFileError
     from roombactl.engine.expressions import suggest
 
     from .world_file import build_world
@@ -357,7 +372,7 @@ def load_world(
             f" (looked in {path.parent})" if base_dir is not None else ""
         )
     if from_option or source is None:
-        raise UsageError(f"--world: {problem}")
+        raise WorldNotFound(problem)
     raise BehaviorFileError([source.diagnostic(("world",), problem)])
 
 

@@ -143,11 +143,62 @@ def test_spec_file_keys_and_behavior_are_checked(spec, tmp_path):
 
 
 def test_set_overrides_are_checked_against_the_behavior(spec):
-    got = errors_of(spec("set: {MOVE_FORWRD_TIME: 2}\nexpect: [{always: true}]\n"))
-    assert any(
-        "set: MOVE_FORWRD_TIME: unknown constant (did you mean 'MOVE_FORWARD_TIME'?)" in e
-        for e in got
+    path = spec("set: {MOVE_FORWRD_TIME: 2}\nexpect: [{always: true}]\n")
+    assert errors_of(path) == [
+        f"{path}:2:7: set.MOVE_FORWRD_TIME: unknown constant (did you mean 'MOVE_FORWARD_TIME'?)"
+    ]
+
+
+def test_top_level_world_and_set_errors_are_located_once_and_hide_nothing(spec):
+    path = spec(
+        """\
+        seeds: 0-1
+        duration: 10
+        world: nowhere
+        set: {NOPE: 2}
+        expect:
+          - always: v > -1
+          - always: v > -1
+            world: nowhere2
+          - always: v > -1
+            set: {FORWARD_SPEED: -1e400}
+          - always: bogus > 1
+        """
     )
+    shipped = "; shipped worlds: apartment, furnished-lab, lab"
+    assert errors_of(path) == [
+        f"{path}:4:8: world: unknown world 'nowhere'{shipped}",
+        f"{path}:5:7: set.NOPE: unknown constant (constants: MOVE_FORWARD_TIME, "
+        "MOVE_IN_SPIRAL_TIME, GO_BACK_TIME, FORWARD_SPEED, BACKWARD_SPEED, "
+        "INITIAL_RADIUS_SPIRAL, SPIRAL_FACTOR, ANGULAR_SPEED)",
+        f"{path}:9:12: expect[1].world: unknown world 'nowhere2'{shipped}",
+        f"{path}:11:26: expect[2].set.FORWARD_SPEED: must be a finite number, got -inf",
+        f"{path}:12:13: expect[3].always: unknown name 'bogus' (did you mean 'bumps'?)",
+    ]
+
+
+def test_every_bad_world_in_a_list_and_every_bad_override_is_reported(spec):
+    path = spec(
+        """\
+        world: [lab, nowhere]
+        set: {FORWARD_SPEED: nan, GO_BACK_TIME: "1e400", ANGULAR_SPEED: [1]}
+        expect: [{always: v > -1}]
+        """
+    )
+    got = errors_of(path)
+    assert got[0].startswith(f"{path}:2:14: world[1]: unknown world 'nowhere'; shipped")
+    assert got[1:] == [
+        f"{path}:3:22: set.FORWARD_SPEED: nan is not a number: a value must be finite",
+        f"{path}:3:41: set.GO_BACK_TIME: must be a finite number, got inf",
+        f"{path}:3:65: set.ANGULAR_SPEED: expected a number or an expression over constants",
+    ]
+
+
+def test_a_missing_path_is_a_usage_error_not_a_location():
+    got = CliRunner().invoke(main, ["test", "nothere"])
+    assert got.exit_code == 2
+    assert "Error: Invalid value for '[PATHS]...': Path 'nothere' does not exist." in got.output
+    assert "nothere:0:0" not in got.output
 
 
 def test_name_functions_exist_only_in_specs():

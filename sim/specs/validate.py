@@ -94,14 +94,16 @@ class _Checker:
             if name not in known:
                 self.error((*path, name), f"unknown key {name!r}{suggest(name, known)}", key=True)
 
-    def prepare(self, behavior_file: str, settings: RunSettings, path: PathKey, spec_path):
-        """The behavior as these settings run it (cached); None, with errors, if it fails."""
+    def attempt(self, behavior_file: str, settings: RunSettings, blame: PathKey, why: str):
+        """The behavior as these settings run it (cached): a Prepared; the UsageError its
+        settings raise (for the caller to locate); or None, its file's own errors recorded,
+        and at ``blame`` that ``why`` (see above)."""
         from roombactl.sim.api import prepare
 
         key = (behavior_file, settings.overrides, settings.world)
         if key in self.prepared:
             return self.prepared[key]
-        result = None
+        result: Any = None
         try:
             result = prepare(
                 behavior_file, overrides=dict(settings.overrides), world=settings.world
@@ -114,12 +116,60 @@ class _Checker:
             self.errors.extend(own)
             if len(own) < len(exc.diagnostics) or not own:
                 self.errors.extend(d for d in exc.diagnostics if d.file != name)
-            if name != self.source.file:
-                self.error(spec_path, f"the behavior file {behavior_file} is invalid (see above)")
+            if any(d.file != self.source.file for d in exc.diagnostics):
+                self.error(blame, f"{why} (see above)")
         except UsageError as exc:
-            self.error(path, str(exc).replace("--set ", "set: ").replace("--world ", "world: "))
+            result = exc
         self.prepared[key] = result
         return result
+
+    def prepare(self, behavior_file: str, settings: RunSettings, path: PathKey):
+        """The behavior as an expectation's settings run it; None, with errors, if it fails.
+        Its world and set were checked where they are written (``_settings``)."""
+        result = self.attempt(
+            behavior_file, settings, ("behavior",), f"the behavior file {behavior_file} is invalid"
+        )
+        if isinstance(result, UsageError):  # pragma: no cover - the settings were checked
+            self.error(path, str(result))
+            return None
+        return result
+
+    def world_ok(self, behavior_file: str, world: str, path: PathKey) -> bool:
+        """Whether the behavior can run in ``world`` (a name or file), else why, at ``path``."""
+        from roombactl.sim.world import WorldNotFound
+
+        result = self.attempt(
+            behavior_file, RunSettings(world, 1.0), path, f"the behavior cannot run in {world}"
+        )
+        if isinstance(result, UsageError):
+            self.error(path, result.problem if isinstance(result, WorldNotFound) else str(result))
+        return result is not None and not isinstance(result, UsageError)
+
+    def overrides_ok(self, behavior_file: str, settings: RunSettings, path: PathKey) -> bool:
+        """Whether the behavior takes ``settings.overrides``; if not, each bad one at its name
+        in ``path`` (the ``set:`` mapping), not only the first that the engine stops at."""
+        result = self.attempt(
+            behavior_file, settings, path, f"the behavior file {behavior_file} is invalid"
+        )
+        if not isinstance(result, UsageError):
+            return result is not None
+        alone = 0
+        for name, value in settings.overrides:
+            one = RunSettings(settings.world, 1.0, ((name, value),))
+            found = self.attempt(behavior_file, one, path, "")
+            if not isinstance(found, UsageError):
+                continue
+            alone += 1
+            message = str(found)
+            for prefix, key in ((f"--set {name}: ", True), (f"--set {name}={value}: ", False)):
+                if message.startswith(prefix):
+                    self.error((*path, name), message.removeprefix(prefix), key=key)
+                    break
+            else:
+                self.error((*path, name), message)
+        if not alone:  # each is fine alone, not together
+            self.error(path, str(result))
+        return False
 
     # -- values -----------------------------------------------------------------------------
     def number(
@@ -178,17 +228,18 @@ class _Checker:
             out.append(w)
         return out
 
-    def overrides(self, value: Any, path: PathKey) -> tuple[tuple[str, str], ...] | None:
+    def overrides(self, value: Any, path: PathKey) -> tuple[tuple[tuple[str, str], ...], bool]:
+        """The overrides whose values have the right type, and whether all do."""
         if not isinstance(value, dict):
             self.error(path, "set: expected a mapping of constant names to values")
-            return None
+            return (), False
         out = []
         for name, v in value.items():
             if isinstance(v, bool) or not isinstance(v, int | float | str):
                 self.error((*path, name), "expected a number or an expression over constants")
-                return None
-            out.append((name, repr(float(v)) if isinstance(v, int | float) else v))
-        return tuple(sorted(out))
+                continue
+            out.append((str(name), repr(float(v)) if isinstance(v, int | float) else v))
+        return tuple(sorted(out)), len(out) == len(value)
 
     def expr(self, value: Any, path: PathKey, scope, expect: str) -> Expr | None:
         try:
@@ -268,11 +319,11 @@ def load_spec(path: str, *, prepared: Any = None) -> Spec:
             else "expect: expected a non-empty list of expectations"
         )
         raise BehaviorFileError([*checker.errors, source.diagnostic(entries_path, message)])
-    base = checker.prepare(behavior_file, RunSettings(None, 1.0), ("behavior",), ("behavior",))
+    base = checker.prepare(behavior_file, RunSettings(None, 1.0), ("behavior",))
     if base is None:
         raise BehaviorFileError(sorted(set(checker.errors)))
     behavior = base.behavior
-    defaults = _settings(checker, defaults_data, (), behavior, None)
+    defaults = _settings(checker, defaults_data, (), behavior_file, behavior, None)
     spec = Spec(
         file=path,
         behavior_file=behavior_file,
@@ -297,8 +348,10 @@ def load_spec(path: str, *, prepared: Any = None) -> Spec:
     return spec
 
 
-def _settings(checker: _Checker, data: dict, path: PathKey, behavior, parent):
-    """(seeds, worlds, duration, overrides) from ``data``, falling back to ``parent``."""
+def _settings(checker: _Checker, data: dict, path: PathKey, behavior_file, behavior, parent):
+    """(seeds, worlds, duration, overrides) from ``data``, falling back to ``parent``. A
+    world or a set the behavior cannot run with is reported here, where it is written, and
+    replaced by the parent's: what inherits it is still checked, and not blamed for it."""
     seeds, worlds, duration, overrides = parent or (
         (behavior.seed,),
         [None],
@@ -308,10 +361,20 @@ def _settings(checker: _Checker, data: dict, path: PathKey, behavior, parent):
     if "seeds" in data:
         seeds = checker.seeds(data["seeds"], (*path, "seeds")) or seeds
     if "world" in data:
-        worlds = checker.worlds(data["world"], (*path, "world")) or worlds
+        where = (*path, "world")
+        listed = isinstance(data["world"], list)
+        given = checker.worlds(data["world"], where) or []
+        good = [
+            w
+            for i, w in enumerate(given)
+            if checker.world_ok(behavior_file, w, (*where, i) if listed else where)
+        ]
+        worlds = good if good and len(good) == len(given) else worlds
     if "set" in data:
-        got = checker.overrides(data["set"], (*path, "set"))
-        overrides = got if got is not None else overrides
+        got, typed = checker.overrides(data["set"], (*path, "set"))
+        fine = checker.overrides_ok(behavior_file, RunSettings(worlds[0], 1.0, got), (*path, "set"))
+        if typed and fine:
+            overrides = got
     if "duration" in data:
         number = checker.number(
             data["duration"], (*path, "duration"), behavior.constants, low=1e-3, high=MAX_DURATION
@@ -359,7 +422,9 @@ def _expectation(checker, entry, path, behavior_file, behavior, defaults, first_
                     f"missing required key {key!r} for {owner}",
                 )
             )
-    seeds, worlds, duration, overrides = _settings(checker, entry, path, behavior, defaults)
+    seeds, worlds, duration, overrides = _settings(
+        checker, entry, path, behavior_file, behavior, defaults
+    )
     name = entry.get("name")
     if name is not None and not isinstance(name, str):
         checker.error((*path, "name"), "expected text")
@@ -374,12 +439,7 @@ def _expectation(checker, entry, path, behavior_file, behavior, defaults, first_
     formed = False  # some world gave the form: its quantifier is checked with it
     for world in worlds:
         settings = RunSettings(world, float(duration), tuple(overrides))
-        prepared = checker.prepare(
-            behavior_file,
-            settings,
-            (*path, "set") if "set" in entry else (*path, "world"),
-            ("behavior",),
-        )
+        prepared = checker.prepare(behavior_file, settings, path)
         if prepared is None:
             continue
         b = prepared.behavior
