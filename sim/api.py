@@ -416,10 +416,17 @@ def generated_loop(prepared: Prepared) -> str:
 
 
 def watched_locals(behavior: ir.Behavior, names: Sequence[str]) -> tuple[str, ...]:
-    """The generated locals of behavior-wide variables, for --vars; unknown names are
-    usage errors."""
-    known = {a.name: a.local for a in behavior.variables}
+    """The generated locals of behavior-wide variables, for --vars; unknown names, and
+    names private to several included instances, are usage errors."""
+    from .variables import readable_variables
+
+    readable = readable_variables(behavior)
+    known = readable.locals
     for name in names:
+        if name in readable.ambiguous:
+            from roombactl.engine.errors import UsageError
+
+            raise UsageError(f"--vars {name}: {name!r} {readable.ambiguous[name]}")
         if name not in known:
             from roombactl.engine.errors import UsageError
             from roombactl.engine.expressions import suggest

@@ -201,6 +201,55 @@ def test_a_missing_path_is_a_usage_error_not_a_location():
     assert "nothere:0:0" not in got.output
 
 
+def test_a_behavior_variable_named_like_a_spec_builtin_is_an_error_where_read(tmp_path):
+    (tmp_path / "b.yaml").write_text(
+        "kind: fsm\nname: b\nvariables: {bumps: 0, distance: 0, coverage: 0}\ninitial: A\n"
+        "states:\n  A:\n    on_enter: {bumps: 100, distance: 5, coverage: 7}\n"
+        "    drive: {linear: 0.1}\n    transitions: [{when: t > 100, to: A}]\n",
+        encoding="utf-8",
+    )
+    path = tmp_path / "b.spec.yaml"
+    path.write_text(
+        "behavior: b.yaml\nduration: 5\nexpect:\n  - {at: 4, expect: bumps == 100}\n"
+        "  - {at: 4, expect: coverage == 7}\n  - always: distance >= 0\n  - always: x > 0\n",
+        encoding="utf-8",
+    )
+    clash = "is a spec's own name ({}) and a variable of {} too: a spec cannot tell which it "
+    clash += "reads; rename the variable"
+    file = os.path.relpath(tmp_path / "b.yaml")
+    assert errors_of(str(path)) == [
+        f"{path}:4:21: expect[0].expect: 'bumps' " + clash.format("the bump count", file),
+        f"{path}:5:21: expect[1].expect: 'coverage' " + clash.format("the floor coverage", file),
+        f"{path}:6:13: expect[2].always: 'distance' " + clash.format("the metres travelled", file),
+    ]
+
+
+def test_a_variable_private_to_several_instances_is_ambiguous_in_a_spec(tmp_path):
+    (tmp_path / "escape.yaml").write_text(
+        "kind: bt\nname: escape\nvariables: {escapes: 0, once: 0}\nleaves:\n  GoBack:\n"
+        "    on_enter: {escapes: escapes + 1, drive: {linear: -0.1}}\n    success: t > 0.5\n"
+        "tree: {type: sequence, name: escape, children: [GoBack]}\n",
+        encoding="utf-8",
+    )
+    (tmp_path / "two.yaml").write_text(
+        "kind: bt\nname: two\nvariables: {once: 0}\ntree:\n  type: sequence\n  name: root\n"
+        "  children:\n    - {include: escape.yaml, name: first}\n"
+        "    - {include: escape.yaml, name: second}\n",
+        encoding="utf-8",
+    )
+    path = tmp_path / "two.spec.yaml"
+    path.write_text(
+        "behavior: two.yaml\nduration: 2\nexpect:\n  - {at: 1, expect: escapes == 1}\n"
+        "  - always: once == 0\n",  # its own variable: the instances' are private
+        encoding="utf-8",
+    )
+    assert errors_of(str(path)) == [
+        f"{path}:4:21: expect[0].expect: 'escapes' is private to each of 2 instances "
+        "(root/first, root/second), so the name alone is ambiguous; to read one, remap: it "
+        f"to a variable of {os.path.relpath(tmp_path / 'two.yaml')}"
+    ]
+
+
 def test_name_functions_exist_only_in_specs():
     # A behavior file cannot call in_state: it is not a library function.
     with pytest.raises(BehaviorFileError, match="unknown function 'in_state'"):

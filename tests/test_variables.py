@@ -137,3 +137,63 @@ def test_compile_prints_the_loop_with_yaml_line_comments(tmp_path):
     target = tmp_path / "loop.py"
     assert runner.invoke(main, ["compile", "behaviors/fsm.yaml", "-o", str(target)]).exit_code == 0
     assert "# yaml " in target.read_text()
+
+
+ESCAPE = """\
+kind: bt
+name: escape
+variables: {escapes: 0}
+leaves:
+  GoBack:
+    on_enter: {escapes: escapes + 1, drive: {linear: -0.1}}
+    success: t > 0.05
+tree: {type: sequence, name: escape, children: [GoBack]}
+"""
+
+
+def test_vars_of_a_name_private_to_several_instances_is_an_error_naming_them(write):
+    write(ESCAPE, "escape.yaml")
+    path = write(
+        """\
+        kind: bt
+        name: two
+        tree:
+          type: sequence
+          name: root
+          children:
+            - {include: escape.yaml, name: first}
+            - {include: escape.yaml, name: second}
+        """
+    )
+    got = CliRunner().invoke(main, ["trace", path, "--vars", "escapes", "--duration", "0.2"])
+    assert got.exit_code == 2
+    assert (
+        "Error: --vars escapes: 'escapes' is private to each of 2 instances (root/first, "
+        "root/second), so the name alone is ambiguous; to read one, remap: it to a variable of"
+    ) in got.output
+
+
+def test_vars_reads_the_files_own_variable_before_an_instances_private_one(write):
+    write(ESCAPE, "escape.yaml")
+    own = write(
+        """\
+        kind: bt
+        name: own
+        variables: {escapes: 0}
+        tree:
+          type: sequence
+          name: root
+          children: [{include: escape.yaml, name: first}]
+        """
+    )
+    rows = trace_records(own, duration=0.2, variables=["escapes"])
+    assert {r[9] for r in rows} == {0.0}  # the instance counts in its own, private copy
+    alone = write(
+        """\
+        kind: bt
+        name: alone
+        tree: {include: escape.yaml, name: first}
+        """
+    )
+    rows = trace_records(alone, duration=0.2, variables=["escapes"])
+    assert rows[-1][9] >= 1.0  # one instance: its private variable, by name

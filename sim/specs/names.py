@@ -14,12 +14,18 @@ from __future__ import annotations
 from roombactl.engine import ir
 from roombactl.engine.expressions import ExpressionError, NameFunction, Scope, suggest
 from roombactl.engine.library import BOOL, ODOMETRY, SIM_TIME_LOCAL
+from roombactl.sim.variables import readable_variables
 
 # Spec-only names -> the run loop's locals (see LoopChecks in sim.runner).
 COMMAND = {"v": "vc", "w": "wc"}
 BUMPS, DISTANCE, COVERAGE = "bumps", "dist_", "cov_"
 DISTANCE_SOURCE = "dist + free * DT"  # the loop's running distance, as the run reports it
 PREVIOUS = "pa"  # the loop's active code of the previous step
+BUILTIN_MEANING = {
+    "bumps": "the bump count",
+    "distance": "the metres travelled",
+    "coverage": "the floor coverage",
+}
 
 
 def active_local(behavior: ir.Behavior) -> str:
@@ -117,9 +123,17 @@ def spec_scope(behavior: ir.Behavior, *, at: bool = False) -> Scope:
     sensors["bumper"] = "bumper"
     for name in behavior.sensors_read:
         sensors[name] = name
-    variables = {**_behavior_variables(behavior), **COMMAND, "bumps": BUMPS, "distance": DISTANCE}
-    if at:
-        variables["coverage"] = COVERAGE
+    own, hints = _behavior_variables(behavior)
+    builtins = {"bumps": BUMPS, "distance": DISTANCE, "coverage": COVERAGE}
+    for name in own.keys() & builtins.keys():  # which one a spec means, nobody could tell
+        hints[name] = (
+            f"is a spec's own name ({BUILTIN_MEANING[name]}) and a variable of "
+            f"{behavior.file} too: a spec cannot tell which it reads; rename the variable"
+        )
+        del own[name], builtins[name]
+    if not at:
+        builtins.pop("coverage", None)
+    variables = {**own, **COMMAND, **builtins}
     constants = {"dt": behavior.dt, **behavior.constants}
     return Scope(
         constants=constants,
@@ -130,13 +144,16 @@ def spec_scope(behavior: ir.Behavior, *, at: bool = False) -> Scope:
         allow_draws=False,
         where="in a spec",
         name_functions=functions,
+        hints=hints,
     )
 
 
-def _behavior_variables(behavior: ir.Behavior) -> dict[str, str]:
-    """Behavior-wide variables, and on_enter variables that belong to one state or leaf
-    definition (a name assigned in several owners' on_enter is ambiguous: left out)."""
-    out = {a.name: a.local for a in behavior.variables}
+def _behavior_variables(behavior: ir.Behavior) -> tuple[dict[str, str], dict[str, str]]:
+    """Behavior-wide variables (sim.variables), and on_enter variables that belong to one
+    state or leaf definition (a name assigned in several owners' on_enter is ambiguous:
+    left out); and the names that cannot be read, with why."""
+    readable = readable_variables(behavior)
+    out = dict(readable.locals)
     owned: dict[str, set[str]] = {}
     owners = behavior.fsm.states if behavior.fsm is not None else behavior.leaves()
     for owner in owners:
@@ -145,6 +162,6 @@ def _behavior_variables(behavior: ir.Behavior) -> dict[str, str]:
             for a in hook.assigns if hook is not None else ():
                 owned.setdefault(a.name, set()).add(a.local)
     for name, locals_ in owned.items():
-        if name not in out and len(locals_) == 1:
+        if name not in out and name not in readable.ambiguous and len(locals_) == 1:
             out[name] = next(iter(locals_))
-    return out
+    return out, readable.ambiguous

@@ -1,0 +1,60 @@
+"""Which variable a bare name reads outside the behavior: ``--vars`` and specs.
+
+A behavior's own variables (its ``variables:``) are read by their names. An included
+instance's variables that no ``remap:`` binds stay private to it (docs/format.md); by
+name, one is read only when the file has no variable of that name and no other instance
+has one. A name private to several instances is ambiguous: an error that names their
+paths, never one of them picked silently (the last instance, as a plain dict would).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+
+from roombactl.engine import ir
+from roombactl.engine.loader import PathKey
+
+
+@dataclass
+class ReadableVariables:
+    locals: dict[str, str] = field(default_factory=dict)  # name -> the loop's local
+    ambiguous: dict[str, str] = field(default_factory=dict)  # name -> why it cannot be read
+
+
+def readable_variables(behavior: ir.Behavior) -> ReadableVariables:
+    out = ReadableVariables()
+    private: dict[str, list[ir.Assign]] = {}
+    for a in behavior.variables:
+        if tuple(a.path) == ("variables", a.name):  # the file's own
+            out.locals[a.name] = a.local
+        else:
+            private.setdefault(a.name, []).append(a)
+    for name, found in private.items():
+        if name in out.locals:
+            continue
+        if len(found) == 1:
+            out.locals[name] = found[0].local
+            continue
+        owners = list(_owners(behavior))
+        paths = ", ".join(_instance(owners, a.path[:-2]) for a in found)
+        out.ambiguous[name] = (
+            f"is private to each of {len(found)} instances ({paths}), so the name alone "
+            f"is ambiguous; to read one, remap: it to a variable of {behavior.file}"
+        )
+    return out
+
+
+def _owners(behavior: ir.Behavior, prefix: str = "") -> Iterator[tuple[PathKey, str]]:
+    """(where in the files, shown path) of every tree node, a state's tree's included."""
+    for node in behavior.nodes():
+        yield tuple(node.yaml_path), f"{prefix}{node.path}"
+    for state in behavior.fsm.states if behavior.fsm is not None else ():
+        if state.tree is not None:
+            yield from _owners(state.tree, f"{prefix}{state.display}/")
+
+
+def _instance(owners: list[tuple[PathKey, str]], prefix: PathKey) -> str:
+    """The shown path of the instance whose file sits at ``prefix`` (its outermost node)."""
+    inside = [(len(where), shown) for where, shown in owners if where[: len(prefix)] == prefix]
+    return min(inside)[1] if inside else "an included instance"
