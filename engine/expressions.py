@@ -126,9 +126,21 @@ class Expr:
         return None
 
 
+def closest(name: str, candidates) -> str | None:
+    """The candidate ``name`` most likely misspells: one that differs only in case first
+    (`s` for `S`, too short for a similarity ratio), else the most similar."""
+    candidates = [str(c) for c in candidates]
+    folded = name.casefold()
+    same = next((c for c in candidates if c.casefold() == folded and c != name), None)
+    if same is not None:
+        return same
+    close = difflib.get_close_matches(name, candidates, n=1, cutoff=0.6)
+    return close[0] if close else None
+
+
 def suggest(name: str, candidates) -> str:
-    close = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.6)
-    return f" (did you mean {close[0]!r}?)" if close else ""
+    close = closest(name, candidates)
+    return f" (did you mean {close!r}?)" if close is not None else ""
 
 
 def _to_text(value) -> str:

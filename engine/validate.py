@@ -22,6 +22,7 @@ from .expressions import (
     ExpressionError,
     InvalidConstantError,
     Scope,
+    closest,
     compile_expr,
     constant_number,
     evaluate_constants,
@@ -56,14 +57,14 @@ def _spec_models() -> list[type[BaseModel]]:
     return [m for m in found if isinstance(m, type) and issubclass(m, BaseModel)]
 
 
-_KNOWN_KEYS = sorted(
-    {
-        name
-        for model in _spec_models()
-        for name in model.model_fields
-        if name not in getattr(model, "INTERNAL_KEYS", ())
-    }
-)
+def model_keys(model: type[BaseModel]) -> list[str]:
+    """The keys a file writes for ``model``'s fields: their aliases (`with`, not the
+    field `with_`), bar the internal ones no file writes."""
+    internal = getattr(model, "INTERNAL_KEYS", ())
+    return [f.alias or n for n, f in model.model_fields.items() if n not in internal]
+
+
+_KNOWN_KEYS = sorted({key for model in _spec_models() for key in model_keys(model)})
 
 
 def parse_overrides(pairs: list[str] | tuple[str, ...]) -> dict[str, str]:
@@ -160,6 +161,18 @@ def pydantic_diagnostics(
     return out
 
 
+def _misplaced(err: dict, field: str) -> str | None:
+    """Why ``field`` is not a key of the tree node it is in, when its model says (see
+    SubtreeRef.MISPLACED_KEYS); a misspelling of such a key gets the same answer."""
+    loc = err["loc"]
+    owner = catalogue.tagged_model(loc[-2]) if len(loc) > 1 else None  # the node's tag
+    why: dict[str, str] = getattr(owner, "MISPLACED_KEYS", {})
+    if field in why:
+        return why[field]
+    close = closest(field, why)
+    return f"unknown key {field!r}; if {close!r} is meant: {why[close]}" if close else None
+
+
 def _plain(
     err: dict, path: PathKey, node: Any, source: SourceMap, known: Sequence[str]
 ) -> Diagnostic:
@@ -170,6 +183,9 @@ def _plain(
             source.file, line, col, format_path(path), f"missing required key {field!r}"
         )
     if kind == "extra_forbidden":
+        why = _misplaced(err, field)
+        if why is not None:
+            return source.diagnostic(path, why, key=True)
         if field in known:  # a real key, in the wrong place: no self-suggestion
             return source.diagnostic(path, f"key {field!r} does not belong here", key=True)
         return source.diagnostic(path, f"unknown key {field!r}{suggest(field, known)}", key=True)
@@ -1069,7 +1085,10 @@ class _Checker:
                     data["variables"][n] = 0.0
             remap = {**{n: n for n in shared}, **remap}
             data.setdefault("robot", {"sensors": list(self.robot_sensors)})
-            source = compose.ShiftedSource(self.source.file, base=self.source, prefix=here)
+            # The part's paths start at its own key: a state's `tree`, under the state's
+            # path (not under `tree` again); a machine's `states`, under its `fsm`.
+            prefix = path if key == "tree" else here
+            source = compose.ShiftedSource(self.source.file, base=self.source, prefix=prefix)
             shown = self.source.file
             loaded = Loaded(data, source)
         else:

@@ -256,6 +256,87 @@ def test_remap_errors(tmp_path):
     ]
 
 
+# -- where a composition node's own mistakes are reported ---------------------------------
+# The node's key (include, subtree, fsm) is its union's tag too: an error under the tag
+# must land at the bad key, never at the tag's key with the file or subtree as the value.
+
+
+# A file with one subtree, S, and a machine file beside it; each test writes its tree.
+MAIN_WITH_S = """\
+kind: bt
+name: main
+constants: {X: 1}
+subtrees:
+  S: {type: action, name: Go, drive: {linear: 0.1}, success: t > X}
+tree:
+  type: sequence
+  name: root
+  children:
+"""
+
+
+def main_with_s(folder: Path, children: str) -> Path:
+    write(folder, "escape.yaml", ESCAPE)
+    write(folder, "m.yaml", "kind: fsm\nname: m\ninitial: A\nstates:\n  A: {drive: {}}\n")
+    return write(folder, "main.yaml", MAIN_WITH_S + textwrap.indent(children, "    "))
+
+
+def test_a_bad_name_with_or_remap_is_reported_at_its_key(tmp_path):
+    path = main_with_s(
+        tmp_path,
+        """\
+- {include: escape.yaml, name: "bad-name"}
+- {include: escape.yaml, with: {BACK_TIME: [1]}, name: ok1}
+- {include: escape.yaml, with: "notamap", name: ok2}
+- {include: escape.yaml, remap: [a], name: ok3}
+- {subtree: S, name: "bad-name"}
+- {fsm: m.yaml, name: "x y"}
+- {fsm: m.yaml, with: 3}
+""",
+    )
+    name = "is not a valid name (letters, digits and _, not starting with a digit)"
+    assert errors(path) == [
+        f"{path}:10:36: tree.children[0].name: 'bad-name' {name}",
+        f"{path}:11:48: tree.children[1].with.BACK_TIME: "
+        "expected a number or an expression, got a list",
+        f"{path}:12:36: tree.children[2].with: expected a mapping, got 'notamap'",
+        f"{path}:13:37: tree.children[3].remap: expected a mapping, got a list",
+        f"{path}:14:26: tree.children[4].name: 'bad-name' {name}",
+        f"{path}:15:27: tree.children[5].name: 'x y' {name}",
+        f"{path}:16:27: tree.children[6].with: expected a mapping, got 3",
+    ]
+
+
+def test_did_you_mean_names_what_a_file_writes(tmp_path):
+    """`with`, not the field's name in the model (`with_`); `S` for `s`, a slip of case
+    that is too short for a similarity ratio."""
+    path = main_with_s(tmp_path, "- {include: escape.yaml, wiht: {BACK_TIME: 1}}\n- {subtree: s}\n")
+    assert errors(path) == [
+        f"{path}:10:30: tree.children[0].wiht: unknown key 'wiht' (did you mean 'with'?)",
+        f"{path}:11:17: tree.children[1].subtree: unknown subtree 's' (did you mean 'S'?)",
+    ]
+
+
+def test_a_subtree_says_it_takes_no_with_or_remap(tmp_path):
+    path = main_with_s(
+        tmp_path,
+        "- {subtree: S, with: {X: 2}}\n- {subtree: S, remap: {a: b}}\n- {subtree: S, wiht: 3}\n",
+    )
+    with_ = (
+        "a subtree takes no with: it is a part of this file and reads this file's "
+        "constants (a tree from another file, {include: FILE}, takes with:)"
+    )
+    remap = (
+        "a subtree takes no remap: it is a part of this file and shares this file's "
+        "variables (a tree from another file, {include: FILE}, takes remap:)"
+    )
+    assert errors(path) == [
+        f"{path}:10:20: tree.children[0].with: {with_}",
+        f"{path}:11:20: tree.children[1].remap: {remap}",
+        f"{path}:12:20: tree.children[2].wiht: unknown key 'wiht'; if 'with' is meant: {with_}",
+    ]
+
+
 def test_errors_in_included_files_are_located_there_with_the_chain(tmp_path):
     write(
         tmp_path,
@@ -737,6 +818,35 @@ def test_a_tree_state_has_no_drive(tmp_path):
         TREE_STATE.replace("    tree: TREE", f"    drive: {{linear: 1}}\n    tree: {SEQUENCE}"),
     )
     assert any("a state that runs a tree has no drive" in line for line in errors(path))
+
+
+def test_errors_inside_a_state_tree_are_located_under_the_states_tree(tmp_path):
+    """The state's tree is checked as a tree of its own, whose paths start at its `tree`:
+    they sit under the state's `tree` key, not under `tree.tree`."""
+    write(tmp_path, "m.yaml", "kind: fsm\nname: m\ninitial: A\nstates:\n  A: {drive: {}}\n")
+    path = write(
+        tmp_path,
+        "ts.yaml",
+        """\
+        kind: fsm
+        name: ts
+        initial: Explore
+        states:
+          Explore: {drive: {linear: 0.4}, transitions: [{when: bumper, to: Escape2}]}
+          Escape2:
+            tree: {include: m.yaml}
+            transitions: [{when: t > 1, to: Explore}]
+          Escape3:
+            tree: {type: sequence, name: s, children: [Nope]}
+            transitions: [{when: t > 1, to: Explore}]
+        """,
+    )
+    assert errors(path) == [
+        f"{path}:7:21: states.Escape2.tree.include: {tmp_path / 'm.yaml'} is a state machine "
+        "(kind: fsm): "
+        "use {fsm: FILE}",
+        f"{path}:10:48: states.Escape3.tree.children[0]: unknown leaf 'Nope'",
+    ]
 
 
 def test_outcomes_cross_from_a_tree_to_a_machine_to_a_tree(tmp_path):

@@ -7,7 +7,7 @@ an instance of that tree, so neither is a node kind of its own in the catalogue.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, ClassVar
 
 from pydantic import Field
 
@@ -16,6 +16,15 @@ from .common import Expression, Name, Spec
 
 class SubtreeRef(Spec):
     """A use of a subtree declared under `subtrees:`: a separate instance of it."""
+
+    # Keys of an include that a subtree's use has not, each with why (the validator
+    # says so instead of "does not belong here").
+    MISPLACED_KEYS: ClassVar[dict[str, str]] = {
+        "with": "a subtree takes no with: it is a part of this file and reads this "
+        "file's constants (a tree from another file, {include: FILE}, takes with:)",
+        "remap": "a subtree takes no remap: it is a part of this file and shares this "
+        "file's variables (a tree from another file, {include: FILE}, takes remap:)",
+    }
 
     subtree: Name = Field(description="The subtree's name under `subtrees:`.")
     name: Name | None = Field(

@@ -22,7 +22,15 @@ from pydantic import Discriminator, Tag
 from ..model.compose import IncludeRef, SubtreeRef
 from .base import CATEGORIES, NodeKind
 
-__all__ = ["CATALOGUE", "NODE_TYPES", "NodeKind", "catalogue_table", "complete", "kind_of"]
+__all__ = [
+    "CATALOGUE",
+    "NODE_TYPES",
+    "NodeKind",
+    "catalogue_table",
+    "complete",
+    "kind_of",
+    "tagged_model",
+]
 
 
 def _discover() -> list[NodeKind]:
@@ -50,33 +58,52 @@ def kind_of(node_type: str) -> NodeKind:
 _KEYED = {"subtree": SubtreeRef, "include": IncludeRef, "fsm": None}
 
 
+def _tag(name: str) -> str:
+    """The union tag of a node written ``name`` (its type, or the key of `{subtree: S}`).
+    Pydantic puts the tag in an error's location, between the node's path and the bad
+    key: bracketed, it is never a key of the node. (A bare `include` was taken for the
+    node's key `include`, and `name:`'s error blamed the file name.)"""
+    return f"<{name}>"
+
+
 def _node_tag(value: Any) -> str | None:
     if isinstance(value, str):
-        return "ref"
+        return _tag("ref")
     if isinstance(value, dict) and "type" not in value:
         for key in _KEYED:
             if key in value:
-                return key
+                return _tag(key)
     for key, model in _KEYED.items():
         if model is not None and isinstance(value, model):
-            return key
+            return _tag(key)
     kind = value.get("type") if isinstance(value, dict) else getattr(value, "type", None)
-    return kind if isinstance(kind, str) and kind in _BY_TYPE else None
+    return _tag(kind) if isinstance(kind, str) and kind in _BY_TYPE else None
 
 
 def _leaf_tag(value: Any) -> str | None:
-    if isinstance(value, dict):
-        return value.get("type", "action")
-    return getattr(value, "type", None)
+    kind = value.get("type", "action") if isinstance(value, dict) else getattr(value, "type", None)
+    return _tag(kind) if isinstance(kind, str) else None
+
+
+# Each tag's model: the one an error's location names by the tag (see validate).
+_TAGGED: dict[str, Any] = {
+    _tag("ref"): str,
+    _tag("subtree"): SubtreeRef,
+    _tag("include"): IncludeRef,
+    **{_tag(t): kind.model for kind in CATALOGUE for t in kind.types},
+}
+_LEAF_TAGGED = {_tag(k.type): k.definition for k in CATALOGUE if k.category == "leaf"}
+
+
+def tagged_model(tag: Any) -> type | None:
+    """The model of the tree nodes whose union tag is ``tag``; None if it is no node's."""
+    found = _TAGGED.get(tag) if isinstance(tag, str) else None
+    return found if found is not str else None
 
 
 Node = Annotated[
     Union[  # noqa: UP007 - built from a tuple
-        tuple(
-            [Annotated[str, Tag("ref")]]
-            + [Annotated[SubtreeRef, Tag("subtree")], Annotated[IncludeRef, Tag("include")]]
-            + [Annotated[kind.model, Tag(t)] for kind in CATALOGUE for t in kind.types]
-        )
+        tuple(Annotated[model, Tag(tag)] for tag, model in _TAGGED.items())
     ],
     Discriminator(
         _node_tag,
@@ -88,7 +115,7 @@ Node = Annotated[
 
 LeafDef = Annotated[
     Union[  # noqa: UP007
-        tuple(Annotated[k.definition, Tag(k.type)] for k in CATALOGUE if k.category == "leaf")
+        tuple(Annotated[model, Tag(tag)] for tag, model in _LEAF_TAGGED.items())
     ],
     Discriminator(
         _leaf_tag,
