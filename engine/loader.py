@@ -124,6 +124,9 @@ def format_path(path: PathKey) -> str:
 class Loaded:
     data: Any
     source: SourceMap
+    # Mistakes that did not stop the load (duplicate keys, see load_text's salvage):
+    # the caller reports them with its own findings.
+    problems: list[Diagnostic] = field(default_factory=list)
 
 
 class _Builder:
@@ -135,6 +138,19 @@ class _Builder:
         self.scalars = yaml.constructor.SafeConstructor()
         self.merged: dict[int, list[tuple[yaml.Node, yaml.Node]]] = {}  # by id(node)
         self.merges = merges  # False: the document has no merge key (see _load_text)
+        self.problems: list[Diagnostic] = []  # duplicate keys: the load goes on
+        self.duplicates: set[tuple[int, int]] = set()  # their marks
+
+    def duplicate(self, key_node: yaml.Node, here: PathKey) -> None:
+        """A key met twice in one mapping: reported, its second value dropped (the first
+        stays, with its marks), and the load goes on to find every other mistake."""
+        line, col = _mark(key_node)
+        if (line, col) in self.duplicates:
+            return  # the same mapping again, through an alias: reported once
+        self.duplicates.add((line, col))
+        first_line, first_col = self.source.keys[here]
+        message = f"duplicate key {here[-1]!r} (first at {first_line}:{first_col})"
+        self.problems.append(Diagnostic(self.source.file, line, col, format_path(here), message))
 
     def fail(self, node: yaml.Node | None, message: str) -> BehaviorFileError:
         line, col = _mark(node) if node is not None else (1, 1)
@@ -210,9 +226,10 @@ class _Builder:
                 raise self.fail(key_node, "mapping keys must be plain names, not collections")
             # Keys are names: `On`, `yes` or `1` must stay the string the user typed.
             key = str(key_node.value)
-            if key in out:
-                raise self.fail(key_node, f"duplicate key {key!r}")
             here = (*path, key)
+            if key in out:
+                self.duplicate(key_node, here)
+                continue
             mark = key_node.start_mark
             keys[here] = (mark.line + 1, mark.column + 1)
             if inline and type(value_node) is yaml.ScalarNode and id(value_node) not in seen:
@@ -282,7 +299,9 @@ class _PlainBuilder(_Builder):
         if len(values) > MAX_NODES:
             line, col = next(itertools.islice(values.values(), MAX_NODES, None))
             message = f"document has more than {MAX_NODES} values; refusing to load it"
-            raise BehaviorFileError([Diagnostic(self.source.file, line, col, "", message)])
+            # Only the duplicate keys the other builder would have met before stopping.
+            before = [p for p in self.problems if (p.line, p.col) < (line, col)]
+            raise BehaviorFileError([*before, Diagnostic(self.source.file, line, col, "", message)])
 
     def build(self, node: yaml.Node, path: PathKey, depth: int, aliased: bool = False) -> Any:
         mark = node.start_mark
@@ -305,9 +324,10 @@ class _PlainBuilder(_Builder):
             if not isinstance(key_node, yaml.ScalarNode):
                 raise self.fail(key_node, "mapping keys must be plain names, not collections")
             key = str(key_node.value)
-            if key in out:
-                raise self.fail(key_node, f"duplicate key {key!r}")
             here = (*path, key)
+            if key in out:
+                self.duplicate(key_node, here)
+                continue
             mark = key_node.start_mark
             keys[here] = (mark.line + 1, mark.column + 1)
             if inline and type(value_node) is yaml.ScalarNode:
@@ -338,10 +358,15 @@ def _position(text: str, offset: int) -> tuple[int, int]:
     return line, offset - (text.rfind("\n", 0, offset) + 1) + 1
 
 
-def load_text(text: str, file: str = "<string>") -> Loaded:
-    """Parse one YAML document, keeping marks. Raises BehaviorFileError, never anything else."""
+def load_text(text: str, file: str = "<string>", *, salvage: bool = False) -> Loaded:
+    """Parse one YAML document, keeping marks. Raises BehaviorFileError, never anything else.
+    Every duplicate key is reported; ``salvage``: in ``Loaded.problems`` instead of raised,
+    the first value kept, for a caller that reports them with its own findings."""
     with paused_gc():
-        return _load_text(text, file)
+        loaded = _load_text(text, file)
+    if loaded.problems and not salvage:
+        raise BehaviorFileError(loaded.problems)
+    return loaded
 
 
 def _load_text(text: str, file: str) -> Loaded:
@@ -395,22 +420,24 @@ def _load_text(text: str, file: str) -> Loaded:
     builder = _PlainBuilder(source, merges) if plain else _Builder(source, merges)
     try:
         data = builder.build(nodes[0], (), 0)
-    except BehaviorFileError:
+    except BehaviorFileError as exc:
         if isinstance(builder, _PlainBuilder):
             builder.check()  # the budget was passed before this error: that one first
-        raise
+        # The load stops here; the duplicate keys before this point are reported too.
+        raise BehaviorFileError([*builder.problems, *exc.diagnostics]) from None
     except RecursionError:
         raise BehaviorFileError(
             [Diagnostic(file, 1, 1, "", "invalid YAML: nesting is too deep")]
         ) from None
     if isinstance(builder, _PlainBuilder):
         builder.check()
-    return Loaded(data, source)
+    return Loaded(data, source, builder.problems)
 
 
-def load_file(path: str | Path, name: str | None = None) -> Loaded:
+def load_file(path: str | Path, name: str | None = None, *, salvage: bool = False) -> Loaded:
     """Read and parse a file; unreadable, oversized or non-UTF-8 files get located errors.
-    ``name`` is what diagnostics call it (default: the path; ``<stdin>`` for a pipe)."""
+    ``name`` is what diagnostics call it (default: the path; ``<stdin>`` for a pipe);
+    ``salvage`` as for load_text."""
     name = str(path) if name is None else name
     try:
         # Read at most one byte past the limit: /dev/zero or a pipe never ends.
@@ -443,4 +470,4 @@ def load_file(path: str | Path, name: str | None = None) -> Loaded:
         raise BehaviorFileError(
             [Diagnostic(name, line, col, "", "file contains NUL bytes (binary data?)")]
         )
-    return load_text(text, name)
+    return load_text(text, name, salvage=salvage)

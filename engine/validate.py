@@ -79,11 +79,11 @@ def parse_overrides(pairs: list[str] | tuple[str, ...]) -> dict[str, str]:
 
 
 def validate_file(path: str, overrides: dict[str, str] | None = None) -> ir.Behavior:
-    return validate_loaded(load_file(path), overrides)
+    return validate_loaded(load_file(path, salvage=True), overrides)
 
 
 def validate_text(text: str, file: str = "<string>", overrides=None) -> ir.Behavior:
-    return validate_loaded(load_text(text, file), overrides)
+    return validate_loaded(load_text(text, file, salvage=True), overrides)
 
 
 def validate_loaded(
@@ -106,7 +106,10 @@ def _validate_loaded(loaded: Loaded, overrides: dict[str, str] | None, part: _Pa
     if not isinstance(data, dict):
         got = "a list" if isinstance(data, list) else f"a single value ({data!r:.40})"
         raise BehaviorFileError(
-            [source.diagnostic((), f"a behavior file is a mapping with a 'kind' key, got {got}")]
+            [
+                *loaded.problems,
+                source.diagnostic((), f"a behavior file is a mapping with a 'kind' key, got {got}"),
+            ]
         )
     kind = data.get("kind")
     if not isinstance(kind, str) or kind not in MODELS:  # `kind: [fsm]` is not hashable
@@ -121,8 +124,9 @@ def _validate_loaded(loaded: Loaded, overrides: dict[str, str] | None, part: _Pa
                 "; this looks like a spec (behavior: and expect:): specs are files named"
                 " *.spec.yaml, read by name, since their behavior: path is relative to them"
             )
-        raise BehaviorFileError([source.diagnostic(("kind",), message)])
+        raise BehaviorFileError([*loaded.problems, source.diagnostic(("kind",), message)])
     checker = _Checker(source, data, MODELS[kind])
+    checker.errors.extend(loaded.problems)  # duplicate keys (see load_text's salvage)
     if part is not None:
         checker.includes, checker.forced_dt = part.includes, part.dt
         checker.override_error, checker.part = part.override_error, part
@@ -1103,7 +1107,7 @@ class _Checker:
                 return None
             chain = compose.where_text(self.source, here)
             try:
-                loaded = load_file(found, shown)
+                loaded = load_file(found, shown, salvage=True)
             except BehaviorFileError as exc:
                 self.include_errors(exc.diagnostics, chain)
                 return None

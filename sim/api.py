@@ -152,7 +152,7 @@ def validated(path: PathArg, overrides: Overrides | None = None) -> ir.Behavior:
         from roombactl.engine.loader import load_file
         from roombactl.engine.validate import validate_loaded
 
-        return validate_loaded(load_file(_stdin_path(), name=STDIN_NAME), texts)
+        return validate_loaded(load_file(_stdin_path(), name=STDIN_NAME, salvage=True), texts)
     return validate_file(path, texts)
 
 

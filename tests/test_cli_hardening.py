@@ -747,6 +747,18 @@ def test_every_command_that_reads_a_behavior_reads_standard_input(tmp_path):
     assert plot.returncode == 0 and out.read_bytes().startswith(b"\x89PNG")
 
 
+def test_validate_of_standard_input_reports_duplicate_keys_with_the_rest(tmp_path):
+    path = tmp_path / "dup.yaml"
+    path.write_text("kind: fsm\nname: x\ninitial: S\nstates:\n  S: {}\n  S: {}\n  T: {drve: 1}\n")
+    with open(path) as stdin:
+        bad = cli("validate", "-", stdin=stdin)
+    assert bad.returncode == 1
+    assert bad.stderr.splitlines() == [
+        "<stdin>:6:3: states.S: duplicate key 'S' (first at 5:3)",
+        "<stdin>:7:7: states.T.drve: unknown key 'drve' (did you mean 'drive'?)",
+    ]
+
+
 def test_dash_writes_standard_output(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     root = Path(__file__).resolve().parent.parent

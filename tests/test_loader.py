@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import pytest
 from roombactl.engine.errors import BehaviorFileError
 from roombactl.engine.loader import load_file, load_text
@@ -36,7 +38,49 @@ def test_several_documents_rejected():
 
 
 def test_duplicate_key_rejected_at_second_occurrence():
-    assert only_error("a: 1\nb: 2\na: 3\n") == "f.yaml:3:1: duplicate key 'a'"
+    assert only_error("a: 1\nb: 2\na: 3\n") == "f.yaml:3:1: a: duplicate key 'a' (first at 1:1)"
+
+
+def errors_of(text: str) -> list[str]:
+    with pytest.raises(BehaviorFileError) as info:
+        load_text(text, "f.yaml")
+    return [d.render() for d in info.value.diagnostics]
+
+
+@pytest.mark.parametrize("anchor", ["", "_anchor: &unused 0\n"])
+def test_every_duplicate_key_is_reported(anchor):
+    """Not only the first: each with its path and where the key was first written, in
+    both builders."""
+    text = anchor + "a: 1\nb:\n  c: 1\n  c: 2\na: 3\n"
+    n = 1 + bool(anchor)  # the line of `a: 1`
+    assert errors_of(text) == [
+        f"f.yaml:{n + 3}:3: b.c: duplicate key 'c' (first at {n + 2}:3)",
+        f"f.yaml:{n + 4}:1: a: duplicate key 'a' (first at {n}:1)",
+    ]
+
+
+def test_salvage_keeps_the_first_value_and_lists_the_duplicates():
+    loaded = load_text("a: 1\nb: {c: 1, c: [2]}\na: 3\n", "f.yaml", salvage=True)
+    assert loaded.data == {"a": 1, "b": {"c": 1}}
+    assert loaded.source.values[("a",)] == (1, 4)  # the first value's mark stays
+    assert [d.render() for d in loaded.problems] == [
+        "f.yaml:2:11: b.c: duplicate key 'c' (first at 2:5)",
+        "f.yaml:3:1: a: duplicate key 'a' (first at 1:1)",
+    ]
+
+
+def test_a_mapping_met_again_through_an_alias_reports_its_duplicate_once():
+    loaded = load_text("x: &m {k: 1, k: 2}\ny: *m\nz: [*m]\n", "f.yaml", salvage=True)
+    assert [d.render() for d in loaded.problems] == [
+        "f.yaml:1:14: x.k: duplicate key 'k' (first at 1:8)"
+    ]
+
+
+def test_duplicates_before_a_fatal_error_are_reported_with_it():
+    assert errors_of("a: 1\na: 2\nb: !foo 5\n") == [
+        "f.yaml:2:1: a: duplicate key 'a' (first at 1:1)",
+        "f.yaml:3:4: bad value: could not determine a constructor for the tag '!foo'",
+    ]
 
 
 def test_alias_bomb_is_refused():
@@ -136,8 +180,8 @@ def test_plain_documents_load_as_with_the_alias_tracking_builder(text):
 
 
 def _shift_line(rendered: str) -> str:
-    line, rest = rendered.split(":", 1)
-    return f"{int(line) - 1}:{rest}"
+    """One line up: the diagnostic's own line:col, and any it names (`first at 3:1`)."""
+    return re.sub(r"\b(\d+):(\d+)\b", lambda m: f"{int(m[1]) - 1}:{m[2]}", rendered)
 
 
 @pytest.mark.parametrize("anchor", ["", "_anchor: &unused 0\n"])
@@ -154,4 +198,11 @@ def test_the_node_budget_is_reported_before_a_later_error(monkeypatch, anchor):
     assert only_error(text) == (
         f"f.yaml:{first}:{col}: document has more than 8 values; refusing to load it"
     )
-    assert only_error(anchor + "a: [1, 2]\na: 2\n") == f"f.yaml:{first + 1}:1: duplicate key 'a'"
+    assert only_error(anchor + "a: [1, 2]\na: 2\n") == (
+        f"f.yaml:{first + 1}:1: a: duplicate key 'a' (first at {first}:1)"
+    )
+    # A duplicate key before the budget's value is reported with it, one after it not.
+    assert errors_of(anchor + "b: 0\nb: 1\na: [1, 2, 3, 4, 5, 6, 7, 8, 9]\na: 2\n") == [
+        f"f.yaml:{first + 1}:1: b: duplicate key 'b' (first at {first}:1)",
+        f"f.yaml:{first + 2}:{col - 3}: document has more than 8 values; refusing to load it",
+    ]

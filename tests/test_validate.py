@@ -143,6 +143,30 @@ def test_every_error_reported_at_once(write):
     assert lines == sorted(lines)
 
 
+def test_duplicate_keys_are_reported_with_every_other_error(write):
+    """Each duplicate key, located, and the file's other mistakes with them: the first
+    value is the one checked."""
+    path = write(
+        "kind: fsm\nname: x\nname: y\ninitial: S\nstates:\n"
+        "  S: {drive: {linear: 0.1}}\n  S: {drive: {linear: 0.2}}\n  T: {drve: 1}\n"
+    )
+    assert errors(path) == [
+        f"{path}:3:1: name: duplicate key 'name' (first at 2:1)",
+        f"{path}:7:3: states.S: duplicate key 'S' (first at 6:3)",
+        f"{path}:8:7: states.T.drve: unknown key 'drve' (did you mean 'drive'?)",
+    ]
+
+
+def test_duplicate_keys_in_an_included_file_are_reported_there(write, tmp_path):
+    write("kind: bt\nname: p\ntree: {type: action, name: A, name: B}\n", "part.yaml")
+    path = write("kind: bt\nname: main\ntree: {include: part.yaml, wiht: 1}\n")
+    assert errors(path) == [
+        f"{path}:3:28: tree.wiht: unknown key 'wiht' (did you mean 'with'?)",
+        f"{tmp_path / 'part.yaml'}:3:31: tree.name: duplicate key 'name' (first at 3:22) "
+        f"(included from {path}:3:17)",
+    ]
+
+
 BT = """\
 kind: bt
 name: t
