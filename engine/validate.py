@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from collections.abc import Sequence
 from types import UnionType
 from typing import Annotated, Any, Union, get_args, get_origin
@@ -148,21 +149,96 @@ def pydantic_diagnostics(
     """Pydantic errors to located diagnostics: union tags dropped, messages made plain.
     ``known_keys`` are the keys a misspelt one is matched against (default: a behavior's)."""
     out = []
-    for err in exc.errors(include_url=False):
-        path, node = list(prefix), data
-        loc = list(err["loc"])
-        for i, part in enumerate(loc):
-            if (isinstance(node, dict) and part in node) or (
-                isinstance(node, list) and isinstance(part, int) and part < len(node)
-            ):
-                node = node[part]
-                path.append(part)
-            elif err["type"] in ("missing", "extra_forbidden") and i == len(loc) - 1:
-                path.append(part)
-            elif part == "[key]" and path:  # the mapping key itself is wrong, not its value
-                node, err = path[-1], {**err, "on_key": True}
+    for err in _fold_unions(exc.errors(include_url=False), data):
+        path, node, err, _members = _walk(err, data, prefix)
         out.append(_plain(err, tuple(path), node, source, known_keys or _KNOWN_KEYS))
     return out
+
+
+def _walk(err: dict, data: Any, prefix: PathKey) -> tuple[list, Any, dict, list[int]]:
+    """Follow an error's location through the data: (the path, the value there, the
+    error, and the positions of the location's parts that are no key of the data: the
+    union members and tags pydantic names on the way)."""
+    path, node, members = list(prefix), data, []
+    loc = err["loc"]
+    for i, part in enumerate(loc):
+        if (isinstance(node, dict) and part in node) or (
+            isinstance(node, list) and isinstance(part, int) and part < len(node)
+        ):
+            node = node[part]
+            path.append(part)
+        elif err["type"] in ("missing", "extra_forbidden") and i == len(loc) - 1:
+            path.append(part)
+        elif part == "[key]" and path:  # the mapping key itself is wrong, not its value
+            node, err = path[-1], {**err, "on_key": True}
+        else:
+            members.append(i)
+    return path, node, err, members
+
+
+# What a union member accepts, by the error pydantic gives a value it does not.
+_ACCEPTED = {
+    "bool_type": ["true", "false"],
+    "bool_parsing": ["true", "false"],
+    "string_type": ["a string"],
+    "dict_type": ["a mapping"],
+    "model_type": ["a mapping"],
+    "list_type": ["a list"],
+    "float_type": ["a number"],
+    "float_parsing": ["a number"],
+    "int_type": ["a whole number"],
+    "int_parsing": ["a whole number"],
+}
+
+
+def _accepted(err: dict) -> list[str] | None:
+    if err["type"].startswith("literal_error"):  # expected: "'success' or 'failure'"
+        return re.findall(r"'([^']*)'", str(err.get("ctx", {}).get("expected", ""))) or None
+    return _ACCEPTED.get(err["type"])
+
+
+def _fold_unions(errors: list[dict], data: Any) -> list[dict]:
+    """A value that fits no member of a plain union (`final: true | success | failure`)
+    gets one error per member from pydantic, all at one spot: folded into one that says
+    what is accepted. A value that has the shape of some members (a mapping, for a
+    model) keeps only the errors found inside those."""
+    found = [(err, _walk(err, data, ())[3]) for err in errors]
+    done: set[tuple] = set()
+    while True:
+        unions: dict[tuple, list[int]] = {}  # a union's location -> the errors under it
+        for n, (err, members) in enumerate(found):
+            for i in members:
+                unions.setdefault(tuple(err["loc"][:i]), []).append(n)
+        todo = [
+            at
+            for at, ns in unions.items()
+            if at not in done and len({found[n][0]["loc"][len(at)] for n in ns}) > 1
+        ]
+        if not todo:
+            return [err for err, _ in found]
+        at = min(todo, key=len)  # the outermost first: an inner one may be dropped with it
+        done.add(at)
+        under = unions[at]
+        deep = {found[n][0]["loc"][len(at)] for n in under if len(found[n][0]["loc"]) > len(at) + 1}
+        if deep:
+            drop = {n for n in under if found[n][0]["loc"][len(at)] not in deep}
+        else:
+            accepted = [_accepted(found[n][0]) for n in under]
+            if any(a is None for a in accepted):
+                continue  # a member's own reason: kept as it is
+            items = list(dict.fromkeys(item for a in accepted if a for item in a))
+            what = items[0] if len(items) == 1 else f"{', '.join(items[:-1])} or {items[-1]}"
+            first, members = found[under[0]]
+            value = first.get("input")
+            merged = {
+                "type": "union",
+                "loc": at,
+                "msg": f"expected {what}, got {_describe(value)}",
+                "input": value,
+            }
+            found[under[0]] = (merged, [i for i in members if i < len(at)])
+            drop = set(under[1:])
+        found = [x for n, x in enumerate(found) if n not in drop]
 
 
 def _misplaced(err: dict, field: str) -> str | None:
@@ -211,6 +287,8 @@ def _plain(
             (*path, "type"),
             f"a leaf's type is 'action' (default) or 'condition', got {got!r}{hint}",
         )
+    if kind == "union":  # see _fold_unions
+        return source.diagnostic(path, err["msg"])
     if kind == "string_pattern_mismatch":
         message = f"{node!r} is not a valid name (letters, digits and _, not starting with a digit)"
         if err.get("on_key"):

@@ -167,6 +167,24 @@ def test_duplicate_keys_in_an_included_file_are_reported_there(write, tmp_path):
     ]
 
 
+def test_a_value_no_member_of_a_union_accepts_gets_one_line_saying_what_is_accepted(write):
+    """Not one line per member at the same spot; and a value shaped like one member (a
+    mapping) gets only that member's errors."""
+    path = write(
+        "kind: fsm\nname: x\ninitial: S\nrobot: {start: 5}\nstates:\n"
+        "  S: {drive: {linear: 0.1}, final: maybe}\n  T: {final: [1]}\n"
+    )
+    assert errors(path) == [
+        f"{path}:4:16: robot.start: expected a mapping or a string, got 5",
+        f"{path}:6:36: states.S.final: expected true, false, success or failure, got 'maybe'",
+        f"{path}:7:14: states.T.final: expected true, false, success or failure, got a list",
+    ]
+    path = write("kind: fsm\nname: x\ninitial: S\nrobot: {start: {x: [1]}}\nstates: {S: {}}\n")
+    assert errors(path) == [
+        f"{path}:4:20: robot.start.x: expected a number or an expression, got a list",
+    ]
+
+
 BT = """\
 kind: bt
 name: t
