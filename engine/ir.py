@@ -213,6 +213,7 @@ class Behavior:
     fsm: Fsm | None = None
     tree: Node | None = None
     leaf_definitions: dict[str, PathKey] = field(default_factory=dict)
+    subtree_definitions: dict[str, PathKey] = field(default_factory=dict)  # `subtrees:`
     # Constants named anywhere but in other constants (folded numbers included), and
     # which constants each constant's own expression names: for unused-constant.
     constants_used: frozenset[str] = frozenset()

@@ -512,6 +512,7 @@ class _Checker:
             behavior.fsm = self.fsm(fields, constants, globals_)
         else:
             behavior.tree, behavior.leaf_definitions = self.bt(fields, constants, globals_, dt)
+            behavior.subtree_definitions = {n: ("subtrees", n) for n in fields.get("subtrees", {})}
         behavior.variables.extend(self.extra_variables)
         behavior.sensors_read = frozenset(self.sensors_read)
         behavior.constants_used = frozenset(self.constants_used)

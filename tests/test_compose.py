@@ -899,6 +899,46 @@ def test_an_unused_subtree_is_checked_too(tmp_path):
     assert errors(path) == [f"{path}:4:51: subtrees.Spare.drive.linear: unknown name 'SPED'"]
 
 
+def test_an_unused_subtree_is_a_warning(tmp_path):
+    """Unused: not in the tree, even if another unused subtree uses it; an included
+    file's subtree of the same name is not a use of this file's."""
+    from roombactl.engine.analysis import analyze
+
+    write(
+        tmp_path,
+        "part.yaml",
+        """\
+        kind: bt
+        name: part
+        subtrees:
+          Spin: {type: action, name: Spin, drive: {angular: 1}, success: t > 1}
+        tree: {subtree: Spin}
+        """,
+    )
+    path = write(
+        tmp_path,
+        "main.yaml",
+        """\
+        kind: bt
+        name: main
+        subtrees:
+          Go: {type: action, name: Go, drive: {linear: 0.2}, success: t > 1}
+          Spin: {type: action, name: Spin, drive: {angular: 1}, success: t > 1}
+          Dance: {type: sequence, name: d, children: [{subtree: Spin}]}
+        tree: {type: sequence, name: root, children: [{subtree: Go}, {include: part.yaml}]}
+        """,
+    )
+    found = [d.render() for d in analyze(validate_file(str(path))) if d.check == "unused-subtree"]
+    assert found == [
+        f"{path}:5:3: warning: subtrees.Spin: subtree Spin is declared but the tree never "
+        "uses it [unused-subtree]",
+        f"{path}:6:3: warning: subtrees.Dance: subtree Dance is declared but the tree never "
+        "uses it [unused-subtree]",
+    ]
+    used = path.read_text().replace("{include: part.yaml}", "{subtree: Dance}")
+    assert not analyze(validate_file(str(write(tmp_path, "used.yaml", used))))
+
+
 def test_a_tree_state_inside_a_compound_state_is_halted_by_its_transition(tmp_path):
     write(tmp_path, "escape.yaml", ESCAPE.replace("BACK_TIME: 0.5", "BACK_TIME: 100"))
     path = write(

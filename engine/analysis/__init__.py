@@ -22,6 +22,7 @@ from ..loader import paused_gc
 from .base import CHECKS, Findings
 from .bt_checks import check_bt
 from .fsm_checks import check_fsm
+from .subtrees import check_subtrees
 from .usage import check_usage
 
 __all__ = ["CHECKS", "analyze", "check_names"]
@@ -41,6 +42,7 @@ def _analyze(behavior: ir.Behavior, ignore: Iterable[str]) -> list[Diagnostic]:
     if behavior.tree is not None:
         check_bt(behavior, found)
     check_usage(behavior, found)
+    check_subtrees(behavior, found)
     silenced = set(ignore) | set(behavior.ignore)
     out = [d for d in found.items if d.check not in silenced]
     out += _ignore_errors(behavior)

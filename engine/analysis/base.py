@@ -23,6 +23,7 @@ CHECKS: dict[str, str] = {
     "never-finishes": "BT: the root can never return SUCCESS or FAILURE",
     "repeat-never-done": "BT: a repeat/retry whose child can never succeed",
     "unused-leaf": "BT: a leaf definition the tree never uses",
+    "unused-subtree": "BT: a subtree under `subtrees:` the tree never uses",
     "unhandled-failure": "BT: a leaf's FAILURE reaches the root and nothing recovers from it",
 }
 
