@@ -10,7 +10,7 @@ import pytest
 from click.testing import CliRunner
 from roombactl.cli import main
 from roombactl.engine.errors import BehaviorFileError, UsageError
-from roombactl.sim.api import prepare, run
+from roombactl.sim.api import prepare, trace
 from roombactl.sim.world import LAB, load_world, shipped_worlds
 from roombactl.sim.world_file import load_world_file
 
@@ -315,8 +315,8 @@ def test_behavior_start_overlapping_furniture_is_located(write):
 
 def test_named_start_pose(write):
     path = behavior(write, "world: apartment\nrobot:\n  start: bedroom")
-    result = run(path, duration=0.0)
-    assert result.final_pose == (6.5, 1.2, pytest.approx(np.pi / 2))
+    first = trace(path, duration=0.1)[0]  # the pose at the start of step 0
+    assert (first.x, first.y, first.theta) == (6.5, 1.2, pytest.approx(np.pi / 2))
     with pytest.raises(BehaviorFileError) as info:
         prepare(behavior(write, "world: apartment\nrobot:\n  start: bedrom"))
     assert "did you mean 'bedroom'" in info.value.diagnostics[0].message
@@ -324,8 +324,8 @@ def test_named_start_pose(write):
 
 def test_world_default_start_is_used_when_the_behavior_gives_none(write, world_file):
     path = world_file(GOOD.replace("default: {x: 2.0, y: 1.5}", "default: {x: 1.5, y: 2.0}"))
-    result = run(behavior(write), world=path, duration=0.0)
-    assert result.final_pose[:2] == (1.5, 2.0)
+    first = trace(behavior(write), world=path, duration=0.1)[0]
+    assert (first.x, first.y) == (1.5, 2.0)
 
 
 def test_validate_command_accepts_world_files(world_file):
