@@ -226,8 +226,32 @@ class Behavior:
         return list(self.tree.walk()) if self.tree else []
 
 
-def behavior_exprs(behavior: Behavior):
-    """Every compiled expression of a behavior (for function and draw discovery)."""
+def behavior_exprs(behavior: Behavior, *, machines: bool = True):
+    """Every compiled expression of a behavior (for function and draw discovery). A
+    machine leaf's are over the machine's own locals; ``machines=False`` leaves them out
+    (see ``machine_leaves``)."""
+    yield from _own_exprs(behavior)
+    if machines:
+        for node in machine_leaves(behavior):
+            yield from behavior_exprs(node.params["machine"])
+
+
+def machine_leaves(behavior: Behavior):
+    """The machine leaves (``{fsm: ...}``, checked) of the behavior's tree and of its
+    states' trees, not those inside the machines: a machine's expressions name its own
+    locals, which the leaf's ``params["rename"]`` maps to the behavior's."""
+    for node in behavior.nodes():
+        if node.params.get("machine") is not None:
+            yield node
+    if behavior.fsm:
+        for s in behavior.fsm.states:
+            if s.tree is not None:
+                yield from machine_leaves(s.tree)
+
+
+def _own_exprs(behavior: Behavior):
+    """The behavior's expressions bar its machine leaves' (its states' trees included:
+    they are over this behavior's locals)."""
     yield from (a.expr for a in behavior.variables)
     if behavior.fsm:
         for s in behavior.fsm.states:
@@ -238,7 +262,7 @@ def behavior_exprs(behavior: Behavior):
                 yield from (s.drive.linear, s.drive.angular)
             yield from (t.condition for t in s.transitions)
             if s.tree is not None:
-                yield from behavior_exprs(s.tree)
+                yield from _own_exprs(s.tree)
     for n in behavior.nodes():
         for hook in n.hooks():
             yield from hook.exprs()
@@ -246,6 +270,3 @@ def behavior_exprs(behavior: Behavior):
         if n.drive:
             yield from (n.drive.linear, n.drive.angular)
         yield from (e for e in (n.failure, n.success, n.when) if e is not None)
-        machine = n.params.get("machine")
-        if machine is not None:  # a state machine as a leaf (engine.nodes.machine)
-            yield from behavior_exprs(machine)

@@ -726,6 +726,72 @@ def test_the_analysis_infers_a_machine_leafs_outcomes_from_its_final_states(tmp_
     assert not [d for d in ends if d.check == "unreachable-child"]
 
 
+# A machine whose two variables only its transition reads (the new-user report's D4).
+READS_ITS_VARIABLES = """\
+kind: fsm
+name: m
+variables: {hx: 0.0, n: 0}
+initial: A
+states:
+  A:
+    on_enter: {hx: x, n: n + 1}
+    drive: {linear: 0.2}
+    transitions: [{when: x - hx > 0.5 and n > 0, to: B}]
+  B: {final: success}
+"""
+
+MACHINE_THEN_STOP = """\
+kind: bt
+name: top
+tree:
+  type: sequence
+  name: root
+  children:
+    - {fsm: MACHINE}
+    - {type: action, name: Stop, drive: {linear: 0}, success: t > 1}
+"""
+
+
+def _unused(path: Path) -> list[str]:
+    from roombactl.engine.analysis import analyze
+
+    return [d.render() for d in analyze(validate_file(str(path))) if d.check == "unused-variable"]
+
+
+def test_a_machine_leafs_variables_read_by_its_own_expressions_are_used(tmp_path, monkeypatch):
+    write(tmp_path, "m.yaml", READS_ITS_VARIABLES)
+    top = write(tmp_path, "top.yaml", MACHINE_THEN_STOP.replace("MACHINE", "m.yaml"))
+    assert _unused(top) == []
+    monkeypatch.chdir(tmp_path)
+    result = CliRunner().invoke(main, ["validate", "--strict", "top.yaml"])
+    assert (result.exit_code, result.output) == (0, "top.yaml: ok\n")
+    # Through an included subtree whose tree is the machine leaf, too.
+    write(tmp_path, "sub.yaml", "kind: bt\nname: sub\ntree: {fsm: m.yaml, name: inner}\n")
+    outer = write(
+        tmp_path, "outer.yaml", MACHINE_THEN_STOP.replace("{fsm: MACHINE}", "{include: sub.yaml}")
+    )
+    assert _unused(outer) == []
+
+
+def test_clean_and_dock_as_a_machine_leaf_has_no_unused_variables(tmp_path):
+    # Its home pose is read in hypot(...) and its escapes' turn_time by the state trees'
+    # leaves: variables of the machine, of its state trees and of their includes.
+    shutil.copy(ROOT / "behaviors" / "clean-and-dock.yaml", tmp_path / "cd.yaml")
+    shutil.copytree(ROOT / "behaviors" / "parts", tmp_path / "parts")
+    top = write(tmp_path, "top.yaml", MACHINE_THEN_STOP.replace("MACHINE", "cd.yaml"))
+    assert _unused(top) == []
+
+
+def test_a_machine_leafs_variable_nothing_reads_is_still_reported(tmp_path):
+    unread = READS_ITS_VARIABLES.replace(", n: n + 1", "").replace(" and n > 0", "")
+    write(tmp_path, "m.yaml", unread)
+    top = write(tmp_path, "top.yaml", MACHINE_THEN_STOP.replace("MACHINE", "m.yaml"))
+    assert _unused(top) == [
+        f"{tmp_path / 'm.yaml'}:3:22: warning: variables.n: variable n is never read "
+        f"[unused-variable] (included from {top}:7:13)"
+    ]
+
+
 # -- a tree inside a state, and back ---------------------------------------------------------
 
 TREE_STATE = """\

@@ -8,14 +8,27 @@ and which constants each constant's own expression names.
 from __future__ import annotations
 
 from .. import ir
-from ..ir import behavior_exprs
+from ..ir import behavior_exprs, machine_leaves
 from .base import Findings, source_names
 
 
 def check_usage(behavior: ir.Behavior, out: Findings) -> None:
-    exprs = [e for e in behavior_exprs(behavior) if e is not None]
     _constants(behavior, out)
-    _variables(behavior, exprs, out)
+    _variables(behavior, read_locals(behavior), out)
+
+
+def read_locals(behavior: ir.Behavior) -> set[str]:
+    """The behavior's locals some expression reads. A machine leaf's expressions name the
+    machine's own locals: read through the leaf's map to this behavior's (an included
+    machine's variables are renamed apart, ``engine.compose``)."""
+    read: set[str] = set()
+    for expr in behavior_exprs(behavior, machines=False):
+        if expr is not None:
+            read |= source_names(expr)
+    for node in machine_leaves(behavior):
+        rename = node.params["rename"]
+        read |= {rename.get(name, name) for name in read_locals(node.params["machine"])}
+    return read
 
 
 def _constants(behavior: ir.Behavior, out: Findings) -> None:
@@ -36,10 +49,7 @@ def _constants(behavior: ir.Behavior, out: Findings) -> None:
             )
 
 
-def _variables(behavior: ir.Behavior, exprs, out: Findings) -> None:
-    read: set[str] = set()
-    for expr in exprs:
-        read |= source_names(expr)
+def _variables(behavior: ir.Behavior, read: set[str], out: Findings) -> None:
     shared = {a.local for a in behavior.variables}
     for assign in behavior.variables:
         if assign.local not in read:
