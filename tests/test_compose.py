@@ -1031,3 +1031,42 @@ def test_a_tree_state_inside_a_compound_state_is_halted_by_its_transition(tmp_pa
     names = [n for n, _ in segments(actives(path, duration=12))]
     # The outer transition leaves the escape's GoBack (100 s long) while it runs.
     assert names == ["Work/Explore", "Work/Escape/escape/GoBack", "Home"]
+
+
+def test_a_machine_leafs_summary_rows_are_its_leaves_as_when_it_runs_alone(tmp_path):
+    # clean-and-dock as a leaf: its compound states (Work, GoHome), its tree states
+    # (Clean, Escape) and their trees' inner nodes (cleaning, clean, escape) are not
+    # leaves, in the summary or in the never-entered faults.
+    from roombactl.sim.api import run
+    from roombactl.sim.observe.summary import summarize
+
+    shutil.copy(ROOT / "behaviors" / "clean-and-dock.yaml", tmp_path / "cd.yaml")
+    shutil.copytree(ROOT / "behaviors" / "parts", tmp_path / "parts")
+    top = write(
+        tmp_path,
+        "top.yaml",
+        MACHINE_THEN_STOP.replace("MACHINE}", "cd.yaml, name: cad, with: {CLEAN_TIME: 20}}"),
+    )
+    summary = summarize(run(str(top), duration=30, seed=0, diagnostics=True))
+    assert [row["name"] for row in summary["leaves"]] == [
+        "root/Stop",
+        "root/cad/GoHome/Face",
+        "root/cad/GoHome/Approach",
+        "root/cad/GoHome/Sidestep",
+        "root/cad/Align",
+        "root/cad/Dock",
+        "root/cad/Work/Clean/cleaning/clean/MoveForward",
+        "root/cad/Work/Clean/cleaning/clean/MoveInSpiral",
+        "root/cad/Work/Clean/cleaning/escape/GoBack",
+        "root/cad/Work/Clean/cleaning/escape/Rotate",
+        "root/cad/GoHome/Escape/escape_home/GoBack",
+        "root/cad/GoHome/Escape/escape_home/Rotate",
+    ]
+    never = {d["name"] for d in summary["diagnostics"] if d["check"] == "never-entered"}
+    assert never == {
+        "root/cad/GoHome/Sidestep",
+        "root/cad/Work/Clean/cleaning/escape/GoBack",
+        "root/cad/Work/Clean/cleaning/escape/Rotate",
+        "root/cad/GoHome/Escape/escape_home/GoBack",
+        "root/cad/GoHome/Escape/escape_home/Rotate",
+    }

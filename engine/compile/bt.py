@@ -38,8 +38,11 @@ class _TreeCompiler:
         self.state_vars: list[str] = []
         self._names: dict[tuple[int, str], str] = {}
         self._taken: set[str] = set(behavior.locals)
-        # Names a node adds after the tree's own (a machine leaf's states), by the node.
+        # Names a node adds after the tree's own (a machine leaf's states), whether each
+        # is a leaf (the machine's own is_leaf: its compound and tree states, and its
+        # trees' inner nodes, are not), and the nodes that added them.
         self.extras: list[str] = []
+        self.extra_leaves: list[bool] = []
         self.extra_owners: set[int] = set()
 
     def _local(self, node: ir.Node, role: str) -> str:
@@ -73,13 +76,21 @@ class _TreeCompiler:
             out(f"EV.append({len(self.labels)})")
         self.labels.append(label)
 
-    def extra_names(self, node: ir.Node, names: list[str]) -> int:
-        """Add names that can be active (a machine leaf's states) after the tree's own;
-        returns the active code of the first."""
+    def extra_names(self, node: ir.Node, names: list[str], is_leaf: list[bool]) -> int:
+        """Add names (a machine leaf's states) after the tree's own, ``is_leaf`` saying
+        which can be active alone; returns the active code of the first."""
+        assert len(names) == len(is_leaf)
         first = len(self.behavior.nodes()) + len(self.extras)
         self.extras.extend(names)
+        self.extra_leaves.extend(is_leaf)
         self.extra_owners.add(node.index)
         return first
+
+    def is_leaf(self) -> list[bool]:
+        """Which of the names (the tree's nodes, then the extras) are leaves: a machine
+        leaf is not one, its machine's leaves are (summaries, never-entered faults)."""
+        own = [n.is_leaf and n.index not in self.extra_owners for n in self.behavior.nodes()]
+        return own + self.extra_leaves
 
     def extra_labels(self, labels: list[str]) -> int:
         """Add a block of event labels (a machine's transitions); returns the first code."""
@@ -129,8 +140,7 @@ def compile_bt(behavior: ir.Behavior, *, events: bool = False) -> CompiledBehavi
         kind="bt",
         name=behavior.name,
         names=[n.path for n in nodes] + compiler.extras,
-        is_leaf=[n.is_leaf and n.index not in compiler.extra_owners for n in nodes]
-        + [True] * len(compiler.extras),
+        is_leaf=compiler.is_leaf(),
         init=init.lines,
         tick=tick.lines,
         active_local="active",

@@ -91,8 +91,7 @@ def prepare(fsm: ir.Fsm, events: bool, first_name: int, first_label: int) -> Sta
         trees.names += [f"{state.display}/{n.path}" for n in nodes] + [
             f"{state.display}/{extra}" for extra in compiler.extras
         ]
-        trees.is_leaf += [n.is_leaf and n.index not in compiler.extra_owners for n in nodes]
-        trees.is_leaf += [True] * len(compiler.extras)
+        trees.is_leaf += compiler.is_leaf()
         trees.labels += compiler.labels
         trees.by_state[state.index] = StateTree(
             state,

@@ -113,7 +113,8 @@ class Machine(NodeKind):
             found = _ASSIGNED.match(line)
             if found and found[1] not in rename and found[1] not in _SHARED:
                 rename[found[1]] = c.state(node, found[1], _zero(found[2]))
-        first_name = c.extra_names(node, [f"{node.path}/{s}" for s in compiled.names])
+        names = [f"{node.path}/{s}" for s in compiled.names]
+        first_name = c.extra_names(node, names, compiled.is_leaf)
         first_label = c.extra_labels(compiled.event_labels)
         file = machine.source.file
 
