@@ -83,11 +83,45 @@ class ComposedSource(SourceMap):
             found = found.included_from(where)
         return found
 
-    def origin(self, path: PathKey) -> tuple[str, int, int, str]:
-        """(file, line, col, path text) of ``path``: for the generated code's comments."""
-        source, inner, _ = self.split(path)
+    def origin(self, path: PathKey) -> Origin:
+        """Where ``path`` is, in the file that holds it: for the generated code's comments."""
+        source, inner, chain = self.split(path)
         line, col = source.locate(inner)
-        return source.file, line, col, format_path(inner)
+        return Origin(source.file, line, col, format_path(inner), chain)
+
+
+@dataclass(frozen=True)
+class Origin:
+    """Where a path of a composed behavior is written: the file holding it, the place and
+    path there, and the include chain (innermost first), as a diagnostic has them."""
+
+    file: str
+    line: int
+    col: int
+    text: str  # the path in that file, as diagnostics print it
+    chain: tuple[str, ...] = ()
+
+    @property
+    def where(self) -> str:
+        return f"{self.file}:{self.line}:{self.col}"
+
+
+def origin(source: SourceMap, path: PathKey) -> Origin:
+    """Where ``path`` of a behavior whose map is ``source`` is written (any map: a plain
+    one holds every path itself)."""
+    found = getattr(source, "origin", None)
+    if found is not None:
+        return found(tuple(path))
+    line, col = source.locate(tuple(path))
+    return Origin(source.file, line, col, format_path(tuple(path)))
+
+
+def leaf_chain(host: SourceMap, site: PathKey, inline: bool) -> tuple[str, ...]:
+    """The include chain of a machine leaf's own code, as the tree it is in sees it
+    (``site``: the leaf's ``fsm`` key): where that is, for a machine read from a file,
+    then where the tree's file is included from."""
+    at = origin(host, site)
+    return at.chain if inline else (at.where, *at.chain)
 
 
 def marked(index: int, path: PathKey) -> PathKey:
@@ -279,14 +313,9 @@ class ShiftedSource(SourceMap):
         assert self.base is not None
         return self.base.diagnostic(self.full(path), message, key=key, **extra)
 
-    def origin(self, path: PathKey) -> tuple[str, int, int, str]:
+    def origin(self, path: PathKey) -> Origin:
         assert self.base is not None
-        full = self.full(path)
-        origin = getattr(self.base, "origin", None)
-        if origin is not None:
-            return origin(full)
-        line, col = self.base.locate(full)
-        return self.base.file, line, col, format_path(full)
+        return origin(self.base, self.full(path))
 
 
 def stem_name(text: str) -> str:

@@ -468,6 +468,63 @@ def test_run_time_errors_are_located_in_the_included_file(tmp_path, monkeypatch)
     result = CliRunner().invoke(main, ["run", "main.yaml", "--duration", "1"])
     assert result.exit_code == 1
     assert result.output.startswith("div.yaml:3:48: tree.drive.linear: at t = 0.000 s")
+    assert result.output.rstrip().endswith("(included from main.yaml:3:17)")
+
+
+DIVIDES = "drive: {linear: 1 / (t - t)}"
+
+
+@pytest.mark.parametrize(
+    "files, top, error",
+    [
+        (  # a machine leaf's file
+            {"m.yaml": f"kind: fsm\nname: m\ninitial: A\nstates:\n  A: {{{DIVIDES}}}\n"},
+            "kind: bt\nname: top\ntree: {fsm: m.yaml}\n",
+            "m.yaml:5:23: states.A.drive.linear: (included from top.yaml:3:13)",
+        ),
+        (  # an inline machine, in a file included twice over
+            {
+                "inl.yaml": f"kind: bt\nname: inl\ntree: {{fsm: {{initial: A, states: {{A: {{{DIVIDES}}}}}}}}}\n",
+                "mid.yaml": "kind: bt\nname: mid\ntree: {include: inl.yaml}\n",
+            },
+            "kind: bt\nname: top\ntree: {include: mid.yaml}\n",
+            "inl.yaml:3:55: tree.fsm.states.A.drive.linear: "
+            "(included from mid.yaml:3:17, from top.yaml:3:17)",
+        ),
+        (  # a state's tree from a file, in a machine leaf's file
+            {
+                "div.yaml": f"kind: bt\nname: d\ntree: {{type: action, name: Go, {DIVIDES}}}\n",
+                "m.yaml": "kind: fsm\nname: m\ninitial: A\nstates:\n  A:\n"
+                "    tree: {include: div.yaml}\n"
+                "    transitions: [{when: tree_status == success, to: A}]\n",
+            },
+            "kind: bt\nname: top\ntree: {fsm: m.yaml}\n",
+            "div.yaml:3:48: tree.drive.linear: (included from m.yaml:6:11, from top.yaml:3:13)",
+        ),
+    ],
+    ids=["machine-file", "inline-machine-included-twice", "state-tree-in-machine-file"],
+)
+def test_run_time_errors_carry_the_include_chain_as_static_ones_do(
+    tmp_path, monkeypatch, files, top, error
+):
+    for name, text in files.items():
+        write(tmp_path, name, text)
+    write(tmp_path, "top.yaml", top)
+    monkeypatch.chdir(tmp_path)
+    result = CliRunner().invoke(main, ["run", "top.yaml", "--duration", "1"])
+    assert result.exit_code == 1
+    (line,) = result.output.splitlines()
+    # FILE:LINE:COL: path: at t = ..., in ...: float division by zero (included from ...)
+    where, _, rest = line.partition(" at t = ")
+    message, _, chain = rest.partition(" (included from")
+    assert f"{where} (included from{chain}" == error
+    assert message.endswith(": float division by zero")
+    # The same place and chain a static error there gets.
+    for name, text in files.items():
+        write(tmp_path, name, text.replace("1 / (t - t)", "nosuch"))
+    static = CliRunner().invoke(main, ["validate", "top.yaml"])
+    assert static.exit_code == 1
+    assert f"{where} unknown name 'nosuch' (included from{chain}" in static.output
 
 
 def test_a_file_is_standalone_and_includable(tmp_path):

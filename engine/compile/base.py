@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from .. import ir
+from ..compose import Origin, origin
 from ..errors import SimulationError
 from ..expressions import function_local
 from ..library import BOOL, FUNCTIONS, OPERATOR_FUNCTIONS
@@ -84,7 +85,9 @@ def used_functions(exprs) -> tuple[frozenset[str], frozenset[str]]:
 
 
 ORIGIN = "# yaml "  # the comment that says which YAML line the code below comes from
-ORIGIN_FILE = "\t@"  # ...followed by this and the file, for a line of an included file
+# ...followed by this and the file, for a line of an included file, and by this and
+# each place of its include chain, innermost first (a run-time error's "included from").
+ORIGIN_FILE = "\t@"
 
 
 class Writer:
@@ -98,16 +101,11 @@ class Writer:
 
     def where(self, path) -> None:
         if self.source is not None and path:
-            from ..loader import format_path
-
-            origin = getattr(self.source, "origin", None)  # a composed behavior's map
-            if origin is not None:
-                file, line, col, text = origin(tuple(path))
-                if file != self.source.file:  # in an included file: say which
-                    self(f"{ORIGIN}{line}:{col} {text}{ORIGIN_FILE}{file}")
-                    return
-            line, col = self.source.locate(tuple(path))
-            self(f"{ORIGIN}{line}:{col} {format_path(tuple(path))}")
+            at = origin(self.source, path)
+            text = f"{ORIGIN}{at.line}:{at.col} {at.text}"
+            if at.file != self.source.file or at.chain:  # in an included file: say which
+                text += ORIGIN_FILE + at.file + chain_suffix(at.chain)
+            self(text)
 
     def __call__(self, line: str) -> None:
         self.lines.append("    " * self.depth + line)
@@ -150,22 +148,29 @@ def emit_drive(out: Writer, drive: ir.Drive | None) -> None:
         out(f"w = {drive.angular.source}")
 
 
+def chain_suffix(chain: tuple[str, ...]) -> str:
+    """An origin comment's include chain (innermost first), after its file."""
+    return "".join(ORIGIN_FILE + where for where in chain)
+
+
 def origin_of(lines: list[str], lineno: int) -> tuple[int, int, str] | None:
     """The YAML (line, col, path) of generated line ``lineno`` (1-based): the nearest
     ``where`` comment above it. (``origin_in`` also says which file.)"""
     found = origin_in(lines, lineno)
-    return found[:3] if found else None
+    return (found.line, found.col, found.text) if found else None
 
 
-def origin_in(lines: list[str], lineno: int) -> tuple[int, int, str, str] | None:
-    """(line, col, path, file) of generated line ``lineno``; file is "" for the top file."""
+def origin_in(lines: list[str], lineno: int) -> Origin | None:
+    """Where generated line ``lineno`` comes from: the file ("" for the top file), place,
+    path and include chain its nearest origin comment gives."""
     for text in reversed(lines[: max(0, lineno)]):
         text = text.strip()
         if text.startswith(ORIGIN):
-            text, _, file = text.partition(ORIGIN_FILE)
+            text, *files = text.split(ORIGIN_FILE)
             place, _, path = text.removeprefix(ORIGIN).partition(" ")
             line, _, col = place.partition(":")
-            return int(line), int(col), path.strip(), file
+            file = files[0] if files else ""
+            return Origin(file, int(line), int(col), path.strip(), tuple(files[1:]))
     return None
 
 

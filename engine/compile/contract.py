@@ -109,8 +109,8 @@ def runtime_error(
         tb = tb.tb_next
     found = origin_in(linecache.getlines(filename), lineno) if lineno else None
     if found is not None:
-        line, col, path, file = found
-        diagnostic = Diagnostic(file or behavior.source.file, line, col, path, text)
+        file = found.file or behavior.source.file
+        diagnostic = Diagnostic(file, found.line, found.col, found.text, text, chain=found.chain)
     else:
         path: tuple = ()
         if 0 <= active < len(names):

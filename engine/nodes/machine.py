@@ -14,6 +14,8 @@ from typing import Any, ClassVar, Literal
 
 from pydantic import Field
 
+from ..compile.base import ORIGIN, ORIGIN_FILE, chain_suffix
+from ..compose import ShiftedSource, leaf_chain
 from ..model.compose import Included
 from .base import FAILURE, RUNNING, SUCCESS, NodeKind
 
@@ -116,11 +118,16 @@ class Machine(NodeKind):
         names = [f"{node.path}/{s}" for s in compiled.names]
         first_name = c.extra_names(node, names, compiled.is_leaf)
         first_label = c.extra_labels(compiled.event_labels)
+        # Its origin comments name its file, and where it is included from as the tree
+        # it is in sees it (run-time errors say "included from", as static ones do).
+        inline = isinstance(machine.source, ShiftedSource)
+        site = (*(node.definition_path or node.yaml_path), "fsm")
+        outer = chain_suffix(leaf_chain(c.behavior.source, site, inline))
         file = machine.source.file
 
         def splice(lines: list[str]) -> None:
             for line in lines:
-                out(_rewrite(line, rename, first_name, first_label, file))
+                out(_rewrite(line, rename, first_name, first_label, (file, outer)))
 
         entered = c.state(node, "in", "False")
         c.where(out, node)
@@ -178,12 +185,18 @@ class Machine(NodeKind):
         return {"fsm": machine.file if machine is not None else ""}
 
 
-def _rewrite(line: str, rename: dict[str, str], first_name: int, first_label: int, file: str):
-    """One line of the machine's generated code, as a line of the tree's."""
+def _rewrite(
+    line: str, rename: dict[str, str], first_name: int, first_label: int, where: tuple[str, str]
+):
+    """One line of the machine's generated code, as a line of the tree's (``where``: the
+    machine's file and the origin comment's chain suffix for where it is included)."""
     stripped = line.lstrip()
     if stripped.startswith("#"):
-        if stripped.startswith("# yaml ") and "\t@" not in stripped:
-            return f"{line}\t@{file}"  # the origin comment names the machine's file
+        if stripped.startswith(ORIGIN):
+            file, outer = where
+            if ORIGIN_FILE not in stripped:  # in the machine's own file: name it
+                line += ORIGIN_FILE + file
+            return line + outer
         return line
     line = _ENTRIES.sub(lambda m: f"entries[{first_name + int(m[1])}]", line)
     line = _EVENT.sub(lambda m: f"EV.append({first_label + int(m[1])})", line)
