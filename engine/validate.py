@@ -1471,6 +1471,7 @@ class _TreeBuilder:
             return None
         node.params["machine"], instance, _ = found
         node.params["rename"] = instance.mapping
+        node.params["with"] = dict(spec.with_)  # as written, for the BehaviorTree.CPP export
         return node
 
     def leaf(

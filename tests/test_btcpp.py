@@ -250,3 +250,28 @@ def test_behaviortree_cpp_loads_the_export(path, write):
         assert status == btcpp.NodeStatus.RUNNING and len(set(started)) == len(started) >= 1
         if not any(n.type == "parallel" for n in validate_file(path).tree.walk()):
             assert len(started) == 1
+
+
+def test_a_machine_leaf_exports_its_with_overrides_as_written(tmp_path):
+    # Without them the exported leaf names a file that runs with its own constants.
+    (tmp_path / "m.yaml").write_text(
+        "kind: fsm\nname: m\nconstants: {GO: 1, SPEED: 0.2}\ninitial: A\n"
+        "states:\n  A: {drive: {linear: SPEED}, transitions: [{when: t > GO, to: B}]}\n"
+        "  B: {final: success}\n"
+    )
+    top = tmp_path / "top.yaml"
+    top.write_text(
+        "kind: bt\nname: top\nconstants: {T: 10}\n"
+        "tree: {fsm: m.yaml, name: run, with: {GO: 2 * T, SPEED: 0.3}}\n"
+    )
+    xml = export(str(top))
+    (leaf,) = xml.find("BehaviorTree")
+    assert (leaf.tag, leaf.attrib) == (
+        "run",
+        {"name": "run", "fsm": str(tmp_path / "m.yaml"), "with": "GO = 2 * T; SPEED = 0.3"},
+    )
+    ports = [p.get("name") for p in xml.find("TreeNodesModel/Action[@ID='run']")]
+    assert ports == ["fsm", "with"]
+    # No with: no port.
+    top.write_text("kind: bt\nname: top\ntree: {fsm: m.yaml, name: run}\n")
+    assert "with" not in export(str(top)).find("BehaviorTree")[0].attrib

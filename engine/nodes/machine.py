@@ -87,7 +87,8 @@ class Machine(NodeKind):
     btcpp = "no built-in equivalent (a `StatefulActionNode` stepping a state machine)"
     symbol = "⊞"
     btcpp_port_docs: ClassVar[dict[str, str]] = {
-        "fsm": "the state machine it runs (a behavior file, or inline)"
+        "fsm": "the state machine it runs (a behavior file, or inline)",
+        "with": "overrides of the machine's constants, as written (CLEAN_TIME = 20)",
     }
 
     @staticmethod
@@ -182,7 +183,11 @@ class Machine(NodeKind):
 
     def btcpp_ports(self, node):
         machine = node.params.get("machine")
-        return {"fsm": machine.file if machine is not None else ""}
+        ports = {"fsm": machine.file if machine is not None else ""}
+        overrides = node.params.get("with")
+        if overrides:  # the file alone would run with its own values
+            ports["with"] = "; ".join(f"{name} = {value}" for name, value in overrides.items())
+        return ports
 
 
 def _rewrite(
