@@ -8,6 +8,8 @@ order (numbered), tree children in order.
 
 from __future__ import annotations
 
+import dataclasses
+
 from . import hierarchy, ir
 from .nodes import CATALOGUE
 
@@ -35,7 +37,13 @@ def render(behavior: ir.Behavior, fmt: str = "mermaid") -> str:
 
 def node_title(node: ir.Node) -> str:
     """The headline of a tree node, as its kind writes it (``engine.nodes``): composites
-    by symbol and name (BehaviorTree.CPP / Groot style), decorators by type and parameter."""
+    by symbol and name (BehaviorTree.CPP / Groot style), decorators by type and parameter.
+    The name is the instance's, as traces and summaries call it: a subtree whose root is a
+    leaf keeps the leaf's name (its events say ``Forward: SUCCESS``) but is the instance
+    ``root/patrol/Cruise``, and a leaf used twice is ``Go#2`` the second time."""
+    instance = node.path.rsplit("/", 1)[-1]
+    if instance != node.name:
+        node = dataclasses.replace(node, name=instance)
     return node.kind.title(node)
 
 

@@ -178,6 +178,38 @@ def test_bt_mermaid_content(write):
     )
 
 
+def test_graphs_label_instances_as_traces_and_summaries_name_them(write):
+    # A subtree whose root is a leaf keeps the leaf's name (Forward) but runs as the
+    # instance (root/patrol/Cruise, root/patrol/cruise_again); a leaf used twice is Go#2.
+    path = write(
+        """\
+        kind: bt
+        name: wander
+        subtrees:
+          Cruise: {type: action, name: Forward, drive: {linear: 0.4}, success: t > 5}
+        leaves:
+          Go: {drive: {linear: 0.1}, success: t > 1}
+        tree:
+          type: sequence
+          name: patrol
+          children:
+            - {subtree: Cruise}
+            - Go
+            - {subtree: Cruise, name: cruise_again}
+            - Go
+        """
+    )
+    behavior = validate_file(path)
+    got = check_flowchart(render(behavior, "mermaid"))
+    titles = [lines[0] for lines in got["nodes"].values()]
+    assert titles == ["→ patrol", "Cruise", "Go", "cruise_again", "Go#2"]
+    dot = render(behavior, "dot")
+    assert 'label="Cruise\\n' in dot and 'label="cruise_again\\n' in dot
+    text = render(behavior, "text")
+    assert "├── Cruise\n" in text and "├── cruise_again\n" in text and "└── Go#2\n" in text
+    assert "Forward" not in text
+
+
 def check_dot_structure(text: str) -> None:
     assert text.startswith("digraph ") and text.rstrip().endswith("}")
     # Nodes and edges at any depth: compound states and a state's tree are clusters.
