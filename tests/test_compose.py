@@ -499,7 +499,7 @@ DIVIDES = "drive: {linear: 1 / (t - t)}"
                 "    transitions: [{when: tree_status == success, to: A}]\n",
             },
             "kind: bt\nname: top\ntree: {fsm: m.yaml}\n",
-            "div.yaml:3:48: tree.drive.linear: (included from m.yaml:6:11, from top.yaml:3:13)",
+            "div.yaml:3:48: tree.drive.linear: (included from m.yaml:6:21, from top.yaml:3:13)",
         ),
     ],
     ids=["machine-file", "inline-machine-included-twice", "state-tree-in-machine-file"],
