@@ -1252,9 +1252,12 @@ class _Checker:
                 mapping[declared[theirs]] = globals_[mine]
                 bound.add(declared[theirs])
         instance = compose.Instance(mapping, index)
-        self.extra_variables.extend(
-            instance.assigns([a for a in behavior.variables if a.local not in bound])
-        )
+        joined = instance.assigns([a for a in behavior.variables if a.local not in bound])
+        if isinstance(behavior.source, compose.ShiftedSource):
+            # An inline part's paths are relative to it; its variables join this file's,
+            # located by this file's map: shift them (else `variables.k` at 1:1).
+            joined = [dataclasses.replace(a, path=behavior.source.full(a.path)) for a in joined]
+        self.extra_variables.extend(joined)
         for local in behavior.locals:
             if local not in bound:
                 self.locals.append(mapping[local])

@@ -849,6 +849,23 @@ def test_a_machine_leafs_variable_nothing_reads_is_still_reported(tmp_path):
     ]
 
 
+def test_an_inline_machines_unread_variable_is_located_in_the_machine(tmp_path):
+    """Its variables join the host's: they were located by their path in the machine
+    (`variables.k`), at 1:1 of the host."""
+    top = write(tmp_path, "top.yaml", MACHINE_THEN_STOP.replace(
+        "{fsm: MACHINE}", "{name: mach, fsm: {variables: {k: 0.0}, initial: A, states: "
+        "{A: {drive: {linear: 0.2}, transitions: [{when: x > 0.5, to: B}]}, "
+        "B: {final: success}}}}"))  # fmt: skip
+    line = next(
+        i for i, text in enumerate(Path(top).read_text().splitlines(), 1) if "k: 0.0" in text
+    )
+    column = Path(top).read_text().splitlines()[line - 1].index("k: 0.0") + 1
+    assert _unused(top) == [
+        f"{top}:{line}:{column}: warning: tree.children[0].fsm.variables.k: variable k is "
+        "never read [unused-variable]"
+    ]
+
+
 # -- a tree inside a state, and back ---------------------------------------------------------
 
 TREE_STATE = """\
