@@ -204,7 +204,7 @@ def _seed_in_range(ctx, param, seed):
     from roombactl.engine.limits import seed_problem
 
     if seed is not None and seed_problem(seed):
-        raise click.BadParameter(seed_problem(seed))
+        raise click.BadParameter(seed_problem(seed), param_hint="--seed")
     return seed
 
 
@@ -871,6 +871,12 @@ def plot(
         _check_cell(prepared, cell)
         if span is None or duration is not None or not math.isfinite(span[1]):
             _check_steps(prepared, duration)
+        else:  # the window's END is the run's end: a step at least, MAX_STEPS at most
+            from roombactl.engine.limits import run_length_problem
+
+            problem = run_length_problem(span[1], prepared.behavior.dt)
+            if problem:
+                raise click.BadParameter(f"END {problem}", param_hint="--window")
         try:
             data = api.plot_data(
                 prepared,

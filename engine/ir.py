@@ -214,6 +214,7 @@ class Behavior:
     tree: Node | None = None
     leaf_definitions: dict[str, PathKey] = field(default_factory=dict)
     subtree_definitions: dict[str, PathKey] = field(default_factory=dict)  # `subtrees:`
+    subtrees_used: frozenset[str] = frozenset()  # those the tree builds an instance of
     # Constants named anywhere but in other constants (folded numbers included), and
     # which constants each constant's own expression names: for unused-constant.
     constants_used: frozenset[str] = frozenset()

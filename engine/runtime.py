@@ -89,9 +89,9 @@ class Controller:
         """Load, validate and compile a behavior file for a real robot. ``overrides``
         replaces constants like ``--set NAME=VALUE``; ``seed`` defaults to the file's
         ``sim.seed``. Raises ``BehaviorFileError`` with every problem, located."""
-        from .validate import validate_file
+        from .validate import override_text, validate_file
 
-        texts = {name: str(value) for name, value in (overrides or {}).items()}
+        texts = {name: override_text(value) for name, value in (overrides or {}).items()}
         behavior = validate_file(path, texts or None)
         return cls(behavior, seed=behavior.seed if seed is None else seed)
 

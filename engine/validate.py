@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 import re
 from collections.abc import Sequence
 from types import UnionType
@@ -77,6 +78,16 @@ def parse_overrides(pairs: list[str] | tuple[str, ...]) -> dict[str, str]:
             raise UsageError(f"--set expects NAME=VALUE, got {pair!r}")
         out[name.strip()] = value.strip()
     return out
+
+
+def override_text(value: object) -> str:
+    """A constant's override as ``--set`` text: a number given as one (int, float,
+    numpy's) by its exact decimal, so that it round-trips; text as it is."""
+    if isinstance(value, numbers.Integral) and not isinstance(value, bool):
+        return str(int(value))
+    if isinstance(value, numbers.Real) and not isinstance(value, bool):
+        return repr(float(value))
+    return str(value)
 
 
 def validate_file(path: str, overrides: dict[str, str] | None = None) -> ir.Behavior:
@@ -457,6 +468,7 @@ class _Checker:
         self.forced_dt: float | None = None  # an included file runs at its includer's dt
         self.override_error = None  # (name, message) -> None: `with:` errors, located
         self.extra_variables: list[ir.Assign] = []  # included instances' own variables
+        self.subtrees_used: frozenset[str] = frozenset()  # the tree's instances (bt)
         self.raw_constants: dict[str, Any] = {}
         self.state_dt = 1 / 60
         self.compound_constants: dict[str, float] | None = None  # constants + outcomes
@@ -513,6 +525,7 @@ class _Checker:
         else:
             behavior.tree, behavior.leaf_definitions = self.bt(fields, constants, globals_, dt)
             behavior.subtree_definitions = {n: ("subtrees", n) for n in fields.get("subtrees", {})}
+            behavior.subtrees_used = self.subtrees_used
         behavior.variables.extend(self.extra_variables)
         behavior.sensors_read = frozenset(self.sensors_read)
         behavior.constants_used = frozenset(self.constants_used)
@@ -1111,6 +1124,7 @@ class _Checker:
         builder = _TreeBuilder(self, leaves, constants, globals_, dt)
         builder.subtrees = fields.get("subtrees") or {}
         root = builder.build(tree, ("tree",), "", 0)
+        self.subtrees_used = frozenset(builder.used_subtrees)  # (before the unused are built)
         builder.check_unused()
         if root is not None:  # subtrees and includes came in: number the nodes afresh
             for i, node in enumerate(root.walk()):

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import functools
 import math
+import numbers
 import os
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
@@ -60,18 +61,37 @@ Overrides = Mapping[str, str | float]
 
 
 def _override_texts(overrides: Overrides | None) -> dict[str, str] | None:
-    """Numbers as the text ``--set`` would give (repr: a float round-trips exactly)."""
+    """Numbers (int, float, numpy's) as the text ``--set`` would give (override_text)."""
+    from roombactl.engine.validate import override_text
+
     if overrides is None:
         return None
-    return {
-        name: value if isinstance(value, str) else repr(value) for name, value in overrides.items()
-    }
+    return {name: override_text(value) for name, value in overrides.items()}
 
 
 def _paths(paths: PathArg | Sequence[PathArg]) -> list[str]:
     """One path is one file: a string is a sequence too, of one-letter "files"."""
     many: Sequence[PathArg] = [paths] if isinstance(paths, str | os.PathLike) else paths
     return [os.fspath(path) for path in many]
+
+
+def _seed_list(seeds: Iterable[int] | str) -> list[int]:
+    """Sorted unique seeds from ``"0-9"`` or any iterable of whole numbers (numpy's too),
+    each checked as ``seed=`` is: a UsageError otherwise."""
+    from roombactl.engine.errors import UsageError
+
+    from .compare import parse_seeds
+
+    if isinstance(seeds, str):
+        try:
+            return parse_seeds(seeds)
+        except ValueError as exc:
+            raise UsageError(f"seeds={seeds!r}: {exc}") from None
+    found = set()
+    for seed in seeds:
+        _checked_run(None, seed, dt=None)
+        found.add(int(seed))
+    return sorted(found)
 
 
 def _checked_run(duration: float | None, seed: int | None, dt: float | None) -> None:
@@ -82,7 +102,7 @@ def _checked_run(duration: float | None, seed: int | None, dt: float | None) -> 
 
     if duration is not None and run_length_problem(duration, dt):
         raise UsageError(f"duration={duration!r}: {run_length_problem(duration, dt)}")
-    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int)):
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, numbers.Integral)):
         raise UsageError(f"seed={seed!r}: must be a whole number")
     if seed is not None and seed_problem(seed):
         raise UsageError(f"seed={seed!r}: {seed_problem(seed)}")
@@ -276,7 +296,7 @@ def run(
     behavior = prepared.behavior
     _checked_run(duration, seed, behavior.dt)
     compiled: CompiledBehavior = prepared.compiled(events=bool(sinks))
-    seed = behavior.seed if seed is None else seed
+    seed = behavior.seed if seed is None else int(seed)  # (numpy's too: random takes int)
     steps = prepared.steps(duration)
     fast: Any = None  # the fast engine module, when it runs this
     if engine != "python":
@@ -537,10 +557,9 @@ def compare(
     from . import compare as cmp
     from .coverage_options import DEFAULT_CELL
 
-    seed_list = cmp.parse_seeds(seeds) if isinstance(seeds, str) else sorted(set(seeds))
+    seed_list = _seed_list(seeds)
     files = _paths(paths)
-    for seed in {seed_list[0], seed_list[-1]} if seed_list else ():
-        _checked_run(duration, seed, dt=None)  # (the range only: each file has its dt)
+    _checked_run(duration, None, dt=None)  # (the range only: each file has its dt)
     settings = cmp.Settings(
         duration,
         world,
@@ -649,7 +668,15 @@ def plot_data(
     from .observe.plot import PathRecorder, PlotData
 
     if duration is None and window is not None and math.isfinite(window[1]):
-        duration = window[1]  # the run ends with the window: the title's figures are its own
+        from roombactl.engine.errors import UsageError
+        from roombactl.engine.limits import run_length_problem
+
+        # The run ends with the window (the title's figures are its own): END is checked as
+        # a duration would be, and said to be END.
+        problem = run_length_problem(window[1], prepared.behavior.dt)
+        if problem:
+            raise UsageError(f"window={tuple(window)!r}: END {problem}")
+        duration = window[1]
     recorder = PathRecorder()
     tracker = tracker_for(prepared, cell=cell, checkpoints=checkpoints, track_first=track_first)
     result = run(

@@ -50,7 +50,7 @@ def parse_seeds(text: str) -> list[int]:
         if a < 0 or b < a:
             raise ValueError(f"bad seed range {part!r}: need 0 <= first <= last")
         if seed_problem(b):
-            raise ValueError(f"bad seed {b}: seeds go {BEHAVIOR['sim.seed'].text()}")
+            raise ValueError(f"bad seed {b}: must be {BEHAVIOR['sim.seed'].text()}")
         if b - a > 1_000_000:
             raise ValueError(f"seed range {part!r} is too long (at most 1,000,001 seeds)")
         seeds.update(range(a, b + 1))

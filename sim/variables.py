@@ -36,8 +36,8 @@ def readable_variables(behavior: ir.Behavior) -> ReadableVariables:
         if len(found) == 1:
             out.locals[name] = found[0].local
             continue
-        owners = list(_owners(behavior))
-        paths = ", ".join(_instance(owners, a.path[:-2]) for a in found)
+        owners, machines = list(_owners(behavior)), _machine_owners(behavior)
+        paths = ", ".join(machines.get(a.local) or _instance(owners, a.path[:-2]) for a in found)
         out.ambiguous[name] = (
             f"is private to each of {len(found)} instances ({paths}), so the name alone "
             f"is ambiguous; to read one, remap: it to a variable of {behavior.file}"
@@ -52,6 +52,19 @@ def _owners(behavior: ir.Behavior, prefix: str = "") -> Iterator[tuple[PathKey, 
     for state in behavior.fsm.states if behavior.fsm is not None else ():
         if state.tree is not None:
             yield from _owners(state.tree, f"{prefix}{state.display}/")
+
+
+def _machine_owners(behavior: ir.Behavior, prefix: str = "") -> dict[str, str]:
+    """The local of each machine leaf's variable -> the leaf's shown path (a machine leaf
+    has no tree nodes of its own to find it by: its locals are renamed by the leaf)."""
+    out: dict[str, str] = {}
+    for node in behavior.nodes():
+        if node.params.get("machine") is not None:
+            out.update(dict.fromkeys(node.params["rename"].values(), f"{prefix}{node.path}"))
+    for state in behavior.fsm.states if behavior.fsm is not None else ():
+        if state.tree is not None:
+            out.update(_machine_owners(state.tree, f"{prefix}{state.display}/"))
+    return out
 
 
 def _instance(owners: list[tuple[PathKey, str]], prefix: PathKey) -> str:

@@ -84,6 +84,25 @@ def test_overrides_may_be_numbers():
     assert as_number.final_pose != roombactl.run(FSM, duration=5).final_pose
 
 
+def test_numpy_numbers_are_numbers_to_the_api():
+    """np.float64(0.3) became the text `np.float64(0.3)` (repr), an expression refused."""
+    np = pytest.importorskip("numpy")
+    as_text = roombactl.run(FSM, duration=5, seed=3, overrides={"FORWARD_SPEED": "0.3"})
+    as_numpy = roombactl.run(FSM, duration=5, seed=np.int64(3),
+                             overrides={"FORWARD_SPEED": np.float64(0.3)})  # fmt: skip
+    assert as_numpy.final_pose == as_text.final_pose
+    listed = roombactl.compare(FSM, seeds=[0, 1], duration=2).to_json()
+    assert roombactl.compare(FSM, seeds=np.arange(2), duration=2).to_json() == listed
+
+
+def test_the_apis_plot_window_end_is_checked_as_a_duration():
+    with pytest.raises(roombactl.UsageError) as raised:
+        roombactl.plot(FSM, window=(0, 1e-4))
+    assert str(raised.value) == (
+        "window=(0, 0.0001): END 0.0001 s is shorter than one step (dt = 0.0166667 s)"
+    )
+
+
 @pytest.mark.parametrize(
     ("options", "message"),
     [

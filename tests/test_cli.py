@@ -209,15 +209,30 @@ def test_duration_has_the_range_of_a_files_sim_duration(command, value, message,
     assert f"Invalid value for --duration: {where}{message}" in result.output
 
 
+def test_plots_window_end_is_checked_as_a_duration(write):
+    """Without --duration the window's END is the run's: it once got the range check only,
+    and a too-short or too-long one was a traceback."""
+    short = invoke("plot", "behaviors/fsm.yaml", "--window", "0:0.001", "-o", "x.png")
+    assert short.exit_code == 2, short.output
+    assert ("Invalid value for --window: END 0.001 s is shorter than one step "
+            "(dt = 0.0166667 s)") in short.output  # fmt: skip
+    fine = write("kind: fsm\nname: fine\nsim: {dt: 0.001}\ninitial: A\n"
+                 "states: {A: {drive: {linear: 0.1}}}\n")  # fmt: skip
+    long = invoke("plot", fine, "--window", "0:200000", "-o", "x.png")
+    assert long.exit_code == 2, long.output
+    assert ("Invalid value for --window: END 200000 s at dt = 0.001 s is 2e+08 steps, more "
+            "than 100,000,000") in long.output  # fmt: skip
+
+
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["run", "--seed", "-1"], "Invalid value for '--seed': must be from 0 to "
+        (["run", "--seed", "-1"], "Invalid value for --seed: must be from 0 to "
                                   "9223372036854775807, got -1"),
-        (["trace", "--seed", str(2**63)], "Invalid value for '--seed': must be from 0 to "
+        (["trace", "--seed", str(2**63)], "Invalid value for --seed: must be from 0 to "
                                           "9223372036854775807, got 9223372036854775808"),
         (["compare", "--seeds", f"0,{2**63}"], "Invalid value for --seeds: bad seed "
-         "9223372036854775808: seeds go from 0 to 9223372036854775807"),
+         "9223372036854775808: must be from 0 to 9223372036854775807"),
     ],
 )  # fmt: skip
 def test_seeds_have_the_range_of_a_files_sim_seed(args, message):

@@ -1077,6 +1077,22 @@ def test_an_unused_subtree_is_a_warning(tmp_path):
     ]
     used = path.read_text().replace("{include: part.yaml}", "{subtree: Dance}")
     assert not analyze(validate_file(str(write(tmp_path, "used.yaml", used))))
+    # Used, with no node of its own: a subtree whose body is an include, or another subtree.
+    through = write(
+        tmp_path,
+        "through.yaml",
+        """\
+        kind: bt
+        name: through
+        subtrees:
+          Part: {include: part.yaml}
+          Inner: {type: action, name: Go, drive: {linear: 0.2}, success: t > 1}
+          Outer: {subtree: Inner}
+        tree: {type: sequence, name: root, children: [{subtree: Part}, {subtree: Part},
+                                                      {subtree: Outer}]}
+        """,
+    )
+    assert not analyze(validate_file(through))
 
 
 def test_a_tree_state_inside_a_compound_state_is_halted_by_its_transition(tmp_path):

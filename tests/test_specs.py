@@ -142,6 +142,25 @@ def test_spec_file_keys_and_behavior_are_checked(spec, tmp_path):
     assert any(e.startswith(f"{path}:1:11: behavior: the behavior file") for e in got)
 
 
+@pytest.mark.parametrize("seeds", ["18446744073709551616", "[0, 18446744073709551616]", "-1"])
+def test_seeds_have_the_range_of_sim_seed_in_every_form(spec, seeds):
+    """A seed as a number or a list was only checked >= 0: one past 2**63 - 1 validated,
+    ran, and crashed the counterexample's replay (which the CLI would refuse too)."""
+    path = spec(f"seeds: {seeds}\nexpect: [{{always: true}}]\n")
+    (error,) = errors_of(path)
+    assert error.startswith(f"{path}:2:8: seeds: must be from 0 to 9223372036854775807, got ")
+
+
+def test_a_specs_duration_is_at_most_max_steps_at_the_behaviors_dt(spec, tmp_path):
+    small = tmp_path / "small.yaml"
+    small.write_text("kind: fsm\nname: s\nsim: {dt: 0.0001}\nrobot: {max_linear_speed: 0.3}\n"
+                     "initial: A\nstates: {A: {drive: {linear: 0.1}}}\n")  # fmt: skip
+    path = spec("duration: 86400\nexpect: [{always: true}]\n", behavior=str(small))
+    assert errors_of(path) == [
+        f"{path}:2:11: duration: 86400 s at dt = 0.0001 s is 8.64e+08 steps, more than 100,000,000"
+    ]
+
+
 def test_set_overrides_are_checked_against_the_behavior(spec):
     path = spec("set: {MOVE_FORWRD_TIME: 2}\nexpect: [{always: true}]\n")
     assert errors_of(path) == [

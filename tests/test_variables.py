@@ -173,6 +173,35 @@ def test_vars_of_a_name_private_to_several_instances_is_an_error_naming_them(wri
     ) in got.output
 
 
+def test_an_ambiguous_name_of_machine_leaves_names_the_leaves(write):
+    """A machine leaf has no tree node inside it: its instances were 'an included instance'."""
+    machine = (
+        "{variables: {k: 0.0}, initial: A, states: {A: {on_enter: {k: 1}, drive: {linear: k}}}}"
+    )
+    write(
+        "kind: fsm\nname: m\nvariables: {z: 0.0}\ninitial: A\nstates: {A: {on_enter: {z: 1}}}\n",
+        "m.yaml",
+    )
+    path = write(
+        f"""\
+        kind: bt
+        name: two
+        tree:
+          type: parallel
+          name: root
+          children:
+            - {{fsm: {machine}}}
+            - {{fsm: {machine}}}
+            - {{fsm: m.yaml, name: one}}
+            - {{fsm: m.yaml, name: other}}
+        """
+    )
+    for name, paths in (("k", "root/fsm1, root/fsm2"), ("z", "root/one, root/other")):
+        got = CliRunner().invoke(main, ["trace", path, "--vars", name, "--duration", "0.2"])
+        assert got.exit_code == 2, got.output
+        assert f"'{name}' is private to each of 2 instances ({paths}), so" in got.output
+
+
 def test_vars_reads_the_files_own_variable_before_an_instances_private_one(write):
     write(ESCAPE, "escape.yaml")
     own = write(

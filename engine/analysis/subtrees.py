@@ -1,9 +1,10 @@
 """Unused subtrees: a subtree declared under `subtrees:` that the tree never uses.
 
-Validation still checks such a subtree for its errors, but builds no instance of it, so
-it is in no node's path: a use sits at ``("subtrees", NAME, ...)`` in this file. (An
-included file's nodes sit under its own mark, so its subtrees of the same name do not
-count.)
+Validation still checks such a subtree for its errors, but builds no instance of it: the
+tree's instances are ``Behavior.subtrees_used``, as the validator built them (a subtree
+whose body is an include or another subtree has no node of its own to find it by). One
+used only by another unused subtree is unused too. An included file's subtrees are its
+own: one of the same name here is not used by it.
 """
 
 from __future__ import annotations
@@ -15,14 +16,8 @@ from .base import Findings
 def check_subtrees(behavior: ir.Behavior, out: Findings) -> None:
     if not behavior.subtree_definitions:
         return
-    tree = behavior.tree
-    used = {
-        node.yaml_path[1]
-        for node in (tree.walk() if tree is not None else ())
-        if node.yaml_path[:1] == ("subtrees",) and len(node.yaml_path) > 1
-    }
     for name, path in behavior.subtree_definitions.items():
-        if name not in used:
+        if name not in behavior.subtrees_used:
             out.warn(
                 "unused-subtree",
                 path,

@@ -16,6 +16,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import re
 from typing import IO, Any
 
 from .records import COLUMNS, Sink, TraceInfo, value_text
@@ -156,8 +157,9 @@ def _row_problem(row: dict, expected: int, names: set[str]) -> tuple[str, str] |
 
 
 def _column(line: str, key: str) -> int:
-    found = line.find(f'"{key}"')
-    return found + 1 if found >= 0 else 1
+    """Where ``key`` is written as a key (``"key":``), not as a value that spells it."""
+    found = re.search(re.escape(json.dumps(key)) + r"\s*:", line)
+    return found.start() + 1 if found else 1
 
 
 def _decoded(path: str, number: int, raw: bytes) -> str:

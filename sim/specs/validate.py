@@ -24,6 +24,7 @@ from roombactl.engine.expressions import (
     suggest,
 )
 from roombactl.engine.library import BOOL, NUMBER, OPTIONAL_SENSORS
+from roombactl.engine.limits import run_length_problem, seed_problem
 from roombactl.engine.loader import PathKey, SourceMap, load_file
 from roombactl.engine.model.common import shown_text
 
@@ -189,16 +190,17 @@ class _Checker:
         from roombactl.sim.compare import parse_seeds
 
         if isinstance(value, bool):
-            self.error(path, "seeds: expected a seed, a range like 0-19, or a list of seeds")
+            self.error(path, "expected a seed, a range like 0-19, or a list of seeds")
             return None
         if isinstance(value, int):
             value = [value]
         if isinstance(value, list):
             if not value or not all(isinstance(s, int) and not isinstance(s, bool) for s in value):
-                self.error(path, "seeds: expected a list of whole numbers >= 0")
+                self.error(path, "expected a list of whole numbers >= 0")
                 return None
-            if any(s < 0 for s in value):
-                self.error(path, "seeds must be >= 0")
+            wrong = next((s for s in value if seed_problem(s)), None)
+            if wrong is not None:  # (the range of sim.seed and --seed)
+                self.error(path, seed_problem(wrong))
                 return None
             seeds = sorted(set(value))
         elif isinstance(value, str):
@@ -208,7 +210,7 @@ class _Checker:
                 self.error(path, str(exc))
                 return None
         else:
-            self.error(path, "seeds: expected a seed, a range like 0-19, or a list of seeds")
+            self.error(path, "expected a seed, a range like 0-19, or a list of seeds")
             return None
         if len(seeds) > MAX_SEEDS:
             self.error(path, f"at most {MAX_SEEDS} seeds")
@@ -379,6 +381,10 @@ def _settings(checker: _Checker, data: dict, path: PathKey, behavior_file, behav
         number = checker.number(
             data["duration"], (*path, "duration"), behavior.constants, low=1e-3, high=MAX_DURATION
         )
+        problem = run_length_problem(number, behavior.dt) if number is not None else ""
+        if problem:  # (at most MAX_STEPS at the behavior's dt, as --duration)
+            checker.error((*path, "duration"), problem)
+            number = None
         duration = number if number is not None else duration
     return seeds, worlds, duration, overrides
 
