@@ -539,6 +539,7 @@ class _Checker:
 
     def constants(self, raw: dict[str, Any], overrides: dict[str, str]) -> dict[str, float]:
         raw = dict(raw)
+        wrong: list[str] = []  # --set's mistakes: every one, in one usage error
         for name, value in list(overrides.items()):
             if name not in raw:
                 known = suggest(name, raw) or (
@@ -547,7 +548,8 @@ class _Checker:
                 if self.override_error is not None:
                     self.override_error(name, f"unknown constant{known}")
                     continue
-                raise UsageError(f"--set {name}: unknown constant{known}")
+                wrong.append(f"--set {name}: unknown constant{known}")
+                continue
             raw[name] = value
         self.raw_constants = raw
         for name in raw:
@@ -565,8 +567,11 @@ class _Checker:
                 self.override_error(name, message)
                 continue
             if name in overrides:  # the option is wrong, not the file
-                raise UsageError(f"--set {name}={overrides[name]}: {message}")
+                wrong.append(f"--set {name}={overrides[name]}: {message}")
+                continue
             self.error(("constants", name), message)
+        if wrong:
+            raise UsageError("; ".join(wrong))
         # Reported once where they are defined; their uses say so instead of "unknown name".
         self.bad_constants |= set(errors)
         return values

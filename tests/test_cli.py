@@ -181,6 +181,17 @@ def test_bad_jsonl_trace(tmp_path):
     assert result.exit_code == 1 and result.output.startswith(f"{bad}:1:")
 
 
+def test_every_bad_set_is_reported_at_once():
+    """Once only the first: mending it showed the next."""
+    result = invoke("run", "behaviors/fsm.yaml", "--set", "NOPE=1", "--set", "FORWARD_SPEED=nan",
+                    "--set", "GO_BACK_TIME=1e400", "--duration", "1")  # fmt: skip
+    assert result.exit_code == 2
+    (error,) = [line for line in result.output.splitlines() if line.startswith("Error:")]
+    assert error.startswith("Error: --set NOPE: unknown constant (constants: MOVE_FORWARD_TIME")
+    assert error.endswith("; --set FORWARD_SPEED=nan: nan is not a number: a value must be "
+                          "finite; --set GO_BACK_TIME=1e400: must be a finite number, got inf")  # fmt: skip
+
+
 def test_bad_duration():
     assert invoke("run", "behaviors/fsm.yaml", "--duration", "-1").exit_code == 2
     assert invoke("run", "behaviors/fsm.yaml", "--duration", "nan").exit_code == 2
