@@ -264,6 +264,31 @@ def _misplaced(err: dict, field: str) -> str | None:
     return f"unknown key {field!r}; if {close!r} is meant: {why[close]}" if close else None
 
 
+def _node_keys(err: dict) -> list[str] | None:
+    """The keys a tree node of the error's kind takes (None outside tree nodes): the tag
+    before the bad key names its model (see engine.nodes._tag)."""
+    loc = err["loc"]
+    model = catalogue.tagged_model(loc[-2]) if len(loc) > 1 else None
+    fields = getattr(model, "model_fields", None)
+    if not fields:
+        return None
+    return [f.alias or name for name, f in fields.items()]
+
+
+# The keys that make a mapping without a type a tree node: {subtree: S}, {include: F}, ...
+_REFERENCE_KEYS = ("subtree", "include", "fsm", "type")
+
+
+def _reference_slip(node: dict) -> tuple[str, str] | None:
+    """(the key, the message) when a mapping with no type has a slip of a reference key."""
+    for key in node:
+        if isinstance(key, str) and key not in _REFERENCE_KEYS:
+            close = closest(key, _REFERENCE_KEYS)
+            if close is not None:
+                return key, f"unknown key {key!r} (did you mean {close!r}?)"
+    return None
+
+
 def _plain(
     err: dict, path: PathKey, node: Any, source: SourceMap, known: Sequence[str]
 ) -> Diagnostic:
@@ -279,11 +304,21 @@ def _plain(
             return source.diagnostic(path, why, key=True)
         if field in known:  # a real key, in the wrong place: no self-suggestion
             return source.diagnostic(path, f"key {field!r} does not belong here", key=True)
-        return source.diagnostic(path, f"unknown key {field!r}{suggest(field, known)}", key=True)
+        # Inside a tree node, a slip is one of the node's own keys, never another part's
+        # (`repeat:` in a repeat node was "did you mean 'expect'?").
+        own = _node_keys(err)
+        hint = suggest(field, own if own is not None else known)
+        if not hint and own is not None:
+            hint = f" (this node takes: {', '.join(own)})"
+        return source.diagnostic(path, f"unknown key {field!r}{hint}", key=True)
     message = err["msg"]
     # A tagged union's unknown type: a tree node's (the catalogue's types), or one whose
     # discriminator carries its own in the error's context (a world's obstacles).
     ctx = {"what": "node", "types": catalogue.NODE_TYPES} if kind == "node_type" else err.get("ctx")
+    if kind == "node_type" and isinstance(node, dict) and "type" not in node:
+        slip = _reference_slip(node)  # {subtre: S}: a slip of subtree, include or fsm
+        if slip is not None:
+            return source.diagnostic((*path, slip[0]), slip[1], key=True)
     if ctx and "types" in ctx and isinstance(node, dict) and "type" in node:
         got, types = node["type"], ctx["types"]
         return source.diagnostic(

@@ -317,6 +317,24 @@ def test_did_you_mean_names_what_a_file_writes(tmp_path):
     ]
 
 
+def test_a_slip_in_a_tree_node_is_matched_against_that_nodes_own_keys(tmp_path):
+    """`{subtre: S}` got the list of every kind of node; `repeat:` in a repeat node got
+    "did you mean 'expect'?", a key of the behavior file, not of the node."""
+    path = main_with_s(
+        tmp_path,
+        "- {subtre: S}\n- {includ: escape.yaml}\n- {type: repeat, n: 2, repeat: 2, child: S}\n"
+        "- {type: repeat, nn: 2, child: S}\n",
+    )
+    found = errors(path)
+    assert found[:3] == [
+        f"{path}:10:8: tree.children[0].subtre: unknown key 'subtre' (did you mean 'subtree'?)",
+        f"{path}:11:8: tree.children[1].includ: unknown key 'includ' (did you mean 'include'?)",
+        f"{path}:12:28: tree.children[2].repeat: unknown key 'repeat' (this node takes: name, "
+        "child, type, n)",
+    ]
+    assert f"{path}:13:22: tree.children[3].nn: unknown key 'nn' (did you mean 'n'?)" in found
+
+
 def test_a_subtree_says_it_takes_no_with_or_remap(tmp_path):
     path = main_with_s(
         tmp_path,
