@@ -353,6 +353,10 @@ def _plain(
         message = "needs at least one item"
     elif kind in ("int_from_float", "int_parsing", "int_type"):
         message = f"must be a whole number, got {node!r}"
+    elif kind == "string_type":  # (`name: 123`, `include: [a]`: YAML took it for another type)
+        message = f"expected text, got {_describe(node)}"
+        if field == "name":
+            message += " (a name: letters, digits and _, not starting with a digit)"
     else:
         message = f"{message[0].lower()}{message[1:]}" if message else kind
         if not isinstance(node, dict | list):

@@ -335,6 +335,16 @@ def test_a_slip_in_a_tree_node_is_matched_against_that_nodes_own_keys(tmp_path):
     assert f"{path}:13:22: tree.children[3].nn: unknown key 'nn' (did you mean 'n'?)" in found
 
 
+def test_text_given_as_another_type_says_so(tmp_path):
+    """pydantic's "input should be a valid string" (with `got 123`, or nothing for a list)."""
+    path = main_with_s(tmp_path, "- {include: [a]}\n- {include: escape.yaml, name: 123}\n")
+    assert errors(path) == [
+        f"{path}:10:17: tree.children[0].include: expected text, got a list",
+        f"{path}:11:36: tree.children[1].name: expected text, got 123 (a name: letters, digits "
+        "and _, not starting with a digit)",
+    ]
+
+
 def test_a_subtree_says_it_takes_no_with_or_remap(tmp_path):
     path = main_with_s(
         tmp_path,
