@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
+from docs_pages import examples  # tests/ is on sys.path
 from roombactl.cli import main
 from roombactl.engine.errors import BehaviorFileError
 from roombactl.engine.expressions import ExpressionError, Scope, compile_expr
@@ -26,6 +27,7 @@ pytest_plugins = ["pytester"]
 ROOT = Path(__file__).resolve().parent.parent
 FSM = str(ROOT / "behaviors" / "fsm.yaml")
 BROKEN = str(ROOT / "tests" / "fixtures" / "bt_all_sequences.spec.yaml")
+CLEAN_AND_DOCK = str(ROOT / "behaviors" / "clean-and-dock.yaml")
 
 
 @pytest.fixture
@@ -568,6 +570,69 @@ def test_behavior_coverage_reports_what_never_ran(spec):
     result = CliRunner().invoke(main, ["test", path, "--coverage"])
     assert "GoBack → Rotate (t > GO_BACK_TIME)" in result.output
     assert "never" in result.output
+
+
+def test_behavior_coverage_names_outcomes_by_their_instance_path(tmp_path):
+    """wander.yaml (docs/format.md) runs one action as two instances, Cruise and
+    cruise_again: their labels are the same (`Forward: SUCCESS (t > 5)`, the trace's event
+    column), so coverage names each outcome by its node's path, as it names leaves."""
+    files = dict(examples("format.md")[0])
+    for name in ("wander.yaml", "escape.yaml"):
+        (tmp_path / name).write_text(files[name], encoding="utf-8")
+    behavior = str(tmp_path / "wander.yaml")
+    path = tmp_path / "wander.spec.yaml"
+    path.write_text("behavior: wander.yaml\nseeds: 0-2\nduration: 60\nexpect:\n  - always: true\n")
+    result = CliRunner().invoke(main, ["test", str(path), "--json", "--coverage"])
+    (cov,) = json.loads(result.output)["coverage"]
+    outcomes = {i["name"]: i["count"] for i in cov["items"] if i["kind"] == "outcome"}
+    cruises = ["root/patrol/Cruise", "root/patrol/cruise_again"]
+    escapes = ["root/patrol/turn", "root/escape"]
+    assert sorted(outcomes) == sorted(
+        [f"{c}: {o}" for c in cruises for o in ("FAILURE (bumper)", "SUCCESS (t > 5)")]
+        + [f"{e}/GoBack: SUCCESS (t > BACK_TIME)" for e in escapes]
+        + [f"{e}/Rotate: SUCCESS (t > turn_time)" for e in escapes]
+    )
+    for cruise in cruises:  # every entry ends in one outcome, but one still running
+        finished = 0
+        for seed in (0, 1, 2):
+            plain = run(behavior, duration=60, seed=seed)
+            last = trace_records(behavior, duration=60, seed=seed)[-1].active
+            finished += plain.entries[plain.names.index(cruise)] - (last == cruise)
+        fired = outcomes[f"{cruise}: FAILURE (bumper)"] + outcomes[f"{cruise}: SUCCESS (t > 5)"]
+        assert fired == finished
+
+
+def test_behavior_coverage_of_a_machine_with_trees_shows_its_transitions(spec):
+    """clean-and-dock's states run trees: its transitions are still transitions, named by
+    their states' paths (two are `bumper → Escape`), its trees' outcomes by leaf paths."""
+    path = spec("duration: 2\nexpect:\n  - always: true\n", behavior=CLEAN_AND_DOCK)
+    result = CliRunner().invoke(main, ["test", path, "--json", "--coverage"])
+    (cov,) = json.loads(result.output)["coverage"]
+    kinds = {i["name"]: i["kind"] for i in cov["items"]}
+    assert kinds["GoHome/Approach → GoHome/Escape (bumper)"] == "transition"
+    assert kinds["GoHome/Sidestep → GoHome/Escape (bumper)"] == "transition"
+    assert kinds["Work → GoHome (t > CLEAN_TIME)"] == "transition"
+    assert kinds["Work/Clean/cleaning/escape/GoBack: SUCCESS (t > GO_BACK_TIME)"] == "outcome"
+    assert kinds["GoHome/Escape/escape_home/GoBack: SUCCESS (t > GO_BACK_TIME)"] == "outcome"
+
+
+def test_behavior_coverage_tells_two_machine_leaves_apart(tmp_path):
+    """The lab's machine as two leaves: each transition is named after its state's path."""
+    (tmp_path / "fsm.yaml").write_text(Path(FSM).read_text(encoding="utf-8"), encoding="utf-8")
+    (tmp_path / "two.yaml").write_text(
+        "kind: bt\nname: two\ntree:\n  type: parallel\n  name: both\n  children:\n"
+        "    - {fsm: fsm.yaml, name: lab}\n    - {fsm: fsm.yaml, name: again}\n"
+        "ignore: {never-finishes: the lab's machine runs until the run ends}\n",
+        encoding="utf-8",
+    )
+    path = tmp_path / "two.spec.yaml"
+    path.write_text("behavior: two.yaml\nduration: 5\nexpect:\n  - always: true\n")
+    result = CliRunner().invoke(main, ["test", str(path), "--json", "--coverage"])
+    (cov,) = json.loads(result.output)["coverage"]
+    counts = {i["name"]: i["count"] for i in cov["items"] if i["kind"] == "outcome"}
+    for leaf in ("both/lab", "both/again"):  # it spirals at 3 s (docs/format.md's trace)
+        assert counts[f"{leaf}/MoveForward: t > MOVE_FORWARD_TIME → MoveInSpiral"] == 1
+        assert counts[f"{leaf}/Rotate: t > turn_time → MoveForward"] == 0
 
 
 # -- the pytest plugin ---------------------------------------------------------------------------

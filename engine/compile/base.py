@@ -34,6 +34,10 @@ class CompiledBehavior:
     active_local: str
     status_local: str | None  # BT: the root's status after the tick (0 running)
     event_labels: list[str]
+    # Beside each label, the path of what it is of (a transition's state, a leaf's tree
+    # path; in a machine leaf or a state's tree, prefixed by its path): labels alone
+    # are the same for two instances of one leaf.
+    event_owners: list[str]
     functions: frozenset[str]
     draws: frozenset[str]  # random.Random methods the behavior calls
     reads_time: bool

@@ -35,6 +35,7 @@ class _TreeCompiler:
         self.behavior, self.events = behavior, events
         self.dt = behavior.dt
         self.labels: list[str] = []
+        self.owners: list[str] = []  # beside each label: the path of the node it is of
         self.state_vars: list[str] = []
         self._names: dict[tuple[int, str], str] = {}
         self._taken: set[str] = set(behavior.locals)
@@ -70,11 +71,14 @@ class _TreeCompiler:
         """A local the node only uses within one tick."""
         return self._local(node, role)
 
-    def event(self, out: Writer, label: str) -> None:
+    def event(self, out: Writer, node: ir.Node, what: str) -> None:
+        """``node`` finished (``what``: its outcome and why): an event labelled
+        ``NAME: WHAT``, the trace's event column, owned by the node's path."""
         out("nev += 1")
         if self.events:
             out(f"EV.append({len(self.labels)})")
-        self.labels.append(label)
+        self.labels.append(f"{node.name}: {what}")
+        self.owners.append(node.path)
 
     def extra_names(self, node: ir.Node, names: list[str], is_leaf: list[bool]) -> int:
         """Add names (a machine leaf's states) after the tree's own, ``is_leaf`` saying
@@ -92,10 +96,13 @@ class _TreeCompiler:
         own = [n.is_leaf and n.index not in self.extra_owners for n in self.behavior.nodes()]
         return own + self.extra_leaves
 
-    def extra_labels(self, labels: list[str]) -> int:
-        """Add a block of event labels (a machine's transitions); returns the first code."""
+    def extra_labels(self, labels: list[str], owners: list[str]) -> int:
+        """Add a block of event labels (a machine's transitions) and the paths of what
+        each is of; returns the first code."""
+        assert len(labels) == len(owners)
         first = len(self.labels)
         self.labels.extend(labels)
+        self.owners.extend(owners)
         return first
 
     def node(self, out: Writer, node: ir.Node) -> None:
@@ -146,6 +153,7 @@ def compile_bt(behavior: ir.Behavior, *, events: bool = False) -> CompiledBehavi
         active_local="active",
         status_local="st",
         event_labels=compiler.labels,
+        event_owners=compiler.owners,
         functions=functions,
         draws=draws,
         reads_time=behavior.reads_time,

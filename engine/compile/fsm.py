@@ -248,6 +248,7 @@ def compile_fsm(behavior: ir.Behavior, *, events: bool = False) -> CompiledBehav
         active_local=active,
         status_local=None,
         event_labels=labels,
+        event_owners=[s.display for s in states for _ in s.transitions] + trees.owners,
         functions=functions,
         draws=draws,
         reads_time=behavior.reads_time,

@@ -44,6 +44,7 @@ class StateTrees:
     names: list[str] = field(default_factory=list)
     is_leaf: list[bool] = field(default_factory=list)
     labels: list[str] = field(default_factory=list)
+    owners: list[str] = field(default_factory=list)  # beside each label, its node's path
 
     def tick(self, out: Writer, state: ir.State) -> None:
         tree = self.by_state.get(state.index)
@@ -93,6 +94,7 @@ def prepare(fsm: ir.Fsm, events: bool, first_name: int, first_label: int) -> Sta
         ]
         trees.is_leaf += compiler.is_leaf()
         trees.labels += compiler.labels
+        trees.owners += [f"{state.display}/{owner}" for owner in compiler.owners]
         trees.by_state[state.index] = StateTree(
             state,
             [rewrite(line) for line in compiler.state_vars],

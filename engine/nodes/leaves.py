@@ -143,7 +143,7 @@ class Action(NodeKind):
                 out(f"st = {status}")
                 out(f"{entered} = False")
                 c.hook(out, node.on_exit)
-                c.event(out, f"{node.name}: {word} ({cond.text})")
+                c.event(out, node, f"{word} ({cond.text})")
             first = False
         if first:
             self._running(c, out, node)

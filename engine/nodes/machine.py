@@ -118,7 +118,8 @@ class Machine(NodeKind):
                 rename[found[1]] = c.state(node, found[1], _zero(found[2]))
         names = [f"{node.path}/{s}" for s in compiled.names]
         first_name = c.extra_names(node, names, compiled.is_leaf)
-        first_label = c.extra_labels(compiled.event_labels)
+        owners = [f"{node.path}/{owner}" for owner in compiled.event_owners]
+        first_label = c.extra_labels(compiled.event_labels, owners)
         # Its origin comments name its file, and where it is included from as the tree
         # it is in sees it (run-time errors say "included from", as static ones do).
         inline = isinstance(machine.source, ShiftedSource)
@@ -154,7 +155,7 @@ class Machine(NodeKind):
         for outcome, code in ((SUCCESS, 1), (FAILURE, 2)):
             if final_states(machine)[outcome]:
                 with out.block(f"if st == {code}:"):
-                    c.event(out, f"{node.name}: {outcome} (final state)")
+                    c.event(out, node, f"{outcome} (final state)")
 
     def halt(self, c, out, node):
         out(f"{c.state(node, 'in', 'False')} = False")

@@ -34,7 +34,7 @@ class Timeout(TimedDecorator):
             c.halt(out, node.children[0])
             out(f"{ran} = 0")
             out("st = 2")
-            c.event(out, f"{node.name}: FAILURE (timeout {node.params['seconds']:g} s)")
+            c.event(out, node, f"FAILURE (timeout {node.params['seconds']:g} s)")
         with out.block("else:"):
             c.node(out, node.children[0])
             with out.block("if st:"):

@@ -61,14 +61,23 @@ def behavior_coverage(records: Sequence[RunRecord], behavior_of) -> list[Behavio
         for i, name in enumerate(first.names):
             if first.is_leaf[i]:
                 items.append(Item("state" if fsm else "leaf", name, entries[i]))
-        for code, label in enumerate(first.event_labels):
-            if fsm and code < len(first.event_edges):
+        owned = zip(first.event_labels, first.event_owners, strict=True)
+        for code, (label, owner) in enumerate(owned):
+            if code < len(first.event_edges):  # the machine's own transitions (BT: none)
                 source, target = first.event_edges[code]
                 condition = label.rsplit(" → ", 1)[0]
                 items.append(Item("transition", f"{source} → {target} ({condition})", events[code]))
             else:
-                items.append(Item("outcome", label, events[code]))
+                items.append(Item("outcome", _by_path(label, owner), events[code]))
     return list(out.values())
+
+
+def _by_path(label: str, owner: str) -> str:
+    """An outcome named by its owner's path, as leaves are: a node's label ``NAME: WHAT``
+    (two instances of one leaf share it) as ``PATH: WHAT``; a machine leaf's transition
+    (``COND → TARGET``) after the path of its state."""
+    name, colon, what = label.partition(": ")
+    return f"{owner}: {what if colon and name.isidentifier() else label}"
 
 
 def render(coverages: Sequence[BehaviorCoverage]) -> list:

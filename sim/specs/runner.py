@@ -71,6 +71,7 @@ class RunRecord:
     entries: list[int]
     events: list[int] = field(default_factory=list)  # fired count by event code
     event_labels: list[str] = field(default_factory=list)
+    event_owners: list[str] = field(default_factory=list)  # the path each label is of
     event_edges: list[tuple[str, str]] = field(default_factory=list)
     wall_time: float = 0.0
 
@@ -231,6 +232,7 @@ def run_task(task: RunTask) -> RunRecord:
         entries=list(result.entries),
         events=events,
         event_labels=list(compiled.event_labels),
+        event_owners=list(compiled.event_owners),
         event_edges=list(compiled.event_edges),
         wall_time=result.wall_time,
     )
