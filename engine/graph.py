@@ -41,10 +41,16 @@ def node_title(node: ir.Node) -> str:
     The name is the instance's, as traces and summaries call it: a subtree whose root is a
     leaf keeps the leaf's name (its events say ``Forward: SUCCESS``) but is the instance
     ``root/patrol/Cruise``, and a leaf used twice is ``Go#2`` the second time."""
-    instance = node.path.rsplit("/", 1)[-1]
+    instance = instance_name(node)
     if instance != node.name:
         node = dataclasses.replace(node, name=instance)
     return node.kind.title(node)
+
+
+def instance_name(node: ir.Node) -> str:
+    """The last part of the node's tree path: ``Cruise`` for a subtree instance whose
+    action is ``Forward``, ``Go#2`` for the second use of ``Go`` under one parent."""
+    return node.path.rsplit("/", 1)[-1]
 
 
 def drive_text(drive: ir.Drive) -> str:
@@ -451,6 +457,9 @@ _PORT_DOCS = {
     "success": "SUCCESS as soon as this holds",
     "linear": "linear speed command (m/s) while RUNNING",
     "angular": "angular speed command (rad/s) while RUNNING",
+    # an instance of another file (a machine leaf, an included leaf): engine.nodes.base
+    "with": "overrides of its file's constants, as written (CLEAN_TIME = 20)",
+    "remap": "its file's variables bound to this file's, as written (escapes = bumps)",
 }
 
 
@@ -475,8 +484,9 @@ def bt_btcpp(behavior: ir.Behavior) -> str:
 
     def add(node: ir.Node, parent: ET.Element) -> None:
         tag, ports = node.kind.btcpp_element, node.kind.btcpp_ports(node)
+        name = instance_name(node)  # as traces and the other formats call it
         if not node.is_leaf:
-            element = ET.SubElement(parent, tag, {"name": node.name, **ports})
+            element = ET.SubElement(parent, tag, {"name": name, **ports})
             if node.kind.btcpp_custom:  # not built in: declared, so Groot2 knows its ports
                 models.setdefault(tag, (node.kind.btcpp_custom, list(ports)))
         else:
@@ -484,9 +494,9 @@ def bt_btcpp(behavior: ir.Behavior) -> str:
             known = models.setdefault(leaf_id, (tag, []))[1]
             known += [p for p in ports if p not in known]
             if leaf_id in _BTCPP_BUILTINS:
-                element = ET.SubElement(parent, tag, {"ID": leaf_id, "name": node.name, **ports})
+                element = ET.SubElement(parent, tag, {"ID": leaf_id, "name": name, **ports})
             else:
-                element = ET.SubElement(parent, leaf_id, {"name": node.name, **ports})
+                element = ET.SubElement(parent, leaf_id, {"name": name, **ports})
         for child in node.children:
             add(child, element)
 

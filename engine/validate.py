@@ -1520,6 +1520,10 @@ class _TreeBuilder:
         root = behavior.tree
         instance.graft(root, tree_path, None if root.is_leaf else name)
         root.params["included"] = shown  # graph draws the instance as a cluster
+        # The instance is the leaf: its ports say how it is included (a machine leaf's
+        # say how it includes its machine, in the included file's terms: kept).
+        if root.is_leaf and root.type != "fsm":
+            root.params["with"], root.params["remap"] = dict(spec.with_), dict(spec.remap)
         return root
 
     def machine(self, spec, name: str, path: PathKey, parent: str, index: int, def_path):
@@ -1532,7 +1536,8 @@ class _TreeBuilder:
             return None
         node.params["machine"], instance, _ = found
         node.params["rename"] = instance.mapping
-        node.params["with"] = dict(spec.with_)  # as written, for the BehaviorTree.CPP export
+        # As written, for the BehaviorTree.CPP export (nodes.base.instance_ports).
+        node.params["with"], node.params["remap"] = dict(spec.with_), dict(spec.remap)
         return node
 
     def leaf(

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
+from docs_pages import examples  # tests/ is on sys.path
 from roombactl.cli import main
 from roombactl.engine.graph import render
 from roombactl.engine.validate import validate_file
@@ -275,3 +276,84 @@ def test_a_machine_leaf_exports_its_with_overrides_as_written(tmp_path):
     # No with: no port.
     top.write_text("kind: bt\nname: top\ntree: {fsm: m.yaml, name: run}\n")
     assert "with" not in export(str(top)).find("BehaviorTree")[0].attrib
+
+
+def test_nodes_are_named_by_their_instance_as_in_the_other_formats(tmp_path, write):
+    # wander.yaml (docs/format.md) runs its action Forward as two instances, Cruise and
+    # cruise_again; a leaf used twice under one parent is Go, then Go#2 (traces' names).
+    files = dict(examples("format.md")[0])
+    for name in ("wander.yaml", "escape.yaml"):
+        (tmp_path / name).write_text(files[name], encoding="utf-8")
+    (tree,) = export(str(tmp_path / "wander.yaml")).find("BehaviorTree")
+    assert [(e.tag, e.get("name")) for e in tree.iter()] == [
+        ("Fallback", "root"),
+        ("Sequence", "patrol"),
+        ("Forward", "Cruise"),
+        ("Sequence", "turn"),
+        ("GoBack", "GoBack"),
+        ("Rotate", "Rotate"),
+        ("Forward", "cruise_again"),
+        ("Sequence", "escape"),
+        ("GoBack", "GoBack"),
+        ("Rotate", "Rotate"),
+    ]
+    twice = write(
+        "kind: bt\nname: twice\nleaves:\n  Go: {drive: {linear: 0.5}, success: t > 1}\n"
+        "tree: {type: sequence, name: root, children: [Go, Go]}\n"
+    )
+    xml = export(twice)
+    (tree,) = xml.find("BehaviorTree")
+    assert [(e.tag, e.get("name")) for e in tree] == [("Go", "Go"), ("Go", "Go#2")]
+    assert [e.get("ID") for e in xml.find("TreeNodesModel")] == ["Go"]  # declared once
+
+
+def test_an_instance_exports_its_remap_as_written(tmp_path):
+    # A machine leaf, and an included file whose tree is a leaf, are the instance: their
+    # remap: (and with:) are ports, as written; the file alone keeps its variables private.
+    (tmp_path / "m.yaml").write_text(
+        "kind: fsm\nname: m\nvariables: {n: 0}\ninitial: A\n"
+        "states:\n  A: {on_enter: {n: n + 1}, transitions: [{when: t > 1, to: B}]}\n"
+        "  B: {final: success}\n"
+    )
+    (tmp_path / "back.yaml").write_text(
+        "kind: bt\nname: back\nconstants: {BACK_TIME: 0.5}\nvariables: {escapes: 0}\n"
+        "tree: {type: action, name: GoBack, on_enter: {escapes: escapes + 1}, "
+        "success: t > BACK_TIME}\n"
+    )
+    (tmp_path / "esc.yaml").write_text(
+        "kind: bt\nname: esc\nvariables: {escapes: 0}\n"
+        "tree: {type: sequence, name: esc, children: [{type: action, name: A, success: t > 1}]}\n"
+    )
+    top = tmp_path / "top.yaml"
+    top.write_text(
+        "kind: bt\nname: top\nvariables: {bumps: 0}\ntree:\n  type: sequence\n  name: root\n"
+        "  children:\n"
+        "    - {fsm: m.yaml, name: run, remap: {n: bumps}}\n"
+        "    - {include: back.yaml, name: undo, with: {BACK_TIME: 0.2}, remap: {escapes: bumps}}\n"
+        "    - {include: back.yaml, name: plain}\n"
+        "    - {include: esc.yaml, remap: {escapes: bumps}}\n"
+    )
+    text = render(validate_file(str(top)), "btcpp")
+    xml = ET.fromstring(text)
+    run, undo, plain, esc = xml.find("BehaviorTree/Sequence")
+    assert (run.tag, run.attrib) == (
+        "run",
+        {"name": "run", "fsm": str(tmp_path / "m.yaml"), "remap": "n = bumps"},
+    )
+    assert (undo.tag, undo.get("name"), undo.get("with"), undo.get("remap")) == (
+        "GoBack",
+        "undo",
+        "BACK_TIME = 0.2",
+        "escapes = bumps",
+    )
+    assert (plain.get("name"), plain.get("with"), plain.get("remap")) == ("plain", None, None)
+    # A built-in control takes no port BehaviorTree.CPP does not know: nothing is added.
+    assert (esc.tag, esc.attrib) == ("Sequence", {"name": "esc"})
+    model = {e.get("ID"): [p.get("name") for p in e] for e in xml.find("TreeNodesModel")}
+    assert model["run"] == ["fsm", "remap"]
+    assert model["GoBack"] == ["on_enter", "success", "with", "remap"]
+    btcpp = pytest.importorskip("behaviortreepy")
+    factory = btcpp.BehaviorTreeFactory()
+    for leaf in model:
+        factory.register_simple_condition(leaf, lambda node: btcpp.NodeStatus.FAILURE)
+    factory.register_behavior_tree_from_text(text)  # parsed and verified

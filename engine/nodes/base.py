@@ -34,6 +34,18 @@ Outcomes = frozenset[str]
 CATEGORIES = ("leaf", "composite", "decorator")
 
 
+def instance_ports(node: ir.Node) -> dict[str, str]:
+    """The ``with:`` overrides and ``remap:`` bindings of the instance a leaf is (a machine
+    leaf, an included file's leaf), as written (``NAME = VALUE; ...``), as BehaviorTree.CPP
+    ports: the file alone would run with its own constants and private variables."""
+    ports = {}
+    for key in ("with", "remap"):
+        pairs = node.params.get(key)
+        if pairs:
+            ports[key] = "; ".join(f"{name} = {value}" for name, value in pairs.items())
+    return ports
+
+
 class NodeSpec(Spec):
     """What every inline tree node may say about itself (leaves add their own fields)."""
 

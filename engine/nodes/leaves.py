@@ -19,6 +19,7 @@ from .base import (
     SUCCESS_CODE,
     NodeKind,
     NodeSpec,
+    instance_ports,
 )
 
 
@@ -96,7 +97,7 @@ def _btcpp_leaf_ports(node) -> dict[str, str]:
     if node.drive is not None:
         ports["linear"] = node.drive.linear.text
         ports["angular"] = node.drive.angular.text
-    return ports
+    return {**ports, **instance_ports(node)}  # an included file's leaf: its with/remap
 
 
 class Action(NodeKind):

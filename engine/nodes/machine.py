@@ -17,7 +17,7 @@ from pydantic import Field
 from ..compile.base import ORIGIN, ORIGIN_FILE, chain_suffix
 from ..compose import ShiftedSource, leaf_chain
 from ..model.compose import Included
-from .base import FAILURE, RUNNING, SUCCESS, NodeKind
+from .base import FAILURE, RUNNING, SUCCESS, NodeKind, instance_ports
 
 OUTCOMES = {"success": SUCCESS, "failure": FAILURE}
 
@@ -88,7 +88,6 @@ class Machine(NodeKind):
     symbol = "⊞"
     btcpp_port_docs: ClassVar[dict[str, str]] = {
         "fsm": "the state machine it runs (a behavior file, or inline)",
-        "with": "overrides of the machine's constants, as written (CLEAN_TIME = 20)",
     }
 
     @staticmethod
@@ -184,11 +183,7 @@ class Machine(NodeKind):
 
     def btcpp_ports(self, node):
         machine = node.params.get("machine")
-        ports = {"fsm": machine.file if machine is not None else ""}
-        overrides = node.params.get("with")
-        if overrides:  # the file alone would run with its own values
-            ports["with"] = "; ".join(f"{name} = {value}" for name, value in overrides.items())
-        return ports
+        return {"fsm": machine.file if machine is not None else "", **instance_ports(node)}
 
 
 def _rewrite(
