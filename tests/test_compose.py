@@ -555,6 +555,72 @@ def test_run_time_errors_carry_the_include_chain_as_static_ones_do(
     assert f"{where} unknown name 'nosuch' (included from{chain}" in static.output
 
 
+DIVIDING_TREE = (
+    f"{{type: sequence, name: root, children: [{{type: action, name: div, {DIVIDES}}}]}}"
+)
+
+
+@pytest.mark.parametrize("engine", ["python", "fast"])
+def test_a_run_time_error_in_a_machine_leafs_state_tree_names_the_running_leaf(
+    tmp_path, monkeypatch, engine
+):
+    # As the same tree directly in a BT: its leaf `div`, under the machine leaf and its
+    # state (the tree's `active` is set in the machine's numbering, moved as it is set);
+    # and so for a machine whose state tree holds that machine leaf.
+    if engine == "fast":
+        pytest.importorskip("numba")
+    write(
+        tmp_path,
+        "m.yaml",
+        f"kind: fsm\nname: m\ninitial: A\nstates:\n  A: {{tree: {DIVIDING_TREE}}}\n",
+    )
+    write(tmp_path, "direct.yaml", f"kind: bt\nname: direct\ntree: {DIVIDING_TREE}\n")
+    write(tmp_path, "leaf.yaml", "kind: bt\nname: leaf\ntree: {fsm: m.yaml}\n")
+    write(
+        tmp_path,
+        "outer.yaml",
+        "kind: fsm\nname: outer\ninitial: P\nstates:\n"
+        "  P: {drive: {linear: 0.1}, transitions: [{when: t > 0.5, to: Q}]}\n"
+        "  Q:\n    tree:\n      type: sequence\n      name: r\n      children:\n"
+        "        - {type: action, name: pre, success: t > 0.2}\n"
+        "        - {fsm: m.yaml, name: inner}\n",
+    )
+    write(tmp_path, "host.yaml", "kind: bt\nname: host\ntree: {fsm: outer.yaml, name: o}\n")
+    monkeypatch.chdir(tmp_path)
+    expected = {
+        "direct.yaml": "root/div",
+        "leaf.yaml": "m/A/root/div",
+        "host.yaml": "o/Q/r/inner/A/root/div",
+    }
+    for file, leaf in expected.items():
+        argv = ["run", file, "--duration", "2", "--engine", engine]
+        result = CliRunner().invoke(main, argv)
+        assert result.exit_code == 1
+        assert f", in {leaf}: float division by zero" in result.output
+
+
+@pytest.mark.parametrize("engine", ["python", "fast"])
+def test_an_fsm_with_state_trees_as_a_leaf_gives_the_fsm_trace(tmp_path, monkeypatch, engine):
+    # Its trees' `active` is moved as it is set: the same leaf at every step's end, the
+    # same numbers, on both engines.
+    if engine == "fast":
+        pytest.importorskip("numba")
+    shutil.copytree(ROOT / "behaviors", tmp_path / "behaviors")
+    tree = "{fsm: behaviors/clean-and-dock.yaml, name: cd}"
+    write(tmp_path, "leaf.yaml", f"kind: bt\nname: leaf\ntree: {tree}\n")
+    monkeypatch.chdir(tmp_path)
+    out = {}
+    for name, file in (("direct", "behaviors/clean-and-dock.yaml"), ("leaf", "leaf.yaml")):
+        argv = ["trace", file, "--duration", "330", "--seed", "1", "--format", "csv"]
+        result = CliRunner().invoke(main, [*argv, "--engine", engine, "-o", f"{name}.csv"])
+        assert result.exit_code == 0, result.output
+        out[name] = (tmp_path / f"{name}.csv").read_text().splitlines()
+    direct = out["direct"]
+    leaf = out["leaf"][: len(direct)]  # it docks: the FSM's run ends, the tree's goes on
+    assert [line.replace(",cd/", ",") for line in leaf] == direct
+    assert {line.rsplit(",", 1)[1].split("/")[0] for line in direct[1:]} >= {"Work", "GoHome"}
+
+
 def test_a_file_is_standalone_and_includable(tmp_path):
     path = write(tmp_path, "escape.yaml", ESCAPE)
     assert validate_file(str(path)).tree.name == "escape"

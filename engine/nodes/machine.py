@@ -60,6 +60,7 @@ _NAME = re.compile(r"(?<![\w.])([A-Za-z_]\w*)")
 _ASSIGNED = re.compile(r"^\s*([A-Za-z_]\w*)\s*(?:\+|-|\*|/)?=(?!=)\s*(.*)$")
 _ENTRIES = re.compile(r"\bentries\[(\d+)\]")
 _EVENT = re.compile(r"\bEV\.append\((\d+)\)")
+_ACTIVE = re.compile(r"^(\s*active = )(?:(\d+)\b)?")
 
 
 def _zero(value: str) -> str:
@@ -136,14 +137,16 @@ class Machine(NodeKind):
             out(f"{entered} = True")
             out(f"entries[{node.index}] += 1")
             splice(entry)
-        # What is active: the machine's state (a private local once renamed), or, for a
-        # machine whose states run trees, the shared `active`, which its code sets in its
-        # own numbering: either way, moved past the tree's names after its tick.
+        # What is active: the machine's state (a private local once renamed), moved past
+        # the tree's names around its tick; or, for a machine whose states run trees, the
+        # shared `active`, which its code sets as it goes (``_rewrite`` moves each
+        # assignment), so a failing tick names the leaf of its tree that runs.
         state = rename.get(compiled.active_local, compiled.active_local)
         if state != "active":
             out(f"active = {first_name} + {state}")  # a failing tick names its state
         splice(tick)
-        out(f"active = {first_name} + {state}")
+        if state != "active":
+            out(f"active = {first_name} + {state}")
         finished = compiled.finished_local  # 1 or 2 once a top-level final state is in
         if finished is None:
             out("st = 0")
@@ -201,7 +204,19 @@ def _rewrite(
         return line
     line = _ENTRIES.sub(lambda m: f"entries[{first_name + int(m[1])}]", line)
     line = _EVENT.sub(lambda m: f"EV.append({first_label + int(m[1])})", line)
+    line = _shift_active(line, first_name)
     return _NAME.sub(lambda m: rename.get(m[1], m[1]), line)
+
+
+def _shift_active(line: str, first_name: int) -> str:
+    """An assignment of the shared ``active`` (a machine whose states run trees), in the
+    tree's numbering: ``active = 2`` → ``active = 3``, ``active = s`` → ``active = 1 + s``
+    (whose number a host that splices this code in turn moves again)."""
+    found = _ACTIVE.match(line)
+    if found is None:
+        return line
+    head, number, rest = found[1], found[2], line[found.end() :]
+    return f"{head}{first_name + int(number)}{rest}" if number else f"{head}{first_name} + {rest}"
 
 
 KINDS = [Machine()]
