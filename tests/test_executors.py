@@ -292,8 +292,14 @@ def _one_error(lines: list[str]) -> str:
 
 
 def _workers_of(proc: subprocess.Popen, count: int) -> list:
-    """The command's ``count`` worker processes, once all are running."""
-    psutil = pytest.importorskip("psutil")
+    """The command's ``count`` worker processes, once all are running. Without psutil the
+    test is skipped, and the command killed first: skipped, it ran on in CI, unread."""
+    try:
+        import psutil
+    except ImportError:
+        proc.kill()
+        proc.wait()
+        pytest.skip("could not import 'psutil' (the dask extra)")
     deadline = time.monotonic() + START_TIMEOUT
     while time.monotonic() < deadline and proc.poll() is None:
         children = psutil.Process(proc.pid).children()
@@ -381,16 +387,17 @@ def test_a_local_worker_killed_is_one_line_and_exit_1_and_keeps_the_runs_so_far(
     out = tmp_path / "runs.jsonl"
     proc = _roombactl(*MANY, "-j", "2", "--chunk", "50", "--json", "--out", str(out),
                       stdout=subprocess.PIPE, stderr=subprocess.PIPE)  # fmt: skip
-    workers = _workers_of(proc, 2)
-    deadline = time.monotonic() + START_TIMEOUT
-    while not any(part.stat().st_size for part in tmp_path.glob(".runs.jsonl.*.part")):
-        assert time.monotonic() < deadline and proc.poll() is None, "no run was written"
-        time.sleep(0.1)  # (until a chunk is folded in: --out is written as runs arrive)
-    workers[0].kill()
     try:
+        workers = _workers_of(proc, 2)
+        deadline = time.monotonic() + START_TIMEOUT
+        while not any(part.stat().st_size for part in tmp_path.glob(".runs.jsonl.*.part")):
+            assert time.monotonic() < deadline and proc.poll() is None, "no run was written"
+            time.sleep(0.1)  # (until a chunk is folded in: --out is written as runs arrive)
+        workers[0].kill()
         stdout, stderr = proc.communicate(timeout=HANG)
     finally:
         proc.kill()
+        proc.wait()
     assert proc.returncode == 1
     error = _one_error(stderr.decode().splitlines())
     assert error.startswith("Error: lost a local worker process: ")
