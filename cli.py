@@ -190,14 +190,15 @@ def _prepare(path: str, overrides, world):
         _fail_files(exc.diagnostics)
 
 
-def _check_duration(duration):
-    """--duration in the range of a file's sim.duration (engine.limits), before any file
-    is read; its steps are checked once the file's dt is known (_check_steps)."""
+def _check_duration(duration, dt=None, *, option="--duration", what=""):
+    """--duration (or what else ends a run: plot's --window END) in the range of a file's
+    sim.duration (engine.limits); with the file's ``dt``, at most MAX_STEPS steps and at
+    least one. Checked before any file is read, then again once its dt is known."""
     from roombactl.engine.limits import run_length_problem
 
-    problem = run_length_problem(duration) if duration is not None else ""
+    problem = run_length_problem(duration, dt) if duration is not None else ""
     if problem:
-        raise click.BadParameter(problem, param_hint="--duration")
+        raise click.BadParameter(f"{what}{problem}", param_hint=option)
 
 
 def _seed_in_range(ctx, param, seed):
@@ -590,14 +591,9 @@ def _check_steps(prepared, duration, file: str = "") -> None:
     """A run of zero steps says nothing, and one of more than MAX_STEPS may not end in the
     day: refuse them, as for a file's sim.duration. ``file``: which of several files
     (compare, sweep) the --duration does not fit."""
-    from roombactl.engine.limits import run_length_problem
-
     dt = prepared.behavior.dt
     if duration is not None:
-        problem = run_length_problem(duration, dt)  # (a step at least, MAX_STEPS at most)
-        if problem:
-            which = f"{file}: " if file else ""
-            raise click.BadParameter(f"{which}{problem}", param_hint="--duration")
+        _check_duration(duration, dt, what=f"{file}: " if file else "")
         return
     if prepared.steps(duration) >= 1:
         return
@@ -837,12 +833,9 @@ def plot(
         span = plotting.parse_window(window)
     except ValueError as exc:
         raise click.BadParameter(str(exc), param_hint="--window") from None
-    if span and duration is None and math.isfinite(span[1]):
-        # without --duration the window's end is the run's: the same range applies
-        from roombactl.engine.limits import run_length_problem
-
-        if span[1] > 0 and run_length_problem(span[1]):
-            raise click.BadParameter(f"END {run_length_problem(span[1])}", param_hint="--window")
+    # Without --duration the window's END is the run's end: the same range applies.
+    window_end = span[1] if span and duration is None and math.isfinite(span[1]) else None
+    _check_duration(window_end, option="--window", what="END ")
     output = output or f"{'stdin' if file == '-' else Path(file).stem}-{kind}.png"
     if not output.lower().endswith(plotting.FORMATS):
         raise click.BadParameter("must end in .png or .svg", param_hint="--output")
@@ -869,14 +862,10 @@ def plot(
     else:
         prepared = _prepare(file, overrides, world)
         _check_cell(prepared, cell)
-        if span is None or duration is not None or not math.isfinite(span[1]):
+        if window_end is None:
             _check_steps(prepared, duration)
-        else:  # the window's END is the run's end: a step at least, MAX_STEPS at most
-            from roombactl.engine.limits import run_length_problem
-
-            problem = run_length_problem(span[1], prepared.behavior.dt)
-            if problem:
-                raise click.BadParameter(f"END {problem}", param_hint="--window")
+        else:
+            _check_duration(window_end, prepared.behavior.dt, option="--window", what="END ")
         try:
             data = api.plot_data(
                 prepared,

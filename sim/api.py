@@ -100,8 +100,9 @@ def _checked_run(duration: float | None, seed: int | None, dt: float | None) -> 
     from roombactl.engine.errors import UsageError
     from roombactl.engine.limits import run_length_problem, seed_problem
 
-    if duration is not None and run_length_problem(duration, dt):
-        raise UsageError(f"duration={duration!r}: {run_length_problem(duration, dt)}")
+    problem = run_length_problem(duration, dt) if duration is not None else ""
+    if problem:
+        raise UsageError(f"duration={duration!r}: {problem}")
     if seed is not None and (isinstance(seed, bool) or not isinstance(seed, numbers.Integral)):
         raise UsageError(f"seed={seed!r}: must be a whole number")
     if seed is not None and seed_problem(seed):
