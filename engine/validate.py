@@ -255,24 +255,24 @@ def _fold_unions(errors: list[dict], data: Any) -> list[dict]:
 def _misplaced(err: dict, field: str) -> str | None:
     """Why ``field`` is not a key of the tree node it is in, when its model says (see
     SubtreeRef.MISPLACED_KEYS); a misspelling of such a key gets the same answer."""
-    loc = err["loc"]
-    owner = catalogue.tagged_model(loc[-2]) if len(loc) > 1 else None  # the node's tag
-    why: dict[str, str] = getattr(owner, "MISPLACED_KEYS", {})
+    why: dict[str, str] = getattr(_node_model(err), "MISPLACED_KEYS", {})
     if field in why:
         return why[field]
     close = closest(field, why)
     return f"unknown key {field!r}; if {close!r} is meant: {why[close]}" if close else None
 
 
-def _node_keys(err: dict) -> list[str] | None:
-    """The keys a tree node of the error's kind takes (None outside tree nodes): the tag
-    before the bad key names its model (see engine.nodes._tag)."""
+def _node_model(err: dict) -> Any:
+    """The model of the tree node the error is in (None outside tree nodes): the tag
+    before the bad key names it (see engine.nodes._tag)."""
     loc = err["loc"]
-    model = catalogue.tagged_model(loc[-2]) if len(loc) > 1 else None
-    fields = getattr(model, "model_fields", None)
-    if not fields:
-        return None
-    return [f.alias or name for name, f in fields.items()]
+    return catalogue.tagged_model(loc[-2]) if len(loc) > 1 else None
+
+
+def _node_keys(err: dict) -> list[str] | None:
+    """The keys a tree node of the error's kind takes (None outside tree nodes)."""
+    model = _node_model(err)
+    return model_keys(model) if getattr(model, "model_fields", None) else None
 
 
 # The keys that make a mapping without a type a tree node: {subtree: S}, {include: F}, ...
