@@ -177,6 +177,17 @@ def _run_options(f):
     return f
 
 
+def _usage(exc: Exception, file: str = "") -> click.UsageError:
+    """A usage error as the command line says it (``FILE: `` first if given): a mistake in
+    an input names its option (``--set NAME``), though the API that found it names its
+    parameter (engine.inputs)."""
+    from roombactl.engine.inputs import InputError, Naming
+
+    if isinstance(exc, InputError):
+        exc = exc.renamed(Naming.CLI)
+    return click.UsageError(f"{file}: {exc}" if file else str(exc))
+
+
 def _prepare(path: str, overrides, world):
     from roombactl.engine.errors import BehaviorFileError, UsageError
     from roombactl.engine.validate import parse_overrides
@@ -185,7 +196,7 @@ def _prepare(path: str, overrides, world):
     try:
         return prepare(path, overrides=parse_overrides(overrides), world=world)
     except UsageError as exc:
-        raise click.UsageError(str(exc)) from None
+        raise _usage(exc) from None
     except BehaviorFileError as exc:
         _fail_files(exc.diagnostics)
 
@@ -265,7 +276,7 @@ def _engine(
             return "python"
         return fastpath.choose(engine, steps, batch=batch, compiled=compiled, sized=sized)
     except UsageError as exc:
-        raise click.UsageError(str(exc)) from None
+        raise _usage(exc) from None
 
 
 def _resolve_engine(settings, engine: str, prepared, seed_count: int):
@@ -363,7 +374,7 @@ def _simulate(prepared, **kwargs):
             raise KeyboardInterrupt
         return result
     except UsageError as exc:  # --engine fast for what only CPython runs
-        raise click.UsageError(str(exc)) from None
+        raise _usage(exc) from None
     except SimulationError as exc:
         click.echo(str(exc), err=True)  # already FILE:LINE:COL: ...
         sys.exit(1)
@@ -421,7 +432,7 @@ def validate(files, as_json, strict, ignored) -> None:
         try:
             diagnostics = check([f], strict=strict, ignore=ignored)
         except UsageError as exc:
-            raise click.UsageError(str(exc)) from None
+            raise _usage(exc) from None
         found += diagnostics
         errors = [d for d in diagnostics if d.severity == "error"]
         failed = failed or bool(errors)
@@ -823,6 +834,7 @@ def plot(
     from pathlib import Path
 
     from roombactl.engine.errors import SimulationError
+    from roombactl.engine.inputs import Naming
     from roombactl.sim import api
     from roombactl.sim.observe import plot as plotting
     from roombactl.sim.observe.files import TraceError
@@ -855,6 +867,7 @@ def plot(
                 window=span,
                 track_first=kind == "coverage",
                 zoom=zoom,
+                naming=Naming.CLI,
             )
         except TraceError as exc:
             click.echo(str(exc), err=True)
@@ -1010,7 +1023,7 @@ def _prepare_variants(variants, settings, points=()):
             for d in exc.diagnostics:
                 found.setdefault(d.render(), (d, []))[1].append(points[i] if points else "")
         except UsageError as exc:  # --set applies to every file; --world to every run
-            raise click.UsageError(f"{v.file}: {exc}") from None
+            raise _usage(exc, v.file) from None
     problems = []
     for d, labels in found.values():
         if points:
@@ -1043,7 +1056,7 @@ def _run_variants(variants, prepared, seed_list, settings, *, jobs, executor, ad
     try:
         chosen = make_executor(executor, jobs=jobs, address=address)
     except UsageError as exc:
-        raise click.UsageError(str(exc)) from None
+        raise _usage(exc) from None
     bar = _CompareProgress(len(variants) * len(seed_list))
     with contextlib.ExitStack() as stack:
         runs_file = None
@@ -1056,7 +1069,7 @@ def _run_variants(variants, prepared, seed_list, settings, *, jobs, executor, ad
                 progress=bar,
             )  # fmt: skip
         except UsageError as exc:  # e.g. an unreachable --address
-            raise click.UsageError(str(exc)) from None
+            raise _usage(exc) from None
         except cmp.RunFailed as exc:
             click.echo(exc.line(points), err=True)  # FILE:LINE:COL: ... (point K=1, seed 0)
             sys.exit(1)
@@ -1142,7 +1155,7 @@ def compare(
     try:
         parsed = parse_overrides(overrides)
     except UsageError as exc:
-        raise click.UsageError(str(exc)) from None
+        raise _usage(exc) from None
     settings = cmp.Settings(duration, world, cell if coverage else None, checkpoints)
     variants = [cmp.Variant(f, tuple(sorted(parsed.items()))) for f in files]
     prepared = _prepare_variants(variants, settings)
@@ -1244,13 +1257,13 @@ def sweep(
     try:
         fixed = parse_overrides(overrides)
     except UsageError as exc:
-        raise click.UsageError(str(exc)) from None
+        raise _usage(exc) from None
     settings = cmp.Settings(duration, world, cell, checkpoints)
     (base,) = _prepare_variants([cmp.Variant(file, tuple(sorted(fixed.items())))], settings)
     try:
         sw.check_names(parsed_varies, base, fixed)
     except UsageError as exc:  # named like --set's: the file's constants
-        raise click.UsageError(f"{file}: {exc}") from None
+        raise _usage(exc, file) from None
     variants = sw.grid(file, parsed_varies, fixed)
     names = [v.name for v in parsed_varies]
     labels = [{n: dict(v.overrides)[n] for n in names} for v in variants]
@@ -1398,7 +1411,7 @@ def _watched(prepared, variables: str | None) -> list[str]:
     try:
         watched_locals(prepared.behavior, names)
     except UsageError as exc:
-        raise click.UsageError(str(exc)) from None
+        raise _usage(exc) from None
     return names
 
 

@@ -16,6 +16,7 @@ from typing import Protocol
 
 from .compile import CompiledBehavior, compile_behavior, contract
 from .compile.base import bind_functions, compile_source
+from .inputs import api_names
 from .ir import Behavior
 from .library import EXTENSION_SENSORS, SENSORS
 
@@ -79,6 +80,7 @@ class Controller:
         self._gen = namespace["controller"](self._box)  # type: ignore[operator]
 
     @classmethod
+    @api_names
     def from_file(
         cls,
         path: str,
@@ -87,7 +89,7 @@ class Controller:
         seed: int | None = None,
     ) -> Controller:
         """Load, validate and compile a behavior file for a real robot. ``overrides``
-        replaces constants like ``--set NAME=VALUE``; ``seed`` defaults to the file's
+        replaces constants (as ``roombactl.run``'s do); ``seed`` defaults to the file's
         ``sim.seed``. Raises ``BehaviorFileError`` with every problem, located."""
         from .validate import override_text, validate_file
 

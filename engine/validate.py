@@ -31,6 +31,7 @@ from .expressions import (
     parse,
     suggest,
 )
+from .inputs import Bad, InputError
 from .library import (
     BOOL,
     NUMBER,
@@ -578,7 +579,7 @@ class _Checker:
 
     def constants(self, raw: dict[str, Any], overrides: dict[str, str]) -> dict[str, float]:
         raw = dict(raw)
-        wrong: list[str] = []  # --set's mistakes: every one, in one usage error
+        wrong: list[Bad] = []  # the overrides' mistakes: every one, in one usage error
         for name, value in list(overrides.items()):
             if name not in raw:
                 known = suggest(name, raw) or (
@@ -587,7 +588,7 @@ class _Checker:
                 if self.override_error is not None:
                     self.override_error(name, f"unknown constant{known}")
                     continue
-                wrong.append(f"--set {name}: unknown constant{known}")
+                wrong.append(Bad("set", f"unknown constant{known}", key=name))
                 continue
             raw[name] = value
         self.raw_constants = raw
@@ -605,12 +606,12 @@ class _Checker:
             if name in overrides and self.override_error is not None:
                 self.override_error(name, message)
                 continue
-            if name in overrides:  # the option is wrong, not the file
-                wrong.append(f"--set {name}={overrides[name]}: {message}")
+            if name in overrides:  # the override is wrong, not the file
+                wrong.append(Bad("set", message, key=name, value=overrides[name]))
                 continue
             self.error(("constants", name), message)
         if wrong:
-            raise UsageError("; ".join(wrong))
+            raise InputError(wrong)
         # Reported once where they are defined; their uses say so instead of "unknown name".
         self.bad_constants |= set(errors)
         return values

@@ -19,9 +19,10 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple
 
-from roombactl.engine import ir
+from roombactl.engine import inputs, ir
 from roombactl.engine.compile import CompiledBehavior, compile_behavior
 from roombactl.engine.errors import BehaviorFileError, Diagnostic
+from roombactl.engine.inputs import InputError, Naming, api_names
 from roombactl.engine.validate import validate_file
 
 from .observe.records import Sink, TraceInfo, fan_out
@@ -143,6 +144,7 @@ class Prepared:
         )
 
 
+@api_names
 def prepare(
     path: PathArg, *, overrides: Overrides | None = None, world: str | None = None
 ) -> Prepared:
@@ -216,6 +218,7 @@ def _remove_quietly(path: str) -> None:
         os.unlink(path)
 
 
+@api_names
 def validate(
     paths: PathArg | Sequence[PathArg],
     *,
@@ -253,6 +256,7 @@ def validate(
     return found
 
 
+@api_names
 def analyze(
     path: PathArg | Prepared, *, ignore: Sequence[str] = (), strict: bool = False
 ) -> list[Diagnostic]:
@@ -268,6 +272,7 @@ def analyze(
     return [replace(d, severity="error") for d in found] if strict else found
 
 
+@api_names
 def run(
     path: PathArg | Prepared,
     *,
@@ -308,16 +313,14 @@ def run(
         if engine == "auto":
             asked = functools.partial(fastpath.compiled_already, prepared)
             sized = functools.partial(fastpath.check_size, [prepared])
-        if fastpath.choose(engine, steps, compiled=asked, sized=sized) == "fast":
+        if fastpath.choose(engine, steps, compiled=asked, sized=sized, naming=Naming.API) == "fast":
             from .fastpath import engine as fast
 
-            reason = fast.unsupported(compiled, prepared.world, behavior.robot)
+            reason, other = fast.unsupported(compiled, prepared.world, behavior.robot), None
             if variables and not reason:
-                reason = "--vars needs the Python engine"
+                reason, other = "needs the Python engine", "vars"
             if reason and engine == "fast":
-                from roombactl.engine.errors import UsageError
-
-                raise UsageError(fastpath.refusal(reason))
+                raise fastpath.refusal(reason, other)
             if reason:
                 fast = None
     info = TraceInfo(
@@ -437,25 +440,26 @@ def generated_loop(prepared: Prepared) -> str:
 
 
 def watched_locals(behavior: ir.Behavior, names: Sequence[str]) -> tuple[str, ...]:
-    """The generated locals of behavior-wide variables, for --vars; unknown names, and
-    names private to several included instances, are usage errors."""
+    """The generated locals of behavior-wide variables, for --vars and ``variables=``;
+    unknown names, and names private to several included instances, are usage errors
+    (engine.inputs.InputError)."""
     from .variables import readable_variables
 
     readable = readable_variables(behavior)
     known = readable.locals
-    for name in names:
+    for i, name in enumerate(names):
         if name in readable.ambiguous:
-            from roombactl.engine.errors import UsageError
-
-            raise UsageError(f"--vars {name}: {name!r} {readable.ambiguous[name]}")
+            raise inputs.problem("vars", f"{name!r} {readable.ambiguous[name]}", key=i, value=name)
         if name not in known:
-            from roombactl.engine.errors import UsageError
             from roombactl.engine.expressions import suggest
 
             listed = f"; variables: {', '.join(known)}" if known else "; it declares none"
-            raise UsageError(
-                f"--vars {name}: {behavior.file} declares no variable {name!r}"
-                f"{suggest(name, known)}{listed} (only variables: entries can be traced)"
+            raise inputs.problem(
+                "vars",
+                f"{behavior.file} declares no variable {name!r}{suggest(name, known)}{listed} "
+                "(only variables: entries can be traced)",
+                key=i,
+                value=name,
             )
     return tuple(known[name] for name in names)
 
@@ -474,6 +478,7 @@ class TraceRow(NamedTuple):
     active: str
 
 
+@api_names
 def trace(
     path: PathArg | Prepared,
     *,
@@ -540,6 +545,7 @@ class Comparison:
         return rich_html(self.table(), width=140)
 
 
+@api_names
 def compare(
     paths: PathArg | Sequence[PathArg],
     *,
@@ -573,6 +579,7 @@ def compare(
     return Comparison(list(outcome.aggregates), seed_list, duration)
 
 
+@api_names
 def plot(
     path: PathArg | Prepared,
     *,
@@ -652,6 +659,7 @@ class _Collector(Sink):
         return (*row, *self.values) if self.values else row
 
 
+@api_names
 def plot_data(
     prepared: Prepared,
     *,
@@ -704,10 +712,12 @@ def plot_data_from_trace(
     window: tuple[float, float] | None = None,
     track_first: bool = True,
     zoom: bool | None = None,
+    naming: Naming = Naming.API,
 ) -> PlotData:
     """A JSONL trace written by ``run --trace-out``, ready to draw, in the world and with
     the robot radius its header names (``world``, ``radius`` override them). Raises
-    TraceError (a located ValueError) for a file that is not a valid trace."""
+    TraceError (a located ValueError) for a file that is not a valid trace, or whose
+    world cannot be loaded: it says to give one, as ``naming`` names ``world``."""
     import numpy as np
     from roombactl.engine.errors import UsageError
 
@@ -726,9 +736,17 @@ def plot_data_from_trace(
         room = load_world(ref, radius=radius, from_option=world is not None)
     except (BehaviorFileError, UsageError) as exc:
         name = ref.get("name", "inline") if isinstance(ref, dict) else ref
-        problem = exc.diagnostics[0].message if isinstance(exc, BehaviorFileError) else str(exc)
+        if isinstance(exc, BehaviorFileError):
+            why = exc.diagnostics[0].message
+        else:
+            why = (
+                "; ".join(b.problem for b in exc.bads) if isinstance(exc, InputError) else str(exc)
+            )
         raise TraceError(
-            path, 1, 1, f"cannot load the trace's world {name!r} ({problem}); give it with --world"
+            path,
+            1,
+            1,
+            f"cannot load the trace's world {name!r} ({why}); give it with {naming.of('world')}",
         ) from None
     n = len(recorder.x)
     if n == 0:

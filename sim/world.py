@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from roombactl.engine.errors import UsageError
+from roombactl.engine import inputs
 
 from . import geometry as geo
 
@@ -312,19 +312,6 @@ LAB = World(start_poses={"default": LAB_START})
 # -- resolution: --world NAME|FILE, or the behavior file's world: key ---------------------
 
 
-class WorldNotFound(UsageError):
-    """A world given by name from outside the behavior (``--world``, a spec's ``world:``)
-    that names nothing. ``problem``: the message without the option's name, for a spec to
-    locate at its own key."""
-
-    def __init__(self, problem: str) -> None:
-        super().__init__(f"--world: {problem}")
-        self.problem = problem
-
-    def __reduce__(self):
-        return (type(self), (self.problem,))
-
-
 def shipped_worlds() -> list[str]:
     return sorted(p.stem for p in WORLDS_DIR.glob("*.yaml")) if WORLDS_DIR.is_dir() else ["lab"]
 
@@ -339,8 +326,9 @@ def load_world(
 ) -> World:
     """Resolve a world reference: None or a shipped name, a file path (relative to
     ``base_dir``), or an inline mapping (located in ``source``, the behavior's SourceMap,
-    under ``world``). Raises BehaviorFileError (located) or, for a ``--world`` that names
-    nothing, UsageError."""
+    under ``world``). Raises BehaviorFileError (located) or, for a world given from outside
+    the file (``--world``, ``world=``, a spec's ``world:``, a trace's) that names nothing,
+    engine.inputs.InputError, for its caller to name."""
     from roombactl.engine.errors import BehaviorFileError
     from roombactl.engine.expressions import suggest
 
@@ -372,7 +360,7 @@ def load_world(
             f" (looked in {path.parent})" if base_dir is not None else ""
         )
     if from_option or source is None:
-        raise WorldNotFound(problem)
+        raise inputs.problem("world", problem, value=ref)
     raise BehaviorFileError([source.diagnostic(("world",), problem)])
 
 

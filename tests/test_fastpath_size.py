@@ -152,7 +152,8 @@ def test_build_later_starts_nothing_for_it(big, builds):
 
 
 @pytest.mark.parametrize("sinks", [False, True])
-def test_the_api_raises_the_same_usage_error(big, sinks):
+def test_the_api_raises_the_same_usage_error_in_its_words(big, sinks):
+    """The CLI's error, naming the API's parameter (it said --engine fast)."""
     from roombactl.sim.observe.plot import PathRecorder
 
     lines = f"{_lines(big):,}"
@@ -160,8 +161,8 @@ def test_the_api_raises_the_same_usage_error(big, sinks):
     with pytest.raises(UsageError) as raised:
         run(str(big), duration=5, engine="fast", sinks=given)
     assert str(raised.value) == (
-        f"--engine fast: big-fsm-{STATES} is too big for the fast path: {lines} lines of"
-        f" compiled code, over its limit of {LIMIT} (use --engine python)"
+        f"engine='fast': big-fsm-{STATES} is too big for the fast path: {lines} lines of"
+        f" compiled code, over its limit of {LIMIT} (use engine='python')"
     )
     assert run(str(big), duration=5, engine="auto").steps == 300  # CPython's
 

@@ -198,6 +198,18 @@ def test_top_level_world_and_set_errors_are_located_once_and_hide_nothing(spec):
     ]
 
 
+def test_overrides_wrong_only_together_are_each_said_at_their_key_without_cli_words(spec):
+    """Each fine alone, a cycle together: it was one error at set:, worded for the CLI
+    ("--set GO_BACK_TIME=FORWARD_SPEED: constants form a cycle ...; --set ...")."""
+    path = spec("set: {FORWARD_SPEED: GO_BACK_TIME, GO_BACK_TIME: FORWARD_SPEED}\n"
+                "expect: [{always: true}]\n")  # fmt: skip
+    assert errors_of(path) == [
+        f"{path}:2:22: set.FORWARD_SPEED: depends on constant 'GO_BACK_TIME', which is invalid",
+        f"{path}:2:50: set.GO_BACK_TIME: constants form a cycle: GO_BACK_TIME -> FORWARD_SPEED"
+        " -> GO_BACK_TIME",
+    ]
+
+
 def test_every_bad_world_in_a_list_and_every_bad_override_is_reported(spec):
     path = spec(
         """\

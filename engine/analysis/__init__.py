@@ -15,8 +15,8 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
-from .. import ir
-from ..errors import Diagnostic, UsageError
+from .. import inputs, ir
+from ..errors import Diagnostic
 from ..expressions import suggest
 from ..loader import paused_gc
 from .base import CHECKS, Findings
@@ -50,13 +50,16 @@ def _analyze(behavior: ir.Behavior, ignore: Iterable[str]) -> list[Diagnostic]:
 
 
 def check_names(names: Iterable[str]) -> list[str]:
-    """Validate check names given on the command line; raises UsageError with a hint."""
+    """Validate check names given from outside a file (``--ignore``, ``ignore=``); raises
+    engine.inputs.InputError with a hint."""
     names = list(names)
-    for name in names:
+    for i, name in enumerate(names):
         if name not in CHECKS:
-            raise UsageError(
-                f"--ignore {name}: unknown check{suggest(name, CHECKS)}; "
-                f"checks: {', '.join(CHECKS)}"
+            raise inputs.problem(
+                "ignore",
+                f"unknown check{suggest(name, CHECKS)}; checks: {', '.join(CHECKS)}",
+                key=i,
+                value=name,
             )
     return names
 

@@ -17,6 +17,8 @@ import importlib.util
 import os
 from collections.abc import Callable
 
+from roombactl.engine.inputs import Bad, InputError, Naming
+
 ENGINES = ("python", "fast", "auto")
 # auto: below this many steps loading numba and the compiled loop (about 2-3 s of CPU
 # per process: numba's import and target set-up dominate; compiling, 10-30 s, happens
@@ -165,9 +167,10 @@ def with_events(compiled):
     return compiled
 
 
-def refusal(reason: str) -> str:
-    """The usage error of ``--engine fast`` for what only CPython runs."""
-    return f"--engine fast: {reason} (use --engine python)"
+def refusal(reason: str, other: str | None = None) -> InputError:
+    """The usage error of ``--engine fast`` (``engine='fast'``) for what only CPython
+    runs; ``other``: the input that needs CPython (engine.inputs), named before ``reason``."""
+    return InputError([Bad("engine", reason, value="fast", other=other, instead="python")])
 
 
 def threshold(batch: bool = False) -> int:
@@ -183,6 +186,7 @@ def choose(
     batch: bool = False,
     compiled: Callable[[], str | bool] | None = None,
     sized: Callable[[], int] | None = None,
+    naming: Naming = Naming.CLI,
 ) -> str:
     """``python`` or ``fast`` for an ``--engine`` choice and the work's size (``batch``:
     all the runs of a comparison or sweep). ``compiled`` says (when asked) whether the
@@ -193,7 +197,7 @@ def choose(
     alone (``check_size``: the loop's lines, or TooBig), all that ``fast`` asks: it never
     looks at the cache; ``auto`` scales its build thresholds by it (``build_scale``).
     ``fast`` without numba, or for a loop too big, is a usage error
-    (engine.errors.UsageError)."""
+    (engine.errors.UsageError), named as ``naming`` names its inputs."""
     from roombactl.engine.errors import UsageError
 
     if engine not in ENGINES:
@@ -202,14 +206,13 @@ def choose(
         return "python"
     if engine == "fast":
         if not available():
-            raise UsageError(
-                "--engine fast needs numba: pip install 'roombactl[fast]' (or use --engine python)"
-            )
+            fast, python = naming.of("engine", value="fast"), naming.of("engine", value="python")
+            raise UsageError(f"{fast} needs numba: pip install 'roombactl[fast]' (or use {python})")
         try:
             if sized is not None:
                 sized()
         except TooBig as exc:
-            raise UsageError(refusal(str(exc))) from None
+            raise refusal(str(exc)) from None
         return "fast"
     if not available():
         return "python"

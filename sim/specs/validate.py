@@ -23,6 +23,7 @@ from roombactl.engine.expressions import (
     constant_number,
     suggest,
 )
+from roombactl.engine.inputs import InputError
 from roombactl.engine.library import BOOL, NUMBER, OPTIONAL_SENSORS
 from roombactl.engine.limits import run_length_problem, seed_problem
 from roombactl.engine.loader import PathKey, SourceMap, load_file
@@ -137,13 +138,11 @@ class _Checker:
 
     def world_ok(self, behavior_file: str, world: str, path: PathKey) -> bool:
         """Whether the behavior can run in ``world`` (a name or file), else why, at ``path``."""
-        from roombactl.sim.world import WorldNotFound
-
         result = self.attempt(
             behavior_file, RunSettings(world, 1.0), path, f"the behavior cannot run in {world}"
         )
         if isinstance(result, UsageError):
-            self.error(path, result.problem if isinstance(result, WorldNotFound) else str(result))
+            self.located(result, "world", path)
         return result is not None and not isinstance(result, UsageError)
 
     def overrides_ok(self, behavior_file: str, settings: RunSettings, path: PathKey) -> bool:
@@ -158,19 +157,26 @@ class _Checker:
         for name, value in settings.overrides:
             one = RunSettings(settings.world, 1.0, ((name, value),))
             found = self.attempt(behavior_file, one, path, "")
-            if not isinstance(found, UsageError):
-                continue
-            alone += 1
-            message = str(found)
-            for prefix, key in ((f"--set {name}: ", True), (f"--set {name}={value}: ", False)):
-                if message.startswith(prefix):
-                    self.error((*path, name), message.removeprefix(prefix), key=key)
-                    break
-            else:
-                self.error((*path, name), message)
-        if not alone:  # each is fine alone, not together
-            self.error(path, str(result))
+            if isinstance(found, UsageError):
+                alone += 1
+                self.located(found, "set", path)
+        if not alone:  # each is fine alone, not together: each named where it is set
+            self.located(result, "set", path)
         return False
+
+    def located(self, exc: UsageError, input: str, path: PathKey) -> None:
+        """The mistakes in a setting (engine.inputs.InputError), each said at the spec's
+        own key for it, which names the setting: so the message says only what is wrong.
+        An item's (a constant of ``set:``) is at its name (``path``.NAME): at the key when
+        the name is wrong, at the value when the value is."""
+        bads = exc.problems(input) if isinstance(exc, InputError) else []
+        for bad in bads:
+            if bad.key is None:
+                self.error(path, bad.problem)
+            else:
+                self.error((*path, str(bad.key)), bad.problem, key=bad.value is None)
+        if not bads:  # (no other error is expected here: said as it is, at the setting)
+            self.error(path, str(exc))
 
     # -- values -----------------------------------------------------------------------------
     def number(

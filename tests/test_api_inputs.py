@@ -1,0 +1,200 @@
+"""A mistake in an input names what the caller gave: the API's parameter (``overrides=``,
+``world=``, ...), the CLI's option (``--set``, ``--world``, ...), or a spec's key. The API
+once said ``--set NOPE: ...``, to a Python user who never typed ``--set``."""
+
+from __future__ import annotations
+
+import json
+import pickle
+
+import pytest
+import roombactl
+from click.testing import CliRunner
+from roombactl.cli import main
+from roombactl.engine.inputs import InputError
+
+FSM = "behaviors/fsm.yaml"
+WITH_VARIABLES = "behaviors/boustrophedon.yaml"
+CONSTANTS = (
+    "(constants: MOVE_FORWARD_TIME, MOVE_IN_SPIRAL_TIME, GO_BACK_TIME, FORWARD_SPEED, "
+    "BACKWARD_SPEED, INITIAL_RADIUS_SPIRAL, SPIRAL_FACTOR, ANGULAR_SPEED)"
+)
+SHIPPED = "shipped worlds: apartment, furnished-lab, lab"
+CHECKS = (
+    "checks: unreachable-state, trap-state, shadowed-transition, never-true, unused-constant, "
+    "unused-variable, unreachable-child, never-finishes, repeat-never-done, unused-leaf, "
+    "unused-subtree, unhandled-failure"
+)
+
+
+def api_error(call, *args, **options) -> str:
+    with pytest.raises(roombactl.UsageError) as raised:
+        call(*args, **options)
+    return str(raised.value)
+
+
+def cli_error(*args: str) -> str:
+    result = CliRunner().invoke(main, list(args))
+    assert result.exit_code == 2, result.output
+    (line,) = [line for line in result.output.splitlines() if line.startswith("Error: ")]
+    return line.removeprefix("Error: ")
+
+
+# -- overrides= / --set ---------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("call", ["run", "trace", "prepare", "plot"])
+def test_an_unknown_override_names_its_key_in_overrides(call):
+    message = api_error(getattr(roombactl, call), FSM, overrides={"NOPE": 1})
+    assert message == f"overrides['NOPE']: unknown constant {CONSTANTS}"
+
+
+def test_every_bad_override_is_named_by_its_key_and_the_value_given():
+    message = api_error(
+        roombactl.run, FSM, overrides={"NOPE": 1, "FORWARD_SPEED": "1/0", "GO_BACK_TIME": "1e400"}
+    )
+    assert message == (
+        f"overrides['NOPE']: unknown constant {CONSTANTS}; "
+        "overrides['FORWARD_SPEED']='1/0': division by zero; "
+        "overrides['GO_BACK_TIME']='1e400': must be a finite number, got inf"
+    )
+
+
+def test_compare_and_the_controller_name_overrides_too():
+    expected = f"overrides['NOPE']: unknown constant {CONSTANTS}"
+    assert api_error(roombactl.compare, [FSM], seeds=[0], duration=1, overrides={"NOPE": 1}) == (
+        expected
+    )
+    assert api_error(roombactl.Controller.from_file, FSM, overrides={"NOPE": 1}) == expected
+
+
+def test_the_cli_still_names_set():
+    assert cli_error("run", FSM, "--set", "NOPE=1", "--set", "FORWARD_SPEED=1/0") == (
+        f"--set NOPE: unknown constant {CONSTANTS}; --set FORWARD_SPEED=1/0: division by zero"
+    )
+    assert cli_error("compare", FSM, "--set", "NOPE=1", "--seeds", "0", "--duration", "1") == (
+        f"{FSM}: --set NOPE: unknown constant {CONSTANTS}"
+    )
+
+
+# -- world= / --world -----------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("call", ["run", "trace", "prepare", "plot"])
+def test_a_world_that_names_nothing_is_named_as_world(call):
+    message = api_error(getattr(roombactl, call), FSM, world="nowhere")
+    assert message == f"world='nowhere': unknown world 'nowhere'; {SHIPPED}"
+
+
+def test_a_missing_world_file_is_named_as_world_in_compare():
+    message = api_error(roombactl.compare, [FSM], seeds=[0], duration=1, world="no/such.yaml")
+    assert message == "world='no/such.yaml': world file 'no/such.yaml' not found (looked in no)"
+
+
+def test_the_cli_still_names_world():
+    assert cli_error("run", FSM, "--world", "nowhere") == (
+        f"--world: unknown world 'nowhere'; {SHIPPED}"
+    )
+
+
+# -- variables= / --vars --------------------------------------------------------------------
+
+
+def test_an_unknown_variable_is_named_by_its_place_in_variables():
+    message = api_error(roombactl.trace, WITH_VARIABLES, variables=["heading", "nope"])
+    assert message.startswith(
+        f"variables[1]='nope': {WITH_VARIABLES} declares no variable 'nope'; variables: heading,"
+    )
+
+
+def test_the_cli_still_names_vars():
+    message = cli_error("trace", FSM, "--vars", "nope", "--duration", "1")
+    assert message == (
+        f"--vars nope: {FSM} declares no variable 'nope'; it declares none "
+        "(only variables: entries can be traced)"
+    )
+
+
+# -- engine= / --engine ---------------------------------------------------------------------
+
+
+def test_variables_on_the_fast_engine_name_engine_and_variables():
+    pytest.importorskip("numba")
+    message = api_error(
+        roombactl.run, WITH_VARIABLES, duration=1, engine="fast", variables=["heading"]
+    )
+    assert message == "engine='fast': variables= needs the Python engine (use engine='python')"
+
+
+def test_the_cli_still_names_engine_and_vars(tmp_path):
+    pytest.importorskip("numba")
+    out = str(tmp_path / "t.jsonl")
+    message = cli_error("run", WITH_VARIABLES, "--vars", "heading", "--trace-out", out,
+                        "--engine", "fast", "--duration", "1")  # fmt: skip
+    assert message == "--engine fast: --vars needs the Python engine (use --engine python)"
+
+
+def test_fast_without_numba_names_engine(monkeypatch):
+    from roombactl.sim import fastpath
+
+    monkeypatch.setattr(fastpath, "available", lambda: False)
+    assert api_error(roombactl.run, FSM, duration=1, engine="fast") == (
+        "engine='fast' needs numba: pip install 'roombactl[fast]' (or use engine='python')"
+    )
+    assert cli_error("run", FSM, "--duration", "1", "--engine", "fast") == (
+        "--engine fast needs numba: pip install 'roombactl[fast]' (or use --engine python)"
+    )
+
+
+# -- ignore= / --ignore ---------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("call", ["validate", "analyze"])
+def test_an_unknown_check_is_named_by_its_place_in_ignore(call):
+    message = api_error(getattr(roombactl, call), FSM, ignore=["trap-state", "nope"])
+    assert message == f"ignore[1]='nope': unknown check; {CHECKS}"
+
+
+def test_the_cli_still_names_ignore():
+    assert cli_error("validate", FSM, "--ignore", "nope") == (
+        f"--ignore nope: unknown check; {CHECKS}"
+    )
+
+
+# -- a saved trace's world ------------------------------------------------------------------
+
+
+@pytest.fixture
+def lost_world(tmp_path):
+    """A trace whose header names a world that is not there."""
+    trace = tmp_path / "run.jsonl"
+    ran = CliRunner().invoke(main, ["run", FSM, "--duration", "1", "--trace-out", str(trace)])
+    assert ran.exit_code == 0, ran.output
+    head, *rows = trace.read_text(encoding="utf-8").splitlines(keepends=True)
+    header = json.loads(head)
+    header["world"] = header["world_ref"] = "gone"
+    trace.write_text(json.dumps(header) + "\n" + "".join(rows), encoding="utf-8")
+    return trace
+
+
+def test_a_traces_lost_world_says_to_give_it_with_world_and_not_that_world_was_given(lost_world):
+    """The trace's own world was blamed on --world (the user gave none), in both."""
+    from roombactl.sim.observe.files import TraceError
+
+    why = f"cannot load the trace's world 'gone' (unknown world 'gone'; {SHIPPED})"
+    with pytest.raises(TraceError) as raised:
+        roombactl.plot(str(lost_world))
+    assert str(raised.value) == f"{lost_world}:1:1: {why}; give it with world="
+    result = CliRunner().invoke(main, ["plot", str(lost_world), "-o", str(lost_world) + ".png"])
+    assert result.exit_code == 1
+    assert result.output.strip() == f"{lost_world}:1:1: {why}; give it with --world"
+
+
+# -- the error itself -----------------------------------------------------------------------
+
+
+def test_an_input_error_pickles_with_its_naming():
+    with pytest.raises(InputError) as raised:
+        roombactl.run(FSM, overrides={"NOPE": 1})
+    again = pickle.loads(pickle.dumps(raised.value))
+    assert str(again) == str(raised.value) and again.bads == raised.value.bads
