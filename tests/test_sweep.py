@@ -152,3 +152,98 @@ def test_world_in_title_and_json():
 def test_help_has_an_example():
     result = invoke("sweep", "--help")
     assert result.exit_code == 0 and "roombactl sweep" in result.output
+
+
+# -- memory: a sweep holds the points it is running, not every point of its grid ----------
+
+
+class _Alive:
+    """Every Prepared that prepare_variant made, by weak reference: how many are alive."""
+
+    def __init__(self, monkeypatch) -> None:
+        import weakref
+
+        from roombactl.sim import compare
+
+        self.refs: list[weakref.ref] = []
+        self.most = 0
+        real = compare.prepare_variant
+
+        def prepare_variant(variant, settings):
+            made = real(variant, settings)
+            self.refs.append(weakref.ref(made))
+            return made
+
+        monkeypatch.setattr(compare, "prepare_variant", prepare_variant)
+
+    def count(self) -> int:
+        import gc
+
+        gc.collect()  # (a Prepared may sit in a reference cycle)
+        alive = sum(ref() is not None for ref in self.refs)
+        self.most = max(self.most, alive)
+        return alive
+
+
+def test_a_sweep_holds_only_the_points_it_is_running(monkeypatch):
+    """Every point of a 16-point grid was prepared and held for the whole sweep (about
+    64 KB each: 638 MB at 10,000 points). Each is checked up front and let go, then
+    prepared again as its chunks go out and let go once they are folded in: with one
+    job, at any run, the point running and the base file are all that is alive."""
+    from roombactl.sim import compare
+
+    alive = _Alive(monkeypatch)
+    real = compare.run_one
+
+    def run_one(prepared, seed, settings):
+        alive.count()
+        return real(prepared, seed, settings)
+
+    monkeypatch.setattr(compare, "run_one", run_one)
+    result = invoke("sweep", FSM, "--vary", "FORWARD_SPEED=0.1:0.4:4", "--vary",
+                    "SPIRAL_FACTOR=0.01:0.04:4", "--seeds", "0-1", "--duration", "1",
+                    "--engine", "python", "-j", "1", "--json")  # fmt: skip
+    assert result.exit_code == 0, result.output
+    assert json.loads(result.stdout)["runs_done"] == 32
+    assert alive.most <= 2, alive.most  # the base file and the point running
+    assert len(alive.refs) == 1 + 16 + 16  # the base file, each point checked, then run
+
+
+def test_at_most_the_chunks_out_keep_their_points_alive(monkeypatch):
+    """An executor that holds four chunks and finishes them last first: at most the
+    points of the chunks out (and the next one, read as its chunk goes) are alive, the
+    rows still come in (point, seed) order."""
+    from roombactl.sim import compare
+    from roombactl.sim.executors import InProcess
+
+    class Holding(InProcess):
+        slots = 4
+
+        def start(self, fn, shared, settings) -> None:
+            super().start(fn, shared, settings)
+            self._jobs: list = []
+
+        def submit(self, index, which, seeds) -> None:
+            self._jobs.append((index, which, seeds))
+
+        def next_done(self):
+            index, which, seeds = self._jobs.pop()
+            return index, self._fn(self._shared[which], seeds, self._settings)
+
+    alive = _Alive(monkeypatch)
+    variants = grid(FSM, [Vary("FORWARD_SPEED", tuple(f"0.{i}" for i in range(1, 10)))], {})
+    settings = compare.Settings(duration=1, cell=None, checkpoints=(), engine="python")
+    starts = [compare.Aggregate(v) for v in variants]
+    seen: list[tuple[int, int]] = []
+
+    def sink(which, row):
+        assert alive.count() <= Holding.slots + 1
+        seen.append((which, row["seed"]))
+
+    outcome = compare.run_variants(
+        variants, compare.Prepares(variants, settings), [0, 1, 2], settings, Holding(),
+        chunk=2, sinks=[sink], aggregates=starts,
+    )  # fmt: skip
+    assert outcome.complete and outcome.aggregates[8].runs == 3
+    assert seen == [(v, s) for v in range(9) for s in range(3)]
+    assert len(alive.refs) == 9 and alive.count() == 0  # each read once, none kept
