@@ -675,7 +675,9 @@ def trace(
 
     _check_duration(duration)
     if every is not None and not (every > 0 and every < 1e9):
-        raise click.BadParameter("must be a positive number of seconds", param_hint="--every")
+        raise click.BadParameter(
+            "must be a positive number of seconds, below 1e9", param_hint="--every"
+        )
     output = output or STDOUT
     _check_output_dir(output, "--output")
     replay = file.endswith(".jsonl")
@@ -1425,6 +1427,7 @@ def test_cmd(paths, full, jobs, junit, as_json, coverage) -> None:
             "test reads spec and behavior files, not standard input: give a path",
             param_hint="PATHS",
         )
+    _check_output_dir(junit, "--junit")
     bar = _CompareProgress(0)
     try:
         code = test_command(

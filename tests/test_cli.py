@@ -172,6 +172,11 @@ def test_trace_table_shows_events():
     assert "bumper → GoBack" in result.output
     sampled = invoke("trace", "behaviors/fsm.yaml", "--duration", "10", "--every", "2")
     assert sampled.output.count("MoveInSpiral") >= 3
+    # --every's range is said in full: a huge interval is refused for being huge.
+    for every in ("0", "1e9"):
+        wrong = invoke("trace", "behaviors/fsm.yaml", "--duration", "2", "--every", every)
+        assert wrong.exit_code == 2
+        assert "--every: must be a positive number of seconds, below 1e9" in wrong.output
 
 
 def test_bad_jsonl_trace(tmp_path):

@@ -497,8 +497,13 @@ def test_exit_codes(spec, tmp_path):
     empty.mkdir()
     assert runner.invoke(main, ["test", str(empty)]).exit_code == 2
     assert runner.invoke(main, ["test", str(tmp_path / "missing")]).exit_code == 2
-    assert (
-        runner.invoke(main, ["test", ok, "--junit", str(tmp_path / "no/dir/r.xml")]).exit_code == 2
+    missing = str(tmp_path / "no/dir/r.xml")
+    result = runner.invoke(main, ["test", ok, "--junit", missing])
+    assert result.exit_code == 2
+    # Worded as every command's unwritable output is (run --trace-out, trace -o ...).
+    assert "Usage: main test" in result.output  # (CliRunner names the program main)
+    assert f"Error: Invalid value for --junit: {missing}: cannot write: no such folder" in (
+        result.output
     )
 
 

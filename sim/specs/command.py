@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 import sys
 from collections.abc import Sequence
 
@@ -36,12 +35,6 @@ def test_command(
     from .report import render, to_json
     from .session import run_session
 
-    if junit and not os.path.isdir(os.path.dirname(os.path.abspath(junit))):
-        print(
-            f"Error: Invalid value for '--junit': cannot write {junit}: no such folder",
-            file=sys.stderr,
-        )
-        return EXIT_USAGE
     targets = list(paths) or ["."]
     try:
         session = run_session(
