@@ -852,6 +852,11 @@ def plot(
     from roombactl.sim.observe.files import TraceError
 
     _check_duration(duration)
+    if _given("coverage_at") and kind != "coverage":  # never silently ignored
+        raise click.UsageError(
+            "--coverage-at marks checkpoints on the coverage curve: it applies to "
+            "--kind coverage only"
+        )
     checkpoints = _checkpoints(coverage_at)
     try:
         span = plotting.parse_window(window)

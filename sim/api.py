@@ -782,6 +782,7 @@ def plot_data_from_trace(
         cell=cell,
         window=window,
         zoom=zoom,
+        kind=str(header.get("kind", "")),
     )
     if window is not None and track_first:
         data.window_coverage(checkpoints)  # swept from the window's start, not the trace's

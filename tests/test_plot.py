@@ -11,7 +11,7 @@ from click.testing import CliRunner
 from roombactl.cli import main
 from roombactl.sim.api import plot_data, plot_data_from_trace, prepare
 from roombactl.sim.observe import plot as plotting
-from roombactl.sim.observe.palette import OKABE_ITO, state_colors
+from roombactl.sim.observe.palette import OKABE_ITO, PALETTE, state_colors, unique_names
 
 
 def invoke(*args):
@@ -215,3 +215,139 @@ def test_many_states_get_distinct_colours():
     colors = state_colors(names)
     assert len(set(colors.values())) == 14
     assert "#000000" not in colors.values()  # black is the robot's and the bumps'
+
+
+def legend_texts(fig) -> list[str]:
+    return [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+
+
+def test_unique_names_are_the_shortest_unambiguous_suffixes():
+    names = ["MoveForward", "a/escape/GoBack", "b/escape_home/GoBack", "c/x/Rotate", "d/x/Rotate"]
+    assert unique_names(names) == {
+        "MoveForward": "MoveForward",
+        "a/escape/GoBack": "escape/GoBack",
+        "b/escape_home/GoBack": "escape_home/GoBack",
+        "c/x/Rotate": "c/x/Rotate",
+        "d/x/Rotate": "d/x/Rotate",
+    }
+
+
+def test_a_composed_behavior_names_its_repeated_leaves_apart():
+    # clean-and-dock includes the escape part twice: two GoBack, two Rotate leaves.
+    data = plot_data(prepare("behaviors/clean-and-dock.yaml"), duration=2, seed=0)
+    timeline = plotting.render("timeline", data)
+    rows = [t.get_text() for t in timeline.axes[0].get_yticklabels()][:-1]
+    assert len(rows) == len(set(rows)) == sum(data.is_leaf)
+    assert {"escape/GoBack", "escape_home/GoBack", "escape/Rotate"} <= set(rows)
+    assert timeline.axes[0].get_title().startswith("active state: clean-and-dock")  # an FSM
+    colors = data.colors()
+    assert len(set(colors.values())) == len(colors)  # two GoBack, two colours
+    bt = plotting.render("timeline", plot_data(prepare("behaviors/bt.yaml"), duration=1, seed=0))
+    assert bt.axes[0].get_title().startswith("active leaf: ")
+
+
+def test_no_colour_twice_in_one_legend_of_sixteen_states():
+    data = plot_data(prepare("behaviors/boustrophedon.yaml"), duration=1, seed=0)
+    colors = data.colors()
+    assert len(colors) == 16 and len(set(colors.values())) == 16
+    names = [f"S{i}" for i in range(len(PALETTE))]
+    assert len(set(state_colors(names).values())) == len(PALETTE)
+
+
+def test_the_coverage_kind_says_its_coverage_counts_in_the_window():
+    path = known_run(30.0, window=(10, 30), kind="path")
+    assert "in the window" not in path.title()  # the run's coverage
+    window = known_run(30.0, window=(10, 30), kind="coverage")
+    assert window.coverage["percent"] < path.coverage["percent"]
+    assert f"coverage {window.coverage['percent']:.1f} % in the window" in window.title()
+
+
+def test_the_compare_legend_says_what_the_bands_are():
+    curves = {"a": {"runs": 2, "mean": [0, 11], "min": [0, 10], "max": [0, 12]}}
+    fig = plotting.compare_figure(curves, "coverage over time · 2 seeds")
+    assert legend_texts(fig) == ["a (mean of 2)", plotting.BAND_LABEL]
+
+
+def test_checkpoint_labels_lie_inside_the_axes_clear_of_the_curve():
+    data = plot_data(
+        prepare("behaviors/fsm.yaml"), duration=600, seed=1, checkpoints=[60, 300, 595]
+    )
+    fig = plotting.render("coverage", data)
+    curve = fig.axes[1] if fig.axes[1].get_title() == "coverage over time" else fig.axes[2]
+    frame = curve.get_window_extent()
+    line = curve.get_lines()[0]
+    points = curve.transData.transform(line.get_xydata())
+    notes = curve.texts
+    assert len(notes) == 3 and notes[0].get_text().endswith("% at 60 s")
+    for note in notes:
+        box = note.get_window_extent()
+        assert frame.x0 <= box.x0 and box.x1 <= frame.x1, note.get_text()
+        assert frame.y0 <= box.y0 and box.y1 <= frame.y1, note.get_text()
+        inside = (box.x0 < points[:, 0]) & (points[:, 0] < box.x1)
+        inside &= (box.y0 < points[:, 1]) & (points[:, 1] < box.y1)
+        assert not inside.any(), note.get_text()  # vertices a second apart
+
+
+def test_long_names_are_wrapped_in_titles_and_cut_in_legends(write):
+    name = "a-behavior-with-a-very-long-name-" + "x" * 45  # 78 characters
+    state = "S" * 60
+    path = write(f"""\
+        kind: fsm
+        name: {name}
+        initial: {state}
+        states:
+          {state}: {{drive: {{linear: 0.3, angular: 0}}, transitions: [{{when: t > 1, to: B}}]}}
+          B: {{drive: {{linear: 0.3, angular: 0.5}}}}
+        """)
+    data = plot_data(prepare(path), duration=3, seed=0)
+    fig = plotting.render("path", data)
+    title = fig.axes[0].get_title()
+    assert all(len(line) <= plotting.TITLE_CHARS["path"] for line in title.splitlines())
+    assert title.replace("\n", "").startswith(name)
+    labels = legend_texts(fig)
+    assert labels[0] == plotting.ellipsize(state) and len(labels[0]) == plotting.LABEL_CHARS
+    assert labels[0].startswith("SSS") and "…" in labels[0]
+    timeline = plotting.render("timeline", data)
+    title = timeline.axes[0].get_title()
+    assert all(len(line) <= plotting.TITLE_CHARS["timeline"] for line in title.splitlines())
+    rows = [t.get_text() for t in timeline.axes[0].get_yticklabels()]
+    assert rows[:2] == [plotting.ellipsize(state), "B"]
+
+
+def test_only_a_heading_change_in_place_is_called_a_turn_on_the_spot():
+    still = np.zeros(5)
+    assert plotting._on_the_spot(still, still, np.linspace(0, 1, 5), 2.0)
+    assert not plotting._on_the_spot(still, still, np.full(5, 0.3), 2.0)  # pinned, no turn
+    # Across the wrap at pi, a small turn is small, not a whole one.
+    assert not plotting._on_the_spot(still, still, np.array([3.14, -3.14, 3.14]), 2.0)
+
+
+def test_a_state_pinned_in_a_corner_is_not_turning_on_the_spot(write):
+    path = write("""\
+        kind: fsm
+        name: tunnel
+        robot: {radius: 0.03, max_linear_speed: 1.0}
+        initial: Go
+        states:
+          Go: {drive: {linear: 1.0, angular: 0}, transitions: [{when: bumper, to: Turn}]}
+          Turn:
+            on_enter: {tt: "uniform(0.2, 3)"}
+            drive: {linear: 0, angular: 2}
+            transitions: [{when: t > tt, to: Go}]
+        sim: {dt: 0.5, duration: 3000}
+        """)
+    data = plot_data(prepare(path, world="apartment"), seed=0)
+    labels = legend_texts(plotting.render("path", data))
+    assert labels[:2] == ["Go", "Turn (turning on the spot: arc)"]
+
+
+def test_window_times_share_one_precision_and_coverage_at_needs_the_coverage_kind(tmp_path):
+    data = known_run(None, window=(10, 10.01))
+    head, window = data.title().splitlines()
+    assert " · 10.02 s · " in head and window == "window 10–10 s"
+    for kind in ("path", "timeline"):
+        out = tmp_path / f"{kind}.png"
+        args = ["behaviors/fsm.yaml", "--kind", kind, "--coverage-at", "60", "-o", str(out)]
+        result = invoke("plot", *args)
+        assert result.exit_code == 2 and "applies to --kind coverage only" in result.output
+        assert not out.exists()

@@ -11,19 +11,23 @@ name and bumper); ``draw(kind, data, output)`` writes one picture to a PNG or SV
 from __future__ import annotations
 
 import math
+import textwrap
 from array import array
 from dataclasses import dataclass
 
 import numpy as np
 
-from .palette import FLOOR, NEUTRAL, PALETTE, UNSWEPT, short_name, state_colors
+from .palette import FLOOR, NEUTRAL, PALETTE, UNSWEPT, state_colors, unique_names
 from .records import Sink, TraceInfo
 
 KINDS = ("path", "coverage", "timeline")
 FORMATS = (".png", ".svg")
 DPI = 150
 STILL = 0.01  # metres: a stretch of one state that travels less ...
-STILL_TIME = 0.2  # seconds: ... while lasting longer is drawn as a turn on the spot (an arc)
+STILL_TIME = 0.2  # seconds: ... while lasting longer ...
+STILL_TURN = 0.02  # radians: ... and turning more is drawn as a turn on the spot (an arc)
+LABEL_CHARS = 40  # a legend entry or timeline row longer than this is cut in its middle
+TITLE_CHARS = {"path": 64, "coverage": 110, "timeline": 90}  # a line of a title, at most
 
 
 class PathRecorder(Sink):
@@ -66,6 +70,8 @@ class PlotData:
     window: tuple[float, float] | None = None
     zoom: bool | None = None  # path: frame the window's path, not the room (None: if window)
     origin: float = 0.0  # coverage: the time it was measured from (a window's start)
+    of_window: bool = False  # coverage: counted from the window's start, not the run's
+    kind: str = ""  # the behavior's: "fsm" (states are active) or "bt" (leaves are)
 
     @classmethod
     def from_run(cls, result, recorder: PathRecorder, world, radius, tracker=None, window=None):
@@ -91,6 +97,7 @@ class PlotData:
             floor=None if grid is None else grid.floor,
             cell=grid.cell if grid is not None else 0.01,
             window=window,
+            kind=result.kind,
         )
 
     def span(self) -> tuple[int, int]:
@@ -122,19 +129,57 @@ class PlotData:
         coverage["checkpoints"] = {_key(c): shifted.get(_key(c - t0)) for c in inside}
         self.coverage, self.first, self.floor = coverage, grid.first.copy(), grid.floor
         self.origin = t0
+        self.of_window = True
 
     def colors(self) -> dict[str, str]:
         return state_colors(self.names, self.is_leaf)
 
-    def title(self, what: str = "") -> str:
-        parts = [self.behavior, f"seed {self.seed}", f"{self.duration:g} s"]
+    def labels(self) -> dict[str, str]:
+        """What legends and rows call each state or leaf: its shortest unambiguous path
+        suffix (see palette.unique_names), cut in the middle if too long to fit."""
+        active = [name for name, leaf in zip(self.names, self.is_leaf, strict=True) if leaf]
+        return {name: ellipsize(label) for name, label in unique_names(active).items()}
+
+    def seconds(self, t: float) -> str:
+        """A time of this run, to as many decimals as tell one step from the next (the same
+        for the duration and the window's ends: 10.02 s, window 10–10.02 s)."""
+        digits = max(0, math.ceil(-math.log10(self.dt) - 1e-9))
+        text = f"{t:.{digits}f}"
+        return text.rstrip("0").rstrip(".") if "." in text else text
+
+    def title(self, what: str = "", width: int = TITLE_CHARS["coverage"]) -> str:
+        """The behavior, seed, duration and coverage (saying whether it counts from the
+        window's start), then the window; lines wrapped at ``width`` characters."""
+        name = f"{what}: {self.behavior}" if what else self.behavior
+        parts = [name, f"seed {self.seed}", f"{self.seconds(self.duration)} s"]
         if self.coverage is not None:
-            parts.append(f"coverage {self.coverage['percent']:.1f} %")
-        head = " · ".join(parts)
+            where = " in the window" if self.of_window else ""
+            parts.append(f"coverage {self.coverage['percent']:.1f} %{where}")
+        lines = _wrap(parts, width)
         if self.window is not None:
             k0, k1 = self.span()
-            head += f"\nwindow {k0 * self.dt:g}–{k1 * self.dt:g} s"
-        return f"{what}: {head}" if what else head
+            lines.append(f"window {self.seconds(k0 * self.dt)}–{self.seconds(k1 * self.dt)} s")
+        return "\n".join(lines)
+
+
+def ellipsize(text: str, most: int = LABEL_CHARS) -> str:
+    """``text`` cut in its middle to ``most`` characters: both ends tell names apart."""
+    if len(text) <= most:
+        return text
+    head = (most - 1) // 2
+    return text[:head] + "…" + text[len(text) - (most - 1 - head) :]
+
+
+def _wrap(parts: list[str], width: int) -> list[str]:
+    """Lines of ``parts`` joined by " · ", broken between parts where it can be (a part
+    longer than a line, a long name, is broken itself)."""
+    lines: list[str] = []
+    for part in parts:
+        if lines and len(lines[-1]) + 3 + len(part) <= width:
+            lines[-1] += " · " + part
+        else:
+            lines += textwrap.wrap(part, width) or [part]
+    return lines
 
 
 def parse_window(text: str | None) -> tuple[float, float] | None:
@@ -259,6 +304,15 @@ def _turn(ax, x, y, start, end, rho, color) -> None:
         )
 
 
+def _on_the_spot(px, py, theta, seconds: float) -> bool:
+    """Whether a stretch of one state turned on the spot: long enough, it went nowhere but
+    its heading changed (pinned against a wall with its heading kept, it did not turn)."""
+    if seconds < STILL_TIME or np.hypot(np.diff(px), np.diff(py)).sum() >= STILL:
+        return False
+    turns = np.angle(np.exp(1j * np.diff(theta)))  # each step's turn, wrapped to (-pi, pi]
+    return bool(np.abs(turns).sum() >= STILL_TURN)
+
+
 def draw_path(data: PlotData, fig) -> None:
     from matplotlib.collections import LineCollection
     from matplotlib.lines import Line2D
@@ -278,7 +332,7 @@ def draw_path(data: PlotData, fig) -> None:
         px, py = xs[a : b + 1], ys[a : b + 1]
         if name not in seen:
             seen.append(name)
-        if (e - s) * data.dt >= STILL_TIME and np.hypot(np.diff(px), np.diff(py)).sum() < STILL:
+        if _on_the_spot(px, py, data.theta[a : b + 1], (e - s) * data.dt):
             # Turning on the spot draws no line: an arc arrow shows the turn instead.
             _turn(ax, px[0], py[0], data.theta[a], data.theta[b], 0.6 * data.radius, color)
             still_names.add(name)
@@ -298,8 +352,9 @@ def draw_path(data: PlotData, fig) -> None:
     ax.scatter([xs[k1]], [ys[k1]], marker="o", s=25, color="#000000", zorder=7)
     handles = []
     order = [n for n in data.names if n in seen]
+    labels = data.labels()
     for name in order:
-        label = short_name(name)
+        label = labels.get(name, ellipsize(name))
         if name in still_names:
             label += " (turning on the spot: arc)"
         handles.append(Line2D([], [], color=colors.get(name, NEUTRAL), lw=2.5, label=label))
@@ -330,7 +385,7 @@ def draw_path(data: PlotData, fig) -> None:
     )
     if data.zoom if data.zoom is not None else data.window is not None:
         _frame(ax, xs[k0 : k1 + 1], ys[k0 : k1 + 1], data.radius)
-    ax.set_title(data.title(), fontsize=11)
+    ax.set_title(data.title(width=TITLE_CHARS["path"]), fontsize=11)
     ax.grid(True, color="#dddddd", lw=0.5, zorder=1)
 
 
@@ -385,24 +440,50 @@ def draw_coverage(data: PlotData, fig) -> None:
     over = data.coverage.get("over_time") or []
     ts = t0 + np.arange(len(over))
     curve.plot(ts, over, color=PALETTE[0], lw=2)
-    for key, value in (data.coverage.get("checkpoints") or {}).items():
-        if value is not None:
-            curve.scatter([float(key)], [value], color=PALETTE[2], zorder=5, s=25)
-            curve.annotate(
-                f"{value:.1f} % at {key} s",
-                (float(key), value),
-                textcoords="offset points",
-                xytext=(-6, 8),
-                ha="right",
-                fontsize=9,
-            )
     curve.set_xlabel("time (s)")
     curve.set_ylabel("coverage (%)")
     curve.set_ylim(0, 100)
     curve.set_xlim(t0, max(t0 + 1, t1))
     curve.grid(True, color="#dddddd", lw=0.5)
     curve.set_title("coverage over time", fontsize=11)
-    fig.suptitle(data.title(), fontsize=12)
+    fig.suptitle(data.title(width=TITLE_CHARS["coverage"]), fontsize=12)
+    checkpoints = (data.coverage.get("checkpoints") or {}).items()
+    _mark_checkpoints(
+        fig, curve, [(float(k), v, f"{v:.1f} % at {k} s") for k, v in checkpoints if v is not None]
+    )
+
+
+# Where a checkpoint's label goes, offset from its point (points): first below and right of
+# it, where a coverage curve (it never decreases) cannot pass, or else above and left of it
+# (nor there); only if neither fits inside the axes, the other two corners.
+CHECKPOINT_PLACES = (
+    ((6, -6), "left", "top"),
+    ((-6, 6), "right", "bottom"),
+    ((-6, -6), "right", "top"),
+    ((6, 6), "left", "bottom"),
+)
+
+
+def _mark_checkpoints(fig, ax, points) -> None:
+    """Each (time, percent, label) marked on the curve, its label inside the axes."""
+    notes = []
+    for t, value, text in points:
+        ax.scatter([t], [value], color=PALETTE[2], zorder=5, s=25)
+        note = ax.annotate(text, (t, value), xytext=(6, -6), textcoords="offset points", fontsize=9)
+        note.set_in_layout(False)  # placed after the layout, which must not move for it
+        notes.append(note)
+    if not notes:
+        return
+    fig.draw_without_rendering()  # the layout, hence where the axes and labels fall
+    frame = ax.get_window_extent()
+    for note in notes:
+        for offset, ha, va in (*CHECKPOINT_PLACES, CHECKPOINT_PLACES[0]):
+            note.xyann = offset
+            note.set(ha=ha, va=va)
+            box = note.get_window_extent()
+            inside = frame.x0 <= box.x0 and box.x1 <= frame.x1
+            if inside and frame.y0 <= box.y0 and box.y1 <= frame.y1:
+                break
 
 
 def draw_timeline(data: PlotData, fig) -> None:
@@ -428,15 +509,15 @@ def draw_timeline(data: PlotData, fig) -> None:
     bump_row = len(leaves)
     if len(hits):
         ax.vlines(hits, bump_row - 0.35, bump_row + 0.35, color="#000000", lw=1.2)
-    ax.set_yticks(
-        range(len(leaves) + 1), [short_name(n) for n in leaves] + [f"bumps ({len(hits)})"]
-    )
+    labels = data.labels()
+    ax.set_yticks(range(len(leaves) + 1), [labels[n] for n in leaves] + [f"bumps ({len(hits)})"])
     ax.set_ylim(len(leaves) + 0.6, -0.6)
     ax.set_xlim(k0 * dt, max(k1, k0 + 1) * dt)
     ax.set_xlabel("time (s)")
     ax.grid(True, axis="x", color="#dddddd", lw=0.5)
     ax.set_axisbelow(True)
-    ax.set_title(data.title("active " + ("state" if data.names == leaves else "leaf")), fontsize=11)
+    what = "active state" if data.kind == "fsm" else "active leaf"
+    ax.set_title(data.title(what, width=TITLE_CHARS["timeline"]), fontsize=11)
 
 
 SIZES = {"path": (9.0, 6.0), "coverage": (12.0, 5.0), "timeline": (10.0, 3.2)}
@@ -468,12 +549,20 @@ def draw(kind: str, data: PlotData, output: str) -> str:
     return save(render(kind, data), output)
 
 
+BAND_LABEL = "band: min–max over the seeds"
+
+
 def draw_compare(curves: dict[str, dict], output: str, title: str = "") -> str:
     """Coverage over time of several behaviors: mean with a min-max band. ``curves`` maps a
     behavior's label to its curve (``mean``, ``min``, ``max``: percentages second by
     second; ``runs``: how many runs they sum up), as sim.compare.curves gives them."""
     if not output.lower().endswith(FORMATS):
         raise ValueError("the output file must end in .png or .svg")
+    return save(compare_figure(curves, title), output)
+
+
+def compare_figure(curves: dict[str, dict], title: str = ""):
+    """The ``Figure`` that draw_compare writes."""
     fig = _figure((9.0, 5.0), "constrained")
     ax = fig.add_subplot(1, 1, 1)
     for i, (label, curve) in enumerate(curves.items()):
@@ -490,6 +579,10 @@ def draw_compare(curves: dict[str, dict], output: str, title: str = "") -> str:
     ax.set_ylim(0, 100)
     ax.set_xlim(left=0)
     ax.grid(True, color="#dddddd", lw=0.5)
-    ax.legend(loc="upper left", frameon=False)
-    ax.set_title(title or "coverage over time (band: min–max over seeds)", fontsize=11)
-    return save(fig, output)
+    from matplotlib.patches import Patch
+
+    # Whatever the title says, the legend says what the shaded bands are.
+    band = Patch(facecolor=NEUTRAL, alpha=0.35, lw=0, label=BAND_LABEL)
+    ax.legend(handles=[*ax.get_legend_handles_labels()[0], band], loc="upper left", frameon=False)
+    ax.set_title(title or "coverage over time", fontsize=11)
+    return fig
