@@ -26,8 +26,8 @@ DPI = 150
 STILL = 0.01  # metres: a stretch of one state that travels less ...
 STILL_TIME = 0.2  # seconds: ... while lasting longer ...
 STILL_TURN = 0.02  # radians: ... and turning more is drawn as a turn on the spot (an arc)
-LABEL_CHARS = 40  # a legend entry or timeline row longer than this is cut in its middle
-TITLE_CHARS = {"path": 64, "coverage": 110, "timeline": 90}  # a line of a title, at most
+LABEL_CHARS = 32  # a legend entry or timeline row longer than this is cut in its middle
+TITLE_CHARS = {"path": 56, "coverage": 110, "timeline": 90}  # a line of a title, at most
 
 
 class PathRecorder(Sink):
