@@ -154,12 +154,15 @@ def run_one(prepared: Prepared, seed: int, settings: Settings) -> dict:
 
 def reduce_run(path: str, seed: int, result) -> dict:
     """A RunResult reduced to the figures a comparison needs (plain data)."""
-    from .observe.palette import short_name
+    from .observe.palette import unique_names
 
     coverage = result.extras.get("coverage") or {}
     total = max(result.steps, 1)
+    # Each state or leaf by its shortest unambiguous name: a composed behavior's two
+    # instances of one part (escape/GoBack, escape_home/GoBack) are two shares, not one.
+    label = unique_names(n for i, n in enumerate(result.names) if result.is_leaf[i])
     shares = {
-        short_name(name): round(result.occupancy[i] / total, 6)
+        label[name]: round(result.occupancy[i] / total, 6)
         for i, name in enumerate(result.names)
         if result.is_leaf[i]
     }
@@ -179,7 +182,7 @@ def reduce_run(path: str, seed: int, result) -> dict:
         "time_share": shares,
         "diagnostics": [d["check"] for d in found],
         "never_entered": [
-            short_name(name)
+            label[name]
             for i, name in enumerate(result.names)
             if result.is_leaf[i] and result.entries[i] == 0
         ],
@@ -906,15 +909,15 @@ def _key(seconds: float) -> str:
 
 
 def leaf_names(prepared: Sequence[Prepared]) -> list[str]:
-    """The short names of every state or leaf that can be active, in order."""
-    from .observe.palette import short_name
+    """The names of every state or leaf that can be active, in order, as reduce_run names
+    them (each behavior's shortest unambiguous ones)."""
+    from .observe.palette import unique_names
 
     names: list[str] = []
     for p in prepared:
         compiled = p.compiled()
-        names += [
-            short_name(n) for n, leaf in zip(compiled.names, compiled.is_leaf, strict=True) if leaf
-        ]
+        active = [n for n, leaf in zip(compiled.names, compiled.is_leaf, strict=True) if leaf]
+        names += unique_names(active).values()
     return list(dict.fromkeys(names))
 
 

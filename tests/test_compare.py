@@ -526,3 +526,28 @@ def test_titles_count_in_the_singular_for_one():
                "--duration", "2"],
     )  # fmt: skip
     assert "1 point × 1 seed (3) · 2 s each" in sweep.output
+
+
+def test_a_composed_behaviors_repeated_leaves_are_two_shares_not_one():
+    # clean-and-dock includes escape.yaml twice: both instances have a leaf GoBack.
+    from types import SimpleNamespace
+
+    from roombactl.sim.compare import reduce_run
+
+    names = ["Work", "Work/escape/GoBack", "GoHome", "GoHome/escape_home/GoBack", "Dock"]
+    result = SimpleNamespace(
+        extras={},
+        steps=10,
+        names=names,
+        is_leaf=[False, True, False, True, True],
+        occupancy=[0, 3, 0, 7, 0],
+        entries=[1, 1, 1, 1, 0],
+        behavior="b",
+        world="lab",
+        bumps=0,
+        distance=0.0,
+        transitions=0,
+    )
+    row = reduce_run("b.yaml", 0, result)
+    assert row["time_share"] == {"escape/GoBack": 0.3, "escape_home/GoBack": 0.7, "Dock": 0.0}
+    assert row["never_entered"] == ["Dock"]
