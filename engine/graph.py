@@ -198,20 +198,23 @@ def fsm_dot(behavior: ir.Behavior) -> str:
 
     level(None, "    ")
     start = fsm.states[fsm.initial]
-    lines.append(f"    __start -> {anchor(start)}{_clip('lhead', start)};")
+    start_clip = _clip("lhead", start)
+    attrs = f" [{', '.join(start_clip)}]" if start_clip else ""
+    lines.append(f"    __start -> {anchor(start)}{attrs};")
     for s in fsm.states:
         for k, tr in enumerate(s.transitions, start=1):
             target = fsm.states[tr.target]
             label = _dot_text(f"{k}. {tr.condition.text}")
-            clip = _clip("ltail", s) + _clip("lhead", target)
-            attrs = f'label="{label}"' + (clip.replace(" [", ", ").rstrip("]") if clip else "")
+            attrs = ", ".join([f'label="{label}"', *_clip("ltail", s), *_clip("lhead", target)])
             lines.append(f"    {anchor(s)} -> {anchor(target)} [{attrs}];")
     lines.append("}")
     return "\n".join(lines) + "\n"
 
 
-def _clip(key: str, s: ir.State) -> str:
-    return f" [{key}=cluster_s{s.index}]" if s.children else ""
+def _clip(key: str, s: ir.State) -> list[str]:
+    """The attribute clipping an edge at a compound state's cluster (none for a leaf):
+    a list, so that an edge between two compound states joins both into one ``[...]``."""
+    return [f"{key}=cluster_s{s.index}"] if s.children else []
 
 
 def fsm_text(behavior: ir.Behavior) -> str:

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
+from docs_pages import examples, scratch  # tests/ is on sys.path
 from roombactl.cli import main
 from roombactl.engine.graph import render
 from roombactl.engine.validate import validate_file
@@ -210,29 +211,82 @@ def test_graphs_label_instances_as_traces_and_summaries_name_them(write):
     assert "Forward" not in text
 
 
+# One DOT attribute: key=value, the value a quoted string (any escaped character) or an id.
+_DOT_ATTR = r'\w+=(?:"(?:[^"\\]|\\.)*"|\w+)'
+_DOT_EDGE = rf"(\w+) -> (\w+)(?: \[{_DOT_ATTR}(?:, {_DOT_ATTR})*\])?;"
+
+
 def check_dot_structure(text: str) -> None:
     assert text.startswith("digraph ") and text.rstrip().endswith("}")
     # Nodes and edges at any depth: compound states and a state's tree are clusters.
     declared = set(re.findall(r"^ +(\w+) \[", text, flags=re.M))
-    for a, b in re.findall(r"^ +(\w+) -> (\w+)", text, flags=re.M):
-        assert a in declared and b in declared
+    for line in text.splitlines():
+        if " -> " in re.sub(r'"(?:[^"\\]|\\.)*"', '""', line):  # an edge, one a line
+            # Every edge is `a -> b [k=v, k=v];`: one attribute list, each attribute whole
+            # (an edge between two compound states once wrote `ltail=c0], lhead=c2]`).
+            m = re.fullmatch(" +" + _DOT_EDGE, line)
+            assert m, f"not a DOT edge statement: {line!r}"
+            assert m.group(1) in declared and m.group(2) in declared
     body = re.sub(r'"(?:[^"\\]|\\.)*"', '""', text)  # strings may hold anything
     opened = body.count("{")
     assert opened == body.count("}") == 1 + body.count("subgraph cluster_")
 
 
-def all_graph_inputs(write) -> list[str]:
-    return [*FIXTURES, write(TRICKY_FSM), write(TRICKY_BT)]
+# The docs' example files that show an error on purpose (the page prints its diagnostic).
+DOCS_BROKEN_ON_PURPOSE = {"typo.yaml", "broken.yaml"}
 
 
-def test_dot_structure(write):
-    for path in all_graph_inputs(write):
+def docs_behaviors(where: Path) -> list[str]:
+    """Every behavior file the docs pages show (`<!-- file: NAME -->`), written beside
+    copies of behaviors/ and tests/fixtures/ as the docs tests run them (a spec, which
+    has no `kind:`, is not a behavior)."""
+    pages = sorted(p.name for p in (ROOT / "docs").glob("*.md"))
+    files = [f for page in pages for f in examples(page)[0]]
+    scratch(where, files, ("behaviors", "tests/fixtures"))
+    return [
+        str(where / name)
+        for name, text in files
+        if re.search(r"^kind: (fsm|bt)$", text, flags=re.M) and name not in DOCS_BROKEN_ON_PURPOSE
+    ]
+
+
+def all_graph_inputs(write, tmp_path) -> list[str]:
+    docs = docs_behaviors(tmp_path / "docs")
+    assert len(docs) >= 6  # the pages' examples were found
+    return [*FIXTURES, *docs, write(TRICKY_FSM), write(TRICKY_BT)]
+
+
+def test_the_graph_inputs_hold_a_transition_between_two_compound_states(write, tmp_path):
+    """The case that once wrote a stray `]`: clean-and-dock's Work -> GoHome."""
+    fsms = [validate_file(p).fsm for p in all_graph_inputs(write, tmp_path)]
+    assert any(
+        fsm.states[tr.target].children
+        for fsm in fsms
+        if fsm is not None
+        for s in fsm.states
+        if s.children
+        for tr in s.transitions
+    )
+
+
+def test_mermaid_of_every_state_machine_is_well_formed(write, tmp_path):
+    # The docs' examples too; clean-and-dock's Work -> GoHome is `s0 --> s2` at the top,
+    # a composite state to a composite state, which stateDiagram-v2 draws as such.
+    # (Trees: check_flowchart reads no subgraphs, which the docs' includes draw.)
+    for path in all_graph_inputs(write, tmp_path):
+        behavior = validate_file(path)
+        if behavior.kind == "fsm":
+            check_state_diagram(render(behavior, "mermaid"))
+
+
+def test_dot_structure(write, tmp_path):
+    for path in all_graph_inputs(write, tmp_path):
         check_dot_structure(render(validate_file(path), "dot"))
 
 
 @pytest.mark.skipif(shutil.which("dot") is None, reason="Graphviz `dot` is not installed")
-def test_dot_is_accepted_by_graphviz(write):
-    for path in all_graph_inputs(write):
+def test_dot_is_accepted_by_graphviz(write, tmp_path):
+    for path in all_graph_inputs(write, tmp_path):
         text = render(validate_file(path), "dot")
         done = subprocess.run(
             ["dot", "-Tsvg"], input=text.encode(), capture_output=True, timeout=60, check=False
