@@ -91,7 +91,8 @@ def used_functions(exprs) -> tuple[frozenset[str], frozenset[str]]:
 ORIGIN = "# yaml "  # the comment that says which YAML line the code below comes from
 # ...followed by this and the file, for a line of an included file, and by this and
 # each place of its include chain, innermost first (a run-time error's "included from").
-ORIGIN_FILE = "\t@"
+# Spaces, as the rest of the comment: a YAML path is identifiers and dots, never " @ ".
+ORIGIN_FILE = " @ "
 
 
 class Writer:

@@ -96,6 +96,7 @@ class _Machine:
             return
         for n, k in enumerate(state.children):  # the child it was in when it was left
             with out.block(f"{'elif' if n else 'if'} {hierarchy.history_local(state)} == {k}:"):
+                out.where(self.states[k].path)
                 self.enter(out, [self.states[k]], None)
 
     # -- one leaf's tick -------------------------------------------------------------------
@@ -126,6 +127,7 @@ class _Machine:
         ends = hierarchy.default_leaves(self.fsm, target)
         for n, leaf in enumerate(e for e in ends if e.tree is not None):
             with out.block(f"{'elif' if n else 'if'} s == {leaf.index}:"):
+                out.where(leaf.path)
                 self.trees.tick(out, leaf)  # a tree state runs its tree on its entry tick
         drives = {id(self.drive_of(leaf)) for leaf in ends}
         if len(drives) == 1:
@@ -137,6 +139,7 @@ class _Machine:
             drive = self.drive_of(leaf)
             if not _constant(drive) and drive is not None:
                 with out.block(f"{'elif' if n else 'if'} s == {leaf.index}:"):
+                    out.where(leaf.path)
                     emit_drive(out, drive)
 
     def stay(self, out: Writer, leaf: ir.State) -> None:
@@ -182,6 +185,7 @@ class _Machine:
         if hi - lo <= (CHAIN_STATES if (lo, hi) == (0, len(leaves)) else BUCKET_STATES):
             for i in range(lo, hi):
                 with out.block(f"{'elif' if i > lo else 'if'} s == {leaves[i].index}:"):
+                    out.where(leaves[i].path)  # names the state `s == k` is
                     self.body(out, leaves[i])
             return
         mid = (lo + hi) // 2
