@@ -514,6 +514,12 @@ def run(
     _check_duration(duration)
     _needs_coverage(coverage)
     checkpoints = _checkpoints(coverage_at)
+    if trace_out == "-":
+        raise click.BadParameter(
+            "standard output holds the summary: name a .jsonl file, or write the trace "
+            "alone with 'trace FILE --format jsonl -o -'",
+            param_hint="--trace-out",
+        )
     if trace_out and not trace_out.endswith(".jsonl"):
         raise click.BadParameter("writes JSONL: name it *.jsonl", param_hint="--trace-out")
     _check_output_dir(trace_out, "--trace-out")
@@ -823,8 +829,8 @@ def schema(kind) -> None:
     "-o",
     "--output",
     type=click.Path(dir_okay=False),
-    help="Picture to write, .png or .svg (default: STEM-KIND.png here, STEM being FILE's "
-    "name without its extension).",
+    help="Picture to write, .png or .svg, or - for PNG on standard output (default: "
+    "STEM-KIND.png here, STEM being FILE's name without its extension).",
 )
 @click.option(
     "--kind",
@@ -866,8 +872,8 @@ def plot(
     window_end = span[1] if span and duration is None and math.isfinite(span[1]) else None
     _check_duration(window_end, option="--window", what="END ")
     output = output or f"{'stdin' if file == '-' else Path(file).stem}-{kind}.png"
-    if not output.lower().endswith(plotting.FORMATS):
-        raise click.BadParameter("must end in .png or .svg", param_hint="--output")
+    if plotting.picture_format(output) is None:
+        raise click.BadParameter("must end in .png or .svg, or be -", param_hint="--output")
     _check_output_dir(output, "--output")
     if file.endswith(".jsonl"):  # a trace written by 'run --trace-out'
         if duration is not None or seed is not None or overrides:
@@ -916,7 +922,8 @@ def plot(
             param_hint="--window",
         )
     plotting.draw(kind, data, output)  # atomic: a picture is never left half-written
-    click.echo(output)
+    if output != "-":  # (else standard output holds the picture itself)
+        click.echo(output)
 
 
 # -j at most: each worker is a process with the engine loaded, so -j 100000 ran a machine
@@ -1000,6 +1007,11 @@ def _check_outputs(as_json, as_csv, plot_path, out_path) -> None:
 
     if as_json and as_csv:
         raise click.UsageError("choose one of --json and --csv")
+    if plot_path == STDOUT:
+        raise click.BadParameter(
+            "standard output holds the table (or --json, --csv): name a .png or .svg file",
+            param_hint="--plot",
+        )
     if plot_path and not plot_path.lower().endswith((".png", ".svg")):
         raise click.BadParameter("must end in .png or .svg", param_hint="--plot")
     if out_path == STDOUT and (as_json or as_csv):

@@ -775,7 +775,19 @@ def test_dash_writes_standard_output(tmp_path, monkeypatch):
     assert trace.exit_code == 0 and trace.stdout.startswith("step,t,x")
     graph = invoke("graph", str(root / FSM), "-o", "-")
     assert graph.exit_code == 0 and graph.stdout.startswith("stateDiagram-v2")
+    picture = invoke("plot", str(root / FSM), "--duration", "2", "-o", "-")
+    assert picture.exit_code == 0 and picture.stdout_bytes.startswith(b"\x89PNG\r\n\x1a\n")
     assert not (tmp_path / "-").exists()
+
+
+def test_dash_is_refused_where_standard_output_holds_something_else():
+    root = Path(__file__).resolve().parent.parent
+    runs = invoke("run", str(root / FSM), "--duration", "1", "--trace-out", "-")
+    assert runs.exit_code == 2
+    assert "--trace-out: standard output holds the summary: name a .jsonl file" in runs.output
+    table = invoke("compare", str(root / FSM), "--seeds", "0-1", "--duration", "1", "--plot", "-")
+    assert table.exit_code == 2
+    assert "--plot: standard output holds the table (or --json, --csv)" in table.output
 
 
 @pytest.mark.parametrize("command", ["validate", "run", "trace", "graph", "plot", "compare"])

@@ -203,14 +203,26 @@ def _figure(size: tuple[float, float], layout: str):
     return Figure(figsize=size, dpi=DPI, layout=layout)
 
 
+def picture_format(output: str) -> str | None:
+    """What a picture written to ``output`` is: "png" or "svg" by its name's ending, PNG
+    on standard output (``-``); None for any other name."""
+    from ..outputs import STDOUT
+
+    if output == STDOUT:
+        return "png"
+    return output.rsplit(".", 1)[-1].lower() if output.lower().endswith(FORMATS) else None
+
+
 def save(fig, output: str) -> str:
-    """Write a figure to ``output`` (.png or .svg) atomically; raises OutputError."""
+    """Write a figure to ``output`` (.png or .svg, or ``-``: PNG on standard output)
+    atomically; raises OutputError."""
     from ..outputs import atomic_output
 
-    if not output.lower().endswith(FORMATS):
+    fmt = picture_format(output)
+    if fmt is None:
         raise ValueError("the output file must end in .png or .svg")
     with atomic_output(output, binary=True) as stream:
-        fig.savefig(stream, format=output.rsplit(".", 1)[-1].lower(), dpi=DPI)
+        fig.savefig(stream, format=fmt, dpi=DPI)
     return output
 
 
@@ -543,8 +555,8 @@ def render(kind: str, data: PlotData):
 
 
 def draw(kind: str, data: PlotData, output: str) -> str:
-    """Write the picture to ``output`` (.png or .svg) atomically; return the path."""
-    if not output.lower().endswith(FORMATS):
+    """Write the picture to ``output`` (as ``save``) atomically; return the path."""
+    if picture_format(output) is None:
         raise ValueError("the output file must end in .png or .svg")
     return save(render(kind, data), output)
 
