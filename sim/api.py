@@ -25,7 +25,7 @@ from roombactl.engine.errors import BehaviorFileError, Diagnostic
 from roombactl.engine.inputs import InputError, Naming, api_names
 from roombactl.engine.validate import validate_file
 
-from .observe.records import Sink, TraceInfo, fan_out
+from .observe.records import RunEnd, Sink, TraceInfo, fan_out
 from .runner import BlockHook, RunResult, simulate, steps_for
 from .world import World, check_start, is_world_file, load_world, world_file_diagnostics
 
@@ -389,8 +389,9 @@ def run(
             watch=watch,
             values=info.values,
         )
+    end = RunEnd.of(result)
     for sink in sinks:
-        sink.finish()
+        sink.finish(end)
     if detector is not None:
         result.extras["diagnostics"] = detector.finish(result)
     if tracker is not None:

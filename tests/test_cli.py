@@ -123,7 +123,9 @@ def test_trace_jsonl_then_replay(tmp_path):
     assert json.loads(lines[0])["roombactl_trace"] == 1
     step = json.loads(lines[1])
     assert list(step) == ["step", "t", "x", "y", "theta", "v", "w", "bumper", "active"]
-    assert len(lines) == 1 + 2400
+    assert len(lines) == 1 + 2400 + 1  # the header, the steps, the trailer
+    trailer = json.loads(lines[-1])
+    assert (trailer["interrupted"], trailer["finished"], trailer["steps"]) == (False, False, 2400)
     table = invoke("trace", str(out))
     assert table.exit_code == 0 and "GoBack" in table.output
 

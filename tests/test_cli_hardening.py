@@ -269,7 +269,11 @@ def test_ctrl_c_in_run_marks_the_jsonl_trace_and_the_json_summary_partial(tmp_pa
     rows = out.read_text().splitlines()
     written = len(rows) - 2  # the header and the trailer
     assert summary["trace_out"] == {"path": str(out), "complete": False, "steps": written}
-    assert json.loads(rows[-1]) == {"roombactl_trace_end": 1, "interrupted": True, "steps": written}
+    pose = summary["final_pose"]
+    assert json.loads(rows[-1]) == {
+        "roombactl_trace_end": 1, "interrupted": True, "finished": False, "steps": written,
+        "x": pose["x"], "y": pose["y"], "theta": pose["theta"],
+    }  # fmt: skip
     assert f"interrupted: {out} holds the {written} steps" in err
     replay = invoke("trace", str(out))  # a partial trace replays, and says so
     assert replay.exit_code == 0 and "interrupted: partial" in replay.output

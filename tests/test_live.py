@@ -216,7 +216,7 @@ def test_run_vars_reach_the_trace_out_file(tmp_path):
     rows = [json.loads(line) for line in saved.read_text().splitlines()]
     assert rows[0]["variables"] == ["n"]
     expected = trace_records(str(path), duration=1, variables=["n"])
-    assert [r["n"] for r in rows[1:]] == [r[9] for r in expected]
+    assert [r["n"] for r in rows[1:-1]] == [r[9] for r in expected]  # header, trailer
     bad = runner.invoke(main, [*args[:-1], "nn"])
     assert bad.exit_code == 2 and "did you mean 'n'?" in bad.output
     ignored = runner.invoke(main, ["run", str(path), "--duration", "1", "--vars", "n"])

@@ -3,9 +3,13 @@
 Columns are exactly ``step,t,x,y,theta,v,w,bumper,active``. A JSONL trace starts with one
 header line (behavior, seed, dt, names, event labels, robot radius, world) so that
 ``roombactl trace run.jsonl`` and ``roombactl plot run.jsonl`` can use it later; every other
-line is one step with exactly those keys. A run cut short (Ctrl-C) ends its trace with one
-trailer line, ``{"roombactl_trace_end": 1, "interrupted": true, "steps": N}``; a complete
-trace has no trailer and exactly the header's ``steps`` rows.
+line is one step with exactly those keys, and ``"events": [i, ...]`` (indices into the
+header's ``event_labels``) on a step that fired any (the header says ``"row_events": true``).
+The last line is a trailer: ``{"roombactl_trace_end": 1, "interrupted": false,
+"finished": true, "steps": N, "x": ..., "y": ..., "theta": ...}``: whether Ctrl-C cut the
+run short, whether a final state (or the tree's end) stopped it, the steps run, and the
+pose after the last step. Older traces are read too: no ``events`` (a replay infers the
+transitions from the states), and a trailer only when cut short.
 
 A trace read back is input like any other: ``read_jsonl`` checks the header and every row
 and reports the first problem as ``FILE:LINE:COL: message`` (TraceError).
@@ -19,7 +23,7 @@ import math
 import re
 from typing import IO, Any
 
-from .records import COLUMNS, Sink, TraceInfo, value_text
+from .records import COLUMNS, RunEnd, Sink, TraceInfo, value_text
 
 TRAILER_KEY = "roombactl_trace_end"
 # Ranges a trace's numbers must lie in (wider than any behavior file allows).
@@ -65,16 +69,26 @@ class JsonlSink(Sink):
 
     def start(self, info: TraceInfo) -> None:
         super().start(info)
-        self.stream.write(json.dumps(info.header()) + "\n")
+        # row_events: rows name the events they fired (``"events"``), so that a replay
+        # labels them as the run did; a trace without it is an older one.
+        self.stream.write(json.dumps({**info.header(), "row_events": True}) + "\n")
         self.names, self.dt, self.write = info.names, info.dt, self.stream.write
         self.written = 0
         self.keys = [json.dumps(name) for name in info.variables]
         self.values = info.values
 
-    def finish(self) -> None:
-        if self.written < self.info.steps:  # cut short: say so, so no reader takes it whole
-            trailer = {TRAILER_KEY: 1, "interrupted": True, "steps": self.written}
-            self.stream.write(json.dumps(trailer) + "\n")
+    def finish(self, end: RunEnd | None = None) -> None:
+        """The trailer: how the run ended and where (a row holds its step's start pose)."""
+        if end is None:  # an older trace replayed: all that is known is whether it is whole
+            if self.written < self.info.steps:
+                trailer = {TRAILER_KEY: 1, "interrupted": True, "steps": self.written}
+                self.stream.write(json.dumps(trailer) + "\n")
+            return
+        trailer = {TRAILER_KEY: 1, "interrupted": end.interrupted, "finished": end.finished,
+                   "steps": self.written}  # fmt: skip
+        if end.pose is not None:
+            trailer.update(zip(("x", "y", "theta"), end.pose, strict=True))
+        self.stream.write(json.dumps(trailer) + "\n")
 
     def step(self, k, x, y, theta, v, w, bumper, active, events) -> None:
         name = json.dumps(self.names[active] if active >= 0 else "")
@@ -82,13 +96,18 @@ class JsonlSink(Sink):
         self.write(
             f'{{"step": {k}, "t": {k * self.dt!r}, "x": {x!r}, "y": {y!r}, "theta": {theta!r}, '
             f'"v": {v!r}, "w": {w!r}, "bumper": {"true" if bumper else "false"}, '
-            f'"active": {name}{self._variables()}}}\n'
+            f'"active": {name}{self._variables()}{_events(events)}}}\n'
         )
 
     def _variables(self) -> str:
         """--vars: the variables' values after the nine keys."""
         pairs = zip(self.keys, self.values, strict=True)
         return "".join(f", {key}: {json.dumps(value)}" for key, value in pairs)
+
+
+def _events(events) -> str:
+    """The events a step fired (indices into the header's event_labels), if any."""
+    return f', "events": [{", ".join(map(str, events))}]' if events else ""
 
 
 class TraceError(ValueError):
@@ -128,6 +147,8 @@ def _header_problem(header: dict) -> tuple[str, str] | None:
         ("world", isinstance(header.get("world", ""), str), "must be a string"),
         ("world_ref", header.get("world_ref") is None
          or isinstance(header.get("world_ref"), str | dict), "must name a world"),
+        ("row_events", isinstance(header.get("row_events", False), bool),
+         "must be true or false"),
     ]  # fmt: skip
     for key, ok, problem in checks:
         if not ok:
@@ -171,21 +192,68 @@ def _decoded(path: str, number: int, raw: bytes) -> str:
         raise TraceError(path, number, col, f"not UTF-8 text: {exc.reason}") from None
 
 
-def _keys_problem(row: dict, keys: list[str]) -> tuple[str, str] | None:
+def _keys_problem(row: dict, keys: list[str], optional: tuple[str, ...]) -> tuple[str, str] | None:
     """(key, message) for the first key a row lacks or has too many, in the file's order."""
     for key in keys:
         if key not in row:
             return "", f"missing key {key!r} (a row has {', '.join(keys)})"
     for key in row:
-        if key not in keys:
+        if key not in keys and key not in optional:
             return key, f"unknown key {key!r} (a row has {', '.join(keys)})"
     return None
 
 
+def _events_problem(row: dict, labels: int) -> tuple[str, str] | None:
+    """A row's ``events``: a non-empty list of indices into the header's event_labels."""
+    if "events" not in row:
+        return None
+    events = row["events"]
+    good = (
+        isinstance(events, list)
+        and len(events) > 0
+        and all(isinstance(e, int) and not isinstance(e, bool) and 0 <= e < labels for e in events)
+    )
+    if good:
+        return None
+    return "events", f"must be a non-empty list of event_labels indices (0 to {labels - 1})"
+
+
+def _trailer_problem(trailer: dict, header: dict) -> tuple[str, str] | None:
+    """(key, problem) of the first thing wrong with a trailer whose steps are right."""
+    for key in ("interrupted", "finished"):
+        if not isinstance(trailer.get(key, False), bool):
+            return key, "must be true or false"
+    for key, bound in (("x", MAX_COORD), ("y", MAX_COORD), ("theta", MAX_THETA)):
+        value = trailer.get(key, 0.0)
+        if not (_number(value) and abs(value) <= bound):
+            return key, f"must be a finite number within ±{bound:g}"
+    ended = trailer.get("interrupted", True) or trailer.get("finished", False)
+    if not ended and trailer["steps"] != header["steps"]:
+        return "steps", (
+            f"a run neither finished nor interrupted has all its {header['steps']} steps"
+        )
+    return None
+
+
+def _ending(trailer: dict) -> dict:
+    """What a trailer tells the header: interrupted (an older trailer always was),
+    finished, and the pose after the last step when it has one."""
+    ending = {
+        "interrupted": trailer.get("interrupted", True),
+        "finished": trailer.get("finished", False),
+        "steps_run": trailer["steps"],
+    }
+    if all(key in trailer for key in ("x", "y", "theta")):
+        ending["final_pose"] = (trailer["x"], trailer["y"], trailer["theta"])
+    return ending
+
+
 def read_jsonl(path: str):
     """Read a JSONL trace back: (header, iterator of step dicts), each checked as it is
-    read. Raises TraceError (located). A trailer (an interrupted run) sets
-    ``header["interrupted"] = True`` once the rows have been read."""
+    read. Raises TraceError (located). Once the rows have been read, the trailer sets
+    ``header["interrupted"]``, ``header["finished"]``, ``header["steps_run"]`` and
+    ``header["final_pose"]`` (an older trailer: interrupted, no pose; an older complete
+    trace has no trailer, and sets none of them)."""
     try:
         # Bytes, decoded line by line: a text stream decodes ahead by blocks, so a bad
         # byte on line 4 was reported on line 1.
@@ -216,7 +284,10 @@ def read_jsonl(path: str):
     names = set(header["names"])
     variables = header.get("variables", [])
     keys = [*COLUMNS, *(variables if _strings(variables) else [])]  # (in the file's order)
-    header.pop("interrupted", None)
+    for key in ("interrupted", "finished", "steps_run", "final_pose"):  # the trailer's
+        header.pop(key, None)
+    optional = ("events",) if header.get("row_events") is True else ()
+    labels = len(header.get("event_labels", []))
 
     def rows():
         expected, ended = 0, False
@@ -238,18 +309,23 @@ def read_jsonl(path: str):
                             raise TraceError(path, number, _column(line, "steps"),
                                              f"trailer: steps: expected {expected}, the rows "
                                              "read")  # fmt: skip
-                        header["interrupted"] = bool(row.get("interrupted", True))
+                        trailer_problem = _trailer_problem(row, header)
+                        if trailer_problem:
+                            key, message = trailer_problem
+                            raise TraceError(path, number, _column(line, key),
+                                             f"trailer: {key}: {message}")  # fmt: skip
+                        header.update(_ending(row))
                         ended = True
                         continue
                     if not isinstance(row, dict):
                         raise TraceError(
                             path, number, 1, f"expected an object of {', '.join(keys)}"
                         )
-                    key_problem = _keys_problem(row, keys)
+                    key_problem = _keys_problem(row, keys, optional)
                     if key_problem:
                         key, message = key_problem
                         raise TraceError(path, number, _column(line, key) if key else 1, message)
-                    problem = _row_problem(row, expected, names)
+                    problem = _row_problem(row, expected, names) or _events_problem(row, labels)
                     if problem:
                         key, message = problem
                         raise TraceError(path, number, _column(line, key), f"{key}: {message}")

@@ -49,6 +49,24 @@ class TraceInfo:
         }
 
 
+@dataclass(frozen=True)
+class RunEnd:
+    """How a run ended, for the sinks' ``finish``: the steps it ran, whether a final state
+    (or the tree's end) stopped it or Ctrl-C did, and the pose after its last step (the
+    summary's final pose; a step's row holds the pose at its start)."""
+
+    steps: int
+    finished: bool = False
+    interrupted: bool = False
+    pose: tuple[float, float, float] | None = None
+
+    @classmethod
+    def of(cls, result) -> RunEnd:
+        """A RunResult's end."""
+        return cls(result.steps, result.finished is not None, result.interrupted,
+                   tuple(result.final_pose))  # fmt: skip
+
+
 def value_text(value) -> str:
     """A variable's value in CSV and tables: true/false, or the number's repr."""
     if isinstance(value, bool):
@@ -65,8 +83,8 @@ class Sink:
     def step(self, k, x, y, theta, v, w, bumper, active, events) -> None:  # pragma: no cover
         raise NotImplementedError
 
-    def finish(self) -> None:
-        pass
+    def finish(self, end: RunEnd | None = None) -> None:
+        """The run is over; ``end`` says how (None: unknown, e.g. an old trace replayed)."""
 
 
 def fan_out(sinks: list[Sink]):

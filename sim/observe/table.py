@@ -1,11 +1,15 @@
 """The trace table: one row per event (each transition or change of leaf, plus the first
-and last step), or one row every ``every`` seconds. Rendered with rich."""
+step and the end), or one row every ``every`` seconds. Rendered with rich.
+
+A row is a step: its time, the pose at its start (θ in radians, not wrapped) and the
+command applied during it. The last row, ``end``, is where the run ended, at steps·dt:
+the summary's final pose, with the last step's command and bumper."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
-from .records import Sink, TraceInfo, value_text
+from .records import RunEnd, Sink, TraceInfo, value_text
 
 
 @dataclass
@@ -54,9 +58,17 @@ class TableSink(Sink):
         self.last = row
         self.previous = active
 
-    def finish(self) -> None:
-        if self.last is not None and (not self.rows or self.rows[-1].step != self.last.step):
-            last = self.last
+    def finish(self, end: RunEnd | None = None) -> None:
+        last = self.last
+        if last is None:
+            return
+        if end is not None and end.pose is not None:
+            # Where the run ended (the summary's final pose), after its last step, with
+            # the command and bumper reading of that step.
+            x, y, theta = end.pose
+            self.rows.append(replace(last, step=end.steps, t=end.steps * self.dt,
+                                     event="end", x=x, y=y, theta=theta))  # fmt: skip
+        elif not self.rows or self.rows[-1].step != last.step:  # an older trace: no pose
             if not self.stride:
                 last.event = last.event or "end"
             self.rows.append(last)
@@ -73,7 +85,7 @@ class TableSink(Sink):
         table.add_column("time", justify="right", no_wrap=True)
         table.add_column(kind, no_wrap=True, style="bold")
         table.add_column("event", no_wrap=True)
-        for col in ("x", "y", "θ", "v", "w"):
+        for col in ("x", "y", "θ (rad)", "v", "w"):
             table.add_column(col, justify="right", no_wrap=True)
         table.add_column("bumper", justify="center")
         for name in self.info.variables:
@@ -122,17 +134,33 @@ def replay_jsonl(header: dict, rows, sink: Sink) -> None:
     )  # everything the header holds: a replay written as JSONL keeps it
     sink.start(info)
     previous = None
+    written = header.get("row_events") is True  # else an older trace: inferred
     for row in rows:
         name = row["active"]
         events: tuple[int, ...] = ()
-        if previous is not None and name != previous:
+        if written:
+            events = tuple(row.get("events", ()))
+        elif previous is not None and name != previous:
             candidates = by_edge.get((previous, name), [])
             events = tuple(candidates) if len(candidates) == 1 else ()
         previous = name
         info.values[:] = [row[v] for v in info.variables]
         sink.step(row["step"], row["x"], row["y"], row["theta"], row["v"], row["w"],
                   row["bumper"], index.get(name, -1), events)  # fmt: skip
-    sink.finish()
+    sink.finish(_end(header))
+
+
+def _end(header: dict) -> RunEnd | None:
+    """How the replayed run ended, from its trailer (read by now); None for an older
+    complete trace, which has none."""
+    if "interrupted" not in header:
+        return None
+    return RunEnd(
+        steps=header["steps_run"],
+        finished=header["finished"],
+        interrupted=header["interrupted"],
+        pose=header.get("final_pose"),
+    )
 
 
 def _short(value) -> str:
