@@ -721,7 +721,7 @@ def trace(
             if result.interrupted:
                 title += " · interrupted: partial"
             found = result.extras.get("diagnostics", [])
-        from roombactl.sim.observe.summary import warning_lines
+        from roombactl.sim.observe.summary import located_lines, warning_lines
 
         key = "leaves" if result is not None and result.kind != "fsm" else "states"
         if isinstance(sink, TableSink):
@@ -731,8 +731,8 @@ def trace(
             for _, message in warning_lines(found, key):
                 _print_rich(Text(f"⚠ {message}", style="yellow"), stream)
         else:
-            for check, message in warning_lines(found, key):
-                click.echo(f"warning: {message} [{check}]", err=True)
+            for line in located_lines(found, key):
+                click.echo(line, err=True)
     if result is not None and result.interrupted:
         if fmt != "table":
             extra = ", its last line marks it partial" if fmt == "jsonl" else ""

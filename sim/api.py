@@ -344,11 +344,15 @@ def run(
         sink.start(info)
     detector = None
     if diagnostics:
-        from .diagnostics import RunDiagnostics, Thresholds, chain_hooks
+        from .diagnostics import RunDiagnostics, Thresholds, chain_hooks, yaml_places
 
         thresholds = diagnostics if isinstance(diagnostics, Thresholds) else None
         detector = RunDiagnostics(
-            kind=behavior.kind, names=compiled.names, dt=behavior.dt, thresholds=thresholds
+            kind=behavior.kind,
+            names=compiled.names,
+            dt=behavior.dt,
+            thresholds=thresholds,
+            places=yaml_places(behavior),
         )
         if fast is None:  # the compiled loop's blocks go to the detector in one pass
             hook = chain_hooks(hook, detector)

@@ -15,10 +15,15 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, fields
 from typing import TYPE_CHECKING
 
+from roombactl.engine.errors import Diagnostic
+
 if TYPE_CHECKING:
+    from roombactl.engine.compose import Origin
+
     from .runner import BlockState, RunResult
 
 
@@ -64,9 +69,35 @@ class _Window:
     detail: dict
 
 
+def yaml_places(behavior) -> Callable[[str], Origin | None]:
+    """Where each state or tree node a run names (by its name in traces: ``GoBack``,
+    ``Clean/Spiral``, ``root/node1/MoveForward``) is written, included files and their
+    chains too; None for a name of no state or node of the behavior's own (a machine
+    leaf's states)."""
+    from roombactl.engine.compose import origin
+
+    places: dict[str, tuple] = {}
+    for s in behavior.fsm.states if behavior.fsm is not None else ():
+        places[s.display] = (behavior.source, s.path)
+        if s.tree is not None:  # a state's tree: its leaves are named below the state
+            places.update(
+                (f"{s.display}/{n.path}", (s.tree.source, n.yaml_path)) for n in s.tree.nodes()
+            )
+    places.update((n.path, (behavior.source, n.yaml_path)) for n in behavior.nodes())
+
+    def place(name: str) -> Origin | None:
+        found = places.get(name)
+        return origin(*found) if found is not None else None
+
+    return place
+
+
 class RunDiagnostics:
     """Block hook collecting run diagnostics; ``finish(result)`` returns them as dicts
-    ``{check, message, start, end}`` (times in simulated seconds)."""
+    ``{check, message, start, end}`` (times in simulated seconds), with ``name``, the
+    state or leaf it happened in when there is one, and ``located``: the one-line
+    diagnostic ``FILE:LINE:COL: warning: PATH: message [check]`` at that state's or leaf's
+    place in the YAML, when ``places`` (``yaml_places``) knows it."""
 
     def __init__(
         self,
@@ -75,8 +106,10 @@ class RunDiagnostics:
         names: list[str],
         dt: float,
         thresholds: Thresholds | None = None,
+        places: Callable[[str], Origin | None] | None = None,
     ) -> None:
         self.kind, self.names, self.dt = kind, names, dt
+        self.places = places
         th = self.th = thresholds or Thresholds()
         self.found: list[_Window] = []
         self.prev_done = 0
@@ -228,16 +261,26 @@ class RunDiagnostics:
         kind = "state" if result.kind == "fsm" else "leaf"
         for i, name in enumerate(result.names):
             if result.is_leaf[i] and result.entries[i] == 0:
-                out.append(
-                    {
-                        "check": "never-entered",
-                        "message": f"never entered: {kind} {name} (in {end:g} s)",
-                        "name": name,
-                        "start": 0.0,
-                        "end": end,
-                    }
-                )
+                found = {
+                    "check": "never-entered",
+                    "message": f"never entered: {kind} {name} (in {end:g} s)",
+                    "name": name,
+                    "start": 0.0,
+                    "end": end,
+                }
+                out.append(self._located(found))
         return out
+
+    def _located(self, found: dict) -> dict:
+        """``found`` with its one-line located form, where its state or leaf is known."""
+        at = self.places(found["name"]) if self.places and found.get("name") else None
+        if at is not None:
+            line = Diagnostic(
+                at.file, at.line, at.col, at.text, found["message"], "warning",
+                found["check"], at.chain,
+            )  # fmt: skip
+            found["located"] = line.render()
+        return found
 
     def _render(self, w: _Window) -> dict:
         th, span = self.th, f"t = {w.start:.2f}–{w.end:.2f} s"
@@ -259,12 +302,14 @@ class RunDiagnostics:
         else:
             span_s = w.end - w.start
             text = f"restart loop{where}: the root finished on every tick for {span_s:.2f} s"
-        return {
+        found = {
             "check": w.check,
             "message": f"{text}, {span}",
+            **({"name": w.where} if w.where else {}),
             "start": round(w.start, 6),
             "end": round(w.end, 6),
         }
+        return self._located(found)
 
 
 def chain_hooks(*hooks):

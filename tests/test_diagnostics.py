@@ -244,7 +244,7 @@ def test_cli_run_and_trace_report_diagnostics():
     assert result.exit_code == 0
     summary = json.loads(result.stdout)
     assert {d["check"] for d in summary["diagnostics"]} >= {"stuck", "restart-loop"}
-    assert set(summary["diagnostics"][0]) == {"check", "message", "start", "end"}
+    assert set(summary["diagnostics"][0]) == {"check", "message", "name", "start", "end", "located"}
     text = runner.invoke(main, ["run", ALL_SEQUENCES, "--duration", "100"])
     assert "⚠ stuck in root/node1/MoveForward: bumper pressed" in text.output
     table = runner.invoke(main, ["trace", ALL_SEQUENCES, "--duration", "100"])
@@ -259,3 +259,39 @@ def test_cli_run_and_trace_report_diagnostics():
     assert not any("bumper pressed" in m for m in messages)
     bad = runner.invoke(main, ["run", ALL_SEQUENCES, "--threshold", "stuk=1"])
     assert bad.exit_code == 2 and "unknown threshold" in bad.output
+
+
+# -- located at the YAML ----------------------------------------------------------------------
+
+
+def test_a_fault_in_a_leaf_is_located_at_the_leaf_in_the_yaml():
+    found = diagnose(ALL_SEQUENCES, duration=600, seed=0)
+    stuck = checks(found, "stuck")[0]
+    assert stuck["name"] == "root/node1/MoveForward"
+    # Line 50 of the fixture is `children: [MoveForward, MoveInSpiral]` under node1, the
+    # first child of the root: MoveForward starts at column 48.
+    line = Path(ALL_SEQUENCES).read_text().splitlines()[49]
+    assert line[47:].startswith("MoveForward")
+    assert stuck["located"] == (
+        f"{ALL_SEQUENCES}:50:48: warning: tree.children[0].children[0]: {stuck['message']} [stuck]"
+    )
+
+
+def test_trace_prints_run_faults_located_on_stderr_with_the_include_chain():
+    result = CliRunner().invoke(
+        main,
+        ["trace", "behaviors/clean-and-dock.yaml", "--duration", "5", "--format", "csv"],
+    )
+    assert result.exit_code == 0
+    # escape.yaml's GoBack, included by cleaning.yaml (its line 33), which clean-and-dock
+    # includes (its line 36), is written at line 31, column 14 of escape.yaml.
+    assert (
+        "behaviors/parts/escape.yaml:31:14: warning: tree.children[0]: never entered: state "
+        "Work/Clean/cleaning/escape/GoBack (in 5 s) [never-entered] (included from "
+        "behaviors/parts/cleaning.yaml:33:17, from behaviors/clean-and-dock.yaml:36:25)"
+    ) in result.stderr.splitlines()
+    # A state of the file itself: its own line, no chain.
+    assert any(
+        line.startswith("behaviors/clean-and-dock.yaml:") and "GoHome/Face" in line
+        for line in result.stderr.splitlines()
+    )

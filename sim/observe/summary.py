@@ -161,6 +161,18 @@ def table_items(items: list[dict]) -> list[dict]:
     ]
 
 
+def located_lines(diagnostics: list[dict], key: str) -> list[str]:
+    """The run's diagnostics as one line each, for standard error: located at their state
+    or leaf in the YAML (``FILE:LINE:COL: warning: PATH: message [check]``) when it is
+    known, never-entered ones folded as ``warning_lines`` folds them."""
+    shown = {d["message"]: d for d in diagnostics}
+    lines = []
+    for check, message in warning_lines(diagnostics, key):
+        found = shown.get(message, {})
+        lines.append(found.get("located") or f"warning: {message} [{check}]")
+    return lines
+
+
 def warning_lines(diagnostics: list[dict], key: str) -> list[tuple[str, str]]:
     """(check, message) of each diagnostic to show, never-entered ones folded into one line
     when there are more than caps.NAMES of them (``key``: "states" or "leaves")."""
