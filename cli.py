@@ -255,7 +255,6 @@ def _engine(
     streams: bool = False,
     batch: bool = False,
     prepared=None,
-    sizes=None,
 ) -> str:
     """The engine a command runs on: python or fast (a usage error if fast cannot be).
     A compiled run hands its steps over only when it ends and cannot be stopped half-way,
@@ -274,8 +273,6 @@ def _engine(
         if prepared is not None:
             compiled = functools.partial(fastpath.compiled_all, several)
             sized = functools.partial(fastpath.check_size, several)
-        if sizes is not None:  # (each one's fastpath.size_of, known already)
-            sized = functools.partial(fastpath.most_lines, sizes)
         if live:
             return "python"
         return fastpath.choose(engine, steps, batch=batch, compiled=compiled, sized=sized)
@@ -283,16 +280,16 @@ def _engine(
         raise _usage(exc) from None
 
 
-def _resolve_engine(settings, engine: str, prepared, seed_count: int, steps=None, sizes=None):
+def _resolve_engine(settings, engine: str, prepared, seed_count: int, steps=None):
     """compare/sweep settings with --engine resolved (the install hint printed once when a
     long --engine auto sweep has no numba). Every variant is a compiled loop of its own
     (its constants are pasted into the loop's source), each paying its own build: auto
     weighs the work of the smallest one, its runs over every seed, not all runs together
     (which built an extension per point of a short sweep, several times slower than
     CPython). The hint weighs the whole: what numba would save over the command.
-    ``steps`` and ``sizes``: each variant's steps a run and fastpath.size_of, when known
-    already (a sweep's, from its check of every point: ``prepared`` then prepares each
-    point it is asked for anew, which only a look at the cache of compiled loops does)."""
+    ``steps``: each variant's steps a run, when known already (a sweep's, from its check
+    of every point: ``prepared`` then prepares each point it is asked for anew, which only
+    a look at the cache of compiled loops does)."""
     import dataclasses
 
     from roombactl.sim import fastpath
@@ -303,8 +300,7 @@ def _resolve_engine(settings, engine: str, prepared, seed_count: int, steps=None
     hint = fastpath.hint(sum(per_point), batch=True) if engine == "auto" else None
     if hint:
         click.echo(hint, err=True)
-    least = min(per_point, default=0)
-    chosen = _engine(engine, least, batch=True, prepared=prepared, sizes=sizes)
+    chosen = _engine(engine, min(per_point, default=0), batch=True, prepared=prepared)
     return dataclasses.replace(settings, engine=chosen)
 
 
@@ -1312,23 +1308,16 @@ def sweep(
     labels = [{n: dict(v.overrides)[n] for n in names} for v in variants]
     points = [" ".join(f"{n}={point[n]}" for n in names) for point in labels]
 
-    from roombactl.sim import fastpath
-
-    sized = engine != "python" and fastpath.available()  # (else the loop size is not asked)
-
     def keep(v, p):  # what a sweep keeps of a point: its figures start there
-        size = fastpath.size_of(p) if sized else 0
         return (
             cmp.Aggregate.start(v, p, settings),
             sw.point_values(p, parsed_varies),
             p.steps(duration),
-            size,
         )
 
-    kept = _prepare_variants(variants, settings, points, keep)
-    starts, numbers, steps, sizes = zip(*kept, strict=True)
+    starts, numbers, steps = zip(*_prepare_variants(variants, settings, points, keep), strict=True)
     prepared = cmp.Prepares(variants, settings)  # each point prepared again as it runs
-    settings = _resolve_engine(settings, engine, prepared, len(seed_list), steps, sizes)
+    settings = _resolve_engine(settings, engine, prepared, len(seed_list), steps)
     outcome = _run_variants(
         variants, prepared, seed_list, settings, jobs=jobs, executor=executor,
         address=address, chunk=chunk, sinks=[], out_path=out_path, points=points,

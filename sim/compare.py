@@ -255,57 +255,6 @@ def _fast_results(prepared: Prepared, seeds: Sequence[int], settings: Settings) 
         return [r for s in seeds for r in _fast_results(prepared, [s], settings)]
 
 
-class _Shipped:
-    """A variant shared after the workers started (a sweep's point), as its chunks carry it:
-    its world pickled apart and named by its content, so that a worker unpickles each world
-    once and every point it runs shares it, with the contact and sensor grids built for it
-    (as forked workers share the one world the parent's points have; a world of its own
-    per point built them again for each: a 100-point sweep ran five times slower). Unpickled,
-    it is the ``(which, prepared)`` pair it unpacks to here."""
-
-    def __init__(self, which: int, prepared: Prepared) -> None:
-        self.which, self.prepared = which, prepared
-
-    def __iter__(self) -> Iterator:
-        return iter((self.which, self.prepared))
-
-    def __reduce__(self):
-        import hashlib
-
-        world = _world_bytes(self.prepared.world)
-        key = hashlib.sha256(world).hexdigest()
-        return (_unship, (self.which, self.prepared.behavior, key, world))
-
-
-def _world_bytes(world) -> bytes:
-    """A world pickled. One that ran here holds the functions built for its contact and
-    sensor code, which pickle refuses (nested functions): cloudpickle (Dask's) takes them,
-    as it did when Dask scattered every variant at the start."""
-    import pickle
-
-    try:
-        return pickle.dumps(world, protocol=pickle.HIGHEST_PROTOCOL)
-    except (AttributeError, TypeError, pickle.PicklingError) as exc:
-        try:
-            import cloudpickle  # type: ignore[import-untyped]
-        except ImportError:
-            raise exc from None
-        return cloudpickle.dumps(world, protocol=pickle.HIGHEST_PROTOCOL)
-
-
-_worlds: dict[str, object] = {}  # in a worker: the worlds of shipped variants, by content
-
-
-def _unship(which: int, behavior, key: str, world: bytes) -> tuple[int, Prepared]:
-    import pickle
-
-    from .api import Prepared
-
-    if key not in _worlds:
-        _worlds[key] = pickle.loads(world)
-    return which, Prepared(behavior, _worlds[key])  # type: ignore[arg-type]
-
-
 def _variant_chunk(item: tuple[int, Prepared], seeds: Sequence[int], settings: Settings):
     """run_chunk for the variant ``item = (index, prepared)``: a failing run says which."""
     which, prepared = item
@@ -706,7 +655,7 @@ class _Window:
 
     def open(self, which: int) -> None:
         if which >= self._shared:
-            self._executor.share(which, _Shipped(which, self._read(which)))
+            self._executor.share(which, (which, self._read(which)))
             self._shared = which + 1
 
     def close(self, which: int) -> None:

@@ -264,26 +264,7 @@ def _sized(prepared):
 def check_size(several) -> int:
     """The lines of the biggest loop of several prepared behaviors (``loop_lines``); TooBig
     when one is too big for the fast path. Generates no loop source."""
-    return most_lines(size_of(prepared) for prepared in several)
-
-
-def size_of(prepared) -> int | TooBig:
-    """check_size of one prepared behavior, its TooBig returned, not raised: what a sweep
-    keeps of each point, which it does not keep (most_lines then takes them together)."""
-    try:
-        return loop_lines(_sized(prepared))
-    except TooBig as exc:
-        return exc
-
-
-def most_lines(sizes) -> int:
-    """check_size from each one's size_of: the first TooBig raised, else the most lines."""
-    most = 0
-    for size in sizes:
-        if isinstance(size, TooBig):
-            raise size
-        most = max(most, size)
-    return most
+    return max((loop_lines(_sized(prepared)) for prepared in several), default=0)
 
 
 def build_later(prepared, steps: int) -> bool:
@@ -341,8 +322,6 @@ __all__ = [
     "compiled_already",
     "hint",
     "loop_lines",
-    "most_lines",
-    "size_of",
     "threshold",
     "too_big",
 ]
