@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import functools
 import sys
-from collections.abc import Sequence
 
 import click
 
@@ -268,7 +267,7 @@ def _engine(
     if streams and engine == "auto":
         return "python"
     try:
-        several = prepared if isinstance(prepared, Sequence) else [prepared]
+        several = prepared if isinstance(prepared, list | tuple) else [prepared]
         compiled = sized = None
         if prepared is not None:
             compiled = functools.partial(fastpath.compiled_all, several)
@@ -280,23 +279,18 @@ def _engine(
         raise _usage(exc) from None
 
 
-def _resolve_engine(settings, engine: str, prepared, seed_count: int, steps=None):
+def _resolve_engine(settings, engine: str, prepared, seed_count: int):
     """compare/sweep settings with --engine resolved (the install hint printed once when a
     long --engine auto sweep has no numba). Every variant is a compiled loop of its own
     (its constants are pasted into the loop's source), each paying its own build: auto
     weighs the work of the smallest one, its runs over every seed, not all runs together
     (which built an extension per point of a short sweep, several times slower than
-    CPython). The hint weighs the whole: what numba would save over the command.
-    ``steps``: each variant's steps a run, when known already (a sweep's, from its check
-    of every point: ``prepared`` then prepares each point it is asked for anew, which only
-    a look at the cache of compiled loops does)."""
+    CPython). The hint weighs the whole: what numba would save over the command."""
     import dataclasses
 
     from roombactl.sim import fastpath
 
-    if steps is None:
-        steps = [p.steps(settings.duration) for p in prepared]
-    per_point = [n * seed_count for n in steps]
+    per_point = [p.steps(settings.duration) * seed_count for p in prepared]
     hint = fastpath.hint(sum(per_point), batch=True) if engine == "auto" else None
     if hint:
         click.echo(hint, err=True)
@@ -1029,42 +1023,26 @@ def _table_stream(out_path: str | None):
     return sys.stderr if out_path == STDOUT else None
 
 
-def _prepare_variants(variants, settings, points=(), keep=None):
+def _prepare_variants(variants, settings, points=()):
     """Every variant prepared, every problem of every file reported before any run. With
     ``points`` (a sweep's label of each variant), a problem says at which point it arose
     (the file itself was checked before, so each is a grid point's own): the first, and
-    how many more. What is kept of each is ``keep(variant, prepared)`` (by default the
-    prepared variant): a sweep keeps a few figures and prepares each point again as it
-    runs, so that its points are never all held at once."""
+    how many more."""
     import dataclasses
 
     from roombactl.engine.errors import BehaviorFileError, UsageError
     from roombactl.sim.compare import prepare_variant
 
     found: dict[str, tuple] = {}  # rendered -> (diagnostic, labels of the points with it)
-    kept = []
-    # The first variant whose run length, then whose --cell, does not fit: each said after
-    # every file's problems, in that order (the prepared variants are not kept to ask later).
-    late: dict[str, click.ClickException] = {}
+    prepared = []
     for i, v in enumerate(variants):
         try:
-            p = prepare_variant(v, settings)
+            prepared.append(prepare_variant(v, settings))
         except BehaviorFileError as exc:
             for d in exc.diagnostics:
                 found.setdefault(d.render(), (d, []))[1].append(points[i] if points else "")
-            continue
         except UsageError as exc:  # --set applies to every file; --world to every run
             raise _usage(exc, v.file) from None
-        checks = [("steps", lambda p=p, v=v: _check_steps(p, settings.duration, v.file))]
-        if settings.cell is not None:
-            checks.append(("cell", lambda p=p: _check_cell(p, settings.cell)))
-        for what, check in checks:
-            if what not in late:
-                try:
-                    check()
-                except click.ClickException as exc:  # (dt is each file's own)
-                    late[what] = exc
-        kept.append(keep(v, p) if keep else p)
     problems = []
     for d, labels in found.values():
         if points:
@@ -1073,14 +1051,16 @@ def _prepare_variants(variants, settings, points=(), keep=None):
         problems.append(d)
     if problems:
         _fail_files(problems)
-    for what in ("steps", "cell"):
-        if what in late:
-            raise late[what]
-    return kept
+    for v, p in zip(variants, prepared, strict=True):  # dt is each file's own
+        _check_steps(p, settings.duration, v.file)
+    if settings.cell is not None:
+        for p in prepared:
+            _check_cell(p, settings.cell)
+    return prepared
 
 
 def _run_variants(variants, prepared, seed_list, settings, *, jobs, executor, address, chunk,
-                  sinks, out_path, points=(), aggregates=None):  # fmt: skip
+                  sinks, out_path, points=()):  # fmt: skip
     """Run them all on the chosen executor, ``--out`` written as runs arrive (atomically:
     a failing run leaves no file; Ctrl-C or a lost executor keeps the runs so far, marked
     partial); stop cleanly on a failing run, saying which seed (and ``points[i]``: which
@@ -1105,7 +1085,7 @@ def _run_variants(variants, prepared, seed_list, settings, *, jobs, executor, ad
         try:
             outcome = cmp.run_variants(
                 variants, prepared, seed_list, settings, chosen, chunk=chunk, sinks=sinks,
-                progress=bar, aggregates=aggregates,
+                progress=bar,
             )  # fmt: skip
         except UsageError as exc:  # e.g. an unreachable --address
             raise _usage(exc) from None
@@ -1307,25 +1287,16 @@ def sweep(
     names = [v.name for v in parsed_varies]
     labels = [{n: dict(v.overrides)[n] for n in names} for v in variants]
     points = [" ".join(f"{n}={point[n]}" for n in names) for point in labels]
-
-    def keep(v, p):  # what a sweep keeps of a point: its figures start there
-        return (
-            cmp.Aggregate.start(v, p, settings),
-            sw.point_values(p, parsed_varies),
-            p.steps(duration),
-        )
-
-    starts, numbers, steps = zip(*_prepare_variants(variants, settings, points, keep), strict=True)
-    prepared = cmp.Prepares(variants, settings)  # each point prepared again as it runs
-    settings = _resolve_engine(settings, engine, prepared, len(seed_list), steps)
+    prepared = _prepare_variants(variants, settings, points)
+    settings = _resolve_engine(settings, engine, prepared, len(seed_list))
     outcome = _run_variants(
         variants, prepared, seed_list, settings, jobs=jobs, executor=executor,
         address=address, chunk=chunk, sinks=[], out_path=out_path, points=points,
-        aggregates=starts,
     )  # fmt: skip
     aggs = outcome.aggregates
     key = sw.score_key(duration)
     best = sw.best_point(aggs, key) if outcome.done else None
+    numbers = [sw.point_values(p, parsed_varies) for p in prepared]
     where = f" in {aggs[0].world}" if aggs and aggs[0].world else ""
     title = (
         f"{base.behavior.name}{where}\n{cmp.counted(len(variants), 'point')} × "

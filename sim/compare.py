@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, overload
+from typing import TYPE_CHECKING
 
 from roombactl.engine.errors import ExecutorLost, SimulationError
 from roombactl.engine.limits import BEHAVIOR, seed_problem
@@ -104,29 +104,6 @@ def prepare_variant(variant: Variant, settings: Settings) -> Prepared:
     from .api import prepare
 
     return prepare(variant.file, overrides=dict(variant.overrides), world=settings.world)
-
-
-class Prepares(Sequence["Prepared"]):
-    """Variants prepared as they are read, each anew, none kept: what run_variants takes
-    for a sweep's points, so that only those running are held (every point was checked
-    before, so a point that prepares once prepares again the same)."""
-
-    def __init__(self, variants: Sequence[Variant], settings: Settings) -> None:
-        self._variants, self._settings = variants, settings
-
-    def __len__(self) -> int:
-        return len(self._variants)
-
-    @overload
-    def __getitem__(self, i: int) -> Prepared: ...
-
-    @overload
-    def __getitem__(self, i: slice) -> list[Prepared]: ...
-
-    def __getitem__(self, i: int | slice) -> Prepared | list[Prepared]:
-        if isinstance(i, slice):
-            return [prepare_variant(v, self._settings) for v in self._variants[i]]
-        return prepare_variant(self._variants[i], self._settings)
 
 
 # -- the worker side ---------------------------------------------------------------------
@@ -538,34 +515,23 @@ def run_variants(
     chunk: int | None = None,
     sinks: Sequence[RunSink] = (),
     progress: Callable[[int, int], None] | None = None,
-    aggregates: Sequence[Aggregate] | None = None,
 ) -> Outcome:
     """Every variant on every seed. Chunks go out at most ``executor.slots`` ahead of the
     first unfinished one; finished chunks are put back in order and each run is passed
     to ``sinks`` then folded into its variant's aggregate. Ctrl-C stops the executor and
     returns what was folded in so far (``interrupted``), and so does losing the executor
     (ExecutorLost: ``lost`` says how); a failing run (SimulationError) stops everything and
-    raises RunFailed (which says the variant and the seed).
-
-    ``prepared[i]`` is read once, as variant i's first chunk goes out (or before the
-    workers start, for the first few), and let go once its chunks are folded in: a
-    sequence that prepares each variant as it is read (Prepares) keeps only those running
-    alive, whatever the number of variants. ``aggregates``: each variant's empty aggregate
-    (Aggregate.start), when they are known without it (a sweep's check of every point);
-    else they are started from ``prepared`` here, which reads every one up front."""
-    if aggregates is None:
-        aggregates = [
-            Aggregate.start(v, p, settings) for v, p in zip(variants, prepared, strict=True)
-        ]
-    outcome = Outcome(list(aggregates), len(variants) * len(seeds))
+    raises RunFailed (which says the variant and the seed)."""
+    aggregates = [Aggregate.start(v, p, settings) for v, p in zip(variants, prepared, strict=True)]
+    outcome = Outcome(aggregates, len(variants) * len(seeds))
     abort = True
     try:
+        if executor.inherits or executor.same_machine:
+            warm_up(prepared, settings)
         # No more workers than chunks (at most one a run; fewer with --chunk).
         executor.fit(len(variants) * (math.ceil(len(seeds) / chunk) if chunk else len(seeds)))
-        window = _Window(prepared, settings, executor)
-        executor.start(_variant_chunk, window.first(executor.slots), settings)
+        executor.start(_variant_chunk, list(enumerate(prepared)), settings)
         size = chunk_size(len(seeds), executor.slots, chunk or executor.chunk)
-        per_variant = math.ceil(len(seeds) / size)
         todo = _chunks(len(variants), seeds, size)
         owner: dict[int, int] = {}  # chunk index -> variant, for chunks not yet folded in
         ready: dict[int, list[dict]] = {}
@@ -577,7 +543,6 @@ def run_variants(
                 if job is None:
                     break
                 owner[submitted] = job[0]
-                window.open(job[0])
                 try:
                     executor.submit(submitted, *job)
                 except RunFailed as exc:  # (an executor that runs the chunk right here)
@@ -600,8 +565,6 @@ def run_variants(
                         outcome.aggregates[which].add(row)
                         outcome.done += 1
                     folded += 1
-                if folded % per_variant == 0:  # its last chunk: the variant is done
-                    window.close(which)
                 if progress:
                     progress(outcome.done, outcome.total)
         abort = False
@@ -620,51 +583,6 @@ def run_variants(
     finally:
         executor.close(abort=abort)
     return outcome
-
-
-class _Window:
-    """The variants whose chunks are out: each read from ``prepared`` as its first chunk
-    goes (warmed up when the executor's workers can use that, see warm_up), shared with the
-    executor, and let go once its last chunk is folded in. Chunks go out in variant order
-    and at most ``slots`` unfinished, so at most ``slots + 1`` are open at a time (and the
-    few shared at the start, which worker processes hold for their lifetime)."""
-
-    def __init__(self, prepared: Sequence[Prepared], settings: Settings, executor: Executor):
-        self._prepared, self._settings, self._executor = prepared, settings, executor
-        self._open: dict[int, Prepared] = {}
-        self._shared = 0  # variants below this were shared at the start, or are open now
-
-    def _read(self, which: int) -> Prepared:
-        p = self._prepared[which]
-        if self._executor.inherits or self._executor.same_machine:
-            warm_up([p], self._settings)
-        self._open[which] = p
-        return p
-
-    def first(self, slots: int) -> list[tuple[int, Prepared]]:
-        """The items to start the executor with: the variants of the first chunks (all of
-        a comparison of a few files), so that forked workers inherit them, and their
-        compiled loops loaded here first."""
-        count = min(len(self._prepared), max(1, slots))
-        items = [(i, self._prepared[i]) for i in range(count)]
-        if self._executor.inherits or self._executor.same_machine:
-            warm_up([p for _, p in items], self._settings)
-        self._open.update(items)
-        self._shared = count
-        return items
-
-    def open(self, which: int) -> None:
-        if which >= self._shared:
-            self._executor.share(which, (which, self._read(which)))
-            self._shared = which + 1
-
-    def close(self, which: int) -> None:
-        p = self._open.pop(which, None)
-        self._executor.forget(which)
-        if p is not None and self._settings.engine == "fast":
-            from .fastpath import engine as fast
-
-            fast.forget(p)
 
 
 def run_all(
