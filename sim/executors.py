@@ -2,12 +2,11 @@
 a Dask cluster.
 
 Every executor runs the same chunk function, ``fn(shared[which], seeds, settings) -> rows``
-(sim.compare.run_chunk), on objects sent to its workers once: those known at ``start``
-(worker processes inherit them, a Dask cluster gets them scattered to every worker), then
-any more as the caller ``share``s them (a sweep's points, prepared as their chunks go out),
-until it ``forget``s them. The caller submits chunks, at most ``slots`` of them unfinished at
-a time, and takes them back as they complete (``next_done``) in any order; putting them
-back in order is its business, so no executor can change a result.
+(sim.compare.run_chunk), on objects sent to its workers once (``start``): worker
+processes inherit them, a Dask cluster gets them scattered to every worker. The caller
+submits chunks, at most ``slots`` of them unfinished at a time, and takes them back as they
+complete (``next_done``) in any order; putting them back in order is its business, so no
+executor can change a result.
 """
 
 from __future__ import annotations
@@ -56,17 +55,7 @@ class Executor(ABC):
         del chunks  # (in this process: one worker already)
 
     @abstractmethod
-    def start(self, fn: ChunkFn, shared: Sequence[object], settings: object) -> None:
-        """Start the workers with ``shared[which]`` for each ``which`` below its length."""
-
-    @abstractmethod
-    def share(self, which: int, item: object) -> None:
-        """After ``start``: ``item`` is ``shared[which]`` for the chunks submitted next."""
-
-    @abstractmethod
-    def forget(self, which: int) -> None:
-        """No more chunks of ``which`` will be submitted, and its own are done: release
-        what was shared for it (those shared at ``start`` stay with the workers)."""
+    def start(self, fn: ChunkFn, shared: Sequence[object], settings: object) -> None: ...
 
     @abstractmethod
     def submit(self, index: int, which: int, seeds: Sequence[int]) -> None: ...
@@ -88,15 +77,8 @@ class InProcess(Executor):
     chunk = 4
 
     def start(self, fn, shared, settings) -> None:
-        self._fn, self._settings = fn, settings
-        self._shared: dict[int, object] = dict(enumerate(shared))
+        self._fn, self._shared, self._settings = fn, list(shared), settings
         self._done: deque[tuple[int, list]] = deque()
-
-    def share(self, which, item) -> None:
-        self._shared[which] = item
-
-    def forget(self, which) -> None:
-        self._shared.pop(which, None)
 
     def submit(self, index, which, seeds) -> None:
         self._done.append((index, self._fn(self._shared[which], seeds, self._settings)))
@@ -151,11 +133,6 @@ def _quiet_children():
 
 
 _worker: tuple = ()  # (fn, shared, settings) in a worker process, set once at its start
-# In a worker process, the objects shared after its start, unpickled once each and kept
-# while their chunks may still come (submitted in order: the latest few), so that a
-# point's chunks share one object (and the fast engine's loop made for it).
-_later: dict[int, object] = {}
-KEEP_LATER = 4
 
 
 def ignore_sigint() -> None:
@@ -182,19 +159,9 @@ def _init_worker(fn, shared, settings, parent: int) -> None:
     _worker = (fn, shared, settings)
 
 
-def _pool_task(
-    index: int, which: int, seeds: Sequence[int], payload: bytes | None
-) -> tuple[int, list]:
+def _pool_task(index: int, which: int, seeds: Sequence[int]) -> tuple[int, list]:
     fn, shared, settings = _worker
-    if payload is None:
-        return index, fn(shared[which], seeds, settings)
-    if which not in _later:
-        import pickle
-
-        while len(_later) >= KEEP_LATER:
-            del _later[next(iter(_later))]  # the oldest: its chunks are all out already
-        _later[which] = pickle.loads(payload)
-    return index, fn(_later[which], seeds, settings)
+    return index, fn(shared[which], seeds, settings)
 
 
 class LocalProcesses(Executor):
@@ -226,22 +193,10 @@ class LocalProcesses(Executor):
             with _pool_lost():  # (a worker killed as it starts breaks the pool too)
                 self._pool.submit(int).result()  # start the workers now, inside the hold
         self._pending: set = set()
-        self._payloads: dict[int, bytes] = {}  # shared after the start: sent with each chunk
-
-    def share(self, which, item) -> None:
-        import pickle
-
-        # Pickled once, here: each chunk of it then carries these bytes, a copy and no more.
-        self._payloads[which] = pickle.dumps(item, protocol=pickle.HIGHEST_PROTOCOL)
-
-    def forget(self, which) -> None:
-        self._payloads.pop(which, None)
 
     def submit(self, index, which, seeds) -> None:
-        payload = self._payloads.get(which)
         with _pool_lost():  # (a pool that lost a worker refuses more work)
-            future = self._pool.submit(_pool_task, index, which, tuple(seeds), payload)
-            self._pending.add(future)
+            self._pending.add(self._pool.submit(_pool_task, index, which, tuple(seeds)))
 
     def next_done(self) -> tuple[int, list]:
         from concurrent.futures import FIRST_COMPLETED, wait
@@ -351,23 +306,11 @@ class Dask(Executor):
             workers = len(self._client.scheduler_info().get("workers", {})) or 1
             # (hash=False: keys of their own, not Dask's token of every field, which took
             # 0.24 s for a 150-state FSM, and more with its compiled code cached)
-            futures = self._client.scatter(list(shared), broadcast=True, hash=False)
-            self._shared = dict(enumerate(futures))
+            self._shared = self._client.scatter(list(shared), broadcast=True, hash=False)
         self.slots = 2 * workers
         self._fn, self._settings = fn, settings
         self._completed = as_completed()
         self._started = True
-
-    def share(self, which, item) -> None:
-        from distributed.client import ClosedClientError
-
-        # To one worker: the others fetch it from there when a chunk of it comes their way.
-        with self._losing(OSError, ClosedClientError):
-            # (in a list: scatter would spread a tuple's elements over futures of their own)
-            self._shared[which] = self._client.scatter([item], hash=False)[0]
-
-    def forget(self, which) -> None:
-        self._shared.pop(which, None)  # (its chunks are done: nothing else holds it)
 
     def submit(self, index, which, seeds) -> None:
         from distributed.client import ClosedClientError
@@ -440,7 +383,7 @@ class Dask(Executor):
             if abort and self._futures:
                 client.cancel(list(self._futures))
             if self.address and getattr(self, "_shared", None):
-                client.cancel(list(self._shared.values()))  # a shared cluster: leave nothing
+                client.cancel(self._shared)  # a shared cluster: leave nothing behind
             client.close()
         if cluster is not None:
             cluster.close()

@@ -446,19 +446,6 @@ def chunk_loop(prepared, compiled: CompiledBehavior, cell: float | None) -> Loop
     return _chunk_loops[key][1]
 
 
-def forget(prepared) -> None:
-    """Drop what this process made for a prepared behavior's chunks (its loops, their
-    source and floors): a sweep is done with a point once its chunks are, and keeping
-    every point's would hold them all. The machine code stays loaded (numba's to keep)."""
-    for key in [k for k, (p, _) in _chunk_loops.items() if p is prepared]:
-        del _chunk_loops[key]
-    behavior, world = prepared.behavior, prepared.world
-    for key in [k for k, v in _sources.items() if v[0] is behavior and v[1] is world]:
-        del _sources[key]
-    for key in [k for k, floor in _floors.items() if floor.world is world]:
-        del _floors[key]
-
-
 def warm(prepared, cell: float | None) -> None:
     """Load (or compile) the chunk loop of a prepared behavior now, in this process."""
     loop = chunk_loop(prepared, prepared.compiled(events=True), cell)
