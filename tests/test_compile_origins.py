@@ -125,3 +125,42 @@ def test_a_machine_leaf_names_its_states_in_its_file(tmp_path, monkeypatch):
         2: "# yaml 36:5 states.GoBack" + at,
         3: "# yaml 41:5 states.Rotate" + at,
     }
+
+
+def test_an_origin_comment_reads_back_files_whose_names_hold_its_separator():
+    from roombactl.engine.compile.base import ORIGIN, ORIGIN_FILE, origin_in, origin_part
+
+    files = ["a @ b/parts/escape.yaml", '"quoted".yaml', "plain/x.yaml:3:4"]
+    line = f"{ORIGIN}20:48 leaves.GoBack" + "".join(ORIGIN_FILE + origin_part(f) for f in files)
+    assert origin_part("plain/x.yaml") == "plain/x.yaml"  # (the common case reads as is)
+    found = origin_in([line, "x = 1"], 2)
+    assert (found.file, found.line, found.col, found.text) == (files[0], 20, 48, "leaves.GoBack")
+    assert found.chain == tuple(files[1:])
+
+
+def test_a_run_time_error_in_an_included_file_under_a_folder_named_with_at(tmp_path):
+    import shutil
+
+    from roombactl.engine.errors import SimulationError
+    from roombactl.sim.api import run
+
+    folder = tmp_path / "a @ b"
+    shutil.copytree(ROOT / "behaviors" / "parts", folder / "parts")
+    shutil.copy(ROOT / "behaviors" / "clean-and-dock.yaml", folder)
+    escape = folder / "parts" / "escape.yaml"
+    text = escape.read_text()
+    old = "drive: {linear: BACKWARD_SPEED, angular: 0}"
+    assert old in text
+    escape.write_text(text.replace(old, 'drive: {linear: BACKWARD_SPEED, angular: "sqrt(t - 1)"}'))
+    for engine in ("python", "fast"):
+        try:
+            run(str(folder / "clean-and-dock.yaml"), duration=120, engine=engine)
+        except SimulationError as exc:
+            message = str(exc)
+        else:
+            raise AssertionError("the run should fail at GoBack's drive")
+        assert message.startswith(f"{escape}:20:48: leaves.GoBack.on_enter.drive.angular: ")
+        assert message.endswith(
+            f"(included from {folder}/parts/cleaning.yaml:33:17, "
+            f"from {folder}/clean-and-dock.yaml:36:25)"
+        )

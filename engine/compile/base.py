@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
 
 from .. import ir
@@ -91,8 +92,31 @@ def used_functions(exprs) -> tuple[frozenset[str], frozenset[str]]:
 ORIGIN = "# yaml "  # the comment that says which YAML line the code below comes from
 # ...followed by this and the file, for a line of an included file, and by this and
 # each place of its include chain, innermost first (a run-time error's "included from").
-# Spaces, as the rest of the comment: a YAML path is identifiers and dots, never " @ ".
+# Spaces, as the rest of the comment: a YAML path is identifiers and dots, never " @ ";
+# a file name holding it is written as a JSON string (``origin_part``).
 ORIGIN_FILE = " @ "
+
+
+def origin_part(text: str) -> str:
+    """A file (or FILE:LINE:COL) as an origin comment writes it: as it is, unless it holds
+    the separator or starts with a quote, then as a JSON string (``origin_in`` reads both)."""
+    return json.dumps(text) if ORIGIN_FILE in text or text.startswith('"') else text
+
+
+def _origin_parts(rest: str) -> list[str]:
+    """The files after an origin comment's path (``rest`` starts at the first separator)."""
+    parts = []
+    while rest.startswith(ORIGIN_FILE):
+        rest = rest[len(ORIGIN_FILE) :]
+        if rest.startswith('"'):
+            value, end = json.JSONDecoder().raw_decode(rest)
+            parts.append(value)
+            rest = rest[end:]
+        else:
+            value, sep, tail = rest.partition(ORIGIN_FILE)
+            parts.append(value)
+            rest = sep + tail
+    return parts
 
 
 class Writer:
@@ -109,7 +133,7 @@ class Writer:
             at = origin(self.source, path)
             text = f"{ORIGIN}{at.line}:{at.col} {at.text}"
             if at.file != self.source.file or at.chain:  # in an included file: say which
-                text += ORIGIN_FILE + at.file + chain_suffix(at.chain)
+                text += ORIGIN_FILE + origin_part(at.file) + chain_suffix(at.chain)
             self(text)
 
     def __call__(self, line: str) -> None:
@@ -155,7 +179,7 @@ def emit_drive(out: Writer, drive: ir.Drive | None) -> None:
 
 def chain_suffix(chain: tuple[str, ...]) -> str:
     """An origin comment's include chain (innermost first), after its file."""
-    return "".join(ORIGIN_FILE + where for where in chain)
+    return "".join(ORIGIN_FILE + origin_part(where) for where in chain)
 
 
 def origin_of(lines: list[str], lineno: int) -> tuple[int, int, str] | None:
@@ -171,7 +195,8 @@ def origin_in(lines: list[str], lineno: int) -> Origin | None:
     for text in reversed(lines[: max(0, lineno)]):
         text = text.strip()
         if text.startswith(ORIGIN):
-            text, *files = text.split(ORIGIN_FILE)
+            text, sep, rest = text.partition(ORIGIN_FILE)
+            files = _origin_parts(sep + rest)
             place, _, path = text.removeprefix(ORIGIN).partition(" ")
             line, _, col = place.partition(":")
             file = files[0] if files else ""

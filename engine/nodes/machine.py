@@ -14,7 +14,7 @@ from typing import Any, ClassVar, Literal
 
 from pydantic import Field
 
-from ..compile.base import ORIGIN, ORIGIN_FILE, chain_suffix
+from ..compile.base import ORIGIN, ORIGIN_FILE, chain_suffix, origin_part
 from ..compose import ShiftedSource, leaf_chain
 from ..model.compose import Included
 from .base import FAILURE, RUNNING, SUCCESS, NodeKind, instance_ports
@@ -199,7 +199,7 @@ def _rewrite(
         if stripped.startswith(ORIGIN):
             file, outer = where
             if ORIGIN_FILE not in stripped:  # in the machine's own file: name it
-                line += ORIGIN_FILE + file
+                line += ORIGIN_FILE + origin_part(file)
             return line + outer
         return line
     line = _ENTRIES.sub(lambda m: f"entries[{first_name + int(m[1])}]", line)
