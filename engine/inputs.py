@@ -49,14 +49,22 @@ class Naming(Enum):
     CLI = "cli"
     API = "api"
 
-    def of(self, input: str, key: str | int | None = None, value: str | None = None) -> str:
+    def of(
+        self,
+        input: str,
+        key: str | int | None = None,
+        value: str | None = None,
+        *,
+        bare: bool = False,
+    ) -> str:
         """The input as this caller's user wrote it: ``--set NAME=VALUE`` on the command
         line (its option and the text after it), ``overrides['NAME']='VALUE'`` in Python
-        (its parameter, the item and the value, as Python spells them)."""
+        (its parameter, the item and the value, as Python spells them; ``world=`` for the
+        parameter to give, ``bare``: ``variables`` for one named in a sentence)."""
         option, parameter = PARAMETERS[input]
         if self is Naming.API:
             item = f"[{key!r}]" if key is not None else ""
-            given = f"={value!r}" if value is not None else ("" if item else "=")
+            given = f"={value!r}" if value is not None else ("" if item or bare else "=")
             return f"{parameter}{item}{given}"
         if input == "set" and key is not None:
             return f"{option} {key}" + (f"={value}" if value is not None else "")
@@ -66,7 +74,7 @@ class Naming(Enum):
 
     def say(self, bad: Bad) -> str:
         """One mistake, named this caller's way: ``NAME: PROBLEM``."""
-        other = f"{self.of(bad.other)} " if bad.other else ""
+        other = f"{self.of(bad.other, bare=True)} " if bad.other else ""
         instead = f" (use {self.of(bad.input, value=bad.instead)})" if bad.instead else ""
         return f"{self.of(bad.input, bad.key, bad.value)}: {other}{bad.problem}{instead}"
 

@@ -123,7 +123,7 @@ def test_variables_on_the_fast_engine_name_engine_and_variables():
     message = api_error(
         roombactl.run, WITH_VARIABLES, duration=1, engine="fast", variables=["heading"]
     )
-    assert message == "engine='fast': variables= needs the Python engine (use engine='python')"
+    assert message == "engine='fast': variables needs the Python engine (use engine='python')"
 
 
 def test_the_cli_still_names_engine_and_vars(tmp_path):
