@@ -205,10 +205,20 @@ def fsm_dot(behavior: ir.Behavior) -> str:
         for k, tr in enumerate(s.transitions, start=1):
             target = fsm.states[tr.target]
             label = _dot_text(f"{k}. {tr.condition.text}")
-            attrs = ", ".join([f'label="{label}"', *_clip("ltail", s), *_clip("lhead", target)])
+            # An edge is clipped at a cluster only when its other end lies outside it (a
+            # compound state's edge to itself or into itself stays whole: Graphviz refuses
+            # to clip at a cluster holding both ends).
+            tail = _clip("ltail", s) if not _within(fsm, target, s) else []
+            head = _clip("lhead", target) if not _within(fsm, s, target) else []
+            attrs = ", ".join([f'label="{label}"', *tail, *head])
             lines.append(f"    {anchor(s)} -> {anchor(target)} [{attrs}];")
     lines.append("}")
     return "\n".join(lines) + "\n"
+
+
+def _within(fsm: ir.Fsm, s: ir.State, outer: ir.State) -> bool:
+    """Whether state ``s`` is ``outer`` or lies inside it."""
+    return any(a.index == outer.index for a in fsm.chain(s.index))
 
 
 def _clip(key: str, s: ir.State) -> list[str]:

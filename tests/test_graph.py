@@ -295,6 +295,34 @@ def test_dot_is_accepted_by_graphviz(write, tmp_path):
         assert b"<svg" in done.stdout
 
 
+SELF_LOOPS = """\
+kind: fsm
+name: selfloop
+initial: Outer
+states:
+  Outer:
+    initial: A
+    transitions: [{when: bumper, to: Outer}, {when: t > 50, to: B}]
+    states:
+      A: {drive: {linear: 0.3, angular: 0}, transitions: [{when: t > 3, to: B}]}
+      B: {drive: {linear: 0, angular: 1}, transitions: [{when: t > 1, to: Outer}]}
+"""
+
+
+def test_an_edge_is_clipped_at_a_cluster_only_when_its_other_end_is_outside_it(write):
+    # Outer -> Outer, Outer -> its child B and B -> Outer all have both ends inside
+    # Outer's cluster: clipping there makes Graphviz warn ("head is inside tail cluster").
+    text = render(validate_file(write(SELF_LOOPS, "selfloop.yaml")), "dot")
+    edges = [line.strip() for line in text.splitlines() if " -> " in line]
+    assert 's1 -> s1 [label="1. bumper"];' in edges
+    assert 's1 -> s2 [label="2. t > 50"];' in edges
+    assert 's2 -> s1 [label="1. t > 1"];' in edges
+    assert "__start -> s1 [lhead=cluster_s0];" in edges  # (from outside: clipped)
+    if shutil.which("dot"):
+        done = subprocess.run(["dot", "-Tsvg"], input=text.encode(), capture_output=True)
+        assert done.returncode == 0 and done.stderr == b"", done.stderr
+
+
 def test_text_tree():
     text = render(validate_file(str(ROOT / "behaviors" / "bt.yaml")), "text")
     lines = text.splitlines()
