@@ -342,20 +342,11 @@ def run(
     watch = watched_locals(behavior, variables)
     for sink in sinks:
         sink.start(info)
-    detector = None
-    if diagnostics:
-        from .diagnostics import RunDiagnostics, Thresholds, chain_hooks, yaml_places
+    from .diagnostics import chain_hooks, detector_for
 
-        thresholds = diagnostics if isinstance(diagnostics, Thresholds) else None
-        detector = RunDiagnostics(
-            kind=behavior.kind,
-            names=compiled.names,
-            dt=behavior.dt,
-            thresholds=thresholds,
-            places=yaml_places(behavior),
-        )
-        if fast is None:  # the compiled loop's blocks go to the detector in one pass
-            hook = chain_hooks(hook, detector)
+    detector = detector_for(behavior, compiled, diagnostics)
+    if detector is not None and fast is None:  # (the compiled loop's blocks: in one pass)
+        hook = chain_hooks(hook, detector)
     tracker = None
     cell = None
     if coverage:

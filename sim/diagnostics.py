@@ -92,6 +92,20 @@ def yaml_places(behavior) -> Callable[[str], Origin | None]:
     return place
 
 
+def detector_for(behavior, compiled, diagnostics) -> RunDiagnostics | None:
+    """The detector of a run asked for ``diagnostics`` (True, or its Thresholds), both
+    engines alike; None when not asked."""
+    if not diagnostics:
+        return None
+    return RunDiagnostics(
+        kind=behavior.kind,
+        names=compiled.names,
+        dt=behavior.dt,
+        thresholds=diagnostics if isinstance(diagnostics, Thresholds) else None,
+        places=yaml_places(behavior),
+    )
+
+
 class RunDiagnostics:
     """Block hook collecting run diagnostics; ``finish(result)`` returns them as dicts
     ``{check, message, start, end}`` (times in simulated seconds), with ``name``, the

@@ -22,7 +22,7 @@ from roombactl.engine.compile import CompiledBehavior
 from roombactl.engine.ir import RobotParams
 
 from ..coverage import CoverageGrid
-from ..diagnostics import RunDiagnostics
+from ..diagnostics import RunDiagnostics, detector_for
 from ..runner import BlockHook, BlockState, RunResult, StepSink, finish_of
 from ..world import World
 from . import aot, codegen, layout
@@ -405,7 +405,7 @@ def run_chunk(
     loop = chunk_loop(prepared, compiled, cell)
     results = []
     for seed in seeds:
-        detector = _detector(compiled, behavior, diagnostics)
+        detector = detector_for(behavior, compiled, diagnostics)
         try:
             out, summary, wall = loop.run(
                 steps=steps, seed=seed, cell=cell, checkpoints=checkpoints
@@ -450,17 +450,6 @@ def warm(prepared, cell: float | None) -> None:
     """Load (or compile) the chunk loop of a prepared behavior now, in this process."""
     loop = chunk_loop(prepared, prepared.compiled(events=True), cell)
     loop.run(steps=1, seed=0, cell=cell)
-
-
-def _detector(compiled, behavior, diagnostics):
-    if not diagnostics:
-        return None
-    from ..diagnostics import RunDiagnostics, Thresholds
-
-    thresholds = diagnostics if isinstance(diagnostics, Thresholds) else None
-    return RunDiagnostics(
-        kind=behavior.kind, names=compiled.names, dt=behavior.dt, thresholds=thresholds
-    )
 
 
 def unsupported_prepared(prepared) -> str | None:
