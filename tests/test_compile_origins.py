@@ -152,7 +152,9 @@ def test_a_run_time_error_in_an_included_file_under_a_folder_named_with_at(tmp_p
     old = "drive: {linear: BACKWARD_SPEED, angular: 0}"
     assert old in text
     escape.write_text(text.replace(old, 'drive: {linear: BACKWARD_SPEED, angular: "sqrt(t - 1)"}'))
-    for engine in ("python", "fast"):
+    from roombactl.sim import fastpath
+
+    for engine in ("python", "fast") if fastpath.available() else ("python",):
         try:
             run(str(folder / "clean-and-dock.yaml"), duration=120, engine=engine)
         except SimulationError as exc:
