@@ -993,6 +993,7 @@ def _seed_list(text):
 
 
 def _check_outputs(as_json, as_csv, plot_path, out_path) -> None:
+    from roombactl.sim.observe.plot import picture_format
     from roombactl.sim.outputs import STDOUT
 
     if as_json and as_csv:
@@ -1002,7 +1003,7 @@ def _check_outputs(as_json, as_csv, plot_path, out_path) -> None:
             "standard output holds the table (or --json, --csv): name a .png or .svg file",
             param_hint="--plot",
         )
-    if plot_path and not plot_path.lower().endswith((".png", ".svg")):
+    if plot_path and picture_format(plot_path) is None:
         raise click.BadParameter("must end in .png or .svg", param_hint="--plot")
     if out_path == STDOUT and (as_json or as_csv):
         flag = "--json" if as_json else "--csv"

@@ -77,24 +77,28 @@ def yaml_places(behavior) -> Callable[[str], Origin | None]:
     from roombactl.engine.compose import origin
 
     places: dict[str, tuple] = {}
-    for s in behavior.fsm.states if behavior.fsm is not None else ():
-        places[s.display] = (behavior.source, s.path)
-        if s.tree is not None:  # a state's tree: its leaves are named below the state
-            places.update(
-                (f"{s.display}/{n.path}", (s.tree.source, n.yaml_path)) for n in s.tree.nodes()
-            )
-    places.update((n.path, (behavior.source, n.yaml_path)) for n in behavior.nodes())
+
+    def build() -> None:  # (on the first fault: most runs of a sweep have none)
+        for s in behavior.fsm.states if behavior.fsm is not None else ():
+            places[s.display] = (behavior.source, s.path)
+            if s.tree is not None:  # a state's tree: its leaves are named below the state
+                for n in s.tree.nodes():
+                    places[f"{s.display}/{n.path}"] = (s.tree.source, n.yaml_path)
+        places.update((n.path, (behavior.source, n.yaml_path)) for n in behavior.nodes())
 
     def place(name: str) -> Origin | None:
+        if not places:
+            build()
         found = places.get(name)
         return origin(*found) if found is not None else None
 
     return place
 
 
-def detector_for(behavior, compiled, diagnostics) -> RunDiagnostics | None:
+def detector_for(behavior, compiled, diagnostics, places=None) -> RunDiagnostics | None:
     """The detector of a run asked for ``diagnostics`` (True, or its Thresholds), both
-    engines alike; None when not asked."""
+    engines alike; None when not asked. ``places``: the behavior's ``yaml_places``, made
+    once for many runs (else made here)."""
     if not diagnostics:
         return None
     return RunDiagnostics(
@@ -102,7 +106,7 @@ def detector_for(behavior, compiled, diagnostics) -> RunDiagnostics | None:
         names=compiled.names,
         dt=behavior.dt,
         thresholds=diagnostics if isinstance(diagnostics, Thresholds) else None,
-        places=yaml_places(behavior),
+        places=places or yaml_places(behavior),
     )
 
 

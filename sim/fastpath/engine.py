@@ -22,7 +22,7 @@ from roombactl.engine.compile import CompiledBehavior
 from roombactl.engine.ir import RobotParams
 
 from ..coverage import CoverageGrid
-from ..diagnostics import RunDiagnostics, detector_for
+from ..diagnostics import RunDiagnostics, detector_for, yaml_places
 from ..runner import BlockHook, BlockState, RunResult, StepSink, finish_of
 from ..world import World
 from . import aot, codegen, layout
@@ -404,8 +404,9 @@ def run_chunk(
     steps = prepared.steps(duration)
     loop = chunk_loop(prepared, compiled, cell)
     results = []
+    places = yaml_places(behavior) if diagnostics else None  # (once for the chunk's runs)
     for seed in seeds:
-        detector = detector_for(behavior, compiled, diagnostics)
+        detector = detector_for(behavior, compiled, diagnostics, places)
         try:
             out, summary, wall = loop.run(
                 steps=steps, seed=seed, cell=cell, checkpoints=checkpoints

@@ -556,8 +556,6 @@ def render(kind: str, data: PlotData):
 
 def draw(kind: str, data: PlotData, output: str) -> str:
     """Write the picture to ``output`` (as ``save``) atomically; return the path."""
-    if picture_format(output) is None:
-        raise ValueError("the output file must end in .png or .svg")
     return save(render(kind, data), output)
 
 
@@ -568,8 +566,6 @@ def draw_compare(curves: dict[str, dict], output: str, title: str = "") -> str:
     """Coverage over time of several behaviors: mean with a min-max band. ``curves`` maps a
     behavior's label to its curve (``mean``, ``min``, ``max``: percentages second by
     second; ``runs``: how many runs they sum up), as sim.compare.curves gives them."""
-    if not output.lower().endswith(FORMATS):
-        raise ValueError("the output file must end in .png or .svg")
     return save(compare_figure(curves, title), output)
 
 

@@ -8,7 +8,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from .palette import PALETTE
-from .plot import DPI, FORMATS, save
+from .plot import DPI, picture_format, save
 
 
 def draw_sweep(
@@ -23,7 +23,7 @@ def draw_sweep(
 ) -> str:
     """``values[i]`` are the varied constants at point ``i`` (grid order, the first name
     changing slowest) and ``stats[i]`` its ``mean``/``min``/``max``."""
-    if not output.lower().endswith(FORMATS):
+    if picture_format(output) is None:  # (before drawing)
         raise ValueError("the output file must end in .png or .svg")
     if len(names) not in (1, 2):
         raise ValueError("a sweep plot shows one or two varied constants")
