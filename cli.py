@@ -780,8 +780,9 @@ def graph(file, fmt, output) -> None:
         behavior = validated(file)
     except BehaviorFileError as exc:
         _fail_files(exc.diagnostics)
+    warnings: list = []  # what the format cannot carry, located (btcpp)
     try:
-        text = render(behavior, fmt)
+        text = render(behavior, fmt, warnings)
     except ValueError as exc:  # a format that needs a tree, given an FSM
         raise click.BadParameter(str(exc), param_hint="--format") from None
     from roombactl.sim.outputs import STDOUT, atomic_output
@@ -789,6 +790,8 @@ def graph(file, fmt, output) -> None:
     _check_output_dir(output, "--output")
     with atomic_output(output or STDOUT) as stream:
         stream.write(text)
+    for d in warnings:
+        click.echo(d.render(), err=True)
 
 
 @main.command(

@@ -149,10 +149,9 @@ class Includes:
 
     def first_time(self, d: Diagnostic) -> bool:
         """A diagnostic of an included file, reported once however often it is included."""
-        key = (d.file, d.line, d.col, d.path, d.message, d.severity)
-        if key in self.reported:
+        if d.finding in self.reported:
             return False
-        self.reported.add(key)
+        self.reported.add(d.finding)
         return True
 
 
@@ -278,6 +277,10 @@ class Instance:
             node.success = self.expr(node.success)
             node.when = self.expr(node.when)
             node.timer = self.mapping.get(node.timer, node.timer)
+            if "bindings" in node.params:  # includes inside it: where they are, for us
+                node.params["bindings"] = [
+                    dataclasses.replace(b, path=self.path(b.path)) for b in node.params["bindings"]
+                ]
             inner = node.params.get("rename")
             if inner is not None:  # a machine leaf: its own map, through ours
                 node.params["rename"] = {k: self.mapping.get(v, v) for k, v in inner.items()}

@@ -62,6 +62,12 @@ class Diagnostic:
         if any(not c.isprintable() for c in self.chain):
             object.__setattr__(self, "chain", tuple(printable(c) for c in self.chain))
 
+    @property
+    def finding(self) -> tuple:
+        """What was found and where, whichever way it was included: a file included
+        several times reports each of its findings once."""
+        return (self.file, self.line, self.col, self.path, self.message, self.severity)
+
     def included_from(self, where: str) -> Diagnostic:
         """This diagnostic, found in a file included at ``where`` (FILE:LINE:COL)."""
         return Diagnostic(

@@ -11,6 +11,8 @@ from __future__ import annotations
 import dataclasses
 
 from . import hierarchy, ir
+from .errors import Diagnostic
+from .loader import SourceMap
 from .nodes import CATALOGUE
 
 __all__ = ["FORMATS", "TREE_ONLY_FORMATS", "bt_btcpp", "render"]
@@ -19,7 +21,10 @@ FORMATS = ("mermaid", "dot", "text", "btcpp")
 TREE_ONLY_FORMATS = frozenset({"btcpp"})
 
 
-def render(behavior: ir.Behavior, fmt: str = "mermaid") -> str:
+def render(
+    behavior: ir.Behavior, fmt: str = "mermaid", warnings: list[Diagnostic] | None = None
+) -> str:
+    """The diagram; what the format cannot show is added to ``warnings`` (btcpp only)."""
     if fmt not in FORMATS:
         raise ValueError(f"unknown format {fmt!r}; use one of {', '.join(FORMATS)}")
     if behavior.fsm is not None:
@@ -28,7 +33,9 @@ def render(behavior: ir.Behavior, fmt: str = "mermaid") -> str:
                 f"--format {fmt} writes behavior trees (kind: bt); {behavior.file} is an fsm"
             )
         return {"mermaid": fsm_mermaid, "dot": fsm_dot, "text": fsm_text}[fmt](behavior)
-    writers = {"mermaid": bt_mermaid, "dot": bt_dot, "text": bt_text, "btcpp": bt_btcpp}
+    if fmt == "btcpp":
+        return bt_btcpp(behavior, warnings)
+    writers = {"mermaid": bt_mermaid, "dot": bt_dot, "text": bt_text}
     return writers[fmt](behavior)
 
 
@@ -483,10 +490,12 @@ def _leaf_id(node: ir.Node) -> str:
     return node.definition or node.name
 
 
-def bt_btcpp(behavior: ir.Behavior) -> str:
+def bt_btcpp(behavior: ir.Behavior, warnings: list[Diagnostic] | None = None) -> str:
     """The tree as BehaviorTree.CPP v4 XML (``BTCPP_format="4"``), with a TreeNodesModel
     declaring every leaf ID, its kind and its ports, and every node kind BehaviorTree.CPP
-    does not build in (cooldown), which a C++ user registers under that ID."""
+    does not build in (cooldown), which a C++ user registers under that ID. An included
+    tree whose include has ``with:`` or ``remap:`` and that is not one plain leaf is a
+    ``<SubTree>`` (see ``_subtree_ports``); what it cannot carry is added to ``warnings``."""
     import xml.etree.ElementTree as ET
 
     tree = behavior.tree
@@ -494,10 +503,33 @@ def bt_btcpp(behavior: ir.Behavior) -> str:
     root = ET.Element("root", BTCPP_format="4", main_tree_to_execute=behavior.name)
     body = ET.SubElement(root, "BehaviorTree", ID=behavior.name)
     models: dict[str, tuple[str, list[str]]] = {}
+    # Each SubTree's definition by ID, as text: instances written alike share one. The
+    # main tree's ID and "root" (which BehaviorTree.CPP reserves) are taken.
+    definitions: dict[str, str | None] = dict.fromkeys((behavior.name, "root", "Root"))
 
-    def add(node: ir.Node, parent: ET.Element) -> None:
+    def subtree(node: ir.Node, binding: ir.Binding, parent: ET.Element, bound: int) -> None:
+        definition = ET.Element("BehaviorTree")
+        add(node, definition, bound + 1)
+        text = ET.tostring(definition, "unicode")
+        tree_id, k = binding.file_name, 1
+        while tree_id in definitions and definitions[tree_id] != text:
+            k += 1
+            tree_id = f"{binding.file_name}_{k}"
+        if tree_id not in definitions:
+            definitions[tree_id] = text
+            definition.set("ID", tree_id)
+            root.append(definition)
+        ports = _subtree_ports(binding, behavior.source, warnings)
+        name = _bound_name(node, bound)
+        ET.SubElement(parent, "SubTree", {"ID": tree_id, "name": name, **ports})
+
+    def add(node: ir.Node, parent: ET.Element, bound: int = 0) -> None:
+        bindings = node.params.get("bindings", [])
+        if bound < len(bindings):  # an include, outermost first: a SubTree around the rest
+            subtree(node, bindings[bound], parent, bound)
+            return
         tag, ports = node.kind.btcpp_element, node.kind.btcpp_ports(node)
-        name = instance_name(node)  # as traces and the other formats call it
+        name = _bound_name(node, bound)  # as traces and the other formats call it
         if not node.is_leaf:
             element = ET.SubElement(parent, tag, {"name": name, **ports})
             if node.kind.btcpp_custom:  # not built in: declared, so Groot2 knows its ports
@@ -522,3 +554,40 @@ def bt_btcpp(behavior: ir.Behavior) -> str:
             ET.SubElement(entry, "input_port", name=port, type="std::string").text = doc
     ET.indent(root, space="  ")
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, "unicode") + "\n"
+
+
+def _bound_name(node: ir.Node, bound: int) -> str:
+    """The name of ``node`` inside the definitions of its first ``bound`` SubTrees: the
+    instance's, as traces call it, at the top; inside a definition, the name the included
+    file gives it (the SubTree element carries the instance's), so that instances of one
+    file written alike share one definition."""
+    if not bound:
+        return instance_name(node)
+    return node.params["bindings"][bound - 1].own_name
+
+
+def _subtree_ports(
+    binding: ir.Binding, source: SourceMap, warnings: list[Diagnostic] | None
+) -> dict[str, str]:
+    """A SubTree's ports, as BehaviorTree.CPP remaps a subtree's blackboard: ``with:``
+    sets the included file's constant to the value as written (``BACK_TIME="0.2"``),
+    ``remap:`` points its variable at this file's (``escapes="{bumps}"``). A name
+    BehaviorTree.CPP refuses as a port (it must start with a letter; ``name`` and ``ID``
+    are the element's own) cannot be written: a warning located at it says so."""
+    pairs = [("with", k, str(v)) for k, v in binding.with_.items()]
+    pairs += [("remap", k, "{" + v + "}") for k, v in binding.remap.items()]
+    ports = {}
+    for key, port, value in pairs:
+        if port[:1].isalpha() and port not in ("name", "ID"):
+            ports[port] = value
+        elif warnings is not None:
+            message = (
+                f"BehaviorTree.CPP takes no SubTree port named {port!r} (a port name starts "
+                "with a letter and is not name or ID): the XML leaves it out"
+            )
+            at = (*binding.path, key, port)
+            found = source.diagnostic(at, message, key=True, severity="warning")
+            # Once, however often its file is included (as validation reports it).
+            if all(d.finding != found.finding for d in warnings):
+                warnings.append(found)
+    return ports

@@ -124,6 +124,19 @@ class Fsm:
 
 
 @dataclass
+class Binding:
+    """An include's ``with:`` and ``remap:`` as written, when the included tree is not one
+    plain leaf (whose own ports carry them): the BehaviorTree.CPP export writes such an
+    instance as a SubTree with these as its ports, and locates what it cannot write."""
+
+    with_: dict[str, Any]  # {CONSTANT: value or expression, as written}
+    remap: dict[str, str]  # {their_variable: my_variable}
+    path: PathKey  # the include node, in the includer's terms
+    file_name: str  # the included behavior's name: its SubTree's ID
+    own_name: str  # the included tree's root, as its own file names it
+
+
+@dataclass
 class Node:
     """A behavior-tree node. Leaves (action, condition) and inner nodes share one shape;
     what each kind means is in its unit of ``engine.nodes``."""

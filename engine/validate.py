@@ -1519,12 +1519,20 @@ class _TreeBuilder:
             self.claim(spec.name, (*path, "name"))
         tree_path = self.unique_path(f"{parent}/{name}" if parent else name)
         root = behavior.tree
+        own_name = root.path.rsplit("/", 1)[-1]  # as the included file names it
         instance.graft(root, tree_path, None if root.is_leaf else name)
         root.params["included"] = shown  # graph draws the instance as a cluster
-        # The instance is the leaf: its ports say how it is included (a machine leaf's
-        # say how it includes its machine, in the included file's terms: kept).
-        if root.is_leaf and root.type != "fsm":
+        # For the BehaviorTree.CPP export. A plain leaf is the instance: its ports say how
+        # it is included. Any other root (a composite, a machine leaf, whose ports say how
+        # it includes its machine, a leaf whose ports an inner include took) becomes a
+        # SubTree whose ports say it, outermost include first (graph.bt_btcpp).
+        if not (spec.with_ or spec.remap):
+            pass
+        elif root.is_leaf and root.type != "fsm" and not set(root.params) & {"with", "remap"}:
             root.params["with"], root.params["remap"] = dict(spec.with_), dict(spec.remap)
+        else:
+            binding = ir.Binding(dict(spec.with_), dict(spec.remap), path, behavior.name, own_name)
+            root.params.setdefault("bindings", []).insert(0, binding)
         return root
 
     def machine(self, spec, name: str, path: PathKey, parent: str, index: int, def_path):

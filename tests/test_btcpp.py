@@ -51,9 +51,26 @@ tree:
     - {type: action, name: Idle, on_enter: {k: 'uniform(0, 1)'}, drive: {angular: 1}, success: 't > k'}
 """
 
+# A machine that counts its runs in n (a variable a remap: can bind) and waits GO seconds.
+COUNTER = (
+    "kind: fsm\nname: m\nconstants: {GO: 1}\nvariables: {n: 0}\ninitial: A\n"
+    "states:\n  A: {on_enter: {n: n + 1}, transitions: [{when: t > GO, to: B}]}\n"
+    "  B: {final: success}\n"
+)
+
 
 def export(path: str) -> ET.Element:
     return ET.fromstring(render(validate_file(path), "btcpp"))
+
+
+def behaviortree_cpp_verifies(text: str) -> None:
+    """BehaviorTree.CPP parses and verifies the XML, every leaf of its model a stub (only
+    where its Python bindings, behaviortreepy, are installed)."""
+    btcpp = pytest.importorskip("behaviortreepy")
+    factory = btcpp.BehaviorTreeFactory()
+    for entry in ET.fromstring(text).find("TreeNodesModel"):
+        factory.register_simple_condition(entry.get("ID"), lambda node: btcpp.NodeStatus.FAILURE)
+    factory.register_behavior_tree_from_text(text)
 
 
 def shape(element: ET.Element) -> tuple:
@@ -284,15 +301,19 @@ def test_nodes_are_named_by_their_instance_as_in_the_other_formats(tmp_path, wri
     files = dict(examples("format.md")[0])
     for name in ("wander.yaml", "escape.yaml"):
         (tmp_path / name).write_text(files[name], encoding="utf-8")
-    (tree,) = export(str(tmp_path / "wander.yaml")).find("BehaviorTree")
-    assert [(e.tag, e.get("name")) for e in tree.iter()] == [
+    # Its two includes of escape.yaml have with: and remap:, so each is a SubTree named
+    # by its instance; the one definition names its nodes as escape.yaml does.
+    main, escape = export(str(tmp_path / "wander.yaml")).findall("BehaviorTree")
+    assert [(e.tag, e.get("name")) for e in main[0].iter()] == [
         ("Fallback", "root"),
         ("Sequence", "patrol"),
         ("Forward", "Cruise"),
-        ("Sequence", "turn"),
-        ("GoBack", "GoBack"),
-        ("Rotate", "Rotate"),
+        ("SubTree", "turn"),
         ("Forward", "cruise_again"),
+        ("SubTree", "escape"),
+    ]
+    assert escape.get("ID") == "escape"
+    assert [(e.tag, e.get("name")) for e in escape[0].iter()] == [
         ("Sequence", "escape"),
         ("GoBack", "GoBack"),
         ("Rotate", "Rotate"),
@@ -310,11 +331,7 @@ def test_nodes_are_named_by_their_instance_as_in_the_other_formats(tmp_path, wri
 def test_an_instance_exports_its_remap_as_written(tmp_path):
     # A machine leaf, and an included file whose tree is a leaf, are the instance: their
     # remap: (and with:) are ports, as written; the file alone keeps its variables private.
-    (tmp_path / "m.yaml").write_text(
-        "kind: fsm\nname: m\nvariables: {n: 0}\ninitial: A\n"
-        "states:\n  A: {on_enter: {n: n + 1}, transitions: [{when: t > 1, to: B}]}\n"
-        "  B: {final: success}\n"
-    )
+    (tmp_path / "m.yaml").write_text(COUNTER)
     (tmp_path / "back.yaml").write_text(
         "kind: bt\nname: back\nconstants: {BACK_TIME: 0.5}\nvariables: {escapes: 0}\n"
         "tree: {type: action, name: GoBack, on_enter: {escapes: escapes + 1}, "
@@ -347,13 +364,116 @@ def test_an_instance_exports_its_remap_as_written(tmp_path):
         "escapes = bumps",
     )
     assert (plain.get("name"), plain.get("with"), plain.get("remap")) == ("plain", None, None)
-    # A built-in control takes no port BehaviorTree.CPP does not know: nothing is added.
-    assert (esc.tag, esc.attrib) == ("Sequence", {"name": "esc"})
+    # A built-in control takes no port BehaviorTree.CPP does not know: a SubTree does.
+    assert (esc.tag, esc.attrib) == ("SubTree", {"ID": "esc", "name": "esc", "escapes": "{bumps}"})
     model = {e.get("ID"): [p.get("name") for p in e] for e in xml.find("TreeNodesModel")}
     assert model["run"] == ["fsm", "remap"]
     assert model["GoBack"] == ["on_enter", "success", "with", "remap"]
-    btcpp = pytest.importorskip("behaviortreepy")
-    factory = btcpp.BehaviorTreeFactory()
-    for leaf in model:
-        factory.register_simple_condition(leaf, lambda node: btcpp.NodeStatus.FAILURE)
-    factory.register_behavior_tree_from_text(text)  # parsed and verified
+    behaviortree_cpp_verifies(text)
+
+
+def test_an_include_of_a_composite_tree_is_a_subtree_with_its_bindings(tmp_path):
+    # A built-in control cannot carry with: and remap: as ports; BehaviorTree.CPP says
+    # them as a SubTree's: a constant set to the value as written, a variable pointed at
+    # the includer's ({bumps}). Instances alike share one definition.
+    (tmp_path / "esc.yaml").write_text(
+        "kind: bt\nname: esc\nconstants: {BACK_TIME: 0.5}\nvariables: {escapes: 0}\n"
+        "tree: {type: sequence, name: back, children: [{type: action, name: GoBack, "
+        "on_enter: {escapes: escapes + 1}, success: t > BACK_TIME}]}\n"
+    )
+    top = tmp_path / "top.yaml"
+    top.write_text(
+        "kind: bt\nname: top\nconstants: {T: 0.1}\nvariables: {bumps: 0}\ntree:\n"
+        "  type: sequence\n  name: root\n  children:\n"
+        "    - {include: esc.yaml, name: undo, with: {BACK_TIME: 2 * T}, remap: {escapes: bumps}}\n"
+        "    - {include: esc.yaml, name: again, with: {BACK_TIME: 0.3}}\n"
+        "    - {include: esc.yaml, name: plain}\n"
+    )
+    text = render(validate_file(str(top)), "btcpp")
+    xml = ET.fromstring(text)
+    main, esc = xml.findall("BehaviorTree")
+    undo, again, plain = main.find("Sequence")
+    assert (undo.tag, undo.attrib) == (
+        "SubTree",
+        {"ID": "esc", "name": "undo", "BACK_TIME": "2 * T", "escapes": "{bumps}"},
+    )
+    assert (again.tag, again.attrib) == (
+        "SubTree",
+        {"ID": "esc", "name": "again", "BACK_TIME": "0.3"},
+    )
+    assert (plain.tag, plain.get("name")) == ("Sequence", "plain")  # no bindings: inline
+    assert esc.get("ID") == "esc"
+    assert [(e.tag, e.get("name")) for e in esc.iter()][1:] == [
+        ("Sequence", "back"),
+        ("GoBack", "GoBack"),
+    ]
+    behaviortree_cpp_verifies(text)
+
+
+def test_an_include_of_a_machine_or_of_an_include_keeps_every_binding(tmp_path):
+    # A machine leaf's ports say how it includes its machine, and an included leaf's
+    # how its file includes it: the outer include's with: and remap: are a SubTree's.
+    (tmp_path / "m.yaml").write_text(COUNTER)
+    (tmp_path / "mach.yaml").write_text(
+        "kind: bt\nname: mach\nconstants: {G: 2}\nvariables: {k: 0}\n"
+        "tree: {fsm: m.yaml, name: run, with: {GO: G}, remap: {n: k}}\n"
+    )
+    (tmp_path / "leaf.yaml").write_text(
+        "kind: bt\nname: leaf\nconstants: {B: 0.5}\n"
+        "tree: {type: action, name: Back, success: t > B}\n"
+    )
+    (tmp_path / "mid.yaml").write_text(
+        "kind: bt\nname: mid\nconstants: {T: 0.5}\ntree: {include: leaf.yaml, with: {B: T}}\n"
+    )
+    top = tmp_path / "top.yaml"
+    top.write_text(
+        "kind: bt\nname: top\nvariables: {bumps: 0}\ntree:\n  type: sequence\n"
+        "  name: root\n  children:\n"
+        "    - {include: mach.yaml, with: {G: 3}, remap: {k: bumps}}\n"
+        "    - {include: mid.yaml, with: {T: 0.1}}\n"
+        "    - {include: mid.yaml, name: again}\n"
+    )
+    xml = ET.fromstring(render(validate_file(str(top)), "btcpp"))
+    main, mach, mid = xml.findall("BehaviorTree")
+    run, leaf, again = main.find("Sequence")
+    assert (run.tag, run.attrib) == (
+        "SubTree",
+        {"ID": "mach", "name": "mach", "G": "3", "k": "{bumps}"},
+    )
+    assert (mach.get("ID"), mach[0].tag, mach[0].attrib) == (
+        "mach",
+        "run",
+        {"name": "run", "fsm": str(tmp_path / "m.yaml"), "with": "GO = G", "remap": "n = k"},
+    )
+    assert (leaf.tag, leaf.attrib) == ("SubTree", {"ID": "mid", "name": "mid", "T": "0.1"})
+    assert (mid.get("ID"), mid[0].tag, mid[0].get("name"), mid[0].get("with")) == (
+        "mid",
+        "Back",
+        "leaf",
+        "B = T",
+    )
+    # An include with no bindings of its own keeps the inner include's.
+    assert (again.tag, again.get("name"), again.get("with")) == ("Back", "again", "B = T")
+
+
+def test_a_binding_no_subtree_port_can_name_is_a_located_warning(tmp_path):
+    # BehaviorTree.CPP port names start with a letter: _x cannot be one. The XML leaves
+    # it out, and says so at the key.
+    (tmp_path / "esc.yaml").write_text(
+        "kind: bt\nname: esc\nvariables: {_x: 0, hits: 0}\n"
+        "tree: {type: sequence, name: s, children: [{type: action, name: A, "
+        "on_enter: {_x: _x + 1, hits: hits + 1}, success: t > 1}]}\n"
+    )
+    top = tmp_path / "top.yaml"
+    top.write_text(
+        "kind: bt\nname: top\nvariables: {bumps: 0}\n"
+        "tree: {include: esc.yaml, remap: {_x: bumps, hits: bumps}}\n"
+    )
+    result = CliRunner().invoke(main, ["graph", str(top), "--format", "btcpp"])
+    assert result.exit_code == 0, result.output
+    xml = ET.fromstring(result.stdout)
+    assert xml.find("BehaviorTree")[0].attrib == {"ID": "esc", "name": "esc", "hits": "{bumps}"}
+    assert result.stderr.splitlines() == [
+        f"{top}:4:35: warning: tree.remap._x: BehaviorTree.CPP takes no SubTree port named "
+        "'_x' (a port name starts with a letter and is not name or ID): the XML leaves it out"
+    ]
