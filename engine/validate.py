@@ -188,8 +188,13 @@ def _walk(err: dict, data: Any, prefix: PathKey) -> tuple[list, Any, dict, list[
     return path, node, err, members
 
 
-# What a union member accepts, by the error pydantic gives a value it does not.
+# What a name is (model.common.Name, the one pattern in the models).
+NAME_RULE = "letters, digits and _, not starting with a digit"
+
+# What a union member accepts, by the error pydantic gives a value it does not: a value
+# of another type, or (string_pattern_mismatch) a string that is no name.
 _ACCEPTED = {
+    "string_pattern_mismatch": [f"a name ({NAME_RULE})"],
     "bool_type": ["true", "false"],
     "bool_parsing": ["true", "false"],
     "string_type": ["a string"],
@@ -210,10 +215,12 @@ def _accepted(err: dict) -> list[str] | None:
 
 
 def _fold_unions(errors: list[dict], data: Any) -> list[dict]:
-    """A value that fits no member of a plain union (`final: true | success | failure`)
-    gets one error per member from pydantic, all at one spot: folded into one that says
-    what is accepted. A value that has the shape of some members (a mapping, for a
-    model) keeps only the errors found inside those."""
+    """A value that fits no member of a plain union (`final: true | success | failure`,
+    `start: a-b` for a pose or a name) gets one error per member from pydantic, all at
+    one spot: folded into one that says what is accepted. A value that has the shape of
+    some members (a mapping, for a model) keeps only the errors found inside those; so
+    does a value of some members' type that breaks a rule of theirs ``_ACCEPTED`` cannot
+    say as a form: their own reasons, without the members of other types."""
     found = [(err, _walk(err, data, ())[3]) for err in errors]
     done: set[tuple] = set()
     while True:
@@ -236,8 +243,10 @@ def _fold_unions(errors: list[dict], data: Any) -> list[dict]:
             drop = {n for n in under if found[n][0]["loc"][len(at)] not in deep}
         else:
             accepted = [_accepted(found[n][0]) for n in under]
-            if any(a is None for a in accepted):
-                continue  # a member's own reason: kept as it is
+            if any(a is None for a in accepted):  # a member's own reason: it says it
+                drop = {n for n, a in zip(under, accepted, strict=True) if a is not None}
+                found = [x for n, x in enumerate(found) if n not in drop]
+                continue
             items = list(dict.fromkeys(item for a in accepted if a for item in a))
             what = items[0] if len(items) == 1 else f"{', '.join(items[:-1])} or {items[-1]}"
             first, members = found[under[0]]
@@ -337,7 +346,7 @@ def _plain(
     if kind == "union":  # see _fold_unions
         return source.diagnostic(path, err["msg"])
     if kind == "string_pattern_mismatch":
-        message = f"{node!r} is not a valid name (letters, digits and _, not starting with a digit)"
+        message = f"{node!r} is not a valid name ({NAME_RULE})"
         if err.get("on_key"):
             return source.diagnostic(path, message, key=True)
     elif kind == "dict_type":
@@ -357,7 +366,7 @@ def _plain(
     elif kind == "string_type":  # (`name: 123`, `include: [a]`: YAML took it for another type)
         message = f"expected text, got {_describe(node)}"
         if field == "name":
-            message += " (a name: letters, digits and _, not starting with a digit)"
+            message += f" (a name: {NAME_RULE})"
     else:
         message = f"{message[0].lower()}{message[1:]}" if message else kind
         if not isinstance(node, dict | list):

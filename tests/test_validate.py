@@ -185,6 +185,38 @@ def test_a_value_no_member_of_a_union_accepts_gets_one_line_saying_what_is_accep
     ]
 
 
+def test_a_string_that_is_no_name_where_a_union_takes_a_name_gets_one_line(write):
+    # A string has the name member's type, but breaks its rule: that is a form the union
+    # accepts too, not a second line ("... is not a valid name" and "expected a mapping").
+    path = write("kind: fsm\nname: x\ninitial: S\nrobot: {start: a-b}\nstates: {S: {}}\n")
+    assert errors(path) == [
+        f"{path}:4:16: robot.start: expected a mapping or a name (letters, digits and _, "
+        "not starting with a digit), got 'a-b'",
+    ]
+
+
+def test_a_union_member_s_own_reason_is_the_one_line_at_its_spot():
+    # A rule no form says (at least 1): the member whose type the value has says why;
+    # the members of other types add nothing.
+    from typing import Annotated
+
+    from pydantic import Field, ValidationError
+    from roombactl.engine.loader import load_text
+    from roombactl.engine.model.common import Spec
+    from roombactl.engine.validate import pydantic_diagnostics
+
+    class Counted(Spec):
+        n: Annotated[int, Field(ge=1)] | dict[str, int]
+
+    loaded = load_text("n: 0\n", "c.yaml")
+    with pytest.raises(ValidationError) as exc:
+        Counted.model_validate(loaded.data)
+    found = pydantic_diagnostics(exc.value, loaded.data, loaded.source)
+    assert [d.render() for d in found] == [
+        "c.yaml:1:4: n: input should be greater than or equal to 1, got 0"
+    ]
+
+
 BT = """\
 kind: bt
 name: t
