@@ -148,3 +148,20 @@ def test_bad_events_and_trailers_are_located_errors(tmp_path):
         result = CliRunner().invoke(main, ["trace", str(path)])
         assert result.exit_code == 1 and "Traceback" not in result.output
         assert f"{path}{where}" in result.output and what in result.output
+
+
+def test_an_older_trace_replayed_as_jsonl_says_its_rows_name_no_events(tmp_path):
+    """The header copies the source's fact: an older trace's rows name no events, so its
+    replay neither claims they do nor writes the inferred ones as recorded."""
+    source = old_trace(tmp_path, None)
+    result = invoke("trace", source, "--format", "jsonl")
+    lines = [json.loads(line) for line in result.output.splitlines()]
+    assert result.exit_code == 0 and lines[0]["row_events"] is False
+    rows = [line for line in lines[1:] if "roombactl_trace_end" not in line]
+    assert [row["active"] for row in rows] == ["A", "B", "B"]
+    assert not any("events" in row for row in rows)
+    again = tmp_path / "again.jsonl"
+    again.write_text(result.output)  # read back, its events are inferred as the source's
+    assert table_rows(invoke("trace", str(again)).output) == table_rows(
+        invoke("trace", source).output
+    )

@@ -4,7 +4,8 @@ Columns are exactly ``step,t,x,y,theta,v,w,bumper,active``. A JSONL trace starts
 header line (behavior, seed, dt, names, event labels, robot radius, world) so that
 ``roombactl trace run.jsonl`` and ``roombactl plot run.jsonl`` can use it later; every other
 line is one step with exactly those keys, and ``"events": [i, ...]`` (indices into the
-header's ``event_labels``) on a step that fired any (the header says ``"row_events": true``).
+header's ``event_labels``) on a step that fired any (the header says ``"row_events": true``;
+false in the replay of an older trace, whose rows name none).
 The last line is a trailer: ``{"roombactl_trace_end": 1, "interrupted": false,
 "finished": true, "steps": N, "x": ..., "y": ..., "theta": ...}``: whether Ctrl-C cut the
 run short, whether a final state (or the tree's end) stopped it, the steps run, and the
@@ -69,13 +70,14 @@ class JsonlSink(Sink):
 
     def start(self, info: TraceInfo) -> None:
         super().start(info)
-        # row_events: rows name the events they fired (``"events"``), so that a replay
-        # labels them as the run did; a trace without it is an older one.
-        self.stream.write(json.dumps({**info.header(), "row_events": True}) + "\n")
+        self.stream.write(json.dumps(info.header()) + "\n")
         self.names, self.dt, self.write = info.names, info.dt, self.stream.write
         self.written = 0
         self.keys = [json.dumps(name) for name in info.variables]
         self.values = info.values
+        # Events the rows did not record (an older trace replayed) are not written as if
+        # they had been: a replay's inferred ones are a guess.
+        self.events = _events if info.row_events else lambda events: ""
 
     def finish(self, end: RunEnd | None = None) -> None:
         """The trailer: how the run ended and where (a row holds its step's start pose)."""
@@ -96,7 +98,7 @@ class JsonlSink(Sink):
         self.write(
             f'{{"step": {k}, "t": {k * self.dt!r}, "x": {x!r}, "y": {y!r}, "theta": {theta!r}, '
             f'"v": {v!r}, "w": {w!r}, "bumper": {"true" if bumper else "false"}, '
-            f'"active": {name}{self._variables()}{_events(events)}}}\n'
+            f'"active": {name}{self._variables()}{self.events(events)}}}\n'
         )
 
     def _variables(self) -> str:

@@ -29,6 +29,9 @@ class TraceInfo:
     # step being emitted: the loop refreshes this list before every step it emits.
     variables: tuple[str, ...] = ()
     values: list = field(default_factory=list)
+    # Whether the rows name the events they fired: a run's always do; a replay copies its
+    # source's fact, and an older trace's rows name none (its replay infers them).
+    row_events: bool = True
 
     def header(self) -> dict:
         return {
@@ -46,6 +49,7 @@ class TraceInfo:
             "event_edges": [list(edge) for edge in self.event_edges],
             **({"variables": list(self.variables)} if self.variables else {}),
             **({"world_ref": self.world_ref} if self.world_ref is not None else {}),
+            "row_events": self.row_events,
         }
 
 

@@ -131,14 +131,14 @@ def replay_jsonl(header: dict, rows, sink: Sink) -> None:
         world_ref=header.get("world_ref"),
         variables=tuple(header.get("variables", [])),
         values=[0.0] * len(header.get("variables", [])),
+        row_events=header.get("row_events") is True,  # else an older trace: inferred
     )  # everything the header holds: a replay written as JSONL keeps it
     sink.start(info)
     previous = None
-    written = header.get("row_events") is True  # else an older trace: inferred
     for row in rows:
         name = row["active"]
         events: tuple[int, ...] = ()
-        if written:
+        if info.row_events:
             events = tuple(row.get("events", ()))
         elif previous is not None and name != previous:
             candidates = by_edge.get((previous, name), [])
