@@ -128,6 +128,32 @@ def test_an_older_interrupted_trailer_still_means_interrupted(tmp_path):
     path = old_trace(tmp_path, {"roombactl_trace_end": 1, "interrupted": True, "steps": 2})
     result = invoke("trace", path)
     assert result.exit_code == 0 and "interrupted: partial" in result.output
+    # It said neither how a final state stood nor where the robot stopped: null, not false.
+    replayed = invoke("trace", path, "--format", "jsonl").output.splitlines()
+    assert json.loads(replayed[-1]) == {
+        "roombactl_trace_end": 1, "interrupted": True, "finished": None, "steps": 2,
+        "x": None, "y": None, "theta": None,
+    }  # fmt: skip
+
+
+def test_an_older_complete_trace_replayed_as_jsonl_ends_with_a_trailer_of_an_unknown_end(
+    tmp_path,
+):
+    """The last line is a trailer, as for every trace: all the steps are there, so not
+    interrupted; whether a final state stopped the run and where it ended, the older
+    trace does not say (null). Read back, that trailer says what the source did."""
+    result = invoke("trace", old_trace(tmp_path, None), "--format", "jsonl")
+    lines = result.output.splitlines()
+    assert result.exit_code == 0 and len(lines) == 1 + 3 + 1  # header, 3 steps, trailer
+    assert json.loads(lines[-1]) == {
+        "roombactl_trace_end": 1, "interrupted": False, "finished": None, "steps": 3,
+        "x": None, "y": None, "theta": None,
+    }  # fmt: skip
+    again = tmp_path / "again.jsonl"
+    again.write_text(result.output)
+    assert invoke("trace", str(again), "--format", "jsonl").output == result.output
+    rows = table_rows(invoke("trace", str(again)).output)
+    assert "interrupted" not in rows[0] and rows[-1].split()[:3] == ["1.000", "B", "end"]
 
 
 def test_bad_events_and_trailers_are_located_errors(tmp_path):
@@ -141,6 +167,7 @@ def test_bad_events_and_trailers_are_located_errors(tmp_path):
     cases = [
         ({**row, "events": [3]}, {"roombactl_trace_end": 1, "steps": 1}, ":2:", "events:"),
         (row, {"roombactl_trace_end": 1, "steps": 1, "finished": "yes"}, ":3:", "finished:"),
+        (row, {"roombactl_trace_end": 1, "steps": 1, "x": None, "y": "2"}, ":3:", "y:"),
     ]
     for step, trailer, where, what in cases:
         path = tmp_path / "bad.jsonl"

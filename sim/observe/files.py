@@ -10,7 +10,10 @@ The last line is a trailer: ``{"roombactl_trace_end": 1, "interrupted": false,
 "finished": true, "steps": N, "x": ..., "y": ..., "theta": ...}``: whether Ctrl-C cut the
 run short, whether a final state (or the tree's end) stopped it, the steps run, and the
 pose after the last step. Older traces are read too: no ``events`` (a replay infers the
-transitions from the states), and a trailer only when cut short.
+transitions from the states), and a trailer only when cut short, without ``finished`` or
+pose. A replay writes the trailer every trace now has, with ``null`` for what its source
+does not say: an older complete trace's is ``{"roombactl_trace_end": 1, "interrupted":
+false, "finished": null, "steps": N, "x": null, "y": null, "theta": null}``.
 
 A trace read back is input like any other: ``read_jsonl`` checks the header and every row
 and reports the first problem as ``FILE:LINE:COL: message`` (TraceError).
@@ -27,6 +30,7 @@ from typing import IO, Any
 from .records import COLUMNS, RunEnd, Sink, TraceInfo, value_text
 
 TRAILER_KEY = "roombactl_trace_end"
+POSE_KEYS = ("x", "y", "theta")  # the trailer's final pose
 # Ranges a trace's numbers must lie in (wider than any behavior file allows).
 DT_RANGE = (1e-6, 10.0)  # seconds
 RADIUS_RANGE = (1e-4, 10.0)  # metres
@@ -79,17 +83,12 @@ class JsonlSink(Sink):
         # they had been: a replay's inferred ones are a guess.
         self.events = _events if info.row_events else lambda events: ""
 
-    def finish(self, end: RunEnd | None = None) -> None:
-        """The trailer: how the run ended and where (a row holds its step's start pose)."""
-        if end is None:  # an older trace replayed: all that is known is whether it is whole
-            if self.written < self.info.steps:
-                trailer = {TRAILER_KEY: 1, "interrupted": True, "steps": self.written}
-                self.stream.write(json.dumps(trailer) + "\n")
-            return
+    def finish(self, end: RunEnd) -> None:
+        """The trailer: how the run ended and where (a row holds its step's start pose);
+        null where a replayed trace does not say."""
+        pose = end.pose or (None, None, None)
         trailer = {TRAILER_KEY: 1, "interrupted": end.interrupted, "finished": end.finished,
-                   "steps": self.written}  # fmt: skip
-        if end.pose is not None:
-            trailer.update(zip(("x", "y", "theta"), end.pose, strict=True))
+                   "steps": self.written, **dict(zip(POSE_KEYS, pose, strict=True))}  # fmt: skip
         self.stream.write(json.dumps(trailer) + "\n")
 
     def step(self, k, x, y, theta, v, w, bumper, active, events) -> None:
@@ -222,13 +221,14 @@ def _events_problem(row: dict, labels: int) -> tuple[str, str] | None:
 
 def _trailer_problem(trailer: dict, header: dict) -> tuple[str, str] | None:
     """(key, problem) of the first thing wrong with a trailer whose steps are right."""
-    for key in ("interrupted", "finished"):
-        if not isinstance(trailer.get(key, False), bool):
-            return key, "must be true or false"
-    for key, bound in (("x", MAX_COORD), ("y", MAX_COORD), ("theta", MAX_THETA)):
-        value = trailer.get(key, 0.0)
-        if not (_number(value) and abs(value) <= bound):
-            return key, f"must be a finite number within ±{bound:g}"
+    if not isinstance(trailer.get("interrupted", False), bool):
+        return "interrupted", "must be true or false"
+    if trailer.get("finished") not in (True, False, None):  # null: the trace does not say
+        return "finished", "must be true, false or null"
+    for key, bound in zip(POSE_KEYS, (MAX_COORD, MAX_COORD, MAX_THETA), strict=True):
+        value = trailer.get(key)
+        if not (value is None or (_number(value) and abs(value) <= bound)):
+            return key, f"must be a finite number within ±{bound:g}, or null"
     ended = trailer.get("interrupted", True) or trailer.get("finished", False)
     if not ended and trailer["steps"] != header["steps"]:
         return "steps", (
@@ -239,14 +239,16 @@ def _trailer_problem(trailer: dict, header: dict) -> tuple[str, str] | None:
 
 def _ending(trailer: dict) -> dict:
     """What a trailer tells the header: interrupted (an older trailer always was),
-    finished, and the pose after the last step when it has one."""
+    finished (None: not said, as by an older trailer), and the pose after the last step
+    when it has one."""
     ending = {
         "interrupted": trailer.get("interrupted", True),
-        "finished": trailer.get("finished", False),
+        "finished": trailer.get("finished"),
         "steps_run": trailer["steps"],
     }
-    if all(key in trailer for key in ("x", "y", "theta")):
-        ending["final_pose"] = (trailer["x"], trailer["y"], trailer["theta"])
+    pose = tuple(trailer.get(key) for key in POSE_KEYS)
+    if None not in pose:
+        ending["final_pose"] = pose
     return ending
 
 
@@ -254,8 +256,9 @@ def read_jsonl(path: str):
     """Read a JSONL trace back: (header, iterator of step dicts), each checked as it is
     read. Raises TraceError (located). Once the rows have been read, the trailer sets
     ``header["interrupted"]``, ``header["finished"]``, ``header["steps_run"]`` and
-    ``header["final_pose"]`` (an older trailer: interrupted, no pose; an older complete
-    trace has no trailer, and sets none of them)."""
+    ``header["final_pose"]`` (None where the trace does not say; no final_pose without
+    one). An older complete trace has no trailer: all its steps are there, so it reads
+    as the trailer its replay writes, not interrupted, finished None, no pose."""
     try:
         # Bytes, decoded line by line: a text stream decodes ahead by blocks, so a bad
         # byte on line 4 was reported on line 1.
@@ -343,5 +346,7 @@ def read_jsonl(path: str):
                 f"the trace ends after {expected} of its {header['steps']} steps, with no "
                 "trailer: the file was cut short",
             )  # fmt: skip
+        if not ended:  # an older complete trace
+            header.update(_ending({TRAILER_KEY: 1, "interrupted": False, "steps": expected}))
 
     return header, rows()

@@ -57,10 +57,11 @@ class TraceInfo:
 class RunEnd:
     """How a run ended, for the sinks' ``finish``: the steps it ran, whether a final state
     (or the tree's end) stopped it or Ctrl-C did, and the pose after its last step (the
-    summary's final pose; a step's row holds the pose at its start)."""
+    summary's final pose; a step's row holds the pose at its start). A replay copies what
+    its trace says: ``finished`` and ``pose`` are None where it does not (an older trace)."""
 
     steps: int
-    finished: bool = False
+    finished: bool | None = False
     interrupted: bool = False
     pose: tuple[float, float, float] | None = None
 
@@ -87,8 +88,8 @@ class Sink:
     def step(self, k, x, y, theta, v, w, bumper, active, events) -> None:  # pragma: no cover
         raise NotImplementedError
 
-    def finish(self, end: RunEnd | None = None) -> None:
-        """The run is over; ``end`` says how (None: unknown, e.g. an old trace replayed)."""
+    def finish(self, end: RunEnd) -> None:
+        """The run (or the replayed trace) is over; ``end`` says how."""
 
 
 def fan_out(sinks: list[Sink]):

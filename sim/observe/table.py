@@ -58,11 +58,11 @@ class TableSink(Sink):
         self.last = row
         self.previous = active
 
-    def finish(self, end: RunEnd | None = None) -> None:
+    def finish(self, end: RunEnd) -> None:
         last = self.last
         if last is None:
             return
-        if end is not None and end.pose is not None:
+        if end.pose is not None:
             # Where the run ended (the summary's final pose), after its last step, with
             # the command and bumper reading of that step.
             x, y, theta = end.pose
@@ -150,11 +150,9 @@ def replay_jsonl(header: dict, rows, sink: Sink) -> None:
     sink.finish(_end(header))
 
 
-def _end(header: dict) -> RunEnd | None:
-    """How the replayed run ended, from its trailer (read by now); None for an older
-    complete trace, which has none."""
-    if "interrupted" not in header:
-        return None
+def _end(header: dict) -> RunEnd:
+    """How the replayed run ended, as the reader found it once the rows were read: from
+    the trailer, or what an older complete trace (no trailer) says."""
     return RunEnd(
         steps=header["steps_run"],
         finished=header["finished"],
