@@ -645,11 +645,15 @@ def render_table(rows: Sequence[Aggregate], title: str = "", caption: str = ""):
     """One rich table, a row per behavior: each figure as its mean over the seeds, with
     the min–max range under it."""
     from rich import box
+    from rich.console import Group
     from rich.table import Table
     from rich.text import Text
 
+    from .observe.oneline import PathLine, line
+    from .observe.oneline import title as one_line_title
+
     table = Table(
-        title=title or None,
+        **one_line_title(title),
         box=box.SIMPLE_HEAD,
         header_style="bold",
         show_lines=True,
@@ -659,7 +663,10 @@ def render_table(rows: Sequence[Aggregate], title: str = "", caption: str = ""):
         caption=caption or "mean, and min–max over the seeds",
         caption_style="dim",
     )
-    table.add_column("behavior", overflow="fold", max_width=24)
+    # A label's lines (name, file, world) never wrap (observe.oneline), each its own
+    # no_wrap cell line: the column's no_wrap would make rich shrink the figures' columns
+    # before it. The column is as wide as the line allows.
+    table.add_column("behavior")
     keys = list(rows[0].checkpoints) if rows else []
     for key in keys:
         table.add_column(f"cov %\n@{key}s", justify="right", no_wrap=True)
@@ -670,12 +677,12 @@ def render_table(rows: Sequence[Aggregate], title: str = "", caption: str = ""):
     names = [r.behavior for r in rows]
     worlds = {r.world for r in rows}
     for row in rows:
-        label = Text(row.behavior, style="bold")
+        label: list = [line(row.behavior, "bold")]
         if names.count(row.behavior) > 1:
-            label.append(f"\n{row.file}", style="dim")
+            label.append(PathLine(row.file, "dim"))
         if len(worlds) > 1:
-            label.append(f"\nin {row.world}", style="dim")
-        cells = [label]
+            label.append(line(f"in {row.world}", "dim"))
+        cells: list = [Group(*label)]
         for key in keys:
             s = row.checkpoints[key].to_json()
             if s["mean"] is None:

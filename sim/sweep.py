@@ -170,8 +170,11 @@ def render_table(
     from rich.table import Table
     from rich.text import Text
 
+    from .observe.oneline import title as one_line_title
+
+    # The behavior's name is in the title: it never wraps either (observe.oneline).
     table = Table(
-        title=title or None,
+        **one_line_title(title),
         box=box.SIMPLE_HEAD,
         header_style="bold",
         padding=(0, 1),

@@ -10,9 +10,11 @@ import io
 import json
 import math
 import pickle
+import re
 import subprocess
 import sys
 from dataclasses import dataclass
+from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
@@ -24,7 +26,7 @@ from roombactl.sim import fastpath
 from roombactl.sim.api import prepare
 from roombactl.sim.compare import RunFailed, Settings, Variant, parse_seeds
 from roombactl.sim.executors import InProcess
-from roombactl.sim.observe import caps
+from roombactl.sim.observe import caps, oneline
 
 FSM = "behaviors/fsm.yaml"
 BT = "behaviors/roomba-bt.yaml"
@@ -400,6 +402,70 @@ def test_a_big_fsms_table_is_capped_but_json_keeps_everything(tmp_path):
     assert f"… {100 - caps.ROWS} more" in table.stdout
     (faults,) = [line for line in lines if "never-entered" in line]
     assert faults.endswith(f"and {len(never) - caps.NAMES} more"), faults
+
+
+SPACED = "my slow spiral wanderer v2"  # a behavior name with spaces
+
+
+def fsm_named(path: Path, name: str) -> Path:
+    """The shipped FSM, named ``name``, written to ``path``."""
+    path.write_text(Path(FSM).read_text().replace("name: roomba-lab-fsm", f"name: {name}"))
+    return path
+
+
+def label_lines(output: str) -> list[list[str]]:
+    """compare's table: each behavior's block of lines (blank lines part them), reduced
+    to the label cell's text, the first field (fields are 2 or more spaces apart)."""
+    lines = output.splitlines()
+    rule = next(i for i, line in enumerate(lines) if line.lstrip().startswith("─"))
+    body = "\n".join(lines[rule + 1 :]).strip("\n").split("\n\n")[:-1]  # the caption
+    return [[re.split(r"\s{2,}", line.strip())[0] for line in block.split("\n")] for block in body]
+
+
+def whole_or_cut(shown: str, text: str, *, keep_end: bool = False) -> bool:
+    """``shown`` is ``text`` on one line: whole, or cut with "…" at its end (a path: at
+    its start)."""
+    if keep_end:
+        return shown == text or (shown.startswith("…") and text.endswith(shown[1:]))
+    return shown == text or (shown.endswith("…") and text.startswith(shown[:-1].rstrip()))
+
+
+@pytest.mark.parametrize("columns", ["80", "200"])
+def test_a_behavior_or_file_name_with_spaces_stays_on_its_line(tmp_path, monkeypatch, columns):
+    copy = fsm_named(tmp_path / "my fsm copy.yaml", "roomba-lab-fsm")  # told apart by files
+    named = fsm_named(tmp_path / "named.yaml", SPACED)
+    monkeypatch.setenv("COLUMNS", columns)
+    result = invoke("compare", str(copy), FSM, str(named), *QUICK)
+    assert result.exit_code == 0
+    blocks = label_lines(result.stdout)
+    expected = [("roomba-lab-fsm", str(copy)), ("roomba-lab-fsm", FSM), (SPACED, None)]
+    assert len(blocks) == len(expected)
+    for block, (name, file) in zip(blocks, expected, strict=True):
+        assert whole_or_cut(block[0], name), block
+        if file is not None:
+            assert whole_or_cut(block[1], file, keep_end=True), block
+        if columns == "200":  # room for every name: none is cut
+            assert block[: 1 + (file is not None)] == [name, *([file] if file else [])]
+
+
+@pytest.mark.parametrize("columns", ["45", "200"])
+def test_sweeps_title_keeps_the_behavior_name_on_one_line(tmp_path, monkeypatch, columns):
+    long = f"{SPACED} with a name longer than the table"
+    named = fsm_named(tmp_path / "named.yaml", long)
+    monkeypatch.setenv("COLUMNS", columns)
+    result = invoke("sweep", str(named), "--vary", "MOVE_FORWARD_TIME=1,3", *QUICK)
+    assert result.exit_code == 0
+    first, second = (line.strip() for line in result.stdout.splitlines()[:2])
+    assert whole_or_cut(first, f"{long} in lab"), first
+    assert second.startswith("2 points × 1 seed"), second
+    assert (first == f"{long} in lab") == (columns == "200")
+
+
+def test_a_path_too_wide_loses_its_start():
+    assert oneline.tail("behaviors/fsm.yaml", 18) == "behaviors/fsm.yaml"
+    assert oneline.tail("behaviors/fsm.yaml", 10) == "…/fsm.yaml"
+    assert oneline.tail("a/机器人.yaml", 9) == "…人.yaml"  # wide characters count two cells
+    assert oneline.tail("abc", 0) == ""
 
 
 # -- trial 2 (helper-27): sweep's file and its points' problems ----------------------------
