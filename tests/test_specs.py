@@ -714,6 +714,61 @@ def test_worlds_and_overrides_reach_the_replay_command(spec):
     assert float(rows[cx.step][2]) == cx.rows[3][2]
 
 
+def test_an_expectations_set_adds_to_the_specs_per_constant(spec):
+    """b's set names GO_BACK_TIME only: it used to replace the spec's set, so b ran at the
+    default FORWARD_SPEED (its first bump at 36.933 s, v = -0.1 in GoBack) and failed."""
+    path = spec(
+        """\
+        seeds: 0
+        duration: 100
+        set: {FORWARD_SPEED: 0.3}
+        expect:
+          - name: a
+            always: v > 0
+          - name: b
+            always: v > 0
+            set: {GO_BACK_TIME: 0.5}
+          - name: c
+            always: v > 0
+            set: {FORWARD_SPEED: 0.3, GO_BACK_TIME: 0.5}
+          - name: d
+            always: time < 1
+            set: {GO_BACK_TIME: 0.5, FORWARD_SPEED: 0.2}
+        """
+    )
+    out = json.loads(CliRunner().invoke(main, ["test", path, "--json"]).output)
+    a, b, c, d = out["expectations"]
+    assert a["settings"]["set"] == {"FORWARD_SPEED": "0.3"}
+    assert b["settings"]["set"] == c["settings"]["set"]
+    assert b["settings"]["set"] == {"FORWARD_SPEED": "0.3", "GO_BACK_TIME": "0.5"}
+    assert d["settings"]["set"] == {"FORWARD_SPEED": "0.2", "GO_BACK_TIME": "0.5"}
+    assert b["passed"] and b["seeds"] == c["seeds"]  # one run, the same outcome
+    (cx,) = d["counterexamples"]
+    assert cx["replay"] == (
+        f"roombactl trace {os.path.relpath(FSM)} --seed 0 --set FORWARD_SPEED=0.2"
+        " --set GO_BACK_TIME=0.5"
+        " --duration 1.066667"
+    )
+    assert cx["rows"][0][5] == 0.2  # the run itself drove at the expectation's speed
+
+
+def test_an_inherited_constant_wrong_with_an_expectations_set_is_named_at_its_set(spec):
+    path = spec(
+        """\
+        set: {FORWARD_SPEED: GO_BACK_TIME}
+        expect:
+          - always: v > 0
+            set: {GO_BACK_TIME: FORWARD_SPEED}
+        """
+    )
+    assert errors_of(path) == [
+        f"{path}:5:10: expect[0].set: FORWARD_SPEED (from the spec's set): depends on "
+        "constant 'GO_BACK_TIME', which is invalid",
+        f"{path}:5:25: expect[0].set.GO_BACK_TIME: constants form a cycle: GO_BACK_TIME"
+        " -> FORWARD_SPEED -> GO_BACK_TIME",
+    ]
+
+
 def test_full_runs_every_run_to_its_end(spec):
     path = spec("duration: 30\nexpect:\n  - always: time < 1\n")
     early = json.loads(CliRunner().invoke(main, ["test", path, "--json"]).output)

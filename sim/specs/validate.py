@@ -11,7 +11,7 @@ from __future__ import annotations
 import ast
 import math
 import os
-from collections.abc import Iterable
+from collections.abc import Container, Iterable
 from pathlib import Path
 from typing import Any
 
@@ -145,9 +145,12 @@ class _Checker:
             self.located(result, "world", path)
         return result is not None and not isinstance(result, UsageError)
 
-    def overrides_ok(self, behavior_file: str, settings: RunSettings, path: PathKey) -> bool:
+    def overrides_ok(
+        self, behavior_file: str, settings: RunSettings, path: PathKey, own: Container[str]
+    ) -> bool:
         """Whether the behavior takes ``settings.overrides``; if not, each bad one at its name
-        in ``path`` (the ``set:`` mapping), not only the first that the engine stops at."""
+        in ``path`` (the ``set:`` mapping), not only the first that the engine stops at.
+        ``own``: the names written at ``path``; the others are inherited (see ``located``)."""
         result = self.attempt(
             behavior_file, settings, path, f"the behavior file {behavior_file} is invalid"
         )
@@ -159,20 +162,26 @@ class _Checker:
             found = self.attempt(behavior_file, one, path, "")
             if isinstance(found, UsageError):
                 alone += 1
-                self.located(found, "set", path)
+                self.located(found, "set", path, own)
         if not alone:  # each is fine alone, not together: each named where it is set
-            self.located(result, "set", path)
+            self.located(result, "set", path, own)
         return False
 
-    def located(self, exc: UsageError, input: str, path: PathKey) -> None:
+    def located(
+        self, exc: UsageError, input: str, path: PathKey, own: Container[str] | None = None
+    ) -> None:
         """The mistakes in a setting (engine.inputs.InputError), each said at the spec's
         own key for it, which names the setting: so the message says only what is wrong.
         An item's (a constant of ``set:``) is at its name (``path``.NAME): at the key when
-        the name is wrong, at the value when the value is."""
+        the name is wrong, at the value when the value is; an item not in ``own`` (one an
+        expectation inherits from its spec's set) is not written there: it is said at
+        ``path``, named."""
         bads = exc.problems(input) if isinstance(exc, InputError) else []
         for bad in bads:
             if bad.key is None:
                 self.error(path, bad.problem)
+            elif own is not None and str(bad.key) not in own:
+                self.error(path, f"{bad.key} (from the spec's set): {bad.problem}")
             else:
                 self.error((*path, str(bad.key)), bad.problem, key=bad.value is None)
         if not bads:  # (no other error is expected here: said as it is, at the setting)
@@ -357,9 +366,10 @@ def load_spec(path: str, *, prepared: Any = None) -> Spec:
 
 
 def _settings(checker: _Checker, data: dict, path: PathKey, behavior_file, behavior, parent):
-    """(seeds, worlds, duration, overrides) from ``data``, falling back to ``parent``. A
-    world or a set the behavior cannot run with is reported here, where it is written, and
-    replaced by the parent's: what inherits it is still checked, and not blamed for it."""
+    """(seeds, worlds, duration, overrides) from ``data``, falling back to ``parent``; a
+    set adds to the parent's, per constant. A world or a set the behavior cannot run with
+    is reported here, where it is written, and replaced by the parent's: what inherits it
+    is still checked, and not blamed for it."""
     seeds, worlds, duration, overrides = parent or (
         (behavior.seed,),
         [None],
@@ -380,9 +390,14 @@ def _settings(checker: _Checker, data: dict, path: PathKey, behavior_file, behav
         worlds = good if good and len(good) == len(given) else worlds
     if "set" in data:
         got, typed = checker.overrides(data["set"], (*path, "set"))
-        fine = checker.overrides_ok(behavior_file, RunSettings(worlds[0], 1.0, got), (*path, "set"))
+        # An expectation's set adds to its spec's, constant by constant (its own value
+        # wins): narrowing one constant must not drop the others the spec sets.
+        merged = tuple(sorted({**dict(overrides), **dict(got)}.items()))
+        fine = checker.overrides_ok(
+            behavior_file, RunSettings(worlds[0], 1.0, merged), (*path, "set"), dict(got)
+        )
         if typed and fine:
-            overrides = got
+            overrides = merged
     if "duration" in data:
         number = checker.number(
             data["duration"], (*path, "duration"), behavior.constants, low=1e-3, high=MAX_DURATION
