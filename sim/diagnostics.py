@@ -6,6 +6,9 @@
 - restart-loop: a BT root that finishes on every tick for 1 s or more;
 - never-entered: states or leaves the run never entered.
 
+never-entered is about the whole run (WHOLE_RUN): it has no time of its own, where the
+others each have a window.
+
 They cost nothing per step: the detector is a block hook (called every 0.25 s of
 simulated time with the loop's counters) plus the entry counts the run keeps anyway.
 Window ends are therefore known to the block (0.25 s); press starts are exact.
@@ -25,6 +28,11 @@ if TYPE_CHECKING:
     from roombactl.engine.compose import Origin
 
     from .runner import BlockState, RunResult
+
+
+# The faults that are about the whole run, not a window in it: their "start" and "end"
+# are the run's, and no instant shows them (a spec's counterexample replays the whole run).
+WHOLE_RUN = frozenset({"never-entered"})
 
 
 @dataclass(frozen=True)

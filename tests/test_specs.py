@@ -479,6 +479,58 @@ def test_stuck_counterexample_replay_shows_the_fault(broken):
     assert "⚠ stuck in root/node1/MoveForward: bumper pressed" in out.output
 
 
+def test_a_fault_of_the_whole_run_is_reported_over_the_whole_run(spec):
+    """never-entered has no instant: it was "first failure: seed 0 at t = 0.000 s", rows
+    around 6 s (the replay's end, 6 s after t = 0) and a replay of 6.07 s, without it."""
+    path = spec("seeds: 0\nduration: 20\nexpect:\n  - no_faults: [never-entered]\n")
+    result = CliRunner().invoke(main, ["test", path])
+    assert result.exit_code == 1
+    fsm = os.path.relpath(FSM)
+    assert result.output.splitlines() == [
+        f"{path} · roomba-lab-fsm ({fsm})",
+        "  ✘ no never-entered: held on 0/1 seeds (first failure: seed 0 over the whole run (20 s))",
+        "",
+        f"✘ no never-entered · {path} · seed 0",
+        "  never entered: state GoBack (in 20 s); never entered: state Rotate (in 20 s)",
+        f"  replay: roombactl trace {fsm} --seed 0 --duration 20",
+        f"  see it: roombactl plot {fsm} --seed 0 --duration 20 -o counterexample.png",
+        "",
+        "0 passed, 1 failed",
+    ]
+    data = json.loads(CliRunner().invoke(main, ["test", path, "--json"]).output)
+    (item,) = data["expectations"]
+    (cx,) = item["counterexamples"]
+    assert (cx["step"], cx["time"], cx["rows"]) == (None, None, [])
+    assert item["seeds"][0]["step"] is None and item["seeds"][0]["steps"] == 1200
+    out = CliRunner().invoke(main, cx["replay"].split()[1:])
+    assert out.exit_code == 0
+    assert "never entered: state GoBack (in 20 s)" in out.output  # the replay shows it
+
+
+def test_a_figures_remarks_are_one_parenthetical(spec):
+    path = spec(
+        """\
+        seeds: 0-3
+        duration: 120
+        expect:
+          - name: two bumps
+            eventually: bumps >= 2
+            within: 60
+          - name: mostly two bumps
+            eventually: bumps >= 2
+            within: 60
+            for: {fraction: 0.75}
+        """
+    )
+    lines = CliRunner().invoke(main, ["test", path]).output.splitlines()
+    assert lines[1:3] == [
+        "  ✘ two bumps: held on 2/4 seeds (first failure: seed 0 at t = 60.000 s;"
+        " latest first at t = 37.600 s)",
+        "  ✘ mostly two bumps: held on 2/4 seeds (need 3, 75 %; first failure: seed 0 at"
+        " t = 60.000 s; latest first at t = 37.600 s)",
+    ]
+
+
 # -- the command ---------------------------------------------------------------------------------
 def test_exit_codes(spec, tmp_path):
     ok = spec("duration: 5\nexpect:\n  - always: true\n", "ok.spec.yaml")

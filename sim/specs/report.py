@@ -39,22 +39,33 @@ def figure(v: Verdict) -> str:
         spread = (
             f"min {_fmt(exp, min(values))}, mean {_fmt(exp, v.mean)}, max {_fmt(exp, max(values))}"
         )
-        return f"{spread} (need {need}); held on {held}/{n} seeds" + _need(exp, n)
-    text = f"held on {held}/{n} seeds" + _need(exp, n)
+        return f"{spread} (need {need}); held on {held}/{n} seeds" + _remarks(_need(exp, n))
+    notes = _need(exp, n)
     failed = [o for o in outcomes if not o.held]
-    if failed and failed[0].step is not None:
+    if failed and failed[0].whole_run:  # (a fault of the whole run has no instant)
         first = failed[0]
-        text += f" (first failure: seed {first.seed} at t = {first.step * _dt(v):.3f} s)"
+        notes.append(
+            f"first failure: seed {first.seed} over the whole run "
+            f"({_seconds(round(first.steps * _dt(v), 6))} s)"
+        )
+    elif failed and failed[0].step is not None:
+        first = failed[0]
+        notes.append(f"first failure: seed {first.seed} at t = {first.step * _dt(v):.3f} s")
     if exp.form == "eventually" and held:
         latest = max(o.step for o in outcomes if o.held and o.step is not None)
-        text += f" (latest first at t = {latest * _dt(v):.3f} s)"
-    return text
+        notes.append(f"latest first at t = {latest * _dt(v):.3f} s")
+    return f"held on {held}/{n} seeds" + _remarks(notes)
 
 
-def _need(exp: Expectation, n: int) -> str:
+def _remarks(notes: list[str]) -> str:
+    """A figure's remarks, in one parenthetical: ' (a; b)'."""
+    return f" ({'; '.join(notes)})" if notes else ""
+
+
+def _need(exp: Expectation, n: int) -> list[str]:
     if exp.quantifier == "fraction":
-        return f" (need {math.ceil(exp.fraction * n - 1e-9)}, {100 * exp.fraction:g} %)"
-    return ""
+        return [f"need {math.ceil(exp.fraction * n - 1e-9)}, {100 * exp.fraction:g} %"]
+    return []
 
 
 def _dt(v: Verdict) -> float:
@@ -66,8 +77,8 @@ def _dt(v: Verdict) -> float:
 @dataclass
 class Counterexample:
     seed: int
-    step: int
-    time: float
+    step: int | None  # None: a fault of the whole run, which no row shows
+    time: float | None
     active: str
     message: str
     rows: list[tuple]
@@ -102,6 +113,8 @@ def counterexample(v: Verdict, outcome: SeedOutcome) -> Counterexample:
 
     from .runner import _prepare
 
+    if outcome.whole_run:
+        return _whole_run(v, outcome)
     exp = v.exp
     prepared = _prepare(v.spec.behavior_file, exp.settings)
     dt = prepared.behavior.dt
@@ -129,6 +142,23 @@ def counterexample(v: Verdict, outcome: SeedOutcome) -> Counterexample:
     )
     return Counterexample(
         outcome.seed, step, t, active, _message(exp, outcome, dt, active), shown, trace, plot
+    )
+
+
+def _whole_run(v: Verdict, outcome: SeedOutcome) -> Counterexample:
+    """A fault of the whole run: no row shows it, so none is shown; the commands replay
+    and draw the whole run."""
+    file = shlex.quote(v.spec.behavior_file)
+    span = f"{_options(v, outcome.seed)} --duration {_seconds(v.exp.settings.duration)}"
+    return Counterexample(
+        outcome.seed,
+        None,
+        None,
+        "",
+        outcome.detail,
+        [],
+        f"roombactl trace {file} {span}",
+        f"roombactl plot {file} {span} -o counterexample.png",
     )
 
 
@@ -196,7 +226,8 @@ def render(verdicts: list[Verdict], *, counterexamples: dict, coverage=None):
                     r[8],
                     style=mark,
                 )
-            out.append(_indent(table))
+            if cx.rows:  # (a fault of the whole run has none)
+                out.append(_indent(table))
             out.append(Text(f"  replay: {cx.trace_command}"))
             out.append(Text(f"  see it: {cx.plot_command}"))
             out.append(Text(""))

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 from roombactl.engine.errors import SimulationError
 from roombactl.engine.library import FUNCTIONS, ExtensionFailure
+from roombactl.sim.diagnostics import WHOLE_RUN
 
 from .model import Expectation, RunSettings, Spec
 from .names import COVERAGE, DISTANCE, DISTANCE_SOURCE
@@ -58,6 +59,7 @@ class SeedOutcome:
     detail: str = ""
     steps: int = 0  # rows the run made
     stopped_early: bool = False
+    whole_run: bool = False  # a fault of the whole run (no step): sim.diagnostics.WHOLE_RUN
 
 
 @dataclass
@@ -279,6 +281,9 @@ def _finish(exp, raw: Outcome, seed, steps, dt, coverage, faults) -> SeedOutcome
         if not found:
             return SeedOutcome(seed, True, steps=steps)
         first, last = found[0], max(steps - 1, 0)
+        if first["check"] in WHOLE_RUN:  # (found lists these last: a windowed one wins)
+            detail = "; ".join(f["message"] for f in found if f["check"] == first["check"])
+            return SeedOutcome(seed, False, detail=detail, steps=steps, whole_run=True)
         # Replaying up to FAULT_SHOWN s into the fault is enough for the detector to see it.
         end = min(first["end"], first["start"] + FAULT_SHOWN)
         return SeedOutcome(
