@@ -144,6 +144,53 @@ def test_spec_file_keys_and_behavior_are_checked(spec, tmp_path):
     assert any(e.startswith(f"{path}:1:11: behavior: the behavior file") for e in got)
 
 
+def test_what_needs_no_behavior_is_checked_when_the_behavior_is_missing(tmp_path):
+    """Only the missing behavior was reported; the rest appeared once it was fixed."""
+    path = tmp_path / "bad.spec.yaml"
+    path.write_text(
+        "behavior: nothere.yaml\nseeds: 5-1\nduration: -3\nexpect:\n"
+        "  - always: v > 0\n    within: 3\n  - no_faults: [stuk]\n    for: meen\n",
+        encoding="utf-8",
+    )
+    result = CliRunner().invoke(main, ["test", str(path)])
+    assert result.exit_code == 2
+    nothere = os.path.relpath(tmp_path / "nothere.yaml")
+    assert result.output.splitlines() == [
+        f"{path}:1:11: behavior: no such behavior file: {nothere}",
+        f"{path}:2:8: seeds: bad seed range '5-1': need 0 <= first <= last",
+        f"{path}:3:11: duration: must be between 0.001 and 86400, got -3",
+        f"{path}:6:5: expect[0].within: 'within' belongs with eventually or after, not always",
+        f"{path}:7:17: expect[1].no_faults[0]: unknown fault 'stuk' (did you mean 'stuck'?);"
+        " known: stuck, chattering, restart-loop, never-entered",
+        f"{path}:8:10: expect[1].for: expected all, mean or {{fraction: F}}, got 'meen'"
+        " (did you mean 'mean'?)",
+    ]
+
+
+def test_an_invalid_behavior_and_the_specs_own_mistakes_are_reported_together(tmp_path):
+    (tmp_path / "b.yaml").write_text(
+        "kind: fsm\nname: b\ninitial: A\nstates: {A: {drive: {linear: nope}}}\n"
+        "expect:\n  - always: v > 0\n    within: 2\n",
+        encoding="utf-8",
+    )
+    (tmp_path / "b.spec.yaml").write_text(
+        "behavior: b.yaml\nseeds: [a]\nexpect: 3\n", encoding="utf-8"
+    )
+    behavior, spec_file = str(tmp_path / "b.yaml"), str(tmp_path / "b.spec.yaml")
+    wrong = "4:30: states.A.drive.linear: unknown name 'nope'"
+    assert errors_of(behavior) == [  # its own expect: block
+        f"{behavior}:{wrong}",
+        f"{behavior}:7:5: expect[0].within: 'within' belongs with eventually or after, not always",
+    ]
+    relative = os.path.relpath(behavior)  # (as the spec names it: its lines sort first)
+    assert errors_of(spec_file) == [
+        f"{relative}:{wrong}",
+        f"{spec_file}:1:11: behavior: the behavior file {relative} is invalid (see above)",
+        f"{spec_file}:2:8: seeds: expected a list of whole numbers >= 0",
+        f"{spec_file}:3:9: expect: expected a non-empty list of expectations",
+    ]
+
+
 @pytest.mark.parametrize("seeds", ["18446744073709551616", "[0, 18446744073709551616]", "-1"])
 def test_seeds_have_the_range_of_sim_seed_in_every_form(spec, seeds):
     """A seed as a number or a list was only checked >= 0: one past 2**63 - 1 validated,

@@ -235,7 +235,7 @@ class _Checker:
     def worlds(self, value: Any, path: PathKey) -> list[str] | None:
         items = value if isinstance(value, list) else [value]
         if not items or not all(isinstance(w, str) and w.strip() for w in items):
-            self.error(path, "world: expected a world name or file, or a list of them")
+            self.error(path, "expected a world name or file, or a list of them")
             return None
         base = Path(self.source.file).parent
         out = []
@@ -248,7 +248,7 @@ class _Checker:
     def overrides(self, value: Any, path: PathKey) -> tuple[tuple[tuple[str, str], ...], bool]:
         """The overrides whose values have the right type, and whether all do."""
         if not isinstance(value, dict):
-            self.error(path, "set: expected a mapping of constant names to values")
+            self.error(path, "expected a mapping of constant names to values")
             return (), False
         out = []
         for name, v in value.items():
@@ -307,39 +307,30 @@ def load_spec(path: str, *, prepared: Any = None) -> Spec:
             [source.diagnostic((), "a spec is a mapping with 'behavior' and 'expect' keys")]
         )
     inline = data.get("kind") in ("fsm", "bt")
-    if inline:
-        behavior_file, defaults_data, entries_path = path, {}, ("expect",)
-    else:
+    behavior_file: str | None = path
+    defaults_data: dict = {}
+    if not inline:
         checker.keys(data, SPEC_KEYS, ())
-        ref = data.get("behavior")
-        if not isinstance(ref, str) or not ref.strip():
-            message = (
-                "missing required key 'behavior' (the behavior file this spec is about)"
-                if "behavior" not in data
-                else "behavior: expected the path of a behavior file"
-            )
-            raise BehaviorFileError([*checker.errors, source.diagnostic(("behavior",), message)])
-        behavior_file = os.path.relpath(Path(path).parent / ref)
-        if not Path(behavior_file).is_file():
-            raise BehaviorFileError(
-                [
-                    *checker.errors,
-                    source.diagnostic(("behavior",), f"no such behavior file: {behavior_file}"),
-                ]
-            )
-        defaults_data, entries_path = data, ("expect",)
+        behavior_file, defaults_data = _behavior_file(checker, data, path), data
     entries = data.get("expect")
     if not isinstance(entries, list) or not entries:
         message = (
             "missing required key 'expect' (a list of expectations)"
             if "expect" not in data
-            else "expect: expected a non-empty list of expectations"
+            else "expected a non-empty list of expectations"
         )
-        raise BehaviorFileError([*checker.errors, source.diagnostic(entries_path, message)])
-    base = checker.prepare(behavior_file, RunSettings(None, 1.0), ("behavior",))
-    if base is None:
+        checker.error(("expect",), message)
+        entries = []
+    base = None
+    if behavior_file is not None:
+        base = checker.prepare(behavior_file, RunSettings(None, 1.0), ("behavior",))
+    if base is None:  # what does not depend on the behavior is still checked
+        defaults = _settings(checker, defaults_data, (), None, None, None)
+        for i, entry in enumerate(entries):
+            _expectation(checker, entry, ("expect", i), None, None, defaults, 0)
         raise BehaviorFileError(sorted(set(checker.errors)))
     behavior = base.behavior
+    assert behavior_file is not None
     defaults = _settings(checker, defaults_data, (), behavior_file, behavior, None)
     spec = Spec(
         file=path,
@@ -353,7 +344,7 @@ def load_spec(path: str, *, prepared: Any = None) -> Spec:
             _expectation(
                 checker,
                 entry,
-                (*entries_path, i),
+                ("expect", i),
                 behavior_file,
                 behavior,
                 defaults,
@@ -365,17 +356,40 @@ def load_spec(path: str, *, prepared: Any = None) -> Spec:
     return spec
 
 
+def _behavior_file(checker: _Checker, data: dict, path: str) -> str | None:
+    """The spec's behavior file, relative to here; None, with an error, if there is none."""
+    ref = data.get("behavior")
+    if not isinstance(ref, str) or not ref.strip():
+        checker.error(
+            ("behavior",),
+            "missing required key 'behavior' (the behavior file this spec is about)"
+            if "behavior" not in data
+            else "expected the path of a behavior file",
+        )
+        return None
+    behavior_file = os.path.relpath(Path(path).parent / ref)
+    if not Path(behavior_file).is_file():
+        checker.error(("behavior",), f"no such behavior file: {behavior_file}")
+        return None
+    return behavior_file
+
+
 def _settings(checker: _Checker, data: dict, path: PathKey, behavior_file, behavior, parent):
     """(seeds, worlds, duration, overrides) from ``data``, falling back to ``parent``; a
     set adds to the parent's, per constant. A world or a set the behavior cannot run with
     is reported here, where it is written, and replaced by the parent's: what inherits it
-    is still checked, and not blamed for it."""
-    seeds, worlds, duration, overrides = parent or (
-        (behavior.seed,),
-        [None],
-        behavior.duration,
-        (),
-    )
+    is still checked, and not blamed for it. With no behavior (None: its file is missing
+    or invalid), only what does not depend on it is checked: the forms of the values, a
+    duration's range when it is a plain number."""
+    if parent is None:
+        known = behavior is not None
+        parent = (
+            (behavior.seed,) if known else (),
+            [None],
+            behavior.duration if known else 1.0,
+            (),
+        )
+    seeds, worlds, duration, overrides = parent
     if "seeds" in data:
         seeds = checker.seeds(data["seeds"], (*path, "seeds")) or seeds
     if "world" in data:
@@ -385,7 +399,8 @@ def _settings(checker: _Checker, data: dict, path: PathKey, behavior_file, behav
         good = [
             w
             for i, w in enumerate(given)
-            if checker.world_ok(behavior_file, w, (*where, i) if listed else where)
+            if behavior is not None
+            and checker.world_ok(behavior_file, w, (*where, i) if listed else where)
         ]
         worlds = good if good and len(good) == len(given) else worlds
     if "set" in data:
@@ -393,19 +408,22 @@ def _settings(checker: _Checker, data: dict, path: PathKey, behavior_file, behav
         # An expectation's set adds to its spec's, constant by constant (its own value
         # wins): narrowing one constant must not drop the others the spec sets.
         merged = tuple(sorted({**dict(overrides), **dict(got)}.items()))
-        fine = checker.overrides_ok(
+        fine = behavior is not None and checker.overrides_ok(
             behavior_file, RunSettings(worlds[0], 1.0, merged), (*path, "set"), dict(got)
         )
         if typed and fine:
             overrides = merged
-    if "duration" in data:
-        number = checker.number(
-            data["duration"], (*path, "duration"), behavior.constants, low=1e-3, high=MAX_DURATION
-        )
-        problem = run_length_problem(number, behavior.dt) if number is not None else ""
-        if problem:  # (at most MAX_STEPS at the behavior's dt, as --duration)
-            checker.error((*path, "duration"), problem)
-            number = None
+    value = data.get("duration")
+    if "duration" in data and (behavior is not None or not isinstance(value, str)):
+        # (an expression may name the behavior's constants: it waits for the behavior)
+        constants = behavior.constants if behavior is not None else {}
+        where = (*path, "duration")
+        number = checker.number(value, where, constants, low=1e-3, high=MAX_DURATION)
+        if number is not None and behavior is not None:
+            problem = run_length_problem(number, behavior.dt)
+            if problem:  # (at most MAX_STEPS at the behavior's dt, as --duration)
+                checker.error(where, problem)
+                number = None
         duration = number if number is not None else duration
     return seeds, worlds, duration, overrides
 
@@ -464,7 +482,9 @@ def _expectation(checker, entry, path, behavior_file, behavior, defaults, first_
             name = None
     out = []
     formed = False  # some world gave the form: its quantifier is checked with it
-    for world in worlds:
+    if behavior is None and form == "no_faults":  # (the one form that needs no behavior)
+        _faults(checker, entry["no_faults"], path)
+    for world in worlds if behavior is not None else []:
         settings = RunSettings(world, float(duration), tuple(overrides))
         prepared = checker.prepare(behavior_file, settings, path)
         if prepared is None:
@@ -533,22 +553,7 @@ def _form(checker, entry, path, form, behavior, settings) -> Expectation | None:
             exp.reads_coverage = "coverage" in exp.expect.names
         ok = exp.at is not None and exp.expect is not None
     else:  # no_faults
-        faults = value if isinstance(value, list) else [value]
-        ok = bool(faults)
-        for i, fault in enumerate(faults):
-            where = (*path, "no_faults", i) if isinstance(value, list) else (*path, "no_faults")
-            if fault not in FAULTS:
-                checker.error(
-                    where,
-                    f"unknown fault {fault!r}{suggest(str(fault), FAULTS)}; "
-                    f"known: {', '.join(FAULTS)}",
-                )
-                ok = False
-        if not faults:
-            checker.error(
-                (*path, "no_faults"), "no_faults: expected a list of faults: " + ", ".join(FAULTS)
-            )
-        exp.faults = tuple(str(f) for f in faults)
+        exp.faults, ok = _faults(checker, value, path)
         exp.text = "no " + ", ".join(exp.faults)
     for expr in (exp.condition, exp.then):
         if expr is not None and "coverage" in expr.names:  # pragma: no cover - scope lacks it
@@ -556,6 +561,23 @@ def _form(checker, entry, path, form, behavior, settings) -> Expectation | None:
                 (*path, form), "coverage is known at checkpoints only: use at: T with expect:"
             )
     return exp if ok else None
+
+
+def _faults(checker: _Checker, value: Any, path: PathKey) -> tuple[tuple[str, ...], bool]:
+    """The faults a ``no_faults:`` names, and whether each is known."""
+    faults = value if isinstance(value, list) else [value]
+    ok = bool(faults)
+    for i, fault in enumerate(faults):
+        where = (*path, "no_faults", i) if isinstance(value, list) else (*path, "no_faults")
+        if fault not in FAULTS:
+            checker.error(
+                where,
+                f"unknown fault {fault!r}{suggest(str(fault), FAULTS)}; known: {', '.join(FAULTS)}",
+            )
+            ok = False
+    if not faults:
+        checker.error((*path, "no_faults"), "expected a list of faults: " + ", ".join(FAULTS))
+    return tuple(str(f) for f in faults), ok
 
 
 def _comparison(expr: Expr, scope) -> Comparison | None:
