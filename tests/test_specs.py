@@ -788,6 +788,57 @@ def test_pytest_plugin_reports_a_failure_with_its_replay(pytester):
     )
 
 
+# docs/testing.md's square.yaml, with an expectation that fails.
+SQUARE = (
+    dict(examples("testing.md")[0])["square.yaml"] + "  - name: it never turns\n    never: w > 0\n"
+)
+
+
+def test_pytest_plugin_collects_a_behavior_files_expect_block_given_with_a_spec(pytester):
+    """`pytest square.yaml other.spec.yaml` stopped the session: "ERROR: not found:
+    square.yaml", the spec file not run either."""
+    (pytester.path / "square.yaml").write_text(SQUARE, encoding="utf-8")
+    (pytester.path / "fsm.yaml").write_text(Path(FSM).read_text(encoding="utf-8"))
+    pytester.makefile(
+        ".spec.yaml", other="behavior: fsm.yaml\nduration: 10\nexpect:\n  - always: v >= 0\n"
+    )
+    result = pytester.runpytest(
+        "-p", "roombactl.sim.specs.pytest_plugin", "-v", "square.yaml", "other.spec.yaml"
+    )
+    result.assert_outcomes(passed=3, failed=1)
+    result.stdout.fnmatch_lines(
+        [
+            "square.yaml::it turns left, never right PASSED*",
+            "square.yaml::each side takes 2 s PASSED*",
+            "square.yaml::it never turns FAILED*",
+            "other.spec.yaml::always v >= 0 PASSED*",
+            "it never turns: held on 0/1 seeds (first failure: seed 0 at t = 2.017 s)",
+            f"replay: roombactl trace {pytester.path / 'square.yaml'} --seed 0 --duration 2.083333",
+        ]
+    )
+
+
+def test_pytest_plugin_collects_behavior_files_with_expect_in_folders_only(pytester):
+    """In a folder: a behavior file (kind: fsm or bt) with an expect: block, not another
+    YAML file with an expect: key, nor a behavior without one; on the command line, any
+    YAML file with an expect: block, as `roombactl test FILE` takes it."""
+    sub = pytester.mkdir("sub")
+    (sub / "square.yaml").write_text(SQUARE.replace("kind: fsm", 'kind: "fsm"  # a machine'))
+    (sub / "plain.yaml").write_text(SQUARE.split("expect:")[0], encoding="utf-8")
+    (sub / "other-tool.yaml").write_text("expect: [200]\nurl: /\n", encoding="utf-8")
+    result = pytester.runpytest("-p", "roombactl.sim.specs.pytest_plugin", "--co", "-q")
+    result.stdout.fnmatch_lines(
+        [
+            "sub/square.yaml::it turns left, never right",
+            "sub/square.yaml::each side takes 2 s",
+            "sub/square.yaml::it never turns",
+            "3 *",
+        ]
+    )
+    result = pytester.runpytest("-p", "roombactl.sim.specs.pytest_plugin", "sub/other-tool.yaml")
+    result.stdout.fnmatch_lines(["*sub/other-tool.yaml:1:1: behavior: missing required key*"])
+
+
 def test_shipped_behaviors_each_have_a_spec():
     behaviors = sorted(p.stem for p in (ROOT / "behaviors").glob("*.yaml"))
     folder = ROOT / "behaviors" / "specs"

@@ -1,17 +1,34 @@
-"""pytest plugin (entry point ``pytest11``): ``pytest`` collects ``*.spec.yaml`` files, one
-test item per expectation. A file's runs are made once, when its first item runs, and
-serve all its items; a failing item shows the counterexample and its replay command."""
+"""pytest plugin (entry point ``pytest11``): ``pytest`` collects ``*.spec.yaml`` files and
+behavior files' ``expect:`` blocks, one test item per expectation. A file's runs are made
+once, when its first item runs, and serve all its items; a failing item shows the
+counterexample and its replay command."""
 
 from __future__ import annotations
 
 import pytest
 from roombactl.engine.errors import BehaviorFileError
 
+from . import SPEC_SUFFIX
+
 
 def pytest_collect_file(parent, file_path):
-    if file_path.name.endswith(".spec.yaml"):
+    if file_path.name.endswith(SPEC_SUFFIX) or _expect_block(parent, file_path):
         return SpecFile.from_parent(parent, path=file_path)
     return None
+
+
+def _expect_block(parent, file_path) -> bool:
+    """A YAML file with an ``expect:`` block, as ``roombactl test FILE`` runs it: any such
+    file named on the command line (pytest would stop the whole session at it, "not
+    found"); in a folder, only a behavior file's (``kind: fsm|bt``), as the text says,
+    so that another tool's YAML with an ``expect:`` key is left alone."""
+    from .validate import has_expect_block, is_behavior_with_expect
+
+    if file_path.suffix not in (".yaml", ".yml"):
+        return False
+    if parent.session.isinitpath(file_path):
+        return has_expect_block(file_path)
+    return is_behavior_with_expect(file_path)
 
 
 class SpecFailure(Exception):

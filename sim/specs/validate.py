@@ -11,6 +11,7 @@ from __future__ import annotations
 import ast
 import math
 import os
+import re
 from collections.abc import Container, Iterable
 from pathlib import Path
 from typing import Any
@@ -63,7 +64,7 @@ def discover(paths: Iterable[str]) -> tuple[list[str], list[str]]:
                 parts = f.relative_to(p).parts
                 if any(part.startswith(".") or part == "node_modules" for part in parts[:-1]):
                     continue
-                if f.name.endswith(SPEC_SUFFIX) or _has_expect_block(f):
+                if f.name.endswith(SPEC_SUFFIX) or has_expect_block(f):
                     found.append(str(f))
         elif p.exists():
             found.append(str(p))
@@ -72,14 +73,31 @@ def discover(paths: Iterable[str]) -> tuple[list[str], list[str]]:
     return list(dict.fromkeys(found)), missing
 
 
-def _has_expect_block(path: Path) -> bool:
-    """A cheap text scan: a top-level ``expect:`` key in a YAML file."""
+def _head_lines(path: Path) -> list[str]:
+    """The lines of a YAML file, up to the size a behavior file may have (none if it
+    cannot be read): for the cheap scans below, which load nothing."""
     try:
         with open(path, encoding="utf-8", errors="replace") as f:
-            head = f.read(2_000_000)
+            return f.read(2_000_000).splitlines()
     except OSError:
-        return False
-    return any(line.startswith("expect:") for line in head.splitlines())
+        return []
+
+
+def has_expect_block(path: Path) -> bool:
+    """A cheap text scan: a top-level ``expect:`` key in a YAML file."""
+    return any(line.startswith("expect:") for line in _head_lines(path))
+
+
+_BEHAVIOR_KIND = re.compile(r"""kind:\s*(["']?)(fsm|bt)\1\s*(#.*)?$""")
+
+
+def is_behavior_with_expect(path: Path) -> bool:
+    """A cheap text scan: a top-level ``kind: fsm`` or ``kind: bt`` and a top-level
+    ``expect:``; a YAML file of another tool with an ``expect:`` key is no behavior."""
+    lines = _head_lines(path)
+    return any(line.startswith("expect:") for line in lines) and any(
+        _BEHAVIOR_KIND.match(line) for line in lines
+    )
 
 
 class _Checker:
@@ -666,4 +684,11 @@ def load_specs(paths: Iterable[str]) -> tuple[list[Spec], list[Diagnostic]]:
     return specs, errors
 
 
-__all__ = ["check_spec", "discover", "load_spec", "load_specs"]
+__all__ = [
+    "check_spec",
+    "discover",
+    "has_expect_block",
+    "is_behavior_with_expect",
+    "load_spec",
+    "load_specs",
+]
