@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 __all__ = [
@@ -11,6 +12,7 @@ __all__ = [
     "RoombactlError",
     "SimulationError",
     "UsageError",
+    "in_reading_order",
 ]
 
 
@@ -68,6 +70,13 @@ class Diagnostic:
         several times reports each of its findings once."""
         return (self.file, self.line, self.col, self.path, self.message, self.severity)
 
+    @property
+    def place(self) -> tuple[tuple[str, int, int], ...]:
+        """Where a reader meets this finding, outermost first: the top file's place of the
+        outermost include, then each inner include's, then the finding's own place."""
+        outer = tuple(_place(where) for where in reversed(self.chain))
+        return (*outer, (self.file, self.line, self.col))
+
     def included_from(self, where: str) -> Diagnostic:
         """This diagnostic, found in a file included at ``where`` (FILE:LINE:COL)."""
         return Diagnostic(
@@ -100,6 +109,20 @@ class Diagnostic:
             "check": self.check,
             **({"included_from": list(self.chain)} if self.chain else {}),
         }
+
+
+def _place(where: str) -> tuple[str, int, int]:
+    """``FILE:LINE:COL`` (an include chain's entry) as a sortable place."""
+    file, line, col = where.rsplit(":", 2)
+    return file, int(line), int(col)
+
+
+def in_reading_order(diagnostics: Iterable[Diagnostic]) -> list[Diagnostic]:
+    """Each diagnostic once, in the order a reader meets them: by line and column, a
+    finding in an included file where its include is written (so each instance of a file
+    included several times in include order). The message breaks ties, for a
+    deterministic output."""
+    return sorted(set(diagnostics), key=lambda d: (d.place, d))
 
 
 class RoombactlError(Exception):

@@ -19,7 +19,7 @@ from pydantic import BaseModel, Discriminator, Tag, TypeAdapter, ValidationError
 
 from . import compose, hierarchy, ir, limits
 from . import nodes as catalogue
-from .errors import BehaviorFileError, Diagnostic, UsageError
+from .errors import BehaviorFileError, Diagnostic, UsageError, in_reading_order
 from .expressions import (
     ExpressionError,
     InvalidConstantError,
@@ -147,7 +147,7 @@ def _validate_loaded(loaded: Loaded, overrides: dict[str, str] | None, part: _Pa
         checker.includes = compose.start(source.file)
     behavior = checker.run(overrides or {})
     if checker.errors or behavior is None:
-        raise BehaviorFileError(sorted(set(checker.errors)))
+        raise BehaviorFileError(in_reading_order(checker.errors))
     return behavior
 
 

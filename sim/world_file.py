@@ -10,7 +10,7 @@ from typing import Any
 
 from pydantic import BaseModel, ValidationError
 from roombactl.engine import limits
-from roombactl.engine.errors import BehaviorFileError, Diagnostic
+from roombactl.engine.errors import BehaviorFileError, Diagnostic, in_reading_order
 from roombactl.engine.expressions import ExpressionError, constant_number
 from roombactl.engine.loader import PathKey, SourceMap, load_file
 from roombactl.engine.validate import pydantic_diagnostics, salvage_fields
@@ -59,7 +59,7 @@ def build_world(data: Any, source: SourceMap, prefix: PathKey = ()) -> World:
         }
     world = checker.world(fields, flawed)
     if checker.errors or world is None:
-        raise BehaviorFileError(sorted(set(checker.errors)))
+        raise BehaviorFileError(in_reading_order(checker.errors))
     return world
 
 

@@ -423,6 +423,50 @@ def test_validate_reports_included_errors_one_line_each(tmp_path, monkeypatch):
     ]
 
 
+def test_diagnostics_are_listed_in_reading_order_included_ones_at_their_include(
+    tmp_path, monkeypatch
+):
+    write(
+        tmp_path,
+        "sub/to.yaml",
+        """\
+        kind: bt
+        name: to
+        constants: {LIMIT: 2}
+        tree: {type: timeout, seconds: LIMIT, child: {type: action, name: Go, success: t > 1}}
+        """,
+    )
+    write(tmp_path, "empty.yaml", "")
+    write(
+        tmp_path,
+        "main.yaml",
+        """\
+        kind: bt
+        name: ordered
+        tree:
+          type: sequence
+          children:
+            - {include: missing.yaml}
+            - {include: sub/to.yaml, with: {LIMIT: -5}}
+            - {include: sub/to.yaml, with: {LIMIT: 1e300}}
+            - {include: empty.yaml}
+            - {include: sub/to.yaml, with: {LIMIT: 0}}
+            - {include: lab.txt}
+        """,
+    )
+    monkeypatch.chdir(tmp_path)
+    result = CliRunner().invoke(main, ["validate", "main.yaml"])
+    seconds = "sub/to.yaml:4:32: tree.seconds: must be greater than 0 and at most 1e+06 s, got"
+    assert result.output.splitlines() == [
+        "main.yaml:6:17: tree.children[0].include: no such file 'missing.yaml' (relative to .)",
+        f"{seconds} -5 (included from main.yaml:7:17)",
+        f"{seconds} 1e+300 (included from main.yaml:8:17)",
+        "empty.yaml:1:1: the file is empty (included from main.yaml:9:17)",
+        f"{seconds} 0 (included from main.yaml:10:17)",
+        "main.yaml:11:17: tree.children[5].include: 'lab.txt' is not a YAML file (.yaml or .yml)",
+    ]
+
+
 def test_include_cycles_are_errors_naming_the_cycle(tmp_path, monkeypatch):
     write(tmp_path, "a.yaml", "kind: bt\nname: a\ntree: {include: b.yaml}\n")
     write(tmp_path, "b.yaml", "kind: bt\nname: b\ntree: {include: a.yaml}\n")

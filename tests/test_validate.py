@@ -160,10 +160,11 @@ def test_duplicate_keys_are_reported_with_every_other_error(write):
 def test_duplicate_keys_in_an_included_file_are_reported_there(write, tmp_path):
     write("kind: bt\nname: p\ntree: {type: action, name: A, name: B}\n", "part.yaml")
     path = write("kind: bt\nname: main\ntree: {include: part.yaml, wiht: 1}\n")
+    # In reading order: the include (3:17) is written before the misspelt key (3:28).
     assert errors(path) == [
-        f"{path}:3:28: tree.wiht: unknown key 'wiht' (did you mean 'with'?)",
         f"{tmp_path / 'part.yaml'}:3:31: tree.name: duplicate key 'name' (first at 3:22) "
         f"(included from {path}:3:17)",
+        f"{path}:3:28: tree.wiht: unknown key 'wiht' (did you mean 'with'?)",
     ]
 
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 
 from .. import inputs, ir
-from ..errors import Diagnostic
+from ..errors import Diagnostic, in_reading_order
 from ..expressions import suggest
 from ..loader import paused_gc
 from .base import CHECKS, Findings
@@ -46,7 +46,7 @@ def _analyze(behavior: ir.Behavior, ignore: Iterable[str]) -> list[Diagnostic]:
     silenced = set(ignore) | set(behavior.ignore)
     out = [d for d in found.items if d.check not in silenced]
     out += _ignore_errors(behavior)
-    return sorted(set(out))
+    return in_reading_order(out)
 
 
 def check_names(names: Iterable[str]) -> list[str]:

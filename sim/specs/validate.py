@@ -16,7 +16,7 @@ from collections.abc import Container, Iterable
 from pathlib import Path
 from typing import Any
 
-from roombactl.engine.errors import BehaviorFileError, Diagnostic, UsageError
+from roombactl.engine.errors import BehaviorFileError, Diagnostic, UsageError, in_reading_order
 from roombactl.engine.expressions import (
     Expr,
     ExpressionError,
@@ -346,7 +346,7 @@ def load_spec(path: str, *, prepared: Any = None) -> Spec:
         defaults = _settings(checker, defaults_data, (), None, None, None)
         for i, entry in enumerate(entries):
             _expectation(checker, entry, ("expect", i), None, None, defaults, 0)
-        raise BehaviorFileError(sorted(set(checker.errors)))
+        raise BehaviorFileError(in_reading_order(checker.errors))
     behavior = base.behavior
     assert behavior_file is not None
     defaults = _settings(checker, defaults_data, (), behavior_file, behavior, None)
@@ -370,7 +370,7 @@ def load_spec(path: str, *, prepared: Any = None) -> Spec:
             )
         )
     if checker.errors:
-        raise BehaviorFileError(sorted(set(checker.errors)))
+        raise BehaviorFileError(in_reading_order(checker.errors))
     return spec
 
 
