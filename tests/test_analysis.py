@@ -466,6 +466,26 @@ def test_unknown_or_unexplained_ignore_is_a_located_error(write):
     assert "say why never-true is silenced" in found[1].message
 
 
+def test_a_bad_ignore_silences_nothing_and_the_checks_wait_for_a_valid_file(write):
+    # Both checks would warn (SPARE unused, A never left); the file's ignore names one of
+    # them without a reason and misspells another: two errors, no warning (checks.md: the
+    # checks run on a file otherwise valid), and nothing reported as silenced.
+    text = fsm(
+        state("A"),
+        constants="  SPARE: 2",
+        extra="ignore: {unused-constant: '', trap-sate: why}\n",
+    )
+    path = write(text)
+    result = CliRunner().invoke(main, ["validate", path])
+    assert result.exit_code == 1
+    assert result.output.splitlines() == [
+        f"{path}:5:10: ignore.unused-constant: say why unused-constant is silenced: "
+        "{unused-constant: <reason>}",
+        f"{path}:5:31: ignore.trap-sate: unknown check 'trap-sate' (did you mean "
+        f"'trap-state'?); checks: {', '.join(CHECKS)}",
+    ]
+
+
 def test_every_check_is_documented():
     doc = (ROOT / "docs" / "checks.md").read_text(encoding="utf-8")
     for name in CHECKS:

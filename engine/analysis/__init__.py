@@ -29,13 +29,17 @@ __all__ = ["CHECKS", "analyze", "check_names"]
 
 
 def analyze(behavior: ir.Behavior, *, ignore: Iterable[str] = ()) -> list[Diagnostic]:
-    """Warnings for ``behavior`` (sorted, without the silenced checks), plus an error for
-    each unknown or unexplained name in the file's own ``ignore``."""
+    """Warnings for ``behavior`` (in reading order, without the silenced checks); or, if
+    the file's own ``ignore`` names an unknown check or gives no reason, an error for each
+    such name and no warnings."""
     with paused_gc():  # a big machine's checks allocate a lot (see loader.paused_gc)
         return _analyze(behavior, ignore)
 
 
 def _analyze(behavior: ir.Behavior, ignore: Iterable[str]) -> list[Diagnostic]:
+    errors = _ignore_errors(behavior)
+    if errors:  # the checks run on a file otherwise valid: a bad entry silences nothing
+        return in_reading_order(errors)
     found = Findings(behavior)
     if behavior.fsm is not None:
         check_fsm(behavior, found)
@@ -44,9 +48,7 @@ def _analyze(behavior: ir.Behavior, ignore: Iterable[str]) -> list[Diagnostic]:
     check_usage(behavior, found)
     check_subtrees(behavior, found)
     silenced = set(ignore) | set(behavior.ignore)
-    out = [d for d in found.items if d.check not in silenced]
-    out += _ignore_errors(behavior)
-    return in_reading_order(out)
+    return in_reading_order(d for d in found.items if d.check not in silenced)
 
 
 def check_names(names: Iterable[str]) -> list[str]:
