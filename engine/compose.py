@@ -171,7 +171,8 @@ def resolve(includes: Includes, includer: str, text: Any) -> tuple[Path | None, 
     if "\x00" in text:
         return None, "a file path cannot contain NUL characters"
     if os.path.isabs(text) or text.startswith("~"):
-        return None, f"{text!r} is an absolute path: include files relative to this one"
+        kind = "a home-relative (~)" if text.startswith("~") else "an absolute"
+        return None, f"{text!r} is {kind} path: include files relative to this one"
     if not text.endswith(YAML_SUFFIXES):
         return None, f"{text!r} is not a YAML file (.yaml or .yml)"
     base = Path(includer).parent if not includer.startswith("<") else Path.cwd()

@@ -26,6 +26,7 @@ from .library import (
     TIMER,
     safe_functions,
 )
+from .loader import describe
 
 MAX_LENGTH = 2000
 MAX_NODES = 500
@@ -50,6 +51,23 @@ _OP_TEXT = {
     ast.Await: "await",
     ast.Yield: "yield",
     ast.YieldFrom: "yield",
+}
+
+
+_BITWISE, _EQUALITY = " (use and/or/not)", " (use == and !=)"
+# Python's operators the syntax leaves out, as written, with what to use instead.
+_REFUSED_OPERATORS: dict[type, tuple[str, str]] = {
+    ast.BitAnd: ("&", _BITWISE),
+    ast.BitOr: ("|", _BITWISE),
+    ast.BitXor: ("^", _BITWISE),
+    ast.Invert: ("~", _BITWISE),
+    ast.In: ("in", _EQUALITY),
+    ast.NotIn: ("not in", _EQUALITY),
+    ast.Is: ("is", _EQUALITY),
+    ast.IsNot: ("is not", _EQUALITY),
+    ast.MatMult: ("@", ""),
+    ast.LShift: ("<<", ""),
+    ast.RShift: (">>", ""),
 }
 
 
@@ -172,7 +190,7 @@ def parse(text: str | float | bool, name_functions: Collection[str] = ()) -> ast
             raise ExpressionError("not a number (nan)")
         return ast.Constant(value)
     if not isinstance(text, str):
-        raise ExpressionError(f"expected a number or an expression, got {type(text).__name__}")
+        raise ExpressionError(f"expected a number or an expression, got {describe(text)}")
     if not text.strip():
         raise ExpressionError("empty expression")
     if len(text) > MAX_LENGTH:
@@ -267,13 +285,11 @@ def _check_node(node: ast.AST) -> None:
         *_CMPOPS,
     )
     if not isinstance(node, ok):
+        operator = _REFUSED_OPERATORS.get(type(node))
+        if operator is not None:
+            symbol, instead = operator
+            raise ExpressionError(f"{symbol!r} is not allowed in expressions{instead}")
         what = _OP_TEXT.get(type(node), type(node).__name__)
-        if isinstance(node, ast.BitAnd | ast.BitOr | ast.BitXor | ast.Invert):
-            what = "bitwise operators (use and/or/not)"
-        elif isinstance(node, ast.In | ast.NotIn | ast.Is | ast.IsNot):
-            what = "'in' and 'is' (use == and !=)"
-        elif isinstance(node, ast.MatMult | ast.LShift | ast.RShift):
-            what = "this operator"
         raise ExpressionError(f"{what} not allowed in expressions")
     if isinstance(node, ast.Constant) and (
         not isinstance(node.value, int | float) or isinstance(node.value, complex)
@@ -398,7 +414,7 @@ class _Checker(ast.NodeVisitor):
             )
         n = len(node.args)
         if n < fn.min_args or (fn.max_args is not None and n > fn.max_args):
-            raise ExpressionError(f"{name}() takes {fn.arity_text()} arguments, got {n}")
+            raise ExpressionError(f"{name}() takes {fn.arity_text()}, got {n}")
         if fn.draw:
             if not self.scope.allow_draws:
                 raise ExpressionError(

@@ -43,6 +43,8 @@ __all__ = [
 
 NUMBER = "number"
 BOOL = "bool"
+# A value's type as messages name it (a condition's value is written true/false).
+KIND_TEXT = {NUMBER: "a number", BOOL: "true/false"}
 
 
 def clamp(value: float, low: float, high: float) -> float:
@@ -91,11 +93,14 @@ class Function:
     draw: str = ""  # name of the random.Random method a draw calls
 
     def arity_text(self) -> str:
+        """How many arguments it takes, with the noun: "1 argument", "at least 2 arguments"."""
         if self.max_args is None:
-            return f"at least {self.min_args}"
-        if self.min_args == self.max_args:
-            return str(self.min_args)
-        return f"{self.min_args} to {self.max_args}"
+            count = f"at least {self.min_args}"
+        elif self.min_args == self.max_args:
+            count = str(self.min_args)
+        else:
+            return f"{self.min_args} to {self.max_args} arguments"
+        return f"{count} argument{'' if self.min_args == 1 else 's'}"
 
 
 BUILTIN_FUNCTIONS: dict[str, Function] = {

@@ -11,9 +11,11 @@ nodes and marks, about 15x faster than the pure-Python parser, which stays the f
 
 from __future__ import annotations
 
+import datetime
 import functools
 import gc
 import itertools
+import math
 import operator
 import re
 from collections.abc import Iterator
@@ -39,6 +41,15 @@ _BASE_LOADER: Any = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 _STR_TAG = "tag:yaml.org,2002:str"
 _MERGE_TAG = "tag:yaml.org,2002:merge"
 _NUMBER_TAGS = frozenset({"tag:yaml.org,2002:int", "tag:yaml.org,2002:float"})
+_MAP_TAG, _SEQ_TAG = "tag:yaml.org,2002:map", "tag:yaml.org,2002:seq"
+# YAML's types a behavior has no use for, refused as an unknown tag is: a binary value
+# would pass as text (`!!binary aGVsbG8=` is 'hello'), the collections as plain ones.
+_REFUSED_TAGS = {
+    "tag:yaml.org,2002:binary": "binary data (!!binary): write text",
+    "tag:yaml.org,2002:set": "a set (!!set): write a mapping or a list",
+    "tag:yaml.org,2002:omap": "an ordered mapping (!!omap): write a mapping",
+    "tag:yaml.org,2002:pairs": "pairs (!!pairs): write a mapping",
+}
 _DECIMAL = re.compile(r"[-+]?((0|[1-9][0-9]*)|[0-9]+\.[0-9]*|\.[0-9]+)([eE][-+]?[0-9]+)?")
 
 
@@ -187,17 +198,35 @@ class _Builder:
         mark = node.start_mark
         self.source.values[path] = (mark.line + 1, mark.column + 1)
         if isinstance(node, yaml.MappingNode):
+            self.collection_tag(node)
             return self._mapping(node, path, depth, aliased)
         if isinstance(node, yaml.SequenceNode):
+            self.collection_tag(node)
             return [
                 self.build(item, (*path, i), depth + 1, aliased)
                 for i, item in enumerate(node.value)
             ]
         return self._scalar(node)
 
+    def refuse_tag(self, node: yaml.Node) -> BehaviorFileError:
+        """A node with a tag the file may not use (see _REFUSED_TAGS), or no known tag."""
+        refused = _REFUSED_TAGS.get(node.tag)
+        if refused is not None:
+            return self.fail(node, f"bad value: {refused}")
+        return self.fail(
+            node, f"bad value: could not determine a constructor for the tag {node.tag!r}"
+        )
+
+    def collection_tag(self, node: yaml.Node) -> None:
+        """A mapping or a list is built as one whatever its tag: refuse any other tag."""
+        if node.tag != (_MAP_TAG if isinstance(node, yaml.MappingNode) else _SEQ_TAG):
+            raise self.refuse_tag(node)
+
     def _scalar(self, node: yaml.Node) -> Any:
         if node.tag == _STR_TAG:
             return node.value  # the common case, without the constructor's bookkeeping
+        if node.tag in _REFUSED_TAGS:
+            raise self.refuse_tag(node)
         if node.tag in _NUMBER_TAGS and not _DECIMAL.fullmatch(node.value):
             # YAML 1.1 also reads 0x10, 0o17, 017, 1_000 and 1:30 as numbers; behaviors
             # take decimal numbers only (as expressions and --set do): kept as the text,
@@ -309,8 +338,10 @@ class _PlainBuilder(_Builder):
         if depth > MAX_DEPTH:
             raise self.fail(node, f"document nests deeper than {MAX_DEPTH} levels")
         if isinstance(node, yaml.MappingNode):
+            self.collection_tag(node)
             return self._mapping(node, path, depth, False)
         if isinstance(node, yaml.SequenceNode):
+            self.collection_tag(node)
             return [self.build(item, (*path, i), depth + 1) for i, item in enumerate(node.value)]
         return self._scalar(node)
 
@@ -339,6 +370,28 @@ class _PlainBuilder(_Builder):
             else:
                 out[key] = self.build(value_node, here, depth + 1)
         return out
+
+
+def describe(value: Any) -> str:
+    """A loaded value as YAML writes it, for a message's "got ...": never a Python repr
+    (``None``, ``True``, ``datetime.date(2024, 1, 1)``). Text stays quoted."""
+    if isinstance(value, dict):
+        return "a mapping"
+    if isinstance(value, list):
+        return "a list"
+    if value is None:
+        return "nothing (null)"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, datetime.datetime):  # (a datetime is a date too: test it first)
+        return f"a date and time {value.isoformat(sep=' ')}"
+    if isinstance(value, datetime.date):
+        return f"a date {value.isoformat()}"
+    if isinstance(value, float) and not math.isfinite(value):
+        return ".nan" if math.isnan(value) else ".inf" if value > 0 else "-.inf"
+    if isinstance(value, str | int | float):
+        return repr(value)
+    return f"a {type(value).__name__}"
 
 
 def _mark(node: yaml.Node) -> tuple[int, int]:

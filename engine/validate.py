@@ -34,6 +34,7 @@ from .expressions import (
 from .inputs import Bad, InputError
 from .library import (
     BOOL,
+    KIND_TEXT,
     NUMBER,
     ODOMETRY,
     OPTIONAL_SENSORS,
@@ -42,7 +43,16 @@ from .library import (
     SIM_TIME,
     SIM_TIME_LOCAL,
 )
-from .loader import Loaded, PathKey, SourceMap, format_path, load_file, load_text, paused_gc
+from .loader import (
+    Loaded,
+    PathKey,
+    SourceMap,
+    describe,
+    format_path,
+    load_file,
+    load_text,
+    paused_gc,
+)
 from .model import MODELS
 from .model.common import HOOK_DRIVE, Sim
 from .model.compose import Included, IncludeRef, StateTree, SubtreeRef
@@ -117,7 +127,7 @@ def _validate_loaded(loaded: Loaded, overrides: dict[str, str] | None, part: _Pa
     if not isinstance(source, compose.ComposedSource | compose.ShiftedSource):
         source = compose.ComposedSource(source.file, source.values, source.keys)
     if not isinstance(data, dict):
-        got = "a list" if isinstance(data, list) else f"a single value ({data!r:.40})"
+        got = "a list" if isinstance(data, list) else f"a single value ({describe(data):.40})"
         raise BehaviorFileError(
             [
                 *loaded.problems,
@@ -129,14 +139,10 @@ def _validate_loaded(loaded: Loaded, overrides: dict[str, str] | None, part: _Pa
         message = (
             "missing required key 'kind' (fsm or bt)"
             if "kind" not in data
-            else f"kind must be 'fsm' or 'bt', got {kind!r}"
+            else f"kind must be 'fsm' or 'bt', got {describe(kind)}"
         )
         if "kind" not in data and "behavior" in data and "expect" in data:
-            # A spec's shape: specs are told apart by their name, which stdin lacks.
-            message += (
-                "; this looks like a spec (behavior: and expect:): specs are files named"
-                " *.spec.yaml, read by name, since their behavior: path is relative to them"
-            )
+            message += _spec_hint(source.file)
         raise BehaviorFileError([*loaded.problems, source.diagnostic(("kind",), message)])
     checker = _Checker(source, data, MODELS[kind])
     checker.errors.extend(loaded.problems)  # duplicate keys (see load_text's salvage)
@@ -149,6 +155,19 @@ def _validate_loaded(loaded: Loaded, overrides: dict[str, str] | None, part: _Pa
     if checker.errors or behavior is None:
         raise BehaviorFileError(in_reading_order(checker.errors))
     return behavior
+
+
+def _spec_hint(file: str) -> str:
+    """What to do with a spec's shape given as a behavior: a spec file is run by `test`;
+    other files are told apart from specs by their name (*.spec.yaml), which stdin lacks."""
+    if file.endswith(".spec.yaml"):
+        import shlex
+
+        return f"; this is a spec: run it with roombactl test {shlex.quote(file)}"
+    return (
+        "; this looks like a spec (behavior: and expect:): specs are files named"
+        " *.spec.yaml, read by name, since their behavior: path is relative to them"
+    )
 
 
 def pydantic_diagnostics(
@@ -254,7 +273,7 @@ def _fold_unions(errors: list[dict], data: Any) -> list[dict]:
             merged = {
                 "type": "union",
                 "loc": at,
-                "msg": f"expected {what}, got {_describe(value)}",
+                "msg": f"expected {what}, got {describe(value)}",
                 "input": value,
             }
             found[under[0]] = (merged, [i for i in members if i < len(at)])
@@ -341,7 +360,7 @@ def _plain(
         hint = suggest(str(got), catalogue.LEAF_TYPES)
         return source.diagnostic(
             (*path, "type"),
-            f"a leaf's type is 'action' (default) or 'condition', got {got!r}{hint}",
+            f"a leaf's type is 'action' (default) or 'condition', got {describe(got)}{hint}",
         )
     if kind == "union":  # see _fold_unions
         return source.diagnostic(path, err["msg"])
@@ -350,36 +369,28 @@ def _plain(
         if err.get("on_key"):
             return source.diagnostic(path, message, key=True)
     elif kind == "dict_type":
-        message = f"expected a mapping, got {_describe(node)}"
+        message = f"expected a mapping, got {describe(node)}"
     elif kind == "list_type":
-        message = f"expected a list, got {_describe(node)}"
+        message = f"expected a list, got {describe(node)}"
     elif kind.startswith("literal_error"):
-        message = f"{message[0].lower()}{message[1:]}, got {node!r}"
+        message = f"{message[0].lower()}{message[1:]}, got {describe(node)}"
     elif kind == "value_error":
         message = message.removeprefix("Value error, ")
     elif kind == "model_type":
-        message = f"expected a mapping, got {_describe(node)}"
+        message = f"expected a mapping, got {describe(node)}"
     elif kind == "too_short":
         message = "needs at least one item"
     elif kind in ("int_from_float", "int_parsing", "int_type"):
-        message = f"must be a whole number, got {node!r}"
+        message = f"must be a whole number, got {describe(node)}"
     elif kind == "string_type":  # (`name: 123`, `include: [a]`: YAML took it for another type)
-        message = f"expected text, got {_describe(node)}"
+        message = f"expected text, got {describe(node)}"
         if field == "name":
             message += f" (a name: {NAME_RULE})"
     else:
         message = f"{message[0].lower()}{message[1:]}" if message else kind
         if not isinstance(node, dict | list):
-            message += f", got {node!r}"
+            message += f", got {describe(node)}"
     return source.diagnostic(path, message)
-
-
-def _describe(value: Any) -> str:
-    if isinstance(value, dict):
-        return "a mapping"
-    if isinstance(value, list):
-        return "a list"
-    return repr(value)
 
 
 def _names_in(value: Any) -> set[str]:
@@ -1314,8 +1325,14 @@ class _Checker:
                     f"{mine!r} is not a variable of this file{suggest(mine, globals_)}: "
                     "declare it under variables:",
                 )
-            elif behavior.local_kinds.get(declared[theirs]) != self.local_kinds.get(globals_[mine]):
-                self.error(at, f"{theirs!r} and {mine!r} have different types")
+            elif (kind := behavior.local_kinds.get(declared[theirs], NUMBER)) != (
+                own := self.local_kinds.get(globals_[mine], NUMBER)
+            ):
+                self.error(
+                    at,
+                    f"{theirs!r} is {KIND_TEXT[kind]} in {shown} but {mine!r} is "
+                    f"{KIND_TEXT[own]} here",
+                )
             else:
                 mapping[declared[theirs]] = globals_[mine]
                 bound.add(declared[theirs])

@@ -12,7 +12,7 @@ from pydantic import BaseModel, ValidationError
 from roombactl.engine import limits
 from roombactl.engine.errors import BehaviorFileError, Diagnostic, in_reading_order
 from roombactl.engine.expressions import ExpressionError, constant_number
-from roombactl.engine.loader import PathKey, SourceMap, load_file
+from roombactl.engine.loader import PathKey, SourceMap, describe, load_file
 from roombactl.engine.validate import pydantic_diagnostics, salvage_fields
 
 from . import geometry as geo
@@ -38,7 +38,7 @@ def load_world_file(path: str | Path) -> World:
 def build_world(data: Any, source: SourceMap, prefix: PathKey = ()) -> World:
     """Check one world document (or the inline mapping at ``prefix`` of a behavior file)."""
     if not isinstance(data, dict):
-        got = "a list" if isinstance(data, list) else f"a single value ({data!r:.40})"
+        got = "a list" if isinstance(data, list) else f"a single value ({describe(data):.40})"
         raise BehaviorFileError([source.diagnostic(prefix, f"a world is a mapping, got {got}")])
     checker = _Checker(source, prefix)
     flawed: set[int] = set()

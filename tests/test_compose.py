@@ -244,7 +244,14 @@ def test_remap_errors(tmp_path):
             - {include: escape.yaml, remap: {escape: count}}
             - {include: escape.yaml, remap: {escapes: cnt}}
             - {include: escape.yaml, remap: {escapes: flag}}
+            - {include: seen.yaml, remap: {count: count}}
         """,
+    )
+    write(
+        tmp_path,
+        "seen.yaml",
+        "kind: bt\nname: seen\nvariables: {count: false}\n"
+        "tree: {type: action, name: A, on_enter: {count: bumper}}\n",
     )
     shown = tmp_path / "escape.yaml"
     assert errors(path) == [
@@ -252,7 +259,11 @@ def test_remap_errors(tmp_path):
         "(did you mean 'escapes'?)",
         f"{path}:8:47: tree.children[1].remap.escapes: 'cnt' is not a variable of this file "
         "(did you mean 'count'?): declare it under variables:",
-        f"{path}:9:47: tree.children[2].remap.escapes: 'escapes' and 'flag' have different types",
+        # Each side's type, said where the names alone cannot tell them apart.
+        f"{path}:9:47: tree.children[2].remap.escapes: 'escapes' is a number in {shown} "
+        "but 'flag' is true/false here",
+        f"{path}:10:43: tree.children[3].remap.count: 'count' is true/false in "
+        f"{tmp_path / 'seen.yaml'} but 'count' is a number here",
     ]
 
 
@@ -488,7 +499,10 @@ def test_include_cycles_are_errors_naming_the_cycle(tmp_path, monkeypatch):
             "/etc/passwd.yaml",
             "'/etc/passwd.yaml' is an absolute path: include files relative to this one",
         ),
-        ("~/x.yaml", "'~/x.yaml' is an absolute path: include files relative to this one"),
+        (
+            "~/x.yaml",
+            "'~/x.yaml' is a home-relative (~) path: include files relative to this one",
+        ),
         ("../outside.yaml", "'../outside.yaml' lies outside the top behavior file's folder"),
         ("missing.yaml", "no such file 'missing.yaml'"),
         ("folder.yaml", "'folder.yaml' is a directory, not a file"),

@@ -93,6 +93,32 @@ def test_unknown_names_suggest():
         compile_expr("atan2(1)", SCOPE)
 
 
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("sin(1, 2)", "sin() takes 1 argument, got 2"),
+        ("atan2(1)", "atan2() takes 2 arguments, got 1"),
+        ("max(1)", "max() takes at least 2 arguments, got 1"),
+        # Each refused operator is named.
+        ("1 << 100000000", "'<<' is not allowed in expressions"),
+        ("x >> 1", "'>>' is not allowed in expressions"),
+        ("x @ x", "'@' is not allowed in expressions"),
+        ("bumper & bumper", "'&' is not allowed in expressions (use and/or/not)"),
+        ("bumper | bumper", "'|' is not allowed in expressions (use and/or/not)"),
+        ("bumper ^ bumper", "'^' is not allowed in expressions (use and/or/not)"),
+        ("~x", "'~' is not allowed in expressions (use and/or/not)"),
+        ("x in x", "'in' is not allowed in expressions (use == and !=)"),
+        ("x not in x", "'not in' is not allowed in expressions (use == and !=)"),
+        ("x is x", "'is' is not allowed in expressions (use == and !=)"),
+        ("x is not x", "'is not' is not allowed in expressions (use == and !=)"),
+    ],
+)
+def test_a_wrong_call_or_a_refused_operator_is_said_exactly(text, message):
+    with pytest.raises(ExpressionError) as info:
+        compile_expr(text, SCOPE)
+    assert str(info.value) == message
+
+
 def test_division_by_a_literal_zero_is_caught_before_running():
     for text in ["x / 0", "x % (A - A)", "t // 0"]:
         with pytest.raises(ExpressionError, match="division by zero"):

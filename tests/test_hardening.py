@@ -180,6 +180,74 @@ def test_an_unknown_tag_is_one_line():
     assert message == "f.yaml:2:7: bad value: could not determine a constructor for the tag '!foo'"
 
 
+@pytest.mark.parametrize(
+    ("old", "new", "message"),
+    [
+        (
+            "name: x",
+            "name: !!binary aGVsbG8=",
+            "2:7: bad value: binary data (!!binary): write text",
+        ),
+        (
+            "states:\n",
+            "states: !!set {A}\n_:\n",
+            "4:9: bad value: a set (!!set): write a mapping or a list",
+        ),
+        (
+            "states:\n",
+            "states: !!omap [{A: 1}]\n_:\n",
+            "4:9: bad value: an ordered mapping (!!omap): write a mapping",
+        ),
+        (
+            "kind: fsm",
+            "kind: !!python/object/apply:os.system [true]",
+            "1:7: bad value: could not determine a constructor for the tag "
+            "'tag:yaml.org,2002:python/object/apply:os.system'",
+        ),
+        (
+            "states:\n",
+            "states: !foo\n",
+            "4:9: bad value: could not determine a constructor for the tag '!foo'",
+        ),
+    ],
+)
+def test_a_tag_plain_yaml_does_not_write_is_refused_on_any_node(old, new, message):
+    # !!binary passed as text (the behavior was named 'hello'), a tagged collection as a
+    # plain one: refused as an unknown tag on a scalar is.
+    assert only(fsm().replace(old, new)) == f"f.yaml:{message}"
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "message"),
+    [
+        (
+            "initial: A",
+            "initial: 2024-01-01",
+            "3:10: initial: expected text, got a date 2024-01-01",
+        ),
+        (
+            "linear: 0.3",
+            "linear: 2024-01-01 10:30:00",
+            "6:21: states.A.drive.linear: expected a number or an expression, "
+            "got a date and time 2024-01-01 10:30:00",
+        ),
+        (
+            "to: A}\n",
+            "to: A}\n  B: null\n",
+            "9:6: states.B: expected a mapping, got nothing (null)",
+        ),
+        ("kind: fsm", "kind: [fsm]", "1:7: kind: kind must be 'fsm' or 'bt', got a list"),
+        (
+            "initial: A",
+            "initial: A\nsim: {seed: true}",
+            "4:13: sim.seed: must be a whole number, got true",
+        ),
+    ],
+)
+def test_a_value_is_described_as_yaml_writes_it_not_as_python_shows_it(old, new, message):
+    assert only(fsm().replace(old, new)) == f"f.yaml:{message}"
+
+
 def test_diagnostics_escape_whatever_they_are_given():
     d = Diagnostic("a\nb.yaml", 1, 2, "k\x1b[2J", "bad\u202e\r\nthing")
     assert d.render() == "a\\nb.yaml:1:2: k\\x1b[2J: bad\\u202e\\r\\nthing"
@@ -190,7 +258,7 @@ def test_diagnostics_escape_whatever_they_are_given():
 @pytest.mark.parametrize(
     ("text", "where"),
     [
-        ("kind: [fsm]\n", "1:7: kind: kind must be 'fsm' or 'bt', got ['fsm']"),
+        ("kind: [fsm]\n", "1:7: kind: kind must be 'fsm' or 'bt', got a list"),
         (fsm(extra="robot: {sensors: [bumper, 5]}\n"), "9:27: robot.sensors[1]:"),
         (fsm(extra="sim: {seed: 1.5}\n"), "9:13: sim.seed: must be a whole number"),
     ],

@@ -330,6 +330,27 @@ def test_a_variable_private_to_several_instances_is_ambiguous_in_a_spec(tmp_path
     ]
 
 
+def test_a_spec_given_as_a_behavior_is_told_how_to_run(spec, tmp_path, monkeypatch):
+    spec("expect:\n  - always: v > 0\n", name="my.spec.yaml")
+    (tmp_path / "my.yaml").write_text(f"behavior: {FSM}\nexpect: []\n", encoding="utf-8")
+    monkeypatch.chdir(tmp_path)
+    runner = CliRunner()
+    named = runner.invoke(main, ["run", "my.spec.yaml"])
+    assert named.exit_code == 1
+    # Named like a spec: it is one, so the hint is the command that runs it.
+    assert named.output.splitlines() == [
+        "my.spec.yaml:1:1: kind: missing required key 'kind' (fsm or bt); this is a spec: "
+        "run it with roombactl test my.spec.yaml"
+    ]
+    # Shaped like one but not named so: what makes a spec.
+    other = runner.invoke(main, ["run", "my.yaml"])
+    assert other.output.splitlines() == [
+        "my.yaml:1:1: kind: missing required key 'kind' (fsm or bt); this looks like a spec "
+        "(behavior: and expect:): specs are files named *.spec.yaml, read by name, since their "
+        "behavior: path is relative to them"
+    ]
+
+
 def test_name_functions_exist_only_in_specs():
     # A behavior file cannot call in_state: it is not a library function.
     with pytest.raises(BehaviorFileError, match="unknown function 'in_state'"):

@@ -316,7 +316,7 @@ def test_plain_messages_for_common_shape_errors(write):
         + "sim: {seed: 1.5}\n"
     )
     found = errors(write(text))
-    assert any("children[0].n: must be a whole number, got True" in e for e in found)
+    assert any("children[0].n: must be a whole number, got true" in e for e in found)
     assert any("sim.seed: must be a whole number, got 1.5" in e for e in found)
     assert "needs at least one item" in one(
         write(BT.replace("children: [Back, Go]", "children: []"))

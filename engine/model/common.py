@@ -15,17 +15,13 @@ from pydantic import (
     model_validator,
 )
 
+from ..loader import describe
+
 
 def _expression(value: Any) -> float | bool | str:
     if isinstance(value, bool | int | float | str):
         return value
-    raise ValueError(f"expected a number or an expression, got {_type_name(value)}")
-
-
-def _type_name(value: Any) -> str:
-    if value is None:
-        return "nothing (null)"
-    return {dict: "a mapping", list: "a list"}.get(type(value), type(value).__name__)
+    raise ValueError(f"expected a number or an expression, got {describe(value)}")
 
 
 Expression = Annotated[

@@ -27,7 +27,7 @@ from roombactl.engine.expressions import (
 from roombactl.engine.inputs import InputError
 from roombactl.engine.library import BOOL, NUMBER, OPTIONAL_SENSORS
 from roombactl.engine.limits import run_length_problem, seed_problem
-from roombactl.engine.loader import PathKey, SourceMap, load_file
+from roombactl.engine.loader import PathKey, SourceMap, describe, load_file
 from roombactl.engine.model.common import shown_text
 
 from . import SPEC_SUFFIX
@@ -660,7 +660,7 @@ def _quantifier(checker, entry, path, exp: Expectation | None) -> None:
         return
     checker.error(
         where,
-        f"expected all, mean or {{fraction: F}}, got {value!r:.40}"
+        f"expected all, mean or {{fraction: F}}, got {describe(value):.40}"
         f"{suggest(str(value), ['all', 'mean'])}",
     )
 
