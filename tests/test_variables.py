@@ -125,6 +125,23 @@ def test_vars_columns_in_csv_jsonl_and_table(write, tmp_path):
     assert bad.exit_code == 2 and "did you mean 'bumps'?" in bad.output
 
 
+def test_the_table_shows_a_column_of_whole_numbers_without_decimals(write):
+    # bumps counts (0, 1, 11, 12): no decimals; left holds a time (0, then 0.05): three
+    # decimals on every row, its 0 too; a true/false stays a word.
+    got = CliRunner().invoke(
+        main, ["trace", write(COUNTER), "--vars", "bumps,left,on_wall", "--duration", "0.2"]
+    )
+    assert got.exit_code == 0, got.output
+    rows = [line.split()[-3:] for line in got.output.splitlines() if line.startswith("  0.")]
+    assert rows == [
+        ["0", "0.000", "false"],
+        ["1", "0.050", "true"],
+        ["11", "0.050", "false"],
+        ["12", "0.050", "true"],
+        ["12", "0.050", "true"],
+    ]
+
+
 def test_compile_prints_the_loop_with_yaml_line_comments(tmp_path):
     runner = CliRunner()
     out = runner.invoke(main, ["compile", "behaviors/bt.yaml", "--world", "apartment"])

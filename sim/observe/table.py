@@ -90,6 +90,9 @@ class TableSink(Sink):
         table.add_column("bumper", justify="center")
         for name in self.info.variables:
             table.add_column(name, justify="right", no_wrap=True)
+        whole = [
+            all(_whole(r.values[i]) for r in self.rows) for i in range(len(self.info.variables))
+        ]
         for r in self.rows:
             table.add_row(
                 f"{r.t:.3f}",
@@ -101,7 +104,7 @@ class TableSink(Sink):
                 f"{r.v:.3f}",
                 f"{r.w:.3f}",
                 "●" if r.bumper else "·",
-                *(_short(value) for value in r.values),
+                *(_short(value, w) for value, w in zip(r.values, whole, strict=True)),
             )
         return table
 
@@ -161,5 +164,14 @@ def _end(header: dict) -> RunEnd:
     )
 
 
-def _short(value) -> str:
-    return value_text(value) if isinstance(value, bool) else f"{value:.3f}"
+def _short(value, whole: bool) -> str:
+    """A variable's value in its column: true/false; a count (a column of whole numbers
+    only, such as `laps: 0` that only ever adds 1) without decimals; else 3 decimals."""
+    if isinstance(value, bool):
+        return value_text(value)
+    return str(int(value)) if whole else f"{value:.3f}"
+
+
+def _whole(value) -> bool:
+    # Below 2**53 a whole float is an exact integer (int() also makes -0.0 a plain 0).
+    return isinstance(value, bool) or (float(value).is_integer() and abs(value) < 2**53)
