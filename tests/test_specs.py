@@ -368,6 +368,98 @@ def test_name_functions_compile_inline(spec):
     assert "s == 3" in source and "pa == 2" in source
 
 
+def _held(folder: Path, behavior: str, body: str) -> list[bool]:
+    """Whether each expectation of a spec (``body`` after ``behavior:``) held."""
+    path = folder / f"{Path(behavior).stem}.spec.yaml"
+    path.write_text(f"behavior: {behavior}\n{textwrap.dedent(body)}", encoding="utf-8")
+    session = run_session([str(path)], jobs=1)
+    assert not session.errors, [d.render() for d in session.errors]
+    return [v.passed for v in session.verdicts]
+
+
+def test_in_state_names_an_instance_whose_root_is_a_leaf_as_the_trace_does(tmp_path):
+    """wander.yaml (docs/format.md) runs the action Forward as two subtree instances, which
+    its trace names root/patrol/Cruise (0 to 5.017 s) and root/patrol/cruise_again (10.55 to
+    15.567 s); an include whose tree is one leaf is named after the include (esc2)."""
+    files = dict(examples("format.md")[0])
+    for name in ("wander.yaml", "escape.yaml"):
+        (tmp_path / name).write_text(files[name], encoding="utf-8")
+    (tmp_path / "esc2.yaml").write_text(
+        "kind: bt\nname: esc2\nleaves:\n  GoBack: {drive: {linear: -0.1}, success: t > 0.5}\n"
+        "tree: GoBack\n",
+        encoding="utf-8",
+    )
+    (tmp_path / "inc.yaml").write_text(
+        "kind: bt\nname: inc\ntree:\n  type: sequence\n  name: seq\n"
+        "  children: [{include: esc2.yaml}, {include: esc2.yaml}]\n",
+        encoding="utf-8",
+    )
+    wander = """\
+        duration: 16
+        expect:
+          - {at: 3, expect: in_state('Cruise') and not in_state('cruise_again')}
+          - {at: 3, expect: in_state('root/patrol/Cruise') and in_state('Forward')}
+          - {at: 12, expect: in_state('cruise_again') and not in_state('Cruise')}
+          - {at: 12, expect: in_state('root/patrol/cruise_again') and in_state('Forward')}
+          - {at: 7, expect: not in_state('Forward')}
+        """
+    assert _held(tmp_path, "wander.yaml", wander) == [True] * 5
+    inc = """\
+        duration: 1.5
+        expect:
+          - {at: 0.2, expect: in_state('esc2') and not in_state('esc2#2')}
+          - {at: 0.8, expect: in_state('seq/esc2#2') and not in_state('seq/esc2')}
+          - {at: 0.8, expect: in_state('GoBack')}
+        """
+    assert _held(tmp_path, "inc.yaml", inc) == [True] * 3
+    # A state's tree: the trace shows A/esc2 for 1 s, then B; the leaf is GoBack.
+    (tmp_path / "m.yaml").write_text(
+        "kind: fsm\nname: m\ninitial: A\nstates:\n  A:\n    tree: {include: esc2.yaml}\n"
+        "    transitions: [{when: t > 1, to: B}]\n  B: {drive: {linear: 0}}\n",
+        encoding="utf-8",
+    )
+    machine = """\
+        duration: 2
+        expect:
+          - {at: 0.2, expect: in_state('A/esc2') and in_state('esc2') and in_state('GoBack')}
+          - {at: 1.5, expect: in_state('B') and not in_state('GoBack') and not in_state('A')}
+        """
+    assert _held(tmp_path, "m.yaml", machine) == [True] * 2
+
+
+def test_unknown_node_names_get_a_did_you_mean_among_the_names_shown(spec):
+    files = dict(examples("format.md")[0])
+    folder = Path(spec("", name="unused.spec.yaml")).parent
+    for name in ("wander.yaml", "escape.yaml"):
+        (folder / name).write_text(files[name], encoding="utf-8")
+    path = spec(
+        "expect:\n  - eventually: in_state('Crusie')\n  - eventually: entered('cruise_agian')\n",
+        behavior="wander.yaml",
+    )
+    assert errors_of(path) == [
+        f"{path}:3:17: expect[0].eventually: unknown node 'Crusie' (did you mean 'Cruise'?)",
+        f"{path}:4:17: expect[1].eventually: unknown node 'cruise_agian' "
+        "(did you mean 'cruise_again'?)",
+    ]
+
+
+def test_in_state_of_a_machine_leaf_holds_while_its_states_run(tmp_path):
+    """docking.yaml (docs/format.md): the machine leaf seek runs its state Search from 0 to
+    4.017 s, then the action Settle runs; seek's name covers its states, as a path does."""
+    (tmp_path / "docking.yaml").write_text(
+        dict(examples("format.md")[0])["docking.yaml"], encoding="utf-8"
+    )
+    expect = """\
+        duration: 6
+        expect:
+          - always: in_state('seek') or in_state('Settle')
+          - {at: 2, expect: in_state('seek') and in_state('root/seek') and in_state('Search')}
+          - {at: 2, expect: in_state('root/seek/Search') and not in_state('Settle')}
+          - {at: 4.5, expect: in_state('Settle') and not in_state('seek')}
+        """
+    assert _held(tmp_path, "docking.yaml", expect) == [True] * 4
+
+
 # -- discovery ----------------------------------------------------------------------------------
 def test_discovery_finds_spec_files_and_expect_blocks(tmp_path):
     (tmp_path / "a.spec.yaml").write_text("x", encoding="utf-8")

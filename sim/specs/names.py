@@ -35,42 +35,47 @@ def active_local(behavior: ir.Behavior) -> str:
 
 
 def state_ranges(behavior: ir.Behavior) -> dict[str, list[tuple[int, int]]]:
-    """Each state, leaf or tree node (by name and by path) -> the active codes it covers:
-    a tree node covers the leaves under it, which are numbered consecutively."""
-    out: dict[str, list[tuple[int, int]]] = {}
-    if behavior.fsm is not None:
-        return _path_ranges(_compiled_names(behavior))
+    """What a spec may name (``in_state``, ``entered``, ``left``) -> the active codes it
+    covers. The names are those traces, summaries and coverage show: paths (``GoHome/Face``;
+    a tree run by a state, ``Work/Clean/cleaning/clean/MoveForward``; a machine leaf's
+    states, ``root/seek/Search``), each covering every active code at or below it; and each
+    path's last part, which is how an instance is named (``cruise_again``, an include's
+    ``esc2``) whatever its root leaf is called. A tree node's own name (``Forward``, the
+    action both ``Cruise`` instances run) names it too."""
+    names = _compiled_names(behavior)
+    codes: dict[str, list[int]] = {}
+    for code, name in enumerate(names):
+        parts = name.split("/")
+        for depth in range(1, len(parts) + 1):
+            codes.setdefault("/".join(parts[:depth]), []).append(code)
+    shorts: dict[str, set[str]] = {}
+    for name in codes:
+        shorts.setdefault(name.rsplit("/", 1)[-1], set()).add(name)
+    for name, path in _tree_nodes(behavior):
+        shorts.setdefault(name, set()).add(path)
+    for short, paths in shorts.items():
+        # A tree's names are not unique (two instances of one include share theirs): a
+        # shared name stands for them all. A machine's state names are unique, so a short
+        # name two of its paths end with (the same escape leaf in two states' trees) is
+        # ambiguous there: name one by its path.
+        if short not in codes and (len(paths) == 1 or behavior.fsm is None):
+            codes[short] = sorted({c for path in paths for c in codes[path]})
+    return {name: _runs(found) for name, found in codes.items()}
+
+
+def _tree_nodes(behavior: ir.Behavior):
+    """(own name, path as compiled) of each tree node: the behavior's, or its states'."""
     for node in behavior.nodes():
-        last = max(n.index for n in node.walk())
-        span = (node.index, last)
-        out.setdefault(node.path, []).append(span)
-        if node.name != node.path:
-            out.setdefault(node.name, []).append(span)
-    return out
+        yield node.name, node.path
+    for state in behavior.fsm.states if behavior.fsm is not None else ():
+        for node in state.tree.nodes() if state.tree is not None else ():
+            yield node.name, f"{state.display}/{node.path}"
 
 
 def _compiled_names(behavior: ir.Behavior) -> list[str]:
     from roombactl.engine.compile import compile_behavior
 
     return compile_behavior(behavior).names
-
-
-def _path_ranges(names: list[str]) -> dict[str, list[tuple[int, int]]]:
-    """A machine's active names are paths (``GoHome/Face``, a tree run by a state:
-    ``Work/Clean/cleaning/clean/MoveForward``): a name covers every active code at or
-    below it, and a last component that only one path ends with names that path too."""
-    codes: dict[str, list[int]] = {}
-    for code, name in enumerate(names):
-        parts = name.split("/")
-        for depth in range(1, len(parts) + 1):
-            codes.setdefault("/".join(parts[:depth]), []).append(code)
-    ends: dict[str, list[str]] = {}
-    for name in names:
-        ends.setdefault(name.rsplit("/", 1)[-1], []).append(name)
-    for short, paths in ends.items():
-        if len(paths) == 1 and short not in codes:
-            codes[short] = codes[paths[0]]
-    return {name: _runs(sorted(found)) for name, found in codes.items()}
 
 
 def _runs(codes: list[int]) -> list[tuple[int, int]]:
