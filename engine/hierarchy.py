@@ -22,6 +22,9 @@ from . import ir
 
 DONE, OUTCOME = "done", "outcome"
 OUTCOMES = {"success": 1.0, "failure": 2.0}  # the values of `outcome`; 0: not done
+# In a tree state's transitions: what its tree returned last, 0 (running) or an OUTCOMES
+# value (engine.compile.state_tree).
+TREE_STATUS = "tree_status"
 NAMES = (DONE, OUTCOME, *OUTCOMES)  # defined in compound states' transitions
 # What an expression elsewhere is told when it names `done` or `outcome`.
 HINTS = {

@@ -58,7 +58,6 @@ from .model.common import HOOK_DRIVE, Sim
 from .model.compose import Included, IncludeRef, StateTree, SubtreeRef
 
 MAX_TREE_DEPTH = 24
-TREE_STATUS = "tree_status"  # in a tree state's transitions: its tree's last status
 DEFAULT_ROBOT = ir.RobotParams(0.17, 1.0, 2.0, ("bumper",), (3.2, 2.4, 0.0))
 
 
@@ -1162,8 +1161,8 @@ class _Checker:
         return dataclasses.replace(
             scope,
             constants={**scope.constants, **hierarchy.OUTCOMES},
-            variables={**scope.variables, TREE_STATUS: local},
-            kinds={**scope.kinds, TREE_STATUS: NUMBER},
+            variables={**scope.variables, hierarchy.TREE_STATUS: local},
+            kinds={**scope.kinds, hierarchy.TREE_STATUS: NUMBER},
         )
 
     def compound_scope(self, scope: Scope, index: int) -> Scope:

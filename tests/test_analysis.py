@@ -232,6 +232,64 @@ def test_not_never_true(write, condition):
     assert "never-true" not in names(write, text)
 
 
+def tree_state(tree: str, *conditions: str) -> str:
+    """A machine whose state A runs ``tree`` and leaves for B on each condition."""
+    moves = "".join(f"      - {{when: '{c}', to: B}}\n" for c in conditions)
+    return (
+        "kind: fsm\nname: x\ninitial: A\nstates:\n"
+        f"  A:\n    tree: {tree}\n    transitions:\n{moves}  B: {{final: success}}\n"
+    )
+
+
+def test_tree_status_the_tree_never_returns_is_never_true(write):
+    """The lab's machine as a state's tree has no final state: it only runs, so
+    `tree_status == success` never holds and B is never entered."""
+    lab = Path(write((ROOT / "behaviors" / "fsm.yaml").read_text(), name="lab.yaml")).name
+    found = findings(write, tree_state(f"{{fsm: {lab}, name: inner}}", "tree_status == success"))
+    assert [(d.path, d.check) for d in found] == [
+        ("states.A", "trap-state"),
+        ("states.A.transitions[0].when", "never-true"),
+        ("states.B", "unreachable-state"),
+    ]
+    assert found[1].message == (
+        "`tree_status == success` can never be true (the state's tree can only return "
+        "RUNNING), so the transition to B never fires"
+    )
+
+
+def test_tree_status_is_judged_by_what_the_tree_can_return(write):
+    only_succeeds = "{type: action, name: Go, drive: {linear: 0.5}, success: t > 1}"
+    found = findings(
+        write,
+        tree_state(only_succeeds, "tree_status == success", "failure == tree_status or bumper"),
+    )
+    assert [(d.path, d.check) for d in found] == []  # `or bumper` can still hold
+    found = findings(
+        write,
+        tree_state(only_succeeds, "tree_status == success", "tree_status == failure and bumper"),
+    )
+    assert [(d.path, d.check) for d in found] == [("states.A.transitions[1].when", "never-true")]
+    assert "(the state's tree can only return SUCCESS, RUNNING)" in found[0].message
+    can_fail = "{type: action, name: Go, drive: {linear: 0.5}, failure: bumper, success: t > 1}"
+    conditions = ("tree_status == failure", "tree_status == 0", "tree_status != success")
+    assert names(write, tree_state(can_fail, *conditions)) == []
+    # A condition that is never true as written says no more than before.
+    found = findings(write, tree_state(only_succeeds, "tree_status == success", "t < 0"))
+    assert [d.message for d in found] == [
+        "`t < 0` can never be true, so the transition to B never fires"
+    ]
+
+
+def test_outcome_zero_holds_while_a_compound_state_is_not_done(write):
+    text = fsm(
+        "  A:\n    initial: S\n    transitions: [{when: outcome == 0 and t > 3, to: B}]\n"
+        "    states:\n      S: {drive: {linear: 0.5}, transitions: [{when: t > 1, to: F}]}\n"
+        "      F: {final: success}",
+        "  B: {final: success}",
+    )
+    assert names(write, text) == []
+
+
 def test_unused_constant(write):
     text = fsm(state("A", "{when: t > USED, to: A}"), constants="  USED: 1\n  SPARE: 2")
     found = findings(write, text)

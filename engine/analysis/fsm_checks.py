@@ -3,7 +3,9 @@ over the transitions that can actually fire, inside compound states too.
 
 In a compound state's transitions, ``done`` and ``outcome == success`` / ``failure`` are
 known: a compound state without a final child is never done, and an outcome no final
-child gives never comes (``engine.hierarchy``)."""
+child gives never comes (``engine.hierarchy``). In a tree state's, ``tree_status ==
+success`` / ``failure`` is known the same way: an outcome the tree's inference
+(``outcomes.py``) rules out never comes."""
 
 from __future__ import annotations
 
@@ -12,6 +14,7 @@ import re
 from .. import hierarchy, ir
 from . import intervals
 from .base import Findings, quote
+from .outcomes import FAILURE, RUNNING, SUCCESS, Inference, infer
 
 
 def check_fsm(behavior: ir.Behavior, out: Findings) -> None:
@@ -24,57 +27,95 @@ def check_fsm(behavior: ir.Behavior, out: Findings) -> None:
     _traps(fsm, live, out)
 
 
-_OUTCOME = re.compile(rf"^(?:{hierarchy.OUTCOME} == (\S+)|(\S+) == {hierarchy.OUTCOME})$")
+# `NAME == VALUE` (either way round), as a condition's literal says it: `outcome == 1.0`.
+_EQUALS = re.compile(r"^(?:(\w+) == (\S+)|(\S+) == (\w+))$")
+# What a tree state's tree can return -> the value its tree_status then holds.
+_STATUS = {
+    RUNNING: 0.0,
+    SUCCESS: hierarchy.OUTCOMES["success"],
+    FAILURE: hierarchy.OUTCOMES["failure"],
+}
 
 
-def _impossible(literal: tuple[str, bool], outcomes: set[float]) -> bool:
-    """Whether a literal of a compound state's condition can never hold, given the
-    outcomes its final children can give."""
+def _known(fsm: ir.Fsm, state: ir.State, dt: float, out: Findings) -> dict[str, set[float]]:
+    """The values the names only a state's own transitions read can take where they are
+    checked: a compound state's ``outcome`` (0 while not done, else what a final child
+    gives), a tree state's ``tree_status`` (what its tree can return: an outcome the
+    inference rules out never comes)."""
+    if state.children:
+        finals = {
+            hierarchy.OUTCOMES[fsm.states[k].outcome or ""]
+            for k in state.children
+            if fsm.states[k].outcome
+        }
+        return {hierarchy.OUTCOME: {0.0, *finals}}
+    tree = _tree(state, dt, out)
+    if tree is None:
+        return {}
+    root, result = tree
+    return {hierarchy.TREE_STATUS: {_STATUS[o] for o in result.outcomes[root.index]}}
+
+
+def _tree(state: ir.State, dt: float, out: Findings) -> tuple[ir.Node, Inference] | None:
+    """A tree state's tree and what it can return."""
+    root = state.tree.tree if state.tree is not None else None
+    return None if root is None else (root, infer(root, dt, out.dnf))
+
+
+def _impossible(literal: tuple[str, bool], known: dict[str, set[float]]) -> bool:
+    """Whether a literal of a state's condition can never hold, given ``_known``."""
     text, positive = literal
     if text == hierarchy.DONE:
-        return positive and not outcomes
-    found = _OUTCOME.match(text)
+        return positive and known.get(hierarchy.OUTCOME) == {0.0}
+    found = _EQUALS.match(text)
     if found is None or not positive:
         return False
+    name, value = (found[1], found[2]) if found[1] in known else (found[4], found[3])
+    if name not in known:
+        return False
     try:
-        value = float(found.group(1) or found.group(2))
+        return float(value) not in known[name]
     except ValueError:
         return False
-    return value not in outcomes
 
 
-def _dnf(fsm: ir.Fsm, state: ir.State, tr: ir.Transition, out: Findings) -> intervals.Dnf:
+def _because(state: ir.State, tr: ir.Transition, dt: float, out: Findings) -> str:
+    """Why a condition that could hold as written never does: its tree's outcomes."""
+    tree = _tree(state, dt, out)
+    if tree is None or intervals.never_true(out.dnf(tr.condition)):
+        return ""
+    root, result = tree
+    return f" (the state's tree can only return {result.text(root)})"
+
+
+def _dnf(tr: ir.Transition, known: dict[str, set[float]], out: Findings) -> intervals.Dnf:
     d = out.dnf(tr.condition)
-    if not state.children or d is None:
+    if not known or not d:
         return d
-    outcomes = {
-        hierarchy.OUTCOMES[fsm.states[k].outcome or ""]
-        for k in state.children
-        if fsm.states[k].outcome
-    }
-    return [c for c in d if not any(_impossible(lit, outcomes) for lit in c.literals)]
+    return [c for c in d if not any(_impossible(lit, known) for lit in c.literals)]
 
 
 def _transitions(fsm: ir.Fsm, state: ir.State, dt: float, out: Findings) -> list[ir.Transition]:
     """Warn about the state's dead transitions; return those that can fire."""
     alive, earlier = [], []
+    known = _known(fsm, state, dt, out) if state.transitions else {}
     for position, tr in enumerate(state.transitions):
-        d = _dnf(fsm, state, tr, out)
+        d = _dnf(tr, known, out)
         where = (*tr.path, "when")
         if intervals.never_true(d):
             out.warn(
                 "never-true",
                 where,
-                f"{quote(tr.condition)} can never be true, so the transition to "
-                f"{tr.target_name} never fires",
+                f"{quote(tr.condition)} can never be true{_because(state, tr, dt, out)}, so "
+                f"the transition to {tr.target_name} never fires",
             )
         else:
-            culprit = intervals.pre_empted(d, [_dnf(fsm, state, t, out) for t in earlier], dt)
+            culprit = intervals.pre_empted(d, [_dnf(t, known, out) for t in earlier], dt)
             if culprit is None:
                 alive.append(tr)
             else:
                 first = earlier[culprit]
-                first_dnf = _dnf(fsm, state, first, out)
+                first_dnf = _dnf(first, known, out)
                 if intervals.always_true(first_dnf):
                     why = "is always true"
                 elif intervals.true_at_entry(first_dnf):
