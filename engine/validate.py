@@ -1189,7 +1189,7 @@ class _Checker:
         builder.subtrees = fields.get("subtrees") or {}
         root = builder.build(tree, ("tree",), "", 0)
         self.subtrees_used = frozenset(builder.used_subtrees)  # (before the unused are built)
-        builder.check_unused()
+        builder.check_unused(tree)
         if root is not None:  # subtrees and includes came in: number the nodes afresh
             for i, node in enumerate(root.walk()):
                 node.index = i
@@ -1361,6 +1361,21 @@ class _Checker:
         return instance
 
 
+def _subtree_uses(specs: list[Any]) -> set[str]:
+    """The subtrees these (checked) tree specs use, each listed once: a stack, not a
+    recursion, as a chain of subtrees may be any length."""
+    out: set[str] = set()
+    stack = list(specs)
+    while stack:
+        spec = stack.pop()
+        if isinstance(spec, SubtreeRef):
+            out.add(spec.subtree)
+        elif isinstance(spec, BaseModel):
+            children = getattr(spec, "children", None)
+            stack.extend(children if isinstance(children, list) else [getattr(spec, "child", None)])
+    return out
+
+
 class _TreeBuilder:
     """Builds the IR tree; each node kind checks its own parameters (``engine.nodes``)."""
 
@@ -1383,6 +1398,9 @@ class _TreeBuilder:
         self.subtrees: dict[str, Any] = {}
         self.stack: list[str] = []  # the subtrees being built, innermost last (cycles)
         self.used_subtrees: set[str] = set()
+        # Building, for its errors, an unused subtree another tree uses: a chain too deep
+        # through it was cut (and said so) where it first went too deep.
+        self.depth_said = False
 
     # What a node kind may ask for while it checks its parameters (nodes.base.TreeBuilder).
     def error(self, path: PathKey, message: str) -> None:
@@ -1401,7 +1419,7 @@ class _TreeBuilder:
     def uses_time(self) -> None:
         self.checker.reads_time = True
 
-    def check_unused(self) -> None:
+    def check_unused(self, tree: Any) -> None:
         """Compile the leaf definitions the tree never uses, for their errors only: what
         they read must not make the run compute sensors, nor add locals to its code."""
         checker = self.checker
@@ -1411,11 +1429,14 @@ class _TreeBuilder:
             if name not in self.referenced:
                 self.leaf(spec, name, ("leaves", name), "", self.count, ("leaves", name))
                 self.count += 1
+        used_by_others = _subtree_uses([tree, *self.subtrees.values()])
         for name, spec in self.subtrees.items():  # an unused subtree: for its errors
             if name not in self.used_subtrees:
                 self.stack.append(name)
                 names, self.names = self.names, {}
+                self.depth_said = name in used_by_others
                 self.build(spec, ("subtrees", name), f"({name})", 1)
+                self.depth_said = False
                 self.stack.pop()
                 self.names = names
         del checker.locals[kept[0] :]
@@ -1450,7 +1471,8 @@ class _TreeBuilder:
     def build(self, spec, path: PathKey, parent: str, depth: int) -> ir.Node | None:
         checker = self.checker
         if depth > MAX_TREE_DEPTH:
-            checker.error(path, f"the tree is deeper than {MAX_TREE_DEPTH} levels")
+            if not self.depth_said:
+                checker.error(path, f"the tree is deeper than {MAX_TREE_DEPTH} levels")
             return None
         index = self.count
         self.count += 1

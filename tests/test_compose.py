@@ -152,6 +152,39 @@ def test_unknown_subtree_and_subtree_cycle(tmp_path):
     assert any("subtree cycle: Loop -> Loop" in line for line in found)
 
 
+def subtree_chain(count: int, last: str, tree: str = "{subtree: S0}") -> str:
+    """S0 uses S1, which uses S2, ... S{count-1} is ``last``."""
+    links = "".join(f"  S{i}: {{subtree: S{i + 1}}}\n" for i in range(count - 1))
+    return f"kind: bt\nname: chain\nsubtrees:\n{links}  S{count - 1}: {last}\ntree: {tree}\n"
+
+
+GO = "{type: action, name: Go, drive: {linear: 0.1}, success: t > 1}"
+
+
+def test_a_chain_too_deep_is_one_error_where_it_first_goes_too_deep(tmp_path):
+    # tree: {subtree: S0} is level 0, S0's root level 1, ... S24's root level 25.
+    path = write(tmp_path, "chain.yaml", subtree_chain(1500, GO))
+    assert errors(path) == [f"{path}:28:8: subtrees.S24: the tree is deeper than 24 levels"]
+    # The same chain, unused by the tree: one error still, and a mistake past the cut is
+    # reported too.
+    bad_leaf = "{type: action, name: Go, drive: {linear: 0.1}, failure: bumpr}"
+    path = write(tmp_path, "unused.yaml", subtree_chain(90, bad_leaf, tree=GO))
+    assert errors(path) == [
+        f"{path}:28:8: subtrees.S24: the tree is deeper than 24 levels",
+        f"{path}:93:64: subtrees.S89.failure: unknown name 'bumpr' (did you mean 'bumper'?)",
+    ]
+    assert validate_file(str(write(tmp_path, "ok.yaml", subtree_chain(24, GO)))).tree.name == "Go"
+
+
+def test_the_documented_depth_limits_are_the_enforced_ones():
+    from roombactl.engine import compose, loader, validate
+
+    text = " ".join((ROOT / "docs" / "format.md").read_text(encoding="utf-8").split())
+    assert f"at most {validate.MAX_TREE_DEPTH} levels below its root" in text
+    assert f"nesting is at most {loader.MAX_DEPTH} levels" in text
+    assert f"includes nest at most {compose.MAX_INCLUDE_DEPTH} files deep" in text
+
+
 # -- included files -------------------------------------------------------------------------
 
 
