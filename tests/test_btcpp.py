@@ -295,6 +295,22 @@ def test_a_machine_leaf_exports_its_with_overrides_as_written(tmp_path):
     assert "with" not in export(str(top)).find("BehaviorTree")[0].attrib
 
 
+def test_an_inline_machine_leaf_names_no_file(tmp_path):
+    # docking.yaml (docs/format.md): seek is `fsm: {initial: Search, states: ...}`, written
+    # in docking.yaml, which is not the machine; a file's machine leaf names its file.
+    (tmp_path / "docking.yaml").write_text(dict(examples("format.md")[0])["docking.yaml"])
+    sequence = export(str(tmp_path / "docking.yaml")).find("BehaviorTree/Sequence")
+    seek = sequence.find("seek")
+    assert seek.attrib == {"name": "seek", "fsm": "(inline)"}
+    (tmp_path / "m.yaml").write_text(
+        "kind: fsm\nname: m\ninitial: A\nstates:\n  A: {transitions: [{when: t > 1, to: B}]}\n"
+        "  B: {final: success}\n"
+    )
+    (tmp_path / "top.yaml").write_text("kind: bt\nname: top\ntree: {fsm: m.yaml, name: run}\n")
+    (run,) = export(str(tmp_path / "top.yaml")).find("BehaviorTree")
+    assert run.attrib == {"name": "run", "fsm": str(tmp_path / "m.yaml")}
+
+
 def test_nodes_are_named_by_their_instance_as_in_the_other_formats(tmp_path, write):
     # wander.yaml (docs/format.md) runs its action Forward as two instances, Cruise and
     # cruise_again; a leaf used twice under one parent is Go, then Go#2 (traces' names).

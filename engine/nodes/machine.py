@@ -43,6 +43,16 @@ def state_outcome(state: Any) -> str | None:
     return None
 
 
+def is_inline(machine) -> bool:
+    """Whether a machine leaf's machine is written inline (``fsm: {initial: ...}``): its
+    source is a part of the including file, which is its ``file``, not a file of its own."""
+    return isinstance(machine.source, ShiftedSource)
+
+
+# What a BehaviorTree.CPP export's fsm port says of an inline machine: it has no file.
+INLINE = "(inline)"
+
+
 def final_states(machine) -> dict[str, list[int]]:
     """Indices of the top-level states that end the machine, by outcome."""
     out: dict[str, list[int]] = {SUCCESS: [], FAILURE: []}
@@ -88,7 +98,8 @@ class Machine(NodeKind):
     btcpp = "no built-in equivalent (a `StatefulActionNode` stepping a state machine)"
     symbol = "⊞"
     btcpp_port_docs: ClassVar[dict[str, str]] = {
-        "fsm": "the state machine it runs (a behavior file, or inline)",
+        "fsm": f"the state machine it runs: a behavior file, or {INLINE} for one written in "
+        "the tree",
     }
 
     @staticmethod
@@ -122,7 +133,7 @@ class Machine(NodeKind):
         first_label = c.extra_labels(compiled.event_labels, owners)
         # Its origin comments name its file, and where it is included from as the tree
         # it is in sees it (run-time errors say "included from", as static ones do).
-        inline = isinstance(machine.source, ShiftedSource)
+        inline = is_inline(machine)
         site = (*(node.definition_path or node.yaml_path), "fsm")
         outer = chain_suffix(leaf_chain(c.behavior.source, site, inline))
         file = machine.source.file
@@ -186,7 +197,9 @@ class Machine(NodeKind):
 
     def btcpp_ports(self, node):
         machine = node.params.get("machine")
-        return {"fsm": machine.file if machine is not None else "", **instance_ports(node)}
+        if machine is None:
+            return {"fsm": "", **instance_ports(node)}
+        return {"fsm": INLINE if is_inline(machine) else machine.file, **instance_ports(node)}
 
 
 def _rewrite(
