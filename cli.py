@@ -10,6 +10,7 @@ import functools
 import sys
 
 import click
+from roombactl.engine import options as accepted  # (what options accept, shared with the API)
 
 EXAMPLES = {
     "validate": "roombactl validate behaviors/fsm.yaml behaviors/bt.yaml",
@@ -234,7 +235,7 @@ def _threshold_option(f):
 def _engine_option(f):
     return click.option(
         "--engine",
-        type=click.Choice(["python", "fast", "auto"]),
+        type=click.Choice(accepted.ENGINES),
         default="auto",
         show_default=True,
         help="python: CPython; fast: compiled with numba (pip install 'roombactl[fast]'), "
@@ -316,7 +317,7 @@ def _coverage_options(f):
     )(f)
     return click.option(
         "--cell",
-        type=click.FloatRange(min=0.001, max=1.0),
+        type=click.FloatRange(min=accepted.CELL.low, max=accepted.CELL.high),
         default=0.01,
         show_default=True,
         help="Side of a floor-coverage cell, in metres.",
@@ -760,7 +761,7 @@ def _replay(path: str, header, rows, sink) -> None:
 @click.option(
     "--format",
     "fmt",
-    type=click.Choice(["mermaid", "dot", "text", "btcpp"]),
+    type=click.Choice(accepted.GRAPH_FORMATS),
     default="mermaid",
     show_default=True,
     help="btcpp: BehaviorTree.CPP v4 XML, which Groot2 opens (behavior trees only).",
@@ -772,7 +773,7 @@ def _replay(path: str, header, rows, sink) -> None:
     help="Write to this file instead of standard output (- is standard output).",
 )
 def graph(file, fmt, output) -> None:
-    from roombactl.engine.errors import BehaviorFileError
+    from roombactl.engine.errors import BehaviorFileError, UsageError
     from roombactl.engine.graph import render
     from roombactl.sim.api import validated
 
@@ -783,8 +784,8 @@ def graph(file, fmt, output) -> None:
     warnings: list = []  # what the format cannot carry, located (btcpp)
     try:
         text = render(behavior, fmt, warnings)
-    except ValueError as exc:  # a format that needs a tree, given an FSM
-        raise click.BadParameter(str(exc), param_hint="--format") from None
+    except UsageError as exc:  # a format that needs a tree, given an FSM
+        raise _usage(exc) from None
     from roombactl.sim.outputs import STDOUT, atomic_output
 
     _check_output_dir(output, "--output")
@@ -827,7 +828,7 @@ def schema(kind) -> None:
 )
 @click.option(
     "--kind",
-    type=click.Choice(["path", "coverage", "timeline"]),
+    type=click.Choice(accepted.PLOT_KINDS),
     default="path",
     show_default=True,
 )
@@ -919,9 +920,8 @@ def plot(
         click.echo(output)
 
 
-# -j at most: each worker is a process with the engine loaded, so -j 100000 ran a machine
-# out of memory; this is well above the cores of one machine, the most that can help.
-MAX_JOBS = 256
+MAX_JOBS = accepted.MAX_JOBS
+_JOBS = click.IntRange(min=accepted.JOBS.low, max=accepted.JOBS.high)
 
 
 def _executor_options(f):
@@ -930,12 +930,12 @@ def _executor_options(f):
         click.option(
             "-j",
             "--jobs",
-            type=click.IntRange(min=1, max=MAX_JOBS),
+            type=_JOBS,
             help=f"Worker processes (default: all cores; at most {MAX_JOBS}).",
         ),
         click.option(
             "--executor",
-            type=click.Choice(["local", "dask"]),
+            type=click.Choice(accepted.EXECUTORS),
             default="local",
             show_default=True,
             help="Where runs go: local processes, or a Dask cluster (pip install "
@@ -949,7 +949,7 @@ def _executor_options(f):
         ),
         click.option(
             "--chunk",
-            type=click.IntRange(min=1, max=100_000),
+            type=click.IntRange(min=accepted.CHUNK.low, max=accepted.CHUNK.high),
             help="Seeds per task (default: automatic). The results do not depend on it.",
         ),
         click.option(
@@ -1387,7 +1387,7 @@ class _CompareProgress:
 @click.option(
     "-j",
     "--jobs",
-    type=click.IntRange(min=1, max=MAX_JOBS),
+    type=_JOBS,
     help=f"Processes (default: all cores; at most {MAX_JOBS}).",
 )
 @click.option(

@@ -10,27 +10,27 @@ from __future__ import annotations
 
 import dataclasses
 
-from . import hierarchy, ir
+from . import hierarchy, inputs, ir, options
 from .errors import Diagnostic
 from .loader import SourceMap
 from .nodes import CATALOGUE
 
 __all__ = ["FORMATS", "TREE_ONLY_FORMATS", "bt_btcpp", "render"]
 
-FORMATS = ("mermaid", "dot", "text", "btcpp")
+FORMATS = options.GRAPH_FORMATS
 TREE_ONLY_FORMATS = frozenset({"btcpp"})
 
 
 def render(
     behavior: ir.Behavior, fmt: str = "mermaid", warnings: list[Diagnostic] | None = None
 ) -> str:
-    """The diagram; what the format cannot show is added to ``warnings`` (btcpp only)."""
-    if fmt not in FORMATS:
-        raise ValueError(f"unknown format {fmt!r}; use one of {', '.join(FORMATS)}")
+    """The diagram; what the format cannot show is added to ``warnings`` (btcpp only).
+    An unknown format, or one for trees given an FSM, is an InputError naming ``format``."""
+    options.choice("format", fmt, FORMATS)
     if behavior.fsm is not None:
         if fmt in TREE_ONLY_FORMATS:
-            raise ValueError(
-                f"--format {fmt} writes behavior trees (kind: bt); {behavior.file} is an fsm"
+            raise inputs.problem(
+                "format", f"writes behavior trees (kind: bt); {behavior.file} is an fsm", value=fmt
             )
         return {"mermaid": fsm_mermaid, "dot": fsm_dot, "text": fsm_text}[fmt](behavior)
     if fmt == "btcpp":

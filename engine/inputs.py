@@ -25,6 +25,14 @@ PARAMETERS = {
     "world": ("--world", "world"),
     "engine": ("--engine", "engine"),
     "ignore": ("--ignore", "ignore"),
+    "kind": ("--kind", "kind"),
+    "format": ("--format", "format"),
+    "executor": ("--executor", "executor"),
+    "jobs": ("--jobs", "jobs"),
+    "chunk": ("--chunk", "chunk"),
+    "cell": ("--cell", "cell"),
+    "coverage": ("--cell", "coverage"),  # (run's coverage= is a cell size, or True)
+    "vary": ("--vary", "vary"),
 }
 
 
@@ -38,7 +46,7 @@ class Bad:
     key: str | int | None = None
     # What was given there, when that is what is wrong (a constant's value, a variable's
     # name, a world, an engine); None when the key itself is (an unknown constant).
-    value: str | None = None
+    value: object = None
     other: str | None = None  # another input the problem is about, named before it
     instead: str | None = None  # a value of this input that would do, offered after it
 
@@ -53,7 +61,7 @@ class Naming(Enum):
         self,
         input: str,
         key: str | int | None = None,
-        value: str | None = None,
+        value: object = None,
         *,
         bare: bool = False,
     ) -> str:
@@ -66,7 +74,7 @@ class Naming(Enum):
             item = f"[{key!r}]" if key is not None else ""
             given = f"={value!r}" if value is not None else ("" if item or bare else "=")
             return f"{parameter}{item}{given}"
-        if input == "set" and key is not None:
+        if input in ("set", "vary") and key is not None:
             return f"{option} {key}" + (f"={value}" if value is not None else "")
         if input == "world" or value is None:  # (--world's value is in the problem)
             return option

@@ -91,8 +91,10 @@ class Controller:
         """Load, validate and compile a behavior file for a real robot. ``overrides``
         replaces constants (as ``roombactl.run``'s do); ``seed`` defaults to the file's
         ``sim.seed``. Raises ``BehaviorFileError`` with every problem, located."""
+        from .options import path as path_text
         from .validate import override_text, validate_file
 
+        path = path_text("path", path)
         texts = {name: override_text(value) for name, value in (overrides or {}).items()}
         behavior = validate_file(path, texts or None)
         return cls(behavior, seed=behavior.seed if seed is None else seed)

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple
 
-from roombactl.engine import inputs, ir
+from roombactl.engine import inputs, ir, options
 from roombactl.engine.compile import CompiledBehavior, compile_behavior
 from roombactl.engine.errors import BehaviorFileError, Diagnostic
 from roombactl.engine.inputs import InputError, Naming, api_names
@@ -70,10 +70,19 @@ def _override_texts(overrides: Overrides | None) -> dict[str, str] | None:
     return {name: override_text(value) for name, value in overrides.items()}
 
 
-def _paths(paths: PathArg | Sequence[PathArg]) -> list[str]:
-    """One path is one file: a string is a sequence too, of one-letter "files"."""
-    many: Sequence[PathArg] = [paths] if isinstance(paths, str | os.PathLike) else paths
-    return [os.fspath(path) for path in many]
+def _paths(paths: PathArg | Sequence[PathArg], *, parameter: str = "paths") -> list[str]:
+    """One path is one file: a string is a sequence too, of one-letter "files". At least
+    one, as the CLI's FILES... (each a path, else a UsageError naming it: ``paths[1]``)."""
+    from roombactl.engine.errors import UsageError
+
+    if isinstance(paths, str | os.PathLike):
+        return [options.path(parameter, paths)]
+    if not isinstance(paths, Sequence):
+        options.path(parameter, paths)  # (raises: not a path, nor a list of them)
+    files = [options.path(f"{parameter}[{i}]", path) for i, path in enumerate(paths)]
+    if not files:
+        raise UsageError(f"{parameter}={paths!r}: no files given")
+    return files
 
 
 def _seed_list(seeds: Iterable[int] | str) -> list[int]:
@@ -88,10 +97,14 @@ def _seed_list(seeds: Iterable[int] | str) -> list[int]:
             return parse_seeds(seeds)
         except ValueError as exc:
             raise UsageError(f"seeds={seeds!r}: {exc}") from None
+    if not isinstance(seeds, Iterable):
+        raise UsageError(f"seeds={seeds!r}: expected seeds as text ('0-9') or a list of them")
     found = set()
     for seed in seeds:
         _checked_run(None, seed, dt=None)
         found.add(int(seed))
+    if not found:  # (the CLI's --seeds: "no seeds given")
+        raise UsageError(f"seeds={seeds!r}: no seeds given")
     return sorted(found)
 
 
@@ -108,6 +121,19 @@ def _checked_run(duration: float | None, seed: int | None, dt: float | None) -> 
         raise UsageError(f"seed={seed!r}: must be a whole number")
     if seed is not None and seed_problem(seed):
         raise UsageError(f"seed={seed!r}: {seed_problem(seed)}")
+
+
+def _check_checkpoints(checkpoints: Sequence[float]) -> None:
+    """The times ``--coverage-at`` accepts (coverage_options.checkpoint_problem)."""
+    from roombactl.engine.errors import UsageError
+
+    from .coverage_options import checkpoint_problem
+
+    for i, at in enumerate(checkpoints):
+        real = isinstance(at, numbers.Real) and not isinstance(at, bool)
+        problem = checkpoint_problem(float(at)) if real else "must be a number of seconds"
+        if problem:
+            raise UsageError(f"checkpoints[{i}]={at!r}: {problem}")
 
 
 STDIN_NAME = "<stdin>"  # ... is called this in diagnostics
@@ -150,7 +176,7 @@ def prepare(
 ) -> Prepared:
     """Load, validate and resolve the world. Raises BehaviorFileError with every problem.
     ``path`` ``-`` reads standard input (its world file, if any, is relative to here)."""
-    path = os.fspath(path)
+    path = options.path("path", path)
     behavior = validated(path, overrides)
     base = Path(".") if path == STDIN else Path(path).parent
     resolved = load_world(
@@ -170,7 +196,7 @@ def prepare(
 def validated(path: PathArg, overrides: Overrides | None = None) -> ir.Behavior:
     """Load and validate a behavior file, without its world (``-``: standard input).
     Raises BehaviorFileError with every problem."""
-    path, texts = os.fspath(path), _override_texts(overrides)
+    path, texts = options.path("path", path), _override_texts(overrides)
     if path == STDIN:
         from roombactl.engine.loader import load_file
         from roombactl.engine.validate import validate_loaded
@@ -296,6 +322,10 @@ def run(
     ``checkpoints`` (seconds), lands in ``result.extras["coverage"]``. ``engine``:
     ``python``, ``fast`` (compiled with numba: same results; hooks and sinks see the run
     after it, and cannot stop it) or ``auto`` (fast for long runs when numba is there)."""
+    options.choice("engine", engine, options.ENGINES)
+    if coverage is not True and coverage is not False:  # a cell size, as --cell's
+        options.number("coverage", coverage, options.CELL)
+    _check_checkpoints(checkpoints)
     prepared = (
         path if isinstance(path, Prepared) else prepare(path, overrides=overrides, world=world)
     )
@@ -563,6 +593,11 @@ def compare(
     seed_list = _seed_list(seeds)
     files = _paths(paths)
     _checked_run(duration, None, dt=None)  # (the range only: each file has its dt)
+    if jobs is not None:
+        options.number("jobs", jobs, options.JOBS)
+    if cell is not None:
+        options.number("cell", cell, options.CELL)
+    _check_checkpoints(checkpoints)
     settings = cmp.Settings(
         duration,
         world,
@@ -591,8 +626,16 @@ def plot(
     """Draw a run like ``roombactl plot``: ``kind`` is path, coverage or timeline. Returns
     the matplotlib Figure (a notebook shows it); with ``output`` (.png or .svg) it is also
     written there. A path ending in .jsonl is a trace written by ``run --trace-out``."""
+    from roombactl.engine.errors import UsageError
+
     from .observe import plot as plotting
 
+    options.choice("kind", kind, options.PLOT_KINDS)
+    options.number("cell", cell, options.CELL)
+    if output is not None and not options.path("output", output).lower().endswith(plotting.FORMATS):
+        raise UsageError(f"output={output!r}: must end in .png or .svg")
+    if not isinstance(path, Prepared):
+        path = options.path("path", path)
     if isinstance(path, str) and path.endswith(".jsonl"):
         data = plot_data_from_trace(
             path, world=world, cell=cell, window=window, track_first=kind == "coverage"
@@ -609,8 +652,6 @@ def plot(
             window=window,
             track_first=kind == "coverage",
         )
-    if output is not None and not output.lower().endswith(plotting.FORMATS):
-        raise ValueError(f"{output}: the output file must end in .png or .svg")
     fig = plotting.render(kind, data)
     import sys
 
@@ -672,6 +713,8 @@ def plot_data(
     from .coverage import tracker_for
     from .observe.plot import PathRecorder, PlotData
 
+    options.number("cell", cell, options.CELL)
+    _check_checkpoints(checkpoints)
     if duration is None and window is not None and math.isfinite(window[1]):
         from roombactl.engine.errors import UsageError
         from roombactl.engine.limits import run_length_problem
@@ -722,7 +765,7 @@ def plot_data_from_trace(
     from .observe.plot import PathRecorder, PlotData
     from .observe.table import replay_jsonl
 
-    header, rows = read_jsonl(path)
+    header, rows = read_jsonl(options.path("path", path))
     if radius is None:
         radius = float(header.get("radius", 0.17))  # traces before 0.1 did not say
     recorder = PathRecorder()

@@ -21,6 +21,14 @@ def check_size(width: float, height: float, radius: float, cell: float) -> None:
         )
 
 
+def checkpoint_problem(seconds: float) -> str:
+    """Why a coverage checkpoint (``--coverage-at``, the API's ``checkpoints=``) is
+    refused, or ''."""
+    if seconds >= 0 and math.isfinite(seconds):
+        return ""
+    return "must be a non-negative number of seconds"
+
+
 def parse_checkpoints(text: str | None) -> list[float]:
     """``"60,300,600"`` -> [60.0, 300.0, 600.0]; raises ValueError on anything else."""
     if not text:
@@ -34,7 +42,8 @@ def parse_checkpoints(text: str | None) -> list[float]:
             value = float(part)
         except ValueError:
             raise ValueError(f"checkpoint {part!r} is not a number of seconds") from None
-        if not (value >= 0 and math.isfinite(value)):
-            raise ValueError(f"checkpoint {part!r} must be a non-negative number of seconds")
+        problem = checkpoint_problem(value)
+        if problem:
+            raise ValueError(f"checkpoint {part!r} {problem}")
         out.append(value)
     return sorted(set(out))

@@ -22,12 +22,13 @@ from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
+from roombactl.engine import options
 from roombactl.engine.errors import ExecutorLost, UsageError
 from roombactl.sim.lifetime import die_with_parent
 
 ChunkFn = Callable[[Any, Sequence[int], Any], list]
 
-EXECUTORS = ("local", "dask")
+EXECUTORS = options.EXECUTORS
 DASK_MISSING = (
     "--executor dask needs dask.distributed, which is not installed: pip install 'roombactl[dask]'"
 )
@@ -486,8 +487,7 @@ def _mute_stderr() -> None:
 
 def make_executor(name: str, *, jobs: int | None = None, address: str | None = None) -> Executor:
     """The executor an option names. ``jobs``: worker processes (default: all cores)."""
-    if name not in EXECUTORS:
-        raise UsageError(f"--executor must be one of {', '.join(EXECUTORS)}, got {name!r}")
+    options.choice("executor", name, EXECUTORS)
     if address is not None:
         if name != "dask":
             raise UsageError("--address is for --executor dask")

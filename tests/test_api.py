@@ -185,8 +185,10 @@ def test_plot_returns_a_figure_that_pyplot_does_not_keep(tmp_path):
     fig = roombactl.plot(FSM, kind="timeline", duration=20, output=str(out))
     assert isinstance(fig, Figure) and plt.get_fignums() == before
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    with pytest.raises(ValueError, match=r"must end in \.png or \.svg"):
-        roombactl.plot(FSM, duration=1, output=str(tmp_path / "p.jpg"))
+    jpg = str(tmp_path / "p.jpg")
+    with pytest.raises(roombactl.UsageError) as raised:
+        roombactl.plot(FSM, duration=1, output=jpg)
+    assert str(raised.value) == f"output={jpg!r}: must end in .png or .svg"
 
 
 class MyRobot:

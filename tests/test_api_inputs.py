@@ -198,3 +198,110 @@ def test_an_input_error_pickles_with_its_naming():
         roombactl.run(FSM, overrides={"NOPE": 1})
     again = pickle.loads(pickle.dumps(raised.value))
     assert str(again) == str(raised.value) and again.bads == raised.value.bads
+
+
+# -- choices: engine=, kind=, format=, executor= ------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("call", "options", "message"),
+    [
+        (roombactl.run, {"engine": "turbo"},
+         "engine='turbo': unknown engine; choose from python, fast, auto"),
+        (roombactl.run, {"engine": 3}, "engine=3: unknown engine; choose from python, fast, auto"),
+        (roombactl.plot, {"kind": "pie"},
+         "kind='pie': unknown kind; choose from path, coverage, timeline"),
+    ],
+)  # fmt: skip
+def test_an_unknown_choice_is_a_usage_error_naming_the_parameter(call, options, message):
+    """engine='turbo' and kind='pie' raised a bare ValueError, kind only after the run."""
+    assert api_error(call, FSM, duration=1, **options) == message
+
+
+def test_the_cli_offers_the_same_choices():
+    assert cli_error("run", FSM, "--engine", "turbo") == (
+        "Invalid value for '--engine': 'turbo' is not one of 'python', 'fast', 'auto'."
+    )
+    assert cli_error("plot", FSM, "--kind", "pie") == (
+        "Invalid value for '--kind': 'pie' is not one of 'path', 'coverage', 'timeline'."
+    )
+
+
+# -- numbers: jobs=, cell=, coverage=, checkpoints=, seeds= ---------------------------------
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        ({"jobs": 10**6}, "jobs=1000000: must be from 1 to 256, got 1000000"),
+        ({"jobs": -3}, "jobs=-3: must be from 1 to 256, got -3"),
+        ({"jobs": 0}, "jobs=0: must be from 1 to 256, got 0"),
+        ({"jobs": 1.5}, "jobs=1.5: must be a whole number"),
+        ({"jobs": "2"}, "jobs='2': must be a whole number"),
+        ({"cell": 5}, "cell=5: must be from 0.001 to 1 m, got 5"),
+        ({"checkpoints": [10, -1]}, "checkpoints[1]=-1: must be a non-negative number of seconds"),
+        ({"seeds": []}, "seeds=[]: no seeds given"),
+        ({"seeds": 5}, "seeds=5: expected seeds as text ('0-9') or a list of them"),
+    ],
+)
+def test_compare_refuses_what_its_options_refuse(options, message):
+    """jobs=10**6 and jobs=-3 were accepted (the CLI: 1<=x<=256)."""
+    assert api_error(roombactl.compare, [FSM], **{"seeds": "0", "duration": 1, **options}) == (
+        message
+    )
+
+
+def test_compare_needs_a_file():
+    """compare([]) gave an empty comparison (the CLI: Missing argument 'FILES...')."""
+    assert api_error(roombactl.compare, [], seeds="0", duration=1) == "paths=[]: no files given"
+    assert api_error(roombactl.validate, []) == "paths=[]: no files given"
+
+
+def test_the_cli_has_the_same_ranges():
+    assert cli_error("compare", FSM, "-j", "300") == (
+        "Invalid value for '-j' / '--jobs': 300 is not in the range 1<=x<=256."
+    )
+    assert cli_error("compare", FSM, "--chunk", "0") == (
+        "Invalid value for '--chunk': 0 is not in the range 1<=x<=100000."
+    )
+    assert cli_error("compare", FSM, "--cell", "5") == (
+        "Invalid value for '--cell': 5.0 is not in the range 0.001<=x<=1.0."
+    )
+
+
+def test_runs_cell_sizes_and_checkpoints_are_checked_as_the_clis():
+    assert api_error(roombactl.run, FSM, duration=1, coverage=2.0) == (
+        "coverage=2.0: must be from 0.001 to 1 m, got 2"
+    )
+    assert api_error(roombactl.run, FSM, duration=1, coverage=True, checkpoints=["a"]) == (
+        "checkpoints[0]='a': must be a number of seconds"
+    )
+    assert api_error(roombactl.plot, FSM, duration=1, cell=0) == (
+        "cell=0: must be from 0.001 to 1 m, got 0"
+    )
+
+
+# -- files: a path parameter given something else -------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("call", "given", "message"),
+    [
+        ("trace", 42, "path=42: expected a path (str or pathlib.Path), got int"),
+        ("run", None, "path=None: expected a path (str or pathlib.Path), got NoneType"),
+        ("prepare", 1.5, "path=1.5: expected a path (str or pathlib.Path), got float"),
+        ("analyze", b"x.yaml", "path=b'x.yaml': expected a path (str or pathlib.Path), got bytes"),
+        ("plot", 42, "path=42: expected a path (str or pathlib.Path), got int"),
+        ("validate", 42, "paths=42: expected a path (str or pathlib.Path), got int"),
+        ("compare", [FSM, 3], "paths[1]=3: expected a path (str or pathlib.Path), got int"),
+    ],
+)
+def test_a_path_parameter_given_no_path_is_a_usage_error_naming_it(call, given, message):
+    """roombactl.trace(42) raised os.fspath's bare TypeError."""
+    assert api_error(getattr(roombactl, call), given) == message
+
+
+def test_the_controller_names_its_path_too():
+    assert api_error(roombactl.Controller.from_file, 42) == (
+        "path=42: expected a path (str or pathlib.Path), got int"
+    )

@@ -216,7 +216,7 @@ def test_cli_writes_btcpp_and_refuses_an_fsm(tmp_path):
     )
     fsm = CliRunner().invoke(main, ["graph", str(ROOT / "behaviors/fsm.yaml"), "--format", "btcpp"])
     assert fsm.exit_code == 2
-    assert "--format btcpp writes behavior trees (kind: bt)" in fsm.output
+    assert "Error: --format btcpp: writes behavior trees (kind: bt)" in fsm.output
 
 
 @pytest.mark.parametrize(

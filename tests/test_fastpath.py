@@ -197,7 +197,7 @@ def test_auto_runs_short_work_on_cpython_and_long_work_compiled():
     assert fastpath.choose("auto", fastpath.AUTO_STEPS - 1) == "python"
     assert fastpath.choose("auto", fastpath.AUTO_STEPS) == "fast"
     assert fastpath.choose("python", 10**9) == "python"
-    with pytest.raises(ValueError):
+    with pytest.raises(UsageError, match=r"^--engine jit: unknown engine; choose from python"):
         fastpath.choose("jit", 1)
 
 

@@ -13,6 +13,7 @@ import pytest
 from click.testing import CliRunner
 from docs_pages import examples, scratch  # tests/ is on sys.path
 from roombactl.cli import main
+from roombactl.engine.errors import UsageError
 from roombactl.engine.graph import render
 from roombactl.engine.validate import validate_file
 
@@ -337,7 +338,7 @@ def test_text_tree():
 
 
 def test_unknown_format():
-    with pytest.raises(ValueError):
+    with pytest.raises(UsageError, match=r"^--format svg: unknown format; choose from mermaid"):
         render(validate_file(str(ROOT / "behaviors" / "fsm.yaml")), "svg")
 
 

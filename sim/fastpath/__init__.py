@@ -17,9 +17,10 @@ import importlib.util
 import os
 from collections.abc import Callable
 
+from roombactl.engine import options
 from roombactl.engine.inputs import Bad, InputError, Naming
 
-ENGINES = ("python", "fast", "auto")
+ENGINES = options.ENGINES
 # auto: below this many steps loading numba and the compiled loop (about 2-3 s of CPU
 # per process: numba's import and target set-up dominate; compiling, 10-30 s, happens
 # once per behavior and world, then loops load from the disk cache) costs more than it
@@ -200,8 +201,7 @@ def choose(
     (engine.errors.UsageError), named as ``naming`` names its inputs."""
     from roombactl.engine.errors import UsageError
 
-    if engine not in ENGINES:
-        raise ValueError(f"unknown engine {engine!r}; choose from {', '.join(ENGINES)}")
+    options.choice("engine", engine, ENGINES)
     if engine == "python":
         return "python"
     if engine == "fast":

@@ -16,11 +16,12 @@ from array import array
 from dataclasses import dataclass
 
 import numpy as np
+from roombactl.engine import options
 
 from .palette import FLOOR, NEUTRAL, PALETTE, UNSWEPT, state_colors, unique_names
 from .records import Sink, TraceInfo
 
-KINDS = ("path", "coverage", "timeline")
+KINDS = options.PLOT_KINDS
 FORMATS = (".png", ".svg")
 DPI = 150
 STILL = 0.01  # metres: a stretch of one state that travels less ...
@@ -546,8 +547,7 @@ def figure_size(kind: str, data: PlotData | None = None) -> tuple[float, float]:
 def render(kind: str, data: PlotData):
     """The matplotlib ``Figure`` of one picture (a figure of its own: nothing to close;
     in a notebook, display it as the cell's value)."""
-    if kind not in KINDS:
-        raise ValueError(f"unknown kind {kind!r}; choose from {', '.join(KINDS)}")
+    options.choice("kind", kind, KINDS)
     layout = "compressed" if kind == "path" else "constrained"  # fixed aspect: compressed
     fig = _figure(figure_size(kind, data), layout)
     {"path": draw_path, "coverage": draw_coverage, "timeline": draw_timeline}[kind](data, fig)
