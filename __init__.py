@@ -15,6 +15,10 @@ The API mirrors the command line::
     rows = roombactl.trace("behaviors/fsm.yaml", duration=10)
     table = roombactl.compare(["behaviors/fsm.yaml", "behaviors/bt.yaml"], seeds="0-3")
     figure = roombactl.plot("behaviors/fsm.yaml", kind="coverage")
+    grid = roombactl.sweep("behaviors/fsm.yaml", vary={"MOVE_FORWARD_TIME": "1:5:5"})
+    print(roombactl.graph("behaviors/bt.yaml", format="mermaid"))
+    report = roombactl.test("behaviors/")                # -> TestReport (.passed, .to_json())
+    source = roombactl.compile("behaviors/bt.yaml", world="apartment")
     controller = roombactl.Controller.from_file("behaviors/fsm.yaml")  # a real robot
 
 Names are imported on first use, so ``import roombactl`` (and the command line's start-up)
@@ -49,6 +53,9 @@ if TYPE_CHECKING:
         trace,
         validate,
     )
+    from roombactl.sim.api_commands import Graph, compile, graph, sweep, test
+    from roombactl.sim.specs.command import TestReport
+    from roombactl.sim.sweep import Sweep
 
 # name -> module that defines it (imported when the name is first used)
 _LAZY = {
@@ -57,6 +64,9 @@ _LAZY = {
         "roombactl.sim.api",
     ),
     **dict.fromkeys(["Comparison", "Prepared", "RunResult", "TraceRow"], "roombactl.sim.api"),
+    **dict.fromkeys(["sweep", "graph", "test", "compile", "Graph"], "roombactl.sim.api_commands"),
+    "Sweep": "roombactl.sim.sweep",
+    "TestReport": "roombactl.sim.specs.command",
     **dict.fromkeys(["Controller", "Robot"], "roombactl.engine.runtime"),
     **dict.fromkeys(["ExtensionError", "Function", "Sensor"], "roombactl.engine.library"),
     **dict.fromkeys(
@@ -72,20 +82,27 @@ __all__ = [  # the public API: tests/test_api.py checks it matches _LAZY
     "Diagnostic",
     "ExtensionError",
     "Function",
+    "Graph",
     "Prepared",
     "Robot",
     "RoombactlError",
     "RunResult",
     "Sensor",
     "SimulationError",
+    "Sweep",
+    "TestReport",
     "TraceRow",
     "UsageError",
     "__version__",
     "analyze",
     "compare",
+    "compile",
+    "graph",
     "plot",
     "prepare",
     "run",
+    "sweep",
+    "test",
     "trace",
     "validate",
 ]

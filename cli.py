@@ -189,13 +189,15 @@ def _usage(exc: Exception, file: str = "") -> click.UsageError:
     return click.UsageError(f"{file}: {exc}" if file else str(exc))
 
 
-def _prepare(path: str, overrides, world):
+def _prepare(path: str, overrides, world, call=None):
+    """The API's ``prepare`` (or ``call``, taking the same three) of FILE, --set and
+    --world: a usage error, or every problem of the file and exit 1."""
     from roombactl.engine.errors import BehaviorFileError, UsageError
     from roombactl.engine.validate import parse_overrides
     from roombactl.sim.api import prepare
 
     try:
-        return prepare(path, overrides=parse_overrides(overrides), world=world)
+        return (call or prepare)(path, overrides=parse_overrides(overrides), world=world)
     except UsageError as exc:
         raise _usage(exc) from None
     except BehaviorFileError as exc:
@@ -774,24 +776,20 @@ def _replay(path: str, header, rows, sink) -> None:
 )
 def graph(file, fmt, output) -> None:
     from roombactl.engine.errors import BehaviorFileError, UsageError
-    from roombactl.engine.graph import render
-    from roombactl.sim.api import validated
+    from roombactl.sim.api_commands import graph as draw
 
     try:
-        behavior = validated(file)
+        drawn = draw(file, format=fmt)
     except BehaviorFileError as exc:
         _fail_files(exc.diagnostics)
-    warnings: list = []  # what the format cannot carry, located (btcpp)
-    try:
-        text = render(behavior, fmt, warnings)
     except UsageError as exc:  # a format that needs a tree, given an FSM
         raise _usage(exc) from None
     from roombactl.sim.outputs import STDOUT, atomic_output
 
     _check_output_dir(output, "--output")
     with atomic_output(output or STDOUT) as stream:
-        stream.write(text)
-    for d in warnings:
+        stream.write(drawn.text)
+    for d in drawn.warnings:  # what the format cannot carry, located (btcpp)
         click.echo(d.render(), err=True)
 
 
@@ -1028,33 +1026,15 @@ def _table_stream(out_path: str | None):
 
 
 def _prepare_variants(variants, settings, points=()):
-    """Every variant prepared, every problem of every file reported before any run. With
-    ``points`` (a sweep's label of each variant), a problem says at which point it arose
-    (the file itself was checked before, so each is a grid point's own): the first, and
-    how many more."""
-    import dataclasses
+    """Every variant prepared (compare.prepare_all), every problem of every file reported
+    before any run, then each run's length and cell checked against each file."""
+    from roombactl.engine.errors import BehaviorFileError
+    from roombactl.sim.compare import prepare_all
 
-    from roombactl.engine.errors import BehaviorFileError, UsageError
-    from roombactl.sim.compare import prepare_variant
-
-    found: dict[str, tuple] = {}  # rendered -> (diagnostic, labels of the points with it)
-    prepared = []
-    for i, v in enumerate(variants):
-        try:
-            prepared.append(prepare_variant(v, settings))
-        except BehaviorFileError as exc:
-            for d in exc.diagnostics:
-                found.setdefault(d.render(), (d, []))[1].append(points[i] if points else "")
-        except UsageError as exc:  # --set applies to every file; --world to every run
-            raise _usage(exc, v.file) from None
-    problems = []
-    for d, labels in found.values():
-        if points:
-            more = f", and {len(labels) - 1:,} more" if len(labels) > 1 else ""
-            d = dataclasses.replace(d, message=f"{d.message} (point {labels[0]}{more})")
-        problems.append(d)
-    if problems:
-        _fail_files(problems)
+    try:
+        prepared = prepare_all(variants, settings, points, usage=_usage)
+    except BehaviorFileError as exc:
+        _fail_files(exc.diagnostics)
     for v, p in zip(variants, prepared, strict=True):  # dt is each file's own
         _check_steps(p, settings.duration, v.file)
     if settings.cell is not None:
@@ -1287,10 +1267,7 @@ def sweep(
         sw.check_names(parsed_varies, base, fixed)
     except UsageError as exc:  # named like --set's: the file's constants
         raise _usage(exc, file) from None
-    variants = sw.grid(file, parsed_varies, fixed)
-    names = [v.name for v in parsed_varies]
-    labels = [{n: dict(v.overrides)[n] for n in names} for v in variants]
-    points = [" ".join(f"{n}={point[n]}" for n in names) for point in labels]
+    variants, labels, points = sw.points_of(file, parsed_varies, fixed)
     prepared = _prepare_variants(variants, settings, points)
     settings = _resolve_engine(settings, engine, prepared, len(seed_list))
     outcome = _run_variants(
@@ -1298,9 +1275,10 @@ def sweep(
         address=address, chunk=chunk, sinks=[], out_path=out_path, points=points,
     )  # fmt: skip
     aggs = outcome.aggregates
-    key = sw.score_key(duration)
-    best = sw.best_point(aggs, key) if outcome.done else None
-    numbers = [sw.point_values(p, parsed_varies) for p in prepared]
+    found = sw.Sweep.of(file, base, parsed_varies, fixed, prepared, seed_list, settings, outcome)
+    key, best = sw.score_key(duration), found.best
+    numbers = [point.values for point in found.points]
+    names = [v.name for v in parsed_varies]
     where = f" in {aggs[0].world}" if aggs and aggs[0].world else ""
     title = (
         f"{base.behavior.name}{where}\n{cmp.counted(len(variants), 'point')} × "
@@ -1317,26 +1295,7 @@ def sweep(
     if as_json:
         import json
 
-        payload = {
-            **outcome.status(),
-            "file": file,
-            "behavior": base.behavior.name,
-            "world": aggs[0].world if aggs and aggs[0].world else base.world.name,
-            "seeds": cmp.seeds_text(seed_list),
-            "seed_count": len(seed_list),
-            "duration": duration,
-            "cell": cell,
-            "checkpoints": keys,
-            "set": fixed,
-            "vary": {v.name: list(v.values) for v in parsed_varies},
-            "ranked_by": f"coverage at {key} s, mean",
-            "best": best,
-            "points": [
-                sw.point_json(a, n, i == best)
-                for i, (a, n) in enumerate(zip(aggs, numbers, strict=True))
-            ],
-        }
-        click.echo(json.dumps(payload, indent=2))
+        click.echo(json.dumps(found.to_json(), indent=2))
     elif as_csv:
         sw.write_csv(sys.stdout, aggs, numbers, keys, best, cmp.leaf_names([base]))
     else:
@@ -1401,13 +1360,10 @@ class _CompareProgress:
     "the runs exercised, and those they never did.",
 )
 def test_cmd(paths, full, jobs, junit, as_json, coverage) -> None:
-    from roombactl.sim.specs.command import test_command
+    from roombactl.sim.specs.command import NO_STDIN, test_command
 
-    if "-" in paths:  # a spec names its behavior file by path, and runs it many times
-        raise click.BadParameter(
-            "test reads spec and behavior files, not standard input: give a path",
-            param_hint="PATHS",
-        )
+    if "-" in paths:
+        raise click.BadParameter(NO_STDIN, param_hint="PATHS")
     _check_output_dir(junit, "--junit")
     bar = _CompareProgress(0)
     try:
@@ -1457,12 +1413,12 @@ def _watched(prepared, variables: str | None) -> list[str]:
     help="Write to this file instead of standard output (- is standard output).",
 )
 def compile_cmd(file, world, overrides, output) -> None:
-    from roombactl.sim.api import generated_loop
+    from roombactl.sim.api_commands import compile as compiled_loop
     from roombactl.sim.outputs import STDOUT, atomic_output
 
     output = output or STDOUT
     _check_output_dir(output, "--output")
-    source = generated_loop(_prepare(file, overrides, world))
+    source = _prepare(file, overrides, world, call=compiled_loop)
     with atomic_output(output) as stream:
         stream.write(source)
 

@@ -1,4 +1,5 @@
-"""The Python API, mirroring the CLI: validate, prepare, run, trace, compare, plot.
+"""The Python API, mirroring the CLI: validate, prepare, run, trace, compare, plot (sweep,
+graph, test and compile: sim.api_commands).
 
 ``import roombactl`` gives these functions directly:
 

@@ -20,7 +20,7 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
-from roombactl.engine.errors import ExecutorLost, SimulationError
+from roombactl.engine.errors import ExecutorLost, SimulationError, UsageError
 from roombactl.engine.limits import BEHAVIOR, seed_problem
 
 from .coverage_options import DEFAULT_CELL
@@ -104,6 +104,45 @@ def prepare_variant(variant: Variant, settings: Settings) -> Prepared:
     from .api import prepare
 
     return prepare(variant.file, overrides=dict(variant.overrides), world=settings.world)
+
+
+def prepare_all(
+    variants: Sequence[Variant],
+    settings: Settings,
+    points: Sequence[str] = (),
+    *,
+    usage: Callable[[UsageError, str], Exception] | None = None,
+) -> list[Prepared]:
+    """Every variant prepared; every problem of every file raised at once (one
+    BehaviorFileError) before any run. With ``points`` (a sweep's label of each variant),
+    a problem says at which point it arose (the file itself was checked before, so each is
+    a grid point's own): the first, and how many more. A bad override or world is a
+    UsageError, raised as ``usage(error, file)`` makes it if given (the CLI: ``FILE: ``)."""
+    import dataclasses
+
+    from roombactl.engine.errors import BehaviorFileError, UsageError
+
+    found: dict[str, tuple] = {}  # rendered -> (diagnostic, labels of the points with it)
+    prepared = []
+    for i, v in enumerate(variants):
+        try:
+            prepared.append(prepare_variant(v, settings))
+        except BehaviorFileError as exc:
+            for d in exc.diagnostics:
+                found.setdefault(d.render(), (d, []))[1].append(points[i] if points else "")
+        except UsageError as exc:  # --set applies to every file; --world to every run
+            if usage is None:
+                raise
+            raise usage(exc, v.file) from None
+    problems = []
+    for d, labels in found.values():
+        if points:
+            more = f", and {len(labels) - 1:,} more" if len(labels) > 1 else ""
+            d = dataclasses.replace(d, message=f"{d.message} (point {labels[0]}{more})")
+        problems.append(d)
+    if problems:
+        raise BehaviorFileError(problems)
+    return prepared
 
 
 # -- the worker side ---------------------------------------------------------------------
@@ -285,6 +324,9 @@ class _Sum:
     def value(self) -> float:
         return math.fsum(self.partials)
 
+    def __repr__(self) -> str:
+        return f"_Sum(total={self.value()!r})"
+
 
 class Stat:
     """Mean, min and max of a stream of numbers (None values are skipped)."""
@@ -311,6 +353,12 @@ class Stat:
             "min": round(self.min, 4),
             "max": round(self.max, 4),
         }
+
+    def __repr__(self) -> str:  # the figures to_json gives, and over how many values
+        if not self.n:
+            return "Stat(n=0)"
+        figures = ", ".join(f"{k}={v!r}" for k, v in self.to_json().items())
+        return f"Stat({figures}, n={self.n})"
 
 
 class Curve:
@@ -349,6 +397,9 @@ class Curve:
             "min": self.lo.tolist(),
             "max": self.hi.tolist(),
         }
+
+    def __repr__(self) -> str:  # (the arrays themselves: to_json)
+        return f"Curve(runs={self.n}, seconds={len(self.total)})"
 
 
 @dataclass
@@ -601,7 +652,7 @@ def run_all(
 
     fixed = tuple(sorted((overrides or {}).items()))
     variants = [Variant(f, fixed) for f in files]
-    prepared = [prepare_variant(v, settings) for v in variants]
+    prepared = prepare_all(variants, settings)
     executor = executor or make_executor("local", jobs=jobs)
     outcome = run_variants(
         variants, prepared, seeds, settings, executor, chunk=chunk, progress=progress

@@ -11,12 +11,10 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
-from roombactl.engine.errors import UsageError
-
-from .compare import Aggregate, Variant, faults_text
+from .compare import Aggregate, Outcome, Settings, Variant, faults_text, seeds_text
 
 if TYPE_CHECKING:
     from .api import Prepared
@@ -109,21 +107,24 @@ def _did_you_mean(name: str, constants) -> str:
 
 def check_names(varies: Sequence[Vary], prepared: Prepared, fixed: dict[str, str]) -> None:
     """Every varied name is a constant of the file (with a did-you-mean, as for --set),
-    named once, and not also fixed with --set. Raises UsageError."""
+    named once, and not also fixed with --set. Raises engine.inputs.InputError (named as
+    its caller names ``vary``: ``--vary NAME``, ``vary['NAME']``)."""
+    from roombactl.engine.inputs import problem
+
     constants = prepared.behavior.constants
     seen: set[str] = set()
     for vary in varies:
         if vary.name not in constants:
             known = _did_you_mean(vary.name, constants)
-            raise UsageError(f"--vary {vary.name}: unknown constant{known}")
+            raise problem("vary", f"unknown constant{known}", key=vary.name)
         if vary.name in seen:
-            raise UsageError(f"--vary {vary.name}: given twice")
+            raise problem("vary", "given twice", key=vary.name)
         if vary.name in fixed:
-            raise UsageError(f"--vary {vary.name}: also fixed with --set")
+            raise problem("vary", "also fixes it", key=vary.name, other="set")
         seen.add(vary.name)
     points = math.prod(len(v.values) for v in varies)
     if points > MAX_POINTS:
-        raise UsageError(f"--vary: {points} grid points, more than {MAX_POINTS}")
+        raise problem("vary", f"{points} grid points, more than {MAX_POINTS}")
 
 
 def grid(file: str, varies: Sequence[Vary], fixed: dict[str, str]) -> list[Variant]:
@@ -133,6 +134,104 @@ def grid(file: str, varies: Sequence[Vary], fixed: dict[str, str]) -> list[Varia
         pairs = {**fixed, **{v.name: value for v, value in zip(varies, point, strict=True)}}
         out.append(Variant(file, tuple(sorted(pairs.items()))))
     return out
+
+
+def points_of(
+    file: str, varies: Sequence[Vary], fixed: dict[str, str]
+) -> tuple[list[Variant], list[dict[str, str]], list[str]]:
+    """The grid's variants, each point's varied values as given (the table's columns) and
+    its label (``NAME=V NAME=V``: which point a problem arose at)."""
+    variants = grid(file, varies, fixed)
+    names = [v.name for v in varies]
+    labels = [{n: dict(v.overrides)[n] for n in names} for v in variants]
+    return variants, labels, [" ".join(f"{n}={point[n]}" for n in names) for point in labels]
+
+
+@dataclass(frozen=True)
+class Point:
+    """One grid point's figures over the seeds: an item of ``sweep --json``'s points."""
+
+    values: dict[str, float]  # the varied constants, as the behavior evaluated them
+    best: bool
+    aggregate: Aggregate = field(repr=False)
+
+    def to_json(self) -> dict:
+        return point_json(self.aggregate, self.values, self.best)
+
+    def __repr__(self) -> str:
+        a = self.aggregate
+        return (
+            f"Point(values={self.values!r}, best={self.best}, runs={a.runs}, "
+            f"coverage={a.checkpoints!r}, bumps={a.bumps!r}, distance={a.distance!r})"
+        )
+
+
+@dataclass
+class Sweep:
+    """What a sweep found: a Point per grid point (the first --vary changing slowest) and
+    which is ``best`` (its index: the highest mean coverage at the end; None with no run)."""
+
+    file: str
+    behavior: str
+    world: str
+    seeds: list[int]
+    settings: Settings
+    fixed: dict[str, str]
+    varies: tuple[Vary, ...]
+    points: list[Point]
+    best: int | None
+    outcome: Outcome = field(repr=False)
+
+    @classmethod
+    def of(
+        cls,
+        file: str,
+        base: Prepared,
+        varies: Sequence[Vary],
+        fixed: dict[str, str],
+        prepared: Sequence[Prepared],
+        seeds: Sequence[int],
+        settings: Settings,
+        outcome: Outcome,
+    ) -> Sweep:
+        aggs = outcome.aggregates
+        best = best_point(aggs, score_key(settings.duration)) if outcome.done else None
+        points = [
+            Point(point_values(p, varies), i == best, a)
+            for i, (p, a) in enumerate(zip(prepared, aggs, strict=True))
+        ]
+        world = aggs[0].world if aggs and aggs[0].world else base.world.name
+        return cls(
+            file, base.behavior.name, world, list(seeds), settings,
+            dict(fixed), tuple(varies), points, best, outcome,
+        )  # fmt: skip
+
+    def to_json(self) -> dict:
+        """What ``roombactl sweep --json`` prints."""
+        settings = self.settings
+        return {
+            **self.outcome.status(),
+            "file": self.file,
+            "behavior": self.behavior,
+            "world": self.world,
+            "seeds": seeds_text(self.seeds),
+            "seed_count": len(self.seeds),
+            "duration": settings.duration,
+            "cell": settings.cell,
+            "checkpoints": [f"{c:g}" for c in settings.checkpoints],
+            "set": self.fixed,
+            "vary": {v.name: list(v.values) for v in self.varies},
+            "ranked_by": f"coverage at {score_key(settings.duration)} s, mean",
+            "best": self.best,
+            "points": [p.to_json() for p in self.points],
+        }
+
+    def __repr__(self) -> str:
+        names = ", ".join(v.name for v in self.varies)
+        return (
+            f"<Sweep of {self.behavior} over {names}: {len(self.points)} points x "
+            f"{len(self.seeds)} seeds, {self.settings.duration:g} s each, best {self.best}>"
+        )
 
 
 def point_values(prepared: Prepared, varies: Sequence[Vary]) -> dict[str, float]:

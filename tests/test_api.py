@@ -29,6 +29,8 @@ def test_the_public_names_are_declared_and_all_resolve():
     "module",
     [
         "roombactl.sim.api",
+        "roombactl.sim.api_commands",
+        "roombactl.engine.options",
         "roombactl.engine.runtime",
         "roombactl.engine.library",
         "roombactl.engine.errors",

@@ -51,7 +51,7 @@ def test_vary_names_are_checked_like_set():
     twice = invoke("sweep", FSM, "--vary", "GO_BACK_TIME=1,2", "--vary", "GO_BACK_TIME=3,4")
     assert twice.exit_code == 2 and "given twice" in twice.stderr
     fixed = invoke("sweep", FSM, "--vary", "GO_BACK_TIME=1,2", "--set", "GO_BACK_TIME=1")
-    assert fixed.exit_code == 2 and "also fixed with --set" in fixed.stderr
+    assert fixed.exit_code == 2 and "--vary GO_BACK_TIME: --set also fixes it" in fixed.stderr
     bad_value = invoke("sweep", FSM, "--vary", "GO_BACK_TIME=1:2")
     assert bad_value.exit_code == 2 and "FIRST:LAST:COUNT" in bad_value.stderr
     for result in (twice, fixed, bad_value):

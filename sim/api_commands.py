@@ -1,0 +1,209 @@
+"""The Python API of the commands beyond a run (sim.api has validate, run, trace, compare,
+plot): ``sweep``, ``graph``, ``test`` and ``compile``. Each calls what its command calls
+(the command then only prints), checks its parameters as the command checks its options
+(engine.options), and names a bad one as given (``vary['X']``, ``format='svg'``).
+
+>>> import roombactl
+>>> print(roombactl.graph("behaviors/fsm.yaml", format="text").text.splitlines()[0])
+roomba-lab-fsm (fsm)
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+from roombactl.engine import options
+from roombactl.engine.errors import Diagnostic, UsageError
+from roombactl.engine.inputs import api_names, problem
+
+from .api import (
+    Overrides,
+    PathArg,
+    _check_checkpoints,
+    _checked_run,
+    _override_texts,
+    _seed_list,
+    generated_loop,
+    prepare,
+    validated,
+)
+
+if TYPE_CHECKING:
+    from .specs.command import TestReport
+    from .sweep import Sweep, Vary
+
+__all__ = ["Graph", "compile", "graph", "sweep", "test"]
+
+# A varied constant's values: "FIRST:LAST:COUNT", "V1,V2,..." or a list of values.
+VaryValues = str | Sequence[str | float]
+
+
+def _varies(vary: Mapping[str, VaryValues]) -> list[Vary]:
+    """``{"NAME": "1:5:5"}`` or ``{"NAME": [1, 2]}`` parsed as ``--vary NAME=...`` is."""
+    from roombactl.engine.validate import override_text
+
+    from .sweep import parse_vary
+
+    if not isinstance(vary, Mapping) or not vary:
+        raise UsageError(f"vary={vary!r}: give the constants to vary, e.g. {{'NAME': '1:5:5'}}")
+    found = []
+    for name, values in vary.items():
+        spec = values if isinstance(values, str) else ",".join(map(override_text, values))
+        try:
+            found.append(parse_vary(f"{name}={spec}"))
+        except ValueError as exc:
+            why = str(exc).removeprefix(f"{name}: ")
+            raise problem("vary", why, key=name, value=values) from None
+    return found
+
+
+@api_names
+def sweep(
+    path: PathArg,
+    *,
+    vary: Mapping[str, VaryValues],
+    seeds: Iterable[int] | str = "0-9",
+    duration: float = 600.0,
+    overrides: Overrides | None = None,
+    world: str | None = None,
+    jobs: int | None = 1,
+    executor: str = "local",
+    address: str | None = None,
+    chunk: int | None = None,
+    cell: float = 0.01,
+    checkpoints: Sequence[float] = (),
+) -> Sweep:
+    """Run one behavior on every point of a grid of constant values times every seed, as
+    ``roombactl sweep`` does: ``vary`` maps each varied constant to ``"FIRST:LAST:COUNT"``
+    (COUNT evenly spaced values, both ends included), ``"V1,V2,..."`` or a list of
+    values; several make a grid, the first changing slowest. ``overrides`` fixes other
+    constants at every point. ``jobs`` processes (None: all cores), on the ``executor``
+    (``local`` or ``dask``, at ``address``), ``chunk`` seeds per task: the figures are
+    the same whatever they are. Returns a Sweep: a Point per grid point (coverage at the
+    checkpoints, bumps, distance, time shares, faults), ``best`` the index of the point
+    with the highest mean coverage at the end; ``to_json()`` is ``sweep --json``.
+
+    >>> found = sweep("behaviors/fsm.yaml", vary={"MOVE_FORWARD_TIME": "1:5:3"},
+    ...               seeds="0-3", duration=60)
+    >>> [point.values["MOVE_FORWARD_TIME"] for point in found.points]
+    [1.0, 3.0, 5.0]
+    """
+    from roombactl.engine.errors import ExecutorLost
+
+    from . import compare as cmp
+    from . import sweep as sw
+    from .executors import make_executor
+
+    file = options.path("path", path)
+    seed_list = _seed_list(seeds)
+    _checked_run(duration, None, dt=None)  # (the range only: the file's dt is checked as it runs)
+    for name, value, allowed in (("jobs", jobs, options.JOBS), ("chunk", chunk, options.CHUNK)):
+        if value is not None:
+            options.number(name, value, allowed)
+    options.number("cell", cell, options.CELL)
+    _check_checkpoints(checkpoints)
+    options.choice("executor", executor, options.EXECUTORS)
+    varies = _varies(vary)
+    fixed = _override_texts(overrides) or {}
+    settings = cmp.Settings(
+        duration, world, cell, cmp.default_checkpoints(duration, tuple(checkpoints))
+    )
+    (base,) = cmp.prepare_all([cmp.Variant(file, tuple(sorted(fixed.items())))], settings)
+    sw.check_names(varies, base, fixed)
+    variants, _, points = sw.points_of(file, varies, fixed)
+    prepared = cmp.prepare_all(variants, settings, points)
+    chosen = make_executor(executor, jobs=jobs, address=address)
+    outcome = cmp.run_variants(variants, prepared, seed_list, settings, chosen, chunk=chunk)
+    if outcome.lost is not None:  # an API call that returns has every run (or was Ctrl-C)
+        raise ExecutorLost(outcome.lost)
+    return sw.Sweep.of(file, base, varies, fixed, prepared, seed_list, settings, outcome)
+
+
+@dataclass(frozen=True)
+class Graph:
+    """A behavior drawn as ``roombactl graph`` draws it: ``text`` in ``format``, and what
+    the format cannot carry (btcpp), located, in ``warnings``. ``str()`` is the text."""
+
+    format: str
+    text: str = field(repr=False)
+    warnings: list[Diagnostic] = field(default_factory=list)
+
+    def __str__(self) -> str:
+        return self.text
+
+
+@api_names
+def graph(path: PathArg, *, format: str = "mermaid") -> Graph:
+    """An FSM's states and numbered transitions, or a tree with its leaves' conditions, as
+    ``format``: ``mermaid``, ``dot`` (Graphviz), ``text`` (a terminal tree) or ``btcpp``
+    (BehaviorTree.CPP v4 XML, which Groot2 opens; behavior trees only). Raises
+    BehaviorFileError for an invalid file (``-``: standard input).
+
+    >>> print(graph("behaviors/bt.yaml", format="btcpp").text[:38])
+    <?xml version="1.0" encoding="UTF-8"?>
+    """
+    from roombactl.engine.graph import render
+
+    options.choice("format", format, options.GRAPH_FORMATS)
+    behavior = validated(options.path("path", path))
+    warnings: list[Diagnostic] = []
+    text = render(behavior, format, warnings)
+    return Graph(format, text, warnings)
+
+
+@api_names
+def compile(path: PathArg, *, world: str | None = None, overrides: Overrides | None = None) -> str:
+    """The Python loop the behavior compiles to in ``world`` (default: the file's), as
+    ``roombactl compile`` prints it: the tick fused with the simulator's step, with a
+    ``# yaml LINE:COL path`` comment at every state, leaf and expression.
+
+    >>> compile("behaviors/bt.yaml", world="apartment").startswith("# Generated by roombactl")
+    True
+    """
+    return generated_loop(prepare(path, overrides=overrides, world=world))
+
+
+@api_names
+def test(
+    paths: PathArg | Sequence[PathArg] = (),
+    *,
+    jobs: int | None = None,
+    full: bool = False,
+    coverage: bool = False,
+    junit: PathArg | None = None,
+) -> TestReport:
+    """Check behavior specifications as ``roombactl test`` does: every ``*.spec.yaml`` and
+    every behavior file with an ``expect:`` block under ``paths`` (default: the current
+    folder), over their seeds, in ``jobs`` processes (None: all cores). ``full`` runs every
+    run to its end; ``coverage`` adds behavior coverage; ``junit`` also writes JUnit XML
+    there. Returns a TestReport: ``passed``, a verdict per expectation, ``to_json()`` as
+    ``test --json``, ``junit()`` the XML. Raises BehaviorFileError for an invalid spec.
+
+    >>> report = test("behaviors/specs/fsm.spec.yaml")
+    >>> report
+    <TestReport: 10 of 10 expectations held>
+    >>> report.to_json()["failed"]
+    0
+    """
+    from .specs.command import NO_STDIN, NoSpecs, run_tests, write_atomic
+
+    given = [paths] if isinstance(paths, str | os.PathLike) else paths
+    targets = [options.path(f"paths[{i}]", p) for i, p in enumerate(given)] if given else []
+    if "-" in targets:
+        raise UsageError(f"paths[{targets.index('-')}]='-': {NO_STDIN}")
+    if jobs is not None:
+        options.number("jobs", jobs, options.JOBS)
+    out = options.path("junit", junit) if junit is not None else None
+    try:
+        report = run_tests(targets, jobs=jobs, full=full, coverage=coverage)
+    except NoSpecs as exc:
+        raise UsageError(f"paths={paths!r}: {exc}") from None
+    if out is not None:
+        write_atomic(out, report.junit())
+    return report
+
+
+test.__test__ = False  # type: ignore[attr-defined]  # (pytest: roombactl.test is no test)
