@@ -39,6 +39,11 @@ BUMP_RIGHT, BUMP_LEFT, BUMP_BOTH = 1, 2, 3
 MAX_PASSES = 4
 PENETRATION_TOL = 1e-9
 
+# The narrow phase and the wall sensor below call ``hypot`` by this global name: the
+# compiled loop compiles these very functions with CPython's algorithm in its place
+# (numba's math.hypot is libm's, which rounds otherwise: sim.fastpath.lib).
+hypot = math.hypot
+
 Point = tuple[float, float]
 
 
@@ -306,7 +311,7 @@ def primitive_distance(prim: tuple, x: float, y: float) -> float:
 
 def _side_bits(ux: float, uy: float, theta: float) -> int:
     """Which bumper halves a contact in direction (ux, uy) from the centre presses."""
-    norm = math.hypot(ux, uy)
+    norm = hypot(ux, uy)
     if norm == 0.0:
         return BUMP_BOTH
     hx, hy = math.cos(theta), math.sin(theta)
@@ -316,13 +321,15 @@ def _side_bits(ux: float, uy: float, theta: float) -> int:
 
 
 def _resolve_once(
-    x: float, y: float, theta: float, r: float, prims
+    x: float, y: float, theta: float, r: float, prims, members, a: int, b: int
 ) -> tuple[float, float, int, bool]:
-    """One pass over the primitives: push out of each one touched, in order.
-    Returns the new centre, the bumper bits, and whether anything was penetrated."""
+    """One pass over the primitives ``prims[members[k]]``, a <= k < b: push out of each
+    one touched, in order. Returns the new centre, the bumper bits, and whether anything
+    was penetrated."""
     bits = 0
     deep = False
-    for p in prims:
+    for k in range(a, b):
+        p = prims[members[k]]
         kind = p[0]
         if kind == EDGE_X:
             c, lo, hi, side = p[1], p[2], p[3], p[4]
@@ -360,7 +367,7 @@ def _resolve_once(
             u = 0.0 if u < 0.0 else 1.0 if u > 1.0 else u
             qx, qy = ax + u * ex, ay + u * ey
             dx, dy = x - qx, y - qy
-            d = math.hypot(dx, dy)
+            d = hypot(dx, dy)
             if d > r:
                 continue
             if d == 0.0:
@@ -373,7 +380,7 @@ def _resolve_once(
             reach = r + rad
             dx, dy = x - cx, y - cy
             if -reach <= dx <= reach and -reach <= dy <= reach:
-                d = math.hypot(dx, dy)
+                d = hypot(dx, dy)
                 if d <= reach:
                     if d == 0.0:
                         dx, dy, d = 1.0, 0.0, 1.0
@@ -384,29 +391,49 @@ def _resolve_once(
 
 
 def resolve(
-    x: float, y: float, theta: float, px: float, py: float, r: float, prims, max_step: float
+    x: float,
+    y: float,
+    theta: float,
+    px: float,
+    py: float,
+    r: float,
+    prims,
+    members,
+    a: int,
+    b: int,
+    max_step: float,
 ) -> tuple[float, float, int]:
     """Move from (px, py) to (x, y) and push the disc of radius ``r`` out of every
-    primitive it touches. Long moves are sub-stepped (each sub-step at most ``max_step``)
-    so a thin wall is never jumped over. Returns the final centre and the bumper bits
-    (0: no contact)."""
+    primitive ``prims[members[k]]``, a <= k < b (a grid cell's), it touches.
+    Long moves are sub-stepped (each sub-step at most ``max_step``) so a thin wall is never
+    jumped over. Returns the final centre and the bumper bits (0: no contact).
+
+    Written in the subset of Python numba compiles (no for-else, no tuple-valued
+    conditionals): ``sim.fastpath.lib`` compiles this very function for the fast engine."""
     dx, dy = x - px, y - py
-    length = math.hypot(dx, dy)
+    length = hypot(dx, dy)
     n = 1 if length <= max_step else math.ceil(length / max_step)
     bits = 0
-    cx, cy = (x, y) if n == 1 else (px, py)
+    if n == 1:
+        cx, cy = x, y
+    else:
+        cx, cy = px, py
     for _ in range(n):
         lx, ly = cx, cy  # the last resolved (valid) centre
         if n > 1:
             cx, cy = cx + dx / n, cy + dy / n
+        wedged = True
         for _ in range(MAX_PASSES):
-            cx, cy, hit, deep = _resolve_once(cx, cy, theta, r, prims)
+            cx, cy, hit, deep = _resolve_once(cx, cy, theta, r, prims, members, a, b)
             bits |= hit
             if not deep:
+                wedged = False
                 break
-        else:
+        if wedged:
             # Wedged between shapes closer than the robot's diameter: stay put.
-            return (px, py, bits) if n == 1 else (lx, ly, bits)
+            if n == 1:
+                return px, py, bits
+            return lx, ly, bits
     return cx, cy, bits
 
 
@@ -416,8 +443,35 @@ def resolve(
 def ray_distance(ox: float, oy: float, dx: float, dy: float, prims, max_range: float) -> float:
     """Distance along the unit ray (ox, oy) + t (dx, dy) to the first primitive hit, or
     inf beyond ``max_range``. Zero-radius discs (room vertices) are covered by the walls."""
+    return ray_among(ox, oy, dx, dy, prims, range(len(prims)), 0, len(prims), max_range)
+
+
+def wall_reading(
+    x: float,
+    y: float,
+    theta: float,
+    radius: float,
+    prims,
+    members,
+    a: int,
+    b: int,
+    max_range: float,
+) -> float:
+    """The wall sensor's reading at pose (x, y, theta): the range, up to ``max_range``, to
+    the first primitive ``prims[members[k]]``, a <= k < b, straight out of the right side
+    of a robot of ``radius``."""
+    dx, dy = math.sin(theta), -math.cos(theta)
+    return ray_among(x + radius * dx, y + radius * dy, dx, dy, prims, members, a, b, max_range)
+
+
+def ray_among(
+    ox: float, oy: float, dx: float, dy: float, prims, members, a: int, b: int, max_range: float
+) -> float:
+    """``ray_distance`` over the primitives ``prims[members[k]]``, a <= k < b (compiled for
+    the fast engine too, as ``resolve``)."""
     best = math.inf
-    for p in prims:
+    for k in range(a, b):
+        p = prims[members[k]]
         kind = p[0]
         t = math.inf
         if kind == EDGE_X:
@@ -441,14 +495,14 @@ def ray_distance(ox: float, oy: float, dx: float, dy: float, prims, max_range: f
                     t = (wx * ey - wy * ex) / denom
         elif p[3] > 0.0:
             fx, fy = ox - p[1], oy - p[2]
-            b = fx * dx + fy * dy
+            half = fx * dx + fy * dy
             c = fx * fx + fy * fy - p[3] * p[3]
-            disc = b * b - c
+            disc = half * half - c
             if disc >= 0.0:
                 root = math.sqrt(disc)
-                t = -b - root
+                t = -half - root
                 if t < -1e-9:
-                    t = -b + root if c > 0.0 else 0.0
+                    t = -half + root if c > 0.0 else 0.0
                 if c <= 0.0:
                     t = 0.0  # the sensor is inside or on the obstacle
         if -1e-9 <= t < best:

@@ -8,7 +8,6 @@ lookup, whether anything is near; only then does it call ``geometry.resolve``.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -104,7 +103,8 @@ class World:
         """Source lines run after each move: push the robot out of walls and obstacles,
         then run ``on_hit`` (the bumper is pressed) or ``on_free``. ``step`` is the longest
         move of one step (max linear speed x dt); None means unknown (always sub-step).
-        ``arrays``: the compiled loop's form, over ``array_bindings`` (same results)."""
+        ``arrays``: the compiled loop's form, over ``array_bindings``; either calls the same
+        ``geometry.resolve`` (compiled: ``sim.fastpath.lib``)."""
         if not self._generic(sensors):
             return self._lab_code(radius, on_hit, on_free)
         sides = []
@@ -113,25 +113,13 @@ class World:
         if "bumper_right" in sensors:
             sides.append("bumper_right = hit != 2")
         clear = [f"{s.split(' = ')[0]} = False" for s in sides]
-        if arrays and self._fast(radius, step):
+        if self._fast(radius, step):
             lines = ["x, y, hit = W_resolve(x, y, theta, px, py, W_R, W_P, W_ALL, 0, W_NP, W_STEP)"]
-        elif arrays:
-            lines = [
-                f"ci = {self._cell_index(GRID_CELL)}",
-                "ga = W_GS[ci]",
-                "gb = W_GS[ci + 1]",
-                "if ga < gb:",
-                "    x, y, hit = W_resolve(x, y, theta, px, py, W_R, W_P, W_GI, ga, gb, W_STEP)",
-                "else:",
-                "    hit = 0",
-            ]
-        elif self._fast(radius, step):
-            lines = ["x, y, hit = W_resolve(x, y, theta, px, py, W_R, W_PRIMS, W_STEP)"]
         else:
-            lines = [
-                f"cand = W_GRID[{self._cell_index(GRID_CELL)}]",
-                "if cand:",
-                "    x, y, hit = W_resolve(x, y, theta, px, py, W_R, cand, W_STEP)",
+            lines, near, members = self._near(GRID_CELL, "G", arrays)
+            lines += [
+                f"if {near}:",
+                f"    x, y, hit = W_resolve(x, y, theta, px, py, W_R, W_P, {members}, W_STEP)",
                 "else:",
                 "    hit = 0",
             ]
@@ -168,18 +156,28 @@ class World:
         """Source lines that update range sensors after contact: ``wall_distance``."""
         if "wall_distance" not in sensors:
             return []
-        if arrays:
-            return [
-                f"ci = {self._cell_index(SENSE_CELL)}",
-                "sa = W_SS[ci]",
-                "sb = W_SS[ci + 1]",
-                "wall_distance = W_wall(x, y, theta, W_R, W_P, W_SI, sa, sb, W_RANGE) if sa < sb"
-                " else fn_inf",
-            ]
+        lines, near, members = self._near(SENSE_CELL, "S", arrays)
         return [
-            f"cand = W_SENSE[{self._cell_index(SENSE_CELL)}]",
-            "wall_distance = W_wall(x, y, theta, cand) if cand else fn_inf",
+            *lines,
+            f"wall_distance = W_wall(x, y, theta, W_R, W_P, {members}, W_RANGE) if {near}"
+            " else fn_inf",
         ]
+
+    def _near(self, cell: float, grid: str, arrays: bool) -> tuple[list[str], str, str]:
+        """The lines that look up (x, y)'s cell in grid ``grid`` ("G": contact, "S": the
+        wall sensor), the test that it has members and the arguments that pass them, in
+        the engine's form: CPython's cell is a tuple of its primitives' indices
+        (``W_G[c]``), the compiled loop's a range of one int64 array
+        (``W_GI[W_GS[c]:W_GS[c + 1]]``). Either way the callee reads ``members[a:b]``."""
+        index = self._cell_index(cell)
+        if not arrays:
+            return [f"cand = W_{grid}[{index}]"], "cand", "cand, 0, len(cand)"
+        a, b = f"{grid.lower()}a", f"{grid.lower()}b"  # (the loop's own names avoid these)
+        return (
+            [f"ci = {index}", f"{a} = W_{grid}S[ci]", f"{b} = W_{grid}S[ci + 1]"],
+            f"{a} < {b}",
+            f"W_{grid}I, {a}, {b}",
+        )
 
     def _grids(self, radius: float, step: float | None) -> tuple[geo.Grid, geo.Grid]:
         """The broad phase: cells -> primitives the robot could touch (contact: within
@@ -206,34 +204,35 @@ class World:
         return self._cache[key]
 
     def _build_bindings(self, radius: float, step: float | None) -> dict[str, object]:
-        prims = self.primitives()
+        prims = tuple(self.primitives())
+        row: dict[tuple, int] = {}
+        for i, p in enumerate(prims):
+            row.setdefault(p, i)
         contact, sense = self._grids(radius, step)
-        max_step = radius / 2
-        rng = WALL_SENSOR_RANGE
-
-        def wall(x: float, y: float, theta: float, cand) -> float:
-            # The sensor looks straight out of the robot's right side.
-            dx, dy = math.sin(theta), -math.cos(theta)
-            return geo.ray_distance(x + radius * dx, y + radius * dy, dx, dy, cand, rng)
-
         return {
             "W_resolve": geo.resolve,
-            "W_wall": wall,
-            "W_R": radius,
-            "W_STEP": max_step,
-            "W_PRIMS": tuple(prims),
-            "W_GRID": contact.cells,
-            "W_SENSE": sense.cells,
+            "W_wall": geo.wall_reading,
+            "W_P": prims,
+            "W_ALL": tuple(range(len(prims))),
+            # A cell's primitives by their index in W_P: the compiled loop reads the same
+            # cells compressed (array_bindings), eight bytes a member.
+            "W_G": tuple(tuple(row[p] for p in c) for c in contact.cells),
+            "W_S": tuple(tuple(row[p] for p in c) for c in sense.cells),
+            **self._constants(radius, len(prims)),
         }
+
+    @staticmethod
+    def _constants(radius: float, count: int) -> dict[str, object]:
+        return {"W_NP": count, "W_R": radius, "W_STEP": radius / 2, "W_RANGE": WALL_SENSOR_RANGE}
 
     def array_bindings(
         self, radius: float, step: float | None, sensors: frozenset[str]
     ) -> dict[str, object]:
-        """What ``contact_code(arrays=True)`` and ``sensor_code(arrays=True)`` read: the
-        primitives as rows of one float array ``W_P`` (kind, then the tuple's fields) and
-        each grid in compressed form (cell c lists ``W_GI[W_GS[c]:W_GS[c + 1]]``, rows of
-        ``W_P`` in the tuple grid's order). Cached per radius and step; the grids are only
-        built when the code reads them (else they are empty)."""
+        """What ``contact_code(arrays=True)`` and ``sensor_code(arrays=True)`` read:
+        ``bindings`` with the primitives as rows of one float array ``W_P`` (kind, then the
+        tuple's fields) and each grid in compressed form (cell c lists
+        ``W_GI[W_GS[c]:W_GS[c + 1]]``, rows of ``W_P``). Cached per radius and step; the
+        grids are only built when the code reads them (else they are empty)."""
         import numpy as np
 
         if not self._generic(sensors):
@@ -241,41 +240,31 @@ class World:
             return {
                 "W_P": np.zeros((1, 7)),
                 **dict.fromkeys(("W_ALL", "W_GS", "W_GI", "W_SS", "W_SI"), empty),
-                "W_NP": 0,
-                "W_R": radius,
-                "W_STEP": radius / 2,
-                "W_RANGE": WALL_SENSOR_RANGE,
+                **self._constants(radius, 0),
             }
         key = ("arrays", radius, step)
         if key not in self._cache:
-            prims = self.primitives()
-            table = np.zeros((max(1, len(prims)), 7))
-            row: dict[tuple, int] = {}
-            for i, p in enumerate(prims):
+            b = self.bindings(radius, step)
+            table = np.zeros((max(1, len(b["W_P"])), 7))
+            for i, p in enumerate(b["W_P"]):
                 table[i, : len(p)] = p
-                row.setdefault(p, i)
-            contact, sense = self._grids(radius, step)
 
             def compressed(cells) -> tuple[np.ndarray, np.ndarray]:
                 sizes = np.fromiter((len(c) for c in cells), dtype=np.int64, count=len(cells))
                 starts = np.zeros(len(cells) + 1, dtype=np.int64)
                 np.cumsum(sizes, out=starts[1:])
-                members = [row[p] for c in cells for p in c]
-                return starts, np.array(members, dtype=np.int64)
+                members = np.fromiter(
+                    (n for c in cells for n in c), dtype=np.int64, count=int(starts[-1])
+                )
+                return starts, members
 
-            gs, gi = compressed(contact.cells)
-            ss, si = compressed(sense.cells)
+            gs, gi = compressed(b["W_G"])
+            ss, si = compressed(b["W_S"])
             self._cache[key] = {
                 "W_P": table,
-                "W_ALL": np.arange(len(prims), dtype=np.int64),
-                "W_GS": gs,
-                "W_GI": gi,
-                "W_SS": ss,
-                "W_SI": si,
-                "W_NP": len(prims),
-                "W_R": radius,
-                "W_STEP": radius / 2,
-                "W_RANGE": WALL_SENSOR_RANGE,
+                "W_ALL": np.arange(len(b["W_P"]), dtype=np.int64),
+                **{"W_GS": gs, "W_GI": gi, "W_SS": ss, "W_SI": si},
+                **self._constants(radius, len(b["W_P"])),
             }
         return self._cache[key]
 
@@ -293,17 +282,18 @@ class World:
 
     def sense(self, x: float, y: float, theta: float, radius: float = 0.17) -> float:
         """The wall sensor's reading at a pose (what the loop computes)."""
-        dx, dy = math.sin(theta), -math.cos(theta)
-        return geo.ray_distance(
-            x + radius * dx, y + radius * dy, dx, dy, self.primitives(), WALL_SENSOR_RANGE
-        )
+        prims = self.primitives()
+        every = range(len(prims))
+        return geo.wall_reading(x, y, theta, radius, prims, every, 0, len(prims), WALL_SENSOR_RANGE)
 
     def collide(
         self, x: float, y: float, theta: float = 0.0, radius: float = 0.17, start=None
     ) -> tuple[float, float, int]:
         """Push a disc at (x, y) out of everything (what the loop does after a move)."""
         px, py = start if start is not None else (x, y)
-        return geo.resolve(x, y, theta, px, py, radius, self.primitives(), radius / 2)
+        prims = self.primitives()
+        every = range(len(prims))
+        return geo.resolve(x, y, theta, px, py, radius, prims, every, 0, len(prims), radius / 2)
 
 
 LAB = World(start_poses={"default": LAB_START})

@@ -420,7 +420,9 @@ def test_geometry_on_arrays_is_the_tuples_geometry(world_name):
         x, y = rng.uniform(xmin, xmax), rng.uniform(ymin, ymax)
         theta = rng.uniform(-7, 7)
         px, py = x + rng.uniform(-0.2, 0.2), y + rng.uniform(-0.2, 0.2)
-        want = geo.resolve(x, y, theta, px, py, 0.17, prims, 0.085)
+        want = geo.resolve(
+            x, y, theta, px, py, 0.17, prims, range(len(prims)), 0, len(prims), 0.085
+        )
         got = lib.W_resolve(x, y, theta, px, py, 0.17, b["W_P"], b["W_ALL"], 0, b["W_NP"], 0.085)
         assert got == want
         ray = world.sense(x, y, theta)

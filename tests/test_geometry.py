@@ -128,7 +128,9 @@ def test_box_walls_clamp_like_the_lab_rule():
     w = World()
     prims = w.primitives()
     for x, y in [(0.1, 2.0), (6.35, 2.0), (3.0, 0.16), (3.0, 4.79), (0.05, 0.05), (6.39, 4.7)]:
-        nx, ny, bits = geo.resolve(x, y, 0.0, x, y, R, prims, R / 2)
+        nx, ny, bits = geo.resolve(
+            x, y, 0.0, x, y, R, prims, range(len(prims)), 0, len(prims), R / 2
+        )
         ex = R if x - R <= 0.0 else (6.4 - R if x + R >= 6.4 else x)
         ey = R if y - R <= 0.0 else (4.8 - R if y + R >= 4.8 else y)
         assert (nx, ny) == (ex, ey)  # bit for bit
@@ -144,7 +146,7 @@ def test_grid_candidates_give_the_same_answer_as_every_primitive(name):
 
     w = load_world(name)
     b = w.bindings(R, 1 / 60)
-    grid, prims = b["W_GRID"], w.primitives()
+    grid, prims = b["W_G"], w.primitives()
     x0, y0, inv, _, ny = geo.Grid.layout(w.bounds, GRID_CELL)
     rng = random.Random(7)
     x_lo, y_lo, x_hi, y_hi = w.bounds
@@ -154,8 +156,10 @@ def test_grid_candidates_give_the_same_answer_as_every_primitive(name):
         if w.clearance(x, y)[0] < R - 1 / 60:
             continue  # deeper than one step can reach
         cell = grid[int((x - x0) * inv) * ny + int((y - y0) * inv)]
-        full = geo.resolve(x, y, 0.3, x, y, R, prims, R / 2)
-        fast = geo.resolve(x, y, 0.3, x, y, R, cell, R / 2) if cell else (x, y, 0)
+        full = geo.resolve(x, y, 0.3, x, y, R, prims, range(len(prims)), 0, len(prims), R / 2)
+        fast = (
+            geo.resolve(x, y, 0.3, x, y, R, prims, cell, 0, len(cell), R / 2) if cell else (x, y, 0)
+        )
         assert fast == pytest.approx(full)
         assert bool(fast[2]) == bool(full[2])
         checked += 1
@@ -164,7 +168,7 @@ def test_grid_candidates_give_the_same_answer_as_every_primitive(name):
 def test_most_of_a_furnished_floor_is_near_nothing():
     from roombactl.sim.world import load_world
 
-    cells = load_world("furnished-lab").bindings(R, 1 / 60)["W_GRID"]
+    cells = load_world("furnished-lab").bindings(R, 1 / 60)["W_G"]
     assert sum(1 for c in cells if not c) > 0.5 * len(cells)
 
 

@@ -41,10 +41,13 @@ from ..world import World
 from . import Unsupported
 
 # The compiled code besides the loop's own source: part of its cache key.
-KERNEL_FILES = tuple(
-    Path(__file__).with_name(f)
-    for f in ("lib.py", "layout.py", "segments.py", "scan.py", "faults.py", "aot.py")
-    # (faults: scan's columns)
+KERNEL_FILES = (
+    *(
+        Path(__file__).with_name(f)
+        for f in ("lib.py", "layout.py", "segments.py", "scan.py", "faults.py", "aot.py")
+        # (faults: scan's columns)
+    ),
+    Path(__file__).parent.parent / "geometry.py",  # (lib compiles its narrow phase)
 )
 # Names the loop may call besides the library's fn_* (bound in lib.py).
 _SCAFFOLD_NAMES = {"fn_inf", "fn_nan", "fn_hypot", "fn_cos", "fn_sin", "fn_pow"}

@@ -9,7 +9,7 @@ Everything here reproduces the CPython engine bit for bit:
   ``uniform(a, b) = a + (b - a) * random()`` and ``gauss`` is CPython's Box-Muller with its
   cached second value;
 - ``hypot`` is CPython 3.11's ``vector_norm`` for two coordinates (not libm's hypot);
-- geometry mirrors ``sim.geometry`` line for line, primitives as rows of one float array;
+- geometry is ``sim.geometry``'s own functions compiled, primitives as rows of a float array;
 - every library function raises where CPython's ``math`` raises (domain errors,
   overflow), so that a run that fails on CPython fails here too: the engine then re-runs
   it on CPython for the located message.
@@ -25,6 +25,7 @@ import numpy as np
 from numba import njit, types, uint64
 from numba.extending import intrinsic
 
+from .. import geometry as _geo
 from . import DRAW_FUNCTIONS, VARIADIC_FUNCTIONS
 
 # The layout's constants are globals of the compiled code; its helpers stay reachable as
@@ -353,168 +354,26 @@ VARIADIC = VARIADIC_FUNCTIONS
 DRAWS = DRAW_FUNCTIONS
 
 
-# -- world geometry on arrays (mirrors sim.geometry) ---------------------------------------
-EDGE_X, EDGE_Y, SEGMENT, DISC = 0, 1, 2, 3
-COS_FRONT = math.cos(math.radians(20.0))
-MAX_PASSES = 4
-PENETRATION_TOL = 1e-9
+# -- world geometry: sim.geometry's own functions, compiled ------------------------------
+# The loop's contact and wall-sensor code calls the very functions the CPython engine
+# calls, compiled here from their one source. Their primitives are rows of one float
+# array (``World.array_bindings``: kind, then the tuple's fields) where CPython has tuples,
+# and a grid cell's members are a slice of an int64 array where CPython has a tuple; both
+# are read alike (``prims[n][0]`` the kind, then the fields). Only ``hypot`` is swapped,
+# for CPython's algorithm (numba's math.hypot is libm's); the functions' calls of each
+# other go to the compiled forms.
 
 
-@njit(**JIT)
-def _side_bits(ux, uy, theta):
-    norm = fn_hypot(ux, uy)
-    if norm == 0.0:
-        return 3
-    hx = math.cos(theta)
-    hy = math.sin(theta)
-    if ux * hx + uy * hy >= COS_FRONT * norm:
-        return 3
-    return 2 if hx * uy - hy * ux > 0 else 1
+def _compiled(f, **names):
+    """``f`` compiled with numba, over its own globals but ``names``."""
+    scope = {**f.__globals__, "hypot": fn_hypot, **names}
+    return njit(**JIT)(type(f)(f.__code__, scope, f.__name__, f.__defaults__))
 
 
-@njit(**JIT)
-def _resolve_once(x, y, theta, r, P, idx, a, b):
-    bits = 0
-    deep = False
-    for n in range(a, b):
-        p = P[idx[n]]
-        kind = int(p[0])
-        if kind == EDGE_X:
-            c, lo, hi, side = p[1], p[2], p[3], p[4]
-            if lo <= y <= hi:
-                if side > 0:
-                    if x - r <= c and x > c:
-                        deep |= c + r - x > PENETRATION_TOL
-                        x = c + r
-                        bits |= _side_bits(-1.0, 0.0, theta)
-                elif x + r >= c and x < c:
-                    deep |= x - (c - r) > PENETRATION_TOL
-                    x = c - r
-                    bits |= _side_bits(1.0, 0.0, theta)
-        elif kind == EDGE_Y:
-            c, lo, hi, side = p[1], p[2], p[3], p[4]
-            if lo <= x <= hi:
-                if side > 0:
-                    if y - r <= c and y > c:
-                        deep |= c + r - y > PENETRATION_TOL
-                        y = c + r
-                        bits |= _side_bits(0.0, -1.0, theta)
-                elif y + r >= c and y < c:
-                    deep |= y - (c - r) > PENETRATION_TOL
-                    y = c - r
-                    bits |= _side_bits(0.0, 1.0, theta)
-        elif kind == SEGMENT:
-            ax, ay, bx, by, nx, ny = p[1], p[2], p[3], p[4], p[5], p[6]
-            s = (x - ax) * nx + (y - ay) * ny
-            if s > r or s < 0.0:
-                continue
-            ex, ey = bx - ax, by - ay
-            u = ((x - ax) * ex + (y - ay) * ey) / (ex * ex + ey * ey)
-            u = 0.0 if u < 0.0 else 1.0 if u > 1.0 else u
-            qx, qy = ax + u * ex, ay + u * ey
-            dx, dy = x - qx, y - qy
-            d = fn_hypot(dx, dy)
-            if d > r:
-                continue
-            if d == 0.0:
-                dx, dy, d = nx, ny, 1.0
-            deep |= r - d > PENETRATION_TOL
-            x, y = qx + dx * (r / d), qy + dy * (r / d)
-            bits |= _side_bits(-dx, -dy, theta)
-        else:
-            cx, cy, rad = p[1], p[2], p[3]
-            reach = r + rad
-            dx, dy = x - cx, y - cy
-            if -reach <= dx <= reach and -reach <= dy <= reach:
-                d = fn_hypot(dx, dy)
-                if d <= reach:
-                    if d == 0.0:
-                        dx, dy, d = 1.0, 0.0, 1.0
-                    deep |= reach - d > PENETRATION_TOL
-                    x, y = cx + dx * (reach / d), cy + dy * (reach / d)
-                    bits |= _side_bits(-dx, -dy, theta)
-    return x, y, bits, deep
-
-
-@njit(**JIT)
-def W_resolve(x, y, theta, px, py, r, P, idx, a, b, max_step):
-    """sim.geometry.resolve over the primitives P[idx[a:b]]."""
-    dx, dy = x - px, y - py
-    length = fn_hypot(dx, dy)
-    n = 1 if length <= max_step else math.ceil(length / max_step)
-    bits = 0
-    if n == 1:
-        cx, cy = x, y
-    else:
-        cx, cy = px, py
-    for _ in range(n):
-        lx, ly = cx, cy
-        if n > 1:
-            cx, cy = cx + dx / n, cy + dy / n
-        wedged = True
-        for _ in range(MAX_PASSES):
-            cx, cy, hit, deep = _resolve_once(cx, cy, theta, r, P, idx, a, b)
-            bits |= hit
-            if not deep:
-                wedged = False
-                break
-        if wedged:
-            if n == 1:
-                return px, py, bits
-            return lx, ly, bits
-    return cx, cy, bits
-
-
-@njit(**JIT)
-def _ray_distance(ox, oy, dx, dy, P, idx, a, b, max_range):
-    best = math.inf
-    for n in range(a, b):
-        p = P[idx[n]]
-        kind = int(p[0])
-        t = math.inf
-        if kind == EDGE_X:
-            if dx != 0.0:
-                t = (p[1] - ox) / dx
-                if not p[2] <= oy + t * dy <= p[3]:
-                    t = math.inf
-        elif kind == EDGE_Y:
-            if dy != 0.0:
-                t = (p[1] - oy) / dy
-                if not p[2] <= ox + t * dx <= p[3]:
-                    t = math.inf
-        elif kind == SEGMENT:
-            ax, ay = p[1], p[2]
-            ex, ey = p[3] - ax, p[4] - ay
-            denom = dx * ey - dy * ex
-            if denom != 0.0:
-                wx, wy = ax - ox, ay - oy
-                u = (wx * dy - wy * dx) / denom
-                if -1e-12 <= u <= 1.0 + 1e-12:
-                    t = (wx * ey - wy * ex) / denom
-        elif p[3] > 0.0:
-            fx, fy = ox - p[1], oy - p[2]
-            bb = fx * dx + fy * dy
-            c = fx * fx + fy * fy - p[3] * p[3]
-            disc = bb * bb - c
-            if disc >= 0.0:
-                root = math.sqrt(disc)
-                t = -bb - root
-                if t < -1e-9:
-                    t = -bb + root if c > 0.0 else 0.0
-                if c <= 0.0:
-                    t = 0.0
-        if -1e-9 <= t < best:
-            best = t
-    if best > max_range:
-        return math.inf
-    return best if best > 0.0 else 0.0
-
-
-@njit(**JIT)
-def W_wall(x, y, theta, radius, P, idx, a, b, max_range):
-    """The wall sensor (World._build_bindings' ``wall``) over P[idx[a:b]]."""
-    dx, dy = math.sin(theta), -math.cos(theta)
-    return _ray_distance(x + radius * dx, y + radius * dy, dx, dy, P, idx, a, b, max_range)
+_side_bits = _compiled(_geo._side_bits)
+_resolve_once = _compiled(_geo._resolve_once, _side_bits=_side_bits)
+W_resolve = _compiled(_geo.resolve, _resolve_once=_resolve_once)
+W_wall = _compiled(_geo.wall_reading, ray_among=_compiled(_geo.ray_among))
 
 
 # -- in-loop coverage ------------------------------------------------------------------------
