@@ -952,6 +952,31 @@ def test_pytest_plugin_collects_behavior_files_with_expect_in_folders_only(pytes
     result.stdout.fnmatch_lines(["*sub/other-tool.yaml:1:1: behavior: missing required key*"])
 
 
+def test_roombactl_test_and_pytest_collect_the_same_files_of_a_folder(pytester):
+    """`roombactl test DIR` took another tool's YAML with an `expect:` key (exit 2, its
+    keys unknown) where pytest left it alone, and a `*.spec.yml` only if it had an
+    `expect:` line, pytest never: one rule now (sim.specs.collect)."""
+    square = dict(examples("testing.md")[0])["square.yaml"]
+    sub = pytester.mkdir("sub")
+    (sub / "square.yaml").write_text(square, encoding="utf-8")
+    (sub / "fsm.yaml").write_text(Path(FSM).read_text(encoding="utf-8"), encoding="utf-8")
+    lab = "behavior: fsm.yaml\nduration: 2\nseeds: 0\nexpect:\n  - always: v >= 0\n"
+    (sub / "lab.spec.yaml").write_text(lab, encoding="utf-8")
+    (sub / "short.spec.yml").write_text(lab, encoding="utf-8")
+    (sub / "other-tool.yaml").write_text("job: build\nexpect: {status: 0}\n", encoding="utf-8")
+    (sub / "other-tool.yml").write_text("expect: [200]\nurl: /\n", encoding="utf-8")
+    expected = ["sub/lab.spec.yaml", "sub/short.spec.yml", "sub/square.yaml"]
+
+    result = CliRunner().invoke(main, ["test", str(sub), "--json", "-j", "1"])
+    assert result.exit_code == 0, result.output
+    specs = {e["spec"] for e in json.loads(result.output)["expectations"]}
+    assert sorted(os.path.relpath(s, pytester.path) for s in specs) == expected
+
+    result = pytester.runpytest("-p", "roombactl.sim.specs.pytest_plugin", "--co", "-q", "sub")
+    items = [line.split("::")[0] for line in result.outlines if "::" in line]
+    assert sorted(set(items)) == expected
+
+
 def test_shipped_behaviors_each_have_a_spec():
     behaviors = sorted(p.stem for p in (ROOT / "behaviors").glob("*.yaml"))
     folder = ROOT / "behaviors" / "specs"

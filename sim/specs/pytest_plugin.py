@@ -8,27 +8,16 @@ from __future__ import annotations
 import pytest
 from roombactl.engine.errors import BehaviorFileError
 
-from . import SPEC_SUFFIX
+from .collect import collected
 
 
 def pytest_collect_file(parent, file_path):
-    if file_path.name.endswith(SPEC_SUFFIX) or _expect_block(parent, file_path):
+    """The files ``roombactl test`` takes (collect.collected): a file named on the
+    command line by the named rule, else pytest would stop the session at it, "not
+    found"."""
+    if collected(file_path, named=parent.session.isinitpath(file_path)):
         return SpecFile.from_parent(parent, path=file_path)
     return None
-
-
-def _expect_block(parent, file_path) -> bool:
-    """A YAML file with an ``expect:`` block, as ``roombactl test FILE`` runs it: any such
-    file named on the command line (pytest would stop the whole session at it, "not
-    found"); in a folder, only a behavior file's (``kind: fsm|bt``), as the text says,
-    so that another tool's YAML with an ``expect:`` key is left alone."""
-    from .validate import has_expect_block, is_behavior_with_expect
-
-    if file_path.suffix not in (".yaml", ".yml"):
-        return False
-    if parent.session.isinitpath(file_path):
-        return has_expect_block(file_path)
-    return is_behavior_with_expect(file_path)
 
 
 class SpecFailure(Exception):

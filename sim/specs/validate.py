@@ -11,7 +11,6 @@ from __future__ import annotations
 import ast
 import math
 import os
-import re
 from collections.abc import Container, Iterable
 from pathlib import Path
 from typing import Any
@@ -30,7 +29,7 @@ from roombactl.engine.limits import run_length_problem, seed_problem
 from roombactl.engine.loader import PathKey, SourceMap, describe, load_file
 from roombactl.engine.model.common import shown_text
 
-from . import SPEC_SUFFIX
+from .collect import discover
 from .model import FAULTS, FORMS, Comparison, Expectation, RunSettings, Spec
 from .names import spec_scope
 
@@ -50,54 +49,6 @@ MAX_DURATION = 86_400.0  # a day of simulated time per run
 MAX_SEEDS = 10_000
 _FLIP = {"<": ">", "<=": ">=", ">": "<", ">=": "<=", "==": "==", "!=": "!="}
 _OPS = {ast.Lt: "<", ast.LtE: "<=", ast.Gt: ">", ast.GtE: ">=", ast.Eq: "==", ast.NotEq: "!="}
-
-
-def discover(paths: Iterable[str]) -> tuple[list[str], list[str]]:
-    """Spec files under the given files and folders: ``*.spec.yaml`` and behavior files
-    with an ``expect:`` block. Returns (files, paths that do not exist)."""
-    found: list[str] = []
-    missing: list[str] = []
-    for path in paths:
-        p = Path(path)
-        if p.is_dir():
-            for f in sorted(p.rglob("*.y*ml")):
-                parts = f.relative_to(p).parts
-                if any(part.startswith(".") or part == "node_modules" for part in parts[:-1]):
-                    continue
-                if f.name.endswith(SPEC_SUFFIX) or has_expect_block(f):
-                    found.append(str(f))
-        elif p.exists():
-            found.append(str(p))
-        else:
-            missing.append(path)
-    return list(dict.fromkeys(found)), missing
-
-
-def _head_lines(path: Path) -> list[str]:
-    """The lines of a YAML file, up to the size a behavior file may have (none if it
-    cannot be read): for the cheap scans below, which load nothing."""
-    try:
-        with open(path, encoding="utf-8", errors="replace") as f:
-            return f.read(2_000_000).splitlines()
-    except OSError:
-        return []
-
-
-def has_expect_block(path: Path) -> bool:
-    """A cheap text scan: a top-level ``expect:`` key in a YAML file."""
-    return any(line.startswith("expect:") for line in _head_lines(path))
-
-
-_BEHAVIOR_KIND = re.compile(r"""kind:\s*(["']?)(fsm|bt)\1\s*(#.*)?$""")
-
-
-def is_behavior_with_expect(path: Path) -> bool:
-    """A cheap text scan: a top-level ``kind: fsm`` or ``kind: bt`` and a top-level
-    ``expect:``; a YAML file of another tool with an ``expect:`` key is no behavior."""
-    lines = _head_lines(path)
-    return any(line.startswith("expect:") for line in lines) and any(
-        _BEHAVIOR_KIND.match(line) for line in lines
-    )
 
 
 class _Checker:
@@ -687,8 +638,6 @@ def load_specs(paths: Iterable[str]) -> tuple[list[Spec], list[Diagnostic]]:
 __all__ = [
     "check_spec",
     "discover",
-    "has_expect_block",
-    "is_behavior_with_expect",
     "load_spec",
     "load_specs",
 ]

@@ -1,0 +1,71 @@
+"""Which files are specs: the one rule ``roombactl test`` and the pytest plugin share.
+Cheap text scans, nothing loaded: pytest asks this of every file it meets."""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Iterable
+from pathlib import Path
+
+from . import is_spec_file
+
+
+def discover(paths: Iterable[str]) -> tuple[list[str], list[str]]:
+    """Spec files under the given files and folders: in a folder, those ``collected``
+    takes; a file named, whatever it is, so that one not a spec is told why. Returns
+    (files, paths that do not exist)."""
+    found: list[str] = []
+    missing: list[str] = []
+    for path in paths:
+        p = Path(path)
+        if p.is_dir():
+            for f in sorted(p.rglob("*.y*ml")):
+                parts = f.relative_to(p).parts
+                if any(part.startswith(".") or part == "node_modules" for part in parts[:-1]):
+                    continue
+                if collected(f, named=False):
+                    found.append(str(f))
+        elif p.exists():
+            found.append(str(p))
+        else:
+            missing.append(path)
+    return list(dict.fromkeys(found)), missing
+
+
+def _head_lines(path: Path) -> list[str]:
+    """The lines of a YAML file, up to the size a behavior file may have (none if it
+    cannot be read): for the cheap scans below, which load nothing."""
+    try:
+        with open(path, encoding="utf-8", errors="replace") as f:
+            return f.read(2_000_000).splitlines()
+    except OSError:
+        return []
+
+
+def has_expect_block(path: Path) -> bool:
+    """A cheap text scan: a top-level ``expect:`` key in a YAML file."""
+    return any(line.startswith("expect:") for line in _head_lines(path))
+
+
+_BEHAVIOR_KIND = re.compile(r"""kind:\s*(["']?)(fsm|bt)\1\s*(#.*)?$""")
+
+
+def is_behavior_with_expect(path: Path) -> bool:
+    """A cheap text scan: a top-level ``kind: fsm`` or ``kind: bt`` and a top-level
+    ``expect:``; a YAML file of another tool with an ``expect:`` key is no behavior."""
+    lines = _head_lines(path)
+    return any(line.startswith("expect:") for line in lines) and any(
+        _BEHAVIOR_KIND.match(line) for line in lines
+    )
+
+
+def collected(path: Path, *, named: bool) -> bool:
+    """The one rule of what ``roombactl test`` and the pytest plugin take as a spec: a
+    ``*.spec.yaml`` or ``*.spec.yml`` file; else a YAML file with a top-level ``expect:``,
+    named on the command line; found in a folder, only a behavior file's (``kind: fsm|bt``),
+    so that another tool's YAML with an ``expect:`` key is left alone."""
+    if is_spec_file(str(path)):
+        return True
+    if path.suffix not in (".yaml", ".yml"):
+        return False
+    return has_expect_block(path) if named else is_behavior_with_expect(path)
