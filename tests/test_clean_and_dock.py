@@ -10,7 +10,7 @@ import math
 import pytest
 from roombactl.engine.validate import validate_file
 from roombactl.sim.api import run, trace
-from roombactl.sim.specs.names import state_ranges
+from roombactl.sim.specs.names import state_names
 
 DOCK = "behaviors/clean-and-dock.yaml"
 CLEAN_TIME = 300.0
@@ -52,7 +52,7 @@ def test_the_escape_is_two_instances_of_one_file():
 
 
 def test_specs_name_states_of_a_composed_machine_by_path_and_by_unique_last_name():
-    ranges = state_ranges(validate_file(DOCK))
+    ranges = state_names(validate_file(DOCK)).ranges
     names = run(DOCK, seed=0, duration=1).names
     covered = {n for lo, hi in ranges["GoHome"] for n in names[lo : hi + 1]}
     assert covered == {n for n in names if n == "GoHome" or n.startswith("GoHome/")}

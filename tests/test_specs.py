@@ -304,6 +304,29 @@ def test_a_behavior_variable_named_like_a_spec_builtin_is_an_error_where_read(tm
     ]
 
 
+def test_a_short_state_name_several_paths_end_with_is_ambiguous_in_a_machine(spec):
+    """It said "unknown state 'GoBack' (did you mean 'Dock'?)", and nothing for 'Rotat':
+    the ambiguous short names were dropped, never offered."""
+    path = spec(
+        """\
+        expect:
+          - never: in_state('GoBack')
+          - always: not entered('Rotat')
+          - never: left('Work/Clean/cleaning/escape/GoBak')
+        """,
+        behavior=CLEAN_AND_DOCK,
+    )
+    clean, home = "Work/Clean/cleaning/escape/", "GoHome/Escape/escape_home/"
+    assert errors_of(path) == [
+        f"{path}:3:12: expect[0].never: 'GoBack' is ambiguous here: {clean}GoBack, "
+        f"{home}GoBack; give the path",
+        f"{path}:4:13: expect[1].always: unknown state 'Rotat' (did you mean "
+        f"'{clean}Rotate' or '{home}Rotate'?)",
+        f"{path}:5:12: expect[2].never: unknown state '{clean}GoBak' (did you mean "
+        f"'{clean}GoBack'?)",
+    ]
+
+
 def test_a_variable_private_to_several_instances_is_ambiguous_in_a_spec(tmp_path):
     (tmp_path / "escape.yaml").write_text(
         "kind: bt\nname: escape\nvariables: {escapes: 0, once: 0}\nleaves:\n  GoBack:\n"

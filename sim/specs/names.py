@@ -11,8 +11,10 @@ loop (sim.runner), where the checks run.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 from roombactl.engine import ir
-from roombactl.engine.expressions import ExpressionError, NameFunction, Scope, suggest
+from roombactl.engine.expressions import ExpressionError, NameFunction, Scope, closest
 from roombactl.engine.library import BOOL, ODOMETRY, SIM_TIME_LOCAL
 from roombactl.sim.variables import readable_variables
 
@@ -34,14 +36,20 @@ def active_local(behavior: ir.Behavior) -> str:
     return compile_behavior(behavior).active_local
 
 
-def state_ranges(behavior: ir.Behavior) -> dict[str, list[tuple[int, int]]]:
+class StateNames(NamedTuple):
+    ranges: dict[str, list[tuple[int, int]]]
+    ambiguous: dict[str, list[str]]  # a short name in a machine -> the paths it ends
+
+
+def state_names(behavior: ir.Behavior) -> StateNames:
     """What a spec may name (``in_state``, ``entered``, ``left``) -> the active codes it
     covers. The names are those traces, summaries and coverage show: paths (``GoHome/Face``;
     a tree run by a state, ``Work/Clean/cleaning/clean/MoveForward``; a machine leaf's
     states, ``root/seek/Search``), each covering every active code at or below it; and each
     path's last part, which is how an instance is named (``cruise_again``, an include's
     ``esc2``) whatever its root leaf is called. A tree node's own name (``Forward``, the
-    action both ``Cruise`` instances run) names it too."""
+    action both ``Cruise`` instances run) names it too. And the short names that are
+    ambiguous in a machine, each with the paths it could mean, for the error to list."""
     names = _compiled_names(behavior)
     codes: dict[str, list[int]] = {}
     for code, name in enumerate(names):
@@ -53,14 +61,32 @@ def state_ranges(behavior: ir.Behavior) -> dict[str, list[tuple[int, int]]]:
         shorts.setdefault(name.rsplit("/", 1)[-1], set()).add(name)
     for name, path in _tree_nodes(behavior):
         shorts.setdefault(name, set()).add(path)
+    ambiguous: dict[str, list[str]] = {}
     for short, paths in shorts.items():
+        if short in codes:
+            continue
         # A tree's names are not unique (two instances of one include share theirs): a
         # shared name stands for them all. A machine's state names are unique, so a short
         # name two of its paths end with (the same escape leaf in two states' trees) is
         # ambiguous there: name one by its path.
-        if short not in codes and (len(paths) == 1 or behavior.fsm is None):
+        if len(paths) == 1 or behavior.fsm is None:
             codes[short] = sorted({c for path in paths for c in codes[path]})
-    return {name: _runs(found) for name, found in codes.items()}
+        else:
+            ambiguous[short] = sorted(paths, key=lambda path: min(codes[path]))
+    return StateNames({name: _runs(found) for name, found in codes.items()}, ambiguous)
+
+
+def unknown_name(name: str, names: StateNames, what: str) -> str:
+    """Why a spec cannot name ``name``: ambiguous (its paths listed), or unknown with the
+    nearest names, a near miss of an ambiguous short name offering its paths."""
+    paths = names.ambiguous.get(name)
+    if paths is not None:
+        return f"{name!r} is ambiguous here: {', '.join(paths)}; give the path"
+    close = closest(name, [*names.ranges, *names.ambiguous])
+    offers = names.ambiguous.get(close, [close]) if close is not None else []
+    quoted = [repr(offer) for offer in offers]
+    hint = f" (did you mean {' or '.join(quoted)}?)" if quoted else ""
+    return f"unknown {what} {name!r}{hint}"
 
 
 def _tree_nodes(behavior: ir.Behavior):
@@ -97,13 +123,13 @@ def spec_scope(behavior: ir.Behavior, *, at: bool = False) -> Scope:
     """The scope of a spec expression about ``behavior``. ``at``: evaluated at an instant
     (``at: T``), where ``coverage`` is known too."""
     active = active_local(behavior)
-    ranges = state_ranges(behavior)
+    names = state_names(behavior)
     what = "state" if behavior.kind == "fsm" else "node"
 
     def lookup(name: str) -> list[tuple[int, int]]:
-        if name not in ranges:
-            raise ExpressionError(f"unknown {what} {name!r}{suggest(name, ranges)}")
-        return ranges[name]
+        if name not in names.ranges:
+            raise ExpressionError(unknown_name(name, names, what))
+        return names.ranges[name]
 
     def in_state(name: str) -> str:
         return _inside(lookup(name), active)
