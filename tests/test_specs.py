@@ -185,10 +185,29 @@ def test_an_invalid_behavior_and_the_specs_own_mistakes_are_reported_together(tm
     relative = os.path.relpath(behavior)  # (as the spec names it: its lines sort first)
     assert errors_of(spec_file) == [
         f"{relative}:{wrong}",
-        f"{spec_file}:1:11: behavior: the behavior file {relative} is invalid (see above)",
+        f"{spec_file}:1:11: behavior: the behavior file {relative} is invalid (see its errors)",
         f"{spec_file}:2:8: seeds: expected a list of whole numbers >= 0",
         f"{spec_file}:3:9: expect: expected a non-empty list of expectations",
     ]
+
+
+@pytest.mark.parametrize(
+    ("spec_file", "behavior", "behavior_first"),
+    [("z.spec.yaml", "a.yaml", True), ("a.spec.yaml", "z.yaml", False)],
+)
+def test_an_invalid_behaviors_line_in_a_spec_points_no_direction(
+    tmp_path, monkeypatch, spec_file, behavior, behavior_first
+):
+    """It said "(see above)", though the behavior's errors come below it when the spec's
+    name sorts first: diagnostics are sorted by file, then line (in_reading_order)."""
+    monkeypatch.chdir(tmp_path)
+    Path(behavior).write_text(
+        "kind: fsm\nname: b\ninitial: A\nstates: {A: {drive: {linear: nope}}}\n"
+    )
+    Path(spec_file).write_text(f"behavior: {behavior}\nexpect: [{{always: true}}]\n")
+    own = f"{behavior}:4:30: states.A.drive.linear: unknown name 'nope'"
+    blame = f"{spec_file}:1:11: behavior: the behavior file {behavior} is invalid (see its errors)"
+    assert errors_of(spec_file) == ([own, blame] if behavior_first else [blame, own])
 
 
 @pytest.mark.parametrize("seeds", ["18446744073709551616", "[0, 18446744073709551616]", "-1"])

@@ -68,7 +68,9 @@ class _Checker:
     def attempt(self, behavior_file: str, settings: RunSettings, blame: PathKey, why: str):
         """The behavior as these settings run it (cached): a Prepared; the UsageError its
         settings raise (for the caller to locate); or None, its file's own errors recorded,
-        and at ``blame`` that ``why`` (see above)."""
+        and at ``blame`` that ``why``. Where its errors are listed, above or below that
+        line, depends on how the two files' names sort (in_reading_order, the one sort):
+        hence no direction in the words."""
         from roombactl.sim.api import prepare
 
         key = (behavior_file, settings.overrides, settings.world)
@@ -88,7 +90,7 @@ class _Checker:
             if len(own) < len(exc.diagnostics) or not own:
                 self.errors.extend(d for d in exc.diagnostics if d.file != name)
             if any(d.file != self.source.file for d in exc.diagnostics):
-                self.error(blame, f"{why} (see above)")
+                self.error(blame, f"{why} (see its errors)")
         except UsageError as exc:
             result = exc
         self.prepared[key] = result
