@@ -702,8 +702,17 @@ def test_a_fault_of_the_whole_run_is_reported_over_the_whole_run(spec):
     data = json.loads(CliRunner().invoke(main, ["test", path, "--json"]).output)
     (item,) = data["expectations"]
     (cx,) = item["counterexamples"]
-    assert (cx["step"], cx["time"], cx["rows"]) == (None, None, [])
-    assert item["seeds"][0]["step"] is None and item["seeds"][0]["steps"] == 1200
+    assert (cx["whole_run"], cx["step"], cx["time"], cx["rows"]) == (True, None, None, [])
+    (seed,) = item["seeds"]
+    assert (seed["held"], seed["whole_run"], seed["step"], seed["steps"]) == (
+        False,
+        True,
+        None,
+        1200,
+    )
+    assert list(seed) == ["seed", "held", "whole_run", "step", "value", "steps", "stopped_early"]
+    keys = ["seed", "whole_run", "step", "time", "active", "message", "rows", "replay", "plot"]
+    assert list(cx) == keys
     out = CliRunner().invoke(main, cx["replay"].split()[1:])
     assert out.exit_code == 0
     assert "never entered: state GoBack (in 20 s)" in out.output  # the replay shows it
@@ -806,6 +815,7 @@ def test_json_results(spec):
         for s in (0, 1)
     ]
     assert [s["value"] for s in item["seeds"]] == reference
+    assert [s["whole_run"] for s in item["seeds"]] == [False, False]  # (at an instant)
     assert item["mean"] == pytest.approx(sum(reference) / 2)
 
 

@@ -84,10 +84,12 @@ class Counterexample:
     rows: list[tuple]
     trace_command: str
     plot_command: str
+    whole_run: bool = False  # a fault of the whole run: no step, no time, no rows
 
     def to_json(self) -> dict:
         return {
             "seed": self.seed,
+            "whole_run": self.whole_run,
             "step": self.step,
             "time": self.time,
             "active": self.active,
@@ -159,6 +161,7 @@ def _whole_run(v: Verdict, outcome: SeedOutcome) -> Counterexample:
         [],
         f"roombactl trace {file} {span}",
         f"roombactl plot {file} {span} -o counterexample.png",
+        whole_run=True,
     )
 
 
@@ -277,6 +280,7 @@ def to_json(verdicts: list[Verdict], counterexamples: dict) -> dict:
                     {
                         "seed": o.seed,
                         "held": o.held,
+                        "whole_run": o.whole_run,
                         "step": o.step,
                         "value": o.value,
                         "steps": o.steps,
