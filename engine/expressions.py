@@ -13,7 +13,7 @@ import difflib
 import functools
 import math
 import re
-from collections.abc import Callable, Collection
+from collections.abc import Callable, Collection, Iterator
 from dataclasses import dataclass, field
 
 from .library import (
@@ -471,11 +471,12 @@ class _Folder(ast.NodeTransformer):
     """Replace constant names by values and fold subtrees that are pure constants."""
 
     def __init__(self, constants: dict[str, float]) -> None:
-        self.constants = {**CONSTANTS, **constants}
+        self.constants = constants  # looked up before CONSTANTS; not copied (it may be large)
 
     def visit_Name(self, node: ast.Name) -> ast.AST:
-        if node.id in self.constants:
-            return ast.copy_location(ast.Constant(self.constants[node.id]), node)
+        value = self.constants.get(node.id, CONSTANTS.get(node.id))
+        if value is not None:
+            return ast.copy_location(ast.Constant(value), node)
         return node
 
     def generic_visit(self, node: ast.AST) -> ast.AST:
@@ -601,12 +602,19 @@ def function_local(name: str) -> str:
     return f"fn_{name}"
 
 
+# A cycle longer than this is named by its ends: its message stays short however long
+# the cycle (a file may hold tens of thousands of constants).
+CYCLE_SHOWN = 12
+
+
 def evaluate_constants(
     raw: dict[str, object],
 ) -> tuple[dict[str, float], dict[str, str]]:
     """Resolve the constants section in dependency order.
 
     Returns (values, errors by constant name). Cycles and unknown names are errors.
+    The walk is depth first with an explicit stack, not recursion: a chain of constants
+    is as long as the file makes it.
     """
     values: dict[str, float] = {}
     errors: dict[str, str] = {}
@@ -617,40 +625,76 @@ def evaluate_constants(
         except ExpressionError as exc:
             errors[name] = str(exc)
     deps = {
-        name: {n.id for n in ast.walk(tree) if isinstance(n, ast.Name) and n.id in raw}
+        name: sorted({n.id for n in ast.walk(tree) if isinstance(n, ast.Name) and n.id in raw})
         for name, tree in trees.items()
     }
-    state: dict[str, int] = {}  # 1 visiting, 2 done
+    done: set[str] = set()
+    for root in trees:
+        if root in done:
+            continue
+        # The path from root to the constant being resolved, and where each name is on it.
+        path: list[str] = [root]
+        at: dict[str, int] = {root: 0}
+        pending: list[Iterator[str]] = [iter(deps[root])]
+        while path:
+            name = path[-1]
+            for dep in pending[-1]:
+                if dep not in trees or dep in done:
+                    continue
+                if dep in at:  # back on the path: a cycle closes at dep
+                    if dep not in errors:
+                        errors[dep] = "constants form a cycle: " + _cycle(path, at[dep])
+                    continue
+                at[dep] = len(path)
+                path.append(dep)
+                pending.append(iter(deps[dep]))
+                break
+            else:  # every dependency resolved (or found invalid): resolve name itself
+                path.pop()
+                pending.pop()
+                del at[name]
+                done.add(name)
+                _resolve_constant(name, raw[name], deps[name], values, errors)
+    return values, errors
 
-    def resolve(name: str, chain: list[str]) -> None:
-        if state.get(name) == 2:
-            return
-        if state.get(name) == 1:
-            cycle = [*chain[chain.index(name) :], name]
-            errors.setdefault(name, "constants form a cycle: " + " -> ".join(cycle))
-            return
-        state[name] = 1
-        for dep in sorted(deps.get(name, ())):
-            if dep in trees:
-                resolve(dep, [*chain, name])
-        state[name] = 2
-        if name in errors:
-            return
-        bad = [d for d in deps.get(name, ()) if d in errors]
-        if bad:
-            errors[name] = f"depends on constant {bad[0]!r}, which is invalid"
-            return
-        scope = Scope(constants=dict(values), allow_draws=False, where="in constants")
-        try:
-            expr = compile_expr(raw[name], scope, expect=NUMBER)  # type: ignore[arg-type]
+
+def _cycle(path: list[str], start: int) -> str:
+    """The cycle ``path[start:]`` back to its start, as ``A -> B -> A``."""
+    names = [*path[start : start + CYCLE_SHOWN], path[start]]
+    more = len(path) - start - CYCLE_SHOWN
+    if more > 0:
+        half = CYCLE_SHOWN // 2
+        names = [
+            *path[start : start + half],
+            f"... ({more} more) ...",
+            *path[len(path) - half :],
+            path[start],
+        ]
+    return " -> ".join(names)
+
+
+def _resolve_constant(
+    name: str, text: object, deps: list[str], values: dict[str, float], errors: dict[str, str]
+) -> None:
+    """Evaluate one constant whose dependencies are resolved: into values, or errors."""
+    if name in errors:
+        return
+    bad = [d for d in deps if d in errors]
+    if bad:
+        errors[name] = f"depends on constant {bad[0]!r}, which is invalid"
+        return
+    # Only its dependencies: a scope of every constant would make n constants cost n².
+    scope = Scope(constants={d: values[d] for d in deps}, allow_draws=False, where="in constants")
+    try:
+        expr = compile_expr(text, scope, expect=NUMBER)  # type: ignore[arg-type]
+    except ExpressionError:
+        try:  # the message names the constants resolved so far (did you mean ...?)
+            scope = Scope(constants=dict(values), allow_draws=False, where="in constants")
+            expr = compile_expr(text, scope, expect=NUMBER)  # type: ignore[arg-type]
         except ExpressionError as exc:
             errors[name] = str(exc)
             return
-        if expr.constant is None:
-            errors[name] = "a constant must not depend on sensors, time or draws"
-            return
-        values[name] = float(expr.constant)
-
-    for name in trees:
-        resolve(name, [])
-    return values, errors
+    if expr.constant is None:
+        errors[name] = "a constant must not depend on sensors, time or draws"
+        return
+    values[name] = float(expr.constant)

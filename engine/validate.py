@@ -615,7 +615,7 @@ class _Checker:
             if name in RESERVED:
                 self.error(("constants", name), f"{name!r} is a reserved name", key=True)
         self.constant_deps = {
-            name: frozenset(_names_in(value) & set(raw)) for name, value in raw.items()
+            name: frozenset(_names_in(value) & raw.keys()) for name, value in raw.items()
         }
         values, errors = evaluate_constants(raw)
         for name, value in values.items():
@@ -636,7 +636,7 @@ class _Checker:
         return values
 
     def number(self, value: Any, path: PathKey, constants: dict[str, float]) -> float | None:
-        self.constants_used |= _names_in(value) & set(constants)
+        self.constants_used |= _names_in(value) & constants.keys()
         try:
             return constant_number(value, constants)
         except ExpressionError as exc:

@@ -305,6 +305,59 @@ def test_thousands_of_references_to_one_leaf_validate():
     assert behavior.leaves()[-1].path == "sequence0/L#10000"
 
 
+def _constants(definitions: list[str]) -> str:
+    """A machine whose constants are ``definitions`` (``NAME: expression``), C0 used."""
+    lines = "".join(f"  {d}\n" for d in definitions)
+    return f"kind: fsm\nname: x\nconstants:\n{lines}initial: S\nstates: {{S: {{drive: {{linear: C0 * 0}}}}}}\n"
+
+
+def _chain(n: int) -> str:
+    """C0: C1 + 1, ..., C(n-1): Cn + 1, Cn: 1; so C0 is n + 1."""
+    return _constants([*(f"C{i}: C{i + 1} + 1" for i in range(n)), f"C{n}: 1"])
+
+
+def _cycle(n: int) -> str:
+    """C0: C1 + 1, ..., C(n-1): C0 + 1."""
+    return _constants([f"C{i}: C{(i + 1) % n} + 1" for i in range(n)])
+
+
+# 1000 was the first length past Python's recursion limit; 60,000 (1.2 MB) is near the
+# 2 MB limit, and takes some 20 s.
+@pytest.mark.parametrize("n", [1, 2, 999, 1000, 3000, 10_000, 60_000])
+def test_a_chain_of_constants_resolves_whatever_its_length(n, request):
+    if n > 10_000 and not request.config.getoption("--slow"):
+        pytest.skip("long: run with --slow")
+    assert validate_text(_chain(n)).constants["C0"] == n + 1
+
+
+def test_a_3000_constant_chain_validates_and_runs(write):
+    path = write(_chain(3000))
+    assert api.validate(path, warnings=False) == []
+    assert api.run(path, duration=1).steps == 60
+
+
+def test_a_2000_constant_cycle_is_one_located_line():
+    found = errors(_cycle(2000))
+    cycle = [line for line in found if "cycle" in line]
+    assert cycle == [
+        "f.yaml:4:7: constants.C0: constants form a cycle: C0 -> C1 -> C2 -> C3 -> C4 -> C5"
+        " -> ... (1988 more) ... -> C1994 -> C1995 -> C1996 -> C1997 -> C1998 -> C1999 -> C0"
+    ]
+    # The others depend on an invalid constant: each says so, once.
+    assert len(found) == 2000
+    assert found[1] == "f.yaml:5:7: constants.C1: depends on constant 'C2', which is invalid"
+
+
+def test_a_cycle_of_twelve_constants_is_named_whole():
+    names = " -> ".join(f"C{i}" for i in [*range(12), 0])
+    assert errors(_cycle(12))[0] == f"f.yaml:4:7: constants.C0: constants form a cycle: {names}"
+
+
+def test_the_api_reports_a_long_cycle_as_diagnostics(write):
+    found = api.validate(write(_cycle(2000)))
+    assert "constants form a cycle: C0 -> C1" in found[0].render()
+
+
 def test_plain_nodes_and_alias_expansions_have_separate_limits():
     from roombactl.engine.loader import MAX_ALIAS_VALUES
 
