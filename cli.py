@@ -142,8 +142,27 @@ def _complete_world(ctx, param, incomplete):
     return complete_worlds(incomplete)
 
 
+class _Input(click.Path):
+    """An input path as click.Path checks it, and no FIFO, socket or device either (a usage
+    error like a folder): reading one waits forever for a writer, or never ends."""
+
+    def convert(self, value, param, ctx):
+        path = super().convert(value, param, ctx)
+        if path != "-":
+            import os
+
+            from roombactl.engine.loader import file_problem
+
+            problem = file_problem(path)
+            if problem and not (self.dir_okay and os.path.isdir(path)):
+                self.fail(
+                    f"{self.name.title()} {click.format_filename(path)!r} {problem}.", param, ctx
+                )
+        return path
+
+
 # An input file: a missing one is a usage error (exit 2), like a folder; - reads standard input.
-_INPUT = click.Path(exists=True, dir_okay=False, allow_dash=True)  # -: standard input
+_INPUT = _Input(exists=True, dir_okay=False, allow_dash=True)  # -: standard input
 
 
 def _run_options(f):
@@ -411,7 +430,7 @@ def main() -> None:
     "files",
     nargs=-1,
     required=True,
-    type=click.Path(exists=True, dir_okay=False, allow_dash=True),
+    type=_INPUT,
     shell_complete=_complete_yaml,
 )
 @click.option("--json", "as_json", is_flag=True, help="Print diagnostics as JSON.")
@@ -1111,7 +1130,7 @@ def _exit_if_partial(outcome) -> None:
     "files",
     nargs=-1,
     required=True,
-    type=click.Path(exists=True, dir_okay=False, allow_dash=True),  # -: standard input
+    type=_INPUT,
     shell_complete=_complete_yaml,
 )
 @_batch_options(
@@ -1208,7 +1227,7 @@ def compare(
 )
 @click.argument(
     "file",
-    type=click.Path(exists=True, dir_okay=False, allow_dash=True),  # -: standard input
+    type=_INPUT,
     shell_complete=_complete_yaml,
 )
 @click.option(
@@ -1341,7 +1360,7 @@ class _CompareProgress:
     "a counterexample with the command that replays it. Exit code 0 all hold, 1 some fail, "
     "2 usage error or invalid spec (see docs/testing.md)." + _example("test"),
 )
-@click.argument("paths", nargs=-1, type=click.Path(exists=True, allow_dash=True))
+@click.argument("paths", nargs=-1, type=_Input(exists=True, allow_dash=True))
 @click.option("--full", is_flag=True, help="Run every run to its end, even once it has failed.")
 @click.option(
     "-j",
@@ -1401,7 +1420,7 @@ def _watched(prepared, variables: str | None) -> list[str]:
     "simulator's step), with a '# yaml LINE:COL path' comment at every state, leaf and "
     "expression." + _example("compile"),
 )
-@click.argument("file", type=click.Path(dir_okay=False))
+@click.argument("file", type=_Input(dir_okay=False))
 @click.option("--world", metavar="NAME|FILE", help="World to compile for (default: the file's).")
 @click.option(
     "--set", "overrides", multiple=True, metavar="NAME=VALUE", help="Override a constant."

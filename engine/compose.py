@@ -30,7 +30,7 @@ from typing import Any
 from . import ir
 from .errors import Diagnostic
 from .expressions import Expr
-from .loader import PathKey, SourceMap, format_path
+from .loader import PathKey, SourceMap, file_problem, format_path
 
 # A path element no user key can be (keys are names, or at least not this text).
 INCLUDE_MARK = "(include)"
@@ -182,8 +182,9 @@ def resolve(includes: Includes, includer: str, text: Any) -> tuple[Path | None, 
             f"{text!r} lies outside the top behavior file's folder: "
             "included files must be in it or below it"
         )
-    if target.is_dir():
-        return None, f"{text!r} is a directory, not a file"
+    problem = file_problem(target)
+    if problem:
+        return None, f"{text!r} {problem}"
     if not target.exists():
         return None, f"no such file {text!r} (relative to {base.as_posix() or '.'})"
     return target, ""

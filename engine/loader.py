@@ -17,7 +17,9 @@ import gc
 import itertools
 import math
 import operator
+import os
 import re
+import stat
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -487,15 +489,51 @@ def _load_text(text: str, file: str) -> Loaded:
     return Loaded(data, source, builder.problems)
 
 
+_NOT_REGULAR = {
+    stat.S_IFIFO: "a FIFO",
+    stat.S_IFSOCK: "a socket",
+    stat.S_IFCHR: "a character device",
+    stat.S_IFBLK: "a block device",
+}
+
+
+def file_problem(path: str | Path) -> str:
+    """Why ``path`` cannot be read as a behavior, world, spec or trace file although it
+    exists: it is a directory, or no regular file (reading a FIFO waits forever for a
+    writer, /dev/zero never ends). '' for a regular file, and for a missing one (its
+    reader says so in its own words). Symbolic links are followed."""
+    try:
+        mode = os.stat(path).st_mode
+    except (OSError, ValueError):
+        return ""
+    return _mode_problem(mode)
+
+
+def _mode_problem(mode: int) -> str:
+    if stat.S_ISREG(mode):
+        return ""
+    if stat.S_ISDIR(mode):
+        return "is a directory, not a file"
+    kind = _NOT_REGULAR.get(stat.S_IFMT(mode))
+    return "is not a regular file" + (f" ({kind})" if kind else "")
+
+
 def load_file(path: str | Path, name: str | None = None, *, salvage: bool = False) -> Loaded:
     """Read and parse a file; unreadable, oversized or non-UTF-8 files get located errors.
     ``name`` is what diagnostics call it (default: the path; ``<stdin>`` for a pipe);
     ``salvage`` as for load_text."""
     name = str(path) if name is None else name
+    problem = file_problem(path)
+    if problem:
+        raise BehaviorFileError([Diagnostic(name, 0, 0, "", problem)])
     try:
-        # Read at most one byte past the limit: /dev/zero or a pipe never ends.
-        with open(path, "rb") as stream:
-            raw = stream.read(MAX_BYTES + 1)
+        # Not blocking: a FIFO put in the file's place since file_problem looked would
+        # wait forever for a writer; fstat then says what was opened.
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+        with open(fd, "rb") as stream:
+            problem = _mode_problem(os.fstat(fd).st_mode)
+            # Read at most one byte past the limit: a file growing as it is read.
+            raw = b"" if problem else stream.read(MAX_BYTES + 1)
     except IsADirectoryError:
         raise BehaviorFileError(
             [Diagnostic(name, 0, 0, "", "is a directory, not a file")]
@@ -504,6 +542,8 @@ def load_file(path: str | Path, name: str | None = None, *, salvage: bool = Fals
         raise BehaviorFileError(
             [Diagnostic(name, 0, 0, "", f"cannot read file: {exc.strerror or exc}")]
         ) from None
+    if problem:
+        raise BehaviorFileError([Diagnostic(name, 0, 0, "", problem)])
     if len(raw) > MAX_BYTES:
         raise BehaviorFileError(
             [Diagnostic(name, 1, 1, "", f"file is larger than {MAX_BYTES} bytes")]

@@ -321,6 +321,7 @@ def load_world(
     engine.inputs.InputError, for its caller to name."""
     from roombactl.engine.errors import BehaviorFileError
     from roombactl.engine.expressions import suggest
+    from roombactl.engine.loader import file_problem
 
     from .world_file import build_world
 
@@ -346,8 +347,9 @@ def load_world(
             path = Path(base_dir) / path  # the behavior's world: key; --world is from here
         if path.is_file():
             return _cached_file(path)
-        problem = f"world file {ref!r} not found" + (
-            f" (looked in {path.parent})" if base_dir is not None else ""
+        problem = f"world file {ref!r} " + (
+            file_problem(path)
+            or "not found" + (f" (looked in {path.parent})" if base_dir is not None else "")
         )
     if from_option or source is None:
         raise inputs.problem("world", problem, value=ref)

@@ -801,6 +801,98 @@ def test_a_missing_file_is_a_usage_error(command):
     assert ":0:0:" not in result.output
 
 
+# -- inputs that are no regular file: refused before they are opened -------------------
+# Reading a FIFO waits for a writer that never comes: every check runs under a timeout, so
+# that a regression fails rather than hangs.
+
+needs_fifo = pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs os.mkfifo")
+FIFO = "is not a regular file (a FIFO)"
+LEAF = "{type: action, name: A, drive: {linear: 0.1}}"
+
+
+def _fifo(folder: Path, name: str = "ff.yaml") -> Path:
+    path = folder / name
+    os.mkfifo(path)
+    return path
+
+
+@needs_fifo
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["validate"],
+        ["run"],
+        ["trace"],
+        ["graph"],
+        ["plot"],
+        ["compare"],
+        ["sweep", "--vary", "X=1,2"],
+        ["compile"],
+        ["test"],
+    ],
+)
+def test_a_fifo_on_the_command_line_is_a_usage_error(tmp_path, command):
+    fifo = _fifo(tmp_path)
+    result = cli(command[0], str(fifo), *command[1:], timeout=60)
+    assert result.returncode == 2
+    what = "Path" if command[0] == "test" else "File"  # test takes folders too
+    assert f"{what} '{fifo}' {FIFO}." in result.stderr
+    assert result.stderr.startswith("Usage: roombactl ")
+
+
+@needs_fifo
+def test_an_included_fifo_is_a_located_error(tmp_path):
+    _fifo(tmp_path)
+    top = tmp_path / "incf.yaml"
+    top.write_text("kind: bt\nname: f\ntree: {include: ff.yaml}\n")
+    result = cli("validate", str(top), timeout=60)
+    assert result.returncode == 1
+    assert result.stderr == f"{top}:3:17: tree.include: 'ff.yaml' {FIFO}\n"
+
+
+@needs_fifo
+def test_a_fifo_as_a_world_file_is_a_located_error(tmp_path):
+    fifo = _fifo(tmp_path)
+    behavior = tmp_path / "wf.yaml"
+    behavior.write_text(f"kind: bt\nname: f\nworld: ff.yaml\ntree: {LEAF}\n")
+    named = cli("run", str(behavior), "--duration", "1", timeout=60)
+    assert named.returncode == 1
+    assert named.stderr == f"{behavior}:3:8: world: world file 'ff.yaml' {FIFO}\n"
+    given = cli("run", FSM, "--world", str(fifo), "--duration", "1", timeout=60)
+    assert given.returncode == 2
+    assert f"Error: --world: world file '{fifo}' {FIFO}" in given.stderr
+
+
+@needs_fifo
+def test_a_fifo_as_a_specs_behavior_is_a_located_error(tmp_path):
+    fifo = _fifo(tmp_path)
+    spec = tmp_path / "s.spec.yaml"
+    spec.write_text("behavior: ff.yaml\nexpect:\n  - always: v >= 0\n")
+    result = cli("test", str(spec), timeout=60)
+    assert result.returncode == 2
+    assert f"{spec}:1:11: behavior: {os.path.relpath(fifo)} {FIFO}" in result.stderr
+
+
+@needs_fifo
+def test_a_fifo_in_a_folder_of_specs_is_passed_over(tmp_path):
+    _fifo(tmp_path, "x.yaml")  # a behavior with an expect: block? Reading it would hang
+    (tmp_path / "b.yaml").write_text(
+        f"kind: bt\nname: b\ntree: {LEAF}\nexpect:\n  - always: v >= 0\n"
+    )
+    result = cli("test", str(tmp_path), timeout=60)
+    assert result.returncode == 0, result.stderr
+
+
+@needs_fifo
+def test_the_api_refuses_a_fifo_with_a_diagnostic(tmp_path):
+    fifo = _fifo(tmp_path)
+    code = f"import roombactl; print(roombactl.validate({str(fifo)!r})[0].render())"
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=60
+    )
+    assert result.stdout == f"{fifo}:0:0: {FIFO}\n"
+
+
 def test_piped_output_is_not_wrapped_and_has_no_trailing_spaces():
     proc = cli("run", "tests/fixtures/bt_all_sequences.yaml", "--duration", "600")
     lines = proc.stdout.splitlines()

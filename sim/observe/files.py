@@ -259,6 +259,11 @@ def read_jsonl(path: str):
     ``header["final_pose"]`` (None where the trace does not say; no final_pose without
     one). An older complete trace has no trailer: all its steps are there, so it reads
     as the trailer its replay writes, not interrupted, finished None, no pose."""
+    from roombactl.engine.loader import file_problem
+
+    problem = file_problem(path)
+    if problem:  # a FIFO would wait forever for a writer
+        raise TraceError(path, 0, 0, problem)
     try:
         # Bytes, decoded line by line: a text stream decodes ahead by blocks, so a bad
         # byte on line 4 was reported on line 1.

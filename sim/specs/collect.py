@@ -34,7 +34,10 @@ def discover(paths: Iterable[str]) -> tuple[list[str], list[str]]:
 
 def _head_lines(path: Path) -> list[str]:
     """The lines of a YAML file, up to the size a behavior file may have (none if it
-    cannot be read): for the cheap scans below, which load nothing."""
+    cannot be read, or is no regular file: reading a FIFO would wait forever): for the
+    cheap scans below, which load nothing."""
+    if not path.is_file():
+        return []
     try:
         with open(path, encoding="utf-8", errors="replace") as f:
             return f.read(2_000_000).splitlines()
