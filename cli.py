@@ -38,14 +38,32 @@ def _fail_files(diagnostics) -> None:
 
 
 def _check_output_dir(path: str | None, hint: str) -> None:
-    """Fail before a long run, not after it, when an output cannot be written."""
-    from roombactl.sim.outputs import OutputError, check_writable
+    """Fail before a long run, not after it, when an output cannot be written, or is a
+    file the command reads (checked as each input is read: see engine.reads)."""
+    from roombactl.engine import reads
+    from roombactl.sim.outputs import STDOUT, OutputError, check_writable
 
     if path:
         try:
             check_writable(path)
         except OutputError as exc:
             raise click.BadParameter(str(exc), param_hint=hint) from None
+    if path and path != STDOUT:
+        reads.claim(path, functools.partial(_output_is_input, path, hint))
+
+
+def _output_is_input(output: str, hint: str, source: str) -> None:
+    import os
+
+    from roombactl.engine.errors import printable
+
+    same = os.path.abspath(output) == os.path.abspath(source)
+    what = "" if same else f" ({printable(source)})"
+    raise click.BadParameter(
+        f"{printable(output)} is a file this command reads{what}: writing it would "
+        "destroy it; name another file",
+        param_hint=hint,
+    )
 
 
 def _print_rich(renderable, file=None) -> None:
@@ -99,11 +117,13 @@ class _Main(click.Group):
 
 
 def _run_command(call, args, prog_name, complete_var, extra) -> int:
+    from roombactl.engine import reads
     from roombactl.sim.outputs import WRITE_ERRNOS, OutputError, flush_stdout
 
     try:
         try:
-            returned = call(args, prog_name, complete_var, False, **extra)
+            with reads.command():
+                returned = call(args, prog_name, complete_var, False, **extra)
             code = returned if isinstance(returned, int) else 0
         except SystemExit as exc:
             if isinstance(exc.code, str):

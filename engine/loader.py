@@ -28,6 +28,7 @@ from typing import Any
 
 import yaml
 
+from . import reads
 from .errors import BehaviorFileError, Diagnostic
 
 # A behavior file has a few hundred nodes; these bounds only stop hostile input. Plain
@@ -526,6 +527,7 @@ def load_file(path: str | Path, name: str | None = None, *, salvage: bool = Fals
     problem = file_problem(path)
     if problem:
         raise BehaviorFileError([Diagnostic(name, 0, 0, "", problem)])
+    reads.note(path)  # an output of this command that is this file is refused, unwritten
     try:
         # Not blocking: a FIFO put in the file's place since file_problem looked would
         # wait forever for a writer; fstat then says what was opened.

@@ -148,6 +148,71 @@ def test_a_failing_command_leaves_an_existing_output_as_it_was(tmp_path, command
     assert part_files(tmp_path) == []
 
 
+# Every output option, named as a file the command reads: the behavior, a file it
+# includes, its world, its spec; directly, under another spelling, or through a symbolic
+# link ({link_EXT} -> {top}). A trace replayed onto itself is whole and the same (below).
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["trace", "{top}", "--format", "csv", "-o", "{top}"],
+        ["trace", "{top}", "-o", "{part}"],
+        ["trace", "{top}", "-o", "{folder}/./sub/../sub/part.yaml"],
+        ["trace", "{top}", "--world", "{world}", "-o", "{world}"],
+        ["graph", "{top}", "-o", "{top}"],
+        ["graph", "{top}", "-o", "{part}"],
+        ["compile", "{top}", "-o", "{top}"],
+        ["compile", "{top}", "-o", "{link_yaml}"],
+        ["run", "{top}", "--trace-out", "{link_jsonl}"],
+        ["plot", "{top}", "-o", "{link_png}"],
+        ["compare", "{top}", "--seeds", "0", "--out", "{link_jsonl}"],
+        ["compare", "{top}", "--seeds", "0", "--plot", "{link_png}"],
+        ["sweep", "{top}", "--vary", "GO=0.1,0.2", "--seeds", "0", "--out", "{link_jsonl}"],
+        ["sweep", "{top}", "--vary", "GO=0.1,0.2", "--seeds", "0", "--plot", "{link_png}"],
+        ["test", "{spec}", "--junit", "{spec}"],
+        ["test", "{spec}", "--junit", "{top}"],
+        ["test", "{spec}", "--junit", "{part}"],
+    ],
+)
+def test_an_output_that_is_an_input_is_a_usage_error(tmp_path, command):
+    folder = tmp_path
+    (folder / "sub").mkdir()
+    files = {
+        "top": "kind: bt\nname: top\nconstants: {GO: 0.1}\nsim: {duration: 1}\n"
+        "tree: {type: sequence, children: [{include: sub/part.yaml}]}\n",
+        "part": "kind: bt\nname: part\ntree: {type: action, name: A, drive: {linear: 0.1}}\n",
+        "world": "kind: world\nname: box\nroom: {width: 6, height: 4}\n",
+        "spec": "behavior: top.yaml\nduration: 1\nexpect:\n  - always: v >= 0\n",
+    }
+    paths = {
+        "top": folder / "top.yaml",
+        "part": folder / "sub" / "part.yaml",
+        "world": folder / "room.yaml",
+        "spec": folder / "top.spec.yaml",
+    }
+    for name, text in files.items():
+        paths[name].write_text(text)
+    names = {name: str(path) for name, path in paths.items()}
+    names["folder"] = str(folder)
+    for ext in ("yaml", "jsonl", "png"):
+        link = folder / f"link.{ext}"
+        link.symlink_to(paths["top"])
+        names[f"link_{ext}"] = str(link)
+    before = {p: p.read_bytes() for p in paths.values()}
+    result = invoke(*[a.format(**names) for a in command])
+    assert result.exit_code == 2, result.output
+    assert result.output.startswith("Usage: ") and f" {command[0]} [OPTIONS]" in result.output
+    assert "is a file this command reads" in result.output
+    assert {p: p.read_bytes() for p in before} == before
+    assert part_files(folder) == [] and part_files(folder / "sub") == []
+
+
+def test_an_output_beside_its_inputs_is_written(tmp_path):
+    behavior = tmp_path / "b.yaml"
+    behavior.write_text(Path(FSM).read_text())
+    result = invoke("graph", str(behavior), "-o", str(tmp_path / "b.mmd"))
+    assert result.exit_code == 0 and (tmp_path / "b.mmd").read_text().startswith("stateDiagram")
+
+
 def test_a_runtime_error_leaves_an_existing_trace_as_it_was(write, tmp_path):
     path = write(
         """\

@@ -1,0 +1,71 @@
+"""The files a command reads, so that none of its outputs overwrites one.
+
+``roombactl trace fsm.yaml -o fsm.yaml`` replaced the behavior file it read, and ``-o
+parts/escape.yaml`` a file it includes. Which files a command reads (its includes, a world
+file, the behaviors of a spec) is known only once they are read, so the check runs both
+ways: every reader of an input file (``loader.load_file``, the trace reader) ``note``s
+it, and the command line ``claim``s each output path before the run starts; an output
+that is an input, whichever comes first, gets the claim's ``refuse`` called (it raises a
+usage error). A file is known by its device and inode: a symbolic or hard link to an
+input, or the input under another spelling, is that input.
+
+State is per command (``command()``): the command line runs one command per process, but
+tests run many in one.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+FileId = tuple[int, int]  # (st_dev, st_ino)
+
+_read: dict[FileId, str] = {}  # the inputs read so far, as their reader named them
+_claims: dict[FileId, Callable[[str], None]] = {}  # outputs: refuse(the input's name)
+_watching = [False]  # inside command(): the Python API, which claims nothing, keeps nothing
+
+
+def _identity(path: str | Path) -> FileId | None:
+    try:
+        found = os.stat(path)
+    except (OSError, ValueError):
+        return None  # not there (an output yet to be made is no input)
+    return found.st_dev, found.st_ino
+
+
+def note(path: str | Path) -> None:
+    """``path`` is read as an input: a claimed output that is the same file is refused."""
+    key = _identity(path) if _watching[0] else None
+    if key is None:
+        return
+    _read.setdefault(key, str(path))
+    refuse = _claims.get(key)
+    if refuse is not None:
+        refuse(str(path))
+
+
+def claim(path: str | Path, refuse: Callable[[str], None]) -> None:
+    """``path`` is to be written: ``refuse(input)`` is called, now or when it is read, if
+    it is a file this command reads."""
+    key = _identity(path)
+    if key is None:
+        return
+    _claims[key] = refuse
+    if key in _read:
+        refuse(_read[key])
+
+
+@contextlib.contextmanager
+def command() -> Iterator[None]:
+    """One command's reads and claims, forgotten when it ends."""
+    _read.clear()
+    _claims.clear()
+    _watching[0] = True
+    try:
+        yield
+    finally:
+        _watching[0] = False
+        _read.clear()
+        _claims.clear()
