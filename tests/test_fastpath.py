@@ -1347,3 +1347,29 @@ def test_short_arcs_with_cells_in_their_bounds_gaps_are_marked_exactly(
     _assert_one_arc_marks_the_definitions_cells(
         Room(), radius, cell, np.array(xs), np.array(ys), nothing
     )
+
+
+def test_a_deeply_composed_tree_compiles_without_a_recursion_error(tmp_path):
+    """16 included files (the include limit), each a 23-level chain of inverters: numba's
+    SSA pass recursed past Python's default 1,000 frames and the run crashed with a
+    RecursionError traceback. In a process of its own (the limit is process-wide), with an
+    empty cache and numba's own compiler (ROOMBACTL_NO_AOT)."""
+    for i in range(16):
+        leaf = (
+            f"{{include: b{i + 1}.yaml}}"
+            if i < 15
+            else "{type: action, name: A, drive: {linear: 0.1}}"
+        )
+        tree = "{type: inverter, child: " * 22 + leaf + "}" * 22
+        (tmp_path / f"b{i}.yaml").write_text(f"kind: bt\nname: b{i}\ntree: {tree}\n")
+    env = {**os.environ, "ROOMBACTL_CACHE_DIR": str(tmp_path / "cache"), "ROOMBACTL_NO_AOT": "1"}
+    command = ["run", str(tmp_path / "b0.yaml"), "--engine", "fast", "--duration", "1"]
+    out = subprocess.run(
+        [sys.executable, "-m", "roombactl", *command, "--no-coverage", "--json"],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=600,
+    )
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert json.loads(out.stdout)["steps"] == 60

@@ -388,6 +388,9 @@ def _main(source_path: str, key: str, out: str) -> None:
     cc.verbose = False
     cc.export("run", run_sig)(module.run.py_func)
     cc.export("scan", scan_sig)(module.scan.py_func)
+    from .codegen import deep_enough_for_numba
+
+    deep_enough_for_numba()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         cc.compile()

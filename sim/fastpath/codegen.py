@@ -342,6 +342,18 @@ def _folder() -> Path:
     return temp if temp is not None else Path(tempfile.mkdtemp(prefix="roombactl-fast-"))
 
 
+# numba's SSA pass recurses along the blocks of the loop: a deeply composed behavior (16
+# included files of 23-level trees, within MAX_FAST_LINES) needed more than Python's
+# default 1,000 frames and crashed with a RecursionError. Since Python 3.11 a call from
+# Python to Python uses no C stack, so a higher limit costs nothing until it is used.
+NUMBA_RECURSION_LIMIT = 50_000
+
+
+def deep_enough_for_numba() -> None:
+    """Raise this process's recursion limit for numba's compiler (never lower it)."""
+    sys.setrecursionlimit(max(sys.getrecursionlimit(), NUMBA_RECURSION_LIMIT))
+
+
 def load(source: str) -> Functions:
     """The compiled functions of a loop source: from memory; from the extension module
     built ahead of time (built now when missing or damaged: no numba import in later
@@ -373,6 +385,7 @@ def load(source: str) -> Functions:
             # that later runs neither build it again nor count on it.
             aot.note_failure(folder, key, f"{built_now} was built but does not load")
     name = f"roombactl_fast_loop_{key}"
+    deep_enough_for_numba()  # numba compiles it at its first call
     spec = importlib.util.spec_from_file_location(name, path)
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
