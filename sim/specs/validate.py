@@ -26,7 +26,7 @@ from roombactl.engine.expressions import (
 from roombactl.engine.inputs import InputError
 from roombactl.engine.library import BOOL, NUMBER, OPTIONAL_SENSORS
 from roombactl.engine.limits import run_length_problem, seed_problem
-from roombactl.engine.loader import PathKey, SourceMap, describe, load_file
+from roombactl.engine.loader import PathKey, SourceMap, describe, file_problem, load_file
 from roombactl.engine.model.common import shown_text
 
 from .collect import discover
@@ -340,7 +340,9 @@ def _behavior_file(checker: _Checker, data: dict, path: str) -> str | None:
         return None
     behavior_file = os.path.relpath(Path(path).parent / ref)
     if not Path(behavior_file).is_file():
-        checker.error(("behavior",), f"no such behavior file: {behavior_file}")
+        problem = file_problem(behavior_file)  # a FIFO, say: reading it would hang
+        why = f"{behavior_file} {problem}" if problem else f"no such behavior file: {behavior_file}"
+        checker.error(("behavior",), why)
         return None
     return behavior_file
 
