@@ -36,6 +36,14 @@ PARAMETERS = {
 }
 
 
+class _Nothing(Enum):
+    NOTHING = "nothing"
+
+
+# "No value given" for Bad.value (None is a value a Python caller can give: engine=None).
+NOTHING = _Nothing.NOTHING
+
+
 @dataclass(frozen=True)
 class Bad:
     """One mistake in an input: ``problem`` says why, without naming the input."""
@@ -45,8 +53,8 @@ class Bad:
     # Where in the input: a constant's name (a mapping's key), or a position in a list.
     key: str | int | None = None
     # What was given there, when that is what is wrong (a constant's value, a variable's
-    # name, a world, an engine); None when the key itself is (an unknown constant).
-    value: object = None
+    # name, a world, an engine); NOTHING when the key itself is (an unknown constant).
+    value: object = NOTHING
     other: str | None = None  # another input the problem is about, named before it
     instead: str | None = None  # a value of this input that would do, offered after it
 
@@ -61,7 +69,7 @@ class Naming(Enum):
         self,
         input: str,
         key: str | int | None = None,
-        value: object = None,
+        value: object = NOTHING,
         *,
         bare: bool = False,
     ) -> str:
@@ -72,11 +80,11 @@ class Naming(Enum):
         option, parameter = PARAMETERS[input]
         if self is Naming.API:
             item = f"[{key!r}]" if key is not None else ""
-            given = f"={value!r}" if value is not None else ("" if item or bare else "=")
+            given = f"={value!r}" if value is not NOTHING else ("" if item or bare else "=")
             return f"{parameter}{item}{given}"
         if input in ("set", "vary") and key is not None:
-            return f"{option} {key}" + (f"={value}" if value is not None else "")
-        if input == "world" or value is None:  # (--world's value is in the problem)
+            return f"{option} {key}" + (f"={value}" if value is not NOTHING else "")
+        if input == "world" or value is NOTHING:  # (--world's value is in the problem)
             return option
         return f"{option} {value}"
 
@@ -129,4 +137,4 @@ def api_names(call: Callable[_P, _R]) -> Callable[_P, _R]:
     return named
 
 
-__all__ = ["PARAMETERS", "Bad", "InputError", "Naming", "api_names", "problem"]
+__all__ = ["NOTHING", "PARAMETERS", "Bad", "InputError", "Naming", "api_names", "problem"]

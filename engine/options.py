@@ -4,6 +4,11 @@ checks its parameters against them (``choice``, ``number``), so that the two acc
 same values. A refusal is an ``engine.inputs.InputError``, named as its caller names it
 (``engine='turbo': ...`` from the API).
 
+The API's other parameters are checked for their type here too, once (``path``,
+``flag``, ``items``, ``text``, ``duration``, ``seed``, ``override_texts``): click does it
+for the CLI, and a Python caller's wrong type otherwise failed deep inside, as a bare
+TypeError or AttributeError. Each refusal is a UsageError naming the parameter as given.
+
 Pure Python and light: cli.py imports it at start-up, before any command runs (so
 engine.inputs is imported only to refuse something).
 """
@@ -13,6 +18,7 @@ from __future__ import annotations
 import math
 import numbers
 from collections.abc import Sequence
+from typing import NoReturn
 
 from .limits import Range
 
@@ -68,11 +74,89 @@ def path(parameter: str, value: object) -> str:
         text = os.fspath(value)
         if isinstance(text, str):
             return text
+    _wrong(parameter, value, "a path (str or pathlib.Path)")
+
+
+def flag(parameter: str, value: object) -> bool:
+    """A switch (``strict=``, ``full=``): True or False (numpy's too), not any value that
+    is merely truthy (``full='no'`` ran the full runs)."""
+    if isinstance(value, bool) or type(value).__name__ == "bool_":  # (numpy.bool_)
+        return bool(value)
+    _wrong(parameter, value, "True or False")
+
+
+def items(parameter: str, value: object, what: str) -> Sequence:
+    """A list parameter (``checkpoints=``, ``ignore=``, ``variables=``): a list or a tuple
+    (any Sequence), not one text (a sequence of letters) nor a mapping (its keys)."""
+    if isinstance(value, Sequence) and not isinstance(value, str | bytes):
+        return value
+    _wrong(parameter, value, f"a list of {what}")
+
+
+def text(parameter: str, value: object) -> str:
+    """A text parameter (``address=``)."""
+    if isinstance(value, str):
+        return value
+    _wrong(parameter, value, "text (a str)")
+
+
+def duration(value: object, dt: float | None = None, *, parameter: str = "duration") -> float:
+    """A run's length as ``--duration`` takes it (limits.run_length_problem; with the
+    behavior's ``dt``, at least one step), as a float, as click's FloatRange gives it: so
+    that ``duration=60`` is said ``60.0`` in JSON, as the command says it."""
+    from .limits import run_length_problem
+
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        _wrong(parameter, value, "a number of seconds")
+    try:
+        seconds = float(value)
+    except OverflowError:  # (an int beyond any float: out of range too)
+        seconds = math.inf
+    problem = run_length_problem(seconds, dt)
+    if problem:
+        from .errors import UsageError
+
+        raise UsageError(f"{parameter}={_given(value)!r}: {problem}")
+    return seconds
+
+
+def seed(value: object, *, parameter: str = "seed") -> int:
+    """A seed as ``--seed`` takes it (sim.seed's range), as an int (numpy's too: random
+    takes int, and Random('x') took any text)."""
+    from .errors import UsageError
+    from .limits import seed_problem
+
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise UsageError(f"{parameter}={value!r}: must be a whole number")
+    problem = seed_problem(int(value))
+    if problem:
+        raise UsageError(f"{parameter}={_given(value)!r}: {problem}")
+    return int(value)
+
+
+def override_texts(overrides: object) -> dict[str, str] | None:
+    """``overrides=`` (constant name -> value) as the texts ``--set`` would give: numbers
+    (int, float, numpy's) by their exact decimal (validate.override_text)."""
+    from collections.abc import Mapping
+
+    from .validate import override_text
+
+    if overrides is None:
+        return None
+    if not isinstance(overrides, Mapping):
+        _wrong("overrides", overrides, "a mapping of constant names to values, e.g. {'NAME': 1.5}")
+    for name in overrides:
+        if not isinstance(name, str):
+            from . import inputs
+
+            raise inputs.problem("set", "a constant's name must be text", key=name)
+    return {name: override_text(value) for name, value in overrides.items()}
+
+
+def _wrong(parameter: str, value: object, wanted: str) -> NoReturn:
     from .errors import UsageError
 
-    raise UsageError(
-        f"{parameter}={value!r}: expected a path (str or pathlib.Path), got {type(value).__name__}"
-    )
+    raise UsageError(f"{parameter}={value!r}: expected {wanted}, got {type(value).__name__}")
 
 
 def _given(value: object) -> object:
@@ -94,6 +178,12 @@ __all__ = [
     "MAX_JOBS",
     "PLOT_KINDS",
     "choice",
+    "duration",
+    "flag",
+    "items",
     "number",
+    "override_texts",
     "path",
+    "seed",
+    "text",
 ]

@@ -91,12 +91,12 @@ class Controller:
         """Load, validate and compile a behavior file for a real robot. ``overrides``
         replaces constants (as ``roombactl.run``'s do); ``seed`` defaults to the file's
         ``sim.seed``. Raises ``BehaviorFileError`` with every problem, located."""
-        from .options import path as path_text
-        from .validate import override_text, validate_file
+        from . import options
+        from .validate import validate_file
 
-        path = path_text("path", path)
-        texts = {name: override_text(value) for name, value in (overrides or {}).items()}
-        behavior = validate_file(path, texts or None)
+        path = options.path("path", path)
+        seed = options.seed(seed) if seed is not None else None
+        behavior = validate_file(path, options.override_texts(overrides) or None)
         return cls(behavior, seed=behavior.seed if seed is None else seed)
 
     def tick(self, robot: Robot, time: float = 0.0) -> str:

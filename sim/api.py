@@ -62,18 +62,12 @@ PathArg = str | os.PathLike[str]
 Overrides = Mapping[str, str | float]
 
 
-def _override_texts(overrides: Overrides | None) -> dict[str, str] | None:
-    """Numbers (int, float, numpy's) as the text ``--set`` would give (override_text)."""
-    from roombactl.engine.validate import override_text
-
-    if overrides is None:
-        return None
-    return {name: override_text(value) for name, value in overrides.items()}
-
-
-def _paths(paths: PathArg | Sequence[PathArg], *, parameter: str = "paths") -> list[str]:
+def _paths(
+    paths: PathArg | Sequence[PathArg], *, parameter: str = "paths", required: bool = True
+) -> list[str]:
     """One path is one file: a string is a sequence too, of one-letter "files". At least
-    one, as the CLI's FILES... (each a path, else a UsageError naming it: ``paths[1]``)."""
+    one if ``required``, as the CLI's FILES... (each a path, else a UsageError naming it:
+    ``paths[1]``)."""
     from roombactl.engine.errors import UsageError
 
     if isinstance(paths, str | os.PathLike):
@@ -81,7 +75,7 @@ def _paths(paths: PathArg | Sequence[PathArg], *, parameter: str = "paths") -> l
     if not isinstance(paths, Sequence):
         options.path(parameter, paths)  # (raises: not a path, nor a list of them)
     files = [options.path(f"{parameter}[{i}]", path) for i, path in enumerate(paths)]
-    if not files:
+    if not files and required:
         raise UsageError(f"{parameter}={paths!r}: no files given")
     return files
 
@@ -102,39 +96,43 @@ def _seed_list(seeds: Iterable[int] | str) -> list[int]:
         raise UsageError(f"seeds={seeds!r}: expected seeds as text ('0-9') or a list of them")
     found = set()
     for seed in seeds:
-        _checked_run(None, seed, dt=None)
-        found.add(int(seed))
+        found.add(options.seed(seed))
     if not found:  # (the CLI's --seeds: "no seeds given")
         raise UsageError(f"seeds={seeds!r}: no seeds given")
     return sorted(found)
 
 
-def _checked_run(duration: float | None, seed: int | None, dt: float | None) -> None:
-    """The API refuses what ``--duration`` and ``--seed`` refuse (engine.limits), in its
-    own words: a negative duration once ran 0 s, and NaN raised a bare ValueError."""
-    from roombactl.engine.errors import UsageError
-    from roombactl.engine.limits import run_length_problem, seed_problem
-
-    problem = run_length_problem(duration, dt) if duration is not None else ""
-    if problem:
-        raise UsageError(f"duration={duration!r}: {problem}")
-    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, numbers.Integral)):
-        raise UsageError(f"seed={seed!r}: must be a whole number")
-    if seed is not None and seed_problem(seed):
-        raise UsageError(f"seed={seed!r}: {seed_problem(seed)}")
-
-
-def _check_checkpoints(checkpoints: Sequence[float]) -> None:
-    """The times ``--coverage-at`` accepts (coverage_options.checkpoint_problem)."""
+def _check_checkpoints(checkpoints: Sequence[float]) -> tuple[float, ...]:
+    """The times ``--coverage-at`` accepts (coverage_options.checkpoint_problem), as
+    floats."""
     from roombactl.engine.errors import UsageError
 
     from .coverage_options import checkpoint_problem
 
-    for i, at in enumerate(checkpoints):
+    for i, at in enumerate(options.items("checkpoints", checkpoints, "seconds")):
         real = isinstance(at, numbers.Real) and not isinstance(at, bool)
         problem = checkpoint_problem(float(at)) if real else "must be a number of seconds"
         if problem:
             raise UsageError(f"checkpoints[{i}]={at!r}: {problem}")
+    return tuple(float(at) for at in checkpoints)
+
+
+def _window(window: object) -> tuple[float, float] | None:
+    """``window=``: (START, END) in seconds, as --window's START:END (END may be inf)."""
+    from roombactl.engine.errors import UsageError
+
+    from .observe.plot import window_problem
+
+    if window is None:
+        return None
+    if not isinstance(window, Sequence) or isinstance(window, str) or len(window) != 2:
+        raise UsageError(f"window={window!r}: expected (START, END) in seconds")
+    if not all(isinstance(t, numbers.Real) and not isinstance(t, bool) for t in window):
+        raise UsageError(f"window={window!r}: START and END must be numbers of seconds")
+    start, end = float(window[0]), float(window[1])
+    if window_problem(start, end):
+        raise UsageError(f"window={window!r}: {window_problem(start, end)}")
+    return start, end
 
 
 STDIN_NAME = "<stdin>"  # ... is called this in diagnostics
@@ -197,7 +195,7 @@ def prepare(
 def validated(path: PathArg, overrides: Overrides | None = None) -> ir.Behavior:
     """Load and validate a behavior file, without its world (``-``: standard input).
     Raises BehaviorFileError with every problem."""
-    path, texts = options.path("path", path), _override_texts(overrides)
+    path, texts = options.path("path", path), options.override_texts(overrides)
     if path == STDIN:
         from roombactl.engine.loader import load_file
         from roombactl.engine.validate import validate_loaded
@@ -259,6 +257,8 @@ def validate(
     them (sim.specs), without running anything. ``paths``: one file, or several."""
     from .specs import is_spec_file
 
+    warnings, strict = options.flag("warnings", warnings), options.flag("strict", strict)
+    ignore = options.items("ignore", ignore, "check names")
     found: list[Diagnostic] = []
     for path in _paths(paths):
         if is_world_file(path):  # `kind: world`: checked as a world, no behavior to analyse
@@ -293,6 +293,8 @@ def analyze(
     from roombactl.engine.analysis import analyze as static_checks
     from roombactl.engine.analysis import check_names
 
+    ignore = options.items("ignore", ignore, "check names")
+    strict = options.flag("strict", strict)
     check_names(ignore)
     behavior = path.behavior if isinstance(path, Prepared) else prepare(path).behavior
     found = static_checks(behavior, ignore=ignore)
@@ -323,17 +325,31 @@ def run(
     ``checkpoints`` (seconds), lands in ``result.extras["coverage"]``. ``engine``:
     ``python``, ``fast`` (compiled with numba: same results; hooks and sinks see the run
     after it, and cannot stop it) or ``auto`` (fast for long runs when numba is there)."""
+    from roombactl.engine.errors import UsageError
+
+    from .diagnostics import Thresholds
+
     options.choice("engine", engine, options.ENGINES)
     if coverage is not True and coverage is not False:  # a cell size, as --cell's
         options.number("coverage", coverage, options.CELL)
-    _check_checkpoints(checkpoints)
+    checkpoints = _check_checkpoints(checkpoints)
+    sinks = options.items("sinks", sinks, "sinks (roombactl.sim.observe.records.Sink)")
+    variables = options.items("variables", variables, "variable names")
+    record_poses = options.flag("record_poses", record_poses)
+    if not isinstance(diagnostics, bool | Thresholds):
+        raise UsageError(f"diagnostics={diagnostics!r}: expected True, False or a Thresholds")
+    if hook is not None and not callable(hook):
+        raise UsageError(f"hook={hook!r}: expected a function (a BlockHook) or None")
+    if seed is not None:
+        seed = options.seed(seed)
     prepared = (
         path if isinstance(path, Prepared) else prepare(path, overrides=overrides, world=world)
     )
     behavior = prepared.behavior
-    _checked_run(duration, seed, behavior.dt)
+    if duration is not None:
+        duration = options.duration(duration, behavior.dt)
     compiled: CompiledBehavior = prepared.compiled(events=bool(sinks))
-    seed = behavior.seed if seed is None else int(seed)  # (numpy's too: random takes int)
+    seed = behavior.seed if seed is None else seed
     steps = prepared.steps(duration)
     fast: Any = None  # the fast engine module, when it runs this
     if engine != "python":
@@ -593,20 +609,19 @@ def compare(
 
     seed_list = _seed_list(seeds)
     files = _paths(paths)
-    _checked_run(duration, None, dt=None)  # (the range only: each file has its dt)
+    options.duration(duration)  # (the range only: each file has its dt)
     if jobs is not None:
         options.number("jobs", jobs, options.JOBS)
     if cell is not None:
         options.number("cell", cell, options.CELL)
-    _check_checkpoints(checkpoints)
     settings = cmp.Settings(
         duration,
         world,
         DEFAULT_CELL if cell is None else cell,
-        cmp.default_checkpoints(duration, tuple(checkpoints)),
+        cmp.default_checkpoints(duration, _check_checkpoints(checkpoints)),
     )
     outcome = cmp.run_all(
-        files, seed_list, settings, overrides=_override_texts(overrides), jobs=jobs
+        files, seed_list, settings, overrides=options.override_texts(overrides), jobs=jobs
     )
     return Comparison(list(outcome.aggregates), seed_list, duration)
 
@@ -715,7 +730,7 @@ def plot_data(
     from .observe.plot import PathRecorder, PlotData
 
     options.number("cell", cell, options.CELL)
-    _check_checkpoints(checkpoints)
+    checkpoints, given, window = _check_checkpoints(checkpoints), window, _window(window)
     if duration is None and window is not None and math.isfinite(window[1]):
         from roombactl.engine.errors import UsageError
         from roombactl.engine.limits import run_length_problem
@@ -724,7 +739,7 @@ def plot_data(
         # a duration would be, and said to be END.
         problem = run_length_problem(window[1], prepared.behavior.dt)
         if problem:
-            raise UsageError(f"window={tuple(window)!r}: END {problem}")
+            raise UsageError(f"window={given!r}: END {problem}")
         duration = window[1]
     recorder = PathRecorder()
     tracker = tracker_for(prepared, cell=cell, checkpoints=checkpoints, track_first=track_first)
@@ -766,6 +781,7 @@ def plot_data_from_trace(
     from .observe.plot import PathRecorder, PlotData
     from .observe.table import replay_jsonl
 
+    checkpoints, window = _check_checkpoints(checkpoints), _window(window)
     header, rows = read_jsonl(options.path("path", path))
     if radius is None:
         radius = float(header.get("radius", 0.17))  # traces before 0.1 did not say

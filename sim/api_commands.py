@@ -10,7 +10,6 @@ roomba-lab-fsm (fsm)
 
 from __future__ import annotations
 
-import os
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
@@ -23,8 +22,7 @@ from .api import (
     Overrides,
     PathArg,
     _check_checkpoints,
-    _checked_run,
-    _override_texts,
+    _paths,
     _seed_list,
     generated_loop,
     prepare,
@@ -51,6 +49,9 @@ def _varies(vary: Mapping[str, VaryValues]) -> list[Vary]:
         raise UsageError(f"vary={vary!r}: give the constants to vary, e.g. {{'NAME': '1:5:5'}}")
     found = []
     for name, values in vary.items():
+        if not isinstance(values, str | Sequence):
+            why = "expected 'FIRST:LAST:COUNT', 'V1,V2,...' or a list of values"
+            raise problem("vary", why, key=name, value=values)
         spec = values if isinstance(values, str) else ",".join(map(override_text, values))
         try:
             found.append(parse_vary(f"{name}={spec}"))
@@ -99,18 +100,18 @@ def sweep(
 
     file = options.path("path", path)
     seed_list = _seed_list(seeds)
-    _checked_run(duration, None, dt=None)  # (the range only: the file's dt is checked as it runs)
+    options.duration(duration)  # (the range only: the file's dt is checked as it runs)
     for name, value, allowed in (("jobs", jobs, options.JOBS), ("chunk", chunk, options.CHUNK)):
         if value is not None:
             options.number(name, value, allowed)
     options.number("cell", cell, options.CELL)
-    _check_checkpoints(checkpoints)
+    at = _check_checkpoints(checkpoints)
     options.choice("executor", executor, options.EXECUTORS)
+    if address is not None:
+        options.text("address", address)
     varies = _varies(vary)
-    fixed = _override_texts(overrides) or {}
-    settings = cmp.Settings(
-        duration, world, cell, cmp.default_checkpoints(duration, tuple(checkpoints))
-    )
+    fixed = options.override_texts(overrides) or {}
+    settings = cmp.Settings(duration, world, cell, cmp.default_checkpoints(duration, at))
     (base,) = cmp.prepare_all([cmp.Variant(file, tuple(sorted(fixed.items())))], settings)
     sw.check_names(varies, base, fixed)
     variants, _, points = sw.points_of(file, varies, fixed)
@@ -190,12 +191,12 @@ def test(
     """
     from .specs.command import NO_STDIN, NoSpecs, run_tests, write_atomic
 
-    given = [paths] if isinstance(paths, str | os.PathLike) else paths
-    targets = [options.path(f"paths[{i}]", p) for i, p in enumerate(given)] if given else []
+    targets = _paths(paths, required=False)
     if "-" in targets:
         raise UsageError(f"paths[{targets.index('-')}]='-': {NO_STDIN}")
     if jobs is not None:
         options.number("jobs", jobs, options.JOBS)
+    full, coverage = options.flag("full", full), options.flag("coverage", coverage)
     out = options.path("junit", junit) if junit is not None else None
     try:
         report = run_tests(targets, jobs=jobs, full=full, coverage=coverage)

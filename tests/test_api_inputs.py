@@ -305,3 +305,193 @@ def test_the_controller_names_its_path_too():
     assert api_error(roombactl.Controller.from_file, 42) == (
         "path=42: expected a path (str or pathlib.Path), got int"
     )
+
+
+# -- every parameter of the API, given a value of the wrong type ----------------------------
+
+SPEC = "behaviors/specs/fsm.spec.yaml"
+ONE_RUN = {"duration": 1}
+ONE_SWEEP = {"vary": {"GO_BACK_TIME": "1:2:2"}, "seeds": "0", "duration": 1}
+ONE_COMPARE = {"seeds": "0", "duration": 1}
+NOT_A_PATH = "expected a path (str or pathlib.Path), got"
+NOT_OVERRIDES = "expected a mapping of constant names to values, e.g. {'NAME': 1.5}, got"
+FROM = roombactl.Controller.from_file
+
+# (function, its other arguments, the parameter given, the wrong value, the error expected and
+# its message). Each once failed deep inside, as a bare TypeError or AttributeError, or was
+# taken as it was (full='x' is truthy, Random('x') takes text), or named None as nothing.
+WRONG_TYPES = [
+    ("validate", (), {}, "paths", 42, roombactl.UsageError, f"paths=42: {NOT_A_PATH} int"),
+    ("validate", (FSM,), {}, "warnings", "x", roombactl.UsageError,
+     "warnings='x': expected True or False, got str"),
+    ("validate", (FSM,), {}, "strict", "x", roombactl.UsageError,
+     "strict='x': expected True or False, got str"),
+    ("validate", (FSM,), {}, "ignore", 5, roombactl.UsageError,
+     "ignore=5: expected a list of check names, got int"),
+    ("validate", (FSM,), {}, "ignore", {"trap-state": 1}, roombactl.UsageError,
+     "ignore={'trap-state': 1}: expected a list of check names, got dict"),
+    ("analyze", (), {}, "path", 42, roombactl.UsageError, f"path=42: {NOT_A_PATH} int"),
+    ("analyze", (FSM,), {}, "ignore", None, roombactl.UsageError,
+     "ignore=None: expected a list of check names, got NoneType"),
+    ("analyze", (FSM,), {}, "strict", "x", roombactl.UsageError,
+     "strict='x': expected True or False, got str"),
+    ("prepare", (), {}, "path", 42, roombactl.UsageError, f"path=42: {NOT_A_PATH} int"),
+    ("prepare", (), {}, "path", SPEC, roombactl.BehaviorFileError,  # (a file's content)
+     f"{SPEC}:4:1: kind: missing required key 'kind' (fsm or bt); this is a spec: run it with "
+     f"roombactl test {SPEC}"),
+    ("prepare", (FSM,), {}, "overrides", [1], roombactl.UsageError,
+     f"overrides=[1]: {NOT_OVERRIDES} list"),
+    ("prepare", (FSM,), {}, "overrides", {5: 1}, roombactl.UsageError,
+     "overrides[5]: a constant's name must be text"),
+    ("prepare", (FSM,), {}, "world", 5, roombactl.UsageError,
+     f"world='5': unknown world '5'; {SHIPPED}"),
+    ("run", (), ONE_RUN, "path", None, roombactl.UsageError, f"path=None: {NOT_A_PATH} NoneType"),
+    ("run", (FSM,), {}, "duration", "x", roombactl.UsageError,
+     "duration='x': expected a number of seconds, got str"),
+    ("run", (FSM,), ONE_RUN, "seed", "x", roombactl.UsageError, "seed='x': must be a whole number"),
+    ("run", (FSM,), ONE_RUN, "overrides", 5, roombactl.UsageError,
+     f"overrides=5: {NOT_OVERRIDES} int"),
+    ("run", (FSM,), ONE_RUN, "world", 5, roombactl.UsageError,
+     f"world='5': unknown world '5'; {SHIPPED}"),
+    ("run", (FSM,), ONE_RUN, "sinks", 5, roombactl.UsageError,
+     "sinks=5: expected a list of sinks (roombactl.sim.observe.records.Sink), got int"),
+    ("run", (FSM,), ONE_RUN, "hook", 5, roombactl.UsageError,
+     "hook=5: expected a function (a BlockHook) or None"),
+    ("run", (FSM,), ONE_RUN, "record_poses", "x", roombactl.UsageError,
+     "record_poses='x': expected True or False, got str"),
+    ("run", (FSM,), ONE_RUN, "diagnostics", "x", roombactl.UsageError,
+     "diagnostics='x': expected True, False or a Thresholds"),
+    ("run", (FSM,), ONE_RUN, "coverage", "x", roombactl.UsageError,
+     "coverage='x': must be a number"),
+    ("run", (FSM,), ONE_RUN, "checkpoints", 5, roombactl.UsageError,
+     "checkpoints=5: expected a list of seconds, got int"),
+    ("run", (FSM,), ONE_RUN, "engine", None, roombactl.UsageError,
+     "engine=None: unknown engine; choose from python, fast, auto"),
+    ("run", (FSM,), ONE_RUN, "variables", "heading", roombactl.UsageError,
+     "variables='heading': expected a list of variable names, got str"),
+    ("trace", (), {}, "path", 42, roombactl.UsageError, f"path=42: {NOT_A_PATH} int"),
+    ("trace", (FSM,), {}, "duration", "x", roombactl.UsageError,
+     "duration='x': expected a number of seconds, got str"),
+    ("trace", (FSM,), ONE_RUN, "seed", 1.5, roombactl.UsageError,
+     "seed=1.5: must be a whole number"),
+    ("trace", (FSM,), ONE_RUN, "overrides", [1], roombactl.UsageError,
+     f"overrides=[1]: {NOT_OVERRIDES} list"),
+    ("trace", (FSM,), ONE_RUN, "world", 5, roombactl.UsageError,
+     f"world='5': unknown world '5'; {SHIPPED}"),
+    ("trace", (FSM,), ONE_RUN, "variables", {"heading": 1}, roombactl.UsageError,
+     "variables={'heading': 1}: expected a list of variable names, got dict"),
+    ("compare", (), ONE_COMPARE, "paths", 42, roombactl.UsageError, f"paths=42: {NOT_A_PATH} int"),
+    ("compare", ([FSM],), ONE_COMPARE, "seeds", {"a": 1}, roombactl.UsageError,
+     "seed='a': must be a whole number"),
+    ("compare", ([FSM],), {"seeds": "0"}, "duration", "x", roombactl.UsageError,
+     "duration='x': expected a number of seconds, got str"),
+    ("compare", ([FSM],), ONE_COMPARE, "overrides", [1], roombactl.UsageError,
+     f"overrides=[1]: {NOT_OVERRIDES} list"),
+    ("compare", ([FSM],), ONE_COMPARE, "world", 5, roombactl.UsageError,
+     f"world='5': unknown world '5'; {SHIPPED}"),
+    ("compare", ([FSM],), ONE_COMPARE, "jobs", "x", roombactl.UsageError,
+     "jobs='x': must be a whole number"),
+    ("compare", ([FSM],), ONE_COMPARE, "cell", "x", roombactl.UsageError,
+     "cell='x': must be a number"),
+    ("compare", ([FSM],), ONE_COMPARE, "checkpoints", 5, roombactl.UsageError,
+     "checkpoints=5: expected a list of seconds, got int"),
+    ("plot", (), ONE_RUN, "path", 42, roombactl.UsageError, f"path=42: {NOT_A_PATH} int"),
+    ("plot", (FSM,), ONE_RUN, "kind", None, roombactl.UsageError,
+     "kind=None: unknown kind; choose from path, coverage, timeline"),
+    ("plot", (FSM,), ONE_RUN, "output", 5, roombactl.UsageError, f"output=5: {NOT_A_PATH} int"),
+    ("plot", (FSM,), {}, "duration", "x", roombactl.UsageError,
+     "duration='x': expected a number of seconds, got str"),
+    ("plot", (FSM,), ONE_RUN, "seed", "x", roombactl.UsageError, "seed='x': must be a whole number"),
+    ("plot", (FSM,), ONE_RUN, "overrides", [1], roombactl.UsageError,
+     f"overrides=[1]: {NOT_OVERRIDES} list"),
+    ("plot", (FSM,), ONE_RUN, "world", 5, roombactl.UsageError,
+     f"world='5': unknown world '5'; {SHIPPED}"),
+    ("plot", (FSM,), ONE_RUN, "window", 5, roombactl.UsageError,
+     "window=5: expected (START, END) in seconds"),
+    ("plot", (FSM,), ONE_RUN, "window", ("a", "b"), roombactl.UsageError,
+     "window=('a', 'b'): START and END must be numbers of seconds"),
+    ("plot", (FSM,), ONE_RUN, "cell", "x", roombactl.UsageError, "cell='x': must be a number"),
+    ("sweep", (), ONE_SWEEP, "path", 42, roombactl.UsageError, f"path=42: {NOT_A_PATH} int"),
+    ("sweep", (FSM,), ONE_SWEEP, "vary", {"GO_BACK_TIME": 5}, roombactl.UsageError,
+     "vary['GO_BACK_TIME']=5: expected 'FIRST:LAST:COUNT', 'V1,V2,...' or a list of values"),
+    ("sweep", (FSM,), ONE_SWEEP, "vary", [1], roombactl.UsageError,
+     "vary=[1]: give the constants to vary, e.g. {'NAME': '1:5:5'}"),
+    ("sweep", (FSM,), ONE_SWEEP, "seeds", 5, roombactl.UsageError,
+     "seeds=5: expected seeds as text ('0-9') or a list of them"),
+    ("sweep", (FSM,), ONE_SWEEP, "duration", "x", roombactl.UsageError,
+     "duration='x': expected a number of seconds, got str"),
+    ("sweep", (FSM,), ONE_SWEEP, "overrides", [1], roombactl.UsageError,
+     f"overrides=[1]: {NOT_OVERRIDES} list"),
+    ("sweep", (FSM,), ONE_SWEEP, "world", 5, roombactl.UsageError,
+     f"world='5': unknown world '5'; {SHIPPED}"),
+    ("sweep", (FSM,), ONE_SWEEP, "jobs", "x", roombactl.UsageError,
+     "jobs='x': must be a whole number"),
+    ("sweep", (FSM,), ONE_SWEEP, "executor", None, roombactl.UsageError,
+     "executor=None: unknown executor; choose from local, dask"),
+    ("sweep", (FSM,), {**ONE_SWEEP, "executor": "dask"}, "address", 5, roombactl.UsageError,
+     "address=5: expected text (a str), got int"),
+    ("sweep", (FSM,), ONE_SWEEP, "chunk", "x", roombactl.UsageError,
+     "chunk='x': must be a whole number"),
+    ("sweep", (FSM,), ONE_SWEEP, "cell", "x", roombactl.UsageError, "cell='x': must be a number"),
+    ("sweep", (FSM,), ONE_SWEEP, "checkpoints", 5, roombactl.UsageError,
+     "checkpoints=5: expected a list of seconds, got int"),
+    ("graph", (), {}, "path", 42, roombactl.UsageError, f"path=42: {NOT_A_PATH} int"),
+    ("graph", (FSM,), {}, "format", None, roombactl.UsageError,
+     "format=None: unknown format; choose from mermaid, dot, text, btcpp"),
+    ("test", (), {}, "paths", 42, roombactl.UsageError, f"paths=42: {NOT_A_PATH} int"),
+    ("test", (), {}, "paths", {"a": 1}, roombactl.UsageError,
+     f"paths={{'a': 1}}: {NOT_A_PATH} dict"),
+    ("test", (SPEC,), {}, "jobs", "x", roombactl.UsageError, "jobs='x': must be a whole number"),
+    ("test", (SPEC,), {}, "full", "x", roombactl.UsageError,
+     "full='x': expected True or False, got str"),
+    ("test", (SPEC,), {}, "coverage", "x", roombactl.UsageError,
+     "coverage='x': expected True or False, got str"),
+    ("test", (SPEC,), {}, "junit", 5, roombactl.UsageError, f"junit=5: {NOT_A_PATH} int"),
+    ("compile", (), {}, "path", 42, roombactl.UsageError, f"path=42: {NOT_A_PATH} int"),
+    ("compile", (FSM,), {}, "world", 5, roombactl.UsageError,
+     f"world='5': unknown world '5'; {SHIPPED}"),
+    ("compile", (FSM,), {}, "overrides", [1], roombactl.UsageError,
+     f"overrides=[1]: {NOT_OVERRIDES} list"),
+    ("Controller.from_file", (), {}, "path", 42, roombactl.UsageError,
+     f"path=42: {NOT_A_PATH} int"),
+    ("Controller.from_file", (FSM,), {}, "overrides", [1], roombactl.UsageError,
+     f"overrides=[1]: {NOT_OVERRIDES} list"),
+    ("Controller.from_file", (FSM,), {}, "seed", "x", roombactl.UsageError,
+     "seed='x': must be a whole number"),
+]  # fmt: skip
+
+
+def _api_function(name: str):
+    return FROM if name == "Controller.from_file" else getattr(roombactl, name)
+
+
+@pytest.mark.parametrize(
+    ("function", "args", "others", "parameter", "value", "error", "message"),
+    WRONG_TYPES,
+    ids=[f"{case[0]}-{case[3]}={case[4]!r}" for case in WRONG_TYPES],
+)
+def test_a_parameter_of_the_wrong_type_is_refused_naming_it(
+    function, args, others, parameter, value, error, message
+):
+    """``run(checkpoints=5)``, ``test(42)``, ``sweep(duration='x')``, ``compile(overrides=[1])``
+    raised a bare TypeError or AttributeError; ``engine=None`` was said ``engine=:``."""
+    call = _api_function(function)
+    with pytest.raises(error) as raised:
+        call(*args, **{**others, parameter: value})
+    assert type(raised.value) is not TypeError
+    assert str(raised.value) == message
+
+
+def test_every_parameter_of_every_api_function_has_a_wrong_type_case():
+    """The net above covers every parameter: one added to the API needs a case here."""
+    import inspect
+
+    functions = [n for n in roombactl.__all__ if inspect.isfunction(getattr(roombactl, n))]
+    covered = {(case[0], case[3]) for case in WRONG_TYPES}
+    missing = [
+        (name, parameter)
+        for name in [*functions, "Controller.from_file"]
+        for parameter in inspect.signature(_api_function(name)).parameters
+        if (name, parameter) not in covered
+    ]
+    assert missing == []

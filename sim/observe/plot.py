@@ -192,9 +192,16 @@ def parse_window(text: str | None) -> tuple[float, float] | None:
         raise ValueError("expected START:END in seconds, e.g. 3:25")
     t0 = float(start) if start.strip() else 0.0
     t1 = float(end) if end.strip() else math.inf
-    if not (t0 >= 0 and t1 > t0 and not math.isnan(t1)):
-        raise ValueError("the window needs 0 <= START < END")
+    if window_problem(t0, t1):
+        raise ValueError(window_problem(t0, t1))
     return t0, t1
+
+
+def window_problem(t0: float, t1: float) -> str:
+    """Why (START, END) is no window, or '' (--window's and the API's window= rule)."""
+    if not (t0 >= 0 and t1 > t0 and not math.isnan(t1)):
+        return "the window needs 0 <= START < END"
+    return ""
 
 
 def _figure(size: tuple[float, float], layout: str):

@@ -23,7 +23,7 @@ from roombactl.engine.expressions import (
     constant_number,
     suggest,
 )
-from roombactl.engine.inputs import InputError
+from roombactl.engine.inputs import NOTHING, InputError
 from roombactl.engine.library import BOOL, NUMBER, OPTIONAL_SENSORS
 from roombactl.engine.limits import run_length_problem, seed_problem
 from roombactl.engine.loader import PathKey, SourceMap, describe, file_problem, load_file
@@ -154,7 +154,7 @@ class _Checker:
             elif own is not None and str(bad.key) not in own:
                 self.error(path, f"{bad.key} (from the spec's set): {bad.problem}")
             else:
-                self.error((*path, str(bad.key)), bad.problem, key=bad.value is None)
+                self.error((*path, str(bad.key)), bad.problem, key=bad.value is NOTHING)
         if not bads:  # (no other error is expected here: said as it is, at the setting)
             self.error(path, str(exc))
 
