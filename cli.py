@@ -1218,19 +1218,7 @@ def compare(
     if as_json:
         import json
 
-        worlds = list(dict.fromkeys(r.world for r in rows if r.world))
-        payload = {
-            **outcome.status(),
-            "seeds": cmp.seeds_text(seed_list),
-            "seed_count": len(seed_list),
-            "duration": duration,
-            "world": world if world is not None else (worlds[0] if len(worlds) == 1 else None),
-            "coverage": coverage,
-            "cell": cell if coverage else None,
-            "checkpoints": [f"{c:g}" for c in checkpoints] if coverage else [],
-            "behaviors": [row.to_json() for row in rows],
-        }
-        click.echo(json.dumps(payload, indent=2))
+        click.echo(json.dumps(cmp.json_payload(outcome, seed_list, settings), indent=2))
     elif not as_csv:
         caption = outcome.caption("mean, min–max so far")
         _print_rich(cmp.render_table(rows, title, caption), _table_stream(out_path))

@@ -33,7 +33,7 @@ from .world import World, check_start, is_world_file, load_world, world_file_dia
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-    from .compare import Aggregate
+    from .compare import Aggregate, Outcome, Settings
     from .diagnostics import Thresholds
     from .observe.plot import PlotData
 
@@ -561,16 +561,15 @@ class Comparison:
     rows: list[Aggregate]
     seeds: list[int]
     duration: float
+    settings: Settings = field(repr=False)
+    outcome: Outcome = field(repr=False)
 
     def to_json(self) -> dict:
-        """The figures ``roombactl compare --json`` prints, per behavior."""
-        from .compare import seeds_text
+        """What ``roombactl compare --json`` prints (``json.dumps(..., indent=2)`` gives
+        the same text): the figures per behavior, and the settings they were run with."""
+        from .compare import json_payload
 
-        return {
-            "seeds": seeds_text(self.seeds),
-            "duration": self.duration,
-            "behaviors": [row.to_json() for row in self.rows],
-        }
+        return json_payload(self.outcome, self.seeds, self.settings)
 
     def table(self) -> Any:
         """The rich table ``roombactl compare`` prints."""
@@ -609,7 +608,7 @@ def compare(
 
     seed_list = _seed_list(seeds)
     files = _paths(paths)
-    options.duration(duration)  # (the range only: each file has its dt)
+    duration = options.duration(duration)  # (the range only: each file has its dt)
     if jobs is not None:
         options.number("jobs", jobs, options.JOBS)
     if cell is not None:
@@ -617,13 +616,13 @@ def compare(
     settings = cmp.Settings(
         duration,
         world,
-        DEFAULT_CELL if cell is None else cell,
+        DEFAULT_CELL if cell is None else float(cell),
         cmp.default_checkpoints(duration, _check_checkpoints(checkpoints)),
     )
     outcome = cmp.run_all(
         files, seed_list, settings, overrides=options.override_texts(overrides), jobs=jobs
     )
-    return Comparison(list(outcome.aggregates), seed_list, duration)
+    return Comparison(list(outcome.aggregates), seed_list, duration, settings, outcome)
 
 
 @api_names

@@ -100,7 +100,9 @@ def sweep(
 
     file = options.path("path", path)
     seed_list = _seed_list(seeds)
-    options.duration(duration)  # (the range only: the file's dt is checked as it runs)
+    # (the range only: the file's dt is checked as it runs; a float, as --duration's, for
+    # to_json to say what sweep --json says)
+    duration = options.duration(duration)
     for name, value, allowed in (("jobs", jobs, options.JOBS), ("chunk", chunk, options.CHUNK)):
         if value is not None:
             options.number(name, value, allowed)
@@ -111,7 +113,7 @@ def sweep(
         options.text("address", address)
     varies = _varies(vary)
     fixed = options.override_texts(overrides) or {}
-    settings = cmp.Settings(duration, world, cell, cmp.default_checkpoints(duration, at))
+    settings = cmp.Settings(duration, world, float(cell), cmp.default_checkpoints(duration, at))
     (base,) = cmp.prepare_all([cmp.Variant(file, tuple(sorted(fixed.items())))], settings)
     sw.check_names(varies, base, fixed)
     variants, _, points = sw.points_of(file, varies, fixed)

@@ -505,6 +505,27 @@ class Outcome:
         return {"complete": self.complete, "runs_done": self.done, "runs_total": self.total}
 
 
+def json_payload(outcome: Outcome, seeds: Sequence[int], settings: Settings) -> dict:
+    """What ``roombactl compare --json`` prints, and the API's Comparison.to_json: the
+    world is the one given, else the files' own when they share it."""
+    rows = outcome.aggregates
+    worlds = list(dict.fromkeys(r.world for r in rows if r.world))
+    coverage = settings.cell is not None
+    return {
+        **outcome.status(),
+        "seeds": seeds_text(seeds),
+        "seed_count": len(seeds),
+        "duration": settings.duration,
+        "world": settings.world
+        if settings.world is not None
+        else (worlds[0] if len(worlds) == 1 else None),
+        "coverage": coverage,
+        "cell": settings.cell,
+        "checkpoints": [f"{c:g}" for c in settings.checkpoints] if coverage else [],
+        "behaviors": [row.to_json() for row in rows],
+    }
+
+
 def counted(n: int, noun: str) -> str:
     """``1 seed``, ``2 seeds``."""
     return f"{n} {noun}{'' if n == 1 else 's'}"

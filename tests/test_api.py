@@ -166,10 +166,15 @@ def test_run_result_repr_is_one_short_line_and_html_is_the_summary():
 
 
 def test_compare_gives_the_figures_of_the_cli():
-    got = roombactl.compare([FSM, BT], seeds="0-1", duration=30)
-    args = ["compare", FSM, BT, "--seeds", "0-1", "--duration", "30", "--json", "-j", "1"]
+    """to_json() is compare --json as text: it held seeds, duration and the figures only,
+    and as a dict its "duration": 30 equalled the command's 30.0 (the numbers are ints)."""
+    got = roombactl.compare([FSM, BT], seeds="0-1", duration=30, cell=1, checkpoints=[10])
+    args = ["compare", FSM, BT, "--seeds", "0-1", "--duration", "30", "--cell", "1",
+            "--coverage-at", "10", "--json", "-j", "1"]  # fmt: skip
     cli = CliRunner().invoke(main, args)
     assert cli.exit_code == 0, cli.output
+    assert json.dumps(got.to_json(), indent=2) + "\n" == cli.stdout
+    assert '"duration": 30.0,' in cli.stdout and '"cell": 1.0,' in cli.stdout
     want = json.loads(cli.stdout)["behaviors"]
     assert [row.to_json() for row in got.rows] == want
     assert repr(got) == "<Comparison of roomba-lab-fsm, roomba-lab-bt over 2 seeds, 30 s each>"

@@ -37,14 +37,19 @@ def test_the_commands_are_in_the_api():
 
 
 def test_sweep_gives_the_figures_of_sweep_json():
+    """Compared as text: as dicts, the API's "duration": 20 equalled the command's 20.0 (and
+    "cell": 1 its 1.0), which json.dumps writes differently. The numbers are given as ints."""
     found = roombactl.sweep(
         FSM, vary={"MOVE_FORWARD_TIME": "1:3:2", "GO_BACK_TIME": [0.5, 1]},
-        seeds="0-1", duration=20, overrides={"FORWARD_SPEED": 0.4},
+        seeds="0-1", duration=20, overrides={"FORWARD_SPEED": 0.4}, cell=1, checkpoints=[10],
     )  # fmt: skip
     args = ["sweep", FSM, "--vary", "MOVE_FORWARD_TIME=1:3:2", "--vary", "GO_BACK_TIME=0.5,1",
-            "--set", "FORWARD_SPEED=0.4", "--seeds", "0-1", "--duration", "20", "--json", "-j", "1"]  # fmt: skip
-    want = json.loads(cli(*args))
-    assert found.to_json() == want
+            "--set", "FORWARD_SPEED=0.4", "--seeds", "0-1", "--duration", "20", "--cell", "1",
+            "--coverage-at", "10", "--json", "-j", "1"]  # fmt: skip
+    text = cli(*args)
+    assert json.dumps(found.to_json(), indent=2) + "\n" == text
+    want = json.loads(text)
+    assert '"duration": 20.0,' in text and '"cell": 1.0,' in text
     assert [p.to_json() for p in found.points] == want["points"]
     assert [p.values for p in found.points] == [
         {"MOVE_FORWARD_TIME": 1.0, "GO_BACK_TIME": 0.5},
