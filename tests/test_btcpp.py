@@ -493,3 +493,72 @@ def test_a_binding_no_subtree_port_can_name_is_a_located_warning(tmp_path):
         f"{top}:4:35: warning: tree.remap._x: BehaviorTree.CPP takes no SubTree port named "
         "'_x' (a port name starts with a letter and is not name or ID): the XML leaves it out"
     ]
+
+
+def subtree_ids_resolve(xml: ET.Element) -> dict[str, ET.Element]:
+    """Every <BehaviorTree> by its ID, after checking that no two share an ID and that
+    every <SubTree> names exactly one of them, never the main tree."""
+    ids = [tree.get("ID") for tree in xml.findall("BehaviorTree")]
+    assert len(ids) == len(set(ids)), ids
+    used = [s.get("ID") for s in xml.iter("SubTree")]
+    assert all(ids.count(i) == 1 for i in used), (used, ids)
+    assert xml.get("main_tree_to_execute") not in used
+    return {tree.get("ID"): tree for tree in xml.findall("BehaviorTree")}
+
+
+# An included file named esc whose tree is one sequence around the leaf LEAF.
+ESC = (
+    "kind: bt\nname: esc\nconstants: {T: 1}\n"
+    "tree: {type: sequence, name: s, children: [{type: action, name: LEAF, success: t > T}]}\n"
+)
+
+
+def includer(path: Path, name: str, *children: str) -> str:
+    """The export of a tree named ``name``, written at ``path``: a sequence of ``children``."""
+    items = "".join(f"    - {child}\n" for child in children)
+    path.write_text(
+        f"kind: bt\nname: {name}\ntree:\n  type: sequence\n  name: root\n  children:\n{items}"
+    )
+    return render(validate_file(str(path)), "btcpp")
+
+
+def test_files_named_alike_but_written_differently_get_file_name_2(tmp_path):
+    # docs/nodes.md: instances written alike share one definition, else FILE_NAME_2.
+    for folder, leaf in (("a", "A"), ("b", "B")):
+        (tmp_path / folder).mkdir()
+        (tmp_path / folder / "esc.yaml").write_text(ESC.replace("LEAF", leaf))
+    text = includer(
+        tmp_path / "two.yaml",
+        "two",
+        "{include: a/esc.yaml, name: first, with: {T: 2}}",
+        "{include: b/esc.yaml, name: second, with: {T: 3}}",
+        "{include: a/esc.yaml, name: third, with: {T: 4}}",
+    )
+    trees = subtree_ids_resolve(ET.fromstring(text))
+    assert list(trees) == ["two", "esc", "esc_2"]
+    first, second, third = trees["two"].find("Sequence")
+    assert [(s.get("name"), s.get("ID"), s.get("T")) for s in (first, second, third)] == [
+        ("first", "esc", "2"),
+        ("second", "esc_2", "3"),
+        ("third", "esc", "4"),  # the first's file again: its definition, shared
+    ]
+    assert [e.tag for e in trees["esc"].iter()][1:] == ["Sequence", "A"]
+    assert [e.tag for e in trees["esc_2"].iter()][1:] == ["Sequence", "B"]
+    behaviortree_cpp_verifies(text)
+
+
+def test_an_included_file_named_like_its_includer_does_not_take_the_main_id(tmp_path):
+    # The main tree's ID is reserved: a SubTree ID="esc" would run the includer itself.
+    (tmp_path / "a").mkdir()
+    (tmp_path / "a" / "esc.yaml").write_text(ESC.replace("LEAF", "A"))
+    text = includer(
+        tmp_path / "top.yaml", "esc", "{include: a/esc.yaml, name: inner, with: {T: 2}}"
+    )
+    xml = ET.fromstring(text)
+    trees = subtree_ids_resolve(xml)
+    assert xml.get("main_tree_to_execute") == "esc"
+    assert list(trees) == ["esc", "esc_2"]
+    (inner,) = trees["esc"].find("Sequence")
+    assert (inner.tag, inner.attrib) == ("SubTree", {"ID": "esc_2", "name": "inner", "T": "2"})
+    assert [e.tag for e in trees["esc_2"].iter()][1:] == ["Sequence", "A"]
+    behaviortree_cpp_verifies(text)
