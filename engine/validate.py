@@ -48,7 +48,6 @@ from .loader import (
     PathKey,
     SourceMap,
     describe,
-    format_path,
     load_file,
     load_text,
     paused_gc,
@@ -322,10 +321,9 @@ def _plain(
 ) -> Diagnostic:
     kind, field = err["type"], str(path[-1]) if path else ""
     if kind == "missing":
-        line, col = source.locate(path[:-1])
-        return Diagnostic(
-            source.file, line, col, format_path(path), f"missing required key {field!r}"
-        )
+        # Through the source map, as every other error: a state's tree says its prefix
+        # (states.A.tree.child). The key has no place, so it is located at its mapping.
+        return source.diagnostic(path, f"missing required key {field!r}")
     if kind == "extra_forbidden":
         why = _misplaced(err, field)
         if why is not None:

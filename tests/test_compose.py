@@ -1174,6 +1174,28 @@ def test_errors_inside_a_state_tree_are_located_under_the_states_tree(tmp_path):
     ]
 
 
+def test_a_missing_key_in_a_state_tree_is_under_the_states_tree(tmp_path):
+    # A missing key was placed by its path alone, without the state's prefix.
+    path = write(
+        tmp_path,
+        "ts.yaml",
+        """\
+        kind: fsm
+        name: ts
+        initial: A
+        states:
+          A:
+            tree: {type: inverter, name: inv, children: [{type: action, name: Go}]}
+            transitions: [{when: tree_status == failure, to: B}]
+          B: {final: success}
+        """,
+    )
+    assert errors(path) == [
+        f"{path}:6:11: states.A.tree.child: missing required key 'child'",
+        f"{path}:6:39: states.A.tree.children: key 'children' does not belong here",
+    ]
+
+
 def test_outcomes_cross_from_a_tree_to_a_machine_to_a_tree(tmp_path):
     """tree -> machine leaf -> state tree: the inner tree's SUCCESS moves the machine to
     its final state, which finishes the leaf, which lets the outer sequence go on."""
