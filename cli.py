@@ -1327,7 +1327,7 @@ def sweep(
         sw.write_csv(sys.stdout, aggs, numbers, keys, best, cmp.leaf_names([base]))
     else:
         _print_rich(
-            sw.render_table(aggs, labels, key, best, title, outcome.caption()),
+            sw.render_table(aggs, labels, key, best, title, outcome.caption(), where),
             _table_stream(out_path),
         )
     if plot_path and outcome.done:

@@ -718,13 +718,12 @@ def render_table(rows: Sequence[Aggregate], title: str = "", caption: str = ""):
     the min–max range under it."""
     from rich import box
     from rich.console import Group
-    from rich.table import Table
     from rich.text import Text
 
-    from .observe.oneline import PathLine, line
+    from .observe.oneline import FloorTable, PathLine, apart, line
     from .observe.oneline import title as one_line_title
 
-    table = Table(
+    table = FloorTable(
         **one_line_title(title),
         box=box.SIMPLE_HEAD,
         header_style="bold",
@@ -737,8 +736,11 @@ def render_table(rows: Sequence[Aggregate], title: str = "", caption: str = ""):
     )
     # A label's lines (name, file, world) never wrap (observe.oneline), each its own
     # no_wrap cell line: the column's no_wrap would make rich shrink the figures' columns
-    # before it. The column is as wide as the line allows.
-    table.add_column("behavior")
+    # before it. The column is as wide as the line allows, but never so narrow that two
+    # same-named behaviors' files read alike (both "…ng.yaml").
+    names = [r.behavior for r in rows]
+    files = {n: [r.file for r in rows if r.behavior == n] for n in names if names.count(n) > 1}
+    table.add_column("behavior", min_width=max(map(apart, files.values()), default=None))
     keys = list(rows[0].checkpoints) if rows else []
     for key in keys:
         table.add_column(f"cov %\n@{key}s", justify="right", no_wrap=True)
@@ -746,11 +748,10 @@ def render_table(rows: Sequence[Aggregate], title: str = "", caption: str = ""):
     table.add_column("dist\n(m)", justify="right", no_wrap=True)
     table.add_column("time share\n(%)", no_wrap=True)
     table.add_column("faults", overflow="fold")
-    names = [r.behavior for r in rows]
     worlds = {r.world for r in rows}
     for row in rows:
         label: list = [line(row.behavior, "bold")]
-        if names.count(row.behavior) > 1:
+        if row.behavior in files:
             label.append(PathLine(row.file, "dim"))
         if len(worlds) > 1:
             label.append(line(f"in {row.world}", "dim"))

@@ -262,9 +262,11 @@ def render_table(
     best: int | None,
     title: str = "",
     caption: str = "",
+    where: str = "",
 ):
     """A row per grid point: the varied values, coverage at the end (mean, min, max),
-    bumps and distance (means), faults; the best point marked."""
+    bumps and distance (means), faults; the best point marked. The title's first line
+    ends in ``where`` (` in lab`), which a narrow terminal never cuts."""
     from rich import box
     from rich.table import Table
     from rich.text import Text
@@ -273,7 +275,7 @@ def render_table(
 
     # The behavior's name is in the title: it never wraps either (observe.oneline).
     table = Table(
-        **one_line_title(title),
+        **one_line_title(title, keep=where),
         box=box.SIMPLE_HEAD,
         header_style="bold",
         padding=(0, 1),

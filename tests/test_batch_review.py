@@ -448,7 +448,7 @@ def test_a_behavior_or_file_name_with_spaces_stays_on_its_line(tmp_path, monkeyp
             assert block[: 1 + (file is not None)] == [name, *([file] if file else [])]
 
 
-@pytest.mark.parametrize("columns", ["45", "200"])
+@pytest.mark.parametrize("columns", ["45", "50", "200"])
 def test_sweeps_title_keeps_the_behavior_name_on_one_line(tmp_path, monkeypatch, columns):
     long = f"{SPACED} with a name longer than the table"
     named = fsm_named(tmp_path / "named.yaml", long)
@@ -456,9 +456,45 @@ def test_sweeps_title_keeps_the_behavior_name_on_one_line(tmp_path, monkeypatch,
     result = invoke("sweep", str(named), "--vary", "MOVE_FORWARD_TIME=1,3", *QUICK)
     assert result.exit_code == 0
     first, second = (line.strip() for line in result.stdout.splitlines()[:2])
-    assert whole_or_cut(first, f"{long} in lab"), first
+    # The name is cut, never the world: " in lab" ends the line at every width.
+    assert first.endswith(" in lab") and whole_or_cut(first.removesuffix(" in lab"), long), first
     assert second.startswith("2 points × 1 seed"), second
     assert (first == f"{long} in lab") == (columns == "200")
+    if columns == "50":  # the title is the table's width: 50 cells, 7 of them " in lab"
+        assert first == long[:42] + "… in lab"
+
+
+@pytest.mark.parametrize("columns", ["60", "50"])
+def test_two_same_named_files_keep_distinct_labels_on_a_narrow_terminal(
+    tmp_path, monkeypatch, columns
+):
+    # Rich shrank the label column to 8 cells, where long.yaml and sub/long.yaml both
+    # read "…ng.yaml": the very rows the file line is there to tell apart.
+    name = "a very long behavior name with many spaces in it for wrapping"
+    (tmp_path / "sub").mkdir()
+    fsm_named(tmp_path / "long.yaml", name)
+    fsm_named(tmp_path / "sub" / "long.yaml", name)
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("COLUMNS", columns)
+    result = invoke("compare", "long.yaml", "sub/long.yaml", *QUICK)
+    assert result.exit_code == 0, result.output
+    assert [block[:2] for block in label_lines(result.stdout)] == [
+        ["a very l…", "long.yaml"],
+        ["a very l…", "…ong.yaml"],
+    ]
+    # The columns after the label still fit: the faults column is not cropped off.
+    lines = result.stdout.splitlines()
+    header = lines[: next(i for i, line in enumerate(lines) if "─" in line)]
+    ends = {"60": ["share", "faults"], "50": ["faul", "ts"]}[columns]  # folded at 50
+    assert [line.split()[-1] for line in header[-2:]] == ends, header
+
+
+def test_the_fewest_cells_that_keep_paths_apart():
+    assert oneline.apart(["long.yaml", "sub/long.yaml"]) == 9  # "long.yaml", "…ong.yaml"
+    assert oneline.apart(["a/x.yaml", "b/x.yaml"]) == 8  # whole: at 7 both "…/x.yaml"
+    assert oneline.apart(["x/deep/a.yaml", "y/deep/a.yaml", "z.yaml"]) == 13
+    assert oneline.apart(["one.yaml", "one.yaml"]) == 1  # a single file: nothing to part
+    assert oneline.apart([]) == 0
 
 
 def test_a_path_too_wide_loses_its_start():
