@@ -125,10 +125,6 @@ class _Machine:
         """The non-constant drive of the leaf a transition ends in (per leaf, when entering
         with history can end in several)."""
         ends = hierarchy.default_leaves(self.fsm, target)
-        for n, leaf in enumerate(e for e in ends if e.tree is not None):
-            with out.block(f"{'elif' if n else 'if'} s == {leaf.index}:"):
-                out.where(leaf.path)
-                self.trees.tick(out, leaf)  # a tree state runs its tree on its entry tick
         drives = {id(self.drive_of(leaf)) for leaf in ends}
         if len(drives) == 1:
             drive = self.drive_of(ends[0])
@@ -147,7 +143,6 @@ class _Machine:
             out(f"{hierarchy.timer_local(depth)} += {self.dt!r}")
         if not _constant(self.drive_of(leaf)):
             emit_drive(out, self.drive_of(leaf))
-        self.trees.tick(out, leaf)
 
     def body(self, out: Writer, leaf: ir.State) -> None:
         """One leaf's tick: the transitions of its chain, outermost state first, in
@@ -182,17 +177,15 @@ class _Machine:
 
     def dispatch(self, out: Writer, leaves: list[ir.State], lo: int, hi: int) -> None:
         """Code running the tick of whichever leaf ``s`` holds, for leaves[lo:hi]."""
-        if hi - lo <= (CHAIN_STATES if (lo, hi) == (0, len(leaves)) else BUCKET_STATES):
-            for i in range(lo, hi):
-                with out.block(f"{'elif' if i > lo else 'if'} s == {leaves[i].index}:"):
-                    out.where(leaves[i].path)  # names the state `s == k` is
-                    self.body(out, leaves[i])
-            return
-        mid = (lo + hi) // 2
-        with out.block(f"if s < {leaves[mid].index}:"):
-            self.dispatch(out, leaves, lo, mid)
-        with out.block("else:"):
-            self.dispatch(out, leaves, mid, hi)
+        _switch(out, leaves, lo, hi, self.body, None)
+
+    def run_trees(self, out: Writer) -> None:
+        """After the leaf's tick, the tree of the tree state ``s`` holds (stayed in or just
+        entered) runs: each tree's code once, not once per transition that can end in its
+        state (a machine leaf in a tree state of a machine leaf's machine ... multiplied
+        the code by the transitions at every level). Else what is active is ``s``."""
+        leaves = [self.states[k] for k in sorted(self.trees.by_state)]
+        _switch(out, leaves, 0, len(leaves), self.trees.tick, "active = s")
 
     def init_locals(self, out: Writer) -> None:
         """Deeper timers, done/outcome and history: defined before the first entry."""
@@ -210,6 +203,26 @@ class _Machine:
         for tree in self.trees.by_state.values():
             for line in tree.init:
                 out(line)
+
+
+def _switch(out: Writer, leaves: list[ir.State], lo: int, hi: int, body, otherwise) -> None:
+    """``body(out, leaf)`` for whichever of leaves[lo:hi] (by index) ``s`` holds, else the
+    line ``otherwise`` (if any): an ``if/elif`` chain for a few, a binary tree of ``s < k``
+    tests over short chains for many (O(log N) per tick, log2(N) deep)."""
+    if hi - lo <= (CHAIN_STATES if (lo, hi) == (0, len(leaves)) else BUCKET_STATES):
+        for i in range(lo, hi):
+            with out.block(f"{'elif' if i > lo else 'if'} s == {leaves[i].index}:"):
+                out.where(leaves[i].path)  # names the state `s == k` is
+                body(out, leaves[i])
+        if otherwise is not None:
+            with out.block("else:"):
+                out(otherwise)
+        return
+    mid = (lo + hi) // 2
+    with out.block(f"if s < {leaves[mid].index}:"):
+        _switch(out, leaves, lo, mid, body, otherwise)
+    with out.block("else:"):
+        _switch(out, leaves, mid, hi, body, otherwise)
 
 
 CHAIN_STATES = 8  # up to this many states, one if/elif chain (today's fastest for few)
@@ -234,9 +247,7 @@ def compile_fsm(behavior: ir.Behavior, *, events: bool = False) -> CompiledBehav
     active = "s"
     if trees.by_state:  # what is active is a tree's leaf while a tree state runs
         active = "active"
-        tests = " or ".join(f"s == {k}" for k in trees.by_state)
-        with tick.block(f"if not ({tests}):"):
-            tick("active = s")
+        machine.run_trees(tick)
         init("active = s")
     functions, draws = used_functions(behavior_exprs(behavior))
     labels = [t.label for s in states for t in s.transitions] + trees.labels

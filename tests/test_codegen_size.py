@@ -1,0 +1,110 @@
+"""The generated code grows with the behavior, not with the ways into its parts: a state's
+tree (and so a machine leaf in it, and that machine's trees ...) is emitted once, after
+the dispatch on the leaf, not once per transition that can end in its state; so files
+chained through `tree: {fsm: next.yaml}` in nested compound states compile to code about
+the sum of theirs, where it was their product (69 KB, 2.5 MB, 78 MB for 1, 2, 3 files)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import roombactl
+
+# The folder that holds the roombactl package under test (installed or a source tree).
+PYTHONPATH = str(Path(roombactl.__file__).absolute().parent.parent)
+MEMORY = 2 * 1024**3  # address space of a child that compiles a chain (the old code's
+# 4-file chain needed 23 GB)
+TIMEOUT = 60
+
+
+def write_chain(folder: Path, files: int, depth: int = 24) -> Path:
+    """``files`` FSMs, each ``depth`` compound states deep, each level with a transition
+    that re-enters it; the innermost state of each runs the next file as a machine leaf
+    (the last one drives). Returns the first."""
+    for k in range(files):
+        lines = [f"kind: fsm\nname: m{k}\ninitial: L0\nstates:"]
+        pad = "  "
+        for d in range(depth):
+            lines += [
+                f"{pad}L{d}:",
+                f"{pad}  transitions: [{{when: t > {d + 1}, to: L{d}}}]",
+                f"{pad}  initial: L{d + 1}",
+                f"{pad}  states:",
+            ]
+            pad += "    "
+        leaf = f"tree: {{fsm: f{k + 1}.yaml}}" if k + 1 < files else "drive: {linear: 0.1}"
+        lines += [f"{pad}L{depth}:", f"{pad}  {leaf}"]
+        (folder / f"f{k}.yaml").write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return folder / "f0.yaml"
+
+
+def _limit_memory() -> None:
+    import resource
+
+    resource.setrlimit(resource.RLIMIT_AS, (MEMORY, MEMORY))
+
+
+def bounded(*args: str) -> subprocess.CompletedProcess:
+    """The command line in a child with a capped address space and a timeout, so that code
+    that blows up fails the test instead of taking the machine down."""
+    command = [sys.executable, "-m", "roombactl", *args]
+    env = {**os.environ, "PYTHONPATH": PYTHONPATH}
+    limits = {"timeout": TIMEOUT, "preexec_fn": _limit_memory}
+    return subprocess.run(command, capture_output=True, text=True, env=env, **limits)
+
+
+def compiled_lines(path: Path) -> int:
+    done = bounded("compile", str(path))
+    assert done.returncode == 0, done.stderr[-2000:]
+    return len(done.stdout.splitlines())
+
+
+@pytest.mark.skipif(os.name != "posix", reason="rlimits")
+def test_a_chain_of_machine_leaves_compiles_to_the_sum_of_its_files(tmp_path):
+    sizes = []
+    for files in (1, 4):
+        folder = tmp_path / f"chain{files}"
+        folder.mkdir()
+        sizes.append(compiled_lines(write_chain(folder, files)))
+    one, four = sizes
+    assert four < 5 * one, sizes  # it was about 35 times more per file
+
+
+@pytest.mark.skipif(os.name != "posix", reason="rlimits")
+def test_a_chain_of_machine_leaves_runs(tmp_path):
+    path = write_chain(tmp_path, 4)
+    done = bounded("run", str(path), "--duration", "30", "--no-coverage", "--engine", "python")
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "m0" in done.stdout
+
+
+def test_a_tree_state_drives_on_its_entry_tick_over_its_parent_s_drive(write):
+    """Its tree drives, on the tick it is entered too, whatever its parent's drive is; a
+    drive that changes with time used to win on the entry tick (it ran after the tree)."""
+    rows = {}
+    for drive in ("0.1", "0.1 + 0.01 * t"):
+        path = write(
+            f"""\
+            kind: fsm
+            name: corner
+            sim: {{dt: 0.5, duration: 3}}
+            initial: P
+            states:
+              P:
+                drive: {{linear: {drive}, angular: 0}}
+                initial: A
+                states:
+                  A:
+                    transitions: [{{when: t > 0.7, to: B}}]
+                  B:
+                    tree: {{type: action, name: Go, drive: {{linear: 0.3, angular: 0}}}}
+            """
+        )
+        rows[drive] = [(row.active, row.v) for row in roombactl.trace(path)]
+    for trace in rows.values():
+        entered = next(n for n, (active, _) in enumerate(trace) if active == "P/B/Go")
+        assert [v for _, v in trace[entered:]] == [0.3] * (len(trace) - entered), trace
