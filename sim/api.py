@@ -189,7 +189,11 @@ def prepare(
         # No start given: the world's own default pose (a copy: the checked IR stays as is).
         behavior = replace(behavior, robot=replace(behavior.robot, start="default"))
     check_start(resolved, behavior.robot, behavior.source)
-    return Prepared(behavior, resolved)
+    prepared = Prepared(behavior, resolved)
+    # Compiled now, so that a behavior whose code is past its limit fails validation,
+    # located, as every command that prepares it does (its runs use this compile).
+    prepared.compiled()
+    return prepared
 
 
 def validated(path: PathArg, overrides: Overrides | None = None) -> ir.Behavior:

@@ -108,3 +108,79 @@ def test_a_tree_state_drives_on_its_entry_tick_over_its_parent_s_drive(write):
     for trace in rows.values():
         entered = next(n for n, (active, _) in enumerate(trace) if active == "P/B/Go")
         assert [v for _, v in trace[entered:]] == [0.3] * (len(trace) - entered), trace
+
+
+def write_history(folder: Path, children: int) -> Path:
+    """A compound state with history and ``children`` children, each with a transition
+    that re-enters it: each transition enters each child anew (code ~ children²)."""
+    lines = ["kind: fsm\nname: hist\ninitial: H\nstates:\n  H:\n    history: true"]
+    lines += ["    initial: C0\n    states:"]
+    for i in range(children):
+        lines.append(
+            f"      C{i}: {{drive: {{linear: 0.1}}, transitions: [{{when: t > 1, to: H}},"
+            f" {{when: bumper, to: C{(i + 1) % children}}}]}}"
+        )
+    path = folder / "hist.yaml"
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return path
+
+
+LIMIT = "its compiled code is over its limit of 500,000 lines (or 50 MB)"
+
+
+@pytest.mark.skipif(os.name != "posix", reason="rlimits")
+@pytest.mark.parametrize("command", ["validate", "compile", "run"])
+def test_code_past_its_limit_is_a_located_error_found_as_it_is_written(tmp_path, command):
+    """2,000 children: 16 million lines (the old code ran out of 2 GB building them)."""
+    path = write_history(tmp_path, 2000)
+    done = bounded(command, str(path))
+    assert done.returncode == 1, done.stderr[-2000:]
+    assert done.stderr == (
+        f"{path}:1:1: the behavior is too big to compile: {LIMIT}: split it into smaller ones\n"
+    )
+
+
+@pytest.mark.skipif(os.name != "posix", reason="rlimits")
+def test_code_past_its_limit_is_located_at_the_outermost_machine_leaf(tmp_path):
+    write_history(tmp_path, 2000)
+    top = tmp_path / "top.yaml"
+    top.write_text(
+        "kind: fsm\nname: top\ninitial: A\nstates:\n  A:\n    tree: {fsm: hist.yaml}\n",
+        encoding="utf-8",
+    )
+    done = bounded("run", str(top), "--no-coverage")
+    assert done.returncode == 1, done.stderr[-2000:]
+    assert done.stderr == (
+        f"{top}:6:17: states.A.tree.fsm: the behavior is too big to compile: {LIMIT}"
+        " (past it in this machine leaf's code): split it into smaller ones\n"
+    )
+
+
+def test_a_behavior_at_its_limit_compiles_and_runs_and_one_line_more_does_not(
+    tmp_path, monkeypatch
+):
+    from roombactl.engine.compile import base, compile_behavior
+    from roombactl.engine.errors import BehaviorFileError
+
+    path = write_history(tmp_path, 20)
+    compiled = compile_behavior(roombactl.prepare(path).behavior)
+    longest = max(len(compiled.init), len(compiled.tick))  # each writer has the limit
+    monkeypatch.setattr(base, "MAX_CODE_LINES", longest)
+    assert roombactl.run(path, duration=20, coverage=False).steps > 0
+    assert len(roombactl.trace(path, duration=20)) > 0  # events on: their lines are free
+    monkeypatch.setattr(base, "MAX_CODE_LINES", longest - 1)
+    with pytest.raises(BehaviorFileError, match="too big to compile"):
+        roombactl.prepare(path)
+
+
+def test_a_5000_state_machine_is_well_inside_the_limit():
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
+    try:
+        from big_fsm import big_fsm_text
+    finally:
+        sys.path.pop(0)
+    from roombactl.engine.compile import base, compile_behavior
+    from roombactl.engine.validate import validate_text
+
+    compiled = compile_behavior(validate_text(big_fsm_text(5000)), events=True)
+    assert len(compiled.tick) + len(compiled.init) < base.MAX_CODE_LINES / 3

@@ -6,17 +6,23 @@ simulator's fused loop or the generic ``engine.runtime.Controller``, pastes it i
 function once and calls that function: no pydantic, no dicts, no parsing per tick.
 """
 
-from .base import CompiledBehavior
+from ..errors import BehaviorFileError
+from .base import CodeTooBig, CompiledBehavior, too_big_diagnostic
 from .bt import compile_bt
 from .fsm import compile_fsm
 
 
 def compile_behavior(behavior, *, events: bool = False) -> CompiledBehavior:
     """Compile a checked behavior. With ``events``, the tick also records what fired
-    (transition or leaf outcome codes) in the local list ``EV``, for traces."""
-    if behavior.kind == "fsm":
-        return compile_fsm(behavior, events=events)
-    return compile_bt(behavior, events=events)
+    (transition or leaf outcome codes) in the local list ``EV``, for traces. Code past
+    its limit (base.MAX_CODE_LINES) is a located error (BehaviorFileError), found before
+    it is all written."""
+    try:
+        if behavior.kind == "fsm":
+            return compile_fsm(behavior, events=events)
+        return compile_bt(behavior, events=events)
+    except CodeTooBig as exc:
+        raise BehaviorFileError([too_big_diagnostic(behavior, exc)]) from None
 
 
 __all__ = ["CompiledBehavior", "compile_behavior"]

@@ -119,14 +119,51 @@ def _origin_parts(rest: str) -> list[str]:
     return parts
 
 
+# The most code one behavior compiles to, checked as it is written (``Writer``): some
+# behaviors within the file limits compile to code that grows with the product of their
+# parts (a compound state with history, entered by each of its hundreds of children,
+# enters each of them anew). 500,000 lines is four times a 5,000-state FSM's 124,000
+# (benchmarks/big_fsm.py; 10.6 MB; CPython compiles and runs it in 0.3 GB) and a thousand
+# times the biggest shipped behavior's; past it CPython's compile takes gigabytes. The
+# characters are bounded too: a line holds at most an expression (and its indent).
+MAX_CODE_LINES = 500_000
+MAX_CODE_CHARS = 50_000_000
+EVENT_LINE = "EV.append("  # what records an event in a trace (``CompiledBehavior``)
+
+
+class CodeTooBig(Exception):
+    """A ``Writer`` went past MAX_CODE_LINES or MAX_CODE_CHARS. ``at`` is (source, path) of
+    the outermost machine leaf the code was in (None: the behavior itself)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.at: tuple | None = None
+
+
+def too_big_diagnostic(behavior: ir.Behavior, exc: CodeTooBig):
+    """The located error of a behavior whose code went past its limit, at the machine
+    leaf it was in, or at the behavior."""
+    source, path = exc.at or (behavior.source, ())
+    place = " (past it in this machine leaf's code)" if exc.at else ""
+    return source.diagnostic(
+        path,
+        f"the behavior is too big to compile: its compiled code is over its limit of"
+        f" {MAX_CODE_LINES:,} lines (or {MAX_CODE_CHARS // 1_000_000} MB){place}: split it"
+        " into smaller ones",
+    )
+
+
 class Writer:
     """Indented source lines. With a source map, ``where`` writes a comment giving the YAML
-    line, column and path the next lines come from (read back by ``origin_of``)."""
+    line, column and path the next lines come from (read back by ``origin_of``). Each
+    writer stops at MAX_CODE_LINES (CodeTooBig): code is never built past it, and what a
+    writer holds is spliced whole into its host's, so this bounds the behavior's code."""
 
     def __init__(self, source=None) -> None:
         self.lines: list[str] = []
         self.depth = 0
         self.source = source
+        self.counted = self.chars = 0  # lines and characters, against the limits
 
     def where(self, path) -> None:
         if self.source is not None and path:
@@ -137,7 +174,16 @@ class Writer:
             self(text)
 
     def __call__(self, line: str) -> None:
-        self.lines.append("    " * self.depth + line)
+        line = "    " * self.depth + line
+        self.lines.append(line)
+        # A trace's event lines (events on) are not counted: the code fits with them if and
+        # only if it fits without, so that the check made once (sim.api.prepare, events
+        # off) holds for every later compile of the behavior.
+        if not line.lstrip().startswith(EVENT_LINE):
+            self.counted += 1
+            self.chars += len(line)
+            if self.chars > MAX_CODE_CHARS or self.counted > MAX_CODE_LINES:
+                raise CodeTooBig
 
     def block(self, header: str) -> _Block:
         return _Block(self, header)

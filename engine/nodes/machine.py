@@ -115,6 +115,15 @@ class Machine(NodeKind):
         }
 
     def emit(self, c, out, node):
+        from ..compile.base import CodeTooBig
+
+        try:
+            self._emit(c, out, node)
+        except CodeTooBig as exc:  # located at the outermost machine leaf it is in
+            exc.at = (c.behavior.source, (*(node.definition_path or node.yaml_path), "fsm"))
+            raise
+
+    def _emit(self, c, out, node):
         from ..compile.base import variables_init
         from ..compile.fsm import compile_fsm
 
