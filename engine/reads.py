@@ -11,6 +11,10 @@ input, or the input under another spelling, is that input.
 
 State is per command (``command()``): the command line runs one command per process, but
 tests run many in one.
+
+``recording()`` also lists the files read inside a block, whether or not a command is
+watching: engine.filecache keys what it caches by them (an include or a world file
+rewritten on disk is seen).
 """
 
 from __future__ import annotations
@@ -21,10 +25,13 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 
 FileId = tuple[int, int]  # (st_dev, st_ino)
+# (real path, device, inode, size, modification time in ns); None: not there.
+Stamp = tuple[str, int, int, int, int] | None
 
 _read: dict[FileId, str] = {}  # the inputs read so far, as their reader named them
 _claims: dict[FileId, Callable[[str], None]] = {}  # outputs: refuse(the input's name)
 _watching = [False]  # inside command(): the Python API, which claims nothing, keeps nothing
+_recording: list[dict[str, Stamp]] = []  # the open recording() blocks' files
 
 
 def _identity(path: str | Path) -> FileId | None:
@@ -37,6 +44,8 @@ def _identity(path: str | Path) -> FileId | None:
 
 def note(path: str | Path) -> None:
     """``path`` is read as an input: a claimed output that is the same file is refused."""
+    for files in _recording:
+        files.setdefault(str(path), stamp(path))
     key = _identity(path) if _watching[0] else None
     if key is None:
         return
@@ -44,6 +53,16 @@ def note(path: str | Path) -> None:
     refuse = _claims.get(key)
     if refuse is not None:
         refuse(str(path))
+
+
+def stamp(path: str | Path) -> Stamp:
+    """What tells a rewritten file apart (saved in place: size or time; saved by renaming
+    a new file over it: the inode)."""
+    try:
+        found = os.stat(path)
+    except (OSError, ValueError):
+        return None
+    return (os.path.realpath(path), found.st_dev, found.st_ino, found.st_size, found.st_mtime_ns)
 
 
 def claim(path: str | Path, refuse: Callable[[str], None]) -> None:
@@ -69,3 +88,15 @@ def command() -> Iterator[None]:
         _watching[0] = False
         _read.clear()
         _claims.clear()
+
+
+@contextlib.contextmanager
+def recording() -> Iterator[dict[str, Stamp]]:
+    """The files ``note``d inside the block, in reading order, each stamped as it was
+    noted (before it is read: a file changed while it is read looks changed later)."""
+    files: dict[str, Stamp] = {}
+    _recording.append(files)
+    try:
+        yield files
+    finally:
+        _recording.remove(files)

@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from roombactl.engine import inputs
+from roombactl.engine.filecache import FileCache
 
 from . import geometry as geo
 
@@ -382,17 +383,14 @@ def world_file_diagnostics(path: str | Path) -> list:
     return []
 
 
-_FILES: dict[tuple[str, float], World] = {}
+_FILES: FileCache[World] = FileCache()
 
 
 def _cached_file(path: Path) -> World:
-    """Shipped and user world files are parsed once per process per modification."""
+    """Shipped and user world files are parsed once per process per version of the file."""
     from .world_file import load_world_file
 
-    key = (str(path.resolve()), path.stat().st_mtime)
-    if key not in _FILES:
-        _FILES[key] = load_world_file(path)
-    return _FILES[key]
+    return _FILES.get(str(path.resolve()), lambda: load_world_file(path))
 
 
 def check_start(world: World, robot, source) -> None:

@@ -638,6 +638,69 @@ def test_results_do_not_depend_on_the_job_count(spec):
     assert one.output == two.output
 
 
+# A behavior (an include and a world file of its own) and a spec on it that holds; each
+# rewrite makes the spec fail, whichever of the four files it is in.
+REWRITTEN = {
+    "main.yaml": ("kind: bt\nname: main\nworld: room.yaml\ntree: {include: part.yaml}\n",
+                  "kind: bt\nname: main\nworld: room.yaml\n"
+                  "tree: {include: part.yaml, with: {SPEED: 0.5}}\n"),
+    "part.yaml": ("kind: bt\nname: part\nconstants: {SPEED: 0.3}\n"
+                  "tree: {type: action, name: Go, drive: {linear: SPEED}}\n",
+                  "kind: bt\nname: part\nconstants: {SPEED: 0.5}\n"
+                  "tree: {type: action, name: Go, drive: {linear: SPEED}}\n"),
+    "room.yaml": ("kind: world\nname: room\nroom: {width: 6, height: 4}\n"
+                  "starts: {default: {x: 1, y: 2, theta: 0}}\n",
+                  "kind: world\nname: room\nroom: {width: 6, height: 4}\n"
+                  "starts: {default: {x: 3, y: 2, theta: 0}}\n"),
+    "main.spec.yaml": ("behavior: main.yaml\nseeds: [0]\nduration: 1\n"
+                       "expect:\n  - always: v < 0.4 and x < 2\n",
+                       "behavior: main.yaml\nseeds: [0]\nduration: 1\n"
+                       "expect:\n  - always: v < 0.2 and x < 2\n"),
+}  # fmt: skip
+
+
+def _rewrite(path: Path, text: str) -> None:
+    """New text, and a later modification time (a rewrite within the file system's clock
+    tick would keep the old one; the size may be the same)."""
+    before = path.stat().st_mtime_ns
+    path.write_text(text, encoding="utf-8")
+    later = before + 10**9
+    os.utime(path, ns=(later, later))
+
+
+@pytest.mark.parametrize("changed", sorted(REWRITTEN))
+def test_a_file_rewritten_between_two_api_tests_is_read_anew(tmp_path, changed):
+    """The spec and the prepared behavior were cached by path for the process: the second
+    roombactl.test ran the first's behavior, world or expectations."""
+    import roombactl
+
+    for name, (text, _) in REWRITTEN.items():
+        (tmp_path / name).write_text(text, encoding="utf-8")
+    spec_file = str(tmp_path / "main.spec.yaml")
+    assert roombactl.test(spec_file, jobs=1).passed
+    _rewrite(tmp_path / changed, REWRITTEN[changed][1])
+    assert not roombactl.test(spec_file, jobs=1).passed
+
+
+def test_an_unchanged_behavior_is_prepared_once(tmp_path, monkeypatch):
+    from roombactl.sim import api
+    from roombactl.sim.specs import runner
+    from roombactl.sim.specs.model import RunSettings
+
+    for name, (text, _) in REWRITTEN.items():
+        (tmp_path / name).write_text(text, encoding="utf-8")
+    made = []
+    real = api.prepare
+    monkeypatch.setattr(api, "prepare", lambda *a, **k: made.append(a) or real(*a, **k))
+    behavior, settings = str(tmp_path / "main.yaml"), RunSettings(None, 1.0)
+    first = runner._prepare(behavior, settings)
+    assert runner._prepare(behavior, settings) is first and len(made) == 1
+    _rewrite(tmp_path / "part.yaml", REWRITTEN["part.yaml"][1])
+    second = runner._prepare(behavior, settings)
+    assert second is not first and len(made) == 2
+    assert runner._prepare(behavior, settings) is second and len(made) == 2
+
+
 # -- the broken tree: counterexamples that replay exactly ---------------------------------------
 @pytest.fixture(scope="module")
 def broken():

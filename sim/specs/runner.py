@@ -15,8 +15,10 @@ import math
 import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 from roombactl.engine.errors import SimulationError
+from roombactl.engine.filecache import FileCache
 from roombactl.engine.library import FUNCTIONS, ExtensionFailure
 from roombactl.sim.diagnostics import WHOLE_RUN
 
@@ -78,27 +80,25 @@ class RunRecord:
     wall_time: float = 0.0
 
 
-_specs: dict[str, Spec] = {}
-_prepared: dict[tuple, object] = {}
+# Per process (a worker's runs of one spec share them), made again when a file they read
+# changed: the Python API and the pytest plugin test a rewritten file in the same process.
+_specs: FileCache[Spec] = FileCache()
+_prepared: FileCache[Any] = FileCache()
 
 
 def cached_spec(path: str) -> Spec:
     from .validate import load_spec
 
-    if path not in _specs:
-        _specs[path] = load_spec(path)
-    return _specs[path]
+    return _specs.get(path, lambda: load_spec(path))
 
 
 def _prepare(behavior_file: str, settings: RunSettings):
     from roombactl.sim.api import prepare
 
-    key = (behavior_file, settings.overrides, settings.world)
-    if key not in _prepared:
-        _prepared[key] = prepare(
-            behavior_file, overrides=dict(settings.overrides), world=settings.world
-        )
-    return _prepared[key]
+    return _prepared.get(
+        (behavior_file, settings.overrides, settings.world),
+        lambda: prepare(behavior_file, overrides=dict(settings.overrides), world=settings.world),
+    )
 
 
 @functools.lru_cache(maxsize=4096)
