@@ -36,6 +36,13 @@ from .loader import PathKey, SourceMap, file_problem, format_path
 INCLUDE_MARK = "(include)"
 YAML_SUFFIXES = (".yaml", ".yml")
 MAX_INCLUDE_DEPTH = 16
+# Parts being checked inside one another: files, and the parts of a file that are checked
+# as behaviors of their own (a state's tree, an inline machine). Files alone are the
+# include depth; this bounds the recursion, which a file's inline parts (up to some 30,
+# within the YAML nesting limit) times 16 files would take past Python's stack. Twice
+# the include depth: a chain of 16 FSM files, each running the next from a state's tree,
+# is 31.
+MAX_PART_DEPTH = 2 * MAX_INCLUDE_DEPTH
 
 
 @dataclass
@@ -140,6 +147,7 @@ class Includes:
 
     root: Path  # included files must lie under this folder (the top file's)
     stack: list[tuple[str, str]] = field(default_factory=list)  # (real path, shown name)
+    parts: int = 1  # the parts being checked, the top file's one (see MAX_PART_DEPTH)
     instances: int = 0
     reported: set[tuple] = field(default_factory=set)
 
@@ -204,6 +212,16 @@ def cycle_message(includes: Includes, target: Path, text: str) -> str | None:
             return "include cycle: " + " -> ".join([*names[i:], names[i]])
     if len(includes.stack) >= MAX_INCLUDE_DEPTH:
         return f"includes nest deeper than {MAX_INCLUDE_DEPTH} files"
+    return parts_message(includes)
+
+
+def parts_message(includes: Includes) -> str | None:
+    """Why one more part (a file, a state's tree, an inline machine) is refused, if it is."""
+    if includes.parts >= MAX_PART_DEPTH:
+        return (
+            f"included files, states' trees and inline machines nest deeper than "
+            f"{MAX_PART_DEPTH} parts"
+        )
     return None
 
 

@@ -1247,6 +1247,10 @@ class _Checker:
             # The part's paths start at its own key: a state's `tree`, under the state's
             # path (not under `tree` again); a machine's `states`, under its `fsm`.
             prefix = path if key == "tree" else here
+            too_deep = compose.parts_message(includes)
+            if too_deep:
+                self.error(here, too_deep)
+                return None
             source = compose.ShiftedSource(self.source.file, base=self.source, prefix=prefix)
             shown = self.source.file
             loaded = Loaded(data, source)
@@ -1275,14 +1279,21 @@ class _Checker:
                     f"(kind: {got}): use {use}",
                 )
                 return None
-        includes.stack.append((str(shown), shown) if chain is None else (str(found), shown))
+        # The stack holds files (cycles, and the include depth): an inline part (a state's
+        # tree, an inline machine) is in this file, so a machine leaf in a state's tree,
+        # `tree: {fsm: next.yaml}`, is one level, as an include is.
+        if chain is not None:
+            includes.stack.append((str(found), shown))
+        includes.parts += 1
         try:
             behavior = validate_loaded(loaded, overrides, part=part)
         except BehaviorFileError as exc:
             self.include_errors(exc.diagnostics, chain)
             return None
         finally:
-            includes.stack.pop()
+            includes.parts -= 1
+            if chain is not None:
+                includes.stack.pop()
         index = None
         if chain is not None and isinstance(
             self.source, compose.ComposedSource | compose.ShiftedSource

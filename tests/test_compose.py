@@ -12,6 +12,7 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 from roombactl.cli import main
+from roombactl.engine import compose
 from roombactl.engine.errors import BehaviorFileError
 from roombactl.engine.validate import validate_file
 from roombactl.sim.api import trace
@@ -177,12 +178,77 @@ def test_a_chain_too_deep_is_one_error_where_it_first_goes_too_deep(tmp_path):
 
 
 def test_the_documented_depth_limits_are_the_enforced_ones():
-    from roombactl.engine import compose, loader, validate
+    from roombactl.engine import loader, validate
 
     text = " ".join((ROOT / "docs" / "format.md").read_text(encoding="utf-8").split())
     assert f"at most {validate.MAX_TREE_DEPTH} levels below its root" in text
     assert f"nesting is at most {loader.MAX_DEPTH} levels" in text
     assert f"includes nest at most {compose.MAX_INCLUDE_DEPTH} files deep" in text
+    assert f"nest at most {compose.MAX_PART_DEPTH} parts deep" in text
+
+
+def include_chain(folder: Path, files: int, machines: bool) -> Path:
+    """``files`` files, each including the next: BT files by ``{include: next}``, or FSM
+    files whose state A runs the next as a machine leaf (``tree: {fsm: next}``, one
+    inline part, the state's tree, besides the file). Returns the first."""
+    for i in range(files):
+        last = i == files - 1
+        if machines:
+            leaf = "drive: {linear: 0.1}" if last else f"tree: {{fsm: f{i + 1}.yaml}}"
+            text = f"kind: fsm\nname: f{i}\ninitial: A\nstates:\n  A:\n    {leaf}\n"
+        else:
+            leaf = GO if last else f"{{include: f{i + 1}.yaml}}"
+            text = f"kind: bt\nname: f{i}\ntree: {leaf}\n"
+        (folder / f"f{i}.yaml").write_text(text, encoding="utf-8")
+    return folder / "f0.yaml"
+
+
+@pytest.mark.parametrize(
+    ("machines", "where"), [(False, "3:17: tree.include"), (True, "6:17: states.A.tree.fsm")]
+)
+def test_includes_nest_16_files_deep_a_machine_leaf_counting_once(tmp_path, machines, where):
+    """A state's machine leaf counted twice, the state's tree (an inline part of its file)
+    and the file: a chain of FSM files was refused at its 9th."""
+    limit = compose.MAX_INCLUDE_DEPTH
+    assert limit == 16
+    ok = tmp_path / "ok"
+    ok.mkdir()
+    validate_file(str(include_chain(ok, limit, machines)))
+    top = include_chain(tmp_path, limit + 1, machines)
+    at = where.split(":")[0] + ":" + where.split(":")[1]
+    chain = ", from ".join(f"{tmp_path}/f{i}.yaml:{at}" for i in range(limit - 2, -1, -1))
+    assert errors(top) == [
+        f"{tmp_path}/f{limit - 1}.yaml:{where}: includes nest deeper than 16 files "
+        f"(included from {chain})"
+    ]
+
+
+def test_inline_parts_nest_at_most_32_deep_with_the_files(tmp_path):
+    """Each file's state runs an inline machine whose state runs the next file: four parts
+    a file (the file, the state's tree, the machine, its state's tree). The parts bound the
+    recursion: 16 files of some 30 inline parts each took it past Python's stack (a
+    RecursionError traceback) once the state's tree no longer counted as a file."""
+    assert compose.MAX_PART_DEPTH == 32
+
+    def write_parts(folder: Path, files: int) -> Path:
+        folder.mkdir()
+        for i in range(files):
+            leaf = GO if i == files - 1 else f"{{fsm: f{i + 1}.yaml}}"
+            tree = f"{{fsm: {{initial: A, states: {{A: {{tree: {leaf}}}}}}}}}"
+            (folder / f"f{i}.yaml").write_text(
+                f"kind: fsm\nname: f{i}\ninitial: A\nstates:\n  A:\n    tree: {tree}\n",
+                encoding="utf-8",
+            )
+        return folder / "f0.yaml"
+
+    validate_file(str(write_parts(tmp_path / "ok", 8)))  # 1 + 7 * 4 + 3 = 32 parts
+    folder = tmp_path / "deep"
+    top = write_parts(folder, 9)
+    chain = ", from ".join(f"{folder}/f{i}.yaml:6:55" for i in range(6, -1, -1))
+    assert errors(top) == [
+        f"{folder}/f7.yaml:6:55: states.A.tree.fsm.states.A.tree.fsm: included files, "
+        f"states' trees and inline machines nest deeper than 32 parts (included from {chain})"
+    ]
 
 
 # -- included files -------------------------------------------------------------------------
