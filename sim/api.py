@@ -591,6 +591,25 @@ class Comparison:
         return rich_html(self.table(), width=140)
 
 
+def _check_executor(executor: object, address: object, jobs: object, chunk: object) -> None:
+    """compare's and sweep's ``executor=``, ``address=``, ``jobs=`` and ``chunk=``, as
+    their options are checked (a UsageError naming the parameter), before any file is
+    read or any executor made."""
+    from roombactl.engine.errors import UsageError
+
+    from .executors import address_problem
+
+    for name, value, allowed in (("jobs", jobs, options.JOBS), ("chunk", chunk, options.CHUNK)):
+        if value is not None:
+            options.number(name, value, allowed)
+    options.choice("executor", executor, options.EXECUTORS)
+    if address is not None:
+        given = options.text("address", address)
+        problem = "is for executor='dask'" if executor != "dask" else address_problem(given)
+        if problem:
+            raise UsageError(f"address={address!r}: {problem}")
+
+
 @api_names
 def compare(
     paths: PathArg | Sequence[PathArg],
@@ -600,21 +619,25 @@ def compare(
     overrides: Overrides | None = None,
     world: str | None = None,
     jobs: int | None = 1,
+    executor: str = "local",
+    address: str | None = None,
+    chunk: int | None = None,
     cell: float | None = None,
     checkpoints: Sequence[float] = (),
 ) -> Comparison:
     """Every behavior on every seed (``"0-9"`` or any iterable of seeds), like
     ``roombactl compare``: coverage at the checkpoints (default 60 s, 300 s and the end),
-    bumps, distance, time shares and run faults. ``jobs`` processes (None: all cores);
-    the figures are the same whatever it is. Raises BehaviorFileError for a bad file."""
+    bumps, distance, time shares and run faults. ``jobs`` processes (None: all cores), on
+    the ``executor`` (``local`` or ``dask``, at ``address``), ``chunk`` seeds per task:
+    the figures are the same whatever they are. Raises BehaviorFileError for a bad file."""
     from . import compare as cmp
     from .coverage_options import DEFAULT_CELL
+    from .executors import make_executor
 
     seed_list = _seed_list(seeds)
     files = _paths(paths)
     duration = options.duration(duration)  # (the range only: each file has its dt)
-    if jobs is not None:
-        options.number("jobs", jobs, options.JOBS)
+    _check_executor(executor, address, jobs, chunk)
     if cell is not None:
         options.number("cell", cell, options.CELL)
     settings = cmp.Settings(
@@ -624,7 +647,12 @@ def compare(
         cmp.default_checkpoints(duration, _check_checkpoints(checkpoints)),
     )
     outcome = cmp.run_all(
-        files, seed_list, settings, overrides=options.override_texts(overrides), jobs=jobs
+        files,
+        seed_list,
+        settings,
+        overrides=options.override_texts(overrides),
+        executor=make_executor(executor, jobs=jobs, address=address),
+        chunk=chunk,
     )
     return Comparison(list(outcome.aggregates), seed_list, duration, settings, outcome)
 

@@ -22,6 +22,7 @@ from .api import (
     Overrides,
     PathArg,
     _check_checkpoints,
+    _check_executor,
     _paths,
     _seed_list,
     generated_loop,
@@ -103,14 +104,9 @@ def sweep(
     # (the range only: the file's dt is checked as it runs; a float, as --duration's, for
     # to_json to say what sweep --json says)
     duration = options.duration(duration)
-    for name, value, allowed in (("jobs", jobs, options.JOBS), ("chunk", chunk, options.CHUNK)):
-        if value is not None:
-            options.number(name, value, allowed)
+    _check_executor(executor, address, jobs, chunk)
     options.number("cell", cell, options.CELL)
     at = _check_checkpoints(checkpoints)
-    options.choice("executor", executor, options.EXECUTORS)
-    if address is not None:
-        options.text("address", address)
     varies = _varies(vary)
     fixed = options.override_texts(overrides) or {}
     settings = cmp.Settings(duration, world, float(cell), cmp.default_checkpoints(duration, at))

@@ -498,11 +498,24 @@ def make_executor(name: str, *, jobs: int | None = None, address: str | None = N
     return InProcess() if jobs == 1 else LocalProcesses(jobs)
 
 
-def check_address(address: str) -> None:
-    """Raise UsageError unless ``address`` is ``tcp://HOST:PORT`` (or ``tls://``), PORT in
-    1-65535."""
+MALFORMED_ADDRESS = "must look like tcp://HOST:PORT"
+
+
+def address_problem(address: str) -> str:
+    """Why ``address`` is no ``tcp://HOST:PORT`` (or ``tls://``), PORT in 1-65535; ''
+    when it is one. Without naming it: --address or address=, its caller's way."""
     match = _ADDRESS.fullmatch(address)
     if match is None:
-        raise UsageError(f"--address must look like tcp://HOST:PORT, got {address!r}")
+        return MALFORMED_ADDRESS
     if not 1 <= int(match[3]) <= 65535:
-        raise UsageError(f"--address {address}: the port must be 1-65535")
+        return "the port must be 1-65535"
+    return ""
+
+
+def check_address(address: str) -> None:
+    """Raise UsageError (naming --address) unless ``address`` is well formed."""
+    problem = address_problem(address)
+    if problem == MALFORMED_ADDRESS:
+        raise UsageError(f"--address {MALFORMED_ADDRESS}, got {address!r}")
+    if problem:
+        raise UsageError(f"--address {address}: {problem}")

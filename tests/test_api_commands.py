@@ -86,6 +86,22 @@ def test_sweep_names_a_bad_parameter(options, message):
     assert api_error(roombactl.sweep, FSM, **given).startswith(message)
 
 
+# An address is checked as --address is, and named as the parameter.
+ADDRESS_CASES = [
+    ({"address": "tcp://127.0.0.1:8786"}, "address='tcp://127.0.0.1:8786': is for executor='dask'"),
+    ({"executor": "dask", "address": "127.0.0.1:8786"},
+     "address='127.0.0.1:8786': must look like tcp://HOST:PORT"),
+    ({"executor": "dask", "address": "tcp://h:0"}, "address='tcp://h:0': the port must be 1-65535"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("options", "message"), ADDRESS_CASES)
+def test_sweep_names_a_bad_address(options, message):
+    """It said --address, an option a Python caller never gave."""
+    given = {"vary": {"GO_BACK_TIME": "1:2:2"}, "seeds": "0", "duration": 1, **options}
+    assert api_error(roombactl.sweep, FSM, **given) == message
+
+
 def test_the_cli_still_names_vary():
     result = CliRunner().invoke(main, ["sweep", FSM, "--vary", "GO_BACK_TIME=1,2",
                                        "--set", "GO_BACK_TIME=1"])  # fmt: skip
@@ -159,6 +175,28 @@ def test_test_names_its_paths_and_jobs(tmp_path):
 
 
 # -- what compare returns reads as what it holds ---------------------------------------------
+
+
+def test_compare_takes_the_executor_options_of_the_command():
+    """compare() had no executor=, address= or chunk=, which the command and sweep() have;
+    the figures are the same whatever they are."""
+    given = {"seeds": "0-3", "duration": 10}
+    default = json.dumps(roombactl.compare([FSM, BT], **given).to_json())
+    for executor in (
+        {"executor": "local", "chunk": 1},
+        {"executor": "local", "jobs": 2, "chunk": 3},
+    ):
+        assert json.dumps(roombactl.compare([FSM, BT], **given, **executor).to_json()) == default
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [({"executor": "ray"}, "executor='ray': unknown executor; choose from local, dask"),
+     ({"chunk": 0}, "chunk=0: must be from 1 to 100000, got 0"),
+     *ADDRESS_CASES],
+)  # fmt: skip
+def test_compare_names_a_bad_executor_option(options, message):
+    assert api_error(roombactl.compare, FSM, seeds="0", duration=1, **options) == message
 
 
 def test_a_stat_reads_as_its_figures():

@@ -131,6 +131,16 @@ def test_compare_on_a_real_cluster_equals_local(scheduler):
     assert json.loads(remote.stdout)["complete"] is True
 
 
+def test_the_api_compare_on_a_real_cluster_equals_local(scheduler):
+    """compare() had no executor=, address= or chunk= (the command and sweep() had)."""
+    import roombactl
+
+    given = {"seeds": "0-3", "duration": 10}
+    local = roombactl.compare(FILES, **given)
+    remote = roombactl.compare(FILES, **given, executor="dask", address=scheduler, chunk=2)
+    assert json.dumps(remote.to_json()) == json.dumps(local.to_json())
+
+
 def test_sweep_on_a_real_cluster_equals_local(scheduler, tmp_path):
     args = ["sweep", FILES[0], "--vary", "GO_BACK_TIME=0.3,0.8", "--seeds", "0-3"]
     args += ["--duration", "20", "--json"]
