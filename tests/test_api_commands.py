@@ -160,6 +160,27 @@ def test_test_gives_the_report_of_test_json(tmp_path):
     assert report.junit() == cli_xml.read_text(encoding="utf-8")
 
 
+def test_what_test_returns_reads_as_its_figures():
+    """A verdict's repr was its dataclass dump: the whole spec, each expectation with its
+    compiled expressions, every seed's outcome (2,600 characters for this one)."""
+    report = roombactl.test(FAILING_SPEC, jobs=1, coverage=True)
+    first = "first failure: seed 0 at t = 70.017 s"
+    assert [repr(v) for v in report.verdicts] == [
+        f"<Verdict 'GoBack follows every bump' failed: held on 0/4 seeds ({first})>",
+        f"<Verdict 'never stuck against a wall' failed: held on 0/4 seeds ({first})>",
+    ]
+    verdict = report.verdicts[0]
+    assert repr(verdict.spec) == (
+        f"<Spec {FAILING_SPEC} on roomba-lab-bt-all-sequences (bt, "
+        "tests/fixtures/bt_all_sequences.yaml): 2 expectations>"
+    )
+    assert repr(verdict.exp) == "<Expectation 0 'GoBack follows every bump' (after), line 8>"
+    assert repr(report.coverage) == (
+        "[<BehaviorCoverage of tests/fixtures/bt_all_sequences.yaml: 10 of 10 items "
+        "exercised over 4 runs>]"
+    )
+
+
 def test_test_names_its_paths_and_jobs(tmp_path):
     assert api_error(roombactl.test, "-") == (
         "paths[0]='-': test reads spec and behavior files, not standard input: give a path"

@@ -36,6 +36,12 @@ class BehaviorCoverage:
             "items": [{"kind": i.kind, "name": i.name, "count": i.count} for i in self.items],
         }
 
+    def __repr__(self) -> str:  # (one Item per state, leaf and transition: see items)
+        return (
+            f"<BehaviorCoverage of {self.behavior_file}: {self.exercised} of "
+            f"{len(self.items)} items exercised over {self.runs} runs>"
+        )
+
 
 def behavior_coverage(records: Sequence[RunRecord], behavior_of) -> list[BehaviorCoverage]:
     """Sum entries and fired events over the runs, per behavior file (``behavior_of`` maps

@@ -61,6 +61,9 @@ class Expectation:
     faults: tuple[str, ...] = ()
     reads_coverage: bool = False
 
+    def __repr__(self) -> str:  # (its compiled expressions are no reading)
+        return f"<Expectation {self.index} {self.name!r} ({self.form}), line {self.line}>"
+
 
 @dataclass
 class Spec:
@@ -70,3 +73,9 @@ class Spec:
     kind: str  # fsm or bt
     default_world: str  # the behavior's own world, for labels
     expectations: list[Expectation] = field(default_factory=list)
+
+    def __repr__(self) -> str:
+        return (
+            f"<Spec {self.file} on {self.behavior_name} ({self.kind}, {self.behavior_file}): "
+            f"{len(self.expectations)} expectations>"
+        )

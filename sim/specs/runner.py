@@ -400,6 +400,12 @@ class Verdict:
     def failures(self) -> list[SeedOutcome]:
         return [o for o in self.outcomes if not o.held]
 
+    def __repr__(self) -> str:  # (as the report's line says it; the fields dump its spec)
+        from .report import figure
+
+        word = "held" if self.passed else "failed"
+        return f"<Verdict {self.exp.name!r} {word}: {figure(self)}>"
+
 
 def verdicts(specs: Sequence[Spec], records: Sequence[RunRecord]) -> list[Verdict]:
     by_exp: dict[tuple[str, int], list[SeedOutcome]] = {}
