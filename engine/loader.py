@@ -29,7 +29,7 @@ from typing import Any
 import yaml
 
 from . import reads
-from .errors import BehaviorFileError, Diagnostic
+from .errors import BehaviorFileError, Diagnostic, in_reading_order
 
 # A behavior file has a few hundred nodes; these bounds only stop hostile input. Plain
 # nodes are bounded by the file's size (a 5,000-state FSM is ~100,000 nodes, 0.7 MB);
@@ -138,9 +138,22 @@ def format_path(path: PathKey) -> str:
 class Loaded:
     data: Any
     source: SourceMap
-    # Mistakes that did not stop the load (duplicate keys, see load_text's salvage):
-    # the caller reports them with its own findings.
+    # Mistakes that did not stop the load (duplicate keys, refused tags; see load_text's
+    # salvage): the caller reports them with its own findings.
     problems: list[Diagnostic] = field(default_factory=list)
+    # The (start, end) marks of each node whose tag was refused: a finding inside one is
+    # about the stand-in value (see _Builder.refuse_tag), which its refusal covers.
+    refused: list[tuple[tuple[int, int], tuple[int, int]]] = field(default_factory=list)
+
+    def reportable(self, findings: list[Diagnostic]) -> list[Diagnostic]:
+        """The load's problems and the ``findings`` not about a refused node's stand-in."""
+        spans, file = self.refused, self.source.file
+        kept = [
+            d
+            for d in findings
+            if d.file != file or not any(a <= (d.line, d.col) < b for a, b in spans)
+        ]
+        return [*self.problems, *kept]
 
 
 class _Builder:
@@ -152,8 +165,9 @@ class _Builder:
         self.scalars = yaml.constructor.SafeConstructor()
         self.merged: dict[int, list[tuple[yaml.Node, yaml.Node]]] = {}  # by id(node)
         self.merges = merges  # False: the document has no merge key (see _load_text)
-        self.problems: list[Diagnostic] = []  # duplicate keys: the load goes on
+        self.problems: list[Diagnostic] = []  # duplicate keys, refused tags: it goes on
         self.duplicates: set[tuple[int, int]] = set()  # their marks
+        self.refused: dict[tuple[int, int], tuple[int, int]] = {}  # start -> end mark
 
     def duplicate(self, key_node: yaml.Node, here: PathKey) -> None:
         """A key met twice in one mapping: reported, its second value dropped (the first
@@ -211,25 +225,31 @@ class _Builder:
             ]
         return self._scalar(node)
 
-    def refuse_tag(self, node: yaml.Node) -> BehaviorFileError:
-        """A node with a tag the file may not use (see _REFUSED_TAGS), or no known tag."""
-        refused = _REFUSED_TAGS.get(node.tag)
-        if refused is not None:
-            return self.fail(node, f"bad value: {refused}")
-        return self.fail(
-            node, f"bad value: could not determine a constructor for the tag {node.tag!r}"
-        )
+    def refuse_tag(self, node: yaml.Node, why: str | None = None) -> None:
+        """A node with a tag the file may not use (see _REFUSED_TAGS), or no known tag:
+        reported (once, met again through an alias), and the load goes on to find every
+        other mistake, the node built as if untagged (a scalar as its text)."""
+        start = _mark(node)
+        if start in self.refused:
+            return
+        end = node.end_mark
+        self.refused[start] = (end.line + 1, end.column + 1)
+        if why is None:
+            why = _REFUSED_TAGS.get(node.tag)
+            why = why or f"could not determine a constructor for the tag {node.tag!r}"
+        self.problems.append(Diagnostic(self.source.file, *start, "", f"bad value: {why}"))
 
     def collection_tag(self, node: yaml.Node) -> None:
         """A mapping or a list is built as one whatever its tag: refuse any other tag."""
         if node.tag != (_MAP_TAG if isinstance(node, yaml.MappingNode) else _SEQ_TAG):
-            raise self.refuse_tag(node)
+            self.refuse_tag(node)
 
     def _scalar(self, node: yaml.Node) -> Any:
         if node.tag == _STR_TAG:
             return node.value  # the common case, without the constructor's bookkeeping
         if node.tag in _REFUSED_TAGS:
-            raise self.refuse_tag(node)
+            self.refuse_tag(node)
+            return node.value
         if node.tag in _NUMBER_TAGS and not _DECIMAL.fullmatch(node.value):
             # YAML 1.1 also reads 0x10, 0o17, 017, 1_000 and 1:30 as numbers; behaviors
             # take decimal numbers only (as expressions and --set do): kept as the text,
@@ -238,7 +258,8 @@ class _Builder:
         try:
             return self.scalars.construct_object(node)
         except yaml.MarkedYAMLError as exc:  # e.g. an unknown tag such as `!foo`
-            raise self.fail(node, f"bad value: {exc.problem or exc.context}") from None
+            self.refuse_tag(node, exc.problem or exc.context)
+            return node.value
         except yaml.YAMLError as exc:
             raise self.fail(node, f"bad value: {_one_line(str(exc))}") from None
         except (ValueError, OverflowError) as exc:  # e.g. a timestamp out of range
@@ -421,7 +442,7 @@ def load_text(text: str, file: str = "<string>", *, salvage: bool = False) -> Lo
     with paused_gc():
         loaded = _load_text(text, file)
     if loaded.problems and not salvage:
-        raise BehaviorFileError(loaded.problems)
+        raise BehaviorFileError(in_reading_order(loaded.problems))
     return loaded
 
 
@@ -487,7 +508,7 @@ def _load_text(text: str, file: str) -> Loaded:
         ) from None
     if isinstance(builder, _PlainBuilder):
         builder.check()
-    return Loaded(data, source, builder.problems)
+    return Loaded(data, source, builder.problems, list(builder.refused.items()))
 
 
 _NOT_REGULAR = {

@@ -126,12 +126,8 @@ def _validate_loaded(loaded: Loaded, overrides: dict[str, str] | None, part: _Pa
         source = compose.ComposedSource(source.file, source.values, source.keys)
     if not isinstance(data, dict):
         got = "a list" if isinstance(data, list) else f"a single value ({describe(data):.40})"
-        raise BehaviorFileError(
-            [
-                *loaded.problems,
-                source.diagnostic((), f"a behavior file is a mapping with a 'kind' key, got {got}"),
-            ]
-        )
+        message = f"a behavior file is a mapping with a 'kind' key, got {got}"
+        raise BehaviorFileError(loaded.reportable([source.diagnostic((), message)]))
     kind = data.get("kind")
     if not isinstance(kind, str) or kind not in MODELS:  # `kind: [fsm]` is not hashable
         message = (
@@ -141,17 +137,17 @@ def _validate_loaded(loaded: Loaded, overrides: dict[str, str] | None, part: _Pa
         )
         if "kind" not in data and "behavior" in data and "expect" in data:
             message += _spec_hint(source.file)
-        raise BehaviorFileError([*loaded.problems, source.diagnostic(("kind",), message)])
+        raise BehaviorFileError(loaded.reportable([source.diagnostic(("kind",), message)]))
     checker = _Checker(source, data, MODELS[kind])
-    checker.errors.extend(loaded.problems)  # duplicate keys (see load_text's salvage)
     if part is not None:
         checker.includes, checker.forced_dt = part.includes, part.dt
         checker.override_error, checker.part = part.override_error, part
     else:
         checker.includes = compose.start(source.file)
     behavior = checker.run(overrides or {})
-    if checker.errors or behavior is None:
-        raise BehaviorFileError(in_reading_order(checker.errors))
+    if checker.errors or behavior is None or loaded.problems:
+        # With the load's problems (duplicate keys, refused tags: see load_text's salvage)
+        raise BehaviorFileError(in_reading_order(loaded.reportable(checker.errors)))
     return behavior
 
 

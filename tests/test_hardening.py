@@ -4,6 +4,7 @@ Every input that validates also runs; everything else is one located, printable 
 from __future__ import annotations
 
 import re
+import textwrap
 from pathlib import Path
 
 import pytest
@@ -213,8 +214,38 @@ def test_an_unknown_tag_is_one_line():
 )
 def test_a_tag_plain_yaml_does_not_write_is_refused_on_any_node(old, new, message):
     # !!binary passed as text (the behavior was named 'hello'), a tagged collection as a
-    # plain one: refused as an unknown tag on a scalar is.
-    assert only(fsm().replace(old, new)) == f"f.yaml:{message}"
+    # plain one: refused as an unknown tag on a scalar is. The tagged collections leave
+    # the file's states under `_`, a mistake of its own, reported with it.
+    found = errors(fsm().replace(old, new))
+    stray = ["f.yaml:5:1: _: unknown key '_'"] if "_:" in new else []
+    assert found == [f"f.yaml:{message}", *stray]
+
+
+def test_every_refused_tag_is_reported_with_the_files_other_mistakes():
+    """The load stopped at the first refused tag: one line, whatever else was wrong. What
+    is found about a refused node's stand-in (its text, the collection untagged: `initial`
+    naming no state, a state that is a set's null) is not said again."""
+    text = textwrap.dedent(
+        """\
+        kind: fsm
+        name: !!binary aGVsbG8=
+        initial: !foo A
+        constants: {SPEED: 0.3, SLOW: !!python/object:os.system 1}
+        states:
+          A:
+            drive: {linear: SPED, angular: 0}
+            transitions:
+              - {when: bumper, to: !!set {B}}
+        """
+    )
+    assert errors(text) == [
+        "f.yaml:2:7: bad value: binary data (!!binary): write text",
+        "f.yaml:3:10: bad value: could not determine a constructor for the tag '!foo'",
+        "f.yaml:4:31: bad value: could not determine a constructor for the tag "
+        "'tag:yaml.org,2002:python/object:os.system'",
+        "f.yaml:7:21: states.A.drive.linear: unknown name 'SPED' (did you mean 'SPEED'?)",
+        "f.yaml:9:28: bad value: a set (!!set): write a mapping or a list",
+    ]
 
 
 @pytest.mark.parametrize(
