@@ -1092,6 +1092,36 @@ def test_roombactl_test_and_pytest_collect_the_same_files_of_a_folder(pytester):
     assert sorted(set(items)) == expected
 
 
+def test_roombactl_test_skips_the_folders_pytest_skips(pytester):
+    """`roombactl test DIR` searched build/, venv/, dist/ ... (only .* and node_modules
+    were skipped), which pytest's norecursedirs leaves alone: the same DIR ran more specs
+    than `pytest DIR` collected."""
+    square = dict(examples("testing.md")[0])["square.yaml"]
+    skipped = ["build", ".hidden", "venv", "dist", "x.egg", "node_modules", "_darcs", "CVS",
+               "{arch}", "__pycache__", "env", "sub/build"]  # fmt: skip
+    for name in ["sub", "sub/deeper", "builds", *skipped]:
+        folder = pytester.path / "top" / name
+        folder.mkdir(parents=True, exist_ok=True)
+        (folder / "square.yaml").write_text(square, encoding="utf-8")
+    (pytester.path / "top" / "env" / "pyvenv.cfg").write_text("home = /usr\n", encoding="utf-8")
+    expected = ["top/builds/square.yaml", "top/sub/deeper/square.yaml", "top/sub/square.yaml"]
+
+    found, _ = discover([str(pytester.path / "top")])
+    assert sorted(os.path.relpath(f, pytester.path) for f in found) == expected
+
+    result = pytester.runpytest("-p", "roombactl.sim.specs.pytest_plugin", "--co", "-q", "top")
+    items = [line.split("::")[0] for line in result.outlines if "::" in line]
+    assert sorted(set(items)) == expected
+
+
+def test_a_folder_named_is_searched_whatever_its_name(tmp_path):
+    """The rule is about the folders below the one named, as pytest's is."""
+    (tmp_path / "build").mkdir()
+    (tmp_path / "build" / "a.spec.yaml").write_text("x", encoding="utf-8")
+    found, _ = discover([str(tmp_path / "build")])
+    assert found == [str(tmp_path / "build" / "a.spec.yaml")]
+
+
 def test_shipped_behaviors_each_have_a_spec():
     behaviors = sorted(p.stem for p in (ROOT / "behaviors").glob("*.yaml"))
     folder = ROOT / "behaviors" / "specs"

@@ -3,8 +3,10 @@ Cheap text scans, nothing loaded: pytest asks this of every file it meets."""
 
 from __future__ import annotations
 
+import fnmatch
+import os
 import re
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 
 from . import is_spec_file
@@ -19,17 +21,47 @@ def discover(paths: Iterable[str]) -> tuple[list[str], list[str]]:
     for path in paths:
         p = Path(path)
         if p.is_dir():
-            for f in sorted(p.rglob("*.y*ml")):
-                parts = f.relative_to(p).parts
-                if any(part.startswith(".") or part == "node_modules" for part in parts[:-1]):
-                    continue
-                if collected(f, named=False):
-                    found.append(str(f))
+            found.extend(str(f) for f in sorted(_yaml_files(p)) if collected(f, named=False))
         elif p.exists():
             found.append(str(p))
         else:
             missing.append(path)
     return list(dict.fromkeys(found)), missing
+
+
+# pytest's default norecursedirs (its ini option), and the folders it skips whatever that
+# says: so that `roombactl test DIR` and `pytest DIR` collect the same files.
+NORECURSEDIRS = ("*.egg", ".*", "_darcs", "build", "CVS", "dist", "node_modules", "venv", "{arch}")
+
+
+def skipped_folder(folder: Path) -> bool:
+    """A folder below the one searched that is not searched, as pytest skips it: named by
+    a NORECURSEDIRS pattern, ``__pycache__``, or a virtual environment (pyvenv.cfg, or a
+    conda one's conda-meta/history)."""
+    name = folder.name
+    if name == "__pycache__" or any(fnmatch.fnmatch(name, pat) for pat in NORECURSEDIRS):
+        return True
+    try:
+        return (folder / "pyvenv.cfg").is_file() or (folder / "conda-meta" / "history").is_file()
+    except OSError:
+        return False
+
+
+def _yaml_files(top: Path) -> Iterator[Path]:
+    """The ``*.y*ml`` files under ``top``, the skipped folders left unvisited. A linked
+    folder is searched, as pytest searches it, once (a link to a folder above it would
+    walk forever)."""
+    seen = {os.path.realpath(top)}
+    for folder, subfolders, files in os.walk(top, followlinks=True):
+        here = Path(folder)
+        kept = []
+        for d in subfolders:
+            real = os.path.realpath(here / d)
+            if real not in seen and not skipped_folder(here / d):
+                seen.add(real)
+                kept.append(d)
+        subfolders[:] = kept
+        yield from (here / f for f in files if fnmatch.fnmatch(f, "*.y*ml"))
 
 
 def _head_lines(path: Path) -> list[str]:
