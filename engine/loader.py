@@ -180,9 +180,11 @@ class _Builder:
         message = f"duplicate key {here[-1]!r} (first at {first_line}:{first_col})"
         self.problems.append(Diagnostic(self.source.file, line, col, format_path(here), message))
 
-    def fail(self, node: yaml.Node | None, message: str) -> BehaviorFileError:
+    def fail(self, node: yaml.Node | None, message: str, path: PathKey = ()) -> BehaviorFileError:
         line, col = _mark(node) if node is not None else (1, 1)
-        return BehaviorFileError([Diagnostic(self.source.file, line, col, "", message)])
+        return BehaviorFileError(
+            [Diagnostic(self.source.file, line, col, format_path(path), message)]
+        )
 
     def charge(self, node: yaml.Node, n: int, aliased: bool) -> None:
         if aliased:
@@ -215,17 +217,17 @@ class _Builder:
         mark = node.start_mark
         self.source.values[path] = (mark.line + 1, mark.column + 1)
         if isinstance(node, yaml.MappingNode):
-            self.collection_tag(node)
+            self.collection_tag(node, path)
             return self._mapping(node, path, depth, aliased)
         if isinstance(node, yaml.SequenceNode):
-            self.collection_tag(node)
+            self.collection_tag(node, path)
             return [
                 self.build(item, (*path, i), depth + 1, aliased)
                 for i, item in enumerate(node.value)
             ]
-        return self._scalar(node)
+        return self._scalar(node, path)
 
-    def refuse_tag(self, node: yaml.Node, why: str | None = None) -> None:
+    def refuse_tag(self, node: yaml.Node, path: PathKey, why: str | None = None) -> None:
         """A node with a tag the file may not use (see _REFUSED_TAGS), or no known tag:
         reported (once, met again through an alias), and the load goes on to find every
         other mistake, the node built as if untagged (a scalar as its text)."""
@@ -237,18 +239,19 @@ class _Builder:
         if why is None:
             why = _REFUSED_TAGS.get(node.tag)
             why = why or f"could not determine a constructor for the tag {node.tag!r}"
-        self.problems.append(Diagnostic(self.source.file, *start, "", f"bad value: {why}"))
+        message = why if why.startswith("bad value") else f"bad value: {why}"
+        self.problems.append(Diagnostic(self.source.file, *start, format_path(path), message))
 
-    def collection_tag(self, node: yaml.Node) -> None:
+    def collection_tag(self, node: yaml.Node, path: PathKey) -> None:
         """A mapping or a list is built as one whatever its tag: refuse any other tag."""
         if node.tag != (_MAP_TAG if isinstance(node, yaml.MappingNode) else _SEQ_TAG):
-            self.refuse_tag(node)
+            self.refuse_tag(node, path)
 
-    def _scalar(self, node: yaml.Node) -> Any:
+    def _scalar(self, node: yaml.Node, path: PathKey) -> Any:
         if node.tag == _STR_TAG:
             return node.value  # the common case, without the constructor's bookkeeping
         if node.tag in _REFUSED_TAGS:
-            self.refuse_tag(node)
+            self.refuse_tag(node, path)
             return node.value
         if node.tag in _NUMBER_TAGS and not _DECIMAL.fullmatch(node.value):
             # YAML 1.1 also reads 0x10, 0o17, 017, 1_000 and 1:30 as numbers; behaviors
@@ -258,12 +261,13 @@ class _Builder:
         try:
             return self.scalars.construct_object(node)
         except yaml.MarkedYAMLError as exc:  # e.g. an unknown tag such as `!foo`
-            self.refuse_tag(node, exc.problem or exc.context)
-            return node.value
+            self.refuse_tag(node, path, exc.problem or exc.context)
         except yaml.YAMLError as exc:
-            raise self.fail(node, f"bad value: {_one_line(str(exc))}") from None
+            self.refuse_tag(node, path, f"bad value: {_one_line(str(exc))}")
         except (ValueError, OverflowError) as exc:  # e.g. a timestamp out of range
-            raise self.fail(node, f"bad value {node.value!r}: {_one_line(str(exc))}") from None
+            self.refuse_tag(node, path, f"bad value {node.value!r}: {_one_line(str(exc))}")
+        # Refused (reported, the load goes on): built as its text.
+        return node.value
 
     def _mapping(
         self, node: yaml.MappingNode, path: PathKey, depth: int, aliased: bool
@@ -293,7 +297,9 @@ class _Builder:
                 mark = value_node.start_mark
                 values[here] = (mark.line + 1, mark.column + 1)
                 out[key] = (
-                    value_node.value if value_node.tag == _STR_TAG else self._scalar(value_node)
+                    value_node.value
+                    if value_node.tag == _STR_TAG
+                    else self._scalar(value_node, here)
                 )
             else:
                 out[key] = self.build(value_node, here, depth + 1, aliased)
@@ -362,12 +368,12 @@ class _PlainBuilder(_Builder):
         if depth > MAX_DEPTH:
             raise self.fail(node, f"document nests deeper than {MAX_DEPTH} levels")
         if isinstance(node, yaml.MappingNode):
-            self.collection_tag(node)
+            self.collection_tag(node, path)
             return self._mapping(node, path, depth, False)
         if isinstance(node, yaml.SequenceNode):
-            self.collection_tag(node)
+            self.collection_tag(node, path)
             return [self.build(item, (*path, i), depth + 1) for i, item in enumerate(node.value)]
-        return self._scalar(node)
+        return self._scalar(node, path)
 
     def _mapping(
         self, node: yaml.MappingNode, path: PathKey, depth: int, aliased: bool
@@ -389,7 +395,9 @@ class _PlainBuilder(_Builder):
                 mark = value_node.start_mark
                 values[here] = (mark.line + 1, mark.column + 1)
                 out[key] = (
-                    value_node.value if value_node.tag == _STR_TAG else self._scalar(value_node)
+                    value_node.value
+                    if value_node.tag == _STR_TAG
+                    else self._scalar(value_node, here)
                 )
             else:
                 out[key] = self.build(value_node, here, depth + 1)

@@ -178,7 +178,10 @@ def test_a_control_character_is_located_where_it_is():
 
 def test_an_unknown_tag_is_one_line():
     message = only(fsm().replace("name: x", "name: !foo x"))
-    assert message == "f.yaml:2:7: bad value: could not determine a constructor for the tag '!foo'"
+    assert (
+        message
+        == "f.yaml:2:7: name: bad value: could not determine a constructor for the tag '!foo'"
+    )
 
 
 @pytest.mark.parametrize(
@@ -187,28 +190,28 @@ def test_an_unknown_tag_is_one_line():
         (
             "name: x",
             "name: !!binary aGVsbG8=",
-            "2:7: bad value: binary data (!!binary): write text",
+            "2:7: name: bad value: binary data (!!binary): write text",
         ),
         (
             "states:\n",
             "states: !!set {A}\n_:\n",
-            "4:9: bad value: a set (!!set): write a mapping or a list",
+            "4:9: states: bad value: a set (!!set): write a mapping or a list",
         ),
         (
             "states:\n",
             "states: !!omap [{A: 1}]\n_:\n",
-            "4:9: bad value: an ordered mapping (!!omap): write a mapping",
+            "4:9: states: bad value: an ordered mapping (!!omap): write a mapping",
         ),
         (
             "kind: fsm",
             "kind: !!python/object/apply:os.system [true]",
-            "1:7: bad value: could not determine a constructor for the tag "
+            "1:7: kind: bad value: could not determine a constructor for the tag "
             "'tag:yaml.org,2002:python/object/apply:os.system'",
         ),
         (
             "states:\n",
             "states: !foo\n",
-            "4:9: bad value: could not determine a constructor for the tag '!foo'",
+            "4:9: states: bad value: could not determine a constructor for the tag '!foo'",
         ),
     ],
 )
@@ -239,12 +242,12 @@ def test_every_refused_tag_is_reported_with_the_files_other_mistakes():
         """
     )
     assert errors(text) == [
-        "f.yaml:2:7: bad value: binary data (!!binary): write text",
-        "f.yaml:3:10: bad value: could not determine a constructor for the tag '!foo'",
-        "f.yaml:4:31: bad value: could not determine a constructor for the tag "
+        "f.yaml:2:7: name: bad value: binary data (!!binary): write text",
+        "f.yaml:3:10: initial: bad value: could not determine a constructor for the tag '!foo'",
+        "f.yaml:4:31: constants.SLOW: bad value: could not determine a constructor for the tag "
         "'tag:yaml.org,2002:python/object:os.system'",
         "f.yaml:7:21: states.A.drive.linear: unknown name 'SPED' (did you mean 'SPEED'?)",
-        "f.yaml:9:28: bad value: a set (!!set): write a mapping or a list",
+        "f.yaml:9:28: states.A.transitions[0].to: bad value: a set (!!set): write a mapping or a list",
     ]
 
 

@@ -79,7 +79,16 @@ def test_a_mapping_met_again_through_an_alias_reports_its_duplicate_once():
 def test_duplicates_before_a_fatal_error_are_reported_with_it():
     assert errors_of("a: 1\na: 2\nb: !foo 5\n") == [
         "f.yaml:2:1: a: duplicate key 'a' (first at 1:1)",
-        "f.yaml:3:4: bad value: could not determine a constructor for the tag '!foo'",
+        "f.yaml:3:4: b: bad value: could not determine a constructor for the tag '!foo'",
+    ]
+
+
+def test_a_value_yaml_cannot_build_is_reported_at_its_path_and_the_load_goes_on():
+    # A date out of range stopped the load (one line, no path) where a refused tag did not.
+    assert errors_of("a: 2001-13-45\nb: 1\nb: 2\nc: !foo 5\n") == [
+        "f.yaml:1:4: a: bad value '2001-13-45': month must be in 1..12",
+        "f.yaml:3:1: b: duplicate key 'b' (first at 2:1)",
+        "f.yaml:4:4: c: bad value: could not determine a constructor for the tag '!foo'",
     ]
 
 
