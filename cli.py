@@ -309,7 +309,9 @@ def _engine(
     if streams and engine == "auto":
         return "python"
     try:
-        several = prepared if isinstance(prepared, list | tuple) else [prepared]
+        from roombactl.sim.packed import Unpacking
+
+        several = prepared if isinstance(prepared, list | tuple | Unpacking) else [prepared]
         compiled = sized = None
         if prepared is not None:
             compiled = functools.partial(fastpath.compiled_all, several)
@@ -331,12 +333,15 @@ def _resolve_engine(settings, engine: str, prepared, seed_count: int):
     import dataclasses
 
     from roombactl.sim import fastpath
+    from roombactl.sim.packed import Packed, Unpacking
 
     per_point = [p.steps(settings.duration) * seed_count for p in prepared]
     hint = fastpath.hint(sum(per_point), batch=True) if engine == "auto" else None
     if hint:
         click.echo(hint, err=True)
-    chosen = _engine(engine, min(per_point, default=0), batch=True, prepared=prepared)
+    packed = bool(prepared) and isinstance(prepared[0], Packed)
+    several = Unpacking(prepared) if packed else prepared  # (a sweep's: each unpacked if asked)
+    chosen = _engine(engine, min(per_point, default=0), batch=True, prepared=several)
     return dataclasses.replace(settings, engine=chosen)
 
 
@@ -366,11 +371,14 @@ def _coverage_options(f):
 
 
 def _check_cell(prepared, cell) -> None:
+    _check_grid(prepared.world, prepared.behavior.robot.radius, cell)
+
+
+def _check_grid(world, radius: float, cell) -> None:
     from roombactl.sim.coverage_options import check_size
 
-    world = prepared.world
     try:
-        check_size(world.width, world.height, prepared.behavior.robot.radius, cell)
+        check_size(world.width, world.height, radius, cell)
     except ValueError as exc:
         raise click.BadParameter(str(exc), param_hint="--cell") from None
 
@@ -1066,19 +1074,27 @@ def _table_stream(out_path: str | None):
 
 def _prepare_variants(variants, settings, points=()):
     """Every variant prepared (compare.prepare_all), every problem of every file reported
-    before any run, then each run's length and cell checked against each file."""
+    before any run, then each run's length and cell checked against each file. A sweep's
+    points (``points``: their labels) are kept packed (sim.packed)."""
     from roombactl.engine.errors import BehaviorFileError
     from roombactl.sim.compare import prepare_all
+    from roombactl.sim.packed import Packed
 
     try:
-        prepared = prepare_all(variants, settings, points, usage=_usage)
+        prepared = prepare_all(
+            variants, settings, points, usage=_usage, keep=Packed if points else None
+        )
     except BehaviorFileError as exc:
         _fail_files(exc.diagnostics)
     for v, p in zip(variants, prepared, strict=True):  # dt is each file's own
-        _check_steps(p, settings.duration, v.file)
+        if isinstance(p, Packed):  # (a --duration always: its steps at the point's dt)
+            _check_duration(settings.duration, p.dt, what=f"{v.file}: ")
+        else:
+            _check_steps(p, settings.duration, v.file)
     if settings.cell is not None:
         for p in prepared:
-            _check_cell(p, settings.cell)
+            radius = p.radius if isinstance(p, Packed) else p.behavior.robot.radius
+            _check_grid(p.world, radius, settings.cell)
     return prepared
 
 

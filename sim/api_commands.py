@@ -98,6 +98,7 @@ def sweep(
     from . import compare as cmp
     from . import sweep as sw
     from .executors import make_executor
+    from .packed import Packed
 
     file = options.path("path", path)
     seed_list = _seed_list(seeds)
@@ -113,7 +114,7 @@ def sweep(
     (base,) = cmp.prepare_all([cmp.Variant(file, tuple(sorted(fixed.items())))], settings)
     sw.check_names(varies, base, fixed)
     variants, _, points = sw.points_of(file, varies, fixed)
-    prepared = cmp.prepare_all(variants, settings, points)
+    prepared = cmp.prepare_all(variants, settings, points, keep=Packed)  # (sim.packed)
     chosen = make_executor(executor, jobs=jobs, address=address)
     outcome = cmp.run_variants(variants, prepared, seed_list, settings, chosen, chunk=chunk)
     if outcome.lost is not None:  # an API call that returns has every run (or was Ctrl-C)

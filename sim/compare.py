@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from roombactl.engine.errors import ExecutorLost, SimulationError, UsageError
 from roombactl.engine.limits import BEHAVIOR, seed_problem
@@ -30,6 +30,7 @@ from .observe.caps import busiest, names_line
 if TYPE_CHECKING:
     from .api import Prepared
     from .executors import Executor
+    from .packed import Packed
 
 MAX_CHUNK = 50  # seeds per chunk at most: progress and Ctrl-C stay responsive
 
@@ -112,12 +113,15 @@ def prepare_all(
     points: Sequence[str] = (),
     *,
     usage: Callable[[UsageError, str], Exception] | None = None,
-) -> list[Prepared]:
+    keep: Callable[[Prepared], Any] | None = None,
+) -> list:
     """Every variant prepared; every problem of every file raised at once (one
     BehaviorFileError) before any run. With ``points`` (a sweep's label of each variant),
     a problem says at which point it arose (the file itself was checked before, so each is
     a grid point's own): the first, and how many more. A bad override or world is a
-    UsageError, raised as ``usage(error, file)`` makes it if given (the CLI: ``FILE: ``)."""
+    UsageError, raised as ``usage(error, file)`` makes it if given (the CLI: ``FILE: ``).
+    ``keep``: what is kept of each prepared variant, made at once (a sweep keeps its
+    points packed, sim.packed: a few KB each, not ~80), else the Prepared itself."""
     import dataclasses
 
     from roombactl.engine.errors import BehaviorFileError, UsageError
@@ -126,7 +130,8 @@ def prepare_all(
     prepared = []
     for i, v in enumerate(variants):
         try:
-            prepared.append(prepare_variant(v, settings))
+            made = prepare_variant(v, settings)
+            prepared.append(keep(made) if keep is not None else made)
         except BehaviorFileError as exc:
             for d in exc.diagnostics:
                 found.setdefault(d.render(), (d, []))[1].append(points[i] if points else "")
@@ -271,9 +276,17 @@ def _fast_results(prepared: Prepared, seeds: Sequence[int], settings: Settings) 
         return [r for s in seeds for r in _fast_results(prepared, [s], settings)]
 
 
-def _variant_chunk(item: tuple[int, Prepared], seeds: Sequence[int], settings: Settings):
-    """run_chunk for the variant ``item = (index, prepared)``: a failing run says which."""
-    which, prepared = item
+def _variant_chunk(item, seeds: Sequence[int], settings: Settings, carried=None):
+    """run_chunk for the variant ``item = (index, prepared)``, or for a packed one (a
+    sweep's point: ``item`` its world, ``carried = (index, packed)``, sent with the chunk):
+    a failing run says which."""
+    if carried is None:
+        which, prepared = item
+    else:
+        from .packed import unpacked
+
+        which, packed = carried
+        prepared = unpacked(packed, item)
     try:
         return run_chunk(prepared, seeds, settings)
     except RunFailed as exc:
@@ -281,7 +294,7 @@ def _variant_chunk(item: tuple[int, Prepared], seeds: Sequence[int], settings: S
         raise
 
 
-def warm_up(prepared: Sequence[Prepared], settings: Settings) -> None:
+def warm_up(prepared: Sequence[Prepared | Packed], settings: Settings) -> None:
     """On the fast engine, load every compiled loop here, once, before worker processes
     fork from this one: they inherit the machine code instead of each loading it. It is
     built here too when it is not in the disk cache yet, so that workers on this machine
@@ -290,8 +303,10 @@ def warm_up(prepared: Sequence[Prepared], settings: Settings) -> None:
     if settings.engine != "fast":
         return
     from .fastpath import engine as fast
+    from .packed import Packed
 
     for p in prepared:
+        p = p.unpack() if isinstance(p, Packed) else p  # (a point: its loop, then dropped)
         if not fast.unsupported_prepared(p):
             fast.warm(p, settings.cell)
 
@@ -419,14 +434,18 @@ class Aggregate:
     curve: Curve = field(default_factory=Curve)
 
     @classmethod
-    def start(cls, variant: Variant, prepared: Prepared, settings: Settings) -> Aggregate:
+    def start(cls, variant: Variant, prepared: Prepared | Packed, settings: Settings) -> Aggregate:
         """An empty aggregate that already knows its behavior, world and coverage columns,
         so that a comparison cut short before its first run still says what it ran."""
+        from .packed import Packed
+
         keys = () if settings.cell is None else settings.checkpoints
+        name = prepared.name if isinstance(prepared, Packed) else prepared.behavior.name
+        world = prepared.world
         return cls(
             variant,
-            behavior=prepared.behavior.name,
-            world=prepared.world.name,
+            behavior=name,
+            world=world.name if world is not None else "",
             checkpoints={_key(c): Stat() for c in keys},
         )
 
@@ -531,12 +550,17 @@ def counted(n: int, noun: str) -> str:
     return f"{n} {noun}{'' if n == 1 else 's'}"
 
 
-def chunk_size(seeds: int, slots: int, given: int | None = None) -> int:
+def chunk_size(seeds: int, slots: int, given: int | None = None, variants: int = 1) -> int:
     """Seeds per chunk: the given size, else about four chunks per slot, at most
-    MAX_CHUNK. The results do not depend on it."""
+    MAX_CHUNK. The results do not depend on it. Many variants (a sweep's points) are work
+    enough for every slot with bigger chunks, up to a variant's seeds in one: a point of
+    two seeds went out as two chunks of one, each paying the chunk's own costs (sending,
+    a worker unpacking the point: sim.packed) for one short run."""
     if given:
         return given
-    return max(1, min(MAX_CHUNK, math.ceil(seeds / max(1, 2 * slots))))
+    per_variant = math.ceil(seeds / max(1, 2 * slots))
+    over_all = min(seeds, math.ceil(variants * seeds / max(1, 8 * slots)))
+    return max(1, min(MAX_CHUNK, max(per_variant, over_all)))
 
 
 def _chunks(variants: int, seeds: Sequence[int], size: int) -> Iterator[tuple[int, list[int]]]:
@@ -577,9 +601,23 @@ class _FirstFailure:
             raise self.error
 
 
+def _shared(prepared: Sequence) -> tuple[list, list[int] | None]:
+    """What an executor sends to every worker once, and for packed variants (sim.packed)
+    the index there of each one's world: the prepared variants themselves, or the worlds
+    of the packed ones (each point's bytes go with its chunks)."""
+    from .packed import Packed
+
+    if not prepared or not isinstance(prepared[0], Packed):
+        return list(enumerate(prepared)), None
+    worlds: dict[int, tuple[int, object]] = {}  # id -> (index, world)
+    for p in prepared:
+        worlds.setdefault(id(p.world), (len(worlds), p.world))
+    return [w for _, w in worlds.values()], [worlds[id(p.world)][0] for p in prepared]
+
+
 def run_variants(
     variants: Sequence[Variant],
-    prepared: Sequence[Prepared],
+    prepared: Sequence[Prepared | Packed],
     seeds: Sequence[int],
     settings: Settings,
     executor: Executor,
@@ -593,7 +631,9 @@ def run_variants(
     to ``sinks`` then folded into its variant's aggregate. Ctrl-C stops the executor and
     returns what was folded in so far (``interrupted``), and so does losing the executor
     (ExecutorLost: ``lost`` says how); a failing run (SimulationError) stops everything and
-    raises RunFailed (which says the variant and the seed)."""
+    raises RunFailed (which says the variant and the seed). Packed variants (a sweep's
+    points, sim.packed) go out with their chunks, each its world's index in what is
+    shared."""
     aggregates = [Aggregate.start(v, p, settings) for v, p in zip(variants, prepared, strict=True)]
     outcome = Outcome(aggregates, len(variants) * len(seeds))
     abort = True
@@ -602,8 +642,9 @@ def run_variants(
             warm_up(prepared, settings)
         # No more workers than chunks (at most one a run; fewer with --chunk).
         executor.fit(len(variants) * (math.ceil(len(seeds) / chunk) if chunk else len(seeds)))
-        executor.start(_variant_chunk, list(enumerate(prepared)), settings)
-        size = chunk_size(len(seeds), executor.slots, chunk or executor.chunk)
+        shared, world_of = _shared(prepared)
+        executor.start(_variant_chunk, shared, settings)
+        size = chunk_size(len(seeds), executor.slots, chunk or executor.chunk, len(variants))
         todo = _chunks(len(variants), seeds, size)
         owner: dict[int, int] = {}  # chunk index -> variant, for chunks not yet folded in
         ready: dict[int, list[dict]] = {}
@@ -614,9 +655,13 @@ def run_variants(
                 job = next(todo, None)
                 if job is None:
                     break
-                owner[submitted] = job[0]
+                owner[submitted] = which = job[0]
                 try:
-                    executor.submit(submitted, *job)
+                    if world_of is None:
+                        executor.submit(submitted, which, job[1])
+                    else:  # a packed point: its world is shared, its bytes go with the chunk
+                        carried = (which, prepared[which])
+                        executor.submit(submitted, world_of[which], job[1], carried=carried)
                 except RunFailed as exc:  # (an executor that runs the chunk right here)
                     failure.add(exc)
                 submitted += 1

@@ -3,7 +3,9 @@ a Dask cluster.
 
 Every executor runs the same chunk function, ``fn(shared[which], seeds, settings) -> rows``
 (sim.compare.run_chunk), on objects sent to its workers once (``start``): worker
-processes inherit them, a Dask cluster gets them scattered to every worker. The caller
+processes inherit them, a Dask cluster gets them scattered to every worker. What is given
+to ``submit`` as ``carried`` goes with the chunk itself, as ``fn``'s fourth argument (a
+sweep's point, a few KB: sim.packed), so that any worker can run it. The caller
 submits chunks, at most ``slots`` of them unfinished at a time, and takes them back as they
 complete (``next_done``) in any order; putting them back in order is its business, so no
 executor can change a result.
@@ -59,7 +61,9 @@ class Executor(ABC):
     def start(self, fn: ChunkFn, shared: Sequence[object], settings: object) -> None: ...
 
     @abstractmethod
-    def submit(self, index: int, which: int, seeds: Sequence[int]) -> None: ...
+    def submit(
+        self, index: int, which: int, seeds: Sequence[int], carried: object = None
+    ) -> None: ...
 
     @abstractmethod
     def next_done(self) -> tuple[int, list]:
@@ -81,8 +85,9 @@ class InProcess(Executor):
         self._fn, self._shared, self._settings = fn, list(shared), settings
         self._done: deque[tuple[int, list]] = deque()
 
-    def submit(self, index, which, seeds) -> None:
-        self._done.append((index, self._fn(self._shared[which], seeds, self._settings)))
+    def submit(self, index, which, seeds, carried=None) -> None:
+        rows = _call(self._fn, self._shared[which], seeds, self._settings, carried)
+        self._done.append((index, rows))
 
     def next_done(self) -> tuple[int, list]:
         return self._done.popleft()
@@ -160,9 +165,16 @@ def _init_worker(fn, shared, settings, parent: int) -> None:
     _worker = (fn, shared, settings)
 
 
-def _pool_task(index: int, which: int, seeds: Sequence[int]) -> tuple[int, list]:
+def _call(fn: ChunkFn, item: object, seeds: Sequence[int], settings: object, carried) -> list:
+    """``fn`` on a chunk, with what the chunk carries when it carries something."""
+    if carried is None:
+        return fn(item, seeds, settings)
+    return fn(item, seeds, settings, carried)  # type: ignore[call-arg]
+
+
+def _pool_task(index: int, which: int, seeds: Sequence[int], carried=None) -> tuple[int, list]:
     fn, shared, settings = _worker
-    return index, fn(shared[which], seeds, settings)
+    return index, _call(fn, shared[which], seeds, settings, carried)
 
 
 class LocalProcesses(Executor):
@@ -195,9 +207,10 @@ class LocalProcesses(Executor):
                 self._pool.submit(int).result()  # start the workers now, inside the hold
         self._pending: set = set()
 
-    def submit(self, index, which, seeds) -> None:
+    def submit(self, index, which, seeds, carried=None) -> None:
         with _pool_lost():  # (a pool that lost a worker refuses more work)
-            self._pending.add(self._pool.submit(_pool_task, index, which, tuple(seeds)))
+            future = self._pool.submit(_pool_task, index, which, tuple(seeds), carried)
+            self._pending.add(future)
 
     def next_done(self) -> tuple[int, list]:
         from concurrent.futures import FIRST_COMPLETED, wait
@@ -242,14 +255,18 @@ def _pool_lost() -> Iterator[None]:
         raise ExecutorLost(f"lost a local worker process: {_reason(exc)}") from None
 
 
-def _dask_task(index: int, shared: object, seeds: Sequence[int], settings: object, fn) -> tuple:
-    return index, fn(shared, seeds, settings)
+def _dask_task(
+    index: int, shared: object, seeds: Sequence[int], settings: object, fn, carried=None
+) -> tuple:
+    return index, _call(fn, shared, seeds, settings, carried)
 
 
 class Dask(Executor):
     """A Dask cluster: the one at ``address`` (``tcp://HOST:PORT``), else a LocalCluster of
     ``jobs`` single-threaded worker processes started for this command. The shared objects
-    are scattered to every worker once; chunks refer to them by future."""
+    are scattered to every worker once; chunks refer to them by future, and what a chunk
+    carries is one of its task's arguments: the scheduler holds it, so that a chunk of a
+    lost worker runs again on another."""
 
     inherits = False
 
@@ -313,7 +330,7 @@ class Dask(Executor):
         self._completed = as_completed()
         self._started = True
 
-    def submit(self, index, which, seeds) -> None:
+    def submit(self, index, which, seeds, carried=None) -> None:
         from distributed.client import ClosedClientError
 
         with self._losing(ClosedClientError):  # (the client gave up reconnecting)
@@ -324,6 +341,7 @@ class Dask(Executor):
                 tuple(seeds),
                 self._settings,
                 self._fn,
+                carried,
                 pure=False,
             )
         self._futures.add(future)

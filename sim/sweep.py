@@ -18,6 +18,7 @@ from .compare import Aggregate, Outcome, Settings, Variant, faults_text, seeds_t
 
 if TYPE_CHECKING:
     from .api import Prepared
+    from .packed import Packed
 
 MAX_VALUES = 1_000  # values of one varied constant
 MAX_POINTS = 10_000  # grid points in all
@@ -189,7 +190,7 @@ class Sweep:
         base: Prepared,
         varies: Sequence[Vary],
         fixed: dict[str, str],
-        prepared: Sequence[Prepared],
+        prepared: Sequence[Packed],
         seeds: Sequence[int],
         settings: Settings,
         outcome: Outcome,
@@ -234,9 +235,9 @@ class Sweep:
         )
 
 
-def point_values(prepared: Prepared, varies: Sequence[Vary]) -> dict[str, float]:
+def point_values(point: Packed, varies: Sequence[Vary]) -> dict[str, float]:
     """The varied constants' values at a point, as the behavior evaluated them."""
-    return {v.name: prepared.behavior.constants[v.name] for v in varies}
+    return {v.name: point.constants[v.name] for v in varies}
 
 
 def score_key(duration: float) -> str:

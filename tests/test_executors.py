@@ -420,6 +420,34 @@ def test_a_local_worker_killed_is_one_line_and_exit_1_and_keeps_the_runs_so_far(
     assert data["behaviors"][0]["runs"] == kept
 
 
+def test_a_sweep_that_loses_one_of_its_dask_workers_finishes_on_the_other(tmp_path):
+    """Every grid point's bytes go with its chunks, and the world is on every worker: the
+    chunks of a worker killed mid-sweep run again on the other one, and the output is the
+    same as if nothing had happened (a point held by one worker only ended it, exit 1)."""
+    distributed = pytest.importorskip("distributed")
+    args = ["sweep", FSM, "--vary", "GO_BACK_TIME=0.3:0.9:8", "--seeds", "0-5",
+            "--duration", "120", "--engine", "python", "--chunk", "1", "--json"]  # fmt: skip
+    expected = invoke(*args, "-j", "2")
+    assert expected.exit_code == 0, expected.output
+    with _cluster(tmp_path) as (address, processes):
+        proc = _roombactl(*args, "--executor", "dask", "--address", address,
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE)  # fmt: skip
+        try:
+            with distributed.Client(address, timeout=START_TIMEOUT) as client:
+                deadline = time.monotonic() + START_TIMEOUT
+                while sum(map(len, client.processing().values())) < 2:  # both at work
+                    if time.monotonic() > deadline or proc.poll() is not None:
+                        pytest.fail(f"no chunk ran (exit code {proc.poll()})")
+                    time.sleep(0.1)
+            os.killpg(processes[2].pid, signal.SIGKILL)
+            stdout, stderr = proc.communicate(timeout=HANG)
+        finally:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 0, stderr.decode()
+    assert stdout.decode() == expected.stdout
+
+
 class _Silent(socketserver.TCPServer):
     """Accepts connections, and never reads or says a word."""
 

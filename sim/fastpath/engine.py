@@ -23,27 +23,31 @@ from roombactl.engine.ir import RobotParams
 
 from ..coverage import CoverageGrid
 from ..diagnostics import RunDiagnostics, detector_for, yaml_places
+from ..recent import Recent
 from ..runner import BlockHook, BlockState, RunResult, StepSink, finish_of
 from ..world import World
 from . import aot, codegen, layout
 
-_sources: dict[tuple, tuple] = {}
+# The last few: a worker of a sweep runs thousands of behaviors (one per grid point) in turn.
+_sources: Recent[tuple] = Recent(16)
 
 
 def _source(compiled: CompiledBehavior, world: World, robot: RobotParams) -> str:
-    """The loop's source, generated once per behavior, world and robot in a process."""
+    """The loop's source, generated once per behavior, world and robot in a process (while
+    it is among the last few asked for)."""
     key = (compiled.behavior.file, compiled.name, id(compiled.behavior), id(world), id(robot))
-    if key not in _sources:
+
+    def make() -> tuple:
         from . import TooBig, too_big, with_events
 
-        compiled = with_events(compiled)
-        reason = too_big(compiled)
+        events = with_events(compiled)
+        reason = too_big(events)
         if reason:  # (callers check first: this is the last word before numba's)
             raise TooBig(reason)
         # The objects stay referenced, so that their ids cannot be reused by others.
-        source = codegen.loop_source(compiled, world, robot)
-        _sources[key] = (compiled.behavior, world, robot, source)
-    return _sources[key][3]
+        return (compiled.behavior, world, robot, codegen.loop_source(events, world, robot))
+
+    return _sources.get(key, make)[3]
 
 
 @dataclass
@@ -432,19 +436,20 @@ def run_chunk(
     return results
 
 
-_chunk_loops: dict[tuple, tuple[object, Loop]] = {}
+# The last few prepared behaviors' loops: a sweep's worker runs one grid point after another.
+_chunk_loops: Recent[tuple[object, Loop]] = Recent(8)
 
 
 def chunk_loop(prepared, compiled: CompiledBehavior, cell: float | None) -> Loop:
     """The loop that runs a prepared behavior's chunks, made (and its machine code loaded)
-    once per process; ``warm`` makes it before worker processes fork, so that they inherit
-    it ready to run."""
-    key = (id(prepared), cell)
-    if key not in _chunk_loops:
-        behavior = prepared.behavior
-        loop = Loop(compiled, prepared.world, behavior.robot, coverage=cell is not None)
-        _chunk_loops[key] = (prepared, loop)  # the prepared run stays referenced: its id
-    return _chunk_loops[key][1]
+    once per process while it is among the last few used; ``warm`` makes it before worker
+    processes fork, so that they inherit it ready to run."""
+
+    def make() -> tuple[object, Loop]:
+        loop = Loop(compiled, prepared.world, prepared.behavior.robot, coverage=cell is not None)
+        return (prepared, loop)  # the prepared run stays referenced: its id
+
+    return _chunk_loops.get((id(prepared), cell), make)[1]
 
 
 def warm(prepared, cell: float | None) -> None:
