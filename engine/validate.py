@@ -8,6 +8,7 @@ them too: a user fixes a file in one round, not one error per round.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import numbers
 import re
@@ -177,7 +178,30 @@ def pydantic_diagnostics(
     for err in _fold_unions(exc.errors(include_url=False), data):
         path, node, err, _members = _walk(err, data, prefix)
         out.append(_plain(err, tuple(path), node, source, known_keys or _KNOWN_KEYS))
+        if err["type"] == "node_type" and isinstance(node, dict):
+            out.extend(_inside_unknown(node, tuple(path), source, known_keys))
     return out
+
+
+def _inside_unknown(node: dict, path: PathKey, source: SourceMap, known_keys) -> list[Diagnostic]:
+    """The shape errors of the nodes under one of no known type, which pydantic does not
+    look into: a typo in a type must not hide its subtree's mistakes (see ``Partial``)."""
+    kids = [(("child",), node["child"])] if "child" in node else []
+    if isinstance(node.get("children"), list):
+        kids += [(("children", i), kid) for i, kid in enumerate(node["children"])]
+    out = []
+    for suffix, kid in kids:
+        try:
+            _node_adapter().validate_python(kid)
+        except ValidationError as exc:
+            out.extend(pydantic_diagnostics(exc, kid, source, (*path, *suffix), known_keys))
+    return out
+
+
+@functools.cache
+def _node_adapter() -> TypeAdapter:
+    catalogue.complete()
+    return TypeAdapter(catalogue.Node)
 
 
 def _walk(err: dict, data: Any, prefix: PathKey) -> tuple[list, Any, dict, list[int]]:
@@ -417,8 +441,9 @@ def salvage_fields(model: type[BaseModel], data: dict) -> dict[str, Any]:
 
 def _salvage(annotation: Any, value: Any) -> tuple[Any, bool]:
     """The valid part of ``value``: bad list items become None, bad dict entries are dropped,
-    bad optional fields take their defaults. Used only to cross-check a file that has
-    shape errors, so that its other mistakes are reported in the same round."""
+    bad optional fields take their defaults, a broken tree node becomes a ``Partial``.
+    Used only to cross-check a file that has shape errors, so that its other mistakes
+    are reported in the same round."""
     try:
         return TypeAdapter(annotation).validate_python(value), True
     except ValidationError:
@@ -432,6 +457,8 @@ def _salvage(annotation: Any, value: Any) -> tuple[Any, bool]:
             for member in get_args(inner):
                 if any(isinstance(m, Tag) and m.tag == tag for m in get_args(member)[1:]):
                     return _salvage(get_args(member)[0], value)
+            if chooser.custom_error_type == "node_type" and isinstance(value, dict):
+                return Partial.of(None, value), True  # an unknown type: its children
             return None, False
         return _salvage(inner, value)
     if isinstance(annotation, type) and issubclass(annotation, BaseModel):
@@ -443,6 +470,8 @@ def _salvage(annotation: Any, value: Any) -> tuple[Any, bool]:
         fields = salvage_fields(annotation, value)
         required = [n for n, f in annotation.model_fields.items() if f.is_required()]
         if any(n not in fields for n in required):
+            if _CHILD_KEYS & annotation.model_fields.keys():  # a composite or decorator
+                return Partial.of(annotation, value, fields), True
             return None, False
         return annotation.model_construct(**fields), True
     if origin in (Union, UnionType) and value is not None:  # `states: ... | None`
@@ -456,6 +485,40 @@ def _salvage(annotation: Any, value: Any) -> tuple[Any, bool]:
     if origin is list and isinstance(value, list):
         return [v if ok else None for v, ok in (_salvage(args[0], v) for v in value)], True
     return None, False
+
+
+_CHILD_KEYS = frozenset({"child", "children"})
+
+
+@dataclasses.dataclass(frozen=True)
+class Partial:
+    """A tree node whose own fields are wrong (an unknown type, a bad or missing
+    parameter, a missing child), salvaged for the mistakes below it: pydantic has said
+    what is wrong with the node itself, and a typo in a type must not hide its subtree.
+
+    ``children``: (path suffix, salvaged node) of the ``child``/``children`` it was
+    written with, whether its type takes them or not. ``spec``: a decorator whose only
+    missing field is its child, whose parameters its kind can still check."""
+
+    children: list[tuple[PathKey, Any]]
+    spec: BaseModel | None
+    name: str
+
+    @classmethod
+    def of(cls, model: type[BaseModel] | None, value: dict, fields: dict | None = None):
+        children: list[tuple[PathKey, Any]] = []
+        if "child" in value:
+            children.append((("child",), _salvage(catalogue.Node, value["child"])[0]))
+        if isinstance(value.get("children"), list):
+            kids = _salvage(list[catalogue.Node], value["children"])[0]
+            children.extend((("children", i), kid) for i, kid in enumerate(kids))
+        spec = None
+        fields = fields or {}
+        if model is not None and "children" not in model.model_fields:
+            required = [n for n, f in model.model_fields.items() if f.is_required()]
+            if all(n in fields for n in required if n != "child"):
+                spec = model.model_construct(**fields)  # (a kind's build never reads child)
+        return cls(children, spec, str(fields.get("name") or "node"))
 
 
 def _scope_key(scope: Scope) -> tuple:
@@ -1375,6 +1438,8 @@ def _subtree_uses(specs: list[Any]) -> set[str]:
         spec = stack.pop()
         if isinstance(spec, SubtreeRef):
             out.add(spec.subtree)
+        elif isinstance(spec, Partial):
+            stack.extend(child for _suffix, child in spec.children)
         elif isinstance(spec, BaseModel):
             children = getattr(spec, "children", None)
             stack.extend(children if isinstance(children, list) else [getattr(spec, "child", None)])
@@ -1495,6 +1560,9 @@ class _TreeBuilder:
             return node
         if isinstance(spec, SubtreeRef):
             return self.subtree(spec, path, parent, depth)
+        if isinstance(spec, Partial):
+            self.partial(spec, path, parent, depth)
+            return None
         if isinstance(spec, IncludeRef):
             return self.include(spec, path, parent)
         if getattr(spec, "type", None) == "fsm":
@@ -1525,6 +1593,20 @@ class _TreeBuilder:
         if len(node.children) == len(pairs):  # a broken child reports itself
             node.kind.check(self, node, path)
         return node
+
+    def partial(self, spec: Partial, path: PathKey, parent: str, depth: int) -> None:
+        """A broken node (see ``Partial``), built for the errors of its children and of
+        its parameters; it is no node of the tree (its own errors stop the run)."""
+        tree_path = self.unique_path(f"{parent}/{spec.name}" if parent else spec.name)
+        for suffix, child in spec.children:
+            self.build(child, (*path, *suffix), tree_path, depth + 1)
+        if spec.spec is not None:
+            if spec.spec.name:
+                self.claim(spec.spec.name, (*path, "name"))
+            kind = catalogue.kind_of(spec.spec.type)
+            kind.build(
+                self, spec.spec, ir.Node(-1, spec.spec.type, spec.name, tree_path, path), path
+            )
 
     # -- composition ---------------------------------------------------------------------
     def instance_name(self, target: Any, index: int) -> str:

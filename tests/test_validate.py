@@ -270,6 +270,96 @@ def test_errors_inside_a_broken_tree_still_checked(write):
     assert any("unknown leaf 'Goo'" in e for e in found)
 
 
+# A tree's file head: its tree starts on line 5.
+WITH_BACK = """\
+kind: bt
+name: t
+leaves:
+  Back: {drive: {linear: -0.1}, success: t > 0.5}
+"""
+
+
+def located(path: str) -> list[str]:
+    """The file's diagnostics as `LINE:COL: path: message`, without the file name."""
+    return [e.removeprefix(f"{path}:") for e in errors(path)]
+
+
+def places(path: str) -> list[list[str]]:
+    """Where the file's diagnostics are: [LINE:COL, path] each."""
+    return [e.split(": ", 2)[:2] for e in located(path)]
+
+
+def test_a_node_of_unknown_type_hides_none_of_its_childrens_mistakes(write):
+    """trial 59: `type: sequense` hid the unknown leaf and `n: 0` inside it."""
+    path = write(
+        WITH_BACK
+        + """\
+tree:
+  type: selector
+  name: root
+  children:
+    - {type: sequense, children: [Bak, {type: repeat, n: 0, child: Back}]}
+    - {type: timeout, seconds: -1, child: Back}
+    - Bakk
+"""
+    )
+    assert places(path) == [
+        ["9:14", "tree.children[0].type"],
+        ["9:35", "tree.children[0].children[0]"],
+        ["9:58", "tree.children[0].children[1].n"],
+        ["10:32", "tree.children[1].seconds"],
+        ["11:7", "tree.children[2]"],
+    ]
+    found = located(path)
+    assert found[1].endswith("unknown leaf 'Bak' (did you mean 'Back'?)")
+    assert found[2].endswith("n: must be at least 1 (or -1 for forever)")
+
+
+def test_a_root_of_unknown_type_hides_none_of_the_trees_mistakes(write):
+    """`type: selecter` at the root: pydantic looks no further, so its children's shape
+    errors are found apart, and their other mistakes too."""
+    tree = (
+        "tree:\n  type: selecter\n"
+        "  child: {type: sequense, children: [Bak, {type: repeat, n: 2.5, child: Back}]}\n"
+    )
+    assert places(write(WITH_BACK + tree)) == [
+        ["6:9", "tree.type"],
+        ["7:17", "tree.child.type"],
+        ["7:38", "tree.child.children[0]"],
+        ["7:61", "tree.child.children[1].n"],
+    ]
+
+
+def test_a_decorator_with_a_bad_parameter_still_checks_its_child(write):
+    path = write(
+        """\
+        kind: bt
+        name: t
+        variables: {flag: false}
+        tree:
+          type: repeat
+          n: 2.5
+          child: {type: action, name: A, drive: {linear: flag}, success: t > 1}
+        """
+    )
+    assert located(path) == [
+        "6:6: tree.n: must be a whole number, got 2.5",
+        "7:50: tree.child.drive.linear: expected a number, got a condition (true/false)",
+    ]
+
+
+def test_a_decorator_without_its_child_still_checks_its_parameters(write):
+    """`children:` for `child:`: the missing child, the stray key, the range of seconds,
+    and the nodes written under the wrong key."""
+    path = write(WITH_BACK + "tree: {type: timeout, seconds: -1, children: [Back, Bak]}\n")
+    assert places(path) == [
+        ["5:7", "tree.child"],
+        ["5:32", "tree.seconds"],
+        ["5:36", "tree.children"],
+        ["5:53", "tree.children[1]"],
+    ]
+
+
 def test_set_overrides(write):
     path = write(FSM)
     assert validate_file(path, {"SPEED": "0.25"}).constants["SPEED"] == 0.25
