@@ -33,6 +33,7 @@ from .expressions import (
     suggest,
 )
 from .inputs import Bad, InputError
+from .key_names import key_hint
 from .library import (
     BOOL,
     KIND_TEXT,
@@ -171,13 +172,16 @@ def pydantic_diagnostics(
     source: SourceMap,
     prefix: PathKey = (),
     known_keys: Sequence[str] | None = None,
+    model: Any = None,
 ) -> list[Diagnostic]:
     """Pydantic errors to located diagnostics: union tags dropped, messages made plain.
-    ``known_keys`` are the keys a misspelt one is matched against (default: a behavior's)."""
+    ``model``: what ``data`` was validated as, whose keys valid at a misspelt one's spot
+    it is matched against; where they cannot be told, ``known_keys`` (default: every
+    key of a behavior file)."""
     out = []
     for err in _fold_unions(exc.errors(include_url=False), data):
         path, node, err, _members = _walk(err, data, prefix)
-        out.append(_plain(err, tuple(path), node, source, known_keys or _KNOWN_KEYS))
+        out.append(_plain(err, tuple(path), node, source, known_keys or _KNOWN_KEYS, model))
         if err["type"] == "node_type" and isinstance(node, dict):
             out.extend(_inside_unknown(node, tuple(path), source, known_keys))
     return out
@@ -194,7 +198,9 @@ def _inside_unknown(node: dict, path: PathKey, source: SourceMap, known_keys) ->
         try:
             _node_adapter().validate_python(kid)
         except ValidationError as exc:
-            out.extend(pydantic_diagnostics(exc, kid, source, (*path, *suffix), known_keys))
+            out.extend(
+                pydantic_diagnostics(exc, kid, source, (*path, *suffix), known_keys, catalogue.Node)
+            )
     return out
 
 
@@ -299,27 +305,62 @@ def _fold_unions(errors: list[dict], data: Any) -> list[dict]:
         found = [x for n, x in enumerate(found) if n not in drop]
 
 
-def _misplaced(err: dict, field: str) -> str | None:
+def _misplaced(model: Any, field: str) -> str | None:
     """Why ``field`` is not a key of the tree node it is in, when its model says (see
     SubtreeRef.MISPLACED_KEYS); a misspelling of such a key gets the same answer."""
-    why: dict[str, str] = getattr(_node_model(err), "MISPLACED_KEYS", {})
+    why: dict[str, str] = getattr(model, "MISPLACED_KEYS", {})
     if field in why:
         return why[field]
     close = closest(field, why)
     return f"unknown key {field!r}; if {close!r} is meant: {why[close]}" if close else None
 
 
-def _node_model(err: dict) -> Any:
-    """The model of the tree node the error is in (None outside tree nodes): the tag
-    before the bad key names it (see engine.nodes._tag)."""
+def _model_at(err: dict, root: Any) -> tuple[Any, bool]:
+    """(The model of the mapping an error's bad key is in, whether it is a tree node):
+    found by following the location from ``root``, the model validated, else (no root,
+    or the way lost) a tree node's by the tag before the key (see engine.nodes._tag).
+    (None, False) when it cannot be told."""
     loc = err["loc"]
-    return catalogue.tagged_model(loc[-2]) if len(loc) > 1 else None
+    tagged = catalogue.tagged_model(loc[-2]) if len(loc) > 1 else None
+    annotation = root
+    for part in loc[:-1]:
+        annotation = _step(annotation, part)
+    model = _step(annotation, None)  # (unwrapped: `X | None`, Annotated)
+    if not (isinstance(model, type) and issubclass(model, BaseModel)):
+        model = tagged
+    return model, tagged is not None
 
 
-def _node_keys(err: dict) -> list[str] | None:
-    """The keys a tree node of the error's kind takes (None outside tree nodes)."""
-    model = _node_model(err)
-    return model_keys(model) if getattr(model, "model_fields", None) else None
+def _step(annotation: Any, part: Any) -> Any:
+    """The type one step into ``annotation`` along a pydantic location's ``part``: a
+    field, a dict's value, a list's item, or the union member the part names (a tag, a
+    model's name); with ``part`` None, the annotation unwrapped. None: lost the way."""
+    origin, args = get_origin(annotation), get_args(annotation)
+    if origin is Annotated:
+        return _step(args[0], part)
+    if origin in (Union, UnionType):
+        members = [m for m in args if m is not type(None)]
+        for member in members:
+            tags = get_args(member)[1:] if get_origin(member) is Annotated else ()
+            if any(isinstance(t, Tag) and t.tag == part for t in tags):
+                return get_args(member)[0]
+            if part is not None and getattr(member, "__name__", None) == part:
+                return member
+        return _step(members[0], part) if len(members) == 1 else None
+    if part is None:
+        return annotation
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        for name, info in annotation.model_fields.items():
+            if part in (name, info.alias):
+                return (
+                    Annotated[info.annotation, *info.metadata] if info.metadata else info.annotation
+                )
+        return None
+    if origin is dict:
+        return args[1]
+    if origin is list and isinstance(part, int):
+        return args[0]
+    return None
 
 
 # The keys that make a mapping without a type a tree node: {subtree: S}, {include: F}, ...
@@ -337,7 +378,7 @@ def _reference_slip(node: dict) -> tuple[str, str] | None:
 
 
 def _plain(
-    err: dict, path: PathKey, node: Any, source: SourceMap, known: Sequence[str]
+    err: dict, path: PathKey, node: Any, source: SourceMap, known: Sequence[str], root: Any
 ) -> Diagnostic:
     kind, field = err["type"], str(path[-1]) if path else ""
     if kind == "missing":
@@ -345,17 +386,21 @@ def _plain(
         # (states.A.tree.child). The key has no place, so it is located at its mapping.
         return source.diagnostic(path, f"missing required key {field!r}")
     if kind == "extra_forbidden":
-        why = _misplaced(err, field)
+        model, is_node = _model_at(err, root)
+        why = _misplaced(model, field)
         if why is not None:
             return source.diagnostic(path, why, key=True)
-        if field in known:  # a real key, in the wrong place: no self-suggestion
-            return source.diagnostic(path, f"key {field!r} does not belong here", key=True)
-        # Inside a tree node, a slip is one of the node's own keys, never another part's
-        # (`repeat:` in a repeat node was "did you mean 'expect'?").
-        own = _node_keys(err)
-        hint = suggest(field, own if own is not None else known)
+        # A slip is one of the keys valid where it is written, never another part's
+        # (`cond:` in a transition was "did you mean 'seconds'?").
+        own = model_keys(model) if model is not None else None
+        hint = key_hint(field, own if own is not None else known)
+        listed = f" ({'this node takes' if is_node else 'valid keys here'}: {', '.join(own or ())})"
+        if not hint and field in known:  # a real key, in the wrong place
+            return source.diagnostic(
+                path, f"key {field!r} does not belong here{listed if own else ''}", key=True
+            )
         if not hint and own is not None:
-            hint = f" (this node takes: {', '.join(own)})"
+            hint = listed
         return source.diagnostic(path, f"unknown key {field!r}{hint}", key=True)
     message = err["msg"]
     # A tagged union's unknown type: a tree node's (the catalogue's types), or one whose
@@ -601,7 +646,7 @@ class _Checker:
             spec = self.model.model_validate(self.data)
             return {name: getattr(spec, name) for name in self.model.model_fields}
         except ValidationError as exc:
-            self.errors.extend(pydantic_diagnostics(exc, self.data, self.source))
+            self.errors.extend(pydantic_diagnostics(exc, self.data, self.source, model=self.model))
         return salvage_fields(self.model, self.data)
 
     # -- whole document ------------------------------------------------------------------

@@ -48,7 +48,9 @@ def build_world(data: Any, source: SourceMap, prefix: PathKey = ()) -> World:
     except ValidationError as exc:
         # The parts that pass are still checked below, so that one round of fixes mends
         # the whole file: a bad obstacle must not hide a bad room.
-        checker.errors += pydantic_diagnostics(exc, data, source, prefix, known_keys=_WORLD_KEYS)
+        checker.errors += pydantic_diagnostics(
+            exc, data, source, prefix, known_keys=_WORLD_KEYS, model=WorldSpec
+        )
         fields = salvage_fields(WorldSpec, data)
         # Obstacles salvaged with a bad field left at its default (an angle, say): their
         # numbers are still checked, but not where they stand, which the default decides.

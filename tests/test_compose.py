@@ -1258,7 +1258,7 @@ def test_a_missing_key_in_a_state_tree_is_under_the_states_tree(tmp_path):
     )
     assert errors(path) == [
         f"{path}:6:11: states.A.tree.child: missing required key 'child'",
-        f"{path}:6:39: states.A.tree.children: key 'children' does not belong here",
+        f"{path}:6:39: states.A.tree.children: unknown key 'children' (did you mean 'child'?)",
     ]
 
 

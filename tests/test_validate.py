@@ -360,6 +360,67 @@ def test_a_decorator_without_its_child_still_checks_its_parameters(write):
     ]
 
 
+def test_key_suggestions_come_from_the_keys_valid_where_the_key_is(write):
+    """trial 59: in a transition (when, to, do) `cond` got "did you mean 'seconds'?", a
+    key of a timeout node. Another library's name gets roombactl's; no close key, the
+    valid ones are listed."""
+    path = write(
+        """\
+        kind: fsm
+        name: k
+        initial: A
+        states:
+          A:
+            transitions:
+              - {cond: t > 3, target: A}
+              - {when: bumper, to: A, action: {n: 1}}
+              - {when: bumper, to: A, guard: bumper}
+              - {when: bumper, to: A, unless: bumper}
+              - {when: bumper, to: A, drive: {linear: 1}}
+              - {when: bumper, to: A, too: A}
+        """
+    )
+    guard = "(did you mean 'when'? roombactl's name for a guard)"
+    listed = "(valid keys here: when, to, do)"
+    found = [e for e in located(path) if "missing required key" not in e]
+    assert found == [
+        f"7:10: states.A.transitions[0].cond: unknown key 'cond' {guard}",
+        "7:23: states.A.transitions[0].target: unknown key 'target' "
+        "(did you mean 'to'? roombactl's name for a transition's target)",
+        "8:31: states.A.transitions[1].action: unknown key 'action' "
+        "(did you mean 'do'? roombactl's name for a transition's action)",
+        f"9:31: states.A.transitions[2].guard: unknown key 'guard' {guard}",
+        f"10:31: states.A.transitions[3].unless: unknown key 'unless' {listed}",
+        f"11:31: states.A.transitions[4].drive: key 'drive' does not belong here {listed}",
+        "12:31: states.A.transitions[5].too: unknown key 'too' (did you mean 'to'?)",
+    ]
+
+
+def test_another_librarys_name_is_only_answered_where_roombactls_is_valid(write):
+    """`action:` means `do:` in a transition only; in a leaf the leaf's own keys answer,
+    and py_trees' names do in tree nodes."""
+    path = write(
+        WITH_BACK.replace("success: t > 0.5}", "success: t > 0.5, action: 1, update: {}}")
+        + "tree: {type: repeat, num_cycles: 2, child: Back}\n"
+    )
+    found = [e.split(": ", 2)[2] for e in located(path)]
+    assert found == [
+        "unknown key 'action' (this node takes: name, type, description, on_enter, each_tick, "
+        "drive, failure, success, on_exit, on_halt)",
+        "unknown key 'update' (did you mean 'each_tick'? roombactl's name for py_trees' update())",
+        "missing required key 'n'",
+        "unknown key 'num_cycles' (did you mean 'n'? roombactl's name for Repeat's num_cycles)",
+    ]
+
+
+def test_other_libraries_names_lead_to_real_keys():
+    from roombactl.engine.key_names import OTHER_NAMES
+    from roombactl.engine.validate import _KNOWN_KEYS
+
+    assert {ours for ours, _what in OTHER_NAMES.values()} <= set(_KNOWN_KEYS)
+    assert all(name == name.casefold() for name in OTHER_NAMES)
+
+
 def test_set_overrides(write):
     path = write(FSM)
     assert validate_file(path, {"SPEED": "0.25"}).constants["SPEED"] == 0.25

@@ -214,7 +214,7 @@ def test_bad_obstacles_are_each_reported_beside_the_room(world_file):
         f"7:5: obstacles[2]: {mapping}, got 'hexagon'",
         f"8:12: obstacles[3].type: unknown obstacle type ['circle'] (did you mean 'circle'?); {types}",
         "9:44: obstacles[4].radius: must be from 0.001 to 10000 m, got -1",
-        "9:48: obstacles[4].colour: unknown key 'colour'",
+        "9:48: obstacles[4].colour: unknown key 'colour' (valid keys here: type, name, center, radius)",
         "11:16: starts.default.x: must be from -10000 to 10000 m, got 1e+09",
     ]
 

@@ -24,6 +24,7 @@ from roombactl.engine.expressions import (
     suggest,
 )
 from roombactl.engine.inputs import NOTHING, InputError
+from roombactl.engine.key_names import key_hint
 from roombactl.engine.library import BOOL, NUMBER, OPTIONAL_SENSORS
 from roombactl.engine.limits import run_length_problem, seed_problem
 from roombactl.engine.loader import PathKey, SourceMap, describe, file_problem, load_file
@@ -63,7 +64,7 @@ class _Checker:
     def keys(self, data: dict, known: tuple[str, ...], path: PathKey) -> None:
         for name in data:
             if name not in known:
-                self.error((*path, name), f"unknown key {name!r}{suggest(name, known)}", key=True)
+                self.error((*path, name), f"unknown key {name!r}{key_hint(name, known)}", key=True)
 
     def attempt(self, behavior_file: str, settings: RunSettings, blame: PathKey, why: str):
         """The behavior as these settings run it (cached): a Prepared; the UsageError its
@@ -610,7 +611,9 @@ def _quantifier(checker, entry, path, exp: Expectation | None) -> None:
         for key in value:
             if key != "fraction":
                 checker.error(
-                    (*where, key), f"unknown key {key!r}{suggest(str(key), ['fraction'])}", key=True
+                    (*where, key),
+                    f"unknown key {key!r}{key_hint(str(key), ['fraction'])}",
+                    key=True,
                 )
         return
     checker.error(

@@ -1,0 +1,70 @@
+"""What an unknown key most likely means, among the keys valid where it is written.
+
+A user coming from python-statemachine, sismic, py_trees or BehaviorTree.CPP writes
+those libraries' names (`guard:`, `target:`, `on_entry:`): far from ours by spelling,
+so a fuzzy match alone suggests nonsense or nothing. ``OTHER_NAMES`` maps them to
+ours, and ``key_hint`` is the one place an unknown key's hint is made.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Collection
+
+from .expressions import closest
+
+# Another library's key -> (roombactl's, what the other library calls it). A name is
+# only suggested where roombactl's key is valid: `action:` means `do:` in a transition.
+OTHER_NAMES: dict[str, tuple[str, str]] = {
+    # transitions (python-statemachine, sismic, transitions, SCXML)
+    "cond": ("when", "a guard"),
+    "condition": ("when", "a guard"),
+    "guard": ("when", "a guard"),
+    "if": ("when", "a guard"),
+    "target": ("to", "a transition's target"),
+    "dest": ("to", "a transition's target"),
+    "destination": ("to", "a transition's target"),
+    "next": ("to", "a transition's target"),
+    "action": ("do", "a transition's action"),
+    "actions": ("do", "a transition's action"),
+    "effect": ("do", "a transition's action"),
+    "on": ("do", "a transition's action"),
+    "before": ("do", "a transition's action"),
+    "after": ("do", "a transition's action"),
+    # states and leaves
+    "entry": ("on_enter", "an entry action"),
+    "on_entry": ("on_enter", "an entry action"),
+    "enter": ("on_enter", "an entry action"),
+    "initialise": ("on_enter", "py_trees' initialise()"),
+    "initialize": ("on_enter", "an entry action"),
+    "exit": ("on_exit", "an exit action"),
+    "on_leave": ("on_exit", "an exit action"),
+    "leave": ("on_exit", "an exit action"),
+    "update": ("each_tick", "py_trees' update()"),
+    "during": ("each_tick", "a during action"),
+    "on_tick": ("each_tick", "a tick action"),
+    "terminate": ("on_halt", "py_trees' terminate()"),
+    "on_halted": ("on_halt", "BehaviorTree.CPP's onHalted()"),
+    "substates": ("states", "child states"),
+    "children": ("states", "child states"),
+    "initial_state": ("initial", "the initial state"),
+    "transitions_out": ("transitions", "outgoing transitions"),
+    # tree nodes (py_trees, BehaviorTree.CPP)
+    "num_cycles": ("n", "Repeat's num_cycles"),
+    "num_success": ("n", "py_trees' num_success"),
+    "num_attempts": ("n", "RetryUntilSuccessful's num_attempts"),
+    "num_failures": ("n", "py_trees' num_failures"),
+    "duration": ("seconds", "a Timeout's duration"),
+    "msec": ("seconds", "BehaviorTree.CPP's msec (roombactl counts seconds)"),
+    "delay_msec": ("seconds", "BehaviorTree.CPP's delay_msec (roombactl counts seconds)"),
+    "policy_name": ("policy", "a parallel's policy"),
+}
+
+
+def key_hint(key: str, valid: Collection[str]) -> str:
+    """The text after "unknown key 'K'": roombactl's name for another library's key, else
+    the valid key it most likely misspells, else "" (the caller may list ``valid``)."""
+    ours = OTHER_NAMES.get(key.casefold())
+    if ours is not None and ours[0] in valid:
+        return f" (did you mean {ours[0]!r}? roombactl's name for {ours[1]})"
+    close = closest(key, valid)
+    return f" (did you mean {close!r}?)" if close is not None else ""
