@@ -119,6 +119,54 @@ def test_trap_state(write):
     assert names(write, final) == []
 
 
+def test_a_final_true_state_with_a_transition_that_can_leave_it(write):
+    """trial 59: `final: true` with transitions was silent while its transitions fired.
+    Said at each transition that can fire and leave it; not at one to itself, nor at one
+    that never fires (never-true says so)."""
+    red = state(
+        "B",
+        "{when: t > 2, to: A}",
+        "{when: t > 1, to: B}",
+        "{when: t < 0, to: A}",
+        more="    final: true",
+    )
+    text = fsm(state("A", "{when: bumper, to: B}"), red)
+    found = findings(write, text)
+    assert [(d.check, d.path, d.line, d.col) for d in found] == [
+        ("final-has-exit", "states.B.transitions[0].to", 13, 27),
+        ("never-true", "states.B.transitions[2].when", 15, 16),
+    ]
+    assert found[0].message == (
+        "state B is declared `final: true` (meant to have no way out), but this transition "
+        "(`t > 2` → A) can fire and leave it: drop `final: true` or the transition (to end "
+        "the run there, `final: success` or `final: failure`, which take no transitions)"
+    )
+
+
+def test_a_final_true_compound_state_left_from_inside(write):
+    """A transition of a state inside it to one outside it leaves it; one between its own
+    children does not, nor does an enclosing state's (that state's way out)."""
+    text = """\
+kind: fsm
+name: x
+initial: Outer
+states:
+  Outer:
+    initial: C
+    transitions: [{when: bumper, to: Out}]
+    states:
+      C:
+        final: true
+        initial: D
+        states:
+          D: {transitions: [{when: t > 1, to: E}]}
+          E: {transitions: [{when: t > 1, to: Out}, {when: t > 0.5, to: D}]}
+  Out: {final: true}
+"""
+    found = [(d.check, d.path) for d in findings(write, text)]
+    assert found == [("final-has-exit", "states.Outer.states.C.states.E.transitions[0].to")]
+
+
 def test_state_whose_only_transition_never_fires_is_a_trap(write):
     text = fsm(state("A", "{when: bumper, to: B}"), state("B", "{when: t < 0, to: A}"))
     assert sorted(names(write, text)) == ["never-true", "trap-state"]

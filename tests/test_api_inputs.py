@@ -21,9 +21,9 @@ CONSTANTS = (
 )
 SHIPPED = "shipped worlds: apartment, furnished-lab, lab"
 CHECKS = (
-    "checks: unreachable-state, trap-state, shadowed-transition, never-true, unused-constant, "
-    "unused-variable, unreachable-child, never-finishes, repeat-never-done, unused-leaf, "
-    "unused-subtree, unhandled-failure"
+    "checks: unreachable-state, trap-state, final-has-exit, shadowed-transition, never-true, "
+    "unused-constant, unused-variable, unreachable-child, never-finishes, repeat-never-done, "
+    "unused-leaf, unused-subtree, unhandled-failure"
 )
 
 

@@ -15,6 +15,7 @@ from . import intervals
 CHECKS: dict[str, str] = {
     "unreachable-state": "FSM: no path of transitions from the initial state reaches the state",
     "trap-state": "FSM: a state with no way out that is not declared final",
+    "final-has-exit": "FSM: a state declared `final: true` that a transition can leave",
     "shadowed-transition": "an earlier transition (or a leaf's failure) always fires first",
     "never-true": "a condition that can never hold",
     "unused-constant": "a constant no expression uses",

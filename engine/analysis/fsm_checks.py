@@ -25,6 +25,7 @@ def check_fsm(behavior: ir.Behavior, out: Findings) -> None:
         live[state.index] = _transitions(fsm, state, behavior.dt, out)
     _reachability(fsm, live, out)
     _traps(fsm, live, out)
+    _final_exits(fsm, live, out)
 
 
 # `NAME == VALUE` (either way round), as a condition's literal says it: `outcome == 1.0`.
@@ -213,3 +214,25 @@ def _traps(fsm: ir.Fsm, live: dict[int, list[ir.Transition]], out: Findings) -> 
                 "left (mark it `final: true` if that is intended)"
             )
         out.warn("trap-state", state.path, message, key=True)
+
+
+def _final_exits(fsm: ir.Fsm, live: dict[int, list[ir.Transition]], out: Findings) -> None:
+    """`final: true` says a state has no way out, and only silences trap-state: the run
+    goes on in it, and its transitions fire as written. One that can fire and lead out
+    (its own, or one inside it to a state outside it) contradicts it: said at each.
+    (An enclosing state's transitions are that state's way out, not this one's.)"""
+    for state in fsm.states:
+        if not state.final or state.outcome:  # a final success/failure: validate's errors
+            continue
+        inside = [s for s in fsm.states if _inside(fsm, s.index, state.index)]
+        for tr in (tr for s in inside for tr in live[s.index]):
+            if _inside(fsm, tr.target, state.index):
+                continue  # to itself or within it: still in it
+            out.warn(
+                "final-has-exit",
+                (*tr.path, "to"),
+                f"state {state.display} is declared `final: true` (meant to have no way "
+                f"out), but this transition ({quote(tr.condition)} → {tr.target_name}) can "
+                "fire and leave it: drop `final: true` or the transition (to end the run "
+                "there, `final: success` or `final: failure`, which take no transitions)",
+            )
