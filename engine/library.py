@@ -387,19 +387,29 @@ BOOL_SENSORS: Mapping[str, Sensor] = _LazyTable(
 EXTENSION_SENSORS: Mapping[str, Sensor] = _LazyTable(lambda ext: ext.sensors)
 # The package ("name version") that registered each extension function and sensor.
 EXTENSION_OWNERS: Mapping[str, str] = _LazyTable(lambda ext: ext.owners)
-# Every name a user may not give a constant or variable.
+# Every name a user may not give a constant, variable or state -> what it already is,
+# for the one error at the name's definition ("'log' is a built-in function ...").
 RESERVED: Mapping[str, str] = _LazyTable(
-    lambda ext: dict.fromkeys(
-        [
-            *(TIMER, SIM_TIME, "v", "w", "true", "false"),
-            *CONSTANTS,
-            *BUILTIN_FUNCTIONS,
-            *ext.functions,
-            *BUILTIN_SENSORS,
-            *ext.sensors,
-        ],
-        "reserved",
-    )
+    lambda ext: {
+        TIMER: "the timer of the current state or leaf",
+        SIM_TIME: "the simulated time since the start of the run",
+        "v": "the linear speed the behavior commands",
+        "w": "the angular speed the behavior commands",
+        "true": "a truth value",
+        "false": "a truth value",
+        **{n: f"a built-in constant ({value:.6g})" for n, value in CONSTANTS.items()},
+        **{
+            n: f"a built-in function of the expression library ({n}(): {f.doc})"
+            for n, f in BUILTIN_FUNCTIONS.items()
+        },
+        **{
+            n: f"a function of the expression library ({n}(): {f.doc}), registered by "
+            f"{ext.owners[n]}"
+            for n, f in ext.functions.items()
+        },
+        **{n: f"a sensor ({s.doc})" for n, s in BUILTIN_SENSORS.items()},
+        **{n: f"a sensor ({s.doc}), registered by {ext.owners[n]}" for n, s in ext.sensors.items()},
+    }
 )
 
 

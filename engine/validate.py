@@ -455,6 +455,11 @@ def _plain(
     return source.diagnostic(path, message)
 
 
+def _taken(name: str, what: str) -> str:
+    """Why a constant, variable or state cannot be called ``name``, one of RESERVED."""
+    return f"{name!r} is {RESERVED[name]}: {what} needs another name"
+
+
 def _names_in(value: Any) -> set[str]:
     """The names an expression mentions (none if it does not parse: reported elsewhere)."""
     import ast
@@ -617,7 +622,10 @@ class _Checker:
         self.locals: list[str] = []
         self.local_kinds: dict[str, str] = {}  # local -> NUMBER or BOOL
         self.assigned_by = self.assigners()
-        self.bad_constants: set[str] = set()  # reported once, where they are defined
+        # Constants, and variables named as a built-in, whose definition is an error:
+        # reported once, where they are defined; their uses say nothing more.
+        self.bad_names: set[str] = set()
+        self.misnamed: set[str] = set()  # variables named as a constant or built-in
         self.constants_used: set[str] = set()  # by anything but other constants
         self.constant_deps: dict[str, frozenset[str]] = {}
         self.compiled: dict[tuple, tuple] = {}  # expression cache (see expr)
@@ -715,7 +723,7 @@ class _Checker:
         self.raw_constants = raw
         for name in raw:
             if name in RESERVED:
-                self.error(("constants", name), f"{name!r} is a reserved name", key=True)
+                self.error(("constants", name), _taken(name, "a constant"), key=True)
         self.constant_deps = {
             name: frozenset(_names_in(value) & raw.keys()) for name, value in raw.items()
         }
@@ -734,7 +742,7 @@ class _Checker:
         if wrong:
             raise InputError(wrong)
         # Reported once where they are defined; their uses say so instead of "unknown name".
-        self.bad_constants |= set(errors)
+        self.bad_names |= set(errors)
         return values
 
     def number(self, value: Any, path: PathKey, constants: dict[str, float]) -> float | None:
@@ -856,7 +864,11 @@ class _Checker:
                 self.error(path, f"{name!r} is reserved: in on_enter it sets the command", key=True)
                 continue
             if name in RESERVED or name in constants:
-                self.error(path, f"{name!r} is already a constant or reserved name", key=True)
+                why = _taken(name, "a variable") if name in RESERVED else None
+                self.error(path, why or f"{name!r} is already a constant", key=True)
+                self.misnamed.add(name)
+                if why:  # its uses would each say that it is a function, sensor, ...
+                    self.bad_names.add(name)
                 continue
             scope = Scope(constants=constants, allow_draws=False, where="in variables")
             # The type (number or true/false) is the initial value's, for good.
@@ -937,7 +949,7 @@ class _Checker:
         if cached.constants_used:
             self.constants_used |= cached.constants_used
         self.reads_time = self.reads_time or use.reads_time
-        if use.non_finite and not cached.constants_used & self.bad_constants:
+        if use.non_finite and not cached.constants_used & self.bad_names:
             self.error(path, f"must be a finite number, got {cached.constant}")
         return cached
 
@@ -951,7 +963,7 @@ class _Checker:
         key = (
             id(constants),  # constants and sensor_names: held by the cached scope
             id(self.sensor_names),
-            len(self.bad_constants),  # it only grows
+            len(self.bad_names),  # it only grows
             timer,
             where,
             tuple(variables.items()),
@@ -961,7 +973,7 @@ class _Checker:
         if scope is None:
             scope = self.scopes[key] = Scope(
                 constants=constants,
-                invalid=frozenset(self.bad_constants),
+                invalid=frozenset(self.bad_names),
                 sensors=self.sensor_names,
                 variables=variables,
                 kinds=kinds,
@@ -1015,9 +1027,10 @@ class _Checker:
         for name, value in assignments.items():
             here = (*path, name)
             if name in RESERVED or name in constants:
-                self.error(
-                    here, f"cannot assign {name!r}: it is a constant or reserved name", key=True
-                )
+                if name not in self.misnamed:  # once: at the declaration, or here
+                    what = RESERVED.get(name) or "a constant"
+                    self.error(here, f"cannot assign {name!r}: it is {what}", key=True)
+                    self.misnamed.add(name)
                 continue
             scope = self.owner_scope(constants, globals_, owner_locals, timer, where)
             local = globals_.get(name) or owner_locals.get(name) or f"var_{name}_{owner}"
@@ -1139,7 +1152,7 @@ class _Checker:
         for name, spec in states.items():
             path = (*base, name)
             if name in RESERVED:
-                self.error(path, f"{name!r} is a reserved name", key=True)
+                self.error(path, _taken(name, "a state"), key=True)
             if name in seen:
                 line, col = self.source.locate(seen[name], key=True)
                 self.error(

@@ -194,8 +194,12 @@ def test_extension_sensors_must_be_declared_and_are_listed(example, write):
 
 def test_an_extension_name_cannot_be_a_constant_or_variable(example, write):
     path = write("kind: fsm\nname: a\nvariables: {cliff: 1}\ninitial: A\nstates:\n  A: {}\n")
-    with pytest.raises(BehaviorFileError, match="'cliff' is already a constant or reserved"):
+    with pytest.raises(BehaviorFileError) as info:
         validate_file(path)
+    assert [d.message for d in info.value.diagnostics] == [
+        "'cliff' is a sensor (true when the floor ends just ahead of the robot), registered "
+        "by an installed package: a variable needs another name"
+    ]
 
 
 def _front_distance(x: float, y: float, theta: float, radius=0.17, reach=1.0) -> float:

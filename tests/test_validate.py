@@ -117,6 +117,41 @@ def test_unknown_sensor_and_missing_sensor(write):
     assert "bumper_left" in validate_file(ok).sensors_read
 
 
+def test_a_variable_named_as_a_built_in_is_one_error_at_its_declaration(write):
+    """trial 59: `variables: {log: 0}` and its uses gave ten lines of "'log' is already a
+    constant or reserved name" / "cannot assign 'log'"; one line says what log is."""
+    path = write(
+        """\
+        kind: fsm
+        name: l
+        variables: {log: 0}
+        initial: A
+        states:
+          A:
+            on_enter: {log: log + 1}
+            transitions:
+              - {when: log > 3, to: B, do: {log: 0}}
+          B:
+            on_exit: {log: 2}
+            transitions: [{when: t > 1, to: A}]
+        """
+    )
+    assert located(path) == [
+        "3:13: variables.log: 'log' is a built-in function of the expression library "
+        "(log(): natural log, or log to a base): a variable needs another name",
+    ]
+
+
+def test_an_undeclared_assignment_to_a_built_in_is_said_once(write):
+    text = FSM.replace("  A:\n", "  A:\n    on_enter: {sin: 1}\n")
+    text = text.replace("  B:\n", "  B:\n    on_enter: {sin: 2}\n")
+    found = errors(write(text))
+    assert len(found) == 1 and found[0].endswith(
+        "states.A.on_enter.sin: cannot assign 'sin': it is a built-in function of the "
+        "expression library (sin(): sine (radians))"
+    )
+
+
 def test_condition_and_number_types(write):
     assert "expected a condition" in one(write(FSM.replace("when: bumper", "when: x + 1")))
     assert "expected a number" in one(write(FSM.replace("linear: 0,", "linear: bumper,")))
@@ -124,7 +159,9 @@ def test_condition_and_number_types(write):
 
 def test_reserved_names(write):
     path = write(FSM.replace("  SPEED: 0.5\n", "  SPEED: 0.5\n  pi: 3\n"))
-    assert "'pi' is a reserved name" in one(path)
+    assert one(path).endswith(
+        "constants.pi: 'pi' is a built-in constant (3.14159): a constant needs another name"
+    )
     path = write(FSM.replace("  B:\n", "  B:\n    on_enter: {bumper: 1}\n"))
     assert "cannot assign 'bumper'" in one(path)
 
