@@ -201,7 +201,8 @@ def test_shadowed_transition(write, first, second):
     found = [d for d in findings(write, text) if d.check == "shadowed-transition"]
     assert len(found) == 1, [d.render() for d in findings(write, text)]
     assert found[0].path == "states.A.transitions[1].when"
-    assert "transition 0" in found[0].message
+    # Numbered from 1, as graph numbers them (trial 59: "transition 0 always fires first").
+    assert found[0].message.startswith(f"transition 2 (`{second}` → B) never fires: transition 1 (")
 
 
 @pytest.mark.parametrize(

@@ -123,11 +123,12 @@ def _transitions(fsm: ir.Fsm, state: ir.State, dt: float, out: Findings) -> list
                     why = "holds at t = 0, so it fires at the first check after entry"
                 else:
                     why = "always fires first"
+                # Numbered from 1 in the state, as `graph` numbers them.
                 out.warn(
                     "shadowed-transition",
                     where,
-                    f"transition {position} ({quote(tr.condition)} → {tr.target_name}) never "
-                    f"fires: transition {state.transitions.index(first)} "
+                    f"transition {position + 1} ({quote(tr.condition)} → {tr.target_name}) "
+                    f"never fires: transition {state.transitions.index(first) + 1} "
                     f"({quote(first.condition)} → {first.target_name}) {why}",
                 )
         earlier.append(tr)
