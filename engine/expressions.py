@@ -26,7 +26,7 @@ from .library import (
     TIMER,
     safe_functions,
 )
-from .loader import describe
+from .loader import Spot, describe
 
 MAX_LENGTH = 2000
 MAX_NODES = 500
@@ -72,7 +72,14 @@ _REFUSED_OPERATORS: dict[type, tuple[str, str]] = {
 
 
 class ExpressionError(ValueError):
-    """An expression is malformed or uses something outside the whitelist."""
+    """An expression is malformed or uses something outside the whitelist.
+
+    ``spot``: where in the text the error is, when it is at one character (a syntax
+    error), with the message to give there; ``str()`` says the column itself."""
+
+    def __init__(self, message: str, spot: Spot | None = None) -> None:
+        super().__init__(message)
+        self.spot = spot
 
 
 class InvalidConstantError(ExpressionError):
@@ -199,13 +206,7 @@ def parse(text: str | float | bool, name_functions: Collection[str] = ()) -> ast
     try:
         tree = ast.parse(source, mode="eval").body
     except SyntaxError as exc:
-        where = f" at column {exc.offset}" if exc.offset else ""
-        hint = ""
-        if "never closed" in (exc.msg or ""):
-            hint = " (inside a YAML {...} or [...] a comma ends the value: quote the expression)"
-        elif source.lower().lstrip("+-") in (".nan", ".inf"):
-            hint = " (YAML's .nan and .inf are not numbers here: a value must be finite)"
-        raise ExpressionError(f"invalid expression{where}: {exc.msg}{hint}") from None
+        raise _syntax_error(text, source, exc) from None
     except (RecursionError, MemoryError):
         raise ExpressionError("expression is nested too deeply") from None
     except ValueError as exc:  # e.g. an integer literal past Python's 4300-digit limit
@@ -227,6 +228,28 @@ def parse(text: str | float | bool, name_functions: Collection[str] = ()) -> ast
             if isinstance(node, ast.Name | ast.Constant):
                 _check_spelling(node, source)
     return _Floatify().visit(tree)
+
+
+def _syntax_error(text: str, source: str, exc: SyntaxError) -> ExpressionError:
+    """The error for ``source`` (``text`` stripped) not parsing, at the character where
+    it goes wrong: Python's (line, column), or the end of the text when what is missing
+    is at the end (its ``expected 'else'`` is placed at the start of the ``if``)."""
+    message = exc.msg or "invalid syntax"
+    offset = len(source)
+    if exc.offset and exc.lineno and not message.startswith("expected 'else'"):
+        before = source.split("\n")[: exc.lineno - 1]
+        offset = min(sum(len(line) + 1 for line in before) + exc.offset - 1, len(source))
+    hint = ""
+    if "never closed" in message:
+        hint = " (inside a YAML {...} or [...] a comma ends the value: quote the expression)"
+    elif source.lower().lstrip("+-") in (".nan", ".inf"):
+        hint = " (YAML's .nan and .inf are not numbers here: a value must be finite)"
+    elif source[offset : offset + 1] == "=" and source[offset - 1 : offset] not in "=<>!":
+        # (Python's own hint, where it gives one, also offers ':=', which is refused.)
+        message = "'=' is assignment; did you mean '=='?"
+    offset += len(text) - len(text.lstrip())  # in the text as written
+    spot = Spot(text, offset, f"invalid expression: {message}{hint}")
+    return ExpressionError(f"invalid expression at column {offset + 1}: {message}{hint}", spot)
 
 
 def _check_name_call(node: ast.Call) -> None:
@@ -290,14 +313,14 @@ def _check_node(node: ast.AST) -> None:
             symbol, instead = operator
             raise ExpressionError(f"{symbol!r} is not allowed in expressions{instead}")
         what = _OP_TEXT.get(type(node), type(node).__name__)
-        raise ExpressionError(f"{what} not allowed in expressions")
+        raise ExpressionError(f"{what} not allowed in expressions{_by_name(node)}")
     if isinstance(node, ast.Constant) and (
         not isinstance(node.value, int | float) or isinstance(node.value, complex)
     ):
         raise ExpressionError(f"only numbers and true/false are allowed, not {node.value!r}")
     if isinstance(node, ast.Call):
         if not isinstance(node.func, ast.Name):
-            raise ExpressionError("only the library's functions can be called")
+            raise ExpressionError(f"only the library's functions can be called{_by_name(node)}")
         if node.func.id not in FUNCTIONS:
             raise ExpressionError(
                 f"unknown function {node.func.id!r}{suggest(node.func.id, FUNCTIONS)}; "
@@ -305,6 +328,18 @@ def _check_node(node: ast.AST) -> None:
             )
         if node.keywords:
             raise ExpressionError(f"{node.func.id}() takes no keyword arguments")
+
+
+def _by_name(node: ast.AST) -> str:
+    """A hint for ``math.sin(t)`` or ``math.pi``: the library's functions and constants
+    are named without a module."""
+    if isinstance(node, ast.Attribute) and node.attr in CONSTANTS:
+        return f" (did you mean {node.attr}?)"
+    func = node.func if isinstance(node, ast.Call) else None
+    if not (isinstance(func, ast.Attribute) and func.attr in FUNCTIONS):
+        return ""
+    written = ast.Call(ast.Name(func.attr, ast.Load()), node.args, node.keywords)  # type: ignore[attr-defined]
+    return f" (did you mean {ast.unparse(written)}?)"
 
 
 class _Floatify(ast.NodeTransformer):
@@ -609,7 +644,7 @@ CYCLE_SHOWN = 12
 
 def evaluate_constants(
     raw: dict[str, object],
-) -> tuple[dict[str, float], dict[str, str]]:
+) -> tuple[dict[str, float], dict[str, ExpressionError]]:
     """Resolve the constants section in dependency order.
 
     Returns (values, errors by constant name). Cycles and unknown names are errors.
@@ -617,13 +652,13 @@ def evaluate_constants(
     is as long as the file makes it.
     """
     values: dict[str, float] = {}
-    errors: dict[str, str] = {}
+    errors: dict[str, ExpressionError] = {}
     trees: dict[str, ast.expr] = {}
     for name, text in raw.items():
         try:
             trees[name] = parse(text)  # type: ignore[arg-type]
         except ExpressionError as exc:
-            errors[name] = str(exc)
+            errors[name] = exc
     deps = {
         name: sorted({n.id for n in ast.walk(tree) if isinstance(n, ast.Name) and n.id in raw})
         for name, tree in trees.items()
@@ -643,7 +678,9 @@ def evaluate_constants(
                     continue
                 if dep in at:  # back on the path: a cycle closes at dep
                     if dep not in errors:
-                        errors[dep] = "constants form a cycle: " + _cycle(path, at[dep])
+                        errors[dep] = ExpressionError(
+                            "constants form a cycle: " + _cycle(path, at[dep])
+                        )
                     continue
                 at[dep] = len(path)
                 path.append(dep)
@@ -674,14 +711,18 @@ def _cycle(path: list[str], start: int) -> str:
 
 
 def _resolve_constant(
-    name: str, text: object, deps: list[str], values: dict[str, float], errors: dict[str, str]
+    name: str,
+    text: object,
+    deps: list[str],
+    values: dict[str, float],
+    errors: dict[str, ExpressionError],
 ) -> None:
     """Evaluate one constant whose dependencies are resolved: into values, or errors."""
     if name in errors:
         return
     bad = [d for d in deps if d in errors]
     if bad:
-        errors[name] = f"depends on constant {bad[0]!r}, which is invalid"
+        errors[name] = ExpressionError(f"depends on constant {bad[0]!r}, which is invalid")
         return
     # Only its dependencies: a scope of every constant would make n constants cost n².
     scope = Scope(constants={d: values[d] for d in deps}, allow_draws=False, where="in constants")
@@ -692,9 +733,9 @@ def _resolve_constant(
             scope = Scope(constants=dict(values), allow_draws=False, where="in constants")
             expr = compile_expr(text, scope, expect=NUMBER)  # type: ignore[arg-type]
         except ExpressionError as exc:
-            errors[name] = str(exc)
+            errors[name] = exc
             return
     if expr.constant is None:
-        errors[name] = "a constant must not depend on sensors, time or draws"
+        errors[name] = ExpressionError("a constant must not depend on sensors, time or draws")
         return
     values[name] = float(expr.constant)

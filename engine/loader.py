@@ -53,6 +53,8 @@ _REFUSED_TAGS = {
     "tag:yaml.org,2002:omap": "an ordered mapping (!!omap): write a mapping",
     "tag:yaml.org,2002:pairs": "pairs (!!pairs): write a mapping",
 }
+# What YAML counts as a line break, as its marks do.
+_LINE_BREAK = re.compile("\r\n|[\n\r\x85\u2028\u2029]")
 _DECIMAL = re.compile(r"[-+]?((0|[1-9][0-9]*)|[0-9]+\.[0-9]*|\.[0-9]+)([eE][-+]?[0-9]+)?")
 
 
@@ -97,6 +99,17 @@ def paused_gc() -> Iterator[None]:
 PathKey = tuple[str | int, ...]
 
 
+@dataclass(frozen=True)
+class Spot:
+    """A place inside a string value: the character at ``offset`` of ``text`` (the value
+    as loaded), with the message to give when a diagnostic can be put there (one that
+    need not say where in the value it is)."""
+
+    text: str
+    offset: int
+    message: str
+
+
 @dataclass
 class SourceMap:
     """Where each value (and each mapping key) of a loaded document sits in its file."""
@@ -104,6 +117,10 @@ class SourceMap:
     file: str
     values: dict[PathKey, tuple[int, int]] = field(default_factory=dict)
     keys: dict[PathKey, tuple[int, int]] = field(default_factory=dict)
+    # The document's text, to find a character inside a value (see ``column_of``), and
+    # its lines, split on first use.
+    text: str = field(default="", repr=False, compare=False)
+    _lines: list[str] | None = field(default=None, init=False, repr=False, compare=False)
 
     def locate(self, path: PathKey, *, key: bool = False) -> tuple[int, int]:
         """The (line, col) of ``path``, or of its nearest ancestor that has a mark."""
@@ -117,10 +134,42 @@ class SourceMap:
                 return (1, 1)
             path = path[:-1]
 
+    def column_of(self, path: PathKey, spot: Spot) -> int | None:
+        """The file column of ``spot``'s character, in the value at ``path``; None when
+        the text there is not the value character for character: a block (``|``, ``>``)
+        or multi-line scalar, an escape before the spot, a tag. A quoted value starts
+        one column after its mark. An offset just past the end is the column after it."""
+        mark = self.values.get(tuple(path))
+        if mark is None or not self.text:
+            return None
+        if self._lines is None:
+            self._lines = _LINE_BREAK.split(self.text)
+        line, col = mark
+        raw = self._lines[line - 1] if 0 < line <= len(self._lines) else ""
+        start = col - 1
+        if raw[start : start + 1] in ("'", '"'):
+            start += 1
+        shown = min(spot.offset + 1, len(spot.text))
+        if raw[start : start + shown] != spot.text[:shown]:
+            return None
+        return start + spot.offset + 1
+
     def diagnostic(
-        self, path: PathKey, message: str, *, key: bool = False, **extra: Any
+        self,
+        path: PathKey,
+        message: str,
+        *,
+        key: bool = False,
+        spot: Spot | None = None,
+        **extra: Any,
     ) -> Diagnostic:
+        """The diagnostic at ``path``'s key or value; with a ``spot`` inside the value, at
+        that character with the spot's message, when the file shows where it is (else at
+        the value, with ``message``)."""
         line, col = self.locate(path, key=key)
+        column = self.column_of(path, spot) if spot is not None and not key else None
+        if spot is not None and column is not None:
+            col, message = column, spot.message
         return Diagnostic(self.file, line, col, format_path(path), message, **extra)
 
 
@@ -455,7 +504,7 @@ def load_text(text: str, file: str = "<string>", *, salvage: bool = False) -> Lo
 
 
 def _load_text(text: str, file: str) -> Loaded:
-    source = SourceMap(file)
+    source = SourceMap(file, text=text)
     loader = None
     try:
         loader = _Loader(text)

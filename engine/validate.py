@@ -49,6 +49,7 @@ from .loader import (
     Loaded,
     PathKey,
     SourceMap,
+    Spot,
     describe,
     load_file,
     load_text,
@@ -125,7 +126,7 @@ def _validate_loaded(loaded: Loaded, overrides: dict[str, str] | None, part: _Pa
     data = loaded.data
     source = loaded.source
     if not isinstance(source, compose.ComposedSource | compose.ShiftedSource):
-        source = compose.ComposedSource(source.file, source.values, source.keys)
+        source = compose.ComposedSource(source.file, source.values, source.keys, source.text)
     if not isinstance(data, dict):
         got = "a list" if isinstance(data, list) else f"a single value ({describe(data):.40})"
         message = f"a behavior file is a mapping with a 'kind' key, got {got}"
@@ -642,8 +643,10 @@ class _Checker:
         self.state_dt = 1 / 60
         self.compound_constants: dict[str, float] | None = None  # constants + outcomes
 
-    def error(self, path: PathKey, message: str, *, key: bool = False) -> None:
-        self.errors.append(self.source.diagnostic(path, message, key=key))
+    def error(
+        self, path: PathKey, message: str, *, key: bool = False, spot: Spot | None = None
+    ) -> None:
+        self.errors.append(self.source.diagnostic(path, message, key=key, spot=spot))
 
     # -- shape ---------------------------------------------------------------------------
     def shape(self) -> dict[str, Any]:
@@ -730,15 +733,16 @@ class _Checker:
         values, errors = evaluate_constants(raw)
         for name, value in values.items():
             if not math.isfinite(value):
-                errors[name] = f"must be a finite number, got {value}"
-        for name, message in errors.items():
+                errors[name] = ExpressionError(f"must be a finite number, got {value}")
+        for name, error in errors.items():
+            message = str(error)
             if name in overrides and self.override_error is not None:
                 self.override_error(name, message)
                 continue
             if name in overrides:  # the override is wrong, not the file
                 wrong.append(Bad("set", message, key=name, value=overrides[name]))
                 continue
-            self.error(("constants", name), message)
+            self.error(("constants", name), message, spot=error.spot)
         if wrong:
             raise InputError(wrong)
         # Reported once where they are defined; their uses say so instead of "unknown name".
@@ -750,7 +754,7 @@ class _Checker:
         try:
             return constant_number(value, constants)
         except ExpressionError as exc:
-            self.error(path, str(exc))
+            self.error(path, str(exc), spot=exc.spot)
             return None
 
     def ranged(
@@ -940,7 +944,7 @@ class _Checker:
         cached, use = entry
         if use is None:
             if not isinstance(cached, InvalidConstantError):  # else its own error says it
-                self.error(path, str(cached))
+                self.error(path, str(cached), spot=cached.spot)
             return None
         for name in use.missing:
             self.error(path, f"the robot has no sensor {name!r}: add it to robot.sensors")

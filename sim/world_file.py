@@ -12,7 +12,7 @@ from pydantic import BaseModel, ValidationError
 from roombactl.engine import limits
 from roombactl.engine.errors import BehaviorFileError, Diagnostic, in_reading_order
 from roombactl.engine.expressions import ExpressionError, constant_number
-from roombactl.engine.loader import PathKey, SourceMap, describe, load_file
+from roombactl.engine.loader import PathKey, SourceMap, Spot, describe, load_file
 from roombactl.engine.validate import pydantic_diagnostics, salvage_fields
 
 from . import geometry as geo
@@ -80,15 +80,15 @@ class _Checker:
         self.source, self.prefix = source, prefix
         self.errors: list[Diagnostic] = []
 
-    def error(self, path: PathKey, message: str) -> None:
-        self.errors.append(self.source.diagnostic((*self.prefix, *path), message))
+    def error(self, path: PathKey, message: str, spot: Spot | None = None) -> None:
+        self.errors.append(self.source.diagnostic((*self.prefix, *path), message, spot=spot))
 
     def number(self, value: Any, path: PathKey, field: str) -> float | None:
         """A number in the range ``limits.WORLD[field]`` (else reported, and None)."""
         try:
             number = constant_number(value, where="in a world file")
         except ExpressionError as exc:
-            self.error(path, str(exc))
+            self.error(path, str(exc), exc.spot)
             return None
         problem = limits.WORLD[field].problem(number)
         if problem:

@@ -111,6 +111,14 @@ def test_unknown_names_suggest():
         ("x not in x", "'not in' is not allowed in expressions (use == and !=)"),
         ("x is x", "'is' is not allowed in expressions (use == and !=)"),
         ("x is not x", "'is not' is not allowed in expressions (use == and !=)"),
+        # A module prefix (`math.`) is hinted away: the library's names are used bare.
+        ("math.sin(x)", "only the library's functions can be called (did you mean sin(x)?)"),
+        (
+            "m.atan2(x, 1) > 0",
+            "only the library's functions can be called (did you mean atan2(x, 1)?)",
+        ),
+        ("x.real(1)", "only the library's functions can be called"),
+        ("math.pi > x", "attribute access not allowed in expressions (did you mean pi?)"),
     ],
 )
 def test_a_wrong_call_or_a_refused_operator_is_said_exactly(text, message):
@@ -147,7 +155,7 @@ def test_true_false_spellings():
 def test_constants_resolve_in_dependency_order():
     values, errors = evaluate_constants({"A": "B * 2", "B": 3, "C": "t", "D": "E", "E": "D"})
     assert values == {"A": 6.0, "B": 3.0}
-    assert "not available" in errors["C"] and "cycle" in errors["D"]
+    assert "not available" in str(errors["C"]) and "cycle" in str(errors["D"])
 
 
 def test_library_is_documented():
@@ -166,3 +174,24 @@ def test_nan_and_yaml_special_floats_say_a_value_must_be_finite():
         with pytest.raises(ExpressionError, match=re.escape(message)):
             constant_number(text)
     assert Scope().known_names()  # the names a did-you-mean may offer are still there
+
+
+@pytest.mark.parametrize(
+    ("text", "message", "offset"),
+    [
+        ("bumper = 1", "invalid expression at column 8: '=' is assignment; did you mean '=='?", 7),
+        (" x=1", "invalid expression at column 3: '=' is assignment; did you mean '=='?", 2),
+        (
+            "x == 1 if bumper",
+            "invalid expression at column 17: expected 'else' after 'if' expression",
+            16,
+        ),
+        ("x >", "invalid expression at column 4: invalid syntax", 3),
+    ],
+)
+def test_a_syntax_error_says_where_in_the_expression(text, message, offset):
+    with pytest.raises(ExpressionError) as info:
+        compile_expr(text, SCOPE)
+    assert str(info.value) == message
+    assert info.value.spot is not None and info.value.spot.offset == offset
+    assert info.value.spot.message == re.sub(r" at column \d+", "", message)

@@ -585,3 +585,55 @@ def test_a_name_with_control_or_invisible_characters_is_refused_located(write, n
     assert message.endswith(f"(found {shown})") and message.isprintable()
     fine = validate_file(write(FSM.replace("name: ", 'name: "[red]x[/red] — ok"  # ', 1)))
     assert fine.name == "[red]x[/red] — ok"
+
+
+# A syntax error in an expression is placed at its character in the file, plain or quoted
+# (a quote shifts the value one column), or past the end when what is missing is at the
+# end; a block scalar, which is not the value character for character, at its start with
+# the column in the expression said in the message.
+SYNTAX = """\
+kind: fsm
+name: syntax
+initial: A
+constants:
+  K: "1 = 2"
+states:
+  A:
+    drive: {linear: 0.1, angular: math.sin(t)}
+    transitions:
+      - {when: "bumper = 1", to: A}
+      - {when: bumper = 1, to: A}
+      - {when: 't > 1 if bumper', to: A}
+      - {when: t > 1 if bumper, to: A}
+      - {when: t >, to: A}
+      - {when: "  t >", to: A}
+      - when: t >
+        to: A
+      - when: |
+          t = 1
+        to: A
+      - {when: "\\tt = 1", to: A}
+"""
+ASSIGN = "invalid expression: '=' is assignment; did you mean '=='?"
+ELSE = "invalid expression: expected 'else' after 'if' expression"
+SYNTAX_ERRORS = [
+    f"5:9: constants.K: {ASSIGN}",
+    "8:35: states.A.drive.angular: only the library's functions can be called "
+    "(did you mean sin(t)?)",
+    f"10:24: states.A.transitions[0].when: {ASSIGN}",
+    f"11:23: states.A.transitions[1].when: {ASSIGN}",
+    f"12:32: states.A.transitions[2].when: {ELSE}",
+    f"13:31: states.A.transitions[3].when: {ELSE}",
+    "14:19: states.A.transitions[4].when: invalid expression: invalid syntax",
+    "15:22: states.A.transitions[5].when: invalid expression: invalid syntax",
+    "16:18: states.A.transitions[6].when: invalid expression: invalid syntax",
+    "18:15: states.A.transitions[7].when: invalid expression at column 3: '=' is assignment; "
+    "did you mean '=='?",
+    "21:16: states.A.transitions[8].when: invalid expression at column 4: '=' is assignment; "
+    "did you mean '=='?",
+]
+
+
+def test_an_expression_syntax_error_is_located_at_its_character(write):
+    path = write(SYNTAX)
+    assert errors(path) == [f"{path}:{line}" for line in SYNTAX_ERRORS]

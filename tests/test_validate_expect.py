@@ -196,3 +196,19 @@ def test_a_bad_form_does_not_hide_the_same_expectations_other_mistakes(tmp_path)
     assert lines[1].endswith("expect[0].for: expected all, mean or {fraction: F}, got 'median'"
                              " (did you mean 'mean'?)")  # fmt: skip
     assert lines[2].endswith("expect[0].name: expected text")
+
+
+def test_a_syntax_error_in_a_spec_is_located_at_its_character(tmp_path):
+    spec = tmp_path / "fsm.spec.yaml"
+    spec.write_text(
+        f"behavior: {ROOT / 'behaviors' / 'fsm.yaml'}\n"
+        "expect:\n"
+        '  - {at: 2, expect: "x = 1"}\n'
+        "  - never: x >\n"
+    )
+    result = validate(str(spec))
+    assert result.output == (
+        f"{spec}:3:24: expect[0].expect: invalid expression: '=' is assignment; "
+        "did you mean '=='?\n"
+        f"{spec}:4:15: expect[1].never: invalid expression: invalid syntax\n"
+    )

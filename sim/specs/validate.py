@@ -27,7 +27,14 @@ from roombactl.engine.inputs import NOTHING, InputError
 from roombactl.engine.key_names import key_hint
 from roombactl.engine.library import BOOL, NUMBER, OPTIONAL_SENSORS
 from roombactl.engine.limits import run_length_problem, seed_problem
-from roombactl.engine.loader import PathKey, SourceMap, describe, file_problem, load_file
+from roombactl.engine.loader import (
+    PathKey,
+    SourceMap,
+    Spot,
+    describe,
+    file_problem,
+    load_file,
+)
 from roombactl.engine.model.common import shown_text
 
 from .collect import discover
@@ -58,8 +65,10 @@ class _Checker:
         self.errors: list[Diagnostic] = []
         self.prepared: dict[tuple, Any] = {}
 
-    def error(self, path: PathKey, message: str, *, key: bool = False) -> None:
-        self.errors.append(self.source.diagnostic(path, message, key=key))
+    def error(
+        self, path: PathKey, message: str, *, key: bool = False, spot: Spot | None = None
+    ) -> None:
+        self.errors.append(self.source.diagnostic(path, message, key=key, spot=spot))
 
     def keys(self, data: dict, known: tuple[str, ...], path: PathKey) -> None:
         for name in data:
@@ -166,7 +175,7 @@ class _Checker:
         try:
             number = constant_number(value, constants, where="here")
         except ExpressionError as exc:
-            self.error(path, str(exc))
+            self.error(path, str(exc), spot=exc.spot)
             return None
         if not (low <= number <= high):
             self.error(path, f"must be between {low:g} and {high:g}, got {number:g}")
@@ -249,7 +258,7 @@ class _Checker:
                     f"the behavior never reads {unknown}, so its runs do not compute it; "
                     "a spec can read the sensors its behavior reads"
                 )
-            self.error(path, message)
+            self.error(path, message, spot=exc.spot)
             return None
 
 
