@@ -805,6 +805,73 @@ def test_a_figures_remarks_are_one_parenthetical(spec):
     ]
 
 
+NUMBERS = """\
+kind: fsm
+name: numbers
+sim: {dt: 0.5, duration: 4}
+variables: {seq: 0, sum: 0}
+initial: A
+states:
+  A:
+    on_enter: {seq: 13495, sum: 0.1 + 0.2}
+expect:
+  - {at: 2, expect: seq == 13496}
+  - {at: 2, expect: seq == 13495}
+  - {at: 2, expect: sum == 0.3}
+  - {at: 2, expect: seq >= 13495.5, for: mean}
+"""
+
+
+def test_a_reports_numbers_tell_the_value_from_the_threshold(tmp_path):
+    """Whole numbers in full, and a float with the digits that put it on its side of the
+    threshold: 13495 was 1.35e+04 next to a need of 1.35e+04 (13496), in the figure and in
+    the counterexample."""
+    path = tmp_path / "numbers.yaml"
+    path.write_text(NUMBERS)
+    lines = CliRunner().invoke(main, ["test", str(path)]).output.splitlines()
+    sum_ = "0.30000000000000004"
+    assert lines[1:5] == [
+        "  ✘ at 2 s: seq == 13496: min 13495, mean 13495, max 13495 (need = 13496); "
+        "held on 0/1 seeds",
+        "  ✔ at 2 s: seq == 13495: min 13495, mean 13495, max 13495 (need = 13495); "
+        "held on 1/1 seeds",
+        f"  ✘ at 2 s: sum == 0.3: min {sum_}, mean {sum_}, max {sum_} (need = 0.3); "
+        "held on 0/1 seeds",
+        "  ✘ at 2 s: seq >= 13495.5: mean 13495 (need ≥ 13495.5) over 1 seeds",
+    ]
+    said = [line for line in lines if line.startswith("  at t = ")]
+    assert said == [
+        "  at t = 2.000 s: `seq == 13496` is false (seq = 13495)",
+        f"  at t = 2.000 s: `sum == 0.3` is false (sum = {sum_})",
+        "  at t = 2.000 s: `seq >= 13495.5` is false (seq = 13495)",
+    ]
+
+
+@pytest.mark.parametrize(
+    ("lhs", "value", "need", "shown"),
+    [
+        ("x", 0.62649, 0.5, "0.6265"),  # 4 significant digits where they suffice
+        ("x", 13495.4, 13495.5, "13495.4"),  # as many digits as the threshold takes
+        ("x", 13495.45, 13495.4, "13495.5"),
+        ("x", 2 / 3, 0.123456789, "0.666666667"),
+        ("x", 0.1, 0.1, "0.1"),
+        ("x", 1e-9, 0.0, "1e-09"),
+        ("x", 123456789012.0, 1.0, "123456789012"),
+        ("x", -7.0, 0.0, "-7"),
+        ("coverage", 0.626, 0.6, "62.6 %"),
+        ("coverage", 0.62, 0.62, "62.0 %"),
+        ("coverage", 0.59996, 0.6, "59.996 %"),  # (60.0 % would read as holding)
+    ],
+)
+def test_a_reports_number_has_the_digits_its_comparison_needs(lhs, value, need, shown):
+    from types import SimpleNamespace
+
+    from roombactl.sim.specs.report import number
+
+    exp = SimpleNamespace(comparison=SimpleNamespace(lhs=SimpleNamespace(text=lhs)))
+    assert number(exp, value, need) == shown
+
+
 # -- the command ---------------------------------------------------------------------------------
 def test_exit_codes(spec, tmp_path):
     ok = spec("duration: 5\nexpect:\n  - always: true\n", "ok.spec.yaml")

@@ -15,10 +15,38 @@ _SYMBOL = {"<": "<", "<=": "≤", ">": ">", ">=": "≥", "==": "=", "!=": "≠"}
 CONTEXT_ROWS = 3  # trace rows shown before and after the failing one
 
 
-def _fmt(exp: Expectation, value: float) -> str:
-    if exp.comparison is not None and exp.comparison.lhs.text.strip() == "coverage":
-        return f"{100 * value:.1f} %"
-    return f"{value:.4g}"
+MAX_DIGITS = 17  # enough to tell any two floats apart
+
+
+def number(exp: Expectation, value: float, need: float) -> str:
+    """``value`` as a spec's report shows it, next to the threshold ``need``: with the
+    digits ``need`` itself takes to read back exactly (at least 4 significant ones, or a
+    coverage's 1 decimal), and more while it does not read as comparing to ``need`` as it
+    does (13495 is not 1.35e+04 against 13496, nor 0.30000000000000004 0.3 against 0.3);
+    whole numbers in full."""
+    value, need = float(value), float(need)
+    percent = exp.comparison is not None and exp.comparison.lhs.text.strip() == "coverage"
+
+    def text(x: float, digits: int) -> str:
+        if percent:
+            return f"{100 * x:.{digits}f} %"
+        if x.is_integer() and abs(x) < 10**MAX_DIGITS:
+            digits = max(digits, len(str(int(abs(x)))))
+        return f"{x:.{digits}g}"
+
+    def reads(shown: str) -> float:
+        return float(shown.removesuffix(" %")) / 100 if percent else float(shown)
+
+    def least(x: float, start: int) -> int:
+        side = _sign(x - need)
+        fits = (d for d in range(start, MAX_DIGITS) if _sign(reads(text(x, d)) - need) == side)
+        return next(fits, MAX_DIGITS)
+
+    return text(value, least(value, least(need, 1 if percent else 4)))
+
+
+def _sign(x: float) -> int:
+    return (x > 0) - (x < 0)
 
 
 def _seconds(value: float) -> str:
@@ -33,13 +61,14 @@ def figure(v: Verdict) -> str:
     comparison = exp.comparison
     if comparison is not None and v.mean is not None:
         values = [o.value for o in outcomes if o.value is not None]
-        need = f"{_SYMBOL[comparison.op]} {_fmt(exp, comparison.rhs)}"
+        op = _SYMBOL[comparison.op]
+        need = f"(need {op} {number(exp, comparison.rhs, comparison.rhs)})"
+        mean = number(exp, v.mean, comparison.rhs)
         if exp.quantifier == "mean":
-            return f"mean {_fmt(exp, v.mean)} (need {need}) over {n} seeds"
-        spread = (
-            f"min {_fmt(exp, min(values))}, mean {_fmt(exp, v.mean)}, max {_fmt(exp, max(values))}"
-        )
-        return f"{spread} (need {need}); held on {held}/{n} seeds" + _remarks(_need(exp, n))
+            return f"mean {mean} {need} over {n} seeds"
+        low, high = (number(exp, x, comparison.rhs) for x in (min(values), max(values)))
+        spread = f"min {low}, mean {mean}, max {high} {need}"
+        return f"{spread}; held on {held}/{n} seeds" + _remarks(_need(exp, n))
     notes = _need(exp, n)
     failed = [o for o in outcomes if not o.held]
     if failed and failed[0].whole_run:  # (a fault of the whole run has no instant)
@@ -182,7 +211,10 @@ def _message(exp: Expectation, o: SeedOutcome, dt: float, active: str) -> str:
             f"`{exp.then.text}` did not follow by t = {until} s (step {o.until})"
         )
     if exp.form == "at":
-        value = "" if o.value is None else f" ({exp.comparison.lhs.text} = {_fmt(exp, o.value)})"
+        value = ""
+        if o.value is not None:
+            shown = number(exp, o.value, exp.comparison.rhs)
+            value = f" ({exp.comparison.lhs.text} = {shown})"
         return f"at t = {t} s: `{exp.expect.text}` is false{value}"
     return o.detail
 
