@@ -3,7 +3,7 @@
 - stuck: the bumper stays pressed for 2 s or more, or the robot stays within 1 cm for
   5 s while it is commanded to move;
 - chattering: 5 or more transitions per simulated second, sustained for a second;
-- restart-loop: a BT root that finishes on every tick for 1 s or more;
+- restart-loop: a BT root that finishes on every tick for 1 s or more (two ticks at least);
 - never-entered: states or leaves the run never entered.
 
 never-entered is about the whole run (WHOLE_RUN): it has no time of its own, where the
@@ -157,9 +157,11 @@ class RunDiagnostics:
         self.counts: deque[tuple[int, int]] = deque([(0, 0)])
         self.rate_steps = round(th.chatter_window / dt)
         self.hot: _Window | None = None
-        # restart loop
+        # restart loop: the shortest window reported, restart_loop long and at least two
+        # ticks (at dt = 1 s, one finish is a one-tick window of 1 s, not a loop)
         self.loop: _Window | None = None
         self.prev_finished = 0
+        self.loop_span = max(th.restart_loop, 2 * dt)
 
     def where(self, active: int) -> str:
         return self.names[active] if 0 <= active < len(self.names) else ""
@@ -267,7 +269,7 @@ class RunDiagnostics:
     def _close_loop(self) -> None:
         loop = self.loop
         assert loop is not None
-        if loop.end - loop.start >= self.th.restart_loop - 1e-9:
+        if loop.end - loop.start >= self.loop_span - 1e-9:
             self.found.append(loop)
         self.loop = None
 

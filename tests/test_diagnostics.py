@@ -4,6 +4,7 @@ behaviors with a firing and a non-firing case, plus the acceptance runs."""
 from __future__ import annotations
 
 import glob
+import importlib.util
 import json
 import re
 from pathlib import Path
@@ -179,6 +180,34 @@ def test_restart_loop_threshold(write):
         checks(diagnose(write(leaf_root("t >= 0")), duration=5, thresholds=long), "restart-loop")
         == []
     )
+
+
+ENGINES = ["python"] + (["fast"] if importlib.util.find_spec("numba") else [])
+
+
+def coarse_root(success: str) -> str:
+    """A one-leaf root ticked once a second, for 10 s."""
+    return f"""\
+kind: bt
+name: coarse
+sim: {{dt: 1, duration: 10}}
+tree: {{type: action, name: Go, drive: {{linear: 0.1}}, success: '{success}'}}
+"""
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+@pytest.mark.parametrize(
+    ("success", "loops"),
+    [
+        ("t >= 3", []),  # a finish on one tick in four: each a 1 s window of one tick
+        ("t >= 0", [(0.0, 10.0)]),  # every tick
+        ("t >= 1 or time < 2", [(0.0, 2.0)]),  # ticks 0 and 1, then every other tick
+    ],
+)
+def test_a_restart_loop_is_two_finishes_or_more_on_consecutive_ticks(write, engine, success, loops):
+    result = run(write(coarse_root(success)), seed=0, diagnostics=True, engine=engine)
+    found = checks(result.extras["diagnostics"], "restart-loop")
+    assert [(d["start"], d["end"]) for d in found] == loops
 
 
 # -- never entered --------------------------------------------------------------------------

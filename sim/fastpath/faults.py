@@ -30,7 +30,7 @@ def detector_after(detector: RunDiagnostics, scan, bk_f, bk_i, nblocks: int) -> 
         bk_f, bk_i, int(nblocks), float(d.dt), bool(d.is_bt), float(d.press_steps),
         int(d.still_steps), float(d.near2), float(d.min_command), int(d.rate_steps),
         float(d.th.chatter_rate), float(d.th.chatter_window), float(d.th.chatter_sustain),
-        float(d.th.restart_loop),
+        float(d.loop_span),
     )  # fmt: skip
     for kind, start, end, active, peak, is_open in rows.tolist():
         where = d.where(int(active))

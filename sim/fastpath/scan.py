@@ -39,7 +39,8 @@ _pow: Any = types.ExternalFunction(_pow_symbol(), types.float64(types.float64, t
 def scan(bk_f, bk_i, nblocks, dt, is_bt, press_steps, still_steps, near2, min_command,
          rate_steps, chatter_rate, chatter_window, chatter_sustain, restart_loop):  # fmt: skip
     """The windows RunDiagnostics would hold after seeing blocks 0..nblocks-1: the closed
-    ones in the order it found them, then those still open (column 5 set)."""
+    ones in the order it found them, then those still open (column 5 set). ``restart_loop``
+    is the detector's ``loop_span``, the shortest restart loop reported."""
     out = np.zeros((2 * nblocks + 4, FIELDS))
     nout = 0
     # stuck: bumper
