@@ -18,7 +18,7 @@ import os
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import TYPE_CHECKING, Any
 
 from roombactl.engine import inputs, ir, options
 from roombactl.engine.compile import CompiledBehavior, compile_behavior
@@ -28,6 +28,7 @@ from roombactl.engine.validate import validate_file
 
 from .observe.records import RunEnd, Sink, TraceInfo, fan_out
 from .runner import BlockHook, RunResult, simulate, steps_for
+from .trace_rows import TraceRow, row_type
 from .world import World, check_start, is_world_file, load_world, world_file_diagnostics
 
 if TYPE_CHECKING:
@@ -511,20 +512,6 @@ def watched_locals(behavior: ir.Behavior, names: Sequence[str]) -> tuple[str, ..
     return tuple(known[name] for name in names)
 
 
-class TraceRow(NamedTuple):
-    """One step of a trace: the columns of ``roombactl trace --format csv``."""
-
-    step: int
-    t: float
-    x: float
-    y: float
-    theta: float
-    v: float
-    w: float
-    bumper: bool
-    active: str
-
-
 @api_names
 def trace(
     path: PathArg | Prepared,
@@ -539,7 +526,9 @@ def trace(
     t = k*dt, the pose at the start of step k, the clamped command applied during it,
     the bumper reading the behavior saw and the state or leaf whose action ran. Collects
     in memory (the CLI streams instead). With ``variables`` (behavior-wide variable
-    names), each row is a plain tuple with their values after the nine columns."""
+    names), each row is a TraceRow with their values as named fields after the nine
+    columns (``row.seq``); a name that repeats a column or an earlier variable is
+    ``row._N``, N its index (sim.trace_rows)."""
     collector = _Collector()
     run(
         path,
@@ -714,12 +703,12 @@ def plot(
 
 class _Collector(Sink):
     def __init__(self) -> None:
-        # TraceRows; plain tuples with the variables' values after the nine with --vars.
-        self.rows: list[Any] = []
+        self.rows: list[TraceRow] = []
 
     def start(self, info: TraceInfo) -> None:
         super().start(info)
         self.names, self.dt, self.values = info.names, info.dt, info.values
+        self.row = row_type(info.variables)  # the --vars values as fields after the nine
 
     def step(
         self,
@@ -733,14 +722,9 @@ class _Collector(Sink):
         active: int,
         events: object,
     ) -> None:
-        self.rows.append(self._nine(k, x, y, theta, v, w, bumper, active))
-
-    def _nine(
-        self, k: int, x: float, y: float, th: float, v: float, w: float, bumper: bool, active: int
-    ) -> tuple[Any, ...]:
         name = self.names[active] if active >= 0 else ""
-        row = TraceRow(k, k * self.dt, x, y, th, v, w, bool(bumper), name)
-        return (*row, *self.values) if self.values else row
+        cells = (k, k * self.dt, x, y, theta, v, w, bool(bumper), name, *self.values)
+        self.rows.append(self.row._make(cells))
 
 
 @api_names

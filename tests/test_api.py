@@ -29,6 +29,7 @@ def test_the_public_names_are_declared_and_all_resolve():
     "module",
     [
         "roombactl.sim.api",
+        "roombactl.sim.trace_rows",
         "roombactl.sim.api_commands",
         "roombactl.engine.options",
         "roombactl.engine.runtime",
@@ -147,6 +148,42 @@ def test_trace_rows_are_the_csv_trace():
         assert int(cells[0]) == row.step and cells[8] == row.active
         assert [float(c) for c in cells[1:7]] == [row.t, row.x, row.y, row.theta, row.v, row.w]
         assert (cells[7] == "true") == row.bumper
+
+
+COUNTS = """\
+kind: fsm
+name: counts
+sim: {dt: 0.5}
+variables: {seq: 0, step: 0, _n: 0}
+initial: A
+states:
+  A:
+    on_enter: {seq: seq + 1, step: step + 2, _n: _n + 3}
+    drive: {linear: 0.1}
+    transitions: [{when: t > 0.7, to: A}]
+"""
+
+
+def test_trace_rows_with_variables_are_trace_rows_with_named_fields(write):
+    """With variables= the rows were plain tuples: row.active raised AttributeError."""
+    import pickle
+
+    path = write(COUNTS)
+    rows = roombactl.trace(path, duration=2, variables=["seq"])
+    plain = roombactl.trace(path, duration=2)
+    assert type(plain[0]) is roombactl.TraceRow
+    row = rows[2]  # A re-entered at t = 1 (its timer passed 0.7 on step 2)
+    assert isinstance(row, roombactl.TraceRow)
+    assert row._fields == (*roombactl.TraceRow._fields, "seq")
+    assert (row.step, row.t, row.active, row.seq) == (2, 1.0, "A", 2)
+    assert tuple(row[:9]) == tuple(plain[2])
+    assert repr(row).startswith("TraceRow(step=2, t=1.0, ") and repr(row).endswith("seq=2.0)")
+    assert pickle.loads(pickle.dumps(row)) == row
+    # A name that repeats a column or an earlier variable, or begins with _, gets
+    # namedtuple's positional name: its value stays row[N].
+    row = roombactl.trace(path, duration=2, variables=["step", "seq", "_n", "seq"])[2]
+    assert row._fields[9:] == ("_9", "seq", "_11", "_12")
+    assert (row.step, row._9, row.seq, row._11, row._12) == (2, 4, 2, 6, 2)
 
 
 def test_run_result_repr_is_one_short_line_and_html_is_the_summary():
