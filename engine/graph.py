@@ -76,7 +76,7 @@ def leaf_lines(node: ir.Node) -> list[str]:
     if node.success is not None:
         lines.append(f"succeed: {node.success.text}")
     if node.each_tick:
-        lines.append("each tick: " + "; ".join(f"{a.name} = {a.expr.text}" for a in node.each_tick))
+        lines.append("each tick: " + ir.assigns_text(node.each_tick))
     if node.drive is not None:
         lines.append(drive_text(node.drive))
     if node.on_exit:
@@ -86,10 +86,19 @@ def leaf_lines(node: ir.Node) -> list[str]:
     return lines
 
 
+# Mermaid entity codes for the characters that would end or confuse a label; a
+# stateDiagram description (``s0 --> s1: ...``, ``s0n1: ...``) runs up to the next ``:``
+# or ``;``, so those too. (One pass: the codes' own ``#`` and ``;`` stay as they are.)
+_MERMAID = str.maketrans({"#": "#35;", '"': "#quot;", "<": "#lt;", ">": "#gt;", "|": "#124;"})
+_DESCRIPTION = str.maketrans({**_MERMAID, ord(":"): "#58;", ord(";"): "#59;"})
+
+
 def _mermaid_text(text: str) -> str:
-    """Mermaid entity codes for the characters that would end or confuse a label."""
-    out = text.replace("#", "#35;").replace('"', "#quot;")
-    return out.replace("<", "#lt;").replace(">", "#gt;").replace("|", "#124;")
+    return text.translate(_MERMAID)
+
+
+def _mermaid_description(text: str) -> str:
+    return text.translate(_DESCRIPTION)
 
 
 def _dot_text(text: str) -> str:
@@ -116,6 +125,16 @@ def _edges_by_level(fsm: ir.Fsm) -> dict[int | None, set[int]]:
         for tr in s.transitions:
             out.setdefault(hierarchy.domain(fsm, s, fsm.states[tr.target]), set()).add(s.index)
     return out
+
+
+def _action(tr: ir.Transition) -> str:
+    """A transition's ``do:`` as a statechart writes an action: `` / seq = seq + 1``."""
+    return f" / {ir.assigns_text(tr.do)}" if tr.do else ""
+
+
+def _edge_label(k: int, tr: ir.Transition) -> str:
+    """A diagram's edge: its number among the state's transitions, condition, action."""
+    return f"{k}. {tr.condition.text}{_action(tr)}"
 
 
 def _marks(fsm: ir.Fsm, s: ir.State) -> list[str]:
@@ -157,7 +176,7 @@ def fsm_mermaid(behavior: ir.Behavior) -> str:
             for k, tr in enumerate(s.transitions, start=1):
                 if hierarchy.domain(fsm, s, fsm.states[tr.target]) != owner:
                     continue
-                label = _mermaid_text(f"{k}. {tr.condition.text}").replace(":", "#58;")
+                label = _mermaid_description(_edge_label(k, tr))
                 lines.append(f"{indent}s{s.index} --> s{tr.target}: {label}")
             if s.final and s.parent == owner:
                 lines.append(f"{indent}s{s.index} --> [*]")
@@ -211,7 +230,7 @@ def fsm_dot(behavior: ir.Behavior) -> str:
     for s in fsm.states:
         for k, tr in enumerate(s.transitions, start=1):
             target = fsm.states[tr.target]
-            label = _dot_text(f"{k}. {tr.condition.text}")
+            label = _dot_text(_edge_label(k, tr))
             # An edge is clipped at a cluster only when its other end lies outside it (a
             # compound state's edge to itself or into itself stays whole: Graphviz refuses
             # to clip at a cluster holding both ends).
@@ -257,7 +276,7 @@ def fsm_text(behavior: ir.Behavior) -> str:
                 lines.append(f"{detail}runs:")
                 lines.extend(f"{detail}  " + line for line in bt_text(s.tree).splitlines()[1:])
             for k, tr in enumerate(s.transitions, start=1):
-                lines.append(f"{detail}{k}. {tr.condition.text} → {tr.target_name}")
+                lines.append(f"{detail}{k}. {tr.condition.text} → {tr.target_name}{_action(tr)}")
             if s.children:
                 level(s.index, indent + "    ")
 
@@ -272,7 +291,7 @@ def _tree_in_state_mermaid(state: ir.State, indent: str = "    ") -> list[str]:
     inner = indent + "    "
     out = [f"{indent}state s{state.index} {{"]
     for node in nodes:
-        title = _mermaid_text(node_title(node)).replace(":", "#58;")
+        title = _mermaid_description(node_title(node))
         out.append(f"{inner}s{state.index}n{node.index}: {title}")
     out.append(f"{inner}[*] --> s{state.index}n{nodes[0].index}")
     for node in nodes:
@@ -332,7 +351,7 @@ def bt_mermaid(behavior: ir.Behavior) -> str:
             lines.append(f"{pad}n{node.index}i(( )) --> n{node.index}s{machine.fsm.initial}")
             for st in machine.fsm.states:
                 for k, tr in enumerate(st.transitions, start=1):
-                    label = _mermaid_text(f"{k}. {tr.condition.text}")
+                    label = _mermaid_text(_edge_label(k, tr))
                     edges.append(
                         f'    n{node.index}s{st.index} -->|"{label}"| n{node.index}s{tr.target}'
                     )
@@ -394,7 +413,7 @@ def bt_dot(behavior: ir.Behavior) -> str:
             edges.append(f"    n{node.index} -> n{node.index}s{machine.fsm.initial};")
             for st in machine.fsm.states:
                 for k, tr in enumerate(st.transitions, start=1):
-                    label = _dot_text(f"{k}. {tr.condition.text}")
+                    label = _dot_text(_edge_label(k, tr))
                     edges.append(
                         f"    n{node.index}s{st.index} -> n{node.index}s{tr.target} "
                         f'[label="{label}", constraint=false];'

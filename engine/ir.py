@@ -47,10 +47,15 @@ class Hook:
     @property
     def text(self) -> str:
         """The hook on one line, as written: its assignments in order, then its drive."""
-        parts = [f"{a.name} = {a.expr.text}" for a in self.assigns]
+        parts = [assigns_text(self.assigns)] if self.assigns else []
         if self.drive is not None:
             parts.append(f"drive ({self.drive.linear.text}, {self.drive.angular.text})")
         return "; ".join(parts)
+
+
+def assigns_text(assigns: list[Assign]) -> str:
+    """Assignments on one line, as written, in order: ``a = a + 1; b = t``."""
+    return "; ".join(f"{a.name} = {a.expr.text}" for a in assigns)
 
 
 @dataclass

@@ -24,6 +24,7 @@ FIXTURES = [*SHIPPED, str(ROOT / "tests" / "fixtures" / "bt_all_sequences.yaml")
 TRICKY_FSM = """\
 kind: fsm
 name: 'tricky "name" <x>'
+variables: {n: 0, far: false}
 initial: A
 states:
   A:
@@ -35,7 +36,7 @@ states:
     on_enter: {k: 'uniform(0, 1)'}
     drive: {linear: -0.1}
     transitions:
-      - {when: 't > k', to: End}
+      - {when: 't > k', to: End, do: {n: n + 1, far: 'x > 2 or y < 1'}}
   End:
     final: true
 """
@@ -56,11 +57,17 @@ tree:
     - {type: action, name: Idle, drive: {angular: 1}, success: 't > 1'}
 """
 
-_ENTITIES = {"#lt;": "<", "#gt;": ">", "#quot;": '"', "#35;": "#", "#58;": ":", "#124;": "|"}
+_ENTITIES = {"#lt;": "<", "#gt;": ">", "#quot;": '"', "#35;": "#", "#58;": ":", "#59;": ";",
+             "#124;": "|"}  # fmt: skip
 
 
 def decode(label: str) -> str:
-    return re.sub(r"#(lt|gt|quot|35|58|124);", lambda m: _ENTITIES[m.group(0)], label)
+    return re.sub(r"#(lt|gt|quot|35|58|59|124);", lambda m: _ENTITIES[m.group(0)], label)
+
+
+# A description runs to the next `:` or `;` (stateDiagram.jison's DESCR), but Mermaid
+# swaps entity codes (`#gt;`) out before it lexes.
+_DESCR = r'((?:[^:;<>"#]|#\w+;)+)'
 
 
 def check_state_diagram(text: str) -> dict:
@@ -80,11 +87,11 @@ def check_state_diagram(text: str) -> dict:
             depth += 1
         elif depth and re.fullmatch(" {" + str(4 * depth) + r"}\}", line):
             depth -= 1
-        elif m := re.fullmatch(ind + node + r": ([^<>\"]+)", line):
+        elif m := re.fullmatch(ind + node + r": " + _DESCR, line):
             declared[m.group(1)] = decode(m.group(2))  # a node of a state's tree
         elif m := re.fullmatch(ind + r"\[\*\] --> " + node, line):
             initial.append((depth, m.group(1)))
-        elif m := re.fullmatch(ind + node + r" --> " + node + r"(?:: ([^:<>\"]+))?", line):
+        elif m := re.fullmatch(ind + node + r" --> " + node + r"(?:: " + _DESCR + ")?", line):
             edges.append((m.group(1), m.group(2), decode(m.group(3) or "")))
         elif m := re.fullmatch(ind + node + r" --> \[\*\]", line):
             edges.append((m.group(1), "[*]", ""))
@@ -152,6 +159,26 @@ def test_fsm_mermaid_content(write):
     assert "1. bumper or (t >= 1 and x <= 2)" in texts
     assert "2. not bumper and t != 3 and y < 1" in texts
     assert ("s2", "[*]", "") in tricky["edges"]  # the final state
+
+
+def test_a_transition_is_drawn_with_its_do_action(write):
+    """A transition's do: was in no picture: `1. t > k → End`, its action left out."""
+    behavior = validate_file(write(TRICKY_FSM))
+    action = "n = n + 1; far = x > 2 or y < 1"
+    text = render(behavior, "text").splitlines()
+    assert f"      1. t > k → End / {action}" in text
+    assert "      1. bumper or (t >= 1 and x <= 2) → B" in text  # (none: nothing added)
+    mermaid = render(behavior, "mermaid")
+    # A stateDiagram description ends at `;`: the assignments' separator is #59;.
+    assert "    s1 --> s2: 1. t #gt; k / n = n + 1#59; far = x #gt; 2 or y #lt; 1\n" in mermaid
+    edges = check_state_diagram(mermaid)["edges"]
+    assert ("s1", "s2", f"1. t > k / {action}") in edges
+    assert f's1 -> s2 [label="1. t > k / {action}"];' in render(behavior, "dot")
+    write(TRICKY_FSM, "tricky.yaml")
+    machine = validate_file(write("kind: bt\nname: leaf\ntree: {fsm: tricky.yaml, name: m}\n"))
+    label = "1. t #gt; k / n = n + 1; far = x #gt; 2 or y #lt; 1"  # (in quotes: ; as it is)
+    assert f'    n0s1 -->|"{label}"| n0s2' in render(machine, "mermaid").splitlines()
+    assert f'label="1. t > k / {action}", constraint=false];' in render(machine, "dot")
 
 
 def test_bt_mermaid_content(write):
