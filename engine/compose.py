@@ -275,7 +275,8 @@ class Instance:
     def drive(self, drive: ir.Drive | None) -> ir.Drive | None:
         if drive is None:
             return None
-        return ir.Drive(self.expr(drive.linear), self.expr(drive.angular), self.path(drive.path))
+        linear, angular = self.expr(drive.linear), self.expr(drive.angular)
+        return ir.Drive(linear, angular, self.path(drive.path), drive.written)
 
     def hook(self, hook: ir.Hook) -> ir.Hook:
         return ir.Hook(self.assigns(hook.assigns), self.drive(hook.drive))

@@ -512,9 +512,11 @@ def _leaf_id(node: ir.Node) -> str:
 def bt_btcpp(behavior: ir.Behavior, warnings: list[Diagnostic] | None = None) -> str:
     """The tree as BehaviorTree.CPP v4 XML (``BTCPP_format="4"``), with a TreeNodesModel
     declaring every leaf ID, its kind and its ports, and every node kind BehaviorTree.CPP
-    does not build in (cooldown), which a C++ user registers under that ID. An included
-    tree whose include has ``with:`` or ``remap:`` and that is not one plain leaf is a
-    ``<SubTree>`` (see ``_subtree_ports``); what it cannot carry is added to ``warnings``."""
+    does not build in (cooldown), which a C++ user registers under that ID. Each use of a
+    ``subtrees:`` entry is a ``<SubTree>``, and so is an included tree whose include has
+    ``with:`` or ``remap:`` and that is not one plain leaf (see ``_subtree_ports``): the
+    validator marks them with an ir.Binding; what a SubTree cannot carry is added to
+    ``warnings``."""
     import xml.etree.ElementTree as ET
 
     tree = behavior.tree

@@ -26,6 +26,9 @@ class Drive:
     linear: Expr
     angular: Expr
     path: PathKey
+    # The keys the file wrote (an unwritten one is 0): the BehaviorTree.CPP export writes
+    # only those as ports, the expressions as written.
+    written: tuple[str, ...] = ("linear", "angular")
 
 
 @dataclass
@@ -130,15 +133,16 @@ class Fsm:
 
 @dataclass
 class Binding:
-    """An include's ``with:`` and ``remap:`` as written, when the included tree is not one
-    plain leaf (whose own ports carry them): the BehaviorTree.CPP export writes such an
-    instance as a SubTree with these as its ports, and locates what it cannot write."""
+    """An instance the BehaviorTree.CPP export writes as a SubTree: a use of a
+    ``subtrees:`` entry (no bindings), or an include's ``with:`` and ``remap:`` as written,
+    when the included tree is not one plain leaf (whose own ports carry them); these are
+    the SubTree's ports, and the export locates what it cannot write."""
 
     with_: dict[str, Any]  # {CONSTANT: value or expression, as written}
     remap: dict[str, str]  # {their_variable: my_variable}
-    path: PathKey  # the include node, in the includer's terms
-    file_name: str  # the included behavior's name: its SubTree's ID
-    own_name: str  # the included tree's root, as its own file names it
+    path: PathKey  # the include or subtree node, in the includer's terms
+    file_name: str  # the included behavior's name, or the subtree's: its SubTree's ID
+    own_name: str  # the tree's root, as its own file or subtrees: entry names it
 
 
 @dataclass

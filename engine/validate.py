@@ -364,6 +364,10 @@ def _step(annotation: Any, part: Any) -> Any:
     return None
 
 
+# What a leaf that is already an instance carries (its own include's ports, a subtree's
+# SubTree): an include around it is then a SubTree of its own.
+_INSTANCE_PARAMS = frozenset({"with", "remap", "bindings"})
+
 # The keys that make a mapping without a type a tree node: {subtree: S}, {include: F}, ...
 _REFERENCE_KEYS = ("subtree", "include", "fsm", "type")
 
@@ -1052,7 +1056,8 @@ class _Checker:
         angular = self.expr(drive.angular, (*path, "angular"), scope, NUMBER)
         if linear is None or angular is None:
             return None
-        return ir.Drive(linear, angular, path)
+        written = tuple(k for k in ("linear", "angular") if k in drive.model_fields_set)
+        return ir.Drive(linear, angular, path, written)
 
     # -- FSM -----------------------------------------------------------------------------
     def fsm(self, fields: dict, constants, globals_) -> ir.Fsm | None:
@@ -1701,7 +1706,12 @@ class _TreeBuilder:
             self.stack.pop()
             self.names = names
         if root is not None:
+            own_name = root.name  # as its definition under subtrees: names it
             compose.Instance({}).graft(root, tree_path, None if root.is_leaf else instance)
+            # The BehaviorTree.CPP export writes it as <SubTree ID="NAME">, outermost first
+            # (a subtree whose root is an include or another subtree: theirs inside).
+            binding = ir.Binding({}, {}, path, name, own_name)
+            root.params.setdefault("bindings", []).insert(0, binding)
         return root
 
     def include(self, spec: IncludeRef, path: PathKey, parent: str):
@@ -1724,7 +1734,7 @@ class _TreeBuilder:
         # SubTree whose ports say it, outermost include first (graph.bt_btcpp).
         if not (spec.with_ or spec.remap):
             pass
-        elif root.is_leaf and root.type != "fsm" and not set(root.params) & {"with", "remap"}:
+        elif root.is_leaf and root.type != "fsm" and not set(root.params) & _INSTANCE_PARAMS:
             root.params["with"], root.params["remap"] = dict(spec.with_), dict(spec.remap)
         else:
             binding = ir.Binding(dict(spec.with_), dict(spec.remap), path, behavior.name, own_name)

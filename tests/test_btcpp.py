@@ -138,7 +138,8 @@ def test_every_node_kind_maps_as_docs_nodes_md_says(write):
     xml = export(write(EVERY_KIND))
     (tree,) = list(xml.find("BehaviorTree"))
     got = shape(tree)
-    go = {"failure": "bumper", "success": "t >= 3 and x < 1", "linear": "0.5", "angular": "0.0"}
+    # Only the speeds written are ports (Go's angular, Idle's linear are 0, unwritten).
+    go = {"failure": "bumper", "success": "t >= 3 and x < 1", "linear": "0.5"}
     near = {"when": "x > 5 and y <= 1"}
     assert got[:3] == ("ReactiveFallback", "root", {})
     inv, timeout, repeat, guard, alt, idle = got[3]
@@ -156,7 +157,7 @@ def test_every_node_kind_maps_as_docs_nodes_md_says(write):
     assert idle == (
         "Idle",
         "Idle",
-        {"on_enter": "k = uniform(0, 1)", "success": "t > k", "linear": "0.0", "angular": "1.0"},
+        {"on_enter": "k = uniform(0, 1)", "success": "t > k", "angular": "1.0"},
         [],
     )
     model = {e.get("ID"): e for e in xml.find("TreeNodesModel")}
@@ -220,7 +221,9 @@ def test_cli_writes_btcpp_and_refuses_an_fsm(tmp_path):
 
 
 @pytest.mark.parametrize(
-    "path", [*TREES, "every-kind"], ids=[Path(p).name for p in TREES] + ["every-kind"]
+    "path",
+    [*TREES, "every-kind", "subtrees"],
+    ids=[Path(p).name for p in TREES] + ["every-kind", "subtrees"],
 )
 def test_behaviortree_cpp_loads_the_export(path, write):
     """BehaviorTree.CPP parses and verifies the XML (every ID registered), then builds it
@@ -230,6 +233,9 @@ def test_behaviortree_cpp_loads_the_export(path, write):
     every_kind = path == "every-kind"
     if every_kind:
         path = write(EVERY_KIND)
+    elif path == "subtrees":  # SubTrees of subtrees: and of an include, nested
+        write(ESC.replace("LEAF", "A"), "esc.yaml")
+        path = write(SUBTREES)
     text = render(validate_file(path), "btcpp")
     xml = ET.fromstring(text)
     started: list[str] = []
@@ -252,10 +258,12 @@ def test_behaviortree_cpp_loads_the_export(path, write):
 
     verifying = factory()
     verifying.register_behavior_tree_from_text(text)
-    assert verifying.registered_behavior_trees() == [xml.get("main_tree_to_execute")]
+    ids = [tree.get("ID") for tree in xml.findall("BehaviorTree")]  # the main one first
+    assert ids[0] == xml.get("main_tree_to_execute")
+    assert sorted(verifying.registered_behavior_trees()) == sorted(ids)
     model = {e.get("ID") for e in xml.find("TreeNodesModel")}
-    for element in xml.find("BehaviorTree").iter():
-        if element.tag in model:  # the stubs have no ports
+    for element in xml.iter():  # (the SubTrees' definitions too)
+        if element.tag in model and element.get("name") is not None:  # the stubs: no ports
             element.attrib = {"name": element.get("name")}
     tree = factory().create_tree_from_text(ET.tostring(xml, "unicode"))
     status = tree.tick_once()
@@ -317,17 +325,21 @@ def test_nodes_are_named_by_their_instance_as_in_the_other_formats(tmp_path, wri
     files = dict(examples("format.md")[0])
     for name in ("wander.yaml", "escape.yaml"):
         (tmp_path / name).write_text(files[name], encoding="utf-8")
-    # Its two includes of escape.yaml have with: and remap:, so each is a SubTree named
-    # by its instance; the one definition names its nodes as escape.yaml does.
-    main, escape = export(str(tmp_path / "wander.yaml")).findall("BehaviorTree")
+    # Its subtree Cruise and its two includes of escape.yaml (with with: and remap:) are
+    # SubTrees named by their instance; each definition names its nodes as its own
+    # subtrees: entry or file does.
+    main, cruise, escape = export(str(tmp_path / "wander.yaml")).findall("BehaviorTree")
     assert [(e.tag, e.get("name")) for e in main[0].iter()] == [
         ("Fallback", "root"),
         ("Sequence", "patrol"),
-        ("Forward", "Cruise"),
+        ("SubTree", "Cruise"),
         ("SubTree", "turn"),
-        ("Forward", "cruise_again"),
+        ("SubTree", "cruise_again"),
         ("SubTree", "escape"),
     ]
+    assert [e.get("ID") for e in main[0].iter("SubTree")] == ["Cruise", "escape"] * 2
+    assert cruise.get("ID") == "Cruise"
+    assert [(e.tag, e.get("name")) for e in cruise] == [("Forward", "Forward")]
     assert escape.get("ID") == "escape"
     assert [(e.tag, e.get("name")) for e in escape[0].iter()] == [
         ("Sequence", "escape"),
@@ -561,4 +573,76 @@ def test_an_included_file_named_like_its_includer_does_not_take_the_main_id(tmp_
     (inner,) = trees["esc"].find("Sequence")
     assert (inner.tag, inner.attrib) == ("SubTree", {"ID": "esc_2", "name": "inner", "T": "2"})
     assert [e.tag for e in trees["esc_2"].iter()][1:] == ["Sequence", "A"]
+    behaviortree_cpp_verifies(text)
+
+
+# trial 59's main.yaml: a composite subtree used twice, one use renamed, beside an include.
+SUBTREES = """\
+kind: bt
+name: main
+constants: {CRUISE: 0.4}
+subtrees:
+  Cruise:
+    type: reactive_sequence
+    name: cruise
+    children:
+      - {type: condition, name: Clear, when: not bumper}
+      - {type: action, name: Forward, drive: {linear: CRUISE}, success: t > 5}
+  Guarded: {type: timeout, name: guard, seconds: 2.5, child: {subtree: Cruise, name: inner}}
+  esc: {type: action, name: Back, drive: {linear: -0.1, angular: 0}, success: t > 1}
+tree:
+  type: reactive_fallback
+  name: root
+  children:
+    - {subtree: Cruise}
+    - {subtree: Guarded}
+    - {type: retry, name: tries, n: 3, child: {subtree: Cruise, name: cruise2}}
+    - {include: esc.yaml, with: {T: 2}}
+    - {subtree: esc}
+"""
+
+
+def test_declared_subtrees_are_subtrees_with_their_own_root_names(tmp_path):
+    """subtrees: were written inline, a copy per use, and the subtree's root name lost
+    (<ReactiveSequence name="Cruise">, name="cruise2"); a drive's unwritten angular was
+    a port (angular="0.0")."""
+    (tmp_path / "esc.yaml").write_text(ESC.replace("LEAF", "A"))
+    (tmp_path / "main.yaml").write_text(SUBTREES)
+    text = render(validate_file(str(tmp_path / "main.yaml")), "btcpp")
+    xml = ET.fromstring(text)
+    trees = subtree_ids_resolve(xml)
+    # The same ID scheme as includes': a second tree named esc (the file's) is esc_2.
+    assert list(trees) == ["main", "Cruise", "Guarded", "esc", "esc_2"]
+    assert shape(trees["main"][0]) == (
+        "ReactiveFallback",
+        "root",
+        {},
+        [
+            ("SubTree", "Cruise", {"ID": "Cruise"}, []),
+            ("SubTree", "Guarded", {"ID": "Guarded"}, []),
+            ("RetryUntilSuccessful", "tries", {"num_attempts": "3"},
+             [("SubTree", "cruise2", {"ID": "Cruise"}, [])]),
+            ("SubTree", "esc", {"ID": "esc", "T": "2"}, []),
+            ("SubTree", "esc#2", {"ID": "esc_2"}, []),  # (a second esc under root)
+        ],
+    )  # fmt: skip
+    forward = {"success": "t > 5", "linear": "CRUISE"}
+    assert shape(trees["Cruise"][0]) == (
+        "ReactiveSequence",
+        "cruise",
+        {},
+        [("Clear", "Clear", {"when": "not bumper"}, []), ("Forward", "Forward", forward, [])],
+    )
+    # A subtree using a subtree: a SubTree inside its definition, the one Cruise.
+    assert shape(trees["Guarded"][0]) == (
+        "Timeout", "guard", {"msec": "2500"}, [("SubTree", "inner", {"ID": "Cruise"}, [])]
+    )  # fmt: skip
+    assert [(e.tag, e.get("name")) for e in trees["esc"].iter()][1:] == [
+        ("Sequence", "s"),
+        ("A", "A"),
+    ]
+    back = {"success": "t > 1", "linear": "-0.1", "angular": "0.0"}  # (both written)
+    assert shape(trees["esc_2"][0]) == ("Back", "Back", back, [])
+    model = {e.get("ID"): [p.get("name") for p in e] for e in xml.find("TreeNodesModel")}
+    assert model["Forward"] == ["success", "linear"]
     behaviortree_cpp_verifies(text)

@@ -94,9 +94,8 @@ def _btcpp_leaf_ports(node) -> dict[str, str]:
         ports["failure"] = node.failure.text
     if node.success is not None:
         ports["success"] = node.success.text
-    if node.drive is not None:
-        ports["linear"] = node.drive.linear.text
-        ports["angular"] = node.drive.angular.text
+    if node.drive is not None:  # the speeds written (one left out is 0, not a port)
+        ports.update((k, getattr(node.drive, k).text) for k in node.drive.written)
     return {**ports, **instance_ports(node)}  # an included file's leaf: its with/remap
 
 
