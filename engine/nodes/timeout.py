@@ -25,7 +25,14 @@ class Timeout(TimedDecorator):
     btcpp_element = "Timeout"
     order = 50
     model = TimeoutSpec
-    py_trees = "`Timeout(duration=...)`"
+    # Not tick for tick (checked against py_trees 2.6 on a simulated clock): py_trees
+    # ticks the child first, then fails once more than `duration` has passed.
+    py_trees = (
+        "`Timeout(duration=...)`, which differs by ticks: it ticks the child first and then "
+        "fails once more than `duration` has passed (`seconds: 3` at dt = 1: roombactl ticks "
+        "the child on 3 ticks and fails on the 4th without ticking it; "
+        "`Timeout(duration=3)` ticks it on 5 ticks and fails on the 5th, after ticking it)"
+    )
     btcpp = "`Timeout(msec=...)`"
 
     def emit(self, c, out, node):
