@@ -1,5 +1,8 @@
-"""The trace table: one row per event (each transition or change of leaf, plus the first
-step and the end), or one row every ``every`` seconds. Rendered with rich.
+"""The trace table: one row per event (each transition fired or leaf finished, as the
+compiled code records them, and each change of the active name, plus the first step and
+the end), or one row every ``every`` seconds. Rendered with rich. A condition's outcome
+is no event, and a leaf entered again right after it finished keeps the active name:
+neither makes a row (README, ``roombactl trace``).
 
 A row is a step: its time, the pose at its start (θ in radians, not wrapped) and the
 command applied during it. The last row, ``end``, is where the run ended, at steps·dt:
