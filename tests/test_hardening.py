@@ -220,7 +220,9 @@ def test_a_tag_plain_yaml_does_not_write_is_refused_on_any_node(old, new, messag
     # plain one: refused as an unknown tag on a scalar is. The tagged collections leave
     # the file's states under `_`, a mistake of its own, reported with it.
     found = errors(fsm().replace(old, new))
-    stray = ["f.yaml:5:1: _: unknown key '_'"] if "_:" in new else []
+    top = "name, description, constants, variables, robot, world, sim, ignore, expect, kind"
+    stray = [f"f.yaml:5:1: _: unknown key '_' (valid keys here: {top}, initial, states)"]
+    stray = stray if "_:" in new else []
     assert found == [f"f.yaml:{message}", *stray]
 
 
