@@ -45,6 +45,11 @@ _STR_TAG = "tag:yaml.org,2002:str"
 _MERGE_TAG = "tag:yaml.org,2002:merge"
 _NUMBER_TAGS = frozenset({"tag:yaml.org,2002:int", "tag:yaml.org,2002:float"})
 _MAP_TAG, _SEQ_TAG = "tag:yaml.org,2002:map", "tag:yaml.org,2002:seq"
+# The tags a plain key can resolve to (`1`, `yes`, `null`, `2024-01-01`): a key is the text
+# the user typed whatever it resolves to, but a key tagged otherwise (`!foo A:`) is refused.
+_KEY_TAGS = frozenset(
+    f"tag:yaml.org,2002:{kind}" for kind in ("str", "int", "float", "bool", "null", "timestamp")
+)
 # YAML's types a behavior has no use for, refused as an unknown tag is: a binary value
 # would pass as text (`!!binary aGVsbG8=` is 'hello'), the collections as plain ones.
 _REFUSED_TAGS = {
@@ -315,6 +320,10 @@ class _Builder:
             self.refuse_tag(node, path, f"bad value: {_one_line(str(exc))}")
         except (ValueError, OverflowError) as exc:  # e.g. a timestamp out of range
             self.refuse_tag(node, path, f"bad value {node.value!r}: {_one_line(str(exc))}")
+        except Exception:  # the constructor slips on an explicit tag's bad text:
+            # `!!bool maybe` is a KeyError, `!!timestamp abc` an AttributeError
+            kind = node.tag.rsplit(":", 1)[-1]
+            self.refuse_tag(node, path, f"bad value {node.value!r}: not a valid !!{kind}")
         # Refused (reported, the load goes on): built as its text.
         return node.value
 
@@ -333,6 +342,8 @@ class _Builder:
             # Keys are names: `On`, `yes` or `1` must stay the string the user typed.
             key = str(key_node.value)
             here = (*path, key)
+            if key_node.tag not in _KEY_TAGS:
+                self.refuse_tag(key_node, here)
             if key in out:
                 self.duplicate(key_node, here)
                 continue
@@ -435,6 +446,8 @@ class _PlainBuilder(_Builder):
                 raise self.fail(key_node, "mapping keys must be plain names, not collections")
             key = str(key_node.value)
             here = (*path, key)
+            if key_node.tag not in _KEY_TAGS:
+                self.refuse_tag(key_node, here)
             if key in out:
                 self.duplicate(key_node, here)
                 continue

@@ -92,6 +92,32 @@ def test_a_value_yaml_cannot_build_is_reported_at_its_path_and_the_load_goes_on(
     ]
 
 
+@pytest.mark.parametrize(
+    ("value", "message"),
+    [
+        ("!!bool maybe", "bad value 'maybe': not a valid !!bool"),
+        ("!!timestamp abc", "bad value 'abc': not a valid !!timestamp"),
+    ],
+)
+def test_an_explicit_tag_on_text_it_cannot_build_is_a_located_line(value, message):
+    # PyYAML's constructors raise a KeyError or an AttributeError here: a traceback.
+    assert errors_of(f"a: {value}\nb: 1\nb: 2\n") == [
+        f"f.yaml:1:4: a: {message}",
+        "f.yaml:3:1: b: duplicate key 'b' (first at 2:1)",
+    ]
+
+
+def test_a_tagged_key_is_refused_and_plain_keys_stay_text():
+    # The tag on a key was ignored: `!baz A:` was the key 'A', `? !!binary aGk=` 'aGk='.
+    text = "!baz A: 1\n? !!binary aGk=\n: 2\n1: x\nyes: y\nnull: z\n2024-01-01: w\nc: &k 3\n"
+    assert errors_of(text) == [
+        "f.yaml:1:1: A: bad value: could not determine a constructor for the tag '!baz'",
+        "f.yaml:2:3: aGk=: bad value: binary data (!!binary): write text",
+    ]
+    loaded = load_text(text.replace("!baz A: 1\n? !!binary aGk=\n: 2\n", ""), "f.yaml")
+    assert loaded.data == {"1": "x", "yes": "y", "null": "z", "2024-01-01": "w", "c": 3}
+
+
 def test_alias_bomb_is_refused():
     lines = ['a0: &a0 ["x", "x", "x", "x", "x", "x", "x", "x", "x", "x"]']
     for i in range(1, 12):
