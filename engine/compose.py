@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from . import ir
+from . import ir, reads
 from .errors import Diagnostic
 from .expressions import Expr
 from .loader import PathKey, SourceMap, file_problem, format_path
@@ -184,6 +184,9 @@ def resolve(includes: Includes, includer: str, text: Any) -> tuple[Path | None, 
     if not text.endswith(YAML_SUFFIXES):
         return None, f"{text!r} is not a YAML file (.yaml or .yml)"
     base = Path(includer).parent if not includer.startswith("<") else Path.cwd()
+    # The path as written is read too (its real path is part of its stamp): a cache of
+    # what was made from this file sees a link in the way pointed elsewhere.
+    reads.note(base / text)
     target = Path(os.path.realpath(base / text))
     if not target.is_relative_to(includes.root):
         return None, (

@@ -25,8 +25,8 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 
 FileId = tuple[int, int]  # (st_dev, st_ino)
-# (real path, device, inode, size, modification time in ns); None: not there.
-Stamp = tuple[str, int, int, int, int] | None
+# (real path, device, inode, size, modification and change times in ns); None: not there.
+Stamp = tuple[str, int, int, int, int, int] | None
 
 _read: dict[FileId, str] = {}  # the inputs read so far, as their reader named them
 _claims: dict[FileId, Callable[[str], None]] = {}  # outputs: refuse(the input's name)
@@ -57,12 +57,21 @@ def note(path: str | Path) -> None:
 
 def stamp(path: str | Path) -> Stamp:
     """What tells a rewritten file apart (saved in place: size or time; saved by renaming
-    a new file over it: the inode)."""
+    a new file over it: the inode; a link pointed elsewhere: the real path). The change
+    time too: a write that keeps the size and puts the modification time back (os.utime,
+    a tool preserving times) still moves it."""
     try:
         found = os.stat(path)
     except (OSError, ValueError):
         return None
-    return (os.path.realpath(path), found.st_dev, found.st_ino, found.st_size, found.st_mtime_ns)
+    return (
+        os.path.realpath(path),
+        found.st_dev,
+        found.st_ino,
+        found.st_size,
+        found.st_mtime_ns,
+        found.st_ctime_ns,
+    )
 
 
 def claim(path: str | Path, refuse: Callable[[str], None]) -> None:

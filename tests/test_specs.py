@@ -701,6 +701,37 @@ def test_an_unchanged_behavior_is_prepared_once(tmp_path, monkeypatch):
     assert runner._prepare(behavior, settings) is second and len(made) == 2
 
 
+def test_a_rewrite_that_keeps_size_and_time_or_repoints_a_link_is_read_anew(tmp_path):
+    """review63 #2: the stamp lacked the change time (same size, modification time put
+    back: stale), and an include through a link was stamped at its target only (the link
+    pointed elsewhere: stale)."""
+    import roombactl
+
+    for name, (text, _) in REWRITTEN.items():
+        (tmp_path / name).write_text(text, encoding="utf-8")
+    spec_file = str(tmp_path / "main.spec.yaml")
+    assert roombactl.test(spec_file, jobs=1).passed
+    part = tmp_path / "part.yaml"
+    was = part.stat()
+    new = REWRITTEN["part.yaml"][1]
+    assert len(new) == was.st_size  # 0.3 -> 0.5: the same size
+    part.write_text(new, encoding="utf-8")
+    os.utime(part, ns=(was.st_atime_ns, was.st_mtime_ns))
+    assert part.stat().st_mtime_ns == was.st_mtime_ns
+    assert not roombactl.test(spec_file, jobs=1).passed
+
+    (tmp_path / "slow.yaml").write_text(REWRITTEN["part.yaml"][0], encoding="utf-8")
+    (tmp_path / "fast.yaml").write_text(new, encoding="utf-8")
+    link = tmp_path / "link.yaml"
+    link.symlink_to("slow.yaml")
+    main_text = REWRITTEN["main.yaml"][0].replace("part.yaml", "link.yaml")
+    (tmp_path / "main.yaml").write_text(main_text, encoding="utf-8")
+    assert roombactl.test(spec_file, jobs=1).passed
+    link.unlink()
+    link.symlink_to("fast.yaml")
+    assert not roombactl.test(spec_file, jobs=1).passed
+
+
 # -- the broken tree: counterexamples that replay exactly ---------------------------------------
 @pytest.fixture(scope="module")
 def broken():
