@@ -107,6 +107,23 @@ def test_an_explicit_tag_on_text_it_cannot_build_is_a_located_line(value, messag
     ]
 
 
+CORE_TAGS = ["str", "int", "float", "bool", "null", "timestamp", "binary", "merge", "value"]
+CORE_TAGS += ["set", "omap", "pairs", "map", "seq", "python/name:os.system", "yaml"]
+TAG_TEXTS = ["", "x", "maybe", "1.5.2", "2024-13-99", "2024-01-01 25:61", "%%", "9" * 400]
+TAG_TEXTS += ["-.inf", "0x1G", "'a b'", "[1]", "{a: 1}"]
+
+
+@pytest.mark.parametrize("tag", CORE_TAGS)
+def test_any_core_tag_on_any_text_is_a_value_or_located_lines(tag):
+    # Never another exception: PyYAML's constructors raise what they like on bad text.
+    for text in TAG_TEXTS:
+        for doc in (f"a: !!{tag} {text}\n", f"? !!{tag} {text}\n: 1\n", f"- !!{tag} {text}\n"):
+            try:
+                load_text(doc, "f.yaml")
+            except BehaviorFileError as exc:
+                assert all(d.render().startswith("f.yaml:") for d in exc.diagnostics), doc
+
+
 def test_a_tagged_key_is_refused_and_plain_keys_stay_text():
     # The tag on a key was ignored: `!baz A:` was the key 'A', `? !!binary aGk=` 'aGk='.
     text = "!baz A: 1\n? !!binary aGk=\n: 2\n1: x\nyes: y\nnull: z\n2024-01-01: w\nc: &k 3\n"
