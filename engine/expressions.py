@@ -15,6 +15,8 @@ import math
 import re
 from collections.abc import Callable, Collection, Iterator
 from dataclasses import dataclass, field
+from types import SimpleNamespace
+from typing import Any
 
 from .library import (
     BOOL,
@@ -74,8 +76,9 @@ _REFUSED_OPERATORS: dict[type, tuple[str, str]] = {
 class ExpressionError(ValueError):
     """An expression is malformed or uses something outside the whitelist.
 
-    ``spot``: where in the text the error is, when it is at one character (a syntax
-    error), with the message to give there; ``str()`` says the column itself."""
+    ``spot``: where in the text the error is, when it is about one character or one part
+    of the expression (a syntax error, a name, a call, an operator), with the message to
+    give there; a syntax error's ``str()`` says the column itself."""
 
     def __init__(self, message: str, spot: Spot | None = None) -> None:
         super().__init__(message)
@@ -220,13 +223,19 @@ def parse(text: str | float | bool, name_functions: Collection[str] = ()) -> ast
             and isinstance(node.func, ast.Name)
             and node.func.id in name_functions
         ):
-            _check_name_call(node)
+            try:
+                _check_name_call(node)
+            except ExpressionError as exc:
+                raise _at(exc, text, node) from None
             quoted.add(id(node.args[0]))
             continue
         if id(node) not in quoted:
-            _check_node(node)
-            if isinstance(node, ast.Name | ast.Constant):
-                _check_spelling(node, source)
+            try:
+                _check_node(node)
+                if isinstance(node, ast.Name | ast.Constant):
+                    _check_spelling(node, source)
+            except ExpressionError as exc:
+                raise _at(exc, text, _operator_place(tree, node, source) or node) from None
     return _Floatify().visit(tree)
 
 
@@ -237,8 +246,7 @@ def _syntax_error(text: str, source: str, exc: SyntaxError) -> ExpressionError:
     message = exc.msg or "invalid syntax"
     offset = len(source)
     if exc.offset and exc.lineno and not message.startswith("expected 'else'"):
-        before = source.split("\n")[: exc.lineno - 1]
-        offset = min(sum(len(line) + 1 for line in before) + exc.offset - 1, len(source))
+        offset = _offset(source, exc.lineno, exc.offset - 1)
     hint = ""
     if "never closed" in message:
         hint = " (inside a YAML {...} or [...] a comma ends the value: quote the expression)"
@@ -250,6 +258,63 @@ def _syntax_error(text: str, source: str, exc: SyntaxError) -> ExpressionError:
     offset += len(text) - len(text.lstrip())  # in the text as written
     spot = Spot(text, offset, f"invalid expression: {message}{hint}")
     return ExpressionError(f"invalid expression at column {offset + 1}: {message}{hint}", spot)
+
+
+def name_spot(expr: Expr, name: str, message: str) -> Spot | None:
+    """Where the expression first reads ``name``, with ``message`` for there: for a
+    mistake found after compiling it (a sensor the robot lacks)."""
+    reads = [n for n in ast.walk(expr.tree) if isinstance(n, ast.Name) and n.id == name]
+    if not reads:
+        return None
+    first = min(reads, key=lambda n: (n.lineno, n.col_offset))
+    return _at(ExpressionError(message), expr.text, first).spot
+
+
+def _offset(source: str, line: int, column: int) -> int:
+    """The index in ``source`` (the stripped text Python parses) of the character at
+    ``column`` (from 0, in characters) of its ``line`` (from 1); at most its end."""
+    before = source.split("\n")[: line - 1]
+    return min(sum(len(text) + 1 for text in before) + column, len(source))
+
+
+def _operator_place(tree: ast.AST, op: ast.AST, source: str) -> object | None:
+    """Where the operator ``op`` (which has no place of its own) is in ``source``: the
+    first word of its symbol between its operands when they are on one line, else its
+    expression's start; None for a node that is no operator of ``tree``."""
+    for parent in ast.walk(tree):
+        if isinstance(parent, ast.BinOp) and parent.op is op:
+            left, right = parent.left, parent.right
+        elif isinstance(parent, ast.Compare) and any(o is op for o in parent.ops):
+            i = next(i for i, o in enumerate(parent.ops) if o is op)
+            left, right = [parent.left, *parent.comparators][i], parent.comparators[i]
+        elif isinstance(parent, ast.UnaryOp) and parent.op is op:
+            return parent
+        else:
+            continue
+        operator = _REFUSED_OPERATORS.get(type(op))
+        if operator is None or left.end_lineno != right.lineno or left.end_col_offset is None:
+            return parent
+        line = source.split("\n")[right.lineno - 1].encode()
+        found = line.find(operator[0].split()[0].encode(), left.end_col_offset, right.col_offset)
+        return SimpleNamespace(lineno=right.lineno, col_offset=found) if found >= 0 else parent
+    return None
+
+
+def _at(error: ExpressionError, text: object, node: object) -> ExpressionError:
+    """``error``, about ``node`` of the expression ``text``, placed at the node's start
+    (when it has no place yet: an error from inside the node is placed there). Python's
+    columns count UTF-8 bytes; a ``Spot`` counts characters."""
+    line, start = getattr(node, "lineno", None), getattr(node, "col_offset", None)
+    if error.spot is not None or not isinstance(text, str) or line is None or start is None:
+        return error
+    source = text.strip()
+    lines = source.split("\n")
+    if not 0 < line <= len(lines):
+        return error
+    column = len(lines[line - 1].encode()[:start].decode(errors="ignore"))
+    offset = _offset(source, line, column) + len(text) - len(text.lstrip())
+    error.spot = Spot(text, offset, str(error))
+    return error
 
 
 def _check_name_call(node: ast.Call) -> None:
@@ -365,13 +430,13 @@ def compile_expr(text: str | float | bool, scope: Scope, *, expect: str | None =
     """Compile one expression against a scope. Raises ExpressionError with a clear message."""
     # Folding rewrites the tree: a fresh copy of the parse, made once per text.
     tree = _clone(_parsed(type(text), text, frozenset(scope.name_functions)))
-    checker = _Checker(scope)
+    checker = _Checker(scope, text)
     kind = checker.visit(tree)
     if expect and kind != expect:
         if expect == BOOL:
             raise ExpressionError("expected a condition (true/false), got a number")
         raise ExpressionError("expected a number, got a condition (true/false)")
-    folded = _Folder(scope.constants).visit(tree)
+    folded = _Folder(scope.constants, text).visit(tree)
     source = ast.unparse(_renamed(folded, scope))
     return Expr(
         text=_to_text(text),
@@ -384,11 +449,25 @@ def compile_expr(text: str | float | bool, scope: Scope, *, expect: str | None =
     )
 
 
-class _Checker(ast.NodeVisitor):
+class _Placing(ast.NodeVisitor):
+    """A visitor whose errors are placed at the innermost node whose visit raised them,
+    in ``text``, the expression as written (see ``_at``)."""
+
+    text: str | float | bool
+
+    def visit(self, node: ast.AST) -> Any:
+        try:
+            return super().visit(node)
+        except ExpressionError as exc:
+            raise _at(exc, self.text, node) from None
+
+
+class _Checker(_Placing):
     """Resolves names, checks arity and infers NUMBER/BOOL for every node."""
 
-    def __init__(self, scope: Scope) -> None:
+    def __init__(self, scope: Scope, text: str | float | bool) -> None:
         self.scope = scope
+        self.text = text
         self.names: set[str] = set()
         self.constants_used: set[str] = set()
         self.draws = False
@@ -438,7 +517,10 @@ class _Checker(ast.NodeVisitor):
         name = node.func.id
         host = self.scope.name_functions.get(name)
         if host is not None:
-            host.inline(node.args[0].value)  # type: ignore[attr-defined]  # checks the name
+            try:  # checks the name, which is what its error is about
+                host.inline(node.args[0].value)  # type: ignore[attr-defined]
+            except ExpressionError as exc:
+                raise _at(exc, self.text, node.args[0]) from None
             self.names.add(name)
             return host.kind
         fn = FUNCTIONS.get(name)
@@ -462,11 +544,13 @@ class _Checker(ast.NodeVisitor):
 
     def _number(self, node: ast.AST, what: str) -> None:
         if self.visit(node) != NUMBER:
-            raise ExpressionError(f"{what} must be a number, not a condition")
+            error = ExpressionError(f"{what} must be a number, not a condition")
+            raise _at(error, self.text, node)
 
     def _bool(self, node: ast.AST, what: str) -> None:
         if self.visit(node) != BOOL:
-            raise ExpressionError(f"{what} must be a condition, not a number")
+            error = ExpressionError(f"{what} must be a condition, not a number")
+            raise _at(error, self.text, node)
 
     def visit_BinOp(self, node: ast.BinOp) -> str:
         self._number(node.left, "operand of arithmetic")
@@ -502,11 +586,12 @@ class _Checker(ast.NodeVisitor):
         return a
 
 
-class _Folder(ast.NodeTransformer):
+class _Folder(_Placing, ast.NodeTransformer):
     """Replace constant names by values and fold subtrees that are pure constants."""
 
-    def __init__(self, constants: dict[str, float]) -> None:
+    def __init__(self, constants: dict[str, float], text: str | float | bool) -> None:
         self.constants = constants  # looked up before CONSTANTS; not copied (it may be large)
+        self.text = text
 
     def visit_Name(self, node: ast.Name) -> ast.AST:
         value = self.constants.get(node.id, CONSTANTS.get(node.id))
@@ -569,7 +654,8 @@ def _parsed(kind: type, text: str | float | bool, name_functions: frozenset[str]
 
 
 def _clone(node: ast.AST) -> ast.AST:
-    """A copy of an expression tree (much faster than copy.deepcopy)."""
+    """A copy of an expression tree (much faster than copy.deepcopy), with the nodes'
+    places in the text (an error is placed at its node)."""
     fields = {}
     for name, value in ast.iter_fields(node):
         if isinstance(value, list):
@@ -578,6 +664,9 @@ def _clone(node: ast.AST) -> ast.AST:
             fields[name] = _clone(value)
         else:
             fields[name] = value
+    for name in node._attributes:
+        if hasattr(node, name):
+            fields[name] = getattr(node, name)
     return type(node)(**fields)
 
 

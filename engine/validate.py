@@ -29,6 +29,7 @@ from .expressions import (
     compile_expr,
     constant_number,
     evaluate_constants,
+    name_spot,
     parse,
     suggest,
 )
@@ -951,7 +952,8 @@ class _Checker:
                 self.error(path, str(cached), spot=cached.spot)
             return None
         for name in use.missing:
-            self.error(path, f"the robot has no sensor {name!r}: add it to robot.sensors")
+            message = f"the robot has no sensor {name!r}: add it to robot.sensors"
+            self.error(path, message, spot=name_spot(cached, name, message))
         if use.sensors:
             self.sensors_read |= use.sensors
         if cached.constants_used:

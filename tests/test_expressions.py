@@ -2,12 +2,19 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 
 import pytest
-from roombactl.engine.expressions import ExpressionError, Scope, compile_expr, evaluate_constants
-from roombactl.engine.library import FUNCTIONS, real_pow
+from roombactl.engine.expressions import (
+    ExpressionError,
+    NameFunction,
+    Scope,
+    compile_expr,
+    evaluate_constants,
+)
+from roombactl.engine.library import BOOL, FUNCTIONS, real_pow
 
 SCOPE = Scope(
     constants={"A": 0.5, "B": 0.2, "C": 0.05},
@@ -195,3 +202,44 @@ def test_a_syntax_error_says_where_in_the_expression(text, message, offset):
     assert str(info.value) == message
     assert info.value.spot is not None and info.value.spot.offset == offset
     assert info.value.spot.message == re.sub(r" at column \d+", "", message)
+
+
+@pytest.mark.parametrize(
+    ("text", "part", "message"),
+    [
+        ("bumper and bumpr", "bumpr", "unknown name 'bumpr' (did you mean 'bumper'?)"),
+        ("  x > 1 or bumpr", "bumpr", "unknown name 'bumpr' (did you mean 'bumper'?)"),
+        ("x > A and sqrt(1, 2) > 0", "sqrt", "sqrt() takes 1 argument, got 2"),
+        ("x > 1 and x << 2", "<<", "'<<' is not allowed in expressions"),
+        ("x > 1 and x  not in 2", "not in", "'not in' is not allowed in expressions"),
+        ("x > 1 and ~x", "~", "'~' is not allowed in expressions"),
+        ("x + m.sin(x)", "m.sin", "only the library's functions can be called"),
+        ("x > 1 and -bumper > 0", "bumper", "operand of a sign must be a number"),
+        ("x > 1 and x / 0 > 1", "x / 0", "division by zero"),
+        # Python counts a line's columns in UTF-8 bytes, a spot in characters.
+        ("in_state('Été') and bumpr", "bumpr", "unknown name 'bumpr'"),
+        ("in_state('Nope') and x > 1", "'Nope'", "no state 'Nope'"),  # at the name
+        ("(x > 1 and\n  bumpr)", "bumpr", "unknown name 'bumpr'"),  # a block scalar's text
+    ],
+)
+def test_a_mistake_about_one_part_is_placed_at_that_part(text, part, message):
+    def in_state(name: str) -> str:
+        if name == "Nope":
+            raise ExpressionError(f"no state {name!r}")
+        return "True"
+
+    scope = dataclasses.replace(
+        SCOPE, name_functions={"in_state": NameFunction("in_state", BOOL, in_state)}
+    )
+    with pytest.raises(ExpressionError) as info:
+        compile_expr(text, scope)
+    assert str(info.value).startswith(message)  # the message does not say the column
+    spot = info.value.spot
+    assert spot is not None and (spot.text, spot.offset) == (text, text.index(part))
+    assert spot.message == str(info.value)
+
+
+def test_a_mistake_about_the_whole_expression_has_no_place_in_it():
+    with pytest.raises(ExpressionError) as info:
+        compile_expr("x + 1", SCOPE, expect=BOOL)
+    assert info.value.spot is None

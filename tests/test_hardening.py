@@ -53,8 +53,10 @@ def only(text: str) -> str:
 
 
 def test_a_constant_complex_power_is_a_located_validation_error():
-    assert only(fsm('"(-8) ** 0.5"')).startswith(
-        "f.yaml:6:21: states.A.drive.linear: (-8.0) ** 0.5 is not a real number"
+    text = fsm('"(-8) ** 0.5"')
+    column = text.splitlines()[5].index("(-8)") + 1  # at the power, inside the quotes
+    assert only(text).startswith(
+        f"f.yaml:6:{column}: states.A.drive.linear: (-8.0) ** 0.5 is not a real number"
     )
 
 

@@ -59,18 +59,22 @@ def test_escape_attempts_are_rejected(text):
         compile_expr(text, SCOPE)
 
 
+# The part of an attempt its error is about, where it is not the whole expression.
+ATTEMPT_PARTS = {"(y := 1)": "y := 1", "max(*x)": "*x"}
+
+
 @pytest.mark.parametrize("text", list(ATTEMPTS.values())[:20], ids=list(ATTEMPTS)[:20])
 def test_escape_attempts_in_a_file_are_located(text):
     quoted = text.replace("'", "''")
-    yaml = (
-        "kind: fsm\nname: x\ninitial: A\nstates:\n  A:\n"
-        f"    drive: {{linear: '{quoted}', angular: 0}}\n"
-    )
+    line = f"    drive: {{linear: '{quoted}', angular: 0}}"
+    yaml = f"kind: fsm\nname: x\ninitial: A\nstates:\n  A:\n{line}\n"
     with pytest.raises(BehaviorFileError) as info:
         validate_text(yaml, "f.yaml")
     rendered = [d.render() for d in info.value.diagnostics]
     assert len(rendered) == 1
-    assert rendered[0].startswith("f.yaml:6:21: states.A.drive.linear: "), rendered
+    # At the part, inside the quotes (an escaped '' before it would put it at the value).
+    column = line.index(quoted) + 1 + text.index(ATTEMPT_PARTS.get(text, text))
+    assert rendered[0].startswith(f"f.yaml:6:{column}: states.A.drive.linear: "), rendered
 
 
 # Names that end up in the generated code (states, leaves, tree nodes, variables, constants)

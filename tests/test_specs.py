@@ -48,6 +48,11 @@ def errors_of(path: str) -> list[str]:
     return [d.render() for d in info.value.diagnostics]
 
 
+def column(path: str, line: int, part: str) -> int:
+    """The column of ``part``'s first character on ``line`` of the file ``path``."""
+    return Path(path).read_text(encoding="utf-8").splitlines()[line - 1].index(part) + 1
+
+
 # -- validation ---------------------------------------------------------------------------------
 def test_every_mistake_is_located_with_did_you_mean(spec):
     path = spec(
@@ -68,7 +73,10 @@ def test_every_mistake_is_located_with_did_you_mean(spec):
         """
     )
     got = errors_of(path)
-    assert f"{path}:4:13: expect[0].always: unknown state 'Rotat' (did you mean 'Rotate'?)" in got
+    rotat = column(path, 4, "'Rotat'")  # the unknown state is the name function's argument
+    assert (
+        f"{path}:4:{rotat}: expect[0].always: unknown state 'Rotat' (did you mean 'Rotate'?)" in got
+    )
     assert any(
         e.startswith(f"{path}:5:5: expect[1].nevr: unknown key 'nevr' (did you mean 'never'?)")
         for e in got
@@ -336,12 +344,14 @@ def test_a_short_state_name_several_paths_end_with_is_ambiguous_in_a_machine(spe
         behavior=CLEAN_AND_DOCK,
     )
     clean, home = "Work/Clean/cleaning/escape/", "GoHome/Escape/escape_home/"
+    # Each at the state's name, the argument of in_state(), entered() or left().
+    at = [column(path, 3, "'GoBack'"), column(path, 4, "'Rotat'"), column(path, 5, "'Work")]
     assert errors_of(path) == [
-        f"{path}:3:12: expect[0].never: 'GoBack' is ambiguous here: {clean}GoBack, "
+        f"{path}:3:{at[0]}: expect[0].never: 'GoBack' is ambiguous here: {clean}GoBack, "
         f"{home}GoBack; give the path",
-        f"{path}:4:13: expect[1].always: unknown state 'Rotat' (did you mean "
+        f"{path}:4:{at[1]}: expect[1].always: unknown state 'Rotat' (did you mean "
         f"'{clean}Rotate' or '{home}Rotate'?)",
-        f"{path}:5:12: expect[2].never: unknown state '{clean}GoBak' (did you mean "
+        f"{path}:5:{at[2]}: expect[2].never: unknown state '{clean}GoBak' (did you mean "
         f"'{clean}GoBack'?)",
     ]
 
@@ -478,9 +488,10 @@ def test_unknown_node_names_get_a_did_you_mean_among_the_names_shown(spec):
         "expect:\n  - eventually: in_state('Crusie')\n  - eventually: entered('cruise_agian')\n",
         behavior="wander.yaml",
     )
+    crusie, agian = column(path, 3, "'Crusie'"), column(path, 4, "'cruise_agian'")
     assert errors_of(path) == [
-        f"{path}:3:17: expect[0].eventually: unknown node 'Crusie' (did you mean 'Cruise'?)",
-        f"{path}:4:17: expect[1].eventually: unknown node 'cruise_agian' "
+        f"{path}:3:{crusie}: expect[0].eventually: unknown node 'Crusie' (did you mean 'Cruise'?)",
+        f"{path}:4:{agian}: expect[1].eventually: unknown node 'cruise_agian' "
         "(did you mean 'cruise_again'?)",
     ]
 
@@ -1309,3 +1320,20 @@ def test_full_runs_every_run_to_its_end(spec):
     assert e["stopped_early"] and e["steps"] < 1800
     assert not f["stopped_early"] and f["steps"] == 1800
     assert e["step"] == f["step"] == 60
+
+
+def test_a_spec_expression_mistake_is_at_its_part_with_the_specs_own_message(spec):
+    """The spec's messages about coverage replace the expression's own: at the name too."""
+    path = spec(
+        """\
+        expect:
+          - never: bumper and covrage > 0.5
+          - never: bumper or coverage > 0.5
+        """
+    )
+    assert errors_of(path) == [
+        f"{path}:3:{column(path, 3, 'covrage')}: expect[0].never: unknown name 'covrage' "
+        "(did you mean 'coverage'? it is known at an instant only: at: T)",
+        f"{path}:4:{column(path, 4, 'coverage')}: expect[1].never: coverage is known at an "
+        "instant only: use at: T with expect: coverage >= F",
+    ]

@@ -637,3 +637,58 @@ SYNTAX_ERRORS = [
 def test_an_expression_syntax_error_is_located_at_its_character(write):
     path = write(SYNTAX)
     assert errors(path) == [f"{path}:{line}" for line in SYNTAX_ERRORS]
+
+
+# Any other mistake about one part of an expression is placed at that part: a name, a
+# call, an operator, an operand, a sensor the robot lacks; in constants too. A part past
+# the first line of a scalar written over several lines is at the value's start.
+PARTS = """\
+kind: fsm
+name: parts
+initial: A
+constants:
+  K: 2 * SPED
+states:
+  A:
+    drive: {linear: 0.1, angular: 1 + foo(t)}
+    transitions:
+      - {when: bumper and bumpr, to: A}
+      - {when: "t > 1 and t << 2", to: A}
+      - {when: t > 1 and (t) is not 2, to: A}
+      - {when: t > 1 and math.sin(t) > 0, to: A}
+      - {when: t > 1 and clamp(t) > 0, to: A}
+      - {when: t > 1 and 3, to: A}
+      - {when: t > 1 and 1 / 0 > 1, to: A}
+      - {when: t > 1 or bumper_left, to: A}
+      - when: t > 1 and
+          bumpr
+        to: A
+"""
+
+
+def test_an_expression_mistake_is_located_at_its_part(write):
+    path = write(PARTS)
+    lines = PARTS.splitlines()
+
+    def at(line: int, part: str) -> str:
+        return f"{path}:{line}:{lines[line - 1].index(part) + 1}"
+
+    when = "states.A.transitions"
+    assert errors(path) == [
+        f"{at(5, 'SPED')}: constants.K: unknown name 'SPED'",
+        f"{at(8, 'foo')}: states.A.drive.angular: unknown function 'foo' (did you mean "
+        "'floor'?); available: abs, acos, asin, atan, atan2, ceil, clamp, cos, exp, floor, "
+        "hypot, lerp, log, max, min, normal, sign, sin, sqrt, tan, uniform, wrap_angle",
+        f"{at(10, 'bumpr')}: {when}[0].when: unknown name 'bumpr' (did you mean 'bumper'?)",
+        f"{at(11, '<<')}: {when}[1].when: '<<' is not allowed in expressions",
+        f"{at(12, 'is not')}: {when}[2].when: 'is not' is not allowed in expressions "
+        "(use == and !=)",
+        f"{at(13, 'math')}: {when}[3].when: only the library's functions can be called "
+        "(did you mean sin(t)?)",
+        f"{at(14, 'clamp')}: {when}[4].when: clamp() takes 3 arguments, got 1",
+        f"{at(15, '3')}: {when}[5].when: operand of 'and' must be a condition, not a number",
+        f"{at(16, '1 / 0')}: {when}[6].when: division by zero",
+        f"{at(17, 'bumper_left')}: {when}[7].when: the robot has no sensor 'bumper_left': "
+        "add it to robot.sensors",
+        f"{at(18, 't > 1')}: {when}[8].when: unknown name 'bumpr' (did you mean 'bumper'?)",
+    ]

@@ -41,6 +41,9 @@ TYPOS = (
     .replace("then: left('Forward')", "then: left('Foward')")
     .replace("within: 2 + 2 * dt", "within: -1")
 )
+# Where the two expression mistakes are: the unknown name, the unknown state's name.
+O_COLUMN = TYPOS.splitlines()[12].index("w < O") + len("w < ") + 1
+FOWARD_COLUMN = TYPOS.splitlines()[15].index("'Foward'") + 1
 
 
 @pytest.fixture(autouse=True)
@@ -64,8 +67,9 @@ def test_an_expect_block_with_mistakes_fails_validation_located(tmp_path):
     result = validate(str(path))
     assert result.exit_code == 1
     assert result.stderr.splitlines() == [
-        f"{path}:13:12: expect[0].never: unknown name 'O'",
-        f"{path}:16:11: expect[1].then: unknown state 'Foward' (did you mean 'Forward'?)",
+        f"{path}:13:{O_COLUMN}: expect[0].never: unknown name 'O'",
+        f"{path}:16:{FOWARD_COLUMN}: expect[1].then: unknown state 'Foward' "
+        "(did you mean 'Forward'?)",
         f"{path}:17:13: expect[1].within: must be between 0 and 60, got -1",
     ]
     assert result.stdout == ""  # no "ok"
@@ -83,8 +87,8 @@ def test_the_api_and_json_report_the_same_diagnostics(tmp_path):
     path.write_text(TYPOS)
     found = api.validate([str(path)])
     assert [(d.line, d.col, d.path) for d in found] == [
-        (13, 12, "expect[0].never"),
-        (16, 11, "expect[1].then"),
+        (13, O_COLUMN, "expect[0].never"),
+        (16, FOWARD_COLUMN, "expect[1].then"),
         (17, 13, "expect[1].within"),
     ]
     result = validate("--json", str(path))

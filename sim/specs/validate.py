@@ -9,6 +9,7 @@ constant that does not exist there is an error here, before anything runs.
 from __future__ import annotations
 
 import ast
+import dataclasses
 import math
 import os
 from collections.abc import Container, Iterable
@@ -258,7 +259,10 @@ class _Checker:
                     f"the behavior never reads {unknown}, so its runs do not compute it; "
                     "a spec can read the sensors its behavior reads"
                 )
-            self.error(path, message, spot=exc.spot)
+            spot = exc.spot
+            if spot is not None and message != str(exc):  # the spot says the new message
+                spot = dataclasses.replace(spot, message=message)
+            self.error(path, message, spot=spot)
             return None
 
 
