@@ -63,8 +63,20 @@ OTHER_NAMES: dict[str, tuple[str, str]] = {
 def key_hint(key: str, valid: Collection[str]) -> str:
     """The text after "unknown key 'K'": roombactl's name for another library's key, else
     the valid key it most likely misspells, else "" (the caller may list ``valid``)."""
+    meant = key_meant(key, valid)
+    if meant is None:
+        return ""
+    ours = OTHER_NAMES.get(key.casefold())
+    if ours is not None and ours[0] == meant:
+        return f" (did you mean {meant!r}? roombactl's name for {ours[1]})"
+    return f" (did you mean {meant!r}?)"
+
+
+def key_meant(key: str, valid: Collection[str]) -> str | None:
+    """The valid key the unknown ``key`` most likely means (the one its hint names), or
+    None. A required key it means is not reported missing as well: `cond:` for `when:`
+    is one mistake, said once, as the unknown key."""
     ours = OTHER_NAMES.get(key.casefold())
     if ours is not None and ours[0] in valid:
-        return f" (did you mean {ours[0]!r}? roombactl's name for {ours[1]})"
-    close = closest(key, valid)
-    return f" (did you mean {close!r}?)" if close is not None else ""
+        return ours[0]
+    return closest(key, valid)

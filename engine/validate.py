@@ -34,7 +34,7 @@ from .expressions import (
     suggest,
 )
 from .inputs import Bad, InputError
-from .key_names import key_hint
+from .key_names import key_hint, key_meant
 from .library import (
     BOOL,
     KIND_TEXT,
@@ -180,10 +180,20 @@ def pydantic_diagnostics(
     ``model``: what ``data`` was validated as, whose keys valid at a misspelt one's spot
     it is matched against; where they cannot be told, ``known_keys`` (default: every
     key of a behavior file)."""
+    known = known_keys or _KNOWN_KEYS
+    walked = [_walk(err, data, prefix) for err in _fold_unions(exc.errors(include_url=False), data)]
+    # The required keys an unknown key of their mapping means: one mistake, said once.
+    meant = {
+        (*path[:-1], key)
+        for path, _node, err, _members in walked
+        if err["type"] == "extra_forbidden"
+        and (key := _unknown_key_meant(err, str(path[-1]), known, model)) is not None
+    }
     out = []
-    for err in _fold_unions(exc.errors(include_url=False), data):
-        path, node, err, _members = _walk(err, data, prefix)
-        out.append(_plain(err, tuple(path), node, source, known_keys or _KNOWN_KEYS, model))
+    for path, node, err, _members in walked:
+        if err["type"] == "missing" and tuple(path) in meant:
+            continue
+        out.append(_plain(err, tuple(path), node, source, known, model))
         if err["type"] == "node_type" and isinstance(node, dict):
             out.extend(_inside_unknown(node, tuple(path), source, known_keys))
     return out
@@ -383,6 +393,22 @@ def _reference_slip(node: dict) -> tuple[str, str] | None:
     return None
 
 
+def _valid_here(own: Sequence[str] | None, known: Sequence[str]) -> Sequence[str]:
+    """The keys an unknown key may be a slip of: those valid where it is written, never
+    another part's (`cond:` in a transition was "did you mean 'seconds'?"); ``known``
+    where its mapping's model cannot be told."""
+    return own if own is not None else known
+
+
+def _unknown_key_meant(err: dict, field: str, known: Sequence[str], root: Any) -> str | None:
+    """The key the unknown key ``field`` (an extra_forbidden error) means, as its message
+    says (see ``_plain``); None when it names none (or its key is a misplaced one)."""
+    model, _is_node = _model_at(err, root)
+    if _misplaced(model, field) is not None:
+        return None
+    return key_meant(field, _valid_here(model_keys(model) if model is not None else None, known))
+
+
 def _plain(
     err: dict, path: PathKey, node: Any, source: SourceMap, known: Sequence[str], root: Any
 ) -> Diagnostic:
@@ -396,10 +422,8 @@ def _plain(
         why = _misplaced(model, field)
         if why is not None:
             return source.diagnostic(path, why, key=True)
-        # A slip is one of the keys valid where it is written, never another part's
-        # (`cond:` in a transition was "did you mean 'seconds'?").
         own = model_keys(model) if model is not None else None
-        hint = key_hint(field, own if own is not None else known)
+        hint = key_hint(field, _valid_here(own, known))
         listed = f" ({'this node takes' if is_node else 'valid keys here'}: {', '.join(own or ())})"
         if not hint and field in known:  # a real key, in the wrong place
             return source.diagnostic(

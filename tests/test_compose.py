@@ -1241,23 +1241,23 @@ def test_errors_inside_a_state_tree_are_located_under_the_states_tree(tmp_path):
 
 
 def test_a_missing_key_in_a_state_tree_is_under_the_states_tree(tmp_path):
-    # A missing key was placed by its path alone, without the state's prefix.
-    path = write(
-        tmp_path,
-        "ts.yaml",
-        """\
+    # A missing key was placed by its path alone, without the state's prefix. (Written
+    # as `children:`, it is that unknown key's mistake, said there alone.)
+    text = """\
         kind: fsm
         name: ts
         initial: A
         states:
           A:
-            tree: {type: inverter, name: inv, children: [{type: action, name: Go}]}
+            tree: {type: inverter, name: inv}
             transitions: [{when: tree_status == failure, to: B}]
           B: {final: success}
-        """,
-    )
+        """
+    path = write(tmp_path, "ts.yaml", text)
+    assert errors(path) == [f"{path}:6:11: states.A.tree.child: missing required key 'child'"]
+    text = text.replace("name: inv}", "name: inv, children: [{type: action, name: Go}]}")
+    path = write(tmp_path, "children.yaml", text)
     assert errors(path) == [
-        f"{path}:6:11: states.A.tree.child: missing required key 'child'",
         f"{path}:6:39: states.A.tree.children: unknown key 'children' (did you mean 'child'?)",
     ]
 

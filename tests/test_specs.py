@@ -141,7 +141,7 @@ def test_spec_file_keys_and_behavior_are_checked(spec, tmp_path):
     path.write_text("behaviour: x.yaml\nexpect: []\n", encoding="utf-8")
     got = errors_of(str(path))
     assert f"{path}:1:1: behaviour: unknown key 'behaviour' (did you mean 'behavior'?)" in got
-    assert any("missing required key 'behavior'" in e for e in got)
+    assert not any("missing required key 'behavior'" in e for e in got)  # one mistake
     path.write_text("behavior: nowhere.yaml\nexpect: [{always: true}]\n", encoding="utf-8")
     assert any("no such behavior file" in e for e in errors_of(str(path)))
     bad = tmp_path / "bad.yaml"
@@ -1336,4 +1336,31 @@ def test_a_spec_expression_mistake_is_at_its_part_with_the_specs_own_message(spe
         "(did you mean 'coverage'? it is known at an instant only: at: T)",
         f"{path}:4:{column(path, 4, 'coverage')}: expect[1].never: coverage is known at an "
         "instant only: use at: T with expect: coverage >= F",
+    ]
+
+
+def test_an_unknown_key_meaning_a_missing_required_key_is_one_line_in_a_spec(spec, tmp_path):
+    path = spec(
+        """\
+        expect:
+          - {after: bumper, thn: "in_state('Rotate')", within: 2}
+          - {after: bumper, then: "in_state('Rotate')", withn: 2}
+          - {at: 3, expct: coverage > 0}
+          - {nevr: bumper}
+          - {name: x}
+        """
+    )
+    forms = "always, never, eventually, after, at, no_faults"
+    assert errors_of(path) == [
+        f"{path}:3:21: expect[0].thn: unknown key 'thn' (did you mean 'then'?)",
+        f"{path}:4:49: expect[1].withn: unknown key 'withn' (did you mean 'within'?)",
+        f"{path}:5:13: expect[2].expct: unknown key 'expct' (did you mean 'expect'?)",
+        f"{path}:6:6: expect[3].nevr: unknown key 'nevr' (did you mean 'never'?)",
+        f"{path}:7:5: expect[4]: an expectation needs one of: {forms} (e.g. always: ...)",
+    ]
+    top = tmp_path / "top.spec.yaml"
+    top.write_text(f"behavor: {FSM}\nexpct:\n  - never: bumper\n", encoding="utf-8")
+    assert errors_of(str(top)) == [
+        f"{top}:1:1: behavor: unknown key 'behavor' (did you mean 'behavior'?)",
+        f"{top}:2:1: expct: unknown key 'expct' (did you mean 'expect'?)",
     ]

@@ -386,11 +386,10 @@ def test_a_decorator_with_a_bad_parameter_still_checks_its_child(write):
 
 
 def test_a_decorator_without_its_child_still_checks_its_parameters(write):
-    """`children:` for `child:`: the missing child, the stray key, the range of seconds,
-    and the nodes written under the wrong key."""
+    """`children:` for `child:`: the stray key (which says child, so the missing child is
+    not said again), the range of seconds, and the nodes written under the wrong key."""
     path = write(WITH_BACK + "tree: {type: timeout, seconds: -1, children: [Back, Bak]}\n")
     assert places(path) == [
-        ["5:7", "tree.child"],
         ["5:32", "tree.seconds"],
         ["5:36", "tree.children"],
         ["5:53", "tree.children[1]"],
@@ -445,7 +444,6 @@ def test_another_librarys_name_is_only_answered_where_roombactls_is_valid(write)
         "unknown key 'action' (this node takes: name, type, description, on_enter, each_tick, "
         "drive, failure, success, on_exit, on_halt)",
         "unknown key 'update' (did you mean 'each_tick'? roombactl's name for py_trees' update())",
-        "missing required key 'n'",
         "unknown key 'num_cycles' (did you mean 'n'? roombactl's name for Repeat's num_cycles)",
     ]
 
@@ -691,4 +689,61 @@ def test_an_expression_mistake_is_located_at_its_part(write):
         f"{at(17, 'bumper_left')}: {when}[7].when: the robot has no sensor 'bumper_left': "
         "add it to robot.sensors",
         f"{at(18, 't > 1')}: {when}[8].when: unknown name 'bumpr' (did you mean 'bumper'?)",
+    ]
+
+
+# One mistake, one line: an unknown key that means a required key of its mapping (another
+# library's name for it, or a slip of it) is reported, not that key missing as well.
+MEANT = """\
+kind: fsm
+name: meant
+initial: A
+states:
+  A:
+    drive: {linear: 0.1, angular: 0}
+    transitions:
+      - {cond: bumper, to: A}
+      - {when: bumper, target: A}
+      - {wen: bumper, to: A}
+      - {guard: bumper, dest: A}
+      - {unless: bumper, to: A}
+      - {to: A}
+tree_x: 1
+"""
+
+
+def test_an_unknown_key_meaning_a_missing_required_key_is_one_line(write):
+    path = write(MEANT)
+    at = "states.A.transitions"
+    guard = "(did you mean 'when'? roombactl's name for a guard)"
+    target = "(did you mean 'to'? roombactl's name for a transition's target)"
+    assert errors(path) == [
+        f"{path}:8:10: {at}[0].cond: unknown key 'cond' {guard}",
+        f"{path}:9:24: {at}[1].target: unknown key 'target' {target}",
+        f"{path}:10:10: {at}[2].wen: unknown key 'wen' (did you mean 'when'?)",
+        f"{path}:11:10: {at}[3].guard: unknown key 'guard' {guard}",
+        f"{path}:11:25: {at}[3].dest: unknown key 'dest' {target}",
+        # No hint names `when`: it is missing, and `unless` is not it.
+        f"{path}:12:9: {at}[4].when: missing required key 'when'",
+        f"{path}:12:10: {at}[4].unless: unknown key 'unless' (valid keys here: when, to, do)",
+        f"{path}:13:9: {at}[5].when: missing required key 'when'",
+        f"{path}:14:1: tree_x: unknown key 'tree_x' (valid keys here: name, description, "
+        "constants, variables, robot, world, sim, ignore, expect, kind, initial, states)",
+    ]
+
+
+def test_a_tree_nodes_key_under_another_name_is_one_line(write):
+    path = write(
+        WITH_BACK
+        + "tree:\n  type: sequence\n  children:\n"
+        + "    - {type: timeout, duration: 3, child: Back}\n"
+        + "    - {type: repeat, num_cycles: 2, child: Back}\n"
+        + "    - {type: repeat, child: Back}\n"
+    )
+    assert [e.split(": ", 1)[1] for e in located(path)] == [
+        "tree.children[0].duration: unknown key 'duration' (did you mean 'seconds'? "
+        "roombactl's name for a Timeout's duration)",
+        "tree.children[1].num_cycles: unknown key 'num_cycles' (did you mean 'n'? "
+        "roombactl's name for Repeat's num_cycles)",
+        "tree.children[2].n: missing required key 'n'",
     ]

@@ -219,6 +219,22 @@ def test_bad_obstacles_are_each_reported_beside_the_room(world_file):
     ]
 
 
+def test_a_misspelt_required_key_is_one_mistake_in_a_world(world_file):
+    text = """\
+    kind: world
+    name: w
+    room: {width: 6.4, height: 4.8}
+    obstacles:
+      - {type: circle, center: [4.0, 3.0], radus: 0.1}
+      - {type: circle, center: [4.0, 3.0]}
+    """
+    radus = textwrap.dedent(text).splitlines()[4].index("radus") + 1
+    assert [m.split("w.yaml:")[1] for m in errors(world_file(text))] == [
+        f"5:{radus}: obstacles[0].radus: unknown key 'radus' (did you mean 'radius'?)",
+        "6:5: obstacles[1].radius: missing required key 'radius'",
+    ]
+
+
 def test_the_validate_command_prints_every_world_mistake(world_file):
     text = GOOD.replace("radius: 0.05", "radius: -1").replace("type: polygon", "type: hexagn")
     result = CliRunner().invoke(main, ["validate", world_file(text)])

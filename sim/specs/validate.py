@@ -25,7 +25,7 @@ from roombactl.engine.expressions import (
     suggest,
 )
 from roombactl.engine.inputs import NOTHING, InputError
-from roombactl.engine.key_names import key_hint
+from roombactl.engine.key_names import key_hint, key_meant
 from roombactl.engine.library import BOOL, NUMBER, OPTIONAL_SENSORS
 from roombactl.engine.limits import run_length_problem, seed_problem
 from roombactl.engine.loader import (
@@ -71,10 +71,13 @@ class _Checker:
     ) -> None:
         self.errors.append(self.source.diagnostic(path, message, key=key, spot=spot))
 
-    def keys(self, data: dict, known: tuple[str, ...], path: PathKey) -> None:
-        for name in data:
-            if name not in known:
-                self.error((*path, name), f"unknown key {name!r}{key_hint(name, known)}", key=True)
+    def keys(self, data: dict, known: tuple[str, ...], path: PathKey) -> set[str]:
+        """Report ``data``'s unknown keys; returns the keys they mean (see key_meant),
+        which are then not reported missing too: one mistake, one line."""
+        unknown = [name for name in data if name not in known]
+        for name in unknown:
+            self.error((*path, name), f"unknown key {name!r}{key_hint(name, known)}", key=True)
+        return {key for name in unknown if (key := key_meant(str(name), known)) is not None}
 
     def attempt(self, behavior_file: str, settings: RunSettings, blame: PathKey, why: str):
         """The behavior as these settings run it (cached): a Prepared; the UsageError its
@@ -294,9 +297,10 @@ def load_spec(path: str, *, prepared: Any = None) -> Spec:
     inline = data.get("kind") in ("fsm", "bt")
     behavior_file: str | None = path
     defaults_data: dict = {}
+    meant: set[str] = set()
     if not inline:
-        checker.keys(data, SPEC_KEYS, ())
-        behavior_file, defaults_data = _behavior_file(checker, data, path), data
+        meant = checker.keys(data, SPEC_KEYS, ())
+        behavior_file, defaults_data = _behavior_file(checker, data, path, meant), data
     entries = data.get("expect")
     if not isinstance(entries, list) or not entries:
         message = (
@@ -304,7 +308,8 @@ def load_spec(path: str, *, prepared: Any = None) -> Spec:
             if "expect" not in data
             else "expected a non-empty list of expectations"
         )
-        checker.error(("expect",), message)
+        if "expect" in data or "expect" not in meant:
+            checker.error(("expect",), message)
         entries = []
     base = None
     if behavior_file is not None:
@@ -341,9 +346,12 @@ def load_spec(path: str, *, prepared: Any = None) -> Spec:
     return spec
 
 
-def _behavior_file(checker: _Checker, data: dict, path: str) -> str | None:
-    """The spec's behavior file, relative to here; None, with an error, if there is none."""
+def _behavior_file(checker: _Checker, data: dict, path: str, meant: Container[str]) -> str | None:
+    """The spec's behavior file, relative to here; None, with an error, if there is none
+    (the unknown key's when one of ``meant``, what the unknown keys mean, is behavior)."""
     ref = data.get("behavior")
+    if "behavior" not in data and "behavior" in meant:
+        return None
     if not isinstance(ref, str) or not ref.strip():
         checker.error(
             ("behavior",),
@@ -420,12 +428,13 @@ def _expectation(checker, entry, path, behavior_file, behavior, defaults, first_
     if not isinstance(entry, dict):
         checker.error(path, "an expectation is a mapping, e.g. {always: not bumper}")
         return []
-    checker.keys(entry, EXPECTATION_KEYS, path)
+    meant = checker.keys(entry, EXPECTATION_KEYS, path)
     forms = [f for f in FORMS if f in entry]
     if not forms:
-        checker.error(
-            path, "an expectation needs one of: " + ", ".join(FORMS) + " (e.g. always: ...)"
-        )
+        if not meant & set(FORMS):  # (`nevr:` says it means never)
+            checker.error(
+                path, "an expectation needs one of: " + ", ".join(FORMS) + " (e.g. always: ...)"
+            )
         return []
     if len(forms) > 1:
         checker.error(
@@ -443,7 +452,7 @@ def _expectation(checker, entry, path, behavior_file, behavior, defaults, first_
                 (*path, key), f"{key!r} belongs with {' or '.join(owners)}, not {form}", key=True
             )
     for key, owner in (("then", "after"), ("within", "after"), ("expect", "at")):
-        if form == owner and key not in entry:
+        if form == owner and key not in entry and key not in meant:
             line, col = source.locate(path)
             checker.errors.append(
                 Diagnostic(
