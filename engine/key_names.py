@@ -60,23 +60,30 @@ OTHER_NAMES: dict[str, tuple[str, str]] = {
 }
 
 
-def key_hint(key: str, valid: Collection[str]) -> str:
+def key_hint(key: str, valid: Collection[str], present: Collection[str] = ()) -> str:
     """The text after "unknown key 'K'": roombactl's name for another library's key, else
-    the valid key it most likely misspells, else "" (the caller may list ``valid``)."""
-    meant = key_meant(key, valid)
+    the valid key it most likely misspells, else "" (the caller may list ``valid``).
+    ``present``: the keys its mapping has; a misspelling is never taken for one of them
+    (`too:` beside `to:`), and another library's name for one says it is written already
+    (`guard:` beside `when:`)."""
+    ours = OTHER_NAMES.get(key.casefold())
+    if ours is not None and ours[0] in valid and ours[0] in present:
+        return f" (roombactl's name for {ours[1]} is {ours[0]!r}, written here already)"
+    meant = key_meant(key, valid, present)
     if meant is None:
         return ""
-    ours = OTHER_NAMES.get(key.casefold())
     if ours is not None and ours[0] == meant:
         return f" (did you mean {meant!r}? roombactl's name for {ours[1]})"
     return f" (did you mean {meant!r}?)"
 
 
-def key_meant(key: str, valid: Collection[str]) -> str | None:
+def key_meant(key: str, valid: Collection[str], present: Collection[str] = ()) -> str | None:
     """The valid key the unknown ``key`` most likely means (the one its hint names), or
-    None. A required key it means is not reported missing as well: `cond:` for `when:`
-    is one mistake, said once, as the unknown key."""
+    None; never one of ``present``, its mapping's keys. A required key it means is not
+    reported missing as well: `cond:` for `when:` is one mistake, said once, as the
+    unknown key."""
+    free = [name for name in valid if name not in present]
     ours = OTHER_NAMES.get(key.casefold())
-    if ours is not None and ours[0] in valid:
+    if ours is not None and ours[0] in free:
         return ours[0]
-    return closest(key, valid)
+    return closest(key, free)

@@ -232,6 +232,8 @@ def _walk(err: dict, data: Any, prefix: PathKey) -> tuple[list, Any, dict, list[
         if (isinstance(node, dict) and part in node) or (
             isinstance(node, list) and isinstance(part, int) and part < len(node)
         ):
+            if err["type"] == "extra_forbidden" and i == len(loc) - 1:
+                err = {**err, "present": tuple(node)}  # its mapping's keys: no hint to them
             node = node[part]
             path.append(part)
         elif err["type"] in ("missing", "extra_forbidden") and i == len(loc) - 1:
@@ -406,7 +408,8 @@ def _unknown_key_meant(err: dict, field: str, known: Sequence[str], root: Any) -
     model, _is_node = _model_at(err, root)
     if _misplaced(model, field) is not None:
         return None
-    return key_meant(field, _valid_here(model_keys(model) if model is not None else None, known))
+    own = model_keys(model) if model is not None else None
+    return key_meant(field, _valid_here(own, known), err.get("present", ()))
 
 
 def _plain(
@@ -423,7 +426,7 @@ def _plain(
         if why is not None:
             return source.diagnostic(path, why, key=True)
         own = model_keys(model) if model is not None else None
-        hint = key_hint(field, _valid_here(own, known))
+        hint = key_hint(field, _valid_here(own, known), err.get("present", ()))
         listed = f" ({'this node takes' if is_node else 'valid keys here'}: {', '.join(own or ())})"
         if not hint and field in known:  # a real key, in the wrong place
             return source.diagnostic(

@@ -425,10 +425,12 @@ def test_key_suggestions_come_from_the_keys_valid_where_the_key_is(write):
         "(did you mean 'to'? roombactl's name for a transition's target)",
         "8:31: states.A.transitions[1].action: unknown key 'action' "
         "(did you mean 'do'? roombactl's name for a transition's action)",
-        f"9:31: states.A.transitions[2].guard: unknown key 'guard' {guard}",
+        "9:31: states.A.transitions[2].guard: unknown key 'guard' (roombactl's name for a "
+        "guard is 'when', written here already)",
         f"10:31: states.A.transitions[3].unless: unknown key 'unless' {listed}",
         f"11:31: states.A.transitions[4].drive: key 'drive' does not belong here {listed}",
-        "12:31: states.A.transitions[5].too: unknown key 'too' (did you mean 'to'?)",
+        # `to:` is written already: `too` is no slip of it.
+        f"12:31: states.A.transitions[5].too: unknown key 'too' {listed}",
     ]
 
 
@@ -729,6 +731,25 @@ def test_an_unknown_key_meaning_a_missing_required_key_is_one_line(write):
         f"{path}:13:9: {at}[5].when: missing required key 'when'",
         f"{path}:14:1: tree_x: unknown key 'tree_x' (valid keys here: name, description, "
         "constants, variables, robot, world, sim, ignore, expect, kind, initial, states)",
+    ]
+
+
+def test_no_hint_names_a_key_its_mapping_has_already(write):
+    # review63 #8: `on:` beside `do:` was "did you mean 'do'?", `too:` beside `to:` 'to':
+    # a misspelling is never taken for a key written, another library's name says so.
+    path = write(
+        "kind: fsm\nname: x\ninitial: A\nstates:\n  A:\n    drive: {linear: 0.1}\n"
+        "    transitions:\n"
+        "      - {when: bumper, to: A, do: {}, 'on': {}}\n"
+        "      - {when: bumper, to: A, too: B}\n"
+        "      - {when: bumper, too: B}\n"
+    )
+    at, listed = "states.A.transitions", "(valid keys here: when, to, do)"
+    assert errors(path) == [
+        f"{path}:8:39: {at}[0].on: unknown key 'on' (roombactl's name for a transition's "
+        "action is 'do', written here already)",
+        f"{path}:9:31: {at}[1].too: unknown key 'too' {listed}",
+        f"{path}:10:24: {at}[2].too: unknown key 'too' (did you mean 'to'?)",
     ]
 
 

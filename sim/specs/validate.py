@@ -76,8 +76,9 @@ class _Checker:
         which are then not reported missing too: one mistake, one line."""
         unknown = [name for name in data if name not in known]
         for name in unknown:
-            self.error((*path, name), f"unknown key {name!r}{key_hint(name, known)}", key=True)
-        return {key for name in unknown if (key := key_meant(str(name), known)) is not None}
+            hint = key_hint(name, known, data)
+            self.error((*path, name), f"unknown key {name!r}{hint}", key=True)
+        return {key for name in unknown if (key := key_meant(str(name), known, data)) is not None}
 
     def attempt(self, behavior_file: str, settings: RunSettings, blame: PathKey, why: str):
         """The behavior as these settings run it (cached): a Prepared; the UsageError its
