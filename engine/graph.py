@@ -42,6 +42,13 @@ def render(
 # -- labels -----------------------------------------------------------------------------------
 
 
+def one_line(text: str) -> str:
+    """A label's text on one line: an expression written as a YAML block (``when: |``) keeps
+    its newlines, which would end a Mermaid statement or split a text line; every run of
+    whitespace is one space (display only: the expression means the same)."""
+    return " ".join(text.split())
+
+
 def node_title(node: ir.Node) -> str:
     """The headline of a tree node, as its kind writes it (``engine.nodes``): composites
     by symbol and name (BehaviorTree.CPP / Groot style), decorators by type and parameter.
@@ -51,7 +58,7 @@ def node_title(node: ir.Node) -> str:
     instance = instance_name(node)
     if instance != node.name:
         node = dataclasses.replace(node, name=instance)
-    return node.kind.title(node)
+    return one_line(node.kind.title(node))
 
 
 def instance_name(node: ir.Node) -> str:
@@ -61,7 +68,7 @@ def instance_name(node: ir.Node) -> str:
 
 
 def drive_text(drive: ir.Drive) -> str:
-    return f"drive: ({drive.linear.text}, {drive.angular.text})"
+    return one_line(f"drive: ({drive.linear.text}, {drive.angular.text})")
 
 
 def leaf_lines(node: ir.Node) -> list[str]:
@@ -83,7 +90,7 @@ def leaf_lines(node: ir.Node) -> list[str]:
         lines.append("on exit: " + node.on_exit.text)
     if node.on_halt:
         lines.append("on halt: " + node.on_halt.text)
-    return lines
+    return [one_line(line) for line in lines]
 
 
 # Mermaid entity codes for the characters that would end or confuse a label; a
@@ -129,12 +136,12 @@ def _edges_by_level(fsm: ir.Fsm) -> dict[int | None, set[int]]:
 
 def _action(tr: ir.Transition) -> str:
     """A transition's ``do:`` as a statechart writes an action: `` / seq = seq + 1``."""
-    return f" / {ir.assigns_text(tr.do)}" if tr.do else ""
+    return f" / {one_line(ir.assigns_text(tr.do))}" if tr.do else ""
 
 
 def _edge_label(k: int, tr: ir.Transition) -> str:
     """A diagram's edge: its number among the state's transitions, condition, action."""
-    return f"{k}. {tr.condition.text}{_action(tr)}"
+    return f"{k}. {one_line(tr.condition.text)}{_action(tr)}"
 
 
 def _marks(fsm: ir.Fsm, s: ir.State) -> list[str]:
@@ -267,16 +274,17 @@ def fsm_text(behavior: ir.Behavior) -> str:
             lines.append(head + (f"  ({', '.join(marks)})" if marks else ""))
             detail = indent + "      "
             if s.on_enter:
-                lines.append(f"{detail}on enter: {s.on_enter.text}")
+                lines.append(f"{detail}on enter: {one_line(s.on_enter.text)}")
             if s.on_exit:
-                lines.append(f"{detail}on exit: {s.on_exit.text}")
+                lines.append(f"{detail}on exit: {one_line(s.on_exit.text)}")
             if s.drive is not None:
                 lines.append(f"{detail}{drive_text(s.drive)}")
             if s.tree is not None and s.tree.tree is not None:
                 lines.append(f"{detail}runs:")
                 lines.extend(f"{detail}  " + line for line in bt_text(s.tree).splitlines()[1:])
             for k, tr in enumerate(s.transitions, start=1):
-                lines.append(f"{detail}{k}. {tr.condition.text} → {tr.target_name}{_action(tr)}")
+                condition = one_line(tr.condition.text)
+                lines.append(f"{detail}{k}. {condition} → {tr.target_name}{_action(tr)}")
             if s.children:
                 level(s.index, indent + "    ")
 
@@ -549,7 +557,8 @@ def bt_btcpp(behavior: ir.Behavior, warnings: list[Diagnostic] | None = None) ->
         if bound < len(bindings):  # an include, outermost first: a SubTree around the rest
             subtree(node, bindings[bound], parent, bound)
             return
-        tag, ports = node.kind.btcpp_element, node.kind.btcpp_ports(node)
+        tag = node.kind.btcpp_element
+        ports = {port: one_line(value) for port, value in node.kind.btcpp_ports(node).items()}
         name = _bound_name(node, bound)  # as traces and the other formats call it
         if not node.is_leaf:
             element = ET.SubElement(parent, tag, {"name": name, **ports})
@@ -595,7 +604,7 @@ def _subtree_ports(
     ``remap:`` points its variable at this file's (``escapes="{bumps}"``). A name
     BehaviorTree.CPP refuses as a port (it must start with a letter; ``name`` and ``ID``
     are the element's own) cannot be written: a warning located at it says so."""
-    pairs = [("with", k, str(v)) for k, v in binding.with_.items()]
+    pairs = [("with", k, one_line(str(v))) for k, v in binding.with_.items()]
     pairs += [("remap", k, "{" + v + "}") for k, v in binding.remap.items()]
     ports = {}
     for key, port, value in pairs:

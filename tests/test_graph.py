@@ -385,3 +385,74 @@ def test_cli_graph(tmp_path, write):
     assert bad.exit_code == 1 and "missing required key 'initial'" in bad.output
     helped = runner.invoke(main, ["graph", "--help"])
     assert "Example:" in helped.output and "roombactl graph" in helped.output
+
+
+# Expressions written as YAML blocks (`when: |`): their newlines are the file's, not the
+# label's (a Mermaid statement ended at the first one).
+MULTILINE_FSM = """\
+kind: fsm
+name: blocks
+variables: {seq: 0}
+initial: A
+states:
+  A:
+    on_enter:
+      seq: |
+        (seq
+        + 1)
+    drive: {linear: 0.1}
+    transitions:
+      - when: |
+          (t > 1 and
+          not bumper)
+        to: B
+        do:
+          seq: |
+            (seq * 10
+            + 9)
+  B:
+    final: true
+"""
+
+MULTILINE_BT = """\
+kind: bt
+name: blocks
+tree:
+  type: timeout
+  seconds: 3
+  child:
+    type: action
+    name: Go
+    drive: {linear: 0.1}
+    success: |
+      (t > 1 and
+        x < 2)
+"""
+
+
+def test_a_multi_line_expression_is_one_line_in_every_label(write):
+    fsm = validate_file(write(MULTILINE_FSM))
+    condition, action = "(t > 1 and not bumper)", "seq = (seq * 10 + 9)"
+    mermaid = render(fsm, "mermaid")
+    assert "    s0 --> s1: 1. (t #gt; 1 and not bumper) / seq = (seq * 10 + 9)\n" in mermaid
+    assert check_state_diagram(mermaid)["edges"][0] == ("s0", "s1", f"1. {condition} / {action}")
+    text = render(fsm, "text").splitlines()
+    assert "      on enter: seq = (seq + 1)" in text
+    assert f"      1. {condition} → B / {action}" in text
+    assert f'    s0 -> s1 [label="1. {condition} / {action}"];' in render(fsm, "dot")
+    bt = validate_file(write(MULTILINE_BT))
+    assert check_flowchart(render(bt, "mermaid"))["nodes"] == {
+        "n0": ["timeout 3 s"],
+        "n1": ["Go", "succeed: (t > 1 and x < 2)", "drive: (0.1, 0.0)"],
+    }
+    dot = render(bt, "dot")
+    assert 'label="timeout 3 s"' in dot
+    assert 'label="Go\\nsucceed: (t > 1 and x < 2)\\ndrive: (0.1, 0.0)"' in dot
+    assert render(bt, "text").splitlines()[1:] == [
+        "timeout 3 s",
+        "└── Go",
+        "    succeed: (t > 1 and x < 2)",
+        "    drive: (0.1, 0.0)",
+    ]
+    xml = render(bt, "btcpp")  # (an attribute's newline is written &#10;)
+    assert '<Go name="Go" success="(t &gt; 1 and x &lt; 2)" linear="0.1" />' in xml
