@@ -184,3 +184,47 @@ def test_a_5000_state_machine_is_well_inside_the_limit():
 
     compiled = compile_behavior(validate_text(big_fsm_text(5000)), events=True)
     assert len(compiled.tick) + len(compiled.init) < base.MAX_CODE_LINES / 3
+
+
+GO = "{type: action, name: Go, drive: {linear: 0.1}}"
+
+
+def write_nested(folder: Path, depths: list[int]) -> Path:
+    """FSM files each running the next from its one state's tree, ``depths[k]`` sequences
+    deep in file k (the last file's innermost leaf drives): each level nests the tick's
+    code one level deeper. Returns the first."""
+    for k, depth in enumerate(depths):
+        last = k + 1 == len(depths)
+        tree = GO if last else f"{{fsm: f{k + 1}.yaml}}"
+        for _ in range(depth):
+            tree = f"{{type: sequence, children: [{tree}]}}"
+        text = f"kind: fsm\nname: f{k}\ninitial: A\nstates:\n  A:\n    tree: {tree}\n"
+        (folder / f"f{k}.yaml").write_text(text, encoding="utf-8")
+    return folder / "f0.yaml"
+
+
+def test_code_nested_deeper_than_python_compiles_fails_validation_as_it_fails_run(tmp_path):
+    """A file that validates runs: a chain of trees 96 levels deep in the tick (CPython
+    compiles 99, and sim.runner's loop adds 4) passed validate and failed run."""
+    from roombactl.engine.compile.fsm import compile_fsm
+    from roombactl.engine.runtime import Controller
+    from roombactl.engine.validate import validate_file
+
+    for name, depths in (("at", [22, 22, 23, 23]), ("past", [22, 23, 23, 23])):
+        (tmp_path / name).mkdir()
+        path = write_nested(tmp_path / name, depths)
+        tick = compile_fsm(validate_file(str(path))).tick
+        levels = max(len(line) - len(line.lstrip(" ")) for line in tick) // 4
+        assert levels == {"at": 95, "past": 96}[name]
+        if name == "at":  # it runs in every host
+            assert roombactl.run(path, duration=1, coverage=False, engine="python").steps
+            assert roombactl.run(path, duration=1, coverage=False, engine="fast").steps
+            Controller(validate_file(str(path)))
+            continue
+        error = (
+            f"{path}:1:1: the behavior is too big to compile (too many levels of"
+            " indentation): split it into smaller ones\n"
+        )
+        for command in ("validate", "run"):
+            done = bounded(command, str(path))
+            assert (done.returncode, done.stderr) == (1, error), command

@@ -7,7 +7,8 @@ function once and calls that function: no pydantic, no dicts, no parsing per tic
 """
 
 from ..errors import BehaviorFileError
-from .base import CodeTooBig, CompiledBehavior, too_big_diagnostic
+from . import contract
+from .base import CodeTooBig, CompiledBehavior, too_big_diagnostic, too_big_for_python
 from .bt import compile_bt
 from .fsm import compile_fsm
 
@@ -16,13 +17,19 @@ def compile_behavior(behavior, *, events: bool = False) -> CompiledBehavior:
     """Compile a checked behavior. With ``events``, the tick also records what fired
     (transition or leaf outcome codes) in the local list ``EV``, for traces. Code past
     its limit (base.MAX_CODE_LINES) is a located error (BehaviorFileError), found before
-    it is all written."""
+    it is all written; so is code nested deeper than Python compiles (contract.too_deep),
+    found here, before any host compiles it."""
     try:
         if behavior.kind == "fsm":
-            return compile_fsm(behavior, events=events)
-        return compile_bt(behavior, events=events)
+            compiled = compile_fsm(behavior, events=events)
+        else:
+            compiled = compile_bt(behavior, events=events)
     except CodeTooBig as exc:
         raise BehaviorFileError([too_big_diagnostic(behavior, exc)]) from None
+    if contract.too_deep(compiled):
+        reason = "too many levels of indentation"  # (as Python's compiler says it)
+        raise BehaviorFileError([too_big_for_python(behavior, reason)])
+    return compiled
 
 
 __all__ = ["CompiledBehavior", "compile_behavior"]

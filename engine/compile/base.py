@@ -60,10 +60,13 @@ def compile_source(source: str, filename: str, behavior: ir.Behavior):
         return compile(source, filename, "exec")
     except (RecursionError, MemoryError, SyntaxError, ValueError) as exc:
         reason = getattr(exc, "msg", None) or str(exc) or type(exc).__name__
-        diagnostic = behavior.source.diagnostic(
-            (), f"the behavior is too big to compile ({reason}): split it into smaller ones"
-        )
-        raise SimulationError(diagnostic) from None
+        raise SimulationError(too_big_for_python(behavior, reason)) from None
+
+
+def too_big_for_python(behavior: ir.Behavior, reason: str):
+    """The located error of code Python's compiler refuses (``reason``: its message)."""
+    message = f"the behavior is too big to compile ({reason}): split it into smaller ones"
+    return behavior.source.diagnostic((), message)
 
 
 def bind_functions(compiled: CompiledBehavior, rng) -> dict[str, object]:

@@ -65,6 +65,26 @@ def setup_lines(compiled: CompiledBehavior) -> list[str]:
     return lines
 
 
+# CPython's tokenizer refuses a line indented 100 levels deep ("too many levels of
+# indentation"), and a chain of trees and machine leaves nests its code a level per node.
+# The hosts indent the init at most INIT_INDENT levels (sim.runner: def run, try) and the
+# tick at most TICK_INDENT (and two loops); engine.compile.compile_behavior checks the
+# code against these, so that a behavior that validates compiles in every host.
+PYTHON_MAX_INDENT = 99
+INIT_INDENT, TICK_INDENT = 2, 4
+
+
+def too_deep(compiled: CompiledBehavior) -> bool:
+    """Whether a host's compile of the behavior would pass PYTHON_MAX_INDENT."""
+    for lines, host in ((compiled.init, INIT_INDENT), (compiled.tick, TICK_INDENT)):
+        # A line of more levels starts with more spaces than this (four spaces a level);
+        # one search of the joined text (a 5,000-state machine's tick: 124,000 lines).
+        deeper = "\n" + "    " * (PYTHON_MAX_INDENT - host) + " "
+        if deeper in "\n" + "\n".join(lines):
+            return True
+    return False
+
+
 def outputs(compiled: CompiledBehavior) -> tuple[str, str]:
     """The locals a host reads after a tick: what is active, and the status (an FSM's
     is its top-level final state's outcome once it has entered one, else ``0``)."""
