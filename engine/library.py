@@ -387,10 +387,36 @@ BOOL_SENSORS: Mapping[str, Sensor] = _LazyTable(
 EXTENSION_SENSORS: Mapping[str, Sensor] = _LazyTable(lambda ext: ext.sensors)
 # The package ("name version") that registered each extension function and sensor.
 EXTENSION_OWNERS: Mapping[str, str] = _LazyTable(lambda ext: ext.owners)
+
+
+class _Reserved(_LazyTable[str]):
+    """RESERVED: its table, and every name starting with ``__`` (Python's special names,
+    ``__import__``, ``__builtins__``: too many to list, and the generated code runs
+    beside them)."""
+
+    def __getitem__(self, key: str) -> str:
+        if key.startswith("__"):
+            return (
+                "a name starting with __ (Python keeps those for its own: __import__, __builtins__)"
+            )
+        return super().__getitem__(key)
+
+    def __contains__(self, key: object) -> bool:
+        return (isinstance(key, str) and key.startswith("__")) or super().__contains__(key)
+
+
+# What an expression reads as a Python keyword (a name expressions cannot hold; True and
+# False are truth values there, as true and false). Soft keywords (match, case, _) are
+# names like any other.
+_PYTHON_KEYWORD = "a Python keyword (expressions are written in Python's syntax)"
+
 # Every name a user may not give a constant, variable or state -> what it already is,
 # for the one error at the name's definition ("'log' is a built-in function ...").
-RESERVED: Mapping[str, str] = _LazyTable(
+RESERVED: Mapping[str, str] = _Reserved(
     lambda ext: {
+        **dict.fromkeys(keyword.kwlist, _PYTHON_KEYWORD),
+        "True": "a truth value",
+        "False": "a truth value",
         TIMER: "the timer of the current state or leaf",
         SIM_TIME: "the simulated time since the start of the run",
         "v": "the linear speed the behavior commands",

@@ -166,6 +166,31 @@ def test_reserved_names(write):
     assert "cannot assign 'bumper'" in one(path)
 
 
+def test_python_keywords_and_names_starting_with_two_underscores_are_reserved(write):
+    """They were taken: `constants: {True: 5}` then `when: t > True` read the keyword."""
+    path = write(
+        "kind: fsm\nname: k\n"
+        "constants: {True: 1, None: 2, lambda: 3, __import__: 4, true: 5, match: 6, _: 7}\n"
+        "variables: {class: 0, __y: 1}\n"
+        "initial: A\nstates:\n"
+        "  A: {drive: {linear: 0.1}, transitions: [{when: t > match + _, to: if}]}\n"
+        "  if: {final: true}\n"
+    )
+    keyword = "is a Python keyword (expressions are written in Python's syntax)"
+    dunder = "is a name starting with __ (Python keeps those for its own: __import__, __builtins__)"
+    constant, variable = "a constant needs another name", "a variable needs another name"
+    assert errors(path) == [
+        f"{path}:3:13: constants.True: 'True' is a truth value: {constant}",
+        f"{path}:3:22: constants.None: 'None' {keyword}: {constant}",
+        f"{path}:3:31: constants.lambda: 'lambda' {keyword}: {constant}",
+        f"{path}:3:42: constants.__import__: '__import__' {dunder}: {constant}",
+        f"{path}:3:57: constants.true: 'true' is a truth value: {constant}",
+        f"{path}:4:13: variables.class: 'class' {keyword}: {variable}",
+        f"{path}:4:23: variables.__y: '__y' {dunder}: {variable}",
+        f"{path}:8:3: states.if: 'if' {keyword}: a state needs another name",
+    ]  # (soft keywords, match and _, are names like any other)
+
+
 def test_every_error_reported_at_once(write):
     text = (
         FSM.replace("initial: A", "initial: Z")
