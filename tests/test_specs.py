@@ -903,6 +903,13 @@ def test_a_reports_numbers_tell_the_value_from_the_threshold(tmp_path):
         ("coverage", 0.626, 0.6, "62.6 %"),
         ("coverage", 0.62, 0.62, "62.0 %"),
         ("coverage", 0.59996, 0.6, "59.996 %"),  # (60.0 % would read as holding)
+        ("x", -0.0, 0.0, "0"),  # (was -0)
+        ("coverage", -0.0, 0.0, "0.0 %"),
+        ("coverage", 1e-320, 0.0, "1e-318 %"),  # (was 0.00000000000000000 %)
+        ("coverage", 2e-320, 1e-320, "2e-318 %"),
+        ("x", 1e17, 1.0, "100000000000000000"),  # (was 1e+17)
+        ("x", -(2.0**63), 0.0, "-9223372036854775808"),  # (was -9.223e+18)
+        ("x", 2.0**64, 1.0, "1.845e+19"),  # past MAX_WHOLE: significant digits
     ],
 )
 def test_a_reports_number_has_the_digits_its_comparison_needs(lhs, value, need, shown):

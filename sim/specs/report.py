@@ -16,6 +16,7 @@ CONTEXT_ROWS = 3  # trace rows shown before and after the failing one
 
 
 MAX_DIGITS = 17  # enough to tell any two floats apart
+MAX_WHOLE = 2**63  # whole numbers up to this (int64's range) are written in full
 
 
 def number(exp: Expectation, value: float, need: float) -> str:
@@ -23,26 +24,33 @@ def number(exp: Expectation, value: float, need: float) -> str:
     digits ``need`` itself takes to read back exactly (at least 4 significant ones, or a
     coverage's 1 decimal), and more while it does not read as comparing to ``need`` as it
     does (13495 is not 1.35e+04 against 13496, nor 0.30000000000000004 0.3 against 0.3);
-    whole numbers in full."""
-    value, need = float(value), float(need)
+    whole numbers in full up to MAX_WHOLE; -0.0 as 0. A coverage too small for its
+    decimals to tell from ``need`` has significant digits instead (1e-318 %, not
+    0.00000000000000000 %)."""
+    value, need = float(value) + 0.0, float(need) + 0.0  # (x + 0.0: -0.0 is 0.0)
     percent = exp.comparison is not None and exp.comparison.lhs.text.strip() == "coverage"
 
-    def text(x: float, digits: int) -> str:
+    def text(x: float, form: tuple[int, bool]) -> str:
+        digits, decimals = form  # decimals: a coverage's fixed point (else significant)
         if percent:
-            return f"{100 * x:.{digits}f} %"
-        if x.is_integer() and abs(x) < 10**MAX_DIGITS:
+            return f"{100 * x + 0.0:.{digits}{'f' if decimals else 'g'}} %"
+        if x.is_integer() and abs(x) <= MAX_WHOLE:
             digits = max(digits, len(str(int(abs(x)))))
         return f"{x:.{digits}g}"
 
     def reads(shown: str) -> float:
         return float(shown.removesuffix(" %")) / 100 if percent else float(shown)
 
-    def least(x: float, start: int) -> int:
+    def least(x: float, start: tuple[int, bool]) -> tuple[int, bool]:
+        """The first form from ``start`` on that reads on ``need``'s side, as ``x`` is:
+        more decimals, then (a coverage) significant digits."""
+        first, decimals = start
+        fixed = [(d, True) for d in range(first, MAX_DIGITS)] if decimals else []
+        forms = fixed + [(d, False) for d in range(1 if fixed else first, MAX_DIGITS + 1)]
         side = _sign(x - need)
-        fits = (d for d in range(start, MAX_DIGITS) if _sign(reads(text(x, d)) - need) == side)
-        return next(fits, MAX_DIGITS)
+        return next((f for f in forms if _sign(reads(text(x, f)) - need) == side), forms[-1])
 
-    return text(value, least(value, least(need, 1 if percent else 4)))
+    return text(value, least(value, least(need, (1, True) if percent else (4, False))))
 
 
 def _sign(x: float) -> int:
