@@ -8,6 +8,7 @@ lookup, whether anything is near; only then does it call ``geometry.resolve``.
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -333,7 +334,9 @@ def load_world(
             from roombactl.engine.loader import SourceMap
 
             source = SourceMap("<world>")
-        return build_world(ref, source, prefix=("world",) if source.file != "<world>" else ())
+        return _shared_inline(
+            build_world(ref, source, prefix=("world",) if source.file != "<world>" else ())
+        )
     ref = str(ref)
     shipped = WORLDS_DIR / f"{ref}.yaml"
     if "/" not in ref and "\\" not in ref and not ref.endswith((".yaml", ".yml")):
@@ -384,6 +387,19 @@ def world_file_diagnostics(path: str | Path) -> list:
 
 
 _FILES: FileCache[World] = FileCache()
+# Inline worlds by their definition, while any point still holds one (see _shared_inline).
+_INLINE: weakref.WeakValueDictionary[str, World] = weakref.WeakValueDictionary()
+
+
+def _shared_inline(world: World) -> World:
+    """An inline ``world:`` mapping is built anew for every behavior prepared from it (a
+    sweep's thousands of points), each World with its own grids: the one World equal to
+    it already made, while any is alive, so that equal worlds are one object (which a
+    sweep shares by identity, sim.compare._shared: held, and sent to Dask workers, once).
+    Keyed by the World's repr, its whole definition (every field but the caches; floats
+    exactly, -0.0 apart from 0.0), so only a world the same in every respect is merged,
+    and the one kept runs as each would have."""
+    return _INLINE.setdefault(repr(world), world)
 
 
 def _cached_file(path: Path) -> World:

@@ -16,6 +16,7 @@ from roombactl.sim.api import Prepared, prepare
 from roombactl.sim.compare import Aggregate, Settings, Variant, run_chunk
 from roombactl.sim.recent import Recent
 from roombactl.sim.sweep import point_json
+from roombactl.sim.world import World
 
 FSM = "behaviors/fsm.yaml"
 POINTS = 24
@@ -166,3 +167,53 @@ def test_a_packed_point_runs_as_the_point_itself():
     )
     assert compare.chunk_size(2, 4, None, 1_000) == 2  # a point's seeds in one chunk
     assert compare.chunk_size(1_000, 4) == compare.chunk_size(1_000, 4, None, 2) == 50
+
+
+WORLD = """\
+  name: inl
+  room: {width: 4, height: 3}
+  obstacles:
+    - {type: circle, center: [2, 1.5], radius: 0.3}
+  starts: {default: {x: 1, y: 1, theta: 0}}
+"""
+
+
+@pytest.mark.parametrize("jobs", ["1", "2"])
+def test_points_with_an_inline_world_share_one_world(tmp_path, monkeypatch, jobs):
+    """An inline world: mapping was built anew for every point, each World its own object
+    (with its own grids), so a sweep held, and sent to every worker, one world a point
+    (400 points: 810 MB, against 60 MB with a world file). Counted as the runs fold in:
+    one World alive of that name, one shared; the figures those of the world file."""
+    text = Path(FSM).read_text(encoding="utf-8")
+    assert "\nworld:" not in text
+    inline = tmp_path / "inline.yaml"
+    inline.write_text(f"{text}\nworld:\n{WORLD}", encoding="utf-8")
+    (tmp_path / "room.yaml").write_text("kind: world\n" + WORLD.replace("\n  ", "\n")[2:])
+    in_file = tmp_path / "file.yaml"
+    in_file.write_text(f"{text}\nworld: room.yaml\n", encoding="utf-8")
+    alive: list[int] = []
+    shared: list[int] = []
+    add, share = Aggregate.add, compare._shared
+
+    def counting(self, run):
+        gc.collect()
+        worlds = (o for o in gc.get_objects() if isinstance(o, World))
+        alive.append(sum(str(tmp_path) in w.file for w in worlds))  # (this test's own)
+        add(self, run)
+
+    def sharing(prepared):
+        found = share(prepared)
+        shared.append(len(found[0]))
+        return found
+
+    args = ["sweep", "--vary", "MOVE_FORWARD_TIME=1:5:12", "--seeds", "0-1",
+            "--duration", "2", "-j", jobs, "--csv"]  # fmt: skip
+    monkeypatch.setattr(Aggregate, "add", counting)
+    monkeypatch.setattr(compare, "_shared", sharing)
+    got = invoke(args[0], str(inline), *args[1:])
+    assert got.exit_code == 0, got.output
+    assert shared == [1] and len(alive) == 24 and set(alive) == {1}, (shared, alive)  # old: 12
+    monkeypatch.setattr(Aggregate, "add", add)
+    expected = invoke(args[0], str(in_file), *args[1:])
+    assert expected.exit_code == 0, expected.output
+    assert got.stdout == expected.stdout
