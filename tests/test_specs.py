@@ -1230,6 +1230,29 @@ def test_roombactl_test_skips_the_folders_pytest_skips(pytester):
     assert sorted(set(items)) == expected
 
 
+def test_roombactl_test_and_pytest_take_a_linked_folder_under_each_name(pytester):
+    """With lk/alink -> zreal, `pytest lk` took both alink/ and zreal/ and `roombactl
+    test lk` one of them, which one by the order the system listed the folder. A link
+    back to a folder above is not followed (pytest goes round it 40 links deep)."""
+    square = dict(examples("testing.md")[0])["square.yaml"]
+    real = pytester.path / "lk" / "zreal"
+    real.mkdir(parents=True)
+    (real / "square.yaml").write_text(square, encoding="utf-8")
+    (pytester.path / "lk" / "alink").symlink_to("zreal", target_is_directory=True)
+    expected = ["lk/alink/square.yaml", "lk/zreal/square.yaml"]
+
+    result = pytester.runpytest("-p", "roombactl.sim.specs.pytest_plugin", "--co", "-q", "lk")
+    items = [line.split("::")[0] for line in result.outlines if "::" in line]
+    assert sorted(set(items)) == expected
+    found, _ = discover([str(pytester.path / "lk")])
+    assert [os.path.relpath(f, pytester.path) for f in found] == expected
+
+    (real / "up").symlink_to("..", target_is_directory=True)  # a loop: lk/zreal/up/zreal/...
+    (real / "self").symlink_to(".", target_is_directory=True)
+    found, _ = discover([str(pytester.path / "lk")])
+    assert [os.path.relpath(f, pytester.path) for f in found] == expected
+
+
 def test_a_folder_named_is_searched_whatever_its_name(tmp_path):
     """The rule is about the folders below the one named, as pytest's is."""
     (tmp_path / "build").mkdir()

@@ -48,20 +48,32 @@ def skipped_folder(folder: Path) -> bool:
 
 
 def _yaml_files(top: Path) -> Iterator[Path]:
-    """The ``*.y*ml`` files under ``top``, the skipped folders left unvisited. A linked
-    folder is searched, as pytest searches it, once (a link to a folder above it would
-    walk forever)."""
-    seen = {os.path.realpath(top)}
-    for folder, subfolders, files in os.walk(top, followlinks=True):
-        here = Path(folder)
-        kept = []
-        for d in subfolders:
-            real = os.path.realpath(here / d)
-            if real not in seen and not skipped_folder(here / d):
-                seen.add(real)
-                kept.append(d)
-        subfolders[:] = kept
-        yield from (here / f for f in files if fnmatch.fnmatch(f, "*.y*ml"))
+    """The ``*.y*ml`` files under ``top`` as pytest (9) finds them: each folder's entries
+    in name order (so a report is the same on every machine), the skipped folders left
+    unvisited, a linked folder searched under each of its names (``alink -> zreal``: both
+    ``alink/f.spec.yaml`` and ``zreal/f.spec.yaml``). Unlike pytest, a link back to a
+    folder it is in is not followed: pytest goes round such a loop until the system
+    refuses (40 links deep, each file taken 41 times; twice that per level with two)."""
+
+    def walk(folder: Path, above: frozenset[str]) -> Iterator[Path]:
+        try:
+            entries = sorted(os.scandir(folder), key=lambda entry: entry.name)
+        except OSError:
+            return
+        for entry in entries:
+            path = Path(entry.path)
+            try:
+                is_dir, is_file = entry.is_dir(), entry.is_file()
+            except OSError:
+                continue
+            if is_dir:
+                real = os.path.realpath(path)
+                if real not in above and not skipped_folder(path):
+                    yield from walk(path, above | {real})
+            elif is_file and fnmatch.fnmatch(entry.name, "*.y*ml"):
+                yield path
+
+    yield from walk(top, frozenset({os.path.realpath(top)}))
 
 
 def _head_lines(path: Path) -> list[str]:
