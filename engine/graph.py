@@ -533,15 +533,24 @@ def bt_btcpp(behavior: ir.Behavior, warnings: list[Diagnostic] | None = None) ->
     body = ET.SubElement(root, "BehaviorTree", ID=behavior.name)
     models: dict[str, tuple[str, list[str]]] = {}
     # Each SubTree's definition by ID, as text: instances written alike share one. The
-    # main tree's ID and "root" (which BehaviorTree.CPP reserves) are taken.
+    # main tree's ID and "root" (which BehaviorTree.CPP reserves) are taken. A subtrees:
+    # entry's ID is the name the user wrote; the NAME_k made for another tree of a name
+    # (an include's, a second file's entry) skips every such name, found first.
     definitions: dict[str, str | None] = dict.fromkeys((behavior.name, "root", "Root"))
+    written = {b.file_name for n in tree.walk() for b in n.params.get("bindings", []) if b.subtree}
 
     def subtree(node: ir.Node, binding: ir.Binding, parent: ET.Element, bound: int) -> None:
         definition = ET.Element("BehaviorTree")
         add(node, definition, bound + 1)
         text = ET.tostring(definition, "unicode")
+
+        def free(tree_id: str, own: bool) -> bool:
+            if tree_id in definitions:
+                return definitions[tree_id] == text  # (instances written alike share it)
+            return own or tree_id not in written
+
         tree_id, k = binding.file_name, 1
-        while tree_id in definitions and definitions[tree_id] != text:
+        while not free(tree_id, binding.subtree and k == 1):
             k += 1
             tree_id = f"{binding.file_name}_{k}"
         if tree_id not in definitions:

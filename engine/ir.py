@@ -143,6 +143,7 @@ class Binding:
     path: PathKey  # the include or subtree node, in the includer's terms
     file_name: str  # the included behavior's name, or the subtree's: its SubTree's ID
     own_name: str  # the tree's root, as its own file or subtrees: entry names it
+    subtree: bool = False  # a subtrees: entry's use: file_name is the user's own name
 
 
 @dataclass

@@ -1739,7 +1739,7 @@ class _TreeBuilder:
             compose.Instance({}).graft(root, tree_path, None if root.is_leaf else instance)
             # The BehaviorTree.CPP export writes it as <SubTree ID="NAME">, outermost first
             # (a subtree whose root is an include or another subtree: theirs inside).
-            binding = ir.Binding({}, {}, path, name, own_name)
+            binding = ir.Binding({}, {}, path, name, own_name, subtree=True)
             root.params.setdefault("bindings", []).insert(0, binding)
         return root
 

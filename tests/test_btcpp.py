@@ -611,8 +611,8 @@ def test_declared_subtrees_are_subtrees_with_their_own_root_names(tmp_path):
     text = render(validate_file(str(tmp_path / "main.yaml")), "btcpp")
     xml = ET.fromstring(text)
     trees = subtree_ids_resolve(xml)
-    # The same ID scheme as includes': a second tree named esc (the file's) is esc_2.
-    assert list(trees) == ["main", "Cruise", "Guarded", "esc", "esc_2"]
+    # The same ID scheme as includes', the user's names kept: the file named esc is esc_2.
+    assert list(trees) == ["main", "Cruise", "Guarded", "esc_2", "esc"]
     assert shape(trees["main"][0]) == (
         "ReactiveFallback",
         "root",
@@ -622,8 +622,8 @@ def test_declared_subtrees_are_subtrees_with_their_own_root_names(tmp_path):
             ("SubTree", "Guarded", {"ID": "Guarded"}, []),
             ("RetryUntilSuccessful", "tries", {"num_attempts": "3"},
              [("SubTree", "cruise2", {"ID": "Cruise"}, [])]),
-            ("SubTree", "esc", {"ID": "esc", "T": "2"}, []),
-            ("SubTree", "esc#2", {"ID": "esc_2"}, []),  # (a second esc under root)
+            ("SubTree", "esc", {"ID": "esc_2", "T": "2"}, []),
+            ("SubTree", "esc#2", {"ID": "esc"}, []),  # (a second esc under root)
         ],
     )  # fmt: skip
     forward = {"success": "t > 5", "linear": "CRUISE"}
@@ -637,12 +637,46 @@ def test_declared_subtrees_are_subtrees_with_their_own_root_names(tmp_path):
     assert shape(trees["Guarded"][0]) == (
         "Timeout", "guard", {"msec": "2500"}, [("SubTree", "inner", {"ID": "Cruise"}, [])]
     )  # fmt: skip
-    assert [(e.tag, e.get("name")) for e in trees["esc"].iter()][1:] == [
+    assert [(e.tag, e.get("name")) for e in trees["esc_2"].iter()][1:] == [
         ("Sequence", "s"),
         ("A", "A"),
     ]
     back = {"success": "t > 1", "linear": "-0.1", "angular": "0.0"}  # (both written)
-    assert shape(trees["esc_2"][0]) == ("Back", "Back", back, [])
+    assert shape(trees["esc"][0]) == ("Back", "Back", back, [])
     model = {e.get("ID"): [p.get("name") for p in e] for e in xml.find("TreeNodesModel")}
     assert model["Forward"] == ["success", "linear"]
+    behaviortree_cpp_verifies(text)
+
+
+def test_a_generated_subtree_id_never_takes_a_name_the_user_wrote(tmp_path):
+    """With subtrees Step and Step_2 and an include of a file named Step, the include was
+    ID="Step_2" and the user's own Step_2 renamed Step_2_2 (review 63's st2.yaml)."""
+    (tmp_path / "part.yaml").write_text(ESC.replace("name: esc", "name: Step").replace("LEAF", "P"))
+    (tmp_path / "st2.yaml").write_text("""\
+kind: bt
+name: st2
+subtrees:
+  Step: {type: action, name: Go, drive: {linear: 0.1}, success: t > 0.3}
+  Step_2: {type: action, name: Go, drive: {linear: 0.3}, success: t > 0.3}
+tree:
+  type: sequence
+  name: Root
+  children:
+    - {subtree: Step}
+    - {include: part.yaml, with: {T: 0.4}}
+    - {subtree: Step_2}
+    - {include: part.yaml, with: {T: 0.5}}
+""")  # fmt: skip
+    text = render(validate_file(str(tmp_path / "st2.yaml")), "btcpp")
+    trees = subtree_ids_resolve(ET.fromstring(text))
+    assert list(trees) == ["st2", "Step", "Step_3", "Step_2"]
+    uses = [(s.get("ID"), s.get("name"), s.get("T")) for s in trees["st2"].find("Sequence")]
+    assert uses == [
+        ("Step", "Step", None),
+        ("Step_3", "part", "0.4"),
+        ("Step_2", "Step_2", None),
+        ("Step_3", "part#2", "0.5"),
+    ]
+    assert trees["Step_2"].find("Go").get("linear") == "0.3"  # the user's own Step_2
+    assert [e.tag for e in trees["Step_3"].iter()][1:] == ["Sequence", "P"]
     behaviortree_cpp_verifies(text)
