@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pytest
 import roombactl
+from roombactl.sim import fastpath
 
 # The folder that holds the roombactl package under test (installed or a source tree).
 PYTHONPATH = str(Path(roombactl.__file__).absolute().parent.parent)
@@ -218,7 +219,8 @@ def test_code_nested_deeper_than_python_compiles_fails_validation_as_it_fails_ru
         assert levels == {"at": 95, "past": 96}[name]
         if name == "at":  # it runs in every host
             assert roombactl.run(path, duration=1, coverage=False, engine="python").steps
-            assert roombactl.run(path, duration=1, coverage=False, engine="fast").steps
+            if fastpath.available():  # (the floors' environment has no numba)
+                assert roombactl.run(path, duration=1, coverage=False, engine="fast").steps
             Controller(validate_file(str(path)))
             continue
         error = (

@@ -1219,7 +1219,11 @@ def test_roombactl_test_skips_the_folders_pytest_skips(pytester):
         folder = pytester.path / "top" / name
         folder.mkdir(parents=True, exist_ok=True)
         (folder / "square.yaml").write_text(square, encoding="utf-8")
+    # A virtual environment as venv makes it: pytest 8.0 (the floor) tells one by its
+    # bin/activate, 8.1 on (and roombactl test) by its pyvenv.cfg.
     (pytester.path / "top" / "env" / "pyvenv.cfg").write_text("home = /usr\n", encoding="utf-8")
+    (pytester.path / "top" / "env" / "bin").mkdir()
+    (pytester.path / "top" / "env" / "bin" / "activate").write_text("", encoding="utf-8")
     expected = ["top/builds/square.yaml", "top/sub/deeper/square.yaml", "top/sub/square.yaml"]
 
     found, _ = discover([str(pytester.path / "top")])
