@@ -651,7 +651,7 @@ def test_a_comparison_loads_its_compiled_loops_before_its_workers_fork():
     assert make_executor("local", jobs=2).inherits  # forked workers see what is loaded here
     warm_up([prepared], settings)
     loop = fast.chunk_loop(prepared, compile_behavior(prepared.behavior, events=True), 0.05)
-    assert loop._warm and loop._functions is not None  # machine code in this process already
+    assert loop.warm  # machine code in this process already, run once
     # and the chunk runs on that very loop, with the results of a fresh one
     got = fast.run_chunk(prepared, [4], duration=5, cell=0.05, diagnostics=True)
     assert fast.chunk_loop(prepared, compile_behavior(prepared.behavior), 0.05) is loop
@@ -1373,3 +1373,39 @@ def test_a_deeply_composed_tree_compiles_without_a_recursion_error(tmp_path):
     )
     assert out.returncode == 0, out.stderr[-2000:]
     assert json.loads(out.stdout)["steps"] == 60
+
+
+def test_a_second_run_compiles_nothing_and_copies_no_run_records(monkeypatch):
+    """``api.run`` on the fast path pays its loop's set-up once: later runs of the same
+    prepared behavior neither compile it again (with events, as the loop holds it) nor run
+    the zero-step warm-up, which runs once per loaded loop on one-row block records (not
+    copies of the run's), and give the same result."""
+    import roombactl.engine.compile as compile_package
+    from roombactl.sim.fastpath import codegen
+    from roombactl.sim.fastpath import engine as fast
+
+    prepared = prepare("behaviors/fsm.yaml")
+    first = run(prepared, duration=30, seed=2, engine="fast")
+    calls = []
+    loaded = fast.Loop(
+        prepared.compiled(events=True), prepared.world, prepared.behavior.robot
+    ).functions
+
+    def counted(steps, *rest):  # the loaded loop, noting each call's steps and blocks
+        calls.append((steps, rest[-1].shape[0]))
+        return loaded.run(steps, *rest)
+
+    monkeypatch.setattr(fast.Loop, "functions", property(lambda self: stand_in))
+    stand_in = codegen.Functions(counted, loaded.scan, loaded.ahead_of_time)
+    compiles = []
+    real_compile = compile_package.compile_behavior
+    monkeypatch.setattr(
+        compile_package,
+        "compile_behavior",
+        lambda *a, **k: compiles.append(a) or real_compile(*a, **k),
+    )
+    runs = [run(prepared, duration=30, seed=2, engine="fast") for _ in range(2)]
+    assert compiles == []
+    assert calls == [(0, 1), (1800, 120), (1800, 120)]  # warm-up once, one-row records
+    for again in runs:
+        assert again.final_pose == first.final_pose and again.entries == first.entries

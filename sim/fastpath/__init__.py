@@ -20,6 +20,8 @@ from collections.abc import Callable
 from roombactl.engine import options
 from roombactl.engine.inputs import Bad, InputError, Naming
 
+from ..recent import Recent
+
 ENGINES = options.ENGINES
 # auto: below this many steps loading numba and the compiled loop (about 2-3 s of CPU
 # per process: numba's import and target set-up dominate; compiling, 10-30 s, happens
@@ -160,12 +162,21 @@ def build_scale(lines: int) -> float:
 
 def with_events(compiled):
     """The compiled behavior with its events recorded (``EV``), as the compiled loop runs
-    it: the same one when it has them, or nothing to record."""
+    it: the same one when it has them, or nothing to record. Compiled once per compiled
+    behavior (while it is among the last few asked for): ``api.run`` asks at every run."""
     if compiled.event_labels and "EV" not in "\n".join(compiled.tick):
-        from roombactl.engine.compile import compile_behavior
 
-        return compile_behavior(compiled.behavior, events=True)
+        def make() -> tuple:
+            from roombactl.engine.compile import compile_behavior
+
+            # (It stays referenced, so that its id cannot be reused by another.)
+            return (compiled, compile_behavior(compiled.behavior, events=True))
+
+        return _with_events.get(id(compiled), make)[1]
     return compiled
+
+
+_with_events: Recent[tuple] = Recent(16)
 
 
 def refusal(reason: str, other: str | None = None) -> InputError:

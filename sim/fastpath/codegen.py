@@ -36,6 +36,7 @@ from roombactl.engine.compile import CompiledBehavior
 from roombactl.engine.expressions import function_local
 from roombactl.engine.ir import RobotParams
 
+from ..recent import Recent
 from ..runner import BLOCK_SECONDS, finish_lines, resolve_start, step_body
 from ..world import World
 from . import Unsupported
@@ -244,16 +245,16 @@ def cache_dir() -> Path:
     return Path(base) / "roombactl" / "fast"
 
 
-def _kernel_parts() -> tuple[str, ...]:
-    """The kernel files' text and the versions the machine code depends on. ``api.run``
-    asks for a key on every call, and reading them cost ~2.5 ms: they are read again only
-    when a file's size or time changes (a key always follows the files on disk, as a
-    build child or another process reads them)."""
+def _kernel_stats() -> tuple:
+    """The kernel files' sizes and times. ``api.run`` asks for a key on every call: the
+    files' text (``_read_kernel``, with the versions the machine code depends on; reading
+    them cost ~2.5 ms) is read again only when a file's size or time changes, so that a key
+    always follows the files on disk, as a build child or another process reads them."""
     stats = []
     for f in KERNEL_FILES:
         st = f.stat()
         stats.append((st.st_mtime_ns, st.st_size))
-    return _read_kernel(tuple(stats))
+    return tuple(stats)
 
 
 @functools.lru_cache(maxsize=4)
@@ -267,10 +268,21 @@ def _read_kernel(stats: tuple) -> tuple[str, ...]:
 
 
 def source_key(source: str) -> str:
+    """The cache key of a loop source (its machine code's name on disk): hashed once per
+    source text and state of the kernel files in a process, while it is among the last
+    few (``load`` asks at every run)."""
     from . import aot
 
+    stats, host = _kernel_stats(), aot.host_id()
+    return _keys.get((source, stats, host), lambda: _hash_key(source, stats, host))
+
+
+_keys: Recent[str] = Recent(16)
+
+
+def _hash_key(source: str, stats: tuple, host: str) -> str:
     h = hashlib.sha256()
-    for part in (source, *_kernel_parts(), aot.host_id()):
+    for part in (source, *_read_kernel(stats), host):
         h.update(part.encode())
         h.update(b"\0")
     return h.hexdigest()[:24]

@@ -130,6 +130,9 @@ def _sample_points(
     return seconds, bounds, where
 
 
+# The loops run once already (``Loop.run``'s warm-up), by id of their compiled function.
+_warm: set[int] = set()
+
 _EMPTY_F2 = np.zeros((0, 0))
 _EMPTY_I2 = np.zeros((0, 0), dtype=np.int64)
 _EMPTY_I1 = np.zeros(1, dtype=np.int64)
@@ -157,10 +160,14 @@ class Loop:
             robot.radius, robot.max_linear_speed * self.dt, compiled.sensors_read
         )
         self._functions: codegen.Functions | None = None
-        self._warm = False
 
     def _bounds(self, steps: int, checkpoints: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return _sample_points(self.dt, steps, checkpoints)
+
+    @property
+    def warm(self) -> bool:
+        """Whether this loop's machine code is loaded and has run once in this process."""
+        return self._functions is not None and id(self._functions.run) in _warm
 
     @property
     def functions(self) -> codegen.Functions:
@@ -215,11 +222,14 @@ class Loop:
         )  # fmt: skip
         if functions.ahead_of_time:
             aot.check(aot.RUN_ARGS, (steps, self.trace, self.coverage, mt, gs, *args))
-        if not self._warm:
-            # Compile (or load) outside the timed run: zero steps on copies of the state.
-            copies = (a.copy() if hasattr(a, "copy") else a for a in args)
+        if id(run) not in _warm:
+            # Compile (or load) outside the timed run, once per loaded loop: zero steps on
+            # copies of the state (fresh small arrays for the block and trace records,
+            # which a run of zero steps does not write: copying them cost ~1 ms a run).
+            copies = [a.copy() if hasattr(a, "copy") else a for a in args]
+            copies[-4:] = (np.empty((1, a.shape[1]), a.dtype) for a in args[-4:])
             run(0, self.trace, self.coverage, mt.copy(), gs.copy(), *copies)
-            self._warm = True
+            _warm.add(id(run))  # (codegen keeps every loaded loop: its id is never reused)
         started = _time.perf_counter()
         try:
             out = run(steps, self.trace, self.coverage, mt, gs, *args)
