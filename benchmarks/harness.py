@@ -120,11 +120,13 @@ def shell(argv: list[str]) -> str:
     shown = []
     for arg in argv:
         path = Path(arg)
-        if path.is_absolute() and path.is_relative_to(ROOT):
-            arg = str(path.relative_to(ROOT))
-        elif arg == sys.executable:
+        # (The interpreter and the command first: a virtual environment inside the
+        # checkout, as the README makes one, is activated, not typed.)
+        if arg == sys.executable:
             arg = "python"
         elif path.name == "roombactl":
             arg = "roombactl"
+        elif path.is_absolute() and path.is_relative_to(ROOT):
+            arg = str(path.relative_to(ROOT))
         shown.append(arg)
     return " ".join(shown)

@@ -547,6 +547,20 @@ def test_the_benchmark_scripts_help_has_examples(script):
     assert f"python {script} " in shown.stdout
 
 
+def test_the_benchmark_shows_commands_as_typed_in_an_activated_environment():
+    """A whole-process row's footnote is the command a reader types: with the README's
+    virtual environment inside the checkout activated, ``python`` and ``roombactl``, not
+    their paths under .venv/bin; other paths in the checkout are relative to it."""
+    from bench_files import ROOT, harness
+
+    shell = harness().shell
+    venv = ROOT / ".venv" / "bin"
+    argv = [sys.executable, str(ROOT / "benchmarks" / "handwritten.py"), "fsm", "1200000"]
+    assert shell(argv) == "python benchmarks/handwritten.py fsm 1200000"
+    shown = shell([str(venv / "roombactl"), "run", str(ROOT / "behaviors" / "fsm.yaml")])
+    assert shown == "roombactl run behaviors/fsm.yaml"
+
+
 @pytest.mark.parametrize("states", ["0", "-5"])
 def test_big_fsm_refuses_a_ring_of_no_states(states):
     made = subprocess.run([sys.executable, "benchmarks/big_fsm.py", states],
