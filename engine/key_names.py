@@ -46,8 +46,13 @@ OTHER_NAMES: dict[str, tuple[str, str]] = {
     "on_halted": ("on_halt", "BehaviorTree.CPP's onHalted()"),
     "substates": ("states", "child states"),
     "children": ("states", "child states"),
-    "initial_state": ("initial", "the initial state"),
     "transitions_out": ("transitions", "outgoing transitions"),
+    # a behavior file's top level
+    "type": ("kind", "the file's type (fsm or bt)"),
+    "root": ("tree", "a behavior tree's root"),
+    "behavior_tree": ("tree", "a behavior tree"),
+    "behaviortree": ("tree", "BehaviorTree.CPP's <BehaviorTree>"),
+    "initial_state": ("initial", "the initial state"),
     # tree nodes (py_trees, BehaviorTree.CPP)
     "num_cycles": ("n", "Repeat's num_cycles"),
     "num_success": ("n", "py_trees' num_success"),

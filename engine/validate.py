@@ -132,6 +132,11 @@ def _validate_loaded(loaded: Loaded, overrides: dict[str, str] | None, part: _Pa
         got = "a list" if isinstance(data, list) else f"a single value ({describe(data):.40})"
         message = f"a behavior file is a mapping with a 'kind' key, got {got}"
         raise BehaviorFileError(loaded.reportable([source.diagnostic((), message)]))
+    misspelt = _kind_misspelt(data, source) if "kind" not in data else None
+    if misspelt is not None and not _is_kind(data[misspelt[0]]):
+        raise BehaviorFileError(loaded.reportable([misspelt[1]]))
+    if misspelt is not None:  # `kidn: fsm`: said once, and the rest checked as an fsm
+        data = {("kind" if k == misspelt[0] else k): v for k, v in data.items()}
     kind = data.get("kind")
     if not isinstance(kind, str) or kind not in MODELS:  # `kind: [fsm]` is not hashable
         message = (
@@ -149,10 +154,37 @@ def _validate_loaded(loaded: Loaded, overrides: dict[str, str] | None, part: _Pa
     else:
         checker.includes = compose.start(source.file)
     behavior = checker.run(overrides or {})
-    if checker.errors or behavior is None or loaded.problems:
+    errors = checker.errors if misspelt is None else [misspelt[1], *checker.errors]
+    if errors or behavior is None or loaded.problems:
         # With the load's problems (duplicate keys, refused tags: see load_text's salvage)
-        raise BehaviorFileError(in_reading_order(loaded.reportable(checker.errors)))
+        raise BehaviorFileError(in_reading_order(loaded.reportable(errors)))
     return behavior
+
+
+def _kind_misspelt(data: dict, source: Any) -> tuple[str, Diagnostic] | None:
+    """The key written for a missing ``kind`` (`kidn: fsm`, `type: bt`), with its
+    diagnostic: the one mistake, reported as the unknown key it is. With a kind for value
+    the file is then checked as that kind (every other mistake at once); with another
+    value the diagnostic says so too. None when there is none: ``kind`` is missing."""
+    valid = _top_keys()
+    for key, value in data.items():
+        if not isinstance(key, str) or key in valid or key_meant(key, ["kind"]) != "kind":
+            continue
+        message = f"unknown key {key!r}{key_hint(key, valid, data.keys())}"
+        if not _is_kind(value):
+            message += f"; a file's kind is 'fsm' or 'bt', got {describe(value)}"
+        return key, source.diagnostic((key,), message, key=True)
+    return None
+
+
+def _is_kind(value: Any) -> bool:
+    return isinstance(value, str) and value in MODELS  # (`[fsm]` is not hashable)
+
+
+@functools.cache
+def _top_keys() -> tuple[str, ...]:
+    """Every key a behavior file's top level takes, whatever its kind."""
+    return tuple(sorted({key for model in MODELS.values() for key in model_keys(model)}))
 
 
 def _spec_hint(file: str) -> str:

@@ -67,6 +67,41 @@ def test_bad_kind(write):
     assert "looks like a spec" not in one(write("name: x\n"))
 
 
+def test_a_misspelt_kind_is_one_unknown_key_and_the_rest_is_checked(write):
+    """`kidn: fsm` (or `type: fsm`, as other formats say) is one mistake, said once at
+    its key, and the file is checked as that kind, so every other mistake shows too; with
+    a value that is no kind, the one line says that as well."""
+    body = FSM.split("\n", 1)[1]
+    assert FSM.startswith("kind: fsm\n")
+    path = write("kidn: fsm\n" + body.replace("initial: A", "initial: AA"))
+    assert errors(path) == [
+        f"{path}:1:1: kidn: unknown key 'kidn' (did you mean 'kind'?)",
+        f"{path}:5:10: initial: unknown state 'AA' (did you mean 'A'?)",
+    ]
+    path = write("type: fsm\n" + body)
+    assert errors(path) == [
+        f"{path}:1:1: type: unknown key 'type' (did you mean 'kind'?"
+        " roombactl's name for the file's type (fsm or bt))"
+    ]
+    for value, shown in (("fs", "'fs'"), ("[fsm]", "a list")):
+        path = write(f"name: x\nkidn: {value}\n")
+        assert errors(path) == [
+            f"{path}:2:1: kidn: unknown key 'kidn' (did you mean 'kind'?);"
+            f" a file's kind is 'fsm' or 'bt', got {shown}"
+        ]
+    assert errors(write("nme: x\n"))[0].endswith("kind: missing required key 'kind' (fsm or bt)")
+
+
+def test_a_bt_written_with_root_is_told_its_name(write):
+    """py_trees and BehaviorTree.CPP call the top of the tree its root: `root:` means
+    `tree:`, one mistake said once (not also "missing required key 'tree'")."""
+    path = write("kind: bt\nname: t\nroot: {type: action, name: a, until: t > 1}\n")
+    assert errors(path) == [
+        f"{path}:3:1: root: unknown key 'root' (did you mean 'tree'?"
+        " roombactl's name for a behavior tree's root)"
+    ]
+
+
 def test_a_spec_read_as_a_behavior_says_it_looks_like_one(write):
     """Specs are told apart by name (``*.spec.yaml``), which stdin has not."""
     spec = "behavior: fsm.yaml\nexpect:\n  - at: 1\n    expect: coverage >= 0\n"
