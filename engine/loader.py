@@ -20,16 +20,18 @@ import operator
 import os
 import re
 import stat
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import yaml
 
 from . import reads
 from .errors import BehaviorFileError, Diagnostic, in_reading_order
+
+T = TypeVar("T")
 
 # A behavior file has a few hundred nodes; these bounds only stop hostile input. Plain
 # nodes are bounded by the file's size (a 5,000-state FSM is ~100,000 nodes, 0.7 MB);
@@ -208,6 +210,18 @@ class Loaded:
             if d.file != file or not any(a <= (d.line, d.col) < b for a, b in spans)
         ]
         return [*self.problems, *kept]
+
+    def checked(self, check: Callable[[], T]) -> T:
+        """What ``check`` makes of this load (a world, a spec), its mistakes (raised as a
+        BehaviorFileError) reported with the load's problems in one pass, in reading order;
+        the load's problems alone when ``check`` finds nothing."""
+        try:
+            made = check()
+        except BehaviorFileError as exc:
+            raise BehaviorFileError(in_reading_order(self.reportable(exc.diagnostics))) from None
+        if self.problems:
+            raise BehaviorFileError(in_reading_order(self.problems))
+        return made
 
 
 class _Builder:

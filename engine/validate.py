@@ -618,6 +618,9 @@ class Partial:
     children: list[tuple[PathKey, Any]]
     spec: BaseModel | None
     name: str
+    # The name written on a node of unknown type (no spec to hold it), so that it is
+    # claimed all the same: a second use of it is reported in the same pass.
+    written: str | None = None
 
     @classmethod
     def of(cls, model: type[BaseModel] | None, value: dict, fields: dict | None = None):
@@ -633,6 +636,8 @@ class Partial:
             required = [n for n, f in model.model_fields.items() if f.is_required()]
             if all(n in fields for n in required if n != "child"):
                 spec = model.model_construct(**fields)  # (a kind's build never reads child)
+        if model is None and isinstance(value.get("name"), str) and value["name"]:
+            return cls(children, None, value["name"], value["name"])
         return cls(children, spec, str(fields.get("name") or "node"))
 
 
@@ -1726,6 +1731,8 @@ class _TreeBuilder:
         """A broken node (see ``Partial``), built for the errors of its children and of
         its parameters; it is no node of the tree (its own errors stop the run)."""
         tree_path = self.unique_path(f"{parent}/{spec.name}" if parent else spec.name)
+        if spec.written is not None:
+            self.claim(spec.written, (*path, "name"))
         for suffix, child in spec.children:
             self.build(child, (*path, *suffix), tree_path, depth + 1)
         if spec.spec is not None:

@@ -31,8 +31,10 @@ TOLERANCE = 1e-9
 
 
 def load_world_file(path: str | Path) -> World:
-    loaded = load_file(path)
-    return build_world(loaded.data, loaded.source)
+    """A world file, checked: its load's problems (duplicate keys, refused tags) are
+    reported with every other mistake in it, in one pass, as a behavior file's are."""
+    loaded = load_file(path, salvage=True)
+    return loaded.checked(lambda: build_world(loaded.data, loaded.source))
 
 
 def build_world(data: Any, source: SourceMap, prefix: PathKey = ()) -> World:

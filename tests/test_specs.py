@@ -54,6 +54,30 @@ def column(path: str, line: int, part: str) -> int:
 
 
 # -- validation ---------------------------------------------------------------------------------
+def test_duplicate_keys_and_refused_tags_come_with_the_specs_other_mistakes(spec):
+    """A spec's load problems (a duplicate key, a tag it has no use for) are reported in
+    the same pass as its other mistakes, in reading order, as a behavior file's are (they
+    were reported alone, and the rest only once they were fixed)."""
+    path = spec(
+        """\
+        seeds: 0-1
+        seeds: 0-2
+        duration: !foo 60
+        expect:
+          - {at: 30, expect: coverage >= 2 +}
+        """
+    )
+    assert [e.split(": ", 2)[:2] for e in errors_of(path)] == [
+        [f"{path}:3:1", "seeds"],
+        [f"{path}:4:11", "duration"],
+        [f"{path}:6:37", "expect[0].expect"],  # where the missing part goes
+    ]
+    assert "duplicate key 'seeds' (first at 2:1)" in errors_of(path)[0]
+    good = spec("expect:\n  - {at: 30, expect: coverage >= 0}\n", name="dup.spec.yaml")
+    Path(good).write_text(Path(good).read_text() + "duration: 60\nduration: 30\n")
+    assert [e.split(": ", 2)[1] for e in errors_of(good)] == ["duration"]  # alone: a problem
+
+
 def test_every_mistake_is_located_with_did_you_mean(spec):
     path = spec(
         """\

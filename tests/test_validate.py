@@ -412,6 +412,27 @@ tree:
     assert found[2].endswith("n: must be at least 1 (or -1 for forever)")
 
 
+def test_a_node_of_unknown_type_keeps_its_name(write):
+    """A node whose type is unknown still claims the name written on it: a second use of
+    that name is reported in the same pass, as it is for a node of a known type."""
+    tree = """\
+tree:
+  type: sequence
+  children:
+    - {type: sequense, name: inner, children: [Bak]}
+    - {type: action, name: inner, drive: {linear: 0.2}}
+"""
+    path = write(WITH_BACK + tree)
+    assert places(path) == [
+        ["8:14", "tree.children[0].type"],
+        ["8:48", "tree.children[0].children[0]"],
+        ["9:28", "tree.children[1].name"],
+    ]
+    assert located(path)[2].endswith("name 'inner' is used twice in the tree (also at 8:30)")
+    known = write(WITH_BACK + tree.replace("sequense", "sequence"))
+    assert located(known)[-1] == located(path)[2]
+
+
 def test_a_root_of_unknown_type_hides_none_of_the_trees_mistakes(write):
     """`type: selecter` at the root: pydantic looks no further, so its children's shape
     errors are found apart, and their other mistakes too."""

@@ -44,6 +44,30 @@ def errors(path: str) -> list[str]:
     return [d.render() for d in info.value.diagnostics]
 
 
+def test_duplicate_keys_and_refused_tags_come_with_the_worlds_other_mistakes(world_file):
+    """A world file's load problems are reported in the same pass as its other mistakes,
+    in reading order (a bad room and a bad obstacle were hidden until they were fixed); a
+    world whose only mistake is a duplicate key is still refused."""
+    path = world_file(
+        """\
+        kind: world
+        name: w
+        name: w2
+        room: {width: -6.4, height: !foo 4.8}
+        obstacles:
+          - {type: circle, name: a, center: [1, 1], radius: -1}
+        """
+    )
+    assert [e.split(": ", 2)[:2] for e in errors(path)] == [
+        [f"{path}:3:1", "name"],
+        [f"{path}:4:15", "room.width"],
+        [f"{path}:4:29", "room.height"],
+        [f"{path}:6:53", "obstacles[0].radius"],
+    ]
+    only = world_file("kind: world\nname: w\nroom: {width: 6, height: 4}\nname: v\n", "d.yaml")
+    assert [e.split(": ", 2)[1] for e in errors(only)] == ["name"]
+
+
 # -- shipped worlds -----------------------------------------------------------------------
 
 

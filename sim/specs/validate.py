@@ -29,6 +29,7 @@ from roombactl.engine.key_names import key_hint, key_meant
 from roombactl.engine.library import BOOL, NUMBER, OPTIONAL_SENSORS
 from roombactl.engine.limits import run_length_problem, seed_problem
 from roombactl.engine.loader import (
+    Loaded,
     PathKey,
     SourceMap,
     Spot,
@@ -286,7 +287,16 @@ def load_spec(path: str, *, prepared: Any = None) -> Spec:
     ``prepared``: see ``check_spec``."""
     from roombactl.sim.api import STDIN, STDIN_NAME, _stdin_path
 
-    loaded = load_file(_stdin_path(), name=STDIN_NAME) if path == STDIN else load_file(path)
+    # (Its load's problems, duplicate keys and refused tags, with its other mistakes.)
+    loaded = (
+        load_file(_stdin_path(), name=STDIN_NAME, salvage=True)
+        if path == STDIN
+        else load_file(path, salvage=True)
+    )
+    return loaded.checked(lambda: _spec(loaded, path, prepared))
+
+
+def _spec(loaded: Loaded, path: str, prepared: Any) -> Spec:
     source, data = loaded.source, loaded.data
     checker = _Checker(source)
     if prepared is not None:  # the behavior is this file, as its own settings run it
