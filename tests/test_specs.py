@@ -717,6 +717,26 @@ def test_a_file_rewritten_between_two_api_tests_is_read_anew(tmp_path, changed):
     assert not roombactl.test(spec_file, jobs=1).passed
 
 
+def test_a_session_loads_each_spec_once(tmp_path, monkeypatch):
+    """roombactl test checks every spec before it runs any, then runs them: in one process
+    the runs use the specs checked (each was loaded a second time), and a rewritten spec
+    is still read anew."""
+    import roombactl
+    from roombactl.sim.specs import validate
+
+    for name, (text, _) in REWRITTEN.items():
+        (tmp_path / name).write_text(text, encoding="utf-8")
+    spec_file = str(tmp_path / "main.spec.yaml")
+    loads = []
+    real = validate.load_spec
+    monkeypatch.setattr(validate, "load_spec", lambda p, **k: loads.append(p) or real(p, **k))
+    assert roombactl.test(spec_file, jobs=1).passed
+    assert loads == [spec_file]
+    assert roombactl.test(spec_file, jobs=1).passed and loads == [spec_file]
+    _rewrite(tmp_path / "main.spec.yaml", REWRITTEN["main.spec.yaml"][1])
+    assert not roombactl.test(spec_file, jobs=1).passed and loads == [spec_file] * 2
+
+
 def test_an_unchanged_behavior_is_prepared_once(tmp_path, monkeypatch):
     from roombactl.sim import api
     from roombactl.sim.specs import runner

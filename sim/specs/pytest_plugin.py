@@ -26,9 +26,9 @@ class SpecFailure(Exception):
 
 class SpecFile(pytest.File):
     def collect(self):
-        from .validate import load_spec
+        from .validate import cached_spec
 
-        self.spec = load_spec(str(self.path))
+        self.spec = cached_spec(str(self.path))  # (the one its runs here use)
         self._session = None
         for exp in self.spec.expectations:
             yield SpecItem.from_parent(self, name=exp.name, exp=exp)

@@ -82,14 +82,7 @@ class RunRecord:
 
 # Per process (a worker's runs of one spec share them), made again when a file they read
 # changed: the Python API and the pytest plugin test a rewritten file in the same process.
-_specs: FileCache[Spec] = FileCache()
 _prepared: FileCache[Any] = FileCache()
-
-
-def cached_spec(path: str) -> Spec:
-    from .validate import load_spec
-
-    return _specs.get(path, lambda: load_spec(path))
 
 
 def _prepare(behavior_file: str, settings: RunSettings):
@@ -145,6 +138,8 @@ def run_task(task: RunTask) -> RunRecord:
     from roombactl.engine.compile import compile_behavior
     from roombactl.sim.diagnostics import RunDiagnostics, chain_hooks
     from roombactl.sim.runner import LoopChecks, simulate
+
+    from .validate import cached_spec
 
     spec = cached_spec(task.spec_file)
     exps = [spec.expectations[i] for i in task.indices]

@@ -24,6 +24,7 @@ from roombactl.engine.expressions import (
     constant_number,
     suggest,
 )
+from roombactl.engine.filecache import FileCache
 from roombactl.engine.inputs import NOTHING, InputError
 from roombactl.engine.key_names import key_hint, key_meant
 from roombactl.engine.library import BOOL, NUMBER, OPTIONAL_SENSORS
@@ -662,6 +663,17 @@ def _text(value: Any) -> str:
     return " ".join(str(value).split())
 
 
+# Per process, made again when a file a spec read changed (the Python API and the pytest
+# plugin test a rewritten file in the same process): a session's specs, loaded before they
+# run, are the ones its runs in this process use (they were loaded twice).
+_specs: FileCache[Spec] = FileCache()
+
+
+def cached_spec(path: str) -> Spec:
+    """``load_spec(path)``, once per process while none of the files it read changes."""
+    return _specs.get(path, lambda: load_spec(path))
+
+
 def load_specs(paths: Iterable[str]) -> tuple[list[Spec], list[Diagnostic]]:
     """Every spec under ``paths`` and every diagnostic of the ones that are invalid."""
     files, missing = discover(paths)
@@ -669,7 +681,7 @@ def load_specs(paths: Iterable[str]) -> tuple[list[Spec], list[Diagnostic]]:
     errors = [Diagnostic(p, 0, 0, "", "no such file or folder") for p in missing]
     for f in files:
         try:
-            specs.append(load_spec(f))
+            specs.append(cached_spec(f))
         except BehaviorFileError as exc:
             errors.extend(exc.diagnostics)
     return specs, errors
