@@ -121,6 +121,28 @@ def test_controller_errors_are_located_too_and_tracebacks_show_the_source(write)
     assert linecache.getlines(controller._filename)
 
 
+def test_a_behaviors_loop_is_compiled_once_for_all_its_runs(write):
+    """Every run of a behavior in a world generates the same loop source: the CPython
+    engine compiles it once (it cost each short run most of its time), the next runs reuse
+    the code object, with their own results, and an edited behavior gets its own loop."""
+    import pytest
+    from roombactl.engine.compile import base
+    from roombactl.sim.api import prepare
+
+    path = write("kind: fsm\nname: z\ninitial: S\nstates:\n  S: {drive: {linear: 0.25}}\n")
+    prepared = prepare(path)
+    first = run(prepared, duration=1, seed=0)
+    before = base._compiled.cache_info()
+    again = run(prepared, duration=2, seed=3)
+    after = base._compiled.cache_info()
+    assert (after.hits, after.misses) == (before.hits + 1, before.misses)
+    assert again.steps == 2 * first.steps and again.final_pose[0] > first.final_pose[0]
+    faster = write("kind: fsm\nname: z\ninitial: S\nstates:\n  S: {drive: {linear: 0.5}}\n")
+    moved = run(faster, duration=1, seed=0)
+    assert base._compiled.cache_info().misses == before.misses + 1
+    assert moved.final_pose[0] - 3.2 == pytest.approx(2 * (first.final_pose[0] - 3.2))
+
+
 def test_a_command_that_is_not_a_number_stops_the_run(write):
     import pytest
     from roombactl.engine.errors import SimulationError

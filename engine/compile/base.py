@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import functools
 import json
+import types
 from dataclasses import dataclass, field
 
 from .. import ir
@@ -57,10 +59,18 @@ def compile_source(source: str, filename: str, behavior: ir.Behavior):
     """``compile(source)`` for a host of generated code. Anything too big for Python's
     compiler (it recurses per nesting level) is a located error, never a traceback."""
     try:
-        return compile(source, filename, "exec")
+        return _compiled(source, filename)
     except (RecursionError, MemoryError, SyntaxError, ValueError) as exc:
         reason = getattr(exc, "msg", None) or str(exc) or type(exc).__name__
         raise SimulationError(too_big_for_python(behavior, reason)) from None
+
+
+@functools.lru_cache(maxsize=8)
+def _compiled(source: str, filename: str) -> types.CodeType:
+    # Once per source in a process, while it is among the last few: every run of a
+    # behavior generates the same loop source, and compiling it cost each ``api.run``
+    # about 1 ms (most of a short run's). A code object is never changed by running it.
+    return compile(source, filename, "exec")
 
 
 def too_big_for_python(behavior: ir.Behavior, reason: str):
