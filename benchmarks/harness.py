@@ -124,7 +124,7 @@ def shell(argv: list[str]) -> str:
         # checkout, as the README makes one, is activated, not typed.)
         if arg == sys.executable:
             arg = "python"
-        elif path.name == "roombactl":
+        elif arg in roombactl()[:1] and path.name == "roombactl":  # (the command itself)
             arg = "roombactl"
         elif path.is_absolute() and path.is_relative_to(ROOT):
             arg = str(path.relative_to(ROOT))

@@ -48,7 +48,7 @@ OTHER_NAMES: dict[str, tuple[str, str]] = {
     "children": ("states", "child states"),
     "transitions_out": ("transitions", "outgoing transitions"),
     # a behavior file's top level
-    "type": ("kind", "the file's type (fsm or bt)"),
+    "type": ("kind", "the file's kind"),
     "root": ("tree", "a behavior tree's root"),
     "behavior_tree": ("tree", "a behavior tree"),
     "behaviortree": ("tree", "BehaviorTree.CPP's <BehaviorTree>"),

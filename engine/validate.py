@@ -166,15 +166,35 @@ def _kind_misspelt(data: dict, source: Any) -> tuple[str, Diagnostic] | None:
     diagnostic: the one mistake, reported as the unknown key it is. With a kind for value
     the file is then checked as that kind (every other mistake at once); with another
     value the diagnostic says so too. None when there is none: ``kind`` is missing."""
+    key = _kind_key(data)
+    if key is None:
+        return None
+    value = data[key]
+    message = f"unknown key {key!r}{key_hint(key, _top_keys(), data.keys())}"
+    if not _is_kind(value) and value != "world":  # (`kidn: world`: the key is the mistake)
+        message += f"; a file's kind is 'fsm' or 'bt', got {describe(value)}"
+    return key, source.diagnostic((key,), message, key=True)
+
+
+def _kind_key(data: dict) -> str | None:
+    """The key of ``data`` (no ``kind`` of its own) that means ``kind``: the first near
+    miss whose value is a kind, else the first near miss; None when there is none."""
     valid = _top_keys()
-    for key, value in data.items():
-        if not isinstance(key, str) or key in valid or key_meant(key, ["kind"]) != "kind":
-            continue
-        message = f"unknown key {key!r}{key_hint(key, valid, data.keys())}"
-        if not _is_kind(value):
-            message += f"; a file's kind is 'fsm' or 'bt', got {describe(value)}"
-        return key, source.diagnostic((key,), message, key=True)
-    return None
+    near = [
+        key
+        for key in data
+        if isinstance(key, str) and key not in valid and key_meant(key, ["kind"]) == "kind"
+    ]
+    return next((key for key in near if _is_kind(data[key])), near[0] if near else None)
+
+
+def _declared_kind(data: Any) -> str | None:
+    """The kind a file's data says it is (``kind``, or the key misspelling it), if any."""
+    if not isinstance(data, dict):
+        return None
+    key = "kind" if "kind" in data else _kind_key(data)
+    value = data.get(key) if key is not None else None
+    return value if _is_kind(value) else None
 
 
 def _is_kind(value: Any) -> bool:
@@ -636,8 +656,14 @@ class Partial:
             required = [n for n, f in model.model_fields.items() if f.is_required()]
             if all(n in fields for n in required if n != "child"):
                 spec = model.model_construct(**fields)  # (a kind's build never reads child)
-        if model is None and isinstance(value.get("name"), str) and value["name"]:
-            return cls(children, None, value["name"], value["name"])
+        if (
+            model is None
+            and isinstance(value.get("type"), str)
+            and isinstance(value.get("name"), str)
+        ):
+            # (Only a node with a type, however wrong: a mapping without one may be a leaf
+            # reference written as a mapping, `{name: Go}`, one mistake said once.)
+            return cls(children, None, value["name"] or "node", value["name"] or None)
         return cls(children, spec, str(fields.get("name") or "node"))
 
 
@@ -1462,8 +1488,8 @@ class _Checker:
             except BehaviorFileError as exc:
                 self.include_errors(exc.diagnostics, chain)
                 return None
-            got = loaded.data.get("kind") if isinstance(loaded.data, dict) else None
-            if got in MODELS and got != kind:
+            got = _declared_kind(loaded.data)
+            if got is not None and got != kind:
                 use = "{fsm: FILE}" if got == "fsm" else "{include: FILE}"
                 self.error(
                     here,
@@ -1731,7 +1757,8 @@ class _TreeBuilder:
         """A broken node (see ``Partial``), built for the errors of its children and of
         its parameters; it is no node of the tree (its own errors stop the run)."""
         tree_path = self.unique_path(f"{parent}/{spec.name}" if parent else spec.name)
-        if spec.written is not None:
+        if spec.written is not None and spec.written not in self.leaves:
+            # (A leaf's name, `{type: leaf, name: Go}`: the leaf meant, not a second one.)
             self.claim(spec.written, (*path, "name"))
         for suffix, child in spec.children:
             self.build(child, (*path, *suffix), tree_path, depth + 1)

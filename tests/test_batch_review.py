@@ -547,18 +547,22 @@ def test_the_benchmark_scripts_help_has_examples(script):
     assert f"python {script} " in shown.stdout
 
 
-def test_the_benchmark_shows_commands_as_typed_in_an_activated_environment():
+def test_the_benchmark_shows_commands_as_typed_in_an_activated_environment(monkeypatch):
     """A whole-process row's footnote is the command a reader types: with the README's
     virtual environment inside the checkout activated, ``python`` and ``roombactl``, not
-    their paths under .venv/bin; other paths in the checkout are relative to it."""
+    their paths under .venv/bin; other paths in the checkout are relative to it, even one
+    whose name is roombactl (the checkout's own folder)."""
     from bench_files import ROOT, harness
 
-    shell = harness().shell
+    h = harness()
     venv = ROOT / ".venv" / "bin"
+    monkeypatch.setattr(sys, "executable", str(venv / "python"))
+    monkeypatch.setattr(h, "roombactl", lambda: [str(venv / "roombactl")])
     argv = [sys.executable, str(ROOT / "benchmarks" / "handwritten.py"), "fsm", "1200000"]
-    assert shell(argv) == "python benchmarks/handwritten.py fsm 1200000"
-    shown = shell([str(venv / "roombactl"), "run", str(ROOT / "behaviors" / "fsm.yaml")])
+    assert h.shell(argv) == "python benchmarks/handwritten.py fsm 1200000"
+    shown = h.shell([str(venv / "roombactl"), "run", str(ROOT / "behaviors" / "fsm.yaml")])
     assert shown == "roombactl run behaviors/fsm.yaml"
+    assert h.shell(["ls", str(ROOT / "out" / "roombactl")]) == "ls out/roombactl"
 
 
 @pytest.mark.parametrize("states", ["0", "-5"])

@@ -1407,5 +1407,6 @@ def test_a_second_run_compiles_nothing_and_copies_no_run_records(monkeypatch):
     runs = [run(prepared, duration=30, seed=2, engine="fast") for _ in range(2)]
     assert compiles == []
     assert calls == [(0, 1), (1800, 120), (1800, 120)]  # warm-up once, one-row records
+    assert fast._warm[id(counted)] is counted  # held: its id cannot be reused by another
     for again in runs:
         assert again.final_pose == first.final_pose and again.entries == first.entries

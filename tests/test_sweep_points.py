@@ -153,6 +153,44 @@ def test_recent_keeps_the_last_few_used():
     assert made == ["a", "b", "c"]
 
 
+def test_recent_is_safe_across_threads():
+    """A Dask worker runs chunks on several threads: a lookup raced by another thread's
+    eviction raised KeyError (review 68 #4). Keys that take a while to hash open the gap
+    between finding an entry and using it wide, every time."""
+    import threading
+    import time
+
+    class SlowKey:
+        def __init__(self, v: int) -> None:
+            self.v = v
+
+        def __hash__(self) -> int:
+            time.sleep(0.0005)  # (the other thread runs meanwhile)
+            return self.v
+
+        def __eq__(self, other: object) -> bool:
+            return isinstance(other, SlowKey) and other.v == self.v
+
+    recent: Recent[int] = Recent(1)
+    errors: list[str] = []
+    got: list[bool] = []
+
+    def work(v: int) -> None:
+        try:
+            for _ in range(150):
+                got.append(recent.get(SlowKey(v), lambda: v) == v)
+        except Exception as exc:  # (the race's KeyError, reported below)
+            errors.append(repr(exc))
+
+    threads = [threading.Thread(target=work, args=(v,)) for v in (0, 1)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert errors == [] and len(got) == 300 and all(got)
+    assert len(recent) == 1
+
+
 def test_a_packed_point_runs_as_the_point_itself():
     alone = prepare(FSM, overrides={"GO_BACK_TIME": "0.7"})
     point = packed.Packed(alone)

@@ -81,8 +81,13 @@ def test_a_misspelt_kind_is_one_unknown_key_and_the_rest_is_checked(write):
     path = write("type: fsm\n" + body)
     assert errors(path) == [
         f"{path}:1:1: type: unknown key 'type' (did you mean 'kind'?"
-        " roombactl's name for the file's type (fsm or bt))"
+        " roombactl's name for the file's kind)"
     ]
+    # The near miss holding a kind is the one meant; `kidn: world` is only the key's mistake.
+    path = write("kid: 3\nknd: fsm\n" + body.replace("initial: A", "initial: AA"))
+    assert [e.split(": ", 2)[1] for e in errors(path)] == ["kid", "knd", "initial"]
+    path = write("kidn: world\nname: w\n")
+    assert errors(path) == [f"{path}:1:1: kidn: unknown key 'kidn' (did you mean 'kind'?)"]
     for value, shown in (("fs", "'fs'"), ("[fsm]", "a list")):
         path = write(f"name: x\nkidn: {value}\n")
         assert errors(path) == [
@@ -431,6 +436,25 @@ tree:
     assert located(path)[2].endswith("name 'inner' is used twice in the tree (also at 8:30)")
     known = write(WITH_BACK + tree.replace("sequense", "sequence"))
     assert located(known)[-1] == located(path)[2]
+    # A leaf meant, written as a mapping: one mistake, one line (not also "already a leaf").
+    for node in ("{name: Back}", "{leaf: Back, name: Back}", "{type: leaf, name: Back}"):
+        one(write(WITH_BACK + f"tree:\n  type: sequence\n  children:\n    - Back\n    - {node}\n"))
+
+
+def test_an_included_file_with_a_misspelt_kind_is_still_checked_as_its_kind(write, tmp_path):
+    """`{fsm: part.yaml}` where part.yaml says `kidn: bt`: the misspelt key, and the
+    include's own mistake (a tree given where a machine goes) in the same pass."""
+    (tmp_path / "part.yaml").write_text(
+        "kidn: bt\nname: p\ntree: {type: action, name: Go, drive: {linear: 0.1}}\n",
+        encoding="utf-8",
+    )
+    host = tmp_path / "host.yaml"
+    host.write_text(
+        "kind: bt\nname: h\ntree:\n  type: sequence\n  children:\n    - {fsm: part.yaml}\n",
+        encoding="utf-8",
+    )
+    found = errors(str(host))
+    assert any(e.endswith("part.yaml is a tree (kind: bt): use {include: FILE}") for e in found)
 
 
 def test_a_root_of_unknown_type_hides_none_of_the_trees_mistakes(write):

@@ -14,7 +14,7 @@ import functools
 import math
 import random
 import time as _time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -130,8 +130,10 @@ def _sample_points(
     return seconds, bounds, where
 
 
-# The loops run once already (``Loop.run``'s warm-up), by id of their compiled function.
-_warm: set[int] = set()
+# The loops run once already (``Loop.run``'s warm-up), by id of their compiled function,
+# which the entry holds, so that its id cannot be reused by another (tests clear codegen's
+# loaded loops, "as a new process would find them").
+_warm: dict[int, Callable] = {}
 
 _EMPTY_F2 = np.zeros((0, 0))
 _EMPTY_I2 = np.zeros((0, 0), dtype=np.int64)
@@ -229,7 +231,7 @@ class Loop:
             copies = [a.copy() if hasattr(a, "copy") else a for a in args]
             copies[-4:] = (np.empty((1, a.shape[1]), a.dtype) for a in args[-4:])
             run(0, self.trace, self.coverage, mt.copy(), gs.copy(), *copies)
-            _warm.add(id(run))  # (codegen keeps every loaded loop: its id is never reused)
+            _warm[id(run)] = run
         started = _time.perf_counter()
         try:
             out = run(steps, self.trace, self.coverage, mt, gs, *args)
