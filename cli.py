@@ -1352,15 +1352,18 @@ def sweep(
 
 
 class _CompareProgress:
-    """A progress bar over the runs, on a terminal only."""
+    """A progress bar over the runs, on a terminal only. It goes once every run is done:
+    what a command prints next (``test``'s report, printed before it closes the bar)
+    lands below it, not under a bar that redraws itself over the last lines."""
 
     def __init__(self, total: int) -> None:
         from roombactl.sim.observe.progress import on_terminal
 
         self.total, self.enabled, self.bar = total, on_terminal(), None
+        self.ended = False
 
     def __call__(self, done: int, total: int) -> None:
-        if not self.enabled:
+        if not self.enabled or self.ended:
             return
         if self.bar is None:
             from roombactl.sim.observe.progress import make_progress
@@ -1369,8 +1372,11 @@ class _CompareProgress:
             self.bar.start()
             self.task = self.bar.add_task("runs", total=total)
         self.bar.update(self.task, completed=done)
+        if done >= total:
+            self.close()
 
     def close(self) -> None:
+        self.ended = True
         if self.bar is not None:
             self.bar.stop()
 

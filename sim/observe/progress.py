@@ -20,7 +20,10 @@ def on_terminal(stream=None) -> bool:
 
 
 def make_progress(stream=None, *, transient: bool = True):
-    """A rich Progress writing to ``stream`` (default: standard error)."""
+    """A rich Progress writing to ``stream`` (default: standard error). Standard output
+    is left alone: it holds the command's data (a report, --json), which rich's default
+    would send to the bar's console while the bar is live (``test --json > f`` on a
+    terminal left ``f`` empty)."""
     from rich.console import Console
     from rich.progress import (
         BarColumn,
@@ -40,6 +43,7 @@ def make_progress(stream=None, *, transient: bool = True):
         TimeRemainingColumn(),
         console=console,
         transient=transient,
+        redirect_stdout=False,
     )
 
 
