@@ -1472,6 +1472,37 @@ def compile_cmd(file, world, overrides, output) -> None:
         stream.write(source)
 
 
+TERMINATED = "terminated (SIGTERM): unfinished outputs removed"
+
+
+def _stop_on_sigterm() -> None:
+    """SIGTERM (``kill``, a CI timeout, ``systemctl stop``) ends the command at once, as a
+    second Ctrl-C does: the temporary files of unfinished outputs are removed (an existing
+    target stays as it was), one line says so, and the exit code is 1, that of a failed
+    run. At its default, SIGTERM killed the process and left its hidden ``.NAME.XXXX.part``
+    files behind. Worker processes end with their parent (sim.lifetime)."""
+    import contextlib
+    import os
+    import signal
+
+    from roombactl.sim.interrupts import hard_exit
+
+    if not hasattr(signal, "SIGTERM"):
+        return
+    owner = os.getpid()
+
+    def terminated(signum, frame) -> None:
+        if os.getpid() != owner:  # a forked worker: the files are its parent's to remove
+            signal.signal(signal.SIGTERM, signal.SIG_DFL)
+            os.kill(os.getpid(), signal.SIGTERM)
+            return
+        with contextlib.suppress(OSError):
+            os.write(2, f"{TERMINATED}\n".encode())
+        hard_exit(1)
+
+    signal.signal(signal.SIGTERM, terminated)
+
+
 def entry() -> None:
     """The console script. Ctrl-C exits 130 at any moment (a second one at once, see
     sim.interrupts); like other Unix tools, end quietly when the reader of a pipe stops
@@ -1502,6 +1533,7 @@ def entry() -> None:
         signal.signal(signal.SIGPIPE, signal.SIG_DFL)
     try:
         install()
+        _stop_on_sigterm()
         main()
     except ExtensionError as exc:  # an installed extension is broken: say which, exit 2
         click.echo(f"roombactl: {exc}", err=True)
