@@ -471,18 +471,22 @@ def main() -> None:
     help="Silence a static check, e.g. --ignore unused-constant; repeatable.",
 )
 def validate(files, as_json, strict, ignored) -> None:
-    from roombactl.engine.errors import UsageError
+    from roombactl.engine import reads
+    from roombactl.engine.errors import UsageError, printable
     from roombactl.sim.api import STDIN, STDIN_NAME
     from roombactl.sim.api import validate as check
+    from roombactl.sim.outputs import display_name
 
     if list(files).count(STDIN) > 1:
         raise click.BadParameter("standard input (-) can be read only once", param_hint="FILES")
-    found, failed = [], False
+    found, failed, read = [], False, {}
     for f in files:
         try:
-            diagnostics = check([f], strict=strict, ignore=ignored)
+            with reads.recording() as noted:
+                diagnostics = check([f], strict=strict, ignore=ignored)
         except UsageError as exc:
             raise _usage(exc) from None
+        read.update({printable(p): p for p in [f, *noted] if p != STDIN})
         found += diagnostics
         errors = [d for d in diagnostics if d.severity == "error"]
         failed = failed or bool(errors)
@@ -492,13 +496,21 @@ def validate(files, as_json, strict, ignored) -> None:
             click.echo(d.render(), err=True)
         if not errors:  # errors in a file it uses (its world file) count as its own
             n = sum(1 for d in diagnostics if d.severity == "warning")
-            name = STDIN_NAME if f == STDIN else f
+            name = STDIN_NAME if f == STDIN else display_name(f)
             click.echo(f"{name}: ok" + (f" ({n} warning{'s' * (n > 1)})" if n else ""))
     if as_json:
         import json
 
-        click.echo(json.dumps([d.to_json() for d in found], indent=2))
+        click.echo(json.dumps([_real_file(d.to_json(), read) for d in found], indent=2))
     sys.exit(1 if failed else 0)
+
+
+def _real_file(found: dict, read: dict[str, str]) -> dict:
+    """A diagnostic's JSON with the real path of the file it is in (a Diagnostic holds it
+    escaped, for one-line rendering; JSON escapes control characters itself, and a script
+    must be able to open the file), as ``run --json`` gives it. ``read``: the files the
+    command read, by their escaped names."""
+    return {**found, "file": read.get(found["file"], found["file"])}
 
 
 @main.command(help="Run a behavior in the simulator and print a summary." + _example("run"))
@@ -717,7 +729,7 @@ def trace(
 ) -> None:
     from roombactl.sim.observe.files import CsvSink, JsonlSink
     from roombactl.sim.observe.table import TableSink
-    from roombactl.sim.outputs import STDOUT, atomic_output
+    from roombactl.sim.outputs import STDOUT, atomic_output, display_name
 
     _check_duration(duration)
     if every is not None and not (every > 0 and every < 1e9):
@@ -744,7 +756,7 @@ def trace(
         sink = sink(stream) if sink else TableSink(every)
         if replay:
             _replay(file, header, rows, sink)
-            title, found = file, []
+            title, found = display_name(file), []
             if header.get("interrupted"):
                 title += " · interrupted: partial"
         else:
@@ -895,6 +907,7 @@ def plot(
     from roombactl.sim import api
     from roombactl.sim.observe import plot as plotting
     from roombactl.sim.observe.files import TraceError
+    from roombactl.sim.outputs import display_name
 
     _check_duration(duration)
     if _given("coverage_at") and kind != "coverage":  # never silently ignored
@@ -962,7 +975,7 @@ def plot(
         )
     plotting.draw(kind, data, output)  # atomic: a picture is never left half-written
     if output != "-":  # (else standard output holds the picture itself)
-        click.echo(output)
+        click.echo(display_name(output))
 
 
 MAX_JOBS = accepted.MAX_JOBS
@@ -1198,6 +1211,7 @@ def compare(
     from roombactl.engine.validate import parse_overrides
     from roombactl.sim import compare as cmp
     from roombactl.sim.api import STDIN
+    from roombactl.sim.outputs import display_name
 
     _check_duration(duration)
     seed_list = _seed_list(seeds)
@@ -1239,7 +1253,7 @@ def compare(
         caption = outcome.caption("mean, min–max so far")
         _print_rich(cmp.render_table(rows, title, caption), _table_stream(out_path))
     if plot_path and outcome.done:
-        click.echo(f"wrote {plot_path}", err=True)
+        click.echo(f"wrote {display_name(plot_path)}", err=True)
     _exit_if_partial(outcome)
 
 
@@ -1287,6 +1301,7 @@ def sweep(
     from roombactl.engine.validate import parse_overrides
     from roombactl.sim import compare as cmp
     from roombactl.sim import sweep as sw
+    from roombactl.sim.outputs import display_name
 
     _check_duration(duration)
     seed_list = _seed_list(seeds)
@@ -1347,7 +1362,7 @@ def sweep(
             _table_stream(out_path),
         )
     if plot_path and outcome.done:
-        click.echo(f"wrote {plot_path}", err=True)
+        click.echo(f"wrote {display_name(plot_path)}", err=True)
     _exit_if_partial(outcome)
 
 

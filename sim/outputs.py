@@ -28,6 +28,8 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import IO, Any
 
+from roombactl.engine.errors import printable
+
 from .interrupts import register_cleanup, unregister
 
 STDOUT = "-"
@@ -52,7 +54,8 @@ class OutputError(Exception):
 
 
 def display_name(path: str) -> str:
-    return "standard output" if path == STDOUT else str(path)
+    """``path`` as messages print it: escaped as diagnostics escape names (engine.errors)."""
+    return "standard output" if path == STDOUT else printable(str(path))
 
 
 def _reason(exc: OSError) -> str:

@@ -139,3 +139,88 @@ def test_sigterm_stops_compare_its_workers_and_its_out_file(tmp_path):
     assert "Traceback" not in err and "terminated (SIGTERM)" in err
     assert part_files(tmp_path) == []
     assert target.read_text() == "old\n"
+
+
+# A file name that is rich markup, an ANSI colour and a right-to-left override: printed,
+# it must read as the diagnostics write it (\x1b, \u202e), neither raw nor stripped.
+HOSTILE = "[bold]f\x1b[31mX\x1b[0m\u202ey.yaml"
+SHOWN = "[bold]f\\x1b[31mX\\x1b[0m\\u202ey.yaml"
+FSM_TEXT = Path("behaviors/fsm.yaml").read_text(encoding="utf-8")
+
+
+def invoke(*args: str):
+    from click.testing import CliRunner
+    from roombactl.cli import main
+
+    return CliRunner().invoke(main, list(args), catch_exceptions=False)
+
+
+@pytest.fixture
+def hostile(tmp_path, monkeypatch) -> str:
+    monkeypatch.chdir(tmp_path)
+    Path(HOSTILE).write_text(FSM_TEXT, encoding="utf-8")
+    return HOSTILE
+
+
+def assert_escaped(text: str, shown: str = SHOWN) -> None:
+    assert shown in text
+    assert "\x1b" not in text and "\u202e" not in text
+
+
+def test_run_summary_escapes_the_file_name(hostile):
+    result = invoke("run", hostile, "--duration", "1")
+    assert result.exit_code == 0
+    (line,) = [x for x in result.output.splitlines() if x.strip().startswith("behavior")]
+    assert line.strip() == f"behavior  roomba-lab-fsm (fsm, {SHOWN})"
+
+
+def test_compare_table_escapes_the_file_names(hostile):
+    Path("2" + hostile).write_text(FSM_TEXT, encoding="utf-8")
+    args = ["--duration", "1", "--seeds", "0", "-j", "1", "--no-coverage"]
+    result = invoke("compare", hostile, "2" + hostile, *args)
+    assert result.exit_code == 0
+    assert_escaped(result.output)
+    assert "2" + SHOWN in result.output
+
+
+def test_validate_ok_line_escapes_the_file_name(hostile):
+    result = invoke("validate", hostile)
+    assert result.exit_code == 0
+    assert result.output == f"{SHOWN}: ok\n"
+
+
+def test_validate_json_names_the_real_file(hostile):
+    bad = "bad" + hostile
+    Path(bad).write_text(
+        "kind: fsm\nname: x\ninitial: A\nstates:\n  A: {drive: {linear: 1/, angular: 0}}\n"
+    )
+    result = invoke("validate", "--json", bad)
+    assert result.exit_code == 1
+    (found,) = json.loads(result.stdout)
+    assert found["file"] == bad
+    assert Path(found["file"]).is_file()
+
+
+def test_plot_names_the_written_file_escaped(hostile):
+    result = invoke("plot", hostile, "--duration", "1")
+    assert result.exit_code == 0
+    written = HOSTILE.removesuffix(".yaml") + "-path.png"
+    assert Path(written).is_file()
+    assert result.output == SHOWN.removesuffix(".yaml") + "-path.png\n"
+
+
+def test_compare_plot_names_the_written_file_escaped(hostile):
+    picture = HOSTILE.removesuffix(".yaml") + ".png"
+    args = ["--duration", "1", "--seeds", "0", "-j", "1", "--plot", picture, "--json"]
+    result = invoke("compare", hostile, *args)
+    assert result.exit_code == 0
+    assert Path(picture).is_file()
+    assert result.stderr.splitlines()[-1] == "wrote " + SHOWN.removesuffix(".yaml") + ".png"
+
+
+def test_a_replayed_trace_table_escapes_its_file_name(hostile):
+    trace = HOSTILE.removesuffix(".yaml") + ".jsonl"
+    assert invoke("run", hostile, "--duration", "1", "--trace-out", trace).exit_code == 0
+    result = invoke("trace", trace)
+    assert result.exit_code == 0
+    assert result.output.splitlines()[0].strip() == SHOWN.removesuffix(".yaml") + ".jsonl"

@@ -34,7 +34,9 @@ def run_repr(result: RunResult) -> str:
 
 def run_html(result: RunResult) -> str:
     """The summary ``roombactl run`` prints, as an HTML table."""
-    from .summary import summarize, table_items, warning_lines
+    from roombactl.engine.errors import printable
+
+    from .summary import simulated, summarize, table_items, warning_lines
 
     s = summarize(result)
     esc = html.escape
@@ -42,7 +44,7 @@ def run_html(result: RunResult) -> str:
     head = [
         ("behavior", f"{s['behavior']} ({s['kind']}, {s['file']})"),
         ("world", f"{s['world']}, seed {s['seed']}"),
-        ("simulated", f"{s['sim_time']:.2f} s in {s['steps']} steps (dt = {s['dt']:.6g} s)"),
+        ("simulated", simulated(s)),
         ("transitions", str(s["transitions"])),
         ("bumps", str(s["bumps"])),
         ("distance", f"{s['distance']:.2f} m"),
@@ -52,7 +54,7 @@ def run_html(result: RunResult) -> str:
         head.append(("coverage", f"{s['coverage']['percent']:.1f} %"))
     out = ['<table class="roombactl-summary">']
     row = "<tr><th style='text-align:right'>{}</th><td>{}</td></tr>"
-    out += [row.format(esc(k), esc(v)) for k, v in head]
+    out += [row.format(esc(k), esc(printable(v))) for k, v in head]  # as the terminal's
     out.append("</table>")
     key = "states" if s["kind"] == "fsm" else "leaves"
     out.append('<table class="roombactl-shares">')

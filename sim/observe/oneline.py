@@ -15,6 +15,7 @@ from rich.console import Console, ConsoleOptions, Group, RenderResult
 from rich.measure import Measurement
 from rich.table import Table
 from rich.text import Text
+from roombactl.engine.errors import printable
 
 ELLIPSIS = "…"
 
@@ -25,10 +26,11 @@ def line(text: str, style: str = "") -> Text:
 
 
 class PathLine:
-    """A path as a cell line that never wraps: too wide, it starts with "…"."""
+    """A path as a cell line that never wraps: too wide, it starts with "…". Its control
+    and invisible characters are escaped as diagnostics escape them (``\\x1b``)."""
 
     def __init__(self, text: str, style: str = "") -> None:
-        self.text, self.style = text, style
+        self.text, self.style = printable(text), style
 
     def __rich_measure__(self, console: Console, options: ConsoleOptions) -> Measurement:
         return Measurement(1, cell_len(self.text)).with_maximum(options.max_width)

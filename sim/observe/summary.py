@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+from roombactl.engine.errors import printable
+
 from ..runner import RunResult
 from .caps import NAMES, busiest, names_line
 
@@ -56,6 +58,11 @@ def summarize(result: RunResult) -> dict:
     }
 
 
+def simulated(summary: dict) -> str:
+    """``60.00 s in 3600 steps (dt = 0.0166667 s)``."""
+    return f"{summary['sim_time']:.2f} s in {summary['steps']} steps (dt = {summary['dt']:.6g} s)"
+
+
 def heading_degrees(theta: float) -> float:
     """A heading in radians (unwrapped: it counts every turn) as degrees in (-180, 180]."""
     degrees = math.degrees(math.remainder(theta, math.tau))
@@ -93,10 +100,7 @@ def render_summary(summary: dict):
     rows = [
         ("behavior", f"{summary['behavior']} ({summary['kind']}, {summary['file']})"),
         ("world", f"{summary['world']}, seed {summary['seed']}"),
-        (
-            "simulated",
-            f"{summary['sim_time']:.2f} s in {summary['steps']} steps (dt = {summary['dt']:.6g} s)",
-        ),
+        ("simulated", simulated(summary)),
         (
             "wall time",
             f"{summary['wall_time']:.3f} s" + (f", {rtf:,.0f}× real time" if rtf else ""),
@@ -123,7 +127,9 @@ def render_summary(summary: dict):
     if summary["interrupted"]:
         rows.append(("interrupted", "yes: summary so far"))
     for key, value in rows:
-        head.add_row(key, Text(value))  # names from files are text, never markup
+        # Names from files are text, never markup, and escaped as diagnostics escape them
+        # (a file name's ESC or U+202E would reach the terminal raw).
+        head.add_row(key, Text(printable(value)))
     key = "states" if summary["kind"] == "fsm" else "leaves"
     table = Table(box=box.SIMPLE_HEAD, header_style="bold")
     table.add_column("state" if key == "states" else "leaf")
