@@ -224,3 +224,19 @@ def test_a_replayed_trace_table_escapes_its_file_name(hostile):
     result = invoke("trace", trace)
     assert result.exit_code == 0
     assert result.output.splitlines()[0].strip() == SHOWN.removesuffix(".yaml") + ".jsonl"
+
+
+def test_the_readme_names_only_options_its_commands_have():
+    """The README said `--no-coverage` of compare and sweep; sweep has none."""
+    import re
+
+    from roombactl.cli import main
+
+    readme = Path("README.md").read_text(encoding="utf-8")
+    names = "|".join(main.commands)
+    found = re.findall(rf"`(?:roombactl )?({names}) (--[a-z][a-z-]*)", readme)
+    assert ("compare", "--no-coverage") in found
+    for command, option in found:
+        params = main.commands[command].params
+        options = {o for p in params for o in (*p.opts, *p.secondary_opts)}
+        assert option in options, f"README: `{command} {option}`"
