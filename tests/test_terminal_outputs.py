@@ -240,3 +240,43 @@ def test_the_readme_names_only_options_its_commands_have():
         params = main.commands[command].params
         options = {o for p in params for o in (*p.opts, *p.secondary_opts)}
         assert option in options, f"README: `{command} {option}`"
+
+
+def _block_after(page: str, command: str) -> list[str]:
+    """The output lines a doc page shows under ``$ COMMAND`` (up to the next ``$`` or the
+    block's end)."""
+    lines = Path(page).read_text(encoding="utf-8").splitlines()
+    start = lines.index(f"$ {command}") + 1
+    shown = []
+    for text in lines[start:]:
+        if text.startswith(("$ ", "```")):
+            break
+        shown.append(text)
+    return shown
+
+
+def test_the_readme_cliff_diagnostics_are_what_validate_prints():
+    import importlib.metadata
+
+    try:
+        importlib.metadata.distribution("roombactl-cliff")
+        pytest.skip("the README shows the example package not installed")
+    except importlib.metadata.PackageNotFoundError:
+        pass
+    command = (
+        "roombactl validate docs/examples/roombactl-cliff/cliff.yaml    # not installed: exit 1"
+    )
+    shown = [x for x in _block_after("README.md", command) if x != "..."]
+    assert len(shown) == 3
+    result = invoke("validate", "docs/examples/roombactl-cliff/cliff.yaml")
+    assert result.exit_code == 1
+    printed = result.output.splitlines()
+    assert all(line in printed for line in shown), shown
+
+
+def test_checks_md_shows_each_run_warning_on_one_line():
+    command = "roombactl run tests/fixtures/bt_all_sequences.yaml --duration 120"
+    shown = [x for x in _block_after("docs/checks.md", command) if x != "..."]
+    assert len(shown) == 3 and all(x.startswith("⚠ ") for x in shown)
+    result = invoke("run", "tests/fixtures/bt_all_sequences.yaml", "--duration", "120")
+    assert result.output.splitlines()[-3:] == shown
