@@ -683,10 +683,11 @@ def _check_steps(prepared, duration, file: str = "") -> None:
 
 
 def _say_partial(path: str, steps: int, what: str) -> None:
+    from roombactl.sim.compare import counted
     from roombactl.sim.outputs import display_name
 
     click.echo(
-        f"interrupted: {display_name(path)} holds the {steps} steps run so far ({what})",
+        f"interrupted: {display_name(path)} holds the {counted(steps, 'step')} run so far ({what})",
         err=True,
     )
 
@@ -736,6 +737,8 @@ def trace(
         raise click.BadParameter(
             "must be a positive number of seconds, below 1e9", param_hint="--every"
         )
+    if every is not None and fmt != "table":  # never silently ignored
+        raise click.UsageError("--every spaces the table's rows: it applies to --format table only")
     output = output or STDOUT
     _check_output_dir(output, "--output")
     replay = file.endswith(".jsonl")

@@ -280,3 +280,26 @@ def test_checks_md_shows_each_run_warning_on_one_line():
     assert len(shown) == 3 and all(x.startswith("⚠ ") for x in shown)
     result = invoke("run", "tests/fixtures/bt_all_sequences.yaml", "--duration", "120")
     assert result.output.splitlines()[-3:] == shown
+
+
+def test_trace_every_with_another_format_is_a_usage_error():
+    for fmt in ("csv", "jsonl"):
+        args = ["--duration", "1", "--every", "0.5", "--format", fmt]
+        result = invoke("trace", "behaviors/fsm.yaml", *args)
+        assert result.exit_code == 2
+        assert "--every" in result.stderr and "--format table" in result.stderr
+    assert invoke("trace", "behaviors/fsm.yaml", "--duration", "1", "--every", "0.5").exit_code == 0
+
+
+def test_one_step_is_one_step_not_one_steps(tmp_path):
+    result = invoke("run", "behaviors/fsm.yaml", "--duration", "0.0167")
+    assert result.exit_code == 0
+    assert "0.02 s in 1 step (dt = 0.0166667 s)" in result.output
+    trace = tmp_path / "t.jsonl"
+    args = ["--duration", "0.0167", "--trace-out", str(trace)]
+    assert invoke("run", "behaviors/fsm.yaml", *args).exit_code == 0
+    header = trace.read_text().splitlines()[0]
+    trace.write_text(header + "\n")  # cut short: no row, no trailer
+    result = invoke("trace", str(trace))
+    assert result.exit_code == 1
+    assert "the trace ends after 0 of its 1 step, with no trailer" in result.stderr

@@ -27,6 +27,7 @@ import math
 import re
 from typing import IO, Any
 
+from ..compare import counted
 from .records import COLUMNS, RunEnd, Sink, TraceInfo, value_text
 
 TRAILER_KEY = "roombactl_trace_end"
@@ -232,7 +233,7 @@ def _trailer_problem(trailer: dict, header: dict) -> tuple[str, str] | None:
     ended = trailer.get("interrupted", True) or trailer.get("finished", False)
     if not ended and trailer["steps"] != header["steps"]:
         return "steps", (
-            f"a run neither finished nor interrupted has all its {header['steps']} steps"
+            f"a run neither finished nor interrupted has all its {counted(header['steps'], 'step')}"
         )
     return None
 
@@ -348,8 +349,8 @@ def read_jsonl(path: str):
         if not ended and expected != header["steps"]:
             raise TraceError(
                 path, number, 1,
-                f"the trace ends after {expected} of its {header['steps']} steps, with no "
-                "trailer: the file was cut short",
+                f"the trace ends after {expected} of its {counted(header['steps'], 'step')}, "
+                "with no trailer: the file was cut short",
             )  # fmt: skip
         if not ended:  # an older complete trace
             header.update(_ending({TRAILER_KEY: 1, "interrupted": False, "steps": expected}))

@@ -60,7 +60,10 @@ def summarize(result: RunResult) -> dict:
 
 def simulated(summary: dict) -> str:
     """``60.00 s in 3600 steps (dt = 0.0166667 s)``."""
-    return f"{summary['sim_time']:.2f} s in {summary['steps']} steps (dt = {summary['dt']:.6g} s)"
+    from ..compare import counted
+
+    steps = counted(summary["steps"], "step")
+    return f"{summary['sim_time']:.2f} s in {steps} (dt = {summary['dt']:.6g} s)"
 
 
 def heading_degrees(theta: float) -> float:
