@@ -54,6 +54,7 @@ if TYPE_CHECKING:
         validate,
     )
     from roombactl.sim.api_commands import Graph, compile, graph, sweep, test
+    from roombactl.sim.outputs import OutputError
     from roombactl.sim.specs.command import TestReport
     from roombactl.sim.sweep import Sweep
 
@@ -66,6 +67,7 @@ _LAZY = {
     **dict.fromkeys(["Comparison", "Prepared", "RunResult", "TraceRow"], "roombactl.sim.api"),
     **dict.fromkeys(["sweep", "graph", "test", "compile", "Graph"], "roombactl.sim.api_commands"),
     "Sweep": "roombactl.sim.sweep",
+    "OutputError": "roombactl.sim.outputs",
     "TestReport": "roombactl.sim.specs.command",
     **dict.fromkeys(["Controller", "Robot"], "roombactl.engine.runtime"),
     **dict.fromkeys(["ExtensionError", "Function", "Sensor"], "roombactl.engine.library"),
@@ -83,6 +85,7 @@ __all__ = [  # the public API: tests/test_api.py checks it matches _LAZY
     "ExtensionError",
     "Function",
     "Graph",
+    "OutputError",
     "Prepared",
     "Robot",
     "RoombactlError",

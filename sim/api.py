@@ -136,6 +136,23 @@ def _window(window: object) -> tuple[float, float] | None:
     return start, end
 
 
+def check_output(parameter: str, path: PathArg) -> str:
+    """An output file, checked before any run as the CLI checks its ``-o``: its folder
+    exists and is writable, and it is no folder (sim.outputs.check_writable), else a
+    UsageError naming the parameter (``output='/nonexist/x.png': cannot write: no such
+    folder``), not an error from deep inside the writer once the work is done."""
+    from roombactl.engine.errors import UsageError
+
+    from .outputs import OutputError, check_writable
+
+    text = options.path(parameter, path)
+    try:
+        check_writable(text)
+    except OutputError as exc:
+        raise UsageError(f"{parameter}={path!r}: cannot write: {exc.reason}") from None
+    return text
+
+
 STDIN_NAME = "<stdin>"  # ... is called this in diagnostics
 
 
@@ -651,7 +668,7 @@ def plot(
     path: PathArg | Prepared,
     *,
     kind: str = "path",
-    output: str | None = None,
+    output: PathArg | None = None,
     duration: float | None = None,
     seed: int | None = None,
     overrides: Overrides | None = None,
@@ -661,7 +678,8 @@ def plot(
 ) -> Figure:
     """Draw a run like ``roombactl plot``: ``kind`` is path, coverage or timeline. Returns
     the matplotlib Figure (a notebook shows it); with ``output`` (.png or .svg) it is also
-    written there. A path ending in .jsonl is a trace written by ``run --trace-out``."""
+    written there, atomically (checked before the run: a UsageError if its folder is
+    missing or not writable). A path ending in .jsonl is a trace written by ``run --trace-out``."""
     from roombactl.engine.errors import UsageError
 
     from .observe import plot as plotting
@@ -670,6 +688,8 @@ def plot(
     options.number("cell", cell, options.CELL)
     if output is not None and not options.path("output", output).lower().endswith(plotting.FORMATS):
         raise UsageError(f"output={output!r}: must end in .png or .svg")
+    if output is not None:
+        output = check_output("output", output)
     if not isinstance(path, Prepared):
         path = options.path("path", path)
     if isinstance(path, str) and path.endswith(".jsonl"):
@@ -694,7 +714,7 @@ def plot(
     if "matplotlib.pyplot" in sys.modules:  # hand the figure over: pyplot must not keep it
         sys.modules["matplotlib.pyplot"].close(fig)
     if output is not None:
-        fig.savefig(output, dpi=plotting.DPI)
+        plotting.save(fig, output)  # atomic, as the CLI writes it (OutputError if it fails)
     from .observe.notebook import show_figures_inline
 
     show_figures_inline()

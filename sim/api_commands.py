@@ -25,6 +25,7 @@ from .api import (
     _check_executor,
     _paths,
     _seed_list,
+    check_output,
     generated_loop,
     prepare,
     validated,
@@ -196,7 +197,7 @@ def test(
     if jobs is not None:
         options.number("jobs", jobs, options.JOBS)
     full, coverage = options.flag("full", full), options.flag("coverage", coverage)
-    out = options.path("junit", junit) if junit is not None else None
+    out = check_output("junit", junit) if junit is not None else None  # before any run
     try:
         report = run_tests(targets, jobs=jobs, full=full, coverage=coverage)
     except NoSpecs as exc:

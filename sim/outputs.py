@@ -28,7 +28,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import IO, Any
 
-from roombactl.engine.errors import printable
+from roombactl.engine.errors import RoombactlError, printable
 
 from .interrupts import register_cleanup, unregister
 
@@ -45,7 +45,7 @@ WRITE_ERRNOS = {
 }
 
 
-class OutputError(Exception):
+class OutputError(RoombactlError):
     """An output that cannot be written; ``str()`` is the one-line message."""
 
     def __init__(self, path: str, reason: str) -> None:
