@@ -63,19 +63,42 @@ PathArg = str | os.PathLike[str]
 Overrides = Mapping[str, str | float]
 
 
+def _input(parameter: str, value: object, *, folders: bool = False) -> str:
+    """An input file parameter as text, that exists and can be read as a file (or, with
+    ``folders``, a folder), as the CLI's FILE arguments check it before any work: else a
+    UsageError naming the parameter (``path='nope.yaml': no such file``), not a located
+    diagnostic at ``0:0``, which is no location. ``-`` (standard input) passes."""
+    from roombactl.engine.errors import UsageError
+    from roombactl.engine.loader import file_problem
+
+    path = options.path(parameter, value)
+    if path == STDIN:
+        return path
+    if not os.path.exists(path):
+        missing = "no such file or folder" if folders else "no such file"
+        raise UsageError(f"{parameter}={value!r}: {missing}")
+    if not (folders and os.path.isdir(path)) and file_problem(path):
+        raise UsageError(f"{parameter}={value!r}: {file_problem(path)}")
+    return path
+
+
 def _paths(
-    paths: PathArg | Sequence[PathArg], *, parameter: str = "paths", required: bool = True
+    paths: PathArg | Sequence[PathArg],
+    *,
+    parameter: str = "paths",
+    required: bool = True,
+    folders: bool = False,
 ) -> list[str]:
     """One path is one file: a string is a sequence too, of one-letter "files". At least
-    one if ``required``, as the CLI's FILES... (each a path, else a UsageError naming it:
-    ``paths[1]``)."""
+    one if ``required``, as the CLI's FILES... (each an input as ``_input`` checks it, else
+    a UsageError naming it: ``paths[1]``)."""
     from roombactl.engine.errors import UsageError
 
     if isinstance(paths, str | os.PathLike):
-        return [options.path(parameter, paths)]
+        return [_input(parameter, paths, folders=folders)]
     if not isinstance(paths, Sequence):
         options.path(parameter, paths)  # (raises: not a path, nor a list of them)
-    files = [options.path(f"{parameter}[{i}]", path) for i, path in enumerate(paths)]
+    files = [_input(f"{parameter}[{i}]", path, folders=folders) for i, path in enumerate(paths)]
     if not files and required:
         raise UsageError(f"{parameter}={paths!r}: no files given")
     return files
@@ -192,8 +215,9 @@ def prepare(
     path: PathArg, *, overrides: Overrides | None = None, world: str | None = None
 ) -> Prepared:
     """Load, validate and resolve the world. Raises BehaviorFileError with every problem.
-    ``path`` ``-`` reads standard input (its world file, if any, is relative to here)."""
-    path = options.path("path", path)
+    ``path`` ``-`` reads standard input (its world file, if any, is relative to here); a
+    missing file is a UsageError, as the CLI's."""
+    path = _input("path", path)
     behavior = validated(path, overrides)
     base = Path(".") if path == STDIN else Path(path).parent
     resolved = load_world(
@@ -691,7 +715,7 @@ def plot(
     if output is not None:
         output = check_output("output", output)
     if not isinstance(path, Prepared):
-        path = options.path("path", path)
+        path = _input("path", path)
     if isinstance(path, str) and path.endswith(".jsonl"):
         data = plot_data_from_trace(
             path, world=world, cell=cell, window=window, track_first=kind == "coverage"
@@ -817,7 +841,7 @@ def plot_data_from_trace(
     from .observe.table import replay_jsonl
 
     checkpoints, window = _check_checkpoints(checkpoints), _window(window)
-    header, rows = read_jsonl(options.path("path", path))
+    header, rows = read_jsonl(_input("path", path))
     if radius is None:
         radius = float(header.get("radius", 0.17))  # traces before 0.1 did not say
     recorder = PathRecorder()

@@ -23,6 +23,7 @@ from .api import (
     PathArg,
     _check_checkpoints,
     _check_executor,
+    _input,
     _paths,
     _seed_list,
     check_output,
@@ -101,7 +102,7 @@ def sweep(
     from .executors import make_executor
     from .packed import Packed
 
-    file = options.path("path", path)
+    file = _input("path", path)
     seed_list = _seed_list(seeds)
     # (the range only: the file's dt is checked as it runs; a float, as --duration's, for
     # to_json to say what sweep --json says)
@@ -149,7 +150,7 @@ def graph(path: PathArg, *, format: str = "mermaid") -> Graph:
     from roombactl.engine.graph import render
 
     options.choice("format", format, options.GRAPH_FORMATS)
-    behavior = validated(options.path("path", path))
+    behavior = validated(_input("path", path))
     warnings: list[Diagnostic] = []
     text = render(behavior, format, warnings)
     return Graph(format, text, warnings)
@@ -191,7 +192,7 @@ def test(
     """
     from .specs.command import NO_STDIN, NoSpecs, run_tests, write_atomic
 
-    targets = _paths(paths, required=False)
+    targets = _paths(paths, required=False, folders=True)
     if "-" in targets:
         raise UsageError(f"paths[{targets.index('-')}]='-': {NO_STDIN}")
     if jobs is not None:
