@@ -185,6 +185,9 @@ class Prepared:
 
     behavior: ir.Behavior
     world: World
+    # The constants it was prepared with (--set's texts, sorted), for what reports them
+    # (compare's "set"): the behavior holds their values already.
+    overrides: tuple[tuple[str, str], ...] = ()
     # compile_behavior's result per events flag, made once: runs of one Prepared over many
     # seeds compiled it again each (2-3 ms a call, half of a 1 s run). Never pickled, and
     # dataclasses.replace starts it empty, so a changed behavior is compiled anew.
@@ -199,7 +202,14 @@ class Prepared:
         return self._compiled[events]
 
     def __getstate__(self) -> dict:
-        return {"behavior": self.behavior, "world": self.world}
+        return {"behavior": self.behavior, "world": self.world, "overrides": self.overrides}
+
+    def __repr__(self) -> str:
+        # A few words, never the whole IR (several KB): it is quoted in error messages.
+        from roombactl.engine.errors import printable
+
+        behavior = self.behavior
+        return f"<Prepared {behavior.name!r} ({printable(behavior.file)}) in {self.world.name!r}>"
 
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state, _compiled={})
@@ -231,11 +241,35 @@ def prepare(
         # No start given: the world's own default pose (a copy: the checked IR stays as is).
         behavior = replace(behavior, robot=replace(behavior.robot, start="default"))
     check_start(resolved, behavior.robot, behavior.source)
-    prepared = Prepared(behavior, resolved)
+    texts = options.override_texts(overrides) or {}
+    prepared = Prepared(behavior, resolved, tuple(sorted(texts.items())))
     # Compiled now, so that a behavior whose code is past its limit fails validation,
     # located, as every command that prepares it does (its runs use this compile).
     prepared.compiled()
     return prepared
+
+
+def prepared_as_given(
+    path: PathArg | Prepared,
+    overrides: Overrides | None = None,
+    world: str | None = None,
+    *,
+    parameter: str = "path",
+) -> Prepared:
+    """``path`` prepared with ``overrides`` in ``world``, or a Prepared as it is: it holds
+    its constants and its world already, so giving either with one is a UsageError (they
+    were silently ignored)."""
+    if not isinstance(path, Prepared):
+        return prepare(path, overrides=overrides, world=world)
+    given = [name for name, value in (("overrides", overrides), ("world", world)) if value]
+    if given:
+        from roombactl.engine.errors import UsageError
+
+        raise UsageError(
+            f"{parameter}={path!r}: a Prepared has its constants and world already; "
+            f"give {' and '.join(f'{name}=' for name in given)} to prepare() instead"
+        )
+    return path
 
 
 def validated(path: PathArg, overrides: Overrides | None = None) -> ir.Behavior:
@@ -388,9 +422,7 @@ def run(
         raise UsageError(f"hook={hook!r}: expected a function (a BlockHook) or None")
     if seed is not None:
         seed = options.seed(seed)
-    prepared = (
-        path if isinstance(path, Prepared) else prepare(path, overrides=overrides, world=world)
-    )
+    prepared = prepared_as_given(path, overrides, world)
     behavior = prepared.behavior
     if duration is not None:
         duration = options.duration(duration, behavior.dt)
@@ -640,9 +672,33 @@ def _check_executor(executor: object, address: object, jobs: object, chunk: obje
             raise UsageError(f"address={address!r}: {problem}")
 
 
+def _behaviors(paths: PathArg | Prepared | Sequence[PathArg | Prepared]) -> list[str | Prepared]:
+    """compare's ``paths``: one or several, each a file (checked as ``_paths`` checks it)
+    or a Prepared, which runs as it was prepared."""
+    if isinstance(paths, Prepared):
+        return [paths]
+    if isinstance(paths, str | os.PathLike) or not isinstance(paths, Sequence) or not paths:
+        return list(_paths(paths))  # type: ignore[arg-type]  # (refuses a non-path; none)
+    return [p if isinstance(p, Prepared) else _input(f"paths[{i}]", p) for i, p in enumerate(paths)]
+
+
+def _needs_coverage(coverage: bool, cell: float | None, checkpoints: Sequence[float]) -> None:
+    """``cell=`` and ``checkpoints=`` only say how coverage is measured: given with
+    ``coverage=False`` they are a usage error (as --cell and --coverage-at with
+    --no-coverage), never silently ignored."""
+    from roombactl.engine.errors import UsageError
+
+    if coverage:
+        return
+    if checkpoints:
+        raise UsageError(f"checkpoints={checkpoints!r}: reports coverage: it needs coverage=True")
+    if cell is not None:
+        raise UsageError(f"cell={cell!r}: sizes coverage's cells: it needs coverage=True")
+
+
 @api_names
 def compare(
-    paths: PathArg | Sequence[PathArg],
+    paths: PathArg | Prepared | Sequence[PathArg | Prepared],
     *,
     seeds: Iterable[int] | str = range(10),
     duration: float = 600.0,
@@ -654,35 +710,47 @@ def compare(
     chunk: int | None = None,
     cell: float | None = None,
     checkpoints: Sequence[float] = (),
+    coverage: bool = True,
+    engine: str = "auto",
 ) -> Comparison:
     """Every behavior on every seed (``"0-9"`` or any iterable of seeds), like
     ``roombactl compare``: coverage at the checkpoints (default 60 s, 300 s and the end),
-    bumps, distance, time shares and run faults. ``jobs`` processes (None: all cores), on
-    the ``executor`` (``local`` or ``dask``, at ``address``), ``chunk`` seeds per task:
-    the figures are the same whatever they are. Raises BehaviorFileError for a bad file."""
+    bumps, distance, time shares and run faults. ``paths``: files, or Prepared behaviors
+    (``prepare``), which run with their own constants and world (``overrides`` and
+    ``world`` apply to files). ``coverage=False`` skips floor coverage (--no-coverage:
+    much faster). ``engine``: ``auto`` (default, as --engine: fast when numba is there
+    and the work is long), ``python`` or ``fast``; the figures are the same on each.
+    ``jobs`` processes (None: all cores), on the ``executor`` (``local`` or ``dask``, at
+    ``address``), ``chunk`` seeds per task: the figures are the same whatever they are.
+    Raises BehaviorFileError for a bad file."""
     from . import compare as cmp
     from .coverage_options import DEFAULT_CELL
     from .executors import make_executor
 
     seed_list = _seed_list(seeds)
-    files = _paths(paths)
+    given = _behaviors(paths)
+    for i, item in enumerate(given):
+        if isinstance(item, Prepared):
+            where = "paths" if isinstance(paths, Prepared) else f"paths[{i}]"
+            prepared_as_given(item, overrides, world, parameter=where)
     duration = options.duration(duration)  # (the range only: each file has its dt)
     _check_executor(executor, address, jobs, chunk)
+    options.choice("engine", engine, options.ENGINES)
+    coverage = options.flag("coverage", coverage)
+    _needs_coverage(coverage, cell, checkpoints)
     if cell is not None:
         options.number("cell", cell, options.CELL)
     settings = cmp.Settings(
         duration,
         world,
-        DEFAULT_CELL if cell is None else float(cell),
+        (DEFAULT_CELL if cell is None else float(cell)) if coverage else None,
         cmp.default_checkpoints(duration, _check_checkpoints(checkpoints)),
     )
-    outcome = cmp.run_all(
-        files,
-        seed_list,
-        settings,
-        overrides=options.override_texts(overrides),
-        executor=make_executor(executor, jobs=jobs, address=address),
-        chunk=chunk,
+    variants, prepared = cmp.variants_of(given, settings, options.override_texts(overrides))
+    settings = cmp.resolve_engine(settings, engine, prepared, len(seed_list))
+    chosen = make_executor(executor, jobs=jobs, address=address)
+    outcome = cmp.completed(
+        cmp.run_variants(variants, prepared, seed_list, settings, chosen, chunk=chunk)
     )
     return Comparison(list(outcome.aggregates), seed_list, duration, settings, outcome)
 
@@ -721,9 +789,7 @@ def plot(
             path, world=world, cell=cell, window=window, track_first=kind == "coverage"
         )
     else:
-        prepared = (
-            path if isinstance(path, Prepared) else prepare(path, overrides=overrides, world=world)
-        )
+        prepared = prepared_as_given(path, overrides, world)
         data = plot_data(
             prepared,
             duration=duration,

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 from roombactl.engine.errors import ExecutorLost, SimulationError, UsageError
+from roombactl.engine.inputs import Naming
 from roombactl.engine.limits import BEHAVIOR, seed_problem
 
 from .coverage_options import DEFAULT_CELL
@@ -702,8 +703,69 @@ def run_variants(
     return outcome
 
 
+def variants_of(
+    given: Sequence[str | Prepared],
+    settings: Settings,
+    overrides: dict[str, str] | None = None,
+) -> tuple[list[Variant], list[Prepared]]:
+    """The rows of a comparison and their prepared behaviors: each file prepared with
+    ``overrides`` (every problem of every file raised at once, as prepare_all), each
+    Prepared as it is (its own constants and world)."""
+    from .api import Prepared
+
+    fixed = tuple(sorted((overrides or {}).items()))
+    variants = [
+        Variant(g.behavior.file, g.overrides) if isinstance(g, Prepared) else Variant(g, fixed)
+        for g in given
+    ]
+    files = [v for v, g in zip(variants, given, strict=True) if not isinstance(g, Prepared)]
+    made = iter(prepare_all(files, settings))
+    return variants, [g if isinstance(g, Prepared) else next(made) for g in given]
+
+
+def resolve_engine(
+    settings: Settings,
+    engine: str,
+    prepared: Sequence[Prepared | Packed],
+    seed_count: int,
+    naming: Naming = Naming.API,
+) -> Settings:
+    """``settings`` with an engine choice (``python``, ``fast``, ``auto``: --engine,
+    ``engine=``) resolved for the runs of these prepared variants, each over
+    ``seed_count`` seeds (a UsageError if fast cannot be, named as ``naming`` says).
+    Every variant is a compiled loop of its own, each paying its own build: auto weighs
+    the work of the smallest one, not all runs together."""
+    import dataclasses
+    import functools
+
+    from . import fastpath
+    from .packed import Packed, Unpacking
+
+    per_point = [p.steps(settings.duration) * seed_count for p in prepared]
+    packed = bool(prepared) and isinstance(prepared[0], Packed)
+    # (a sweep's points packed: each unpacked only if asked)
+    several: Any = Unpacking(prepared) if packed else list(prepared)  # type: ignore[arg-type]
+    chosen = fastpath.choose(
+        engine,
+        min(per_point, default=0),
+        batch=True,
+        compiled=functools.partial(fastpath.compiled_all, several),
+        sized=functools.partial(fastpath.check_size, several),
+        naming=naming,
+    )
+    return dataclasses.replace(settings, engine=chosen)
+
+
+def completed(outcome: Outcome) -> Outcome:
+    """The outcome of an API call, which returns with every run (or after a Ctrl-C):
+    losing the executor raises ExecutorLost."""
+    if outcome.lost is not None:
+        raise ExecutorLost(outcome.lost)
+    return outcome
+
+
 def run_all(
-    files: Sequence[str],
+    files: Sequence[str | Prepared],
     seeds: Sequence[int],
     settings: Settings,
     *,
@@ -713,19 +775,14 @@ def run_all(
     chunk: int | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> Outcome:
-    """Every file on every seed (the API behind ``roombactl compare``)."""
+    """Every file (or Prepared) on every seed, on ``settings.engine``."""
     from .executors import make_executor
 
-    fixed = tuple(sorted((overrides or {}).items()))
-    variants = [Variant(f, fixed) for f in files]
-    prepared = prepare_all(variants, settings)
+    variants, prepared = variants_of(files, settings, overrides)
     executor = executor or make_executor("local", jobs=jobs)
-    outcome = run_variants(
-        variants, prepared, seeds, settings, executor, chunk=chunk, progress=progress
+    return completed(
+        run_variants(variants, prepared, seeds, settings, executor, chunk=chunk, progress=progress)
     )
-    if outcome.lost is not None:  # an API call that returns has every run (or was Ctrl-C)
-        raise ExecutorLost(outcome.lost)
-    return outcome
 
 
 # -- output ------------------------------------------------------------------------------

@@ -76,3 +76,51 @@ def test_test_takes_folders_and_says_a_missing_path_is_neither():
 def test_a_folder_given_for_a_file_is_a_usage_error(tmp_path):
     message = api_error(roombactl.validate, [tmp_path])
     assert message == f"paths[0]={tmp_path!r}: is a directory, not a file"
+
+
+# -- #16: a Prepared is taken where it makes sense, and said in a few words ----------------
+
+PREPARED = "<Prepared 'roomba-lab-fsm' (behaviors/fsm.yaml) in 'lab'>"
+
+
+def test_a_prepared_says_its_name_file_and_world_in_a_few_words():
+    assert repr(roombactl.prepare(FSM)) == PREPARED
+
+
+def test_compare_takes_prepared_behaviors_among_paths_with_their_own_constants():
+    fast = roombactl.prepare(FSM, overrides={"FORWARD_SPEED": 0.2})
+    found = roombactl.compare([fast, BT], seeds="0-1", duration=5, engine="python")
+    rows = found.to_json()["behaviors"]
+    assert [(r["file"], r["set"], r["runs"]) for r in rows] == [
+        ("behaviors/fsm.yaml", {"FORWARD_SPEED": "0.2"}, 2),
+        ("behaviors/bt.yaml", {}, 2),
+    ]
+    again = roombactl.compare([FSM, BT], seeds="0-1", duration=5, engine="python",
+                              overrides={"FORWARD_SPEED": 0.2})  # fmt: skip
+    assert again.to_json()["behaviors"][0] == rows[0]
+
+
+def test_a_prepared_with_overrides_or_world_is_refused_not_ignored():
+    prepared = roombactl.prepare(FSM)
+    assert api_error(roombactl.compare, [BT, prepared], world="apartment") == (
+        f"paths[1]={PREPARED}: a Prepared has its constants and world already; "
+        "give world= to prepare() instead"
+    )
+    assert api_error(roombactl.run, prepared, overrides={"FORWARD_SPEED": 1}) == (
+        f"path={PREPARED}: a Prepared has its constants and world already; "
+        "give overrides= to prepare() instead"
+    )
+
+
+def test_graph_and_compile_take_a_prepared():
+    prepared = roombactl.prepare(BT, world="apartment")
+    assert roombactl.graph(prepared, format="text").text == roombactl.graph(BT, format="text").text
+    assert roombactl.compile(prepared) == roombactl.compile(BT, world="apartment")
+
+
+def test_sweep_refuses_a_prepared_in_a_few_words():
+    message = api_error(roombactl.sweep, roombactl.prepare(FSM), vary={"FORWARD_SPEED": "0.1,0.2"})
+    assert message == (
+        f"path={PREPARED}: a sweep prepares every grid point from the file itself: give its "
+        "path, and the constants it fixes as overrides="
+    )
