@@ -61,6 +61,8 @@ STDIN = "-"  # a behavior read from standard input ...
 PathArg = str | os.PathLike[str]
 # Constants to override: their values as text (as --set NAME=VALUE) or as numbers.
 Overrides = Mapping[str, str | float]
+# A time span to draw: (START, END) in seconds, or --window's text "START:END".
+Window = tuple[float, float] | str
 
 
 def _input(parameter: str, value: object, *, folders: bool = False) -> str:
@@ -142,13 +144,19 @@ def _check_checkpoints(checkpoints: Sequence[float]) -> tuple[float, ...]:
 
 
 def _window(window: object) -> tuple[float, float] | None:
-    """``window=``: (START, END) in seconds, as --window's START:END (END may be inf)."""
+    """``window=``: (START, END) in seconds, or --window's text ``'START:END'`` (either
+    side may be empty), parsed by its parser (END may be inf)."""
     from roombactl.engine.errors import UsageError
 
-    from .observe.plot import window_problem
+    from .observe.plot import parse_window, window_problem
 
     if window is None:
         return None
+    if isinstance(window, str):
+        try:
+            return parse_window(window)
+        except ValueError as exc:
+            raise UsageError(f"window={window!r}: {exc}") from None
     if not isinstance(window, Sequence) or isinstance(window, str) or len(window) != 2:
         raise UsageError(f"window={window!r}: expected (START, END) in seconds")
     if not all(isinstance(t, numbers.Real) and not isinstance(t, bool) for t in window):
@@ -594,6 +602,7 @@ def trace(
     overrides: Overrides | None = None,
     world: str | None = None,
     variables: Sequence[str] = (),
+    every: float | None = None,
 ) -> list[TraceRow]:
     """Every step of a run, as ``roombactl trace --format csv`` writes it: row k has
     t = k*dt, the pose at the start of step k, the clamped command applied during it,
@@ -601,8 +610,9 @@ def trace(
     in memory (the CLI streams instead). With ``variables`` (behavior-wide variable
     names), each row is a TraceRow with their values as named fields after the nine
     columns (``row.seq``); a name that repeats a column or an earlier variable is
-    ``row._N``, N its index (sim.trace_rows)."""
-    collector = _Collector()
+    ``row._N``, N its index (sim.trace_rows). With ``every`` (seconds, as ``trace
+    --every S``), one row every S seconds: every round(S/dt)-th step from t = 0."""
+    collector = _Collector(_every(every))
     run(
         path,
         sinks=[collector],
@@ -765,39 +775,50 @@ def plot(
     seed: int | None = None,
     overrides: Overrides | None = None,
     world: str | None = None,
-    window: tuple[float, float] | None = None,
+    window: Window | None = None,
     cell: float = 0.01,
+    zoom: bool | None = None,
+    checkpoints: Sequence[float] = (),
 ) -> Figure:
     """Draw a run like ``roombactl plot``: ``kind`` is path, coverage or timeline. Returns
     the matplotlib Figure (a notebook shows it); with ``output`` (.png or .svg) it is also
     written there, atomically (checked before the run: a UsageError if its folder is
-    missing or not writable). A path ending in .jsonl is a trace written by ``run --trace-out``."""
+    missing or not writable). A path ending in .jsonl is a trace written by ``run
+    --trace-out``. ``window``: draw only (START, END) seconds, or ``'START:END'`` as
+    --window. ``zoom`` (--zoom/--no-zoom): frame the drawn path instead of the whole room
+    (None: with a window). ``checkpoints`` (--coverage-at, kind coverage only): the
+    times marked on the coverage curve."""
     from roombactl.engine.errors import UsageError
 
     from .observe import plot as plotting
 
     options.choice("kind", kind, options.PLOT_KINDS)
     options.number("cell", cell, options.CELL)
+    if zoom is not None:
+        zoom = options.flag("zoom", zoom)
+    at = _check_checkpoints(checkpoints)
+    if at and kind != "coverage":  # never silently ignored, as --coverage-at
+        raise UsageError(
+            f"checkpoints={checkpoints!r}: marks checkpoints on the coverage curve: it "
+            "applies to kind='coverage' only"
+        )
     if output is not None and not options.path("output", output).lower().endswith(plotting.FORMATS):
         raise UsageError(f"output={output!r}: must end in .png or .svg")
     if output is not None:
         output = check_output("output", output)
     if not isinstance(path, Prepared):
         path = _input("path", path)
+    first = kind == "coverage"  # (the coverage map says where each cell was first swept)
     if isinstance(path, str) and path.endswith(".jsonl"):
         data = plot_data_from_trace(
-            path, world=world, cell=cell, window=window, track_first=kind == "coverage"
-        )
+            path, world=world, cell=cell, checkpoints=at, window=window, track_first=first,
+            zoom=zoom,
+        )  # fmt: skip
     else:
-        prepared = prepared_as_given(path, overrides, world)
         data = plot_data(
-            prepared,
-            duration=duration,
-            seed=seed,
-            cell=cell,
-            window=window,
-            track_first=kind == "coverage",
-        )
+            prepared_as_given(path, overrides, world), duration=duration, seed=seed, cell=cell,
+            checkpoints=at, window=window, track_first=first, zoom=zoom,
+        )  # fmt: skip
     fig = plotting.render(kind, data)
     import sys
 
@@ -811,14 +832,29 @@ def plot(
     return fig
 
 
+def _every(every: object) -> float | None:
+    """``every=``: seconds between two rows, as --every accepts them."""
+    from roombactl.engine.errors import UsageError
+
+    if every is None:
+        return None
+    real = isinstance(every, numbers.Real) and not isinstance(every, bool)
+    if not (real and 0 < float(every) < 1e9):  # type: ignore[arg-type]  # (a numbers.Real)
+        raise UsageError(f"every={every!r}: must be a positive number of seconds, below 1e9")
+    return float(every)  # type: ignore[arg-type]
+
+
 class _Collector(Sink):
-    def __init__(self) -> None:
+    def __init__(self, every: float | None = None) -> None:
         self.rows: list[TraceRow] = []
+        self.every = every
 
     def start(self, info: TraceInfo) -> None:
         super().start(info)
         self.names, self.dt, self.values = info.names, info.dt, info.values
         self.row = row_type(info.variables)  # the --vars values as fields after the nine
+        # Every step, or one every S seconds as the trace table's --every takes them.
+        self.stride = max(1, round(self.every / info.dt)) if self.every else 1
 
     def step(
         self,
@@ -832,6 +868,8 @@ class _Collector(Sink):
         active: int,
         events: object,
     ) -> None:
+        if k % self.stride:
+            return
         name = self.names[active] if active >= 0 else ""
         cells = (k, k * self.dt, x, y, theta, v, w, bool(bumper), name, *self.values)
         self.rows.append(self.row._make(cells))
@@ -845,7 +883,7 @@ def plot_data(
     seed: int | None = None,
     cell: float = 0.01,
     checkpoints: Sequence[float] = (),
-    window: tuple[float, float] | None = None,
+    window: Window | None = None,
     track_first: bool = True,
     zoom: bool | None = None,
 ) -> PlotData:
@@ -889,7 +927,7 @@ def plot_data_from_trace(
     radius: float | None = None,
     cell: float = 0.01,
     checkpoints: Sequence[float] = (),
-    window: tuple[float, float] | None = None,
+    window: Window | None = None,
     track_first: bool = True,
     zoom: bool | None = None,
     naming: Naming = Naming.API,

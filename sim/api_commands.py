@@ -80,15 +80,18 @@ def sweep(
     chunk: int | None = None,
     cell: float = 0.01,
     checkpoints: Sequence[float] = (),
+    engine: str = "auto",
 ) -> Sweep:
     """Run one behavior on every point of a grid of constant values times every seed, as
     ``roombactl sweep`` does: ``vary`` maps each varied constant to ``"FIRST:LAST:COUNT"``
     (COUNT evenly spaced values, both ends included), ``"V1,V2,..."`` or a list of
     values; several make a grid, the first changing slowest. ``overrides`` fixes other
     constants at every point. ``jobs`` processes (None: all cores), on the ``executor``
-    (``local`` or ``dask``, at ``address``), ``chunk`` seeds per task: the figures are
-    the same whatever they are. Returns a Sweep: a Point per grid point (coverage at the
-    checkpoints, bumps, distance, time shares, faults), ``best`` the index of the point
+    (``local`` or ``dask``, at ``address``), ``chunk`` seeds per task; ``engine``
+    ``auto`` (default, as --engine: fast when numba is there and the work is long),
+    ``python`` or ``fast``: the figures are the same whatever they are. Returns a Sweep:
+    a Point per grid point (coverage at the checkpoints, bumps, distance, time shares,
+    faults), ``best`` the index of the point
     with the highest mean coverage at the end; ``to_json()`` is ``sweep --json``.
 
     >>> found = sweep("behaviors/fsm.yaml", vary={"MOVE_FORWARD_TIME": "1:5:3"},
@@ -96,8 +99,6 @@ def sweep(
     >>> [point.values["MOVE_FORWARD_TIME"] for point in found.points]
     [1.0, 3.0, 5.0]
     """
-    from roombactl.engine.errors import ExecutorLost
-
     from . import compare as cmp
     from . import sweep as sw
     from .executors import make_executor
@@ -114,6 +115,7 @@ def sweep(
     # to_json to say what sweep --json says)
     duration = options.duration(duration)
     _check_executor(executor, address, jobs, chunk)
+    options.choice("engine", engine, options.ENGINES)
     options.number("cell", cell, options.CELL)
     at = _check_checkpoints(checkpoints)
     varies = _varies(vary)
@@ -123,10 +125,11 @@ def sweep(
     sw.check_names(varies, base, fixed)
     variants, _, points = sw.points_of(file, varies, fixed)
     prepared = cmp.prepare_all(variants, settings, points, keep=Packed)  # (sim.packed)
+    settings = cmp.resolve_engine(settings, engine, prepared, len(seed_list))
     chosen = make_executor(executor, jobs=jobs, address=address)
-    outcome = cmp.run_variants(variants, prepared, seed_list, settings, chosen, chunk=chunk)
-    if outcome.lost is not None:  # an API call that returns has every run (or was Ctrl-C)
-        raise ExecutorLost(outcome.lost)
+    outcome = cmp.completed(
+        cmp.run_variants(variants, prepared, seed_list, settings, chosen, chunk=chunk)
+    )
     return sw.Sweep.of(file, base, varies, fixed, prepared, seed_list, settings, outcome)
 
 

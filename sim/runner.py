@@ -105,6 +105,15 @@ class RunResult:
     def sim_time(self) -> float:
         return self.steps * self.dt
 
+    def to_json(self) -> dict:
+        """What ``roombactl run --json`` prints for this run (``json.dumps(..., indent=2)``
+        gives the same text): sim.observe.summary.summarize, which the CLI prints. Its
+        ``coverage`` and ``diagnostics`` are there when the run measured them (the CLI's
+        defaults; ``run(coverage=True, diagnostics=True)``)."""
+        from .observe.summary import summarize
+
+        return summarize(self)
+
     @property
     def finished_time(self) -> float | None:
         """When the final state was entered: the last step's time."""

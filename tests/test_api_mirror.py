@@ -5,8 +5,13 @@ parameter; a Prepared is taken where a path is, and said in a few words."""
 
 from __future__ import annotations
 
+import importlib.util
+import json
+
 import pytest
 import roombactl
+from click.testing import CliRunner
+from roombactl.cli import main
 
 FSM = "behaviors/fsm.yaml"
 BT = "behaviors/bt.yaml"
@@ -123,4 +128,121 @@ def test_sweep_refuses_a_prepared_in_a_few_words():
     assert message == (
         f"path={PREPARED}: a sweep prepares every grid point from the file itself: give its "
         "path, and the constants it fixes as overrides="
+    )
+
+
+# -- #7: what the CLI's options do, the API's parameters do --------------------------------
+
+NUMBA = importlib.util.find_spec("numba") is not None
+
+
+def _without_timings(summary: dict) -> dict:
+    return {k: v for k, v in summary.items() if k not in WALL}
+
+
+WALL = {"wall_time", "real_time_factor", "steps_per_second"}
+
+
+def test_run_result_to_json_is_what_run_json_prints():
+    cli = CliRunner().invoke(main, ["run", FSM, "--duration", "20", "--seed", "3", "--json",
+                                    "--engine", "python"])  # fmt: skip
+    assert cli.exit_code == 0, cli.output
+    result = roombactl.run(FSM, duration=20, seed=3, coverage=True, diagnostics=True)
+    printed = json.loads(json.dumps(result.to_json(), indent=2))
+    assert _without_timings(printed) == _without_timings(json.loads(cli.output))
+    assert printed["bumps"] == result.bumps and "coverage" in printed
+
+
+@pytest.mark.skipif(not NUMBA, reason="needs the [fast] extra")
+def test_compare_on_the_fast_engine_gives_the_python_engine_s_figures():
+    python = roombactl.compare([FSM, BT], seeds="0-2", duration=30, engine="python")
+    fast = roombactl.compare([FSM, BT], seeds="0-2", duration=30, engine="fast")
+    assert (python.settings.engine, fast.settings.engine) == ("python", "fast")
+    assert fast.to_json() == python.to_json()
+
+
+@pytest.mark.skipif(not NUMBA, reason="needs the [fast] extra")
+def test_sweep_on_the_fast_engine_gives_the_python_engine_s_figures():
+    vary = {"MOVE_FORWARD_TIME": "1,3"}
+    python = roombactl.sweep(FSM, vary=vary, seeds="0-1", duration=20, engine="python")
+    fast = roombactl.sweep(FSM, vary=vary, seeds="0-1", duration=20, engine="fast")
+    assert fast.to_json() == python.to_json()
+
+
+def test_compare_and_sweep_default_to_auto_as_the_cli():
+    import inspect
+
+    for call in (roombactl.compare, roombactl.sweep):
+        assert inspect.signature(call).parameters["engine"].default == "auto"
+    assert inspect.signature(roombactl.run).parameters["engine"].default == "python"
+
+
+def test_fast_without_numba_is_named_as_the_api_names_it(monkeypatch):
+    from roombactl.sim import fastpath
+
+    monkeypatch.setattr(fastpath, "available", lambda: False)
+    assert api_error(roombactl.compare, [FSM], seeds="0", duration=1, engine="fast") == (
+        "engine='fast' needs numba: pip install 'roombactl[fast]' (or use engine='python')"
+    )
+    found = roombactl.compare([FSM], seeds="0", duration=1)  # auto: CPython, quietly
+    assert found.settings.engine == "python"
+
+
+def test_compare_without_coverage_as_no_coverage():
+    found = roombactl.compare([FSM], seeds="0-1", duration=10, coverage=False, engine="python")
+    payload = found.to_json()
+    assert (payload["coverage"], payload["cell"], payload["checkpoints"]) == (False, None, [])
+    assert payload["behaviors"][0]["coverage"] == {}
+    assert api_error(roombactl.compare, [FSM], coverage=False, checkpoints=[5]) == (
+        "checkpoints=[5]: reports coverage: it needs coverage=True"
+    )
+    assert api_error(roombactl.compare, [FSM], coverage=False, cell=0.05) == (
+        "cell=0.05: sizes coverage's cells: it needs coverage=True"
+    )
+
+
+def test_trace_every_keeps_one_row_every_s_seconds():
+    rows = roombactl.trace(FSM, duration=3, every=0.5)
+    assert [row.t for row in rows] == pytest.approx([0.0, 0.5, 1.0, 1.5, 2.0, 2.5])
+    every_step = roombactl.trace(FSM, duration=3)
+    assert rows == every_step[::30]  # (dt = 1/60 s: a row every 30 steps)
+
+
+def test_plot_checkpoints_mark_the_coverage_curve_only():
+    roombactl.plot(FSM, duration=5, kind="coverage", checkpoints=[2])
+    assert api_error(roombactl.plot, FSM, duration=5, checkpoints=[2]) == (
+        "checkpoints=[2]: marks checkpoints on the coverage curve: it applies to "
+        "kind='coverage' only"
+    )
+
+
+def test_plot_zoom_frames_the_path_or_the_room():
+    def x_span(figure) -> float:
+        low, high = figure.axes[0].get_xlim()
+        return high - low
+
+    room = roombactl.plot(FSM, duration=5, window=(1, 3), zoom=False)
+    zoomed = roombactl.plot(FSM, duration=5, window=(1, 3), zoom=True)
+    default = roombactl.plot(FSM, duration=5, window=(1, 3))
+    assert x_span(zoomed) < x_span(room)
+    assert x_span(default) == x_span(zoomed)  # (a window zooms unless told not to)
+
+
+# -- #17: window= takes --window's text ----------------------------------------------------
+
+
+def test_plot_window_takes_the_cli_s_start_end_text():
+    def x_span(figure) -> float:
+        low, high = figure.axes[0].get_xlim()
+        return high - low
+
+    text = roombactl.plot(FSM, duration=5, window="1:3")
+    assert x_span(text) == x_span(roombactl.plot(FSM, duration=5, window=(1, 3)))
+    open_ended = roombactl.plot(FSM, duration=5, window="1:")
+    assert x_span(open_ended) == x_span(roombactl.plot(FSM, duration=5, window=(1, 5)))
+    assert api_error(roombactl.plot, FSM, window="5:1") == (
+        "window='5:1': the window needs 0 <= START < END"
+    )
+    assert api_error(roombactl.plot, FSM, window="0-5") == (
+        "window='0-5': expected START:END in seconds, e.g. 3:25"
     )
