@@ -13,6 +13,8 @@ from __future__ import annotations
 import math
 import textwrap
 from array import array
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -204,8 +206,22 @@ def window_problem(t0: float, t1: float) -> str:
     return ""
 
 
+@contextmanager
+def literal_text() -> Iterator[None]:
+    """Every text made inside (titles, legends, axis and colorbar labels, tick labels,
+    annotations) is drawn as written: names come from files, and matplotlib would read
+    ``$...$`` in them as mathtext (a traceback, or a mangled title) and a TeX setting in
+    the user's matplotlibrc would send them through LaTeX. A Text keeps the setting it
+    was made with, so figures are built, and saved, inside this."""
+    import matplotlib as mpl
+
+    with mpl.rc_context({"text.parse_math": False, "text.usetex": False}):
+        yield
+
+
 def _figure(size: tuple[float, float], layout: str):
-    """A figure of its own (no pyplot, no global backend): see the module doc."""
+    """A figure of its own (no pyplot, no global backend): see the module doc. Build it
+    inside ``literal_text``."""
     from matplotlib.figure import Figure
 
     return Figure(figsize=size, dpi=DPI, layout=layout)
@@ -229,7 +245,7 @@ def save(fig, output: str) -> str:
     fmt = picture_format(output)
     if fmt is None:
         raise ValueError("the output file must end in .png or .svg")
-    with atomic_output(output, binary=True) as stream:
+    with literal_text(), atomic_output(output, binary=True) as stream:
         fig.savefig(stream, format=fmt, dpi=DPI)
     return output
 
@@ -556,8 +572,9 @@ def render(kind: str, data: PlotData):
     in a notebook, display it as the cell's value)."""
     options.choice("kind", kind, KINDS)
     layout = "compressed" if kind == "path" else "constrained"  # fixed aspect: compressed
-    fig = _figure(figure_size(kind, data), layout)
-    {"path": draw_path, "coverage": draw_coverage, "timeline": draw_timeline}[kind](data, fig)
+    with literal_text():
+        fig = _figure(figure_size(kind, data), layout)
+        {"path": draw_path, "coverage": draw_coverage, "timeline": draw_timeline}[kind](data, fig)
     return fig
 
 
@@ -578,6 +595,11 @@ def draw_compare(curves: dict[str, dict], output: str, title: str = "") -> str:
 
 def compare_figure(curves: dict[str, dict], title: str = ""):
     """The ``Figure`` that draw_compare writes."""
+    with literal_text():
+        return _compare_figure(curves, title)
+
+
+def _compare_figure(curves: dict[str, dict], title: str):
     fig = _figure((9.0, 5.0), "constrained")
     ax = fig.add_subplot(1, 1, 1)
     for i, (label, curve) in enumerate(curves.items()):

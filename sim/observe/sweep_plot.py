@@ -8,7 +8,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from .palette import PALETTE
-from .plot import DPI, picture_format, save
+from .plot import DPI, literal_text, picture_format, save
 
 
 def draw_sweep(
@@ -27,6 +27,21 @@ def draw_sweep(
         raise ValueError("the output file must end in .png or .svg")
     if len(names) not in (1, 2):
         raise ValueError("a sweep plot shows one or two varied constants")
+    with literal_text():  # constant names and the title come from files
+        fig = sweep_figure(names, values, stats, best=best, title=title, ylabel=ylabel)
+    return save(fig, output)  # atomic: never half a picture
+
+
+def sweep_figure(
+    names: Sequence[str],
+    values: Sequence[dict[str, float]],
+    stats: Sequence[dict],
+    *,
+    best: int | None,
+    title: str,
+    ylabel: str,
+):
+    """The ``Figure`` that draw_sweep writes (build it inside ``literal_text``)."""
     from matplotlib.figure import Figure
 
     # A Figure of its own (no pyplot state), written whole or not at all.
@@ -38,7 +53,7 @@ def draw_sweep(
     else:
         _heat(fig, ax, names, values, mean, best, ylabel)
     ax.set_title(title, fontsize=11)
-    return save(fig, output)  # atomic: never half a picture
+    return fig
 
 
 def _line(ax, name, values, stats, mean, best, ylabel) -> None:
