@@ -80,9 +80,16 @@ def path(parameter: str, value: object) -> str:
 def flag(parameter: str, value: object) -> bool:
     """A switch (``strict=``, ``full=``): True or False (numpy's too), not any value that
     is merely truthy (``full='no'`` ran the full runs)."""
-    if isinstance(value, bool) or type(value).__name__ == "bool_":  # (numpy.bool_)
+    if is_bool(value):
         return bool(value)
     _wrong(parameter, value, "True or False")
+
+
+def is_bool(value: object) -> bool:
+    """Whether ``value`` is True or False: a bool, or numpy's (numpy.bool, numpy.bool_
+    before numpy 2; numpy is not imported)."""
+    kind = type(value)
+    return kind is bool or (kind.__module__ == "numpy" and kind.__name__ in ("bool", "bool_"))
 
 
 def items(parameter: str, value: object, what: str) -> Sequence:
@@ -180,6 +187,7 @@ __all__ = [
     "choice",
     "duration",
     "flag",
+    "is_bool",
     "items",
     "number",
     "override_texts",
