@@ -27,23 +27,29 @@ class Range:
         """Why ``value`` is out of range, or ''."""
         below = value <= self.low if self.open_low else value < self.low
         if below or value > self.high or (self.whole and value != int(value)):
-            return f"must be {self.text()}, got {_number(value)}"
+            return f"must be {self.text()}, got {number_text(value)}"
         return ""
 
     def text(self) -> str:
         unit = f" {self.unit}" if self.unit else ""
         low = "greater than" if self.open_low else "from"
         if self.open_low:
-            return f"{low} {_number(self.low)} and at most {_number(self.high)}{unit}"
-        return f"{low} {_number(self.low)} to {_number(self.high)}{unit}"
+            return f"{low} {number_text(self.low)} and at most {number_text(self.high)}{unit}"
+        return f"{low} {number_text(self.low)} to {number_text(self.high)}{unit}"
 
 
-def _number(value: float) -> str:
+def number_text(value: float) -> str:
+    """``value`` as short as %g makes it, with as many more digits as tell it from its
+    neighbours: a refused 1000001 must not read as the limit 1e+06 it passes."""
     if isinstance(value, int):  # exact, and no float overflow for a 400-digit seed
         text = str(abs(value))
         sign = "-" if value < 0 else ""
         return sign + (text if len(text) <= 19 else f"{text[0]}.{text[1:4]}e+{len(text) - 1}")
-    return f"{value:g}"
+    for digits in range(6, 17):
+        text = f"{value:.{digits}g}"
+        if float(text) == value or value != value:
+            return text
+    return f"{value:.17g}"
 
 
 # The contact code sub-steps a move so that no step jumps more than half the robot's
@@ -59,15 +65,16 @@ def run_length_problem(duration: float, dt: float | None = None) -> str:
     API's ``duration=``) is refused, or '': the range of a file's sim.duration, and with
     the behavior's ``dt`` known, at least one step and at most MAX_STEPS, as for a file."""
     if not math.isfinite(duration):
-        return f"must be a finite number of seconds, got {duration:g}"
+        return f"must be a finite number of seconds, got {number_text(duration)}"
     problem = BEHAVIOR["sim.duration"].problem(duration)
     if problem or dt is None:
         return problem
     if round(duration / dt) < 1:
-        return f"{duration:g} s is shorter than one step (dt = {dt:g} s)"
+        return f"{number_text(duration)} s is shorter than one step (dt = {dt:g} s)"
     if duration / dt > MAX_STEPS:
         return (
-            f"{duration:g} s at dt = {dt:g} s is {duration / dt:.3g} steps, more than {MAX_STEPS:,}"
+            f"{number_text(duration)} s at dt = {dt:g} s is {duration / dt:.3g} steps,"
+            f" more than {MAX_STEPS:,}"
         )
     return ""
 

@@ -20,7 +20,7 @@ import numbers
 from collections.abc import Sequence
 from typing import NoReturn
 
-from .limits import Range
+from .limits import Range, number_text
 
 ENGINES = ("python", "fast", "auto")
 EXECUTORS = ("local", "dask")
@@ -58,7 +58,8 @@ def number(input: str, value: object, allowed: Range) -> None:
         wanted = "a whole number" if allowed.whole else "a number"
         raise inputs.problem(input, f"must be {wanted}", value=_given(value))
     if not math.isfinite(float(value)):  # (Range.problem lets NaN through: NaN < x is False)
-        raise inputs.problem(input, f"must be {allowed.text()}, got {value}", value=_given(value))
+        got = number_text(float(value))
+        raise inputs.problem(input, f"must be {allowed.text()}, got {got}", value=_given(value))
     problem = allowed.problem(value)  # type: ignore[arg-type]  # (a numbers.Real)
     if problem:
         raise inputs.problem(input, problem, value=_given(value))

@@ -1,0 +1,54 @@
+"""Range messages show the value given, told apart from the limit (%g printed 1000001 as
+1e+06, the limit it passes), in the CLI, the API and files alike."""
+
+from __future__ import annotations
+
+import pytest
+import roombactl
+from click.testing import CliRunner
+from roombactl.cli import main
+from roombactl.engine.limits import BEHAVIOR, Range, number_text
+
+FSM = "behaviors/fsm.yaml"
+LIMIT = "must be greater than 0 and at most 1e+06 s"
+
+
+@pytest.mark.parametrize(
+    ("value", "text"),
+    [
+        (1000001.0, "1000001"),
+        (1e6 + 0.5, "1000000.5"),
+        (1e6, "1e+06"),  # as short as %g where that is exact
+        (1e-300, "1e-300"),
+        (0.0009, "0.0009"),
+        (1 / 3, "0.3333333333333333"),
+        (float("inf"), "inf"),
+        (float("nan"), "nan"),
+        (10**400, "1.000e+400"),
+    ],
+)
+def test_a_number_is_shown_with_the_digits_that_tell_it_apart(value, text):
+    assert number_text(value) == text
+
+
+def test_a_range_message_shows_the_value_given():
+    assert BEHAVIOR["sim.duration"].problem(1000001.0) == f"{LIMIT}, got 1000001"
+    assert Range(0.001, 1.0, "m").problem(1.0000001) == "must be from 0.001 to 1 m, got 1.0000001"
+
+
+def test_cli_duration_just_past_the_limit():
+    result = CliRunner().invoke(main, ["run", FSM, "--duration", "1000001"])
+    assert result.exit_code == 2
+    assert f"Invalid value for --duration: {LIMIT}, got 1000001\n" in result.output
+
+
+def test_api_duration_just_past_the_limit():
+    with pytest.raises(roombactl.UsageError) as info:
+        roombactl.run(FSM, duration=1000001.0)
+    assert str(info.value) == f"duration=1000001.0: {LIMIT}, got 1000001"
+
+
+def test_a_files_duration_just_past_the_limit(write):
+    path = write("kind: fsm\nname: a\ninitial: A\nstates: {A: {}}\nsim: {duration: 1000001}\n")
+    found = [d.render() for d in roombactl.validate([path])]
+    assert found == [f"{path}:5:17: sim.duration: {LIMIT}, got 1000001"]
