@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from roombactl.engine import options
+from roombactl.engine.limits import run_length_problem
 
 from .palette import FLOOR, NEUTRAL, PALETTE, UNSWEPT, state_colors, unique_names
 from .records import Sink, TraceInfo
@@ -194,15 +195,21 @@ def parse_window(text: str | None) -> tuple[float, float] | None:
         raise ValueError("expected START:END in seconds, e.g. 3:25")
     t0 = float(start) if start.strip() else 0.0
     t1 = float(end) if end.strip() else math.inf
+    if end.strip() and math.isinf(t1):  # (an open end is written as none: 3:)
+        raise ValueError(f"END {run_length_problem(t1)}; leave END out for the run's end")
     if window_problem(t0, t1):
         raise ValueError(window_problem(t0, t1))
     return t0, t1
 
 
 def window_problem(t0: float, t1: float) -> str:
-    """Why (START, END) is no window, or '' (--window's and the API's window= rule)."""
+    """Why (START, END) is no window, or '' (--window's and the API's window= rule): END
+    ends a run, so it has --duration's range (engine.limits.run_length_problem), unless
+    it is inf, the run's end."""
     if not (t0 >= 0 and t1 > t0 and not math.isnan(t1)):
         return "the window needs 0 <= START < END"
+    if t1 != math.inf and run_length_problem(t1):
+        return f"END {run_length_problem(t1)}"
     return ""
 
 
