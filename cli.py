@@ -364,10 +364,20 @@ def _coverage_options(f):
     return click.option(
         "--cell",
         type=click.FloatRange(min=accepted.CELL.low, max=accepted.CELL.high),
+        callback=_cell_in_range,
         default=0.01,
         show_default=True,
         help="Side of a floor-coverage cell, in metres.",
     )(f)
+
+
+def _cell_in_range(ctx, param, cell):
+    """click's FloatRange lets NaN through (it compares False with both ends), which then
+    failed as 'cannot convert float NaN to integer': the shared range refuses it."""
+    problem = accepted.CELL.problem(cell) if cell is not None else ""
+    if problem:
+        raise click.BadParameter(problem, param_hint="--cell")
+    return cell
 
 
 def _check_cell(prepared, cell) -> None:

@@ -24,9 +24,9 @@ class Range:
     whole: bool = False  # an integer (seeds, counts)
 
     def problem(self, value: float) -> str:
-        """Why ``value`` is out of range, or ''."""
+        """Why ``value`` is out of range (NaN is: it compares False with any bound), or ''."""
         below = value <= self.low if self.open_low else value < self.low
-        if below or value > self.high or (self.whole and value != int(value)):
+        if below or value > self.high or value != value or (self.whole and value != int(value)):
             return f"must be {self.text()}, got {number_text(value)}"
         return ""
 

@@ -57,7 +57,7 @@ def number(input: str, value: object, allowed: Range) -> None:
     if isinstance(value, bool) or not isinstance(value, kind):
         wanted = "a whole number" if allowed.whole else "a number"
         raise inputs.problem(input, f"must be {wanted}", value=_given(value))
-    if not math.isfinite(float(value)):  # (Range.problem lets NaN through: NaN < x is False)
+    if not math.isfinite(float(value)):
         got = number_text(float(value))
         raise inputs.problem(input, f"must be {allowed.text()}, got {got}", value=_given(value))
     problem = allowed.problem(value)  # type: ignore[arg-type]  # (a numbers.Real)

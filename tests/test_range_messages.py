@@ -52,3 +52,18 @@ def test_a_files_duration_just_past_the_limit(write):
     path = write("kind: fsm\nname: a\ninitial: A\nstates: {A: {}}\nsim: {duration: 1000001}\n")
     found = [d.render() for d in roombactl.validate([path])]
     assert found == [f"{path}:5:17: sim.duration: {LIMIT}, got 1000001"]
+
+
+@pytest.mark.parametrize("command", [["run"], ["plot", "-o", "x.png"], ["compare", "--seeds", "0"]])
+def test_cli_cell_nan_is_a_range_message(command):
+    # click's FloatRange let NaN through: "cannot convert float NaN to integer".
+    args = [command[0], FSM, *command[1:], "--cell", "nan", "--duration", "1"]
+    result = CliRunner().invoke(main, args)
+    assert result.exit_code == 2
+    assert result.output.splitlines()[-1] == (
+        "Error: Invalid value for --cell: must be from 0.001 to 1 m, got nan"
+    )
+
+
+def test_a_range_refuses_nan():
+    assert Range(0.001, 1.0, "m").problem(float("nan")) == "must be from 0.001 to 1 m, got nan"
