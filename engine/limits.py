@@ -69,13 +69,24 @@ def run_length_problem(duration: float, dt: float | None = None) -> str:
     problem = BEHAVIOR["sim.duration"].problem(duration)
     if problem or dt is None:
         return problem
-    if round(duration / dt) < 1:
-        return f"{number_text(duration)} s is shorter than one step (dt = {dt:g} s)"
+    if short_run_problem(duration, dt):
+        return short_run_problem(duration, dt)
     if duration / dt > MAX_STEPS:
         return (
             f"{number_text(duration)} s at dt = {dt:g} s is {duration / dt:.3g} steps,"
             f" more than {MAX_STEPS:,}"
         )
+    return ""
+
+
+def short_run_problem(duration: float, dt: float) -> str:
+    """Why a run of ``duration`` seconds at steps of ``dt`` is too short, or '': a run is
+    round(duration / dt) steps (the lab's 600 s are 36000 steps of 1/60 s), and one of
+    less than a whole step is refused, whether the file, --duration or the API's
+    ``duration=`` asks for it (half a step rounded to one ran a step no one asked for).
+    The tolerance is float noise only: 0.1 s at dt 0.1 s is one step."""
+    if duration < dt * (1 - 1e-9):
+        return f"{number_text(duration)} s is shorter than one step (dt = {dt:g} s)"
     return ""
 
 

@@ -881,11 +881,8 @@ class _Checker:
             self.error(("sim", "seed"), problem)
             seed = 0
         if dt_ok and duration_ok:
-            if round(duration / dt) < 1:
-                self.error(
-                    ("sim", "dt"),
-                    f"is longer than sim.duration ({duration:g} s): the run would have no step",
-                )
+            if limits.short_run_problem(duration, dt):
+                self.error(("sim", "duration"), limits.short_run_problem(duration, dt))
             elif duration / dt > limits.MAX_STEPS:
                 self.error(
                     ("sim", "duration"),

@@ -86,7 +86,8 @@ def test_extreme_dt_is_out_of_range(dt):
 
 
 def test_a_step_longer_than_the_run_is_an_error():
-    assert "the run would have no step" in only(fsm(extra="sim: {dt: 0.5, duration: 0.2}\n"))
+    message = only(fsm(extra="sim: {dt: 0.5, duration: 0.2}\n"))
+    assert "sim.duration: 0.2 s is shorter than one step (dt = 0.5 s)" in message
 
 
 @pytest.mark.parametrize("duration", ["1e300", "inf", "0"])
