@@ -39,7 +39,7 @@ if TYPE_CHECKING:
         UsageError,
     )
     from roombactl.engine.library import ExtensionError, Function, Sensor
-    from roombactl.engine.runtime import Controller, Robot
+    from roombactl.engine.runtime import Controller, ControllerFailed, Robot
     from roombactl.sim.api import (
         Comparison,
         Prepared,
@@ -69,7 +69,7 @@ _LAZY = {
     "Sweep": "roombactl.sim.sweep",
     "OutputError": "roombactl.sim.outputs",
     "TestReport": "roombactl.sim.specs.command",
-    **dict.fromkeys(["Controller", "Robot"], "roombactl.engine.runtime"),
+    **dict.fromkeys(["Controller", "ControllerFailed", "Robot"], "roombactl.engine.runtime"),
     **dict.fromkeys(["ExtensionError", "Function", "Sensor"], "roombactl.engine.library"),
     **dict.fromkeys(
         ["BehaviorFileError", "Diagnostic", "RoombactlError", "SimulationError", "UsageError"],
@@ -81,6 +81,7 @@ __all__ = [  # the public API: tests/test_api.py checks it matches _LAZY
     "BehaviorFileError",
     "Comparison",
     "Controller",
+    "ControllerFailed",
     "Diagnostic",
     "ExtensionError",
     "Function",
