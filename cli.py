@@ -364,20 +364,25 @@ def _coverage_options(f):
     return click.option(
         "--cell",
         type=click.FloatRange(min=accepted.CELL.low, max=accepted.CELL.high),
-        callback=_cell_in_range,
+        callback=_in_range(accepted.CELL),
         default=0.01,
         show_default=True,
         help="Side of a floor-coverage cell, in metres.",
     )(f)
 
 
-def _cell_in_range(ctx, param, cell):
-    """click's FloatRange lets NaN through (it compares False with both ends), which then
-    failed as 'cannot convert float NaN to integer': the shared range refuses it."""
-    problem = accepted.CELL.problem(cell) if cell is not None else ""
-    if problem:
-        raise click.BadParameter(problem, param_hint="--cell")
-    return cell
+def _in_range(allowed):
+    """A callback checking a FloatRange option against the shared range too: click's
+    FloatRange lets NaN through (it compares False with both ends), which then failed as
+    'cannot convert float NaN to integer' (--cell) or reached the live view (--speed)."""
+
+    def check(ctx, param, value):
+        problem = allowed.problem(value) if value is not None else ""
+        if problem:
+            raise click.BadParameter(problem, param_hint=param.opts[0])
+        return value
+
+    return check
 
 
 def _check_cell(prepared, cell) -> None:
@@ -538,7 +543,8 @@ def _real_file(found: dict, read: dict[str, str]) -> dict:
 @click.option("--live", is_flag=True, help="Animate the run in the terminal (Ctrl-C stops it).")
 @click.option(
     "--speed",
-    type=click.FloatRange(min=0.01, max=1e6),
+    type=click.FloatRange(min=accepted.SPEED.low, max=accepted.SPEED.high),
+    callback=_in_range(accepted.SPEED),
     default=1.0,
     show_default=True,
     help="With --live: times real time.",

@@ -33,6 +33,7 @@ MAX_JOBS = 256
 JOBS = Range(1, MAX_JOBS, "", whole=True)
 CHUNK = Range(1, 100_000, "", whole=True)  # seeds per task
 CELL = Range(0.001, 1.0, "m")  # a coverage cell's side
+SPEED = Range(0.01, 1e6, "times real time")  # --live's playback speed
 
 
 def choice(input: str, value: object, choices: Sequence[str]) -> str:
@@ -185,6 +186,7 @@ __all__ = [
     "JOBS",
     "MAX_JOBS",
     "PLOT_KINDS",
+    "SPEED",
     "choice",
     "duration",
     "flag",

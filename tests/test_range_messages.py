@@ -65,5 +65,17 @@ def test_cli_cell_nan_is_a_range_message(command):
     )
 
 
+@pytest.mark.parametrize("value", ["nan", "0.001", "2e6"])
+def test_cli_speed_out_of_range_is_a_range_message(value):
+    # --speed nan reached the live view (click's FloatRange lets NaN through).
+    args = ["run", FSM, "--live", "--speed", value, "--duration", "1"]
+    result = CliRunner().invoke(main, args)
+    assert result.exit_code == 2 and "--speed" in result.output.splitlines()[-1]
+    if value == "nan":
+        assert result.output.splitlines()[-1] == (
+            "Error: Invalid value for --speed: must be from 0.01 to 1e+06 times real time, got nan"
+        )
+
+
 def test_a_range_refuses_nan():
     assert Range(0.001, 1.0, "m").problem(float("nan")) == "must be from 0.001 to 1 m, got nan"
