@@ -495,6 +495,7 @@ def validate(files, as_json, strict, ignored) -> None:
     if list(files).count(STDIN) > 1:
         raise click.BadParameter("standard input (-) can be read only once", param_hint="FILES")
     found, failed, read = [], False, {}
+    said: set[str] = set()  # (a world file given beside a behavior using it: once)
     for f in files:
         try:
             with reads.recording() as noted:
@@ -502,12 +503,14 @@ def validate(files, as_json, strict, ignored) -> None:
         except UsageError as exc:
             raise _usage(exc) from None
         read.update({printable(p): p for p in [f, *noted] if p != STDIN})
-        found += diagnostics
         errors = [d for d in diagnostics if d.severity == "error"]
         failed = failed or bool(errors)
+        new = [d for d in diagnostics if d.render() not in said]
+        said.update(d.render() for d in new)
+        found += new
         if as_json:
             continue
-        for d in diagnostics:
+        for d in new:
             click.echo(d.render(), err=True)
         if not errors:  # errors in a file it uses (its world file) count as its own
             n = sum(1 for d in diagnostics if d.severity == "warning")

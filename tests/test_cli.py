@@ -39,6 +39,24 @@ def test_validate_exit_codes(write):
     assert invoke("run", "behaviors/fsm.yaml", "--bogus").exit_code == 2
 
 
+def test_validate_says_a_shared_files_mistake_once(tmp_path):
+    """A world file given beside a behavior that uses it: its mistakes were printed twice
+    (once through the behavior, once as itself), and twice in --json (review 68)."""
+    (tmp_path / "w.yaml").write_text(
+        "kind: world\nname: w\nroom: {width: -1, height: 4}\n", encoding="utf-8"
+    )
+    (tmp_path / "b.yaml").write_text(
+        "kind: fsm\nname: b\nworld: w.yaml\ninitial: A\nstates: {A: {}}\n", encoding="utf-8"
+    )
+    b, w = str(tmp_path / "b.yaml"), str(tmp_path / "w.yaml")
+    result = CliRunner().invoke(main, ["validate", b, w])
+    assert result.exit_code == 1
+    line = f"{w}:3:15: room.width: must be from 0.1 to 10000 m, got -1"
+    assert result.output.splitlines() == [line]  # (neither file is ok)
+    found = json.loads(CliRunner().invoke(main, ["validate", "--json", b, w]).stdout)
+    assert [(d["file"], d["line"], d["col"]) for d in found] == [(w, 3, 15)]
+
+
 HOSTILE_FILES = {
     "empty.yaml": b"",
     "garbage.yaml": bytes(range(256)) * 4,
