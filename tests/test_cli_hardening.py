@@ -949,13 +949,21 @@ def test_a_fifo_in_a_folder_of_specs_is_passed_over(tmp_path):
 
 
 @needs_fifo
-def test_the_api_refuses_a_fifo_with_a_diagnostic(tmp_path):
+def test_the_api_refuses_a_fifo_as_a_usage_error(tmp_path):
+    """Without reading it (that would hang), as the command line refuses it: a usage
+    error naming the parameter (it was a diagnostic at 0:0, which is no location)."""
     fifo = _fifo(tmp_path)
-    code = f"import roombactl; print(roombactl.validate({str(fifo)!r})[0].render())"
+    code = (
+        "import roombactl\n"
+        "try:\n"
+        f"    roombactl.validate({str(fifo)!r})\n"
+        "except roombactl.UsageError as exc:\n"
+        "    print(exc)\n"
+    )
     result = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, timeout=60
     )
-    assert result.stdout == f"{fifo}:0:0: {FIFO}\n"
+    assert result.stdout == f"paths={str(fifo)!r}: {FIFO}\n"
 
 
 def test_piped_output_is_not_wrapped_and_has_no_trailing_spaces():
