@@ -131,8 +131,9 @@ def test_a_point_is_unpacked_once_for_its_chunks_and_only_a_few_are_kept(monkeyp
 
     monkeypatch.setattr("roombactl.sim.api.compile_behavior", compiling)
     packed._recent.clear()
+    # (engine="python": auto also unpacks each point once in the parent, to size its loop)
     roombactl.sweep(FSM, vary={"GO_BACK_TIME": "0.3:0.9:10"}, seeds="0-2", duration=1,
-                    jobs=1, chunk=1)  # fmt: skip
+                    jobs=1, chunk=1, engine="python")  # fmt: skip
     assert len(unpacks) == 10  # 30 chunks
     assert len(made) == 1 + 10  # the file's check, then each point's preparation
     assert len(packed._recent) <= packed.RECENT
