@@ -54,6 +54,31 @@ def column(path: str, line: int, part: str) -> int:
 
 
 # -- validation ---------------------------------------------------------------------------------
+def test_an_invalid_behavior_hides_none_of_the_specs_syntax_mistakes(tmp_path):
+    """A spec whose behavior file is invalid still reports its own expressions' syntax
+    (review 68: they showed only once the behavior was mended), with the same lines a
+    spec of a valid behavior gets; names need the behavior, so they wait for it."""
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("kind: fsm\nname: b\ninitial: A\nstates: {A: {drive: {linear: zz}}}\n")
+    good = tmp_path / "good.yaml"
+    good.write_text(bad.read_text().replace("zz", "0.1"))
+    body = (
+        "expect:\n  - {at: 1, expect: coverage >= 0 +}\n  - {always: v <}\n"
+        "  - {always: in_state('Nowhere')}\n"
+    )
+    found = {}
+    for name in ("bad", "good"):
+        path = tmp_path / f"{name}.spec.yaml"
+        path.write_text(f"behavior: {name}.yaml\n" + body)
+        found[name] = [e.split(": ", 1)[1] for e in errors_of(str(path)) if str(path) in e]
+    syntax = ["expect[0].expect: invalid expression: invalid syntax",
+              "expect[1].always: invalid expression: invalid syntax"]  # fmt: skip
+    assert found["bad"][0].startswith("behavior: the behavior file ")
+    assert found["bad"][0].endswith("bad.yaml is invalid (see its errors)")
+    assert found["bad"][1:] == syntax
+    assert found["good"][:2] == syntax and "Nowhere" in found["good"][2]
+
+
 def test_duplicate_keys_and_refused_tags_come_with_the_specs_other_mistakes(spec):
     """A spec's load problems (a duplicate key, a tag it has no use for) are reported in
     the same pass as its other mistakes, in reading order, as a behavior file's are (they

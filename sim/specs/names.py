@@ -119,6 +119,10 @@ def _inside(ranges: list[tuple[int, int]], local: str) -> str:
     return "(" + " or ".join(parts) + ")"
 
 
+# The functions a spec calls with a name (a state's, or a node's): `in_state('GoBack')`.
+NAME_FUNCTIONS = ("in_state", "entered", "left")
+
+
 def spec_scope(behavior: ir.Behavior, *, at: bool = False) -> Scope:
     """The scope of a spec expression about ``behavior``. ``at``: evaluated at an instant
     (``at: T``), where ``coverage`` is known too."""
@@ -150,6 +154,7 @@ def spec_scope(behavior: ir.Behavior, *, at: bool = False) -> Scope:
             NameFunction("left", BOOL, left, "it was active at the step before, not now"),
         )
     }
+    assert tuple(functions) == NAME_FUNCTIONS
     sensors = {name: name for name in ODOMETRY}
     sensors["bumper"] = "bumper"
     for name in behavior.sensors_read:

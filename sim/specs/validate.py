@@ -22,6 +22,7 @@ from roombactl.engine.expressions import (
     ExpressionError,
     compile_expr,
     constant_number,
+    parse,
     suggest,
 )
 from roombactl.engine.filecache import FileCache
@@ -42,7 +43,7 @@ from roombactl.engine.model.common import shown_text
 
 from .collect import discover
 from .model import FAULTS, FORMS, Comparison, Expectation, RunSettings, Spec
-from .names import spec_scope
+from .names import NAME_FUNCTIONS, spec_scope
 
 SPEC_KEYS = ("behavior", "name", "description", "seeds", "duration", "world", "set", "expect")
 SETTING_KEYS = ("seeds", "duration", "world", "set")
@@ -492,6 +493,8 @@ def _expectation(checker, entry, path, behavior_file, behavior, defaults, first_
     formed = False  # some world gave the form: its quantifier is checked with it
     if behavior is None and form == "no_faults":  # (the one form that needs no behavior)
         _faults(checker, entry["no_faults"], path)
+    if behavior is None:  # (an invalid behavior: what it needs not is still checked)
+        _syntax(checker, entry, path)
     for world in worlds if behavior is not None else []:
         settings = RunSettings(world, float(duration), tuple(overrides))
         prepared = checker.prepare(behavior_file, settings, path)
@@ -517,6 +520,22 @@ def _expectation(checker, entry, path, behavior_file, behavior, defaults, first_
     if not formed:  # the form has errors: its quantifier's own mistakes are reported too
         _quantifier(checker, entry, path, None)
     return out
+
+
+# The keys of an expectation that hold an expression (conditions, or numbers of seconds).
+EXPRESSION_KEYS = ("always", "never", "eventually", "after", "then", "at", "expect", "within")
+
+
+def _syntax(checker, entry: dict, path: PathKey) -> None:
+    """Each expression of an expectation parsed and whitelist-checked alone, without the
+    behavior's names: a spec whose behavior file is invalid still shows its own syntax
+    mistakes in the same pass (they showed only once the behavior was mended)."""
+    for key in EXPRESSION_KEYS:
+        if key in entry and isinstance(entry[key], str):
+            try:
+                parse(entry[key], NAME_FUNCTIONS)
+            except ExpressionError as exc:
+                checker.error((*path, key), str(exc), spot=exc.spot)
 
 
 def source_path(path: PathKey, key: str) -> str:
