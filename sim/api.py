@@ -810,6 +810,13 @@ def plot(
         path = _input("path", path)
     first = kind == "coverage"  # (the coverage map says where each cell was first swept)
     if isinstance(path, str) and path.endswith(".jsonl"):
+        given = {"duration": duration, "seed": seed, "overrides": overrides}
+        for name, value in given.items():  # (as plot FILE.jsonl refuses them: never ignored)
+            if value is not None:
+                raise UsageError(
+                    f"{name}={value!r}: a saved trace is drawn as it was: duration=, seed= "
+                    "and overrides= apply to behavior files only"
+                )
         data = plot_data_from_trace(
             path, world=world, cell=cell, checkpoints=at, window=window, track_first=first,
             zoom=zoom,

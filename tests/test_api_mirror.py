@@ -246,3 +246,22 @@ def test_plot_window_takes_the_cli_s_start_end_text():
     assert api_error(roombactl.plot, FSM, window="0-5") == (
         "window='0-5': expected START:END in seconds, e.g. 3:25"
     )
+
+
+# -- a saved trace is drawn as it was -------------------------------------------------------
+
+
+@pytest.mark.parametrize("option", [{"duration": 5}, {"seed": 3}, {"overrides": {"X": "1"}}])
+def test_plot_of_a_saved_trace_refuses_what_only_a_behavior_takes(tmp_path, option):
+    """As `plot trace.jsonl --duration/--seed/--set` is a usage error, never ignored (the
+    API drew the trace as it was, silently)."""
+    trace = tmp_path / "t.jsonl"
+    result = CliRunner().invoke(main, ["trace", FSM, "--duration", "2", "--format", "jsonl",
+                                       "-o", str(trace)])  # fmt: skip
+    assert result.exit_code == 0
+    ((name, value),) = option.items()
+    assert api_error(roombactl.plot, str(trace), **option) == (
+        f"{name}={value!r}: a saved trace is drawn as it was: duration=, seed= and overrides= "
+        "apply to behavior files only"
+    )
+    assert type(roombactl.plot(str(trace))).__name__ == "Figure"
