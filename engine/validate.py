@@ -1684,12 +1684,15 @@ class _TreeBuilder:
 
     def claim(self, name: str, path: PathKey) -> None:
         if name in self.names:
-            self.checker.error(
-                path,
-                f"name {name!r} is used twice in the tree "
-                f"(also at {self.checker.source.locate(self.names[name])[0]}:"
-                f"{self.checker.source.locate(self.names[name])[1]})",
+            locate = self.checker.source.locate
+            there = locate(self.names[name])
+            also = (
+                "this node again, through a YAML alias: give each use its own name, or make "
+                "it a leaf definition and name it in each place"
+                if there == locate(path)  # (an alias: both uses are the anchor's text)
+                else f"also at {there[0]}:{there[1]}"
             )
+            self.checker.error(path, f"name {name!r} is used twice in the tree ({also})")
         elif name in self.leaves and path[:1] != ("leaves",):
             self.checker.error(path, f"name {name!r} is already a leaf definition")
         self.names.setdefault(name, path)

@@ -457,6 +457,21 @@ def test_an_included_file_with_a_misspelt_kind_is_still_checked_as_its_kind(writ
     assert any(e.endswith("part.yaml is a tree (kind: bt): use {include: FILE}") for e in found)
 
 
+def test_a_node_used_twice_through_an_alias_says_so(write):
+    """Both uses of an aliased node are the anchor's text, so "also at" named the very
+    place reported (review 68): the message says it is the same node again."""
+    path = write(
+        "kind: bt\nname: t\ntree:\n  type: sequence\n  children:\n"
+        "    - &go {type: action, name: dup, drive: {linear: 0.1}, success: t > 1}\n"
+        "    - *go\n"
+    )
+    assert one(path) == (
+        f"{path}:6:32: tree.children[1].name: name 'dup' is used twice in the tree (this node"
+        " again, through a YAML alias: give each use its own name, or make it a leaf"
+        " definition and name it in each place)"
+    )
+
+
 def test_a_root_of_unknown_type_hides_none_of_the_trees_mistakes(write):
     """`type: selecter` at the root: pydantic looks no further, so its children's shape
     errors are found apart, and their other mistakes too."""
