@@ -330,19 +330,19 @@ def _resolve_engine(settings, engine: str, prepared, seed_count: int):
     weighs the work of the smallest one, its runs over every seed, not all runs together
     (which built an extension per point of a short sweep, several times slower than
     CPython). The hint weighs the whole: what numba would save over the command."""
-    import dataclasses
-
+    from roombactl.engine.errors import UsageError
+    from roombactl.engine.inputs import Naming
     from roombactl.sim import fastpath
-    from roombactl.sim.packed import Packed, Unpacking
+    from roombactl.sim.compare import resolve_engine
 
     per_point = [p.steps(settings.duration) * seed_count for p in prepared]
     hint = fastpath.hint(sum(per_point), batch=True) if engine == "auto" else None
     if hint:
         click.echo(hint, err=True)
-    packed = bool(prepared) and isinstance(prepared[0], Packed)
-    several = Unpacking(prepared) if packed else prepared  # (a sweep's: each unpacked if asked)
-    chosen = _engine(engine, min(per_point, default=0), batch=True, prepared=several)
-    return dataclasses.replace(settings, engine=chosen)
+    try:  # (the choice itself is the API's: one rule for both)
+        return resolve_engine(settings, engine, prepared, seed_count, naming=Naming.CLI)
+    except UsageError as exc:
+        raise _usage(exc) from None
 
 
 def _thresholds(pairs):
