@@ -857,11 +857,13 @@ class _Collector(Sink):
         self.every = every
 
     def start(self, info: TraceInfo) -> None:
+        from .observe.table import stride
+
         super().start(info)
         self.names, self.dt, self.values = info.names, info.dt, info.values
         self.row = row_type(info.variables)  # the --vars values as fields after the nine
         # Every step, or one every S seconds as the trace table's --every takes them.
-        self.stride = max(1, round(self.every / info.dt)) if self.every else 1
+        self.stride = stride(self.every, info.dt) if self.every else 1
 
     def step(
         self,

@@ -30,6 +30,12 @@ class Row:
     values: tuple = ()  # the --vars variables, in order
 
 
+def stride(every: float, dt: float) -> int:
+    """The steps between two rows of ``--every S`` (``every=``): every round(S/dt)-th step
+    from t = 0, at least every step."""
+    return max(1, round(every / dt))
+
+
 class TableSink(Sink):
     def __init__(self, every: float | None = None) -> None:
         self.every = every
@@ -41,7 +47,7 @@ class TableSink(Sink):
         super().start(info)
         self.names, self.labels, self.dt = info.names, info.event_labels, info.dt
         self.values = info.values
-        self.stride = max(1, round(self.every / info.dt)) if self.every else 0
+        self.stride = stride(self.every, info.dt) if self.every else 0
 
     def step(self, k, x, y, theta, v, w, bumper, active, events) -> None:
         name = self.names[active] if active >= 0 else ""
