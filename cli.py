@@ -990,11 +990,8 @@ def plot(
         except SimulationError as exc:
             click.echo(str(exc), err=True)  # already FILE:LINE:COL: ...
             sys.exit(1)
-    if span is not None and span[0] >= data.duration:
-        raise click.BadParameter(
-            f"starts at {span[0]:g} s, after the run's end ({data.duration:g} s)",
-            param_hint="--window",
-        )
+    if data.late_window():
+        raise click.BadParameter(data.late_window(), param_hint="--window")
     plotting.draw(kind, data, output)  # atomic: a picture is never left half-written
     if output != "-":  # (else standard output holds the picture itself)
         click.echo(display_name(output))

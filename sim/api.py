@@ -826,6 +826,8 @@ def plot(
             prepared_as_given(path, overrides, world), duration=duration, seed=seed, cell=cell,
             checkpoints=at, window=window, track_first=first, zoom=zoom,
         )  # fmt: skip
+    if data.late_window():  # (as --window refuses it: nothing would be drawn)
+        raise UsageError(f"window={window!r}: {data.late_window()}")
     fig = plotting.render(kind, data)
     import sys
 

@@ -265,3 +265,17 @@ def test_plot_of_a_saved_trace_refuses_what_only_a_behavior_takes(tmp_path, opti
         "apply to behavior files only"
     )
     assert type(roombactl.plot(str(trace))).__name__ == "Figure"
+
+
+def test_plot_refuses_a_window_after_the_runs_end_as_the_cli_does():
+    """--window 20:30 on a 10 s run is a usage error; window=(20, 30) drew an empty
+    picture (helper-71's note). One rule for both: PlotData.late_window."""
+    result = CliRunner().invoke(main, ["plot", FSM, "--duration", "10", "--window", "20:30",
+                                       "-o", "x.png"])  # fmt: skip
+    assert result.exit_code == 2
+    said = "starts at 20 s, after the run's end (10 s)"
+    assert result.output.splitlines()[-1] == f"Error: Invalid value for --window: {said}"
+    assert api_error(roombactl.plot, FSM, duration=10, window=(20, 30)) == (
+        f"window=(20, 30): {said}"
+    )
+    assert api_error(roombactl.plot, FSM, duration=10, window="20:30") == f"window='20:30': {said}"

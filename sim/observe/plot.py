@@ -104,6 +104,13 @@ class PlotData:
             kind=result.kind,
         )
 
+    def late_window(self) -> str:
+        """Why the window cannot be drawn: it starts at or after the run's end ('' when it
+        can, or there is none): the one rule of --window and the API's window=."""
+        if self.window is not None and self.window[0] >= self.duration:
+            return f"starts at {self.window[0]:g} s, after the run's end ({self.duration:g} s)"
+        return ""
+
     def span(self) -> tuple[int, int]:
         """Steps [k0, k1] of the window (k1 may be the final pose's index)."""
         n = len(self.active)
