@@ -990,8 +990,9 @@ def plot(
         except SimulationError as exc:
             click.echo(str(exc), err=True)  # already FILE:LINE:COL: ...
             sys.exit(1)
-    if data.late_window():
-        raise click.BadParameter(data.late_window(), param_hint="--window")
+    late = data.late_window()
+    if late:
+        raise click.BadParameter(late, param_hint="--window")
     plotting.draw(kind, data, output)  # atomic: a picture is never left half-written
     if output != "-":  # (else standard output holds the picture itself)
         click.echo(display_name(output))

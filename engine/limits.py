@@ -69,8 +69,9 @@ def run_length_problem(duration: float, dt: float | None = None) -> str:
     problem = BEHAVIOR["sim.duration"].problem(duration)
     if problem or dt is None:
         return problem
-    if short_run_problem(duration, dt):
-        return short_run_problem(duration, dt)
+    short = short_run_problem(duration, dt)
+    if short:
+        return short
     if duration / dt > MAX_STEPS:
         return (
             f"{number_text(duration)} s at dt = {dt:g} s is {duration / dt:.3g} steps,"

@@ -79,8 +79,9 @@ def _input(parameter: str, value: object, *, folders: bool = False) -> str:
     if not os.path.exists(path):
         missing = "no such file or folder" if folders else "no such file"
         raise UsageError(f"{parameter}={value!r}: {missing}")
-    if not (folders and os.path.isdir(path)) and file_problem(path):
-        raise UsageError(f"{parameter}={value!r}: {file_problem(path)}")
+    problem = "" if folders and os.path.isdir(path) else file_problem(path)
+    if problem:
+        raise UsageError(f"{parameter}={value!r}: {problem}")
     return path
 
 
@@ -826,8 +827,9 @@ def plot(
             prepared_as_given(path, overrides, world), duration=duration, seed=seed, cell=cell,
             checkpoints=at, window=window, track_first=first, zoom=zoom,
         )  # fmt: skip
-    if data.late_window():  # (as --window refuses it: nothing would be drawn)
-        raise UsageError(f"window={window!r}: {data.late_window()}")
+    late = data.late_window()
+    if late:  # (as --window refuses it: nothing would be drawn)
+        raise UsageError(f"window={window!r}: {late}")
     fig = plotting.render(kind, data)
     import sys
 
