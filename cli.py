@@ -1434,20 +1434,32 @@ class _CompareProgress:
     help=f"Processes (default: all cores; at most {MAX_JOBS}).",
 )
 @click.option(
-    "--junit", type=click.Path(dir_okay=False), metavar="FILE", help="Also write JUnit XML."
+    "--junit",
+    type=click.Path(dir_okay=False, allow_dash=True),
+    metavar="FILE",
+    help="Also write JUnit XML to FILE (- is standard output: the report then goes to "
+    "standard error).",
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the results as JSON.")
 @click.option(
     "--coverage",
     is_flag=True,
     help="Also report behavior coverage: states, transitions, leaves and leaf outcomes "
-    "the runs exercised, and those they never did.",
+    "the runs exercised, and those they never did (every run runs to its end, as with "
+    "--full).",
 )
 def test_cmd(paths, full, jobs, junit, as_json, coverage) -> None:
+    from roombactl.sim.observe.terminal import Printer
+    from roombactl.sim.outputs import STDOUT
     from roombactl.sim.specs.command import NO_STDIN, test_command
 
     if "-" in paths:
         raise click.BadParameter(NO_STDIN, param_hint="PATHS")
+    if junit == STDOUT and as_json:  # (one output on standard output, as sweep's --out -)
+        raise click.UsageError(
+            "--junit - writes the XML to standard output, where --json would go too: "
+            "name a .xml file"
+        )
     _check_output_dir(junit, "--junit")
     bar = _CompareProgress(0)
     try:
@@ -1458,8 +1470,9 @@ def test_cmd(paths, full, jobs, junit, as_json, coverage) -> None:
             junit=junit,
             as_json=as_json,
             coverage=coverage,
-            console=_console(),
+            console=Printer(_table_stream(junit)),  # (the XML may hold standard output)
             progress=bar,
+            real_file=_real_file,
         )
     finally:
         bar.close()

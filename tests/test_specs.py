@@ -884,8 +884,18 @@ def test_a_fault_of_the_whole_run_is_reported_over_the_whole_run(spec):
         None,
         1200,
     )
-    assert list(seed) == ["seed", "held", "whole_run", "step", "value", "steps", "stopped_early"]
-    keys = ["seed", "whole_run", "step", "time", "active", "message", "rows", "replay", "plot"]
+    assert list(seed) == [
+        "seed",
+        "held",
+        "whole_run",
+        "ended_before_at",
+        "step",
+        "value",
+        "steps",
+        "stopped_early",
+    ]
+    keys = ["seed", "whole_run", "ended_before_at", "step", "time", "active", "message"]
+    keys += ["rows", "replay", "plot"]
     assert list(cx) == keys
     out = CliRunner().invoke(main, cx["replay"].split()[1:])
     assert out.exit_code == 0
@@ -1146,7 +1156,8 @@ def test_behavior_coverage_of_a_machine_with_trees_shows_its_transitions(spec):
 
 
 def test_behavior_coverage_tells_two_machine_leaves_apart(tmp_path):
-    """The lab's machine as two leaves: each transition is named after its state's path."""
+    """The lab's machine as two leaves: each transition is a transition, named after its
+    states' paths as the top machine's are."""
     (tmp_path / "fsm.yaml").write_text(Path(FSM).read_text(encoding="utf-8"), encoding="utf-8")
     (tmp_path / "two.yaml").write_text(
         "kind: bt\nname: two\ntree:\n  type: parallel\n  name: both\n  children:\n"
@@ -1158,10 +1169,11 @@ def test_behavior_coverage_tells_two_machine_leaves_apart(tmp_path):
     path.write_text("behavior: two.yaml\nduration: 5\nexpect:\n  - always: true\n")
     result = CliRunner().invoke(main, ["test", str(path), "--json", "--coverage"])
     (cov,) = json.loads(result.output)["coverage"]
-    counts = {i["name"]: i["count"] for i in cov["items"] if i["kind"] == "outcome"}
+    counts = {i["name"]: i["count"] for i in cov["items"] if i["kind"] == "transition"}
     for leaf in ("both/lab", "both/again"):  # it spirals at 3 s (docs/format.md's trace)
-        assert counts[f"{leaf}/MoveForward: t > MOVE_FORWARD_TIME → MoveInSpiral"] == 1
-        assert counts[f"{leaf}/Rotate: t > turn_time → MoveForward"] == 0
+        spirals = f"{leaf}/MoveForward → {leaf}/MoveInSpiral (t > MOVE_FORWARD_TIME)"
+        assert counts[spirals] == 1
+        assert counts[f"{leaf}/Rotate → {leaf}/MoveForward (t > turn_time)"] == 0
 
 
 # -- the pytest plugin ---------------------------------------------------------------------------
@@ -1226,7 +1238,8 @@ def test_pytest_plugin_collects_a_behavior_files_expect_block_given_with_a_spec(
             "square.yaml::it never turns FAILED*",
             "other.spec.yaml::always v >= 0 PASSED*",
             "it never turns: held on 0/1 seeds (first failure: seed 0 at t = 2.017 s)",
-            f"replay: roombactl trace {pytester.path / 'square.yaml'} --seed 0 --duration 2.083333",
+            # (by its path from here, as `roombactl test square.yaml` names it)
+            "replay: roombactl trace square.yaml --seed 0 --duration 2.083333",
         ]
     )
 

@@ -7,7 +7,9 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-from .runner import RunRecord
+from roombactl.engine import ir
+
+from .runner import RunRecord, _prepare
 
 
 @dataclass
@@ -62,26 +64,52 @@ def behavior_coverage(records: Sequence[RunRecord], behavior_of) -> list[Behavio
             events[i] += n
         out[key].runs += 1
     for key, (entries, events, first) in sums.items():
-        fsm = all(first.is_leaf)
+        states, transitions = machine_parts(_prepare(key, first.task.settings).behavior)
         items = out[key].items
         for i, name in enumerate(first.names):
-            if first.is_leaf[i]:
-                items.append(Item("state" if fsm else "leaf", name, entries[i]))
+            if first.is_leaf[i]:  # (a state of any machine in it: its top one, a leaf's...)
+                items.append(Item("state" if name in states else "leaf", name, entries[i]))
         owned = zip(first.event_labels, first.event_owners, strict=True)
         for code, (label, owner) in enumerate(owned):
-            if code < len(first.event_edges):  # the machine's own transitions (BT: none)
-                source, target = first.event_edges[code]
-                condition = label.rsplit(" → ", 1)[0]
-                items.append(Item("transition", f"{source} → {target} ({condition})", events[code]))
+            transition = transitions.get((owner, label))
+            if transition is not None:
+                items.append(Item("transition", transition, events[code]))
             else:
                 items.append(Item("outcome", _by_path(label, owner), events[code]))
     return list(out.values())
 
 
+def machine_parts(behavior: ir.Behavior, prefix: str = "") -> tuple[set[str], dict]:
+    """The states of every machine in ``behavior`` (its own, its machine leaves', those in
+    its states' trees), by the paths a run names them with, and their transitions: (the
+    path of its state, its event label) -> its name ``SOURCE → TARGET (CONDITION)``. In a
+    mixed behavior the kind of an item is known only so: a name or a label alone does not
+    tell a state from a leaf, nor a transition from an outcome."""
+    states: set[str] = set()
+    transitions: dict[tuple[str, str], str] = {}
+    for s in behavior.fsm.states if behavior.fsm is not None else ():
+        source = prefix + s.display
+        states.add(source)
+        for t in s.transitions:
+            target = prefix + behavior.fsm.states[t.target].display
+            transitions[(source, t.label)] = f"{source} → {target} ({t.condition.text})"
+        if s.tree is not None:
+            _add(machine_parts(s.tree, f"{source}/"), states, transitions)
+    for node in behavior.nodes():
+        machine = node.params.get("machine")
+        if machine is not None:
+            _add(machine_parts(machine, f"{prefix}{node.path}/"), states, transitions)
+    return states, transitions
+
+
+def _add(found: tuple[set[str], dict], states: set[str], transitions: dict) -> None:
+    states |= found[0]
+    transitions.update(found[1])
+
+
 def _by_path(label: str, owner: str) -> str:
     """An outcome named by its owner's path, as leaves are: a node's label ``NAME: WHAT``
-    (two instances of one leaf share it) as ``PATH: WHAT``; a machine leaf's transition
-    (``COND → TARGET``) after the path of its state."""
+    (two instances of one leaf share it) as ``PATH: WHAT``."""
     name, colon, what = label.partition(": ")
     return f"{owner}: {what if colon and name.isidentifier() else label}"
 
@@ -95,7 +123,7 @@ def render(coverages: Sequence[BehaviorCoverage]) -> list:
         tables.append(
             Text(
                 f"behavior coverage · {c.behavior_file} · {c.exercised}/{len(c.items)} "
-                f"exercised over {c.runs} runs",
+                f"exercised over {c.runs} run{'s' * (c.runs != 1)}",
                 style="bold",
             )
         )
@@ -105,7 +133,7 @@ def render(coverages: Sequence[BehaviorCoverage]) -> list:
         table.add_column("exercised", justify="right")
         for i in c.items:
             verb = "entered" if i.kind in ("state", "leaf") else "fired"
-            count = f"{verb} {i.count:,} times" if i.count else "never"
+            count = f"{verb} {i.count:,} time{'s' * (i.count != 1)}" if i.count else "never"
             style = "" if i.count else "yellow"
             table.add_row(i.kind, i.name, count, style=style)
         tables.append(table)

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import json
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
-from roombactl.engine.errors import UsageError
+from roombactl.engine.errors import BehaviorFileError, Diagnostic, UsageError
 
 from . import behavior_coverage as bc
 from .runner import Verdict
@@ -31,6 +31,14 @@ NO_STDIN = "test reads spec and behavior files, not standard input: give a path"
 
 class NoSpecs(UsageError):
     """Nothing to check under the paths given (the CLI exits 2)."""
+
+
+@dataclass
+class InvalidSpecs(BehaviorFileError):
+    """Some specs are invalid, so nothing ran: every diagnostic (``diagnostics``), and
+    ``by_file`` the diagnostics of each invalid spec (``--junit`` gives each an error)."""
+
+    by_file: dict[str, list[Diagnostic]] = field(default_factory=dict)
 
 
 @dataclass
@@ -83,16 +91,14 @@ def run_tests(
     """Every spec under ``paths`` (default: the current folder), run. Raises
     BehaviorFileError for invalid specs (before running anything), NoSpecs when there is
     none, SimulationError for a run that failed."""
-    from roombactl.engine.errors import BehaviorFileError
-
     from .session import run_session
 
     targets = list(paths) or ["."]
     session = run_session(
         targets, jobs=jobs, full=full, behavior_coverage=coverage, progress=progress
     )
-    if session.errors:
-        raise BehaviorFileError(list(session.errors))
+    if session.invalid:
+        raise InvalidSpecs(session.errors, session.invalid)
     if not session.specs:
         raise NoSpecs(
             f"no specs found under {', '.join(targets)} (*.spec.yaml files, or behavior "
@@ -115,8 +121,11 @@ def test_command(
     coverage: bool,
     console,
     progress=None,
+    real_file: Callable[[dict, dict[str, str]], dict] | None = None,
 ) -> int:
-    from roombactl.engine.errors import BehaviorFileError, SimulationError
+    """``roombactl test``: its outputs, and its exit code. ``real_file`` gives a
+    diagnostic's JSON the real path of its file, as ``validate --json`` does (cli.py)."""
+    from roombactl.engine.errors import SimulationError, printable
 
     from .report import render
 
@@ -128,9 +137,10 @@ def test_command(
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
-    except BehaviorFileError as exc:
-        for d in exc.diagnostics:
-            print(d.render(), file=sys.stderr)
+    except InvalidSpecs as exc:
+        # (the real names of the spec files; a behavior's or a part's stays as escaped)
+        read = {printable(p): p for p in exc.by_file}
+        _invalid(exc, junit=junit, as_json=as_json, real_file=real_file, read=read)
         return EXIT_USAGE
     except NoSpecs as exc:
         print(str(exc), file=sys.stderr)
@@ -149,3 +159,21 @@ def test_command(
         for item in rendered:
             console.print(item)
     return EXIT_OK if report.passed else EXIT_FAILED
+
+
+def _invalid(exc: InvalidSpecs, *, junit, as_json, real_file, read: dict[str, str]) -> None:
+    """Invalid specs (nothing ran): the diagnostics on standard error, or with ``--json``
+    as its ``errors`` (each as ``validate --json`` gives it); with ``--junit`` an error
+    per invalid spec, so that CI sees why there are no results."""
+    from .junit import junit_invalid
+
+    if junit:
+        write_atomic(junit, junit_invalid(exc.by_file))
+    if as_json:
+        found = [d.to_json() for d in exc.diagnostics]
+        errors = [real_file(d, read) for d in found] if real_file is not None else found
+        payload = {"passed": 0, "failed": 0, "errors": errors, "expectations": []}
+        print(json.dumps(payload, indent=2))
+        return
+    for d in exc.diagnostics:
+        print(d.render(), file=sys.stderr)

@@ -5,6 +5,8 @@ counterexample and its replay command."""
 
 from __future__ import annotations
 
+import os
+
 import pytest
 from roombactl.engine.errors import BehaviorFileError
 
@@ -28,7 +30,9 @@ class SpecFile(pytest.File):
     def collect(self):
         from .validate import cached_spec
 
-        self.spec = cached_spec(str(self.path))  # (the one its runs here use)
+        # By its path from here, as the files it names are (a spec's behavior, its parts)
+        # and as `roombactl test` names it: not pytest's absolute one.
+        self.spec = cached_spec(os.path.relpath(self.path))  # (the one its runs here use)
         self._session = None
         for exp in self.spec.expectations:
             yield SpecItem.from_parent(self, name=exp.name, exp=exp)
@@ -37,7 +41,7 @@ class SpecFile(pytest.File):
         if self._session is None:
             from .session import Session, run_specs
 
-            self._session = run_specs(Session([self.spec], []))
+            self._session = run_specs(Session([self.spec]))
         return self._session
 
     def repr_failure(self, excinfo):

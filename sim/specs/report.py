@@ -85,6 +85,9 @@ def figure(v: Verdict) -> str:
             f"first failure: seed {first.seed} over the whole run "
             f"({_seconds(round(first.steps * _dt(v), 6))} s)"
         )
+    elif failed and failed[0].ended_before_at:
+        first = failed[0]
+        notes.append(f"first failure: seed {first.seed}: {_ended(v, first)}")
     elif failed and failed[0].step is not None:
         first = failed[0]
         notes.append(f"first failure: seed {first.seed} at t = {first.step * _dt(v):.3f} s")
@@ -92,6 +95,11 @@ def figure(v: Verdict) -> str:
         latest = max(o.step for o in outcomes if o.held and o.step is not None)
         notes.append(f"latest first at t = {latest * _dt(v):.3f} s")
     return f"held on {held}/{n} seeds" + _remarks(notes)
+
+
+def _ended(v: Verdict, o: SeedOutcome) -> str:
+    """Why an ``at: T`` has nothing to read: its run ended first (a final state)."""
+    return f"the run ended at t = {(o.step or 0) * _dt(v):.3f} s, before t = {_seconds(v.exp.at)} s"
 
 
 def _remarks(notes: list[str]) -> str:
@@ -122,11 +130,13 @@ class Counterexample:
     trace_command: str
     plot_command: str
     whole_run: bool = False  # a fault of the whole run: no step, no time, no rows
+    ended_before_at: bool = False  # at: T after the run's end: step is its last row
 
     def to_json(self) -> dict:
         return {
             "seed": self.seed,
             "whole_run": self.whole_run,
+            "ended_before_at": self.ended_before_at,
             "step": self.step,
             "time": self.time,
             "active": self.active,
@@ -179,8 +189,17 @@ def counterexample(v: Verdict, outcome: SeedOutcome) -> Counterexample:
         f"roombactl plot {file} {options} --window {_seconds(round(lo, 2))}:"
         f"{_seconds(round(hi, 2))} -o counterexample.png"
     )
+    message = _message(exp, outcome, dt, active)
     return Counterexample(
-        outcome.seed, step, t, active, _message(exp, outcome, dt, active), shown, trace, plot
+        outcome.seed,
+        step,
+        t,
+        active,
+        message,
+        shown,
+        trace,
+        plot,
+        ended_before_at=outcome.ended_before_at,
     )
 
 
@@ -217,6 +236,11 @@ def _message(exp: Expectation, o: SeedOutcome, dt: float, active: str) -> str:
         return (
             f"`{exp.condition.text}` at t = {t} s (step {o.step}){where}, and "
             f"`{exp.then.text}` did not follow by t = {until} s (step {o.until})"
+        )
+    if exp.form == "at" and o.ended_before_at:
+        return (
+            f"`{exp.expect.text}` cannot be read at t = {_seconds(exp.at)} s: the run ended "
+            f"at t = {t} s (step {o.step}){where}"
         )
     if exp.form == "at":
         value = ""
@@ -321,6 +345,7 @@ def to_json(verdicts: list[Verdict], counterexamples: dict) -> dict:
                         "seed": o.seed,
                         "held": o.held,
                         "whole_run": o.whole_run,
+                        "ended_before_at": o.ended_before_at,
                         "step": o.step,
                         "value": o.value,
                         "steps": o.steps,
@@ -332,4 +357,5 @@ def to_json(verdicts: list[Verdict], counterexamples: dict) -> dict:
             }
         )
     passed = sum(v.passed for v in verdicts)
-    return {"passed": passed, "failed": len(verdicts) - passed, "expectations": items}
+    # (errors: an invalid spec's diagnostics, when nothing ran: see command.InvalidSpecs)
+    return {"passed": passed, "failed": len(verdicts) - passed, "errors": [], "expectations": items}

@@ -62,6 +62,9 @@ class SeedOutcome:
     steps: int = 0  # rows the run made
     stopped_early: bool = False
     whole_run: bool = False  # a fault of the whole run (no step): sim.diagnostics.WHOLE_RUN
+    # at: T: the run ended (a top-level final state) before T, at its last row ``step``:
+    # there is nothing to read at T, which fails the expectation.
+    ended_before_at: bool = False
 
 
 @dataclass
@@ -291,8 +294,8 @@ def _finish(exp, raw: Outcome, seed, steps, dt, coverage, faults) -> SeedOutcome
         )
     if exp.form != "at":
         return SeedOutcome(seed, bool(raw.held), raw.step, raw.until, steps=steps)
-    if raw.snapshot is None:  # the run ended before T (it cannot: at <= duration)
-        return SeedOutcome(seed, False, raw.step, detail="the run ended before", steps=steps)
+    if raw.snapshot is None:  # the run ended before T (at <= duration: in a final state)
+        return SeedOutcome(seed, False, max(steps - 1, 0), steps=steps, ended_before_at=True)
     names = sorted(_at_names(exp))
     values = dict(zip(names, raw.snapshot, strict=True))
     if exp.reads_coverage:
@@ -314,7 +317,11 @@ def _code(source: str):
 
 
 def plan(specs: Sequence[Spec], *, full: bool = False, behavior_coverage: bool = False):
-    """The runs: one per (spec, settings, seed), each serving all its expectations."""
+    """The runs: one per (spec, settings, seed), each serving all its expectations.
+    Behavior coverage runs every run to its end, as ``full`` does: coverage measured on a
+    run cut short (once an ``eventually`` held, at 3 s of 30) says "never" of what the
+    rest of the run does."""
+    full = full or behavior_coverage
     tasks: list[RunTask] = []
     for spec in specs:
         groups: dict[tuple, list[int]] = {}
@@ -414,7 +421,8 @@ def verdicts(specs: Sequence[Spec], records: Sequence[RunRecord]) -> list[Verdic
             held = sum(o.held for o in outcomes)
             mean = None
             values = [o.value for o in outcomes if o.value is not None]
-            if values:
+            # (a seed whose run ended before T has no value: there is no mean over seeds)
+            if values and not any(o.ended_before_at for o in outcomes):
                 mean = math.fsum(values) / len(values)
             if exp.quantifier == "mean":
                 passed = mean is not None and _ok(mean, exp.comparison.op, exp.comparison.rhs)

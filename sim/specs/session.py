@@ -15,10 +15,15 @@ from .validate import load_specs
 @dataclass
 class Session:
     specs: list[Spec]
-    errors: list[Diagnostic]
+    invalid: dict[str, list[Diagnostic]] = field(default_factory=dict)  # by spec file
     verdicts: list[Verdict] = field(default_factory=list)
     records: list[RunRecord] = field(default_factory=list)
     counterexamples: dict = field(default_factory=dict)  # id(verdict) -> [Counterexample]
+
+    @property
+    def errors(self) -> list[Diagnostic]:
+        """Every invalid spec's diagnostics, spec by spec."""
+        return [d for found in self.invalid.values() for d in found]
 
     @property
     def passed(self) -> bool:

@@ -693,16 +693,17 @@ def cached_spec(path: str) -> Spec:
     return _specs.get(path, lambda: load_spec(path))
 
 
-def load_specs(paths: Iterable[str]) -> tuple[list[Spec], list[Diagnostic]]:
-    """Every spec under ``paths`` and every diagnostic of the ones that are invalid."""
+def load_specs(paths: Iterable[str]) -> tuple[list[Spec], dict[str, list[Diagnostic]]]:
+    """Every spec under ``paths``, and the diagnostics of each one that is invalid (or
+    missing), by its file as named here: ``--junit`` gives each its own ``<error>``."""
     files, missing = discover(paths)
     specs: list[Spec] = []
-    errors = [Diagnostic(p, 0, 0, "", "no such file or folder") for p in missing]
+    errors = {p: [Diagnostic(p, 0, 0, "", "no such file or folder")] for p in missing}
     for f in files:
         try:
             specs.append(cached_spec(f))
         except BehaviorFileError as exc:
-            errors.extend(exc.diagnostics)
+            errors.setdefault(f, []).extend(exc.diagnostics)
     return specs, errors
 
 
