@@ -108,4 +108,6 @@ def recording() -> Iterator[dict[str, Stamp]]:
     try:
         yield files
     finally:
-        _recording.remove(files)
+        # By identity: a nested block that noted the same files holds an equal dict, and
+        # list.remove (by equality) would take the outer block's, whose exit then fails.
+        del _recording[next(i for i, f in enumerate(_recording) if f is files)]
