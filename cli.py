@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import functools
 import sys
+from typing import NoReturn
 
 import click
 from roombactl.engine import options as accepted  # (what options accept, shared with the API)
@@ -39,31 +40,19 @@ def _fail_files(diagnostics) -> None:
 
 def _check_output_dir(path: str | None, hint: str) -> None:
     """Fail before a long run, not after it, when an output cannot be written, or is a
-    file the command reads (checked as each input is read: see engine.reads)."""
-    from roombactl.engine import reads
-    from roombactl.sim.outputs import STDOUT, OutputError, check_writable
+    file the command reads (checked as each input is read: see sim.outputs.claim)."""
+    from roombactl.sim.outputs import OutputError, check_writable, claim
 
     if path:
         try:
             check_writable(path)
         except OutputError as exc:
             raise click.BadParameter(str(exc), param_hint=hint) from None
-    if path and path != STDOUT:
-        reads.claim(path, functools.partial(_output_is_input, path, hint))
+        claim(path, functools.partial(_refuse, hint))
 
 
-def _output_is_input(output: str, hint: str, source: str) -> None:
-    import os
-
-    from roombactl.engine.errors import printable
-
-    same = os.path.abspath(output) == os.path.abspath(source)
-    what = "" if same else f" ({printable(source)})"
-    raise click.BadParameter(
-        f"{printable(output)} is a file this command reads{what}: writing it would "
-        "destroy it; name another file",
-        param_hint=hint,
-    )
+def _refuse(hint: str, why: str) -> NoReturn:
+    raise click.BadParameter(why, param_hint=hint)
 
 
 def _print_rich(renderable, file=None) -> None:

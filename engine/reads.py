@@ -4,7 +4,8 @@
 parts/escape.yaml`` a file it includes. Which files a command reads (its includes, a world
 file, the behaviors of a spec) is known only once they are read, so the check runs both
 ways: every reader of an input file (``loader.load_file``, the trace reader) ``note``s
-it, and the command line ``claim``s each output path before the run starts; an output
+it, and the command (its output options, or an API function's output parameters)
+``claim``s each output path before the run starts; an output
 that is an input, whichever comes first, gets the claim's ``refuse`` called (it raises a
 usage error). A file is known by its device and inode: a symbolic or hard link to an
 input, or the input under another spelling, is that input.
@@ -30,7 +31,7 @@ Stamp = tuple[str, int, int, int, int, int] | None
 
 _read: dict[FileId, str] = {}  # the inputs read so far, as their reader named them
 _claims: dict[FileId, Callable[[str], None]] = {}  # outputs: refuse(the input's name)
-_watching = [False]  # inside command(): the Python API, which claims nothing, keeps nothing
+_watching = [False]  # inside command(); outside (most of the Python API), nothing is kept
 _recording: list[dict[str, Stamp]] = []  # the open recording() blocks' files
 
 
@@ -87,7 +88,11 @@ def claim(path: str | Path, refuse: Callable[[str], None]) -> None:
 
 @contextlib.contextmanager
 def command() -> Iterator[None]:
-    """One command's reads and claims, forgotten when it ends."""
+    """One command's reads and claims, forgotten when it ends. A command inside another
+    (the API function a command line command calls) is part of it."""
+    if _watching[0]:
+        yield
+        return
     _read.clear()
     _claims.clear()
     _watching[0] = True

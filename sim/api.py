@@ -15,12 +15,12 @@ import functools
 import math
 import numbers
 import os
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NoReturn, ParamSpec, TypeVar
 
-from roombactl.engine import inputs, ir, options
+from roombactl.engine import inputs, ir, options, reads
 from roombactl.engine.compile import CompiledBehavior, compile_behavior
 from roombactl.engine.errors import BehaviorFileError, Diagnostic
 from roombactl.engine.inputs import InputError, Naming, api_names
@@ -172,17 +172,62 @@ def check_output(parameter: str, path: PathArg) -> str:
     """An output file, checked before any run as the CLI checks its ``-o``: its folder
     exists and is writable, and it is no folder (sim.outputs.check_writable), else a
     UsageError naming the parameter (``output='/nonexist/x.png': cannot write: no such
-    folder``), not an error from deep inside the writer once the work is done."""
+    folder``), not an error from deep inside the writer once the work is done. Nor is it
+    a file the call reads (its behavior, an include, its world file, a spec: the CLI's
+    rule, sim.outputs.claim), which is a UsageError as soon as it is read, before any run:
+    the function calling this is ``writes_outputs``."""
     from roombactl.engine.errors import UsageError
 
-    from .outputs import OutputError, check_writable
+    from .outputs import OutputError, check_writable, claim
 
     text = options.path(parameter, path)
     try:
         check_writable(text)
     except OutputError as exc:
         raise UsageError(f"{parameter}={path!r}: cannot write: {exc.reason}") from None
+    claim(text, functools.partial(_refuse_output, f"{parameter}={path!r}"))
     return text
+
+
+class _OutputRefused(Exception):
+    """An output that is an input, found as the input is read: deep inside what reads it,
+    which takes a UsageError there for a problem of that file (a spec's behavior), so it
+    travels as this to ``writes_outputs``, which makes it the call's UsageError."""
+
+
+def _refuse_output(given: str, why: str) -> NoReturn:
+    raise _OutputRefused(f"{given}: {why}")
+
+
+_P = ParamSpec("_P")
+_R = TypeVar("_R")
+
+
+def writes_outputs(call: Callable[_P, _R]) -> Callable[_P, _R]:
+    """An API function with output parameters runs as one command (engine.reads.command),
+    as the CLI's do: the files it reads are known, so that an output naming one is refused
+    (check_output)."""
+
+    @functools.wraps(call)
+    def one_command(*args: _P.args, **kwargs: _P.kwargs) -> _R:
+        from roombactl.engine.errors import UsageError
+
+        try:
+            with reads.command():
+                return call(*args, **kwargs)
+        except _OutputRefused as exc:
+            raise UsageError(str(exc)) from None
+
+    return one_command
+
+
+def already_read(given: object) -> None:
+    """A Prepared's files were read before the call that writes: they are its inputs too
+    (its behavior file and its world file)."""
+    if isinstance(given, Prepared):
+        for path in (given.behavior.file, given.world.file):
+            if path:
+                reads.note(path)
 
 
 STDIN_NAME = "<stdin>"  # ... is called this in diagnostics
@@ -767,6 +812,7 @@ def compare(
 
 
 @api_names
+@writes_outputs
 def plot(
     path: PathArg | Prepared,
     *,
@@ -807,6 +853,7 @@ def plot(
         raise UsageError(f"output={output!r}: must end in .png or .svg")
     if output is not None:
         output = check_output("output", output)
+        already_read(path)
     if not isinstance(path, Prepared):
         path = _input("path", path)
     first = kind == "coverage"  # (the coverage map says where each cell was first swept)

@@ -27,10 +27,12 @@ from .api import (
     _input,
     _paths,
     _seed_list,
+    already_read,
     check_output,
     generated_loop,
     prepared_as_given,
     validated,
+    writes_outputs,
 )
 
 if TYPE_CHECKING:
@@ -147,22 +149,35 @@ class Graph:
 
 
 @api_names
-def graph(path: PathArg | Prepared, *, format: str = "mermaid") -> Graph:
+@writes_outputs
+def graph(
+    path: PathArg | Prepared, *, format: str = "mermaid", output: PathArg | None = None
+) -> Graph:
     """An FSM's states and numbered transitions, or a tree with its leaves' conditions, as
     ``format``: ``mermaid``, ``dot`` (Graphviz), ``text`` (a terminal tree) or ``btcpp``
     (BehaviorTree.CPP v4 XML, which Groot2 opens; behavior trees only). Raises
     BehaviorFileError for an invalid file (``-``: standard input). ``path`` may be a
-    Prepared (``prepare``): its behavior is drawn.
+    Prepared (``prepare``): its behavior is drawn. With ``output`` (``graph -o``) the text
+    is also written there, atomically, the bytes the command writes (checked first: a
+    UsageError if it cannot be written or is a file the call reads).
 
     >>> print(graph("behaviors/bt.yaml", format="btcpp").text[:38])
     <?xml version="1.0" encoding="UTF-8"?>
     """
     from roombactl.engine.graph import render
 
+    from .outputs import atomic_output
+
     options.choice("format", format, options.GRAPH_FORMATS)
+    out = check_output("output", output) if output is not None else None
+    if out is not None:
+        already_read(path)
     behavior = path.behavior if isinstance(path, Prepared) else validated(_input("path", path))
     warnings: list[Diagnostic] = []
     text = render(behavior, format, warnings)
+    if out is not None:
+        with atomic_output(out) as stream:
+            stream.write(text)
     return Graph(format, text, warnings)
 
 
@@ -182,6 +197,7 @@ def compile(
 
 
 @api_names
+@writes_outputs
 def test(
     paths: PathArg | Sequence[PathArg] = (),
     *,

@@ -24,10 +24,11 @@ import os
 import stat
 import sys
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, Any, NoReturn
 
+from roombactl.engine import reads
 from roombactl.engine.errors import RoombactlError, printable
 
 from .interrupts import register_cleanup, unregister
@@ -83,6 +84,26 @@ def check_writable(path: str) -> None:
         except (OSError, AttributeError):  # no statvfs (Windows)
             read_only = False
         raise OutputError(path, "read-only file system" if read_only else "permission denied")
+
+
+def claim(path: str, refuse: Callable[[str], NoReturn]) -> None:
+    """``path`` is an output of the running command (engine.reads.command): ``refuse(why)``
+    (which raises) is called, now or when the command reads it, if it is a file the command
+    reads. The one rule behind the command line's output options and the API's output
+    parameters; ``-`` (standard output) is no file."""
+    if path != STDOUT:
+        reads.claim(path, lambda source: refuse(overwrites_input(path, source)))
+
+
+def overwrites_input(output: str, source: str) -> str:
+    """Why ``output`` is refused: it is ``source``, read under that name (named too when
+    it is spelt otherwise: a link, another path)."""
+    same = os.path.abspath(output) == os.path.abspath(source)
+    what = "" if same else f" ({printable(source)})"
+    return (
+        f"{printable(output)} is a file this command reads{what}: writing it would "
+        "destroy it; name another file"
+    )
 
 
 def _new_file_mode(target: Path) -> int:
