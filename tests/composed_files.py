@@ -9,6 +9,8 @@ from __future__ import annotations
 import textwrap
 from pathlib import Path
 
+from test_compose import ESCAPE  # tests/ is on sys.path
+
 FILES = {
     "main.yaml": """\
         kind: fsm
@@ -51,25 +53,7 @@ FILES = {
                 - {fsm: spot.yaml, with: {SPOT_TIME: CRUISE / 2}, name: spot}
             - {include: escape.yaml, remap: {escapes: bumps}}
         """,
-    "parts/escape.yaml": """\
-        kind: bt
-        name: escape
-        constants: {BACK_TIME: 0.5, TURN_SPEED: 0.5}
-        variables: {turn_time: 0.0, escapes: 0}
-        leaves:
-          GoBack:
-            on_enter: {escapes: escapes + 1, drive: {linear: -0.1, angular: 0}}
-            success: t > BACK_TIME
-          Rotate:
-            on_enter:
-              turn_time: uniform(0, pi / TURN_SPEED)
-              drive: {linear: 0, angular: TURN_SPEED}
-            success: t > turn_time
-        tree:
-          type: sequence
-          name: escape
-          children: [GoBack, Rotate]
-        """,
+    "parts/escape.yaml": ESCAPE,  # (the include of test_compose, the docs' escape.yaml)
     "parts/spot.yaml": """\
         kind: fsm
         name: spot
