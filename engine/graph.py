@@ -9,6 +9,7 @@ order (numbered), tree children in order.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Iterator
 
 from . import hierarchy, inputs, ir, options
 from .errors import Diagnostic
@@ -293,37 +294,74 @@ def fsm_text(behavior: ir.Behavior) -> str:
 
 
 def _tree_in_state_mermaid(state: ir.State, indent: str = "    ") -> list[str]:
-    """A tree state as a Mermaid composite state holding its tree's nodes."""
+    """A tree state as a Mermaid composite state holding its tree, drawn as a ``kind: bt``
+    file's is (``_tree_parts``: the same labels, an included file's tree inside a
+    composite named after it, a machine leaf as a composite of its states with their
+    numbered transitions), in stateDiagram's words: a tree edge into an included tree
+    ends at its composite, whose ``[*]`` is the included root (a transition cannot enter
+    another composite's state)."""
     assert state.tree is not None and state.tree.tree is not None
-    nodes = list(state.tree.tree.walk())
+    prefix = f"s{state.index}"
+
+    def entry(node: ir.Node) -> str:  # where an edge to ``node`` ends
+        return f"{prefix}{'c' if node.params.get('included') else 'n'}{node.index}"
+
+    def pad(depth: int) -> str:
+        return indent + "    " * (depth + 1)
+
+    out = [f"{indent}state {prefix} {{"]
+    # The transitions of each open composite (the state's, then its included files'),
+    # written before it closes: where both their ends are.
+    edges = [[f"[*] --> {entry(state.tree.tree)}"]]
+    for step, node, depth in _tree_parts(state.tree.tree):
+        own = f"{prefix}n{node.index}"
+        if step == "close":
+            out.extend(pad(depth + 1) + edge for edge in edges.pop())
+            out.append(pad(depth) + "}")
+        elif step == "open":
+            included = _mermaid_text(node.params["included"])
+            out.append(f'{pad(depth)}state "{included}" as {entry(node)}')
+            out.append(f"{pad(depth)}state {entry(node)} {{")
+            edges.append([f"[*] --> {own}"])
+        elif node.params.get("machine") is not None:
+            out.append(f'{pad(depth)}state "{_mermaid_text(node_title(node))}" as {own}')
+            out.extend(_machine_state_diagram(node.params["machine"].fsm, own, pad(depth)))
+        else:
+            out.append(f'{pad(depth)}state "{_mermaid_label(node)}" as {own}')
+            edges[-1] += [f"{own} --> {entry(child)}" for child in node.children]
+    out.extend(pad(0) + edge for edge in edges.pop())
+    out.append(f"{indent}}}")
+    return out
+
+
+def _machine_state_diagram(fsm: ir.Fsm, own: str, indent: str) -> list[str]:
+    """A machine leaf's states and numbered transitions, as bt_mermaid draws them, as a
+    stateDiagram composite."""
     inner = indent + "    "
-    out = [f"{indent}state s{state.index} {{"]
-    for node in nodes:
-        title = _mermaid_description(node_title(node))
-        out.append(f"{inner}s{state.index}n{node.index}: {title}")
-    out.append(f"{inner}[*] --> s{state.index}n{nodes[0].index}")
-    for node in nodes:
-        for child in node.children:
-            out.append(f"{inner}s{state.index}n{node.index} --> s{state.index}n{child.index}")
+    out = [f"{indent}state {own} {{"]
+    out += [f'{inner}state "{_mermaid_text(st.name)}" as {own}s{st.index}' for st in fsm.states]
+    out.append(f"{inner}[*] --> {own}s{fsm.initial}")
+    for st in fsm.states:
+        for k, tr in enumerate(st.transitions, start=1):
+            label = _mermaid_description(_edge_label(k, tr))
+            out.append(f"{inner}{own}s{st.index} --> {own}s{tr.target}: {label}")
     out.append(f"{indent}}}")
     return out
 
 
 def _tree_in_state_dot(state: ir.State, indent: str = "    ") -> list[str]:
-    """A tree state's tree as a DOT cluster named after the state."""
+    """A tree state's tree as a DOT cluster named after the state, drawn as a ``kind: bt``
+    file's tree is (``_tree_dot``)."""
     assert state.tree is not None and state.tree.tree is not None
     inner = indent + "    "
     # Cluster names are global in DOT: "runs" keeps it apart from a compound state's.
     out = [
         f"{indent}subgraph cluster_s{state.index}_runs {{",
         f'{inner}label="{_dot_text(state.name)} runs"; style=dashed;',
+        f"{inner}node [style=solid];",  # (as in a tree's graph: the FSM's nodes are rounded)
     ]
-    for node in state.tree.tree.walk():
-        label = _dot_text(node_title(node))
-        out.append(f'{inner}s{state.index}n{node.index} [shape=box, label="{label}"];')
-        for child in node.children:
-            out.append(f"{inner}s{state.index}n{node.index} -> s{state.index}n{child.index};")
-    out.append(f"{indent}}}")
+    nodes, edges = _tree_dot(state.tree.tree, f"s{state.index}", inner)
+    out += [*nodes, *edges, f"{indent}}}"]
     root = state.tree.tree.index
     out.append(f"{indent}s{state.index} -> s{state.index}n{root} [style=dotted, arrowhead=none];")
     return out
@@ -332,23 +370,45 @@ def _tree_in_state_dot(state: ir.State, indent: str = "    ") -> list[str]:
 # -- BT ---------------------------------------------------------------------------------------
 
 
+def _tree_parts(tree: ir.Node) -> Iterator[tuple[str, ir.Node, int]]:
+    """A tree in drawing order, with the clusters of its included files around their
+    nodes, for every diagram of a tree: ``("open", root, depth)`` opens the cluster of the
+    file included at ``root``, ``("node", node, depth)`` draws a node, ``("close", root,
+    depth)`` ends the cluster opened at ``root``; ``depth``: how many clusters are open
+    around it (outside the one it opens or closes)."""
+    opened: list[ir.Node] = []
+    for node in tree.walk():
+        while opened and not _inside(node, opened[-1]):
+            root = opened.pop()
+            yield "close", root, len(opened)
+        if node.params.get("included"):  # a subtree from another file: a cluster
+            yield "open", node, len(opened)
+            opened.append(node)
+        yield "node", node, len(opened)
+    while opened:
+        root = opened.pop()
+        yield "close", root, len(opened)
+
+
+def _mermaid_label(node: ir.Node) -> str:
+    """A tree node's Mermaid label: its title, then what it does (a leaf), a line each."""
+    return "<br/>".join(_mermaid_text(t) for t in [node_title(node), *leaf_lines(node)])
+
+
 def bt_mermaid(behavior: ir.Behavior) -> str:
     tree = behavior.tree
     assert tree is not None
     lines = ["flowchart TD"]
     edges: list[str] = []
-    ends: list[tuple[ir.Node, str]] = []  # (last node of a cluster, the indent it opened)
-
-    for node in tree.walk():
-        while ends and not _inside(node, ends[-1][0]):
-            lines.append(ends.pop()[1] + "end")
-        text = "<br/>".join(_mermaid_text(t) for t in [node_title(node), *leaf_lines(node)])
-        included = node.params.get("included")
-        if included:  # a subtree from another file: a cluster named after it
-            indent = "    " * (len(ends) + 1)
-            lines.append(f'{indent}subgraph c{node.index}["{_mermaid_text(included)}"]')
-            ends.append((node, indent))
-        pad = "    " * (len(ends) + 1)
+    for step, node, depth in _tree_parts(tree):
+        pad = "    " * (depth + 1)
+        if step == "close":
+            lines.append(pad + "end")
+            continue
+        if step == "open":
+            included = _mermaid_text(node.params["included"])
+            lines.append(f'{pad}subgraph c{node.index}["{included}"]')
+            continue
         machine = node.params.get("machine")
         if machine is not None:  # a state machine as a leaf: a composite of its states
             lines.append(f'{pad}subgraph n{node.index}["{_mermaid_text(node_title(node))}"]')
@@ -364,6 +424,7 @@ def bt_mermaid(behavior: ir.Behavior) -> str:
                         f'    n{node.index}s{st.index} -->|"{label}"| n{node.index}s{tr.target}'
                     )
             continue
+        text = _mermaid_label(node)
         if node.type == "action":
             shape = f'("{text}")'
         elif node.type == "condition":
@@ -375,8 +436,6 @@ def bt_mermaid(behavior: ir.Behavior) -> str:
         lines.append(f"{pad}n{node.index}{shape}")
         for child in node.children:
             edges.append(f"    n{node.index} --> n{child.index}")
-    while ends:
-        lines.append(ends.pop()[1] + "end")
     return "\n".join(lines + edges) + "\n"
 
 
@@ -393,37 +452,43 @@ def bt_dot(behavior: ir.Behavior) -> str:
         "    ordering=out;",
         '    node [fontname="Helvetica"];',
     ]
+    nodes, edges = _tree_dot(tree, "", "    ")
+    return "\n".join([*lines, *nodes, *edges, "}"]) + "\n"
+
+
+def _tree_dot(tree: ir.Node, prefix: str, indent: str) -> tuple[list[str], list[str]]:
+    """A tree's DOT statements, its nodes (in the clusters of its included files and
+    machine leaves) and its edges, at ``indent``; every id starts with ``prefix`` (a
+    state's tree: ``s1``), which keeps a state's tree apart from another's."""
+    lines: list[str] = []
     edges: list[str] = []
-    ends: list[ir.Node] = []  # the roots of the clusters open around the current node
-    for node in tree.walk():
-        while ends and not _inside(node, ends[-1]):
-            ends.pop()
-            lines.append("    " * (len(ends) + 1) + "}")
-        pad = "    " * (len(ends) + 1)
-        included = node.params.get("included")
-        if included:
-            lines.append(f"{pad}subgraph cluster_c{node.index} {{")
-            lines.append(f'{pad}    label="{_dot_text(included)}"; style=dashed;')
-            ends.append(node)
-            pad += "    "
+    for step, node, depth in _tree_parts(tree):
+        pad = indent + "    " * depth
+        own = f"{prefix}n{node.index}"
+        if step == "close":
+            lines.append(pad + "}")
+            continue
+        if step == "open":
+            lines.append(f"{pad}subgraph cluster_{prefix}c{node.index} {{")
+            lines.append(f'{pad}    label="{_dot_text(node.params["included"])}"; style=dashed;')
+            continue
         machine = node.params.get("machine")
         if machine is not None:  # a state machine as a leaf: a cluster of its states
-            lines.append(f"{pad}subgraph cluster_n{node.index} {{")
+            lines.append(f"{pad}subgraph cluster_{own} {{")
             lines.append(f'{pad}    label="{_dot_text(node_title(node))}"; style=rounded;')
-            lines.append(f'{pad}    n{node.index} [shape=point, label=""];')
+            lines.append(f'{pad}    {own} [shape=point, label=""];')
             for st in machine.fsm.states:
                 state_label = _dot_text(st.name)
                 lines.append(
-                    f"{pad}    n{node.index}s{st.index} [shape=box, style=rounded, "
-                    f'label="{state_label}"];'
+                    f'{pad}    {own}s{st.index} [shape=box, style=rounded, label="{state_label}"];'
                 )
             lines.append(f"{pad}}}")
-            edges.append(f"    n{node.index} -> n{node.index}s{machine.fsm.initial};")
+            edges.append(f"{indent}{own} -> {own}s{machine.fsm.initial};")
             for st in machine.fsm.states:
                 for k, tr in enumerate(st.transitions, start=1):
                     label = _dot_text(_edge_label(k, tr))
                     edges.append(
-                        f"    n{node.index}s{st.index} -> n{node.index}s{tr.target} "
+                        f"{indent}{own}s{st.index} -> {own}s{tr.target} "
                         f'[label="{label}", constraint=false];'
                     )
             continue
@@ -436,13 +501,10 @@ def bt_dot(behavior: ir.Behavior) -> str:
             attrs = "shape=box"
         else:
             attrs = "shape=hexagon"
-        lines.append(f'{pad}n{node.index} [{attrs}, label="{label}"];')
+        lines.append(f'{pad}{own} [{attrs}, label="{label}"];')
         for child in node.children:
-            edges.append(f"    n{node.index} -> n{child.index};")
-    while ends:
-        ends.pop()
-        lines.append("    " * (len(ends) + 1) + "}")
-    return "\n".join([*lines, *edges, "}"]) + "\n"
+            edges.append(f"{indent}{own} -> {prefix}n{child.index};")
+    return lines, edges
 
 
 def bt_text(behavior: ir.Behavior) -> str:

@@ -77,18 +77,18 @@ def check_state_diagram(text: str) -> dict:
     lines = text.splitlines()
     assert lines[0] == "stateDiagram-v2"
     declared, edges, initial, depth = {}, [], [], 0
-    node = r"(s\d+(?:n\d+)?)"
+    # A state (s1); a node of the tree state 1 runs (s1n4), the composite of the file it
+    # includes there (s1c4), a state of a machine leaf (s1n3s0).
+    node = r"(s\d+(?:[nc]\d+(?:s\d+)?)?)"
     for line in lines[1:]:
         ind = " {" + str(4 * (depth + 1)) + "}"
-        if m := re.fullmatch(ind + r'state "([^"<>]*)" as (s\d+)', line):
-            declared[m.group(2)] = m.group(1)
-        elif m := re.fullmatch(ind + r"state (s\d+) \{", line):
+        if m := re.fullmatch(ind + r'state "((?:[^"<>]|<br/>)*)" as ' + node, line):
+            declared[m.group(2)] = decode(m.group(1))
+        elif m := re.fullmatch(ind + r"state " + node + r" \{", line):
             assert m.group(1) in declared  # a composite of a declared state
             depth += 1
         elif depth and re.fullmatch(" {" + str(4 * depth) + r"}\}", line):
             depth -= 1
-        elif m := re.fullmatch(ind + node + r": " + _DESCR, line):
-            declared[m.group(1)] = decode(m.group(2))  # a node of a state's tree
         elif m := re.fullmatch(ind + r"\[\*\] --> " + node, line):
             initial.append((depth, m.group(1)))
         elif m := re.fullmatch(ind + node + r" --> " + node + r"(?:: " + _DESCR + ")?", line):
