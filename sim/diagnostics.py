@@ -103,6 +103,33 @@ def yaml_places(behavior) -> Callable[[str], Origin | None]:
     return place
 
 
+def item_kinds(behavior) -> Callable[[str], str]:
+    """What each name a run can be active in is, as never-entered calls it: ``state`` (an
+    FSM's, a machine leaf's: ``lab/GoBack``) or ``leaf`` (a tree's, a state's tree's too:
+    ``Session/Cleaning/clean/escape/GoBack``), by the names the compiled code gives them
+    (a state's tree's nodes below the state, a machine's states below its leaf)."""
+    kinds: dict[str, str] = {}
+
+    def build(behavior, prefix: str) -> None:
+        for s in behavior.fsm.states if behavior.fsm is not None else ():
+            kinds[prefix + s.display] = "state"
+            if s.tree is not None:
+                build(s.tree, f"{prefix}{s.display}/")
+        for n in behavior.nodes():
+            machine = n.params.get("machine")
+            if machine is not None:
+                build(machine, f"{prefix}{n.path}/")
+            elif n.is_leaf:
+                kinds[prefix + n.path] = "leaf"
+
+    def kind(name: str) -> str:
+        if not kinds:  # (on the first never-entered name: most runs have none)
+            build(behavior, "")
+        return kinds.get(name, "state" if behavior.kind == "fsm" else "leaf")
+
+    return kind
+
+
 def detector_for(behavior, compiled, diagnostics, places=None) -> RunDiagnostics | None:
     """The detector of a run asked for ``diagnostics`` (True, or its Thresholds), both
     engines alike; None when not asked. ``places``: the behavior's ``yaml_places``, made
@@ -115,6 +142,7 @@ def detector_for(behavior, compiled, diagnostics, places=None) -> RunDiagnostics
         dt=behavior.dt,
         thresholds=diagnostics if isinstance(diagnostics, Thresholds) else None,
         places=places or yaml_places(behavior),
+        kinds=item_kinds(behavior),
     )
 
 
@@ -123,7 +151,9 @@ class RunDiagnostics:
     ``{check, message, start, end}`` (times in simulated seconds), with ``name``, the
     state or leaf it happened in when there is one, and ``located``: the one-line
     diagnostic ``FILE:LINE:COL: warning: PATH: message [check]`` at that state's or leaf's
-    place in the YAML, when ``places`` (``yaml_places``) knows it."""
+    place in the YAML, when ``places`` (``yaml_places``) knows it. ``kinds``
+    (``item_kinds``) says which a name is (else: every name a state in an FSM, a leaf in
+    a tree)."""
 
     def __init__(
         self,
@@ -133,9 +163,11 @@ class RunDiagnostics:
         dt: float,
         thresholds: Thresholds | None = None,
         places: Callable[[str], Origin | None] | None = None,
+        kinds: Callable[[str], str] | None = None,
     ) -> None:
         self.kind, self.names, self.dt = kind, names, dt
         self.places = places
+        self.kinds = kinds or (lambda _name: "state" if kind == "fsm" else "leaf")
         th = self.th = thresholds or Thresholds()
         self.found: list[_Window] = []
         self.prev_done = 0
@@ -286,12 +318,11 @@ class RunDiagnostics:
             self._close_loop()
         out = [self._render(w) for w in sorted(self.found, key=lambda w: (w.start, w.check))]
         end = round(result.sim_time, 6)
-        kind = "state" if result.kind == "fsm" else "leaf"
         for i, name in enumerate(result.names):
             if result.is_leaf[i] and result.entries[i] == 0:
                 found = {
                     "check": "never-entered",
-                    "message": f"never entered: {kind} {name} (in {end:g} s)",
+                    "message": f"never entered: {self.kinds(name)} {name} (in {end:g} s)",
                     "name": name,
                     "start": 0.0,
                     "end": end,

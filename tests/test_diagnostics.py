@@ -315,7 +315,7 @@ def test_trace_prints_run_faults_located_on_stderr_with_the_include_chain():
     # escape.yaml's GoBack, included by cleaning.yaml (its line 33), which clean-and-dock
     # includes (its line 36), is written at line 31, column 14 of escape.yaml.
     assert (
-        "behaviors/parts/escape.yaml:31:14: warning: tree.children[0]: never entered: state "
+        "behaviors/parts/escape.yaml:31:14: warning: tree.children[0]: never entered: leaf "
         "Work/Clean/cleaning/escape/GoBack (in 5 s) [never-entered] (included from "
         "behaviors/parts/cleaning.yaml:33:17, from behaviors/clean-and-dock.yaml:36:25)"
     ) in result.stderr.splitlines()
