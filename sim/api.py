@@ -29,7 +29,7 @@ from roombactl.engine.validate import validate_file
 from .observe.records import RunEnd, Sink, TraceInfo, fan_out
 from .runner import BlockHook, RunResult, simulate, steps_for
 from .trace_rows import TraceRow, row_type
-from .world import World, check_start, is_world_file, load_world, world_file_diagnostics
+from .world import World, check_start, load_world, world_file_diagnostics
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -395,9 +395,6 @@ def validate(
     ignore = options.items("ignore", ignore, "check names")
     found: list[Diagnostic] = []
     for path in _paths(paths):
-        if is_world_file(path):  # `kind: world`: checked as a world, no behavior to analyse
-            found.extend(world_file_diagnostics(path))
-            continue
         if path != STDIN and is_spec_file(path):
             from .specs.validate import check_spec
 
@@ -406,7 +403,11 @@ def validate(
         try:
             prepared = prepare(path)
         except BehaviorFileError as exc:
-            found.extend(exc.diagnostics)
+            # No behavior: a world file (`kind: world`, parsed) is checked as a world, with
+            # no behavior to analyse. Asked only here, so a valid behavior is parsed once.
+            given = (_stdin_path(), STDIN_NAME) if path == STDIN else (path, None)
+            world = world_file_diagnostics(*given)
+            found.extend(exc.diagnostics if world is None else world)
             continue
         if warnings:
             found.extend(analyze(prepared, ignore=ignore, strict=strict))

@@ -320,28 +320,31 @@ def load_world(
     ``base_dir``), or an inline mapping (located in ``source``, the behavior's SourceMap,
     under ``world``). Raises BehaviorFileError (located) or, for a world given from outside
     the file (``--world``, ``world=``, a spec's ``world:``, a trace's) that names nothing,
-    engine.inputs.InputError, for its caller to name."""
+    engine.inputs.InputError, for its caller to name. ``radius``: the robot's."""
     from roombactl.engine.errors import BehaviorFileError
     from roombactl.engine.expressions import suggest
     from roombactl.engine.loader import file_problem
 
-    from .world_file import build_world
+    from .world_file import DEFAULT_RADIUS, build_world
 
     if ref is None or (ref == "lab" and not (WORLDS_DIR / "lab.yaml").is_file()):
         return LAB
+    # Every start pose must fit the lab's robot, or a smaller one that runs in the world
+    # (a room made for it: no false error for a robot that is not there); a bigger robot
+    # is checked at the start it uses (check_start), not at starts it never takes.
+    radius = min(radius, DEFAULT_RADIUS)
     if isinstance(ref, dict):
         if source is None:
             from roombactl.engine.loader import SourceMap
 
             source = SourceMap("<world>")
-        return _shared_inline(
-            build_world(ref, source, prefix=("world",) if source.file != "<world>" else ())
-        )
+        prefix = ("world",) if source.file != "<world>" else ()
+        return _shared_inline(build_world(ref, source, prefix, radius=radius))
     ref = str(ref)
     shipped = WORLDS_DIR / f"{ref}.yaml"
     if "/" not in ref and "\\" not in ref and not ref.endswith((".yaml", ".yml")):
         if shipped.is_file():
-            return _cached_file(shipped)
+            return _cached_file(shipped, radius)
         problem = f"unknown world {ref!r}{suggest(ref, shipped_worlds())}; shipped worlds: " + (
             ", ".join(shipped_worlds())
         )
@@ -350,7 +353,7 @@ def load_world(
         if not path.is_absolute() and base_dir is not None and not from_option:
             path = Path(base_dir) / path  # the behavior's world: key; --world is from here
         if path.is_file():
-            return _cached_file(path)
+            return _cached_file(path, radius)
         problem = f"world file {ref!r} " + (
             file_problem(path)
             or "not found" + (f" (looked in {path.parent})" if base_dir is not None else "")
@@ -360,27 +363,24 @@ def load_world(
     raise BehaviorFileError([source.diagnostic(("world",), problem)])
 
 
-def is_world_file(path: str | Path) -> bool:
-    """Whether a file declares ``kind: world`` (cheap: a text scan, no YAML parse). Only
-    regular files are peeked at: reading a pipe here would leave nothing to validate."""
-    if not Path(path).is_file():
-        return False
-    try:
-        with open(path, encoding="utf-8", errors="replace") as f:
-            head = f.read(65536)
-    except OSError:
-        return False
-    return any(line.split("#")[0].strip() == "kind: world" for line in head.splitlines())
-
-
-def world_file_diagnostics(path: str | Path) -> list:
-    """Every problem of a world file (empty: it is valid)."""
+def world_file_diagnostics(path: str | Path, name: str | None = None) -> list | None:
+    """Every problem of a world file (empty: it is valid; ``name``: what diagnostics call
+    it), or None when ``path`` is no world file: its parsed top-level ``kind`` is not
+    ``world``, or it does not parse (no kind to tell by: its load's error is the same as
+    a behavior's)."""
     from roombactl.engine.errors import BehaviorFileError
+    from roombactl.engine.loader import load_file
 
-    from .world_file import load_world_file
+    from .world_file import check_loaded, is_world
 
     try:
-        load_world_file(path)
+        loaded = load_file(path, name, salvage=True)
+    except BehaviorFileError:
+        return None
+    if not is_world(loaded.data):
+        return None
+    try:
+        check_loaded(loaded)
     except BehaviorFileError as exc:
         return list(exc.diagnostics)
     return []
@@ -402,11 +402,12 @@ def _shared_inline(world: World) -> World:
     return _INLINE.setdefault(repr(world), world)
 
 
-def _cached_file(path: Path) -> World:
-    """Shipped and user world files are parsed once per process per version of the file."""
+def _cached_file(path: Path, radius: float) -> World:
+    """Shipped and user world files are parsed once per process per version of the file
+    (and radius their start poses are checked for)."""
     from .world_file import load_world_file
 
-    return _FILES.get(str(path.resolve()), lambda: load_world_file(path))
+    return _FILES.get((str(path.resolve()), radius), lambda: load_world_file(path, radius=radius))
 
 
 def check_start(world: World, robot, source) -> None:

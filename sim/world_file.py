@@ -12,8 +12,8 @@ from pydantic import BaseModel, ValidationError
 from roombactl.engine import limits
 from roombactl.engine.errors import BehaviorFileError, Diagnostic, in_reading_order
 from roombactl.engine.expressions import ExpressionError, constant_number
-from roombactl.engine.loader import PathKey, SourceMap, Spot, describe, load_file
-from roombactl.engine.validate import pydantic_diagnostics, salvage_fields
+from roombactl.engine.loader import Loaded, PathKey, SourceMap, Spot, describe, load_file
+from roombactl.engine.validate import DEFAULT_ROBOT, pydantic_diagnostics, salvage_fields
 
 from . import geometry as geo
 from . import world_model
@@ -26,23 +26,40 @@ from .world_model import (
     WorldSpec,
 )
 
-DEFAULT_RADIUS = 0.17  # start poses are checked for the lab's robot; prepare re-checks
+# A world file on its own is checked for the lab's robot; see world.load_world for the
+# radius a behavior's world is checked with.
+DEFAULT_RADIUS = DEFAULT_ROBOT.radius
 TOLERANCE = 1e-9
 
 
-def load_world_file(path: str | Path) -> World:
-    """A world file, checked: its load's problems (duplicate keys, refused tags) are
-    reported with every other mistake in it, in one pass, as a behavior file's are."""
-    loaded = load_file(path, salvage=True)
-    return loaded.checked(lambda: build_world(loaded.data, loaded.source))
+def is_world(data: Any) -> bool:
+    """Whether a parsed document is a world file: its top-level ``kind`` is ``world``,
+    however the YAML spells it (quoted, flow style). Decided on the parsed value, never
+    the text: a behavior's inline world or description may hold the line ``kind: world``."""
+    return isinstance(data, dict) and data.get("kind") == "world"
 
 
-def build_world(data: Any, source: SourceMap, prefix: PathKey = ()) -> World:
-    """Check one world document (or the inline mapping at ``prefix`` of a behavior file)."""
+def load_world_file(path: str | Path, *, radius: float = DEFAULT_RADIUS) -> World:
+    """A world file, checked (start poses for a robot of ``radius``): its load's problems
+    (duplicate keys, refused tags) are reported with every other mistake in it, in one
+    pass, as a behavior file's are."""
+    return check_loaded(load_file(path, salvage=True), radius=radius)
+
+
+def check_loaded(loaded: Loaded, *, radius: float = DEFAULT_RADIUS) -> World:
+    """The world of a parsed world file (see load_world_file)."""
+    return loaded.checked(lambda: build_world(loaded.data, loaded.source, radius=radius))
+
+
+def build_world(
+    data: Any, source: SourceMap, prefix: PathKey = (), *, radius: float = DEFAULT_RADIUS
+) -> World:
+    """Check one world document (or the inline mapping at ``prefix`` of a behavior file);
+    its start poses must leave room for a robot of ``radius``."""
     if not isinstance(data, dict):
         got = "a list" if isinstance(data, list) else f"a single value ({describe(data):.40})"
         raise BehaviorFileError([source.diagnostic(prefix, f"a world is a mapping, got {got}")])
-    checker = _Checker(source, prefix)
+    checker = _Checker(source, prefix, radius)
     flawed: set[int] = set()
     try:
         spec = WorldSpec.model_validate(data)
@@ -78,8 +95,8 @@ _WORLD_KEYS = sorted(
 
 
 class _Checker:
-    def __init__(self, source: SourceMap, prefix: PathKey) -> None:
-        self.source, self.prefix = source, prefix
+    def __init__(self, source: SourceMap, prefix: PathKey, radius: float) -> None:
+        self.source, self.prefix, self.radius = source, prefix, radius
         self.errors: list[Diagnostic] = []
 
     def error(self, path: PathKey, message: str, spot: Spot | None = None) -> None:
@@ -186,7 +203,7 @@ class _Checker:
             labels=tuple(labels),
         )
         for name, (x, y, _) in starts.items():
-            problem = start_problem(world, x, y, DEFAULT_RADIUS)
+            problem = start_problem(world, x, y, self.radius)
             if problem:
                 self.error(("starts", name), problem)
         return world
