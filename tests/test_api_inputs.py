@@ -456,6 +456,7 @@ WRONG_TYPES = [
     ("graph", (), {}, "path", 42, roombactl.UsageError, f"path=42: {NOT_A_PATH} int"),
     ("graph", (FSM,), {}, "format", None, roombactl.UsageError,
      "format=None: unknown format; choose from mermaid, dot, text, btcpp"),
+    ("graph", (FSM,), {}, "output", 5, roombactl.UsageError, f"output=5: {NOT_A_PATH} int"),
     ("test", (), {}, "paths", 42, roombactl.UsageError, f"paths=42: {NOT_A_PATH} int"),
     ("test", (), {}, "paths", {"a": 1}, roombactl.UsageError,
      f"paths={{'a': 1}}: {NOT_A_PATH} dict"),
