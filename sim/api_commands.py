@@ -211,7 +211,8 @@ def test(
     folder), over their seeds, in ``jobs`` processes (None: all cores). ``full`` runs every
     run to its end; ``coverage`` adds behavior coverage; ``junit`` also writes JUnit XML
     there. Returns a TestReport: ``passed``, a verdict per expectation, ``to_json()`` as
-    ``test --json``, ``junit()`` the XML. Raises BehaviorFileError for an invalid spec.
+    ``test --json``, ``junit()`` the XML. Raises BehaviorFileError for an invalid spec (after
+    writing ``junit`` with an error per invalid spec, as ``--junit`` does).
 
     >>> report = test("behaviors/specs/fsm.spec.yaml")
     >>> report
@@ -219,7 +220,8 @@ def test(
     >>> report.to_json()["failed"]
     0
     """
-    from .specs.command import NO_STDIN, NoSpecs, run_tests, write_atomic
+    from .specs.command import NO_STDIN, InvalidSpecs, NoSpecs, run_tests, write_atomic
+    from .specs.junit import junit_invalid
 
     targets = _paths(paths, required=False, folders=True)
     if "-" in targets:
@@ -232,6 +234,10 @@ def test(
         report = run_tests(targets, jobs=jobs, full=full, coverage=coverage)
     except NoSpecs as exc:
         raise UsageError(f"paths={paths!r}: {exc}") from None
+    except InvalidSpecs as exc:  # nothing ran: the JUnit file holds an error per spec, as --junit's
+        if out is not None:
+            write_atomic(out, junit_invalid(exc.by_file))
+        raise
     if out is not None:
         write_atomic(out, report.junit())
     return report

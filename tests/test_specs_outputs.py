@@ -270,6 +270,20 @@ def test_junit_of_invalid_specs_holds_an_error_per_spec(mixed):
     assert bad.text.splitlines()[0] in result.stderr  # (and on standard error, as before)
 
 
+def test_the_apis_junit_of_invalid_specs_is_the_clis(mixed, monkeypatch):
+    """roombactl.test(junit=) with an invalid spec writes what --junit writes, then raises
+    the BehaviorFileError holding the diagnostics."""
+    import roombactl
+
+    write(mixed, "bad.spec.yaml", BAD)
+    invoke("bad.spec.yaml", "--junit", "cli.xml")
+    monkeypatch.chdir(mixed)
+    with pytest.raises(roombactl.BehaviorFileError) as raised:
+        roombactl.test("bad.spec.yaml", junit="api.xml")
+    assert len(raised.value.diagnostics) == 2
+    assert (mixed / "api.xml").read_bytes() == (mixed / "cli.xml").read_bytes()
+
+
 # -- #14: the pytest plugin's paths ------------------------------------------------------------
 def test_pytest_collection_error_names_files_as_roombactl_test_does(pytester):
     sub = pytester.mkdir("sub")
