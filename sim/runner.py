@@ -25,6 +25,11 @@ from .world import World
 # Steps per block: the loop yields to observers (progress, diagnostics) between blocks.
 BLOCK_SECONDS = 0.25
 
+# What an expression raises at run time (a division by zero, a math domain error, an
+# extension's failure): the loop's catch, and a spec's checks' own (sim.specs.temporal).
+RUN_FAILURES: tuple[type[Exception], ...] = (ArithmeticError, ValueError)
+RUN_FAILURES_SOURCE = "(" + ", ".join(t.__name__ for t in RUN_FAILURES) + ")"
+
 StepSink = Callable[..., None]  # emit(k, x, y, theta, v, w, bumper, active, events)
 
 
@@ -289,7 +294,7 @@ def build_loop(
         "    except KeyboardInterrupt:",
         "        stopped = True",
         "        done = k",
-        "    except (ArithmeticError, ValueError) as exc:",
+        f"    except {RUN_FAILURES_SOURCE} as exc:",
         f"        return ('error', k, {active}, exc)",
         "    occ[pa] += done - since",
         "    return ('ok', done, stopped, x, y, theta, vc, wc, entries, occ, nev, bumps,"

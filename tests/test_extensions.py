@@ -439,6 +439,8 @@ def test_extension_code_failing_in_a_run_is_a_located_error(
 
 
 def test_an_extension_failing_in_an_at_check_is_a_located_error(registered, tmp_path):
+    """The expectation's error, located at its expression in the spec; the report goes on
+    (tests/test_specs_runtime_errors.py has the rest)."""
     registered({F: [ep("boom", "test_extensions:RAISES", F)]})
     behavior = tmp_path / "b.yaml"
     behavior.write_text(FSM.format(sensors="bumper", linear="0.1", when="bumper"))
@@ -449,10 +451,11 @@ def test_an_extension_failing_in_an_at_check_is_a_located_error(registered, tmp_
     )
     result = CliRunner().invoke(main, ["test", str(spec), "-j", "1"])
     assert result.exit_code == 1, result.output
-    assert result.stderr == (
-        f"{spec}:4:1: expect[0]: expectation 'never negative', seed 0, at t = 1.0: extension "
+    assert result.stderr == ""
+    assert (
+        f"\n  {spec}:6:13: expect[0].expect: at t = 1.000 s (seed 0, step 60): extension "
         "function boom() from an installed package raised RuntimeError: the extension broke\n"
-    )
+    ) in result.stdout
 
 
 def test_a_sensor_that_cannot_be_simulated_stops_the_command_exit_2(

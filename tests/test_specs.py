@@ -893,6 +893,7 @@ def test_a_fault_of_the_whole_run_is_reported_over_the_whole_run(spec):
         "value",
         "steps",
         "stopped_early",
+        "error",
     ]
     keys = ["seed", "whole_run", "ended_before_at", "step", "time", "active", "message"]
     keys += ["rows", "replay", "plot"]

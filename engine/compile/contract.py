@@ -101,6 +101,12 @@ def register_source(filename: str, source: str) -> None:
     linecache.cache[filename] = (len(source), None, source.splitlines(True), filename)
 
 
+def failure_message(exc: BaseException) -> str:
+    """What an expression's run-time failure says: a behavior's, and a spec's
+    (sim.specs.runner), in the same words."""
+    return str(exc) or type(exc).__name__
+
+
 def runtime_error(
     compiled: CompiledBehavior,
     filename: str,
@@ -118,7 +124,7 @@ def runtime_error(
 
     behavior, names = compiled.behavior, compiled.names
     where = names[active] if 0 <= active < len(names) else "the start"
-    message = str(exc) or type(exc).__name__
+    message = failure_message(exc)
     when = f"at t = {time:.3f} s" + (f" (step {step})" if step is not None else "")
     text = f"{when}, in {where}: {message}"
     lineno = None

@@ -166,13 +166,14 @@ def _invalid(exc: InvalidSpecs, *, junit, as_json, real_file, read: dict[str, st
     as its ``errors`` (each as ``validate --json`` gives it); with ``--junit`` an error
     per invalid spec, so that CI sees why there are no results."""
     from .junit import junit_invalid
+    from .report import to_json
 
     if junit:
         write_atomic(junit, junit_invalid(exc.by_file))
     if as_json:
         found = [d.to_json() for d in exc.diagnostics]
         errors = [real_file(d, read) for d in found] if real_file is not None else found
-        payload = {"passed": 0, "failed": 0, "errors": errors, "expectations": []}
+        payload = {**to_json([], {}), "errors": errors}  # (the document, with no results)
         print(json.dumps(payload, indent=2))
         return
     for d in exc.diagnostics:

@@ -8,7 +8,7 @@ from collections.abc import Mapping, Sequence
 
 from roombactl.engine.errors import Diagnostic
 
-from .report import figure
+from .report import errored, figure
 from .runner import Verdict
 
 ROOT_NAME = "roombactl test"
@@ -17,7 +17,7 @@ ROOT_NAME = "roombactl test"
 def junit_xml(verdicts: list[Verdict], counterexamples: dict) -> str:
     root = ET.Element("testsuites", name=ROOT_NAME)
     suites: dict[str, ET.Element] = {}
-    totals = {"tests": 0, "failures": 0}
+    totals = {"tests": 0, "failures": 0, "errors": 0}
     for v in verdicts:
         suite = suites.get(v.spec.file)
         if suite is None:
@@ -35,9 +35,14 @@ def junit_xml(verdicts: list[Verdict], counterexamples: dict) -> str:
             line=str(v.exp.line),
         )
         if not v.passed:
-            suite.set("failures", str(int(suite.get("failures")) + 1))
-            totals["failures"] += 1
-            failure = ET.SubElement(case, "failure", message=f"{v.exp.name}: {figure(v)}")
+            # An expression that failed at run time is an <error> (the spec's mistake, as
+            # a test that raised), a property that does not hold a <failure>.
+            kind = "errors" if errored(v) else "failures"
+            suite.set(kind, str(int(suite.get(kind)) + 1))
+            totals[kind] += 1
+            failure = ET.SubElement(case, kind[:-1], message=f"{v.exp.name}: {figure(v)}")
+            if errored(v):
+                failure.set("type", "run-time error")
             lines = [figure(v)]
             for cx in counterexamples.get(id(v), []):
                 lines += [f"seed {cx.seed}: {cx.message}", f"replay: {cx.trace_command}"]
@@ -46,6 +51,7 @@ def junit_xml(verdicts: list[Verdict], counterexamples: dict) -> str:
             ET.SubElement(case, "system-out").text = figure(v)
     root.set("tests", str(totals["tests"]))
     root.set("failures", str(totals["failures"]))
+    root.set("errors", str(totals["errors"]))
     return _document(root)
 
 

@@ -60,6 +60,9 @@ class Expectation:
     comparison: Comparison | None = None  # at: when `expect` is `LHS op number`
     faults: tuple[str, ...] = ()
     reads_coverage: bool = False
+    # (line, col) of each expression's key in the spec (always, after, then, expect...):
+    # where an expression that fails at run time is reported.
+    places: dict[str, tuple[int, int]] = field(default_factory=dict)
 
     def __repr__(self) -> str:  # (its compiled expressions are no reading)
         return f"<Expectation {self.index} {self.name!r} ({self.form}), line {self.line}>"

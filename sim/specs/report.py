@@ -77,6 +77,11 @@ def figure(v: Verdict) -> str:
         low, high = (number(exp, x, comparison.rhs) for x in (min(values), max(values)))
         spread = f"min {low}, mean {mean}, max {high} {need}"
         return f"{spread}; held on {held}/{n} seeds" + _remarks(_need(exp, n))
+    errored = [o for o in outcomes if o.error is not None]
+    if errored:  # (a mistake in the spec: it says nothing of the behavior)
+        first = errored[0]
+        at = f"seed {first.seed} at t = {(first.step or 0) * _dt(v):.3f} s"
+        return f"error on {len(errored)}/{n} seeds (first error: {at})"
     notes = _need(exp, n)
     failed = [o for o in outcomes if not o.held]
     if failed and failed[0].whole_run:  # (a fault of the whole run has no instant)
@@ -222,6 +227,8 @@ def _whole_run(v: Verdict, outcome: SeedOutcome) -> Counterexample:
 
 
 def _message(exp: Expectation, o: SeedOutcome, dt: float, active: str) -> str:
+    if o.error is not None:
+        return o.error.render()
     t = f"{(o.step or 0) * dt:.3f}"
     where = f" in {active}" if active else ""
     if exp.form == "always":
@@ -304,11 +311,19 @@ def render(verdicts: list[Verdict], *, counterexamples: dict, coverage=None):
     if failed:
         summary.append(", ")
         summary.append(f"{failed} failed", style="red bold")
+    errors = sum(map(errored, verdicts))
+    if errors:
+        summary.append(f" ({errors} errored)")
     out.append(summary)
     if coverage is not None:
         out.append(Text(""))
         out.extend(coverage)
     return out
+
+
+def errored(v: Verdict) -> bool:
+    """An expression of the expectation failed at run time, on some seed."""
+    return any(o.error is not None for o in v.outcomes)
 
 
 def _indent(renderable):
@@ -350,6 +365,10 @@ def to_json(verdicts: list[Verdict], counterexamples: dict) -> dict:
                         "value": o.value,
                         "steps": o.steps,
                         "stopped_early": o.stopped_early,
+                        # (in the spec file, as "spec" names it: not escaped)
+                        "error": None
+                        if o.error is None
+                        else {**o.error.to_json(), "file": v.spec.file},
                     }
                     for o in v.outcomes
                 ],
@@ -357,5 +376,12 @@ def to_json(verdicts: list[Verdict], counterexamples: dict) -> dict:
             }
         )
     passed = sum(v.passed for v in verdicts)
-    # (errors: an invalid spec's diagnostics, when nothing ran: see command.InvalidSpecs)
-    return {"passed": passed, "failed": len(verdicts) - passed, "errors": [], "expectations": items}
+    # (errors: an invalid spec's diagnostics, when nothing ran: see command.InvalidSpecs;
+    # errored: the failed expectations whose expression failed at run time)
+    return {
+        "passed": passed,
+        "failed": len(verdicts) - passed,
+        "errored": sum(map(errored, verdicts)),
+        "errors": [],
+        "expectations": items,
+    }

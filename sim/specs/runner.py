@@ -17,10 +17,13 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from roombactl.engine.errors import SimulationError
+from roombactl.engine.compile.contract import failure_message
+from roombactl.engine.errors import Diagnostic
 from roombactl.engine.filecache import FileCache
-from roombactl.engine.library import FUNCTIONS, ExtensionFailure
+from roombactl.engine.library import FUNCTIONS
+from roombactl.engine.loader import format_path
 from roombactl.sim.diagnostics import WHOLE_RUN
+from roombactl.sim.runner import RUN_FAILURES
 
 from .model import Expectation, RunSettings, Spec
 from .names import COVERAGE, DISTANCE, DISTANCE_SOURCE
@@ -65,6 +68,9 @@ class SeedOutcome:
     # at: T: the run ended (a top-level final state) before T, at its last row ``step``:
     # there is nothing to read at T, which fails the expectation.
     ended_before_at: bool = False
+    # The expectation's expression failed at run time (a division by zero...) at row
+    # ``step``: located in the spec at that expression. It fails the expectation.
+    error: Diagnostic | None = None
 
 
 @dataclass
@@ -216,10 +222,7 @@ def run_task(task: RunTask) -> RunRecord:
     outcomes = {}
     for exp, m, sl in zip(exps, monitors, slices, strict=True):
         raw = m.outcome(exported[sl], result.steps)
-        try:
-            outcome = _finish(exp, raw, task.seed, result.steps, dt, coverage, faults)
-        except ExtensionFailure as exc:  # an extension function the `at:` check calls
-            raise _failed_check(spec.file, exp, task.seed, exc) from None
+        outcome = _finish(spec, exp, raw, task.seed, result.steps, dt, coverage, faults)
         outcomes[exp.index] = outcome
         outcomes[exp.index].stopped_early = result.interrupted
     return RunRecord(
@@ -263,17 +266,31 @@ class _Stopper:
         return self.stopped
 
 
-def _failed_check(file: str, exp: Expectation, seed: int, exc: Exception) -> SimulationError:
-    """An extension function failing in an ``at:`` check, located at the expectation."""
-    from roombactl.engine.errors import Diagnostic
-    from roombactl.engine.loader import format_path
+def _expression_error(
+    spec: Spec, exp: Expectation, key: str, seed: int, step: int, dt: float, exc: BaseException
+) -> Diagnostic:
+    """A spec's expression failing at run time, located at it in the spec, in the words
+    of a behavior's run-time error (engine.compile.contract.runtime_error)."""
+    line, col = exp.places.get(key, (exp.line, 1))
+    when = f"at t = {step * dt:.3f} s (seed {seed}, step {step})"
+    path = format_path((*exp.path, key))
+    return Diagnostic(spec.file, line, col, path, f"{when}: {failure_message(exc)}")
 
-    where = f"expectation {exp.name!r}, seed {seed}, at t = {exp.at}"
-    diagnostic = Diagnostic(file, exp.line, 1, format_path(exp.path), f"{where}: {exc}")
-    return SimulationError(diagnostic, time=exp.at)
+
+def _finish(spec: Spec, exp, raw: Outcome, seed, steps, dt, coverage, faults) -> SeedOutcome:
+    if raw.error is not None:
+        field, exc = raw.error
+        key = ("after", "then")[field] if exp.form == "after" else exp.form
+        error = _expression_error(spec, exp, key, seed, raw.step, dt, exc)
+        return SeedOutcome(seed, False, raw.step, steps=steps, error=error)
+    try:
+        return _judge(exp, raw, seed, steps, dt, coverage, faults)
+    except RUN_FAILURES as exc:  # the at: expression (only it is evaluated here)
+        error = _expression_error(spec, exp, "expect", seed, raw.step, dt, exc)
+        return SeedOutcome(seed, False, raw.step, steps=steps, error=error)
 
 
-def _finish(exp, raw: Outcome, seed, steps, dt, coverage, faults) -> SeedOutcome:
+def _judge(exp, raw: Outcome, seed, steps, dt, coverage, faults) -> SeedOutcome:
     if exp.form == "no_faults":
         found = [f for f in faults if f["check"] in exp.faults]
         if not found:
@@ -421,10 +438,13 @@ def verdicts(specs: Sequence[Spec], records: Sequence[RunRecord]) -> list[Verdic
             held = sum(o.held for o in outcomes)
             mean = None
             values = [o.value for o in outcomes if o.value is not None]
-            # (a seed whose run ended before T has no value: there is no mean over seeds)
-            if values and not any(o.ended_before_at for o in outcomes):
+            # (a seed whose run ended before T, or whose expression failed, has no value:
+            # there is no mean over seeds)
+            if values and not any(o.ended_before_at or o.error for o in outcomes):
                 mean = math.fsum(values) / len(values)
-            if exp.quantifier == "mean":
+            if any(o.error for o in outcomes):  # a mistake in the spec: whatever the rest
+                passed = False
+            elif exp.quantifier == "mean":
                 passed = mean is not None and _ok(mean, exp.comparison.op, exp.comparison.rhs)
             elif exp.quantifier == "fraction":
                 passed = bool(outcomes) and held >= exp.fraction * len(outcomes) - 1e-9

@@ -57,7 +57,9 @@ def run_specs(session: Session, *, jobs=None, full=False, behavior_coverage=Fals
     for v in session.verdicts:
         if v.passed:
             continue
-        failures = [o for o in v.outcomes if not o.held]
-        if failures:  # the first failing seed explains it; a mean has none of its own
+        # The first failing seed explains it (a mean has none of its own); the first
+        # whose expression failed, if one did: that mistake is in the spec.
+        failures = [o for o in v.outcomes if o.error] or [o for o in v.outcomes if not o.held]
+        if failures:
             session.counterexamples[id(v)] = [counterexample(v, failures[0])]
     return session

@@ -15,6 +15,12 @@ step k, the bumper the behavior saw, the state that ran):
 
 Windows are whole steps: ``within S`` allows floor(S/dt + 1e-9) steps, so a response at
 exactly its limit holds. Per step a monitor costs its conditions and one integer test.
+
+An expression that fails at run time (a division by zero, a math domain error) is its
+expectation's error, not the run's: each evaluation sits in a ``try`` (free until it
+raises), whose handler keeps the row, the field and the exception in the local ``error``
+and decides the expectation, unless it was decided already (a failure before the error
+stays a failure, so the outcome does not depend on the run stopping early).
 """
 
 from __future__ import annotations
@@ -22,6 +28,12 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+
+from roombactl.sim.runner import RUN_FAILURES_SOURCE
+
+
+def _indent(lines: Sequence[str], levels: int = 1) -> list[str]:
+    return ["    " * levels + line for line in lines]
 
 
 def window_steps(seconds: float, dt: float) -> int:
@@ -38,15 +50,37 @@ class Outcome:
     step: int | None = None
     until: int | None = None
     snapshot: tuple | None = None
+    # (field, exception): the monitor's expression ``field`` (0: its condition or
+    # trigger, 1: a response's ``then``) failed at row ``step``.
+    error: tuple[int, BaseException] | None = None
 
 
 class Monitor:
-    """Source lines for one expectation; the locals in ``state`` are what it remembers."""
+    """Source lines for one expectation; the locals in ``state`` are what it remembers
+    (an expression's error last, when it has expressions: see ``guarded``)."""
 
     state: tuple[str, ...] = ()
 
     def __init__(self, prefix: str) -> None:
         self.p = prefix
+        self.error = f"{prefix}x"  # None, or (row, field, exception)
+
+    def guarded(self, lines: list[str], field: int) -> list[str]:
+        """``lines``, which evaluate the expression ``field``, in a try: its run-time
+        failure is recorded and decides the expectation (``failed``), once."""
+        record = f"{self.p}x = (k, {field}, {self.p}e)"
+        caught = f"except {RUN_FAILURES_SOURCE} as {self.p}e:"
+        return ["try:", *_indent(lines), caught, *_indent(self.failed(record))]
+
+    def failed(self, record: str) -> list[str]:
+        """Lines that run ``record`` (the error's assignment) and decide the expectation,
+        when it is not decided yet."""
+        raise NotImplementedError
+
+    @staticmethod
+    def errored(error: tuple) -> Outcome:
+        row, field, exc = error
+        return Outcome(False, row, error=(field, exc))
 
     def init(self) -> list[str]:
         return []
@@ -73,45 +107,61 @@ class Always(Monitor):
     def __init__(self, prefix: str, condition: str) -> None:
         super().__init__(prefix)
         self.condition = condition
-        self.state = (f"{prefix}f",)
+        self.state = (f"{prefix}f", self.error)
 
     def init(self) -> list[str]:
-        return [f"{self.p}f = -1"]
+        return [f"{self.p}f = -1; {self.p}x = None"]
+
+    def test(self) -> str:
+        return f"not ({self.condition})"
 
     def row(self) -> list[str]:
-        return [f"if not ({self.condition}):", f"    if {self.p}f < 0:", f"        {self.p}f = k"]
+        p = self.p
+        return self.guarded([f"if {self.test()}:", f"    if {p}f < 0:", f"        {p}f = k"], 0)
+
+    def failed(self, record):
+        return [f"if {self.p}f < 0:", f"    {self.p}f = k; {record}"]
 
     def decided(self, values, done):
         return values[0] >= 0
 
     def outcome(self, values, steps):
-        failed = values[0]
+        failed, error = values
+        if error is not None:
+            return self.errored(error)
         return Outcome(failed < 0, failed if failed >= 0 else None)
 
 
 class Never(Always):
-    def row(self) -> list[str]:
-        return [f"if {self.condition}:", f"    if {self.p}f < 0:", f"        {self.p}f = k"]
+    def test(self) -> str:
+        return self.condition
 
 
 class Eventually(Monitor):
     def __init__(self, prefix: str, condition: str, limit: int | None = None) -> None:
         super().__init__(prefix)
         self.condition, self.limit = condition, limit
-        self.state = (f"{prefix}h",)
+        self.state = (f"{prefix}h", self.error)
 
     def init(self) -> list[str]:
-        return [f"{self.p}h = -1; {self.p}w = True"]  # w: still waiting (a bool: cheapest test)
+        # w: still waiting (a bool: cheapest test)
+        return [f"{self.p}h = -1; {self.p}w = True; {self.p}x = None"]
 
     def row(self) -> list[str]:
         bound = "" if self.limit is None else f" and k <= {self.limit}"
         p = self.p
-        return [f"if {p}w{bound} and ({self.condition}):", f"    {p}h = k; {p}w = False"]
+        lines = [f"if {p}w{bound} and ({self.condition}):", f"    {p}h = k; {p}w = False"]
+        return self.guarded(lines, 0)
+
+    def failed(self, record):  # (the condition is only evaluated while waiting)
+        return [f"{self.p}h = k; {self.p}w = False; {record}"]
 
     def decided(self, values, done):
         return values[0] >= 0 or (self.limit is not None and done > self.limit)
 
     def outcome(self, values, steps):
+        if values[1] is not None:
+            return self.errored(values[1])
         if values[0] >= 0:
             return Outcome(True, values[0])
         last = steps - 1 if self.limit is None else min(self.limit, steps - 1)
@@ -125,35 +175,51 @@ class Response(Monitor):
     def __init__(self, prefix: str, trigger: str, response: str, limit: int) -> None:
         super().__init__(prefix)
         self.trigger, self.response, self.limit = trigger, response, limit
-        self.state = (f"{prefix}w", f"{prefix}o", f"{prefix}d", f"{prefix}f", f"{prefix}u")
+        self.state = (
+            f"{prefix}w",
+            f"{prefix}o",
+            f"{prefix}d",
+            f"{prefix}f",
+            f"{prefix}u",
+            self.error,
+        )
 
     def init(self) -> list[str]:
         p = self.p
         # w: a trigger is open (a bool: the cheapest test per step), o its row, d its
         # window's last row; f, u: the first failed trigger and its window's last row.
-        return [f"{p}w = False; {p}o = -1; {p}d = 0; {p}f = -1; {p}u = -1"]
+        return [f"{p}w = False; {p}o = -1; {p}d = 0; {p}f = -1; {p}u = -1; {p}x = None"]
 
     def row(self) -> list[str]:
         p, q = self.p, self.response
+        # The trigger and the answer in tries of their own: an error says which failed.
+        answered = self.guarded([f"if {q}:", f"    {p}w = False"], 1)
+        opens = [f"if not ({q}):", f"    {p}w = True; {p}o = k; {p}d = k + {self.limit}"]
+        triggered = self.guarded([f"if {self.trigger}:", *_indent(self.guarded(opens, 1))], 0)
         return [
             f"if {p}w:",
             f"    if k > {p}d:",
             f"        if {p}f < 0:",
             f"            {p}f = {p}o; {p}u = {p}d",
             f"        {p}w = False",
-            f"    elif {q}:",
-            f"        {p}w = False",
+            "    else:",
+            *_indent(answered, 2),
             # With a trigger open, a new one changes nothing: the open one's window ends
             # first, and an answer answers both. Once it failed, the outcome is known.
-            f"elif ({self.trigger}) and not ({q}):",
-            f"    {p}w = True; {p}o = k; {p}d = k + {self.limit}",
+            "else:",
+            *_indent(triggered),
         ]
+
+    def failed(self, record):
+        return [f"if {self.p}f < 0:", f"    {self.p}f = k; {self.p}u = k; {record}"]
 
     def decided(self, values, done):
         return values[3] >= 0
 
     def outcome(self, values, steps):
-        is_open, opened, deadline, failed, until = values
+        is_open, opened, deadline, failed, until, error = values
+        if error is not None:
+            return self.errored(error)
         if not is_open:
             opened = -1
         if failed >= 0:

@@ -508,6 +508,7 @@ def _expectation(checker, entry, path, behavior_file, behavior, defaults, first_
         exp.seeds = tuple(seeds)
         exp.line = source.locate(path)[0]
         exp.path = path
+        exp.places = {key: source.locate((*path, key)) for key in EXPRESSION_KEYS if key in entry}
         exp.name = name or exp.text
         if len(worlds) > 1:
             exp.name += f" [{world}]"
