@@ -220,3 +220,34 @@ def test_monitors_keep_the_row_and_the_field_that_failed():
     assert all(isinstance(o.error[1], ZeroDivisionError) for o in outcomes)
     failed_first = run_on_trace([Always("a_", "z < 2 and 1 / z > 0")], z)[0]
     assert (failed_first.step, failed_first.error) == (1, None)  # (it raises on row 2)
+
+
+def test_an_error_on_one_seed_fails_the_expectation_whatever_its_for(lab):
+    """3 of 4 seeds held (enough for a fraction of 0.75, and for the mean), one errored:
+    the expectation fails, and there is no mean."""
+    from roombactl.engine.errors import Diagnostic
+    from roombactl.sim.specs.runner import RunRecord, RunTask, SeedOutcome, verdicts
+    from roombactl.sim.specs.validate import load_spec
+
+    spec = load_spec(
+        lab(
+            "q.spec.yaml",
+            "behavior: fsm.yaml\nseeds: 0-3\nexpect:\n"
+            "  - {always: true, for: {fraction: 0.75}}\n"
+            "  - {at: 1, expect: x >= 0, for: mean}\n",
+        )
+    )
+    error = Diagnostic("q.spec.yaml", 4, 13, "expect[0].always", "at t = 0.000 s ...")
+
+    def outcome(seed: int) -> SeedOutcome:
+        if seed == 3:
+            return SeedOutcome(seed, False, 0, error=error)
+        return SeedOutcome(seed, True, value=1.0)
+
+    records = []
+    for seed in range(4):
+        task = RunTask(spec.file, None, seed, (0, 1))
+        outcomes = {0: outcome(seed), 1: outcome(seed)}
+        records.append(RunRecord(task, 1, False, outcomes, [], [], []))
+    fraction, mean = verdicts([spec], records)
+    assert (fraction.passed, mean.passed, mean.mean) == (False, False, None)
