@@ -64,3 +64,14 @@ def test_a_machine_leafs_states_are_states_in_a_tree(write):
     tree = write("kind: bt\nname: t\ntree: {fsm: m.yaml, name: lab}\n", "t.yaml")
     result = roombactl.run(tree, duration=1, diagnostics=True)
     assert never_entered(result.extras["diagnostics"]) == ["never entered: state lab/B (in 1 s)"]
+
+
+def test_a_specs_no_faults_names_states_and_leaves(composed):
+    """roombactl test's no_faults: [never-entered] words its failures as run does."""
+    (composed / "nf.spec.yaml").write_text(
+        "behavior: main.yaml\nseeds: [0]\nduration: 30\nexpect:\n  - no_faults: [never-entered]\n"
+    )
+    report = roombactl.test("nf.spec.yaml").to_json()
+    text = json.dumps(report)
+    assert "never entered: leaf Session/Cleaning/clean/escape/GoBack" in text
+    assert "never entered: state Session/Cleaning/clean/escape/GoBack" not in text

@@ -145,7 +145,7 @@ def _at_names(exp: Expectation) -> set[str]:
 def run_task(task: RunTask) -> RunRecord:
     """One run with its monitors in the loop; outcomes by expectation index."""
     from roombactl.engine.compile import compile_behavior
-    from roombactl.sim.diagnostics import RunDiagnostics, chain_hooks
+    from roombactl.sim.diagnostics import RunDiagnostics, chain_hooks, item_kinds
     from roombactl.sim.runner import LoopChecks, simulate
 
     from .validate import cached_spec
@@ -195,7 +195,9 @@ def run_task(task: RunTask) -> RunRecord:
     hook = None if task.full else stopper
     detector = None
     if any(e.form == "no_faults" for e in exps):
-        detector = RunDiagnostics(kind=behavior.kind, names=compiled.names, dt=dt)
+        detector = RunDiagnostics(
+            kind=behavior.kind, names=compiled.names, dt=dt, kinds=item_kinds(behavior)
+        )
         hook = chain_hooks(hook, detector)
     tracker = None
     coverage_at = sorted({e.at for e in exps if e.reads_coverage})
