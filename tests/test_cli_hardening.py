@@ -615,15 +615,15 @@ def test_a_trace_names_the_key_it_does_not_expect_at_its_column(tmp_path):
     path.write_text("\n".join(lines) + "\n")
     column = lines[3].index('"extra"') + 1
     first = invoke("trace", str(path)).output.splitlines()[0]
-    assert first == (f"{path}:4:{column}: unknown key 'extra' (a row has step, t, x, y, theta, "
-                     "v, w, bumper, active)")  # fmt: skip
+    assert first == (f"{path}:4:{column}: extra: unknown key 'extra' (a row has step, t, x, y, "
+                     "theta, v, w, bumper, active)")  # fmt: skip
     # A key that the row also has as a value ("active": "MoveForward"): at the key.
     lines = _row_edit(_trace(tmp_path), 3, MoveForward=1)
     path.write_text("\n".join(lines) + "\n")
     column = lines[3].index('"MoveForward":') + 1
     assert lines[3].index('"MoveForward"') + 1 < column
     first = invoke("trace", str(path)).output.splitlines()[0]
-    assert first.startswith(f"{path}:4:{column}: unknown key 'MoveForward'")
+    assert first.startswith(f"{path}:4:{column}: MoveForward: unknown key 'MoveForward'")
 
 
 def test_a_byte_that_is_not_utf8_is_located_on_its_own_line(tmp_path):

@@ -15,8 +15,11 @@ pose. A replay writes the trailer every trace now has, with ``null`` for what it
 does not say: an older complete trace's is ``{"roombactl_trace_end": 1, "interrupted":
 false, "finished": null, "steps": N, "x": null, "y": null, "theta": null}``.
 
-A trace read back is input like any other: ``read_jsonl`` checks the header and every row
-and reports the first problem as ``FILE:LINE:COL: message`` (TraceError).
+A trace read back is input like any other: ``read_jsonl`` checks the header, every row and
+the trailer, and stops at the first bad line with every mistake of that line, each as
+``FILE:LINE:COL: path: message`` (TraceError). A line is JSON as ``json`` reads it, with
+the limits a behavior file has too: no key twice in one object, nesting at most
+``MAX_DEPTH`` levels, integers of at most Python's digits limit (4300).
 """
 
 from __future__ import annotations
@@ -25,7 +28,12 @@ import csv
 import json
 import math
 import re
+import sys
+from dataclasses import dataclass, field
 from typing import IO, Any
+
+from roombactl.engine.expressions import _digits
+from roombactl.engine.loader import MAX_DEPTH
 
 from ..compare import counted
 from .records import COLUMNS, RunEnd, Sink, TraceInfo, value_text
@@ -113,24 +121,121 @@ def _events(events) -> str:
 
 
 class TraceError(ValueError):
-    """A JSONL trace that cannot be read back; ``str()`` is ``FILE:LINE:COL: message``."""
+    """A JSONL trace that cannot be read back; ``str()`` is one ``FILE:LINE:COL: message``
+    line per mistake: ``(col, message)`` and each of ``more``, all on ``line``."""
 
-    def __init__(self, path: str, line: int, col: int, message: str) -> None:
+    def __init__(
+        self, path: str, line: int, col: int, message: str, *more: tuple[int, str]
+    ) -> None:
         from roombactl.engine.errors import Diagnostic
 
-        super().__init__(Diagnostic(path, line, col, "", message).render())
+        found = [(col, message), *more]
+        self.diagnostics = [Diagnostic(path, line, c, "", m) for c, m in found]
+        super().__init__("\n".join(d.render() for d in self.diagnostics))
+
+
+def _line_error(path: str, number: int, found: list[tuple[int, str]]) -> TraceError:
+    """Every mistake ``found`` on one line, in reading order."""
+    first, *more = sorted(found, key=lambda place: place[0])
+    return TraceError(path, number, *first, *more)
+
+
+# The tokens of a JSON line that tell its structure: strings, numbers, brackets, commas.
+_TOKEN = re.compile(r'"(?:[^"\\]|\\.)*"|-?[0-9]+(?:\.[0-9]+)?(?:[eE][-+]?[0-9]+)?|[{}\[\],]')
+
+
+@dataclass
+class _Open:
+    """An object or array being read: where it is, the keys it has (at their columns),
+    and the key or index of the value being read in it."""
+
+    path: tuple
+    is_object: bool
+    keys: dict[str, int] = field(default_factory=dict)
+    at: str | int = 0
+    key_next: bool = False  # (an object: after "{" or ",", a string is a key)
+
+
+def _structure_problem(text: str, number: int) -> tuple[int, tuple, str] | None:
+    """The first (col, JSON path, message) in the line ``text`` (line ``number``) that
+    ``json`` cannot read or must not: a key twice in one object, nesting deeper than
+    MAX_DEPTH, an integer longer than Python reads. (``text`` is JSON but for those.)"""
+    stack: list[_Open] = []
+    limit = sys.get_int_max_str_digits() or math.inf
+    for token in _TOKEN.finditer(text):
+        word, col = token.group(), token.start() + 1
+        inside = stack[-1] if stack else None
+        here = (*inside.path, inside.at) if inside else ()
+        if word in ("{", "["):
+            if len(stack) == MAX_DEPTH:
+                return col, here, f"nests deeper than {MAX_DEPTH} levels"
+            stack.append(_Open(here, word == "{", key_next=word == "{"))
+        elif word in ("}", "]"):
+            stack.pop()
+        elif word == "," and inside:
+            inside.key_next = inside.is_object
+            if not inside.is_object:
+                inside.at = int(inside.at) + 1
+        elif word[0] != '"':
+            digits = word.lstrip("-")
+            if digits.isdigit() and len(digits) > limit:
+                sign = word[: len(word) - len(digits)]  # ("-4444444444... (5000 digits)")
+                return col, here, f"number {sign}{_digits(digits)} is too large"
+        elif inside and inside.key_next:
+            key, inside.key_next = json.loads(word), False
+            if key in inside.keys:
+                first = f"{number}:{inside.keys[key]}"
+                return col, (*inside.path, key), f"duplicate key {key!r} (first at {first})"
+            inside.keys[key], inside.at = col, key
+    return None
+
+
+_JSON = json.JSONDecoder()
+_UNREAD = object()  # (a line json refused: no value)
+
+
+def _parsed(path: str, number: int, text: str, *, header: bool = False) -> Any:
+    """Line ``number`` read as JSON, or a TraceError located where it cannot be. JSON past
+    ``json``'s own limits (nesting, digits) is refused where nesting past MAX_DEPTH is,
+    and so is a key twice in an object (``json`` keeps the last value silently)."""
+    value: Any = _UNREAD
+    try:
+        value = _JSON.decode(text)
+    except json.JSONDecodeError as exc:
+        what = "not a roombactl JSONL trace" if header else "bad JSON"
+        raise TraceError(path, number, exc.colno, f"{what}: {exc.msg}") from None
+    except (RecursionError, ValueError):  # (a ValueError: an integer of too many digits)
+        pass
+    # Every key is followed by a colon: as many colons as the object has keys, none of
+    # them is there twice, and a line of few brackets cannot nest too deep.
+    flat = type(value) is dict and text.count(":") == len(value)
+    if flat and text.count("[") + text.count("{") <= MAX_DEPTH:
+        return value  # (the usual line, read at json's speed)
+    problem = _structure_problem(text, number)
+    if problem is None and value is not _UNREAD:
+        return value
+    col, where, message = problem or (1, (), "cannot be read")
+    # The top-level key, as every other mistake names it (the column says where inside).
+    key = where[0] if where and isinstance(where[0], str) else ""
+    if header:
+        raise TraceError(path, number, col, f"header: {key + ': ' if key else ''}{message}")
+    raise TraceError(path, number, col, f"{key or 'bad JSON'}: {message}")
 
 
 def _number(value: Any) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+    """A finite number; an integer always is (however many digits: ``math.isfinite`` would
+    overflow on one of 400, and compared with a bound it is out of range)."""
+    if type(value) is float:  # (the usual case first: a row has six)
+        return math.isfinite(value)
+    return isinstance(value, int) and not isinstance(value, bool)
 
 
 def _strings(value: Any) -> bool:
     return isinstance(value, list) and all(isinstance(v, str) for v in value)
 
 
-def _header_problem(header: dict) -> tuple[str, str] | None:
-    """(key, problem) of the first thing wrong with a trace header, or None."""
+def _header_problems(header: dict) -> list[tuple[str, str]]:
+    """(key, problem) of everything wrong with a trace header."""
     dt, radius, steps = header.get("dt"), header.get("radius", 0.17), header.get("steps")
     names = header.get("names")
     checks = [
@@ -152,31 +257,45 @@ def _header_problem(header: dict) -> tuple[str, str] | None:
         ("row_events", isinstance(header.get("row_events", False), bool),
          "must be true or false"),
     ]  # fmt: skip
-    for key, ok, problem in checks:
-        if not ok:
-            return key, problem
     edges = header.get("event_edges", [])
     good = isinstance(edges, list) and all(
         isinstance(e, list) and len(e) == 2 and all(isinstance(n, str) for n in e) for e in edges
     )
-    if not good:
-        return "event_edges", "must be a list of [from, to] pairs of names"
-    return None
+    checks.append(("event_edges", good, "must be a list of [from, to] pairs of names"))
+    return [(key, problem) for key, ok, problem in checks if not ok]
 
 
-def _row_problem(row: dict, expected: int, names: set[str]) -> tuple[str, str] | None:
+def _row_problems(
+    row: dict, expected: int, names: set[str], dt: float, variables: list[str]
+) -> list[tuple[str, str]]:
+    """(key, problem) of everything wrong with a row that has the right keys."""
+    problems = []
     if row.get("step") != expected or isinstance(row.get("step"), bool):
-        return "step", f"expected step {expected} (steps are numbered 0, 1, 2, ... in order)"
+        problems.append(
+            ("step", f"expected step {expected} (steps are numbered 0, 1, 2, ... in order)")
+        )
     for key, bound in (("t", math.inf), ("x", MAX_COORD), ("y", MAX_COORD),
                        ("theta", MAX_THETA), ("v", MAX_COORD), ("w", MAX_COORD)):  # fmt: skip
         value = row.get(key)
         if not (_number(value) and abs(value) <= bound):
-            return key, "must be a finite number" + (f" within ±{bound:g}" if bound < 1e300 else "")
+            within = f" within ±{bound:g}" if bound < 1e300 else ""
+            problems.append((key, f"must be a finite number{within}"))
+        elif key == "t" and not _on_time(value, expected, dt):
+            problems.append(("t", f"expected {expected * dt!r} (row k has t = k·dt, dt {dt!r})"))
     if not isinstance(row.get("bumper"), bool):
-        return "bumper", "must be true or false"
+        problems.append(("bumper", "must be true or false"))
     if row.get("active") != "" and row.get("active") not in names:
-        return "active", "must be one of the header's names (or empty)"
-    return None
+        problems.append(("active", "must be one of the header's names (or empty)"))
+    for name in variables:  # (a variable is a number or true/false: docs/format.md)
+        if not isinstance(row.get(name), int | float):
+            problems.append((name, "a variable's value must be a number or true or false"))
+    return problems
+
+
+def _on_time(t: float, step: int, dt: float) -> bool:
+    """Whether a row's ``t`` is its step's, k·dt, as every trace writes it (up to the last
+    digits, for a trace written by hand or by another program)."""
+    return math.isclose(t, step * dt, rel_tol=1e-9, abs_tol=1e-9 * dt)
 
 
 def _column(line: str, key: str) -> int:
@@ -194,15 +313,14 @@ def _decoded(path: str, number: int, raw: bytes) -> str:
         raise TraceError(path, number, col, f"not UTF-8 text: {exc.reason}") from None
 
 
-def _keys_problem(row: dict, keys: list[str], optional: tuple[str, ...]) -> tuple[str, str] | None:
-    """(key, message) for the first key a row lacks or has too many, in the file's order."""
-    for key in keys:
-        if key not in row:
-            return "", f"missing key {key!r} (a row has {', '.join(keys)})"
-    for key in row:
-        if key not in keys and key not in optional:
-            return key, f"unknown key {key!r} (a row has {', '.join(keys)})"
-    return None
+def _keys_problems(row: dict, keys: list[str], optional: tuple[str, ...]) -> list[tuple[str, str]]:
+    """(key, message) for every key a row lacks or has too many."""
+    if len(row) == len(keys) and all(key in row for key in keys):
+        return []  # (the usual row)
+    has = f"(a row has {', '.join(keys)})"
+    problems = [(key, f"missing key {key!r} {has}") for key in keys if key not in row]
+    unknown = [key for key in row if key not in keys and key not in optional]
+    return problems + [(key, f"unknown key {key!r} {has}") for key in unknown]
 
 
 def _events_problem(row: dict, labels: int) -> tuple[str, str] | None:
@@ -220,22 +338,32 @@ def _events_problem(row: dict, labels: int) -> tuple[str, str] | None:
     return "events", f"must be a non-empty list of event_labels indices (0 to {labels - 1})"
 
 
-def _trailer_problem(trailer: dict, header: dict) -> tuple[str, str] | None:
-    """(key, problem) of the first thing wrong with a trailer whose steps are right."""
-    if not isinstance(trailer.get("interrupted", False), bool):
-        return "interrupted", "must be true or false"
-    if trailer.get("finished") not in (True, False, None):  # null: the trace does not say
-        return "finished", "must be true, false or null"
+TRAILER_KEYS = (TRAILER_KEY, "interrupted", "finished", "steps", *POSE_KEYS)
+
+
+def _trailer_problems(trailer: dict, header: dict, rows: int) -> list[tuple[str, str]]:
+    """(key, problem) of everything wrong with a trailer after ``rows`` rows."""
+    problems = [(key, f"unknown key {key!r} (a trailer has {', '.join(TRAILER_KEYS)})")
+                for key in trailer if key not in TRAILER_KEYS]  # fmt: skip
+    steps = trailer.get("steps")
+    if steps != rows or isinstance(steps, bool):
+        problems.append(("steps", f"expected {rows}, the rows read"))
+    interrupted, finished = trailer.get("interrupted", False), trailer.get("finished")
+    if not isinstance(interrupted, bool):
+        problems.append(("interrupted", "must be true or false"))
+    if finished not in (True, False, None):  # null: the trace does not say
+        problems.append(("finished", "must be true, false or null"))
     for key, bound in zip(POSE_KEYS, (MAX_COORD, MAX_COORD, MAX_THETA), strict=True):
         value = trailer.get(key)
         if not (value is None or (_number(value) and abs(value) <= bound)):
-            return key, f"must be a finite number within ±{bound:g}, or null"
-    ended = trailer.get("interrupted", True) or trailer.get("finished", False)
-    if not ended and trailer["steps"] != header["steps"]:
-        return "steps", (
-            f"a run neither finished nor interrupted has all its {counted(header['steps'], 'step')}"
-        )
-    return None
+            problems.append((key, f"must be a finite number within ±{bound:g}, or null"))
+    if problems:
+        return problems
+    ended = trailer.get("interrupted", True) or finished
+    if not ended and steps != header["steps"]:
+        all_steps = counted(header["steps"], "step")
+        return [("steps", f"a run neither finished nor interrupted has all its {all_steps}")]
+    return []
 
 
 def _ending(trailer: dict) -> dict:
@@ -280,18 +408,18 @@ def read_jsonl(path: str):
         stream.close()
         raise
     try:
-        header = json.loads(first)
-    except json.JSONDecodeError as exc:
+        header = _parsed(path, 1, first, header=True)
+    except TraceError:
         stream.close()
-        raise TraceError(path, 1, exc.colno, f"not a roombactl JSONL trace: {exc.msg}") from None
+        raise
     if not isinstance(header, dict) or header.get("roombactl_trace") != 1:
         stream.close()
         raise TraceError(path, 1, 1, "not a roombactl JSONL trace (no header line)")
-    problem = _header_problem(header)
-    if problem:
+    problems = _header_problems(header)
+    if problems:
         stream.close()
-        key, message = problem
-        raise TraceError(path, 1, _column(first, key), f"header: {key}: {message}")
+        found = [(_column(first, key), f"header: {key}: {message}") for key, message in problems]
+        raise _line_error(path, 1, found)
     names = set(header["names"])
     variables = header.get("variables", [])
     keys = [*COLUMNS, *(variables if _strings(variables) else [])]  # (in the file's order)
@@ -299,6 +427,7 @@ def read_jsonl(path: str):
         header.pop(key, None)
     optional = ("events",) if header.get("row_events") is True else ()
     labels = len(header.get("event_labels", []))
+    dt = header["dt"]
 
     def rows():
         expected, ended = 0, False
@@ -311,20 +440,14 @@ def read_jsonl(path: str):
                         continue
                     if ended:
                         raise TraceError(path, number, 1, "lines after the trailer")
-                    try:
-                        row = json.loads(line)
-                    except json.JSONDecodeError as exc:
-                        raise TraceError(path, number, exc.colno, f"bad JSON: {exc.msg}") from None
+                    row = _parsed(path, number, line)
                     if isinstance(row, dict) and TRAILER_KEY in row:
-                        if row.get("steps") != expected:
-                            raise TraceError(path, number, _column(line, "steps"),
-                                             f"trailer: steps: expected {expected}, the rows "
-                                             "read")  # fmt: skip
-                        trailer_problem = _trailer_problem(row, header)
-                        if trailer_problem:
-                            key, message = trailer_problem
-                            raise TraceError(path, number, _column(line, key),
-                                             f"trailer: {key}: {message}")  # fmt: skip
+                        found = _trailer_problems(row, header, expected)
+                        if found:
+                            raise _line_error(path, number, [
+                                (_column(line, key), f"trailer: {key}: {message}")
+                                for key, message in found
+                            ])  # fmt: skip
                         header.update(_ending(row))
                         ended = True
                         continue
@@ -332,14 +455,14 @@ def read_jsonl(path: str):
                         raise TraceError(
                             path, number, 1, f"expected an object of {', '.join(keys)}"
                         )
-                    key_problem = _keys_problem(row, keys, optional)
-                    if key_problem:
-                        key, message = key_problem
-                        raise TraceError(path, number, _column(line, key) if key else 1, message)
-                    problem = _row_problem(row, expected, names) or _events_problem(row, labels)
-                    if problem:
-                        key, message = problem
-                        raise TraceError(path, number, _column(line, key), f"{key}: {message}")
+                    found = _keys_problems(row, keys, optional) or [
+                        *_row_problems(row, expected, names, dt, keys[len(COLUMNS) :]),
+                        *filter(None, [_events_problem(row, labels)]),
+                    ]
+                    if found:
+                        raise _line_error(path, number, [
+                            (_column(line, key), f"{key}: {message}") for key, message in found
+                        ])  # fmt: skip
                     expected += 1
                     yield row
             except OSError as exc:
