@@ -79,8 +79,9 @@ def _print_version(ctx, value) -> None:
 
 class _Main(click.Group):
     """The command group, with one policy for what ends every command (see entry()):
-    Ctrl-C at any moment exits 130 without a traceback or click's "Aborted!", and an output
-    that cannot be written (a full disk, standard output on /dev/full) is one clean line."""
+    Ctrl-C at any moment exits 130 without a traceback or click's "Aborted!", an output
+    that cannot be written (a full disk, standard output on /dev/full) is one clean line,
+    and a standard output whose reader has gone (`| head`) ends the command quietly, 1."""
 
     def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
         prog_name = prog_name or "roombactl"  # also for `python -m roombactl`: one name
@@ -123,7 +124,13 @@ def _run_command(call, args, prog_name, complete_var, extra) -> int:
             code = exc.exit_code
         flush_stdout()
     except OutputError as exc:
-        click.echo(str(exc), err=True)
+        if not isinstance(exc.__context__, BrokenPipeError):  # (a closed pipe: quietly)
+            click.echo(str(exc), err=True)
+        code = 1
+    except BrokenPipeError:  # (click ends a command so itself: here if it did not)
+        from roombactl.sim.outputs import silence_stdout
+
+        silence_stdout()
         code = 1
     except OSError as exc:
         if exc.errno not in WRITE_ERRNOS:
@@ -1543,7 +1550,10 @@ def _stop_on_sigterm() -> None:
 def entry() -> None:
     """The console script. Ctrl-C exits 130 at any moment (a second one at once, see
     sim.interrupts); like other Unix tools, end quietly when the reader of a pipe stops
-    reading (`roombactl trace ... | head`)."""
+    reading (`roombactl trace ... | head`), but with exit code 1, a failed output (not
+    killed by SIGPIPE, 141: outside the documented codes). So SIGPIPE is ignored, as
+    Python starts it: such a write raises EPIPE (see _Main), and a command that runs
+    worker processes stops them as for any other error."""
     import contextlib
     import signal
 
@@ -1566,8 +1576,8 @@ def entry() -> None:
         hard_exit(EXIT_INTERRUPTED)
 
     # Imported first, installed second: until install(), Ctrl-C exits 130 at once.
-    if hasattr(signal, "SIGPIPE"):
-        signal.signal(signal.SIGPIPE, signal.SIG_DFL)
+    if hasattr(signal, "SIGPIPE"):  # (Python's own start-up setting, whoever started us)
+        signal.signal(signal.SIGPIPE, signal.SIG_IGN)
     try:
         install()
         _stop_on_sigterm()

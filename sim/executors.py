@@ -152,9 +152,10 @@ def ignore_sigint() -> None:
 def pool_worker_start(parent: int) -> None:
     """What every worker of a process pool does first (compare's, sweep's, test's):
     Ctrl-C is its command's, and it ends with ``parent``. A command killed where it cannot
-    stop its pool (SIGKILL; SIGPIPE or SIGHUP at their defaults: `compare ... | head -1`,
-    a closed terminal) would leave its workers blocked on the pool's queue forever,
-    re-parented to init."""
+    stop its pool (SIGKILL; SIGHUP at its default: a closed terminal; SIGPIPE at its
+    default, where a program using the API sets it so: the CLI ignores it, and ends
+    `compare ... | head -1` as any failure, its pool stopped) would leave its workers
+    blocked on the pool's queue forever, re-parented to init."""
     ignore_sigint()
     die_with_parent(parent)
 
@@ -229,7 +230,8 @@ class LocalProcesses(Executor):
             # A chunk can take minutes: stop the workers rather than wait for them (the
             # executor would otherwise join them at exit, which looks like a hang). The
             # pool's threads may still write to a dead worker's pipe: with SIGPIPE at its
-            # default (the CLI sets it so, for `| head`), that would kill this process.
+            # default (the CLI ignores it, but a program using the API may not), that
+            # would kill this process.
             with _sigpipe_ignored():
                 terminate = getattr(pool, "terminate_workers", None)  # Python 3.14+
                 if terminate is not None:

@@ -3,9 +3,10 @@
 A child left running after its parent died (re-parented to init) works for no one: an
 ahead-of-time build compiles for minutes and takes gigabytes, a compare worker runs its
 chunks to the end and then waits forever for more. A parent can stop its children when
-it ends cleanly, but not when it is killed (SIGKILL, or SIGPIPE and SIGHUP at their
-defaults: `roombactl compare ... | head -1`, a closed terminal), so each child watches
-for itself.
+it ends cleanly (the CLI does when the reader of its output has gone, `roombactl compare
+... | head -1`: it ignores SIGPIPE), but not when it is killed (SIGKILL, or SIGHUP at its
+default: a closed terminal; SIGPIPE in a program that sets it to its default), so each
+child watches for itself.
 """
 
 from __future__ import annotations

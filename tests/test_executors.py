@@ -348,20 +348,21 @@ def _kill_all(proc: subprocess.Popen, workers) -> None:
 
 @pytest.mark.parametrize("death", ["SIGKILL", "SIGHUP", "closed pipe"])
 def test_local_workers_end_with_their_command_however_it_dies(death):
-    """`compare ... | head -1` (SIGPIPE), a closed terminal (SIGHUP) or a SIGKILL end the
-    command where it cannot stop its pool: its workers once ran on, re-parented to init,
-    for ever."""
+    """A closed terminal (SIGHUP) or a SIGKILL end the command where it cannot stop its
+    pool: its workers once ran on, re-parented to init, for ever. `compare ... | head -1`
+    once did too (SIGPIPE at its default): now its next write of rows fails (EPIPE), and
+    it stops its pool and exits 1."""
     proc = _roombactl(*MANY, "-j", "2", "--csv", stdout=subprocess.PIPE,
                       stderr=subprocess.DEVNULL)  # fmt: skip
     try:
         workers = _workers_of(proc, 2)
         if death == "closed pipe":
             proc.stdout.close()
-            signum = signal.SIGPIPE  # at its next write of rows
+            code = 1  # at its next write of rows
         else:
-            signum = getattr(signal, death)
-            proc.send_signal(signum)
-        assert proc.wait(timeout=HANG) == -signum
+            code = -getattr(signal, death)
+            proc.send_signal(-code)
+        assert proc.wait(timeout=HANG) == code
         _assert_all_end(workers)
     finally:
         _kill_all(proc, locals().get("workers", ()))
