@@ -114,6 +114,10 @@ BEHAVIOR: dict[str, Range] = {
     "repeat.n": Range(-1, 1_000_000, "(-1: forever; not 0)", whole=True),
 }
 
+# A coverage checkpoint (--coverage-at, the API's checkpoints=): a time of a run, so at
+# most the longest run a file may ask for. One past the run's end is only warned about.
+CHECKPOINT = Range(0.0, BEHAVIOR["sim.duration"].high, "s")
+
 # World files.
 WORLD: dict[str, Range] = {
     "room.width": Range(0.1, 10_000.0, "m"),

@@ -138,7 +138,7 @@ def _check_checkpoints(checkpoints: Sequence[float]) -> tuple[float, ...]:
 
     for i, at in enumerate(options.items("checkpoints", checkpoints, "seconds")):
         real = isinstance(at, numbers.Real) and not isinstance(at, bool)
-        problem = checkpoint_problem(float(at)) if real else "must be a number of seconds"
+        problem = checkpoint_problem(at) if real else "must be a number of seconds"
         if problem:
             raise UsageError(f"checkpoints[{i}]={at!r}: {problem}")
     return tuple(float(at) for at in checkpoints)

@@ -271,6 +271,19 @@ def _key(seconds: float) -> str:
     return f"{seconds:g}"
 
 
+# Past any run (at most engine.limits.MAX_STEPS steps), and still an int64 (the compiled
+# loop's sample points): the step count of a checkpoint past the float range.
+NEVER = 2**62
+
+
+def boundary(seconds: float, dt: float) -> int:
+    """The step count at which the coverage at ``seconds`` is sampled (at least 1: the
+    initial pose counts), the one rule of both engines. A time whose steps overflow a
+    float (1e308 s) is past any run's end, NEVER, where rounding raised OverflowError."""
+    steps = seconds / dt
+    return max(1, round(steps)) if steps < NEVER else NEVER
+
+
 class CoverageTracker:
     """A block hook that feeds every step's start pose to a CoverageGrid.
 
@@ -294,7 +307,7 @@ class CoverageTracker:
         self._finished = False
 
     def _boundary(self, seconds: float) -> int:
-        return max(1, round(seconds / self.dt))
+        return boundary(seconds, self.dt)
 
     def _next_boundary(self) -> int:
         b = self._boundary(self._second)

@@ -4,6 +4,9 @@ imports numpy (the grid itself may live in another process, see coverage_worker.
 from __future__ import annotations
 
 import math
+import numbers
+
+from roombactl.engine.limits import CHECKPOINT
 
 DEFAULT_CELL = 0.01
 MAX_CELLS = 50_000_000  # with its margin; about 150 MB of masks
@@ -21,12 +24,15 @@ def check_size(width: float, height: float, radius: float, cell: float) -> None:
         )
 
 
-def checkpoint_problem(seconds: float) -> str:
+def checkpoint_problem(seconds: numbers.Real) -> str:
     """Why a coverage checkpoint (``--coverage-at``, the API's ``checkpoints=``) is
-    refused, or ''."""
-    if seconds >= 0 and math.isfinite(seconds):
-        return ""
-    return "must be a non-negative number of seconds"
+    refused, or '': outside engine.limits.CHECKPOINT (0 to 1e6 s, as a run's length).
+    Without a bound, 1e308 s overflowed the step count it falls on: a traceback."""
+    try:
+        value = float(seconds)
+    except OverflowError:  # (an int beyond any float: out of range too)
+        value = math.inf
+    return CHECKPOINT.problem(value)
 
 
 def parse_checkpoints(text: str | None) -> list[float]:

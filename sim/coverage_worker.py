@@ -34,24 +34,60 @@ def _serve(conn, prepared, cell: float, checkpoints: Sequence[float], parent: in
     # parent dies (even SIGKILL); the pipe's end of file is the other way out (below).
     die_with_parent(parent)
     try:
-        from .coverage import tracker_for  # numpy: imported here, in the worker only
-
-        tracker = tracker_for(prepared, cell=cell, checkpoints=checkpoints)
+        guarded = _Guarded(prepared, cell, checkpoints)
         while True:
             xs = conn.recv_bytes()
             if not xs:
                 break
-            ys = conn.recv_bytes()
-            a, b = array("d"), array("d")
-            a.frombytes(xs)
-            b.frombytes(ys)
-            tracker.feed(a, b)
-        steps = conn.recv()
-        conn.send(tracker.finish(steps))
+            guarded.feed(xs, conn.recv_bytes())
+        reply = guarded.finish(conn.recv())
+        try:
+            conn.send(reply)
+        except Exception as exc:  # (an error that does not pickle: its text, then)
+            conn.send(RuntimeError(f"{type(exc).__name__}: {exc}"))
         conn.close()
     except (EOFError, OSError):
         # The parent is gone (its end of the pipe closed): leave quietly, at once.
         os._exit(0)
+    except BaseException:  # never multiprocessing's traceback on the run's terminal
+        os._exit(1)
+
+
+class _Guarded:
+    """The worker's tracker, holding its first error instead of raising it: the worker
+    keeps reading the parent's poses (a worker that stopped would leave the parent
+    blocked on a full pipe) and answers with the error, which the parent raises as the
+    in-process tracker would have (no traceback printed by the worker)."""
+
+    def __init__(self, prepared, cell: float, checkpoints: Sequence[float]) -> None:
+        self.tracker: CoverageTracker | None = None
+        self.error: Exception | None = None
+        try:
+            from .coverage import tracker_for  # numpy: imported here, in the worker only
+
+            self.tracker = tracker_for(prepared, cell=cell, checkpoints=checkpoints)
+        except Exception as exc:
+            self.error = exc
+
+    def feed(self, xs: bytes, ys: bytes) -> None:
+        if self.tracker is None or self.error is not None:
+            return
+        a, b = array("d"), array("d")
+        a.frombytes(xs)
+        b.frombytes(ys)
+        try:
+            self.tracker.feed(a, b)
+        except Exception as exc:
+            self.error = exc
+
+    def finish(self, steps: int | None) -> dict | Exception:
+        if self.tracker is not None and self.error is None:
+            try:
+                return self.tracker.finish(steps)
+            except Exception as exc:
+                self.error = exc
+        assert self.error is not None
+        return self.error
 
 
 class BackgroundCoverage:
@@ -87,9 +123,12 @@ class BackgroundCoverage:
             self._ship()
             self._conn.send_bytes(b"")
             self._conn.send(steps)
-            self._summary = self._conn.recv()
+            reply = self._conn.recv()
             self._conn.close()
             self._process.join()
+            if isinstance(reply, BaseException):
+                raise reply  # the worker's error, as the tracker in this process raises it
+            self._summary = reply
         return self._summary
 
     def attach(self, result) -> dict:

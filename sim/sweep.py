@@ -72,7 +72,13 @@ def parse_vary(text: str) -> Vary:
         elif a == b:  # a grid of COUNT copies of one point: surely a slip
             raise ValueError(f"{name}: FIRST and LAST are equal ({spec!r}): COUNT must be 1")
         else:
-            values = [_format(b if i == n - 1 else a + (b - a) * i / (n - 1)) for i in range(n)]
+            points = [b if i == n - 1 else a + (b - a) * i / (n - 1) for i in range(n)]
+            if not all(map(math.isfinite, points)):  # LAST - FIRST past the float range
+                raise ValueError(
+                    f"{name}: the {n} values of {spec!r} are not all finite numbers: "
+                    "LAST - FIRST is too large"
+                )
+            values = [_format(x) for x in points]
             if len(set(values)) < n:
                 raise ValueError(
                     f"{name}: {n} values from {parts[0].strip()} to {parts[1].strip()} are "

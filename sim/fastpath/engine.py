@@ -22,6 +22,7 @@ from roombactl.engine.compile import CompiledBehavior
 from roombactl.engine.ir import RobotParams
 
 from ..coverage import CoverageGrid
+from ..coverage import boundary as _boundary
 from ..diagnostics import RunDiagnostics, detector_for, yaml_places
 from ..recent import Recent
 from ..runner import BlockHook, BlockState, RunResult, StepSink, finish_of
@@ -77,10 +78,6 @@ def _floor(world: World, radius: float, cell: float) -> _Floor:
             world,
         )
     return _floors[key]
-
-
-def _boundary(seconds: float, dt: float) -> int:
-    return max(1, round(seconds / dt))  # as CoverageTracker._boundary
 
 
 def _key(seconds: float) -> str:
