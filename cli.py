@@ -355,7 +355,8 @@ def _coverage_options(f):
     f = click.option(
         "--coverage-at",
         metavar="S,S,...",
-        help="Also report coverage at these times in seconds, e.g. 60,300,600.",
+        help="Also report coverage at these times in seconds (each from 0 to 1e6), e.g. "
+        "60,300,600.",
     )(f)
     return click.option(
         "--cell",

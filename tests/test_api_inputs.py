@@ -239,7 +239,7 @@ def test_the_cli_offers_the_same_choices():
         ({"jobs": 1.5}, "jobs=1.5: must be a whole number"),
         ({"jobs": "2"}, "jobs='2': must be a whole number"),
         ({"cell": 5}, "cell=5: must be from 0.001 to 1 m, got 5"),
-        ({"checkpoints": [10, -1]}, "checkpoints[1]=-1: must be a non-negative number of seconds"),
+        ({"checkpoints": [10, -1]}, "checkpoints[1]=-1: must be from 0 to 1e+06 s, got -1"),
         ({"seeds": []}, "seeds=[]: no seeds given"),
         ({"seeds": 5}, "seeds=5: expected seeds as text ('0-9') or a list of them"),
     ],
