@@ -364,7 +364,8 @@ def _coverage_options(f):
         callback=_in_range(accepted.CELL),
         default=0.01,
         show_default=True,
-        help="Side of a floor-coverage cell, in metres.",
+        help="Side of a floor-coverage cell, in metres. Left out: 1 cm, or for a room too "
+        "large for it, the finest of 2 cm, 5 cm, 10 cm, 20 cm, ... that fits.",
     )(f)
 
 
@@ -387,8 +388,12 @@ def _check_cell(prepared, cell) -> None:
 
 
 def _check_grid(world, radius: float, cell) -> None:
+    """A --cell the user gave too fine for the room is a usage error; left to its default,
+    the grid fits a coarser cell itself (coverage_options.fitted_cell)."""
     from roombactl.sim.coverage_options import check_size
 
+    if not _given("cell"):
+        return
     try:
         check_size(world.width, world.height, radius, cell)
     except ValueError as exc:

@@ -24,7 +24,7 @@ from roombactl.engine.errors import ExecutorLost, SimulationError, UsageError
 from roombactl.engine.inputs import Naming
 from roombactl.engine.limits import BEHAVIOR, seed_problem
 
-from .coverage_options import DEFAULT_CELL
+from .coverage_options import DEFAULT_CELL, fitted_cell
 from .interrupts import whole
 from .observe.caps import busiest, names_line
 
@@ -433,6 +433,7 @@ class Aggregate:
     diagnostics: dict[str, int] = field(default_factory=dict)
     never_entered: dict[str, int] = field(default_factory=dict)
     curve: Curve = field(default_factory=Curve)
+    cell: float | None = None  # the grid's: settings.cell fitted to this room (None: off)
 
     @classmethod
     def start(cls, variant: Variant, prepared: Prepared | Packed, settings: Settings) -> Aggregate:
@@ -443,11 +444,18 @@ class Aggregate:
         keys = () if settings.cell is None else settings.checkpoints
         name = prepared.name if isinstance(prepared, Packed) else prepared.behavior.name
         world = prepared.world
+        cell = settings.cell
+        if cell is not None and world is not None:  # (a large room's grid is coarser)
+            radius = (
+                prepared.radius if isinstance(prepared, Packed) else prepared.behavior.robot.radius
+            )
+            cell = fitted_cell(world.width, world.height, radius, cell)
         return cls(
             variant,
             behavior=name,
             world=world.name if world is not None else "",
             checkpoints={_key(c): Stat() for c in keys},
+            cell=cell,
         )
 
     @property
@@ -525,6 +533,16 @@ class Outcome:
         return {"complete": self.complete, "runs_done": self.done, "runs_total": self.total}
 
 
+def grid_cell(aggregates: Sequence[Aggregate], settings: Settings) -> float | None:
+    """The cell of a comparison's coverage grids (its JSON's ``cell``): the one asked for,
+    or the coarser one its rooms fitted it to (coverage_options.fitted_cell); None when
+    rooms of different sizes were fitted differently, or coverage is off."""
+    if not aggregates:
+        return settings.cell
+    cells = {agg.cell for agg in aggregates}
+    return cells.pop() if len(cells) == 1 else None
+
+
 def json_payload(outcome: Outcome, seeds: Sequence[int], settings: Settings) -> dict:
     """What ``roombactl compare --json`` prints, and the API's Comparison.to_json: the
     world is the one given, else the files' own when they share it."""
@@ -540,7 +558,7 @@ def json_payload(outcome: Outcome, seeds: Sequence[int], settings: Settings) -> 
         if settings.world is not None
         else (worlds[0] if len(worlds) == 1 else None),
         "coverage": coverage,
-        "cell": settings.cell,
+        "cell": grid_cell(rows, settings),
         "checkpoints": [f"{c:g}" for c in settings.checkpoints] if coverage else [],
         "behaviors": [row.to_json() for row in rows],
     }

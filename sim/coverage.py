@@ -26,7 +26,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from .coverage_options import DEFAULT_CELL, check_size
+from .coverage_options import DEFAULT_CELL, fitted_cell, grid_shape
 
 # floor_mask(xs, ys) -> bool array, True where the point is free floor. xs and ys are
 # broadcastable arrays of cell centres (xs of shape (1, nx), ys of shape (ny, 1)).
@@ -57,14 +57,14 @@ class CoverageGrid:
             raise ValueError("room must have a positive width and height")
         if not (radius >= 0 and math.isfinite(radius)):
             raise ValueError("robot radius must be a non-negative number of metres")
+        # A room too large for this cell (a 100 m hall in 1 cm cells) gets coarser ones:
+        # the summary's cell says which. (The CLI refuses a --cell the user chose too fine.)
+        cell = fitted_cell(width, height, radius, cell)
         self.width, self.height, self.radius, self.cell = width, height, radius, cell
-        # A cell whose centre lies beyond the far wall is not floor: count cells by centre.
-        self.nx = max(1, math.ceil(width / cell - 0.5 - 1e-9))
-        self.ny = max(1, math.ceil(height / cell - 0.5 - 1e-9))
+        self.nx, self.ny, _ = grid_shape(width, height, radius, cell)
         r = radius / cell  # disc radius in cells: cell (i, j) has its centre at (i, j)
         # A margin of non-floor cells around the grid spares bounds checks per interval.
         m = math.ceil(2 * r) + 3
-        check_size(width, height, radius, cell)
         xs, ys = self.centres()
         floor = (xs <= width) & (ys <= height)
         if floor_mask is not None:

@@ -14,7 +14,15 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
-from .compare import Aggregate, Outcome, Settings, Variant, faults_text, seeds_text
+from .compare import (
+    Aggregate,
+    Outcome,
+    Settings,
+    Variant,
+    faults_text,
+    grid_cell,
+    seeds_text,
+)
 
 if TYPE_CHECKING:
     from .api import Prepared
@@ -224,7 +232,7 @@ class Sweep:
             "seeds": seeds_text(self.seeds),
             "seed_count": len(self.seeds),
             "duration": settings.duration,
-            "cell": settings.cell,
+            "cell": grid_cell(self.outcome.aggregates, settings),
             "checkpoints": [f"{c:g}" for c in settings.checkpoints],
             "set": self.fixed,
             "vary": {v.name: list(v.values) for v in self.varies},

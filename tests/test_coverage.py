@@ -243,8 +243,8 @@ def test_parse_checkpoints():
 def test_bad_grid_parameters():
     with pytest.raises(ValueError):
         CoverageGrid(6.4, 4.8, 0.17, cell=0)
-    with pytest.raises(ValueError):
-        CoverageGrid(6.4, 4.8, 0.17, cell=0.00001)  # far too many cells
+    # Far too many cells: the finest round size that fits (coverage_options.fitted_cell).
+    assert CoverageGrid(6.4, 4.8, 0.17, cell=0.00001).cell == 0.001
     with pytest.raises(ValueError):
         CoverageGrid(0, 4.8, 0.17)
 
@@ -298,13 +298,22 @@ def test_python_api_reports_coverage():
     assert "coverage" not in run("behaviors/fsm.yaml", duration=1).extras
 
 
-def test_a_grid_too_large_is_a_usage_error(tmp_path):
+def test_a_cell_given_too_fine_is_a_usage_error(tmp_path):
+    """Left out, the cell is fitted to the room (tests/test_coverage_ranges.py); a --cell
+    the user gave too fine is refused, saying which cell fits."""
     world = tmp_path / "hall.yaml"
     world.write_text("kind: world\nname: hall\nroom: {width: 100, height: 100}\n", encoding="utf-8")
     for command in (["run"], ["plot", "-o", str(tmp_path / "x.png")], ["compare", "--seeds", "0"]):
-        result = invoke(*command, "behaviors/fsm.yaml", "--world", str(world), "--duration", "1")
+        result = invoke(
+            *command, "behaviors/fsm.yaml", "--world", str(world), "--duration", "1",
+            "--cell", "0.01",
+        )  # fmt: skip
         assert result.exit_code == 2, command
-        assert "choose a larger cell size" in result.output
+        assert (
+            "Invalid value for --cell: a 100 m x 100 m room in 0.01 m cells is 10000 x 10000 "
+            "cells, too many to keep: the finest that fits is 0.02 m, which a run gets with "
+            "the cell left out"
+        ) in result.output
     ok = invoke(
         "run", "behaviors/fsm.yaml", "--world", str(world), "--duration", "1", "--cell", "0.05"
     )

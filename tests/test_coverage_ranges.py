@@ -7,6 +7,7 @@ coverage on (the default cell coarsened to fit)."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import pytest
@@ -143,3 +144,81 @@ def test_a_vary_range_whose_values_overflow_is_refused_as_written():
         "vary['GO_BACK_TIME']='-1e308:1e308:3': the 3 values of '-1e308:1e308:3' are not all "
         "finite numbers: LAST - FIRST is too large"
     )
+
+
+# -- rooms too large for 1 cm cells ------------------------------------------------------
+
+HALL = "kind: world\nname: hall\nroom: {width: 100, height: 100}\n"
+
+
+def hall(tmp_path, width: float = 100) -> str:
+    path = tmp_path / "hall.yaml"
+    path.write_text(HALL.replace("100", f"{width:g}"), encoding="utf-8")
+    return str(path)
+
+
+def test_the_default_cell_is_fitted_to_the_room():
+    """1 cm wherever it fits (every shipped world), else the finest round size that fits:
+    a 100 m hall in 1 cm cells is 10^8 cells, more than MAX_CELLS."""
+    from roombactl.sim.coverage_options import MAX_CELLS, fitted_cell, grid_shape
+    from roombactl.sim.world import load_world, shipped_worlds
+
+    for name in shipped_worlds():
+        world = load_world(name)
+        assert fitted_cell(world.width, world.height, 1.0) == 0.01, name
+    assert fitted_cell(100, 100, 0.17) == 0.02
+    assert fitted_cell(100, 100, 0.17, 0.05) == 0.05  # coarser than needed: kept
+    assert fitted_cell(10_000, 10_000, 0.17) == 2.0  # the largest room: 1 m is 10^8 cells
+    assert fitted_cell(10_000, 10_000, 1.0, 1.0) == 2.0
+    assert fitted_cell(20_000, 20_000, 1.0) == 5.0
+    assert grid_shape(10_000, 10_000, 0.17, 2.0)[2] <= MAX_CELLS
+
+
+@pytest.mark.parametrize("engine", ["python", "fast"])
+def test_a_room_too_large_for_1_cm_cells_runs_with_coverage(tmp_path, engine):
+    """run, plot and compare exited 2 with 'Invalid value for --cell: ... too many to keep'
+    though no --cell was given, and no --cell in its range fixed a 10000 m room."""
+    if engine == "fast":
+        pytest.importorskip("numba")
+    world = hall(tmp_path)
+    common = ["--world", world, "--duration", "2", "--engine", engine]
+    result = invoke("run", FSM, *common)
+    assert result.exit_code == 0, result.output
+    assert "(2 cm cells)" in result.output
+    as_json = invoke("run", FSM, *common, "--json")
+    assert json.loads(as_json.output)["coverage"]["cell"] == 0.02
+    compared = invoke("compare", FSM, "--seeds", "0", *common, "--json")
+    assert compared.exit_code == 0, compared.output
+    assert json.loads(compared.output)["cell"] == 0.02
+    plotted = invoke("plot", FSM, *common[:4], "--kind", "coverage", "-o", str(tmp_path / "c.png"))
+    assert plotted.exit_code == 0, plotted.output
+    assert (tmp_path / "c.png").stat().st_size > 0
+    largest = invoke("run", FSM, "--world", hall(tmp_path, 10_000), *common[2:], "--json")
+    assert largest.exit_code == 0, largest.output
+    assert json.loads(largest.output)["coverage"]["cell"] == 2.0
+
+
+def test_the_api_fits_the_cell_as_the_command_does(tmp_path):
+    world = hall(tmp_path)
+    result = run(FSM, world=world, duration=2, seed=1, coverage=True)
+    assert result.extras["coverage"]["cell"] == 0.02
+    compared = roombactl.compare([FSM], world=world, seeds="0", duration=2, engine="python")
+    assert compared.to_json()["cell"] == 0.02
+    swept = roombactl.sweep(
+        FSM, vary={"GO_BACK_TIME": [1, 2]}, world=world, seeds="0", duration=2, engine="python"
+    )
+    assert swept.to_json()["cell"] == 0.02
+
+
+def test_both_engines_sweep_the_same_cells_of_a_fitted_grid(tmp_path):
+    pytest.importorskip("numba")
+    from roombactl.sim.fastpath import engine as fast
+
+    prepared = prepare(FSM, world=hall(tmp_path))
+    (compiled,) = fast.run_chunk(prepared, [3], duration=30, cell=0.01, checkpoints=[10])
+    tracker = tracker_for(prepared, cell=0.01, checkpoints=[10])
+    run(prepared, duration=30, seed=3, hook=tracker, record_poses=True)
+    expected = tracker.finish()
+    assert expected["cell"] == 0.02
+    assert compiled.extras["coverage"] == expected
+    assert expected["cleaned_cells"] > 0

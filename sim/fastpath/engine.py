@@ -60,6 +60,7 @@ class _Floor:
     par: np.ndarray
     rows: np.ndarray  # the y of each row's cell centres
     world: object  # referenced, so that its id (the cache key) cannot be reused
+    cell: float  # the grid's: the one asked for, or coarser for a large room (fitted_cell)
 
 
 _floors: dict[tuple, _Floor] = {}
@@ -73,9 +74,10 @@ def _floor(world: World, radius: float, cell: float) -> _Floor:
         _floors[key] = _Floor(
             done,
             grid.floor_cells,
-            layout.params(cell, radius),
-            layout.row_centres(grid.floor.shape[0], cell),
+            layout.params(grid.cell, radius),
+            layout.row_centres(grid.floor.shape[0], grid.cell),
             world,
+            grid.cell,
         )
     return _floors[key]
 
@@ -199,7 +201,7 @@ class Loop:
             floor = _floor(self.world, self.robot.radius, cell)
             done = floor.done.copy()
             lo, hi, written = layout.unions(done.shape[0])
-            cs = layout.scratch(self.robot.radius, cell)
+            cs = layout.scratch(self.robot.radius, floor.cell)
             par, rows = floor.par, floor.rows
             seconds, bounds, where = self._bounds(steps, tuple(checkpoints))
             rec = np.zeros(len(bounds), dtype=np.int64)
@@ -254,7 +256,7 @@ class Loop:
             cps = sorted(set(checkpoints))
             summary = {
                 "percent": _percent(int(out[12]), fc),
-                "cell": cell,
+                "cell": floor.cell,
                 "floor_cells": fc,
                 "cleaned_cells": int(out[12]),
                 "checkpoints": {
