@@ -10,9 +10,9 @@ from roombactl.engine.limits import CHECKPOINT
 
 DEFAULT_CELL = 0.01
 MAX_CELLS = 50_000_000  # with its margin; about 150 MB of masks
-# The cells a room too large for the one asked for gets, finest first: round sizes (1, 2,
-# 5 times a power of ten), so that the summary's cell reads plainly. 5 m cells fit the
-# largest room the world ranges allow (20000 m across: polygon points are +-10000 m).
+# Round cell sizes (1, 2 and 5 times a power of ten), finest first: a room too large for
+# the cell asked for gets the finest coarser one that fits, so that the summary's cell reads
+# plainly. 5 m fits the largest room the world ranges allow (polygon points are +-10000 m).
 ROUND_CELLS = (0.001, 0.002, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0)
 
 
@@ -27,8 +27,8 @@ def grid_shape(width: float, height: float, radius: float, cell: float) -> tuple
 
 def fitted_cell(width: float, height: float, radius: float, cell: float = DEFAULT_CELL) -> float:
     """The cell a room's coverage grid has: ``cell``, unless its grid is more than
-    MAX_CELLS, then the finest of ROUND_CELLS above it that fits. So every room the world ranges
-    allow runs with coverage, and every room that fits 1 cm cells keeps them."""
+    MAX_CELLS, then the finest of ROUND_CELLS above it that fits. So every room the world
+    ranges allow runs with coverage, and every room that fits 1 cm cells keeps them."""
     for size in (cell, *(c for c in ROUND_CELLS if c > cell)):
         if grid_shape(width, height, radius, size)[2] <= MAX_CELLS:
             return size
