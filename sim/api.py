@@ -456,7 +456,8 @@ def run(
     """Run a behavior file in the simulator; ``sinks`` receive every step if given.
     With ``diagnostics`` (True or a Thresholds), run faults (stuck, chattering, restart
     loop, never entered) land in ``result.extras["diagnostics"]``. With ``coverage``
-    (True: 1 cm cells, or the cell size in metres), floor coverage, also at
+    (True: 1 cm cells, or the cell size in metres; a room too large for it gets the finest
+    round cell that fits, which the summary's ``cell`` says), floor coverage, also at
     ``checkpoints`` (seconds), lands in ``result.extras["coverage"]``. ``engine``:
     ``python``, ``fast`` (compiled with numba: same results; hooks and sinks see the run
     after it, and cannot stop it) or ``auto`` (fast for long runs when numba is there)."""
