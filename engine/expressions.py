@@ -710,11 +710,15 @@ def _renamed(node: ast.AST, scope: Scope) -> ast.AST:
 
 
 def constant_number(
-    value: str | float | bool, constants: dict[str, float] | None = None, where: str = "here"
+    value: str | float | bool,
+    constants: dict[str, float] | None = None,
+    where: str = "here",
+    hints: dict[str, str] | None = None,
 ) -> float:
     """A finite number from a number or an expression over constants (no sensors, no time,
-    no draws): the form every robot, sim and world setting takes."""
-    scope = Scope(constants=constants or {}, allow_draws=False, where=where)
+    no draws): the form every robot, sim and world setting takes. ``hints``: why a name
+    that means something elsewhere (a sensor, a variable) cannot be used here."""
+    scope = Scope(constants=constants or {}, hints=hints or {}, allow_draws=False, where=where)
     expr = compile_expr(value, scope, expect=NUMBER)
     if expr.constant is None or not math.isfinite(expr.constant):
         raise ExpressionError(f"must be a finite number, got {expr.text}")

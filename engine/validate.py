@@ -540,6 +540,15 @@ def _plain(
     return source.diagnostic(path, message)
 
 
+# A whole-number field's expression is evaluated before the run (see _Checker.whole): what
+# the run reads or draws is refused, saying so.
+_CONSTANT_ONLY = (
+    "a whole-number field takes a constant expression (numbers, constants, with: values)"
+)
+_WHOLE_WHERE = f"here: {_CONSTANT_ONLY}"
+_NOT_CONSTANT = f"changes while the behavior runs: {_CONSTANT_ONLY}"
+
+
 def _taken(name: str, what: str) -> str:
     """Why a constant, variable or state cannot be called ``name``, one of RESERVED."""
     return f"{name!r} is {RESERVED[name]}: {what} needs another name"
@@ -865,6 +874,25 @@ class _Checker:
             self.error(path, problem)
             return fallback, False
         return number, True
+
+    def whole(
+        self, value: Any, path: PathKey, constants: dict[str, float], variables: Sequence[str]
+    ) -> int | None:
+        """The whole number at ``path`` (a count: repeat's ``n``, parallel's thresholds), or
+        None after reporting why not. It is a constant expression, evaluated per instance
+        (an include's ``with:`` sets it), so the generated code holds the number itself: a
+        sensor, a variable, time or a draw is an error that says it must be a constant."""
+        self.constants_used |= _names_in(value) & constants.keys()
+        running = {name: _NOT_CONSTANT for name in [*self.sensor_names, *variables]}
+        try:
+            number = constant_number(value, constants, where=_WHOLE_WHERE, hints=running)
+        except ExpressionError as exc:
+            self.error(path, str(exc), spot=exc.spot)
+            return None
+        if number != int(number):
+            self.error(path, f"must be a whole number, got {limits.number_text(number)}")
+            return None
+        return int(number)
 
     def sim(self, sim: Any, constants: dict[str, float], robot: ir.RobotParams) -> tuple:
         """(dt, duration, seed), each in range, and together a run of at least one and at
@@ -1632,12 +1660,13 @@ class _TreeBuilder:
     def error(self, path: PathKey, message: str) -> None:
         self.checker.error(path, message)
 
-    def positive(self, value: Any, path: PathKey) -> float:
-        return self.checker.positive(value, path, self.constants)
-
     def ranged(self, value: Any, path: PathKey, field: str, fallback: float) -> float:
         """A number checked against ``limits.BEHAVIOR[field]`` (``fallback`` if wrong)."""
         return self.checker.ranged(value, path, self.constants, field, fallback)[0]
+
+    def whole(self, value: Any, path: PathKey) -> int | None:
+        """A count from a constant expression (None if wrong, after saying why)."""
+        return self.checker.whole(value, path, self.constants, list(self.globals))
 
     def whole_problem(self, value: int, field: str) -> str | None:
         return limits.BEHAVIOR[field].problem(value)

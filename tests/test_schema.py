@@ -118,7 +118,7 @@ BROKEN = [
         "bt",
         BT.replace(
             "tree: {type: selector, name: root, children: [Go]}",
-            "tree: {type: repeat, n: three, child: Go}",
+            "tree: {type: repeat, n: {three: 3}, child: Go}",
         ),
         "n not a number",
     ),

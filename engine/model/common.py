@@ -36,6 +36,29 @@ Expression = Annotated[
     ),
 ]
 
+
+def _whole_expression(value: Any) -> int | float | str:
+    if isinstance(value, bool):  # (YAML's true is no count, though Python's is 1)
+        raise ValueError(f"must be a whole number, got {describe(value)}")
+    if isinstance(value, int | float | str):
+        return value  # validation evaluates it and checks it is whole and in range
+    raise ValueError(f"expected a whole number or an expression, got {describe(value)}")
+
+
+def _whole_schema(minimum: int) -> WithJsonSchema:
+    return WithJsonSchema(
+        {
+            "anyOf": [{"type": "integer", "minimum": minimum}, {"type": "string"}],
+            "description": "A whole number, or an expression over constants such as 'RETRIES + 1'.",
+        }
+    )
+
+
+# Counts (repeat's n, parallel's thresholds): a whole number, or an expression over
+# constants that validation evaluates per instance, so an include's with: can set it.
+Count = Annotated[int | float | str, PlainValidator(_whole_expression), _whole_schema(1)]
+Repeats = Annotated[int | float | str, PlainValidator(_whole_expression), _whole_schema(-1)]
+
 Name = Annotated[
     str,
     Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]*$", description="An identifier: letters, digits, _."),

@@ -4,14 +4,14 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field, StrictInt
+from pydantic import Field
 
-from ..model.common import Spec
+from ..model.common import Count, Spec
 from .base import FAILURE, RUNNING, SUCCESS, CompositeSpec, NodeKind
 
 
 class SuccessCount(Spec):
-    successes: StrictInt = Field(ge=1, description="Succeed at this many child successes.")
+    successes: Count = Field(description="Succeed at this many child successes.")
 
 
 class ParallelSpec(CompositeSpec):
@@ -21,9 +21,25 @@ class ParallelSpec(CompositeSpec):
         description="all (the default): SUCCESS when every child has succeeded; one: "
         "when any has; {successes: N}: at N successes.",
     )
-    failures: StrictInt = Field(
-        1, ge=1, description="FAILURE at this many child failures (default 1: the first)."
+    failures: Count = Field(
+        1,
+        description="FAILURE at this many child failures (default 1: the first).",
     )
+
+
+def _threshold(b, value, path, n: int) -> int:
+    """A count of children from 1 to ``n`` (a constant expression, per instance); 1 when
+    it is wrong, after saying why."""
+    count = b.whole(value, path)
+    if count is None:
+        return 1
+    if count < 1:
+        b.error(path, f"must be at least 1, got {count}")
+        return 1
+    if count > n:
+        b.error(path, f"must be at most the number of children ({n}), got {count}")
+        return n
+    return count
 
 
 def _drives(node) -> bool:
@@ -61,16 +77,10 @@ class Parallel(NodeKind):
         elif policy == "one":
             successes = 1
         else:
-            successes = policy.successes
-            if successes > n:
-                b.error(
-                    (*path, "policy", "successes"),
-                    f"must be at most the number of children ({n}), got {successes}",
-                )
-        if spec.failures > n:
-            b.error((*path, "failures"), f"must be at most the number of children ({n})")
+            successes = _threshold(b, policy.successes, (*path, "policy", "successes"), n)
+        failures = _threshold(b, spec.failures, (*path, "failures"), n)
         label = policy if isinstance(policy, str) else f"{successes} of {n}"
-        node.params.update(successes=min(successes, n), failures=spec.failures, policy=label)
+        node.params.update(successes=successes, failures=failures, policy=label)
 
     def check(self, b, node, path):
         """One velocity command per tick: a second child that drives is an error."""

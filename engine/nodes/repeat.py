@@ -4,19 +4,20 @@ from __future__ import annotations
 
 from typing import ClassVar, Literal
 
-from pydantic import Field, StrictInt
+from pydantic import Field
 
+from ..model.common import Repeats
 from .base import FAILURE, FAILURE_CODE, RUNNING, SUCCESS, SUCCESS_CODE, DecoratorSpec, NodeKind
 
 
 class RepeatSpec(DecoratorSpec):
     type: Literal["repeat"] = Field(description="repeat: counts the child's successes.")
-    n: StrictInt = Field(ge=-1, description="How many times; -1 means forever.")
+    n: Repeats = Field(description="How many times; -1 means forever.")
 
 
 class RetrySpec(DecoratorSpec):
     type: Literal["retry"] = Field(description="retry: counts the child's failures.")
-    n: StrictInt = Field(ge=-1, description="How many times; -1 means forever.")
+    n: Repeats = Field(description="How many times; -1 means forever.")
 
 
 class _Counted(NodeKind):
@@ -32,10 +33,11 @@ class _Counted(NodeKind):
         return SUCCESS_CODE if self.again == SUCCESS else FAILURE_CODE
 
     def build(self, b, spec, node, path):
-        problem = b.whole_problem(spec.n, "repeat.n")
-        if spec.n == 0 or problem:
+        n = b.whole(spec.n, (*path, "n"))
+        problem = None if n is None else b.whole_problem(n, "repeat.n")
+        if n == 0 or problem:
             b.error((*path, "n"), problem or "must be at least 1 (or -1 for forever)")
-        node.params["n"] = spec.n if not problem else 1
+        node.params["n"] = 1 if n is None or problem else n
 
     def emit(self, c, out, node):
         count = c.state(node, "count", "0")

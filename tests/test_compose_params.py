@@ -1,0 +1,150 @@
+"""Composition found wanting by a new user's trial (trial 72): a part's counts set through
+an include's `with:`, a composition that grows exponentially, the flow-collection hint
+given where no comma could have cut a value, and an explicit name that clashes with an
+include's default instance name. Each expectation is written out here by hand."""
+
+from __future__ import annotations
+
+import textwrap
+from pathlib import Path
+
+import pytest
+from roombactl.engine.compile import compile_behavior
+from roombactl.engine.errors import BehaviorFileError
+from roombactl.engine.validate import validate_file
+
+
+def write(folder: Path, name: str, text: str) -> Path:
+    """The file, named relative to ``folder`` (the tests run in it: diagnostics say
+    ``part.yaml:7:12``, as a user's would)."""
+    (folder / name).write_text(textwrap.dedent(text), encoding="utf-8")
+    return Path(name)
+
+
+def includer(folder: Path, constants: str, *children: str) -> Path:
+    """top.yaml: a sequence `root` of these children (one a line, from line 8 on)."""
+    lines = ["kind: bt", "name: top", f"constants: {constants}", "tree:", "  type: sequence"]
+    lines += ["  name: root", "  children:", *(f"    - {child}" for child in children)]
+    return write(folder, "top.yaml", "\n".join(lines) + "\n")
+
+
+def errors(path: Path) -> list[str]:
+    with pytest.raises(BehaviorFileError) as exc:
+        validate_file(str(path))
+    return [d.render() for d in exc.value.diagnostics]
+
+
+# -- counts are constant expressions (#3) --------------------------------------------------
+
+PART = """\
+    kind: bt
+    name: part
+    constants: {T: 2, R: 1, N: 2, F: 1}
+    tree:
+      type: timeout
+      name: limit
+      seconds: T
+      child:
+        type: repeat
+        name: rep
+        n: R
+        child:
+          type: parallel
+          name: both
+          policy: {successes: N}
+          failures: F
+          children:
+            - {type: action, name: Go, drive: {linear: 0.1}, success: t > 1}
+            - {type: condition, name: Free, when: not bumper}
+    """
+
+
+def with_part(folder: Path, monkeypatch, constants: str, *children: str) -> Path:
+    """PART as part.yaml, and top.yaml including it (see ``includer``), run in folder."""
+    monkeypatch.chdir(folder)
+    write(folder, "part.yaml", PART)
+    return includer(folder, constants, *children)
+
+
+def test_counts_take_constants_and_with_values(tmp_path, monkeypatch):
+    top = with_part(
+        tmp_path,
+        monkeypatch,
+        "{THRICE: 3}",
+        "{include: part.yaml}",
+        "{include: part.yaml, name: again, with: {R: THRICE, N: 1, F: THRICE - 1}}",
+    )
+    behavior = validate_file(str(top))
+    counts = {
+        node.path: (node.params.get("n"), node.params.get("successes"), node.params.get("failures"))
+        for node in behavior.tree.walk()
+        if node.type in ("repeat", "parallel")
+    }
+    assert counts == {
+        "root/part/rep": (1, None, None),
+        "root/part/rep/both": (None, 2, 1),
+        "root/again/rep": (3, None, None),
+        "root/again/rep/both": (None, 1, 2),
+    }
+    assert all(type(v) is int for c in counts.values() for v in c if v is not None)
+    # The counts are numbers in the generated code: no constant is looked up per tick.
+    code = "\n".join(compile_behavior(behavior).tick)
+    assert ">= 3:" in code and "THRICE" not in code
+
+
+def test_wrong_counts_are_located_per_instance(tmp_path, monkeypatch):
+    top = with_part(
+        tmp_path,
+        monkeypatch,
+        "{NEG: -1}",
+        "{include: part.yaml, name: a, with: {R: 0.5}}",
+        "{include: part.yaml, name: b, with: {R: 0, T: NEG}}",
+        "{include: part.yaml, name: c, with: {N: 3, F: 0}}",
+        "{include: part.yaml, name: d, with: {R: 2000000}}",
+    )
+    assert errors(top) == [
+        "part.yaml:11:8: tree.child.n: must be a whole number, got 0.5"
+        " (included from top.yaml:8:17)",
+        "part.yaml:7:12: tree.seconds: must be greater than 0 and at most 1e+06 s, got -1"
+        " (included from top.yaml:9:17)",
+        "part.yaml:11:8: tree.child.n: must be at least 1 (or -1 for forever)"
+        " (included from top.yaml:9:17)",
+        "part.yaml:15:27: tree.child.child.policy.successes: must be at most the number of"
+        " children (2), got 3 (included from top.yaml:10:17)",
+        "part.yaml:16:17: tree.child.child.failures: must be at least 1, got 0"
+        " (included from top.yaml:10:17)",
+        "part.yaml:11:8: tree.child.n: must be from -1 to 1000000 (-1: forever; not 0),"
+        " got 2000000 (included from top.yaml:11:17)",
+    ]
+
+
+def test_a_count_that_is_not_a_constant_says_so(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    path = write(
+        tmp_path,
+        "b.yaml",
+        """\
+        kind: bt
+        name: b
+        variables: {k: 2}
+        tree:
+          type: parallel
+          policy: {successes: k}
+          failures: t
+          children:
+            - {type: repeat, n: bumper, child: A}
+            - {type: retry, n: "uniform(1, 3)", child: A}
+            - {type: repeat, n: true, child: A}
+        leaves:
+          A: {success: t > 1}
+        """,
+    )
+    constant = "a whole-number field takes a constant expression (numbers, constants, with: values)"
+    assert errors(path) == [
+        f"b.yaml:6:23: tree.policy.successes: 'k' changes while the behavior runs: {constant}",
+        f"b.yaml:7:13: tree.failures: 't' is not available here: {constant}",
+        f"b.yaml:9:25: tree.children[0].n: 'bumper' changes while the behavior runs: {constant}",
+        "b.yaml:10:25: tree.children[1].n: random draws like uniform() are not allowed here:"
+        f" {constant}",
+        "b.yaml:11:25: tree.children[2].n: must be a whole number, got true",
+    ]
