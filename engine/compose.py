@@ -43,6 +43,15 @@ MAX_INCLUDE_DEPTH = 16
 # the include depth: a chain of 16 FSM files, each running the next from a state's tree,
 # is 31.
 MAX_PART_DEPTH = 2 * MAX_INCLUDE_DEPTH
+# The size of a behavior once expanded. Each use of an included file or of a part (a
+# machine leaf's file, a state's tree, an inline machine) is checked anew, its constants
+# may differ, so uses that multiply (16 files each including the next twice: 65,535
+# instances) would take hours and gigabytes. Both are counted as the expansion proceeds,
+# so the first use past a limit is one error and the rest is never built. Instances cost
+# milliseconds each; nodes (tree nodes, subtree uses' included, and states) far less:
+# 20,000 is four times a 5,000-state machine, as the code limit is four times its code.
+MAX_INSTANCES = 1_000
+MAX_NODES = 20_000
 
 
 @dataclass
@@ -150,10 +159,30 @@ class Includes:
     parts: int = 1  # the parts being checked, the top file's one (see MAX_PART_DEPTH)
     instances: int = 0
     reported: set[tuple] = field(default_factory=set)
+    # The size so far (see MAX_INSTANCES): parts checked, nodes and states built, and
+    # whether a limit was crossed (said once, at that use; the other uses stop silently).
+    checked: int = 0
+    nodes: int = 0
+    too_big: bool = False
 
     def next_prefix(self) -> str:
         self.instances += 1
         return f"i{self.instances}_"
+
+    def size_message(self, use: str) -> str:
+        """Why this use (``use``: "include", "subtree use") makes the behavior too big
+        once expanded, or ''; counted in ``checked`` and ``nodes`` beforehand."""
+        for count, limit, what in (
+            (self.checked, MAX_INSTANCES, "instances of included files and parts"),
+            (self.nodes, MAX_NODES, "tree nodes and states"),
+        ):
+            if count > limit:
+                return (
+                    f"the behavior is too big once expanded: at this {use} it has {count:,} "
+                    f"{what}, more than the limit of {limit:,} (each use counts, with the "
+                    "uses inside it): use parts fewer times"
+                )
+        return ""
 
     def first_time(self, d: Diagnostic) -> bool:
         """A diagnostic of an included file, reported once however often it is included."""

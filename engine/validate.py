@@ -540,6 +540,9 @@ def _plain(
     return source.diagnostic(path, message)
 
 
+# What too_big calls a use of a part, by its key.
+_USES = {"include": "include", "fsm": "machine leaf", "tree": "state's tree"}
+
 # A whole-number field's expression is evaluated before the run (see _Checker.whole): what
 # the run reads or draws is refused, saying so.
 _CONSTANT_ONLY = (
@@ -1183,6 +1186,8 @@ class _Checker:
         raw_names = hierarchy.raw_state_names(self.data.get("states"))
         specs: list[tuple[str, Any, PathKey, int | None, int]] = []  # name, spec, path, parent
         self.collect_states(fields.get("states") or {}, ("states",), None, 0, specs, {})
+        assert self.includes is not None
+        self.includes.nodes += len(specs)  # (the size once expanded: see too_big)
         index_of = {name: i for i, (name, *_rest) in enumerate(specs)}
         compound = any(spec.states for _n, spec, *_r in specs)
         if compound:
@@ -1449,6 +1454,9 @@ class _Checker:
         key = {IncludeRef: "include", StateTree: "tree"}.get(type(spec), "fsm")
         target = getattr(spec, key)
         here = (*path, key)
+        includes.checked += 1
+        if self.too_big(here, _USES[key]):
+            return None
         overrides: dict[str, Any] = {}
         for name, value in spec.with_.items():
             number = self.number(value, (*path, "with", name), constants)
@@ -1543,6 +1551,20 @@ class _Checker:
         ):
             index = self.source.add(behavior.source, chain)
         return behavior, self.instance(behavior, spec, path, remap, globals_, index, shown), shown
+
+    def too_big(self, here: PathKey, use: str) -> bool:
+        """Whether the behavior is too big once expanded, with this use (at ``here``) of a
+        part counted (compose.MAX_INSTANCES): said once, at the use that crosses a limit;
+        every use after it stops without a word, so nothing more is built."""
+        includes = self.includes
+        assert includes is not None
+        if includes.too_big:
+            return True
+        message = includes.size_message(use)
+        if message:
+            includes.too_big = True
+            self.error(here, message)
+        return bool(message)
 
     def include_errors(self, found: list[Diagnostic], chain: str | None) -> None:
         assert self.includes is not None
@@ -1647,6 +1669,7 @@ class _TreeBuilder:
         self.uses: dict[str, int] = {}  # tree path -> last #n given to it
         self.referenced: set[str] = set()
         self.timers: set[str] = set()
+        self.timer_uses: dict[str, int] = {}  # leaf name -> last number its timer took
         raw_leaves = checker.data.get("leaves")
         self.raw_leaf_names = list(raw_leaves) if isinstance(raw_leaves, dict) else []
         self.subtrees: dict[str, Any] = {}
@@ -1734,6 +1757,7 @@ class _TreeBuilder:
             return None
         index = self.count
         self.count += 1
+        checker.includes.nodes += 1  # (the size once expanded: see _Checker.too_big)
         if spec is None:
             return None
         if isinstance(spec, str):
@@ -1816,6 +1840,8 @@ class _TreeBuilder:
         if name in self.stack:
             cycle = " -> ".join([*self.stack[self.stack.index(name) :], name])
             self.error((*path, "subtree"), f"subtree cycle: {cycle}")
+            return None
+        if self.checker.too_big((*path, "subtree"), "subtree use"):
             return None
         instance = spec.name or name
         self.used_subtrees.add(name)
@@ -1930,9 +1956,13 @@ class _TreeBuilder:
 
     def timer_local(self, name: str) -> str:
         """A leaf's timer local: ``t_Name``, numbered when a leaf is used more than once."""
-        local, n = f"t_{name}", 1
+        # The next free number per name, as in unique_path: a scan from 2 took quadratic
+        # time for a leaf used thousands of times (a subtree's, in each of its uses).
+        n = self.timer_uses.get(name, 1)
+        local = f"t_{name}" if n == 1 else f"t_{name}_{n}"
         while local in self.timers:
             n += 1
             local = f"t_{name}_{n}"
+        self.timer_uses[name] = n
         self.timers.add(local)
         return local

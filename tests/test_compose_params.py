@@ -148,3 +148,72 @@ def test_a_count_that_is_not_a_constant_says_so(tmp_path, monkeypatch):
         f" {constant}",
         "b.yaml:11:25: tree.children[2].n: must be a whole number, got true",
     ]
+
+
+# -- the size once expanded (#6) -------------------------------------------------------------
+
+
+def write_doubling(folder: Path, files: int) -> Path:
+    """g0.yaml ... : each file's tree is a sequence of two includes of the next, the last
+    one leaf: 2**files - 1 instances, from a few hundred bytes."""
+    for i in range(files):
+        tree = (
+            f"{{type: sequence, name: s{i}, children: [{{include: g{i + 1}.yaml, name: a}},"
+            f" {{include: g{i + 1}.yaml, name: b}}]}}"
+            if i + 1 < files
+            else "{type: action, name: Leaf, drive: {linear: 0.1}, success: t > 0.01}"
+        )
+        write(folder, f"g{i}.yaml", f"kind: bt\nname: g{i}\ntree: {tree}\n")
+    return Path("g0.yaml")
+
+
+def test_a_composition_past_the_instance_limit_is_one_error_at_the_include(tmp_path, monkeypatch):
+    """2,047 instances: the 1,001st is refused, at its include, with the chain; nothing
+    after it is checked (each file is read once per instance)."""
+    monkeypatch.chdir(tmp_path)
+    top = write_doubling(tmp_path, 11)
+    from roombactl.engine import validate
+
+    reads = []
+    load_file = validate.load_file
+    monkeypatch.setattr(
+        validate, "load_file", lambda *a, **k: reads.append(a) or load_file(*a, **k)
+    )
+    # The 1,001st instance, counted in the order they are checked (g0's a holds 1,023):
+    # g0's a (#1), g1's b (#513), g2's b, g3's b, g4's b, g5's b (#993), g6's a, g7's a,
+    # g8's b (#999), then g9's a (#1000) and its b.
+    a, b = "3:55", "3:84"
+    ways = [b, a, a, b, b, b, b, b, a]  # g8 ... g0
+    chain = ", from ".join(
+        f"g{i}.yaml:{way}" for i, way in zip(range(8, -1, -1), ways, strict=True)
+    )
+    assert errors(top) == [
+        "g9.yaml:3:85: tree.children[1].include: the behavior is too big once expanded: at "
+        "this include it has 1,001 instances of included files and parts, more than the "
+        "limit of 1,000 (each use counts, with the uses inside it): use parts fewer times"
+        f" (included from {chain})"
+    ]
+    assert len(reads) == 1 + 1_000  # the top file, and each instance checked
+
+
+def test_a_composition_past_the_node_limit_is_one_error_at_the_subtree_use(tmp_path, monkeypatch):
+    """Subtrees multiply too (S0 uses S1 ten times, ...): at most MAX_NODES nodes built."""
+    from roombactl.engine import compose
+
+    monkeypatch.setattr(compose, "MAX_NODES", 100)
+    lines = ["kind: bt", "name: s", "subtrees:"]
+    for i in range(4):
+        uses = ", ".join([f"{{subtree: S{i + 1}}}"] * 10)
+        lines.append(f"  S{i}: {{type: sequence, children: [{uses}]}}")
+    lines += ["  S4: {type: action, name: Go, success: t > 1}", "tree: {subtree: S0}"]
+    monkeypatch.chdir(tmp_path)
+    path = write(tmp_path, "s.yaml", "\n".join(lines) + "\n")
+    # Each use counts twice, as the use and as the subtree's root (the depth limit counts
+    # a use as a level too). tree: {subtree: S0}, S0, S1, S2's first use: 8; each of the
+    # first uses of S3 adds 2 + 10 * 2: S2's 5th child's S3 is 95 and 96, then its
+    # children's uses and leaves 97 ... 100, and its 3rd child's use is the 101st.
+    assert errors(path) == [
+        "s.yaml:7:75: subtrees.S3.children[2].subtree: the behavior is too big once expanded:"
+        " at this subtree use it has 101 tree nodes and states, more than the limit of 100"
+        " (each use counts, with the uses inside it): use parts fewer times"
+    ]
