@@ -248,15 +248,16 @@ def _syntax_error(text: str, source: str, exc: SyntaxError) -> ExpressionError:
     if exc.offset and exc.lineno and not message.startswith("expected 'else'"):
         offset = _offset(source, exc.lineno, exc.offset - 1)
     hint = ""
-    if "never closed" in message:
-        hint = " (inside a YAML {...} or [...] a comma ends the value: quote the expression)"
-    elif source.lower().lstrip("+-") in (".nan", ".inf"):
+    if source.lower().lstrip("+-") in (".nan", ".inf"):
         hint = " (YAML's .nan and .inf are not numbers here: a value must be finite)"
     elif source[offset : offset + 1] == "=" and source[offset - 1 : offset] not in "=<>!":
         # (Python's own hint, where it gives one, also offers ':=', which is refused.)
         message = "'=' is assignment; did you mean '=='?"
     offset += len(text) - len(text.lstrip())  # in the text as written
-    spot = Spot(text, offset, f"invalid expression: {message}{hint}")
+    # A bracket never closed may be a YAML comma's doing: the source map, which sees the
+    # file, adds the hint where one cut the value (loader.SourceMap.cut_by_comma).
+    unclosed = "never closed" in message
+    spot = Spot(text, offset, f"invalid expression: {message}{hint}", unclosed=unclosed)
     return ExpressionError(f"invalid expression at column {offset + 1}: {message}{hint}", spot)
 
 

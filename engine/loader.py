@@ -22,7 +22,7 @@ import re
 import stat
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -115,6 +115,12 @@ class Spot:
     text: str
     offset: int
     message: str
+    # A bracket never closed: the file may show that a comma cut the value short (see
+    # SourceMap.cut_by_comma), and the diagnostic then says so (FLOW_COMMA_HINT).
+    unclosed: bool = False
+
+
+FLOW_COMMA_HINT = " (inside a YAML {...} or [...] a comma ends the value: quote the expression)"
 
 
 @dataclass
@@ -149,10 +155,8 @@ class SourceMap:
         mark = self.values.get(tuple(path))
         if mark is None or not self.text:
             return None
-        if self._lines is None:
-            self._lines = _LINE_BREAK.split(self.text)
         line, col = mark
-        raw = self._lines[line - 1] if 0 < line <= len(self._lines) else ""
+        raw = self._line(line)
         start = col - 1
         if raw[start : start + 1] in ("'", '"'):
             start += 1
@@ -160,6 +164,28 @@ class SourceMap:
         if raw[start : start + shown] != spot.text[:shown]:
             return None
         return start + spot.offset + 1
+
+    def _line(self, line: int) -> str:
+        """The text of the file's line ``line`` (from 1); '' past its end."""
+        if self._lines is None:
+            self._lines = _LINE_BREAK.split(self.text)
+        return self._lines[line - 1] if 0 < line <= len(self._lines) else ""
+
+    def cut_by_comma(self, path: PathKey, value: str) -> bool:
+        """Whether the value at ``path`` (``value``, as loaded) is a plain scalar that a
+        comma ended: inside a flow collection, {...} or [...], a comma ends an unquoted
+        value, so `{turn: uniform(-pi, pi)}` loads `uniform(-pi`. A quoted or block
+        value, or one a comma does not follow in the file, was not cut."""
+        mark = self.values.get(tuple(path))
+        if mark is None or not self.text:
+            return False
+        raw = self._line(mark[0])
+        start = mark[1] - 1
+        if raw[start : start + 1] in ("'", '"', "|", ">"):
+            return False
+        if raw[start : start + len(value)] != value:  # (over several lines, tagged)
+            return False
+        return raw[start + len(value) :].lstrip(" \t").startswith(",")
 
     def diagnostic(
         self,
@@ -172,7 +198,11 @@ class SourceMap:
     ) -> Diagnostic:
         """The diagnostic at ``path``'s key or value; with a ``spot`` inside the value, at
         that character with the spot's message, when the file shows where it is (else at
-        the value, with ``message``)."""
+        the value, with ``message``). A bracket never closed in a value a comma cut
+        short says so (FLOW_COMMA_HINT)."""
+        if spot is not None and spot.unclosed and not key and self.cut_by_comma(path, spot.text):
+            message += FLOW_COMMA_HINT
+            spot = replace(spot, message=spot.message + FLOW_COMMA_HINT)
         line, col = self.locate(path, key=key)
         column = self.column_of(path, spot) if spot is not None and not key else None
         if spot is not None and column is not None:

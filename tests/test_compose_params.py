@@ -28,6 +28,12 @@ def includer(folder: Path, constants: str, *children: str) -> Path:
     return write(folder, "top.yaml", "\n".join(lines) + "\n")
 
 
+def written(folder: Path, monkeypatch, name: str, text: str) -> Path:
+    """``write``, with the test run in ``folder``."""
+    monkeypatch.chdir(folder)
+    return write(folder, name, text)
+
+
 def errors(path: Path) -> list[str]:
     with pytest.raises(BehaviorFileError) as exc:
         validate_file(str(path))
@@ -119,9 +125,9 @@ def test_wrong_counts_are_located_per_instance(tmp_path, monkeypatch):
 
 
 def test_a_count_that_is_not_a_constant_says_so(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
-    path = write(
+    path = written(
         tmp_path,
+        monkeypatch,
         "b.yaml",
         """\
         kind: bt
@@ -217,3 +223,51 @@ def test_a_composition_past_the_node_limit_is_one_error_at_the_subtree_use(tmp_p
         " at this subtree use it has 101 tree nodes and states, more than the limit of 100"
         " (each use counts, with the uses inside it): use parts fewer times"
     ]
+
+
+# -- the flow-collection hint only where a comma cut the value (#10) ------------------------
+
+COMMA = " (inside a YAML {...} or [...] a comma ends the value: quote the expression)"
+
+
+def test_the_comma_hint_is_given_only_where_a_comma_cut_a_plain_value(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    write(
+        tmp_path,
+        "part.yaml",
+        "kind: bt\nname: part\nconstants: {BACK: 1}\n"
+        "tree: {type: action, name: Go, success: t > BACK}\n",
+    )
+    top = includer(
+        tmp_path,
+        "{W: 1}",
+        '{include: part.yaml, name: a, with: {BACK: "nope("}}',  # quoted: no comma in it
+        "{include: part.yaml, name: b, with: {BACK: min(W, 2)}}",  # cut: min(W
+        "{type: action, name: A, on_enter: {turn: uniform(-pi, pi)}, success: t > turn}",
+        "{type: action, name: B, success: 'min(t , 1'}",
+    )
+    with (tmp_path / top).open("a", encoding="utf-8") as out:
+        out.write("    - type: action\n      name: C\n      success: min(t, 1\n")
+    found = [e for e in errors(top) if "never closed" in e]
+    assert found == [
+        "top.yaml:8:55: tree.children[0].with.BACK: invalid expression: '(' was never closed",
+        f"top.yaml:9:53: tree.children[1].with.BACK: invalid expression: '(' was never closed{COMMA}",
+        "top.yaml:10:55: tree.children[2].on_enter.turn: invalid expression: '(' was never"
+        f" closed{COMMA}",
+        "top.yaml:11:44: tree.children[3].success: invalid expression: '(' was never closed",
+        "top.yaml:14:19: tree.children[4].success: invalid expression: '(' was never closed",
+    ]
+
+
+def test_no_comma_hint_for_an_override_which_is_no_yaml(tmp_path, monkeypatch):
+    from roombactl.engine.inputs import InputError
+
+    path = written(
+        tmp_path,
+        monkeypatch,
+        "b.yaml",
+        "kind: bt\nname: b\nconstants: {W: 1}\ntree: {type: action, name: Go, success: t > W}\n",
+    )
+    with pytest.raises(InputError) as exc:
+        validate_file(str(path), {"W": "nope("})
+    assert "'(' was never closed" in str(exc.value) and "comma" not in str(exc.value)
