@@ -1667,6 +1667,7 @@ class _TreeBuilder:
         self.names: dict[str, PathKey] = {}
         self.paths: set[str] = set()
         self.uses: dict[str, int] = {}  # tree path -> last #n given to it
+        self.reserved: set[str] = set()  # the paths of written names not built yet
         self.referenced: set[str] = set()
         self.timers: set[str] = set()
         self.timer_uses: dict[str, int] = {}  # leaf name -> last number its timer took
@@ -1721,13 +1722,21 @@ class _TreeBuilder:
         del checker.extra_variables[extra:]
         checker.sensors_read, checker.reads_time = kept[1], kept[2]
 
-    def unique_path(self, path: str) -> str:
+    def unique_path(self, parent: str, name: str, explicit: bool = False) -> str:
         """Tree paths name what is active in traces, so a leaf used twice under one parent
-        gets ``Name#2`` for its second use."""
+        gets ``Name#2`` for its second use. A name written in the file (``explicit``)
+        keeps its path: only names a node takes from elsewhere (a leaf's definition, an
+        include's file, a subtree, its type) are numbered, around the written ones."""
+        path = f"{parent}/{name}" if parent else name
+        if explicit and path in self.reserved:
+            self.reserved.discard(path)  # (a second use of it: claim says it is twice)
+            if path not in self.paths:
+                self.paths.add(path)
+                return path
         # The next free number per path, not a scan from 2: ten thousand uses of one
         # leaf would take quadratic time.
         candidate, n = path, self.uses.get(path, 1)
-        while candidate in self.paths:
+        while candidate in self.paths or candidate in self.reserved:
             n += 1
             candidate = f"{path}#{n}"
         self.uses[path] = n
@@ -1781,15 +1790,15 @@ class _TreeBuilder:
             name = spec.name or self.instance_name(spec.fsm, index)
             if spec.name:
                 self.claim(spec.name, (*path, "name"))
-            return self.machine(spec, name, path, parent, index, path)
+            return self.machine(spec, name, path, parent, index, path, bool(spec.name))
         if getattr(spec, "type", None) in catalogue.LEAF_TYPES:
             self.claim(spec.name, (*path, "name"))
-            return self.leaf(spec, spec.name, path, parent, index, path)
+            return self.leaf(spec, spec.name, path, parent, index, path, explicit=True)
         kind = spec.type
         name = spec.name or f"{kind}{index}"
         if spec.name:
             self.claim(spec.name, (*path, "name"))
-        tree_path = self.unique_path(f"{parent}/{name}" if parent else name)
+        tree_path = self.unique_path(parent, name, explicit=bool(spec.name))
         node = ir.Node(index, kind, name, tree_path, path)
         children = getattr(spec, "children", None)
         pairs = (
@@ -1797,6 +1806,12 @@ class _TreeBuilder:
             if children is not None
             else [((*path, "child"), spec.child)]
         )
+        # The names written on the children keep their paths, whichever comes first: an
+        # include's or a subtree's default name is numbered around them.
+        for _child_path, child in pairs:
+            written = getattr(child, "name", None) if isinstance(child, BaseModel) else None
+            if written and f"{tree_path}/{written}" not in self.paths:
+                self.reserved.add(f"{tree_path}/{written}")
         for child_path, child in pairs:
             built = self.build(child, child_path, tree_path, depth + 1)
             if built is not None:
@@ -1809,7 +1824,7 @@ class _TreeBuilder:
     def partial(self, spec: Partial, path: PathKey, parent: str, depth: int) -> None:
         """A broken node (see ``Partial``), built for the errors of its children and of
         its parameters; it is no node of the tree (its own errors stop the run)."""
-        tree_path = self.unique_path(f"{parent}/{spec.name}" if parent else spec.name)
+        tree_path = self.unique_path(parent, spec.name)
         if spec.written is not None and spec.written not in self.leaves:
             # (A leaf's name, `{type: leaf, name: Go}`: the leaf meant, not a second one.)
             self.claim(spec.written, (*path, "name"))
@@ -1847,7 +1862,7 @@ class _TreeBuilder:
         self.used_subtrees.add(name)
         if spec.name:
             self.claim(spec.name, (*path, "name"))
-        tree_path = self.unique_path(f"{parent}/{instance}" if parent else instance)
+        tree_path = self.unique_path(parent, instance, explicit=bool(spec.name))
         self.stack.append(name)
         names, self.names = self.names, {}  # names are unique within an instance
         try:
@@ -1873,7 +1888,7 @@ class _TreeBuilder:
         name = spec.name or compose.stem_name(spec.include)
         if spec.name:
             self.claim(spec.name, (*path, "name"))
-        tree_path = self.unique_path(f"{parent}/{name}" if parent else name)
+        tree_path = self.unique_path(parent, name, explicit=bool(spec.name))
         root = behavior.tree
         own_name = root.path.rsplit("/", 1)[-1]  # as the included file names it
         instance.graft(root, tree_path, None if root.is_leaf else name)
@@ -1891,9 +1906,12 @@ class _TreeBuilder:
             root.params.setdefault("bindings", []).insert(0, binding)
         return root
 
-    def machine(self, spec, name: str, path: PathKey, parent: str, index: int, def_path):
-        """A state machine as a leaf (``engine.nodes.machine``)."""
-        tree_path = self.unique_path(f"{parent}/{name}" if parent else name)
+    def machine(
+        self, spec, name: str, path: PathKey, parent: str, index: int, def_path, explicit=False
+    ):
+        """A state machine as a leaf (``engine.nodes.machine``); ``explicit``: its name is
+        written at the use (see unique_path)."""
+        tree_path = self.unique_path(parent, name, explicit)
         node = ir.Node(index, "fsm", name, tree_path, path, definition_path=def_path)
         found = self.checker.included(spec, def_path, "fsm", self.constants, self.globals, self.dt)
         if found is None or found[0].fsm is None:
@@ -1906,12 +1924,21 @@ class _TreeBuilder:
         return node
 
     def leaf(
-        self, spec, name: str, path: PathKey, parent: str, index: int, def_path: PathKey
+        self,
+        spec,
+        name: str,
+        path: PathKey,
+        parent: str,
+        index: int,
+        def_path: PathKey,
+        explicit: bool = False,
     ) -> ir.Node:
+        """A leaf: one written in the tree (``explicit``: its name is the use's, see
+        unique_path), or a use of a definition under ``leaves:``."""
         checker = self.checker
         if spec.type == "fsm":  # a machine defined under leaves:
             return self.machine(spec, name, path, parent, index, def_path)
-        tree_path = self.unique_path(f"{parent}/{name}" if parent else name)
+        tree_path = self.unique_path(parent, name, explicit)
         node = ir.Node(index, spec.type, name, tree_path, path, definition_path=def_path)
         if spec.type == "condition":
             # A condition finishes on every tick, so it has no time of its own.

@@ -271,3 +271,50 @@ def test_no_comma_hint_for_an_override_which_is_no_yaml(tmp_path, monkeypatch):
     with pytest.raises(InputError) as exc:
         validate_file(str(path), {"W": "nope("})
     assert "'(' was never closed" in str(exc.value) and "comma" not in str(exc.value)
+
+
+# -- a name written in the file keeps it (#11) -----------------------------------------------
+
+ESCAPE = """\
+    kind: bt
+    name: escape
+    leaves:
+      GoBack: {on_enter: {drive: {linear: -0.1}}, success: t > 0.5}
+    tree: {type: sequence, name: escape, children: [GoBack]}
+    """
+
+
+def test_a_written_name_keeps_its_path_and_default_names_are_numbered_around_it(
+    tmp_path, monkeypatch
+):
+    write(tmp_path, "escape.yaml", ESCAPE)
+    top = written(
+        tmp_path,
+        monkeypatch,
+        "top.yaml",
+        """\
+        kind: bt
+        name: top
+        subtrees:
+          Cruise: {type: action, name: Forward, drive: {linear: 0.2}, success: t > 1}
+        tree:
+          type: sequence
+          name: root
+          children:
+            - {include: escape.yaml}
+            - {subtree: Cruise}
+            - {include: escape.yaml}
+            - {type: sequence, name: escape, children: [{type: action, name: X, success: t > 1}]}
+            - {type: action, name: Cruise, success: t > 1}
+            - {type: sequence, children: [{include: escape.yaml}]}
+        """,
+    )
+    paths = [leaf.path for leaf in validate_file(str(top)).leaves()]
+    assert paths == [
+        "root/escape#2/GoBack",
+        "root/Cruise#2",
+        "root/escape#3/GoBack",
+        "root/escape/X",
+        "root/Cruise",
+        "root/sequence8/escape/GoBack",  # another parent: no clash
+    ]
