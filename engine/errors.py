@@ -6,6 +6,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 __all__ = [
+    "WHOLE_FILE",
     "BehaviorFileError",
     "Diagnostic",
     "ExecutorLost",
@@ -14,6 +15,11 @@ __all__ = [
     "UsageError",
     "in_reading_order",
 ]
+
+# The path of a diagnostic about a file as a whole, or its top level (empty, binary, not
+# a mapping, a second document): every diagnostic has a path part, so that a script
+# splitting ``FILE:LINE:COL: path: message`` on ": " never takes the message for a path.
+WHOLE_FILE = "(file)"
 
 
 def printable(text: str) -> str:
@@ -40,6 +46,7 @@ class Diagnostic:
     """One finding about a behavior or world file, rendered as ``FILE:LINE:COL: path: message``.
 
     ``line`` and ``col`` are 1-based; 0 means "the whole file" (e.g. it could not be read).
+    An empty ``path`` is the file as a whole: it becomes WHOLE_FILE.
     Every text field is made printable on construction (see ``printable``), so whatever
     renders a diagnostic, it is one line with no control characters.
     """
@@ -56,6 +63,8 @@ class Diagnostic:
     chain: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
+        if not self.path:
+            object.__setattr__(self, "path", WHOLE_FILE)
         for name in ("file", "path", "message", "check"):
             value = getattr(self, name)
             clean = printable(str(value))
@@ -92,7 +101,7 @@ class Diagnostic:
 
     def render(self) -> str:
         where = f"{self.file}:{self.line}:{self.col}"
-        what = f"{self.path}: {self.message}" if self.path else self.message
+        what = f"{self.path}: {self.message}"
         tag = f" [{self.check}]" if self.check else ""
         prefix = "warning: " if self.severity == "warning" else ""
         chain = f" (included from {', from '.join(self.chain)})" if self.chain else ""

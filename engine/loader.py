@@ -382,7 +382,7 @@ class _Builder:
         inline = not aliased and depth + 1 <= MAX_DEPTH
         for key_node, value_node in self._merged_pairs(node) if self.merges else node.value:
             if not isinstance(key_node, yaml.ScalarNode):
-                raise self.fail(key_node, "mapping keys must be plain names, not collections")
+                raise self.fail(key_node, "mapping keys must be plain names, not collections", path)
             # Keys are names: `On`, `yes` or `1` must stay the string the user typed.
             key = str(key_node.value)
             here = (*path, key)
@@ -487,7 +487,7 @@ class _PlainBuilder(_Builder):
         inline = depth + 1 <= MAX_DEPTH  # a scalar value is built here (see _Builder)
         for key_node, value_node in node.value:
             if not isinstance(key_node, yaml.ScalarNode):
-                raise self.fail(key_node, "mapping keys must be plain names, not collections")
+                raise self.fail(key_node, "mapping keys must be plain names, not collections", path)
             key = str(key_node.value)
             here = (*path, key)
             if key_node.tag not in _KEY_TAGS:
@@ -598,14 +598,11 @@ def _load_text(text: str, file: str) -> Loaded:
     finally:
         if loader is not None:
             loader.dispose()
-    nodes = [n for n in nodes if n is not None]
+    nodes = [n for n in nodes if n is not None and not _empty_document(n)]
     if not nodes:
         raise BehaviorFileError([Diagnostic(file, 1, 1, "", "the file is empty")])
-    if len(nodes) > 1:
-        line, col = _mark(nodes[1])
-        raise BehaviorFileError(
-            [Diagnostic(file, line, col, "", "expected one YAML document, found several")]
-        )
+    # A second document is one mistake among others: the first is still checked in full.
+    extra = [_second_document(source, nodes[0], nodes[1])] if len(nodes) > 1 else []
     # No anchor (`&name`), so no alias, and no merge key: each node is built once.
     plain = not merges and "&" not in text
     builder = _PlainBuilder(source, merges) if plain else _Builder(source, merges)
@@ -615,14 +612,42 @@ def _load_text(text: str, file: str) -> Loaded:
         if isinstance(builder, _PlainBuilder):
             builder.check()  # the budget was passed before this error: that one first
         # The load stops here; the duplicate keys before this point are reported too.
-        raise BehaviorFileError([*builder.problems, *exc.diagnostics]) from None
+        raise BehaviorFileError([*builder.problems, *exc.diagnostics, *extra]) from None
     except RecursionError:
         raise BehaviorFileError(
             [Diagnostic(file, 1, 1, "", "invalid YAML: nesting is too deep")]
         ) from None
     if isinstance(builder, _PlainBuilder):
         builder.check()
-    return Loaded(data, source, builder.problems, list(builder.refused.items()))
+    return Loaded(data, source, [*builder.problems, *extra], list(builder.refused.items()))
+
+
+def _empty_document(node: yaml.Node) -> bool:
+    """Whether a document holds nothing: a ``---`` followed by comments or blank lines
+    only, as YAML tools that read several documents skip it (an explicit ``~`` or
+    ``null`` is a value, not nothing)."""
+    return (
+        type(node) is yaml.ScalarNode
+        and node.value == ""
+        and not node.style
+        and node.tag == "tag:yaml.org,2002:null"
+    )
+
+
+_DOCUMENT_START = re.compile(r"---(?=[ \t]|$)")
+
+
+def _second_document(source: SourceMap, first: yaml.Node, second: yaml.Node) -> Diagnostic:
+    """The mistake of a second document, at its ``---`` line (its first value may be lines
+    further on): the last marker line before its first value (empty documents between the
+    two have markers of their own)."""
+    line, col = _mark(second)
+    for number in range(line, first.end_mark.line, -1):
+        if _DOCUMENT_START.match(source._line(number)):
+            line, col = number, 1
+            break
+    message = "a second YAML document starts here: a file holds one document"
+    return Diagnostic(source.file, line, col, "", message)
 
 
 _NOT_REGULAR = {

@@ -154,11 +154,32 @@ def _validate_loaded(loaded: Loaded, overrides: dict[str, str] | None, part: _Pa
     else:
         checker.includes = compose.start(source.file)
     behavior = checker.run(overrides or {})
-    errors = checker.errors if misspelt is None else [misspelt[1], *checker.errors]
+    errors = _one_per_reference(checker.errors)
+    errors = errors if misspelt is None else [misspelt[1], *errors]
     if errors or behavior is None or loaded.problems:
         # With the load's problems (duplicate keys, refused tags: see load_text's salvage)
         raise BehaviorFileError(in_reading_order(loaded.reportable(errors)))
     return behavior
+
+
+def _one_per_reference(errors: list[Diagnostic]) -> list[Diagnostic]:
+    """``errors`` without a malformed name's error where the same value is also an unknown
+    reference (``to: "Go Back"``: an unknown state, did you mean 'GoBack'?): one mistake,
+    one line, the one that says what the name should be."""
+    if not any(d.message.endswith(_NOT_A_NAME) for d in errors):
+        return errors  # (nearly always: no malformed name)
+    unknown: dict[tuple, list[str]] = {}
+    for d in errors:
+        if d.message.startswith("unknown "):
+            unknown.setdefault((d.file, d.line, d.col, d.path), []).append(d.message)
+    kept = []
+    for d in errors:
+        shown = d.message.removesuffix(_NOT_A_NAME)  # (the name, as repr() quotes it)
+        others = unknown.get((d.file, d.line, d.col, d.path), ())
+        if shown != d.message and any(f" {shown}" in other for other in others):
+            continue
+        kept.append(d)
+    return kept
 
 
 def _kind_misspelt(data: dict, source: Any) -> tuple[str, Diagnostic] | None:
@@ -299,6 +320,7 @@ def _walk(err: dict, data: Any, prefix: PathKey) -> tuple[list, Any, dict, list[
 
 # What a name is (model.common.Name, the one pattern in the models).
 NAME_RULE = "letters, digits and _, not starting with a digit"
+_NOT_A_NAME = f" is not a valid name ({NAME_RULE})"  # after the name, as repr() quotes it
 
 # What a union member accepts, by the error pydantic gives a value it does not: a value
 # of another type, or (string_pattern_mismatch) a string that is no name.
@@ -512,7 +534,7 @@ def _plain(
     if kind == "union":  # see _fold_unions
         return source.diagnostic(path, err["msg"])
     if kind == "string_pattern_mismatch":
-        message = f"{node!r} is not a valid name ({NAME_RULE})"
+        message = f"{node!r}{_NOT_A_NAME}"
         if err.get("on_key"):
             return source.diagnostic(path, message, key=True)
     elif kind == "dict_type":

@@ -184,10 +184,10 @@ def test_a_traces_lost_world_says_to_give_it_with_world_and_not_that_world_was_g
     why = f"cannot load the trace's world 'gone' (unknown world 'gone'; {SHIPPED})"
     with pytest.raises(TraceError) as raised:
         roombactl.plot(str(lost_world))
-    assert str(raised.value) == f"{lost_world}:1:1: {why}; give it with world="
+    assert str(raised.value) == f"{lost_world}:1:1: (file): {why}; give it with world="
     result = CliRunner().invoke(main, ["plot", str(lost_world), "-o", str(lost_world) + ".png"])
     assert result.exit_code == 1
-    assert result.output.strip() == f"{lost_world}:1:1: {why}; give it with --world"
+    assert result.output.strip() == f"{lost_world}:1:1: (file): {why}; give it with --world"
 
 
 # -- the error itself -----------------------------------------------------------------------

@@ -580,13 +580,13 @@ def _row_edit(lines, index, **changes):
 
 
 BAD_TRACES = {
-    "dt zero": (lambda ls: _header_edit(ls, dt=0), 1, "header: dt"),
-    "dt string": (lambda ls: _header_edit(ls, dt="fast"), 1, "header: dt"),
-    "radius huge": (lambda ls: _header_edit(ls, radius=1e308), 1, "header: radius"),
+    "dt zero": (lambda ls: _header_edit(ls, dt=0), 1, "header.dt: "),
+    "dt string": (lambda ls: _header_edit(ls, dt="fast"), 1, "header.dt: "),
+    "radius huge": (lambda ls: _header_edit(ls, radius=1e308), 1, "header.radius: "),
     "edges malformed": (lambda ls: _header_edit(ls, event_edges=[["A"]]), 1, "event_edges"),
     "edges not a list": (lambda ls: _header_edit(ls, event_edges=5), 1, "event_edges"),
-    "names missing": (lambda ls: _header_edit(ls, names=None), 1, "header: names"),
-    "kind": (lambda ls: _header_edit(ls, kind=["fsm"]), 1, "header: kind"),
+    "names missing": (lambda ls: _header_edit(ls, names=None), 1, "header.names: "),
+    "kind": (lambda ls: _header_edit(ls, kind=["fsm"]), 1, "header.kind: "),
     "x huge": (lambda ls: _row_edit(ls, 5, x=1e308), 6, "x: must be a finite number"),
     "x string": (lambda ls: _row_edit(ls, 5, x="1"), 6, "x: must be a finite number"),
     "bumper": (lambda ls: _row_edit(ls, 3, bumper=1), 4, "bumper"),
@@ -633,7 +633,7 @@ def test_a_byte_that_is_not_utf8_is_located_on_its_own_line(tmp_path):
     data = "\n".join(lines[:3]).encode() + b'\n{"st\xe9p": 2\xff}\n'
     path.write_bytes(data)
     first = invoke("trace", str(path)).output.splitlines()[0]
-    assert first == f"{path}:4:5: not UTF-8 text: invalid continuation byte"  # (the \xe9)
+    assert first == f"{path}:4:5: (file): not UTF-8 text: invalid continuation byte"  # (the \xe9)
 
 
 @pytest.mark.parametrize("case", sorted(BAD_TRACES))

@@ -137,7 +137,7 @@ def test_code_past_its_limit_is_a_located_error_found_as_it_is_written(tmp_path,
     done = bounded(command, str(path))
     assert done.returncode == 1, done.stderr[-2000:]
     assert done.stderr == (
-        f"{path}:1:1: the behavior is too big to compile: {LIMIT}: split it into smaller ones\n"
+        f"{path}:1:1: (file): the behavior is too big to compile: {LIMIT}: split it into smaller ones\n"
     )
 
 
@@ -224,7 +224,7 @@ def test_code_nested_deeper_than_python_compiles_fails_validation_as_it_fails_ru
             Controller(validate_file(str(path)))
             continue
         error = (
-            f"{path}:1:1: the behavior is too big to compile (too many levels of"
+            f"{path}:1:1: (file): the behavior is too big to compile (too many levels of"
             " indentation): split it into smaller ones\n"
         )
         for command in ("validate", "run"):

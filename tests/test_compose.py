@@ -571,7 +571,7 @@ def test_diagnostics_are_listed_in_reading_order_included_ones_at_their_include(
         "main.yaml:6:17: tree.children[0].include: no such file 'missing.yaml' (relative to .)",
         f"{seconds} -5 (included from main.yaml:7:17)",
         f"{seconds} 1e+300 (included from main.yaml:8:17)",
-        "empty.yaml:1:1: the file is empty (included from main.yaml:9:17)",
+        "empty.yaml:1:1: (file): the file is empty (included from main.yaml:9:17)",
         f"{seconds} 0 (included from main.yaml:10:17)",
         "main.yaml:11:17: tree.children[5].include: 'lab.txt' is not a YAML file (.yaml or .yml)",
     ]
@@ -626,9 +626,9 @@ def test_hostile_include_paths_get_located_errors(tmp_path, monkeypatch, target,
 @pytest.mark.parametrize(
     ("content", "message"),
     [
-        (b"foo: [\n", "notyaml.yaml:2:1: invalid YAML"),
-        (b"\x00\x01binary", "notyaml.yaml:1:1: file contains NUL bytes"),
-        (b"- a list\n", "notyaml.yaml:1:1: a behavior file is a mapping"),
+        (b"foo: [\n", "notyaml.yaml:2:1: (file): invalid YAML"),
+        (b"\x00\x01binary", "notyaml.yaml:1:1: (file): file contains NUL bytes"),
+        (b"- a list\n", "notyaml.yaml:1:1: (file): a behavior file is a mapping"),
     ],
 )
 def test_included_files_that_are_not_behaviors(tmp_path, monkeypatch, content, message):

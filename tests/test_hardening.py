@@ -176,7 +176,7 @@ def test_a_key_with_a_newline_or_escape_sequence_stays_one_escaped_line():
 
 def test_a_control_character_is_located_where_it_is():
     message = only(fsm().replace("name: x", "name: x\x07"))
-    assert message == "f.yaml:2:8: invalid YAML: character '\\x07' is not allowed"
+    assert message == "f.yaml:2:8: (file): invalid YAML: character '\\x07' is not allowed"
 
 
 def test_an_unknown_tag_is_one_line():
@@ -487,7 +487,7 @@ def test_code_too_big_for_python_is_a_located_error(monkeypatch, write):
     with pytest.raises(SimulationError) as info:
         api.run(path, duration=1)
     assert str(info.value) == (
-        f"{path}:1:1: the behavior is too big to compile (maximum recursion depth exceeded "
+        f"{path}:1:1: (file): the behavior is too big to compile (maximum recursion depth exceeded "
         "during compilation): split it into smaller ones"
     )
     assert builtins.compile is not refuse

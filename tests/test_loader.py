@@ -34,7 +34,9 @@ def test_empty_and_comment_only_files():
 
 
 def test_several_documents_rejected():
-    assert "one YAML document" in only_error("a: 1\n---\nb: 2\n")
+    assert only_error("a: 1\n---\nb: 2\n") == (
+        "f.yaml:2:1: (file): a second YAML document starts here: a file holds one document"
+    )
 
 
 def test_duplicate_key_rejected_at_second_occurrence():
@@ -248,7 +250,7 @@ def test_the_node_budget_is_reported_before_a_later_error(monkeypatch, anchor):
     # The root, (the anchor's value), `a`'s list and its items: value 9 is `7`, or `6`.
     col = 23 if not anchor else 20
     assert only_error(text) == (
-        f"f.yaml:{first}:{col}: document has more than 8 values; refusing to load it"
+        f"f.yaml:{first}:{col}: (file): document has more than 8 values; refusing to load it"
     )
     assert only_error(anchor + "a: [1, 2]\na: 2\n") == (
         f"f.yaml:{first + 1}:1: a: duplicate key 'a' (first at {first}:1)"
@@ -256,5 +258,5 @@ def test_the_node_budget_is_reported_before_a_later_error(monkeypatch, anchor):
     # A duplicate key before the budget's value is reported with it, one after it not.
     assert errors_of(anchor + "b: 0\nb: 1\na: [1, 2, 3, 4, 5, 6, 7, 8, 9]\na: 2\n") == [
         f"f.yaml:{first + 1}:1: b: duplicate key 'b' (first at {first}:1)",
-        f"f.yaml:{first + 2}:{col - 3}: document has more than 8 values; refusing to load it",
+        f"f.yaml:{first + 2}:{col - 3}: (file): document has more than 8 values; refusing to load it",
     ]

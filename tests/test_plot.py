@@ -207,7 +207,7 @@ def test_plot_a_jsonl_trace(tmp_path):
     bad.write_text('{"x": 1}\n', encoding="utf-8")
     result = invoke("plot", str(bad), "-o", str(tmp_path / "x.png"))
     assert result.exit_code == 1
-    assert f"{bad}:1:1: not a roombactl JSONL trace" in result.output
+    assert f"{bad}:1:1: (file): not a roombactl JSONL trace" in result.output
 
 
 def test_many_states_get_distinct_colours():

@@ -65,7 +65,7 @@ def test_a_line_nested_too_deep_is_located_where_it_nests_past_64_levels(tmp_pat
     deep = "[" * 10_000 + "]" * 10_000  # (json alone: RecursionError)
     path = trace(tmp_path, [json.dumps(HEADER), row(0), deep, row(2), TRAILER])
     assert errors(*COMMANDS[command](path, tmp_path)) == [
-        f"{path}:3:65: bad JSON: nests deeper than 64 levels"
+        f"{path}:3:65: (file): bad JSON: nests deeper than 64 levels"
     ]
     assert not (tmp_path / "p.png").exists()
     # Inside a row, the key holding it names the mistake; 70 levels is refused too (json
@@ -100,7 +100,7 @@ def test_an_integer_of_400_digits_is_out_of_range(tmp_path):
     path = trace(tmp_path, [header, row(0), row(1), row(2), TRAILER])
     column = header.index('"dt"') + 1
     assert errors("trace", path) == [
-        f"{path}:1:{column}: header: dt: must be a number of seconds in [1e-06, 10]"
+        f"{path}:1:{column}: header.dt: must be a number of seconds in [1e-06, 10]"
     ]
 
 
@@ -122,12 +122,12 @@ def test_a_bad_trailer_reports_all_its_mistakes(tmp_path):
     path = trace(tmp_path, [json.dumps(HEADER), row(0), row(1), row(2), trailer])
     at = functools.partial(column, trailer)
     assert errors("trace", path) == [
-        f"{path}:5:{at('interrupted')}: trailer: interrupted: must be true or false",
-        f"{path}:5:{at('finished')}: trailer: finished: must be true, false or null",
-        f"{path}:5:{at('steps')}: trailer: steps: expected 3, the rows read",
-        f"{path}:5:{at('x')}: trailer: x: must be a finite number within ±1e+06, or null",
-        f"{path}:5:{at('theta')}: trailer: theta: must be a finite number within ±1e+12, or null",
-        f"{path}:5:{at('z')}: trailer: z: unknown key 'z' (a trailer has roombactl_trace_end, "
+        f"{path}:5:{at('interrupted')}: trailer.interrupted: must be true or false",
+        f"{path}:5:{at('finished')}: trailer.finished: must be true, false or null",
+        f"{path}:5:{at('steps')}: trailer.steps: expected 3, the rows read",
+        f"{path}:5:{at('x')}: trailer.x: must be a finite number within ±1e+06, or null",
+        f"{path}:5:{at('theta')}: trailer.theta: must be a finite number within ±1e+12, or null",
+        f"{path}:5:{at('z')}: trailer.z: unknown key 'z' (a trailer has roombactl_trace_end, "
         "interrupted, finished, steps, x, y, theta)",
     ]
 
@@ -137,9 +137,9 @@ def test_a_bad_header_reports_all_its_mistakes(tmp_path):
     path = trace(tmp_path, [header, row(0), row(1), row(2), TRAILER])
     at = functools.partial(column, header)
     assert errors("trace", path) == [
-        f"{path}:1:{at('kind')}: header: kind: must be fsm or bt",
-        f"{path}:1:{at('dt')}: header: dt: must be a number of seconds in [1e-06, 10]",
-        f"{path}:1:{at('names')}: header: names: must be a non-empty list of strings",
+        f"{path}:1:{at('kind')}: header.kind: must be fsm or bt",
+        f"{path}:1:{at('dt')}: header.dt: must be a number of seconds in [1e-06, 10]",
+        f"{path}:1:{at('names')}: header.names: must be a non-empty list of strings",
     ]
 
 
@@ -193,7 +193,7 @@ def test_a_key_twice_is_refused_at_the_second(tmp_path, command):
     path = trace(tmp_path, [header, row(0), row(1), row(2), TRAILER])
     first, second = header.index('"width"') + 1, header.rindex('"width"') + 1
     assert errors("trace", path) == [
-        f"{path}:1:{second}: header: world_ref: duplicate key 'width' (first at 1:{first})"
+        f"{path}:1:{second}: header.world_ref: duplicate key 'width' (first at 1:{first})"
     ]
 
 

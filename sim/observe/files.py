@@ -121,23 +121,31 @@ def _events(events) -> str:
 
 
 class TraceError(ValueError):
-    """A JSONL trace that cannot be read back; ``str()`` is one ``FILE:LINE:COL: message``
-    line per mistake: ``(col, message)`` and each of ``more``, all on ``line``."""
+    """A JSONL trace that cannot be read back; ``str()`` is one ``FILE:LINE:COL: path:
+    message`` line per mistake, all on ``line``: ``message`` at ``col`` (its path
+    ``where``: a key, ``header.KEY``, ``trailer.KEY``; by default the file as a whole,
+    errors.WHOLE_FILE) and each ``(col, where, message)`` of ``more``."""
 
     def __init__(
-        self, path: str, line: int, col: int, message: str, *more: tuple[int, str]
+        self,
+        path: str,
+        line: int,
+        col: int,
+        message: str,
+        *more: tuple[int, str, str],
+        where: str = "",
     ) -> None:
         from roombactl.engine.errors import Diagnostic
 
-        found = [(col, message), *more]
-        self.diagnostics = [Diagnostic(path, line, c, "", m) for c, m in found]
+        found = [(col, where, message), *more]
+        self.diagnostics = [Diagnostic(path, line, c, w, m) for c, w, m in found]
         super().__init__("\n".join(d.render() for d in self.diagnostics))
 
 
-def _line_error(path: str, number: int, found: list[tuple[int, str]]) -> TraceError:
-    """Every mistake ``found`` on one line, in reading order."""
-    first, *more = sorted(found, key=lambda place: place[0])
-    return TraceError(path, number, *first, *more)
+def _line_error(path: str, number: int, found: list[tuple[int, str, str]]) -> TraceError:
+    """Every mistake ``found`` (col, where, message) on one line, in reading order."""
+    (col, where, message), *more = sorted(found, key=lambda place: place[0])
+    return TraceError(path, number, col, message, *more, where=where)
 
 
 # The tokens of a JSON line that tell its structure: strings, numbers, brackets, commas.
@@ -218,8 +226,10 @@ def _parsed(path: str, number: int, text: str, *, header: bool = False) -> Any:
     # The top-level key, as every other mistake names it (the column says where inside).
     key = where[0] if where and isinstance(where[0], str) else ""
     if header:
-        raise TraceError(path, number, col, f"header: {key + ': ' if key else ''}{message}")
-    raise TraceError(path, number, col, f"{key or 'bad JSON'}: {message}")
+        raise TraceError(path, number, col, message, where=f"header{'.' + key if key else ''}")
+    if key:
+        raise TraceError(path, number, col, message, where=key)
+    raise TraceError(path, number, col, f"bad JSON: {message}")
 
 
 def _number(value: Any) -> bool:
@@ -418,7 +428,7 @@ def read_jsonl(path: str):
     problems = _header_problems(header)
     if problems:
         stream.close()
-        found = [(_column(first, key), f"header: {key}: {message}") for key, message in problems]
+        found = [(_column(first, key), f"header.{key}", message) for key, message in problems]
         raise _line_error(path, 1, found)
     names = set(header["names"])
     variables = header.get("variables", [])
@@ -445,7 +455,7 @@ def read_jsonl(path: str):
                         found = _trailer_problems(row, header, expected)
                         if found:
                             raise _line_error(path, number, [
-                                (_column(line, key), f"trailer: {key}: {message}")
+                                (_column(line, key), f"trailer.{key}", message)
                                 for key, message in found
                             ])  # fmt: skip
                         header.update(_ending(row))
@@ -461,7 +471,7 @@ def read_jsonl(path: str):
                     ]
                     if found:
                         raise _line_error(path, number, [
-                            (_column(line, key), f"{key}: {message}") for key, message in found
+                            (_column(line, key), key, message) for key, message in found
                         ])  # fmt: skip
                     expected += 1
                     yield row
