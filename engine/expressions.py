@@ -29,6 +29,7 @@ from .library import (
     safe_functions,
 )
 from .loader import Spot, describe
+from .loader import digits_text as _digits
 
 MAX_LENGTH = 2000
 MAX_NODES = 500
@@ -177,13 +178,6 @@ def _to_text(value) -> str:
     if isinstance(value, int | float):
         return repr(float(value)) if isinstance(value, int) else repr(value)
     return str(value)
-
-
-def _digits(value: object) -> str:
-    """A huge number for a message: its first digits and how many there are. (Integers
-    longer than Python's 4300-digit limit never get here: YAML and ast reject them.)"""
-    text = str(value)
-    return text if len(text) <= 20 else f"{text[:10]}... ({len(text)} digits)"
 
 
 def parse(text: str | float | bool, name_functions: Collection[str] = ()) -> ast.expr:

@@ -68,11 +68,60 @@ def real_pow(base: float, exponent: float) -> float:
     """``base ** exponent`` for the generated code (bound as ``fn_pow``): Python gives a
     complex number for a negative base and a fractional exponent, which would flow on
     silently (``c == 0`` is just false); this makes it a run-time error, located like a
-    division by zero. Otherwise exactly ``**``, so results stay bit-identical."""
-    result = base**exponent
+    division by zero. Otherwise exactly ``**``, so results stay bit-identical; its errors
+    in the product's words (its try costs nothing until it raises)."""
+    try:
+        result = base**exponent
+    except OverflowError:
+        raise ValueError(f"({base!r}) ** {exponent!r}: {TOO_LARGE}") from None
+    except ZeroDivisionError:
+        raise ValueError(
+            f"({base!r}) ** {exponent!r}: zero cannot be raised to a negative power"
+        ) from None
     if type(result) is complex:
         raise ValueError(f"({base!r}) ** {exponent!r} is not a real number")
     return result
+
+
+# -- the library's failures in the product's words -----------------------------------------
+# math's own messages name no function and no value ("math domain error", "math range
+# error", "float division by zero" from log(x, 1)), and change between Python versions.
+# CHECKED_FUNCTIONS wraps each function that can fail so that it says which call failed
+# and why: a ValueError, located at its expression like any run-time failure. A wrapper
+# costs a Python call (some 50 ns, a tenth of a simple behavior's step), so the
+# simulator's loop binds the bare functions and, should a run fail, runs it again with
+# these for the message (sim.runner); the Controller and constant folding bind these.
+TOO_LARGE = "the result is too large"
+FINITE = "the argument must be finite"
+UNIT = "the argument must be from -1 to 1"
+
+
+def _checked(name: str, impl: Callable | None, rule: str) -> Callable[[float], float]:
+    """``impl`` (of one argument) failing as ``name(value): rule``."""
+    assert impl is not None
+
+    def checked(value: float) -> float:
+        try:
+            return impl(value)
+        except (ArithmeticError, ValueError):
+            raise ValueError(f"{name}({value!r}): {rule}") from None
+
+    checked.__name__ = checked.__qualname__ = name
+    return checked
+
+
+_NATURAL = object()  # log() without a base
+
+
+def checked_log(value: float, base: float = _NATURAL) -> float:  # type: ignore[assignment]
+    """``math.log`` (natural, or to a base) failing in the product's words."""
+    try:
+        return math.log(value) if base is _NATURAL else math.log(value, base)
+    except (ArithmeticError, ValueError):
+        call = f"log({value!r})" if base is _NATURAL else f"log({value!r}, {base!r})"
+        if not value > 0:  # math.log takes the value's log first
+            raise ValueError(f"{call}: the argument must be positive") from None
+        raise ValueError(f"{call}: the base must be positive and not 1") from None
 
 
 # Operators the generated code calls as functions (bound like the library's functions).
@@ -130,6 +179,25 @@ BUILTIN_FUNCTIONS: dict[str, Function] = {
         Function("normal", 2, 2, "normal(mean, sigma): Gaussian draw", draw="gauss"),
     ]
 }
+
+
+# The built-ins that can fail, as they are bound where a failure is to be told: each fails
+# as "name(value): why" (see ``_checked``), with the bare one's value, bit for bit.
+CHECKED_FUNCTIONS: dict[str, Callable] = {
+    "sqrt": _checked("sqrt", math.sqrt, "the argument must not be negative"),
+    **{n: _checked(n, BUILTIN_FUNCTIONS[n].impl, FINITE) for n in ("sin", "cos", "tan")},
+    **{n: _checked(n, BUILTIN_FUNCTIONS[n].impl, UNIT) for n in ("asin", "acos")},
+    "exp": _checked("exp", math.exp, TOO_LARGE),
+    "log": checked_log,
+    **{n: _checked(n, BUILTIN_FUNCTIONS[n].impl, FINITE) for n in ("floor", "ceil")},
+}
+
+
+def checked_function(name: str) -> Callable | None:
+    """The callable a library function is bound to where its failure is to be told in the
+    product's words: its checked form, else its own impl (None for a draw)."""
+    return CHECKED_FUNCTIONS.get(name) or FUNCTIONS[name].impl
+
 
 CONSTANTS: dict[str, float] = {"pi": math.pi, "tau": math.tau, "e": math.e, "inf": math.inf}
 
@@ -440,5 +508,6 @@ RESERVED: Mapping[str, str] = _Reserved(
 
 
 def safe_functions() -> dict[str, Callable]:
-    """The pure functions constant folding may call (no draws)."""
-    return {name: fn.impl for name, fn in FUNCTIONS.items() if fn.impl is not None}
+    """The pure functions constant folding may call (no draws), failing in the product's
+    words."""
+    return {name: fn for name in FUNCTIONS if (fn := checked_function(name)) is not None}

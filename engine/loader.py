@@ -45,7 +45,8 @@ MAX_BYTES = 2_000_000
 _BASE_LOADER: Any = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 _STR_TAG = "tag:yaml.org,2002:str"
 _MERGE_TAG = "tag:yaml.org,2002:merge"
-_NUMBER_TAGS = frozenset({"tag:yaml.org,2002:int", "tag:yaml.org,2002:float"})
+_INT_TAG = "tag:yaml.org,2002:int"
+_NUMBER_TAGS = frozenset({_INT_TAG, "tag:yaml.org,2002:float"})
 _MAP_TAG, _SEQ_TAG = "tag:yaml.org,2002:map", "tag:yaml.org,2002:seq"
 # The tags a plain key can resolve to (`1`, `yes`, `null`, `2024-01-01`): a key is the text
 # the user typed whatever it resolves to, but a key tagged otherwise (`!foo A:`) is refused.
@@ -363,6 +364,10 @@ class _Builder:
         except yaml.YAMLError as exc:
             self.refuse_tag(node, path, f"bad value: {_one_line(str(exc))}")
         except (ValueError, OverflowError) as exc:  # e.g. a timestamp out of range
+            if node.tag == _INT_TAG:  # (decimal digits: only past Python's 4300-digit limit)
+                shown = digits_text(node.value.lstrip("+"))
+                self.refuse_tag(node, path, f"bad value {shown}: the number is too large")
+                return node.value
             self.refuse_tag(node, path, f"bad value {node.value!r}: {_one_line(str(exc))}")
         except Exception:  # the constructor slips on an explicit tag's bad text:
             # `!!bool maybe` is a KeyError, `!!timestamp abc` an AttributeError
@@ -508,6 +513,14 @@ class _PlainBuilder(_Builder):
             else:
                 out[key] = self.build(value_node, here, depth + 1)
         return out
+
+
+def digits_text(value: object) -> str:
+    """A huge number for a message: its first digits and how many there are. (Integers
+    longer than Python's 4300-digit limit reach expressions as text: the load refuses
+    them, and ast.parse would, past the 2000-character limit on an expression.)"""
+    text = str(value)
+    return text if len(text) <= 20 else f"{text[:10]}... ({len(text)} digits)"
 
 
 def describe(value: Any) -> str:

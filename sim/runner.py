@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 from roombactl.engine.compile import CompiledBehavior, contract
 from roombactl.engine.compile.base import bind_functions, compile_source
+from roombactl.engine.errors import SimulationError
 from roombactl.engine.ir import RobotParams
 
 from . import extension_sensors
@@ -303,6 +304,56 @@ def build_loop(
     return "\n".join(lines) + "\n"
 
 
+def _loop(
+    compiled: CompiledBehavior,
+    world: World,
+    robot: RobotParams,
+    seed: int,
+    source: str,
+    filename: str,
+    extra: dict[str, object],
+    *,
+    checked: bool,
+) -> Callable:
+    """The generated ``run`` over a fresh namespace: the run's generator, the library
+    (``checked``: failing in the product's words), the world's and the sensors' bindings."""
+    namespace: dict[str, object] = {
+        "array": array,
+        "BlockState": BlockState,
+        "fn_cos": math.cos,
+        "fn_sin": math.sin,
+        "fn_hypot": math.hypot,
+        "fn_inf": math.inf,
+        "fn_nan": not_a_number,
+        **bind_functions(compiled, random.Random(seed), checked=checked),
+        **world.bindings(robot.radius, robot.max_linear_speed * compiled.behavior.dt),
+        **extension_sensors.bindings(world, robot.radius, compiled.sensors_read),
+        **extra,
+    }
+    contract.register_source(filename, source)
+    code = compile_source(source, filename, compiled.behavior)
+    exec(code, namespace)  # generated from a validated spec; expressions are whitelisted
+    return namespace["run"]  # type: ignore[return-value]
+
+
+def _failure(compiled, world, robot, seed: int, block: int, failed: tuple) -> SimulationError:
+    """The located error of a failed run. The loop binds the library's bare functions
+    (math's messages name no call, and a checked call costs: engine.library); so the run
+    goes again up to the failing step with the checked ones, unobserved (no trace, hook
+    or checks), its values the same bit for bit, for the message that says which call
+    failed and why. Should it not fail alike (an extension sensor that is not
+    deterministic), the first failure stands."""
+    _, k, active, exc = failed
+    filename = f"<roombactl:{compiled.name}>"
+    source = build_loop(compiled, world, robot, trace=False, block=block)
+    told = f"<roombactl:{compiled.name}:failed>"
+    again = _loop(compiled, world, robot, seed, source, told, {}, checked=True)(k + 1, None, None)
+    if again[0] == "error" and again[1] == k:
+        _, k, active, exc = again
+        filename = told
+    return contract.runtime_error(compiled, filename, k * compiled.behavior.dt, active, exc, step=k)
+
+
 def simulate(
     compiled: CompiledBehavior,
     world: World,
@@ -332,32 +383,14 @@ def simulate(
         watch=watch if sink is not None else (),
         checks=checks,
     )
-    rng = random.Random(seed)
-    namespace: dict[str, object] = {
-        "array": array,
-        "BlockState": BlockState,
-        "fn_cos": math.cos,
-        "fn_sin": math.sin,
-        "fn_hypot": math.hypot,
-        "fn_inf": math.inf,
-        "fn_nan": not_a_number,
-        "VV": values if values is not None else [],
-        **bind_functions(compiled, rng),
-        **world.bindings(robot.radius, robot.max_linear_speed * dt),
-        **extension_sensors.bindings(world, robot.radius, compiled.sensors_read),
-        **(checks.namespace if checks is not None else {}),
-    }
     filename = f"<roombactl:{compiled.name}>"
-    contract.register_source(filename, source)
-    code = compile_source(source, filename, compiled.behavior)
-    exec(code, namespace)  # generated from a validated spec; expressions are whitelisted
-    loop = namespace["run"]
+    extra = {"VV": values if values is not None else [], **(checks.namespace if checks else {})}
+    loop = _loop(compiled, world, robot, seed, source, filename, extra, checked=False)
     started = _time.perf_counter()
-    outcome = loop(steps, sink, hook)  # type: ignore[operator]
+    outcome = loop(steps, sink, hook)
     wall = _time.perf_counter() - started
     if outcome[0] == "error":
-        _, k, active, exc = outcome
-        raise contract.runtime_error(compiled, filename, k * dt, active, exc, step=k)
+        raise _failure(compiled, world, robot, seed, block, outcome)
     _, done, stopped, x, y, theta, vc, wc, entries, occ, nev, bumps, dist, changes = outcome[:14]
     finished, outcome_name = finish_of(compiled, outcome[14], outcome[15])
     if compiled.initial_active < 0 and done > 0:

@@ -293,12 +293,14 @@ def test_a_failing_run_names_its_point_and_seed(write, engine):
     result = invoke("sweep", path, "--vary", "K=20,1", "--duration", "2", "--seeds", "0-2",
                     "-j", "1", "--engine", engine)  # fmt: skip
     assert result.exit_code == 1
-    (line,) = [line for line in result.stderr.splitlines() if "math domain error" in line]
+    (line,) = [line for line in result.stderr.splitlines() if "must not be negative" in line]
     assert line.startswith(f"{path}:7:35: states.A.drive.angular: at t = 0.983 s")
-    assert line.endswith("math domain error (point K=1, seed 0)")
+    assert line.endswith(": the argument must not be negative (point K=1, seed 0)")
     compared = invoke("compare", path, "--set", "K=1", "--duration", "2", "--seeds", "3-4",
                       "-j", "1", "--engine", engine)  # fmt: skip
-    assert compared.exit_code == 1 and compared.stderr.rstrip().endswith("error (seed 3)")
+    assert compared.exit_code == 1 and compared.stderr.rstrip().endswith(
+        "must not be negative (seed 3)"
+    )
 
 
 class Backwards(InProcess):

@@ -699,11 +699,11 @@ def test_run_time_errors_carry_the_include_chain_as_static_ones_do(
     result = CliRunner().invoke(main, ["run", "top.yaml", "--duration", "1"])
     assert result.exit_code == 1
     (line,) = result.output.splitlines()
-    # FILE:LINE:COL: path: at t = ..., in ...: float division by zero (included from ...)
+    # FILE:LINE:COL: path: at t = ..., in ...: division by zero (included from ...)
     where, _, rest = line.partition(" at t = ")
     message, _, chain = rest.partition(" (included from")
     assert f"{where} (included from{chain}" == error
-    assert message.endswith(": float division by zero")
+    assert message.endswith(": division by zero")
     # The same place and chain a static error there gets.
     for name, text in files.items():
         write(tmp_path, name, text.replace("1 / (t - t)", "nosuch"))
@@ -753,7 +753,7 @@ def test_a_run_time_error_in_a_machine_leafs_state_tree_names_the_running_leaf(
         argv = ["run", file, "--duration", "2", "--engine", engine]
         result = CliRunner().invoke(main, argv)
         assert result.exit_code == 1
-        assert f", in {leaf}: float division by zero" in result.output
+        assert f", in {leaf}: division by zero" in result.output
 
 
 @pytest.mark.parametrize("engine", ["python", "fast"])

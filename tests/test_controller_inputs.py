@@ -118,14 +118,14 @@ def test_a_property_raising_attribute_error_is_passed_on():
 def test_after_a_failure_in_the_behavior_every_tick_says_the_controller_failed(write):
     path = write("kind: bt\nname: z\nleaves:\n  Go: {drive: {angular: 'sqrt(t - 1)'}}\ntree: Go\n")
     controller = Controller.from_file(path)
-    with pytest.raises(SimulationError, match="math domain error"):
+    with pytest.raises(SimulationError, match=r"sqrt\(-1.0\): the argument must not be negative"):
         controller.tick(Robot(), 0.5)
     for time in (0.5, 1.0):
         with pytest.raises(ControllerFailed) as info:
             controller.tick(Robot(), time)
         assert isinstance(info.value, RoombactlError)
         assert str(info.value) == (
-            "this controller failed at t = 0.5 s (math domain error); make a new one"
+            "this controller failed at t = 0.5 s (sqrt(-1.0): the argument must not be negative); make a new one"
         )
         assert info.value.time == 0.5
 

@@ -143,7 +143,10 @@ def test_division_by_a_literal_zero_is_caught_before_running():
 def test_constant_errors():
     with pytest.raises(ExpressionError, match="division by zero"):
         compile_expr("A / (B - B)", SCOPE)
-    with pytest.raises(ExpressionError, match="math domain"):
+    with pytest.raises(
+        ExpressionError,
+        match=r"cannot be evaluated: sqrt\(-0.5\): the argument must not be negative",
+    ):
         compile_expr("sqrt(-A)", SCOPE)
 
 

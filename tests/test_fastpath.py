@@ -187,7 +187,7 @@ def test_a_failing_run_fails_the_same_way(write):
         with pytest.raises(SimulationError) as info:
             run(path, duration=1, engine=engine)
         messages.append(str(info.value))
-    assert messages[0] == messages[1] and "float division by zero" in messages[0]
+    assert messages[0] == messages[1] and "division by zero" in messages[0]
     nan = write("kind: fsm\nname: n\ninitial: S\nstates:\n  S: {drive: {linear: time * inf}}\n")
     with pytest.raises(SimulationError, match="linear speed command is not a number"):
         run(nan, duration=1, engine="fast")

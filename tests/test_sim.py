@@ -84,7 +84,7 @@ def test_runtime_error_is_reported_with_time_and_state(write):
         "kind: fsm\nname: z\ninitial: S\nstates:\n"
         "  S: {drive: {linear: 1 / (t - 0.05), angular: 0}}\n"
     )
-    with pytest.raises(SimulationError, match=r"in S: float division by zero") as info:
+    with pytest.raises(SimulationError, match=r"in S: division by zero") as info:
         run(path, duration=1)
     # Located at the expression that raised, and carried as data.
     assert str(info.value).startswith(f"{path}:5:23: states.S.drive.linear: at t = ")
@@ -115,8 +115,9 @@ def test_controller_errors_are_located_too_and_tracebacks_show_the_source(write)
     with pytest.raises(SimulationError) as info:
         controller.tick(Robot(), 0.0)
     assert info.value.diagnostic.path == "leaves.Go.drive.angular"
-    # The failing frame is the generated code's, and its line reads back from linecache.
-    frame = traceback.extract_tb(info.value.__context__.__traceback__)[-1]
+    # The failing line is the generated code's (the library's sqrt raising under it), and
+    # it reads back from linecache.
+    frame = traceback.extract_tb(info.value.__context__.__traceback__)[-2]
     assert frame.filename == controller._filename and "fn_sqrt(t_Go - 1.0)" in frame.line
     assert linecache.getlines(controller._filename)
 
@@ -196,5 +197,7 @@ def test_initial_on_enter_may_read_time_and_its_errors_are_reported(write):
     fails = write(
         "kind: fsm\nname: b\ninitial: A\nstates:\n  A:\n    on_enter: {k: sqrt(x - 10)}\n"
     )
-    with pytest.raises(SimulationError, match=r"step 0\), in A: math domain error"):
+    with pytest.raises(
+        SimulationError, match=r"step 0\), in A: sqrt\(-6.8\): the argument must not be negative"
+    ):
         run(fails, duration=1)

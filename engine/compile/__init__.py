@@ -8,7 +8,13 @@ function once and calls that function: no pydantic, no dicts, no parsing per tic
 
 from ..errors import BehaviorFileError
 from . import contract
-from .base import CodeTooBig, CompiledBehavior, too_big_diagnostic, too_big_for_python
+from .base import (
+    CodeTooBig,
+    CompiledBehavior,
+    number_drives,
+    too_big_diagnostic,
+    too_big_for_python,
+)
 from .bt import compile_bt
 from .fsm import compile_fsm
 
@@ -26,6 +32,7 @@ def compile_behavior(behavior, *, events: bool = False) -> CompiledBehavior:
             compiled = compile_bt(behavior, events=events)
     except CodeTooBig as exc:
         raise BehaviorFileError([too_big_diagnostic(behavior, exc)]) from None
+    number_drives(compiled)
     if contract.too_deep(compiled):
         reason = "too many levels of indentation"  # (as Python's compiler says it)
         raise BehaviorFileError([too_big_for_python(behavior, reason)])

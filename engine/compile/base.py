@@ -11,7 +11,7 @@ from .. import ir
 from ..compose import Origin, origin
 from ..errors import SimulationError
 from ..expressions import function_local
-from ..library import BOOL, FUNCTIONS, OPERATOR_FUNCTIONS
+from ..library import BOOL, FUNCTIONS, OPERATOR_FUNCTIONS, checked_function
 
 RUNNING, SUCCESS, FAILURE = 0, 1, 2
 STATUS_NAMES = ("RUNNING", "SUCCESS", "FAILURE")
@@ -79,12 +79,17 @@ def too_big_for_python(behavior: ir.Behavior, reason: str):
     return behavior.source.diagnostic((), message)
 
 
-def bind_functions(compiled: CompiledBehavior, rng) -> dict[str, object]:
-    """The globals the generated code needs: library functions, draws bound to ``rng``."""
+def bind_functions(compiled: CompiledBehavior, rng, *, checked: bool = True) -> dict[str, object]:
+    """The globals the generated code needs: library functions, draws bound to ``rng``.
+    ``checked``: the ones that can fail, failing in the product's words (slower: see
+    library.CHECKED_FUNCTIONS); else the bare ones."""
     out: dict[str, object] = {function_local(name): fn for name, fn in OPERATOR_FUNCTIONS.items()}
     for name in compiled.functions:
         fn = FUNCTIONS[name]
-        out[function_local(name)] = getattr(rng, fn.draw) if fn.draw else fn.impl
+        if fn.draw:
+            out[function_local(name)] = getattr(rng, fn.draw)
+        else:
+            out[function_local(name)] = checked_function(name) if checked else fn.impl
     return out
 
 
@@ -228,12 +233,44 @@ def emit_assigns(out: Writer, assigns: list[ir.Assign]) -> None:
         out(f"{a.local} = {a.expr.source}")
 
 
+# The local each drive's code sets after its command: which drive set the command last, so
+# that a host's check of a command that is not a number (after the tick) is located at the
+# drive's expression (contract.runtime_error). Numbered once the code is whole
+# (``number_drives``); a store per drive run, which the compiled loop never reads.
+DRIVE_LOCAL = "drive_"
+_DRIVE_SET = f"{DRIVE_LOCAL} = "
+
+
 def emit_drive(out: Writer, drive: ir.Drive | None) -> None:
     if drive is not None:
         out.where((*drive.path, "linear"))
         out(f"v = {drive.linear.source}")
         out.where((*drive.path, "angular"))
         out(f"w = {drive.angular.source}")
+        out(f"{_DRIVE_SET}0")
+
+
+def number_drives(compiled: CompiledBehavior) -> None:
+    """Give each drive's ``DRIVE_LOCAL`` line its own number, in the order of the code
+    (init, then tick): spliced machines and trees write theirs as any drive does."""
+    number = 0
+    for lines in (compiled.init, compiled.tick):
+        for i, line in enumerate(lines):
+            if line.lstrip().startswith(_DRIVE_SET):
+                number += 1
+                lines[i] = line[: line.index(_DRIVE_SET)] + f"{_DRIVE_SET}{number}"
+
+
+def drive_origin(lines: list[str], number: int, command: str) -> Origin | None:
+    """Where the drive that set ``command`` (``v`` or ``w``) last comes from: the origin
+    of the line setting it above the drive's ``DRIVE_LOCAL = number`` line."""
+    marker = f"{_DRIVE_SET}{number}"
+    for i, line in enumerate(lines):
+        if line.strip() == marker:
+            while i > 0 and not lines[i].lstrip().startswith(f"{command} = "):
+                i -= 1
+            return origin_in(lines, i + 1)
+    return None
 
 
 def chain_suffix(chain: tuple[str, ...]) -> str:
@@ -272,7 +309,7 @@ def emit_hook(out: Writer, hook: ir.Hook) -> None:
 def variables_init(behavior: ir.Behavior) -> Writer:
     """The start of every behavior's init: all its variables, locals at 0, then the
     behavior-wide ones at their initial values."""
-    init = Writer()
+    init = Writer(behavior.source)  # (its expressions fail located, as the tick's do)
     for local in behavior.locals:
         init(f"{local} = {'False' if behavior.local_kinds.get(local) == BOOL else '0.0'}")
     emit_assigns(init, behavior.variables)

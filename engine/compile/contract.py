@@ -28,8 +28,9 @@ sensor values first.
 
 from __future__ import annotations
 
+from ..compose import Origin
 from ..library import BUILTIN_SENSORS, SIM_TIME_LOCAL
-from .base import CompiledBehavior
+from .base import DRIVE_LOCAL, CompiledBehavior, drive_origin
 
 COMMAND = ("v", "w")
 TIME = SIM_TIME_LOCAL
@@ -103,8 +104,27 @@ def register_source(filename: str, source: str) -> None:
 
 def failure_message(exc: BaseException) -> str:
     """What an expression's run-time failure says: a behavior's, and a spec's
-    (sim.specs.runner), in the same words."""
+    (sim.specs.runner), in the same words. The library's functions fail in the product's
+    words already (engine.library); a ZeroDivisionError can only be an operator's, ``/``,
+    ``//`` or ``%``, which CPython words its own way ("float modulo"), per version."""
+    if isinstance(exc, ZeroDivisionError):
+        return "modulo by zero" if "modulo" in str(exc) else "division by zero"
     return str(exc) or type(exc).__name__
+
+
+# The hosts' function that stops a command that is not a number: its call, on a line
+# after the tick (sim.kernel's clamp lines), names no expression of its own.
+NAN_CHECK = "fn_nan"
+
+
+def _nan_drive(lines: list[str], values: dict) -> Origin | None:
+    """The origin of the drive that set the command the host found not a number (the
+    linear one is checked first), from the number its code left in ``DRIVE_LOCAL``."""
+    number = values.get(DRIVE_LOCAL)
+    if number is None:
+        return None
+    linear = values.get(COMMAND[0])
+    return drive_origin(lines, number, COMMAND[0] if linear != linear else COMMAND[1])
 
 
 def runtime_error(
@@ -127,13 +147,19 @@ def runtime_error(
     message = failure_message(exc)
     when = f"at t = {time:.3f} s" + (f" (step {step})" if step is not None else "")
     text = f"{when}, in {where}: {message}"
-    lineno = None
+    lineno, frame = None, None
     tb = exc.__traceback__
     while tb is not None:
         if tb.tb_frame.f_code.co_filename == filename:
-            lineno = tb.tb_lineno
+            lineno, frame = tb.tb_lineno, tb.tb_frame
         tb = tb.tb_next
-    found = origin_in(linecache.getlines(filename), lineno) if lineno else None
+    found = None
+    if lineno and frame is not None:
+        lines = linecache.getlines(filename)
+        if NAN_CHECK + "(" in lines[lineno - 1]:  # after the tick: at the drive that set it
+            found = _nan_drive(lines, frame.f_locals)
+        else:
+            found = origin_in(lines, lineno)
     if found is not None:
         file = found.file or behavior.source.file
         diagnostic = Diagnostic(file, found.line, found.col, found.text, text, chain=found.chain)

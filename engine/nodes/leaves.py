@@ -124,12 +124,12 @@ class Action(NodeKind):
         entered = c.state(node, "in", "False")
         timer = node.timer
         c.where(out, node)
+        out(f"active = {node.index}")  # before on_enter: a failing one names this leaf
         with out.block(f"if not {entered}:"):
             out(f"{entered} = True")
             out(f"{timer} = 0.0")
             out(f"entries[{node.index}] += 1")
             c.hook(out, node.on_enter)
-        out(f"active = {node.index}")
         checks = [
             (node.failure, FAILURE_CODE, "FAILURE", "failure"),
             (node.success, SUCCESS_CODE, "SUCCESS", "success"),

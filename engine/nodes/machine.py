@@ -14,7 +14,7 @@ from typing import Any, ClassVar, Literal
 
 from pydantic import Field
 
-from ..compile.base import ORIGIN, ORIGIN_FILE, chain_suffix, origin_part
+from ..compile.base import DRIVE_LOCAL, ORIGIN, ORIGIN_FILE, chain_suffix, origin_part
 from ..compose import ShiftedSource, leaf_chain
 from ..model.compose import Included
 from .base import FAILURE, RUNNING, SUCCESS, NodeKind, instance_ports
@@ -65,7 +65,7 @@ def final_states(machine) -> dict[str, list[int]]:
 
 # The names a spliced machine shares with the tree around it: the host's contract,
 # the library's functions, Python's constants. Every other name it assigns is its own.
-_SHARED = frozenset({"v", "w", "st", "active", "entries", "nev", "EV", "time_"})
+_SHARED = frozenset({"v", "w", "st", "active", "entries", "nev", "EV", "time_", DRIVE_LOCAL})
 _NAME = re.compile(r"(?<![\w.])([A-Za-z_]\w*)")
 _ASSIGNED = re.compile(r"^\s*([A-Za-z_]\w*)\s*(?:\+|-|\*|/)?=(?!=)\s*(.*)$")
 _ENTRIES = re.compile(r"\bentries\[(\d+)\]")

@@ -20,7 +20,7 @@ from typing import Any
 from roombactl.engine.compile.contract import failure_message
 from roombactl.engine.errors import Diagnostic
 from roombactl.engine.filecache import FileCache
-from roombactl.engine.library import FUNCTIONS
+from roombactl.engine.library import FUNCTIONS, checked_function
 from roombactl.engine.loader import format_path
 from roombactl.sim.diagnostics import WHOLE_RUN
 from roombactl.sim.runner import RUN_FAILURES
@@ -184,7 +184,7 @@ def run_task(task: RunTask) -> RunRecord:
     checks.namespace = {
         "CKS": exported,
         "EVC": events,
-        **{f"fn_{n}": FUNCTIONS[n].impl for n in called},
+        **{f"fn_{n}": checked_function(n) for n in called},
     }
     slices, i = [], 0
     for m in monitors:
@@ -322,7 +322,7 @@ def _judge(exp, raw: Outcome, seed, steps, dt, coverage, faults) -> SeedOutcome:
 
         percent = coverage["checkpoints"].get(_key(exp.at))
         values[COVERAGE] = (percent or 0.0) / 100.0
-    glob = {"__builtins__": {}, **{f"fn_{n}": FUNCTIONS[n].impl for n in _called(exp)}}
+    glob = {"__builtins__": {}, **{f"fn_{n}": checked_function(n) for n in _called(exp)}}
     held = bool(eval(_code(exp.expect.source), glob, values))  # from a whitelisted AST
     value = None
     if exp.comparison is not None:
