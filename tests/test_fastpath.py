@@ -191,6 +191,25 @@ def test_a_failing_run_fails_the_same_way(write):
     nan = write("kind: fsm\nname: n\ninitial: S\nstates:\n  S: {drive: {linear: time * inf}}\n")
     with pytest.raises(SimulationError, match="linear speed command is not a number"):
         run(nan, duration=1, engine="fast")
+    # The library's failures and the operators' (trial 73 #5), and a nan linear command's
+    # place (#6), line for line alike.
+    for expression, said in [
+        ("acos(2 + t)", ": acos(2.0166666666666666): the argument must be from -1 to 1"),
+        ("log(1, 1 + t * 0)", ": log(1.0, 1.0): the base must be positive and not 1"),
+        ("(2 + t) ** 100000", ": (2.0166666666666666) ** 100000.0: the result is too large"),
+        ("1 % (t * 0)", ": modulo by zero"),
+        ("wrap_angle(inf * (t + 1))", "states.S.drive.linear: "),
+    ]:
+        path = write(
+            "kind: fsm\nname: z\ninitial: S\nstates:\n"
+            f"  S: {{drive: {{linear: '{expression}', angular: 0}}}}\n"
+        )
+        lines = []
+        for engine in ("python", "fast"):
+            with pytest.raises(SimulationError) as info:
+                run(path, duration=1, engine=engine)
+            lines.append(str(info.value))
+        assert lines[0] == lines[1] and said in lines[0], lines
 
 
 def test_auto_runs_short_work_on_cpython_and_long_work_compiled():
