@@ -174,3 +174,17 @@ def test_an_integer_past_pythons_digit_limit_is_a_short_line(write):
     assert result.output == (
         f"{path}:4:6: constants.A: bad value 1111111111... (5000 digits): the number is too large\n"
     )
+
+
+@pytest.mark.skipif("fast" not in ENGINES, reason="numba is not installed")
+def test_a_comparison_on_the_fast_engine_of_a_behavior_failing_at_once_is_located(write):
+    # Its loop is loaded (and run a step) before the runs: that step failed with a traceback.
+    path = write(
+        "kind: fsm\nname: n\ninitial: S\nstates:\n  S:\n    final: true\n    drive:\n"
+        "      linear: wrap_angle(inf * (t + 1))\n      angular: 0\n"
+    )
+    argv = ["compare", path, "--engine", "fast", "--duration", "2", "--seeds", "0-1", "-j", "1"]
+    result = CliRunner().invoke(main, argv)
+    assert result.exit_code == 1, result.output
+    assert result.exception is None or isinstance(result.exception, SystemExit)
+    assert f"{path}:8:15: states.S.drive.linear: at t = 0.000 s (step 0), in S: " in result.output

@@ -10,6 +10,7 @@ reports it located at the state or leaf that was running.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import math
 import random
@@ -466,7 +467,9 @@ def chunk_loop(prepared, compiled: CompiledBehavior, cell: float | None) -> Loop
 def warm(prepared, cell: float | None) -> None:
     """Load (or compile) the chunk loop of a prepared behavior now, in this process."""
     loop = chunk_loop(prepared, prepared.compiled(events=True), cell)
-    loop.run(steps=1, seed=0, cell=cell)
+    # A behavior failing at once is loaded all the same: its runs report it, located.
+    with contextlib.suppress(ArithmeticError, ValueError):
+        loop.run(steps=1, seed=0, cell=cell)
 
 
 def unsupported_prepared(prepared) -> str | None:
