@@ -13,6 +13,7 @@ from click.testing import CliRunner
 from roombactl.cli import main
 from roombactl.sim.api import run
 from roombactl.sim.specs.temporal import Always, Eventually, Response, run_on_trace
+from test_runtime_messages import ENTERED_LATER  # tests/ is on sys.path
 
 pytest_plugins = ["pytester"]
 
@@ -27,21 +28,7 @@ W3 = (
 W3_ERROR = "w3.spec.yaml:6:13: expect[0].always: at t = 0.000 s (seed 0, step 0): "
 
 # A behavior whose own expression fails at t = 0.517 s (the trial's rt_domain.yaml).
-FAILING_BEHAVIOR = """\
-kind: fsm
-name: rt
-variables: {k: 0}
-initial: S
-states:
-  S:
-    drive: {linear: 0.1, angular: 0}
-    transitions:
-      - {when: t > 0.5, to: T}
-  T:
-    final: true
-    on_enter:
-      k: "acos(2 + t)"
-"""
+FAILING_BEHAVIOR = ENTERED_LATER.replace("EXPR", "acos(2 + t)")
 
 
 @pytest.fixture
