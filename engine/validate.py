@@ -146,6 +146,11 @@ def _validate_loaded(loaded: Loaded, overrides: dict[str, str] | None, part: _Pa
         )
         if "kind" not in data and "behavior" in data and "expect" in data:
             message += _spec_hint(source.file)
+        if kind == "world" and part is None:  # `roombactl run world.yaml`: say how it is used
+            message += (
+                ": this is a world file: run a behavior in it with --world FILE (or world=FILE"
+                " in the API), or name it in the behavior's world: key"
+            )
         raise BehaviorFileError(loaded.reportable([source.diagnostic(("kind",), message)]))
     checker = _Checker(source, data, MODELS[kind])
     if part is not None:

@@ -57,6 +57,16 @@ def test_a_world_file_is_told_by_its_parsed_kind_however_it_is_spelt(write, name
     assert "kind must be 'fsm' or 'bt', got 'world'" in info.value.diagnostics[0].message
 
 
+def test_running_a_world_file_says_how_a_world_file_is_used(write):
+    path = write(WORLD_SPELLINGS[sorted(WORLD_SPELLINGS)[0]])
+    with pytest.raises(BehaviorFileError) as info:
+        api.prepare(path)
+    assert [d.message for d in info.value.diagnostics] == [
+        "kind must be 'fsm' or 'bt', got 'world': this is a world file: run a behavior in it"
+        " with --world FILE (or world=FILE in the API), or name it in the behavior's world: key"
+    ]
+
+
 def test_a_world_files_mistakes_are_a_worlds_in_flow_style_too(write):
     path = write("{kind: world, name: w, room: {width: 5}, extra: 1}\n")
     assert [d.render() for d in api.validate(path)] == [
