@@ -577,6 +577,11 @@ _CONSTANT_ONLY = (
 )
 _WHOLE_WHERE = f"here: {_CONSTANT_ONLY}"
 _NOT_CONSTANT = f"changes while the behavior runs: {_CONSTANT_ONLY}"
+# A setting (a duration, a speed, a with: value) is one too: a sensor or a variable there
+# is refused as one, not as an unknown name.
+_SETTING = "this field takes a constant expression (numbers, constants, with: values)"
+_SETTING_WHERE = f"here: {_SETTING}"
+_NOT_SETTING = f"changes while the behavior runs: {_SETTING}"
 
 
 def _taken(name: str, what: str) -> str:
@@ -883,20 +888,35 @@ class _Checker:
         self.bad_names |= set(errors)
         return values
 
-    def number(self, value: Any, path: PathKey, constants: dict[str, float]) -> float | None:
+    def number(
+        self,
+        value: Any,
+        path: PathKey,
+        constants: dict[str, float],
+        variables: Sequence[str] = (),
+    ) -> float | None:
+        """The constant number at ``path``, or None after reporting why not: a sensor or a
+        variable (``variables``, those in scope there) is named as what it is."""
         self.constants_used |= _names_in(value) & constants.keys()
+        running = {name: _NOT_SETTING for name in [*self.sensor_names, *variables]}
         try:
-            return constant_number(value, constants)
+            return constant_number(value, constants, where=_SETTING_WHERE, hints=running)
         except ExpressionError as exc:
             self.error(path, str(exc), spot=exc.spot)
             return None
 
     def ranged(
-        self, value: Any, path: PathKey, constants: dict[str, float], field: str, fallback: float
+        self,
+        value: Any,
+        path: PathKey,
+        constants: dict[str, float],
+        field: str,
+        fallback: float,
+        variables: Sequence[str] = (),
     ) -> tuple[float, bool]:
         """The number at ``path`` checked against ``limits.BEHAVIOR[field]``: (value, True),
         or (``fallback``, False) after reporting why not."""
-        number = self.number(value, path, constants)
+        number = self.number(value, path, constants, variables)
         if number is None:
             return fallback, False
         problem = limits.BEHAVIOR[field].problem(number)
@@ -1713,7 +1733,9 @@ class _TreeBuilder:
 
     def ranged(self, value: Any, path: PathKey, field: str, fallback: float) -> float:
         """A number checked against ``limits.BEHAVIOR[field]`` (``fallback`` if wrong)."""
-        return self.checker.ranged(value, path, self.constants, field, fallback)[0]
+        return self.checker.ranged(
+            value, path, self.constants, field, fallback, list(self.globals)
+        )[0]
 
     def whole(self, value: Any, path: PathKey) -> int | None:
         """A count from a constant expression (None if wrong, after saying why)."""
