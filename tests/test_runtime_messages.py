@@ -3,7 +3,8 @@
 A failing library call says which call and why (math's own "math domain error" names
 neither), an operator by zero says so; both engines give the same line. A command that is
 not a number is located at the drive that set it; an expression of the initial state's
-on_enter at that expression; a behavior tree's first leaf is named, not "the start". A
+on_enter at that expression, naming that state (in a machine leaf, and in a state that runs
+a tree, too); a behavior tree's first leaf is named, not "the start". A
 YAML integer past Python's digit limit is a short line, not Python's advice."""
 
 from __future__ import annotations
@@ -160,6 +161,45 @@ def test_a_first_leafs_on_enter_failure_names_the_leaf(write, engine):
     assert failure(path, engine) == (
         f"{path}:7:10: leaves.A.on_enter.k: at t = 0.000 s (step 0), in root/A: "
         "sqrt(-1.0): the argument must not be negative"
+    )
+
+
+# A machine's initial state whose on_enter fails on the first tick: a plain state, and
+# one that runs a tree (what is active is then `active`, not the machine's `s`).
+MACHINE_PART = """\
+kind: fsm
+name: part
+variables: {k: 0}
+initial: A
+states:
+  A:
+    on_enter: {k: "acos(2 + time)"}
+    STATE_BODY
+    transitions: []
+"""
+PLAIN = "drive: {linear: 0.1, angular: 0}"
+WITH_TREE = "tree: {type: action, name: Go, drive: {linear: 0.1, angular: 0}}"
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+@pytest.mark.parametrize("body", [PLAIN, WITH_TREE], ids=["plain", "tree"])
+def test_a_machine_leafs_initial_on_enter_failure_names_its_state(write, engine, body):
+    part = write(MACHINE_PART.replace("STATE_BODY", body), "part.yaml")
+    path = write(
+        "kind: bt\nname: b\ntree:\n  type: sequence\n  children:\n    - {fsm: part.yaml}\n"
+    )
+    assert failure(path, engine) == (
+        f"{part}:7:19: states.A.on_enter.k: at t = 0.000 s (step 0), in sequence0/part/A: "
+        f"acos(2.0): the argument must be from -1 to 1 (included from {path}:6:13)"
+    )
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_a_tree_states_initial_on_enter_failure_names_the_state(write, engine):
+    path = write(MACHINE_PART.replace("STATE_BODY", WITH_TREE))
+    assert failure(path, engine) == (
+        f"{path}:7:19: states.A.on_enter.k: at t = 0.000 s (step 0), in A: "
+        "acos(2.0): the argument must be from -1 to 1"
     )
 
 

@@ -238,6 +238,9 @@ def compile_fsm(behavior: ir.Behavior, *, events: bool = False) -> CompiledBehav
     machine = _Machine(fsm, events, behavior.dt)
     init = variables_init(behavior)
     machine.init_locals(init)
+    first = hierarchy.default_leaves(fsm, states[fsm.initial])[0]
+    if machine.trees.by_state:  # `active`, not `s`: a failing initial on_enter names it
+        init(f"active = {first.index}")
     machine.enter(init, [states[fsm.initial]], None)
 
     tick = Writer(behavior.source)
@@ -251,7 +254,6 @@ def compile_fsm(behavior: ir.Behavior, *, events: bool = False) -> CompiledBehav
         init("active = s")
     functions, draws = used_functions(behavior_exprs(behavior))
     labels = [t.label for s in states for t in s.transitions] + trees.labels
-    first = hierarchy.default_leaves(fsm, states[fsm.initial])[0]
     finals = any(s.outcome and s.parent is None for s in states)
     return CompiledBehavior(
         kind="fsm",

@@ -151,17 +151,19 @@ class Machine(NodeKind):
             for line in lines:
                 out(_rewrite(line, rename, first_name, first_label, (file, outer)))
 
-        entered = c.state(node, "in", "False")
-        c.where(out, node)
-        with out.block(f"if not {entered}:"):
-            out(f"{entered} = True")
-            out(f"entries[{node.index}] += 1")
-            splice(entry)
         # What is active: the machine's state (a private local once renamed), moved past
         # the tree's names around its tick; or, for a machine whose states run trees, the
         # shared `active`, which its code sets as it goes (``_rewrite`` moves each
         # assignment), so a failing tick names the leaf of its tree that runs.
         state = rename.get(compiled.active_local, compiled.active_local)
+        entered = c.state(node, "in", "False")
+        c.where(out, node)
+        with out.block(f"if not {entered}:"):
+            out(f"{entered} = True")
+            out(f"entries[{node.index}] += 1")
+            if state != "active":  # a failing initial on_enter names its state
+                out(f"active = {first_name + compiled.initial_active}")
+            splice(entry)
         if state != "active":
             out(f"active = {first_name} + {state}")  # a failing tick names its state
         splice(tick)
