@@ -175,8 +175,10 @@ def suggest(name: str, candidates) -> str:
 def _to_text(value) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
-    if isinstance(value, int | float):
-        return repr(float(value)) if isinstance(value, int) else repr(value)
+    if isinstance(value, int):  # as written (graph: `total: 0` reads `total = 0`)
+        return str(value)
+    if isinstance(value, float):
+        return repr(value)
     return str(value)
 
 

@@ -79,7 +79,7 @@ def test_all_sequence_tree_is_flagged():
     # The report's MoveForward commands on entry: every restart re-commands forward.
     for d in found:
         assert "each restart enters MoveForward, whose on_enter drive commands " in d.message
-        assert "(FORWARD_SPEED, 0.0) on every tick" in d.message
+        assert "(FORWARD_SPEED, 0) on every tick" in d.message
 
 
 def test_a_clean_behavior_stays_silent(write):

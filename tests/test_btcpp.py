@@ -88,7 +88,7 @@ def test_the_lab_tree_is_exported_node_for_node():
     (tree,) = list(body)
     # The file's leaves, as written: a drive under on_enter is set once, on entry.
     forward = {
-        "on_enter": "drive (FORWARD_SPEED, 0.0)",
+        "on_enter": "drive (FORWARD_SPEED, 0)",
         "failure": "bumper",
         "success": "t > MOVE_FORWARD_TIME",
     }
@@ -98,10 +98,10 @@ def test_the_lab_tree_is_exported_node_for_node():
         "linear": "FORWARD_SPEED",
         "angular": "FORWARD_SPEED / (INITIAL_RADIUS_SPIRAL + SPIRAL_FACTOR * t)",
     }
-    back = {"on_enter": "drive (BACKWARD_SPEED, 0.0)", "success": "t > GO_BACK_TIME"}
+    back = {"on_enter": "drive (BACKWARD_SPEED, 0)", "success": "t > GO_BACK_TIME"}
     rotate = {
         "on_enter": "turn_time = uniform(-pi / ANGULAR_SPEED, pi / ANGULAR_SPEED); "
-        "drive (0.0, ANGULAR_SPEED)",
+        "drive (0, ANGULAR_SPEED)",
         "success": "t > turn_time",
     }
     assert shape(tree) == (
@@ -157,7 +157,7 @@ def test_every_node_kind_maps_as_docs_nodes_md_says(write):
     assert idle == (
         "Idle",
         "Idle",
-        {"on_enter": "k = uniform(0, 1)", "success": "t > k", "angular": "1.0"},
+        {"on_enter": "k = uniform(0, 1)", "success": "t > k", "angular": "1"},
         [],
     )
     model = {e.get("ID"): e for e in xml.find("TreeNodesModel")}
@@ -641,7 +641,7 @@ def test_declared_subtrees_are_subtrees_with_their_own_root_names(tmp_path):
         ("Sequence", "s"),
         ("A", "A"),
     ]
-    back = {"success": "t > 1", "linear": "-0.1", "angular": "0.0"}  # (both written)
+    back = {"success": "t > 1", "linear": "-0.1", "angular": "0"}  # (both written)
     assert shape(trees["esc"][0]) == ("Back", "Back", back, [])
     model = {e.get("ID"): [p.get("name") for p in e] for e in xml.find("TreeNodesModel")}
     assert model["Forward"] == ["success", "linear"]

@@ -187,13 +187,13 @@ def test_bt_mermaid_content(write):
     assert titles == ["? root", "→ node1", "MoveForward", "MoveInSpiral", "→ node2", "GoBack",
                       "Rotate"]  # fmt: skip
     assert got["nodes"]["n2"][1:] == [
-        "on enter: drive (FORWARD_SPEED, 0.0)",
+        "on enter: drive (FORWARD_SPEED, 0)",
         "fail: bumper",
         "succeed: t > MOVE_FORWARD_TIME",
     ]
     assert got["nodes"]["n6"][1] == (
         "on enter: turn_time = uniform(-pi / ANGULAR_SPEED, pi / ANGULAR_SPEED); "
-        "drive (0.0, ANGULAR_SPEED)"
+        "drive (0, ANGULAR_SPEED)"
     )
     assert got["edges"][:2] == [("n0", "n1"), ("n0", "n4")]  # children in order
     tricky = check_flowchart(render(validate_file(write(TRICKY_BT)), "mermaid"))

@@ -28,7 +28,7 @@ def test_mermaid_draws_the_tree_of_a_state_whole(main_yaml):
     states = got["states"]
     assert states["s1n2"] == "Cruise<br/>fail: bumper<br/>succeed: t > CRUISE<br/>drive: (0.4, 0.0)"
     assert states["s1n5"] == (
-        "GoBack<br/>on enter: escapes = escapes + 1; drive (-0.1, 0.0)<br/>succeed: t > BACK_TIME"
+        "GoBack<br/>on enter: escapes = escapes + 1; drive (-0.1, 0)<br/>succeed: t > BACK_TIME"
     )
     # The included files, each a composite named after it, holding its tree.
     assert states["s1c0"] == "parts/clean.yaml" and states["s1c4"] == "parts/escape.yaml"
