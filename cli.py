@@ -239,6 +239,24 @@ def _prepare(path: str, overrides, world, call=None):
         _fail_files(exc.diagnostics)
 
 
+def _note_static_warnings(prepared, file: str) -> None:
+    """One line on standard error when the static checks warn about the file: a student
+    who only runs would otherwise never see why the run goes wrong (the checks take about
+    a millisecond)."""
+    from roombactl.engine.errors import printable
+    from roombactl.sim.api import analyze
+
+    found = analyze(prepared)
+    if found:
+        checks = ", ".join(dict.fromkeys(d.check for d in found if d.check))
+        shown = "-" if file == "-" else printable(file)
+        click.echo(
+            f"note: {len(found)} warning{'s' if len(found) > 1 else ''} from the static "
+            f"checks ({checks}): 'roombactl validate {shown}' shows them",
+            err=True,
+        )
+
+
 def _check_duration(duration, dt=None, *, option="--duration", what=""):
     """--duration (or what else ends a run: plot's --window END) in the range of a file's
     sim.duration (engine.limits); with the file's ``dt``, at most MAX_STEPS steps and at
@@ -363,7 +381,7 @@ def _coverage_options(f):
         type=click.FloatRange(min=accepted.CELL.low, max=accepted.CELL.high),
         callback=_in_range(accepted.CELL),
         default=0.01,
-        show_default=True,
+        show_default=False,  # (the help says it: 1 cm unless the room is too large)
         help="Side of a floor-coverage cell, in metres. Left out: 1 cm, or for a room too "
         "large for it, the finest of 2 cm, 5 cm, 10 cm, 20 cm, ... that fits.",
     )(f)
@@ -608,6 +626,7 @@ def run(
     if coverage:
         _check_cell(prepared, cell)
         _warn_late_checkpoints(checkpoints, prepared.steps(duration) * prepared.behavior.dt)
+    _note_static_warnings(prepared, file)
     watched = _watched(prepared, variables)
     if watched and not (live or trace_out):
         click.echo("warning: --vars shows in --live and --trace-out only; ignored", err=True)

@@ -851,7 +851,7 @@ def render_table(rows: Sequence[Aggregate], title: str = "", caption: str = ""):
         padding=(0, 1),
         collapse_padding=True,
         pad_edge=False,
-        caption=caption or "mean, and min–max over the seeds",
+        caption=caption or _caption(rows),
         caption_style="dim",
     )
     # A label's lines (name, file, world) never wrap (observe.oneline), each its own
@@ -885,7 +885,7 @@ def render_table(rows: Sequence[Aggregate], title: str = "", caption: str = ""):
                     Text.assemble(
                         (f"{s['mean']:.1f}", "bold"),
                         "\n",
-                        (f"{s['min']:.0f}–{s['max']:.0f}", "dim"),
+                        (_span(s["min"], s["max"]), "dim"),
                     )
                 )
         b, d = row.bumps.to_json(), row.distance.to_json()
@@ -893,15 +893,31 @@ def render_table(rows: Sequence[Aggregate], title: str = "", caption: str = ""):
             cells += [Text("—", style="dim"), Text("—", style="dim")]
         else:
             cells.append(
-                Text.assemble(f"{b['mean']:.1f}", "\n", (f"{b['min']:g}–{b['max']:g}", "dim"))
+                Text.assemble(
+                    f"{b['mean']:.1f}",
+                    "\n",
+                    (f"{b['min']:g}–{b['max']:g}" if b["min"] != b["max"] else "", "dim"),
+                )
             )
             cells.append(
-                Text.assemble(f"{d['mean']:.1f}", "\n", (f"{d['min']:.0f}–{d['max']:.0f}", "dim"))
+                Text.assemble(f"{d['mean']:.1f}", "\n", (_span(d["min"], d["max"]), "dim"))
             )
         cells.append(share_text(row.time_share))
         cells.append(faults_text(row))
         table.add_row(*cells)
     return table
+
+
+def _caption(rows: Sequence[Aggregate]) -> str:
+    """What the figures are: over one seed each, that seed's own (no range under them)."""
+    one = bool(rows) and all(r.bumps.n <= 1 for r in rows)
+    return "the figures of the one seed" if one else "mean, and min–max over the seeds"
+
+
+def _span(low: float, high: float) -> str:
+    """``11–22``: the range over the seeds, in whole numbers; none when every seed gave the
+    same figure (one seed's 19.6 read as a range "20–20" under it)."""
+    return f"{low:.0f}–{high:.0f}" if low != high else ""
 
 
 def share_text(shares: dict[str, float]):

@@ -134,6 +134,13 @@ class RunResult:
 
         return run_repr(self)
 
+    def __str__(self) -> str:
+        """The summary ``roombactl run`` prints, as plain text: ``print(result)`` in a
+        script shows what the command shows (``repr`` stays one line)."""
+        from .observe.notebook import run_text
+
+        return run_text(self)
+
     def _repr_html_(self) -> str:
         """Notebooks show the summary table ``roombactl run`` prints."""
         from .observe.notebook import run_html

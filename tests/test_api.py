@@ -320,3 +320,28 @@ def test_a_prepared_behavior_is_compiled_once_per_events_flag(monkeypatch):
     assert [r.final_pose for r in again] == [r.final_pose for r in first]
     other = dataclasses.replace(prepared, behavior=dataclasses.replace(prepared.behavior, dt=0.05))
     assert other._compiled == {} and other.compiled().behavior.dt == 0.05
+
+
+def test_a_run_results_str_is_the_summary_the_command_prints(tmp_path):
+    """A plain script's print(result) shows what `roombactl run` shows (trial 83 #8): the
+    same lines but the wall time's; repr stays the one line; one bump is '1 bump'."""
+    from click.testing import CliRunner
+    from roombactl.cli import main
+
+    result = roombactl.run(FSM, seed=0, duration=60, coverage=True, diagnostics=True)
+    cli = CliRunner().invoke(main, ["run", FSM, "--seed", "0", "--duration", "60"])
+    assert cli.exit_code == 0, cli.output
+
+    def lines(text: str) -> list[str]:
+        return [line for line in text.splitlines() if "wall time" not in line]
+
+    assert lines(str(result)) == lines(cli.stdout.rstrip("\n"))
+    assert "MoveInSpiral" in str(result) and "\n" not in repr(result)
+    assert result.bumps == 1 and ", 1 bump, " in repr(result)
+
+
+def test_a_heading_a_hair_below_zero_reads_zero_degrees():
+    from roombactl.sim.observe.summary import format_pose
+
+    assert format_pose(1.0, 2.0, -1e-12) == "x = 1.000, y = 2.000, θ = 0.0°"
+    assert format_pose(1.0, 2.0, -0.01).endswith("θ = -0.6°")

@@ -274,3 +274,20 @@ def test_plots_window_end_is_checked_as_a_duration(write):
 def test_seeds_have_the_range_of_a_files_sim_seed(args, message):
     result = invoke(args[0], "behaviors/fsm.yaml", *args[1:], "--duration", "1")
     assert result.exit_code == 2 and message in result.output, result.output
+
+
+def test_run_notes_the_static_warnings_on_stderr():
+    """A student who only runs sees that the checks have something to say (trial 83 #14):
+    one line on stderr naming the checks; none for a file they pass."""
+    from click.testing import CliRunner
+
+    result = CliRunner().invoke(
+        main, ["run", "tests/fixtures/bt_all_sequences.yaml", "--duration", "5"]
+    )
+    assert result.exit_code == 0
+    assert result.stderr.splitlines()[0] == (
+        "note: 2 warnings from the static checks (unhandled-failure): "
+        "'roombactl validate tests/fixtures/bt_all_sequences.yaml' shows them"
+    )
+    clean = CliRunner().invoke(main, ["run", "behaviors/fsm.yaml", "--duration", "5"])
+    assert clean.exit_code == 0 and "static checks" not in clean.stderr

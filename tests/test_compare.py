@@ -551,3 +551,17 @@ def test_a_composed_behaviors_repeated_leaves_are_two_shares_not_one():
     row = reduce_run("b.yaml", 0, result)
     assert row["time_share"] == {"escape/GoBack": 0.3, "escape_home/GoBack": 0.7, "Dock": 0.0}
     assert row["never_entered"] == ["Dock"]
+
+
+def test_one_seeds_table_has_no_range_under_its_figures():
+    """With one seed, a whole-number range under a one-decimal mean read as a contradiction
+    (19.6 over "20–20", trial 83 #12): no range then, and the caption says so."""
+    from click.testing import CliRunner
+    from roombactl.cli import main
+
+    one = CliRunner().invoke(main, ["compare", FILES[0], "--seeds", "1", "--duration", "60"])
+    assert one.exit_code == 0, one.output
+    assert "–" not in one.stdout.replace("min–max", "")
+    assert "the figures of the one seed" in one.stdout
+    two = CliRunner().invoke(main, ["compare", FILES[0], "--seeds", "1-2", "--duration", "60"])
+    assert "20–24" in two.stdout and "mean, and min–max over the seeds" in two.stdout

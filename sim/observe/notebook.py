@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from ..runner import RunResult
 
-__all__ = ["rich_html", "run_html", "run_repr", "show_figures_inline"]
+__all__ = ["rich_html", "run_html", "run_repr", "run_text", "show_figures_inline"]
 
 
 def run_repr(result: RunResult) -> str:
@@ -18,7 +18,7 @@ def run_repr(result: RunResult) -> str:
         f"world {result.world}",
         f"seed {result.seed}",
         f"{result.sim_time:g} s",
-        f"{result.bumps} bumps",
+        f"{result.bumps} bump{'' if result.bumps == 1 else 's'}",
         f"{result.distance:.2f} m",
     ]
     coverage = result.extras.get("coverage")
@@ -30,6 +30,19 @@ def run_repr(result: RunResult) -> str:
     if result.interrupted:
         parts.append("interrupted")
     return f"<RunResult {', '.join(parts)}>"
+
+
+def run_text(result: RunResult) -> str:
+    """The summary ``roombactl run`` prints (figures, faults, shares), as plain text with
+    no trailing spaces."""
+    import io
+
+    from .summary import render_summary, summarize
+    from .terminal import print_rich
+
+    buffer = io.StringIO()
+    print_rich(render_summary(summarize(result)), buffer)
+    return buffer.getvalue().rstrip("\n")
 
 
 def run_html(result: RunResult) -> str:

@@ -75,7 +75,10 @@ def heading_degrees(theta: float) -> float:
 def format_pose(x: float, y: float, theta: float) -> str:
     """``x = 3.170, y = 2.054, θ = -114.7° (net +7.68 turns)``: the heading wrapped, in
     degrees; the turns (counter-clockwise positive) said apart when there are any."""
-    text = f"x = {x:.3f}, y = {y:.3f}, θ = {heading_degrees(theta):.1f}°"
+    degrees = heading_degrees(theta)
+    if round(degrees, 1) == 0:  # (a heading a hair below zero is 0.0°, not -0.0°)
+        degrees = 0.0
+    text = f"x = {x:.3f}, y = {y:.3f}, θ = {degrees:.1f}°"
     turns = theta / math.tau
     if abs(turns) >= 0.995:  # a whole turn or more: where it points hides how it got there
         text += f" (net {turns:+.2f} turns)"
