@@ -94,6 +94,19 @@ def leaf_lines(node: ir.Node) -> list[str]:
     return [one_line(line) for line in lines]
 
 
+def state_lines(state: ir.State) -> list[str]:
+    """What a state does, one fact a line, as ``leaf_lines`` a leaf's: on enter, on exit,
+    drive (a transition's condition may read what on enter sets: ``t > turn_time``)."""
+    lines = []
+    if state.on_enter:
+        lines.append("on enter: " + state.on_enter.text)
+    if state.on_exit:
+        lines.append("on exit: " + state.on_exit.text)
+    if state.drive is not None:
+        lines.append(drive_text(state.drive))
+    return [one_line(line) for line in lines]
+
+
 # Mermaid entity codes for the characters that would end or confuse a label; a
 # stateDiagram description (``s0 --> s1: ...``, ``s0n1: ...``) runs up to the next ``:``
 # or ``;``, so those too. (One pass: the codes' own ``#`` and ``;`` stay as they are.)
@@ -103,6 +116,11 @@ _DESCRIPTION = str.maketrans({**_MERMAID, ord(":"): "#58;", ord(";"): "#59;"})
 
 def _mermaid_text(text: str) -> str:
     return text.translate(_MERMAID)
+
+
+def _mermaid_lines(lines: list[str]) -> str:
+    """A Mermaid label of several lines (a node's title, then what it does)."""
+    return "<br/>".join(_mermaid_text(line) for line in lines)
 
 
 def _mermaid_description(text: str) -> str:
@@ -169,7 +187,8 @@ def fsm_mermaid(behavior: ir.Behavior) -> str:
     def level(owner: int | None, indent: str) -> None:
         states = levels[owner]
         for s in states:
-            lines.append(f'{indent}state "{_mermaid_text(s.name)}" as s{s.index}')
+            label = _mermaid_lines([s.name, *state_lines(s)])
+            lines.append(f'{indent}state "{label}" as s{s.index}')
             if s.tree is not None and s.tree.tree is not None:  # the tree it runs, inside it
                 lines.extend(_tree_in_state_mermaid(s, indent))
         first = fsm.initial if owner is None else fsm.states[owner].initial
@@ -217,7 +236,8 @@ def fsm_dot(behavior: ir.Behavior) -> str:
             if s.children:
                 lines.append(f"{indent}subgraph cluster_s{s.index} {{")
                 history = " (history)" if s.history else ""
-                lines.append(f'{indent}    label="{_dot_text(s.name + history)}";')
+                label = _dot_text("\n".join([s.name + history, *state_lines(s)]))
+                lines.append(f'{indent}    label="{label}";')
                 lines.append(f"{indent}    style=rounded;")
                 lines.append(f'{indent}    __start_s{s.index} [shape=point, label=""];')
                 level(s.index, indent + "    ")
@@ -226,7 +246,8 @@ def fsm_dot(behavior: ir.Behavior) -> str:
                 lines.append(f"{indent}}}")
                 continue
             extra = ", peripheries=2" if s.final else ""
-            lines.append(f'{indent}s{s.index} [label="{_dot_text(s.name)}"{extra}];')
+            label = _dot_text("\n".join([s.name, *state_lines(s)]))
+            lines.append(f'{indent}s{s.index} [label="{label}"{extra}];')
             if s.tree is not None and s.tree.tree is not None:  # the tree it runs, beside it
                 lines.extend(_tree_in_state_dot(s, indent))
 
@@ -274,12 +295,7 @@ def fsm_text(behavior: ir.Behavior) -> str:
             head = indent + ("▶ " if "initial" in marks else "  ") + s.name
             lines.append(head + (f"  ({', '.join(marks)})" if marks else ""))
             detail = indent + "      "
-            if s.on_enter:
-                lines.append(f"{detail}on enter: {one_line(s.on_enter.text)}")
-            if s.on_exit:
-                lines.append(f"{detail}on exit: {one_line(s.on_exit.text)}")
-            if s.drive is not None:
-                lines.append(f"{detail}{drive_text(s.drive)}")
+            lines.extend(detail + fact for fact in state_lines(s))
             if s.tree is not None and s.tree.tree is not None:
                 lines.append(f"{detail}runs:")
                 lines.extend(f"{detail}  " + line for line in bt_text(s.tree).splitlines()[1:])
@@ -392,7 +408,7 @@ def _tree_parts(tree: ir.Node) -> Iterator[tuple[str, ir.Node, int]]:
 
 def _mermaid_label(node: ir.Node) -> str:
     """A tree node's Mermaid label: its title, then what it does (a leaf), a line each."""
-    return "<br/>".join(_mermaid_text(t) for t in [node_title(node), *leaf_lines(node)])
+    return _mermaid_lines([node_title(node), *leaf_lines(node)])
 
 
 def bt_mermaid(behavior: ir.Behavior) -> str:

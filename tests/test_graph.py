@@ -147,8 +147,9 @@ def test_mermaid_of_every_shipped_behavior_is_well_formed(path):
 def test_fsm_mermaid_content(write):
     behavior = validate_file(str(ROOT / "behaviors" / "fsm.yaml"))
     got = check_state_diagram(render(behavior, "mermaid"))
-    assert got["states"][got["initial"]] == "MoveForward"
-    labels = [(got["states"][a], got["states"][b], label) for a, b, label in got["edges"]]
+    names = {k: label.split("<br/>")[0] for k, label in got["states"].items()}  # (then facts)
+    assert names[got["initial"]] == "MoveForward"
+    labels = [(names[a], names[b], label) for a, b, label in got["edges"]]
     assert labels[:2] == [
         ("MoveForward", "GoBack", "1. bumper"),
         ("MoveForward", "MoveInSpiral", "2. t > MOVE_FORWARD_TIME"),
