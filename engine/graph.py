@@ -580,8 +580,11 @@ _PORT_DOCS = {
     "when": "SUCCESS while this holds, FAILURE otherwise",
     "failure": "FAILURE as soon as this holds",
     "success": "SUCCESS as soon as this holds",
+    "each_tick": "assignments evaluated on every tick the leaf returns RUNNING, before its drive",
     "linear": "linear speed command (m/s) while RUNNING",
     "angular": "angular speed command (rad/s) while RUNNING",
+    "on_exit": "assignments (and a drive) applied on the tick the leaf finishes",
+    "on_halt": "assignments (and a drive) applied when a parent halts the leaf while RUNNING",
     # an instance of another file (a machine leaf, an included leaf): engine.nodes.base
     "with": "overrides of its file's constants, as written (CLEAN_TIME = 20)",
     "remap": "its file's variables bound to this file's, as written (escapes = bumps)",

@@ -200,6 +200,45 @@ def test_expressions_survive_xml_escaping(write):
     assert tree.get("success") == "x < 1 and y > 2 or not (bumper != false)"
 
 
+HOOKS = """\
+kind: bt
+name: hooks-export
+variables: {n: 0, busy: false}
+tree:
+  type: action
+  name: Work
+  on_enter: {busy: true}
+  each_tick: {n: n + 1}
+  drive: {linear: 0.2}
+  on_exit: {busy: false, drive: {linear: 0, angular: 0}}
+  on_halt: {busy: false}
+  success: t > 2
+"""
+
+
+def test_a_leafs_each_tick_on_exit_and_on_halt_are_ports_as_its_on_enter_is(write):
+    """They were left out without a word: the tree in Groot lost the leaf's cleanup."""
+    warnings: list = []
+    text = render(validate_file(write(HOOKS)), "btcpp", warnings)
+    xml = ET.fromstring(text)
+    (leaf,) = list(xml.find("BehaviorTree"))
+    assert leaf.tag == "Work" and dict(leaf.attrib) == {
+        "name": "Work",
+        "on_enter": "busy = true",
+        "success": "t > 2",
+        "each_tick": "n = n + 1",
+        "linear": "0.2",
+        "on_exit": "busy = false; drive (0, 0)",
+        "on_halt": "busy = false",
+    }
+    (model,) = list(xml.find("TreeNodesModel"))
+    ports = [p.get("name") for p in model.iter("input_port")]
+    assert ports == ["on_enter", "success", "each_tick", "linear", "on_exit", "on_halt"]
+    assert all(p.text for p in model.iter("input_port"))  # each documented for Groot2
+    assert warnings == []  # nothing left out
+    behaviortree_cpp_verifies(text)
+
+
 def test_a_leaf_named_like_a_built_in_uses_the_explicit_form(write):
     path = write("kind: bt\nname: s\ntree: {type: action, name: Sleep, success: 't > 1'}\n")
     (tree,) = list(export(path).find("BehaviorTree"))

@@ -10,6 +10,7 @@ from typing import Literal
 
 from pydantic import Field
 
+from ..ir import assigns_text
 from ..model.common import Drive, Expression, Hook, Name
 from .base import (
     FAILURE,
@@ -94,8 +95,13 @@ def _btcpp_leaf_ports(node) -> dict[str, str]:
         ports["failure"] = node.failure.text
     if node.success is not None:
         ports["success"] = node.success.text
+    if node.each_tick:
+        ports["each_tick"] = assigns_text(node.each_tick)
     if node.drive is not None:  # the speeds written (one left out is 0, not a port)
         ports.update((k, getattr(node.drive, k).text) for k in node.drive.written)
+    for hook in ("on_exit", "on_halt"):  # as on_enter: a C++ leaf's onHalted runs on_halt
+        if getattr(node, hook):
+            ports[hook] = getattr(node, hook).text
     return {**ports, **instance_ports(node)}  # an included file's leaf: its with/remap
 
 
