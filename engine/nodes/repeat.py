@@ -103,7 +103,8 @@ class Repeat(_Counted):
     model = RepeatSpec
     again = SUCCESS
     py_trees = "`Repeat(num_success=n)`"
-    btcpp = "`Repeat(num_cycles=n)`"
+    # (BehaviorTree.CPP's loop runs inside one tick while the child finishes at once.)
+    btcpp = "`Repeat(num_cycles=n)` (it runs a child that finishes at once again in the same tick)"
 
     def btcpp_ports(self, node):
         return {"num_cycles": str(node.n)}  # -1: forever, as ours
@@ -119,8 +120,13 @@ class Retry(_Counted):
     order = 41
     model = RetrySpec
     again = FAILURE
-    py_trees = "`Retry(num_failures=n)`"
-    btcpp = "`RetryUntilSuccessful(num_attempts=n)`"
+    py_trees = (
+        "`Retry(num_failures=n)` for n ≥ 1 (py_trees' `Retry(-1)` fails at the first failure)"
+    )
+    btcpp = (
+        "`RetryUntilSuccessful(num_attempts=n)` (it runs a child that fails at once again in "
+        "the same tick)"
+    )
 
     def btcpp_ports(self, node):
         return {"num_attempts": str(node.n)}
