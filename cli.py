@@ -240,9 +240,9 @@ def _prepare(path: str, overrides, world, call=None):
 
 
 def _note_static_warnings(prepared, file: str) -> None:
-    """One line on standard error when the static checks warn about the file: a student
-    who only runs would otherwise never see why the run goes wrong (the checks take about
-    a millisecond)."""
+    """After a run that showed faults, one line on standard error if the static checks
+    warn about the file: a student who only runs saw "stuck" and "restart loop" but never
+    the warning that explains them (the checks take about a millisecond)."""
     from roombactl.engine.errors import printable
     from roombactl.sim.api import analyze
 
@@ -626,7 +626,6 @@ def run(
     if coverage:
         _check_cell(prepared, cell)
         _warn_late_checkpoints(checkpoints, prepared.steps(duration) * prepared.behavior.dt)
-    _note_static_warnings(prepared, file)
     watched = _watched(prepared, variables)
     if watched and not (live or trace_out):
         click.echo("warning: --vars shows in --live and --trace-out only; ignored", err=True)
@@ -681,6 +680,8 @@ def run(
         click.echo(json.dumps(summary, indent=2))
     else:
         _print_rich(render_summary(summary))
+    if result.extras.get("diagnostics"):
+        _note_static_warnings(prepared, file)
     if result.interrupted:
         if jsonl is not None:
             _say_partial(trace_out, jsonl.written, "valid JSONL, its last line marks it partial")

@@ -355,7 +355,10 @@ def _machine_state_diagram(fsm: ir.Fsm, own: str, indent: str) -> list[str]:
     stateDiagram composite."""
     inner = indent + "    "
     out = [f"{indent}state {own} {{"]
-    out += [f'{inner}state "{_mermaid_text(st.name)}" as {own}s{st.index}' for st in fsm.states]
+    out += [
+        f'{inner}state "{_mermaid_lines([st.name, *state_lines(st)])}" as {own}s{st.index}'
+        for st in fsm.states
+    ]
     out.append(f"{inner}[*] --> {own}s{fsm.initial}")
     for st in fsm.states:
         for k, tr in enumerate(st.transitions, start=1):
@@ -430,7 +433,8 @@ def bt_mermaid(behavior: ir.Behavior) -> str:
             lines.append(f'{pad}subgraph n{node.index}["{_mermaid_text(node_title(node))}"]')
             lines.append(f"{pad}    direction LR")
             for st in machine.fsm.states:
-                lines.append(f'{pad}    n{node.index}s{st.index}(["{_mermaid_text(st.name)}"])')
+                label = _mermaid_lines([st.name, *state_lines(st)])
+                lines.append(f'{pad}    n{node.index}s{st.index}(["{label}"])')
             lines.append(f"{pad}end")
             lines.append(f"{pad}n{node.index}i(( )) --> n{node.index}s{machine.fsm.initial}")
             for st in machine.fsm.states:
@@ -494,7 +498,7 @@ def _tree_dot(tree: ir.Node, prefix: str, indent: str) -> tuple[list[str], list[
             lines.append(f'{pad}    label="{_dot_text(node_title(node))}"; style=rounded;')
             lines.append(f'{pad}    {own} [shape=point, label=""];')
             for st in machine.fsm.states:
-                state_label = _dot_text(st.name)
+                state_label = _dot_text("\n".join([st.name, *state_lines(st)]))
                 lines.append(
                     f'{pad}    {own}s{st.index} [shape=box, style=rounded, label="{state_label}"];'
                 )

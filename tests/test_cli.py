@@ -277,17 +277,18 @@ def test_seeds_have_the_range_of_a_files_sim_seed(args, message):
 
 
 def test_run_notes_the_static_warnings_on_stderr():
-    """A student who only runs sees that the checks have something to say (trial 83 #14):
-    one line on stderr naming the checks; none for a file they pass."""
+    """A student who only runs and sees faults learns that the checks explain them (trial
+    83 #14): one line on stderr after the summary, naming the checks; none for a file they
+    pass, nor for a run without faults."""
     from click.testing import CliRunner
 
     result = CliRunner().invoke(
-        main, ["run", "tests/fixtures/bt_all_sequences.yaml", "--duration", "5"]
+        main, ["run", "tests/fixtures/bt_all_sequences.yaml", "--duration", "120"]
     )
-    assert result.exit_code == 0
-    assert result.stderr.splitlines()[0] == (
+    assert result.exit_code == 0 and "stuck in" in result.stdout
+    assert result.stderr.splitlines()[-1] == (
         "note: 2 warnings from the static checks (unhandled-failure): "
         "'roombactl validate tests/fixtures/bt_all_sequences.yaml' shows them"
     )
-    clean = CliRunner().invoke(main, ["run", "behaviors/fsm.yaml", "--duration", "5"])
+    clean = CliRunner().invoke(main, ["run", "behaviors/fsm.yaml", "--duration", "120"])
     assert clean.exit_code == 0 and "static checks" not in clean.stderr

@@ -866,12 +866,19 @@ def test_graph_draws_a_machine_leaf_as_a_composite(lab_leaf):
 
     behavior = validate_file(str(lab_leaf))
     mermaid = graph.render(behavior, "mermaid")
-    assert 'subgraph n0["⊞ lab"]' in mermaid and 'n0s3(["Rotate"])' in mermaid
+    assert 'subgraph n0["⊞ lab"]' in mermaid
+    # Each state shows what it does (the FSM's own diagram too): Rotate's draw defines
+    # the turn_time its transition reads.
+    assert (
+        'n0s3(["Rotate<br/>on enter: turn_time = uniform(-pi / ANGULAR_SPEED, pi / '
+        'ANGULAR_SPEED)<br/>drive: (0, ANGULAR_SPEED)"])'
+    ) in mermaid
     assert 'n0s2 -->|"1. t #gt; GO_BACK_TIME"| n0s3' in mermaid
     dot = graph.render(behavior, "dot")
     assert (
         "subgraph cluster_n0 {" in dot
-        and 'n0s0 [shape=box, style=rounded, label="MoveForward"];' in dot
+        and 'n0s0 [shape=box, style=rounded, label="MoveForward\\ndrive: (FORWARD_SPEED, 0)"];'
+        in dot
     )
 
 

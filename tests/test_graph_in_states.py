@@ -36,7 +36,11 @@ def test_mermaid_draws_the_tree_of_a_state_whole(main_yaml):
     assert '                state s1c4 {\n                    state "→ escape" as s1n4\n' in text
     # The machine leaf: a composite of its states and their numbered transitions.
     assert states["s1n3"] == "⊞ spot"
-    assert [states[f"s1n3s{k}"] for k in range(3)] == ["Spin", "Done", "Fail"]
+    assert [states[f"s1n3s{k}"] for k in range(3)] == [
+        "Spin<br/>drive: (0.2, SPIN)",
+        "Done",
+        "Fail",
+    ]
     assert ("s1n3s0", "s1n3s2", "1. bumper") in got["edges"]
     assert ("s1n3s0", "s1n3s1", "2. t > SPOT_TIME") in got["edges"]
     # The tree's edges: into an included tree, to its composite (whose [*] is its root).
@@ -59,7 +63,8 @@ def test_dot_draws_the_tree_of_a_state_whole(main_yaml):
         in (text)
     )
     assert 'subgraph cluster_s1n3 {\n                    label="⊞ spot"; style=rounded;' in text
-    assert 's1n3s0 [shape=box, style=rounded, label="Spin"];' in text
+    # A machine leaf's state shows what it does, as the FSM's own diagram does.
+    assert 's1n3s0 [shape=box, style=rounded, label="Spin\\ndrive: (0.2, SPIN)"];' in text
     assert 's1n3s0 -> s1n3s2 [label="1. bumper", constraint=false];' in text
     assert 's1n3s0 -> s1n3s1 [label="2. t > SPOT_TIME", constraint=false];' in text
     assert "s1n0 -> s1n4;" in text and "s1 -> s1n0 [style=dotted, arrowhead=none];" in text

@@ -394,7 +394,10 @@ states:
 def test_graph_draws_compound_states():
     behavior = validate_file(DOCK)
     mermaid = render(behavior, "mermaid")
-    assert '    state s0 {\n        state "MoveForward" as s1\n' in mermaid
+    assert (
+        '    state s0 {\n        state "MoveForward<br/>drive: (FORWARD_SPEED, 0)" as s1\n'
+        in mermaid
+    )
     assert "        [*] --> s1\n" in mermaid and "    s5 --> s9: 1. " in mermaid
     assert mermaid.count("{") == mermaid.count("}") == 2
     dot = render(behavior, "dot")
