@@ -1445,9 +1445,19 @@ class _CompareProgress:
     "with an expect: block under PATHs (default: the current folder), over their seeds, in "
     "parallel. Prints one line per expectation (✔/✘ and its figure) and, for each failure, "
     "a counterexample with the command that replays it. Exit code 0 all hold, 1 some fail, "
-    "2 usage error or invalid spec (see docs/testing.md)." + _example("test"),
+    "2 usage error or invalid spec (every valid spec still runs and reports; see "
+    "docs/testing.md)." + _example("test"),
 )
 @click.argument("paths", nargs=-1, type=_Input(exists=True, allow_dash=True))
+@click.option(
+    "--behavior",
+    "behaviors",
+    multiple=True,
+    type=_Input(exists=True, dir_okay=False, allow_dash=True),
+    metavar="FILE",
+    help="Check FILE in place of each spec's behavior: key (repeat it to grade several "
+    "behaviors with one spec: one result per spec and behavior).",
+)
 @click.option("--full", is_flag=True, help="Run every run to its end, even once it has failed.")
 @click.option(
     "-j",
@@ -1470,13 +1480,15 @@ class _CompareProgress:
     "the runs exercised, and those they never did (every run runs to its end, as with "
     "--full).",
 )
-def test_cmd(paths, full, jobs, junit, as_json, coverage) -> None:
+def test_cmd(paths, behaviors, full, jobs, junit, as_json, coverage) -> None:
     from roombactl.sim.observe.terminal import Printer
     from roombactl.sim.outputs import STDOUT
     from roombactl.sim.specs.command import NO_STDIN, test_command
 
     if "-" in paths:
         raise click.BadParameter(NO_STDIN, param_hint="PATHS")
+    if "-" in behaviors:
+        raise click.BadParameter(NO_STDIN, param_hint="'--behavior'")
     if junit == STDOUT and as_json:  # (one output on standard output, as sweep's --out -)
         raise click.UsageError(
             "--junit - writes the XML to standard output, where --json would go too: "
@@ -1487,6 +1499,7 @@ def test_cmd(paths, full, jobs, junit, as_json, coverage) -> None:
     try:
         code = test_command(
             paths,
+            behaviors=list(dict.fromkeys(behaviors)),  # (one result per behavior named)
             jobs=jobs,
             full=full,
             junit=junit,

@@ -201,6 +201,7 @@ def compile(
 def test(
     paths: PathArg | Sequence[PathArg] = (),
     *,
+    behavior: PathArg | Sequence[PathArg] = (),
     jobs: int | None = None,
     full: bool = False,
     coverage: bool = False,
@@ -210,9 +211,12 @@ def test(
     every behavior file with an ``expect:`` block under ``paths`` (default: the current
     folder), over their seeds, in ``jobs`` processes (None: all cores). ``full`` runs every
     run to its end; ``coverage`` adds behavior coverage; ``junit`` also writes JUnit XML
-    there. Returns a TestReport: ``passed``, a verdict per expectation, ``to_json()`` as
-    ``test --json``, ``junit()`` the XML. Raises BehaviorFileError for an invalid spec (after
-    writing ``junit`` with an error per invalid spec, as ``--junit`` does).
+    there. ``behavior``: a behavior file, or several, each checked by every spec in place
+    of the spec's ``behavior:``, as ``--behavior`` (one result per spec and behavior).
+    Returns a TestReport: ``passed``, a verdict per expectation, ``to_json()`` as
+    ``test --json``, ``junit()`` the XML. Raises BehaviorFileError (an InvalidSpecs) for an
+    invalid spec, after every valid one ran: its ``report`` holds their results, and
+    ``junit`` is written with them and an error per invalid spec, as ``--junit`` does.
 
     >>> report = test("behaviors/specs/fsm.spec.yaml")
     >>> report
@@ -221,25 +225,26 @@ def test(
     0
     """
     from .specs.command import NO_STDIN, InvalidSpecs, NoSpecs, run_tests, write_atomic
-    from .specs.junit import junit_invalid
 
     targets = _paths(paths, required=False, folders=True)
     if "-" in targets:
         raise UsageError(f"paths[{targets.index('-')}]='-': {NO_STDIN}")
+    behaviors = _paths(behavior, parameter="behavior", required=False)
+    if "-" in behaviors:
+        raise UsageError(f"behavior[{behaviors.index('-')}]='-': {NO_STDIN}")
     if jobs is not None:
         options.number("jobs", jobs, options.JOBS)
     full, coverage = options.flag("full", full), options.flag("coverage", coverage)
     out = check_output("junit", junit) if junit is not None else None  # before any run
     try:
-        report = run_tests(targets, jobs=jobs, full=full, coverage=coverage)
+        report = run_tests(targets, behaviors=behaviors, jobs=jobs, full=full, coverage=coverage)
     except NoSpecs as exc:
         raise UsageError(f"paths={paths!r}: {exc}") from None
-    except InvalidSpecs as exc:  # nothing ran: the JUnit file holds an error per spec, as --junit's
-        if out is not None:
-            write_atomic(out, junit_invalid(exc.by_file))
-        raise
-    if out is not None:
+    if out is not None:  # (results, and an error per invalid spec, as --junit's)
         write_atomic(out, report.junit())
+    if report.invalid:
+        valid = report if report.verdicts else None
+        raise InvalidSpecs(report.session.errors, report.invalid, valid)
     return report
 
 

@@ -1068,9 +1068,14 @@ def test_json_results(spec):
     data = json.loads(result.output)
     (item,) = data["expectations"]
     assert (data["passed"], data["failed"], item["passed"], item["for"]) == (1, 0, True, "mean")
-    reference = [
-        run(FSM, duration=30, seed=s, coverage=True, checkpoints=[30]).extras["coverage"]["percent"]
-        / 100
+    reference = [  # (the percent's 4 decimals: the fraction's 6, with no float noise)
+        round(
+            run(FSM, duration=30, seed=s, coverage=True, checkpoints=[30]).extras["coverage"][
+                "percent"
+            ]
+            / 100,
+            6,
+        )
         for s in (0, 1)
     ]
     assert [s["value"] for s in item["seeds"]] == reference

@@ -223,7 +223,9 @@ def test_json_of_an_invalid_spec_carries_its_diagnostics_as_validate_does(mixed)
     result = invoke("bad.spec.yaml", "ok.spec.yaml", "--json")
     assert result.exit_code == 2
     data = json.loads(result.stdout)
-    assert (data["passed"], data["failed"], data["expectations"]) == (0, 0, [])
+    # (the valid spec beside it ran all the same)
+    assert (data["passed"], data["failed"]) == (1, 0)
+    assert [e["spec"] for e in data["expectations"]] == ["ok.spec.yaml"]
     assert data["errors"] == [
         {
             "file": "bad.spec.yaml",
@@ -257,8 +259,10 @@ def test_junit_of_invalid_specs_holds_an_error_per_spec(mixed):
     result = invoke(".", "--junit", "report.xml")
     assert result.exit_code == 2
     root = ET.parse(mixed / "report.xml").getroot()
-    assert (root.get("tests"), root.get("failures"), root.get("errors")) == ("2", "0", "2")
-    suites = root.findall("testsuite")
+    assert (root.get("tests"), root.get("failures"), root.get("errors")) == ("3", "0", "2")
+    # The valid spec's results, then an error per invalid spec.
+    ok, *suites = root.findall("testsuite")
+    assert (ok.get("name"), ok.get("tests"), ok.get("errors")) == ("ok.spec.yaml", "1", "0")
     assert [s.get("name") for s in suites] == ["bad.spec.yaml", "worse.spec.yaml"]
     bad = suites[0].find("testcase/error")
     assert bad.get("message") == "invalid spec: 2 errors"

@@ -47,11 +47,11 @@ class BehaviorCoverage:
 
 def behavior_coverage(records: Sequence[RunRecord], behavior_of) -> list[BehaviorCoverage]:
     """Sum entries and fired events over the runs, per behavior file (``behavior_of`` maps
-    a spec file to its behavior file)."""
+    a run's task to the behavior file it ran)."""
     out: dict[str, BehaviorCoverage] = {}
     sums: dict[str, tuple[list[int], list[int], RunRecord]] = {}
     for r in records:
-        key = behavior_of(r.task.spec_file)
+        key = behavior_of(r.task)
         if key not in sums:
             sums[key] = ([0] * len(r.entries), [0] * len(r.events), r)
             out[key] = BehaviorCoverage(key)

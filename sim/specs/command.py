@@ -35,16 +35,19 @@ class NoSpecs(UsageError):
 
 @dataclass
 class InvalidSpecs(BehaviorFileError):
-    """Some specs are invalid, so nothing ran: every diagnostic (``diagnostics``), and
-    ``by_file`` the diagnostics of each invalid spec (``--junit`` gives each an error)."""
+    """Some specs are invalid: every diagnostic (``diagnostics``), ``by_file`` the
+    diagnostics of each invalid spec (``--junit`` gives each an error), and ``report`` the
+    results of the valid ones, which ran all the same (None: there was none)."""
 
     by_file: dict[str, list[Diagnostic]] = field(default_factory=dict)
+    report: TestReport | None = None
 
 
 @dataclass
 class TestReport:
     """What ``roombactl test`` found: a verdict per expectation (``verdicts``), the
-    counterexample of each failure, and with ``coverage`` the behavior coverage."""
+    counterexample of each failure, with ``coverage`` the behavior coverage, and
+    ``invalid`` the diagnostics of each invalid spec (which did not run)."""
 
     session: Session = field(repr=False)
     coverage: list[bc.BehaviorCoverage] | None = field(default=None, repr=False)
@@ -53,18 +56,23 @@ class TestReport:
 
     @property
     def passed(self) -> bool:
-        """Every expectation held."""
+        """Every expectation held, and no spec was invalid."""
         return self.session.passed
 
     @property
     def verdicts(self) -> list[Verdict]:
         return self.session.verdicts
 
+    @property
+    def invalid(self) -> dict[str, list[Diagnostic]]:
+        return self.session.invalid
+
     def to_json(self) -> dict:
         """What ``roombactl test --json`` prints."""
         from .report import to_json
 
         payload = to_json(self.session.verdicts, self.session.counterexamples)
+        payload["errors"] = [d.to_json() for d in self.session.errors]
         if self.coverage is not None:
             payload["coverage"] = [c.to_json() for c in self.coverage]
         return payload
@@ -73,47 +81,58 @@ class TestReport:
         """The JUnit XML ``roombactl test --junit FILE`` writes."""
         from .junit import junit_xml
 
-        return junit_xml(self.session.verdicts, self.session.counterexamples)
+        session = self.session
+        return junit_xml(session.verdicts, session.counterexamples, session.invalid)
 
     def __repr__(self) -> str:
         held = sum(v.passed for v in self.verdicts)
-        return f"<TestReport: {held} of {len(self.verdicts)} expectations held>"
+        bad = len(self.invalid)
+        invalid = f", {bad} invalid spec{'s' * (bad != 1)}" if bad else ""
+        return f"<TestReport: {held} of {len(self.verdicts)} expectations held{invalid}>"
 
 
 def run_tests(
     paths: Sequence[str],
     *,
+    behaviors: Sequence[str] = (),
     jobs: int | None = None,
     full: bool = False,
     coverage: bool = False,
     progress=None,
 ) -> TestReport:
-    """Every spec under ``paths`` (default: the current folder), run. Raises
-    BehaviorFileError for invalid specs (before running anything), NoSpecs when there is
-    none, SimulationError for a run that failed."""
+    """Every valid spec under ``paths`` (default: the current folder) run, against each of
+    ``behaviors`` in place of its own when given; the invalid ones are in the report's
+    ``invalid``. Raises NoSpecs when there is none at all, SimulationError for a run that
+    failed."""
     from .session import run_session
 
     targets = list(paths) or ["."]
     session = run_session(
-        targets, jobs=jobs, full=full, behavior_coverage=coverage, progress=progress
+        targets,
+        behaviors=behaviors,
+        jobs=jobs,
+        full=full,
+        behavior_coverage=coverage,
+        progress=progress,
     )
-    if session.invalid:
-        raise InvalidSpecs(session.errors, session.invalid)
-    if not session.specs:
+    if not session.specs and not session.invalid:
         raise NoSpecs(
             f"no specs found under {', '.join(targets)} (*.spec.yaml files, or behavior "
             "files with an expect: block)"
         )
     coverages = None
-    if coverage:
-        behavior_of = {s.file: s.behavior_file for s in session.specs}
-        coverages = bc.behavior_coverage(session.records, behavior_of.__getitem__)
+    if coverage and session.specs:
+        own = {s.file: s.behavior_file for s in session.specs if not s.given}
+        coverages = bc.behavior_coverage(
+            session.records, lambda task: task.behavior or own[task.spec_file]
+        )
     return TestReport(session, coverages)
 
 
 def test_command(
     paths: Sequence[str],
     *,
+    behaviors: Sequence[str] = (),
     jobs: int | None,
     full: bool,
     junit: str | None,
@@ -123,58 +142,64 @@ def test_command(
     progress=None,
     real_file: Callable[[dict, dict[str, str]], dict] | None = None,
 ) -> int:
-    """``roombactl test``: its outputs, and its exit code. ``real_file`` gives a
-    diagnostic's JSON the real path of its file, as ``validate --json`` does (cli.py)."""
-    from roombactl.engine.errors import SimulationError, printable
-
-    from .report import render
+    """``roombactl test``: its outputs, and its exit code (2 when a spec is invalid, after
+    every valid one ran and reported). ``real_file`` gives a diagnostic's JSON the real
+    path of its file, as ``validate --json`` does (cli.py)."""
+    from roombactl.engine.errors import SimulationError
 
     try:
-        report = run_tests(paths, jobs=jobs, full=full, coverage=coverage, progress=progress)
+        report = run_tests(
+            paths, behaviors=behaviors, jobs=jobs, full=full, coverage=coverage, progress=progress
+        )
     except SimulationError as exc:
         print(str(exc), file=sys.stderr)
         return EXIT_FAILED
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
-    except InvalidSpecs as exc:
-        # (the real names of the spec files; a behavior's or a part's stays as escaped)
-        read = {printable(p): p for p in exc.by_file}
-        _invalid(exc, junit=junit, as_json=as_json, real_file=real_file, read=read)
-        return EXIT_USAGE
     except NoSpecs as exc:
         print(str(exc), file=sys.stderr)
         return EXIT_USAGE
     if junit:
         write_atomic(junit, report.junit())
     if as_json:
-        print(json.dumps(report.to_json(), indent=2))
+        print(json.dumps(_json(report, paths, behaviors, real_file), indent=2))
     else:
-        session = report.session
-        rendered = render(
-            session.verdicts,
-            counterexamples=session.counterexamples,
-            coverage=bc.render(report.coverage) if report.coverage is not None else None,
-        )
-        for item in rendered:
-            console.print(item)
+        _text(report, console)
+    if report.invalid:
+        return EXIT_USAGE
     return EXIT_OK if report.passed else EXIT_FAILED
 
 
-def _invalid(exc: InvalidSpecs, *, junit, as_json, real_file, read: dict[str, str]) -> None:
-    """Invalid specs (nothing ran): the diagnostics on standard error, or with ``--json``
-    as its ``errors`` (each as ``validate --json`` gives it); with ``--junit`` an error
-    per invalid spec, so that CI sees why there are no results."""
-    from .junit import junit_invalid
-    from .report import to_json
+def _json(report: TestReport, paths, behaviors, real_file) -> dict:
+    """``--json``: the report, its ``errors`` each as ``validate --json`` gives it, with the
+    real names of the spec and behavior files named (an included part's stays escaped)."""
+    from roombactl.engine.errors import printable
 
-    if junit:
-        write_atomic(junit, junit_invalid(exc.by_file))
-    if as_json:
-        found = [d.to_json() for d in exc.diagnostics]
-        errors = [real_file(d, read) for d in found] if real_file is not None else found
-        payload = {**to_json([], {}), "errors": errors}  # (the document, with no results)
-        print(json.dumps(payload, indent=2))
-        return
-    for d in exc.diagnostics:
+    from .collect import discover
+
+    payload = report.to_json()
+    if real_file is not None and payload["errors"]:
+        files, missing = discover(list(paths) or ["."])
+        read = {printable(p): p for p in [*files, *missing, *behaviors]}
+        payload["errors"] = [real_file(d, read) for d in payload["errors"]]
+    return payload
+
+
+def _text(report: TestReport, console) -> None:
+    """The invalid specs' diagnostics on standard error, then the valid ones' results."""
+    from .report import render
+
+    for d in report.session.errors:
         print(d.render(), file=sys.stderr)
+    session = report.session
+    if not session.verdicts:  # (every spec was invalid: its errors say it all)
+        return
+    rendered = render(
+        session.verdicts,
+        counterexamples=session.counterexamples,
+        coverage=bc.render(report.coverage) if report.coverage is not None else None,
+        invalid=len(session.invalid),
+    )
+    for item in rendered:
+        console.print(item)

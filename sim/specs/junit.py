@@ -1,5 +1,6 @@
-"""JUnit XML for CI systems: one testsuite per spec file, one testcase per expectation; for
-invalid specs (nothing runs then), one testsuite per invalid spec holding an ``<error>``."""
+"""JUnit XML for CI systems: one testsuite per spec file (per spec and behavior, with
+``--behavior``), one testcase per expectation; after them, one testsuite per invalid spec
+holding an ``<error>``."""
 
 from __future__ import annotations
 
@@ -14,15 +15,20 @@ from .runner import Verdict
 ROOT_NAME = "roombactl test"
 
 
-def junit_xml(verdicts: list[Verdict], counterexamples: dict) -> str:
+def junit_xml(
+    verdicts: list[Verdict],
+    counterexamples: dict,
+    invalid: Mapping[str, Sequence[Diagnostic]] | None = None,
+) -> str:
     root = ET.Element("testsuites", name=ROOT_NAME)
     suites: dict[str, ET.Element] = {}
     totals = {"tests": 0, "failures": 0, "errors": 0}
     for v in verdicts:
-        suite = suites.get(v.spec.file)
+        label = v.spec.label
+        suite = suites.get(label)
         if suite is None:
-            suite = suites[v.spec.file] = ET.SubElement(
-                root, "testsuite", name=v.spec.file, tests="0", failures="0", errors="0"
+            suite = suites[label] = ET.SubElement(
+                root, "testsuite", name=label, tests="0", failures="0", errors="0"
             )
         suite.set("tests", str(int(suite.get("tests")) + 1))
         totals["tests"] += 1
@@ -30,7 +36,7 @@ def junit_xml(verdicts: list[Verdict], counterexamples: dict) -> str:
             suite,
             "testcase",
             name=v.exp.name,
-            classname=_classname(v.spec.file),
+            classname=_classname(label),
             file=v.spec.file,
             line=str(v.exp.line),
         )
@@ -49,27 +55,28 @@ def junit_xml(verdicts: list[Verdict], counterexamples: dict) -> str:
             failure.text = "\n".join(lines)
         else:
             ET.SubElement(case, "system-out").text = figure(v)
+    for file, found in (invalid or {}).items():
+        _invalid_suite(root, file, found)
+        totals["tests"] += 1
+        totals["errors"] += 1
     root.set("tests", str(totals["tests"]))
     root.set("failures", str(totals["failures"]))
     root.set("errors", str(totals["errors"]))
     return _document(root)
 
 
-def junit_invalid(invalid: Mapping[str, Sequence[Diagnostic]]) -> str:
-    """Invalid specs, as a CI system reads a test file that does not load (pytest's
-    collection error): per spec file a testsuite with one testcase named after the file,
-    whose ``<error>`` holds its diagnostics, one line each as the report prints them."""
-    root = ET.Element("testsuites", name=ROOT_NAME, tests=str(len(invalid)), failures="0")
-    root.set("errors", str(len(invalid)))
-    for file, found in invalid.items():
-        suite = ET.SubElement(root, "testsuite", name=file, tests="1", failures="0", errors="1")
-        case = ET.SubElement(suite, "testcase", name=file, classname=_classname(file), file=file)
-        n = len(found)
-        error = ET.SubElement(
-            case, "error", message=f"invalid spec: {n} error{'s' * (n != 1)}", type="invalid spec"
-        )
-        error.text = "\n".join(d.render() for d in found)
-    return _document(root)
+def _invalid_suite(root: ET.Element, file: str, found: Sequence[Diagnostic]) -> None:
+    """An invalid spec, as a CI system reads a test file that does not load (pytest's
+    collection error): a testsuite with one testcase named after the file (its label, with
+    ``--behavior``), whose ``<error>`` holds its diagnostics, one line each as the report
+    prints them."""
+    suite = ET.SubElement(root, "testsuite", name=file, tests="1", failures="0", errors="1")
+    case = ET.SubElement(suite, "testcase", name=file, classname=_classname(file), file=file)
+    n = len(found)
+    error = ET.SubElement(
+        case, "error", message=f"invalid spec: {n} error{'s' * (n != 1)}", type="invalid spec"
+    )
+    error.text = "\n".join(d.render() for d in found)
 
 
 def _classname(file: str) -> str:

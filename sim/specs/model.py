@@ -60,6 +60,9 @@ class Expectation:
     comparison: Comparison | None = None  # at: when `expect` is `LHS op number`
     faults: tuple[str, ...] = ()
     reads_coverage: bool = False
+    # always/never: (name, loop local) of each variable or sensor the condition reads,
+    # whose values at the first failing row the report shows (`turn_time = 161.3`).
+    shown: tuple[tuple[str, str], ...] = ()
     # (line, col) of each expression's key in the spec (always, after, then, expect...):
     # where an expression that fails at run time is reported.
     places: dict[str, tuple[int, int]] = field(default_factory=dict)
@@ -76,9 +79,23 @@ class Spec:
     kind: str  # fsm or bt
     default_world: str  # the behavior's own world, for labels
     expectations: list[Expectation] = field(default_factory=list)
+    # True: ``behavior_file`` was given in place of the spec's ``behavior:`` (``roombactl
+    # test --behavior FILE``): one spec grades many behaviors, each pair its own result.
+    given: bool = False
+
+    @property
+    def label(self) -> str:
+        """What names this spec's results (a JUnit testsuite, a report's group)."""
+        return spec_label(self.file, self.behavior_file if self.given else None)
 
     def __repr__(self) -> str:
         return (
-            f"<Spec {self.file} on {self.behavior_name} ({self.kind}, {self.behavior_file}): "
+            f"<Spec {self.label} on {self.behavior_name} ({self.kind}, {self.behavior_file}): "
             f"{len(self.expectations)} expectations>"
         )
+
+
+def spec_label(file: str, behavior: str | None) -> str:
+    """A spec's name in a report: its file, and with ``--behavior FILE`` that file too
+    (``rubric.spec.yaml [alice.yaml]``), so that each student's results are told apart."""
+    return file if behavior is None else f"{file} [{behavior}]"

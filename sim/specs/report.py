@@ -189,7 +189,10 @@ def counterexample(v: Verdict, outcome: SeedOutcome) -> Counterexample:
     options = _options(v, outcome.seed)
     trace = f"roombactl trace {file} {options} --duration {_seconds(duration)}"
     t = step * dt
-    lo, hi = max(0.0, t - 2.0), min(exp.settings.duration, t + 2.0)
+    # A missed deadline (after ... within S) is drawn from its trigger to past the deadline,
+    # where it failed, not just around the trigger.
+    end = until * dt if exp.form == "after" and until is not None else t
+    lo, hi = max(0.0, t - 2.0), min(exp.settings.duration, end + 2.0)
     plot = (
         f"roombactl plot {file} {options} --window {_seconds(round(lo, 2))}:"
         f"{_seconds(round(hi, 2))} -o counterexample.png"
@@ -232,9 +235,9 @@ def _message(exp: Expectation, o: SeedOutcome, dt: float, active: str) -> str:
     t = f"{(o.step or 0) * dt:.3f}"
     where = f" in {active}" if active else ""
     if exp.form == "always":
-        return f"`{exp.condition.text}` is false at t = {t} s (step {o.step}){where}"
+        return f"`{exp.condition.text}` is false at t = {t} s (step {o.step}){where}{_read(o)}"
     if exp.form == "never":
-        return f"`{exp.condition.text}` holds at t = {t} s (step {o.step}){where}"
+        return f"`{exp.condition.text}` holds at t = {t} s (step {o.step}){where}{_read(o)}"
     if exp.form == "eventually":
         span = f"within {_seconds(exp.within)} s" if exp.within is not None else "in the run"
         return f"`{exp.condition.text}` never held {span} (checked up to t = {t} s)"
@@ -258,18 +261,33 @@ def _message(exp: Expectation, o: SeedOutcome, dt: float, active: str) -> str:
     return o.detail
 
 
-def render(verdicts: list[Verdict], *, counterexamples: dict, coverage=None):
-    """The report as rich renderables."""
+def _read(o: SeedOutcome) -> str:
+    """The values the failed condition read at that row: ', with turn_time = 161.3'."""
+    if not o.shown:
+        return ""
+    values = [f"{name} = {_value(value)}" for name, value in o.shown]
+    return ", with " + ", ".join(values)
+
+
+def _value(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return f"{float(value) + 0.0:.6g}"  # (+ 0.0: -0.0 is 0)
+
+
+def render(verdicts: list[Verdict], *, counterexamples: dict, coverage=None, invalid: int = 0):
+    """The report as rich renderables; ``invalid``: how many specs were invalid (their
+    diagnostics went to standard error), said in the summary."""
     from rich.table import Table
     from rich.text import Text
 
     out: list = []
     by_spec: dict[str, list[Verdict]] = {}
     for v in verdicts:
-        by_spec.setdefault(v.spec.file, []).append(v)
-    for file, group in by_spec.items():
+        by_spec.setdefault(v.spec.label, []).append(v)
+    for group in by_spec.values():
         spec = group[0].spec
-        head = Text(f"{file}", style="bold")
+        head = Text(spec.file, style="bold")  # (its behavior follows: the label's, too)
         head.append(f" · {spec.behavior_name} ({spec.behavior_file})", style="dim")
         out.append(head)
         for v in group:
@@ -281,7 +299,7 @@ def render(verdicts: list[Verdict], *, counterexamples: dict, coverage=None):
         out.append(Text(""))
     for v in verdicts:
         for cx in counterexamples.get(id(v), []):
-            out.append(Text(f"✘ {v.exp.name} · {v.spec.file} · seed {cx.seed}", style="red bold"))
+            out.append(Text(f"✘ {v.exp.name} · {v.spec.label} · seed {cx.seed}", style="red bold"))
             out.append(Text(f"  {cx.message}"))
             table = Table(box=None, pad_edge=False, padding=(0, 1))
             for col in ("step", "time", "x", "y", "θ", "v", "w", "bumper", "active"):
@@ -314,6 +332,10 @@ def render(verdicts: list[Verdict], *, counterexamples: dict, coverage=None):
     errors = sum(map(errored, verdicts))
     if errors:
         summary.append(f" ({errors} errored)")
+    if invalid:
+        summary.append(", ")
+        summary.append(f"{invalid} invalid spec{'s' * (invalid != 1)}", style="red bold")
+        summary.append(" (not run: see the errors above)")
     out.append(summary)
     if coverage is not None:
         out.append(Text(""))
@@ -330,6 +352,21 @@ def _indent(renderable):
     from rich.padding import Padding
 
     return Padding(renderable, (0, 0, 0, 2), expand=False)
+
+
+JSON_DIGITS = 15  # significant digits of a figure in --json: past them, a double's noise
+
+
+def _clean(value: float | None, exp: Expectation) -> float | None:
+    """A figure as ``--json`` gives it: to JSON_DIGITS significant digits (a mean of 0.172858
+    and 0.172809 is 0.1728335, not 0.17283349999999997), unless that would read on the
+    other side of the threshold than the figure is (0.39999999999999997 against 0.4 stays
+    as it is: it failed)."""
+    if value is None or exp.comparison is None or not math.isfinite(value):
+        return value
+    need = exp.comparison.rhs
+    short = float(f"{value:.{JSON_DIGITS}g}")
+    return short if _sign(short - need) == _sign(value - need) else value
 
 
 def to_json(verdicts: list[Verdict], counterexamples: dict) -> dict:
@@ -349,7 +386,7 @@ def to_json(verdicts: list[Verdict], counterexamples: dict) -> dict:
                 "for": exp.quantifier
                 if exp.quantifier != "fraction"
                 else {"fraction": exp.fraction},
-                "mean": v.mean,
+                "mean": _clean(v.mean, exp),
                 "settings": {
                     "world": exp.settings.world,
                     "duration": exp.settings.duration,
@@ -362,7 +399,7 @@ def to_json(verdicts: list[Verdict], counterexamples: dict) -> dict:
                         "whole_run": o.whole_run,
                         "ended_before_at": o.ended_before_at,
                         "step": o.step,
-                        "value": o.value,
+                        "value": _clean(o.value, exp),
                         "steps": o.steps,
                         "stopped_early": o.stopped_early,
                         # (in the spec file, as "spec" names it: not escaped)
@@ -376,7 +413,7 @@ def to_json(verdicts: list[Verdict], counterexamples: dict) -> dict:
             }
         )
     passed = sum(v.passed for v in verdicts)
-    # (errors: an invalid spec's diagnostics, when nothing ran: see command.InvalidSpecs;
+    # (errors: the invalid specs' diagnostics, filled in by command.TestReport.to_json;
     # errored: the failed expectations whose expression failed at run time)
     return {
         "passed": passed,

@@ -25,7 +25,7 @@ from roombactl.engine.loader import format_path
 from roombactl.sim.diagnostics import WHOLE_RUN
 from roombactl.sim.runner import RUN_FAILURES
 
-from .model import Expectation, RunSettings, Spec
+from .model import Expectation, RunSettings, Spec, spec_label
 from .names import COVERAGE, DISTANCE, DISTANCE_SOURCE
 from .temporal import (
     AfterRun,
@@ -52,6 +52,7 @@ class RunTask:
     indices: tuple[int, ...]  # the spec's expectations this run serves
     full: bool = False
     behavior_coverage: bool = False
+    behavior: str | None = None  # in place of the spec's own (Spec.given): test --behavior
 
 
 @dataclass
@@ -71,6 +72,8 @@ class SeedOutcome:
     # The expectation's expression failed at run time (a division by zero...) at row
     # ``step``: located in the spec at that expression. It fails the expectation.
     error: Diagnostic | None = None
+    # always/never: (name, value) of what the condition reads, at the failing row.
+    shown: tuple[tuple[str, Any], ...] = ()
 
 
 @dataclass
@@ -116,10 +119,11 @@ _AT_VALUES = {"time_": "(k + 1) * DT", DISTANCE: DISTANCE_SOURCE}
 
 def monitor_for(exp: Expectation, slot: int, dt: float) -> Monitor:
     prefix = f"q{slot}_"
+    shown = [local for _, local in exp.shown]
     if exp.form == "always":
-        return Always(prefix, exp.condition.source)
+        return Always(prefix, exp.condition.source, shown)
     if exp.form == "never":
-        return Never(prefix, exp.condition.source)
+        return Never(prefix, exp.condition.source, shown)
     if exp.form == "eventually":
         limit = None if exp.within is None else window_steps(exp.within, dt)
         return Eventually(prefix, exp.condition.source, limit)
@@ -150,7 +154,7 @@ def run_task(task: RunTask) -> RunRecord:
 
     from .validate import cached_spec
 
-    spec = cached_spec(task.spec_file)
+    spec = cached_spec(task.spec_file, task.behavior)
     exps = [spec.expectations[i] for i in task.indices]
     prepared = _prepare(spec.behavior_file, task.settings)
     behavior = prepared.behavior
@@ -312,7 +316,10 @@ def _judge(exp, raw: Outcome, seed, steps, dt, coverage, faults) -> SeedOutcome:
             steps=steps,
         )
     if exp.form != "at":
-        return SeedOutcome(seed, bool(raw.held), raw.step, raw.until, steps=steps)
+        shown = ()
+        if raw.snapshot is not None:
+            shown = tuple(zip((n for n, _ in exp.shown), raw.snapshot, strict=True))
+        return SeedOutcome(seed, bool(raw.held), raw.step, raw.until, steps=steps, shown=shown)
     if raw.snapshot is None:  # the run ended before T (at <= duration: in a final state)
         return SeedOutcome(seed, False, max(steps - 1, 0), steps=steps, ended_before_at=True)
     names = sorted(_at_names(exp))
@@ -321,7 +328,9 @@ def _judge(exp, raw: Outcome, seed, steps, dt, coverage, faults) -> SeedOutcome:
         from roombactl.sim.coverage import _key
 
         percent = coverage["checkpoints"].get(_key(exp.at))
-        values[COVERAGE] = (percent or 0.0) / 100.0
+        # A percent to 4 decimals (sim.coverage) is a fraction to 6: rounded so, it is the
+        # number it reads as (0.172858, not 17.2858 / 100 = 0.17285799999999998).
+        values[COVERAGE] = round((percent or 0.0) / 100.0, 6)
     glob = {"__builtins__": {}, **{f"fn_{n}": checked_function(n) for n in _called(exp)}}
     held = bool(eval(_code(exp.expect.source), glob, values))  # from a whitelisted AST
     value = None
@@ -347,9 +356,10 @@ def plan(specs: Sequence[Spec], *, full: bool = False, behavior_coverage: bool =
         for exp in spec.expectations:
             for seed in exp.seeds:
                 groups.setdefault((exp.settings, seed), []).append(exp.index)
+        given = spec.behavior_file if spec.given else None
         for (settings, seed), indices in groups.items():
             tasks.append(
-                RunTask(spec.file, settings, seed, tuple(indices), full, behavior_coverage)
+                RunTask(spec.file, settings, seed, tuple(indices), full, behavior_coverage, given)
             )
     return tasks
 
@@ -431,12 +441,14 @@ class Verdict:
 def verdicts(specs: Sequence[Spec], records: Sequence[RunRecord]) -> list[Verdict]:
     by_exp: dict[tuple[str, int], list[SeedOutcome]] = {}
     for record in records:
+        task = record.task
+        label = spec_label(task.spec_file, task.behavior)
         for index, outcome in record.outcomes.items():
-            by_exp.setdefault((record.task.spec_file, index), []).append(outcome)
+            by_exp.setdefault((label, index), []).append(outcome)
     out = []
     for spec in specs:
         for exp in spec.expectations:
-            outcomes = sorted(by_exp.get((spec.file, exp.index), []), key=lambda o: o.seed)
+            outcomes = sorted(by_exp.get((spec.label, exp.index), []), key=lambda o: o.seed)
             held = sum(o.held for o in outcomes)
             mean = None
             values = [o.value for o in outcomes if o.value is not None]

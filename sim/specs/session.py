@@ -33,16 +33,17 @@ class Session:
 def run_session(
     paths: Sequence[str],
     *,
+    behaviors: Sequence[str] = (),
     jobs: int | None = None,
     full: bool = False,
     behavior_coverage: bool = False,
     progress: Callable[[int, int], None] | None = None,
 ) -> Session:
-    """Every spec under ``paths``; stops before running anything if one is invalid."""
-    specs, errors = load_specs(paths)
+    """Every valid spec under ``paths`` run (against each of ``behaviors``, when given, in
+    place of its own); the invalid ones kept in ``invalid``. One invalid spec does not
+    stop the others: a class graded together still gets every valid student's results."""
+    specs, errors = load_specs(paths, behaviors)
     session = Session(specs, errors)
-    if errors:
-        return session
     return run_specs(
         session, jobs=jobs, full=full, behavior_coverage=behavior_coverage, progress=progress
     )

@@ -104,20 +104,25 @@ class Monitor:
 
 
 class Always(Monitor):
-    def __init__(self, prefix: str, condition: str) -> None:
+    """``shown``: locals whose values at the first failing row are kept (the report's)."""
+
+    def __init__(self, prefix: str, condition: str, shown: Sequence[str] = ()) -> None:
         super().__init__(prefix)
         self.condition = condition
-        self.state = (f"{prefix}f", self.error)
+        self.shown = tuple(shown)
+        self.state = (f"{prefix}f", f"{prefix}s", self.error)
 
     def init(self) -> list[str]:
-        return [f"{self.p}f = -1; {self.p}x = None"]
+        return [f"{self.p}f = -1; {self.p}s = None; {self.p}x = None"]
 
     def test(self) -> str:
         return f"not ({self.condition})"
 
     def row(self) -> list[str]:
         p = self.p
-        return self.guarded([f"if {self.test()}:", f"    if {p}f < 0:", f"        {p}f = k"], 0)
+        keep = f"; {p}s = (" + "".join(f"{n}, " for n in self.shown) + ")" if self.shown else ""
+        lines = [f"if {self.test()}:", f"    if {p}f < 0:", f"        {p}f = k{keep}"]
+        return self.guarded(lines, 0)
 
     def failed(self, record):
         return [f"if {self.p}f < 0:", f"    {self.p}f = k; {record}"]
@@ -126,10 +131,10 @@ class Always(Monitor):
         return values[0] >= 0
 
     def outcome(self, values, steps):
-        failed, error = values
+        failed, snapshot, error = values
         if error is not None:
             return self.errored(error)
-        return Outcome(failed < 0, failed if failed >= 0 else None)
+        return Outcome(failed < 0, failed if failed >= 0 else None, snapshot=snapshot)
 
 
 class Never(Always):

@@ -12,7 +12,7 @@ import ast
 import dataclasses
 import math
 import os
-from collections.abc import Container, Iterable
+from collections.abc import Container, Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -42,7 +42,7 @@ from roombactl.engine.loader import (
 from roombactl.engine.model.common import shown_text
 
 from .collect import discover
-from .model import FAULTS, FORMS, Comparison, Expectation, RunSettings, Spec
+from .model import FAULTS, FORMS, Comparison, Expectation, RunSettings, Spec, spec_label
 from .names import NAME_FUNCTIONS, spec_scope
 
 SPEC_KEYS = ("behavior", "name", "description", "seeds", "duration", "world", "set", "expect")
@@ -57,6 +57,11 @@ EXPECTATION_KEYS = (
     "for",
     *SETTING_KEYS,
 )
+# `t` is the time in the current state, which only a behavior has.
+TIMER_HINT = (
+    ": `t` is a state's own time; use `time` (the run's time, k·dt), or for how long a "
+    "state lasts `after: entered('S')` with `then: left('S')` and `within: SECONDS`"
+)
 MAX_DURATION = 86_400.0  # a day of simulated time per run
 MAX_SEEDS = 10_000
 _FLIP = {"<": ">", "<=": ">=", ">": "<", ">=": "<=", "==": "==", "!=": "!="}
@@ -68,6 +73,11 @@ class _Checker:
         self.source = source
         self.errors: list[Diagnostic] = []
         self.prepared: dict[tuple, Any] = {}
+        self.given = False  # the behavior was given (--behavior), not the spec's behavior:
+
+    def invalid(self, behavior_file: str) -> str:
+        given = " (given with --behavior)" if self.given else ""
+        return f"the behavior file {behavior_file}{given} is invalid"
 
     def error(
         self, path: PathKey, message: str, *, key: bool = False, spot: Spot | None = None
@@ -117,9 +127,7 @@ class _Checker:
     def prepare(self, behavior_file: str, settings: RunSettings, path: PathKey):
         """The behavior as an expectation's settings run it; None, with errors, if it fails.
         Its world and set were checked where they are written (``_settings``)."""
-        result = self.attempt(
-            behavior_file, settings, ("behavior",), f"the behavior file {behavior_file} is invalid"
-        )
+        result = self.attempt(behavior_file, settings, ("behavior",), self.invalid(behavior_file))
         if isinstance(result, UsageError):  # pragma: no cover - the settings were checked
             self.error(path, str(result))
             return None
@@ -140,9 +148,7 @@ class _Checker:
         """Whether the behavior takes ``settings.overrides``; if not, each bad one at its name
         in ``path`` (the ``set:`` mapping), not only the first that the engine stops at.
         ``own``: the names written at ``path``; the others are inherited (see ``located``)."""
-        result = self.attempt(
-            behavior_file, settings, path, f"the behavior file {behavior_file} is invalid"
-        )
+        result = self.attempt(behavior_file, settings, path, self.invalid(behavior_file))
         if not isinstance(result, UsageError):
             return result is not None
         alone = 0
@@ -253,7 +259,9 @@ class _Checker:
         except ExpressionError as exc:
             message = str(exc)
             unknown = message.removeprefix("unknown name ").split(" ")[0].strip("'")
-            if not message.startswith("unknown name "):
+            if message == "'t' is not available in a spec":
+                message += TIMER_HINT
+            elif not message.startswith("unknown name "):
                 pass
             elif unknown == "coverage":
                 message = (
@@ -284,9 +292,10 @@ def check_spec(path: str, prepared: Any = None) -> list[Diagnostic]:
     return []
 
 
-def load_spec(path: str, *, prepared: Any = None) -> Spec:
+def load_spec(path: str, *, prepared: Any = None, behavior: str | None = None) -> Spec:
     """One spec file, or one behavior file's expect: block. Raises BehaviorFileError.
-    ``prepared``: see ``check_spec``."""
+    ``prepared``: see ``check_spec``. ``behavior``: a behavior file (relative to here)
+    checked in place of the spec's own (``test --behavior``)."""
     from roombactl.sim.api import STDIN, STDIN_NAME, _stdin_path
 
     # (Its load's problems, duplicate keys and refused tags, with its other mistakes.)
@@ -295,10 +304,10 @@ def load_spec(path: str, *, prepared: Any = None) -> Spec:
         if path == STDIN
         else load_file(path, salvage=True)
     )
-    return loaded.checked(lambda: _spec(loaded, path, prepared))
+    return loaded.checked(lambda: _spec(loaded, path, prepared, behavior))
 
 
-def _spec(loaded: Loaded, path: str, prepared: Any) -> Spec:
+def _spec(loaded: Loaded, path: str, prepared: Any, given: str | None = None) -> Spec:
     source, data = loaded.source, loaded.data
     checker = _Checker(source)
     if prepared is not None:  # the behavior is this file, as its own settings run it
@@ -313,7 +322,11 @@ def _spec(loaded: Loaded, path: str, prepared: Any) -> Spec:
     meant: set[str] = set()
     if not inline:
         meant = checker.keys(data, SPEC_KEYS, ())
-        behavior_file, defaults_data = _behavior_file(checker, data, path, meant), data
+        defaults_data = data
+        if given is None:
+            behavior_file = _behavior_file(checker, data, path, meant)
+    if given is not None:  # (its behavior: key, if any, is not read: this one replaces it)
+        behavior_file, checker.given = os.path.relpath(given), True
     entries = data.get("expect")
     if not isinstance(entries, list) or not entries:
         message = (
@@ -341,6 +354,7 @@ def _spec(loaded: Loaded, path: str, prepared: Any) -> Spec:
         behavior_name=behavior.name,
         kind=behavior.kind,
         default_world=base.world.name,
+        given=given is not None,
     )
     for i, entry in enumerate(entries):
         spec.expectations.extend(
@@ -555,6 +569,8 @@ def _form(checker, entry, path, form, behavior, settings) -> Expectation | None:
     value = entry[form]
     if form in ("always", "never", "eventually"):
         exp.condition = checker.expr(value, (*path, form), scope, BOOL)
+        if exp.condition is not None and form != "eventually":
+            exp.shown = _read_locals(exp.condition, scope)
         exp.text = f"{form} {_text(value)}"
         if "within" in entry and form == "eventually":
             exp.within = checker.number(
@@ -589,6 +605,16 @@ def _form(checker, entry, path, form, behavior, settings) -> Expectation | None:
                 (*path, form), "coverage is known at checkpoints only: use at: T with expect:"
             )
     return exp if ok else None
+
+
+def _read_locals(expr: Expr, scope) -> tuple[tuple[str, str], ...]:
+    """(name, the run loop's local) of each variable, sensor and ``time`` ``expr`` reads,
+    by name: what a failure of it shows the values of (none for a lone name: `bumper`
+    holds says its value)."""
+    if isinstance(expr.tree, ast.Name):
+        return ()
+    locals_ = {**scope.sensors, **scope.variables, "time": scope.sim_time}
+    return tuple((n, locals_[n]) for n in sorted(expr.names) if locals_.get(n))
 
 
 def _faults(checker: _Checker, value: Any, path: PathKey) -> tuple[tuple[str, ...], bool]:
@@ -689,22 +715,28 @@ def _text(value: Any) -> str:
 _specs: FileCache[Spec] = FileCache()
 
 
-def cached_spec(path: str) -> Spec:
-    """``load_spec(path)``, once per process while none of the files it read changes."""
-    return _specs.get(path, lambda: load_spec(path))
+def cached_spec(path: str, behavior: str | None = None) -> Spec:
+    """``load_spec(path, behavior=behavior)``, once per process while none of the files it
+    read changes."""
+    return _specs.get((path, behavior), lambda: load_spec(path, behavior=behavior))
 
 
-def load_specs(paths: Iterable[str]) -> tuple[list[Spec], dict[str, list[Diagnostic]]]:
-    """Every spec under ``paths``, and the diagnostics of each one that is invalid (or
-    missing), by its file as named here: ``--junit`` gives each its own ``<error>``."""
+def load_specs(
+    paths: Iterable[str], behaviors: Sequence[str] = ()
+) -> tuple[list[Spec], dict[str, list[Diagnostic]]]:
+    """Every spec under ``paths`` (each against every one of ``behaviors`` when given, in
+    place of its own), and the diagnostics of each one that is invalid (or missing), by its
+    label (model.spec_label): ``--junit`` gives each its own ``<error>``. An invalid one
+    does not stop the others: they are all checked."""
     files, missing = discover(paths)
     specs: list[Spec] = []
     errors = {p: [Diagnostic(p, 0, 0, "", "no such file or folder")] for p in missing}
     for f in files:
-        try:
-            specs.append(cached_spec(f))
-        except BehaviorFileError as exc:
-            errors.setdefault(f, []).extend(exc.diagnostics)
+        for b in behaviors or [None]:
+            try:
+                specs.append(cached_spec(f, b))
+            except BehaviorFileError as exc:
+                errors.setdefault(spec_label(f, b), []).extend(exc.diagnostics)
     return specs, errors
 
 
