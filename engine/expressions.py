@@ -204,8 +204,8 @@ def parse(text: str | float | bool, name_functions: Collection[str] = ()) -> ast
     source = text.strip()
     try:
         tree = ast.parse(source, mode="eval").body
-    except SyntaxError as exc:
-        raise _syntax_error(text, source, exc) from None
+    except SyntaxError as exc:  # `0,05`: "leading zeros in decimal integer literals"
+        raise _decimal_comma(text, source) or _syntax_error(text, source, exc) from None
     except (RecursionError, MemoryError):
         raise ExpressionError("expression is nested too deeply") from None
     except ValueError as exc:  # e.g. an integer literal past Python's 4300-digit limit
@@ -231,8 +231,90 @@ def parse(text: str | float | bool, name_functions: Collection[str] = ()) -> ast
                 if isinstance(node, ast.Name | ast.Constant):
                     _check_spelling(node, source)
             except ExpressionError as exc:
-                raise _at(exc, text, _operator_place(tree, node, source) or node) from None
+                comma = _decimal_comma(text, source) if isinstance(node, ast.Tuple) else None
+                raise comma or _at(exc, text, _operator_place(tree, node, source) or node) from None
     return _Floatify().visit(tree)
+
+
+# A number written with a decimal comma (`0,5`, as in Portuguese or German), which Python
+# reads as the tuple (0, 5), or as a bad number (`0,05`).
+_COMMA_NUMBER = re.compile(r"(?<![\w.])[0-9]+,[0-9]+([eE][-+]?[0-9]+)?(?![\w.])")
+
+
+def _decimal_comma(text: str, source: str) -> ExpressionError | None:
+    """The error for ``source`` (``text`` stripped) writing a decimal comma, at its first
+    such number: when every comma outside a call's parentheses (where a comma separates
+    arguments: `min(a, b)`) is between the digits of a number, and the text with those
+    commas made points parses, not as a tuple. None otherwise (the error stays Python's)."""
+    commas = _commas_outside_calls(source)
+    numbers = [
+        m for m in _COMMA_NUMBER.finditer(source) if m.start() + m.group().index(",") in commas
+    ]
+    if not commas or len(numbers) != len(commas):
+        return None
+    fixed = list(source)
+    for comma in commas:
+        fixed[comma] = "."
+    try:
+        if isinstance(ast.parse("".join(fixed), mode="eval").body, ast.Tuple):
+            return None
+    except (SyntaxError, ValueError, RecursionError, MemoryError):
+        return None
+    written = [m.group() for m in numbers]
+    message = f"{written[0]!r}: a comma is not a decimal point; write {_pointed(written[0])}"
+    if len(written) > 1:
+        message += f" (and {', '.join(_pointed(w) for w in written[1:])})"
+    offset = numbers[0].start() + len(text) - len(text.lstrip())  # in the text as written
+    return ExpressionError(message, Spot(text, offset, message))
+
+
+def _pointed(number: str) -> str:
+    """``number`` (`0,5`) with a decimal point; a comma that may group thousands (`1,000`)
+    is offered as that too."""
+    whole, _, rest = number.partition(",")
+    pointed = f"{whole}.{rest}"
+    if re.fullmatch(r"[1-9][0-9]{0,2}", whole) and re.fullmatch(r"[0-9]{3}", rest):
+        return f"{pointed} (or {whole}{rest}, if the comma groups thousands)"
+    return pointed
+
+
+def _commas_outside_calls(source: str) -> list[int]:
+    """The indices of the commas of ``source`` outside the parentheses of a call, of a
+    list or of a dict: those at its top level or in grouping parentheses, `(0,5)`."""
+    opened: list[bool] = []  # for each bracket open there: whether its commas separate
+    commas = []
+    for i, char in enumerate(source):
+        if char in "([{":
+            before = source[:i].rstrip()[-1:]
+            opened.append(char != "(" or before.isalnum() or before == "_")
+        elif char in ")]}":
+            if opened:
+                opened.pop()
+        elif char == "," and not any(opened):
+            commas.append(i)
+    return commas
+
+
+# Python's message for a character no token starts with, and what to write instead of the
+# mathematical symbols a user may type (a keyboard's, a word processor's quotes).
+_SYMBOL = re.compile(r"invalid character '(.)' \(U\+[0-9A-F]+\)")
+_ASCII_SYMBOLS = {
+    "≥": ">=",
+    "≤": "<=",
+    "≠": "!=",
+    "×": "*",
+    "÷": "/",
+    "−": "-",
+    "–": "-",
+    "∞": "inf",
+    "²": "** 2",
+    "³": "** 3",
+    "√": "sqrt(...)",
+    "‘": "' (a straight quote)",
+    "’": "' (a straight quote)",
+    "“": '" (a straight quote)',
+    "”": '" (a straight quote)',
+}
 
 
 def _syntax_error(text: str, source: str, exc: SyntaxError) -> ExpressionError:
@@ -244,7 +326,10 @@ def _syntax_error(text: str, source: str, exc: SyntaxError) -> ExpressionError:
     if exc.offset and exc.lineno and not message.startswith("expected 'else'"):
         offset = _offset(source, exc.lineno, exc.offset - 1)
     hint = ""
-    if source.lower().lstrip("+-") in (".nan", ".inf"):
+    symbol = _SYMBOL.fullmatch(message)
+    if symbol and symbol.group(1) in _ASCII_SYMBOLS:
+        hint = f": write {_ASCII_SYMBOLS[symbol.group(1)]}"
+    elif source.lower().lstrip("+-") in (".nan", ".inf"):
         hint = " (YAML's .nan and .inf are not numbers here: a value must be finite)"
     elif source[offset : offset + 1] == "=" and source[offset - 1 : offset] not in "=<>!":
         # (Python's own hint, where it gives one, also offers ':=', which is refused.)
@@ -329,6 +414,10 @@ def _check_name_call(node: ast.Call) -> None:
 DECIMAL = re.compile(r"[0-9]+(\.[0-9]*)?([eE][-+]?[0-9]+)?|\.[0-9]+([eE][-+]?[0-9]+)?")
 
 
+# The library's constants that are written as symbols in maths.
+_ASCII_NAMES = {"π": "pi", "τ": "tau"}
+
+
 def _check_spelling(node: ast.Name | ast.Constant, source: str) -> None:
     """Python reads more than the documented syntax: hex, octal and binary numbers, digits
     grouped with `_`, and names in any Unicode lookalike it NFKC-normalises (`ｂｕｍｐｅｒ`
@@ -338,10 +427,14 @@ def _check_spelling(node: ast.Name | ast.Constant, source: str) -> None:
         return
     if isinstance(node, ast.Name):
         if not written.isascii():
-            raise ExpressionError(
-                f"name {written!r} is not plain ASCII (it would read as {node.id!r}): "
-                "names are letters A-Z, a-z, digits and _"
-            )
+            # (Python's reading only where it differs: `ｂｕｍｐｅｒ` reads as 'bumper'.)
+            rule = "names are letters A-Z, a-z, digits and _"
+            if written in _ASCII_NAMES:
+                raise ExpressionError(
+                    f"name {written!r} is not plain ASCII: write {_ASCII_NAMES[written]} ({rule})"
+                )
+            reads = f" (it would read as {node.id!r})" if node.id != written else ""
+            raise ExpressionError(f"name {written!r} is not plain ASCII{reads}: {rule}")
     elif (
         isinstance(node.value, int | float)
         and not isinstance(node.value, bool)

@@ -585,13 +585,7 @@ def _load_text(text: str, file: str) -> Loaded:
         # or an explicit tag (`!!merge`, also spelled `!<tag:yaml.org,2002:%6derge>`).
         merges = "<<" in text or ("!" in text and ("merge" in text or "%" in text))
     except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
-        problem = exc.problem or exc.context or "invalid YAML"
-        context = f" ({exc.context})" if exc.context and exc.problem else ""
-        raise BehaviorFileError(
-            [Diagnostic(file, line, col, "", f"invalid YAML: {problem}{context}")]
-        ) from None
+        raise BehaviorFileError([_yaml_error(source, exc)]) from None
     except yaml.reader.ReaderError as exc:  # a control character: located, not at 1:1
         char = chr(exc.character) if isinstance(exc.character, int) else str(exc.character)
         # libyaml counts bytes of UTF-8, PyYAML characters: the reader stops at the first
@@ -633,6 +627,55 @@ def _load_text(text: str, file: str) -> Loaded:
     if isinstance(builder, _PlainBuilder):
         builder.check()
     return Loaded(data, source, [*builder.problems, *extra], list(builder.refused.items()))
+
+
+def _yaml_error(source: SourceMap, exc: yaml.MarkedYAMLError) -> Diagnostic:
+    """The diagnostic for text that is not YAML, in PyYAML's words, after the likely cause
+    where they hide it: a tab in a line's indentation, a line indented wrong."""
+    mark = exc.problem_mark or exc.context_mark
+    line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
+    problem = exc.problem or exc.context or "invalid YAML"
+    context = f" ({exc.context})" if exc.context and exc.problem else ""
+    raw = source._line(line)
+    indent = len(raw) - len(raw.lstrip(" \t"))
+    if "\t" in raw[:indent] and col <= indent + 1:
+        # (libyaml: "found character that cannot start any token" or "found a tab
+        # character that violates indentation", PyYAML "found character '\t' ...")
+        col = raw.index("\t") + 1
+        message = "a tab cannot indent YAML: use spaces"
+    elif raw[col - 1 : col] == "\t":  # (PyYAML, not libyaml, refuses `key:<tab>value`)
+        message = "a tab is not allowed here in YAML: use spaces"
+    elif _misindented(source, exc, line, indent):
+        why, start = "", exc.context_mark
+        if exc.context is None:  # a key on a line deeper than the one before it
+            why = ": this line is indented deeper than the one before it"
+        elif exc.problem_mark is not None and start is not None and start.column != col - 1:
+            why = (
+                ": the keys of one mapping line up, and this one's first key is at "
+                f"{start.line + 1}:{start.column + 1}"
+            )
+        words = f"{problem} {exc.context}" if exc.context else problem
+        message = f"invalid YAML, probably an indentation mistake{why} ({words})"
+    else:
+        message = f"invalid YAML: {problem}{context}"
+    return Diagnostic(source.file, line, col, "", message)
+
+
+def _misindented(source: SourceMap, exc: yaml.MarkedYAMLError, line: int, indent: int) -> bool:
+    """Whether the error is likely a line indented too much or too little: one that ends a
+    block mapping before its end (libyaml "did not find expected key", PyYAML "expected
+    <block end>"), or a key ("mapping values are not allowed") on a line indented deeper
+    than the line before it, which opens no block (it does not end with ':')."""
+    problem = exc.problem or ""
+    if exc.context == "while parsing a block mapping":
+        return problem.startswith(("did not find expected key", "expected <block end>"))
+    if not problem.startswith("mapping values are not allowed"):
+        return False
+    # The line before, past blank lines (a value continued over lines may hold some).
+    before = next((text for n in range(line - 1, 0, -1) if (text := source._line(n)).strip()), None)
+    if before is None or before.rstrip().endswith(":"):
+        return False
+    return indent > len(before) - len(before.lstrip(" "))
 
 
 def _empty_document(node: yaml.Node) -> bool:
