@@ -62,6 +62,72 @@ OTHER_NAMES: dict[str, tuple[str, str]] = {
     "msec": ("seconds", "BehaviorTree.CPP's msec (roombactl counts seconds)"),
     "delay_msec": ("seconds", "BehaviorTree.CPP's delay_msec (roombactl counts seconds)"),
     "policy_name": ("policy", "a parallel's policy"),
+    "failure_count": ("failures", "BehaviorTree.CPP's failure_count"),
+}
+
+# Another library's key that roombactl writes another way, by the key and, where the
+# answer depends on it, its value (ANY: whatever it is): (where it is answered, the
+# answer). ``where`` is a key valid in the mapping, or the mapping's node type; the answer
+# may name the node type's plain (`sequence`) and reactive (`reactive_sequence`) forms.
+ANY = "(any value)"
+_MEMORY_TYPES = ("sequence", "selector", "fallback")
+OTHER_FORMS: dict[tuple[str, object], tuple[tuple[str, ...], str]] = {
+    ("memory", False): (
+        (*_MEMORY_TYPES, *(f"reactive_{t}" for t in _MEMORY_TYPES)),
+        "py_trees' memory=False is roombactl's type: {reactive}, which starts from its first"
+        " child every tick",
+    ),
+    ("memory", True): (
+        (*_MEMORY_TYPES, *(f"reactive_{t}" for t in _MEMORY_TYPES)),
+        "py_trees' memory=True is roombactl's type: {plain}, which resumes its RUNNING child",
+    ),
+    ("success_count", ANY): (
+        ("policy",),
+        "BehaviorTree.CPP's success_count is roombactl's policy: {{successes: N}}",
+    ),
+    ("event", ANY): (
+        ("when",),
+        "roombactl has no events: a transition fires when its when: condition holds",
+    ),
+    ("trigger", ANY): (
+        ("when",),
+        "roombactl has no events: a transition fires when its when: condition holds",
+    ),
+    ("type", "final"): (
+        ("final",),
+        "sismic's type: final is roombactl's final: success or final: failure",
+    ),
+    ("type", "parallel"): (
+        ("final",),
+        "roombactl has no orthogonal (parallel) regions: one chain of states is active; a"
+        " state can run a tree whose parallel node ticks several children",
+    ),
+}
+
+# Another library's node type -> (roombactl's, what the other library calls it); None:
+# the answer is not a type but the text given.
+OTHER_TYPES: dict[str, tuple[str | None, str]] = {
+    "retryuntilsuccessful": ("retry", "BehaviorTree.CPP's RetryUntilSuccessful"),
+    "retryuntilsuccesful": ("retry", "BehaviorTree.CPP's RetryUntilSuccessful"),
+    "oneshot": ("run_once", "py_trees' OneShot"),
+    "keeprunninguntilfailure": (
+        "repeat",
+        "BehaviorTree.CPP's KeepRunningUntilFailure, with n: -1",
+    ),
+    "sequencewithmemory": ("sequence", "BehaviorTree.CPP's SequenceWithMemory"),
+    "sequencestar": ("sequence", "BehaviorTree.CPP's SequenceStar"),
+    "failureissuccess": ("force_success", "py_trees' FailureIsSuccess"),
+    "successisfailure": ("force_failure", "py_trees' SuccessIsFailure"),
+    "subtree": (None, "a subtree is no type: it is used as {subtree: NAME}"),
+}
+
+# Another library's value for a key -> (roombactl's, what the other library calls it),
+# by (the key, the value casefolded); None: roombactl has no such value, the text says why.
+OTHER_VALUES: dict[tuple[str, str], tuple[str | None, str]] = {
+    ("policy", "successonall"): ("all", "py_trees' SuccessOnAll"),
+    ("policy", "successonone"): ("one", "py_trees' SuccessOnOne"),
+    ("history", "deep"): (None, "roombactl has only shallow history: history: true"),
+    ("history", "shallow"): (None, "shallow history is written history: true"),
 }
 
 
@@ -80,6 +146,57 @@ def key_hint(key: str, valid: Collection[str], present: Collection[str] = ()) ->
     if ours is not None and ours[0] == meant:
         return f" (did you mean {meant!r}? roombactl's name for {ours[1]})"
     return f" (did you mean {meant!r}?)"
+
+
+def _form(key: str, value: object) -> tuple[tuple[str, ...], str] | None:
+    """``OTHER_FORMS``' entry for ``key`` written with ``value``, if any."""
+    if isinstance(value, bool | str) and (key, value) in OTHER_FORMS:
+        return OTHER_FORMS[(key, value)]
+    return OTHER_FORMS.get((key, ANY))
+
+
+def form_hint(key: str, value: object, valid: Collection[str], node_type: object = None) -> str:
+    """The text after "unknown key 'K'" for another library's key that roombactl writes
+    another way (see ``OTHER_FORMS``), where it applies; else ""."""
+    entry = _form(key, value)
+    if entry is None or not any(w in valid or w == node_type for w in entry[0]):
+        return ""
+    plain = str(node_type).removeprefix("reactive_")
+    return f" ({entry[1].format(plain=plain, reactive=f'reactive_{plain}')})"
+
+
+def form_meant(key: str, value: object, valid: Collection[str]) -> str | None:
+    """The valid key ``form_hint`` says to write instead (`when:` for `event:`), if any: a
+    required key it names is not reported missing as well."""
+    entry = _form(key, value)
+    return next((w for w in entry[0] if w in valid), None) if entry is not None else None
+
+
+def type_hint(written: str, types: Collection[str]) -> str:
+    """The text after "unknown node type 'T'": roombactl's type for another library's
+    (see ``OTHER_TYPES``), else the type it most likely misspells, else ""."""
+    ours = OTHER_TYPES.get(written.casefold().replace("_", ""))
+    if ours is not None and ours[0] is None:
+        return f" ({ours[1]})"
+    if ours is not None and ours[0] in types:
+        return f" (did you mean {ours[0]!r}? roombactl's name for {ours[1]})"
+    close = closest(written, types)
+    return f" (did you mean {close!r}?)" if close is not None else ""
+
+
+def value_hint(key: str, value: object, accepted: Collection[str]) -> str:
+    """The text after a bad value's message: roombactl's value for another library's (see
+    ``OTHER_VALUES``), else the ``accepted`` word it most likely misspells (`succes`), else
+    ""."""
+    if not isinstance(value, str):
+        return ""
+    ours = OTHER_VALUES.get((key, value.casefold()))
+    if ours is not None and ours[0] is None:
+        return f" ({ours[1]})"
+    if ours is not None:
+        return f" (did you mean {ours[0]!r}? roombactl's name for {ours[1]})"
+    close = closest(value, accepted)
+    return f" (did you mean {close!r}?)" if close is not None else ""
 
 
 def key_meant(key: str, valid: Collection[str], present: Collection[str] = ()) -> str | None:

@@ -34,7 +34,7 @@ from .expressions import (
     suggest,
 )
 from .inputs import Bad, InputError
-from .key_names import key_hint, key_meant
+from .key_names import form_hint, form_meant, key_hint, key_meant, type_hint, value_hint
 from .library import (
     BOOL,
     KIND_TEXT,
@@ -311,7 +311,8 @@ def _walk(err: dict, data: Any, prefix: PathKey) -> tuple[list, Any, dict, list[
             isinstance(node, list) and isinstance(part, int) and part < len(node)
         ):
             if err["type"] == "extra_forbidden" and i == len(loc) - 1:
-                err = {**err, "present": tuple(node)}  # its mapping's keys: no hint to them
+                # Its mapping's keys (no hint to them) and node type (see key_names.form_hint)
+                err = {**err, "present": tuple(node), "node_type": node.get("type")}
             node = node[part]
             path.append(part)
         elif err["type"] in ("missing", "extra_forbidden") and i == len(loc) - 1:
@@ -387,10 +388,18 @@ def _fold_unions(errors: list[dict], data: Any) -> list[dict]:
             what = items[0] if len(items) == 1 else f"{', '.join(items[:-1])} or {items[-1]}"
             first, members = found[under[0]]
             value = first.get("input")
+            # A misspelt word (`final: succes`) among the literal members' words
+            words = [
+                w
+                for n in under
+                if found[n][0]["type"].startswith("literal_error")
+                for w in _accepted(found[n][0]) or ()
+            ]
+            hint = value_hint(str(at[-1]) if at else "", value, words)
             merged = {
                 "type": "union",
                 "loc": at,
-                "msg": f"expected {what}, got {describe(value)}",
+                "msg": f"expected {what}, got {describe(value)}{hint}",
                 "input": value,
             }
             found[under[0]] = (merged, [i for i in members if i < len(at)])
@@ -488,7 +497,10 @@ def _unknown_key_meant(err: dict, field: str, known: Sequence[str], root: Any) -
     if _misplaced(model, field) is not None:
         return None
     own = model_keys(model) if model is not None else None
-    return key_meant(field, _valid_here(own, known), err.get("present", ()))
+    valid = _valid_here(own, known)
+    return form_meant(field, err.get("input"), valid) or key_meant(
+        field, valid, err.get("present", ())
+    )
 
 
 def _plain(
@@ -505,7 +517,11 @@ def _plain(
         if why is not None:
             return source.diagnostic(path, why, key=True)
         own = model_keys(model) if model is not None else None
-        hint = key_hint(field, _valid_here(own, known), err.get("present", ()))
+        valid = _valid_here(own, known)
+        hint = form_hint(field, node, valid, err.get("node_type"))
+        if hint and field in known:  # (`type: final` in a state: a real key elsewhere)
+            return source.diagnostic(path, f"key {field!r} does not belong here{hint}", key=True)
+        hint = hint or key_hint(field, valid, err.get("present", ()))
         listed = f" ({'this node takes' if is_node else 'valid keys here'}: {', '.join(own or ())})"
         if not hint and field in known:  # a real key, in the wrong place
             return source.diagnostic(
@@ -526,7 +542,7 @@ def _plain(
         got, types = node["type"], ctx["types"]
         return source.diagnostic(
             (*path, "type"),
-            f"unknown {ctx['what']} type {got!r}{suggest(str(got), types)}; "
+            f"unknown {ctx['what']} type {got!r}{type_hint(str(got), types)}; "
             f"types: {', '.join(types)}",
         )
     if kind == "leaf_type" and isinstance(node, dict) and "type" in node:
@@ -542,6 +558,8 @@ def _plain(
         message = f"{node!r}{_NOT_A_NAME}"
         if err.get("on_key"):
             return source.diagnostic(path, message, key=True)
+    elif kind == "bool_parsing":  # (`history: deep`: another library's value)
+        message = f"expected true or false, got {describe(node)}{value_hint(field, node, ())}"
     elif kind == "dict_type":
         message = f"expected a mapping, got {describe(node)}"
     elif kind == "list_type":
