@@ -137,6 +137,11 @@ def _validate_loaded(loaded: Loaded, overrides: dict[str, str] | None, part: _Pa
         raise BehaviorFileError(loaded.reportable([misspelt[1]]))
     if misspelt is not None:  # `kidn: fsm`: said once, and the rest checked as an fsm
         data = {("kind" if k == misspelt[0] else k): v for k, v in data.items()}
+    looks = _kind_by_keys(data) if "kind" not in data else None
+    if looks is not None:  # no kind, but states: or tree:: said once, checked as that kind
+        message = f"missing required key 'kind' (this looks like kind: {looks})"
+        misspelt = ("kind", source.diagnostic(("kind",), message))
+        data = {"kind": looks, **data}
     kind = data.get("kind")
     if not isinstance(kind, str) or kind not in MODELS:  # `kind: [fsm]` is not hashable
         message = (
@@ -200,6 +205,20 @@ def _kind_misspelt(data: dict, source: Any) -> tuple[str, Diagnostic] | None:
     if not _is_kind(value) and value != "world":  # (`kidn: world`: the key is the mistake)
         message += f"; a file's kind is 'fsm' or 'bt', got {describe(value)}"
     return key, source.diagnostic((key,), message, key=True)
+
+
+# The keys only one kind's file has, by kind: a file without a kind that has one of a
+# single kind's is plainly of that kind.
+_KIND_KEYS = {"fsm": ("states", "initial"), "bt": ("tree", "leaves", "subtrees")}
+
+
+def _kind_by_keys(data: dict) -> str | None:
+    """The kind a file without ``kind`` plainly is, by its keys (`states:`, `tree:`);
+    None when it has none of them, or both kinds' (or is a spec: behavior: and expect:)."""
+    if "behavior" in data and "expect" in data:
+        return None
+    kinds = [kind for kind, keys in _KIND_KEYS.items() if any(k in data for k in keys)]
+    return kinds[0] if len(kinds) == 1 else None
 
 
 def _kind_key(data: dict) -> str | None:
