@@ -12,7 +12,7 @@ import functools
 import math
 import numbers
 import re
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from types import UnionType
 from typing import Annotated, Any, Union, get_args, get_origin
 
@@ -1314,7 +1314,8 @@ class _Checker:
                 if tr.to not in index_of:
                     if tr.to not in raw_names:  # else malformed: its own error says why
                         self.error(
-                            (*tpath, "to"), f"unknown state {tr.to!r}{suggest(tr.to, raw_names)}"
+                            (*tpath, "to"),
+                            f"unknown state {tr.to!r}{_state_hint(tr.to, raw_names)}",
                         )
                     continue
                 if cond is not None:
@@ -1408,7 +1409,7 @@ class _Checker:
         if initial in index_of:
             self.error(path, f"initial must be {where} ({', '.join(raw_kids)}), got {initial!r}")
         else:
-            self.error(path, f"unknown state {initial!r}{suggest(initial, raw_kids)}")
+            self.error(path, f"unknown state {initial!r}{_state_hint(initial, raw_kids)}")
         return None
 
     def raw_at(self, path: PathKey) -> Any:
@@ -1717,6 +1718,20 @@ class _Checker:
         if index is None:  # inline: it named this file's constants
             self.constants_used |= behavior.constants_used
         return instance
+
+
+_LISTED_STATES = 10  # an unknown state's message lists at most this many
+
+
+def _state_hint(name: str, states: Collection[str]) -> str:
+    """The text after "unknown state 'S'": the state it most likely misspells, else the
+    states there are (the first few), as an unknown node type or key lists the valid ones."""
+    hint = suggest(name, states)
+    if hint or not states:
+        return hint
+    shown = list(states)[:_LISTED_STATES]  # (in the file's order)
+    more = ", …" if len(states) > _LISTED_STATES else ""
+    return f"; states: {', '.join(shown)}{more}"
 
 
 def _subtree_uses(specs: list[Any]) -> set[str]:
