@@ -59,6 +59,7 @@ from .loader import (
 from .model import MODELS
 from .model.common import HOOK_DRIVE, Sim
 from .model.compose import Included, IncludeRef, StateTree, SubtreeRef
+from .model.fsm import State
 
 MAX_TREE_DEPTH = 24
 DEFAULT_ROBOT = ir.RobotParams(0.17, 1.0, 2.0, ("bumper",), (3.2, 2.4, 0.0))
@@ -286,14 +287,33 @@ def pydantic_diagnostics(
         if err["type"] == "extra_forbidden"
         and (key := _unknown_key_meant(err, str(path[-1]), known, model)) is not None
     }
-    out = []
+    out, dedented = [], set()
     for path, node, err, _members in walked:
         if err["type"] == "missing" and tuple(path) in meant:
             continue
-        out.append(_plain(err, tuple(path), node, source, known, model))
+        found = _plain(err, tuple(path), node, source, known, model)
+        state = _state_key_as_state(tuple(path))
+        if state is not None and state not in dedented:  # (said once, on its first error)
+            dedented.add(state)
+            hint = f" (is it indented too little? it is read as a state named {state[-1]!r})"
+            found = dataclasses.replace(found, message=found.message + hint)
+        out.append(found)
         if err["type"] == "node_type" and isinstance(node, dict):
             out.extend(_inside_unknown(node, tuple(path), source, known_keys))
     return out
+
+
+_STATE_KEYS = frozenset(State.model_fields)
+
+
+def _state_key_as_state(path: PathKey) -> PathKey | None:
+    """The path of the state named after a state's key (`transitions`, `drive`) that
+    ``path`` is in, if any: such a key written under `states:` was dedented, and its
+    errors do not say that it is read as a state."""
+    for i in range(1, len(path)):
+        if path[i - 1] == "states" and path[i] in _STATE_KEYS:
+            return path[: i + 1]
+    return None
 
 
 def _inside_unknown(node: dict, path: PathKey, source: SourceMap, known_keys) -> list[Diagnostic]:
