@@ -352,6 +352,10 @@ def _walk(err: dict, data: Any, prefix: PathKey) -> tuple[list, Any, dict, list[
             if err["type"] == "extra_forbidden" and i == len(loc) - 1:
                 # Its mapping's keys (no hint to them) and node type (see key_names.form_hint)
                 err = {**err, "present": tuple(node), "node_type": node.get("type")}
+                keys = list(node)
+                at = keys.index(part)
+                if at:  # the key before it, with its value (see _decimal_comma)
+                    err["before"] = (keys[at - 1], node[keys[at - 1]])
             node = node[part]
             path.append(part)
         elif err["type"] in ("missing", "extra_forbidden") and i == len(loc) - 1:
@@ -551,6 +555,9 @@ def _plain(
         # (states.A.tree.child). The key has no place, so it is located at its mapping.
         return source.diagnostic(path, f"missing required key {field!r}")
     if kind == "extra_forbidden":
+        comma = _decimal_comma(err, path, node, source)
+        if comma is not None:
+            return comma
         model, is_node = _model_at(err, root)
         why = _misplaced(model, field)
         if why is not None:
@@ -622,6 +629,29 @@ def _plain(
         if not isinstance(node, dict | list):
             message += f", got {describe(node)}"
     return source.diagnostic(path, message)
+
+
+def _decimal_comma(err: dict, path: PathKey, node: Any, source: SourceMap) -> Diagnostic | None:
+    """The diagnostic, at the number, for a decimal comma in a flow mapping: `{linear:
+    -0,1}` loads as `{linear: -0, 1: null}`, the key 1 unknown. None when the unknown key
+    is no such digits after a number."""
+    key = path[-1] if path else None
+    before = err.get("before")
+    digits = str(key) if isinstance(key, int) and not isinstance(key, bool) else key
+    if not (isinstance(digits, str) and digits.isdigit() and node is None and before):
+        return None
+    name, value = before
+    if not isinstance(value, int) or isinstance(value, bool):
+        return None
+    at = (*path[:-1], name)
+    # YAML reads -0 as 0: the file says whether a sign was written
+    whole = next((w for w in ("-0", "+0") if value == 0 and source.cut_by_comma(at, w)), None)
+    whole = whole or str(value)
+    return source.diagnostic(
+        at,
+        f"a comma is not a decimal point: write {whole}.{digits}, not {whole},{digits}"
+        f" (inside a YAML {{...}} a comma ends the value, and {digits} is read as a key)",
+    )
 
 
 # What too_big calls a use of a part, by its key.
