@@ -856,7 +856,7 @@ def test_machine_leaf_errors_are_located_in_its_file(tmp_path):
     )
     path = write(tmp_path, "main.yaml", "kind: bt\nname: main\ntree: {fsm: m.yaml}\n")
     assert errors(path) == [
-        f"{tmp_path / 'm.yaml'}:5:39: states.A.transitions[0].to: unknown state 'B' "
+        f"{tmp_path / 'm.yaml'}:5:39: states.A.transitions[0].to: unknown state 'B'; states: A "
         f"(included from {path}:3:13)"
     ]
 

@@ -280,10 +280,10 @@ def test_a_malformed_unknown_name_is_one_mistake_reported_once(write):
         """
     )
     assert failing("validate", path) == [
-        f"{path}:3:10: initial: unknown state '[/]'",
+        f"{path}:3:10: initial: unknown state '[/]'; states: GoBack",
         f"{path}:8:29: states.GoBack.transitions[0].to: unknown state 'Go Back' "
         "(did you mean 'GoBack'?)",
-        f"{path}:9:29: states.GoBack.transitions[1].to: unknown state '[/]'",
+        f"{path}:9:29: states.GoBack.transitions[1].to: unknown state '[/]'; states: GoBack",
     ]
     assert failing("validate", tree) == [
         f"{tree}:5:54: tree.children[0].subtree: unknown subtree '[S]'"
