@@ -21,8 +21,10 @@ from ..expressions import suggest
 from ..loader import paused_gc
 from .base import CHECKS, Findings
 from .bt_checks import check_bt
+from .commands import check_commands
 from .fsm_checks import check_fsm
 from .subtrees import check_subtrees
+from .timers import check_timers
 from .usage import check_usage
 
 __all__ = ["CHECKS", "analyze", "check_names"]
@@ -45,6 +47,8 @@ def _analyze(behavior: ir.Behavior, ignore: Iterable[str]) -> list[Diagnostic]:
         check_fsm(behavior, found)
     if behavior.tree is not None:
         check_bt(behavior, found)
+    check_timers(behavior, found)
+    check_commands(behavior, found)
     check_usage(behavior, found)
     check_subtrees(behavior, found)
     silenced = set(ignore) | set(behavior.ignore)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import ast
 import functools
+from collections.abc import Iterator
 
 from .. import ir
 from ..errors import Diagnostic
@@ -18,6 +19,8 @@ CHECKS: dict[str, str] = {
     "final-has-exit": "FSM: a state declared `final: true` that a transition can leave",
     "shadowed-transition": "an earlier transition (or a leaf's failure) always fires first",
     "never-true": "a condition that can never hold",
+    "timer-equality": "a timer compared with `==` or `!=` to a time it never lands on",
+    "command-beyond-limit": "a constant drive command beyond the robot's speed limit",
     "unused-constant": "a constant no expression uses",
     "unused-variable": "a variable (behavior-wide, or set by a hook or transition) nothing reads",
     "unreachable-child": "BT: a child its composite can never tick",
@@ -52,6 +55,18 @@ class Findings:
             found = intervals.dnf(expr.tree)
             self._dnf[id(expr)] = found
         return found
+
+
+def parts(behavior: ir.Behavior) -> Iterator[ir.Behavior]:
+    """The behavior, then its states' trees and its machine leaves, each with its own source
+    map (a part's paths are its own): for the checks that look inside them."""
+    yield behavior
+    for state in behavior.fsm.states if behavior.fsm is not None else ():
+        if state.tree is not None:
+            yield from parts(state.tree)
+    for node in behavior.nodes():
+        if node.params.get("machine") is not None:
+            yield from parts(node.params["machine"])
 
 
 def quote(expr: Expr) -> str:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import re
 
 from .. import hierarchy, ir
+from ..library import TIMER
 from . import intervals
 from .base import Findings, quote
 from .outcomes import FAILURE, RUNNING, SUCCESS, Inference, infer
@@ -100,6 +101,7 @@ def _transitions(fsm: ir.Fsm, state: ir.State, dt: float, out: Findings) -> list
     """Warn about the state's dead transitions; return those that can fire."""
     alive, earlier = [], []
     known = _known(fsm, state, dt, out) if state.transitions else {}
+    outer = _outer(fsm, state, out) if state.transitions else []
     for position, tr in enumerate(state.transitions):
         d = _dnf(tr, known, out)
         where = (*tr.path, "when")
@@ -110,29 +112,69 @@ def _transitions(fsm: ir.Fsm, state: ir.State, dt: float, out: Findings) -> list
                 f"{quote(tr.condition)} can never be true{_because(state, tr, dt, out)}, so "
                 f"the transition to {tr.target_name} never fires",
             )
+            earlier.append(tr)
+            continue
+        firsts = [d for _, _, d in outer] + [_dnf(t, known, out) for t in earlier]
+        culprit = intervals.pre_empted(d, firsts, dt)
+        if culprit is None:
+            alive.append(tr)
+        elif culprit < len(outer):
+            owner, first, _ = outer[culprit]
+            out.warn(
+                "shadowed-transition", where, _outer_message(state, position, tr, owner, first)
+            )
         else:
-            culprit = intervals.pre_empted(d, [_dnf(t, known, out) for t in earlier], dt)
-            if culprit is None:
-                alive.append(tr)
+            first = earlier[culprit - len(outer)]
+            first_dnf = _dnf(first, known, out)
+            if intervals.always_true(first_dnf):
+                why = "is always true"
+            elif intervals.true_at_entry(first_dnf):
+                why = "holds at t = 0, so it fires at the first check after entry"
             else:
-                first = earlier[culprit]
-                first_dnf = _dnf(first, known, out)
-                if intervals.always_true(first_dnf):
-                    why = "is always true"
-                elif intervals.true_at_entry(first_dnf):
-                    why = "holds at t = 0, so it fires at the first check after entry"
-                else:
-                    why = "always fires first"
-                # Numbered from 1 in the state, as `graph` numbers them.
-                out.warn(
-                    "shadowed-transition",
-                    where,
-                    f"transition {position + 1} ({quote(tr.condition)} → {tr.target_name}) "
-                    f"never fires: transition {state.transitions.index(first) + 1} "
-                    f"({quote(first.condition)} → {first.target_name}) {why}",
-                )
+                why = "always fires first"
+            # Numbered from 1 in the state, as `graph` numbers them.
+            out.warn(
+                "shadowed-transition",
+                where,
+                f"transition {position + 1} ({quote(tr.condition)} → {tr.target_name}) "
+                f"never fires: transition {state.transitions.index(first) + 1} "
+                f"({quote(first.condition)} → {first.target_name}) {why}",
+            )
         earlier.append(tr)
     return alive
+
+
+# What a condition means in one state only: its timer, a compound state's done/outcome, a
+# tree state's tree_status. The same text in an enclosing state says something else.
+_PER_STATE = frozenset({TIMER, *hierarchy.NAMES, hierarchy.TREE_STATUS})
+
+
+def _outer(
+    fsm: ir.Fsm, state: ir.State, out: Findings
+) -> list[tuple[ir.State, ir.Transition, intervals.Dnf]]:
+    """The enclosing states' transitions, in the order they are checked (outermost first,
+    all before the state's own), that can pre-empt the state's: only those whose condition
+    means the same in the child, so no per-state name and no draw (a draw is a new number
+    at each check). Such a condition holds whenever one it is implied by does, and it is
+    checked first on every tick on which the child's is (``true`` fires at once)."""
+    return [
+        (s, tr, out.dnf(tr.condition))
+        for s in fsm.chain(state.index)[:-1]
+        for tr in s.transitions
+        if not tr.condition.draws and not (tr.condition.names & _PER_STATE)
+    ]
+
+
+def _outer_message(
+    state: ir.State, position: int, tr: ir.Transition, owner: ir.State, first: ir.Transition
+) -> str:
+    return (
+        f"transition {position + 1} of {state.display} ({quote(tr.condition)} → "
+        f"{tr.target_name}) never fires: {owner.display}'s transition "
+        f"{owner.transitions.index(first) + 1} ({quote(first.condition)} → "
+        f"{first.target_name}) is checked first and holds whenever it does (an enclosing "
+        "state's transitions come first)"
+    )
 
 
 def _reachability(fsm: ir.Fsm, live: dict[int, list[ir.Transition]], out: Findings) -> None:

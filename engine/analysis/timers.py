@@ -1,0 +1,98 @@
+"""A timer compared for equality: `t == GO_BACK_TIME`. The state's or leaf's timer ``t``
+counts 0, dt, 2dt, ... as a running sum in floating point (``t += dt`` each tick), the run's
+``time`` as k × dt; a constant neither lands on exactly is (almost) never equal to it, so
+`==` never holds and `!=` always does. Only a comparison of the bare name with a constant
+is judged, and only when no tick can be shown to land on it: `t == 1` at dt = 0.5 is fine.
+"""
+
+from __future__ import annotations
+
+import ast
+import functools
+import math
+from collections.abc import Iterator
+
+from .. import ir
+from ..expressions import Expr
+from ..library import SIM_TIME, TIMER
+from ..loader import PathKey
+from .base import Findings, parts, quote
+
+MAX_STEPS = 100_000  # a constant further away than this many ticks is not judged
+
+_WHO = {TIMER: "the timer t", SIM_TIME: "time"}
+_HOW = {TIMER: "as a running sum in floating point", SIM_TIME: "each computed as k × dt"}
+
+
+def check_timers(behavior: ir.Behavior, out: Findings) -> None:
+    for part in parts(behavior):
+        found = out if part is behavior else Findings(part)
+        for where, cond in _conditions(part):
+            for name, op, value in _equalities(cond.tree):
+                if _reached(name, value, behavior.dt):
+                    continue
+                never = op == "=="
+                found.warn(
+                    "timer-equality",
+                    where,
+                    f"{quote(cond)}: {_WHO[name]} never equals {value:g} exactly (it takes "
+                    f"the values 0, dt, 2dt, … with dt = {behavior.dt:g}, {_HOW[name]}), so `{op}` "
+                    f"{'never' if never else 'always'} holds; compare with "
+                    f"{'`>=` or `>`' if never else '`<` or `<=`'}",
+                )
+        if found is not out:
+            out.items += [d for d in found.items if d not in out.items]
+
+
+def _conditions(behavior: ir.Behavior) -> Iterator[tuple[PathKey, Expr]]:
+    """Transitions' conditions, and leaves' failure, success and when (once per leaf
+    definition)."""
+    if behavior.fsm is not None:
+        for state in behavior.fsm.states:
+            yield from (((*tr.path, "when"), tr.condition) for tr in state.transitions)
+    seen = set()
+    for node in behavior.leaves():
+        for key in ("failure", "success", "when"):
+            cond, where = getattr(node, key), (*node.definition_path, key)
+            if cond is not None and where not in seen:
+                seen.add(where)
+                yield where, cond
+
+
+def _equalities(tree: ast.expr) -> Iterator[tuple[str, str, float]]:
+    """(timer name, `==` or `!=`, constant) for each such comparison in the condition."""
+    for node in ast.walk(tree):
+        if not isinstance(node, ast.Compare):
+            continue
+        left = node.left
+        for op, right in zip(node.ops, node.comparators, strict=True):
+            if isinstance(op, ast.Eq | ast.NotEq):
+                found = _timer_and_constant(left, right) or _timer_and_constant(right, left)
+                if found is not None:
+                    yield found[0], "==" if isinstance(op, ast.Eq) else "!=", found[1]
+            left = right
+
+
+def _timer_and_constant(name: ast.expr, value: ast.expr) -> tuple[str, float] | None:
+    if not (isinstance(name, ast.Name) and name.id in _WHO):
+        return None
+    if not isinstance(value, ast.Constant) or isinstance(value.value, bool | str):
+        return None
+    number = float(value.value)
+    # A negative one is never-true's (the timer's); one not finite is no time at all.
+    return (name.id, number) if math.isfinite(number) and number >= 0 else None
+
+
+@functools.lru_cache(maxsize=256)
+def _reached(name: str, value: float, dt: float) -> bool:
+    """Whether some check sees the timer exactly at ``value`` (True when not judged)."""
+    steps = value / dt
+    if steps > MAX_STEPS:
+        return True
+    if name == SIM_TIME:
+        k = round(steps)
+        return any(j * dt == value for j in (k - 1, k, k + 1) if j >= 0)
+    t = 0.0
+    while t < value:  # the generated code's own sum
+        t += dt
+    return t == value
