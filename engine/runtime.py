@@ -15,6 +15,16 @@ the controller is as it was: the tick can be retried. A failure inside the behav
 own code (``sqrt(-1)``, an extension function's) is a SimulationError located at the
 expression, as in the simulator; it ends the generator, so every later tick raises
 ControllerFailed.
+
+One clock: the behavior's time is the tick count times the file's ``sim.dt``, as in the
+simulator, so ``t``, ``time``, ``timeout``, ``delay`` and ``cooldown`` all count ticks.
+The host's ``time`` is only checked (finite, not going backwards) and compared with that
+clock: when they part by more than half a ``dt`` (the host ticks at another rate than
+``sim.dt``), a ClockWarning says so, once.
+
+The host reads and sets the file's own ``variables:`` between ticks (``get``/``set``,
+the blackboard of py_trees and BT.CPP): the generator answers a ``send`` at a second
+``yield`` after the tick's, so a tick costs one ``is not None`` test for it.
 """
 
 from __future__ import annotations
@@ -22,18 +32,20 @@ from __future__ import annotations
 import math
 import numbers
 import random
+import warnings
 from collections.abc import Callable, Mapping
 from typing import NoReturn, Protocol
 
 from .compile import CompiledBehavior, compile_behavior, contract
-from .compile.base import bind_functions, compile_source
+from .compile.base import bind_functions, compile_source, variables_init
 from .errors import UsageError
+from .expressions import suggest
 from .inputs import api_names
 from .ir import Behavior
 from .library import BOOL, EXTENSION_SENSORS, SENSORS
 from .options import is_bool
 
-__all__ = ["Controller", "ControllerFailed", "Robot"]
+__all__ = ["ClockWarning", "Controller", "ControllerFailed", "Robot"]
 
 
 class Robot(Protocol):
@@ -48,11 +60,24 @@ STATUS_NAMES = ("RUNNING", "SUCCESS", "FAILURE")
 class ControllerFailed(UsageError):
     """A tick of a Controller whose behavior failed in an earlier tick (a SimulationError,
     or an interrupt in the middle of a tick): its state cannot be trusted, so it refuses
-    every later tick. ``time`` is when it failed; make a new Controller to go on."""
+    every later tick. ``time`` is when it failed, on the behavior's clock (ticks × ``sim.dt``);
+    ``reset()`` it, or make a new Controller, to go on."""
 
     def __init__(self, time: float, cause: str) -> None:
         self.time = time
-        super().__init__(f"this controller failed at t = {time!r} s ({cause}); make a new one")
+        super().__init__(
+            f"this controller failed at t = {time!r} s ({cause}); reset() it or make a new one"
+        )
+
+
+class ClockWarning(UserWarning):
+    """The host's clock has parted from the behavior's (ticks × ``sim.dt``) by more than
+    half a tick: the host ticks at another rate than the file's ``sim.dt``."""
+
+
+# The generated code's names for what the host sends between ticks (no behavior's local
+# ends in "host_").
+_SENT, _NAME, _VALUE = "sent_host_", "n_host_", "x_host_"
 
 
 class Controller:
@@ -63,8 +88,10 @@ class Controller:
     >>> controller.status  # a tree's root status after that tick: RUNNING, SUCCESS, ...
 
     Each tick reads the sensors the behavior uses from the robot's attributes, runs the
-    behavior once (timers advance by the file's ``sim.dt`` per tick) and calls
-    ``robot.set_velocity(linear, angular)`` with the unclamped command.
+    behavior once and calls ``robot.set_velocity(linear, angular)`` with the unclamped
+    command. Every timer counts ticks: the behavior's time is ``ticks × sim.dt`` (as in
+    the simulator), whatever ``time`` the host passes. ``get``/``set``/``variables``
+    reach the file's ``variables:`` between ticks; ``reset`` starts over.
     """
 
     def __init__(self, behavior: Behavior | CompiledBehavior, seed: int = 0) -> None:
@@ -73,34 +100,42 @@ class Controller:
         )
         self.compiled = compiled
         self.names: list[str] = compiled.names
-        self.status = "RUNNING"
         # The robot attributes each tick reads.
         self.sensors: tuple[str, ...] = tuple(s for s in SENSORS if s in compiled.sensors_read)
-        extension = [s for s in self.sensors if s in EXTENSION_SENSORS]
-        active, status = contract.outputs(compiled)
-        lines = _read_lines(self.sensors)
-        lines += ["def controller(box):"]
-        lines += [f"    {name} = {value}" for name, value in contract.SENSOR_DEFAULTS.items()]
-        # Extension sensors have no neutral value: the first tick's reading is read before
-        # the initial state's on_enter, which may use it.
-        lines += [f"    {name} = box[1][{self.sensors.index(name)}]" for name in extension]
-        lines += ["    " + line for line in contract.setup_lines(compiled)]
-        lines += ["    while True:", f"        {contract.TIME} = box[0]"]
-        lines += [f"        {', '.join(self.sensors)}, = box[1]"] if self.sensors else []
-        lines += ["        " + line for line in compiled.tick]
-        lines += [f"        yield {active}, {status}, {', '.join(contract.COMMAND)}"]
-        namespace: dict[str, object] = bind_functions(compiled, random.Random(seed))
-        namespace.update(fn_inf=math.inf, as_bool=_as_bool, as_number=_as_number)
+        # The file's own variables (an included file's are its own, reached by remap).
+        public = [a for a in compiled.behavior.variables if a.local == f"var_{a.name}"]
+        self._variables: dict[str, int] = {a.name: i for i, a in enumerate(public)}
+        self._kinds = tuple(compiled.behavior.local_kinds.get(a.local) for a in public)
+        self._dt = compiled.behavior.dt
+        self._seed = seed
         self._filename = f"<controller:{compiled.name}>"
-        source = "\n".join(lines) + "\n"
+        source = _controller_source(compiled, self.sensors, [a.local for a in public])
         contract.register_source(self._filename, source)
+        self._rng = random.Random(seed)
+        namespace: dict[str, object] = bind_functions(compiled, self._rng)
+        namespace.update(fn_inf=math.inf, as_bool=_as_bool, as_number=_as_number)
         exec(compile_source(source, self._filename, compiled.behavior), namespace)
+        # (Initial values are constant: validation folds them to a number or true/false.)
+        self._initial = tuple(eval(a.expr.source, namespace) for a in public)
         self._read: Callable = namespace["read"]  # type: ignore[assignment]
-        self._box: list = [0.0, ()]
-        self._active = compiled.initial_active
-        self._last = -math.inf  # the previous tick's time
+        self._controller: Callable = namespace["controller"]  # type: ignore[assignment]
+        self.reset()
+
+    def reset(self) -> None:
+        """Start over, as a new Controller of the same behavior and seed would (a failed
+        one too): the initial state, the variables at their initial values, no ticks
+        yet, draws from the seed again. No ``on_exit`` or ``on_halt`` runs, and the robot
+        is not commanded: stop it yourself. The next tick is the behavior's t = 0."""
+        self.status = "RUNNING"
+        self._rng.seed(self._seed)
+        self._ticks = 0
+        self._box: list = [0.0, (), []]  # time, sensor values, variables set before a tick
+        self._active = self.compiled.initial_active
+        self._last = -math.inf  # the host's previous time
+        self._origin: float | None = None  # the host's time at behavior time 0
+        self._slack = self._dt / 2  # (inf once the clocks' parting has been warned of)
         self._failed: tuple[float, str] | None = None  # when and why a tick failed
-        self._gen = namespace["controller"](self._box)  # type: ignore[operator]
+        self._gen = self._controller(self._box)
 
     @classmethod
     @api_names
@@ -122,36 +157,113 @@ class Controller:
         behavior = validate_file(path, options.override_texts(overrides) or None)
         return cls(behavior, seed=behavior.seed if seed is None else seed)
 
-    def tick(self, robot: Robot, time: float = 0.0) -> str:
+    @property
+    def time(self) -> float:
+        """The behavior's clock: ticks so far × ``sim.dt`` (the next tick's ``time``)."""
+        return self._ticks * self._dt
+
+    def tick(self, robot: Robot, time: float | None = None) -> str:
         """Read the robot's sensors, run one tick, command the robot; returns what is active.
 
-        A bad time or sensor value, or a missing sensor or ``set_velocity``, is a
-        UsageError before anything changes (the tick can be retried); an error the
-        robot raises while being read or commanded is passed on as it is, the controller
-        unchanged. A failure in the behavior's code is a SimulationError, and every later
-        tick a ControllerFailed."""
+        The tick is the behavior's ``ticks × sim.dt`` seconds. ``time``, the host's
+        clock, is checked: a finite number of seconds, not before the previous tick's;
+        when it parts from the behavior's clock by more than half a ``dt`` a ClockWarning
+        says so, once. A bad time or sensor value, or a missing sensor or
+        ``set_velocity``, is a UsageError before anything changes (the tick can be
+        retried); an error the robot raises while being read or commanded is passed on as
+        it is, the controller unchanged. A failure in the behavior's code is a
+        SimulationError, and every later tick a ControllerFailed."""
         if self._failed is not None:
             raise ControllerFailed(*self._failed)
-        if time.__class__ is not float or not self._last <= time < math.inf:
+        if time is not None and (time.__class__ is not float or not self._last <= time < math.inf):
             time = self._checked_time(time)
         try:
             command, values = self._read(robot)
         except AttributeError as exc:
             self._missing(robot, exc)
-        box = self._box
-        box[0], box[1] = time, values
+        box, now = self._box, self._ticks * self._dt
+        box[0], box[1] = now, values
         try:
             active, status, linear, angular = next(self._gen)
         except BaseException as exc:  # (an interrupt, too, in the middle of the tick)
-            self._failed = (time, str(exc) or type(exc).__name__)
+            self._failed = (now, str(exc) or type(exc).__name__)
             if not isinstance(exc, ArithmeticError | ValueError):
                 raise
-            error = contract.runtime_error(self.compiled, self._filename, time, self._active, exc)
+            error = contract.runtime_error(self.compiled, self._filename, now, self._active, exc)
             raise error from None
-        self._last, self._active = time, active
+        self._ticks += 1
+        self._active = active
         self.status = STATUS_NAMES[status]
+        if time is not None:
+            self._last = time
+            if self._origin is None:
+                self._origin = time - now
+            elif abs(time - self._origin - now) > self._slack:
+                self._warn_clock(time - self._origin, now)
         command(linear, angular)
         return self.names[active] if active >= 0 else ""
+
+    def _warn_clock(self, elapsed: float, now: float) -> None:
+        """The ClockWarning, once: the host's rate and the file's, from the ticks so far."""
+        self._slack = math.inf
+        period = elapsed / (self._ticks - 1) if self._ticks > 1 else 0.0
+        ticks = self._ticks - 1
+        warnings.warn(
+            f"time: the host's clock ({elapsed:.6g} s since the first tick) has"
+            f" parted from the behavior's ({ticks} tick{'s' * (ticks != 1)} × sim.dt ="
+            f" {now:.6g} s): the host ticks every {period:.6g} s on average, the file's"
+            f" sim.dt is {self._dt:.6g} s; every timer (t, time, timeout, delay, cooldown)"
+            " counts ticks × sim.dt, so set sim.dt to the host's period",
+            ClockWarning,
+            stacklevel=3,
+        )
+
+    @property
+    def variables(self) -> dict[str, object]:
+        """The file's variables and their values now (a new dict at each read)."""
+        return dict(zip(self._variables, self._values(), strict=True))
+
+    def get(self, name: str) -> object:
+        """The value of the file's variable ``name`` now."""
+        return self._values()[self._index(name)]
+
+    def set(self, name: str, value: object) -> None:
+        """Set the file's variable ``name`` between ticks (before the first tick: before
+        the initial state's ``on_enter``). The value must be of the variable's type (a
+        number, or true/false), else a UsageError and nothing changes."""
+        index = self._index(name)
+        what = f"variables.{name}"
+        value = _as_bool(what, value) if self._kinds[index] == BOOL else _as_number(what, value)
+        if self._ticks == 0:
+            self._box[2].append((index, value))
+        else:
+            self._gen.send(((index, value),))
+
+    def _index(self, name: object) -> int:
+        if self._failed is not None:
+            raise ControllerFailed(*self._failed)
+        index = self._variables.get(name) if isinstance(name, str) else None
+        if index is None:
+            if not self._variables:
+                raise UsageError(f"variables.{name}: unknown: the behavior has no variables")
+            known = ", ".join(self._variables)
+            raise UsageError(
+                f"variables.{name}: unknown variable{suggest(str(name), self._variables)};"
+                f" the behavior's: {known}"
+            )
+        return index
+
+    def _values(self) -> tuple:
+        """The variables' values: asked of the generator after a tick; before the first,
+        what ``set`` gave, else the initial value."""
+        if self._failed is not None:
+            raise ControllerFailed(*self._failed)
+        if self._ticks:
+            return self._gen.send(())
+        values = list(self._initial)
+        for index, value in self._box[2]:
+            values[index] = value
+        return tuple(values)
 
     def _checked_time(self, time: object) -> float:
         """``time`` as a float, or a UsageError: a finite number of seconds, not before the
@@ -185,6 +297,47 @@ class Controller:
         raise exc
 
 
+def _controller_source(
+    compiled: CompiledBehavior, sensors: tuple[str, ...], variables: list[str]
+) -> str:
+    """``read(robot)`` and the generator ``controller(box)``: the set-up (the variables
+    the host set before the first tick applied before the initial state's entry), then
+    per tick the tick and a ``yield`` of its outputs; a ``send`` after it sets variables
+    and gets their values, at a second ``yield``, until the next tick's ``next``."""
+    extension = [s for s in sensors if s in EXTENSION_SENSORS]
+    active, status = contract.outputs(compiled)
+    lines = _read_lines(sensors)
+    lines += ["def controller(box):"]
+    lines += [f"    {name} = {value}" for name, value in contract.SENSOR_DEFAULTS.items()]
+    # Extension sensors have no neutral value: the first tick's reading is read before
+    # the initial state's on_enter, which may use it.
+    lines += [f"    {name} = box[1][{sensors.index(name)}]" for name in extension]
+    setup = contract.setup_lines(compiled)
+    # Every compiled init starts with variables_init's lines: the host's values go after.
+    split = len(setup) - len(compiled.init) + len(variables_init(compiled.behavior).lines)
+    lines += ["    " + line for line in setup[:split]]
+    lines += ["    " + line for line in _set_lines("box[2]", variables)]
+    lines += ["    " + line for line in setup[split:]]
+    lines += ["    while True:", f"        {contract.TIME} = box[0]"]
+    lines += [f"        {', '.join(sensors)}, = box[1]"] if sensors else []
+    lines += ["        " + line for line in compiled.tick]
+    lines += [f"        {_SENT} = yield {active}, {status}, {', '.join(contract.COMMAND)}"]
+    lines += [f"        while {_SENT} is not None:"]
+    lines += ["            " + line for line in _set_lines(_SENT, variables)]
+    lines += [f"            {_SENT} = yield ({''.join(v + ', ' for v in variables)})"]
+    return "\n".join(lines) + "\n"
+
+
+def _set_lines(pairs: str, variables: list[str]) -> list[str]:
+    """Assign each (index, value) of ``pairs`` to the variable of that index."""
+    if not variables:
+        return []
+    lines = [f"for {_NAME}, {_VALUE} in {pairs}:"]
+    for i, local in enumerate(variables):
+        lines.append(f"    {'if' if i == 0 else 'elif'} {_NAME} == {i}: {local} = {_VALUE}")
+    return lines
+
+
 def _read_lines(sensors: tuple[str, ...]) -> list[str]:
     """``read(robot)``: the actuator and the sensors' values, each checked by one type
     test (and a NaN test for numbers) on the way of right values; anything else goes to
@@ -193,29 +346,30 @@ def _read_lines(sensors: tuple[str, ...]) -> list[str]:
     for name in sensors:
         lines.append(f"    {name} = robot.{name}")
         if SENSORS[name].type == BOOL:
-            lines.append(f"    if {name}.__class__ is not bool: {name} = as_bool({name!r}, {name})")
+            check = f"as_bool('robot.{name}', {name})"
+            lines.append(f"    if {name}.__class__ is not bool: {name} = {check}")
         else:
             test = f"{name}.__class__ is not float or {name} != {name}"
-            lines.append(f"    if {test}: {name} = as_number({name!r}, {name})")
+            lines.append(f"    if {test}: {name} = as_number('robot.{name}', {name})")
     lines.append(f"    return robot.set_velocity, ({''.join(n + ', ' for n in sensors)})")
     return lines
 
 
-def _as_bool(name: str, value: object) -> bool:
+def _as_bool(what: str, value: object) -> bool:
     """A bool sensor's value: True or False (numpy's too), or the whole numbers 0 and 1."""
     if is_bool(value):
         return bool(value)
     if isinstance(value, numbers.Integral) and value in (0, 1):
         return bool(value)
-    _refuse(f"robot.{name}", "true or false", value)
+    _refuse(what, "true or false", value)
 
 
-def _as_number(name: str, value: object) -> float:
+def _as_number(what: str, value: object) -> float:
     """A number sensor's value: a real number (numpy's too), not NaN; inf is a reading
     (no wall in range)."""
     if not is_bool(value) and isinstance(value, numbers.Real) and not math.isnan(value):
         return float(value)
-    _refuse(f"robot.{name}", "a number", value)
+    _refuse(what, "a number", value)
 
 
 def _refuse(what: str, wanted: str, value: object) -> NoReturn:

@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 from roombactl.engine.errors import RoombactlError, SimulationError, UsageError
-from roombactl.engine.runtime import Controller, ControllerFailed
+from roombactl.engine.runtime import ClockWarning, Controller, ControllerFailed
 
 FSM = "behaviors/fsm.yaml"  # reads bumper
 
@@ -120,14 +120,17 @@ def test_after_a_failure_in_the_behavior_every_tick_says_the_controller_failed(w
     controller = Controller.from_file(path)
     with pytest.raises(SimulationError, match=r"sqrt\(-1.0\): the argument must not be negative"):
         controller.tick(Robot(), 0.5)
+    # The time is the behavior's clock, ticks × sim.dt: its first tick is t = 0, whatever
+    # the host's clock says (it said the host's 0.5 s when the clocks were mixed).
     for time in (0.5, 1.0):
         with pytest.raises(ControllerFailed) as info:
             controller.tick(Robot(), time)
         assert isinstance(info.value, RoombactlError)
         assert str(info.value) == (
-            "this controller failed at t = 0.5 s (sqrt(-1.0): the argument must not be negative); make a new one"
+            "this controller failed at t = 0.0 s (sqrt(-1.0): the argument must not be negative);"
+            " reset() it or make a new one"
         )
-        assert info.value.time == 0.5
+        assert info.value.time == 0.0
 
 
 @pytest.mark.parametrize(
@@ -158,16 +161,16 @@ def test_a_number_sensor_must_be_a_number(value, got):
     controller = Controller.from_file("behaviors/roomba-bt.yaml")
     sensors = dict(bumper_left=False, bumper_right=False, wall_distance=value)
     with pytest.raises(UsageError) as info:
-        controller.tick(Robot(**sensors), 0.0)
+        controller.tick(Robot(**sensors))
     assert str(info.value) == f"robot.wall_distance: expected a number, got {got}"
     for good in (math.inf, 3, np.float64(0.5)):  # inf: no wall in range
         sensors["wall_distance"] = good
-        controller.tick(Robot(**sensors), 0.0)
+        controller.tick(Robot(**sensors))
 
 
 @pytest.mark.parametrize(
     ("time", "got"),
-    [("0", "str '0'"), (math.nan, "float nan"), (math.inf, "float inf"), (None, "None")],
+    [("0", "str '0'"), (math.nan, "float nan"), (math.inf, "float inf"), (True, "bool True")],
 )
 def test_the_time_must_be_a_finite_number_of_seconds(time, got):
     controller = Controller.from_file(FSM)
@@ -181,7 +184,8 @@ def test_the_time_must_be_a_finite_number_of_seconds(time, got):
 def test_the_time_must_not_go_backwards():
     controller, robot = Controller.from_file(FSM), Robot()
     controller.tick(robot, 1.0)
-    controller.tick(robot, 1.0)  # the same time again is fine (tick(robot) is always 0)
+    with pytest.warns(ClockWarning):  # the same time again is allowed, but not a step of dt
+        controller.tick(robot, 1.0)
     with pytest.raises(UsageError) as info:
         controller.tick(robot, 0.5)
     assert str(info.value) == (

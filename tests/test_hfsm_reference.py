@@ -33,7 +33,7 @@ def compare(text: str, ticks: int, seed: int = 0) -> list[str]:
     paths = []
     for k in range(ticks):
         robot.bumper = bumps.random() < 0.15
-        got = controller.tick(robot, 0.0)
+        got = controller.tick(robot)  # (no host clock to compare)
         want = reference.tick(robot.bumper)
         assert (k, got, robot.command) == (k, want, (reference.v, reference.w))
         status = {None: "RUNNING", "success": "SUCCESS", "failure": "FAILURE"}
