@@ -39,7 +39,7 @@ if TYPE_CHECKING:
         UsageError,
     )
     from roombactl.engine.library import ExtensionError, Function, Sensor
-    from roombactl.engine.runtime import Controller, ControllerFailed, Robot
+    from roombactl.engine.runtime import ClockWarning, Controller, ControllerFailed, Robot
     from roombactl.sim.api import (
         Comparison,
         Prepared,
@@ -69,7 +69,9 @@ _LAZY = {
     "Sweep": "roombactl.sim.sweep",
     "OutputError": "roombactl.sim.outputs",
     "TestReport": "roombactl.sim.specs.command",
-    **dict.fromkeys(["Controller", "ControllerFailed", "Robot"], "roombactl.engine.runtime"),
+    **dict.fromkeys(
+        ["ClockWarning", "Controller", "ControllerFailed", "Robot"], "roombactl.engine.runtime"
+    ),
     **dict.fromkeys(["ExtensionError", "Function", "Sensor"], "roombactl.engine.library"),
     **dict.fromkeys(
         ["BehaviorFileError", "Diagnostic", "RoombactlError", "SimulationError", "UsageError"],
@@ -79,6 +81,7 @@ _LAZY = {
 
 __all__ = [  # the public API: tests/test_api.py checks it matches _LAZY
     "BehaviorFileError",
+    "ClockWarning",
     "Comparison",
     "Controller",
     "ControllerFailed",
