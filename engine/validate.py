@@ -649,7 +649,7 @@ def _decimal_comma(err: dict, path: PathKey, node: Any, source: SourceMap) -> Di
     whole = whole or str(value)
     return source.diagnostic(
         at,
-        f"a comma is not a decimal point: write {whole}.{digits}, not {whole},{digits}"
+        f"'{whole},{digits}': a comma is not a decimal point; write {whole}.{digits}"
         f" (inside a YAML {{...}} a comma ends the value, and {digits} is read as a key)",
     )
 

@@ -156,9 +156,9 @@ def test_decimal_comma_in_a_flow_mapping_is_said_at_the_number(write):
         ["6", "36"],
     ]
     assert messages(path) == [
-        "states.A.drive.linear: a comma is not a decimal point: write -0.1, not -0,1 (inside"
+        "states.A.drive.linear: '-0,1': a comma is not a decimal point; write -0.1 (inside"
         " a YAML {...} a comma ends the value, and 1 is read as a key)",
-        "states.A.drive.angular: a comma is not a decimal point: write 2.5, not 2,5 (inside"
+        "states.A.drive.angular: '2,5': a comma is not a decimal point; write 2.5 (inside"
         " a YAML {...} a comma ends the value, and 5 is read as a key)",
     ]
 
