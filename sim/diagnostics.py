@@ -1,13 +1,17 @@
 """Run diagnostics: behavior faults seen while a simulation runs, each with its time window.
 
 - stuck: the bumper stays pressed for 2 s or more, or the robot stays within 1 cm for
-  5 s while it is commanded to move;
+  5 s while it is commanded to move: every pose sampled at a block end in the last 5 s
+  is within 1 cm of the first of them (a robot that drives a circle and comes back is
+  not stuck), and |v| was above min_command at every one of them;
 - chattering: 5 or more transitions per simulated second, sustained for a second;
 - restart-loop: a BT root that finishes on every tick for 1 s or more (two ticks at least);
 - never-entered: states or leaves the run never entered.
 
 never-entered is about the whole run (WHOLE_RUN): it has no time of its own, where the
-others each have a window.
+others each have a window. Windows of one check that overlap or touch are one episode
+(merged in ``finish``); an episode is "in" the states or leaves active at its block ends,
+the one active at most of them first (its ``name``, and where it is located).
 
 They cost nothing per step: the detector is a block hook (called every 0.25 s of
 simulated time with the loop's counters) plus the entry counts the run keeps anyway.
@@ -17,7 +21,8 @@ Window ends are therefore known to the block (0.25 s); press starts are exact.
 from __future__ import annotations
 
 import math
-from collections import deque
+from bisect import bisect_left, bisect_right
+from collections import Counter, deque
 from collections.abc import Callable
 from dataclasses import dataclass, fields
 from typing import TYPE_CHECKING
@@ -33,6 +38,8 @@ if TYPE_CHECKING:
 # The faults that are about the whole run, not a window in it: their "start" and "end"
 # are the run's, and no instant shows them (a spec's counterexample replays the whole run).
 WHOLE_RUN = frozenset({"never-entered"})
+
+MAX_NAMES = 3  # states or leaves an episode's message names (then "and N more")
 
 
 @dataclass(frozen=True)
@@ -175,14 +182,17 @@ class RunDiagnostics:
         self.press: _Window | None = None
         self.press_at = -1
         self.press_steps = th.stuck_press / dt
-        # stuck: no motion, the net displacement over the last stuck_window, from poses
-        # sampled at block ends, while commanded on every sample since
+        # stuck: no motion, every pose sampled at block ends over the last stuck_window
+        # within stuck_distance of the first, while commanded on every sample since
         self.poses: deque[tuple[int, float, float]] = deque()
         self.idle_at = 0  # last block end at which the robot was not commanded to move
         self.still_steps = round(th.stuck_window / dt)
         self.near2 = th.stuck_distance**2
         self.min_command = th.min_command
         self.still: _Window | None = None
+        # the active state or leaf at every block end, which names an episode
+        self.block_done: list[int] = []
+        self.block_active: list[int] = []
         # chattering: the count at every block where it changed, over one rate window
         self.is_bt = kind == "bt"
         self.last_count = 0
@@ -202,6 +212,8 @@ class RunDiagnostics:
         # Called every 0.25 s of simulated time: the common case (no press, moving, no
         # new transition) touches a handful of attributes and returns.
         done, x, y = s.done, s.x, s.y
+        self.block_done.append(done)
+        self.block_active.append(s.active)
         if s.bumper or self.press is not None:
             self._bumper(s)
         poses = self.poses
@@ -212,7 +224,15 @@ class RunDiagnostics:
         if not abs(s.v) > self.min_command:
             self.idle_at = done
         then, x0, y0 = poses[0]
-        if then <= start and then >= self.idle_at and (x - x0) ** 2 + (y - y0) ** 2 < self.near2:
+        near2 = self.near2
+        # The net displacement first: it rules out a moving robot at no extra cost; only
+        # a robot back near where it was checks the poses between.
+        if (
+            then <= start
+            and then >= self.idle_at
+            and (x - x0) ** 2 + (y - y0) ** 2 < near2
+            and all((px - x0) ** 2 + (py - y0) ** 2 < near2 for _, px, py in poses)
+        ):
             self._stuck_still(s, then)
         elif self.still is not None:
             self._close_still()
@@ -316,7 +336,8 @@ class RunDiagnostics:
             self._close_chatter()
         if self.loop is not None:
             self._close_loop()
-        out = [self._render(w) for w in sorted(self.found, key=lambda w: (w.start, w.check))]
+        episodes = sorted(_merged(self.found), key=lambda w: (w.start, w.check))
+        out = [self._render(w) for w in episodes]
         end = round(result.sim_time, 6)
         for i, name in enumerate(result.names):
             if result.is_leaf[i] and result.entries[i] == 0:
@@ -341,15 +362,29 @@ class RunDiagnostics:
             found["located"] = line.render()
         return found
 
+    def _names(self, w: _Window) -> list[str]:
+        """The states or leaves active at the block ends of ``w`` (its start's too), the
+        one active at most of them first (ties: the first seen)."""
+        dones = self.block_done
+        lo = bisect_left(dones, round(w.start / self.dt))
+        hi = bisect_right(dones, round(w.end / self.dt))
+        seen = Counter(self.where(a) for a in self.block_active[lo:hi])
+        names = [name for name, _ in seen.most_common() if name]
+        return names or ([w.where] if w.where else [])
+
     def _render(self, w: _Window) -> dict:
         th, span = self.th, f"t = {w.start:.2f}–{w.end:.2f} s"
-        where = f" in {w.where}" if w.where else ""
+        names = self._names(w)
+        shown = ", ".join(names[:MAX_NAMES])
+        if len(names) > MAX_NAMES:
+            shown += f" and {len(names) - MAX_NAMES} more"
+        where = f" in {shown}" if names else ""
         still = " (still at the end of the run)" if w.detail.get("open") else ""
         if w.check == "stuck" and w.detail["press"]:
             text = f"stuck{where}: bumper pressed for {w.end - w.start:.2f} s{still}"
         elif w.check == "stuck":
             text = (
-                f"stuck{where}: moved less than {100 * th.stuck_distance:g} cm in "
+                f"stuck{where}: stayed within {100 * th.stuck_distance:g} cm for "
                 f"{th.stuck_window:g} s while commanded to move, for {w.end - w.start:.2f} s"
                 f"{still}"
             )
@@ -364,11 +399,33 @@ class RunDiagnostics:
         found = {
             "check": w.check,
             "message": f"{text}, {span}",
-            **({"name": w.where} if w.where else {}),
+            **({"name": names[0]} if names else {}),
             "start": round(w.start, 6),
             "end": round(w.end, 6),
         }
         return self._located(found)
+
+
+def _merged(windows: list[_Window]) -> list[_Window]:
+    """``windows`` with those of one check (and, stuck, one kind: press or still) that
+    overlap or touch made one episode: a window reopened before the last one of its kind
+    ended (the still window slides over poses the last one saw; chattering's measures the
+    second before it opens) is the same fault going on."""
+    out: list[_Window] = []
+    last: dict[tuple, _Window] = {}
+    for w in sorted(windows, key=lambda w: w.start):
+        kind = (w.check, w.detail.get("press"))
+        before = last.get(kind)
+        if before is not None and w.start <= before.end + 1e-9:
+            before.end = max(before.end, w.end)
+            if w.detail.get("open"):
+                before.detail["open"] = True
+            if "peak" in w.detail:
+                before.detail["peak"] = max(before.detail["peak"], w.detail["peak"])
+            continue
+        last[kind] = w
+        out.append(w)
+    return out
 
 
 def chain_hooks(*hooks):

@@ -102,14 +102,14 @@ def test_stuck_against_the_wall(write):
     assert pressed[0]["end"] == pytest.approx(20)
     assert "still at the end of the run" in pressed[0]["message"]
     assert "t = 6.07–20.00 s" in pressed[0]["message"]
-    motion = [d for d in checks(found, "stuck") if "moved less than 1 cm" in d["message"]]
+    motion = [d for d in checks(found, "stuck") if "stayed within 1 cm" in d["message"]]
     assert motion and motion[0]["start"] >= pressed[0]["start"] - 0.25
 
 
 def test_stuck_without_bumper_when_commanded_but_not_moving(write):
     found = diagnose(write(one_state("{linear: 0.0015}")), duration=20)
     stuck = checks(found, "stuck")
-    assert len(stuck) == 1 and "moved less than 1 cm in 5 s" in stuck[0]["message"]
+    assert len(stuck) == 1 and "stayed within 1 cm for 5 s" in stuck[0]["message"]
     assert stuck[0]["start"] == pytest.approx(0.25) and stuck[0]["end"] == pytest.approx(20)
 
 

@@ -32,6 +32,8 @@ def detector_after(detector: RunDiagnostics, scan, bk_f, bk_i, nblocks: int) -> 
         float(d.th.chatter_rate), float(d.th.chatter_window), float(d.th.chatter_sustain),
         float(d.loop_span),
     )  # fmt: skip
+    d.block_done = bk_i[:nblocks, 0].tolist()
+    d.block_active = bk_i[:nblocks, 7].tolist()
     for kind, start, end, active, peak, is_open in rows.tolist():
         where = d.where(int(active))
         if kind in (PRESS, STILL):

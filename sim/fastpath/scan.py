@@ -36,6 +36,15 @@ _pow: Any = types.ExternalFunction(_pow_symbol(), types.float64(types.float64, t
 
 
 @njit(cache=True, nogil=True)
+def _within(bk_f, head, n, x0, y0, near2):
+    """Every block-end pose head..n within the stuck distance of (x0, y0)."""
+    for k in range(head, n + 1):
+        if not _pow(bk_f[k, 0] - x0, 2.0) + _pow(bk_f[k, 1] - y0, 2.0) < near2:
+            return False
+    return True
+
+
+@njit(cache=True, nogil=True)
 def scan(bk_f, bk_i, nblocks, dt, is_bt, press_steps, still_steps, near2, min_command,
          rate_steps, chatter_rate, chatter_window, chatter_sustain, restart_loop):  # fmt: skip
     """The windows RunDiagnostics would hold after seeing blocks 0..nblocks-1: the closed
@@ -102,10 +111,13 @@ def scan(bk_f, bk_i, nblocks, dt, is_bt, press_steps, still_steps, near2, min_co
         if not abs(v) > min_command:
             idle_at = done
         then = bk_i[head, 0]
+        x0 = bk_f[head, 0]
+        y0 = bk_f[head, 1]
         if (
             then <= start
             and then >= idle_at
-            and _pow(x - bk_f[head, 0], 2.0) + _pow(y - bk_f[head, 1], 2.0) < near2
+            and _pow(x - x0, 2.0) + _pow(y - y0, 2.0) < near2
+            and _within(bk_f, head, n, x0, y0, near2)
         ):
             now = done * dt
             if not still_open:
