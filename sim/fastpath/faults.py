@@ -32,6 +32,7 @@ def detector_after(detector: RunDiagnostics, scan, bk_f, bk_i, nblocks: int) -> 
         float(d.th.chatter_rate), float(d.th.chatter_window), float(d.th.chatter_sustain),
         float(d.loop_span),
     )  # fmt: skip
+    # what the hook records at every block: the active state or leaf, which names an episode
     d.block_done = bk_i[:nblocks, 0].tolist()
     d.block_active = bk_i[:nblocks, 7].tolist()
     for kind, start, end, active, peak, is_open in rows.tolist():
