@@ -22,8 +22,9 @@ CONSTANTS = (
 SHIPPED = "shipped worlds: apartment, furnished-lab, lab"
 CHECKS = (
     "checks: unreachable-state, trap-state, final-has-exit, shadowed-transition, never-true, "
-    "unused-constant, unused-variable, unreachable-child, never-finishes, repeat-never-done, "
-    "unused-leaf, unused-subtree, unhandled-failure"
+    "timer-equality, command-beyond-limit, unused-constant, unused-variable, "
+    "unreachable-child, never-finishes, repeat-never-done, unused-leaf, unused-subtree, "
+    "unhandled-failure"
 )
 
 
@@ -466,6 +467,9 @@ WRONG_TYPES = [
     ("test", (SPEC,), {}, "coverage", "x", roombactl.UsageError,
      "coverage='x': expected True or False, got str"),
     ("test", (SPEC,), {}, "junit", 5, roombactl.UsageError, f"junit=5: {NOT_A_PATH} int"),
+    ("test", (SPEC,), {}, "behavior", 42, roombactl.UsageError, f"behavior=42: {NOT_A_PATH} int"),
+    ("test", (SPEC,), {}, "behavior", [42], roombactl.UsageError,
+     f"behavior[0]=42: {NOT_A_PATH} int"),
     ("compile", (), {}, "path", 42, roombactl.UsageError, f"path=42: {NOT_A_PATH} int"),
     ("compile", (FSM,), {}, "world", 5, roombactl.UsageError,
      f"world='5': unknown world '5'; {SHIPPED}"),

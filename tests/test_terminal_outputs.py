@@ -277,9 +277,11 @@ def test_the_readme_cliff_diagnostics_are_what_validate_prints():
 def test_checks_md_shows_each_run_warning_on_one_line():
     command = "roombactl run tests/fixtures/bt_all_sequences.yaml --duration 120"
     shown = [x for x in _block_after("docs/checks.md", command) if x != "..."]
-    assert len(shown) == 3 and all(x.startswith("⚠ ") for x in shown)
+    # Three warnings, then (on stderr) the note that the static checks explain them.
+    assert len(shown) == 4 and all(x.startswith("⚠ ") for x in shown[:3])
+    assert shown[3].startswith("note: 2 warnings from the static checks")
     result = invoke("run", "tests/fixtures/bt_all_sequences.yaml", "--duration", "120")
-    assert result.output.splitlines()[-3:] == shown
+    assert result.output.splitlines()[-4:] == shown
 
 
 def test_trace_every_with_another_format_is_a_usage_error():
