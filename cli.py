@@ -239,20 +239,24 @@ def _prepare(path: str, overrides, world, call=None):
         _fail_files(exc.diagnostics)
 
 
-def _note_static_warnings(prepared, file: str) -> None:
+def _note_static_warnings(prepared, file: str, overrides) -> None:
     """After a run that showed faults, one line on standard error if the static checks
     warn about the file: a student who only runs saw "stuck" and "restart loop" but never
-    the warning that explains them (the checks take about a millisecond)."""
+    the warning that explains them (the checks take about a millisecond). The checks see
+    the run's --set values; validate, which takes none, the file's own."""
+    import shlex
+
     from roombactl.engine.errors import printable
     from roombactl.sim.api import analyze
 
     found = analyze(prepared)
     if found:
         checks = ", ".join(dict.fromkeys(d.check for d in found if d.check))
-        shown = "-" if file == "-" else printable(file)
+        shown = "-" if file == "-" else shlex.quote(printable(file))
+        own = " (with the file's own constants)" if overrides else ""
         click.echo(
             f"note: {len(found)} warning{'s' if len(found) > 1 else ''} from the static "
-            f"checks ({checks}): 'roombactl validate {shown}' shows them",
+            f"checks ({checks}): `roombactl validate {shown}` shows them{own}",
             err=True,
         )
 
@@ -681,7 +685,7 @@ def run(
     else:
         _print_rich(render_summary(summary))
     if result.extras.get("diagnostics"):
-        _note_static_warnings(prepared, file)
+        _note_static_warnings(prepared, file, overrides)
     if result.interrupted:
         if jsonl is not None:
             _say_partial(trace_out, jsonl.written, "valid JSONL, its last line marks it partial")

@@ -131,6 +131,11 @@ def _dot_text(text: str) -> str:
     return text.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n")
 
 
+def _dot_lines(lines: list[str]) -> str:
+    """A DOT label of several lines (a node's title, then what it does)."""
+    return _dot_text("\n".join(lines))
+
+
 # -- FSM --------------------------------------------------------------------------------------
 
 
@@ -236,7 +241,7 @@ def fsm_dot(behavior: ir.Behavior) -> str:
             if s.children:
                 lines.append(f"{indent}subgraph cluster_s{s.index} {{")
                 history = " (history)" if s.history else ""
-                label = _dot_text("\n".join([s.name + history, *state_lines(s)]))
+                label = _dot_lines([s.name + history, *state_lines(s)])
                 lines.append(f'{indent}    label="{label}";')
                 lines.append(f"{indent}    style=rounded;")
                 lines.append(f'{indent}    __start_s{s.index} [shape=point, label=""];')
@@ -246,7 +251,7 @@ def fsm_dot(behavior: ir.Behavior) -> str:
                 lines.append(f"{indent}}}")
                 continue
             extra = ", peripheries=2" if s.final else ""
-            label = _dot_text("\n".join([s.name, *state_lines(s)]))
+            label = _dot_lines([s.name, *state_lines(s)])
             lines.append(f'{indent}s{s.index} [label="{label}"{extra}];')
             if s.tree is not None and s.tree.tree is not None:  # the tree it runs, beside it
                 lines.extend(_tree_in_state_dot(s, indent))
@@ -498,7 +503,7 @@ def _tree_dot(tree: ir.Node, prefix: str, indent: str) -> tuple[list[str], list[
             lines.append(f'{pad}    label="{_dot_text(node_title(node))}"; style=rounded;')
             lines.append(f'{pad}    {own} [shape=point, label=""];')
             for st in machine.fsm.states:
-                state_label = _dot_text("\n".join([st.name, *state_lines(st)]))
+                state_label = _dot_lines([st.name, *state_lines(st)])
                 lines.append(
                     f'{pad}    {own}s{st.index} [shape=box, style=rounded, label="{state_label}"];'
                 )
@@ -512,7 +517,7 @@ def _tree_dot(tree: ir.Node, prefix: str, indent: str) -> tuple[list[str], list[
                         f'[label="{label}", constraint=false];'
                     )
             continue
-        label = _dot_text("\n".join([node_title(node), *leaf_lines(node)]))
+        label = _dot_lines([node_title(node), *leaf_lines(node)])
         if node.type == "action":
             attrs = "shape=box, style=rounded"
         elif node.type == "condition":

@@ -893,11 +893,7 @@ def render_table(rows: Sequence[Aggregate], title: str = "", caption: str = ""):
             cells += [Text("—", style="dim"), Text("—", style="dim")]
         else:
             cells.append(
-                Text.assemble(
-                    f"{b['mean']:.1f}",
-                    "\n",
-                    (f"{b['min']:g}–{b['max']:g}" if b["min"] != b["max"] else "", "dim"),
-                )
+                Text.assemble(f"{b['mean']:.1f}", "\n", (_span(b["min"], b["max"], "g"), "dim"))
             )
             cells.append(
                 Text.assemble(f"{d['mean']:.1f}", "\n", (_span(d["min"], d["max"]), "dim"))
@@ -914,10 +910,11 @@ def _caption(rows: Sequence[Aggregate]) -> str:
     return "the figures of the one seed" if one else "mean, and min–max over the seeds"
 
 
-def _span(low: float, high: float) -> str:
-    """``11–22``: the range over the seeds, in whole numbers; none when every seed gave the
-    same figure (one seed's 19.6 read as a range "20–20" under it)."""
-    return f"{low:.0f}–{high:.0f}" if low != high else ""
+def _span(low: float, high: float, form: str = ".0f") -> str:
+    """``11–22``: the range over the seeds, in whole numbers (bumps: ``g``); none when its
+    ends read the same (one seed's 19.6 read as a range "20–20" under it)."""
+    lo, hi = format(low, form), format(high, form)
+    return f"{lo}–{hi}" if lo != hi else ""
 
 
 def share_text(shares: dict[str, float]):

@@ -288,7 +288,30 @@ def test_run_notes_the_static_warnings_on_stderr():
     assert result.exit_code == 0 and "stuck in" in result.stdout
     assert result.stderr.splitlines()[-1] == (
         "note: 2 warnings from the static checks (unhandled-failure): "
-        "'roombactl validate tests/fixtures/bt_all_sequences.yaml' shows them"
+        "`roombactl validate tests/fixtures/bt_all_sequences.yaml` shows them"
     )
     clean = CliRunner().invoke(main, ["run", "behaviors/fsm.yaml", "--duration", "120"])
     assert clean.exit_code == 0 and "static checks" not in clean.stderr
+
+
+def test_the_note_needs_faults_and_quotes_the_file(tmp_path):
+    """A file the checks warn about but whose run shows no fault gets no note (review 93
+    #14); a path with a space is quoted, and --set values are said to be left out (#16)."""
+    from pathlib import Path
+
+    from click.testing import CliRunner
+
+    text = Path("behaviors/fsm.yaml").read_text(encoding="utf-8")
+    unused = tmp_path / "unused const.yaml"  # an unused constant: a warning, no fault
+    unused.write_text(text.replace("constants:\n", "constants:\n  SPARE: 1\n", 1))
+    quiet = CliRunner().invoke(main, ["run", str(unused), "--duration", "60"])
+    assert quiet.exit_code == 0 and "⚠" not in quiet.stdout
+    assert "static checks" not in quiet.stderr
+    spaced = tmp_path / "all sequences.yaml"
+    spaced.write_text(Path("tests/fixtures/bt_all_sequences.yaml").read_text(encoding="utf-8"))
+    args = ["run", str(spaced), "--duration", "120", "--set", "GO_BACK_TIME=0.5"]
+    noted = CliRunner().invoke(main, args)
+    assert noted.stderr.splitlines()[-1] == (
+        "note: 2 warnings from the static checks (unhandled-failure): "
+        f"`roombactl validate '{spaced}'` shows them (with the file's own constants)"
+    )

@@ -565,3 +565,12 @@ def test_one_seeds_table_has_no_range_under_its_figures():
     assert "the figures of the one seed" in one.stdout
     two = CliRunner().invoke(main, ["compare", FILES[0], "--seeds", "1-2", "--duration", "60"])
     assert "20–24" in two.stdout and "mean, and min–max over the seeds" in two.stdout
+    assert "27–27" not in two.stdout  # (distances 27.x m: their range reads as one number)
+
+
+def test_a_range_whose_ends_read_the_same_is_left_out():
+    """min 19.6, max 20.4 read "20–20" (review 93 #18): what is compared is what is shown."""
+    from roombactl.sim.compare import _span
+
+    assert _span(19.6, 20.4) == "" and _span(19.6, 21.0) == "20–21"
+    assert _span(3, 3, "g") == "" and _span(3, 5, "g") == "3–5"

@@ -203,7 +203,7 @@ def test_bt_mermaid_content(write):
     assert any(t.startswith("timeout 2 s") for t in titles)
     assert any(t.startswith("retry ×3") for t in titles)
     assert any(t.startswith("repeat forever") for t in titles)
-    assert ["Go", "fail: bumper", "succeed: t >= 3 and x < 1", "drive: (0.5, 0.0)"] in list(
+    assert ["Go", "fail: bumper", "succeed: t >= 3 and x < 1", "drive: (0.5, 0)"] in list(
         tricky["nodes"].values()
     )
 
@@ -444,16 +444,16 @@ def test_a_multi_line_expression_is_one_line_in_every_label(write):
     bt = validate_file(write(MULTILINE_BT))
     assert check_flowchart(render(bt, "mermaid"))["nodes"] == {
         "n0": ["timeout 3 s"],
-        "n1": ["Go", "succeed: (t > 1 and x < 2)", "drive: (0.1, 0.0)"],
+        "n1": ["Go", "succeed: (t > 1 and x < 2)", "drive: (0.1, 0)"],
     }
     dot = render(bt, "dot")
     assert 'label="timeout 3 s"' in dot
-    assert 'label="Go\\nsucceed: (t > 1 and x < 2)\\ndrive: (0.1, 0.0)"' in dot
+    assert 'label="Go\\nsucceed: (t > 1 and x < 2)\\ndrive: (0.1, 0)"' in dot
     assert render(bt, "text").splitlines()[1:] == [
         "timeout 3 s",
         "└── Go",
         "    succeed: (t > 1 and x < 2)",
-        "    drive: (0.1, 0.0)",
+        "    drive: (0.1, 0)",
     ]
     xml = render(bt, "btcpp")  # (an attribute's newline is written &#10;)
     assert '<Go name="Go" success="(t &gt; 1 and x &lt; 2)" linear="0.1" />' in xml

@@ -26,7 +26,7 @@ def test_mermaid_draws_the_tree_of_a_state_whole(main_yaml):
     text = render(main_yaml, "mermaid")
     got = check_state_diagram(text)
     states = got["states"]
-    assert states["s1n2"] == "Cruise<br/>fail: bumper<br/>succeed: t > CRUISE<br/>drive: (0.4, 0.0)"
+    assert states["s1n2"] == "Cruise<br/>fail: bumper<br/>succeed: t > CRUISE<br/>drive: (0.4, 0)"
     assert states["s1n5"] == (
         "GoBack<br/>on enter: escapes = escapes + 1; drive (-0.1, 0)<br/>succeed: t > BACK_TIME"
     )
@@ -53,7 +53,7 @@ def test_dot_draws_the_tree_of_a_state_whole(main_yaml):
     check_dot_structure(text)
     assert (
         's1n2 [shape=box, style=rounded, label="Cruise\\nfail: bumper\\nsucceed: t > CRUISE'
-        '\\ndrive: (0.4, 0.0)"];'
+        '\\ndrive: (0.4, 0)"];'
     ) in text
     assert (
         'subgraph cluster_s1c0 {\n                label="parts/clean.yaml"; style=dashed;' in text

@@ -61,8 +61,8 @@ def test_compound_and_nested_states_say_what_they_do_escaped(write):
     assert got["states"]["s0"] == (
         "Work<br/>on enter: note = x > 1 and y < 2<br/>on exit: laps = laps + 1"
     )
-    assert got["states"]["s1"] == "Go<br/>drive: (0.3, 0.0)"
-    assert got["states"]["s2"] == "Turn<br/>on exit: drive (0, 0)<br/>drive: (0.0, 1)"
+    assert got["states"]["s1"] == "Go<br/>drive: (0.3, 0)"
+    assert got["states"]["s2"] == "Turn<br/>on exit: drive (0, 0)<br/>drive: (0, 1)"
     # Escaped as a tree node's label is: no raw < or > in the statement.
     assert (
         '    state "Work<br/>on enter: note = x #gt; 1 and y #lt; 2<br/>'
@@ -74,7 +74,7 @@ def test_compound_and_nested_states_say_what_they_do_escaped(write):
     assert (
         '        label="Work\\non enter: note = x > 1 and y < 2\\non exit: laps = laps + 1";\n'
     ) in dot
-    assert '        s2 [label="Turn\\non exit: drive (0, 0)\\ndrive: (0.0, 1)"];\n' in dot
+    assert '        s2 [label="Turn\\non exit: drive (0, 0)\\ndrive: (0, 1)"];\n' in dot
 
 
 def test_the_text_tree_keeps_its_state_facts(write):
@@ -85,4 +85,4 @@ def test_the_text_tree_keeps_its_state_facts(write):
         "      on exit: laps = laps + 1",
     ]
     assert "          on exit: drive (0, 0)" in text
-    assert "          drive: (0.0, 1)" in text
+    assert "          drive: (0, 1)" in text

@@ -92,9 +92,9 @@ class Spec(BaseModel):
 class Drive(Spec):
     """The velocity command a state or leaf applies every tick it runs."""
 
-    linear: Expression = Field(0.0, description="Linear speed in m/s (clamped to the robot's max).")
+    linear: Expression = Field(0, description="Linear speed in m/s (clamped to the robot's max).")
     angular: Expression = Field(
-        0.0, description="Angular speed in rad/s, counter-clockwise positive (clamped)."
+        0, description="Angular speed in rad/s, counter-clockwise positive (clamped)."
     )
 
 
