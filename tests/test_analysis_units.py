@@ -67,24 +67,42 @@ def test_implied_by_an_enclosing_states_transition(write, outer, inner):
         .replace("{when: bumper, to: Special}", f"{{when: '{inner}', to: Special}}")
         .replace("initial: P\n", "variables: {n: 0}\ninitial: P\n")
     )
-    checks = [line.rsplit("[", 1)[1] for line in rendered(write, text)]
-    assert "shadowed-transition]" in checks
+    assert [line for line in rendered(write, text) if "Special" in line] == [
+        "14:20: warning: states.P.states.C.transitions[0].when: transition 1 of P/C "
+        f"(`{inner}` → Special) never fires: P's transition 1 (`{outer}` → Recover) is "
+        "checked first and holds whenever it does (an enclosing state's transitions come "
+        "first) [shadowed-transition]",
+        "20:3: warning: states.Special: state Special is reached only through transitions "
+        "that can never fire [unreachable-state]",
+    ]
+
+
+# Each of P and C sets its own `wait` (not declared under `variables:`): two variables.
+OWN_WAITS = {
+    "    initial: C\n": "    initial: C\n    on_enter: {wait: 'uniform(0, 10)'}\n",
+    "        drive: {linear: 0.5}\n": "        drive: {linear: 0.5}\n        on_enter: {wait: 'uniform(0, 10)'}\n",
+}
 
 
 @pytest.mark.parametrize(
-    "outer, inner",
+    "outer, inner, hooks",
     [
-        ("t > 2", "t > 2"),  # each level has its own timer
-        ("uniform(0, 1) > 0.5", "uniform(0, 1) > 0.5"),  # a new draw at each check
-        ("bumper and n > 1", "bumper"),  # the child's holds more often
+        ("t > 2", "t > 2", {}),  # each level has its own timer
+        ("uniform(0, 1) > 0.5", "uniform(0, 1) > 0.5", {}),  # a new draw at each check
+        ("bumper and n > 1", "bumper", {}),  # the child's holds more often
+        ("wait > 3", "wait > 3", OWN_WAITS),  # P's wait is not C's
     ],
 )
-def test_an_enclosing_condition_that_means_something_else_shadows_nothing(write, outer, inner):
+def test_an_enclosing_condition_that_means_something_else_shadows_nothing(
+    write, outer, inner, hooks
+):
     text = (
         SHADOW_PARENT.replace("{when: bumper, to: Recover}", f"{{when: '{outer}', to: Recover}}")
         .replace("{when: bumper, to: Special}", f"{{when: '{inner}', to: Special}}")
         .replace("initial: P\n", "variables: {n: 0}\ninitial: P\n")
     )
+    for old, new in hooks.items():
+        text = text.replace(old, new)
     about_special = [
         line
         for line in rendered(write, text)
@@ -192,3 +210,109 @@ def test_a_timer_compared_with_equals_to_a_time_it_never_lands_on(write):
 def test_a_timer_equality_that_can_hold_is_fine(write, when, dt):
     text = timer_text(when, dt).replace("initial: A", "variables: {n: 0}\ninitial: A")
     assert [line for line in rendered(write, text) if "timer-equality" in line] == []
+
+
+# The new checks look inside a behavior's parts: a state's tree, a machine leaf's machine
+# (inline or a file), and an included tree, each located in its own file.
+FAST_MACHINE = """\
+kind: fsm
+name: m
+initial: A
+states:
+  A:
+    drive: {linear: 20}
+    transitions: [{when: t == 0.7, to: B}]
+  B:
+    final: success
+"""
+TIMER_END = (
+    "the timer t never equals 0.7 exactly (it takes the values 0, dt, 2dt, … with dt = "
+    "0.0166667, as a running sum in floating point), so `==` never holds; compare with "
+    "`>=` or `>` [timer-equality]"
+)
+LIMIT_END = (
+    "beyond robot.max_linear_speed 1 m/s: clamped to 1 m/s on every tick (wrong units? "
+    "speeds are m/s, angular speeds rad/s) [command-beyond-limit]"
+)
+
+
+def in_folder(write, tmp_path, monkeypatch, files: dict[str, str]) -> list[str]:
+    """The warnings of the first file, with the others beside it (names as written)."""
+    monkeypatch.chdir(tmp_path)
+    for name, text in files.items():
+        write(text, name)
+    return [d.render() for d in analyze(validate_file(next(iter(files))))]
+
+
+def test_the_new_checks_inside_a_states_tree(write, tmp_path, monkeypatch):
+    top = """\
+    kind: fsm
+    name: top
+    initial: A
+    states:
+      A:
+        tree:
+          type: sequence
+          children:
+            - {type: action, name: Go, drive: {linear: 20}, success: t == 0.7}
+        transitions: [{when: tree_status == success, to: B}]
+      B:
+        final: success
+    """
+    lines = in_folder(write, tmp_path, monkeypatch, {"top.yaml": top})
+    assert [line for line in lines if "[never" not in line] == [
+        "top.yaml:9:52: warning: states.A.tree.children[0].drive.linear: commands 20 m/s, "
+        + LIMIT_END,
+        "top.yaml:9:66: warning: states.A.tree.children[0].success: `t == 0.7`: " + TIMER_END,
+    ]
+
+
+def test_the_new_checks_inside_a_machine_file_say_where_it_is_included(
+    write, tmp_path, monkeypatch
+):
+    top = "kind: bt\nname: top\ntree:\n  type: sequence\n  children:\n    - {fsm: m.yaml}\n"
+    lines = in_folder(write, tmp_path, monkeypatch, {"top.yaml": top, "m.yaml": FAST_MACHINE})
+    assert lines == [
+        f"m.yaml:6:21: warning: states.A.drive.linear: commands 20 m/s, {LIMIT_END} "
+        "(included from top.yaml:6:13)",
+        f"m.yaml:7:26: warning: states.A.transitions[0].when: `t == 0.7`: {TIMER_END} "
+        "(included from top.yaml:6:13)",
+    ]
+
+
+def test_a_machine_files_own_ignore_silences_its_findings(write, tmp_path, monkeypatch):
+    silenced = FAST_MACHINE.replace(
+        "initial: A", "ignore: {timer-equality: intended, command-beyond-limit: fast}\ninitial: A"
+    )
+    top = "kind: bt\nname: top\ntree: {fsm: m.yaml}\n"
+    assert in_folder(write, tmp_path, monkeypatch, {"top.yaml": top, "m.yaml": silenced}) == []
+    # The includer's ignore silences them too (as it does everything it holds).
+    top = "kind: bt\nname: top\nignore: {timer-equality: intended}\ntree: {fsm: m.yaml}\n"
+    (left,) = in_folder(write, tmp_path, monkeypatch, {"top.yaml": top, "m.yaml": FAST_MACHINE})
+    assert "[command-beyond-limit] (included from top.yaml:4:13)" in left
+
+
+def test_the_new_checks_inside_an_included_tree_with_its_constants(write, tmp_path, monkeypatch):
+    top = """\
+    kind: bt
+    name: top
+    tree:
+      type: sequence
+      children:
+        - {include: go.yaml, with: {SPEED: 50}}
+    """
+    go = """\
+    kind: bt
+    name: go
+    constants: {SPEED: 0.5, BACK_TIME: 0.7}
+    leaves:
+      Go: {drive: {linear: SPEED}, success: t == BACK_TIME}
+    tree: Go
+    """
+    lines = in_folder(write, tmp_path, monkeypatch, {"top.yaml": top, "go.yaml": go})
+    assert lines == [
+        f"go.yaml:5:24: warning: leaves.Go.drive.linear: commands 50 m/s, {LIMIT_END} "
+        "(included from top.yaml:6:17)",
+        "go.yaml:5:41: warning: leaves.Go.success: `t == BACK_TIME`: "
+        f"{TIMER_END} (included from top.yaml:6:17)",
+    ]

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import ast
 import functools
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 
-from .. import ir
+from .. import compose, ir
 from ..errors import Diagnostic
 from ..expressions import Expr
 from ..loader import PathKey
@@ -57,16 +58,59 @@ class Findings:
         return found
 
 
-def parts(behavior: ir.Behavior) -> Iterator[ir.Behavior]:
+@dataclass(frozen=True)
+class Part:
+    """A behavior checked on its own inside another (a state's tree, a machine leaf's
+    machine), or the behavior itself."""
+
+    behavior: ir.Behavior
+    # Where it is included from, innermost first, beyond what its own map says (a machine
+    # file's map knows nothing of its includer): its diagnostics end with it.
+    chain: tuple[str, ...] = ()
+    # The checks silenced here: its own file's `ignore:` and the enclosing parts' (the top
+    # file's is the caller's, applied to every finding).
+    ignore: frozenset[str] = frozenset()
+
+
+def parts(behavior: ir.Behavior, outer: Part | None = None) -> Iterator[Part]:
     """The behavior, then its states' trees and its machine leaves, each with its own source
     map (a part's paths are its own): for the checks that look inside them."""
-    yield behavior
+    here = Part(
+        behavior,
+        outer.chain if outer is not None else (),
+        frozenset(behavior.ignore) | (outer.ignore if outer is not None else frozenset()),
+    )
+    yield here
     for state in behavior.fsm.states if behavior.fsm is not None else ():
-        if state.tree is not None:
-            yield from parts(state.tree)
+        if state.tree is not None:  # inline: located in this part's map
+            yield from parts(state.tree, here)
     for node in behavior.nodes():
-        if node.params.get("machine") is not None:
-            yield from parts(node.params["machine"])
+        machine = node.params.get("machine")
+        if machine is not None:
+            site = (*(node.definition_path or node.yaml_path), "fsm")
+            inline = isinstance(machine.source, compose.ShiftedSource)
+            chain = compose.leaf_chain(behavior.source, site, inline)
+            yield from parts(machine, Part(here.behavior, (*chain, *here.chain), here.ignore))
+
+
+def check_parts(
+    behavior: ir.Behavior, out: Findings, check: Callable[[ir.Behavior, Findings], None]
+) -> None:
+    """Run ``check`` on the behavior and on each of its parts (``parts``), and add their
+    findings to ``out``: each once, but for those the part silences, with its include
+    chain."""
+    seen = set(out.items)
+    for part in parts(behavior):
+        found = Findings(part.behavior)
+        check(part.behavior, found)
+        for d in found.items:
+            if d.check in part.ignore:
+                continue
+            for where in part.chain:
+                d = d.included_from(where)
+            if d not in seen:
+                seen.add(d)
+                out.items.append(d)
 
 
 def quote(expr: Expr) -> str:

@@ -8,7 +8,7 @@ from __future__ import annotations
 from collections.abc import Iterator
 
 from .. import ir
-from .base import Findings, parts
+from .base import Findings, check_parts
 
 
 def check_commands(behavior: ir.Behavior, out: Findings) -> None:
@@ -19,11 +19,7 @@ def check_commands(behavior: ir.Behavior, out: Findings) -> None:
         "linear": ("robot.max_linear_speed", robot.max_linear_speed, "m/s"),
         "angular": ("robot.max_angular_speed", robot.max_angular_speed, "rad/s"),
     }
-    for part in parts(behavior):
-        found = out if part is behavior else Findings(part)
-        _check(part, limits, found)
-        if found is not out:
-            out.items += [d for d in found.items if d not in out.items]
+    check_parts(behavior, out, lambda part, found: _check(part, limits, found))
 
 
 def _check(behavior: ir.Behavior, limits: dict[str, tuple[str, float, str]], out: Findings) -> None:

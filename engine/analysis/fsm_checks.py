@@ -14,7 +14,7 @@ import re
 from .. import hierarchy, ir
 from ..library import TIMER
 from . import intervals
-from .base import Findings, quote
+from .base import Findings, quote, source_names
 from .outcomes import FAILURE, RUNNING, SUCCESS, Inference, infer
 
 
@@ -154,15 +154,30 @@ def _outer(
 ) -> list[tuple[ir.State, ir.Transition, intervals.Dnf]]:
     """The enclosing states' transitions, in the order they are checked (outermost first,
     all before the state's own), that can pre-empt the state's: only those whose condition
-    means the same in the child, so no per-state name and no draw (a draw is a new number
-    at each check). Such a condition holds whenever one it is implied by does, and it is
-    checked first on every tick on which the child's is (``true`` fires at once)."""
-    return [
-        (s, tr, out.dnf(tr.condition))
-        for s in fsm.chain(state.index)[:-1]
-        for tr in s.transitions
-        if not tr.condition.draws and not (tr.condition.names & _PER_STATE)
-    ]
+    means the same in the child, so no per-state name, no draw (a draw is a new number
+    at each check) and no variable local to the enclosing state (`wait` set by its hook
+    and not declared under `variables:` is its own, not the child's `wait`). Such a
+    condition holds whenever one it is implied by does, and it is checked first on every
+    tick on which the child's is (``true`` fires at once)."""
+    shared = {a.local for a in out.behavior.variables}
+    found = []
+    for s in fsm.chain(state.index)[:-1]:
+        own = _own_locals(s) - shared
+        found += [
+            (s, tr, out.dnf(tr.condition))
+            for tr in s.transitions
+            if not tr.condition.draws
+            and not (tr.condition.names & _PER_STATE)
+            and not (source_names(tr.condition) & own)
+        ]
+    return found
+
+
+def _own_locals(state: ir.State) -> set[str]:
+    """The locals a state's hooks and transitions set. One not declared under
+    `variables:` is the state's own: the same name in a child is another variable."""
+    assigns = state.on_enter.assigns + state.on_exit.assigns
+    return {a.local for a in assigns + [a for tr in state.transitions for a in tr.do]}
 
 
 def _outer_message(

@@ -16,7 +16,7 @@ from .. import ir
 from ..expressions import Expr
 from ..library import SIM_TIME, TIMER
 from ..loader import PathKey
-from .base import Findings, parts, quote
+from .base import Findings, check_parts, quote
 
 MAX_STEPS = 100_000  # a constant further away than this many ticks is not judged
 
@@ -25,23 +25,25 @@ _HOW = {TIMER: "as a running sum in floating point", SIM_TIME: "each computed as
 
 
 def check_timers(behavior: ir.Behavior, out: Findings) -> None:
-    for part in parts(behavior):
-        found = out if part is behavior else Findings(part)
-        for where, cond in _conditions(part):
-            for name, op, value in _equalities(cond.tree):
-                if _reached(name, value, behavior.dt):
-                    continue
-                never = op == "=="
-                found.warn(
-                    "timer-equality",
-                    where,
-                    f"{quote(cond)}: {_WHO[name]} never equals {value:g} exactly (it takes "
-                    f"the values 0, dt, 2dt, … with dt = {behavior.dt:g}, {_HOW[name]}), so `{op}` "
-                    f"{'never' if never else 'always'} holds; compare with "
-                    f"{'`>=` or `>`' if never else '`<` or `<=`'}",
-                )
-        if found is not out:
-            out.items += [d for d in found.items if d not in out.items]
+    """The behavior's timer equalities and its parts' (``base.parts``), at the run's dt:
+    this behavior's."""
+    check_parts(behavior, out, lambda part, found: _check(part, behavior.dt, found))
+
+
+def _check(behavior: ir.Behavior, dt: float, out: Findings) -> None:
+    for where, cond in _conditions(behavior):
+        for name, op, value in _equalities(cond.tree):
+            if _reached(name, value, dt):
+                continue
+            never = op == "=="
+            out.warn(
+                "timer-equality",
+                where,
+                f"{quote(cond)}: {_WHO[name]} never equals {value:g} exactly (it takes "
+                f"the values 0, dt, 2dt, … with dt = {dt:g}, {_HOW[name]}), so `{op}` "
+                f"{'never' if never else 'always'} holds; compare with "
+                f"{'`>=` or `>`' if never else '`<` or `<=`'}",
+            )
 
 
 def _conditions(behavior: ir.Behavior) -> Iterator[tuple[PathKey, Expr]]:
