@@ -11,6 +11,7 @@ from .. import compose, ir
 from ..errors import Diagnostic
 from ..expressions import Expr
 from ..loader import PathKey
+from ..nodes.machine import is_inline
 from . import intervals
 
 # Every static check, with a one-line summary (shown by docs and did-you-mean on ignores).
@@ -88,8 +89,7 @@ def parts(behavior: ir.Behavior, outer: Part | None = None) -> Iterator[Part]:
         machine = node.params.get("machine")
         if machine is not None:
             site = (*(node.definition_path or node.yaml_path), "fsm")
-            inline = isinstance(machine.source, compose.ShiftedSource)
-            chain = compose.leaf_chain(behavior.source, site, inline)
+            chain = compose.leaf_chain(behavior.source, site, is_inline(machine))
             yield from parts(machine, Part(here.behavior, (*chain, *here.chain), here.ignore))
 
 
