@@ -1503,7 +1503,7 @@ def test_cmd(paths, behaviors, full, jobs, junit, as_json, coverage) -> None:
     try:
         code = test_command(
             paths,
-            behaviors=list(dict.fromkeys(behaviors)),  # (one result per behavior named)
+            behaviors=behaviors,  # (one result per file named: load_specs normalises)
             jobs=jobs,
             full=full,
             junit=junit,

@@ -588,8 +588,9 @@ class _Checker(_Placing):
             return NUMBER
         if name in FUNCTIONS:
             raise ExpressionError(f"{name} is a function: call it as {name}(...)")
-        if name in (TIMER, SIM_TIME):
-            raise ExpressionError(f"{name!r} is not available {scope.where}")
+        if name in (TIMER, SIM_TIME):  # (a scope's hint says why, and what to write)
+            why = scope.hints.get(name, f"is not available {scope.where}")
+            raise ExpressionError(f"{name!r} {why}")
         if name in scope.elsewhere:
             raise ExpressionError(
                 f"{name!r} is not declared under `variables:`, so it is local to "

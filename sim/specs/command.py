@@ -71,8 +71,13 @@ class TestReport:
         """What ``roombactl test --json`` prints."""
         from .report import to_json
 
-        payload = to_json(self.session.verdicts, self.session.counterexamples)
-        payload["errors"] = [d.to_json() for d in self.session.errors]
+        session = self.session
+        payload = to_json(session.verdicts, session.counterexamples)
+        payload["errors"] = [
+            {**d.to_json(), **_pair(*session.pair(label))}
+            for label, found in session.error_groups
+            for d in found
+        ]
         if self.coverage is not None:
             payload["coverage"] = [c.to_json() for c in self.coverage]
         return payload
@@ -82,7 +87,8 @@ class TestReport:
         from .junit import junit_xml
 
         session = self.session
-        return junit_xml(session.verdicts, session.counterexamples, session.invalid)
+        files = {label: session.pair(label)[0] for label in session.invalid}
+        return junit_xml(session.verdicts, session.counterexamples, session.invalid, files)
 
     def __repr__(self) -> str:
         held = sum(v.passed for v in self.verdicts)
@@ -129,6 +135,12 @@ def run_tests(
     return TestReport(session, coverages)
 
 
+def _pair(spec: str, behavior: str | None) -> dict:
+    """With ``--behavior``, whose a diagnostic in ``--json`` is: its spec and behavior
+    (without, it is as ``validate --json`` gives it: the file says whose)."""
+    return {} if behavior is None else {"spec": spec, "behavior": behavior}
+
+
 def test_command(
     paths: Sequence[str],
     *,
@@ -163,7 +175,7 @@ def test_command(
     if junit:
         write_atomic(junit, report.junit())
     if as_json:
-        print(json.dumps(_json(report, paths, behaviors, real_file), indent=2))
+        print(json.dumps(_json(report, real_file), indent=2))
     else:
         _text(report, console)
     if report.invalid:
@@ -171,28 +183,30 @@ def test_command(
     return EXIT_OK if report.passed else EXIT_FAILED
 
 
-def _json(report: TestReport, paths, behaviors, real_file) -> dict:
+def _json(report: TestReport, real_file) -> dict:
     """``--json``: the report, its ``errors`` each as ``validate --json`` gives it, with the
     real names of the spec and behavior files named (an included part's stays escaped)."""
-    from roombactl.engine.errors import printable
-
-    from .collect import discover
-
     payload = report.to_json()
     if real_file is not None and payload["errors"]:
-        files, missing = discover(list(paths) or ["."])
-        read = {printable(p): p for p in [*files, *missing, *behaviors]}
+        read = report.session.files
         payload["errors"] = [real_file(d, read) for d in payload["errors"]]
     return payload
 
 
 def _text(report: TestReport, console) -> None:
-    """The invalid specs' diagnostics on standard error, then the valid ones' results."""
+    """The invalid specs' diagnostics on standard error (with ``--behavior``, each pair's
+    under its label: a teacher sees whose they are), then the valid ones' results."""
+    from roombactl.engine.errors import printable
+
     from .report import render
 
-    for d in report.session.errors:
-        print(d.render(), file=sys.stderr)
     session = report.session
+    for label, found in session.error_groups:
+        if found and session.pair(label)[1] is not None:
+            print(f"{printable(label)}:", file=sys.stderr)
+        for d in found:
+            print(d.render(), file=sys.stderr)
+    sys.stderr.flush()  # (before the results, wherever the two streams go: as a terminal)
     if not session.verdicts:  # (every spec was invalid: its errors say it all)
         return
     rendered = render(

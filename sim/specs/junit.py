@@ -19,7 +19,10 @@ def junit_xml(
     verdicts: list[Verdict],
     counterexamples: dict,
     invalid: Mapping[str, Sequence[Diagnostic]] | None = None,
+    files: Mapping[str, str] | None = None,
 ) -> str:
+    """``invalid``: the diagnostics of each invalid spec, by its label; ``files``: the spec
+    file of each label that is not a file's name itself (``--behavior``)."""
     root = ET.Element("testsuites", name=ROOT_NAME)
     suites: dict[str, ET.Element] = {}
     totals = {"tests": 0, "failures": 0, "errors": 0}
@@ -55,8 +58,8 @@ def junit_xml(
             failure.text = "\n".join(lines)
         else:
             ET.SubElement(case, "system-out").text = figure(v)
-    for file, found in (invalid or {}).items():
-        _invalid_suite(root, file, found)
+    for label, found in (invalid or {}).items():
+        _invalid_suite(root, label, (files or {}).get(label, label), found)
         totals["tests"] += 1
         totals["errors"] += 1
     root.set("tests", str(totals["tests"]))
@@ -65,13 +68,14 @@ def junit_xml(
     return _document(root)
 
 
-def _invalid_suite(root: ET.Element, file: str, found: Sequence[Diagnostic]) -> None:
+def _invalid_suite(root: ET.Element, label: str, file: str, found: Sequence[Diagnostic]) -> None:
     """An invalid spec, as a CI system reads a test file that does not load (pytest's
     collection error): a testsuite with one testcase named after the file (its label, with
     ``--behavior``), whose ``<error>`` holds its diagnostics, one line each as the report
-    prints them."""
-    suite = ET.SubElement(root, "testsuite", name=file, tests="1", failures="0", errors="1")
-    case = ET.SubElement(suite, "testcase", name=file, classname=_classname(file), file=file)
+    prints them. Its ``file`` is the spec's path, as a valid testcase's: what a CI system
+    annotates."""
+    suite = ET.SubElement(root, "testsuite", name=label, tests="1", failures="0", errors="1")
+    case = ET.SubElement(suite, "testcase", name=label, classname=_classname(label), file=file)
     n = len(found)
     error = ET.SubElement(
         case, "error", message=f"invalid spec: {n} error{'s' * (n != 1)}", type="invalid spec"

@@ -15,8 +15,16 @@ from typing import NamedTuple
 
 from roombactl.engine import ir
 from roombactl.engine.expressions import ExpressionError, NameFunction, Scope, closest
-from roombactl.engine.library import BOOL, ODOMETRY, SIM_TIME_LOCAL
+from roombactl.engine.library import BOOL, ODOMETRY, SIM_TIME_LOCAL, TIMER
 from roombactl.sim.variables import readable_variables
+
+# `t` is the time in the current state, which only a behavior has: said where a spec's
+# names are (the scope), so the message and its hint cannot part.
+TIMER_HINT = (
+    "is not available in a spec: `t` is a state's own time; use `time` (the run's time, "
+    "k·dt), or for how long a state lasts `after: entered('S')` with `then: left('S')` "
+    "and `within: SECONDS`"
+)
 
 # Spec-only names -> the run loop's locals (see LoopChecks in sim.runner).
 COMMAND = {"v": "vc", "w": "wc"}
@@ -160,6 +168,7 @@ def spec_scope(behavior: ir.Behavior, *, at: bool = False) -> Scope:
     for name in behavior.sensors_read:
         sensors[name] = name
     own, hints = _behavior_variables(behavior)
+    hints[TIMER] = TIMER_HINT
     builtins = {"bumps": BUMPS, "distance": DISTANCE, "coverage": COVERAGE}
     for name in own.keys() & builtins.keys():  # which one a spec means, nobody could tell
         hints[name] = (

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
-from roombactl.engine.errors import Diagnostic
+from roombactl.engine.errors import Diagnostic, printable
 
 from .model import Spec
 from .runner import RunRecord, Verdict, plan, run_tasks, verdicts
@@ -19,11 +19,32 @@ class Session:
     verdicts: list[Verdict] = field(default_factory=list)
     records: list[RunRecord] = field(default_factory=list)
     counterexamples: dict = field(default_factory=dict)  # id(verdict) -> [Counterexample]
+    # By the label of each invalid spec: its spec file, and the behavior given (or None).
+    pairs: dict[str, tuple[str, str | None]] = field(default_factory=dict)
+    files: dict[str, str] = field(default_factory=dict)  # printable name -> real path
+
+    def pair(self, label: str) -> tuple[str, str | None]:
+        """The spec file an invalid spec's label names, and the behavior given (or None)."""
+        return self.pairs.get(label, (label, None))
+
+    @property
+    def error_groups(self) -> list[tuple[str, list[Diagnostic]]]:
+        """Each invalid spec's label and diagnostics, spec by spec. One in another file
+        than the spec's (its behavior's, which every spec checking that behavior reports)
+        is in the first group that has it only: a broken behavior is said once."""
+        seen: set[Diagnostic] = set()
+        groups = []
+        for label, found in self.invalid.items():
+            own = printable(self.pair(label)[0])
+            shown = [d for d in found if d.file == own or d not in seen]
+            seen.update(shown)
+            groups.append((label, shown))
+        return groups
 
     @property
     def errors(self) -> list[Diagnostic]:
-        """Every invalid spec's diagnostics, spec by spec."""
-        return [d for found in self.invalid.values() for d in found]
+        """Every invalid spec's diagnostics, spec by spec (see ``error_groups``)."""
+        return [d for _, found in self.error_groups for d in found]
 
     @property
     def passed(self) -> bool:
@@ -42,8 +63,8 @@ def run_session(
     """Every valid spec under ``paths`` run (against each of ``behaviors``, when given, in
     place of its own); the invalid ones kept in ``invalid``. One invalid spec does not
     stop the others: a class graded together still gets every valid student's results."""
-    specs, errors = load_specs(paths, behaviors)
-    session = Session(specs, errors)
+    found = load_specs(paths, behaviors)
+    session = Session(found.specs, found.invalid, pairs=found.pairs, files=found.files)
     return run_specs(
         session, jobs=jobs, full=full, behavior_coverage=behavior_coverage, progress=progress
     )

@@ -14,9 +14,15 @@ import math
 import os
 from collections.abc import Container, Iterable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
-from roombactl.engine.errors import BehaviorFileError, Diagnostic, UsageError, in_reading_order
+from roombactl.engine.errors import (
+    BehaviorFileError,
+    Diagnostic,
+    UsageError,
+    in_reading_order,
+    printable,
+)
 from roombactl.engine.expressions import (
     Expr,
     ExpressionError,
@@ -56,11 +62,6 @@ EXPECTATION_KEYS = (
     "expect",
     "for",
     *SETTING_KEYS,
-)
-# `t` is the time in the current state, which only a behavior has.
-TIMER_HINT = (
-    ": `t` is a state's own time; use `time` (the run's time, k·dt), or for how long a "
-    "state lasts `after: entered('S')` with `then: left('S')` and `within: SECONDS`"
 )
 MAX_DURATION = 86_400.0  # a day of simulated time per run
 MAX_SEEDS = 10_000
@@ -259,9 +260,7 @@ class _Checker:
         except ExpressionError as exc:
             message = str(exc)
             unknown = message.removeprefix("unknown name ").split(" ")[0].strip("'")
-            if message == "'t' is not available in a spec":
-                message += TIMER_HINT
-            elif not message.startswith("unknown name "):
+            if not message.startswith("unknown name "):
                 pass
             elif unknown == "coverage":
                 message = (
@@ -721,23 +720,40 @@ def cached_spec(path: str, behavior: str | None = None) -> Spec:
     return _specs.get((path, behavior), lambda: load_spec(path, behavior=behavior))
 
 
-def load_specs(
-    paths: Iterable[str], behaviors: Sequence[str] = ()
-) -> tuple[list[Spec], dict[str, list[Diagnostic]]]:
+class SpecSet(NamedTuple):
+    """What ``load_specs`` found: the valid specs; the diagnostics of each invalid one by
+    its label (model.spec_label); the spec file and the behavior given (or None) of each
+    label there; and the real path of every file named, by its printable name (as a
+    Diagnostic holds it: ``--json`` gives a script the real one)."""
+
+    specs: list[Spec]
+    invalid: dict[str, list[Diagnostic]]
+    pairs: dict[str, tuple[str, str | None]]
+    files: dict[str, str]
+
+
+def load_specs(paths: Iterable[str], behaviors: Sequence[str] = ()) -> SpecSet:
     """Every spec under ``paths`` (each against every one of ``behaviors`` when given, in
     place of its own), and the diagnostics of each one that is invalid (or missing), by its
-    label (model.spec_label): ``--junit`` gives each its own ``<error>``. An invalid one
-    does not stop the others: they are all checked."""
+    label: ``--junit`` gives each its own ``<error>``. An invalid one does not stop the
+    others: they are all checked. A behavior is named by its path from here, once however
+    it is written (``a.yaml``, ``./a.yaml``): one result per file, and one label for a
+    valid and an invalid pair alike."""
     files, missing = discover(paths)
+    given = list(dict.fromkeys(os.path.relpath(b) for b in behaviors))
     specs: list[Spec] = []
     errors = {p: [Diagnostic(p, 0, 0, "", "no such file or folder")] for p in missing}
+    pairs: dict[str, tuple[str, str | None]] = {p: (p, None) for p in missing}
     for f in files:
-        for b in behaviors or [None]:
+        for b in given or [None]:
             try:
                 specs.append(cached_spec(f, b))
             except BehaviorFileError as exc:
-                errors.setdefault(spec_label(f, b), []).extend(exc.diagnostics)
-    return specs, errors
+                label = spec_label(f, b)
+                errors.setdefault(label, []).extend(exc.diagnostics)
+                pairs[label] = (f, b)
+    named = {printable(p): p for p in [*files, *missing, *given]}
+    return SpecSet(specs, errors, pairs, named)
 
 
 __all__ = [
