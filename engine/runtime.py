@@ -60,13 +60,14 @@ STATUS_NAMES = ("RUNNING", "SUCCESS", "FAILURE")
 class ControllerFailed(UsageError):
     """A tick of a Controller whose behavior failed in an earlier tick (a SimulationError,
     or an interrupt in the middle of a tick): its state cannot be trusted, so it refuses
-    every later tick. ``time`` is when it failed, on the behavior's clock (ticks × ``sim.dt``);
-    ``reset()`` it, or make a new Controller, to go on."""
+    every later tick. ``time`` is when it failed, on the behavior's clock (ticks × ``sim.dt``),
+    shown as the SimulationError before it showed it (milliseconds); ``reset()`` it, or make
+    a new Controller, to go on."""
 
     def __init__(self, time: float, cause: str) -> None:
         self.time = time
         super().__init__(
-            f"this controller failed at t = {time!r} s ({cause}); reset() it or make a new one"
+            f"this controller failed at t = {time:.3f} s ({cause}); reset() it or make a new one"
         )
 
 

@@ -127,10 +127,24 @@ def test_after_a_failure_in_the_behavior_every_tick_says_the_controller_failed(w
             controller.tick(Robot(), time)
         assert isinstance(info.value, RoombactlError)
         assert str(info.value) == (
-            "this controller failed at t = 0.0 s (sqrt(-1.0): the argument must not be negative);"
+            "this controller failed at t = 0.000 s (sqrt(-1.0): the argument must not be negative);"
             " reset() it or make a new one"
         )
         assert info.value.time == 0.0
+
+
+def test_controller_failed_shows_the_time_as_the_simulation_error_did(write):
+    # At the second tick of a 60 Hz file: t = 1/60 s, which the SimulationError shows as
+    # 0.017 s; ControllerFailed showed its repr, 0.016666666666666666.
+    path = write("kind: bt\nname: z\nleaves:\n  Go: {drive: {angular: 'sqrt(-t)'}}\ntree: Go\n")
+    controller = Controller.from_file(path)
+    controller.tick(Robot(), 0.0)  # sqrt(-0.0) is 0
+    with pytest.raises(SimulationError, match=r"at t = 0\.017 s,"):
+        controller.tick(Robot(), 1 / 60)
+    with pytest.raises(ControllerFailed) as info:
+        controller.tick(Robot(), 2 / 60)
+    assert str(info.value).startswith("this controller failed at t = 0.017 s (sqrt(")
+    assert info.value.time == 1 / 60
 
 
 @pytest.mark.parametrize(
