@@ -37,7 +37,7 @@ from collections.abc import Callable, Mapping
 from typing import NoReturn, Protocol
 
 from .compile import CompiledBehavior, compile_behavior, contract
-from .compile.base import bind_functions, compile_source, variables_init
+from .compile.base import bind_functions, compile_source, variables_end
 from .errors import UsageError
 from .expressions import suggest
 from .inputs import api_names
@@ -116,8 +116,7 @@ class Controller:
         namespace: dict[str, object] = bind_functions(compiled, self._rng)
         namespace.update(fn_inf=math.inf, as_bool=_as_bool, as_number=_as_number)
         exec(compile_source(source, self._filename, compiled.behavior), namespace)
-        # (Initial values are constant: validation folds them to a number or true/false.)
-        self._initial = tuple(eval(a.expr.source, namespace) for a in public)
+        self._initial: tuple = ()  # the variables' initial values: the generator's first yield
         self._read: Callable = namespace["read"]  # type: ignore[assignment]
         self._controller: Callable = namespace["controller"]  # type: ignore[assignment]
         self.reset()
@@ -137,6 +136,7 @@ class Controller:
         self._slack = self._dt / 2  # (inf once the clocks' parting has been warned of)
         self._failed: tuple[float, str] | None = None  # when and why a tick failed
         self._gen = self._controller(self._box)
+        self._initial = next(self._gen)
 
     @classmethod
     @api_names
@@ -301,22 +301,25 @@ class Controller:
 def _controller_source(
     compiled: CompiledBehavior, sensors: tuple[str, ...], variables: list[str]
 ) -> str:
-    """``read(robot)`` and the generator ``controller(box)``: the set-up (the variables
-    the host set before the first tick applied before the initial state's entry), then
-    per tick the tick and a ``yield`` of its outputs; a ``send`` after it sets variables
-    and gets their values, at a second ``yield``, until the next tick's ``next``."""
+    """``read(robot)`` and the generator ``controller(box)``: the set-up up to the
+    variables' initial values, which it yields (at ``reset``: the values before the first
+    tick come from the code that sets them); at the first tick's ``next``, the rest of the
+    set-up (the variables the host set before it applied before the initial state's
+    entry), then per tick the tick and a ``yield`` of its outputs; a ``send`` after it sets
+    variables and gets their values, at a second ``yield``, until the next tick's ``next``."""
     extension = [s for s in sensors if s in EXTENSION_SENSORS]
     active, status = contract.outputs(compiled)
+    values = f"({''.join(v + ', ' for v in variables)})"
     lines = _read_lines(sensors)
     lines += ["def controller(box):"]
     lines += [f"    {name} = {value}" for name, value in contract.SENSOR_DEFAULTS.items()]
+    setup = contract.setup_lines(compiled)
+    split = len(setup) - len(compiled.init) + variables_end(compiled)
+    lines += ["    " + line for line in setup[:split]]
+    lines += [f"    yield {values}"]
     # Extension sensors have no neutral value: the first tick's reading is read before
     # the initial state's on_enter, which may use it.
     lines += [f"    {name} = box[1][{sensors.index(name)}]" for name in extension]
-    setup = contract.setup_lines(compiled)
-    # Every compiled init starts with variables_init's lines: the host's values go after.
-    split = len(setup) - len(compiled.init) + len(variables_init(compiled.behavior).lines)
-    lines += ["    " + line for line in setup[:split]]
     lines += ["    " + line for line in _set_lines("box[2]", variables)]
     lines += ["    " + line for line in setup[split:]]
     lines += ["    while True:", f"        {contract.TIME} = box[0]"]
@@ -325,7 +328,7 @@ def _controller_source(
     lines += [f"        {_SENT} = yield {active}, {status}, {', '.join(contract.COMMAND)}"]
     lines += [f"        while {_SENT} is not None:"]
     lines += ["            " + line for line in _set_lines(_SENT, variables)]
-    lines += [f"            {_SENT} = yield ({''.join(v + ', ' for v in variables)})"]
+    lines += [f"            {_SENT} = yield {values}"]
     return "\n".join(lines) + "\n"
 
 

@@ -8,12 +8,15 @@ UsageError with did-you-mean) and resets the controller."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 
 import pytest
+from roombactl.engine.compile import compile_behavior
 from roombactl.engine.errors import SimulationError, UsageError
 from roombactl.engine.runtime import ClockWarning, Controller, ControllerFailed
+from roombactl.engine.validate import validate_file
 
 
 class Robot:
@@ -90,6 +93,19 @@ def test_the_host_reads_and_sets_variables_between_ticks(write):
     assert controller.get("goal") == 2.0 and controller.get("goal").__class__ is float
     assert controller.tick(robot, 1 / 60) == "Go" and robot.commands[-1] == (2.0, 0.0)
     assert controller.get("count") == 11
+
+
+def test_the_host_values_go_after_the_variables_init_checked_not_counted(write):
+    # The Controller puts the values the host set before the first tick right after the
+    # variables' initial values; it found that place by counting variables_init's lines,
+    # so an init that did not start with them was split in the wrong place, unseen.
+    compiled = compile_behavior(validate_file(write(VARIABLES)))
+    controller = Controller(compiled)
+    controller.set("goal", 0.25)
+    assert controller.tick(Robot(), 0.0) == "Wait" and controller.get("goal") == 0.25
+    shifted = dataclasses.replace(compiled, init=["pass", *compiled.init])
+    with pytest.raises(AssertionError, match="init does not start with its variables"):
+        Controller(shifted)
 
 
 def test_a_variable_is_named_and_typed(write):

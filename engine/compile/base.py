@@ -314,3 +314,16 @@ def variables_init(behavior: ir.Behavior) -> Writer:
         init(f"{local} = {'False' if behavior.local_kinds.get(local) == BOOL else '0.0'}")
     emit_assigns(init, behavior.variables)
     return init
+
+
+def variables_end(compiled: CompiledBehavior) -> int:
+    """How many of ``compiled.init``'s first lines are ``variables_init``'s: where a host's
+    code that must run after the variables' initial values and before the initial state's
+    entry goes. Checked, not assumed: an init that does not start with them is a compiler's
+    bug, and splitting it by count would put that code in the wrong place unseen."""
+    own = variables_init(compiled.behavior).lines
+    if compiled.init[: len(own)] != own:
+        raise AssertionError(
+            f"{compiled.name}: the compiled init does not start with its variables"
+        )
+    return len(own)
