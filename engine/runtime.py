@@ -18,9 +18,12 @@ ControllerFailed.
 
 One clock: the behavior's time is the tick count times the file's ``sim.dt``, as in the
 simulator, so ``t``, ``time``, ``timeout``, ``delay`` and ``cooldown`` all count ticks.
-The host's ``time`` is only checked (finite, not going backwards) and compared with that
-clock: when they part by more than half a ``dt`` (the host ticks at another rate than
-``sim.dt``), a ClockWarning says so, once.
+The host's ``time`` is only checked (finite, not going backwards) and its rate compared
+with that clock's: when the host's mean period over CLOCK_WINDOW ticks is off ``sim.dt``
+by more than CLOCK_TOLERANCE, the same way in two windows in a row (the host ticks at
+another rate than ``sim.dt``, or its time stands still), a ClockWarning says so, once. A
+tick that comes late (a pause of the host's process) is not warned of: it puts one window
+off, and the tick that catches up, if any, puts one off the other way.
 
 The host reads and sets the file's own ``variables:`` between ticks (``get``/``set``,
 the blackboard of py_trees and BT.CPP): the generator answers a ``send`` at a second
@@ -72,8 +75,17 @@ class ControllerFailed(UsageError):
 
 
 class ClockWarning(UserWarning):
-    """The host's clock has parted from the behavior's (ticks × ``sim.dt``) by more than
-    half a tick: the host ticks at another rate than the file's ``sim.dt``."""
+    """The host's clock runs at another rate than the behavior's (ticks × ``sim.dt``): its
+    mean period was off ``sim.dt`` by more than CLOCK_TOLERANCE, the same way, over two
+    windows of CLOCK_WINDOW ticks in a row (or its time stood still)."""
+
+
+# The host's rate is measured over windows of this many ticks (at 60 Hz, 0.4 s: a loop's
+# jitter of a few ms is about 1 % of a window), and is another rate than sim.dt's when two
+# windows in a row are off by more than this fraction of sim.dt, the same way (sim.dt
+# rounded, 0.0167 for 1/60, is 0.2 % off).
+CLOCK_WINDOW = 25
+CLOCK_TOLERANCE = 0.05
 
 
 # The generated code's names for what the host sends between ticks (no behavior's local
@@ -132,8 +144,12 @@ class Controller:
         self._box: list = [0.0, (), []]  # time, sensor values, variables set before a tick
         self._active = self.compiled.initial_active
         self._last = -math.inf  # the host's previous time
-        self._origin: float | None = None  # the host's time at behavior time 0
-        self._slack = self._dt / 2  # (inf once the clocks' parting has been warned of)
+        # The host's clock: the tick count at which it is next looked at (inf once warned
+        # of), the (ticks, host time) its window began at, and the last window's (ticks,
+        # host seconds).
+        self._check: float = 1
+        self._mark: tuple[int, float] | None = None
+        self._window: tuple[int, float] = (0, 0.0)
         self._failed: tuple[float, str] | None = None  # when and why a tick failed
         self._gen = self._controller(self._box)
         self._initial = next(self._gen)
@@ -168,8 +184,8 @@ class Controller:
 
         The tick is the behavior's ``ticks × sim.dt`` seconds. ``time``, the host's
         clock, is checked: a finite number of seconds, not before the previous tick's;
-        when it parts from the behavior's clock by more than half a ``dt`` a ClockWarning
-        says so, once. A bad time or sensor value, or a missing sensor or
+        when its rate is another than ``sim.dt``'s (module doc) a ClockWarning says so,
+        once. A bad time or sensor value, or a missing sensor or
         ``set_velocity``, is a UsageError before anything changes (the tick can be
         retried); an error the robot raises while being read or commanded is passed on as
         it is, the controller unchanged. A failure in the behavior's code is a
@@ -197,27 +213,49 @@ class Controller:
         self.status = STATUS_NAMES[status]
         if time is not None:
             self._last = time
-            if self._origin is None:
-                self._origin = time - now
-            elif abs(time - self._origin - now) > self._slack:
-                self._warn_clock(time - self._origin, now)
+            if self._ticks >= self._check:
+                self._clock(time)
         command(linear, angular)
         return self.names[active] if active >= 0 else ""
 
-    def _warn_clock(self, elapsed: float, now: float) -> None:
-        """The ClockWarning, once: the host's rate and the file's, from the ticks so far."""
-        self._slack = math.inf
-        period = elapsed / (self._ticks - 1) if self._ticks > 1 else 0.0
-        ticks = self._ticks - 1
-        warnings.warn(
-            f"time: the host's clock ({elapsed:.6g} s since the first tick) has"
-            f" parted from the behavior's ({ticks} tick{'s' * (ticks != 1)} × sim.dt ="
-            f" {now:.6g} s): the host ticks every {period:.6g} s on average, the file's"
-            f" sim.dt is {self._dt:.6g} s; every timer (t, time, timeout, delay, cooldown)"
-            " counts ticks × sim.dt, so set sim.dt to the host's period",
-            ClockWarning,
-            stacklevel=3,
-        )
+    def _clock(self, time: float) -> None:
+        """At a window's end, the host's time over it against ``sim.dt``'s; the ClockWarning,
+        once, when this window and the one before are both off by more than the
+        tolerance, the same way (a late tick and the one that catches up are off
+        opposite ways, in one window or two)."""
+        ticks, mark = self._ticks, self._mark
+        self._mark, self._check = (ticks, time), ticks + CLOCK_WINDOW
+        if mark is None:  # the first tick the host gave a time: the first window starts
+            return
+        window = (ticks - mark[0], time - mark[1])
+        before, self._window = self._window, window
+        off, off_before = self._off(window), self._off(before)
+        if min(abs(off), abs(off_before)) > CLOCK_TOLERANCE and (off > 0) == (off_before > 0):
+            self._check = math.inf
+            self._warn_clock(window[0] + before[0], window[1] + before[1])
+
+    def _off(self, window: tuple[int, float]) -> float:
+        """How far the host's mean period over ``window`` is off ``sim.dt``, as a fraction."""
+        ticks, seconds = window
+        return seconds / (ticks * self._dt) - 1 if ticks else 0.0
+
+    def _warn_clock(self, ticks: int, seconds: float) -> None:
+        """The ClockWarning: the host's rate and the file's over the last ``ticks`` ticks."""
+        behavior = f"{ticks} ticks × sim.dt = {ticks * self._dt:.6g} s"
+        if seconds == 0:
+            message = (
+                f"time: the host's clock stood still over the last {ticks} ticks (the"
+                f" behavior's: {behavior}): pass tick() the host's time now, or no time"
+            )
+        else:
+            message = (
+                f"time: over the last {ticks} ticks the host's clock advanced {seconds:.6g} s,"
+                f" the behavior's {behavior}: the host ticks every {seconds / ticks:.6g} s"
+                f" on average, the file's sim.dt is {self._dt:.6g} s; every timer (t, time,"
+                " timeout, delay, cooldown) counts ticks × sim.dt, so set sim.dt to the"
+                " host's period"
+            )
+        warnings.warn(message, ClockWarning, stacklevel=4)
 
     @property
     def variables(self) -> dict[str, object]:

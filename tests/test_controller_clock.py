@@ -2,7 +2,8 @@
 
 Every timer counts ticks × sim.dt, whatever the host's ``time`` says (``cooldown`` and
 ``time`` followed the host's clock while ``timeout``, ``delay`` and ``t`` counted ticks);
-the host's clock parting from that by more than half a dt is a ClockWarning, once. The
+the host's clock running at another rate (two windows of 25 ticks off sim.dt by more than
+5 %, the same way) is a ClockWarning, once; a late tick is not. The
 host reads and sets the file's variables between ticks (typed, an unknown name a
 UsageError with did-you-mean) and resets the controller."""
 
@@ -37,19 +38,22 @@ def test_time_and_cooldown_count_ticks_like_timeout_and_warn_of_another_host_rat
         "tree: {type: cooldown, seconds: 3, child: A}\n"
     )
     controller, robot = Controller.from_file(path), Robot()
+    statuses = []
     with pytest.warns(ClockWarning) as caught:
-        statuses = []
-        for k in range(9):
+        for k in range(60):
             controller.tick(robot, k * 0.5)
             statuses.append(controller.status)
-    assert [w for _, w in robot.commands] == [0.0] * 3 + [3.0] * 3 + [6.0] * 3  # kept when resting
-    assert statuses == ["SUCCESS", *["FAILURE"] * 2] * 3
-    assert controller.time == 9.0
+            # The rate is judged over two windows of 25 ticks (25 intervals each).
+            assert len(caught) == (k >= 50), k
+    commands = [w for _, w in robot.commands[:9]]
+    assert commands == [0.0] * 3 + [3.0] * 3 + [6.0] * 3  # kept when resting
+    assert statuses[:9] == ["SUCCESS", *["FAILURE"] * 2] * 3
+    assert controller.time == 60.0
     assert [str(w.message) for w in caught] == [
-        "time: the host's clock (1 s since the first tick) has parted from the behavior's"
-        " (2 ticks × sim.dt = 2 s): the host ticks every 0.5 s on average, the file's sim.dt"
-        " is 1 s; every timer (t, time, timeout, delay, cooldown) counts ticks × sim.dt, so"
-        " set sim.dt to the host's period"
+        "time: over the last 50 ticks the host's clock advanced 25 s, the behavior's 50 ticks"
+        " × sim.dt = 50 s: the host ticks every 0.5 s on average, the file's sim.dt is 1 s;"
+        " every timer (t, time, timeout, delay, cooldown) counts ticks × sim.dt, so set"
+        " sim.dt to the host's period"
     ]
 
 
@@ -62,6 +66,34 @@ def test_a_host_at_the_files_rate_or_without_a_clock_is_not_warned(write):
             controller.tick(robot, start + k / 60 + (0.005 if k % 2 else 0.0))  # jitter
         for _ in range(10):
             controller.tick(robot)
+
+
+@pytest.mark.parametrize("catches_up", [False, True])
+def test_a_late_tick_is_not_warned_of(catches_up):
+    # A pause of the host's process (a GC) delays one tick by 0.05 s, three dt: the host
+    # then goes on from there, or catches up with its schedule at the next tick. One tick's
+    # offset was warned of as another rate ("the host ticks every 0.0175 s on average").
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        controller, robot = Controller.from_file("behaviors/fsm.yaml"), Robot()
+        time = 0.0
+        for k in range(300):
+            late = 0.05 if k == 40 or (k > 40 and not catches_up) else 0.0
+            # (Catching up, the ticks whose time has passed come at once, 1 ms apart.)
+            time = max(k / 60 + late, time + 0.001) if k else 0.0
+            controller.tick(robot, time)
+
+
+def test_a_host_time_that_stands_still_is_warned_of_as_such():
+    # It said "the host ticks every 0 s on average ... set sim.dt to the host's period".
+    controller, robot = Controller.from_file("behaviors/fsm.yaml"), Robot()
+    with pytest.warns(ClockWarning) as caught:
+        for _ in range(60):
+            controller.tick(robot, 5.0)
+    assert [str(w.message) for w in caught] == [
+        "time: the host's clock stood still over the last 50 ticks (the behavior's: 50 ticks"
+        " × sim.dt = 0.833333 s): pass tick() the host's time now, or no time"
+    ]
 
 
 VARIABLES = """\

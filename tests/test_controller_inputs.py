@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 from roombactl.engine.errors import RoombactlError, SimulationError, UsageError
-from roombactl.engine.runtime import ClockWarning, Controller, ControllerFailed
+from roombactl.engine.runtime import Controller, ControllerFailed
 
 FSM = "behaviors/fsm.yaml"  # reads bumper
 
@@ -198,8 +198,7 @@ def test_the_time_must_be_a_finite_number_of_seconds(time, got):
 def test_the_time_must_not_go_backwards():
     controller, robot = Controller.from_file(FSM), Robot()
     controller.tick(robot, 1.0)
-    with pytest.warns(ClockWarning):  # the same time again is allowed, but not a step of dt
-        controller.tick(robot, 1.0)
+    controller.tick(robot, 1.0)  # the same time again is allowed (and once, not warned of)
     with pytest.raises(UsageError) as info:
         controller.tick(robot, 0.5)
     assert str(info.value) == (
