@@ -124,12 +124,12 @@ class Machine(NodeKind):
             raise
 
     def _emit(self, c, out, node):
-        from ..compile.base import variables_init
+        from ..compile.base import variables_end
         from ..compile.fsm import compile_fsm
 
         machine = node.params["machine"]
         compiled = compile_fsm(machine, events=c.events)
-        own = len(variables_init(machine).lines)  # its variables live in the tree's init
+        own = variables_end(compiled)  # its variables live in the tree's init
         entry, tick = compiled.init[own:], compiled.tick
         rename = dict(node.params["rename"])
         for line in entry + tick:
