@@ -261,11 +261,17 @@ def _decimal_comma(text: str, source: str) -> ExpressionError | None:
     except (SyntaxError, ValueError, RecursionError, MemoryError):
         return None
     written = [m.group() for m in numbers]
-    message = f"{written[0]!r}: a comma is not a decimal point; write {_pointed(written[0])}"
+    message = decimal_comma_message(written[0])
     if len(written) > 1:
         message += f" (and {', '.join(_pointed(w) for w in written[1:])})"
     offset = numbers[0].start() + len(text) - len(text.lstrip())  # in the text as written
     return ExpressionError(message, Spot(text, offset, message))
+
+
+def decimal_comma_message(written: str) -> str:
+    """Why ``written`` (`0,5`, a number with a decimal comma) is wrong, and what to write:
+    the one form of the hint, in an expression and in a YAML {...} alike."""
+    return f"{written!r}: a comma is not a decimal point; write {_pointed(written)}"
 
 
 def _pointed(number: str) -> str:

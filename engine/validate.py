@@ -28,6 +28,7 @@ from .expressions import (
     closest,
     compile_expr,
     constant_number,
+    decimal_comma_message,
     evaluate_constants,
     name_spot,
     parse,
@@ -631,27 +632,33 @@ def _plain(
     return source.diagnostic(path, message)
 
 
+# The number a string value ends in, as `t > 0` of `{when: t > 0,5, to: B}` does.
+_ENDS_IN_NUMBER = re.compile(r"(?<![\w.])[0-9]+$")
+
+
 def _decimal_comma(err: dict, path: PathKey, node: Any, source: SourceMap) -> Diagnostic | None:
     """The diagnostic, at the number, for a decimal comma in a flow mapping: `{linear:
-    -0,1}` loads as `{linear: -0, 1: null}`, the key 1 unknown. None when the unknown key
-    is no such digits after a number."""
+    -0,1}` loads as `{linear: -0, 1: null}`, and `{when: t > 0,5}` as `{when: t > 0, 5:
+    null}`, the key unknown. None when the unknown key is no such digits after a number."""
     key = path[-1] if path else None
     before = err.get("before")
     digits = str(key) if isinstance(key, int) and not isinstance(key, bool) else key
     if not (isinstance(digits, str) and digits.isdigit() and node is None and before):
         return None
     name, value = before
+    at = (*path[:-1], name)
+    tail = f" (inside a YAML {{...}} a comma ends the value, and {digits} is read as a key)"
+    if isinstance(value, str):
+        number = _ENDS_IN_NUMBER.search(value)
+        if number is None or not source.cut_by_comma(at, value):
+            return None
+        message = decimal_comma_message(f"{number.group()},{digits}") + tail
+        return source.diagnostic(at, message, spot=Spot(value, number.start(), message))
     if not isinstance(value, int) or isinstance(value, bool):
         return None
-    at = (*path[:-1], name)
     # YAML reads -0 as 0: the file says whether a sign was written
     whole = next((w for w in ("-0", "+0") if value == 0 and source.cut_by_comma(at, w)), None)
-    whole = whole or str(value)
-    return source.diagnostic(
-        at,
-        f"'{whole},{digits}': a comma is not a decimal point; write {whole}.{digits}"
-        f" (inside a YAML {{...}} a comma ends the value, and {digits} is read as a key)",
-    )
+    return source.diagnostic(at, decimal_comma_message(f"{whole or value},{digits}") + tail)
 
 
 # What too_big calls a use of a part, by its key.

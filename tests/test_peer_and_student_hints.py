@@ -163,6 +163,40 @@ def test_decimal_comma_in_a_flow_mapping_is_said_at_the_number(write):
     ]
 
 
+def test_decimal_comma_that_may_group_thousands_says_so_in_a_flow_mapping(write):
+    # The same words as in an expression (test_student_hints): one hint, not two.
+    path = write(fsm("  A:\n    drive: {linear: 0.1, angular: 1,500}\n"))
+    assert messages(path) == [
+        "states.A.drive.angular: '1,500': a comma is not a decimal point; write 1.500 (or"
+        " 1500, if the comma groups thousands) (inside a YAML {...} a comma ends the value,"
+        " and 500 is read as a key)",
+    ]
+
+
+def test_decimal_comma_ending_a_flow_mapping_condition_is_said_at_the_number(write):
+    # `{when: t > 0,5, to: B}` loads as `when: t > 0` and a key 5: the condition's text
+    # ends in the number's whole part.
+    path = write(fsm("  A:\n    transitions: [{when: t > 0,5, to: A}]\n"))
+    assert errors(path) == [
+        f"{path}:6:30: states.A.transitions[0].when: '0,5': a comma is not a decimal point;"
+        " write 0.5 (inside a YAML {...} a comma ends the value, and 5 is read as a key)",
+    ]
+
+
+@pytest.mark.parametrize(
+    "transition",
+    [
+        "{when: 't > 0', 5: , to: A}",  # quoted: no comma cut it
+        "{when: t > x, 5: , to: A}",  # no number before the comma
+    ],
+)
+def test_a_digit_key_after_a_condition_not_cut_from_a_number_stays_unknown(write, transition):
+    path = write(fsm(f"  A:\n    transitions: [{transition}]\n"))
+    assert messages(path) == [
+        "states.A.transitions[0].5: unknown key '5' (valid keys here: when, to, do)"
+    ]
+
+
 def test_dedented_state_key_is_said_to_be_read_as_a_state(write):
     path = write(fsm("  A:\n    drive: {linear: 1}\n  transitions:\n    - {when: bumper, to: A}\n"))
     assert messages(path) == [
