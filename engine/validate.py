@@ -897,9 +897,12 @@ class _Checker:
     def run(self, overrides: dict[str, str]) -> ir.Behavior | None:
         fields = self.shape()
         constants = self.constants(fields.get("constants", {}), overrides)
-        robot = self.robot(fields.get("robot"), constants)
+        # A sensor or a variable in a robot or sim number is said to change while the
+        # behavior runs, not to be an unknown name.
         self.sensor_names = {name: name for name in SENSORS}
-        dt, duration, seed = self.sim(fields.get("sim"), constants, robot)
+        names = list(fields.get("variables", {}))
+        robot = self.robot(fields.get("robot"), constants, names)
+        dt, duration, seed = self.sim(fields.get("sim"), constants, robot, names)
         if self.forced_dt is not None:
             dt = self.forced_dt
         variables = self.variables(fields.get("variables", {}), constants)
@@ -1038,14 +1041,20 @@ class _Checker:
             return None
         return int(number)
 
-    def sim(self, sim: Any, constants: dict[str, float], robot: ir.RobotParams) -> tuple:
+    def sim(
+        self,
+        sim: Any,
+        constants: dict[str, float],
+        robot: ir.RobotParams,
+        variables: Sequence[str],
+    ) -> tuple:
         """(dt, duration, seed), each in range, and together a run of at least one and at
         most MAX_STEPS steps, whose moves the contact code sub-steps a bounded number of
-        times."""
+        times. ``variables``: the behavior's, named as such if used."""
         sim = sim or Sim()
-        dt, dt_ok = self.ranged(sim.dt, ("sim", "dt"), constants, "sim.dt", 1 / 60)
+        dt, dt_ok = self.ranged(sim.dt, ("sim", "dt"), constants, "sim.dt", 1 / 60, variables)
         duration, duration_ok = self.ranged(
-            sim.duration, ("sim", "duration"), constants, "sim.duration", 60.0
+            sim.duration, ("sim", "duration"), constants, "sim.duration", 60.0, variables
         )
         seed = sim.seed
         problem = limits.BEHAVIOR["sim.seed"].problem(seed)
@@ -1071,25 +1080,29 @@ class _Checker:
             )
         return dt, duration, seed
 
-    def robot(self, robot: Any, constants: dict[str, float]) -> ir.RobotParams:
+    def robot(
+        self, robot: Any, constants: dict[str, float], variables: Sequence[str]
+    ) -> ir.RobotParams:
+        """The robot's parameters, each in range (``variables``: the behavior's, named as
+        such if used)."""
         from .model import Robot
 
         robot = robot or Robot()
         base = ("robot",)
-        radius, _ = self.ranged(
-            robot.radius, (*base, "radius"), constants, "robot.radius", DEFAULT_ROBOT.radius
-        )
-        vmax, _ = self.ranged(
+
+        def ranged(value: Any, path: PathKey, field: str, fallback: float) -> float:
+            return self.ranged(value, path, constants, field, fallback, variables)[0]
+
+        radius = ranged(robot.radius, (*base, "radius"), "robot.radius", DEFAULT_ROBOT.radius)
+        vmax = ranged(
             robot.max_linear_speed,
             (*base, "max_linear_speed"),
-            constants,
             "robot.max_linear_speed",
             DEFAULT_ROBOT.max_linear_speed,
         )
-        wmax, _ = self.ranged(
+        wmax = ranged(
             robot.max_angular_speed,
             (*base, "max_angular_speed"),
-            constants,
             "robot.max_angular_speed",
             DEFAULT_ROBOT.max_angular_speed,
         )
@@ -1112,13 +1125,9 @@ class _Checker:
             start: tuple[float, float, float] | str = robot.start
         else:
             coords = [
-                self.ranged(
-                    getattr(robot.start, axis),
-                    (*base, "start", axis),
-                    constants,
-                    f"robot.start.{axis}",
-                    0.0,
-                )[0]
+                ranged(
+                    getattr(robot.start, axis), (*base, "start", axis), f"robot.start.{axis}", 0.0
+                )
                 for axis in ("x", "y", "theta")
             ]
             start = tuple(coords)  # type: ignore[assignment]
@@ -1601,7 +1610,7 @@ class _Checker:
             return None
         overrides: dict[str, Any] = {}
         for name, value in spec.with_.items():
-            number = self.number(value, (*path, "with", name), constants)
+            number = self.number(value, (*path, "with", name), constants, list(globals_))
             if number is not None:
                 overrides[name] = number
 

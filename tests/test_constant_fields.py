@@ -65,3 +65,52 @@ def test_a_misspelt_constant_is_still_unknown_with_its_suggestion(write):
     )
     (d,) = errors(path)
     assert d.message == "unknown name 'LIMT' (did you mean 'LIMIT'?)"
+
+
+ROBOT = """\
+kind: fsm
+name: t
+variables: {total: 1.0}
+robot: {ROBOT}
+sim: {SIM}
+initial: A
+states:
+  A:
+    drive: {linear: 0.1}
+"""
+
+
+@pytest.mark.parametrize(
+    "robot, sim, path",
+    [
+        ("{max_linear_speed: NAME}", "{}", "robot.max_linear_speed"),
+        ("{max_angular_speed: NAME}", "{}", "robot.max_angular_speed"),
+        ("{radius: NAME}", "{}", "robot.radius"),
+        ("{start: {x: NAME, y: 0, theta: 0}}", "{}", "robot.start.x"),
+        ("{}", "{dt: NAME}", "sim.dt"),
+        ("{}", "{duration: NAME}", "sim.duration"),
+    ],
+)
+@pytest.mark.parametrize("name", ["total", "bumper"])
+def test_a_variable_or_sensor_in_a_robot_or_sim_number_changes_while_it_runs(
+    write, robot, sim, path, name
+):
+    text = ROBOT.replace("{ROBOT}", robot).replace("{SIM}", sim).replace("NAME", name)
+    assert [f"{d.path}: {d.message}" for d in errors(write(text))] == [
+        f"{path}: '{name}' changes while the behavior runs: {SETTING}"
+    ]
+
+
+def test_a_variable_in_an_includes_with_value_changes_while_it_runs(write):
+    write(
+        "kind: bt\nname: part\nconstants: {S: 0.1}\n"
+        "tree: {type: action, name: A, drive: {linear: S}}\n",
+        name="part.yaml",
+    )
+    top = write(
+        "kind: bt\nname: top\nvariables: {total: 0.2}\n"
+        "tree: {include: part.yaml, with: {S: total}}\n"
+    )
+    assert [f"{d.path}: {d.message}" for d in errors(top)] == [
+        f"tree.with.S: 'total' changes while the behavior runs: {SETTING}"
+    ]
