@@ -664,18 +664,13 @@ def _decimal_comma(err: dict, path: PathKey, node: Any, source: SourceMap) -> Di
 # What too_big calls a use of a part, by its key.
 _USES = {"include": "include", "fsm": "machine leaf", "tree": "state's tree"}
 
-# A whole-number field's expression is evaluated before the run (see _Checker.whole): what
-# the run reads or draws is refused, saying so.
-_CONSTANT_ONLY = (
-    "a whole-number field takes a constant expression (numbers, constants, with: values)"
-)
-_WHOLE_WHERE = f"here: {_CONSTANT_ONLY}"
-_NOT_CONSTANT = f"changes while the behavior runs: {_CONSTANT_ONLY}"
-# A setting (a duration, a speed, a with: value) is one too: a sensor or a variable there
-# is refused as one, not as an unknown name.
-_SETTING = "this field takes a constant expression (numbers, constants, with: values)"
-_SETTING_WHERE = f"here: {_SETTING}"
-_NOT_SETTING = f"changes while the behavior runs: {_SETTING}"
+# A setting's expression (a duration, a speed, a with: value) and a count's (repeat's n,
+# a whole-number field) are evaluated before the run (see _Checker.number): what the run
+# reads or draws is refused, saying so, and a sensor or a variable as what it is, not as
+# an unknown name.
+_CONSTANT = "{} takes a constant expression (numbers, constants, with: values)"
+_SETTING = _CONSTANT.format("this field")
+_COUNT = _CONSTANT.format("a whole-number field")
 
 
 def _taken(name: str, what: str) -> str:
@@ -991,13 +986,18 @@ class _Checker:
         path: PathKey,
         constants: dict[str, float],
         variables: Sequence[str] = (),
+        takes: str = _SETTING,
     ) -> float | None:
-        """The constant number at ``path``, or None after reporting why not: a sensor or a
-        variable (``variables``, those in scope there) is named as what it is."""
+        """The constant number at ``path``, or None after reporting why not (``takes``:
+        what the field takes, _SETTING or _COUNT): a sensor or a variable (``variables``,
+        those in scope there) is named as what it is."""
         self.constants_used |= _names_in(value) & constants.keys()
-        running = {name: _NOT_SETTING for name in [*self.sensor_names, *variables]}
+        running = {
+            name: f"changes while the behavior runs: {takes}"
+            for name in [*self.sensor_names, *variables]
+        }
         try:
-            return constant_number(value, constants, where=_SETTING_WHERE, hints=running)
+            return constant_number(value, constants, where=f"here: {takes}", hints=running)
         except ExpressionError as exc:
             self.error(path, str(exc), spot=exc.spot)
             return None
@@ -1029,12 +1029,8 @@ class _Checker:
         None after reporting why not. It is a constant expression, evaluated per instance
         (an include's ``with:`` sets it), so the generated code holds the number itself: a
         sensor, a variable, time or a draw is an error that says it must be a constant."""
-        self.constants_used |= _names_in(value) & constants.keys()
-        running = {name: _NOT_CONSTANT for name in [*self.sensor_names, *variables]}
-        try:
-            number = constant_number(value, constants, where=_WHOLE_WHERE, hints=running)
-        except ExpressionError as exc:
-            self.error(path, str(exc), spot=exc.spot)
+        number = self.number(value, path, constants, variables, _COUNT)
+        if number is None:
             return None
         if number != int(number):
             self.error(path, f"must be a whole number, got {limits.number_text(number)}")
