@@ -173,29 +173,28 @@ def form_meant(key: str, value: object, valid: Collection[str]) -> str | None:
 
 
 def type_hint(written: str, types: Collection[str]) -> str:
-    """The text after "unknown node type 'T'": roombactl's type for another library's
-    (see ``OTHER_TYPES``), else the type it most likely misspells, else ""."""
-    ours = OTHER_TYPES.get(written.casefold().replace("_", ""))
-    if ours is not None and ours[0] is None:
-        return f" ({ours[1]})"
-    if ours is not None and ours[0] in types:
-        return f" (did you mean {ours[0]!r}? roombactl's name for {ours[1]})"
-    close = closest(written, types)
-    return f" (did you mean {close!r}?)" if close is not None else ""
+    """The text after "unknown node type 'T'" (see ``_other_hint``, ``OTHER_TYPES``)."""
+    return _other_hint(OTHER_TYPES.get(written.casefold().replace("_", "")), written, types)
 
 
 def value_hint(key: str, value: object, accepted: Collection[str]) -> str:
-    """The text after a bad value's message: roombactl's value for another library's (see
-    ``OTHER_VALUES``), else the ``accepted`` word it most likely misspells (`succes`), else
-    ""."""
+    """The text after a bad value's message (see ``_other_hint``, ``OTHER_VALUES``)."""
     if not isinstance(value, str):
         return ""
-    ours = OTHER_VALUES.get((key, value.casefold()))
+    return _other_hint(OTHER_VALUES.get((key, value.casefold())), value, accepted)
+
+
+def _other_hint(
+    ours: tuple[str | None, str] | None, written: str, accepted: Collection[str]
+) -> str:
+    """The text after a wrong word's message: with ``ours``, the entry for another
+    library's word, roombactl's word for it (or why there is none); else the ``accepted``
+    word ``written`` most likely misspells (`succes`); else ""."""
     if ours is not None and ours[0] is None:
         return f" ({ours[1]})"
-    if ours is not None:
+    if ours is not None and ours[0] in accepted:
         return f" (did you mean {ours[0]!r}? roombactl's name for {ours[1]})"
-    close = closest(value, accepted)
+    close = closest(written, accepted)
     return f" (did you mean {close!r}?)" if close is not None else ""
 
 
