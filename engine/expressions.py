@@ -334,7 +334,7 @@ def _syntax_error(text: str, source: str, exc: SyntaxError) -> ExpressionError:
     hint = ""
     symbol = _SYMBOL.fullmatch(message)
     if symbol and symbol.group(1) in _ASCII_SYMBOLS:
-        hint = f": write {_ASCII_SYMBOLS[symbol.group(1)]}"
+        hint = f"; write {_ASCII_SYMBOLS[symbol.group(1)]}"
     elif source.lower().lstrip("+-") in (".nan", ".inf"):
         hint = " (YAML's .nan and .inf are not numbers here: a value must be finite)"
     elif source[offset : offset + 1] == "=" and source[offset - 1 : offset] not in "=<>!":
@@ -437,7 +437,7 @@ def _check_spelling(node: ast.Name | ast.Constant, source: str) -> None:
             rule = "names are letters A-Z, a-z, digits and _"
             if written in _ASCII_NAMES:
                 raise ExpressionError(
-                    f"name {written!r} is not plain ASCII: write {_ASCII_NAMES[written]} ({rule})"
+                    f"name {written!r} is not plain ASCII; write {_ASCII_NAMES[written]} ({rule})"
                 )
             reads = f" (it would read as {node.id!r})" if node.id != written else ""
             raise ExpressionError(f"name {written!r} is not plain ASCII{reads}: {rule}")

@@ -56,10 +56,10 @@ _KEY_TAGS = frozenset(
 # YAML's types a behavior has no use for, refused as an unknown tag is: a binary value
 # would pass as text (`!!binary aGVsbG8=` is 'hello'), the collections as plain ones.
 _REFUSED_TAGS = {
-    "tag:yaml.org,2002:binary": "binary data (!!binary): write text",
-    "tag:yaml.org,2002:set": "a set (!!set): write a mapping or a list",
-    "tag:yaml.org,2002:omap": "an ordered mapping (!!omap): write a mapping",
-    "tag:yaml.org,2002:pairs": "pairs (!!pairs): write a mapping",
+    "tag:yaml.org,2002:binary": "binary data (!!binary); write text",
+    "tag:yaml.org,2002:set": "a set (!!set); write a mapping or a list",
+    "tag:yaml.org,2002:omap": "an ordered mapping (!!omap); write a mapping",
+    "tag:yaml.org,2002:pairs": "pairs (!!pairs); write a mapping",
 }
 # What YAML counts as a line break, as its marks do.
 _LINE_BREAK = re.compile("\r\n|[\n\r\x85\u2028\u2029]")
@@ -642,9 +642,9 @@ def _yaml_error(source: SourceMap, exc: yaml.MarkedYAMLError) -> Diagnostic:
         # (libyaml: "found character that cannot start any token" or "found a tab
         # character that violates indentation", PyYAML "found character '\t' ...")
         col = raw.index("\t") + 1
-        message = "a tab cannot indent YAML: use spaces"
+        message = "a tab cannot indent YAML; use spaces"
     elif raw[col - 1 : col] == "\t":  # (PyYAML, not libyaml, refuses `key:<tab>value`)
-        message = "a tab is not allowed here in YAML: use spaces"
+        message = "a tab is not allowed here in YAML; use spaces"
     elif _misindented(source, exc, line, indent):
         why, start = "", exc.context_mark
         if exc.context is None:  # a key on a line deeper than the one before it

@@ -1674,7 +1674,7 @@ class _Checker:
                 self.error(
                     here,
                     f"{shown} is a {'state machine' if got == 'fsm' else 'tree'} "
-                    f"(kind: {got}): use {use}",
+                    f"(kind: {got}); use {use}",
                 )
                 return None
         # The stack holds files (cycles, and the include depth): an inline part (a state's

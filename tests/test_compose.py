@@ -606,7 +606,7 @@ def test_include_cycles_are_errors_naming_the_cycle(tmp_path, monkeypatch):
         ("missing.yaml", "no such file 'missing.yaml'"),
         ("folder.yaml", "'folder.yaml' is a directory, not a file"),
         ("script.py", "'script.py' is not a YAML file (.yaml or .yml)"),
-        ("fsm.yaml", "fsm.yaml is a state machine (kind: fsm): use {fsm: FILE}"),
+        ("fsm.yaml", "fsm.yaml is a state machine (kind: fsm); use {fsm: FILE}"),
     ],
 )
 def test_hostile_include_paths_get_located_errors(tmp_path, monkeypatch, target, message):
@@ -1241,7 +1241,7 @@ def test_errors_inside_a_state_tree_are_located_under_the_states_tree(tmp_path):
     )
     assert errors(path) == [
         f"{path}:7:21: states.Escape2.tree.include: {tmp_path / 'm.yaml'} is a state machine "
-        "(kind: fsm): "
+        "(kind: fsm); "
         "use {fsm: FILE}",
         f"{path}:10:48: states.Escape3.tree.children[0]: unknown leaf 'Nope'",
     ]

@@ -209,7 +209,7 @@ def test_an_extra_document_is_located_at_its_dashes_and_the_first_is_still_check
     assert failing("validate", "y1.yaml") == [
         "y1.yaml:3:1: name: duplicate key 'name' (first at 2:1)",
         "y1.yaml:4:6: sim: bad value: could not determine a constructor for the tag '!custom'",
-        "y1.yaml:7:33: states.S.description: bad value: binary data (!!binary): write text",
+        "y1.yaml:7:33: states.S.description: bad value: binary data (!!binary); write text",
         "y1.yaml:8:1: (file): a second YAML document starts here: a file holds one document",
     ]
 

@@ -193,17 +193,17 @@ def test_an_unknown_tag_is_one_line():
         (
             "name: x",
             "name: !!binary aGVsbG8=",
-            "2:7: name: bad value: binary data (!!binary): write text",
+            "2:7: name: bad value: binary data (!!binary); write text",
         ),
         (
             "states:\n",
             "states: !!set {A}\n_:\n",
-            "4:9: states: bad value: a set (!!set): write a mapping or a list",
+            "4:9: states: bad value: a set (!!set); write a mapping or a list",
         ),
         (
             "states:\n",
             "states: !!omap [{A: 1}]\n_:\n",
-            "4:9: states: bad value: an ordered mapping (!!omap): write a mapping",
+            "4:9: states: bad value: an ordered mapping (!!omap); write a mapping",
         ),
         (
             "kind: fsm",
@@ -247,12 +247,12 @@ def test_every_refused_tag_is_reported_with_the_files_other_mistakes():
         """
     )
     assert errors(text) == [
-        "f.yaml:2:7: name: bad value: binary data (!!binary): write text",
+        "f.yaml:2:7: name: bad value: binary data (!!binary); write text",
         "f.yaml:3:10: initial: bad value: could not determine a constructor for the tag '!foo'",
         "f.yaml:4:31: constants.SLOW: bad value: could not determine a constructor for the tag "
         "'tag:yaml.org,2002:python/object:os.system'",
         "f.yaml:7:21: states.A.drive.linear: unknown name 'SPED' (did you mean 'SPEED'?)",
-        "f.yaml:9:28: states.A.transitions[0].to: bad value: a set (!!set): write a mapping or a list",
+        "f.yaml:9:28: states.A.transitions[0].to: bad value: a set (!!set); write a mapping or a list",
     ]
 
 

@@ -131,7 +131,7 @@ def test_a_tagged_key_is_refused_and_plain_keys_stay_text():
     text = "!baz A: 1\n? !!binary aGk=\n: 2\n1: x\nyes: y\nnull: z\n2024-01-01: w\nc: &k 3\n"
     assert errors_of(text) == [
         "f.yaml:1:1: A: bad value: could not determine a constructor for the tag '!baz'",
-        "f.yaml:2:3: aGk=: bad value: binary data (!!binary): write text",
+        "f.yaml:2:3: aGk=: bad value: binary data (!!binary); write text",
     ]
     loaded = load_text(text.replace("!baz A: 1\n? !!binary aGk=\n: 2\n", ""), "f.yaml")
     assert loaded.data == {"1": "x", "yes": "y", "null": "z", "2024-01-01": "w", "c": 3}

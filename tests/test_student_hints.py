@@ -80,9 +80,9 @@ def test_a_real_tuple_keeps_its_message(text):
 
 def test_a_tab_in_the_indentation_says_so_at_the_tab():
     text = lab().replace("    transitions:", "\ttransitions:")
-    assert errors(text) == ["f.yaml:9:1: (file): a tab cannot indent YAML: use spaces"]
+    assert errors(text) == ["f.yaml:9:1: (file): a tab cannot indent YAML; use spaces"]
     text = lab().replace("    transitions:", "  \t  transitions:")
-    assert errors(text) == ["f.yaml:9:3: (file): a tab cannot indent YAML: use spaces"]
+    assert errors(text) == ["f.yaml:9:3: (file): a tab cannot indent YAML; use spaces"]
 
 
 def test_a_key_indented_one_space_too_deep_is_an_indentation_mistake():
@@ -108,10 +108,10 @@ def test_a_colon_in_a_value_is_no_indentation_mistake():
 def test_pi_written_as_a_symbol_says_write_pi():
     # Was "name 'π' is not plain ASCII (it would read as 'π')".
     assert errors(lab(when="'t > π'"))[0] == (
-        "f.yaml:10:21: states.A.transitions[0].when: name 'π' is not plain ASCII: write pi "
+        "f.yaml:10:21: states.A.transitions[0].when: name 'π' is not plain ASCII; write pi "
         "(names are letters A-Z, a-z, digits and _)"
     )
-    with pytest.raises(Exception, match=r"name 'τ' is not plain ASCII: write tau \("):
+    with pytest.raises(Exception, match=r"name 'τ' is not plain ASCII; write tau \("):
         compile_expr("τ", Scope())
     assert {"pi", "tau"} <= set(CONSTANTS)
 
@@ -134,10 +134,10 @@ def test_a_lookalike_name_still_says_how_it_reads():
 def test_a_maths_symbol_for_an_operator_says_which_to_write(symbol, instead):
     assert errors(lab(when=f"'t {symbol} 1'"))[0].endswith(
         f"when: invalid expression: invalid character '{symbol}' "
-        f"(U+{ord(symbol):04X}): write {instead}"
+        f"(U+{ord(symbol):04X}); write {instead}"
     )
 
 
 def test_smart_quotes_say_write_a_straight_quote():
-    with pytest.raises(Exception, match=r"U\+2018\): write ' \(a straight quote\)$"):
+    with pytest.raises(Exception, match=r"U\+2018\); write ' \(a straight quote\)$"):
         compile_expr("in_state(‘A’)", Scope())

@@ -454,7 +454,7 @@ def test_an_included_file_with_a_misspelt_kind_is_still_checked_as_its_kind(writ
         encoding="utf-8",
     )
     found = errors(str(host))
-    assert any(e.endswith("part.yaml is a tree (kind: bt): use {include: FILE}") for e in found)
+    assert any(e.endswith("part.yaml is a tree (kind: bt); use {include: FILE}") for e in found)
 
 
 def test_a_node_used_twice_through_an_alias_says_so(write):
