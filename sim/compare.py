@@ -893,7 +893,12 @@ def render_table(rows: Sequence[Aggregate], title: str = "", caption: str = ""):
             cells += [Text("—", style="dim"), Text("—", style="dim")]
         else:
             cells.append(
-                Text.assemble(f"{b['mean']:.1f}", "\n", (_span(b["min"], b["max"], "g"), "dim"))
+                Text.assemble(
+                    # (one seed's bumps are a count, not a mean: 8, not 8.0)
+                    f"{b['mean']:g}" if row.bumps.n == 1 else f"{b['mean']:.1f}",
+                    "\n",
+                    (_span(b["min"], b["max"], "g"), "dim"),
+                )
             )
             cells.append(
                 Text.assemble(f"{d['mean']:.1f}", "\n", (_span(d["min"], d["max"]), "dim"))

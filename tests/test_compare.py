@@ -563,6 +563,7 @@ def test_one_seeds_table_has_no_range_under_its_figures():
     assert one.exit_code == 0, one.output
     assert "–" not in one.stdout.replace("min–max", "")
     assert "the figures of the one seed" in one.stdout
+    assert " 2  " in one.stdout.splitlines()[5] and "2.0" not in one.stdout  # a count
     two = CliRunner().invoke(main, ["compare", FILES[0], "--seeds", "1-2", "--duration", "60"])
     assert "20–24" in two.stdout and "mean, and min–max over the seeds" in two.stdout
     assert "27–27" not in two.stdout  # (distances 27.x m: their range reads as one number)
