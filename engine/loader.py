@@ -645,6 +645,10 @@ def _yaml_error(source: SourceMap, exc: yaml.MarkedYAMLError) -> Diagnostic:
         message = "a tab cannot indent YAML; use spaces"
     elif raw[col - 1 : col] == "\t":  # (PyYAML, not libyaml, refuses `key:<tab>value`)
         message = "a tab is not allowed here in YAML; use spaces"
+    elif _in_plain_text(exc, raw, indent, col) and _misindented(source, exc, line, indent):
+        # `description: The lab's machine` going on over lines with `... Note: it stops`
+        why = "': ' inside unquoted text that goes on over lines starts a key; quote the text"
+        message = f"invalid YAML: {why} ({problem})"
     elif _misindented(source, exc, line, indent):
         why, start = "", exc.context_mark
         if exc.context is None:  # a key on a line deeper than the one before it
@@ -676,6 +680,16 @@ def _misindented(source: SourceMap, exc: yaml.MarkedYAMLError, line: int, indent
     if before is None or before.rstrip().endswith(":"):
         return False
     return indent > len(before) - len(before.lstrip(" "))
+
+
+def _in_plain_text(exc: yaml.MarkedYAMLError, raw: str, indent: int, col: int) -> bool:
+    """Whether a "mapping values" error's colon (at ``col`` of the line ``raw``) comes after
+    words, not after a single key (`by the TA. Note: it`): a plain value written over lines
+    that holds ': ', not a key indented too deep (`    angular: 1`)."""
+    problem = exc.problem or ""
+    return problem.startswith("mapping values are not allowed") and any(
+        char.isspace() for char in raw[indent : col - 1].strip()
+    )
 
 
 def _empty_document(node: yaml.Node) -> bool:
