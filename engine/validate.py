@@ -289,12 +289,15 @@ def pydantic_diagnostics(
         and (key := _unknown_key_meant(err, str(path[-1]), known, model)) is not None
     }
     out, dedented = [], set()
+    targets = _state_targets(data) if any(_state_key_as_state(tuple(w[0])) for w in walked) else ()
     for path, node, err, _members in walked:
         if err["type"] == "missing" and tuple(path) in meant:
             continue
         found = _plain(err, tuple(path), node, source, known, model)
         state = _state_key_as_state(tuple(path))
-        if state is not None and state not in dedented:  # (said once, on its first error)
+        if (
+            state is not None and state[-1] not in targets and state not in dedented
+        ):  # (said once, on its first error)
             dedented.add(state)
             hint = f" (is it indented too little? it is read as a state named {state[-1]!r})"
             found = dataclasses.replace(found, message=found.message + hint)
@@ -315,6 +318,23 @@ def _state_key_as_state(path: PathKey) -> PathKey | None:
         if path[i - 1] == "states" and path[i] in _STATE_KEYS:
             return path[: i + 1]
     return None
+
+
+def _state_targets(data: Any) -> set[str]:
+    """The state names ``data`` goes to (`initial:`, `to:`, at any depth): a state named
+    `final` that is one is a real state, not a key dedented under `states:`."""
+    found: set[str] = set()
+    todo = [data]
+    while todo:
+        node = todo.pop()
+        if isinstance(node, dict):
+            found.update(
+                v for k, v in node.items() if k in ("initial", "to") and isinstance(v, str)
+            )
+            todo.extend(node.values())
+        elif isinstance(node, list):
+            todo.extend(node)
+    return found
 
 
 def _inside_unknown(node: dict, path: PathKey, source: SourceMap, known_keys) -> list[Diagnostic]:

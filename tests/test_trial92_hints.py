@@ -28,3 +28,29 @@ def test_a_colon_in_text_over_lines_says_quote_it_not_indentation():
     ]
     # A key on its own, deeper than the line before, is still an indentation mistake
     assert "probably an indentation mistake" in errors("a:\n  b: 1\n    c: 2\n")[0]
+
+
+def test_a_real_state_named_final_gets_no_indented_too_little_hint():
+    # Was "... (is it indented too little? it is read as a state named 'final')"
+    text = (
+        "kind: fsm\nname: f\ninitial: start\nstates:\n  start:\n    drive: {linear: 0.5}\n"
+        "    transitions:\n      - {when: bumper, to: final}\n  final:\n"
+        "    drive: {linear: 0}\n    transitons:\n      - {when: t > 2, to: start}\n"
+    )
+    assert errors(text) == [
+        "f.yaml:11:5: states.final.transitons: unknown key 'transitons' (did you mean "
+        "'transitions'?)"
+    ]
+    text = (
+        "kind: fsm\nname: d\ninitial: on_exit\nstates:\n  on_exit:\n    drive: {linear: 0.5}\n"
+        "    trasitions:\n      - {when: bumper, to: on_exit}\n"
+    )
+    assert "indented too little" not in errors(text)[0]
+    # A key dedented under states: (no state goes to it) still gets the hint
+    text = (
+        "kind: fsm\nname: d\ninitial: A\nstates:\n  A:\n    drive: {linear: 0.5}\n"
+        "  transitions:\n    - {when: bumper, to: A}\n"
+    )
+    assert errors(text)[0].endswith(
+        "(is it indented too little? it is read as a state named 'transitions')"
+    )
