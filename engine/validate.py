@@ -293,6 +293,12 @@ def pydantic_diagnostics(
     for path, node, err, _members in walked:
         if err["type"] == "missing" and tuple(path) in meant:
             continue
+        comma = _decimal_comma(tuple(path), data, len(prefix), source)
+        if comma is not None:  # (the key's and its null value's errors: one mistake)
+            if tuple(path) not in dedented:
+                dedented.add(tuple(path))
+                out.append(comma)
+            continue
         found = _plain(err, tuple(path), node, source, known, model)
         state = _state_key_as_state(tuple(path))
         if (
@@ -373,10 +379,6 @@ def _walk(err: dict, data: Any, prefix: PathKey) -> tuple[list, Any, dict, list[
             if err["type"] == "extra_forbidden" and i == len(loc) - 1:
                 # Its mapping's keys (no hint to them) and node type (see key_names.form_hint)
                 err = {**err, "present": tuple(node), "node_type": node.get("type")}
-                keys = list(node)
-                at = keys.index(part)
-                if at:  # the key before it, with its value (see _decimal_comma)
-                    err["before"] = (keys[at - 1], node[keys[at - 1]])
             node = node[part]
             path.append(part)
         elif err["type"] in ("missing", "extra_forbidden") and i == len(loc) - 1:
@@ -576,9 +578,6 @@ def _plain(
         # (states.A.tree.child). The key has no place, so it is located at its mapping.
         return source.diagnostic(path, f"missing required key {field!r}")
     if kind == "extra_forbidden":
-        comma = _decimal_comma(err, path, node, source)
-        if comma is not None:
-            return comma
         model, is_node = _model_at(err, root)
         why = _misplaced(model, field)
         if why is not None:
@@ -656,16 +655,31 @@ def _plain(
 _ENDS_IN_NUMBER = re.compile(r"(?<![\w.])[0-9]+$")
 
 
-def _decimal_comma(err: dict, path: PathKey, node: Any, source: SourceMap) -> Diagnostic | None:
+def _decimal_comma(path: PathKey, data: Any, skip: int, source: SourceMap) -> Diagnostic | None:
     """The diagnostic, at the number, for a decimal comma in a flow mapping: `{linear:
-    -0,1}` loads as `{linear: -0, 1: null}`, and `{when: t > 0,5}` as `{when: t > 0, 5:
-    null}`, the key unknown. None when the unknown key is no such digits after a number."""
+    -0,1}` loads as `{linear: -0, 1: null}`, `{when: t > 0,5}` as `{when: t > 0, 5:
+    null}` and `constants: {A: -0,5}` as `{A: -0, 5: null}`, the key unknown or no name.
+    ``path`` is the error's (its first ``skip`` parts lead to ``data``). None when its
+    last key is no such digits after a number."""
     key = path[-1] if path else None
-    before = err.get("before")
     digits = str(key) if isinstance(key, int) and not isinstance(key, bool) else key
-    if not (isinstance(digits, str) and digits.isdigit() and node is None and before):
+    if not (isinstance(digits, str) and digits.isdigit()):
         return None
-    name, value = before
+    mapping = data
+    for part in path[skip:-1]:
+        ok = isinstance(mapping, dict) and part in mapping
+        ok = ok or (isinstance(mapping, list) and isinstance(part, int) and part < len(mapping))
+        if not ok:
+            return None
+        mapping = mapping[part]
+    if not isinstance(mapping, dict) or key not in mapping or mapping[key] is not None:
+        return None
+    keys = list(mapping)
+    place = keys.index(key)
+    if not place:
+        return None
+    name = keys[place - 1]  # the key before it, with its value: the number's start
+    value = mapping[name]
     at = (*path[:-1], name)
     tail = f" (inside a YAML {{...}} a comma ends the value, and {digits} is read as a key)"
     if isinstance(value, str):

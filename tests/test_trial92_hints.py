@@ -54,3 +54,30 @@ def test_a_real_state_named_final_gets_no_indented_too_little_hint():
     assert errors(text)[0].endswith(
         "(is it indented too little? it is read as a state named 'transitions')"
     )
+
+
+def test_a_decimal_comma_in_the_braces_of_constants_variables_and_on_enter():
+    # Was "constants.5: '5' is not a valid name ..." and "... got nothing (null)"
+    text = (
+        "kind: fsm\nname: c\nconstants: {A: -0,5}\nvariables: {speed: 0,25, k: 1}\n"
+        "initial: F\nstates:\n  F:\n    on_enter: {speed: 1,5}\n    transitions:\n"
+        "      - {when: t > A + speed + k, to: F}\n"
+    )
+    tail = "(inside a YAML {{...}} a comma ends the value, and {} is read as a key)"
+    assert errors(text) == [
+        "f.yaml:3:16: constants.A: '-0,5': a comma is not a decimal point; write -0.5 "
+        + tail.format(5),
+        "f.yaml:4:20: variables.speed: '0,25': a comma is not a decimal point; write 0.25 "
+        + tail.format(25),
+        "f.yaml:8:23: states.F.on_enter.speed: '1,5': a comma is not a decimal point; write 1.5 "
+        + tail.format(5),
+    ]
+
+
+def test_commas_between_entries_of_constants_still_pass():
+    text = (
+        "kind: fsm\nname: c\nconstants: {A: 1,B: 2}\nvariables: {n: 0,m: 1}\n"
+        "initial: F\nstates:\n  F:\n    on_enter: {n: n+1,m: m+2}\n    transitions:\n"
+        "      - {when: t > A + B + n + m, to: F}\n"
+    )
+    validate_text(text, "f.yaml")
