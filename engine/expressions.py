@@ -260,18 +260,32 @@ def _decimal_comma(text: str, source: str) -> ExpressionError | None:
             return None
     except (SyntaxError, ValueError, RecursionError, MemoryError):
         return None
-    written = [m.group() for m in numbers]
+    starts = [_signed(source, m.start()) for m in numbers]
+    written = [source[start : m.end()] for start, m in zip(starts, numbers, strict=True)]
     message = decimal_comma_message(written[0])
     if len(written) > 1:
         message += f" (and {', '.join(_pointed(w) for w in written[1:])})"
-    offset = numbers[0].start() + len(text) - len(text.lstrip())  # in the text as written
+    offset = starts[0] + len(text) - len(text.lstrip())  # in the text as written
     return ExpressionError(message, Spot(text, offset, message))
+
+
+DECIMAL_COMMA = "a comma is not a decimal point"  # (what tells the hint among diagnostics)
+
+
+def _signed(source: str, start: int) -> int:
+    """Where the number at ``start`` begins with the sign written just before it, when
+    that sign is unary (`-0,5`, `x > -1,5`; not the minus of `t -0,5`): the hint keeps it,
+    as retyping `write 0.5` for `-0,5` would drive the other way."""
+    last = source[: start - 1].rstrip()[-1:]  # what the sign follows: an operand, or not
+    if start and source[start - 1] in "-+" and not (last.isalnum() or last in ("_", ")", "]")):
+        return start - 1
+    return start
 
 
 def decimal_comma_message(written: str) -> str:
     """Why ``written`` (`0,5`, a number with a decimal comma) is wrong, and what to write:
     the one form of the hint, in an expression and in a YAML {...} alike."""
-    return f"{written!r}: a comma is not a decimal point; write {_pointed(written)}"
+    return f"{written!r}: {DECIMAL_COMMA}; write {_pointed(written)}"
 
 
 def _pointed(number: str) -> str:

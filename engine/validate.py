@@ -22,6 +22,7 @@ from . import compose, hierarchy, ir, limits
 from . import nodes as catalogue
 from .errors import BehaviorFileError, Diagnostic, UsageError, in_reading_order
 from .expressions import (
+    DECIMAL_COMMA,
     ExpressionError,
     InvalidConstantError,
     Scope,
@@ -166,7 +167,7 @@ def _validate_loaded(loaded: Loaded, overrides: dict[str, str] | None, part: _Pa
     else:
         checker.includes = compose.start(source.file)
     behavior = checker.run(overrides or {})
-    errors = _one_per_reference(checker.errors)
+    errors = _one_per_comma(_one_per_reference(checker.errors))
     errors = errors if misspelt is None else [misspelt[1], *errors]
     if errors or behavior is None or loaded.problems:
         # With the load's problems (duplicate keys, refused tags: see load_text's salvage)
@@ -192,6 +193,19 @@ def _one_per_reference(errors: list[Diagnostic]) -> list[Diagnostic]:
             continue
         kept.append(d)
     return kept
+
+
+def _one_per_comma(errors: list[Diagnostic]) -> list[Diagnostic]:
+    """``errors`` without those at a decimal comma's spot but its hint: `sim: {dt: 0,05}`
+    loads dt as 0, then out of range too, a value the file does not say."""
+    commas = {(d.file, d.line, d.col, d.path) for d in errors if DECIMAL_COMMA in d.message}
+    if not commas:
+        return errors
+    return [
+        d
+        for d in errors
+        if DECIMAL_COMMA in d.message or (d.file, d.line, d.col, d.path) not in commas
+    ]
 
 
 def _kind_misspelt(data: dict, source: Any) -> tuple[str, Diagnostic] | None:

@@ -40,7 +40,7 @@ def test_a_decimal_comma_in_a_constant_says_write_a_point():
         "f.yaml:4:10: constants.SPEED: '0,5': a comma is not a decimal point; write 0.5"
     ]
     assert errors(lab(speed="-0,05")) == [
-        "f.yaml:4:11: constants.SPEED: '0,05': a comma is not a decimal point; write 0.05"
+        "f.yaml:4:10: constants.SPEED: '-0,05': a comma is not a decimal point; write -0.05"
     ]
 
 

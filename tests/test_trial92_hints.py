@@ -81,3 +81,32 @@ def test_commas_between_entries_of_constants_still_pass():
         "      - {when: t > A + B + n + m, to: F}\n"
     )
     validate_text(text, "f.yaml")
+
+
+def test_a_block_decimal_comma_keeps_its_minus_sign():
+    # Was "'0,1': ... write 0.1", one column past the '-'
+    text = (
+        "kind: fsm\nname: c4\nconstants:\n  A: -0,5\ninitial: F\nstates:\n  F:\n"
+        "    drive:\n      linear: -0,1\n    transitions:\n      - {when: t > A, to: F}\n"
+    )
+    assert errors(text) == [
+        "f.yaml:4:6: constants.A: '-0,5': a comma is not a decimal point; write -0.5",
+        "f.yaml:9:15: states.F.drive.linear: '-0,1': a comma is not a decimal point; write -0.1",
+    ]
+    # A minus between two operands is a subtraction: not part of the number
+    text = text.replace("A: -0,5", "A: 1").replace("linear: -0,1", "linear: A -0,5")
+    assert errors(text) == [
+        "f.yaml:9:18: states.F.drive.linear: '0,5': a comma is not a decimal point; write 0.5"
+    ]
+
+
+def test_a_decimal_comma_in_sim_dt_is_one_line():
+    # Was also "sim.dt: must be from 0.0001 to 1 s, got 0"
+    text = (
+        "kind: fsm\nname: c2\nsim: {dt: 0,05}\ninitial: F\nstates:\n  F:\n"
+        "    transitions:\n      - {when: t > 1, to: F}\n"
+    )
+    assert errors(text) == [
+        "f.yaml:3:11: sim.dt: '0,05': a comma is not a decimal point; write 0.05 (inside a "
+        "YAML {...} a comma ends the value, and 05 is read as a key)"
+    ]
