@@ -145,6 +145,10 @@ def _validate_loaded(loaded: Loaded, overrides: dict[str, str] | None, part: _Pa
         message = f"missing required key 'kind' (this looks like kind: {looks})"
         misspelt = ("kind", source.diagnostic(("kind",), message))
         data = {"kind": looks, **data}
+    slip = _kind_slip(data, source) if "kind" in data and misspelt is None else None
+    if slip is not None:  # `kind: fms`, or `kind: bt` with states:: said once, checked as that
+        misspelt = ("kind", slip[1])
+        data = {**data, "kind": slip[0]}
     kind = data.get("kind")
     if not isinstance(kind, str) or kind not in MODELS:  # `kind: [fsm]` is not hashable
         message = (
@@ -221,6 +225,25 @@ def _kind_misspelt(data: dict, source: Any) -> tuple[str, Diagnostic] | None:
     if not _is_kind(value) and value != "world":  # (`kidn: world`: the key is the mistake)
         message += f"; a file's kind is 'fsm' or 'bt', got {describe(value)}"
     return key, source.diagnostic((key,), message, key=True)
+
+
+def _kind_slip(data: dict, source: Any) -> tuple[str, Diagnostic] | None:
+    """The kind a file's ``kind`` value means, with its diagnostic: a near miss of one
+    (`fms`, `FSM`), or the other kind than its keys say (`kind: bt` with `states:`).
+    None when the value is a kind its keys agree with, or far from any."""
+    value = data["kind"]
+    looks = _kind_by_keys(data)
+    if _is_kind(value):
+        if looks is None or looks == value:
+            return None
+        have = ", ".join(f"{k}:" for k in _KIND_KEYS[looks] if k in data)
+        message = f"kind is {value!r}, but this file looks like kind: {looks} (it has {have})"
+        return looks, source.diagnostic(("kind",), message)
+    meant = closest(value, MODELS) if isinstance(value, str) else None
+    if meant is None or (looks is not None and looks != meant):
+        return None
+    message = f"kind must be 'fsm' or 'bt', got {describe(value)} (did you mean {meant!r}?)"
+    return meant, source.diagnostic(("kind",), message)
 
 
 # The keys only one kind's file has, by kind: a file without a kind that has one of a

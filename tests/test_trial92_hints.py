@@ -110,3 +110,28 @@ def test_a_decimal_comma_in_sim_dt_is_one_line():
         "f.yaml:3:11: sim.dt: '0,05': a comma is not a decimal point; write 0.05 (inside a "
         "YAML {...} a comma ends the value, and 05 is read as a key)"
     ]
+
+
+FSM_BODY = (
+    "initial: A\nstates:\n  A: {drive: {linear: 0.5}, transitions: [{when: bumper, to: Nope}]}\n"
+)
+NOPE = "f.yaml:5:62: states.A.transitions[0].to: unknown state 'Nope'; states: A"
+
+
+@pytest.mark.parametrize("kind", ["fms", "FSM"])
+def test_a_kind_near_fsm_says_did_you_mean_and_checks_the_rest(kind):
+    # Was "kind must be 'fsm' or 'bt', got 'fms'" alone
+    assert errors(f"kind: {kind}\nname: k\n{FSM_BODY}") == [
+        f"f.yaml:1:7: kind: kind must be 'fsm' or 'bt', got {kind!r} (did you mean 'fsm'?)",
+        NOPE,
+    ]
+
+
+def test_the_other_kind_than_the_keys_say_is_said_at_kind():
+    # Was "states: unknown key 'states' (did you mean 'constants'?)" and two more
+    assert errors(f"kind: bt\nname: k\n{FSM_BODY}") == [
+        "f.yaml:1:7: kind: kind is 'bt', but this file looks like kind: fsm (it has states:, "
+        "initial:)",
+        NOPE,
+    ]
+    assert errors("kind: world\nname: k\n")[0].startswith("f.yaml:1:7: kind: kind must be")

@@ -62,7 +62,7 @@ def test_list_where_mapping_belongs(write):
 
 
 def test_bad_kind(write):
-    assert "kind must be 'fsm' or 'bt'" in one(write("kind: hsm\nname: x\n"))
+    assert "kind must be 'fsm' or 'bt'" in one(write("kind: machine\nname: x\n"))
     assert "missing required key 'kind'" in one(write("name: x\n"))
     assert "looks like a spec" not in one(write("name: x\n"))
 
