@@ -8,6 +8,7 @@ from __future__ import annotations
 from collections.abc import Iterator
 
 from .. import ir
+from ..limits import number_text
 from .base import Findings, check_parts
 
 
@@ -31,16 +32,27 @@ def _check(behavior: ir.Behavior, limits: dict[str, tuple[str, float, str]], out
             if where in seen or isinstance(value, bool) or value is None:
                 continue
             seen.add(where)  # a leaf definition's drive, once for all its uses
-            if not abs(value) > limit:  # nan is the run's error, not a clamp
+            if not _beyond(value, limit):
                 continue
             clamped = limit if value > 0 else -limit
             out.warn(
                 "command-beyond-limit",
                 where,
-                f"commands {value:g} {unit}, beyond {name} {limit:g} {unit}: clamped to "
-                f"{clamped:g} {unit} on every tick (wrong units? speeds are m/s, angular "
-                "speeds rad/s)",
+                f"commands {number_text(value)} {unit}, beyond {name} {number_text(limit)} "
+                f"{unit}: clamped to {number_text(clamped)} {unit} on every tick (wrong "
+                "units? speeds are m/s, angular speeds rad/s)",
             )
+
+
+# A units slip is a factor of 10 to 100; a command past the limit by less than this share
+# of it is rounding (`0.1 * 3 / 0.3` for 1 m/s), and its clamp changes nothing to speak of.
+TOLERANCE = 1e-9
+
+
+def _beyond(value: float, limit: float) -> bool:
+    """Whether ``value`` exceeds ``limit`` by more than rounding (nan is the run's error,
+    not a clamp)."""
+    return abs(value) > limit * (1 + TOLERANCE)
 
 
 def _drives(behavior: ir.Behavior) -> Iterator[ir.Drive]:

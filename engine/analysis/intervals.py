@@ -16,6 +16,12 @@ exactly 0 at the first check after entry (an FSM state's timer does not advance 
 entry tick; a leaf checks on its entry tick), then one step more per tick.
 
 Anything the analysis cannot model is an opaque literal, so it only ever stays silent.
+
+A bound is exact when the condition compares the bare ``t`` with a constant: the run
+compares the same two floats. Arithmetic on ``t`` (`10 * t >= 9`) rounds at run time,
+so its bound is only known to within ``ROUNDING``: after nine steps of 0.1, t is
+0.8999999999999999 and 10 * t is 9.0. Implications and deadlines compare such a bound only
+when the uncertainty cannot change the answer; never-true still reasons over the reals.
 """
 
 from __future__ import annotations
@@ -27,6 +33,9 @@ from dataclasses import dataclass
 from ..library import TIMER
 
 MAX_CONJUNCTS = 64  # beyond this the condition is "unknown": no finding is drawn from it
+# How far (relative, at least this much absolute) a bound from arithmetic on t may be from
+# the one the run's rounding gives: many ulps, far less than any time step.
+ROUNDING = 1e-9
 
 _CMP_TEXT = {ast.Lt: "<", ast.LtE: "<=", ast.Gt: ">", ast.GtE: ">=", ast.Eq: "==", ast.NotEq: "!="}
 _NEGATED = {"<": ">=", "<=": ">", ">": "<=", ">=": "<", "==": "!=", "!=": "=="}
@@ -35,12 +44,15 @@ _FLIPPED = {"<": ">", "<=": ">=", ">": "<", ">=": "<=", "==": "==", "!=": "!="}
 
 @dataclass(frozen=True)
 class Interval:
-    """A set of reals between ``lo`` and ``hi``; each end open or closed."""
+    """A set of reals between ``lo`` and ``hi``; each end open or closed, and known exactly
+    or (from arithmetic on t) only to within ``lo_err`` / ``hi_err`` either way."""
 
     lo: float = 0.0
     hi: float = math.inf
     lo_open: bool = False
     hi_open: bool = True
+    lo_err: float = 0.0
+    hi_err: float = 0.0
 
     @property
     def empty(self) -> bool:
@@ -57,14 +69,27 @@ class Interval:
             hi, hi_open = self.hi, self.hi_open
         else:
             hi, hi_open = other.hi, other.hi_open
-        return Interval(lo, hi, lo_open, hi_open)
+        # The run's lower end is the larger of the two's, wherever each lies within its
+        # rounding; its upper end the smaller.
+        lo_err = _spread(
+            lo,
+            max(self.lo - self.lo_err, other.lo - other.lo_err),
+            max(self.lo + self.lo_err, other.lo + other.lo_err),
+        )
+        hi_err = _spread(
+            hi,
+            min(self.hi - self.hi_err, other.hi - other.hi_err),
+            min(self.hi + self.hi_err, other.hi + other.hi_err),
+        )
+        return Interval(lo, hi, lo_open, hi_open, lo_err, hi_err)
 
     def within(self, other: Interval) -> bool:
-        """True when every point of self is in other (an empty self is within anything)."""
+        """True when every point of self is in other (an empty self is within anything),
+        however the rounding of either's inexact ends falls."""
         if self.empty:
             return True
-        lo_ok = other.lo < self.lo or (other.lo == self.lo and (not other.lo_open or self.lo_open))
-        hi_ok = other.hi > self.hi or (other.hi == self.hi and (not other.hi_open or self.hi_open))
+        lo_ok = _below(other.lo, other.lo_open, other.lo_err, self.lo, self.lo_open, self.lo_err)
+        hi_ok = _below(-other.hi, other.hi_open, other.hi_err, -self.hi, self.hi_open, self.hi_err)
         return lo_ok and hi_ok
 
     def contains(self, value: float) -> bool:
@@ -74,6 +99,26 @@ class Interval:
         lo = "(" if self.lo_open else "["
         hi = ")" if self.hi_open or math.isinf(self.hi) else "]"
         return f"{lo}{self.lo:g}, {self.hi:g}{hi}"
+
+
+def _spread(end: float, low: float, high: float) -> float:
+    """How far the run's end, somewhere in [low, high], may be from ``end``."""
+    return 0.0 if math.isinf(end) else max(end - low, high - end)
+
+
+def _below(
+    outer: float,
+    outer_open: bool,
+    outer_err: float,
+    inner: float,
+    inner_open: bool,
+    inner_err: float,
+) -> bool:
+    """Whether every point above the lower end ``inner`` is above the lower end ``outer``
+    (a higher end negated): exactly, or past both ends' rounding."""
+    if outer_err or inner_err:
+        return outer + outer_err < inner - inner_err
+    return outer < inner or (outer == inner and (not outer_open or inner_open))
 
 
 TIME_DOMAIN = Interval()  # t >= 0: the timer starts at 0 and only grows
@@ -171,7 +216,9 @@ def _compare(left: ast.expr, op: str, right: ast.expr) -> list[Conjunct]:
             bound = -const / coef
             if coef < 0:
                 op = _FLIPPED[op]
-            return [Conjunct(t=i.intersect(TIME_DOMAIN)) for i in _bound(op, bound)]
+            bare = (_is_timer(left) and b[0] == 0) or (_is_timer(right) and a[0] == 0)
+            err = 0.0 if bare else ROUNDING * max(1.0, abs(bound))
+            return [Conjunct(t=i.intersect(TIME_DOMAIN)) for i in _bound(op, bound, err)]
     return [_opaque(left, op, right)]
 
 
@@ -186,17 +233,21 @@ def _holds(value: float, op: str, other: float) -> bool:
     }[op]
 
 
-def _bound(op: str, c: float) -> list[Interval]:
-    """The t-intervals where `t op c`."""
+def _bound(op: str, c: float, e: float) -> list[Interval]:
+    """The t-intervals where `t op c`, ``c`` known to within ``e``."""
     inf = math.inf
     return {
-        ">": [Interval(c, inf, True, True)],
-        ">=": [Interval(c, inf, False, True)],
-        "<": [Interval(-inf, c, True, True)],
-        "<=": [Interval(-inf, c, True, False)],
-        "==": [Interval(c, c, False, False)],
-        "!=": [Interval(-inf, c, True, True), Interval(c, inf, True, True)],
+        ">": [Interval(c, inf, True, True, e)],
+        ">=": [Interval(c, inf, False, True, e)],
+        "<": [Interval(-inf, c, True, True, hi_err=e)],
+        "<=": [Interval(-inf, c, True, False, hi_err=e)],
+        "==": [Interval(c, c, False, False, e, e)],
+        "!=": [Interval(-inf, c, True, True, hi_err=e), Interval(c, inf, True, True, e)],
     }[op]
+
+
+def _is_timer(node: ast.expr) -> bool:
+    return isinstance(node, ast.Name) and node.id == TIMER
 
 
 def _opaque(left: ast.expr, op: str, right: ast.expr) -> Conjunct:
@@ -269,6 +320,7 @@ class Deadline:
 
     at: float
     open: bool  # the conjunct needs t > at (True) or t >= at (False)
+    err: float = 0.0  # ``at`` is known to within this (arithmetic on t rounds)
 
 
 def deadlines(d: Dnf, dt: float) -> list[Deadline]:
@@ -280,18 +332,15 @@ def deadlines(d: Dnf, dt: float) -> list[Deadline]:
             continue
         if c.t.contains(0.0):
             out.append(Deadline(0.0, False))  # fires at the first check, whatever follows
-        elif (c.t.hi - c.t.lo) > dt * (1 + 1e-6):
-            out.append(Deadline(c.t.lo, c.t.lo_open))
+        elif (c.t.hi - c.t.hi_err) - (c.t.lo + c.t.lo_err) > dt * (1 + 1e-6):
+            out.append(Deadline(c.t.lo, c.t.lo_open, c.t.lo_err))
     return out
 
 
 def after_deadline(c: Conjunct, deadline: Deadline) -> bool:
     """Every t where ``c`` holds is at or past the deadline, so the earlier condition has
     already fired (and the state or leaf been left) before ``c`` could."""
-    lo, lo_open = c.t.lo, c.t.lo_open
-    if lo > deadline.at:
-        return True
-    return lo == deadline.at and (not deadline.open or lo_open)
+    return _below(deadline.at, deadline.open, deadline.err, c.t.lo, c.t.lo_open, c.t.lo_err)
 
 
 def pre_empted(later: Dnf, earlier: list[Dnf], dt: float) -> int | None:
