@@ -90,3 +90,75 @@ def test_rounded_bounds_in_the_interval_analysis():
     # The bare timer against a constant is exact, whatever the constant's own arithmetic.
     assert intervals.pre_empted(cond("t >= 0.3 * 3"), [cond("t >= 0.3 * 3 - 0")], dt) == 0
     assert intervals.always_true(cond("t >= 0 or bumper"))
+
+
+MIXED = """\
+kind: fsm
+name: s5
+initial: Patrol
+states:
+  Patrol:
+    initial: Forward
+    transitions:
+      - {when: bumper and x > 1, to: Back}
+    states:
+      Forward:
+        drive: {linear: 0.5}
+        transitions:
+          - {when: y > 1, to: Dodge}
+          - {when: bumper and (x > 1 or y > 1), to: Back2}
+  Back:
+    transitions: [{when: t > 0.5, to: Patrol}]
+  Back2:
+    transitions: [{when: t > 0.5, to: Patrol}]
+  Dodge:
+    transitions: [{when: t > 1, to: Patrol}]
+"""
+
+
+def test_a_shadow_by_an_enclosing_and_an_own_transition_together_says_so(write):
+    shadow, _ = rendered(write, MIXED)
+    assert shadow == (
+        "14:20: warning: states.Patrol.states.Forward.transitions[1].when: transition 2 of "
+        "Patrol/Forward (`bumper and (x > 1 or y > 1)` → Back2) never fires: whenever it "
+        "could, one of Patrol's transition 1 (`bumper and x > 1` → Back) and Patrol/Forward's "
+        "transition 1 (`y > 1` → Dodge), checked before it, fires first (an enclosing "
+        "state's transitions come first) [shadowed-transition]"
+    )
+
+
+EQUALS = """\
+kind: fsm
+name: te
+sim: {dt: 0.1}
+initial: A
+states:
+  A:
+    drive: {linear: 0.0}
+    transitions:
+      - {when: 0.3 == t, to: B}
+      - {when: t == 0.3 and not bumper, to: B}
+      - {when: not (t != 0.3), to: B}
+      - {when: t > 5 and t < 5.5, to: B}
+      - {when: t > 6, to: B}
+  B: {final: success}
+"""
+
+
+def test_a_shadow_by_an_implying_transition_does_not_say_it_fires(write):
+    found = rendered(write, EQUALS)
+    shadows = [d.split("never fires: ")[1] for d in found if "[shadowed-transition]" in d]
+    assert shadows == [
+        "transition 1 (`0.3 == t` → B) is checked first and holds whenever it does "
+        "[shadowed-transition]",
+        "transition 1 (`0.3 == t` → B) is checked first and holds whenever it does "
+        "[shadowed-transition]",
+        "transition 4 (`t > 5 and t < 5.5` → B) always fires first [shadowed-transition]",
+    ]
+
+
+def test_a_negated_inequality_of_the_timer_is_told_to_compare_with_at_least(write):
+    (negated,) = [d for d in rendered(write, EQUALS) if "`not (t != 0.3)`:" in d]
+    assert negated.endswith(
+        "so `!=` always holds, and its `not` never does; compare with `>=` or `>` [timer-equality]"
+    )

@@ -115,31 +115,12 @@ def _transitions(fsm: ir.Fsm, state: ir.State, dt: float, out: Findings) -> list
             earlier.append(tr)
             continue
         firsts = [d for _, _, d in outer] + [_dnf(t, known, out) for t in earlier]
-        culprit = intervals.pre_empted(d, firsts, dt)
-        if culprit is None:
+        found = intervals.culprits(d, firsts, dt)
+        if found is None:
             alive.append(tr)
-        elif culprit < len(outer):
-            owner, first, _ = outer[culprit]
-            out.warn(
-                "shadowed-transition", where, _outer_message(state, position, tr, owner, first)
-            )
         else:
-            first = earlier[culprit - len(outer)]
-            first_dnf = _dnf(first, known, out)
-            if intervals.always_true(first_dnf):
-                why = "is always true"
-            elif intervals.true_at_entry(first_dnf):
-                why = "holds at t = 0, so it fires at the first check after entry"
-            else:
-                why = "always fires first"
-            # Numbered from 1 in the state, as `graph` numbers them.
-            out.warn(
-                "shadowed-transition",
-                where,
-                f"transition {position + 1} ({quote(tr.condition)} → {tr.target_name}) "
-                f"never fires: transition {state.transitions.index(first) + 1} "
-                f"({quote(first.condition)} → {first.target_name}) {why}",
-            )
+            message = _shadow_message(state, position, tr, outer, earlier, found, firsts)
+            out.warn("shadowed-transition", where, message)
         earlier.append(tr)
     return alive
 
@@ -180,16 +161,63 @@ def _own_locals(state: ir.State) -> set[str]:
     return {a.local for a in assigns + [a for tr in state.transitions for a in tr.do]}
 
 
-def _outer_message(
-    state: ir.State, position: int, tr: ir.Transition, owner: ir.State, first: ir.Transition
+_ENCLOSING = " (an enclosing state's transitions come first)"
+
+
+def _shadow_message(
+    state: ir.State,
+    position: int,
+    tr: ir.Transition,
+    outer: list[tuple[ir.State, ir.Transition, intervals.Dnf]],
+    earlier: list[ir.Transition],
+    found: dict[int, bool],
+    firsts: list[intervals.Dnf],
 ) -> str:
-    return (
-        f"transition {position + 1} of {state.display} ({quote(tr.condition)} → "
-        f"{tr.target_name}) never fires: {owner.display}'s transition "
-        f"{owner.transitions.index(first) + 1} ({quote(first.condition)} → "
-        f"{first.target_name}) is checked first and holds whenever it does (an enclosing "
-        "state's transitions come first)"
-    )
+    """Why a transition never fires, true to its case: one earlier transition that holds
+    whenever it does, is always true, holds at entry or fires by a deadline first; or
+    several that only between them do (an enclosing state's and its own, say)."""
+    enclosed = any(i < len(outer) for i in found)
+    # Numbered from 1 in the state, as `graph` numbers them.
+    head = f"transition {position + 1}" + (f" of {state.display}" if enclosed else "")
+    head += f" ({quote(tr.condition)} → {tr.target_name}) never fires: "
+    names = [_culprit_text(state, outer, earlier, i, enclosed) for i in sorted(found)]
+    if len(names) > 1:
+        return (
+            f"{head}whenever it could, one of {', '.join(names[:-1])} and {names[-1]}, "
+            f"checked before it, fires first{_ENCLOSING if enclosed else ''}"
+        )
+    ((index, implied),) = found.items()
+    if index < len(outer):
+        return f"{head}{names[0]} is checked first and holds whenever it does{_ENCLOSING}"
+    first = firsts[index]
+    if intervals.always_true(first):
+        why = "is always true"
+    elif intervals.true_at_entry(first):
+        why = "holds at t = 0, so it fires at the first check after entry"
+    elif implied:
+        why = "is checked first and holds whenever it does"
+    else:
+        why = "always fires first"
+    return f"{head}{names[0]} {why}"
+
+
+def _culprit_text(
+    state: ir.State,
+    outer: list[tuple[ir.State, ir.Transition, intervals.Dnf]],
+    earlier: list[ir.Transition],
+    index: int,
+    enclosed: bool,
+) -> str:
+    """An earlier transition, as a shadow message names it: an enclosing state's by its
+    owner, the state's own by its number (and its name, beside an enclosing state's)."""
+    if index < len(outer):
+        owner, tr, _ = outer[index]
+        whose, number = f"{owner.display}'s ", owner.transitions.index(tr) + 1
+    else:
+        tr = earlier[index - len(outer)]
+        whose = f"{state.display}'s " if enclosed else ""
+        number = state.transitions.index(tr) + 1
+    return f"{whose}transition {number} ({quote(tr.condition)} → {tr.target_name})"
 
 
 def _reachability(fsm: ir.Fsm, live: dict[int, list[ir.Transition]], out: Findings) -> None:

@@ -346,21 +346,37 @@ def after_deadline(c: Conjunct, deadline: Deadline) -> bool:
 def pre_empted(later: Dnf, earlier: list[Dnf], dt: float) -> int | None:
     """Index of the first earlier condition that makes ``later`` unable to ever win when
     it is checked after all of ``earlier``; None when ``later`` can still fire."""
+    found = culprits(later, earlier, dt)
+    return None if found is None else min(found)
+
+
+def culprits(later: Dnf, earlier: list[Dnf], dt: float) -> dict[int, bool] | None:
+    """The earlier conditions that between them keep ``later`` from ever winning when it
+    is checked after all of ``earlier``, each (by index) with whether it holds wherever
+    ``later`` does that it answers for (True) or fires by a deadline first (False); None
+    when ``later`` can still fire."""
     if not later:  # unknown or never true: other checks speak for it
         return None
-    culprit: int | None = None
+    found: dict[int, bool] = {}
     for c in later:
-        killer = None
-        for i, d in enumerate(earlier):
-            if d is None:
-                continue
-            if any(c.within(e) for e in d) or any(after_deadline(c, dl) for dl in deadlines(d, dt)):
-                killer = i
-                break
+        killer = _killer(c, earlier, dt)
         if killer is None:
             return None
-        culprit = killer if culprit is None else min(culprit, killer)
-    return culprit
+        index, implied = killer
+        found[index] = found.get(index, True) and implied
+    return found
+
+
+def _killer(c: Conjunct, earlier: list[Dnf], dt: float) -> tuple[int, bool] | None:
+    """The first earlier condition that pre-empts the conjunct, and whether it implies it."""
+    for i, d in enumerate(earlier):
+        if d is None:
+            continue
+        if any(c.within(e) for e in d):
+            return i, True
+        if any(after_deadline(c, dl) for dl in deadlines(d, dt)):
+            return i, False
+    return None
 
 
 def uses_timer(tree: ast.expr) -> bool:

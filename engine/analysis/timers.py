@@ -32,18 +32,25 @@ def check_timers(behavior: ir.Behavior, out: Findings) -> None:
 
 def _check(behavior: ir.Behavior, dt: float, out: Findings) -> None:
     for where, cond in _conditions(behavior):
-        for name, op, value in _equalities(cond.tree):
+        for name, op, value, negated in _equalities(cond.tree, False):
             if _reached(name, value, dt):
                 continue
-            never = op == "=="
+            never = (op == "==") != negated  # under a `not`, `!=` is the `==` meant
             out.warn(
                 "timer-equality",
                 where,
                 f"{quote(cond)}: {_WHO[name]} never equals {value:g} exactly (it takes "
                 f"the values 0, dt, 2dt, … with dt = {dt:g}, {_HOW[name]}), so `{op}` "
-                f"{'never' if never else 'always'} holds; compare with "
+                f"{_holds(op, negated)}; compare with "
                 f"{'`>=` or `>`' if never else '`<` or `<=`'}",
             )
+
+
+def _holds(op: str, negated: bool) -> str:
+    """What the comparison does, and the `not` around it (if any)."""
+    holds = "always" if op == "!=" else "never"
+    flipped = "never" if op == "!=" else "always"
+    return f"{holds} holds" + (f", and its `not` {flipped} does" if negated else "")
 
 
 def _conditions(behavior: ir.Behavior) -> Iterator[tuple[PathKey, Expr]]:
@@ -61,18 +68,23 @@ def _conditions(behavior: ir.Behavior) -> Iterator[tuple[PathKey, Expr]]:
                 yield where, cond
 
 
-def _equalities(tree: ast.expr) -> Iterator[tuple[str, str, float]]:
-    """(timer name, `==` or `!=`, constant) for each such comparison in the condition."""
-    for node in ast.walk(tree):
-        if not isinstance(node, ast.Compare):
-            continue
-        left = node.left
-        for op, right in zip(node.ops, node.comparators, strict=True):
+def _equalities(tree: ast.AST, negated: bool) -> Iterator[tuple[str, str, float, bool]]:
+    """(timer name, `==` or `!=`, constant, under an odd number of `not`) for each such
+    comparison in the condition."""
+    if isinstance(tree, ast.UnaryOp) and isinstance(tree.op, ast.Not):
+        yield from _equalities(tree.operand, not negated)
+        return
+    if isinstance(tree, ast.Compare):
+        left = tree.left
+        for op, right in zip(tree.ops, tree.comparators, strict=True):
             if isinstance(op, ast.Eq | ast.NotEq):
                 found = _timer_and_constant(left, right) or _timer_and_constant(right, left)
                 if found is not None:
-                    yield found[0], "==" if isinstance(op, ast.Eq) else "!=", found[1]
+                    text = "==" if isinstance(op, ast.Eq) else "!="
+                    yield found[0], text, found[1], negated
             left = right
+    for child in ast.iter_child_nodes(tree):
+        yield from _equalities(child, negated)
 
 
 def _timer_and_constant(name: ast.expr, value: ast.expr) -> tuple[str, float] | None:
