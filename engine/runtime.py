@@ -206,7 +206,8 @@ class Controller:
             self._failed = (now, str(exc) or type(exc).__name__)
             if not isinstance(exc, ArithmeticError | ValueError):
                 raise
-            error = contract.runtime_error(self.compiled, self._filename, now, self._active, exc)
+            active = self._active_at(exc)
+            error = contract.runtime_error(self.compiled, self._filename, now, active, exc)
             raise error from None
         self._ticks += 1
         self._active = active
@@ -217,6 +218,19 @@ class Controller:
                 self._clock(time)
         command(linear, angular)
         return self.names[active] if active >= 0 else ""
+
+    def _active_at(self, exc: BaseException) -> int:
+        """What was active when the tick failed: the generator's own ``active`` local, as
+        the simulator's loop returns it (an entry's hooks run after the transition set it,
+        so a failing ``on_enter`` is in the state entered); else the last tick's."""
+        tb = exc.__traceback__
+        while tb is not None:
+            code = tb.tb_frame.f_code
+            if code.co_filename == self._filename and code.co_name == "controller":
+                active = tb.tb_frame.f_locals.get(self.compiled.active_local)
+                return active if isinstance(active, int) else self._active
+            tb = tb.tb_next
+        return self._active
 
     def _clock(self, time: float) -> None:
         """At a window's end, the host's time over it against ``sim.dt``'s; the ClockWarning,

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from roombactl.engine.errors import RoombactlError, SimulationError, UsageError
 from roombactl.engine.runtime import Controller, ControllerFailed
+from roombactl.sim.api import run
 
 FSM = "behaviors/fsm.yaml"  # reads bumper
 
@@ -216,3 +217,68 @@ def test_numpys_bools_are_bools_to_the_apis_switches_too():
     assert options.flag("strict", np.True_) is True and options.flag("full", np.False_) is False
     with pytest.raises(UsageError, match="expected True or False, got str"):
         options.flag("strict", "no")
+
+
+# Drive → Boom after 1 s; Boom's on_enter fails (the trial's boom.yaml).
+BOOM = """\
+kind: fsm
+name: boom
+sim: {dt: 0.1}
+variables: {count: 0}
+initial: Drive
+states:
+  Drive:
+    drive: {linear: 0.1}
+    transitions: [{when: t > 1, to: Boom}]
+  Boom:
+    on_enter: {count: sqrt(-1 + 0 * count)}
+    transitions: [{when: t > 1, to: Drive}]
+"""
+
+
+def controller_failure(path: str) -> str:
+    controller = Controller.from_file(path)
+    with pytest.raises(SimulationError) as info:
+        for k in range(100):
+            controller.tick(Robot(), k / 10)
+    return str(info.value)
+
+
+def test_a_failing_on_enter_names_the_state_entered_as_run_does(write):
+    # The transition sets what is active before the entry's hooks run: `run` says "in
+    # Boom"; the Controller said "in Drive", what was active at the tick before.
+    path = write(BOOM)
+    assert controller_failure(path) == (
+        f"{path}:11:23: states.Boom.on_enter.count: at t = 1.100 s, in Boom:"
+        " sqrt(-1.0): the argument must not be negative"
+    )
+
+
+def test_a_machine_leafs_failing_on_enter_is_named_as_run_names_it(write):
+    # A machine leaf's state is the tree's shared `active`, which the leaf's code sets
+    # as it goes: the Controller reads it where the simulator's loop does, so both hosts
+    # name the same state (run's message has the step besides).
+    part = write(BOOM.replace("name: boom", "name: part"), "part.yaml")
+    path = write(
+        "kind: bt\nname: b\nsim: {dt: 0.1}\ntree:\n  type: sequence\n"
+        "  children:\n    - {fsm: part.yaml}\n"
+    )
+    with pytest.raises(SimulationError) as info:
+        run(path, duration=2)
+    assert controller_failure(path) == str(info.value).replace(" (step 11)", "")
+    assert controller_failure(path).startswith(
+        f"{part}:11:23: states.Boom.on_enter.count: at t = 1.100 s, in sequence0/part/"
+    )
+
+
+def test_controller_failed_shows_a_long_running_sum_in_milliseconds(write):
+    # After 1001 ticks of 0.1 s the behavior's clock is 100.10000000000001 (the trial's):
+    # ControllerFailed says 100.100 s, as the SimulationError did.
+    path = write(BOOM.replace("t > 1, to: Boom", "t > 100, to: Boom"))
+    controller = Controller.from_file(path)
+    with pytest.raises(SimulationError, match=r"at t = 100\.100 s, in Boom:"):
+        for k in range(2000):
+            controller.tick(Robot(), k / 10)
+    with pytest.raises(ControllerFailed) as info:
+        controller.tick(Robot(), 1000.0)
+    assert str(info.value).startswith("this controller failed at t = 100.100 s (sqrt(")
