@@ -33,6 +33,7 @@ PARAMETERS = {
     "cell": ("--cell", "cell"),
     "coverage": ("--cell", "coverage"),  # (run's coverage= is a cell size, or True)
     "vary": ("--vary", "vary"),
+    "behavior": ("--behavior", "behavior"),  # (test's, in place of a spec's behavior:)
 }
 
 

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 
 from roombactl.engine import options
 from roombactl.engine.errors import Diagnostic, UsageError
-from roombactl.engine.inputs import api_names, problem
+from roombactl.engine.inputs import Naming, api_names, problem
 
 from .api import (
     Overrides,
@@ -237,7 +237,14 @@ def test(
     full, coverage = options.flag("full", full), options.flag("coverage", coverage)
     out = check_output("junit", junit) if junit is not None else None  # before any run
     try:
-        report = run_tests(targets, behaviors=behaviors, jobs=jobs, full=full, coverage=coverage)
+        report = run_tests(
+            targets,
+            behaviors=behaviors,
+            jobs=jobs,
+            full=full,
+            coverage=coverage,
+            naming=Naming.API,
+        )
     except NoSpecs as exc:
         raise UsageError(f"paths={paths!r}: {exc}") from None
     if out is not None:  # (results, and an error per invalid spec, as --junit's)

@@ -132,3 +132,38 @@ def test_the_diagnostics_come_before_the_results_as_a_terminal_shows_them(folder
         blamed("lab.spec.yaml"),
         "lab.spec.yaml · roomba-lab-fsm (alice.yaml)",
     ]
+
+
+def test_the_api_names_its_behavior_parameter_not_the_cli_option(folder):
+    import roombactl
+    from roombactl.sim.specs.command import InvalidSpecs
+
+    with pytest.raises(InvalidSpecs) as raised:
+        roombactl.test("lab.spec.yaml", behavior=["frank.yaml"], jobs=1)
+    assert [d.render() for d in raised.value.diagnostics] == [
+        SPEDD,
+        "lab.spec.yaml:1:1: behavior: the behavior file frank.yaml (given with behavior=) is"
+        " invalid (see its errors)",
+    ]
+    # The CLI, in the same process after it (the spec cache keeps no failed load's words).
+    assert invoke("lab.spec.yaml", "--behavior", "frank.yaml").stderr.splitlines()[2] == (
+        blamed("lab.spec.yaml")
+    )
+
+
+def test_a_given_invalid_behavior_is_not_located_at_the_specs_unused_behavior_key(folder):
+    # The spec's own behavior: (alice.yaml, valid) is not read with --behavior: the line
+    # saying the given one is invalid is at the spec's start, as for a spec without it.
+    (folder / "own.spec.yaml").write_text("behavior: alice.yaml\n" + RUBRIC, encoding="utf-8")
+    result = invoke("own.spec.yaml", "--behavior", "frank.yaml")
+    assert result.exit_code == 2
+    assert result.stderr.splitlines() == [
+        "own.spec.yaml [frank.yaml]:",
+        SPEDD,
+        blamed("own.spec.yaml"),
+    ]
+    errors = json.loads(invoke("own.spec.yaml", "--behavior", "frank.yaml", "--json").stdout)
+    assert [(e["file"], e["line"], e["col"]) for e in errors["errors"]] == [
+        ("frank.yaml", 6, 21),
+        ("own.spec.yaml", 1, 1),
+    ]

@@ -8,6 +8,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 from roombactl.engine.errors import BehaviorFileError, Diagnostic, UsageError
+from roombactl.engine.inputs import Naming
 
 from . import behavior_coverage as bc
 from .runner import Verdict
@@ -105,9 +106,11 @@ def run_tests(
     full: bool = False,
     coverage: bool = False,
     progress=None,
+    naming: Naming = Naming.CLI,
 ) -> TestReport:
     """Every valid spec under ``paths`` (default: the current folder) run, against each of
-    ``behaviors`` in place of its own when given; the invalid ones are in the report's
+    ``behaviors`` in place of its own when given (``naming``: who gave them, as errors
+    name them); the invalid ones are in the report's
     ``invalid``. Raises NoSpecs when there is none at all, SimulationError for a run that
     failed."""
     from .session import run_session
@@ -120,6 +123,7 @@ def run_tests(
         full=full,
         behavior_coverage=coverage,
         progress=progress,
+        naming=naming,
     )
     if not session.specs and not session.invalid:
         raise NoSpecs(

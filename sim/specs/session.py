@@ -6,6 +6,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 from roombactl.engine.errors import Diagnostic, printable
+from roombactl.engine.inputs import Naming
 
 from .model import Spec
 from .runner import RunRecord, Verdict, plan, run_tasks, verdicts
@@ -59,11 +60,13 @@ def run_session(
     full: bool = False,
     behavior_coverage: bool = False,
     progress: Callable[[int, int], None] | None = None,
+    naming: Naming = Naming.CLI,
 ) -> Session:
     """Every valid spec under ``paths`` run (against each of ``behaviors``, when given, in
-    place of its own); the invalid ones kept in ``invalid``. One invalid spec does not
-    stop the others: a class graded together still gets every valid student's results."""
-    found = load_specs(paths, behaviors)
+    place of its own, named in errors as ``naming`` says); the invalid ones kept in
+    ``invalid``. One invalid spec does not stop the others: a class graded together still
+    gets every valid student's results."""
+    found = load_specs(paths, behaviors, naming)
     session = Session(found.specs, found.invalid, pairs=found.pairs, files=found.files)
     return run_specs(
         session, jobs=jobs, full=full, behavior_coverage=behavior_coverage, progress=progress

@@ -32,7 +32,7 @@ from roombactl.engine.expressions import (
     suggest,
 )
 from roombactl.engine.filecache import FileCache
-from roombactl.engine.inputs import NOTHING, InputError
+from roombactl.engine.inputs import NOTHING, InputError, Naming
 from roombactl.engine.key_names import key_hint, key_meant
 from roombactl.engine.library import BOOL, NUMBER, OPTIONAL_SENSORS
 from roombactl.engine.limits import run_length_problem, seed_problem
@@ -43,6 +43,7 @@ from roombactl.engine.loader import (
     Spot,
     describe,
     file_problem,
+    format_path,
     load_file,
 )
 from roombactl.engine.model.common import shown_text
@@ -74,15 +75,30 @@ class _Checker:
         self.source = source
         self.errors: list[Diagnostic] = []
         self.prepared: dict[tuple, Any] = {}
-        self.given = False  # the behavior was given (--behavior), not the spec's behavior:
+        # Who gave the behavior in place of the spec's behavior: (the CLI's --behavior,
+        # the API's behavior=), to name it their way; None: the spec's own.
+        self.given: Naming | None = None
 
     def invalid(self, behavior_file: str) -> str:
-        given = " (given with --behavior)" if self.given else ""
+        given = f" (given with {self.given.of('behavior')})" if self.given else ""
         return f"the behavior file {behavior_file}{given} is invalid"
 
     def error(
-        self, path: PathKey, message: str, *, key: bool = False, spot: Spot | None = None
+        self,
+        path: PathKey,
+        message: str,
+        *,
+        key: bool = False,
+        spot: Spot | None = None,
+        unread: bool = False,
     ) -> None:
+        """A diagnostic at ``path``; ``unread``: about what ``path`` names, whose key the
+        spec has but was not read (a given behavior replaces behavior:), so at the file's
+        start, as for a spec without that key, not at a value that played no part."""
+        if unread:
+            line, col = self.source.locate(())
+            self.errors.append(Diagnostic(self.source.file, line, col, format_path(path), message))
+            return
         self.errors.append(self.source.diagnostic(path, message, key=key, spot=spot))
 
     def keys(self, data: dict, known: tuple[str, ...], path: PathKey) -> set[str]:
@@ -94,12 +110,20 @@ class _Checker:
             self.error((*path, name), f"unknown key {name!r}{hint}", key=True)
         return {key for name in unknown if (key := key_meant(str(name), known, data)) is not None}
 
-    def attempt(self, behavior_file: str, settings: RunSettings, blame: PathKey, why: str):
+    def attempt(
+        self,
+        behavior_file: str,
+        settings: RunSettings,
+        blame: PathKey,
+        why: str,
+        *,
+        unread: bool = False,
+    ):
         """The behavior as these settings run it (cached): a Prepared; the UsageError its
         settings raise (for the caller to locate); or None, its file's own errors recorded,
-        and at ``blame`` that ``why``. Where its errors are listed, above or below that
-        line, depends on how the two files' names sort (in_reading_order, the one sort):
-        hence no direction in the words."""
+        and at ``blame`` that ``why`` (``unread``: see ``error``). Where its errors are
+        listed, above or below that line, depends on how the two files' names sort
+        (in_reading_order, the one sort): hence no direction in the words."""
         from roombactl.sim.api import prepare
 
         key = (behavior_file, settings.overrides, settings.world)
@@ -119,7 +143,7 @@ class _Checker:
             if len(own) < len(exc.diagnostics) or not own:
                 self.errors.extend(d for d in exc.diagnostics if d.file != name)
             if any(d.file != self.source.file for d in exc.diagnostics):
-                self.error(blame, f"{why} (see its errors)")
+                self.error(blame, f"{why} (see its errors)", unread=unread)
         except UsageError as exc:
             result = exc
         self.prepared[key] = result
@@ -128,7 +152,9 @@ class _Checker:
     def prepare(self, behavior_file: str, settings: RunSettings, path: PathKey):
         """The behavior as an expectation's settings run it; None, with errors, if it fails.
         Its world and set were checked where they are written (``_settings``)."""
-        result = self.attempt(behavior_file, settings, ("behavior",), self.invalid(behavior_file))
+        # A behavior given in place of the spec's: its key, if any, played no part.
+        why, unread = self.invalid(behavior_file), self.given is not None
+        result = self.attempt(behavior_file, settings, ("behavior",), why, unread=unread)
         if isinstance(result, UsageError):  # pragma: no cover - the settings were checked
             self.error(path, str(result))
             return None
@@ -291,10 +317,16 @@ def check_spec(path: str, prepared: Any = None) -> list[Diagnostic]:
     return []
 
 
-def load_spec(path: str, *, prepared: Any = None, behavior: str | None = None) -> Spec:
+def load_spec(
+    path: str,
+    *,
+    prepared: Any = None,
+    behavior: str | None = None,
+    naming: Naming = Naming.CLI,
+) -> Spec:
     """One spec file, or one behavior file's expect: block. Raises BehaviorFileError.
     ``prepared``: see ``check_spec``. ``behavior``: a behavior file (relative to here)
-    checked in place of the spec's own (``test --behavior``)."""
+    checked in place of the spec's own (``test --behavior``, named as ``naming`` says)."""
     from roombactl.sim.api import STDIN, STDIN_NAME, _stdin_path
 
     # (Its load's problems, duplicate keys and refused tags, with its other mistakes.)
@@ -303,10 +335,16 @@ def load_spec(path: str, *, prepared: Any = None, behavior: str | None = None) -
         if path == STDIN
         else load_file(path, salvage=True)
     )
-    return loaded.checked(lambda: _spec(loaded, path, prepared, behavior))
+    return loaded.checked(lambda: _spec(loaded, path, prepared, behavior, naming))
 
 
-def _spec(loaded: Loaded, path: str, prepared: Any, given: str | None = None) -> Spec:
+def _spec(
+    loaded: Loaded,
+    path: str,
+    prepared: Any,
+    given: str | None = None,
+    naming: Naming = Naming.CLI,
+) -> Spec:
     source, data = loaded.source, loaded.data
     checker = _Checker(source)
     if prepared is not None:  # the behavior is this file, as its own settings run it
@@ -325,7 +363,7 @@ def _spec(loaded: Loaded, path: str, prepared: Any, given: str | None = None) ->
         if given is None:
             behavior_file = _behavior_file(checker, data, path, meant)
     if given is not None:  # (its behavior: key, if any, is not read: this one replaces it)
-        behavior_file, checker.given = os.path.relpath(given), True
+        behavior_file, checker.given = os.path.relpath(given), naming
     entries = data.get("expect")
     if not isinstance(entries, list) or not entries:
         message = (
@@ -553,8 +591,6 @@ def _syntax(checker, entry: dict, path: PathKey) -> None:
 
 
 def source_path(path: PathKey, key: str) -> str:
-    from roombactl.engine.loader import format_path
-
     return format_path((*path, key))
 
 
@@ -714,10 +750,12 @@ def _text(value: Any) -> str:
 _specs: FileCache[Spec] = FileCache()
 
 
-def cached_spec(path: str, behavior: str | None = None) -> Spec:
+def cached_spec(path: str, behavior: str | None = None, naming: Naming = Naming.CLI) -> Spec:
     """``load_spec(path, behavior=behavior)``, once per process while none of the files it
-    read changes."""
-    return _specs.get((path, behavior), lambda: load_spec(path, behavior=behavior))
+    read changes. ``naming`` only words an invalid one's errors, which are not kept (the
+    cache keeps specs, not what a load raised): one entry for both callers."""
+    make = lambda: load_spec(path, behavior=behavior, naming=naming)  # noqa: E731
+    return _specs.get((path, behavior), make)
 
 
 class SpecSet(NamedTuple):
@@ -732,13 +770,16 @@ class SpecSet(NamedTuple):
     files: dict[str, str]
 
 
-def load_specs(paths: Iterable[str], behaviors: Sequence[str] = ()) -> SpecSet:
+def load_specs(
+    paths: Iterable[str], behaviors: Sequence[str] = (), naming: Naming = Naming.CLI
+) -> SpecSet:
     """Every spec under ``paths`` (each against every one of ``behaviors`` when given, in
     place of its own), and the diagnostics of each one that is invalid (or missing), by its
     label: ``--junit`` gives each its own ``<error>``. An invalid one does not stop the
     others: they are all checked. A behavior is named by its path from here, once however
     it is written (``a.yaml``, ``./a.yaml``): one result per file, and one label for a
-    valid and an invalid pair alike."""
+    valid and an invalid pair alike. ``naming``: who gave ``behaviors``, as the errors
+    name them (``--behavior``, ``behavior=``)."""
     files, missing = discover(paths)
     given = list(dict.fromkeys(os.path.relpath(b) for b in behaviors))
     specs: list[Spec] = []
@@ -747,7 +788,7 @@ def load_specs(paths: Iterable[str], behaviors: Sequence[str] = ()) -> SpecSet:
     for f in files:
         for b in given or [None]:
             try:
-                specs.append(cached_spec(f, b))
+                specs.append(cached_spec(f, b, naming))
             except BehaviorFileError as exc:
                 label = spec_label(f, b)
                 errors.setdefault(label, []).extend(exc.diagnostics)
