@@ -465,7 +465,7 @@ def test_graph_titles_of_the_new_kinds():
         "├── delay 2 s",
         "│   └── Back",
         "│       succeed: t > 1",
-        "│       drive: (-0.1, 0.0)",
+        "│       drive: (-0.1, 0)",
         "└── cooldown 60 s",
         "    └── run_once",
         "        └── ◇ Hit",
