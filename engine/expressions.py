@@ -349,6 +349,9 @@ def _syntax_error(text: str, source: str, exc: SyntaxError) -> ExpressionError:
     symbol = _SYMBOL.fullmatch(message)
     if symbol and symbol.group(1) in _ASCII_SYMBOLS:
         hint = f"; write {_ASCII_SYMBOLS[symbol.group(1)]}"
+    elif any(name in source for name in _ASCII_NAMES):  # (`2π`: no name, no number)
+        found = next(name for name in _ASCII_NAMES if name in source)
+        hint = f"; write {_ASCII_NAMES[found]} for {found}, with an operator (2 * pi)"
     elif source.lower().lstrip("+-") in (".nan", ".inf"):
         hint = " (YAML's .nan and .inf are not numbers here: a value must be finite)"
     elif source[offset : offset + 1] == "=" and source[offset - 1 : offset] not in "=<>!":

@@ -116,6 +116,12 @@ def test_pi_written_as_a_symbol_says_write_pi():
     assert {"pi", "tau"} <= set(CONSTANTS)
 
 
+def test_pi_after_a_number_is_a_syntax_error_that_says_write_pi():
+    """`2π` parses as no name and no number (trial 92): the hint still says what to write."""
+    with pytest.raises(Exception, match=r"invalid syntax; write pi for π, with an operator"):
+        compile_expr("t > 2π", Scope(sensors={"t": "t"}))
+
+
 def test_a_lookalike_name_still_says_how_it_reads():
     with pytest.raises(Exception) as info:
         compile_expr("ｂｕｍｐｅｒ", Scope())
