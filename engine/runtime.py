@@ -175,6 +175,11 @@ class Controller:
         return cls(behavior, seed=behavior.seed if seed is None else seed)
 
     @property
+    def dt(self) -> float:
+        """The file's ``sim.dt``: the period to tick at, which every timer counts."""
+        return self._dt
+
+    @property
     def time(self) -> float:
         """The behavior's clock: ticks so far × ``sim.dt`` (the next tick's ``time``)."""
         return self._ticks * self._dt

@@ -47,7 +47,19 @@ def load_world_file(path: str | Path, *, radius: float = DEFAULT_RADIUS) -> Worl
 
 
 def check_loaded(loaded: Loaded, *, radius: float = DEFAULT_RADIUS) -> World:
-    """The world of a parsed world file (see load_world_file)."""
+    """The world of a parsed world file (see load_world_file). A behavior file given as
+    one is that one mistake, at its kind, not the world's every missing key."""
+    kind = loaded.data.get("kind") if isinstance(loaded.data, dict) else None
+    if kind in ("fsm", "bt"):
+        raise BehaviorFileError(
+            [
+                loaded.source.diagnostic(
+                    ("kind",),
+                    f"this is a behavior file (kind: {kind}), not a world file (kind: world): "
+                    "run it, or give a world file or a shipped world's name",
+                )
+            ]
+        )
     return loaded.checked(lambda: build_world(loaded.data, loaded.source, radius=radius))
 
 

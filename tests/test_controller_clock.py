@@ -191,3 +191,23 @@ def test_reset_recovers_a_failed_controller(write):
     controller.reset()
     with pytest.raises(SimulationError):  # t = 0 again: the same failure, not a dead one
         controller.tick(robot)
+
+
+def test_the_controller_says_its_dt_and_a_constant_dt_takes_the_hosts_rate(tmp_path):
+    """A host reads the rate to tick at (trial 101 #2), and gives its own through a
+    constant, as the README says: every timer then counts ticks of that dt."""
+    path = tmp_path / "d.yaml"
+    path.write_text(
+        "kind: fsm\nname: d\nconstants: {DT: 0.1}\nsim: {dt: DT}\ninitial: A\n"
+        "states:\n  A:\n    drive: {linear: 0.1}\n    transitions: [{when: t > 0.5, to: B}]\n"
+        "  B:\n    drive: {linear: 0}\n"
+    )
+    assert Controller.from_file(str(path)).dt == 0.1
+    fast = Controller.from_file(str(path), overrides={"DT": 0.05})
+    assert fast.dt == 0.05
+
+    robot = Robot()
+    ticks = 0
+    while fast.tick(robot) == "A":
+        ticks += 1
+    assert ticks == 11  # t > 0.5 at 0.05 s a tick: the 12th tick leaves A

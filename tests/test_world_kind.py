@@ -140,3 +140,19 @@ def test_a_start_too_tight_even_for_the_small_robot_is_located_in_the_world_file
         f"{world}:4:39: starts.nook: the robot (radius 0.05 m) at (0.03, 1) would overlap "
         "the walls (clearance 0.030 m)"
     ]
+
+
+def test_a_behavior_file_given_as_a_world_is_that_one_mistake():
+    """--world behaviors/bt.yaml listed seven schema errors with wrong suggestions (trial
+    101 #8): one line at its kind says what it is."""
+    from click.testing import CliRunner
+    from roombactl.cli import main
+
+    result = CliRunner().invoke(
+        main, ["run", "behaviors/fsm.yaml", "--world", "behaviors/bt.yaml", "--duration", "1"]
+    )
+    assert result.exit_code == 1
+    assert result.stderr.splitlines() == [
+        "behaviors/bt.yaml:6:7: kind: this is a behavior file (kind: bt), not a world file "
+        "(kind: world): run it, or give a world file or a shipped world's name"
+    ]
