@@ -327,7 +327,10 @@ def load_world(
 
     from .world_file import DEFAULT_RADIUS, build_world
 
-    if ref is None or (ref == "lab" and not (WORLDS_DIR / "lab.yaml").is_file()):
+    # No world named: the shipped lab, with its start poses (`start: corner` too), as
+    # --world lab gives it; the built-in box only if the file is missing.
+    ref = "lab" if ref is None else ref
+    if ref == "lab" and not (WORLDS_DIR / "lab.yaml").is_file():
         return LAB
     # Every start pose must fit the lab's robot, or a smaller one that runs in the world
     # (a room made for it: no false error for a robot that is not there); a bigger robot

@@ -431,3 +431,19 @@ def test_a_huge_room_keeps_its_broad_phase_small(tmp_path):
     assert geo.Grid.cell_size((0, 0, 2000, 2000), 0.02) > 0.02
     result = run("behaviors/fsm.yaml", world=str(world), duration=5)
     assert result.steps == 300 and result.world == "big"
+
+
+def test_a_behavior_without_a_world_runs_in_the_shipped_lab_with_its_starts(tmp_path):
+    """No world: the lab as --world lab gives it, its `corner` start too (trial 101 #1:
+    the built-in box had only `default`)."""
+    from roombactl.sim.api import run
+
+    path = tmp_path / "c.yaml"
+    path.write_text(
+        "kind: fsm\nname: c\nrobot: {start: corner}\ninitial: A\n"
+        "states:\n  A:\n    drive: {linear: 0.1}\n"
+    )
+    result = run(str(path), duration=0.5)
+    assert result.world == "lab"
+    x, y, theta = run(str(path), duration=0.5, world="lab").final_pose
+    assert result.final_pose == (x, y, theta) and (x, y) > (0.3, 0.3)
