@@ -17,6 +17,7 @@ from roombactl.cli import main
 from roombactl.engine.errors import SimulationError
 from roombactl.sim import fastpath
 from roombactl.sim.api import run
+from test_controller_inputs import BOOM  # tests/ is on sys.path
 
 ENGINES = ["python"] + (["fast"] if fastpath.available() else [])
 
@@ -194,33 +195,19 @@ def test_a_machine_leafs_initial_on_enter_failure_names_its_state(write, engine,
     )
 
 
-ENTERED_BY_A_TRANSITION = """\
-kind: fsm
-name: part
-variables: {count: 0}
-initial: Drive
-states:
-  Drive:
-    drive: {linear: 0.1}
-    transitions: [{when: t > 1, to: Boom}]
-  Boom:
-    on_enter: {count: "sqrt(-1 + 0 * count)"}
-    transitions: [{when: t > 1, to: Drive}]
-"""
-
-
 @pytest.mark.parametrize("engine", ENGINES)
 def test_a_machine_leafs_state_entered_by_a_transition_is_named_when_its_on_enter_fails(
     write, engine
 ):
     """The shared `active` follows the machine's state at once (trial 92 #10, helper-100's
     note): Boom's failing on_enter names Boom, as the machine run alone does, not Drive."""
-    part = write(ENTERED_BY_A_TRANSITION, "part.yaml")
+    # (Drive → Boom after 1 s, whose on_enter fails: the machine's sim.dt is the tree's.)
+    part = write(BOOM, "part.yaml")
     path = write(
         "kind: bt\nname: b\ntree:\n  type: sequence\n  children:\n    - {fsm: part.yaml}\n"
     )
     assert failure(path, engine) == (
-        f"{part}:10:23: states.Boom.on_enter.count: at t = 1.000 s (step 60), in "
+        f"{part}:11:23: states.Boom.on_enter.count: at t = 1.000 s (step 60), in "
         f"sequence0/part/Boom: sqrt(-1.0): the argument must not be negative (included from "
         f"{path}:6:13)"
     )

@@ -71,10 +71,6 @@ _ASSIGNED = re.compile(r"^\s*([A-Za-z_]\w*)\s*(?:\+|-|\*|/)?=(?!=)\s*(.*)$")
 _ENTRIES = re.compile(r"\bentries\[(\d+)\]")
 _EVENT = re.compile(r"\bEV\.append\((\d+)\)")
 _ACTIVE = re.compile(r"^(\s*active = )(?:(\d+)\b)?")
-# The machine entering a state (``s = 3``, its state local before renaming): the shared
-# ``active`` follows at once, so an on_enter that fails names the state entered, as in a
-# machine run alone (whose ``active`` is its ``s``).
-_STATE_SET = re.compile(r"^(\s*)s = (\d+)$")
 
 
 def _zero(value: str) -> str:
@@ -151,14 +147,19 @@ class Machine(NodeKind):
         outer = chain_suffix(leaf_chain(c.behavior.source, site, inline))
         file = machine.source.file
 
-        own_state = compiled.active_local != "active"
+        # The machine entering a state (``s = 3``: its state local before renaming): the
+        # shared ``active`` follows at once, so an on_enter that fails names the state
+        # entered, as in the machine run alone. (A machine whose states run trees sets
+        # ``active`` itself.)
+        local = compiled.active_local
+        entering = re.compile(rf"^(\s*){re.escape(local)} = (\d+)$") if local != "active" else None
 
         def splice(lines: list[str]) -> None:
             for line in lines:
                 out(_rewrite(line, rename, first_name, first_label, (file, outer)))
-                entering = _STATE_SET.match(line) if own_state else None
-                if entering:  # (per transition, not per tick) an entry's hooks name it
-                    out(f"{entering[1]}active = {first_name + int(entering[2])}")
+                entered_state = entering.match(line) if entering else None
+                if entered_state:  # (per transition, not per tick)
+                    out(f"{entered_state[1]}active = {first_name + int(entered_state[2])}")
 
         # What is active: the machine's state (a private local once renamed), moved past
         # the tree's names around its tick; or, for a machine whose states run trees, the
