@@ -343,11 +343,12 @@ def _engine(
 
 def _resolve_engine(settings, engine: str, prepared, seed_count: int):
     """compare/sweep settings with --engine resolved (the install hint printed once when a
-    long --engine auto sweep has no numba). Every variant is a compiled loop of its own
-    (its constants are pasted into the loop's source), each paying its own build: auto
-    weighs the work of the smallest one, its runs over every seed, not all runs together
-    (which built an extension per point of a short sweep, several times slower than
-    CPython). The hint weighs the whole: what numba would save over the command."""
+    long --engine auto sweep has no numba). Variants differing in their constants' values
+    only (a sweep's points) share one compiled loop whose float literals are arguments,
+    one build: auto weighs all their runs; a variant whose loop is its own pays its own
+    build, and auto weighs the work of the smallest one, its runs over every seed
+    (sim.compare.resolve_engine). The hint weighs the whole: what numba would save over
+    the command."""
     from roombactl.engine.errors import UsageError
     from roombactl.engine.inputs import Naming
     from roombactl.sim import fastpath

@@ -84,6 +84,9 @@ class Settings:
     cell: float | None = DEFAULT_CELL
     checkpoints: tuple[float, ...] = (60.0, 300.0, 600.0)
     engine: str = "python"  # python | fast: resolved from --engine before runs start
+    # On fast: each variant's loop takes its float literals as arguments, so that variants
+    # differing in constants only share one compiled loop (fastpath.codegen.parametrize).
+    parametric: bool = False
 
 
 @dataclass(frozen=True)
@@ -268,6 +271,7 @@ def _fast_results(prepared: Prepared, seeds: Sequence[int], settings: Settings) 
             cell=settings.cell,
             checkpoints=settings.checkpoints if covered else (),
             diagnostics=True,
+            parametric=settings.parametric,
         )
     except SimulationError as exc:
         if len(seeds) == 1:
@@ -309,7 +313,7 @@ def warm_up(prepared: Sequence[Prepared | Packed], settings: Settings) -> None:
     for p in prepared:
         p = p.unpack() if isinstance(p, Packed) else p  # (a point: its loop, then dropped)
         if not fast.unsupported_prepared(p):
-            fast.warm(p, settings.cell)
+            fast.warm(p, settings.cell, settings.parametric)
 
 
 # -- running aggregates ------------------------------------------------------------------
@@ -751,8 +755,11 @@ def resolve_engine(
     """``settings`` with an engine choice (``python``, ``fast``, ``auto``: --engine,
     ``engine=``) resolved for the runs of these prepared variants, each over
     ``seed_count`` seeds (a UsageError if fast cannot be, named as ``naming`` says).
-    Every variant is a compiled loop of its own, each paying its own build: auto weighs
-    the work of the smallest one, not all runs together."""
+    Several variants run on parametric loops: those differing in their constants' values
+    only (a sweep's points) share one compiled loop, one build, and auto weighs the work
+    of all of them (fastpath.template_work); a variant whose loop is its own pays its own
+    build: then auto weighs the work of the smallest one, not all runs together."""
+    import contextlib
     import dataclasses
     import functools
 
@@ -763,15 +770,20 @@ def resolve_engine(
     packed = bool(prepared) and isinstance(prepared[0], Packed)
     # (a sweep's points packed: each unpacked only if asked)
     several: Any = Unpacking(prepared) if packed else list(prepared)  # type: ignore[arg-type]
+    parametric = len(prepared) > 1
+    work = min(per_point, default=0)
+    if parametric and engine == "auto" and fastpath.available():
+        with contextlib.suppress(fastpath.TooBig):  # (choose says so: stays on CPython)
+            work = fastpath.template_work(several, per_point)
     chosen = fastpath.choose(
         engine,
-        min(per_point, default=0),
+        work,
         batch=True,
-        compiled=functools.partial(fastpath.compiled_all, several),
+        compiled=functools.partial(fastpath.compiled_all, several, parametric),
         sized=functools.partial(fastpath.check_size, several),
         naming=naming,
     )
-    return dataclasses.replace(settings, engine=chosen)
+    return dataclasses.replace(settings, engine=chosen, parametric=parametric and chosen == "fast")
 
 
 def completed(outcome: Outcome) -> Outcome:

@@ -1411,7 +1411,7 @@ def test_a_second_run_compiles_nothing_and_copies_no_run_records(monkeypatch):
     ).functions
 
     def counted(steps, *rest):  # the loaded loop, noting each call's steps and blocks
-        calls.append((steps, rest[-1].shape[0]))
+        calls.append((steps, rest[-2].shape[0]))  # (BK_I: KF is last)
         return loaded.run(steps, *rest)
 
     monkeypatch.setattr(fast.Loop, "functions", property(lambda self: stand_in))

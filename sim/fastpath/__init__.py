@@ -14,6 +14,7 @@ CPython, and this package's ``available()`` says False.
 from __future__ import annotations
 
 import importlib.util
+import itertools
 import os
 from collections.abc import Callable
 
@@ -248,18 +249,47 @@ def choose(
 EXTENSION, NUMBA = "extension", "numba"
 
 
-def compiled_already(prepared) -> str:
+def compiled_already(prepared, parametric: bool = False) -> str:
     """How the compiled loop of a prepared behavior (sim.api.Prepared) is in the disk
     cache: EXTENSION (built ahead of time), NUMBA (numba's cache), or "" (not at all);
-    found without importing numba. Raises TooBig for a loop too big to compile."""
+    found without importing numba. Raises TooBig for a loop too big to compile.
+    ``parametric``: its template's (codegen.parametrize)."""
+    from . import codegen
+
+    source = _loop_source(prepared, parametric)
+    return codegen.cached_as(source) if source is not None else ""
+
+
+def _loop_source(prepared, parametric: bool) -> str | None:
+    """The source of a prepared behavior's loop, or of its template (``parametric``);
+    None if it has none (Unsupported); TooBig for one too big to compile."""
     from . import codegen
 
     compiled = _sized(prepared)
     try:
         source = codegen.loop_source(compiled, prepared.world, prepared.behavior.robot)
     except Unsupported:
-        return ""
-    return codegen.cached_as(source)
+        return None
+    return codegen.template(source)[0] if parametric else source
+
+
+# How many variants auto generates loops for to see which share a template: a loop takes
+# about 20 ms to generate, while a sweep has up to 10,000 points.
+TEMPLATE_SAMPLE = 64
+
+
+def template_work(several, work) -> int:
+    """The work auto weighs for several variants on parametric loops (``work[i]``: the
+    steps of variant i): the least that one compiled template runs. Variants differing in
+    their constants' values only share one template, built once (codegen.parametrize).
+    Only the first TEMPLATE_SAMPLE variants are looked at: when they all share one, so
+    are the others taken to (a sweep's points differ in the varied constants only; were
+    one not to, it would cost a build more, never a result); else each counts alone.
+    Raises TooBig when a loop is too big to compile."""
+    seen = [_loop_source(p, True) for p in itertools.islice(several, TEMPLATE_SAMPLE)]
+    if seen and seen[0] is not None and all(s == seen[0] for s in seen):
+        return sum(work)
+    return min(work, default=0)
 
 
 def _sized(prepared):
@@ -301,10 +331,10 @@ def build_later(prepared, steps: int) -> bool:
         return False
 
 
-def compiled_all(several) -> str:
+def compiled_all(several, parametric: bool = False) -> str:
     """compiled_already for several prepared behaviors: the least of theirs (TooBig when
     one is too big)."""
-    kinds = [compiled_already(p) for p in several]
+    kinds = [compiled_already(p, parametric) for p in several]
     if not all(kinds):
         return ""
     return EXTENSION if all(k == EXTENSION for k in kinds) else NUMBA
@@ -333,6 +363,7 @@ __all__ = [
     "compiled_already",
     "hint",
     "loop_lines",
+    "template_work",
     "threshold",
     "too_big",
 ]

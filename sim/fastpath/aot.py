@@ -49,7 +49,8 @@ RUN_ARGS = _specs(
     "f8[:,:] i8[:] i8[:] i8[:] i8[:] i8[:] "  # W_P, W_ALL, W_GS, W_GI, W_SS, W_SI
     "i8[:,:] f8[:] f8[:] f8[:,:] f8[:] f8[:] f8[:] i8[:] i8[:] "  # CV_D .. CV_REC
     "f8[:] f8[:] f8[:,:] i8[:] "  # CV_PX, CV_PY, CV_H, CV_R
-    "f8[:,:] i8[:,:] f8[:,:] i8[:,:]"  # TR_F, TR_I, BK_F, BK_I
+    "f8[:,:] i8[:,:] f8[:,:] i8[:,:] "  # TR_F, TR_I, BK_F, BK_I
+    "f8[:]"  # KF: the float literals of a parametrized loop (codegen.parametrize)
 )
 # done, x, y, theta, vc, wc, entries, occupancy, events, bumps, distance, changes,
 # cleaned cells, event list, finished, active

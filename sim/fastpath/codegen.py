@@ -134,7 +134,7 @@ def loop_source(compiled: CompiledBehavior, world: World, robot: RobotParams) ->
         "@njit(cache=True, nogil=True)",
         "def run(steps, TRACE, COVER, mt, gs, W_P, W_ALL, W_GS, W_GI, W_SS, W_SI,"
         " CV_D, CV_LO, CV_HI, CV_W, CV_S, CV_Y, CV_PAR, CV_B, CV_REC,"
-        " CV_PX, CV_PY, CV_H, CV_R, TR_F, TR_I, BK_F, BK_I):",
+        " CV_PX, CV_PY, CV_H, CV_R, TR_F, TR_I, BK_F, BK_I, KF):",
         f"    x = {float(x0)!r}; y = {float(y0)!r}; theta = {float(th0)!r}",
         "    bumper = False; bumper_left = False; bumper_right = False",
         "    wall_distance = fn_inf",
@@ -223,6 +223,59 @@ class _Numba(ast.NodeTransformer):
         if node.id.startswith("fn_") and node.id not in self.known:
             self.unknown.add(node.id)
         return node
+
+
+class _Literals(ast.NodeTransformer):
+    """Each float literal of the loop becomes a parameter, ``KF<i>`` (``parametrize``)."""
+
+    def __init__(self) -> None:
+        self.values: list[float] = []
+
+    def _parameter(self, value: float) -> ast.Name:
+        self.values.append(value)
+        return ast.Name(f"KF{len(self.values) - 1}", ast.Load())
+
+    def visit_Constant(self, node: ast.Constant) -> ast.AST:
+        return self._parameter(node.value) if type(node.value) is float else node
+
+    def visit_UnaryOp(self, node: ast.UnaryOp) -> ast.AST:
+        # -0.5 is one parameter, so that a value changing sign changes no code.
+        operand = node.operand
+        negative = isinstance(node.op, ast.USub) and isinstance(operand, ast.Constant)
+        if negative and type(operand.value) is float:
+            return self._parameter(-operand.value)
+        return self.generic_visit(node)
+
+    def visit_Call(self, node: ast.Call) -> ast.AST:
+        # A power keeps its literals: LLVM rewrites pow with a constant operand (x ** 2.0
+        # as x * x, 2.0 ** x as exp2), and the loop must compute what it computes now.
+        if isinstance(node.func, ast.Name) and node.func.id == "fn_pow":
+            return node
+        return self.generic_visit(node)
+
+
+def parametrize(source: str) -> tuple[str, tuple[float, ...]]:
+    """A loop source whose float literals are parameters: (the template, the values). The
+    template reads each value from its argument ``KF`` once, into a local, before
+    anything else, so that it computes what the source does, bit for bit (IEEE arithmetic
+    on a local is the arithmetic on the literal it holds). The grid points of a sweep
+    differ in their constants' values only, which the compiler folds into literals: their
+    loops share one template, compiled once, instead of one loop each."""
+    tree = ast.parse(source)
+    (run,) = (n for n in tree.body if isinstance(n, ast.FunctionDef) and n.name == "run")
+    literals = _Literals()
+    body = [literals.visit(statement) for statement in run.body]
+    reads = [ast.parse(f"KF{i} = KF[{i}]").body[0] for i in range(len(literals.values))]
+    run.body = reads + body
+    return ast.unparse(ast.fix_missing_locations(tree)) + "\n", tuple(literals.values)
+
+
+_templates: Recent[tuple[str, tuple[float, ...]]] = Recent(16)
+
+
+def template(source: str) -> tuple[str, tuple[float, ...]]:
+    """``parametrize``, once per source in a process while among the last few."""
+    return _templates.get(source, lambda: parametrize(source))
 
 
 def _numba_form(source: str, compiled: CompiledBehavior) -> str:

@@ -138,6 +138,7 @@ _warm: dict[int, Callable] = {}
 _EMPTY_F2 = np.zeros((0, 0))
 _EMPTY_I2 = np.zeros((0, 0), dtype=np.int64)
 _EMPTY_I1 = np.zeros(1, dtype=np.int64)
+_NO_VALUES = np.zeros(0)  # KF of a loop whose literals are in its code
 _EMPTY_F1 = np.zeros(7)
 
 
@@ -152,12 +153,19 @@ class Loop:
         *,
         trace: bool = False,
         coverage: bool = False,
+        parametric: bool = False,
     ) -> None:
         self.compiled, self.world, self.robot = compiled, world, robot
         self.trace, self.coverage = bool(trace), bool(coverage)  # typed as the loop's
         self.dt = compiled.behavior.dt
         self.block = codegen.block_steps(self.dt)
         self.source = _source(compiled, world, robot)
+        # A parametric loop (a sweep's) takes its float literals as arguments: the grid's
+        # points share one compiled template (codegen.parametrize).
+        self.values = _NO_VALUES
+        if parametric:
+            self.source, values = codegen.template(self.source)
+            self.values = np.array(values, dtype=np.float64)
         self.bind = world.array_bindings(
             robot.radius, robot.max_linear_speed * self.dt, compiled.sensors_read
         )
@@ -220,16 +228,17 @@ class Loop:
         args = (
             b["W_P"], b["W_ALL"], b["W_GS"], b["W_GI"], b["W_SS"], b["W_SI"],
             done, lo, hi, written, cs, rows, par, bounds, rec, px, py, hs, hr,
-            tr_f, tr_i, bk_f, bk_i,
+            tr_f, tr_i, bk_f, bk_i, self.values,
         )  # fmt: skip
         if functions.ahead_of_time:
             aot.check(aot.RUN_ARGS, (steps, self.trace, self.coverage, mt, gs, *args))
         if id(run) not in _warm:
             # Compile (or load) outside the timed run, once per loaded loop: zero steps on
             # copies of the state (fresh small arrays for the block and trace records,
-            # which a run of zero steps does not write: copying them cost ~1 ms a run).
+            # which a run of zero steps does not write: copying them cost ~1 ms a run;
+            # they come before KF, the last argument).
             copies = [a.copy() if hasattr(a, "copy") else a for a in args]
-            copies[-4:] = (np.empty((1, a.shape[1]), a.dtype) for a in args[-4:])
+            copies[-5:-1] = (np.empty((1, a.shape[1]), a.dtype) for a in args[-5:-1])
             run(0, self.trace, self.coverage, mt.copy(), gs.copy(), *copies)
             _warm[id(run)] = run
         started = _time.perf_counter()
@@ -411,14 +420,16 @@ def run_chunk(
     cell: float | None = None,
     checkpoints: Sequence[float] = (),
     diagnostics=False,
+    parametric: bool = False,
 ) -> list[RunResult]:
     """Many seeds of one prepared behavior (sim.api.Prepared) on one compiled loop: what
     ``sim.api.run(prepared, seed=s, coverage=cell, checkpoints=..., diagnostics=...)``
-    returns for each seed, in order, bit for bit. Compiles (or loads) the loop once."""
+    returns for each seed, in order, bit for bit. Compiles (or loads) the loop once;
+    ``parametric``: the loop's template, which other grid points share (Loop)."""
     behavior = prepared.behavior
     compiled = prepared.compiled(events=True)
     steps = prepared.steps(duration)
-    loop = chunk_loop(prepared, compiled, cell)
+    loop = chunk_loop(prepared, compiled, cell, parametric)
     results = []
     places = yaml_places(behavior) if diagnostics else None  # (once for the chunk's runs)
     for seed in seeds:
@@ -452,21 +463,26 @@ def run_chunk(
 _chunk_loops: Recent[tuple[object, Loop]] = Recent(8)
 
 
-def chunk_loop(prepared, compiled: CompiledBehavior, cell: float | None) -> Loop:
+def chunk_loop(
+    prepared, compiled: CompiledBehavior, cell: float | None, parametric: bool = False
+) -> Loop:
     """The loop that runs a prepared behavior's chunks, made (and its machine code loaded)
     once per process while it is among the last few used; ``warm`` makes it before worker
     processes fork, so that they inherit it ready to run."""
 
     def make() -> tuple[object, Loop]:
-        loop = Loop(compiled, prepared.world, prepared.behavior.robot, coverage=cell is not None)
+        robot = prepared.behavior.robot
+        loop = Loop(
+            compiled, prepared.world, robot, coverage=cell is not None, parametric=parametric
+        )
         return (prepared, loop)  # the prepared run stays referenced: its id
 
-    return _chunk_loops.get((id(prepared), cell), make)[1]
+    return _chunk_loops.get((id(prepared), cell, parametric), make)[1]
 
 
-def warm(prepared, cell: float | None) -> None:
+def warm(prepared, cell: float | None, parametric: bool = False) -> None:
     """Load (or compile) the chunk loop of a prepared behavior now, in this process."""
-    loop = chunk_loop(prepared, prepared.compiled(events=True), cell)
+    loop = chunk_loop(prepared, prepared.compiled(events=True), cell, parametric)
     # A behavior failing at once is loaded all the same: its runs report it, located.
     with contextlib.suppress(ArithmeticError, ValueError):
         loop.run(steps=1, seed=0, cell=cell)

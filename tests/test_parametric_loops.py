@@ -1,0 +1,128 @@
+"""A sweep's grid points share one compiled loop: its float literals become arguments.
+
+The compiler folds a behavior's constants into the loop's source, so each grid point of a
+sweep had a loop of its own, each paying its own build (about 15 s each on the fast path).
+A parametric loop (``codegen.parametrize``) reads every float literal from an argument
+instead: points differing in their constants' values only share one template, compiled
+once, and computing on a local is computing on the literal it holds, bit for bit.
+
+Skipped when numba is not installed.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+numba = pytest.importorskip("numba")
+
+from click.testing import CliRunner  # noqa: E402
+from roombactl.cli import main  # noqa: E402
+from roombactl.sim import compare as cmp  # noqa: E402
+from roombactl.sim import fastpath  # noqa: E402
+from roombactl.sim.api import prepare  # noqa: E402
+from roombactl.sim.fastpath import codegen  # noqa: E402
+from roombactl.sim.fastpath.engine import Loop  # noqa: E402
+
+FSM = "behaviors/fsm.yaml"
+BT = "behaviors/roomba-bt.yaml"
+
+
+def _source(path: str, overrides: dict | None = None, world: str | None = None) -> str:
+    prepared = prepare(path, world=world, overrides=overrides or {})
+    compiled = prepared.compiled(events=True)
+    return codegen.loop_source(compiled, prepared.world, prepared.behavior.robot)
+
+
+def test_points_differing_in_constants_share_one_template():
+    slow, values_slow = codegen.parametrize(_source(FSM, {"FORWARD_SPEED": "0.3"}))
+    fast, values_fast = codegen.parametrize(
+        _source(FSM, {"FORWARD_SPEED": "0.7", "SPIRAL_FACTOR": "0.02"})
+    )
+    back, values_back = codegen.parametrize(_source(FSM, {"FORWARD_SPEED": "-0.2"}))
+    assert slow == fast == back  # a value changing sign too: -0.2 is one parameter
+    assert 0.3 in values_slow and 0.7 in values_fast and 0.02 in values_fast
+    assert -0.2 in values_back and 0.3 not in values_back
+    assert len(values_slow) == len(values_fast) == len(values_back)
+    # The sources themselves differ: each point was a loop, and a build, of its own.
+    assert _source(FSM, {"FORWARD_SPEED": "0.3"}) != _source(FSM, {"FORWARD_SPEED": "0.7"})
+
+
+def test_a_different_structure_is_a_different_template():
+    assert codegen.parametrize(_source(FSM))[0] != codegen.parametrize(_source(BT))[0]
+
+
+def test_the_template_reads_each_float_literal_once_into_a_local():
+    source = "def run(x, KF):\n    y = x * 0.25 - -1.5\n    return fn_pow(y, 2.0) + 3 * y\n"
+    template, values = codegen.parametrize(source)
+    assert values == (0.25, -1.5)
+    lines = template.splitlines()
+    assert lines[1:3] == ["    KF0 = KF[0]", "    KF1 = KF[1]"]
+    assert "y = x * KF0 - KF1" in template
+    # A power keeps its literals (LLVM rewrites pow of a constant); integers stay too.
+    assert "fn_pow(y, 2.0)" in template and "3 * y" in template
+    scope: dict = {"fn_pow": pow}
+    exec(source, scope)
+    literal = scope["run"]
+    exec(template, scope)
+    assert scope["run"](1.7, list(values)) == literal(1.7, None)
+
+
+@pytest.mark.parametrize(("path", "world"), [(FSM, None), (BT, "furnished-lab")])
+def test_a_parametric_loop_gives_the_literal_loops_results_bit_for_bit(path, world):
+    prepared = prepare(path, world=world)
+    compiled = prepared.compiled(events=True)
+    robot = prepared.behavior.robot
+    literal = Loop(compiled, prepared.world, robot, coverage=True)
+    parametric = Loop(compiled, prepared.world, robot, coverage=True, parametric=True)
+    assert parametric.source != literal.source and len(parametric.values) > 10
+    for seed in (0, 3):
+        got = [
+            loop.run(steps=6_000, seed=seed, cell=0.01, checkpoints=(30, 60))
+            for loop in (literal, parametric)
+        ]
+        (out_a, summary_a, _), (out_b, summary_b, _) = got
+        assert repr(out_a) == repr(out_b)
+        assert summary_a == summary_b and summary_a["cleaned_cells"] > 0
+
+
+def _sweep(tmp_path: Path, engine: str) -> dict:
+    result = CliRunner().invoke(
+        main,
+        [
+            "sweep", str(tmp_path / "mine.yaml"), "--vary", "FORWARD_SPEED=0.3:0.7:3",
+            "--seeds", "0-1", "--duration", "20", "--engine", engine, "--json",
+        ],
+    )  # fmt: skip
+    assert result.exit_code == 0, result.output
+    return json.loads(result.stdout)
+
+
+def test_a_sweep_on_fast_compiles_one_loop_for_all_its_points(tmp_path, monkeypatch):
+    # A behavior of this test's own, which no template loaded in this process fits (other
+    # values of the lab's constants would: that is the point), so that it is built here.
+    text = Path(FSM).read_text().replace("t > MOVE_FORWARD_TIME", "t >= MOVE_FORWARD_TIME")
+    assert text != Path(FSM).read_text()
+    (tmp_path / "mine.yaml").write_text(text)
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("ROOMBACTL_CACHE_DIR", str(cache))
+    fast = _sweep(tmp_path, "fast")
+    assert len(list(cache.glob("loop_*.py"))) == 1  # three points, one loop
+    assert fast == _sweep(tmp_path, "python")  # the same figures, point for point
+
+
+def test_auto_weighs_the_work_of_all_the_points_sharing_a_template():
+    several = [prepare(FSM, overrides={"FORWARD_SPEED": v}) for v in ("0.3", "0.5")]
+    assert fastpath.template_work(several, [10, 20]) == 30
+    assert fastpath.template_work([prepare(FSM), prepare(BT)], [10, 20]) == 10
+
+
+def test_only_several_variants_on_the_fast_path_run_parametric():
+    one = [prepare(FSM)]
+    several = [prepare(FSM, overrides={"FORWARD_SPEED": v}) for v in ("0.3", "0.5")]
+    settings = cmp.Settings(duration=10)
+    assert not cmp.resolve_engine(settings, "fast", one, 1).parametric
+    assert cmp.resolve_engine(settings, "fast", several, 1).parametric
+    assert not cmp.resolve_engine(settings, "python", several, 1).parametric
