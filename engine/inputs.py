@@ -36,6 +36,10 @@ PARAMETERS = {
     "behavior": ("--behavior", "behavior"),  # (test's, in place of a spec's behavior:)
 }
 
+# The pytest plugin's spelling of an option (sim.specs.pytest_plugin): prefixed, as
+# another plugin may take the bare name.
+PYTEST_OPTIONS = {"behavior": "--roombactl-behavior"}
+
 
 class _Nothing(Enum):
     NOTHING = "nothing"
@@ -65,6 +69,7 @@ class Naming(Enum):
 
     CLI = "cli"
     API = "api"
+    PYTEST = "pytest"  # the pytest plugin's options: the CLI's, under its own names
 
     def of(
         self,
@@ -79,6 +84,8 @@ class Naming(Enum):
         (its parameter, the item and the value, as Python spells them; ``world=`` for the
         parameter to give, ``bare``: ``variables`` for one named in a sentence)."""
         option, parameter = PARAMETERS[input]
+        if self is Naming.PYTEST:
+            option = PYTEST_OPTIONS.get(input, option)
         if self is Naming.API:
             item = f"[{key!r}]" if key is not None else ""
             given = f"={value!r}" if value is not NOTHING else ("" if item or bare else "=")
