@@ -115,8 +115,11 @@ def test_a_sweep_on_fast_compiles_one_loop_for_all_its_points(tmp_path, monkeypa
 
 def test_auto_weighs_the_work_of_all_the_points_sharing_a_template():
     several = [prepare(FSM, overrides={"FORWARD_SPEED": v}) for v in ("0.3", "0.5")]
-    assert fastpath.template_work(several, [10, 20]) == 30
-    assert fastpath.template_work([prepare(FSM), prepare(BT)], [10, 20]) == 10
+    big = fastpath.AUTO_BUILT_STEPS
+    assert fastpath.template_work(several, [big, 2 * big]) == 3 * big
+    assert fastpath.template_work([prepare(FSM), prepare(BT)], [big, 2 * big]) == big
+    # Points too small to pay for generating their own loop source count alone.
+    assert fastpath.template_work(several, [big - 1, 2 * big]) == big - 1
 
 
 def test_only_several_variants_on_the_fast_path_run_parametric():

@@ -285,11 +285,17 @@ def template_work(several, work) -> int:
     Only the first TEMPLATE_SAMPLE variants are looked at: when they all share one, so
     are the others taken to (a sweep's points differ in the varied constants only; were
     one not to, it would cost a build more, never a result); else each counts alone.
-    Raises TooBig when a loop is too big to compile."""
+    Each variant still generates its own loop source (10-20 ms, in the parent and in the
+    worker that runs it), about what CPython takes for a few thousand steps of a
+    comparison's run: variants of fewer than AUTO_BUILT_STEPS steps each count alone
+    too, whatever they share. Raises TooBig when a loop is too big to compile."""
+    least = min(work, default=0)
+    if least < AUTO_BUILT_STEPS:
+        return least
     seen = [_loop_source(p, True) for p in itertools.islice(several, TEMPLATE_SAMPLE)]
     if seen and seen[0] is not None and all(s == seen[0] for s in seen):
         return sum(work)
-    return min(work, default=0)
+    return least
 
 
 def _sized(prepared):
