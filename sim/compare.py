@@ -15,6 +15,7 @@ batched engine can replace its body without touching anything around it.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
@@ -307,10 +308,16 @@ def warm_up(prepared: Sequence[Prepared | Packed], settings: Settings) -> None:
     it at once."""
     if settings.engine != "fast":
         return
+    from .fastpath import TEMPLATE_SAMPLE
     from .fastpath import engine as fast
     from .packed import Packed
 
-    for p in prepared:
+    # Parametric loops: the points share their templates (the first TEMPLATE_SAMPLE as
+    # auto looks at them, fastpath.template_work), so loading those loads every point's:
+    # the others would only generate their sources here for nothing (10-20 ms a point).
+    # A point with a template of its own past them loads (or builds) it in its worker.
+    upto = TEMPLATE_SAMPLE if settings.parametric else len(prepared)
+    for p in itertools.islice(prepared, upto):
         p = p.unpack() if isinstance(p, Packed) else p  # (a point: its loop, then dropped)
         if not fast.unsupported_prepared(p):
             fast.warm(p, settings.cell, settings.parametric)

@@ -129,3 +129,20 @@ def test_only_several_variants_on_the_fast_path_run_parametric():
     assert not cmp.resolve_engine(settings, "fast", one, 1).parametric
     assert cmp.resolve_engine(settings, "fast", several, 1).parametric
     assert not cmp.resolve_engine(settings, "python", several, 1).parametric
+
+
+def test_the_parent_loads_the_templates_of_the_first_points_only(monkeypatch):
+    """Before workers fork, the parent loads the loops they inherit: on parametric loops
+    the first TEMPLATE_SAMPLE points' templates (auto's sample) are every point's, and a
+    point past them would only generate its source there for nothing."""
+    from roombactl.sim.fastpath import engine as fast
+
+    warmed = []
+    monkeypatch.setattr(fast, "unsupported_prepared", lambda p: None)
+    monkeypatch.setattr(fast, "warm", lambda p, cell, parametric: warmed.append((p, parametric)))
+    points = list(range(fastpath.TEMPLATE_SAMPLE + 6))
+    cmp.warm_up(points, cmp.Settings(engine="fast", parametric=True))
+    assert warmed == [(p, True) for p in points[: fastpath.TEMPLATE_SAMPLE]]
+    warmed.clear()
+    cmp.warm_up(points, cmp.Settings(engine="fast"))  # a loop each: each loaded
+    assert warmed == [(p, False) for p in points]
