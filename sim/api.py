@@ -37,6 +37,7 @@ if TYPE_CHECKING:
     from .compare import Aggregate, Outcome, Settings
     from .diagnostics import Thresholds
     from .observe.plot import PlotData
+    from .variables import StateVariable
 
 __all__ = [
     "Comparison",
@@ -617,28 +618,57 @@ def generated_loop(prepared: Prepared) -> str:
 
 
 def watched_locals(behavior: ir.Behavior, names: Sequence[str]) -> tuple[str, ...]:
-    """The generated locals of behavior-wide variables, for --vars and ``variables=``;
-    unknown names, and names private to several included instances, are usage errors
-    (engine.inputs.InputError)."""
-    from .variables import readable_variables
+    """What the run loop copies for --vars and ``variables=`` (sim.runner's ``watch``), one
+    expression a name: a behavior-wide variable's local; a state's or leaf's own variable
+    (sim.variables), None until that state or leaf is first entered (its local holds a
+    placeholder 0 until then); a sensor the behavior reads, or the bumper, as the behavior
+    saw it at the step. Unknown names, and names that several included instances, states
+    or leaves keep apart, are usage errors (engine.inputs.InputError)."""
+    from roombactl.engine.library import SENSORS
 
-    readable = readable_variables(behavior)
-    known = readable.locals
+    from .variables import readable_variables, state_variables
+
+    wide = readable_variables(behavior)
+    own = state_variables(behavior, wide)
+    sensors = ["bumper", *sorted(behavior.sensors_read - {"bumper"})]
+    known: dict[str, str] = {name: name for name in sensors}
+    known.update({name: _before_entry(v) for name, v in own.found.items()})
+    known.update(wide.locals)
+    ambiguous = {**own.ambiguous, **wide.ambiguous}
     for i, name in enumerate(names):
-        if name in readable.ambiguous:
-            raise inputs.problem("vars", f"{name!r} {readable.ambiguous[name]}", key=i, value=name)
+        if name in ambiguous:
+            raise inputs.problem("vars", f"{name!r} {ambiguous[name]}", key=i, value=name)
+        if name not in known and name in SENSORS:  # (the loop computes only those read)
+            raise inputs.problem(
+                "vars",
+                f"{behavior.file} reads no sensor {name!r}, so the run does not simulate "
+                f"it; sensors: {', '.join(sensors)}",
+                key=i,
+                value=name,
+            )
         if name not in known:
             from roombactl.engine.expressions import suggest
 
-            listed = f"; variables: {', '.join(known)}" if known else "; it declares none"
+            groups: list[tuple[str, Iterable[str]]] = [
+                ("variables", wide.locals),
+                ("state variables", own.found),
+            ]
+            listed = "".join(f"; {kind}: {', '.join(of)}" for kind, of in groups if of)
             raise inputs.problem(
                 "vars",
-                f"{behavior.file} declares no variable {name!r}{suggest(name, known)}{listed} "
-                "(only variables: entries can be traced)",
+                f"{behavior.file} has no variable or sensor {name!r}{suggest(name, known)}"
+                f"{listed}; sensors: {', '.join(sensors)}",
                 key=i,
                 value=name,
             )
     return tuple(known[name] for name in names)
+
+
+def _before_entry(variable: StateVariable) -> str:
+    """A state's own variable as the loop copies it: nothing (None, an empty cell) until
+    one of its owners is first entered; ``entries`` counts each owner's entries."""
+    entered = " or ".join(f"entries[{code}]" for code in variable.owners)
+    return f"({variable.local} if {entered} else None)"
 
 
 @api_names

@@ -238,7 +238,8 @@ def build_loop(
     checks: LoopChecks | None = None,
 ) -> str:
     """Generate the source of ``run(steps, emit, hook)`` for this behavior and world.
-    ``watch`` names the locals copied into the list ``VV`` before every emitted step."""
+    ``watch`` holds the expressions (mostly bare locals: sim.api.watched_locals) copied
+    into the list ``VV`` before every emitted step."""
     n = len(compiled.names)
     dt = compiled.behavior.dt
     active = compiled.active_local

@@ -5,6 +5,10 @@ instance's variables that no ``remap:`` binds stay private to it (docs/format.md
 name, one is read only when the file has no variable of that name and no other instance
 has one. A name private to several instances is ambiguous: an error that names their
 paths, never one of them picked silently (the last instance, as a plain dict would).
+
+A state's or leaf's own variables (assigned in its hooks, ``on_enter``, ``on_exit``,
+``on_halt``, and not declared) are read by their names too, when one state or leaf
+definition assigns that name: the lab FSM's ``turn_time``, Rotate's.
 """
 
 from __future__ import annotations
@@ -41,6 +45,49 @@ def readable_variables(behavior: ir.Behavior) -> ReadableVariables:
         out.ambiguous[name] = (
             f"is private to each of {len(found)} instances ({paths}), so the name alone "
             f"is ambiguous; to read one, remap: it to a variable of {behavior.file}"
+        )
+    return out
+
+
+@dataclass(frozen=True)
+class StateVariable:
+    local: str  # the loop's local
+    owners: tuple[int, ...]  # the active codes (``entries`` indices) of those assigning it
+    shown: tuple[str, ...]  # their names, as traces show them
+
+
+@dataclass
+class StateVariables:
+    found: dict[str, StateVariable] = field(default_factory=dict)
+    ambiguous: dict[str, str] = field(default_factory=dict)  # name -> why it cannot be read
+
+
+def state_variables(behavior: ir.Behavior, wide: ReadableVariables) -> StateVariables:
+    """The variables the top-level states' (a tree's leaves') own hooks assign, but for
+    the names ``wide`` (readable_variables) reads or refuses. A name that two definitions
+    assign is two variables: ambiguous. A leaf definition run by two tree nodes assigns
+    one variable: both nodes own it."""
+    assigned: dict[str, dict[str, dict[int, str]]] = {}  # name -> local -> {code: shown}
+    owners = behavior.fsm.states if behavior.fsm is not None else behavior.leaves()
+    for owner in owners:
+        shown = owner.display if isinstance(owner, ir.State) else owner.path
+        hooks = [owner.on_enter, getattr(owner, "on_exit", None), getattr(owner, "on_halt", None)]
+        for hook in hooks:
+            for a in hook.assigns if hook is not None else ():
+                assigned.setdefault(a.name, {}).setdefault(a.local, {})[owner.index] = shown
+    out = StateVariables()
+    for name, by_local in assigned.items():
+        if name in wide.locals or name in wide.ambiguous:
+            continue
+        if len(by_local) == 1:
+            ((local, codes),) = by_local.items()
+            out.found[name] = StateVariable(local, tuple(codes), tuple(codes.values()))
+            continue
+        shown = ", ".join(next(iter(codes.values())) for codes in by_local.values())
+        kind = "states" if behavior.fsm is not None else "leaves"
+        out.ambiguous[name] = (
+            f"is a variable of each of {len(by_local)} {kind} ({shown}), so the name alone "
+            "is ambiguous; to read one, give them different names"
         )
     return out
 

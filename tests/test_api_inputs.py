@@ -104,15 +104,16 @@ def test_the_cli_still_names_world():
 def test_an_unknown_variable_is_named_by_its_place_in_variables():
     message = api_error(roombactl.trace, WITH_VARIABLES, variables=["heading", "nope"])
     assert message.startswith(
-        f"variables[1]='nope': {WITH_VARIABLES} declares no variable 'nope'; variables: heading,"
+        f"variables[1]='nope': {WITH_VARIABLES} has no variable or sensor 'nope'; variables: "
+        "heading,"
     )
 
 
 def test_the_cli_still_names_vars():
     message = cli_error("trace", FSM, "--vars", "nope", "--duration", "1")
     assert message == (
-        f"--vars nope: {FSM} declares no variable 'nope'; it declares none "
-        "(only variables: entries can be traced)"
+        f"--vars nope: {FSM} has no variable or sensor 'nope'; state variables: turn_time; "
+        "sensors: bumper"
     )
 
 

@@ -296,9 +296,10 @@ def _row_problems(
         problems.append(("bumper", "must be true or false"))
     if row.get("active") != "" and row.get("active") not in names:
         problems.append(("active", "must be one of the header's names (or empty)"))
-    for name in variables:  # (a variable is a number or true/false: docs/format.md)
-        if not isinstance(row.get(name), int | float):
-            problems.append((name, "a variable's value must be a number or true or false"))
+    # (A variable is a number or true/false, or null before it has a value: docs/format.md.)
+    for name in variables:
+        if not isinstance(row.get(name), int | float | None):
+            problems.append((name, "a variable's value must be a number, true, false or null"))
     return problems
 
 

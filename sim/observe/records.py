@@ -73,7 +73,11 @@ class RunEnd:
 
 
 def value_text(value) -> str:
-    """A variable's value in CSV and tables: true/false, or the number's repr."""
+    """A variable's value in CSV and tables: true/false, or the number's repr; nothing
+    where it has no value yet (None: a state's own variable before its state is first
+    entered), as the active column shows nothing while nothing is active."""
+    if value is None:
+        return ""
     if isinstance(value, bool):
         return "true" if value else "false"
     return repr(value)

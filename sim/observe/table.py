@@ -175,12 +175,18 @@ def _end(header: dict) -> RunEnd:
 
 def _short(value, whole: bool) -> str:
     """A variable's value in its column: true/false; a count (a column of whole numbers
-    only, such as `laps: 0` that only ever adds 1) without decimals; else 3 decimals."""
-    if isinstance(value, bool):
+    only, such as `laps: 0` that only ever adds 1) without decimals; else 3 decimals;
+    nothing without a value (None: value_text)."""
+    if isinstance(value, bool) or value is None:
         return value_text(value)
     return str(int(value)) if whole else f"{value:.3f}"
 
 
 def _whole(value) -> bool:
     # Below 2**53 a whole float is an exact integer (int() also makes -0.0 a plain 0).
-    return isinstance(value, bool) or (float(value).is_integer() and abs(value) < 2**53)
+    # A missing value (None) says nothing about the column.
+    return (
+        isinstance(value, bool)
+        or value is None
+        or (float(value).is_integer() and abs(value) < 2**53)
+    )

@@ -16,7 +16,7 @@ from typing import NamedTuple
 from roombactl.engine import ir
 from roombactl.engine.expressions import ExpressionError, NameFunction, Scope, closest
 from roombactl.engine.library import BOOL, ODOMETRY, SIM_TIME_LOCAL, TIMER
-from roombactl.sim.variables import readable_variables
+from roombactl.sim.variables import readable_variables, state_variables
 
 # `t` is the time in the current state, which only a behavior has: said where a spec's
 # names are (the scope), so the message and its hint cannot part.
@@ -198,15 +198,5 @@ def _behavior_variables(behavior: ir.Behavior) -> tuple[dict[str, str], dict[str
     state or leaf definition (a name assigned in several owners' on_enter is ambiguous:
     left out); and the names that cannot be read, with why."""
     readable = readable_variables(behavior)
-    out = dict(readable.locals)
-    owned: dict[str, set[str]] = {}
-    owners = behavior.fsm.states if behavior.fsm is not None else behavior.leaves()
-    for owner in owners:
-        hooks = [owner.on_enter, getattr(owner, "on_exit", None), getattr(owner, "on_halt", None)]
-        for hook in hooks:
-            for a in hook.assigns if hook is not None else ():
-                owned.setdefault(a.name, set()).add(a.local)
-    for name, locals_ in owned.items():
-        if name not in out and name not in readable.ambiguous and len(locals_) == 1:
-            out[name] = next(iter(locals_))
-    return out, readable.ambiguous
+    own = state_variables(behavior, readable)
+    return {**readable.locals, **{n: v.local for n, v in own.found.items()}}, readable.ambiguous
