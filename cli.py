@@ -581,7 +581,8 @@ def _real_file(found: dict, read: dict[str, str]) -> dict:
     "--vars",
     "variables",
     metavar="NAME,...",
-    help="Show these behavior-wide variables in the --live side panel and --trace-out.",
+    help="Show these variables (behavior-wide, or a state's own) or sensors the behavior "
+    "reads in the --live side panel and --trace-out.",
 )
 @_engine_option
 def run(
@@ -767,7 +768,8 @@ def _say_partial(path: str, steps: int, what: str) -> None:
     "--vars",
     "variables",
     metavar="NAME,...",
-    help="Add these behavior-wide variables as columns after the nine.",
+    help="Add these variables (behavior-wide, or a state's or leaf's own: empty until it is "
+    "first entered) or sensors the behavior reads as columns after the nine.",
 )
 @_threshold_option
 @_engine_option
@@ -1520,7 +1522,8 @@ def test_cmd(paths, behaviors, full, jobs, junit, as_json, coverage) -> None:
 
 
 def _watched(prepared, variables: str | None) -> list[str]:
-    """--vars NAME,...: behavior-wide variables only; anything else is a usage error."""
+    """--vars NAME,...: variables and sensors read (sim.api.watched_locals); anything else is
+    a usage error."""
     from roombactl.engine.errors import UsageError
     from roombactl.sim.api import watched_locals
 
