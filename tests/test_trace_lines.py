@@ -173,7 +173,8 @@ def test_a_variable_holding_something_else_than_a_number_is_refused(tmp_path):
     path = trace(tmp_path, [header, *rows, TRAILER])
     column = rows[1].index('"n"') + 1
     assert errors("trace", path) == [
-        f"{path}:3:{column}: n: a variable's value must be a number, true, false or null"
+        f"{path}:3:{column}: n: a variable's value must be a number, true, false, null, "
+        '"inf", "-inf" or "nan"'
     ]
 
 

@@ -189,3 +189,29 @@ def test_a_state_variable_on_the_fast_engine_still_needs_python(tmp_path):
     got = CliRunner().invoke(main, [*args, "--duration", "1"])
     assert got.exit_code == 2
     assert "--engine fast: --vars needs the Python engine (use --engine python)" in got.output
+
+
+def test_an_infinite_reading_in_jsonl_is_standard_json_and_reads_back(write, tmp_path):
+    """A range sensor seeing no wall reads inf: JSON has no infinity, and Python's
+    "Infinity" is refused by jq and JavaScript. It is written "inf" and read back as inf."""
+    import json
+
+    out = tmp_path / "wall.jsonl"
+    behavior = write(WALL)
+    args = ["--duration", "30", "--vars", "wall_distance", "--format", "jsonl", "-o", str(out)]
+    result = CliRunner().invoke(main, ["trace", behavior, *args])
+    assert result.exit_code == 0, result.output
+    lines = out.read_text().splitlines()
+    assert "Infinity" not in out.read_text() and '"wall_distance": "inf"' in out.read_text()
+
+    def strict(token):  # what a standard JSON reader does with Infinity and NaN
+        raise ValueError(token)
+
+    rows = [json.loads(line, parse_constant=strict) for line in lines]
+    readings = [r["wall_distance"] for r in rows if "wall_distance" in r]
+    assert "inf" in readings and any(isinstance(v, float) for v in readings)
+    again = CliRunner().invoke(main, ["trace", str(out), "--format", "csv"])
+    assert again.exit_code == 0, again.output
+    direct = trace(behavior, duration=30, variables=["wall_distance"])
+    csv_values = [line.rsplit(",", 1)[1] for line in again.output.splitlines()[1:]]
+    assert csv_values == [repr(r.wall_distance) for r in direct]

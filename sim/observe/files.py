@@ -112,7 +112,19 @@ class JsonlSink(Sink):
     def _variables(self) -> str:
         """--vars: the variables' values after the nine keys."""
         pairs = zip(self.keys, self.values, strict=True)
-        return "".join(f", {key}: {json.dumps(value)}" for key, value in pairs)
+        return "".join(f", {key}: {_json_value(value)}" for key, value in pairs)
+
+
+# A variable or sensor that is not a finite number (a range sensor seeing nothing reads
+# inf) is written as a string: JSON has no infinity, and "Infinity", which Python's json
+# writes and reads, is refused by other tools (jq, JavaScript's JSON.parse).
+NON_FINITE = {"inf": math.inf, "-inf": -math.inf, "nan": math.nan}
+
+
+def _json_value(value) -> str:
+    if isinstance(value, float) and not math.isfinite(value):
+        return '"nan"' if value != value else ('"inf"' if value > 0 else '"-inf"')
+    return json.dumps(value)
 
 
 def _events(events) -> str:
@@ -296,10 +308,17 @@ def _row_problems(
         problems.append(("bumper", "must be true or false"))
     if row.get("active") != "" and row.get("active") not in names:
         problems.append(("active", "must be one of the header's names (or empty)"))
-    # (A variable is a number or true/false, or null before it has a value: docs/format.md.)
+    # (A variable is a number or true/false, or null before it has a value; "inf", "-inf"
+    # or "nan" when it is not a finite number: docs/format.md.)
     for name in variables:
-        if not isinstance(row.get(name), int | float | None):
-            problems.append((name, "a variable's value must be a number, true, false or null"))
+        value = row.get(name)
+        if isinstance(value, str) and value in NON_FINITE:
+            row[name] = NON_FINITE[value]
+        elif not isinstance(value, int | float | None):
+            problems.append((
+                name,
+                'a variable\'s value must be a number, true, false, null, "inf", "-inf" or "nan"',
+            ))  # fmt: skip
     return problems
 
 
