@@ -448,7 +448,7 @@ def _simulate(prepared, **kwargs):
     """Run; Ctrl-C stops the run between two blocks of steps, so that a streamed trace
     holds whole rows only (sim.interrupts.deferred), and the result says so."""
     from roombactl.engine.errors import SimulationError, UsageError
-    from roombactl.sim.api import run
+    from roombactl.sim.api import run_fitted
     from roombactl.sim.diagnostics import chain_hooks
     from roombactl.sim.interrupts import deferred, requested, stop_hook
 
@@ -457,7 +457,7 @@ def _simulate(prepared, **kwargs):
         kwargs["hook"] = chain_hooks(kwargs.get("hook"), stop_hook)
     try:
         with deferred():
-            result = run(prepared, **kwargs)
+            result = run_fitted(prepared, **kwargs)
         if compiled and requested():
             # Ctrl-C came while the compiled loop ran, which looks at no signal: it takes
             # effect now, before anything is shown (not a whole run next to exit code 130).

@@ -171,7 +171,8 @@ class SimulationError(RoombactlError):
     """The behavior failed while running, e.g. a division by zero in an expression.
 
     As data: ``diagnostic`` (file, line, column, path and message of the expression that
-    failed), ``time`` (simulated seconds) and ``active`` (the running state or leaf)."""
+    failed), ``time`` (simulated seconds) and ``active`` (the running state or leaf).
+    Built from a plain message, it has no place (its diagnostic's file is empty)."""
 
     def __init__(
         self, diagnostic: Diagnostic | str, *, time: float | None = None, active: str = ""
@@ -179,9 +180,13 @@ class SimulationError(RoombactlError):
         if isinstance(diagnostic, str):
             diagnostic = Diagnostic("", 0, 0, "", diagnostic)
         self.diagnostic, self.time, self.active = diagnostic, time, active
-        super().__init__(printable(diagnostic.render()))
+        super().__init__(str(self))
 
     def __str__(self) -> str:
+        # One line either way: ``FILE:LINE:COL: path: message`` where it failed, or the
+        # message alone without a place (not ``:0:0: (file): message``, a fake one).
+        if not self.diagnostic.file:
+            return self.diagnostic.message
         return self.diagnostic.render()
 
     def to_json(self) -> dict:

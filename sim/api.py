@@ -18,7 +18,7 @@ import os
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, NoReturn, ParamSpec, TypeVar
+from typing import TYPE_CHECKING, Any, NoReturn, ParamSpec, TypeVar, cast
 
 from roombactl.engine import inputs, ir, options, reads
 from roombactl.engine.compile import CompiledBehavior, compile_behavior
@@ -457,8 +457,9 @@ def run(
     """Run a behavior file in the simulator; ``sinks`` receive every step if given.
     With ``diagnostics`` (True or a Thresholds), run faults (stuck, chattering, restart
     loop, never entered) land in ``result.extras["diagnostics"]``. With ``coverage``
-    (True: 1 cm cells, or the cell size in metres; a room too large for it gets the finest
-    round cell that fits, which the summary's ``cell`` says), floor coverage, also at
+    (True: 1 cm cells, or for a room too large for them the finest round cell that fits,
+    which the summary's ``cell`` says; or a cell size in metres, an InputError if too fine
+    for the room, as --cell), floor coverage, also at
     ``checkpoints`` (seconds), lands in ``result.extras["coverage"]``. ``engine``:
     ``python``, ``fast`` (compiled with numba: same results; hooks and sinks see the run
     after it, and cannot stop it) or ``auto`` (fast for long runs when numba is there)."""
@@ -467,7 +468,9 @@ def run(
     from .diagnostics import Thresholds
 
     options.choice("engine", engine, options.ENGINES)
-    if coverage is not True and coverage is not False:  # a cell size, as --cell's
+    given_cell = coverage is not True and coverage is not False
+    given_cell = given_cell and not isinstance(coverage, _FittedCell)
+    if given_cell:  # a cell size, as --cell's
         options.number("coverage", coverage, options.CELL)
     checkpoints = _check_checkpoints(checkpoints)
     sinks = options.items("sinks", sinks, "sinks (roombactl.sim.observe.records.Sink)")
@@ -481,6 +484,8 @@ def run(
         seed = options.seed(seed)
     prepared = prepared_as_given(path, overrides, world)
     behavior = prepared.behavior
+    if given_cell:
+        cell_fits("coverage", coverage, prepared.world, behavior.robot.radius)
     if duration is not None:
         duration = options.duration(duration, behavior.dt)
     compiled: CompiledBehavior = prepared.compiled(events=bool(sinks))
@@ -580,6 +585,20 @@ def run(
 
         fastpath.build_later(prepared, steps)
     return result
+
+
+class _FittedCell(float):
+    """A cell size the product chose or checked itself (run_fitted): ``run`` fits it to the
+    room (coarser for one too large for it) instead of refusing it as a caller's."""
+
+
+def run_fitted(prepared: Prepared, *, coverage: bool | float = False, **kwargs: Any) -> RunResult:
+    """``run`` for the product's own runs, whose cell is the default or one checked already
+    (--cell, compare's and sweep's ``cell=``): a room too large for it runs in the finest
+    round cell that fits, where ``run`` refuses a ``coverage=`` given too fine (cell_fits)."""
+    if coverage is not True and coverage is not False:
+        coverage = _FittedCell(coverage)
+    return run(prepared, coverage=coverage, **kwargs)
 
 
 def world_reference(prepared: Prepared) -> str | dict:
@@ -770,6 +789,18 @@ def _behaviors(paths: PathArg | Prepared | Sequence[PathArg | Prepared]) -> list
     return [p if isinstance(p, Prepared) else _input(f"paths[{i}]", p) for i, p in enumerate(paths)]
 
 
+def cell_fits(input: str, cell: float, world: World, radius: float) -> None:
+    """A cell the caller gave (``cell=``, run's ``coverage=``) too fine for the room's grid
+    is an InputError naming it, as --cell is a usage error (coverage_options.check_size):
+    only a cell left out is fitted to the room (a coarser one, which the result says)."""
+    from .coverage_options import check_size
+
+    try:
+        check_size(world.width, world.height, radius, cell)
+    except ValueError as exc:
+        raise inputs.problem(input, str(exc), value=cell) from None
+
+
 def _needs_coverage(coverage: bool, cell: float | None, checkpoints: Sequence[float]) -> None:
     """``cell=`` and ``checkpoints=`` only say how coverage is measured: given with
     ``coverage=False`` they are a usage error (as --cell and --coverage-at with
@@ -810,7 +841,9 @@ def compare(
     and the work is long), ``python`` or ``fast``; the figures are the same on each.
     ``jobs`` processes (None: all cores), on the ``executor`` (``local`` or ``dask``, at
     ``address``), ``chunk`` seeds per task: the figures are the same whatever they are.
-    Raises BehaviorFileError for a bad file."""
+    ``cell``: coverage's cell size (None: 1 cm, coarser for a room too large for it; one
+    given too fine for a room is an InputError, as --cell). Raises BehaviorFileError for a
+    bad file."""
     from . import compare as cmp
     from .coverage_options import DEFAULT_CELL
     from .executors import make_executor
@@ -835,6 +868,9 @@ def compare(
         cmp.default_checkpoints(duration, _check_checkpoints(checkpoints)),
     )
     variants, prepared = cmp.variants_of(given, settings, options.override_texts(overrides))
+    if cell is not None and coverage:
+        for each in prepared:
+            cell_fits("cell", cell, each.world, each.behavior.robot.radius)
     settings = cmp.resolve_engine(settings, engine, prepared, len(seed_list))
     chosen = make_executor(executor, jobs=jobs, address=address)
     outcome = cmp.completed(
@@ -855,7 +891,7 @@ def plot(
     overrides: Overrides | None = None,
     world: str | None = None,
     window: Window | None = None,
-    cell: float = 0.01,
+    cell: float | None = None,
     zoom: bool | None = None,
     checkpoints: Sequence[float] = (),
 ) -> Figure:
@@ -866,13 +902,16 @@ def plot(
     --trace-out``. ``window``: draw only (START, END) seconds, or ``'START:END'`` as
     --window. ``zoom`` (--zoom/--no-zoom): frame the drawn path instead of the whole room
     (None: with a window). ``checkpoints`` (--coverage-at, kind coverage only): the
-    times marked on the coverage curve."""
+    times marked on the coverage curve. ``cell`` (--cell): coverage's cell size (None: 1 cm,
+    coarser for a room too large for it; one given too fine for the room is an InputError)."""
     from roombactl.engine.errors import UsageError
 
+    from .coverage_options import DEFAULT_CELL
     from .observe import plot as plotting
 
     options.choice("kind", kind, options.PLOT_KINDS)
-    options.number("cell", cell, options.CELL)
+    if cell is not None:
+        options.number("cell", cell, options.CELL)
     if zoom is not None:
         zoom = options.flag("zoom", zoom)
     at = _check_checkpoints(checkpoints)
@@ -898,12 +937,17 @@ def plot(
                     "and overrides= apply to behavior files only"
                 )
         data = plot_data_from_trace(
-            path, world=world, cell=cell, checkpoints=at, window=window, track_first=first,
-            zoom=zoom,
+            path, world=world, cell=DEFAULT_CELL if cell is None else cell, checkpoints=at,
+            window=window, track_first=first, zoom=zoom,
         )  # fmt: skip
+        if cell is not None:  # (the trace's world is known once read: checked before drawing)
+            cell_fits("cell", cell, cast(World, data.world), data.radius)
     else:
+        prepared = prepared_as_given(path, overrides, world)
+        if cell is not None:
+            cell_fits("cell", cell, prepared.world, prepared.behavior.robot.radius)
         data = plot_data(
-            prepared_as_given(path, overrides, world), duration=duration, seed=seed, cell=cell,
+            prepared, duration=duration, seed=seed, cell=DEFAULT_CELL if cell is None else cell,
             checkpoints=at, window=window, track_first=first, zoom=zoom,
         )  # fmt: skip
     late = data.late_window()

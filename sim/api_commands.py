@@ -28,6 +28,7 @@ from .api import (
     _paths,
     _seed_list,
     already_read,
+    cell_fits,
     check_output,
     generated_loop,
     prepared_as_given,
@@ -80,7 +81,7 @@ def sweep(
     executor: str = "local",
     address: str | None = None,
     chunk: int | None = None,
-    cell: float = 0.01,
+    cell: float | None = None,
     checkpoints: Sequence[float] = (),
     engine: str = "auto",
 ) -> Sweep:
@@ -103,6 +104,7 @@ def sweep(
     """
     from . import compare as cmp
     from . import sweep as sw
+    from .coverage_options import DEFAULT_CELL
     from .executors import make_executor
     from .packed import Packed
 
@@ -118,12 +120,16 @@ def sweep(
     duration = options.duration(duration)
     _check_executor(executor, address, jobs, chunk)
     options.choice("engine", engine, options.ENGINES)
-    options.number("cell", cell, options.CELL)
+    if cell is not None:
+        options.number("cell", cell, options.CELL)
     at = _check_checkpoints(checkpoints)
     varies = _varies(vary)
     fixed = options.override_texts(overrides) or {}
-    settings = cmp.Settings(duration, world, float(cell), cmp.default_checkpoints(duration, at))
+    size = DEFAULT_CELL if cell is None else float(cell)
+    settings = cmp.Settings(duration, world, size, cmp.default_checkpoints(duration, at))
     (base,) = cmp.prepare_all([cmp.Variant(file, tuple(sorted(fixed.items())))], settings)
+    if cell is not None:  # (every point is in the base's world, with its robot)
+        cell_fits("cell", cell, base.world, base.behavior.robot.radius)
     sw.check_names(varies, base, fixed)
     variants, _, points = sw.points_of(file, varies, fixed)
     prepared = cmp.prepare_all(variants, settings, points, keep=Packed)  # (sim.packed)

@@ -161,11 +161,11 @@ def prepare_all(
 def run_one(prepared: Prepared, seed: int, settings: Settings) -> dict:
     """One run, reduced to the figures a comparison needs (plain data). Raises
     KeyboardInterrupt if the run was cut short, so that it is never taken for whole."""
-    from .api import run
+    from .api import run_fitted
 
     cell = settings.cell
     covered = cell is not None
-    result = run(
+    result = run_fitted(
         prepared,
         duration=settings.duration,
         seed=seed,

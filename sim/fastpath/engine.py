@@ -439,10 +439,10 @@ def run_chunk(
                 steps=steps, seed=seed, cell=cell, checkpoints=checkpoints
             )
         except (ArithmeticError, ValueError):
-            from ..api import run
+            from ..api import run_fitted
 
             results.append(
-                run(prepared, duration=duration, seed=seed, diagnostics=diagnostics,
+                run_fitted(prepared, duration=duration, seed=seed, diagnostics=diagnostics,
                     coverage=cell if cell is not None else False, checkpoints=checkpoints)
             )  # fmt: skip
             continue

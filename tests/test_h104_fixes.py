@@ -1,0 +1,143 @@
+"""Defects left from user trials: the API's too-fine cell, an unlocated SimulationError,
+validate's behavior whose world is invalid, a start pose inside an obstacle."""
+
+from __future__ import annotations
+
+import pytest
+import roombactl
+from click.testing import CliRunner
+from roombactl.cli import main
+from roombactl.engine.errors import SimulationError
+from roombactl.engine.library import Function
+
+FSM = "behaviors/fsm.yaml"
+HALL = "kind: world\nname: hall\nroom: {width: 100, height: 100}\n"
+TOO_FINE = (
+    "a 100 m x 100 m room in 0.01 m cells is 10000 x 10000 cells, too many to keep: the "
+    "finest that fits is 0.02 m, which a run gets with the cell left out"
+)
+
+
+def invoke(*args: str):
+    return CliRunner().invoke(main, list(args), catch_exceptions=False)
+
+
+@pytest.fixture
+def hall(tmp_path) -> str:
+    path = tmp_path / "hall.yaml"
+    path.write_text(HALL, encoding="utf-8")
+    return str(path)
+
+
+def api_error(call, *args, **kwargs) -> str:
+    with pytest.raises(roombactl.UsageError) as raised:
+        call(*args, **kwargs)
+    return str(raised.value)
+
+
+# -- 1. a cell given too fine for the room: refused by the API as by --cell ---------------
+
+
+def test_the_api_refuses_a_cell_too_fine_for_the_room_as_the_cli(hall, tmp_path):
+    """run(coverage=0.01) in a 100 m hall ran in 2 cm cells without a word, where
+    run --cell 0.01 is a usage error."""
+    from roombactl.engine.inputs import InputError
+
+    cli = invoke("run", FSM, "--world", hall, "--duration", "1", "--cell", "0.01")
+    assert cli.exit_code == 2 and f"Invalid value for --cell: {TOO_FINE}" in cli.output
+    common = {"world": hall, "duration": 1}
+    assert api_error(roombactl.run, FSM, coverage=0.01, **common) == f"coverage=0.01: {TOO_FINE}"
+    assert api_error(roombactl.compare, [FSM], seeds="0", cell=0.01, **common) == (
+        f"cell=0.01: {TOO_FINE}"
+    )
+    png = str(tmp_path / "x.png")
+    assert api_error(roombactl.plot, FSM, output=png, cell=0.01, **common) == (
+        f"cell=0.01: {TOO_FINE}"
+    )
+    vary = {"GO_BACK_TIME": [1, 2]}
+    assert api_error(roombactl.sweep, FSM, vary=vary, seeds="0", cell=0.01, **common) == (
+        f"cell=0.01: {TOO_FINE}"
+    )
+    with pytest.raises(InputError):  # (the product's input error, as every parameter's)
+        roombactl.run(FSM, coverage=0.01, **common)
+
+
+def test_a_cell_left_out_or_coarse_enough_still_runs(hall):
+    """Only the cell given is checked: left out, a large room's grid is fitted."""
+    fitted = roombactl.run(FSM, world=hall, duration=1, coverage=True)
+    assert fitted.extras["coverage"]["cell"] == 0.02
+    coarse = roombactl.run(FSM, world=hall, duration=1, coverage=0.05)
+    assert coarse.extras["coverage"]["cell"] == 0.05
+    compared = roombactl.compare([FSM], world=hall, seeds="0", duration=1, engine="python")
+    assert compared.to_json()["cell"] == 0.02
+    figure = roombactl.plot(FSM, world=hall, duration=1, kind="coverage")
+    assert figure is not None
+
+
+def test_plot_refuses_a_cell_too_fine_for_a_traces_room(hall, tmp_path):
+    trace = str(tmp_path / "t.jsonl")
+    made = invoke("run", FSM, "--world", hall, "--duration", "1", "--trace-out", trace)
+    assert made.exit_code == 0, made.output
+    assert api_error(roombactl.plot, trace, kind="coverage", cell=0.01) == f"cell=0.01: {TOO_FINE}"
+    assert roombactl.plot(trace, kind="coverage") is not None  # (left out: fitted)
+
+
+# -- 2. a SimulationError without a place ------------------------------------------------
+
+
+def _offline(v: float) -> float:
+    raise SimulationError("the sensor\nis offline")
+
+
+# An extension function (the entry point test_h104_fixes:OFFLINE) raising a plain one.
+OFFLINE = Function("offline", 1, 1, "raises a SimulationError of its own", _offline)
+
+
+def test_a_simulation_error_without_a_place_is_its_message_alone():
+    """SimulationError('boom') printed ':0:0: (file): boom', a place that is none."""
+    import pickle
+
+    from roombactl.sim.compare import RunFailed
+
+    error = SimulationError("boom")
+    assert str(error) == "boom" and error.args == ("boom",)
+    assert str(SimulationError("a\nb\x1b")) == "a\\nb\\x1b"  # (one line, printable)
+    assert str(pickle.loads(pickle.dumps(error))) == "boom"
+    failed = RunFailed.of(error, 3)
+    assert failed.line() == "boom (seed 3)"
+    assert error.to_json()["message"] == "boom"
+
+
+def test_an_extension_raising_a_plain_simulation_error_is_located_once(monkeypatch, write):
+    """Raised inside a run, it is located at the expression, its message without ':0:0:'."""
+    from importlib.metadata import EntryPoint
+
+    from roombactl.engine import library
+
+    group = library.FUNCTION_GROUP
+    eps = {group: [EntryPoint("offline", "test_h104_fixes:OFFLINE", group)]}
+    monkeypatch.setattr(library, "_entry_points", lambda g: eps.get(g, []))
+    library.reload_extensions()
+    try:
+        path = write(
+            """\
+            kind: fsm
+            name: ext
+            initial: A
+            states:
+              A:
+                drive: {linear: "offline(t)", angular: 0}
+            """
+        )
+        result = invoke("run", path, "--duration", "1")
+        assert result.exit_code == 1
+        assert result.stderr == (
+            f"{path}:6:21: states.A.drive.linear: at t = 0.000 s (step 0), in A: extension "
+            "function offline() from an installed package raised SimulationError: the "
+            "sensor\\nis offline\n"
+        )
+        with pytest.raises(SimulationError):
+            roombactl.run(path, duration=1)
+    finally:
+        monkeypatch.undo()
+        library.reload_extensions()
