@@ -356,7 +356,14 @@ def load_world(
         if not path.is_absolute() and base_dir is not None and not from_option:
             path = Path(base_dir) / path  # the behavior's world: key; --world is from here
         if path.is_file():
-            return _cached_file(path, radius)
+            try:
+                return _cached_file(path, radius)
+            except BehaviorFileError as exc:
+                if from_option or source is None:  # (no world: key in the behavior to name)
+                    raise
+                from .world_file import invalid_world
+
+                raise invalid_world(exc, source, ref) from None
         problem = f"world file {ref!r} " + (
             file_problem(path)
             or "not found" + (f" (looked in {path.parent})" if base_dir is not None else "")

@@ -46,6 +46,16 @@ def load_world_file(path: str | Path, *, radius: float = DEFAULT_RADIUS) -> Worl
     return check_loaded(load_file(path, salvage=True), radius=radius)
 
 
+def invalid_world(error: BehaviorFileError, source: SourceMap, ref: str) -> BehaviorFileError:
+    """The errors of the world file a behavior's ``world:`` names, and one of the behavior's
+    own at that key: a behavior in a world that cannot be built is not checked, and said
+    so (validate gave the world's errors alone, not a line for the behavior)."""
+    n = len(error.diagnostics)
+    why = f"world file {ref!r} is invalid ({n} error{'s' * (n != 1)} in it)"
+    line = source.diagnostic(("world",), f"{why}: this behavior cannot be checked", key=True)
+    return BehaviorFileError([*error.diagnostics, line])
+
+
 def check_loaded(loaded: Loaded, *, radius: float = DEFAULT_RADIUS) -> World:
     """The world of a parsed world file (see load_world_file). A behavior file given as
     one is that one mistake, at its kind, not the world's every missing key."""

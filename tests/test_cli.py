@@ -52,9 +52,11 @@ def test_validate_says_a_shared_files_mistake_once(tmp_path):
     result = CliRunner().invoke(main, ["validate", b, w])
     assert result.exit_code == 1
     line = f"{w}:3:15: room.width: must be from 0.1 to 10000 m, got -1"
-    assert result.output.splitlines() == [line]  # (neither file is ok)
+    # (the behavior's own line, at its world: key, says why it is not checked)
+    own = f"{b}:3:1: world: world file 'w.yaml' is invalid (1 error in it): this behavior cannot be checked"
+    assert result.output.splitlines() == [line, own]  # (neither file is ok)
     found = json.loads(CliRunner().invoke(main, ["validate", "--json", b, w]).stdout)
-    assert [(d["file"], d["line"], d["col"]) for d in found] == [(w, 3, 15)]
+    assert [(d["file"], d["line"], d["col"]) for d in found] == [(w, 3, 15), (b, 3, 1)]
 
 
 HOSTILE_FILES = {

@@ -141,3 +141,49 @@ def test_an_extension_raising_a_plain_simulation_error_is_located_once(monkeypat
     finally:
         monkeypatch.undo()
         library.reload_extensions()
+
+
+# -- 3. validate: a behavior whose world file is invalid ---------------------------------
+
+BAD_WORLD = """\
+kind: world
+name: bad
+room: {width: 4, height: 3}
+obstacles:
+  - {type: polgon, name: typo, points: [[1, 1], [2, 1], [1, 2]]}
+colour: red
+"""
+USES_IT = """\
+kind: fsm
+name: uses-bad
+world: bad-world.yaml
+initial: A
+states:
+  A:
+    drive: {linear: 0.1, angular: 0}
+"""
+
+
+def test_a_behavior_whose_world_is_invalid_gets_a_line_of_its_own(tmp_path, monkeypatch):
+    """validate BAD_WORLD BEHAVIOR printed the world's errors, and for the behavior
+    nothing: no line said it could not be checked."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "bad-world.yaml").write_text(BAD_WORLD, encoding="utf-8")
+    (tmp_path / "uses.yaml").write_text(USES_IT, encoding="utf-8")
+    world_errors = [
+        "bad-world.yaml:5:12: obstacles[0].type: unknown obstacle type 'polgon' (did you mean "
+        "'polygon'?); types: circle, rectangle, polygon",
+        "bad-world.yaml:6:1: colour: unknown key 'colour' (valid keys here: kind, name, "
+        "description, room, obstacles, labels, starts)",
+    ]
+    own = (
+        "uses.yaml:3:1: world: world file 'bad-world.yaml' is invalid (2 errors in it): this "
+        "behavior cannot be checked"
+    )
+    both = invoke("validate", "bad-world.yaml", "uses.yaml")
+    assert both.exit_code == 1
+    assert both.stderr.splitlines() == [*world_errors, own]  # (the world's errors once)
+    assert both.stdout == ""  # (no 'ok' for either)
+    alone = invoke("validate", "uses.yaml")
+    assert alone.exit_code == 1 and alone.stderr.splitlines() == [*world_errors, own]
+    assert [d.render() for d in roombactl.validate("uses.yaml")] == [*world_errors, own]
