@@ -279,8 +279,20 @@ class World:
         for i, shape in enumerate(self.obstacles):
             d = geo.shape_distance(shape, x, y)
             if d < best:
-                best, what = d, f"obstacle {shape.name or i!r}"
+                best, what = d, _obstacle(shape, i)
         return best, what
+
+    def obstacle_around(self, x: float, y: float) -> str:
+        """The obstacle a point lies strictly inside (as clearance names it), or ''."""
+        for i, shape in enumerate(self.obstacles):
+            if isinstance(shape, geo.Circle):
+                inside = (x - shape.x) ** 2 + (y - shape.y) ** 2 < shape.radius**2
+            else:  # (in the polygon, and off its edges)
+                inside = geo.point_in_polygon(shape.points, x, y)
+                inside = inside and geo.distance_to_boundary(shape.points, x, y) > 0
+            if inside:
+                return _obstacle(shape, i)
+        return ""
 
     def sense(self, x: float, y: float, theta: float, radius: float = 0.17) -> float:
         """The wall sensor's reading at a pose (what the loop computes)."""
@@ -458,11 +470,19 @@ def check_start(world: World, robot, source) -> None:
         raise BehaviorFileError([source.diagnostic(path, f"in world {world.name!r}: {problem}")])
 
 
+def _obstacle(shape: geo.Shape, index: int) -> str:
+    """An obstacle as a message names it: by its name, else its index in the list."""
+    return f"obstacle {shape.name or index!r}"
+
+
 def start_problem(world: World, x: float, y: float, radius: float) -> str:
     """Why a robot of ``radius`` cannot start at (x, y), or '' if it can."""
     clearance, what = world.clearance(x, y)
     if clearance < 0:
         return f"the start ({x:g}, {y:g}) is outside the room"
+    around = world.obstacle_around(x, y) if clearance == 0 else ""
+    if around:  # (not 'would overlap it (clearance 0.000 m)': it is in it)
+        return f"the start ({x:g}, {y:g}) lies inside {around}"
     if clearance < radius - 1e-9:
         return (
             f"the robot (radius {radius:g} m) at ({x:g}, {y:g}) would overlap {what} "

@@ -187,3 +187,46 @@ def test_a_behavior_whose_world_is_invalid_gets_a_line_of_its_own(tmp_path, monk
     alone = invoke("validate", "uses.yaml")
     assert alone.exit_code == 1 and alone.stderr.splitlines() == [*world_errors, own]
     assert [d.render() for d in roombactl.validate("uses.yaml")] == [*world_errors, own]
+
+
+# -- 4. a start pose inside an obstacle --------------------------------------------------
+
+DEN = """\
+kind: world
+name: den
+room: {width: 4, height: 3}
+obstacles:
+  - {type: rectangle, name: sofa, center: [2, 1.5], size: [1, 1]}
+  - {type: circle, center: [3.3, 0.7], radius: 0.3}
+starts:
+  default: {x: 2, y: 1.5}
+  couch: {x: 3.3, y: 0.7}
+  edge: {x: 2.5, y: 1.5}
+"""
+IN_THE_BIN = """\
+kind: fsm
+name: in-the-bin
+world: {name: bins, room: {width: 4, height: 3}, obstacles: [{type: circle, name: bin, center: [1, 1], radius: 0.4}]}
+robot: {start: {x: 1.1, y: 1}}
+initial: A
+states:
+  A:
+    drive: {linear: 0.1, angular: 0}
+"""
+
+
+def test_a_start_inside_an_obstacle_says_so_where_the_start_is(tmp_path):
+    """It said 'would overlap obstacle 'sofa' (clearance 0.000 m)', as if it were beside it."""
+    den, bin_ = tmp_path / "den.yaml", tmp_path / "bin.yaml"
+    den.write_text(DEN, encoding="utf-8")
+    bin_.write_text(IN_THE_BIN, encoding="utf-8")
+    result = invoke("validate", str(den), str(bin_))
+    assert result.exit_code == 1
+    assert result.stderr.splitlines() == [
+        f"{den}:8:12: starts.default: the start (2, 1.5) lies inside obstacle 'sofa'",
+        f"{den}:9:10: starts.couch: the start (3.3, 0.7) lies inside obstacle 1",  # (unnamed)
+        # On its edge, the start is not inside: the robot overlaps it.
+        f"{den}:10:9: starts.edge: the robot (radius 0.17 m) at (2.5, 1.5) would overlap "
+        "obstacle 'sofa' (clearance 0.000 m)",
+        f"{bin_}:4:16: robot.start: in world 'bins': the start (1.1, 1) lies inside obstacle 'bin'",
+    ]

@@ -350,7 +350,7 @@ def test_behavior_start_overlapping_furniture_is_located(write):
         prepare(behavior(write, extra))
     (d,) = info.value.diagnostics
     assert (d.line, d.path) == (5, "robot.start")
-    assert "overlap obstacle 'stool'" in d.message
+    assert "the start (2.6, 2.1) lies inside obstacle 'stool'" in d.message  # (not 'overlap')
 
 
 def test_named_start_pose(write):
