@@ -998,6 +998,7 @@ def plot(
         except TraceError as exc:
             click.echo(str(exc), err=True)
             sys.exit(1)
+        _check_grid(data.world, data.radius, cell)  # (the trace's room: known once read)
     else:
         prepared = _prepare(file, overrides, world)
         _check_cell(prepared, cell)

@@ -3,6 +3,8 @@ validate's behavior whose world is invalid, a start pose inside an obstacle."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 import roombactl
 from click.testing import CliRunner
@@ -80,6 +82,12 @@ def test_plot_refuses_a_cell_too_fine_for_a_traces_room(hall, tmp_path):
     assert made.exit_code == 0, made.output
     assert api_error(roombactl.plot, trace, kind="coverage", cell=0.01) == f"cell=0.01: {TOO_FINE}"
     assert roombactl.plot(trace, kind="coverage") is not None  # (left out: fitted)
+    # The CLI too, once the trace's room is read (it coarsened a given --cell quietly).
+    png = str(tmp_path / "c.png")
+    refused = invoke("plot", trace, "--kind", "coverage", "--cell", "0.01", "-o", png)
+    assert refused.exit_code == 2 and "--cell" in refused.stderr, refused.output
+    assert "Traceback" not in refused.output and not Path(png).exists()
+    assert invoke("plot", trace, "--kind", "coverage", "-o", png).exit_code == 0
 
 
 # -- 2. a SimulationError without a place ------------------------------------------------
