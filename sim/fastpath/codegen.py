@@ -246,19 +246,14 @@ class _Literals(ast.NodeTransformer):
             return self._parameter(-operand.value)
         return self.generic_visit(node)
 
-    def visit_Call(self, node: ast.Call) -> ast.AST:
-        # A power keeps its literals: LLVM rewrites pow with a constant operand (x ** 2.0
-        # as x * x, 2.0 ** x as exp2), and the loop must compute what it computes now.
-        if isinstance(node.func, ast.Name) and node.func.id == "fn_pow":
-            return node
-        return self.generic_visit(node)
-
 
 def parametrize(source: str) -> tuple[str, tuple[float, ...]]:
     """A loop source whose float literals are parameters: (the template, the values). The
     template reads each value from its argument ``KF`` once, into a local, before
     anything else, so that it computes what the source does, bit for bit (IEEE arithmetic
-    on a local is the arithmetic on the literal it holds). The grid points of a sweep
+    on a local is the arithmetic on the literal it holds; a power's operands too: fn_pow
+    hides them from LLVM, which would rewrite a power of a known operand, in the literal
+    loop as in the template). The grid points of a sweep
     differ in their constants' values only, which the compiler folds into literals: their
     loops share one template, compiled once, instead of one loop each."""
     tree = ast.parse(source)

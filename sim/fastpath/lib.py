@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from llvmlite import ir
 from numba import njit, types, uint64
 from numba.extending import intrinsic
 
@@ -308,11 +309,30 @@ def fn_lerp(a, b, fraction):
     return a + (b - a) * fraction
 
 
+@intrinsic
+def _opaque(typingctx, x):
+    """A float64 the optimizer cannot see the value of (an empty inline asm on its bits).
+    LLVM rewrites a power whose operand it knows (x ** 2.0 as x * x, 2.0 ** x as exp2(x),
+    8.0 ** x as exp2(3.0 * x)), which differ from libm's pow, CPython's, in the last bits;
+    an operand known through a local (a variable set once) is rewritten as well."""
+    sig = types.float64(types.float64)
+
+    def codegen(context, builder, signature, args):
+        bits = ir.IntType(64)
+        hidden = builder.asm(
+            ir.FunctionType(bits, [bits]), "", "=r,0", [builder.bitcast(args[0], bits)], False
+        )
+        return builder.bitcast(hidden, ir.DoubleType())
+
+    return sig, codegen
+
+
 @njit(**JIT)
 def fn_pow(a, b):
-    """``a ** b`` as CPython's float power: errors where it raises (or goes complex)."""
-    a = float(a)
-    b = float(b)
+    """``a ** b`` as CPython's float power: errors where it raises (or goes complex); libm's
+    pow whatever the operands (``_opaque``)."""
+    a = _opaque(float(a))
+    b = _opaque(float(b))
     if a == 0.0 and b < 0.0:
         raise ZeroDivisionError("0.0 cannot be raised to a negative power")
     if a < 0.0 and math.isfinite(b) and b != np.floor(b):
