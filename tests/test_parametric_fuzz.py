@@ -264,3 +264,23 @@ def test_generated_state_machines_run_alike_on_every_loop(tmp_path_factory, text
 @given(text=bt())
 def test_generated_trees_run_alike_on_every_loop(tmp_path_factory, text):
     _same_everywhere(_written(tmp_path_factory, text))
+
+
+def test_a_template_built_ahead_of_time_gives_cpython_s_results(tmp_path, monkeypatch):
+    """The template as a C extension (numba's pycc; fn_pow's inline asm included): the
+    same outcome and trace as numba's in-process loop and as CPython."""
+    monkeypatch.setenv("ROOMBACTL_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.delenv("ROOMBACTL_NO_AOT")
+    path = tmp_path / "powers.yaml"
+    path.write_text(POWERS.replace("% 0.3", "% 0.31"), encoding="utf-8")  # a loop of its own
+    prepared = prepare(str(path))
+    compiled = prepared.compiled(events=True)
+    robot = prepared.behavior.robot
+    built = Loop(compiled, prepared.world, robot, trace=True, coverage=True, parametric=True)
+    assert built.functions.ahead_of_time
+    monkeypatch.setenv("ROOMBACTL_NO_AOT", "1")
+    monkeypatch.setenv("ROOMBACTL_CACHE_DIR", str(tmp_path / "jit"))
+    literal = Loop(compiled, prepared.world, robot, trace=True, coverage=True)
+    assert not literal.functions.ahead_of_time
+    assert _loop_run(built, 3) == _loop_run(literal, 3)
+    _same_everywhere(str(path))
