@@ -85,9 +85,6 @@ class Settings:
     cell: float | None = DEFAULT_CELL
     checkpoints: tuple[float, ...] = (60.0, 300.0, 600.0)
     engine: str = "python"  # python | fast: resolved from --engine before runs start
-    # On fast: each variant's loop takes its float literals as arguments, so that variants
-    # differing in constants only share one compiled loop (fastpath.codegen.parametrize).
-    parametric: bool = False
 
 
 @dataclass(frozen=True)
@@ -272,7 +269,6 @@ def _fast_results(prepared: Prepared, seeds: Sequence[int], settings: Settings) 
             cell=settings.cell,
             checkpoints=settings.checkpoints if covered else (),
             diagnostics=True,
-            parametric=settings.parametric,
         )
     except SimulationError as exc:
         if len(seeds) == 1:
@@ -312,15 +308,15 @@ def warm_up(prepared: Sequence[Prepared | Packed], settings: Settings) -> None:
     from .fastpath import engine as fast
     from .packed import Packed
 
-    # Parametric loops: the points share their templates (the first TEMPLATE_SAMPLE as
-    # auto looks at them, fastpath.template_work), so loading those loads every point's:
+    # Variants differing in their constants' values only (a sweep's points) share their
+    # loop's template (fastpath.codegen.parametrize): loading the first TEMPLATE_SAMPLE
+    # ones' (as auto looks at them, fastpath.template_work) loads every point's, where
     # the others would only generate their sources here for nothing (10-20 ms a point).
-    # A point with a template of its own past them loads (or builds) it in its worker.
-    upto = TEMPLATE_SAMPLE if settings.parametric else len(prepared)
-    for p in itertools.islice(prepared, upto):
+    # A variant with a template of its own past them loads (or builds) it in its worker.
+    for p in itertools.islice(prepared, TEMPLATE_SAMPLE):
         p = p.unpack() if isinstance(p, Packed) else p  # (a point: its loop, then dropped)
         if not fast.unsupported_prepared(p):
-            fast.warm(p, settings.cell, settings.parametric)
+            fast.warm(p, settings.cell)
 
 
 # -- running aggregates ------------------------------------------------------------------
@@ -762,10 +758,10 @@ def resolve_engine(
     """``settings`` with an engine choice (``python``, ``fast``, ``auto``: --engine,
     ``engine=``) resolved for the runs of these prepared variants, each over
     ``seed_count`` seeds (a UsageError if fast cannot be, named as ``naming`` says).
-    Several variants run on parametric loops: those differing in their constants' values
-    only (a sweep's points) share one compiled loop, one build, and auto weighs the work
-    of all of them (fastpath.template_work); a variant whose loop is its own pays its own
-    build: then auto weighs the work of the smallest one, not all runs together."""
+    Variants differing in their constants' values only (a sweep's points) share one
+    compiled loop, one build, and auto weighs the work of all of them
+    (fastpath.template_work); a variant whose loop is its own pays its own build: then
+    auto weighs the work of the smallest one, not all runs together."""
     import contextlib
     import dataclasses
     import functools
@@ -777,20 +773,19 @@ def resolve_engine(
     packed = bool(prepared) and isinstance(prepared[0], Packed)
     # (a sweep's points packed: each unpacked only if asked)
     several: Any = Unpacking(prepared) if packed else list(prepared)  # type: ignore[arg-type]
-    parametric = len(prepared) > 1
     work = min(per_point, default=0)
-    if parametric and engine == "auto" and fastpath.available():
+    if len(prepared) > 1 and engine == "auto" and fastpath.available():
         with contextlib.suppress(fastpath.TooBig):  # (choose says so: stays on CPython)
             work = fastpath.template_work(several, per_point)
     chosen = fastpath.choose(
         engine,
         work,
         batch=True,
-        compiled=functools.partial(fastpath.compiled_all, several, parametric),
+        compiled=functools.partial(fastpath.compiled_all, several),
         sized=functools.partial(fastpath.check_size, several),
         naming=naming,
     )
-    return dataclasses.replace(settings, engine=chosen, parametric=parametric and chosen == "fast")
+    return dataclasses.replace(settings, engine=chosen)
 
 
 def completed(outcome: Outcome) -> Outcome:

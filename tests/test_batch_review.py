@@ -61,18 +61,18 @@ class FakePrepared:
 
 def test_auto_weighs_points_sharing_a_loop_together_and_the_others_each_alone(monkeypatch):
     monkeypatch.setattr(fastpath, "available", lambda: True)
-    monkeypatch.setattr(fastpath, "compiled_all", lambda several, parametric=False: "")
+    monkeypatch.setattr(fastpath, "compiled_all", lambda several: "")
     monkeypatch.setattr(fastpath, "check_size", lambda several: 90)  # the lab FSM's lines
     settings = Settings(duration=600)
     points = [FakePrepared(36_000)] * 50
     assert fastpath.threshold(batch=True) <= 50 * 36_000
     # 50 points of 36,000 steps whose loops are one template (a sweep's: they differ in
     # their constants' values only): one build for 1.8 M steps in all: compiled.
-    monkeypatch.setattr(fastpath, "_loop_source", lambda p, parametric: "one template")
+    monkeypatch.setattr(fastpath, "_loop_source", lambda p: "one template")
     assert cli._resolve_engine(settings, "auto", points, 1).engine == "fast"
     # Each a loop of its own: each would be built for its 36,000 steps: CPython.
     made = iter(range(1_000))
-    monkeypatch.setattr(fastpath, "_loop_source", lambda p, parametric: f"loop {next(made)}")
+    monkeypatch.setattr(fastpath, "_loop_source", lambda p: f"loop {next(made)}")
     assert cli._resolve_engine(settings, "auto", points, 1).engine == "python"
     # One point whose runs over every seed pay for its build: compiled.
     assert cli._resolve_engine(settings, "auto", [FakePrepared(36_000)], 30).engine == "fast"
@@ -87,7 +87,7 @@ def test_auto_asks_a_big_loop_for_proportionally_more_steps_before_building_it(m
     behavior, and runs about as fast a step on CPython: a first comparison of it over 30
     runs of 600 s took 95 s built against 7 s on CPython."""
     monkeypatch.setattr(fastpath, "available", lambda: True)
-    monkeypatch.setattr(fastpath, "compiled_all", lambda several, parametric=False: "")
+    monkeypatch.setattr(fastpath, "compiled_all", lambda several: "")
     lines = 3_861
     monkeypatch.setattr(fastpath, "check_size", lambda several: lines)
     settings = Settings(duration=600)
@@ -103,9 +103,7 @@ def test_auto_asks_a_big_loop_for_proportionally_more_steps_before_building_it(m
     assert fastpath.build_scale(fastpath.SCALE_FROM_LINES) == 1.0 == fastpath.build_scale(90)
     assert cli._resolve_engine(settings, "fast", [FakePrepared(36_000)], 1).engine == "fast"
     # A loop built already pays from AUTO_BUILT_STEPS whatever its size: no build to pay.
-    monkeypatch.setattr(
-        fastpath, "compiled_all", lambda several, parametric=False: fastpath.EXTENSION
-    )
+    monkeypatch.setattr(fastpath, "compiled_all", lambda several: fastpath.EXTENSION)
     assert cli._resolve_engine(settings, "auto", [FakePrepared(36_000)], 1).engine == "fast"
 
 

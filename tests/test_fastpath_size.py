@@ -133,7 +133,9 @@ def test_engine_fast_checks_only_the_size_never_the_loop_or_its_cache(monkeypatc
     from roombactl.cli import _engine
 
     looked: list[str] = []
-    monkeypatch.setattr(codegen, "loop_source", lambda *a, **k: looked.append("source") or "")
+    monkeypatch.setattr(
+        codegen, "loop_template", lambda *a, **k: looked.append("source") or ("", ())
+    )
     monkeypatch.setattr(codegen, "cached_as", lambda source: looked.append("cache") or "")
     several = [prepare("behaviors/fsm.yaml"), prepare("behaviors/bt.yaml")]
     steps = fastpath.threshold(True)

@@ -224,8 +224,8 @@ def _same_everywhere(path: str) -> None:
     prepared = prepare(path)
     compiled = prepared.compiled(events=True)
     robot = prepared.behavior.robot
-    literal = Loop(compiled, prepared.world, robot, trace=True, coverage=True)
-    template = Loop(compiled, prepared.world, robot, trace=True, coverage=True, parametric=True)
+    literal = Loop(compiled, prepared.world, robot, trace=True, coverage=True, parametric=False)
+    template = Loop(compiled, prepared.world, robot, trace=True, coverage=True)
     assert len(template.values) > 0
     for seed in (0, 7):
         assert _loop_run(literal, seed) == _loop_run(template, seed), seed
@@ -276,11 +276,11 @@ def test_a_template_built_ahead_of_time_gives_cpython_s_results(tmp_path, monkey
     prepared = prepare(str(path))
     compiled = prepared.compiled(events=True)
     robot = prepared.behavior.robot
-    built = Loop(compiled, prepared.world, robot, trace=True, coverage=True, parametric=True)
+    built = Loop(compiled, prepared.world, robot, trace=True, coverage=True)
     assert built.functions.ahead_of_time
     monkeypatch.setenv("ROOMBACTL_NO_AOT", "1")
     monkeypatch.setenv("ROOMBACTL_CACHE_DIR", str(tmp_path / "jit"))
-    literal = Loop(compiled, prepared.world, robot, trace=True, coverage=True)
+    literal = Loop(compiled, prepared.world, robot, trace=True, coverage=True, parametric=False)
     assert not literal.functions.ahead_of_time
     assert _loop_run(built, 3) == _loop_run(literal, 3)
     _same_everywhere(str(path))

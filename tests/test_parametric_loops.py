@@ -75,8 +75,8 @@ def test_a_parametric_loop_gives_the_literal_loops_results_bit_for_bit(path, wor
     prepared = prepare(path, world=world)
     compiled = prepared.compiled(events=True)
     robot = prepared.behavior.robot
-    literal = Loop(compiled, prepared.world, robot, coverage=True)
-    parametric = Loop(compiled, prepared.world, robot, coverage=True, parametric=True)
+    literal = Loop(compiled, prepared.world, robot, coverage=True, parametric=False)
+    parametric = Loop(compiled, prepared.world, robot, coverage=True)
     assert parametric.source != literal.source and len(parametric.values) > 10
     for seed in (0, 3):
         got = [
@@ -122,27 +122,56 @@ def test_auto_weighs_the_work_of_all_the_points_sharing_a_template():
     assert fastpath.template_work(several, [big - 1, 2 * big]) == big - 1
 
 
-def test_only_several_variants_on_the_fast_path_run_parametric():
-    one = [prepare(FSM)]
-    several = [prepare(FSM, overrides={"FORWARD_SPEED": v}) for v in ("0.3", "0.5")]
-    settings = cmp.Settings(duration=10)
-    assert not cmp.resolve_engine(settings, "fast", one, 1).parametric
-    assert cmp.resolve_engine(settings, "fast", several, 1).parametric
-    assert not cmp.resolve_engine(settings, "python", several, 1).parametric
-
-
-def test_the_parent_loads_the_templates_of_the_first_points_only(monkeypatch):
-    """Before workers fork, the parent loads the loops they inherit: on parametric loops
-    the first TEMPLATE_SAMPLE points' templates (auto's sample) are every point's, and a
+def test_the_parent_loads_the_templates_of_the_first_variants_only(monkeypatch):
+    """Before workers fork, the parent loads the loops they inherit: the first
+    TEMPLATE_SAMPLE variants' templates (auto's sample) are a sweep's every point's, and a
     point past them would only generate its source there for nothing."""
     from roombactl.sim.fastpath import engine as fast
 
     warmed = []
     monkeypatch.setattr(fast, "unsupported_prepared", lambda p: None)
-    monkeypatch.setattr(fast, "warm", lambda p, cell, parametric: warmed.append((p, parametric)))
+    monkeypatch.setattr(fast, "warm", lambda p, cell: warmed.append(p))
     points = list(range(fastpath.TEMPLATE_SAMPLE + 6))
-    cmp.warm_up(points, cmp.Settings(engine="fast", parametric=True))
-    assert warmed == [(p, True) for p in points[: fastpath.TEMPLATE_SAMPLE]]
+    cmp.warm_up(points, cmp.Settings(engine="fast"))
+    assert warmed == points[: fastpath.TEMPLATE_SAMPLE]
     warmed.clear()
-    cmp.warm_up(points, cmp.Settings(engine="fast"))  # a loop each: each loaded
-    assert warmed == [(p, False) for p in points]
+    cmp.warm_up(points, cmp.Settings(engine="python"))  # nothing to load
+    assert warmed == []
+
+
+def _run_set(tmp_path: Path, value: str) -> str:
+    result = CliRunner().invoke(
+        main,
+        ["run", str(tmp_path / "mine.yaml"), "--set", f"FORWARD_SPEED={value}", "--duration",
+         "5", "--engine", "fast", "--json"],
+    )  # fmt: skip
+    assert result.exit_code == 0, result.output
+    return result.stdout
+
+
+def test_run_and_compare_with_new_values_reuse_the_loop_a_sweep_built(tmp_path, monkeypatch):
+    """Every fast loop is a template: `run --set` and `compare --set` of values no sweep
+    ran build nothing once one loop of the behavior is built (trial 105: each new value
+    was a build of 10-20 s, and 0.8 MB more in the cache)."""
+    text = Path(FSM).read_text().replace("t > GO_BACK_TIME", "t >= GO_BACK_TIME")
+    assert text != Path(FSM).read_text()
+    (tmp_path / "mine.yaml").write_text(text)
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("ROOMBACTL_CACHE_DIR", str(cache))
+    one_value = CliRunner().invoke(
+        main,
+        ["sweep", str(tmp_path / "mine.yaml"), "--vary", "FORWARD_SPEED=0.35", "--seeds", "0",
+         "--duration", "5", "--engine", "fast"],
+    )  # fmt: skip
+    assert one_value.exit_code == 0, one_value.output
+    built = sorted(cache.glob("loop_*.py"))
+    assert len(built) == 1
+    first, second = _run_set(tmp_path, "0.45"), _run_set(tmp_path, "0.55")
+    assert first != second  # other values, other runs
+    compared = CliRunner().invoke(
+        main,
+        ["compare", str(tmp_path / "mine.yaml"), "--set", "FORWARD_SPEED=0.65", "--seeds",
+         "0-1", "--duration", "5", "--engine", "fast"],
+    )  # fmt: skip
+    assert compared.exit_code == 0, compared.output
+    assert sorted(cache.glob("loop_*.py")) == built  # one loop for all of them

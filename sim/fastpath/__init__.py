@@ -249,28 +249,27 @@ def choose(
 EXTENSION, NUMBA = "extension", "numba"
 
 
-def compiled_already(prepared, parametric: bool = False) -> str:
+def compiled_already(prepared) -> str:
     """How the compiled loop of a prepared behavior (sim.api.Prepared) is in the disk
     cache: EXTENSION (built ahead of time), NUMBA (numba's cache), or "" (not at all);
-    found without importing numba. Raises TooBig for a loop too big to compile.
-    ``parametric``: its template's (codegen.parametrize)."""
+    found without importing numba. Raises TooBig for a loop too big to compile. (Its
+    loop is a template: an earlier run of other values of its constants built it.)"""
     from . import codegen
 
-    source = _loop_source(prepared, parametric)
+    source = _loop_source(prepared)
     return codegen.cached_as(source) if source is not None else ""
 
 
-def _loop_source(prepared, parametric: bool) -> str | None:
-    """The source of a prepared behavior's loop, or of its template (``parametric``);
+def _loop_source(prepared) -> str | None:
+    """The source of a prepared behavior's loop (its template: codegen.loop_template);
     None if it has none (Unsupported); TooBig for one too big to compile."""
     from . import codegen
 
     compiled = _sized(prepared)
     try:
-        source = codegen.loop_source(compiled, prepared.world, prepared.behavior.robot)
+        return codegen.loop_template(compiled, prepared.world, prepared.behavior.robot)[0]
     except Unsupported:
         return None
-    return codegen.template(source)[0] if parametric else source
 
 
 # How many variants auto generates loops for to see which share a template: a loop takes
@@ -292,7 +291,7 @@ def template_work(several, work) -> int:
     least = min(work, default=0)
     if least < AUTO_BUILT_STEPS:
         return least
-    seen = [_loop_source(p, True) for p in itertools.islice(several, TEMPLATE_SAMPLE)]
+    seen = [_loop_source(p) for p in itertools.islice(several, TEMPLATE_SAMPLE)]
     if seen and seen[0] is not None and all(s == seen[0] for s in seen):
         return sum(work)
     return least
@@ -331,16 +330,16 @@ def build_later(prepared, steps: int) -> bool:
         compiled = prepared.compiled(events=True)
         if unsupported(compiled, prepared.world, behavior.robot):
             return False
-        source = codegen.loop_source(compiled, prepared.world, behavior.robot)
+        source = codegen.loop_template(compiled, prepared.world, behavior.robot)[0]
         return codegen.build_detached(source)
     except Exception:  # a full disk, numba's metadata missing, Unsupported...
         return False
 
 
-def compiled_all(several, parametric: bool = False) -> str:
+def compiled_all(several) -> str:
     """compiled_already for several prepared behaviors: the least of theirs (TooBig when
     one is too big)."""
-    kinds = [compiled_already(p, parametric) for p in several]
+    kinds = [compiled_already(p) for p in several]
     if not all(kinds):
         return ""
     return EXTENSION if all(k == EXTENSION for k in kinds) else NUMBA

@@ -77,6 +77,21 @@ def loop_source(compiled: CompiledBehavior, world: World, robot: RobotParams) ->
     every run of the behavior in the world: tracing and coverage are switched per run
     (``TRACE``, ``COVER``), so they never cost a compile of their own. ``compiled`` must
     have events on (``EV``), which traces need."""
+    return ast.unparse(_numba_tree(_module(compiled, world, robot), compiled)) + "\n"
+
+
+def loop_template(
+    compiled: CompiledBehavior, world: World, robot: RobotParams
+) -> tuple[str, tuple[float, ...]]:
+    """``parametrize(loop_source(...))`` in one pass over the syntax tree (a sweep makes one
+    a grid point): the loop the fast path compiles, and the values of its literals."""
+    tree = _numba_tree(_module(compiled, world, robot), compiled)
+    values = _parametrized(tree)
+    return ast.unparse(tree) + "\n", values
+
+
+def _module(compiled: CompiledBehavior, world: World, robot: RobotParams) -> str:
+    """The loop's module source as generated, before the rewrites that make it numba's."""
     n = len(compiled.names)
     dt = compiled.behavior.dt
     active = compiled.active_local
@@ -182,7 +197,7 @@ def loop_source(compiled: CompiledBehavior, world: World, robot: RobotParams) ->
         f" np.int64(changes), np.int64(ccount), events,"
         f" np.int64({compiled.finished_local or '0'}), np.int64({active}))",
     ]
-    return _numba_form("\n".join(lines) + "\n", compiled)
+    return "\n".join(lines) + "\n"
 
 
 class _Numba(ast.NodeTransformer):
@@ -257,30 +272,30 @@ def parametrize(source: str) -> tuple[str, tuple[float, ...]]:
     differ in their constants' values only, which the compiler folds into literals: their
     loops share one template, compiled once, instead of one loop each."""
     tree = ast.parse(source)
+    values = _parametrized(tree)
+    return ast.unparse(tree) + "\n", values
+
+
+def _parametrized(tree: ast.Module) -> tuple[float, ...]:
+    """Turn the float literals of the module's ``run`` into parameters, in place; their
+    values. (No locations are fixed: the tree is only unparsed.)"""
     (run,) = (n for n in tree.body if isinstance(n, ast.FunctionDef) and n.name == "run")
     literals = _Literals()
     body = [literals.visit(statement) for statement in run.body]
     reads = [ast.parse(f"KF{i} = KF[{i}]").body[0] for i in range(len(literals.values))]
     run.body = reads + body
-    return ast.unparse(ast.fix_missing_locations(tree)) + "\n", tuple(literals.values)
+    return tuple(literals.values)
 
 
-_templates: Recent[tuple[str, tuple[float, ...]]] = Recent(16)
-
-
-def template(source: str) -> tuple[str, tuple[float, ...]]:
-    """``parametrize``, once per source in a process while among the last few."""
-    return _templates.get(source, lambda: parametrize(source))
-
-
-def _numba_form(source: str, compiled: CompiledBehavior) -> str:
+def _numba_tree(source: str, compiled: CompiledBehavior) -> ast.Module:
+    """The generated module's syntax tree, rewritten as numba's (the rewrites above)."""
     tree = ast.parse(source)
     rewrite = _Numba()
-    tree = ast.fix_missing_locations(rewrite.visit(tree))
+    tree = rewrite.visit(tree)
     if rewrite.unknown:
         names = ", ".join(sorted(n.removeprefix("fn_") for n in rewrite.unknown))
         raise Unsupported(f"{compiled.name}: no compiled form of {names}")
-    return ast.unparse(tree) + "\n"
+    return tree
 
 
 # -- the on-disk cache -------------------------------------------------------------------------

@@ -34,10 +34,16 @@ from . import aot, codegen, layout
 _sources: Recent[tuple] = Recent(16)
 
 
-def _source(compiled: CompiledBehavior, world: World, robot: RobotParams) -> str:
-    """The loop's source, generated once per behavior, world and robot in a process (while
-    it is among the last few asked for)."""
-    key = (compiled.behavior.file, compiled.name, id(compiled.behavior), id(world), id(robot))
+def _source(
+    compiled: CompiledBehavior, world: World, robot: RobotParams, parametric: bool = True
+) -> tuple[str, tuple[float, ...]]:
+    """The loop's source and the values of its literals (codegen.loop_template; without
+    ``parametric``, the literal loop and none), generated once per behavior, world and
+    robot in a process (while it is among the last few asked for)."""
+    key = (
+        compiled.behavior.file, compiled.name, id(compiled.behavior), id(world), id(robot),
+        parametric,
+    )  # fmt: skip
 
     def make() -> tuple:
         from . import TooBig, too_big, with_events
@@ -46,8 +52,12 @@ def _source(compiled: CompiledBehavior, world: World, robot: RobotParams) -> str
         reason = too_big(events)
         if reason:  # (callers check first: this is the last word before numba's)
             raise TooBig(reason)
+        if parametric:
+            made = codegen.loop_template(events, world, robot)
+        else:
+            made = (codegen.loop_source(events, world, robot), ())
         # The objects stay referenced, so that their ids cannot be reused by others.
-        return (compiled.behavior, world, robot, codegen.loop_source(events, world, robot))
+        return (compiled.behavior, world, robot, made)
 
     return _sources.get(key, make)[3]
 
@@ -153,19 +163,18 @@ class Loop:
         *,
         trace: bool = False,
         coverage: bool = False,
-        parametric: bool = False,
+        parametric: bool = True,
     ) -> None:
         self.compiled, self.world, self.robot = compiled, world, robot
         self.trace, self.coverage = bool(trace), bool(coverage)  # typed as the loop's
         self.dt = compiled.behavior.dt
         self.block = codegen.block_steps(self.dt)
-        self.source = _source(compiled, world, robot)
-        # A parametric loop (a sweep's) takes its float literals as arguments: the grid's
-        # points share one compiled template (codegen.parametrize).
-        self.values = _NO_VALUES
-        if parametric:
-            self.source, values = codegen.template(self.source)
-            self.values = np.array(values, dtype=np.float64)
+        # The loop takes its float literals (the constants, folded) as arguments, so that
+        # every value of them (--set, a sweep's points, a comparison's variants) shares one
+        # compiled template (codegen.parametrize). ``parametric=False``: the loop with its
+        # literals in its code, which tests hold the template to.
+        self.source, values = _source(compiled, world, robot, parametric)
+        self.values = np.array(values, dtype=np.float64) if values else _NO_VALUES
         self.bind = world.array_bindings(
             robot.radius, robot.max_linear_speed * self.dt, compiled.sensors_read
         )
@@ -420,16 +429,14 @@ def run_chunk(
     cell: float | None = None,
     checkpoints: Sequence[float] = (),
     diagnostics=False,
-    parametric: bool = False,
 ) -> list[RunResult]:
     """Many seeds of one prepared behavior (sim.api.Prepared) on one compiled loop: what
     ``sim.api.run(prepared, seed=s, coverage=cell, checkpoints=..., diagnostics=...)``
-    returns for each seed, in order, bit for bit. Compiles (or loads) the loop once;
-    ``parametric``: the loop's template, which other grid points share (Loop)."""
+    returns for each seed, in order, bit for bit. Compiles (or loads) the loop once."""
     behavior = prepared.behavior
     compiled = prepared.compiled(events=True)
     steps = prepared.steps(duration)
-    loop = chunk_loop(prepared, compiled, cell, parametric)
+    loop = chunk_loop(prepared, compiled, cell)
     results = []
     places = yaml_places(behavior) if diagnostics else None  # (once for the chunk's runs)
     for seed in seeds:
@@ -463,26 +470,21 @@ def run_chunk(
 _chunk_loops: Recent[tuple[object, Loop]] = Recent(8)
 
 
-def chunk_loop(
-    prepared, compiled: CompiledBehavior, cell: float | None, parametric: bool = False
-) -> Loop:
+def chunk_loop(prepared, compiled: CompiledBehavior, cell: float | None) -> Loop:
     """The loop that runs a prepared behavior's chunks, made (and its machine code loaded)
     once per process while it is among the last few used; ``warm`` makes it before worker
     processes fork, so that they inherit it ready to run."""
 
     def make() -> tuple[object, Loop]:
-        robot = prepared.behavior.robot
-        loop = Loop(
-            compiled, prepared.world, robot, coverage=cell is not None, parametric=parametric
-        )
+        loop = Loop(compiled, prepared.world, prepared.behavior.robot, coverage=cell is not None)
         return (prepared, loop)  # the prepared run stays referenced: its id
 
-    return _chunk_loops.get((id(prepared), cell, parametric), make)[1]
+    return _chunk_loops.get((id(prepared), cell), make)[1]
 
 
-def warm(prepared, cell: float | None, parametric: bool = False) -> None:
+def warm(prepared, cell: float | None) -> None:
     """Load (or compile) the chunk loop of a prepared behavior now, in this process."""
-    loop = chunk_loop(prepared, prepared.compiled(events=True), cell, parametric)
+    loop = chunk_loop(prepared, prepared.compiled(events=True), cell)
     # A behavior failing at once is loaded all the same: its runs report it, located.
     with contextlib.suppress(ArithmeticError, ValueError):
         loop.run(steps=1, seed=0, cell=cell)
