@@ -6,7 +6,9 @@ Heavy modules are imported inside the commands so that start-up stays small.
 
 from __future__ import annotations
 
+import contextlib
 import functools
+import math
 import sys
 from typing import NoReturn
 
@@ -1135,20 +1137,25 @@ def _table_stream(out_path: str | None):
     return sys.stderr if out_path == STDOUT else None
 
 
-def _prepare_variants(variants, settings, points=()):
+def _prepare_variants(variants, settings, points=(), progress=None):
     """Every variant prepared (compare.prepare_all), every problem of every file reported
     before any run, then each run's length and cell checked against each file. A sweep's
-    points (``points``: their labels) are kept packed (sim.packed)."""
+    points (``points``: their labels) are kept packed (sim.packed). ``progress``: a
+    _CompareProgress over the variants prepared."""
     from roombactl.engine.errors import BehaviorFileError
     from roombactl.sim.compare import prepare_all
     from roombactl.sim.packed import Packed
 
     try:
         prepared = prepare_all(
-            variants, settings, points, usage=_usage, keep=Packed if points else None
-        )
+            variants, settings, points, usage=_usage, keep=Packed if points else None,
+            progress=progress,
+        )  # fmt: skip
     except BehaviorFileError as exc:
         _fail_files(exc.diagnostics)
+    finally:
+        if progress is not None:
+            progress.close()
     for v, p in zip(variants, prepared, strict=True):  # dt is each file's own
         if isinstance(p, Packed):  # (a --duration always: its steps at the point's dt)
             _check_duration(settings.duration, p.dt, what=f"{v.file}: ")
@@ -1159,6 +1166,38 @@ def _prepare_variants(variants, settings, points=()):
             radius = p.radius if isinstance(p, Packed) else p.behavior.robot.radius
             _check_grid(p.world, radius, settings.cell)
     return prepared
+
+
+@contextlib.contextmanager
+def _until_runs(variants: int, seeds: int, out_path: str | None, bar, noun: str):
+    """What compare and sweep do before their first run (preparing ``variants`` points or
+    files, choosing the engine), with Ctrl-C as in the runs: exit 130 with a line saying
+    so, and ``--out`` written as an interrupted comparison's with no run in it (its
+    partial trailer alone: a script reading it sees the command was cut short, not a file
+    that is missing because the command failed). ``bar``: the preparation's progress."""
+    from roombactl.sim import compare as cmp
+    from roombactl.sim.interrupts import EXIT_INTERRUPTED, caused_by_interrupt, requested
+    from roombactl.sim.outputs import atomic_output, display_name
+
+    try:
+        yield
+        if not requested():
+            return
+    except KeyboardInterrupt:
+        pass
+    except Exception as exc:  # (as _Main: an error a library made of the Ctrl-C)
+        if not (caused_by_interrupt(exc) or requested()):
+            raise
+    bar.close()
+    kept = ""
+    if out_path:
+        outcome = cmp.Outcome([], variants * seeds, interrupted=True)
+        with atomic_output(out_path) as stream:
+            cmp.JsonlRuns(stream, []).finish(outcome)
+        kept = f"; {display_name(out_path)} holds no run, marked partial"
+    done = f" ({bar.done} of {cmp.counted(variants, noun)})" if bar.done < variants else ""
+    click.echo(f"interrupted while preparing{done}: no run done{kept}", err=True)
+    sys.exit(EXIT_INTERRUPTED)
 
 
 def _run_variants(variants, prepared, seed_list, settings, *, jobs, executor, address, chunk,
@@ -1280,8 +1319,13 @@ def compare(
         raise _usage(exc) from None
     settings = cmp.Settings(duration, world, cell if coverage else None, checkpoints)
     variants = [cmp.Variant(f, tuple(sorted(parsed.items()))) for f in files]
-    prepared = _prepare_variants(variants, settings)
-    settings = _resolve_engine(settings, engine, prepared, len(seed_list))
+    too_many = cmp.runs_problem(len(variants), len(seed_list), "file")
+    if too_many:
+        raise click.UsageError(f"FILES and --seeds: {too_many}")
+    bar = _CompareProgress(len(variants), label="preparing")
+    with _until_runs(len(variants), len(seed_list), out_path, bar, "file"):
+        prepared = _prepare_variants(variants, settings, progress=bar)
+        settings = _resolve_engine(settings, engine, prepared, len(seed_list))
     sinks = []
     if as_csv:
         sinks.append(cmp.CsvRuns(sys.stdout, settings, cmp.leaf_names(prepared)))
@@ -1370,14 +1414,20 @@ def sweep(
     except UsageError as exc:
         raise _usage(exc) from None
     settings = cmp.Settings(duration, world, cell, checkpoints)
-    (base,) = _prepare_variants([cmp.Variant(file, tuple(sorted(fixed.items())))], settings)
-    try:
-        sw.check_names(parsed_varies, base, fixed)
-    except UsageError as exc:  # named like --set's: the file's constants
-        raise _usage(exc, file) from None
-    variants, labels, points = sw.points_of(file, parsed_varies, fixed)
-    prepared = _prepare_variants(variants, settings, points)
-    settings = _resolve_engine(settings, engine, prepared, len(seed_list))
+    total = math.prod(len(v.values) for v in parsed_varies)
+    too_many = cmp.runs_problem(total, len(seed_list), "grid point")
+    if too_many and total <= sw.MAX_POINTS:  # (more points: --vary's own error says so)
+        raise click.UsageError(f"--vary and --seeds: {too_many}")
+    bar = _CompareProgress(total, label="preparing")
+    with _until_runs(total, len(seed_list), out_path, bar, "grid point"):
+        (base,) = _prepare_variants([cmp.Variant(file, tuple(sorted(fixed.items())))], settings)
+        try:
+            sw.check_names(parsed_varies, base, fixed)
+        except UsageError as exc:  # named like --set's: the file's constants
+            raise _usage(exc, file) from None
+        variants, labels, points = sw.points_of(file, parsed_varies, fixed)
+        prepared = _prepare_variants(variants, settings, points, progress=bar)
+        settings = _resolve_engine(settings, engine, prepared, len(seed_list))
     outcome = _run_variants(
         variants, prepared, seed_list, settings, jobs=jobs, executor=executor,
         address=address, chunk=chunk, sinks=[], out_path=out_path, points=points,
@@ -1421,13 +1471,14 @@ class _CompareProgress:
     what a command prints next (``test``'s report, printed before it closes the bar)
     lands below it, not under a bar that redraws itself over the last lines."""
 
-    def __init__(self, total: int) -> None:
+    def __init__(self, total: int, label: str = "runs") -> None:
         from roombactl.sim.observe.progress import on_terminal
 
         self.total, self.enabled, self.bar = total, on_terminal(), None
-        self.ended = False
+        self.label, self.done, self.ended = label, 0, False
 
     def __call__(self, done: int, total: int) -> None:
+        self.done = done
         if not self.enabled or self.ended:
             return
         if self.bar is None:
@@ -1435,7 +1486,7 @@ class _CompareProgress:
 
             self.bar = make_progress()
             self.bar.start()
-            self.task = self.bar.add_task("runs", total=total)
+            self.task = self.bar.add_task(self.label, total=total)
         self.bar.update(self.task, completed=done)
         if done >= total:
             self.close()

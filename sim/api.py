@@ -24,7 +24,8 @@ from roombactl.engine import inputs, ir, options, reads
 from roombactl.engine.compile import CompiledBehavior, compile_behavior
 from roombactl.engine.errors import BehaviorFileError, Diagnostic
 from roombactl.engine.inputs import InputError, Naming, api_names
-from roombactl.engine.validate import validate_file
+from roombactl.engine.loader import Loaded, load_file
+from roombactl.engine.validate import validate_loaded
 
 from .observe.records import RunEnd, Sink, TraceInfo, fan_out
 from .runner import BlockHook, RunResult, simulate, steps_for
@@ -283,7 +284,37 @@ def prepare(
     ``path`` ``-`` reads standard input (its world file, if any, is relative to here); a
     missing file is a UsageError, as the CLI's."""
     path = _input("path", path)
-    behavior = validated(path, overrides)
+    return _prepared(path, loaded_behavior(path), overrides, world)
+
+
+Parses = dict[str, "Loaded | BehaviorFileError"]  # a file's parse, or the error reading it
+
+
+@api_names
+def prepare_parsed(
+    path: PathArg, parses: Parses, overrides: Overrides | None = None, world: str | None = None
+) -> Prepared:
+    """``prepare``, each file parsed once: ``parses`` keeps each file's parse by its path,
+    filled in as files are read. A sweep's points differ in their constants only: each is
+    validated anew with its own (validation leaves the parse as it was), but the file is
+    read and parsed once for all (a tenth of a point's preparation)."""
+    path = _input("path", path)
+    if path not in parses:
+        try:
+            parses[path] = loaded_behavior(path)
+        except BehaviorFileError as exc:
+            parses[path] = exc
+    loaded = parses[path]
+    if isinstance(loaded, BehaviorFileError):  # (a fresh one each time: no traceback grows)
+        raise BehaviorFileError(loaded.diagnostics)
+    return _prepared(path, loaded, overrides, world)
+
+
+def _prepared(
+    path: str, loaded: Loaded, overrides: Overrides | None, world: str | None
+) -> Prepared:
+    """What ``prepare`` makes of ``path`` (checked by ``_input``) once it is parsed."""
+    behavior = validated(path, overrides, loaded)
     base = Path(".") if path == STDIN else Path(path).parent
     resolved = load_world(
         world if world is not None else behavior.world,
@@ -327,16 +358,22 @@ def prepared_as_given(
     return path
 
 
-def validated(path: PathArg, overrides: Overrides | None = None) -> ir.Behavior:
-    """Load and validate a behavior file, without its world (``-``: standard input).
-    Raises BehaviorFileError with every problem."""
+def validated(
+    path: PathArg, overrides: Overrides | None = None, loaded: Loaded | None = None
+) -> ir.Behavior:
+    """Load and validate a behavior file, without its world (``-``: standard input;
+    ``loaded``: its parse, made already). Raises BehaviorFileError with every problem."""
     path, texts = options.path("path", path), options.override_texts(overrides)
-    if path == STDIN:
-        from roombactl.engine.loader import load_file
-        from roombactl.engine.validate import validate_loaded
+    return validate_loaded(loaded if loaded is not None else loaded_behavior(path), texts)
 
-        return validate_loaded(load_file(_stdin_path(), name=STDIN_NAME, salvage=True), texts)
-    return validate_file(path, texts)
+
+def loaded_behavior(path: str) -> Loaded:
+    """A behavior file read and parsed (``-``: standard input, read once), not validated.
+    Raises BehaviorFileError (an unreadable file; what does not parse is kept for
+    validation to report with the rest)."""
+    if path == STDIN:
+        return load_file(_stdin_path(), name=STDIN_NAME, salvage=True)
+    return load_file(path, salvage=True)
 
 
 _stdin_copy: str | None = None
@@ -854,6 +891,11 @@ def compare(
         if isinstance(item, Prepared):
             where = "paths" if isinstance(paths, Prepared) else f"paths[{i}]"
             prepared_as_given(item, overrides, world, parameter=where)
+    too_many = cmp.runs_problem(len(given), len(seed_list), "file")
+    if too_many:
+        from roombactl.engine.errors import UsageError
+
+        raise UsageError(f"paths= and seeds=: {too_many}")
     duration = options.duration(duration)  # (the range only: each file has its dt)
     _check_executor(executor, address, jobs, chunk)
     options.choice("engine", engine, options.ENGINES)

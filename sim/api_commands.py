@@ -10,6 +10,7 @@ roomba-lab-fsm (fsm)
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
@@ -124,6 +125,10 @@ def sweep(
         options.number("cell", cell, options.CELL)
     at = _check_checkpoints(checkpoints)
     varies = _varies(vary)
+    grid_size = math.prod(len(v.values) for v in varies)
+    too_many = cmp.runs_problem(grid_size, len(seed_list), "grid point")
+    if too_many and grid_size <= sw.MAX_POINTS:  # (more points: check_names says so)
+        raise UsageError(f"vary= and seeds=: {too_many}")
     fixed = options.override_texts(overrides) or {}
     size = DEFAULT_CELL if cell is None else float(cell)
     settings = cmp.Settings(duration, world, size, cmp.default_checkpoints(duration, at))

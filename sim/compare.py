@@ -30,11 +30,14 @@ from .interrupts import whole
 from .observe.caps import busiest, names_line
 
 if TYPE_CHECKING:
-    from .api import Prepared
+    from .api import Parses, Prepared
     from .executors import Executor
     from .packed import Packed
 
 MAX_CHUNK = 50  # seeds per chunk at most: progress and Ctrl-C stay responsive
+# Runs of one comparison or sweep at most (variants × seeds), each limit being sensible
+# alone: 10,000 points × 1,000,001 seeds of 600 s is centuries of CPU, surely a slip.
+MAX_RUNS = 100_000_000
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -102,11 +105,14 @@ def default_checkpoints(duration: float, given: Sequence[float] = ()) -> tuple[f
     return tuple(sorted({c for c in base if c <= duration} | {duration}))
 
 
-def prepare_variant(variant: Variant, settings: Settings) -> Prepared:
-    """Raises BehaviorFileError (every problem) or UsageError (a bad override or world)."""
-    from .api import prepare
+def prepare_variant(variant: Variant, settings: Settings, parses: Parses | None = None) -> Prepared:
+    """Raises BehaviorFileError (every problem) or UsageError (a bad override or world).
+    ``parses``: the files parsed so far (sim.api.prepare_parsed), for variants of one file
+    (a sweep's points) to parse it once."""
+    from .api import prepare_parsed
 
-    return prepare(variant.file, overrides=dict(variant.overrides), world=settings.world)
+    overrides = dict(variant.overrides)
+    return prepare_parsed(variant.file, {} if parses is None else parses, overrides, settings.world)
 
 
 def prepare_all(
@@ -116,6 +122,7 @@ def prepare_all(
     *,
     usage: Callable[[UsageError, str], Exception] | None = None,
     keep: Callable[[Prepared], Any] | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> list:
     """Every variant prepared; every problem of every file raised at once (one
     BehaviorFileError) before any run. With ``points`` (a sweep's label of each variant),
@@ -123,16 +130,25 @@ def prepare_all(
     a grid point's own): the first, and how many more. A bad override or world is a
     UsageError, raised as ``usage(error, file)`` makes it if given (the CLI: ``FILE: ``).
     ``keep``: what is kept of each prepared variant, made at once (a sweep keeps its
-    points packed, sim.packed: a few KB each, not ~80), else the Prepared itself."""
+    points packed, sim.packed: a few KB each, not ~80), else the Prepared itself.
+    ``progress(done, total)`` after each variant. Ctrl-C raises KeyboardInterrupt, even
+    one whose exception Python lost (sim.interrupts.requested)."""
     import dataclasses
 
     from roombactl.engine.errors import BehaviorFileError, UsageError
 
+    from .interrupts import requested
+
     found: dict[str, tuple] = {}  # rendered -> (diagnostic, labels of the points with it)
     prepared = []
+    parses: Parses = {}  # each file read and parsed once (a sweep's points: one file)
     for i, v in enumerate(variants):
+        if requested():
+            raise KeyboardInterrupt
+        if progress is not None:
+            progress(i, len(variants))
         try:
-            made = prepare_variant(v, settings)
+            made = prepare_variant(v, settings, parses)
             prepared.append(keep(made) if keep is not None else made)
         except BehaviorFileError as exc:
             for d in exc.diagnostics:
@@ -141,6 +157,8 @@ def prepare_all(
             if usage is None:
                 raise
             raise usage(exc, v.file) from None
+    if progress is not None:
+        progress(len(variants), len(variants))
     problems = []
     for d, labels in found.values():
         if points:
@@ -569,6 +587,19 @@ def json_payload(outcome: Outcome, seeds: Sequence[int], settings: Settings) -> 
         "checkpoints": [f"{c:g}" for c in settings.checkpoints] if coverage else [],
         "behaviors": [row.to_json() for row in rows],
     }
+
+
+def runs_problem(variants: int, seeds: int, noun: str) -> str:
+    """Why ``variants`` (``noun``: files, grid points) times ``seeds`` runs are too many
+    (more than MAX_RUNS), without naming the inputs (each caller names both its way);
+    '' if they are not."""
+    runs = variants * seeds
+    if runs <= MAX_RUNS:
+        return ""
+    return (
+        f"{counted(variants, noun)} × {counted(seeds, 'seed')} is {runs} runs, more than "
+        f"{MAX_RUNS}: give fewer"
+    )
 
 
 def counted(n: int, noun: str) -> str:
