@@ -83,6 +83,9 @@ class Unpacking:
     def __iter__(self) -> Iterator[Prepared]:
         return (p.unpack() for p in self.points)
 
+    def __len__(self) -> int:
+        return len(self.points)
+
 
 _recent: Recent[Prepared] = Recent(RECENT)
 

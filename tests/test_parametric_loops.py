@@ -175,3 +175,20 @@ def test_run_and_compare_with_new_values_reuse_the_loop_a_sweep_built(tmp_path, 
     )  # fmt: skip
     assert compared.exit_code == 0, compared.output
     assert sorted(cache.glob("loop_*.py")) == built  # one loop for all of them
+
+
+def test_auto_asks_the_cache_once_for_a_big_grid_sharing_one_template(monkeypatch):
+    """A sweep of 10,000 points generated 10,000 loop sources (about 100 s) to ask the
+    disk cache the one question: its points' shared template is asked once."""
+    asked, looked = [], []
+    monkeypatch.setattr(fastpath, "_loop_source", lambda p: looked.append(p) or "one template")
+    monkeypatch.setattr(codegen, "cached_as", lambda source: asked.append(source) or "")
+    points = list(range(fastpath.TEMPLATE_SAMPLE + 100))
+    assert fastpath.compiled_all(points) == ""
+    assert asked == ["one template"] and looked == points[: fastpath.TEMPLATE_SAMPLE]
+    # Loops of their own: each is asked about.
+    made = iter(range(1_000))
+    monkeypatch.setattr(fastpath, "_loop_source", lambda p: f"loop {next(made)}")
+    monkeypatch.setattr(fastpath, "compiled_already", lambda p: asked.append(p) or "")
+    asked.clear()
+    assert fastpath.compiled_all(points) == "" and asked == points

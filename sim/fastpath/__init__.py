@@ -291,10 +291,14 @@ def template_work(several, work) -> int:
     least = min(work, default=0)
     if least < AUTO_BUILT_STEPS:
         return least
+    return sum(work) if _one_template(several) is not None else least
+
+
+def _one_template(several) -> str | None:
+    """The template the first TEMPLATE_SAMPLE variants all share (taken for all of them,
+    as template_work says), or None."""
     seen = [_loop_source(p) for p in itertools.islice(several, TEMPLATE_SAMPLE)]
-    if seen and seen[0] is not None and all(s == seen[0] for s in seen):
-        return sum(work)
-    return least
+    return seen[0] if seen and seen[0] is not None and seen.count(seen[0]) == len(seen) else None
 
 
 def _sized(prepared):
@@ -338,7 +342,14 @@ def build_later(prepared, steps: int) -> bool:
 
 def compiled_all(several) -> str:
     """compiled_already for several prepared behaviors: the least of theirs (TooBig when
-    one is too big)."""
+    one is too big). Variants sharing one template (a sweep's points, as template_work
+    takes them from the first TEMPLATE_SAMPLE) are that template's: a sweep of 10,000
+    points generated 10,000 loop sources to ask (about 100 s) for the one answer."""
+    from . import codegen
+
+    shared = _one_template(several) if len(several) > TEMPLATE_SAMPLE else None
+    if shared is not None:
+        return codegen.cached_as(shared)
     kinds = [compiled_already(p) for p in several]
     if not all(kinds):
         return ""
