@@ -375,14 +375,26 @@ def _thresholds(pairs):
         raise click.BadParameter(str(exc), param_hint="--threshold") from None
 
 
-def _coverage_options(f):
-    """--cell and --coverage-at (run, plot, compare)."""
-    f = click.option(
-        "--coverage-at",
-        metavar="S,S,...",
-        help="Also report coverage at these times in seconds (each from 0 to 1e6), e.g. "
-        "60,300,600.",
-    )(f)
+# What --coverage-at does differs by command (compare.default_checkpoints for the tables):
+# each help says exactly that, so that none promises an addition that is a replacement.
+_AT_RUN = "Also report coverage at these times in seconds (each from 0 to 1e6), e.g. 60,300."
+_AT_PLOT = (
+    "Mark the coverage at these times on the curve (--kind coverage only), in seconds "
+    "(each from 0 to 1e6), e.g. 60,300."
+)
+_AT_TABLE = (
+    "Report coverage at these times in seconds (each from 0 to 1e6) instead of the "
+    "default 60,300; the run's end is always reported. E.g. 120,600."
+)
+
+
+def _coverage_options(at_help: str):
+    """--cell and --coverage-at (run, plot, compare, sweep), with --coverage-at's help."""
+    return lambda f: _cell_and_at(f, at_help)
+
+
+def _cell_and_at(f, at_help: str):
+    f = click.option("--coverage-at", metavar="S,S,...", help=at_help)(f)
     return click.option(
         "--cell",
         type=click.FloatRange(min=accepted.CELL.low, max=accepted.CELL.high),
@@ -568,7 +580,7 @@ def _real_file(found: dict, read: dict[str, str]) -> dict:
     help="Also write every step as JSONL to this file.",
 )
 @_threshold_option
-@_coverage_options
+@_coverage_options(_AT_RUN)
 @click.option("--coverage/--no-coverage", default=True, help="Measure floor coverage (default on).")
 @click.option("--live", is_flag=True, help="Animate the run in the terminal (Ctrl-C stops it).")
 @click.option(
@@ -948,7 +960,7 @@ def schema(kind) -> None:
     default=None,
     help="Path: frame the drawn path instead of the whole room (default: with --window).",
 )
-@_coverage_options
+@_coverage_options(_AT_PLOT)
 def plot(
     file, duration, seed, overrides, world, output, kind, window, zoom, cell, coverage_at
 ) -> None:
@@ -1285,7 +1297,7 @@ def _exit_if_partial(outcome) -> None:
     type=click.Path(dir_okay=False, writable=True),
     help="Also draw the coverage curves (mean, min-max band) to this .png or .svg.",
 )
-@_coverage_options
+@_coverage_options(_AT_TABLE)
 @click.option(
     "--coverage/--no-coverage",
     default=True,
@@ -1385,7 +1397,7 @@ def compare(
     help="Also draw mean coverage against the varied constant (a line for one, a heat map "
     "for two) to this .png or .svg.",
 )
-@_coverage_options
+@_coverage_options(_AT_TABLE)
 @_engine_option
 def sweep(
     file, varies, seeds, duration, overrides, world, jobs, executor, address, chunk, out_path,
