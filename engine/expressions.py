@@ -172,6 +172,56 @@ def suggest(name: str, candidates) -> str:
     return f" (did you mean {close!r}?)" if close is not None else ""
 
 
+# A file with at most this many constants has them listed beside a did-you-mean too: the
+# guess may be wrong (TURN_SPEED for FORWARD_SPEED), and a short list shows the right one.
+LISTED_CONSTANTS = 12
+
+
+def constant_hint(name: str, constants: Collection[str]) -> str:
+    """What an unknown constant's name (--set, --vary, a spec's set:, an include's with:)
+    may have meant, for 'unknown constant{hint}': the one it names a part of or is a part
+    of (SPEED for FORWARD_SPEED, a name's words being its parts between underscores), else
+    the closest misspelling; and the file's constants when there is no guess, or one that
+    may be wrong (not the name but for case) among few constants."""
+    constants = [str(c) for c in constants]
+    if not constants:
+        return " (this file has no constants)"
+    listed = f"constants: {', '.join(constants)}"
+    meant = _meant_constant(name, constants)
+    if meant is None:
+        return f" ({listed})"
+    if meant.casefold() != name.casefold() and len(constants) <= LISTED_CONSTANTS:
+        return f" (did you mean {meant!r}? {listed})"
+    return f" (did you mean {meant!r}?)"
+
+
+def _meant_constant(name: str, constants: list[str]) -> str | None:
+    meant = closest(name, constants)
+    if meant is not None and (meant.casefold() == name.casefold() or _typo(name, meant)):
+        return meant
+    parts = [c for c in constants if _word_part(c, name)]
+    # (the most alike of them: a part is too short for closest's similarity cutoff)
+    return max(parts, key=lambda c: _alike(name, c)) if parts else meant
+
+
+def _alike(a: str, b: str) -> float:
+    return difflib.SequenceMatcher(None, a, b).ratio()
+
+
+def _typo(name: str, meant: str) -> bool:
+    """Whether ``meant`` is ``name`` but for a letter or two (BACK_TIME for BACK_TIEM),
+    which beats a part; TURN_SPEED for FORWARD_SPEED (0.61) is merely alike."""
+    return _alike(name, meant) >= 0.8
+
+
+def _word_part(a: str, b: str) -> bool:
+    """Whether the words of one name (split at underscores, any case) are a run of the
+    other's words: SPEED of FORWARD_SPEED, FORWARD_SPEED of MAX_FORWARD_SPEED."""
+    x, y = (n.casefold().split("_") for n in (a, b))
+    short, long = (x, y) if len(x) <= len(y) else (y, x)
+    return any(long[i : i + len(short)] == short for i in range(len(long) - len(short) + 1))
+
+
 def _to_text(value) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"

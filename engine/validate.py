@@ -28,6 +28,7 @@ from .expressions import (
     Scope,
     closest,
     compile_expr,
+    constant_hint,
     constant_number,
     decimal_comma_message,
     evaluate_constants,
@@ -1016,9 +1017,7 @@ class _Checker:
         wrong: list[Bad] = []  # the overrides' mistakes: every one, in one usage error
         for name, value in list(overrides.items()):
             if name not in raw:
-                known = suggest(name, raw) or (
-                    f" (constants: {', '.join(raw)})" if raw else " (this file has no constants)"
-                )
+                known = constant_hint(name, raw)
                 if self.override_error is not None:
                     self.override_error(name, f"unknown constant{known}")
                     continue

@@ -107,30 +107,18 @@ def parse_vary(text: str) -> Vary:
     return Vary(name, tuple(values))
 
 
-def _did_you_mean(name: str, constants) -> str:
-    """What an unknown --vary name may have meant: the constant it matches but for case
-    (which edit distance ranks no closer than a typo), else the nearest, else the list."""
-    from roombactl.engine.expressions import suggest
-
-    same = [c for c in constants if c.lower() == name.lower()]
-    if same:
-        return f" (did you mean {same[0]!r}?)"
-    if not constants:
-        return " (this file has no constants)"
-    return suggest(name, constants) or f" (constants: {', '.join(constants)})"
-
-
 def check_names(varies: Sequence[Vary], prepared: Prepared, fixed: dict[str, str]) -> None:
     """Every varied name is a constant of the file (with a did-you-mean, as for --set),
     named once, and not also fixed with --set. Raises engine.inputs.InputError (named as
     its caller names ``vary``: ``--vary NAME``, ``vary['NAME']``)."""
+    from roombactl.engine.expressions import constant_hint
     from roombactl.engine.inputs import problem
 
     constants = prepared.behavior.constants
     seen: set[str] = set()
     for vary in varies:
         if vary.name not in constants:
-            known = _did_you_mean(vary.name, constants)
+            known = constant_hint(vary.name, constants)
             raise problem("vary", f"unknown constant{known}", key=vary.name)
         if vary.name in seen:
             raise problem("vary", "given twice", key=vary.name)

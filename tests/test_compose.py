@@ -295,7 +295,8 @@ def test_with_is_checked_like_set(tmp_path):
         """,
     )
     assert errors(path) == [
-        f"{path}:3:37: tree.with.BAKC_TIME: unknown constant (did you mean 'BACK_TIME'?)",
+        f"{path}:3:37: tree.with.BAKC_TIME: unknown constant (did you mean 'BACK_TIME'? "
+        "constants: BACK_TIME, TURN_SPEED)",
         f"{path}:3:65: tree.with.TURN_SPEED: unknown name 'nope'",
     ]
 

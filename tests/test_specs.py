@@ -289,7 +289,9 @@ def test_a_specs_duration_is_at_most_max_steps_at_the_behaviors_dt(spec, tmp_pat
 def test_set_overrides_are_checked_against_the_behavior(spec):
     path = spec("set: {MOVE_FORWRD_TIME: 2}\nexpect: [{always: true}]\n")
     assert errors_of(path) == [
-        f"{path}:2:7: set.MOVE_FORWRD_TIME: unknown constant (did you mean 'MOVE_FORWARD_TIME'?)"
+        f"{path}:2:7: set.MOVE_FORWRD_TIME: unknown constant (did you mean 'MOVE_FORWARD_TIME'? "
+        "constants: MOVE_FORWARD_TIME, MOVE_IN_SPIRAL_TIME, GO_BACK_TIME, FORWARD_SPEED, "
+        "BACKWARD_SPEED, INITIAL_RADIUS_SPIRAL, SPIRAL_FACTOR, ANGULAR_SPEED)"
     ]
 
 

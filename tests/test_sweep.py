@@ -45,7 +45,7 @@ def test_grid_order_the_first_varied_changes_slowest():
 def test_vary_names_are_checked_like_set():
     result = invoke("sweep", FSM, "--vary", "MOVE_FORWAD_TIME=1:5:3")
     assert result.exit_code == 2
-    assert "--vary MOVE_FORWAD_TIME: unknown constant (did you mean 'MOVE_FORWARD_TIME'?)" in (
+    assert "--vary MOVE_FORWAD_TIME: unknown constant (did you mean 'MOVE_FORWARD_TIME'? " in (
         result.stderr
     )
     twice = invoke("sweep", FSM, "--vary", "GO_BACK_TIME=1,2", "--vary", "GO_BACK_TIME=3,4")
