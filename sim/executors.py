@@ -22,6 +22,8 @@ import sys
 from abc import ABC, abstractmethod
 from collections import deque
 from collections.abc import Callable, Iterator, Sequence
+from pathlib import Path
+from types import FrameType
 from typing import Any
 
 from roombactl.engine import options
@@ -33,6 +35,14 @@ ChunkFn = Callable[[Any, Sequence[int], Any], list]
 EXECUTORS = options.EXECUTORS
 DASK_MISSING = (
     "--executor dask needs dask.distributed, which is not installed: pip install 'roombactl[dask]'"
+)
+# A script calling the API with executor='dask' at its top level: each worker process of a
+# LocalCluster is spawned, and imports the script again (as multiprocessing does), which
+# calls the API again before the worker can start. Distributed says only "Nanny failed to
+# start", in a traceback of 50 lines.
+UNGUARDED = (
+    "executor='dask': the LocalCluster's workers could not start: each one imports {script} "
+    "again, which calls roombactl again; put the call under if __name__ == '__main__':"
 )
 CONNECT_TIMEOUT = 20.0  # seconds to reach a scheduler given with --address
 # What --address takes: a scheduler's TCP address (TLS needs distributed's security
@@ -314,13 +324,19 @@ class Dask(Executor):
             # error of their own, so that their KeyboardInterrupt tracebacks and logs never
             # reach the command's.
             with _quiet_children():
-                self._cluster = LocalCluster(
-                    n_workers=self.jobs,
-                    threads_per_worker=1,
-                    processes=True,
-                    dashboard_address=None,
-                    silence_logs=50,  # logging.CRITICAL: the command's output stays its own
-                )
+                try:
+                    self._cluster = LocalCluster(
+                        n_workers=self.jobs,
+                        threads_per_worker=1,
+                        processes=True,
+                        dashboard_address=None,
+                        silence_logs=50,  # logging.CRITICAL: the output stays the command's
+                    )
+                except Exception:  # (RuntimeError: Nanny failed to start)
+                    script = _unguarded_script()
+                    if script is None:
+                        raise
+                    raise UsageError(UNGUARDED.format(script=script)) from None
                 self._client = Client(self._cluster)
         with self._losing(OSError):  # (nothing of the chunks runs here: no OSError of theirs)
             workers = len(self._client.scheduler_info().get("workers", {})) or 1
@@ -473,6 +489,58 @@ def _in_a_thread(work: Callable[[], Any]) -> Any:
     if not ok:
         raise value
     return value
+
+
+def _unguarded_script() -> str | None:
+    """The script (``__main__``'s file) this call comes from at its top level, outside an
+    ``if __name__ == "__main__":`` block, when the workers' start method imports it again
+    (spawn, forkserver); else None. Asked only once a LocalCluster failed to start."""
+    import dask
+
+    if dask.config.get("distributed.worker.multiprocessing-method", "spawn") == "fork":
+        return None
+    path = getattr(sys.modules.get("__main__"), "__file__", None)
+    line = None  # the line of the script's top level that led here
+    frame: FrameType | None = sys._getframe(1)
+    while frame is not None:
+        if frame.f_code.co_name == "<module>" and frame.f_code.co_filename == path:
+            line = frame.f_lineno
+        frame = frame.f_back
+    if path is None or line is None:
+        return None
+    try:
+        source = Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError):
+        return None
+    return path if unguarded_line(source, line) else None
+
+
+def unguarded_line(source: str, line: int) -> bool:
+    """Whether ``line`` of a script's ``source`` lies outside every ``if __name__ ==
+    "__main__":`` block (False for source that does not parse: no claim then)."""
+    import ast
+
+    try:
+        tree = ast.parse(source)
+    except (SyntaxError, ValueError):
+        return False
+    return not any(
+        isinstance(node, ast.If)
+        and _is_main_test(node.test)
+        and node.lineno <= line <= (node.end_lineno or node.lineno)
+        for node in ast.walk(tree)
+    )
+
+
+def _is_main_test(test) -> bool:
+    """``__name__ == "__main__"``, either way round."""
+    import ast
+
+    if not (isinstance(test, ast.Compare) and len(test.ops) == 1):
+        return False
+    sides = {ast.dump(test.left), ast.dump(test.comparators[0])}
+    wanted = {ast.dump(ast.Name("__name__", ast.Load())), ast.dump(ast.Constant("__main__"))}
+    return isinstance(test.ops[0], ast.Eq) and sides == wanted
 
 
 def _reason(exc: BaseException) -> str:
