@@ -18,6 +18,7 @@ import pytest
 
 pytest.importorskip("numba")
 
+from own_loops import own_lab_fsm  # (tests/ is on sys.path)
 from roombactl.sim.api import prepare, run
 from roombactl.sim.fastpath import aot, codegen
 
@@ -159,7 +160,7 @@ def test_the_cache_key_follows_the_kernel_files_on_disk_within_a_process(tmp_pat
 def test_a_run_in_process_uses_the_extension(tmp_path, monkeypatch):
     monkeypatch.setenv("ROOMBACTL_CACHE_DIR", str(tmp_path / "cache"))
     # A behavior of this test's own: no other test has loaded its loop in this process.
-    text = (ROOT / "behaviors/fsm.yaml").read_text().replace("0.5", "0.46875", 1)
+    text = own_lab_fsm(101)
     mine = tmp_path / "mine.yaml"
     mine.write_text(text)
     prepared = prepare(str(mine))
@@ -259,7 +260,7 @@ def test_a_read_only_cache_builds_into_a_private_temporary_one_that_auto_sees(
     monkeypatch.setenv("ROOMBACTL_CACHE_DIR", str(afile / "cache"))  # cannot be made
     monkeypatch.setattr(tempfile, "tempdir", str(tmp_path / "tmp"))
     (tmp_path / "tmp").mkdir()
-    text = (ROOT / "behaviors/fsm.yaml").read_text().replace("0.5", "0.4609375", 1)
+    text = own_lab_fsm(102)
     mine = tmp_path / "mine.yaml"
     mine.write_text(text)
     prepared = prepare(str(mine))
@@ -309,7 +310,7 @@ def test_a_long_run_kept_on_cpython_leaves_its_loop_building_for_the_next(tmp_pa
 
     from roombactl.sim import fastpath
 
-    text = (ROOT / "behaviors/fsm.yaml").read_text().replace("0.5", "0.453125", 1)
+    text = own_lab_fsm(103)
     mine = tmp_path / "mine.yaml"
     mine.write_text(text)
     cache = tmp_path / "cache"
@@ -390,7 +391,7 @@ def test_an_extension_built_whole_that_will_not_load_is_noted_and_not_counted_on
     from roombactl.sim import fastpath
 
     monkeypatch.setenv("ROOMBACTL_CACHE_DIR", str(tmp_path / "cache"))
-    text = (ROOT / "behaviors/fsm.yaml").read_text().replace("0.5", "0.4765625", 1)
+    text = own_lab_fsm(104)
     mine = tmp_path / "mine.yaml"
     mine.write_text(text)
     prepared = prepare(str(mine))

@@ -24,6 +24,7 @@ import numpy as np
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
+from own_loops import own_lab_fsm
 
 numba = pytest.importorskip("numba")
 
@@ -251,8 +252,7 @@ def test_auto_runs_compiled_from_fewer_steps_once_the_loop_is_compiled():
 
 def test_the_cache_check_finds_a_compiled_loop_without_importing_numba(tmp_path, monkeypatch):
     # A behavior of this test's own: no earlier test has loaded its loop in this process.
-    text = Path("behaviors/fsm.yaml").read_text().replace("0.5", "0.4375", 1)
-    assert text != Path("behaviors/fsm.yaml").read_text()
+    text = own_lab_fsm(105)
     mine = tmp_path / "mine.yaml"
     mine.write_text(text)
     monkeypatch.setenv("ROOMBACTL_CACHE_DIR", str(tmp_path / "cache"))

@@ -22,6 +22,7 @@ from hypothesis import strategies as st
 
 numba = pytest.importorskip("numba")
 
+from own_loops import own_variable  # noqa: E402  (tests/ is on sys.path)
 from roombactl.sim.api import prepare, run  # noqa: E402
 from roombactl.sim.fastpath.engine import Loop  # noqa: E402
 from roombactl.sim.observe.records import Sink  # noqa: E402
@@ -272,7 +273,8 @@ def test_a_template_built_ahead_of_time_gives_cpython_s_results(tmp_path, monkey
     monkeypatch.setenv("ROOMBACTL_CACHE_DIR", str(tmp_path / "cache"))
     monkeypatch.delenv("ROOMBACTL_NO_AOT")
     path = tmp_path / "powers.yaml"
-    path.write_text(POWERS.replace("% 0.3", "% 0.31"), encoding="utf-8")  # a loop of its own
+    linear = "(time % 1.7) ** 2 - 1 + 8 ** (time % 0.3) / 10"
+    path.write_text(own_variable(POWERS, linear, 106), encoding="utf-8")  # a loop of its own
     prepared = prepare(str(path))
     compiled = prepared.compiled(events=True)
     robot = prepared.behavior.robot
