@@ -55,12 +55,12 @@ def test_a_different_structure_is_a_different_template():
 
 
 def test_the_template_reads_each_float_literal_once_into_a_local():
-    source = "def run(x, KF):\n    y = x * 0.25 - -1.5\n    return fn_pow(y, 2.0) + 3 * y\n"
+    source = "def run(x, KF):\n    y = x * 0.25 - -1.5 + 0.0\n    return fn_pow(y, 2.0) + 3 * y\n"
     template, values = codegen.parametrize(source)
     assert values == (0.25, -1.5, 2.0)
     lines = template.splitlines()
     assert lines[1:4] == ["    KF0 = KF[0]", "    KF1 = KF[1]", "    KF2 = KF[2]"]
-    assert "y = x * KF0 - KF1" in template
+    assert "y = x * KF0 - KF1 + 0.0" in template  # (0.0 stays: a third of a loop's)
     # A power's operands too (fn_pow hides them from LLVM's rewrites); integers stay.
     assert "fn_pow(y, KF2)" in template and "3 * y" in template
     scope: dict = {"fn_pow": pow}

@@ -251,7 +251,11 @@ class _Literals(ast.NodeTransformer):
         return ast.Name(f"KF{len(self.values) - 1}", ast.Load())
 
     def visit_Constant(self, node: ast.Constant) -> ast.AST:
-        return self._parameter(node.value) if type(node.value) is float else node
+        # 0.0 stays: a third of a loop's literals (the state's set-up), each a local and a
+        # line for numba to compile; a constant that is 0.0 at a sweep's point makes that
+        # point a template of its own, one build more.
+        value = node.value
+        return self._parameter(value) if type(value) is float and value != 0.0 else node
 
     def visit_UnaryOp(self, node: ast.UnaryOp) -> ast.AST:
         # -0.5 is one parameter, so that a value changing sign changes no code.
