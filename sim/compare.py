@@ -15,7 +15,6 @@ batched engine can replace its body without touching anything around it.
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
@@ -322,16 +321,17 @@ def warm_up(prepared: Sequence[Prepared | Packed], settings: Settings) -> None:
     it at once."""
     if settings.engine != "fast":
         return
-    from .fastpath import TEMPLATE_SAMPLE
     from .fastpath import engine as fast
+    from .fastpath import spread
     from .packed import Packed
 
     # Variants differing in their constants' values only (a sweep's points) share their
-    # loop's template (fastpath.codegen.parametrize): loading the first TEMPLATE_SAMPLE
-    # ones' (as auto looks at them, fastpath.template_work) loads every point's, where
-    # the others would only generate their sources here for nothing (10-20 ms a point).
-    # A variant with a template of its own past them loads (or builds) it in its worker.
-    for p in itertools.islice(prepared, TEMPLATE_SAMPLE):
+    # loop's template (fastpath.codegen.parametrize): loading those of TEMPLATE_SAMPLE
+    # of them spread over all (as auto looks at them, fastpath.template_work) loads every
+    # point's, where the others would only generate their sources here for nothing (10-20
+    # ms a point). A variant with a template of its own past them loads (or builds) it in
+    # its worker.
+    for p in (prepared[i] for i in spread(len(prepared))):
         p = p.unpack() if isinstance(p, Packed) else p  # (a point: its loop, then dropped)
         if not fast.unsupported_prepared(p):
             fast.warm(p, settings.cell)

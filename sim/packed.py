@@ -86,6 +86,9 @@ class Unpacking:
     def __len__(self) -> int:
         return len(self.points)
 
+    def __getitem__(self, i: int) -> Prepared:
+        return self.points[i].unpack()
+
 
 _recent: Recent[Prepared] = Recent(RECENT)
 

@@ -123,9 +123,9 @@ def test_auto_weighs_the_work_of_all_the_points_sharing_a_template():
 
 
 def test_the_parent_loads_the_templates_of_the_first_variants_only(monkeypatch):
-    """Before workers fork, the parent loads the loops they inherit: the first
-    TEMPLATE_SAMPLE variants' templates (auto's sample) are a sweep's every point's, and a
-    point past them would only generate its source there for nothing."""
+    """Before workers fork, the parent loads the loops they inherit: the templates of
+    TEMPLATE_SAMPLE variants spread over all (auto's sample) are a sweep's every point's,
+    and any other point would only generate its source there for nothing."""
     from roombactl.sim.fastpath import engine as fast
 
     warmed = []
@@ -133,7 +133,8 @@ def test_the_parent_loads_the_templates_of_the_first_variants_only(monkeypatch):
     monkeypatch.setattr(fast, "warm", lambda p, cell: warmed.append(p))
     points = list(range(fastpath.TEMPLATE_SAMPLE + 6))
     cmp.warm_up(points, cmp.Settings(engine="fast"))
-    assert warmed == points[: fastpath.TEMPLATE_SAMPLE]
+    assert warmed == [points[i] for i in fastpath.spread(len(points))]
+    assert len(warmed) == fastpath.TEMPLATE_SAMPLE and warmed[-1] == points[-1]
     warmed.clear()
     cmp.warm_up(points, cmp.Settings(engine="python"))  # nothing to load
     assert warmed == []
@@ -185,10 +186,27 @@ def test_auto_asks_the_cache_once_for_a_big_grid_sharing_one_template(monkeypatc
     monkeypatch.setattr(codegen, "cached_as", lambda source: asked.append(source) or "")
     points = list(range(fastpath.TEMPLATE_SAMPLE + 100))
     assert fastpath.compiled_all(points) == ""
-    assert asked == ["one template"] and looked == points[: fastpath.TEMPLATE_SAMPLE]
+    assert asked == ["one template"] and looked == [points[i] for i in fastpath.spread(164)]
     # Loops of their own: each is asked about.
     made = iter(range(1_000))
     monkeypatch.setattr(fastpath, "_loop_source", lambda p: f"loop {next(made)}")
     monkeypatch.setattr(fastpath, "compiled_already", lambda p: asked.append(p) or "")
     asked.clear()
     assert fastpath.compiled_all(points) == "" and asked == points
+
+
+def test_the_sample_spans_the_grid_so_a_compiled_in_constant_varied_first_is_seen(write):
+    """A sweep's first --vary changes slowest: spot-bt's SPOT_TIME (a timeout's seconds,
+    compiled to ticks) varied first, then 70 SPEED values, showed auto only SPOT_TIME=20's
+    points, one template, where the second half of the grid has another (review 108)."""
+    assert fastpath.spread(3) == [0, 1, 2]
+    picks = fastpath.spread(140)
+    assert len(picks) == fastpath.TEMPLATE_SAMPLE and picks[0] == 0 and picks[-1] == 139
+    grid = [
+        prepare("behaviors/spot-bt.yaml", overrides={"SPOT_TIME": t, "SPEED": str(0.2 + s / 200)})
+        for t in ("20", "30")
+        for s in range(70)
+    ]
+    big = fastpath.AUTO_BUILT_STEPS
+    assert fastpath.template_work(grid, [big] * len(grid)) == big  # two templates: alone
+    assert fastpath.template_work(grid[:70], [big] * 70) == 70 * big  # one: together

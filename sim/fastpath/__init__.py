@@ -14,7 +14,6 @@ CPython, and this package's ``available()`` says False.
 from __future__ import annotations
 
 import importlib.util
-import itertools
 import os
 from collections.abc import Callable
 
@@ -281,9 +280,10 @@ def template_work(several, work) -> int:
     """The work auto weighs for several variants on parametric loops (``work[i]``: the
     steps of variant i): the least that one compiled template runs. Variants differing in
     their constants' values only share one template, built once (codegen.parametrize).
-    Only the first TEMPLATE_SAMPLE variants are looked at: when they all share one, so
-    are the others taken to (a sweep's points differ in the varied constants only; were
-    one not to, it would cost a build more, never a result); else each counts alone.
+    Only TEMPLATE_SAMPLE variants spread over them are looked at (``spread``): when they
+    all share one, so are the others taken to (a sweep's points differ in the varied
+    constants only; were one not to, it would cost a build more, never a result); else
+    each counts alone.
     Each variant still generates its own loop source (10-20 ms, in the parent and in the
     worker that runs it), about what CPython takes for a few thousand steps of a
     comparison's run: variants of fewer than AUTO_BUILT_STEPS steps each count alone
@@ -295,10 +295,21 @@ def template_work(several, work) -> int:
 
 
 def _one_template(several) -> str | None:
-    """The template the first TEMPLATE_SAMPLE variants all share (taken for all of them,
-    as template_work says), or None."""
-    seen = [_loop_source(p) for p in itertools.islice(several, TEMPLATE_SAMPLE)]
+    """The template TEMPLATE_SAMPLE variants spread over them all share (taken for all
+    of them, as template_work says), or None."""
+    seen = [_loop_source(several[i]) for i in spread(len(several))]
     return seen[0] if seen and seen[0] is not None and seen.count(seen[0]) == len(seen) else None
+
+
+def spread(n: int, k: int = TEMPLATE_SAMPLE) -> list[int]:
+    """``k`` indices spread evenly over ``0 .. n - 1``, both ends included (all of them when
+    ``n <= k``): the points auto and the warm-up look at. A sweep's first ``--vary``
+    changes slowest, so its first points all share that constant's first value: a
+    constant compiled into the loop (a timeout's seconds) varied first showed them one
+    template where there were several."""
+    if n <= k:
+        return list(range(n))
+    return sorted({round(i * (n - 1) / (k - 1)) for i in range(k)})
 
 
 def _sized(prepared):
@@ -343,7 +354,7 @@ def build_later(prepared, steps: int) -> bool:
 def compiled_all(several) -> str:
     """compiled_already for several prepared behaviors: the least of theirs (TooBig when
     one is too big). Variants sharing one template (a sweep's points, as template_work
-    takes them from the first TEMPLATE_SAMPLE) are that template's: a sweep of 10,000
+    takes them from TEMPLATE_SAMPLE of them) are that template's: a sweep of 10,000
     points generated 10,000 loop sources to ask (about 100 s) for the one answer."""
     from . import codegen
 
@@ -379,6 +390,7 @@ __all__ = [
     "compiled_already",
     "hint",
     "loop_lines",
+    "spread",
     "template_work",
     "threshold",
     "too_big",
