@@ -677,28 +677,38 @@ def watched_locals(behavior: ir.Behavior, names: Sequence[str]) -> tuple[str, ..
     """What the run loop copies for --vars and ``variables=`` (sim.runner's ``watch``), one
     expression a name: a behavior-wide variable's local; a state's or leaf's own variable
     (sim.variables), None until that state or leaf is first entered (its local holds a
-    placeholder 0 until then); a sensor the behavior reads, or the bumper, as the behavior
-    saw it at the step. Unknown names, and names that several included instances, states
-    or leaves keep apart, are usage errors (engine.inputs.InputError)."""
+    placeholder 0 until then); a sensor the behavior reads (not the bumper: a column of
+    every trace), as the behavior saw it at the step. Unknown names, and names that
+    several included instances, states or leaves keep apart, are usage errors
+    (engine.inputs.InputError)."""
     from roombactl.engine.library import SENSORS
 
+    from .observe.records import COLUMNS
     from .variables import readable_variables, state_variables
 
     wide = readable_variables(behavior)
     own = state_variables(behavior, wide)
-    sensors = ["bumper", *sorted(behavior.sensors_read - {"bumper"})]
+    # (The bumper is a column of every trace: traced again, it was a key twice in JSONL.)
+    sensors = sorted(behavior.sensors_read - {"bumper"})
     known: dict[str, str] = {name: name for name in sensors}
     known.update({name: _before_entry(v) for name, v in own.found.items()})
     known.update(wide.locals)
     ambiguous = {**own.ambiguous, **wide.ambiguous}
     for i, name in enumerate(names):
+        if name in COLUMNS and name not in known:
+            raise inputs.problem(
+                "vars",
+                f"{name!r} is a column of every trace already ({', '.join(COLUMNS)})",
+                key=i,
+                value=name,
+            )
         if name in ambiguous:
             raise inputs.problem("vars", f"{name!r} {ambiguous[name]}", key=i, value=name)
         if name not in known and name in SENSORS:  # (the loop computes only those read)
             raise inputs.problem(
                 "vars",
                 f"{behavior.file} reads no sensor {name!r}, so the run does not simulate "
-                f"it; sensors: {', '.join(sensors)}",
+                f"it{_listed('sensors', sensors)}",
                 key=i,
                 value=name,
             )
@@ -709,15 +719,21 @@ def watched_locals(behavior: ir.Behavior, names: Sequence[str]) -> tuple[str, ..
                 ("variables", wide.locals),
                 ("state variables", own.found),
             ]
-            listed = "".join(f"; {kind}: {', '.join(of)}" for kind, of in groups if of)
+            groups.append(("sensors", sensors))
+            listed = "".join(_listed(kind, of) for kind, of in groups)
             raise inputs.problem(
                 "vars",
-                f"{behavior.file} has no variable or sensor {name!r}{suggest(name, known)}"
-                f"{listed}; sensors: {', '.join(sensors)}",
+                f"{behavior.file} has no variable or sensor {name!r}{suggest(name, known)}{listed}",
                 key=i,
                 value=name,
             )
     return tuple(known[name] for name in names)
+
+
+def _listed(kind: str, names: Iterable[str]) -> str:
+    """``; KIND: a, b`` for an error's list of what can be traced, nothing for none."""
+    names = list(names)
+    return f"; {kind}: {', '.join(names)}" if names else ""
 
 
 def _before_entry(variable: StateVariable) -> str:

@@ -112,8 +112,7 @@ def test_an_unknown_variable_is_named_by_its_place_in_variables():
 def test_the_cli_still_names_vars():
     message = cli_error("trace", FSM, "--vars", "nope", "--duration", "1")
     assert message == (
-        f"--vars nope: {FSM} has no variable or sensor 'nope'; state variables: turn_time; "
-        "sensors: bumper"
+        f"--vars nope: {FSM} has no variable or sensor 'nope'; state variables: turn_time"
     )
 
 

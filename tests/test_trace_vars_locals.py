@@ -84,10 +84,13 @@ def _rows(table: str) -> list[str]:
     return [line for line in table.splitlines() if line[:9].strip().replace(".", "").isdigit()]
 
 
-def test_the_bumper_traced_is_the_bumper_column():
-    rows = trace(LAB_FSM, duration=45, variables=["bumper"])
-    assert any(r.bumper for r in rows)
-    assert [r[9] for r in rows] == [r.bumper for r in rows]  # (row._9: repeats a column)
+def test_the_bumper_is_a_column_not_traced_again(tmp_path):
+    """--vars bumper repeated the column: a key twice in JSONL, which plot refused, and
+    a row field named _9 (review 108)."""
+    from roombactl.engine.inputs import InputError
+
+    with pytest.raises(InputError, match="'bumper' is a column of every trace already"):
+        trace(LAB_FSM, duration=1, variables=["bumper"])
 
 
 def test_wall_distance_traced_is_what_the_behavior_read(write):
@@ -130,19 +133,19 @@ states:
             None,
             "turn_tim",
             "--vars turn_tim: behaviors/fsm.yaml has no variable or sensor 'turn_tim' (did "
-            "you mean 'turn_time'?); state variables: turn_time; sensors: bumper",
+            "you mean 'turn_time'?); state variables: turn_time",
         ),
         (
             None,
-            "bumpr",
-            "--vars bumpr: behaviors/fsm.yaml has no variable or sensor 'bumpr' (did you "
-            "mean 'bumper'?); state variables: turn_time; sensors: bumper",
+            "bumper",
+            "--vars bumper: 'bumper' is a column of every trace already (step, t, x, y, "
+            "theta, v, w, bumper, active)",
         ),
         (
             None,
             "wall_distance",
             "--vars wall_distance: behaviors/fsm.yaml reads no sensor 'wall_distance', so "
-            "the run does not simulate it; sensors: bumper",
+            "the run does not simulate it",
         ),
         (
             TWO_STATES,  # two states' own n: two variables
@@ -166,7 +169,7 @@ def test_without_vars_the_run_and_its_loop_are_unchanged():
     from roombactl.sim.runner import build_loop
 
     plain = trace(LAB_FSM, duration=45)
-    watched = trace(LAB_FSM, duration=45, variables=["turn_time", "bumper"])
+    watched = trace(LAB_FSM, duration=45, variables=["turn_time"])
     assert all(len(r) == 9 for r in plain)
     assert [tuple(r) for r in plain] == [tuple(r)[:9] for r in watched]
     csv = CliRunner().invoke(main, ["trace", LAB_FSM, "--duration", "0.05", "--format", "csv"])
