@@ -15,7 +15,7 @@ import functools
 import math
 import numbers
 import os
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence, Sized
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn, ParamSpec, TypeVar, cast
@@ -109,12 +109,21 @@ def _paths(
     return files
 
 
+# seeds= given as an iterable: at most as many as one --seeds range (a comparison of more
+# is refused anyway, compare.MAX_RUNS; seeds=range(10**9) was read whole first, and hung).
+MAX_SEED_LIST = 1_000_001
+
+
 def _seed_list(seeds: Iterable[int] | str) -> list[int]:
     """Sorted unique seeds from ``"0-9"`` or any iterable of whole numbers (numpy's too),
-    each checked as ``seed=`` is: a UsageError otherwise."""
+    each checked as ``seed=`` is, at most MAX_SEED_LIST of them: a UsageError otherwise."""
     from roombactl.engine.errors import UsageError
 
     from .compare import parse_seeds
+
+    too_many = f"seeds={seeds!r}: more than {MAX_SEED_LIST:,} seeds"
+    if isinstance(seeds, Sized) and not isinstance(seeds, str) and len(seeds) > MAX_SEED_LIST:
+        raise UsageError(too_many)
 
     if isinstance(seeds, str):
         try:
@@ -126,6 +135,8 @@ def _seed_list(seeds: Iterable[int] | str) -> list[int]:
     found = set()
     for seed in seeds:
         found.add(options.seed(seed))
+        if len(found) > MAX_SEED_LIST:  # (an iterator of no length)
+            raise UsageError(too_many)
     if not found:  # (the CLI's --seeds: "no seeds given")
         raise UsageError(f"seeds={seeds!r}: no seeds given")
     return sorted(found)

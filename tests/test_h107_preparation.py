@@ -161,3 +161,18 @@ def test_runs_up_to_the_limit_are_accepted():
     assert compare.runs_problem(100, 1_000_000, "grid point") == ""
     assert compare.runs_problem(1, compare.MAX_RUNS, "file") == ""
     assert compare.runs_problem(1, compare.MAX_RUNS + 1, "file") != ""
+
+
+def test_the_api_refuses_too_many_seeds_before_reading_them_all():
+    """compare(..., seeds=range(10**9)) read a billion seeds into a set first and hung
+    (review 108): a sized iterable is refused at once, any other as it passes the limit."""
+    import itertools
+
+    from roombactl.engine.errors import UsageError
+    from roombactl.sim.api import MAX_SEED_LIST
+
+    with pytest.raises(UsageError, match=r"seeds=range.*more than 1,000,001 seeds"):
+        roombactl.compare(["behaviors/fsm.yaml"], seeds=range(10**9), duration=1)
+    with pytest.raises(UsageError, match="more than 1,000,001 seeds"):
+        roombactl.compare(["behaviors/fsm.yaml"], seeds=itertools.count(), duration=1)
+    assert MAX_SEED_LIST == 1_000_001
