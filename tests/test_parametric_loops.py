@@ -210,3 +210,29 @@ def test_the_sample_spans_the_grid_so_a_compiled_in_constant_varied_first_is_see
     big = fastpath.AUTO_BUILT_STEPS
     assert fastpath.template_work(grid, [big] * len(grid)) == big  # two templates: alone
     assert fastpath.template_work(grid[:70], [big] * 70) == 70 * big  # one: together
+
+
+def test_threads_asking_for_one_template_at_once_load_it_once(monkeypatch):
+    """A Dask worker's threads run chunks of one sweep, all on one template: loading it
+    in two threads at once built or imported it twice (review 108)."""
+    import threading
+    import time
+
+    loads = []
+
+    def slow_load(source, key):
+        loads.append(key)
+        time.sleep(0.2)  # (a build takes seconds: the other thread asks meanwhile)
+        codegen._loaded[key] = codegen.Functions(len, len, False)
+        return codegen._loaded[key]
+
+    monkeypatch.setattr(codegen, "_load", slow_load)
+    source = "# a source no loop has: " + str(time.time_ns()) + "\n"
+    got = []
+    threads = [threading.Thread(target=lambda: got.append(codegen.load(source))) for _ in "ab"]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(loads) == 1 and len(got) == 2 and got[0] is got[1]
+    codegen._loaded.pop(loads[0])

@@ -28,6 +28,7 @@ import os
 import stat
 import sys
 import tempfile
+import threading
 from collections.abc import Callable
 from pathlib import Path
 from typing import NamedTuple
@@ -433,16 +434,29 @@ def deep_enough_for_numba() -> None:
     sys.setrecursionlimit(max(sys.getrecursionlimit(), NUMBA_RECURSION_LIMIT))
 
 
+# A Dask worker runs chunks on several threads, and a sweep's points share one template:
+# two threads asking for it at once would both build or import it (numba's dispatcher
+# and sys.modules twice). Loads are rare and the first one of a key is slow: one lock.
+_loading = threading.Lock()
+
+
 def load(source: str) -> Functions:
     """The compiled functions of a loop source: from memory; from the extension module
     built ahead of time (built now when missing or damaged: no numba import in later
     processes); or, when that cannot be built (no C compiler, $ROOMBACTL_NO_AOT), from
-    numba, through its own disk cache."""
-    from . import aot
-
+    numba, through its own disk cache. One thread at a time loads (``_loading``)."""
     key = source_key(source)
     if key in _loaded:
         return _loaded[key]
+    with _loading:
+        if key in _loaded:  # (loaded by another thread while this one waited)
+            return _loaded[key]
+        return _load(source, key)
+
+
+def _load(source: str, key: str) -> Functions:
+    from . import aot
+
     if not aot.disabled():
         for place in _readable():
             if aot.failed_recently(place, key):
