@@ -692,6 +692,8 @@ def watched_locals(behavior: ir.Behavior, names: Sequence[str]) -> tuple[str, ..
     every trace), as the behavior saw it at the step. Unknown names, and names that
     several included instances, states or leaves keep apart, are usage errors
     (engine.inputs.InputError)."""
+    if not names:  # (every run asks: the lookups cost ~0.04 ms)
+        return ()
     from roombactl.engine.library import SENSORS
 
     from .observe.records import COLUMNS
