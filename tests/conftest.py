@@ -25,6 +25,21 @@ def write(tmp_path):
     return _write
 
 
+@pytest.fixture
+def extensions(monkeypatch):
+    """Install entry points for one test, in place of the installed ones:
+    ``extensions({group: [EntryPoint, ...]})``; the installed ones are back after it."""
+    from roombactl.engine import library
+
+    def _install(eps: dict) -> None:
+        monkeypatch.setattr(library, "_entry_points", lambda group: eps.get(group, []))
+        library.reload_extensions()
+
+    yield _install
+    monkeypatch.undo()
+    library.reload_extensions()
+
+
 def pytest_addoption(parser):
     parser.addoption(
         "--slow",

@@ -104,16 +104,11 @@ EXAMPLE_EPS = {
 
 
 @pytest.fixture
-def registered(monkeypatch):
-    """Register entry points for one test: ``registered({group: [EntryPoint, ...]})``."""
+def registered(monkeypatch, extensions):
+    """Register entry points for one test: ``registered({group: [EntryPoint, ...]})``, the
+    example package importable (conftest's ``extensions``)."""
     monkeypatch.syspath_prepend(str(EXAMPLE))
-
-    def _register(eps: dict[str, list[EntryPoint]]) -> None:
-        monkeypatch.setattr(library, "_entry_points", lambda group: eps.get(group, []))
-        library.reload_extensions()
-
-    yield _register
-    library.reload_extensions()
+    return extensions
 
 
 @pytest.fixture

@@ -116,39 +116,33 @@ def test_a_simulation_error_without_a_place_is_its_message_alone():
     assert error.to_json()["message"] == "boom"
 
 
-def test_an_extension_raising_a_plain_simulation_error_is_located_once(monkeypatch, write):
+def test_an_extension_raising_a_plain_simulation_error_is_located_once(extensions, write):
     """Raised inside a run, it is located at the expression, its message without ':0:0:'."""
     from importlib.metadata import EntryPoint
 
     from roombactl.engine import library
 
     group = library.FUNCTION_GROUP
-    eps = {group: [EntryPoint("offline", "test_h104_fixes:OFFLINE", group)]}
-    monkeypatch.setattr(library, "_entry_points", lambda g: eps.get(g, []))
-    library.reload_extensions()
-    try:
-        path = write(
-            """\
-            kind: fsm
-            name: ext
-            initial: A
-            states:
-              A:
-                drive: {linear: "offline(t)", angular: 0}
-            """
-        )
-        result = invoke("run", path, "--duration", "1")
-        assert result.exit_code == 1
-        assert result.stderr == (
-            f"{path}:6:21: states.A.drive.linear: at t = 0.000 s (step 0), in A: extension "
-            "function offline() from an installed package raised SimulationError: the "
-            "sensor\\nis offline\n"
-        )
-        with pytest.raises(SimulationError):
-            roombactl.run(path, duration=1)
-    finally:
-        monkeypatch.undo()
-        library.reload_extensions()
+    extensions({group: [EntryPoint("offline", "test_h104_fixes:OFFLINE", group)]})
+    path = write(
+        """\
+        kind: fsm
+        name: ext
+        initial: A
+        states:
+          A:
+            drive: {linear: "offline(t)", angular: 0}
+        """
+    )
+    result = invoke("run", path, "--duration", "1")
+    assert result.exit_code == 1
+    assert result.stderr == (
+        f"{path}:6:21: states.A.drive.linear: at t = 0.000 s (step 0), in A: extension "
+        "function offline() from an installed package raised SimulationError: the "
+        "sensor\\nis offline\n"
+    )
+    with pytest.raises(SimulationError):
+        roombactl.run(path, duration=1)
 
 
 # -- 3. validate: a behavior whose world file is invalid ---------------------------------

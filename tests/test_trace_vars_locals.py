@@ -99,21 +99,15 @@ def test_wall_distance_traced_is_what_the_behavior_read(write):
     assert sum(math.isfinite(r.wall_distance) for r in rows) > 100  # near a wall a while
 
 
-def test_an_extension_sensor_is_traced_at_the_pose_it_read(write, monkeypatch):
+def test_an_extension_sensor_is_traced_at_the_pose_it_read(write, extensions):
     group = library.SENSOR_GROUP
-    eps = {group: [EntryPoint("probe", "test_trace_vars_locals:PROBE", group)]}
-    monkeypatch.setattr(library, "_entry_points", lambda g: eps.get(g, []))
-    library.reload_extensions()
-    try:
-        path = write(
-            "kind: fsm\nname: p\nrobot: {sensors: [probe]}\ninitial: A\n"
-            "states: {A: {drive: {linear: 0.2 + 0 * probe, angular: 0.3}}}\n"
-        )
-        rows = trace(path, duration=2, variables=["probe"])
-        assert [r.probe for r in rows] == [r.x + 2 * r.y for r in rows]
-    finally:
-        monkeypatch.undo()
-        library.reload_extensions()
+    extensions({group: [EntryPoint("probe", "test_trace_vars_locals:PROBE", group)]})
+    path = write(
+        "kind: fsm\nname: p\nrobot: {sensors: [probe]}\ninitial: A\n"
+        "states: {A: {drive: {linear: 0.2 + 0 * probe, angular: 0.3}}}\n"
+    )
+    rows = trace(path, duration=2, variables=["probe"])
+    assert [r.probe for r in rows] == [r.x + 2 * r.y for r in rows]
 
 
 TWO_STATES = """\
